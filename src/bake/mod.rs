@@ -1,0 +1,8 @@
+//! Planning and running bakes: [`plan`] decides, from the job alone, which pipeline variant,
+//! buffers and tiles a bake needs; [`Baker`] owns one Vulkan context and runs plans on it.
+
+pub mod baker;
+pub mod plan;
+
+pub use baker::{Baked, BakeStats, Baker, BakerOptions};
+pub use plan::{BakePlan, BufferPlan, Tile, Variant, MAX_TEXELS};

@@ -1,0 +1,274 @@
+//! The bake plan: computed before any GPU object exists, from the job and the device limits.
+//!
+//! A dispatch always covers a [`Tile`]: a rectangle of the height field plus the halo its kernel
+//! reads. A map that fits the device's buffers is one tile; a larger one is a grid of tiles whose
+//! halos overlap their neighbours, and the result is the same texel for texel (edge rules apply
+//! at the true image edges only, when the halo is gathered).
+
+use crate::error::{Error, Result};
+use crate::settings::{BakeSettings, Outputs};
+use crate::vk::DeviceLimits;
+use std::fmt;
+
+/// The most texels bumpbake bakes in one map: it holds the whole height field and the results in
+/// host memory (4 + 12 + 8 bytes a texel), so 2²⁸ texels (16384²) is about 6 GiB.
+pub const MAX_TEXELS: u64 = 1 << 28;
+
+/// The largest single buffer a plan asks for, whatever the device allows: keeps tiles small
+/// enough to leave device memory for the others.
+pub const MAX_BUFFER_BYTES: u64 = 64 << 20;
+
+/// The shader's workgroup size (specialization constants 0 and 1).
+pub const WORKGROUP: [u32; 2] = [8, 8];
+
+/// Bytes per texel of each buffer.
+const HEIGHT_BYTES: u64 = 4;
+const NORMAL_BYTES: u64 = 12;
+const DERIVATIVE_BYTES: u64 = 8;
+
+/// Which shader entry point a bake runs: only the results asked for are written.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Variant {
+    /// The normal map alone.
+    Normals,
+    /// B_u and B_v alone.
+    Derivatives,
+    /// Both.
+    NormalsDerivatives,
+}
+
+impl Variant {
+    /// The variant that writes exactly `outputs`; `None` when nothing is asked for.
+    pub fn for_outputs(outputs: Outputs) -> Option<Self> {
+        match (outputs.normals, outputs.derivatives) {
+            (true, false) => Some(Variant::Normals),
+            (false, true) => Some(Variant::Derivatives),
+            (true, true) => Some(Variant::NormalsDerivatives),
+            (false, false) => None,
+        }
+    }
+
+    /// Whether it writes normals.
+    pub fn normals(self) -> bool {
+        self != Variant::Derivatives
+    }
+
+    /// Whether it writes derivatives.
+    pub fn derivatives(self) -> bool {
+        self != Variant::Normals
+    }
+
+    /// The entry point's name, as in `glsl/`.
+    pub fn shader_name(self) -> &'static str {
+        match self {
+            Variant::Normals => "bake_normals",
+            Variant::Derivatives => "bake_derivatives",
+            Variant::NormalsDerivatives => "bake_normals_derivatives",
+        }
+    }
+}
+
+/// A rectangle of the output plus the halo of input it reads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Tile {
+    /// Left column of the output rectangle.
+    pub x: u32,
+    /// Top row of the output rectangle.
+    pub y: u32,
+    /// Width of the output rectangle.
+    pub width: u32,
+    /// Height of the output rectangle.
+    pub height: u32,
+    /// Texels of input beyond the rectangle on each side.
+    pub halo: u32,
+}
+
+impl Tile {
+    /// Width of the input rectangle, halo included: the input's row stride.
+    pub fn input_width(&self) -> u32 {
+        self.width + 2 * self.halo
+    }
+
+    /// Height of the input rectangle, halo included.
+    pub fn input_height(&self) -> u32 {
+        self.height + 2 * self.halo
+    }
+}
+
+/// One buffer the plan needs, with its size.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct BufferPlan {
+    /// Its role (and debug name).
+    pub name: &'static str,
+    /// Bytes.
+    pub bytes: u64,
+}
+
+/// Everything a bake will create and do, decided up front.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BakePlan {
+    /// Map width in texels.
+    pub width: u32,
+    /// Map height in texels.
+    pub height: u32,
+    /// The math.
+    pub settings: BakeSettings,
+    /// The shader entry point.
+    pub variant: Variant,
+    /// The dispatches, in row-major order of tiles.
+    pub tiles: Vec<Tile>,
+    /// The buffers, sized for the largest tile and reused by every tile.
+    pub buffers: Vec<BufferPlan>,
+}
+
+impl BakePlan {
+    /// Plans a bake of a `width` × `height` map. `tile` forces square tiles of that side (for
+    /// tests and debugging); otherwise tiles are as large as `limits` and [`MAX_BUFFER_BYTES`]
+    /// allow, full rows first.
+    pub fn new(
+        width: u32,
+        height: u32,
+        settings: &BakeSettings,
+        outputs: Outputs,
+        limits: &DeviceLimits,
+        tile: Option<u32>,
+    ) -> Result<Self> {
+        let variant = Variant::for_outputs(outputs)
+            .ok_or_else(|| Error::Usage("nothing to bake: ask for a normal map or the derivatives".into()))?;
+        for (axis, s) in [("x", settings.scale.x), ("y", settings.scale.y)] {
+            if !s.is_finite() || s.abs() > f32::MAX as f64 {
+                return Err(Error::Usage(format!("the {axis} strength {s} is not a finite 32-bit float")));
+            }
+        }
+        if width == 0 || height == 0 {
+            return Err(Error::Usage(format!("a {width}x{height} map has no texels")));
+        }
+        if width as u64 * height as u64 > MAX_TEXELS {
+            return Err(Error::TooLarge {
+                width: width as u64,
+                height: height as u64,
+                limit: format!("bumpbake's limit of {MAX_TEXELS} texels (16384x16384) held in memory"),
+            });
+        }
+        let halo = settings.kernel.halo();
+        let out_bytes = match variant {
+            Variant::Normals => NORMAL_BYTES,
+            Variant::Derivatives => DERIVATIVE_BYTES,
+            Variant::NormalsDerivatives => NORMAL_BYTES,
+        };
+        let budget = limits.max_storage_buffer_range.min(MAX_BUFFER_BYTES);
+        let max_w = (limits.max_workgroup_count[0] as u64 * WORKGROUP[0] as u64).min(u32::MAX as u64);
+        let max_h = (limits.max_workgroup_count[1] as u64 * WORKGROUP[1] as u64).min(u32::MAX as u64);
+        let fits = |tw: u64, th: u64| {
+            (tw + 2 * halo as u64) * (th + 2 * halo as u64) * HEIGHT_BYTES <= budget
+                && tw * th * out_bytes <= budget
+                && tw <= max_w
+                && th <= max_h
+        };
+        let (tw, th) = match tile {
+            Some(0) => return Err(Error::Usage("--tile must be at least 1".into())),
+            Some(n) => (width.min(n), height.min(n)),
+            None => {
+                // Full rows where a band of at least 8 rows fits, else square-ish column blocks.
+                let (w, h) = (width as u64, height as u64);
+                let tw = if fits(w, 8.min(h)) { w } else { largest(|tw| fits(tw, 8.min(h)), w) };
+                let th = largest(|th| fits(tw, th), h);
+                (tw as u32, th as u32)
+            }
+        };
+        if !fits(tw as u64, th as u64) {
+            return Err(Error::TooLarge {
+                width: width as u64,
+                height: height as u64,
+                limit: format!("what tiles of {tw}x{th} can bake within a {budget}-byte buffer"),
+            });
+        }
+        let mut tiles = Vec::new();
+        for y in (0..height).step_by(th as usize) {
+            for x in (0..width).step_by(tw as usize) {
+                tiles.push(Tile { x, y, width: tw.min(width - x), height: th.min(height - y), halo });
+            }
+        }
+        let (tw, th) = (tw as u64, th as u64);
+        let mut buffers = vec![BufferPlan {
+            name: "heights",
+            bytes: (tw + 2 * halo as u64) * (th + 2 * halo as u64) * HEIGHT_BYTES,
+        }];
+        if variant.normals() {
+            buffers.push(BufferPlan { name: "normals", bytes: tw * th * NORMAL_BYTES });
+        }
+        if variant.derivatives() {
+            buffers.push(BufferPlan { name: "derivatives", bytes: tw * th * DERIVATIVE_BYTES });
+        }
+        Ok(Self { width, height, settings: *settings, variant, tiles, buffers })
+    }
+}
+
+/// The largest n in 1..=max with ok(n), for a monotone `ok`; 0 when even 1 fails.
+fn largest(ok: impl Fn(u64) -> bool, max: u64) -> u64 {
+    let (mut lo, mut hi) = (0, max);
+    while lo < hi {
+        let mid = lo + (hi - lo).div_ceil(2);
+        if ok(mid) { lo = mid } else { hi = mid - 1 }
+    }
+    lo
+}
+
+impl fmt::Display for BakePlan {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let s = &self.settings;
+        writeln!(f, "map {}x{}, kernel {}, wrap {}/{}, scale {}/{}, green {:?}", self.width, self.height, s.kernel, s.wrap_u, s.wrap_v, s.scale.x, s.scale.y, s.green)?;
+        writeln!(f, "pipeline {} (kernel {}, green {:?})", self.variant.shader_name(), s.kernel, s.green)?;
+        let t = self.tiles[0];
+        writeln!(f, "{} tile(s) of up to {}x{} + {}-texel halo", self.tiles.len(), t.width, t.height, t.halo)?;
+        for b in &self.buffers {
+            writeln!(f, "buffer {}: {} bytes", b.name, b.bytes)?;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const LAVAPIPE: DeviceLimits = DeviceLimits { max_storage_buffer_range: 128 << 20, max_workgroup_count: [65535, 65535] };
+
+    #[test]
+    fn tiles_cover_the_map_exactly_once() {
+        for (w, h, tile) in [(257, 129, Some(7)), (257, 129, Some(1)), (5000, 5000, None), (100_000, 3, None)] {
+            let plan = BakePlan::new(w, h, &BakeSettings::default(), Outputs::ALL, &LAVAPIPE, tile).unwrap();
+            let mut covered = vec![0u8; w as usize * h as usize];
+            for t in &plan.tiles {
+                for y in t.y..t.y + t.height {
+                    for x in t.x..t.x + t.width {
+                        covered[y as usize * w as usize + x as usize] += 1;
+                    }
+                }
+            }
+            assert!(covered.iter().all(|&c| c == 1), "{w}x{h} tile {tile:?}");
+            assert!(plan.buffers.iter().all(|b| b.bytes <= MAX_BUFFER_BYTES));
+        }
+    }
+
+    #[test]
+    fn a_small_map_is_one_tile_and_unrequested_outputs_get_no_buffer() {
+        let plan = BakePlan::new(64, 32, &BakeSettings::default(), Outputs::NORMALS, &LAVAPIPE, None).unwrap();
+        assert_eq!(plan.tiles, vec![Tile { x: 0, y: 0, width: 64, height: 32, halo: 1 }]);
+        assert_eq!(plan.variant, Variant::Normals);
+        let names: Vec<_> = plan.buffers.iter().map(|b| b.name).collect();
+        assert_eq!(names, ["heights", "normals"]);
+        assert_eq!(plan.buffers[0].bytes, 66 * 34 * 4);
+    }
+
+    #[test]
+    fn oversized_maps_and_bad_strengths_are_refused() {
+        let s = BakeSettings::default();
+        assert!(matches!(BakePlan::new(1 << 15, 1 << 14, &s, Outputs::NORMALS, &LAVAPIPE, None), Err(Error::TooLarge { .. })));
+        let mut nan = s;
+        nan.scale.x = f64::NAN;
+        assert!(matches!(BakePlan::new(4, 4, &nan, Outputs::NORMALS, &LAVAPIPE, None), Err(Error::Usage(_))));
+        let none = Outputs { normals: false, derivatives: false };
+        assert!(matches!(BakePlan::new(4, 4, &s, none, &LAVAPIPE, None), Err(Error::Usage(_))));
+    }
+}

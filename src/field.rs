@@ -1,0 +1,88 @@
+//! The typed values that flow through a bake: a height field in, a normal map and derivatives out.
+
+/// How the height samples were stored in the source file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SampleDepth {
+    /// 8-bit integers, h = v / 255.
+    U8,
+    /// 16-bit integers, h = v / 65535.
+    U16,
+    /// Floating point, h = v.
+    F32,
+}
+
+/// A grayscale height field, row-major, row 0 at the top of the image as displayed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HeightField {
+    width: u32,
+    height: u32,
+    texels: Vec<f32>,
+    depth: SampleDepth,
+}
+
+impl HeightField {
+    /// A field from row-major texels. Returns `None` when the sizes disagree or an axis is zero.
+    pub fn new(width: u32, height: u32, texels: Vec<f32>, depth: SampleDepth) -> Option<Self> {
+        let n = (width as usize).checked_mul(height as usize)?;
+        (width > 0 && height > 0 && texels.len() == n).then_some(Self { width, height, texels, depth })
+    }
+
+    /// A field whose texel (c, r) is `f(c, r)`.
+    pub fn from_fn(width: u32, height: u32, depth: SampleDepth, mut f: impl FnMut(u32, u32) -> f32) -> Self {
+        assert!(width > 0 && height > 0, "a height field has at least one texel");
+        let mut texels = Vec::with_capacity(width as usize * height as usize);
+        for r in 0..height {
+            for c in 0..width {
+                texels.push(f(c, r));
+            }
+        }
+        Self { width, height, texels, depth }
+    }
+
+    /// Width in texels (columns).
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+
+    /// Height in texels (rows).
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+
+    /// The depth of the samples the field was decoded from.
+    pub fn depth(&self) -> SampleDepth {
+        self.depth
+    }
+
+    /// Row-major heights.
+    pub fn texels(&self) -> &[f32] {
+        &self.texels
+    }
+
+    /// The height at column `c`, row `r`.
+    pub fn at(&self, c: u32, r: u32) -> f32 {
+        self.texels[r as usize * self.width as usize + c as usize]
+    }
+}
+
+/// A baked normal map: unit vectors, components in [−1, 1], row-major like the height field.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NormalMap {
+    /// Width in texels.
+    pub width: u32,
+    /// Height in texels.
+    pub height: u32,
+    /// Row-major (x, y, z) normals.
+    pub texels: Vec<[f32; 3]>,
+}
+
+/// The scaled height derivatives B_u = S_x·gx and B_v = S_y·gy (Y up), row-major.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Derivatives {
+    /// Width in texels.
+    pub width: u32,
+    /// Height in texels.
+    pub height: u32,
+    /// Row-major (B_u, B_v).
+    pub texels: Vec<[f32; 2]>,
+}

@@ -1,0 +1,27 @@
+//! bumpbake: bakes bump (height) maps into normal maps with Vulkan compute shaders.
+//!
+//! The flow is one way: [`io::load_height`] decodes a [`HeightField`]; a [`Baker`], which owns one
+//! Vulkan device, plans and runs the bake ([`BakePlan`], GLSL compute in `glsl/`); [`io`] encodes
+//! the [`NormalMap`] and [`Derivatives`] to EXR or PNG through atomic renames.
+//!
+//! The math (kernels, edge rules, Blinn's perturbed normal, the f64 reference) lives in [`math`].
+#![deny(missing_docs)]
+
+pub mod bake;
+pub mod error;
+pub mod field;
+pub mod io;
+pub mod math;
+pub mod settings;
+pub mod vk;
+
+mod shaders {
+    include!(concat!(env!("OUT_DIR"), "/shaders.rs"));
+}
+
+pub use bake::{BakePlan, Baked, BakeStats, Baker, BakerOptions};
+pub use error::{Error, Result};
+pub use field::{Derivatives, HeightField, NormalMap, SampleDepth};
+pub use math::{Kernel, Wrap};
+pub use settings::{BakeSettings, Green, Outputs, Scale};
+pub use vk::device::list_devices;

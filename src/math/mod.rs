@@ -1,0 +1,11 @@
+//! The definitions bumpbake computes: gradient kernels, edge rules, Blinn's perturbed normal,
+//! and the plain-f64 CPU reference the GPU path is tested against. Nothing here touches Vulkan.
+
+pub mod kernels;
+pub mod normal;
+pub mod reference;
+pub mod wrap;
+
+pub use kernels::Kernel;
+pub use normal::{flat_normal, perturbed_normal};
+pub use wrap::Wrap;

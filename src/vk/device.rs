@@ -1,0 +1,239 @@
+//! Physical-device listing and choice, and the [`Context`]: one logical device with a compute
+//! queue, shared by everything a baker creates.
+
+use super::instance::{Instance, ValidationLog};
+use crate::error::{Error, Result};
+use ash::{ext::debug_utils, vk};
+use std::ffi::CString;
+use std::fmt;
+use std::sync::Arc;
+
+/// The kind of a Vulkan device, in the order bumpbake prefers them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum DeviceType {
+    /// A discrete GPU.
+    Discrete,
+    /// A GPU sharing memory with the CPU.
+    Integrated,
+    /// A virtualised GPU.
+    Virtual,
+    /// A CPU implementation such as lavapipe.
+    Cpu,
+    /// Anything else.
+    Other,
+}
+
+impl fmt::Display for DeviceType {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            DeviceType::Discrete => "discrete GPU",
+            DeviceType::Integrated => "integrated GPU",
+            DeviceType::Virtual => "virtual GPU",
+            DeviceType::Cpu => "CPU",
+            DeviceType::Other => "other",
+        })
+    }
+}
+
+/// The limits a bake plan must respect.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct DeviceLimits {
+    /// maxStorageBufferRange: the largest storage buffer a shader may see, in bytes.
+    pub max_storage_buffer_range: u64,
+    /// maxComputeWorkGroupCount for X and Y.
+    pub max_workgroup_count: [u32; 2],
+}
+
+/// What `bumpbake devices` shows about one device.
+#[derive(Debug, Clone)]
+pub struct DeviceInfo {
+    /// Index in enumeration order: the value `--device` takes.
+    pub index: usize,
+    /// The driver's name for the device.
+    pub name: String,
+    /// Its kind.
+    pub device_type: DeviceType,
+    /// Vulkan version it supports, "major.minor.patch".
+    pub api_version: String,
+    /// Whether it has a queue with compute.
+    pub has_compute: bool,
+    /// Whether its compute queue supports timestamp queries.
+    pub timestamps: bool,
+    /// Nanoseconds per timestamp tick.
+    pub timestamp_period_ns: f32,
+    /// Bake-relevant limits.
+    pub limits: DeviceLimits,
+    /// maxImageDimension2D, for information.
+    pub max_image_dimension_2d: u32,
+}
+
+struct Candidate {
+    physical: vk::PhysicalDevice,
+    info: DeviceInfo,
+    queue_family: Option<u32>,
+}
+
+fn candidates(instance: &ash::Instance) -> Result<Vec<Candidate>> {
+    // SAFETY: plain queries on a valid instance.
+    let physicals = unsafe { instance.enumerate_physical_devices() }
+        .map_err(super::check("vkEnumeratePhysicalDevices"))?;
+    let mut out = Vec::new();
+    for (index, physical) in physicals.into_iter().enumerate() {
+        let props = unsafe { instance.get_physical_device_properties(physical) };
+        let families = unsafe { instance.get_physical_device_queue_family_properties(physical) };
+        let compute = |f: &vk::QueueFamilyProperties| f.queue_flags.contains(vk::QueueFlags::COMPUTE);
+        // Prefer a compute family that can time itself.
+        let queue_family = families
+            .iter()
+            .position(|f| compute(f) && f.timestamp_valid_bits > 0)
+            .or_else(|| families.iter().position(compute))
+            .map(|i| i as u32);
+        let timestamps = queue_family
+            .map(|i| families[i as usize].timestamp_valid_bits > 0 && props.limits.timestamp_period > 0.0)
+            .unwrap_or(false);
+        let device_type = match props.device_type {
+            vk::PhysicalDeviceType::DISCRETE_GPU => DeviceType::Discrete,
+            vk::PhysicalDeviceType::INTEGRATED_GPU => DeviceType::Integrated,
+            vk::PhysicalDeviceType::VIRTUAL_GPU => DeviceType::Virtual,
+            vk::PhysicalDeviceType::CPU => DeviceType::Cpu,
+            _ => DeviceType::Other,
+        };
+        let v = props.api_version;
+        out.push(Candidate {
+            physical,
+            queue_family,
+            info: DeviceInfo {
+                index,
+                name: props
+                    .device_name_as_c_str()
+                    .map(|s| s.to_string_lossy().into_owned())
+                    .unwrap_or_else(|_| "(unnamed)".into()),
+                device_type,
+                api_version: format!(
+                    "{}.{}.{}",
+                    vk::api_version_major(v),
+                    vk::api_version_minor(v),
+                    vk::api_version_patch(v)
+                ),
+                has_compute: queue_family.is_some(),
+                timestamps,
+                timestamp_period_ns: props.limits.timestamp_period,
+                limits: DeviceLimits {
+                    max_storage_buffer_range: props.limits.max_storage_buffer_range as u64,
+                    max_workgroup_count: [
+                        props.limits.max_compute_work_group_count[0],
+                        props.limits.max_compute_work_group_count[1],
+                    ],
+                },
+                max_image_dimension_2d: props.limits.max_image_dimension2_d,
+            },
+        });
+    }
+    Ok(out)
+}
+
+/// Lists every Vulkan device the loader offers, in enumeration order.
+pub fn list_devices() -> Result<Vec<DeviceInfo>> {
+    let instance = Instance::new(false)?;
+    Ok(candidates(&instance.instance)?.into_iter().map(|c| c.info).collect())
+}
+
+/// The device and the instance it came from. Dropped last: every object holds an `Arc` of it.
+pub(crate) struct Shared {
+    pub device: ash::Device,
+    pub debug_utils: Option<debug_utils::Device>,
+    // Declared after `device`: the instance is destroyed once the device is gone.
+    pub instance: Instance,
+}
+
+impl Shared {
+    /// Gives a Vulkan object a debug name (shown by the validation layer and by RenderDoc).
+    pub fn name<H: vk::Handle>(&self, handle: H, name: &str) {
+        if let (Some(du), Ok(name)) = (&self.debug_utils, CString::new(name)) {
+            let info = vk::DebugUtilsObjectNameInfoEXT::default().object_handle(handle).object_name(&name);
+            // SAFETY: the handle belongs to this device. A failed name is harmless.
+            let _ = unsafe { du.set_debug_utils_object_name(&info) };
+        }
+    }
+}
+
+impl Drop for Shared {
+    fn drop(&mut self) {
+        // SAFETY: every child object holds an Arc<Shared>, so none is alive now.
+        unsafe {
+            let _ = self.device.device_wait_idle();
+            self.device.destroy_device(None);
+        }
+    }
+}
+
+/// One Vulkan device with a compute queue: what a baker owns.
+pub struct Context {
+    pub(crate) shared: Arc<Shared>,
+    pub(crate) queue: vk::Queue,
+    pub(crate) queue_family: u32,
+    pub(crate) memory: vk::PhysicalDeviceMemoryProperties,
+    info: DeviceInfo,
+}
+
+impl Context {
+    /// Opens a device: `choice` is an index from [`list_devices`]; `None` picks the first
+    /// discrete GPU, then integrated, virtual, CPU. `validation` turns on the Khronos layer.
+    pub fn new(validation: bool, choice: Option<usize>) -> Result<Self> {
+        let instance = Instance::new(validation)?;
+        let all = candidates(&instance.instance)?;
+        let chosen = match choice {
+            Some(index) => {
+                let c = all.iter().find(|c| c.info.index == index).ok_or(Error::DeviceIndex { index, count: all.len() })?;
+                if c.queue_family.is_none() {
+                    return Err(Error::NoDevice(format!("device {index} ({}) has no compute queue", c.info.name)));
+                }
+                c
+            }
+            None => all
+                .iter()
+                .filter(|c| c.queue_family.is_some())
+                .min_by_key(|c| (c.info.device_type, c.info.index))
+                .ok_or_else(|| {
+                    Error::NoDevice(if all.is_empty() {
+                        "the loader found no device".into()
+                    } else {
+                        format!("{} device(s), none with compute", all.len())
+                    })
+                })?,
+        };
+        let queue_family = chosen.queue_family.expect("filtered above");
+        let priorities = [1.0f32];
+        let queue_info = vk::DeviceQueueCreateInfo::default().queue_family_index(queue_family).queue_priorities(&priorities);
+        let create_info = vk::DeviceCreateInfo::default().queue_create_infos(std::slice::from_ref(&queue_info));
+        // SAFETY: the physical device came from this instance; pointers outlive the call.
+        let device = unsafe { instance.instance.create_device(chosen.physical, &create_info, None) }
+            .map_err(super::check("vkCreateDevice"))?;
+        let queue = unsafe { device.get_device_queue(queue_family, 0) };
+        let memory = unsafe { instance.instance.get_physical_device_memory_properties(chosen.physical) };
+        let debug_utils = instance.debug_utils.as_ref().map(|_| debug_utils::Device::new(&instance.instance, &device));
+        let info = chosen.info.clone();
+        let shared = Arc::new(Shared { device, debug_utils, instance });
+        shared.name(queue, "bumpbake compute queue");
+        Ok(Self { shared, queue, queue_family, memory, info })
+    }
+
+    /// The device this context runs on.
+    pub fn info(&self) -> &DeviceInfo {
+        &self.info
+    }
+
+    /// The validation layer's messages so far; empty when validation is off.
+    pub fn validation_messages(&self) -> Vec<String> {
+        self.shared.instance.log().map(ValidationLog::messages).unwrap_or_default()
+    }
+
+    /// Whether the validation layer is on.
+    pub fn validation_enabled(&self) -> bool {
+        self.shared.instance.log().is_some()
+    }
+
+    pub(crate) fn device(&self) -> &ash::Device {
+        &self.shared.device
+    }
+}

@@ -1,0 +1,164 @@
+//! Compute pipelines: a shader module specialized by constants, its layout, and one descriptor
+//! set of storage buffers.
+
+use super::buffer::Buffer;
+use super::device::{Context, Shared};
+use crate::error::Result;
+use ash::vk;
+use std::sync::Arc;
+
+/// A specialized compute pipeline with one descriptor set of `bindings` storage buffers
+/// (binding numbers as given) and `push_bytes` of push constants.
+pub struct ComputePipeline {
+    shared: Arc<Shared>,
+    module: vk::ShaderModule,
+    set_layout: vk::DescriptorSetLayout,
+    pub(crate) layout: vk::PipelineLayout,
+    pub(crate) pipeline: vk::Pipeline,
+    pool: vk::DescriptorPool,
+    pub(crate) set: vk::DescriptorSet,
+    bindings: Vec<u32>,
+}
+
+impl ComputePipeline {
+    /// Builds a pipeline from embedded SPIR-V. `spec` lists (constant_id, value) pairs.
+    pub fn new(
+        ctx: &Context,
+        name: &str,
+        spirv: &[u8],
+        bindings: &[u32],
+        spec: &[(u32, u32)],
+        push_bytes: u32,
+    ) -> Result<Self> {
+        let words = ash::util::read_spv(&mut std::io::Cursor::new(spirv)).map_err(|e| crate::Error::Shader(format!("embedded SPIR-V of {name} is malformed: {e}")))?;
+        let mut this = Self {
+            shared: ctx.shared.clone(),
+            module: vk::ShaderModule::null(),
+            set_layout: vk::DescriptorSetLayout::null(),
+            layout: vk::PipelineLayout::null(),
+            pipeline: vk::Pipeline::null(),
+            pool: vk::DescriptorPool::null(),
+            set: vk::DescriptorSet::null(),
+            bindings: bindings.to_vec(),
+        };
+        // Each step stores its handle in `this` at once, so Drop frees whatever was made if a
+        // later step fails.
+        let device = ctx.device();
+        // SAFETY: valid device; every pointer in the create infos outlives its call.
+        unsafe {
+            this.module = device
+                .create_shader_module(&vk::ShaderModuleCreateInfo::default().code(&words), None)
+                .map_err(super::check("vkCreateShaderModule"))?;
+            let layout_bindings: Vec<_> = bindings
+                .iter()
+                .map(|&b| {
+                    vk::DescriptorSetLayoutBinding::default()
+                        .binding(b)
+                        .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                        .descriptor_count(1)
+                        .stage_flags(vk::ShaderStageFlags::COMPUTE)
+                })
+                .collect();
+            this.set_layout = device
+                .create_descriptor_set_layout(
+                    &vk::DescriptorSetLayoutCreateInfo::default().bindings(&layout_bindings),
+                    None,
+                )
+                .map_err(super::check("vkCreateDescriptorSetLayout"))?;
+            let push = vk::PushConstantRange::default()
+                .stage_flags(vk::ShaderStageFlags::COMPUTE)
+                .offset(0)
+                .size(push_bytes);
+            this.layout = device
+                .create_pipeline_layout(
+                    &vk::PipelineLayoutCreateInfo::default()
+                        .set_layouts(std::slice::from_ref(&this.set_layout))
+                        .push_constant_ranges(std::slice::from_ref(&push)),
+                    None,
+                )
+                .map_err(super::check("vkCreatePipelineLayout"))?;
+
+            let entries: Vec<_> = spec
+                .iter()
+                .enumerate()
+                .map(|(i, &(id, _))| {
+                    vk::SpecializationMapEntry::default().constant_id(id).offset(4 * i as u32).size(4)
+                })
+                .collect();
+            let data: Vec<u8> = spec.iter().flat_map(|&(_, v)| v.to_ne_bytes()).collect();
+            let spec_info = vk::SpecializationInfo::default().map_entries(&entries).data(&data);
+            let stage = vk::PipelineShaderStageCreateInfo::default()
+                .stage(vk::ShaderStageFlags::COMPUTE)
+                .module(this.module)
+                .name(c"main")
+                .specialization_info(&spec_info);
+            let info = vk::ComputePipelineCreateInfo::default().stage(stage).layout(this.layout);
+            this.pipeline = device
+                .create_compute_pipelines(vk::PipelineCache::null(), std::slice::from_ref(&info), None)
+                .map_err(|(_, e)| super::check("vkCreateComputePipelines")(e))?[0];
+
+            let size = vk::DescriptorPoolSize::default()
+                .ty(vk::DescriptorType::STORAGE_BUFFER)
+                .descriptor_count(bindings.len() as u32);
+            this.pool = device
+                .create_descriptor_pool(
+                    &vk::DescriptorPoolCreateInfo::default().max_sets(1).pool_sizes(std::slice::from_ref(&size)),
+                    None,
+                )
+                .map_err(super::check("vkCreateDescriptorPool"))?;
+            this.set = device
+                .allocate_descriptor_sets(
+                    &vk::DescriptorSetAllocateInfo::default()
+                        .descriptor_pool(this.pool)
+                        .set_layouts(std::slice::from_ref(&this.set_layout)),
+                )
+                .map_err(super::check("vkAllocateDescriptorSets"))?[0];
+        }
+        let s = &ctx.shared;
+        s.name(this.module, name);
+        s.name(this.set_layout, name);
+        s.name(this.layout, name);
+        s.name(this.pipeline, name);
+        s.name(this.pool, name);
+        s.name(this.set, name);
+        Ok(this)
+    }
+
+    /// Points the descriptor set at `buffers`, one per binding in the order given at creation.
+    /// Call only while no submission using this pipeline is in flight.
+    pub fn bind(&self, buffers: &[&Buffer]) {
+        assert_eq!(buffers.len(), self.bindings.len(), "one buffer per binding");
+        let infos: Vec<_> = buffers
+            .iter()
+            .map(|b| vk::DescriptorBufferInfo::default().buffer(b.handle()).offset(0).range(vk::WHOLE_SIZE))
+            .collect();
+        let writes: Vec<_> = self
+            .bindings
+            .iter()
+            .zip(&infos)
+            .map(|(&binding, info)| {
+                vk::WriteDescriptorSet::default()
+                    .dst_set(self.set)
+                    .dst_binding(binding)
+                    .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                    .buffer_info(std::slice::from_ref(info))
+            })
+            .collect();
+        // SAFETY: the set is not in use (caller's contract); the buffers are alive.
+        unsafe { self.shared.device.update_descriptor_sets(&writes, &[]) };
+    }
+}
+
+impl Drop for ComputePipeline {
+    fn drop(&mut self) {
+        // SAFETY: no submission is in flight (the submitter waits); null handles are ignored.
+        unsafe {
+            let d = &self.shared.device;
+            d.destroy_descriptor_pool(self.pool, None);
+            d.destroy_pipeline(self.pipeline, None);
+            d.destroy_pipeline_layout(self.layout, None);
+            d.destroy_descriptor_set_layout(self.set_layout, None);
+            d.destroy_shader_module(self.module, None);
+        }
+    }
+}
