@@ -23,6 +23,12 @@ pub enum Error {
     /// Validation was asked for but the Khronos layer is not installed.
     #[error("the Vulkan validation layer VK_LAYER_KHRONOS_validation is not installed; apt-get install vulkan-validationlayers")]
     NoValidationLayer,
+    /// The validation layer reported misuse during the bake (the messages went to stderr).
+    #[error("the Vulkan validation layer reported {count} message(s); nothing was written")]
+    Validation {
+        /// How many messages.
+        count: usize,
+    },
     /// A Vulkan call failed.
     #[error("Vulkan call {call} failed: {result}")]
     Vulkan {

@@ -1,1 +1,9 @@
-//! I/O
+//! Decoding heights, encoding normal maps and derivatives, and atomic output files.
+
+pub mod atomic;
+pub mod decode;
+pub mod encode;
+
+pub use atomic::AtomicFile;
+pub use decode::{load_height, Channel, DecodeOptions};
+pub use encode::{write_derivatives, write_normals, Compression, EncodeOptions, ExrDepth, OutputFormat, PngBits};

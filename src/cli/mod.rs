@@ -1,0 +1,301 @@
+//! The command line: parsing, the `bake` and `devices` commands, and exit codes.
+//!
+//! Exit codes: 0 success, 1 runtime or I/O error, 2 usage error, 3 no Vulkan loader or device.
+
+use bumpbake::io::{self, AtomicFile, Channel, Compression, DecodeOptions, EncodeOptions, ExrDepth, OutputFormat, PngBits};
+use bumpbake::{BakeSettings, Baker, BakerOptions, Error, Green, Kernel, Outputs, Scale, Wrap};
+use clap::{Args, Parser, Subcommand};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+/// Bakes bump (height) maps into normal maps with Vulkan compute shaders.
+#[derive(Debug, Parser)]
+#[command(name = "bumpbake", version, about, long_about = None,
+    after_help = "Exit codes: 0 success, 1 runtime or I/O error, 2 usage error, 3 no Vulkan loader or device.")]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Bake a height map into a tangent-space normal map.
+    Bake(BakeArgs),
+    /// List the Vulkan devices (the index is what --device takes).
+    Devices,
+}
+
+/// Options of `bumpbake bake`.
+#[derive(Debug, Args)]
+#[command(after_help = "Conventions: +X right, +Y up (OpenGL; --green down for DirectX), white is high. \
+EXR: R,G,B = normal components in [-1,1]. PNG: round((n*0.5+0.5)*max). \
+Derivatives EXR: channels B_u, B_v (f32).\n\
+Exit codes: 0 success, 1 runtime or I/O error, 2 usage error, 3 no Vulkan loader or device.")]
+struct BakeArgs {
+    /// Height map: PNG, TIFF, JPEG (8/16-bit, gray or colour) or OpenEXR (float).
+    height: PathBuf,
+
+    /// Output normal map; the extension picks the format (.exr or .png). Repeat for several.
+    #[arg(short, long = "output", value_name = "OUT")]
+    output: Vec<PathBuf>,
+
+    /// Also write the scaled derivatives B_u, B_v to this EXR (channels B_u, B_v, f32).
+    #[arg(long, value_name = "D.exr")]
+    derivatives: Option<PathBuf>,
+
+    /// Gradient kernel: forward, central, prewitt, sobel or scharr.
+    #[arg(short, long, default_value = "sobel", value_name = "K")]
+    kernel: Kernel,
+
+    /// Slope scale: B = S·gradient, i.e. h = 1 is S texels tall.
+    #[arg(short, long, value_name = "S", conflicts_with_all = ["texel_size", "height_range"])]
+    strength: Option<f64>,
+
+    /// World units per texel, X[,Y] (non-square allowed); needs --height-range.
+    #[arg(long, value_name = "X[,Y]", value_parser = parse_texel_size, requires = "height_range")]
+    texel_size: Option<(f64, f64)>,
+
+    /// World units spanned by h from 0 to 1; needs --texel-size.
+    #[arg(long, value_name = "H", requires = "texel_size")]
+    height_range: Option<f64>,
+
+    /// Edge rule for both axes: clamp, repeat or mirror.
+    #[arg(long, default_value = "clamp", value_name = "MODE")]
+    wrap: Wrap,
+
+    /// Edge rule along X (columns), overriding --wrap.
+    #[arg(long, value_name = "MODE")]
+    wrap_u: Option<Wrap>,
+
+    /// Edge rule along Y (rows), overriding --wrap.
+    #[arg(long, value_name = "MODE")]
+    wrap_v: Option<Wrap>,
+
+    /// Green channel: up (OpenGL) or down (DirectX).
+    #[arg(long, default_value = "up", value_name = "DIR")]
+    green: Green,
+
+    /// Use 1 − h (float input: −h): black is high.
+    #[arg(long)]
+    invert: bool,
+
+    /// Decode the sRGB transfer function of 8/16-bit input first (default: linear).
+    #[arg(long)]
+    srgb: bool,
+
+    /// Channel holding the heights: r, g, b, a or luma (default; EXR: Y, else R).
+    #[arg(long, default_value = "luma", value_name = "C")]
+    channel: Channel,
+
+    /// EXR normal-map sample type: f16 or f32.
+    #[arg(long, default_value = "f16", value_name = "D")]
+    depth: ExrDepth,
+
+    /// EXR compression: none, rle, zip or piz.
+    #[arg(long, default_value = "zip", value_name = "C")]
+    compression: Compression,
+
+    /// PNG bits per sample: 8 or 16.
+    #[arg(long, default_value = "16", value_name = "N", value_parser = parse_bits)]
+    bits: PngBits,
+
+    /// Print each stage's wall time (GPU time from timestamp queries) on stderr.
+    #[arg(long)]
+    timings: bool,
+
+    /// Vulkan device index from `bumpbake devices` (default: discrete, integrated, virtual, CPU).
+    #[arg(long, value_name = "N", env = "BUMPBAKE_DEVICE")]
+    device: Option<usize>,
+
+    /// Enable the Khronos validation layer; any message fails the bake (exit 1).
+    #[arg(long, env = "BUMPBAKE_VALIDATION", value_parser = clap::builder::FalseyValueParser::new())]
+    validation: bool,
+
+    /// Bake in square tiles of N texels (a debugging aid; the result is identical).
+    #[arg(long, value_name = "N", hide_short_help = true)]
+    tile: Option<u32>,
+}
+
+fn parse_texel_size(s: &str) -> Result<(f64, f64), String> {
+    let parse = |v: &str| -> Result<f64, String> {
+        let x: f64 = v.trim().parse().map_err(|_| format!("'{v}' is not a number"))?;
+        if x.is_finite() && x > 0.0 { Ok(x) } else { Err(format!("texel size {v} must be a positive number")) }
+    };
+    match s.split_once(',') {
+        Some((x, y)) => Ok((parse(x)?, parse(y)?)),
+        None => parse(s).map(|x| (x, x)),
+    }
+}
+
+fn parse_bits(s: &str) -> Result<PngBits, String> {
+    match s {
+        "8" => Ok(PngBits::Eight),
+        "16" => Ok(PngBits::Sixteen),
+        _ => Err(format!("PNG bits must be 8 or 16, not {s}")),
+    }
+}
+
+/// Runs the command line, returning the process exit code.
+pub fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            let _ = e.print();
+            return ExitCode::from(e.exit_code() as u8);
+        }
+    };
+    let result = match cli.command {
+        Command::Bake(args) => bake(args),
+        Command::Devices => devices(),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("bumpbake: error: {e}");
+            if e.exit_code() == 2 {
+                eprintln!("For more information, try 'bumpbake bake --help'.");
+            }
+            ExitCode::from(e.exit_code())
+        }
+    }
+}
+
+fn devices() -> Result<(), Error> {
+    let list = bumpbake::list_devices()?;
+    if list.is_empty() {
+        return Err(Error::NoDevice("the loader found no device".into()));
+    }
+    for d in list {
+        println!(
+            "{}: {} ({}, Vulkan {}){}{}",
+            d.index,
+            d.name,
+            d.device_type,
+            d.api_version,
+            if d.has_compute { "" } else { ", no compute queue" },
+            if d.timestamps { format!(", timestamps {} ns/tick", d.timestamp_period_ns) } else { ", no timestamps".into() },
+        );
+        println!(
+            "   maxStorageBufferRange {} bytes, maxImageDimension2D {}, maxComputeWorkGroupCount {}x{}",
+            d.limits.max_storage_buffer_range,
+            d.max_image_dimension_2d,
+            d.limits.max_workgroup_count[0],
+            d.limits.max_workgroup_count[1]
+        );
+    }
+    Ok(())
+}
+
+fn same_file(a: &Path, b: &Path) -> bool {
+    match (a.canonicalize(), b.parent().map(|p| if p.as_os_str().is_empty() { Path::new(".") } else { p }).and_then(|p| p.canonicalize().ok())) {
+        (Ok(a), Some(dir)) => b.file_name().is_some_and(|n| dir.join(n) == a),
+        _ => false,
+    }
+}
+
+fn bake(args: BakeArgs) -> Result<(), Error> {
+    // Everything a user can get wrong is checked before any work.
+    if args.output.is_empty() && args.derivatives.is_none() {
+        return Err(Error::Usage("nothing to write: give -o OUT (.exr or .png) and/or --derivatives D.exr".into()));
+    }
+    let mut targets: Vec<(PathBuf, Option<OutputFormat>)> = Vec::new();
+    for out in &args.output {
+        targets.push((out.clone(), Some(OutputFormat::from_path(out)?)));
+    }
+    if let Some(d) = &args.derivatives {
+        if OutputFormat::from_path(d)? != OutputFormat::Exr {
+            return Err(Error::Usage(format!("{}: derivatives are written as OpenEXR; use a .exr name", d.display())));
+        }
+        targets.push((d.clone(), None));
+    }
+    for (i, (path, _)) in targets.iter().enumerate() {
+        if same_file(&args.height, path) {
+            return Err(Error::Usage(format!("{}: output would overwrite the input", path.display())));
+        }
+        if targets[..i].iter().any(|(p, _)| p == path) {
+            return Err(Error::Usage(format!("{}: named as an output twice", path.display())));
+        }
+    }
+    if let Some(s) = args.strength.filter(|s| !s.is_finite()) {
+        return Err(Error::Usage(format!("--strength {s} is not a finite number")));
+    }
+    if let Some(h) = args.height_range.filter(|h| !h.is_finite()) {
+        return Err(Error::Usage(format!("--height-range {h} is not a finite number")));
+    }
+    let scale = match (args.strength, args.texel_size, args.height_range) {
+        (Some(s), _, _) => Scale::strength(s),
+        (None, Some((x, y)), Some(h)) => Scale::physical(x, y, h),
+        _ => Scale::default(),
+    };
+    let settings = BakeSettings {
+        kernel: args.kernel,
+        wrap_u: args.wrap_u.unwrap_or(args.wrap),
+        wrap_v: args.wrap_v.unwrap_or(args.wrap),
+        scale,
+        green: args.green,
+    };
+    let outputs = Outputs { normals: !args.output.is_empty(), derivatives: args.derivatives.is_some() };
+    let encode = EncodeOptions { depth: args.depth, compression: args.compression, bits: args.bits };
+    let decode = DecodeOptions { channel: args.channel, invert: args.invert, srgb: args.srgb };
+
+    let t = Instant::now();
+    let field = io::load_height(&args.height, &decode)?;
+    let t_decode = t.elapsed();
+
+    let t = Instant::now();
+    let mut baker = Baker::new(&BakerOptions { validation: args.validation, device: args.device, tile: args.tile })?;
+    let t_device = t.elapsed();
+    let plan = baker.plan(field.width(), field.height(), &settings, outputs)?;
+    let baked = baker.run(&field, &plan)?;
+
+    // Encode every output to its temporary file first; rename only when all succeeded, so a
+    // failure leaves no output changed.
+    let t = Instant::now();
+    let mut pending = Vec::new();
+    for (path, format) in &targets {
+        let mut file = AtomicFile::create(path)?;
+        match (format, &baked.normals, &baked.derivatives) {
+            (Some(format), Some(normals), _) => io::write_normals(&mut file, normals, *format, &encode)?,
+            (None, _, Some(d)) => io::write_derivatives(&mut file, d, args.compression)?,
+            _ => unreachable!("the plan bakes every result an output needs"),
+        }
+        pending.push(file);
+    }
+    let t_encode = t.elapsed();
+
+    let messages = baker.validation_messages();
+    if !messages.is_empty() {
+        for m in &messages {
+            eprintln!("bumpbake: validation: {m}");
+        }
+        return Err(Error::Validation { count: messages.len() });
+    }
+    for file in pending {
+        file.commit()?;
+    }
+
+    if args.timings {
+        let s = &baked.stats;
+        let ms = |d: Duration| d.as_secs_f64() * 1e3;
+        let mpx = field.width() as f64 * field.height() as f64 / 1e6;
+        eprintln!("device:   {} ({})", baker.device().name, baker.device().device_type);
+        eprintln!("map:      {}x{} ({:.3} Mpx), {} tile(s), kernel {}", field.width(), field.height(), mpx, s.tiles, settings.kernel);
+        eprintln!("decode:   {:9.3} ms", ms(t_decode));
+        eprintln!("device:   {:9.3} ms (open, once per process)", ms(t_device));
+        eprintln!("setup:    {:9.3} ms (pipeline, buffers)", ms(s.setup));
+        eprintln!("upload:   {:9.3} ms", ms(s.upload));
+        match s.dispatch_gpu {
+            Some(gpu) => eprintln!(
+                "dispatch: {:9.3} ms GPU (timestamps), {:.3} ms wall, {:.1} Mpx/s GPU",
+                ms(gpu),
+                ms(s.dispatch_wall),
+                mpx / gpu.as_secs_f64().max(1e-9)
+            ),
+            None => eprintln!("dispatch: {:9.3} ms wall (device has no timestamps)", ms(s.dispatch_wall)),
+        }
+        eprintln!("readback: {:9.3} ms", ms(s.readback));
+        eprintln!("encode:   {:9.3} ms ({} output(s))", ms(t_encode), targets.len());
+    }
+    Ok(())
+}

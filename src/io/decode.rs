@@ -1,0 +1,221 @@
+//! Height maps from PNG, TIFF, JPEG (through `image`) and OpenEXR (through `exr`).
+//!
+//! h is 8-bit samples / 255, 16-bit samples / 65535, float samples as they are.
+
+use crate::error::{Error, Result};
+use crate::field::{HeightField, SampleDepth};
+use crate::bake::MAX_TEXELS;
+use std::io::Read;
+use std::path::Path;
+use std::str::FromStr;
+
+/// Which channel of a colour image holds the heights.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Channel {
+    /// Gray images: the gray channel. Colour images: Rec. 709 luma
+    /// 0.2126 R + 0.7152 G + 0.0722 B (after sRGB decoding with `--srgb`). EXR: Y, else R.
+    #[default]
+    Luma,
+    /// Red (gray images: gray).
+    R,
+    /// Green (gray images: gray).
+    G,
+    /// Blue (gray images: gray).
+    B,
+    /// Alpha; an error where the image has none.
+    A,
+}
+
+impl FromStr for Channel {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s.to_ascii_lowercase().as_str() {
+            "luma" | "y" => Ok(Channel::Luma),
+            "r" | "red" => Ok(Channel::R),
+            "g" | "green" => Ok(Channel::G),
+            "b" | "blue" => Ok(Channel::B),
+            "a" | "alpha" => Ok(Channel::A),
+            _ => Err(format!("unknown channel '{s}' (expected r, g, b, a or luma)")),
+        }
+    }
+}
+
+/// How to turn an image's samples into heights.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct DecodeOptions {
+    /// The channel holding heights.
+    pub channel: Channel,
+    /// Use 1 − h (float input: −h).
+    pub invert: bool,
+    /// Decode the sRGB transfer function first (8/16-bit input only; alpha stays linear).
+    pub srgb: bool,
+}
+
+const EXR_MAGIC: [u8; 4] = [0x76, 0x2f, 0x31, 0x01];
+
+/// Reads a height map.
+pub fn load_height(path: &Path, options: &DecodeOptions) -> Result<HeightField> {
+    let decode_err = |message: String| Error::Decode { path: path.to_path_buf(), message };
+    let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
+    if meta.is_dir() {
+        return Err(decode_err("is a directory, not an image".into()));
+    }
+    let mut magic = [0u8; 4];
+    let got = std::fs::File::open(path)
+        .and_then(|mut f| f.read(&mut magic))
+        .map_err(|e| Error::io(path, e))?;
+    if got == 0 {
+        return Err(decode_err("is empty (0 bytes)".into()));
+    }
+    if magic == EXR_MAGIC {
+        load_exr(path, options).map_err(decode_err)
+    } else {
+        load_image(path, options).map_err(decode_err)
+    }
+}
+
+fn srgb_to_linear(v: f32) -> f32 {
+    if v <= 0.04045 { v / 12.92 } else { ((v + 0.055) / 1.055).powf(2.4) }
+}
+
+/// Samples of an integer or float image, normalized, with its channel layout.
+struct Samples<'a> {
+    values: Box<dyn Iterator<Item = f32> + 'a>,
+    channels: usize,
+    depth: SampleDepth,
+}
+
+fn load_image(path: &Path, options: &DecodeOptions) -> std::result::Result<HeightField, String> {
+    let mut reader = image::ImageReader::open(path)
+        .and_then(|r| r.with_guessed_format())
+        .map_err(|e| e.to_string())?;
+    if reader.format().is_none() {
+        return Err("not an image bumpbake can read (PNG, TIFF, JPEG or OpenEXR)".into());
+    }
+    let mut limits = image::Limits::default();
+    limits.max_image_width = Some(1 << 20);
+    limits.max_image_height = Some(1 << 20);
+    limits.max_alloc = Some(MAX_TEXELS * 8);
+    reader.limits(limits);
+    let img = reader.decode().map_err(|e| e.to_string())?;
+    let (w, h) = (img.width(), img.height());
+    if w as u64 * h as u64 > MAX_TEXELS {
+        return Err(format!("{w}x{h} texels exceeds bumpbake's limit of {MAX_TEXELS}"));
+    }
+    use image::DynamicImage as D;
+    let n8 = |v: &u8| *v as f32 / 255.0;
+    let n16 = |v: &u16| *v as f32 / 65535.0;
+    let s = match &img {
+        D::ImageLuma8(b) => Samples { values: Box::new(b.as_raw().iter().map(n8)), channels: 1, depth: SampleDepth::U8 },
+        D::ImageLumaA8(b) => Samples { values: Box::new(b.as_raw().iter().map(n8)), channels: 2, depth: SampleDepth::U8 },
+        D::ImageRgb8(b) => Samples { values: Box::new(b.as_raw().iter().map(n8)), channels: 3, depth: SampleDepth::U8 },
+        D::ImageRgba8(b) => Samples { values: Box::new(b.as_raw().iter().map(n8)), channels: 4, depth: SampleDepth::U8 },
+        D::ImageLuma16(b) => Samples { values: Box::new(b.as_raw().iter().map(n16)), channels: 1, depth: SampleDepth::U16 },
+        D::ImageLumaA16(b) => Samples { values: Box::new(b.as_raw().iter().map(n16)), channels: 2, depth: SampleDepth::U16 },
+        D::ImageRgb16(b) => Samples { values: Box::new(b.as_raw().iter().map(n16)), channels: 3, depth: SampleDepth::U16 },
+        D::ImageRgba16(b) => Samples { values: Box::new(b.as_raw().iter().map(n16)), channels: 4, depth: SampleDepth::U16 },
+        D::ImageRgb32F(b) => Samples { values: Box::new(b.as_raw().iter().copied()), channels: 3, depth: SampleDepth::F32 },
+        D::ImageRgba32F(b) => Samples { values: Box::new(b.as_raw().iter().copied()), channels: 4, depth: SampleDepth::F32 },
+        other => return Err(format!("unsupported pixel layout {:?}", other.color())),
+    };
+    heights_from_samples(w, h, s, options)
+}
+
+fn heights_from_samples(w: u32, h: u32, s: Samples<'_>, options: &DecodeOptions) -> std::result::Result<HeightField, String> {
+    let Samples { values, channels, depth } = s;
+    let float = depth == SampleDepth::F32;
+    if float && options.srgb {
+        return Err("--srgb applies to 8- and 16-bit images; float samples are linear already".into());
+    }
+    let has_alpha = channels == 2 || channels == 4;
+    let colour = channels >= 3;
+    // Which sample(s) of a pixel make its height.
+    enum Pick {
+        One(usize),
+        Luma,
+    }
+    let pick = match (options.channel, colour) {
+        (Channel::A, _) if !has_alpha => return Err("--channel a: the image has no alpha channel".into()),
+        (Channel::A, _) => Pick::One(channels - 1),
+        (_, false) => Pick::One(0),
+        (Channel::Luma, true) => Pick::Luma,
+        (Channel::R, true) => Pick::One(0),
+        (Channel::G, true) => Pick::One(1),
+        (Channel::B, true) => Pick::One(2),
+    };
+    let alpha_picked = options.channel == Channel::A;
+    let decode = |v: f32| if options.srgb && !alpha_picked { srgb_to_linear(v) } else { v };
+    let mut pixel = [0f32; 4];
+    let mut texels = Vec::with_capacity(w as usize * h as usize);
+    let mut values = values;
+    loop {
+        for p in pixel.iter_mut().take(channels) {
+            match values.next() {
+                Some(v) => *p = v,
+                None => {
+                    return HeightField::new(w, h, texels, depth)
+                        .ok_or_else(|| "decoded sample count does not match the image size".to_string());
+                }
+            }
+        }
+        let v = match pick {
+            Pick::One(i) => decode(pixel[i]),
+            Pick::Luma => 0.2126 * decode(pixel[0]) + 0.7152 * decode(pixel[1]) + 0.0722 * decode(pixel[2]),
+        };
+        texels.push(match (options.invert, float) {
+            (false, _) => v,
+            (true, false) => 1.0 - v,
+            (true, true) => -v,
+        });
+    }
+}
+
+fn load_exr(path: &Path, options: &DecodeOptions) -> std::result::Result<HeightField, String> {
+    use exr::prelude::*;
+    if options.srgb {
+        return Err("--srgb applies to 8- and 16-bit images; OpenEXR samples are linear already".into());
+    }
+    let image = read()
+        .no_deep_data()
+        .largest_resolution_level()
+        .all_channels()
+        .first_valid_layer()
+        .all_attributes()
+        .from_file(path)
+        .map_err(|e| format!("cannot read OpenEXR: {e}"))?;
+    let layer = &image.layer_data;
+    let (w, h) = (layer.size.x(), layer.size.y());
+    if w as u64 * h as u64 > MAX_TEXELS {
+        return Err(format!("{w}x{h} texels exceeds bumpbake's limit of {MAX_TEXELS}"));
+    }
+    let list = &layer.channel_data.list;
+    // Channel names may carry a layer prefix ("height.Y"): match the last component.
+    let find = |want: &str| {
+        list.iter().find(|c| {
+            let name = c.name.to_string();
+            name.rsplit('.').next().is_some_and(|n| n.eq_ignore_ascii_case(want))
+        })
+    };
+    let channel = match options.channel {
+        Channel::Luma => find("Y").or_else(|| find("R")),
+        Channel::R => find("R"),
+        Channel::G => find("G"),
+        Channel::B => find("B"),
+        Channel::A => find("A"),
+    };
+    let Some(channel) = channel else {
+        let names: Vec<String> = list.iter().map(|c| c.name.to_string()).collect();
+        let wanted = match options.channel {
+            Channel::Luma => "Y or R",
+            Channel::R => "R",
+            Channel::G => "G",
+            Channel::B => "B",
+            Channel::A => "A",
+        };
+        return Err(format!("no channel {wanted}; the file has {}", if names.is_empty() { "none".into() } else { names.join(", ") }));
+    };
+    let texels: Vec<f32> =
+        channel.sample_data.values_as_f32().map(|v| if options.invert { -v } else { v }).collect();
+    HeightField::new(w as u32, h as u32, texels, SampleDepth::F32)
+        .ok_or_else(|| format!("channel {} has the wrong number of samples", channel.name))
+}
