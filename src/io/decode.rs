@@ -60,17 +60,23 @@ pub fn load_height(path: &Path, options: &DecodeOptions) -> Result<HeightField> 
     if meta.is_dir() {
         return Err(decode_err("is a directory, not an image".into()));
     }
-    let mut magic = [0u8; 4];
+    let mut magic = [0u8; 16];
     let got = std::fs::File::open(path)
-        .and_then(|mut f| f.read(&mut magic))
+        .and_then(|f| f.take(16).read(&mut magic))
         .map_err(|e| Error::io(path, e))?;
     if got == 0 {
         return Err(decode_err("is empty (0 bytes)".into()));
     }
-    if magic == EXR_MAGIC {
-        load_exr(path, options).map_err(decode_err)
-    } else {
-        load_image(path, options).map_err(decode_err)
+    // The content decides the format, never the extension.
+    if magic[..4] == EXR_MAGIC {
+        return load_exr(path, options).map_err(decode_err);
+    }
+    match image::guess_format(&magic[..got]) {
+        Ok(format @ (image::ImageFormat::Png | image::ImageFormat::Tiff | image::ImageFormat::Jpeg)) => {
+            load_image(path, format, options).map_err(decode_err)
+        }
+        Ok(other) => Err(decode_err(format!("is {other:?}, which bumpbake does not read (PNG, TIFF, JPEG or OpenEXR)"))),
+        Err(_) => Err(decode_err("not an image bumpbake can read: its first bytes are not PNG, TIFF, JPEG or OpenEXR".into())),
     }
 }
 
@@ -85,13 +91,9 @@ struct Samples<'a> {
     depth: SampleDepth,
 }
 
-fn load_image(path: &Path, options: &DecodeOptions) -> std::result::Result<HeightField, String> {
-    let mut reader = image::ImageReader::open(path)
-        .and_then(|r| r.with_guessed_format())
-        .map_err(|e| e.to_string())?;
-    if reader.format().is_none() {
-        return Err("not an image bumpbake can read (PNG, TIFF, JPEG or OpenEXR)".into());
-    }
+fn load_image(path: &Path, format: image::ImageFormat, options: &DecodeOptions) -> std::result::Result<HeightField, String> {
+    let mut reader = image::ImageReader::open(path).map_err(|e| e.to_string())?;
+    reader.set_format(format);
     let mut limits = image::Limits::default();
     limits.max_image_width = Some(1 << 20);
     limits.max_image_height = Some(1 << 20);

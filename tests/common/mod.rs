@@ -56,3 +56,45 @@ impl Rng {
         (self.0 >> 11) as f64 / (1u64 << 53) as f64
     }
 }
+
+/// Writes a PNG with raw sample bytes (16-bit samples big-endian).
+pub fn write_png(path: &std::path::Path, w: u32, h: u32, color: png::ColorType, depth: png::BitDepth, data: &[u8]) {
+    let file = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
+    let mut enc = png::Encoder::new(file, w, h);
+    enc.set_color(color);
+    enc.set_depth(depth);
+    enc.write_header().unwrap().write_image_data(data).unwrap();
+}
+
+/// Writes a 16-bit gray PNG.
+pub fn write_gray16(path: &std::path::Path, w: u32, h: u32, samples: &[u16]) {
+    let bytes: Vec<u8> = samples.iter().flat_map(|v| v.to_be_bytes()).collect();
+    write_png(path, w, h, png::ColorType::Grayscale, png::BitDepth::Sixteen, &bytes);
+}
+
+/// Reads a 8/16-bit RGB PNG's codes.
+pub fn read_png_codes(path: &std::path::Path) -> (u32, u32, Vec<u16>) {
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    assert_eq!(info.color_type, png::ColorType::Rgb);
+    let codes = match info.bit_depth {
+        png::BitDepth::Eight => buf[..info.buffer_size()].iter().map(|&b| b as u16).collect(),
+        png::BitDepth::Sixteen => buf[..info.buffer_size()].chunks_exact(2).map(|c| u16::from_be_bytes([c[0], c[1]])).collect(),
+        d => panic!("unexpected depth {d:?}"),
+    };
+    (info.width, info.height, codes)
+}
+
+/// The CLI binary, with validation on, or `None` (loudly) where no Vulkan device exists outside CI.
+pub fn cli() -> Option<std::process::Command> {
+    let probe = std::process::Command::new(env!("CARGO_BIN_EXE_bumpbake")).arg("devices").output().unwrap();
+    if probe.status.code() == Some(3) && std::env::var_os("CI").is_none() {
+        eprintln!("\n*** SKIPPED: no Vulkan device here ({}).\n*** Install libvulkan1 mesa-vulkan-drivers vulkan-validationlayers (make deps); under CI this fails.\n", String::from_utf8_lossy(&probe.stderr).trim());
+        return None;
+    }
+    let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_bumpbake"));
+    cmd.env("BUMPBAKE_VALIDATION", "1");
+    Some(cmd)
+}

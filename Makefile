@@ -1,0 +1,39 @@
+# bumpbake: `make bake` bakes the bundled example, `make test` runs the whole test suite.
+# Both install the Debian 12 packages they need first (apt-get as root, else through sudo).
+
+CARGO ?= cargo
+# Runtime: the Vulkan loader, lavapipe (Mesa's CPU Vulkan) and the Khronos validation layer.
+# Build: shaderc/glslang/SPIRV-Tools static libraries and a C++ toolchain for libstdc++.
+# Tests: OpenImageIO's oiiotool as an independent EXR/PNG reader.
+PACKAGES := libvulkan1 mesa-vulkan-drivers vulkan-validationlayers \
+            libshaderc-dev glslang-dev spirv-tools g++ openimageio-tools
+
+SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
+
+.PHONY: deps bake test bench example clean
+
+deps:
+	@missing=$$(for p in $(PACKAGES); do dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q 'install ok installed' || echo $$p; done); \
+	if [ -n "$$missing" ]; then \
+	  echo "installing:" $$missing; \
+	  $(SUDO) apt-get update -qq && DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq --no-install-recommends $$missing; \
+	fi
+	@command -v $(CARGO) >/dev/null || { echo "cargo not found: install a Rust toolchain (1.85 or newer, e.g. with rustup)"; exit 1; }
+
+# Bakes examples/height.png into out/height_n.exr and out/height_n.png.
+bake: deps
+	$(CARGO) build --release --locked
+	mkdir -p out
+	./target/release/bumpbake bake examples/height.png -o out/height_n.exr -o out/height_n.png --strength 16 --timings
+	@echo "wrote out/height_n.exr and out/height_n.png"
+
+test: deps
+	$(CARGO) test --locked
+
+# Regenerates the bundled example height map.
+example:
+	$(CARGO) run --example make_example
+
+clean:
+	$(CARGO) clean
+	rm -rf out

@@ -1,0 +1,192 @@
+//! The command line through the built binary: outputs, help, exit codes, and no partial files.
+
+mod common;
+
+use bumpbake::io::{png_code, PngBits};
+use bumpbake::math::reference;
+use bumpbake::{BakeSettings, Green, HeightField, Kernel, SampleDepth, Scale, Wrap};
+use common::{angle_deg, cli, read_png_codes, write_gray16, Rng};
+use std::path::Path;
+use std::process::Output;
+
+fn run(args: &[&str], dir: &Path) -> Option<Output> {
+    let mut cmd = cli()?;
+    Some(cmd.args(args).current_dir(dir).output().unwrap())
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// A random 16-bit height map on disk, and the field bumpbake should decode from it.
+fn height_png(dir: &Path, w: u32, h: u32) -> HeightField {
+    let mut rng = Rng(42);
+    let samples: Vec<u16> = (0..w * h).map(|_| (rng.next_f64() * 65535.0) as u16).collect();
+    write_gray16(&dir.join("h.png"), w, h, &samples);
+    HeightField::new(w, h, samples.iter().map(|&v| v as f32 / 65535.0).collect(), SampleDepth::U16).unwrap()
+}
+
+fn read_exr_channels(path: &Path) -> Vec<(String, Vec<f32>)> {
+    let image = exr::prelude::read_all_flat_layers_from_file(path).unwrap();
+    let layer = &image.layer_data[0];
+    layer
+        .channel_data
+        .list
+        .iter()
+        .map(|c| (c.name.to_string(), c.sample_data.values_as_f32().collect()))
+        .collect()
+}
+
+#[test]
+fn bake_writes_exr_png_and_derivatives_that_match_the_reference() {
+    let dir = tempfile::tempdir().unwrap();
+    let field = height_png(dir.path(), 13, 9);
+    let Some(out) = run(
+        &["bake", "h.png", "-o", "n.exr", "-o", "n.png", "--derivatives", "d.exr", "--depth", "f32", "--kernel", "scharr",
+          "--wrap-u", "repeat", "--wrap-v", "mirror", "--strength", "5", "--green", "down"],
+        dir.path(),
+    ) else {
+        return;
+    };
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(!stderr(&out).contains("validation"), "{}", stderr(&out));
+    let s = BakeSettings { kernel: Kernel::Scharr, wrap_u: Wrap::Repeat, wrap_v: Wrap::Mirror, scale: Scale::strength(5.0), green: Green::Down };
+    let want = reference::bake(&field, &s);
+
+    let exr = read_exr_channels(&dir.path().join("n.exr"));
+    let names: Vec<_> = exr.iter().map(|(n, _)| n.as_str()).collect();
+    assert_eq!(names, ["B", "G", "R"]);
+    for (i, r) in want.normals.iter().enumerate() {
+        let got = [exr[2].1[i] as f64, exr[1].1[i] as f64, exr[0].1[i] as f64];
+        assert!(angle_deg(got, *r) < 0.01, "texel {i}: {got:?} vs {r:?}");
+    }
+
+    let (w, h, codes) = read_png_codes(&dir.path().join("n.png"));
+    assert_eq!((w, h), (13, 9));
+    for (i, r) in want.normals.iter().enumerate() {
+        for k in 0..3 {
+            let expect = png_code(r[k] as f32, PngBits::Sixteen) as i32;
+            let got = codes[3 * i + k] as i32;
+            // f32 vs f64 can straddle a rounding boundary by one code, never more.
+            assert!((got - expect).abs() <= 1, "texel {i} component {k}: {got} vs {expect}");
+        }
+    }
+
+    let d = read_exr_channels(&dir.path().join("d.exr"));
+    assert_eq!(d.iter().map(|(n, _)| n.as_str()).collect::<Vec<_>>(), ["B_u", "B_v"]);
+    for (i, r) in want.derivatives.iter().enumerate() {
+        for k in 0..2 {
+            assert!((d[k].1[i] as f64 - r[k]).abs() < 1e-4 * r[k].abs().max(1.0), "texel {i}: {} vs {}", d[k].1[i], r[k]);
+        }
+    }
+}
+
+#[test]
+fn eight_bit_png_and_f16_exr_round_as_documented() {
+    let dir = tempfile::tempdir().unwrap();
+    let field = height_png(dir.path(), 7, 5);
+    let Some(out) = run(&["bake", "h.png", "-o", "n.png", "--bits", "8", "-o", "h16.exr", "--strength", "2"], dir.path()) else {
+        return;
+    };
+    assert!(out.status.success(), "{}", stderr(&out));
+    let want = reference::bake(&field, &BakeSettings { scale: Scale::strength(2.0), ..BakeSettings::default() });
+    let (_, _, codes) = read_png_codes(&dir.path().join("n.png"));
+    for (i, r) in want.normals.iter().enumerate() {
+        for k in 0..3 {
+            let expect = png_code(r[k] as f32, PngBits::Eight) as i32;
+            assert!((codes[3 * i + k] as i32 - expect).abs() <= 1, "texel {i}");
+        }
+    }
+    let exr = read_exr_channels(&dir.path().join("h16.exr"));
+    for (i, r) in want.normals.iter().enumerate() {
+        let got = [exr[2].1[i] as f64, exr[1].1[i] as f64, exr[0].1[i] as f64];
+        // Half floats keep 11 bits: about 0.03° of angle.
+        assert!(angle_deg(got, *r) < 0.06, "texel {i}");
+    }
+}
+
+#[test]
+fn help_documents_every_flag_and_the_exit_codes() {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_bumpbake")).args(["bake", "--help"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    let help = String::from_utf8_lossy(&out.stdout);
+    for flag in ["--output", "--derivatives", "--kernel", "--strength", "--texel-size", "--height-range", "--wrap", "--wrap-u",
+                 "--wrap-v", "--green", "--invert", "--srgb", "--channel", "--depth", "--compression", "--bits", "--timings",
+                 "--device", "--validation", "Exit codes"] {
+        assert!(help.contains(flag), "--help lacks {flag}");
+    }
+}
+
+#[test]
+fn a_bad_flag_exits_2_with_a_usage_hint() {
+    let dir = tempfile::tempdir().unwrap();
+    for args in [
+        &["bake", "h.png", "-o", "n.png", "--frobnicate"][..],
+        &["bake", "h.png", "-o", "n.png", "--kernel", "laplace"],
+        &["bake", "h.png", "-o", "n.png", "--strength", "3", "--texel-size", "1", "--height-range", "1"],
+        &["bake", "h.png", "-o", "n.png", "--texel-size", "-1", "--height-range", "1"],
+        &["bake", "h.png", "-o", "n.tga"],
+        &["bake", "h.png"],
+    ] {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_bumpbake")).args(args).current_dir(dir.path()).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {}", stderr(&out));
+        assert!(stderr(&out).contains("--help"), "{args:?}: no usage hint in {}", stderr(&out));
+        assert!(!stderr(&out).contains("panicked"));
+    }
+}
+
+#[test]
+fn a_missing_file_exits_1_with_one_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let Some(out) = run(&["bake", "nope.png", "-o", "n.png"], dir.path()) else { return };
+    assert_eq!(out.status.code(), Some(1));
+    let err = stderr(&out);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("nope.png") && err.contains("No such file"), "{err}");
+    assert!(!dir.path().join("n.png").exists());
+}
+
+#[test]
+fn a_failed_bake_leaves_no_partial_output_and_keeps_the_old_one() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("bad.png"), "this is not a PNG\n").unwrap();
+    std::fs::write(dir.path().join("n.png"), "old").unwrap();
+    let Some(out) = run(&["bake", "bad.png", "-o", "n.png", "-o", "n.exr"], dir.path()) else { return };
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    assert_eq!(stderr(&out).lines().count(), 1);
+    assert_eq!(std::fs::read(dir.path().join("n.png")).unwrap(), b"old");
+    let mut names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+    names.sort();
+    assert_eq!(names, ["bad.png", "n.png"], "no output or temporary file may remain");
+
+    // An output whose directory is missing fails the whole bake: the other output is not written.
+    height_png(dir.path(), 4, 4);
+    let out = run(&["bake", "h.png", "-o", "fresh.png", "-o", "missing/dir/n.exr"], dir.path()).unwrap();
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    assert!(stderr(&out).contains("missing/dir/n.exr"));
+    assert!(!dir.path().join("fresh.png").exists());
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 3);
+}
+
+#[test]
+fn devices_lists_at_least_one_device_with_its_limits() {
+    let Some(mut cmd) = cli() else { return };
+    let out = cmd.arg("devices").output().unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.starts_with("0: "), "{text}");
+    assert!(text.contains("maxStorageBufferRange"), "{text}");
+}
+
+#[test]
+fn timings_report_every_stage() {
+    let dir = tempfile::tempdir().unwrap();
+    height_png(dir.path(), 32, 32);
+    let Some(out) = run(&["bake", "h.png", "-o", "n.exr", "--timings"], dir.path()) else { return };
+    assert!(out.status.success());
+    let err = stderr(&out);
+    for stage in ["decode:", "upload:", "dispatch:", "readback:", "encode:"] {
+        assert!(err.contains(stage), "--timings lacks {stage}: {err}");
+    }
+    assert!(err.contains("GPU (timestamps)"), "lavapipe has timestamps: {err}");
+}
