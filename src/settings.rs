@@ -70,12 +70,6 @@ pub struct BakeSettings {
     pub green: Green,
 }
 
-impl Default for Kernel {
-    fn default() -> Self {
-        Kernel::Sobel
-    }
-}
-
 /// Which results a bake produces. Anything not asked for is neither computed nor allocated.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct Outputs {

@@ -1,7 +1,7 @@
 //! The baker: one Vulkan context, the pipelines its bakes have needed so far, and the loop that
 //! runs a plan tile by tile.
 
-use super::plan::{BakePlan, Tile, Variant, WORKGROUP};
+use super::plan::{BakePlan, BufferRole, Tile, Variant, WORKGROUP};
 use crate::error::{Error, Result};
 use crate::field::{Derivatives, HeightField, NormalMap};
 use crate::math::Kernel;
@@ -134,24 +134,13 @@ impl Baker {
         }
         let pipeline = &self.pipelines[&key];
 
-        let mut heights = None;
-        let mut normals_buf = None;
-        let mut derivs_buf = None;
+        // Exactly the buffers the plan names, bound in its order (the variant's bindings).
+        let mut buffers = Vec::with_capacity(plan.buffers.len());
         for b in &plan.buffers {
-            match b.name {
-                "heights" => heights = Some(Buffer::new(&self.ctx, b.bytes, MemoryUse::Upload, "heights")?),
-                "normals" => normals_buf = Some(Buffer::new(&self.ctx, b.bytes, MemoryUse::Readback, "normals")?),
-                "derivatives" => {
-                    derivs_buf = Some(Buffer::new(&self.ctx, b.bytes, MemoryUse::Readback, "derivatives")?)
-                }
-                other => unreachable!("plan names an unknown buffer {other}"),
-            }
+            let usage = if b.role == BufferRole::Heights { MemoryUse::Upload } else { MemoryUse::Readback };
+            buffers.push((b.role, Buffer::new(&self.ctx, b.bytes, usage, b.role.name())?));
         }
-        let mut heights = heights.expect("every plan has a heights buffer");
-        let mut bound: Vec<&Buffer> = vec![&heights];
-        bound.extend(normals_buf.as_ref());
-        bound.extend(derivs_buf.as_ref());
-        pipeline.bind(&bound);
+        pipeline.bind(&buffers.iter().map(|(_, b)| b).collect::<Vec<_>>());
         stats.setup = setup.elapsed();
 
         let texels = plan.width as usize * plan.height as usize;
@@ -159,6 +148,10 @@ impl Baker {
         let mut derivatives = plan.variant.derivatives().then(|| vec![[0f32; 2]; texels]);
         let mut gpu = Some(Duration::ZERO);
 
+        // The plan lists the heights first, then the results.
+        let Some(((BufferRole::Heights, heights), results)) = buffers.split_first_mut() else {
+            unreachable!("every plan starts with its heights buffer");
+        };
         for tile in &plan.tiles {
             let t0 = Instant::now();
             gather(field, s, tile, heights.as_f32_mut());
@@ -179,11 +172,12 @@ impl Baker {
             let t2 = Instant::now();
             stats.dispatch_wall += t2 - t1;
 
-            if let (Some(out), Some(buf)) = (normals.as_mut(), normals_buf.as_mut()) {
-                scatter(plan.width, tile, buf.read_f32()?, out);
-            }
-            if let (Some(out), Some(buf)) = (derivatives.as_mut(), derivs_buf.as_mut()) {
-                scatter(plan.width, tile, buf.read_f32()?, out);
+            for (role, buf) in results.iter_mut() {
+                match (role, normals.as_mut(), derivatives.as_mut()) {
+                    (BufferRole::Normals, Some(out), _) => scatter(plan.width, tile, buf.read_f32()?, out),
+                    (BufferRole::Derivatives, _, Some(out)) => scatter(plan.width, tile, buf.read_f32()?, out),
+                    _ => {}
+                }
             }
             stats.readback += t2.elapsed();
         }

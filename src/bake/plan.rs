@@ -95,11 +95,33 @@ impl Tile {
     }
 }
 
+/// What a buffer holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BufferRole {
+    /// The tile's heights plus halo (host to device).
+    Heights,
+    /// The tile's normals (device to host).
+    Normals,
+    /// The tile's B_u, B_v (device to host).
+    Derivatives,
+}
+
+impl BufferRole {
+    /// Its name in plans and debug labels.
+    pub fn name(self) -> &'static str {
+        match self {
+            BufferRole::Heights => "heights",
+            BufferRole::Normals => "normals",
+            BufferRole::Derivatives => "derivatives",
+        }
+    }
+}
+
 /// One buffer the plan needs, with its size.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct BufferPlan {
-    /// Its role (and debug name).
-    pub name: &'static str,
+    /// What it holds.
+    pub role: BufferRole,
     /// Bytes.
     pub bytes: u64,
 }
@@ -191,14 +213,14 @@ impl BakePlan {
         }
         let (tw, th) = (tw as u64, th as u64);
         let mut buffers = vec![BufferPlan {
-            name: "heights",
+            role: BufferRole::Heights,
             bytes: (tw + 2 * halo as u64) * (th + 2 * halo as u64) * HEIGHT_BYTES,
         }];
         if variant.normals() {
-            buffers.push(BufferPlan { name: "normals", bytes: tw * th * NORMAL_BYTES });
+            buffers.push(BufferPlan { role: BufferRole::Normals, bytes: tw * th * NORMAL_BYTES });
         }
         if variant.derivatives() {
-            buffers.push(BufferPlan { name: "derivatives", bytes: tw * th * DERIVATIVE_BYTES });
+            buffers.push(BufferPlan { role: BufferRole::Derivatives, bytes: tw * th * DERIVATIVE_BYTES });
         }
         Ok(Self { width, height, settings: *settings, variant, tiles, buffers })
     }
@@ -222,7 +244,7 @@ impl fmt::Display for BakePlan {
         let t = self.tiles[0];
         writeln!(f, "{} tile(s) of up to {}x{} + {}-texel halo", self.tiles.len(), t.width, t.height, t.halo)?;
         for b in &self.buffers {
-            writeln!(f, "buffer {}: {} bytes", b.name, b.bytes)?;
+            writeln!(f, "buffer {}: {} bytes", b.role.name(), b.bytes)?;
         }
         Ok(())
     }
@@ -256,8 +278,8 @@ mod tests {
         let plan = BakePlan::new(64, 32, &BakeSettings::default(), Outputs::NORMALS, &LAVAPIPE, None).unwrap();
         assert_eq!(plan.tiles, vec![Tile { x: 0, y: 0, width: 64, height: 32, halo: 1 }]);
         assert_eq!(plan.variant, Variant::Normals);
-        let names: Vec<_> = plan.buffers.iter().map(|b| b.name).collect();
-        assert_eq!(names, ["heights", "normals"]);
+        let roles: Vec<_> = plan.buffers.iter().map(|b| b.role).collect();
+        assert_eq!(roles, [BufferRole::Heights, BufferRole::Normals]);
         assert_eq!(plan.buffers[0].bytes, 66 * 34 * 4);
     }
 

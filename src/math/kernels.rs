@@ -24,7 +24,8 @@ use std::fmt;
 use std::str::FromStr;
 
 /// A gradient kernel. The numeric value is the shader's `KERNEL` specialization constant.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+/// The default is Sobel: second order, with smoothing that damps 8-bit quantization noise.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Default)]
 #[repr(u32)]
 pub enum Kernel {
     /// One-sided difference toward +X and +Y (first order, half a texel off centre).
@@ -34,6 +35,7 @@ pub enum Kernel {
     /// Prewitt 3×3: central difference smoothed with weights 1, 1, 1.
     Prewitt = 2,
     /// Sobel 3×3: central difference smoothed with weights 1, 2, 1.
+    #[default]
     Sobel = 3,
     /// Scharr 3×3: central difference smoothed with weights 3, 10, 3.
     Scharr = 4,
