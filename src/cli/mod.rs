@@ -48,7 +48,7 @@ struct BakeArgs {
     #[arg(short, long, default_value = "sobel", value_name = "K")]
     kernel: Kernel,
 
-    /// Slope scale: B = S·gradient, i.e. h = 1 is S texels tall.
+    /// Slope scale: B = S·gradient, i.e. h = 1 is S texels tall [default: 1].
     #[arg(short, long, value_name = "S", conflicts_with_all = ["texel_size", "height_range"])]
     strength: Option<f64>,
 
@@ -282,7 +282,7 @@ fn bake(args: BakeArgs) -> Result<(), Error> {
         eprintln!("device:   {} ({})", baker.device().name, baker.device().device_type);
         eprintln!("map:      {}x{} ({:.3} Mpx), {} tile(s), kernel {}", field.width(), field.height(), mpx, s.tiles, settings.kernel);
         eprintln!("decode:   {:9.3} ms", ms(t_decode));
-        eprintln!("device:   {:9.3} ms (open, once per process)", ms(t_device));
+        eprintln!("open:     {:9.3} ms (device, once per process)", ms(t_device));
         eprintln!("setup:    {:9.3} ms (pipeline, buffers)", ms(s.setup));
         eprintln!("upload:   {:9.3} ms", ms(s.upload));
         match s.dispatch_gpu {

@@ -76,7 +76,7 @@ pub fn write_gray16(path: &std::path::Path, w: u32, h: u32, samples: &[u16]) {
 pub fn read_png_codes(path: &std::path::Path) -> (u32, u32, Vec<u16>) {
     let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
     let mut reader = decoder.read_info().unwrap();
-    let mut buf = vec![0; reader.output_buffer_size()];
+    let mut buf = vec![0; reader.output_buffer_size().expect("a small image")];
     let info = reader.next_frame(&mut buf).unwrap();
     assert_eq!(info.color_type, png::ColorType::Rgb);
     let codes = match info.bit_depth {
