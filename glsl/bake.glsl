@@ -11,19 +11,27 @@
 
 layout(local_size_x_id = 0, local_size_y_id = 1, local_size_z = 1) in;
 
-// Kernel ids match math::Kernel: 0 forward, 1 central, 2 prewitt, 3 sobel, 4 scharr.
+// Kernel ids match math::Kernel: 0 forward, 1 central, 2 prewitt, 3 sobel, 4 scharr,
+// 5 central4, 6 smooth5.
 layout(constant_id = 2) const uint KERNEL = 3;
 // 1: +Y points down (DirectX); 0: +Y up (OpenGL).
 layout(constant_id = 3) const uint GREEN_DOWN = 0;
-// Texels the input rectangle extends past the output rectangle on each side.
+// Texels the input rectangle extends past the output rectangle on each side (2 for the
+// fourth-order kernels, else 1).
 layout(constant_id = 4) const uint HALO = 1;
 
+// The host picks these so nothing overflows whatever the strength (see bake/baker.rs): with the
+// heights prescaled by a power of two, B = sigma * g, K = max(|sigma_x|, |sigma_y|, 1), and the
+// shader normalizes (-c * g, tau) with c = sigma / K and tau = 1 / K, which is (-B, 1) / K.
 layout(push_constant, std430) uniform Push {
     uint width;      // output rectangle width in texels
     uint height;     // output rectangle height in texels
     uint in_stride;  // row stride of the input, width + 2 * HALO
-    float scale_x;   // B_u = scale_x * gx
-    float scale_y;   // B_v = scale_y * gy
+    float c_x;       // sigma_x / K, in [-1, 1]
+    float c_y;       // sigma_y / K, in [-1, 1]
+    float tau;       // 1 / K, in (0, 1]; may underflow to 0 at the largest strengths
+    float d_x;       // sigma_x, saturated to the float range: B_u = d_x * gx
+    float d_y;       // sigma_y, saturated: B_v = d_y * gy
 } pc;
 
 layout(set = 0, binding = 0, std430) readonly buffer Heights { float h[]; } heights;
@@ -43,25 +51,53 @@ float height_at(uint x, uint y, int dx, int dy) {
     return heights.h[iy * pc.in_stride + ix];
 }
 
+const bool FOURTH_ORDER = KERNEL == 5u || KERNEL == 6u;
+// Radius of the cross-axis smoothing.
+const int SMOOTH_RADIUS = KERNEL == 6u ? 2 : (KERNEL >= 2u && KERNEL <= 4u) ? 1 : 0;
+
+// Cross-axis smoothing weight at offset d (|d| <= SMOOTH_RADIUS); folded per kernel.
+float weight(int d) {
+    int a = abs(d);
+    if (KERNEL == 2u) return 1.0;
+    if (KERNEL == 3u) return a == 0 ? 2.0 : 1.0;
+    if (KERNEL == 4u) return a == 0 ? 10.0 : 3.0;
+    if (KERNEL == 6u) return a == 0 ? 6.0 : a == 1 ? 4.0 : 1.0;
+    return 1.0;
+}
+
+// The one-dimensional difference along X at row offset dy, and along Y (up) at column offset dx.
+float diff_x(uint x, uint y, int dy) {
+    float d1 = height_at(x, y, 1, dy) - height_at(x, y, -1, dy);
+    if (FOURTH_ORDER) {
+        float d2 = height_at(x, y, 2, dy) - height_at(x, y, -2, dy);
+        return (8.0 * d1 - d2) * (1.0 / 12.0);
+    }
+    return 0.5 * d1;
+}
+
+float diff_y(uint x, uint y, int dx) {
+    float d1 = height_at(x, y, dx, -1) - height_at(x, y, dx, 1);
+    if (FOURTH_ORDER) {
+        float d2 = height_at(x, y, dx, -2) - height_at(x, y, dx, 2);
+        return (8.0 * d1 - d2) * (1.0 / 12.0);
+    }
+    return 0.5 * d1;
+}
+
 // (gx, gy) = (dh/dX, dh/dY) with Y up, in height units per texel (see math/kernels.rs).
 vec2 gradient(uint x, uint y) {
     if (KERNEL == 0u) {
         float h0 = height_at(x, y, 0, 0);
         return vec2(height_at(x, y, 1, 0) - h0, height_at(x, y, 0, -1) - h0);
     }
-    // Cross-axis smoothing weights (w, c, w); divisor 2 * (2w + c).
-    float w = KERNEL == 1u ? 0.0 : KERNEL == 2u ? 1.0 : KERNEL == 3u ? 1.0 : 3.0;
-    float c = KERNEL == 1u ? 1.0 : KERNEL == 2u ? 1.0 : KERNEL == 3u ? 2.0 : 10.0;
-    float inv = 1.0 / (2.0 * (2.0 * w + c));
-    float gx = c * (height_at(x, y, 1, 0) - height_at(x, y, -1, 0));
-    float gy = c * (height_at(x, y, 0, -1) - height_at(x, y, 0, 1));
-    if (KERNEL != 1u) {
-        gx += w * ((height_at(x, y, 1, -1) - height_at(x, y, -1, -1))
-                 + (height_at(x, y, 1, 1) - height_at(x, y, -1, 1)));
-        gy += w * ((height_at(x, y, -1, -1) - height_at(x, y, -1, 1))
-                 + (height_at(x, y, 1, -1) - height_at(x, y, 1, 1)));
+    vec2 g = vec2(0.0);
+    float total = 0.0;
+    for (int d = -SMOOTH_RADIUS; d <= SMOOTH_RADIUS; ++d) {
+        float w = weight(d);
+        g += w * vec2(diff_x(x, y, d), diff_y(x, y, d));
+        total += w;
     }
-    return vec2(gx, gy) * inv;
+    return g / total;
 }
 
 void main() {
@@ -71,14 +107,17 @@ void main() {
         return;
     }
     vec2 g = gradient(x, y);
-    vec2 b = vec2(pc.scale_x, pc.scale_y) * g;
     uint o = y * pc.width + x;
 #if WRITE_NORMALS
-    // normalize(-B_u, -B_v, 1), divided by its largest component first so steep slopes do not
-    // overflow the squared length (math::flat_normal does the same).
-    float m = max(max(abs(b.x), abs(b.y)), 1.0);
-    vec3 v = vec3(-b / m, 1.0 / m);
-    vec3 n = v / length(v);
+    // a = B / K, |a| bounded by the prescaled gradient. Divide by the largest component before
+    // normalizing (math::flat_normal does the same), so the length lies in [1, sqrt(3)].
+    vec2 a = vec2(pc.c_x, pc.c_y) * g;
+    float m = max(max(abs(a.x), abs(a.y)), pc.tau);
+    vec3 n = vec3(0.0, 0.0, 1.0);
+    if (m > 0.0) {
+        vec3 v = vec3(-a / m, pc.tau / m);
+        n = v / length(v);
+    }
     if (GREEN_DOWN != 0u) {
         n.y = -n.y;
     }
@@ -87,6 +126,9 @@ void main() {
     normals.n[3u * o + 2u] = n.z;
 #endif
 #if WRITE_DERIVATIVES
+    // Saturate rather than overflow: the derivatives of a huge strength are huge, never Inf.
+    const float FLT_MAX = 3.4028234663852886e38;
+    vec2 b = clamp(vec2(pc.d_x, pc.d_y) * g, vec2(-FLT_MAX), vec2(FLT_MAX));
     derivs.d[2u * o] = b.x;
     derivs.d[2u * o + 1u] = b.y;
 #endif

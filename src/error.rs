@@ -66,6 +66,9 @@ pub enum Error {
         /// The limit, in words.
         limit: String,
     },
+    /// A height is NaN or ±Inf.
+    #[error("{0}")]
+    NonFinite(crate::field::NonFinite),
     /// A file could not be read or written.
     #[error("{}: {source}", path.display())]
     Io {

@@ -63,6 +63,50 @@ impl HeightField {
     pub fn at(&self, c: u32, r: u32) -> f32 {
         self.texels[r as usize * self.width as usize + c as usize]
     }
+
+    /// The largest |h|, or the first texel (row-major) that is NaN or ±Inf.
+    pub fn max_abs(&self) -> Result<f32, NonFinite> {
+        let mut max = 0f32;
+        for (i, &h) in self.texels.iter().enumerate() {
+            if !h.is_finite() {
+                let w = self.width as usize;
+                return Err(NonFinite { row: (i / w) as u32, column: (i % w) as u32, value: h });
+            }
+            max = max.max(h.abs());
+        }
+        Ok(max)
+    }
+
+    /// Replaces every NaN and ±Inf height with `value`; returns how many it replaced.
+    pub fn replace_nonfinite(&mut self, value: f32) -> usize {
+        let mut n = 0;
+        for h in self.texels.iter_mut().filter(|h| !h.is_finite()) {
+            *h = value;
+            n += 1;
+        }
+        n
+    }
+}
+
+/// A height that is NaN or ±Inf, where it is.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NonFinite {
+    /// Its row (0 at the top).
+    pub row: u32,
+    /// Its column (0 at the left).
+    pub column: u32,
+    /// The value.
+    pub value: f32,
+}
+
+impl std::fmt::Display for NonFinite {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "height at row {}, column {} is {}; heights must be finite (--replace-nonfinite V replaces such texels)",
+            self.row, self.column, self.value
+        )
+    }
 }
 
 /// A baked normal map: unit vectors, components in [−1, 1], row-major like the height field.

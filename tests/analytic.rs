@@ -27,19 +27,26 @@ fn sinusoid(size: u32, wavelength: f64) -> (HeightField, Vec<[f64; 3]>, f64) {
 }
 
 /// The largest angle (radians) by which the kernel's gradient can miss the exact one on this
-/// surface. For the central kernels with smoothing weights (w, c, w) the kernel's gradient is
-/// exactly F·∇h with F = (sin k / k)·(c + 2w cos k)/(c + 2w), so |Δ∇h| ≤ A·k·|1 − F|; for the
-/// forward difference Taylor's remainder bounds each component by A·k²/2. Angles between
-/// normals of the plane z = 1 are at most the distance between the gradients (strength 1).
+/// surface. A central kernel with difference taps t_j (D = Σ t_j (h_j − h_−j)) and smoothing
+/// weights w_d measures exactly F·∇h, with F = (Σ 2 t_j sin(jk) / k)·(Σ w_d cos(dk) / Σ w_d), so
+/// |Δ∇h| ≤ A·k·|1 − F|; for the forward difference Taylor's remainder bounds each component by
+/// A·k²/2. Angles between normals of the plane z = 1 are at most the distance between the
+/// gradients (strength 1). The taps are written out here, independently of the library's tables.
 fn truncation_bound(kernel: Kernel, k: f64) -> f64 {
     let a = 1.0 / k;
-    match kernel.smoothing_weights() {
-        None => 2f64.sqrt() * a * k * k / 2.0,
-        Some([w, c, _]) => {
-            let f = (k.sin() / k) * (c + 2.0 * w * k.cos()) / (c + 2.0 * w);
-            a * k * (1.0 - f).abs()
-        }
-    }
+    let (taps, weights): (&[f64], &[f64]) = match kernel {
+        Kernel::Forward => return 2f64.sqrt() * a * k * k / 2.0,
+        Kernel::Central => (&[0.5], &[1.0]),
+        Kernel::Prewitt => (&[0.5], &[1.0, 1.0, 1.0]),
+        Kernel::Sobel => (&[0.5], &[1.0, 2.0, 1.0]),
+        Kernel::Scharr => (&[0.5], &[3.0, 10.0, 3.0]),
+        Kernel::Central4 => (&[8.0 / 12.0, -1.0 / 12.0], &[1.0]),
+        Kernel::Smooth5 => (&[8.0 / 12.0, -1.0 / 12.0], &[1.0, 4.0, 6.0, 4.0, 1.0]),
+    };
+    let diff: f64 = taps.iter().zip(1..).map(|(t, j)| 2.0 * t * (j as f64 * k).sin()).sum::<f64>() / k;
+    let r = (weights.len() / 2) as i64;
+    let smooth = weights.iter().zip(-r..=r).map(|(w, d)| w * (d as f64 * k).cos()).sum::<f64>() / weights.iter().sum::<f64>();
+    a * k * (1.0 - diff * smooth).abs()
 }
 
 #[test]
@@ -61,7 +68,13 @@ fn each_kernel_lands_within_its_truncation_error_and_converges_at_its_order() {
             errors.push(worst);
         }
         let ratio = errors[0] / errors[1];
-        let (lo, hi) = if kernel == Kernel::Forward { (1.5, 2.6) } else { (3.3, 4.6) };
+        // Forward is first order; central4 fourth order; the rest second order (smooth5's
+        // binomial smoothing is itself a second-order error on this surface).
+        let (lo, hi) = match kernel {
+            Kernel::Forward => (1.5, 2.6),
+            Kernel::Central4 => (12.0, 20.0),
+            _ => (3.3, 4.6),
+        };
         assert!((lo..hi).contains(&ratio), "{kernel}: doubling λ cut the error by {ratio}, expected {lo}..{hi}");
     }
     assert_no_validation_messages(&baker);

@@ -60,7 +60,7 @@ fn gpu_matches_the_f64_reference_for_every_kernel_wrap_depth_and_size() {
             }
         }
     }
-    assert_eq!(cases, 6 * 3 * 5 * 3);
+    assert_eq!(cases, SIZES.len() * 3 * Kernel::ALL.len() * Wrap::ALL.len());
     assert_no_validation_messages(&baker);
 }
 

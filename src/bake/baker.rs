@@ -124,6 +124,8 @@ impl Baker {
                 field.height()
             )));
         }
+        let max_abs = field.max_abs().map_err(Error::NonFinite)?;
+        let factors = ShaderScales::new(&plan.settings, max_abs);
         let mut stats = BakeStats { tiles: plan.tiles.len(), ..BakeStats::default() };
         let setup = Instant::now();
         let s = &plan.settings;
@@ -154,7 +156,7 @@ impl Baker {
         };
         for tile in &plan.tiles {
             let t0 = Instant::now();
-            gather(field, s, tile, heights.as_f32_mut());
+            gather(field, s, tile, factors.prescale, heights.as_f32_mut());
             heights.flush()?;
             let t1 = Instant::now();
             stats.upload += t1 - t0;
@@ -163,8 +165,9 @@ impl Baker {
                 width: tile.width,
                 height: tile.height,
                 in_stride: tile.input_width(),
-                scale_x: s.scale.x as f32,
-                scale_y: s.scale.y as f32,
+                c: factors.c,
+                tau: factors.tau,
+                d: factors.d,
             };
             let groups = [tile.width.div_ceil(WORKGROUP[0]), tile.height.div_ceil(WORKGROUP[1]), 1];
             let took = self.submitter.submit(|rec| rec.dispatch(pipeline, &push.bytes(), groups))?;
@@ -190,25 +193,72 @@ impl Baker {
     }
 }
 
+/// How the host keeps every strength and height range finite in the shader's f32 arithmetic.
+///
+/// Heights far from 1 in magnitude (beyond 2^±32, e.g. ±1e30 or subnormals) are multiplied by a
+/// power of two P on upload, which is exact, so their gradients neither overflow nor flush to
+/// zero. The gradient scale is then σ = S / P, and the normal is the direction of (−σ·g, 1).
+/// Dividing that by K = max(|σ_x|, |σ_y|, 1) gives (−c·g, τ) with |c| ≤ 1 and τ = 1/K in (0, 1],
+/// so no product can overflow; at the largest strengths τ underflows to 0 and the normal is the
+/// horizontal direction of the gradient, as the limit says. The derivatives B = σ·g saturate at
+/// ±f32::MAX.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct ShaderScales {
+    prescale: f64,
+    c: [f32; 2],
+    tau: f32,
+    d: [f32; 2],
+}
+
+impl ShaderScales {
+    fn new(settings: &BakeSettings, max_abs: f32) -> Self {
+        let max_abs = max_abs as f64;
+        let prescale = if max_abs == 0.0 || (2f64.powi(-32)..=2f64.powi(32)).contains(&max_abs) {
+            1.0
+        } else {
+            // max_abs · P lands in [0.5, 1).
+            2f64.powi(-(max_abs.log2().floor() as i32 + 1))
+        };
+        let sigma = [settings.scale.x / prescale, settings.scale.y / prescale];
+        let k = sigma[0].abs().max(sigma[1].abs()).max(1.0);
+        let sat = |v: f64| v.clamp(-(f32::MAX as f64), f32::MAX as f64) as f32;
+        Self {
+            prescale,
+            c: [(sigma[0] / k) as f32, (sigma[1] / k) as f32],
+            tau: (1.0 / k) as f32,
+            d: [sat(sigma[0]), sat(sigma[1])],
+        }
+    }
+}
+
 /// The shader's push constants (`Push` in glsl/bake.glsl).
 struct Push {
     width: u32,
     height: u32,
     in_stride: u32,
-    scale_x: f32,
-    scale_y: f32,
+    c: [f32; 2],
+    tau: f32,
+    d: [f32; 2],
 }
 
 impl Push {
-    const BYTES: u32 = 20;
+    const BYTES: u32 = 32;
 
     fn bytes(&self) -> [u8; Self::BYTES as usize] {
+        let words = [
+            self.width,
+            self.height,
+            self.in_stride,
+            self.c[0].to_bits(),
+            self.c[1].to_bits(),
+            self.tau.to_bits(),
+            self.d[0].to_bits(),
+            self.d[1].to_bits(),
+        ];
         let mut b = [0u8; Self::BYTES as usize];
-        b[0..4].copy_from_slice(&self.width.to_ne_bytes());
-        b[4..8].copy_from_slice(&self.height.to_ne_bytes());
-        b[8..12].copy_from_slice(&self.in_stride.to_ne_bytes());
-        b[12..16].copy_from_slice(&self.scale_x.to_ne_bytes());
-        b[16..20].copy_from_slice(&self.scale_y.to_ne_bytes());
+        for (chunk, w) in b.chunks_exact_mut(4).zip(words) {
+            chunk.copy_from_slice(&w.to_ne_bytes());
+        }
         b
     }
 }
@@ -238,7 +288,8 @@ fn create_pipeline(ctx: &Context, key: PipelineKey) -> Result<ComputePipeline> {
 /// Copies the tile's rectangle plus halo into `dst` (row stride `tile.input_width()`), resolving
 /// texels outside the image by the edge rules. Inside the image the halo is the real neighbours,
 /// so tiles stitch seamlessly.
-fn gather(field: &HeightField, s: &BakeSettings, tile: &Tile, dst: &mut [f32]) {
+/// Heights are multiplied by `prescale`, a power of two (exact; 1 for ordinary maps).
+fn gather(field: &HeightField, s: &BakeSettings, tile: &Tile, prescale: f64, dst: &mut [f32]) {
     let (w, h) = (field.width() as usize, field.height() as usize);
     let halo = tile.halo as i64;
     let cols: Vec<usize> = (0..tile.input_width() as i64)
@@ -248,8 +299,14 @@ fn gather(field: &HeightField, s: &BakeSettings, tile: &Tile, dst: &mut [f32]) {
     for (iy, row) in dst.chunks_exact_mut(cols.len()).take(tile.input_height() as usize).enumerate() {
         let r = s.wrap_v.resolve(tile.y as i64 - halo + iy as i64, h);
         let src_row = &src[r * w..(r + 1) * w];
-        for (d, &c) in row.iter_mut().zip(&cols) {
-            *d = src_row[c];
+        if prescale == 1.0 {
+            for (d, &c) in row.iter_mut().zip(&cols) {
+                *d = src_row[c];
+            }
+        } else {
+            for (d, &c) in row.iter_mut().zip(&cols) {
+                *d = (src_row[c] as f64 * prescale) as f32;
+            }
         }
     }
 }
@@ -263,5 +320,43 @@ fn scatter<const N: usize>(map_width: u32, tile: &Tile, src: &[f32], out: &mut [
         for (o, s) in out[start..start + tw].iter_mut().zip(src_row.chunks_exact(N)) {
             o.copy_from_slice(s);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::settings::Scale;
+
+    fn scales(strength: f64, max_abs: f32) -> ShaderScales {
+        ShaderScales::new(&BakeSettings { scale: Scale::strength(strength), ..Default::default() }, max_abs)
+    }
+
+    #[test]
+    fn ordinary_maps_are_not_prescaled_and_keep_their_strength() {
+        let s = scales(3.0, 1.0);
+        assert_eq!(s.prescale, 1.0);
+        assert_eq!(s.c, [1.0, 1.0]);
+        assert_eq!(s.tau, 1.0 / 3.0);
+        assert_eq!(s.d, [3.0, 3.0]);
+        let weak = scales(0.25, 1.0);
+        assert_eq!((weak.c, weak.tau), ([0.25, 0.25], 1.0));
+    }
+
+    #[test]
+    fn extreme_heights_and_strengths_stay_finite() {
+        let huge = scales(1.0, 1e30);
+        assert!(huge.prescale < 1.0 && (1e30 * huge.prescale) < 1.0 && (1e30 * huge.prescale) >= 0.5);
+        let tiny = scales(1.0, 1e-40);
+        assert!((1e-40 * tiny.prescale) >= 0.5 && (1e-40 * tiny.prescale) < 1.0);
+        let max = scales(f32::MAX as f64, 1.0);
+        assert_eq!(max.c, [1.0, 1.0]);
+        assert!(max.tau > 0.0 && max.tau < 1e-38, "1/K is subnormal: all but horizontal");
+        assert_eq!(max.d, [f32::MAX, f32::MAX]);
+        let beyond = scales(f32::MAX as f64, 1e30);
+        assert_eq!(beyond.tau, 0.0, "1/K underflows: the normal is horizontal");
+        assert_eq!(beyond.d, [f32::MAX, f32::MAX]);
+        let zero = scales(0.0, 1.0);
+        assert_eq!((zero.c, zero.tau, zero.d), ([0.0, 0.0], 1.0, [0.0, 0.0]));
     }
 }

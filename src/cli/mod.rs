@@ -44,7 +44,7 @@ struct BakeArgs {
     #[arg(long, value_name = "D.exr")]
     derivatives: Option<PathBuf>,
 
-    /// Gradient kernel: forward, central, prewitt, sobel or scharr.
+    /// Gradient kernel: forward, central, prewitt, sobel, scharr (3×3), central4 or smooth5 (5-tap, fourth order).
     #[arg(short, long, default_value = "sobel", value_name = "K")]
     kernel: Kernel,
 
