@@ -65,23 +65,25 @@ float weight(int d) {
     return 1.0;
 }
 
-// The one-dimensional difference along X at row offset dy, and along Y (up) at column offset dx.
+// Numerators of the one-dimensional difference along X at row offset dy, and along Y (up) at
+// column offset dx. Taps and weights are integers and the division comes once, at the end, so a
+// gradient that cancels exactly stays exactly zero (see math::Kernel::difference_taps).
+const float DIFF_DIVISOR = FOURTH_ORDER ? 12.0 : 2.0;
+
 float diff_x(uint x, uint y, int dy) {
     float d1 = height_at(x, y, 1, dy) - height_at(x, y, -1, dy);
     if (FOURTH_ORDER) {
-        float d2 = height_at(x, y, 2, dy) - height_at(x, y, -2, dy);
-        return (8.0 * d1 - d2) * (1.0 / 12.0);
+        return 8.0 * d1 - (height_at(x, y, 2, dy) - height_at(x, y, -2, dy));
     }
-    return 0.5 * d1;
+    return d1;
 }
 
 float diff_y(uint x, uint y, int dx) {
     float d1 = height_at(x, y, dx, -1) - height_at(x, y, dx, 1);
     if (FOURTH_ORDER) {
-        float d2 = height_at(x, y, dx, -2) - height_at(x, y, dx, 2);
-        return (8.0 * d1 - d2) * (1.0 / 12.0);
+        return 8.0 * d1 - (height_at(x, y, dx, -2) - height_at(x, y, dx, 2));
     }
-    return 0.5 * d1;
+    return d1;
 }
 
 // (gx, gy) = (dh/dX, dh/dY) with Y up, in height units per texel (see math/kernels.rs).
@@ -97,7 +99,7 @@ vec2 gradient(uint x, uint y) {
         g += w * vec2(diff_x(x, y, d), diff_y(x, y, d));
         total += w;
     }
-    return g / total;
+    return g / (total * DIFF_DIVISOR);
 }
 
 void main() {

@@ -29,6 +29,9 @@ pub enum Error {
         /// How many messages.
         count: usize,
     },
+    /// `report --stress` found a requirement that does not hold (the table says which).
+    #[error("the stability suite failed (see the table above)")]
+    StressFailed,
     /// A Vulkan call failed.
     #[error("Vulkan call {call} failed: {result}")]
     Vulkan {

@@ -11,6 +11,7 @@ pub mod bake;
 pub mod error;
 pub mod field;
 pub mod io;
+pub mod report;
 pub mod math;
 pub mod settings;
 pub mod vk;

@@ -190,3 +190,26 @@ fn timings_report_every_stage() {
     }
     assert!(err.contains("GPU (timestamps)"), "lavapipe has timestamps: {err}");
 }
+
+#[test]
+fn nonfinite_heights_are_refused_by_texel_or_replaced_on_request() {
+    use exr::prelude::*;
+    let dir = tempfile::tempdir().unwrap();
+    let ch = SpecificChannels::build()
+        .with_channel("Y")
+        .with_pixel_fn(|p: Vec2<usize>| (if (p.x(), p.y()) == (2, 1) { f32::NAN } else { 0.25f32 },));
+    Image::from_channels((4, 3), ch).write().to_file(dir.path().join("nan.exr")).unwrap();
+    let Some(out) = run(&["bake", "nan.exr", "-o", "n.exr"], dir.path()) else { return };
+    assert_eq!(out.status.code(), Some(1));
+    let err = stderr(&out);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("nan.exr") && err.contains("row 1, column 2") && err.contains("NaN"), "{err}");
+    assert!(!dir.path().join("n.exr").exists());
+
+    let out = run(&["bake", "nan.exr", "-o", "n.exr", "--replace-nonfinite", "0.25"], dir.path()).unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(stderr(&out).contains("replaced 1 NaN/Inf height(s) with 0.25"), "{}", stderr(&out));
+    // The replaced map is constant: every normal is flat.
+    let exr = read_exr_channels(&dir.path().join("n.exr"));
+    assert!(exr[2].1.iter().all(|&r| r == 0.0) && exr[0].1.iter().all(|&b| b == 1.0));
+}

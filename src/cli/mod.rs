@@ -24,6 +24,41 @@ enum Command {
     Bake(BakeArgs),
     /// List the Vulkan devices (the index is what --device takes).
     Devices,
+    /// Measure error against run time for every kernel and precision, or (--stress) check
+    /// numerical stability on stiff and extreme inputs.
+    Report(ReportArgs),
+}
+
+/// Options of `bumpbake report`.
+#[derive(Debug, Args)]
+struct ReportArgs {
+    /// Directory for report.csv, report.json and report.svg (or stress.json).
+    #[arg(long, default_value = "report", value_name = "DIR")]
+    out: PathBuf,
+
+    /// Run the numerical stability suite instead; exit 1 if any check fails.
+    #[arg(long)]
+    stress: bool,
+
+    /// Side of the analytic fields, texels (sinusoids whose wavelength divides it are used).
+    #[arg(long, default_value = "256", value_name = "N")]
+    size: u32,
+
+    /// Side of the map the timings bake, texels.
+    #[arg(long, default_value = "1024", value_name = "N")]
+    timing_size: u32,
+
+    /// Timing repeats per kernel and precision (the median is reported).
+    #[arg(long, default_value = "5", value_name = "N")]
+    repeats: usize,
+
+    /// Vulkan device index from `bumpbake devices`.
+    #[arg(long, value_name = "N", env = "BUMPBAKE_DEVICE")]
+    device: Option<usize>,
+
+    /// Enable the Khronos validation layer (slows timings down).
+    #[arg(long, env = "BUMPBAKE_VALIDATION", value_parser = clap::builder::FalseyValueParser::new())]
+    validation: bool,
 }
 
 /// Options of `bumpbake bake`.
@@ -83,6 +118,10 @@ struct BakeArgs {
     /// Decode the sRGB transfer function of 8/16-bit input first (default: linear).
     #[arg(long)]
     srgb: bool,
+
+    /// Replace NaN and ±Inf heights with V and say how many (default: refuse such a map).
+    #[arg(long, value_name = "V", allow_negative_numbers = true)]
+    replace_nonfinite: Option<f32>,
 
     /// Channel holding the heights: r, g, b, a or luma (default; EXR: Y, else R).
     #[arg(long, default_value = "luma", value_name = "C")]
@@ -148,6 +187,7 @@ pub fn main() -> ExitCode {
     let result = match cli.command {
         Command::Bake(args) => bake(args),
         Command::Devices => devices(),
+        Command::Report(args) => report(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -239,8 +279,24 @@ fn bake(args: BakeArgs) -> Result<(), Error> {
     let encode = EncodeOptions { depth: args.depth, compression: args.compression, bits: args.bits };
     let decode = DecodeOptions { channel: args.channel, invert: args.invert, srgb: args.srgb };
 
+    if let Some(v) = args.replace_nonfinite.filter(|v| !v.is_finite()) {
+        return Err(Error::Usage(format!("--replace-nonfinite {v} must itself be finite")));
+    }
     let t = Instant::now();
-    let field = io::load_height(&args.height, &decode)?;
+    let mut field = io::load_height(&args.height, &decode)?;
+    match args.replace_nonfinite {
+        Some(v) => {
+            let n = field.replace_nonfinite(v);
+            if n > 0 {
+                eprintln!("bumpbake: {}: replaced {n} NaN/Inf height(s) with {v}", args.height.display());
+            }
+        }
+        None => {
+            if let Err(bad) = field.max_abs() {
+                return Err(Error::Decode { path: args.height.clone(), message: bad.to_string() });
+            }
+        }
+    }
     let t_decode = t.elapsed();
 
     let t = Instant::now();
@@ -264,13 +320,7 @@ fn bake(args: BakeArgs) -> Result<(), Error> {
     }
     let t_encode = t.elapsed();
 
-    let messages = baker.validation_messages();
-    if !messages.is_empty() {
-        for m in &messages {
-            eprintln!("bumpbake: validation: {m}");
-        }
-        return Err(Error::Validation { count: messages.len() });
-    }
+    check_validation(&baker)?;
     for file in pending {
         file.commit()?;
     }
@@ -298,4 +348,74 @@ fn bake(args: BakeArgs) -> Result<(), Error> {
         eprintln!("encode:   {:9.3} ms ({} output(s))", ms(t_encode), targets.len());
     }
     Ok(())
+}
+
+fn write_file(path: &Path, contents: &[u8]) -> Result<(), Error> {
+    let mut file = AtomicFile::create(path)?;
+    std::io::Write::write_all(&mut file, contents).map_err(|e| Error::Io { path: path.to_path_buf(), source: e })?;
+    file.commit()
+}
+
+fn report(args: ReportArgs) -> Result<(), Error> {
+    use bumpbake::report::{self, chart, stress, ReportOptions};
+    if args.size < 8 || args.timing_size < 8 || args.repeats == 0 {
+        return Err(Error::Usage("--size and --timing-size must be at least 8, --repeats at least 1".into()));
+    }
+    std::fs::create_dir_all(&args.out).map_err(|e| Error::Io { path: args.out.clone(), source: e })?;
+    let mut baker = Baker::new(&BakerOptions { validation: args.validation, device: args.device, tile: None })?;
+    let progress = |what: &str| eprintln!("bumpbake report: {what}");
+    if args.stress {
+        let rows = stress::run(&mut baker, progress)?;
+        let refused = stress::nonfinite_is_refused(&mut baker);
+        print!("{}", stress::table(&rows, refused));
+        let json = serde_json::to_string_pretty(&rows).map_err(|e| Error::Usage(e.to_string()))?;
+        write_file(&args.out.join("stress.json"), json.as_bytes())?;
+        if !refused || rows.iter().any(|r| !r.passed()) {
+            return Err(Error::StressFailed);
+        }
+        return check_validation(&baker);
+    }
+    let options = ReportOptions { size: args.size, timing_size: args.timing_size, repeats: args.repeats };
+    let result = report::accuracy::run(&mut baker, &options, progress)?;
+    let summary = result.summary();
+    println!("device: {}; fields {}x{}, timings on {}x{} (median of {})", result.device, result.size, result.size, result.timing_size, result.timing_size, result.repeats);
+    println!(
+        "{:<7} {:<9} {:<8} {:>12} {:>12} {:>12} {:>11} {:>11}  {}",
+        "input", "kernel", "output", "rms° all", "rms° sin32", "max° sin32", "GPU ms/Mpx", "wall ms/Mpx", "pareto (all, sin32)"
+    );
+    for r in &summary {
+        println!(
+            "{:<7} {:<9} {:<8} {:>12.4} {:>12.4} {:>12.4} {:>11} {:>11.2}  {}",
+            r.depth,
+            r.kernel,
+            r.precision,
+            r.rms_all,
+            r.rms_sin32,
+            r.max_sin32,
+            r.gpu_ms_per_mpx.map(|v| format!("{v:.2}")).unwrap_or_else(|| "-".into()),
+            r.wall_ms_per_mpx,
+            match (r.pareto_all, r.pareto_sin32) {
+                (true, true) => "all sin32",
+                (true, false) => "all",
+                (false, true) => "    sin32",
+                (false, false) => "",
+            }
+        );
+    }
+    let title = format!("bumpbake: angle error against wall time, {} ({}x{} fields)", result.device, result.size, result.size);
+    let svg = chart::svg(&summary, &title).map_err(Error::Usage)?;
+    let json = serde_json::json!({ "report": result, "summary": summary });
+    write_file(&args.out.join("report.csv"), result.to_csv().as_bytes())?;
+    write_file(&args.out.join("report.json"), serde_json::to_string_pretty(&json).map_err(|e| Error::Usage(e.to_string()))?.as_bytes())?;
+    write_file(&args.out.join("report.svg"), svg.as_bytes())?;
+    eprintln!("bumpbake report: wrote {}/report.csv, report.json and report.svg", args.out.display());
+    check_validation(&baker)
+}
+
+fn check_validation(baker: &Baker) -> Result<(), Error> {
+    let messages = baker.validation_messages();
+    for m in &messages {
+        eprintln!("bumpbake: validation: {m}");
+    }
+    if messages.is_empty() { Ok(()) } else { Err(Error::Validation { count: messages.len() }) }
 }

@@ -4,7 +4,7 @@
 use crate::error::{Error, Result};
 use crate::field::{Derivatives, NormalMap};
 use crate::io::AtomicFile;
-use std::io::Write;
+use std::io::{Seek, Write};
 use std::path::Path;
 use std::str::FromStr;
 
@@ -132,9 +132,18 @@ fn exr_encoding(c: Compression) -> exr::prelude::Encoding {
 /// Writes `map` to `file` in `format`.
 pub fn write_normals(file: &mut AtomicFile, map: &NormalMap, format: OutputFormat, options: &EncodeOptions) -> Result<()> {
     let path = file.target().to_path_buf();
-    let err = |message: String| Error::Encode { path: path.clone(), message };
+    encode_normals(file, map, format, options).map_err(|message| Error::Encode { path, message })
+}
+
+/// Encodes `map` in `format` to any seekable writer (a file, or memory for round trips).
+pub fn encode_normals<W: Write + Seek>(
+    out: &mut W,
+    map: &NormalMap,
+    format: OutputFormat,
+    options: &EncodeOptions,
+) -> std::result::Result<(), String> {
     match format {
-        OutputFormat::Png => write_png(file, map, options.bits).map_err(|e| err(e.to_string())),
+        OutputFormat::Png => write_png(out, map, options.bits).map_err(|e| e.to_string()),
         OutputFormat::Exr => {
             use exr::prelude::*;
             let (w, h) = (map.width as usize, map.height as usize);
@@ -146,19 +155,57 @@ pub fn write_normals(file: &mut AtomicFile, map: &NormalMap, format: OutputForma
                         let n = at(p);
                         (f16::from_f32(n[0]), f16::from_f32(n[1]), f16::from_f32(n[2]))
                     });
-                    Image::from_encoded_channels((w, h), encoding, channels).write().to_buffered(&mut *file)
+                    Image::from_encoded_channels((w, h), encoding, channels).write().to_buffered(out)
                 }
                 ExrDepth::F32 => {
                     let channels = SpecificChannels::rgb(|p| {
                         let n = at(p);
                         (n[0], n[1], n[2])
                     });
-                    Image::from_encoded_channels((w, h), encoding, channels).write().to_buffered(&mut *file)
+                    Image::from_encoded_channels((w, h), encoding, channels).write().to_buffered(out)
                 }
             };
-            result.map_err(|e| err(e.to_string()))
+            result.map_err(|e| e.to_string())
         }
     }
+}
+
+/// Reads a normal map written by [`encode_normals`] back: EXR R, G, B as they are, PNG codes
+/// as code / max · 2 − 1.
+pub fn decode_normals(bytes: &[u8]) -> std::result::Result<NormalMap, String> {
+    if bytes.starts_with(&[0x76, 0x2f, 0x31, 0x01]) {
+        use exr::prelude::*;
+        let image = read()
+            .no_deep_data()
+            .largest_resolution_level()
+            .rgb_channels(
+                |res, _| NormalMap { width: res.x() as u32, height: res.y() as u32, texels: vec![[0.0; 3]; res.area()] },
+                |map: &mut NormalMap, p: Vec2<usize>, (r, g, b): (f32, f32, f32)| {
+                    let w = map.width as usize;
+                    map.texels[p.y() * w + p.x()] = [r, g, b];
+                },
+            )
+            .first_valid_layer()
+            .all_attributes()
+            .from_buffered(std::io::Cursor::new(bytes))
+            .map_err(|e| e.to_string())?;
+        return Ok(image.layer_data.channel_data.pixels);
+    }
+    let decoder = png::Decoder::new(std::io::Cursor::new(bytes));
+    let mut reader = decoder.read_info().map_err(|e| e.to_string())?;
+    let mut buf = vec![0; reader.output_buffer_size().ok_or("PNG too large")?];
+    let info = reader.next_frame(&mut buf).map_err(|e| e.to_string())?;
+    if info.color_type != png::ColorType::Rgb {
+        return Err(format!("expected an RGB normal map, found {:?}", info.color_type));
+    }
+    let data = &buf[..info.buffer_size()];
+    let codes: Vec<f32> = match info.bit_depth {
+        png::BitDepth::Eight => data.iter().map(|&b| b as f32 / 255.0).collect(),
+        png::BitDepth::Sixteen => data.chunks_exact(2).map(|c| u16::from_be_bytes([c[0], c[1]]) as f32 / 65535.0).collect(),
+        d => return Err(format!("unexpected PNG depth {d:?}")),
+    };
+    let texels = codes.chunks_exact(3).map(|c| [c[0] * 2.0 - 1.0, c[1] * 2.0 - 1.0, c[2] * 2.0 - 1.0]).collect();
+    Ok(NormalMap { width: info.width, height: info.height, texels })
 }
 
 /// Writes the derivatives as a float EXR with channels `B_u` and `B_v` (always f32: they are
@@ -180,8 +227,8 @@ pub fn write_derivatives(file: &mut AtomicFile, d: &Derivatives, compression: Co
         .map_err(|e| crate::Error::Encode { path, message: e.to_string() })
 }
 
-fn write_png(file: &mut AtomicFile, map: &NormalMap, bits: PngBits) -> std::result::Result<(), png::EncodingError> {
-    let mut encoder = png::Encoder::new(&mut *file, map.width, map.height);
+fn write_png<W: Write>(out: &mut W, map: &NormalMap, bits: PngBits) -> std::result::Result<(), png::EncodingError> {
+    let mut encoder = png::Encoder::new(out, map.width, map.height);
     encoder.set_color(png::ColorType::Rgb);
     encoder.set_depth(match bits {
         PngBits::Eight => png::BitDepth::Eight,

@@ -89,13 +89,19 @@ impl Kernel {
         }
     }
 
-    /// The one-dimensional difference as antisymmetric taps: D(h) = Σ_k t_k (h[k] − h[−k]) for
-    /// k = 1, 2, …; `None` for `forward`, which is one-sided.
-    pub fn difference_taps(self) -> Option<&'static [f64]> {
+    /// The one-dimensional difference as integer antisymmetric taps and their divisor:
+    /// D(h) = Σ_k t_k (h[k] − h[−k]) / divisor for k = 1, 2, …; `None` for `forward`, which is
+    /// one-sided.
+    ///
+    /// Taps and weights are integers so that the GPU and the reference sum exact numerators and
+    /// divide once: where a gradient cancels to exactly zero (a symmetric or Nyquist pattern),
+    /// it stays exactly zero instead of becoming rounding noise that a large strength would
+    /// magnify into a tilt.
+    pub fn difference_taps(self) -> Option<(&'static [f64], f64)> {
         match self {
             Kernel::Forward => None,
-            Kernel::Central | Kernel::Prewitt | Kernel::Sobel | Kernel::Scharr => Some(&[0.5]),
-            Kernel::Central4 | Kernel::Smooth5 => Some(&[8.0 / 12.0, -1.0 / 12.0]),
+            Kernel::Central | Kernel::Prewitt | Kernel::Sobel | Kernel::Scharr => Some((&[1.0], 2.0)),
+            Kernel::Central4 | Kernel::Smooth5 => Some((&[8.0, -1.0], 12.0)),
         }
     }
 
@@ -117,9 +123,10 @@ impl Kernel {
     /// h = sin(kX)·cos(kY) is F · ∇h for the central kernels. `None` for `forward`, whose
     /// response is off centre and so not a real factor.
     pub fn sinusoid_response(self, k: f64) -> Option<f64> {
-        let taps = self.difference_taps()?;
+        let (taps, divisor) = self.difference_taps()?;
         let w = self.smoothing_weights()?;
-        let diff: f64 = taps.iter().enumerate().map(|(i, t)| 2.0 * t * ((i + 1) as f64 * k).sin()).sum::<f64>() / k;
+        let diff: f64 =
+            taps.iter().enumerate().map(|(i, t)| 2.0 * t * ((i + 1) as f64 * k).sin()).sum::<f64>() / (divisor * k);
         let r = (w.len() / 2) as i64;
         let smooth: f64 = w.iter().zip(-r..=r).map(|(wd, d)| wd * (d as f64 * k).cos()).sum::<f64>() / w.iter().sum::<f64>();
         Some(diff * smooth)

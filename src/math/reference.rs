@@ -22,17 +22,18 @@ pub fn gradient(field: &HeightField, settings: &BakeSettings, c: u32, r: u32) ->
         let rr = settings.wrap_v.resolve(r as i64 + dr, field.height() as usize);
         field.at(cc as u32, rr as u32) as f64
     };
-    let (Some(taps), Some(weights)) = (settings.kernel.difference_taps(), settings.kernel.smoothing_weights()) else {
+    let (Some((taps, divisor)), Some(weights)) = (settings.kernel.difference_taps(), settings.kernel.smoothing_weights())
+    else {
         debug_assert_eq!(settings.kernel, Kernel::Forward);
         return (h(1, 0) - h(0, 0), h(0, -1) - h(0, 0));
     };
-    // D along X at row offset d, and along Y (up: rows −k) at column offset d.
+    // Numerators of D along X at row offset d, and along Y (up: rows −k) at column offset d.
     let along_x = |d: i64| taps.iter().zip(1..).map(|(t, k)| t * (h(k, d) - h(-k, d))).sum::<f64>();
     let along_y = |d: i64| taps.iter().zip(1..).map(|(t, k)| t * (h(d, -k) - h(d, k))).sum::<f64>();
     let r = (weights.len() / 2) as i64;
-    let total: f64 = weights.iter().sum();
-    let gx = weights.iter().zip(-r..=r).map(|(w, d)| w * along_x(d)).sum::<f64>() / total;
-    let gy = weights.iter().zip(-r..=r).map(|(w, d)| w * along_y(d)).sum::<f64>() / total;
+    let norm = divisor * weights.iter().sum::<f64>();
+    let gx = weights.iter().zip(-r..=r).map(|(w, d)| w * along_x(d)).sum::<f64>() / norm;
+    let gy = weights.iter().zip(-r..=r).map(|(w, d)| w * along_y(d)).sum::<f64>() / norm;
     (gx, gy)
 }
 
