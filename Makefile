@@ -10,7 +10,7 @@ PACKAGES := libvulkan1 mesa-vulkan-drivers vulkan-validationlayers \
 
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: deps bake test bench example clean
+.PHONY: deps bake test report stress example clean
 
 deps:
 	@missing=$$(for p in $(PACKAGES); do dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q 'install ok installed' || echo $$p; done); \
@@ -29,6 +29,16 @@ bake: deps
 
 test: deps
 	$(CARGO) test --locked
+
+# Regenerates docs/report/ (table on stdout, CSV, JSON, the README's chart).
+report: deps
+	$(CARGO) build --release --locked
+	./target/release/bumpbake report --out docs/report
+
+# The numerical stability suite as a table; exits 1 if any check fails.
+stress: deps
+	$(CARGO) build --release --locked
+	./target/release/bumpbake report --stress --out out
 
 # Regenerates the bundled example height map.
 example:

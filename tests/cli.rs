@@ -213,3 +213,31 @@ fn nonfinite_heights_are_refused_by_texel_or_replaced_on_request() {
     let exr = read_exr_channels(&dir.path().join("n.exr"));
     assert!(exr[2].1.iter().all(|&r| r == 0.0) && exr[0].1.iter().all(|&b| b == 1.0));
 }
+
+#[test]
+fn report_writes_a_table_csv_json_and_chart_whose_numbers_rank_the_kernels() {
+    let dir = tempfile::tempdir().unwrap();
+    let Some(out) = run(&["report", "--out", "r", "--size", "64", "--timing-size", "64", "--repeats", "1"], dir.path()) else {
+        return;
+    };
+    assert!(out.status.success(), "{}", stderr(&out));
+    let table = String::from_utf8_lossy(&out.stdout);
+    assert!(table.contains("GPU ms/Mpx") && table.contains("central4"), "{table}");
+    let csv = std::fs::read_to_string(dir.path().join("r/report.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = csv.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    // 64 texels hold λ = 4…64 twice (45°, 75°) plus gaussian, cone, step; ×3 depths ×7 kernels ×4 precisions.
+    assert_eq!(rows.len(), (5 * 2 + 3) * 3 * 7 * 4);
+    let rms = |field: &str, depth: &str, kernel: &str| -> f64 {
+        rows.iter().find(|r| r[0] == field && r[1] == depth && r[2] == kernel && r[3] == "exr-f32").unwrap()[5].parse().unwrap()
+    };
+    // On smooth float input the fourth-order kernel beats the second-order one, which beats forward.
+    let s32 = "sin λ=32 45°";
+    assert!(rms(s32, "float", "central4") < rms(s32, "float", "central") / 10.0);
+    assert!(rms(s32, "float", "central") < rms(s32, "float", "forward") / 5.0);
+    // The GPU time comes from timestamps on lavapipe.
+    assert!(rows.iter().all(|r| r[8].parse::<f64>().is_ok_and(|v| v > 0.0)), "{csv}");
+    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.path().join("r/report.json")).unwrap()).unwrap();
+    assert_eq!(json["summary"].as_array().unwrap().len(), 3 * 7 * 4);
+    let svg = std::fs::read_to_string(dir.path().join("r/report.svg")).unwrap();
+    assert!(svg.starts_with("<svg") && svg.contains("Pareto") && svg.contains("central4"));
+}

@@ -380,8 +380,8 @@ fn report(args: ReportArgs) -> Result<(), Error> {
     let summary = result.summary();
     println!("device: {}; fields {}x{}, timings on {}x{} (median of {})", result.device, result.size, result.size, result.timing_size, result.timing_size, result.repeats);
     println!(
-        "{:<7} {:<9} {:<8} {:>12} {:>12} {:>12} {:>11} {:>11}  {}",
-        "input", "kernel", "output", "rms° all", "rms° sin32", "max° sin32", "GPU ms/Mpx", "wall ms/Mpx", "pareto (all, sin32)"
+        "{:<7} {:<9} {:<8} {:>12} {:>12} {:>12} {:>11} {:>11}  pareto (all, sin32)",
+        "input", "kernel", "output", "rms° all", "rms° sin32", "max° sin32", "GPU ms/Mpx", "wall ms/Mpx"
     );
     for r in &summary {
         println!(
