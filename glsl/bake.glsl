@@ -19,6 +19,11 @@ layout(constant_id = 3) const uint GREEN_DOWN = 0;
 // Texels the input rectangle extends past the output rectangle on each side (2 for the
 // fourth-order kernels, else 1).
 layout(constant_id = 4) const uint HALO = 1;
+// 0: the tangent frame (the plain path); 1: another flat frame P_s, P_t; 2: the lat/long sphere.
+layout(constant_id = 5) const uint SURFACE = 0;
+// 1: a texture transform maps each output texel to a point of the (repeating) bump map, whose
+// gradient is blended bilinearly from the four nearest texels and carried by the chain rule J.
+layout(constant_id = 6) const uint SAMPLED = 0;
 
 // The host picks these so nothing overflows whatever the strength (see bake/baker.rs): with the
 // heights prescaled by a power of two, B = sigma * g, K = max(|sigma_x|, |sigma_y|, 1), and the
@@ -32,6 +37,16 @@ layout(push_constant, std430) uniform Push {
     float tau;       // 1 / K, in (0, 1]; may underflow to 0 at the largest strengths
     float d_x;       // sigma_x, saturated to the float range: B_u = d_x * gx
     float d_y;       // sigma_y, saturated: B_v = d_y * gy
+    uint origin_x;   // the output rectangle's place in the map
+    uint origin_y;
+    uint map_w;      // the whole map's size
+    uint map_h;
+    float j00, j01, j10, j11;  // chain rule: g_out = J g_in (SAMPLED)
+    float m00, m01, m10, m11;  // (s, t) = M (u, v) + o (SAMPLED)
+    float o_s, o_t;
+    float ps_x, ps_y, ps_z;    // the flat frame (SURFACE 1)
+    float pt_x, pt_y, pt_z;
+    float radius;              // the sphere (SURFACE 2)
 } pc;
 
 layout(set = 0, binding = 0, std430) readonly buffer Heights { float h[]; } heights;
@@ -102,23 +117,80 @@ vec2 gradient(uint x, uint y) {
     return g / (total * DIFF_DIVISOR);
 }
 
+// i mod n for integer-valued floats, in [0, n).
+float wrap_index(float i, float n) {
+    return i - n * floor(i / n);
+}
+
+// The gradient per output texel at output texel (x, y) of this rectangle.
+vec2 output_gradient(uint x, uint y) {
+    if (SAMPLED == 0u) {
+        return gradient(x, y);
+    }
+    // The input is the whole map; (x, y) is the output texel, placed by the origin.
+    float w = float(pc.map_w);
+    float h = float(pc.map_h);
+    float u = (float(pc.origin_x + x) + 0.5) / w;
+    float v = 1.0 - (float(pc.origin_y + y) + 0.5) / h;
+    float s = pc.m00 * u + pc.m01 * v + pc.o_s;
+    float t = pc.m10 * u + pc.m11 * v + pc.o_t;
+    vec2 p = vec2(s * w - 0.5, (1.0 - t) * h - 0.5);
+    vec2 p0 = floor(p);
+    vec2 f = p - p0;
+    uint c0 = uint(wrap_index(p0.x, w));
+    uint c1 = uint(wrap_index(p0.x + 1.0, w));
+    uint r0 = uint(wrap_index(p0.y, h));
+    uint r1 = uint(wrap_index(p0.y + 1.0, h));
+    vec2 g = (1.0 - f.x) * (1.0 - f.y) * gradient(c0, r0) + f.x * (1.0 - f.y) * gradient(c1, r0)
+           + (1.0 - f.x) * f.y * gradient(c0, r1) + f.x * f.y * gradient(c1, r1);
+    return vec2(pc.j00 * g.x + pc.j01 * g.y, pc.j10 * g.x + pc.j11 * g.y);
+}
+
+// Blinn on the frame (P_s, P_t): (N + B_u (N^ x P_t) - B_v (N^ x P_s)) / K, from a = B / K and
+// tau = 1 / K, then divided by its largest component and normalized.
+vec3 frame_normal(vec3 ps, vec3 pt, vec2 a) {
+    vec3 nn = cross(ps, pt);
+    vec3 nh = normalize(nn);
+    vec3 v = pc.tau * nn + a.x * cross(nh, pt) - a.y * cross(nh, ps);
+    float m = max(max(abs(v.x), abs(v.y)), abs(v.z));
+    if (m == 0.0) {
+        return nh;
+    }
+    v /= m;
+    return v / length(v);
+}
+
 void main() {
     uint x = gl_GlobalInvocationID.x;
     uint y = gl_GlobalInvocationID.y;
     if (x >= pc.width || y >= pc.height) {
         return;
     }
-    vec2 g = gradient(x, y);
+    vec2 g = output_gradient(x, y);
     uint o = y * pc.width + x;
 #if WRITE_NORMALS
-    // a = B / K, |a| bounded by the prescaled gradient. Divide by the largest component before
-    // normalizing (math::flat_normal does the same), so the length lies in [1, sqrt(3)].
+    // a = B / K, |a| bounded by the prescaled gradient.
     vec2 a = vec2(pc.c_x, pc.c_y) * g;
-    float m = max(max(abs(a.x), abs(a.y)), pc.tau);
     vec3 n = vec3(0.0, 0.0, 1.0);
-    if (m > 0.0) {
-        vec3 v = vec3(-a / m, pc.tau / m);
-        n = v / length(v);
+    if (SURFACE == 0u) {
+        // The tangent frame: normalize(-a, tau), divided by its largest component first
+        // (math::flat_normal does the same), so the length lies in [1, sqrt(3)].
+        float m = max(max(abs(a.x), abs(a.y)), pc.tau);
+        if (m > 0.0) {
+            vec3 v = vec3(-a / m, pc.tau / m);
+            n = v / length(v);
+        }
+    } else if (SURFACE == 1u) {
+        n = frame_normal(vec3(pc.ps_x, pc.ps_y, pc.ps_z), vec3(pc.pt_x, pc.pt_y, pc.pt_z), a);
+    } else {
+        // Longitude across the columns, latitude down the rows (top row north), at the centre.
+        const float PI = 3.14159265358979;
+        float lon = -PI + (float(pc.origin_x + x) + 0.5) * (2.0 * PI / float(pc.map_w));
+        float lat = 0.5 * PI - (float(pc.origin_y + y) + 0.5) * (PI / float(pc.map_h));
+        float sl = sin(lon), cl = cos(lon), sp = sin(lat), cp = cos(lat);
+        vec3 ps = pc.radius * vec3(cp * cl, 0.0, -cp * sl);
+        vec3 pt = pc.radius * vec3(-sp * sl, cp, -sp * cl);
+        n = frame_normal(ps, pt, a);
     }
     if (GREEN_DOWN != 0u) {
         n.y = -n.y;

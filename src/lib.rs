@@ -24,5 +24,5 @@ pub use bake::{BakePlan, Baked, BakeStats, Baker, BakerOptions};
 pub use error::{Error, Result};
 pub use field::{Derivatives, HeightField, NormalMap, SampleDepth};
 pub use math::{Kernel, Wrap};
-pub use settings::{BakeSettings, Green, Outputs, Scale};
+pub use settings::{BakeSettings, Green, Outputs, Scale, Surface, UvTransform};
 pub use vk::device::list_devices;

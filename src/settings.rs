@@ -55,7 +55,82 @@ impl Default for Scale {
     }
 }
 
-/// The math of one bake: kernel, edges, strength and green convention.
+/// The surface the height map perturbs, which decides the frame (N, P_s, P_t) at each texel.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Surface {
+    /// A flat tangent frame, the same at every texel: P_s along +X (columns), P_t along +Y (up),
+    /// N = P_s × P_t. The default frame is P_s = (1,0,0), P_t = (0,1,0), giving tangent-space
+    /// normals; another pair (any length, not necessarily orthogonal) gives normals in the
+    /// coordinates P_s and P_t are written in.
+    Flat {
+        /// ∂P/∂u per texel.
+        p_s: [f64; 3],
+        /// ∂P/∂v per texel.
+        p_t: [f64; 3],
+    },
+    /// A sphere of this radius under latitude/longitude mapping: columns span longitude
+    /// −180°…180°, rows latitude 90°…−90° (top row north). Output normals are in object space;
+    /// the strength is in world units of height per unit of h.
+    Sphere {
+        /// Radius in world units.
+        radius: f64,
+    },
+}
+
+impl Surface {
+    /// The standard tangent frame.
+    pub const TANGENT: Surface = Surface::Flat { p_s: [1.0, 0.0, 0.0], p_t: [0.0, 1.0, 0.0] };
+
+    /// Whether this is the standard tangent frame (the fast path).
+    pub fn is_tangent(&self) -> bool {
+        *self == Surface::TANGENT
+    }
+}
+
+impl Default for Surface {
+    fn default() -> Self {
+        Surface::TANGENT
+    }
+}
+
+/// A texture transform from surface coordinates (u, v) ∈ [0, 1]² (u right, v up) to bump-map
+/// coordinates (s, t): (s, t) = R(rotate) · diag(scale) · (u, v) + offset. The bump map repeats
+/// beyond [0, 1]² and is sampled bilinearly; derivatives follow the chain rule.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UvTransform {
+    /// Repeats along u and v.
+    pub scale: [f64; 2],
+    /// Offset in bump-map units.
+    pub offset: [f64; 2],
+    /// Counter-clockwise rotation, degrees.
+    pub rotate_deg: f64,
+}
+
+impl UvTransform {
+    /// No transform.
+    pub const IDENTITY: UvTransform = UvTransform { scale: [1.0, 1.0], offset: [0.0, 0.0], rotate_deg: 0.0 };
+
+    /// Whether this is the identity (texels map to themselves, no resampling).
+    pub fn is_identity(&self) -> bool {
+        *self == Self::IDENTITY
+    }
+
+    /// The linear part M = R(rotate) · diag(scale), row-major: (s, t) = M (u, v) + offset.
+    pub fn matrix(&self) -> [[f64; 2]; 2] {
+        let (sin, cos) = self.rotate_deg.to_radians().sin_cos();
+        let [ku, kv] = self.scale;
+        [[cos * ku, -sin * kv], [sin * ku, cos * kv]]
+    }
+}
+
+impl Default for UvTransform {
+    fn default() -> Self {
+        Self::IDENTITY
+    }
+}
+
+/// The math of one bake: kernel, edges, strength, green convention, surface and texture
+/// transform.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct BakeSettings {
     /// Gradient kernel.
@@ -68,6 +143,10 @@ pub struct BakeSettings {
     pub scale: Scale,
     /// Green channel convention of the normal map (does not affect the derivatives).
     pub green: Green,
+    /// The surface and its frame.
+    pub surface: Surface,
+    /// The texture transform.
+    pub uv: UvTransform,
 }
 
 /// Which results a bake produces. Anything not asked for is neither computed nor allocated.

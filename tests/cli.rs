@@ -50,7 +50,7 @@ fn bake_writes_exr_png_and_derivatives_that_match_the_reference() {
     };
     assert!(out.status.success(), "{}", stderr(&out));
     assert!(!stderr(&out).contains("validation"), "{}", stderr(&out));
-    let s = BakeSettings { kernel: Kernel::Scharr, wrap_u: Wrap::Repeat, wrap_v: Wrap::Mirror, scale: Scale::strength(5.0), green: Green::Down };
+    let s = BakeSettings { kernel: Kernel::Scharr, wrap_u: Wrap::Repeat, wrap_v: Wrap::Mirror, scale: Scale::strength(5.0), green: Green::Down, ..Default::default() };
     let want = reference::bake(&field, &s);
 
     let exr = read_exr_channels(&dir.path().join("n.exr"));

@@ -51,7 +51,7 @@ fn gpu_matches_the_f64_reference_for_every_kernel_wrap_depth_and_size() {
             let field = random_field(w, h, depth, 0x9E37_79B9 ^ (w as u64) << 20 ^ (h as u64) << 8 ^ depth as u64);
             for kernel in Kernel::ALL {
                 for wrap in Wrap::ALL {
-                    let s = BakeSettings { kernel, wrap_u: wrap, wrap_v: wrap, scale: Scale::strength(3.0), green: Green::Up };
+                    let s = BakeSettings { kernel, wrap_u: wrap, wrap_v: wrap, scale: Scale::strength(3.0), green: Green::Up, ..Default::default() };
                     let (angle, deriv) = compare(&mut baker, &field, &s);
                     assert!(angle < 0.01, "{w}x{h} {depth:?} {kernel} {wrap}: {angle}° from the reference");
                     assert!(deriv < 1e-5, "{w}x{h} {depth:?} {kernel} {wrap}: derivative error {deriv}");
@@ -72,7 +72,7 @@ fn mixed_wraps_green_down_and_physical_units_match_the_reference() {
         for (wrap_u, wrap_v) in [(Wrap::Repeat, Wrap::Mirror), (Wrap::Clamp, Wrap::Repeat), (Wrap::Mirror, Wrap::Clamp)] {
             for green in [Green::Up, Green::Down] {
                 let scale = Scale::physical(0.01, 0.025, 0.05);
-                let s = BakeSettings { kernel, wrap_u, wrap_v, scale, green };
+                let s = BakeSettings { kernel, wrap_u, wrap_v, scale, green, ..Default::default() };
                 let (angle, deriv) = compare(&mut baker, &field, &s);
                 assert!(angle < 0.01, "{kernel} {wrap_u}/{wrap_v} {green:?}: {angle}°");
                 assert!(deriv < 1e-5, "{kernel} {wrap_u}/{wrap_v} {green:?}: derivative error {deriv}");

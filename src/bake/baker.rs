@@ -4,8 +4,9 @@
 use super::plan::{BakePlan, BufferRole, Tile, Variant, WORKGROUP};
 use crate::error::{Error, Result};
 use crate::field::{Derivatives, HeightField, NormalMap};
-use crate::math::Kernel;
-use crate::settings::{BakeSettings, Green, Outputs};
+use crate::math::wrap::resolve_texel;
+use crate::math::{reference, surface, Kernel};
+use crate::settings::{BakeSettings, Green, Outputs, Surface};
 use crate::vk::pipeline::ComputePipeline;
 use crate::vk::{Buffer, Context, DeviceInfo, MemoryUse, Submitter};
 use std::collections::HashMap;
@@ -55,6 +56,18 @@ struct PipelineKey {
     variant: Variant,
     kernel: Kernel,
     green: Green,
+    /// 0 tangent frame, 1 another flat frame, 2 lat/long sphere (`SURFACE` in the shader).
+    surface: u32,
+    /// A texture transform resamples the map (`SAMPLED`).
+    sampled: bool,
+}
+
+fn surface_id(s: &Surface) -> u32 {
+    match s {
+        _ if s.is_tangent() => 0,
+        Surface::Flat { .. } => 1,
+        Surface::Sphere { .. } => 2,
+    }
 }
 
 /// Owns one Vulkan device and bakes height fields on it, one after another.
@@ -125,11 +138,18 @@ impl Baker {
             )));
         }
         let max_abs = field.max_abs().map_err(Error::NonFinite)?;
-        let factors = ShaderScales::new(&plan.settings, max_abs);
+        let factors = ShaderScales::new(&plan.settings, plan.width, plan.height, max_abs);
+        let frame = FramePush::new(&plan.settings, plan.width, plan.height);
         let mut stats = BakeStats { tiles: plan.tiles.len(), ..BakeStats::default() };
         let setup = Instant::now();
         let s = &plan.settings;
-        let key = PipelineKey { variant: plan.variant, kernel: s.kernel, green: s.green };
+        let key = PipelineKey {
+            variant: plan.variant,
+            kernel: s.kernel,
+            green: s.green,
+            surface: surface_id(&s.surface),
+            sampled: !s.uv.is_identity(),
+        };
         if !self.pipelines.contains_key(&key) {
             let pipeline = create_pipeline(&self.ctx, key)?;
             self.pipelines.insert(key, pipeline);
@@ -168,9 +188,12 @@ impl Baker {
                 c: factors.c,
                 tau: factors.tau,
                 d: factors.d,
+                origin: [tile.x, tile.y],
+                frame,
             };
             let groups = [tile.width.div_ceil(WORKGROUP[0]), tile.height.div_ceil(WORKGROUP[1]), 1];
-            let took = self.submitter.submit(|rec| rec.dispatch(pipeline, &push.bytes(), groups))?;
+            let push = push.bytes();
+            let took = self.submitter.submit(|rec| rec.dispatch(pipeline, &push, groups))?;
             gpu = gpu.zip(took).map(|(a, b)| a + b);
             let t2 = Instant::now();
             stats.dispatch_wall += t2 - t1;
@@ -211,7 +234,7 @@ struct ShaderScales {
 }
 
 impl ShaderScales {
-    fn new(settings: &BakeSettings, max_abs: f32) -> Self {
+    fn new(settings: &BakeSettings, width: u32, height: u32, max_abs: f32) -> Self {
         let max_abs = max_abs as f64;
         let prescale = if max_abs == 0.0 || (2f64.powi(-32)..=2f64.powi(32)).contains(&max_abs) {
             1.0
@@ -219,7 +242,8 @@ impl ShaderScales {
             // max_abs · P lands in [0.5, 1).
             2f64.powi(-(max_abs.log2().floor() as i32 + 1))
         };
-        let sigma = [settings.scale.x / prescale, settings.scale.y / prescale];
+        let (sx, sy) = reference::derivative_scale(settings, width, height);
+        let sigma = [sx / prescale, sy / prescale];
         let k = sigma[0].abs().max(sigma[1].abs()).max(1.0);
         let sat = |v: f64| v.clamp(-(f32::MAX as f64), f32::MAX as f64) as f32;
         Self {
@@ -231,7 +255,43 @@ impl ShaderScales {
     }
 }
 
-/// The shader's push constants (`Push` in glsl/bake.glsl).
+/// What the shader needs of the surface and texture transform, the same for every tile.
+#[derive(Debug, Clone, Copy)]
+struct FramePush {
+    map: [u32; 2],
+    /// The chain rule J (row-major).
+    j: [f32; 4],
+    /// The transform's linear part M (row-major) and offset.
+    m: [f32; 4],
+    o: [f32; 2],
+    p_s: [f32; 3],
+    p_t: [f32; 3],
+    radius: f32,
+}
+
+impl FramePush {
+    fn new(s: &BakeSettings, width: u32, height: u32) -> Self {
+        let (w, h) = (width as f64, height as f64);
+        let j = surface::uv_jacobian(&s.uv, w, h);
+        let m = s.uv.matrix();
+        let (p_s, p_t, radius) = match s.surface {
+            Surface::Flat { p_s, p_t } => (p_s, p_t, 1.0),
+            Surface::Sphere { radius } => ([1.0, 0.0, 0.0], [0.0, 1.0, 0.0], radius),
+        };
+        let f = |v: [f64; 3]| v.map(|x| x as f32);
+        Self {
+            map: [width, height],
+            j: [j[0][0], j[0][1], j[1][0], j[1][1]].map(|x| x as f32),
+            m: [m[0][0], m[0][1], m[1][0], m[1][1]].map(|x| x as f32),
+            o: s.uv.offset.map(|x| x as f32),
+            p_s: f(p_s),
+            p_t: f(p_t),
+            radius: radius as f32,
+        }
+    }
+}
+
+/// The shader's push constants (`Push` in glsl/bake.glsl), 29 words.
 struct Push {
     width: u32,
     height: u32,
@@ -239,27 +299,22 @@ struct Push {
     c: [f32; 2],
     tau: f32,
     d: [f32; 2],
+    origin: [u32; 2],
+    frame: FramePush,
 }
 
 impl Push {
-    const BYTES: u32 = 32;
+    const BYTES: u32 = 29 * 4;
 
-    fn bytes(&self) -> [u8; Self::BYTES as usize] {
-        let words = [
-            self.width,
-            self.height,
-            self.in_stride,
-            self.c[0].to_bits(),
-            self.c[1].to_bits(),
-            self.tau.to_bits(),
-            self.d[0].to_bits(),
-            self.d[1].to_bits(),
-        ];
-        let mut b = [0u8; Self::BYTES as usize];
-        for (chunk, w) in b.chunks_exact_mut(4).zip(words) {
-            chunk.copy_from_slice(&w.to_ne_bytes());
-        }
-        b
+    fn bytes(&self) -> Vec<u8> {
+        let f = &self.frame;
+        let mut words = vec![self.width, self.height, self.in_stride];
+        words.extend([self.c[0], self.c[1], self.tau, self.d[0], self.d[1]].map(f32::to_bits));
+        words.extend([self.origin[0], self.origin[1], f.map[0], f.map[1]]);
+        words.extend(f.j.iter().chain(&f.m).chain(&f.o).chain(&f.p_s).chain(&f.p_t).map(|v| v.to_bits()));
+        words.push(f.radius.to_bits());
+        debug_assert_eq!(words.len() * 4, Self::BYTES as usize);
+        words.iter().flat_map(|w| w.to_ne_bytes()).collect()
     }
 }
 
@@ -280,32 +335,44 @@ fn create_pipeline(ctx: &Context, key: PipelineKey) -> Result<ComputePipeline> {
         (2, key.kernel as u32),
         (3, (key.green == Green::Down) as u32),
         (4, key.kernel.halo()),
+        (5, key.surface),
+        (6, key.sampled as u32),
     ];
-    let name = format!("{} {} green-{:?}", key.variant.shader_name(), key.kernel, key.green);
+    let name = format!(
+        "{} {} green-{:?} surface-{}{}",
+        key.variant.shader_name(),
+        key.kernel,
+        key.green,
+        key.surface,
+        if key.sampled { " sampled" } else { "" }
+    );
     ComputePipeline::new(ctx, &name, spirv, bindings, &spec, Push::BYTES)
 }
 
-/// Copies the tile's rectangle plus halo into `dst` (row stride `tile.input_width()`), resolving
-/// texels outside the image by the edge rules. Inside the image the halo is the real neighbours,
-/// so tiles stitch seamlessly.
-/// Heights are multiplied by `prescale`, a power of two (exact; 1 for ordinary maps).
+/// Copies the tile's input rectangle plus halo into `dst` (row stride `tile.input_width()`),
+/// resolving texels outside the image by the edge rules (`math::wrap::resolve_texel`). Inside
+/// the image the halo is the real neighbours, so tiles stitch seamlessly. Heights are
+/// multiplied by `prescale`, a power of two (exact; 1 for ordinary maps).
 fn gather(field: &HeightField, s: &BakeSettings, tile: &Tile, prescale: f64, dst: &mut [f32]) {
     let (w, h) = (field.width() as usize, field.height() as usize);
     let halo = tile.halo as i64;
-    let cols: Vec<usize> = (0..tile.input_width() as i64)
-        .map(|i| s.wrap_u.resolve(tile.x as i64 - halo + i, w))
-        .collect();
+    let (x0, y0) = (tile.input.x as i64 - halo, tile.input.y as i64 - halo);
+    // Columns of a row inside the image; rows past an edge resolve texel by texel (the
+    // sphere's pole rule shifts their columns).
+    let cols: Vec<usize> = (0..tile.input_width() as i64).map(|i| resolve_texel(s, w, h, x0 + i, 0).0).collect();
     let src = field.texels();
+    let scale = |v: f32| if prescale == 1.0 { v } else { (v as f64 * prescale) as f32 };
     for (iy, row) in dst.chunks_exact_mut(cols.len()).take(tile.input_height() as usize).enumerate() {
-        let r = s.wrap_v.resolve(tile.y as i64 - halo + iy as i64, h);
-        let src_row = &src[r * w..(r + 1) * w];
-        if prescale == 1.0 {
+        let r = y0 + iy as i64;
+        if (0..h as i64).contains(&r) {
+            let src_row = &src[r as usize * w..(r as usize + 1) * w];
             for (d, &c) in row.iter_mut().zip(&cols) {
-                *d = src_row[c];
+                *d = scale(src_row[c]);
             }
         } else {
-            for (d, &c) in row.iter_mut().zip(&cols) {
-                *d = (src_row[c] as f64 * prescale) as f32;
+            for (i, d) in row.iter_mut().enumerate() {
+                let (c, rr) = resolve_texel(s, w, h, x0 + i as i64, r);
+                *d = scale(src[rr * w + c]);
             }
         }
     }
@@ -329,7 +396,7 @@ mod tests {
     use crate::settings::Scale;
 
     fn scales(strength: f64, max_abs: f32) -> ShaderScales {
-        ShaderScales::new(&BakeSettings { scale: Scale::strength(strength), ..Default::default() }, max_abs)
+        ShaderScales::new(&BakeSettings { scale: Scale::strength(strength), ..Default::default() }, 8, 8, max_abs)
     }
 
     #[test]

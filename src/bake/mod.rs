@@ -5,4 +5,4 @@ pub mod baker;
 pub mod plan;
 
 pub use baker::{Baked, BakeStats, Baker, BakerOptions};
-pub use plan::{BakePlan, BufferPlan, BufferRole, Tile, Variant, MAX_TEXELS};
+pub use plan::{BakePlan, BufferPlan, BufferRole, Rect, Tile, Variant, MAX_TEXELS};

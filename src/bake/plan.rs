@@ -6,7 +6,8 @@
 //! at the true image edges only, when the halo is gathered).
 
 use crate::error::{Error, Result};
-use crate::settings::{BakeSettings, Outputs};
+use crate::settings::{BakeSettings, Green, Outputs, Surface};
+use crate::math::Wrap;
 use crate::vk::DeviceLimits;
 use std::fmt;
 
@@ -68,7 +69,22 @@ impl Variant {
     }
 }
 
-/// A rectangle of the output plus the halo of input it reads.
+/// A rectangle of texels.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Rect {
+    /// Left column.
+    pub x: u32,
+    /// Top row.
+    pub y: u32,
+    /// Width.
+    pub width: u32,
+    /// Height.
+    pub height: u32,
+}
+
+/// A rectangle of the output plus the rectangle of input, with its halo, that it reads. The input
+/// is the output rectangle itself, except under a texture transform, which samples anywhere in
+/// the bump map and so reads the whole map.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Tile {
     /// Left column of the output rectangle.
@@ -79,19 +95,21 @@ pub struct Tile {
     pub width: u32,
     /// Height of the output rectangle.
     pub height: u32,
-    /// Texels of input beyond the rectangle on each side.
+    /// The input rectangle, halo excluded.
+    pub input: Rect,
+    /// Texels of input beyond the input rectangle on each side.
     pub halo: u32,
 }
 
 impl Tile {
-    /// Width of the input rectangle, halo included: the input's row stride.
+    /// Width of the input, halo included: the input's row stride.
     pub fn input_width(&self) -> u32 {
-        self.width + 2 * self.halo
+        self.input.width + 2 * self.halo
     }
 
-    /// Height of the input rectangle, halo included.
+    /// Height of the input, halo included.
     pub fn input_height(&self) -> u32 {
-        self.height + 2 * self.halo
+        self.input.height + 2 * self.halo
     }
 }
 
@@ -165,6 +183,8 @@ impl BakePlan {
         if width == 0 || height == 0 {
             return Err(Error::Usage(format!("a {width}x{height} map has no texels")));
         }
+        check_surface(settings)?;
+        let sampled = !settings.uv.is_identity();
         if width as u64 * height as u64 > MAX_TEXELS {
             return Err(Error::TooLarge {
                 width: width as u64,
@@ -181,11 +201,19 @@ impl BakePlan {
         let budget = limits.max_storage_buffer_range.min(MAX_BUFFER_BYTES);
         let max_w = (limits.max_workgroup_count[0] as u64 * WORKGROUP[0] as u64).min(u32::MAX as u64);
         let max_h = (limits.max_workgroup_count[1] as u64 * WORKGROUP[1] as u64).min(u32::MAX as u64);
+        let input_bytes = |tw: u64, th: u64| (tw + 2 * halo as u64) * (th + 2 * halo as u64) * HEIGHT_BYTES;
+        let (w64, h64) = (width as u64, height as u64);
+        if sampled && input_bytes(w64, h64) > budget {
+            return Err(Error::TooLarge {
+                width: w64,
+                height: h64,
+                limit: format!(
+                    "what a texture transform can sample: the whole map must fit one {budget}-byte storage buffer"
+                ),
+            });
+        }
         let fits = |tw: u64, th: u64| {
-            (tw + 2 * halo as u64) * (th + 2 * halo as u64) * HEIGHT_BYTES <= budget
-                && tw * th * out_bytes <= budget
-                && tw <= max_w
-                && th <= max_h
+            (sampled || input_bytes(tw, th) <= budget) && tw * th * out_bytes <= budget && tw <= max_w && th <= max_h
         };
         let (tw, th) = match tile {
             Some(0) => return Err(Error::Usage("--tile must be at least 1".into())),
@@ -208,14 +236,14 @@ impl BakePlan {
         let mut tiles = Vec::new();
         for y in (0..height).step_by(th as usize) {
             for x in (0..width).step_by(tw as usize) {
-                tiles.push(Tile { x, y, width: tw.min(width - x), height: th.min(height - y), halo });
+                let (w, h) = (tw.min(width - x), th.min(height - y));
+                let input = if sampled { Rect { x: 0, y: 0, width, height } } else { Rect { x, y, width: w, height: h } };
+                tiles.push(Tile { x, y, width: w, height: h, input, halo });
             }
         }
         let (tw, th) = (tw as u64, th as u64);
-        let mut buffers = vec![BufferPlan {
-            role: BufferRole::Heights,
-            bytes: (tw + 2 * halo as u64) * (th + 2 * halo as u64) * HEIGHT_BYTES,
-        }];
+        let heights = if sampled { input_bytes(w64, h64) } else { input_bytes(tw, th) };
+        let mut buffers = vec![BufferPlan { role: BufferRole::Heights, bytes: heights }];
         if variant.normals() {
             buffers.push(BufferPlan { role: BufferRole::Normals, bytes: tw * th * NORMAL_BYTES });
         }
@@ -224,6 +252,40 @@ impl BakePlan {
         }
         Ok(Self { width, height, settings: *settings, variant, tiles, buffers })
     }
+}
+
+/// Refuses surface settings that have no meaning: a degenerate frame, a bad radius, the green
+/// convention off the tangent frame, or a texture transform on a map that does not repeat.
+fn check_surface(s: &BakeSettings) -> Result<()> {
+    match s.surface {
+        Surface::Flat { p_s, p_t } => {
+            let n = glam::DVec3::from_array(p_s).cross(glam::DVec3::from_array(p_t));
+            if !n.is_finite() || n.length() == 0.0 {
+                return Err(Error::Usage(format!("the tangents {p_s:?} and {p_t:?} span no plane (P_s × P_t = 0)")));
+            }
+        }
+        Surface::Sphere { radius } => {
+            if !radius.is_finite() || radius <= 0.0 {
+                return Err(Error::Usage(format!("--radius {radius} must be a positive number")));
+            }
+        }
+    }
+    if s.green == Green::Down && !s.surface.is_tangent() {
+        return Err(Error::Usage("--green down applies to tangent-space maps only".into()));
+    }
+    let uv = &s.uv;
+    if !uv.is_identity() {
+        if !(uv.scale.iter().chain(&uv.offset).all(|v| v.is_finite()) && uv.rotate_deg.is_finite()) {
+            return Err(Error::Usage("the texture transform must be finite".into()));
+        }
+        if uv.scale.contains(&0.0) {
+            return Err(Error::Usage("--uv-scale must not be zero".into()));
+        }
+        if (s.wrap_u, s.wrap_v) != (Wrap::Repeat, Wrap::Repeat) {
+            return Err(Error::Usage("a texture transform repeats the bump map: use --wrap repeat".into()));
+        }
+    }
+    Ok(())
 }
 
 /// The largest n in 1..=max with ok(n), for a monotone `ok`; 0 when even 1 fails.
@@ -240,7 +302,7 @@ impl fmt::Display for BakePlan {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let s = &self.settings;
         writeln!(f, "map {}x{}, kernel {}, wrap {}/{}, scale {}/{}, green {:?}", self.width, self.height, s.kernel, s.wrap_u, s.wrap_v, s.scale.x, s.scale.y, s.green)?;
-        writeln!(f, "pipeline {} (kernel {}, green {:?})", self.variant.shader_name(), s.kernel, s.green)?;
+        writeln!(f, "pipeline {} (kernel {}, green {:?}, surface {:?}, uv {:?})", self.variant.shader_name(), s.kernel, s.green, s.surface, s.uv)?;
         let t = self.tiles[0];
         writeln!(f, "{} tile(s) of up to {}x{} + {}-texel halo", self.tiles.len(), t.width, t.height, t.halo)?;
         for b in &self.buffers {
@@ -276,7 +338,8 @@ mod tests {
     #[test]
     fn a_small_map_is_one_tile_and_unrequested_outputs_get_no_buffer() {
         let plan = BakePlan::new(64, 32, &BakeSettings::default(), Outputs::NORMALS, &LAVAPIPE, None).unwrap();
-        assert_eq!(plan.tiles, vec![Tile { x: 0, y: 0, width: 64, height: 32, halo: 1 }]);
+        let input = Rect { x: 0, y: 0, width: 64, height: 32 };
+        assert_eq!(plan.tiles, vec![Tile { x: 0, y: 0, width: 64, height: 32, input, halo: 1 }]);
         assert_eq!(plan.variant, Variant::Normals);
         let roles: Vec<_> = plan.buffers.iter().map(|b| b.role).collect();
         assert_eq!(roles, [BufferRole::Heights, BufferRole::Normals]);
@@ -292,5 +355,37 @@ mod tests {
         assert!(matches!(BakePlan::new(4, 4, &nan, Outputs::NORMALS, &LAVAPIPE, None), Err(Error::Usage(_))));
         let none = Outputs { normals: false, derivatives: false };
         assert!(matches!(BakePlan::new(4, 4, &s, none, &LAVAPIPE, None), Err(Error::Usage(_))));
+    }
+}
+
+#[cfg(test)]
+mod surface_tests {
+    use super::*;
+    use crate::settings::UvTransform;
+
+    const LIMITS: DeviceLimits = DeviceLimits { max_storage_buffer_range: 128 << 20, max_workgroup_count: [65535, 65535] };
+
+    #[test]
+    fn a_texture_transform_reads_the_whole_map_for_every_tile() {
+        let s = BakeSettings {
+            wrap_u: Wrap::Repeat,
+            wrap_v: Wrap::Repeat,
+            uv: UvTransform { scale: [2.0, 2.0], ..UvTransform::IDENTITY },
+            ..Default::default()
+        };
+        let plan = BakePlan::new(40, 30, &s, Outputs::NORMALS, &LIMITS, Some(16)).unwrap();
+        assert!(plan.tiles.len() > 1);
+        assert!(plan.tiles.iter().all(|t| t.input == Rect { x: 0, y: 0, width: 40, height: 30 }));
+        assert_eq!(plan.buffers[0].bytes, 42 * 32 * 4);
+        let clamped = BakeSettings { wrap_u: Wrap::Clamp, ..s };
+        assert!(matches!(BakePlan::new(40, 30, &clamped, Outputs::NORMALS, &LIMITS, None), Err(Error::Usage(_))));
+    }
+
+    #[test]
+    fn meaningless_surfaces_are_refused() {
+        let flat = BakeSettings { surface: Surface::Flat { p_s: [1.0, 0.0, 0.0], p_t: [2.0, 0.0, 0.0] }, ..Default::default() };
+        assert!(matches!(BakePlan::new(4, 4, &flat, Outputs::NORMALS, &LIMITS, None), Err(Error::Usage(_))));
+        let sphere = BakeSettings { surface: Surface::Sphere { radius: 1.0 }, green: Green::Down, ..Default::default() };
+        assert!(matches!(BakePlan::new(4, 4, &sphere, Outputs::NORMALS, &LIMITS, None), Err(Error::Usage(_))));
     }
 }

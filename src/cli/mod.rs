@@ -3,7 +3,7 @@
 //! Exit codes: 0 success, 1 runtime or I/O error, 2 usage error, 3 no Vulkan loader or device.
 
 use bumpbake::io::{self, AtomicFile, Channel, Compression, DecodeOptions, EncodeOptions, ExrDepth, OutputFormat, PngBits};
-use bumpbake::{BakeSettings, Baker, BakerOptions, Error, Green, Kernel, Outputs, Scale, Wrap};
+use bumpbake::{BakeSettings, Baker, BakerOptions, Error, Green, Kernel, Outputs, Scale, Surface, UvTransform, Wrap};
 use clap::{Args, Parser, Subcommand};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -91,13 +91,44 @@ struct BakeArgs {
     #[arg(long, value_name = "X[,Y]", value_parser = parse_texel_size, requires = "height_range")]
     texel_size: Option<(f64, f64)>,
 
-    /// World units spanned by h from 0 to 1; needs --texel-size.
-    #[arg(long, value_name = "H", requires = "texel_size")]
+    /// World units spanned by h from 0 to 1; with --texel-size, or alone with --surface sphere
+    /// [sphere default: 0.05].
+    #[arg(long, value_name = "H", allow_negative_numbers = true)]
     height_range: Option<f64>,
 
-    /// Edge rule for both axes: clamp, repeat or mirror.
-    #[arg(long, default_value = "clamp", value_name = "MODE")]
-    wrap: Wrap,
+    /// Surface: flat (tangent space, or the frame of --tangent-s/--tangent-t) or sphere
+    /// (lat/long map, object-space normals).
+    #[arg(long, default_value = "flat", value_name = "S", value_parser = ["flat", "sphere"])]
+    surface: String,
+
+    /// Sphere radius in world units.
+    #[arg(long, default_value = "1", value_name = "R")]
+    radius: f64,
+
+    /// Flat frame: P_s, the surface tangent per texel along +X, as X,Y,Z [default: 1,0,0].
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_negative_numbers = true)]
+    tangent_s: Option<[f64; 3]>,
+
+    /// Flat frame: P_t, the surface tangent per texel along +Y (up), as X,Y,Z [default: 0,1,0].
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_negative_numbers = true)]
+    tangent_t: Option<[f64; 3]>,
+
+    /// Texture transform: repeats of the bump map along u and v, SU[,SV] (implies --wrap repeat).
+    #[arg(long, value_name = "SU[,SV]", value_parser = parse_pair, allow_negative_numbers = true)]
+    uv_scale: Option<[f64; 2]>,
+
+    /// Texture transform: offset in bump-map units, OU,OV.
+    #[arg(long, value_name = "OU,OV", value_parser = parse_pair, allow_negative_numbers = true)]
+    uv_offset: Option<[f64; 2]>,
+
+    /// Texture transform: counter-clockwise rotation of the bump map, degrees.
+    #[arg(long, value_name = "DEG", allow_negative_numbers = true)]
+    uv_rotate: Option<f64>,
+
+    /// Edge rule for both axes: clamp, repeat or mirror [default: clamp; repeat with a texture
+    /// transform; the sphere repeats in longitude and continues across the poles].
+    #[arg(long, value_name = "MODE")]
+    wrap: Option<Wrap>,
 
     /// Edge rule along X (columns), overriding --wrap.
     #[arg(long, value_name = "MODE")]
@@ -165,6 +196,32 @@ fn parse_texel_size(s: &str) -> Result<(f64, f64), String> {
         Some((x, y)) => Ok((parse(x)?, parse(y)?)),
         None => parse(s).map(|x| (x, x)),
     }
+}
+
+fn parse_numbers<const N: usize>(s: &str) -> Result<[f64; N], String> {
+    let parts: Vec<&str> = s.split(',').collect();
+    if parts.len() != N {
+        return Err(format!("expected {N} comma-separated numbers, got '{s}'"));
+    }
+    let mut out = [0.0f64; N];
+    for (o, p) in out.iter_mut().zip(parts) {
+        *o = p.trim().parse().map_err(|_| format!("'{p}' is not a number"))?;
+        if !o.is_finite() {
+            return Err(format!("'{p}' is not finite"));
+        }
+    }
+    Ok(out)
+}
+
+fn parse_vec3(s: &str) -> Result<[f64; 3], String> {
+    parse_numbers::<3>(s)
+}
+
+fn parse_pair(s: &str) -> Result<[f64; 2], String> {
+    if !s.contains(',') {
+        return parse_numbers::<1>(s).map(|[v]| [v, v]);
+    }
+    parse_numbers::<2>(s)
 }
 
 fn parse_bits(s: &str) -> Result<PngBits, String> {
@@ -263,17 +320,45 @@ fn bake(args: BakeArgs) -> Result<(), Error> {
     if let Some(h) = args.height_range.filter(|h| !h.is_finite()) {
         return Err(Error::Usage(format!("--height-range {h} is not a finite number")));
     }
+    let sphere = args.surface == "sphere";
     let scale = match (args.strength, args.texel_size, args.height_range) {
+        (Some(_), _, _) if sphere => {
+            return Err(Error::Usage("--surface sphere takes --height-range H (world units), not --strength".into()));
+        }
         (Some(s), _, _) => Scale::strength(s),
         (None, Some((x, y)), Some(h)) => Scale::physical(x, y, h),
+        (None, None, Some(h)) if sphere => Scale::strength(h),
+        (None, None, Some(_)) => {
+            return Err(Error::Usage("--height-range needs --texel-size (or --surface sphere)".into()));
+        }
+        _ if sphere => Scale::strength(0.05),
         _ => Scale::default(),
     };
+    let surface = if sphere {
+        if args.tangent_s.is_some() || args.tangent_t.is_some() {
+            return Err(Error::Usage("--tangent-s/--tangent-t describe a flat frame, not the sphere".into()));
+        }
+        Surface::Sphere { radius: args.radius }
+    } else {
+        let Surface::Flat { p_s, p_t } = Surface::TANGENT else { unreachable!("the tangent frame is flat") };
+        Surface::Flat { p_s: args.tangent_s.unwrap_or(p_s), p_t: args.tangent_t.unwrap_or(p_t) }
+    };
+    let uv = UvTransform {
+        scale: args.uv_scale.unwrap_or(UvTransform::IDENTITY.scale),
+        offset: args.uv_offset.unwrap_or(UvTransform::IDENTITY.offset),
+        rotate_deg: args.uv_rotate.unwrap_or(0.0),
+    };
+    // A texture transform repeats the map; clamp is the default otherwise.
+    let default_wrap = if uv.is_identity() { Wrap::Clamp } else { Wrap::Repeat };
+    let wrap = args.wrap.unwrap_or(default_wrap);
     let settings = BakeSettings {
         kernel: args.kernel,
-        wrap_u: args.wrap_u.unwrap_or(args.wrap),
-        wrap_v: args.wrap_v.unwrap_or(args.wrap),
+        wrap_u: args.wrap_u.unwrap_or(wrap),
+        wrap_v: args.wrap_v.unwrap_or(wrap),
         scale,
         green: args.green,
+        surface,
+        uv,
     };
     let outputs = Outputs { normals: !args.output.is_empty(), derivatives: args.derivatives.is_some() };
     let encode = EncodeOptions { depth: args.depth, compression: args.compression, bits: args.bits };

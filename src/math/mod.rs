@@ -4,6 +4,7 @@
 pub mod kernels;
 pub mod normal;
 pub mod reference;
+pub mod surface;
 pub mod wrap;
 
 pub use kernels::Kernel;

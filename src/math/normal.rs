@@ -1,20 +1,30 @@
 //! Blinn's (1978) perturbed normal.
 //!
-//! With surface tangents P_s, P_t along the texture axes, N = P_s × P_t and the height
-//! derivatives B_u, B_v:
+//! With surface tangents P_s, P_t along the texture axes, N = P_s × P_t, N̂ = N / |N| and the
+//! height derivatives B_u, B_v:
 //!
 //! ```text
-//! N' = N + B_u (N × P_t) − B_v (N × P_s),   then normalized.
+//! N' = N + B_u (N̂ × P_t) − B_v (N̂ × P_s),   then normalized.
 //! ```
+//!
+//! (The displaced point P + B N̂ has exactly this normal to first order in B.)
 //!
 //! On the flat tangent frame N = (0,0,1), P_s = (1,0,0), P_t = (0,1,0) this is
 //! (−B_u, −B_v, 1) up to scale.
 
 use glam::DVec3;
 
-/// Blinn's perturbed normal on an arbitrary frame, normalized. `n` need not be unit length.
-pub fn perturbed_normal(n: DVec3, p_s: DVec3, p_t: DVec3, b_u: f64, b_v: f64) -> DVec3 {
-    (n + b_u * n.cross(p_t) - b_v * n.cross(p_s)).normalize()
+/// Blinn's perturbed normal on the frame (P_s, P_t), N = P_s × P_t, normalized.
+pub fn perturbed_normal(p_s: DVec3, p_t: DVec3, b_u: f64, b_v: f64) -> DVec3 {
+    let n = p_s.cross(p_t);
+    let n_hat = n.normalize();
+    let v = n + b_u * n_hat.cross(p_t) - b_v * n_hat.cross(p_s);
+    // Divide by the largest component first: B may be huge.
+    let m = v.abs().max_element();
+    if m == 0.0 || !m.is_finite() {
+        return n_hat;
+    }
+    (v / m).normalize()
 }
 
 /// The flat-frame normal normalize(−B_u, −B_v, 1).
@@ -34,9 +44,9 @@ mod tests {
 
     #[test]
     fn flat_frame_formula_is_blinns_formula() {
-        let (n, ps, pt) = (DVec3::Z, DVec3::X, DVec3::Y);
+        let (ps, pt) = (DVec3::X, DVec3::Y);
         for (bu, bv) in [(0.0, 0.0), (0.3, -0.7), (-5.0, 2.0), (1e3, 1e-3)] {
-            let blinn = perturbed_normal(n, ps, pt, bu, bv);
+            let blinn = perturbed_normal(ps, pt, bu, bv);
             let flat = flat_normal(bu, bv);
             for i in 0..3 {
                 assert!((blinn[i] - flat[i]).abs() < 1e-12, "({bu},{bv}): {blinn} vs {flat:?}");

@@ -1,5 +1,6 @@
 //! Edge rules: which texel stands in for an index outside `0..n` along one axis.
 
+use crate::settings::{BakeSettings, Surface};
 use std::fmt;
 use std::str::FromStr;
 
@@ -44,6 +45,20 @@ impl Wrap {
             }
         };
         j as usize
+    }
+}
+
+/// The texel that (c, r) of a `w` × `h` map reads under `settings`, (c, r) possibly outside the
+/// map: a texture transform makes the map repeat; a lat/long sphere repeats in longitude and
+/// continues across its poles; otherwise each axis follows its edge rule. The GPU halo gather
+/// and the CPU reference both resolve edges here.
+pub fn resolve_texel(settings: &BakeSettings, w: usize, h: usize, c: i64, r: i64) -> (usize, usize) {
+    if !settings.uv.is_identity() {
+        (Wrap::Repeat.resolve(c, w), Wrap::Repeat.resolve(r, h))
+    } else if matches!(settings.surface, Surface::Sphere { .. }) {
+        super::surface::pole_resolve(c, r, w, h)
+    } else {
+        (settings.wrap_u.resolve(c, w), settings.wrap_v.resolve(r, h))
     }
 }
 

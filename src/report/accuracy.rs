@@ -221,7 +221,7 @@ pub fn run(baker: &mut Baker, options: &ReportOptions, mut progress: impl FnMut(
 }
 
 fn settings(kernel: Kernel, wrap: crate::math::Wrap, range: f64) -> BakeSettings {
-    BakeSettings { kernel, wrap_u: wrap, wrap_v: wrap, scale: Scale::strength(range), green: Green::Up }
+    BakeSettings { kernel, wrap_u: wrap, wrap_v: wrap, scale: Scale::strength(range), green: Green::Up, ..Default::default() }
 }
 
 fn measure_field(baker: &mut Baker, field: &AnalyticField, depth: SampleDepth) -> Result<Vec<ErrorRow>> {

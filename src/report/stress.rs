@@ -146,7 +146,7 @@ pub fn run(baker: &mut Baker, mut progress: impl FnMut(&str)) -> Result<Vec<Stre
             for wrap in Wrap::ALL {
                 let mut previous: Option<Vec<f64>> = None;
                 for strength in STRENGTHS {
-                    let s = BakeSettings { kernel, wrap_u: wrap, wrap_v: wrap, scale: Scale::strength(strength), green: Green::Up };
+                    let s = BakeSettings { kernel, wrap_u: wrap, wrap_v: wrap, scale: Scale::strength(strength), green: Green::Up, ..Default::default() };
                     let baked = baker.bake(&sf.field, &s, Outputs::ALL)?;
                     let normals = baked.normals.expect("planned");
                     let derivs = baked.derivatives.expect("planned");
