@@ -241,3 +241,34 @@ fn report_writes_a_table_csv_json_and_chart_whose_numbers_rank_the_kernels() {
     let svg = std::fs::read_to_string(dir.path().join("r/report.svg")).unwrap();
     assert!(svg.starts_with("<svg") && svg.contains("Pareto") && svg.contains("central4"));
 }
+
+#[test]
+fn a_sphere_bake_and_its_previews_through_the_cli() {
+    let dir = tempfile::tempdir().unwrap();
+    height_png(dir.path(), 32, 16);
+    let Some(out) = run(&["bake", "h.png", "--surface", "sphere", "--height-range", "0", "--radius", "3", "-o", "s.exr", "--depth", "f32", "--preview", "p.png"], dir.path()) else {
+        return;
+    };
+    assert!(out.status.success(), "{}", stderr(&out));
+    // Zero height: the object-space normal is the sphere's own, (x, y, z)/r.
+    let exr = read_exr_channels(&dir.path().join("s.exr"));
+    for (i, ((r, g), b)) in exr[2].1.iter().zip(&exr[1].1).zip(&exr[0].1).enumerate() {
+        let (long, lat) = bumpbake::math::surface::sphere_angles((i % 32) as f64, (i / 32) as f64, 32.0, 16.0);
+        let want = [lat.cos() * long.sin(), lat.sin(), lat.cos() * long.cos()];
+        assert!((*r as f64 - want[0]).abs() < 1e-6 && (*g as f64 - want[1]).abs() < 1e-6 && (*b as f64 - want[2]).abs() < 1e-6, "texel {i}");
+    }
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(dir.path().join("p.png")).unwrap()));
+    let info = decoder.read_info().unwrap();
+    assert_eq!((info.info().width, info.info().height, info.info().color_type), (512, 512, png::ColorType::Rgba));
+
+    let out = run(&["bake", "h.png", "-o", "n.png"], dir.path()).unwrap();
+    assert!(out.status.success());
+    let out = run(&["preview", "n.png", "--view", "sphere", "--preview-size", "64", "-o", "pv.png"], dir.path()).unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(dir.path().join("pv.png").exists());
+    for bad in [&["preview", "n.png", "-o", "pv.exr"][..], &["bake", "h.png", "--surface", "sphere", "--green", "down", "-o", "x.exr"],
+                &["bake", "h.png", "--uv-scale", "2", "--wrap", "clamp", "-o", "x.exr"], &["bake", "h.png", "--tangent-s", "1,0", "-o", "x.exr"]] {
+        let out = run(bad, dir.path()).unwrap();
+        assert_eq!(out.status.code(), Some(2), "{bad:?}: {}", stderr(&out));
+    }
+}

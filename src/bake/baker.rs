@@ -5,6 +5,7 @@ use super::plan::{BakePlan, BufferRole, Tile, Variant, WORKGROUP};
 use crate::error::{Error, Result};
 use crate::field::{Derivatives, HeightField, NormalMap};
 use crate::math::wrap::resolve_texel;
+use crate::math::shading::{Space, View};
 use crate::math::{reference, surface, Kernel};
 use crate::settings::{BakeSettings, Green, Outputs, Surface};
 use crate::vk::pipeline::ComputePipeline;
@@ -87,8 +88,9 @@ fn surface_id(s: &Surface) -> u32 {
 pub struct Baker {
     // Dropped in this order; each object also holds the device alive by itself.
     pipelines: HashMap<PipelineKey, ComputePipeline>,
-    submitter: Submitter,
-    ctx: Context,
+    pub(super) previews: HashMap<(View, Space), ComputePipeline>,
+    pub(super) submitter: Submitter,
+    pub(super) ctx: Context,
     tile: Option<u32>,
 }
 
@@ -97,7 +99,7 @@ impl Baker {
     pub fn new(options: &BakerOptions) -> Result<Self> {
         let ctx = Context::new(options.validation, options.device)?;
         let submitter = Submitter::new(&ctx)?;
-        Ok(Self { pipelines: HashMap::new(), submitter, ctx, tile: options.tile })
+        Ok(Self { pipelines: HashMap::new(), previews: HashMap::new(), submitter, ctx, tile: options.tile })
     }
 
     /// The device the baker runs on.

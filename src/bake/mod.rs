@@ -3,6 +3,8 @@
 
 pub mod baker;
 pub mod plan;
+pub mod preview;
 
 pub use baker::{Baked, BakeStats, Baker, BakerOptions};
+pub use preview::Preview;
 pub use plan::{BakePlan, BufferPlan, BufferRole, Rect, Tile, Variant, MAX_TEXELS};

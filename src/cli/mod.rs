@@ -3,6 +3,7 @@
 //! Exit codes: 0 success, 1 runtime or I/O error, 2 usage error, 3 no Vulkan loader or device.
 
 use bumpbake::io::{self, AtomicFile, Channel, Compression, DecodeOptions, EncodeOptions, ExrDepth, OutputFormat, PngBits};
+use bumpbake::math::shading::{PreviewSettings, Space, View};
 use bumpbake::{BakeSettings, Baker, BakerOptions, Error, Green, Kernel, Outputs, Scale, Surface, UvTransform, Wrap};
 use clap::{Args, Parser, Subcommand};
 use std::path::{Path, PathBuf};
@@ -24,9 +25,104 @@ enum Command {
     Bake(BakeArgs),
     /// List the Vulkan devices (the index is what --device takes).
     Devices,
+    /// Render a lit preview of a normal map (EXR or PNG) on a plane or a sphere.
+    Preview(PreviewArgs),
     /// Measure error against run time for every kernel and precision, or (--stress) check
     /// numerical stability on stiff and extreme inputs.
     Report(ReportArgs),
+}
+
+/// Lighting and view options shared by `preview` and `bake --preview`.
+#[derive(Debug, Args)]
+struct LightArgs {
+    /// Preview: plane (one pixel per texel) or sphere (the map wrapped lat/long around a sphere)
+    /// [default: plane; sphere for --surface sphere bakes].
+    #[arg(long, value_name = "V", value_parser = ["plane", "sphere"])]
+    view: Option<String>,
+
+    /// Preview: side of the sphere view in pixels.
+    #[arg(long = "preview-size", default_value = "512", value_name = "N")]
+    preview_size: u32,
+
+    /// Preview: direction toward the light, X,Y,Z (+X right, +Y up, +Z toward the viewer).
+    #[arg(long, default_value = "-0.4,0.6,0.7", value_name = "X,Y,Z", value_parser = parse_vec3, allow_negative_numbers = true)]
+    light: [f64; 3],
+
+    /// Preview: light colour, linear R,G,B.
+    #[arg(long, default_value = "1,1,1", value_name = "R,G,B", value_parser = parse_vec3)]
+    light_colour: [f64; 3],
+
+    /// Preview: diffuse albedo, linear R,G,B.
+    #[arg(long, default_value = "0.72,0.72,0.72", value_name = "R,G,B", value_parser = parse_vec3)]
+    albedo: [f64; 3],
+
+    /// Preview: ambient light.
+    #[arg(long, default_value = "0.08", value_name = "A")]
+    ambient: f64,
+
+    /// Preview: Blinn–Phong specular strength.
+    #[arg(long, default_value = "0.35", value_name = "K")]
+    specular: f64,
+
+    /// Preview: Blinn–Phong exponent.
+    #[arg(long, default_value = "48", value_name = "P")]
+    shininess: f64,
+
+    /// Preview: sphere longitude facing the viewer, degrees.
+    #[arg(long, default_value = "0", value_name = "DEG", allow_negative_numbers = true)]
+    yaw: f64,
+}
+
+impl LightArgs {
+    fn settings(&self, default_view: View, space: Space) -> Result<PreviewSettings, Error> {
+        let view = match self.view.as_deref() {
+            Some("sphere") => View::Sphere,
+            Some(_) => View::Plane,
+            None => default_view,
+        };
+        let finite = [self.ambient, self.specular, self.shininess, self.yaw].iter().all(|v| v.is_finite());
+        if !finite || self.shininess < 0.0 || self.preview_size == 0 || self.preview_size > 16384 {
+            return Err(Error::Usage("preview lighting values must be finite, --shininess ≥ 0, --preview-size 1…16384".into()));
+        }
+        Ok(PreviewSettings {
+            view,
+            space,
+            size: self.preview_size,
+            light: self.light,
+            light_colour: self.light_colour,
+            albedo: self.albedo,
+            ambient: self.ambient,
+            specular: self.specular,
+            shininess: self.shininess,
+            yaw_deg: self.yaw,
+        })
+    }
+}
+
+/// Options of `bumpbake preview`.
+#[derive(Debug, Args)]
+struct PreviewArgs {
+    /// A normal map written by bumpbake (EXR R,G,B in [-1,1], or an RGB PNG).
+    normals: PathBuf,
+
+    /// The preview PNG to write.
+    #[arg(short, long = "output", value_name = "PREVIEW.png")]
+    output: PathBuf,
+
+    /// What the normals are relative to: tangent or object (a --surface sphere bake).
+    #[arg(long, default_value = "tangent", value_name = "S", value_parser = ["tangent", "object"])]
+    space: String,
+
+    #[command(flatten)]
+    light: LightArgs,
+
+    /// Vulkan device index from `bumpbake devices`.
+    #[arg(long, value_name = "N", env = "BUMPBAKE_DEVICE")]
+    device: Option<usize>,
+
+    /// Enable the Khronos validation layer.
+    #[arg(long, env = "BUMPBAKE_VALIDATION", value_parser = clap::builder::FalseyValueParser::new())]
+    validation: bool,
 }
 
 /// Options of `bumpbake report`.
@@ -182,6 +278,13 @@ struct BakeArgs {
     #[arg(long, env = "BUMPBAKE_VALIDATION", value_parser = clap::builder::FalseyValueParser::new())]
     validation: bool,
 
+    /// Also render a lit preview of the result (plane, or sphere for --surface sphere).
+    #[arg(long, value_name = "PREVIEW.png")]
+    preview: Option<PathBuf>,
+
+    #[command(flatten)]
+    light: LightArgs,
+
     /// Bake in square tiles of N texels (a debugging aid; the result is identical).
     #[arg(long, value_name = "N", hide_short_help = true)]
     tile: Option<u32>,
@@ -245,6 +348,7 @@ pub fn main() -> ExitCode {
         Command::Bake(args) => bake(args),
         Command::Devices => devices(),
         Command::Report(args) => report(args),
+        Command::Preview(args) => preview(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -293,12 +397,19 @@ fn same_file(a: &Path, b: &Path) -> bool {
 
 fn bake(args: BakeArgs) -> Result<(), Error> {
     // Everything a user can get wrong is checked before any work.
-    if args.output.is_empty() && args.derivatives.is_none() {
-        return Err(Error::Usage("nothing to write: give -o OUT (.exr or .png) and/or --derivatives D.exr".into()));
+    if args.output.is_empty() && args.derivatives.is_none() && args.preview.is_none() {
+        return Err(Error::Usage(
+            "nothing to write: give -o OUT (.exr or .png), --derivatives D.exr and/or --preview P.png".into(),
+        ));
     }
     let mut targets: Vec<(PathBuf, Option<OutputFormat>)> = Vec::new();
     for out in &args.output {
         targets.push((out.clone(), Some(OutputFormat::from_path(out)?)));
+    }
+    if let Some(p) = &args.preview {
+        if OutputFormat::from_path(p)? != OutputFormat::Png {
+            return Err(Error::Usage(format!("{}: previews are written as PNG; use a .png name", p.display())));
+        }
     }
     if let Some(d) = &args.derivatives {
         if OutputFormat::from_path(d)? != OutputFormat::Exr {
@@ -306,11 +417,13 @@ fn bake(args: BakeArgs) -> Result<(), Error> {
         }
         targets.push((d.clone(), None));
     }
-    for (i, (path, _)) in targets.iter().enumerate() {
+    let mut all_outputs: Vec<&PathBuf> = targets.iter().map(|(p, _)| p).collect();
+    all_outputs.extend(args.preview.as_ref());
+    for (i, path) in all_outputs.iter().enumerate() {
         if same_file(&args.height, path) {
             return Err(Error::Usage(format!("{}: output would overwrite the input", path.display())));
         }
-        if targets[..i].iter().any(|(p, _)| p == path) {
+        if all_outputs[..i].contains(path) {
             return Err(Error::Usage(format!("{}: named as an output twice", path.display())));
         }
     }
@@ -360,7 +473,18 @@ fn bake(args: BakeArgs) -> Result<(), Error> {
         surface,
         uv,
     };
-    let outputs = Outputs { normals: !args.output.is_empty(), derivatives: args.derivatives.is_some() };
+    let outputs = Outputs {
+        normals: !args.output.is_empty() || args.preview.is_some(),
+        derivatives: args.derivatives.is_some(),
+    };
+    let preview_settings = match &args.preview {
+        Some(_) if sphere => Some(args.light.settings(View::Sphere, Space::Object)?),
+        Some(_) if !settings.surface.is_tangent() => {
+            return Err(Error::Usage("--preview shows tangent-space or sphere bakes, not another flat frame".into()));
+        }
+        Some(_) => Some(args.light.settings(View::Plane, Space::Tangent)?),
+        None => None,
+    };
     let encode = EncodeOptions { depth: args.depth, compression: args.compression, bits: args.bits };
     let decode = DecodeOptions { channel: args.channel, invert: args.invert, srgb: args.srgb };
 
@@ -401,6 +525,12 @@ fn bake(args: BakeArgs) -> Result<(), Error> {
             (None, _, Some(d)) => io::write_derivatives(&mut file, d, args.compression)?,
             _ => unreachable!("the plan bakes every result an output needs"),
         }
+        pending.push(file);
+    }
+    if let (Some(path), Some(ps), Some(normals)) = (&args.preview, &preview_settings, &baked.normals) {
+        let image = baker.preview(normals, ps)?;
+        let mut file = AtomicFile::create(path)?;
+        io::write_rgba_png(&mut file, image.width, image.height, &image.pixels)?;
         pending.push(file);
     }
     let t_encode = t.elapsed();
@@ -503,4 +633,23 @@ fn check_validation(baker: &Baker) -> Result<(), Error> {
         eprintln!("bumpbake: validation: {m}");
     }
     if messages.is_empty() { Ok(()) } else { Err(Error::Validation { count: messages.len() }) }
+}
+
+fn preview(args: PreviewArgs) -> Result<(), Error> {
+    if OutputFormat::from_path(&args.output)? != OutputFormat::Png {
+        return Err(Error::Usage(format!("{}: previews are written as PNG; use a .png name", args.output.display())));
+    }
+    if same_file(&args.normals, &args.output) {
+        return Err(Error::Usage(format!("{}: output would overwrite the input", args.output.display())));
+    }
+    let space = if args.space == "object" { Space::Object } else { Space::Tangent };
+    let settings = args.light.settings(View::Plane, space)?;
+    let bytes = std::fs::read(&args.normals).map_err(|e| Error::Io { path: args.normals.clone(), source: e })?;
+    let normals = io::decode_normals(&bytes).map_err(|message| Error::Decode { path: args.normals.clone(), message })?;
+    let mut baker = Baker::new(&BakerOptions { validation: args.validation, device: args.device, tile: None })?;
+    let image = baker.preview(&normals, &settings)?;
+    check_validation(&baker)?;
+    let mut file = AtomicFile::create(&args.output)?;
+    io::write_rgba_png(&mut file, image.width, image.height, &image.pixels)?;
+    file.commit()
 }

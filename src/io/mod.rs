@@ -6,4 +6,4 @@ pub mod encode;
 
 pub use atomic::AtomicFile;
 pub use decode::{load_height, Channel, DecodeOptions};
-pub use encode::{decode_normals, encode_normals, png_code, write_derivatives, write_normals, Compression, EncodeOptions, ExrDepth, OutputFormat, PngBits};
+pub use encode::{decode_normals, encode_normals, png_code, write_derivatives, write_normals, write_rgba_png, Compression, EncodeOptions, ExrDepth, OutputFormat, PngBits};

@@ -4,6 +4,7 @@
 pub mod kernels;
 pub mod normal;
 pub mod reference;
+pub mod shading;
 pub mod surface;
 pub mod wrap;
 

@@ -128,6 +128,12 @@ impl Buffer {
         Ok(unsafe { std::slice::from_raw_parts(self.mapped as *const f32, (self.size / 4) as usize) })
     }
 
+    /// The mapping as `u32`s, after making device writes visible to the host (as
+    /// [`Buffer::read_f32`]).
+    pub fn read_u32(&mut self) -> Result<Vec<u32>> {
+        Ok(self.read_f32()?.iter().map(|v| v.to_bits()).collect())
+    }
+
     /// Makes host writes visible to the device (a no-op on coherent memory).
     pub fn flush(&self) -> Result<()> {
         if !self.coherent {

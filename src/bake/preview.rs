@@ -1,0 +1,74 @@
+//! Lit previews on the GPU (`glsl/preview.comp`), the baker's second kind of work.
+
+use super::baker::Baker;
+use super::plan::{MAX_BUFFER_BYTES, WORKGROUP};
+use crate::error::{Error, Result};
+use crate::field::NormalMap;
+use crate::math::shading::{PreviewSettings, Space, View};
+use crate::vk::pipeline::ComputePipeline;
+use crate::vk::{Buffer, MemoryUse};
+
+/// A rendered preview: RGBA8, sRGB-encoded, row-major.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Preview {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// Pixels.
+    pub pixels: Vec<[u8; 4]>,
+}
+
+const PUSH_WORDS: usize = 20;
+
+impl Baker {
+    /// Renders a lit preview of `normals` (see `math::shading` for the model).
+    pub fn preview(&mut self, normals: &NormalMap, s: &PreviewSettings) -> Result<Preview> {
+        let (w, h) = (normals.width, normals.height);
+        let (ow, oh) = s.output_size(w, h);
+        if ow == 0 || oh == 0 {
+            return Err(Error::Usage("a preview needs at least one pixel".into()));
+        }
+        let budget = self.device().limits.max_storage_buffer_range.min(MAX_BUFFER_BYTES);
+        let in_bytes = w as u64 * h as u64 * 12;
+        let out_bytes = ow as u64 * oh as u64 * 4;
+        if in_bytes > budget || out_bytes > budget {
+            return Err(Error::TooLarge {
+                width: w.max(ow) as u64,
+                height: h.max(oh) as u64,
+                limit: format!("what a preview holds in one {budget}-byte storage buffer"),
+            });
+        }
+        let key = (s.view, s.space);
+        if !self.previews.contains_key(&key) {
+            let spec = [(0, (s.view == View::Sphere) as u32), (1, (s.space == Space::Object) as u32)];
+            let name = format!("preview {:?} {:?}", s.view, s.space);
+            let pipeline = ComputePipeline::new(&self.ctx, &name, crate::shaders::PREVIEW, &[0, 1], &spec, (PUSH_WORDS * 4) as u32)?;
+            self.previews.insert(key, pipeline);
+        }
+        let mut input = Buffer::new(&self.ctx, in_bytes, MemoryUse::Upload, "preview normals")?;
+        let mut output = Buffer::new(&self.ctx, out_bytes, MemoryUse::Readback, "preview pixels")?;
+        for (dst, n) in input.as_f32_mut().chunks_exact_mut(3).zip(&normals.texels) {
+            dst.copy_from_slice(n);
+        }
+        input.flush()?;
+        let pipeline = &self.previews[&key];
+        pipeline.bind(&[&input, &output]);
+
+        let (l, half) = s.light_and_half();
+        let mut words = vec![ow, oh, w, h];
+        let floats = [
+            l.x, l.y, l.z, half.x, half.y, half.z,
+            s.light_colour[0], s.light_colour[1], s.light_colour[2],
+            s.albedo[0], s.albedo[1], s.albedo[2],
+            s.ambient, s.specular, s.shininess, s.yaw_deg.to_radians(),
+        ];
+        words.extend(floats.map(|v| (v as f32).to_bits()));
+        debug_assert_eq!(words.len(), PUSH_WORDS);
+        let push: Vec<u8> = words.iter().flat_map(|w| w.to_ne_bytes()).collect();
+        let groups = [ow.div_ceil(WORKGROUP[0]), oh.div_ceil(WORKGROUP[1]), 1];
+        self.submitter.submit(|rec| rec.dispatch(pipeline, &push, groups))?;
+        let pixels = output.read_u32()?.into_iter().take(ow as usize * oh as usize).map(u32::to_le_bytes).collect();
+        Ok(Preview { width: ow, height: oh, pixels })
+    }
+}
