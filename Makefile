@@ -20,12 +20,13 @@ deps:
 	fi
 	@command -v $(CARGO) >/dev/null || { echo "cargo not found: install a Rust toolchain (1.85 or newer, e.g. with rustup)"; exit 1; }
 
-# Bakes examples/height.png into out/height_n.exr and out/height_n.png.
+# Bakes examples/height.png into out/height_n.exr, out/height_n.png and a lit preview.
 bake: deps
 	$(CARGO) build --release --locked
 	mkdir -p out
-	./target/release/bumpbake bake examples/height.png -o out/height_n.exr -o out/height_n.png --strength 16 --timings
-	@echo "wrote out/height_n.exr and out/height_n.png"
+	./target/release/bumpbake bake examples/height.png -o out/height_n.exr -o out/height_n.png \
+	  --preview out/height_preview.png --strength 16 --timings
+	@echo "wrote out/height_n.exr, out/height_n.png and out/height_preview.png"
 
 test: deps
 	$(CARGO) test --locked
