@@ -10,7 +10,7 @@ PACKAGES := libvulkan1 mesa-vulkan-drivers vulkan-validationlayers \
 
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: deps bake test report stress example clean
+.PHONY: deps bake test report stress bench-batch example clean
 
 deps:
 	@missing=$$(for p in $(PACKAGES); do dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q 'install ok installed' || echo $$p; done); \
@@ -40,6 +40,10 @@ report: deps
 stress: deps
 	$(CARGO) build --release --locked
 	./target/release/bumpbake report --stress --out out
+
+# Batch benchmark: 200 maps of 512² through one `bumpbake batch` against a `bumpbake bake` loop.
+bench-batch: deps
+	bash bench/batch.sh
 
 # Regenerates the bundled example height map.
 example:

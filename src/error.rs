@@ -29,6 +29,12 @@ pub enum Error {
         /// How many messages.
         count: usize,
     },
+    /// Some jobs of a batch failed (the others ran; each was reported).
+    #[error("{count} job(s) failed (listed above)")]
+    JobsFailed {
+        /// How many.
+        count: usize,
+    },
     /// `report --stress` found a requirement that does not hold (the table says which).
     #[error("the stability suite failed (see the table above)")]
     StressFailed,
@@ -96,6 +102,18 @@ pub enum Error {
         /// What went wrong.
         message: String,
     },
+    /// A scene file has an unknown key or a bad value.
+    #[error("{}:{line}: {key}: {message}", path.display())]
+    Scene {
+        /// The scene file.
+        path: PathBuf,
+        /// The line (from 1).
+        line: usize,
+        /// The key, or "-" where the problem is the table as a whole.
+        key: String,
+        /// What is wrong.
+        message: String,
+    },
     /// The request itself is invalid (bad option values, unsupported output kind).
     #[error("{0}")]
     Usage(String),
@@ -109,7 +127,7 @@ impl Error {
     pub fn exit_code(&self) -> u8 {
         match self {
             Error::NoLoader(_) | Error::NoDevice(_) | Error::NoValidationLayer => 3,
-            Error::DeviceIndex { .. } | Error::Usage(_) => 2,
+            Error::DeviceIndex { .. } | Error::Usage(_) | Error::Scene { .. } => 2,
             _ => 1,
         }
     }

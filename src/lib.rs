@@ -8,6 +8,7 @@
 #![deny(missing_docs)]
 
 pub mod bake;
+pub mod batch;
 pub mod error;
 pub mod field;
 pub mod io;

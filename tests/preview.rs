@@ -10,7 +10,7 @@ use common::{assert_no_validation_messages, baker};
 fn bumps(w: u32, h: u32) -> HeightField {
     HeightField::from_fn(w, h, SampleDepth::F32, |c, r| {
         let (x, y) = (c as f32 / w as f32, r as f32 / h as f32);
-        (0.5 + 0.2 * (12.0 * x).sin() * (9.0 * y).cos() + 0.1 * (31.0 * x + 17.0 * y).sin()) as f32
+        0.5 + 0.2 * (12.0 * x).sin() * (9.0 * y).cos() + 0.1 * (31.0 * x + 17.0 * y).sin()
     })
 }
 

@@ -63,6 +63,30 @@ struct PipelineKey {
     sampled: bool,
 }
 
+impl PipelineKey {
+    fn new(variant: Variant, s: &BakeSettings) -> Self {
+        Self { variant, kernel: s.kernel, green: s.green, surface: surface_id(&s.surface), sampled: !s.uv.is_identity() }
+    }
+
+    /// The pipeline's debug name, also what `batch --dry-run` lists.
+    fn label(&self) -> String {
+        format!(
+            "{} {} green-{:?} surface-{}{}",
+            self.variant.shader_name(),
+            self.kernel,
+            self.green,
+            ["tangent", "frame", "sphere"][self.surface as usize],
+            if self.sampled { " sampled" } else { "" }
+        )
+    }
+}
+
+/// The name of the pipeline variant a bake with these settings and outputs uses (what its
+/// debug label says and what `batch --dry-run` lists); `None` when nothing is asked for.
+pub fn pipeline_label(settings: &BakeSettings, outputs: Outputs) -> Option<String> {
+    Variant::for_outputs(outputs).map(|v| PipelineKey::new(v, settings).label())
+}
+
 fn surface_id(s: &Surface) -> u32 {
     match s {
         _ if s.is_tangent() => 0,
@@ -145,13 +169,7 @@ impl Baker {
         let mut stats = BakeStats { tiles: plan.tiles.len(), ..BakeStats::default() };
         let setup = Instant::now();
         let s = &plan.settings;
-        let key = PipelineKey {
-            variant: plan.variant,
-            kernel: s.kernel,
-            green: s.green,
-            surface: surface_id(&s.surface),
-            sampled: !s.uv.is_identity(),
-        };
+        let key = PipelineKey::new(plan.variant, s);
         if !self.pipelines.contains_key(&key) {
             let pipeline = create_pipeline(&self.ctx, key)?;
             self.pipelines.insert(key, pipeline);
@@ -340,15 +358,7 @@ fn create_pipeline(ctx: &Context, key: PipelineKey) -> Result<ComputePipeline> {
         (5, key.surface),
         (6, key.sampled as u32),
     ];
-    let name = format!(
-        "{} {} green-{:?} surface-{}{}",
-        key.variant.shader_name(),
-        key.kernel,
-        key.green,
-        key.surface,
-        if key.sampled { " sampled" } else { "" }
-    );
-    ComputePipeline::new(ctx, &name, spirv, bindings, &spec, Push::BYTES)
+    ComputePipeline::new(ctx, &key.label(), spirv, bindings, &spec, Push::BYTES)
 }
 
 /// Copies the tile's input rectangle plus halo into `dst` (row stride `tile.input_width()`),

@@ -5,6 +5,6 @@ pub mod baker;
 pub mod plan;
 pub mod preview;
 
-pub use baker::{Baked, BakeStats, Baker, BakerOptions};
+pub use baker::{pipeline_label, Baked, BakeStats, Baker, BakerOptions};
 pub use preview::Preview;
 pub use plan::{BakePlan, BufferPlan, BufferRole, Rect, Tile, Variant, MAX_TEXELS};

@@ -175,15 +175,10 @@ impl BakePlan {
     ) -> Result<Self> {
         let variant = Variant::for_outputs(outputs)
             .ok_or_else(|| Error::Usage("nothing to bake: ask for a normal map or the derivatives".into()))?;
-        for (axis, s) in [("x", settings.scale.x), ("y", settings.scale.y)] {
-            if !s.is_finite() || s.abs() > f32::MAX as f64 {
-                return Err(Error::Usage(format!("the {axis} strength {s} is not a finite 32-bit float")));
-            }
-        }
+        validate_settings(settings)?;
         if width == 0 || height == 0 {
             return Err(Error::Usage(format!("a {width}x{height} map has no texels")));
         }
-        check_surface(settings)?;
         let sampled = !settings.uv.is_identity();
         if width as u64 * height as u64 > MAX_TEXELS {
             return Err(Error::TooLarge {
@@ -254,9 +249,15 @@ impl BakePlan {
     }
 }
 
-/// Refuses surface settings that have no meaning: a degenerate frame, a bad radius, the green
-/// convention off the tangent frame, or a texture transform on a map that does not repeat.
-fn check_surface(s: &BakeSettings) -> Result<()> {
+/// Refuses settings that have no meaning, whatever the map: a strength beyond f32, a degenerate
+/// frame, a bad radius, the green convention off the tangent frame, or a texture transform on a
+/// map that does not repeat.
+pub fn validate_settings(s: &BakeSettings) -> Result<()> {
+    for (axis, v) in [("x", s.scale.x), ("y", s.scale.y)] {
+        if !v.is_finite() || v.abs() > f32::MAX as f64 {
+            return Err(Error::Usage(format!("the {axis} strength {v} is not a finite 32-bit float")));
+        }
+    }
     match s.surface {
         Surface::Flat { p_s, p_t } => {
             let n = glam::DVec3::from_array(p_s).cross(glam::DVec3::from_array(p_t));

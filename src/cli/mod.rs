@@ -22,11 +22,13 @@ pub struct Cli {
 #[derive(Debug, Subcommand)]
 enum Command {
     /// Bake a height map into a tangent-space normal map.
-    Bake(BakeArgs),
+    Bake(Box<BakeArgs>),
     /// List the Vulkan devices (the index is what --device takes).
     Devices,
     /// Render a lit preview of a normal map (EXR or PNG) on a plane or a sphere.
     Preview(PreviewArgs),
+    /// Bake a scene's jobs (a TOML file), skipping what is up to date.
+    Batch(BatchArgs),
     /// Measure error against run time for every kernel and precision, or (--stress) check
     /// numerical stability on stiff and extreme inputs.
     Report(ReportArgs),
@@ -123,6 +125,47 @@ struct PreviewArgs {
     /// Enable the Khronos validation layer.
     #[arg(long, env = "BUMPBAKE_VALIDATION", value_parser = clap::builder::FalseyValueParser::new())]
     validation: bool,
+}
+
+/// Options of `bumpbake batch`.
+#[derive(Debug, Args)]
+#[command(after_help = "Exit codes: 0 every job baked or up to date, 1 a job failed (the others still ran), \
+2 a bad scene file or flag, 3 no Vulkan loader or device.")]
+struct BatchArgs {
+    /// The scene file (see the README for its format).
+    scene: PathBuf,
+
+    /// Print the plan (pipeline variants, which jobs run or are skipped and why); bake nothing.
+    #[arg(long)]
+    dry_run: bool,
+
+    /// Re-bake every job, up to date or not.
+    #[arg(long)]
+    force: bool,
+
+    /// Bake only shard I of N (0 ≤ I < N): the jobs whose index is I modulo N.
+    #[arg(long, value_name = "I/N")]
+    shard: Option<bumpbake::batch::Shard>,
+
+    /// Write a JSON report: per job its status, reason, stage times, outputs and error.
+    #[arg(long, value_name = "REPORT.json")]
+    json: Option<PathBuf>,
+
+    /// No progress output (errors and the failure summary still go to stderr).
+    #[arg(short, long)]
+    quiet: bool,
+
+    /// Vulkan device index from `bumpbake devices`.
+    #[arg(long, value_name = "N", env = "BUMPBAKE_DEVICE")]
+    device: Option<usize>,
+
+    /// Enable the Khronos validation layer; any message fails the batch.
+    #[arg(long, env = "BUMPBAKE_VALIDATION", value_parser = clap::builder::FalseyValueParser::new())]
+    validation: bool,
+
+    /// Bake in square tiles of N texels (a debugging aid; the result is identical).
+    #[arg(long, value_name = "N", hide_short_help = true)]
+    tile: Option<u32>,
 }
 
 /// Options of `bumpbake report`.
@@ -344,18 +387,26 @@ pub fn main() -> ExitCode {
             return ExitCode::from(e.exit_code() as u8);
         }
     };
+    let command = match &cli.command {
+        Command::Bake(_) => "bake",
+        Command::Devices => "devices",
+        Command::Preview(_) => "preview",
+        Command::Batch(_) => "batch",
+        Command::Report(_) => "report",
+    };
     let result = match cli.command {
-        Command::Bake(args) => bake(args),
+        Command::Bake(args) => bake(*args),
         Command::Devices => devices(),
         Command::Report(args) => report(args),
         Command::Preview(args) => preview(args),
+        Command::Batch(args) => batch(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("bumpbake: error: {e}");
             if e.exit_code() == 2 {
-                eprintln!("For more information, try 'bumpbake bake --help'.");
+                eprintln!("For more information, try 'bumpbake {command} --help'.");
             }
             ExitCode::from(e.exit_code())
         }
@@ -652,4 +703,85 @@ fn preview(args: PreviewArgs) -> Result<(), Error> {
     let mut file = AtomicFile::create(&args.output)?;
     io::write_rgba_png(&mut file, image.width, image.height, &image.pixels)?;
     file.commit()
+}
+
+fn batch(args: BatchArgs) -> Result<(), Error> {
+    use bumpbake::batch::{self, BatchOptions, Scene, Status};
+    use std::io::IsTerminal;
+    let scene = Scene::load(&args.scene)?;
+    let options = BatchOptions {
+        dry_run: args.dry_run,
+        force: args.force,
+        shard: args.shard,
+        baker: BakerOptions { validation: args.validation, device: args.device, tile: args.tile },
+    };
+    let bar = (!args.quiet && !args.dry_run && std::io::stderr().is_terminal()).then(|| {
+        let bar = indicatif::ProgressBar::new(0);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} {elapsed} {msg}")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        bar
+    });
+    let plain = !args.quiet && !args.dry_run && bar.is_none();
+    let mut progress = |r: &batch::JobReport, done: usize, total: usize| {
+        let what = match r.status {
+            Status::Baked => "baked",
+            Status::Skipped => "skipped",
+            Status::Failed => "FAILED",
+        };
+        if let Some(bar) = &bar {
+            bar.set_length(total as u64);
+            bar.set_position(done as u64);
+            bar.set_message(format!("{what} {}", r.input));
+        } else if plain {
+            let detail = r.error.clone().unwrap_or_else(|| r.reason.clone());
+            eprintln!("[{done}/{total}] {what} {} ({detail})", r.input);
+        }
+    };
+    let report = batch::run(&scene, &options, &mut progress)?;
+    if let Some(bar) = &bar {
+        bar.finish_and_clear();
+    }
+    if args.dry_run {
+        println!("scene {}: {} job(s){}", report.scene, report.jobs.len(), match report.shard {
+            Some(s) => format!(" in shard {}/{}", s.index, s.count),
+            None => String::new(),
+        });
+        println!("pipeline variants ({}):", report.variants.len());
+        for v in &report.variants {
+            println!("  {v}");
+        }
+        for j in &report.jobs {
+            let action = match j.status {
+                Status::Baked => "bake",
+                Status::Skipped => "skip",
+                Status::Failed => "fail",
+            };
+            let why = j.error.clone().unwrap_or_else(|| j.reason.trim_start_matches("would bake: ").to_string());
+            println!("  {action:<4} {} -> {} ({why})", j.input, j.outputs.join(", "));
+        }
+    }
+    if let Some(path) = &args.json {
+        let json = serde_json::to_string_pretty(&report).map_err(|e| Error::Usage(e.to_string()))?;
+        write_file(path, json.as_bytes())?;
+    }
+    let failed: Vec<_> = report.jobs.iter().filter(|j| j.status == Status::Failed).collect();
+    if !args.quiet {
+        eprintln!(
+            "bumpbake batch: {} {}, {} skipped, {} failed in {:.2} s",
+            report.count(Status::Baked),
+            if args.dry_run { "to bake" } else { "baked" },
+            report.count(Status::Skipped),
+            failed.len(),
+            report.wall_ms / 1e3
+        );
+    }
+    if failed.is_empty() {
+        return Ok(());
+    }
+    for j in &failed {
+        eprintln!("bumpbake: failed: {}: {}", j.input, j.error.as_deref().unwrap_or("unknown error"));
+    }
+    Err(Error::JobsFailed { count: failed.len() })
 }

@@ -255,6 +255,21 @@ fn write_png<W: Write>(out: &mut W, map: &NormalMap, bits: PngBits) -> std::resu
     Ok(())
 }
 
+/// Writes an RGBA8 image (a preview) as PNG.
+pub fn write_rgba_png(file: &mut AtomicFile, width: u32, height: u32, pixels: &[[u8; 4]]) -> Result<()> {
+    let path = file.target().to_path_buf();
+    let encode = |out: &mut AtomicFile| -> std::result::Result<(), png::EncodingError> {
+        let mut encoder = png::Encoder::new(out, width, height);
+        encoder.set_color(png::ColorType::Rgba);
+        encoder.set_depth(png::BitDepth::Eight);
+        encoder.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
+        let mut writer = encoder.write_header()?;
+        writer.write_image_data(pixels.as_flattened())?;
+        writer.finish()
+    };
+    encode(file).map_err(|e| Error::Encode { path, message: e.to_string() })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -270,19 +285,4 @@ mod tests {
         assert_eq!(png_code(n, PngBits::Eight), 201);
         assert_eq!(png_code(1.5, PngBits::Sixteen), 65535);
     }
-}
-
-/// Writes an RGBA8 image (a preview) as PNG.
-pub fn write_rgba_png(file: &mut AtomicFile, width: u32, height: u32, pixels: &[[u8; 4]]) -> Result<()> {
-    let path = file.target().to_path_buf();
-    let encode = |out: &mut AtomicFile| -> std::result::Result<(), png::EncodingError> {
-        let mut encoder = png::Encoder::new(out, width, height);
-        encoder.set_color(png::ColorType::Rgba);
-        encoder.set_depth(png::BitDepth::Eight);
-        encoder.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
-        let mut writer = encoder.write_header()?;
-        writer.write_image_data(pixels.as_flattened())?;
-        writer.finish()
-    };
-    encode(file).map_err(|e| Error::Encode { path, message: e.to_string() })
 }

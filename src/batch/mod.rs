@@ -1,0 +1,11 @@
+//! Scenes and batches: bake exactly what a scene needs, skip what is up to date, report it.
+//!
+//! [`scene`] reads the TOML scene into jobs, [`cache`] decides what is up to date, [`run`]
+//! bakes the rest on one device with decoding and encoding overlapping the GPU work.
+
+pub mod cache;
+pub mod run;
+pub mod scene;
+
+pub use run::{run, BatchOptions, BatchReport, JobReport, Shard, Status};
+pub use scene::{Job, OutputKind, Scene};

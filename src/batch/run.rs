@@ -1,0 +1,356 @@
+//! Running a scene: plan every job (skip what is up to date), then bake the rest on one device
+//! while a decoder thread reads the next input and an encoder thread writes the previous outputs.
+
+use super::cache::{self, Freshness};
+use super::scene::{Job, OutputKind, Scene};
+use crate::bake::{pipeline_label, Baker, BakerOptions};
+use crate::error::{Error, Result};
+use crate::field::HeightField;
+use crate::io::{self, AtomicFile, OutputFormat};
+use serde::Serialize;
+use std::collections::BTreeSet;
+use std::sync::mpsc;
+use std::time::Instant;
+
+/// A fixed subset of a scene's jobs: those whose index is `index` modulo `count`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct Shard {
+    /// This shard, 0 ≤ index < count.
+    pub index: usize,
+    /// How many shards.
+    pub count: usize,
+}
+
+impl std::str::FromStr for Shard {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let bad = || format!("--shard takes I/N with 0 ≤ I < N, not '{s}'");
+        let (i, n) = s.split_once('/').ok_or_else(bad)?;
+        let (index, count) = (i.trim().parse().map_err(|_| bad())?, n.trim().parse().map_err(|_| bad())?);
+        if count == 0 || index >= count {
+            return Err(bad());
+        }
+        Ok(Shard { index, count })
+    }
+}
+
+impl Shard {
+    /// Whether job `index` belongs to this shard.
+    pub fn owns(&self, index: usize) -> bool {
+        index % self.count == self.index
+    }
+}
+
+/// How to run a batch.
+#[derive(Debug, Clone, Default)]
+pub struct BatchOptions {
+    /// Plan only: report what would run and why, bake nothing.
+    pub dry_run: bool,
+    /// Re-bake even what is up to date.
+    pub force: bool,
+    /// Only this shard's jobs.
+    pub shard: Option<Shard>,
+    /// The device.
+    pub baker: BakerOptions,
+}
+
+/// What became of a job.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Status {
+    /// Baked and written (or, in a dry run, would be).
+    Baked,
+    /// Up to date: nothing done.
+    Skipped,
+    /// Failed; the others went on.
+    Failed,
+}
+
+/// One job in the report.
+#[derive(Debug, Clone, Serialize)]
+pub struct JobReport {
+    /// Index in the scene.
+    pub index: usize,
+    /// The input, relative to the scene.
+    pub input: String,
+    /// The outputs, relative to the output root.
+    pub outputs: Vec<String>,
+    /// What became of it.
+    pub status: Status,
+    /// Why it ran or was skipped.
+    pub reason: String,
+    /// The error, when it failed.
+    pub error: Option<String>,
+    /// Decode time, ms.
+    pub decode_ms: f64,
+    /// Bake time (upload, dispatch, readback, preview), ms.
+    pub bake_ms: f64,
+    /// GPU time of the dispatches, ms.
+    pub gpu_ms: Option<f64>,
+    /// Encode and write time, ms.
+    pub encode_ms: f64,
+}
+
+/// The whole batch.
+#[derive(Debug, Clone, Serialize)]
+pub struct BatchReport {
+    /// The scene file.
+    pub scene: String,
+    /// The shard, if any.
+    pub shard: Option<Shard>,
+    /// Whether this was a dry run.
+    pub dry_run: bool,
+    /// The pipeline variants the jobs that run need (each built once).
+    pub variants: Vec<String>,
+    /// The device, if one was opened (none when nothing needed baking).
+    pub device: Option<String>,
+    /// Every job of the shard, in scene order.
+    pub jobs: Vec<JobReport>,
+    /// Wall time, ms.
+    pub wall_ms: f64,
+}
+
+impl BatchReport {
+    /// How many jobs ended with `status`.
+    pub fn count(&self, status: Status) -> usize {
+        self.jobs.iter().filter(|j| j.status == status).count()
+    }
+}
+
+fn report(job: &Job, status: Status, reason: String) -> JobReport {
+    JobReport {
+        index: job.index,
+        input: job.input_display.clone(),
+        outputs: job.outputs.iter().map(|o| o.relative.display().to_string()).collect(),
+        status,
+        reason,
+        error: None,
+        decode_ms: 0.0,
+        bake_ms: 0.0,
+        gpu_ms: None,
+        encode_ms: 0.0,
+    }
+}
+
+fn failed(job: &Job, reason: &str, e: impl ToString) -> JobReport {
+    JobReport { error: Some(e.to_string()), ..report(job, Status::Failed, reason.to_string()) }
+}
+
+struct Pending<'a> {
+    job: &'a Job,
+    input_fp: String,
+    settings_fp: String,
+    reason: String,
+}
+
+/// Runs (or with `dry_run` plans) a scene. `progress` hears each job as it ends, with the
+/// count done and the total.
+pub fn run(scene: &Scene, options: &BatchOptions, progress: &mut dyn FnMut(&JobReport, usize, usize)) -> Result<BatchReport> {
+    let start = Instant::now();
+    let mine: Vec<&Job> = scene.jobs.iter().filter(|j| options.shard.is_none_or(|s| s.owns(j.index))).collect();
+    let total = mine.len();
+    let mut done: Vec<JobReport> = Vec::new();
+    let mut pending = Vec::new();
+    let mut emit = |r: JobReport, done: &mut Vec<JobReport>| {
+        progress(&r, done.len() + 1, total);
+        done.push(r);
+    };
+    for job in mine {
+        if let Some(problem) = &job.problem {
+            emit(failed(job, "its input cannot be read", problem), &mut done);
+            continue;
+        }
+        let input_fp = match cache::input_fingerprint(&job.input) {
+            Ok(fp) => fp,
+            Err(e) => {
+                emit(failed(job, "its input cannot be read", e), &mut done);
+                continue;
+            }
+        };
+        let settings_fp = cache::settings_fingerprint(job);
+        let freshness = cache::check(&scene.output_root, job, &input_fp, &settings_fp);
+        match (freshness, options.force) {
+            (Freshness::UpToDate, false) => emit(report(job, Status::Skipped, "up to date".into()), &mut done),
+            (Freshness::UpToDate, true) => pending.push(Pending { job, input_fp, settings_fp, reason: "--force".into() }),
+            (Freshness::Stale(reason), _) => pending.push(Pending { job, input_fp, settings_fp, reason }),
+        }
+    }
+    let variants: BTreeSet<String> =
+        pending.iter().filter_map(|p| pipeline_label(&p.job.settings, p.job.bake_outputs())).collect();
+
+    let mut device = None;
+    if options.dry_run {
+        for p in pending {
+            emit(report(p.job, Status::Baked, format!("would bake: {}", p.reason)), &mut done);
+        }
+    } else if !pending.is_empty() {
+        // The device opens when the first map has decoded: a batch whose only pending jobs
+        // fail to decode does no GPU work at all.
+        let mut baker: Option<Baker> = None;
+        bake_all(&mut baker, &options.baker, scene, pending, &mut |r| emit(r, &mut done))?;
+        if let Some(baker) = &baker {
+            device = Some(format!("{} ({})", baker.device().name, baker.device().device_type));
+            let messages = baker.validation_messages();
+            if !messages.is_empty() {
+                for m in &messages {
+                    eprintln!("bumpbake: validation: {m}");
+                }
+                return Err(Error::Validation { count: messages.len() });
+            }
+        }
+    }
+    done.sort_by_key(|r| r.index);
+    Ok(BatchReport {
+        scene: scene.path.display().to_string(),
+        shard: options.shard,
+        dry_run: options.dry_run,
+        variants: variants.into_iter().collect(),
+        device,
+        jobs: done,
+        wall_ms: start.elapsed().as_secs_f64() * 1e3,
+    })
+}
+
+/// What the bake hands the encoder.
+struct Encoded<'a> {
+    pending: Pending<'a>,
+    baked: crate::bake::Baked,
+    preview: Option<crate::bake::Preview>,
+    report: JobReport,
+}
+
+fn bake_all<'a>(
+    baker_slot: &mut Option<Baker>,
+    baker_options: &BakerOptions,
+    scene: &Scene,
+    pending: Vec<Pending<'a>>,
+    emit: &mut dyn FnMut(JobReport),
+) -> Result<()> {
+    let mut device_error = None;
+    // Bounded channels: at most two decoded maps wait for the GPU, two baked ones for the encoder.
+    let (decoded_tx, decoded_rx) = mpsc::sync_channel::<(Pending<'a>, Result<HeightField>, f64)>(2);
+    let (baked_tx, baked_rx) = mpsc::sync_channel::<Encoded<'a>>(2);
+    let (done_tx, done_rx) = mpsc::channel::<JobReport>();
+    let root = scene.output_root.clone();
+    std::thread::scope(|scope| {
+        scope.spawn(move || {
+            for p in pending {
+                let t = Instant::now();
+                let field = decode(p.job);
+                if decoded_tx.send((p, field, t.elapsed().as_secs_f64() * 1e3)).is_err() {
+                    return;
+                }
+            }
+        });
+        let encoder_done = done_tx.clone();
+        scope.spawn(move || {
+            for e in baked_rx {
+                let t = Instant::now();
+                let mut report = e.report;
+                match write_outputs(&e.pending, &e.baked, e.preview.as_ref()).and_then(|()| {
+                    cache::record(&root, e.pending.job, &e.pending.input_fp, &e.pending.settings_fp)
+                }) {
+                    Ok(()) => report.status = Status::Baked,
+                    Err(err) => {
+                        report.status = Status::Failed;
+                        report.error = Some(err.to_string());
+                    }
+                }
+                report.encode_ms = t.elapsed().as_secs_f64() * 1e3;
+                let _ = encoder_done.send(report);
+            }
+        });
+        for (p, field, decode_ms) in decoded_rx {
+            let mut r = report(p.job, Status::Baked, p.reason.clone());
+            r.decode_ms = decode_ms;
+            let field = match field {
+                Ok(f) => f,
+                Err(e) => {
+                    let _ = done_tx.send(JobReport { decode_ms, ..failed(p.job, &p.reason, e) });
+                    continue;
+                }
+            };
+            if baker_slot.is_none() {
+                match Baker::new(baker_options) {
+                    Ok(b) => *baker_slot = Some(b),
+                    // Without a device nothing can bake: the batch's failure, not a job's.
+                    Err(e) => {
+                        device_error = Some(e);
+                        break;
+                    }
+                }
+            }
+            let Some(baker) = baker_slot.as_mut() else { break };
+            let t = Instant::now();
+            let outcome = baker.bake(&field, &p.job.settings, p.job.bake_outputs()).and_then(|baked| {
+                let preview = match (&p.job.preview, &baked.normals) {
+                    (Some(ps), Some(n)) => Some(baker.preview(n, ps)?),
+                    _ => None,
+                };
+                Ok((baked, preview))
+            });
+            r.bake_ms = t.elapsed().as_secs_f64() * 1e3;
+            match outcome {
+                Ok((baked, preview)) => {
+                    r.gpu_ms = baked.stats.dispatch_gpu.map(|d| d.as_secs_f64() * 1e3);
+                    if baked_tx.send(Encoded { pending: p, baked, preview, report: r }).is_err() {
+                        break;
+                    }
+                }
+                Err(e) => {
+                    let _ = done_tx.send(JobReport { decode_ms, bake_ms: r.bake_ms, ..failed(p.job, &p.reason, e) });
+                }
+            }
+            for finished in done_rx.try_iter() {
+                emit(finished);
+            }
+        }
+        drop(baked_tx);
+        drop(done_tx);
+    });
+    for finished in done_rx.try_iter() {
+        emit(finished);
+    }
+    device_error.map_or(Ok(()), Err)
+}
+
+fn decode(job: &Job) -> Result<HeightField> {
+    let mut field = io::load_height(&job.input, &job.decode)?;
+    match job.replace_nonfinite {
+        Some(v) => {
+            field.replace_nonfinite(v);
+        }
+        None => {
+            if let Err(bad) = field.max_abs() {
+                return Err(Error::Decode { path: job.input.clone(), message: bad.to_string() });
+            }
+        }
+    }
+    Ok(field)
+}
+
+/// Writes every output of a job to temporary files, then renames them all: all or none.
+fn write_outputs(p: &Pending<'_>, baked: &crate::bake::Baked, preview: Option<&crate::bake::Preview>) -> Result<()> {
+    let mut files = Vec::new();
+    for o in &p.job.outputs {
+        if let Some(dir) = o.path.parent() {
+            std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+        }
+        let mut file = AtomicFile::create(&o.path)?;
+        let missing = || Error::Usage(format!("{}: the bake produced no data for it", o.relative.display()));
+        match o.kind {
+            OutputKind::NormalExr => io::write_normals(&mut file, baked.normals.as_ref().ok_or_else(missing)?, OutputFormat::Exr, &p.job.encode)?,
+            OutputKind::NormalPng => io::write_normals(&mut file, baked.normals.as_ref().ok_or_else(missing)?, OutputFormat::Png, &p.job.encode)?,
+            OutputKind::Derivatives => io::write_derivatives(&mut file, baked.derivatives.as_ref().ok_or_else(missing)?, p.job.encode.compression)?,
+            OutputKind::Preview => {
+                let image = preview.ok_or_else(missing)?;
+                io::write_rgba_png(&mut file, image.width, image.height, &image.pixels)?;
+            }
+        }
+        files.push(file);
+    }
+    for f in files {
+        f.commit()?;
+    }
+    Ok(())
+}

@@ -1,0 +1,171 @@
+//! `bumpbake batch` through the binary: a scene of 50 maps with three bad ones, the up-to-date
+//! cache, dry runs, shards, determinism and scene-file errors.
+
+mod common;
+
+use common::{cli, write_gray16, Rng};
+use std::collections::BTreeSet;
+use std::path::Path;
+use std::process::Output;
+
+fn batch(dir: &Path, args: &[&str]) -> Option<Output> {
+    let mut cmd = cli()?;
+    Some(cmd.arg("batch").args(args).current_dir(dir).output().unwrap())
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn json(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+fn statuses(report: &serde_json::Value) -> (usize, usize, usize) {
+    let jobs = report["jobs"].as_array().unwrap();
+    let count = |s: &str| jobs.iter().filter(|j| j["status"] == s).count();
+    (count("baked"), count("skipped"), count("failed"))
+}
+
+/// 47 good 16-bit maps and 3 bad files under `tex/`, and a scene baking them all.
+fn scene(dir: &Path) {
+    std::fs::create_dir_all(dir.join("tex")).unwrap();
+    for i in 0..47 {
+        let mut rng = Rng(1000 + i);
+        let samples: Vec<u16> = (0..16 * 12).map(|_| (rng.next_f64() * 65535.0) as u16).collect();
+        write_gray16(&dir.join(format!("tex/m{i:02}.png")), 16, 12, &samples);
+    }
+    std::fs::write(dir.join("tex/bad_text.png"), "not a png").unwrap();
+    std::fs::write(dir.join("tex/bad_empty.png"), "").unwrap();
+    let good = std::fs::read(dir.join("tex/m00.png")).unwrap();
+    std::fs::write(dir.join("tex/bad_truncated.png"), &good[..good.len() / 2]).unwrap();
+    std::fs::write(
+        dir.join("scene.toml"),
+        r#"# Every map as EXR and PNG with Sobel; the first ten again with central4 derivatives.
+[defaults]
+output_dir = "out"
+outputs = ["normal_exr", "normal_png"]
+strength = 4.0
+wrap = "repeat"
+
+[[job]]
+input = "tex/*.png"
+
+[[job]]
+input = "tex/m0?.png"
+kernel = "central4"
+outputs = ["derivatives"]
+derivatives = "deriv/{stem}_d.exr"
+"#,
+    )
+    .unwrap();
+}
+
+#[test]
+fn a_scene_bakes_what_it_needs_skips_what_is_up_to_date_and_reports_failures() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    scene(dir);
+    let Some(out) = batch(dir, &["scene.toml", "--json", "r1.json"]) else { return };
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    let r1 = json(&dir.join("r1.json"));
+    // 50 files from the glob plus 10 derivative jobs; the 3 bad files fail, the rest bake.
+    assert_eq!(r1["jobs"].as_array().unwrap().len(), 60);
+    assert_eq!(statuses(&r1), (57, 0, 3));
+    let failed: BTreeSet<String> = r1["jobs"].as_array().unwrap().iter().filter(|j| j["status"] == "failed").map(|j| j["input"].as_str().unwrap().to_string()).collect();
+    assert_eq!(failed, ["tex/bad_empty.png", "tex/bad_text.png", "tex/bad_truncated.png"].map(String::from).into());
+    for bad in &failed {
+        assert!(stderr(&out).contains(&format!("failed: {bad}")), "{}", stderr(&out));
+    }
+    assert!(dir.join("out/m46_n.exr").is_file() && dir.join("out/m46_n.png").is_file() && dir.join("out/deriv/m09_d.exr").is_file());
+    assert!(!dir.join("out/bad_text_n.exr").exists());
+    assert_eq!(r1["variants"].as_array().unwrap().len(), 2);
+    let job = r1["jobs"].as_array().unwrap().iter().find(|j| j["input"] == "tex/m05.png").unwrap();
+    assert!(job["decode_ms"].as_f64().unwrap() > 0.0 && job["encode_ms"].as_f64().unwrap() > 0.0);
+
+    // A batch output is the same file a single bake writes.
+    let mut single = cli().unwrap();
+    let o = single.args(["bake", "tex/m05.png", "-o", "single.exr", "--strength", "4", "--wrap", "repeat"]).current_dir(dir).output().unwrap();
+    assert!(o.status.success());
+    assert_eq!(std::fs::read(dir.join("single.exr")).unwrap(), std::fs::read(dir.join("out/m05_n.exr")).unwrap());
+
+    // Nothing changed: every good job is skipped and no device is opened.
+    let before = std::fs::read(dir.join("out/m07_n.png")).unwrap();
+    let out = batch(dir, &["scene.toml", "--json", "r2.json"]).unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let r2 = json(&dir.join("r2.json"));
+    assert_eq!(statuses(&r2), (0, 57, 3));
+    assert!(r2["device"].is_null(), "no GPU work when everything is up to date");
+
+    // Touching one input's bytes re-bakes its two jobs only; a deleted output re-bakes its job.
+    let mut rng = Rng(7);
+    let samples: Vec<u16> = (0..16 * 12).map(|_| (rng.next_f64() * 65535.0) as u16).collect();
+    write_gray16(&dir.join("tex/m03.png"), 16, 12, &samples);
+    std::fs::remove_file(dir.join("out/m20_n.png")).unwrap();
+    let out = batch(dir, &["scene.toml", "--json", "r3.json"]).unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let r3 = json(&dir.join("r3.json"));
+    let baked: BTreeSet<(String, String)> = r3["jobs"].as_array().unwrap().iter().filter(|j| j["status"] == "baked")
+        .map(|j| (j["input"].as_str().unwrap().to_string(), j["reason"].as_str().unwrap().to_string())).collect();
+    assert_eq!(baked, [
+        ("tex/m03.png".to_string(), "the input changed".to_string()),
+        ("tex/m03.png".to_string(), "the input changed".to_string()),
+        ("tex/m20.png".to_string(), "output m20_n.png is missing".to_string()),
+    ].into_iter().collect());
+    assert_eq!(statuses(&r3), (3, 54, 3));
+
+    // Forced re-bakes give byte-identical files.
+    let out = batch(dir, &["scene.toml", "--force", "-q"]).unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(std::fs::read(dir.join("out/m07_n.png")).unwrap(), before);
+}
+
+#[test]
+fn dry_runs_list_the_variants_and_shards_partition_the_jobs() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    scene(dir);
+    let Some(out) = batch(dir, &["scene.toml", "--dry-run"]) else { return };
+    // A dry run reads no image, so the bad files are only found out by a real run.
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let plan = String::from_utf8_lossy(&out.stdout);
+    assert!(plan.contains("pipeline variants (2):"), "{plan}");
+    assert!(plan.contains("bake_normals sobel") && plan.contains("bake_derivatives central4"), "{plan}");
+    assert!(!plan.contains("scharr") && !plan.contains("normals_derivatives"), "{plan}");
+    assert!(!dir.join("out").exists(), "a dry run writes nothing");
+
+    let mut seen = Vec::new();
+    for i in 0..3 {
+        let name = format!("s{i}.json");
+        let shard = format!("{i}/3");
+        batch(dir, &["scene.toml", "--dry-run", "--shard", &shard, "--json", &name]).unwrap();
+        let r = json(&dir.join(&name));
+        seen.extend(r["jobs"].as_array().unwrap().iter().map(|j| j["index"].as_u64().unwrap()));
+    }
+    seen.sort();
+    assert_eq!(seen, (0..60).collect::<Vec<u64>>(), "shards cover every job exactly once");
+    let bad = batch(dir, &["scene.toml", "--shard", "3/3"]).unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+}
+
+#[test]
+fn scene_errors_name_the_file_line_and_key() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    for (text, line, key) in [
+        ("[defaults]\nstrength = 2\nkernal = \"sobel\"\n", 3, "kernal"),
+        ("[[job]]\ninput = \"a.png\"\n\n[[job]]\ninput = \"b.png\"\nwrap = \"wobble\"\n", 6, "wrap"),
+        ("[[job]]\ninput = \"a.png\"\nnormal_exr = \"../{stem}.exr\"\n", 3, "normal_exr"),
+        ("[[job]]\ninput = \"a.png\"\nnormal_exr = \"/tmp/{stem}.exr\"\n", 3, "normal_exr"),
+        ("[[job]]\ninput = \"a.png\"\nbits = 12\n", 3, "bits"),
+        ("[[job]]\nkernel = \"sobel\"\n", 1, "input"),
+        ("[[job]]\ninput = \"a.png\"\n[[job]]\ninput = \"a.png\"\n", 3, "normal_exr"),
+    ] {
+        std::fs::write(dir.join("s.toml"), text).unwrap();
+        let Some(out) = batch(dir, &["s.toml"]) else { return };
+        assert_eq!(out.status.code(), Some(2), "{text}: {}", stderr(&out));
+        let err = stderr(&out);
+        assert!(err.contains(&format!("s.toml:{line}: {key}:")), "{text}\n-> {err}");
+        assert!(!err.contains("panicked"));
+    }
+}
