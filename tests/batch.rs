@@ -114,10 +114,16 @@ fn a_scene_bakes_what_it_needs_skips_what_is_up_to_date_and_reports_failures() {
     ].into_iter().collect());
     assert_eq!(statuses(&r3), (3, 54, 3));
 
-    // Forced re-bakes give byte-identical files.
-    let out = batch(dir, &["scene.toml", "--force", "-q"]).unwrap();
-    assert_eq!(out.status.code(), Some(1));
-    assert_eq!(std::fs::read(dir.join("out/m07_n.png")).unwrap(), before);
+    // Forced re-bakes give byte-identical files, whatever the number of threads the EXR
+    // encoder compresses with.
+    let exr_before = std::fs::read(dir.join("out/m07_n.exr")).unwrap();
+    for threads in ["1", "2", "4"] {
+        let mut cmd = cli().unwrap();
+        let out = cmd.args(["batch", "scene.toml", "--force", "-q"]).env("RAYON_NUM_THREADS", threads).current_dir(dir).output().unwrap();
+        assert_eq!(out.status.code(), Some(1));
+        assert_eq!(std::fs::read(dir.join("out/m07_n.png")).unwrap(), before, "{threads} threads");
+        assert_eq!(std::fs::read(dir.join("out/m07_n.exr")).unwrap(), exr_before, "{threads} threads");
+    }
 }
 
 #[test]
