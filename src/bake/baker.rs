@@ -22,6 +22,9 @@ pub struct BakerOptions {
     pub device: Option<usize>,
     /// Force square tiles of this side (tests and debugging); `None` sizes tiles by the limits.
     pub tile: Option<u32>,
+    /// Cap on the device memory one bake's buffers may use together, bytes; tiles shrink to
+    /// fit, and a map that cannot fit even in one-texel tiles is refused.
+    pub max_device_memory: Option<u64>,
 }
 
 /// Where the time of one bake went.
@@ -116,6 +119,7 @@ pub struct Baker {
     pub(super) submitter: Submitter,
     pub(super) ctx: Context,
     tile: Option<u32>,
+    pub(super) limits: crate::vk::DeviceLimits,
 }
 
 impl Baker {
@@ -123,7 +127,11 @@ impl Baker {
     pub fn new(options: &BakerOptions) -> Result<Self> {
         let ctx = Context::new(options.validation, options.device)?;
         let submitter = Submitter::new(&ctx)?;
-        Ok(Self { pipelines: HashMap::new(), previews: HashMap::new(), submitter, ctx, tile: options.tile })
+        let mut limits = ctx.info().limits;
+        if let Some(cap) = options.max_device_memory {
+            limits.memory_budget = limits.memory_budget.min(cap);
+        }
+        Ok(Self { pipelines: HashMap::new(), previews: HashMap::new(), submitter, ctx, tile: options.tile, limits })
     }
 
     /// The device the baker runs on.
@@ -143,7 +151,7 @@ impl Baker {
 
     /// Plans a bake of a `width` × `height` map on this baker's device, creating nothing.
     pub fn plan(&self, width: u32, height: u32, settings: &BakeSettings, outputs: Outputs) -> Result<BakePlan> {
-        BakePlan::new(width, height, settings, outputs, &self.ctx.info().limits, self.tile)
+        BakePlan::new(width, height, settings, outputs, &self.limits, self.tile)
     }
 
     /// Plans and runs a bake of `field`.

@@ -207,8 +207,18 @@ impl BakePlan {
                 ),
             });
         }
+        let out_total = match variant {
+            Variant::Normals => NORMAL_BYTES,
+            Variant::Derivatives => DERIVATIVE_BYTES,
+            Variant::NormalsDerivatives => NORMAL_BYTES + DERIVATIVE_BYTES,
+        };
         let fits = |tw: u64, th: u64| {
-            (sampled || input_bytes(tw, th) <= budget) && tw * th * out_bytes <= budget && tw <= max_w && th <= max_h
+            let input = if sampled { input_bytes(w64, h64) } else { input_bytes(tw, th) };
+            (sampled || input <= budget)
+                && tw * th * out_bytes <= budget
+                && input + tw * th * out_total <= limits.memory_budget
+                && tw <= max_w
+                && th <= max_h
         };
         let (tw, th) = match tile {
             Some(0) => return Err(Error::Usage("--tile must be at least 1".into())),
@@ -221,11 +231,16 @@ impl BakePlan {
                 (tw as u32, th as u32)
             }
         };
-        if !fits(tw as u64, th as u64) {
+        if tw == 0 || th == 0 || !fits(tw as u64, th as u64) {
             return Err(Error::TooLarge {
                 width: width as u64,
                 height: height as u64,
-                limit: format!("what tiles of {tw}x{th} can bake within a {budget}-byte buffer"),
+                limit: format!(
+                    "what tiles of {}x{} can bake within {budget}-byte buffers and {} bytes of device memory",
+                    tw.max(1),
+                    th.max(1),
+                    limits.memory_budget
+                ),
             });
         }
         let mut tiles = Vec::new();
@@ -317,7 +332,7 @@ impl fmt::Display for BakePlan {
 mod tests {
     use super::*;
 
-    const LAVAPIPE: DeviceLimits = DeviceLimits { max_storage_buffer_range: 128 << 20, max_workgroup_count: [65535, 65535] };
+    const LAVAPIPE: DeviceLimits = DeviceLimits { max_storage_buffer_range: 128 << 20, max_workgroup_count: [65535, 65535], memory_budget: 2 << 30 };
 
     #[test]
     fn tiles_cover_the_map_exactly_once() {
@@ -348,6 +363,16 @@ mod tests {
     }
 
     #[test]
+    fn a_memory_cap_shrinks_tiles_and_refuses_what_cannot_fit() {
+        let capped = DeviceLimits { memory_budget: 64 << 10, ..LAVAPIPE };
+        let plan = BakePlan::new(257, 129, &BakeSettings::default(), Outputs::ALL, &capped, None).unwrap();
+        assert!(plan.tiles.len() > 1);
+        assert!(plan.buffers.iter().map(|b| b.bytes).sum::<u64>() <= 64 << 10);
+        let tiny = DeviceLimits { memory_budget: 40, ..LAVAPIPE };
+        assert!(matches!(BakePlan::new(257, 129, &BakeSettings::default(), Outputs::ALL, &tiny, None), Err(Error::TooLarge { .. })));
+    }
+
+    #[test]
     fn oversized_maps_and_bad_strengths_are_refused() {
         let s = BakeSettings::default();
         assert!(matches!(BakePlan::new(1 << 15, 1 << 14, &s, Outputs::NORMALS, &LAVAPIPE, None), Err(Error::TooLarge { .. })));
@@ -364,7 +389,7 @@ mod surface_tests {
     use super::*;
     use crate::settings::UvTransform;
 
-    const LIMITS: DeviceLimits = DeviceLimits { max_storage_buffer_range: 128 << 20, max_workgroup_count: [65535, 65535] };
+    const LIMITS: DeviceLimits = DeviceLimits { max_storage_buffer_range: 128 << 20, max_workgroup_count: [65535, 65535], memory_budget: 2 << 30 };
 
     #[test]
     fn a_texture_transform_reads_the_whole_map_for_every_tile() {

@@ -32,11 +32,14 @@ impl Baker {
         let budget = self.device().limits.max_storage_buffer_range.min(MAX_BUFFER_BYTES);
         let in_bytes = w as u64 * h as u64 * 12;
         let out_bytes = ow as u64 * oh as u64 * 4;
-        if in_bytes > budget || out_bytes > budget {
+        if in_bytes > budget || out_bytes > budget || in_bytes + out_bytes > self.limits.memory_budget {
             return Err(Error::TooLarge {
                 width: w.max(ow) as u64,
                 height: h.max(oh) as u64,
-                limit: format!("what a preview holds in one {budget}-byte storage buffer"),
+                limit: format!(
+                    "what a preview holds in one {budget}-byte storage buffer within {} bytes of device memory",
+                    self.limits.memory_budget
+                ),
             });
         }
         let key = (s.view, s.space);

@@ -9,6 +9,7 @@ use crate::field::HeightField;
 use crate::io::{self, AtomicFile, OutputFormat};
 use serde::Serialize;
 use std::collections::BTreeSet;
+use std::path::Path;
 use std::sync::mpsc;
 use std::time::Instant;
 
@@ -247,7 +248,7 @@ fn bake_all<'a>(
             for e in baked_rx {
                 let t = Instant::now();
                 let mut report = e.report;
-                match write_outputs(&e.pending, &e.baked, e.preview.as_ref()).and_then(|()| {
+                match write_outputs(&root, &e.pending, &e.baked, e.preview.as_ref()).and_then(|()| {
                     cache::record(&root, e.pending.job, &e.pending.input_fp, &e.pending.settings_fp)
                 }) {
                     Ok(()) => report.status = Status::Baked,
@@ -330,11 +331,23 @@ fn decode(job: &Job) -> Result<HeightField> {
 }
 
 /// Writes every output of a job to temporary files, then renames them all: all or none.
-fn write_outputs(p: &Pending<'_>, baked: &crate::bake::Baked, preview: Option<&crate::bake::Preview>) -> Result<()> {
+fn write_outputs(root: &Path, p: &Pending<'_>, baked: &crate::bake::Baked, preview: Option<&crate::bake::Preview>) -> Result<()> {
     let mut files = Vec::new();
     for o in &p.job.outputs {
         if let Some(dir) = o.path.parent() {
             std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+            // Templates cannot name a path outside the root; a symlinked directory could lead
+            // there all the same.
+            let (real_dir, real_root) = (dir.canonicalize(), root.canonicalize());
+            if let (Ok(d), Ok(r)) = (&real_dir, &real_root) {
+                if !d.starts_with(r) {
+                    return Err(Error::Usage(format!(
+                        "{}: resolves outside the output root {} (through a symlink); refused",
+                        o.relative.display(),
+                        r.display()
+                    )));
+                }
+            }
         }
         let mut file = AtomicFile::create(&o.path)?;
         let missing = || Error::Usage(format!("{}: the bake produced no data for it", o.relative.display()));

@@ -166,6 +166,10 @@ struct BatchArgs {
     /// Bake in square tiles of N texels (a debugging aid; the result is identical).
     #[arg(long, value_name = "N", hide_short_help = true)]
     tile: Option<u32>,
+
+    /// Cap the device memory a bake may use (bytes, or with K, M, G): tiles shrink to fit.
+    #[arg(long, value_name = "BYTES", env = "BUMPBAKE_MAX_DEVICE_MEMORY", value_parser = parse_bytes)]
+    max_device_memory: Option<u64>,
 }
 
 /// Options of `bumpbake report`.
@@ -331,6 +335,10 @@ struct BakeArgs {
     /// Bake in square tiles of N texels (a debugging aid; the result is identical).
     #[arg(long, value_name = "N", hide_short_help = true)]
     tile: Option<u32>,
+
+    /// Cap the device memory a bake may use (bytes, or with K, M, G): tiles shrink to fit.
+    #[arg(long, value_name = "BYTES", env = "BUMPBAKE_MAX_DEVICE_MEMORY", value_parser = parse_bytes)]
+    max_device_memory: Option<u64>,
 }
 
 fn parse_texel_size(s: &str) -> Result<(f64, f64), String> {
@@ -370,6 +378,23 @@ fn parse_pair(s: &str) -> Result<[f64; 2], String> {
     parse_numbers::<2>(s)
 }
 
+fn parse_bytes(s: &str) -> Result<u64, String> {
+    let t = s.trim();
+    let (digits, unit) = match t.char_indices().last() {
+        Some((i, c)) if c.is_ascii_alphabetic() => (&t[..i], c.to_ascii_uppercase()),
+        _ => (t, 'B'),
+    };
+    let shift = match unit {
+        'B' => 0,
+        'K' => 10,
+        'M' => 20,
+        'G' => 30,
+        _ => return Err(format!("'{s}': the unit must be K, M or G")),
+    };
+    let n: u64 = digits.trim().parse().map_err(|_| format!("'{s}' is not a byte count"))?;
+    n.checked_shl(shift).filter(|v| v >> shift == n).ok_or_else(|| format!("'{s}' is too large"))
+}
+
 fn parse_bits(s: &str) -> Result<PngBits, String> {
     match s {
         "8" => Ok(PngBits::Eight),
@@ -378,8 +403,23 @@ fn parse_bits(s: &str) -> Result<PngBits, String> {
     }
 }
 
+/// On SIGINT or SIGTERM: remove this process's temporary files and exit at once with
+/// 128 + the signal, leaving every finished output as it is.
+fn handle_signals() {
+    use signal_hook::consts::{SIGINT, SIGTERM};
+    let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM]) else { return };
+    std::thread::spawn(move || {
+        if let Some(signal) = signals.forever().next() {
+            let removed = io::remove_live_temporaries();
+            eprintln!("bumpbake: interrupted by signal {signal}; removed {removed} temporary file(s); finished outputs are intact");
+            std::process::exit(128 + signal);
+        }
+    });
+}
+
 /// Runs the command line, returning the process exit code.
 pub fn main() -> ExitCode {
+    handle_signals();
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) => {
@@ -560,7 +600,12 @@ fn bake(args: BakeArgs) -> Result<(), Error> {
     let t_decode = t.elapsed();
 
     let t = Instant::now();
-    let mut baker = Baker::new(&BakerOptions { validation: args.validation, device: args.device, tile: args.tile })?;
+    let mut baker = Baker::new(&BakerOptions {
+        validation: args.validation,
+        device: args.device,
+        tile: args.tile,
+        max_device_memory: args.max_device_memory,
+    })?;
     let t_device = t.elapsed();
     let plan = baker.plan(field.width(), field.height(), &settings, outputs)?;
     let baked = baker.run(&field, &plan)?;
@@ -628,7 +673,7 @@ fn report(args: ReportArgs) -> Result<(), Error> {
         return Err(Error::Usage("--size and --timing-size must be at least 8, --repeats at least 1".into()));
     }
     std::fs::create_dir_all(&args.out).map_err(|e| Error::Io { path: args.out.clone(), source: e })?;
-    let mut baker = Baker::new(&BakerOptions { validation: args.validation, device: args.device, tile: None })?;
+    let mut baker = Baker::new(&BakerOptions { validation: args.validation, device: args.device, ..Default::default() })?;
     let progress = |what: &str| eprintln!("bumpbake report: {what}");
     if args.stress {
         let rows = stress::run(&mut baker, progress)?;
@@ -697,7 +742,7 @@ fn preview(args: PreviewArgs) -> Result<(), Error> {
     let settings = args.light.settings(View::Plane, space)?;
     let bytes = std::fs::read(&args.normals).map_err(|e| Error::Io { path: args.normals.clone(), source: e })?;
     let normals = io::decode_normals(&bytes).map_err(|message| Error::Decode { path: args.normals.clone(), message })?;
-    let mut baker = Baker::new(&BakerOptions { validation: args.validation, device: args.device, tile: None })?;
+    let mut baker = Baker::new(&BakerOptions { validation: args.validation, device: args.device, ..Default::default() })?;
     let image = baker.preview(&normals, &settings)?;
     check_validation(&baker)?;
     let mut file = AtomicFile::create(&args.output)?;
@@ -713,7 +758,12 @@ fn batch(args: BatchArgs) -> Result<(), Error> {
         dry_run: args.dry_run,
         force: args.force,
         shard: args.shard,
-        baker: BakerOptions { validation: args.validation, device: args.device, tile: args.tile },
+        baker: BakerOptions {
+            validation: args.validation,
+            device: args.device,
+            tile: args.tile,
+            max_device_memory: args.max_device_memory,
+        },
     };
     let bar = (!args.quiet && !args.dry_run && std::io::stderr().is_terminal()).then(|| {
         let bar = indicatif::ProgressBar::new(0);

@@ -5,8 +5,52 @@ use crate::error::{Error, Result};
 use std::fs::{File, OpenOptions};
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
+use std::collections::HashSet;
 use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Mutex;
 use std::time::{SystemTime, UNIX_EPOCH};
+
+/// Temporary files alive in this process, so a signal handler can remove them before exiting.
+static LIVE: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+/// Directories already swept for stale temporaries by this process.
+static SWEPT: Mutex<Option<HashSet<PathBuf>>> = Mutex::new(None);
+const SUFFIX: &str = ".bumpbake-tmp";
+
+/// Removes every temporary file this process has open (for a signal handler: the process exits
+/// right after). Returns how many it removed.
+pub fn remove_live_temporaries() -> usize {
+    let Ok(live) = LIVE.lock() else { return 0 };
+    live.iter().filter(|p| std::fs::remove_file(p).is_ok()).count()
+}
+
+/// The process id a temporary name carries: `.{name}.{pid}-{time}-{n}.bumpbake-tmp`.
+fn temp_owner(name: &str) -> Option<u32> {
+    let stem = name.strip_prefix('.')?.strip_suffix(SUFFIX)?;
+    let tail = stem.rsplit('.').next()?;
+    tail.split('-').next()?.parse().ok()
+}
+
+/// Removes temporaries left in `dir` by bumpbake processes that no longer run (killed by
+/// SIGKILL or a power cut). Once per directory per process; Linux only (other systems keep
+/// them, which is safe).
+fn sweep_stale(dir: &Path) {
+    let Ok(mut swept) = SWEPT.lock() else { return };
+    if !swept.get_or_insert_with(HashSet::new).insert(dir.to_path_buf()) {
+        return;
+    }
+    if !Path::new("/proc/self").exists() {
+        return;
+    }
+    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    for entry in entries.flatten() {
+        let name = entry.file_name().to_string_lossy().into_owned();
+        if let Some(pid) = temp_owner(&name) {
+            if pid != std::process::id() && !Path::new(&format!("/proc/{pid}")).exists() {
+                let _ = std::fs::remove_file(entry.path());
+            }
+        }
+    }
+}
 
 /// A temporary file that becomes `target` on [`AtomicFile::commit`].
 pub struct AtomicFile {
@@ -31,12 +75,16 @@ impl AtomicFile {
             .to_string_lossy();
         let nanos = SystemTime::now().duration_since(UNIX_EPOCH).map(|d| d.as_nanos()).unwrap_or(0);
         let n = COUNTER.fetch_add(1, Ordering::Relaxed);
-        let temp = dir.join(format!(".{name}.{}-{nanos:x}-{n}.bumpbake-tmp", std::process::id()));
+        sweep_stale(&dir);
+        let temp = dir.join(format!(".{name}.{}-{nanos:x}-{n}{SUFFIX}", std::process::id()));
         let file = OpenOptions::new()
             .write(true)
             .create_new(true)
             .open(&temp)
             .map_err(|e| Error::io(target, e))?;
+        if let Ok(mut live) = LIVE.lock() {
+            live.push(temp.clone());
+        }
         Ok(Self { target: target.to_path_buf(), temp, writer: Some(BufWriter::with_capacity(1 << 20, file)) })
     }
 
@@ -56,7 +104,12 @@ impl AtomicFile {
         let file = writer.into_inner().map_err(|e| Error::io(&self.target, e.into_error()))?;
         file.sync_all().map_err(|e| Error::io(&self.target, e))?;
         drop(file);
-        std::fs::rename(&self.temp, &self.target).map_err(|e| Error::io(&self.target, e))?;
+        let renamed = std::fs::rename(&self.temp, &self.target);
+        self.forget();
+        if let Err(e) = renamed {
+            let _ = std::fs::remove_file(&self.temp);
+            return Err(Error::io(&self.target, e));
+        }
         if let Some(dir) = self.target.parent().filter(|d| !d.as_os_str().is_empty()) {
             // Makes the rename durable; not every platform can open a directory, so best effort.
             if let Ok(d) = File::open(dir) {
@@ -82,10 +135,19 @@ impl std::io::Seek for AtomicFile {
     }
 }
 
+impl AtomicFile {
+    fn forget(&self) {
+        if let Ok(mut live) = LIVE.lock() {
+            live.retain(|p| p != &self.temp);
+        }
+    }
+}
+
 impl Drop for AtomicFile {
     fn drop(&mut self) {
         if self.writer.take().is_some() {
             let _ = std::fs::remove_file(&self.temp);
+            self.forget();
         }
     }
 }
@@ -93,6 +155,22 @@ impl Drop for AtomicFile {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn stale_temporaries_of_dead_processes_are_swept_and_live_ones_kept() {
+        let dir = tempfile::tempdir().unwrap();
+        // pid 4194304 is above Linux's largest pid: never alive.
+        let stale = dir.path().join(".out.png.4194304-1f-0.bumpbake-tmp");
+        let ours = dir.path().join(format!(".out.png.{}-1f-0.bumpbake-tmp", std::process::id()));
+        let other = dir.path().join("keep.png");
+        for p in [&stale, &ours, &other] {
+            std::fs::write(p, b"x").unwrap();
+        }
+        assert_eq!(temp_owner(".out.png.4194304-1f-0.bumpbake-tmp"), Some(4194304));
+        let f = AtomicFile::create(&dir.path().join("out.png")).unwrap();
+        drop(f);
+        assert!(!stale.exists() && ours.exists() && other.exists());
+    }
 
     #[test]
     fn uncommitted_files_leave_nothing_and_committed_ones_replace_the_target() {

@@ -99,11 +99,17 @@ fn load_image(path: &Path, format: image::ImageFormat, options: &DecodeOptions) 
     limits.max_image_height = Some(1 << 20);
     limits.max_alloc = Some(MAX_TEXELS * 8);
     reader.limits(limits);
-    let img = reader.decode().map_err(|e| e.to_string())?;
-    let (w, h) = (img.width(), img.height());
+    let decoder = reader.into_decoder().map_err(|e| e.to_string())?;
+    // The header's size decides before any pixel is allocated.
+    let (w, h) = image::ImageDecoder::dimensions(&decoder);
+    let bytes = image::ImageDecoder::total_bytes(&decoder);
     if w as u64 * h as u64 > MAX_TEXELS {
-        return Err(format!("{w}x{h} texels exceeds bumpbake's limit of {MAX_TEXELS}"));
+        return Err(format!(
+            "the header claims {w}x{h} texels ({:.1} GiB decoded), beyond bumpbake's limit of {MAX_TEXELS} texels",
+            bytes as f64 / (1u64 << 30) as f64
+        ));
     }
+    let img = image::DynamicImage::from_decoder(decoder).map_err(|e| e.to_string())?;
     use image::DynamicImage as D;
     let n8 = |v: &u8| *v as f32 / 255.0;
     let n16 = |v: &u16| *v as f32 / 65535.0;
@@ -176,6 +182,18 @@ fn load_exr(path: &Path, options: &DecodeOptions) -> std::result::Result<HeightF
     use exr::prelude::*;
     if options.srgb {
         return Err("--srgb applies to 8- and 16-bit images; OpenEXR samples are linear already".into());
+    }
+    // The headers decide before any pixel is allocated; a deep-only file is refused by name.
+    let meta = exr::meta::MetaData::read_from_file(path, false).map_err(|e| format!("cannot read OpenEXR: {e}"))?;
+    if meta.headers.iter().all(|h| h.deep) {
+        return Err("is a deep OpenEXR file; bumpbake reads flat (scan-line or tiled) images only".into());
+    }
+    if let Some(h) = meta.headers.iter().find(|h| h.layer_size.x() as u64 * h.layer_size.y() as u64 > MAX_TEXELS) {
+        return Err(format!(
+            "the header claims {}x{} texels, beyond bumpbake's limit of {MAX_TEXELS} texels",
+            h.layer_size.x(),
+            h.layer_size.y()
+        ));
     }
     let image = read()
         .no_deep_data()

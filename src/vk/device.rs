@@ -42,6 +42,9 @@ pub struct DeviceLimits {
     pub max_storage_buffer_range: u64,
     /// maxComputeWorkGroupCount for X and Y.
     pub max_workgroup_count: [u32; 2],
+    /// Bytes of device memory one bake's buffers may use together: the device-local heap's
+    /// size, or less where the user caps it (`--max-device-memory`).
+    pub memory_budget: u64,
 }
 
 /// What `bumpbake devices` shows about one device.
@@ -99,6 +102,9 @@ fn candidates(instance: &ash::Instance) -> Result<Vec<Candidate>> {
             _ => DeviceType::Other,
         };
         let v = props.api_version;
+        let memory = unsafe { instance.get_physical_device_memory_properties(physical) };
+        // The largest heap: a conservative stand-in for what this process may allocate.
+        let memory_budget = memory.memory_heaps[..memory.memory_heap_count as usize].iter().map(|h| h.size).max().unwrap_or(0);
         out.push(Candidate {
             physical,
             queue_family,
@@ -124,6 +130,7 @@ fn candidates(instance: &ash::Instance) -> Result<Vec<Candidate>> {
                         props.limits.max_compute_work_group_count[0],
                         props.limits.max_compute_work_group_count[1],
                     ],
+                    memory_budget,
                 },
                 max_image_dimension_2d: props.limits.max_image_dimension2_d,
             },

@@ -7,7 +7,7 @@ use bumpbake::{Baker, BakerOptions, Error};
 /// A validating baker, or `None` (with a loud notice) where this machine has no Vulkan device.
 /// Under CI (`CI` set) a missing device or validation layer fails the test instead.
 pub fn baker_with(tile: Option<u32>) -> Option<Baker> {
-    match Baker::new(&BakerOptions { validation: true, device: None, tile }) {
+    match Baker::new(&BakerOptions { validation: true, device: None, tile, max_device_memory: None }) {
         Ok(b) => {
             assert!(b.validation_enabled());
             Some(b)
