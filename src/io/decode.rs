@@ -99,7 +99,16 @@ fn load_image(path: &Path, format: image::ImageFormat, options: &DecodeOptions) 
     limits.max_image_height = Some(1 << 20);
     limits.max_alloc = Some(MAX_TEXELS * 8);
     reader.limits(limits);
-    let decoder = reader.into_decoder().map_err(|e| e.to_string())?;
+    let describe = |e: image::ImageError| match e {
+        image::ImageError::Limits(_) => {
+            format!("the {format:?} header claims a size beyond bumpbake's decoder limits (2^20 texels a side, {MAX_TEXELS} in all)")
+        }
+        image::ImageError::IoError(e) if e.kind() == std::io::ErrorKind::UnexpectedEof => {
+            format!("cannot decode {format:?}: the file ends early (truncated)")
+        }
+        other => format!("cannot decode {format:?}: {other}"),
+    };
+    let decoder = reader.into_decoder().map_err(describe)?;
     // The header's size decides before any pixel is allocated.
     let (w, h) = image::ImageDecoder::dimensions(&decoder);
     let bytes = image::ImageDecoder::total_bytes(&decoder);
@@ -109,7 +118,7 @@ fn load_image(path: &Path, format: image::ImageFormat, options: &DecodeOptions) 
             bytes as f64 / (1u64 << 30) as f64
         ));
     }
-    let img = image::DynamicImage::from_decoder(decoder).map_err(|e| e.to_string())?;
+    let img = image::DynamicImage::from_decoder(decoder).map_err(describe)?;
     use image::DynamicImage as D;
     let n8 = |v: &u8| *v as f32 / 255.0;
     let n16 = |v: &u16| *v as f32 / 65535.0;
