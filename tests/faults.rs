@@ -74,7 +74,9 @@ fn a_device_memory_cap_tiles_smaller_or_fails_cleanly() {
     let Some(mut cmd) = cli() else { return };
     let plain = cmd.args(["bake", "h.png", "-o", "plain.exr", "--derivatives", "pd.exr", "--kernel", "smooth5"]).current_dir(dir).output().unwrap();
     assert!(plain.status.success());
-    let capped = cli().unwrap().args(["bake", "h.png", "-o", "capped.exr", "--derivatives", "cd.exr", "--kernel", "smooth5", "--max-device-memory", "48K", "--timings"]).current_dir(dir).output().unwrap();
+    // Under a 48 KiB cap every allocation is small, which the best-practices checks would
+    // (rightly) flag; this run is about the cap, so it runs without the layer.
+    let capped = cli().unwrap().args(["bake", "h.png", "-o", "capped.exr", "--derivatives", "cd.exr", "--kernel", "smooth5", "--max-device-memory", "48K", "--timings"]).env("BUMPBAKE_VALIDATION", "0").current_dir(dir).output().unwrap();
     let err = String::from_utf8_lossy(&capped.stderr);
     assert!(capped.status.success(), "{err}");
     assert!(!err.contains(" 1 tile(s)"), "a 48 KiB cap must split the map: {err}");

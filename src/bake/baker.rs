@@ -9,7 +9,7 @@ use crate::math::shading::{Space, View};
 use crate::math::{reference, surface, Kernel};
 use crate::settings::{BakeSettings, Green, Outputs, Surface};
 use crate::vk::pipeline::ComputePipeline;
-use crate::vk::{Buffer, Context, DeviceInfo, MemoryUse, Submitter};
+use crate::vk::{Buffer, BufferSpec, Context, DeviceInfo, MemoryUse, Submitter};
 use std::collections::HashMap;
 use std::time::{Duration, Instant};
 
@@ -149,6 +149,11 @@ impl Baker {
         self.ctx.validation_enabled()
     }
 
+    /// The smallest memory block to allocate: a megabyte, or the memory cap if smaller.
+    pub(super) fn min_block(&self) -> u64 {
+        super::plan::MIN_BLOCK_BYTES.min(self.limits.memory_budget)
+    }
+
     /// Plans a bake of a `width` × `height` map on this baker's device, creating nothing.
     pub fn plan(&self, width: u32, height: u32, settings: &BakeSettings, outputs: Outputs) -> Result<BakePlan> {
         BakePlan::new(width, height, settings, outputs, &self.limits, self.tile)
@@ -185,11 +190,17 @@ impl Baker {
         let pipeline = &self.pipelines[&key];
 
         // Exactly the buffers the plan names, bound in its order (the variant's bindings).
-        let mut buffers = Vec::with_capacity(plan.buffers.len());
-        for b in &plan.buffers {
-            let usage = if b.role == BufferRole::Heights { MemoryUse::Upload } else { MemoryUse::Readback };
-            buffers.push((b.role, Buffer::new(&self.ctx, b.bytes, usage, b.role.name())?));
-        }
+        let specs: Vec<BufferSpec> = plan
+            .buffers
+            .iter()
+            .map(|b| BufferSpec {
+                size: b.bytes,
+                usage: if b.role == BufferRole::Heights { MemoryUse::Upload } else { MemoryUse::Readback },
+                name: b.role.name(),
+            })
+            .collect();
+        let mut buffers: Vec<(BufferRole, Buffer)> =
+            plan.buffers.iter().map(|b| b.role).zip(Buffer::group(&self.ctx, &specs, self.min_block())?).collect();
         pipeline.bind(&buffers.iter().map(|(_, b)| b).collect::<Vec<_>>());
         stats.setup = setup.elapsed();
 

@@ -19,6 +19,9 @@ pub const MAX_TEXELS: u64 = 1 << 28;
 /// enough to leave device memory for the others.
 pub const MAX_BUFFER_BYTES: u64 = 64 << 20;
 
+/// The smallest device-memory block a bake allocates (less only under a smaller memory cap).
+pub const MIN_BLOCK_BYTES: u64 = 1 << 20;
+
 /// The shader's workgroup size (specialization constants 0 and 1).
 pub const WORKGROUP: [u32; 2] = [8, 8];
 

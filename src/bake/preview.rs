@@ -6,7 +6,7 @@ use crate::error::{Error, Result};
 use crate::field::NormalMap;
 use crate::math::shading::{PreviewSettings, Space, View};
 use crate::vk::pipeline::ComputePipeline;
-use crate::vk::{Buffer, MemoryUse};
+use crate::vk::{Buffer, BufferSpec, MemoryUse};
 
 /// A rendered preview: RGBA8, sRGB-encoded, row-major.
 #[derive(Debug, Clone, PartialEq)]
@@ -49,8 +49,16 @@ impl Baker {
             let pipeline = ComputePipeline::new(&self.ctx, &name, crate::shaders::PREVIEW, &[0, 1], &spec, (PUSH_WORDS * 4) as u32)?;
             self.previews.insert(key, pipeline);
         }
-        let mut input = Buffer::new(&self.ctx, in_bytes, MemoryUse::Upload, "preview normals")?;
-        let mut output = Buffer::new(&self.ctx, out_bytes, MemoryUse::Readback, "preview pixels")?;
+        let mut group = Buffer::group(
+            &self.ctx,
+            &[
+                BufferSpec { size: in_bytes, usage: MemoryUse::Upload, name: "preview normals" },
+                BufferSpec { size: out_bytes, usage: MemoryUse::Readback, name: "preview pixels" },
+            ],
+            self.min_block(),
+        )?;
+        let mut output = group.pop().expect("two buffers");
+        let mut input = group.pop().expect("two buffers");
         for (dst, n) in input.as_f32_mut().chunks_exact_mut(3).zip(&normals.texels) {
             dst.copy_from_slice(n);
         }

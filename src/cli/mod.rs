@@ -410,9 +410,9 @@ fn handle_signals() {
     let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM]) else { return };
     std::thread::spawn(move || {
         if let Some(signal) = signals.forever().next() {
-            let removed = io::remove_live_temporaries();
-            eprintln!("bumpbake: interrupted by signal {signal}; removed {removed} temporary file(s); finished outputs are intact");
-            std::process::exit(128 + signal);
+            io::remove_live_temporaries_and_exit(128 + signal, |removed| {
+                eprintln!("bumpbake: interrupted by signal {signal}; removed {removed} temporary file(s); finished outputs are intact");
+            });
         }
     });
 }

@@ -16,11 +16,21 @@ static LIVE: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
 static SWEPT: Mutex<Option<HashSet<PathBuf>>> = Mutex::new(None);
 const SUFFIX: &str = ".bumpbake-tmp";
 
-/// Removes every temporary file this process has open (for a signal handler: the process exits
-/// right after). Returns how many it removed.
-pub fn remove_live_temporaries() -> usize {
-    let Ok(live) = LIVE.lock() else { return 0 };
-    live.iter().filter(|p| std::fs::remove_file(p).is_ok()).count()
+/// Set once the process is exiting on a signal: no new temporary may be created.
+static EXITING: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Removes every temporary file this process has open, reports how many to `report`, and
+/// exits with `code` while still holding the registry, so no temporary can be created or left
+/// behind in between (for a signal handler).
+pub fn remove_live_temporaries_and_exit(code: i32, report: impl FnOnce(usize)) -> ! {
+    EXITING.store(true, Ordering::SeqCst);
+    let live = LIVE.lock();
+    let removed = match &live {
+        Ok(live) => live.iter().filter(|p| std::fs::remove_file(p).is_ok()).count(),
+        Err(_) => 0,
+    };
+    report(removed);
+    std::process::exit(code)
 }
 
 /// The process id a temporary name carries: `.{name}.{pid}-{time}-{n}.bumpbake-tmp`.
@@ -77,14 +87,18 @@ impl AtomicFile {
         let n = COUNTER.fetch_add(1, Ordering::Relaxed);
         sweep_stale(&dir);
         let temp = dir.join(format!(".{name}.{}-{nanos:x}-{n}{SUFFIX}", std::process::id()));
+        // Created and registered under the registry's lock, so a signal handler sees it.
+        let mut live = LIVE.lock().map_err(|_| Error::Usage("the temporary-file registry is poisoned".into()))?;
+        if EXITING.load(Ordering::SeqCst) {
+            return Err(Error::Usage("bumpbake is stopping on a signal".into()));
+        }
         let file = OpenOptions::new()
             .write(true)
             .create_new(true)
             .open(&temp)
             .map_err(|e| Error::io(target, e))?;
-        if let Ok(mut live) = LIVE.lock() {
-            live.push(temp.clone());
-        }
+        live.push(temp.clone());
+        drop(live);
         Ok(Self { target: target.to_path_buf(), temp, writer: Some(BufWriter::with_capacity(1 << 20, file)) })
     }
 

@@ -37,65 +37,136 @@ impl MemoryUse {
     }
 }
 
-/// A storage buffer, its memory and a persistent host mapping. Freed on drop.
-pub struct Buffer {
+/// One device-memory allocation shared by the buffers of a group, mapped for its whole life.
+/// Freed when its last buffer drops.
+struct Block {
     shared: Arc<Shared>,
-    buffer: vk::Buffer,
     memory: vk::DeviceMemory,
     mapped: *mut u8,
-    size: u64,
     coherent: bool,
 }
 
+impl Block {
+    fn range(&self) -> vk::MappedMemoryRange<'static> {
+        vk::MappedMemoryRange::default().memory(self.memory).offset(0).size(vk::WHOLE_SIZE)
+    }
+}
+
+impl Drop for Block {
+    fn drop(&mut self) {
+        // SAFETY: every buffer bound to this memory is destroyed (they hold the Arc).
+        unsafe {
+            self.shared.device.unmap_memory(self.memory);
+            self.shared.device.free_memory(self.memory, None);
+        }
+    }
+}
+
+// SAFETY: the mapping pointer is only dereferenced through a Buffer borrowed for the access.
+unsafe impl Send for Block {}
+unsafe impl Sync for Block {}
+
+/// A storage buffer bound into a shared, host-mapped memory block. Freed on drop.
+pub struct Buffer {
+    shared: Arc<Shared>,
+    buffer: vk::Buffer,
+    block: Arc<Block>,
+    offset: u64,
+    size: u64,
+}
+
+/// One buffer to create in a [`Buffer::group`].
+#[derive(Debug, Clone, Copy)]
+pub struct BufferSpec {
+    /// Bytes.
+    pub size: u64,
+    /// Upload or readback.
+    pub usage: MemoryUse,
+    /// Debug name.
+    pub name: &'static str,
+}
+
 impl Buffer {
-    /// Creates a host-mapped storage buffer of `size` bytes named `name`.
-    pub fn new(ctx: &Context, size: u64, usage: MemoryUse, name: &'static str) -> Result<Self> {
+    /// Creates the buffers of `specs` (in that order) with as few allocations as their memory
+    /// types allow: one block per memory type, each buffer at an aligned offset, and each block
+    /// at least `min_block` bytes. (Many small allocations are what the validation layer's best
+    /// practices warn against; allocators such as VMA keep blocks of a megabyte or more.)
+    pub fn group(ctx: &Context, specs: &[BufferSpec], min_block: u64) -> Result<Vec<Self>> {
         let device = ctx.device();
-        let info = vk::BufferCreateInfo::default()
-            .size(size.max(4))
-            .usage(vk::BufferUsageFlags::STORAGE_BUFFER)
-            .sharing_mode(vk::SharingMode::EXCLUSIVE);
-        let oom = |reason: String| Error::DeviceMemory { what: name, bytes: size, reason };
-        // SAFETY: valid device and create info; every failure path below frees what it made.
-        let buffer = unsafe { device.create_buffer(&info, None) }.map_err(|e| oom(e.to_string()))?;
-        let req = unsafe { device.get_buffer_memory_requirements(buffer) };
-        let Some((type_index, flags)) = memory_type(&ctx.memory, req.memory_type_bits, usage) else {
-            unsafe { device.destroy_buffer(buffer, None) };
-            return Err(oom("no host-visible memory type fits it".into()));
-        };
-        let alloc = vk::MemoryAllocateInfo::default().allocation_size(req.size).memory_type_index(type_index);
-        let memory = match unsafe { device.allocate_memory(&alloc, None) } {
-            Ok(m) => m,
-            Err(e) => {
-                unsafe { device.destroy_buffer(buffer, None) };
-                return Err(oom(e.to_string()));
-            }
-        };
-        let mapped = unsafe {
-            device
-                .bind_buffer_memory(buffer, memory, 0)
-                .and_then(|()| device.map_memory(memory, 0, vk::WHOLE_SIZE, vk::MemoryMapFlags::empty()))
-        };
-        let mapped = match mapped {
-            Ok(p) => p as *mut u8,
-            Err(e) => {
-                unsafe {
-                    device.free_memory(memory, None);
-                    device.destroy_buffer(buffer, None);
+        let oom = |what: &'static str, bytes: u64, reason: String| Error::DeviceMemory { what, bytes, reason };
+        // Created buffers are destroyed on any failure below.
+        struct Pending<'a>(&'a ash::Device, Vec<vk::Buffer>);
+        impl Drop for Pending<'_> {
+            fn drop(&mut self) {
+                for b in &self.1 {
+                    // SAFETY: not bound to anything in use.
+                    unsafe { self.0.destroy_buffer(*b, None) };
                 }
-                return Err(super::check("vkMapMemory")(e));
             }
-        };
-        ctx.shared.name(buffer, name);
-        ctx.shared.name(memory, name);
-        Ok(Self {
-            shared: ctx.shared.clone(),
-            buffer,
-            memory,
-            mapped,
-            size,
-            coherent: flags.contains(vk::MemoryPropertyFlags::HOST_COHERENT),
-        })
+        }
+        let mut pending = Pending(device, Vec::new());
+        let mut placed = Vec::new(); // (type index, flags, offset, requirements)
+        for spec in specs {
+            let info = vk::BufferCreateInfo::default()
+                .size(spec.size.max(4))
+                .usage(vk::BufferUsageFlags::STORAGE_BUFFER)
+                .sharing_mode(vk::SharingMode::EXCLUSIVE);
+            // SAFETY: valid device and create info.
+            let buffer = unsafe { device.create_buffer(&info, None) }.map_err(|e| oom(spec.name, spec.size, e.to_string()))?;
+            pending.1.push(buffer);
+            let req = unsafe { device.get_buffer_memory_requirements(buffer) };
+            let (type_index, flags) = memory_type(&ctx.memory, req.memory_type_bits, spec.usage)
+                .ok_or_else(|| oom(spec.name, spec.size, "no host-visible memory type fits it".into()))?;
+            placed.push((type_index, flags, req));
+        }
+        // Lay out each memory type's block.
+        let mut blocks: Vec<(u32, vk::MemoryPropertyFlags, u64)> = Vec::new();
+        let mut offsets = Vec::new();
+        for &(type_index, flags, req) in &placed {
+            let slot = match blocks.iter().position(|b| b.0 == type_index) {
+                Some(i) => i,
+                None => {
+                    blocks.push((type_index, flags, 0));
+                    blocks.len() - 1
+                }
+            };
+            let offset = blocks[slot].2.next_multiple_of(req.alignment.max(1));
+            blocks[slot].2 = offset + req.size;
+            offsets.push((slot, offset));
+        }
+        let mut made: Vec<Arc<Block>> = Vec::new();
+        for &(type_index, flags, size) in &blocks {
+            let size = size.max(min_block);
+            let alloc = vk::MemoryAllocateInfo::default().allocation_size(size).memory_type_index(type_index);
+            let what = specs.iter().zip(&placed).find(|(_, p)| p.0 == type_index).map(|(s, _)| s.name).unwrap_or("buffers");
+            // SAFETY: valid device; the block frees itself on drop.
+            let memory = unsafe { device.allocate_memory(&alloc, None) }.map_err(|e| oom(what, size, e.to_string()))?;
+            let mapped = match unsafe { device.map_memory(memory, 0, vk::WHOLE_SIZE, vk::MemoryMapFlags::empty()) } {
+                Ok(p) => p as *mut u8,
+                Err(e) => {
+                    unsafe { device.free_memory(memory, None) };
+                    return Err(super::check("vkMapMemory")(e));
+                }
+            };
+            ctx.shared.name(memory, what);
+            made.push(Arc::new(Block {
+                shared: ctx.shared.clone(),
+                memory,
+                mapped,
+                coherent: flags.contains(vk::MemoryPropertyFlags::HOST_COHERENT),
+            }));
+        }
+        let mut out = Vec::new();
+        for (i, spec) in specs.iter().enumerate() {
+            let (slot, offset) = offsets[i];
+            let buffer = pending.1[i];
+            // SAFETY: the offset is aligned and within the block.
+            unsafe { device.bind_buffer_memory(buffer, made[slot].memory, offset) }.map_err(super::check("vkBindBufferMemory"))?;
+            ctx.shared.name(buffer, spec.name);
+            out.push(Buffer { shared: ctx.shared.clone(), buffer, block: made[slot].clone(), offset, size: spec.size });
+        }
+        pending.1.clear();
+        Ok(out)
     }
 
     /// Size in bytes, as asked for.
@@ -107,25 +178,30 @@ impl Buffer {
         self.buffer
     }
 
+    fn ptr(&self) -> *mut u8 {
+        // SAFETY: offset + size lies within the mapped block.
+        unsafe { self.block.mapped.add(self.offset as usize) }
+    }
+
     /// The mapping as `f32`s, for the host to fill. Call only while no submission using this
     /// buffer is in flight.
     pub fn as_f32_mut(&mut self) -> &mut [f32] {
-        // SAFETY: the mapping is at least `size` bytes, 4-aligned (Vulkan maps to at least
-        // minMemoryMapAlignment ≥ 64), and exclusively borrowed.
-        unsafe { std::slice::from_raw_parts_mut(self.mapped as *mut f32, (self.size / 4) as usize) }
+        // SAFETY: the range is this buffer's alone, 4-aligned (storage-buffer alignment), and
+        // exclusively borrowed.
+        unsafe { std::slice::from_raw_parts_mut(self.ptr() as *mut f32, (self.size / 4) as usize) }
     }
 
     /// The mapping as `f32`s, after making device writes visible to the host. Call only after
     /// the submission that wrote it has finished.
     pub fn read_f32(&mut self) -> Result<&[f32]> {
-        if !self.coherent {
-            let range = vk::MappedMemoryRange::default().memory(self.memory).offset(0).size(vk::WHOLE_SIZE);
+        if !self.block.coherent {
+            let range = self.block.range();
             // SAFETY: the memory is mapped in whole.
             unsafe { self.shared.device.invalidate_mapped_memory_ranges(std::slice::from_ref(&range)) }
                 .map_err(super::check("vkInvalidateMappedMemoryRanges"))?;
         }
         // SAFETY: as in as_f32_mut.
-        Ok(unsafe { std::slice::from_raw_parts(self.mapped as *const f32, (self.size / 4) as usize) })
+        Ok(unsafe { std::slice::from_raw_parts(self.ptr() as *const f32, (self.size / 4) as usize) })
     }
 
     /// The mapping as `u32`s, after making device writes visible to the host (as
@@ -136,8 +212,8 @@ impl Buffer {
 
     /// Makes host writes visible to the device (a no-op on coherent memory).
     pub fn flush(&self) -> Result<()> {
-        if !self.coherent {
-            let range = vk::MappedMemoryRange::default().memory(self.memory).offset(0).size(vk::WHOLE_SIZE);
+        if !self.block.coherent {
+            let range = self.block.range();
             // SAFETY: the memory is mapped in whole.
             unsafe { self.shared.device.flush_mapped_memory_ranges(std::slice::from_ref(&range)) }
                 .map_err(super::check("vkFlushMappedMemoryRanges"))?;
@@ -149,17 +225,10 @@ impl Buffer {
 impl Drop for Buffer {
     fn drop(&mut self) {
         // SAFETY: the owner guarantees no submission using the buffer is in flight (the
-        // submitter waits on its fence before returning).
-        unsafe {
-            self.shared.device.unmap_memory(self.memory);
-            self.shared.device.destroy_buffer(self.buffer, None);
-            self.shared.device.free_memory(self.memory, None);
-        }
+        // submitter waits on its fence before returning); the block outlives this call.
+        unsafe { self.shared.device.destroy_buffer(self.buffer, None) };
     }
 }
-
-// SAFETY: the raw mapping pointer is only dereferenced through &self / &mut self.
-unsafe impl Send for Buffer {}
 
 fn memory_type(
     props: &vk::PhysicalDeviceMemoryProperties,

@@ -68,7 +68,7 @@ impl Submitter {
                 .create_command_pool(
                     &vk::CommandPoolCreateInfo::default()
                         .queue_family_index(ctx.queue_family)
-                        .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER),
+                        .flags(vk::CommandPoolCreateFlags::TRANSIENT),
                     None,
                 )
                 .map_err(super::check("vkCreateCommandPool"))?;
@@ -108,9 +108,12 @@ impl Submitter {
     pub fn submit(&mut self, record: impl FnOnce(&Recording<'_>)) -> Result<Option<Duration>> {
         let device = &self.shared.device;
         let timed = self.queries != vk::QueryPool::null();
-        // SAFETY: the previous submission finished (we waited on the fence), so the command
-        // buffer and query pool may be reset and re-recorded.
+        // SAFETY: the previous submission finished (we waited on the fence), so the pool (and
+        // with it the command buffer) and the query pool may be reset and re-recorded.
         unsafe {
+            device
+                .reset_command_pool(self.pool, vk::CommandPoolResetFlags::empty())
+                .map_err(super::check("vkResetCommandPool"))?;
             device
                 .begin_command_buffer(
                     self.cmd,

@@ -67,6 +67,25 @@ impl Instance {
         let ext_ptrs: Vec<*const i8> =
             if has_debug_utils { vec![debug_utils::NAME.as_ptr()] } else { Vec::new() };
 
+        // The layer's own extension turns on synchronization validation and best-practices
+        // checks as well as the core ones.
+        let layer_extensions = if validation {
+            unsafe { entry.enumerate_instance_extension_properties(Some(VALIDATION_LAYER)) }.unwrap_or_default()
+        } else {
+            Vec::new()
+        };
+        let has_features = layer_extensions
+            .iter()
+            .any(|e| e.extension_name_as_c_str() == Ok(ash::ext::validation_features::NAME));
+        let mut ext_ptrs = ext_ptrs;
+        if has_features {
+            ext_ptrs.push(ash::ext::validation_features::NAME.as_ptr());
+        }
+        let enables = [
+            vk::ValidationFeatureEnableEXT::SYNCHRONIZATION_VALIDATION,
+            vk::ValidationFeatureEnableEXT::BEST_PRACTICES,
+        ];
+        let mut features = vk::ValidationFeaturesEXT::default().enabled_validation_features(&enables);
         let log = validation.then(|| Box::new(ValidationLog::default()));
         let mut messenger_info = log.as_ref().map(|log| messenger_create_info(log));
         let mut create_info = vk::InstanceCreateInfo::default()
@@ -76,6 +95,9 @@ impl Instance {
         if let Some(info) = messenger_info.as_mut() {
             // Also catches messages from vkCreateInstance/vkDestroyInstance themselves.
             create_info = create_info.push_next(info);
+        }
+        if has_features {
+            create_info = create_info.push_next(&mut features);
         }
         // SAFETY: every pointer in create_info outlives the call.
         let instance = unsafe { entry.create_instance(&create_info, None) }
@@ -150,6 +172,16 @@ unsafe extern "system" fn on_message(
     } else {
         unsafe { CStr::from_ptr(data.p_message) }.to_string_lossy().into_owned()
     };
+    // Best practices flags the debugging extensions that validation itself needs enabled; that
+    // one message says nothing about bumpbake's use of Vulkan.
+    let id = if data.p_message_id_name.is_null() {
+        String::new()
+    } else {
+        unsafe { CStr::from_ptr(data.p_message_id_name) }.to_string_lossy().into_owned()
+    };
+    if id == "UNASSIGNED-BestPractices-vkCreateInstance-specialuse-extension-debugging" {
+        return vk::FALSE;
+    }
     let log = unsafe { &*(user as *const ValidationLog) };
     log.push(format!("{severity:?} {kind:?}: {text}"));
     vk::FALSE

@@ -12,7 +12,7 @@ pub mod device;
 pub mod instance;
 pub mod pipeline;
 
-pub use buffer::{Buffer, MemoryUse};
+pub use buffer::{Buffer, BufferSpec, MemoryUse};
 pub use commands::Submitter;
 pub use device::{Context, DeviceInfo, DeviceLimits, DeviceType};
 pub use instance::ValidationLog;
