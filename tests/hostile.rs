@@ -388,8 +388,7 @@ fn unusual_but_valid_inputs_decode_to_the_right_heights() {
     let f = load_height(&p, &opts).unwrap();
     assert_eq!((f.width(), f.height(), f.texels()[0]), (3, 2, 7.0), "the first part");
     let p = dir.join("offset.exr");
-    let mut attrs = LayerAttributes::default();
-    attrs.layer_position = Vec2(10, 20);
+    let attrs = LayerAttributes { layer_position: Vec2(10, 20), ..LayerAttributes::default() };
     let layer = Layer::new((4, 2), attrs, Encoding::UNCOMPRESSED, SpecificChannels::build().with_channel("Y").with_pixel_fn(|q: Vec2<usize>| (q.y() as f32,)));
     Image::from_layer(layer).write().to_file(&p).unwrap();
     let f = load_height(&p, &opts).unwrap();
