@@ -49,6 +49,57 @@ impl Scale {
     }
 }
 
+/// Which of the scale's inputs a [`Scale::resolve`] error is about.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ScaleKey {
+    /// The unitless strength.
+    Strength,
+    /// The texel size.
+    TexelSize,
+    /// The height range.
+    HeightRange,
+}
+
+impl Scale {
+    /// The sphere's default height range, world units per unit of h.
+    pub const DEFAULT_SPHERE_HEIGHT_RANGE: f64 = 0.05;
+
+    /// The scale from what a user gave: a strength, or a texel size (X, Y) with a height range,
+    /// or on the sphere a height range alone; the defaults where nothing is given. Errors name
+    /// the input at fault.
+    pub fn resolve(
+        strength: Option<f64>,
+        texel_size: Option<[f64; 2]>,
+        height_range: Option<f64>,
+        sphere: bool,
+    ) -> Result<Scale, (ScaleKey, String)> {
+        for (key, v) in [(ScaleKey::Strength, strength), (ScaleKey::HeightRange, height_range)] {
+            if let Some(v) = v.filter(|v| !v.is_finite()) {
+                return Err((key, format!("{v} is not a finite number")));
+            }
+        }
+        if let Some([x, y]) = texel_size {
+            if !(x.is_finite() && y.is_finite() && x > 0.0 && y > 0.0) {
+                return Err((ScaleKey::TexelSize, format!("texel sizes must be positive numbers, not {x},{y}")));
+            }
+        }
+        match (strength, texel_size, height_range) {
+            (Some(_), _, _) if sphere => {
+                Err((ScaleKey::Strength, "a sphere takes a height range (world units), not a strength".into()))
+            }
+            (Some(_), Some(_), _) => Err((ScaleKey::TexelSize, "give a strength or a texel size with a height range, not both".into())),
+            (Some(_), None, Some(_)) => Err((ScaleKey::HeightRange, "give a strength or a texel size with a height range, not both".into())),
+            (Some(s), None, None) => Ok(Scale::strength(s)),
+            (None, Some([x, y]), Some(h)) => Ok(Scale::physical(x, y, h)),
+            (None, Some(_), None) => Err((ScaleKey::TexelSize, "a texel size needs a height range".into())),
+            (None, None, Some(h)) if sphere => Ok(Scale::strength(h)),
+            (None, None, Some(_)) => Err((ScaleKey::HeightRange, "a height range needs a texel size (or the sphere)".into())),
+            (None, None, None) if sphere => Ok(Scale::strength(Self::DEFAULT_SPHERE_HEIGHT_RANGE)),
+            (None, None, None) => Ok(Scale::default()),
+        }
+    }
+}
+
 impl Default for Scale {
     fn default() -> Self {
         Self::strength(Self::DEFAULT_STRENGTH)

@@ -105,6 +105,8 @@ pub struct BatchReport {
     pub variants: Vec<String>,
     /// The device, if one was opened (none when nothing needed baking).
     pub device: Option<String>,
+    /// What the validation layer said, when it was on (the CLI fails the batch on any).
+    pub validation: Vec<String>,
     /// Every job of the shard, in scene order.
     pub jobs: Vec<JobReport>,
     /// Wall time, ms.
@@ -180,6 +182,7 @@ pub fn run(scene: &Scene, options: &BatchOptions, progress: &mut dyn FnMut(&JobR
         pending.iter().filter_map(|p| pipeline_label(&p.job.settings, p.job.bake_outputs())).collect();
 
     let mut device = None;
+    let mut validation = Vec::new();
     if options.dry_run {
         for p in pending {
             emit(report(p.job, Status::Baked, format!("would bake: {}", p.reason)), &mut done);
@@ -191,13 +194,7 @@ pub fn run(scene: &Scene, options: &BatchOptions, progress: &mut dyn FnMut(&JobR
         bake_all(&mut baker, &options.baker, scene, pending, &mut |r| emit(r, &mut done))?;
         if let Some(baker) = &baker {
             device = Some(format!("{} ({})", baker.device().name, baker.device().device_type));
-            let messages = baker.validation_messages();
-            if !messages.is_empty() {
-                for m in &messages {
-                    eprintln!("bumpbake: validation: {m}");
-                }
-                return Err(Error::Validation { count: messages.len() });
-            }
+            validation = baker.validation_messages();
         }
     }
     done.sort_by_key(|r| r.index);
@@ -207,6 +204,7 @@ pub fn run(scene: &Scene, options: &BatchOptions, progress: &mut dyn FnMut(&JobR
         dry_run: options.dry_run,
         variants: variants.into_iter().collect(),
         device,
+        validation,
         jobs: done,
         wall_ms: start.elapsed().as_secs_f64() * 1e3,
     })
@@ -316,18 +314,7 @@ fn bake_all<'a>(
 }
 
 fn decode(job: &Job) -> Result<HeightField> {
-    let mut field = io::load_height(&job.input, &job.decode)?;
-    match job.replace_nonfinite {
-        Some(v) => {
-            field.replace_nonfinite(v);
-        }
-        None => {
-            if let Err(bad) = field.max_abs() {
-                return Err(Error::Decode { path: job.input.clone(), message: bad.to_string() });
-            }
-        }
-    }
-    Ok(field)
+    io::load_finite_height(&job.input, &job.decode, job.replace_nonfinite).map(|(field, _)| field)
 }
 
 /// Writes every output of a job to temporary files, then renames them all: all or none.

@@ -7,7 +7,7 @@ use crate::error::{Error, Result};
 use crate::io::{Channel, Compression, DecodeOptions, EncodeOptions, ExrDepth, PngBits};
 use crate::math::shading::{PreviewSettings, Space, View};
 use crate::math::{Kernel, Wrap};
-use crate::settings::{BakeSettings, Green, Outputs, Scale, Surface, UvTransform};
+use crate::settings::{BakeSettings, Green, Outputs, Scale, ScaleKey, Surface, UvTransform};
 use serde::Deserialize;
 use std::path::{Component, Path, PathBuf};
 use toml::Spanned;
@@ -369,33 +369,14 @@ fn resolve(d: &Spec, j: &Spec, err: &dyn Fn(usize, &str, String) -> Error) -> Re
     let strength = number(pick!(strength), "strength", false)?;
     let texel = pair(pick!(texel_size), "texel_size")?;
     let height_range = number(pick!(height_range), "height_range", false)?;
-    let scale = match (strength, texel, height_range) {
-        (Some(_), _, _) if sphere => {
-            let at = pick!(strength).map(|s| s.span().start).unwrap_or(0);
-            return Err(err(at, "strength", "a sphere takes height_range (world units), not strength".into()));
-        }
-        (Some(_), Some(_), _) => {
-            let at = pick!(texel_size).map(|s| s.span().start).unwrap_or(0);
-            return Err(err(at, "texel_size", "give strength or texel_size + height_range, not both".into()));
-        }
-        (Some(s), None, _) => Scale::strength(s),
-        (None, Some([x, y]), Some(h)) if x > 0.0 && y > 0.0 => Scale::physical(x, y, h),
-        (None, Some(_), Some(_)) => {
-            let at = pick!(texel_size).map(|s| s.span().start).unwrap_or(0);
-            return Err(err(at, "texel_size", "texel sizes must be positive".into()));
-        }
-        (None, Some(_), None) => {
-            let at = pick!(texel_size).map(|s| s.span().start).unwrap_or(0);
-            return Err(err(at, "texel_size", "texel_size needs height_range".into()));
-        }
-        (None, None, Some(h)) if sphere => Scale::strength(h),
-        (None, None, Some(_)) => {
-            let at = pick!(height_range).map(|s| s.span().start).unwrap_or(0);
-            return Err(err(at, "height_range", "height_range needs texel_size (or surface = \"sphere\")".into()));
-        }
-        (None, None, None) if sphere => Scale::strength(0.05),
-        (None, None, None) => Scale::default(),
-    };
+    let scale = Scale::resolve(strength, texel, height_range, sphere).map_err(|(key, message)| {
+        let (name, at) = match key {
+            ScaleKey::Strength => ("strength", pick!(strength).map(|s| s.span().start)),
+            ScaleKey::TexelSize => ("texel_size", pick!(texel_size).map(|s| s.span().start)),
+            ScaleKey::HeightRange => ("height_range", pick!(height_range).map(|s| s.span().start)),
+        };
+        err(at.unwrap_or(0), name, message)
+    })?;
     let surface = if sphere { Surface::Sphere { radius } } else { Surface::TANGENT };
     let settings = BakeSettings { kernel, wrap_u, wrap_v, scale, green, surface, uv };
     let replace_nonfinite = number(pick!(replace_nonfinite), "replace_nonfinite", false)?.map(|v| v as f32);

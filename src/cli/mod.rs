@@ -4,6 +4,7 @@
 
 use bumpbake::io::{self, AtomicFile, Channel, Compression, DecodeOptions, EncodeOptions, ExrDepth, OutputFormat, PngBits};
 use bumpbake::math::shading::{PreviewSettings, Space, View};
+use bumpbake::settings::ScaleKey;
 use bumpbake::{BakeSettings, Baker, BakerOptions, Error, Green, Kernel, Outputs, Scale, Surface, UvTransform, Wrap};
 use clap::{Args, Parser, Subcommand};
 use std::path::{Path, PathBuf};
@@ -518,26 +519,17 @@ fn bake(args: BakeArgs) -> Result<(), Error> {
             return Err(Error::Usage(format!("{}: named as an output twice", path.display())));
         }
     }
-    if let Some(s) = args.strength.filter(|s| !s.is_finite()) {
-        return Err(Error::Usage(format!("--strength {s} is not a finite number")));
-    }
-    if let Some(h) = args.height_range.filter(|h| !h.is_finite()) {
-        return Err(Error::Usage(format!("--height-range {h} is not a finite number")));
-    }
+
     let sphere = args.surface == "sphere";
-    let scale = match (args.strength, args.texel_size, args.height_range) {
-        (Some(_), _, _) if sphere => {
-            return Err(Error::Usage("--surface sphere takes --height-range H (world units), not --strength".into()));
-        }
-        (Some(s), _, _) => Scale::strength(s),
-        (None, Some((x, y)), Some(h)) => Scale::physical(x, y, h),
-        (None, None, Some(h)) if sphere => Scale::strength(h),
-        (None, None, Some(_)) => {
-            return Err(Error::Usage("--height-range needs --texel-size (or --surface sphere)".into()));
-        }
-        _ if sphere => Scale::strength(0.05),
-        _ => Scale::default(),
-    };
+    let scale = Scale::resolve(args.strength, args.texel_size.map(|(x, y)| [x, y]), args.height_range, sphere)
+        .map_err(|(key, message)| {
+            let flag = match key {
+                ScaleKey::Strength => "--strength",
+                ScaleKey::TexelSize => "--texel-size",
+                ScaleKey::HeightRange => "--height-range",
+            };
+            Error::Usage(format!("{flag}: {message}"))
+        })?;
     let surface = if sphere {
         if args.tangent_s.is_some() || args.tangent_t.is_some() {
             return Err(Error::Usage("--tangent-s/--tangent-t describe a flat frame, not the sphere".into()));
@@ -583,19 +575,13 @@ fn bake(args: BakeArgs) -> Result<(), Error> {
         return Err(Error::Usage(format!("--replace-nonfinite {v} must itself be finite")));
     }
     let t = Instant::now();
-    let mut field = io::load_height(&args.height, &decode)?;
-    match args.replace_nonfinite {
-        Some(v) => {
-            let n = field.replace_nonfinite(v);
-            if n > 0 {
-                eprintln!("bumpbake: {}: replaced {n} NaN/Inf height(s) with {v}", args.height.display());
-            }
-        }
-        None => {
-            if let Err(bad) = field.max_abs() {
-                return Err(Error::Decode { path: args.height.clone(), message: bad.to_string() });
-            }
-        }
+    let (field, replaced) = io::load_finite_height(&args.height, &decode, args.replace_nonfinite)?;
+    if replaced > 0 {
+        eprintln!(
+            "bumpbake: {}: replaced {replaced} NaN/Inf height(s) with {}",
+            args.height.display(),
+            args.replace_nonfinite.unwrap_or_default()
+        );
     }
     let t_decode = t.elapsed();
 
@@ -724,8 +710,11 @@ fn report(args: ReportArgs) -> Result<(), Error> {
 }
 
 fn check_validation(baker: &Baker) -> Result<(), Error> {
-    let messages = baker.validation_messages();
-    for m in &messages {
+    fail_on_validation(&baker.validation_messages())
+}
+
+fn fail_on_validation(messages: &[String]) -> Result<(), Error> {
+    for m in messages {
         eprintln!("bumpbake: validation: {m}");
     }
     if messages.is_empty() { Ok(()) } else { Err(Error::Validation { count: messages.len() }) }
@@ -793,6 +782,7 @@ fn batch(args: BatchArgs) -> Result<(), Error> {
     if let Some(bar) = &bar {
         bar.finish_and_clear();
     }
+    fail_on_validation(&report.validation)?;
     if args.dry_run {
         println!("scene {}: {} job(s){}", report.scene, report.jobs.len(), match report.shard {
             Some(s) => format!(" in shard {}/{}", s.index, s.count),

@@ -51,6 +51,22 @@ pub struct DecodeOptions {
     pub srgb: bool,
 }
 
+/// [`load_height`], then the finiteness policy: NaN and ±Inf heights are replaced by
+/// `replace` when given (returning how many), else the map is refused naming the first one.
+pub fn load_finite_height(path: &Path, options: &DecodeOptions, replace: Option<f32>) -> Result<(HeightField, usize)> {
+    let mut field = load_height(path, options)?;
+    match replace {
+        Some(v) => {
+            let n = field.replace_nonfinite(v);
+            Ok((field, n))
+        }
+        None => match field.max_abs() {
+            Ok(_) => Ok((field, 0)),
+            Err(bad) => Err(Error::Decode { path: path.to_path_buf(), message: bad.to_string() }),
+        },
+    }
+}
+
 const EXR_MAGIC: [u8; 4] = [0x76, 0x2f, 0x31, 0x01];
 
 /// Reads a height map.

@@ -5,5 +5,5 @@ pub mod decode;
 pub mod encode;
 
 pub use atomic::{remove_live_temporaries_and_exit, AtomicFile};
-pub use decode::{load_height, Channel, DecodeOptions};
+pub use decode::{load_finite_height, load_height, Channel, DecodeOptions};
 pub use encode::{decode_normals, encode_normals, png_code, write_derivatives, write_normals, write_rgba_png, Compression, EncodeOptions, ExrDepth, OutputFormat, PngBits};
