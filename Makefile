@@ -10,7 +10,7 @@ PACKAGES := libvulkan1 mesa-vulkan-drivers vulkan-validationlayers \
 
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: deps bake test report stress bench-batch example clean
+.PHONY: deps bake test test-farm report stress bench-batch example clean
 
 deps:
 	@missing=$$(for p in $(PACKAGES); do dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q 'install ok installed' || echo $$p; done); \
@@ -28,8 +28,14 @@ bake: deps
 	  --preview out/height_preview.png --strength 16 --timings
 	@echo "wrote out/height_n.exr, out/height_n.png and out/height_preview.png"
 
+# The whole suite: the Rust tests on lavapipe, then the farm test on a one-node Slurm cluster.
 test: deps
 	$(CARGO) test --locked
+	bash tests/farm/run.sh
+
+# The farm test alone (installs slurm-wlm and munge if missing; needs root).
+test-farm: deps
+	bash tests/farm/run.sh
 
 # Regenerates docs/report/ (table on stdout, CSV, JSON, the README's chart).
 report: deps

@@ -35,6 +35,12 @@ pub enum Error {
         /// How many.
         count: usize,
     },
+    /// Merged shard reports miss a shard or a job, or report one twice.
+    #[error("the shard reports are incomplete ({problems} problem(s) listed above)")]
+    IncompleteReports {
+        /// How many problems.
+        problems: usize,
+    },
     /// `report --stress` found a requirement that does not hold (the table says which).
     #[error("the stability suite failed (see the table above)")]
     StressFailed,

@@ -175,3 +175,45 @@ fn scene_errors_name_the_file_line_and_key() {
         assert!(!err.contains("panicked"));
     }
 }
+
+#[test]
+fn shards_balance_by_texels_and_merged_reports_check_completeness() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    std::fs::create_dir_all(dir.join("tex")).unwrap();
+    // One big map and six small ones: the big one gets a shard of its own.
+    let mut rng = Rng(3);
+    for (name, side) in [("big", 64u32), ("s1", 16), ("s2", 16), ("s3", 16), ("s4", 16), ("s5", 16), ("s6", 16)] {
+        let samples: Vec<u16> = (0..side * side).map(|_| (rng.next_f64() * 65535.0) as u16).collect();
+        write_gray16(&dir.join(format!("tex/{name}.png")), side, side, &samples);
+    }
+    std::fs::write(dir.join("scene.toml"), "[defaults]\noutput_dir = \"out\"\n\n[[job]]\ninput = \"tex/*.png\"\n").unwrap();
+    let Some(out) = batch(dir, &["scene.toml", "--plan-shards", "2", "--json", "plan.json"]) else { return };
+    assert!(out.status.success(), "{}", stderr(&out));
+    let plan = json(&dir.join("plan.json"));
+    let shards = plan["shards"].as_array().unwrap();
+    assert_eq!(shards[0]["jobs"], serde_json::json!([0]), "big.png alone: {plan}");
+    assert_eq!(shards[0]["texels"], 64 * 64);
+    assert_eq!(shards[1]["jobs"].as_array().unwrap().len(), 6);
+
+    std::fs::create_dir_all(dir.join("reports")).unwrap();
+    for i in 0..2 {
+        let out = cli().unwrap().arg("batch").arg("scene.toml").arg("--shard-from-env").args(["--json", "reports/shard-{shard}.json", "-q"])
+            .env("SLURM_ARRAY_TASK_ID", (10 + i).to_string()).env("SLURM_ARRAY_TASK_MIN", "10").env("SLURM_ARRAY_TASK_COUNT", "2")
+            .current_dir(dir).output().unwrap();
+        assert!(out.status.success(), "{}", stderr(&out));
+    }
+    assert!(dir.join("reports/shard-0.json").is_file() && dir.join("reports/shard-1.json").is_file());
+    let out = batch(dir, &["scene.toml", "--merge-reports", "reports", "--json", "reports/merged.json"]).unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let merged = json(&dir.join("reports/merged.json"));
+    assert_eq!(merged["report"]["jobs"].as_array().unwrap().len(), 7);
+    assert!(merged["problems"].as_array().unwrap().is_empty());
+    // The merge reads its own output back never; a missing shard fails it.
+    std::fs::remove_file(dir.join("reports/merged.json")).unwrap();
+    std::fs::remove_file(dir.join("reports/shard-1.json")).unwrap();
+    let out = batch(dir, &["scene.toml", "--merge-reports", "reports"]).unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = stderr(&out);
+    assert!(err.contains("shard 1/2 has no report") && err.contains("is in no report"), "{err}");
+}

@@ -28,7 +28,8 @@ fn sigterm_stops_a_batch_within_a_second_leaving_whole_outputs_and_no_temporarie
     std::fs::write(dir.join("scene.toml"), "[defaults]\noutput_dir = \"out\"\noutputs = [\"normal_exr\", \"normal_png\"]\n\n[[job]]\ninput = \"maps/*.png\"\n").unwrap();
     // A temporary left by a process that no longer exists (pid beyond Linux's maximum).
     std::fs::create_dir_all(dir.join("out")).unwrap();
-    std::fs::write(dir.join("out/.m000_n.exr.4194304-1-0.bumpbake-tmp"), "stale").unwrap();
+    let host: String = std::fs::read_to_string("/proc/sys/kernel/hostname").unwrap().trim().chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' { c } else { '_' }).collect();
+    std::fs::write(dir.join(format!("out/.m000_n.exr.{host}~4194304-1-0.bumpbake-tmp")), "stale").unwrap();
     let Some(mut cmd) = cli() else { return };
     let mut child = cmd.args(["batch", "scene.toml", "-q"]).current_dir(dir).spawn().unwrap();
     // Wait until a few outputs exist, so the signal lands mid-batch.

@@ -6,6 +6,8 @@
 pub mod cache;
 pub mod run;
 pub mod scene;
+pub mod shards;
 
-pub use run::{run, BatchOptions, BatchReport, JobReport, Shard, Status};
+pub use run::{merge_reports, run, BatchOptions, BatchReport, JobReport, MergedReport, Shard, Status};
 pub use scene::{Job, OutputKind, Scene};
+pub use shards::{plan_shards, ShardPlan};

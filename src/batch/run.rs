@@ -7,14 +7,15 @@ use crate::bake::{pipeline_label, Baker, BakerOptions};
 use crate::error::{Error, Result};
 use crate::field::HeightField;
 use crate::io::{self, AtomicFile, OutputFormat};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeSet;
 use std::path::Path;
 use std::sync::mpsc;
 use std::time::Instant;
 
-/// A fixed subset of a scene's jobs: those whose index is `index` modulo `count`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+/// A fixed subset of a scene's jobs: shard `index` of the scene split into `count` shards
+/// balanced by work (see [`super::shards`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Shard {
     /// This shard, 0 ≤ index < count.
     pub index: usize,
@@ -36,9 +37,25 @@ impl std::str::FromStr for Shard {
 }
 
 impl Shard {
-    /// Whether job `index` belongs to this shard.
-    pub fn owns(&self, index: usize) -> bool {
-        index % self.count == self.index
+    /// The shard from the environment of a farm's array task: `BUMPBAKE_SHARD_INDEX` and
+    /// `BUMPBAKE_SHARD_COUNT`; else Slurm's `SLURM_ARRAY_TASK_ID` (less `SLURM_ARRAY_TASK_MIN`)
+    /// and `SLURM_ARRAY_TASK_COUNT`; else OpenCue's frame number `CUE_IFRAME` with
+    /// `BUMPBAKE_SHARD_COUNT`.
+    pub fn from_env() -> Result<Shard, String> {
+        let var = |name: &str| std::env::var(name).ok().map(|v| v.trim().to_string());
+        let num = |name: &str, v: String| v.parse::<usize>().map_err(|_| format!("{name}={v} is not a number"));
+        let (index, count) = if let (Some(i), Some(n)) = (var("BUMPBAKE_SHARD_INDEX"), var("BUMPBAKE_SHARD_COUNT")) {
+            (num("BUMPBAKE_SHARD_INDEX", i)?, num("BUMPBAKE_SHARD_COUNT", n)?)
+        } else if let (Some(i), Some(n)) = (var("SLURM_ARRAY_TASK_ID"), var("SLURM_ARRAY_TASK_COUNT")) {
+            let min = var("SLURM_ARRAY_TASK_MIN").map(|m| num("SLURM_ARRAY_TASK_MIN", m)).transpose()?.unwrap_or(0);
+            let id = num("SLURM_ARRAY_TASK_ID", i)?;
+            (id.checked_sub(min).ok_or("SLURM_ARRAY_TASK_ID is below SLURM_ARRAY_TASK_MIN")?, num("SLURM_ARRAY_TASK_COUNT", n)?)
+        } else if let (Some(i), Some(n)) = (var("CUE_IFRAME"), var("BUMPBAKE_SHARD_COUNT")) {
+            (num("CUE_IFRAME", i)?, num("BUMPBAKE_SHARD_COUNT", n)?)
+        } else {
+            return Err("--shard-from-env: no shard in the environment (BUMPBAKE_SHARD_INDEX/COUNT, SLURM_ARRAY_TASK_ID/COUNT, or CUE_IFRAME with BUMPBAKE_SHARD_COUNT)".into());
+        };
+        format!("{index}/{count}").parse()
     }
 }
 
@@ -56,7 +73,7 @@ pub struct BatchOptions {
 }
 
 /// What became of a job.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Status {
     /// Baked and written (or, in a dry run, would be).
@@ -68,7 +85,7 @@ pub enum Status {
 }
 
 /// One job in the report.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct JobReport {
     /// Index in the scene.
     pub index: usize,
@@ -93,7 +110,7 @@ pub struct JobReport {
 }
 
 /// The whole batch.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct BatchReport {
     /// The scene file.
     pub scene: String,
@@ -106,6 +123,7 @@ pub struct BatchReport {
     /// The device, if one was opened (none when nothing needed baking).
     pub device: Option<String>,
     /// What the validation layer said, when it was on (the CLI fails the batch on any).
+    #[serde(default)]
     pub validation: Vec<String>,
     /// Every job of the shard, in scene order.
     pub jobs: Vec<JobReport>,
@@ -150,7 +168,13 @@ struct Pending<'a> {
 /// count done and the total.
 pub fn run(scene: &Scene, options: &BatchOptions, progress: &mut dyn FnMut(&JobReport, usize, usize)) -> Result<BatchReport> {
     let start = Instant::now();
-    let mine: Vec<&Job> = scene.jobs.iter().filter(|j| options.shard.is_none_or(|s| s.owns(j.index))).collect();
+    let mine: Vec<&Job> = match options.shard {
+        None => scene.jobs.iter().collect(),
+        Some(shard) => {
+            let plan = super::shards::plan_shards(scene, shard.count);
+            plan.shards[shard.index].jobs.iter().map(|&i| &scene.jobs[i]).collect()
+        }
+    };
     let total = mine.len();
     let mut done: Vec<JobReport> = Vec::new();
     let mut pending = Vec::new();
@@ -353,4 +377,70 @@ fn write_outputs(root: &Path, p: &Pending<'_>, baked: &crate::bake::Baked, previ
         f.commit()?;
     }
     Ok(())
+}
+
+/// Shard reports merged: every job of the scene exactly once, and what is wrong with the set.
+#[derive(Debug, Clone, Serialize)]
+pub struct MergedReport {
+    /// The merged batch (shard: none).
+    pub report: BatchReport,
+    /// The reports read.
+    pub files: Vec<String>,
+    /// Problems: shards missing or duplicated, jobs missing or reported twice, reports of
+    /// another scene. Empty when the set is whole.
+    pub problems: Vec<String>,
+}
+
+/// Merges the shard reports `files` (JSON written by `batch --json`) of `scene`.
+pub fn merge_reports(scene: &Scene, files: &[std::path::PathBuf]) -> Result<MergedReport> {
+    let mut reports = Vec::new();
+    for f in files {
+        let text = std::fs::read_to_string(f).map_err(|e| Error::io(f, e))?;
+        let r: BatchReport = serde_json::from_str(&text)
+            .map_err(|e| Error::Decode { path: f.clone(), message: format!("not a bumpbake batch report: {e}") })?;
+        reports.push((f.display().to_string(), r));
+    }
+    let mut problems = Vec::new();
+    let counts: BTreeSet<usize> = reports.iter().filter_map(|(_, r)| r.shard.map(|s| s.count)).collect();
+    if counts.len() > 1 {
+        problems.push(format!("the reports disagree on the shard count: {counts:?}"));
+    }
+    if let Some(&count) = counts.iter().next() {
+        for i in 0..count {
+            let n = reports.iter().filter(|(_, r)| r.shard.is_some_and(|s| s.index == i)).count();
+            match n {
+                0 => problems.push(format!("shard {i}/{count} has no report")),
+                1 => {}
+                _ => problems.push(format!("shard {i}/{count} has {n} reports")),
+            }
+        }
+    }
+    let mut by_index: Vec<Option<JobReport>> = vec![None; scene.jobs.len()];
+    for (file, r) in &reports {
+        for j in &r.jobs {
+            match by_index.get_mut(j.index) {
+                None => problems.push(format!("{file}: job {} is not in the scene", j.index)),
+                Some(slot @ None) => *slot = Some(j.clone()),
+                Some(Some(_)) => problems.push(format!("job {} ({}) is reported twice", j.index, j.input)),
+            }
+        }
+    }
+    for (i, slot) in by_index.iter().enumerate() {
+        if slot.is_none() {
+            problems.push(format!("job {i} ({}) is in no report", scene.jobs[i].input_display));
+        }
+    }
+    let variants: BTreeSet<String> = reports.iter().flat_map(|(_, r)| r.variants.iter().cloned()).collect();
+    let devices: BTreeSet<String> = reports.iter().filter_map(|(_, r)| r.device.clone()).collect();
+    let report = BatchReport {
+        scene: scene.path.display().to_string(),
+        shard: None,
+        dry_run: reports.iter().any(|(_, r)| r.dry_run),
+        variants: variants.into_iter().collect(),
+        device: (!devices.is_empty()).then(|| devices.into_iter().collect::<Vec<_>>().join("; ")),
+        validation: reports.iter().flat_map(|(_, r)| r.validation.iter().cloned()).collect(),
+        jobs: by_index.into_iter().flatten().collect(),
+        wall_ms: reports.iter().map(|(_, r)| r.wall_ms).fold(0.0, f64::max),
+    };
+    Ok(MergedReport { report, files: reports.into_iter().map(|(f, _)| f).collect(), problems })
 }

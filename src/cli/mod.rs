@@ -144,11 +144,26 @@ struct BatchArgs {
     #[arg(long)]
     force: bool,
 
-    /// Bake only shard I of N (0 ≤ I < N): the jobs whose index is I modulo N.
-    #[arg(long, value_name = "I/N")]
+    /// Bake only shard I of N (0 ≤ I < N) of the scene split into N shards balanced by texels.
+    #[arg(long, value_name = "I/N", conflicts_with = "shard_from_env")]
     shard: Option<bumpbake::batch::Shard>,
 
+    /// Take the shard from a farm's array-task environment (Slurm, OpenCue, or
+    /// BUMPBAKE_SHARD_INDEX/COUNT; see the README).
+    #[arg(long)]
+    shard_from_env: bool,
+
+    /// Print how the scene splits into N shards balanced by texels (with --json, as JSON); bake nothing.
+    #[arg(long, value_name = "N", conflicts_with_all = ["shard", "shard_from_env", "merge_reports"])]
+    plan_shards: Option<usize>,
+
+    /// Merge the shard reports (*.json) in DIR into one report and exit status: 1 if a job
+    /// failed, or a shard or a job is missing or reported twice.
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["shard", "shard_from_env", "dry_run"])]
+    merge_reports: Option<PathBuf>,
+
     /// Write a JSON report: per job its status, reason, stage times, outputs and error.
+    /// `{shard}` in the path becomes the shard's index.
     #[arg(long, value_name = "REPORT.json")]
     json: Option<PathBuf>,
 
@@ -743,10 +758,21 @@ fn batch(args: BatchArgs) -> Result<(), Error> {
     use bumpbake::batch::{self, BatchOptions, Scene, Status};
     use std::io::IsTerminal;
     let scene = Scene::load(&args.scene)?;
+    if let Some(n) = args.plan_shards {
+        return plan_shards(&scene, n, args.json.as_deref());
+    }
+    if let Some(dir) = &args.merge_reports {
+        return merge_reports(&scene, dir, args.json.as_deref(), args.quiet);
+    }
+    let shard = if args.shard_from_env { Some(batch::Shard::from_env().map_err(Error::Usage)?) } else { args.shard };
+    let json_path = args.json.as_ref().map(|p| {
+        let index = shard.map(|s| s.index.to_string()).unwrap_or_else(|| "all".into());
+        PathBuf::from(p.to_string_lossy().replace("{shard}", &index))
+    });
     let options = BatchOptions {
         dry_run: args.dry_run,
         force: args.force,
-        shard: args.shard,
+        shard,
         baker: BakerOptions {
             validation: args.validation,
             device: args.device,
@@ -802,7 +828,7 @@ fn batch(args: BatchArgs) -> Result<(), Error> {
             println!("  {action:<4} {} -> {} ({why})", j.input, j.outputs.join(", "));
         }
     }
-    if let Some(path) = &args.json {
+    if let Some(path) = &json_path {
         let json = serde_json::to_string_pretty(&report).map_err(|e| Error::Usage(e.to_string()))?;
         write_file(path, json.as_bytes())?;
     }
@@ -824,4 +850,66 @@ fn batch(args: BatchArgs) -> Result<(), Error> {
         eprintln!("bumpbake: failed: {}: {}", j.input, j.error.as_deref().unwrap_or("unknown error"));
     }
     Err(Error::JobsFailed { count: failed.len() })
+}
+
+fn plan_shards(scene: &bumpbake::batch::Scene, count: usize, json: Option<&Path>) -> Result<(), Error> {
+    if count == 0 {
+        return Err(Error::Usage("--plan-shards needs at least 1 shard".into()));
+    }
+    let plan = bumpbake::batch::plan_shards(scene, count);
+    if let Some(path) = json {
+        let text = serde_json::to_string_pretty(&plan).map_err(|e| Error::Usage(e.to_string()))?;
+        if path.as_os_str() == "-" {
+            println!("{text}");
+        } else {
+            write_file(path, text.as_bytes())?;
+        }
+        return Ok(());
+    }
+    println!("{} job(s) in {} shard(s), balanced by texels:", scene.jobs.len(), plan.count);
+    for s in &plan.shards {
+        println!("  shard {}/{}: {} job(s), {} texels", s.index, plan.count, s.jobs.len(), s.texels);
+    }
+    Ok(())
+}
+
+fn merge_reports(scene: &bumpbake::batch::Scene, dir: &Path, json: Option<&Path>, quiet: bool) -> Result<(), Error> {
+    use bumpbake::batch::Status;
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map_err(|e| Error::Io { path: dir.to_path_buf(), source: e })?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "json"))
+        .collect();
+    files.sort();
+    if let Some(out) = json {
+        // The merged report may be written into the same directory: never read it back.
+        files.retain(|f| f.canonicalize().ok() != out.canonicalize().ok());
+    }
+    let merged = bumpbake::batch::merge_reports(scene, &files)?;
+    if let Some(path) = json {
+        let text = serde_json::to_string_pretty(&merged).map_err(|e| Error::Usage(e.to_string()))?;
+        write_file(path, text.as_bytes())?;
+    }
+    let r = &merged.report;
+    let failed: Vec<_> = r.jobs.iter().filter(|j| j.status == Status::Failed).collect();
+    if !quiet {
+        eprintln!(
+            "bumpbake batch: merged {} report(s): {} baked, {} skipped, {} failed of {} job(s)",
+            merged.files.len(),
+            r.count(Status::Baked),
+            r.count(Status::Skipped),
+            failed.len(),
+            scene.jobs.len()
+        );
+    }
+    for p in &merged.problems {
+        eprintln!("bumpbake: merge: {p}");
+    }
+    for j in &failed {
+        eprintln!("bumpbake: failed: {}: {}", j.input, j.error.as_deref().unwrap_or("unknown error"));
+    }
+    if !merged.problems.is_empty() {
+        return Err(Error::IncompleteReports { problems: merged.problems.len() });
+    }
+    if failed.is_empty() { Ok(()) } else { Err(Error::JobsFailed { count: failed.len() }) }
 }

@@ -33,16 +33,27 @@ pub fn remove_live_temporaries_and_exit(code: i32, report: impl FnOnce(usize)) -
     std::process::exit(code)
 }
 
-/// The process id a temporary name carries: `.{name}.{pid}-{time}-{n}.bumpbake-tmp`.
-fn temp_owner(name: &str) -> Option<u32> {
-    let stem = name.strip_prefix('.')?.strip_suffix(SUFFIX)?;
-    let tail = stem.rsplit('.').next()?;
-    tail.split('-').next()?.parse().ok()
+/// This machine's name as temporary names carry it: letters, digits, '_' and '-' only.
+fn host_tag() -> String {
+    let raw = std::fs::read_to_string("/proc/sys/kernel/hostname")
+        .or_else(|_| std::env::var("HOSTNAME"))
+        .unwrap_or_else(|_| "host".into());
+    raw.trim().chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' { c } else { '_' }).collect()
 }
 
-/// Removes temporaries left in `dir` by bumpbake processes that no longer run (killed by
-/// SIGKILL or a power cut). Once per directory per process; Linux only (other systems keep
-/// them, which is safe).
+/// The machine and process id a temporary name carries:
+/// `.{name}.{host}~{pid}-{time}-{n}.bumpbake-tmp`.
+fn temp_owner(name: &str) -> Option<(String, u32)> {
+    let stem = name.strip_prefix('.')?.strip_suffix(SUFFIX)?;
+    let tail = stem.rsplit('.').next()?;
+    let (host, rest) = tail.split_once('~')?;
+    Some((host.to_string(), rest.split('-').next()?.parse().ok()?))
+}
+
+/// Removes temporaries left in `dir` by bumpbake processes of this machine that no longer run
+/// (killed by SIGKILL or a power cut). Another machine's temporaries in a shared directory are
+/// never touched: their process ids mean nothing here. Once per directory per process; Linux
+/// only (other systems keep them, which is safe).
 fn sweep_stale(dir: &Path) {
     let Ok(mut swept) = SWEPT.lock() else { return };
     if !swept.get_or_insert_with(HashSet::new).insert(dir.to_path_buf()) {
@@ -52,10 +63,11 @@ fn sweep_stale(dir: &Path) {
         return;
     }
     let Ok(entries) = std::fs::read_dir(dir) else { return };
+    let host = host_tag();
     for entry in entries.flatten() {
         let name = entry.file_name().to_string_lossy().into_owned();
-        if let Some(pid) = temp_owner(&name) {
-            if pid != std::process::id() && !Path::new(&format!("/proc/{pid}")).exists() {
+        if let Some((owner, pid)) = temp_owner(&name) {
+            if owner == host && pid != std::process::id() && !Path::new(&format!("/proc/{pid}")).exists() {
                 let _ = std::fs::remove_file(entry.path());
             }
         }
@@ -86,7 +98,7 @@ impl AtomicFile {
         let nanos = SystemTime::now().duration_since(UNIX_EPOCH).map(|d| d.as_nanos()).unwrap_or(0);
         let n = COUNTER.fetch_add(1, Ordering::Relaxed);
         sweep_stale(&dir);
-        let temp = dir.join(format!(".{name}.{}-{nanos:x}-{n}{SUFFIX}", std::process::id()));
+        let temp = dir.join(format!(".{name}.{}~{}-{nanos:x}-{n}{SUFFIX}", host_tag(), std::process::id()));
         // Created and registered under the registry's lock, so a signal handler sees it.
         let mut live = LIVE.lock().map_err(|_| Error::Usage("the temporary-file registry is poisoned".into()))?;
         if EXITING.load(Ordering::SeqCst) {
@@ -174,16 +186,18 @@ mod tests {
     fn stale_temporaries_of_dead_processes_are_swept_and_live_ones_kept() {
         let dir = tempfile::tempdir().unwrap();
         // pid 4194304 is above Linux's largest pid: never alive.
-        let stale = dir.path().join(".out.png.4194304-1f-0.bumpbake-tmp");
-        let ours = dir.path().join(format!(".out.png.{}-1f-0.bumpbake-tmp", std::process::id()));
+        let host = host_tag();
+        let stale = dir.path().join(format!(".out.png.{host}~4194304-1f-0.bumpbake-tmp"));
+        let ours = dir.path().join(format!(".out.png.{host}~{}-1f-0.bumpbake-tmp", std::process::id()));
+        let elsewhere = dir.path().join(".out.png.another_machine~4194304-1f-0.bumpbake-tmp");
         let other = dir.path().join("keep.png");
-        for p in [&stale, &ours, &other] {
+        for p in [&stale, &ours, &elsewhere, &other] {
             std::fs::write(p, b"x").unwrap();
         }
-        assert_eq!(temp_owner(".out.png.4194304-1f-0.bumpbake-tmp"), Some(4194304));
+        assert_eq!(temp_owner(".out.png.a-b_c~4194304-1f-0.bumpbake-tmp"), Some(("a-b_c".into(), 4194304)));
         let f = AtomicFile::create(&dir.path().join("out.png")).unwrap();
         drop(f);
-        assert!(!stale.exists() && ours.exists() && other.exists());
+        assert!(!stale.exists() && ours.exists() && elsewhere.exists() && other.exists());
     }
 
     #[test]
