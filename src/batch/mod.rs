@@ -1,6 +1,6 @@
 //! Scenes and batches: bake exactly what a scene needs, skip what is up to date, report it.
 //!
-//! [`scene`] reads the TOML scene into jobs, [`cache`] decides what is up to date, [`run`]
+//! [`scene`] reads the TOML scene into jobs, [`cache`] decides what is up to date, [`mod@run`]
 //! bakes the rest on one device with decoding and encoding overlapping the GPU work.
 
 pub mod cache;

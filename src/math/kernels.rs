@@ -18,7 +18,7 @@
 //! | scharr  | 3, 10, 3  | 32      |
 //!
 //! `forward` is the simple one-sided difference of the course notes:
-//! gx = h[r][c+1] − h[r][c], gy = h[r−1][c] − h[r][c].
+//! `gx = h[r][c+1] − h[r][c]`, `gy = h[r−1][c] − h[r][c]`.
 //!
 //! Beyond 3×3, two fourth-order kernels read two texels each side:
 //!
@@ -27,7 +27,7 @@
 //! | central4 | (−h₂ + 8h₁ − 8h₋₁ + h₋₂) / 12               | none             | 1       |
 //! | smooth5  | the same                                    | 1, 4, 6, 4, 1    | 16      |
 //!
-//! In general gx = Σ_d w_d · D(h[r+d][·]) / Σw, with D the kernel's one-dimensional difference
+//! In general `gx = Σ_d w_d · D(h[r+d][·]) / Σw`, with D the kernel's one-dimensional difference
 //! at column c and w its smoothing weights; gy is the same with rows and columns swapped (and
 //! Y up).
 
@@ -90,7 +90,7 @@ impl Kernel {
     }
 
     /// The one-dimensional difference as integer antisymmetric taps and their divisor:
-    /// D(h) = Σ_k t_k (h[k] − h[−k]) / divisor for k = 1, 2, …; `None` for `forward`, which is
+    /// `D(h) = Σ_k t_k (h[k] − h[−k]) / divisor` for k = 1, 2, …; `None` for `forward`, which is
     /// one-sided.
     ///
     /// Taps and weights are integers so that the GPU and the reference sum exact numerators and

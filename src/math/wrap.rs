@@ -7,12 +7,12 @@ use std::str::FromStr;
 /// How an axis continues past the image edge.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub enum Wrap {
-    /// Repeat the edge texel: h[−1] = h[0], h[n] = h[n−1].
+    /// Repeat the edge texel: `h[−1] = h[0]`, `h[n] = h[n−1]`.
     #[default]
     Clamp,
-    /// Tile the image: h[−1] = h[n−1], h[n] = h[0].
+    /// Tile the image: `h[−1] = h[n−1]`, `h[n] = h[0]`.
     Repeat,
-    /// Reflect about the edge texel: h[−1] = h[1], h[n] = h[n−2]; for n = 1 it is h[0].
+    /// Reflect about the edge texel: `h[−1] = h[1]`, `h[n] = h[n−2]`; for n = 1 it is `h[0]`.
     Mirror,
 }
 
