@@ -137,3 +137,25 @@ fn a_texture_transform_follows_the_chain_rule() {
     }
     assert_no_validation_messages(&baker);
 }
+
+#[test]
+fn tiled_sphere_and_texture_transform_bakes_are_bit_identical_to_untiled_ones() {
+    let (Some(mut whole), Some(mut tiled)) = (baker(), common::baker_with(Some(7))) else { return };
+    let field = globe(64, 32);
+    let uv = UvTransform { scale: [2.0, 3.0], offset: [0.1, 0.2], rotate_deg: 15.0 };
+    for s in [
+        sphere(1.0, 0.1, Kernel::Smooth5),
+        BakeSettings { wrap_u: Wrap::Repeat, wrap_v: Wrap::Repeat, uv, ..sphere(1.0, 0.1, Kernel::Sobel) },
+        BakeSettings { wrap_u: Wrap::Repeat, wrap_v: Wrap::Repeat, uv, kernel: Kernel::Central4, ..Default::default() },
+        BakeSettings { surface: Surface::Flat { p_s: [1.0, 0.2, 0.0], p_t: [0.0, 2.0, 0.5] }, ..Default::default() },
+    ] {
+        let a = whole.bake(&field, &s, Outputs::ALL).unwrap();
+        let b = tiled.bake(&field, &s, Outputs::ALL).unwrap();
+        assert_eq!(a.stats.tiles, 1);
+        assert!(b.stats.tiles > 1);
+        assert_eq!(a.normals, b.normals, "{s:?}");
+        assert_eq!(a.derivatives, b.derivatives, "{s:?}");
+    }
+    assert_no_validation_messages(&whole);
+    assert_no_validation_messages(&tiled);
+}
