@@ -242,6 +242,7 @@ impl Scene {
         }
         // No two jobs may write one file, and no job may overwrite an input.
         let mut seen: std::collections::HashMap<&Path, usize> = std::collections::HashMap::new();
+        let inputs: std::collections::HashSet<&Path> = jobs.iter().map(|j| j.input.as_path()).collect();
         for job in &jobs {
             for o in &job.outputs {
                 if let Some(other) = seen.insert(&o.relative, job.index) {
@@ -257,7 +258,7 @@ impl Scene {
                         ),
                     });
                 }
-                if jobs.iter().any(|j| j.input == o.path) {
+                if inputs.contains(o.path.as_path()) {
                     return Err(Error::Scene {
                         path: path.to_path_buf(),
                         line: job.line,
