@@ -14,7 +14,8 @@ use std::time::{Duration, Instant};
 /// Bakes bump (height) maps into normal maps with Vulkan compute shaders.
 #[derive(Debug, Parser)]
 #[command(name = "bumpbake", version, about, long_about = None,
-    after_help = "Exit codes: 0 success, 1 runtime or I/O error, 2 usage error, 3 no Vulkan loader or device.")]
+    after_help = "Exit codes: 0 success, 1 runtime or I/O error (or a failed batch job), 2 usage error, \
+3 no Vulkan loader or device, 130/143 interrupted by SIGINT/SIGTERM.")]
 pub struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -22,7 +23,7 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// Bake a height map into a tangent-space normal map.
+    /// Bake a height map into a normal map (tangent space, or object space on a sphere).
     Bake(Box<BakeArgs>),
     /// List the Vulkan devices (the index is what --device takes).
     Devices,
