@@ -36,6 +36,42 @@ enum Command {
     Report(ReportArgs),
 }
 
+/// Device options shared by every command that opens one.
+#[derive(Debug, Args)]
+struct DeviceArgs {
+    /// Vulkan device index from `bumpbake devices` (default: discrete, integrated, virtual, CPU).
+    #[arg(long, value_name = "N", env = "BUMPBAKE_DEVICE")]
+    device: Option<usize>,
+
+    /// Enable the Khronos validation layer; any message fails the command (exit 1).
+    #[arg(long, env = "BUMPBAKE_VALIDATION", value_parser = clap::builder::FalseyValueParser::new())]
+    validation: bool,
+}
+
+/// How bakes may split into tiles, shared by `bake` and `batch`.
+#[derive(Debug, Args)]
+struct TilingArgs {
+    /// Bake in square tiles of N texels (a debugging aid; the result is identical).
+    #[arg(long, value_name = "N", hide_short_help = true)]
+    tile: Option<u32>,
+
+    /// Cap the device memory a bake may use (bytes, or with K, M, G): tiles shrink to fit.
+    #[arg(long, value_name = "BYTES", env = "BUMPBAKE_MAX_DEVICE_MEMORY", value_parser = parse_bytes)]
+    max_device_memory: Option<u64>,
+}
+
+impl DeviceArgs {
+    /// The baker's options, with `tiling` where the command takes it.
+    fn options(&self, tiling: Option<&TilingArgs>) -> BakerOptions {
+        BakerOptions {
+            validation: self.validation,
+            device: self.device,
+            tile: tiling.and_then(|t| t.tile),
+            max_device_memory: tiling.and_then(|t| t.max_device_memory),
+        }
+    }
+}
+
 /// Lighting and view options shared by `preview` and `bake --preview`.
 #[derive(Debug, Args)]
 struct LightArgs {
@@ -120,13 +156,8 @@ struct PreviewArgs {
     #[command(flatten)]
     light: LightArgs,
 
-    /// Vulkan device index from `bumpbake devices`.
-    #[arg(long, value_name = "N", env = "BUMPBAKE_DEVICE")]
-    device: Option<usize>,
-
-    /// Enable the Khronos validation layer.
-    #[arg(long, env = "BUMPBAKE_VALIDATION", value_parser = clap::builder::FalseyValueParser::new())]
-    validation: bool,
+    #[command(flatten)]
+    device: DeviceArgs,
 }
 
 /// Options of `bumpbake batch`.
@@ -172,21 +203,11 @@ struct BatchArgs {
     #[arg(short, long)]
     quiet: bool,
 
-    /// Vulkan device index from `bumpbake devices`.
-    #[arg(long, value_name = "N", env = "BUMPBAKE_DEVICE")]
-    device: Option<usize>,
+    #[command(flatten)]
+    device: DeviceArgs,
 
-    /// Enable the Khronos validation layer; any message fails the batch.
-    #[arg(long, env = "BUMPBAKE_VALIDATION", value_parser = clap::builder::FalseyValueParser::new())]
-    validation: bool,
-
-    /// Bake in square tiles of N texels (a debugging aid; the result is identical).
-    #[arg(long, value_name = "N", hide_short_help = true)]
-    tile: Option<u32>,
-
-    /// Cap the device memory a bake may use (bytes, or with K, M, G): tiles shrink to fit.
-    #[arg(long, value_name = "BYTES", env = "BUMPBAKE_MAX_DEVICE_MEMORY", value_parser = parse_bytes)]
-    max_device_memory: Option<u64>,
+    #[command(flatten)]
+    tiling: TilingArgs,
 }
 
 /// Options of `bumpbake report`.
@@ -212,13 +233,8 @@ struct ReportArgs {
     #[arg(long, default_value = "5", value_name = "N")]
     repeats: usize,
 
-    /// Vulkan device index from `bumpbake devices`.
-    #[arg(long, value_name = "N", env = "BUMPBAKE_DEVICE")]
-    device: Option<usize>,
-
-    /// Enable the Khronos validation layer (slows timings down).
-    #[arg(long, env = "BUMPBAKE_VALIDATION", value_parser = clap::builder::FalseyValueParser::new())]
-    validation: bool,
+    #[command(flatten)]
+    device: DeviceArgs,
 }
 
 /// Options of `bumpbake bake`.
@@ -334,13 +350,8 @@ struct BakeArgs {
     #[arg(long)]
     timings: bool,
 
-    /// Vulkan device index from `bumpbake devices` (default: discrete, integrated, virtual, CPU).
-    #[arg(long, value_name = "N", env = "BUMPBAKE_DEVICE")]
-    device: Option<usize>,
-
-    /// Enable the Khronos validation layer; any message fails the bake (exit 1).
-    #[arg(long, env = "BUMPBAKE_VALIDATION", value_parser = clap::builder::FalseyValueParser::new())]
-    validation: bool,
+    #[command(flatten)]
+    device: DeviceArgs,
 
     /// Also render a lit preview of the result (plane, or sphere for --surface sphere).
     #[arg(long, value_name = "PREVIEW.png")]
@@ -349,13 +360,8 @@ struct BakeArgs {
     #[command(flatten)]
     light: LightArgs,
 
-    /// Bake in square tiles of N texels (a debugging aid; the result is identical).
-    #[arg(long, value_name = "N", hide_short_help = true)]
-    tile: Option<u32>,
-
-    /// Cap the device memory a bake may use (bytes, or with K, M, G): tiles shrink to fit.
-    #[arg(long, value_name = "BYTES", env = "BUMPBAKE_MAX_DEVICE_MEMORY", value_parser = parse_bytes)]
-    max_device_memory: Option<u64>,
+    #[command(flatten)]
+    tiling: TilingArgs,
 }
 
 fn parse_texel_size(s: &str) -> Result<(f64, f64), String> {
@@ -602,12 +608,7 @@ fn bake(args: BakeArgs) -> Result<(), Error> {
     let t_decode = t.elapsed();
 
     let t = Instant::now();
-    let mut baker = Baker::new(&BakerOptions {
-        validation: args.validation,
-        device: args.device,
-        tile: args.tile,
-        max_device_memory: args.max_device_memory,
-    })?;
+    let mut baker = Baker::new(&args.device.options(Some(&args.tiling)))?;
     let t_device = t.elapsed();
     let plan = baker.plan(field.width(), field.height(), &settings, outputs)?;
     let baked = baker.run(&field, &plan)?;
@@ -675,7 +676,7 @@ fn report(args: ReportArgs) -> Result<(), Error> {
         return Err(Error::Usage("--size and --timing-size must be at least 8, --repeats at least 1".into()));
     }
     std::fs::create_dir_all(&args.out).map_err(|e| Error::Io { path: args.out.clone(), source: e })?;
-    let mut baker = Baker::new(&BakerOptions { validation: args.validation, device: args.device, ..Default::default() })?;
+    let mut baker = Baker::new(&args.device.options(None))?;
     let progress = |what: &str| eprintln!("bumpbake report: {what}");
     if args.stress {
         let rows = stress::run(&mut baker, progress)?;
@@ -747,7 +748,7 @@ fn preview(args: PreviewArgs) -> Result<(), Error> {
     let settings = args.light.settings(View::Plane, space)?;
     let bytes = std::fs::read(&args.normals).map_err(|e| Error::Io { path: args.normals.clone(), source: e })?;
     let normals = io::decode_normals(&bytes).map_err(|message| Error::Decode { path: args.normals.clone(), message })?;
-    let mut baker = Baker::new(&BakerOptions { validation: args.validation, device: args.device, ..Default::default() })?;
+    let mut baker = Baker::new(&args.device.options(None))?;
     let image = baker.preview(&normals, &settings)?;
     check_validation(&baker)?;
     let mut file = AtomicFile::create(&args.output)?;
@@ -774,12 +775,7 @@ fn batch(args: BatchArgs) -> Result<(), Error> {
         dry_run: args.dry_run,
         force: args.force,
         shard,
-        baker: BakerOptions {
-            validation: args.validation,
-            device: args.device,
-            tile: args.tile,
-            max_device_memory: args.max_device_memory,
-        },
+        baker: args.device.options(Some(&args.tiling)),
     };
     let bar = (!args.quiet && !args.dry_run && std::io::stderr().is_terminal()).then(|| {
         let bar = indicatif::ProgressBar::new(0);
