@@ -6,7 +6,7 @@ mod common;
 use bumpbake::math::reference;
 use bumpbake::math::surface::{sphere_angles, sphere_frame};
 use bumpbake::{BakeSettings, HeightField, Kernel, Outputs, SampleDepth, Scale, Surface, UvTransform, Wrap};
-use common::{angle_deg, assert_no_validation_messages, baker, widen};
+use common::{angle_deg, assert_matches_reference, assert_no_validation_messages, baker, widen};
 use std::f64::consts::PI;
 
 fn sphere(radius: f64, height_range: f64, kernel: Kernel) -> BakeSettings {
@@ -82,10 +82,7 @@ fn a_non_orthogonal_frame_matches_the_reference() {
     for kernel in [Kernel::Forward, Kernel::Scharr, Kernel::Smooth5] {
         let s = BakeSettings { kernel, surface, scale: Scale::strength(0.7), ..Default::default() };
         let n = baker.bake(&field, &s, Outputs::NORMALS).unwrap().normals.unwrap();
-        let want = reference::bake(&field, &s);
-        for (i, (g, r)) in n.texels.iter().zip(&want.normals).enumerate() {
-            assert!(angle_deg(widen(*g), *r) < 0.01, "{kernel}: texel {i}");
-        }
+        assert_matches_reference(&n, &field, &s, &format!("{kernel}"));
     }
     assert_no_validation_messages(&baker);
 }
@@ -121,20 +118,14 @@ fn a_texture_transform_follows_the_chain_rule() {
         for kernel in [Kernel::Sobel, Kernel::Central4] {
             let s = BakeSettings { uv, kernel, ..plain };
             let baked = baker.bake(&field, &s, Outputs::ALL).unwrap();
-            let want = reference::bake(&field, &s);
-            for (i, (g, r)) in baked.normals.unwrap().texels.iter().zip(&want.normals).enumerate() {
-                assert!(angle_deg(widen(*g), *r) < 0.01, "{uv:?} {kernel}: texel {i}");
-            }
+            assert_matches_reference(&baked.normals.unwrap(), &field, &s, &format!("{uv:?} {kernel}"));
         }
     }
     // The same transform on a sphere: the map repeated 8×4 times around the globe.
     let s = BakeSettings { uv: UvTransform { scale: [8.0, 4.0], ..UvTransform::IDENTITY }, ..sphere(1.0, 0.02, Kernel::Sobel) };
     let s = BakeSettings { wrap_u: Wrap::Repeat, wrap_v: Wrap::Repeat, ..s };
     let baked = baker.bake(&field, &s, Outputs::NORMALS).unwrap().normals.unwrap();
-    let want = reference::bake(&field, &s);
-    for (i, (g, r)) in baked.texels.iter().zip(&want.normals).enumerate() {
-        assert!(angle_deg(widen(*g), *r) < 0.01, "sphere 8x4: texel {i}");
-    }
+    assert_matches_reference(&baked, &field, &s, "sphere 8x4");
     assert_no_validation_messages(&baker);
 }
 

@@ -39,6 +39,15 @@ pub fn angle_deg(a: [f64; 3], b: [f64; 3]) -> f64 {
     c.atan2(d).to_degrees()
 }
 
+/// Fails unless every normal of `got` is within 0.01° of the f64 reference bake of `field`.
+pub fn assert_matches_reference(got: &bumpbake::NormalMap, field: &bumpbake::HeightField, s: &bumpbake::BakeSettings, what: &str) {
+    let want = bumpbake::math::reference::bake(field, s);
+    for (i, (g, r)) in got.texels.iter().zip(&want.normals).enumerate() {
+        let a = angle_deg(widen(*g), *r);
+        assert!(a < 0.01, "{what}: texel {i} is {a}° from the reference");
+    }
+}
+
 /// f32 normal as f64.
 pub fn widen(n: [f32; 3]) -> [f64; 3] {
     [n[0] as f64, n[1] as f64, n[2] as f64]
