@@ -1,17 +1,20 @@
 //! The baker: one Vulkan context, the pipelines its bakes have needed so far, and the loop that
 //! runs a plan tile by tile.
 
-use super::plan::{BakePlan, BufferRole, Tile, Variant, WORKGROUP};
+use super::plan::{BakePlan, Variant, MAX_TEXELS, WORKGROUP};
+use super::stream::{Band, BandDerivatives, BandNormals, BandSink};
 use crate::error::{Error, Result};
 use crate::field::{Derivatives, HeightField, NormalMap};
-use crate::math::wrap::resolve_texel;
+use crate::io::FieldRows;
 use crate::math::shading::{Space, View};
 use crate::math::{reference, surface, Kernel};
 use crate::settings::{BakeSettings, Green, Outputs, Surface};
 use crate::vk::pipeline::ComputePipeline;
-use crate::vk::{Buffer, BufferSpec, Context, DeviceInfo, MemoryUse, Submitter};
+use crate::vk::{Context, DeviceInfo, Submitter};
+use std::borrow::Cow;
 use std::collections::HashMap;
-use std::time::{Duration, Instant};
+use std::sync::Arc;
+use std::time::Duration;
 
 /// How to open the baker's device.
 #[derive(Debug, Clone, Default)]
@@ -42,6 +45,15 @@ pub struct BakeStats {
     pub setup: Duration,
     /// Dispatches run.
     pub tiles: usize,
+    /// Host time reading the map once before the bake (float maps: the largest |h| and the
+    /// finiteness check), zero for integer maps.
+    pub scan: Duration,
+    /// Time the bake waited for the decoder (decoding that did not overlap the GPU work).
+    pub decode_wait: Duration,
+    /// Time the bake waited for a full encoder queue.
+    pub encode_wait: Duration,
+    /// Time from the last band to the encoders' end (encoding that did not overlap).
+    pub encode_tail: Duration,
 }
 
 /// The results of one bake: what was asked for, and nothing else.
@@ -56,7 +68,7 @@ pub struct Baked {
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-struct PipelineKey {
+pub(super) struct PipelineKey {
     variant: Variant,
     kernel: Kernel,
     green: Green,
@@ -67,7 +79,7 @@ struct PipelineKey {
 }
 
 impl PipelineKey {
-    fn new(variant: Variant, s: &BakeSettings) -> Self {
+    pub(super) fn new(variant: Variant, s: &BakeSettings) -> Self {
         Self { variant, kernel: s.kernel, green: s.green, surface: surface_id(&s.surface), sampled: !s.uv.is_identity() }
     }
 
@@ -114,7 +126,7 @@ fn surface_id(s: &Surface) -> u32 {
 /// ```
 pub struct Baker {
     // Dropped in this order; each object also holds the device alive by itself.
-    pipelines: HashMap<PipelineKey, ComputePipeline>,
+    pub(super) pipelines: HashMap<PipelineKey, ComputePipeline>,
     pub(super) previews: HashMap<(View, Space), ComputePipeline>,
     pub(super) submitter: Submitter,
     pub(super) ctx: Context,
@@ -165,93 +177,49 @@ impl Baker {
         self.run(field, &plan)
     }
 
-    /// Runs a plan made for `field` by [`Baker::plan`].
+    /// Runs a plan made for `field` by [`Baker::plan`], keeping the whole result in memory
+    /// (the streamed bake of [`Baker::stream`] with sinks that collect the bands).
     pub fn run(&mut self, field: &HeightField, plan: &BakePlan) -> Result<Baked> {
-        if (field.width(), field.height()) != (plan.width, plan.height) {
-            return Err(Error::Usage(format!(
-                "the plan is for {}x{} but the field is {}x{}",
-                plan.width,
-                plan.height,
-                field.width(),
-                field.height()
-            )));
+        if field.width() as u64 * field.height() as u64 > MAX_TEXELS {
+            return Err(Error::TooLarge {
+                width: field.width() as u64,
+                height: field.height() as u64,
+                limit: format!("bumpbake's limit of {MAX_TEXELS} texels (16384x16384) held in memory"),
+            });
         }
-        let max_abs = field.max_abs().map_err(Error::NonFinite)?;
-        let factors = ShaderScales::new(&plan.settings, plan.width, plan.height, max_abs);
-        let frame = FramePush::new(&plan.settings, plan.width, plan.height);
-        let mut stats = BakeStats { tiles: plan.tiles.len(), ..BakeStats::default() };
-        let setup = Instant::now();
-        let s = &plan.settings;
-        let key = PipelineKey::new(plan.variant, s);
+        let texels = plan.width as usize * plan.height as usize;
+        let mut normals = plan.variant.normals().then(|| Vec::with_capacity(3 * texels));
+        let mut derivatives = plan.variant.derivatives().then(|| Vec::with_capacity(2 * texels));
+        let mut sinks: Vec<BandSink<'_>> = Vec::new();
+        if let Some(out) = normals.as_mut() {
+            sinks.push(Box::new(move |bands: &mut dyn Iterator<Item = Arc<Band>>| {
+                bands.for_each(|b| out.extend_from_slice(BandNormals(b).as_ref()));
+                Ok(())
+            }));
+        }
+        if let Some(out) = derivatives.as_mut() {
+            sinks.push(Box::new(move |bands: &mut dyn Iterator<Item = Arc<Band>>| {
+                bands.for_each(|b| out.extend_from_slice(BandDerivatives(b).as_ref()));
+                Ok(())
+            }));
+        }
+        let stats = self.stream(&mut FieldRows::new(Cow::Borrowed(field)), plan, sinks)?;
+        let (width, height) = (plan.width, plan.height);
+        Ok(Baked {
+            normals: normals.map(|n| NormalMap { width, height, texels: n.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect() }),
+            derivatives: derivatives.map(|d| Derivatives { width, height, texels: d.chunks_exact(2).map(|c| [c[0], c[1]]).collect() }),
+            stats,
+        })
+    }
+
+    /// The pipeline `plan` runs, created on first use.
+    pub(super) fn pipeline_for(&mut self, plan: &BakePlan) -> Result<&ComputePipeline> {
+        let key = PipelineKey::new(plan.variant, &plan.settings);
         if !self.pipelines.contains_key(&key) {
             let pipeline = create_pipeline(&self.ctx, key)?;
             self.pipelines.insert(key, pipeline);
         }
-        let pipeline = &self.pipelines[&key];
-
-        // Exactly the buffers the plan names, bound in its order (the variant's bindings).
-        let specs: Vec<BufferSpec> = plan
-            .buffers
-            .iter()
-            .map(|b| BufferSpec {
-                size: b.bytes,
-                usage: if b.role == BufferRole::Heights { MemoryUse::Upload } else { MemoryUse::Readback },
-                name: b.role.name(),
-            })
-            .collect();
-        let mut buffers: Vec<(BufferRole, Buffer)> =
-            plan.buffers.iter().map(|b| b.role).zip(Buffer::group(&self.ctx, &specs, self.min_block())?).collect();
-        pipeline.bind(&buffers.iter().map(|(_, b)| b).collect::<Vec<_>>());
-        stats.setup = setup.elapsed();
-
-        let texels = plan.width as usize * plan.height as usize;
-        let mut normals = plan.variant.normals().then(|| vec![[0f32; 3]; texels]);
-        let mut derivatives = plan.variant.derivatives().then(|| vec![[0f32; 2]; texels]);
-        let mut gpu = Some(Duration::ZERO);
-
-        // The plan lists the heights first, then the results.
-        let Some(((BufferRole::Heights, heights), results)) = buffers.split_first_mut() else {
-            unreachable!("every plan starts with its heights buffer");
-        };
-        for tile in &plan.tiles {
-            let t0 = Instant::now();
-            gather(field, s, tile, factors.prescale, heights.as_f32_mut());
-            heights.flush()?;
-            let t1 = Instant::now();
-            stats.upload += t1 - t0;
-
-            let push = Push {
-                width: tile.width,
-                height: tile.height,
-                in_stride: tile.input_width(),
-                c: factors.c,
-                tau: factors.tau,
-                d: factors.d,
-                origin: [tile.x, tile.y],
-                frame,
-            };
-            let groups = [tile.width.div_ceil(WORKGROUP[0]), tile.height.div_ceil(WORKGROUP[1]), 1];
-            let push = push.bytes();
-            let took = self.submitter.submit(|rec| rec.dispatch(pipeline, &push, groups))?;
-            gpu = gpu.zip(took).map(|(a, b)| a + b);
-            let t2 = Instant::now();
-            stats.dispatch_wall += t2 - t1;
-
-            for (role, buf) in results.iter_mut() {
-                match (role, normals.as_mut(), derivatives.as_mut()) {
-                    (BufferRole::Normals, Some(out), _) => scatter(plan.width, tile, buf.read_f32()?, out),
-                    (BufferRole::Derivatives, _, Some(out)) => scatter(plan.width, tile, buf.read_f32()?, out),
-                    _ => {}
-                }
-            }
-            stats.readback += t2.elapsed();
-        }
-        stats.dispatch_gpu = gpu;
-        Ok(Baked {
-            normals: normals.map(|texels| NormalMap { width: plan.width, height: plan.height, texels }),
-            derivatives: derivatives.map(|texels| Derivatives { width: plan.width, height: plan.height, texels }),
-            stats,
-        })
+        Ok(&self.pipelines[&key])
     }
 }
 
@@ -265,15 +233,15 @@ impl Baker {
 /// horizontal direction of the gradient, as the limit says. The derivatives B = σ·g saturate at
 /// ±f32::MAX.
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct ShaderScales {
-    prescale: f64,
-    c: [f32; 2],
-    tau: f32,
-    d: [f32; 2],
+pub(super) struct ShaderScales {
+    pub(super) prescale: f64,
+    pub(super) c: [f32; 2],
+    pub(super) tau: f32,
+    pub(super) d: [f32; 2],
 }
 
 impl ShaderScales {
-    fn new(settings: &BakeSettings, width: u32, height: u32, max_abs: f32) -> Self {
+    pub(super) fn new(settings: &BakeSettings, width: u32, height: u32, max_abs: f32) -> Self {
         let max_abs = max_abs as f64;
         let prescale = if max_abs == 0.0 || (2f64.powi(-32)..=2f64.powi(32)).contains(&max_abs) {
             1.0
@@ -296,7 +264,7 @@ impl ShaderScales {
 
 /// What the shader needs of the surface and texture transform, the same for every tile.
 #[derive(Debug, Clone, Copy)]
-struct FramePush {
+pub(super) struct FramePush {
     map: [u32; 2],
     /// The chain rule J (row-major).
     j: [f32; 4],
@@ -309,7 +277,7 @@ struct FramePush {
 }
 
 impl FramePush {
-    fn new(s: &BakeSettings, width: u32, height: u32) -> Self {
+    pub(super) fn new(s: &BakeSettings, width: u32, height: u32) -> Self {
         let (w, h) = (width as f64, height as f64);
         let j = surface::uv_jacobian(&s.uv, w, h);
         let m = s.uv.matrix();
@@ -331,21 +299,21 @@ impl FramePush {
 }
 
 /// The shader's push constants (`Push` in glsl/bake.glsl), 29 words.
-struct Push {
-    width: u32,
-    height: u32,
-    in_stride: u32,
-    c: [f32; 2],
-    tau: f32,
-    d: [f32; 2],
-    origin: [u32; 2],
-    frame: FramePush,
+pub(super) struct Push {
+    pub(super) width: u32,
+    pub(super) height: u32,
+    pub(super) in_stride: u32,
+    pub(super) c: [f32; 2],
+    pub(super) tau: f32,
+    pub(super) d: [f32; 2],
+    pub(super) origin: [u32; 2],
+    pub(super) frame: FramePush,
 }
 
 impl Push {
     const BYTES: u32 = 29 * 4;
 
-    fn bytes(&self) -> Vec<u8> {
+    pub(super) fn bytes(&self) -> Vec<u8> {
         let f = &self.frame;
         let mut words = vec![self.width, self.height, self.in_stride];
         words.extend([self.c[0], self.c[1], self.tau, self.d[0], self.d[1]].map(f32::to_bits));
@@ -378,47 +346,6 @@ fn create_pipeline(ctx: &Context, key: PipelineKey) -> Result<ComputePipeline> {
         (6, key.sampled as u32),
     ];
     ComputePipeline::new(ctx, &key.label(), spirv, bindings, &spec, Push::BYTES)
-}
-
-/// Copies the tile's input rectangle plus halo into `dst` (row stride `tile.input_width()`),
-/// resolving texels outside the image by the edge rules (`math::wrap::resolve_texel`). Inside
-/// the image the halo is the real neighbours, so tiles stitch seamlessly. Heights are
-/// multiplied by `prescale`, a power of two (exact; 1 for ordinary maps).
-fn gather(field: &HeightField, s: &BakeSettings, tile: &Tile, prescale: f64, dst: &mut [f32]) {
-    let (w, h) = (field.width() as usize, field.height() as usize);
-    let halo = tile.halo as i64;
-    let (x0, y0) = (tile.input.x as i64 - halo, tile.input.y as i64 - halo);
-    // Columns of a row inside the image; rows past an edge resolve texel by texel (the
-    // sphere's pole rule shifts their columns).
-    let cols: Vec<usize> = (0..tile.input_width() as i64).map(|i| resolve_texel(s, w, h, x0 + i, 0).0).collect();
-    let src = field.texels();
-    let scale = |v: f32| if prescale == 1.0 { v } else { (v as f64 * prescale) as f32 };
-    for (iy, row) in dst.chunks_exact_mut(cols.len()).take(tile.input_height() as usize).enumerate() {
-        let r = y0 + iy as i64;
-        if (0..h as i64).contains(&r) {
-            let src_row = &src[r as usize * w..(r as usize + 1) * w];
-            for (d, &c) in row.iter_mut().zip(&cols) {
-                *d = scale(src_row[c]);
-            }
-        } else {
-            for (i, d) in row.iter_mut().enumerate() {
-                let (c, rr) = resolve_texel(s, w, h, x0 + i as i64, r);
-                *d = scale(src[rr * w + c]);
-            }
-        }
-    }
-}
-
-/// Copies a tile's packed results (N floats a texel) into their place in the whole map.
-fn scatter<const N: usize>(map_width: u32, tile: &Tile, src: &[f32], out: &mut [[f32; N]]) {
-    let (tw, mw) = (tile.width as usize, map_width as usize);
-    for row in 0..tile.height as usize {
-        let src_row = &src[row * tw * N..(row + 1) * tw * N];
-        let start = (tile.y as usize + row) * mw + tile.x as usize;
-        for (o, s) in out[start..start + tw].iter_mut().zip(src_row.chunks_exact(N)) {
-            o.copy_from_slice(s);
-        }
-    }
 }
 
 #[cfg(test)]

@@ -1,10 +1,13 @@
 //! Planning and running bakes: [`plan`] decides, from the job alone, which pipeline variant,
-//! buffers and tiles a bake needs; [`Baker`] owns one Vulkan context and runs plans on it.
+//! buffers and tiles a bake needs; [`Baker`] owns one Vulkan context and runs plans on it,
+//! band by band ([`stream`]).
 
 pub mod baker;
 pub mod plan;
 pub mod preview;
+pub mod stream;
 
 pub use baker::{pipeline_label, Baked, BakeStats, Baker, BakerOptions};
 pub use preview::Preview;
-pub use plan::{BakePlan, BufferPlan, BufferRole, Rect, Tile, Variant, MAX_TEXELS};
+pub use plan::{BakePlan, BufferPlan, BufferRole, Rect, Tile, Variant, MAX_STREAMED_TEXELS, MAX_TEXELS};
+pub use stream::{Band, BandDerivatives, BandNormals, BandSink};

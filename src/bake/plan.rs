@@ -11,13 +11,21 @@ use crate::math::Wrap;
 use crate::vk::DeviceLimits;
 use std::fmt;
 
-/// The most texels bumpbake bakes in one map: it holds the whole height field and the results in
-/// host memory (4 + 12 + 8 bytes a texel), so 2²⁸ texels (16384²) is about 6 GiB.
+/// The most texels bumpbake holds in memory as one map (a decoded JPEG or TIFF, a batch job, a
+/// library caller's `HeightField`): the whole height field and the results (4 + 12 + 8 bytes a
+/// texel), so 2²⁸ texels (16384²) is about 6 GiB.
 pub const MAX_TEXELS: u64 = 1 << 28;
 
-/// The largest single buffer a plan asks for, whatever the device allows: keeps tiles small
-/// enough to leave device memory for the others.
-pub const MAX_BUFFER_BYTES: u64 = 64 << 20;
+/// The most texels a plan accepts (65536²): a streamed bake holds only a few bands of it.
+pub const MAX_STREAMED_TEXELS: u64 = 1 << 32;
+
+/// The largest single buffer a plan asks for, whatever the device allows. A band is never
+/// larger, which bounds what a streamed bake holds at once: [`SLOTS`] bands on the device
+/// (host memory on a CPU device) and a few more queued for the encoders.
+pub const MAX_BUFFER_BYTES: u64 = 32 << 20;
+
+/// Submissions in flight at once, each with its own buffers.
+const SLOTS: u64 = crate::vk::SLOTS as u64;
 
 /// The smallest device-memory block a bake allocates (less only under a smaller memory cap).
 pub const MIN_BLOCK_BYTES: u64 = 1 << 20;
@@ -183,11 +191,11 @@ impl BakePlan {
             return Err(Error::Usage(format!("a {width}x{height} map has no texels")));
         }
         let sampled = !settings.uv.is_identity();
-        if width as u64 * height as u64 > MAX_TEXELS {
+        if width as u64 * height as u64 > MAX_STREAMED_TEXELS {
             return Err(Error::TooLarge {
                 width: width as u64,
                 height: height as u64,
-                limit: format!("bumpbake's limit of {MAX_TEXELS} texels (16384x16384) held in memory"),
+                limit: format!("bumpbake's limit of {MAX_STREAMED_TEXELS} texels (65536x65536)"),
             });
         }
         let halo = settings.kernel.halo();
@@ -219,7 +227,7 @@ impl BakePlan {
             let input = if sampled { input_bytes(w64, h64) } else { input_bytes(tw, th) };
             (sampled || input <= budget)
                 && tw * th * out_bytes <= budget
-                && input + tw * th * out_total <= limits.memory_budget
+                && SLOTS * (input + tw * th * out_total) <= limits.memory_budget
                 && tw <= max_w
                 && th <= max_h
         };
@@ -378,7 +386,7 @@ mod tests {
     #[test]
     fn oversized_maps_and_bad_strengths_are_refused() {
         let s = BakeSettings::default();
-        assert!(matches!(BakePlan::new(1 << 15, 1 << 14, &s, Outputs::NORMALS, &LAVAPIPE, None), Err(Error::TooLarge { .. })));
+        assert!(matches!(BakePlan::new(1 << 17, 1 << 16, &s, Outputs::NORMALS, &LAVAPIPE, None), Err(Error::TooLarge { .. })));
         let mut nan = s;
         nan.scale.x = f64::NAN;
         assert!(matches!(BakePlan::new(4, 4, &nan, Outputs::NORMALS, &LAVAPIPE, None), Err(Error::Usage(_))));

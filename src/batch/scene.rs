@@ -4,7 +4,7 @@
 //! naming the file, the line and the key.
 
 use crate::error::{Error, Result};
-use crate::io::{Channel, Compression, DecodeOptions, EncodeOptions, ExrDepth, PngBits};
+use crate::io::{Channel, Compression, DecodeOptions, EncodeOptions, ExrDepth, PngBits, PngCompression};
 use crate::math::shading::{PreviewSettings, Space, View};
 use crate::math::{Kernel, Wrap};
 use crate::settings::{BakeSettings, Green, Outputs, Scale, ScaleKey, Surface, UvTransform};
@@ -45,6 +45,7 @@ struct Spec {
     depth: S<String>,
     compression: S<String>,
     bits: S<i64>,
+    png_compression: S<String>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -344,6 +345,7 @@ fn resolve(d: &Spec, j: &Spec, err: &dyn Fn(usize, &str, String) -> Error) -> Re
     let channel: Channel = parsed(pick!(channel), "channel", err)?.unwrap_or_default();
     let depth: ExrDepth = parsed(pick!(depth), "depth", err)?.unwrap_or_default();
     let compression: Compression = parsed(pick!(compression), "compression", err)?.unwrap_or_default();
+    let png_compression: PngCompression = parsed(pick!(png_compression), "png_compression", err)?.unwrap_or_default();
     let bits = match pick!(bits) {
         None => PngBits::Sixteen,
         Some(b) if *b.get_ref() == 8 => PngBits::Eight,
@@ -433,7 +435,7 @@ fn resolve(d: &Spec, j: &Spec, err: &dyn Fn(usize, &str, String) -> Error) -> Re
             srgb: pick!(srgb).map(|b| *b.get_ref()).unwrap_or(false),
         },
         replace_nonfinite,
-        encode: EncodeOptions { depth, compression, bits },
+        encode: EncodeOptions { depth, compression, bits, png_compression },
         preview,
         outputs,
     })

@@ -2,7 +2,7 @@
 //!
 //! Exit codes: 0 success, 1 runtime or I/O error, 2 usage error, 3 no Vulkan loader or device.
 
-use bumpbake::io::{self, AtomicFile, Channel, Compression, DecodeOptions, EncodeOptions, ExrDepth, OutputFormat, PngBits};
+use bumpbake::io::{self, AtomicFile, Channel, Compression, DecodeOptions, EncodeOptions, ExrDepth, OutputFormat, PngBits, PngCompression};
 use bumpbake::math::shading::{PreviewSettings, Space, View};
 use bumpbake::settings::ScaleKey;
 use bumpbake::{BakeSettings, Baker, BakerOptions, Error, Green, Kernel, Outputs, Scale, Surface, UvTransform, Wrap};
@@ -346,6 +346,10 @@ struct BakeArgs {
     #[arg(long, default_value = "16", value_name = "N", value_parser = parse_bits)]
     bits: PngBits,
 
+    /// PNG deflate effort: none, fastest, fast, balanced or high (see the README's benchmark).
+    #[arg(long, default_value = "fast", value_name = "C")]
+    png_compression: PngCompression,
+
     /// Print each stage's wall time (GPU time from timestamp queries) on stderr.
     #[arg(long)]
     timings: bool,
@@ -590,7 +594,7 @@ fn bake(args: BakeArgs) -> Result<(), Error> {
         Some(_) => Some(args.light.settings(View::Plane, Space::Tangent)?),
         None => None,
     };
-    let encode = EncodeOptions { depth: args.depth, compression: args.compression, bits: args.bits };
+    let encode = EncodeOptions { depth: args.depth, compression: args.compression, bits: args.bits, png_compression: args.png_compression };
     let decode = DecodeOptions { channel: args.channel, invert: args.invert, srgb: args.srgb };
 
     if let Some(v) = args.replace_nonfinite.filter(|v| !v.is_finite()) {

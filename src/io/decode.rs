@@ -154,33 +154,70 @@ fn load_image(path: &Path, format: image::ImageFormat, options: &DecodeOptions) 
     heights_from_samples(w, h, s, options)
 }
 
+/// How a pixel's normalized samples become one height: the channel pick, sRGB decoding and
+/// inversion of [`DecodeOptions`]. Shared by the whole-image and the streamed decoders.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct PixelRule {
+    channels: usize,
+    pick: Pick,
+    srgb: bool,
+    invert: bool,
+    float: bool,
+}
+
+#[derive(Debug, Clone, Copy)]
+enum Pick {
+    One(usize),
+    Luma,
+}
+
+impl PixelRule {
+    pub(crate) fn new(channels: usize, depth: SampleDepth, options: &DecodeOptions) -> std::result::Result<Self, String> {
+        let float = depth == SampleDepth::F32;
+        if float && options.srgb {
+            return Err("--srgb applies to 8- and 16-bit images; float samples are linear already".into());
+        }
+        let has_alpha = channels == 2 || channels == 4;
+        let colour = channels >= 3;
+        let pick = match (options.channel, colour) {
+            (Channel::A, _) if !has_alpha => return Err("--channel a: the image has no alpha channel".into()),
+            (Channel::A, _) => Pick::One(channels - 1),
+            (_, false) => Pick::One(0),
+            (Channel::Luma, true) => Pick::Luma,
+            (Channel::R, true) => Pick::One(0),
+            (Channel::G, true) => Pick::One(1),
+            (Channel::B, true) => Pick::One(2),
+        };
+        let srgb = options.srgb && options.channel != Channel::A;
+        Ok(Self { channels, pick, srgb, invert: options.invert, float })
+    }
+
+    /// Samples per pixel.
+    pub(crate) fn channels(&self) -> usize {
+        self.channels
+    }
+
+    /// The height of one pixel's samples (each normalized to [0, 1], or float as stored).
+    #[inline]
+    pub(crate) fn height(&self, pixel: &[f32]) -> f32 {
+        let decode = |v: f32| if self.srgb { srgb_to_linear(v) } else { v };
+        let v = match self.pick {
+            Pick::One(i) => decode(pixel[i]),
+            Pick::Luma => 0.2126 * decode(pixel[0]) + 0.7152 * decode(pixel[1]) + 0.0722 * decode(pixel[2]),
+        };
+        match (self.invert, self.float) {
+            (false, _) => v,
+            (true, false) => 1.0 - v,
+            (true, true) => -v,
+        }
+    }
+}
+
 fn heights_from_samples(w: u32, h: u32, s: Samples<'_>, options: &DecodeOptions) -> std::result::Result<HeightField, String> {
-    let Samples { values, channels, depth } = s;
-    let float = depth == SampleDepth::F32;
-    if float && options.srgb {
-        return Err("--srgb applies to 8- and 16-bit images; float samples are linear already".into());
-    }
-    let has_alpha = channels == 2 || channels == 4;
-    let colour = channels >= 3;
-    // Which sample(s) of a pixel make its height.
-    enum Pick {
-        One(usize),
-        Luma,
-    }
-    let pick = match (options.channel, colour) {
-        (Channel::A, _) if !has_alpha => return Err("--channel a: the image has no alpha channel".into()),
-        (Channel::A, _) => Pick::One(channels - 1),
-        (_, false) => Pick::One(0),
-        (Channel::Luma, true) => Pick::Luma,
-        (Channel::R, true) => Pick::One(0),
-        (Channel::G, true) => Pick::One(1),
-        (Channel::B, true) => Pick::One(2),
-    };
-    let alpha_picked = options.channel == Channel::A;
-    let decode = |v: f32| if options.srgb && !alpha_picked { srgb_to_linear(v) } else { v };
+    let Samples { mut values, channels, depth } = s;
+    let rule = PixelRule::new(channels, depth, options)?;
     let mut pixel = [0f32; 4];
     let mut texels = Vec::with_capacity(w as usize * h as usize);
-    let mut values = values;
     loop {
         for p in pixel.iter_mut().take(channels) {
             match values.next() {
@@ -191,15 +228,7 @@ fn heights_from_samples(w: u32, h: u32, s: Samples<'_>, options: &DecodeOptions)
                 }
             }
         }
-        let v = match pick {
-            Pick::One(i) => decode(pixel[i]),
-            Pick::Luma => 0.2126 * decode(pixel[0]) + 0.7152 * decode(pixel[1]) + 0.0722 * decode(pixel[2]),
-        };
-        texels.push(match (options.invert, float) {
-            (false, _) => v,
-            (true, false) => 1.0 - v,
-            (true, true) => -v,
-        });
+        texels.push(rule.height(&pixel[..channels]));
     }
 }
 
@@ -234,33 +263,24 @@ fn load_exr(path: &Path, options: &DecodeOptions) -> std::result::Result<HeightF
         return Err(format!("{w}x{h} texels exceeds bumpbake's limit of {MAX_TEXELS}"));
     }
     let list = &layer.channel_data.list;
-    // Channel names may carry a layer prefix ("height.Y"): match the last component.
-    let find = |want: &str| {
-        list.iter().find(|c| {
-            let name = c.name.to_string();
-            name.rsplit('.').next().is_some_and(|n| n.eq_ignore_ascii_case(want))
-        })
-    };
-    let channel = match options.channel {
-        Channel::Luma => find("Y").or_else(|| find("R")),
-        Channel::R => find("R"),
-        Channel::G => find("G"),
-        Channel::B => find("B"),
-        Channel::A => find("A"),
-    };
-    let Some(channel) = channel else {
-        let names: Vec<String> = list.iter().map(|c| c.name.to_string()).collect();
-        let wanted = match options.channel {
-            Channel::Luma => "Y or R",
-            Channel::R => "R",
-            Channel::G => "G",
-            Channel::B => "B",
-            Channel::A => "A",
-        };
-        return Err(format!("no channel {wanted}; the file has {}", if names.is_empty() { "none".into() } else { names.join(", ") }));
-    };
+    let names: Vec<String> = list.iter().map(|c| c.name.to_string()).collect();
+    let channel = &list[exr_channel_index(&names, options.channel)?];
     let texels: Vec<f32> =
         channel.sample_data.values_as_f32().map(|v| if options.invert { -v } else { v }).collect();
     HeightField::new(w as u32, h as u32, texels, SampleDepth::F32)
         .ok_or_else(|| format!("channel {} has the wrong number of samples", channel.name))
+}
+
+/// Which of an OpenEXR layer's channels holds the heights: Y, else R, for luma; otherwise the
+/// named one. Names may carry a layer prefix ("height.Y"): the last component is matched.
+pub(crate) fn exr_channel_index(names: &[String], channel: Channel) -> std::result::Result<usize, String> {
+    let find = |want: &str| names.iter().position(|n| n.rsplit('.').next().is_some_and(|n| n.eq_ignore_ascii_case(want)));
+    let (found, wanted) = match channel {
+        Channel::Luma => (find("Y").or_else(|| find("R")), "Y or R"),
+        Channel::R => (find("R"), "R"),
+        Channel::G => (find("G"), "G"),
+        Channel::B => (find("B"), "B"),
+        Channel::A => (find("A"), "A"),
+    };
+    found.ok_or_else(|| format!("no channel {wanted}; the file has {}", if names.is_empty() { "none".into() } else { names.join(", ") }))
 }

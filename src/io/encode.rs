@@ -100,6 +100,59 @@ impl PngBits {
     }
 }
 
+/// PNG deflate effort (the png crate's levels), chosen by `make bench`'s measurements.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum PngCompression {
+    /// Stored blocks, no compression.
+    None,
+    /// The png crate's `Fastest`.
+    Fastest,
+    /// The png crate's `Fast` (fdeflate): the default (see the README's benchmark table).
+    #[default]
+    Fast,
+    /// The png crate's `Balanced` (zlib level 6 with adaptive filters).
+    Balanced,
+    /// The png crate's `High`.
+    High,
+}
+
+impl PngCompression {
+    /// Every level, fastest first.
+    pub const ALL: [PngCompression; 5] =
+        [PngCompression::None, PngCompression::Fastest, PngCompression::Fast, PngCompression::Balanced, PngCompression::High];
+
+    /// Its name on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            PngCompression::None => "none",
+            PngCompression::Fastest => "fastest",
+            PngCompression::Fast => "fast",
+            PngCompression::Balanced => "balanced",
+            PngCompression::High => "high",
+        }
+    }
+
+    fn png(self) -> png::Compression {
+        match self {
+            PngCompression::None => png::Compression::NoCompression,
+            PngCompression::Fastest => png::Compression::Fastest,
+            PngCompression::Fast => png::Compression::Fast,
+            PngCompression::Balanced => png::Compression::Balanced,
+            PngCompression::High => png::Compression::High,
+        }
+    }
+}
+
+impl FromStr for PngCompression {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        PngCompression::ALL
+            .into_iter()
+            .find(|c| c.name().eq_ignore_ascii_case(s))
+            .ok_or_else(|| format!("unknown PNG compression '{s}' (expected none, fastest, fast, balanced or high)"))
+    }
+}
+
 /// How to encode outputs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct EncodeOptions {
@@ -109,6 +162,8 @@ pub struct EncodeOptions {
     pub compression: Compression,
     /// PNG bits.
     pub bits: PngBits,
+    /// PNG deflate effort.
+    pub png_compression: PngCompression,
 }
 
 /// The PNG code of a normal component: round((n · 0.5 + 0.5) · max), clamped to [0, max].
@@ -117,16 +172,13 @@ pub fn png_code(n: f32, bits: PngBits) -> u16 {
     ((n * 0.5 + 0.5) * max).round().clamp(0.0, max) as u16
 }
 
-fn exr_encoding(c: Compression) -> exr::prelude::Encoding {
-    use exr::prelude::*;
-    let compression = match c {
+fn exr_compression(c: Compression) -> exr::compression::Compression {
+    match c {
         self::Compression::None => exr::compression::Compression::Uncompressed,
         self::Compression::Rle => exr::compression::Compression::RLE,
         self::Compression::Zip => exr::compression::Compression::ZIP16,
         self::Compression::Piz => exr::compression::Compression::PIZ,
-    };
-    // Increasing line order keeps the file bytes the same whatever the thread count.
-    Encoding { compression, blocks: Blocks::ScanLines, line_order: LineOrder::Increasing }
+    }
 }
 
 /// Writes `map` to `file` in `format`.
@@ -142,32 +194,106 @@ pub fn encode_normals<W: Write + Seek>(
     format: OutputFormat,
     options: &EncodeOptions,
 ) -> std::result::Result<(), String> {
+    let rows = std::iter::once(map.texels.as_flattened());
+    encode_normal_rows(out, map.width, map.height, format, options, rows)
+}
+
+/// Encodes a normal map that arrives as chunks of whole rows, top to bottom (x, y, z per
+/// texel), so only a band of it need be in memory: PNG through the png crate's streaming
+/// writer, EXR by scan-line blocks compressed in parallel. The bytes are the same however the
+/// rows are chunked.
+pub fn encode_normal_rows<W: Write + Seek, T: AsRef<[f32]>>(
+    out: &mut W,
+    width: u32,
+    height: u32,
+    format: OutputFormat,
+    options: &EncodeOptions,
+    rows: impl Iterator<Item = T>,
+) -> std::result::Result<(), String> {
     match format {
-        OutputFormat::Png => write_png(out, map, options.bits).map_err(|e| e.to_string()),
+        OutputFormat::Png => write_png_rows(out, width, height, options, rows).map_err(|e| e.to_string()),
         OutputFormat::Exr => {
-            use exr::prelude::*;
-            let (w, h) = (map.width as usize, map.height as usize);
-            let at = |p: Vec2<usize>| map.texels[p.y() * w + p.x()];
-            let encoding = exr_encoding(options.compression);
-            let result = match options.depth {
-                ExrDepth::F16 => {
-                    let channels = SpecificChannels::rgb(|p| {
-                        let n = at(p);
-                        (f16::from_f32(n[0]), f16::from_f32(n[1]), f16::from_f32(n[2]))
-                    });
-                    Image::from_encoded_channels((w, h), encoding, channels).write().to_buffered(out)
-                }
-                ExrDepth::F32 => {
-                    let channels = SpecificChannels::rgb(|p| {
-                        let n = at(p);
-                        (n[0], n[1], n[2])
-                    });
-                    Image::from_encoded_channels((w, h), encoding, channels).write().to_buffered(out)
-                }
+            let sample = match options.depth {
+                ExrDepth::F16 => exr::meta::attribute::SampleType::F16,
+                ExrDepth::F32 => exr::meta::attribute::SampleType::F32,
             };
-            result.map_err(|e| e.to_string())
+            write_exr_rows(out, width, height, &[("R", sample), ("G", sample), ("B", sample)], options.compression, rows)
         }
     }
+}
+
+/// Writes an EXR of one scan-line layer whose channels (name, sample type) are the components
+/// of each texel in the rows, in that order. Blocks are compressed on exr's thread pool and
+/// written in increasing line order, so the bytes do not depend on the thread count.
+fn write_exr_rows<W: Write + Seek, T: AsRef<[f32]>>(
+    out: &mut W,
+    width: u32,
+    height: u32,
+    channels: &[(&str, exr::meta::attribute::SampleType)],
+    compression: Compression,
+    rows: impl Iterator<Item = T>,
+) -> std::result::Result<(), String> {
+    use exr::block::writer::ChunksWriter;
+    use exr::meta::attribute::{ChannelDescription, LineOrder, SampleType};
+    use exr::meta::header::{Header, LayerAttributes};
+    use exr::meta::BlockDescription;
+    let (w, h) = (width as usize, height as usize);
+    // OpenEXR stores channels sorted by name; `order[i]` is the texel component of channel i.
+    let mut order: Vec<usize> = (0..channels.len()).collect();
+    order.sort_by_key(|&i| channels[i].0);
+    let list = order.iter().map(|&i| ChannelDescription::named(channels[i].0, channels[i].1)).collect();
+    let compression = exr_compression(compression);
+    let mut header =
+        Header::new("".into(), (w, h), list).with_encoding(compression, BlockDescription::ScanLines, LineOrder::Increasing);
+    header.own_attributes = LayerAttributes::default();
+    let lines_per_block = compression.scan_lines_per_block();
+    let n = channels.len();
+    let samples: Vec<(usize, SampleType)> = order.iter().map(|&i| (i, channels[i].1)).collect();
+    let bytes_per_texel: usize = samples.iter().map(|(_, s)| s.bytes_per_sample()).sum();
+    let block_count = h.div_ceil(lines_per_block);
+    let mut pending: Vec<f32> = Vec::new();
+    let mut rows = rows;
+    let mut next_block = 0usize;
+    // Whole blocks are cut from the incoming rows; a block's bytes are, per line, each
+    // channel's samples in native endianness (exr converts when compressing).
+    let blocks = std::iter::from_fn(move || {
+        if next_block == block_count {
+            return None;
+        }
+        let y = next_block * lines_per_block;
+        let lines = lines_per_block.min(h - y);
+        let want = lines * w * n;
+        while pending.len() < want {
+            match rows.next() {
+                Some(chunk) => pending.extend_from_slice(chunk.as_ref()),
+                // The producer failed and reports why; exr then finds the file incomplete.
+                None => return None,
+            }
+        }
+        let mut data = Vec::with_capacity(lines * w * bytes_per_texel);
+        for line in pending[..want].chunks_exact(w * n) {
+            for &(component, sample) in &samples {
+                let values = line.iter().skip(component).step_by(n);
+                match sample {
+                    SampleType::F16 => values.for_each(|&v| data.extend_from_slice(&half::f16::from_f32(v).to_ne_bytes())),
+                    _ => values.for_each(|&v| data.extend_from_slice(&v.to_ne_bytes())),
+                }
+            }
+        }
+        pending.drain(..want);
+        let index = exr::block::BlockIndex {
+            layer: 0,
+            pixel_position: exr::math::Vec2(0, y),
+            pixel_size: exr::math::Vec2(w, lines),
+            level: exr::math::Vec2(0, 0),
+        };
+        next_block += 1;
+        Some((next_block - 1, exr::block::UncompressedBlock { index, data }))
+    });
+    exr::block::write(out, smallvec::smallvec![header], true, |meta, chunks| {
+        chunks.on_progress(|_| ()).compress_all_blocks_parallel(&meta, blocks)
+    })
+        .map_err(|e| e.to_string())
 }
 
 /// Reads a normal map written by [`encode_normals`] back: EXR R, G, B as they are, PNG codes
@@ -211,45 +337,56 @@ pub fn decode_normals(bytes: &[u8]) -> std::result::Result<NormalMap, String> {
 /// Writes the derivatives as a float EXR with channels `B_u` and `B_v` (always f32: they are
 /// data with no fixed range, not colours).
 pub fn write_derivatives(file: &mut AtomicFile, d: &Derivatives, compression: Compression) -> Result<()> {
-    use exr::prelude::*;
     let path = file.target().to_path_buf();
-    let w = d.width as usize;
-    let channels = SpecificChannels::build()
-        .with_channel("B_u")
-        .with_channel("B_v")
-        .with_pixel_fn(|p: Vec2<usize>| {
-            let t = d.texels[p.y() * w + p.x()];
-            (t[0], t[1])
-        });
-    Image::from_encoded_channels((w, d.height as usize), exr_encoding(compression), channels)
-        .write()
-        .to_buffered(&mut *file)
-        .map_err(|e| crate::Error::Encode { path, message: e.to_string() })
+    encode_derivative_rows(file, d.width, d.height, compression, std::iter::once(d.texels.as_flattened()))
+        .map_err(|message| Error::Encode { path, message })
 }
 
-fn write_png<W: Write>(out: &mut W, map: &NormalMap, bits: PngBits) -> std::result::Result<(), png::EncodingError> {
-    let mut encoder = png::Encoder::new(out, map.width, map.height);
+/// Encodes derivatives arriving as chunks of whole rows (B_u, B_v per texel), as
+/// [`write_derivatives`] writes them.
+pub fn encode_derivative_rows<W: Write + Seek, T: AsRef<[f32]>>(
+    out: &mut W,
+    width: u32,
+    height: u32,
+    compression: Compression,
+    rows: impl Iterator<Item = T>,
+) -> std::result::Result<(), String> {
+    use exr::meta::attribute::SampleType;
+    write_exr_rows(out, width, height, &[("B_u", SampleType::F32), ("B_v", SampleType::F32)], compression, rows)
+}
+
+fn write_png_rows<W: Write, T: AsRef<[f32]>>(
+    out: &mut W,
+    width: u32,
+    height: u32,
+    options: &EncodeOptions,
+    rows: impl Iterator<Item = T>,
+) -> std::result::Result<(), png::EncodingError> {
+    let bits = options.bits;
+    let mut encoder = png::Encoder::new(out, width, height);
     encoder.set_color(png::ColorType::Rgb);
     encoder.set_depth(match bits {
         PngBits::Eight => png::BitDepth::Eight,
         PngBits::Sixteen => png::BitDepth::Sixteen,
     });
+    encoder.set_compression(options.png_compression.png());
     let mut writer = encoder.write_header()?;
     let mut stream = writer.stream_writer()?;
-    let bytes_per_sample = if bits == PngBits::Eight { 1 } else { 2 };
-    let mut row = Vec::with_capacity(map.width as usize * 3 * bytes_per_sample);
-    for texels in map.texels.chunks_exact(map.width as usize) {
-        row.clear();
-        for n in texels {
-            for &c in n {
-                let code = png_code(c, bits);
-                match bits {
-                    PngBits::Eight => row.push(code as u8),
-                    PngBits::Sixteen => row.extend_from_slice(&code.to_be_bytes()),
-                }
-            }
+    let mut bytes = Vec::new();
+    let mut written = 0u64;
+    for chunk in rows {
+        let chunk = chunk.as_ref();
+        bytes.clear();
+        match bits {
+            PngBits::Eight => bytes.extend(chunk.iter().map(|&c| png_code(c, bits) as u8)),
+            PngBits::Sixteen => chunk.iter().for_each(|&c| bytes.extend_from_slice(&png_code(c, bits).to_be_bytes())),
         }
-        stream.write_all(&row)?;
+        stream.write_all(&bytes)?;
+        written += chunk.len() as u64;
+    }
+    if written != width as u64 * height as u64 * 3 {
+        // The producer failed and reports why; never finish a short image.
+        return Err(png::EncodingError::IoError(std::io::Error::new(std::io::ErrorKind::UnexpectedEof, "the rows of the map ended early")));
     }
     stream.finish()?;
     Ok(())

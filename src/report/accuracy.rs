@@ -40,8 +40,8 @@ impl Precision {
     fn encoding(self) -> (OutputFormat, EncodeOptions) {
         let zip = Compression::Zip;
         match self {
-            Precision::ExrF32 => (OutputFormat::Exr, EncodeOptions { depth: ExrDepth::F32, compression: zip, bits: PngBits::Sixteen }),
-            Precision::ExrF16 => (OutputFormat::Exr, EncodeOptions { depth: ExrDepth::F16, compression: zip, bits: PngBits::Sixteen }),
+            Precision::ExrF32 => (OutputFormat::Exr, EncodeOptions { depth: ExrDepth::F32, compression: zip, bits: PngBits::Sixteen, ..EncodeOptions::default() }),
+            Precision::ExrF16 => (OutputFormat::Exr, EncodeOptions { depth: ExrDepth::F16, compression: zip, bits: PngBits::Sixteen, ..EncodeOptions::default() }),
             Precision::Png16 => (OutputFormat::Png, EncodeOptions { bits: PngBits::Sixteen, ..Default::default() }),
             Precision::Png8 => (OutputFormat::Png, EncodeOptions { bits: PngBits::Eight, ..Default::default() }),
         }

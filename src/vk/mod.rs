@@ -2,8 +2,8 @@
 //!
 //! One file per concept: [`instance`] (loader, instance, validation messenger), [`device`]
 //! (physical-device choice and the logical device), [`buffer`] (RAII buffers with their memory),
-//! [`pipeline`] (shader modules and specialized compute pipelines), [`commands`] (one-shot
-//! submission with a fence, timestamp queries). Objects hold an `Arc` of the device they came
+//! [`pipeline`] (shader modules and specialized compute pipelines), [`commands`] (double-
+//! buffered submission with fences, timestamp queries). Objects hold an `Arc` of the device they came
 //! from, so they are destroyed before it whatever order their owners drop in.
 
 pub mod buffer;
@@ -13,7 +13,7 @@ pub mod instance;
 pub mod pipeline;
 
 pub use buffer::{Buffer, BufferSpec, MemoryUse};
-pub use commands::Submitter;
+pub use commands::{Submitter, SLOTS};
 pub use device::{Context, DeviceInfo, DeviceLimits, DeviceType};
 pub use instance::ValidationLog;
 

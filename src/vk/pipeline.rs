@@ -1,5 +1,5 @@
-//! Compute pipelines: a shader module specialized by constants, its layout, and one descriptor
-//! set of storage buffers.
+//! Compute pipelines: a shader module specialized by constants, its layout, and a few descriptor
+//! sets of storage buffers (one per submission that may be in flight at once).
 
 use super::buffer::Buffer;
 use super::device::{Context, Shared};
@@ -7,8 +7,12 @@ use crate::error::Result;
 use ash::vk;
 use std::sync::Arc;
 
-/// A specialized compute pipeline with one descriptor set of `bindings` storage buffers
-/// (binding numbers as given) and `push_bytes` of push constants.
+/// Descriptor sets per pipeline: as many as submissions in flight ([`super::commands::SLOTS`]).
+pub const SETS: usize = super::commands::SLOTS;
+
+/// A specialized compute pipeline with [`SETS`] descriptor sets of `bindings` storage buffers
+/// (binding numbers as given) and `push_bytes` of push constants. Set `i` is what submission
+/// slot `i` of a [`super::Submitter`] binds, so two tiles can be in flight with their own buffers.
 pub struct ComputePipeline {
     shared: Arc<Shared>,
     module: vk::ShaderModule,
@@ -16,7 +20,7 @@ pub struct ComputePipeline {
     pub(crate) layout: vk::PipelineLayout,
     pub(crate) pipeline: vk::Pipeline,
     pool: vk::DescriptorPool,
-    pub(crate) set: vk::DescriptorSet,
+    pub(crate) sets: Vec<vk::DescriptorSet>,
     bindings: Vec<u32>,
 }
 
@@ -38,7 +42,7 @@ impl ComputePipeline {
             layout: vk::PipelineLayout::null(),
             pipeline: vk::Pipeline::null(),
             pool: vk::DescriptorPool::null(),
-            set: vk::DescriptorSet::null(),
+            sets: Vec::new(),
             bindings: bindings.to_vec(),
         };
         // Each step stores its handle in `this` at once, so Drop frees whatever was made if a
@@ -99,20 +103,19 @@ impl ComputePipeline {
 
             let size = vk::DescriptorPoolSize::default()
                 .ty(vk::DescriptorType::STORAGE_BUFFER)
-                .descriptor_count(bindings.len() as u32);
+                .descriptor_count(bindings.len() as u32 * SETS as u32);
             this.pool = device
                 .create_descriptor_pool(
-                    &vk::DescriptorPoolCreateInfo::default().max_sets(1).pool_sizes(std::slice::from_ref(&size)),
+                    &vk::DescriptorPoolCreateInfo::default().max_sets(SETS as u32).pool_sizes(std::slice::from_ref(&size)),
                     None,
                 )
                 .map_err(super::check("vkCreateDescriptorPool"))?;
-            this.set = device
+            let layouts = [this.set_layout; SETS];
+            this.sets = device
                 .allocate_descriptor_sets(
-                    &vk::DescriptorSetAllocateInfo::default()
-                        .descriptor_pool(this.pool)
-                        .set_layouts(std::slice::from_ref(&this.set_layout)),
+                    &vk::DescriptorSetAllocateInfo::default().descriptor_pool(this.pool).set_layouts(&layouts),
                 )
-                .map_err(super::check("vkAllocateDescriptorSets"))?[0];
+                .map_err(super::check("vkAllocateDescriptorSets"))?;
         }
         let s = &ctx.shared;
         s.name(this.module, name);
@@ -120,13 +123,20 @@ impl ComputePipeline {
         s.name(this.layout, name);
         s.name(this.pipeline, name);
         s.name(this.pool, name);
-        s.name(this.set, name);
+        for &set in &this.sets {
+            s.name(set, name);
+        }
         Ok(this)
     }
 
-    /// Points the descriptor set at `buffers`, one per binding in the order given at creation.
-    /// Call only while no submission using this pipeline is in flight.
+    /// Points descriptor set 0 at `buffers` (see [`ComputePipeline::bind_set`]).
     pub fn bind(&self, buffers: &[&Buffer]) {
+        self.bind_set(0, buffers);
+    }
+
+    /// Points descriptor set `set` at `buffers`, one per binding in the order given at creation.
+    /// Call only while no submission using that set is in flight.
+    pub fn bind_set(&self, set: usize, buffers: &[&Buffer]) {
         assert_eq!(buffers.len(), self.bindings.len(), "one buffer per binding");
         let infos: Vec<_> = buffers
             .iter()
@@ -138,7 +148,7 @@ impl ComputePipeline {
             .zip(&infos)
             .map(|(&binding, info)| {
                 vk::WriteDescriptorSet::default()
-                    .dst_set(self.set)
+                    .dst_set(self.sets[set])
                     .dst_binding(binding)
                     .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
                     .buffer_info(std::slice::from_ref(info))

@@ -1,0 +1,374 @@
+//! The bake's inner loop: bands of rows stream from a decoder thread through the device to one
+//! encoder thread per output, so decoding band k+1, gathering, dispatching and reading back
+//! band k, and encoding band k−1 overlap, and only a few bands are ever in memory.
+//!
+//! ```text
+//! decoder thread ──rows──▶ window ──gather──▶ slot 0 │ slot 1 ──readback──▶ band ──▶ encoder threads
+//!  (HeightRows)            (+ head/tail       (two buffer sets, two command buffers,     (one per
+//!                           rows for wrap)     fences: one fills while one runs)          output)
+//! ```
+
+use super::baker::{Baker, BakeStats, FramePush, Push, ShaderScales};
+use super::plan::{BakePlan, BufferRole, Tile, WORKGROUP};
+use crate::error::{Error, Result};
+use crate::io::HeightRows;
+use crate::math::wrap::resolve_texel;
+use crate::math::Wrap;
+use crate::settings::{BakeSettings, Surface};
+use crate::vk::{Buffer, BufferSpec, MemoryUse, SLOTS};
+use std::sync::mpsc::{sync_channel, Receiver, SyncSender};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// Whole rows of results, `rows` of them from row `y`: what the encoders consume.
+#[derive(Debug)]
+pub struct Band {
+    /// First row.
+    pub y: u32,
+    /// Rows.
+    pub rows: u32,
+    /// Row length in texels.
+    pub width: u32,
+    /// x, y, z per texel, if the bake makes normals.
+    pub normals: Option<Vec<f32>>,
+    /// B_u, B_v per texel, if the bake makes derivatives.
+    pub derivatives: Option<Vec<f32>>,
+}
+
+/// A band's normals, as an encoder's row chunk.
+pub struct BandNormals(pub Arc<Band>);
+
+impl AsRef<[f32]> for BandNormals {
+    fn as_ref(&self) -> &[f32] {
+        self.0.normals.as_deref().expect("the plan bakes the normals an encoder consumes")
+    }
+}
+
+/// A band's derivatives, as an encoder's row chunk.
+pub struct BandDerivatives(pub Arc<Band>);
+
+impl AsRef<[f32]> for BandDerivatives {
+    fn as_ref(&self) -> &[f32] {
+        self.0.derivatives.as_deref().expect("the plan bakes the derivatives an encoder consumes")
+    }
+}
+
+/// One output's encoder: runs on its own thread and consumes every band, top to bottom. The
+/// iterator ends early only when the bake failed (the bake then reports why, not the encoder).
+pub type BandSink<'a> = Box<dyn FnOnce(&mut dyn Iterator<Item = Arc<Band>>) -> Result<()> + Send + 'a>;
+
+/// Bands queued per encoder (and row chunks queued from the decoder) before the bake waits.
+const QUEUE: usize = 2;
+
+/// The rows of the height field the current band needs, and the few the wrap rules reach from
+/// the far edge.
+struct Window {
+    width: usize,
+    /// First row held in `rows`.
+    first: usize,
+    rows: Vec<f32>,
+    /// The first rows of the map (kept for a repeat wrap at the bottom edge).
+    head: Vec<f32>,
+    /// The last rows of the map (read up front for a repeat wrap at the top edge).
+    tail: Vec<f32>,
+    height: usize,
+}
+
+impl Window {
+    fn held(&self) -> usize {
+        self.rows.len() / self.width
+    }
+
+    fn row(&self, r: usize) -> Option<&[f32]> {
+        let w = self.width;
+        if r >= self.first && r < self.first + self.held() {
+            let i = r - self.first;
+            return Some(&self.rows[i * w..(i + 1) * w]);
+        }
+        let head_rows = self.head.len() / w;
+        if r < head_rows {
+            return Some(&self.head[r * w..(r + 1) * w]);
+        }
+        let tail_first = self.height - self.tail.len() / w;
+        (r >= tail_first).then(|| &self.tail[(r - tail_first) * w..(r - tail_first + 1) * w])
+    }
+}
+
+/// Rows a band's tiles read, halo included, clipped to the map.
+fn rows_needed(tiles: &[Tile], height: u32) -> (usize, usize) {
+    let first = tiles.iter().map(|t| t.input.y as i64 - t.halo as i64).min().unwrap_or(0).max(0) as usize;
+    let end = tiles.iter().map(|t| (t.input.y + t.input.height + t.halo) as i64).max().unwrap_or(0).min(height as i64) as usize;
+    (first, end)
+}
+
+/// Rows a wrap rule may reach at the edges beyond a band's own window: a repeat along v reads
+/// the far edge (the sphere's pole rule and mirror/clamp stay near their own edge).
+fn edge_rows(s: &BakeSettings, halo: u32, height: u32) -> (usize, bool) {
+    let keep = (2 * halo as usize + 2).min(height as usize);
+    let far = !s.uv.is_identity() || (!matches!(s.surface, Surface::Sphere { .. }) && s.wrap_v == Wrap::Repeat);
+    (keep, far)
+}
+
+impl Baker {
+    /// Bakes `source` by `plan`, band by band, handing every band of results to each sink.
+    /// Returns the stage times; the sinks' own results stay with them.
+    pub fn stream(&mut self, source: &mut dyn HeightRows, plan: &BakePlan, sinks: Vec<BandSink<'_>>) -> Result<BakeStats> {
+        if (source.width(), source.height()) != (plan.width, plan.height) {
+            return Err(Error::Usage(format!(
+                "the plan is for {}x{} but the map is {}x{}",
+                plan.width,
+                plan.height,
+                source.width(),
+                source.height()
+            )));
+        }
+        let t = Instant::now();
+        let max_abs = source.max_abs()?;
+        let scan = t.elapsed();
+        let s = &plan.settings;
+        let factors = ShaderScales::new(s, plan.width, plan.height, max_abs);
+        let frame = FramePush::new(s, plan.width, plan.height);
+        let mut stats = BakeStats { tiles: plan.tiles.len(), scan, ..BakeStats::default() };
+
+        let setup = Instant::now();
+        self.pipeline_for(plan)?;
+        let specs: Vec<BufferSpec> = plan
+            .buffers
+            .iter()
+            .map(|b| BufferSpec {
+                size: b.bytes,
+                usage: if b.role == BufferRole::Heights { MemoryUse::Upload } else { MemoryUse::Readback },
+                name: b.role.name(),
+            })
+            .collect();
+        let mut slots: Vec<Vec<(BufferRole, Buffer)>> = Vec::new();
+        let min_block = self.min_block();
+        let pipeline = &self.pipelines[&super::baker::PipelineKey::new(plan.variant, s)];
+        for slot in 0..SLOTS {
+            let buffers = Buffer::group(&self.ctx, &specs, min_block)?;
+            pipeline.bind_set(slot, &buffers.iter().collect::<Vec<_>>());
+            slots.push(plan.buffers.iter().map(|b| b.role).zip(buffers).collect());
+        }
+        stats.setup = setup.elapsed();
+
+        let (w, h) = (plan.width as usize, plan.height as usize);
+        let halo = plan.tiles.first().map_or(0, |t| t.halo);
+        let (keep, far) = edge_rows(s, halo, plan.height);
+        let tail = if far { source.tail(keep as u32)? } else { Vec::new() };
+        let band_rows = plan.tiles.first().map_or(1, |t| t.height);
+        let mut window = Window { width: w, first: 0, rows: Vec::new(), head: Vec::new(), tail, height: h };
+
+        let result = std::thread::scope(|scope| -> Result<BakeStats> {
+            // The decoder: chunks of rows, in order, until the map ends or the bake stops.
+            let (rows_tx, rows_rx) = sync_channel::<Result<Vec<f32>>>(QUEUE);
+            let decoder = scope.spawn(move || {
+                let mut read = 0u32;
+                while read < plan.height {
+                    let mut chunk = Vec::with_capacity(band_rows as usize * w);
+                    let got = source.read_rows(band_rows, &mut chunk);
+                    let failed = got.is_err();
+                    if rows_tx.send(got.map(|()| chunk)).is_err() || failed {
+                        return;
+                    }
+                    read = (read + band_rows).min(plan.height);
+                }
+            });
+            let mut encoders = Vec::new();
+            let mut senders: Vec<SyncSender<Arc<Band>>> = Vec::new();
+            for sink in sinks {
+                let (tx, rx): (SyncSender<Arc<Band>>, Receiver<Arc<Band>>) = sync_channel(QUEUE);
+                senders.push(tx);
+                encoders.push(scope.spawn(move || sink(&mut rx.into_iter())));
+            }
+            let baked = self.run_bands(plan, &factors, frame, &mut slots, &mut window, rows_rx, &senders, keep, &mut stats);
+            // Closing the channels ends the encoders (early, after a failure).
+            drop(senders);
+            self.submitter.wait_all();
+            let t = Instant::now();
+            let mut first_error = baked.err();
+            for e in encoders {
+                let r = e.join().unwrap_or_else(|_| Err(Error::Usage("an encoder thread panicked".into())));
+                if let Err(err) = r {
+                    first_error.get_or_insert(err);
+                }
+            }
+            stats.encode_tail = t.elapsed();
+            let _ = decoder.join();
+            match first_error {
+                Some(e) => Err(e),
+                None => Ok(stats),
+            }
+        });
+        drop(slots);
+        result
+    }
+
+    /// The host's part of [`Baker::stream`]: fill a slot, start it, and finish the slot before
+    /// it in tile order, so one tile runs on the device while the next is gathered.
+    #[allow(clippy::too_many_arguments)]
+    fn run_bands(
+        &mut self,
+        plan: &BakePlan,
+        factors: &ShaderScales,
+        frame: FramePush,
+        slots: &mut [Vec<(BufferRole, Buffer)>],
+        window: &mut Window,
+        rows_rx: Receiver<Result<Vec<f32>>>,
+        senders: &[SyncSender<Arc<Band>>],
+        keep: usize,
+        stats: &mut BakeStats,
+    ) -> Result<()> {
+        let s = &plan.settings;
+        let key = super::baker::PipelineKey::new(plan.variant, s);
+        let Baker { pipelines, submitter, .. } = self;
+        let pipeline = &pipelines[&key];
+        let mut gpu = Some(Duration::ZERO);
+        let mut read_rows = 0usize;
+        // Tiles started and not yet finished, oldest first: (slot, tile index).
+        let mut in_flight: std::collections::VecDeque<(usize, usize)> = Default::default();
+        let mut band: Option<Band> = None;
+        let mut finish = |submitter: &mut crate::vk::Submitter,
+                          slots: &mut [Vec<(BufferRole, Buffer)>],
+                          slot: usize,
+                          tile: &Tile,
+                          band: &mut Option<Band>,
+                          stats: &mut BakeStats|
+         -> Result<()> {
+            let t0 = Instant::now();
+            let took = submitter.wait(slot)?;
+            gpu = gpu.zip(took).map(|(a, b)| a + b);
+            let t1 = Instant::now();
+            stats.dispatch_wall += t1 - t0;
+            let b = band.get_or_insert_with(|| {
+                let rows = tile.height;
+                let n = plan.width as usize * rows as usize;
+                Band {
+                    y: tile.y,
+                    rows,
+                    width: plan.width,
+                    normals: plan.variant.normals().then(|| vec![0.0; 3 * n]),
+                    derivatives: plan.variant.derivatives().then(|| vec![0.0; 2 * n]),
+                }
+            });
+            for (role, buf) in slots[slot].iter_mut() {
+                let src = &buf.read_f32()?[..];
+                match role {
+                    BufferRole::Normals => scatter::<3>(plan.width, b.y, tile, src, b.normals.as_mut().expect("normals band")),
+                    BufferRole::Derivatives => {
+                        scatter::<2>(plan.width, b.y, tile, src, b.derivatives.as_mut().expect("derivatives band"))
+                    }
+                    BufferRole::Heights => {}
+                }
+            }
+            stats.readback += t1.elapsed();
+            if tile.x + tile.width == plan.width {
+                let done = Arc::new(band.take().expect("a band is being assembled"));
+                let t = Instant::now();
+                for tx in senders {
+                    // A closed channel means that encoder failed; its error is reported.
+                    if tx.send(done.clone()).is_err() {
+                        return Err(Error::Usage("an encoder stopped".into()));
+                    }
+                }
+                stats.encode_wait += t.elapsed();
+            }
+            Ok(())
+        };
+
+        let mut i = 0;
+        while i < plan.tiles.len() {
+            // One band: the tiles that share a row range.
+            let y = plan.tiles[i].y;
+            let end = plan.tiles[i..].iter().position(|t| t.y != y).map_or(plan.tiles.len(), |n| i + n);
+            let (need_first, need_end) = rows_needed(&plan.tiles[i..end], plan.height);
+            let t = Instant::now();
+            while read_rows < need_end {
+                let chunk = rows_rx.recv().map_err(|_| Error::Usage("the decoder stopped".into()))??;
+                let head_missing = (keep * window.width).saturating_sub(window.head.len());
+                window.head.extend_from_slice(&chunk[..head_missing.min(chunk.len())]);
+                read_rows += chunk.len() / window.width;
+                window.rows.extend_from_slice(&chunk);
+            }
+            stats.decode_wait += t.elapsed();
+            if need_first > window.first {
+                let drop_rows = need_first - window.first;
+                window.rows.drain(..drop_rows * window.width);
+                window.first = need_first;
+            }
+            for (index, tile) in plan.tiles.iter().enumerate().take(end).skip(i) {
+                let slot = index % SLOTS;
+                if submitter.in_flight(slot) {
+                    let (done_slot, done_tile) = in_flight.pop_front().expect("a busy slot is in flight");
+                    debug_assert_eq!(done_slot, slot);
+                    finish(submitter, slots, done_slot, &plan.tiles[done_tile], &mut band, stats)?;
+                }
+                let t0 = Instant::now();
+                let heights = &mut slots[slot][0].1;
+                gather(window, s, tile, factors.prescale, heights.as_f32_mut())?;
+                heights.flush()?;
+                stats.upload += t0.elapsed();
+                let push = Push {
+                    width: tile.width,
+                    height: tile.height,
+                    in_stride: tile.input_width(),
+                    c: factors.c,
+                    tau: factors.tau,
+                    d: factors.d,
+                    origin: [tile.x, tile.y],
+                    frame,
+                }
+                .bytes();
+                let groups = [tile.width.div_ceil(WORKGROUP[0]), tile.height.div_ceil(WORKGROUP[1]), 1];
+                submitter.start(slot, |rec| rec.dispatch(pipeline, &push, groups))?;
+                in_flight.push_back((slot, index));
+            }
+            i = end;
+        }
+        while let Some((slot, tile)) = in_flight.pop_front() {
+            finish(submitter, slots, slot, &plan.tiles[tile], &mut band, stats)?;
+        }
+        stats.dispatch_gpu = gpu;
+        Ok(())
+    }
+}
+
+/// Copies the tile's input rectangle plus halo into `dst` (row stride `tile.input_width()`),
+/// resolving texels outside the image by the edge rules (`math::wrap::resolve_texel`). Inside
+/// the image the halo is the real neighbours, so tiles stitch seamlessly. Heights are
+/// multiplied by `prescale`, a power of two (exact; 1 for ordinary maps).
+fn gather(window: &Window, s: &BakeSettings, tile: &Tile, prescale: f64, dst: &mut [f32]) -> Result<()> {
+    let (w, h) = (window.width, window.height);
+    let halo = tile.halo as i64;
+    let (x0, y0) = (tile.input.x as i64 - halo, tile.input.y as i64 - halo);
+    let missing = |r: usize| Error::Usage(format!("internal: row {r} is not in the bake's window"));
+    // Columns of a row inside the image; rows past an edge resolve texel by texel (the
+    // sphere's pole rule shifts their columns).
+    let cols: Vec<usize> = (0..tile.input_width() as i64).map(|i| resolve_texel(s, w, h, x0 + i, 0).0).collect();
+    let scale = |v: f32| if prescale == 1.0 { v } else { (v as f64 * prescale) as f32 };
+    for (iy, row) in dst.chunks_exact_mut(cols.len()).take(tile.input_height() as usize).enumerate() {
+        let r = y0 + iy as i64;
+        if (0..h as i64).contains(&r) {
+            let src = window.row(r as usize).ok_or_else(|| missing(r as usize))?;
+            for (d, &c) in row.iter_mut().zip(&cols) {
+                *d = scale(src[c]);
+            }
+        } else {
+            for (i, d) in row.iter_mut().enumerate() {
+                let (c, rr) = resolve_texel(s, w, h, x0 + i as i64, r);
+                *d = scale(window.row(rr).ok_or_else(|| missing(rr))?[c]);
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Copies a tile's packed results (N floats a texel) into their place in the band from row
+/// `band_y`.
+fn scatter<const N: usize>(map_width: u32, band_y: u32, tile: &Tile, src: &[f32], out: &mut [f32]) {
+    let (tw, mw) = (tile.width as usize, map_width as usize);
+    for row in 0..tile.height as usize {
+        let src_row = &src[row * tw * N..(row + 1) * tw * N];
+        let start = ((tile.y - band_y) as usize + row) * mw + tile.x as usize;
+        out[start * N..(start + tw) * N].copy_from_slice(src_row);
+    }
+}
