@@ -185,7 +185,7 @@ fn timings_report_every_stage() {
     let Some(out) = run(&["bake", "h.png", "-o", "n.exr", "--timings"], dir.path()) else { return };
     assert!(out.status.success());
     let err = stderr(&out);
-    for stage in ["decode:", "upload:", "dispatch:", "readback:", "encode:"] {
+    for stage in ["open:", "scan:", "setup:", "upload:", "dispatch:", "readback:", "waits:", "total:"] {
         assert!(err.contains(stage), "--timings lacks {stage}: {err}");
     }
     assert!(err.contains("GPU (timestamps)"), "lavapipe has timestamps: {err}");

@@ -6,6 +6,9 @@ use bumpbake::io::{self, AtomicFile, Channel, Compression, DecodeOptions, Encode
 use bumpbake::math::shading::{PreviewSettings, Space, View};
 use bumpbake::settings::ScaleKey;
 use bumpbake::{BakeSettings, Baker, BakerOptions, Error, Green, Kernel, Outputs, Scale, Surface, UvTransform, Wrap};
+use bumpbake::bake::{Band, BandDerivatives, BandNormals, BandSink};
+use bumpbake::field::NormalMap;
+use std::sync::Arc;
 use clap::{Args, Parser, Subcommand};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -601,7 +604,53 @@ fn bake(args: BakeArgs) -> Result<(), Error> {
         return Err(Error::Usage(format!("--replace-nonfinite {v} must itself be finite")));
     }
     let t = Instant::now();
-    let (field, replaced) = io::load_finite_height(&args.height, &decode, args.replace_nonfinite)?;
+    let mut source = io::open_rows(&args.height, &decode, args.replace_nonfinite)?;
+    let t_open = t.elapsed();
+    let (width, height) = (source.width(), source.height());
+
+    let t = Instant::now();
+    let mut baker = Baker::new(&args.device.options(Some(&args.tiling)))?;
+    let t_device = t.elapsed();
+    let plan = baker.plan(width, height, &settings, outputs)?;
+
+    // Every output is encoded, band by band as the bake goes, into its temporary file; the
+    // files are renamed only when all succeeded, so a failure leaves no output changed.
+    let mut files = Vec::new();
+    for (path, _) in &targets {
+        files.push(AtomicFile::create(path)?);
+    }
+    let mut collected: Option<Vec<f32>> = None;
+    if preview_settings.is_some() {
+        if width as u64 * height as u64 > bumpbake::bake::MAX_TEXELS {
+            return Err(Error::Usage(format!("--preview needs the whole map in memory, and {width}x{height} is beyond {} texels", bumpbake::bake::MAX_TEXELS)));
+        }
+        collected = Some(Vec::new());
+    }
+    let t = Instant::now();
+    let stats = {
+        let mut sinks: Vec<BandSink<'_>> = Vec::new();
+        for ((_, format), file) in targets.iter().zip(files.iter_mut()) {
+            let path = file.target().to_path_buf();
+            let encode_err = move |message: String| Error::Encode { path, message };
+            sinks.push(match *format {
+                Some(format) => Box::new(move |bands: &mut dyn Iterator<Item = Arc<Band>>| {
+                    io::encode_normal_rows(file, width, height, format, &encode, bands.map(BandNormals)).map_err(encode_err)
+                }),
+                None => Box::new(move |bands: &mut dyn Iterator<Item = Arc<Band>>| {
+                    io::encode_derivative_rows(file, width, height, args.compression, bands.map(BandDerivatives)).map_err(encode_err)
+                }),
+            });
+        }
+        if let Some(out) = collected.as_mut() {
+            sinks.push(Box::new(move |bands: &mut dyn Iterator<Item = Arc<Band>>| {
+                bands.for_each(|b| out.extend_from_slice(BandNormals(b).as_ref()));
+                Ok(())
+            }));
+        }
+        baker.stream(source.as_mut(), &plan, sinks)?
+    };
+    let t_stream = t.elapsed();
+    let replaced = source.replaced();
     if replaced > 0 {
         eprintln!(
             "bumpbake: {}: replaced {replaced} NaN/Inf height(s) with {}",
@@ -609,61 +658,48 @@ fn bake(args: BakeArgs) -> Result<(), Error> {
             args.replace_nonfinite.unwrap_or_default()
         );
     }
-    let t_decode = t.elapsed();
-
     let t = Instant::now();
-    let mut baker = Baker::new(&args.device.options(Some(&args.tiling)))?;
-    let t_device = t.elapsed();
-    let plan = baker.plan(field.width(), field.height(), &settings, outputs)?;
-    let baked = baker.run(&field, &plan)?;
-
-    // Encode every output to its temporary file first; rename only when all succeeded, so a
-    // failure leaves no output changed.
-    let t = Instant::now();
-    let mut pending = Vec::new();
-    for (path, format) in &targets {
-        let mut file = AtomicFile::create(path)?;
-        match (format, &baked.normals, &baked.derivatives) {
-            (Some(format), Some(normals), _) => io::write_normals(&mut file, normals, *format, &encode)?,
-            (None, _, Some(d)) => io::write_derivatives(&mut file, d, args.compression)?,
-            _ => unreachable!("the plan bakes every result an output needs"),
-        }
-        pending.push(file);
-    }
-    if let (Some(path), Some(ps), Some(normals)) = (&args.preview, &preview_settings, &baked.normals) {
-        let image = baker.preview(normals, ps)?;
+    if let (Some(path), Some(ps), Some(texels)) = (&args.preview, &preview_settings, collected) {
+        let normals = NormalMap { width, height, texels: texels.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect() };
+        let image = baker.preview(&normals, ps)?;
         let mut file = AtomicFile::create(path)?;
         io::write_rgba_png(&mut file, image.width, image.height, &image.pixels)?;
-        pending.push(file);
+        files.push(file);
     }
-    let t_encode = t.elapsed();
+    let t_preview = t.elapsed();
 
     check_validation(&baker)?;
-    for file in pending {
+    for file in files {
         file.commit()?;
     }
 
     if args.timings {
-        let s = &baked.stats;
+        let s = &stats;
         let ms = |d: Duration| d.as_secs_f64() * 1e3;
-        let mpx = field.width() as f64 * field.height() as f64 / 1e6;
+        let mpx = width as f64 * height as f64 / 1e6;
+        let streamed = if source.streamed() { "streamed" } else { "decoded whole" };
         eprintln!("device:   {} ({})", baker.device().name, baker.device().device_type);
-        eprintln!("map:      {}x{} ({:.3} Mpx), {} tile(s), kernel {}", field.width(), field.height(), mpx, s.tiles, settings.kernel);
-        eprintln!("decode:   {:9.3} ms", ms(t_decode));
-        eprintln!("open:     {:9.3} ms (device, once per process)", ms(t_device));
+        eprintln!("map:      {width}x{height} ({mpx:.3} Mpx, {streamed}), {} tile(s), kernel {}", s.tiles, settings.kernel);
+        eprintln!("open:     {:9.3} ms (input header{})", ms(t_open), if source.streamed() { "" } else { " and whole decode" });
+        eprintln!("device:   {:9.3} ms (instance and device, once per process)", ms(t_device));
+        eprintln!("scan:     {:9.3} ms (float input: largest |h|, finiteness)", ms(s.scan));
         eprintln!("setup:    {:9.3} ms (pipeline, buffers)", ms(s.setup));
-        eprintln!("upload:   {:9.3} ms", ms(s.upload));
+        eprintln!("upload:   {:9.3} ms (gather tiles with halos)", ms(s.upload));
         match s.dispatch_gpu {
             Some(gpu) => eprintln!(
-                "dispatch: {:9.3} ms GPU (timestamps), {:.3} ms wall, {:.1} Mpx/s GPU",
+                "dispatch: {:9.3} ms GPU (timestamps), {:.3} ms waited, {:.1} Mpx/s GPU",
                 ms(gpu),
                 ms(s.dispatch_wall),
                 mpx / gpu.as_secs_f64().max(1e-9)
             ),
-            None => eprintln!("dispatch: {:9.3} ms wall (device has no timestamps)", ms(s.dispatch_wall)),
+            None => eprintln!("dispatch: {:9.3} ms waited (device has no timestamps)", ms(s.dispatch_wall)),
         }
         eprintln!("readback: {:9.3} ms", ms(s.readback));
-        eprintln!("encode:   {:9.3} ms ({} output(s))", ms(t_encode), targets.len());
+        eprintln!("waits:    {:9.3} ms for the decoder, {:.3} ms for the encoders, {:.3} ms encoding after the last band", ms(s.decode_wait), ms(s.encode_wait), ms(s.encode_tail));
+        eprintln!("total:    {:9.3} ms decode + bake + encode ({} output(s), overlapped), {:.1} Mpx/s", ms(t_stream), targets.len(), mpx / t_stream.as_secs_f64().max(1e-9));
+        if args.preview.is_some() {
+            eprintln!("preview:  {:9.3} ms", ms(t_preview));
+        }
     }
     Ok(())
 }

@@ -88,7 +88,22 @@ pub fn load_height(path: &Path, options: &DecodeOptions) -> Result<HeightField> 
         return load_exr(path, options).map_err(decode_err);
     }
     match image::guess_format(&magic[..got]) {
-        Ok(format @ (image::ImageFormat::Png | image::ImageFormat::Tiff | image::ImageFormat::Jpeg)) => {
+        Ok(image::ImageFormat::Png) => match super::rows::PngRows::open(path, options).map_err(decode_err)? {
+            // The streamed decoder, read whole: one PNG path for bake, batch and tests.
+            Some(mut rows) => {
+                use super::rows::HeightRows;
+                let (w, h) = (rows.width() as u64, rows.height() as u64);
+                if w * h > MAX_TEXELS {
+                    return Err(decode_err(format!(
+                        "the header claims {w}x{h} texels ({:.1} GiB decoded), beyond bumpbake's limit of {MAX_TEXELS} texels held in memory",
+                        (w * h * 4) as f64 / (1u64 << 30) as f64
+                    )));
+                }
+                super::rows::read_all(&mut rows)
+            }
+            None => load_image(path, image::ImageFormat::Png, options).map_err(decode_err),
+        },
+        Ok(format @ (image::ImageFormat::Tiff | image::ImageFormat::Jpeg)) => {
             load_image(path, format, options).map_err(decode_err)
         }
         Ok(other) => Err(decode_err(format!("is {other:?}, which bumpbake does not read (PNG, TIFF, JPEG or OpenEXR)"))),

@@ -156,7 +156,7 @@ fn check_size(w: u64, h: u64) -> std::result::Result<(), String> {
 }
 
 /// A PNG decoded row by row.
-struct PngRows {
+pub(crate) struct PngRows {
     path: PathBuf,
     options: DecodeOptions,
     reader: png::Reader<BufReader<File>>,
@@ -169,7 +169,7 @@ struct PngRows {
 
 impl PngRows {
     /// `None` where the PNG is interlaced: Adam7 passes do not arrive as rows.
-    fn open(path: &Path, options: &DecodeOptions) -> std::result::Result<Option<Self>, String> {
+    pub(crate) fn open(path: &Path, options: &DecodeOptions) -> std::result::Result<Option<Self>, String> {
         let reader = Self::reader(path)?;
         let info = reader.info();
         if info.interlaced {
@@ -245,6 +245,11 @@ impl HeightRows for PngRows {
                 }
             }
             self.next += 1;
+            if self.next == self.height {
+                // The rest of the image data must be whole too (a cut or a bad CRC after the
+                // last row's bytes is still a broken file).
+                self.reader.finish().map_err(|e| Error::Decode { path: self.path.clone(), message: describe_png(e) })?;
+            }
         }
         Ok(())
     }
