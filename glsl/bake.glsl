@@ -1,6 +1,6 @@
 // bumpbake's bake shader, shared by the bake_*.comp entry points.
 //
-// One invocation bakes one texel of a rectangle of the height field. The input buffer holds that
+// One invocation bakes TEXELS consecutive texels of a row of a rectangle of the height field. The input buffer holds that
 // rectangle plus a halo of HALO texels on every side, already resolved by the edge rules at true
 // image edges and copied from neighbouring texels elsewhere, so the shader never asks where the
 // rectangle lies in the image: a whole-image bake and one tile of a larger bake run the same code.
@@ -24,6 +24,10 @@ layout(constant_id = 5) const uint SURFACE = 0;
 // 1: a texture transform maps each output texel to a point of the (repeating) bump map, whose
 // gradient is blended bilinearly from the four nearest texels and carried by the chain rule J.
 layout(constant_id = 6) const uint SAMPLED = 0;
+// Texels per invocation along x (1, 2, 4 or 8; 1 whenever SAMPLED). With more than one, the
+// invocation loads its block of heights plus halo into registers once and every texel's kernel
+// reads it there: on CPU devices (lavapipe) this is what the benchmark shows fastest.
+layout(constant_id = 7) const uint TEXELS = 1;
 
 // The host picks these so nothing overflows whatever the strength (see bake/baker.rs): with the
 // heights prescaled by a power of two, B = sigma * g, K = max(|sigma_x|, |sigma_y|, 1), and the
@@ -59,8 +63,31 @@ layout(set = 0, binding = 1, std430) writeonly buffer Normals { float n[]; } nor
 layout(set = 0, binding = 2, std430) writeonly buffer Derivs { float d[]; } derivs;
 #endif
 
+// The block of an invocation that bakes TEXELS texels from column block_x0: rows y - HALO ..
+// y + HALO, columns block_x0 - HALO .. block_x0 + TEXELS - 1 + HALO (at most 5 x 12).
+const uint MAX_BLOCK_ROWS = 5u;
+const uint MAX_BLOCK_COLS = 12u;
+float block[MAX_BLOCK_ROWS][MAX_BLOCK_COLS];
+uint block_x0 = 0u;
+
+void load_block(uint x0, uint y) {
+    block_x0 = x0;
+    // Columns past the input's right edge (a last, partial block) read its last column: in
+    // bounds, and those texels are never written.
+    uint last = pc.in_stride - 1u;
+    for (uint r = 0u; r < 2u * HALO + 1u; ++r) {
+        uint row = (y + r) * pc.in_stride;
+        for (uint c = 0u; c < TEXELS + 2u * HALO; ++c) {
+            block[r][c] = heights.h[row + min(x0 + c, last)];
+        }
+    }
+}
+
 // Height at (x + dx, y + dy) of the output rectangle; dy grows downward, as rows do.
 float height_at(uint x, uint y, int dx, int dy) {
+    if (TEXELS > 1u && SAMPLED == 0u) {
+        return block[uint(int(HALO) + dy)][uint(int(x - block_x0 + HALO) + dx)];
+    }
     uint ix = uint(int(x + HALO) + dx);
     uint iy = uint(int(y + HALO) + dy);
     return heights.h[iy * pc.in_stride + ix];
@@ -160,12 +187,7 @@ vec3 frame_normal(vec3 ps, vec3 pt, vec2 a) {
     return v / length(v);
 }
 
-void main() {
-    uint x = gl_GlobalInvocationID.x;
-    uint y = gl_GlobalInvocationID.y;
-    if (x >= pc.width || y >= pc.height) {
-        return;
-    }
+void bake_texel(uint x, uint y) {
     vec2 g = output_gradient(x, y);
     uint o = y * pc.width + x;
 #if WRITE_NORMALS
@@ -206,4 +228,26 @@ void main() {
     derivs.d[2u * o] = b.x;
     derivs.d[2u * o + 1u] = b.y;
 #endif
+}
+
+void main() {
+    uint y = gl_GlobalInvocationID.y;
+    if (TEXELS > 1u && SAMPLED == 0u) {
+        uint x0 = gl_GlobalInvocationID.x * TEXELS;
+        if (x0 >= pc.width || y >= pc.height) {
+            return;
+        }
+        load_block(x0, y);
+        for (uint t = 0u; t < TEXELS; ++t) {
+            if (x0 + t < pc.width) {
+                bake_texel(x0 + t, y);
+            }
+        }
+    } else {
+        uint x = gl_GlobalInvocationID.x;
+        if (x >= pc.width || y >= pc.height) {
+            return;
+        }
+        bake_texel(x, y);
+    }
 }

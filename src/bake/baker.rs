@@ -28,6 +28,9 @@ pub struct BakerOptions {
     /// Cap on the device memory one bake's buffers may use together, bytes; tiles shrink to
     /// fit, and a map that cannot fit even in one-texel tiles is refused.
     pub max_device_memory: Option<u64>,
+    /// Texels each shader invocation bakes (1, 2 or 4); `None` picks by device type: 4 on CPU
+    /// devices, where `make bench` measured it fastest, else 1. The results are identical.
+    pub texels_per_invocation: Option<u32>,
 }
 
 /// Where the time of one bake went.
@@ -76,11 +79,15 @@ pub(super) struct PipelineKey {
     surface: u32,
     /// A texture transform resamples the map (`SAMPLED`).
     sampled: bool,
+    /// Texels per invocation (`TEXELS`); 1 when sampled.
+    pub(super) texels: u32,
 }
 
 impl PipelineKey {
-    pub(super) fn new(variant: Variant, s: &BakeSettings) -> Self {
-        Self { variant, kernel: s.kernel, green: s.green, surface: surface_id(&s.surface), sampled: !s.uv.is_identity() }
+    pub(super) fn new(variant: Variant, s: &BakeSettings, texels: u32) -> Self {
+        let sampled = !s.uv.is_identity();
+        let texels = if sampled { 1 } else { texels };
+        Self { variant, kernel: s.kernel, green: s.green, surface: surface_id(&s.surface), sampled, texels }
     }
 
     /// The pipeline's debug name, also what `batch --dry-run` lists.
@@ -99,7 +106,7 @@ impl PipelineKey {
 /// The name of the pipeline variant a bake with these settings and outputs uses (what its
 /// debug label says and what `batch --dry-run` lists); `None` when nothing is asked for.
 pub fn pipeline_label(settings: &BakeSettings, outputs: Outputs) -> Option<String> {
-    Variant::for_outputs(outputs).map(|v| PipelineKey::new(v, settings).label())
+    Variant::for_outputs(outputs).map(|v| PipelineKey::new(v, settings, 1).label())
 }
 
 fn surface_id(s: &Surface) -> u32 {
@@ -132,6 +139,8 @@ pub struct Baker {
     pub(super) ctx: Context,
     tile: Option<u32>,
     pub(super) limits: crate::vk::DeviceLimits,
+    /// Texels per shader invocation.
+    pub(super) texels: u32,
 }
 
 impl Baker {
@@ -143,7 +152,13 @@ impl Baker {
         if let Some(cap) = options.max_device_memory {
             limits.memory_budget = limits.memory_budget.min(cap);
         }
-        Ok(Self { pipelines: HashMap::new(), previews: HashMap::new(), submitter, ctx, tile: options.tile, limits })
+        let texels = match options.texels_per_invocation {
+            Some(n @ (1 | 2 | 4 | 8)) => n,
+            Some(n) => return Err(Error::Usage(format!("{n} texels per invocation: use 1, 2, 4 or 8"))),
+            None if ctx.info().device_type == crate::vk::DeviceType::Cpu => 4,
+            None => 1,
+        };
+        Ok(Self { pipelines: HashMap::new(), previews: HashMap::new(), submitter, ctx, tile: options.tile, limits, texels })
     }
 
     /// The device the baker runs on.
@@ -154,6 +169,11 @@ impl Baker {
     /// Every validation message so far (empty when validation is off).
     pub fn validation_messages(&self) -> Vec<String> {
         self.ctx.validation_messages()
+    }
+
+    /// Texels each invocation of the bake shader computes.
+    pub fn texels_per_invocation(&self) -> u32 {
+        self.texels
     }
 
     /// Whether the validation layer is on.
@@ -214,7 +234,7 @@ impl Baker {
 
     /// The pipeline `plan` runs, created on first use.
     pub(super) fn pipeline_for(&mut self, plan: &BakePlan) -> Result<&ComputePipeline> {
-        let key = PipelineKey::new(plan.variant, &plan.settings);
+        let key = PipelineKey::new(plan.variant, &plan.settings, self.texels);
         if !self.pipelines.contains_key(&key) {
             let pipeline = create_pipeline(&self.ctx, key)?;
             self.pipelines.insert(key, pipeline);
@@ -325,7 +345,7 @@ impl Push {
     }
 }
 
-fn create_pipeline(ctx: &Context, key: PipelineKey) -> Result<ComputePipeline> {
+pub(super) fn create_pipeline(ctx: &Context, key: PipelineKey) -> Result<ComputePipeline> {
     let spirv = match key.variant {
         Variant::Normals => crate::shaders::BAKE_NORMALS,
         Variant::Derivatives => crate::shaders::BAKE_DERIVATIVES,
@@ -344,6 +364,7 @@ fn create_pipeline(ctx: &Context, key: PipelineKey) -> Result<ComputePipeline> {
         (4, key.kernel.halo()),
         (5, key.surface),
         (6, key.sampled as u32),
+        (7, key.texels),
     ];
     ComputePipeline::new(ctx, &key.label(), spirv, bindings, &spec, Push::BYTES)
 }

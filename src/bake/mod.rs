@@ -5,6 +5,7 @@
 pub mod baker;
 pub mod plan;
 pub mod preview;
+pub mod probe;
 pub mod stream;
 
 pub use baker::{pipeline_label, Baked, BakeStats, Baker, BakerOptions};

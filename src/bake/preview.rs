@@ -1,7 +1,7 @@
 //! Lit previews on the GPU (`glsl/preview.comp`), the baker's second kind of work.
 
 use super::baker::Baker;
-use super::plan::{MAX_BUFFER_BYTES, WORKGROUP};
+use super::plan::WORKGROUP;
 use crate::error::{Error, Result};
 use crate::field::NormalMap;
 use crate::math::shading::{PreviewSettings, Space, View};
@@ -29,7 +29,7 @@ impl Baker {
         if ow == 0 || oh == 0 {
             return Err(Error::Usage("a preview needs at least one pixel".into()));
         }
-        let budget = self.device().limits.max_storage_buffer_range.min(MAX_BUFFER_BYTES);
+        let budget = self.device().limits.max_storage_buffer_range;
         let in_bytes = w as u64 * h as u64 * 12;
         let out_bytes = ow as u64 * oh as u64 * 4;
         if in_bytes > budget || out_bytes > budget || in_bytes + out_bytes > self.limits.memory_budget {

@@ -143,7 +143,8 @@ impl Baker {
             .collect();
         let mut slots: Vec<Vec<(BufferRole, Buffer)>> = Vec::new();
         let min_block = self.min_block();
-        let pipeline = &self.pipelines[&super::baker::PipelineKey::new(plan.variant, s)];
+        let key = super::baker::PipelineKey::new(plan.variant, s, self.texels);
+        let pipeline = &self.pipelines[&key];
         for slot in 0..SLOTS {
             let buffers = Buffer::group(&self.ctx, &specs, min_block)?;
             pipeline.bind_set(slot, &buffers.iter().collect::<Vec<_>>());
@@ -219,7 +220,7 @@ impl Baker {
         stats: &mut BakeStats,
     ) -> Result<()> {
         let s = &plan.settings;
-        let key = super::baker::PipelineKey::new(plan.variant, s);
+        let key = super::baker::PipelineKey::new(plan.variant, s, self.texels);
         let Baker { pipelines, submitter, .. } = self;
         let pipeline = &pipelines[&key];
         let mut gpu = Some(Duration::ZERO);
@@ -318,7 +319,7 @@ impl Baker {
                     frame,
                 }
                 .bytes();
-                let groups = [tile.width.div_ceil(WORKGROUP[0]), tile.height.div_ceil(WORKGROUP[1]), 1];
+                let groups = [tile.width.div_ceil(WORKGROUP[0] * key.texels), tile.height.div_ceil(WORKGROUP[1]), 1];
                 submitter.start(slot, |rec| rec.dispatch(pipeline, &push, groups))?;
                 in_flight.push_back((slot, index));
             }

@@ -37,6 +37,32 @@ enum Command {
     /// Measure error against run time for every kernel and precision, or (--stress) check
     /// numerical stability on stiff and extreme inputs.
     Report(ReportArgs),
+    /// Benchmark: per-stage times and throughput by size, a roofline probe, compression levels,
+    /// start-up, and other bakers on the same input (writes DIR/results.json and results.md).
+    Bench(BenchArgs),
+}
+
+/// Options of `bumpbake bench`.
+#[derive(Debug, Args)]
+struct BenchArgs {
+    /// Directory for generated inputs (kept between runs), outputs and the results.
+    #[arg(long, default_value = "bench", value_name = "DIR")]
+    out: PathBuf,
+
+    /// Square map sizes for the stage table, comma-separated.
+    #[arg(long, default_value = "1024,4096,8192", value_name = "N,N,..", value_delimiter = ',')]
+    sizes: Vec<u32>,
+
+    /// Runs per measurement (medians are reported, with min and max).
+    #[arg(long, default_value = "5", value_name = "N")]
+    repeats: usize,
+
+    /// Sizes the other bakers run on, comma-separated; 0 skips them.
+    #[arg(long, default_value = "4096,8192", value_name = "N,N,..", value_delimiter = ',')]
+    peer_sizes: Vec<u32>,
+
+    #[command(flatten)]
+    device: DeviceArgs,
 }
 
 /// Device options shared by every command that opens one.
@@ -61,6 +87,12 @@ struct TilingArgs {
     /// Cap the device memory a bake may use (bytes, or with K, M, G): tiles shrink to fit.
     #[arg(long, value_name = "BYTES", env = "BUMPBAKE_MAX_DEVICE_MEMORY", value_parser = parse_bytes)]
     max_device_memory: Option<u64>,
+
+    /// Texels each shader invocation bakes, 1, 2, 4 or 8 [default: by device type, 4 on CPU
+    /// devices, else 1] (the result is identical).
+    #[arg(long, value_name = "N", env = "BUMPBAKE_TEXELS_PER_INVOCATION", hide_short_help = true,
+          value_parser = clap::builder::TypedValueParser::map(clap::builder::PossibleValuesParser::new(["1", "2", "4", "8"]), |s| s.parse::<u32>().expect("listed")))]
+    texels_per_invocation: Option<u32>,
 }
 
 impl DeviceArgs {
@@ -71,6 +103,7 @@ impl DeviceArgs {
             device: self.device,
             tile: tiling.and_then(|t| t.tile),
             max_device_memory: tiling.and_then(|t| t.max_device_memory),
+            texels_per_invocation: tiling.and_then(|t| t.texels_per_invocation),
         }
     }
 }
@@ -341,8 +374,8 @@ struct BakeArgs {
     #[arg(long, default_value = "f16", value_name = "D")]
     depth: ExrDepth,
 
-    /// EXR compression: none, rle, zip or piz.
-    #[arg(long, default_value = "zip", value_name = "C")]
+    /// EXR compression: none, rle, zip or piz (lossless; piz measured fastest at the same size).
+    #[arg(long, default_value = "piz", value_name = "C")]
     compression: Compression,
 
     /// PNG bits per sample: 8 or 16.
@@ -463,6 +496,7 @@ pub fn main() -> ExitCode {
         Command::Preview(_) => "preview",
         Command::Batch(_) => "batch",
         Command::Report(_) => "report",
+        Command::Bench(_) => "bench",
     };
     let result = match cli.command {
         Command::Bake(args) => bake(*args),
@@ -470,6 +504,7 @@ pub fn main() -> ExitCode {
         Command::Report(args) => report(args),
         Command::Preview(args) => preview(args),
         Command::Batch(args) => batch(args),
+        Command::Bench(args) => bench(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -764,6 +799,28 @@ fn report(args: ReportArgs) -> Result<(), Error> {
     write_file(&args.out.join("report.svg"), svg.as_bytes())?;
     eprintln!("bumpbake report: wrote {}/report.csv, report.json and report.svg", args.out.display());
     check_validation(&baker)
+}
+
+fn bench(args: BenchArgs) -> Result<(), Error> {
+    use bumpbake::report::bench;
+    if args.repeats == 0 || args.sizes.iter().any(|&n| n < 16) {
+        return Err(Error::Usage("--repeats must be at least 1 and every size at least 16".into()));
+    }
+    let options = bench::BenchOptions {
+        dir: args.out.clone(),
+        sizes: args.sizes,
+        repeats: args.repeats,
+        peer_sizes: args.peer_sizes.into_iter().filter(|&n| n > 0).collect(),
+        device: args.device.device,
+    };
+    let results = bench::run(&options)?;
+    let table = bench::table(&results);
+    let json = serde_json::to_string_pretty(&results).map_err(|e| Error::Usage(e.to_string()))?;
+    write_file(&args.out.join("results.json"), json.as_bytes())?;
+    write_file(&args.out.join("results.md"), table.as_bytes())?;
+    println!("{table}");
+    eprintln!("wrote {} and {}", args.out.join("results.json").display(), args.out.join("results.md").display());
+    Ok(())
 }
 
 fn check_validation(baker: &Baker) -> Result<(), Error> {

@@ -1,9 +1,11 @@
 //! Measurements users can read: error against run time (`bumpbake report`) and the numerical
-//! stability suite (`bumpbake report --stress`).
+//! stability suite (`bumpbake report --stress`), and the benchmark (`bumpbake bench`).
 
 pub mod accuracy;
+pub mod bench;
 pub mod chart;
 pub mod fields;
+pub mod peers;
 pub mod stress;
 
 pub use accuracy::{AccuracyReport, AngleStats, Precision, ReportOptions, SummaryRow};

@@ -7,7 +7,7 @@ use bumpbake::{Baker, BakerOptions, Error};
 /// A validating baker, or `None` (with a loud notice) where this machine has no Vulkan device.
 /// Under CI (`CI` set) a missing device or validation layer fails the test instead.
 pub fn baker_with(tile: Option<u32>) -> Option<Baker> {
-    match Baker::new(&BakerOptions { validation: true, device: None, tile, max_device_memory: None }) {
+    match Baker::new(&BakerOptions { validation: true, tile, ..Default::default() }) {
         Ok(b) => {
             assert!(b.validation_enabled());
             Some(b)
@@ -17,6 +17,15 @@ pub fn baker_with(tile: Option<u32>) -> Option<Baker> {
             None
         }
         Err(e) => panic!("cannot open a validating Vulkan device: {e}"),
+    }
+}
+
+/// A validating baker whose shader bakes `texels` texels per invocation.
+pub fn baker_texels(tile: Option<u32>, texels: u32) -> Option<Baker> {
+    let b = Baker::new(&BakerOptions { validation: true, tile, texels_per_invocation: Some(texels), ..Default::default() });
+    match b {
+        Ok(b) => Some(b),
+        Err(_) => baker_with(tile).map(|_| unreachable!("the device opened without the option")),
     }
 }
 

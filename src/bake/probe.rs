@@ -1,0 +1,78 @@
+//! The benchmark's roofline probe: the bake shader against a copy shader that moves the same
+//! bytes (4 in, 12 out per texel) with the same texels per invocation, timed on the device by
+//! timestamps. Not part of a bake.
+
+use super::baker::{Baker, FramePush, PipelineKey, Push, ShaderScales};
+use super::plan::{Variant, WORKGROUP};
+use crate::error::Result;
+use crate::settings::BakeSettings;
+use crate::vk::pipeline::ComputePipeline;
+use crate::vk::{Buffer, BufferSpec, MemoryUse};
+use std::time::Duration;
+
+/// Median GPU times of one `width` × `height` dispatch.
+#[derive(Debug, Clone, Copy)]
+pub struct Roofline {
+    /// The normals bake (default settings: Sobel, tangent frame).
+    pub bake: Duration,
+    /// The copy shader.
+    pub copy: Duration,
+    /// The first bake dispatch, which on lavapipe includes compiling the shader.
+    pub first_bake: Duration,
+}
+
+impl Baker {
+    /// Times the bake and copy shaders on one `width` × `height` tile, `repeats` times each,
+    /// with `texels` texels per invocation; `None` without timestamp support.
+    pub fn probe_roofline(&mut self, width: u32, height: u32, texels: u32, repeats: usize) -> Result<Option<Roofline>> {
+        let s = BakeSettings::default();
+        let key = PipelineKey::new(Variant::Normals, &s, texels);
+        let halo = s.kernel.halo();
+        let (iw, ih) = ((width + 2 * halo) as u64, (height + 2 * halo) as u64);
+        let mut buffers = Buffer::group(
+            &self.ctx,
+            &[
+                BufferSpec { size: iw * ih * 4, usage: MemoryUse::Upload, name: "probe heights" },
+                BufferSpec { size: width as u64 * height as u64 * 12, usage: MemoryUse::Readback, name: "probe normals" },
+            ],
+            self.min_block(),
+        )?;
+        for (i, h) in buffers[0].as_f32_mut().iter_mut().enumerate() {
+            *h = ((i % 977) as f32 * 0.37).sin();
+        }
+        buffers[0].flush()?;
+        let bake = super::baker::create_pipeline(&self.ctx, key)?;
+        let spec = [(0, WORKGROUP[0]), (1, WORKGROUP[1]), (4, halo), (7, texels)];
+        let copy = ComputePipeline::new(&self.ctx, "copy probe", crate::shaders::COPY, &[0, 1], &spec, 12)?;
+        let refs: Vec<&Buffer> = buffers.iter().collect();
+        bake.bind(&refs);
+        copy.bind(&refs);
+        let factors = ShaderScales::new(&s, width, height, 1.0);
+        let push = Push {
+            width,
+            height,
+            in_stride: width + 2 * halo,
+            c: factors.c,
+            tau: factors.tau,
+            d: factors.d,
+            origin: [0, 0],
+            frame: FramePush::new(&s, width, height),
+        }
+        .bytes();
+        let copy_push: Vec<u8> = [width, height, width + 2 * halo].iter().flat_map(|w| w.to_ne_bytes()).collect();
+        let groups = [width.div_ceil(WORKGROUP[0] * texels), height.div_ceil(WORKGROUP[1]), 1];
+        let Some(first_bake) = self.submitter.submit(|rec| rec.dispatch(&bake, &push, groups))? else {
+            return Ok(None);
+        };
+        let _ = self.submitter.submit(|rec| rec.dispatch(&copy, &copy_push, groups))?;
+        let mut bakes = Vec::new();
+        let mut copies = Vec::new();
+        for _ in 0..repeats.max(1) {
+            bakes.push(self.submitter.submit(|rec| rec.dispatch(&bake, &push, groups))?.unwrap_or_default());
+            copies.push(self.submitter.submit(|rec| rec.dispatch(&copy, &copy_push, groups))?.unwrap_or_default());
+        }
+        bakes.sort();
+        copies.sort();
+        Ok(Some(Roofline { bake: bakes[bakes.len() / 2], copy: copies[copies.len() / 2], first_bake }))
+    }
+}

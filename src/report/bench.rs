@@ -1,0 +1,489 @@
+//! `bumpbake bench`: throughput and per-stage times by map size, the bake shader against a copy
+//! shader (roofline), end-to-end against decode + encode alone, the compression levels of each
+//! format, start-up costs, and other normal-map bakers on the same input, each timed in the same
+//! run. Medians with min and max; written to `results.json` and printed as a table.
+
+use crate::bake::{Band, BandNormals, BandSink, Baker, BakerOptions};
+use crate::error::{Error, Result};
+use crate::io::{self, Compression, DecodeOptions, EncodeOptions, ExrDepth, OutputFormat, PngBits, PngCompression};
+use crate::settings::{BakeSettings, Outputs};
+use serde::Serialize;
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// What to measure.
+#[derive(Debug, Clone)]
+pub struct BenchOptions {
+    /// Where inputs are generated (and kept) and outputs written.
+    pub dir: PathBuf,
+    /// Square map sizes for the stage table.
+    pub sizes: Vec<u32>,
+    /// Runs per measurement (the median is reported).
+    pub repeats: usize,
+    /// Sizes the other bakers run on; empty skips them.
+    pub peer_sizes: Vec<u32>,
+    /// Device to bake on.
+    pub device: Option<usize>,
+}
+
+/// Median, min and max of some runs, in seconds.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Spread {
+    /// Median.
+    pub median: f64,
+    /// Fastest.
+    pub min: f64,
+    /// Slowest.
+    pub max: f64,
+}
+
+impl Spread {
+    /// The spread of some runs (at least one).
+    pub fn of_runs(runs: Vec<f64>) -> Self {
+        Self::of(runs)
+    }
+
+    fn of(mut runs: Vec<f64>) -> Self {
+        runs.sort_by(f64::total_cmp);
+        Spread { median: runs[runs.len() / 2], min: runs[0], max: runs[runs.len() - 1] }
+    }
+}
+
+/// One size's row of the stage table.
+#[derive(Debug, Clone, Serialize)]
+pub struct SizeRow {
+    /// Side of the map.
+    pub size: u32,
+    /// End to end: 16-bit PNG in, f16 EXR (PIZ) and 16-bit PNG out (the defaults), seconds.
+    pub total: Spread,
+    /// Megatexels per second end to end (median).
+    pub mpx_per_s: f64,
+    /// Decoding alone (every row, discarded).
+    pub decode_alone: Spread,
+    /// Encoding the same two outputs alone, from memory, both at once (sizes up to 8192).
+    pub encode_alone: Option<Spread>,
+    /// total / (decode alone + encode alone).
+    pub overhead_ratio: Option<f64>,
+    /// Medians of the bake's own stage times, seconds: gather/upload, GPU dispatch
+    /// (timestamps), readback, waiting for the decoder, encoding after the last band.
+    pub upload: f64,
+    /// GPU time by timestamps.
+    pub dispatch_gpu: f64,
+    /// Readback copies.
+    pub readback: f64,
+    /// Waiting for the decoder.
+    pub decode_wait: f64,
+    /// Encoding after the last band.
+    pub encode_tail: f64,
+    /// Dispatches.
+    pub tiles: usize,
+}
+
+/// The roofline probe at one texels-per-invocation setting.
+#[derive(Debug, Clone, Serialize)]
+pub struct RooflineRow {
+    /// Texels per invocation.
+    pub texels: u32,
+    /// Bake dispatch, Mpx/s by GPU timestamps.
+    pub bake_mpx_per_s: f64,
+    /// Copy dispatch, Mpx/s.
+    pub copy_mpx_per_s: f64,
+    /// Bake / copy throughput.
+    pub ratio: f64,
+    /// Bytes per second the bake moves (16 B a texel).
+    pub bake_gb_per_s: f64,
+}
+
+/// One compression setting's cost on a real-looking map.
+#[derive(Debug, Clone, Serialize)]
+pub struct CompressionRow {
+    /// Format and level.
+    pub name: String,
+    /// Encode time.
+    pub seconds: Spread,
+    /// File size, bytes.
+    pub bytes: u64,
+}
+
+/// Another baker on the same input.
+#[derive(Debug, Clone, Serialize)]
+pub struct PeerRow {
+    /// The tool.
+    pub tool: String,
+    /// Map side.
+    pub size: u32,
+    /// What it wrote.
+    pub output: String,
+    /// Wall time, or `None` where it failed.
+    pub seconds: Option<Spread>,
+    /// Why it is missing or failed.
+    pub note: String,
+}
+
+/// Everything `bumpbake bench` measured.
+#[derive(Debug, Clone, Serialize)]
+pub struct BenchResults {
+    /// The device.
+    pub device: String,
+    /// The machine (CPU model and cores).
+    pub machine: String,
+    /// Texels per invocation the baker chose for this device.
+    pub texels_per_invocation: u32,
+    /// Per size.
+    pub sizes: Vec<SizeRow>,
+    /// Bake against copy, 2048×2048, per texels-per-invocation.
+    pub roofline: Vec<RooflineRow>,
+    /// Compression levels on the 4096² map's normals.
+    pub compression: Vec<CompressionRow>,
+    /// Start-up: opening the instance and device, and the first dispatch (shader compile on
+    /// lavapipe) against a later one, seconds.
+    pub startup: Startup,
+    /// Other bakers, and bumpbake's CLI on the same inputs and output depth.
+    pub peers: Vec<PeerRow>,
+}
+
+/// What the first bake pays.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Startup {
+    /// Instance + device + submitter.
+    pub open: f64,
+    /// First dispatch of a pipeline (GPU time), 2048².
+    pub first_dispatch: f64,
+    /// Median later dispatch, 2048².
+    pub later_dispatch: f64,
+}
+
+fn secs(d: Duration) -> f64 {
+    d.as_secs_f64()
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// Writes a real-looking `size`² 16-bit terrain (fractal value noise plus texel noise) as a PNG,
+/// generated and encoded row band by row band, so even 32768² needs little memory.
+pub fn write_terrain_png(path: &Path, size: u32, seed: u64) -> Result<()> {
+    let mut file = io::AtomicFile::create(path)?;
+    let encode = |out: &mut io::AtomicFile| -> std::result::Result<(), png::EncodingError> {
+        let mut enc = png::Encoder::new(out, size, size);
+        enc.set_color(png::ColorType::Grayscale);
+        enc.set_depth(png::BitDepth::Sixteen);
+        enc.set_compression(png::Compression::Fast);
+        let mut writer = enc.write_header()?;
+        let mut stream = writer.stream_writer()?;
+        let band = 64u32;
+        for y0 in (0..size).step_by(band as usize) {
+            let rows = band.min(size - y0);
+            let mut bytes = vec![0u8; rows as usize * size as usize * 2];
+            let half = (rows as usize).div_ceil(2) * size as usize * 2;
+            let (a, b) = bytes.split_at_mut(half.min(rows as usize * size as usize * 2));
+            std::thread::scope(|s| {
+                for (part, first) in [(a, y0), (b, y0 + (rows + 1) / 2)] {
+                    s.spawn(move || {
+                        for (i, px) in part.chunks_exact_mut(2).enumerate() {
+                            let (x, y) = ((i % size as usize) as u32, first + (i / size as usize) as u32);
+                            let v = (terrain(x, y, size, seed) * 65535.0).round() as u16;
+                            px.copy_from_slice(&v.to_be_bytes());
+                        }
+                    });
+                }
+            });
+            stream.write_all(&bytes)?;
+        }
+        stream.finish()
+    };
+    encode(&mut file).map_err(|e| Error::Encode { path: path.to_path_buf(), message: e.to_string() })?;
+    file.commit()
+}
+
+fn hash(x: i64, y: i64, seed: u64) -> f64 {
+    let mut z = (x as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ (y as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F) ^ seed;
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+}
+
+fn value_noise(x: f64, y: f64, seed: u64) -> f64 {
+    let (x0, y0) = (x.floor(), y.floor());
+    let (fx, fy) = (x - x0, y - y0);
+    let (sx, sy) = (fx * fx * (3.0 - 2.0 * fx), fy * fy * (3.0 - 2.0 * fy));
+    let (ix, iy) = (x0 as i64, y0 as i64);
+    let a = hash(ix, iy, seed) + sx * (hash(ix + 1, iy, seed) - hash(ix, iy, seed));
+    let b = hash(ix, iy + 1, seed) + sx * (hash(ix + 1, iy + 1, seed) - hash(ix, iy + 1, seed));
+    a + sy * (b - a)
+}
+
+/// Height in [0, 1]: five octaves from features a sixteenth of the map down to 16 texels,
+/// plus a little texel noise (what scanned or sculpted height maps carry).
+fn terrain(x: u32, y: u32, size: u32, seed: u64) -> f64 {
+    let mut f = 16.0 / size as f64;
+    let (mut amp, mut sum, mut norm) = (1.0, 0.0, 0.0);
+    for o in 0..5 {
+        sum += amp * value_noise(x as f64 * f, y as f64 * f, seed + o);
+        norm += amp;
+        amp *= 0.5;
+        f = (f * 2.0).min(1.0 / 16.0);
+    }
+    (0.9 * sum / norm + 0.1 * hash(x as i64, y as i64, seed ^ 0xABCD)).clamp(0.0, 1.0)
+}
+
+fn input_for(dir: &Path, size: u32) -> Result<PathBuf> {
+    let path = dir.join("inputs").join(format!("terrain_{size}.png"));
+    if !path.exists() {
+        std::fs::create_dir_all(path.parent().expect("has a parent")).map_err(|e| Error::io(dir, e))?;
+        eprintln!("bench: generating {} ...", path.display());
+        write_terrain_png(&path, size, 1)?;
+    }
+    Ok(path)
+}
+
+fn file(path: &Path) -> Result<BufWriter<File>> {
+    Ok(BufWriter::with_capacity(1 << 20, File::create(path).map_err(|e| Error::io(path, e))?))
+}
+
+/// The bake `bumpbake bake IN -o n.exr -o n.png --strength 4` does, in process.
+fn bake_once(baker: &mut Baker, input: &Path, out: &Path) -> Result<(Duration, crate::BakeStats)> {
+    let t = Instant::now();
+    let mut source = io::open_rows(input, &DecodeOptions::default(), None)?;
+    let (w, h) = (source.width(), source.height());
+    let settings = BakeSettings { scale: crate::Scale::strength(4.0), ..Default::default() };
+    let plan = baker.plan(w, h, &settings, Outputs::NORMALS)?;
+    let mut exr = file(&out.join("n.exr"))?;
+    let mut png = file(&out.join("n.png"))?;
+    let encode = EncodeOptions::default();
+    let sinks: Vec<BandSink<'_>> = vec![
+        Box::new(|bands: &mut dyn Iterator<Item = Arc<Band>>| {
+            io::encode_normal_rows(&mut exr, w, h, OutputFormat::Exr, &encode, bands.map(BandNormals)).map_err(Error::Usage)
+        }),
+        Box::new(|bands: &mut dyn Iterator<Item = Arc<Band>>| {
+            io::encode_normal_rows(&mut png, w, h, OutputFormat::Png, &encode, bands.map(BandNormals)).map_err(Error::Usage)
+        }),
+    ];
+    let stats = baker.stream(source.as_mut(), &plan, sinks)?;
+    exr.flush().map_err(|e| Error::io(out, e))?;
+    png.flush().map_err(|e| Error::io(out, e))?;
+    Ok((t.elapsed(), stats))
+}
+
+fn decode_alone(input: &Path) -> Result<Duration> {
+    let t = Instant::now();
+    let mut source = io::open_rows(input, &DecodeOptions::default(), None)?;
+    let mut rows = Vec::new();
+    for _ in (0..source.height()).step_by(256) {
+        rows.clear();
+        source.read_rows(256, &mut rows)?;
+    }
+    Ok(t.elapsed())
+}
+
+/// Both encoders at once from a map in memory, in bands of 256 rows, as the bake feeds them.
+fn encode_alone(map: &crate::NormalMap, out: &Path, options: &EncodeOptions) -> Result<Duration> {
+    let t = Instant::now();
+    let band = 256 * map.width as usize * 3;
+    std::thread::scope(|s| -> Result<()> {
+        let jobs: Vec<_> = [(OutputFormat::Exr, "e.exr"), (OutputFormat::Png, "e.png")]
+            .into_iter()
+            .map(|(format, name)| {
+                let path = out.join(name);
+                s.spawn(move || -> Result<()> {
+                    let mut f = file(&path)?;
+                    io::encode_normal_rows(&mut f, map.width, map.height, format, options, map.texels.as_flattened().chunks(band))
+                        .map_err(Error::Usage)?;
+                    f.flush().map_err(|e| Error::io(&path, e))
+                })
+            })
+            .collect();
+        for j in jobs {
+            j.join().map_err(|_| Error::Usage("an encoder panicked".into()))??;
+        }
+        Ok(())
+    })?;
+    Ok(t.elapsed())
+}
+
+fn machine() -> String {
+    let cpu = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| s.lines().find(|l| l.starts_with("model name")).map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string()))
+        .unwrap_or_else(|| "unknown CPU".into());
+    let cores = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
+    format!("{cpu}, {cores} threads")
+}
+
+/// Runs the whole benchmark.
+pub fn run(options: &BenchOptions) -> Result<BenchResults> {
+    let dir = &options.dir;
+    let out = dir.join("out");
+    std::fs::create_dir_all(&out).map_err(|e| Error::io(&out, e))?;
+    let repeats = options.repeats.max(1);
+
+    let t = Instant::now();
+    let mut baker = Baker::new(&BakerOptions { device: options.device, ..Default::default() })?;
+    let open = secs(t.elapsed());
+    let device = format!("{} ({})", baker.device().name, baker.device().device_type);
+
+    let mut sizes = Vec::new();
+    for &size in &options.sizes {
+        let input = input_for(dir, size)?;
+        eprintln!("bench: {size}² ...");
+        let mut totals = Vec::new();
+        let mut stats = Vec::new();
+        let mut decodes = Vec::new();
+        for _ in 0..repeats {
+            let (wall, s) = bake_once(&mut baker, &input, &out)?;
+            totals.push(secs(wall));
+            stats.push(s);
+            decodes.push(secs(decode_alone(&input)?));
+        }
+        let encode = if size <= 8192 {
+            let field = io::load_height(&input, &DecodeOptions::default())?;
+            let settings = BakeSettings { scale: crate::Scale::strength(4.0), ..Default::default() };
+            let map = baker.bake(&field, &settings, Outputs::NORMALS)?.normals.expect("asked for");
+            drop(field);
+            let runs: Result<Vec<f64>> = (0..repeats).map(|_| encode_alone(&map, &out, &EncodeOptions::default()).map(secs)).collect();
+            Some(Spread::of(runs?))
+        } else {
+            None
+        };
+        let total = Spread::of(totals);
+        let decode_alone = Spread::of(decodes);
+        let pick = |f: &dyn Fn(&crate::BakeStats) -> Duration| median(stats.iter().map(|s| secs(f(s))).collect());
+        sizes.push(SizeRow {
+            size,
+            mpx_per_s: size as f64 * size as f64 / 1e6 / total.median,
+            overhead_ratio: encode.map(|e| total.median / (decode_alone.median + e.median)),
+            total,
+            decode_alone,
+            encode_alone: encode,
+            upload: pick(&|s| s.upload),
+            dispatch_gpu: pick(&|s| s.dispatch_gpu.unwrap_or_default()),
+            readback: pick(&|s| s.readback),
+            decode_wait: pick(&|s| s.decode_wait),
+            encode_tail: pick(&|s| s.encode_tail),
+            tiles: stats[0].tiles,
+        });
+    }
+
+    eprintln!("bench: roofline ...");
+    let side = 2048u32;
+    let mpx = side as f64 * side as f64 / 1e6;
+    let mut roofline = Vec::new();
+    let mut startup = Startup { open, first_dispatch: 0.0, later_dispatch: 0.0 };
+    for texels in [1u32, 2, 4, 8] {
+        if let Some(r) = baker.probe_roofline(side, side, texels, repeats)? {
+            if texels == baker.texels_per_invocation() {
+                startup.first_dispatch = secs(r.first_bake);
+                startup.later_dispatch = secs(r.bake);
+            }
+            roofline.push(RooflineRow {
+                texels,
+                bake_mpx_per_s: mpx / secs(r.bake),
+                copy_mpx_per_s: mpx / secs(r.copy),
+                ratio: secs(r.copy) / secs(r.bake),
+                bake_gb_per_s: mpx * 1e6 * 16.0 / secs(r.bake) / 1e9,
+            });
+        }
+    }
+
+    eprintln!("bench: compression ...");
+    let input = input_for(dir, 4096)?;
+    let field = io::load_height(&input, &DecodeOptions::default())?;
+    let settings = BakeSettings { scale: crate::Scale::strength(4.0), ..Default::default() };
+    let map = baker.bake(&field, &settings, Outputs::NORMALS)?.normals.expect("asked for");
+    drop(field);
+    let mut compression = Vec::new();
+    let mut levels: Vec<(String, OutputFormat, EncodeOptions)> = Vec::new();
+    for c in PngCompression::ALL {
+        for bits in [PngBits::Eight, PngBits::Sixteen] {
+            let n = if bits == PngBits::Eight { 8 } else { 16 };
+            levels.push((format!("png{n} {}", c.name()), OutputFormat::Png, EncodeOptions { bits, png_compression: c, ..Default::default() }));
+        }
+    }
+    for (name, c) in [("none", Compression::None), ("rle", Compression::Rle), ("zip", Compression::Zip), ("piz", Compression::Piz)] {
+        levels.push((format!("exr f16 {name}"), OutputFormat::Exr, EncodeOptions { depth: ExrDepth::F16, compression: c, ..Default::default() }));
+    }
+    for (name, format, enc) in levels {
+        let path = out.join("c.bin");
+        let mut runs = Vec::new();
+        // The slow levels once only: they are there to show why they are not the default.
+        let n = if name.contains("high") || name.contains("balanced") { 1 } else { repeats };
+        for _ in 0..n {
+            let t = Instant::now();
+            let mut f = file(&path)?;
+            io::encode_normals(&mut f, &map, format, &enc).map_err(Error::Usage)?;
+            f.flush().map_err(|e| Error::io(&path, e))?;
+            runs.push(secs(t.elapsed()));
+        }
+        let bytes = std::fs::metadata(&path).map_err(|e| Error::io(&path, e))?.len();
+        compression.push(CompressionRow { name, seconds: Spread::of(runs), bytes });
+    }
+    drop(map);
+
+    let peers = super::peers::run(dir, &options.peer_sizes, repeats)?;
+    Ok(BenchResults {
+        device,
+        machine: machine(),
+        texels_per_invocation: baker.texels_per_invocation(),
+        sizes,
+        roofline,
+        compression,
+        startup,
+        peers,
+    })
+}
+
+/// The results as the table `bumpbake bench` prints (Markdown, for the README).
+pub fn table(r: &BenchResults) -> String {
+    let mut s = String::new();
+    let ms = |v: f64| format!("{:.0}", v * 1e3);
+    s += &format!("Device: {}; machine: {}; {} texel(s) per invocation.\n\n", r.device, r.machine, r.texels_per_invocation);
+    s += "| size | total s (min–max) | Mpx/s | decode alone s | encode alone s | total ÷ (decode+encode) | upload ms | GPU ms | readback ms | decoder wait ms | encode tail ms | tiles |\n";
+    s += "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    for z in &r.sizes {
+        s += &format!(
+            "| {}² | {:.3} ({:.3}–{:.3}) | {:.1} | {:.3} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+            z.size,
+            z.total.median,
+            z.total.min,
+            z.total.max,
+            z.mpx_per_s,
+            z.decode_alone.median,
+            z.encode_alone.map_or("–".into(), |e| format!("{:.3}", e.median)),
+            z.overhead_ratio.map_or("–".into(), |v| format!("{v:.2}")),
+            ms(z.upload),
+            ms(z.dispatch_gpu),
+            ms(z.readback),
+            ms(z.decode_wait),
+            ms(z.encode_tail),
+            z.tiles
+        );
+    }
+    s += "\nRoofline (2048², GPU timestamps): the bake shader against a copy of the same bytes.\n\n";
+    s += "| texels/invocation | bake Mpx/s | copy Mpx/s | bake ÷ copy | bake GB/s |\n|---|---|---|---|---|\n";
+    for x in &r.roofline {
+        s += &format!("| {} | {:.0} | {:.0} | {:.2} | {:.2} |\n", x.texels, x.bake_mpx_per_s, x.copy_mpx_per_s, x.ratio, x.bake_gb_per_s);
+    }
+    s += "\nEncoding the 4096² normal map (median s, size):\n\n| format | s (min–max) | MiB |\n|---|---|---|\n";
+    for c in &r.compression {
+        s += &format!("| {} | {:.3} ({:.3}–{:.3}) | {:.1} |\n", c.name, c.seconds.median, c.seconds.min, c.seconds.max, c.bytes as f64 / (1 << 20) as f64);
+    }
+    s += &format!(
+        "\nStart-up: instance + device {:.1} ms; first dispatch {:.1} ms (shader compile), later {:.1} ms (2048², GPU time).\n",
+        r.startup.open * 1e3,
+        r.startup.first_dispatch * 1e3,
+        r.startup.later_dispatch * 1e3
+    );
+    if !r.peers.is_empty() {
+        s += "\nOther bakers, same 16-bit input, wall time of the whole command (median of runs):\n\n| tool | size | output | s (min–max) | note |\n|---|---|---|---|---|\n";
+        for p in &r.peers {
+            let t = p.seconds.map_or("–".into(), |t| format!("{:.3} ({:.3}–{:.3})", t.median, t.min, t.max));
+            s += &format!("| {} | {}² | {} | {} | {} |\n", p.tool, p.size, p.output, t, p.note);
+        }
+    }
+    s
+}
