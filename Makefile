@@ -10,7 +10,7 @@ PACKAGES := libvulkan1 mesa-vulkan-drivers vulkan-validationlayers \
 
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: deps bake test test-farm report stress bench-batch example clean
+.PHONY: deps bake test test-farm report stress bench bench-peers bench-batch example clean
 
 deps:
 	@missing=$$(for p in $(PACKAGES); do dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q 'install ok installed' || echo $$p; done); \
@@ -46,6 +46,26 @@ report: deps
 stress: deps
 	$(CARGO) build --release --locked
 	./target/release/bumpbake report --stress --out out
+
+# The benchmark: per-stage times by size, roofline, compression levels, start-up, and other
+# bakers on the same input; writes bench/results.json and bench/results.md. BENCH_ARGS passes
+# more options, e.g. BENCH_ARGS="--sizes 1024,4096,8192,16384,32768".
+bench: deps bench-peers
+	$(CARGO) build --release --locked
+	./target/release/bumpbake bench --out bench $(BENCH_ARGS)
+
+# The other bakers the benchmark compares against: Debian's nvcompress (libnvtt-bin) and GEGL,
+# and normal-heights from crates.io into bench/tools. A failed install only skips that peer.
+PEER_PACKAGES := libnvtt-bin gegl
+bench-peers:
+	@missing=$$(for p in $(PEER_PACKAGES); do dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q 'install ok installed' || echo $$p; done); \
+	if [ -n "$$missing" ]; then \
+	  echo "installing:" $$missing; \
+	  $(SUDO) apt-get update -qq && DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq --no-install-recommends $$missing \
+	    || echo "bench: could not install $$missing; those peers are skipped"; \
+	fi
+	@test -x bench/tools/bin/normal-heights || $(CARGO) install --quiet --locked normal-heights --root bench/tools \
+	  || echo "bench: could not install normal-heights; it is skipped"
 
 # Batch benchmark: 200 maps of 512² through one `bumpbake batch` against a `bumpbake bake` loop.
 bench-batch: deps

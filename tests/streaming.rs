@@ -209,3 +209,35 @@ fn a_65536_wide_strip_bakes_in_bands() {
     assert!(out.status.success());
     assert!(std::fs::read(dir.path().join("n.png")).unwrap() == first, "--tile 5000 changed the strip");
 }
+
+#[test]
+fn the_pipeline_cache_is_reused_and_a_corrupt_or_foreign_file_is_ignored() {
+    let dir = tempfile::tempdir().unwrap();
+    gray16(&dir.path().join("h.png"), 40, 30, 1);
+    let cache = dir.path().join("cache");
+    let bake = || {
+        let mut cmd = cli()?;
+        let out = cmd.current_dir(dir.path()).env("XDG_CACHE_HOME", &cache).args(["bake", "h.png", "-o", "n.png", "--timings"]).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr).to_string();
+        assert!(out.status.success(), "{err}");
+        Some((err, std::fs::read(dir.path().join("n.png")).unwrap()))
+    };
+    let Some((first, bytes)) = bake() else { return };
+    assert!(first.contains("no pipeline cache yet"), "{first}");
+    let files: Vec<_> = std::fs::read_dir(cache.join("bumpbake")).unwrap().map(|e| e.unwrap().path()).collect();
+    assert_eq!(files.len(), 1, "one cache file per device: {files:?}");
+    let (second, again) = bake().unwrap();
+    assert!(second.contains("pipeline cache loaded"), "{second}");
+    assert!(again == bytes, "a cached pipeline bakes the same bytes");
+    // Garbage, and a valid-looking header of another driver build: both ignored, then replaced.
+    let good = std::fs::read(&files[0]).unwrap();
+    let mut foreign = good.clone();
+    foreign[16] ^= 0xFF; // the cache UUID
+    for (what, data) in [("garbage", b"not a pipeline cache at all, not even close".to_vec()), ("foreign", foreign)] {
+        std::fs::write(&files[0], &data).unwrap();
+        let (err, out) = bake().unwrap();
+        assert!(err.contains("no pipeline cache yet"), "{what}: {err}");
+        assert!(out == bytes, "{what}: same bytes");
+        assert!(std::fs::read(&files[0]).unwrap()[16..32] == good[16..32], "{what}: rewritten for this device");
+    }
+}

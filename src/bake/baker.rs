@@ -176,6 +176,11 @@ impl Baker {
         self.texels
     }
 
+    /// Whether a pipeline cache file valid for this device was loaded when the baker opened.
+    pub fn pipeline_cache_loaded(&self) -> bool {
+        self.ctx.pipeline_cache_loaded()
+    }
+
     /// Whether the validation layer is on.
     pub fn validation_enabled(&self) -> bool {
         self.ctx.validation_enabled()
@@ -240,6 +245,15 @@ impl Baker {
             self.pipelines.insert(key, pipeline);
         }
         Ok(&self.pipelines[&key])
+    }
+}
+
+impl Drop for Baker {
+    fn drop(&mut self) {
+        // Persist what this baker compiled, for the next process (best effort).
+        if !self.pipelines.is_empty() || !self.previews.is_empty() {
+            self.ctx.save_pipeline_cache();
+        }
     }
 }
 

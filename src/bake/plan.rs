@@ -19,10 +19,13 @@ pub const MAX_TEXELS: u64 = 1 << 28;
 /// The most texels a plan accepts (65536²): a streamed bake holds only a few bands of it.
 pub const MAX_STREAMED_TEXELS: u64 = 1 << 32;
 
-/// The largest single buffer a plan asks for, whatever the device allows. A band is never
-/// larger, which bounds what a streamed bake holds at once: [`SLOTS`] bands on the device
-/// (host memory on a CPU device) and a few more queued for the encoders.
-pub const MAX_BUFFER_BYTES: u64 = 32 << 20;
+/// The largest single buffer a plan asks for; the device's own limits (storage-buffer range,
+/// memory heap, workgroup counts) may make it smaller. A band is never larger, which bounds what
+/// a streamed bake holds at once: [`SLOTS`] bands on the device (host memory on a CPU device)
+/// and a few more queued for the encoders. 8 MiB was measured (4096², lavapipe, two cores):
+/// 4–8 MiB bands bake in 0.67–0.73 s, 16 MiB in 0.72–0.77 s, 32 MiB in 0.95 s, because short
+/// bands fill and drain the decode → GPU → encode pipeline sooner.
+pub const MAX_BUFFER_BYTES: u64 = 8 << 20;
 
 /// Submissions in flight at once, each with its own buffers.
 const SLOTS: u64 = crate::vk::SLOTS as u64;

@@ -718,7 +718,8 @@ fn bake(args: BakeArgs) -> Result<(), Error> {
         eprintln!("open:     {:9.3} ms (input header{})", ms(t_open), if source.streamed() { "" } else { " and whole decode" });
         eprintln!("device:   {:9.3} ms (instance and device, once per process)", ms(t_device));
         eprintln!("scan:     {:9.3} ms (float input: largest |h|, finiteness)", ms(s.scan));
-        eprintln!("setup:    {:9.3} ms (pipeline, buffers)", ms(s.setup));
+        let cache = if baker.pipeline_cache_loaded() { "pipeline cache loaded" } else { "no pipeline cache yet" };
+        eprintln!("setup:    {:9.3} ms (pipeline, buffers; {cache})", ms(s.setup));
         eprintln!("upload:   {:9.3} ms (gather tiles with halos)", ms(s.upload));
         match s.dispatch_gpu {
             Some(gpu) => eprintln!(

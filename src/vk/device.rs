@@ -68,6 +68,19 @@ pub struct DeviceInfo {
     pub limits: DeviceLimits,
     /// maxImageDimension2D, for information.
     pub max_image_dimension_2d: u32,
+    /// vendorID, deviceID and pipelineCacheUUID: what a pipeline cache file must match.
+    pub cache_identity: CacheIdentity,
+}
+
+/// Which device and driver build a pipeline cache belongs to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct CacheIdentity {
+    /// PCI vendor.
+    pub vendor_id: u32,
+    /// Device.
+    pub device_id: u32,
+    /// The driver's cache UUID (changes with the driver version).
+    pub uuid: [u8; 16],
 }
 
 struct Candidate {
@@ -133,6 +146,11 @@ fn candidates(instance: &ash::Instance) -> Result<Vec<Candidate>> {
                     memory_budget,
                 },
                 max_image_dimension_2d: props.limits.max_image_dimension2_d,
+                cache_identity: CacheIdentity {
+                    vendor_id: props.vendor_id,
+                    device_id: props.device_id,
+                    uuid: props.pipeline_cache_uuid,
+                },
             },
         });
     }
@@ -149,6 +167,8 @@ pub fn list_devices() -> Result<Vec<DeviceInfo>> {
 pub(crate) struct Shared {
     pub device: ash::Device,
     pub debug_utils: Option<debug_utils::Device>,
+    /// Pipelines are created through this cache (loaded from disk where a valid file exists).
+    pub pipeline_cache: vk::PipelineCache,
     // Declared after `device`: the instance is destroyed once the device is gone.
     pub instance: Instance,
 }
@@ -169,6 +189,7 @@ impl Drop for Shared {
         // SAFETY: every child object holds an Arc<Shared>, so none is alive now.
         unsafe {
             let _ = self.device.device_wait_idle();
+            self.device.destroy_pipeline_cache(self.pipeline_cache, None);
             self.device.destroy_device(None);
         }
     }
@@ -181,6 +202,8 @@ pub struct Context {
     pub(crate) queue_family: u32,
     pub(crate) memory: vk::PhysicalDeviceMemoryProperties,
     info: DeviceInfo,
+    cache_file: Option<std::path::PathBuf>,
+    cache_loaded: bool,
 }
 
 impl Context {
@@ -220,9 +243,26 @@ impl Context {
         let memory = unsafe { instance.instance.get_physical_device_memory_properties(chosen.physical) };
         let debug_utils = instance.debug_utils.as_ref().map(|_| debug_utils::Device::new(&instance.instance, &device));
         let info = chosen.info.clone();
-        let shared = Arc::new(Shared { device, debug_utils, instance });
+        let cache_file = super::cache::path(&info.cache_identity);
+        let initial = cache_file.as_deref().and_then(|p| super::cache::load(p, &info.cache_identity));
+        let pipeline_cache = super::cache::create(&device, initial.as_deref());
+        let shared = Arc::new(Shared { device, debug_utils, pipeline_cache, instance });
         shared.name(queue, "bumpbake compute queue");
-        Ok(Self { shared, queue, queue_family, memory, info })
+        Ok(Self { shared, queue, queue_family, memory, info, cache_file, cache_loaded: initial.is_some() })
+    }
+
+    /// Writes the pipeline cache back to its file (atomically; errors are ignored: a cache is
+    /// an optimization). Returns whether it wrote.
+    pub fn save_pipeline_cache(&self) -> bool {
+        match &self.cache_file {
+            Some(path) => super::cache::save(&self.shared, path).is_ok(),
+            None => false,
+        }
+    }
+
+    /// Whether a cache file was found valid and loaded.
+    pub fn pipeline_cache_loaded(&self) -> bool {
+        self.cache_loaded
     }
 
     /// The device this context runs on.

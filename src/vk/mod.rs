@@ -7,6 +7,7 @@
 //! from, so they are destroyed before it whatever order their owners drop in.
 
 pub mod buffer;
+pub mod cache;
 pub mod commands;
 pub mod device;
 pub mod instance;

@@ -98,7 +98,7 @@ impl ComputePipeline {
                 .specialization_info(&spec_info);
             let info = vk::ComputePipelineCreateInfo::default().stage(stage).layout(this.layout);
             this.pipeline = device
-                .create_compute_pipelines(vk::PipelineCache::null(), std::slice::from_ref(&info), None)
+                .create_compute_pipelines(ctx.shared.pipeline_cache, std::slice::from_ref(&info), None)
                 .map_err(|(_, e)| super::check("vkCreateComputePipelines")(e))?[0];
 
             let size = vk::DescriptorPoolSize::default()
