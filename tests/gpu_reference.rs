@@ -124,3 +124,38 @@ fn only_the_requested_results_come_back() {
     assert_eq!(all.derivatives, d.derivatives);
     assert_no_validation_messages(&baker);
 }
+
+#[test]
+fn every_texels_per_invocation_setting_bakes_the_same_bits_as_the_reference_allows() {
+    // 4 is lavapipe's default; 1 is the GPU default: each setting is its own shader path.
+    let surfaces = [
+        bumpbake::Surface::TANGENT,
+        bumpbake::Surface::Sphere { radius: 2.0 },
+        bumpbake::Surface::Flat { p_s: [1.0, 0.2, 0.0], p_t: [0.1, 1.0, 0.3] },
+    ];
+    let mut first: Vec<bumpbake::Baked> = Vec::new();
+    for (n, texels) in [1u32, 2, 4, 8].into_iter().enumerate() {
+        let Some(mut b) = common::baker_texels(None, texels) else { return };
+        assert_eq!(b.texels_per_invocation(), texels);
+        let mut i = 0;
+        for (w, h) in [(1, 1), (7, 3), (13, 5), (257, 129)] {
+            for kernel in [Kernel::Forward, Kernel::Sobel, Kernel::Central4, Kernel::Smooth5] {
+                for surface in surfaces {
+                    let field = random_field(w, h, SampleDepth::U16, w as u64 * 31 + h as u64);
+                    let s = BakeSettings { kernel, wrap_u: Wrap::Repeat, wrap_v: Wrap::Mirror, surface, scale: Scale::strength(3.0), ..Default::default() };
+                    let baked = b.bake(&field, &s, Outputs::ALL).unwrap();
+                    if n == 0 {
+                        let (angle, _) = compare(&mut b, &field, &s);
+                        assert!(angle < 0.01, "{texels} texels, {kernel} {w}x{h}: {angle}°");
+                        first.push(baked);
+                    } else {
+                        let base = &first[i];
+                        assert!(baked.normals == base.normals && baked.derivatives == base.derivatives, "{texels} texels, {kernel} {w}x{h} {surface:?} differs from 1");
+                    }
+                    i += 1;
+                }
+            }
+        }
+        assert_no_validation_messages(&b);
+    }
+}

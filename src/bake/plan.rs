@@ -207,17 +207,18 @@ impl BakePlan {
             Variant::Derivatives => DERIVATIVE_BYTES,
             Variant::NormalsDerivatives => NORMAL_BYTES,
         };
-        let budget = limits.max_storage_buffer_range.min(MAX_BUFFER_BYTES);
+        let range = limits.max_storage_buffer_range;
+        let budget = range.min(MAX_BUFFER_BYTES);
         let max_w = (limits.max_workgroup_count[0] as u64 * WORKGROUP[0] as u64).min(u32::MAX as u64);
         let max_h = (limits.max_workgroup_count[1] as u64 * WORKGROUP[1] as u64).min(u32::MAX as u64);
         let input_bytes = |tw: u64, th: u64| (tw + 2 * halo as u64) * (th + 2 * halo as u64) * HEIGHT_BYTES;
         let (w64, h64) = (width as u64, height as u64);
-        if sampled && input_bytes(w64, h64) > budget {
+        if sampled && input_bytes(w64, h64) > range {
             return Err(Error::TooLarge {
                 width: w64,
                 height: h64,
                 limit: format!(
-                    "what a texture transform can sample: the whole map must fit one {budget}-byte storage buffer"
+                    "what a texture transform can sample: the whole map must fit one {range}-byte storage buffer"
                 ),
             });
         }
