@@ -28,6 +28,12 @@ layout(constant_id = 6) const uint SAMPLED = 0;
 // invocation loads its block of heights plus halo into registers once and every texel's kernel
 // reads it there: on CPU devices (lavapipe) this is what the benchmark shows fastest.
 layout(constant_id = 7) const uint TEXELS = 1;
+// What the normals buffer receives, so readback moves only the bytes the one encoder needs:
+// 0 three floats a texel; 1 the 8-bit PNG codes (r | g << 8 | b << 16); 2 the 16-bit PNG codes
+// (r | g << 16, then b); 3 IEEE half floats (x | y << 16, then z), rounded to nearest even.
+// The codes are computed exactly as io::png_code and half::f16::from_f32 compute them, so the
+// bytes match the float path's (tested).
+layout(constant_id = 8) const uint PACK = 0;
 
 // The host picks these so nothing overflows whatever the strength (see bake/baker.rs): with the
 // heights prescaled by a power of two, B = sigma * g, K = max(|sigma_x|, |sigma_y|, 1), and the
@@ -55,8 +61,52 @@ layout(push_constant, std430) uniform Push {
 
 layout(set = 0, binding = 0, std430) readonly buffer Heights { float h[]; } heights;
 #if WRITE_NORMALS
-// Packed x, y, z per texel (a float array: vec3 arrays would pad to 16 bytes).
-layout(set = 0, binding = 1, std430) writeonly buffer Normals { float n[]; } normals;
+// Per texel: x, y, z as float bits, or the packed words of PACK (a uint array: vec3 arrays
+// would pad to 16 bytes, and uint stores keep every bit).
+layout(set = 0, binding = 1, std430) writeonly buffer Normals { uint n[]; } normals;
+
+// round((c * 0.5 + 0.5) * max), half away from zero, clamped: io::png_code's arithmetic, one
+// rounding per operation (precise: no fused multiply-add).
+uint png_code(float c, float max_code) {
+    precise float v = c * 0.5 + 0.5;
+    precise float scaled = v * max_code;
+    float f = floor(scaled);
+    // scaled - f is exact for scaled >= 0.
+    float r = (scaled - f >= 0.5) ? f + 1.0 : f;
+    return uint(clamp(r, 0.0, max_code));
+}
+
+// IEEE binary16 bits of v, rounded to nearest even (what half::f16::from_f32 does), for the
+// normals' range |v| <= 1: normal and subnormal halves, signed zero.
+uint half_bits(float v) {
+    uint b = floatBitsToUint(v);
+    uint sign = (b >> 16) & 0x8000u;
+    uint mag = b & 0x7FFFFFFFu;
+    int e = int(mag >> 23) - 127;
+    if (e < -25) {
+        return sign; // rounds to zero (also flushes f32 denormals)
+    }
+    uint mant = (mag & 0x7FFFFFu) | 0x800000u; // with the implicit bit
+    uint shift;
+    uint base;
+    if (e < -14) {
+        // Subnormal half: value = mant * 2^(e - 23) = m * 2^-24.
+        shift = uint(-1 - e); // 13 + (-14 - e)
+        base = 0u;
+    } else {
+        shift = 13u;
+        base = uint(e + 15) << 10;
+        mant &= 0x7FFFFFu;
+    }
+    uint kept = mant >> shift;
+    uint rest = mant & ((1u << shift) - 1u);
+    uint halfway = 1u << (shift - 1u);
+    uint h = base + kept;
+    if (rest > halfway || (rest == halfway && (kept & 1u) != 0u)) {
+        h += 1u; // a carry into the exponent is still the right half
+    }
+    return sign | h;
+}
 #endif
 #if WRITE_DERIVATIVES
 // Packed B_u, B_v per texel.
@@ -217,9 +267,19 @@ void bake_texel(uint x, uint y) {
     if (GREEN_DOWN != 0u) {
         n.y = -n.y;
     }
-    normals.n[3u * o] = n.x;
-    normals.n[3u * o + 1u] = n.y;
-    normals.n[3u * o + 2u] = n.z;
+    if (PACK == 1u) {
+        normals.n[o] = png_code(n.x, 255.0) | (png_code(n.y, 255.0) << 8) | (png_code(n.z, 255.0) << 16);
+    } else if (PACK == 2u) {
+        normals.n[2u * o] = png_code(n.x, 65535.0) | (png_code(n.y, 65535.0) << 16);
+        normals.n[2u * o + 1u] = png_code(n.z, 65535.0);
+    } else if (PACK == 3u) {
+        normals.n[2u * o] = half_bits(n.x) | (half_bits(n.y) << 16);
+        normals.n[2u * o + 1u] = half_bits(n.z);
+    } else {
+        normals.n[3u * o] = floatBitsToUint(n.x);
+        normals.n[3u * o + 1u] = floatBitsToUint(n.y);
+        normals.n[3u * o + 2u] = floatBitsToUint(n.z);
+    }
 #endif
 #if WRITE_DERIVATIVES
     // Saturate rather than overflow: the derivatives of a huge strength are huge, never Inf.

@@ -241,3 +241,27 @@ fn the_pipeline_cache_is_reused_and_a_corrupt_or_foreign_file_is_ignored() {
         assert!(std::fs::read(&files[0]).unwrap()[16..32] == good[16..32], "{what}: rewritten for this device");
     }
 }
+
+#[test]
+fn packed_readback_writes_the_bytes_the_float_path_writes() {
+    // One normal-map output: the shader packs its codes or halves. Two outputs: floats come
+    // back and the encoders convert. The files must not differ by a bit.
+    let dir = tempfile::tempdir().unwrap();
+    gray16(&dir.path().join("h.png"), 203, 67, 11);
+    let bake = |args: &[&str]| -> Option<()> {
+        let out = cli()?.current_dir(dir.path()).args(["bake", "h.png"]).args(args).output().unwrap();
+        assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+        Some(())
+    };
+    let read = |name: &str| std::fs::read(dir.path().join(name)).unwrap();
+    // Tiny strengths put components near 0 (half subnormals), huge ones near ±1 and 0.
+    for extra in [&["--strength", "1"][..], &["--strength", "1e-5"], &["--strength", "3e4", "--kernel", "forward"], &["--surface", "sphere"]] {
+        for (single, bits) in [("p.png", "8"), ("p.png", "16"), ("p.exr", "16")] {
+            let Some(()) = bake(&[&["-o", single, "--bits", bits], extra].concat()) else { return };
+            let packed = read(single);
+            let other = if single.ends_with(".png") { "other.exr" } else { "other.png" };
+            bake(&[&["-o", single, "-o", other, "--bits", bits], extra].concat()).unwrap();
+            assert!(read(single) == packed, "{single} ({bits}-bit) {extra:?}: packed and float paths differ");
+        }
+    }
+}

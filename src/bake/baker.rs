@@ -81,13 +81,20 @@ pub(super) struct PipelineKey {
     sampled: bool,
     /// Texels per invocation (`TEXELS`); 1 when sampled.
     pub(super) texels: u32,
+    /// What the normals buffer receives (`PACK`).
+    pub(super) packing: super::plan::Packing,
 }
 
 impl PipelineKey {
     pub(super) fn new(variant: Variant, s: &BakeSettings, texels: u32) -> Self {
         let sampled = !s.uv.is_identity();
         let texels = if sampled { 1 } else { texels };
-        Self { variant, kernel: s.kernel, green: s.green, surface: surface_id(&s.surface), sampled, texels }
+        Self { variant, kernel: s.kernel, green: s.green, surface: surface_id(&s.surface), sampled, texels, packing: Default::default() }
+    }
+
+    /// The key of `plan`'s pipeline with `texels` texels per invocation.
+    pub(super) fn of_plan(plan: &BakePlan, texels: u32) -> Self {
+        Self { packing: plan.packing, ..Self::new(plan.variant, &plan.settings, texels) }
     }
 
     /// The pipeline's debug name, also what `batch --dry-run` lists.
@@ -239,7 +246,7 @@ impl Baker {
 
     /// The pipeline `plan` runs, created on first use.
     pub(super) fn pipeline_for(&mut self, plan: &BakePlan) -> Result<&ComputePipeline> {
-        let key = PipelineKey::new(plan.variant, &plan.settings, self.texels);
+        let key = PipelineKey::of_plan(plan, self.texels);
         if !self.pipelines.contains_key(&key) {
             let pipeline = create_pipeline(&self.ctx, key)?;
             self.pipelines.insert(key, pipeline);
@@ -379,6 +386,7 @@ pub(super) fn create_pipeline(ctx: &Context, key: PipelineKey) -> Result<Compute
         (5, key.surface),
         (6, key.sampled as u32),
         (7, key.texels),
+        (8, key.packing.shader_id()),
     ];
     ComputePipeline::new(ctx, &key.label(), spirv, bindings, &spec, Push::BYTES)
 }

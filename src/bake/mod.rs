@@ -10,5 +10,5 @@ pub mod stream;
 
 pub use baker::{pipeline_label, Baked, BakeStats, Baker, BakerOptions};
 pub use preview::Preview;
-pub use plan::{BakePlan, BufferPlan, BufferRole, Rect, Tile, Variant, MAX_STREAMED_TEXELS, MAX_TEXELS};
+pub use plan::{BakePlan, BufferPlan, BufferRole, Packing, Rect, Tile, Variant, MAX_STREAMED_TEXELS, MAX_TEXELS};
 pub use stream::{Band, BandDerivatives, BandNormals, BandSink};

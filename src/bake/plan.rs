@@ -83,6 +83,53 @@ impl Variant {
     }
 }
 
+/// What the normals buffer holds (`PACK` in glsl/bake.glsl): floats, or exactly the bytes the
+/// one encoder of a bake with a single normal-map output needs, so readback moves no more.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Packing {
+    /// x, y, z as f32: whenever the map feeds more than one encoder (or the caller keeps it).
+    #[default]
+    F32,
+    /// 8-bit PNG codes, one word a texel.
+    Png8,
+    /// 16-bit PNG codes, two words a texel.
+    Png16,
+    /// f16 x, y, z for a half-float EXR, two words a texel.
+    Half,
+}
+
+impl Packing {
+    /// 32-bit words a texel.
+    pub fn words(self) -> u64 {
+        match self {
+            Packing::F32 => 3,
+            Packing::Png8 => 1,
+            Packing::Png16 | Packing::Half => 2,
+        }
+    }
+
+    /// The packing of a bake whose normals go to this one output and nowhere else.
+    pub fn for_output(format: crate::io::OutputFormat, options: &crate::io::EncodeOptions) -> Self {
+        use crate::io::{ExrDepth, OutputFormat, PngBits};
+        match (format, options.bits, options.depth) {
+            (OutputFormat::Png, PngBits::Eight, _) => Packing::Png8,
+            (OutputFormat::Png, PngBits::Sixteen, _) => Packing::Png16,
+            (OutputFormat::Exr, _, ExrDepth::F16) => Packing::Half,
+            (OutputFormat::Exr, _, ExrDepth::F32) => Packing::F32,
+        }
+    }
+
+    /// The shader's `PACK` value.
+    pub fn shader_id(self) -> u32 {
+        match self {
+            Packing::F32 => 0,
+            Packing::Png8 => 1,
+            Packing::Png16 => 2,
+            Packing::Half => 3,
+        }
+    }
+}
+
 /// A rectangle of texels.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Rect {
@@ -173,6 +220,23 @@ pub struct BakePlan {
     pub tiles: Vec<Tile>,
     /// The buffers, sized for the largest tile and reused by every tile.
     pub buffers: Vec<BufferPlan>,
+    /// What the normals buffer holds.
+    pub packing: Packing,
+}
+
+impl BakePlan {
+    /// The same plan with the normals packed for one encoder: the normals buffer shrinks to
+    /// the packed size; tiles stay as they are (packing never needs more bytes than floats).
+    pub fn with_packing(mut self, packing: Packing) -> Self {
+        let (tw, th) = self.tiles.first().map_or((0, 0), |t| (t.width as u64, t.height as u64));
+        for b in &mut self.buffers {
+            if b.role == BufferRole::Normals {
+                b.bytes = tw * th * 4 * packing.words();
+            }
+        }
+        self.packing = packing;
+        self
+    }
 }
 
 impl BakePlan {
@@ -275,7 +339,7 @@ impl BakePlan {
         if variant.derivatives() {
             buffers.push(BufferPlan { role: BufferRole::Derivatives, bytes: tw * th * DERIVATIVE_BYTES });
         }
-        Ok(Self { width, height, settings: *settings, variant, tiles, buffers })
+        Ok(Self { width, height, settings: *settings, variant, tiles, buffers, packing: Packing::F32 })
     }
 }
 

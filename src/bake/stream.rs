@@ -9,7 +9,8 @@
 //! ```
 
 use super::baker::{Baker, BakeStats, FramePush, Push, ShaderScales};
-use super::plan::{BakePlan, BufferRole, Tile, WORKGROUP};
+use super::plan::{BakePlan, BufferRole, Packing, Tile, WORKGROUP};
+use crate::io::{SampleRows, Samples};
 use crate::error::{Error, Result};
 use crate::io::HeightRows;
 use crate::math::wrap::resolve_texel;
@@ -29,8 +30,12 @@ pub struct Band {
     pub rows: u32,
     /// Row length in texels.
     pub width: u32,
-    /// x, y, z per texel, if the bake makes normals.
+    /// x, y, z per texel, if the bake makes normals unpacked.
     pub normals: Option<Vec<f32>>,
+    /// The normals packed for one encoder (`packing` words a texel), if the plan packs them.
+    pub packed: Option<Vec<u32>>,
+    /// How `packed` is packed.
+    pub packing: Packing,
     /// B_u, B_v per texel, if the bake makes derivatives.
     pub derivatives: Option<Vec<f32>>,
 }
@@ -40,7 +45,25 @@ pub struct BandNormals(pub Arc<Band>);
 
 impl AsRef<[f32]> for BandNormals {
     fn as_ref(&self) -> &[f32] {
-        self.0.normals.as_deref().expect("the plan bakes the normals an encoder consumes")
+        self.0.normals.as_deref().expect("the plan bakes unpacked normals for this consumer")
+    }
+}
+
+impl SampleRows for BandNormals {
+    fn samples(&self) -> Samples<'_> {
+        match (&self.0.normals, &self.0.packed, self.0.packing) {
+            (Some(n), _, _) => Samples::F32(n),
+            (None, Some(p), Packing::Png8) => Samples::Png8(p),
+            (None, Some(p), Packing::Png16) => Samples::Png16(p),
+            (None, Some(p), Packing::Half) => Samples::Half(p),
+            _ => unreachable!("the plan bakes the normals an encoder consumes"),
+        }
+    }
+}
+
+impl SampleRows for BandDerivatives {
+    fn samples(&self) -> Samples<'_> {
+        Samples::F32(self.as_ref())
     }
 }
 
@@ -143,7 +166,7 @@ impl Baker {
             .collect();
         let mut slots: Vec<Vec<(BufferRole, Buffer)>> = Vec::new();
         let min_block = self.min_block();
-        let key = super::baker::PipelineKey::new(plan.variant, s, self.texels);
+        let key = super::baker::PipelineKey::of_plan(plan, self.texels);
         let pipeline = &self.pipelines[&key];
         for slot in 0..SLOTS {
             let buffers = Buffer::group(&self.ctx, &specs, min_block)?;
@@ -220,7 +243,7 @@ impl Baker {
         stats: &mut BakeStats,
     ) -> Result<()> {
         let s = &plan.settings;
-        let key = super::baker::PipelineKey::new(plan.variant, s, self.texels);
+        let key = super::baker::PipelineKey::of_plan(plan, self.texels);
         let Baker { pipelines, submitter, .. } = self;
         let pipeline = &pipelines[&key];
         let mut gpu = Some(Duration::ZERO);
@@ -243,20 +266,28 @@ impl Baker {
             let b = band.get_or_insert_with(|| {
                 let rows = tile.height;
                 let n = plan.width as usize * rows as usize;
+                let packed = plan.packing != Packing::F32;
                 Band {
                     y: tile.y,
                     rows,
                     width: plan.width,
-                    normals: plan.variant.normals().then(|| vec![0.0; 3 * n]),
+                    normals: (plan.variant.normals() && !packed).then(|| vec![0.0; 3 * n]),
+                    packed: (plan.variant.normals() && packed).then(|| vec![0; plan.packing.words() as usize * n]),
+                    packing: plan.packing,
                     derivatives: plan.variant.derivatives().then(|| vec![0.0; 2 * n]),
                 }
             });
             for (role, buf) in slots[slot].iter_mut() {
-                let src = &buf.read_f32()?[..];
                 match role {
-                    BufferRole::Normals => scatter::<3>(plan.width, b.y, tile, src, b.normals.as_mut().expect("normals band")),
+                    BufferRole::Normals if plan.packing == Packing::F32 => {
+                        scatter(3, plan.width, b.y, tile, buf.read_f32()?, b.normals.as_mut().expect("normals band"))
+                    }
+                    BufferRole::Normals => {
+                        let words = plan.packing.words() as usize;
+                        scatter(words, plan.width, b.y, tile, buf.read_words()?, b.packed.as_mut().expect("packed band"))
+                    }
                     BufferRole::Derivatives => {
-                        scatter::<2>(plan.width, b.y, tile, src, b.derivatives.as_mut().expect("derivatives band"))
+                        scatter(2, plan.width, b.y, tile, buf.read_f32()?, b.derivatives.as_mut().expect("derivatives band"))
                     }
                     BufferRole::Heights => {}
                 }
@@ -363,13 +394,12 @@ fn gather(window: &Window, s: &BakeSettings, tile: &Tile, prescale: f64, dst: &m
     Ok(())
 }
 
-/// Copies a tile's packed results (N floats a texel) into their place in the band from row
-/// `band_y`.
-fn scatter<const N: usize>(map_width: u32, band_y: u32, tile: &Tile, src: &[f32], out: &mut [f32]) {
+/// Copies a tile's results (`n` values a texel) into their place in the band from row `band_y`.
+fn scatter<T: Copy>(n: usize, map_width: u32, band_y: u32, tile: &Tile, src: &[T], out: &mut [T]) {
     let (tw, mw) = (tile.width as usize, map_width as usize);
     for row in 0..tile.height as usize {
-        let src_row = &src[row * tw * N..(row + 1) * tw * N];
+        let src_row = &src[row * tw * n..(row + 1) * tw * n];
         let start = ((tile.y - band_y) as usize + row) * mw + tile.x as usize;
-        out[start * N..(start + tw) * N].copy_from_slice(src_row);
+        out[start * n..(start + tw) * n].copy_from_slice(src_row);
     }
 }

@@ -6,7 +6,7 @@ use bumpbake::io::{self, AtomicFile, Channel, Compression, DecodeOptions, Encode
 use bumpbake::math::shading::{PreviewSettings, Space, View};
 use bumpbake::settings::ScaleKey;
 use bumpbake::{BakeSettings, Baker, BakerOptions, Error, Green, Kernel, Outputs, Scale, Surface, UvTransform, Wrap};
-use bumpbake::bake::{Band, BandDerivatives, BandNormals, BandSink};
+use bumpbake::bake::{Band, BandDerivatives, BandNormals, BandSink, Packing};
 use bumpbake::field::NormalMap;
 use std::sync::Arc;
 use clap::{Args, Parser, Subcommand};
@@ -646,7 +646,13 @@ fn bake(args: BakeArgs) -> Result<(), Error> {
     let t = Instant::now();
     let mut baker = Baker::new(&args.device.options(Some(&args.tiling)))?;
     let t_device = t.elapsed();
-    let plan = baker.plan(width, height, &settings, outputs)?;
+    let mut plan = baker.plan(width, height, &settings, outputs)?;
+    // One normal-map encoder and nothing else reading the normals: the shader packs exactly
+    // its bytes, so readback moves no more.
+    let normal_formats: Vec<OutputFormat> = targets.iter().filter_map(|(_, f)| *f).collect();
+    if let ([format], None) = (&normal_formats[..], &preview_settings) {
+        plan = plan.with_packing(Packing::for_output(*format, &encode));
+    }
 
     // Every output is encoded, band by band as the bake goes, into its temporary file; the
     // files are renamed only when all succeeded, so a failure leaves no output changed.

@@ -167,6 +167,39 @@ pub struct EncodeOptions {
     pub png_compression: PngCompression,
 }
 
+/// One chunk of whole rows for an encoder: floats (x, y, z per texel for normals, B_u, B_v for
+/// derivatives), or the words the bake shader packed for exactly this output (see `PACK` in
+/// glsl/bake.glsl), which the encoder copies without converting.
+#[derive(Debug, Clone, Copy)]
+pub enum Samples<'a> {
+    /// Float components.
+    F32(&'a [f32]),
+    /// 8-bit PNG codes, r | g << 8 | b << 16 per texel.
+    Png8(&'a [u32]),
+    /// 16-bit PNG codes, r | g << 16 then b per texel.
+    Png16(&'a [u32]),
+    /// Half floats, x | y << 16 then z per texel.
+    Half(&'a [u32]),
+}
+
+/// What an encoder's row chunks can be.
+pub trait SampleRows {
+    /// The chunk's samples.
+    fn samples(&self) -> Samples<'_>;
+}
+
+impl SampleRows for &[f32] {
+    fn samples(&self) -> Samples<'_> {
+        Samples::F32(self)
+    }
+}
+
+impl SampleRows for Vec<f32> {
+    fn samples(&self) -> Samples<'_> {
+        Samples::F32(self)
+    }
+}
+
 /// The PNG code of a normal component: round((n · 0.5 + 0.5) · max), clamped to [0, max].
 pub fn png_code(n: f32, bits: PngBits) -> u16 {
     let max = bits.max();
@@ -203,7 +236,7 @@ pub fn encode_normals<W: Write + Seek>(
 /// texel), so only a band of it need be in memory: PNG through the png crate's streaming
 /// writer, EXR by scan-line blocks compressed in parallel. The bytes are the same however the
 /// rows are chunked.
-pub fn encode_normal_rows<W: Write + Seek, T: AsRef<[f32]>>(
+pub fn encode_normal_rows<W: Write + Seek, T: SampleRows>(
     out: &mut W,
     width: u32,
     height: u32,
@@ -226,7 +259,7 @@ pub fn encode_normal_rows<W: Write + Seek, T: AsRef<[f32]>>(
 /// Writes an EXR of one scan-line layer whose channels (name, sample type) are the components
 /// of each texel in the rows, in that order. Blocks are compressed on exr's thread pool and
 /// written in increasing line order, so the bytes do not depend on the thread count.
-fn write_exr_rows<W: Write + Seek, T: AsRef<[f32]>>(
+fn write_exr_rows<W: Write + Seek, T: SampleRows>(
     out: &mut W,
     width: u32,
     height: u32,
@@ -252,13 +285,17 @@ fn write_exr_rows<W: Write + Seek, T: AsRef<[f32]>>(
     let samples: Vec<(usize, SampleType)> = order.iter().map(|&i| (i, channels[i].1)).collect();
     let bytes_per_texel: usize = samples.iter().map(|(_, s)| s.bytes_per_sample()).sum();
     let block_count = h.div_ceil(lines_per_block);
-    let mut pending: Vec<f32> = Vec::new();
+    // Sample bits per component, in row order: f32 bits, or f16 bits where the shader packed
+    // halves.
+    let mut pending: Vec<u32> = Vec::new();
+    let mut half_input = false;
     let mut consumed = 0usize;
     let mut rows = rows;
     let mut next_block = 0usize;
+    let mut mismatch = false;
     // Whole blocks are cut from the incoming rows; a block's bytes are, per line, each
     // channel's samples in native endianness (exr converts when compressing).
-    let blocks = std::iter::from_fn(move || {
+    let blocks = std::iter::from_fn(|| {
         if next_block == block_count {
             return None;
         }
@@ -266,25 +303,38 @@ fn write_exr_rows<W: Write + Seek, T: AsRef<[f32]>>(
         let lines = lines_per_block.min(h - y);
         let want = lines * w * n;
         while pending.len() - consumed < want {
-            match rows.next() {
-                Some(chunk) => {
-                    // Drop what earlier blocks used before appending (never per block: a whole
-                    // map arrives as one chunk).
-                    pending.drain(..consumed);
-                    consumed = 0;
-                    pending.extend_from_slice(chunk.as_ref());
-                }
+            let Some(chunk) = rows.next() else {
                 // The producer failed and reports why; exr then finds the file incomplete.
-                None => return None,
+                return None;
+            };
+            // Drop what earlier blocks used before appending (never per block: a whole map
+            // arrives as one chunk).
+            pending.drain(..consumed);
+            consumed = 0;
+            match chunk.samples() {
+                Samples::F32(v) => pending.extend(v.iter().map(|x| x.to_bits())),
+                Samples::Half(words) if n == 3 => {
+                    half_input = true;
+                    for t in words.chunks_exact(2) {
+                        pending.extend([t[0] & 0xFFFF, t[0] >> 16, t[1] & 0xFFFF]);
+                    }
+                }
+                _ => {
+                    mismatch = true;
+                    return None;
+                }
             }
         }
         let mut data = Vec::with_capacity(lines * w * bytes_per_texel);
         for line in pending[consumed..consumed + want].chunks_exact(w * n) {
             for &(component, sample) in &samples {
                 let values = line.iter().skip(component).step_by(n);
-                match sample {
-                    SampleType::F16 => values.for_each(|&v| data.extend_from_slice(&half::f16::from_f32(v).to_ne_bytes())),
-                    _ => values.for_each(|&v| data.extend_from_slice(&v.to_ne_bytes())),
+                match (sample, half_input) {
+                    (SampleType::F16, true) => values.for_each(|&b| data.extend_from_slice(&(b as u16).to_ne_bytes())),
+                    (SampleType::F16, false) => {
+                        values.for_each(|&b| data.extend_from_slice(&half::f16::from_f32(f32::from_bits(b)).to_ne_bytes()))
+                    }
+                    _ => values.for_each(|&b| data.extend_from_slice(&b.to_ne_bytes())),
                 }
             }
         }
@@ -298,10 +348,13 @@ fn write_exr_rows<W: Write + Seek, T: AsRef<[f32]>>(
         next_block += 1;
         Some((next_block - 1, exr::block::UncompressedBlock { index, data }))
     });
-    exr::block::write(out, smallvec::smallvec![header], true, |meta, chunks| {
+    let written = exr::block::write(out, smallvec::smallvec![header], true, |meta, chunks| {
         chunks.on_progress(|_| ()).compress_all_blocks_parallel(&meta, blocks)
-    })
-        .map_err(|e| e.to_string())
+    });
+    if mismatch {
+        return Err("internal: the packed samples do not fit this EXR's channels".into());
+    }
+    written.map_err(|e| e.to_string())
 }
 
 /// Reads a normal map written by [`encode_normals`] back: EXR R, G, B as they are, PNG codes
@@ -352,7 +405,7 @@ pub fn write_derivatives(file: &mut AtomicFile, d: &Derivatives, compression: Co
 
 /// Encodes derivatives arriving as chunks of whole rows (B_u, B_v per texel), as
 /// [`write_derivatives`] writes them.
-pub fn encode_derivative_rows<W: Write + Seek, T: AsRef<[f32]>>(
+pub fn encode_derivative_rows<W: Write + Seek, T: SampleRows>(
     out: &mut W,
     width: u32,
     height: u32,
@@ -363,7 +416,7 @@ pub fn encode_derivative_rows<W: Write + Seek, T: AsRef<[f32]>>(
     write_exr_rows(out, width, height, &[("B_u", SampleType::F32), ("B_v", SampleType::F32)], compression, rows)
 }
 
-fn write_png_rows<W: Write, T: AsRef<[f32]>>(
+fn write_png_rows<W: Write, T: SampleRows>(
     out: &mut W,
     width: u32,
     height: u32,
@@ -382,15 +435,34 @@ fn write_png_rows<W: Write, T: AsRef<[f32]>>(
     let mut stream = writer.stream_writer()?;
     let mut bytes = Vec::new();
     let mut written = 0u64;
+    let mismatch = || png::EncodingError::IoError(std::io::Error::other("internal: packed codes of another PNG depth"));
     for chunk in rows {
-        let chunk = chunk.as_ref();
         bytes.clear();
-        match bits {
-            PngBits::Eight => bytes.extend(chunk.iter().map(|&c| png_code(c, bits) as u8)),
-            PngBits::Sixteen => chunk.iter().for_each(|&c| bytes.extend_from_slice(&png_code(c, bits).to_be_bytes())),
-        }
+        let samples = match (chunk.samples(), bits) {
+            (Samples::F32(v), PngBits::Eight) => {
+                bytes.extend(v.iter().map(|&c| png_code(c, bits) as u8));
+                v.len()
+            }
+            (Samples::F32(v), PngBits::Sixteen) => {
+                v.iter().for_each(|&c| bytes.extend_from_slice(&png_code(c, bits).to_be_bytes()));
+                v.len()
+            }
+            (Samples::Png8(words), PngBits::Eight) => {
+                words.iter().for_each(|&t| bytes.extend_from_slice(&t.to_le_bytes()[..3]));
+                3 * words.len()
+            }
+            (Samples::Png16(words), PngBits::Sixteen) => {
+                for t in words.chunks_exact(2) {
+                    for code in [t[0] & 0xFFFF, t[0] >> 16, t[1]] {
+                        bytes.extend_from_slice(&(code as u16).to_be_bytes());
+                    }
+                }
+                3 * (words.len() / 2)
+            }
+            _ => return Err(mismatch()),
+        };
         stream.write_all(&bytes)?;
-        written += chunk.len() as u64;
+        written += samples as u64;
     }
     if written != width as u64 * height as u64 * 3 {
         // The producer failed and reports why; never finish a short image.

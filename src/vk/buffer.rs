@@ -204,6 +204,14 @@ impl Buffer {
         Ok(unsafe { std::slice::from_raw_parts(self.ptr() as *const f32, (self.size / 4) as usize) })
     }
 
+    /// The mapping as 32-bit words, after making device writes visible to the host (as
+    /// [`Buffer::read_f32`]).
+    pub fn read_words(&mut self) -> Result<&[u32]> {
+        let floats = self.read_f32()?;
+        // SAFETY: same memory, same length, u32 and f32 have the same size and alignment.
+        Ok(unsafe { std::slice::from_raw_parts(floats.as_ptr() as *const u32, floats.len()) })
+    }
+
     /// The mapping as `u32`s, after making device writes visible to the host (as
     /// [`Buffer::read_f32`]).
     pub fn read_u32(&mut self) -> Result<Vec<u32>> {
