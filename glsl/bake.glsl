@@ -34,6 +34,9 @@ layout(constant_id = 7) const uint TEXELS = 1;
 // The codes are computed exactly as io::png_code and half::f16::from_f32 compute them, so the
 // bytes match the float path's (tested).
 layout(constant_id = 8) const uint PACK = 0;
+// 1: the workgroup first copies its rectangle plus halo into shared memory and every texel's
+// kernel reads it there (the usual choice on discrete GPUs; TEXELS is then 1, SAMPLED 0).
+layout(constant_id = 9) const uint SHARED = 0;
 
 // The host picks these so nothing overflows whatever the strength (see bake/baker.rs): with the
 // heights prescaled by a power of two, B = sigma * g, K = max(|sigma_x|, |sigma_y|, 1), and the
@@ -133,8 +136,35 @@ void load_block(uint x0, uint y) {
     }
 }
 
+// The workgroup's heights plus halo for SHARED: up to (16 + 4) x (16 + 4).
+const uint MAX_SHARED_SIDE = 20u;
+shared float tile[MAX_SHARED_SIDE * MAX_SHARED_SIDE];
+
+// Copies the workgroup's rectangle plus halo into `tile`, every invocation a share of it;
+// texels past the input's edges (a partial workgroup) repeat its last column or row.
+void load_shared() {
+    uint side_x = gl_WorkGroupSize.x + 2u * HALO;
+    uint side_y = gl_WorkGroupSize.y + 2u * HALO;
+    uint x0 = gl_WorkGroupID.x * gl_WorkGroupSize.x;
+    uint y0 = gl_WorkGroupID.y * gl_WorkGroupSize.y;
+    uint last_x = pc.in_stride - 1u;
+    uint last_y = pc.height + 2u * HALO - 1u;
+    uint count = gl_WorkGroupSize.x * gl_WorkGroupSize.y;
+    for (uint i = gl_LocalInvocationIndex; i < side_x * side_y; i += count) {
+        uint ix = min(x0 + i % side_x, last_x);
+        uint iy = min(y0 + i / side_x, last_y);
+        tile[(i / side_x) * MAX_SHARED_SIDE + i % side_x] = heights.h[iy * pc.in_stride + ix];
+    }
+    barrier();
+}
+
 // Height at (x + dx, y + dy) of the output rectangle; dy grows downward, as rows do.
 float height_at(uint x, uint y, int dx, int dy) {
+    if (SHARED != 0u && SAMPLED == 0u) {
+        uint lx = uint(int(gl_LocalInvocationID.x + HALO) + dx);
+        uint ly = uint(int(gl_LocalInvocationID.y + HALO) + dy);
+        return tile[ly * MAX_SHARED_SIDE + lx];
+    }
     if (TEXELS > 1u && SAMPLED == 0u) {
         return block[uint(int(HALO) + dy)][uint(int(x - block_x0 + HALO) + dx)];
     }
@@ -292,7 +322,14 @@ void bake_texel(uint x, uint y) {
 
 void main() {
     uint y = gl_GlobalInvocationID.y;
-    if (TEXELS > 1u && SAMPLED == 0u) {
+    if (SHARED != 0u && SAMPLED == 0u) {
+        // Every invocation reaches the barrier, in range or not.
+        load_shared();
+        uint x = gl_GlobalInvocationID.x;
+        if (x < pc.width && y < pc.height) {
+            bake_texel(x, y);
+        }
+    } else if (TEXELS > 1u && SAMPLED == 0u) {
         uint x0 = gl_GlobalInvocationID.x * TEXELS;
         if (x0 >= pc.width || y >= pc.height) {
             return;

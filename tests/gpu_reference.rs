@@ -126,17 +126,19 @@ fn only_the_requested_results_come_back() {
 }
 
 #[test]
-fn every_texels_per_invocation_setting_bakes_the_same_bits_as_the_reference_allows() {
-    // 4 is lavapipe's default; 1 is the GPU default: each setting is its own shader path.
+fn every_shader_shape_bakes_the_same_bits_within_the_reference_tolerance() {
+    // 4 texels is lavapipe's default; 1 the GPU default; shared-memory tiles an option: each
+    // is its own shader path.
     let surfaces = [
         bumpbake::Surface::TANGENT,
         bumpbake::Surface::Sphere { radius: 2.0 },
         bumpbake::Surface::Flat { p_s: [1.0, 0.2, 0.0], p_t: [0.1, 1.0, 0.3] },
     ];
     let mut first: Vec<bumpbake::Baked> = Vec::new();
-    for (n, texels) in [1u32, 2, 4, 8].into_iter().enumerate() {
-        let Some(mut b) = common::baker_texels(None, texels) else { return };
+    for (n, (texels, shared)) in [(1u32, false), (2, false), (4, false), (8, false), (1, true)].into_iter().enumerate() {
+        let Some(mut b) = common::baker_shape(None, texels, shared) else { return };
         assert_eq!(b.texels_per_invocation(), texels);
+        assert_eq!(b.shape() == bumpbake::bake::Shape::Shared, shared);
         let mut i = 0;
         for (w, h) in [(1, 1), (7, 3), (13, 5), (257, 129)] {
             for kernel in [Kernel::Forward, Kernel::Sobel, Kernel::Central4, Kernel::Smooth5] {
@@ -150,7 +152,7 @@ fn every_texels_per_invocation_setting_bakes_the_same_bits_as_the_reference_allo
                         first.push(baked);
                     } else {
                         let base = &first[i];
-                        assert!(baked.normals == base.normals && baked.derivatives == base.derivatives, "{texels} texels, {kernel} {w}x{h} {surface:?} differs from 1");
+                        assert!(baked.normals == base.normals && baked.derivatives == base.derivatives, "{texels} texels (shared: {shared}), {kernel} {w}x{h} {surface:?} differs from 1");
                     }
                     i += 1;
                 }

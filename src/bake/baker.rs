@@ -31,6 +31,9 @@ pub struct BakerOptions {
     /// Texels each shader invocation bakes (1, 2 or 4); `None` picks by device type: 4 on CPU
     /// devices, where `make bench` measured it fastest, else 1. The results are identical.
     pub texels_per_invocation: Option<u32>,
+    /// Read heights through a workgroup tile in shared memory (`SHARED`) instead; `None` is off
+    /// everywhere until a GPU measurement says otherwise. The results are identical.
+    pub shared_memory: Option<bool>,
 }
 
 /// Where the time of one bake went.
@@ -83,18 +86,24 @@ pub(super) struct PipelineKey {
     pub(super) texels: u32,
     /// What the normals buffer receives (`PACK`).
     pub(super) packing: super::plan::Packing,
+    /// Heights through shared memory (`SHARED`); texels is then 1.
+    pub(super) shared: bool,
 }
 
 impl PipelineKey {
-    pub(super) fn new(variant: Variant, s: &BakeSettings, texels: u32) -> Self {
+    pub(super) fn new(variant: Variant, s: &BakeSettings, shape: Shape) -> Self {
         let sampled = !s.uv.is_identity();
-        let texels = if sampled { 1 } else { texels };
-        Self { variant, kernel: s.kernel, green: s.green, surface: surface_id(&s.surface), sampled, texels, packing: Default::default() }
+        let (texels, shared) = match shape {
+            _ if sampled => (1, false),
+            Shape::Shared => (1, true),
+            Shape::Texels(n) => (n, false),
+        };
+        Self { variant, kernel: s.kernel, green: s.green, surface: surface_id(&s.surface), sampled, texels, packing: Default::default(), shared }
     }
 
-    /// The key of `plan`'s pipeline with `texels` texels per invocation.
-    pub(super) fn of_plan(plan: &BakePlan, texels: u32) -> Self {
-        Self { packing: plan.packing, ..Self::new(plan.variant, &plan.settings, texels) }
+    /// The key of `plan`'s pipeline in this shader shape.
+    pub(super) fn of_plan(plan: &BakePlan, shape: Shape) -> Self {
+        Self { packing: plan.packing, ..Self::new(plan.variant, &plan.settings, shape) }
     }
 
     /// The pipeline's debug name, also what `batch --dry-run` lists.
@@ -113,7 +122,7 @@ impl PipelineKey {
 /// The name of the pipeline variant a bake with these settings and outputs uses (what its
 /// debug label says and what `batch --dry-run` lists); `None` when nothing is asked for.
 pub fn pipeline_label(settings: &BakeSettings, outputs: Outputs) -> Option<String> {
-    Variant::for_outputs(outputs).map(|v| PipelineKey::new(v, settings, 1).label())
+    Variant::for_outputs(outputs).map(|v| PipelineKey::new(v, settings, Shape::Texels(1)).label())
 }
 
 fn surface_id(s: &Surface) -> u32 {
@@ -122,6 +131,16 @@ fn surface_id(s: &Surface) -> u32 {
         Surface::Flat { .. } => 1,
         Surface::Sphere { .. } => 2,
     }
+}
+
+/// How the bake shader reads its heights (a measured choice per device type).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Shape {
+    /// Each invocation bakes this many consecutive texels from a block in registers (1: the
+    /// plain path).
+    Texels(u32),
+    /// The workgroup shares a tile of heights in shared memory; one texel an invocation.
+    Shared,
 }
 
 /// Owns one Vulkan device and bakes height fields on it, one after another.
@@ -146,8 +165,8 @@ pub struct Baker {
     pub(super) ctx: Context,
     tile: Option<u32>,
     pub(super) limits: crate::vk::DeviceLimits,
-    /// Texels per shader invocation.
-    pub(super) texels: u32,
+    /// How the shader reads heights.
+    pub(super) shape: Shape,
 }
 
 impl Baker {
@@ -165,7 +184,8 @@ impl Baker {
             None if ctx.info().device_type == crate::vk::DeviceType::Cpu => 4,
             None => 1,
         };
-        Ok(Self { pipelines: HashMap::new(), previews: HashMap::new(), submitter, ctx, tile: options.tile, limits, texels })
+        let shape = if options.shared_memory == Some(true) { Shape::Shared } else { Shape::Texels(texels) };
+        Ok(Self { pipelines: HashMap::new(), previews: HashMap::new(), submitter, ctx, tile: options.tile, limits, shape })
     }
 
     /// The device the baker runs on.
@@ -180,7 +200,15 @@ impl Baker {
 
     /// Texels each invocation of the bake shader computes.
     pub fn texels_per_invocation(&self) -> u32 {
-        self.texels
+        match self.shape {
+            Shape::Texels(n) => n,
+            Shape::Shared => 1,
+        }
+    }
+
+    /// How the bake shader reads its heights.
+    pub fn shape(&self) -> Shape {
+        self.shape
     }
 
     /// Whether a pipeline cache file valid for this device was loaded when the baker opened.
@@ -246,7 +274,7 @@ impl Baker {
 
     /// The pipeline `plan` runs, created on first use.
     pub(super) fn pipeline_for(&mut self, plan: &BakePlan) -> Result<&ComputePipeline> {
-        let key = PipelineKey::of_plan(plan, self.texels);
+        let key = PipelineKey::of_plan(plan, self.shape);
         if !self.pipelines.contains_key(&key) {
             let pipeline = create_pipeline(&self.ctx, key)?;
             self.pipelines.insert(key, pipeline);
@@ -387,6 +415,7 @@ pub(super) fn create_pipeline(ctx: &Context, key: PipelineKey) -> Result<Compute
         (6, key.sampled as u32),
         (7, key.texels),
         (8, key.packing.shader_id()),
+        (9, key.shared as u32),
     ];
     ComputePipeline::new(ctx, &key.label(), spirv, bindings, &spec, Push::BYTES)
 }

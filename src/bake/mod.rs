@@ -8,7 +8,7 @@ pub mod preview;
 pub mod probe;
 pub mod stream;
 
-pub use baker::{pipeline_label, Baked, BakeStats, Baker, BakerOptions};
+pub use baker::{pipeline_label, Baked, BakeStats, Baker, BakerOptions, Shape};
 pub use preview::Preview;
 pub use plan::{BakePlan, BufferPlan, BufferRole, Packing, Rect, Tile, Variant, MAX_STREAMED_TEXELS, MAX_TEXELS};
 pub use stream::{Band, BandDerivatives, BandNormals, BandSink};

@@ -2,7 +2,7 @@
 //! bytes (4 in, 12 out per texel) with the same texels per invocation, timed on the device by
 //! timestamps. Not part of a bake.
 
-use super::baker::{Baker, FramePush, PipelineKey, Push, ShaderScales};
+use super::baker::{Baker, FramePush, PipelineKey, Push, Shape, ShaderScales};
 use super::plan::{Variant, WORKGROUP};
 use crate::error::Result;
 use crate::settings::BakeSettings;
@@ -23,10 +23,12 @@ pub struct Roofline {
 
 impl Baker {
     /// Times the bake and copy shaders on one `width` × `height` tile, `repeats` times each,
-    /// with `texels` texels per invocation; `None` without timestamp support.
-    pub fn probe_roofline(&mut self, width: u32, height: u32, texels: u32, repeats: usize) -> Result<Option<Roofline>> {
+    /// in shader shape `shape` (the copy moves the same texels per invocation); `None` without
+    /// timestamp support.
+    pub fn probe_roofline(&mut self, width: u32, height: u32, shape: Shape, repeats: usize) -> Result<Option<Roofline>> {
         let s = BakeSettings::default();
-        let key = PipelineKey::new(Variant::Normals, &s, texels);
+        let key = PipelineKey::new(Variant::Normals, &s, shape);
+        let texels = key.texels;
         let halo = s.kernel.halo();
         let (iw, ih) = ((width + 2 * halo) as u64, (height + 2 * halo) as u64);
         let mut buffers = Buffer::group(

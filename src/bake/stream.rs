@@ -166,7 +166,7 @@ impl Baker {
             .collect();
         let mut slots: Vec<Vec<(BufferRole, Buffer)>> = Vec::new();
         let min_block = self.min_block();
-        let key = super::baker::PipelineKey::of_plan(plan, self.texels);
+        let key = super::baker::PipelineKey::of_plan(plan, self.shape);
         let pipeline = &self.pipelines[&key];
         for slot in 0..SLOTS {
             let buffers = Buffer::group(&self.ctx, &specs, min_block)?;
@@ -243,7 +243,7 @@ impl Baker {
         stats: &mut BakeStats,
     ) -> Result<()> {
         let s = &plan.settings;
-        let key = super::baker::PipelineKey::of_plan(plan, self.texels);
+        let key = super::baker::PipelineKey::of_plan(plan, self.shape);
         let Baker { pipelines, submitter, .. } = self;
         let pipeline = &pipelines[&key];
         let mut gpu = Some(Duration::ZERO);

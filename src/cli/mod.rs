@@ -93,6 +93,10 @@ struct TilingArgs {
     #[arg(long, value_name = "N", env = "BUMPBAKE_TEXELS_PER_INVOCATION", hide_short_help = true,
           value_parser = clap::builder::TypedValueParser::map(clap::builder::PossibleValuesParser::new(["1", "2", "4", "8"]), |s| s.parse::<u32>().expect("listed")))]
     texels_per_invocation: Option<u32>,
+
+    /// Read heights through a workgroup tile in shared memory (the result is identical).
+    #[arg(long, env = "BUMPBAKE_SHARED_MEMORY", hide_short_help = true, value_parser = clap::builder::FalseyValueParser::new())]
+    shared_memory: bool,
 }
 
 impl DeviceArgs {
@@ -104,6 +108,7 @@ impl DeviceArgs {
             tile: tiling.and_then(|t| t.tile),
             max_device_memory: tiling.and_then(|t| t.max_device_memory),
             texels_per_invocation: tiling.and_then(|t| t.texels_per_invocation),
+            shared_memory: tiling.map(|t| t.shared_memory),
         }
     }
 }

@@ -3,7 +3,7 @@
 //! format, start-up costs, and other normal-map bakers on the same input, each timed in the same
 //! run. Medians with min and max; written to `results.json` and printed as a table.
 
-use crate::bake::{Band, BandNormals, BandSink, Baker, BakerOptions};
+use crate::bake::{Band, BandNormals, BandSink, Baker, BakerOptions, Shape};
 use crate::error::{Error, Result};
 use crate::io::{self, Compression, DecodeOptions, EncodeOptions, ExrDepth, OutputFormat, PngBits, PngCompression};
 use crate::settings::{BakeSettings, Outputs};
@@ -85,8 +85,8 @@ pub struct SizeRow {
 /// The roofline probe at one texels-per-invocation setting.
 #[derive(Debug, Clone, Serialize)]
 pub struct RooflineRow {
-    /// Texels per invocation.
-    pub texels: u32,
+    /// The shader shape: "N texels" per invocation from registers, or "shared" memory tiles.
+    pub shape: String,
     /// Bake dispatch, Mpx/s by GPU timestamps.
     pub bake_mpx_per_s: f64,
     /// Copy dispatch, Mpx/s.
@@ -374,14 +374,17 @@ pub fn run(options: &BenchOptions) -> Result<BenchResults> {
     let mpx = side as f64 * side as f64 / 1e6;
     let mut roofline = Vec::new();
     let mut startup = Startup { open, first_dispatch: 0.0, later_dispatch: 0.0 };
-    for texels in [1u32, 2, 4, 8] {
-        if let Some(r) = baker.probe_roofline(side, side, texels, repeats)? {
-            if texels == baker.texels_per_invocation() {
+    for shape in [Shape::Texels(1), Shape::Texels(2), Shape::Texels(4), Shape::Texels(8), Shape::Shared] {
+        if let Some(r) = baker.probe_roofline(side, side, shape, repeats)? {
+            if shape == baker.shape() {
                 startup.first_dispatch = secs(r.first_bake);
                 startup.later_dispatch = secs(r.bake);
             }
             roofline.push(RooflineRow {
-                texels,
+                shape: match shape {
+                    Shape::Texels(n) => format!("{n} texel(s), registers"),
+                    Shape::Shared => "1 texel, shared-memory tile".into(),
+                },
                 bake_mpx_per_s: mpx / secs(r.bake),
                 copy_mpx_per_s: mpx / secs(r.copy),
                 ratio: secs(r.copy) / secs(r.bake),
@@ -464,9 +467,9 @@ pub fn table(r: &BenchResults) -> String {
         );
     }
     s += "\nRoofline (2048², GPU timestamps): the bake shader against a copy of the same bytes.\n\n";
-    s += "| texels/invocation | bake Mpx/s | copy Mpx/s | bake ÷ copy | bake GB/s |\n|---|---|---|---|---|\n";
+    s += "| per invocation | bake Mpx/s | copy Mpx/s | bake ÷ copy | bake GB/s |\n|---|---|---|---|---|\n";
     for x in &r.roofline {
-        s += &format!("| {} | {:.0} | {:.0} | {:.2} | {:.2} |\n", x.texels, x.bake_mpx_per_s, x.copy_mpx_per_s, x.ratio, x.bake_gb_per_s);
+        s += &format!("| {} | {:.0} | {:.0} | {:.2} | {:.2} |\n", x.shape, x.bake_mpx_per_s, x.copy_mpx_per_s, x.ratio, x.bake_gb_per_s);
     }
     s += "\nEncoding the 4096² normal map (median s, size):\n\n| format | s (min–max) | MiB |\n|---|---|---|\n";
     for c in &r.compression {

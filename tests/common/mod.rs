@@ -20,9 +20,11 @@ pub fn baker_with(tile: Option<u32>) -> Option<Baker> {
     }
 }
 
-/// A validating baker whose shader bakes `texels` texels per invocation.
-pub fn baker_texels(tile: Option<u32>, texels: u32) -> Option<Baker> {
-    let b = Baker::new(&BakerOptions { validation: true, tile, texels_per_invocation: Some(texels), ..Default::default() });
+/// A validating baker whose shader bakes `texels` texels per invocation, or reads a shared-memory
+/// tile where `shared`.
+pub fn baker_shape(tile: Option<u32>, texels: u32, shared: bool) -> Option<Baker> {
+    let options = BakerOptions { validation: true, tile, texels_per_invocation: Some(texels), shared_memory: Some(shared), ..Default::default() };
+    let b = Baker::new(&options);
     match b {
         Ok(b) => Some(b),
         Err(_) => baker_with(tile).map(|_| unreachable!("the device opened without the option")),
