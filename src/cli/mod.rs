@@ -61,6 +61,10 @@ struct BenchArgs {
     #[arg(long, default_value = "4096,8192", value_name = "N,N,..", value_delimiter = ',')]
     peer_sizes: Vec<u32>,
 
+    /// Measure only the roofline probe (shader tuning); writes nothing.
+    #[arg(long, hide_short_help = true)]
+    roofline_only: bool,
+
     #[command(flatten)]
     device: DeviceArgs,
 }
@@ -824,9 +828,14 @@ fn bench(args: BenchArgs) -> Result<(), Error> {
         repeats: args.repeats,
         peer_sizes: args.peer_sizes.into_iter().filter(|&n| n > 0).collect(),
         device: args.device.device,
+        roofline_only: args.roofline_only,
     };
     let results = bench::run(&options)?;
     let table = bench::table(&results);
+    if args.roofline_only {
+        println!("{table}");
+        return Ok(());
+    }
     let json = serde_json::to_string_pretty(&results).map_err(|e| Error::Usage(e.to_string()))?;
     write_file(&args.out.join("results.json"), json.as_bytes())?;
     write_file(&args.out.join("results.md"), table.as_bytes())?;

@@ -27,6 +27,8 @@ pub struct BenchOptions {
     pub peer_sizes: Vec<u32>,
     /// Device to bake on.
     pub device: Option<usize>,
+    /// Measure only the roofline probe (for shader tuning).
+    pub roofline_only: bool,
 }
 
 /// Median, min and max of some runs, in seconds.
@@ -328,7 +330,7 @@ pub fn run(options: &BenchOptions) -> Result<BenchResults> {
     let device = format!("{} ({})", baker.device().name, baker.device().device_type);
 
     let mut sizes = Vec::new();
-    for &size in &options.sizes {
+    for &size in options.sizes.iter().filter(|_| !options.roofline_only) {
         let input = input_for(dir, size)?;
         eprintln!("bench: {size}² ...");
         let mut totals = Vec::new();
@@ -393,6 +395,10 @@ pub fn run(options: &BenchOptions) -> Result<BenchResults> {
         }
     }
 
+    if options.roofline_only {
+        let none = Vec::new();
+        return Ok(BenchResults { device, machine: machine(), texels_per_invocation: baker.texels_per_invocation(), sizes, roofline, compression: none, startup, peers: Vec::new() });
+    }
     eprintln!("bench: compression ...");
     let input = input_for(dir, 4096)?;
     let field = io::load_height(&input, &DecodeOptions::default())?;
