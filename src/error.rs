@@ -55,6 +55,9 @@ pub enum Error {
     /// An embedded shader is unusable (a build defect, not a user error).
     #[error("{0}")]
     Shader(String),
+    /// A defect in bumpbake itself (a worker thread died, an invariant broke), not the input's.
+    #[error("internal error: {0}")]
+    Internal(String),
     /// The device ran out of memory or cannot provide a buffer the bake needs.
     #[error("the device cannot hold {what} ({bytes} bytes): {reason}")]
     DeviceMemory {

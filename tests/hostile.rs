@@ -265,16 +265,26 @@ fn unreadable_files_and_unwritable_places_fail_cleanly() {
     }
     let big = dir.join("big.png");
     let mut rng = common::Rng(3);
-    let samples: Vec<u16> = (0..256 * 256).map(|_| (rng.next_f64() * 65535.0) as u16).collect();
-    common::write_gray16(&big, 256, 256, &samples);
+    // 3 MiB of output: more than the output file's 1 MiB write buffer, so the disk fills while
+    // the bake still has bands to hand over.
+    let samples: Vec<u16> = (0..512 * 512).map(|_| (rng.next_f64() * 65535.0) as u16).collect();
+    common::write_gray16(&big, 512, 512, &samples);
     std::fs::write(full.join("n.exr"), "old").unwrap();
-    let out = cli().unwrap().args(["bake", "big.png", "-o", "full/n.exr", "--depth", "f32", "--compression", "none"]).current_dir(dir).output().unwrap();
+    // Small tiles: the encoder fails with bands still to come, so the bake must stop and report
+    // the encoder's error, not its own.
+    let out = cli()
+        .unwrap()
+        .args(["bake", "big.png", "-o", "full/n.exr", "--depth", "f32", "--compression", "none", "--tile", "16"])
+        .current_dir(dir)
+        .output()
+        .unwrap();
     let err = String::from_utf8_lossy(&out.stderr).into_owned();
     let old = std::fs::read(full.join("n.exr")).unwrap();
     let clean = no_temporaries(&full);
     let _ = std::process::Command::new("umount").arg(&full).status();
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert!(err.contains("full/n.exr") && err.lines().count() == 1, "{err}");
+    assert!(err.contains("space"), "the disk's own error: {err}");
     assert_eq!(old, b"old", "a failed write must not replace the old file");
     assert!(clean, "no temporary left on the full disk");
 }

@@ -80,6 +80,20 @@ impl AsRef<[f32]> for BandDerivatives {
 /// iterator ends early only when the bake failed (the bake then reports why, not the encoder).
 pub type BandSink<'a> = Box<dyn FnOnce(&mut dyn Iterator<Item = Arc<Band>>) -> Result<()> + Send + 'a>;
 
+/// Why the host's loop stopped early.
+enum Halt {
+    /// An encoder closed its queue: it failed, and its own error says why.
+    EncoderClosed,
+    /// The bake failed.
+    Failed(Error),
+}
+
+impl From<Error> for Halt {
+    fn from(e: Error) -> Self {
+        Halt::Failed(e)
+    }
+}
+
 /// Bands queued per encoder (and row chunks queued from the decoder) before the bake waits.
 const QUEUE: usize = 2;
 
@@ -209,12 +223,21 @@ impl Baker {
             drop(senders);
             self.submitter.wait_all();
             let t = Instant::now();
-            let mut first_error = baked.err();
+            // The bake's own error first; where it stopped because an encoder did, that
+            // encoder's error (a full disk, say).
+            let encoder_closed = matches!(baked, Err(Halt::EncoderClosed));
+            let mut first_error = match baked {
+                Ok(()) | Err(Halt::EncoderClosed) => None,
+                Err(Halt::Failed(e)) => Some(e),
+            };
             for e in encoders {
-                let r = e.join().unwrap_or_else(|_| Err(Error::Usage("an encoder thread panicked".into())));
+                let r = e.join().unwrap_or_else(|_| Err(Error::Internal("an encoder thread panicked".into())));
                 if let Err(err) = r {
                     first_error.get_or_insert(err);
                 }
+            }
+            if encoder_closed && first_error.is_none() {
+                first_error = Some(Error::Internal("an encoder stopped without an error".into()));
             }
             stats.encode_tail = t.elapsed();
             let _ = decoder.join();
@@ -241,7 +264,7 @@ impl Baker {
         senders: &[SyncSender<Arc<Band>>],
         keep: usize,
         stats: &mut BakeStats,
-    ) -> Result<()> {
+    ) -> std::result::Result<(), Halt> {
         let s = &plan.settings;
         let key = super::baker::PipelineKey::of_plan(plan, self.shape);
         let Baker { pipelines, submitter, .. } = self;
@@ -257,7 +280,7 @@ impl Baker {
                           tile: &Tile,
                           band: &mut Option<Band>,
                           stats: &mut BakeStats|
-         -> Result<()> {
+         -> std::result::Result<(), Halt> {
             let t0 = Instant::now();
             let took = submitter.wait(slot)?;
             gpu = gpu.zip(took).map(|(a, b)| a + b);
@@ -299,7 +322,7 @@ impl Baker {
                 for tx in senders {
                     // A closed channel means that encoder failed; its error is reported.
                     if tx.send(done.clone()).is_err() {
-                        return Err(Error::Usage("an encoder stopped".into()));
+                        return Err(Halt::EncoderClosed);
                     }
                 }
                 stats.encode_wait += t.elapsed();
@@ -315,7 +338,7 @@ impl Baker {
             let (need_first, need_end) = rows_needed(&plan.tiles[i..end], plan.height);
             let t = Instant::now();
             while read_rows < need_end {
-                let chunk = rows_rx.recv().map_err(|_| Error::Usage("the decoder stopped".into()))??;
+                let chunk = rows_rx.recv().map_err(|_| Error::Internal("the decoder thread stopped".into()))??;
                 let head_missing = (keep * window.width).saturating_sub(window.head.len());
                 window.head.extend_from_slice(&chunk[..head_missing.min(chunk.len())]);
                 read_rows += chunk.len() / window.width;
@@ -372,7 +395,7 @@ fn gather(window: &Window, s: &BakeSettings, tile: &Tile, prescale: f64, dst: &m
     let (w, h) = (window.width, window.height);
     let halo = tile.halo as i64;
     let (x0, y0) = (tile.input.x as i64 - halo, tile.input.y as i64 - halo);
-    let missing = |r: usize| Error::Usage(format!("internal: row {r} is not in the bake's window"));
+    let missing = |r: usize| Error::Internal(format!("row {r} is not in the bake's window"));
     // Columns of a row inside the image; rows past an edge resolve texel by texel (the
     // sphere's pole rule shifts their columns).
     let cols: Vec<usize> = (0..tile.input_width() as i64).map(|i| resolve_texel(s, w, h, x0 + i, 0).0).collect();

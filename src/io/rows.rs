@@ -146,6 +146,19 @@ impl<R: HeightRows> HeightRows for Replacing<R> {
     }
 }
 
+/// The last `rows` rows of a freshly opened source, reading past the others a row at a time.
+fn last_rows(source: &mut dyn HeightRows, rows: u32) -> Result<Vec<f32>> {
+    let skip = source.height() - rows.min(source.height());
+    let mut scratch = Vec::new();
+    for _ in 0..skip {
+        scratch.clear();
+        source.read_rows(1, &mut scratch)?;
+    }
+    let mut out = Vec::new();
+    source.read_rows(rows, &mut out)?;
+    Ok(out)
+}
+
 fn check_size(w: u64, h: u64) -> std::result::Result<(), String> {
     if w > 1 << 20 || h > 1 << 20 || w * h > MAX_STREAMED_TEXELS {
         return Err(format!(
@@ -256,15 +269,7 @@ impl HeightRows for PngRows {
     fn tail(&self, rows: u32) -> Result<Vec<f32>> {
         let err = |message: String| Error::Decode { path: self.path.clone(), message };
         let mut again = PngRows::open(&self.path, &self.options).map_err(err)?.ok_or_else(|| err("changed while reading".into()))?;
-        let skip = self.height - rows.min(self.height);
-        let mut scratch = Vec::new();
-        for _ in 0..skip {
-            scratch.clear();
-            again.read_rows(1, &mut scratch)?;
-        }
-        let mut out = Vec::new();
-        again.read_rows(rows, &mut out)?;
-        Ok(out)
+        last_rows(&mut again, rows)
     }
     fn max_abs(&mut self) -> Result<f32> {
         Ok(1.0)
@@ -442,15 +447,7 @@ impl HeightRows for ExrRows {
         let mut again = ExrRows::open(&self.path, &self.options, self.replace)
             .map_err(|m| self.err(m))?
             .ok_or_else(|| self.err("changed while reading".into()))?;
-        let skip = self.height - rows.min(self.height);
-        let mut scratch = Vec::new();
-        for _ in 0..skip {
-            scratch.clear();
-            again.read_rows(1, &mut scratch)?;
-        }
-        let mut out = Vec::new();
-        again.read_rows(rows, &mut out)?;
-        Ok(out)
+        last_rows(&mut again, rows)
     }
     fn max_abs(&mut self) -> Result<f32> {
         // One pass over a second reader: the first NaN/Inf is refused (or counted) before any
