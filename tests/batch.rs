@@ -217,3 +217,47 @@ fn shards_balance_by_texels_and_merged_reports_check_completeness() {
     let err = stderr(&out);
     assert!(err.contains("shard 1/2 has no report") && err.contains("is in no report"), "{err}");
 }
+
+#[test]
+fn maps_beyond_4096_squared_bake_streamed_in_a_batch_with_the_bytes_bake_writes() {
+    // 4100² > STREAM_ABOVE_TEXELS: streamed from file to file; the small map beside it is
+    // held in memory as before. Both must match `bumpbake bake` byte for byte.
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let mut rng = Rng(77);
+    let big: Vec<u16> = (0..4100 * 4100).map(|_| (rng.next_f64() * 65535.0) as u16).collect();
+    write_gray16(&d.join("big.png"), 4100, 4100, &big);
+    write_gray16(&d.join("small.png"), 64, 48, &big[..64 * 48]);
+    std::fs::write(
+        d.join("scene.toml"),
+        "[defaults]\noutput_dir = \"out\"\noutputs = [\"normal_exr\", \"normal_png\", \"derivatives\"]\nstrength = 2.0\nwrap = \"repeat\"\n\n[[job]]\ninput = \"*.png\"\n",
+    )
+    .unwrap();
+    let Some(out) = batch(d, &["scene.toml", "--json", "r.json"]) else { return };
+    assert!(out.status.success(), "{}", stderr(&out));
+    let report = json(&d.join("r.json"));
+    assert_eq!(statuses(&report), (2, 0, 0));
+    for job in report["jobs"].as_array().unwrap() {
+        let big = job["input"].as_str().unwrap().contains("big");
+        assert_eq!(job["streamed"].as_bool(), Some(big), "{job}");
+    }
+    std::fs::create_dir(d.join("cli")).unwrap();
+    for stem in ["big", "small"] {
+        let o = cli()
+            .unwrap()
+            .current_dir(d)
+            .args(["bake", &format!("{stem}.png"), "-o", "cli/b.exr", "-o", "cli/b.png", "--derivatives", "cli/bd.exr", "--strength", "2", "--wrap", "repeat"])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", stderr(&o));
+        for (mine, theirs) in [("cli/b.exr", "_n.exr"), ("cli/b.png", "_n.png"), ("cli/bd.exr", "_d.exr")] {
+            let a = std::fs::read(d.join(mine)).unwrap();
+            let b = std::fs::read(d.join("out").join(format!("{stem}{theirs}"))).unwrap();
+            assert!(a == b, "{stem}{theirs} differs from bumpbake bake's");
+        }
+    }
+    // The streamed job is recorded in the cache like any other.
+    let again = batch(d, &["scene.toml", "--json", "r2.json"]).unwrap();
+    assert!(again.status.success());
+    assert_eq!(statuses(&json(&d.join("r2.json"))), (0, 2, 0));
+}

@@ -94,6 +94,49 @@ impl From<Error> for Halt {
     }
 }
 
+/// What one output file of a streamed bake holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FileOutput {
+    /// The normal map in this format.
+    Normals(crate::io::OutputFormat),
+    /// B_u, B_v as EXR.
+    Derivatives,
+}
+
+/// One encoder per file, each writing its output as bands arrive (errors name the file).
+pub fn file_sinks<'a>(
+    files: impl IntoIterator<Item = (&'a mut crate::io::AtomicFile, FileOutput)>,
+    width: u32,
+    height: u32,
+    encode: &'a crate::io::EncodeOptions,
+) -> Vec<BandSink<'a>> {
+    files
+        .into_iter()
+        .map(|(file, output)| -> BandSink<'a> {
+            let path = file.target().to_path_buf();
+            let encode_err = move |message: String| Error::Encode { path, message };
+            match output {
+                FileOutput::Normals(format) => Box::new(move |bands: &mut dyn Iterator<Item = Arc<Band>>| {
+                    crate::io::encode_normal_rows(file, width, height, format, encode, bands.map(BandNormals)).map_err(encode_err)
+                }),
+                FileOutput::Derivatives => Box::new(move |bands: &mut dyn Iterator<Item = Arc<Band>>| {
+                    crate::io::encode_derivative_rows(file, width, height, encode.compression, bands.map(BandDerivatives))
+                        .map_err(encode_err)
+                }),
+            }
+        })
+        .collect()
+}
+
+/// The packing for a bake whose normals feed exactly `outputs` and nothing else.
+pub fn packing_for(outputs: &[FileOutput], encode: &crate::io::EncodeOptions) -> Packing {
+    let normals: Vec<_> = outputs.iter().filter_map(|o| if let FileOutput::Normals(f) = o { Some(*f) } else { None }).collect();
+    match normals[..] {
+        [format] => Packing::for_output(format, encode),
+        _ => Packing::F32,
+    }
+}
+
 /// Bands queued per encoder (and row chunks queued from the decoder) before the bake waits.
 const QUEUE: usize = 2;
 

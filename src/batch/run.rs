@@ -3,7 +3,7 @@
 
 use super::cache::{self, Freshness};
 use super::scene::{Job, OutputKind, Scene};
-use crate::bake::{pipeline_label, Baker, BakerOptions};
+use crate::bake::{file_sinks, packing_for, pipeline_label, Baker, BakerOptions, FileOutput};
 use crate::error::{Error, Result};
 use crate::field::HeightField;
 use crate::io::{self, AtomicFile, OutputFormat};
@@ -107,6 +107,10 @@ pub struct JobReport {
     pub gpu_ms: Option<f64>,
     /// Encode and write time, ms.
     pub encode_ms: f64,
+    /// Whether the job was baked streamed from file to file (maps beyond
+    /// [`STREAM_ABOVE_TEXELS`]); its encode time is then inside `bake_ms`.
+    #[serde(default)]
+    pub streamed: bool,
 }
 
 /// The whole batch.
@@ -150,6 +154,7 @@ fn report(job: &Job, status: Status, reason: String) -> JobReport {
         bake_ms: 0.0,
         gpu_ms: None,
         encode_ms: 0.0,
+        streamed: false,
     }
 }
 
@@ -235,6 +240,16 @@ pub fn run(scene: &Scene, options: &BatchOptions, progress: &mut dyn FnMut(&JobR
 }
 
 /// What the bake hands the encoder.
+/// Maps beyond this many texels (4096²) bake streamed, one at a time, from file to file, so a
+/// scene may hold maps of any size; smaller ones are held in memory and overlap each other.
+pub const STREAM_ABOVE_TEXELS: u64 = 1 << 24;
+
+/// A job's decoded input: whole, or a source to stream.
+enum Decoded {
+    Field(HeightField),
+    Stream(Box<dyn io::HeightRows>),
+}
+
 struct Encoded<'a> {
     pending: Pending<'a>,
     baked: crate::bake::Baked,
@@ -251,7 +266,7 @@ fn bake_all<'a>(
 ) -> Result<()> {
     let mut device_error = None;
     // Bounded channels: at most two decoded maps wait for the GPU, two baked ones for the encoder.
-    let (decoded_tx, decoded_rx) = mpsc::sync_channel::<(Pending<'a>, Result<HeightField>, f64)>(2);
+    let (decoded_tx, decoded_rx) = mpsc::sync_channel::<(Pending<'a>, Result<Decoded>, f64)>(2);
     let (baked_tx, baked_rx) = mpsc::sync_channel::<Encoded<'a>>(2);
     let (done_tx, done_rx) = mpsc::channel::<JobReport>();
     let root = scene.output_root.clone();
@@ -286,8 +301,8 @@ fn bake_all<'a>(
         for (p, field, decode_ms) in decoded_rx {
             let mut r = report(p.job, Status::Baked, p.reason.clone());
             r.decode_ms = decode_ms;
-            let field = match field {
-                Ok(f) => f,
+            let decoded = match field {
+                Ok(d) => d,
                 Err(e) => {
                     let _ = done_tx.send(JobReport { decode_ms, ..failed(p.job, &p.reason, e) });
                     continue;
@@ -305,6 +320,21 @@ fn bake_all<'a>(
             }
             let Some(baker) = baker_slot.as_mut() else { break };
             let t = Instant::now();
+            let field = match decoded {
+                Decoded::Field(f) => f,
+                Decoded::Stream(mut rows) => {
+                    let streamed = stream_job(baker, &scene.output_root, &p, rows.as_mut());
+                    r.bake_ms = t.elapsed().as_secs_f64() * 1e3;
+                    let _ = done_tx.send(match streamed {
+                        Ok(stats) => JobReport { gpu_ms: stats.dispatch_gpu.map(|d| d.as_secs_f64() * 1e3), streamed: true, ..r },
+                        Err(e) => JobReport { decode_ms, bake_ms: r.bake_ms, streamed: true, ..failed(p.job, &p.reason, e) },
+                    });
+                    for finished in done_rx.try_iter() {
+                        emit(finished);
+                    }
+                    continue;
+                }
+            };
             let outcome = baker.bake(&field, &p.job.settings, p.job.bake_outputs()).and_then(|baked| {
                 let preview = match (&p.job.preview, &baked.normals) {
                     (Some(ps), Some(n)) => Some(baker.preview(n, ps)?),
@@ -337,15 +367,59 @@ fn bake_all<'a>(
     device_error.map_or(Ok(()), Err)
 }
 
-fn decode(job: &Job) -> Result<HeightField> {
-    io::load_finite_height(&job.input, &job.decode, job.replace_nonfinite).map(|(field, _)| field)
+/// Opens a job's input: a large streamable map (PNG, scan-line EXR) without a preview stays a
+/// source for [`stream_job`]; everything else is decoded whole.
+fn decode(job: &Job) -> Result<Decoded> {
+    let mut rows = io::open_rows(&job.input, &job.decode, job.replace_nonfinite)?;
+    let texels = rows.width() as u64 * rows.height() as u64;
+    let preview = job.outputs.iter().any(|o| o.kind == OutputKind::Preview);
+    if rows.streamed() && texels > STREAM_ABOVE_TEXELS && !preview {
+        return Ok(Decoded::Stream(rows));
+    }
+    match rows.take_field() {
+        Some(field) => Ok(Decoded::Field(field)),
+        None if texels > crate::bake::MAX_TEXELS => Err(Error::TooLarge {
+            width: rows.width() as u64,
+            height: rows.height() as u64,
+            limit: format!("what a job with a preview holds in memory ({} texels)", crate::bake::MAX_TEXELS),
+        }),
+        None => io::read_all(rows.as_mut()).map(Decoded::Field),
+    }
 }
 
-/// Writes every output of a job to temporary files, then renames them all: all or none.
-fn write_outputs(root: &Path, p: &Pending<'_>, baked: &crate::bake::Baked, preview: Option<&crate::bake::Preview>) -> Result<()> {
+/// Bakes a job streamed from its input to its output files (all renamed only when all
+/// succeeded), then records it in the cache.
+fn stream_job(baker: &mut Baker, root: &Path, p: &Pending<'_>, rows: &mut dyn io::HeightRows) -> Result<crate::BakeStats> {
+    let (w, h) = (rows.width(), rows.height());
+    let kinds: Vec<FileOutput> = p
+        .job
+        .outputs
+        .iter()
+        .map(|o| match o.kind {
+            OutputKind::NormalExr => FileOutput::Normals(OutputFormat::Exr),
+            OutputKind::NormalPng => FileOutput::Normals(OutputFormat::Png),
+            OutputKind::Derivatives => FileOutput::Derivatives,
+            OutputKind::Preview => unreachable!("jobs with a preview are decoded whole"),
+        })
+        .collect();
+    let plan = baker.plan(w, h, &p.job.settings, p.job.bake_outputs())?.with_packing(packing_for(&kinds, &p.job.encode));
     let mut files = Vec::new();
     for o in &p.job.outputs {
-        if let Some(dir) = o.path.parent() {
+        prepare_dir(root, o)?;
+        files.push(AtomicFile::create(&o.path)?);
+    }
+    let sinks = file_sinks(files.iter_mut().zip(kinds.iter().copied()), w, h, &p.job.encode);
+    let stats = baker.stream(rows, &plan, sinks)?;
+    for f in files {
+        f.commit()?;
+    }
+    cache::record(root, p.job, &p.input_fp, &p.settings_fp)?;
+    Ok(stats)
+}
+
+/// Creates an output's directory, refusing one that a symlink leads outside the output root.
+fn prepare_dir(root: &Path, o: &super::scene::JobOutput) -> Result<()> {
+    if let Some(dir) = o.path.parent() {
             std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
             // Templates cannot name a path outside the root; a symlinked directory could lead
             // there all the same.
@@ -360,6 +434,14 @@ fn write_outputs(root: &Path, p: &Pending<'_>, baked: &crate::bake::Baked, previ
                 }
             }
         }
+    Ok(())
+}
+
+/// Writes every output of a job to temporary files, then renames them all: all or none.
+fn write_outputs(root: &Path, p: &Pending<'_>, baked: &crate::bake::Baked, preview: Option<&crate::bake::Preview>) -> Result<()> {
+    let mut files = Vec::new();
+    for o in &p.job.outputs {
+        prepare_dir(root, o)?;
         let mut file = AtomicFile::create(&o.path)?;
         let missing = || Error::Usage(format!("{}: the bake produced no data for it", o.relative.display()));
         match o.kind {

@@ -6,7 +6,7 @@ use bumpbake::io::{self, AtomicFile, Channel, Compression, DecodeOptions, Encode
 use bumpbake::math::shading::{PreviewSettings, Space, View};
 use bumpbake::settings::ScaleKey;
 use bumpbake::{BakeSettings, Baker, BakerOptions, Error, Green, Kernel, Outputs, Scale, Surface, UvTransform, Wrap};
-use bumpbake::bake::{Band, BandDerivatives, BandNormals, BandSink, Packing};
+use bumpbake::bake::{file_sinks, packing_for, Band, BandNormals, FileOutput};
 use bumpbake::field::NormalMap;
 use std::sync::Arc;
 use clap::{Args, Parser, Subcommand};
@@ -656,11 +656,12 @@ fn bake(args: BakeArgs) -> Result<(), Error> {
     let mut baker = Baker::new(&args.device.options(Some(&args.tiling)))?;
     let t_device = t.elapsed();
     let mut plan = baker.plan(width, height, &settings, outputs)?;
+    let kinds: Vec<FileOutput> =
+        targets.iter().map(|(_, f)| f.map_or(FileOutput::Derivatives, FileOutput::Normals)).collect();
     // One normal-map encoder and nothing else reading the normals: the shader packs exactly
     // its bytes, so readback moves no more.
-    let normal_formats: Vec<OutputFormat> = targets.iter().filter_map(|(_, f)| *f).collect();
-    if let ([format], None) = (&normal_formats[..], &preview_settings) {
-        plan = plan.with_packing(Packing::for_output(*format, &encode));
+    if preview_settings.is_none() {
+        plan = plan.with_packing(packing_for(&kinds, &encode));
     }
 
     // Every output is encoded, band by band as the bake goes, into its temporary file; the
@@ -678,19 +679,7 @@ fn bake(args: BakeArgs) -> Result<(), Error> {
     }
     let t = Instant::now();
     let stats = {
-        let mut sinks: Vec<BandSink<'_>> = Vec::new();
-        for ((_, format), file) in targets.iter().zip(files.iter_mut()) {
-            let path = file.target().to_path_buf();
-            let encode_err = move |message: String| Error::Encode { path, message };
-            sinks.push(match *format {
-                Some(format) => Box::new(move |bands: &mut dyn Iterator<Item = Arc<Band>>| {
-                    io::encode_normal_rows(file, width, height, format, &encode, bands.map(BandNormals)).map_err(encode_err)
-                }),
-                None => Box::new(move |bands: &mut dyn Iterator<Item = Arc<Band>>| {
-                    io::encode_derivative_rows(file, width, height, args.compression, bands.map(BandDerivatives)).map_err(encode_err)
-                }),
-            });
-        }
+        let mut sinks = file_sinks(files.iter_mut().zip(kinds.iter().copied()), width, height, &encode);
         if let Some(out) = collected.as_mut() {
             sinks.push(Box::new(move |bands: &mut dyn Iterator<Item = Arc<Band>>| {
                 bands.for_each(|b| out.extend_from_slice(BandNormals(b).as_ref()));

@@ -38,6 +38,10 @@ pub trait HeightRows: Send {
     fn replaced(&self) -> usize {
         0
     }
+    /// The whole field, where the map was decoded whole (moved out; the source is spent).
+    fn take_field(&mut self) -> Option<HeightField> {
+        None
+    }
 }
 
 /// A height field already in memory, served as rows.
@@ -80,6 +84,10 @@ impl HeightRows for FieldRows<'_> {
     }
     fn streamed(&self) -> bool {
         false
+    }
+    fn take_field(&mut self) -> Option<HeightField> {
+        let empty = Cow::Owned(HeightField::from_fn(1, 1, SampleDepth::F32, |_, _| 0.0));
+        Some(std::mem::replace(&mut self.field, empty).into_owned())
     }
 }
 
@@ -143,6 +151,9 @@ impl<R: HeightRows> HeightRows for Replacing<R> {
     }
     fn replaced(&self) -> usize {
         self.replaced
+    }
+    fn take_field(&mut self) -> Option<HeightField> {
+        self.inner.take_field()
     }
 }
 
