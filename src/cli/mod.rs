@@ -720,7 +720,7 @@ fn bake(args: BakeArgs) -> Result<(), Error> {
         eprintln!("device:   {} ({})", baker.device().name, baker.device().device_type);
         eprintln!("map:      {width}x{height} ({mpx:.3} Mpx, {streamed}), {} tile(s), kernel {}", s.tiles, settings.kernel);
         eprintln!("open:     {:9.3} ms (input header{})", ms(t_open), if source.streamed() { "" } else { " and whole decode" });
-        eprintln!("device:   {:9.3} ms (instance and device, once per process)", ms(t_device));
+        eprintln!("vulkan:   {:9.3} ms (instance and device, once per process)", ms(t_device));
         eprintln!("scan:     {:9.3} ms (float input: largest |h|, finiteness)", ms(s.scan));
         let cache = if baker.pipeline_cache_loaded() { "pipeline cache loaded" } else { "no pipeline cache yet" };
         eprintln!("setup:    {:9.3} ms (pipeline, buffers; {cache})", ms(s.setup));
