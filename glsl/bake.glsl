@@ -37,6 +37,9 @@ layout(constant_id = 8) const uint PACK = 0;
 // 1: the workgroup first copies its rectangle plus halo into shared memory and every texel's
 // kernel reads it there (the usual choice on discrete GPUs; TEXELS is then 1, SAMPLED 0).
 layout(constant_id = 9) const uint SHARED = 0;
+// Rows of TEXELS texels each invocation bakes (1 or 2) from the same register block: a taller
+// block shares its halo rows between them.
+layout(constant_id = 10) const uint ROWS = 1;
 
 // The host picks these so nothing overflows whatever the strength (see bake/baker.rs): with the
 // heights prescaled by a power of two, B = sigma * g, K = max(|sigma_x|, |sigma_y|, 1), and the
@@ -116,20 +119,24 @@ uint half_bits(float v) {
 layout(set = 0, binding = 2, std430) writeonly buffer Derivs { float d[]; } derivs;
 #endif
 
-// The block of an invocation that bakes TEXELS texels from column block_x0: rows y - HALO ..
-// y + HALO, columns block_x0 - HALO .. block_x0 + TEXELS - 1 + HALO (at most 5 x 12).
-const uint MAX_BLOCK_ROWS = 5u;
+// The block of an invocation that bakes ROWS x TEXELS texels from (block_x0, block_y0): rows
+// block_y0 - HALO .. block_y0 + ROWS - 1 + HALO, columns block_x0 - HALO .. block_x0 + TEXELS -
+// 1 + HALO (at most 6 x 12).
+const uint MAX_BLOCK_ROWS = 6u;
 const uint MAX_BLOCK_COLS = 12u;
 float block[MAX_BLOCK_ROWS][MAX_BLOCK_COLS];
 uint block_x0 = 0u;
+uint block_y0 = 0u;
 
-void load_block(uint x0, uint y) {
+void load_block(uint x0, uint y0) {
     block_x0 = x0;
-    // Columns past the input's right edge (a last, partial block) read its last column: in
-    // bounds, and those texels are never written.
+    block_y0 = y0;
+    // Columns and rows past the input's edges (a last, partial block) read its last column or
+    // row: in bounds, and those texels are never written.
     uint last = pc.in_stride - 1u;
-    for (uint r = 0u; r < 2u * HALO + 1u; ++r) {
-        uint row = (y + r) * pc.in_stride;
+    uint last_row = pc.height + 2u * HALO - 1u;
+    for (uint r = 0u; r < ROWS + 2u * HALO; ++r) {
+        uint row = min(y0 + r, last_row) * pc.in_stride;
         for (uint c = 0u; c < TEXELS + 2u * HALO; ++c) {
             block[r][c] = heights.h[row + min(x0 + c, last)];
         }
@@ -166,7 +173,7 @@ float height_at(uint x, uint y, int dx, int dy) {
         return tile[ly * MAX_SHARED_SIDE + lx];
     }
     if (TEXELS > 1u && SAMPLED == 0u) {
-        return block[uint(int(HALO) + dy)][uint(int(x - block_x0 + HALO) + dx)];
+        return block[uint(int(y - block_y0 + HALO) + dy)][uint(int(x - block_x0 + HALO) + dx)];
     }
     uint ix = uint(int(x + HALO) + dx);
     uint iy = uint(int(y + HALO) + dy);
@@ -329,15 +336,18 @@ void main() {
         if (x < pc.width && y < pc.height) {
             bake_texel(x, y);
         }
-    } else if (TEXELS > 1u && SAMPLED == 0u) {
+    } else if ((TEXELS > 1u || ROWS > 1u) && SAMPLED == 0u) {
         uint x0 = gl_GlobalInvocationID.x * TEXELS;
-        if (x0 >= pc.width || y >= pc.height) {
+        uint y0 = gl_GlobalInvocationID.y * ROWS;
+        if (x0 >= pc.width || y0 >= pc.height) {
             return;
         }
-        load_block(x0, y);
-        for (uint t = 0u; t < TEXELS; ++t) {
-            if (x0 + t < pc.width) {
-                bake_texel(x0 + t, y);
+        load_block(x0, y0);
+        for (uint r = 0u; r < ROWS; ++r) {
+            for (uint t = 0u; t < TEXELS; ++t) {
+                if (x0 + t < pc.width && y0 + r < pc.height) {
+                    bake_texel(x0 + t, y0 + r);
+                }
             }
         }
     } else {

@@ -6,6 +6,7 @@
 layout(local_size_x_id = 0, local_size_y_id = 1, local_size_z = 1) in;
 layout(constant_id = 4) const uint HALO = 1;
 layout(constant_id = 7) const uint TEXELS = 1;
+layout(constant_id = 10) const uint ROWS = 1;
 
 layout(push_constant, std430) uniform Push {
     uint width;
@@ -17,14 +18,16 @@ layout(set = 0, binding = 0, std430) readonly buffer Heights { float h[]; } heig
 layout(set = 0, binding = 1, std430) writeonly buffer Normals { float n[]; } normals;
 
 void main() {
-    uint y = gl_GlobalInvocationID.y;
+    uint y0 = gl_GlobalInvocationID.y * ROWS;
     uint x0 = gl_GlobalInvocationID.x * TEXELS;
-    if (x0 >= pc.width || y >= pc.height) {
+    if (x0 >= pc.width || y0 >= pc.height) {
         return;
     }
+    for (uint r = 0u; r < ROWS; ++r)
     for (uint t = 0u; t < TEXELS; ++t) {
         uint x = x0 + t;
-        if (x < pc.width) {
+        uint y = y0 + r;
+        if (x < pc.width && y < pc.height) {
             float v = heights.h[(y + HALO) * pc.in_stride + x + HALO];
             uint o = 3u * (y * pc.width + x);
             normals.n[o] = v;

@@ -127,7 +127,7 @@ fn only_the_requested_results_come_back() {
 
 #[test]
 fn every_shader_shape_bakes_the_same_bits_within_the_reference_tolerance() {
-    // 4 texels is lavapipe's default; 1 the GPU default; shared-memory tiles an option: each
+    // 4×2 texels is lavapipe's default; 1 the GPU default; shared-memory tiles an option: each
     // is its own shader path.
     let surfaces = [
         bumpbake::Surface::TANGENT,
@@ -135,8 +135,9 @@ fn every_shader_shape_bakes_the_same_bits_within_the_reference_tolerance() {
         bumpbake::Surface::Flat { p_s: [1.0, 0.2, 0.0], p_t: [0.1, 1.0, 0.3] },
     ];
     let mut first: Vec<bumpbake::Baked> = Vec::new();
-    for (n, (texels, shared)) in [(1u32, false), (2, false), (4, false), (8, false), (1, true)].into_iter().enumerate() {
-        let Some(mut b) = common::baker_shape(None, texels, shared) else { return };
+    let shapes = [(1u32, 1u32, false), (2, 1, false), (4, 1, false), (8, 1, false), (4, 2, false), (8, 2, false), (1, 1, true)];
+    for (n, (texels, rows, shared)) in shapes.into_iter().enumerate() {
+        let Some(mut b) = common::baker_shape(None, texels, rows, shared) else { return };
         assert_eq!(b.texels_per_invocation(), texels);
         assert_eq!(b.shape() == bumpbake::bake::Shape::Shared, shared);
         let mut i = 0;
@@ -152,7 +153,7 @@ fn every_shader_shape_bakes_the_same_bits_within_the_reference_tolerance() {
                         first.push(baked);
                     } else {
                         let base = &first[i];
-                        assert!(baked.normals == base.normals && baked.derivatives == base.derivatives, "{texels} texels (shared: {shared}), {kernel} {w}x{h} {surface:?} differs from 1");
+                        assert!(baked.normals == base.normals && baked.derivatives == base.derivatives, "{texels}x{rows} texels (shared: {shared}), {kernel} {w}x{h} {surface:?} differs from 1");
                     }
                     i += 1;
                 }

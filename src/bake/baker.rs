@@ -34,6 +34,9 @@ pub struct BakerOptions {
     /// Read heights through a workgroup tile in shared memory (`SHARED`) instead; `None` is off
     /// everywhere until a GPU measurement says otherwise. The results are identical.
     pub shared_memory: Option<bool>,
+    /// Rows of texels each invocation bakes from its register block (1 or 2); `None` is 2 on
+    /// CPU devices with the default texels per invocation (4×2 measured fastest), else 1.
+    pub texel_rows: Option<u32>,
 }
 
 /// Where the time of one bake went.
@@ -88,17 +91,20 @@ pub(super) struct PipelineKey {
     pub(super) packing: super::plan::Packing,
     /// Heights through shared memory (`SHARED`); texels is then 1.
     pub(super) shared: bool,
+    /// Rows of texels per invocation (`ROWS`).
+    pub(super) rows: u32,
 }
 
 impl PipelineKey {
     pub(super) fn new(variant: Variant, s: &BakeSettings, shape: Shape) -> Self {
         let sampled = !s.uv.is_identity();
-        let (texels, shared) = match shape {
-            _ if sampled => (1, false),
-            Shape::Shared => (1, true),
-            Shape::Texels(n) => (n, false),
+        let (texels, rows, shared) = match shape {
+            _ if sampled => (1, 1, false),
+            Shape::Shared => (1, 1, true),
+            Shape::Texels(n) => (n, 1, false),
+            Shape::Block(n, r) => (n, r, false),
         };
-        Self { variant, kernel: s.kernel, green: s.green, surface: surface_id(&s.surface), sampled, texels, packing: Default::default(), shared }
+        Self { variant, kernel: s.kernel, green: s.green, surface: surface_id(&s.surface), sampled, texels, rows, packing: Default::default(), shared }
     }
 
     /// The key of `plan`'s pipeline in this shader shape.
@@ -139,6 +145,9 @@ pub enum Shape {
     /// Each invocation bakes this many consecutive texels from a block in registers (1: the
     /// plain path).
     Texels(u32),
+    /// Each invocation bakes this many columns times this many rows of texels from one block
+    /// in registers (the rows share their halo).
+    Block(u32, u32),
     /// The workgroup shares a tile of heights in shared memory; one texel an invocation.
     Shared,
 }
@@ -184,7 +193,19 @@ impl Baker {
             None if ctx.info().device_type == crate::vk::DeviceType::Cpu => 4,
             None => 1,
         };
-        let shape = if options.shared_memory == Some(true) { Shape::Shared } else { Shape::Texels(texels) };
+        let cpu = ctx.info().device_type == crate::vk::DeviceType::Cpu;
+        let rows = match options.texel_rows {
+            Some(n @ (1 | 2)) => n,
+            Some(n) => return Err(Error::Usage(format!("{n} texel rows per invocation: use 1 or 2"))),
+            // On lavapipe 4×2 texels from one block measured fastest (bench's roofline).
+            None if cpu && options.texels_per_invocation.is_none() => 2,
+            None => 1,
+        };
+        let shape = match (options.shared_memory, rows) {
+            (Some(true), _) => Shape::Shared,
+            (_, 1) => Shape::Texels(texels),
+            (_, r) => Shape::Block(texels, r),
+        };
         Ok(Self { pipelines: HashMap::new(), previews: HashMap::new(), submitter, ctx, tile: options.tile, limits, shape })
     }
 
@@ -201,7 +222,7 @@ impl Baker {
     /// Texels each invocation of the bake shader computes.
     pub fn texels_per_invocation(&self) -> u32 {
         match self.shape {
-            Shape::Texels(n) => n,
+            Shape::Texels(n) | Shape::Block(n, _) => n,
             Shape::Shared => 1,
         }
     }
@@ -416,6 +437,7 @@ pub(super) fn create_pipeline(ctx: &Context, key: PipelineKey) -> Result<Compute
         (7, key.texels),
         (8, key.packing.shader_id()),
         (9, key.shared as u32),
+        (10, key.rows),
     ];
     ComputePipeline::new(ctx, &key.label(), spirv, bindings, &spec, Push::BYTES)
 }

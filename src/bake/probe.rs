@@ -28,7 +28,7 @@ impl Baker {
     pub fn probe_roofline(&mut self, width: u32, height: u32, shape: Shape, repeats: usize) -> Result<Option<Roofline>> {
         let s = BakeSettings::default();
         let key = PipelineKey::new(Variant::Normals, &s, shape);
-        let texels = key.texels;
+        let (texels, rows) = (key.texels, key.rows);
         let halo = s.kernel.halo();
         let (iw, ih) = ((width + 2 * halo) as u64, (height + 2 * halo) as u64);
         let mut buffers = Buffer::group(
@@ -44,7 +44,7 @@ impl Baker {
         }
         buffers[0].flush()?;
         let bake = super::baker::create_pipeline(&self.ctx, key)?;
-        let spec = [(0, WORKGROUP[0]), (1, WORKGROUP[1]), (4, halo), (7, texels)];
+        let spec = [(0, WORKGROUP[0]), (1, WORKGROUP[1]), (4, halo), (7, texels), (10, rows)];
         let copy = ComputePipeline::new(&self.ctx, "copy probe", crate::shaders::COPY, &[0, 1], &spec, 12)?;
         let refs: Vec<&Buffer> = buffers.iter().collect();
         bake.bind(&refs);
@@ -62,7 +62,7 @@ impl Baker {
         }
         .bytes();
         let copy_push: Vec<u8> = [width, height, width + 2 * halo].iter().flat_map(|w| w.to_ne_bytes()).collect();
-        let groups = [width.div_ceil(WORKGROUP[0] * texels), height.div_ceil(WORKGROUP[1]), 1];
+        let groups = [width.div_ceil(WORKGROUP[0] * texels), height.div_ceil(WORKGROUP[1] * rows), 1];
         let Some(first_bake) = self.submitter.submit(|rec| rec.dispatch(&bake, &push, groups))? else {
             return Ok(None);
         };

@@ -92,8 +92,8 @@ struct TilingArgs {
     #[arg(long, value_name = "BYTES", env = "BUMPBAKE_MAX_DEVICE_MEMORY", value_parser = parse_bytes)]
     max_device_memory: Option<u64>,
 
-    /// Texels each shader invocation bakes, 1, 2, 4 or 8 [default: by device type, 4 on CPU
-    /// devices, else 1] (the result is identical).
+    /// Texels each shader invocation bakes along a row, 1, 2, 4 or 8 [default: by device type,
+    /// 4 (in 2 rows) on CPU devices, else 1] (the result is identical).
     #[arg(long, value_name = "N", env = "BUMPBAKE_TEXELS_PER_INVOCATION", hide_short_help = true,
           value_parser = clap::builder::TypedValueParser::map(clap::builder::PossibleValuesParser::new(["1", "2", "4", "8"]), |s| s.parse::<u32>().expect("listed")))]
     texels_per_invocation: Option<u32>,
@@ -101,6 +101,11 @@ struct TilingArgs {
     /// Read heights through a workgroup tile in shared memory (the result is identical).
     #[arg(long, env = "BUMPBAKE_SHARED_MEMORY", hide_short_help = true, value_parser = clap::builder::FalseyValueParser::new())]
     shared_memory: bool,
+
+    /// Rows of texels each shader invocation bakes, 1 or 2 (the result is identical).
+    #[arg(long, value_name = "N", env = "BUMPBAKE_TEXEL_ROWS", hide_short_help = true,
+          value_parser = clap::builder::TypedValueParser::map(clap::builder::PossibleValuesParser::new(["1", "2"]), |s| s.parse::<u32>().expect("listed")))]
+    texel_rows: Option<u32>,
 }
 
 impl DeviceArgs {
@@ -113,6 +118,7 @@ impl DeviceArgs {
             max_device_memory: tiling.and_then(|t| t.max_device_memory),
             texels_per_invocation: tiling.and_then(|t| t.texels_per_invocation),
             shared_memory: tiling.map(|t| t.shared_memory),
+            texel_rows: tiling.and_then(|t| t.texel_rows),
         }
     }
 }

@@ -134,6 +134,8 @@ pub struct BenchResults {
     pub machine: String,
     /// Texels per invocation the baker chose for this device.
     pub texels_per_invocation: u32,
+    /// The shader shape the baker chose for this device.
+    pub shape: String,
     /// Per size.
     pub sizes: Vec<SizeRow>,
     /// Bake against copy, 2048×2048, per texels-per-invocation.
@@ -308,6 +310,14 @@ fn encode_alone(map: &crate::NormalMap, out: &Path, options: &EncodeOptions) -> 
     Ok(t.elapsed())
 }
 
+fn shape_name(shape: Shape) -> String {
+    match shape {
+        Shape::Texels(n) => format!("{n} texel(s), registers"),
+        Shape::Block(n, r) => format!("{n}×{r} texels, registers"),
+        Shape::Shared => "1 texel, shared-memory tile".into(),
+    }
+}
+
 fn machine() -> String {
     let cpu = std::fs::read_to_string("/proc/cpuinfo")
         .ok()
@@ -376,17 +386,14 @@ pub fn run(options: &BenchOptions) -> Result<BenchResults> {
     let mpx = side as f64 * side as f64 / 1e6;
     let mut roofline = Vec::new();
     let mut startup = Startup { open, first_dispatch: 0.0, later_dispatch: 0.0 };
-    for shape in [Shape::Texels(1), Shape::Texels(2), Shape::Texels(4), Shape::Texels(8), Shape::Shared] {
+    for shape in [Shape::Texels(1), Shape::Texels(2), Shape::Texels(4), Shape::Texels(8), Shape::Block(4, 2), Shape::Block(8, 2), Shape::Shared] {
         if let Some(r) = baker.probe_roofline(side, side, shape, repeats)? {
             if shape == baker.shape() {
                 startup.first_dispatch = secs(r.first_bake);
                 startup.later_dispatch = secs(r.bake);
             }
             roofline.push(RooflineRow {
-                shape: match shape {
-                    Shape::Texels(n) => format!("{n} texel(s), registers"),
-                    Shape::Shared => "1 texel, shared-memory tile".into(),
-                },
+                shape: shape_name(shape),
                 bake_mpx_per_s: mpx / secs(r.bake),
                 copy_mpx_per_s: mpx / secs(r.copy),
                 ratio: secs(r.copy) / secs(r.bake),
@@ -397,7 +404,7 @@ pub fn run(options: &BenchOptions) -> Result<BenchResults> {
 
     if options.roofline_only {
         let none = Vec::new();
-        return Ok(BenchResults { device, machine: machine(), texels_per_invocation: baker.texels_per_invocation(), sizes, roofline, compression: none, startup, peers: Vec::new() });
+        return Ok(BenchResults { device, machine: machine(), texels_per_invocation: baker.texels_per_invocation(), shape: shape_name(baker.shape()), sizes, roofline, compression: none, startup, peers: Vec::new() });
     }
     eprintln!("bench: compression ...");
     let input = input_for(dir, 4096)?;
@@ -438,6 +445,7 @@ pub fn run(options: &BenchOptions) -> Result<BenchResults> {
         device,
         machine: machine(),
         texels_per_invocation: baker.texels_per_invocation(),
+        shape: shape_name(baker.shape()),
         sizes,
         roofline,
         compression,
@@ -450,7 +458,7 @@ pub fn run(options: &BenchOptions) -> Result<BenchResults> {
 pub fn table(r: &BenchResults) -> String {
     let mut s = String::new();
     let ms = |v: f64| format!("{:.0}", v * 1e3);
-    s += &format!("Device: {}; machine: {}; {} texel(s) per invocation.\n\n", r.device, r.machine, r.texels_per_invocation);
+    s += &format!("Device: {}; machine: {}; bake shader: {} per invocation.\n\n", r.device, r.machine, r.shape);
     s += "| size | total s (min–max) | Mpx/s | decode alone s | encode alone s | total ÷ (decode+encode) | upload ms | GPU ms | readback ms | decoder wait ms | encode tail ms | tiles |\n";
     s += "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     for z in &r.sizes {

@@ -22,8 +22,15 @@ pub fn baker_with(tile: Option<u32>) -> Option<Baker> {
 
 /// A validating baker whose shader bakes `texels` texels per invocation, or reads a shared-memory
 /// tile where `shared`.
-pub fn baker_shape(tile: Option<u32>, texels: u32, shared: bool) -> Option<Baker> {
-    let options = BakerOptions { validation: true, tile, texels_per_invocation: Some(texels), shared_memory: Some(shared), ..Default::default() };
+pub fn baker_shape(tile: Option<u32>, texels: u32, rows: u32, shared: bool) -> Option<Baker> {
+    let options = BakerOptions {
+        validation: true,
+        tile,
+        texels_per_invocation: Some(texels),
+        texel_rows: Some(rows),
+        shared_memory: Some(shared),
+        ..Default::default()
+    };
     let b = Baker::new(&options);
     match b {
         Ok(b) => Some(b),
