@@ -52,7 +52,7 @@ pub enum Compression {
     /// Lossless zlib over blocks of 16 scan lines (OpenEXR's own default codec).
     Zip,
     /// Lossless wavelet over blocks of 32 scan lines: the default, because `make bench` measured
-    /// it about 1.8 times faster than ZIP for the same size on real-looking normal maps.
+    /// it about 1.9 times faster than ZIP at the same size on real-looking normal maps.
     #[default]
     Piz,
 }
