@@ -182,10 +182,11 @@ fn rows_needed(tiles: &[Tile], height: u32) -> (usize, usize) {
 }
 
 /// Rows a wrap rule may reach at the edges beyond a band's own window: a repeat along v reads
-/// the far edge (the sphere's pole rule and mirror/clamp stay near their own edge).
+/// the far edge (the sphere's pole rule and mirror/clamp stay near their own edge; a texture
+/// transform's window is the whole map already).
 fn edge_rows(s: &BakeSettings, halo: u32, height: u32) -> (usize, bool) {
     let keep = (2 * halo as usize + 2).min(height as usize);
-    let far = !s.uv.is_identity() || (!matches!(s.surface, Surface::Sphere { .. }) && s.wrap_v == Wrap::Repeat);
+    let far = s.uv.is_identity() && !matches!(s.surface, Surface::Sphere { .. }) && s.wrap_v == Wrap::Repeat;
     (keep, far)
 }
 
