@@ -269,26 +269,27 @@ impl Baker {
             });
         }
         let texels = plan.width as usize * plan.height as usize;
-        let mut normals = plan.variant.normals().then(|| Vec::with_capacity(3 * texels));
-        let mut derivatives = plan.variant.derivatives().then(|| Vec::with_capacity(2 * texels));
+        // Collected straight into texels: the whole map exists once, not as floats and again.
+        let mut normals: Option<Vec<[f32; 3]>> = plan.variant.normals().then(|| Vec::with_capacity(texels));
+        let mut derivatives: Option<Vec<[f32; 2]>> = plan.variant.derivatives().then(|| Vec::with_capacity(texels));
         let mut sinks: Vec<BandSink<'_>> = Vec::new();
         if let Some(out) = normals.as_mut() {
             sinks.push(Box::new(move |bands: &mut dyn Iterator<Item = Arc<Band>>| {
-                bands.for_each(|b| out.extend_from_slice(BandNormals(b).as_ref()));
+                bands.for_each(|b| out.extend(BandNormals(b).as_ref().chunks_exact(3).map(|c| [c[0], c[1], c[2]])));
                 Ok(())
             }));
         }
         if let Some(out) = derivatives.as_mut() {
             sinks.push(Box::new(move |bands: &mut dyn Iterator<Item = Arc<Band>>| {
-                bands.for_each(|b| out.extend_from_slice(BandDerivatives(b).as_ref()));
+                bands.for_each(|b| out.extend(BandDerivatives(b).as_ref().chunks_exact(2).map(|c| [c[0], c[1]])));
                 Ok(())
             }));
         }
         let stats = self.stream(&mut FieldRows::new(Cow::Borrowed(field)), plan, sinks)?;
         let (width, height) = (plan.width, plan.height);
         Ok(Baked {
-            normals: normals.map(|n| NormalMap { width, height, texels: n.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect() }),
-            derivatives: derivatives.map(|d| Derivatives { width, height, texels: d.chunks_exact(2).map(|c| [c[0], c[1]]).collect() }),
+            normals: normals.map(|texels| NormalMap { width, height, texels }),
+            derivatives: derivatives.map(|texels| Derivatives { width, height, texels }),
             stats,
         })
     }

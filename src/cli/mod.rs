@@ -676,7 +676,7 @@ fn bake(args: BakeArgs) -> Result<(), Error> {
     for (path, _) in &targets {
         files.push(AtomicFile::create(path)?);
     }
-    let mut collected: Option<Vec<f32>> = None;
+    let mut collected: Option<Vec<[f32; 3]>> = None;
     if preview_settings.is_some() {
         if width as u64 * height as u64 > bumpbake::bake::MAX_TEXELS {
             return Err(Error::Usage(format!("--preview needs the whole map in memory, and {width}x{height} is beyond {} texels", bumpbake::bake::MAX_TEXELS)));
@@ -688,7 +688,7 @@ fn bake(args: BakeArgs) -> Result<(), Error> {
         let mut sinks = file_sinks(files.iter_mut().zip(kinds.iter().copied()), width, height, &encode);
         if let Some(out) = collected.as_mut() {
             sinks.push(Box::new(move |bands: &mut dyn Iterator<Item = Arc<Band>>| {
-                bands.for_each(|b| out.extend_from_slice(BandNormals(b).as_ref()));
+                bands.for_each(|b| out.extend(BandNormals(b).as_ref().chunks_exact(3).map(|c| [c[0], c[1], c[2]])));
                 Ok(())
             }));
         }
@@ -705,7 +705,7 @@ fn bake(args: BakeArgs) -> Result<(), Error> {
     }
     let t = Instant::now();
     if let (Some(path), Some(ps), Some(texels)) = (&args.preview, &preview_settings, collected) {
-        let normals = NormalMap { width, height, texels: texels.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect() };
+        let normals = NormalMap { width, height, texels };
         let image = baker.preview(&normals, ps)?;
         let mut file = AtomicFile::create(path)?;
         io::write_rgba_png(&mut file, image.width, image.height, &image.pixels)?;
