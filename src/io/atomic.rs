@@ -22,6 +22,11 @@ static EXITING: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::n
 /// Removes every temporary file this process has open, reports how many to `report`, and
 /// exits with `code` while still holding the registry, so no temporary can be created or left
 /// behind in between (for a signal handler).
+///
+/// The exit is `_exit`, not `std::process::exit`: the latter runs the C and C++ exit
+/// handlers (the driver's and LLVM's static destructors) while the bake's threads and the
+/// driver's own workers may still be using what they tear down, which crashed one
+/// interrupted batch in fifteen with SIGSEGV instead of exiting 128 + the signal.
 pub fn remove_live_temporaries_and_exit(code: i32, report: impl FnOnce(usize)) -> ! {
     EXITING.store(true, Ordering::SeqCst);
     let live = LIVE.lock();
@@ -30,7 +35,8 @@ pub fn remove_live_temporaries_and_exit(code: i32, report: impl FnOnce(usize)) -
         Err(_) => 0,
     };
     report(removed);
-    std::process::exit(code)
+    // SAFETY: `_exit` ends the process at once; it touches no Rust or C state.
+    unsafe { libc::_exit(code) }
 }
 
 /// This machine's name as temporary names carry it: letters, digits, '_' and '-' only.
