@@ -170,6 +170,7 @@ pub struct Baker {
     // Dropped in this order; each object also holds the device alive by itself.
     pub(super) pipelines: HashMap<PipelineKey, ComputePipeline>,
     pub(super) previews: HashMap<(View, Space), ComputePipeline>,
+    pub(super) mesh_pipelines: HashMap<(&'static str, u32), ComputePipeline>,
     pub(super) submitter: Submitter,
     pub(super) ctx: Context,
     tile: Option<u32>,
@@ -206,7 +207,7 @@ impl Baker {
             (_, 1) => Shape::Texels(texels),
             (_, r) => Shape::Block(texels, r),
         };
-        Ok(Self { pipelines: HashMap::new(), previews: HashMap::new(), submitter, ctx, tile: options.tile, limits, shape })
+        Ok(Self { pipelines: HashMap::new(), previews: HashMap::new(), mesh_pipelines: HashMap::new(), submitter, ctx, tile: options.tile, limits, shape })
     }
 
     /// The device the baker runs on.

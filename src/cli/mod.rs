@@ -8,6 +8,9 @@ use bumpbake::settings::ScaleKey;
 use bumpbake::{BakeSettings, Baker, BakerOptions, Error, Green, Kernel, Outputs, Scale, Surface, UvTransform, Wrap};
 use bumpbake::bake::{file_sinks, packing_for, Band, BandNormals, FileOutput};
 use bumpbake::field::NormalMap;
+use bumpbake::bake::MeshJob;
+use bumpbake::bake::preview_mesh::{MeshView, Projection};
+use bumpbake::math::mesh::MeshScale;
 use std::sync::Arc;
 use clap::{Args, Parser, Subcommand};
 use std::path::{Path, PathBuf};
@@ -417,6 +420,39 @@ struct BakeArgs {
 
     #[command(flatten)]
     tiling: TilingArgs,
+
+    #[command(flatten)]
+    mesh: MeshArgs,
+}
+
+/// Baking through a mesh's UV layout and frames.
+#[derive(Debug, Args)]
+struct MeshArgs {
+    /// Bake for this mesh (.gltf, .glb or .obj): normals in its UV layout, object space by
+    /// default; texels outside its triangles are padded, then background.
+    #[arg(long, value_name = "MODEL")]
+    mesh: Option<PathBuf>,
+
+    /// With --mesh: object (normals in the mesh's coordinates) or tangent (the core bake,
+    /// masked and padded by the mesh) [default: object].
+    #[arg(long, value_name = "SPACE", value_parser = ["object", "tangent"], requires = "mesh")]
+    space: Option<String>,
+
+    /// With --mesh: dilate the UV islands by N texels into the background (0…256).
+    #[arg(long, value_name = "N", default_value = "16", requires = "mesh", value_parser = clap::value_parser!(u32).range(0..=256))]
+    padding: u32,
+
+    /// With --mesh --preview: perspective or orthographic.
+    #[arg(long, value_name = "P", default_value = "perspective", requires = "mesh", value_parser = ["perspective", "orthographic"])]
+    projection: String,
+
+    /// With --mesh --preview: direction from the mesh toward the camera, X,Y,Z (object space).
+    #[arg(long, value_name = "X,Y,Z", default_value = "0.6,0.5,1", requires = "mesh", value_parser = parse_vec3, allow_negative_numbers = true)]
+    view_from: [f64; 3],
+
+    /// With --mesh --preview and perspective: vertical field of view, degrees.
+    #[arg(long, value_name = "DEG", default_value = "35", requires = "mesh")]
+    fov: f64,
 }
 
 fn parse_texel_size(s: &str) -> Result<(f64, f64), String> {
@@ -566,6 +602,143 @@ fn same_file(a: &Path, b: &Path) -> bool {
     }
 }
 
+impl BakeArgs {
+    /// The bake's settings from the texture options, with `scale` and `surface`.
+    fn settings(&self, scale: Scale, surface: Surface) -> BakeSettings {
+        let uv = UvTransform {
+            scale: self.uv_scale.unwrap_or(UvTransform::IDENTITY.scale),
+            offset: self.uv_offset.unwrap_or(UvTransform::IDENTITY.offset),
+            rotate_deg: self.uv_rotate.unwrap_or(0.0),
+        };
+        // A texture transform repeats the map; clamp is the default otherwise.
+        let default_wrap = if uv.is_identity() { Wrap::Clamp } else { Wrap::Repeat };
+        let wrap = self.wrap.unwrap_or(default_wrap);
+        BakeSettings {
+            kernel: self.kernel,
+            wrap_u: self.wrap_u.unwrap_or(wrap),
+            wrap_v: self.wrap_v.unwrap_or(wrap),
+            scale,
+            green: self.green,
+            surface,
+            uv,
+        }
+    }
+}
+
+/// `bake --mesh`: the core bake, then the mesh's passes, written whole.
+fn bake_mesh(args: BakeArgs, targets: Vec<(PathBuf, Option<OutputFormat>)>) -> Result<(), Error> {
+    let mesh_path = args.mesh.mesh.clone().expect("called with --mesh");
+    let object = args.mesh.space.as_deref() != Some("tangent");
+    if args.derivatives.is_some() {
+        return Err(Error::Usage("--derivatives is not available with --mesh (bake without --mesh for them)".into()));
+    }
+    if args.surface != "flat" || args.tangent_s.is_some() || args.tangent_t.is_some() {
+        return Err(Error::Usage("--mesh brings its own frames: --surface, --tangent-s and --tangent-t do not apply".into()));
+    }
+    if args.texel_size.is_some() {
+        return Err(Error::Usage("--texel-size: a mesh's texel size is its own; give --strength or --height-range".into()));
+    }
+    let finite = |v: Option<f64>| v.is_none_or(f64::is_finite);
+    if !finite(args.strength) || !finite(args.height_range) {
+        return Err(Error::Usage("--strength and --height-range must be finite numbers".into()));
+    }
+    let scale = match (args.strength, args.height_range) {
+        (_, Some(_)) if !object => {
+            return Err(Error::Usage("--height-range is physical and needs --space object; tangent space takes --strength".into()));
+        }
+        (_, Some(h)) => MeshScale::HeightRange(h),
+        (s, None) => MeshScale::Strength(s.unwrap_or(Scale::DEFAULT_STRENGTH)),
+    };
+    let core_strength = match scale {
+        MeshScale::Strength(s) => s,
+        MeshScale::HeightRange(_) => 1.0,
+    };
+    let m = &args.mesh;
+    if !(m.fov.is_finite() && m.fov > 1.0 && m.fov < 170.0) || !m.view_from.iter().all(|v| v.is_finite()) || m.view_from == [0.0; 3] {
+        return Err(Error::Usage("--fov must lie in 1…170 degrees and --view-from be a non-zero direction".into()));
+    }
+    let preview_settings = match &args.preview {
+        Some(_) => Some(args.light.settings(View::Plane, Space::Object)?),
+        None => None,
+    };
+    if let Some(v) = args.replace_nonfinite.filter(|v| !v.is_finite()) {
+        return Err(Error::Usage(format!("--replace-nonfinite {v} must itself be finite")));
+    }
+    let settings = args.settings(Scale::strength(core_strength), Surface::TANGENT);
+    let encode = EncodeOptions { depth: args.depth, compression: args.compression, bits: args.bits, png_compression: args.png_compression };
+    let decode = DecodeOptions { channel: args.channel, invert: args.invert, srgb: args.srgb };
+
+    let t = Instant::now();
+    let loaded = io::load_mesh(&mesh_path)?;
+    let t_mesh = t.elapsed();
+    let (field, replaced) = io::load_finite_height(&args.height, &decode, args.replace_nonfinite)?;
+    if replaced > 0 {
+        eprintln!("bumpbake: {}: replaced {replaced} NaN/Inf height(s) with {}", args.height.display(), args.replace_nonfinite.unwrap_or_default());
+    }
+    let mesh_name = mesh_path.display();
+    if loaded.degenerate > 0 {
+        eprintln!("bumpbake: warning: {mesh_name}: skipped {} degenerate triangle(s) (no area in space or in UV space)", loaded.degenerate);
+    }
+    if loaded.skipped_primitives > 0 {
+        eprintln!("bumpbake: warning: {mesh_name}: skipped {} primitive(s) that are not triangles", loaded.skipped_primitives);
+    }
+    let mut files = Vec::new();
+    for (path, _) in &targets {
+        files.push(AtomicFile::create(path)?);
+    }
+    let t = Instant::now();
+    let mut baker = Baker::new(&args.device.options(Some(&args.tiling)))?;
+    let t_device = t.elapsed();
+    let job = MeshJob { scale, padding: args.mesh.padding, object_space: object };
+    let baked = baker.bake_mesh(&field, &settings, &loaded.mesh, &job)?;
+    if baked.overlap_texels > 0 {
+        eprintln!(
+            "bumpbake: warning: {mesh_name}: UV islands overlap: {} texel(s) are covered by more than one triangle ({} triangle(s) lose texels); each such texel takes the first triangle in the file",
+            baked.overlap_texels, baked.overlapping_triangles
+        );
+    }
+    let t = Instant::now();
+    for (file, (_, format)) in files.iter_mut().zip(&targets) {
+        io::write_normals(file, &baked.normals, format.expect("no derivatives with --mesh"), &encode)?;
+    }
+    let t_encode = t.elapsed();
+    let t = Instant::now();
+    if let (Some(path), Some(ps)) = (&args.preview, &preview_settings) {
+        let view = MeshView {
+            projection: if args.mesh.projection == "orthographic" { Projection::Orthographic } else { Projection::Perspective { fov_deg: args.mesh.fov } },
+            from: args.mesh.view_from,
+        };
+        let image = baker.preview_mesh(&loaded.mesh, &baked.normals, object, ps, &view, (settings.wrap_u, settings.wrap_v), settings.green == Green::Down)?;
+        let mut file = AtomicFile::create(path)?;
+        io::write_rgba_png(&mut file, image.width, image.height, &image.pixels)?;
+        files.push(file);
+    }
+    let t_preview = t.elapsed();
+    check_validation(&baker)?;
+    for file in files {
+        file.commit()?;
+    }
+    if args.timings {
+        let ms = |d: Duration| d.as_secs_f64() * 1e3;
+        let (core, passes, gpu) = baked.times;
+        let (w, h) = (field.width(), field.height());
+        eprintln!("device:   {} ({})", baker.device().name, baker.device().device_type);
+        eprintln!("map:      {w}x{h}, {} triangle(s){}, {} texel(s) covered, {} padded", loaded.mesh.triangles(), if loaded.generated_tangents { " (MikkTSpace tangents)" } else { "" }, baked.covered, baked.padded);
+        eprintln!("mesh:     {:9.3} ms (read, check, tangents)", ms(t_mesh));
+        eprintln!("vulkan:   {:9.3} ms", ms(t_device));
+        eprintln!("core:     {:9.3} ms (derivatives)", ms(core));
+        match gpu {
+            Some(g) => eprintln!("passes:   {:9.3} ms ({:.3} ms GPU: raster, shade, {} padding rounds)", ms(passes), ms(g), job.padding),
+            None => eprintln!("passes:   {:9.3} ms (raster, shade, {} padding rounds)", ms(passes), job.padding),
+        }
+        eprintln!("encode:   {:9.3} ms", ms(t_encode));
+        if args.preview.is_some() {
+            eprintln!("preview:  {:9.3} ms", ms(t_preview));
+        }
+    }
+    Ok(())
+}
+
 fn bake(args: BakeArgs) -> Result<(), Error> {
     // Everything a user can get wrong is checked before any work.
     if args.output.is_empty() && args.derivatives.is_none() && args.preview.is_none() {
@@ -599,6 +772,9 @@ fn bake(args: BakeArgs) -> Result<(), Error> {
         }
     }
 
+    if args.mesh.mesh.is_some() {
+        return bake_mesh(args, targets);
+    }
     let sphere = args.surface == "sphere";
     let scale = Scale::resolve(args.strength, args.texel_size.map(|(x, y)| [x, y]), args.height_range, sphere)
         .map_err(|(key, message)| {
@@ -618,23 +794,7 @@ fn bake(args: BakeArgs) -> Result<(), Error> {
         let Surface::Flat { p_s, p_t } = Surface::TANGENT else { unreachable!("the tangent frame is flat") };
         Surface::Flat { p_s: args.tangent_s.unwrap_or(p_s), p_t: args.tangent_t.unwrap_or(p_t) }
     };
-    let uv = UvTransform {
-        scale: args.uv_scale.unwrap_or(UvTransform::IDENTITY.scale),
-        offset: args.uv_offset.unwrap_or(UvTransform::IDENTITY.offset),
-        rotate_deg: args.uv_rotate.unwrap_or(0.0),
-    };
-    // A texture transform repeats the map; clamp is the default otherwise.
-    let default_wrap = if uv.is_identity() { Wrap::Clamp } else { Wrap::Repeat };
-    let wrap = args.wrap.unwrap_or(default_wrap);
-    let settings = BakeSettings {
-        kernel: args.kernel,
-        wrap_u: args.wrap_u.unwrap_or(wrap),
-        wrap_v: args.wrap_v.unwrap_or(wrap),
-        scale,
-        green: args.green,
-        surface,
-        uv,
-    };
+    let settings = args.settings(scale, surface);
     let outputs = Outputs {
         normals: !args.output.is_empty() || args.preview.is_some(),
         derivatives: args.derivatives.is_some(),

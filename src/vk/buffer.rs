@@ -191,6 +191,12 @@ impl Buffer {
         unsafe { std::slice::from_raw_parts_mut(self.ptr() as *mut f32, (self.size / 4) as usize) }
     }
 
+    /// The mapping as `u32`s, for the host to fill (as [`Buffer::as_f32_mut`]).
+    pub fn as_u32_mut(&mut self) -> &mut [u32] {
+        // SAFETY: as in as_f32_mut; u32 and f32 have the same size and alignment.
+        unsafe { std::slice::from_raw_parts_mut(self.ptr() as *mut u32, (self.size / 4) as usize) }
+    }
+
     /// The mapping as `f32`s, after making device writes visible to the host. Call only after
     /// the submission that wrote it has finished.
     pub fn read_f32(&mut self) -> Result<&[f32]> {

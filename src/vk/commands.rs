@@ -42,6 +42,25 @@ pub struct Recording<'a> {
 }
 
 impl Recording<'_> {
+    /// Makes every shader write recorded so far visible to the dispatches recorded after it.
+    pub fn barrier(&self) {
+        let barrier = vk::MemoryBarrier::default()
+            .src_access_mask(vk::AccessFlags::SHADER_WRITE)
+            .dst_access_mask(vk::AccessFlags::SHADER_READ | vk::AccessFlags::SHADER_WRITE);
+        // SAFETY: the command buffer is recording.
+        unsafe {
+            self.device.cmd_pipeline_barrier(
+                self.cmd,
+                vk::PipelineStageFlags::COMPUTE_SHADER,
+                vk::PipelineStageFlags::COMPUTE_SHADER,
+                vk::DependencyFlags::empty(),
+                std::slice::from_ref(&barrier),
+                &[],
+                &[],
+            );
+        }
+    }
+
     /// Binds `pipeline` with the slot's descriptor set, pushes `push` and dispatches `groups`.
     pub fn dispatch(&self, pipeline: &ComputePipeline, push: &[u8], groups: [u32; 3]) {
         // SAFETY: the command buffer is recording; the pipeline outlives the submission (its

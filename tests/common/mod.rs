@@ -2,6 +2,8 @@
 //! angle metric.
 #![allow(dead_code)]
 
+pub mod meshes;
+
 use bumpbake::{Baker, BakerOptions, Error};
 
 /// A validating baker, or `None` (with a loud notice) where this machine has no Vulkan device.

@@ -1,0 +1,150 @@
+#version 450
+// An offscreen view of a mesh lit by its baked normal map, rasterized in compute with the UV
+// passes' fill rule. PASS 0: per triangle, the nearest depth per pixel (atomicMin on the
+// float's bits; depths are positive). PASS 1: per triangle, the lowest triangle at that depth.
+// PASS 2: per pixel, the winner's perspective-correct UV, the map sampled bilinearly (object
+// space as is; tangent space carried by the interpolated frame), and the previews' lighting:
+// Lambert plus Blinn-Phong, light and half vector given in object space.
+
+#include "mesh.glsl"
+
+layout(local_size_x = 64, local_size_y = 1, local_size_z = 1) in;
+
+layout(push_constant, std430) uniform Push {
+    uint pass_index;
+    uint size;
+    uint triangles;  // PASS 0 and 1: spans
+    uint row_stride;
+    uint map_w;
+    uint map_h;
+    uint repeat_u;
+    uint repeat_v;
+    uint object_space;
+    uint green_down;
+    uint perspective;
+    float l_x, l_y, l_z;
+    float h_x, h_y, h_z;
+    float lc_r, lc_g, lc_b;
+    float al_r, al_g, al_b;
+    float ambient;
+    float specular;
+    float shininess;
+} pc;
+
+// Per corner (screen x, screen y, depth, 0), pixel centres at +0.5, y down.
+layout(set = 0, binding = 0, std430) readonly buffer Screen { vec4 p[]; } screen;
+// Per corner three vec4s: (u, v, w, 0), (n, 0), (t, 0), object space, v up.
+layout(set = 0, binding = 1, std430) readonly buffer Attrs { vec4 a[]; } attrs;
+layout(set = 0, binding = 2, std430) readonly buffer Map { uint n[]; } map;
+layout(set = 0, binding = 3, std430) buffer Depth { uint d[]; } depth;
+layout(set = 0, binding = 4, std430) buffer Ids { uint id[]; } ids;
+layout(set = 0, binding = 5, std430) writeonly buffer Pixels { uint px[]; } pixels;
+// PASS 0 and 1: (triangle, row, first column, last column) runs of pixels (bake/mesh.rs `spans`).
+layout(set = 0, binding = 6, std430) readonly buffer Spans { ivec4 s[]; } spans;
+
+vec3 lambdas(vec2 v0, vec2 v1, vec2 v2, vec2 p) {
+    float area = (v1.x - v0.x) * (v2.y - v0.y) - (v1.y - v0.y) * (v2.x - v0.x);
+    vec3 l;
+    l.x = ((v2.x - v1.x) * (p.y - v1.y) - (v2.y - v1.y) * (p.x - v1.x)) / area;
+    l.y = ((v0.x - v2.x) * (p.y - v2.y) - (v0.y - v2.y) * (p.x - v2.x)) / area;
+    l.z = ((v1.x - v0.x) * (p.y - v0.y) - (v1.y - v0.y) * (p.x - v0.x)) / area;
+    l = clamp(l, 0.0, 1.0);
+    return l / (l.x + l.y + l.z);
+}
+
+vec3 texel(int c, int r) {
+    int w = int(pc.map_w);
+    int h = int(pc.map_h);
+    c = pc.repeat_u != 0u ? ((c % w) + w) % w : clamp(c, 0, w - 1);
+    r = pc.repeat_v != 0u ? ((r % h) + h) % h : clamp(r, 0, h - 1);
+    uint q = map.n[uint(r) * pc.map_w + uint(c)];
+    return q == EMPTY ? vec3(0.0) : oct_unpack(q);
+}
+
+float srgb(float v) {
+    v = clamp(v, 0.0, 1.0);
+    return v <= 0.0031308 ? 12.92 * v : 1.055 * pow(v, 1.0 / 2.4) - 0.055;
+}
+
+void main() {
+    uint g = gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * pc.row_stride;
+    if (pc.pass_index == 2u) {
+        if (g >= pc.size * pc.size) {
+            return;
+        }
+        uint t = ids.id[g];
+        if (t == NO_TRIANGLE) {
+            pixels.px[g] = 0xFF1E1E1Eu;
+            return;
+        }
+        vec2 p = vec2(float(g % pc.size) + 0.5, float(g / pc.size) + 0.5);
+        vec4 s0 = screen.p[3u * t], s1 = screen.p[3u * t + 1u], s2 = screen.p[3u * t + 2u];
+        vec3 l = lambdas(s0.xy, s1.xy, s2.xy, p);
+        // Perspective-correct weights: the depths are view-space distances along the axis.
+        vec3 lp = l;
+        if (pc.perspective != 0u) {
+            lp = l / vec3(s0.z, s1.z, s2.z);
+            lp /= lp.x + lp.y + lp.z;
+        }
+        uint a = 9u * t;
+        vec2 uv = lp.x * attrs.a[a].xy + lp.y * attrs.a[a + 3u].xy + lp.z * attrs.a[a + 6u].xy;
+        float x = uv.x * float(pc.map_w) - 0.5;
+        float y = (1.0 - uv.y) * float(pc.map_h) - 0.5;
+        int c0 = int(floor(x));
+        int r0 = int(floor(y));
+        float fx = x - float(c0);
+        float fy = y - float(r0);
+        vec3 m = (1.0 - fx) * (1.0 - fy) * texel(c0, r0) + fx * (1.0 - fy) * texel(c0 + 1, r0)
+               + (1.0 - fx) * fy * texel(c0, r0 + 1) + fx * fy * texel(c0 + 1, r0 + 1);
+        vec3 nrm = lp.x * attrs.a[a + 1u].xyz + lp.y * attrs.a[a + 4u].xyz + lp.z * attrs.a[a + 7u].xyz;
+        vec3 n_hat = length(nrm) > 0.0 ? normalize(nrm) : vec3(0.0, 0.0, 1.0);
+        vec3 n;
+        if (pc.object_space != 0u) {
+            n = length(m) > 0.0 ? normalize(m) : n_hat;
+        } else {
+            vec3 tan = lp.x * attrs.a[a + 2u].xyz + lp.y * attrs.a[a + 5u].xyz + lp.z * attrs.a[a + 8u].xyz;
+            vec3 t_hat = tan - n_hat * dot(n_hat, tan);
+            t_hat = length(t_hat) > 0.0 ? normalize(t_hat) : vec3(1.0, 0.0, 0.0);
+            float wsum = attrs.a[a].z + attrs.a[a + 3u].z + attrs.a[a + 6u].z;
+            vec3 b_hat = (wsum < 0.0 ? -1.0 : 1.0) * cross(n_hat, t_hat);
+            if (pc.green_down != 0u) {
+                m.y = -m.y;
+            }
+            vec3 v = m.x * t_hat + m.y * b_hat + m.z * n_hat;
+            n = length(v) > 0.0 ? normalize(v) : n_hat;
+        }
+        vec3 L = vec3(pc.l_x, pc.l_y, pc.l_z);
+        vec3 H = vec3(pc.h_x, pc.h_y, pc.h_z);
+        vec3 lc = vec3(pc.lc_r, pc.lc_g, pc.lc_b);
+        float ndl = max(dot(n, L), 0.0);
+        float spec = ndl > 0.0 ? pow(max(dot(n, H), 0.0), pc.shininess) : 0.0;
+        vec3 col = vec3(pc.al_r, pc.al_g, pc.al_b) * lc * (pc.ambient + ndl) + lc * (pc.specular * spec);
+        uvec3 q = uvec3(round(vec3(srgb(col.r), srgb(col.g), srgb(col.b)) * 255.0));
+        pixels.px[g] = q.r | (q.g << 8) | (q.b << 16) | (255u << 24);
+        return;
+    }
+    if (g >= pc.triangles) {
+        return;
+    }
+    ivec4 span = spans.s[g];
+    uint t = uint(span.x);
+    vec4 s0 = screen.p[3u * t], s1 = screen.p[3u * t + 1u], s2 = screen.p[3u * t + 2u];
+    int r = span.y;
+    for (int c = span.z; c <= span.w; c++) {
+        vec2 p = vec2(float(c) + 0.5, float(r) + 0.5);
+        if (!covers(s0.xy, s1.xy, s2.xy, p)) {
+            continue;
+        }
+        vec3 l = lambdas(s0.xy, s1.xy, s2.xy, p);
+        // In perspective 1/z is linear in screen space; orthographically z is.
+        precise float z = pc.perspective != 0u ? 1.0 / (l.x / s0.z + l.y / s1.z + l.z / s2.z)
+                                               : l.x * s0.z + l.y * s1.z + l.z * s2.z;
+        uint i = uint(r) * pc.size + uint(c);
+        uint bits = floatBitsToUint(z);
+        if (pc.pass_index == 0u) {
+            atomicMin(depth.d[i], bits);
+        } else if (depth.d[i] == bits) {
+            atomicMin(ids.id[i], t);
+        }
+    }
+}

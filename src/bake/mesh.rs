@@ -1,0 +1,282 @@
+//! Mesh bakes on the GPU: the core bake's per-texel derivatives, then three passes in one
+//! submission (`glsl/mesh_raster.comp`, `mesh_shade.comp`, `mesh_pad.comp`): UV-space
+//! rasterization, Blinn's normal on the mesh's frames per covered texel, and edge padding.
+//! The definitions and the f64 reference are in `math::mesh`.
+
+use super::baker::Baker;
+use super::plan::WORKGROUP;
+use crate::error::{Error, Result};
+use crate::field::{HeightField, NormalMap};
+use crate::math::mesh::{background, corner_factors, texel_corners, Mesh, MeshScale, MAX_SPAN};
+use crate::math::Wrap;
+use crate::settings::{BakeSettings, Green, Outputs, Scale};
+use crate::vk::pipeline::ComputePipeline;
+use crate::vk::{Buffer, BufferSpec, MemoryUse};
+use std::time::{Duration, Instant};
+
+/// What a mesh bake does beyond the core bake's settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MeshJob {
+    /// How heights become B_u, B_v (object space; tangent space uses the settings' scale).
+    pub scale: MeshScale,
+    /// Rounds of edge padding.
+    pub padding: u32,
+    /// Object-space normals (else the tangent-space core bake, masked and padded).
+    pub object_space: bool,
+}
+
+/// The result of a mesh bake.
+#[derive(Debug, Clone)]
+pub struct MeshBaked {
+    /// The normal map.
+    pub normals: NormalMap,
+    /// Per texel, the triangle that covers it (`Coverage::NONE` for none).
+    pub ids: Vec<u32>,
+    /// Texels covered by some triangle.
+    pub covered: u64,
+    /// Texels covered by more than one triangle (overlapping UV islands).
+    pub overlap_texels: u64,
+    /// Triangles that lost texels to an earlier triangle.
+    pub overlapping_triangles: u64,
+    /// Texels filled by padding.
+    pub padded: u64,
+    /// Core bake, then the mesh passes (wall), and their GPU time where timestamps exist.
+    pub times: (Duration, Duration, Option<Duration>),
+}
+
+/// The packed value of a texel with no normal (never produced by [`oct_pack`]).
+pub(crate) const EMPTY: u32 = 0x8000_8000;
+
+fn words(v: &[u32]) -> Vec<u8> {
+    v.iter().flat_map(|w| w.to_ne_bytes()).collect()
+}
+
+/// The inverse of the shaders' `oct_pack`.
+pub fn oct_unpack(u: u32) -> [f32; 3] {
+    let snorm = |b: u16| ((b as i16) as f32 / 32767.0).clamp(-1.0, 1.0);
+    let (x, y) = (snorm(u as u16), snorm((u >> 16) as u16));
+    let z = 1.0 - x.abs() - y.abs();
+    let t = (-z).max(0.0);
+    let n = [x + if x >= 0.0 { -t } else { t }, y + if y >= 0.0 { -t } else { t }, z];
+    let l = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+    n.map(|v| v / l)
+}
+
+/// Texel centres per span: one invocation's loop (lavapipe caps the loop iterations of an
+/// invocation at 65535, and long loops idle a GPU's other lanes anyway).
+pub(crate) const SPAN: i64 = 256;
+
+/// The rasterizers' work: per triangle, per row of its bounding box (one texel wider on every
+/// side than its float corners say, so rounding never drops a centre), runs of at most
+/// [`SPAN`] columns, as (triangle, row, first column, last column). Off a non-repeating axis
+/// of `n` texels the box is clipped; spans are at most [`MAX_SPAN`] long either way.
+pub(crate) fn spans(corners: &[[f32; 2]], w: u32, h: u32, repeat_u: bool, repeat_v: bool) -> Vec<[i32; 4]> {
+    let mut out = Vec::new();
+    let range = |a: f32, b: f32, c: f32, n: u32, repeat: bool| {
+        let lo = (a.min(b).min(c) as f64 - 0.5).ceil() as i64 - 1;
+        let hi = ((a.max(b).max(c) as f64 - 0.5).floor() as i64 + 1).min(lo + MAX_SPAN);
+        if repeat { (lo, hi) } else { (lo.max(0), hi.min(n as i64 - 1)) }
+    };
+    for (t, v) in corners.chunks_exact(3).enumerate() {
+        let (c0, c1) = range(v[0][0], v[1][0], v[2][0], w, repeat_u);
+        let (r0, r1) = range(v[0][1], v[1][1], v[2][1], h, repeat_v);
+        for r in r0..=r1 {
+            let mut c = c0;
+            while c <= c1 {
+                out.push([t as i32, r as i32, c as i32, (c + SPAN - 1).min(c1) as i32]);
+                c += SPAN;
+            }
+        }
+    }
+    out
+}
+
+/// The 2D dispatch of `n` invocations in groups of 64: (groups along x, along y), and the
+/// invocations per row.
+pub(crate) fn linear_groups(n: u64) -> ([u32; 3], u32) {
+    let x = n.div_ceil(64).clamp(1, 65535) as u32;
+    ([x, n.div_ceil(64 * x as u64).max(1) as u32, 1], x * 64)
+}
+
+impl Baker {
+    /// Bakes `field` through `mesh`'s UV layout and frames.
+    pub fn bake_mesh(&mut self, field: &HeightField, settings: &BakeSettings, mesh: &Mesh, job: &MeshJob) -> Result<MeshBaked> {
+        let (w, h) = (field.width(), field.height());
+        let started = Instant::now();
+        // Object space needs the plain gradients (strength 1); tangent space the core normals.
+        let core = if job.object_space { BakeSettings { scale: Scale::strength(1.0), ..*settings } } else { *settings };
+        let baked = self.bake(field, &core, Outputs { normals: !job.object_space, derivatives: true })?;
+        let t_core = started.elapsed();
+        let derivatives = baked.derivatives.expect("derivatives were asked for");
+        let started = Instant::now();
+
+        let n = w as u64 * h as u64;
+        let tris = mesh.triangles() as u64;
+        let texel_xy = texel_corners(mesh, w, h);
+        let spans = spans(&texel_xy, w, h, settings.wrap_u == Wrap::Repeat, settings.wrap_v == Wrap::Repeat);
+        if tris > u32::MAX as u64 / 8 {
+            return Err(Error::Usage(format!("{tris} triangles is more than a mesh bake takes ({})", u32::MAX / 8)));
+        }
+        let specs = [
+            BufferSpec { size: tris * 24, usage: MemoryUse::Upload, name: "mesh corners" },
+            BufferSpec { size: tris * 144, usage: MemoryUse::Upload, name: "mesh frames" },
+            BufferSpec { size: n * 8, usage: MemoryUse::Upload, name: "mesh gradients" },
+            BufferSpec { size: n * 4, usage: MemoryUse::Readback, name: "mesh triangle ids" },
+            BufferSpec { size: n * 4, usage: MemoryUse::Readback, name: "mesh coverage counts" },
+            BufferSpec { size: tris * 4, usage: MemoryUse::Readback, name: "mesh overlapping triangles" },
+            BufferSpec { size: n * 4, usage: MemoryUse::Readback, name: "mesh normals A" },
+            BufferSpec { size: n * 4, usage: MemoryUse::Readback, name: "mesh normals B" },
+            BufferSpec { size: spans.len().max(1) as u64 * 16, usage: MemoryUse::Upload, name: "mesh spans" },
+        ];
+        let range = self.device().limits.max_storage_buffer_range;
+        let total: u64 = specs.iter().map(|s| s.size).sum();
+        if specs.iter().any(|s| s.size > range) || total > self.limits.memory_budget {
+            return Err(Error::TooLarge {
+                width: w as u64,
+                height: h as u64,
+                limit: format!("what a mesh bake holds in {range}-byte storage buffers within {} bytes of device memory", self.limits.memory_budget),
+            });
+        }
+        let mut group = Buffer::group(&self.ctx, &specs, self.min_block())?;
+        let mut span_buf = group.pop().expect("nine buffers");
+        for (dst, s) in span_buf.as_u32_mut().chunks_exact_mut(4).zip(&spans) {
+            dst.copy_from_slice(&s.map(|v| v as u32));
+        }
+        let mut out_b = group.pop().expect("eight buffers");
+        let mut out_a = group.pop().expect("eight buffers");
+        let mut lost = group.pop().expect("eight buffers");
+        let mut counts = group.pop().expect("eight buffers");
+        let mut ids = group.pop().expect("eight buffers");
+        let mut grads = group.pop().expect("eight buffers");
+        let mut frames = group.pop().expect("eight buffers");
+        let mut corners = group.pop().expect("eight buffers");
+
+        for (dst, c) in corners.as_f32_mut().chunks_exact_mut(2).zip(&texel_xy) {
+            dst.copy_from_slice(c);
+        }
+        let factors = corner_factors(mesh, job.scale, w, h);
+        for (i, dst) in frames.as_f32_mut().chunks_exact_mut(12).enumerate() {
+            let [ku, kv, lu, lv] = factors[i];
+            let (n, t) = (mesh.normals[i], mesh.tangents[i]);
+            dst.copy_from_slice(&[n[0], n[1], n[2], lu as f32, t[0], t[1], t[2], lv as f32, ku as f32, kv as f32, t[3], 0.0]);
+        }
+        for (dst, g) in grads.as_f32_mut().chunks_exact_mut(2).zip(&derivatives.texels) {
+            dst.copy_from_slice(g);
+        }
+        ids.as_u32_mut().fill(u32::MAX);
+        counts.as_u32_mut().fill(0);
+        lost.as_u32_mut().fill(0);
+        for b in [&corners, &frames, &grads, &ids, &counts, &lost, &span_buf] {
+            b.flush()?;
+        }
+
+        let space = if job.object_space { 0 } else { 1 };
+        let ctx = &self.ctx;
+        let make = |name: &str, spirv: &[u8], bindings: &[u32], spec: &[(u32, u32)], push: u32| {
+            ComputePipeline::new(ctx, name, spirv, bindings, spec, push * 4)
+        };
+        if !self.mesh_pipelines.contains_key(&("raster", 0)) {
+            let p = make("mesh raster", crate::shaders::MESH_RASTER, &[0, 1, 2, 3, 4], &[], 8)?;
+            self.mesh_pipelines.insert(("raster", 0), p);
+            let p = make("mesh pad", crate::shaders::MESH_PAD, &[0, 1], &[], 5)?;
+            self.mesh_pipelines.insert(("pad", 0), p);
+        }
+        if !self.mesh_pipelines.contains_key(&("shade", space)) {
+            let p = make("mesh shade", crate::shaders::MESH_SHADE, &[0, 1, 2, 3, 4], &[(0, space)], 5)?;
+            self.mesh_pipelines.insert(("shade", space), p);
+        }
+        let raster = &self.mesh_pipelines[&("raster", 0)];
+        let shade = &self.mesh_pipelines[&("shade", space)];
+        let pad = &self.mesh_pipelines[&("pad", 0)];
+        raster.bind(&[&corners, &ids, &counts, &lost, &span_buf]);
+        shade.bind(&[&ids, &corners, &frames, &grads, &out_a]);
+        pad.bind(&[&out_a, &out_b]);
+
+        let repeat = |wrap: Wrap| (wrap == Wrap::Repeat) as u32;
+        let (ru, rv) = (repeat(settings.wrap_u), repeat(settings.wrap_v));
+        let (span_groups, stride) = linear_groups(spans.len() as u64);
+        let raster_push = |pass: u32| words(&[w, h, tris as u32, ru, rv, pass, stride, spans.len() as u32]);
+        let texel_groups = [w.div_ceil(WORKGROUP[0]), h.div_ceil(WORKGROUP[1]), 1];
+        let green_down = (settings.green == Green::Down) as u32;
+        let padding = job.padding;
+        let gpu = self.submitter.submit(|rec| {
+            rec.dispatch(raster, &raster_push(0), span_groups);
+            rec.barrier();
+            rec.dispatch(raster, &raster_push(1), span_groups);
+            rec.dispatch(shade, &words(&[w, h, ru, rv, green_down]), texel_groups);
+            for k in 0..padding {
+                rec.barrier();
+                rec.dispatch(pad, &words(&[w, h, ru, rv, k % 2]), texel_groups);
+            }
+        })?;
+
+        let ids = ids.read_words()?.to_vec();
+        let counts = counts.read_words()?;
+        let covered = counts.iter().filter(|&&c| c > 0).count() as u64;
+        let overlap_texels = counts.iter().filter(|&&c| c > 1).count() as u64;
+        let overlapping_triangles = lost.read_words()?.iter().filter(|&&l| l != 0).count() as u64;
+        let result = if padding % 2 == 0 { out_a.read_words()? } else { out_b.read_words()? };
+        let bg = background(job.object_space).map(|v| v as f32);
+        let core_normals = baked.normals.as_ref();
+        let mut padded = 0;
+        let texels = result
+            .iter()
+            .zip(&ids)
+            .enumerate()
+            .map(|(i, (&packed, &id))| {
+                if id != u32::MAX {
+                    // Tangent space keeps the core bake's own values where the mesh covers.
+                    return match core_normals {
+                        Some(core) => core.texels[i],
+                        None if packed == EMPTY => bg,
+                        None => oct_unpack(packed),
+                    };
+                }
+                if packed == EMPTY {
+                    return bg;
+                }
+                padded += 1;
+                oct_unpack(packed)
+            })
+            .collect();
+        Ok(MeshBaked {
+            normals: NormalMap { width: w, height: h, texels },
+            ids,
+            covered,
+            overlap_texels,
+            overlapping_triangles,
+            padded,
+            times: (t_core, started.elapsed(), gpu),
+        })
+    }
+}
+
+/// The shaders' `oct_pack`: a unit normal as two 16-bit snorms on the octahedron.
+pub fn oct_pack(n: [f32; 3]) -> u32 {
+    let s = n[0].abs() + n[1].abs() + n[2].abs();
+    let (x, y, z) = (n[0] / s, n[1] / s, n[2] / s);
+    let sg = |v: f32| if v >= 0.0 { 1.0 } else { -1.0 };
+    let (ex, ey) = if z < 0.0 { ((1.0 - y.abs()) * sg(x), (1.0 - x.abs()) * sg(y)) } else { (x, y) };
+    let q = |v: f32| ((v.clamp(-1.0, 1.0) * 32767.0).round() as i16) as u16 as u32;
+    q(ex) | (q(ey) << 16)
+}
+
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn octahedral_packing_loses_under_a_hundredth_of_a_degree() {
+        let mut worst = 0f64;
+        for i in 0..2000 {
+            let (a, b) = (i as f32 * 0.7391, i as f32 * 0.3117);
+            let n = [a.cos() * b.sin(), a.sin() * b.sin(), b.cos()];
+            let m = oct_unpack(oct_pack(n));
+            let dot = (n[0] * m[0] + n[1] * m[1] + n[2] * m[2]) as f64;
+            worst = worst.max(dot.clamp(-1.0, 1.0).acos().to_degrees());
+        }
+        assert!(worst < 0.01, "worst {worst}°");
+        assert_ne!(oct_pack([0.0, 0.0, -1.0]), EMPTY);
+    }
+}

@@ -1,0 +1,306 @@
+//! Reading meshes: glTF 2.0 (`.gltf` with its buffers, `.glb`) through the `gltf` crate and
+//! Wavefront OBJ through `tobj`, into the triangle corners of [`Mesh`], with MikkTSpace
+//! tangents where the file has none. Every defect is an [`Error::Decode`] naming the file.
+
+use crate::error::{Error, Result};
+use crate::math::mesh::Mesh;
+use base64::Engine as _;
+use glam::{Mat3, Mat4, Vec3};
+use std::path::{Path, PathBuf};
+
+/// A mesh as read, with what reading it changed.
+#[derive(Debug, Clone)]
+pub struct LoadedMesh {
+    /// The triangles kept.
+    pub mesh: Mesh,
+    /// Triangles dropped because they have no area in space or in UV space.
+    pub degenerate: usize,
+    /// Whether the tangents were generated (MikkTSpace) rather than read.
+    pub generated_tangents: bool,
+    /// Primitives that are not triangles (points, lines), skipped.
+    pub skipped_primitives: usize,
+}
+
+fn bad(path: &Path, message: impl Into<String>) -> Error {
+    Error::Decode { path: path.to_path_buf(), message: message.into() }
+}
+
+/// Corners read from a file, before checks: positions, normals and UVs (v up) per corner,
+/// tangents if the file has them for every corner.
+#[derive(Default)]
+struct Soup {
+    positions: Vec<[f32; 3]>,
+    normals: Vec<[f32; 3]>,
+    uvs: Vec<[f32; 2]>,
+    tangents: Vec<[f32; 4]>,
+    all_tangents: bool,
+    skipped_primitives: usize,
+}
+
+/// Reads `path` by its extension (.gltf, .glb or .obj).
+pub fn load_mesh(path: &Path) -> Result<LoadedMesh> {
+    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    let read = || -> Result<Soup> {
+        match ext.as_deref() {
+            Some("gltf" | "glb") => read_gltf(path),
+            Some("obj") => read_obj(path),
+            _ => Err(Error::Usage(format!("{}: unknown mesh format (use .gltf, .glb or .obj)", path.display()))),
+        }
+    };
+    // The readers index buffers the file describes; a panic there is a malformed file.
+    let soup = std::panic::catch_unwind(std::panic::AssertUnwindSafe(read))
+        .map_err(|_| bad(path, "malformed mesh (its accessors point outside its buffers)"))??;
+    finish(path, soup)
+}
+
+fn read_gltf(path: &Path) -> Result<Soup> {
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let gltf = gltf::Gltf::from_slice(&bytes).map_err(|e| bad(path, format!("not a valid glTF 2.0 file: {e}")))?;
+    let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    let mut buffers: Vec<Vec<u8>> = Vec::new();
+    for buffer in gltf.document.buffers() {
+        let data = match buffer.source() {
+            gltf::buffer::Source::Bin => gltf.blob.clone().ok_or_else(|| bad(path, "buffer 0 refers to a binary chunk the file does not have"))?,
+            gltf::buffer::Source::Uri(uri) => load_uri(path, &base, uri)?,
+        };
+        if data.len() < buffer.length() {
+            return Err(bad(path, format!("buffer {} holds {} bytes, fewer than the {} it declares (truncated?)", buffer.index(), data.len(), buffer.length())));
+        }
+        buffers.push(data);
+    }
+    let mut soup = Soup { all_tangents: true, ..Soup::default() };
+    let doc = &gltf.document;
+    let scene = doc.default_scene().or_else(|| doc.scenes().next());
+    match scene {
+        Some(scene) => {
+            for node in scene.nodes() {
+                walk(path, &node, Mat4::IDENTITY, &buffers, &mut soup)?;
+            }
+        }
+        None => {
+            for mesh in doc.meshes() {
+                add_gltf_mesh(path, &mesh, Mat4::IDENTITY, &buffers, &mut soup)?;
+            }
+        }
+    }
+    Ok(soup)
+}
+
+fn load_uri(path: &Path, base: &Path, uri: &str) -> Result<Vec<u8>> {
+    if let Some(rest) = uri.strip_prefix("data:") {
+        let (_, data) = rest.split_once(";base64,").ok_or_else(|| bad(path, "a data URI that is not base64"))?;
+        return base64::engine::general_purpose::STANDARD.decode(data).map_err(|e| bad(path, format!("bad base64 buffer: {e}")));
+    }
+    let decoded = percent_decode(uri);
+    let file: PathBuf = base.join(decoded);
+    std::fs::read(&file).map_err(|e| bad(path, format!("cannot read its buffer {}: {e}", file.display())))
+}
+
+/// `%XX` escapes of a relative URI.
+fn percent_decode(s: &str) -> String {
+    let b = s.as_bytes();
+    let mut out = Vec::with_capacity(b.len());
+    let mut i = 0;
+    while i < b.len() {
+        if b[i] == b'%' {
+            if let Some(Ok(v)) = s.get(i + 1..i + 3).map(|h| u8::from_str_radix(h, 16)) {
+                out.push(v);
+                i += 3;
+                continue;
+            }
+        }
+        out.push(b[i]);
+        i += 1;
+    }
+    String::from_utf8_lossy(&out).into_owned()
+}
+
+fn walk(path: &Path, node: &gltf::Node, parent: Mat4, buffers: &[Vec<u8>], soup: &mut Soup) -> Result<()> {
+    let m = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
+    if let Some(mesh) = node.mesh() {
+        add_gltf_mesh(path, &mesh, m, buffers, soup)?;
+    }
+    for child in node.children() {
+        walk(path, &child, m, buffers, soup)?;
+    }
+    Ok(())
+}
+
+fn add_gltf_mesh(path: &Path, mesh: &gltf::Mesh, m: Mat4, buffers: &[Vec<u8>], soup: &mut Soup) -> Result<()> {
+    let name = mesh.name().map_or_else(|| format!("mesh {}", mesh.index()), |n| format!("mesh '{n}'"));
+    for prim in mesh.primitives() {
+        if prim.mode() != gltf::mesh::Mode::Triangles {
+            soup.skipped_primitives += 1;
+            continue;
+        }
+        let reader = prim.reader(|b| buffers.get(b.index()).map(Vec::as_slice));
+        let positions: Vec<[f32; 3]> = reader.read_positions().ok_or_else(|| bad(path, format!("{name} has no POSITION")))?.collect();
+        let normals: Vec<[f32; 3]> = reader
+            .read_normals()
+            .ok_or_else(|| bad(path, format!("{name} has no vertex normals (NORMAL); export the mesh with normals")))?
+            .collect();
+        let uvs: Vec<[f32; 2]> = reader
+            .read_tex_coords(0)
+            .ok_or_else(|| bad(path, format!("{name} has no texture coordinates (TEXCOORD_0)")))?
+            .into_f32()
+            .collect();
+        let tangents: Option<Vec<[f32; 4]>> = reader.read_tangents().map(Iterator::collect);
+        let n = positions.len();
+        if normals.len() != n || uvs.len() != n || tangents.as_ref().is_some_and(|t| t.len() != n) {
+            return Err(bad(path, format!("{name}: its attributes have different vertex counts")));
+        }
+        let indices: Vec<u32> = match reader.read_indices() {
+            Some(i) => i.into_u32().collect(),
+            None => (0..n as u32).collect(),
+        };
+        if let Some(&i) = indices.iter().find(|&&i| i as usize >= n) {
+            return Err(bad(path, format!("{name}: index {i} is past its {n} vertices")));
+        }
+        let normal_m = Mat3::from_mat4(m).inverse().transpose();
+        let linear = Mat3::from_mat4(m);
+        let mirror = if linear.determinant() < 0.0 { -1.0 } else { 1.0 };
+        soup.all_tangents &= tangents.is_some();
+        for tri in indices.chunks_exact(3) {
+            // A mirroring transform reverses the winding; keep the normals outward as given.
+            for &i in tri {
+                let i = i as usize;
+                soup.positions.push(m.transform_point3(Vec3::from(positions[i])).to_array());
+                soup.normals.push((normal_m * Vec3::from(normals[i])).to_array());
+                let [u, v] = uvs[i];
+                soup.uvs.push([u, 1.0 - v]);
+                if let Some(t) = &tangents {
+                    let [x, y, z, w] = t[i];
+                    let t3 = linear * Vec3::new(x, y, z);
+                    soup.tangents.push([t3.x, t3.y, t3.z, w * mirror]);
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+fn read_obj(path: &Path) -> Result<Soup> {
+    let options = tobj::LoadOptions { single_index: true, triangulate: true, ignore_points: true, ignore_lines: true };
+    let (models, _materials) = tobj::load_obj(path, &options).map_err(|e| bad(path, format!("not a readable OBJ file: {e}")))?;
+    let mut soup = Soup::default();
+    for model in &models {
+        let m = &model.mesh;
+        let n = m.positions.len() / 3;
+        if m.indices.is_empty() {
+            continue;
+        }
+        if m.normals.len() != 3 * n {
+            return Err(bad(path, format!("object '{}' has no vertex normals (vn); export the mesh with normals", model.name)));
+        }
+        if m.texcoords.len() != 2 * n {
+            return Err(bad(path, format!("object '{}' has no texture coordinates (vt)", model.name)));
+        }
+        if let Some(&i) = m.indices.iter().find(|&&i| i as usize >= n) {
+            return Err(bad(path, format!("object '{}': index {i} is past its {n} vertices", model.name)));
+        }
+        for &i in &m.indices {
+            let i = i as usize;
+            soup.positions.push([m.positions[3 * i], m.positions[3 * i + 1], m.positions[3 * i + 2]]);
+            soup.normals.push([m.normals[3 * i], m.normals[3 * i + 1], m.normals[3 * i + 2]]);
+            soup.uvs.push([m.texcoords[2 * i], m.texcoords[2 * i + 1]]);
+        }
+    }
+    Ok(soup)
+}
+
+/// Checks the corners, drops degenerate triangles, and generates tangents where needed.
+fn finish(path: &Path, soup: Soup) -> Result<LoadedMesh> {
+    if soup.positions.len() < 3 {
+        return Err(bad(path, "the mesh has no triangles"));
+    }
+    let finite = |v: &[f32]| v.iter().all(|x| x.is_finite());
+    for (i, ((p, n), uv)) in soup.positions.iter().zip(&soup.normals).zip(&soup.uvs).enumerate() {
+        let what = if !finite(p) {
+            "position"
+        } else if !finite(n) {
+            "normal"
+        } else if !finite(uv) {
+            "texture coordinate"
+        } else {
+            continue;
+        };
+        return Err(bad(path, format!("triangle {} has a NaN or infinite {what}", i / 3)));
+    }
+    let with_tangents = soup.all_tangents && soup.tangents.len() == soup.positions.len();
+    if with_tangents {
+        if let Some(i) = soup.tangents.iter().position(|t| !finite(t) || Vec3::new(t[0], t[1], t[2]).length_squared() == 0.0) {
+            return Err(bad(path, format!("triangle {} has a NaN, infinite or zero tangent", i / 3)));
+        }
+    }
+    let mut mesh = Mesh::default();
+    let mut degenerate = 0;
+    for t in 0..soup.positions.len() / 3 {
+        let c = 3 * t..3 * t + 3;
+        let p: Vec<Vec3> = soup.positions[c.clone()].iter().map(|&p| Vec3::from(p)).collect();
+        let uv: Vec<glam::Vec2> = soup.uvs[c.clone()].iter().map(|&p| glam::Vec2::from(p)).collect();
+        let area = (p[1] - p[0]).cross(p[2] - p[0]).length();
+        let uv_area = (uv[1] - uv[0]).perp_dot(uv[2] - uv[0]);
+        if !(area > 0.0 && area.is_finite()) || uv_area == 0.0 {
+            degenerate += 1;
+            continue;
+        }
+        for k in c.clone() {
+            let n = Vec3::from(soup.normals[k]);
+            if n.length_squared() == 0.0 {
+                return Err(bad(path, format!("triangle {t} has a zero-length normal")));
+            }
+            mesh.positions.push(soup.positions[k]);
+            mesh.normals.push(n.normalize().to_array());
+            mesh.uvs.push(soup.uvs[k]);
+            if with_tangents {
+                let q = soup.tangents[k];
+                let t3 = Vec3::new(q[0], q[1], q[2]).normalize();
+                mesh.tangents.push([t3.x, t3.y, t3.z, if q[3] < 0.0 { -1.0 } else { 1.0 }]);
+            }
+        }
+    }
+    if mesh.triangles() == 0 {
+        return Err(bad(path, format!("all {degenerate} triangles are degenerate (no area in space or in UV space)")));
+    }
+    if !with_tangents {
+        generate_tangents(&mut mesh).map_err(|m| bad(path, m))?;
+    }
+    Ok(LoadedMesh { mesh, degenerate, generated_tangents: !with_tangents, skipped_primitives: soup.skipped_primitives })
+}
+
+struct Mikk<'a>(&'a mut Mesh);
+
+impl mikktspace::Geometry for Mikk<'_> {
+    fn num_faces(&self) -> usize {
+        self.0.triangles()
+    }
+    fn num_vertices_of_face(&self, _face: usize) -> usize {
+        3
+    }
+    fn position(&self, face: usize, vert: usize) -> [f32; 3] {
+        self.0.positions[3 * face + vert]
+    }
+    fn normal(&self, face: usize, vert: usize) -> [f32; 3] {
+        self.0.normals[3 * face + vert]
+    }
+    fn tex_coord(&self, face: usize, vert: usize) -> [f32; 2] {
+        self.0.uvs[3 * face + vert]
+    }
+    fn set_tangent_encoded(&mut self, tangent: [f32; 4], face: usize, vert: usize) {
+        self.0.tangents[3 * face + vert] = tangent;
+    }
+}
+
+/// Fills `mesh.tangents` with MikkTSpace's (the convention of Blender, Unity and Unreal).
+pub fn generate_tangents(mesh: &mut Mesh) -> std::result::Result<(), String> {
+    mesh.tangents = vec![[0.0; 4]; mesh.positions.len()];
+    if !mikktspace::generate_tangents(&mut Mikk(mesh)) {
+        return Err("MikkTSpace could not generate tangents for this mesh".into());
+    }
+    for t in &mut mesh.tangents {
+        let v = Vec3::new(t[0], t[1], t[2]);
+        let v = if v.length_squared() > 0.0 && v.is_finite() { v.normalize() } else { Vec3::X };
+        *t = [v.x, v.y, v.z, if t[3] < 0.0 { -1.0 } else { 1.0 }];
+    }
+    Ok(())
+}
