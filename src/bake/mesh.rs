@@ -91,6 +91,45 @@ pub(crate) fn spans(corners: &[[f32; 2]], w: u32, h: u32, repeat_u: bool, repeat
     out
 }
 
+/// The texels padding fills, by round: the 8-neighbour (Chebyshev) distance of each texel from
+/// the covered ones (0 covered, `u32::MAX` beyond `padding`), and the texels at distance
+/// 1, 2, …, `padding` in that order with where each round starts (`starts[k - 1]`, and one
+/// past the end last). Repeating axes wrap.
+pub(crate) fn rings(ids: &[u32], w: u32, h: u32, wraps: (Wrap, Wrap), padding: u32) -> (Vec<u32>, Vec<u32>, Vec<u32>) {
+    use crate::math::mesh::wrap_index;
+    let mut dist: Vec<u32> = ids.iter().map(|&i| if i == u32::MAX { u32::MAX } else { 0 }).collect();
+    let mut frontier: Vec<u32> = (0..ids.len() as u32).filter(|&i| dist[i as usize] == 0).collect();
+    let mut order = Vec::new();
+    let mut starts = Vec::new();
+    for k in 1..=padding {
+        starts.push(order.len() as u32);
+        let mut next = Vec::new();
+        for &i in &frontier {
+            let (c, r) = ((i % w) as i64, (i / w) as i64);
+            for dr in -1..=1 {
+                let Some(rr) = wrap_index(r + dr, h, wraps.1) else { continue };
+                for dc in -1..=1 {
+                    let Some(cc) = wrap_index(c + dc, w, wraps.0) else { continue };
+                    let j = rr * w + cc;
+                    if dist[j as usize] == u32::MAX {
+                        dist[j as usize] = k;
+                        next.push(j);
+                    }
+                }
+            }
+        }
+        next.sort_unstable();
+        order.extend_from_slice(&next);
+        frontier = next;
+        if frontier.is_empty() {
+            break;
+        }
+    }
+    starts.resize(padding as usize, order.len() as u32);
+    starts.push(order.len() as u32);
+    (dist, order, starts)
+}
+
 /// The 2D dispatch of `n` invocations in groups of 64: (groups along x, along y), and the
 /// invocations per row.
 pub(crate) fn linear_groups(n: u64) -> ([u32; 3], u32) {
@@ -124,8 +163,7 @@ impl Baker {
             BufferSpec { size: n * 4, usage: MemoryUse::Readback, name: "mesh triangle ids" },
             BufferSpec { size: n * 4, usage: MemoryUse::Readback, name: "mesh coverage counts" },
             BufferSpec { size: tris * 4, usage: MemoryUse::Readback, name: "mesh overlapping triangles" },
-            BufferSpec { size: n * 4, usage: MemoryUse::Readback, name: "mesh normals A" },
-            BufferSpec { size: n * 4, usage: MemoryUse::Readback, name: "mesh normals B" },
+            BufferSpec { size: n * 4, usage: MemoryUse::Readback, name: "mesh normals" },
             BufferSpec { size: spans.len().max(1) as u64 * 16, usage: MemoryUse::Upload, name: "mesh spans" },
         ];
         let range = self.device().limits.max_storage_buffer_range;
@@ -138,11 +176,10 @@ impl Baker {
             });
         }
         let mut group = Buffer::group(&self.ctx, &specs, self.min_block())?;
-        let mut span_buf = group.pop().expect("nine buffers");
+        let mut span_buf = group.pop().expect("eight buffers");
         for (dst, s) in span_buf.as_u32_mut().chunks_exact_mut(4).zip(&spans) {
             dst.copy_from_slice(&s.map(|v| v as u32));
         }
-        let mut out_b = group.pop().expect("eight buffers");
         let mut out_a = group.pop().expect("eight buffers");
         let mut lost = group.pop().expect("eight buffers");
         let mut counts = group.pop().expect("eight buffers");
@@ -178,7 +215,7 @@ impl Baker {
         if !self.mesh_pipelines.contains_key(&("raster", 0)) {
             let p = make("mesh raster", crate::shaders::MESH_RASTER, &[0, 1, 2, 3, 4], &[], 8)?;
             self.mesh_pipelines.insert(("raster", 0), p);
-            let p = make("mesh pad", crate::shaders::MESH_PAD, &[0, 1], &[], 5)?;
+            let p = make("mesh pad", crate::shaders::MESH_PAD, &[0, 1, 2], &[], 8)?;
             self.mesh_pipelines.insert(("pad", 0), p);
         }
         if !self.mesh_pipelines.contains_key(&("shade", space)) {
@@ -187,10 +224,8 @@ impl Baker {
         }
         let raster = &self.mesh_pipelines[&("raster", 0)];
         let shade = &self.mesh_pipelines[&("shade", space)];
-        let pad = &self.mesh_pipelines[&("pad", 0)];
         raster.bind(&[&corners, &ids, &counts, &lost, &span_buf]);
         shade.bind(&[&ids, &corners, &frames, &grads, &out_a]);
-        pad.bind(&[&out_a, &out_b]);
 
         let repeat = |wrap: Wrap| (wrap == Wrap::Repeat) as u32;
         let (ru, rv) = (repeat(settings.wrap_u), repeat(settings.wrap_v));
@@ -198,24 +233,51 @@ impl Baker {
         let raster_push = |pass: u32| words(&[w, h, tris as u32, ru, rv, pass, stride, spans.len() as u32]);
         let texel_groups = [w.div_ceil(WORKGROUP[0]), h.div_ceil(WORKGROUP[1]), 1];
         let green_down = (settings.green == Green::Down) as u32;
-        let padding = job.padding;
-        let gpu = self.submitter.submit(|rec| {
+        let mut gpu = self.submitter.submit(|rec| {
             rec.dispatch(raster, &raster_push(0), span_groups);
             rec.barrier();
             rec.dispatch(raster, &raster_push(1), span_groups);
             rec.dispatch(shade, &words(&[w, h, ru, rv, green_down]), texel_groups);
-            for k in 0..padding {
-                rec.barrier();
-                rec.dispatch(pad, &words(&[w, h, ru, rv, k % 2]), texel_groups);
-            }
         })?;
-
         let ids = ids.read_words()?.to_vec();
+
+        // Padding touches only the texels each round fills: rings found here, filled there.
+        let (dist, order, starts) = rings(&ids, w, h, (settings.wrap_u, settings.wrap_v), job.padding);
+        if !order.is_empty() {
+            let specs = [
+                BufferSpec { size: n * 4, usage: MemoryUse::Upload, name: "mesh padding distances" },
+                BufferSpec { size: order.len() as u64 * 4, usage: MemoryUse::Upload, name: "mesh padding rings" },
+            ];
+            if specs.iter().any(|s| s.size > range) {
+                return Err(Error::TooLarge { width: w as u64, height: h as u64, limit: format!("what mesh padding holds in {range}-byte storage buffers") });
+            }
+            let mut group = Buffer::group(&self.ctx, &specs, self.min_block())?;
+            let mut ring_buf = group.pop().expect("two buffers");
+            let mut dist_buf = group.pop().expect("two buffers");
+            dist_buf.as_u32_mut().copy_from_slice(&dist);
+            ring_buf.as_u32_mut().copy_from_slice(&order);
+            dist_buf.flush()?;
+            ring_buf.flush()?;
+            let pad = &self.mesh_pipelines[&("pad", 0)];
+            pad.bind(&[&out_a, &dist_buf, &ring_buf]);
+            let more = self.submitter.submit(|rec| {
+                for k in 1..=job.padding {
+                    let (first, end) = (starts[k as usize - 1], starts[k as usize]);
+                    if first == end {
+                        break;
+                    }
+                    let (groups, stride) = linear_groups((end - first) as u64);
+                    rec.dispatch(pad, &words(&[w, h, ru, rv, k, first, end - first, stride]), groups);
+                    rec.barrier();
+                }
+            })?;
+            gpu = gpu.zip(more).map(|(a, b)| a + b);
+        }
         let counts = counts.read_words()?;
         let covered = counts.iter().filter(|&&c| c > 0).count() as u64;
         let overlap_texels = counts.iter().filter(|&&c| c > 1).count() as u64;
         let overlapping_triangles = lost.read_words()?.iter().filter(|&&l| l != 0).count() as u64;
-        let result = if padding % 2 == 0 { out_a.read_words()? } else { out_b.read_words()? };
+        let result = out_a.read_words()?;
         let bg = background(job.object_space).map(|v| v as f32);
         let core_normals = baked.normals.as_ref();
         let mut padded = 0;
