@@ -20,13 +20,16 @@ deps:
 	fi
 	@command -v $(CARGO) >/dev/null || { echo "cargo not found: install a Rust toolchain (1.85 or newer, e.g. with rustup)"; exit 1; }
 
-# Bakes examples/height.png into out/height_n.exr, out/height_n.png and a lit preview.
+# Bakes examples/height.png into out/height_n.exr, out/height_n.png and a lit preview, then for
+# the example cube mesh (examples/cube.obj) with a preview of the lit mesh.
 bake: deps
 	$(CARGO) build --release --locked
 	mkdir -p out
 	./target/release/bumpbake bake examples/height.png -o out/height_n.exr -o out/height_n.png \
 	  --preview out/height_preview.png --strength 16 --timings
-	@echo "wrote out/height_n.exr, out/height_n.png and out/height_preview.png"
+	./target/release/bumpbake bake examples/height.png --mesh examples/cube.obj -o out/cube_n.png \
+	  --preview out/cube_preview.png --strength 8 --timings
+	@echo "wrote out/height_n.exr, out/height_n.png and out/height_preview.png, out/cube_n.png and out/cube_preview.png"
 
 # The whole suite: the Rust tests on lavapipe, then the farm test on a one-node Slurm cluster.
 test: deps
@@ -74,6 +77,7 @@ bench-batch: deps
 # Regenerates the bundled example height map.
 example:
 	$(CARGO) run --example make_example
+	$(CARGO) run --example make_meshes
 
 clean:
 	$(CARGO) clean

@@ -9,7 +9,7 @@ mod meshes;
 
 fn main() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples");
-    meshes::write_obj(&meshes::uv_sphere(64, 32), &dir.join("sphere.obj"), meshes::Write::default());
+    meshes::write_obj(&meshes::uv_sphere(48, 24), &dir.join("sphere.obj"), meshes::Write::default());
     meshes::write_obj(&meshes::atlas_cube(), &dir.join("cube.obj"), meshes::Write::default());
     println!("wrote examples/sphere.obj and examples/cube.obj");
 }

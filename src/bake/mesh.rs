@@ -329,16 +329,15 @@ mod tests {
     use super::*;
 
     #[test]
-    fn octahedral_packing_loses_under_a_hundredth_of_a_degree() {
+    fn octahedral_packing_loses_under_four_thousandths_of_a_degree() {
         let mut worst = 0f64;
         for i in 0..2000 {
             let (a, b) = (i as f32 * 0.7391, i as f32 * 0.3117);
             let n = [a.cos() * b.sin(), a.sin() * b.sin(), b.cos()];
-            let m = oct_unpack(oct_pack(n));
-            let dot = (n[0] * m[0] + n[1] * m[1] + n[2] * m[2]) as f64;
-            worst = worst.max(dot.clamp(-1.0, 1.0).acos().to_degrees());
+            let (a, b) = (glam::DVec3::from_array(n.map(f64::from)), glam::DVec3::from_array(oct_unpack(oct_pack(n)).map(f64::from)));
+            worst = worst.max(a.cross(b).length().atan2(a.dot(b)).to_degrees());
         }
-        assert!(worst < 0.01, "worst {worst}°");
+        assert!(worst < 0.004, "worst {worst}°");
         assert_ne!(oct_pack([0.0, 0.0, -1.0]), EMPTY);
     }
 }

@@ -26,7 +26,7 @@ pub enum Projection {
 }
 
 /// Where the camera is: on the line from the mesh's bounding-box centre along `from`, far
-/// enough to see the whole bounding sphere, looking at the centre with +Y up (+Z where the view
+/// enough to see the whole sphere about that centre through the farthest vertex, looking at the centre with +Y up (+Z where the view
 /// is along Y).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MeshView {
@@ -59,7 +59,8 @@ impl Camera {
             hi = hi.max(p);
         }
         let centre = (lo + hi) / 2.0;
-        let radius = ((hi - lo).length() / 2.0).max(1e-30) * 1.05;
+        let far = mesh.positions.iter().map(|p| (DVec3::from_array(p.map(f64::from)) - centre).length()).fold(0.0, f64::max);
+        let radius = far.max(1e-30) * 1.05;
         let back = DVec3::from_array(view.from).normalize();
         let up_hint = if back.cross(DVec3::Y).length() < 1e-6 { DVec3::Z } else { DVec3::Y };
         let right = up_hint.cross(back).normalize();
