@@ -260,7 +260,9 @@ fn overlapping_islands_are_counted_and_the_first_triangle_wins() {
     // The overlap is u ∈ [0.35, 0.6]: 10 columns × 20 rows.
     assert_eq!(got.overlap_texels, 200);
     assert_eq!(got.overlapping_triangles, 2, "the second quad's two triangles lose texels");
-    assert!(got.ids.iter().filter(|&&i| i != Coverage::NONE).all(|&i| i < 2 || got.ids.iter().any(|&j| j == i)));
+    // The first quad keeps all of its 20×20 texels; the second only its 10×20 of its own.
+    assert_eq!(got.ids.iter().filter(|&&i| i < 2).count(), 400);
+    assert_eq!(got.ids.iter().filter(|&&i| i == 2 || i == 3).count(), 200);
     assert_eq!(got.ids[(25 * w + 18) as usize] / 2, 0, "the first quad wins where both cover");
 }
 

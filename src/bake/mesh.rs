@@ -218,9 +218,8 @@ impl Baker {
             let p = make("mesh pad", crate::shaders::MESH_PAD, &[0, 1, 2], &[], 8)?;
             self.mesh_pipelines.insert(("pad", 0), p);
         }
-        if !self.mesh_pipelines.contains_key(&("shade", space)) {
-            let p = make("mesh shade", crate::shaders::MESH_SHADE, &[0, 1, 2, 3, 4], &[(0, space)], 5)?;
-            self.mesh_pipelines.insert(("shade", space), p);
+        if let std::collections::hash_map::Entry::Vacant(e) = self.mesh_pipelines.entry(("shade", space)) {
+            e.insert(make("mesh shade", crate::shaders::MESH_SHADE, &[0, 1, 2, 3, 4], &[(0, space)], 5)?);
         }
         let raster = &self.mesh_pipelines[&("raster", 0)];
         let shade = &self.mesh_pipelines[&("shade", space)];

@@ -9,6 +9,7 @@ use crate::field::NormalMap;
 use crate::math::mesh::Mesh;
 use crate::math::shading::PreviewSettings;
 use crate::math::Wrap;
+use crate::settings::{BakeSettings, Green};
 use crate::vk::pipeline::ComputePipeline;
 use crate::vk::{Buffer, BufferSpec, MemoryUse};
 use glam::DVec3;
@@ -95,8 +96,11 @@ const PUSH_WORDS: usize = 26;
 
 impl Baker {
     /// Renders `mesh` lit by `normals` (object space, or tangent space carried by the mesh's
-    /// frames), `s.size` pixels square, seen as `view` says.
-    pub fn preview_mesh(&mut self, mesh: &Mesh, normals: &NormalMap, object_space: bool, s: &PreviewSettings, view: &MeshView, wraps: (Wrap, Wrap), green_down: bool) -> Result<Preview> {
+    /// frames, `baked.green` applied), `s.size` pixels square, seen as `view` says; the map is
+    /// sampled with `baked`'s edge rules.
+    pub fn preview_mesh(&mut self, mesh: &Mesh, normals: &NormalMap, object_space: bool, baked: &BakeSettings, s: &PreviewSettings, view: &MeshView) -> Result<Preview> {
+        let wraps = (baked.wrap_u, baked.wrap_v);
+        let green_down = baked.green == Green::Down;
         let size = s.size;
         let tris = mesh.triangles() as u64;
         let pixels = size as u64 * size as u64;
@@ -147,9 +151,8 @@ impl Baker {
         for b in [&screen, &attrs, &map, &depth, &ids, &span_buf] {
             b.flush()?;
         }
-        if self.mesh_pipelines.get(&("view", 0)).is_none() {
-            let p = ComputePipeline::new(&self.ctx, "mesh view", crate::shaders::MESH_VIEW, &[0, 1, 2, 3, 4, 5, 6], &[], (PUSH_WORDS * 4) as u32)?;
-            self.mesh_pipelines.insert(("view", 0), p);
+        if let std::collections::hash_map::Entry::Vacant(e) = self.mesh_pipelines.entry(("view", 0)) {
+            e.insert(ComputePipeline::new(&self.ctx, "mesh view", crate::shaders::MESH_VIEW, &[0, 1, 2, 3, 4, 5, 6], &[], (PUSH_WORDS * 4) as u32)?);
         }
         let pipeline = &self.mesh_pipelines[&("view", 0)];
         pipeline.bind(&[&screen, &attrs, &map, &depth, &ids, &out, &span_buf]);

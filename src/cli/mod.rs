@@ -654,7 +654,7 @@ fn bake_mesh(args: BakeArgs, targets: Vec<(PathBuf, Option<OutputFormat>)>) -> R
         MeshScale::HeightRange(_) => 1.0,
     };
     let m = &args.mesh;
-    if !(m.fov.is_finite() && m.fov > 1.0 && m.fov < 170.0) || !m.view_from.iter().all(|v| v.is_finite()) || m.view_from == [0.0; 3] {
+    if !(m.fov.is_finite() && m.fov > 1.0 && m.fov < 170.0 && m.view_from.iter().all(|v| v.is_finite())) || m.view_from == [0.0; 3] {
         return Err(Error::Usage("--fov must lie in 1…170 degrees and --view-from be a non-zero direction".into()));
     }
     let preview_settings = match &args.preview {
@@ -708,7 +708,7 @@ fn bake_mesh(args: BakeArgs, targets: Vec<(PathBuf, Option<OutputFormat>)>) -> R
             projection: if args.mesh.projection == "orthographic" { Projection::Orthographic } else { Projection::Perspective { fov_deg: args.mesh.fov } },
             from: args.mesh.view_from,
         };
-        let image = baker.preview_mesh(&loaded.mesh, &baked.normals, object, ps, &view, (settings.wrap_u, settings.wrap_v), settings.green == Green::Down)?;
+        let image = baker.preview_mesh(&loaded.mesh, &baked.normals, object, &settings, ps, &view)?;
         let mut file = AtomicFile::create(path)?;
         io::write_rgba_png(&mut file, image.width, image.height, &image.pixels)?;
         files.push(file);

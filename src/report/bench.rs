@@ -187,7 +187,7 @@ pub fn write_terrain_png(path: &Path, size: u32, seed: u64) -> Result<()> {
             let half = (rows as usize).div_ceil(2) * size as usize * 2;
             let (a, b) = bytes.split_at_mut(half.min(rows as usize * size as usize * 2));
             std::thread::scope(|s| {
-                for (part, first) in [(a, y0), (b, y0 + (rows + 1) / 2)] {
+                for (part, first) in [(a, y0), (b, y0 + rows.div_ceil(2))] {
                     s.spawn(move || {
                         for (i, px) in part.chunks_exact_mut(2).enumerate() {
                             let (x, y) = ((i % size as usize) as u32, first + (i / size as usize) as u32);
