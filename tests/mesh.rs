@@ -8,7 +8,7 @@ use bumpbake::io::load_mesh;
 use bumpbake::math::mesh::{self as mm, Coverage, MeshScale};
 use bumpbake::math::reference;
 use bumpbake::{BakeSettings, HeightField, Kernel, Outputs, SampleDepth, Scale, Surface, UvTransform, Wrap};
-use common::meshes::{atlas_cube, grid_plane, push_quad, uv_sphere, write_gltf, write_obj, TestMesh, Write};
+use common::meshes::{atlas_cube, grid_plane, push_quad, uv_sphere, write_gltf, write_gltf_parts, write_obj, Part, TestMesh, Write};
 use common::{angle_deg, assert_no_validation_messages, baker, cli, widen};
 use std::f64::consts::PI;
 
@@ -161,10 +161,6 @@ fn a_non_uniformly_scaled_plane_with_a_mirrored_half_matches_the_reference() {
     ] {
         against_reference(&path, 80, 72, &settings, job);
     }
-    // Mirrored: the two halves' normals lean the same way in object space where the height
-    // rises along +x in object space on both (h rises along u on the left and against it on
-    // the right), so the x components have opposite signs for the same slope... checked as the
-    // reference above; here only that the mirrored half is not simply the other's copy.
 }
 
 #[test]
@@ -264,6 +260,44 @@ fn overlapping_islands_are_counted_and_the_first_triangle_wins() {
     assert_eq!(got.ids.iter().filter(|&&i| i < 2).count(), 400);
     assert_eq!(got.ids.iter().filter(|&&i| i == 2 || i == 3).count(), 200);
     assert_eq!(got.ids[(25 * w + 18) as usize] / 2, 0, "the first quad wins where both cover");
+}
+
+#[test]
+fn every_mesh_node_and_triangle_primitive_of_a_gltf_is_baked() {
+    let (n, t) = ([0.0, 0.0, 1.0], [1.0, 0.0, 0.0, 1.0]);
+    let square = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]];
+    let mut list = TestMesh::default();
+    push_quad(&mut list, square, [[0.1, 0.1], [0.4, 0.1], [0.4, 0.4], [0.1, 0.4]], n, t);
+    // The same quad as a strip (0, 1, 3, 2) and as a fan (0, 1, 2, 3), in their own UV squares.
+    let mut strip = TestMesh::default();
+    push_quad(&mut strip, square, [[0.6, 0.1], [0.9, 0.1], [0.9, 0.4], [0.6, 0.4]], n, t);
+    strip.indices = vec![0, 1, 3, 2];
+    let mut fan = TestMesh::default();
+    push_quad(&mut fan, square, [[0.1, 0.6], [0.4, 0.6], [0.4, 0.9], [0.1, 0.9]], n, t);
+    fan.indices = vec![0, 1, 2, 3];
+    let mut lines = list.clone();
+    lines.indices = vec![0, 1, 1, 2];
+    let moved = Write { matrix: Some([1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 5.0, 0.0, 0.0, 1.0]), ..Write::default() };
+    let tmp = tempfile::tempdir().unwrap();
+    let path = tmp.path().join("parts.glb");
+    write_gltf_parts(
+        &[
+            Part { mesh: &list, write: Write::default(), mode: 4 },
+            Part { mesh: &strip, write: moved, mode: 5 },
+            Part { mesh: &fan, write: Write::default(), mode: 6 },
+            Part { mesh: &lines, write: Write::default(), mode: 1 },
+        ],
+        &path,
+    );
+    let loaded = load_mesh(&path).unwrap();
+    assert_eq!((loaded.mesh.triangles(), loaded.skipped_primitives, loaded.degenerate), (6, 1, 0));
+    assert!(loaded.mesh.positions[6..12].iter().all(|p| p[0] >= 5.0), "the strip's node moves it by 5 along x");
+    let Some(mut baker) = baker() else { return };
+    let (w, h) = (50, 50);
+    let got = baker.bake_mesh(&waves(w, h), &flat(Kernel::Sobel, Wrap::Clamp, Wrap::Clamp, 1.0), &loaded.mesh, &MeshJob { scale: MeshScale::Strength(1.0), padding: 0, object_space: true }).unwrap();
+    // Three 15×15-texel squares, none overlapping.
+    assert_eq!((got.covered, got.overlap_texels), (3 * 15 * 15, 0));
+    assert_no_validation_messages(&baker);
 }
 
 #[test]
@@ -372,6 +406,21 @@ fn bad_meshes_fail_cleanly_and_write_nothing() {
         assert!(!dir.join("out.png").exists(), "{file}: an output was written");
         assert!(std::fs::read_dir(dir).unwrap().all(|e| !e.unwrap().file_name().to_string_lossy().contains("bumpbake-tmp")));
     }
+    // Some degenerate triangles among good ones: skipped with a warning, the rest baked.
+    let mut some = quad.clone();
+    some.positions.push(some.positions[0]);
+    some.normals.push([0.0, 0.0, 1.0]);
+    some.uvs.push(some.uvs[0]);
+    some.tangents.push([1.0, 0.0, 0.0, 1.0]);
+    let last = some.positions.len() as u32 - 1;
+    some.indices.extend([0, last, 1]);
+    save(dir, "some_degenerate.obj", &some, Write::default());
+    let Some(mut cmd) = cli() else { return };
+    let out = cmd.args(["bake", "h.png", "--mesh", "some_degenerate.obj", "-o", "out.png"]).current_dir(dir).output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success() && stderr.contains("skipped 1 degenerate triangle"), "{stderr}");
+    std::fs::remove_file(dir.join("out.png")).unwrap();
+
     // Usage errors exit 2.
     for args in [
         vec!["--mesh", "whole.glb", "--space", "tangent", "--height-range", "0.1"],

@@ -129,7 +129,8 @@ fn walk(path: &Path, node: &gltf::Node, parent: Mat4, buffers: &[Vec<u8>], soup:
 fn add_gltf_mesh(path: &Path, mesh: &gltf::Mesh, m: Mat4, buffers: &[Vec<u8>], soup: &mut Soup) -> Result<()> {
     let name = mesh.name().map_or_else(|| format!("mesh {}", mesh.index()), |n| format!("mesh '{n}'"));
     for prim in mesh.primitives() {
-        if prim.mode() != gltf::mesh::Mode::Triangles {
+        let mode = prim.mode();
+        if !matches!(mode, gltf::mesh::Mode::Triangles | gltf::mesh::Mode::TriangleStrip | gltf::mesh::Mode::TriangleFan) {
             soup.skipped_primitives += 1;
             continue;
         }
@@ -156,6 +157,7 @@ fn add_gltf_mesh(path: &Path, mesh: &gltf::Mesh, m: Mat4, buffers: &[Vec<u8>], s
         if let Some(&i) = indices.iter().find(|&&i| i as usize >= n) {
             return Err(bad(path, format!("{name}: index {i} is past its {n} vertices")));
         }
+        let indices = triangle_list(mode, &indices);
         let normal_m = Mat3::from_mat4(m).inverse().transpose();
         let linear = Mat3::from_mat4(m);
         let mirror = if linear.determinant() < 0.0 { -1.0 } else { 1.0 };
@@ -177,6 +179,20 @@ fn add_gltf_mesh(path: &Path, mesh: &gltf::Mesh, m: Mat4, buffers: &[Vec<u8>], s
         }
     }
     Ok(())
+}
+
+/// A primitive's indices as a triangle list: strips alternate their winding, fans share the
+/// first vertex.
+fn triangle_list(mode: gltf::mesh::Mode, indices: &[u32]) -> Vec<u32> {
+    use gltf::mesh::Mode;
+    let n = indices.len();
+    match mode {
+        Mode::TriangleStrip => (0..n.saturating_sub(2))
+            .flat_map(|i| if i % 2 == 0 { [indices[i], indices[i + 1], indices[i + 2]] } else { [indices[i + 1], indices[i], indices[i + 2]] })
+            .collect(),
+        Mode::TriangleFan => (1..n.saturating_sub(1)).flat_map(|i| [indices[0], indices[i], indices[i + 1]]).collect(),
+        _ => indices.to_vec(),
+    }
 }
 
 fn read_obj(path: &Path) -> Result<Soup> {

@@ -67,7 +67,7 @@ pub fn uv_sphere(segments: u32, rings: u32) -> TestMesh {
     m
 }
 
-/// A flat quad in the XZ plane... given its 4 corners, UVs, normal and tangent.
+/// Appends a quad (two triangles) of the 4 corners given, with their UVs, normal and tangent.
 pub fn push_quad(m: &mut TestMesh, p: [[f32; 3]; 4], uv: [[f32; 2]; 4], n: [f32; 3], t: [f32; 4]) {
     let base = m.positions.len() as u32;
     for k in 0..4 {
@@ -102,8 +102,8 @@ pub fn atlas_cube() -> TestMesh {
     m
 }
 
-/// An N×N grid on the XY plane (z = 0, normal +Z) whose UVs run over `uv0`…`uv1`; the left
-/// half's UVs are mirrored along u into their own region when `mirrored`.
+/// An N×N grid on the XY plane (z = 0, normal +Z) whose UVs run over `uv0`…`uv1`, the cells'
+/// diagonals alternating.
 pub fn grid_plane(n: u32, uv0: [f32; 2], uv1: [f32; 2]) -> TestMesh {
     let mut m = TestMesh::default();
     for i in 0..=n {
@@ -144,12 +144,24 @@ fn bounds(v: &[[f32; 3]]) -> (Vec<f32>, Vec<f32>) {
     (lo, hi)
 }
 
+/// One mesh of a written glTF file: its own node (with `write.matrix`) and one primitive of
+/// `mode` (4 triangles, 5 strip, 6 fan, 1 lines).
+pub struct Part<'a> {
+    pub mesh: &'a TestMesh,
+    pub write: Write,
+    pub mode: u32,
+}
+
 /// Writes `m` as glTF: `.glb` (one file) or `.gltf` with a `.bin` beside it.
 pub fn write_gltf(m: &TestMesh, path: &Path, w: Write) {
+    write_gltf_parts(&[Part { mesh: m, write: w, mode: 4 }], path);
+}
+
+/// Writes several meshes, each with its node, as one glTF file.
+pub fn write_gltf_parts(parts: &[Part], path: &Path) {
     let mut bin: Vec<u8> = Vec::new();
     let mut views = Vec::new();
     let mut accessors = Vec::new();
-    let mut attributes = serde_json::Map::new();
     let mut push = |bin: &mut Vec<u8>, bytes: Vec<u8>, count: usize, kind: &str, component: u32, target: u32, minmax: Option<(Vec<f32>, Vec<f32>)>| -> usize {
         while bin.len() % 4 != 0 {
             bin.push(0);
@@ -165,24 +177,36 @@ pub fn write_gltf(m: &TestMesh, path: &Path, w: Write) {
         accessors.len() - 1
     };
     let f32s = |v: &[f32]| v.iter().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>();
-    let n = m.positions.len();
-    let pos = push(&mut bin, f32s(m.positions.as_flattened()), n, "VEC3", 5126, 34962, Some(bounds(&m.positions)));
-    attributes.insert("POSITION".into(), pos.into());
-    if w.normals {
-        let i = push(&mut bin, f32s(m.normals.as_flattened()), n, "VEC3", 5126, 34962, None);
-        attributes.insert("NORMAL".into(), i.into());
+    let mut meshes = Vec::new();
+    let mut nodes = Vec::new();
+    for part in parts {
+        let (m, w) = (part.mesh, part.write);
+        let mut attributes = serde_json::Map::new();
+        let n = m.positions.len();
+        let pos = push(&mut bin, f32s(m.positions.as_flattened()), n, "VEC3", 5126, 34962, Some(bounds(&m.positions)));
+        attributes.insert("POSITION".into(), pos.into());
+        if w.normals {
+            let i = push(&mut bin, f32s(m.normals.as_flattened()), n, "VEC3", 5126, 34962, None);
+            attributes.insert("NORMAL".into(), i.into());
+        }
+        if w.uvs {
+            let flipped: Vec<[f32; 2]> = m.uvs.iter().map(|&[u, v]| [u, 1.0 - v]).collect();
+            let i = push(&mut bin, f32s(flipped.as_flattened()), n, "VEC2", 5126, 34962, None);
+            attributes.insert("TEXCOORD_0".into(), i.into());
+        }
+        if w.tangents {
+            let i = push(&mut bin, f32s(m.tangents.as_flattened()), n, "VEC4", 5126, 34962, None);
+            attributes.insert("TANGENT".into(), i.into());
+        }
+        let idx: Vec<u8> = m.indices.iter().flat_map(|i| i.to_le_bytes()).collect();
+        let indices = push(&mut bin, idx, m.indices.len(), "SCALAR", 5125, 34963, None);
+        meshes.push(serde_json::json!({"primitives": [{"attributes": attributes, "indices": indices, "mode": part.mode}]}));
+        let mut node = serde_json::json!({"mesh": meshes.len() - 1});
+        if let Some(matrix) = w.matrix {
+            node["matrix"] = serde_json::json!(matrix);
+        }
+        nodes.push(node);
     }
-    if w.uvs {
-        let flipped: Vec<[f32; 2]> = m.uvs.iter().map(|&[u, v]| [u, 1.0 - v]).collect();
-        let i = push(&mut bin, f32s(flipped.as_flattened()), n, "VEC2", 5126, 34962, None);
-        attributes.insert("TEXCOORD_0".into(), i.into());
-    }
-    if w.tangents {
-        let i = push(&mut bin, f32s(m.tangents.as_flattened()), n, "VEC4", 5126, 34962, None);
-        attributes.insert("TANGENT".into(), i.into());
-    }
-    let idx: Vec<u8> = m.indices.iter().flat_map(|i| i.to_le_bytes()).collect();
-    let indices = push(&mut bin, idx, m.indices.len(), "SCALAR", 5125, 34963, None);
     while bin.len() % 4 != 0 {
         bin.push(0);
     }
@@ -193,16 +217,12 @@ pub fn write_gltf(m: &TestMesh, path: &Path, w: Write) {
         std::fs::write(&bin_name, &bin).unwrap();
         buffer["uri"] = bin_name.file_name().unwrap().to_str().unwrap().into();
     }
-    let mut node = serde_json::json!({"mesh": 0});
-    if let Some(matrix) = w.matrix {
-        node["matrix"] = serde_json::json!(matrix);
-    }
     let doc = serde_json::json!({
         "asset": {"version": "2.0"},
         "scene": 0,
-        "scenes": [{"nodes": [0]}],
-        "nodes": [node],
-        "meshes": [{"primitives": [{"attributes": attributes, "indices": indices}]}],
+        "scenes": [{"nodes": (0..nodes.len()).collect::<Vec<_>>()}],
+        "nodes": nodes,
+        "meshes": meshes,
         "buffers": [buffer],
         "bufferViews": views,
         "accessors": accessors,
