@@ -435,3 +435,47 @@ fn bad_meshes_fail_cleanly_and_write_nothing() {
         assert!(!dir.join("out.png").exists());
     }
 }
+
+#[test]
+fn the_mesh_preview_matches_its_cpu_reference() {
+    use bumpbake::bake::preview_mesh::{Camera, MeshView, Projection};
+    use bumpbake::math::shading::PreviewSettings;
+    let Some(mut baker) = baker() else { return };
+    let tmp = tempfile::tempdir().unwrap();
+    let cases = [
+        ("sphere.glb", uv_sphere(40, 20), Wrap::Repeat, true, Projection::Perspective { fov_deg: 35.0 }, [0.6, 0.5, 1.0]),
+        ("sphere_t.glb", uv_sphere(40, 20), Wrap::Repeat, false, Projection::Orthographic, [-1.0, 0.2, 0.3]),
+        ("cube.obj", atlas_cube(), Wrap::Clamp, true, Projection::Perspective { fov_deg: 50.0 }, [1.0, 0.8, 0.6]),
+        ("cube_t.obj", atlas_cube(), Wrap::Clamp, false, Projection::Orthographic, [0.3, -1.0, 0.5]),
+    ];
+    for (name, mesh, wrap_u, object_space, projection, from) in cases {
+        let loaded = load_mesh(&save(tmp.path(), name, &mesh, Write::default())).unwrap();
+        let (w, h) = (128, 64);
+        let settings = BakeSettings { green: bumpbake::Green::Down, ..flat(Kernel::Sobel, wrap_u, Wrap::Clamp, 4.0) };
+        let baked = baker.bake_mesh(&globe(w, h), &settings, &loaded.mesh, &MeshJob { scale: MeshScale::Strength(4.0), padding: 4, object_space }).unwrap();
+        let s = PreviewSettings { size: 160, ..PreviewSettings::default() };
+        let view = MeshView { projection, from };
+        let got = baker.preview_mesh(&loaded.mesh, &baked.normals, object_space, &settings, &s, &view).unwrap();
+        assert_no_validation_messages(&baker);
+        let cam = Camera::new(&loaded.mesh, &view);
+        let (want, ids) = mm::render_view(&loaded.mesh, &baked.normals.texels, (w, h), object_space, (wrap_u, Wrap::Clamp), true, &s, &cam);
+        let size = s.size as usize;
+        let (mut interior, mut worst, mut silhouette_diff) = (0, 0u8, 0);
+        for (i, (g, r)) in got.pixels.iter().zip(&want).enumerate() {
+            let (x, y) = (i % size, i / size);
+            let same_around = (x > 0 && y > 0 && x + 1 < size && y + 1 < size)
+                && (-1..=1).all(|dy: isize| (-1..=1).all(|dx: isize| ids[(y as isize + dy) as usize * size + (x as isize + dx) as usize] == ids[i]));
+            let d = g.iter().zip(r).map(|(a, b)| a.abs_diff(*b)).max().unwrap();
+            if same_around {
+                interior += (ids[i] != Coverage::NONE) as usize;
+                worst = worst.max(d);
+            } else if d > 2 {
+                silhouette_diff += 1;
+            }
+        }
+        eprintln!("{name}: {interior} interior pixels, worst difference {worst} codes, {silhouette_diff} edge pixels differ");
+        assert!(interior > size * size / 8, "{name}: the mesh fills the view ({interior} interior pixels)");
+        assert!(worst <= 2, "{name}: GPU and CPU previews differ by {worst} codes inside triangles");
+        assert!(silhouette_diff < size * size / 100, "{name}: {silhouette_diff} edge pixels differ");
+    }
+}
