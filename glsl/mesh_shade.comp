@@ -9,6 +9,8 @@
 layout(local_size_x = 8, local_size_y = 8, local_size_z = 1) in;
 
 layout(constant_id = 0) const uint SPACE = 0;
+// Texels per invocation along a row (the bake's own choice: more on CPU devices).
+layout(constant_id = 1) const uint TEXELS = 1;
 
 layout(push_constant, std430) uniform Push {
     uint width;
@@ -45,12 +47,7 @@ float unwrapped(int i, float lo, int n, uint repeat_axis) {
     return float(i + n * q) + 0.5;
 }
 
-void main() {
-    uint c = gl_GlobalInvocationID.x;
-    uint r = gl_GlobalInvocationID.y;
-    if (c >= pc.width || r >= pc.height) {
-        return;
-    }
+void shade_texel(uint c, uint r) {
     uint i = r * pc.width + c;
     uint t = ids.id[i];
     if (t == NO_TRIANGLE) {
@@ -116,4 +113,14 @@ void main() {
         v = -v;
     }
     outn.n[i] = oct_pack(scaled_normalize(v, n_hat));
+}
+
+void main() {
+    uint r = gl_GlobalInvocationID.y;
+    for (uint k = 0u; k < TEXELS; k++) {
+        uint c = gl_GlobalInvocationID.x * TEXELS + k;
+        if (c < pc.width && r < pc.height) {
+            shade_texel(c, r);
+        }
+    }
 }

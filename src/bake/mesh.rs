@@ -40,8 +40,23 @@ pub struct MeshBaked {
     pub overlapping_triangles: u64,
     /// Texels filled by padding.
     pub padded: u64,
-    /// Core bake, then the mesh passes (wall), and their GPU time where timestamps exist.
-    pub times: (Duration, Duration, Option<Duration>),
+    /// Stage times.
+    pub times: MeshTimes,
+}
+
+/// Where a mesh bake's time went.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct MeshTimes {
+    /// The core bake (gradients, and tangent-space normals where asked for).
+    pub core: Duration,
+    /// The mesh passes, wall time: uploads, both submissions, the rings, readback, decoding.
+    pub passes: Duration,
+    /// GPU time of rasterization and shading (timestamps; `None` without them).
+    pub raster_gpu: Option<Duration>,
+    /// Finding the padding rings on the host.
+    pub rings: Duration,
+    /// GPU time of the padding rounds.
+    pub padding_gpu: Option<Duration>,
 }
 
 /// The packed value of a texel with no normal (never produced by [`oct_pack`]).
@@ -98,32 +113,55 @@ pub(crate) fn spans(corners: &[[f32; 2]], w: u32, h: u32, repeat_u: bool, repeat
 pub(crate) fn rings(ids: &[u32], w: u32, h: u32, wraps: (Wrap, Wrap), padding: u32) -> (Vec<u32>, Vec<u32>, Vec<u32>) {
     use crate::math::mesh::wrap_index;
     let mut dist: Vec<u32> = ids.iter().map(|&i| if i == u32::MAX { u32::MAX } else { 0 }).collect();
-    let mut frontier: Vec<u32> = (0..ids.len() as u32).filter(|&i| dist[i as usize] == 0).collect();
-    let mut order = Vec::new();
+    let mut order: Vec<u32> = Vec::new();
     let mut starts = Vec::new();
-    for k in 1..=padding {
-        starts.push(order.len() as u32);
-        let mut next = Vec::new();
-        for &i in &frontier {
-            let (c, r) = ((i % w) as i64, (i / w) as i64);
-            for dr in -1..=1 {
-                let Some(rr) = wrap_index(r + dr, h, wraps.1) else { continue };
-                for dc in -1..=1 {
-                    let Some(cc) = wrap_index(c + dc, w, wraps.0) else { continue };
-                    let j = rr * w + cc;
-                    if dist[j as usize] == u32::MAX {
-                        dist[j as usize] = k;
-                        next.push(j);
-                    }
+    // Ring k + 1 is the unreached neighbours of ring k; ring 1, the uncovered texels next to a
+    // covered one, is found from the uncovered side, which is usually the smaller.
+    let neighbours = |i: u32, f: &mut dyn FnMut(u32)| {
+        let (c, r) = ((i % w) as i64, (i / w) as i64);
+        for dr in -1..=1 {
+            let Some(rr) = wrap_index(r + dr, h, wraps.1) else { continue };
+            for dc in -1..=1 {
+                if let Some(cc) = wrap_index(c + dc, w, wraps.0) {
+                    f(rr * w + cc);
                 }
             }
         }
-        next.sort_unstable();
-        order.extend_from_slice(&next);
-        frontier = next;
+    };
+    let mut frontier: Vec<u32> = Vec::new();
+    if padding > 0 {
+        for i in (0..ids.len() as u32).filter(|&i| ids[i as usize] == u32::MAX) {
+            let mut near = false;
+            neighbours(i, &mut |j| near |= ids[j as usize] != u32::MAX);
+            if near {
+                frontier.push(i);
+            }
+        }
+        for &i in &frontier {
+            dist[i as usize] = 1;
+        }
+    }
+    for k in 1..=padding {
+        starts.push(order.len() as u32);
         if frontier.is_empty() {
             break;
         }
+        order.extend_from_slice(&frontier);
+        let mut next = Vec::new();
+        for &i in &frontier {
+            neighbours(i, &mut |j| {
+                if dist[j as usize] == u32::MAX {
+                    dist[j as usize] = k + 1;
+                    next.push(j);
+                }
+            });
+        }
+        next.sort_unstable();
+        frontier = next;
+    }
+    // Texels first reached after the last round stay unpadded.
+    for d in dist.iter_mut().filter(|d| **d != u32::MAX && **d > padding) {
+        *d = u32::MAX;
     }
     starts.resize(padding as usize, order.len() as u32);
     starts.push(order.len() as u32);
@@ -168,12 +206,13 @@ impl Baker {
         ];
         let range = self.device().limits.max_storage_buffer_range;
         let total: u64 = specs.iter().map(|s| s.size).sum();
-        if specs.iter().any(|s| s.size > range) || total > self.limits.memory_budget {
-            return Err(Error::TooLarge {
-                width: w as u64,
-                height: h as u64,
-                limit: format!("what a mesh bake holds in {range}-byte storage buffers within {} bytes of device memory", self.limits.memory_budget),
-            });
+        if let Some(s) = specs.iter().find(|s| s.size > range) {
+            let reason = format!("one storage buffer holds at most {range} bytes on this device (maxStorageBufferRange); {w}x{h} texels, {tris} triangles");
+            return Err(Error::DeviceMemory { what: s.name, bytes: s.size, reason });
+        }
+        if total > self.limits.memory_budget {
+            let reason = format!("the bake may use {} bytes of device memory; {w}x{h} texels, {tris} triangles", self.limits.memory_budget);
+            return Err(Error::DeviceMemory { what: "a mesh bake's buffers", bytes: total, reason });
         }
         let mut group = Buffer::group(&self.ctx, &specs, self.min_block())?;
         let mut span_buf = group.pop().expect("eight buffers");
@@ -218,8 +257,9 @@ impl Baker {
             let p = make("mesh pad", crate::shaders::MESH_PAD, &[0, 1, 2], &[], 8)?;
             self.mesh_pipelines.insert(("pad", 0), p);
         }
+        let texels = self.texels_per_invocation();
         if let std::collections::hash_map::Entry::Vacant(e) = self.mesh_pipelines.entry(("shade", space)) {
-            e.insert(make("mesh shade", crate::shaders::MESH_SHADE, &[0, 1, 2, 3, 4], &[(0, space)], 5)?);
+            e.insert(make("mesh shade", crate::shaders::MESH_SHADE, &[0, 1, 2, 3, 4], &[(0, space), (1, texels)], 5)?);
         }
         let raster = &self.mesh_pipelines[&("raster", 0)];
         let shade = &self.mesh_pipelines[&("shade", space)];
@@ -230,25 +270,38 @@ impl Baker {
         let (ru, rv) = (repeat(settings.wrap_u), repeat(settings.wrap_v));
         let (span_groups, stride) = linear_groups(spans.len() as u64);
         let raster_push = |pass: u32| words(&[w, h, tris as u32, ru, rv, pass, stride, spans.len() as u32]);
-        let texel_groups = [w.div_ceil(WORKGROUP[0]), h.div_ceil(WORKGROUP[1]), 1];
+        let texel_groups = [w.div_ceil(WORKGROUP[0] * texels), h.div_ceil(WORKGROUP[1]), 1];
         let green_down = (settings.green == Green::Down) as u32;
-        let mut gpu = self.submitter.submit(|rec| {
+        let mut raster_gpu = self.submitter.submit(|rec| {
             rec.dispatch(raster, &raster_push(0), span_groups);
             rec.barrier();
-            rec.dispatch(raster, &raster_push(1), span_groups);
             rec.dispatch(shade, &words(&[w, h, ru, rv, green_down]), texel_groups);
         })?;
         let ids = ids.read_words()?.to_vec();
+        let counts = counts.read_words()?;
+        let covered = counts.iter().filter(|&&c| c > 0).count() as u64;
+        let overlap_texels = counts.iter().filter(|&&c| c > 1).count() as u64;
+        // Which triangles lost texels is worth a second raster pass only where islands overlap.
+        let mut overlapping_triangles = 0;
+        if overlap_texels > 0 {
+            let losers = self.submitter.submit(|rec| rec.dispatch(raster, &raster_push(1), span_groups))?;
+            raster_gpu = raster_gpu.zip(losers).map(|(a, b)| a + b);
+            overlapping_triangles = lost.read_words()?.iter().filter(|&&l| l != 0).count() as u64;
+        }
 
         // Padding touches only the texels each round fills: rings found here, filled there.
+        let t_rings = Instant::now();
         let (dist, order, starts) = rings(&ids, w, h, (settings.wrap_u, settings.wrap_v), job.padding);
+        let t_rings = t_rings.elapsed();
+        let mut padding_gpu = Some(Duration::ZERO);
         if !order.is_empty() {
             let specs = [
                 BufferSpec { size: n * 4, usage: MemoryUse::Upload, name: "mesh padding distances" },
                 BufferSpec { size: order.len() as u64 * 4, usage: MemoryUse::Upload, name: "mesh padding rings" },
             ];
-            if specs.iter().any(|s| s.size > range) {
-                return Err(Error::TooLarge { width: w as u64, height: h as u64, limit: format!("what mesh padding holds in {range}-byte storage buffers") });
+            if let Some(s) = specs.iter().find(|s| s.size > range) {
+                let reason = format!("one storage buffer holds at most {range} bytes on this device (maxStorageBufferRange)");
+                return Err(Error::DeviceMemory { what: s.name, bytes: s.size, reason });
             }
             let mut group = Buffer::group(&self.ctx, &specs, self.min_block())?;
             let mut ring_buf = group.pop().expect("two buffers");
@@ -259,7 +312,7 @@ impl Baker {
             ring_buf.flush()?;
             let pad = &self.mesh_pipelines[&("pad", 0)];
             pad.bind(&[&out_a, &dist_buf, &ring_buf]);
-            let more = self.submitter.submit(|rec| {
+            padding_gpu = self.submitter.submit(|rec| {
                 for k in 1..=job.padding {
                     let (first, end) = (starts[k as usize - 1], starts[k as usize]);
                     if first == end {
@@ -270,12 +323,7 @@ impl Baker {
                     rec.barrier();
                 }
             })?;
-            gpu = gpu.zip(more).map(|(a, b)| a + b);
         }
-        let counts = counts.read_words()?;
-        let covered = counts.iter().filter(|&&c| c > 0).count() as u64;
-        let overlap_texels = counts.iter().filter(|&&c| c > 1).count() as u64;
-        let overlapping_triangles = lost.read_words()?.iter().filter(|&&l| l != 0).count() as u64;
         let result = out_a.read_words()?;
         let bg = background(job.object_space).map(|v| v as f32);
         let core_normals = baked.normals.as_ref();
@@ -307,7 +355,7 @@ impl Baker {
             overlap_texels,
             overlapping_triangles,
             padded,
-            times: (t_core, started.elapsed(), gpu),
+            times: MeshTimes { core: t_core, passes: started.elapsed(), raster_gpu, rings: t_rings, padding_gpu: padding_gpu.filter(|_| raster_gpu.is_some()) },
         })
     }
 }

@@ -11,7 +11,7 @@ pub mod probe;
 pub mod stream;
 
 pub use baker::{pipeline_label, Baked, BakeStats, Baker, BakerOptions, Shape};
-pub use mesh::{MeshBaked, MeshJob};
+pub use mesh::{MeshBaked, MeshJob, MeshTimes};
 pub use preview::Preview;
 pub use plan::{BakePlan, BufferPlan, BufferRole, Packing, Rect, Tile, Variant, MAX_STREAMED_TEXELS, MAX_TEXELS};
 pub use stream::{file_sinks, packing_for, Band, BandDerivatives, BandNormals, BandSink, FileOutput};

@@ -68,6 +68,11 @@ struct BenchArgs {
     #[arg(long, hide_short_help = true)]
     roofline_only: bool,
 
+    /// Measure mesh bakes instead, by stage and triangle count, on a W×W/2 map (the first
+    /// --sizes entry): writes DIR/mesh.json and mesh.md.
+    #[arg(long)]
+    mesh: bool,
+
     #[command(flatten)]
     device: DeviceArgs,
 }
@@ -720,16 +725,19 @@ fn bake_mesh(args: BakeArgs, targets: Vec<(PathBuf, Option<OutputFormat>)>) -> R
     }
     if args.timings {
         let ms = |d: Duration| d.as_secs_f64() * 1e3;
-        let (core, passes, gpu) = baked.times;
+        let times = baked.times;
         let (w, h) = (field.width(), field.height());
         eprintln!("device:   {} ({})", baker.device().name, baker.device().device_type);
         eprintln!("map:      {w}x{h}, {} triangle(s){}, {} texel(s) covered, {} padded", loaded.mesh.triangles(), if loaded.generated_tangents { " (MikkTSpace tangents)" } else { "" }, baked.covered, baked.padded);
         eprintln!("mesh:     {:9.3} ms (read, check, tangents)", ms(t_mesh));
         eprintln!("vulkan:   {:9.3} ms", ms(t_device));
-        eprintln!("core:     {:9.3} ms (derivatives)", ms(core));
-        match gpu {
-            Some(g) => eprintln!("passes:   {:9.3} ms ({:.3} ms GPU: raster, shade, {} padding rounds)", ms(passes), ms(g), job.padding),
-            None => eprintln!("passes:   {:9.3} ms (raster, shade, {} padding rounds)", ms(passes), job.padding),
+        eprintln!("core:     {:9.3} ms (the core bake's gradients)", ms(times.core));
+        match (times.raster_gpu, times.padding_gpu) {
+            (Some(r), Some(p)) => eprintln!(
+                "passes:   {:9.3} ms ({:.3} ms GPU raster and shade, {:.3} ms finding the rings, {:.3} ms GPU for {} padding rounds)",
+                ms(times.passes), ms(r), ms(times.rings), ms(p), job.padding
+            ),
+            _ => eprintln!("passes:   {:9.3} ms (raster, shade, {} padding rounds; no timestamps)", ms(times.passes), job.padding),
         }
         eprintln!("encode:   {:9.3} ms", ms(t_encode));
         if args.preview.is_some() {
@@ -976,6 +984,17 @@ fn bench(args: BenchArgs) -> Result<(), Error> {
     use bumpbake::report::bench;
     if args.repeats == 0 || args.sizes.iter().any(|&n| n < 16) {
         return Err(Error::Usage("--repeats must be at least 1 and every size at least 16".into()));
+    }
+    if args.mesh {
+        let width = args.sizes[0];
+        let results = bumpbake::report::bench_mesh::run(args.device.device, width, args.repeats)?;
+        let table = bumpbake::report::bench_mesh::table(&results);
+        let json = serde_json::to_string_pretty(&results).map_err(|e| Error::Usage(e.to_string()))?;
+        std::fs::create_dir_all(&args.out).map_err(|e| Error::Io { path: args.out.clone(), source: e })?;
+        write_file(&args.out.join("mesh.json"), json.as_bytes())?;
+        write_file(&args.out.join("mesh.md"), table.as_bytes())?;
+        println!("{table}");
+        return Ok(());
     }
     let options = bench::BenchOptions {
         dir: args.out.clone(),

@@ -306,11 +306,35 @@ pub fn dilate(normals: &mut [Option<DVec3>], w: u32, h: u32, wrap_u: Wrap, wrap_
 /// Zero for corners of triangles degenerate in UV or in space.
 pub fn corner_factors(mesh: &Mesh, scale: MeshScale, w: u32, h: u32) -> Vec<[f64; 4]> {
     use std::collections::HashMap;
+    use std::hash::{BuildHasherDefault, Hasher};
+    /// A multiply-rotate hash (as rustc's FxHash) with a finalizer: the keys are float bits,
+    /// not attacker input, and SipHash made this a quarter of a 261k-triangle bake's passes.
+    #[derive(Default)]
+    struct Fx(u64);
+    impl Hasher for Fx {
+        fn write(&mut self, bytes: &[u8]) {
+            for chunk in bytes.chunks(8) {
+                let mut word = [0u8; 8];
+                word[..chunk.len()].copy_from_slice(chunk);
+                self.0 = (self.0.rotate_left(5) ^ u64::from_le_bytes(word)).wrapping_mul(0x51_7cc1_b727_220a_95);
+            }
+        }
+        fn finish(&self) -> u64 {
+            // murmur3's finalizer: the table indexes by the low bits, which the multiplies
+            // alone leave depending on the low input bits only.
+            let mut h = self.0;
+            h ^= h >> 33;
+            h = h.wrapping_mul(0xff51_afd7_ed55_8ccd);
+            h ^= h >> 33;
+            h = h.wrapping_mul(0xc4ce_b9fe_1a85_ec53);
+            h ^ (h >> 33)
+        }
+    }
     let key = |i: usize| {
         let (p, t) = (mesh.positions[i], mesh.uvs[i]);
         [p[0].to_bits(), p[1].to_bits(), p[2].to_bits(), t[0].to_bits(), t[1].to_bits()]
     };
-    let mut sums: HashMap<[u32; 5], [f64; 3]> = HashMap::new();
+    let mut sums: HashMap<[u32; 5], [f64; 3], BuildHasherDefault<Fx>> = HashMap::with_capacity_and_hasher(mesh.positions.len(), Default::default());
     let mut own = vec![None; mesh.triangles()];
     for (t, own) in own.iter_mut().enumerate() {
         let p = [0, 1, 2].map(|k| mesh.position(t, k));

@@ -224,7 +224,7 @@ fn value_noise(x: f64, y: f64, seed: u64) -> f64 {
 
 /// Height in [0, 1]: five octaves from features a sixteenth of the map down to 16 texels,
 /// plus a little texel noise (what scanned or sculpted height maps carry).
-fn terrain(x: u32, y: u32, size: u32, seed: u64) -> f64 {
+pub(crate) fn terrain(x: u32, y: u32, size: u32, seed: u64) -> f64 {
     let mut f = 16.0 / size as f64;
     let (mut amp, mut sum, mut norm) = (1.0, 0.0, 0.0);
     for o in 0..5 {

@@ -3,6 +3,7 @@
 
 pub mod accuracy;
 pub mod bench;
+pub mod bench_mesh;
 pub mod chart;
 pub mod fields;
 pub mod peers;
