@@ -35,6 +35,10 @@ struct Soup {
     tangents: Vec<[f32; 4]>,
     all_tangents: bool,
     skipped_primitives: usize,
+    /// Per corner, the file's vertex (unique across primitives): what shares a vertex.
+    vertices: Vec<u32>,
+    /// Vertices read so far.
+    next_vertex: u32,
 }
 
 /// Reads `path` by its extension (.gltf, .glb or .obj).
@@ -158,6 +162,8 @@ fn add_gltf_mesh(path: &Path, mesh: &gltf::Mesh, m: Mat4, buffers: &[Vec<u8>], s
             return Err(bad(path, format!("{name}: index {i} is past its {n} vertices")));
         }
         let indices = triangle_list(mode, &indices);
+        let base = soup.next_vertex;
+        soup.next_vertex = base.checked_add(n as u32).ok_or_else(|| bad(path, "more than 2^32 vertices"))?;
         let normal_m = Mat3::from_mat4(m).inverse().transpose();
         let linear = Mat3::from_mat4(m);
         let mirror = if linear.determinant() < 0.0 { -1.0 } else { 1.0 };
@@ -166,6 +172,7 @@ fn add_gltf_mesh(path: &Path, mesh: &gltf::Mesh, m: Mat4, buffers: &[Vec<u8>], s
             // A mirroring transform reverses the winding; keep the normals outward as given.
             for &i in tri {
                 let i = i as usize;
+                soup.vertices.push(base + i as u32);
                 soup.positions.push(m.transform_point3(Vec3::from(positions[i])).to_array());
                 soup.normals.push((normal_m * Vec3::from(normals[i])).to_array());
                 let [u, v] = uvs[i];
@@ -216,10 +223,12 @@ fn read_obj(path: &Path) -> Result<Soup> {
         }
         for &i in &m.indices {
             let i = i as usize;
+            soup.vertices.push(soup.next_vertex + i as u32);
             soup.positions.push([m.positions[3 * i], m.positions[3 * i + 1], m.positions[3 * i + 2]]);
             soup.normals.push([m.normals[3 * i], m.normals[3 * i + 1], m.normals[3 * i + 2]]);
             soup.uvs.push([m.texcoords[2 * i], m.texcoords[2 * i + 1]]);
         }
+        soup.next_vertex = soup.next_vertex.checked_add(n as u32).ok_or_else(|| bad(path, "more than 2^32 vertices"))?;
     }
     Ok(soup)
 }
@@ -265,6 +274,7 @@ fn finish(path: &Path, soup: Soup) -> Result<LoadedMesh> {
             if n.length_squared() == 0.0 {
                 return Err(bad(path, format!("triangle {t} has a zero-length normal")));
             }
+            mesh.vertices.push(soup.vertices[k]);
             mesh.positions.push(soup.positions[k]);
             mesh.normals.push(n.normalize().to_array());
             mesh.uvs.push(soup.uvs[k]);

@@ -61,6 +61,9 @@ pub struct Mesh {
     pub uvs: Vec<[f32; 2]>,
     /// Corner tangents (x, y, z) with the bitangent sign w = ±1.
     pub tangents: Vec<[f32; 4]>,
+    /// Per corner, the file's vertex it came from (corners sharing one are the same vertex);
+    /// may be left empty, and corners with equal position and UV are the same vertex then.
+    pub vertices: Vec<u32>,
 }
 
 impl Mesh {
@@ -330,11 +333,21 @@ pub fn corner_factors(mesh: &Mesh, scale: MeshScale, w: u32, h: u32) -> Vec<[f64
             h ^ (h >> 33)
         }
     }
-    let key = |i: usize| {
-        let (p, t) = (mesh.positions[i], mesh.uvs[i]);
-        [p[0].to_bits(), p[1].to_bits(), p[2].to_bits(), t[0].to_bits(), t[1].to_bits()]
+    // Each corner's vertex as a dense slot: the file's vertex index, or equal position and UV.
+    let slots: Vec<u32> = if mesh.vertices.len() == mesh.positions.len() {
+        mesh.vertices.clone()
+    } else {
+        let mut seen: HashMap<[u32; 5], u32, BuildHasherDefault<Fx>> = HashMap::with_capacity_and_hasher(mesh.positions.len(), Default::default());
+        (0..mesh.positions.len())
+            .map(|i| {
+                let (p, t) = (mesh.positions[i], mesh.uvs[i]);
+                let key = [p[0].to_bits(), p[1].to_bits(), p[2].to_bits(), t[0].to_bits(), t[1].to_bits()];
+                let next = seen.len() as u32;
+                *seen.entry(key).or_insert(next)
+            })
+            .collect()
     };
-    let mut sums: HashMap<[u32; 5], [f64; 3], BuildHasherDefault<Fx>> = HashMap::with_capacity_and_hasher(mesh.positions.len(), Default::default());
+    let mut sums = vec![[0.0f64; 3]; slots.iter().max().map_or(0, |&m| m as usize + 1)];
     let mut own = vec![None; mesh.triangles()];
     for (t, own) in own.iter_mut().enumerate() {
         let p = [0, 1, 2].map(|k| mesh.position(t, k));
@@ -348,7 +361,7 @@ pub fn corner_factors(mesh: &Mesh, scale: MeshScale, w: u32, h: u32) -> Vec<[f64
         for k in 0..3 {
             let angle = (p[(k + 1) % 3] - p[k]).angle_between(p[(k + 2) % 3] - p[k]);
             let angle = if angle.is_finite() && angle > 0.0 { angle } else { 1e-12 };
-            let e = sums.entry(key(3 * t + k)).or_insert([0.0; 3]);
+            let e = &mut sums[slots[3 * t + k] as usize];
             e[0] += angle * lu;
             e[1] += angle * lv;
             e[2] += angle;
@@ -360,7 +373,7 @@ pub fn corner_factors(mesh: &Mesh, scale: MeshScale, w: u32, h: u32) -> Vec<[f64
             continue;
         }
         for k in 0..3 {
-            let [su, sv, sw] = sums[&key(3 * t + k)];
+            let [su, sv, sw] = sums[slots[3 * t + k] as usize];
             let (lu, lv) = (su / sw, sv / sw);
             let (ku, kv) = derivative_factors(scale, lu, lv, w, h);
             out[3 * t + k] = [ku, kv, lu, lv];
