@@ -10,7 +10,7 @@ PACKAGES := libvulkan1 mesa-vulkan-drivers vulkan-validationlayers \
 
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: deps bake test test-farm report stress bench bench-peers bench-batch example clean
+.PHONY: deps bake test test-farm report stress bench bench-peers bench-batch bench-mesh example clean
 
 deps:
 	@missing=$$(for p in $(PACKAGES); do dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q 'install ok installed' || echo $$p; done); \
@@ -73,6 +73,11 @@ bench-peers:
 # Batch benchmark: 200 maps of 512² through one `bumpbake batch` against a `bumpbake bake` loop.
 bench-batch: deps
 	bash bench/batch.sh
+
+# Mesh bakes by stage and triangle count (bench/mesh.json and bench/mesh.md).
+bench-mesh: deps
+	$(CARGO) build --release --locked
+	./target/release/bumpbake bench --mesh --sizes 4096 --out bench $(BENCH_ARGS)
 
 # Regenerates the bundled example height map.
 example:

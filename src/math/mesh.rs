@@ -319,7 +319,7 @@ pub fn corner_factors(mesh: &Mesh, scale: MeshScale, w: u32, h: u32) -> Vec<[f64
             for chunk in bytes.chunks(8) {
                 let mut word = [0u8; 8];
                 word[..chunk.len()].copy_from_slice(chunk);
-                self.0 = (self.0.rotate_left(5) ^ u64::from_le_bytes(word)).wrapping_mul(0x51_7cc1_b727_220a_95);
+                self.0 = (self.0.rotate_left(5) ^ u64::from_le_bytes(word)).wrapping_mul(0x517c_c1b7_2722_0a95);
             }
         }
         fn finish(&self) -> u64 {
