@@ -696,6 +696,9 @@ fn bake_mesh(args: BakeArgs, targets: Vec<(PathBuf, Option<OutputFormat>)>) -> R
     let t_device = t.elapsed();
     let job = MeshJob { scale, padding: args.mesh.padding, object_space: object };
     let baked = baker.bake_mesh(&field, &settings, &loaded.mesh, &job)?;
+    if baked.covered == 0 {
+        eprintln!("bumpbake: warning: {mesh_name}: no triangle covers a texel of the map (UVs outside [0, 1] need --wrap repeat)");
+    }
     if baked.overlap_texels > 0 {
         eprintln!(
             "bumpbake: warning: {mesh_name}: UV islands overlap: {} texel(s) are covered by more than one triangle ({} triangle(s) lose texels); each such texel takes the first triangle in the file",
