@@ -479,3 +479,57 @@ fn the_mesh_preview_matches_its_cpu_reference() {
         assert!(silhouette_diff < size * size / 100, "{name}: {silhouette_diff} edge pixels differ");
     }
 }
+
+#[test]
+fn a_scene_bakes_mesh_jobs_as_bake_does_and_skips_them_when_up_to_date() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    let field = waves(96, 64);
+    common::write_gray16(&dir.join("h.png"), 96, 64, &field.texels().iter().map(|&v| ((v / 6.0).clamp(0.0, 1.0) * 65535.0).round() as u16).collect::<Vec<_>>());
+    save(dir, "cube.gltf", &atlas_cube(), Write::default());
+    std::fs::write(
+        dir.join("scene.toml"),
+        "[defaults]\noutput_dir = \"out\"\noutputs = [\"normal_png\", \"preview\"]\n\n\
+         [[job]]\ninput = \"h.png\"\nmesh = \"cube.gltf\"\nstrength = 3.0\npadding = 5\nnormal_png = \"{stem}_object.png\"\npreview = \"{stem}_object_preview.png\"\n\n\
+         [[job]]\ninput = \"h.png\"\nmesh = \"cube.gltf\"\nspace = \"tangent\"\nstrength = 3.0\nnormal_png = \"{stem}_tangent.png\"\npreview = \"{stem}_tangent_preview.png\"\n",
+    )
+    .unwrap();
+    let Some(mut cmd) = cli() else { return };
+    let out = cmd.args(["batch", "scene.toml", "--dry-run"]).current_dir(dir).output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success() && stdout.contains("+ mesh object") && stdout.contains("+ mesh tangent"), "{stdout}");
+    let out = cli().unwrap().args(["batch", "scene.toml", "--json", "r.json"]).current_dir(dir).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    for (space, extra) in [("object", vec!["--padding", "5"]), ("tangent", vec!["--space", "tangent"])] {
+        let file = format!("bake_{space}.png");
+        let out = cli().unwrap().args(["bake", "h.png", "--mesh", "cube.gltf", "--strength", "3", "-o", &file]).args(&extra).current_dir(dir).output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let (a, b) = (std::fs::read(dir.join(&file)).unwrap(), std::fs::read(dir.join(format!("out/h_{space}.png"))).unwrap());
+        assert!(a == b, "{space}: batch and bake outputs differ");
+        assert!(dir.join(format!("out/h_{space}_preview.png")).exists());
+    }
+    // Up to date: skipped. Changing the mesh's buffer file (not the .gltf) re-bakes both.
+    let out = cli().unwrap().args(["batch", "scene.toml", "--json", "r2.json"]).current_dir(dir).output().unwrap();
+    let report: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("r2.json")).unwrap()).unwrap();
+    assert!(out.status.success() && report["jobs"].as_array().unwrap().iter().all(|j| j["status"] == "skipped"), "{report}");
+    let mut cube = atlas_cube();
+    cube.positions.iter_mut().for_each(|p| p[0] *= 2.0);
+    save(dir, "cube_wide.gltf", &cube, Write::default());
+    std::fs::copy(dir.join("cube_wide.bin"), dir.join("cube.bin")).unwrap();
+    let out = cli().unwrap().args(["batch", "scene.toml", "--json", "r3.json"]).current_dir(dir).output().unwrap();
+    let report: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("r3.json")).unwrap()).unwrap();
+    assert!(out.status.success() && report["jobs"].as_array().unwrap().iter().all(|j| j["status"] == "baked"), "{report}");
+    // Mesh keys are checked where they stand.
+    for (body, key) in [
+        ("[[job]]\ninput = \"h.png\"\nspace = \"object\"\n", "space"),
+        ("[[job]]\ninput = \"h.png\"\nmesh = \"cube.gltf\"\nspace = \"tangent\"\nheight_range = 0.1\n", "height_range"),
+        ("[[job]]\ninput = \"h.png\"\nmesh = \"cube.gltf\"\npadding = 300\n", "padding"),
+        ("[[job]]\ninput = \"h.png\"\nmesh = \"cube.gltf\"\noutputs = [\"derivatives\"]\n", "outputs"),
+    ] {
+        std::fs::write(dir.join("bad.toml"), body).unwrap();
+        let out = cli().unwrap().args(["batch", "bad.toml"]).current_dir(dir).output().unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{body}: {stderr}");
+        assert!(stderr.contains(&format!(": {key}:")), "{body}: {stderr}");
+    }
+}

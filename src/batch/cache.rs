@@ -33,6 +33,19 @@ pub fn input_fingerprint(path: &Path) -> Result<String> {
     Ok(hasher.finalize().to_hex().to_string())
 }
 
+/// The fingerprint of a job's input bytes: the height map, and for a mesh job the mesh file
+/// with the buffers it names.
+pub fn job_fingerprint(job: &Job) -> Result<String> {
+    let mut fp = input_fingerprint(&job.input)?;
+    if let Some(mesh) = &job.mesh {
+        for file in crate::io::mesh::files(&mesh.path) {
+            fp.push('+');
+            fp.push_str(&input_fingerprint(&file)?);
+        }
+    }
+    Ok(fp)
+}
+
 /// The fingerprint of everything but the input bytes that decides a job's outputs.
 pub fn settings_fingerprint(job: &Job) -> String {
     let mut h = blake3::Hasher::new();
@@ -41,13 +54,14 @@ pub fn settings_fingerprint(job: &Job) -> String {
         h.update(spirv);
     }
     let described = format!(
-        "{:?}|{:?}|{:?}|{:?}|{:?}|{:?}",
+        "{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?}",
         job.settings,
         job.decode,
         job.replace_nonfinite,
         job.encode,
         job.preview,
-        job.outputs.iter().map(|o| (o.kind, &o.relative)).collect::<Vec<_>>()
+        job.outputs.iter().map(|o| (o.kind, &o.relative)).collect::<Vec<_>>(),
+        job.mesh.as_ref().map(|m| (&m.display, m.job)),
     );
     h.update(described.as_bytes());
     h.finalize().to_hex().to_string()

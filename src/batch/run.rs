@@ -111,6 +111,9 @@ pub struct JobReport {
     /// [`STREAM_ABOVE_TEXELS`]); its encode time is then inside `bake_ms`.
     #[serde(default)]
     pub streamed: bool,
+    /// What went right but deserves a look (a mesh job's overlapping islands, say).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<String>,
 }
 
 /// The whole batch.
@@ -155,6 +158,7 @@ fn report(job: &Job, status: Status, reason: String) -> JobReport {
         gpu_ms: None,
         encode_ms: 0.0,
         streamed: false,
+        warnings: Vec::new(),
     }
 }
 
@@ -192,7 +196,7 @@ pub fn run(scene: &Scene, options: &BatchOptions, progress: &mut dyn FnMut(&JobR
             emit(failed(job, "its input cannot be read", problem), &mut done);
             continue;
         }
-        let input_fp = match cache::input_fingerprint(&job.input) {
+        let input_fp = match cache::job_fingerprint(job) {
             Ok(fp) => fp,
             Err(e) => {
                 emit(failed(job, "its input cannot be read", e), &mut done);
@@ -207,8 +211,19 @@ pub fn run(scene: &Scene, options: &BatchOptions, progress: &mut dyn FnMut(&JobR
             (Freshness::Stale(reason), _) => pending.push(Pending { job, input_fp, settings_fp, reason }),
         }
     }
-    let variants: BTreeSet<String> =
-        pending.iter().filter_map(|p| pipeline_label(&p.job.settings, p.job.bake_outputs())).collect();
+    let variants: BTreeSet<String> = pending
+        .iter()
+        .filter_map(|p| match &p.job.mesh {
+            None => pipeline_label(&p.job.settings, p.job.bake_outputs()),
+            // A mesh job's core bake: gradients, and tangent-space normals for that space.
+            Some(m) => {
+                let object = m.job.object_space;
+                let settings = if object { crate::BakeSettings { scale: crate::Scale::strength(1.0), ..p.job.settings } } else { p.job.settings };
+                pipeline_label(&settings, crate::Outputs { normals: !object, derivatives: true })
+                    .map(|l| format!("{l} + mesh {}", if object { "object" } else { "tangent" }))
+            }
+        })
+        .collect();
 
     let mut device = None;
     let mut validation = Vec::new();
@@ -244,10 +259,11 @@ pub fn run(scene: &Scene, options: &BatchOptions, progress: &mut dyn FnMut(&JobR
 /// scene may hold maps of any size; smaller ones are held in memory and overlap each other.
 pub const STREAM_ABOVE_TEXELS: u64 = 1 << 24;
 
-/// A job's decoded input: whole, or a source to stream.
+/// A job's decoded input: whole, or a source to stream, or whole with its mesh.
 enum Decoded {
     Field(HeightField),
     Stream(Box<dyn io::HeightRows>),
+    Mesh(HeightField, Box<io::LoadedMesh>),
 }
 
 struct Encoded<'a> {
@@ -322,6 +338,34 @@ fn bake_all<'a>(
             let t = Instant::now();
             let field = match decoded {
                 Decoded::Field(f) => f,
+                Decoded::Mesh(field, loaded) => {
+                    let mesh = p.job.mesh.as_ref().expect("a mesh job");
+                    let outcome = baker.bake_mesh(&field, &p.job.settings, &loaded.mesh, &mesh.job).and_then(|m| {
+                        let preview = match &p.job.preview {
+                            Some(ps) => Some(baker.preview_mesh(&loaded.mesh, &m.normals, mesh.job.object_space, &p.job.settings, ps, &crate::math::mesh::MeshView::default())?),
+                            None => None,
+                        };
+                        Ok((m, preview))
+                    });
+                    r.bake_ms = t.elapsed().as_secs_f64() * 1e3;
+                    match outcome {
+                        Ok((m, preview)) => {
+                            r.gpu_ms = m.times.raster_gpu.zip(m.times.padding_gpu).map(|(a, b)| (a + b).as_secs_f64() * 1e3);
+                            r.warnings = mesh_warnings(&loaded, &m);
+                            let baked = crate::bake::Baked { normals: Some(m.normals), derivatives: None, stats: Default::default() };
+                            if baked_tx.send(Encoded { pending: p, baked, preview, report: r }).is_err() {
+                                break;
+                            }
+                        }
+                        Err(e) => {
+                            let _ = done_tx.send(JobReport { decode_ms, bake_ms: r.bake_ms, ..failed(p.job, &p.reason, e) });
+                        }
+                    }
+                    for finished in done_rx.try_iter() {
+                        emit(finished);
+                    }
+                    continue;
+                }
                 Decoded::Stream(mut rows) => {
                     let streamed = stream_job(baker, &scene.output_root, &p, rows.as_mut());
                     r.bake_ms = t.elapsed().as_secs_f64() * 1e3;
@@ -367,12 +411,46 @@ fn bake_all<'a>(
     device_error.map_or(Ok(()), Err)
 }
 
+/// What a mesh job's report warns about: dropped triangles and primitives, overlapping islands,
+/// a map no triangle covers.
+fn mesh_warnings(loaded: &io::LoadedMesh, m: &crate::bake::MeshBaked) -> Vec<String> {
+    let mut w = Vec::new();
+    if loaded.degenerate > 0 {
+        w.push(format!("skipped {} degenerate triangle(s)", loaded.degenerate));
+    }
+    if loaded.skipped_primitives > 0 {
+        w.push(format!("skipped {} primitive(s) that are not triangles", loaded.skipped_primitives));
+    }
+    if m.overlap_texels > 0 {
+        w.push(format!("UV islands overlap: {} texel(s), {} triangle(s) lose texels", m.overlap_texels, m.overlapping_triangles));
+    }
+    if m.covered == 0 {
+        w.push("no triangle covers a texel of the map".into());
+    }
+    w
+}
+
 /// Opens a job's input: a large streamable map (PNG, scan-line EXR) without a preview stays a
 /// source for [`stream_job`]; everything else is decoded whole.
 fn decode(job: &Job) -> Result<Decoded> {
     let mut rows = io::open_rows(&job.input, &job.decode, job.replace_nonfinite)?;
     let texels = rows.width() as u64 * rows.height() as u64;
     let preview = job.outputs.iter().any(|o| o.kind == OutputKind::Preview);
+    if let Some(mesh) = &job.mesh {
+        let loaded = io::load_mesh(&mesh.path)?;
+        let field = match rows.take_field() {
+            Some(field) => field,
+            None if texels > crate::bake::MAX_TEXELS => {
+                return Err(Error::TooLarge {
+                    width: rows.width() as u64,
+                    height: rows.height() as u64,
+                    limit: format!("what a mesh job holds in memory ({} texels)", crate::bake::MAX_TEXELS),
+                })
+            }
+            None => io::read_all(rows.as_mut())?,
+        };
+        return Ok(Decoded::Mesh(field, Box::new(loaded)));
+    }
     if rows.streamed() && texels > STREAM_ABOVE_TEXELS && !preview {
         return Ok(Decoded::Stream(rows));
     }

@@ -46,6 +46,9 @@ struct Spec {
     compression: S<String>,
     bits: S<i64>,
     png_compression: S<String>,
+    mesh: S<String>,
+    space: S<String>,
+    padding: S<i64>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -130,6 +133,19 @@ pub struct Job {
     pub outputs: Vec<JobOutput>,
     /// A problem that fails this job before it runs (an input pattern matching nothing).
     pub problem: Option<String>,
+    /// The mesh whose UV layout and frames the job bakes through, if any.
+    pub mesh: Option<JobMesh>,
+}
+
+/// A job's mesh (`mesh`, `space` and `padding` in the scene).
+#[derive(Debug, Clone, PartialEq)]
+pub struct JobMesh {
+    /// The mesh file.
+    pub path: PathBuf,
+    /// The path as the scene gives it (what the cache fingerprints).
+    pub display: String,
+    /// Scale, padding, space.
+    pub job: crate::bake::MeshJob,
 }
 
 impl Job {
@@ -238,6 +254,7 @@ impl Scene {
                     preview: resolved.preview,
                     outputs,
                     problem: problem.clone(),
+                    mesh: resolved.mesh.as_ref().map(|(display, job)| JobMesh { path: dir.join(display), display: display.clone(), job: *job }),
                 });
             }
         }
@@ -302,6 +319,7 @@ struct Resolved {
     encode: EncodeOptions,
     preview: Option<PreviewSettings>,
     outputs: Vec<(OutputKind, Spanned<String>)>,
+    mesh: Option<(String, crate::bake::MeshJob)>,
 }
 
 /// Job values override defaults; each value is checked where it stands.
@@ -372,7 +390,52 @@ fn resolve(d: &Spec, j: &Spec, err: &dyn Fn(usize, &str, String) -> Error) -> Re
     let strength = number(pick!(strength), "strength", false)?;
     let texel = pair(pick!(texel_size), "texel_size")?;
     let height_range = number(pick!(height_range), "height_range", false)?;
-    let scale = Scale::resolve(strength, texel, height_range, sphere).map_err(|(key, message)| {
+    let mesh = match pick!(mesh) {
+        None => {
+            for (key, at) in [("space", pick!(space).map(|v| v.span().start)), ("padding", pick!(padding).map(|v| v.span().start))] {
+                if let Some(at) = at {
+                    return Err(err(at, key, format!("{key} goes with a mesh")));
+                }
+            }
+            None
+        }
+        Some(m) => {
+            let at = m.span().start;
+            if sphere {
+                return Err(err(pick!(surface).map_or(at, |v| v.span().start), "surface", "a mesh brings its own frames".into()));
+            }
+            if let Some(t) = pick!(texel_size) {
+                return Err(err(t.span().start, "texel_size", "a mesh's texel size is its own; give strength or height_range".into()));
+            }
+            let object_space = match pick!(space) {
+                None => true,
+                Some(v) if v.get_ref() == "object" => true,
+                Some(v) if v.get_ref() == "tangent" => false,
+                Some(v) => return Err(err(v.span().start, "space", format!("unknown space '{}' (object or tangent)", v.get_ref()))),
+            };
+            let padding = match pick!(padding) {
+                None => 16,
+                Some(v) if (0..=256).contains(v.get_ref()) => *v.get_ref() as u32,
+                Some(v) => return Err(err(v.span().start, "padding", format!("padding must be 0…256 texels, not {}", v.get_ref()))),
+            };
+            let scale = match (strength, height_range) {
+                (_, Some(_)) if !object_space => {
+                    return Err(err(pick!(height_range).map_or(at, |v| v.span().start), "height_range", "height_range is physical and needs space = \"object\"".into()))
+                }
+                (_, Some(h)) => crate::math::mesh::MeshScale::HeightRange(h),
+                (s, None) => crate::math::mesh::MeshScale::Strength(s.unwrap_or(Scale::DEFAULT_STRENGTH)),
+            };
+            Some((m.get_ref().clone(), crate::bake::MeshJob { scale, padding, object_space }))
+        }
+    };
+    let scale = match &mesh {
+        Some((_, m)) => match m.scale {
+            crate::math::mesh::MeshScale::Strength(s) => Ok(Scale::strength(s)),
+            crate::math::mesh::MeshScale::HeightRange(_) => Ok(Scale::strength(1.0)),
+        },
+        None => Scale::resolve(strength, texel, height_range, sphere),
+    };
+    let scale = scale.map_err(|(key, message)| {
         let (name, at) = match key {
             ScaleKey::Strength => ("strength", pick!(strength).map(|s| s.span().start)),
             ScaleKey::TexelSize => ("texel_size", pick!(texel_size).map(|s| s.span().start)),
@@ -422,9 +485,12 @@ fn resolve(d: &Spec, j: &Spec, err: &dyn Fn(usize, &str, String) -> Error) -> Re
         }
         outputs.push((kind, template));
     }
+    if mesh.is_some() && outputs.iter().any(|(k, _)| *k == OutputKind::Derivatives) {
+        return Err(err(pick!(outputs).map_or(0, |v| v.span().start), "outputs", "derivatives are not written for a mesh job".into()));
+    }
     let preview = outputs.iter().any(|(k, _)| *k == OutputKind::Preview).then(|| PreviewSettings {
         view: if sphere { View::Sphere } else { View::Plane },
-        space: if sphere { Space::Object } else { Space::Tangent },
+        space: if sphere || mesh.as_ref().is_some_and(|(_, m)| m.object_space) { Space::Object } else { Space::Tangent },
         ..PreviewSettings::default()
     });
     Ok(Resolved {
@@ -438,5 +504,6 @@ fn resolve(d: &Spec, j: &Spec, err: &dyn Fn(usize, &str, String) -> Error) -> Re
         encode: EncodeOptions { depth, compression, bits, png_compression },
         preview,
         outputs,
+        mesh,
     })
 }

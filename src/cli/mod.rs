@@ -1095,6 +1095,11 @@ fn batch(args: BatchArgs) -> Result<(), Error> {
             let detail = r.error.clone().unwrap_or_else(|| r.reason.clone());
             eprintln!("[{done}/{total}] {what} {} ({detail})", r.input);
         }
+        if !args.quiet {
+            for w in &r.warnings {
+                eprintln!("bumpbake: warning: {}: {w}", r.input);
+            }
+        }
     };
     let report = batch::run(&scene, &options, &mut progress)?;
     if let Some(bar) = &bar {

@@ -41,6 +41,25 @@ struct Soup {
     next_vertex: u32,
 }
 
+/// The files a mesh reads: the file itself, and for `.gltf` the buffer files it names (what an
+/// up-to-date check must fingerprint). A file that does not parse names only itself.
+pub fn files(path: &Path) -> Vec<PathBuf> {
+    let mut out = vec![path.to_path_buf()];
+    if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("gltf")) {
+        if let Ok(g) = std::fs::read(path).map_err(drop).and_then(|b| gltf::Gltf::from_slice(&b).map_err(drop)) {
+            let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
+            for buffer in g.document.buffers() {
+                if let gltf::buffer::Source::Uri(uri) = buffer.source() {
+                    if !uri.starts_with("data:") {
+                        out.push(base.join(percent_decode(uri)));
+                    }
+                }
+            }
+        }
+    }
+    out
+}
+
 /// Reads `path` by its extension (.gltf, .glb or .obj).
 pub fn load_mesh(path: &Path) -> Result<LoadedMesh> {
     let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);

@@ -469,6 +469,14 @@ pub struct MeshView {
     pub from: [f64; 3],
 }
 
+impl Default for MeshView {
+    /// What `bake --mesh --preview` shows without view options: perspective, 35°, from
+    /// (0.6, 0.5, 1).
+    fn default() -> Self {
+        MeshView { projection: Projection::Perspective { fov_deg: 35.0 }, from: [0.6, 0.5, 1.0] }
+    }
+}
+
 /// The camera's frame (right, up, back = toward the camera) and position, and the half extent
 /// the view spans at the centre (orthographic) or tan(fov/2) (perspective).
 pub struct Camera {
