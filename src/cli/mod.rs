@@ -29,7 +29,7 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// Bake a height map into a normal map (tangent space, or object space on a sphere).
+    /// Bake a height map into a normal map (tangent space, or object space on a sphere or a mesh).
     Bake(Box<BakeArgs>),
     /// List the Vulkan devices (the index is what --device takes).
     Devices,
