@@ -243,6 +243,22 @@ impl Baker {
         self.ctx.validation_enabled()
     }
 
+    /// Allocates `specs` as one group, refusing first (naming the buffer) what exceeds one
+    /// storage buffer's range or the bake's device memory; `what` says what the group is for.
+    pub(super) fn checked_group(&self, specs: &[crate::vk::BufferSpec], what: &str) -> Result<Vec<crate::vk::Buffer>> {
+        let range = self.device().limits.max_storage_buffer_range;
+        if let Some(s) = specs.iter().find(|s| s.size > range) {
+            let reason = format!("one storage buffer holds at most {range} bytes on this device (maxStorageBufferRange); {what}");
+            return Err(Error::DeviceMemory { what: s.name, bytes: s.size, reason });
+        }
+        let total: u64 = specs.iter().map(|s| s.size).sum();
+        if total > self.limits.memory_budget {
+            let reason = format!("the bake may use {} bytes of device memory; {what}", self.limits.memory_budget);
+            return Err(Error::DeviceMemory { what: "the buffers together", bytes: total, reason });
+        }
+        crate::vk::Buffer::group(&self.ctx, specs, self.min_block())
+    }
+
     /// The smallest memory block to allocate: a megabyte, or the memory cap if smaller.
     pub(super) fn min_block(&self) -> u64 {
         super::plan::MIN_BLOCK_BYTES.min(self.limits.memory_budget)

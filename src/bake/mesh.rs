@@ -11,7 +11,7 @@ use crate::math::mesh::{background, corner_factors, texel_corners, Mesh, MeshSca
 use crate::math::Wrap;
 use crate::settings::{BakeSettings, Green, Outputs, Scale};
 use crate::vk::pipeline::ComputePipeline;
-use crate::vk::{Buffer, BufferSpec, MemoryUse};
+use crate::vk::{BufferSpec, MemoryUse};
 use std::time::{Duration, Instant};
 
 /// What a mesh bake does beyond the core bake's settings.
@@ -204,17 +204,7 @@ impl Baker {
             BufferSpec { size: n * 4, usage: MemoryUse::Readback, name: "mesh normals" },
             BufferSpec { size: spans.len().max(1) as u64 * 16, usage: MemoryUse::Upload, name: "mesh spans" },
         ];
-        let range = self.device().limits.max_storage_buffer_range;
-        let total: u64 = specs.iter().map(|s| s.size).sum();
-        if let Some(s) = specs.iter().find(|s| s.size > range) {
-            let reason = format!("one storage buffer holds at most {range} bytes on this device (maxStorageBufferRange); {w}x{h} texels, {tris} triangles");
-            return Err(Error::DeviceMemory { what: s.name, bytes: s.size, reason });
-        }
-        if total > self.limits.memory_budget {
-            let reason = format!("the bake may use {} bytes of device memory; {w}x{h} texels, {tris} triangles", self.limits.memory_budget);
-            return Err(Error::DeviceMemory { what: "a mesh bake's buffers", bytes: total, reason });
-        }
-        let mut group = Buffer::group(&self.ctx, &specs, self.min_block())?;
+        let mut group = self.checked_group(&specs, &format!("a mesh bake of {w}x{h} texels and {tris} triangles"))?;
         let mut span_buf = group.pop().expect("eight buffers");
         for (dst, s) in span_buf.as_u32_mut().chunks_exact_mut(4).zip(&spans) {
             dst.copy_from_slice(&s.map(|v| v as u32));
@@ -299,11 +289,7 @@ impl Baker {
                 BufferSpec { size: n * 4, usage: MemoryUse::Upload, name: "mesh padding distances" },
                 BufferSpec { size: order.len() as u64 * 4, usage: MemoryUse::Upload, name: "mesh padding rings" },
             ];
-            if let Some(s) = specs.iter().find(|s| s.size > range) {
-                let reason = format!("one storage buffer holds at most {range} bytes on this device (maxStorageBufferRange)");
-                return Err(Error::DeviceMemory { what: s.name, bytes: s.size, reason });
-            }
-            let mut group = Buffer::group(&self.ctx, &specs, self.min_block())?;
+            let mut group = self.checked_group(&specs, &format!("the padding of a {w}x{h} mesh bake"))?;
             let mut ring_buf = group.pop().expect("two buffers");
             let mut dist_buf = group.pop().expect("two buffers");
             dist_buf.as_u32_mut().copy_from_slice(&dist);

@@ -4,14 +4,14 @@
 use super::baker::Baker;
 use super::mesh::{linear_groups, oct_pack, spans};
 use super::preview::Preview;
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::field::NormalMap;
 use crate::math::mesh::Mesh;
 use crate::math::shading::PreviewSettings;
 use crate::math::Wrap;
 use crate::settings::{BakeSettings, Green};
 use crate::vk::pipeline::ComputePipeline;
-use crate::vk::{Buffer, BufferSpec, MemoryUse};
+use crate::vk::{BufferSpec, MemoryUse};
 use glam::DVec3;
 
 pub use crate::math::mesh::{Camera, MeshView, Projection};
@@ -42,11 +42,7 @@ impl Baker {
             BufferSpec { size: pixels * 4, usage: MemoryUse::Readback, name: "view pixels" },
             BufferSpec { size: spans.len().max(1) as u64 * 16, usage: MemoryUse::Upload, name: "view spans" },
         ];
-        let range = self.device().limits.max_storage_buffer_range;
-        if specs.iter().any(|b| b.size > range) || specs.iter().map(|b| b.size).sum::<u64>() > self.limits.memory_budget {
-            return Err(Error::TooLarge { width: normals.width as u64, height: normals.height as u64, limit: format!("what a mesh preview holds in {range}-byte storage buffers") });
-        }
-        let mut group = Buffer::group(&self.ctx, &specs, self.min_block())?;
+        let mut group = self.checked_group(&specs, &format!("a {size}² view of {tris} triangles over a {}x{} map", normals.width, normals.height))?;
         let mut span_buf = group.pop().expect("seven buffers");
         for (dst, s) in span_buf.as_u32_mut().chunks_exact_mut(4).zip(&spans) {
             dst.copy_from_slice(&s.map(|v| v as u32));

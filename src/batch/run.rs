@@ -336,36 +336,9 @@ fn bake_all<'a>(
             }
             let Some(baker) = baker_slot.as_mut() else { break };
             let t = Instant::now();
-            let field = match decoded {
-                Decoded::Field(f) => f,
-                Decoded::Mesh(field, loaded) => {
-                    let mesh = p.job.mesh.as_ref().expect("a mesh job");
-                    let outcome = baker.bake_mesh(&field, &p.job.settings, &loaded.mesh, &mesh.job).and_then(|m| {
-                        let preview = match &p.job.preview {
-                            Some(ps) => Some(baker.preview_mesh(&loaded.mesh, &m.normals, mesh.job.object_space, &p.job.settings, ps, &crate::math::mesh::MeshView::default())?),
-                            None => None,
-                        };
-                        Ok((m, preview))
-                    });
-                    r.bake_ms = t.elapsed().as_secs_f64() * 1e3;
-                    match outcome {
-                        Ok((m, preview)) => {
-                            r.gpu_ms = m.times.raster_gpu.zip(m.times.padding_gpu).map(|(a, b)| (a + b).as_secs_f64() * 1e3);
-                            r.warnings = mesh_warnings(&loaded, &m);
-                            let baked = crate::bake::Baked { normals: Some(m.normals), derivatives: None, stats: Default::default() };
-                            if baked_tx.send(Encoded { pending: p, baked, preview, report: r }).is_err() {
-                                break;
-                            }
-                        }
-                        Err(e) => {
-                            let _ = done_tx.send(JobReport { decode_ms, bake_ms: r.bake_ms, ..failed(p.job, &p.reason, e) });
-                        }
-                    }
-                    for finished in done_rx.try_iter() {
-                        emit(finished);
-                    }
-                    continue;
-                }
+            let (field, mesh) = match decoded {
+                Decoded::Field(f) => (f, None),
+                Decoded::Mesh(f, m) => (f, Some(m)),
                 Decoded::Stream(mut rows) => {
                     let streamed = stream_job(baker, &scene.output_root, &p, rows.as_mut());
                     r.bake_ms = t.elapsed().as_secs_f64() * 1e3;
@@ -379,18 +352,13 @@ fn bake_all<'a>(
                     continue;
                 }
             };
-            let outcome = baker.bake(&field, &p.job.settings, p.job.bake_outputs()).and_then(|baked| {
-                let preview = match (&p.job.preview, &baked.normals) {
-                    (Some(ps), Some(n)) => Some(baker.preview(n, ps)?),
-                    _ => None,
-                };
-                Ok((baked, preview))
-            });
+            let outcome = bake_whole(baker, p.job, &field, mesh.as_deref());
             r.bake_ms = t.elapsed().as_secs_f64() * 1e3;
             match outcome {
-                Ok((baked, preview)) => {
-                    r.gpu_ms = baked.stats.dispatch_gpu.map(|d| d.as_secs_f64() * 1e3);
-                    if baked_tx.send(Encoded { pending: p, baked, preview, report: r }).is_err() {
+                Ok(done) => {
+                    r.gpu_ms = done.gpu_ms;
+                    r.warnings = done.warnings;
+                    if baked_tx.send(Encoded { pending: p, baked: done.baked, preview: done.preview, report: r }).is_err() {
                         break;
                     }
                 }
@@ -409,6 +377,36 @@ fn bake_all<'a>(
         emit(finished);
     }
     device_error.map_or(Ok(()), Err)
+}
+
+/// A job baked in memory: what the encoder writes, and the report's GPU time and warnings.
+struct Whole {
+    baked: crate::bake::Baked,
+    preview: Option<crate::bake::Preview>,
+    gpu_ms: Option<f64>,
+    warnings: Vec<String>,
+}
+
+/// Bakes a job held in memory, through its mesh where it has one, with its preview.
+fn bake_whole(baker: &mut Baker, job: &Job, field: &HeightField, mesh: Option<&io::LoadedMesh>) -> Result<Whole> {
+    let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
+    if let (Some(loaded), Some(m)) = (mesh, &job.mesh) {
+        let baked = baker.bake_mesh(field, &job.settings, &loaded.mesh, &m.job)?;
+        let preview = match &job.preview {
+            Some(ps) => Some(baker.preview_mesh(&loaded.mesh, &baked.normals, m.job.object_space, &job.settings, ps, &crate::math::mesh::MeshView::default())?),
+            None => None,
+        };
+        let gpu_ms = baked.times.raster_gpu.zip(baked.times.padding_gpu).map(|(a, b)| ms(a + b));
+        let warnings = mesh_warnings(loaded, &baked);
+        let baked = crate::bake::Baked { normals: Some(baked.normals), derivatives: None, stats: Default::default() };
+        return Ok(Whole { baked, preview, gpu_ms, warnings });
+    }
+    let baked = baker.bake(field, &job.settings, job.bake_outputs())?;
+    let preview = match (&job.preview, &baked.normals) {
+        (Some(ps), Some(n)) => Some(baker.preview(n, ps)?),
+        _ => None,
+    };
+    Ok(Whole { gpu_ms: baked.stats.dispatch_gpu.map(ms), baked, preview, warnings: Vec::new() })
 }
 
 /// What a mesh job's report warns about: dropped triangles and primitives, overlapping islands,
