@@ -1,8 +1,9 @@
 #version 450
 // UV-space rasterization of a mesh, one invocation per span: a run of at most 256 texel
-// centres of one row of one triangle's bounding box (made on the host, bake/mesh.rs `spans`). PASS 0 claims texels: each keeps the lowest covering triangle (atomicMin)
-// and counts its coverers. PASS 1 marks the triangles that lost a texel to another (the
-// overlapping ones). The CPU reference is math::mesh::rasterize.
+// centres of one row of one triangle's bounding box (made on the host, bake/mesh.rs `spans`).
+// PASS 0 claims texels: each keeps the lowest covering triangle (atomicMin) and counts its
+// coverers. PASS 1 marks the triangles that lost a texel to another (the overlapping ones).
+// The CPU reference is math::mesh::rasterize.
 
 #include "mesh.glsl"
 

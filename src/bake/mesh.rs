@@ -1,7 +1,9 @@
-//! Mesh bakes on the GPU: the core bake's per-texel derivatives, then three passes in one
-//! submission (`glsl/mesh_raster.comp`, `mesh_shade.comp`, `mesh_pad.comp`): UV-space
-//! rasterization, Blinn's normal on the mesh's frames per covered texel, and edge padding.
-//! The definitions and the f64 reference are in `math::mesh`.
+//! Mesh bakes on the GPU: the core bake's per-texel derivatives, then the mesh passes
+//! (`glsl/mesh_raster.comp`, `mesh_shade.comp`, `mesh_pad.comp`): UV-space rasterization and
+//! Blinn's normal on the mesh's frames per covered texel in one submission; the losers of
+//! overlapping islands in a second, only where some texel is covered twice; then the padding
+//! rounds, over the rings the host finds from the coverage. The definitions and the f64
+//! reference are in `math::mesh`.
 
 use super::baker::Baker;
 use super::plan::WORKGROUP;
