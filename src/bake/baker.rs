@@ -421,7 +421,7 @@ pub(super) struct Push {
 impl Push {
     const BYTES: u32 = 29 * 4;
 
-    pub(super) fn bytes(&self) -> Vec<u8> {
+    pub(super) fn words(&self) -> Vec<u32> {
         let f = &self.frame;
         let mut words = vec![self.width, self.height, self.in_stride];
         words.extend([self.c[0], self.c[1], self.tau, self.d[0], self.d[1]].map(f32::to_bits));
@@ -429,7 +429,7 @@ impl Push {
         words.extend(f.j.iter().chain(&f.m).chain(&f.o).chain(&f.p_s).chain(&f.p_t).map(|v| v.to_bits()));
         words.push(f.radius.to_bits());
         debug_assert_eq!(words.len() * 4, Self::BYTES as usize);
-        words.iter().flat_map(|w| w.to_ne_bytes()).collect()
+        words
     }
 }
 

@@ -64,10 +64,6 @@ pub struct MeshTimes {
 /// The packed value of a texel with no normal (never produced by [`oct_pack`]).
 pub(crate) const EMPTY: u32 = 0x8000_8000;
 
-fn words(v: &[u32]) -> Vec<u8> {
-    v.iter().flat_map(|w| w.to_ne_bytes()).collect()
-}
-
 /// The inverse of the shaders' `oct_pack`.
 pub fn oct_unpack(u: u32) -> [f32; 3] {
     let snorm = |b: u16| ((b as i16) as f32 / 32767.0).clamp(-1.0, 1.0);
@@ -85,9 +81,10 @@ pub(crate) const SPAN: i64 = 256;
 
 /// The rasterizers' work: per triangle, per row of its bounding box (one texel wider on every
 /// side than its float corners say, so rounding never drops a centre), runs of at most
-/// [`SPAN`] columns, as (triangle, row, first column, last column). Off a non-repeating axis
-/// of `n` texels the box is clipped; spans are at most [`MAX_SPAN`] long either way.
-pub(crate) fn spans(corners: &[[f32; 2]], w: u32, h: u32, repeat_u: bool, repeat_v: bool) -> Vec<[i32; 4]> {
+/// [`SPAN`] columns, as (triangle, row, first column, last column): the bits of the shaders'
+/// `ivec4`, rows and columns possibly negative. Off a non-repeating axis of `n` texels the box
+/// is clipped; spans are at most [`MAX_SPAN`] long either way.
+pub(crate) fn spans(corners: &[[f32; 2]], w: u32, h: u32, repeat_u: bool, repeat_v: bool) -> Vec<[u32; 4]> {
     let mut out = Vec::new();
     let range = |a: f32, b: f32, c: f32, n: u32, repeat: bool| {
         let lo = (a.min(b).min(c) as f64 - 0.5).ceil() as i64 - 1;
@@ -100,7 +97,7 @@ pub(crate) fn spans(corners: &[[f32; 2]], w: u32, h: u32, repeat_u: bool, repeat
         for r in r0..=r1 {
             let mut c = c0;
             while c <= c1 {
-                out.push([t as i32, r as i32, c as i32, (c + SPAN - 1).min(c1) as i32]);
+                out.push([t as u32, r as i32 as u32, c as i32 as u32, (c + SPAN - 1).min(c1) as i32 as u32]);
                 c += SPAN;
             }
         }
@@ -208,9 +205,7 @@ impl Baker {
         ];
         let mut group = self.checked_group(&specs, &format!("a mesh bake of {w}x{h} texels and {tris} triangles"))?;
         let mut span_buf = group.pop().expect("eight buffers");
-        for (dst, s) in span_buf.as_u32_mut().chunks_exact_mut(4).zip(&spans) {
-            dst.copy_from_slice(&s.map(|v| v as u32));
-        }
+        span_buf.as_u32_mut()[..4 * spans.len()].copy_from_slice(spans.as_flattened());
         let mut out_a = group.pop().expect("eight buffers");
         let mut lost = group.pop().expect("eight buffers");
         let mut counts = group.pop().expect("eight buffers");
@@ -261,13 +256,13 @@ impl Baker {
         let repeat = |wrap: Wrap| (wrap == Wrap::Repeat) as u32;
         let (ru, rv) = (repeat(settings.wrap_u), repeat(settings.wrap_v));
         let (span_groups, stride) = linear_groups(spans.len() as u64);
-        let raster_push = |pass: u32| words(&[w, h, tris as u32, ru, rv, pass, stride, spans.len() as u32]);
+        let raster_push = |pass: u32| [w, h, tris as u32, ru, rv, pass, stride, spans.len() as u32];
         let texel_groups = [w.div_ceil(WORKGROUP[0] * texels), h.div_ceil(WORKGROUP[1]), 1];
         let green_down = (settings.green == Green::Down) as u32;
         let mut raster_gpu = self.submitter.submit(|rec| {
             rec.dispatch(raster, &raster_push(0), span_groups);
             rec.barrier();
-            rec.dispatch(shade, &words(&[w, h, ru, rv, green_down]), texel_groups);
+            rec.dispatch(shade, &[w, h, ru, rv, green_down], texel_groups);
         })?;
         let ids = ids.read_words()?.to_vec();
         let counts = counts.read_words()?;
@@ -307,7 +302,7 @@ impl Baker {
                         break;
                     }
                     let (groups, stride) = linear_groups((end - first) as u64);
-                    rec.dispatch(pad, &words(&[w, h, ru, rv, k, first, end - first, stride]), groups);
+                    rec.dispatch(pad, &[w, h, ru, rv, k, first, end - first, stride], groups);
                     rec.barrier();
                 }
             })?;

@@ -76,9 +76,8 @@ impl Baker {
         ];
         words.extend(floats.map(|v| (v as f32).to_bits()));
         debug_assert_eq!(words.len(), PUSH_WORDS);
-        let push: Vec<u8> = words.iter().flat_map(|w| w.to_ne_bytes()).collect();
         let groups = [ow.div_ceil(WORKGROUP[0]), oh.div_ceil(WORKGROUP[1]), 1];
-        self.submitter.submit(|rec| rec.dispatch(pipeline, &push, groups))?;
+        self.submitter.submit(|rec| rec.dispatch(pipeline, &words, groups))?;
         let pixels = output.read_u32()?.into_iter().take(ow as usize * oh as usize).map(u32::to_le_bytes).collect();
         Ok(Preview { width: ow, height: oh, pixels })
     }

@@ -44,15 +44,13 @@ impl Baker {
         ];
         let mut group = self.checked_group(&specs, &format!("a {size}² view of {tris} triangles over a {}x{} map", normals.width, normals.height))?;
         let mut span_buf = group.pop().expect("seven buffers");
-        for (dst, s) in span_buf.as_u32_mut().chunks_exact_mut(4).zip(&spans) {
-            dst.copy_from_slice(&s.map(|v| v as u32));
-        }
-        let mut out = group.pop().expect("six buffers");
-        let mut ids = group.pop().expect("six buffers");
-        let mut depth = group.pop().expect("six buffers");
-        let mut map = group.pop().expect("six buffers");
-        let mut attrs = group.pop().expect("six buffers");
-        let mut screen = group.pop().expect("six buffers");
+        span_buf.as_u32_mut()[..4 * spans.len()].copy_from_slice(spans.as_flattened());
+        let mut out = group.pop().expect("seven buffers");
+        let mut ids = group.pop().expect("seven buffers");
+        let mut depth = group.pop().expect("seven buffers");
+        let mut map = group.pop().expect("seven buffers");
+        let mut attrs = group.pop().expect("seven buffers");
+        let mut screen = group.pop().expect("seven buffers");
         for (dst, &[x, y, z]) in screen.as_f32_mut().chunks_exact_mut(4).zip(&projected) {
             dst.copy_from_slice(&[x as f32, y as f32, z as f32, 0.0]);
         }
@@ -79,12 +77,12 @@ impl Baker {
         let (l, half) = s.light_and_half();
         let (l, half) = (cam.to_object(l), cam.to_object(half));
         let repeat = |w: Wrap| (w == Wrap::Repeat) as u32;
-        let push = |pass: u32, count: u64, stride: u32| -> Vec<u8> {
+        let push = |pass: u32, count: u64, stride: u32| -> Vec<u32> {
             let mut words = vec![pass, size, count as u32, stride, normals.width, normals.height, repeat(wraps.0), repeat(wraps.1), object_space as u32, green_down as u32, cam.perspective as u32];
             let floats = [l.x, l.y, l.z, half.x, half.y, half.z, s.light_colour[0], s.light_colour[1], s.light_colour[2], s.albedo[0], s.albedo[1], s.albedo[2], s.ambient, s.specular, s.shininess];
             words.extend(floats.map(|v| (v as f32).to_bits()));
             debug_assert_eq!(words.len(), PUSH_WORDS);
-            words.iter().flat_map(|w| w.to_ne_bytes()).collect()
+            words
         };
         let n_spans = spans.len() as u64;
         let ((sg, ss), (pg, ps)) = (linear_groups(n_spans), linear_groups(pixels));

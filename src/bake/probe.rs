@@ -60,8 +60,8 @@ impl Baker {
             origin: [0, 0],
             frame: FramePush::new(&s, width, height),
         }
-        .bytes();
-        let copy_push: Vec<u8> = [width, height, width + 2 * halo].iter().flat_map(|w| w.to_ne_bytes()).collect();
+        .words();
+        let copy_push = [width, height, width + 2 * halo];
         let groups = [width.div_ceil(WORKGROUP[0] * texels), height.div_ceil(WORKGROUP[1] * rows), 1];
         let Some(first_bake) = self.submitter.submit(|rec| rec.dispatch(&bake, &push, groups))? else {
             return Ok(None);

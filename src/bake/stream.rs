@@ -416,7 +416,7 @@ impl Baker {
                     origin: [tile.x, tile.y],
                     frame,
                 }
-                .bytes();
+                .words();
                 let groups = [tile.width.div_ceil(WORKGROUP[0] * key.texels), tile.height.div_ceil(WORKGROUP[1] * key.rows), 1];
                 submitter.start(slot, |rec| rec.dispatch(pipeline, &push, groups))?;
                 in_flight.push_back((slot, index));

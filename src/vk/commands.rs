@@ -61,8 +61,12 @@ impl Recording<'_> {
         }
     }
 
-    /// Binds `pipeline` with the slot's descriptor set, pushes `push` and dispatches `groups`.
-    pub fn dispatch(&self, pipeline: &ComputePipeline, push: &[u8], groups: [u32; 3]) {
+    /// Binds `pipeline` with the slot's descriptor set, pushes the 32-bit words `push` (every
+    /// shader's push constants are uints and floats' bits) and dispatches `groups`.
+    pub fn dispatch(&self, pipeline: &ComputePipeline, push: &[u32], groups: [u32; 3]) {
+        // SAFETY: u32 has no padding; the bytes are the words' own, in native order, as
+        // vkCmdPushConstants expects them.
+        let push = unsafe { std::slice::from_raw_parts(push.as_ptr() as *const u8, std::mem::size_of_val(push)) };
         // SAFETY: the command buffer is recording; the pipeline outlives the submission (its
         // owner waits for the slot before dropping it).
         unsafe {
