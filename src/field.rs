@@ -1,5 +1,13 @@
 //! The typed values that flow through a bake: a height field in, a normal map and derivatives out.
 
+/// The most texels bumpbake holds in memory as one map (a decoded JPEG or TIFF, a batch job, a
+/// library caller's `HeightField`): the whole height field and the results (4 + 12 + 8 bytes a
+/// texel), so 2²⁸ texels (16384²) is about 6 GiB.
+pub const MAX_TEXELS: u64 = 1 << 28;
+
+/// The most texels a map may have (65536²): a streamed bake holds only a few bands of it.
+pub const MAX_STREAMED_TEXELS: u64 = 1 << 32;
+
 /// How the height samples were stored in the source file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum SampleDepth {

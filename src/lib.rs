@@ -12,8 +12,10 @@ pub mod batch;
 pub mod error;
 pub mod field;
 pub mod io;
-pub mod report;
+pub mod job;
 pub mod math;
+pub mod number;
+pub mod report;
 pub mod settings;
 pub mod vk;
 

@@ -4,7 +4,7 @@ use crate::math::{Kernel, Wrap};
 use std::str::FromStr;
 
 /// Which way the green channel points.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, serde::Serialize)]
 pub enum Green {
     /// +Y toward the top of the image (OpenGL, Blender, Substance default).
     #[default]
@@ -25,7 +25,7 @@ impl FromStr for Green {
 }
 
 /// The factors that turn kernel gradients (height units per texel) into B_u and B_v.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Scale {
     /// S_x: B_u = S_x · gx.
     pub x: f64,
@@ -107,7 +107,7 @@ impl Default for Scale {
 }
 
 /// The surface the height map perturbs, which decides the frame (N, P_s, P_t) at each texel.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub enum Surface {
     /// A flat tangent frame, the same at every texel: P_s along +X (columns), P_t along +Y (up),
     /// N = P_s × P_t. The default frame is P_s = (1,0,0), P_t = (0,1,0), giving tangent-space
@@ -147,7 +147,7 @@ impl Default for Surface {
 /// A texture transform from surface coordinates (u, v) ∈ [0, 1]² (u right, v up) to bump-map
 /// coordinates (s, t): (s, t) = R(rotate) · diag(scale) · (u, v) + offset. The bump map repeats
 /// beyond [0, 1]² and is sampled bilinearly; derivatives follow the chain rule.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct UvTransform {
     /// Repeats along u and v.
     pub scale: [f64; 2],
@@ -182,7 +182,7 @@ impl Default for UvTransform {
 
 /// The math of one bake: kernel, edges, strength, green convention, surface and texture
 /// transform.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
 pub struct BakeSettings {
     /// Gradient kernel.
     pub kernel: Kernel,

@@ -207,8 +207,14 @@ fn shards_balance_by_texels_and_merged_reports_check_completeness() {
     let out = batch(dir, &["scene.toml", "--merge-reports", "reports", "--json", "reports/merged.json"]).unwrap();
     assert!(out.status.success(), "{}", stderr(&out));
     let merged = json(&dir.join("reports/merged.json"));
-    assert_eq!(merged["report"]["jobs"].as_array().unwrap().len(), 7);
+    assert_eq!(merged["jobs"].as_array().unwrap().len(), 7);
     assert!(merged["problems"].as_array().unwrap().is_empty());
+    // One schema: a merged report is a report, with its own fields beside a shard's.
+    let shard = json(&dir.join("reports/shard-0.json"));
+    for key in shard.as_object().unwrap().keys() {
+        assert!(merged.get(key).is_some(), "the merged report lacks '{key}': {merged}");
+    }
+    assert!(merged.get("report").is_none() && merged["shard"].is_null());
     // The merge reads its own output back never; a missing shard fails it.
     std::fs::remove_file(dir.join("reports/merged.json")).unwrap();
     std::fs::remove_file(dir.join("reports/shard-1.json")).unwrap();
@@ -260,4 +266,36 @@ fn maps_beyond_4096_squared_bake_streamed_in_a_batch_with_the_bytes_bake_writes(
     let again = batch(d, &["scene.toml", "--json", "r2.json"]).unwrap();
     assert!(again.status.success());
     assert_eq!(statuses(&json(&d.join("r2.json"))), (0, 2, 0));
+}
+
+#[test]
+fn a_scene_never_takes_its_own_outputs_as_inputs() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    std::fs::create_dir_all(dir.join("t")).unwrap();
+    for i in 0..2 {
+        write_gray16(&dir.join(format!("t/t0{i}.png")), 8, 8, &(0..64).map(|v| v * 900 + i * 7).collect::<Vec<u16>>());
+    }
+    std::fs::write(dir.join("scene.toml"), "[defaults]\noutput_dir = \"baked\"\noutputs = [\"normal_png\"]\n\n[[job]]\ninput = \"*/*.png\"\n").unwrap();
+    let Some(out) = batch(dir, &["scene.toml", "--json", "r1.json", "-q"]) else { return };
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert_eq!(statuses(&json(&dir.join("r1.json"))), (2, 0, 0));
+    assert!(dir.join("baked/t00_n.png").is_file());
+    // The glob now also matches baked/t00_n.png and baked/t01_n.png: never inputs.
+    let out = batch(dir, &["scene.toml", "--json", "r2.json", "-q"]).unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let r2 = json(&dir.join("r2.json"));
+    assert_eq!(statuses(&r2), (0, 2, 0), "{r2}");
+    assert!(!dir.join("baked/t00_n_n.png").exists());
+    // A dry run says what the glob left out.
+    let out = batch(dir, &["scene.toml", "--dry-run"]).unwrap();
+    let plan = String::from_utf8_lossy(&out.stdout);
+    assert!(plan.contains("left out 2 match(es) under the output root"), "{plan}");
+    // Nor inside the cache, even with the output root beside the scene.
+    std::fs::write(dir.join("flat.toml"), "[[job]]\ninput = \"**/*.stamp\"\nstrength = 2.0\n").unwrap();
+    std::fs::create_dir_all(dir.join(".bumpbake-cache")).unwrap();
+    std::fs::write(dir.join(".bumpbake-cache/x.stamp"), "input a\nsettings b\n").unwrap();
+    let out = batch(dir, &["flat.toml", "--dry-run"]).unwrap();
+    let plan = String::from_utf8_lossy(&out.stdout);
+    assert!(plan.contains("0 job(s)") && plan.contains("left out 3"), "{plan}");
 }

@@ -272,3 +272,34 @@ fn a_sphere_bake_and_its_previews_through_the_cli() {
         assert_eq!(out.status.code(), Some(2), "{bad:?}: {}", stderr(&out));
     }
 }
+
+#[test]
+fn the_shortest_form_of_f32_max_is_a_strength_and_numbers_beyond_it_print_short() {
+    let dir = tempfile::tempdir().unwrap();
+    height_png(dir.path(), 8, 8);
+    let Some(out) = run(&["bake", "h.png", "-o", "n.png", "--strength", "3.4028235e38"], dir.path()) else { return };
+    assert!(out.status.success(), "{}", stderr(&out));
+    let out = run(&["bake", "h.png", "-o", "m.png", "--strength", "3.5e38"], dir.path()).unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = stderr(&out);
+    assert!(err.contains("3.5e38") && err.contains("3.4028235e38") && !err.contains("350000000000"), "{err}");
+    assert!(!dir.path().join("m.png").exists());
+}
+
+#[test]
+fn a_loader_without_a_driver_exits_3_naming_the_package() {
+    let dir = tempfile::tempdir().unwrap();
+    height_png(dir.path(), 8, 8);
+    let empty = dir.path().join("no-icds");
+    std::fs::create_dir(&empty).unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_bumpbake"))
+        .args(["bake", "h.png", "-o", "n.png"])
+        .env("VK_DRIVER_FILES", &empty)
+        .env("VK_ICD_FILENAMES", &empty)
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(3), "{}", stderr(&out));
+    assert!(stderr(&out).contains("mesa-vulkan-drivers") && stderr(&out).lines().count() == 1, "{}", stderr(&out));
+    assert!(!dir.path().join("n.png").exists());
+}

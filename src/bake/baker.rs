@@ -1,14 +1,14 @@
 //! The baker: one Vulkan context, the pipelines its bakes have needed so far, and the loop that
 //! runs a plan tile by tile.
 
-use super::plan::{BakePlan, Variant, MAX_TEXELS, WORKGROUP};
-use super::stream::{Band, BandDerivatives, BandNormals, BandSink};
+use super::band::{Band, BandDerivatives, BandNormals, BandSink};
+use super::pipelines::{BakePipelines, Shape};
+use super::plan::{BakePlan, Packing, MAX_TEXELS};
 use crate::error::{Error, Result};
 use crate::field::{Derivatives, HeightField, NormalMap};
 use crate::io::FieldRows;
 use crate::math::shading::{Space, View};
-use crate::math::{reference, surface, Kernel};
-use crate::settings::{BakeSettings, Green, Outputs, Surface};
+use crate::settings::{BakeSettings, Outputs};
 use crate::vk::pipeline::ComputePipeline;
 use crate::vk::{Context, DeviceInfo, Submitter};
 use std::borrow::Cow;
@@ -76,82 +76,6 @@ pub struct Baked {
     pub stats: BakeStats,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub(super) struct PipelineKey {
-    variant: Variant,
-    kernel: Kernel,
-    green: Green,
-    /// 0 tangent frame, 1 another flat frame, 2 lat/long sphere (`SURFACE` in the shader).
-    surface: u32,
-    /// A texture transform resamples the map (`SAMPLED`).
-    sampled: bool,
-    /// Texels per invocation (`TEXELS`); 1 when sampled.
-    pub(super) texels: u32,
-    /// What the normals buffer receives (`PACK`).
-    pub(super) packing: super::plan::Packing,
-    /// Heights through shared memory (`SHARED`); texels is then 1.
-    pub(super) shared: bool,
-    /// Rows of texels per invocation (`ROWS`).
-    pub(super) rows: u32,
-}
-
-impl PipelineKey {
-    pub(super) fn new(variant: Variant, s: &BakeSettings, shape: Shape) -> Self {
-        let sampled = !s.uv.is_identity();
-        let (texels, rows, shared) = match shape {
-            _ if sampled => (1, 1, false),
-            Shape::Shared => (1, 1, true),
-            Shape::Texels(n) => (n, 1, false),
-            Shape::Block(n, r) => (n, r, false),
-        };
-        Self { variant, kernel: s.kernel, green: s.green, surface: surface_id(&s.surface), sampled, texels, rows, packing: Default::default(), shared }
-    }
-
-    /// The key of `plan`'s pipeline in this shader shape.
-    pub(super) fn of_plan(plan: &BakePlan, shape: Shape) -> Self {
-        Self { packing: plan.packing, ..Self::new(plan.variant, &plan.settings, shape) }
-    }
-
-    /// The pipeline's debug name, also what `batch --dry-run` lists.
-    fn label(&self) -> String {
-        format!(
-            "{} {} green-{:?} surface-{}{}",
-            self.variant.shader_name(),
-            self.kernel,
-            self.green,
-            ["tangent", "frame", "sphere"][self.surface as usize],
-            if self.sampled { " sampled" } else { "" }
-        )
-    }
-}
-
-/// The name of the pipeline variant a bake with these settings and outputs uses (what its
-/// debug label says and what `batch --dry-run` lists); `None` when nothing is asked for.
-pub fn pipeline_label(settings: &BakeSettings, outputs: Outputs) -> Option<String> {
-    Variant::for_outputs(outputs).map(|v| PipelineKey::new(v, settings, Shape::Texels(1)).label())
-}
-
-fn surface_id(s: &Surface) -> u32 {
-    match s {
-        _ if s.is_tangent() => 0,
-        Surface::Flat { .. } => 1,
-        Surface::Sphere { .. } => 2,
-    }
-}
-
-/// How the bake shader reads its heights (a measured choice per device type).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Shape {
-    /// Each invocation bakes this many consecutive texels from a block in registers (1: the
-    /// plain path).
-    Texels(u32),
-    /// Each invocation bakes this many columns times this many rows of texels from one block
-    /// in registers (the rows share their halo).
-    Block(u32, u32),
-    /// The workgroup shares a tile of heights in shared memory; one texel an invocation.
-    Shared,
-}
-
 /// Owns one Vulkan device and bakes height fields on it, one after another.
 ///
 /// ```no_run
@@ -168,7 +92,7 @@ pub enum Shape {
 /// ```
 pub struct Baker {
     // Dropped in this order; each object also holds the device alive by itself.
-    pub(super) pipelines: HashMap<PipelineKey, ComputePipeline>,
+    pub(super) pipelines: BakePipelines,
     pub(super) previews: HashMap<(View, Space), ComputePipeline>,
     pub(super) mesh_pipelines: HashMap<(&'static str, u32), ComputePipeline>,
     pub(super) submitter: Submitter,
@@ -207,7 +131,7 @@ impl Baker {
             (_, 1) => Shape::Texels(texels),
             (_, r) => Shape::Block(texels, r),
         };
-        Ok(Self { pipelines: HashMap::new(), previews: HashMap::new(), mesh_pipelines: HashMap::new(), submitter, ctx, tile: options.tile, limits, shape })
+        Ok(Self { pipelines: BakePipelines::default(), previews: HashMap::new(), mesh_pipelines: HashMap::new(), submitter, ctx, tile: options.tile, limits, shape })
     }
 
     /// The device the baker runs on.
@@ -264,14 +188,15 @@ impl Baker {
         super::plan::MIN_BLOCK_BYTES.min(self.limits.memory_budget)
     }
 
-    /// Plans a bake of a `width` × `height` map on this baker's device, creating nothing.
-    pub fn plan(&self, width: u32, height: u32, settings: &BakeSettings, outputs: Outputs) -> Result<BakePlan> {
-        BakePlan::new(width, height, settings, outputs, &self.limits, self.tile)
+    /// Plans a bake of a `width` × `height` map on this baker's device, creating nothing; its
+    /// normals buffer holds `packing`.
+    pub fn plan(&self, width: u32, height: u32, settings: &BakeSettings, outputs: Outputs, packing: Packing) -> Result<BakePlan> {
+        BakePlan::new(width, height, settings, outputs, packing, &self.limits, self.tile)
     }
 
     /// Plans and runs a bake of `field`.
     pub fn bake(&mut self, field: &HeightField, settings: &BakeSettings, outputs: Outputs) -> Result<Baked> {
-        let plan = self.plan(field.width(), field.height(), settings, outputs)?;
+        let plan = self.plan(field.width(), field.height(), settings, outputs, Packing::F32)?;
         self.run(field, &plan)
     }
 
@@ -310,16 +235,6 @@ impl Baker {
             stats,
         })
     }
-
-    /// The pipeline `plan` runs, created on first use.
-    pub(super) fn pipeline_for(&mut self, plan: &BakePlan) -> Result<&ComputePipeline> {
-        let key = PipelineKey::of_plan(plan, self.shape);
-        if !self.pipelines.contains_key(&key) {
-            let pipeline = create_pipeline(&self.ctx, key)?;
-            self.pipelines.insert(key, pipeline);
-        }
-        Ok(&self.pipelines[&key])
-    }
 }
 
 impl Drop for Baker {
@@ -331,169 +246,3 @@ impl Drop for Baker {
     }
 }
 
-/// How the host keeps every strength and height range finite in the shader's f32 arithmetic.
-///
-/// Heights far from 1 in magnitude (beyond 2^±32, e.g. ±1e30 or subnormals) are multiplied by a
-/// power of two P on upload, which is exact, so their gradients neither overflow nor flush to
-/// zero. The gradient scale is then σ = S / P, and the normal is the direction of (−σ·g, 1).
-/// Dividing that by K = max(|σ_x|, |σ_y|, 1) gives (−c·g, τ) with |c| ≤ 1 and τ = 1/K in (0, 1],
-/// so no product can overflow; at the largest strengths τ underflows to 0 and the normal is the
-/// horizontal direction of the gradient, as the limit says. The derivatives B = σ·g saturate at
-/// ±f32::MAX.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(super) struct ShaderScales {
-    pub(super) prescale: f64,
-    pub(super) c: [f32; 2],
-    pub(super) tau: f32,
-    pub(super) d: [f32; 2],
-}
-
-impl ShaderScales {
-    pub(super) fn new(settings: &BakeSettings, width: u32, height: u32, max_abs: f32) -> Self {
-        let max_abs = max_abs as f64;
-        let prescale = if max_abs == 0.0 || (2f64.powi(-32)..=2f64.powi(32)).contains(&max_abs) {
-            1.0
-        } else {
-            // max_abs · P lands in [0.5, 1).
-            2f64.powi(-(max_abs.log2().floor() as i32 + 1))
-        };
-        let (sx, sy) = reference::derivative_scale(settings, width, height);
-        let sigma = [sx / prescale, sy / prescale];
-        let k = sigma[0].abs().max(sigma[1].abs()).max(1.0);
-        let sat = |v: f64| v.clamp(-(f32::MAX as f64), f32::MAX as f64) as f32;
-        Self {
-            prescale,
-            c: [(sigma[0] / k) as f32, (sigma[1] / k) as f32],
-            tau: (1.0 / k) as f32,
-            d: [sat(sigma[0]), sat(sigma[1])],
-        }
-    }
-}
-
-/// What the shader needs of the surface and texture transform, the same for every tile.
-#[derive(Debug, Clone, Copy)]
-pub(super) struct FramePush {
-    map: [u32; 2],
-    /// The chain rule J (row-major).
-    j: [f32; 4],
-    /// The transform's linear part M (row-major) and offset.
-    m: [f32; 4],
-    o: [f32; 2],
-    p_s: [f32; 3],
-    p_t: [f32; 3],
-    radius: f32,
-}
-
-impl FramePush {
-    pub(super) fn new(s: &BakeSettings, width: u32, height: u32) -> Self {
-        let (w, h) = (width as f64, height as f64);
-        let j = surface::uv_jacobian(&s.uv, w, h);
-        let m = s.uv.matrix();
-        let (p_s, p_t, radius) = match s.surface {
-            Surface::Flat { p_s, p_t } => (p_s, p_t, 1.0),
-            Surface::Sphere { radius } => ([1.0, 0.0, 0.0], [0.0, 1.0, 0.0], radius),
-        };
-        let f = |v: [f64; 3]| v.map(|x| x as f32);
-        Self {
-            map: [width, height],
-            j: [j[0][0], j[0][1], j[1][0], j[1][1]].map(|x| x as f32),
-            m: [m[0][0], m[0][1], m[1][0], m[1][1]].map(|x| x as f32),
-            o: s.uv.offset.map(|x| x as f32),
-            p_s: f(p_s),
-            p_t: f(p_t),
-            radius: radius as f32,
-        }
-    }
-}
-
-/// The shader's push constants (`Push` in glsl/bake.glsl), 29 words.
-pub(super) struct Push {
-    pub(super) width: u32,
-    pub(super) height: u32,
-    pub(super) in_stride: u32,
-    pub(super) c: [f32; 2],
-    pub(super) tau: f32,
-    pub(super) d: [f32; 2],
-    pub(super) origin: [u32; 2],
-    pub(super) frame: FramePush,
-}
-
-impl Push {
-    const BYTES: u32 = 29 * 4;
-
-    pub(super) fn words(&self) -> Vec<u32> {
-        let f = &self.frame;
-        let mut words = vec![self.width, self.height, self.in_stride];
-        words.extend([self.c[0], self.c[1], self.tau, self.d[0], self.d[1]].map(f32::to_bits));
-        words.extend([self.origin[0], self.origin[1], f.map[0], f.map[1]]);
-        words.extend(f.j.iter().chain(&f.m).chain(&f.o).chain(&f.p_s).chain(&f.p_t).map(|v| v.to_bits()));
-        words.push(f.radius.to_bits());
-        debug_assert_eq!(words.len() * 4, Self::BYTES as usize);
-        words
-    }
-}
-
-pub(super) fn create_pipeline(ctx: &Context, key: PipelineKey) -> Result<ComputePipeline> {
-    let spirv = match key.variant {
-        Variant::Normals => crate::shaders::BAKE_NORMALS,
-        Variant::Derivatives => crate::shaders::BAKE_DERIVATIVES,
-        Variant::NormalsDerivatives => crate::shaders::BAKE_NORMALS_DERIVATIVES,
-    };
-    let bindings: &[u32] = match key.variant {
-        Variant::Normals => &[0, 1],
-        Variant::Derivatives => &[0, 2],
-        Variant::NormalsDerivatives => &[0, 1, 2],
-    };
-    let spec = [
-        (0, WORKGROUP[0]),
-        (1, WORKGROUP[1]),
-        (2, key.kernel as u32),
-        (3, (key.green == Green::Down) as u32),
-        (4, key.kernel.halo()),
-        (5, key.surface),
-        (6, key.sampled as u32),
-        (7, key.texels),
-        (8, key.packing.shader_id()),
-        (9, key.shared as u32),
-        (10, key.rows),
-    ];
-    ComputePipeline::new(ctx, &key.label(), spirv, bindings, &spec, Push::BYTES)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::settings::Scale;
-
-    fn scales(strength: f64, max_abs: f32) -> ShaderScales {
-        ShaderScales::new(&BakeSettings { scale: Scale::strength(strength), ..Default::default() }, 8, 8, max_abs)
-    }
-
-    #[test]
-    fn ordinary_maps_are_not_prescaled_and_keep_their_strength() {
-        let s = scales(3.0, 1.0);
-        assert_eq!(s.prescale, 1.0);
-        assert_eq!(s.c, [1.0, 1.0]);
-        assert_eq!(s.tau, 1.0 / 3.0);
-        assert_eq!(s.d, [3.0, 3.0]);
-        let weak = scales(0.25, 1.0);
-        assert_eq!((weak.c, weak.tau), ([0.25, 0.25], 1.0));
-    }
-
-    #[test]
-    fn extreme_heights_and_strengths_stay_finite() {
-        let huge = scales(1.0, 1e30);
-        assert!(huge.prescale < 1.0 && (1e30 * huge.prescale) < 1.0 && (1e30 * huge.prescale) >= 0.5);
-        let tiny = scales(1.0, 1e-40);
-        assert!((1e-40 * tiny.prescale) >= 0.5 && (1e-40 * tiny.prescale) < 1.0);
-        let max = scales(f32::MAX as f64, 1.0);
-        assert_eq!(max.c, [1.0, 1.0]);
-        assert!(max.tau > 0.0 && max.tau < 1e-38, "1/K is subnormal: all but horizontal");
-        assert_eq!(max.d, [f32::MAX, f32::MAX]);
-        let beyond = scales(f32::MAX as f64, 1e30);
-        assert_eq!(beyond.tau, 0.0, "1/K underflows: the normal is horizontal");
-        assert_eq!(beyond.d, [f32::MAX, f32::MAX]);
-        let zero = scales(0.0, 1.0);
-        assert_eq!((zero.c, zero.tau, zero.d), ([0.0, 0.0], 1.0, [0.0, 0.0]));
-    }
-}

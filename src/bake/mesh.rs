@@ -17,7 +17,7 @@ use crate::vk::{BufferSpec, MemoryUse};
 use std::time::{Duration, Instant};
 
 /// What a mesh bake does beyond the core bake's settings.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct MeshJob {
     /// How heights become B_u, B_v (object space; tangent space uses the settings' scale).
     pub scale: MeshScale,
@@ -25,6 +25,23 @@ pub struct MeshJob {
     pub padding: u32,
     /// Object-space normals (else the tangent-space core bake, masked and padded).
     pub object_space: bool,
+}
+
+impl MeshJob {
+    /// The scale of the core bake under the mesh passes: the plain gradients (strength 1) for
+    /// object space, whose passes apply [`MeshJob::scale`] themselves; the strength for tangent
+    /// space, which keeps the core bake's normals.
+    pub fn core_scale(&self) -> Scale {
+        match (self.object_space, self.scale) {
+            (false, MeshScale::Strength(s)) => Scale::strength(s),
+            _ => Scale::strength(1.0),
+        }
+    }
+
+    /// What the core bake writes: the gradients, and the normals in tangent space.
+    pub fn core_outputs(&self) -> Outputs {
+        Outputs { normals: !self.object_space, derivatives: true }
+    }
 }
 
 /// The result of a mesh bake.
@@ -179,9 +196,8 @@ impl Baker {
     pub fn bake_mesh(&mut self, field: &HeightField, settings: &BakeSettings, mesh: &Mesh, job: &MeshJob) -> Result<MeshBaked> {
         let (w, h) = (field.width(), field.height());
         let started = Instant::now();
-        // Object space needs the plain gradients (strength 1); tangent space the core normals.
-        let core = if job.object_space { BakeSettings { scale: Scale::strength(1.0), ..*settings } } else { *settings };
-        let baked = self.bake(field, &core, Outputs { normals: !job.object_space, derivatives: true })?;
+        let core = BakeSettings { scale: job.core_scale(), ..*settings };
+        let baked = self.bake(field, &core, job.core_outputs())?;
         let t_core = started.elapsed();
         let derivatives = baked.derivatives.expect("derivatives were asked for");
         let started = Instant::now();

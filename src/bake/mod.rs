@@ -2,16 +2,20 @@
 //! buffers and tiles a bake needs; [`Baker`] owns one Vulkan context and runs plans on it,
 //! band by band ([`stream`]).
 
+pub mod band;
 pub mod baker;
 pub mod mesh;
+pub mod pipelines;
 pub mod plan;
 pub mod preview;
 pub mod preview_mesh;
 pub mod probe;
+pub mod push;
 pub mod stream;
 
-pub use baker::{pipeline_label, Baked, BakeStats, Baker, BakerOptions, Shape};
+pub use band::{file_sinks, packing_for, Band, BandDerivatives, BandNormals, BandSink};
+pub use baker::{Baked, BakeStats, Baker, BakerOptions};
+pub use pipelines::{pipeline_label, Shape};
 pub use mesh::{MeshBaked, MeshJob, MeshTimes};
 pub use preview::Preview;
 pub use plan::{BakePlan, BufferPlan, BufferRole, Packing, Rect, Tile, Variant, MAX_STREAMED_TEXELS, MAX_TEXELS};
-pub use stream::{file_sinks, packing_for, Band, BandDerivatives, BandNormals, BandSink, FileOutput};

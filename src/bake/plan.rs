@@ -11,13 +11,7 @@ use crate::math::Wrap;
 use crate::vk::DeviceLimits;
 use std::fmt;
 
-/// The most texels bumpbake holds in memory as one map (a decoded JPEG or TIFF, a batch job, a
-/// library caller's `HeightField`): the whole height field and the results (4 + 12 + 8 bytes a
-/// texel), so 2²⁸ texels (16384²) is about 6 GiB.
-pub const MAX_TEXELS: u64 = 1 << 28;
-
-/// The most texels a plan accepts (65536²): a streamed bake holds only a few bands of it.
-pub const MAX_STREAMED_TEXELS: u64 = 1 << 32;
+pub use crate::field::{MAX_STREAMED_TEXELS, MAX_TEXELS};
 
 /// The largest single buffer a plan asks for; the device's own limits (storage-buffer range,
 /// memory heap, workgroup counts) may make it smaller. A band is never larger, which bounds what
@@ -225,29 +219,17 @@ pub struct BakePlan {
 }
 
 impl BakePlan {
-    /// The same plan with the normals packed for one encoder: the normals buffer shrinks to
-    /// the packed size; tiles stay as they are (packing never needs more bytes than floats).
-    pub fn with_packing(mut self, packing: Packing) -> Self {
-        let (tw, th) = self.tiles.first().map_or((0, 0), |t| (t.width as u64, t.height as u64));
-        for b in &mut self.buffers {
-            if b.role == BufferRole::Normals {
-                b.bytes = tw * th * 4 * packing.words();
-            }
-        }
-        self.packing = packing;
-        self
-    }
-}
-
-impl BakePlan {
-    /// Plans a bake of a `width` × `height` map. `tile` forces square tiles of that side (for
-    /// tests and debugging); otherwise tiles are as large as `limits` and [`MAX_BUFFER_BYTES`]
-    /// allow, full rows first.
+    /// Plans a bake of a `width` × `height` map whose normals buffer holds `packing`. `tile`
+    /// forces square tiles of that side (for tests and debugging); otherwise tiles are as large
+    /// as `limits` and [`MAX_BUFFER_BYTES`] allow, full rows first (tiles are sized for floats:
+    /// packing never needs more bytes).
+    #[allow(clippy::too_many_arguments)]
     pub fn new(
         width: u32,
         height: u32,
         settings: &BakeSettings,
         outputs: Outputs,
+        packing: Packing,
         limits: &DeviceLimits,
         tile: Option<u32>,
     ) -> Result<Self> {
@@ -334,12 +316,12 @@ impl BakePlan {
         let heights = if sampled { input_bytes(w64, h64) } else { input_bytes(tw, th) };
         let mut buffers = vec![BufferPlan { role: BufferRole::Heights, bytes: heights }];
         if variant.normals() {
-            buffers.push(BufferPlan { role: BufferRole::Normals, bytes: tw * th * NORMAL_BYTES });
+            buffers.push(BufferPlan { role: BufferRole::Normals, bytes: tw * th * 4 * packing.words() });
         }
         if variant.derivatives() {
             buffers.push(BufferPlan { role: BufferRole::Derivatives, bytes: tw * th * DERIVATIVE_BYTES });
         }
-        Ok(Self { width, height, settings: *settings, variant, tiles, buffers, packing: Packing::F32 })
+        Ok(Self { width, height, settings: *settings, variant, tiles, buffers, packing })
     }
 }
 
@@ -348,8 +330,10 @@ impl BakePlan {
 /// map that does not repeat.
 pub fn validate_settings(s: &BakeSettings) -> Result<()> {
     for (axis, v) in [("x", s.scale.x), ("y", s.scale.y)] {
-        if !v.is_finite() || v.abs() > f32::MAX as f64 {
-            return Err(Error::Usage(format!("the {axis} strength {v} is not a finite 32-bit float")));
+        // Whatever rounds to a finite f32 is accepted: 3.4028235e38, the shortest form of
+        // f32::MAX, lies above `f32::MAX as f64` and rounds to it.
+        if !(v as f32).is_finite() {
+            return Err(Error::Usage(format!("the {axis} strength {} is beyond the largest 32-bit float", crate::number::shortest(v))));
         }
     }
     match s.surface {
@@ -416,7 +400,7 @@ mod tests {
     #[test]
     fn tiles_cover_the_map_exactly_once() {
         for (w, h, tile) in [(257, 129, Some(7)), (257, 129, Some(1)), (5000, 5000, None), (100_000, 3, None)] {
-            let plan = BakePlan::new(w, h, &BakeSettings::default(), Outputs::ALL, &LAVAPIPE, tile).unwrap();
+            let plan = BakePlan::new(w, h, &BakeSettings::default(), Outputs::ALL, Packing::F32, &LAVAPIPE, tile).unwrap();
             let mut covered = vec![0u8; w as usize * h as usize];
             for t in &plan.tiles {
                 for y in t.y..t.y + t.height {
@@ -432,7 +416,7 @@ mod tests {
 
     #[test]
     fn a_small_map_is_one_tile_and_unrequested_outputs_get_no_buffer() {
-        let plan = BakePlan::new(64, 32, &BakeSettings::default(), Outputs::NORMALS, &LAVAPIPE, None).unwrap();
+        let plan = BakePlan::new(64, 32, &BakeSettings::default(), Outputs::NORMALS, Packing::F32, &LAVAPIPE, None).unwrap();
         let input = Rect { x: 0, y: 0, width: 64, height: 32 };
         assert_eq!(plan.tiles, vec![Tile { x: 0, y: 0, width: 64, height: 32, input, halo: 1 }]);
         assert_eq!(plan.variant, Variant::Normals);
@@ -444,22 +428,22 @@ mod tests {
     #[test]
     fn a_memory_cap_shrinks_tiles_and_refuses_what_cannot_fit() {
         let capped = DeviceLimits { memory_budget: 64 << 10, ..LAVAPIPE };
-        let plan = BakePlan::new(257, 129, &BakeSettings::default(), Outputs::ALL, &capped, None).unwrap();
+        let plan = BakePlan::new(257, 129, &BakeSettings::default(), Outputs::ALL, Packing::F32, &capped, None).unwrap();
         assert!(plan.tiles.len() > 1);
         assert!(plan.buffers.iter().map(|b| b.bytes).sum::<u64>() <= 64 << 10);
         let tiny = DeviceLimits { memory_budget: 40, ..LAVAPIPE };
-        assert!(matches!(BakePlan::new(257, 129, &BakeSettings::default(), Outputs::ALL, &tiny, None), Err(Error::TooLarge { .. })));
+        assert!(matches!(BakePlan::new(257, 129, &BakeSettings::default(), Outputs::ALL, Packing::F32, &tiny, None), Err(Error::TooLarge { .. })));
     }
 
     #[test]
     fn oversized_maps_and_bad_strengths_are_refused() {
         let s = BakeSettings::default();
-        assert!(matches!(BakePlan::new(1 << 17, 1 << 16, &s, Outputs::NORMALS, &LAVAPIPE, None), Err(Error::TooLarge { .. })));
+        assert!(matches!(BakePlan::new(1 << 17, 1 << 16, &s, Outputs::NORMALS, Packing::F32, &LAVAPIPE, None), Err(Error::TooLarge { .. })));
         let mut nan = s;
         nan.scale.x = f64::NAN;
-        assert!(matches!(BakePlan::new(4, 4, &nan, Outputs::NORMALS, &LAVAPIPE, None), Err(Error::Usage(_))));
+        assert!(matches!(BakePlan::new(4, 4, &nan, Outputs::NORMALS, Packing::F32, &LAVAPIPE, None), Err(Error::Usage(_))));
         let none = Outputs { normals: false, derivatives: false };
-        assert!(matches!(BakePlan::new(4, 4, &s, none, &LAVAPIPE, None), Err(Error::Usage(_))));
+        assert!(matches!(BakePlan::new(4, 4, &s, none, Packing::F32, &LAVAPIPE, None), Err(Error::Usage(_))));
     }
 }
 
@@ -478,19 +462,19 @@ mod surface_tests {
             uv: UvTransform { scale: [2.0, 2.0], ..UvTransform::IDENTITY },
             ..Default::default()
         };
-        let plan = BakePlan::new(40, 30, &s, Outputs::NORMALS, &LIMITS, Some(16)).unwrap();
+        let plan = BakePlan::new(40, 30, &s, Outputs::NORMALS, Packing::F32, &LIMITS, Some(16)).unwrap();
         assert!(plan.tiles.len() > 1);
         assert!(plan.tiles.iter().all(|t| t.input == Rect { x: 0, y: 0, width: 40, height: 30 }));
         assert_eq!(plan.buffers[0].bytes, 42 * 32 * 4);
         let clamped = BakeSettings { wrap_u: Wrap::Clamp, ..s };
-        assert!(matches!(BakePlan::new(40, 30, &clamped, Outputs::NORMALS, &LIMITS, None), Err(Error::Usage(_))));
+        assert!(matches!(BakePlan::new(40, 30, &clamped, Outputs::NORMALS, Packing::F32, &LIMITS, None), Err(Error::Usage(_))));
     }
 
     #[test]
     fn meaningless_surfaces_are_refused() {
         let flat = BakeSettings { surface: Surface::Flat { p_s: [1.0, 0.0, 0.0], p_t: [2.0, 0.0, 0.0] }, ..Default::default() };
-        assert!(matches!(BakePlan::new(4, 4, &flat, Outputs::NORMALS, &LIMITS, None), Err(Error::Usage(_))));
+        assert!(matches!(BakePlan::new(4, 4, &flat, Outputs::NORMALS, Packing::F32, &LIMITS, None), Err(Error::Usage(_))));
         let sphere = BakeSettings { surface: Surface::Sphere { radius: 1.0 }, green: Green::Down, ..Default::default() };
-        assert!(matches!(BakePlan::new(4, 4, &sphere, Outputs::NORMALS, &LIMITS, None), Err(Error::Usage(_))));
+        assert!(matches!(BakePlan::new(4, 4, &sphere, Outputs::NORMALS, Packing::F32, &LIMITS, None), Err(Error::Usage(_))));
     }
 }

@@ -2,7 +2,9 @@
 //! bytes (4 in, 12 out per texel) with the same texels per invocation, timed on the device by
 //! timestamps. Not part of a bake.
 
-use super::baker::{Baker, FramePush, PipelineKey, Push, Shape, ShaderScales};
+use super::baker::Baker;
+use super::pipelines::{create_pipeline, PipelineKey, Shape};
+use super::push::{FramePush, Push, ShaderScales};
 use super::plan::{Variant, WORKGROUP};
 use crate::error::Result;
 use crate::settings::BakeSettings;
@@ -43,7 +45,7 @@ impl Baker {
             *h = ((i % 977) as f32 * 0.37).sin();
         }
         buffers[0].flush()?;
-        let bake = super::baker::create_pipeline(&self.ctx, key)?;
+        let bake = create_pipeline(&self.ctx, key)?;
         let spec = [(0, WORKGROUP[0]), (1, WORKGROUP[1]), (4, halo), (7, texels), (10, rows)];
         let copy = ComputePipeline::new(&self.ctx, "copy probe", crate::shaders::COPY, &[0, 1], &spec, 12)?;
         let refs: Vec<&Buffer> = buffers.iter().collect();

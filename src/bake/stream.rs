@@ -8,9 +8,10 @@
 //!                           rows for wrap)     fences: one fills while one runs)          output)
 //! ```
 
-use super::baker::{Baker, BakeStats, FramePush, Push, ShaderScales};
+use super::band::{Band, BandSink};
+use super::baker::{Baker, BakeStats};
 use super::plan::{BakePlan, BufferRole, Packing, Tile, WORKGROUP};
-use crate::io::{SampleRows, Samples};
+use super::push::{FramePush, Push, ShaderScales};
 use crate::error::{Error, Result};
 use crate::io::HeightRows;
 use crate::math::wrap::resolve_texel;
@@ -20,65 +21,6 @@ use crate::vk::{Buffer, BufferSpec, MemoryUse, SLOTS};
 use std::sync::mpsc::{sync_channel, Receiver, SyncSender};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
-
-/// Whole rows of results, `rows` of them from row `y`: what the encoders consume.
-#[derive(Debug)]
-pub struct Band {
-    /// First row.
-    pub y: u32,
-    /// Rows.
-    pub rows: u32,
-    /// Row length in texels.
-    pub width: u32,
-    /// x, y, z per texel, if the bake makes normals unpacked.
-    pub normals: Option<Vec<f32>>,
-    /// The normals packed for one encoder (`packing` words a texel), if the plan packs them.
-    pub packed: Option<Vec<u32>>,
-    /// How `packed` is packed.
-    pub packing: Packing,
-    /// B_u, B_v per texel, if the bake makes derivatives.
-    pub derivatives: Option<Vec<f32>>,
-}
-
-/// A band's normals, as an encoder's row chunk.
-pub struct BandNormals(pub Arc<Band>);
-
-impl AsRef<[f32]> for BandNormals {
-    fn as_ref(&self) -> &[f32] {
-        self.0.normals.as_deref().expect("the plan bakes unpacked normals for this consumer")
-    }
-}
-
-impl SampleRows for BandNormals {
-    fn samples(&self) -> Samples<'_> {
-        match (&self.0.normals, &self.0.packed, self.0.packing) {
-            (Some(n), _, _) => Samples::F32(n),
-            (None, Some(p), Packing::Png8) => Samples::Png8(p),
-            (None, Some(p), Packing::Png16) => Samples::Png16(p),
-            (None, Some(p), Packing::Half) => Samples::Half(p),
-            _ => unreachable!("the plan bakes the normals an encoder consumes"),
-        }
-    }
-}
-
-impl SampleRows for BandDerivatives {
-    fn samples(&self) -> Samples<'_> {
-        Samples::F32(self.as_ref())
-    }
-}
-
-/// A band's derivatives, as an encoder's row chunk.
-pub struct BandDerivatives(pub Arc<Band>);
-
-impl AsRef<[f32]> for BandDerivatives {
-    fn as_ref(&self) -> &[f32] {
-        self.0.derivatives.as_deref().expect("the plan bakes the derivatives an encoder consumes")
-    }
-}
-
-/// One output's encoder: runs on its own thread and consumes every band, top to bottom. The
-/// iterator ends early only when the bake failed (the bake then reports why, not the encoder).
-pub type BandSink<'a> = Box<dyn FnOnce(&mut dyn Iterator<Item = Arc<Band>>) -> Result<()> + Send + 'a>;
 
 /// Why the host's loop stopped early.
 enum Halt {
@@ -91,49 +33,6 @@ enum Halt {
 impl From<Error> for Halt {
     fn from(e: Error) -> Self {
         Halt::Failed(e)
-    }
-}
-
-/// What one output file of a streamed bake holds.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum FileOutput {
-    /// The normal map in this format.
-    Normals(crate::io::OutputFormat),
-    /// B_u, B_v as EXR.
-    Derivatives,
-}
-
-/// One encoder per file, each writing its output as bands arrive (errors name the file).
-pub fn file_sinks<'a>(
-    files: impl IntoIterator<Item = (&'a mut crate::io::AtomicFile, FileOutput)>,
-    width: u32,
-    height: u32,
-    encode: &'a crate::io::EncodeOptions,
-) -> Vec<BandSink<'a>> {
-    files
-        .into_iter()
-        .map(|(file, output)| -> BandSink<'a> {
-            let path = file.target().to_path_buf();
-            let encode_err = move |message: String| Error::Encode { path, message };
-            match output {
-                FileOutput::Normals(format) => Box::new(move |bands: &mut dyn Iterator<Item = Arc<Band>>| {
-                    crate::io::encode_normal_rows(file, width, height, format, encode, bands.map(BandNormals)).map_err(encode_err)
-                }),
-                FileOutput::Derivatives => Box::new(move |bands: &mut dyn Iterator<Item = Arc<Band>>| {
-                    crate::io::encode_derivative_rows(file, width, height, encode.compression, bands.map(BandDerivatives))
-                        .map_err(encode_err)
-                }),
-            }
-        })
-        .collect()
-}
-
-/// The packing for a bake whose normals feed exactly `outputs` and nothing else.
-pub fn packing_for(outputs: &[FileOutput], encode: &crate::io::EncodeOptions) -> Packing {
-    let normals: Vec<_> = outputs.iter().filter_map(|o| if let FileOutput::Normals(f) = o { Some(*f) } else { None }).collect();
-    match normals[..] {
-        [format] => Packing::for_output(format, encode),
-        _ => Packing::F32,
     }
 }
 
@@ -212,7 +111,6 @@ impl Baker {
         let mut stats = BakeStats { tiles: plan.tiles.len(), scan, ..BakeStats::default() };
 
         let setup = Instant::now();
-        self.pipeline_for(plan)?;
         let specs: Vec<BufferSpec> = plan
             .buffers
             .iter()
@@ -224,8 +122,7 @@ impl Baker {
             .collect();
         let mut slots: Vec<Vec<(BufferRole, Buffer)>> = Vec::new();
         let min_block = self.min_block();
-        let key = super::baker::PipelineKey::of_plan(plan, self.shape);
-        let pipeline = &self.pipelines[&key];
+        let pipeline = self.pipelines.get(&self.ctx, plan, self.shape)?;
         for slot in 0..SLOTS {
             let buffers = Buffer::group(&self.ctx, &specs, min_block)?;
             pipeline.bind_set(slot, &buffers.iter().collect::<Vec<_>>());
@@ -310,9 +207,9 @@ impl Baker {
         stats: &mut BakeStats,
     ) -> std::result::Result<(), Halt> {
         let s = &plan.settings;
-        let key = super::baker::PipelineKey::of_plan(plan, self.shape);
-        let Baker { pipelines, submitter, .. } = self;
-        let pipeline = &pipelines[&key];
+        let Baker { pipelines, submitter, ctx, shape, .. } = self;
+        let key = super::pipelines::PipelineKey::of_plan(plan, *shape);
+        let pipeline = pipelines.get(ctx, plan, *shape)?;
         let mut gpu = Some(Duration::ZERO);
         let mut read_rows = 0usize;
         // Tiles started and not yet finished, oldest first: (slot, tile index).

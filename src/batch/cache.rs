@@ -1,9 +1,9 @@
 //! The up-to-date cache: a stamp per job under `<output root>/.bumpbake-cache/`, holding the
-//! fingerprints of the job's input bytes and of everything else that decides its outputs
-//! (settings, encodings, output paths, bumpbake's version and shaders). Nothing in it depends on
-//! the host or the time, so a stamp written on one machine is valid on another.
+//! fingerprint of the job's input bytes and the job's key ([`crate::job::job_key`]: settings,
+//! encodings, output names, bumpbake's version and shaders). Nothing in either depends on the
+//! host, the time or where the scene lies, so a stamp written on one machine is valid on another.
 
-use super::scene::Job;
+use crate::job::Job;
 use crate::error::{Error, Result};
 use crate::io::AtomicFile;
 use std::io::{Read, Write};
@@ -19,7 +19,7 @@ pub enum Freshness {
 }
 
 /// The fingerprint of a file's bytes (BLAKE3, hex).
-pub fn input_fingerprint(path: &Path) -> Result<String> {
+pub fn file_fingerprint(path: &Path) -> Result<String> {
     let mut file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
     let mut hasher = blake3::Hasher::new();
     let mut buf = vec![0u8; 1 << 16];
@@ -35,52 +35,31 @@ pub fn input_fingerprint(path: &Path) -> Result<String> {
 
 /// The fingerprint of a job's input bytes: the height map, and for a mesh job the mesh file
 /// with the buffers it names.
-pub fn job_fingerprint(job: &Job) -> Result<String> {
-    let mut fp = input_fingerprint(&job.input)?;
+pub fn input_fingerprint(job: &Job) -> Result<String> {
+    let mut fp = file_fingerprint(&job.input)?;
     if let Some(mesh) = &job.mesh {
         for file in crate::io::mesh::files(&mesh.path) {
             fp.push('+');
-            fp.push_str(&input_fingerprint(&file)?);
+            fp.push_str(&file_fingerprint(&file)?);
         }
     }
     Ok(fp)
-}
-
-/// The fingerprint of everything but the input bytes that decides a job's outputs.
-pub fn settings_fingerprint(job: &Job) -> String {
-    let mut h = blake3::Hasher::new();
-    h.update(env!("CARGO_PKG_VERSION").as_bytes());
-    for spirv in crate::shaders::ALL {
-        h.update(spirv);
-    }
-    let described = format!(
-        "{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?}",
-        job.settings,
-        job.decode,
-        job.replace_nonfinite,
-        job.encode,
-        job.preview,
-        job.outputs.iter().map(|o| (o.kind, &o.relative)).collect::<Vec<_>>(),
-        job.mesh.as_ref().map(|m| (&m.display, m.job)),
-    );
-    h.update(described.as_bytes());
-    h.finalize().to_hex().to_string()
 }
 
 /// Where a job's stamp lives: named by its outputs, which no other job shares.
 pub fn stamp_path(root: &Path, job: &Job) -> PathBuf {
     let mut h = blake3::Hasher::new();
     for o in &job.outputs {
-        h.update(o.relative.to_string_lossy().as_bytes());
+        h.update(o.name.as_bytes());
         h.update(b"\0");
     }
-    root.join(".bumpbake-cache").join(format!("{}.stamp", &h.finalize().to_hex()[..32]))
+    root.join(super::scene::CACHE_DIR).join(format!("{}.stamp", &h.finalize().to_hex()[..32]))
 }
 
 /// Whether the job's outputs are up to date with these fingerprints.
 pub fn check(root: &Path, job: &Job, input: &str, settings: &str) -> Freshness {
     if let Some(missing) = job.outputs.iter().find(|o| !o.path.is_file()) {
-        return Freshness::Stale(format!("output {} is missing", missing.relative.display()));
+        return Freshness::Stale(format!("output {} is missing", missing.name));
     }
     let Ok(stamp) = std::fs::read_to_string(stamp_path(root, job)) else {
         return Freshness::Stale("no record of an earlier bake".into());

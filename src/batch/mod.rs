@@ -1,13 +1,16 @@
 //! Scenes and batches: bake exactly what a scene needs, skip what is up to date, report it.
 //!
 //! [`scene`] reads the TOML scene into jobs, [`cache`] decides what is up to date, [`mod@run`]
-//! bakes the rest on one device with decoding and encoding overlapping the GPU work.
+//! runs the rest on one device with decoding overlapping the GPU work, [`report`] says what
+//! became of each job, [`shards`] splits a scene for a farm.
 
 pub mod cache;
+pub mod report;
 pub mod run;
 pub mod scene;
 pub mod shards;
 
-pub use run::{merge_reports, run, BatchOptions, BatchReport, JobReport, MergedReport, Shard, Status};
-pub use scene::{Job, OutputKind, Scene};
-pub use shards::{plan_shards, ShardPlan};
+pub use report::{merge_reports, BatchReport, JobReport, MergedReport, Status};
+pub use run::{run, BatchOptions};
+pub use scene::{Scene, SceneJob};
+pub use shards::{plan_shards, Shard, ShardPlan};

@@ -1,162 +1,55 @@
-//! The scene file: a TOML list of bake jobs with shared defaults, resolved into [`Job`]s.
+//! The scene file: a TOML list of bake jobs with shared defaults, each table read into the one
+//! [`JobSpec`] (its keys are the flags' names) and resolved like `bake`'s flags.
 //!
 //! Paths are relative to the scene file's directory. Unknown keys and bad values are errors
-//! naming the file, the line and the key.
+//! naming the file, the line and the key. Beyond the bake's settings a scene has its own keys:
+//! `input` (a path or a glob), `output_dir` (in `[defaults]`), `outputs` (which files) and the
+//! templates naming them (`normal_exr`, `normal_png`, `derivatives`, `preview`, `output`).
 
 use crate::error::{Error, Result};
-use crate::io::{Channel, Compression, DecodeOptions, EncodeOptions, ExrDepth, PngBits, PngCompression};
-use crate::math::shading::{PreviewSettings, Space, View};
-use crate::math::{Kernel, Wrap};
-use crate::settings::{BakeSettings, Green, Outputs, Scale, ScaleKey, Surface, UvTransform};
+use crate::io::Content;
+use crate::job::{resolve, spec_from_table, Job, JobSpec, Origin};
 use serde::Deserialize;
+use std::collections::{BTreeMap, HashMap, HashSet};
 use std::path::{Component, Path, PathBuf};
-use toml::Spanned;
+use toml::{Spanned, Value};
 
-type S<T> = Option<Spanned<T>>;
+type Table = BTreeMap<String, Spanned<Value>>;
 
-/// One `[defaults]` or `[[job]]` table, every key optional.
-#[derive(Debug, Default, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct Spec {
-    input: S<String>,
-    output_dir: S<String>,
-    outputs: S<Vec<String>>,
-    normal_exr: S<String>,
-    normal_png: S<String>,
-    derivatives: S<String>,
-    preview: S<String>,
-    kernel: S<String>,
-    strength: S<f64>,
-    texel_size: S<Vec<f64>>,
-    height_range: S<f64>,
-    wrap: S<String>,
-    wrap_u: S<String>,
-    wrap_v: S<String>,
-    green: S<String>,
-    channel: S<String>,
-    invert: S<bool>,
-    srgb: S<bool>,
-    replace_nonfinite: S<f64>,
-    surface: S<String>,
-    radius: S<f64>,
-    uv_scale: S<Vec<f64>>,
-    uv_offset: S<Vec<f64>>,
-    uv_rotate: S<f64>,
-    depth: S<String>,
-    compression: S<String>,
-    bits: S<i64>,
-    png_compression: S<String>,
-    mesh: S<String>,
-    space: S<String>,
-    padding: S<i64>,
-}
+/// The folder under an output root where the up-to-date stamps live (never an input).
+pub const CACHE_DIR: &str = ".bumpbake-cache";
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct SceneFile {
     #[serde(default)]
-    defaults: Spec,
+    defaults: Table,
     #[serde(default)]
-    job: Vec<Spanned<Spec>>,
+    job: Vec<Spanned<Table>>,
 }
 
-/// What a job writes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum OutputKind {
-    /// The normal map as EXR.
-    NormalExr,
-    /// The normal map as PNG.
-    NormalPng,
-    /// B_u, B_v as EXR.
-    Derivatives,
-    /// A lit preview PNG.
-    Preview,
-}
+/// The scene's own keys, which are not bake settings.
+const SCENE_KEYS: [&str; 8] = ["input", "output_dir", "outputs", "normal_exr", "normal_png", "output", "derivatives", "preview"];
 
-impl OutputKind {
-    const ALL: [OutputKind; 4] = [OutputKind::NormalExr, OutputKind::NormalPng, OutputKind::Derivatives, OutputKind::Preview];
+/// The files `outputs` can list, with their template keys and default templates.
+const KINDS: [(&str, Content, &str); 4] = [
+    ("normal_exr", Content::NormalExr, "{stem}_n.exr"),
+    ("normal_png", Content::NormalPng, "{stem}_n.png"),
+    ("derivatives", Content::Derivatives, "{stem}_d.exr"),
+    ("preview", Content::Preview, "{stem}_preview.png"),
+];
 
-    /// The key naming it in `outputs` and its template.
-    pub fn key(self) -> &'static str {
-        match self {
-            OutputKind::NormalExr => "normal_exr",
-            OutputKind::NormalPng => "normal_png",
-            OutputKind::Derivatives => "derivatives",
-            OutputKind::Preview => "preview",
-        }
-    }
-
-    fn default_template(self) -> &'static str {
-        match self {
-            OutputKind::NormalExr => "{stem}_n.exr",
-            OutputKind::NormalPng => "{stem}_n.png",
-            OutputKind::Derivatives => "{stem}_d.exr",
-            OutputKind::Preview => "{stem}_preview.png",
-        }
-    }
-}
-
-/// One output of a job.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct JobOutput {
-    /// Its kind.
-    pub kind: OutputKind,
-    /// Where it goes, under the output root.
-    pub path: PathBuf,
-    /// The same path relative to the output root (for reports and the cache).
-    pub relative: PathBuf,
-}
-
-/// One resolved bake: an input file, its settings, and its outputs.
+/// One job of a scene.
 #[derive(Debug, Clone)]
-pub struct Job {
+pub struct SceneJob {
     /// Position in the scene's job list (after glob expansion), from 0.
     pub index: usize,
-    /// The height map.
-    pub input: PathBuf,
-    /// The input relative to the scene's directory, as the report shows it.
-    pub input_display: String,
     /// Line of the `[[job]]` table it came from.
     pub line: usize,
-    /// The math.
-    pub settings: BakeSettings,
-    /// Decoding.
-    pub decode: DecodeOptions,
-    /// Replace NaN/±Inf heights with this value instead of refusing the map.
-    pub replace_nonfinite: Option<f32>,
-    /// Encoding.
-    pub encode: EncodeOptions,
-    /// The preview, when one is asked for.
-    pub preview: Option<PreviewSettings>,
-    /// Outputs, in [`OutputKind`] order.
-    pub outputs: Vec<JobOutput>,
+    /// The bake, resolved; its outputs are named relative to the output root.
+    pub job: Job,
     /// A problem that fails this job before it runs (an input pattern matching nothing).
     pub problem: Option<String>,
-    /// The mesh whose UV layout and frames the job bakes through, if any.
-    pub mesh: Option<JobMesh>,
-}
-
-/// A job's mesh (`mesh`, `space` and `padding` in the scene).
-#[derive(Debug, Clone, PartialEq)]
-pub struct JobMesh {
-    /// The mesh file.
-    pub path: PathBuf,
-    /// The path as the scene gives it (what the cache fingerprints).
-    pub display: String,
-    /// Scale, padding, space.
-    pub job: crate::bake::MeshJob,
-}
-
-impl Job {
-    /// Which results the bake must produce.
-    pub fn bake_outputs(&self) -> Outputs {
-        let has = |k: OutputKind| self.outputs.iter().any(|o| o.kind == k);
-        Outputs {
-            normals: has(OutputKind::NormalExr) || has(OutputKind::NormalPng) || has(OutputKind::Preview),
-            derivatives: has(OutputKind::Derivatives),
-        }
-    }
 }
 
 /// A parsed scene.
@@ -167,7 +60,9 @@ pub struct Scene {
     /// Where outputs go (`output_dir` of `[defaults]`, relative to the scene's directory).
     pub output_root: PathBuf,
     /// Every job, in order.
-    pub jobs: Vec<Job>,
+    pub jobs: Vec<SceneJob>,
+    /// What a dry run should mention: files an input glob matched but that are not inputs.
+    pub notes: Vec<String>,
 }
 
 fn line_of(text: &str, offset: usize) -> usize {
@@ -185,109 +80,235 @@ impl Scene {
             message,
         };
         let file: SceneFile = toml::from_str(&text).map_err(|e| {
-            let offset = e.span().map(|s| s.start).unwrap_or(0);
             let message = e.message().trim().to_string();
             // serde names an unknown key inside backquotes: report it as the key.
-            let key = message
-                .strip_prefix("unknown field `")
-                .and_then(|m| m.split('`').next())
-                .unwrap_or("-")
-                .to_string();
-            err(offset, &key, message)
+            let key = message.strip_prefix("unknown field `").and_then(|m| m.split('`').next()).unwrap_or("-").to_string();
+            err(e.span().map(|s| s.start).unwrap_or(0), &key, message)
         })?;
         let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new(".")).to_path_buf();
-        if let Some(input) = &file.defaults.input {
+        if let Some(input) = file.defaults.get("input") {
             return Err(err(input.span().start, "input", "[defaults] cannot name an input; give each [[job]] one".into()));
         }
-        let output_root = match &file.defaults.output_dir {
-            Some(d) => dir.join(d.get_ref()),
+        let output_root = match file.defaults.get("output_dir").map(|d| (d, d.get_ref().as_str())) {
+            Some((_, Some(d))) => dir.join(d),
+            Some((d, None)) => return Err(err(d.span().start, "output_dir", "expected a directory name".into())),
             None => dir.clone(),
         };
-        let mut jobs = Vec::new();
+        // The defaults are checked on their own, so a bad key there fails even with no job.
+        let lines = |t: &Table| -> BTreeMap<String, usize> { t.iter().map(|(k, v)| (k.clone(), line_of(&text, v.span().start))).collect() };
+        let settings_of = |t: &Table| -> BTreeMap<String, Value> {
+            t.iter().filter(|(k, _)| !SCENE_KEYS.contains(&k.as_str())).map(|(k, v)| (k.clone(), v.get_ref().clone())).collect()
+        };
+        spec_from_table(&settings_of(&file.defaults), &Origin::Scene { path: path.to_path_buf(), lines: lines(&file.defaults), table: 1 })?;
+        let mut scene = Scene { path: path.to_path_buf(), output_root, jobs: Vec::new(), notes: Vec::new() };
+        let mut candidates = Vec::new();
         for table in &file.job {
-            let spec = table.get_ref();
-            if let Some(d) = &spec.output_dir {
+            let line = line_of(&text, table.span().start);
+            let job_table = table.get_ref();
+            if let Some(d) = job_table.get("output_dir") {
                 return Err(err(d.span().start, "output_dir", "output_dir belongs in [defaults]: one output root per scene".into()));
             }
-            let line = line_of(&text, table.span().start);
-            let Some(input) = &spec.input else {
+            let Some(input) = job_table.get("input") else {
                 return Err(err(table.span().start, "input", "every [[job]] needs an input (a path or a glob)".into()));
             };
-            let resolved = resolve(&file.defaults, spec, &err)?;
-            crate::bake::plan::validate_settings(&resolved.settings)
-                .map_err(|e| err(table.span().start, "-", e.to_string()))?;
-            let pattern = input.get_ref();
-            let is_glob = pattern.contains(['*', '?', '[']);
-            let mut inputs: Vec<PathBuf> = Vec::new();
-            let mut problem = None;
-            if is_glob {
-                let full = dir.join(pattern);
-                let paths = glob::glob(&full.to_string_lossy())
-                    .map_err(|e| err(input.span().start, "input", format!("bad glob '{pattern}': {e}")))?;
-                inputs.extend(paths.filter_map(|p| p.ok()).filter(|p| p.is_file()));
-                inputs.sort();
-                if inputs.is_empty() {
-                    problem = Some(format!("no file matches the input pattern '{pattern}'"));
-                    inputs.push(full);
-                }
-            } else {
-                inputs.push(dir.join(pattern));
-            }
-            for input_path in inputs {
-                let stem = input_path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-                let mut outputs = Vec::new();
-                for (kind, template) in &resolved.outputs {
-                    let relative = expand(template.get_ref(), &stem)
-                        .map_err(|m| err(template.span().start, kind.key(), m))?;
-                    outputs.push(JobOutput { kind: *kind, path: output_root.join(&relative), relative });
-                }
-                let input_display = input_path.strip_prefix(&dir).unwrap_or(&input_path).display().to_string();
-                jobs.push(Job {
-                    index: jobs.len(),
-                    input: input_path,
-                    input_display,
-                    line,
-                    settings: resolved.settings,
-                    decode: resolved.decode,
-                    replace_nonfinite: resolved.replace_nonfinite,
-                    encode: resolved.encode,
-                    preview: resolved.preview,
-                    outputs,
-                    problem: problem.clone(),
-                    mesh: resolved.mesh.as_ref().map(|(display, job)| JobMesh { path: dir.join(display), display: display.clone(), job: *job }),
+            let Some(pattern) = input.get_ref().as_str() else {
+                return Err(err(input.span().start, "input", "expected a path or a glob".into()));
+            };
+            let mut merged = file.defaults.clone();
+            merged.extend(job_table.iter().map(|(k, v)| (k.clone(), v.clone())));
+            let origin = Origin::Scene { path: path.to_path_buf(), lines: lines(&merged), table: line };
+            let mut spec = spec_from_table(&settings_of(&merged), &origin)?;
+            spec.mesh = spec.mesh.map(|m| dir.join(m));
+            let templates = templates(&merged, &err)?;
+            let (inputs, problem) = expand_input(&dir, pattern, &err, input.span().start)?;
+            let mesh_name = merged.get("mesh").and_then(|v| v.get_ref().as_str()).map(String::from);
+            let glob = pattern.contains(['*', '?', '[']);
+            candidates.push(Candidate { line, spec, origin, templates, inputs, problem, glob, pattern: pattern.to_string(), mesh_name });
+        }
+        scene.resolve(&dir, candidates)?;
+        Ok(scene)
+    }
+
+    /// Resolves each candidate input, leaving out what a glob matched among the scene's own
+    /// outputs and cache; then no two jobs may write one file, and none may overwrite an input.
+    fn resolve(&mut self, dir: &Path, candidates: Vec<Candidate>) -> Result<()> {
+        let root = &self.output_root;
+        let outputs_of = |c: &Candidate, input: &Path| -> Vec<PathBuf> {
+            let stem = stem(input);
+            c.templates.iter().filter_map(|(_, t, _)| expand(t, &stem).ok()).map(|r| root.join(r)).collect()
+        };
+        let produced: HashSet<PathBuf> =
+            candidates.iter().flat_map(|c| c.inputs.iter().flat_map(|i| outputs_of(c, i))).filter_map(|p| p.canonicalize().ok()).collect();
+        let real_root = root.canonicalize().ok();
+        let separate_root = real_root.as_ref().filter(|r| dir.canonicalize().ok().is_none_or(|d| !d.starts_with(r)));
+        for c in candidates {
+            let mut left_out = 0;
+            for input in &c.inputs {
+                let real = input.canonicalize().ok();
+                let ours = real.as_ref().is_some_and(|p| {
+                    produced.contains(p)
+                        || p.components().any(|c| c.as_os_str() == CACHE_DIR)
+                        || separate_root.is_some_and(|r| p.starts_with(r))
                 });
+                if c.glob && ours {
+                    left_out += 1;
+                    continue;
+                }
+                self.push(dir, &c, input.clone())?;
+            }
+            if left_out > 0 {
+                self.notes.push(format!(
+                    "input '{}' (line {}): left out {left_out} match(es) under the output root, among the scene's outputs or in a {CACHE_DIR} folder",
+                    c.pattern, c.line
+                ));
             }
         }
-        // No two jobs may write one file, and no job may overwrite an input.
-        let mut seen: std::collections::HashMap<&Path, usize> = std::collections::HashMap::new();
-        let inputs: std::collections::HashSet<&Path> = jobs.iter().map(|j| j.input.as_path()).collect();
-        for job in &jobs {
-            for o in &job.outputs {
-                if let Some(other) = seen.insert(&o.relative, job.index) {
-                    return Err(Error::Scene {
-                        path: path.to_path_buf(),
-                        line: job.line,
-                        key: o.kind.key().into(),
-                        message: format!(
-                            "{} would be written twice (by {} and {})",
-                            o.relative.display(),
-                            jobs[other].input_display,
-                            job.input_display
-                        ),
-                    });
+        let mut seen: HashMap<&Path, usize> = HashMap::new();
+        let inputs: HashSet<&Path> = self.jobs.iter().map(|j| j.job.input.as_path()).collect();
+        for sj in &self.jobs {
+            for o in &sj.job.outputs {
+                let err = |message| Error::Scene { path: self.path.clone(), line: sj.line, key: key_of(o.content).into(), message };
+                if let Some(other) = seen.insert(o.path.as_path(), sj.index) {
+                    let (a, b) = (&self.jobs[other].job.input_name, &sj.job.input_name);
+                    return Err(err(format!("{} would be written twice (by {a} and {b})", o.name)));
                 }
                 if inputs.contains(o.path.as_path()) {
-                    return Err(Error::Scene {
-                        path: path.to_path_buf(),
-                        line: job.line,
-                        key: o.kind.key().into(),
-                        message: format!("{} would overwrite an input", o.relative.display()),
-                    });
+                    return Err(err(format!("{} would overwrite an input", o.name)));
                 }
             }
         }
-        Ok(Scene { path: path.to_path_buf(), output_root, jobs })
+        Ok(())
     }
+
+    /// Adds the job of one input of a candidate.
+    fn push(&mut self, dir: &Path, c: &Candidate, input: PathBuf) -> Result<()> {
+        let stem = stem(&input);
+        let mut spec: JobSpec = c.spec.clone();
+        let mut relative = Vec::new();
+        for (content, template, key) in &c.templates {
+            let path = expand(template, &stem).map_err(|m| c.origin.err(key, m))?;
+            let full = self.output_root.join(&path);
+            match content {
+                Content::NormalExr | Content::NormalPng => spec.output.push(full),
+                Content::Derivatives => spec.derivatives = Some(full),
+                Content::Preview => spec.preview = Some(full),
+            }
+            relative.push(path);
+        }
+        let input_name = input.strip_prefix(dir).unwrap_or(&input).display().to_string();
+        let mut job = resolve(&spec, input, input_name, &c.origin)?;
+        // Reports and the cache name outputs under the root, and the mesh as the scene does.
+        for o in &mut job.outputs {
+            if let Ok(r) = o.path.strip_prefix(&self.output_root) {
+                o.name = r.display().to_string();
+            }
+        }
+        if let (Some(m), Some(given)) = (&mut job.mesh, &c.mesh_name) {
+            m.name = given.clone();
+        }
+        self.jobs.push(SceneJob { index: self.jobs.len(), line: c.line, job, problem: c.problem.clone() });
+        Ok(())
+    }
+}
+
+/// A `[[job]]` table before its inputs are resolved.
+struct Candidate {
+    line: usize,
+    spec: JobSpec,
+    origin: Origin,
+    /// (content, template, key), normal maps first.
+    templates: Vec<(Content, String, String)>,
+    inputs: Vec<PathBuf>,
+    problem: Option<String>,
+    glob: bool,
+    pattern: String,
+    /// The mesh as the scene names it (what reports and the cache show).
+    mesh_name: Option<String>,
+}
+
+/// The output key naming a content in `outputs`.
+fn key_of(content: Content) -> &'static str {
+    KINDS.iter().find(|(_, c, _)| *c == content).map_or("output", |(k, _, _)| k)
+}
+
+fn stem(input: &Path) -> String {
+    input.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default()
+}
+
+/// The templates of the files a job writes: those `outputs` lists (default: `normal_exr`),
+/// then the `output` list.
+fn templates(t: &Table, err: &dyn Fn(usize, &str, String) -> Error) -> Result<Vec<(Content, String, String)>> {
+    let string = |key: &str| -> Result<Option<String>> {
+        match t.get(key) {
+            None => Ok(None),
+            Some(v) => v.get_ref().as_str().map(|s| Some(s.to_string())).ok_or_else(|| err(v.span().start, key, "expected a path template".into())),
+        }
+    };
+    let strings = |key: &str| -> Result<Option<(Vec<String>, usize)>> {
+        match t.get(key) {
+            None => Ok(None),
+            Some(v) => {
+                let list = v.get_ref().as_array().and_then(|a| a.iter().map(|s| s.as_str().map(String::from)).collect::<Option<Vec<_>>>());
+                list.map(|l| Some((l, v.span().start))).ok_or_else(|| err(v.span().start, key, "expected a list of strings".into()))
+            }
+        }
+    };
+    let explicit = strings("output")?;
+    let mut kinds: Vec<Content> = Vec::new();
+    match strings("outputs")? {
+        None if explicit.is_some() => {}
+        None => kinds.push(Content::NormalExr),
+        Some((list, at)) => {
+            for name in list {
+                let (_, kind, _) = KINDS.iter().find(|(k, _, _)| *k == name).ok_or_else(|| {
+                    err(at, "outputs", format!("unknown output '{name}' (normal_exr, normal_png, derivatives, preview)"))
+                })?;
+                if !kinds.contains(kind) {
+                    kinds.push(*kind);
+                }
+            }
+            if kinds.is_empty() && explicit.is_none() {
+                return Err(err(at, "outputs", "a job must write at least one output".into()));
+            }
+            kinds.sort();
+        }
+    }
+    let mut out = Vec::new();
+    for (key, kind, default) in KINDS {
+        if !kinds.contains(&kind) {
+            continue;
+        }
+        let template = string(key)?.unwrap_or_else(|| default.to_string());
+        if !template.to_ascii_lowercase().ends_with(&format!(".{}", kind.extension())) {
+            let at = t.get(key).map_or(0, |v| v.span().start);
+            return Err(err(at, key, format!("'{template}' has the wrong extension for {key}")));
+        }
+        out.push((kind, template, key.to_string()));
+    }
+    // Explicit normal-map templates come after the listed normal maps, before the rest.
+    if let Some((list, at)) = explicit {
+        let normals = out.iter().take_while(|(k, _, _)| k.normal_format().is_some()).count();
+        for (i, template) in list.into_iter().enumerate() {
+            let content = Content::normals_for(Path::new(&template)).map_err(|e| err(at, "output", e.to_string()))?;
+            out.insert(normals + i, (content, template, "output".into()));
+        }
+    }
+    Ok(out)
+}
+
+/// The files a job's input names: the path, or a glob's matches in order.
+fn expand_input(dir: &Path, pattern: &str, err: &dyn Fn(usize, &str, String) -> Error, at: usize) -> Result<(Vec<PathBuf>, Option<String>)> {
+    if !pattern.contains(['*', '?', '[']) {
+        return Ok((vec![dir.join(pattern)], None));
+    }
+    let full = dir.join(pattern);
+    let paths = glob::glob(&full.to_string_lossy()).map_err(|e| err(at, "input", format!("bad glob '{pattern}': {e}")))?;
+    let mut inputs: Vec<PathBuf> = paths.filter_map(|p| p.ok()).filter(|p| p.is_file()).collect();
+    inputs.sort();
+    if inputs.is_empty() {
+        return Ok((vec![full], Some(format!("no file matches the input pattern '{pattern}'"))));
+    }
+    Ok((inputs, None))
 }
 
 /// Expands `{stem}` in an output template into a path that stays under the output root.
@@ -310,200 +331,4 @@ fn expand(template: &str, stem: &str) -> std::result::Result<PathBuf, String> {
         return Err(format!("output '{out}' must be a relative path inside the output root (no '..', no absolute path)"));
     }
     Ok(path)
-}
-
-struct Resolved {
-    settings: BakeSettings,
-    decode: DecodeOptions,
-    replace_nonfinite: Option<f32>,
-    encode: EncodeOptions,
-    preview: Option<PreviewSettings>,
-    outputs: Vec<(OutputKind, Spanned<String>)>,
-    mesh: Option<(String, crate::bake::MeshJob)>,
-}
-
-/// Job values override defaults; each value is checked where it stands.
-fn resolve(d: &Spec, j: &Spec, err: &dyn Fn(usize, &str, String) -> Error) -> Result<Resolved> {
-    macro_rules! pick {
-        ($field:ident) => {
-            j.$field.as_ref().or(d.$field.as_ref())
-        };
-    }
-    fn parsed<T: std::str::FromStr<Err = String>>(
-        v: Option<&Spanned<String>>,
-        key: &str,
-        err: &dyn Fn(usize, &str, String) -> Error,
-    ) -> Result<Option<T>> {
-        v.map(|s| s.get_ref().parse::<T>().map_err(|m| err(s.span().start, key, m))).transpose()
-    }
-    let number = |v: Option<&Spanned<f64>>, key: &str, positive: bool| -> Result<Option<f64>> {
-        match v {
-            Some(s) if !s.get_ref().is_finite() || (positive && *s.get_ref() <= 0.0) => Err(err(
-                s.span().start,
-                key,
-                format!("{} must be a {}finite number", s.get_ref(), if positive { "positive " } else { "" }),
-            )),
-            Some(s) => Ok(Some(*s.get_ref())),
-            None => Ok(None),
-        }
-    };
-    let pair = |v: Option<&Spanned<Vec<f64>>>, key: &str| -> Result<Option<[f64; 2]>> {
-        match v {
-            None => Ok(None),
-            Some(s) => match s.get_ref().as_slice() {
-                [a] if a.is_finite() => Ok(Some([*a, *a])),
-                [a, b] if a.is_finite() && b.is_finite() => Ok(Some([*a, *b])),
-                _ => Err(err(s.span().start, key, "expected one or two finite numbers, e.g. [0.01, 0.02]".into())),
-            },
-        }
-    };
-
-    let kernel: Kernel = parsed(pick!(kernel), "kernel", err)?.unwrap_or_default();
-    let green: Green = parsed(pick!(green), "green", err)?.unwrap_or_default();
-    let channel: Channel = parsed(pick!(channel), "channel", err)?.unwrap_or_default();
-    let depth: ExrDepth = parsed(pick!(depth), "depth", err)?.unwrap_or_default();
-    let compression: Compression = parsed(pick!(compression), "compression", err)?.unwrap_or_default();
-    let png_compression: PngCompression = parsed(pick!(png_compression), "png_compression", err)?.unwrap_or_default();
-    let bits = match pick!(bits) {
-        None => PngBits::Sixteen,
-        Some(b) if *b.get_ref() == 8 => PngBits::Eight,
-        Some(b) if *b.get_ref() == 16 => PngBits::Sixteen,
-        Some(b) => return Err(err(b.span().start, "bits", format!("PNG bits must be 8 or 16, not {}", b.get_ref()))),
-    };
-    let uv = UvTransform {
-        scale: pair(pick!(uv_scale), "uv_scale")?.unwrap_or([1.0, 1.0]),
-        offset: pair(pick!(uv_offset), "uv_offset")?.unwrap_or([0.0, 0.0]),
-        rotate_deg: number(pick!(uv_rotate), "uv_rotate", false)?.unwrap_or(0.0),
-    };
-    let default_wrap = if uv.is_identity() { Wrap::Clamp } else { Wrap::Repeat };
-    let wrap: Wrap = parsed(pick!(wrap), "wrap", err)?.unwrap_or(default_wrap);
-    let wrap_u: Wrap = parsed(pick!(wrap_u), "wrap_u", err)?.unwrap_or(wrap);
-    let wrap_v: Wrap = parsed(pick!(wrap_v), "wrap_v", err)?.unwrap_or(wrap);
-
-    let sphere = match pick!(surface) {
-        None => false,
-        Some(s) if s.get_ref() == "flat" => false,
-        Some(s) if s.get_ref() == "sphere" => true,
-        Some(s) => return Err(err(s.span().start, "surface", format!("unknown surface '{}' (flat or sphere)", s.get_ref()))),
-    };
-    let radius = number(pick!(radius), "radius", true)?.unwrap_or(1.0);
-    let strength = number(pick!(strength), "strength", false)?;
-    let texel = pair(pick!(texel_size), "texel_size")?;
-    let height_range = number(pick!(height_range), "height_range", false)?;
-    let mesh = match pick!(mesh) {
-        None => {
-            for (key, at) in [("space", pick!(space).map(|v| v.span().start)), ("padding", pick!(padding).map(|v| v.span().start))] {
-                if let Some(at) = at {
-                    return Err(err(at, key, format!("{key} goes with a mesh")));
-                }
-            }
-            None
-        }
-        Some(m) => {
-            let at = m.span().start;
-            if sphere {
-                return Err(err(pick!(surface).map_or(at, |v| v.span().start), "surface", "a mesh brings its own frames".into()));
-            }
-            if let Some(t) = pick!(texel_size) {
-                return Err(err(t.span().start, "texel_size", "a mesh's texel size is its own; give strength or height_range".into()));
-            }
-            let object_space = match pick!(space) {
-                None => true,
-                Some(v) if v.get_ref() == "object" => true,
-                Some(v) if v.get_ref() == "tangent" => false,
-                Some(v) => return Err(err(v.span().start, "space", format!("unknown space '{}' (object or tangent)", v.get_ref()))),
-            };
-            let padding = match pick!(padding) {
-                None => 16,
-                Some(v) if (0..=256).contains(v.get_ref()) => *v.get_ref() as u32,
-                Some(v) => return Err(err(v.span().start, "padding", format!("padding must be 0…256 texels, not {}", v.get_ref()))),
-            };
-            let scale = match (strength, height_range) {
-                (_, Some(_)) if !object_space => {
-                    return Err(err(pick!(height_range).map_or(at, |v| v.span().start), "height_range", "height_range is physical and needs space = \"object\"".into()))
-                }
-                (_, Some(h)) => crate::math::mesh::MeshScale::HeightRange(h),
-                (s, None) => crate::math::mesh::MeshScale::Strength(s.unwrap_or(Scale::DEFAULT_STRENGTH)),
-            };
-            Some((m.get_ref().clone(), crate::bake::MeshJob { scale, padding, object_space }))
-        }
-    };
-    let scale = match &mesh {
-        Some((_, m)) => match m.scale {
-            crate::math::mesh::MeshScale::Strength(s) => Ok(Scale::strength(s)),
-            crate::math::mesh::MeshScale::HeightRange(_) => Ok(Scale::strength(1.0)),
-        },
-        None => Scale::resolve(strength, texel, height_range, sphere),
-    };
-    let scale = scale.map_err(|(key, message)| {
-        let (name, at) = match key {
-            ScaleKey::Strength => ("strength", pick!(strength).map(|s| s.span().start)),
-            ScaleKey::TexelSize => ("texel_size", pick!(texel_size).map(|s| s.span().start)),
-            ScaleKey::HeightRange => ("height_range", pick!(height_range).map(|s| s.span().start)),
-        };
-        err(at.unwrap_or(0), name, message)
-    })?;
-    let surface = if sphere { Surface::Sphere { radius } } else { Surface::TANGENT };
-    let settings = BakeSettings { kernel, wrap_u, wrap_v, scale, green, surface, uv };
-    let replace_nonfinite = number(pick!(replace_nonfinite), "replace_nonfinite", false)?.map(|v| v as f32);
-
-    let outputs_spec = pick!(outputs);
-    let wanted: Vec<OutputKind> = match outputs_spec {
-        None => vec![OutputKind::NormalExr],
-        Some(list) => {
-            let mut kinds = Vec::new();
-            for name in list.get_ref() {
-                let kind = OutputKind::ALL.into_iter().find(|k| k.key() == name).ok_or_else(|| {
-                    err(list.span().start, "outputs", format!("unknown output '{name}' (normal_exr, normal_png, derivatives, preview)"))
-                })?;
-                if !kinds.contains(&kind) {
-                    kinds.push(kind);
-                }
-            }
-            if kinds.is_empty() {
-                return Err(err(list.span().start, "outputs", "a job must write at least one output".into()));
-            }
-            kinds.sort();
-            kinds
-        }
-    };
-    let mut outputs = Vec::new();
-    for kind in wanted {
-        let template = match kind {
-            OutputKind::NormalExr => pick!(normal_exr),
-            OutputKind::NormalPng => pick!(normal_png),
-            OutputKind::Derivatives => pick!(derivatives),
-            OutputKind::Preview => pick!(preview),
-        };
-        let template = template.cloned().unwrap_or_else(|| Spanned::new(0..0, kind.default_template().to_string()));
-        let ext_ok = match kind {
-            OutputKind::NormalExr | OutputKind::Derivatives => template.get_ref().to_ascii_lowercase().ends_with(".exr"),
-            OutputKind::NormalPng | OutputKind::Preview => template.get_ref().to_ascii_lowercase().ends_with(".png"),
-        };
-        if !ext_ok {
-            return Err(err(template.span().start, kind.key(), format!("'{}' has the wrong extension for {}", template.get_ref(), kind.key())));
-        }
-        outputs.push((kind, template));
-    }
-    if mesh.is_some() && outputs.iter().any(|(k, _)| *k == OutputKind::Derivatives) {
-        return Err(err(pick!(outputs).map_or(0, |v| v.span().start), "outputs", "derivatives are not written for a mesh job".into()));
-    }
-    let preview = outputs.iter().any(|(k, _)| *k == OutputKind::Preview).then(|| PreviewSettings {
-        view: if sphere { View::Sphere } else { View::Plane },
-        space: if sphere || mesh.as_ref().is_some_and(|(_, m)| m.object_space) { Space::Object } else { Space::Tangent },
-        ..PreviewSettings::default()
-    });
-    Ok(Resolved {
-        settings,
-        decode: DecodeOptions {
-            channel,
-            invert: pick!(invert).map(|b| *b.get_ref()).unwrap_or(false),
-            srgb: pick!(srgb).map(|b| *b.get_ref()).unwrap_or(false),
-        },
-        replace_nonfinite,
-        encode: EncodeOptions { depth, compression, bits, png_compression },
-        preview,
-        outputs,
-        mesh,
-    })
 }

@@ -3,15 +3,16 @@
 //! index). The assignment depends only on the scene and its inputs' sizes, so every machine of
 //! a render farm computes the same one.
 
-use super::scene::{Job, Scene};
-use serde::Serialize;
+use super::scene::{Scene, SceneJob};
+use serde::{Deserialize, Serialize};
 
 /// The texels a job's input declares in its header (0 where it cannot be read: such a job
 /// fails quickly wherever it lands).
-pub fn job_texels(job: &Job) -> u64 {
-    if job.problem.is_some() {
+pub fn job_texels(sj: &SceneJob) -> u64 {
+    if sj.problem.is_some() {
         return 0;
     }
+    let job = &sj.job;
     if let Ok(meta) = exr::meta::MetaData::read_from_file(&job.input, false) {
         return meta.headers.first().map(|h| h.layer_size.x() as u64 * h.layer_size.y() as u64).unwrap_or(0);
     }
@@ -59,4 +60,50 @@ pub fn plan_shards(scene: &Scene, count: usize) -> ShardPlan {
         s.jobs.sort_unstable();
     }
     ShardPlan { count, shards }
+}
+
+/// A fixed subset of a scene's jobs: shard `index` of the scene split into `count` shards
+/// balanced by work (see [`super::shards`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Shard {
+    /// This shard, 0 ≤ index < count.
+    pub index: usize,
+    /// How many shards.
+    pub count: usize,
+}
+
+impl std::str::FromStr for Shard {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let bad = || format!("--shard takes I/N with 0 ≤ I < N, not '{s}'");
+        let (i, n) = s.split_once('/').ok_or_else(bad)?;
+        let (index, count) = (i.trim().parse().map_err(|_| bad())?, n.trim().parse().map_err(|_| bad())?);
+        if count == 0 || index >= count {
+            return Err(bad());
+        }
+        Ok(Shard { index, count })
+    }
+}
+
+impl Shard {
+    /// The shard from the environment of a farm's array task: `BUMPBAKE_SHARD_INDEX` and
+    /// `BUMPBAKE_SHARD_COUNT`; else Slurm's `SLURM_ARRAY_TASK_ID` (less `SLURM_ARRAY_TASK_MIN`)
+    /// and `SLURM_ARRAY_TASK_COUNT`; else OpenCue's frame number `CUE_IFRAME` with
+    /// `BUMPBAKE_SHARD_COUNT`.
+    pub fn from_env() -> Result<Shard, String> {
+        let var = |name: &str| std::env::var(name).ok().map(|v| v.trim().to_string());
+        let num = |name: &str, v: String| v.parse::<usize>().map_err(|_| format!("{name}={v} is not a number"));
+        let (index, count) = if let (Some(i), Some(n)) = (var("BUMPBAKE_SHARD_INDEX"), var("BUMPBAKE_SHARD_COUNT")) {
+            (num("BUMPBAKE_SHARD_INDEX", i)?, num("BUMPBAKE_SHARD_COUNT", n)?)
+        } else if let (Some(i), Some(n)) = (var("SLURM_ARRAY_TASK_ID"), var("SLURM_ARRAY_TASK_COUNT")) {
+            let min = var("SLURM_ARRAY_TASK_MIN").map(|m| num("SLURM_ARRAY_TASK_MIN", m)).transpose()?.unwrap_or(0);
+            let id = num("SLURM_ARRAY_TASK_ID", i)?;
+            (id.checked_sub(min).ok_or("SLURM_ARRAY_TASK_ID is below SLURM_ARRAY_TASK_MIN")?, num("SLURM_ARRAY_TASK_COUNT", n)?)
+        } else if let (Some(i), Some(n)) = (var("CUE_IFRAME"), var("BUMPBAKE_SHARD_COUNT")) {
+            (num("CUE_IFRAME", i)?, num("BUMPBAKE_SHARD_COUNT", n)?)
+        } else {
+            return Err("--shard-from-env: no shard in the environment (BUMPBAKE_SHARD_INDEX/COUNT, SLURM_ARRAY_TASK_ID/COUNT, or CUE_IFRAME with BUMPBAKE_SHARD_COUNT)".into());
+        };
+        format!("{index}/{count}").parse()
+    }
 }

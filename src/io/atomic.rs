@@ -19,24 +19,19 @@ const SUFFIX: &str = ".bumpbake-tmp";
 /// Set once the process is exiting on a signal: no new temporary may be created.
 static EXITING: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
 
-/// Removes every temporary file this process has open, reports how many to `report`, and
-/// exits with `code` while still holding the registry, so no temporary can be created or left
-/// behind in between (for a signal handler).
-///
-/// The exit is `_exit`, not `std::process::exit`: the latter runs the C and C++ exit
-/// handlers (the driver's and LLVM's static destructors) while the bake's threads and the
-/// driver's own workers may still be using what they tear down, which crashed one
-/// interrupted batch in fifteen with SIGSEGV instead of exiting 128 + the signal.
-pub fn remove_live_temporaries_and_exit(code: i32, report: impl FnOnce(usize)) -> ! {
+/// Removes every temporary file this process has open and hands how many to `exit`, still
+/// holding the registry, so no temporary can be created or left behind before `exit` ends the
+/// process (for a signal handler; the binary ends it with `_exit`). Should `exit` return, the
+/// process aborts.
+pub fn remove_live_temporaries_then(exit: impl FnOnce(usize)) -> ! {
     EXITING.store(true, Ordering::SeqCst);
     let live = LIVE.lock();
     let removed = match &live {
         Ok(live) => live.iter().filter(|p| std::fs::remove_file(p).is_ok()).count(),
         Err(_) => 0,
     };
-    report(removed);
-    // SAFETY: `_exit` ends the process at once; it touches no Rust or C state.
-    unsafe { libc::_exit(code) }
+    exit(removed);
+    std::process::abort()
 }
 
 /// This machine's name as temporary names carry it: letters, digits, '_' and '-' only.

@@ -3,53 +3,11 @@
 //! h is 8-bit samples / 255, 16-bit samples / 65535, float samples as they are.
 
 use crate::error::{Error, Result};
+use super::pixels::{exr_channel_index, DecodeOptions, PixelRule};
 use crate::field::{HeightField, SampleDepth};
-use crate::bake::MAX_TEXELS;
+use crate::field::MAX_TEXELS;
 use std::io::Read;
 use std::path::Path;
-use std::str::FromStr;
-
-/// Which channel of a colour image holds the heights.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Channel {
-    /// Gray images: the gray channel. Colour images: Rec. 709 luma
-    /// 0.2126 R + 0.7152 G + 0.0722 B (after sRGB decoding with `--srgb`). EXR: Y, else R.
-    #[default]
-    Luma,
-    /// Red (gray images: gray).
-    R,
-    /// Green (gray images: gray).
-    G,
-    /// Blue (gray images: gray).
-    B,
-    /// Alpha; an error where the image has none.
-    A,
-}
-
-impl FromStr for Channel {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s.to_ascii_lowercase().as_str() {
-            "luma" | "y" => Ok(Channel::Luma),
-            "r" | "red" => Ok(Channel::R),
-            "g" | "green" => Ok(Channel::G),
-            "b" | "blue" => Ok(Channel::B),
-            "a" | "alpha" => Ok(Channel::A),
-            _ => Err(format!("unknown channel '{s}' (expected r, g, b, a or luma)")),
-        }
-    }
-}
-
-/// How to turn an image's samples into heights.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub struct DecodeOptions {
-    /// The channel holding heights.
-    pub channel: Channel,
-    /// Use 1 − h (float input: −h).
-    pub invert: bool,
-    /// Decode the sRGB transfer function first (8/16-bit input only; alpha stays linear).
-    pub srgb: bool,
-}
 
 /// [`load_height`], then the finiteness policy: NaN and ±Inf heights are replaced by
 /// `replace` when given (returning how many), else the map is refused naming the first one.
@@ -111,10 +69,6 @@ pub fn load_height(path: &Path, options: &DecodeOptions) -> Result<HeightField> 
     }
 }
 
-fn srgb_to_linear(v: f32) -> f32 {
-    if v <= 0.04045 { v / 12.92 } else { ((v + 0.055) / 1.055).powf(2.4) }
-}
-
 /// Samples of an integer or float image, normalized, with its channel layout.
 struct Samples<'a> {
     values: Box<dyn Iterator<Item = f32> + 'a>,
@@ -167,65 +121,6 @@ fn load_image(path: &Path, format: image::ImageFormat, options: &DecodeOptions) 
         other => return Err(format!("unsupported pixel layout {:?}", other.color())),
     };
     heights_from_samples(w, h, s, options)
-}
-
-/// How a pixel's normalized samples become one height: the channel pick, sRGB decoding and
-/// inversion of [`DecodeOptions`]. Shared by the whole-image and the streamed decoders.
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct PixelRule {
-    channels: usize,
-    pick: Pick,
-    srgb: bool,
-    invert: bool,
-    float: bool,
-}
-
-#[derive(Debug, Clone, Copy)]
-enum Pick {
-    One(usize),
-    Luma,
-}
-
-impl PixelRule {
-    pub(crate) fn new(channels: usize, depth: SampleDepth, options: &DecodeOptions) -> std::result::Result<Self, String> {
-        let float = depth == SampleDepth::F32;
-        if float && options.srgb {
-            return Err("--srgb applies to 8- and 16-bit images; float samples are linear already".into());
-        }
-        let has_alpha = channels == 2 || channels == 4;
-        let colour = channels >= 3;
-        let pick = match (options.channel, colour) {
-            (Channel::A, _) if !has_alpha => return Err("--channel a: the image has no alpha channel".into()),
-            (Channel::A, _) => Pick::One(channels - 1),
-            (_, false) => Pick::One(0),
-            (Channel::Luma, true) => Pick::Luma,
-            (Channel::R, true) => Pick::One(0),
-            (Channel::G, true) => Pick::One(1),
-            (Channel::B, true) => Pick::One(2),
-        };
-        let srgb = options.srgb && options.channel != Channel::A;
-        Ok(Self { channels, pick, srgb, invert: options.invert, float })
-    }
-
-    /// Samples per pixel.
-    pub(crate) fn channels(&self) -> usize {
-        self.channels
-    }
-
-    /// The height of one pixel's samples (each normalized to [0, 1], or float as stored).
-    #[inline]
-    pub(crate) fn height(&self, pixel: &[f32]) -> f32 {
-        let decode = |v: f32| if self.srgb { srgb_to_linear(v) } else { v };
-        let v = match self.pick {
-            Pick::One(i) => decode(pixel[i]),
-            Pick::Luma => 0.2126 * decode(pixel[0]) + 0.7152 * decode(pixel[1]) + 0.0722 * decode(pixel[2]),
-        };
-        match (self.invert, self.float) {
-            (false, _) => v,
-            (true, false) => 1.0 - v,
-            (true, true) => -v,
-        }
-    }
 }
 
 fn heights_from_samples(w: u32, h: u32, s: Samples<'_>, options: &DecodeOptions) -> std::result::Result<HeightField, String> {
@@ -286,16 +181,3 @@ fn load_exr(path: &Path, options: &DecodeOptions) -> std::result::Result<HeightF
         .ok_or_else(|| format!("channel {} has the wrong number of samples", channel.name))
 }
 
-/// Which of an OpenEXR layer's channels holds the heights: Y, else R, for luma; otherwise the
-/// named one. Names may carry a layer prefix ("height.Y"): the last component is matched.
-pub(crate) fn exr_channel_index(names: &[String], channel: Channel) -> std::result::Result<usize, String> {
-    let find = |want: &str| names.iter().position(|n| n.rsplit('.').next().is_some_and(|n| n.eq_ignore_ascii_case(want)));
-    let (found, wanted) = match channel {
-        Channel::Luma => (find("Y").or_else(|| find("R")), "Y or R"),
-        Channel::R => (find("R"), "R"),
-        Channel::G => (find("G"), "G"),
-        Channel::B => (find("B"), "B"),
-        Channel::A => (find("A"), "A"),
-    };
-    found.ok_or_else(|| format!("no channel {wanted}; the file has {}", if names.is_empty() { "none".into() } else { names.join(", ") }))
-}

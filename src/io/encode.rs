@@ -33,7 +33,7 @@ impl OutputFormat {
 }
 
 /// Sample type of EXR normal maps.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
 pub enum ExrDepth {
     /// Half floats (the default: 11 bits of mantissa, ~0.03° of angle).
     #[default]
@@ -43,7 +43,7 @@ pub enum ExrDepth {
 }
 
 /// EXR compression.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
 pub enum Compression {
     /// Uncompressed.
     None,
@@ -82,7 +82,7 @@ impl FromStr for ExrDepth {
 }
 
 /// Bits per PNG sample.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
 pub enum PngBits {
     /// 8 bits.
     Eight,
@@ -102,7 +102,7 @@ impl PngBits {
 }
 
 /// PNG deflate effort (the png crate's levels), chosen by `make bench`'s measurements.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
 pub enum PngCompression {
     /// Stored blocks, no compression.
     None,
@@ -155,7 +155,7 @@ impl FromStr for PngCompression {
 }
 
 /// How to encode outputs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
 pub struct EncodeOptions {
     /// EXR normal-map sample type.
     pub depth: ExrDepth,

@@ -4,10 +4,14 @@ pub mod atomic;
 pub mod decode;
 pub mod encode;
 pub mod mesh;
+pub mod output;
+pub mod pixels;
 pub mod rows;
 
-pub use atomic::{remove_live_temporaries_and_exit, AtomicFile};
-pub use decode::{load_finite_height, load_height, Channel, DecodeOptions};
+pub use atomic::{remove_live_temporaries_then, AtomicFile};
+pub use decode::{load_finite_height, load_height};
+pub use pixels::{Channel, DecodeOptions};
 pub use encode::{Samples, SampleRows, decode_normals, encode_derivative_rows, encode_normal_rows, encode_normals, png_code, PngCompression, write_derivatives, write_normals, write_rgba_png, Compression, EncodeOptions, ExrDepth, OutputFormat, PngBits};
 pub use mesh::{load_mesh, LoadedMesh};
+pub use output::{same_file, Content, Output};
 pub use rows::{open_rows, read_all, FieldRows, HeightRows};

@@ -3,8 +3,8 @@
 //! OpenEXR block by block (exr's block API). Everything else (JPEG, TIFF, interlaced PNG, tiled
 //! or multi-level EXR) is decoded whole and then served as rows, within [`MAX_TEXELS`].
 
-use super::decode::{exr_channel_index, DecodeOptions, PixelRule};
-use crate::bake::{MAX_STREAMED_TEXELS, MAX_TEXELS};
+use super::pixels::{exr_channel_index, DecodeOptions, PixelRule};
+use crate::field::{MAX_STREAMED_TEXELS, MAX_TEXELS};
 use crate::error::{Error, Result};
 use crate::field::{HeightField, NonFinite, SampleDepth};
 use std::borrow::Cow;

@@ -36,7 +36,7 @@ use std::str::FromStr;
 
 /// A gradient kernel. The numeric value is the shader's `KERNEL` specialization constant.
 /// The default is Sobel: second order, with smoothing that damps 8-bit quantization noise.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Default, serde::Serialize)]
 #[repr(u32)]
 pub enum Kernel {
     /// One-sided difference toward +X and +Y (first order, half a texel off centre).

@@ -84,7 +84,7 @@ impl Mesh {
 }
 
 /// How heights become B_u and B_v on a mesh (see the module's documentation).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub enum MeshScale {
     /// Unitless: h = 1 is S texels tall on the surface; the object-space map is the
     /// tangent-space bake carried by the mesh's frames.
@@ -447,7 +447,7 @@ pub fn reference_bake(
 }
 
 /// How the camera projects.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub enum Projection {
     /// A pinhole camera with this vertical field of view.
     Perspective {
@@ -461,7 +461,7 @@ pub enum Projection {
 /// Where the camera is: on the line from the mesh's bounding-box centre along `from`, far
 /// enough to see the whole sphere about that centre through the farthest vertex, looking at the centre with +Y up (+Z where the view
 /// is along Y).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct MeshView {
     /// The projection.
     pub projection: Projection,

@@ -6,7 +6,7 @@ use glam::DVec3;
 use std::f64::consts::PI;
 
 /// What the preview shows.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
 pub enum View {
     /// The map on a plane facing the viewer, one pixel per texel.
     Plane,
@@ -15,7 +15,7 @@ pub enum View {
 }
 
 /// What the normal map's vectors are relative to.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
 pub enum Space {
     /// Tangent space: on the sphere, carried by its frame (P̂_s, P̂_t, N̂).
     Tangent,
@@ -24,7 +24,7 @@ pub enum Space {
 }
 
 /// The light, the material and the view of a preview.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct PreviewSettings {
     /// Plane or sphere.
     pub view: View,

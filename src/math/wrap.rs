@@ -5,7 +5,7 @@ use std::fmt;
 use std::str::FromStr;
 
 /// How an axis continues past the image edge.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, serde::Serialize)]
 pub enum Wrap {
     /// Repeat the edge texel: `h[−1] = h[0]`, `h[n] = h[n−1]`.
     #[default]

@@ -2,6 +2,7 @@
 
 use super::fields::{self, AnalyticField};
 use crate::bake::Baker;
+use super::spread::median;
 use crate::error::Result;
 use crate::field::SampleDepth;
 use crate::io::{decode_normals, encode_normals, Compression, EncodeOptions, ExrDepth, OutputFormat, PngBits};
@@ -161,11 +162,6 @@ impl Default for ReportOptions {
     }
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
-
 const DEPTHS: [SampleDepth; 3] = [SampleDepth::U8, SampleDepth::U16, SampleDepth::F32];
 
 /// Runs the report. `progress` hears one line per stage.
@@ -186,7 +182,7 @@ pub fn run(baker: &mut Baker, options: &ReportOptions, mut progress: impl FnMut(
     for kernel in Kernel::ALL {
         progress(&format!("timing: {kernel}"));
         let settings = settings(kernel, timing_field.wrap, range);
-        let plan = baker.plan(height.width(), height.height(), &settings, Outputs::NORMALS)?;
+        let plan = baker.plan(height.width(), height.height(), &settings, Outputs::NORMALS, crate::bake::Packing::F32)?;
         baker.run(&height, &plan)?; // warm-up: pipeline creation is not the bake's cost
         // The dispatch does not depend on the precision: its GPU time is pooled per kernel.
         let mut gpu = Vec::new();

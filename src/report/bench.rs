@@ -3,7 +3,11 @@
 //! format, start-up costs, and other normal-map bakers on the same input, each timed in the same
 //! run. Medians with min and max; written to `results.json` and printed as a table.
 
-use crate::bake::{Band, BandNormals, BandSink, Baker, BakerOptions, Shape};
+use super::peers::PeerRow;
+use super::spread::{median, secs, Spread};
+use super::terrain::write_terrain_png;
+use crate::bake::{Baker, BakerOptions, Shape};
+use crate::job::{open, resolve, run_job, JobPlan, JobSpec, Origin};
 use crate::error::{Error, Result};
 use crate::io::{self, Compression, DecodeOptions, EncodeOptions, ExrDepth, OutputFormat, PngBits, PngCompression};
 use crate::settings::{BakeSettings, Outputs};
@@ -11,7 +15,6 @@ use serde::Serialize;
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 /// What to measure.
@@ -29,29 +32,6 @@ pub struct BenchOptions {
     pub device: Option<usize>,
     /// Measure only the roofline probe (for shader tuning).
     pub roofline_only: bool,
-}
-
-/// Median, min and max of some runs, in seconds.
-#[derive(Debug, Clone, Copy, Serialize)]
-pub struct Spread {
-    /// Median.
-    pub median: f64,
-    /// Fastest.
-    pub min: f64,
-    /// Slowest.
-    pub max: f64,
-}
-
-impl Spread {
-    /// The spread of some runs (at least one).
-    pub fn of_runs(runs: Vec<f64>) -> Self {
-        Self::of(runs)
-    }
-
-    fn of(mut runs: Vec<f64>) -> Self {
-        runs.sort_by(f64::total_cmp);
-        Spread { median: runs[runs.len() / 2], min: runs[0], max: runs[runs.len() - 1] }
-    }
 }
 
 /// One size's row of the stage table.
@@ -110,21 +90,6 @@ pub struct CompressionRow {
     pub bytes: u64,
 }
 
-/// Another baker on the same input.
-#[derive(Debug, Clone, Serialize)]
-pub struct PeerRow {
-    /// The tool.
-    pub tool: String,
-    /// Map side.
-    pub size: u32,
-    /// What it wrote.
-    pub output: String,
-    /// Wall time, or `None` where it failed.
-    pub seconds: Option<Spread>,
-    /// Why it is missing or failed.
-    pub note: String,
-}
-
 /// Everything `bumpbake bench` measured.
 #[derive(Debug, Clone, Serialize)]
 pub struct BenchResults {
@@ -160,82 +125,6 @@ pub struct Startup {
     pub later_dispatch: f64,
 }
 
-fn secs(d: Duration) -> f64 {
-    d.as_secs_f64()
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
-
-/// Writes a real-looking `size`² 16-bit terrain (fractal value noise plus texel noise) as a PNG,
-/// generated and encoded row band by row band, so even 32768² needs little memory.
-pub fn write_terrain_png(path: &Path, size: u32, seed: u64) -> Result<()> {
-    let mut file = io::AtomicFile::create(path)?;
-    let encode = |out: &mut io::AtomicFile| -> std::result::Result<(), png::EncodingError> {
-        let mut enc = png::Encoder::new(out, size, size);
-        enc.set_color(png::ColorType::Grayscale);
-        enc.set_depth(png::BitDepth::Sixteen);
-        enc.set_compression(png::Compression::Fast);
-        let mut writer = enc.write_header()?;
-        let mut stream = writer.stream_writer()?;
-        let band = 64u32;
-        for y0 in (0..size).step_by(band as usize) {
-            let rows = band.min(size - y0);
-            let mut bytes = vec![0u8; rows as usize * size as usize * 2];
-            let half = (rows as usize).div_ceil(2) * size as usize * 2;
-            let (a, b) = bytes.split_at_mut(half.min(rows as usize * size as usize * 2));
-            std::thread::scope(|s| {
-                for (part, first) in [(a, y0), (b, y0 + rows.div_ceil(2))] {
-                    s.spawn(move || {
-                        for (i, px) in part.chunks_exact_mut(2).enumerate() {
-                            let (x, y) = ((i % size as usize) as u32, first + (i / size as usize) as u32);
-                            let v = (terrain(x, y, size, seed) * 65535.0).round() as u16;
-                            px.copy_from_slice(&v.to_be_bytes());
-                        }
-                    });
-                }
-            });
-            stream.write_all(&bytes)?;
-        }
-        stream.finish()
-    };
-    encode(&mut file).map_err(|e| Error::Encode { path: path.to_path_buf(), message: e.to_string() })?;
-    file.commit()
-}
-
-fn hash(x: i64, y: i64, seed: u64) -> f64 {
-    let mut z = (x as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ (y as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F) ^ seed;
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-}
-
-fn value_noise(x: f64, y: f64, seed: u64) -> f64 {
-    let (x0, y0) = (x.floor(), y.floor());
-    let (fx, fy) = (x - x0, y - y0);
-    let (sx, sy) = (fx * fx * (3.0 - 2.0 * fx), fy * fy * (3.0 - 2.0 * fy));
-    let (ix, iy) = (x0 as i64, y0 as i64);
-    let a = hash(ix, iy, seed) + sx * (hash(ix + 1, iy, seed) - hash(ix, iy, seed));
-    let b = hash(ix, iy + 1, seed) + sx * (hash(ix + 1, iy + 1, seed) - hash(ix, iy + 1, seed));
-    a + sy * (b - a)
-}
-
-/// Height in [0, 1]: five octaves from features a sixteenth of the map down to 16 texels,
-/// plus a little texel noise (what scanned or sculpted height maps carry).
-pub(crate) fn terrain(x: u32, y: u32, size: u32, seed: u64) -> f64 {
-    let mut f = 16.0 / size as f64;
-    let (mut amp, mut sum, mut norm) = (1.0, 0.0, 0.0);
-    for o in 0..5 {
-        sum += amp * value_noise(x as f64 * f, y as f64 * f, seed + o);
-        norm += amp;
-        amp *= 0.5;
-        f = (f * 2.0).min(1.0 / 16.0);
-    }
-    (0.9 * sum / norm + 0.1 * hash(x as i64, y as i64, seed ^ 0xABCD)).clamp(0.0, 1.0)
-}
-
 fn input_for(dir: &Path, size: u32) -> Result<PathBuf> {
     let path = dir.join("inputs").join(format!("terrain_{size}.png"));
     if !path.exists() {
@@ -250,28 +139,16 @@ fn file(path: &Path) -> Result<BufWriter<File>> {
     Ok(BufWriter::with_capacity(1 << 20, File::create(path).map_err(|e| Error::io(path, e))?))
 }
 
-/// The bake `bumpbake bake IN -o n.exr -o n.png --strength 4` does, in process.
+/// The job `bumpbake bake IN -o n.exr -o n.png --strength 4` runs, in process, through the
+/// same [`run_job`] (atomic writes included).
 fn bake_once(baker: &mut Baker, input: &Path, out: &Path) -> Result<(Duration, crate::BakeStats)> {
     let t = Instant::now();
-    let mut source = io::open_rows(input, &DecodeOptions::default(), None)?;
-    let (w, h) = (source.width(), source.height());
-    let settings = BakeSettings { scale: crate::Scale::strength(4.0), ..Default::default() };
-    let plan = baker.plan(w, h, &settings, Outputs::NORMALS)?;
-    let mut exr = file(&out.join("n.exr"))?;
-    let mut png = file(&out.join("n.png"))?;
-    let encode = EncodeOptions::default();
-    let sinks: Vec<BandSink<'_>> = vec![
-        Box::new(|bands: &mut dyn Iterator<Item = Arc<Band>>| {
-            io::encode_normal_rows(&mut exr, w, h, OutputFormat::Exr, &encode, bands.map(BandNormals)).map_err(Error::Usage)
-        }),
-        Box::new(|bands: &mut dyn Iterator<Item = Arc<Band>>| {
-            io::encode_normal_rows(&mut png, w, h, OutputFormat::Png, &encode, bands.map(BandNormals)).map_err(Error::Usage)
-        }),
-    ];
-    let stats = baker.stream(source.as_mut(), &plan, sinks)?;
-    exr.flush().map_err(|e| Error::io(out, e))?;
-    png.flush().map_err(|e| Error::io(out, e))?;
-    Ok((t.elapsed(), stats))
+    let spec = JobSpec { output: vec![out.join("n.exr"), out.join("n.png")], strength: Some(4.0), ..Default::default() };
+    let job = resolve(&spec, input.to_path_buf(), input.display().to_string(), &Origin::Flags)?;
+    let plan = JobPlan::new(&job)?;
+    let opened = open(&job, &plan, false)?;
+    let run = run_job(baker, &job, &plan, opened)?;
+    Ok((t.elapsed(), run.stats))
 }
 
 fn decode_alone(input: &Path) -> Result<Duration> {

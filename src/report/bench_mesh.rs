@@ -1,7 +1,7 @@
 //! `bumpbake bench --mesh`: mesh bakes by stage, a lat/long terrain map on UV spheres of
 //! growing triangle counts, against the plain bake of the same map in the same run.
 
-use super::bench::Spread;
+use super::spread::{median, secs, Spread};
 use crate::bake::MeshJob;
 use crate::error::Result;
 use crate::field::{HeightField, SampleDepth};
@@ -83,21 +83,12 @@ pub fn uv_sphere(segments: u32, rings: u32) -> Mesh {
     m
 }
 
-fn secs(d: Duration) -> f64 {
-    d.as_secs_f64()
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
-
 /// Measures mesh bakes of a `width` × `width/2` map, `repeats` runs each.
 pub fn run(device: Option<usize>, width: u32, repeats: usize) -> Result<MeshBench> {
     let repeats = repeats.max(1);
     let height = width / 2;
     let mut baker = Baker::new(&BakerOptions { device, ..Default::default() })?;
-    let field = HeightField::from_fn(width, height, SampleDepth::F32, |c, r| super::bench::terrain(c, r, width, 7) as f32);
+    let field = HeightField::from_fn(width, height, SampleDepth::F32, |c, r| super::terrain::terrain(c, r, width, 7) as f32);
     let settings = BakeSettings { wrap_u: Wrap::Repeat, scale: Scale::strength(1.0), ..Default::default() };
     let plain: Vec<f64> = (0..repeats + 1)
         .map(|_| {

@@ -7,6 +7,8 @@ pub mod bench_mesh;
 pub mod chart;
 pub mod fields;
 pub mod peers;
+pub mod spread;
 pub mod stress;
+pub mod terrain;
 
 pub use accuracy::{AccuracyReport, AngleStats, Precision, ReportOptions, SummaryRow};

@@ -4,11 +4,28 @@
 //! skipped with a note (`make bench` installs them); one that fails or runs past the time limit
 //! is reported as such.
 
-use super::bench::{PeerRow, Spread};
+use super::spread::Spread;
+use serde::Serialize;
 use crate::error::{Error, Result};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
+
+
+/// Another baker on the same input.
+#[derive(Debug, Clone, Serialize)]
+pub struct PeerRow {
+    /// The tool.
+    pub tool: String,
+    /// Map side.
+    pub size: u32,
+    /// What it wrote.
+    pub output: String,
+    /// Wall time, or `None` where it failed.
+    pub seconds: Option<Spread>,
+    /// Why it is missing or failed.
+    pub note: String,
+}
 
 /// The longest one peer run may take.
 const LIMIT: Duration = Duration::from_secs(300);
@@ -56,7 +73,7 @@ pub fn run(dir: &Path, sizes: &[u32], repeats: usize) -> Result<Vec<PeerRow>> {
     for &size in sizes {
         let input = dir.join("inputs").join(format!("terrain_{size}.png"));
         if !input.exists() {
-            super::bench::write_terrain_png(&input, size, 1)?;
+            super::terrain::write_terrain_png(&input, size, 1)?;
         }
         let i = input.to_string_lossy().to_string();
         let o = |name: &str| out.join(name).to_string_lossy().to_string();

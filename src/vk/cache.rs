@@ -5,7 +5,6 @@
 //! cache. Writes go to a temporary file renamed into place, so concurrent bakes never leave a
 //! torn file. `BUMPBAKE_PIPELINE_CACHE=0` turns the cache off.
 
-use super::device::{CacheIdentity, Shared};
 use ash::vk;
 use std::path::{Path, PathBuf};
 
@@ -57,13 +56,24 @@ pub fn create(device: &ash::Device, initial: Option<&[u8]>) -> vk::PipelineCache
     initial.and_then(|d| make(d).ok()).or_else(|| make(&[]).ok()).unwrap_or(vk::PipelineCache::null())
 }
 
+/// Which device and driver build a pipeline cache belongs to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct CacheIdentity {
+    /// PCI vendor.
+    pub vendor_id: u32,
+    /// Device.
+    pub device_id: u32,
+    /// The driver's cache UUID (changes with the driver version).
+    pub uuid: [u8; 16],
+}
+
 /// Writes the cache's data to `path` through a temporary file and a rename.
-pub(crate) fn save(shared: &Shared, path: &Path) -> std::io::Result<()> {
-    if shared.pipeline_cache == vk::PipelineCache::null() {
+pub(crate) fn save(device: &ash::Device, cache: vk::PipelineCache, path: &Path) -> std::io::Result<()> {
+    if cache == vk::PipelineCache::null() {
         return Ok(());
     }
     // SAFETY: the cache belongs to this device.
-    let data = unsafe { shared.device.get_pipeline_cache_data(shared.pipeline_cache) }
+    let data = unsafe { device.get_pipeline_cache_data(cache) }
         .map_err(|e| std::io::Error::other(e.to_string()))?;
     let dir = path.parent().ok_or_else(|| std::io::Error::other("no cache directory"))?;
     std::fs::create_dir_all(dir)?;

@@ -3,7 +3,7 @@
 //! the one before.
 
 use super::device::{Context, Shared};
-use super::pipeline::ComputePipeline;
+use super::pipeline::{ComputePipeline, SLOTS};
 use crate::error::{Error, Result};
 use ash::vk;
 use std::sync::Arc;
@@ -12,8 +12,6 @@ use std::time::Duration;
 /// How long a submission may run before bumpbake gives up on the device.
 pub const GPU_TIMEOUT: Duration = Duration::from_secs(300);
 
-/// Submissions that may be in flight at once: double buffering.
-pub const SLOTS: usize = 2;
 
 /// One command buffer with its pool, fence and timestamps.
 struct Slot {

@@ -2,6 +2,7 @@
 //! queue, shared by everything a baker creates.
 
 use super::instance::{Instance, ValidationLog};
+use super::cache::CacheIdentity;
 use crate::error::{Error, Result};
 use ash::{ext::debug_utils, vk};
 use std::ffi::CString;
@@ -70,17 +71,6 @@ pub struct DeviceInfo {
     pub max_image_dimension_2d: u32,
     /// vendorID, deviceID and pipelineCacheUUID: what a pipeline cache file must match.
     pub cache_identity: CacheIdentity,
-}
-
-/// Which device and driver build a pipeline cache belongs to.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct CacheIdentity {
-    /// PCI vendor.
-    pub vendor_id: u32,
-    /// Device.
-    pub device_id: u32,
-    /// The driver's cache UUID (changes with the driver version).
-    pub uuid: [u8; 16],
 }
 
 struct Candidate {
@@ -255,7 +245,7 @@ impl Context {
     /// an optimization). Returns whether it wrote.
     pub fn save_pipeline_cache(&self) -> bool {
         match &self.cache_file {
-            Some(path) => super::cache::save(&self.shared, path).is_ok(),
+            Some(path) => super::cache::save(&self.shared.device, self.shared.pipeline_cache, path).is_ok(),
             None => false,
         }
     }

@@ -100,8 +100,13 @@ impl Instance {
             create_info = create_info.push_next(&mut features);
         }
         // SAFETY: every pointer in create_info outlives the call.
-        let instance = unsafe { entry.create_instance(&create_info, None) }
-            .map_err(super::check("vkCreateInstance"))?;
+        let instance = unsafe { entry.create_instance(&create_info, None) }.map_err(|result| match result {
+            // The loader works but found no driver (no ICD installed, or VK_DRIVER_FILES empty).
+            vk::Result::ERROR_INCOMPATIBLE_DRIVER => {
+                Error::NoDevice("vkCreateInstance: the Vulkan loader found no driver".into())
+            }
+            other => super::check("vkCreateInstance")(other),
+        })?;
 
         let debug_utils = has_debug_utils.then(|| debug_utils::Instance::new(&entry, &instance));
         let mut messenger = vk::DebugUtilsMessengerEXT::null();

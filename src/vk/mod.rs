@@ -14,7 +14,8 @@ pub mod instance;
 pub mod pipeline;
 
 pub use buffer::{Buffer, BufferSpec, MemoryUse};
-pub use commands::{Submitter, SLOTS};
+pub use commands::Submitter;
+pub use pipeline::SLOTS;
 pub use device::{Context, DeviceInfo, DeviceLimits, DeviceType};
 pub use instance::ValidationLog;
 

@@ -7,8 +7,11 @@ use crate::error::Result;
 use ash::vk;
 use std::sync::Arc;
 
-/// Descriptor sets per pipeline: as many as submissions in flight ([`super::commands::SLOTS`]).
-pub const SETS: usize = super::commands::SLOTS;
+/// Submissions that may be in flight at once: double buffering.
+pub const SLOTS: usize = 2;
+
+/// Descriptor sets per pipeline: one per submission in flight.
+pub const SETS: usize = SLOTS;
 
 /// A specialized compute pipeline with [`SETS`] descriptor sets of `bindings` storage buffers
 /// (binding numbers as given) and `push_bytes` of push constants. Set `i` is what submission

@@ -1,0 +1,138 @@
+//! The bake shader's pipeline variants: the key that names one (entry point and specialization
+//! constants), its label, and how it is created.
+
+use super::plan::{BakePlan, Packing, Variant, WORKGROUP};
+use super::push::Push;
+use crate::error::Result;
+use crate::math::Kernel;
+use crate::settings::{BakeSettings, Green, Outputs, Surface};
+use crate::vk::pipeline::ComputePipeline;
+use crate::vk::Context;
+use std::collections::HashMap;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub(super) struct PipelineKey {
+    variant: Variant,
+    kernel: Kernel,
+    green: Green,
+    /// 0 tangent frame, 1 another flat frame, 2 lat/long sphere (`SURFACE` in the shader).
+    surface: u32,
+    /// A texture transform resamples the map (`SAMPLED`).
+    sampled: bool,
+    /// Texels per invocation (`TEXELS`); 1 when sampled.
+    pub(super) texels: u32,
+    /// What the normals buffer receives (`PACK`).
+    pub(super) packing: Packing,
+    /// Heights through shared memory (`SHARED`); texels is then 1.
+    pub(super) shared: bool,
+    /// Rows of texels per invocation (`ROWS`).
+    pub(super) rows: u32,
+}
+
+impl PipelineKey {
+    pub(super) fn new(variant: Variant, s: &BakeSettings, shape: Shape) -> Self {
+        let sampled = !s.uv.is_identity();
+        let (texels, rows, shared) = match shape {
+            _ if sampled => (1, 1, false),
+            Shape::Shared => (1, 1, true),
+            Shape::Texels(n) => (n, 1, false),
+            Shape::Block(n, r) => (n, r, false),
+        };
+        Self { variant, kernel: s.kernel, green: s.green, surface: surface_id(&s.surface), sampled, texels, rows, packing: Default::default(), shared }
+    }
+
+    /// The key of `plan`'s pipeline in this shader shape.
+    pub(super) fn of_plan(plan: &BakePlan, shape: Shape) -> Self {
+        Self { packing: plan.packing, ..Self::new(plan.variant, &plan.settings, shape) }
+    }
+
+    /// The pipeline's debug name, also what `batch --dry-run` lists.
+    fn label(&self) -> String {
+        format!(
+            "{} {} green-{:?} surface-{}{}",
+            self.variant.shader_name(),
+            self.kernel,
+            self.green,
+            ["tangent", "frame", "sphere"][self.surface as usize],
+            if self.sampled { " sampled" } else { "" }
+        )
+    }
+}
+
+/// The name of the pipeline variant a bake with these settings and outputs uses (what its
+/// debug label says and what `batch --dry-run` lists); `None` when nothing is asked for.
+pub fn pipeline_label(settings: &BakeSettings, outputs: Outputs) -> Option<String> {
+    Variant::for_outputs(outputs).map(|v| PipelineKey::new(v, settings, Shape::Texels(1)).label())
+}
+
+fn surface_id(s: &Surface) -> u32 {
+    match s {
+        _ if s.is_tangent() => 0,
+        Surface::Flat { .. } => 1,
+        Surface::Sphere { .. } => 2,
+    }
+}
+
+/// How the bake shader reads its heights (a measured choice per device type).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Shape {
+    /// Each invocation bakes this many consecutive texels from a block in registers (1: the
+    /// plain path).
+    Texels(u32),
+    /// Each invocation bakes this many columns times this many rows of texels from one block
+    /// in registers (the rows share their halo).
+    Block(u32, u32),
+    /// The workgroup shares a tile of heights in shared memory; one texel an invocation.
+    Shared,
+}
+
+pub(super) fn create_pipeline(ctx: &Context, key: PipelineKey) -> Result<ComputePipeline> {
+    let spirv = match key.variant {
+        Variant::Normals => crate::shaders::BAKE_NORMALS,
+        Variant::Derivatives => crate::shaders::BAKE_DERIVATIVES,
+        Variant::NormalsDerivatives => crate::shaders::BAKE_NORMALS_DERIVATIVES,
+    };
+    let bindings: &[u32] = match key.variant {
+        Variant::Normals => &[0, 1],
+        Variant::Derivatives => &[0, 2],
+        Variant::NormalsDerivatives => &[0, 1, 2],
+    };
+    let spec = [
+        (0, WORKGROUP[0]),
+        (1, WORKGROUP[1]),
+        (2, key.kernel as u32),
+        (3, (key.green == Green::Down) as u32),
+        (4, key.kernel.halo()),
+        (5, key.surface),
+        (6, key.sampled as u32),
+        (7, key.texels),
+        (8, key.packing.shader_id()),
+        (9, key.shared as u32),
+        (10, key.rows),
+    ];
+    ComputePipeline::new(ctx, &key.label(), spirv, bindings, &spec, Push::BYTES)
+}
+
+
+/// The bake pipelines a baker has needed so far, each created on first use.
+#[derive(Default)]
+pub(super) struct BakePipelines {
+    made: HashMap<PipelineKey, ComputePipeline>,
+}
+
+impl BakePipelines {
+    /// The pipeline `plan` runs in this shader shape.
+    pub(super) fn get(&mut self, ctx: &Context, plan: &BakePlan, shape: Shape) -> Result<&ComputePipeline> {
+        let key = PipelineKey::of_plan(plan, shape);
+        if !self.made.contains_key(&key) {
+            let pipeline = create_pipeline(ctx, key)?;
+            self.made.insert(key, pipeline);
+        }
+        Ok(&self.made[&key])
+    }
+
+    /// Whether any was created.
+    pub(super) fn is_empty(&self) -> bool {
+        self.made.is_empty()
+    }
+}

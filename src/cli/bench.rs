@@ -1,0 +1,79 @@
+//! `bumpbake bench`: the benchmark (see `bumpbake::report::bench`).
+
+use super::args::DeviceArgs;
+use super::write_file;
+use bumpbake::Error;
+use clap::Args;
+use std::path::PathBuf;
+
+/// Options of `bumpbake bench`.
+#[derive(Debug, Args)]
+pub struct BenchArgs {
+    /// Directory for generated inputs (kept between runs), outputs and the results.
+    #[arg(long, default_value = "bench", value_name = "DIR")]
+    out: PathBuf,
+
+    /// Square map sizes for the stage table, comma-separated.
+    #[arg(long, default_value = "1024,4096,8192", value_name = "N,N,..", value_delimiter = ',')]
+    sizes: Vec<u32>,
+
+    /// Runs per measurement (medians are reported, with min and max).
+    #[arg(long, default_value = "5", value_name = "N")]
+    repeats: usize,
+
+    /// Sizes the other bakers run on, comma-separated; 0 skips them.
+    #[arg(long, default_value = "4096,8192", value_name = "N,N,..", value_delimiter = ',')]
+    peer_sizes: Vec<u32>,
+
+    /// Measure only the roofline probe (shader tuning); writes nothing.
+    #[arg(long, hide_short_help = true)]
+    roofline_only: bool,
+
+    /// Measure mesh bakes instead, by stage and triangle count, on a W×W/2 map (the first
+    /// --sizes entry): writes DIR/mesh.json and mesh.md.
+    #[arg(long)]
+    mesh: bool,
+
+    #[command(flatten)]
+    device: DeviceArgs,
+}
+
+/// Runs the benchmark and writes its results.
+pub fn run(args: BenchArgs) -> Result<(), Error> {
+    use bumpbake::report::bench;
+    if args.repeats == 0 || args.sizes.iter().any(|&n| n < 16) {
+        return Err(Error::Usage("--repeats must be at least 1 and every size at least 16".into()));
+    }
+    if args.mesh {
+        let width = args.sizes[0];
+        let results = bumpbake::report::bench_mesh::run(args.device.device, width, args.repeats)?;
+        let table = bumpbake::report::bench_mesh::table(&results);
+        let json = serde_json::to_string_pretty(&results).map_err(|e| Error::Internal(e.to_string()))?;
+        std::fs::create_dir_all(&args.out).map_err(|e| Error::Io { path: args.out.clone(), source: e })?;
+        write_file(&args.out.join("mesh.json"), json.as_bytes())?;
+        write_file(&args.out.join("mesh.md"), table.as_bytes())?;
+        println!("{table}");
+        return Ok(());
+    }
+    let options = bench::BenchOptions {
+        dir: args.out.clone(),
+        sizes: args.sizes,
+        repeats: args.repeats,
+        peer_sizes: args.peer_sizes.into_iter().filter(|&n| n > 0).collect(),
+        device: args.device.device,
+        roofline_only: args.roofline_only,
+    };
+    let results = bench::run(&options)?;
+    let table = bench::table(&results);
+    if args.roofline_only {
+        println!("{table}");
+        return Ok(());
+    }
+    let json = serde_json::to_string_pretty(&results).map_err(|e| Error::Internal(e.to_string()))?;
+    write_file(&args.out.join("results.json"), json.as_bytes())?;
+    write_file(&args.out.join("results.md"), table.as_bytes())?;
+    println!("{table}");
+    eprintln!("wrote {} and {}", args.out.join("results.json").display(), args.out.join("results.md").display());
+    Ok(())
+}
+

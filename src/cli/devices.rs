@@ -1,0 +1,27 @@
+//! `bumpbake devices`: the Vulkan devices and the limits a bake plans with.
+
+use bumpbake::Error;
+
+/// Lists every device with its index, type, timestamps and limits.
+pub fn run() -> Result<(), Error> {
+    let list = bumpbake::list_devices()?;
+    if list.is_empty() {
+        return Err(Error::NoDevice("the loader found no device".into()));
+    }
+    for d in list {
+        println!(
+            "{}: {} ({}, Vulkan {}){}{}",
+            d.index,
+            d.name,
+            d.device_type,
+            d.api_version,
+            if d.has_compute { "" } else { ", no compute queue" },
+            if d.timestamps { format!(", timestamps {} ns/tick", d.timestamp_period_ns) } else { ", no timestamps".into() },
+        );
+        println!(
+            "   maxStorageBufferRange {} bytes, maxImageDimension2D {}, maxComputeWorkGroupCount {}x{}",
+            d.limits.max_storage_buffer_range, d.max_image_dimension_2d, d.limits.max_workgroup_count[0], d.limits.max_workgroup_count[1]
+        );
+    }
+    Ok(())
+}

@@ -1,0 +1,94 @@
+//! The one output type: a file, what it holds, and so which encoder writes it. A flag
+//! (`-o n.png`, `--derivatives d.exr`, `--preview p.png`) or a scene key becomes an [`Output`]
+//! once, in the job layer; the encoders take its [`Content`] as it is.
+
+use super::encode::OutputFormat;
+use crate::error::Result;
+use std::path::{Path, PathBuf};
+
+/// What an output file holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Content {
+    /// The normal map as OpenEXR (R, G, B in [−1, 1]).
+    NormalExr,
+    /// The normal map as PNG (RGB codes).
+    NormalPng,
+    /// B_u, B_v as OpenEXR (f32).
+    Derivatives,
+    /// A lit preview, RGBA PNG.
+    Preview,
+}
+
+impl Content {
+    /// The normal map in the format `path`'s extension names (.exr or .png).
+    pub fn normals_for(path: &Path) -> Result<Content> {
+        Ok(match OutputFormat::from_path(path)? {
+            OutputFormat::Exr => Content::NormalExr,
+            OutputFormat::Png => Content::NormalPng,
+        })
+    }
+
+    /// The format of a normal map, `None` for the other contents.
+    pub fn normal_format(self) -> Option<OutputFormat> {
+        match self {
+            Content::NormalExr => Some(OutputFormat::Exr),
+            Content::NormalPng => Some(OutputFormat::Png),
+            Content::Derivatives | Content::Preview => None,
+        }
+    }
+
+    /// The extension its file must have.
+    pub fn extension(self) -> &'static str {
+        match self {
+            Content::NormalExr | Content::Derivatives => "exr",
+            Content::NormalPng | Content::Preview => "png",
+        }
+    }
+
+    /// Whether the bake's bands feed it as they arrive (a preview needs the whole map first).
+    pub fn streams(self) -> bool {
+        self != Content::Preview
+    }
+}
+
+/// One file a job writes.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Output {
+    /// Where it goes.
+    pub path: PathBuf,
+    /// How reports, the cache and error messages name it: the path as the user gave it, or
+    /// relative to a scene's output root.
+    pub name: String,
+    /// What it holds.
+    pub content: Content,
+}
+
+impl Output {
+    /// An output named by its path.
+    pub fn new(path: PathBuf, content: Content) -> Output {
+        Output { name: path.display().to_string(), path, content }
+    }
+
+    /// Refuses a path whose extension is not the content's.
+    pub fn check_extension(&self) -> std::result::Result<(), String> {
+        let ext = self.path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+        if ext.as_deref() == Some(self.content.extension()) {
+            return Ok(());
+        }
+        Err(match self.content {
+            Content::Preview => format!("{}: previews are written as PNG; use a .png name", self.name),
+            Content::Derivatives => format!("{}: derivatives are written as OpenEXR; use a .exr name", self.name),
+            _ => format!("{}: has the wrong extension for a .{} normal map", self.name, self.content.extension()),
+        })
+    }
+}
+
+/// Whether `a` (which exists) and `b` (which may not yet) name the same file.
+pub fn same_file(a: &Path, b: &Path) -> bool {
+    let dir = b.parent().map(|p| if p.as_os_str().is_empty() { Path::new(".") } else { p });
+    match (a.canonicalize(), dir.and_then(|p| p.canonicalize().ok())) {
+        (Ok(a), Some(dir)) => b.file_name().is_some_and(|n| dir.join(n) == a),
+        _ => false,
+    }
+}

@@ -1,0 +1,75 @@
+//! The up-to-date key of a job: a canonical, versioned serialization of everything that decides
+//! its output bytes, hashed. Objects are written with their keys sorted and numbers in serde's
+//! shortest round-trip form, so the key depends on the resolved values only: not on `Debug`,
+//! field order, the scene's location, the host or the time.
+
+use super::resolve::Job;
+use serde_json::Value;
+
+/// Bumped whenever the serialization below changes meaning.
+pub const KEY_VERSION: u32 = 1;
+
+/// The canonical text of what decides a job's outputs, less its input bytes (which the cache
+/// fingerprints on their own): settings, decoding, encoding, outputs by name and content, the
+/// preview, the mesh by name with its settings.
+pub fn canonical(job: &Job) -> String {
+    let outputs: Vec<Value> =
+        job.outputs.iter().map(|o| serde_json::json!({ "name": o.name, "content": o.content })).collect();
+    let mesh = job.mesh.as_ref().map(|m| serde_json::json!({ "name": m.name, "job": m.job, "view": m.view }));
+    let value = serde_json::json!({
+        "version": KEY_VERSION,
+        "settings": job.settings,
+        "decode": job.decode,
+        "replace_nonfinite": job.replace_nonfinite,
+        "encode": job.encode,
+        "outputs": outputs,
+        "preview": job.preview,
+        "mesh": mesh,
+    });
+    let mut out = String::new();
+    write_sorted(&value, &mut out);
+    out
+}
+
+/// The key: BLAKE3 of bumpbake's version, its shaders' SPIR-V and [`canonical`], in hex.
+pub fn job_key(job: &Job) -> String {
+    let mut h = blake3::Hasher::new();
+    h.update(env!("CARGO_PKG_VERSION").as_bytes());
+    for spirv in crate::shaders::ALL {
+        h.update(&(spirv.len() as u64).to_le_bytes());
+        h.update(spirv);
+    }
+    h.update(canonical(job).as_bytes());
+    h.finalize().to_hex().to_string()
+}
+
+/// JSON with every object's keys in sorted order, whatever map serde_json was built with.
+fn write_sorted(v: &Value, out: &mut String) {
+    match v {
+        Value::Object(map) => {
+            let mut keys: Vec<&String> = map.keys().collect();
+            keys.sort();
+            out.push('{');
+            for (i, k) in keys.into_iter().enumerate() {
+                if i > 0 {
+                    out.push(',');
+                }
+                out.push_str(&Value::String(k.clone()).to_string());
+                out.push(':');
+                write_sorted(&map[k], out);
+            }
+            out.push('}');
+        }
+        Value::Array(items) => {
+            out.push('[');
+            for (i, item) in items.iter().enumerate() {
+                if i > 0 {
+                    out.push(',');
+                }
+                write_sorted(item, out);
+            }
+            out.push(']');
+        }
+        scalar => out.push_str(&scalar.to_string()),
+    }
+}

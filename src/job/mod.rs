@@ -1,0 +1,26 @@
+//! One job, from either door to the files it writes:
+//!
+//! ```text
+//! flags (clap) ─┐
+//!               ├─▶ JobSpec ─▶ resolve ─▶ Job ─▶ JobPlan ─▶ open ─▶ run_job ─▶ atomic renames
+//! scene table ──┘   (spec)    (resolve)        (plan)     (run)    (run)
+//! ```
+//!
+//! [`JobSpec`] names every setting once; [`resolve`] holds every default and rule; [`JobPlan`]
+//! decides the passes, packing and streaming before any GPU object exists; [`run_job`] bakes and
+//! writes. `bake`, `batch` and `bench` all go this way; [`job_key`] is what the batch cache
+//! keys on.
+
+pub mod key;
+pub mod plan;
+pub mod resolve;
+pub mod run;
+pub mod spec;
+pub mod table;
+
+pub use key::{canonical, job_key};
+pub use plan::{JobPlan, Pass};
+pub use resolve::{lighting, resolve, Job, JobMesh, Origin};
+pub use run::{open, run_job, JobRun, MeshRun, Opened, READ_AHEAD_TEXELS};
+pub use spec::{JobSpec, LightSpec, ProjectionArg, SpaceArg, SurfaceArg, ViewArg};
+pub use table::{key_of, spec_command, spec_from_table};

@@ -1,0 +1,293 @@
+//! [`resolve`]: a [`JobSpec`] and its input become a [`Job`]. Every default and every rule of
+//! a bake lives here, once, whichever door the spec came through; an error names the setting
+//! the way its user wrote it ([`Origin`]: `--flag` on the command line, `file:line: key` in a
+//! scene).
+
+use super::spec::{JobSpec, LightSpec, ProjectionArg, SpaceArg, SurfaceArg, ViewArg};
+use crate::bake::MeshJob;
+use crate::error::{Error, Result};
+use crate::io::{same_file, Content, DecodeOptions, EncodeOptions, Output};
+use crate::math::mesh::{MeshScale, MeshView, Projection};
+use crate::math::shading::{PreviewSettings, Space, View};
+use crate::math::Wrap;
+use crate::settings::{BakeSettings, Scale, ScaleKey, Surface, UvTransform};
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+/// One bake, resolved: what to read, what to compute, what to write.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Job {
+    /// The height map.
+    pub input: PathBuf,
+    /// How reports name the input.
+    pub input_name: String,
+    /// The math. For a mesh job, the core bake's (see [`MeshJob::core_settings`]).
+    pub settings: BakeSettings,
+    /// Decoding.
+    pub decode: DecodeOptions,
+    /// Replace NaN/±Inf heights with this value instead of refusing the map.
+    pub replace_nonfinite: Option<f32>,
+    /// How normal maps and derivatives are encoded.
+    pub encode: EncodeOptions,
+    /// The files, normal maps first in the order given, then derivatives, then the preview.
+    pub outputs: Vec<Output>,
+    /// The preview's light and view, when a preview is written.
+    pub preview: Option<PreviewSettings>,
+    /// The mesh the job bakes through, if any.
+    pub mesh: Option<JobMesh>,
+}
+
+/// A job's mesh.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JobMesh {
+    /// The mesh file.
+    pub path: PathBuf,
+    /// How reports and the cache name it.
+    pub name: String,
+    /// Scale, padding, space.
+    pub job: MeshJob,
+    /// The preview's camera.
+    pub view: MeshView,
+}
+
+impl Job {
+    /// Whether it writes an output holding `content`.
+    pub fn writes(&self, content: Content) -> bool {
+        self.outputs.iter().any(|o| o.content == content)
+    }
+}
+
+/// Where a spec came from, so that an error names the setting in its user's terms.
+#[derive(Debug, Clone)]
+pub enum Origin {
+    /// The command line: errors name `--flag`.
+    Flags,
+    /// A scene's job table: errors name `file:line: key`.
+    Scene {
+        /// The scene file.
+        path: PathBuf,
+        /// The line of each key given (job or defaults).
+        lines: BTreeMap<String, usize>,
+        /// The line of the `[[job]]` table, for errors about the table as a whole.
+        table: usize,
+    },
+}
+
+impl Origin {
+    /// A usage error about the setting `key` (its scene name).
+    pub fn err(&self, key: &str, message: impl Into<String>) -> Error {
+        let message = message.into();
+        match self {
+            Origin::Flags => Error::Usage(format!("--{}: {message}", key.replace('_', "-"))),
+            Origin::Scene { path, lines, table } => {
+                // Which files a scene job writes is its `outputs` list's choice.
+                let key = match key {
+                    "output" | "derivatives" | "preview" if lines.contains_key("outputs") => "outputs",
+                    k => k,
+                };
+                Error::Scene { path: path.clone(), line: lines.get(key).copied().unwrap_or(*table), key: key.to_string(), message }
+            }
+        }
+    }
+
+    /// A usage error about the job as a whole.
+    pub fn job_err(&self, message: impl Into<String>) -> Error {
+        match self {
+            Origin::Flags => Error::Usage(message.into()),
+            Origin::Scene { path, table, .. } => {
+                Error::Scene { path: path.clone(), line: *table, key: "-".into(), message: message.into() }
+            }
+        }
+    }
+}
+
+/// Resolves `spec` for the height map `input`: every default applied, every rule checked.
+pub fn resolve(spec: &JobSpec, input: PathBuf, input_name: String, origin: &Origin) -> Result<Job> {
+    let outputs = outputs(spec, &input, origin)?;
+    let mesh = mesh(spec, origin)?;
+    if mesh.is_some() && spec.derivatives.is_some() {
+        return Err(origin.err("derivatives", "not available with a mesh (bake without the mesh for them)"));
+    }
+    let sphere = spec.surface == Some(SurfaceArg::Sphere);
+    let scale = match &mesh {
+        Some(m) => m.job.core_scale(),
+        None => Scale::resolve(spec.strength, spec.texel_size, spec.height_range, sphere).map_err(|(key, message)| {
+            let key = match key {
+                ScaleKey::Strength => "strength",
+                ScaleKey::TexelSize => "texel_size",
+                ScaleKey::HeightRange => "height_range",
+            };
+            origin.err(key, message)
+        })?,
+    };
+    let surface = match spec.surface.unwrap_or(SurfaceArg::Flat) {
+        SurfaceArg::Sphere if spec.tangent_s.is_some() || spec.tangent_t.is_some() => {
+            return Err(origin.err("tangent_s", "--tangent-s/--tangent-t describe a flat frame, not the sphere"));
+        }
+        SurfaceArg::Sphere => Surface::Sphere { radius: spec.radius.unwrap_or(1.0) },
+        SurfaceArg::Flat => {
+            let Surface::Flat { p_s, p_t } = Surface::TANGENT else { unreachable!("the tangent frame is flat") };
+            Surface::Flat { p_s: spec.tangent_s.unwrap_or(p_s), p_t: spec.tangent_t.unwrap_or(p_t) }
+        }
+    };
+    let uv = UvTransform {
+        scale: spec.uv_scale.unwrap_or(UvTransform::IDENTITY.scale),
+        offset: spec.uv_offset.unwrap_or(UvTransform::IDENTITY.offset),
+        rotate_deg: spec.uv_rotate.unwrap_or(0.0),
+    };
+    // A texture transform repeats the map; clamp is the default otherwise.
+    let wrap = spec.wrap.unwrap_or(if uv.is_identity() { Wrap::Clamp } else { Wrap::Repeat });
+    let settings = BakeSettings {
+        kernel: spec.kernel.unwrap_or_default(),
+        wrap_u: spec.wrap_u.unwrap_or(wrap),
+        wrap_v: spec.wrap_v.unwrap_or(wrap),
+        scale,
+        green: spec.green.unwrap_or_default(),
+        surface,
+        uv,
+    };
+    crate::bake::plan::validate_settings(&settings).map_err(|e| origin.job_err(e.to_string()))?;
+    let preview = match spec.preview {
+        None => None,
+        Some(_) => Some(preview(spec, &settings, mesh.as_ref(), origin)?),
+    };
+    let encode = EncodeOptions {
+        depth: spec.depth.unwrap_or_default(),
+        compression: spec.compression.unwrap_or_default(),
+        bits: spec.bits.unwrap_or_default(),
+        png_compression: spec.png_compression.unwrap_or_default(),
+    };
+    Ok(Job {
+        input,
+        input_name,
+        settings,
+        decode: DecodeOptions { channel: spec.channel.unwrap_or_default(), invert: spec.invert, srgb: spec.srgb },
+        replace_nonfinite: spec.replace_nonfinite,
+        encode,
+        outputs,
+        preview,
+        mesh,
+    })
+}
+
+/// The files: each with its content, none twice, none the input.
+fn outputs(spec: &JobSpec, input: &std::path::Path, origin: &Origin) -> Result<Vec<Output>> {
+    let mut outputs = Vec::new();
+    for path in &spec.output {
+        let content = Content::normals_for(path).map_err(|e| origin.err("output", e.to_string()))?;
+        outputs.push(Output::new(path.clone(), content));
+    }
+    let named = [("derivatives", &spec.derivatives, Content::Derivatives), ("preview", &spec.preview, Content::Preview)];
+    for (key, path, content) in named {
+        if let Some(path) = path {
+            let output = Output::new(path.clone(), content);
+            output.check_extension().map_err(|m| origin.err(key, m))?;
+            outputs.push(output);
+        }
+    }
+    if outputs.is_empty() {
+        return Err(origin.job_err("nothing to write: give -o OUT (.exr or .png), --derivatives D.exr and/or --preview P.png"));
+    }
+    for (i, o) in outputs.iter().enumerate() {
+        if same_file(input, &o.path) {
+            return Err(origin.job_err(format!("{}: output would overwrite the input", o.name)));
+        }
+        if outputs[..i].iter().any(|p| p.path == o.path) {
+            return Err(origin.job_err(format!("{}: named as an output twice", o.name)));
+        }
+    }
+    Ok(outputs)
+}
+
+/// The mesh and its rules, or `None` (refusing the mesh's settings without a mesh).
+fn mesh(spec: &JobSpec, origin: &Origin) -> Result<Option<JobMesh>> {
+    let Some(path) = &spec.mesh else {
+        let given = [
+            ("space", spec.space.is_some()),
+            ("padding", spec.padding.is_some()),
+            ("projection", spec.projection.is_some()),
+            ("view_from", spec.view_from.is_some()),
+            ("fov", spec.fov.is_some()),
+        ];
+        return match given.iter().find(|(_, given)| *given) {
+            Some((key, _)) => Err(origin.err(key, "goes with a mesh (--mesh)")),
+            None => Ok(None),
+        };
+    };
+    if spec.surface == Some(SurfaceArg::Sphere) || spec.tangent_s.is_some() || spec.tangent_t.is_some() {
+        return Err(origin.err("mesh", "a mesh brings its own frames: --surface, --tangent-s and --tangent-t do not apply"));
+    }
+    if spec.texel_size.is_some() {
+        return Err(origin.err("texel_size", "a mesh's texel size is its own; give --strength or --height-range"));
+    }
+    let object_space = spec.space != Some(SpaceArg::Tangent);
+    let scale = match (spec.strength, spec.height_range) {
+        (_, Some(_)) if !object_space => {
+            return Err(origin.err("height_range", "is physical and needs object space; tangent space takes --strength"));
+        }
+        (_, Some(h)) => MeshScale::HeightRange(h),
+        (s, None) => MeshScale::Strength(s.unwrap_or(Scale::DEFAULT_STRENGTH)),
+    };
+    let padding = spec.padding.unwrap_or(16);
+    if padding > 256 {
+        return Err(origin.err("padding", format!("padding must be 0…256 texels, not {padding}")));
+    }
+    let fov = spec.fov.unwrap_or(35.0);
+    if !(fov > 1.0 && fov < 170.0) {
+        return Err(origin.err("fov", "must lie in 1…170 degrees"));
+    }
+    let from = spec.view_from.unwrap_or(MeshView::default().from);
+    if from == [0.0; 3] {
+        return Err(origin.err("view_from", "must be a non-zero direction"));
+    }
+    let projection = match spec.projection.unwrap_or(ProjectionArg::Perspective) {
+        ProjectionArg::Perspective => Projection::Perspective { fov_deg: fov },
+        ProjectionArg::Orthographic => Projection::Orthographic,
+    };
+    Ok(Some(JobMesh {
+        path: path.clone(),
+        name: path.display().to_string(),
+        job: MeshJob { scale, padding, object_space },
+        view: MeshView { projection, from },
+    }))
+}
+
+/// The preview's light and view: a plane in tangent space, the sphere for sphere bakes, the
+/// mesh's space for mesh bakes; another flat frame has no preview.
+fn preview(spec: &JobSpec, settings: &BakeSettings, mesh: Option<&JobMesh>, origin: &Origin) -> Result<PreviewSettings> {
+    let (view, space) = match (mesh, settings.surface) {
+        (Some(m), _) => (View::Plane, if m.job.object_space { Space::Object } else { Space::Tangent }),
+        (None, Surface::Sphere { .. }) => (View::Sphere, Space::Object),
+        (None, s) if s.is_tangent() => (View::Plane, Space::Tangent),
+        (None, _) => return Err(origin.err("preview", "shows tangent-space or sphere bakes, not another flat frame")),
+    };
+    lighting(&spec.light, view, space, origin)
+}
+
+/// The light, material and view of a preview from the spec's lighting settings.
+pub fn lighting(spec: &LightSpec, default_view: View, space: Space, origin: &Origin) -> Result<PreviewSettings> {
+    let d = PreviewSettings::default();
+    let s = PreviewSettings {
+        view: match spec.view {
+            Some(ViewArg::Sphere) => View::Sphere,
+            Some(ViewArg::Plane) => View::Plane,
+            None => default_view,
+        },
+        space,
+        size: spec.preview_size.unwrap_or(d.size),
+        light: spec.light.unwrap_or(d.light),
+        light_colour: spec.light_colour.unwrap_or(d.light_colour),
+        albedo: spec.albedo.unwrap_or(d.albedo),
+        ambient: spec.ambient.unwrap_or(d.ambient),
+        specular: spec.specular.unwrap_or(d.specular),
+        shininess: spec.shininess.unwrap_or(d.shininess),
+        yaw_deg: spec.yaw.unwrap_or(d.yaw_deg),
+    };
+    if s.shininess < 0.0 {
+        return Err(origin.err("shininess", "must be at least 0"));
+    }
+    if s.size == 0 || s.size > 16384 {
+        return Err(origin.err("preview_size", "must lie in 1…16384"));
+    }
+    Ok(s)
+}

@@ -1,0 +1,306 @@
+//! [`JobSpec`]: every setting a bake can take, with one name each. The command line fills it
+//! through clap (`bumpbake bake --strength 4`), a scene fills it from a TOML table
+//! (`strength = 4`, see [`super::table`]): a scene key is the flag's long name with `_` for `-`,
+//! parsed by the same parser. Nothing here has a default or a rule; [`super::resolve`] holds
+//! them all, so a setting left out reads as `None` from either door.
+
+use crate::io::{Channel, Compression, ExrDepth, PngBits, PngCompression};
+use crate::math::{Kernel, Wrap};
+use crate::settings::Green;
+use clap::{Args, ValueEnum};
+use std::path::PathBuf;
+
+/// The surface a height map perturbs (`--surface`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SurfaceArg {
+    /// Tangent space, or the frame of `--tangent-s`/`--tangent-t`.
+    Flat,
+    /// A lat/long map on a sphere: object-space normals.
+    Sphere,
+}
+
+/// What a mesh bake's normals are relative to (`--space`), and what a preview reads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SpaceArg {
+    /// Tangent space.
+    Tangent,
+    /// Object space.
+    Object,
+}
+
+/// What a preview shows the map on (`--view`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ViewArg {
+    /// A plane, one pixel per texel.
+    Plane,
+    /// A sphere, the map wrapped lat/long around it.
+    Sphere,
+}
+
+/// The mesh preview's camera (`--projection`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ProjectionArg {
+    /// A pinhole camera with `--fov`.
+    Perspective,
+    /// Parallel rays.
+    Orthographic,
+}
+
+/// Every setting of one bake. Each field is a flag of `bumpbake bake` and a key of a scene's
+/// `[defaults]` and `[[job]]` tables; `None` (or `false`, or empty) means not given.
+#[derive(Debug, Clone, Default, PartialEq, Args)]
+pub struct JobSpec {
+    /// Output normal map; the extension picks the format (.exr or .png). Repeat for several.
+    #[arg(short, long = "output", value_name = "OUT")]
+    pub output: Vec<PathBuf>,
+
+    /// Also write the scaled derivatives B_u, B_v to this EXR (channels B_u, B_v, f32).
+    #[arg(long, value_name = "D.exr")]
+    pub derivatives: Option<PathBuf>,
+
+    /// Also render a lit preview of the result (plane, or sphere for --surface sphere).
+    #[arg(long, value_name = "PREVIEW.png")]
+    pub preview: Option<PathBuf>,
+
+    /// Gradient kernel: forward, central, prewitt, sobel, scharr (3×3), central4 or smooth5
+    /// (5-tap, fourth order) [default: sobel].
+    #[arg(short, long, value_name = "K")]
+    pub kernel: Option<Kernel>,
+
+    /// Slope scale: B = S·gradient, i.e. h = 1 is S texels tall [default: 1].
+    #[arg(short, long, value_name = "S", value_parser = parse_f32_range, allow_negative_numbers = true)]
+    pub strength: Option<f64>,
+
+    /// World units per texel, X[,Y] (non-square allowed); needs --height-range.
+    #[arg(long, value_name = "X[,Y]", value_parser = parse_texel_size)]
+    pub texel_size: Option<[f64; 2]>,
+
+    /// World units spanned by h from 0 to 1; with --texel-size, or alone with --surface sphere
+    /// [sphere default: 0.05].
+    #[arg(long, value_name = "H", value_parser = parse_f32_range, allow_negative_numbers = true)]
+    pub height_range: Option<f64>,
+
+    /// Surface: flat (tangent space, or the frame of --tangent-s/--tangent-t) or sphere
+    /// (lat/long map, object-space normals) [default: flat].
+    #[arg(long, value_name = "S")]
+    pub surface: Option<SurfaceArg>,
+
+    /// Sphere radius in world units [default: 1].
+    #[arg(long, value_name = "R", value_parser = parse_finite)]
+    pub radius: Option<f64>,
+
+    /// Flat frame: P_s, the surface tangent per texel along +X, as X,Y,Z [default: 1,0,0].
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_negative_numbers = true)]
+    pub tangent_s: Option<[f64; 3]>,
+
+    /// Flat frame: P_t, the surface tangent per texel along +Y (up), as X,Y,Z [default: 0,1,0].
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_negative_numbers = true)]
+    pub tangent_t: Option<[f64; 3]>,
+
+    /// Texture transform: repeats of the bump map along u and v, SU[,SV] (implies --wrap repeat).
+    #[arg(long, value_name = "SU[,SV]", value_parser = parse_pair, allow_negative_numbers = true)]
+    pub uv_scale: Option<[f64; 2]>,
+
+    /// Texture transform: offset in bump-map units, OU,OV.
+    #[arg(long, value_name = "OU,OV", value_parser = parse_pair, allow_negative_numbers = true)]
+    pub uv_offset: Option<[f64; 2]>,
+
+    /// Texture transform: counter-clockwise rotation of the bump map, degrees.
+    #[arg(long, value_name = "DEG", value_parser = parse_finite, allow_negative_numbers = true)]
+    pub uv_rotate: Option<f64>,
+
+    /// Edge rule for both axes: clamp, repeat or mirror [default: clamp; repeat with a texture
+    /// transform; the sphere repeats in longitude and continues across the poles].
+    #[arg(long, value_name = "MODE")]
+    pub wrap: Option<Wrap>,
+
+    /// Edge rule along X (columns), overriding --wrap.
+    #[arg(long, value_name = "MODE")]
+    pub wrap_u: Option<Wrap>,
+
+    /// Edge rule along Y (rows), overriding --wrap.
+    #[arg(long, value_name = "MODE")]
+    pub wrap_v: Option<Wrap>,
+
+    /// Green channel: up (OpenGL) or down (DirectX) [default: up].
+    #[arg(long, value_name = "DIR")]
+    pub green: Option<Green>,
+
+    /// Use 1 − h (float input: −h): black is high.
+    #[arg(long)]
+    pub invert: bool,
+
+    /// Decode the sRGB transfer function of 8/16-bit input first (default: linear).
+    #[arg(long)]
+    pub srgb: bool,
+
+    /// Replace NaN and ±Inf heights with V and say how many (default: refuse such a map).
+    #[arg(long, value_name = "V", value_parser = parse_f32_value, allow_negative_numbers = true)]
+    pub replace_nonfinite: Option<f32>,
+
+    /// Channel holding the heights: r, g, b, a or luma (default; EXR: Y, else R).
+    #[arg(long, value_name = "C")]
+    pub channel: Option<Channel>,
+
+    /// EXR normal-map sample type: f16 or f32 [default: f16].
+    #[arg(long, value_name = "D")]
+    pub depth: Option<ExrDepth>,
+
+    /// EXR compression: none, rle, zip or piz (lossless; piz measured fastest at the same size)
+    /// [default: piz].
+    #[arg(long, value_name = "C")]
+    pub compression: Option<Compression>,
+
+    /// PNG bits per sample: 8 or 16 [default: 16].
+    #[arg(long, value_name = "N", value_parser = parse_bits)]
+    pub bits: Option<PngBits>,
+
+    /// PNG deflate effort: none, fastest, fast, balanced or high (see the README's benchmark)
+    /// [default: fast].
+    #[arg(long, value_name = "C")]
+    pub png_compression: Option<PngCompression>,
+
+    /// Bake for this mesh (.gltf, .glb or .obj): normals in its UV layout, object space by
+    /// default; texels outside its triangles are padded, then background.
+    #[arg(long, value_name = "MODEL")]
+    pub mesh: Option<PathBuf>,
+
+    /// With --mesh: object (normals in the mesh's coordinates) or tangent (the core bake,
+    /// masked and padded by the mesh) [default: object].
+    #[arg(long, value_name = "SPACE")]
+    pub space: Option<SpaceArg>,
+
+    /// With --mesh: dilate the UV islands by N texels into the background (0…256) [default: 16].
+    #[arg(long, value_name = "N")]
+    pub padding: Option<u32>,
+
+    /// With --mesh --preview: perspective or orthographic [default: perspective].
+    #[arg(long, value_name = "P")]
+    pub projection: Option<ProjectionArg>,
+
+    /// With --mesh --preview: direction from the mesh toward the camera, X,Y,Z (object space)
+    /// [default: 0.6,0.5,1].
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_negative_numbers = true)]
+    pub view_from: Option<[f64; 3]>,
+
+    /// With --mesh --preview and perspective: vertical field of view, degrees [default: 35].
+    #[arg(long, value_name = "DEG", value_parser = parse_finite)]
+    pub fov: Option<f64>,
+
+    /// The preview's light, material and view.
+    #[command(flatten)]
+    pub light: LightSpec,
+}
+
+/// A preview's light, material and view: settings of a job, and of `bumpbake preview`.
+#[derive(Debug, Clone, Default, PartialEq, Args)]
+pub struct LightSpec {
+    /// Preview: plane (one pixel per texel) or sphere (the map wrapped lat/long around a sphere)
+    /// [default: plane; sphere for --surface sphere bakes].
+    #[arg(long, value_name = "V")]
+    pub view: Option<ViewArg>,
+
+    /// Preview: side of the sphere view in pixels [default: 512].
+    #[arg(long = "preview-size", value_name = "N")]
+    pub preview_size: Option<u32>,
+
+    /// Preview: direction toward the light, X,Y,Z (+X right, +Y up, +Z toward the viewer)
+    /// [default: -0.4,0.6,0.7].
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_negative_numbers = true)]
+    pub light: Option<[f64; 3]>,
+
+    /// Preview: light colour, linear R,G,B [default: 1,1,1].
+    #[arg(long, value_name = "R,G,B", value_parser = parse_vec3)]
+    pub light_colour: Option<[f64; 3]>,
+
+    /// Preview: diffuse albedo, linear R,G,B [default: 0.72,0.72,0.72].
+    #[arg(long, value_name = "R,G,B", value_parser = parse_vec3)]
+    pub albedo: Option<[f64; 3]>,
+
+    /// Preview: ambient light [default: 0.08].
+    #[arg(long, value_name = "A", value_parser = parse_finite)]
+    pub ambient: Option<f64>,
+
+    /// Preview: Blinn–Phong specular strength [default: 0.35].
+    #[arg(long, value_name = "K", value_parser = parse_finite)]
+    pub specular: Option<f64>,
+
+    /// Preview: Blinn–Phong exponent [default: 48].
+    #[arg(long, value_name = "P", value_parser = parse_finite)]
+    pub shininess: Option<f64>,
+
+    /// Preview: sphere longitude facing the viewer, degrees [default: 0].
+    #[arg(long, value_name = "DEG", value_parser = parse_finite, allow_negative_numbers = true)]
+    pub yaw: Option<f64>,
+}
+
+/// A finite number.
+pub fn parse_finite(s: &str) -> Result<f64, String> {
+    let v: f64 = s.trim().parse().map_err(|_| format!("'{s}' is not a number"))?;
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(format!("'{s}' is not finite"))
+    }
+}
+
+/// A number that rounds to a finite f32 (the shaders' precision), kept as given. The shortest
+/// form of `f32::MAX`, 3.4028235e38, is such a number although it is above `f32::MAX as f64`.
+pub fn parse_f32_range(s: &str) -> Result<f64, String> {
+    let v = parse_finite(s)?;
+    if (v as f32).is_finite() {
+        Ok(v)
+    } else {
+        Err(format!("{} is beyond the largest 32-bit float ({:e})", crate::number::shortest(v), f32::MAX))
+    }
+}
+
+fn parse_f32_value(s: &str) -> Result<f32, String> {
+    parse_f32_range(s).map(|v| v as f32)
+}
+
+fn parse_texel_size(s: &str) -> Result<[f64; 2], String> {
+    let [x, y] = parse_pair(s)?;
+    if x > 0.0 && y > 0.0 {
+        Ok([x, y])
+    } else {
+        Err(format!("texel size {s} must be positive"))
+    }
+}
+
+fn parse_numbers<const N: usize>(s: &str) -> Result<[f64; N], String> {
+    let parts: Vec<&str> = s.split(',').collect();
+    if parts.len() != N {
+        return Err(format!("expected {N} comma-separated numbers, got '{s}'"));
+    }
+    let mut out = [0.0f64; N];
+    for (o, p) in out.iter_mut().zip(parts) {
+        *o = parse_finite(p)?;
+    }
+    Ok(out)
+}
+
+/// X,Y,Z.
+pub fn parse_vec3(s: &str) -> Result<[f64; 3], String> {
+    parse_numbers::<3>(s)
+}
+
+/// A,B, or one number for both.
+pub fn parse_pair(s: &str) -> Result<[f64; 2], String> {
+    if !s.contains(',') {
+        return parse_numbers::<1>(s).map(|[v]| [v, v]);
+    }
+    parse_numbers::<2>(s)
+}
+
+fn parse_bits(s: &str) -> Result<PngBits, String> {
+    match s.trim() {
+        "8" => Ok(PngBits::Eight),
+        "16" => Ok(PngBits::Sixteen),
+        _ => Err(format!("PNG bits must be 8 or 16, not {s}")),
+    }
+}
