@@ -25,7 +25,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         for r in 0..size {
             for c in 0..size {
                 let (x, y) = (c as f64 / size as f64, r as f64 / size as f64);
-                let h: f64 = 0.5 + waves.iter().map(|(fx, fy, p, a)| a * (std::f64::consts::TAU * (fx * x + fy * y) + p).sin()).sum::<f64>();
+                let h: f64 =
+                    0.5 + waves.iter().map(|(fx, fy, p, a)| a * (std::f64::consts::TAU * (fx * x + fy * y) + p).sin()).sum::<f64>();
                 data.extend_from_slice(&((h.clamp(0.0, 1.0) * 65535.0).round() as u16).to_be_bytes());
             }
         }

@@ -23,7 +23,7 @@ mod shaders {
     include!(concat!(env!("OUT_DIR"), "/shaders.rs"));
 }
 
-pub use bake::{BakePlan, Baked, BakeStats, Baker, BakerOptions};
+pub use bake::{BakePlan, BakeStats, Baked, Baker, BakerOptions};
 pub use error::{Error, Result};
 pub use field::{Derivatives, HeightField, NormalMap, SampleDepth};
 pub use math::{Kernel, Wrap};

@@ -84,11 +84,11 @@ impl Scale {
             }
         }
         match (strength, texel_size, height_range) {
-            (Some(_), _, _) if sphere => {
-                Err((ScaleKey::Strength, "a sphere takes a height range (world units), not a strength".into()))
-            }
+            (Some(_), _, _) if sphere => Err((ScaleKey::Strength, "a sphere takes a height range (world units), not a strength".into())),
             (Some(_), Some(_), _) => Err((ScaleKey::TexelSize, "give a strength or a texel size with a height range, not both".into())),
-            (Some(_), None, Some(_)) => Err((ScaleKey::HeightRange, "give a strength or a texel size with a height range, not both".into())),
+            (Some(_), None, Some(_)) => {
+                Err((ScaleKey::HeightRange, "give a strength or a texel size with a height range, not both".into()))
+            }
             (Some(s), None, None) => Ok(Scale::strength(s)),
             (None, Some([x, y]), Some(h)) => Ok(Scale::physical(x, y, h)),
             (None, Some(_), None) => Err((ScaleKey::TexelSize, "a texel size needs a height range".into())),

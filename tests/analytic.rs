@@ -57,7 +57,14 @@ fn each_kernel_lands_within_its_truncation_error_and_converges_at_its_order() {
         for wavelength in [16.0, 32.0] {
             // Wavelengths divide the size, so repeat makes the field exactly periodic.
             let (field, exact, k) = sinusoid(64, wavelength);
-            let s = BakeSettings { kernel, wrap_u: Wrap::Repeat, wrap_v: Wrap::Repeat, scale: Scale::strength(1.0), green: Green::Up, ..Default::default() };
+            let s = BakeSettings {
+                kernel,
+                wrap_u: Wrap::Repeat,
+                wrap_v: Wrap::Repeat,
+                scale: Scale::strength(1.0),
+                green: Green::Up,
+                ..Default::default()
+            };
             let baked = baker.bake(&field, &s, Outputs::NORMALS).unwrap().normals.unwrap();
             let worst = baked.texels.iter().zip(&exact).map(|(g, e)| angle_deg(widen(*g), *e)).fold(0.0, f64::max);
             let bound = truncation_bound(kernel, k).to_degrees();

@@ -72,7 +72,13 @@ fn a_scene_bakes_what_it_needs_skips_what_is_up_to_date_and_reports_failures() {
     // 50 files from the glob plus 10 derivative jobs; the 3 bad files fail, the rest bake.
     assert_eq!(r1["jobs"].as_array().unwrap().len(), 60);
     assert_eq!(statuses(&r1), (57, 0, 3));
-    let failed: BTreeSet<String> = r1["jobs"].as_array().unwrap().iter().filter(|j| j["status"] == "failed").map(|j| j["input"].as_str().unwrap().to_string()).collect();
+    let failed: BTreeSet<String> = r1["jobs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|j| j["status"] == "failed")
+        .map(|j| j["input"].as_str().unwrap().to_string())
+        .collect();
     assert_eq!(failed, ["tex/bad_empty.png", "tex/bad_text.png", "tex/bad_truncated.png"].map(String::from).into());
     for bad in &failed {
         assert!(stderr(&out).contains(&format!("failed: {bad}")), "{}", stderr(&out));
@@ -85,7 +91,8 @@ fn a_scene_bakes_what_it_needs_skips_what_is_up_to_date_and_reports_failures() {
 
     // A batch output is the same file a single bake writes.
     let mut single = cli().unwrap();
-    let o = single.args(["bake", "tex/m05.png", "-o", "single.exr", "--strength", "4", "--wrap", "repeat"]).current_dir(dir).output().unwrap();
+    let o =
+        single.args(["bake", "tex/m05.png", "-o", "single.exr", "--strength", "4", "--wrap", "repeat"]).current_dir(dir).output().unwrap();
     assert!(o.status.success());
     assert_eq!(std::fs::read(dir.join("single.exr")).unwrap(), std::fs::read(dir.join("out/m05_n.exr")).unwrap());
 
@@ -105,13 +112,23 @@ fn a_scene_bakes_what_it_needs_skips_what_is_up_to_date_and_reports_failures() {
     let out = batch(dir, &["scene.toml", "--json", "r3.json"]).unwrap();
     assert_eq!(out.status.code(), Some(1));
     let r3 = json(&dir.join("r3.json"));
-    let baked: BTreeSet<(String, String)> = r3["jobs"].as_array().unwrap().iter().filter(|j| j["status"] == "baked")
-        .map(|j| (j["input"].as_str().unwrap().to_string(), j["reason"].as_str().unwrap().to_string())).collect();
-    assert_eq!(baked, [
-        ("tex/m03.png".to_string(), "the input changed".to_string()),
-        ("tex/m03.png".to_string(), "the input changed".to_string()),
-        ("tex/m20.png".to_string(), "output m20_n.png is missing".to_string()),
-    ].into_iter().collect());
+    let baked: BTreeSet<(String, String)> = r3["jobs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|j| j["status"] == "baked")
+        .map(|j| (j["input"].as_str().unwrap().to_string(), j["reason"].as_str().unwrap().to_string()))
+        .collect();
+    assert_eq!(
+        baked,
+        [
+            ("tex/m03.png".to_string(), "the input changed".to_string()),
+            ("tex/m03.png".to_string(), "the input changed".to_string()),
+            ("tex/m20.png".to_string(), "output m20_n.png is missing".to_string()),
+        ]
+        .into_iter()
+        .collect()
+    );
     assert_eq!(statuses(&r3), (3, 54, 3));
 
     // Forced re-bakes give byte-identical files, whatever the number of threads the EXR
@@ -198,9 +215,18 @@ fn shards_balance_by_texels_and_merged_reports_check_completeness() {
 
     std::fs::create_dir_all(dir.join("reports")).unwrap();
     for i in 0..2 {
-        let out = cli().unwrap().arg("batch").arg("scene.toml").arg("--shard-from-env").args(["--json", "reports/shard-{shard}.json", "-q"])
-            .env("SLURM_ARRAY_TASK_ID", (10 + i).to_string()).env("SLURM_ARRAY_TASK_MIN", "10").env("SLURM_ARRAY_TASK_COUNT", "2")
-            .current_dir(dir).output().unwrap();
+        let out = cli()
+            .unwrap()
+            .arg("batch")
+            .arg("scene.toml")
+            .arg("--shard-from-env")
+            .args(["--json", "reports/shard-{shard}.json", "-q"])
+            .env("SLURM_ARRAY_TASK_ID", (10 + i).to_string())
+            .env("SLURM_ARRAY_TASK_MIN", "10")
+            .env("SLURM_ARRAY_TASK_COUNT", "2")
+            .current_dir(dir)
+            .output()
+            .unwrap();
         assert!(out.status.success(), "{}", stderr(&out));
     }
     assert!(dir.join("reports/shard-0.json").is_file() && dir.join("reports/shard-1.json").is_file());
@@ -252,7 +278,20 @@ fn maps_beyond_4096_squared_bake_streamed_in_a_batch_with_the_bytes_bake_writes(
         let o = cli()
             .unwrap()
             .current_dir(d)
-            .args(["bake", &format!("{stem}.png"), "-o", "cli/b.exr", "-o", "cli/b.png", "--derivatives", "cli/bd.exr", "--strength", "2", "--wrap", "repeat"])
+            .args([
+                "bake",
+                &format!("{stem}.png"),
+                "-o",
+                "cli/b.exr",
+                "-o",
+                "cli/b.png",
+                "--derivatives",
+                "cli/bd.exr",
+                "--strength",
+                "2",
+                "--wrap",
+                "repeat",
+            ])
             .output()
             .unwrap();
         assert!(o.status.success(), "{}", stderr(&o));
@@ -276,7 +315,11 @@ fn a_scene_never_takes_its_own_outputs_as_inputs() {
     for i in 0..2 {
         write_gray16(&dir.join(format!("t/t0{i}.png")), 8, 8, &(0..64).map(|v| v * 900 + i * 7).collect::<Vec<u16>>());
     }
-    std::fs::write(dir.join("scene.toml"), "[defaults]\noutput_dir = \"baked\"\noutputs = [\"normal_png\"]\n\n[[job]]\ninput = \"*/*.png\"\n").unwrap();
+    std::fs::write(
+        dir.join("scene.toml"),
+        "[defaults]\noutput_dir = \"baked\"\noutputs = [\"normal_png\"]\n\n[[job]]\ninput = \"*/*.png\"\n",
+    )
+    .unwrap();
     let Some(out) = batch(dir, &["scene.toml", "--json", "r1.json", "-q"]) else { return };
     assert!(out.status.success(), "{}", stderr(&out));
     assert_eq!(statuses(&json(&dir.join("r1.json"))), (2, 0, 0));

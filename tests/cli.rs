@@ -29,12 +29,7 @@ fn height_png(dir: &Path, w: u32, h: u32) -> HeightField {
 fn read_exr_channels(path: &Path) -> Vec<(String, Vec<f32>)> {
     let image = exr::prelude::read_all_flat_layers_from_file(path).unwrap();
     let layer = &image.layer_data[0];
-    layer
-        .channel_data
-        .list
-        .iter()
-        .map(|c| (c.name.to_string(), c.sample_data.values_as_f32().collect()))
-        .collect()
+    layer.channel_data.list.iter().map(|c| (c.name.to_string(), c.sample_data.values_as_f32().collect())).collect()
 }
 
 #[test]
@@ -42,15 +37,42 @@ fn bake_writes_exr_png_and_derivatives_that_match_the_reference() {
     let dir = tempfile::tempdir().unwrap();
     let field = height_png(dir.path(), 13, 9);
     let Some(out) = run(
-        &["bake", "h.png", "-o", "n.exr", "-o", "n.png", "--derivatives", "d.exr", "--depth", "f32", "--kernel", "scharr",
-          "--wrap-u", "repeat", "--wrap-v", "mirror", "--strength", "5", "--green", "down"],
+        &[
+            "bake",
+            "h.png",
+            "-o",
+            "n.exr",
+            "-o",
+            "n.png",
+            "--derivatives",
+            "d.exr",
+            "--depth",
+            "f32",
+            "--kernel",
+            "scharr",
+            "--wrap-u",
+            "repeat",
+            "--wrap-v",
+            "mirror",
+            "--strength",
+            "5",
+            "--green",
+            "down",
+        ],
         dir.path(),
     ) else {
         return;
     };
     assert!(out.status.success(), "{}", stderr(&out));
     assert!(!stderr(&out).contains("validation"), "{}", stderr(&out));
-    let s = BakeSettings { kernel: Kernel::Scharr, wrap_u: Wrap::Repeat, wrap_v: Wrap::Mirror, scale: Scale::strength(5.0), green: Green::Down, ..Default::default() };
+    let s = BakeSettings {
+        kernel: Kernel::Scharr,
+        wrap_u: Wrap::Repeat,
+        wrap_v: Wrap::Mirror,
+        scale: Scale::strength(5.0),
+        green: Green::Down,
+        ..Default::default()
+    };
     let want = reference::bake(&field, &s);
 
     let exr = read_exr_channels(&dir.path().join("n.exr"));
@@ -110,9 +132,28 @@ fn help_documents_every_flag_and_the_exit_codes() {
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_bumpbake")).args(["bake", "--help"]).output().unwrap();
     assert_eq!(out.status.code(), Some(0));
     let help = String::from_utf8_lossy(&out.stdout);
-    for flag in ["--output", "--derivatives", "--kernel", "--strength", "--texel-size", "--height-range", "--wrap", "--wrap-u",
-                 "--wrap-v", "--green", "--invert", "--srgb", "--channel", "--depth", "--compression", "--bits", "--timings",
-                 "--device", "--validation", "Exit codes"] {
+    for flag in [
+        "--output",
+        "--derivatives",
+        "--kernel",
+        "--strength",
+        "--texel-size",
+        "--height-range",
+        "--wrap",
+        "--wrap-u",
+        "--wrap-v",
+        "--green",
+        "--invert",
+        "--srgb",
+        "--channel",
+        "--depth",
+        "--compression",
+        "--bits",
+        "--timings",
+        "--device",
+        "--validation",
+        "Exit codes",
+    ] {
         assert!(help.contains(flag), "--help lacks {flag}");
     }
 }
@@ -246,7 +287,25 @@ fn report_writes_a_table_csv_json_and_chart_whose_numbers_rank_the_kernels() {
 fn a_sphere_bake_and_its_previews_through_the_cli() {
     let dir = tempfile::tempdir().unwrap();
     height_png(dir.path(), 32, 16);
-    let Some(out) = run(&["bake", "h.png", "--surface", "sphere", "--height-range", "0", "--radius", "3", "-o", "s.exr", "--depth", "f32", "--preview", "p.png"], dir.path()) else {
+    let Some(out) = run(
+        &[
+            "bake",
+            "h.png",
+            "--surface",
+            "sphere",
+            "--height-range",
+            "0",
+            "--radius",
+            "3",
+            "-o",
+            "s.exr",
+            "--depth",
+            "f32",
+            "--preview",
+            "p.png",
+        ],
+        dir.path(),
+    ) else {
         return;
     };
     assert!(out.status.success(), "{}", stderr(&out));
@@ -255,7 +314,10 @@ fn a_sphere_bake_and_its_previews_through_the_cli() {
     for (i, ((r, g), b)) in exr[2].1.iter().zip(&exr[1].1).zip(&exr[0].1).enumerate() {
         let (long, lat) = bumpbake::math::surface::sphere_angles((i % 32) as f64, (i / 32) as f64, 32.0, 16.0);
         let want = [lat.cos() * long.sin(), lat.sin(), lat.cos() * long.cos()];
-        assert!((*r as f64 - want[0]).abs() < 1e-6 && (*g as f64 - want[1]).abs() < 1e-6 && (*b as f64 - want[2]).abs() < 1e-6, "texel {i}");
+        assert!(
+            (*r as f64 - want[0]).abs() < 1e-6 && (*g as f64 - want[1]).abs() < 1e-6 && (*b as f64 - want[2]).abs() < 1e-6,
+            "texel {i}"
+        );
     }
     let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(dir.path().join("p.png")).unwrap()));
     let info = decoder.read_info().unwrap();
@@ -266,8 +328,12 @@ fn a_sphere_bake_and_its_previews_through_the_cli() {
     let out = run(&["preview", "n.png", "--view", "sphere", "--preview-size", "64", "-o", "pv.png"], dir.path()).unwrap();
     assert!(out.status.success(), "{}", stderr(&out));
     assert!(dir.path().join("pv.png").exists());
-    for bad in [&["preview", "n.png", "-o", "pv.exr"][..], &["bake", "h.png", "--surface", "sphere", "--green", "down", "-o", "x.exr"],
-                &["bake", "h.png", "--uv-scale", "2", "--wrap", "clamp", "-o", "x.exr"], &["bake", "h.png", "--tangent-s", "1,0", "-o", "x.exr"]] {
+    for bad in [
+        &["preview", "n.png", "-o", "pv.exr"][..],
+        &["bake", "h.png", "--surface", "sphere", "--green", "down", "-o", "x.exr"],
+        &["bake", "h.png", "--uv-scale", "2", "--wrap", "clamp", "-o", "x.exr"],
+        &["bake", "h.png", "--tangent-s", "1,0", "-o", "x.exr"],
+    ] {
         let out = run(bad, dir.path()).unwrap();
         assert_eq!(out.status.code(), Some(2), "{bad:?}: {}", stderr(&out));
     }

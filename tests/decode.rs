@@ -62,7 +62,8 @@ fn exr_heights_come_from_y_else_r_and_invert_to_minus_h() {
     use exr::prelude::*;
     let dir = tempfile::tempdir().unwrap();
     let y = dir.path().join("y.exr");
-    let ch = SpecificChannels::build().with_channel("Y").with_channel("Z").with_pixel_fn(|p: Vec2<usize>| (p.x() as f32 * 2.5 - 1.0, 9.0f32));
+    let ch =
+        SpecificChannels::build().with_channel("Y").with_channel("Z").with_pixel_fn(|p: Vec2<usize>| (p.x() as f32 * 2.5 - 1.0, 9.0f32));
     Image::from_channels((3, 2), ch).write().to_file(&y).unwrap();
     let f = load_height(&y, &DecodeOptions::default()).unwrap();
     assert_eq!(f.depth(), SampleDepth::F32);

@@ -17,7 +17,9 @@ fn maps(dir: &Path, n: usize, size: u32) {
 }
 
 fn temporaries(dir: &Path) -> usize {
-    std::fs::read_dir(dir).map(|d| d.filter(|e| e.as_ref().unwrap().file_name().to_string_lossy().ends_with(".bumpbake-tmp")).count()).unwrap_or(0)
+    std::fs::read_dir(dir)
+        .map(|d| d.filter(|e| e.as_ref().unwrap().file_name().to_string_lossy().ends_with(".bumpbake-tmp")).count())
+        .unwrap_or(0)
 }
 
 #[test]
@@ -25,10 +27,19 @@ fn sigterm_stops_a_batch_within_a_second_leaving_whole_outputs_and_no_temporarie
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path();
     maps(dir, 60, 192);
-    std::fs::write(dir.join("scene.toml"), "[defaults]\noutput_dir = \"out\"\noutputs = [\"normal_exr\", \"normal_png\"]\n\n[[job]]\ninput = \"maps/*.png\"\n").unwrap();
+    std::fs::write(
+        dir.join("scene.toml"),
+        "[defaults]\noutput_dir = \"out\"\noutputs = [\"normal_exr\", \"normal_png\"]\n\n[[job]]\ninput = \"maps/*.png\"\n",
+    )
+    .unwrap();
     // A temporary left by a process that no longer exists (pid beyond Linux's maximum).
     std::fs::create_dir_all(dir.join("out")).unwrap();
-    let host: String = std::fs::read_to_string("/proc/sys/kernel/hostname").unwrap().trim().chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' { c } else { '_' }).collect();
+    let host: String = std::fs::read_to_string("/proc/sys/kernel/hostname")
+        .unwrap()
+        .trim()
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() || c == '-' { c } else { '_' })
+        .collect();
     std::fs::write(dir.join(format!("out/.m000_n.exr.{host}~4194304-1-0.bumpbake-tmp")), "stale").unwrap();
     let Some(mut cmd) = cli() else { return };
     let mut child = cmd.args(["batch", "scene.toml", "-q"]).current_dir(dir).spawn().unwrap();
@@ -51,7 +62,8 @@ fn sigterm_stops_a_batch_within_a_second_leaving_whole_outputs_and_no_temporarie
     assert_eq!(status.code(), Some(128 + 15), "{status:?}");
     let out = dir.join("out");
     assert_eq!(temporaries(&out), 0, "the stale and the interrupted temporaries are gone");
-    let finished: Vec<_> = std::fs::read_dir(&out).unwrap().map(|e| e.unwrap().path()).filter(|p| p.extension().is_some_and(|e| e == "exr")).collect();
+    let finished: Vec<_> =
+        std::fs::read_dir(&out).unwrap().map(|e| e.unwrap().path()).filter(|p| p.extension().is_some_and(|e| e == "exr")).collect();
     assert!(!finished.is_empty() && finished.len() < 60, "the signal came mid-batch: {} outputs", finished.len());
     for p in &finished {
         exr::prelude::read_all_flat_layers_from_file(p).unwrap_or_else(|e| panic!("{} is damaged: {e}", p.display()));
@@ -73,17 +85,42 @@ fn a_device_memory_cap_tiles_smaller_or_fails_cleanly() {
     let samples: Vec<u16> = (0..257 * 129).map(|_| (rng.next_f64() * 65535.0) as u16).collect();
     write_gray16(&dir.join("h.png"), 257, 129, &samples);
     let Some(mut cmd) = cli() else { return };
-    let plain = cmd.args(["bake", "h.png", "-o", "plain.exr", "--derivatives", "pd.exr", "--kernel", "smooth5"]).current_dir(dir).output().unwrap();
+    let plain =
+        cmd.args(["bake", "h.png", "-o", "plain.exr", "--derivatives", "pd.exr", "--kernel", "smooth5"]).current_dir(dir).output().unwrap();
     assert!(plain.status.success());
     // Under a 48 KiB cap every allocation is small, which the best-practices checks would
     // (rightly) flag; this run is about the cap, so it runs without the layer.
-    let capped = cli().unwrap().args(["bake", "h.png", "-o", "capped.exr", "--derivatives", "cd.exr", "--kernel", "smooth5", "--max-device-memory", "48K", "--timings"]).env("BUMPBAKE_VALIDATION", "0").current_dir(dir).output().unwrap();
+    let capped = cli()
+        .unwrap()
+        .args([
+            "bake",
+            "h.png",
+            "-o",
+            "capped.exr",
+            "--derivatives",
+            "cd.exr",
+            "--kernel",
+            "smooth5",
+            "--max-device-memory",
+            "48K",
+            "--timings",
+        ])
+        .env("BUMPBAKE_VALIDATION", "0")
+        .current_dir(dir)
+        .output()
+        .unwrap();
     let err = String::from_utf8_lossy(&capped.stderr);
     assert!(capped.status.success(), "{err}");
     assert!(!err.contains(" 1 tile(s)"), "a 48 KiB cap must split the map: {err}");
     assert_eq!(std::fs::read(dir.join("plain.exr")).unwrap(), std::fs::read(dir.join("capped.exr")).unwrap());
     assert_eq!(std::fs::read(dir.join("pd.exr")).unwrap(), std::fs::read(dir.join("cd.exr")).unwrap());
-    let tiny = cli().unwrap().args(["bake", "h.png", "-o", "tiny.exr", "--max-device-memory", "64"]).env("BUMPBAKE_MAX_DEVICE_MEMORY", "1G").current_dir(dir).output().unwrap();
+    let tiny = cli()
+        .unwrap()
+        .args(["bake", "h.png", "-o", "tiny.exr", "--max-device-memory", "64"])
+        .env("BUMPBAKE_MAX_DEVICE_MEMORY", "1G")
+        .current_dir(dir)
+        .output()
+        .unwrap();
     let err = String::from_utf8_lossy(&tiny.stderr);
     assert_eq!(tiny.status.code(), Some(1), "{err}");
     assert!(err.contains("64 bytes of device memory") && err.lines().count() == 1, "{err}");
@@ -98,7 +135,11 @@ fn batch_outputs_cannot_escape_the_root_through_a_symlink() {
     let outside = tempfile::tempdir().unwrap();
     std::fs::create_dir_all(dir.join("out")).unwrap();
     std::os::unix::fs::symlink(outside.path(), dir.join("out/link")).unwrap();
-    std::fs::write(dir.join("scene.toml"), "[defaults]\noutput_dir = \"out\"\nnormal_exr = \"link/{stem}.exr\"\n\n[[job]]\ninput = \"maps/*.png\"\n").unwrap();
+    std::fs::write(
+        dir.join("scene.toml"),
+        "[defaults]\noutput_dir = \"out\"\nnormal_exr = \"link/{stem}.exr\"\n\n[[job]]\ninput = \"maps/*.png\"\n",
+    )
+    .unwrap();
     let Some(mut cmd) = cli() else { return };
     let out = cmd.args(["batch", "scene.toml", "-q"]).current_dir(dir).output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);

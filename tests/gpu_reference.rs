@@ -51,7 +51,14 @@ fn gpu_matches_the_f64_reference_for_every_kernel_wrap_depth_and_size() {
             let field = random_field(w, h, depth, 0x9E37_79B9 ^ (w as u64) << 20 ^ (h as u64) << 8 ^ depth as u64);
             for kernel in Kernel::ALL {
                 for wrap in Wrap::ALL {
-                    let s = BakeSettings { kernel, wrap_u: wrap, wrap_v: wrap, scale: Scale::strength(3.0), green: Green::Up, ..Default::default() };
+                    let s = BakeSettings {
+                        kernel,
+                        wrap_u: wrap,
+                        wrap_v: wrap,
+                        scale: Scale::strength(3.0),
+                        green: Green::Up,
+                        ..Default::default()
+                    };
                     let (angle, deriv) = compare(&mut baker, &field, &s);
                     assert!(angle < 0.01, "{w}x{h} {depth:?} {kernel} {wrap}: {angle}° from the reference");
                     assert!(deriv < 1e-5, "{w}x{h} {depth:?} {kernel} {wrap}: derivative error {deriv}");
@@ -145,7 +152,14 @@ fn every_shader_shape_bakes_the_same_bits_within_the_reference_tolerance() {
             for kernel in [Kernel::Forward, Kernel::Sobel, Kernel::Central4, Kernel::Smooth5] {
                 for surface in surfaces {
                     let field = random_field(w, h, SampleDepth::U16, w as u64 * 31 + h as u64);
-                    let s = BakeSettings { kernel, wrap_u: Wrap::Repeat, wrap_v: Wrap::Mirror, surface, scale: Scale::strength(3.0), ..Default::default() };
+                    let s = BakeSettings {
+                        kernel,
+                        wrap_u: Wrap::Repeat,
+                        wrap_v: Wrap::Mirror,
+                        surface,
+                        scale: Scale::strength(3.0),
+                        ..Default::default()
+                    };
                     let baked = b.bake(&field, &s, Outputs::ALL).unwrap();
                     if n == 0 {
                         let (angle, _) = compare(&mut b, &field, &s);
@@ -153,7 +167,10 @@ fn every_shader_shape_bakes_the_same_bits_within_the_reference_tolerance() {
                         first.push(baked);
                     } else {
                         let base = &first[i];
-                        assert!(baked.normals == base.normals && baked.derivatives == base.derivatives, "{texels}x{rows} texels (shared: {shared}), {kernel} {w}x{h} {surface:?} differs from 1");
+                        assert!(
+                            baked.normals == base.normals && baked.derivatives == base.derivatives,
+                            "{texels}x{rows} texels (shared: {shared}), {kernel} {w}x{h} {surface:?} differs from 1"
+                        );
                     }
                     i += 1;
                 }

@@ -180,12 +180,16 @@ fn bad_inputs() -> Vec<Case> {
         case("deep EXR", "deep.exr", "", w(exr_minimal_header(0x800, &[("type", "string", b"deepscanline".to_vec())]))),
         case("EXR with a NaN height", "nan.exr", "row 1, column 2", |p: &Path| {
             use exr::prelude::*;
-            let ch = SpecificChannels::build().with_channel("Y").with_pixel_fn(|q: Vec2<usize>| (if (q.x(), q.y()) == (2, 1) { f32::NAN } else { 0.5f32 },));
+            let ch = SpecificChannels::build()
+                .with_channel("Y")
+                .with_pixel_fn(|q: Vec2<usize>| (if (q.x(), q.y()) == (2, 1) { f32::NAN } else { 0.5f32 },));
             Image::from_channels((4, 3), ch).write().to_file(p).unwrap();
         }),
         case("EXR with an infinite height", "inf.exr", "inf", |p: &Path| {
             use exr::prelude::*;
-            let ch = SpecificChannels::build().with_channel("Y").with_pixel_fn(|q: Vec2<usize>| (if q.x() == 0 { f32::NEG_INFINITY } else { 0.5f32 },));
+            let ch = SpecificChannels::build()
+                .with_channel("Y")
+                .with_pixel_fn(|q: Vec2<usize>| (if q.x() == 0 { f32::NEG_INFINITY } else { 0.5f32 },));
             Image::from_channels((4, 3), ch).write().to_file(p).unwrap();
         }),
         case("a GIF", "anim.png", "does not read", w(b"GIF89a\x01\x00\x01\x00\x00\x00\x00;".to_vec())),
@@ -258,7 +262,12 @@ fn unreadable_files_and_unwritable_places_fail_cleanly() {
     // A full disk: a 64 KiB tmpfs, where this test may mount one.
     let full = dir.join("full");
     std::fs::create_dir(&full).unwrap();
-    let mounted = std::process::Command::new("mount").args(["-t", "tmpfs", "-o", "size=64k", "tmpfs"]).arg(&full).status().map(|s| s.success()).unwrap_or(false);
+    let mounted = std::process::Command::new("mount")
+        .args(["-t", "tmpfs", "-o", "size=64k", "tmpfs"])
+        .arg(&full)
+        .status()
+        .map(|s| s.success())
+        .unwrap_or(false);
     if !mounted {
         eprintln!("*** SKIPPED: cannot mount a small tmpfs here (needs root and mount rights): the full-disk case");
         return;
@@ -359,10 +368,16 @@ fn unusual_but_valid_inputs_decode_to_the_right_heights() {
     }
     // 16-bit and float TIFF.
     let p = dir.join("g16.tif");
-    image::ImageBuffer::<image::Luma<u16>, _>::from_raw(2, 1, vec![0u16, 65535]).unwrap().save_with_format(&p, image::ImageFormat::Tiff).unwrap();
+    image::ImageBuffer::<image::Luma<u16>, _>::from_raw(2, 1, vec![0u16, 65535])
+        .unwrap()
+        .save_with_format(&p, image::ImageFormat::Tiff)
+        .unwrap();
     assert_eq!(load_height(&p, &opts).unwrap().texels(), &[0.0, 1.0]);
     let p = dir.join("f32.tif");
-    image::Rgb32FImage::from_raw(2, 1, vec![0.25, 0.25, 0.25, -3.0, -3.0, -3.0]).unwrap().save_with_format(&p, image::ImageFormat::Tiff).unwrap();
+    image::Rgb32FImage::from_raw(2, 1, vec![0.25, 0.25, 0.25, -3.0, -3.0, -3.0])
+        .unwrap()
+        .save_with_format(&p, image::ImageFormat::Tiff)
+        .unwrap();
     let f = load_height(&p, &opts).unwrap();
     assert!((f.texels()[0] - 0.25).abs() < 1e-6 && (f.texels()[1] + 3.0).abs() < 1e-5, "{:?}", f.texels());
     // A CMYK JPEG decodes (to RGB, then luma): white paper is high.
@@ -377,7 +392,11 @@ fn unusual_but_valid_inputs_decode_to_the_right_heights() {
     use exr::prelude::*;
     let p = dir.join("tiled.exr");
     let ch = SpecificChannels::build().with_channel("Y").with_pixel_fn(|q: Vec2<usize>| (q.x() as f32,));
-    let enc = Encoding { compression: exr::compression::Compression::ZIP16, blocks: Blocks::Tiles(Vec2(4, 4)), line_order: LineOrder::Increasing };
+    let enc = Encoding {
+        compression: exr::compression::Compression::ZIP16,
+        blocks: Blocks::Tiles(Vec2(4, 4)),
+        line_order: LineOrder::Increasing,
+    };
     Image::from_encoded_channels((10, 6), enc, ch).write().to_file(&p).unwrap();
     assert_eq!(load_height(&p, &opts).unwrap().texels()[..3], [0.0, 1.0, 2.0]);
     let p = dir.join("mip.exr");
@@ -387,19 +406,38 @@ fn unusual_but_valid_inputs_decode_to_the_right_heights() {
         rounding_mode: exr::math::RoundingMode::Down,
     };
     let list: SmallVec<[AnyChannel<Levels<FlatSamples>>; 4]> = SmallVec::from_vec(vec![AnyChannel::new("Y", levels)]);
-    let enc = Encoding { compression: exr::compression::Compression::Uncompressed, blocks: Blocks::Tiles(Vec2(4, 4)), line_order: LineOrder::Increasing };
+    let enc = Encoding {
+        compression: exr::compression::Compression::Uncompressed,
+        blocks: Blocks::Tiles(Vec2(4, 4)),
+        line_order: LineOrder::Increasing,
+    };
     Image::from_layer(Layer::new((8, 4), LayerAttributes::default(), enc, AnyChannels::sort(list))).write().to_file(&p).unwrap();
     let f = load_height(&p, &opts).unwrap();
     assert_eq!((f.width(), f.height(), f.texels()[0]), (8, 4, 0.5), "level 0");
     let p = dir.join("parts.exr");
-    let a = Layer::new((3, 2), LayerAttributes::named("first"), Encoding::UNCOMPRESSED, SpecificChannels::build().with_channel("Y").with_pixel_fn(|_| (7.0f32,)));
-    let b = Layer::new((5, 5), LayerAttributes::named("second"), Encoding::UNCOMPRESSED, SpecificChannels::build().with_channel("Y").with_pixel_fn(|_| (9.0f32,)));
+    let a = Layer::new(
+        (3, 2),
+        LayerAttributes::named("first"),
+        Encoding::UNCOMPRESSED,
+        SpecificChannels::build().with_channel("Y").with_pixel_fn(|_| (7.0f32,)),
+    );
+    let b = Layer::new(
+        (5, 5),
+        LayerAttributes::named("second"),
+        Encoding::UNCOMPRESSED,
+        SpecificChannels::build().with_channel("Y").with_pixel_fn(|_| (9.0f32,)),
+    );
     Image::empty(ImageAttributes::new(IntegerBounds::from_dimensions((5, 5)))).with_layer(a).with_layer(b).write().to_file(&p).unwrap();
     let f = load_height(&p, &opts).unwrap();
     assert_eq!((f.width(), f.height(), f.texels()[0]), (3, 2, 7.0), "the first part");
     let p = dir.join("offset.exr");
     let attrs = LayerAttributes { layer_position: Vec2(10, 20), ..LayerAttributes::default() };
-    let layer = Layer::new((4, 2), attrs, Encoding::UNCOMPRESSED, SpecificChannels::build().with_channel("Y").with_pixel_fn(|q: Vec2<usize>| (q.y() as f32,)));
+    let layer = Layer::new(
+        (4, 2),
+        attrs,
+        Encoding::UNCOMPRESSED,
+        SpecificChannels::build().with_channel("Y").with_pixel_fn(|q: Vec2<usize>| (q.y() as f32,)),
+    );
     Image::from_layer(layer).write().to_file(&p).unwrap();
     let f = load_height(&p, &opts).unwrap();
     assert_eq!((f.width(), f.height()), (4, 2));

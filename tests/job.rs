@@ -78,8 +78,7 @@ fn every_bake_setting_is_a_scene_key_of_the_same_name_and_meaning() {
         assert_ne!(cli, JobSpec::default(), "--{long}'s sample must differ from the default");
     }
     // All of them at once, as one scene table and one command line.
-    let args: Vec<String> =
-        SAMPLES.iter().map(|(l, f, _)| if f.is_empty() { format!("--{l}") } else { format!("--{l}={f}") }).collect();
+    let args: Vec<String> = SAMPLES.iter().map(|(l, f, _)| if f.is_empty() { format!("--{l}") } else { format!("--{l}={f}") }).collect();
     let text: String = SAMPLES.iter().map(|(l, _, t)| format!("{} = {t}\n", key_of(l))).collect();
     assert_eq!(from_flags(&args), from_toml(&text));
 }
@@ -128,7 +127,11 @@ fn the_cache_key_is_canonical_versioned_and_changes_with_every_setting() {
 
 fn write_scene(dir: &Path) {
     common::write_gray16(&dir.join("h.png"), 8, 8, &(0..64).map(|i| i * 1000).collect::<Vec<u16>>());
-    std::fs::write(dir.join("s.toml"), "[defaults]\noutput_dir = \"out\"\nstrength = 2.0\n\n[[job]]\ninput = \"h.png\"\noutputs = [\"normal_png\"]\n").unwrap();
+    std::fs::write(
+        dir.join("s.toml"),
+        "[defaults]\noutput_dir = \"out\"\nstrength = 2.0\n\n[[job]]\ninput = \"h.png\"\noutputs = [\"normal_png\"]\n",
+    )
+    .unwrap();
 }
 
 #[test]
@@ -140,7 +143,11 @@ fn the_cache_key_ignores_where_the_scene_is_and_when_it_is_read() {
     let first = key(a.path());
     std::thread::sleep(std::time::Duration::from_millis(20));
     assert_eq!(first, key(b.path()), "the same scene in another folder, read later");
-    std::fs::write(a.path().join("s.toml"), "[defaults]\noutput_dir = \"out\"\nstrength = 2.5\n\n[[job]]\ninput = \"h.png\"\noutputs = [\"normal_png\"]\n").unwrap();
+    std::fs::write(
+        a.path().join("s.toml"),
+        "[defaults]\noutput_dir = \"out\"\nstrength = 2.5\n\n[[job]]\ninput = \"h.png\"\noutputs = [\"normal_png\"]\n",
+    )
+    .unwrap();
     assert_ne!(first, key(a.path()), "a changed setting");
 }
 
@@ -159,7 +166,8 @@ fn a_scene_job_writes_the_bytes_bake_writes_with_the_same_settings() {
         ("bits", "8", "8"),
         ("invert", "true", ""),
     ];
-    let mut toml = String::from("[defaults]\noutput_dir = \"out\"\n\n[[job]]\ninput = \"h.png\"\noutputs = [\"normal_png\", \"derivatives\"]\n");
+    let mut toml =
+        String::from("[defaults]\noutput_dir = \"out\"\n\n[[job]]\ninput = \"h.png\"\noutputs = [\"normal_png\", \"derivatives\"]\n");
     let mut args: Vec<String> = ["bake", "h.png", "-o", "n.png", "--derivatives", "d.exr"].map(String::from).to_vec();
     for (key, value, flag) in settings {
         toml.push_str(&format!("{key} = {value}\n"));

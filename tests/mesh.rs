@@ -13,7 +13,15 @@ use common::{angle_deg, assert_no_validation_messages, baker, cli, widen};
 use std::f64::consts::PI;
 
 fn flat(kernel: Kernel, wrap_u: Wrap, wrap_v: Wrap, strength: f64) -> BakeSettings {
-    BakeSettings { kernel, wrap_u, wrap_v, scale: Scale::strength(strength), green: Default::default(), surface: Surface::TANGENT, uv: UvTransform::IDENTITY }
+    BakeSettings {
+        kernel,
+        wrap_u,
+        wrap_v,
+        scale: Scale::strength(strength),
+        green: Default::default(),
+        surface: Surface::TANGENT,
+        uv: UvTransform::IDENTITY,
+    }
 }
 
 /// Smooth bumps on a lat/long map: periodic in longitude.
@@ -49,9 +57,19 @@ fn sphere_error(segments: u32, rings: u32, tangents: bool, dir: &std::path::Path
     let field = globe(w, h);
     let range = 0.05;
     let mut baker = baker()?;
-    let analytic = BakeSettings { surface: Surface::Sphere { radius: 1.0 }, scale: Scale::strength(range), wrap_u: Wrap::Repeat, ..flat(Kernel::Sobel, Wrap::Repeat, Wrap::Clamp, 1.0) };
+    let analytic = BakeSettings {
+        surface: Surface::Sphere { radius: 1.0 },
+        scale: Scale::strength(range),
+        wrap_u: Wrap::Repeat,
+        ..flat(Kernel::Sobel, Wrap::Repeat, Wrap::Clamp, 1.0)
+    };
     let want = baker.bake(&field, &analytic, Outputs::NORMALS).unwrap().normals.unwrap();
-    let path = save(dir, &format!("sphere{segments}{}.gltf", if tangents { "t" } else { "" }), &uv_sphere(segments, rings), Write { tangents, ..Write::default() });
+    let path = save(
+        dir,
+        &format!("sphere{segments}{}.gltf", if tangents { "t" } else { "" }),
+        &uv_sphere(segments, rings),
+        Write { tangents, ..Write::default() },
+    );
     let loaded = load_mesh(&path).unwrap();
     assert_eq!(loaded.generated_tangents, !tangents);
     let job = MeshJob { scale: MeshScale::HeightRange(range), padding: 4, object_space: true };
@@ -115,7 +133,15 @@ fn against_reference(path: &std::path::Path, w: u32, h: u32, settings: &BakeSett
     assert_eq!(got.ids, cov.ids, "{}: coverage differs from the reference", path.display());
     assert!(got.covered > 0 && got.padded > 0, "{}: {} covered, {} padded", path.display(), got.covered, got.padded);
     for (i, (g, r)) in got.normals.texels.iter().zip(&want).enumerate() {
-        let a = if r.iter().all(|&v| v == 0.0) { if g.iter().all(|&v| v == 0.0) { 0.0 } else { 180.0 } } else { angle_deg(widen(*g), *r) };
+        let a = if r.iter().all(|&v| v == 0.0) {
+            if g.iter().all(|&v| v == 0.0) {
+                0.0
+            } else {
+                180.0
+            }
+        } else {
+            angle_deg(widen(*g), *r)
+        };
         assert!(a < 0.05, "{}: texel {i} ({}, {}) is {a}° from the reference: {g:?} vs {r:?}", path.display(), i as u32 % w, i as u32 / w);
     }
 }
@@ -145,8 +171,20 @@ fn a_non_uniformly_scaled_plane_with_a_mirrored_half_matches_the_reference() {
     // Two quads: the right one maps its UVs mirrored along u (tangent w = −1 in the file).
     let mut m = TestMesh::default();
     let (n, t) = ([0.0, 0.0, 1.0], [1.0, 0.0, 0.0, 1.0]);
-    push_quad(&mut m, [[-1.0, -1.0, 0.0], [0.0, -1.0, 0.0], [0.0, 1.0, 0.0], [-1.0, 1.0, 0.0]], [[0.031, 0.042], [0.473, 0.042], [0.473, 0.951], [0.031, 0.951]], n, t);
-    push_quad(&mut m, [[0.0, -1.0, 0.0], [1.0, -1.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]], [[0.962, 0.042], [0.527, 0.042], [0.527, 0.951], [0.962, 0.951]], n, [-1.0, 0.0, 0.0, -1.0]);
+    push_quad(
+        &mut m,
+        [[-1.0, -1.0, 0.0], [0.0, -1.0, 0.0], [0.0, 1.0, 0.0], [-1.0, 1.0, 0.0]],
+        [[0.031, 0.042], [0.473, 0.042], [0.473, 0.951], [0.031, 0.951]],
+        n,
+        t,
+    );
+    push_quad(
+        &mut m,
+        [[0.0, -1.0, 0.0], [1.0, -1.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]],
+        [[0.962, 0.042], [0.527, 0.042], [0.527, 0.951], [0.962, 0.951]],
+        n,
+        [-1.0, 0.0, 0.0, -1.0],
+    );
     // Scale (3, 0.5, 1) after a 30° turn about Z, and a translation.
     let (s, c) = (30f32.to_radians().sin(), 30f32.to_radians().cos());
     let matrix = [3.0 * c, 0.5 * s, 0.0, 0.0, -3.0 * s, 0.5 * c, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.2, -0.1, 0.3, 1.0];
@@ -172,8 +210,12 @@ fn object_space_converted_back_with_the_frames_is_the_tangent_bake() {
     let (w, h) = (192, 96);
     let field = globe(w, h);
     let settings = flat(Kernel::Sobel, Wrap::Repeat, Wrap::Clamp, 3.0);
-    let object = baker.bake_mesh(&field, &settings, &loaded.mesh, &MeshJob { scale: MeshScale::Strength(3.0), padding: 0, object_space: true }).unwrap();
-    let tangent = baker.bake_mesh(&field, &settings, &loaded.mesh, &MeshJob { scale: MeshScale::Strength(3.0), padding: 0, object_space: false }).unwrap();
+    let object = baker
+        .bake_mesh(&field, &settings, &loaded.mesh, &MeshJob { scale: MeshScale::Strength(3.0), padding: 0, object_space: true })
+        .unwrap();
+    let tangent = baker
+        .bake_mesh(&field, &settings, &loaded.mesh, &MeshJob { scale: MeshScale::Strength(3.0), padding: 0, object_space: false })
+        .unwrap();
     let core = baker.bake(&field, &settings, Outputs::NORMALS).unwrap().normals.unwrap();
     assert_no_validation_messages(&baker);
     let corners = mm::texel_corners(&loaded.mesh, w, h);
@@ -215,7 +257,14 @@ fn shared_edges_through_texel_centres_leave_no_cracks_or_double_coverage() {
         load_mesh(&path).unwrap().mesh
     };
     let field = waves(w, h);
-    let got = baker.bake_mesh(&field, &flat(Kernel::Sobel, Wrap::Clamp, Wrap::Clamp, 1.0), &mesh, &MeshJob { scale: MeshScale::Strength(1.0), padding: 0, object_space: true }).unwrap();
+    let got = baker
+        .bake_mesh(
+            &field,
+            &flat(Kernel::Sobel, Wrap::Clamp, Wrap::Clamp, 1.0),
+            &mesh,
+            &MeshJob { scale: MeshScale::Strength(1.0), padding: 0, object_space: true },
+        )
+        .unwrap();
     assert_no_validation_messages(&baker);
     assert_eq!(got.overlap_texels, 0, "no texel is covered twice");
     // The outline runs through texel centres: x from 4.5 to 60.5, y (rows down, v up) from 3.5
@@ -232,11 +281,24 @@ fn shared_edges_through_texel_centres_leave_no_cracks_or_double_coverage() {
     // Two triangles over the whole map: each covers far more centres than one invocation's loop
     // may run on lavapipe (65535 iterations), so this fails unless the work is split in spans.
     let mut quad = TestMesh::default();
-    push_quad(&mut quad, [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]], [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0, 1.0]);
+    push_quad(
+        &mut quad,
+        [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]],
+        [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]],
+        [0.0, 0.0, 1.0],
+        [1.0, 0.0, 0.0, 1.0],
+    );
     let tmp = tempfile::tempdir().unwrap();
     let quad = load_mesh(&save(tmp.path(), "quad.glb", &quad, Write::default())).unwrap().mesh;
     let (w, h) = (640, 480);
-    let got = baker.bake_mesh(&waves(w, h), &flat(Kernel::Sobel, Wrap::Clamp, Wrap::Clamp, 1.0), &quad, &MeshJob { scale: MeshScale::Strength(1.0), padding: 0, object_space: false }).unwrap();
+    let got = baker
+        .bake_mesh(
+            &waves(w, h),
+            &flat(Kernel::Sobel, Wrap::Clamp, Wrap::Clamp, 1.0),
+            &quad,
+            &MeshJob { scale: MeshScale::Strength(1.0), padding: 0, object_space: false },
+        )
+        .unwrap();
     assert_eq!((got.covered, got.overlap_texels), ((w * h) as u64, 0));
     assert_no_validation_messages(&baker);
 }
@@ -252,7 +314,14 @@ fn overlapping_islands_are_counted_and_the_first_triangle_wins() {
     let tmp = tempfile::tempdir().unwrap();
     let mesh = load_mesh(&save(tmp.path(), "overlap.gltf", &m, Write::default())).unwrap().mesh;
     let (w, h) = (40, 40);
-    let got = baker.bake_mesh(&waves(w, h), &flat(Kernel::Sobel, Wrap::Clamp, Wrap::Clamp, 1.0), &mesh, &MeshJob { scale: MeshScale::Strength(1.0), padding: 2, object_space: true }).unwrap();
+    let got = baker
+        .bake_mesh(
+            &waves(w, h),
+            &flat(Kernel::Sobel, Wrap::Clamp, Wrap::Clamp, 1.0),
+            &mesh,
+            &MeshJob { scale: MeshScale::Strength(1.0), padding: 2, object_space: true },
+        )
+        .unwrap();
     // The overlap is u ∈ [0.35, 0.6]: 10 columns × 20 rows.
     assert_eq!(got.overlap_texels, 200);
     assert_eq!(got.overlapping_triangles, 2, "the second quad's two triangles lose texels");
@@ -277,7 +346,8 @@ fn every_mesh_node_and_triangle_primitive_of_a_gltf_is_baked() {
     fan.indices = vec![0, 1, 2, 3];
     let mut lines = list.clone();
     lines.indices = vec![0, 1, 1, 2];
-    let moved = Write { matrix: Some([1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 5.0, 0.0, 0.0, 1.0]), ..Write::default() };
+    let moved =
+        Write { matrix: Some([1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 5.0, 0.0, 0.0, 1.0]), ..Write::default() };
     let tmp = tempfile::tempdir().unwrap();
     let path = tmp.path().join("parts.glb");
     write_gltf_parts(
@@ -294,7 +364,14 @@ fn every_mesh_node_and_triangle_primitive_of_a_gltf_is_baked() {
     assert!(loaded.mesh.positions[6..12].iter().all(|p| p[0] >= 5.0), "the strip's node moves it by 5 along x");
     let Some(mut baker) = baker() else { return };
     let (w, h) = (50, 50);
-    let got = baker.bake_mesh(&waves(w, h), &flat(Kernel::Sobel, Wrap::Clamp, Wrap::Clamp, 1.0), &loaded.mesh, &MeshJob { scale: MeshScale::Strength(1.0), padding: 0, object_space: true }).unwrap();
+    let got = baker
+        .bake_mesh(
+            &waves(w, h),
+            &flat(Kernel::Sobel, Wrap::Clamp, Wrap::Clamp, 1.0),
+            &loaded.mesh,
+            &MeshJob { scale: MeshScale::Strength(1.0), padding: 0, object_space: true },
+        )
+        .unwrap();
     // Three 15×15-texel squares, none overlapping.
     assert_eq!((got.covered, got.overlap_texels), (3 * 15 * 15, 0));
     assert_no_validation_messages(&baker);
@@ -305,7 +382,13 @@ fn uvs_outside_the_unit_square_wrap_under_repeat_and_clip_under_clamp() {
     let Some(mut baker) = baker() else { return };
     let mut m = TestMesh::default();
     let (n, t) = ([0.0, 0.0, 1.0], [1.0, 0.0, 0.0, 1.0]);
-    push_quad(&mut m, [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]], [[1.1, -0.9], [1.4, -0.9], [1.4, -0.6], [1.1, -0.6]], n, t);
+    push_quad(
+        &mut m,
+        [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]],
+        [[1.1, -0.9], [1.4, -0.9], [1.4, -0.6], [1.1, -0.6]],
+        n,
+        t,
+    );
     let tmp = tempfile::tempdir().unwrap();
     let mesh = load_mesh(&save(tmp.path(), "outside.gltf", &m, Write::default())).unwrap().mesh;
     let (w, h) = (20, 20);
@@ -325,10 +408,33 @@ fn the_cli_bakes_a_mesh_with_padding_and_a_preview() {
     let dir = tmp.path();
     save(dir, "sphere.glb", &uv_sphere(64, 32), Write::default());
     let field = globe(256, 128);
-    common::write_gray16(&dir.join("h.png"), 256, 128, &field.texels().iter().map(|&v| (v.clamp(0.0, 1.0) * 65535.0).round() as u16).collect::<Vec<_>>());
+    common::write_gray16(
+        &dir.join("h.png"),
+        256,
+        128,
+        &field.texels().iter().map(|&v| (v.clamp(0.0, 1.0) * 65535.0).round() as u16).collect::<Vec<_>>(),
+    );
     let Some(mut cmd) = cli() else { return };
     let out = cmd
-        .args(["bake", "h.png", "--mesh", "sphere.glb", "--wrap-u", "repeat", "--height-range", "0.05", "-o", "n.png", "-o", "n.exr", "--preview", "p.png", "--padding", "8", "--timings"])
+        .args([
+            "bake",
+            "h.png",
+            "--mesh",
+            "sphere.glb",
+            "--wrap-u",
+            "repeat",
+            "--height-range",
+            "0.05",
+            "-o",
+            "n.png",
+            "-o",
+            "n.exr",
+            "--preview",
+            "p.png",
+            "--padding",
+            "8",
+            "--timings",
+        ])
         .current_dir(dir)
         .output()
         .unwrap();
@@ -350,7 +456,23 @@ fn the_cli_bakes_a_mesh_with_padding_and_a_preview() {
     // Orthographic view from +Z, light from the upper left: the upper left is brighter.
     let Some(mut cmd) = cli() else { return };
     let out = cmd
-        .args(["bake", "h.png", "--mesh", "sphere.glb", "--space", "tangent", "-o", "t.png", "--preview", "q.png", "--projection", "orthographic", "--view-from", "0,0,1", "--light=-1,1,1"])
+        .args([
+            "bake",
+            "h.png",
+            "--mesh",
+            "sphere.glb",
+            "--space",
+            "tangent",
+            "-o",
+            "t.png",
+            "--preview",
+            "q.png",
+            "--projection",
+            "orthographic",
+            "--view-from",
+            "0,0,1",
+            "--light=-1,1,1",
+        ])
         .current_dir(dir)
         .output()
         .unwrap();
@@ -452,7 +574,9 @@ fn the_mesh_preview_matches_its_cpu_reference() {
         let loaded = load_mesh(&save(tmp.path(), name, &mesh, Write::default())).unwrap();
         let (w, h) = (128, 64);
         let settings = BakeSettings { green: bumpbake::Green::Down, ..flat(Kernel::Sobel, wrap_u, Wrap::Clamp, 4.0) };
-        let baked = baker.bake_mesh(&globe(w, h), &settings, &loaded.mesh, &MeshJob { scale: MeshScale::Strength(4.0), padding: 4, object_space }).unwrap();
+        let baked = baker
+            .bake_mesh(&globe(w, h), &settings, &loaded.mesh, &MeshJob { scale: MeshScale::Strength(4.0), padding: 4, object_space })
+            .unwrap();
         let s = PreviewSettings { size: 160, ..PreviewSettings::default() };
         let view = MeshView { projection, from };
         let got = baker.preview_mesh(&loaded.mesh, &baked.normals, object_space, &settings, &s, &view).unwrap();
@@ -464,7 +588,9 @@ fn the_mesh_preview_matches_its_cpu_reference() {
         for (i, (g, r)) in got.pixels.iter().zip(&want).enumerate() {
             let (x, y) = (i % size, i / size);
             let same_around = (x > 0 && y > 0 && x + 1 < size && y + 1 < size)
-                && (-1..=1).all(|dy: isize| (-1..=1).all(|dx: isize| ids[(y as isize + dy) as usize * size + (x as isize + dx) as usize] == ids[i]));
+                && (-1..=1).all(|dy: isize| {
+                    (-1..=1).all(|dx: isize| ids[(y as isize + dy) as usize * size + (x as isize + dx) as usize] == ids[i])
+                });
             let d = g.iter().zip(r).map(|(a, b)| a.abs_diff(*b)).max().unwrap();
             if same_around {
                 interior += (ids[i] != Coverage::NONE) as usize;
@@ -485,7 +611,12 @@ fn a_scene_bakes_mesh_jobs_as_bake_does_and_skips_them_when_up_to_date() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path();
     let field = waves(96, 64);
-    common::write_gray16(&dir.join("h.png"), 96, 64, &field.texels().iter().map(|&v| ((v / 6.0).clamp(0.0, 1.0) * 65535.0).round() as u16).collect::<Vec<_>>());
+    common::write_gray16(
+        &dir.join("h.png"),
+        96,
+        64,
+        &field.texels().iter().map(|&v| ((v / 6.0).clamp(0.0, 1.0) * 65535.0).round() as u16).collect::<Vec<_>>(),
+    );
     save(dir, "cube.gltf", &atlas_cube(), Write::default());
     std::fs::write(
         dir.join("scene.toml"),
@@ -502,7 +633,13 @@ fn a_scene_bakes_mesh_jobs_as_bake_does_and_skips_them_when_up_to_date() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     for (space, extra) in [("object", vec!["--padding", "5"]), ("tangent", vec!["--space", "tangent"])] {
         let file = format!("bake_{space}.png");
-        let out = cli().unwrap().args(["bake", "h.png", "--mesh", "cube.gltf", "--strength", "3", "-o", &file]).args(&extra).current_dir(dir).output().unwrap();
+        let out = cli()
+            .unwrap()
+            .args(["bake", "h.png", "--mesh", "cube.gltf", "--strength", "3", "-o", &file])
+            .args(&extra)
+            .current_dir(dir)
+            .output()
+            .unwrap();
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
         let (a, b) = (std::fs::read(dir.join(&file)).unwrap(), std::fs::read(dir.join(format!("out/h_{space}.png"))).unwrap());
         assert!(a == b, "{space}: batch and bake outputs differ");

@@ -51,7 +51,13 @@ fn openimageio_reads_the_values_the_reference_predicts() {
         .output()
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let s = BakeSettings { kernel: Kernel::Prewitt, wrap_u: Wrap::Repeat, wrap_v: Wrap::Repeat, scale: Scale::strength(3.0), ..Default::default() };
+    let s = BakeSettings {
+        kernel: Kernel::Prewitt,
+        wrap_u: Wrap::Repeat,
+        wrap_v: Wrap::Repeat,
+        scale: Scale::strength(3.0),
+        ..Default::default()
+    };
     let want = reference::bake(&field, &s);
 
     let Some(exr) = oiio_dump(&dir.path().join("n32.exr"), 3) else { return };

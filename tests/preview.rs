@@ -22,14 +22,18 @@ fn largest_channel_difference(a: &[[u8; 4]], b: &[[u8; 4]]) -> u8 {
 fn gpu_previews_match_the_cpu_reference_within_one_code() {
     let Some(mut baker) = baker() else { return };
     let field = bumps(96, 48);
-    let tangent = baker.bake(&field, &BakeSettings { scale: Scale::strength(6.0), ..Default::default() }, Outputs::NORMALS).unwrap().normals.unwrap();
+    let tangent =
+        baker.bake(&field, &BakeSettings { scale: Scale::strength(6.0), ..Default::default() }, Outputs::NORMALS).unwrap().normals.unwrap();
     let sphere_bake = BakeSettings { surface: Surface::Sphere { radius: 1.0 }, scale: Scale::strength(0.05), ..Default::default() };
     let object = baker.bake(&field, &sphere_bake, Outputs::NORMALS).unwrap().normals.unwrap();
     let cases: [(&NormalMap, PreviewSettings); 4] = [
         (&tangent, PreviewSettings::default()),
         (&tangent, PreviewSettings { view: View::Sphere, size: 200, ..Default::default() }),
         (&object, PreviewSettings { view: View::Sphere, space: Space::Object, size: 160, yaw_deg: 70.0, ..Default::default() }),
-        (&tangent, PreviewSettings { light: [0.9, -0.2, 0.3], shininess: 8.0, specular: 0.8, albedo: [0.9, 0.5, 0.2], ..Default::default() }),
+        (
+            &tangent,
+            PreviewSettings { light: [0.9, -0.2, 0.3], shininess: 8.0, specular: 0.8, albedo: [0.9, 0.5, 0.2], ..Default::default() },
+        ),
     ];
     for (normals, s) in cases {
         let gpu = baker.preview(normals, &s).unwrap();

@@ -54,7 +54,11 @@ fn png_rows_give_the_heights_of_the_samples_for_every_layout() {
             .chunks_exact(bps * spp)
             .map(|px| {
                 let s = &px[pick * bps..(pick + 1) * bps];
-                if bps == 1 { s[0] as f32 / 255.0 } else { u16::from_be_bytes([s[0], s[1]]) as f32 / 65535.0 }
+                if bps == 1 {
+                    s[0] as f32 / 255.0
+                } else {
+                    u16::from_be_bytes([s[0], s[1]]) as f32 / 65535.0
+                }
             })
             .collect();
         let options = DecodeOptions { channel, ..Default::default() };
@@ -86,7 +90,8 @@ fn write_exr_y(path: &Path, w: usize, h: usize, f16: bool, compression: exr::com
         FlatSamples::F32((0..w * h).map(|i| f(i % w, i / w)).collect())
     };
     let encoding = Encoding { compression, blocks: Blocks::ScanLines, line_order: LineOrder::Increasing };
-    let layer = Layer::new((w, h), LayerAttributes::default(), encoding, AnyChannels::sort(smallvec::smallvec![AnyChannel::new("Y", samples)]));
+    let layer =
+        Layer::new((w, h), LayerAttributes::default(), encoding, AnyChannels::sort(smallvec::smallvec![AnyChannel::new("Y", samples)]));
     Image::from_layer(layer).write().to_file(path).unwrap();
 }
 
@@ -94,7 +99,9 @@ fn write_exr_y(path: &Path, w: usize, h: usize, f16: bool, compression: exr::com
 fn scan_line_exr_streams_the_heights_the_whole_decoder_reads() {
     use exr::compression::Compression as C;
     let dir = tempfile::tempdir().unwrap();
-    for (i, (f16, c)) in [(true, C::ZIP16), (false, C::ZIP16), (false, C::Uncompressed), (true, C::PIZ), (false, C::RLE)].into_iter().enumerate() {
+    for (i, (f16, c)) in
+        [(true, C::ZIP16), (false, C::ZIP16), (false, C::Uncompressed), (true, C::PIZ), (false, C::RLE)].into_iter().enumerate()
+    {
         let p = dir.path().join(format!("y{i}.exr"));
         write_exr_y(&p, 37, 41, f16, c, |x, y| (x as f32 * 0.37).sin() * 3.0 + y as f32 * 0.01);
         for invert in [false, true] {
@@ -205,7 +212,12 @@ fn a_65536_wide_strip_bakes_in_bands() {
     assert_eq!((cw, ch, codes.len()), (w, h, (w * h * 3) as usize));
     // Tiled into narrower columns, the strip gives the same bytes.
     let first = std::fs::read(dir.path().join("n.png")).unwrap();
-    let out = cli().unwrap().current_dir(dir.path()).args(["bake", "h.png", "-o", "n.png", "--wrap", "repeat", "--tile", "5000"]).output().unwrap();
+    let out = cli()
+        .unwrap()
+        .current_dir(dir.path())
+        .args(["bake", "h.png", "-o", "n.png", "--wrap", "repeat", "--tile", "5000"])
+        .output()
+        .unwrap();
     assert!(out.status.success());
     assert!(std::fs::read(dir.path().join("n.png")).unwrap() == first, "--tile 5000 changed the strip");
 }
@@ -217,7 +229,8 @@ fn the_pipeline_cache_is_reused_and_a_corrupt_or_foreign_file_is_ignored() {
     let cache = dir.path().join("cache");
     let bake = || {
         let mut cmd = cli()?;
-        let out = cmd.current_dir(dir.path()).env("XDG_CACHE_HOME", &cache).args(["bake", "h.png", "-o", "n.png", "--timings"]).output().unwrap();
+        let out =
+            cmd.current_dir(dir.path()).env("XDG_CACHE_HOME", &cache).args(["bake", "h.png", "-o", "n.png", "--timings"]).output().unwrap();
         let err = String::from_utf8_lossy(&out.stderr).to_string();
         assert!(out.status.success(), "{err}");
         Some((err, std::fs::read(dir.path().join("n.png")).unwrap()))
@@ -255,7 +268,9 @@ fn packed_readback_writes_the_bytes_the_float_path_writes() {
     };
     let read = |name: &str| std::fs::read(dir.path().join(name)).unwrap();
     // Tiny strengths put components near 0 (half subnormals), huge ones near ±1 and 0.
-    for extra in [&["--strength", "1"][..], &["--strength", "1e-5"], &["--strength", "3e4", "--kernel", "forward"], &["--surface", "sphere"]] {
+    for extra in
+        [&["--strength", "1"][..], &["--strength", "1e-5"], &["--strength", "3e4", "--kernel", "forward"], &["--surface", "sphere"]]
+    {
         for (single, bits) in [("p.png", "8"), ("p.png", "16"), ("p.exr", "16")] {
             let Some(()) = bake(&[&["-o", single, "--bits", bits], extra].concat()) else { return };
             let packed = read(single);

@@ -30,7 +30,14 @@ fn stiff_and_extreme_inputs_give_finite_unit_normals_that_match_the_reference() 
                 let mut previous_tilt: Option<Vec<f64>> = None;
                 for strength in STRENGTHS {
                     let what = format!("{} {kernel} {wrap} S={strength:e}", sf.name);
-                    let s = BakeSettings { kernel, wrap_u: wrap, wrap_v: wrap, scale: Scale::strength(strength), green: Green::Up, ..Default::default() };
+                    let s = BakeSettings {
+                        kernel,
+                        wrap_u: wrap,
+                        wrap_v: wrap,
+                        scale: Scale::strength(strength),
+                        green: Green::Up,
+                        ..Default::default()
+                    };
                     let baked = baker.bake(&sf.field, &s, Outputs::ALL).unwrap();
                     let normals = baked.normals.unwrap();
                     let derivs = baked.derivatives.unwrap();

@@ -131,7 +131,16 @@ impl Baker {
             (_, 1) => Shape::Texels(texels),
             (_, r) => Shape::Block(texels, r),
         };
-        Ok(Self { pipelines: BakePipelines::default(), previews: HashMap::new(), mesh_pipelines: HashMap::new(), submitter, ctx, tile: options.tile, limits, shape })
+        Ok(Self {
+            pipelines: BakePipelines::default(),
+            previews: HashMap::new(),
+            mesh_pipelines: HashMap::new(),
+            submitter,
+            ctx,
+            tile: options.tile,
+            limits,
+            shape,
+        })
     }
 
     /// The device the baker runs on.
@@ -245,4 +254,3 @@ impl Drop for Baker {
         }
     }
 }
-

@@ -106,4 +106,3 @@ pub fn packing_for(outputs: &[Content], encode: &crate::io::EncodeOptions) -> Pa
         _ => Packing::F32,
     }
 }
-

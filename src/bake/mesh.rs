@@ -106,7 +106,11 @@ pub(crate) fn spans(corners: &[[f32; 2]], w: u32, h: u32, repeat_u: bool, repeat
     let range = |a: f32, b: f32, c: f32, n: u32, repeat: bool| {
         let lo = (a.min(b).min(c) as f64 - 0.5).ceil() as i64 - 1;
         let hi = ((a.max(b).max(c) as f64 - 0.5).floor() as i64 + 1).min(lo + MAX_SPAN);
-        if repeat { (lo, hi) } else { (lo.max(0), hi.min(n as i64 - 1)) }
+        if repeat {
+            (lo, hi)
+        } else {
+            (lo.max(0), hi.min(n as i64 - 1))
+        }
     };
     for (t, v) in corners.chunks_exact(3).enumerate() {
         let (c0, c1) = range(v[0][0], v[1][0], v[2][0], w, repeat_u);
@@ -354,7 +358,13 @@ impl Baker {
             overlap_texels,
             overlapping_triangles,
             padded,
-            times: MeshTimes { core: t_core, passes: started.elapsed(), raster_gpu, rings: t_rings, padding_gpu: padding_gpu.filter(|_| raster_gpu.is_some()) },
+            times: MeshTimes {
+                core: t_core,
+                passes: started.elapsed(),
+                raster_gpu,
+                rings: t_rings,
+                padding_gpu: padding_gpu.filter(|_| raster_gpu.is_some()),
+            },
         })
     }
 }
@@ -368,7 +378,6 @@ pub fn oct_pack(n: [f32; 3]) -> u32 {
     let q = |v: f32| ((v.clamp(-1.0, 1.0) * 32767.0).round() as i16) as u16 as u32;
     q(ex) | (q(ey) << 16)
 }
-
 
 #[cfg(test)]
 mod tests {

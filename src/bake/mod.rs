@@ -2,8 +2,8 @@
 //! buffers and tiles a bake needs; [`Baker`] owns one Vulkan context and runs plans on it,
 //! band by band ([`stream`]).
 
-pub mod band;
 pub mod baker;
+pub mod band;
 pub mod mesh;
 pub mod pipelines;
 pub mod plan;
@@ -13,9 +13,9 @@ pub mod probe;
 pub mod push;
 pub mod stream;
 
+pub use baker::{BakeStats, Baked, Baker, BakerOptions};
 pub use band::{file_sinks, packing_for, Band, BandDerivatives, BandNormals, BandSink};
-pub use baker::{Baked, BakeStats, Baker, BakerOptions};
-pub use pipelines::{pipeline_label, Shape};
 pub use mesh::{MeshBaked, MeshJob, MeshTimes};
-pub use preview::Preview;
+pub use pipelines::{pipeline_label, Shape};
 pub use plan::{BakePlan, BufferPlan, BufferRole, Packing, Rect, Tile, Variant, MAX_STREAMED_TEXELS, MAX_TEXELS};
+pub use preview::Preview;

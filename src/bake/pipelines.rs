@@ -38,7 +38,17 @@ impl PipelineKey {
             Shape::Texels(n) => (n, 1, false),
             Shape::Block(n, r) => (n, r, false),
         };
-        Self { variant, kernel: s.kernel, green: s.green, surface: surface_id(&s.surface), sampled, texels, rows, packing: Default::default(), shared }
+        Self {
+            variant,
+            kernel: s.kernel,
+            green: s.green,
+            surface: surface_id(&s.surface),
+            sampled,
+            texels,
+            rows,
+            packing: Default::default(),
+            shared,
+        }
     }
 
     /// The key of `plan`'s pipeline in this shader shape.
@@ -112,7 +122,6 @@ pub(super) fn create_pipeline(ctx: &Context, key: PipelineKey) -> Result<Compute
     ];
     ComputePipeline::new(ctx, &key.label(), spirv, bindings, &spec, Push::BYTES)
 }
-
 
 /// The bake pipelines a baker has needed so far, each created on first use.
 #[derive(Default)]

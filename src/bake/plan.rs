@@ -6,8 +6,8 @@
 //! at the true image edges only, when the halo is gathered).
 
 use crate::error::{Error, Result};
-use crate::settings::{BakeSettings, Green, Outputs, Surface};
 use crate::math::Wrap;
+use crate::settings::{BakeSettings, Green, Outputs, Surface};
 use crate::vk::DeviceLimits;
 use std::fmt;
 
@@ -233,8 +233,8 @@ impl BakePlan {
         limits: &DeviceLimits,
         tile: Option<u32>,
     ) -> Result<Self> {
-        let variant = Variant::for_outputs(outputs)
-            .ok_or_else(|| Error::Usage("nothing to bake: ask for a normal map or the derivatives".into()))?;
+        let variant =
+            Variant::for_outputs(outputs).ok_or_else(|| Error::Usage("nothing to bake: ask for a normal map or the derivatives".into()))?;
         validate_settings(settings)?;
         if width == 0 || height == 0 {
             return Err(Error::Usage(format!("a {width}x{height} map has no texels")));
@@ -263,9 +263,7 @@ impl BakePlan {
             return Err(Error::TooLarge {
                 width: w64,
                 height: h64,
-                limit: format!(
-                    "what a texture transform can sample: the whole map must fit one {range}-byte storage buffer"
-                ),
+                limit: format!("what a texture transform can sample: the whole map must fit one {range}-byte storage buffer"),
             });
         }
         let out_total = match variant {
@@ -372,7 +370,11 @@ fn largest(ok: impl Fn(u64) -> bool, max: u64) -> u64 {
     let (mut lo, mut hi) = (0, max);
     while lo < hi {
         let mid = lo + (hi - lo).div_ceil(2);
-        if ok(mid) { lo = mid } else { hi = mid - 1 }
+        if ok(mid) {
+            lo = mid
+        } else {
+            hi = mid - 1
+        }
     }
     lo
 }
@@ -380,8 +382,20 @@ fn largest(ok: impl Fn(u64) -> bool, max: u64) -> u64 {
 impl fmt::Display for BakePlan {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let s = &self.settings;
-        writeln!(f, "map {}x{}, kernel {}, wrap {}/{}, scale {}/{}, green {:?}", self.width, self.height, s.kernel, s.wrap_u, s.wrap_v, s.scale.x, s.scale.y, s.green)?;
-        writeln!(f, "pipeline {} (kernel {}, green {:?}, surface {:?}, uv {:?})", self.variant.shader_name(), s.kernel, s.green, s.surface, s.uv)?;
+        writeln!(
+            f,
+            "map {}x{}, kernel {}, wrap {}/{}, scale {}/{}, green {:?}",
+            self.width, self.height, s.kernel, s.wrap_u, s.wrap_v, s.scale.x, s.scale.y, s.green
+        )?;
+        writeln!(
+            f,
+            "pipeline {} (kernel {}, green {:?}, surface {:?}, uv {:?})",
+            self.variant.shader_name(),
+            s.kernel,
+            s.green,
+            s.surface,
+            s.uv
+        )?;
         let t = self.tiles[0];
         writeln!(f, "{} tile(s) of up to {}x{} + {}-texel halo", self.tiles.len(), t.width, t.height, t.halo)?;
         for b in &self.buffers {
@@ -395,7 +409,8 @@ impl fmt::Display for BakePlan {
 mod tests {
     use super::*;
 
-    const LAVAPIPE: DeviceLimits = DeviceLimits { max_storage_buffer_range: 128 << 20, max_workgroup_count: [65535, 65535], memory_budget: 2 << 30 };
+    const LAVAPIPE: DeviceLimits =
+        DeviceLimits { max_storage_buffer_range: 128 << 20, max_workgroup_count: [65535, 65535], memory_budget: 2 << 30 };
 
     #[test]
     fn tiles_cover_the_map_exactly_once() {
@@ -432,13 +447,19 @@ mod tests {
         assert!(plan.tiles.len() > 1);
         assert!(plan.buffers.iter().map(|b| b.bytes).sum::<u64>() <= 64 << 10);
         let tiny = DeviceLimits { memory_budget: 40, ..LAVAPIPE };
-        assert!(matches!(BakePlan::new(257, 129, &BakeSettings::default(), Outputs::ALL, Packing::F32, &tiny, None), Err(Error::TooLarge { .. })));
+        assert!(matches!(
+            BakePlan::new(257, 129, &BakeSettings::default(), Outputs::ALL, Packing::F32, &tiny, None),
+            Err(Error::TooLarge { .. })
+        ));
     }
 
     #[test]
     fn oversized_maps_and_bad_strengths_are_refused() {
         let s = BakeSettings::default();
-        assert!(matches!(BakePlan::new(1 << 17, 1 << 16, &s, Outputs::NORMALS, Packing::F32, &LAVAPIPE, None), Err(Error::TooLarge { .. })));
+        assert!(matches!(
+            BakePlan::new(1 << 17, 1 << 16, &s, Outputs::NORMALS, Packing::F32, &LAVAPIPE, None),
+            Err(Error::TooLarge { .. })
+        ));
         let mut nan = s;
         nan.scale.x = f64::NAN;
         assert!(matches!(BakePlan::new(4, 4, &nan, Outputs::NORMALS, Packing::F32, &LAVAPIPE, None), Err(Error::Usage(_))));
@@ -452,7 +473,8 @@ mod surface_tests {
     use super::*;
     use crate::settings::UvTransform;
 
-    const LIMITS: DeviceLimits = DeviceLimits { max_storage_buffer_range: 128 << 20, max_workgroup_count: [65535, 65535], memory_budget: 2 << 30 };
+    const LIMITS: DeviceLimits =
+        DeviceLimits { max_storage_buffer_range: 128 << 20, max_workgroup_count: [65535, 65535], memory_budget: 2 << 30 };
 
     #[test]
     fn a_texture_transform_reads_the_whole_map_for_every_tile() {

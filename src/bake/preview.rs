@@ -69,10 +69,22 @@ impl Baker {
         let (l, half) = s.light_and_half();
         let mut words = vec![ow, oh, w, h];
         let floats = [
-            l.x, l.y, l.z, half.x, half.y, half.z,
-            s.light_colour[0], s.light_colour[1], s.light_colour[2],
-            s.albedo[0], s.albedo[1], s.albedo[2],
-            s.ambient, s.specular, s.shininess, s.yaw_deg.to_radians(),
+            l.x,
+            l.y,
+            l.z,
+            half.x,
+            half.y,
+            half.z,
+            s.light_colour[0],
+            s.light_colour[1],
+            s.light_colour[2],
+            s.albedo[0],
+            s.albedo[1],
+            s.albedo[2],
+            s.ambient,
+            s.specular,
+            s.shininess,
+            s.yaw_deg.to_radians(),
         ];
         words.extend(floats.map(|v| (v as f32).to_bits()));
         debug_assert_eq!(words.len(), PUSH_WORDS);

@@ -22,7 +22,15 @@ impl Baker {
     /// Renders `mesh` lit by `normals` (object space, or tangent space carried by the mesh's
     /// frames, `baked.green` applied), `s.size` pixels square, seen as `view` says; the map is
     /// sampled with `baked`'s edge rules.
-    pub fn preview_mesh(&mut self, mesh: &Mesh, normals: &NormalMap, object_space: bool, baked: &BakeSettings, s: &PreviewSettings, view: &MeshView) -> Result<Preview> {
+    pub fn preview_mesh(
+        &mut self,
+        mesh: &Mesh,
+        normals: &NormalMap,
+        object_space: bool,
+        baked: &BakeSettings,
+        s: &PreviewSettings,
+        view: &MeshView,
+    ) -> Result<Preview> {
         let wraps = (baked.wrap_u, baked.wrap_v);
         let green_down = baked.green == Green::Down;
         let size = s.size;
@@ -42,7 +50,8 @@ impl Baker {
             BufferSpec { size: pixels * 4, usage: MemoryUse::Readback, name: "view pixels" },
             BufferSpec { size: spans.len().max(1) as u64 * 16, usage: MemoryUse::Upload, name: "view spans" },
         ];
-        let mut group = self.checked_group(&specs, &format!("a {size}² view of {tris} triangles over a {}x{} map", normals.width, normals.height))?;
+        let mut group =
+            self.checked_group(&specs, &format!("a {size}² view of {tris} triangles over a {}x{} map", normals.width, normals.height))?;
         let mut span_buf = group.pop().expect("seven buffers");
         span_buf.as_u32_mut()[..4 * spans.len()].copy_from_slice(spans.as_flattened());
         let mut out = group.pop().expect("seven buffers");
@@ -70,7 +79,14 @@ impl Baker {
             b.flush()?;
         }
         if let std::collections::hash_map::Entry::Vacant(e) = self.mesh_pipelines.entry(("view", 0)) {
-            e.insert(ComputePipeline::new(&self.ctx, "mesh view", crate::shaders::MESH_VIEW, &[0, 1, 2, 3, 4, 5, 6], &[], (PUSH_WORDS * 4) as u32)?);
+            e.insert(ComputePipeline::new(
+                &self.ctx,
+                "mesh view",
+                crate::shaders::MESH_VIEW,
+                &[0, 1, 2, 3, 4, 5, 6],
+                &[],
+                (PUSH_WORDS * 4) as u32,
+            )?);
         }
         let pipeline = &self.mesh_pipelines[&("view", 0)];
         pipeline.bind(&[&screen, &attrs, &map, &depth, &ids, &out, &span_buf]);
@@ -78,8 +94,36 @@ impl Baker {
         let (l, half) = (cam.to_object(l), cam.to_object(half));
         let repeat = |w: Wrap| (w == Wrap::Repeat) as u32;
         let push = |pass: u32, count: u64, stride: u32| -> Vec<u32> {
-            let mut words = vec![pass, size, count as u32, stride, normals.width, normals.height, repeat(wraps.0), repeat(wraps.1), object_space as u32, green_down as u32, cam.perspective as u32];
-            let floats = [l.x, l.y, l.z, half.x, half.y, half.z, s.light_colour[0], s.light_colour[1], s.light_colour[2], s.albedo[0], s.albedo[1], s.albedo[2], s.ambient, s.specular, s.shininess];
+            let mut words = vec![
+                pass,
+                size,
+                count as u32,
+                stride,
+                normals.width,
+                normals.height,
+                repeat(wraps.0),
+                repeat(wraps.1),
+                object_space as u32,
+                green_down as u32,
+                cam.perspective as u32,
+            ];
+            let floats = [
+                l.x,
+                l.y,
+                l.z,
+                half.x,
+                half.y,
+                half.z,
+                s.light_colour[0],
+                s.light_colour[1],
+                s.light_colour[2],
+                s.albedo[0],
+                s.albedo[1],
+                s.albedo[2],
+                s.ambient,
+                s.specular,
+                s.shininess,
+            ];
             words.extend(floats.map(|v| (v as f32).to_bits()));
             debug_assert_eq!(words.len(), PUSH_WORDS);
             words

@@ -4,8 +4,8 @@
 
 use super::baker::Baker;
 use super::pipelines::{create_pipeline, PipelineKey, Shape};
-use super::push::{FramePush, Push, ShaderScales};
 use super::plan::{Variant, WORKGROUP};
+use super::push::{FramePush, Push, ShaderScales};
 use crate::error::Result;
 use crate::settings::BakeSettings;
 use crate::vk::pipeline::ComputePipeline;

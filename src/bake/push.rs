@@ -34,12 +34,7 @@ impl ShaderScales {
         let sigma = [sx / prescale, sy / prescale];
         let k = sigma[0].abs().max(sigma[1].abs()).max(1.0);
         let sat = |v: f64| v.clamp(-(f32::MAX as f64), f32::MAX as f64) as f32;
-        Self {
-            prescale,
-            c: [(sigma[0] / k) as f32, (sigma[1] / k) as f32],
-            tau: (1.0 / k) as f32,
-            d: [sat(sigma[0]), sat(sigma[1])],
-        }
+        Self { prescale, c: [(sigma[0] / k) as f32, (sigma[1] / k) as f32], tau: (1.0 / k) as f32, d: [sat(sigma[0]), sat(sigma[1])] }
     }
 }
 

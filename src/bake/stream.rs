@@ -8,8 +8,8 @@
 //!                           rows for wrap)     fences: one fills while one runs)          output)
 //! ```
 
+use super::baker::{BakeStats, Baker};
 use super::band::{Band, BandSink};
-use super::baker::{Baker, BakeStats};
 use super::plan::{BakePlan, BufferRole, Packing, Tile, WORKGROUP};
 use super::push::{FramePush, Push, ShaderScales};
 use crate::error::{Error, Result};

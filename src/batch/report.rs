@@ -83,7 +83,6 @@ impl BatchReport {
     }
 }
 
-
 /// Shard reports merged: a report of the whole scene (shard: none), every job exactly once,
 /// with what was read and what is wrong with the set beside its fields (one schema: a merged
 /// report reads as a report).

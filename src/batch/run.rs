@@ -133,7 +133,13 @@ pub fn run(scene: &Scene, options: &BatchOptions, progress: &mut dyn FnMut(&JobR
 
 /// Opens each input on a decoder thread (small maps decoded whole, ahead of their bake) and
 /// runs the jobs in order on this one.
-fn bake_all<'a>(baker_slot: &mut Option<Baker>, options: &BakerOptions, root: &Path, pending: Vec<Pending<'a>>, emit: &mut dyn FnMut(JobReport)) -> Result<()> {
+fn bake_all<'a>(
+    baker_slot: &mut Option<Baker>,
+    options: &BakerOptions,
+    root: &Path,
+    pending: Vec<Pending<'a>>,
+    emit: &mut dyn FnMut(JobReport),
+) -> Result<()> {
     let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
     // At most two opened inputs wait for the device.
     let (opened_tx, opened_rx) = mpsc::sync_channel::<(Pending<'a>, Result<Opened>, f64)>(2);

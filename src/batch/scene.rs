@@ -241,7 +241,9 @@ fn templates(t: &Table, err: &dyn Fn(usize, &str, String) -> Error) -> Result<Ve
     let string = |key: &str| -> Result<Option<String>> {
         match t.get(key) {
             None => Ok(None),
-            Some(v) => v.get_ref().as_str().map(|s| Some(s.to_string())).ok_or_else(|| err(v.span().start, key, "expected a path template".into())),
+            Some(v) => {
+                v.get_ref().as_str().map(|s| Some(s.to_string())).ok_or_else(|| err(v.span().start, key, "expected a path template".into()))
+            }
         }
     };
     let strings = |key: &str| -> Result<Option<(Vec<String>, usize)>> {
@@ -260,9 +262,10 @@ fn templates(t: &Table, err: &dyn Fn(usize, &str, String) -> Error) -> Result<Ve
         None => kinds.push(Content::NormalExr),
         Some((list, at)) => {
             for name in list {
-                let (_, kind, _) = KINDS.iter().find(|(k, _, _)| *k == name).ok_or_else(|| {
-                    err(at, "outputs", format!("unknown output '{name}' (normal_exr, normal_png, derivatives, preview)"))
-                })?;
+                let (_, kind, _) = KINDS
+                    .iter()
+                    .find(|(k, _, _)| *k == name)
+                    .ok_or_else(|| err(at, "outputs", format!("unknown output '{name}' (normal_exr, normal_png, derivatives, preview)")))?;
                 if !kinds.contains(kind) {
                     kinds.push(*kind);
                 }
@@ -297,7 +300,12 @@ fn templates(t: &Table, err: &dyn Fn(usize, &str, String) -> Error) -> Result<Ve
 }
 
 /// The files a job's input names: the path, or a glob's matches in order.
-fn expand_input(dir: &Path, pattern: &str, err: &dyn Fn(usize, &str, String) -> Error, at: usize) -> Result<(Vec<PathBuf>, Option<String>)> {
+fn expand_input(
+    dir: &Path,
+    pattern: &str,
+    err: &dyn Fn(usize, &str, String) -> Error,
+    at: usize,
+) -> Result<(Vec<PathBuf>, Option<String>)> {
     if !pattern.contains(['*', '?', '[']) {
         return Ok((vec![dir.join(pattern)], None));
     }

@@ -72,12 +72,7 @@ pub fn run(args: BatchArgs) -> Result<(), Error> {
         let index = shard.map(|s| s.index.to_string()).unwrap_or_else(|| "all".into());
         PathBuf::from(p.to_string_lossy().replace("{shard}", &index))
     });
-    let options = BatchOptions {
-        dry_run: args.dry_run,
-        force: args.force,
-        shard,
-        baker: args.device.options(Some(&args.tiling)),
-    };
+    let options = BatchOptions { dry_run: args.dry_run, force: args.force, shard, baker: args.device.options(Some(&args.tiling)) };
     let bar = (!args.quiet && !args.dry_run && std::io::stderr().is_terminal()).then(|| {
         let bar = indicatif::ProgressBar::new(0);
         bar.set_style(
@@ -113,10 +108,15 @@ pub fn run(args: BatchArgs) -> Result<(), Error> {
     }
     fail_on_validation(&report.validation)?;
     if args.dry_run {
-        println!("scene {}: {} job(s){}", report.scene, report.jobs.len(), match report.shard {
-            Some(s) => format!(" in shard {}/{}", s.index, s.count),
-            None => String::new(),
-        });
+        println!(
+            "scene {}: {} job(s){}",
+            report.scene,
+            report.jobs.len(),
+            match report.shard {
+                Some(s) => format!(" in shard {}/{}", s.index, s.count),
+                None => String::new(),
+            }
+        );
         println!("pipeline variants ({}):", report.variants.len());
         for v in &report.variants {
             println!("  {v}");
@@ -215,5 +215,9 @@ fn merge_reports(scene: &bumpbake::batch::Scene, dir: &Path, json: Option<&Path>
     if !merged.problems.is_empty() {
         return Err(Error::IncompleteReports { problems: merged.problems.len() });
     }
-    if failed.is_empty() { Ok(()) } else { Err(Error::JobsFailed { count: failed.len() }) }
+    if failed.is_empty() {
+        Ok(())
+    } else {
+        Err(Error::JobsFailed { count: failed.len() })
+    }
 }

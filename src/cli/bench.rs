@@ -76,4 +76,3 @@ pub fn run(args: BenchArgs) -> Result<(), Error> {
     eprintln!("wrote {} and {}", args.out.join("results.json").display(), args.out.join("results.md").display());
     Ok(())
 }
-

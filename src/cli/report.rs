@@ -57,7 +57,10 @@ pub fn run(args: ReportArgs) -> Result<(), Error> {
     let options = ReportOptions { size: args.size, timing_size: args.timing_size, repeats: args.repeats };
     let result = report::accuracy::run(&mut baker, &options, progress)?;
     let summary = result.summary();
-    println!("device: {}; fields {}x{}, timings on {}x{} (median of {})", result.device, result.size, result.size, result.timing_size, result.timing_size, result.repeats);
+    println!(
+        "device: {}; fields {}x{}, timings on {}x{} (median of {})",
+        result.device, result.size, result.size, result.timing_size, result.timing_size, result.repeats
+    );
     println!(
         "{:<7} {:<9} {:<8} {:>12} {:>12} {:>12} {:>11} {:>11}  pareto (all, sin32)",
         "input", "kernel", "output", "rms° all", "rms° sin32", "max° sin32", "GPU ms/Mpx", "wall ms/Mpx"
@@ -90,4 +93,3 @@ pub fn run(args: ReportArgs) -> Result<(), Error> {
     eprintln!("bumpbake report: wrote {}/report.csv, report.json and report.svg", args.out.display());
     check_validation(&baker)
 }
-

@@ -2,10 +2,10 @@
 //! target, fsynced, then renamed over it. Dropping an uncommitted file removes the temporary.
 
 use crate::error::{Error, Result};
+use std::collections::HashSet;
 use std::fs::{File, OpenOptions};
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
-use std::collections::HashSet;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Mutex;
 use std::time::{SystemTime, UNIX_EPOCH};
@@ -36,9 +36,7 @@ pub fn remove_live_temporaries_then(exit: impl FnOnce(usize)) -> ! {
 
 /// This machine's name as temporary names carry it: letters, digits, '_' and '-' only.
 fn host_tag() -> String {
-    let raw = std::fs::read_to_string("/proc/sys/kernel/hostname")
-        .or_else(|_| std::env::var("HOSTNAME"))
-        .unwrap_or_else(|_| "host".into());
+    let raw = std::fs::read_to_string("/proc/sys/kernel/hostname").or_else(|_| std::env::var("HOSTNAME")).unwrap_or_else(|_| "host".into());
     raw.trim().chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' { c } else { '_' }).collect()
 }
 
@@ -92,10 +90,7 @@ impl AtomicFile {
             Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
             _ => PathBuf::from("."),
         };
-        let name = target
-            .file_name()
-            .ok_or_else(|| Error::Usage(format!("{}: not a file name", target.display())))?
-            .to_string_lossy();
+        let name = target.file_name().ok_or_else(|| Error::Usage(format!("{}: not a file name", target.display())))?.to_string_lossy();
         let nanos = SystemTime::now().duration_since(UNIX_EPOCH).map(|d| d.as_nanos()).unwrap_or(0);
         let n = COUNTER.fetch_add(1, Ordering::Relaxed);
         sweep_stale(&dir);
@@ -105,11 +100,7 @@ impl AtomicFile {
         if EXITING.load(Ordering::SeqCst) {
             return Err(Error::Usage("bumpbake is stopping on a signal".into()));
         }
-        let file = OpenOptions::new()
-            .write(true)
-            .create_new(true)
-            .open(&temp)
-            .map_err(|e| Error::io(target, e))?;
+        let file = OpenOptions::new().write(true).create_new(true).open(&temp).map_err(|e| Error::io(target, e))?;
         live.push(temp.clone());
         drop(live);
         Ok(Self { target: target.to_path_buf(), temp, writer: Some(BufWriter::with_capacity(1 << 20, file)) })

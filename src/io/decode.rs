@@ -2,10 +2,10 @@
 //!
 //! h is 8-bit samples / 255, 16-bit samples / 65535, float samples as they are.
 
-use crate::error::{Error, Result};
 use super::pixels::{exr_channel_index, DecodeOptions, PixelRule};
-use crate::field::{HeightField, SampleDepth};
+use crate::error::{Error, Result};
 use crate::field::MAX_TEXELS;
+use crate::field::{HeightField, SampleDepth};
 use std::io::Read;
 use std::path::Path;
 
@@ -35,9 +35,7 @@ pub fn load_height(path: &Path, options: &DecodeOptions) -> Result<HeightField> 
         return Err(decode_err("is a directory, not an image".into()));
     }
     let mut magic = [0u8; 16];
-    let got = std::fs::File::open(path)
-        .and_then(|f| f.take(16).read(&mut magic))
-        .map_err(|e| Error::io(path, e))?;
+    let got = std::fs::File::open(path).and_then(|f| f.take(16).read(&mut magic)).map_err(|e| Error::io(path, e))?;
     if got == 0 {
         return Err(decode_err("is empty (0 bytes)".into()));
     }
@@ -61,9 +59,7 @@ pub fn load_height(path: &Path, options: &DecodeOptions) -> Result<HeightField> 
             }
             None => load_image(path, image::ImageFormat::Png, options).map_err(decode_err),
         },
-        Ok(format @ (image::ImageFormat::Tiff | image::ImageFormat::Jpeg)) => {
-            load_image(path, format, options).map_err(decode_err)
-        }
+        Ok(format @ (image::ImageFormat::Tiff | image::ImageFormat::Jpeg)) => load_image(path, format, options).map_err(decode_err),
         Ok(other) => Err(decode_err(format!("is {other:?}, which bumpbake does not read (PNG, TIFF, JPEG or OpenEXR)"))),
         Err(_) => Err(decode_err("not an image bumpbake can read: its first bytes are not PNG, TIFF, JPEG or OpenEXR".into())),
     }
@@ -175,9 +171,7 @@ fn load_exr(path: &Path, options: &DecodeOptions) -> std::result::Result<HeightF
     let list = &layer.channel_data.list;
     let names: Vec<String> = list.iter().map(|c| c.name.to_string()).collect();
     let channel = &list[exr_channel_index(&names, options.channel)?];
-    let texels: Vec<f32> =
-        channel.sample_data.values_as_f32().map(|v| if options.invert { -v } else { v }).collect();
+    let texels: Vec<f32> = channel.sample_data.values_as_f32().map(|v| if options.invert { -v } else { v }).collect();
     HeightField::new(w as u32, h as u32, texels, SampleDepth::F32)
         .ok_or_else(|| format!("channel {} has the wrong number of samples", channel.name))
 }
-

@@ -23,10 +23,7 @@ impl OutputFormat {
         match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
             Some("exr") => Ok(OutputFormat::Exr),
             Some("png") => Ok(OutputFormat::Png),
-            Some(other) => Err(Error::Usage(format!(
-                "{}: bumpbake cannot write .{other} files (use .exr or .png)",
-                path.display()
-            ))),
+            Some(other) => Err(Error::Usage(format!("{}: bumpbake cannot write .{other} files (use .exr or .png)", path.display()))),
             None => Err(Error::Usage(format!("{}: no extension; use .exr or .png", path.display()))),
         }
     }
@@ -277,8 +274,7 @@ fn write_exr_rows<W: Write + Seek, T: SampleRows>(
     order.sort_by_key(|&i| channels[i].0);
     let list = order.iter().map(|&i| ChannelDescription::named(channels[i].0, channels[i].1)).collect();
     let compression = exr_compression(compression);
-    let mut header =
-        Header::new("".into(), (w, h), list).with_encoding(compression, BlockDescription::ScanLines, LineOrder::Increasing);
+    let mut header = Header::new("".into(), (w, h), list).with_encoding(compression, BlockDescription::ScanLines, LineOrder::Increasing);
     header.own_attributes = LayerAttributes::default();
     let lines_per_block = compression.scan_lines_per_block();
     let n = channels.len();

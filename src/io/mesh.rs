@@ -83,11 +83,21 @@ fn read_gltf(path: &Path) -> Result<Soup> {
     let mut buffers: Vec<Vec<u8>> = Vec::new();
     for buffer in gltf.document.buffers() {
         let data = match buffer.source() {
-            gltf::buffer::Source::Bin => gltf.blob.clone().ok_or_else(|| bad(path, "buffer 0 refers to a binary chunk the file does not have"))?,
+            gltf::buffer::Source::Bin => {
+                gltf.blob.clone().ok_or_else(|| bad(path, "buffer 0 refers to a binary chunk the file does not have"))?
+            }
             gltf::buffer::Source::Uri(uri) => load_uri(path, &base, uri)?,
         };
         if data.len() < buffer.length() {
-            return Err(bad(path, format!("buffer {} holds {} bytes, fewer than the {} it declares (truncated?)", buffer.index(), data.len(), buffer.length())));
+            return Err(bad(
+                path,
+                format!(
+                    "buffer {} holds {} bytes, fewer than the {} it declares (truncated?)",
+                    buffer.index(),
+                    data.len(),
+                    buffer.length()
+                ),
+            ));
         }
         buffers.push(data);
     }
@@ -214,7 +224,9 @@ fn triangle_list(mode: gltf::mesh::Mode, indices: &[u32]) -> Vec<u32> {
     let n = indices.len();
     match mode {
         Mode::TriangleStrip => (0..n.saturating_sub(2))
-            .flat_map(|i| if i % 2 == 0 { [indices[i], indices[i + 1], indices[i + 2]] } else { [indices[i + 1], indices[i], indices[i + 2]] })
+            .flat_map(
+                |i| if i % 2 == 0 { [indices[i], indices[i + 1], indices[i + 2]] } else { [indices[i + 1], indices[i], indices[i + 2]] },
+            )
             .collect(),
         Mode::TriangleFan => (1..n.saturating_sub(1)).flat_map(|i| [indices[0], indices[i], indices[i + 1]]).collect(),
         _ => indices.to_vec(),

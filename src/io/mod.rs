@@ -10,8 +10,11 @@ pub mod rows;
 
 pub use atomic::{remove_live_temporaries_then, AtomicFile};
 pub use decode::{load_finite_height, load_height};
-pub use pixels::{Channel, DecodeOptions};
-pub use encode::{Samples, SampleRows, decode_normals, encode_derivative_rows, encode_normal_rows, encode_normals, png_code, PngCompression, write_derivatives, write_normals, write_rgba_png, Compression, EncodeOptions, ExrDepth, OutputFormat, PngBits};
+pub use encode::{
+    decode_normals, encode_derivative_rows, encode_normal_rows, encode_normals, png_code, write_derivatives, write_normals, write_rgba_png,
+    Compression, EncodeOptions, ExrDepth, OutputFormat, PngBits, PngCompression, SampleRows, Samples,
+};
 pub use mesh::{load_mesh, LoadedMesh};
 pub use output::{same_file, Content, Output};
+pub use pixels::{Channel, DecodeOptions};
 pub use rows::{open_rows, read_all, FieldRows, HeightRows};

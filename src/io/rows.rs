@@ -4,15 +4,14 @@
 //! or multi-level EXR) is decoded whole and then served as rows, within [`MAX_TEXELS`].
 
 use super::pixels::{exr_channel_index, DecodeOptions, PixelRule};
-use crate::field::{MAX_STREAMED_TEXELS, MAX_TEXELS};
 use crate::error::{Error, Result};
 use crate::field::{HeightField, NonFinite, SampleDepth};
+use crate::field::{MAX_STREAMED_TEXELS, MAX_TEXELS};
 use std::borrow::Cow;
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::BufReader;
 use std::path::{Path, PathBuf};
-
 
 /// A height map read top to bottom.
 pub trait HeightRows: Send {
@@ -396,9 +395,9 @@ impl ExrRows {
             let start = self.ready.len();
             let bytes = line.value;
             match self.channels.list[self.channel].sample_type {
-                exr::meta::attribute::SampleType::F16 => self.ready.extend(
-                    bytes.chunks_exact(2).map(|b| half::f16::from_ne_bytes([b[0], b[1]]).to_f32()),
-                ),
+                exr::meta::attribute::SampleType::F16 => {
+                    self.ready.extend(bytes.chunks_exact(2).map(|b| half::f16::from_ne_bytes([b[0], b[1]]).to_f32()))
+                }
                 exr::meta::attribute::SampleType::F32 => {
                     self.ready.extend(bytes.chunks_exact(4).map(|b| f32::from_ne_bytes([b[0], b[1], b[2], b[3]])))
                 }

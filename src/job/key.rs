@@ -13,8 +13,7 @@ pub const KEY_VERSION: u32 = 1;
 /// fingerprints on their own): settings, decoding, encoding, outputs by name and content, the
 /// preview, the mesh by name with its settings.
 pub fn canonical(job: &Job) -> String {
-    let outputs: Vec<Value> =
-        job.outputs.iter().map(|o| serde_json::json!({ "name": o.name, "content": o.content })).collect();
+    let outputs: Vec<Value> = job.outputs.iter().map(|o| serde_json::json!({ "name": o.name, "content": o.content })).collect();
     let mesh = job.mesh.as_ref().map(|m| serde_json::json!({ "name": m.name, "job": m.job, "view": m.view }));
     let value = serde_json::json!({
         "version": KEY_VERSION,

@@ -5,7 +5,7 @@
 
 use super::plan::JobPlan;
 use super::resolve::Job;
-use crate::bake::{file_sinks, Band, BandNormals, BandSink, Baker, MeshBaked, MeshTimes};
+use crate::bake::{file_sinks, Baker, Band, BandNormals, BandSink, MeshBaked, MeshTimes};
 use crate::error::{Error, Result};
 use crate::field::{HeightField, NormalMap, MAX_TEXELS};
 use crate::io::{self, AtomicFile, Content, HeightRows, LoadedMesh};
@@ -129,8 +129,7 @@ pub fn run_job(baker: &mut Baker, job: &Job, plan: &JobPlan, opened: Opened) -> 
 fn bake_rows(baker: &mut Baker, job: &Job, plan: &JobPlan, rows: &mut dyn HeightRows, files: &mut [AtomicFile]) -> Result<JobRun> {
     let (width, height) = (rows.width(), rows.height());
     let bake_plan = plan.bake_plan(baker, width, height)?;
-    let (streams, preview_file): (Vec<_>, Vec<_>) =
-        files.iter_mut().zip(&job.outputs).partition(|(_, o)| o.content.streams());
+    let (streams, preview_file): (Vec<_>, Vec<_>) = files.iter_mut().zip(&job.outputs).partition(|(_, o)| o.content.streams());
     let mut collected: Option<Vec<[f32; 3]>> = job.preview.map(|_| Vec::new());
     let stats = {
         let mut sinks = file_sinks(streams.into_iter().map(|(f, o)| (f, o.content)), width, height, &job.encode);
@@ -166,7 +165,14 @@ fn bake_rows(baker: &mut Baker, job: &Job, plan: &JobPlan, rows: &mut dyn Height
 }
 
 /// The core bake and the mesh passes, written whole, then the mesh's preview.
-fn bake_mesh(baker: &mut Baker, job: &Job, plan: &JobPlan, field: &HeightField, loaded: &LoadedMesh, files: &mut [AtomicFile]) -> Result<JobRun> {
+fn bake_mesh(
+    baker: &mut Baker,
+    job: &Job,
+    plan: &JobPlan,
+    field: &HeightField,
+    loaded: &LoadedMesh,
+    files: &mut [AtomicFile],
+) -> Result<JobRun> {
     let m = job.mesh.as_ref().ok_or_else(|| Error::Internal("a mesh input for a job without a mesh".into()))?;
     let baked = baker.bake_mesh(field, &plan.core, &loaded.mesh, &m.job)?;
     let t = Instant::now();

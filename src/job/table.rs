@@ -63,8 +63,7 @@ fn text(value: &Value) -> Option<String> {
         Value::Integer(i) => Some(i.to_string()),
         Value::Float(f) => Some(crate::number::shortest(*f)),
         Value::Array(items) => {
-            let parts: Option<Vec<String>> =
-                items.iter().map(|v| if matches!(v, Value::Array(_)) { None } else { text(v) }).collect();
+            let parts: Option<Vec<String>> = items.iter().map(|v| if matches!(v, Value::Array(_)) { None } else { text(v) }).collect();
             parts.map(|p| p.join(","))
         }
         _ => None,

@@ -58,15 +58,8 @@ pub enum Kernel {
 
 impl Kernel {
     /// Every kernel, in the order the docs and reports list them.
-    pub const ALL: [Kernel; 7] = [
-        Kernel::Forward,
-        Kernel::Central,
-        Kernel::Prewitt,
-        Kernel::Sobel,
-        Kernel::Scharr,
-        Kernel::Central4,
-        Kernel::Smooth5,
-    ];
+    pub const ALL: [Kernel; 7] =
+        [Kernel::Forward, Kernel::Central, Kernel::Prewitt, Kernel::Sobel, Kernel::Scharr, Kernel::Central4, Kernel::Smooth5];
 
     /// The name used on the command line and in reports.
     pub fn name(self) -> &'static str {
@@ -125,8 +118,7 @@ impl Kernel {
     pub fn sinusoid_response(self, k: f64) -> Option<f64> {
         let (taps, divisor) = self.difference_taps()?;
         let w = self.smoothing_weights()?;
-        let diff: f64 =
-            taps.iter().enumerate().map(|(i, t)| 2.0 * t * ((i + 1) as f64 * k).sin()).sum::<f64>() / (divisor * k);
+        let diff: f64 = taps.iter().enumerate().map(|(i, t)| 2.0 * t * ((i + 1) as f64 * k).sin()).sum::<f64>() / (divisor * k);
         let r = (w.len() / 2) as i64;
         let smooth: f64 = w.iter().zip(-r..=r).map(|(wd, d)| wd * (d as f64 * k).cos()).sum::<f64>() / w.iter().sum::<f64>();
         Some(diff * smooth)
@@ -145,9 +137,7 @@ impl FromStr for Kernel {
         Kernel::ALL
             .into_iter()
             .find(|k| k.name().eq_ignore_ascii_case(s))
-            .ok_or_else(|| {
-                format!("unknown kernel '{s}' (expected forward, central, prewitt, sobel, scharr, central4 or smooth5)")
-            })
+            .ok_or_else(|| format!("unknown kernel '{s}' (expected forward, central, prewitt, sobel, scharr, central4 or smooth5)"))
     }
 }
 

@@ -261,12 +261,8 @@ pub fn unwrapped_centre(v: [DVec2; 3], c: u32, r: u32, w: u32, h: u32, wraps: (W
 /// Barycentric coordinates of `p` in triangle `v` (no fill rule; clamped to the triangle).
 pub fn barycentric(v: [DVec2; 3], p: DVec2) -> [f64; 3] {
     let area = (v[1] - v[0]).perp_dot(v[2] - v[0]);
-    let l = [
-        (v[2] - v[1]).perp_dot(p - v[1]) / area,
-        (v[0] - v[2]).perp_dot(p - v[2]) / area,
-        (v[1] - v[0]).perp_dot(p - v[0]) / area,
-    ]
-    .map(|x| x.clamp(0.0, 1.0));
+    let l = [(v[2] - v[1]).perp_dot(p - v[1]) / area, (v[0] - v[2]).perp_dot(p - v[2]) / area, (v[1] - v[0]).perp_dot(p - v[0]) / area]
+        .map(|x| x.clamp(0.0, 1.0));
     let s: f64 = l.iter().sum();
     l.map(|x| x / s)
 }
@@ -286,7 +282,9 @@ pub fn dilate(normals: &mut [Option<DVec3>], w: u32, h: u32, wrap_u: Wrap, wrap_
                 let mut first = None;
                 for dr in -1..=1i64 {
                     for dc in -1..=1i64 {
-                        let (Some(cc), Some(rr)) = (wrap_index(c as i64 + dc, w, wrap_u), wrap_index(r as i64 + dr, h, wrap_v)) else { continue };
+                        let (Some(cc), Some(rr)) = (wrap_index(c as i64 + dc, w, wrap_u), wrap_index(r as i64 + dr, h, wrap_v)) else {
+                            continue;
+                        };
                         if let Some(n) = before[(rr * w + cc) as usize] {
                             sum += n;
                             first = first.or(Some(n));
@@ -337,7 +335,8 @@ pub fn corner_factors(mesh: &Mesh, scale: MeshScale, w: u32, h: u32) -> Vec<[f64
     let slots: Vec<u32> = if mesh.vertices.len() == mesh.positions.len() {
         mesh.vertices.clone()
     } else {
-        let mut seen: HashMap<[u32; 5], u32, BuildHasherDefault<Fx>> = HashMap::with_capacity_and_hasher(mesh.positions.len(), Default::default());
+        let mut seen: HashMap<[u32; 5], u32, BuildHasherDefault<Fx>> =
+            HashMap::with_capacity_and_hasher(mesh.positions.len(), Default::default());
         (0..mesh.positions.len())
             .map(|i| {
                 let (p, t) = (mesh.positions[i], mesh.uvs[i]);
@@ -396,7 +395,11 @@ pub fn interpolate_factors(factors: &[[f64; 4]], t: usize, bary: [f64; 3]) -> [f
 /// What a texel outside every island and its padding holds: the zero vector in object space,
 /// the unperturbed normal (0, 0, 1) in tangent space.
 pub fn background(object_space: bool) -> [f64; 3] {
-    if object_space { [0.0; 3] } else { [0.0, 0.0, 1.0] }
+    if object_space {
+        [0.0; 3]
+    } else {
+        [0.0, 0.0, 1.0]
+    }
 }
 
 /// The reference mesh bake from per-texel gradients `g` (g_x, g_y per texel, Y up; for
@@ -512,7 +515,9 @@ impl Camera {
                 let dist = radius / (fov_deg.to_radians() / 2.0).sin();
                 Camera { axes: [right, up, back], eye: centre + back * dist, extent: half, perspective: true }
             }
-            Projection::Orthographic => Camera { axes: [right, up, back], eye: centre + back * 2.0 * radius, extent: radius, perspective: false },
+            Projection::Orthographic => {
+                Camera { axes: [right, up, back], eye: centre + back * 2.0 * radius, extent: radius, perspective: false }
+            }
         }
     }
 
@@ -532,7 +537,6 @@ impl Camera {
     }
 }
 
-
 /// The reference of the mesh preview (`glsl/mesh_view.comp`): `mesh` seen through `cam`,
 /// `s.size` pixels square, lit by the `w` × `h` map `normals` (object space, or tangent space
 /// carried by the frames with `green_down` undone), sampled bilinearly with `wraps`. Returns
@@ -551,14 +555,15 @@ pub fn render_view(
     let size = s.size;
     let n = size as usize * size as usize;
     // The corners exactly as the shader gets them: f32 screen positions and depths.
-    let screen: Vec<[f64; 3]> = mesh
-        .positions
-        .iter()
-        .map(|p| cam.project(DVec3::from_array(p.map(f64::from)), size).map(|v| v as f32 as f64))
-        .collect();
+    let screen: Vec<[f64; 3]> =
+        mesh.positions.iter().map(|p| cam.project(DVec3::from_array(p.map(f64::from)), size).map(|v| v as f32 as f64)).collect();
     let depth_at = |t: usize, l: [f64; 3]| {
         let z = [0, 1, 2].map(|k| screen[3 * t + k][2]);
-        if cam.perspective { 1.0 / (l[0] / z[0] + l[1] / z[1] + l[2] / z[2]) } else { l[0] * z[0] + l[1] * z[1] + l[2] * z[2] }
+        if cam.perspective {
+            1.0 / (l[0] / z[0] + l[1] / z[1] + l[2] / z[2])
+        } else {
+            l[0] * z[0] + l[1] * z[1] + l[2] * z[2]
+        }
     };
     let mut depth = vec![f64::INFINITY; n];
     let mut ids = vec![Coverage::NONE; n];
@@ -606,7 +611,10 @@ pub fn render_view(
             let (c0, r0) = (x.floor(), y.floor());
             let (fx, fy) = (x - c0, y - r0);
             let (c0, r0) = (c0 as i64, r0 as i64);
-            let m = (1.0 - fx) * (1.0 - fy) * texel(c0, r0) + fx * (1.0 - fy) * texel(c0 + 1, r0) + (1.0 - fx) * fy * texel(c0, r0 + 1) + fx * fy * texel(c0 + 1, r0 + 1);
+            let m = (1.0 - fx) * (1.0 - fy) * texel(c0, r0)
+                + fx * (1.0 - fy) * texel(c0 + 1, r0)
+                + (1.0 - fx) * fy * texel(c0, r0 + 1)
+                + fx * fy * texel(c0 + 1, r0 + 1);
             let (t_hat, b_hat, n_hat) = texel_frame(mesh, t, l);
             let n = if object_space {
                 m.try_normalize().unwrap_or(n_hat)

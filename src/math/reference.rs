@@ -25,8 +25,7 @@ pub fn gradient(field: &HeightField, settings: &BakeSettings, c: u32, r: u32) ->
         let (cc, rr) = resolve_texel(settings, field.width() as usize, field.height() as usize, c as i64 + dc, r as i64 + dr);
         field.at(cc as u32, rr as u32) as f64
     };
-    let (Some((taps, divisor)), Some(weights)) = (settings.kernel.difference_taps(), settings.kernel.smoothing_weights())
-    else {
+    let (Some((taps, divisor)), Some(weights)) = (settings.kernel.difference_taps(), settings.kernel.smoothing_weights()) else {
         debug_assert_eq!(settings.kernel, Kernel::Forward);
         return (h(1, 0) - h(0, 0), h(0, -1) - h(0, 0));
     };
@@ -66,9 +65,7 @@ pub fn output_gradient(field: &HeightField, settings: &BakeSettings, c: u32, r: 
 pub fn derivative_scale(settings: &BakeSettings, width: u32, height: u32) -> (f64, f64) {
     match settings.surface {
         Surface::Flat { .. } => (settings.scale.x, settings.scale.y),
-        Surface::Sphere { .. } => {
-            (settings.scale.x * width as f64 / (2.0 * PI), settings.scale.y * height as f64 / PI)
-        }
+        Surface::Sphere { .. } => (settings.scale.x * width as f64 / (2.0 * PI), settings.scale.y * height as f64 / PI),
     }
 }
 
@@ -91,9 +88,7 @@ pub fn bake(field: &HeightField, settings: &BakeSettings) -> ReferenceBake {
                     }
                     nrm
                 }
-                Surface::Flat { p_s, p_t } => {
-                    perturbed_normal(DVec3::from_array(p_s), DVec3::from_array(p_t), bu, bv).to_array()
-                }
+                Surface::Flat { p_s, p_t } => perturbed_normal(DVec3::from_array(p_s), DVec3::from_array(p_t), bu, bv).to_array(),
                 Surface::Sphere { radius } => {
                     let (long, lat) = sphere_angles(c as f64, r as f64, w as f64, h as f64);
                     let (_, p_s, p_t) = sphere_frame(long, lat, radius);

@@ -84,7 +84,11 @@ impl PreviewSettings {
 /// The sRGB encoding of a linear value in [0, 1].
 pub fn srgb_encode(v: f64) -> f64 {
     let v = v.clamp(0.0, 1.0);
-    if v <= 0.0031308 { 12.92 * v } else { 1.055 * v.powf(1.0 / 2.4) - 0.055 }
+    if v <= 0.0031308 {
+        12.92 * v
+    } else {
+        1.055 * v.powf(1.0 / 2.4) - 0.055
+    }
 }
 
 /// Lit colour (linear RGB) of a surface with unit normal `n`.

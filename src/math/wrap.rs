@@ -41,7 +41,11 @@ impl Wrap {
                 // Reflection about the edge texels has period 2(n − 1).
                 let period = 2 * (n - 1);
                 let k = i.rem_euclid(period);
-                if k < n { k } else { period - k }
+                if k < n {
+                    k
+                } else {
+                    period - k
+                }
             }
         };
         j as usize

@@ -1,8 +1,8 @@
 //! `bumpbake report`: error against run time for every kernel, input depth and output precision.
 
 use super::fields::{self, AnalyticField};
-use crate::bake::Baker;
 use super::spread::median;
+use crate::bake::Baker;
 use crate::error::Result;
 use crate::field::SampleDepth;
 use crate::io::{decode_normals, encode_normals, Compression, EncodeOptions, ExrDepth, OutputFormat, PngBits};
@@ -41,8 +41,14 @@ impl Precision {
     fn encoding(self) -> (OutputFormat, EncodeOptions) {
         let zip = Compression::Zip;
         match self {
-            Precision::ExrF32 => (OutputFormat::Exr, EncodeOptions { depth: ExrDepth::F32, compression: zip, bits: PngBits::Sixteen, ..EncodeOptions::default() }),
-            Precision::ExrF16 => (OutputFormat::Exr, EncodeOptions { depth: ExrDepth::F16, compression: zip, bits: PngBits::Sixteen, ..EncodeOptions::default() }),
+            Precision::ExrF32 => (
+                OutputFormat::Exr,
+                EncodeOptions { depth: ExrDepth::F32, compression: zip, bits: PngBits::Sixteen, ..EncodeOptions::default() },
+            ),
+            Precision::ExrF16 => (
+                OutputFormat::Exr,
+                EncodeOptions { depth: ExrDepth::F16, compression: zip, bits: PngBits::Sixteen, ..EncodeOptions::default() },
+            ),
             Precision::Png16 => (OutputFormat::Png, EncodeOptions { bits: PngBits::Sixteen, ..Default::default() }),
             Precision::Png8 => (OutputFormat::Png, EncodeOptions { bits: PngBits::Eight, ..Default::default() }),
         }
@@ -82,11 +88,7 @@ pub fn angle_deg(a: [f64; 3], b: [f64; 3]) -> f64 {
 impl AngleStats {
     /// Statistics of the angles between `got` and `exact`, texel by texel.
     pub fn between(got: &[[f32; 3]], exact: &[[f64; 3]]) -> Self {
-        let mut angles: Vec<f64> = got
-            .iter()
-            .zip(exact)
-            .map(|(g, e)| angle_deg([g[0] as f64, g[1] as f64, g[2] as f64], *e))
-            .collect();
+        let mut angles: Vec<f64> = got.iter().zip(exact).map(|(g, e)| angle_deg([g[0] as f64, g[1] as f64, g[2] as f64], *e)).collect();
         if angles.is_empty() {
             return Self::default();
         }
@@ -184,7 +186,7 @@ pub fn run(baker: &mut Baker, options: &ReportOptions, mut progress: impl FnMut(
         let settings = settings(kernel, timing_field.wrap, range);
         let plan = baker.plan(height.width(), height.height(), &settings, Outputs::NORMALS, crate::bake::Packing::F32)?;
         baker.run(&height, &plan)?; // warm-up: pipeline creation is not the bake's cost
-        // The dispatch does not depend on the precision: its GPU time is pooled per kernel.
+                                    // The dispatch does not depend on the precision: its GPU time is pooled per kernel.
         let mut gpu = Vec::new();
         let mut walls = Vec::new();
         for precision in Precision::ALL {
@@ -276,11 +278,8 @@ impl AccuracyReport {
             let start = rows.len();
             for kernel in Kernel::ALL.map(Kernel::name) {
                 for precision in Precision::ALL.map(Precision::name) {
-                    let mine: Vec<&ErrorRow> = self
-                        .errors
-                        .iter()
-                        .filter(|e| e.depth == depth && e.kernel == kernel && e.precision == precision)
-                        .collect();
+                    let mine: Vec<&ErrorRow> =
+                        self.errors.iter().filter(|e| e.depth == depth && e.kernel == kernel && e.precision == precision).collect();
                     let sin32 = mine.iter().find(|e| e.field == "sin λ=32 45°").map(|e| e.angle).unwrap_or_default();
                     let rms_all = (mine.iter().map(|e| e.angle.rms.powi(2)).sum::<f64>() / mine.len().max(1) as f64).sqrt();
                     let t = self.timings.iter().find(|t| t.kernel == kernel && t.precision == precision);

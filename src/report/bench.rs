@@ -7,9 +7,9 @@ use super::peers::PeerRow;
 use super::spread::{median, secs, Spread};
 use super::terrain::write_terrain_png;
 use crate::bake::{Baker, BakerOptions, Shape};
-use crate::job::{open, resolve, run_job, JobPlan, JobSpec, Origin};
 use crate::error::{Error, Result};
 use crate::io::{self, Compression, DecodeOptions, EncodeOptions, ExrDepth, OutputFormat, PngBits, PngCompression};
+use crate::job::{open, resolve, run_job, JobPlan, JobSpec, Origin};
 use crate::settings::{BakeSettings, Outputs};
 use serde::Serialize;
 use std::fs::File;
@@ -263,7 +263,9 @@ pub fn run(options: &BenchOptions) -> Result<BenchResults> {
     let mpx = side as f64 * side as f64 / 1e6;
     let mut roofline = Vec::new();
     let mut startup = Startup { open, first_dispatch: 0.0, later_dispatch: 0.0 };
-    for shape in [Shape::Texels(1), Shape::Texels(2), Shape::Texels(4), Shape::Texels(8), Shape::Block(4, 2), Shape::Block(8, 2), Shape::Shared] {
+    for shape in
+        [Shape::Texels(1), Shape::Texels(2), Shape::Texels(4), Shape::Texels(8), Shape::Block(4, 2), Shape::Block(8, 2), Shape::Shared]
+    {
         if let Some(r) = baker.probe_roofline(side, side, shape, repeats)? {
             if shape == baker.shape() {
                 startup.first_dispatch = secs(r.first_bake);
@@ -281,7 +283,17 @@ pub fn run(options: &BenchOptions) -> Result<BenchResults> {
 
     if options.roofline_only {
         let none = Vec::new();
-        return Ok(BenchResults { device, machine: machine(), texels_per_invocation: baker.texels_per_invocation(), shape: shape_name(baker.shape()), sizes, roofline, compression: none, startup, peers: Vec::new() });
+        return Ok(BenchResults {
+            device,
+            machine: machine(),
+            texels_per_invocation: baker.texels_per_invocation(),
+            shape: shape_name(baker.shape()),
+            sizes,
+            roofline,
+            compression: none,
+            startup,
+            peers: Vec::new(),
+        });
     }
     eprintln!("bench: compression ...");
     let input = input_for(dir, 4096)?;
@@ -294,11 +306,19 @@ pub fn run(options: &BenchOptions) -> Result<BenchResults> {
     for c in PngCompression::ALL {
         for bits in [PngBits::Eight, PngBits::Sixteen] {
             let n = if bits == PngBits::Eight { 8 } else { 16 };
-            levels.push((format!("png{n} {}", c.name()), OutputFormat::Png, EncodeOptions { bits, png_compression: c, ..Default::default() }));
+            levels.push((
+                format!("png{n} {}", c.name()),
+                OutputFormat::Png,
+                EncodeOptions { bits, png_compression: c, ..Default::default() },
+            ));
         }
     }
     for (name, c) in [("none", Compression::None), ("rle", Compression::Rle), ("zip", Compression::Zip), ("piz", Compression::Piz)] {
-        levels.push((format!("exr f16 {name}"), OutputFormat::Exr, EncodeOptions { depth: ExrDepth::F16, compression: c, ..Default::default() }));
+        levels.push((
+            format!("exr f16 {name}"),
+            OutputFormat::Exr,
+            EncodeOptions { depth: ExrDepth::F16, compression: c, ..Default::default() },
+        ));
     }
     for (name, format, enc) in levels {
         let path = out.join("c.bin");
@@ -364,7 +384,14 @@ pub fn table(r: &BenchResults) -> String {
     }
     s += "\nEncoding the 4096² normal map (median s, size):\n\n| format | s (min–max) | MiB |\n|---|---|---|\n";
     for c in &r.compression {
-        s += &format!("| {} | {:.3} ({:.3}–{:.3}) | {:.1} |\n", c.name, c.seconds.median, c.seconds.min, c.seconds.max, c.bytes as f64 / (1 << 20) as f64);
+        s += &format!(
+            "| {} | {:.3} ({:.3}–{:.3}) | {:.1} |\n",
+            c.name,
+            c.seconds.median,
+            c.seconds.min,
+            c.seconds.max,
+            c.bytes as f64 / (1 << 20) as f64
+        );
     }
     s += &format!(
         "\nStart-up: instance + device {:.1} ms; first dispatch {:.1} ms (shader compile), later {:.1} ms (2048², GPU time).\n",

@@ -149,8 +149,18 @@ pub fn table(b: &MeshBench) -> String {
     for r in &b.rows {
         s += &format!(
             "| {} | {:.3} | {:.3} ({:.3}–{:.3}) | {:.1} | {:.2} | {:.3} | {:.0} | {:.0} | {:.0} | {:.3} |\n",
-            r.triangles, r.mikktspace, r.total.median, r.total.min, r.total.max, r.mtexels_per_s, r.ratio_to_plain, r.core,
-            r.raster_gpu * 1e3, r.rings * 1e3, r.padding_gpu * 1e3, r.passes
+            r.triangles,
+            r.mikktspace,
+            r.total.median,
+            r.total.min,
+            r.total.max,
+            r.mtexels_per_s,
+            r.ratio_to_plain,
+            r.core,
+            r.raster_gpu * 1e3,
+            r.rings * 1e3,
+            r.padding_gpu * 1e3,
+            r.passes
         );
     }
     s

@@ -58,10 +58,8 @@ pub fn svg(summary: &[SummaryRow], title: &str) -> Result<String, String> {
         let x1 = xs.iter().copied().fold(0.0, f64::max) * 1.05;
         let panels = body.split_evenly((2, 3));
         type Metric = (fn(&SummaryRow) -> f64, fn(&SummaryRow) -> bool, &'static str);
-        let metrics: [Metric; 2] = [
-            (|r| r.rms_sin32, |r| r.pareto_sin32, "sinusoid λ = 32, 45°"),
-            (|r| r.rms_all, |r| r.pareto_all, "all fields pooled"),
-        ];
+        let metrics: [Metric; 2] =
+            [(|r| r.rms_sin32, |r| r.pareto_sin32, "sinusoid λ = 32, 45°"), (|r| r.rms_all, |r| r.pareto_all, "all fields pooled")];
         for (p, panel) in panels.iter().enumerate() {
             let (value, on_front, what) = metrics[p / 3];
             let depth = ["8-bit", "16-bit", "float"][p % 3];
@@ -85,8 +83,7 @@ pub fn svg(summary: &[SummaryRow], title: &str) -> Result<String, String> {
                 .y_label_formatter(&|v| if *v >= 1.0 { format!("{v:.0}") } else { format!("{v:.1e}") })
                 .draw()
                 .map_err(|e| e.to_string())?;
-            let mut front: Vec<(f64, f64)> =
-                rows.iter().filter(|r| on_front(r)).map(|r| (r.wall_ms_per_mpx, value(r))).collect();
+            let mut front: Vec<(f64, f64)> = rows.iter().filter(|r| on_front(r)).map(|r| (r.wall_ms_per_mpx, value(r))).collect();
             front.sort_by(|a, b| a.0.total_cmp(&b.0));
             chart.draw_series(LineSeries::new(front, BLACK.mix(0.5).stroke_width(1))).map_err(|e| e.to_string())?;
             for kernel in Kernel::ALL.map(Kernel::name) {
@@ -103,9 +100,9 @@ pub fn svg(summary: &[SummaryRow], title: &str) -> Result<String, String> {
                     match precision {
                         "exr-f32" => chart.draw_series(pts.into_iter().map(|p| Circle::new(p, 5, style))),
                         "exr-f16" => chart.draw_series(pts.into_iter().map(|p| TriangleMarker::new(p, 6, style))),
-                        "png16" => chart.draw_series(
-                            pts.into_iter().map(|p| EmptyElement::at(p) + Rectangle::new([(-4, -4), (4, 4)], style)),
-                        ),
+                        "png16" => {
+                            chart.draw_series(pts.into_iter().map(|p| EmptyElement::at(p) + Rectangle::new([(-4, -4), (4, 4)], style)))
+                        }
                         _ => chart.draw_series(pts.into_iter().map(|p| Cross::new(p, 5, c.stroke_width(2)))),
                     }
                     .map_err(|e| e.to_string())?;

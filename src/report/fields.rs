@@ -82,7 +82,11 @@ pub fn cone(size: u32) -> AnalyticField {
     AnalyticField::new("cone".into(), size, Wrap::Clamp, |x, y| {
         let (dx, dy) = (x - cx, y - cy);
         let d = (dx * dx + dy * dy).sqrt();
-        if d < radius { (radius - d, -dx / d, -dy / d) } else { (0.0, 0.0, 0.0) }
+        if d < radius {
+            (radius - d, -dx / d, -dy / d)
+        } else {
+            (0.0, 0.0, 0.0)
+        }
     })
 }
 

@@ -5,12 +5,11 @@
 //! is reported as such.
 
 use super::spread::Spread;
-use serde::Serialize;
 use crate::error::{Error, Result};
+use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
-
 
 /// Another baker on the same input.
 #[derive(Debug, Clone, Serialize)]
@@ -78,7 +77,12 @@ pub fn run(dir: &Path, sizes: &[u32], repeats: usize) -> Result<Vec<PeerRow>> {
         let i = input.to_string_lossy().to_string();
         let o = |name: &str| out.join(name).to_string_lossy().to_string();
         let tools: Vec<(&str, &str, Option<PathBuf>, Vec<String>)> = vec![
-            ("bumpbake", "8-bit PNG", Some(me.clone()), vec!["bake".into(), i.clone(), "-o".into(), o("bb8.png"), "--bits".into(), "8".into()]),
+            (
+                "bumpbake",
+                "8-bit PNG",
+                Some(me.clone()),
+                vec!["bake".into(), i.clone(), "-o".into(), o("bb8.png"), "--bits".into(), "8".into()],
+            ),
             ("bumpbake", "16-bit PNG", Some(me.clone()), vec!["bake".into(), i.clone(), "-o".into(), o("bb16.png")]),
             ("bumpbake", "f16 EXR", Some(me.clone()), vec!["bake".into(), i.clone(), "-o".into(), o("bb.exr")]),
             ("normal-heights", "8-bit PNG", find("normal-heights", dir), vec![i.clone(), o("nh.png")]),
@@ -88,12 +92,23 @@ pub fn run(dir: &Path, sizes: &[u32], repeats: usize) -> Result<Vec<PeerRow>> {
                 find("nvcompress", dir),
                 vec!["-tonormal".into(), "-rgb".into(), "-nomips".into(), "-nocuda".into(), i.clone(), o("nv.dds")],
             ),
-            ("gegl:normal-map", "8-bit PNG", find("gegl", dir), vec![i.clone(), "-o".into(), o("gegl.png"), "--".into(), "gegl:normal-map".into()]),
+            (
+                "gegl:normal-map",
+                "8-bit PNG",
+                find("gegl", dir),
+                vec![i.clone(), "-o".into(), o("gegl.png"), "--".into(), "gegl:normal-map".into()],
+            ),
         ];
         for (tool, output, path, args) in tools {
             eprintln!("bench: {tool} at {size}² ...");
             let Some(path) = path else {
-                rows.push(PeerRow { tool: tool.into(), size, output: output.into(), seconds: None, note: "not installed (make bench installs it)".into() });
+                rows.push(PeerRow {
+                    tool: tool.into(),
+                    size,
+                    output: output.into(),
+                    seconds: None,
+                    note: "not installed (make bench installs it)".into(),
+                });
                 continue;
             };
             let mut runs = Vec::new();

@@ -42,19 +42,15 @@ impl Lcg {
 /// [`nonfinite_is_refused`]).
 pub fn fields() -> Vec<StressField> {
     let mut rng = Lcg(0x5EED);
-    let mut random = |w: u32, h: u32, depth: SampleDepth| {
-        HeightField::from_fn(w, h, depth, |_, _| ((rng.next() * 65535.0).round() / 65535.0) as f32)
-    };
+    let mut random =
+        |w: u32, h: u32, depth: SampleDepth| HeightField::from_fn(w, h, depth, |_, _| ((rng.next() * 65535.0).round() / 65535.0) as f32);
     let f = |name, field| StressField { name, field };
     vec![
         f("constant", HeightField::from_fn(16, 16, SampleDepth::U16, |_, _| 0.5)),
         f("impulse", HeightField::from_fn(15, 15, SampleDepth::U16, |c, r| if (c, r) == (7, 7) { 1.0 } else { 0.0 })),
         f("checker (Nyquist)", HeightField::from_fn(16, 16, SampleDepth::U8, |c, r| ((c + r) % 2) as f32)),
         f("full-range step", HeightField::from_fn(16, 16, SampleDepth::U16, |c, _| if c >= 8 { 1.0 } else { 0.0 })),
-        f(
-            "8-bit ramp, 1 code/1000 texels",
-            HeightField::from_fn(3000, 3, SampleDepth::U8, |c, _| (c / 1000) as f32 / 255.0),
-        ),
+        f("8-bit ramp, 1 code/1000 texels", HeightField::from_fn(3000, 3, SampleDepth::U8, |c, _| (c / 1000) as f32 / 255.0)),
         f("1x1", random(1, 1, SampleDepth::U16)),
         f("1x9", random(1, 9, SampleDepth::U16)),
         f("9x1", random(9, 1, SampleDepth::U16)),
@@ -146,7 +142,14 @@ pub fn run(baker: &mut Baker, mut progress: impl FnMut(&str)) -> Result<Vec<Stre
             for wrap in Wrap::ALL {
                 let mut previous: Option<Vec<f64>> = None;
                 for strength in STRENGTHS {
-                    let s = BakeSettings { kernel, wrap_u: wrap, wrap_v: wrap, scale: Scale::strength(strength), green: Green::Up, ..Default::default() };
+                    let s = BakeSettings {
+                        kernel,
+                        wrap_u: wrap,
+                        wrap_v: wrap,
+                        scale: Scale::strength(strength),
+                        green: Green::Up,
+                        ..Default::default()
+                    };
                     let baked = baker.bake(&sf.field, &s, Outputs::ALL)?;
                     let normals = baked.normals.expect("planned");
                     let derivs = baked.derivatives.expect("planned");

@@ -72,4 +72,3 @@ pub(crate) fn terrain(x: u32, y: u32, size: u32, seed: u64) -> f64 {
     }
     (0.9 * sum / norm + 0.1 * hash(x as i64, y as i64, seed ^ 0xABCD)).clamp(0.0, 1.0)
 }
-

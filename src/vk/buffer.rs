@@ -244,15 +244,12 @@ impl Drop for Buffer {
     }
 }
 
-fn memory_type(
-    props: &vk::PhysicalDeviceMemoryProperties,
-    type_bits: u32,
-    usage: MemoryUse,
-) -> Option<(u32, vk::MemoryPropertyFlags)> {
+fn memory_type(props: &vk::PhysicalDeviceMemoryProperties, type_bits: u32, usage: MemoryUse) -> Option<(u32, vk::MemoryPropertyFlags)> {
     let types = &props.memory_types[..props.memory_type_count as usize];
     usage.preferences().iter().find_map(|&wanted| {
-        types.iter().enumerate().find_map(|(i, t)| {
-            (type_bits & (1 << i) != 0 && t.property_flags.contains(wanted)).then_some((i as u32, t.property_flags))
-        })
+        types
+            .iter()
+            .enumerate()
+            .find_map(|(i, t)| (type_bits & (1 << i) != 0 && t.property_flags.contains(wanted)).then_some((i as u32, t.property_flags)))
     })
 }

@@ -73,8 +73,7 @@ pub(crate) fn save(device: &ash::Device, cache: vk::PipelineCache, path: &Path) 
         return Ok(());
     }
     // SAFETY: the cache belongs to this device.
-    let data = unsafe { device.get_pipeline_cache_data(cache) }
-        .map_err(|e| std::io::Error::other(e.to_string()))?;
+    let data = unsafe { device.get_pipeline_cache_data(cache) }.map_err(|e| std::io::Error::other(e.to_string()))?;
     let dir = path.parent().ok_or_else(|| std::io::Error::other("no cache directory"))?;
     std::fs::create_dir_all(dir)?;
     let temp = dir.join(format!(".{}.{}.tmp", path.file_name().and_then(|n| n.to_str()).unwrap_or("cache"), std::process::id()));

@@ -12,7 +12,6 @@ use std::time::Duration;
 /// How long a submission may run before bumpbake gives up on the device.
 pub const GPU_TIMEOUT: Duration = Duration::from_secs(300);
 
-
 /// One command buffer with its pool, fence and timestamps.
 struct Slot {
     pool: vk::CommandPool,
@@ -121,15 +120,10 @@ impl Submitter {
                             .command_buffer_count(1),
                     )
                     .map_err(super::check("vkAllocateCommandBuffers"))?[0];
-                slot.fence = device
-                    .create_fence(&vk::FenceCreateInfo::default(), None)
-                    .map_err(super::check("vkCreateFence"))?;
+                slot.fence = device.create_fence(&vk::FenceCreateInfo::default(), None).map_err(super::check("vkCreateFence"))?;
                 if this.timestamps {
                     slot.queries = device
-                        .create_query_pool(
-                            &vk::QueryPoolCreateInfo::default().query_type(vk::QueryType::TIMESTAMP).query_count(2),
-                            None,
-                        )
+                        .create_query_pool(&vk::QueryPoolCreateInfo::default().query_type(vk::QueryType::TIMESTAMP).query_count(2), None)
                         .map_err(super::check("vkCreateQueryPool"))?;
                 }
             }
@@ -168,14 +162,9 @@ impl Submitter {
         // SAFETY: the slot's previous submission finished (waited on its fence), so its pool
         // (and with it the command buffer) and query pool may be reset and re-recorded.
         unsafe {
+            device.reset_command_pool(s.pool, vk::CommandPoolResetFlags::empty()).map_err(super::check("vkResetCommandPool"))?;
             device
-                .reset_command_pool(s.pool, vk::CommandPoolResetFlags::empty())
-                .map_err(super::check("vkResetCommandPool"))?;
-            device
-                .begin_command_buffer(
-                    s.cmd,
-                    &vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT),
-                )
+                .begin_command_buffer(s.cmd, &vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT))
                 .map_err(super::check("vkBeginCommandBuffer"))?;
             if timed {
                 device.cmd_reset_query_pool(s.cmd, s.queries, 0, 2);
@@ -187,9 +176,8 @@ impl Submitter {
             }
             // Host writes before the submit are visible to the device by queue-submit's own
             // guarantee; the other direction needs this barrier.
-            let barrier = vk::MemoryBarrier::default()
-                .src_access_mask(vk::AccessFlags::SHADER_WRITE)
-                .dst_access_mask(vk::AccessFlags::HOST_READ);
+            let barrier =
+                vk::MemoryBarrier::default().src_access_mask(vk::AccessFlags::SHADER_WRITE).dst_access_mask(vk::AccessFlags::HOST_READ);
             device.cmd_pipeline_barrier(
                 s.cmd,
                 vk::PipelineStageFlags::COMPUTE_SHADER,
@@ -201,9 +189,7 @@ impl Submitter {
             );
             device.end_command_buffer(s.cmd).map_err(super::check("vkEndCommandBuffer"))?;
             let submit = vk::SubmitInfo::default().command_buffers(std::slice::from_ref(&s.cmd));
-            device
-                .queue_submit(self.queue, std::slice::from_ref(&submit), s.fence)
-                .map_err(super::check("vkQueueSubmit"))?;
+            device.queue_submit(self.queue, std::slice::from_ref(&submit), s.fence).map_err(super::check("vkQueueSubmit"))?;
         }
         s.in_flight = true;
         Ok(())

@@ -1,8 +1,8 @@
 //! Physical-device listing and choice, and the [`Context`]: one logical device with a compute
 //! queue, shared by everything a baker creates.
 
-use super::instance::{Instance, ValidationLog};
 use super::cache::CacheIdentity;
+use super::instance::{Instance, ValidationLog};
 use crate::error::{Error, Result};
 use ash::{ext::debug_utils, vk};
 use std::ffi::CString;
@@ -81,8 +81,7 @@ struct Candidate {
 
 fn candidates(instance: &ash::Instance) -> Result<Vec<Candidate>> {
     // SAFETY: plain queries on a valid instance.
-    let physicals = unsafe { instance.enumerate_physical_devices() }
-        .map_err(super::check("vkEnumeratePhysicalDevices"))?;
+    let physicals = unsafe { instance.enumerate_physical_devices() }.map_err(super::check("vkEnumeratePhysicalDevices"))?;
     let mut out = Vec::new();
     for (index, physical) in physicals.into_iter().enumerate() {
         let props = unsafe { instance.get_physical_device_properties(physical) };
@@ -94,9 +93,8 @@ fn candidates(instance: &ash::Instance) -> Result<Vec<Candidate>> {
             .position(|f| compute(f) && f.timestamp_valid_bits > 0)
             .or_else(|| families.iter().position(compute))
             .map(|i| i as u32);
-        let timestamps = queue_family
-            .map(|i| families[i as usize].timestamp_valid_bits > 0 && props.limits.timestamp_period > 0.0)
-            .unwrap_or(false);
+        let timestamps =
+            queue_family.map(|i| families[i as usize].timestamp_valid_bits > 0 && props.limits.timestamp_period > 0.0).unwrap_or(false);
         let device_type = match props.device_type {
             vk::PhysicalDeviceType::DISCRETE_GPU => DeviceType::Discrete,
             vk::PhysicalDeviceType::INTEGRATED_GPU => DeviceType::Integrated,
@@ -113,34 +111,19 @@ fn candidates(instance: &ash::Instance) -> Result<Vec<Candidate>> {
             queue_family,
             info: DeviceInfo {
                 index,
-                name: props
-                    .device_name_as_c_str()
-                    .map(|s| s.to_string_lossy().into_owned())
-                    .unwrap_or_else(|_| "(unnamed)".into()),
+                name: props.device_name_as_c_str().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|_| "(unnamed)".into()),
                 device_type,
-                api_version: format!(
-                    "{}.{}.{}",
-                    vk::api_version_major(v),
-                    vk::api_version_minor(v),
-                    vk::api_version_patch(v)
-                ),
+                api_version: format!("{}.{}.{}", vk::api_version_major(v), vk::api_version_minor(v), vk::api_version_patch(v)),
                 has_compute: queue_family.is_some(),
                 timestamps,
                 timestamp_period_ns: props.limits.timestamp_period,
                 limits: DeviceLimits {
                     max_storage_buffer_range: props.limits.max_storage_buffer_range as u64,
-                    max_workgroup_count: [
-                        props.limits.max_compute_work_group_count[0],
-                        props.limits.max_compute_work_group_count[1],
-                    ],
+                    max_workgroup_count: [props.limits.max_compute_work_group_count[0], props.limits.max_compute_work_group_count[1]],
                     memory_budget,
                 },
                 max_image_dimension_2d: props.limits.max_image_dimension2_d,
-                cache_identity: CacheIdentity {
-                    vendor_id: props.vendor_id,
-                    device_id: props.device_id,
-                    uuid: props.pipeline_cache_uuid,
-                },
+                cache_identity: CacheIdentity { vendor_id: props.vendor_id, device_id: props.device_id, uuid: props.pipeline_cache_uuid },
             },
         });
     }
@@ -210,25 +193,23 @@ impl Context {
                 }
                 c
             }
-            None => all
-                .iter()
-                .filter(|c| c.queue_family.is_some())
-                .min_by_key(|c| (c.info.device_type, c.info.index))
-                .ok_or_else(|| {
+            None => {
+                all.iter().filter(|c| c.queue_family.is_some()).min_by_key(|c| (c.info.device_type, c.info.index)).ok_or_else(|| {
                     Error::NoDevice(if all.is_empty() {
                         "the loader found no device".into()
                     } else {
                         format!("{} device(s), none with compute", all.len())
                     })
-                })?,
+                })?
+            }
         };
         let queue_family = chosen.queue_family.expect("filtered above");
         let priorities = [1.0f32];
         let queue_info = vk::DeviceQueueCreateInfo::default().queue_family_index(queue_family).queue_priorities(&priorities);
         let create_info = vk::DeviceCreateInfo::default().queue_create_infos(std::slice::from_ref(&queue_info));
         // SAFETY: the physical device came from this instance; pointers outlive the call.
-        let device = unsafe { instance.instance.create_device(chosen.physical, &create_info, None) }
-            .map_err(super::check("vkCreateDevice"))?;
+        let device =
+            unsafe { instance.instance.create_device(chosen.physical, &create_info, None) }.map_err(super::check("vkCreateDevice"))?;
         let queue = unsafe { device.get_device_queue(queue_family, 0) };
         let memory = unsafe { instance.instance.get_physical_device_memory_properties(chosen.physical) };
         let debug_utils = instance.debug_utils.as_ref().map(|_| debug_utils::Device::new(&instance.instance, &device));

@@ -46,13 +46,11 @@ impl Instance {
         let entry = unsafe { ash::Entry::load() }.map_err(|e| Error::NoLoader(e.to_string()))?;
 
         // SAFETY: plain queries on a valid entry.
-        let layers = unsafe { entry.enumerate_instance_layer_properties() }
-            .map_err(super::check("vkEnumerateInstanceLayerProperties"))?;
+        let layers = unsafe { entry.enumerate_instance_layer_properties() }.map_err(super::check("vkEnumerateInstanceLayerProperties"))?;
         let extensions = unsafe { entry.enumerate_instance_extension_properties(None) }
             .map_err(super::check("vkEnumerateInstanceExtensionProperties"))?;
         let has_layer = layers.iter().any(|l| l.layer_name_as_c_str() == Ok(VALIDATION_LAYER));
-        let has_debug_utils =
-            extensions.iter().any(|e| e.extension_name_as_c_str() == Ok(debug_utils::NAME));
+        let has_debug_utils = extensions.iter().any(|e| e.extension_name_as_c_str() == Ok(debug_utils::NAME));
         if validation && !has_layer {
             return Err(Error::NoValidationLayer);
         }
@@ -61,11 +59,9 @@ impl Instance {
             .application_name(c"bumpbake")
             .application_version(vk::make_api_version(0, 0, 1, 0))
             .api_version(vk::API_VERSION_1_1);
-        let layer_ptrs: Vec<*const i8> =
-            if validation { vec![VALIDATION_LAYER.as_ptr()] } else { Vec::new() };
+        let layer_ptrs: Vec<*const i8> = if validation { vec![VALIDATION_LAYER.as_ptr()] } else { Vec::new() };
         // debug_utils gives object names to any tool that looks (RenderDoc, the layer's messages).
-        let ext_ptrs: Vec<*const i8> =
-            if has_debug_utils { vec![debug_utils::NAME.as_ptr()] } else { Vec::new() };
+        let ext_ptrs: Vec<*const i8> = if has_debug_utils { vec![debug_utils::NAME.as_ptr()] } else { Vec::new() };
 
         // The layer's own extension turns on synchronization validation and best-practices
         // checks as well as the core ones.
@@ -74,24 +70,17 @@ impl Instance {
         } else {
             Vec::new()
         };
-        let has_features = layer_extensions
-            .iter()
-            .any(|e| e.extension_name_as_c_str() == Ok(ash::ext::validation_features::NAME));
+        let has_features = layer_extensions.iter().any(|e| e.extension_name_as_c_str() == Ok(ash::ext::validation_features::NAME));
         let mut ext_ptrs = ext_ptrs;
         if has_features {
             ext_ptrs.push(ash::ext::validation_features::NAME.as_ptr());
         }
-        let enables = [
-            vk::ValidationFeatureEnableEXT::SYNCHRONIZATION_VALIDATION,
-            vk::ValidationFeatureEnableEXT::BEST_PRACTICES,
-        ];
+        let enables = [vk::ValidationFeatureEnableEXT::SYNCHRONIZATION_VALIDATION, vk::ValidationFeatureEnableEXT::BEST_PRACTICES];
         let mut features = vk::ValidationFeaturesEXT::default().enabled_validation_features(&enables);
         let log = validation.then(|| Box::new(ValidationLog::default()));
         let mut messenger_info = log.as_ref().map(|log| messenger_create_info(log));
-        let mut create_info = vk::InstanceCreateInfo::default()
-            .application_info(&app)
-            .enabled_layer_names(&layer_ptrs)
-            .enabled_extension_names(&ext_ptrs);
+        let mut create_info =
+            vk::InstanceCreateInfo::default().application_info(&app).enabled_layer_names(&layer_ptrs).enabled_extension_names(&ext_ptrs);
         if let Some(info) = messenger_info.as_mut() {
             // Also catches messages from vkCreateInstance/vkDestroyInstance themselves.
             create_info = create_info.push_next(info);
@@ -102,9 +91,7 @@ impl Instance {
         // SAFETY: every pointer in create_info outlives the call.
         let instance = unsafe { entry.create_instance(&create_info, None) }.map_err(|result| match result {
             // The loader works but found no driver (no ICD installed, or VK_DRIVER_FILES empty).
-            vk::Result::ERROR_INCOMPATIBLE_DRIVER => {
-                Error::NoDevice("vkCreateInstance: the Vulkan loader found no driver".into())
-            }
+            vk::Result::ERROR_INCOMPATIBLE_DRIVER => Error::NoDevice("vkCreateInstance: the Vulkan loader found no driver".into()),
             other => super::check("vkCreateInstance")(other),
         })?;
 
@@ -148,9 +135,7 @@ impl Drop for Instance {
 
 fn messenger_create_info(log: &ValidationLog) -> vk::DebugUtilsMessengerCreateInfoEXT<'static> {
     vk::DebugUtilsMessengerCreateInfoEXT::default()
-        .message_severity(
-            vk::DebugUtilsMessageSeverityFlagsEXT::WARNING | vk::DebugUtilsMessageSeverityFlagsEXT::ERROR,
-        )
+        .message_severity(vk::DebugUtilsMessageSeverityFlagsEXT::WARNING | vk::DebugUtilsMessageSeverityFlagsEXT::ERROR)
         .message_type(
             vk::DebugUtilsMessageTypeFlagsEXT::GENERAL
                 | vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION

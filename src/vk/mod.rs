@@ -15,9 +15,9 @@ pub mod pipeline;
 
 pub use buffer::{Buffer, BufferSpec, MemoryUse};
 pub use commands::Submitter;
-pub use pipeline::SLOTS;
 pub use device::{Context, DeviceInfo, DeviceLimits, DeviceType};
 pub use instance::ValidationLog;
+pub use pipeline::SLOTS;
 
 use crate::error::Error;
 use ash::vk;

@@ -29,15 +29,9 @@ pub struct ComputePipeline {
 
 impl ComputePipeline {
     /// Builds a pipeline from embedded SPIR-V. `spec` lists (constant_id, value) pairs.
-    pub fn new(
-        ctx: &Context,
-        name: &str,
-        spirv: &[u8],
-        bindings: &[u32],
-        spec: &[(u32, u32)],
-        push_bytes: u32,
-    ) -> Result<Self> {
-        let words = ash::util::read_spv(&mut std::io::Cursor::new(spirv)).map_err(|e| crate::Error::Shader(format!("embedded SPIR-V of {name} is malformed: {e}")))?;
+    pub fn new(ctx: &Context, name: &str, spirv: &[u8], bindings: &[u32], spec: &[(u32, u32)], push_bytes: u32) -> Result<Self> {
+        let words = ash::util::read_spv(&mut std::io::Cursor::new(spirv))
+            .map_err(|e| crate::Error::Shader(format!("embedded SPIR-V of {name} is malformed: {e}")))?;
         let mut this = Self {
             shared: ctx.shared.clone(),
             module: vk::ShaderModule::null(),
@@ -67,15 +61,9 @@ impl ComputePipeline {
                 })
                 .collect();
             this.set_layout = device
-                .create_descriptor_set_layout(
-                    &vk::DescriptorSetLayoutCreateInfo::default().bindings(&layout_bindings),
-                    None,
-                )
+                .create_descriptor_set_layout(&vk::DescriptorSetLayoutCreateInfo::default().bindings(&layout_bindings), None)
                 .map_err(super::check("vkCreateDescriptorSetLayout"))?;
-            let push = vk::PushConstantRange::default()
-                .stage_flags(vk::ShaderStageFlags::COMPUTE)
-                .offset(0)
-                .size(push_bytes);
+            let push = vk::PushConstantRange::default().stage_flags(vk::ShaderStageFlags::COMPUTE).offset(0).size(push_bytes);
             this.layout = device
                 .create_pipeline_layout(
                     &vk::PipelineLayoutCreateInfo::default()
@@ -88,9 +76,7 @@ impl ComputePipeline {
             let entries: Vec<_> = spec
                 .iter()
                 .enumerate()
-                .map(|(i, &(id, _))| {
-                    vk::SpecializationMapEntry::default().constant_id(id).offset(4 * i as u32).size(4)
-                })
+                .map(|(i, &(id, _))| vk::SpecializationMapEntry::default().constant_id(id).offset(4 * i as u32).size(4))
                 .collect();
             let data: Vec<u8> = spec.iter().flat_map(|&(_, v)| v.to_ne_bytes()).collect();
             let spec_info = vk::SpecializationInfo::default().map_entries(&entries).data(&data);
@@ -115,9 +101,7 @@ impl ComputePipeline {
                 .map_err(super::check("vkCreateDescriptorPool"))?;
             let layouts = [this.set_layout; SETS];
             this.sets = device
-                .allocate_descriptor_sets(
-                    &vk::DescriptorSetAllocateInfo::default().descriptor_pool(this.pool).set_layouts(&layouts),
-                )
+                .allocate_descriptor_sets(&vk::DescriptorSetAllocateInfo::default().descriptor_pool(this.pool).set_layouts(&layouts))
                 .map_err(super::check("vkAllocateDescriptorSets"))?;
         }
         let s = &ctx.shared;
@@ -141,10 +125,8 @@ impl ComputePipeline {
     /// Call only while no submission using that set is in flight.
     pub fn bind_set(&self, set: usize, buffers: &[&Buffer]) {
         assert_eq!(buffers.len(), self.bindings.len(), "one buffer per binding");
-        let infos: Vec<_> = buffers
-            .iter()
-            .map(|b| vk::DescriptorBufferInfo::default().buffer(b.handle()).offset(0).range(vk::WHOLE_SIZE))
-            .collect();
+        let infos: Vec<_> =
+            buffers.iter().map(|b| vk::DescriptorBufferInfo::default().buffer(b.handle()).offset(0).range(vk::WHOLE_SIZE)).collect();
         let writes: Vec<_> = self
             .bindings
             .iter()

@@ -97,7 +97,13 @@ pub fn atlas_cube() -> TestMesh {
         let (cx, cy) = ((f % 3) as f32 / 3.0, (f / 3) as f32 / 2.0);
         let (u0, u1, v0, v1) = (cx + 0.0213, cx + 1.0 / 3.0 - 0.0187, cy + 0.0311, cy + 0.5 - 0.0277);
         let (ua, ub) = if f == 0 { (u1, u0) } else { (u0, u1) };
-        push_quad(&mut m, [p(-1.0, -1.0), p(1.0, -1.0), p(1.0, 1.0), p(-1.0, 1.0)], [[ua, v0], [ub, v0], [ub, v1], [ua, v1]], *n, [u[0], u[1], u[2], 1.0]);
+        push_quad(
+            &mut m,
+            [p(-1.0, -1.0), p(1.0, -1.0), p(1.0, 1.0), p(-1.0, 1.0)],
+            [[ua, v0], [ub, v0], [ub, v1], [ua, v1]],
+            *n,
+            [u[0], u[1], u[2], 1.0],
+        );
     }
     m
 }
@@ -162,7 +168,14 @@ pub fn write_gltf_parts(parts: &[Part], path: &Path) {
     let mut bin: Vec<u8> = Vec::new();
     let mut views = Vec::new();
     let mut accessors = Vec::new();
-    let mut push = |bin: &mut Vec<u8>, bytes: Vec<u8>, count: usize, kind: &str, component: u32, target: u32, minmax: Option<(Vec<f32>, Vec<f32>)>| -> usize {
+    let mut push = |bin: &mut Vec<u8>,
+                    bytes: Vec<u8>,
+                    count: usize,
+                    kind: &str,
+                    component: u32,
+                    target: u32,
+                    minmax: Option<(Vec<f32>, Vec<f32>)>|
+     -> usize {
         while bin.len() % 4 != 0 {
             bin.push(0);
         }
