@@ -40,6 +40,18 @@ layout(constant_id = 9) const uint SHARED = 0;
 // Rows of TEXELS texels each invocation bakes (1 or 2) from the same register block: a taller
 // block shares its halo rows between them.
 layout(constant_id = 10) const uint ROWS = 1;
+// The kernel's numbers, set from the one table in math/kernels.rs (difference_taps and
+// smoothing_weights), never written here: the difference along an axis is
+// TAP1 (h[+1] - h[-1]) + TAP2 (h[+2] - h[-2]) (TAP2 with HALO 2 only), smoothed across the axis by
+// the weights W0 (centre), W1, W2 out to SMOOTH_RADIUS, and divided by their sum times
+// DIFF_DIVISOR. KERNEL 0 (forward) uses none of them.
+layout(constant_id = 11) const int SMOOTH_RADIUS = 1;
+layout(constant_id = 12) const float W0 = 2.0;
+layout(constant_id = 13) const float W1 = 1.0;
+layout(constant_id = 14) const float W2 = 0.0;
+layout(constant_id = 15) const float TAP1 = 1.0;
+layout(constant_id = 16) const float TAP2 = 0.0;
+layout(constant_id = 17) const float DIFF_DIVISOR = 2.0;
 
 // The host picks these so nothing overflows whatever the strength (see bake/baker.rs): with the
 // heights prescaled by a power of two, B = sigma * g, K = max(|sigma_x|, |sigma_y|, 1), and the
@@ -180,29 +192,21 @@ float height_at(uint x, uint y, int dx, int dy) {
     return heights.h[iy * pc.in_stride + ix];
 }
 
-const bool FOURTH_ORDER = KERNEL == 5u || KERNEL == 6u;
-// Radius of the cross-axis smoothing.
-const int SMOOTH_RADIUS = KERNEL == 6u ? 2 : (KERNEL >= 2u && KERNEL <= 4u) ? 1 : 0;
+const bool FOURTH_ORDER = HALO == 2u;
 
-// Cross-axis smoothing weight at offset d (|d| <= SMOOTH_RADIUS); folded per kernel.
+// Cross-axis smoothing weight at offset d (|d| <= SMOOTH_RADIUS).
 float weight(int d) {
     int a = abs(d);
-    if (KERNEL == 2u) return 1.0;
-    if (KERNEL == 3u) return a == 0 ? 2.0 : 1.0;
-    if (KERNEL == 4u) return a == 0 ? 10.0 : 3.0;
-    if (KERNEL == 6u) return a == 0 ? 6.0 : a == 1 ? 4.0 : 1.0;
-    return 1.0;
+    return a == 0 ? W0 : a == 1 ? W1 : W2;
 }
 
 // Numerators of the one-dimensional difference along X at row offset dy, and along Y (up) at
 // column offset dx. Taps and weights are integers and the division comes once, at the end, so a
 // gradient that cancels exactly stays exactly zero (see math::Kernel::difference_taps).
-const float DIFF_DIVISOR = FOURTH_ORDER ? 12.0 : 2.0;
-
 float diff_x(uint x, uint y, int dy) {
     float d1 = height_at(x, y, 1, dy) - height_at(x, y, -1, dy);
     if (FOURTH_ORDER) {
-        return 8.0 * d1 - (height_at(x, y, 2, dy) - height_at(x, y, -2, dy));
+        return TAP1 * d1 + TAP2 * (height_at(x, y, 2, dy) - height_at(x, y, -2, dy));
     }
     return d1;
 }
@@ -210,7 +214,7 @@ float diff_x(uint x, uint y, int dy) {
 float diff_y(uint x, uint y, int dx) {
     float d1 = height_at(x, y, dx, -1) - height_at(x, y, dx, 1);
     if (FOURTH_ORDER) {
-        return 8.0 * d1 - (height_at(x, y, dx, -2) - height_at(x, y, dx, 2));
+        return TAP1 * d1 + TAP2 * (height_at(x, y, dx, -2) - height_at(x, y, dx, 2));
     }
     return d1;
 }

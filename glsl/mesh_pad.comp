@@ -8,11 +8,13 @@
 
 layout(local_size_x = 64, local_size_y = 1, local_size_z = 1) in;
 
+// The map's edge rules: 1 repeat, 0 clamp.
+layout(constant_id = 0) const uint REPEAT_U = 0;
+layout(constant_id = 1) const uint REPEAT_V = 0;
+
 layout(push_constant, std430) uniform Push {
     uint width;
     uint height;
-    uint repeat_u;
-    uint repeat_v;
     uint round_k;
     uint first;      // this round's slice of the ring list
     uint count;
@@ -35,9 +37,9 @@ void main() {
     vec3 first = vec3(0.0);
     bool any = false;
     for (int dr = -1; dr <= 1; dr++) {
-        int rr = wrap_index(r + dr, int(pc.height), pc.repeat_v);
+        int rr = wrap_index(r + dr, int(pc.height), REPEAT_V);
         for (int dc = -1; dc <= 1; dc++) {
-            int cc = wrap_index(c + dc, int(pc.width), pc.repeat_u);
+            int cc = wrap_index(c + dc, int(pc.width), REPEAT_U);
             if (rr < 0 || cc < 0) {
                 continue;
             }

@@ -9,13 +9,14 @@
 
 layout(local_size_x = 64, local_size_y = 1, local_size_z = 1) in;
 
+layout(constant_id = 0) const uint PASS = 0;
+// The map's edge rules: 1 repeat, 0 clamp.
+layout(constant_id = 1) const uint REPEAT_U = 0;
+layout(constant_id = 2) const uint REPEAT_V = 0;
+
 layout(push_constant, std430) uniform Push {
     uint width;
     uint height;
-    uint triangles;
-    uint repeat_u;
-    uint repeat_v;
-    uint pass_index;
     uint row_stride;  // invocations per row of the dispatch
     uint spans;
 } pc;
@@ -40,13 +41,13 @@ void main() {
     vec2 v2 = vec2(corners.xy[b + 4u], corners.xy[b + 5u]);
     int w = int(pc.width);
     int r = span.y;
-    uint row = uint(wrap_index(r, int(pc.height), pc.repeat_v)) * pc.width;
+    uint row = uint(wrap_index(r, int(pc.height), REPEAT_V)) * pc.width;
     for (int c = span.z; c <= span.w; c++) {
         if (!covers(v0, v1, v2, vec2(float(c) + 0.5, float(r) + 0.5))) {
             continue;
         }
-        uint i = row + uint(wrap_index(c, w, pc.repeat_u));
-        if (pc.pass_index == 0u) {
+        uint i = row + uint(wrap_index(c, w, REPEAT_U));
+        if (PASS == 0u) {
             atomicMin(ids.id[i], t);
             atomicAdd(counts.count[i], 1u);
         } else if (ids.id[i] != t) {

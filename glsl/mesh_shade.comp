@@ -1,30 +1,34 @@
 #version 450
 // The mesh bake per texel: the covering triangle's frame interpolated at the texel centre
-// and Blinn's perturbed normal on it (SPACE 0, object space), or the tangent-space normal
-// from the core bake's derivatives (SPACE 1, which the mesh only masks). Texels no triangle
+// and Blinn's perturbed normal on it (SPACE 1, object space), or the tangent-space normal
+// from the core bake's derivatives (SPACE 0, which the mesh only masks). Texels no triangle
 // covers are EMPTY, for the padding passes. The CPU reference is math::mesh::reference_bake.
 
 #include "mesh.glsl"
 
 layout(local_size_x = 8, local_size_y = 8, local_size_z = 1) in;
 
-layout(constant_id = 0) const uint SPACE = 0;
+// 0 tangent space, 1 object space (as in the previews and math::shading::Space).
+layout(constant_id = 0) const uint SPACE = 1;
 // Texels per invocation along a row (the bake's own choice: more on CPU devices).
 layout(constant_id = 1) const uint TEXELS = 1;
+
+// The map's edge rules: 1 repeat, 0 clamp.
+layout(constant_id = 2) const uint REPEAT_U = 0;
+layout(constant_id = 3) const uint REPEAT_V = 0;
+// Tangent space: 1 when +Y points down (DirectX).
+layout(constant_id = 4) const uint GREEN_DOWN = 0;
 
 layout(push_constant, std430) uniform Push {
     uint width;
     uint height;
-    uint repeat_u;
-    uint repeat_v;
-    uint green_down;
 } pc;
 
 layout(set = 0, binding = 0, std430) readonly buffer Ids { uint id[]; } ids;
 layout(set = 0, binding = 1, std430) readonly buffer Corners { float xy[]; } corners;
 // Per corner three vec4s: (n, L_u), (t, L_v), (k_u, k_v, w, 0); see math::mesh::corner_factors.
 layout(set = 0, binding = 2, std430) readonly buffer Frames { vec4 f[]; } frames;
-// Per texel (g_x, g_y), Y up: gradients (SPACE 0) or the core bake's B_u, B_v (SPACE 1).
+// Per texel (g_x, g_y), Y up: gradients (SPACE 1) or the core bake's B_u, B_v (SPACE 0).
 layout(set = 0, binding = 3, std430) readonly buffer Field { vec2 g[]; } field;
 layout(set = 0, binding = 4, std430) writeonly buffer Out { uint n[]; } outn;
 
@@ -55,9 +59,9 @@ void shade_texel(uint c, uint r) {
         return;
     }
     vec2 g = field.g[i];
-    if (SPACE == 1u) {
+    if (SPACE == 0u) {
         vec3 n = scaled_normalize(vec3(-g.x, -g.y, 1.0), vec3(0.0, 0.0, 1.0));
-        if (pc.green_down != 0u) {
+        if (GREEN_DOWN != 0u) {
             n.y = -n.y;
         }
         outn.n[i] = oct_pack(n);
@@ -67,8 +71,8 @@ void shade_texel(uint c, uint r) {
     vec2 v0 = vec2(corners.xy[b], corners.xy[b + 1u]);
     vec2 v1 = vec2(corners.xy[b + 2u], corners.xy[b + 3u]);
     vec2 v2 = vec2(corners.xy[b + 4u], corners.xy[b + 5u]);
-    vec2 p = vec2(unwrapped(int(c), min(v0.x, min(v1.x, v2.x)), int(pc.width), pc.repeat_u),
-                  unwrapped(int(r), min(v0.y, min(v1.y, v2.y)), int(pc.height), pc.repeat_v));
+    vec2 p = vec2(unwrapped(int(c), min(v0.x, min(v1.x, v2.x)), int(pc.width), REPEAT_U),
+                  unwrapped(int(r), min(v0.y, min(v1.y, v2.y)), int(pc.height), REPEAT_V));
     vec2 e1 = v1 - v0;
     vec2 e2 = v2 - v0;
     float area = e1.x * e2.y - e1.y * e2.x;

@@ -4,32 +4,33 @@
 // float's bits; depths are positive). PASS 1: per triangle, the lowest triangle at that depth.
 // PASS 2: per pixel, the winner's perspective-correct UV, the map sampled bilinearly (object
 // space as is; tangent space carried by the interpolated frame), and the previews' lighting:
-// Lambert plus Blinn-Phong, light and half vector given in object space.
+// shading.glsl, light and half vector given in object space.
 
 #include "mesh.glsl"
 
 layout(local_size_x = 64, local_size_y = 1, local_size_z = 1) in;
 
-layout(push_constant, std430) uniform Push {
-    uint pass_index;
-    uint size;
-    uint triangles;  // PASS 0 and 1: spans
-    uint row_stride;
-    uint map_w;
+// 0: per triangle span, the nearest depth; 1: per span, the lowest triangle at that depth;
+// 2: per pixel, shading.
+layout(constant_id = 0) const uint PASS = 0;
+// The map's edge rules: 1 repeat, 0 clamp.
+layout(constant_id = 1) const uint REPEAT_U = 0;
+layout(constant_id = 2) const uint REPEAT_V = 0;
+// 0 tangent space, 1 object space (shading.glsl).
+layout(constant_id = 3) const uint SPACE = 0;
+// 1: the map's +Y points down (DirectX).
+layout(constant_id = 4) const uint GREEN_DOWN = 0;
+// 1: a pinhole camera (perspective-correct interpolation); 0: orthographic.
+layout(constant_id = 5) const uint PERSPECTIVE = 1;
+
+#define PASS_PUSH \
+    uint size; \
+    uint triangles;  /* PASS 0 and 1: spans */ \
+    uint row_stride; \
+    uint map_w; \
     uint map_h;
-    uint repeat_u;
-    uint repeat_v;
-    uint object_space;
-    uint green_down;
-    uint perspective;
-    float l_x, l_y, l_z;
-    float h_x, h_y, h_z;
-    float lc_r, lc_g, lc_b;
-    float al_r, al_g, al_b;
-    float ambient;
-    float specular;
-    float shininess;
-} pc;
+
+#include "shading.glsl"
 
 // Per corner (screen x, screen y, depth, 0), pixel centres at +0.5, y down.
 layout(set = 0, binding = 0, std430) readonly buffer Screen { vec4 p[]; } screen;
@@ -55,20 +56,15 @@ vec3 lambdas(vec2 v0, vec2 v1, vec2 v2, vec2 p) {
 vec3 texel(int c, int r) {
     int w = int(pc.map_w);
     int h = int(pc.map_h);
-    c = pc.repeat_u != 0u ? ((c % w) + w) % w : clamp(c, 0, w - 1);
-    r = pc.repeat_v != 0u ? ((r % h) + h) % h : clamp(r, 0, h - 1);
+    c = REPEAT_U != 0u ? ((c % w) + w) % w : clamp(c, 0, w - 1);
+    r = REPEAT_V != 0u ? ((r % h) + h) % h : clamp(r, 0, h - 1);
     uint q = map.n[uint(r) * pc.map_w + uint(c)];
     return q == EMPTY ? vec3(0.0) : oct_unpack(q);
 }
 
-float srgb(float v) {
-    v = clamp(v, 0.0, 1.0);
-    return v <= 0.0031308 ? 12.92 * v : 1.055 * pow(v, 1.0 / 2.4) - 0.055;
-}
-
 void main() {
     uint g = gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * pc.row_stride;
-    if (pc.pass_index == 2u) {
+    if (PASS == 2u) {
         if (g >= pc.size * pc.size) {
             return;
         }
@@ -82,7 +78,7 @@ void main() {
         vec3 l = lambdas(s0.xy, s1.xy, s2.xy, p);
         // Perspective-correct weights: the depths are view-space distances along the axis.
         vec3 lp = l;
-        if (pc.perspective != 0u) {
+        if (PERSPECTIVE != 0u) {
             lp = l / vec3(s0.z, s1.z, s2.z);
             lp /= lp.x + lp.y + lp.z;
         }
@@ -94,12 +90,11 @@ void main() {
         int r0 = int(floor(y));
         float fx = x - float(c0);
         float fy = y - float(r0);
-        vec3 m = (1.0 - fx) * (1.0 - fy) * texel(c0, r0) + fx * (1.0 - fy) * texel(c0 + 1, r0)
-               + (1.0 - fx) * fy * texel(c0, r0 + 1) + fx * fy * texel(c0 + 1, r0 + 1);
+        vec3 m = bilinear(texel(c0, r0), texel(c0 + 1, r0), texel(c0, r0 + 1), texel(c0 + 1, r0 + 1), fx, fy);
         vec3 nrm = lp.x * attrs.a[a + 1u].xyz + lp.y * attrs.a[a + 4u].xyz + lp.z * attrs.a[a + 7u].xyz;
         vec3 n_hat = length(nrm) > 0.0 ? normalize(nrm) : vec3(0.0, 0.0, 1.0);
         vec3 n;
-        if (pc.object_space != 0u) {
+        if (SPACE == OBJECT_SPACE) {
             n = length(m) > 0.0 ? normalize(m) : n_hat;
         } else {
             vec3 tan = lp.x * attrs.a[a + 2u].xyz + lp.y * attrs.a[a + 5u].xyz + lp.z * attrs.a[a + 8u].xyz;
@@ -107,20 +102,13 @@ void main() {
             t_hat = length(t_hat) > 0.0 ? normalize(t_hat) : vec3(1.0, 0.0, 0.0);
             float wsum = attrs.a[a].z + attrs.a[a + 3u].z + attrs.a[a + 6u].z;
             vec3 b_hat = (wsum < 0.0 ? -1.0 : 1.0) * cross(n_hat, t_hat);
-            if (pc.green_down != 0u) {
+            if (GREEN_DOWN != 0u) {
                 m.y = -m.y;
             }
             vec3 v = m.x * t_hat + m.y * b_hat + m.z * n_hat;
             n = length(v) > 0.0 ? normalize(v) : n_hat;
         }
-        vec3 L = vec3(pc.l_x, pc.l_y, pc.l_z);
-        vec3 H = vec3(pc.h_x, pc.h_y, pc.h_z);
-        vec3 lc = vec3(pc.lc_r, pc.lc_g, pc.lc_b);
-        float ndl = max(dot(n, L), 0.0);
-        float spec = ndl > 0.0 ? pow(max(dot(n, H), 0.0), pc.shininess) : 0.0;
-        vec3 col = vec3(pc.al_r, pc.al_g, pc.al_b) * lc * (pc.ambient + ndl) + lc * (pc.specular * spec);
-        uvec3 q = uvec3(round(vec3(srgb(col.r), srgb(col.g), srgb(col.b)) * 255.0));
-        pixels.px[g] = q.r | (q.g << 8) | (q.b << 16) | (255u << 24);
+        pixels.px[g] = pack_rgba(shade(n), 1.0);
         return;
     }
     if (g >= pc.triangles) {
@@ -137,11 +125,11 @@ void main() {
         }
         vec3 l = lambdas(s0.xy, s1.xy, s2.xy, p);
         // In perspective 1/z is linear in screen space; orthographically z is.
-        precise float z = pc.perspective != 0u ? 1.0 / (l.x / s0.z + l.y / s1.z + l.z / s2.z)
+        precise float z = PERSPECTIVE != 0u ? 1.0 / (l.x / s0.z + l.y / s1.z + l.z / s2.z)
                                                : l.x * s0.z + l.y * s1.z + l.z * s2.z;
         uint i = uint(r) * pc.size + uint(c);
         uint bits = floatBitsToUint(z);
-        if (pc.pass_index == 0u) {
+        if (PASS == 0u) {
             atomicMin(depth.d[i], bits);
         } else if (depth.d[i] == bits) {
             atomicMin(ids.id[i], t);

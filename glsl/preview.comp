@@ -1,29 +1,24 @@
 #version 450
-// Lit preview of a normal map: Lambert diffuse plus Blinn-Phong specular from a directional
-// light, viewer along +Z, orthographic. VIEW 0 shows the map on a plane (one pixel per texel),
-// VIEW 1 on a lat/long sphere seen from +Z. SPACE 0 reads tangent-space normals (on the sphere
-// carried by its frame), SPACE 1 object-space ones. Output: RGBA8, sRGB-encoded, packed in a
-// uint (R in the low byte). The CPU reference is math::shading::render.
+// Lit preview of a normal map (the lighting of shading.glsl), viewer along +Z, orthographic.
+// VIEW 0 shows the map on a plane (one pixel per texel), VIEW 1 on a lat/long sphere seen from
+// +Z. SPACE 0 reads tangent-space normals (on the sphere carried by its frame), SPACE 1
+// object-space ones. Output: RGBA8, sRGB-encoded, packed in a uint (R in the low byte). The CPU
+// reference is math::shading::render.
 
 layout(local_size_x = 8, local_size_y = 8, local_size_z = 1) in;
 
 layout(constant_id = 0) const uint VIEW = 0;
+// 0 tangent space, 1 object space (shading.glsl).
 layout(constant_id = 1) const uint SPACE = 0;
 
-layout(push_constant, std430) uniform Push {
-    uint out_w;
-    uint out_h;
-    uint map_w;
-    uint map_h;
-    float l_x, l_y, l_z;     // unit direction toward the light
-    float h_x, h_y, h_z;     // Blinn's half vector
-    float lc_r, lc_g, lc_b;  // light colour
-    float al_r, al_g, al_b;  // albedo
-    float ambient;
-    float specular;
-    float shininess;
-    float yaw;               // sphere: longitude at the disc's centre, radians
-} pc;
+#define PASS_PUSH \
+    uint out_w; \
+    uint out_h; \
+    uint map_w; \
+    uint map_h; \
+    float yaw;  /* sphere: longitude at the disc's centre, radians */
+
+#include "shading.glsl"
 
 layout(set = 0, binding = 0, std430) readonly buffer Normals { float n[]; } normals;
 layout(set = 0, binding = 1, std430) writeonly buffer Pixels { uint px[]; } pixels;
@@ -52,27 +47,7 @@ vec3 sample_map(float c, float r) {
     uint cb = uint((c0 + 1.0) - w * floor((c0 + 1.0) / w));
     uint ra = uint(clamp(r0, 0.0, hm));
     uint rb = uint(clamp(r0 + 1.0, 0.0, hm));
-    return (1.0 - fx) * (1.0 - fy) * texel(ca, ra) + fx * (1.0 - fy) * texel(cb, ra)
-         + (1.0 - fx) * fy * texel(ca, rb) + fx * fy * texel(cb, rb);
-}
-
-float srgb(float v) {
-    v = clamp(v, 0.0, 1.0);
-    return v <= 0.0031308 ? 12.92 * v : 1.055 * pow(v, 1.0 / 2.4) - 0.055;
-}
-
-vec3 shade(vec3 n) {
-    vec3 l = vec3(pc.l_x, pc.l_y, pc.l_z);
-    vec3 h = vec3(pc.h_x, pc.h_y, pc.h_z);
-    vec3 light = vec3(pc.lc_r, pc.lc_g, pc.lc_b);
-    float ndl = max(dot(n, l), 0.0);
-    float spec = ndl > 0.0 ? pow(max(dot(n, h), 0.0), pc.shininess) : 0.0;
-    return vec3(pc.al_r, pc.al_g, pc.al_b) * light * (pc.ambient + ndl) + light * (pc.specular * spec);
-}
-
-uint pack(vec3 c, float alpha) {
-    uvec4 q = uvec4(round(vec4(srgb(c.r), srgb(c.g), srgb(c.b), alpha) * 255.0));
-    return q.r | (q.g << 8) | (q.b << 16) | (q.a << 24);
+    return bilinear(texel(ca, ra), texel(cb, ra), texel(ca, rb), texel(cb, rb), fx, fy);
 }
 
 void main() {
@@ -83,7 +58,7 @@ void main() {
     }
     uint o = j * pc.out_w + i;
     if (VIEW == 0u) {
-        pixels.px[o] = pack(shade(safe_normalize(texel(i, j), vec3(0.0, 0.0, 1.0))), 1.0);
+        pixels.px[o] = pack_rgba(shade(safe_normalize(texel(i, j), vec3(0.0, 0.0, 1.0))), 1.0);
         return;
     }
     float size = float(pc.out_w);
@@ -104,7 +79,7 @@ void main() {
     float sl = sin(local_long), cl = cos(local_long), sp = sin(lat), cp = cos(lat);
     vec3 nrm = vec3(cp * sl, sp, cp * cl);
     vec3 world;
-    if (SPACE == 1u) {
+    if (SPACE == OBJECT_SPACE) {
         // Object space turned into the view's: rotate about +Y by -yaw.
         float s = sin(-pc.yaw), k = cos(-pc.yaw);
         world = vec3(k * m.x + s * m.z, m.y, -s * m.x + k * m.z);
@@ -113,5 +88,5 @@ void main() {
         vec3 b = vec3(-sp * sl, cp, -sp * cl);
         world = safe_normalize(t * m.x + b * m.y + nrm * m.z, nrm);
     }
-    pixels.px[o] = pack(shade(world), 1.0);
+    pixels.px[o] = pack_rgba(shade(world), 1.0);
 }

@@ -2,17 +2,15 @@
 //! runs a plan tile by tile.
 
 use super::band::{Band, BandDerivatives, BandNormals, BandSink};
+use super::passes::PassPipelines;
 use super::pipelines::{BakePipelines, Shape};
 use super::plan::{BakePlan, Packing, MAX_TEXELS};
 use crate::error::{Error, Result};
 use crate::field::{Derivatives, HeightField, NormalMap};
 use crate::io::FieldRows;
-use crate::math::shading::{Space, View};
 use crate::settings::{BakeSettings, Outputs};
-use crate::vk::pipeline::ComputePipeline;
 use crate::vk::{Context, DeviceInfo, Submitter};
 use std::borrow::Cow;
-use std::collections::HashMap;
 use std::sync::Arc;
 use std::time::Duration;
 
@@ -93,8 +91,7 @@ pub struct Baked {
 pub struct Baker {
     // Dropped in this order; each object also holds the device alive by itself.
     pub(super) pipelines: BakePipelines,
-    pub(super) previews: HashMap<(View, Space), ComputePipeline>,
-    pub(super) mesh_pipelines: HashMap<(&'static str, u32), ComputePipeline>,
+    pub(super) passes: PassPipelines,
     pub(super) submitter: Submitter,
     pub(super) ctx: Context,
     tile: Option<u32>,
@@ -133,8 +130,7 @@ impl Baker {
         };
         Ok(Self {
             pipelines: BakePipelines::default(),
-            previews: HashMap::new(),
-            mesh_pipelines: HashMap::new(),
+            passes: PassPipelines::default(),
             submitter,
             ctx,
             tile: options.tile,
@@ -178,7 +174,7 @@ impl Baker {
 
     /// Allocates `specs` as one group, refusing first (naming the buffer) what exceeds one
     /// storage buffer's range or the bake's device memory; `what` says what the group is for.
-    pub(super) fn checked_group(&self, specs: &[crate::vk::BufferSpec], what: &str) -> Result<Vec<crate::vk::Buffer>> {
+    pub(super) fn checked_group<const N: usize>(&self, specs: &[crate::vk::BufferSpec; N], what: &str) -> Result<[crate::vk::Buffer; N]> {
         let range = self.device().limits.max_storage_buffer_range;
         if let Some(s) = specs.iter().find(|s| s.size > range) {
             let reason = format!("one storage buffer holds at most {range} bytes on this device (maxStorageBufferRange); {what}");
@@ -189,7 +185,8 @@ impl Baker {
             let reason = format!("the bake may use {} bytes of device memory; {what}", self.limits.memory_budget);
             return Err(Error::DeviceMemory { what: "the buffers together", bytes: total, reason });
         }
-        crate::vk::Buffer::group(&self.ctx, specs, self.min_block())
+        let group = crate::vk::Buffer::group(&self.ctx, specs, self.min_block())?;
+        group.try_into().map_err(|_| Error::Internal(format!("a group of {N} buffers came back with another count")))
     }
 
     /// The smallest memory block to allocate: a megabyte, or the memory cap if smaller.
@@ -249,7 +246,7 @@ impl Baker {
 impl Drop for Baker {
     fn drop(&mut self) {
         // Persist what this baker compiled, for the next process (best effort).
-        if !self.pipelines.is_empty() || !self.previews.is_empty() {
+        if !self.pipelines.is_empty() || !self.passes.is_empty() {
             self.ctx.save_pipeline_cache();
         }
     }

@@ -77,7 +77,7 @@ pub fn file_sinks<'a>(
         .into_iter()
         .map(|(file, content)| -> BandSink<'a> {
             let path = file.target().to_path_buf();
-            let encode_err = move |message: String| Error::Encode { path, message };
+            let encode_err = move |e: Error| e.writing(&path);
             match content {
                 Content::NormalExr | Content::NormalPng => Box::new(move |bands: &mut dyn Iterator<Item = Arc<Band>>| {
                     let format = content.normal_format().unwrap_or(crate::io::OutputFormat::Exr);

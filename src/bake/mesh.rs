@@ -6,13 +6,13 @@
 //! reference are in `math::mesh`.
 
 use super::baker::Baker;
+use super::passes::Shader;
 use super::plan::WORKGROUP;
 use crate::error::{Error, Result};
 use crate::field::{HeightField, NormalMap};
 use crate::math::mesh::{background, corner_factors, texel_corners, Mesh, MeshScale, MAX_SPAN};
 use crate::math::Wrap;
 use crate::settings::{BakeSettings, Green, Outputs, Scale};
-use crate::vk::pipeline::ComputePipeline;
 use crate::vk::{BufferSpec, MemoryUse};
 use std::time::{Duration, Instant};
 
@@ -223,16 +223,9 @@ impl Baker {
             BufferSpec { size: n * 4, usage: MemoryUse::Readback, name: "mesh normals" },
             BufferSpec { size: spans.len().max(1) as u64 * 16, usage: MemoryUse::Upload, name: "mesh spans" },
         ];
-        let mut group = self.checked_group(&specs, &format!("a mesh bake of {w}x{h} texels and {tris} triangles"))?;
-        let mut span_buf = group.pop().expect("eight buffers");
+        let [mut corners, mut frames, mut grads, mut ids, mut counts, mut lost, mut out_a, mut span_buf] =
+            self.checked_group(&specs, &format!("a mesh bake of {w}x{h} texels and {tris} triangles"))?;
         span_buf.as_u32_mut()[..4 * spans.len()].copy_from_slice(spans.as_flattened());
-        let mut out_a = group.pop().expect("eight buffers");
-        let mut lost = group.pop().expect("eight buffers");
-        let mut counts = group.pop().expect("eight buffers");
-        let mut ids = group.pop().expect("eight buffers");
-        let mut grads = group.pop().expect("eight buffers");
-        let mut frames = group.pop().expect("eight buffers");
-        let mut corners = group.pop().expect("eight buffers");
 
         for (dst, c) in corners.as_f32_mut().chunks_exact_mut(2).zip(&texel_xy) {
             dst.copy_from_slice(c);
@@ -253,45 +246,36 @@ impl Baker {
             b.flush()?;
         }
 
-        let space = if job.object_space { 0 } else { 1 };
-        let ctx = &self.ctx;
-        let make = |name: &str, spirv: &[u8], bindings: &[u32], spec: &[(u32, u32)], push: u32| {
-            ComputePipeline::new(ctx, name, spirv, bindings, spec, push * 4)
-        };
-        if !self.mesh_pipelines.contains_key(&("raster", 0)) {
-            let p = make("mesh raster", crate::shaders::MESH_RASTER, &[0, 1, 2, 3, 4], &[], 8)?;
-            self.mesh_pipelines.insert(("raster", 0), p);
-            let p = make("mesh pad", crate::shaders::MESH_PAD, &[0, 1, 2], &[], 8)?;
-            self.mesh_pipelines.insert(("pad", 0), p);
-        }
+        let repeat = |wrap: Wrap| (wrap == Wrap::Repeat) as u32;
+        let (ru, rv) = (repeat(settings.wrap_u), repeat(settings.wrap_v));
         let texels = self.texels_per_invocation();
-        if let std::collections::hash_map::Entry::Vacant(e) = self.mesh_pipelines.entry(("shade", space)) {
-            e.insert(make("mesh shade", crate::shaders::MESH_SHADE, &[0, 1, 2, 3, 4], &[(0, space), (1, texels)], 5)?);
-        }
-        let raster = &self.mesh_pipelines[&("raster", 0)];
-        let shade = &self.mesh_pipelines[&("shade", space)];
+        let shade_spec = [(0, job.object_space as u32), (1, texels), (2, ru), (3, rv), (4, (settings.green == Green::Down) as u32)];
+        let shade = self.passes.ensure(&self.ctx, Shader::MeshShade, &shade_spec)?;
+        let claim = self.passes.ensure(&self.ctx, Shader::MeshRaster, &[(0, 0), (1, ru), (2, rv)])?;
+        let (raster, shade) = (self.passes.get(&claim)?, self.passes.get(&shade)?);
         raster.bind(&[&corners, &ids, &counts, &lost, &span_buf]);
         shade.bind(&[&ids, &corners, &frames, &grads, &out_a]);
 
-        let repeat = |wrap: Wrap| (wrap == Wrap::Repeat) as u32;
-        let (ru, rv) = (repeat(settings.wrap_u), repeat(settings.wrap_v));
         let (span_groups, stride) = linear_groups(spans.len() as u64);
-        let raster_push = |pass: u32| [w, h, tris as u32, ru, rv, pass, stride, spans.len() as u32];
+        let raster_push = [w, h, stride, spans.len() as u32];
         let texel_groups = [w.div_ceil(WORKGROUP[0] * texels), h.div_ceil(WORKGROUP[1]), 1];
-        let green_down = (settings.green == Green::Down) as u32;
         let mut raster_gpu = self.submitter.submit(|rec| {
-            rec.dispatch(raster, &raster_push(0), span_groups);
+            rec.dispatch(raster, &raster_push, span_groups);
             rec.barrier();
-            rec.dispatch(shade, &[w, h, ru, rv, green_down], texel_groups);
+            rec.dispatch(shade, &[w, h], texel_groups);
         })?;
-        let ids = ids.read_words()?.to_vec();
-        let counts = counts.read_words()?;
+        let (mut ids_buf, mut counts_buf) = (ids, counts);
+        let ids = ids_buf.read_words()?.to_vec();
+        let counts = counts_buf.read_words()?.to_vec();
         let covered = counts.iter().filter(|&&c| c > 0).count() as u64;
         let overlap_texels = counts.iter().filter(|&&c| c > 1).count() as u64;
         // Which triangles lost texels is worth a second raster pass only where islands overlap.
         let mut overlapping_triangles = 0;
         if overlap_texels > 0 {
-            let losers = self.submitter.submit(|rec| rec.dispatch(raster, &raster_push(1), span_groups))?;
+            let losers = self.passes.ensure(&self.ctx, Shader::MeshRaster, &[(0, 1), (1, ru), (2, rv)])?;
+            let losers = self.passes.get(&losers)?;
+            losers.bind(&[&corners, &ids_buf, &counts_buf, &lost, &span_buf]);
+            let losers = self.submitter.submit(|rec| rec.dispatch(losers, &raster_push, span_groups))?;
             raster_gpu = raster_gpu.zip(losers).map(|(a, b)| a + b);
             overlapping_triangles = lost.read_words()?.iter().filter(|&&l| l != 0).count() as u64;
         }
@@ -306,14 +290,13 @@ impl Baker {
                 BufferSpec { size: n * 4, usage: MemoryUse::Upload, name: "mesh padding distances" },
                 BufferSpec { size: order.len() as u64 * 4, usage: MemoryUse::Upload, name: "mesh padding rings" },
             ];
-            let mut group = self.checked_group(&specs, &format!("the padding of a {w}x{h} mesh bake"))?;
-            let mut ring_buf = group.pop().expect("two buffers");
-            let mut dist_buf = group.pop().expect("two buffers");
+            let [mut dist_buf, mut ring_buf] = self.checked_group(&specs, &format!("the padding of a {w}x{h} mesh bake"))?;
             dist_buf.as_u32_mut().copy_from_slice(&dist);
             ring_buf.as_u32_mut().copy_from_slice(&order);
             dist_buf.flush()?;
             ring_buf.flush()?;
-            let pad = &self.mesh_pipelines[&("pad", 0)];
+            let pad = self.passes.ensure(&self.ctx, Shader::MeshPad, &[(0, ru), (1, rv)])?;
+            let pad = self.passes.get(&pad)?;
             pad.bind(&[&out_a, &dist_buf, &ring_buf]);
             padding_gpu = self.submitter.submit(|rec| {
                 for k in 1..=job.padding {
@@ -322,7 +305,7 @@ impl Baker {
                         break;
                     }
                     let (groups, stride) = linear_groups((end - first) as u64);
-                    rec.dispatch(pad, &[w, h, ru, rv, k, first, end - first, stride], groups);
+                    rec.dispatch(pad, &[w, h, k, first, end - first, stride], groups);
                     rec.barrier();
                 }
             })?;

@@ -5,10 +5,12 @@
 pub mod baker;
 pub mod band;
 pub mod mesh;
+pub mod passes;
 pub mod pipelines;
 pub mod plan;
 pub mod preview;
 pub mod preview_mesh;
+#[cfg(feature = "bench")]
 pub mod probe;
 pub mod push;
 pub mod stream;

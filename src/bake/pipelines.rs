@@ -120,7 +120,21 @@ pub(super) fn create_pipeline(ctx: &Context, key: PipelineKey) -> Result<Compute
         (9, key.shared as u32),
         (10, key.rows),
     ];
+    let mut spec = spec.to_vec();
+    spec.extend(kernel_constants(key.kernel));
     ComputePipeline::new(ctx, &key.label(), spirv, bindings, &spec, Push::BYTES)
+}
+
+/// The kernel's numbers as the bake shader's specialization constants 11–17 (`SMOOTH_RADIUS`,
+/// `W0`–`W2`, `TAP1`, `TAP2`, `DIFF_DIVISOR` in glsl/bake.glsl), from the one table in
+/// `math::Kernel`. `forward` has none (the shader's own path); it gets the neutral ones.
+pub(super) fn kernel_constants(kernel: Kernel) -> [(u32, u32); 7] {
+    let weights = kernel.smoothing_weights().unwrap_or(&[1.0]);
+    let (taps, divisor) = kernel.difference_taps().unwrap_or((&[1.0], 1.0));
+    let radius = weights.len() / 2;
+    let w = |d: usize| weights.get(radius + d).map_or(0.0, |&v| v as f32).to_bits();
+    let tap = |i: usize| taps.get(i).map_or(0.0, |&v| v as f32).to_bits();
+    [(11, radius as u32), (12, w(0)), (13, w(1)), (14, w(2)), (15, tap(0)), (16, tap(1)), (17, (divisor as f32).to_bits())]
 }
 
 /// The bake pipelines a baker has needed so far, each created on first use.

@@ -1,11 +1,11 @@
 //! Lit previews on the GPU (`glsl/preview.comp`), the baker's second kind of work.
 
 use super::baker::Baker;
+use super::passes::{Shader, LIGHT_WORDS};
 use super::plan::WORKGROUP;
 use crate::error::{Error, Result};
 use crate::field::NormalMap;
 use crate::math::shading::{PreviewSettings, Space, View};
-use crate::vk::pipeline::ComputePipeline;
 use crate::vk::{Buffer, BufferSpec, MemoryUse};
 
 /// A rendered preview: RGBA8, sRGB-encoded, row-major.
@@ -19,7 +19,13 @@ pub struct Preview {
     pub pixels: Vec<[u8; 4]>,
 }
 
-const PUSH_WORDS: usize = 20;
+/// The light block of `glsl/shading.glsl` for a light direction `l` and half vector `half` in
+/// the pass's coordinates.
+pub(super) fn light_words(s: &PreviewSettings, l: glam::DVec3, half: glam::DVec3) -> [u32; LIGHT_WORDS as usize] {
+    let [lc, al] = [s.light_colour, s.albedo];
+    let floats = [l.x, l.y, l.z, half.x, half.y, half.z, lc[0], lc[1], lc[2], al[0], al[1], al[2], s.ambient, s.specular, s.shininess];
+    floats.map(|v| (v as f32).to_bits())
+}
 
 impl Baker {
     /// Renders a lit preview of `normals` (see `math::shading` for the model).
@@ -42,13 +48,8 @@ impl Baker {
                 ),
             });
         }
-        let key = (s.view, s.space);
-        if !self.previews.contains_key(&key) {
-            let spec = [(0, (s.view == View::Sphere) as u32), (1, (s.space == Space::Object) as u32)];
-            let name = format!("preview {:?} {:?}", s.view, s.space);
-            let pipeline = ComputePipeline::new(&self.ctx, &name, crate::shaders::PREVIEW, &[0, 1], &spec, (PUSH_WORDS * 4) as u32)?;
-            self.previews.insert(key, pipeline);
-        }
+        let spec = [(0, (s.view == View::Sphere) as u32), (1, (s.space == Space::Object) as u32)];
+        let key = self.passes.ensure(&self.ctx, Shader::Preview, &spec)?;
         let mut group = Buffer::group(
             &self.ctx,
             &[
@@ -63,31 +64,13 @@ impl Baker {
             dst.copy_from_slice(n);
         }
         input.flush()?;
-        let pipeline = &self.previews[&key];
+        let pipeline = self.passes.get(&key)?;
         pipeline.bind(&[&input, &output]);
 
         let (l, half) = s.light_and_half();
-        let mut words = vec![ow, oh, w, h];
-        let floats = [
-            l.x,
-            l.y,
-            l.z,
-            half.x,
-            half.y,
-            half.z,
-            s.light_colour[0],
-            s.light_colour[1],
-            s.light_colour[2],
-            s.albedo[0],
-            s.albedo[1],
-            s.albedo[2],
-            s.ambient,
-            s.specular,
-            s.shininess,
-            s.yaw_deg.to_radians(),
-        ];
-        words.extend(floats.map(|v| (v as f32).to_bits()));
-        debug_assert_eq!(words.len(), PUSH_WORDS);
+        let mut words = vec![ow, oh, w, h, (s.yaw_deg.to_radians() as f32).to_bits()];
+        words.extend(light_words(s, l, half));
+        debug_assert_eq!(words.len() as u32, Shader::Preview.push_words());
         let groups = [ow.div_ceil(WORKGROUP[0]), oh.div_ceil(WORKGROUP[1]), 1];
         self.submitter.submit(|rec| rec.dispatch(pipeline, &words, groups))?;
         let pixels = output.read_u32()?.into_iter().take(ow as usize * oh as usize).map(u32::to_le_bytes).collect();

@@ -3,20 +3,18 @@
 
 use super::baker::Baker;
 use super::mesh::{linear_groups, oct_pack, spans};
-use super::preview::Preview;
+use super::passes::Shader;
+use super::preview::{light_words, Preview};
 use crate::error::Result;
 use crate::field::NormalMap;
 use crate::math::mesh::Mesh;
 use crate::math::shading::PreviewSettings;
 use crate::math::Wrap;
 use crate::settings::{BakeSettings, Green};
-use crate::vk::pipeline::ComputePipeline;
 use crate::vk::{BufferSpec, MemoryUse};
 use glam::DVec3;
 
 pub use crate::math::mesh::{Camera, MeshView, Projection};
-
-const PUSH_WORDS: usize = 26;
 
 impl Baker {
     /// Renders `mesh` lit by `normals` (object space, or tangent space carried by the mesh's
@@ -50,16 +48,9 @@ impl Baker {
             BufferSpec { size: pixels * 4, usage: MemoryUse::Readback, name: "view pixels" },
             BufferSpec { size: spans.len().max(1) as u64 * 16, usage: MemoryUse::Upload, name: "view spans" },
         ];
-        let mut group =
-            self.checked_group(&specs, &format!("a {size}² view of {tris} triangles over a {}x{} map", normals.width, normals.height))?;
-        let mut span_buf = group.pop().expect("seven buffers");
+        let what = format!("a {size}² view of {tris} triangles over a {}x{} map", normals.width, normals.height);
+        let [mut screen, mut attrs, mut map, mut depth, mut ids, mut out, mut span_buf] = self.checked_group(&specs, &what)?;
         span_buf.as_u32_mut()[..4 * spans.len()].copy_from_slice(spans.as_flattened());
-        let mut out = group.pop().expect("seven buffers");
-        let mut ids = group.pop().expect("seven buffers");
-        let mut depth = group.pop().expect("seven buffers");
-        let mut map = group.pop().expect("seven buffers");
-        let mut attrs = group.pop().expect("seven buffers");
-        let mut screen = group.pop().expect("seven buffers");
         for (dst, &[x, y, z]) in screen.as_f32_mut().chunks_exact_mut(4).zip(&projected) {
             dst.copy_from_slice(&[x as f32, y as f32, z as f32, 0.0]);
         }
@@ -78,64 +69,39 @@ impl Baker {
         for b in [&screen, &attrs, &map, &depth, &ids, &span_buf] {
             b.flush()?;
         }
-        if let std::collections::hash_map::Entry::Vacant(e) = self.mesh_pipelines.entry(("view", 0)) {
-            e.insert(ComputePipeline::new(
-                &self.ctx,
-                "mesh view",
-                crate::shaders::MESH_VIEW,
-                &[0, 1, 2, 3, 4, 5, 6],
-                &[],
-                (PUSH_WORDS * 4) as u32,
-            )?);
-        }
-        let pipeline = &self.mesh_pipelines[&("view", 0)];
-        pipeline.bind(&[&screen, &attrs, &map, &depth, &ids, &out, &span_buf]);
-        let (l, half) = s.light_and_half();
-        let (l, half) = (cam.to_object(l), cam.to_object(half));
         let repeat = |w: Wrap| (w == Wrap::Repeat) as u32;
-        let push = |pass: u32, count: u64, stride: u32| -> Vec<u32> {
-            let mut words = vec![
-                pass,
-                size,
-                count as u32,
-                stride,
-                normals.width,
-                normals.height,
-                repeat(wraps.0),
-                repeat(wraps.1),
-                object_space as u32,
-                green_down as u32,
-                cam.perspective as u32,
-            ];
-            let floats = [
-                l.x,
-                l.y,
-                l.z,
-                half.x,
-                half.y,
-                half.z,
-                s.light_colour[0],
-                s.light_colour[1],
-                s.light_colour[2],
-                s.albedo[0],
-                s.albedo[1],
-                s.albedo[2],
-                s.ambient,
-                s.specular,
-                s.shininess,
-            ];
-            words.extend(floats.map(|v| (v as f32).to_bits()));
-            debug_assert_eq!(words.len(), PUSH_WORDS);
+        let spec = |pass: u32| {
+            [
+                (0, pass),
+                (1, repeat(wraps.0)),
+                (2, repeat(wraps.1)),
+                (3, object_space as u32),
+                (4, green_down as u32),
+                (5, cam.perspective as u32),
+            ]
+        };
+        let keys = [0, 1, 2].map(|pass| self.passes.ensure(&self.ctx, Shader::MeshView, &spec(pass)));
+        let [depth_pass, id_pass, shade_pass] = keys;
+        let passes = [self.passes.get(&depth_pass?)?, self.passes.get(&id_pass?)?, self.passes.get(&shade_pass?)?];
+        for pipeline in passes {
+            pipeline.bind(&[&screen, &attrs, &map, &depth, &ids, &out, &span_buf]);
+        }
+        let (l, half) = s.light_and_half();
+        let light = light_words(s, cam.to_object(l), cam.to_object(half));
+        let push = |count: u64, stride: u32| -> Vec<u32> {
+            let mut words = vec![size, count as u32, stride, normals.width, normals.height];
+            words.extend(light);
+            debug_assert_eq!(words.len() as u32, Shader::MeshView.push_words());
             words
         };
         let n_spans = spans.len() as u64;
         let ((sg, ss), (pg, ps)) = (linear_groups(n_spans), linear_groups(pixels));
         self.submitter.submit(|rec| {
-            rec.dispatch(pipeline, &push(0, n_spans, ss), sg);
+            rec.dispatch(passes[0], &push(n_spans, ss), sg);
             rec.barrier();
-            rec.dispatch(pipeline, &push(1, n_spans, ss), sg);
+            rec.dispatch(passes[1], &push(n_spans, ss), sg);
             rec.barrier();
-            rec.dispatch(pipeline, &push(2, pixels, ps), pg);
+            rec.dispatch(passes[2], &push(pixels, ps), pg);
         })?;
         let pixels = out.read_u32()?.into_iter().take(pixels as usize).map(u32::to_le_bytes).collect();
         Ok(Preview { width: size, height: size, pixels })

@@ -3,12 +3,12 @@
 //! timestamps. Not part of a bake.
 
 use super::baker::Baker;
+use super::passes::Shader;
 use super::pipelines::{create_pipeline, PipelineKey, Shape};
 use super::plan::{Variant, WORKGROUP};
 use super::push::{FramePush, Push, ShaderScales};
 use crate::error::Result;
 use crate::settings::BakeSettings;
-use crate::vk::pipeline::ComputePipeline;
 use crate::vk::{Buffer, BufferSpec, MemoryUse};
 use std::time::Duration;
 
@@ -47,7 +47,8 @@ impl Baker {
         buffers[0].flush()?;
         let bake = create_pipeline(&self.ctx, key)?;
         let spec = [(0, WORKGROUP[0]), (1, WORKGROUP[1]), (4, halo), (7, texels), (10, rows)];
-        let copy = ComputePipeline::new(&self.ctx, "copy probe", crate::shaders::COPY, &[0, 1], &spec, 12)?;
+        let copy = self.passes.ensure(&self.ctx, Shader::Copy, &spec)?;
+        let copy = self.passes.get(&copy)?;
         let refs: Vec<&Buffer> = buffers.iter().collect();
         bake.bind(&refs);
         copy.bind(&refs);
