@@ -111,6 +111,10 @@ pub enum Error {
         /// What went wrong.
         message: String,
     },
+    /// An image codec failed on data in memory, where no file is named (the functions that
+    /// write or read a file turn it into [`Error::Encode`] or [`Error::Decode`] naming it).
+    #[error("{0}")]
+    Codec(String),
     /// A scene file has an unknown key or a bad value.
     #[error("{}:{line}: {key}: {message}", path.display())]
     Scene {
@@ -138,6 +142,22 @@ impl Error {
             Error::NoLoader(_) | Error::NoDevice(_) | Error::NoValidationLayer => 3,
             Error::DeviceIndex { .. } | Error::Usage(_) | Error::Scene { .. } => 2,
             _ => 1,
+        }
+    }
+
+    /// An encoder's failure as the failure to write `path`.
+    pub fn writing(self, path: &std::path::Path) -> Self {
+        match self {
+            Error::Codec(message) => Error::Encode { path: path.to_path_buf(), message },
+            other => other,
+        }
+    }
+
+    /// A decoder's failure as the failure to read `path`.
+    pub fn reading(self, path: &std::path::Path) -> Self {
+        match self {
+            Error::Codec(message) => Error::Decode { path: path.to_path_buf(), message },
+            other => other,
         }
     }
 

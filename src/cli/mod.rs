@@ -7,6 +7,7 @@
 mod args;
 mod bake;
 mod batch;
+#[cfg(feature = "bench")]
 mod bench;
 mod devices;
 mod preview;
@@ -41,6 +42,7 @@ enum Command {
     /// Measure error against run time for every kernel and precision, or (--stress) check
     /// numerical stability on stiff and extreme inputs.
     Report(report::ReportArgs),
+    #[cfg(feature = "bench")]
     /// Benchmark: per-stage times and throughput by size, a roofline probe, compression levels,
     /// start-up, and other bakers on the same input (writes DIR/results.json and results.md).
     Bench(bench::BenchArgs),
@@ -54,6 +56,7 @@ impl Command {
             Command::Preview(_) => "preview",
             Command::Batch(_) => "batch",
             Command::Report(_) => "report",
+            #[cfg(feature = "bench")]
             Command::Bench(_) => "bench",
         }
     }
@@ -98,6 +101,7 @@ pub fn main() -> ExitCode {
         Command::Report(args) => report::run(args),
         Command::Preview(args) => preview::run(args),
         Command::Batch(args) => batch::run(args),
+        #[cfg(feature = "bench")]
         Command::Bench(args) => bench::run(args),
     };
     match result {

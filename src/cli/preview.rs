@@ -42,7 +42,7 @@ pub fn run(args: PreviewArgs) -> Result<(), Error> {
     };
     let settings = lighting(&args.light, View::Plane, space, &Origin::Flags)?;
     let bytes = std::fs::read(&args.normals).map_err(|e| Error::Io { path: args.normals.clone(), source: e })?;
-    let normals = io::decode_normals(&bytes).map_err(|message| Error::Decode { path: args.normals.clone(), message })?;
+    let normals = io::decode_normals(&bytes).map_err(|e| e.reading(&args.normals))?;
     let mut baker = Baker::new(&args.device.options(None))?;
     let image = baker.preview(&normals, &settings)?;
     check_validation(&baker)?;

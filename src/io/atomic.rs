@@ -96,9 +96,9 @@ impl AtomicFile {
         sweep_stale(&dir);
         let temp = dir.join(format!(".{name}.{}~{}-{nanos:x}-{n}{SUFFIX}", host_tag(), std::process::id()));
         // Created and registered under the registry's lock, so a signal handler sees it.
-        let mut live = LIVE.lock().map_err(|_| Error::Usage("the temporary-file registry is poisoned".into()))?;
+        let mut live = LIVE.lock().map_err(|_| Error::Internal("the temporary-file registry is poisoned".into()))?;
         if EXITING.load(Ordering::SeqCst) {
-            return Err(Error::Usage("bumpbake is stopping on a signal".into()));
+            return Err(Error::Internal("bumpbake is stopping on a signal".into()));
         }
         let file = OpenOptions::new().write(true).create_new(true).open(&temp).map_err(|e| Error::io(target, e))?;
         live.push(temp.clone());

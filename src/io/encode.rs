@@ -1,168 +1,11 @@
 //! Normal maps to OpenEXR (R, G, B = raw components in [−1, 1]) or PNG (RGB, each component
 //! stored as round((n · 0.5 + 0.5) · max)), and derivatives to OpenEXR channels `B_u`, `B_v`.
 
+use super::formats::{Compression, EncodeOptions, ExrDepth, OutputFormat, PngBits};
 use crate::error::{Error, Result};
 use crate::field::{Derivatives, NormalMap};
 use crate::io::AtomicFile;
 use std::io::{Seek, Write};
-use std::path::Path;
-use std::str::FromStr;
-
-/// The file format an output path asks for, by extension.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum OutputFormat {
-    /// `.exr`
-    Exr,
-    /// `.png`
-    Png,
-}
-
-impl OutputFormat {
-    /// The format for `path`'s extension (case-insensitive), or a usage error naming it.
-    pub fn from_path(path: &Path) -> Result<Self> {
-        match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
-            Some("exr") => Ok(OutputFormat::Exr),
-            Some("png") => Ok(OutputFormat::Png),
-            Some(other) => Err(Error::Usage(format!("{}: bumpbake cannot write .{other} files (use .exr or .png)", path.display()))),
-            None => Err(Error::Usage(format!("{}: no extension; use .exr or .png", path.display()))),
-        }
-    }
-}
-
-/// Sample type of EXR normal maps.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
-pub enum ExrDepth {
-    /// Half floats (the default: 11 bits of mantissa, ~0.03° of angle).
-    #[default]
-    F16,
-    /// Full floats.
-    F32,
-}
-
-/// EXR compression.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
-pub enum Compression {
-    /// Uncompressed.
-    None,
-    /// Run-length.
-    Rle,
-    /// Lossless zlib over blocks of 16 scan lines (OpenEXR's own default codec).
-    Zip,
-    /// Lossless wavelet over blocks of 32 scan lines: the default, because `make bench` measured
-    /// it about 1.9 times faster than ZIP at the same size on real-looking normal maps.
-    #[default]
-    Piz,
-}
-
-impl FromStr for Compression {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s.to_ascii_lowercase().as_str() {
-            "none" => Ok(Compression::None),
-            "rle" => Ok(Compression::Rle),
-            "zip" => Ok(Compression::Zip),
-            "piz" => Ok(Compression::Piz),
-            _ => Err(format!("unknown compression '{s}' (expected none, rle, zip or piz)")),
-        }
-    }
-}
-
-impl FromStr for ExrDepth {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s.to_ascii_lowercase().as_str() {
-            "f16" | "half" => Ok(ExrDepth::F16),
-            "f32" | "float" => Ok(ExrDepth::F32),
-            _ => Err(format!("unknown depth '{s}' (expected f16 or f32)")),
-        }
-    }
-}
-
-/// Bits per PNG sample.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
-pub enum PngBits {
-    /// 8 bits.
-    Eight,
-    /// 16 bits (the default).
-    #[default]
-    Sixteen,
-}
-
-impl PngBits {
-    /// The largest code value.
-    pub fn max(self) -> f32 {
-        match self {
-            PngBits::Eight => 255.0,
-            PngBits::Sixteen => 65535.0,
-        }
-    }
-}
-
-/// PNG deflate effort (the png crate's levels), chosen by `make bench`'s measurements.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
-pub enum PngCompression {
-    /// Stored blocks, no compression.
-    None,
-    /// The png crate's `Fastest`.
-    Fastest,
-    /// The png crate's `Fast` (fdeflate): the default (see the README's benchmark table).
-    #[default]
-    Fast,
-    /// The png crate's `Balanced` (zlib level 6 with adaptive filters).
-    Balanced,
-    /// The png crate's `High`.
-    High,
-}
-
-impl PngCompression {
-    /// Every level, fastest first.
-    pub const ALL: [PngCompression; 5] =
-        [PngCompression::None, PngCompression::Fastest, PngCompression::Fast, PngCompression::Balanced, PngCompression::High];
-
-    /// Its name on the command line.
-    pub fn name(self) -> &'static str {
-        match self {
-            PngCompression::None => "none",
-            PngCompression::Fastest => "fastest",
-            PngCompression::Fast => "fast",
-            PngCompression::Balanced => "balanced",
-            PngCompression::High => "high",
-        }
-    }
-
-    fn png(self) -> png::Compression {
-        match self {
-            PngCompression::None => png::Compression::NoCompression,
-            PngCompression::Fastest => png::Compression::Fastest,
-            PngCompression::Fast => png::Compression::Fast,
-            PngCompression::Balanced => png::Compression::Balanced,
-            PngCompression::High => png::Compression::High,
-        }
-    }
-}
-
-impl FromStr for PngCompression {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        PngCompression::ALL
-            .into_iter()
-            .find(|c| c.name().eq_ignore_ascii_case(s))
-            .ok_or_else(|| format!("unknown PNG compression '{s}' (expected none, fastest, fast, balanced or high)"))
-    }
-}
-
-/// How to encode outputs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
-pub struct EncodeOptions {
-    /// EXR normal-map sample type.
-    pub depth: ExrDepth,
-    /// EXR compression.
-    pub compression: Compression,
-    /// PNG bits.
-    pub bits: PngBits,
-    /// PNG deflate effort.
-    pub png_compression: PngCompression,
-}
 
 /// One chunk of whole rows for an encoder: floats (x, y, z per texel for normals, B_u, B_v for
 /// derivatives), or the words the bake shader packed for exactly this output (see `PACK` in
@@ -215,16 +58,11 @@ fn exr_compression(c: Compression) -> exr::compression::Compression {
 /// Writes `map` to `file` in `format`.
 pub fn write_normals(file: &mut AtomicFile, map: &NormalMap, format: OutputFormat, options: &EncodeOptions) -> Result<()> {
     let path = file.target().to_path_buf();
-    encode_normals(file, map, format, options).map_err(|message| Error::Encode { path, message })
+    encode_normals(file, map, format, options).map_err(|e| e.writing(&path))
 }
 
 /// Encodes `map` in `format` to any seekable writer (a file, or memory for round trips).
-pub fn encode_normals<W: Write + Seek>(
-    out: &mut W,
-    map: &NormalMap,
-    format: OutputFormat,
-    options: &EncodeOptions,
-) -> std::result::Result<(), String> {
+pub fn encode_normals<W: Write + Seek>(out: &mut W, map: &NormalMap, format: OutputFormat, options: &EncodeOptions) -> Result<()> {
     let rows = std::iter::once(map.texels.as_flattened());
     encode_normal_rows(out, map.width, map.height, format, options, rows)
 }
@@ -240,15 +78,16 @@ pub fn encode_normal_rows<W: Write + Seek, T: SampleRows>(
     format: OutputFormat,
     options: &EncodeOptions,
     rows: impl Iterator<Item = T>,
-) -> std::result::Result<(), String> {
+) -> Result<()> {
     match format {
-        OutputFormat::Png => write_png_rows(out, width, height, options, rows).map_err(|e| e.to_string()),
+        OutputFormat::Png => write_png_rows(out, width, height, options, rows).map_err(|e| Error::Codec(e.to_string())),
         OutputFormat::Exr => {
             let sample = match options.depth {
                 ExrDepth::F16 => exr::meta::attribute::SampleType::F16,
                 ExrDepth::F32 => exr::meta::attribute::SampleType::F32,
             };
             write_exr_rows(out, width, height, &[("R", sample), ("G", sample), ("B", sample)], options.compression, rows)
+                .map_err(Error::Codec)
         }
     }
 }
@@ -355,7 +194,11 @@ fn write_exr_rows<W: Write + Seek, T: SampleRows>(
 
 /// Reads a normal map written by [`encode_normals`] back: EXR R, G, B as they are, PNG codes
 /// as code / max · 2 − 1.
-pub fn decode_normals(bytes: &[u8]) -> std::result::Result<NormalMap, String> {
+pub fn decode_normals(bytes: &[u8]) -> Result<NormalMap> {
+    read_normals(bytes).map_err(Error::Codec)
+}
+
+fn read_normals(bytes: &[u8]) -> std::result::Result<NormalMap, String> {
     if bytes.starts_with(&[0x76, 0x2f, 0x31, 0x01]) {
         use exr::prelude::*;
         let image = read()
@@ -395,8 +238,7 @@ pub fn decode_normals(bytes: &[u8]) -> std::result::Result<NormalMap, String> {
 /// data with no fixed range, not colours).
 pub fn write_derivatives(file: &mut AtomicFile, d: &Derivatives, compression: Compression) -> Result<()> {
     let path = file.target().to_path_buf();
-    encode_derivative_rows(file, d.width, d.height, compression, std::iter::once(d.texels.as_flattened()))
-        .map_err(|message| Error::Encode { path, message })
+    encode_derivative_rows(file, d.width, d.height, compression, std::iter::once(d.texels.as_flattened())).map_err(|e| e.writing(&path))
 }
 
 /// Encodes derivatives arriving as chunks of whole rows (B_u, B_v per texel), as
@@ -407,9 +249,9 @@ pub fn encode_derivative_rows<W: Write + Seek, T: SampleRows>(
     height: u32,
     compression: Compression,
     rows: impl Iterator<Item = T>,
-) -> std::result::Result<(), String> {
+) -> Result<()> {
     use exr::meta::attribute::SampleType;
-    write_exr_rows(out, width, height, &[("B_u", SampleType::F32), ("B_v", SampleType::F32)], compression, rows)
+    write_exr_rows(out, width, height, &[("B_u", SampleType::F32), ("B_v", SampleType::F32)], compression, rows).map_err(Error::Codec)
 }
 
 fn write_png_rows<W: Write, T: SampleRows>(

@@ -320,7 +320,7 @@ fn finish(path: &Path, soup: Soup) -> Result<LoadedMesh> {
         return Err(bad(path, format!("all {degenerate} triangles are degenerate (no area in space or in UV space)")));
     }
     if !with_tangents {
-        generate_tangents(&mut mesh).map_err(|m| bad(path, m))?;
+        generate_tangents(&mut mesh).map_err(|e| e.reading(path))?;
     }
     Ok(LoadedMesh { mesh, degenerate, generated_tangents: !with_tangents, skipped_primitives: soup.skipped_primitives })
 }
@@ -349,10 +349,10 @@ impl mikktspace::Geometry for Mikk<'_> {
 }
 
 /// Fills `mesh.tangents` with MikkTSpace's (the convention of Blender, Unity and Unreal).
-pub fn generate_tangents(mesh: &mut Mesh) -> std::result::Result<(), String> {
+pub fn generate_tangents(mesh: &mut Mesh) -> Result<()> {
     mesh.tangents = vec![[0.0; 4]; mesh.positions.len()];
     if !mikktspace::generate_tangents(&mut Mikk(mesh)) {
-        return Err("MikkTSpace could not generate tangents for this mesh".into());
+        return Err(Error::Codec("MikkTSpace could not generate tangents for this mesh".into()));
     }
     for t in &mut mesh.tangents {
         let v = Vec3::new(t[0], t[1], t[2]);

@@ -3,6 +3,7 @@
 pub mod atomic;
 pub mod decode;
 pub mod encode;
+pub mod formats;
 pub mod mesh;
 pub mod output;
 pub mod pixels;
@@ -12,8 +13,9 @@ pub use atomic::{remove_live_temporaries_then, AtomicFile};
 pub use decode::{load_finite_height, load_height};
 pub use encode::{
     decode_normals, encode_derivative_rows, encode_normal_rows, encode_normals, png_code, write_derivatives, write_normals, write_rgba_png,
-    Compression, EncodeOptions, ExrDepth, OutputFormat, PngBits, PngCompression, SampleRows, Samples,
+    SampleRows, Samples,
 };
+pub use formats::{Compression, EncodeOptions, ExrDepth, OutputFormat, PngBits, PngCompression};
 pub use mesh::{load_mesh, LoadedMesh};
 pub use output::{same_file, Content, Output};
 pub use pixels::{Channel, DecodeOptions};

@@ -2,7 +2,7 @@
 //! (`-o n.png`, `--derivatives d.exr`, `--preview p.png`) or a scene key becomes an [`Output`]
 //! once, in the job layer; the encoders take its [`Content`] as it is.
 
-use super::encode::OutputFormat;
+use super::formats::OutputFormat;
 use crate::error::Result;
 use std::path::{Path, PathBuf};
 

@@ -495,7 +495,7 @@ pub fn read_all(rows: &mut dyn HeightRows) -> Result<HeightField> {
     }
     let mut texels = Vec::with_capacity(w as usize * h as usize);
     rows.read_rows(h, &mut texels)?;
-    HeightField::new(w, h, texels, rows.depth()).ok_or_else(|| Error::Usage("the map's rows do not match its size".into()))
+    HeightField::new(w, h, texels, rows.depth()).ok_or_else(|| Error::Internal("the map's rows do not match its size".into()))
 }
 
 #[cfg(test)]

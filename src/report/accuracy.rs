@@ -197,7 +197,7 @@ pub fn run(baker: &mut Baker, options: &ReportOptions, mut progress: impl FnMut(
                 let baked = baker.run(&height, &plan)?;
                 let normals = baked.normals.expect("normals planned");
                 let mut bytes = std::io::Cursor::new(Vec::new());
-                encode_normals(&mut bytes, &normals, format, &enc).map_err(crate::Error::Usage)?;
+                encode_normals(&mut bytes, &normals, format, &enc)?;
                 wall.push(t.elapsed().as_secs_f64() * 1e3 / mpx);
                 gpu.extend(baked.stats.dispatch_gpu.map(|d: Duration| d.as_secs_f64() * 1e3 / mpx));
             }
@@ -231,8 +231,8 @@ fn measure_field(baker: &mut Baker, field: &AnalyticField, depth: SampleDepth) -
         for precision in Precision::ALL {
             let (format, enc) = precision.encoding();
             let mut bytes = std::io::Cursor::new(Vec::new());
-            encode_normals(&mut bytes, &normals, format, &enc).map_err(crate::Error::Usage)?;
-            let back = decode_normals(bytes.get_ref()).map_err(crate::Error::Usage)?;
+            encode_normals(&mut bytes, &normals, format, &enc)?;
+            let back = decode_normals(bytes.get_ref())?;
             rows.push(ErrorRow {
                 field: field.name.clone(),
                 depth: depth_name(depth),

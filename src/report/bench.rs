@@ -174,13 +174,13 @@ fn encode_alone(map: &crate::NormalMap, out: &Path, options: &EncodeOptions) -> 
                 s.spawn(move || -> Result<()> {
                     let mut f = file(&path)?;
                     io::encode_normal_rows(&mut f, map.width, map.height, format, options, map.texels.as_flattened().chunks(band))
-                        .map_err(Error::Usage)?;
+                        .map_err(|e| e.writing(&path))?;
                     f.flush().map_err(|e| Error::io(&path, e))
                 })
             })
             .collect();
         for j in jobs {
-            j.join().map_err(|_| Error::Usage("an encoder panicked".into()))??;
+            j.join().map_err(|_| Error::Internal("an encoder panicked".into()))??;
         }
         Ok(())
     })?;
@@ -328,7 +328,7 @@ pub fn run(options: &BenchOptions) -> Result<BenchResults> {
         for _ in 0..n {
             let t = Instant::now();
             let mut f = file(&path)?;
-            io::encode_normals(&mut f, &map, format, &enc).map_err(Error::Usage)?;
+            io::encode_normals(&mut f, &map, format, &enc)?;
             f.flush().map_err(|e| Error::io(&path, e))?;
             runs.push(secs(t.elapsed()));
         }

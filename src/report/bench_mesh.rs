@@ -106,7 +106,7 @@ pub fn run(device: Option<usize>, width: u32, repeats: usize) -> Result<MeshBenc
         let mut mikk = Vec::new();
         for _ in 0..repeats {
             let t = Instant::now();
-            crate::io::mesh::generate_tangents(&mut mesh).map_err(crate::Error::Internal)?;
+            crate::io::mesh::generate_tangents(&mut mesh)?;
             mikk.push(secs(t.elapsed()));
         }
         let mut totals = Vec::new();

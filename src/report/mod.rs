@@ -1,14 +1,19 @@
 //! Measurements users can read: error against run time (`bumpbake report`) and the numerical
-//! stability suite (`bumpbake report --stress`), and the benchmark (`bumpbake bench`).
+//! stability suite (`bumpbake report --stress`), and the benchmark (`bumpbake bench`; its
+//! modules, with the peer runner and the synthetic terrain, are behind the `bench` feature).
 
 pub mod accuracy;
+#[cfg(feature = "bench")]
 pub mod bench;
+#[cfg(feature = "bench")]
 pub mod bench_mesh;
 pub mod chart;
 pub mod fields;
+#[cfg(feature = "bench")]
 pub mod peers;
 pub mod spread;
 pub mod stress;
+#[cfg(feature = "bench")]
 pub mod terrain;
 
 pub use accuracy::{AccuracyReport, AngleStats, Precision, ReportOptions, SummaryRow};

@@ -160,8 +160,8 @@ pub fn run(baker: &mut Baker, mut progress: impl FnMut(&str)) -> Result<Vec<Stre
                     for (i, (format, bits)) in REREAD.into_iter().enumerate() {
                         let mut bytes = std::io::Cursor::new(Vec::new());
                         let enc = EncodeOptions { depth: ExrDepth::F16, bits, ..Default::default() };
-                        encode_normals(&mut bytes, &normals, format, &enc).map_err(Error::Usage)?;
-                        let back = decode_normals(bytes.get_ref()).map_err(Error::Usage)?;
+                        encode_normals(&mut bytes, &normals, format, &enc)?;
+                        let back = decode_normals(bytes.get_ref())?;
                         row.unit_error[i + 1] = row.unit_error[i + 1].max(unit_error(&back.texels));
                     }
                     if strength == 0.0 {
