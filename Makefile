@@ -10,7 +10,7 @@ PACKAGES := libvulkan1 mesa-vulkan-drivers vulkan-validationlayers \
 
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: deps bake test test-farm report stress bench bench-peers bench-batch bench-mesh example clean
+.PHONY: deps lint bake test test-farm report stress bench bench-peers bench-batch bench-mesh example clean
 
 deps:
 	@missing=$$(for p in $(PACKAGES); do dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q 'install ok installed' || echo $$p; done); \
@@ -30,6 +30,13 @@ bake: deps
 	./target/release/bumpbake bake examples/height.png --mesh examples/cube.obj -o out/cube_n.png \
 	  --preview out/cube_preview.png --strength 8 --timings
 	@echo "wrote out/height_n.exr, out/height_n.png and out/height_preview.png, out/cube_n.png and out/cube_preview.png"
+
+# The habits CI checks: rustfmt (rustfmt.toml) and clippy with every warning an error, with and
+# without the default `bench` feature.
+lint: deps
+	$(CARGO) fmt --all --check
+	$(CARGO) clippy --locked --all-targets -- -D warnings
+	$(CARGO) clippy --locked --lib --no-default-features -- -D warnings
 
 # The whole suite: the Rust tests on lavapipe, then the farm test on a one-node Slurm cluster.
 test: deps

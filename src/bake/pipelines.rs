@@ -146,12 +146,13 @@ pub(super) struct BakePipelines {
 impl BakePipelines {
     /// The pipeline `plan` runs in this shader shape.
     pub(super) fn get(&mut self, ctx: &Context, plan: &BakePlan, shape: Shape) -> Result<&ComputePipeline> {
-        let key = PipelineKey::of_plan(plan, shape);
-        if !self.made.contains_key(&key) {
-            let pipeline = create_pipeline(ctx, key)?;
-            self.made.insert(key, pipeline);
+        match self.made.entry(PipelineKey::of_plan(plan, shape)) {
+            std::collections::hash_map::Entry::Occupied(e) => Ok(e.into_mut()),
+            std::collections::hash_map::Entry::Vacant(e) => {
+                let pipeline = create_pipeline(ctx, *e.key())?;
+                Ok(e.insert(pipeline))
+            }
         }
-        Ok(&self.made[&key])
     }
 
     /// Whether any was created.

@@ -69,12 +69,12 @@ impl Baker {
         let Some(first_bake) = self.submitter.submit(|rec| rec.dispatch(&bake, &push, groups))? else {
             return Ok(None);
         };
-        let _ = self.submitter.submit(|rec| rec.dispatch(&copy, &copy_push, groups))?;
+        let _ = self.submitter.submit(|rec| rec.dispatch(copy, &copy_push, groups))?;
         let mut bakes = Vec::new();
         let mut copies = Vec::new();
         for _ in 0..repeats.max(1) {
             bakes.push(self.submitter.submit(|rec| rec.dispatch(&bake, &push, groups))?.unwrap_or_default());
-            copies.push(self.submitter.submit(|rec| rec.dispatch(&copy, &copy_push, groups))?.unwrap_or_default());
+            copies.push(self.submitter.submit(|rec| rec.dispatch(copy, &copy_push, groups))?.unwrap_or_default());
         }
         bakes.sort();
         copies.sort();
