@@ -64,6 +64,7 @@ impl Drop for Block {
 
 // SAFETY: the mapping pointer is only dereferenced through a Buffer borrowed for the access.
 unsafe impl Send for Block {}
+// SAFETY: as for Send: shared access to a Block never touches the mapping.
 unsafe impl Sync for Block {}
 
 /// A storage buffer bound into a shared, host-mapped memory block. Freed on drop.
@@ -114,6 +115,7 @@ impl Buffer {
             // SAFETY: valid device and create info.
             let buffer = unsafe { device.create_buffer(&info, None) }.map_err(|e| oom(spec.name, spec.size, e.to_string()))?;
             pending.1.push(buffer);
+            // SAFETY: the buffer was just created on this device.
             let req = unsafe { device.get_buffer_memory_requirements(buffer) };
             let (type_index, flags) = memory_type(&ctx.memory, req.memory_type_bits, spec.usage)
                 .ok_or_else(|| oom(spec.name, spec.size, "no host-visible memory type fits it".into()))?;
@@ -141,9 +143,11 @@ impl Buffer {
             let what = specs.iter().zip(&placed).find(|(_, p)| p.0 == type_index).map(|(s, _)| s.name).unwrap_or("buffers");
             // SAFETY: valid device; the block frees itself on drop.
             let memory = unsafe { device.allocate_memory(&alloc, None) }.map_err(|e| oom(what, size, e.to_string()))?;
+            // SAFETY: the memory was just allocated, host-visible, and is not mapped yet.
             let mapped = match unsafe { device.map_memory(memory, 0, vk::WHOLE_SIZE, vk::MemoryMapFlags::empty()) } {
                 Ok(p) => p as *mut u8,
                 Err(e) => {
+                    // SAFETY: the memory is unmapped, bound to nothing, and not used again.
                     unsafe { device.free_memory(memory, None) };
                     return Err(super::check("vkMapMemory")(e));
                 }

@@ -84,7 +84,9 @@ fn candidates(instance: &ash::Instance) -> Result<Vec<Candidate>> {
     let physicals = unsafe { instance.enumerate_physical_devices() }.map_err(super::check("vkEnumeratePhysicalDevices"))?;
     let mut out = Vec::new();
     for (index, physical) in physicals.into_iter().enumerate() {
+        // SAFETY: plain queries on a physical device of this instance.
         let props = unsafe { instance.get_physical_device_properties(physical) };
+        // SAFETY: as above.
         let families = unsafe { instance.get_physical_device_queue_family_properties(physical) };
         let compute = |f: &vk::QueueFamilyProperties| f.queue_flags.contains(vk::QueueFlags::COMPUTE);
         // Prefer a compute family that can time itself.
@@ -103,6 +105,7 @@ fn candidates(instance: &ash::Instance) -> Result<Vec<Candidate>> {
             _ => DeviceType::Other,
         };
         let v = props.api_version;
+        // SAFETY: a plain query on a physical device of this instance.
         let memory = unsafe { instance.get_physical_device_memory_properties(physical) };
         // The largest heap: a conservative stand-in for what this process may allocate.
         let memory_budget = memory.memory_heaps[..memory.memory_heap_count as usize].iter().map(|h| h.size).max().unwrap_or(0);
@@ -210,7 +213,9 @@ impl Context {
         // SAFETY: the physical device came from this instance; pointers outlive the call.
         let device =
             unsafe { instance.instance.create_device(chosen.physical, &create_info, None) }.map_err(super::check("vkCreateDevice"))?;
+        // SAFETY: the device was created with one queue of this family.
         let queue = unsafe { device.get_device_queue(queue_family, 0) };
+        // SAFETY: a plain query on the physical device the device came from.
         let memory = unsafe { instance.instance.get_physical_device_memory_properties(chosen.physical) };
         let debug_utils = instance.debug_utils.as_ref().map(|_| debug_utils::Device::new(&instance.instance, &device));
         let info = chosen.info.clone();

@@ -47,6 +47,7 @@ impl Instance {
 
         // SAFETY: plain queries on a valid entry.
         let layers = unsafe { entry.enumerate_instance_layer_properties() }.map_err(super::check("vkEnumerateInstanceLayerProperties"))?;
+        // SAFETY: a plain query on a valid entry.
         let extensions = unsafe { entry.enumerate_instance_extension_properties(None) }
             .map_err(super::check("vkEnumerateInstanceExtensionProperties"))?;
         let has_layer = layers.iter().any(|l| l.layer_name_as_c_str() == Ok(VALIDATION_LAYER));
@@ -66,6 +67,7 @@ impl Instance {
         // The layer's own extension turns on synchronization validation and best-practices
         // checks as well as the core ones.
         let layer_extensions = if validation {
+            // SAFETY: a plain query on a valid entry; the layer name is a NUL-terminated constant.
             unsafe { entry.enumerate_instance_extension_properties(Some(VALIDATION_LAYER)) }.unwrap_or_default()
         } else {
             Vec::new()
@@ -102,11 +104,13 @@ impl Instance {
             match unsafe { du.create_debug_utils_messenger(&messenger_create_info(log), None) } {
                 Ok(m) => messenger = m,
                 Err(e) => {
+                    // SAFETY: the instance was just created, owns no child object yet, and is not used again.
                     unsafe { instance.destroy_instance(None) };
                     return Err(super::check("vkCreateDebugUtilsMessengerEXT")(e));
                 }
             }
         } else if validation {
+            // SAFETY: the instance was just created, owns no child object yet, and is not used again.
             unsafe { instance.destroy_instance(None) };
             return Err(Error::NoDevice("validation needs VK_EXT_debug_utils, which the loader lacks".into()));
         }
@@ -160,6 +164,7 @@ unsafe extern "system" fn on_message(
     let text = if data.p_message.is_null() {
         "(no message)".to_string()
     } else {
+        // SAFETY: the layer passes a NUL-terminated message that lives for the call (checked non-null above).
         unsafe { CStr::from_ptr(data.p_message) }.to_string_lossy().into_owned()
     };
     // Best practices flags the debugging extensions that validation itself needs enabled; that
@@ -167,11 +172,13 @@ unsafe extern "system" fn on_message(
     let id = if data.p_message_id_name.is_null() {
         String::new()
     } else {
+        // SAFETY: as above, for the message id (checked non-null).
         unsafe { CStr::from_ptr(data.p_message_id_name) }.to_string_lossy().into_owned()
     };
     if id == "UNASSIGNED-BestPractices-vkCreateInstance-specialuse-extension-debugging" {
         return vk::FALSE;
     }
+    // SAFETY: user is the ValidationLog registered with the messenger, which outlives it (checked non-null above).
     let log = unsafe { &*(user as *const ValidationLog) };
     log.push(format!("{severity:?} {kind:?}: {text}"));
     vk::FALSE
