@@ -582,7 +582,16 @@ fn the_mesh_preview_matches_its_cpu_reference() {
         let got = baker.preview_mesh(&loaded.mesh, &baked.normals, object_space, &settings, &s, &view).unwrap();
         assert_no_validation_messages(&baker);
         let cam = Camera::new(&loaded.mesh, &view);
-        let (want, ids) = mm::render_view(&loaded.mesh, &baked.normals.texels, (w, h), object_space, (wrap_u, Wrap::Clamp), true, &s, &cam);
+        let (want, ids) = bumpbake::math::mesh_view::render_view(
+            &loaded.mesh,
+            &baked.normals.texels,
+            (w, h),
+            object_space,
+            (wrap_u, Wrap::Clamp),
+            true,
+            &s,
+            &cam,
+        );
         let size = s.size as usize;
         let (mut interior, mut worst, mut silhouette_diff) = (0, 0u8, 0);
         for (i, (g, r)) in got.pixels.iter().zip(&want).enumerate() {

@@ -3,11 +3,14 @@
 pub mod atomic;
 pub mod decode;
 pub mod encode;
+pub mod exr_rows;
 pub mod formats;
 pub mod mesh;
 pub mod output;
 pub mod pixels;
+pub mod png_rows;
 pub mod rows;
+pub mod source;
 
 pub use atomic::{remove_live_temporaries_then, AtomicFile};
 pub use decode::{load_finite_height, load_height};
@@ -19,4 +22,5 @@ pub use formats::{Compression, EncodeOptions, ExrDepth, OutputFormat, PngBits, P
 pub use mesh::{load_mesh, LoadedMesh};
 pub use output::{same_file, Content, Output};
 pub use pixels::{Channel, DecodeOptions};
-pub use rows::{open_rows, read_all, FieldRows, HeightRows};
+pub use rows::{read_all, FieldRows, HeightRows};
+pub use source::open_rows;

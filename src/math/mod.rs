@@ -3,10 +3,12 @@
 
 pub mod kernels;
 pub mod mesh;
+pub mod mesh_view;
 pub mod normal;
 pub mod reference;
 pub mod shading;
 pub mod surface;
+pub mod uv_raster;
 pub mod wrap;
 
 pub use kernels::Kernel;

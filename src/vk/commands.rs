@@ -38,24 +38,32 @@ pub struct Recording<'a> {
     set: usize,
 }
 
+/// Records a barrier making the compute shaders' writes so far visible to `stage`'s `access`.
+///
+/// # Safety
+/// `cmd` is a command buffer of `device` in the recording state.
+unsafe fn after_shader_writes(device: &ash::Device, cmd: vk::CommandBuffer, stage: vk::PipelineStageFlags, access: vk::AccessFlags) {
+    let barrier = vk::MemoryBarrier::default().src_access_mask(vk::AccessFlags::SHADER_WRITE).dst_access_mask(access);
+    // SAFETY: the caller's contract.
+    unsafe {
+        device.cmd_pipeline_barrier(
+            cmd,
+            vk::PipelineStageFlags::COMPUTE_SHADER,
+            stage,
+            vk::DependencyFlags::empty(),
+            std::slice::from_ref(&barrier),
+            &[],
+            &[],
+        )
+    }
+}
+
 impl Recording<'_> {
     /// Makes every shader write recorded so far visible to the dispatches recorded after it.
     pub fn barrier(&self) {
-        let barrier = vk::MemoryBarrier::default()
-            .src_access_mask(vk::AccessFlags::SHADER_WRITE)
-            .dst_access_mask(vk::AccessFlags::SHADER_READ | vk::AccessFlags::SHADER_WRITE);
+        let access = vk::AccessFlags::SHADER_READ | vk::AccessFlags::SHADER_WRITE;
         // SAFETY: the command buffer is recording.
-        unsafe {
-            self.device.cmd_pipeline_barrier(
-                self.cmd,
-                vk::PipelineStageFlags::COMPUTE_SHADER,
-                vk::PipelineStageFlags::COMPUTE_SHADER,
-                vk::DependencyFlags::empty(),
-                std::slice::from_ref(&barrier),
-                &[],
-                &[],
-            );
-        }
+        unsafe { after_shader_writes(self.device, self.cmd, vk::PipelineStageFlags::COMPUTE_SHADER, access) }
     }
 
     /// Binds `pipeline` with the slot's descriptor set, pushes the 32-bit words `push` (every
@@ -176,17 +184,7 @@ impl Submitter {
             }
             // Host writes before the submit are visible to the device by queue-submit's own
             // guarantee; the other direction needs this barrier.
-            let barrier =
-                vk::MemoryBarrier::default().src_access_mask(vk::AccessFlags::SHADER_WRITE).dst_access_mask(vk::AccessFlags::HOST_READ);
-            device.cmd_pipeline_barrier(
-                s.cmd,
-                vk::PipelineStageFlags::COMPUTE_SHADER,
-                vk::PipelineStageFlags::HOST,
-                vk::DependencyFlags::empty(),
-                std::slice::from_ref(&barrier),
-                &[],
-                &[],
-            );
+            after_shader_writes(device, s.cmd, vk::PipelineStageFlags::HOST, vk::AccessFlags::HOST_READ);
             device.end_command_buffer(s.cmd).map_err(super::check("vkEndCommandBuffer"))?;
             let submit = vk::SubmitInfo::default().command_buffers(std::slice::from_ref(&s.cmd));
             device.queue_submit(self.queue, std::slice::from_ref(&submit), s.fence).map_err(super::check("vkQueueSubmit"))?;
