@@ -5,7 +5,7 @@
 //! rounds, over the rings the host finds from the coverage. The definitions and the f64
 //! reference are in `math::mesh`.
 
-use super::baker::Baker;
+use super::gpu::Gpu;
 use super::passes::Shader;
 use super::plan::WORKGROUP;
 use crate::error::{Error, Result};
@@ -195,13 +195,20 @@ pub(crate) fn linear_groups(n: u64) -> ([u32; 3], u32) {
     ([x, n.div_ceil(64 * x as u64).max(1) as u32, 1], x * 64)
 }
 
-impl Baker {
+/// The mesh passes: raster, shade, padding.
+pub(super) struct MeshPasses<'a> {
+    /// The device and what it keeps.
+    pub(super) gpu: &'a mut Gpu,
+}
+
+impl MeshPasses<'_> {
     /// Bakes `field` through `mesh`'s UV layout and frames.
-    pub fn bake_mesh(&mut self, field: &HeightField, settings: &BakeSettings, mesh: &Mesh, job: &MeshJob) -> Result<MeshBaked> {
+    pub(super) fn bake(&mut self, field: &HeightField, settings: &BakeSettings, mesh: &Mesh, job: &MeshJob) -> Result<MeshBaked> {
         let (w, h) = (field.width(), field.height());
         let started = Instant::now();
         let core = BakeSettings { scale: job.core_scale(), ..*settings };
-        let baked = self.bake(field, &core, job.core_outputs())?;
+        let plan = self.gpu.plan(w, h, &core, job.core_outputs(), super::plan::Packing::F32)?;
+        let baked = super::stream::BandPipeline { gpu: &mut *self.gpu }.collect(field, &plan)?;
         let t_core = started.elapsed();
         let derivatives = baked.derivatives.expect("derivatives were asked for");
         let started = Instant::now();
@@ -224,7 +231,7 @@ impl Baker {
             BufferSpec { size: spans.len().max(1) as u64 * 16, usage: MemoryUse::Upload, name: "mesh spans" },
         ];
         let [mut corners, mut frames, mut grads, mut ids, mut counts, mut lost, mut out_a, mut span_buf] =
-            self.checked_group(&specs, &format!("a mesh bake of {w}x{h} texels and {tris} triangles"))?;
+            self.gpu.checked_group(&specs, &format!("a mesh bake of {w}x{h} texels and {tris} triangles"))?;
         span_buf.as_u32_mut()[..4 * spans.len()].copy_from_slice(spans.as_flattened());
 
         for (dst, c) in corners.as_f32_mut().chunks_exact_mut(2).zip(&texel_xy) {
@@ -248,18 +255,18 @@ impl Baker {
 
         let repeat = |wrap: Wrap| (wrap == Wrap::Repeat) as u32;
         let (ru, rv) = (repeat(settings.wrap_u), repeat(settings.wrap_v));
-        let texels = self.texels_per_invocation();
+        let texels = self.gpu.texels_per_invocation();
         let shade_spec = [(0, job.object_space as u32), (1, texels), (2, ru), (3, rv), (4, (settings.green == Green::Down) as u32)];
-        let shade = self.passes.ensure(&self.ctx, Shader::MeshShade, &shade_spec)?;
-        let claim = self.passes.ensure(&self.ctx, Shader::MeshRaster, &[(0, 0), (1, ru), (2, rv)])?;
-        let (raster, shade) = (self.passes.get(&claim)?, self.passes.get(&shade)?);
+        let shade = self.gpu.passes.ensure(&self.gpu.ctx, Shader::MeshShade, &shade_spec)?;
+        let claim = self.gpu.passes.ensure(&self.gpu.ctx, Shader::MeshRaster, &[(0, 0), (1, ru), (2, rv)])?;
+        let (raster, shade) = (self.gpu.passes.get(&claim)?, self.gpu.passes.get(&shade)?);
         raster.bind(&[&corners, &ids, &counts, &lost, &span_buf]);
         shade.bind(&[&ids, &corners, &frames, &grads, &out_a]);
 
         let (span_groups, stride) = linear_groups(spans.len() as u64);
         let raster_push = [w, h, stride, spans.len() as u32];
         let texel_groups = [w.div_ceil(WORKGROUP[0] * texels), h.div_ceil(WORKGROUP[1]), 1];
-        let mut raster_gpu = self.submitter.submit(|rec| {
+        let mut raster_gpu = self.gpu.submitter.submit(|rec| {
             rec.dispatch(raster, &raster_push, span_groups);
             rec.barrier();
             rec.dispatch(shade, &[w, h], texel_groups);
@@ -272,10 +279,10 @@ impl Baker {
         // Which triangles lost texels is worth a second raster pass only where islands overlap.
         let mut overlapping_triangles = 0;
         if overlap_texels > 0 {
-            let losers = self.passes.ensure(&self.ctx, Shader::MeshRaster, &[(0, 1), (1, ru), (2, rv)])?;
-            let losers = self.passes.get(&losers)?;
+            let losers = self.gpu.passes.ensure(&self.gpu.ctx, Shader::MeshRaster, &[(0, 1), (1, ru), (2, rv)])?;
+            let losers = self.gpu.passes.get(&losers)?;
             losers.bind(&[&corners, &ids_buf, &counts_buf, &lost, &span_buf]);
-            let losers = self.submitter.submit(|rec| rec.dispatch(losers, &raster_push, span_groups))?;
+            let losers = self.gpu.submitter.submit(|rec| rec.dispatch(losers, &raster_push, span_groups))?;
             raster_gpu = raster_gpu.zip(losers).map(|(a, b)| a + b);
             overlapping_triangles = lost.read_words()?.iter().filter(|&&l| l != 0).count() as u64;
         }
@@ -290,15 +297,15 @@ impl Baker {
                 BufferSpec { size: n * 4, usage: MemoryUse::Upload, name: "mesh padding distances" },
                 BufferSpec { size: order.len() as u64 * 4, usage: MemoryUse::Upload, name: "mesh padding rings" },
             ];
-            let [mut dist_buf, mut ring_buf] = self.checked_group(&specs, &format!("the padding of a {w}x{h} mesh bake"))?;
+            let [mut dist_buf, mut ring_buf] = self.gpu.checked_group(&specs, &format!("the padding of a {w}x{h} mesh bake"))?;
             dist_buf.as_u32_mut().copy_from_slice(&dist);
             ring_buf.as_u32_mut().copy_from_slice(&order);
             dist_buf.flush()?;
             ring_buf.flush()?;
-            let pad = self.passes.ensure(&self.ctx, Shader::MeshPad, &[(0, ru), (1, rv)])?;
-            let pad = self.passes.get(&pad)?;
+            let pad = self.gpu.passes.ensure(&self.gpu.ctx, Shader::MeshPad, &[(0, ru), (1, rv)])?;
+            let pad = self.gpu.passes.get(&pad)?;
             pad.bind(&[&out_a, &dist_buf, &ring_buf]);
-            padding_gpu = self.submitter.submit(|rec| {
+            padding_gpu = self.gpu.submitter.submit(|rec| {
                 for k in 1..=job.padding {
                     let (first, end) = (starts[k as usize - 1], starts[k as usize]);
                     if first == end {

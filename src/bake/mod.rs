@@ -4,7 +4,9 @@
 
 pub mod baker;
 pub mod band;
+mod gpu;
 pub mod mesh;
+pub mod options;
 pub mod passes;
 pub mod pipelines;
 pub mod plan;
@@ -13,11 +15,14 @@ pub mod preview_mesh;
 #[cfg(feature = "bench")]
 pub mod probe;
 pub mod push;
+pub mod results;
 pub mod stream;
 
-pub use baker::{BakeStats, Baked, Baker, BakerOptions};
+pub use baker::Baker;
 pub use band::{file_sinks, packing_for, Band, BandDerivatives, BandNormals, BandSink};
 pub use mesh::{MeshBaked, MeshJob, MeshTimes};
+pub use options::BakerOptions;
 pub use pipelines::{pipeline_label, Shape};
 pub use plan::{BakePlan, BufferPlan, BufferRole, Packing, Rect, Tile, Variant, MAX_STREAMED_TEXELS, MAX_TEXELS};
 pub use preview::Preview;
+pub use results::{BakeStats, Baked};

@@ -466,37 +466,28 @@ mod tests {
         let none = Outputs { normals: false, derivatives: false };
         assert!(matches!(BakePlan::new(4, 4, &s, none, Packing::F32, &LAVAPIPE, None), Err(Error::Usage(_))));
     }
-}
-
-#[cfg(test)]
-mod surface_tests {
-    use super::*;
-    use crate::settings::UvTransform;
-
-    const LIMITS: DeviceLimits =
-        DeviceLimits { max_storage_buffer_range: 128 << 20, max_workgroup_count: [65535, 65535], memory_budget: 2 << 30 };
 
     #[test]
     fn a_texture_transform_reads_the_whole_map_for_every_tile() {
         let s = BakeSettings {
             wrap_u: Wrap::Repeat,
             wrap_v: Wrap::Repeat,
-            uv: UvTransform { scale: [2.0, 2.0], ..UvTransform::IDENTITY },
+            uv: crate::settings::UvTransform { scale: [2.0, 2.0], ..crate::settings::UvTransform::IDENTITY },
             ..Default::default()
         };
-        let plan = BakePlan::new(40, 30, &s, Outputs::NORMALS, Packing::F32, &LIMITS, Some(16)).unwrap();
+        let plan = BakePlan::new(40, 30, &s, Outputs::NORMALS, Packing::F32, &LAVAPIPE, Some(16)).unwrap();
         assert!(plan.tiles.len() > 1);
         assert!(plan.tiles.iter().all(|t| t.input == Rect { x: 0, y: 0, width: 40, height: 30 }));
         assert_eq!(plan.buffers[0].bytes, 42 * 32 * 4);
         let clamped = BakeSettings { wrap_u: Wrap::Clamp, ..s };
-        assert!(matches!(BakePlan::new(40, 30, &clamped, Outputs::NORMALS, Packing::F32, &LIMITS, None), Err(Error::Usage(_))));
+        assert!(matches!(BakePlan::new(40, 30, &clamped, Outputs::NORMALS, Packing::F32, &LAVAPIPE, None), Err(Error::Usage(_))));
     }
 
     #[test]
     fn meaningless_surfaces_are_refused() {
         let flat = BakeSettings { surface: Surface::Flat { p_s: [1.0, 0.0, 0.0], p_t: [2.0, 0.0, 0.0] }, ..Default::default() };
-        assert!(matches!(BakePlan::new(4, 4, &flat, Outputs::NORMALS, Packing::F32, &LIMITS, None), Err(Error::Usage(_))));
+        assert!(matches!(BakePlan::new(4, 4, &flat, Outputs::NORMALS, Packing::F32, &LAVAPIPE, None), Err(Error::Usage(_))));
         let sphere = BakeSettings { surface: Surface::Sphere { radius: 1.0 }, green: Green::Down, ..Default::default() };
-        assert!(matches!(BakePlan::new(4, 4, &sphere, Outputs::NORMALS, Packing::F32, &LIMITS, None), Err(Error::Usage(_))));
+        assert!(matches!(BakePlan::new(4, 4, &sphere, Outputs::NORMALS, Packing::F32, &LAVAPIPE, None), Err(Error::Usage(_))));
     }
 }

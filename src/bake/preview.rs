@@ -1,6 +1,6 @@
 //! Lit previews on the GPU (`glsl/preview.comp`), the baker's second kind of work.
 
-use super::baker::Baker;
+use super::gpu::Gpu;
 use super::passes::{Shader, LIGHT_WORDS};
 use super::plan::WORKGROUP;
 use crate::error::{Error, Result};
@@ -27,36 +27,42 @@ pub(super) fn light_words(s: &PreviewSettings, l: glam::DVec3, half: glam::DVec3
     floats.map(|v| (v as f32).to_bits())
 }
 
-impl Baker {
+/// The lit previews of a plane or sphere.
+pub(super) struct Previews<'a> {
+    /// The device and what it keeps.
+    pub(super) gpu: &'a mut Gpu,
+}
+
+impl Previews<'_> {
     /// Renders a lit preview of `normals` (see `math::shading` for the model).
-    pub fn preview(&mut self, normals: &NormalMap, s: &PreviewSettings) -> Result<Preview> {
+    pub(super) fn render(&mut self, normals: &NormalMap, s: &PreviewSettings) -> Result<Preview> {
         let (w, h) = (normals.width, normals.height);
         let (ow, oh) = s.output_size(w, h);
         if ow == 0 || oh == 0 {
             return Err(Error::Usage("a preview needs at least one pixel".into()));
         }
-        let budget = self.device().limits.max_storage_buffer_range;
+        let budget = self.gpu.info().limits.max_storage_buffer_range;
         let in_bytes = w as u64 * h as u64 * 12;
         let out_bytes = ow as u64 * oh as u64 * 4;
-        if in_bytes > budget || out_bytes > budget || in_bytes + out_bytes > self.limits.memory_budget {
+        if in_bytes > budget || out_bytes > budget || in_bytes + out_bytes > self.gpu.limits.memory_budget {
             return Err(Error::TooLarge {
                 width: w.max(ow) as u64,
                 height: h.max(oh) as u64,
                 limit: format!(
                     "what a preview holds in one {budget}-byte storage buffer within {} bytes of device memory",
-                    self.limits.memory_budget
+                    self.gpu.limits.memory_budget
                 ),
             });
         }
         let spec = [(0, (s.view == View::Sphere) as u32), (1, (s.space == Space::Object) as u32)];
-        let key = self.passes.ensure(&self.ctx, Shader::Preview, &spec)?;
+        let key = self.gpu.passes.ensure(&self.gpu.ctx, Shader::Preview, &spec)?;
         let mut group = Buffer::group(
-            &self.ctx,
+            &self.gpu.ctx,
             &[
                 BufferSpec { size: in_bytes, usage: MemoryUse::Upload, name: "preview normals" },
                 BufferSpec { size: out_bytes, usage: MemoryUse::Readback, name: "preview pixels" },
             ],
-            self.min_block(),
+            self.gpu.min_block(),
         )?;
         let mut output = group.pop().expect("two buffers");
         let mut input = group.pop().expect("two buffers");
@@ -64,7 +70,7 @@ impl Baker {
             dst.copy_from_slice(n);
         }
         input.flush()?;
-        let pipeline = self.passes.get(&key)?;
+        let pipeline = self.gpu.passes.get(&key)?;
         pipeline.bind(&[&input, &output]);
 
         let (l, half) = s.light_and_half();
@@ -72,7 +78,7 @@ impl Baker {
         words.extend(light_words(s, l, half));
         debug_assert_eq!(words.len() as u32, Shader::Preview.push_words());
         let groups = [ow.div_ceil(WORKGROUP[0]), oh.div_ceil(WORKGROUP[1]), 1];
-        self.submitter.submit(|rec| rec.dispatch(pipeline, &words, groups))?;
+        self.gpu.submitter.submit(|rec| rec.dispatch(pipeline, &words, groups))?;
         let pixels = output.read_u32()?.into_iter().take(ow as usize * oh as usize).map(u32::to_le_bytes).collect();
         Ok(Preview { width: ow, height: oh, pixels })
     }

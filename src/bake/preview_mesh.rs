@@ -1,7 +1,7 @@
 //! Offscreen views of a mesh lit by its baked normal map (`glsl/mesh_view.comp`): the
 //! previews' lighting model (`math::shading`) on the mesh, orthographic or perspective.
 
-use super::baker::Baker;
+use super::gpu::Gpu;
 use super::mesh::{linear_groups, oct_pack, spans};
 use super::passes::Shader;
 use super::preview::{light_words, Preview};
@@ -14,13 +14,19 @@ use crate::settings::{BakeSettings, Green};
 use crate::vk::{BufferSpec, MemoryUse};
 use glam::DVec3;
 
-pub use crate::math::mesh::{Camera, MeshView, Projection};
+pub use crate::math::mesh_view::{Camera, MeshView, Projection};
 
-impl Baker {
+/// The lit view of a mesh.
+pub(super) struct MeshPreview<'a> {
+    /// The device and what it keeps.
+    pub(super) gpu: &'a mut Gpu,
+}
+
+impl MeshPreview<'_> {
     /// Renders `mesh` lit by `normals` (object space, or tangent space carried by the mesh's
     /// frames, `baked.green` applied), `s.size` pixels square, seen as `view` says; the map is
     /// sampled with `baked`'s edge rules.
-    pub fn preview_mesh(
+    pub(super) fn render(
         &mut self,
         mesh: &Mesh,
         normals: &NormalMap,
@@ -49,7 +55,7 @@ impl Baker {
             BufferSpec { size: spans.len().max(1) as u64 * 16, usage: MemoryUse::Upload, name: "view spans" },
         ];
         let what = format!("a {size}² view of {tris} triangles over a {}x{} map", normals.width, normals.height);
-        let [mut screen, mut attrs, mut map, mut depth, mut ids, mut out, mut span_buf] = self.checked_group(&specs, &what)?;
+        let [mut screen, mut attrs, mut map, mut depth, mut ids, mut out, mut span_buf] = self.gpu.checked_group(&specs, &what)?;
         span_buf.as_u32_mut()[..4 * spans.len()].copy_from_slice(spans.as_flattened());
         for (dst, &[x, y, z]) in screen.as_f32_mut().chunks_exact_mut(4).zip(&projected) {
             dst.copy_from_slice(&[x as f32, y as f32, z as f32, 0.0]);
@@ -80,9 +86,9 @@ impl Baker {
                 (5, cam.perspective as u32),
             ]
         };
-        let keys = [0, 1, 2].map(|pass| self.passes.ensure(&self.ctx, Shader::MeshView, &spec(pass)));
+        let keys = [0, 1, 2].map(|pass| self.gpu.passes.ensure(&self.gpu.ctx, Shader::MeshView, &spec(pass)));
         let [depth_pass, id_pass, shade_pass] = keys;
-        let passes = [self.passes.get(&depth_pass?)?, self.passes.get(&id_pass?)?, self.passes.get(&shade_pass?)?];
+        let passes = [self.gpu.passes.get(&depth_pass?)?, self.gpu.passes.get(&id_pass?)?, self.gpu.passes.get(&shade_pass?)?];
         for pipeline in passes {
             pipeline.bind(&[&screen, &attrs, &map, &depth, &ids, &out, &span_buf]);
         }
@@ -96,7 +102,7 @@ impl Baker {
         };
         let n_spans = spans.len() as u64;
         let ((sg, ss), (pg, ps)) = (linear_groups(n_spans), linear_groups(pixels));
-        self.submitter.submit(|rec| {
+        self.gpu.submitter.submit(|rec| {
             rec.dispatch(passes[0], &push(n_spans, ss), sg);
             rec.barrier();
             rec.dispatch(passes[1], &push(n_spans, ss), sg);

@@ -2,7 +2,7 @@
 //! bytes (4 in, 12 out per texel) with the same texels per invocation, timed on the device by
 //! timestamps. Not part of a bake.
 
-use super::baker::Baker;
+use super::gpu::Gpu;
 use super::passes::Shader;
 use super::pipelines::{create_pipeline, PipelineKey, Shape};
 use super::plan::{Variant, WORKGROUP};
@@ -23,32 +23,38 @@ pub struct Roofline {
     pub first_bake: Duration,
 }
 
-impl Baker {
+/// The roofline probe.
+pub(super) struct Probe<'a> {
+    /// The device and what it keeps.
+    pub(super) gpu: &'a mut Gpu,
+}
+
+impl Probe<'_> {
     /// Times the bake and copy shaders on one `width` × `height` tile, `repeats` times each,
     /// in shader shape `shape` (the copy moves the same texels per invocation); `None` without
     /// timestamp support.
-    pub fn probe_roofline(&mut self, width: u32, height: u32, shape: Shape, repeats: usize) -> Result<Option<Roofline>> {
+    pub(super) fn roofline(&mut self, width: u32, height: u32, shape: Shape, repeats: usize) -> Result<Option<Roofline>> {
         let s = BakeSettings::default();
         let key = PipelineKey::new(Variant::Normals, &s, shape);
         let (texels, rows) = (key.texels, key.rows);
         let halo = s.kernel.halo();
         let (iw, ih) = ((width + 2 * halo) as u64, (height + 2 * halo) as u64);
         let mut buffers = Buffer::group(
-            &self.ctx,
+            &self.gpu.ctx,
             &[
                 BufferSpec { size: iw * ih * 4, usage: MemoryUse::Upload, name: "probe heights" },
                 BufferSpec { size: width as u64 * height as u64 * 12, usage: MemoryUse::Readback, name: "probe normals" },
             ],
-            self.min_block(),
+            self.gpu.min_block(),
         )?;
         for (i, h) in buffers[0].as_f32_mut().iter_mut().enumerate() {
             *h = ((i % 977) as f32 * 0.37).sin();
         }
         buffers[0].flush()?;
-        let bake = create_pipeline(&self.ctx, key)?;
+        let bake = create_pipeline(&self.gpu.ctx, key)?;
         let spec = [(0, WORKGROUP[0]), (1, WORKGROUP[1]), (4, halo), (7, texels), (10, rows)];
-        let copy = self.passes.ensure(&self.ctx, Shader::Copy, &spec)?;
-        let copy = self.passes.get(&copy)?;
+        let copy = self.gpu.passes.ensure(&self.gpu.ctx, Shader::Copy, &spec)?;
+        let copy = self.gpu.passes.get(&copy)?;
         let refs: Vec<&Buffer> = buffers.iter().collect();
         bake.bind(&refs);
         copy.bind(&refs);
@@ -66,15 +72,15 @@ impl Baker {
         .words();
         let copy_push = [width, height, width + 2 * halo];
         let groups = [width.div_ceil(WORKGROUP[0] * texels), height.div_ceil(WORKGROUP[1] * rows), 1];
-        let Some(first_bake) = self.submitter.submit(|rec| rec.dispatch(&bake, &push, groups))? else {
+        let Some(first_bake) = self.gpu.submitter.submit(|rec| rec.dispatch(&bake, &push, groups))? else {
             return Ok(None);
         };
-        let _ = self.submitter.submit(|rec| rec.dispatch(copy, &copy_push, groups))?;
+        let _ = self.gpu.submitter.submit(|rec| rec.dispatch(copy, &copy_push, groups))?;
         let mut bakes = Vec::new();
         let mut copies = Vec::new();
         for _ in 0..repeats.max(1) {
-            bakes.push(self.submitter.submit(|rec| rec.dispatch(&bake, &push, groups))?.unwrap_or_default());
-            copies.push(self.submitter.submit(|rec| rec.dispatch(copy, &copy_push, groups))?.unwrap_or_default());
+            bakes.push(self.gpu.submitter.submit(|rec| rec.dispatch(&bake, &push, groups))?.unwrap_or_default());
+            copies.push(self.gpu.submitter.submit(|rec| rec.dispatch(copy, &copy_push, groups))?.unwrap_or_default());
         }
         bakes.sort();
         copies.sort();

@@ -8,16 +8,20 @@
 //!                           rows for wrap)     fences: one fills while one runs)          output)
 //! ```
 
-use super::baker::{BakeStats, Baker};
-use super::band::{Band, BandSink};
+use super::band::{Band, BandDerivatives, BandNormals, BandSink};
+use super::gpu::Gpu;
 use super::plan::{BakePlan, BufferRole, Packing, Tile, WORKGROUP};
 use super::push::{FramePush, Push, ShaderScales};
+use super::results::{BakeStats, Baked};
 use crate::error::{Error, Result};
+use crate::field::{Derivatives, HeightField, NormalMap, MAX_TEXELS};
+use crate::io::FieldRows;
 use crate::io::HeightRows;
 use crate::math::wrap::resolve_texel;
 use crate::math::Wrap;
 use crate::settings::{BakeSettings, Surface};
 use crate::vk::{Buffer, BufferSpec, MemoryUse, SLOTS};
+use std::borrow::Cow;
 use std::sync::mpsc::{sync_channel, Receiver, SyncSender};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -89,10 +93,16 @@ fn edge_rows(s: &BakeSettings, halo: u32, height: u32) -> (usize, bool) {
     (keep, far)
 }
 
-impl Baker {
+/// The band loop of every core bake.
+pub(super) struct BandPipeline<'a> {
+    /// The device and what it keeps.
+    pub(super) gpu: &'a mut Gpu,
+}
+
+impl BandPipeline<'_> {
     /// Bakes `source` by `plan`, band by band, handing every band of results to each sink.
     /// Returns the stage times; the sinks' own results stay with them.
-    pub fn stream(&mut self, source: &mut dyn HeightRows, plan: &BakePlan, sinks: Vec<BandSink<'_>>) -> Result<BakeStats> {
+    pub(super) fn run(&mut self, source: &mut dyn HeightRows, plan: &BakePlan, sinks: Vec<BandSink<'_>>) -> Result<BakeStats> {
         if (source.width(), source.height()) != (plan.width, plan.height) {
             return Err(Error::Usage(format!(
                 "the plan is for {}x{} but the map is {}x{}",
@@ -121,10 +131,10 @@ impl Baker {
             })
             .collect();
         let mut slots: Vec<Vec<(BufferRole, Buffer)>> = Vec::new();
-        let min_block = self.min_block();
-        let pipeline = self.pipelines.get(&self.ctx, plan, self.shape)?;
+        let min_block = self.gpu.min_block();
+        let pipeline = self.gpu.pipelines.get(&self.gpu.ctx, plan, self.gpu.shape)?;
         for slot in 0..SLOTS {
-            let buffers = Buffer::group(&self.ctx, &specs, min_block)?;
+            let buffers = Buffer::group(&self.gpu.ctx, &specs, min_block)?;
             pipeline.bind_set(slot, &buffers.iter().collect::<Vec<_>>());
             slots.push(plan.buffers.iter().map(|b| b.role).zip(buffers).collect());
         }
@@ -162,7 +172,7 @@ impl Baker {
             let baked = self.run_bands(plan, &factors, frame, &mut slots, &mut window, rows_rx, &senders, keep, &mut stats);
             // Closing the channels ends the encoders (early, after a failure).
             drop(senders);
-            self.submitter.wait_all();
+            self.gpu.submitter.wait_all();
             let t = Instant::now();
             // The bake's own error first; where it stopped because an encoder did, that
             // encoder's error (a full disk, say).
@@ -191,7 +201,43 @@ impl Baker {
         result
     }
 
-    /// The host's part of [`Baker::stream`]: fill a slot, start it, and finish the slot before
+    /// Runs `plan` on `field`, keeping the whole result in memory (the band loop with sinks
+    /// that collect the bands).
+    pub(super) fn collect(&mut self, field: &HeightField, plan: &BakePlan) -> Result<Baked> {
+        if field.width() as u64 * field.height() as u64 > MAX_TEXELS {
+            return Err(Error::TooLarge {
+                width: field.width() as u64,
+                height: field.height() as u64,
+                limit: format!("bumpbake's limit of {MAX_TEXELS} texels (16384x16384) held in memory"),
+            });
+        }
+        let texels = plan.width as usize * plan.height as usize;
+        // Collected straight into texels: the whole map exists once, not as floats and again.
+        let mut normals: Option<Vec<[f32; 3]>> = plan.variant.normals().then(|| Vec::with_capacity(texels));
+        let mut derivatives: Option<Vec<[f32; 2]>> = plan.variant.derivatives().then(|| Vec::with_capacity(texels));
+        let mut sinks: Vec<BandSink<'_>> = Vec::new();
+        if let Some(out) = normals.as_mut() {
+            sinks.push(Box::new(move |bands: &mut dyn Iterator<Item = Arc<Band>>| {
+                bands.for_each(|b| out.extend(BandNormals(b).as_ref().chunks_exact(3).map(|c| [c[0], c[1], c[2]])));
+                Ok(())
+            }));
+        }
+        if let Some(out) = derivatives.as_mut() {
+            sinks.push(Box::new(move |bands: &mut dyn Iterator<Item = Arc<Band>>| {
+                bands.for_each(|b| out.extend(BandDerivatives(b).as_ref().chunks_exact(2).map(|c| [c[0], c[1]])));
+                Ok(())
+            }));
+        }
+        let stats = self.run(&mut FieldRows::new(Cow::Borrowed(field)), plan, sinks)?;
+        let (width, height) = (plan.width, plan.height);
+        Ok(Baked {
+            normals: normals.map(|texels| NormalMap { width, height, texels }),
+            derivatives: derivatives.map(|texels| Derivatives { width, height, texels }),
+            stats,
+        })
+    }
+
+    /// The host's part of [`BandPipeline::run`]: fill a slot, start it, and finish the slot before
     /// it in tile order, so one tile runs on the device while the next is gathered.
     #[allow(clippy::too_many_arguments)]
     fn run_bands(
@@ -207,7 +253,7 @@ impl Baker {
         stats: &mut BakeStats,
     ) -> std::result::Result<(), Halt> {
         let s = &plan.settings;
-        let Baker { pipelines, submitter, ctx, shape, .. } = self;
+        let Gpu { pipelines, submitter, ctx, shape, .. } = &mut *self.gpu;
         let key = super::pipelines::PipelineKey::of_plan(plan, *shape);
         let pipeline = pipelines.get(ctx, plan, *shape)?;
         let mut gpu = Some(Duration::ZERO);

@@ -7,7 +7,8 @@ use super::spec::{JobSpec, LightSpec, ProjectionArg, SpaceArg, SurfaceArg, ViewA
 use crate::bake::MeshJob;
 use crate::error::{Error, Result};
 use crate::io::{same_file, Content, DecodeOptions, EncodeOptions, Output};
-use crate::math::mesh::{MeshScale, MeshView, Projection};
+use crate::math::mesh::MeshScale;
+use crate::math::mesh_view::{MeshView, Projection};
 use crate::math::shading::{PreviewSettings, Space, View};
 use crate::math::Wrap;
 use crate::settings::{BakeSettings, Scale, ScaleKey, Surface, UvTransform};

@@ -1,0 +1,106 @@
+//! What every pass of a bake borrows: the device, its queue, the pipelines made so far, and the
+//! limits and shader shape bakes are planned with. [`super::Baker`] owns one; each pass (the
+//! band loop, the mesh passes, the previews, the probe) is a type borrowing it.
+
+use super::options::BakerOptions;
+use super::passes::PassPipelines;
+use super::pipelines::{BakePipelines, Shape};
+use super::plan::{BakePlan, Packing};
+use crate::error::{Error, Result};
+use crate::settings::{BakeSettings, Outputs};
+use crate::vk::{Buffer, BufferSpec, Context, DeviceInfo, DeviceLimits, DeviceType, Submitter};
+
+/// One Vulkan device and what bakes on it keep.
+pub(super) struct Gpu {
+    // Dropped in this order; each object also holds the device alive by itself.
+    pub(super) pipelines: BakePipelines,
+    pub(super) passes: PassPipelines,
+    pub(super) submitter: Submitter,
+    pub(super) ctx: Context,
+    /// Forced tile side (tests and debugging).
+    pub(super) tile: Option<u32>,
+    /// The device's limits, the memory cap applied.
+    pub(super) limits: DeviceLimits,
+    /// How the bake shader reads heights.
+    pub(super) shape: Shape,
+}
+
+impl Gpu {
+    /// Opens the device and chooses the shader shape.
+    pub(super) fn open(options: &BakerOptions) -> Result<Self> {
+        let ctx = Context::new(options.validation, options.device)?;
+        let submitter = Submitter::new(&ctx)?;
+        let mut limits = ctx.info().limits;
+        if let Some(cap) = options.max_device_memory {
+            limits.memory_budget = limits.memory_budget.min(cap);
+        }
+        let cpu = ctx.info().device_type == DeviceType::Cpu;
+        let texels = match options.texels_per_invocation {
+            Some(n @ (1 | 2 | 4 | 8)) => n,
+            Some(n) => return Err(Error::Usage(format!("{n} texels per invocation: use 1, 2, 4 or 8"))),
+            None if cpu => 4,
+            None => 1,
+        };
+        let rows = match options.texel_rows {
+            Some(n @ (1 | 2)) => n,
+            Some(n) => return Err(Error::Usage(format!("{n} texel rows per invocation: use 1 or 2"))),
+            // On lavapipe 4×2 texels from one block measured fastest (bench's roofline).
+            None if cpu && options.texels_per_invocation.is_none() => 2,
+            None => 1,
+        };
+        let shape = match (options.shared_memory, rows) {
+            (Some(true), _) => Shape::Shared,
+            (_, 1) => Shape::Texels(texels),
+            (_, r) => Shape::Block(texels, r),
+        };
+        Ok(Self {
+            pipelines: BakePipelines::default(),
+            passes: PassPipelines::default(),
+            submitter,
+            ctx,
+            tile: options.tile,
+            limits,
+            shape,
+        })
+    }
+
+    /// The device.
+    pub(super) fn info(&self) -> &DeviceInfo {
+        self.ctx.info()
+    }
+
+    /// Texels each invocation of the bake shader computes.
+    pub(super) fn texels_per_invocation(&self) -> u32 {
+        match self.shape {
+            Shape::Texels(n) | Shape::Block(n, _) => n,
+            Shape::Shared => 1,
+        }
+    }
+
+    /// Plans a core bake on this device (see [`BakePlan::new`]).
+    pub(super) fn plan(&self, width: u32, height: u32, settings: &BakeSettings, outputs: Outputs, packing: Packing) -> Result<BakePlan> {
+        BakePlan::new(width, height, settings, outputs, packing, &self.limits, self.tile)
+    }
+
+    /// Allocates `specs` as one group, refusing first (naming the buffer) what exceeds one
+    /// storage buffer's range or the bake's device memory; `what` says what the group is for.
+    pub(super) fn checked_group<const N: usize>(&self, specs: &[BufferSpec; N], what: &str) -> Result<[Buffer; N]> {
+        let range = self.info().limits.max_storage_buffer_range;
+        if let Some(s) = specs.iter().find(|s| s.size > range) {
+            let reason = format!("one storage buffer holds at most {range} bytes on this device (maxStorageBufferRange); {what}");
+            return Err(Error::DeviceMemory { what: s.name, bytes: s.size, reason });
+        }
+        let total: u64 = specs.iter().map(|s| s.size).sum();
+        if total > self.limits.memory_budget {
+            let reason = format!("the bake may use {} bytes of device memory; {what}", self.limits.memory_budget);
+            return Err(Error::DeviceMemory { what: "the buffers together", bytes: total, reason });
+        }
+        let group = Buffer::group(&self.ctx, specs, self.min_block())?;
+        group.try_into().map_err(|_| Error::Internal(format!("a group of {N} buffers came back with another count")))
+    }
+
+    /// The smallest memory block to allocate: a megabyte, or the memory cap if smaller.
+    pub(super) fn min_block(&self) -> u64 {
+        super::plan::MIN_BLOCK_BYTES.min(self.limits.memory_budget)
+    }
+}

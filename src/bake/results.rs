@@ -1,0 +1,41 @@
+//! What a core bake gives back: its results and where its time went.
+
+use crate::field::{Derivatives, NormalMap};
+use std::time::Duration;
+
+/// Where the time of one bake went.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct BakeStats {
+    /// Host time gathering tiles (with their halos) into the upload buffer.
+    pub upload: Duration,
+    /// GPU time of the dispatches, from timestamp queries; `None` without timestamp support.
+    pub dispatch_gpu: Option<Duration>,
+    /// Host time from submit to fence, dispatches included.
+    pub dispatch_wall: Duration,
+    /// Host time copying results out of the readback buffers.
+    pub readback: Duration,
+    /// Host time creating pipelines and buffers for this bake.
+    pub setup: Duration,
+    /// Dispatches run.
+    pub tiles: usize,
+    /// Host time reading the map once before the bake (float maps: the largest |h| and the
+    /// finiteness check), zero for integer maps.
+    pub scan: Duration,
+    /// Time the bake waited for the decoder (decoding that did not overlap the GPU work).
+    pub decode_wait: Duration,
+    /// Time the bake waited for a full encoder queue.
+    pub encode_wait: Duration,
+    /// Time from the last band to the encoders' end (encoding that did not overlap).
+    pub encode_tail: Duration,
+}
+
+/// The results of one bake: what was asked for, and nothing else.
+#[derive(Debug, Clone)]
+pub struct Baked {
+    /// The normal map, if asked for.
+    pub normals: Option<NormalMap>,
+    /// B_u and B_v, if asked for.
+    pub derivatives: Option<Derivatives>,
+    /// Stage times.
+    pub stats: BakeStats,
+}
