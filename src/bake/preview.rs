@@ -6,7 +6,7 @@ use super::plan::WORKGROUP;
 use crate::error::{Error, Result};
 use crate::field::NormalMap;
 use crate::math::shading::{PreviewSettings, Space, View};
-use crate::vk::{Buffer, BufferSpec, MemoryUse};
+use crate::vk::{BufferSpec, MemoryUse};
 
 /// A rendered preview: RGBA8, sRGB-encoded, row-major.
 #[derive(Debug, Clone, PartialEq)]
@@ -56,16 +56,11 @@ impl Previews<'_> {
         }
         let spec = [(0, (s.view == View::Sphere) as u32), (1, (s.space == Space::Object) as u32)];
         let key = self.gpu.passes.ensure(&self.gpu.ctx, Shader::Preview, &spec)?;
-        let mut group = Buffer::group(
-            &self.gpu.ctx,
-            &[
-                BufferSpec { size: in_bytes, usage: MemoryUse::Upload, name: "preview normals" },
-                BufferSpec { size: out_bytes, usage: MemoryUse::Readback, name: "preview pixels" },
-            ],
-            self.gpu.min_block(),
-        )?;
-        let mut output = group.pop().expect("two buffers");
-        let mut input = group.pop().expect("two buffers");
+        let specs = [
+            BufferSpec { size: in_bytes, usage: MemoryUse::Upload, name: "preview normals" },
+            BufferSpec { size: out_bytes, usage: MemoryUse::Readback, name: "preview pixels" },
+        ];
+        let [mut input, mut output] = self.gpu.checked_group(&specs, &format!("a preview of a {w}x{h} map"))?;
         for (dst, n) in input.as_f32_mut().chunks_exact_mut(3).zip(&normals.texels) {
             dst.copy_from_slice(n);
         }
