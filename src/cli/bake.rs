@@ -88,6 +88,8 @@ fn print_timings(baker: &Baker, plan: &JobPlan, run: &JobRun, [open, device, tot
         return;
     }
     let s = &run.stats;
+    let buffers: Vec<String> = run.buffers.iter().map(|b| format!("{} {} bytes", b.role.name(), b.bytes)).collect();
+    eprintln!("buffers:  {} per submission slot", buffers.join(", "));
     let streamed = if run.streamed { "streamed" } else { "decoded whole" };
     eprintln!("map:      {w}x{h} ({mpx:.3} Mpx, {streamed}), {} tile(s), kernel {}", s.tiles, plan.core.kernel);
     eprintln!("open:     {:9.3} ms (input header{})", ms(open), if run.streamed { "" } else { " and whole decode" });

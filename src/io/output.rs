@@ -2,7 +2,7 @@
 //! (`-o n.png`, `--derivatives d.exr`, `--preview p.png`) or a scene key becomes an [`Output`]
 //! once, in the job layer; the encoders take its [`Content`] as it is.
 
-use super::formats::OutputFormat;
+use super::formats::{Compression, EncodeOptions, ExrDepth, OutputFormat, PngBits};
 use crate::error::Result;
 use std::path::{Path, PathBuf};
 
@@ -43,6 +43,24 @@ impl Content {
         match self {
             Content::NormalExr | Content::Derivatives => "exr",
             Content::NormalPng | Content::Preview => "png",
+        }
+    }
+
+    /// How it is encoded with `options`, in words (`--timings` and dry runs print it).
+    pub fn encoding(self, options: &EncodeOptions) -> String {
+        let exr = match options.compression {
+            Compression::None => "uncompressed",
+            Compression::Rle => "RLE",
+            Compression::Zip => "ZIP",
+            Compression::Piz => "PIZ",
+        };
+        match self {
+            Content::NormalExr => format!("EXR {} {exr}", if options.depth == ExrDepth::F16 { "f16" } else { "f32" }),
+            Content::NormalPng => {
+                format!("PNG {}-bit {}", if options.bits == PngBits::Eight { 8 } else { 16 }, options.png_compression.name())
+            }
+            Content::Derivatives => format!("EXR f32 B_u, B_v {exr}"),
+            Content::Preview => "PNG RGBA8 preview".into(),
         }
     }
 

@@ -55,6 +55,8 @@ pub struct JobPlan {
     /// Whether the map is held whole (a preview or a mesh needs all of it); else it streams from
     /// file to file in bands.
     pub whole: bool,
+    /// Each file with its encoding, in words.
+    pub outputs: Vec<(String, String)>,
 }
 
 impl JobPlan {
@@ -77,7 +79,8 @@ impl JobPlan {
         if job.preview.is_some() {
             passes.push(if job.mesh.is_some() { Pass::MeshPreview } else { Pass::Preview });
         }
-        Ok(JobPlan { passes, core, core_outputs, packing, whole: job.mesh.is_some() || job.preview.is_some() })
+        let outputs = job.outputs.iter().map(|o| (o.name.clone(), o.content.encoding(&job.encode))).collect();
+        Ok(JobPlan { passes, core, core_outputs, packing, whole: job.mesh.is_some() || job.preview.is_some(), outputs })
     }
 
     /// The pipeline variant as `batch --dry-run` lists it: the core bake's, and the mesh's space.
@@ -98,6 +101,7 @@ impl JobPlan {
 impl fmt::Display for JobPlan {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let passes: Vec<String> = self.passes.iter().map(Pass::to_string).collect();
-        write!(f, "{}; {}", passes.join(" → "), if self.whole { "held whole" } else { "streamed" })
+        let outputs: Vec<String> = self.outputs.iter().map(|(name, encoding)| format!("{name} ({encoding})")).collect();
+        write!(f, "{}; {}; writes {}", passes.join(" → "), if self.whole { "held whole" } else { "streamed" }, outputs.join(", "))
     }
 }

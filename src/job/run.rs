@@ -5,7 +5,7 @@
 
 use super::plan::JobPlan;
 use super::resolve::Job;
-use crate::bake::{file_sinks, Baker, Band, BandNormals, BandSink, MeshBaked, MeshTimes};
+use crate::bake::{file_sinks, Baker, Band, BandNormals, BandSink, BufferPlan, MeshBaked, MeshTimes};
 use crate::error::{Error, Result};
 use crate::field::{HeightField, NormalMap, MAX_TEXELS};
 use crate::io::{self, AtomicFile, Content, HeightRows, LoadedMesh};
@@ -65,6 +65,8 @@ pub struct JobRun {
     pub streamed: bool,
     /// Core-bake dispatches.
     pub tiles: usize,
+    /// The core bake's buffers (one set per submission slot), as its tile plan sized them.
+    pub buffers: Vec<BufferPlan>,
     /// The core bake's stage times.
     pub stats: BakeStats,
     /// The mesh passes, for a mesh job.
@@ -146,6 +148,7 @@ fn bake_rows(baker: &mut Baker, job: &Job, plan: &JobPlan, rows: &mut dyn Height
         height,
         streamed: rows.streamed(),
         tiles: stats.tiles,
+        buffers: bake_plan.buffers.clone(),
         stats,
         replaced: rows.replaced(),
         encode: stats.encode_tail,
