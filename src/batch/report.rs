@@ -49,6 +49,9 @@ pub struct JobReport {
     /// What went right but deserves a look (a mesh job's overlapping islands, say).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub warnings: Vec<String>,
+    /// The job's plan (passes, held whole or streamed, files and encodings), where it was made.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plan: Option<String>,
 }
 
 /// The whole batch.

@@ -40,6 +40,7 @@ fn report(sj: &SceneJob, status: Status, reason: String) -> JobReport {
         encode_ms: 0.0,
         streamed: false,
         warnings: Vec::new(),
+        plan: JobPlan::new(&sj.job).ok().map(|p| p.to_string()),
     }
 }
 

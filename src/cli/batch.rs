@@ -132,6 +132,9 @@ pub fn run(args: BatchArgs) -> Result<(), Error> {
             };
             let why = j.error.clone().unwrap_or_else(|| j.reason.trim_start_matches("would bake: ").to_string());
             println!("  {action:<4} {} -> {} ({why})", j.input, j.outputs.join(", "));
+            if let Some(plan) = &j.plan {
+                println!("       plan: {plan}");
+            }
         }
     }
     if let Some(path) = &json_path {
