@@ -7,7 +7,7 @@ use super::scene::{Scene, SceneJob};
 use super::shards::Shard;
 use crate::bake::{Baker, BakerOptions};
 use crate::error::{Error, Result};
-use crate::job::{open, run_job, JobPlan, Opened};
+use crate::job::{bake_job, open, BakedJob, JobPlan, Opened};
 use std::collections::BTreeSet;
 use std::path::Path;
 use std::sync::mpsc;
@@ -132,8 +132,9 @@ pub fn run(scene: &Scene, options: &BatchOptions, progress: &mut dyn FnMut(&JobR
     })
 }
 
-/// Opens each input on a decoder thread (small maps decoded whole, ahead of their bake) and
-/// runs the jobs in order on this one.
+/// Opens each input on a decoder thread (small maps decoded whole, ahead of their bake), bakes
+/// the jobs in order on this one, and finishes each (encodes what it held in memory, renames its
+/// files, records it in the cache) on an encoder thread while the device bakes the next.
 fn bake_all<'a>(
     baker_slot: &mut Option<Baker>,
     options: &BakerOptions,
@@ -142,8 +143,10 @@ fn bake_all<'a>(
     emit: &mut dyn FnMut(JobReport),
 ) -> Result<()> {
     let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
-    // At most two opened inputs wait for the device.
+    // At most two opened inputs wait for the device, and two baked jobs for the encoder.
     let (opened_tx, opened_rx) = mpsc::sync_channel::<(Pending<'a>, Result<Opened>, f64)>(2);
+    let (baked_tx, baked_rx) = mpsc::sync_channel::<(Pending<'a>, BakedJob<'a>, JobReport)>(2);
+    let (done_tx, done_rx) = mpsc::channel::<JobReport>();
     std::thread::scope(|scope| -> Result<()> {
         scope.spawn(move || {
             for p in pending {
@@ -154,38 +157,67 @@ fn bake_all<'a>(
                 }
             }
         });
-        for (p, opened, decode_ms) in opened_rx {
-            let opened = match opened {
-                Ok(o) => o,
-                Err(e) => {
-                    emit(JobReport { decode_ms, ..failed(p.sj, &p.reason, e) });
-                    continue;
-                }
-            };
-            if baker_slot.is_none() {
-                // Without a device nothing can bake: the batch's failure, not a job's.
-                *baker_slot = Some(Baker::new(options)?);
+        let finished = done_tx.clone();
+        scope.spawn(move || {
+            for (p, baked, report) in baked_rx {
+                let t = Instant::now();
+                let recorded = baked.finish().and_then(|run| cache::record(root, &p.sj.job, &p.input_fp, &p.key).map(|()| run));
+                // Encoding and writing what the job held in memory (a streamed job's bands were
+                // encoded during its bake, in bake_ms).
+                let encode_ms = ms(t.elapsed());
+                let _ = finished.send(match recorded {
+                    Ok(run) => JobReport { encode_ms, warnings: run.warnings, ..report },
+                    Err(e) => JobReport { error: Some(e.to_string()), status: Status::Failed, encode_ms, ..report },
+                });
             }
-            let Some(baker) = baker_slot.as_mut() else { break };
-            let t = Instant::now();
-            let outcome = prepare_dirs(root, p.sj).and_then(|()| run_job(baker, &p.sj.job, &p.plan, opened));
-            let bake_ms = ms(t.elapsed());
-            let recorded = outcome.and_then(|run| cache::record(root, &p.sj.job, &p.input_fp, &p.key).map(|()| run));
-            emit(match recorded {
-                Ok(run) => JobReport {
-                    decode_ms,
-                    bake_ms,
-                    gpu_ms: run.gpu().map(ms),
-                    encode_ms: ms(run.encode),
-                    streamed: run.streamed,
-                    warnings: run.warnings,
-                    ..report(p.sj, Status::Baked, p.reason.clone())
-                },
-                Err(e) => JobReport { decode_ms, bake_ms, ..failed(p.sj, &p.reason, e) },
-            });
-        }
-        Ok(())
-    })
+        });
+        let result = (|| -> Result<()> {
+            for (p, opened, decode_ms) in opened_rx {
+                for r in done_rx.try_iter() {
+                    emit(r);
+                }
+                let opened = match opened {
+                    Ok(o) => o,
+                    Err(e) => {
+                        emit(JobReport { decode_ms, ..failed(p.sj, &p.reason, e) });
+                        continue;
+                    }
+                };
+                if baker_slot.is_none() {
+                    // Without a device nothing can bake: the batch's failure, not a job's.
+                    *baker_slot = Some(Baker::new(options)?);
+                }
+                let Some(baker) = baker_slot.as_mut() else { break };
+                let t = Instant::now();
+                let baked = prepare_dirs(root, p.sj).and_then(|()| bake_job(baker, &p.sj.job, &p.plan, opened));
+                let bake_ms = ms(t.elapsed());
+                match baked {
+                    Ok(baked) => {
+                        let run = baked.run();
+                        let r = JobReport {
+                            decode_ms,
+                            bake_ms,
+                            gpu_ms: run.gpu().map(ms),
+                            streamed: run.streamed,
+                            ..report(p.sj, Status::Baked, p.reason.clone())
+                        };
+                        if baked_tx.send((p, baked, r)).is_err() {
+                            break;
+                        }
+                    }
+                    Err(e) => emit(JobReport { decode_ms, bake_ms, ..failed(p.sj, &p.reason, e) }),
+                }
+            }
+            Ok(())
+        })();
+        drop(baked_tx);
+        drop(done_tx);
+        result
+    })?;
+    for r in done_rx.try_iter() {
+        emit(r);
+    }
+    Ok(())
 }
 
 /// Creates a job's output directories, refusing one that a symlink leads outside the output

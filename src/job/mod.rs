@@ -21,6 +21,6 @@ pub mod table;
 pub use key::{canonical, job_key};
 pub use plan::{JobPlan, Pass};
 pub use resolve::{lighting, resolve, Job, JobMesh, Origin};
-pub use run::{open, run_job, JobRun, MeshRun, Opened, READ_AHEAD_TEXELS};
+pub use run::{bake_job, open, run_job, BakedJob, JobRun, MeshRun, Opened, READ_AHEAD_TEXELS};
 pub use spec::{JobSpec, LightSpec, ProjectionArg, SpaceArg, SurfaceArg, ViewArg};
 pub use table::{key_of, spec_command, spec_from_table};

@@ -5,13 +5,11 @@
 
 use super::plan::JobPlan;
 use super::resolve::Job;
-use crate::bake::{file_sinks, Baker, Band, BandNormals, BandSink, BufferPlan, MeshBaked, MeshTimes};
+use crate::bake::{file_sinks, Baker, BufferPlan, MeshBaked, MeshTimes, Packing, Preview};
 use crate::error::{Error, Result};
-use crate::field::{HeightField, NormalMap, MAX_TEXELS};
+use crate::field::{Derivatives, HeightField, NormalMap, MAX_TEXELS};
 use crate::io::{self, AtomicFile, Content, HeightRows, LoadedMesh};
 use crate::BakeStats;
-use std::borrow::Cow;
-use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 /// Maps up to this many texels (4096²) may be read whole ahead of their bake ([`open`]'s
@@ -21,10 +19,13 @@ pub const READ_AHEAD_TEXELS: u64 = 1 << 24;
 
 /// A job's input, opened.
 pub enum Opened {
-    /// Height rows: streamed from the file, or already in memory.
+    /// Height rows: streamed from the file, or served from a whole decode where the format
+    /// cannot stream (JPEG, TIFF, interlaced PNG, tiled EXR).
     Rows(Box<dyn HeightRows>),
-    /// A mesh job's map, whole, and its mesh.
-    Mesh(HeightField, Box<LoadedMesh>),
+    /// The map decoded whole, with the NaN/±Inf heights replaced while decoding.
+    Whole(HeightField, usize),
+    /// A mesh job's map, whole (with its count of replaced heights), and its mesh.
+    Mesh(HeightField, usize, Box<LoadedMesh>),
 }
 
 /// Opens `job`'s input as `plan` needs it: whole for a mesh or a preview, else as rows. With
@@ -45,11 +46,12 @@ pub fn open(job: &Job, plan: &JobPlan, read_ahead: bool) -> Result<Opened> {
     };
     if let Some(mesh) = &job.mesh {
         let loaded = io::load_mesh(&mesh.path)?;
-        return Ok(Opened::Mesh(whole(&mut rows, "a mesh job")?, Box::new(loaded)));
+        let field = whole(&mut rows, "a mesh job")?;
+        return Ok(Opened::Mesh(field, rows.replaced(), Box::new(loaded)));
     }
-    if plan.whole || (read_ahead && rows.streamed() && texels <= READ_AHEAD_TEXELS) {
-        let field = whole(&mut rows, "a job with a preview")?;
-        return Ok(Opened::Rows(Box::new(io::FieldRows::new(Cow::Owned(field)))));
+    if plan.whole || (read_ahead && texels <= READ_AHEAD_TEXELS) {
+        let field = whole(&mut rows, "a job held whole")?;
+        return Ok(Opened::Whole(field, rows.replaced()));
     }
     Ok(Opened::Rows(rows))
 }
@@ -63,6 +65,9 @@ pub struct JobRun {
     pub height: u32,
     /// Whether the input streamed from its file (else it was held whole).
     pub streamed: bool,
+    /// Whether the band encoders wrote the files as the bake went (else [`BakedJob::finish`]
+    /// encodes them from memory).
+    pub streamed_files: bool,
     /// Core-bake dispatches.
     pub tiles: usize,
     /// The core bake's buffers (one set per submission slot), as its tile plan sized them.
@@ -108,105 +113,163 @@ pub struct MeshRun {
 
 /// Bakes `job` from its opened input on `baker` and writes every output atomically.
 pub fn run_job(baker: &mut Baker, job: &Job, plan: &JobPlan, opened: Opened) -> Result<JobRun> {
-    let messages_before = baker.validation_messages().len();
-    let mut files = Vec::new();
-    for o in &job.outputs {
-        files.push(AtomicFile::create(&o.path)?);
-    }
-    let run = match opened {
-        Opened::Rows(mut rows) => bake_rows(baker, job, plan, rows.as_mut(), &mut files)?,
-        Opened::Mesh(field, mesh) => bake_mesh(baker, job, plan, &field, &mesh, &mut files)?,
-    };
-    let messages = baker.validation_messages();
-    if messages.len() > messages_before {
-        return Err(Error::Validation { count: messages.len() - messages_before });
-    }
-    for file in files {
-        file.commit()?;
-    }
-    Ok(run)
+    bake_job(baker, job, plan, opened)?.finish()
 }
 
-/// The core bake streamed into the files' encoders, collecting the normals too for a preview.
+/// A job whose device work is done: its files, the bands already encoded into them, and the
+/// results held in memory that [`BakedJob::finish`] encodes. A batch finishes one job on its
+/// encoder thread while the device bakes the next.
+pub struct BakedJob<'j> {
+    job: &'j Job,
+    files: Vec<AtomicFile>,
+    run: JobRun,
+    normals: Option<NormalMap>,
+    derivatives: Option<Derivatives>,
+    preview: Option<Preview>,
+}
+
+/// The device half of [`run_job`]: the job bakes, and the validation layer must have said
+/// nothing. A streamed bake creates its temporary files first (its encoders write them as the
+/// bands arrive); a bake held in memory creates them in [`BakedJob::finish`], so that no
+/// temporary waits for the device.
+pub fn bake_job<'j>(baker: &mut Baker, job: &'j Job, plan: &JobPlan, opened: Opened) -> Result<BakedJob<'j>> {
+    let mut baked = BakedJob { job, files: Vec::new(), run: JobRun::default(), normals: None, derivatives: None, preview: None };
+    if let Opened::Rows(_) = opened {
+        baked.files = create_files(job)?;
+    }
+    match opened {
+        Opened::Rows(mut rows) => baked.run = bake_rows(baker, job, plan, rows.as_mut(), &mut baked.files)?,
+        Opened::Whole(field, replaced) => bake_whole(baker, plan, &field, replaced, &mut baked)?,
+        Opened::Mesh(field, replaced, mesh) => {
+            bake_mesh(baker, plan, &field, &mesh, &mut baked)?;
+            baked.run.replaced = replaced;
+        }
+    }
+    if baked.run.replaced > 0 {
+        let value = job.replace_nonfinite.unwrap_or_default();
+        baked.run.warnings.push(format!("replaced {} NaN/Inf height(s) with {value}", baked.run.replaced));
+    }
+    let messages = baker.validation_messages();
+    if !messages.is_empty() {
+        return Err(Error::Validation { count: messages.len() });
+    }
+    Ok(baked)
+}
+
+impl BakedJob<'_> {
+    /// What the device work did (the encode time is added by [`BakedJob::finish`]).
+    pub fn run(&self) -> &JobRun {
+        &self.run
+    }
+
+    /// Encodes what the bake held in memory into its files, then renames them all.
+    pub fn finish(mut self) -> Result<JobRun> {
+        let t = Instant::now();
+        let missing = |name: &str| Error::Internal(format!("{name}: the bake produced no data for it"));
+        // Streamed bakes wrote their files band by band already.
+        if !self.run.streamed_files {
+            self.files = create_files(self.job)?;
+        }
+        let held = if self.run.streamed_files { Vec::new() } else { self.files.iter_mut().zip(&self.job.outputs).collect() };
+        for (file, o) in held {
+            match o.content {
+                Content::NormalExr | Content::NormalPng => {
+                    let format = o.content.normal_format().ok_or_else(|| missing(&o.name))?;
+                    io::write_normals(file, self.normals.as_ref().ok_or_else(|| missing(&o.name))?, format, &self.job.encode)?
+                }
+                Content::Derivatives => {
+                    io::write_derivatives(file, self.derivatives.as_ref().ok_or_else(|| missing(&o.name))?, self.job.encode.compression)?
+                }
+                Content::Preview => {
+                    let image = self.preview.as_ref().ok_or_else(|| missing(&o.name))?;
+                    io::write_rgba_png(file, image.width, image.height, &image.pixels)?;
+                }
+            }
+        }
+        self.run.encode += t.elapsed();
+        for file in self.files {
+            file.commit()?;
+        }
+        Ok(self.run)
+    }
+}
+
+/// A temporary file for each output (renamed over it by [`AtomicFile::commit`]).
+fn create_files(job: &Job) -> Result<Vec<AtomicFile>> {
+    job.outputs.iter().map(|o| AtomicFile::create(&o.path)).collect()
+}
+
+/// The core bake streamed into the files' encoders, band by band.
 fn bake_rows(baker: &mut Baker, job: &Job, plan: &JobPlan, rows: &mut dyn HeightRows, files: &mut [AtomicFile]) -> Result<JobRun> {
     let (width, height) = (rows.width(), rows.height());
     let bake_plan = plan.bake_plan(baker, width, height)?;
-    let (streams, preview_file): (Vec<_>, Vec<_>) = files.iter_mut().zip(&job.outputs).partition(|(_, o)| o.content.streams());
-    let mut collected: Option<Vec<[f32; 3]>> = job.preview.map(|_| Vec::new());
-    let stats = {
-        let mut sinks = file_sinks(streams.into_iter().map(|(f, o)| (f, o.content)), width, height, &job.encode);
-        if let Some(out) = collected.as_mut() {
-            sinks.push(Box::new(move |bands: &mut dyn Iterator<Item = Arc<Band>>| {
-                bands.for_each(|b| out.extend(BandNormals(b).as_ref().chunks_exact(3).map(|c| [c[0], c[1], c[2]])));
-                Ok(())
-            }) as BandSink<'_>);
-        }
-        baker.stream(rows, &bake_plan, sinks)?
-    };
-    let mut run = JobRun {
+    let sinks = file_sinks(files.iter_mut().zip(job.outputs.iter().map(|o| o.content)), width, height, &job.encode);
+    let stats = baker.stream(rows, &bake_plan, sinks)?;
+    Ok(JobRun {
         width,
         height,
         streamed: rows.streamed(),
+        streamed_files: true,
         tiles: stats.tiles,
         buffers: bake_plan.buffers.clone(),
         stats,
         replaced: rows.replaced(),
         encode: stats.encode_tail,
         ..Default::default()
-    };
-    if let (Some(settings), Some(texels), Some((file, _))) = (&job.preview, collected, preview_file.into_iter().next()) {
-        let t = Instant::now();
-        let image = baker.preview(&NormalMap { width, height, texels }, settings)?;
-        io::write_rgba_png(file, image.width, image.height, &image.pixels)?;
-        run.preview = t.elapsed();
-    }
-    if run.replaced > 0 {
-        let value = job.replace_nonfinite.unwrap_or_default();
-        run.warnings.push(format!("replaced {} NaN/Inf height(s) with {value}", run.replaced));
-    }
-    Ok(run)
+    })
 }
 
-/// The core bake and the mesh passes, written whole, then the mesh's preview.
-fn bake_mesh(
-    baker: &mut Baker,
-    job: &Job,
-    plan: &JobPlan,
-    field: &HeightField,
-    loaded: &LoadedMesh,
-    files: &mut [AtomicFile],
-) -> Result<JobRun> {
+/// The core bake of a map held whole, its results kept for [`BakedJob::finish`], with the
+/// preview rendered from them. The normals stay floats here, whatever the plan packs for a
+/// streamed bake: the encoders write the same bytes from either (tested).
+fn bake_whole(baker: &mut Baker, plan: &JobPlan, field: &HeightField, replaced: usize, baked: &mut BakedJob<'_>) -> Result<()> {
+    let (width, height) = (field.width(), field.height());
+    let bake_plan = baker.plan(width, height, &plan.core, plan.core_outputs, Packing::F32)?;
+    let results = baker.run(field, &bake_plan)?;
+    let t = Instant::now();
+    if let (Some(settings), Some(normals)) = (&baked.job.preview, &results.normals) {
+        baked.preview = Some(baker.preview(normals, settings)?);
+    }
+    baked.run = JobRun {
+        width,
+        height,
+        tiles: results.stats.tiles,
+        buffers: bake_plan.buffers.clone(),
+        stats: results.stats,
+        replaced,
+        preview: t.elapsed(),
+        ..Default::default()
+    };
+    (baked.normals, baked.derivatives) = (results.normals, results.derivatives);
+    Ok(())
+}
+
+/// The core bake and the mesh passes, held whole, and the mesh's preview.
+fn bake_mesh(baker: &mut Baker, plan: &JobPlan, field: &HeightField, loaded: &LoadedMesh, baked: &mut BakedJob<'_>) -> Result<()> {
+    let job = baked.job;
     let m = job.mesh.as_ref().ok_or_else(|| Error::Internal("a mesh input for a job without a mesh".into()))?;
-    let baked = baker.bake_mesh(field, &plan.core, &loaded.mesh, &m.job)?;
+    let result = baker.bake_mesh(field, &plan.core, &loaded.mesh, &m.job)?;
     let t = Instant::now();
-    for (file, o) in files.iter_mut().zip(&job.outputs) {
-        if let Some(format) = o.content.normal_format() {
-            io::write_normals(file, &baked.normals, format, &job.encode)?;
-        }
+    if let Some(settings) = &job.preview {
+        baked.preview = Some(baker.preview_mesh(&loaded.mesh, &result.normals, m.job.object_space, &plan.core, settings, &m.view)?);
     }
-    let encode = t.elapsed();
-    let t = Instant::now();
-    if let (Some(settings), Some(file)) = (&job.preview, files.iter_mut().zip(&job.outputs).find(|(_, o)| o.content == Content::Preview)) {
-        let image = baker.preview_mesh(&loaded.mesh, &baked.normals, m.job.object_space, &plan.core, settings, &m.view)?;
-        io::write_rgba_png(file.0, image.width, image.height, &image.pixels)?;
-    }
-    Ok(JobRun {
+    baked.run = JobRun {
         width: field.width(),
         height: field.height(),
-        streamed: false,
         tiles: 1,
-        warnings: mesh_warnings(&m.name, loaded, &baked),
+        warnings: mesh_warnings(&m.name, loaded, &result),
         mesh: Some(MeshRun {
             triangles: loaded.mesh.triangles(),
             generated_tangents: loaded.generated_tangents,
-            covered: baked.covered,
-            padded: baked.padded,
-            times: baked.times,
+            covered: result.covered,
+            padded: result.padded,
+            times: result.times,
         }),
         preview: t.elapsed(),
-        encode,
         ..Default::default()
-    })
+    };
+    baked.normals = Some(result.normals);
+    Ok(())
 }
 
 /// What a mesh job warns about: dropped triangles and primitives, overlapping islands, a map no
