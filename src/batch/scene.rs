@@ -184,7 +184,6 @@ impl Scene {
     fn push(&mut self, dir: &Path, c: &Candidate, input: PathBuf) -> Result<()> {
         let stem = stem(&input);
         let mut spec: JobSpec = c.spec.clone();
-        let mut relative = Vec::new();
         for (content, template, key) in &c.templates {
             let path = expand(template, &stem).map_err(|m| c.origin.err(key, m))?;
             let full = self.output_root.join(&path);
@@ -193,7 +192,6 @@ impl Scene {
                 Content::Derivatives => spec.derivatives = Some(full),
                 Content::Preview => spec.preview = Some(full),
             }
-            relative.push(path);
         }
         let input_name = input.strip_prefix(dir).unwrap_or(&input).display().to_string();
         let mut job = resolve(&spec, input, input_name, &c.origin)?;
