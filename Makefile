@@ -31,12 +31,13 @@ bake: deps
 	  --preview out/cube_preview.png --strength 8 --timings
 	@echo "wrote out/height_n.exr, out/height_n.png and out/height_preview.png, out/cube_n.png and out/cube_preview.png"
 
-# The habits CI checks: rustfmt (rustfmt.toml) and clippy with every warning an error, with and
-# without the default `bench` feature.
+# The habits CI checks: rustfmt (rustfmt.toml), clippy with every warning an error (with and
+# without the default `bench` feature), and the library's docs without a broken link.
 lint: deps
 	$(CARGO) fmt --all --check
 	$(CARGO) clippy --locked --all-targets -- -D warnings
 	$(CARGO) clippy --locked --lib --no-default-features -- -D warnings
+	RUSTDOCFLAGS="-D warnings" $(CARGO) doc --locked --no-deps --lib
 
 # The whole suite: the Rust tests on lavapipe, then the farm test on a one-node Slurm cluster.
 test: deps

@@ -15,7 +15,7 @@ pub use crate::field::{MAX_STREAMED_TEXELS, MAX_TEXELS};
 
 /// The largest single buffer a plan asks for; the device's own limits (storage-buffer range,
 /// memory heap, workgroup counts) may make it smaller. A band is never larger, which bounds what
-/// a streamed bake holds at once: [`SLOTS`] bands on the device (host memory on a CPU device)
+/// a streamed bake holds at once: `SLOTS` bands on the device (host memory on a CPU device)
 /// and a few more queued for the encoders. 8 MiB was measured (4096², lavapipe, two cores):
 /// 4–8 MiB bands bake in 0.67–0.73 s, 16 MiB in 0.72–0.77 s, 32 MiB in 0.95 s, because short
 /// bands fill and drain the decode → GPU → encode pipeline sooner.

@@ -1,5 +1,5 @@
 //! Running a scene: check every job against the cache (skip what is up to date), then run the
-//! rest through [`run_job`] on one device while a decoder thread opens the next input.
+//! rest through [`crate::job::bake_job`] on one device while a decoder thread opens the next input.
 
 use super::cache::{self, Freshness};
 use super::report::{BatchReport, JobReport, Status};

@@ -13,7 +13,7 @@ use std::path::Path;
 
 /// Opens `path` for reading by rows: streamed where the format allows, else decoded whole.
 /// `replace` is the finiteness policy of [`super::load_finite_height`]: NaN and ±Inf heights
-/// become that value (counted by [`Replacing::replaced`]) or are refused naming the first.
+/// become that value (counted by [`super::HeightRows::replaced`]) or are refused naming the first.
 pub fn open_rows(path: &Path, options: &DecodeOptions, replace: Option<f32>) -> Result<Box<dyn HeightRows>> {
     let decode_err = |message: String| Error::Decode { path: path.to_path_buf(), message };
     let mut magic = [0u8; 8];

@@ -6,7 +6,7 @@
 //! scene table ──┘   (spec)    (resolve)        (plan)     (run)    (run)
 //! ```
 //!
-//! [`JobSpec`] names every setting once; [`resolve`] holds every default and rule; [`JobPlan`]
+//! [`JobSpec`] names every setting once; [`resolve()`] holds every default and rule; [`JobPlan`]
 //! decides the passes, packing and streaming before any GPU object exists; [`run_job`] bakes and
 //! writes. `bake`, `batch` and `bench` all go this way; [`job_key`] is what the batch cache
 //! keys on.

@@ -22,7 +22,7 @@ pub struct Job {
     pub input: PathBuf,
     /// How reports name the input.
     pub input_name: String,
-    /// The math. For a mesh job, the core bake's (see [`MeshJob::core_settings`]).
+    /// The math. For a mesh job, the core bake's (see [`MeshJob::core_scale`]).
     pub settings: BakeSettings,
     /// Decoding.
     pub decode: DecodeOptions,

@@ -1,7 +1,7 @@
 //! [`JobSpec`]: every setting a bake can take, with one name each. The command line fills it
 //! through clap (`bumpbake bake --strength 4`), a scene fills it from a TOML table
 //! (`strength = 4`, see [`super::table`]): a scene key is the flag's long name with `_` for `-`,
-//! parsed by the same parser. Nothing here has a default or a rule; [`super::resolve`] holds
+//! parsed by the same parser. Nothing here has a default or a rule; [`super::resolve()`] holds
 //! them all, so a setting left out reads as `None` from either door.
 
 use crate::io::{Channel, Compression, ExrDepth, PngBits, PngCompression};
@@ -51,7 +51,9 @@ pub enum ProjectionArg {
 }
 
 /// Every setting of one bake. Each field is a flag of `bumpbake bake` and a key of a scene's
-/// `[defaults]` and `[[job]]` tables; `None` (or `false`, or empty) means not given.
+/// `[defaults]` and `[[job]]` tables; `None` (or `false`, or empty) means not given. (The field
+/// docs are the flags' help text, value names like `X[,Y]` included, not links.)
+#[allow(rustdoc::broken_intra_doc_links)]
 #[derive(Debug, Clone, Default, PartialEq, Args)]
 pub struct JobSpec {
     /// Output normal map; the extension picks the format (.exr or .png). Repeat for several.

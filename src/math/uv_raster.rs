@@ -77,7 +77,7 @@ impl Coverage {
     pub const NONE: u32 = u32::MAX;
 }
 
-/// Rasterizes `corners` (from [`texel_corners`]) into a `w` × `h` map.
+/// Rasterizes `corners` (from [`super::mesh::texel_corners`]) into a `w` × `h` map.
 pub fn rasterize(corners: &[[f32; 2]], w: u32, h: u32, wrap_u: Wrap, wrap_v: Wrap) -> Coverage {
     let n = w as usize * h as usize;
     let mut cov = Coverage { ids: vec![Coverage::NONE; n], counts: vec![0; n] };
