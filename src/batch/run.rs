@@ -26,7 +26,8 @@ pub struct BatchOptions {
     pub baker: BakerOptions,
 }
 
-fn report(sj: &SceneJob, status: Status, reason: String) -> JobReport {
+/// A job's report line, with its plan where one was made.
+fn report(sj: &SceneJob, plan: Option<&JobPlan>, status: Status, reason: String) -> JobReport {
     JobReport {
         index: sj.index,
         input: sj.job.input_name.clone(),
@@ -40,12 +41,12 @@ fn report(sj: &SceneJob, status: Status, reason: String) -> JobReport {
         encode_ms: 0.0,
         streamed: false,
         warnings: Vec::new(),
-        plan: JobPlan::new(&sj.job).ok().map(|p| p.to_string()),
+        plan: plan.map(JobPlan::to_string),
     }
 }
 
-fn failed(sj: &SceneJob, reason: &str, e: impl ToString) -> JobReport {
-    JobReport { error: Some(e.to_string()), ..report(sj, Status::Failed, reason.to_string()) }
+fn failed(sj: &SceneJob, plan: Option<&JobPlan>, reason: &str, e: impl ToString) -> JobReport {
+    JobReport { error: Some(e.to_string()), ..report(sj, plan, Status::Failed, reason.to_string()) }
 }
 
 /// A job that must run, with its plan and the fingerprints the cache records after it.
@@ -77,26 +78,26 @@ pub fn run(scene: &Scene, options: &BatchOptions, progress: &mut dyn FnMut(&JobR
     };
     for sj in mine {
         if let Some(problem) = &sj.problem {
-            emit(failed(sj, "its input cannot be read", problem), &mut done);
+            emit(failed(sj, None, "its input cannot be read", problem), &mut done);
             continue;
         }
         let plan = match JobPlan::new(&sj.job) {
             Ok(plan) => plan,
             Err(e) => {
-                emit(failed(sj, "it cannot be planned", e), &mut done);
+                emit(failed(sj, None, "it cannot be planned", e), &mut done);
                 continue;
             }
         };
         let input_fp = match cache::input_fingerprint(&sj.job) {
             Ok(fp) => fp,
             Err(e) => {
-                emit(failed(sj, "its input cannot be read", e), &mut done);
+                emit(failed(sj, Some(&plan), "its input cannot be read", e), &mut done);
                 continue;
             }
         };
         let key = crate::job::job_key(&sj.job);
         match (cache::check(&scene.output_root, &sj.job, &input_fp, &key), options.force) {
-            (Freshness::UpToDate, false) => emit(report(sj, Status::Skipped, "up to date".into()), &mut done),
+            (Freshness::UpToDate, false) => emit(report(sj, Some(&plan), Status::Skipped, "up to date".into()), &mut done),
             (Freshness::UpToDate, true) => pending.push(Pending { sj, plan, input_fp, key, reason: "--force".into() }),
             (Freshness::Stale(reason), _) => pending.push(Pending { sj, plan, input_fp, key, reason }),
         }
@@ -106,7 +107,7 @@ pub fn run(scene: &Scene, options: &BatchOptions, progress: &mut dyn FnMut(&JobR
     let mut validation = Vec::new();
     if options.dry_run {
         for p in pending {
-            emit(report(p.sj, Status::Baked, format!("would bake: {}", p.reason)), &mut done);
+            emit(report(p.sj, Some(&p.plan), Status::Baked, format!("would bake: {}", p.reason)), &mut done);
         }
     } else if !pending.is_empty() {
         // The device opens when the first input has opened: a batch whose only pending jobs
@@ -179,7 +180,7 @@ fn bake_all<'a>(
                 let opened = match opened {
                     Ok(o) => o,
                     Err(e) => {
-                        emit(JobReport { decode_ms, ..failed(p.sj, &p.reason, e) });
+                        emit(JobReport { decode_ms, ..failed(p.sj, Some(&p.plan), &p.reason, e) });
                         continue;
                     }
                 };
@@ -199,13 +200,13 @@ fn bake_all<'a>(
                             bake_ms,
                             gpu_ms: run.gpu().map(ms),
                             streamed: run.streamed,
-                            ..report(p.sj, Status::Baked, p.reason.clone())
+                            ..report(p.sj, Some(&p.plan), Status::Baked, p.reason.clone())
                         };
                         if baked_tx.send((p, baked, r)).is_err() {
                             break;
                         }
                     }
-                    Err(e) => emit(JobReport { decode_ms, bake_ms, ..failed(p.sj, &p.reason, e) }),
+                    Err(e) => emit(JobReport { decode_ms, bake_ms, ..failed(p.sj, Some(&p.plan), &p.reason, e) }),
                 }
             }
             Ok(())

@@ -7,7 +7,7 @@
 //! templates naming them (`normal_exr`, `normal_png`, `derivatives`, `preview`, `output`).
 
 use crate::error::{Error, Result};
-use crate::io::Content;
+use crate::io::{Content, Output};
 use crate::job::{resolve, spec_from_table, Job, JobSpec, Origin};
 use serde::Deserialize;
 use std::collections::{BTreeMap, HashMap, HashSet};
@@ -280,9 +280,8 @@ fn templates(t: &Table, err: &dyn Fn(usize, &str, String) -> Error) -> Result<Ve
             continue;
         }
         let template = string(key)?.unwrap_or_else(|| default.to_string());
-        if !template.to_ascii_lowercase().ends_with(&format!(".{}", kind.extension())) {
-            let at = t.get(key).map_or(0, |v| v.span().start);
-            return Err(err(at, key, format!("'{template}' has the wrong extension for {key}")));
+        if let Err(message) = Output::new(PathBuf::from(&template), kind).check_extension() {
+            return Err(err(t.get(key).map_or(0, |v| v.span().start), key, message));
         }
         out.push((kind, template, key.to_string()));
     }

@@ -48,11 +48,9 @@ pub fn run(args: BakeArgs) -> Result<(), Error> {
     let t_run = t.elapsed();
     check_validation(&baker)?;
     let run = result?;
+    // As `batch` prints them: the input, then the warning (a mesh's name its own).
     for w in &run.warnings {
-        match job.mesh {
-            Some(_) => eprintln!("bumpbake: warning: {w}"),
-            None => eprintln!("bumpbake: {}: {w}", job.input_name),
-        }
+        eprintln!("bumpbake: warning: {}: {w}", job.input_name);
     }
     if args.timings {
         print_timings(&baker, &plan, &run, [t_open, t_device, t_run], job.outputs.len());

@@ -1,7 +1,7 @@
 //! `bumpbake bench`: the benchmark (see `bumpbake::report::bench`).
 
 use super::args::DeviceArgs;
-use super::write_file;
+use super::{write_file, write_json};
 use bumpbake::Error;
 use clap::Args;
 use std::path::PathBuf;
@@ -48,9 +48,8 @@ pub fn run(args: BenchArgs) -> Result<(), Error> {
         let width = args.sizes[0];
         let results = bumpbake::report::bench_mesh::run(args.device.device, width, args.repeats)?;
         let table = bumpbake::report::bench_mesh::table(&results);
-        let json = serde_json::to_string_pretty(&results).map_err(|e| Error::Internal(e.to_string()))?;
         std::fs::create_dir_all(&args.out).map_err(|e| Error::Io { path: args.out.clone(), source: e })?;
-        write_file(&args.out.join("mesh.json"), json.as_bytes())?;
+        write_json(&args.out.join("mesh.json"), &results)?;
         write_file(&args.out.join("mesh.md"), table.as_bytes())?;
         println!("{table}");
         return Ok(());
@@ -69,8 +68,7 @@ pub fn run(args: BenchArgs) -> Result<(), Error> {
         println!("{table}");
         return Ok(());
     }
-    let json = serde_json::to_string_pretty(&results).map_err(|e| Error::Internal(e.to_string()))?;
-    write_file(&args.out.join("results.json"), json.as_bytes())?;
+    write_json(&args.out.join("results.json"), &results)?;
     write_file(&args.out.join("results.md"), table.as_bytes())?;
     println!("{table}");
     eprintln!("wrote {} and {}", args.out.join("results.json").display(), args.out.join("results.md").display());

@@ -2,7 +2,7 @@
 //! suite.
 
 use super::args::DeviceArgs;
-use super::{check_validation, write_file};
+use super::{check_validation, write_file, write_json};
 use bumpbake::{Baker, Error};
 use clap::Args;
 use std::path::PathBuf;
@@ -47,8 +47,7 @@ pub fn run(args: ReportArgs) -> Result<(), Error> {
         let rows = stress::run(&mut baker, progress)?;
         let refused = stress::nonfinite_is_refused(&mut baker);
         print!("{}", stress::table(&rows, refused));
-        let json = serde_json::to_string_pretty(&rows).map_err(|e| Error::Internal(e.to_string()))?;
-        write_file(&args.out.join("stress.json"), json.as_bytes())?;
+        write_json(&args.out.join("stress.json"), &rows)?;
         if !refused || rows.iter().any(|r| !r.passed()) {
             return Err(Error::StressFailed);
         }
@@ -88,7 +87,7 @@ pub fn run(args: ReportArgs) -> Result<(), Error> {
     let svg = chart::svg(&summary, &title).map_err(Error::Internal)?;
     let json = serde_json::json!({ "report": result, "summary": summary });
     write_file(&args.out.join("report.csv"), result.to_csv().as_bytes())?;
-    write_file(&args.out.join("report.json"), serde_json::to_string_pretty(&json).map_err(|e| Error::Internal(e.to_string()))?.as_bytes())?;
+    write_json(&args.out.join("report.json"), &json)?;
     write_file(&args.out.join("report.svg"), svg.as_bytes())?;
     eprintln!("bumpbake report: wrote {}/report.csv, report.json and report.svg", args.out.display());
     check_validation(&baker)

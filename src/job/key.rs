@@ -30,14 +30,22 @@ pub fn canonical(job: &Job) -> String {
     out
 }
 
-/// The key: BLAKE3 of bumpbake's version, its shaders' SPIR-V and [`canonical`], in hex.
+/// The key: BLAKE3 of bumpbake's version, the digest of its shaders' SPIR-V and [`canonical`],
+/// in hex.
 pub fn job_key(job: &Job) -> String {
+    // The shaders are the same for every job: hashed once per process.
+    static SHADERS: std::sync::OnceLock<blake3::Hash> = std::sync::OnceLock::new();
+    let shaders = SHADERS.get_or_init(|| {
+        let mut h = blake3::Hasher::new();
+        for spirv in crate::shaders::ALL {
+            h.update(&(spirv.len() as u64).to_le_bytes());
+            h.update(spirv);
+        }
+        h.finalize()
+    });
     let mut h = blake3::Hasher::new();
     h.update(env!("CARGO_PKG_VERSION").as_bytes());
-    for spirv in crate::shaders::ALL {
-        h.update(&(spirv.len() as u64).to_le_bytes());
-        h.update(spirv);
-    }
+    h.update(shaders.as_bytes());
     h.update(canonical(job).as_bytes());
     h.finalize().to_hex().to_string()
 }

@@ -65,9 +65,6 @@ pub struct JobRun {
     pub height: u32,
     /// Whether the input streamed from its file (else it was held whole).
     pub streamed: bool,
-    /// Whether the band encoders wrote the files as the bake went (else [`BakedJob::finish`]
-    /// encodes them from memory).
-    pub streamed_files: bool,
     /// Core-bake dispatches.
     pub tiles: usize,
     /// The core bake's buffers (one set per submission slot), as its tile plan sized them.
@@ -122,6 +119,9 @@ pub fn run_job(baker: &mut Baker, job: &Job, plan: &JobPlan, opened: Opened) -> 
 pub struct BakedJob<'j> {
     job: &'j Job,
     files: Vec<AtomicFile>,
+    /// Whether the band encoders wrote the files as the bake went (else [`BakedJob::finish`]
+    /// creates and encodes them from memory).
+    streamed: bool,
     run: JobRun,
     normals: Option<NormalMap>,
     derivatives: Option<Derivatives>,
@@ -133,12 +133,14 @@ pub struct BakedJob<'j> {
 /// bands arrive); a bake held in memory creates them in [`BakedJob::finish`], so that no
 /// temporary waits for the device.
 pub fn bake_job<'j>(baker: &mut Baker, job: &'j Job, plan: &JobPlan, opened: Opened) -> Result<BakedJob<'j>> {
-    let mut baked = BakedJob { job, files: Vec::new(), run: JobRun::default(), normals: None, derivatives: None, preview: None };
-    if let Opened::Rows(_) = opened {
-        baked.files = create_files(job)?;
-    }
+    let mut baked =
+        BakedJob { job, files: Vec::new(), streamed: false, run: JobRun::default(), normals: None, derivatives: None, preview: None };
     match opened {
-        Opened::Rows(mut rows) => baked.run = bake_rows(baker, job, plan, rows.as_mut(), &mut baked.files)?,
+        Opened::Rows(mut rows) => {
+            baked.files = create_files(job)?;
+            baked.run = bake_rows(baker, job, plan, rows.as_mut(), &mut baked.files)?;
+            baked.streamed = true;
+        }
         Opened::Whole(field, replaced) => bake_whole(baker, plan, &field, replaced, &mut baked)?,
         Opened::Mesh(field, replaced, mesh) => {
             bake_mesh(baker, plan, &field, &mesh, &mut baked)?;
@@ -167,10 +169,10 @@ impl BakedJob<'_> {
         let t = Instant::now();
         let missing = |name: &str| Error::Internal(format!("{name}: the bake produced no data for it"));
         // Streamed bakes wrote their files band by band already.
-        if !self.run.streamed_files {
+        if !self.streamed {
             self.files = create_files(self.job)?;
         }
-        let held = if self.run.streamed_files { Vec::new() } else { self.files.iter_mut().zip(&self.job.outputs).collect() };
+        let held = if self.streamed { Vec::new() } else { self.files.iter_mut().zip(&self.job.outputs).collect() };
         for (file, o) in held {
             match o.content {
                 Content::NormalExr | Content::NormalPng => {
@@ -209,7 +211,6 @@ fn bake_rows(baker: &mut Baker, job: &Job, plan: &JobPlan, rows: &mut dyn Height
         width,
         height,
         streamed: rows.streamed(),
-        streamed_files: true,
         tiles: stats.tiles,
         buffers: bake_plan.buffers.clone(),
         stats,
