@@ -4,6 +4,8 @@
 //! probe (`probe.rs`).
 
 use super::band::BandSink;
+use super::chain::ChainPiece;
+use super::chain_plan::ChainPlan;
 use super::gpu::Gpu;
 use super::mesh::{MeshBaked, MeshJob, MeshPasses};
 use super::options::BakerOptions;
@@ -87,15 +89,43 @@ impl Baker {
         self.run(field, &plan)
     }
 
+    /// `plan` retiled to carry `chain` on its bands ([`BakePlan::with_chain`]) on this device.
+    pub fn plan_chain(&self, plan: BakePlan, chain: ChainPlan, read_normals: bool) -> Result<BakePlan> {
+        plan.with_chain(chain, read_normals, &self.gpu.limits, self.gpu.tile)
+    }
+
     /// Runs a plan made for `field` by [`Baker::plan`], keeping the whole result in memory.
     pub fn run(&mut self, field: &HeightField, plan: &BakePlan) -> Result<Baked> {
-        BandPipeline { gpu: &mut self.gpu }.collect(field, plan)
+        self.run_chained(field, plan, None)
+    }
+
+    /// [`Baker::run`] with the roughness map a chained plan reads beside the heights.
+    pub fn run_chained(&mut self, field: &HeightField, plan: &BakePlan, rough_in: Option<Box<dyn HeightRows + '_>>) -> Result<Baked> {
+        BandPipeline { gpu: &mut self.gpu }.collect(field, plan, rough_in)
     }
 
     /// Bakes `source` by `plan`, band by band, handing every band of results to each sink
-    /// (`bake/stream.rs`). Returns the stage times; the sinks' own results stay with them.
-    pub fn stream(&mut self, source: &mut dyn HeightRows, plan: &BakePlan, sinks: Vec<BandSink<'_>>) -> Result<BakeStats> {
-        BandPipeline { gpu: &mut self.gpu }.run(source, plan, sinks)
+    /// (`bake/stream.rs`); a chained plan reads `rough_in` beside the heights. Returns the stage
+    /// times; the sinks' own results stay with them.
+    pub fn stream(
+        &mut self,
+        source: &mut dyn HeightRows,
+        plan: &BakePlan,
+        sinks: Vec<BandSink<'_>>,
+        rough_in: Option<Box<dyn HeightRows + '_>>,
+    ) -> Result<BakeStats> {
+        BandPipeline { gpu: &mut self.gpu }.run(source, plan, sinks, rough_in)
+    }
+
+    /// The mip chain and texture encodes of a normal map on the host (a mesh bake's),
+    /// `bake/chain.rs`.
+    pub fn chain_map(
+        &mut self,
+        normals: &NormalMap,
+        chain: ChainPlan,
+        rough_in: Option<Box<dyn HeightRows + '_>>,
+    ) -> Result<Vec<ChainPiece>> {
+        super::chain::chain_map(&mut self.gpu, normals, chain, rough_in)
     }
 
     /// Bakes `field` through `mesh`'s UV layout and frames (`bake/mesh.rs`).

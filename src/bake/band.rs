@@ -23,6 +23,9 @@ pub struct Band {
     pub packing: Packing,
     /// B_u, B_v per texel, if the bake makes derivatives.
     pub derivatives: Option<Vec<f32>>,
+    /// The texture outputs' bytes this band made (the last band also carries the levels made
+    /// after every band).
+    pub chain: Vec<super::chain::ChainPiece>,
 }
 
 /// A band's normals, as an encoder's row chunk.
@@ -87,8 +90,8 @@ pub fn file_sinks<'a>(
                     crate::io::encode_derivative_rows(file, width, height, encode.compression, bands.map(BandDerivatives))
                         .map_err(encode_err)
                 }),
-                Content::Preview => Box::new(|_: &mut dyn Iterator<Item = Arc<Band>>| {
-                    Err(Error::Internal("a preview was handed to the band encoders".into()))
+                other => Box::new(move |_: &mut dyn Iterator<Item = Arc<Band>>| {
+                    Err(Error::Internal(format!("{other:?} was handed to the row encoders")))
                 }),
             }
         })
@@ -97,7 +100,8 @@ pub fn file_sinks<'a>(
 
 /// The packing for a bake whose normals feed exactly `outputs` and nothing else.
 pub fn packing_for(outputs: &[Content], encode: &crate::io::EncodeOptions) -> Packing {
-    if outputs.contains(&Content::Preview) {
+    // A preview and the mip chain read the floats.
+    if outputs.iter().any(|c| *c == Content::Preview || c.chained()) {
         return Packing::F32;
     }
     let normals: Vec<_> = outputs.iter().filter_map(|c| c.normal_format()).collect();

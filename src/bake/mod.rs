@@ -4,6 +4,8 @@
 
 pub mod baker;
 pub mod band;
+pub mod chain;
+pub mod chain_plan;
 mod gpu;
 pub mod mesh;
 pub mod options;
@@ -20,6 +22,8 @@ pub mod stream;
 
 pub use baker::Baker;
 pub use band::{file_sinks, packing_for, Band, BandDerivatives, BandNormals, BandSink};
+pub use chain::ChainPiece;
+pub use chain_plan::{ChainBands, ChainContent, ChainEncode, ChainPlan};
 pub use mesh::{MeshBaked, MeshJob, MeshTimes};
 pub use options::BakerOptions;
 pub use pipelines::{pipeline_label, Shape};

@@ -19,6 +19,10 @@ pub(super) enum Shader {
     MeshPad,
     /// `glsl/mesh_view.comp`.
     MeshView,
+    /// `glsl/mip.comp`: one level of the mip chain from the one before.
+    Mip,
+    /// `glsl/encode.comp`: a level's bytes in a texture format.
+    Encode,
     /// `glsl/copy.comp`, the roofline probe's.
     #[cfg_attr(not(feature = "bench"), allow(dead_code))]
     Copy,
@@ -32,6 +36,8 @@ impl Shader {
             Shader::MeshShade => "mesh shade",
             Shader::MeshPad => "mesh pad",
             Shader::MeshView => "mesh view",
+            Shader::Mip => "mip",
+            Shader::Encode => "encode",
             Shader::Copy => "copy probe",
         }
     }
@@ -43,6 +49,8 @@ impl Shader {
             Shader::MeshShade => crate::shaders::MESH_SHADE,
             Shader::MeshPad => crate::shaders::MESH_PAD,
             Shader::MeshView => crate::shaders::MESH_VIEW,
+            Shader::Mip => crate::shaders::MIP,
+            Shader::Encode => crate::shaders::ENCODE,
             Shader::Copy => crate::shaders::COPY,
         }
     }
@@ -52,6 +60,7 @@ impl Shader {
             Shader::Preview | Shader::Copy => &[0, 1],
             Shader::MeshRaster | Shader::MeshShade => &[0, 1, 2, 3, 4],
             Shader::MeshPad => &[0, 1, 2],
+            Shader::Mip | Shader::Encode => &[0, 1, 2, 3],
             Shader::MeshView => &[0, 1, 2, 3, 4, 5, 6],
         }
     }
@@ -64,6 +73,8 @@ impl Shader {
             Shader::MeshShade => 2,
             Shader::MeshPad => 6,
             Shader::MeshView => 5 + LIGHT_WORDS,
+            Shader::Mip => 10,
+            Shader::Encode => 9,
             Shader::Copy => 3,
         }
     }

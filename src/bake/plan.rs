@@ -216,6 +216,10 @@ pub struct BakePlan {
     pub buffers: Vec<BufferPlan>,
     /// What the normals buffer holds.
     pub packing: Packing,
+    /// Whether the host reads the normals back (else only the mip chain reads them).
+    pub read_normals: bool,
+    /// The mip chain and its texture encodes riding on the bands ([`BakePlan::with_chain`]).
+    pub chain: Option<super::chain_plan::ChainBands>,
 }
 
 impl BakePlan {
@@ -319,7 +323,7 @@ impl BakePlan {
         if variant.derivatives() {
             buffers.push(BufferPlan { role: BufferRole::Derivatives, bytes: tw * th * DERIVATIVE_BYTES });
         }
-        Ok(Self { width, height, settings: *settings, variant, tiles, buffers, packing })
+        Ok(Self { width, height, settings: *settings, variant, tiles, buffers, packing, read_normals: true, chain: None })
     }
 }
 

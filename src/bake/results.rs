@@ -27,6 +27,8 @@ pub struct BakeStats {
     pub encode_wait: Duration,
     /// Time from the last band to the encoders' end (encoding that did not overlap).
     pub encode_tail: Duration,
+    /// The mip chain's last submission (the levels made after every band), wall time.
+    pub chain_top: Duration,
 }
 
 /// The results of one bake: what was asked for, and nothing else.
@@ -36,6 +38,8 @@ pub struct Baked {
     pub normals: Option<NormalMap>,
     /// B_u and B_v, if asked for.
     pub derivatives: Option<Derivatives>,
+    /// The texture outputs' bytes, for a chained plan.
+    pub chain: Vec<super::chain::ChainPiece>,
     /// Stage times.
     pub stats: BakeStats,
 }

@@ -9,6 +9,7 @@
 //! ```
 
 use super::band::{Band, BandDerivatives, BandNormals, BandSink};
+use super::chain::ChainRun;
 use super::gpu::Gpu;
 use super::plan::{BakePlan, BufferRole, Packing, Tile, WORKGROUP};
 use super::push::{FramePush, Push, ShaderScales};
@@ -102,7 +103,14 @@ pub(super) struct BandPipeline<'a> {
 impl BandPipeline<'_> {
     /// Bakes `source` by `plan`, band by band, handing every band of results to each sink.
     /// Returns the stage times; the sinks' own results stay with them.
-    pub(super) fn run(&mut self, source: &mut dyn HeightRows, plan: &BakePlan, sinks: Vec<BandSink<'_>>) -> Result<BakeStats> {
+    /// `rough_in` is the artist's roughness map a chained plan reads beside the heights.
+    pub(super) fn run(
+        &mut self,
+        source: &mut dyn HeightRows,
+        plan: &BakePlan,
+        sinks: Vec<BandSink<'_>>,
+        rough_in: Option<Box<dyn HeightRows + '_>>,
+    ) -> Result<BakeStats> {
         if (source.width(), source.height()) != (plan.width, plan.height) {
             return Err(Error::Usage(format!(
                 "the plan is for {}x{} but the map is {}x{}",
@@ -138,6 +146,20 @@ impl BandPipeline<'_> {
             pipeline.bind_set(slot, &buffers.iter().collect::<Vec<_>>());
             slots.push(plan.buffers.iter().map(|b| b.role).zip(buffers).collect());
         }
+        let mut chain = match &plan.chain {
+            Some(bands) => {
+                let run = ChainRun::new(self.gpu, bands, rough_in)?;
+                for (slot, buffers) in slots.iter().enumerate() {
+                    let normals = buffers
+                        .iter()
+                        .find(|(role, _)| *role == BufferRole::Normals)
+                        .ok_or_else(|| Error::Internal("a mip chain without the bake's normals".into()))?;
+                    run.bind(&self.gpu.passes, slot, &normals.1)?;
+                }
+                Some(run)
+            }
+            None => None,
+        };
         stats.setup = setup.elapsed();
 
         let (w, h) = (plan.width as usize, plan.height as usize);
@@ -169,7 +191,24 @@ impl BandPipeline<'_> {
                 senders.push(tx);
                 encoders.push(scope.spawn(move || sink(&mut rx.into_iter())));
             }
-            let baked = self.run_bands(plan, &factors, frame, &mut slots, &mut window, rows_rx, &senders, keep, &mut stats);
+            let baked = self.run_bands(plan, &factors, frame, &mut slots, &mut window, rows_rx, &senders, keep, &mut stats, &mut chain);
+            // A chained bake's last band waits for the levels made after every band.
+            let baked = match (baked, chain.as_mut()) {
+                (Ok(Some(mut last)), Some(chain)) => {
+                    let t = Instant::now();
+                    let sent = chain.finish(self.gpu).map_err(Halt::Failed).and_then(|pieces| {
+                        last.chain.extend(pieces);
+                        let last = Arc::new(last);
+                        match senders.iter().all(|tx| tx.send(last.clone()).is_ok()) {
+                            true => Ok(()),
+                            false => Err(Halt::EncoderClosed),
+                        }
+                    });
+                    stats.chain_top = t.elapsed();
+                    sent
+                }
+                (baked, _) => baked.map(|_| ()),
+            };
             // Closing the channels ends the encoders (early, after a failure).
             drop(senders);
             self.gpu.submitter.wait_all();
@@ -203,7 +242,7 @@ impl BandPipeline<'_> {
 
     /// Runs `plan` on `field`, keeping the whole result in memory (the band loop with sinks
     /// that collect the bands).
-    pub(super) fn collect(&mut self, field: &HeightField, plan: &BakePlan) -> Result<Baked> {
+    pub(super) fn collect(&mut self, field: &HeightField, plan: &BakePlan, rough_in: Option<Box<dyn HeightRows + '_>>) -> Result<Baked> {
         if field.width() as u64 * field.height() as u64 > MAX_TEXELS {
             return Err(Error::TooLarge {
                 width: field.width() as u64,
@@ -215,6 +254,7 @@ impl BandPipeline<'_> {
         // Collected straight into texels: the whole map exists once, not as floats and again.
         let mut normals: Option<Vec<[f32; 3]>> = plan.variant.normals().then(|| Vec::with_capacity(texels));
         let mut derivatives: Option<Vec<[f32; 2]>> = plan.variant.derivatives().then(|| Vec::with_capacity(texels));
+        let mut chain: Vec<super::chain::ChainPiece> = Vec::new();
         let mut sinks: Vec<BandSink<'_>> = Vec::new();
         if let Some(out) = normals.as_mut() {
             sinks.push(Box::new(move |bands: &mut dyn Iterator<Item = Arc<Band>>| {
@@ -228,11 +268,19 @@ impl BandPipeline<'_> {
                 Ok(())
             }));
         }
-        let stats = self.run(&mut FieldRows::new(Cow::Borrowed(field)), plan, sinks)?;
+        if plan.chain.is_some() {
+            let out = &mut chain;
+            sinks.push(Box::new(move |bands: &mut dyn Iterator<Item = Arc<Band>>| {
+                bands.for_each(|b| out.extend(b.chain.iter().cloned()));
+                Ok(())
+            }));
+        }
+        let stats = self.run(&mut FieldRows::new(Cow::Borrowed(field)), plan, sinks, rough_in)?;
         let (width, height) = (plan.width, plan.height);
         Ok(Baked {
             normals: normals.map(|texels| NormalMap { width, height, texels }),
             derivatives: derivatives.map(|texels| Derivatives { width, height, texels }),
+            chain,
             stats,
         })
     }
@@ -251,9 +299,12 @@ impl BandPipeline<'_> {
         senders: &[SyncSender<Arc<Band>>],
         keep: usize,
         stats: &mut BakeStats,
-    ) -> std::result::Result<(), Halt> {
+        chain: &mut Option<ChainRun<'_>>,
+    ) -> std::result::Result<Option<Band>, Halt> {
         let s = &plan.settings;
-        let Gpu { pipelines, submitter, ctx, shape, .. } = &mut *self.gpu;
+        let Gpu { pipelines, passes, submitter, ctx, shape, .. } = &mut *self.gpu;
+        // A chained bake's last band, held back for the levels made after every band.
+        let mut held: Option<Band> = None;
         let key = super::pipelines::PipelineKey::of_plan(plan, *shape);
         let pipeline = pipelines.get(ctx, plan, *shape)?;
         let mut gpu = Some(Duration::ZERO);
@@ -266,7 +317,9 @@ impl BandPipeline<'_> {
                           slot: usize,
                           tile: &Tile,
                           band: &mut Option<Band>,
-                          stats: &mut BakeStats|
+                          stats: &mut BakeStats,
+                          chain: &mut Option<ChainRun<'_>>,
+                          held: &mut Option<Band>|
          -> std::result::Result<(), Halt> {
             let t0 = Instant::now();
             let took = submitter.wait(slot)?;
@@ -277,18 +330,24 @@ impl BandPipeline<'_> {
                 let rows = tile.height;
                 let n = plan.width as usize * rows as usize;
                 let packed = plan.packing != Packing::F32;
+                let normals = plan.variant.normals() && plan.read_normals;
                 Band {
                     y: tile.y,
                     rows,
                     width: plan.width,
-                    normals: (plan.variant.normals() && !packed).then(|| vec![0.0; 3 * n]),
-                    packed: (plan.variant.normals() && packed).then(|| vec![0; plan.packing.words() as usize * n]),
+                    normals: (normals && !packed).then(|| vec![0.0; 3 * n]),
+                    packed: (normals && packed).then(|| vec![0; plan.packing.words() as usize * n]),
                     packing: plan.packing,
                     derivatives: plan.variant.derivatives().then(|| vec![0.0; 2 * n]),
+                    chain: Vec::new(),
                 }
             });
+            if let Some(chain) = chain.as_mut() {
+                b.chain.extend(chain.collect(slot, tile.y, tile.height)?);
+            }
             for (role, buf) in slots[slot].iter_mut() {
                 match role {
+                    BufferRole::Normals if !plan.read_normals => {}
                     BufferRole::Normals if plan.packing == Packing::F32 => {
                         scatter(3, plan.width, b.y, tile, buf.read_f32()?, b.normals.as_mut().expect("normals band"))
                     }
@@ -303,7 +362,9 @@ impl BandPipeline<'_> {
                 }
             }
             stats.readback += t1.elapsed();
-            if tile.x + tile.width == plan.width {
+            if tile.x + tile.width == plan.width && chain.is_some() && tile.y + tile.height == plan.height {
+                *held = band.take();
+            } else if tile.x + tile.width == plan.width {
                 let done = Arc::new(band.take().expect("a band is being assembled"));
                 let t = Instant::now();
                 for tx in senders {
@@ -342,12 +403,15 @@ impl BandPipeline<'_> {
                 if submitter.in_flight(slot) {
                     let (done_slot, done_tile) = in_flight.pop_front().expect("a busy slot is in flight");
                     debug_assert_eq!(done_slot, slot);
-                    finish(submitter, slots, done_slot, &plan.tiles[done_tile], &mut band, stats)?;
+                    finish(submitter, slots, done_slot, &plan.tiles[done_tile], &mut band, stats, chain, &mut held)?;
                 }
                 let t0 = Instant::now();
                 let heights = &mut slots[slot][0].1;
                 gather(window, s, tile, factors.prescale, heights.as_f32_mut())?;
                 heights.flush()?;
+                if let Some(chain) = chain.as_mut() {
+                    chain.upload(slot, tile.height)?;
+                }
                 stats.upload += t0.elapsed();
                 let push = Push {
                     width: tile.width,
@@ -361,16 +425,23 @@ impl BandPipeline<'_> {
                 }
                 .words();
                 let groups = [tile.width.div_ceil(WORKGROUP[0] * key.texels), tile.height.div_ceil(WORKGROUP[1] * key.rows), 1];
-                submitter.start(slot, |rec| rec.dispatch(pipeline, &push, groups))?;
+                let mut recorded = Ok(());
+                submitter.start(slot, |rec| {
+                    rec.dispatch(pipeline, &push, groups);
+                    if let Some(chain) = chain.as_ref() {
+                        recorded = chain.record(passes, rec, tile.y, tile.height);
+                    }
+                })?;
+                recorded?;
                 in_flight.push_back((slot, index));
             }
             i = end;
         }
         while let Some((slot, tile)) = in_flight.pop_front() {
-            finish(submitter, slots, slot, &plan.tiles[tile], &mut band, stats)?;
+            finish(submitter, slots, slot, &plan.tiles[tile], &mut band, stats, chain, &mut held)?;
         }
         stats.dispatch_gpu = gpu;
-        Ok(())
+        Ok(held)
     }
 }
 

@@ -34,9 +34,13 @@ pub fn file_fingerprint(path: &Path) -> Result<String> {
 }
 
 /// The fingerprint of a job's input bytes: the height map, and for a mesh job the mesh file
-/// with the buffers it names.
+/// with the buffers it names, and the roughness map a job reads.
 pub fn input_fingerprint(job: &Job) -> Result<String> {
     let mut fp = file_fingerprint(&job.input)?;
+    if let Some(rough) = &job.roughness_in {
+        fp.push('+');
+        fp.push_str(&file_fingerprint(rough)?);
+    }
     if let Some(mesh) = &job.mesh {
         for file in crate::io::mesh::files(&mesh.path) {
             fp.push('+');

@@ -4,7 +4,9 @@
 //! Paths are relative to the scene file's directory. Unknown keys and bad values are errors
 //! naming the file, the line and the key. Beyond the bake's settings a scene has its own keys:
 //! `input` (a path or a glob), `output_dir` (in `[defaults]`), `outputs` (which files) and the
-//! templates naming them (`normal_exr`, `normal_png`, `derivatives`, `preview`, `output`).
+//! templates naming them (`normal_exr`, `normal_png`, `normal_dds`, `normal_ktx2`,
+//! `derivatives`, `preview`, `roughness_dds`, `roughness_ktx2`, `roughness_exr`,
+//! `roughness_png`, `output`).
 
 use crate::error::{Error, Result};
 use crate::io::{Content, Output};
@@ -29,14 +31,35 @@ struct SceneFile {
 }
 
 /// The scene's own keys, which are not bake settings.
-const SCENE_KEYS: [&str; 8] = ["input", "output_dir", "outputs", "normal_exr", "normal_png", "output", "derivatives", "preview"];
+const SCENE_KEYS: [&str; 14] = [
+    "input",
+    "output_dir",
+    "outputs",
+    "normal_exr",
+    "normal_png",
+    "normal_dds",
+    "normal_ktx2",
+    "output",
+    "derivatives",
+    "preview",
+    "roughness_dds",
+    "roughness_ktx2",
+    "roughness_exr",
+    "roughness_png",
+];
 
 /// The files `outputs` can list, with their template keys and default templates.
-const KINDS: [(&str, Content, &str); 4] = [
+const KINDS: [(&str, Content, &str); 10] = [
     ("normal_exr", Content::NormalExr, "{stem}_n.exr"),
     ("normal_png", Content::NormalPng, "{stem}_n.png"),
+    ("normal_dds", Content::NormalDds, "{stem}_n.dds"),
+    ("normal_ktx2", Content::NormalKtx2, "{stem}_n.ktx2"),
     ("derivatives", Content::Derivatives, "{stem}_d.exr"),
     ("preview", Content::Preview, "{stem}_preview.png"),
+    ("roughness_dds", Content::RoughnessDds, "{stem}_r.dds"),
+    ("roughness_ktx2", Content::RoughnessKtx2, "{stem}_r.ktx2"),
+    ("roughness_exr", Content::RoughnessExr, "{stem}_r.exr"),
+    ("roughness_png", Content::RoughnessPng, "{stem}_r.png"),
 ];
 
 /// One job of a scene.
@@ -188,7 +211,10 @@ impl Scene {
             let path = expand(template, &stem).map_err(|m| c.origin.err(key, m))?;
             let full = self.output_root.join(&path);
             match content {
-                Content::NormalExr | Content::NormalPng => spec.output.push(full),
+                Content::NormalExr | Content::NormalPng | Content::NormalDds | Content::NormalKtx2 => spec.output.push(full),
+                Content::RoughnessDds | Content::RoughnessKtx2 | Content::RoughnessExr | Content::RoughnessPng => {
+                    spec.roughness = Some(full)
+                }
                 Content::Derivatives => spec.derivatives = Some(full),
                 Content::Preview => spec.preview = Some(full),
             }
@@ -263,7 +289,7 @@ fn templates(t: &Table, err: &dyn Fn(usize, &str, String) -> Error) -> Result<Ve
                 let (_, kind, _) = KINDS
                     .iter()
                     .find(|(k, _, _)| *k == name)
-                    .ok_or_else(|| err(at, "outputs", format!("unknown output '{name}' (normal_exr, normal_png, derivatives, preview)")))?;
+                    .ok_or_else(|| err(at, "outputs", format!("unknown output '{name}' (normal_exr, normal_png, normal_dds, normal_ktx2, derivatives, preview, roughness_dds, roughness_ktx2, roughness_exr, roughness_png)")))?;
                 if !kinds.contains(kind) {
                     kinds.push(*kind);
                 }

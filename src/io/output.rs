@@ -3,6 +3,7 @@
 //! once, in the job layer; the encoders take its [`Content`] as it is.
 
 use super::formats::{Compression, EncodeOptions, ExrDepth, OutputFormat, PngBits};
+use super::texture::Container;
 use crate::error::Result;
 use std::path::{Path, PathBuf};
 
@@ -18,31 +19,80 @@ pub enum Content {
     Derivatives,
     /// A lit preview, RGBA PNG.
     Preview,
+    /// The normal map with its mip chain as DDS.
+    NormalDds,
+    /// The normal map with its mip chain as KTX2.
+    NormalKtx2,
+    /// The roughness chain as DDS (BC4).
+    RoughnessDds,
+    /// The roughness chain as KTX2 (BC4).
+    RoughnessKtx2,
+    /// The roughness chain as OpenEXR (f32, every level).
+    RoughnessExr,
+    /// The roughness of level 0 as a 16-bit gray PNG.
+    RoughnessPng,
 }
 
 impl Content {
-    /// The normal map in the format `path`'s extension names (.exr or .png).
+    /// The normal map in the format `path`'s extension names (.exr, .png, .dds or .ktx2).
     pub fn normals_for(path: &Path) -> Result<Content> {
+        match Container::of(path) {
+            Some(Container::Dds) => return Ok(Content::NormalDds),
+            Some(Container::Ktx2) => return Ok(Content::NormalKtx2),
+            None => {}
+        }
         Ok(match OutputFormat::from_path(path)? {
             OutputFormat::Exr => Content::NormalExr,
             OutputFormat::Png => Content::NormalPng,
         })
     }
 
-    /// The format of a normal map, `None` for the other contents.
+    /// The roughness in the format `path`'s extension names.
+    pub fn roughness_for(path: &Path) -> std::result::Result<Content, String> {
+        match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+            Some("dds") => Ok(Content::RoughnessDds),
+            Some("ktx2") => Ok(Content::RoughnessKtx2),
+            Some("exr") => Ok(Content::RoughnessExr),
+            Some("png") => Ok(Content::RoughnessPng),
+            _ => Err(format!("{}: the roughness is written as .dds, .ktx2, .exr or .png", path.display())),
+        }
+    }
+
+    /// The format of a normal map written from whole rows (EXR, PNG), `None` for the others.
     pub fn normal_format(self) -> Option<OutputFormat> {
         match self {
             Content::NormalExr => Some(OutputFormat::Exr),
             Content::NormalPng => Some(OutputFormat::Png),
-            Content::Derivatives | Content::Preview => None,
+            _ => None,
         }
+    }
+
+    /// The container of a texture output, the mip chain's bytes.
+    pub fn container(self) -> Option<Container> {
+        match self {
+            Content::NormalDds | Content::RoughnessDds => Some(Container::Dds),
+            Content::NormalKtx2 | Content::RoughnessKtx2 => Some(Container::Ktx2),
+            _ => None,
+        }
+    }
+
+    /// Whether the mip chain makes it (a texture, or the roughness in any file).
+    pub fn chained(self) -> bool {
+        self.container().is_some() || self.is_roughness()
+    }
+
+    /// Whether it holds the roughness.
+    pub fn is_roughness(self) -> bool {
+        matches!(self, Content::RoughnessDds | Content::RoughnessKtx2 | Content::RoughnessExr | Content::RoughnessPng)
     }
 
     /// The extension its file must have.
     pub fn extension(self) -> &'static str {
         match self {
-            Content::NormalExr | Content::Derivatives => "exr",
-            Content::NormalPng | Content::Preview => "png",
+            Content::NormalExr | Content::Derivatives | Content::RoughnessExr => "exr",
+            Content::NormalPng | Content::Preview | Content::RoughnessPng => "png",
+            Content::NormalDds | Content::RoughnessDds => "dds",
+            Content::NormalKtx2 | Content::RoughnessKtx2 => "ktx2",
         }
     }
 
@@ -61,12 +111,18 @@ impl Content {
             }
             Content::Derivatives => format!("EXR f32 B_u, B_v {exr}"),
             Content::Preview => "PNG RGBA8 preview".into(),
+            Content::NormalDds | Content::NormalKtx2 | Content::RoughnessDds | Content::RoughnessKtx2 => {
+                "texture with its mip chain".into()
+            }
+            Content::RoughnessExr => "EXR f32 roughness, every level".into(),
+            Content::RoughnessPng => "PNG 16-bit roughness, level 0".into(),
         }
     }
 
-    /// Whether the bake's bands feed it as they arrive (a preview needs the whole map first).
+    /// Whether the bake's bands feed it as they arrive (a preview needs the whole map first,
+    /// and a roughness EXR or PNG its whole chain).
     pub fn streams(self) -> bool {
-        self != Content::Preview
+        !matches!(self, Content::Preview | Content::RoughnessExr | Content::RoughnessPng)
     }
 }
 

@@ -11,11 +11,11 @@ pub const KEY_VERSION: u32 = 1;
 
 /// The canonical text of what decides a job's outputs, less its input bytes (which the cache
 /// fingerprints on their own): settings, decoding, encoding, outputs by name and content, the
-/// preview, the mesh by name with its settings.
+/// preview, the mesh by name with its settings, and the texture outputs' settings.
 pub fn canonical(job: &Job) -> String {
     let outputs: Vec<Value> = job.outputs.iter().map(|o| serde_json::json!({ "name": o.name, "content": o.content })).collect();
     let mesh = job.mesh.as_ref().map(|m| serde_json::json!({ "name": m.name, "job": m.job, "view": m.view }));
-    let value = serde_json::json!({
+    let mut value = serde_json::json!({
         "version": KEY_VERSION,
         "settings": job.settings,
         "decode": job.decode,
@@ -25,6 +25,10 @@ pub fn canonical(job: &Job) -> String {
         "preview": job.preview,
         "mesh": mesh,
     });
+    // Only jobs with texture outputs have the key, so the others keep theirs.
+    if let (Some(t), Value::Object(map)) = (&job.texture, &mut value) {
+        map.insert("texture".into(), serde_json::json!(t));
+    }
     let mut out = String::new();
     write_sorted(&value, &mut out);
     out

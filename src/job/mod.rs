@@ -17,6 +17,7 @@ pub mod resolve;
 pub mod run;
 pub mod spec;
 pub mod table;
+pub mod textures;
 
 pub use key::{canonical, job_key};
 pub use plan::{JobPlan, Pass};

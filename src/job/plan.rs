@@ -6,7 +6,7 @@
 use super::resolve::Job;
 use crate::bake::{packing_for, pipeline_label, BakePlan, Baker, Packing};
 use crate::error::{Error, Result};
-use crate::io::Content;
+use crate::io::{Content, MipNormals};
 use crate::settings::{BakeSettings, Outputs};
 use std::fmt;
 
@@ -25,6 +25,10 @@ pub enum Pass {
     Preview,
     /// The lit preview of the mesh (`glsl/mesh_view.comp`).
     MeshPreview,
+    /// The mip chain's levels (`glsl/mip.comp`): how their normals are made.
+    Mips(&'static str),
+    /// A texture output's levels encoded (`glsl/encode.comp`) in this format.
+    Encode(&'static str),
 }
 
 impl fmt::Display for Pass {
@@ -36,6 +40,8 @@ impl fmt::Display for Pass {
             Pass::MeshPad(n) => write!(f, "mesh padding ×{n}"),
             Pass::Preview => write!(f, "preview"),
             Pass::MeshPreview => write!(f, "mesh preview"),
+            Pass::Mips(rule) => write!(f, "mips ({rule})"),
+            Pass::Encode(format) => write!(f, "encode {format}"),
         }
     }
 }
@@ -57,6 +63,9 @@ pub struct JobPlan {
     pub whole: bool,
     /// Each file with its encoding, in words.
     pub outputs: Vec<(String, String)>,
+    /// Whether the host reads the float normals (a row encoder or a preview does), or only
+    /// the mip chain does on the device.
+    pub read_normals: bool,
 }
 
 impl JobPlan {
@@ -79,8 +88,16 @@ impl JobPlan {
         if job.preview.is_some() {
             passes.push(if job.mesh.is_some() { Pass::MeshPreview } else { Pass::Preview });
         }
-        let outputs = job.outputs.iter().map(|o| (o.name.clone(), o.content.encoding(&job.encode))).collect();
-        Ok(JobPlan { passes, core, core_outputs, packing, whole: job.mesh.is_some() || job.preview.is_some(), outputs })
+        if let Some(t) = &job.texture {
+            passes.push(Pass::Mips(if t.mip_normals == MipNormals::Slope { "slope" } else { "average" }));
+            for o in job.outputs.iter().filter(|o| o.content.chained()) {
+                let format = if o.content.is_roughness() { "roughness" } else { t.format.name() };
+                passes.push(Pass::Encode(format));
+            }
+        }
+        let outputs = job.outputs.iter().map(|o| (o.name.clone(), encoding(job, o.content))).collect();
+        let read_normals = job.preview.is_some() || contents.iter().any(|c| c.normal_format().is_some());
+        Ok(JobPlan { passes, core, core_outputs, packing, whole: job.mesh.is_some() || job.preview.is_some(), outputs, read_normals })
     }
 
     /// The pipeline variant as `batch --dry-run` lists it: the core bake's, and the mesh's space.
@@ -92,9 +109,32 @@ impl JobPlan {
         }
     }
 
-    /// The tiles and buffers of the core bake of a `width` × `height` map on `baker`'s device.
-    pub fn bake_plan(&self, baker: &Baker, width: u32, height: u32) -> Result<BakePlan> {
-        baker.plan(width, height, &self.core, self.core_outputs, self.packing)
+    /// The tiles and buffers of the core bake of `job`'s `width` × `height` map on `baker`'s
+    /// device, with the mip chain riding on its bands where the job has texture outputs.
+    pub fn bake_plan(&self, baker: &Baker, job: &Job, width: u32, height: u32) -> Result<BakePlan> {
+        let plan = baker.plan(width, height, &self.core, self.core_outputs, self.packing)?;
+        match super::textures::chain_plan(job, width, height) {
+            Some(chain) if job.mesh.is_none() => baker.plan_chain(plan, chain, self.read_normals),
+            _ => Ok(plan),
+        }
+    }
+}
+
+/// How `content` is written, in words.
+fn encoding(job: &Job, content: Content) -> String {
+    let Some(t) = job.texture.as_ref().filter(|_| content.chained()) else { return content.encoding(&job.encode) };
+    let mips = match t.mips {
+        None => "full mip chain".to_string(),
+        Some(1) => "no mips".to_string(),
+        Some(n) => format!("up to {n} levels"),
+    };
+    let zstd = t.zstd.map(|l| format!(", zstd {l}")).unwrap_or_default();
+    match content {
+        Content::NormalDds => format!("DDS{} {}, {mips}", if t.dds_legacy { " legacy" } else { "" }, t.format.name().to_uppercase()),
+        Content::NormalKtx2 => format!("KTX2 {}, {mips}{zstd}", t.format.name().to_uppercase()),
+        Content::RoughnessDds => format!("DDS{} BC4 roughness, {mips}", if t.dds_legacy { " legacy" } else { "" }),
+        Content::RoughnessKtx2 => format!("KTX2 BC4 roughness, {mips}{zstd}"),
+        other => other.encoding(&job.encode),
     }
 }
 

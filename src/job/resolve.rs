@@ -6,6 +6,7 @@
 use super::spec::{JobSpec, LightSpec, ProjectionArg, SpaceArg, SurfaceArg, ViewArg};
 use crate::bake::MeshJob;
 use crate::error::{Error, Result};
+use crate::io::texture::{self, MipNormals, TextureFormat, TextureSettings};
 use crate::io::{same_file, Content, DecodeOptions, EncodeOptions, Output};
 use crate::math::mesh::MeshScale;
 use crate::math::mesh_view::{MeshView, Projection};
@@ -36,6 +37,10 @@ pub struct Job {
     pub preview: Option<PreviewSettings>,
     /// The mesh the job bakes through, if any.
     pub mesh: Option<JobMesh>,
+    /// What its texture outputs (DDS, KTX2, roughness) share, when it has any.
+    pub texture: Option<TextureSettings>,
+    /// The artist's roughness map, read beside the heights.
+    pub roughness_in: Option<PathBuf>,
 }
 
 /// A job's mesh.
@@ -83,7 +88,7 @@ impl Origin {
             Origin::Scene { path, lines, table } => {
                 // Which files a scene job writes is its `outputs` list's choice.
                 let key = match key {
-                    "output" | "derivatives" | "preview" if lines.contains_key("outputs") => "outputs",
+                    "output" | "derivatives" | "preview" | "roughness" if lines.contains_key("outputs") => "outputs",
                     k => k,
                 };
                 Error::Scene { path: path.clone(), line: lines.get(key).copied().unwrap_or(*table), key: key.to_string(), message }
@@ -152,6 +157,7 @@ pub fn resolve(spec: &JobSpec, input: PathBuf, input_name: String, origin: &Orig
         None => None,
         Some(_) => Some(preview(spec, &settings, mesh.as_ref(), origin)?),
     };
+    let texture = texture(spec, &outputs, &settings, mesh.as_ref(), origin)?;
     let encode = EncodeOptions {
         depth: spec.depth.unwrap_or_default(),
         compression: spec.compression.unwrap_or_default(),
@@ -168,7 +174,88 @@ pub fn resolve(spec: &JobSpec, input: PathBuf, input_name: String, origin: &Orig
         outputs,
         preview,
         mesh,
+        texture,
+        roughness_in: spec.roughness_in.clone(),
     })
+}
+
+/// The texture outputs' settings and their rules, or `None` (refusing those settings) when the
+/// job writes no texture and no roughness.
+fn texture(
+    spec: &JobSpec,
+    outputs: &[Output],
+    settings: &BakeSettings,
+    mesh: Option<&JobMesh>,
+    origin: &Origin,
+) -> Result<Option<TextureSettings>> {
+    let has = |c: Content| outputs.iter().any(|o| o.content == c);
+    if !outputs.iter().any(|o| o.content.chained()) {
+        let given = [
+            ("format", spec.format.is_some()),
+            ("dds_legacy", spec.dds_legacy),
+            ("zstd", spec.zstd.is_some()),
+            ("mips", spec.mips.is_some()),
+            ("mip_normals", spec.mip_normals.is_some()),
+            ("base_roughness", spec.base_roughness.is_some()),
+            ("roughness_in", spec.roughness_in.is_some()),
+        ];
+        return match given.iter().find(|(_, given)| *given) {
+            Some((key, _)) => Err(origin.err(key, "goes with a .dds or .ktx2 output or --roughness")),
+            None => Ok(None),
+        };
+    }
+    let tangent = match mesh {
+        Some(m) => !m.job.object_space,
+        None => settings.surface.is_tangent(),
+    };
+    let format = spec.format.unwrap_or(TextureFormat::Bc5);
+    if has(Content::NormalDds) || has(Content::NormalKtx2) {
+        texture::check_format(format, tangent).map_err(|e| origin.err("format", e.to_string()))?;
+    } else if spec.format.is_some() {
+        return Err(origin.err("format", "goes with a .dds or .ktx2 normal map (the roughness is BC4)"));
+    }
+    if spec.dds_legacy && !has(Content::NormalDds) && !has(Content::RoughnessDds) {
+        return Err(origin.err("dds_legacy", "goes with a .dds output"));
+    }
+    if spec.dds_legacy && !matches!(format, TextureFormat::Bc5 | TextureFormat::Bc5Snorm) && has(Content::NormalDds) {
+        return Err(origin.err("dds_legacy", format!("the legacy DDS header has no {} format; use bc5 or drop it", format.name())));
+    }
+    if let Some(level) = spec.zstd {
+        if !has(Content::NormalKtx2) && !has(Content::RoughnessKtx2) {
+            return Err(origin.err("zstd", "supercompresses KTX2: give a .ktx2 output"));
+        }
+        if !(1..=22).contains(&level) {
+            return Err(origin.err("zstd", format!("the zstd level must lie in 1…22, not {level}")));
+        }
+    }
+    if spec.mips == Some(0) {
+        return Err(origin.err("mips", "at least 1 (level 0 alone)"));
+    }
+    let mip_normals = spec.mip_normals.unwrap_or_default();
+    if mip_normals == MipNormals::Slope && !tangent {
+        return Err(origin.err("mip_normals", "slope filters the heights' gradient, which tangent-space maps have; use average"));
+    }
+    let base = spec.base_roughness.unwrap_or(0.0);
+    if !(0.0..=1.0).contains(&base) {
+        return Err(origin.err("base_roughness", "perceptual roughness lies in 0…1"));
+    }
+    let rough = outputs.iter().any(|o| o.content.is_roughness());
+    if !rough && (spec.base_roughness.is_some() || spec.roughness_in.is_some()) {
+        let key = if spec.roughness_in.is_some() { "roughness_in" } else { "base_roughness" };
+        return Err(origin.err(key, "goes with --roughness OUT"));
+    }
+    if spec.roughness_in.is_some() && spec.base_roughness.is_some() {
+        return Err(origin.err("base_roughness", "a roughness map (--roughness-in) gives level 0 its roughness already"));
+    }
+    Ok(Some(TextureSettings {
+        format,
+        mips: spec.mips,
+        mip_normals,
+        dds_legacy: spec.dds_legacy,
+        zstd: spec.zstd,
+        base_roughness: base as f32,
+        roughness_in: spec.roughness_in.as_ref().map(|p| p.display().to_string()),
+    }))
 }
 
 /// The files: each with its content, none twice, none the input.
@@ -176,6 +263,10 @@ fn outputs(spec: &JobSpec, input: &std::path::Path, origin: &Origin) -> Result<V
     let mut outputs = Vec::new();
     for path in &spec.output {
         let content = Content::normals_for(path).map_err(|e| origin.err("output", e.to_string()))?;
+        outputs.push(Output::new(path.clone(), content));
+    }
+    if let Some(path) = &spec.roughness {
+        let content = Content::roughness_for(path).map_err(|m| origin.err("roughness", m))?;
         outputs.push(Output::new(path.clone(), content));
     }
     let named = [("derivatives", &spec.derivatives, Content::Derivatives), ("preview", &spec.preview, Content::Preview)];
@@ -187,7 +278,7 @@ fn outputs(spec: &JobSpec, input: &std::path::Path, origin: &Origin) -> Result<V
         }
     }
     if outputs.is_empty() {
-        return Err(origin.job_err("nothing to write: give -o OUT (.exr or .png), --derivatives D.exr and/or --preview P.png"));
+        return Err(origin.job_err("nothing to write: give -o OUT (.exr, .png, .dds or .ktx2), --derivatives D.exr and/or --preview P.png"));
     }
     for (i, o) in outputs.iter().enumerate() {
         if same_file(input, &o.path) {

@@ -5,7 +5,8 @@
 
 use super::plan::JobPlan;
 use super::resolve::Job;
-use crate::bake::{file_sinks, Baker, BufferPlan, MeshBaked, MeshTimes, Packing, Preview};
+use super::textures;
+use crate::bake::{file_sinks, Baker, BufferPlan, ChainPiece, ChainPlan, MeshBaked, MeshTimes, Packing, Preview};
 use crate::error::{Error, Result};
 use crate::field::{Derivatives, HeightField, NormalMap, MAX_TEXELS};
 use crate::io::{self, AtomicFile, Content, HeightRows, LoadedMesh};
@@ -126,6 +127,8 @@ pub struct BakedJob<'j> {
     normals: Option<NormalMap>,
     derivatives: Option<Derivatives>,
     preview: Option<Preview>,
+    /// The chained outputs' plan and the pieces the device encoded (held in memory).
+    chain: Option<(ChainPlan, Vec<ChainPiece>)>,
 }
 
 /// The device half of [`run_job`]: the job bakes, and the validation layer must have said
@@ -133,8 +136,16 @@ pub struct BakedJob<'j> {
 /// bands arrive); a bake held in memory creates them in [`BakedJob::finish`], so that no
 /// temporary waits for the device.
 pub fn bake_job<'j>(baker: &mut Baker, job: &'j Job, plan: &JobPlan, opened: Opened) -> Result<BakedJob<'j>> {
-    let mut baked =
-        BakedJob { job, files: Vec::new(), streamed: false, run: JobRun::default(), normals: None, derivatives: None, preview: None };
+    let mut baked = BakedJob {
+        job,
+        files: Vec::new(),
+        streamed: false,
+        run: JobRun::default(),
+        normals: None,
+        derivatives: None,
+        preview: None,
+        chain: None,
+    };
     match opened {
         Opened::Rows(mut rows) => {
             baked.files = create_files(job)?;
@@ -172,8 +183,18 @@ impl BakedJob<'_> {
         if !self.streamed {
             self.files = create_files(self.job)?;
         }
-        let held = if self.streamed { Vec::new() } else { self.files.iter_mut().zip(&self.job.outputs).collect() };
+        let held: Vec<_> = if self.streamed { Vec::new() } else { self.files.iter_mut().zip(&self.job.outputs).collect() };
+        let mut encode = 0;
+        let size = (self.run.width, self.run.height);
         for (file, o) in held {
+            if o.content.chained() {
+                let (plan, pieces) = self.chain.as_ref().ok_or_else(|| missing(&o.name))?;
+                let e = encode;
+                encode += 1;
+                let mine = pieces.iter().filter(|p| p.encode == e).cloned();
+                textures::write_chained(file, self.job, o.content, &plan.encodes[e], size, mine)?;
+                continue;
+            }
             match o.content {
                 Content::NormalExr | Content::NormalPng => {
                     let format = o.content.normal_format().ok_or_else(|| missing(&o.name))?;
@@ -186,6 +207,7 @@ impl BakedJob<'_> {
                     let image = self.preview.as_ref().ok_or_else(|| missing(&o.name))?;
                     io::write_rgba_png(file, image.width, image.height, &image.pixels)?;
                 }
+                _ => return Err(Error::Internal(format!("{}: no encoder for it", o.name))),
             }
         }
         self.run.encode += t.elapsed();
@@ -204,9 +226,14 @@ fn create_files(job: &Job) -> Result<Vec<AtomicFile>> {
 /// The core bake streamed into the files' encoders, band by band.
 fn bake_rows(baker: &mut Baker, job: &Job, plan: &JobPlan, rows: &mut dyn HeightRows, files: &mut [AtomicFile]) -> Result<JobRun> {
     let (width, height) = (rows.width(), rows.height());
-    let bake_plan = plan.bake_plan(baker, width, height)?;
-    let sinks = file_sinks(files.iter_mut().zip(job.outputs.iter().map(|o| o.content)), width, height, &job.encode);
-    let stats = baker.stream(rows, &bake_plan, sinks)?;
+    let bake_plan = plan.bake_plan(baker, job, width, height)?;
+    let (chained, by_rows): (Vec<_>, Vec<_>) = files.iter_mut().zip(job.outputs.iter().map(|o| o.content)).partition(|(_, c)| c.chained());
+    let mut sinks = file_sinks(by_rows, width, height, &job.encode);
+    if let Some(chain) = bake_plan.chain.as_ref() {
+        sinks.extend(textures::chained_sinks(chained, job, &chain.plan, (width, height)));
+    }
+    let rough_in = textures::open_rough_in(job, width, height)?;
+    let stats = baker.stream(rows, &bake_plan, sinks, rough_in)?;
     Ok(JobRun {
         width,
         height,
@@ -225,8 +252,14 @@ fn bake_rows(baker: &mut Baker, job: &Job, plan: &JobPlan, rows: &mut dyn Height
 /// streamed bake: the encoders write the same bytes from either (tested).
 fn bake_whole(baker: &mut Baker, plan: &JobPlan, field: &HeightField, replaced: usize, baked: &mut BakedJob<'_>) -> Result<()> {
     let (width, height) = (field.width(), field.height());
-    let bake_plan = baker.plan(width, height, &plan.core, plan.core_outputs, Packing::F32)?;
-    let results = baker.run(field, &bake_plan)?;
+    let mut bake_plan = baker.plan(width, height, &plan.core, plan.core_outputs, Packing::F32)?;
+    let chain = textures::chain_plan(baked.job, width, height);
+    if let Some(chain) = chain.clone() {
+        bake_plan = baker.plan_chain(bake_plan, chain, true)?;
+    }
+    let rough_in = textures::open_rough_in(baked.job, width, height)?;
+    let results = baker.run_chained(field, &bake_plan, rough_in)?;
+    baked.chain = chain.map(|c| (c, results.chain.clone()));
     let t = Instant::now();
     if let (Some(settings), Some(normals)) = (&baked.job.preview, &results.normals) {
         baked.preview = Some(baker.preview(normals, settings)?);
@@ -250,6 +283,11 @@ fn bake_mesh(baker: &mut Baker, plan: &JobPlan, field: &HeightField, loaded: &Lo
     let job = baked.job;
     let m = job.mesh.as_ref().ok_or_else(|| Error::Internal("a mesh input for a job without a mesh".into()))?;
     let result = baker.bake_mesh(field, &plan.core, &loaded.mesh, &m.job)?;
+    if let Some(chain) = textures::chain_plan(job, field.width(), field.height()) {
+        let rough_in = textures::open_rough_in(job, field.width(), field.height())?;
+        let pieces = baker.chain_map(&result.normals, chain.clone(), rough_in)?;
+        baked.chain = Some((chain, pieces));
+    }
     let t = Instant::now();
     if let Some(settings) = &job.preview {
         baked.preview = Some(baker.preview_mesh(&loaded.mesh, &result.normals, m.job.object_space, &plan.core, settings, &m.view)?);

@@ -56,7 +56,8 @@ pub enum ProjectionArg {
 #[allow(rustdoc::broken_intra_doc_links)]
 #[derive(Debug, Clone, Default, PartialEq, Args)]
 pub struct JobSpec {
-    /// Output normal map; the extension picks the format (.exr or .png). Repeat for several.
+    /// Output normal map; the extension picks the format (.exr, .png, or a texture with its
+    /// mip chain: .dds, .ktx2). Repeat for several.
     #[arg(short, long = "output", value_name = "OUT")]
     pub output: Vec<PathBuf>,
 
@@ -165,6 +166,42 @@ pub struct JobSpec {
     /// [default: fast].
     #[arg(long, value_name = "C")]
     pub png_compression: Option<PngCompression>,
+
+    /// DDS/KTX2 texel format: bc5, bc5-snorm, rg8, rgba8, rg16 or rgba16f [default: bc5].
+    #[arg(long, value_name = "F")]
+    pub format: Option<crate::io::TextureFormat>,
+
+    /// DDS: write the legacy FourCC header (ATI2) that older loaders need, not DX10.
+    #[arg(long)]
+    pub dds_legacy: bool,
+
+    /// KTX2: zstd supercompression, at LEVEL 1…22 [default when given: 3].
+    #[arg(long, value_name = "LEVEL", num_args = 0..=1, default_missing_value = "3")]
+    pub zstd: Option<i32>,
+
+    /// DDS/KTX2: levels written, level 0 included (1 = no mips) [default: the full chain to 1×1].
+    #[arg(long, value_name = "N")]
+    pub mips: Option<u32>,
+
+    /// How each mip level's normals are made: average (the normalized mean of the level-0
+    /// normals over its footprint) or slope (the normal of the mean slope, i.e. of the
+    /// box-filtered heights; tangent space) [default: average].
+    #[arg(long, value_name = "M")]
+    pub mip_normals: Option<crate::io::MipNormals>,
+
+    /// Also write the roughness each mip level's normals imply (specular anti-aliasing): .dds
+    /// or .ktx2 (BC4, every level), .exr (every level, f32) or .png (level 0, 16-bit).
+    #[arg(long, value_name = "OUT")]
+    pub roughness: Option<PathBuf>,
+
+    /// The roughness of level 0, perceptual, 0…1 [default: 0].
+    #[arg(long, value_name = "R", value_parser = parse_finite)]
+    pub base_roughness: Option<f64>,
+
+    /// An artist's roughness map (perceptual, the height map's size) for level 0 instead of
+    /// --base-roughness; each level averages it over its footprint.
+    #[arg(long, value_name = "MAP")]
+    pub roughness_in: Option<PathBuf>,
 
     /// Bake for this mesh (.gltf, .glb or .obj): normals in its UV layout, object space by
     /// default; texels outside its triangles are padded, then background.

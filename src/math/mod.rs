@@ -4,6 +4,7 @@
 pub mod kernels;
 pub mod mesh;
 pub mod mesh_view;
+pub mod mips;
 pub mod normal;
 pub mod reference;
 pub mod shading;

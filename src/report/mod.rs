@@ -3,6 +3,7 @@
 //! modules, with the peer runner and the synthetic terrain, are behind the `bench` feature).
 
 pub mod accuracy;
+pub mod bc;
 #[cfg(feature = "bench")]
 pub mod bench;
 #[cfg(feature = "bench")]

@@ -14,7 +14,7 @@ pub mod instance;
 pub mod pipeline;
 
 pub use buffer::{Buffer, BufferSpec, MemoryUse};
-pub use commands::Submitter;
+pub use commands::{Recording, Submitter};
 pub use device::{Context, DeviceInfo, DeviceLimits, DeviceType};
 pub use instance::ValidationLog;
 pub use pipeline::SLOTS;

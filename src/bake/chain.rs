@@ -1,0 +1,245 @@
+//! The mip chain on the device: each band's levels made (`glsl/mip.comp`) and encoded
+//! (`glsl/encode.comp`) in the same submission as its bake, reading the bake's float normals
+//! where they lie; the level-t sums gathered on the host; and the last submission that makes
+//! and encodes the levels beyond (see `chain_plan.rs`). What comes back is bytes of files.
+
+use super::chain_plan::{ChainBands, ChainContent, Placed, Region, SUM_BYTES};
+use super::gpu::Gpu;
+use super::passes::{PassKey, PassPipelines, Shader};
+use crate::error::{Error, Result};
+use crate::io::HeightRows;
+use crate::vk::{Buffer, BufferSpec, MemoryUse, Recording, SLOTS};
+
+/// Bytes of one output's level, from byte `offset` of that level.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ChainPiece {
+    /// Which encode (the job's texture outputs, in order).
+    pub encode: usize,
+    /// The level.
+    pub level: u32,
+    /// Byte offset within the level.
+    pub offset: u64,
+    /// The bytes.
+    pub bytes: Vec<u8>,
+}
+
+/// One slot's buffers.
+struct ChainSlot {
+    sums: Buffer,
+    out: Buffer,
+    rough: Buffer,
+}
+
+/// A chain in progress over a bake's bands.
+pub(super) struct ChainRun<'c> {
+    bands: &'c ChainBands,
+    mip: PassKey,
+    encodes: Vec<PassKey>,
+    slots: Vec<ChainSlot>,
+    /// Level t's sums over the whole map, gathered band by band (8 floats a texel).
+    top: Vec<f32>,
+    /// The artist's roughness map, read band by band.
+    rough_in: Option<Box<dyn HeightRows + 'c>>,
+}
+
+/// The push constants of `glsl/encode.comp`.
+fn encode_push(bands: &ChainBands, r: &Region, word: u64) -> [u32; 9] {
+    [bands.width, bands.height, r.k, r.sums_off as u32, r.w, r.h, r.row0, word as u32, bands.plan.base_roughness.to_bits()]
+}
+
+/// Workgroups for `items` invocations of 64, folded onto y past the grid's row limit.
+fn groups(items: u64) -> [u32; 3] {
+    let g = items.div_ceil(64).max(1);
+    let x = g.min(65535);
+    [x as u32, g.div_ceil(x) as u32, 1]
+}
+
+/// Invocations `glsl/encode.comp` needs for a region in `format`: a block, a word or a texel
+/// each.
+fn encode_items(p: &Placed, bands: &ChainBands) -> u64 {
+    let format = bands.plan.encodes[p.encode].format;
+    let texels = p.region.w as u64 * p.region.h as u64;
+    match format.block_bytes() {
+        Some(_) => p.region.w.div_ceil(4) as u64 * p.region.h.div_ceil(4) as u64,
+        None if format.texel_bytes() == 2 => texels.div_ceil(2),
+        None => texels,
+    }
+}
+
+impl<'c> ChainRun<'c> {
+    /// Makes the chain's pipelines and each slot's buffers.
+    pub(super) fn new(gpu: &mut Gpu, bands: &'c ChainBands, rough_in: Option<Box<dyn HeightRows + 'c>>) -> Result<Self> {
+        let plan = &bands.plan;
+        let has_rough = u32::from(plan.rough_in);
+        let mip = gpu.passes.ensure(&gpu.ctx, Shader::Mip, &[(0, has_rough)])?;
+        let mut encodes = Vec::new();
+        for e in &plan.encodes {
+            let (format, snorm) = e.format.shader_ids();
+            let content = u32::from(e.content == ChainContent::Roughness);
+            let spec = [(0, has_rough), (1, format), (2, snorm), (3, content), (4, u32::from(plan.slope))];
+            encodes.push(gpu.passes.ensure(&gpu.ctx, Shader::Encode, &spec)?);
+        }
+        let rough_bytes = if plan.rough_in { bands.width as u64 * (2 * bands.band_rows as u64).min(bands.height as u64) * 4 } else { 4 };
+        let mut slots = Vec::new();
+        for _ in 0..SLOTS {
+            let specs = [
+                BufferSpec { size: bands.sums_bytes, usage: MemoryUse::Readback, name: "mip sums" },
+                BufferSpec { size: bands.out_bytes, usage: MemoryUse::Readback, name: "encoded levels" },
+                BufferSpec { size: rough_bytes, usage: MemoryUse::Upload, name: "roughness in" },
+            ];
+            let [sums, out, rough] = gpu.checked_group(&specs, "the mip chain's bands need it")?;
+            slots.push(ChainSlot { sums, out, rough });
+        }
+        let top_texels = bands.top_regions().first().map_or(0, |r| r.w as usize * r.h as usize);
+        Ok(ChainRun { bands, mip, encodes, slots, top: vec![0.0; top_texels * 8], rough_in })
+    }
+
+    /// Points slot `slot`'s sets of the chain's pipelines at its buffers and the bake's
+    /// `normals`.
+    pub(super) fn bind(&self, passes: &PassPipelines, slot: usize, normals: &Buffer) -> Result<()> {
+        let s = &self.slots[slot];
+        for key in std::iter::once(&self.mip).chain(&self.encodes) {
+            passes.get(key)?.bind_set(slot, &[normals, &s.sums, &s.out, &s.rough]);
+        }
+        Ok(())
+    }
+
+    /// Fills slot `slot`'s roughness rows for the band of `rows` rows from `y`.
+    pub(super) fn upload(&mut self, slot: usize, rows: u32) -> Result<()> {
+        let Some(source) = self.rough_in.as_mut() else { return Ok(()) };
+        let mut chunk = Vec::with_capacity(self.bands.width as usize * rows as usize);
+        source.read_rows(rows, &mut chunk)?;
+        let dst = self.slots[slot].rough.as_f32_mut();
+        dst[..chunk.len()].copy_from_slice(&chunk);
+        self.slots[slot].rough.flush()
+    }
+
+    /// Records the band's levels and encodes, after its bake (a barrier between each).
+    pub(super) fn record(&self, passes: &PassPipelines, rec: &Recording<'_>, y: u32, rows: u32) -> Result<()> {
+        let regions = self.bands.regions(y, rows);
+        record_levels(self.bands, passes, &self.mip, &self.encodes, rec, &regions, false)
+    }
+
+    /// Reads slot `slot`'s encoded band back as pieces, and keeps its level-t sums for the last
+    /// submission.
+    pub(super) fn collect(&mut self, slot: usize, y: u32, rows: u32) -> Result<Vec<ChainPiece>> {
+        let regions = self.bands.regions(y, rows);
+        let pieces = pieces(self.bands, &self.bands.placed(&regions, false), &mut self.slots[slot].out)?;
+        if !self.top.is_empty() {
+            let t = regions.last().ok_or_else(|| Error::Internal("a band without levels".into()))?;
+            let sums = self.slots[slot].sums.read_f32()?;
+            let at = t.sums_off as usize * 8;
+            let n = t.w as usize * t.h as usize * 8;
+            let dst = t.row0 as usize * t.w as usize * 8;
+            self.top[dst..dst + n].copy_from_slice(&sums[at..at + n]);
+        }
+        Ok(pieces)
+    }
+
+    /// The last submission: the levels beyond t from the gathered sums, encoded. Call after
+    /// every band was collected and nothing is in flight.
+    pub(super) fn finish(&mut self, gpu: &mut Gpu) -> Result<Vec<ChainPiece>> {
+        let regions = self.bands.top_regions();
+        if regions.is_empty() {
+            return Ok(Vec::new());
+        }
+        let placed = self.bands.placed(&regions, true);
+        let texels: u64 = regions.iter().map(|r| r.w as u64 * r.h as u64).sum();
+        let out_bytes = placed.last().map_or(4, |p| (p.word * 4 + p.bytes).next_multiple_of(4));
+        let specs = [
+            BufferSpec { size: texels * SUM_BYTES, usage: MemoryUse::Upload, name: "top mip sums" },
+            BufferSpec { size: out_bytes, usage: MemoryUse::Readback, name: "top encoded levels" },
+            BufferSpec { size: 4, usage: MemoryUse::Upload, name: "no roughness in" },
+        ];
+        let [mut sums, mut out, unused] = gpu.checked_group(&specs, "the mip chain's last levels need it")?;
+        sums.as_f32_mut()[..self.top.len()].copy_from_slice(&self.top);
+        sums.flush()?;
+        let Gpu { passes, submitter, .. } = gpu;
+        for key in std::iter::once(&self.mip).chain(&self.encodes) {
+            // Binding 0 (level 0's normals) is never read from level t on.
+            passes.get(key)?.bind_set(0, &[&sums, &sums, &out, &unused]);
+        }
+        let mut recorded = Ok(());
+        submitter.submit(|rec| recorded = record_levels(self.bands, passes, &self.mip, &self.encodes, rec, &regions, true))?;
+        recorded?;
+        pieces(self.bands, &placed, &mut out)
+    }
+}
+
+/// Records levels `regions[1..]` made from the level before each, then every placed encode.
+/// In the last submission (`top`) the first region is the gathered input, not encoded again.
+fn record_levels(
+    bands: &ChainBands,
+    passes: &PassPipelines,
+    mip: &PassKey,
+    encodes: &[PassKey],
+    rec: &Recording<'_>,
+    regions: &[Region],
+    top: bool,
+) -> Result<()> {
+    let mip = passes.get(mip)?;
+    rec.barrier();
+    for pair in regions.windows(2) {
+        let (src, dst) = (pair[0], pair[1]);
+        let push = [bands.width, bands.height, dst.k, src.sums_off as u32, src.w, src.h, src.row0, dst.sums_off as u32, dst.w, dst.h];
+        rec.dispatch(mip, &push, [dst.w.div_ceil(8), dst.h.div_ceil(8), 1]);
+        rec.barrier();
+    }
+    for p in bands.placed(regions, top) {
+        let pipeline = passes.get(&encodes[p.encode])?;
+        rec.dispatch(pipeline, &encode_push(bands, &p.region, p.word), groups(encode_items(&p, bands)));
+    }
+    Ok(())
+}
+
+/// The placed pieces' bytes out of `out`.
+fn pieces(bands: &ChainBands, placed: &[Placed], out: &mut Buffer) -> Result<Vec<ChainPiece>> {
+    let words = out.read_words()?;
+    let _ = bands;
+    Ok(placed
+        .iter()
+        .map(|p| {
+            let start = p.word as usize;
+            let n = p.bytes.div_ceil(4) as usize;
+            let mut bytes: Vec<u8> = words[start..start + n].iter().flat_map(|w| w.to_le_bytes()).collect();
+            bytes.truncate(p.bytes as usize);
+            ChainPiece { encode: p.encode, level: p.region.k, offset: p.offset, bytes }
+        })
+        .collect())
+}
+
+/// The chain of a normal map already on the host (a mesh bake's): its rows uploaded band by
+/// band, each band made and encoded as a bake's would be.
+pub(super) fn chain_map(
+    gpu: &mut Gpu,
+    normals: &crate::field::NormalMap,
+    plan: super::chain_plan::ChainPlan,
+    rough_in: Option<Box<dyn HeightRows + '_>>,
+) -> Result<Vec<ChainPiece>> {
+    let (w, h) = (normals.width, normals.height);
+    let range = gpu.info().limits.max_storage_buffer_range;
+    let r = super::chain_plan::band_rows(w, h, 8, gpu.tile, |rows| w as u64 * rows * 12 <= range)?;
+    let bands = ChainBands::new(plan, w, h, r);
+    let mut run = ChainRun::new(gpu, &bands, rough_in)?;
+    let max_rows = if h < 2 * r { h } else { 2 * r - 1 };
+    let spec = [BufferSpec { size: w as u64 * max_rows as u64 * 12, usage: MemoryUse::Upload, name: "normals band" }];
+    let [mut band] = gpu.checked_group(&spec, "the mip chain of a mesh bake needs it")?;
+    let mut pieces = Vec::new();
+    let count = if h < 2 * r { 1 } else { h / r };
+    for b in 0..count {
+        let y = b * r;
+        let rows = if b + 1 == count { h - y } else { r };
+        let texels = &normals.texels[(y * w) as usize..((y + rows) * w) as usize];
+        band.as_f32_mut()[..texels.len() * 3].copy_from_slice(texels.as_flattened());
+        band.flush()?;
+        run.bind(&gpu.passes, 0, &band)?;
+        run.upload(0, rows)?;
+        let mut recorded = Ok(());
+        let Gpu { passes, submitter, .. } = &mut *gpu;
+        submitter.submit(|rec| recorded = run.record(passes, rec, y, rows))?;
+        recorded?;
+        pieces.extend(run.collect(0, y, rows)?);
+    }
+    pieces.extend(run.finish(gpu)?);
+    Ok(pieces)
+}

@@ -1,0 +1,122 @@
+//! A job's chained outputs: the mip chain its textures and roughness need ([`chain_plan`]),
+//! and their files written from the pieces the device encoded ([`write_chained`]), band by
+//! band as a bake streams ([`chained_sinks`]) or from memory.
+
+use super::resolve::Job;
+use crate::bake::{Band, BandSink, ChainContent, ChainEncode, ChainPiece, ChainPlan};
+use crate::error::{Error, Result};
+use crate::io::roughness_file::{write_roughness_exr, write_roughness_png};
+use crate::io::texture::{full_chain, level_size};
+use crate::io::{AtomicFile, Container, Content, HeightRows, MipNormals, TextureFormat, TextureLayout, TextureWriter};
+use std::sync::Arc;
+
+/// The chain of a `width` × `height` map for `job`'s chained outputs, one encode each in
+/// output order; `None` when it has none.
+pub fn chain_plan(job: &Job, width: u32, height: u32) -> Option<ChainPlan> {
+    let t = job.texture.as_ref()?;
+    let levels = t.levels(width, height);
+    let encode = |format, content, levels| ChainEncode { format, content, levels };
+    let encodes: Vec<ChainEncode> = job
+        .outputs
+        .iter()
+        .filter_map(|o| match o.content {
+            Content::NormalDds | Content::NormalKtx2 => Some(encode(t.format, ChainContent::Normals, levels)),
+            Content::RoughnessDds | Content::RoughnessKtx2 => Some(encode(TextureFormat::Bc4, ChainContent::Roughness, levels)),
+            // An EXR mip map is always the full chain.
+            Content::RoughnessExr => Some(encode(TextureFormat::R32f, ChainContent::Roughness, full_chain(width, height))),
+            Content::RoughnessPng => Some(encode(TextureFormat::R32f, ChainContent::Roughness, 1)),
+            _ => None,
+        })
+        .collect();
+    let most = encodes.iter().map(|e| e.levels).max()?;
+    Some(ChainPlan {
+        levels: most,
+        encodes,
+        slope: t.mip_normals == MipNormals::Slope,
+        rough_in: job.roughness_in.is_some(),
+        base_roughness: t.base_roughness,
+    })
+}
+
+/// The artist's roughness map as rows, checked against the map's size.
+pub fn open_rough_in(job: &Job, width: u32, height: u32) -> Result<Option<Box<dyn HeightRows>>> {
+    let Some(path) = &job.roughness_in else { return Ok(None) };
+    let rows = crate::io::open_rows(path, &crate::io::DecodeOptions::default(), None)?;
+    if (rows.width(), rows.height()) != (width, height) {
+        return Err(Error::Usage(format!(
+            "{}: the roughness map is {}x{} but the height map is {width}x{height}",
+            path.display(),
+            rows.width(),
+            rows.height()
+        )));
+    }
+    Ok(Some(rows))
+}
+
+/// Writes the chained output holding `content` (encode `encode` of the job's chain) from its
+/// pieces.
+pub fn write_chained(
+    file: &mut AtomicFile,
+    job: &Job,
+    content: Content,
+    encode: &ChainEncode,
+    (width, height): (u32, u32),
+    pieces: impl Iterator<Item = ChainPiece>,
+) -> Result<()> {
+    let t = job.texture.as_ref().ok_or_else(|| Error::Internal("a texture output without texture settings".into()))?;
+    if let Some(container) = content.container() {
+        let zstd = if container == Container::Ktx2 { t.zstd } else { None };
+        let layout = TextureLayout { container, format: encode.format, width, height, levels: encode.levels, legacy: t.dds_legacy, zstd };
+        let mut writer = TextureWriter::new(file, layout)?;
+        for p in pieces {
+            writer.write(p.level, p.offset, &p.bytes)?;
+        }
+        return writer.finish();
+    }
+    // The roughness as floats, level by level.
+    let mut levels: Vec<(u32, u32, Vec<f32>)> = (0..encode.levels)
+        .map(|k| {
+            let (w, h) = level_size(width, height, k);
+            (w, h, vec![f32::NAN; w as usize * h as usize])
+        })
+        .collect();
+    for p in pieces {
+        let level = &mut levels.get_mut(p.level as usize).ok_or_else(|| Error::Internal("a roughness piece past the chain".into()))?.2;
+        let at = p.offset as usize / 4;
+        for (d, b) in level[at..].iter_mut().zip(p.bytes.chunks_exact(4)) {
+            *d = f32::from_le_bytes([b[0], b[1], b[2], b[3]]);
+        }
+    }
+    if levels.iter().any(|l| l.2.iter().any(|v| v.is_nan())) {
+        return Err(Error::Internal("the roughness chain came back incomplete".into()));
+    }
+    match content {
+        Content::RoughnessExr => write_roughness_exr(file, levels),
+        _ => {
+            let (w, h, v) = &levels[0];
+            write_roughness_png(file, *w, *h, v)
+        }
+    }
+    .map_err(|e| e.writing(file.target()))
+}
+
+/// One sink per chained output of a streamed bake, each writing its file from the bands'
+/// pieces as they arrive.
+pub fn chained_sinks<'a>(
+    files: Vec<(&'a mut AtomicFile, Content)>,
+    job: &'a Job,
+    chain: &'a ChainPlan,
+    size: (u32, u32),
+) -> Vec<BandSink<'a>> {
+    files
+        .into_iter()
+        .zip(&chain.encodes)
+        .enumerate()
+        .map(|(e, ((file, content), encode))| -> BandSink<'a> {
+            Box::new(move |bands: &mut dyn Iterator<Item = Arc<Band>>| {
+                let pieces = bands.flat_map(move |b| b.chain.iter().filter(|p| p.encode == e).cloned().collect::<Vec<_>>());
+                write_chained(file, job, content, encode, size, pieces)
+            })
+        })
+        .collect()
+}

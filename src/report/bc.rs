@@ -1,0 +1,94 @@
+//! Block-compressed textures read back for measurement: BC5 and BC4 decoded by the `bcdec_rs`
+//! crate (not bumpbake's encoder's own arithmetic), z rebuilt as a renderer does, and the plain
+//! min/max BC4 encoder per channel that the device encoder is measured against.
+
+/// Level `width` × `height` of BC5 blocks decoded to unit normals, z = √(1 − x² − y²).
+pub fn decode_bc5(bytes: &[u8], width: u32, height: u32, snorm: bool) -> Vec<[f64; 3]> {
+    let (w, h) = (width as usize, height as usize);
+    let bw = w.div_ceil(4);
+    let mut out = vec![[0.0; 3]; w * h];
+    let mut block = [0f32; 32];
+    for (b, chunk) in bytes.chunks_exact(16).enumerate() {
+        let (bx, by) = (b % bw, b / bw);
+        bcdec_rs::bc5_float(chunk, &mut block, 8, snorm);
+        for t in 0..16 {
+            let (x, y) = (4 * bx + t % 4, 4 * by + t / 4);
+            if x < w && y < h {
+                let unit = |v: f32| if snorm { v as f64 } else { v as f64 * 2.0 - 1.0 };
+                out[y * w + x] = rebuilt(unit(block[2 * t]), unit(block[2 * t + 1]));
+            }
+        }
+    }
+    out
+}
+
+/// Level `width` × `height` of BC4 blocks decoded to values in [0, 1].
+pub fn decode_bc4(bytes: &[u8], width: u32, height: u32) -> Vec<f64> {
+    let (w, h) = (width as usize, height as usize);
+    let bw = w.div_ceil(4);
+    let mut out = vec![0.0; w * h];
+    let mut block = [0f32; 16];
+    for (b, chunk) in bytes.chunks_exact(8).enumerate() {
+        let (bx, by) = (b % bw, b / bw);
+        bcdec_rs::bc4_float(chunk, &mut block, 4, false);
+        for t in 0..16 {
+            let (x, y) = (4 * bx + t % 4, 4 * by + t / 4);
+            if x < w && y < h {
+                out[y * w + x] = block[t] as f64;
+            }
+        }
+    }
+    out
+}
+
+/// The normal a renderer rebuilds from x and y.
+pub fn rebuilt(x: f64, y: f64) -> [f64; 3] {
+    let zz = 1.0 - x * x - y * y;
+    if zz > 0.0 {
+        [x, y, zz.sqrt()]
+    } else {
+        let l = (x * x + y * y).sqrt().max(1e-300);
+        [x / l, y / l, 0.0]
+    }
+}
+
+/// BC5 unorm blocks of `normals` by the plain encoder: each channel's endpoints are its block's
+/// rounded minimum and maximum (8-value mode), each texel the nearest of the 8 values.
+pub fn plain_bc5(normals: &[[f32; 3]], width: u32, height: u32) -> Vec<u8> {
+    let (w, h) = (width as usize, height as usize);
+    let mut out = Vec::new();
+    for by in 0..h.div_ceil(4) {
+        for bx in 0..w.div_ceil(4) {
+            for c in 0..2 {
+                let v: Vec<f64> = (0..16)
+                    .map(|t| {
+                        let (x, y) = ((4 * bx + t % 4).min(w - 1), (4 * by + t / 4).min(h - 1));
+                        (normals[y * w + x][c] as f64 + 1.0) * 127.5
+                    })
+                    .collect();
+                let hi = v.iter().cloned().fold(f64::MIN, f64::max).round().clamp(0.0, 255.0) as u8;
+                let lo = v.iter().cloned().fold(f64::MAX, f64::min).round().clamp(0.0, 255.0) as u8;
+                let (e0, e1) = if hi > lo { (hi, lo) } else { (lo, lo) };
+                let palette: Vec<f64> = (0..8)
+                    .map(|i| match i {
+                        0 => e0 as f64,
+                        1 => e1 as f64,
+                        i if e0 > e1 => ((8 - i) as f64 * e0 as f64 + (i - 1) as f64 * e1 as f64) / 7.0,
+                        i if i <= 5 => ((6 - i) as f64 * e0 as f64 + (i - 1) as f64 * e1 as f64) / 5.0,
+                        6 => 0.0,
+                        _ => 255.0,
+                    })
+                    .collect();
+                let mut bits = 0u64;
+                for (t, &x) in v.iter().enumerate() {
+                    let best = (0..8).min_by(|&a, &b| (palette[a] - x).abs().total_cmp(&(palette[b] - x).abs())).unwrap_or(0);
+                    bits |= (best as u64) << (3 * t);
+                }
+                out.push(e0);
+                out.push(e1);
+                out.extend_from_slice(&bits.to_le_bytes()[..6]);
+            }
+        }
+    }
+    out
+}
