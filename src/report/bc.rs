@@ -52,41 +52,59 @@ pub fn rebuilt(x: f64, y: f64) -> [f64; 3] {
     }
 }
 
-/// BC5 unorm blocks of `normals` by the plain encoder: each channel's endpoints are its block's
-/// rounded minimum and maximum (8-value mode), each texel the nearest of the 8 values.
+/// One BC4 unorm block of the codes `v` (0…255) by the plain encoder: endpoints are the rounded
+/// minimum and maximum (8-value mode), each texel the nearest of the 8 values.
+fn plain_bc4_block(v: &[f64; 16]) -> [u8; 8] {
+    let hi = v.iter().cloned().fold(f64::MIN, f64::max).round().clamp(0.0, 255.0) as u8;
+    let lo = v.iter().cloned().fold(f64::MAX, f64::min).round().clamp(0.0, 255.0) as u8;
+    let (e0, e1) = if hi > lo { (hi, lo) } else { (lo, lo) };
+    let palette: Vec<f64> = (0..8)
+        .map(|i| match i {
+            0 => e0 as f64,
+            1 => e1 as f64,
+            i if e0 > e1 => ((8 - i) as f64 * e0 as f64 + (i - 1) as f64 * e1 as f64) / 7.0,
+            i if i <= 5 => ((6 - i) as f64 * e0 as f64 + (i - 1) as f64 * e1 as f64) / 5.0,
+            6 => 0.0,
+            _ => 255.0,
+        })
+        .collect();
+    let mut bits = 0u64;
+    for (t, &x) in v.iter().enumerate() {
+        let best = (0..8).min_by(|&a, &b| (palette[a] - x).abs().total_cmp(&(palette[b] - x).abs())).unwrap_or(0);
+        bits |= (best as u64) << (3 * t);
+    }
+    let mut out = [0u8; 8];
+    out[0] = e0;
+    out[1] = e1;
+    out[2..].copy_from_slice(&bits.to_le_bytes()[..6]);
+    out
+}
+
+/// The 16 values of the block at (bx, by) of a `w` × `h` level, edges repeated.
+fn block_of(bx: usize, by: usize, w: usize, h: usize, f: impl Fn(usize) -> f64) -> [f64; 16] {
+    std::array::from_fn(|t| f((4 * by + t / 4).min(h - 1) * w + (4 * bx + t % 4).min(w - 1)))
+}
+
+/// BC4 unorm blocks of `values` (0…1) by the plain encoder.
+pub fn plain_bc4(values: &[f32], width: u32, height: u32) -> Vec<u8> {
+    let (w, h) = (width as usize, height as usize);
+    let mut out = Vec::new();
+    for by in 0..h.div_ceil(4) {
+        for bx in 0..w.div_ceil(4) {
+            out.extend(plain_bc4_block(&block_of(bx, by, w, h, |i| values[i] as f64 * 255.0)));
+        }
+    }
+    out
+}
+
+/// BC5 unorm blocks of `normals` by the plain encoder: a plain BC4 block per channel.
 pub fn plain_bc5(normals: &[[f32; 3]], width: u32, height: u32) -> Vec<u8> {
     let (w, h) = (width as usize, height as usize);
     let mut out = Vec::new();
     for by in 0..h.div_ceil(4) {
         for bx in 0..w.div_ceil(4) {
             for c in 0..2 {
-                let v: Vec<f64> = (0..16)
-                    .map(|t| {
-                        let (x, y) = ((4 * bx + t % 4).min(w - 1), (4 * by + t / 4).min(h - 1));
-                        (normals[y * w + x][c] as f64 + 1.0) * 127.5
-                    })
-                    .collect();
-                let hi = v.iter().cloned().fold(f64::MIN, f64::max).round().clamp(0.0, 255.0) as u8;
-                let lo = v.iter().cloned().fold(f64::MAX, f64::min).round().clamp(0.0, 255.0) as u8;
-                let (e0, e1) = if hi > lo { (hi, lo) } else { (lo, lo) };
-                let palette: Vec<f64> = (0..8)
-                    .map(|i| match i {
-                        0 => e0 as f64,
-                        1 => e1 as f64,
-                        i if e0 > e1 => ((8 - i) as f64 * e0 as f64 + (i - 1) as f64 * e1 as f64) / 7.0,
-                        i if i <= 5 => ((6 - i) as f64 * e0 as f64 + (i - 1) as f64 * e1 as f64) / 5.0,
-                        6 => 0.0,
-                        _ => 255.0,
-                    })
-                    .collect();
-                let mut bits = 0u64;
-                for (t, &x) in v.iter().enumerate() {
-                    let best = (0..8).min_by(|&a, &b| (palette[a] - x).abs().total_cmp(&(palette[b] - x).abs())).unwrap_or(0);
-                    bits |= (best as u64) << (3 * t);
-                }
-                out.push(e0);
-                out.push(e1);
-                out.extend_from_slice(&bits.to_le_bytes()[..6]);
+                out.extend(plain_bc4_block(&block_of(bx, by, w, h, |i| (normals[i][c] as f64 + 1.0) * 127.5)));
             }
         }
     }
