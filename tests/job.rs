@@ -38,6 +38,14 @@ const SAMPLES: &[(&str, &str, &str)] = &[
     ("compression", "zip", r#""zip""#),
     ("bits", "8", "8"),
     ("png-compression", "high", r#""high""#),
+    ("format", "bc5-snorm", r#""bc5-snorm""#),
+    ("dds-legacy", "", "true"),
+    ("zstd", "19", "19"),
+    ("mips", "4", "4"),
+    ("mip-normals", "slope", r#""slope""#),
+    ("roughness", "r.dds", r#""r.dds""#),
+    ("base-roughness", "0.25", "0.25"),
+    ("roughness-in", "rough.png", r#""rough.png""#),
     ("mesh", "m.obj", r#""m.obj""#),
     ("space", "tangent", r#""tangent""#),
     ("padding", "3", "3"),
@@ -116,7 +124,22 @@ fn the_cache_key_is_canonical_versioned_and_changes_with_every_setting() {
         JobSpec { wrap_v: Some(bumpbake::Wrap::Repeat), ..base.clone() },
         JobSpec { output: vec!["m.png".into()], ..base.clone() },
         JobSpec { preview: Some("p.png".into()), ..base.clone() },
+        JobSpec { output: vec!["n.dds".into()], ..base.clone() },
     ];
+    // Texture settings are keyed: each one changes a texture job's key.
+    let texture = JobSpec { output: vec!["n.ktx2".into()], roughness: Some("r.png".into()), ..base.clone() };
+    let texture_key = job_key(&job(&texture));
+    let variants = [
+        JobSpec { format: Some(bumpbake::io::TextureFormat::Rgba8), ..texture.clone() },
+        JobSpec { mips: Some(3), ..texture.clone() },
+        JobSpec { zstd: Some(5), ..texture.clone() },
+        JobSpec { mip_normals: Some(bumpbake::io::MipNormals::Slope), ..texture.clone() },
+        JobSpec { base_roughness: Some(0.5), ..texture.clone() },
+        JobSpec { roughness_in: Some("rough.png".into()), ..texture.clone() },
+    ];
+    for spec in &variants {
+        assert_ne!(job_key(&job(spec)), texture_key, "{spec:?}");
+    }
     for spec in &changed {
         assert_ne!(job_key(&job(spec)), key, "{spec:?}");
     }

@@ -51,7 +51,7 @@ fn exr_normals(path: &Path) -> bumpbake::NormalMap {
 fn dds_levels(path: &Path) -> (ddsfile::Dds, Vec<Vec<u8>>) {
     let dds = ddsfile::Dds::read(std::fs::File::open(path).unwrap()).unwrap();
     let (w, h) = (dds.get_width(), dds.get_height());
-    let block = match dds.get_dxgi_format().or_else(|| None) {
+    let block = match dds.get_dxgi_format() {
         Some(ddsfile::DxgiFormat::BC4_UNorm) => 8,
         _ => 16,
     };
@@ -78,8 +78,8 @@ fn mean_angle(a: &[[f64; 3]], b: &[[f32; 3]]) -> f64 {
 #[test]
 fn bc5_beats_the_plain_encoder_on_smooth_steep_and_sharp_maps() {
     let dir = tempfile::tempdir().unwrap();
-    let maps: [(&str, fn(f64, f64) -> f64, &str, f64); 3] =
-        [("smooth", smooth, "10", 0.2), ("steep", smooth, "120", f64::INFINITY), ("sharp", sharp, "8", f64::INFINITY)];
+    type Map = (&'static str, fn(f64, f64) -> f64, &'static str, f64);
+    let maps: [Map; 3] = [("smooth", smooth, "10", 0.2), ("steep", smooth, "120", f64::INFINITY), ("sharp", sharp, "8", f64::INFINITY)];
     for (name, f, strength, bound) in maps {
         let input = height_map(dir.path(), &format!("{name}.png"), 256, 192, f);
         let (dds, exr) = (dir.path().join(format!("{name}.dds")), dir.path().join(format!("{name}.exr")));
@@ -206,7 +206,8 @@ fn bytes_do_not_depend_on_bands_or_runs() {
     for (i, tile) in [None, Some("8"), None, Some("16")].into_iter().enumerate() {
         let dds = dir.path().join(format!("{i}.dds"));
         let rough = dir.path().join(format!("{i}_r.ktx2"));
-        let mut args = vec![input.to_str().unwrap(), "-o", dds.to_str().unwrap(), "--roughness", rough.to_str().unwrap(), "--strength", "5"];
+        let mut args =
+            vec![input.to_str().unwrap(), "-o", dds.to_str().unwrap(), "--roughness", rough.to_str().unwrap(), "--strength", "5"];
         if let Some(t) = tile {
             args.extend(["--tile", t]);
         }
@@ -240,10 +241,22 @@ fn roughness_levels_match_the_f64_reference_with_a_base_and_with_a_map() {
     let rough_map = height_map(dir.path(), "rough.png", w, h, |u, v| 0.2 + 0.6 * u * v);
     let rough_codes: Vec<f32> = bumpbake::io::load_height(&rough_map, &Default::default()).unwrap().texels().to_vec();
     let [exr, r_exr, r_dds, r_png] = ["n.exr", "r.exr", "r.dds", "r.png"].map(|n| dir.path().join(n));
-    let cases: [(&[&str], Option<&[f32]>, f64); 2] = [(&["--base-roughness", "0.3"], None, 0.3), (&["--roughness-in", rough_map.to_str().unwrap()], Some(&rough_codes), 0.0)];
+    type Case<'a> = (&'a [&'a str], Option<&'a [f32]>, f64);
+    let cases: [Case; 2] =
+        [(&["--base-roughness", "0.3"], None, 0.3), (&["--roughness-in", rough_map.to_str().unwrap()], Some(&rough_codes), 0.0)];
     for (extra, map, base) in cases {
         for (out, tile) in [(&r_exr, None), (&r_dds, Some("8")), (&r_png, None)] {
-            let mut args = vec![input.to_str().unwrap(), "-o", exr.to_str().unwrap(), "--depth", "f32", "--roughness", out.to_str().unwrap(), "--strength", "6"];
+            let mut args = vec![
+                input.to_str().unwrap(),
+                "-o",
+                exr.to_str().unwrap(),
+                "--depth",
+                "f32",
+                "--roughness",
+                out.to_str().unwrap(),
+                "--strength",
+                "6",
+            ];
             args.extend_from_slice(extra);
             if let Some(t) = tile {
                 args.extend(["--tile", t]);
@@ -431,7 +444,11 @@ fn texture_settings_that_cannot_hold_are_refused_with_one_line_and_no_file() {
     // A roughness map of another size: refused before any file is renamed in.
     let rough = dir.path().join("r.dds");
     let Some(mut cmd) = cli() else { return };
-    let run = cmd.arg("bake").args([i, "-o", o, "--roughness", rough.to_str().unwrap(), "--roughness-in", small.to_str().unwrap()]).output().unwrap();
+    let run = cmd
+        .arg("bake")
+        .args([i, "-o", o, "--roughness", rough.to_str().unwrap(), "--roughness-in", small.to_str().unwrap()])
+        .output()
+        .unwrap();
     let err = String::from_utf8_lossy(&run.stderr);
     assert_eq!(run.status.code(), Some(2), "{err}");
     assert!(err.contains("the roughness map is 16x16 but the height map is 32x32"), "{err}");
@@ -446,7 +463,19 @@ fn a_scene_writes_the_same_texture_bytes_as_bake_and_a_mesh_bakes_to_dds() {
     let input = height_map(dir.path(), "h.png", 64, 48, sharp);
     let dds = dir.path().join("bake.dds");
     let rough = dir.path().join("bake_r.ktx2");
-    if !bake(&[input.to_str().unwrap(), "-o", dds.to_str().unwrap(), "--roughness", rough.to_str().unwrap(), "--mips", "5", "--zstd", "9", "--base-roughness", "0.25"]) {
+    if !bake(&[
+        input.to_str().unwrap(),
+        "-o",
+        dds.to_str().unwrap(),
+        "--roughness",
+        rough.to_str().unwrap(),
+        "--mips",
+        "5",
+        "--zstd",
+        "9",
+        "--base-roughness",
+        "0.25",
+    ]) {
         return;
     }
     let scene = dir.path().join("scene.toml");
@@ -473,10 +502,26 @@ fn a_scene_writes_the_same_texture_bytes_as_bake_and_a_mesh_bakes_to_dds() {
 
     // A mesh's tangent-space bake, chained from its normals on the host.
     let mesh = dir.path().join("quad.obj");
-    std::fs::write(&mesh, "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvn 0 0 1\nf 1/1/1 2/2/1 3/3/1\nf 1/1/1 3/3/1 4/4/1\n").unwrap();
+    std::fs::write(
+        &mesh,
+        "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvn 0 0 1\nf 1/1/1 2/2/1 3/3/1\nf 1/1/1 3/3/1 4/4/1\n",
+    )
+    .unwrap();
     let mesh_dds = dir.path().join("mesh.dds");
     let mesh_exr = dir.path().join("mesh.exr");
-    assert!(bake(&[input.to_str().unwrap(), "--mesh", mesh.to_str().unwrap(), "--space", "tangent", "-o", mesh_dds.to_str().unwrap(), "-o", mesh_exr.to_str().unwrap(), "--depth", "f32"]));
+    assert!(bake(&[
+        input.to_str().unwrap(),
+        "--mesh",
+        mesh.to_str().unwrap(),
+        "--space",
+        "tangent",
+        "-o",
+        mesh_dds.to_str().unwrap(),
+        "-o",
+        mesh_exr.to_str().unwrap(),
+        "--depth",
+        "f32"
+    ]));
     let truth = exr_normals(&mesh_exr);
     let (_, levels) = dds_levels(&mesh_dds);
     assert!(mean_angle(&decode_bc5(&levels[0], 64, 48, false), &truth.texels) < 0.5);

@@ -6,6 +6,7 @@ pub mod baker;
 pub mod band;
 pub mod chain;
 pub mod chain_plan;
+mod chain_tiles;
 mod gpu;
 pub mod mesh;
 pub mod options;

@@ -31,10 +31,10 @@ pub fn decode_bc4(bytes: &[u8], width: u32, height: u32) -> Vec<f64> {
     for (b, chunk) in bytes.chunks_exact(8).enumerate() {
         let (bx, by) = (b % bw, b / bw);
         bcdec_rs::bc4_float(chunk, &mut block, 4, false);
-        for t in 0..16 {
+        for (t, v) in block.iter().enumerate() {
             let (x, y) = (4 * bx + t % 4, 4 * by + t / 4);
             if x < w && y < h {
-                out[y * w + x] = block[t] as f64;
+                out[y * w + x] = *v as f64;
             }
         }
     }
@@ -103,7 +103,7 @@ pub fn plain_bc5(normals: &[[f32; 3]], width: u32, height: u32) -> Vec<u8> {
     let mut out = Vec::new();
     for by in 0..h.div_ceil(4) {
         for bx in 0..w.div_ceil(4) {
-            for c in 0..2 {
+            for c in [0, 1] {
                 out.extend(plain_bc4_block(&block_of(bx, by, w, h, |i| (normals[i][c] as f64 + 1.0) * 127.5)));
             }
         }
