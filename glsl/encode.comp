@@ -99,25 +99,39 @@ float v[16];
 float wt[16];
 bool valid[16];
 
-// Encodes the channel in v[] with endpoints e0, e1: each texel takes its nearest value.
+// Encodes the channel in v[] with endpoints e0, e1: each texel takes its nearest value. The
+// interpolated values are evenly spaced, so the nearest is a rounding, not a search.
 Bc4 with_endpoints(int e0, int e1) {
     Bc4 b = Bc4(e0, e1, 0.0, 0u, 0u);
+    float a0 = float(e0), a1 = float(e1);
     for (uint t = 0u; t < 16u; t++) {
-        uint best = 0u;
-        float bd = 1e30;
-        for (uint idx = 0u; idx < 8u; idx++) {
-            float d = abs(v[t] - palette(e0, e1, idx));
-            if (d < bd) {
-                bd = d;
-                best = idx;
+        uint idx;
+        float value;
+        if (e0 > e1) {
+            // 8 values from e1 (q = 0) to e0 (q = 7).
+            float q = clamp(round((v[t] - a1) * (7.0 / (a0 - a1))), 0.0, 7.0);
+            idx = q == 7.0 ? 0u : q == 0.0 ? 1u : 8u - uint(q);
+            value = palette(e0, e1, idx);
+        } else {
+            // 6 values from e0 (q = 0) to e1 (q = 5), and the two extremes.
+            float q = e1 > e0 ? clamp(round((v[t] - a0) * (5.0 / (a1 - a0))), 0.0, 5.0) : 0.0;
+            idx = q == 0.0 ? 0u : q == 5.0 ? 1u : uint(q) + 1u;
+            value = palette(e0, e1, idx);
+            if (abs(v[t] - LO) < abs(v[t] - value)) {
+                idx = 6u;
+                value = LO;
+            }
+            if (abs(v[t] - HI) < abs(v[t] - value)) {
+                idx = 7u;
+                value = HI;
             }
         }
         if (valid[t]) {
-            b.err += wt[t] * bd * bd;
+            b.err += wt[t] * (v[t] - value) * (v[t] - value);
         }
         uint p = 3u * t;
-        if (p < 32u) b.lo |= best << p;
-        if (p + 3u > 32u) b.hi |= p < 32u ? best >> (32u - p) : best << (p - 32u);
+        if (p < 32u) b.lo |= idx << p;
+        if (p + 3u > 32u) b.hi |= p < 32u ? idx >> (32u - p) : idx << (p - 32u);
     }
     return b;
 }
@@ -165,6 +179,20 @@ Bc4 refine(Bc4 b) {
     return best;
 }
 
+// The best of b and its endpoints moved by one code each way (the mode kept).
+Bc4 nudge(Bc4 b) {
+    Bc4 best = b;
+    for (int d0 = -1; d0 <= 1; d0++) {
+        for (int d1 = -1; d1 <= 1; d1++) {
+            int e0 = clamp(b.e0 + d0, int(LO), int(HI)), e1 = clamp(b.e1 + d1, int(LO), int(HI));
+            if ((d0 == 0 && d1 == 0) || (e0 > e1) != (b.e0 > b.e1)) continue;
+            Bc4 c = with_endpoints(e0, e1);
+            if (c.err < best.err) best = c;
+        }
+    }
+    return best;
+}
+
 // The two best encodings of the channel in v[]: [0] the best.
 void encode_bc4(out Bc4 first, out Bc4 second) {
     float mn = 1e30, mx = -1e30, imn = 1e30, imx = -1e30;
@@ -182,8 +210,10 @@ void encode_bc4(out Bc4 first, out Bc4 second) {
     Bc4 c[3];
     // The block's range in the 8-value mode (a flat block is one value either way).
     c[0] = h > l ? with_endpoints(h, l) : with_endpoints(l, l);
-    c[1] = h > l ? refine(refine(c[0])) : c[0];
-    c[2] = imn <= imx ? refine(with_endpoints(int(floor(imn)), int(ceil(imx)))) : c[0];
+    c[1] = h > l ? nudge(refine(c[0])) : c[0];
+    // The 6-value mode only where a value lies at an extreme, which it then holds exactly.
+    bool extremes = mn <= LO + 2.0 || mx >= HI - 2.0;
+    c[2] = extremes && imn <= imx ? refine(with_endpoints(int(floor(imn)), int(ceil(imx)))) : c[1];
     // The best two, the better first.
     uint a = 0u;
     for (uint i = 1u; i < 3u; i++) {

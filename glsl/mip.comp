@@ -44,11 +44,26 @@ void main() {
     if (p.y + 1u == pc.dst_h) {
         y_end = pc.src_h > 2u * p.y + 2u ? 2u * p.y + 3u : y_end;
     }
-    Texel t = source(2u * p.x, 2u * p.y);
-    for (uint y = 2u * p.y; y < y_end; y++) {
-        for (uint x = 2u * p.x; x < x_end; x++) {
-            if (x != 2u * p.x || y != 2u * p.y) {
-                t = merge(t, source(x, y));
+    Texel t;
+    if (x_end == 2u * p.x + 2u && y_end == 2u * p.y + 2u) {
+        // Four children (all but an odd level's last row and column): the scatter of the
+        // union is theirs plus each one's count times its mean's squared distance from the
+        // union's mean (deviations from the mean, so nothing cancels).
+        Texel c0 = source(2u * p.x, 2u * p.y), c1 = source(2u * p.x + 1u, 2u * p.y);
+        Texel c2 = source(2u * p.x, 2u * p.y + 1u), c3 = source(2u * p.x + 1u, 2u * p.y + 1u);
+        vec3 s = c0.s + c1.s + c2.s + c3.s;
+        float n = c0.n + c1.n + c2.n + c3.n;
+        vec3 m = s / n;
+        vec3 d0 = c0.s / c0.n - m, d1 = c1.s / c1.n - m, d2 = c2.s / c2.n - m, d3 = c3.s / c3.n - m;
+        float d = c0.d + c1.d + c2.d + c3.d + c0.n * dot(d0, d0) + c1.n * dot(d1, d1) + c2.n * dot(d2, d2) + c3.n * dot(d3, d3);
+        t = Texel(s, d, n, c0.rough + c1.rough + c2.rough + c3.rough, c0.slope + c1.slope + c2.slope + c3.slope);
+    } else {
+        t = source(2u * p.x, 2u * p.y);
+        for (uint y = 2u * p.y; y < y_end; y++) {
+            for (uint x = 2u * p.x; x < x_end; x++) {
+                if (x != 2u * p.x || y != 2u * p.y) {
+                    t = merge(t, source(x, y));
+                }
             }
         }
     }

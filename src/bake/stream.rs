@@ -252,7 +252,7 @@ impl BandPipeline<'_> {
         }
         let texels = plan.width as usize * plan.height as usize;
         // Collected straight into texels: the whole map exists once, not as floats and again.
-        let mut normals: Option<Vec<[f32; 3]>> = plan.variant.normals().then(|| Vec::with_capacity(texels));
+        let mut normals: Option<Vec<[f32; 3]>> = (plan.variant.normals() && plan.read_normals).then(|| Vec::with_capacity(texels));
         let mut derivatives: Option<Vec<[f32; 2]>> = plan.variant.derivatives().then(|| Vec::with_capacity(texels));
         let mut chain: Vec<super::chain::ChainPiece> = Vec::new();
         let mut sinks: Vec<BandSink<'_>> = Vec::new();

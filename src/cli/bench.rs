@@ -25,6 +25,11 @@ pub struct BenchArgs {
     #[arg(long, default_value = "4096,8192", value_name = "N,N,..", value_delimiter = ',')]
     peer_sizes: Vec<u32>,
 
+    /// Sizes of the BC5 texture pipelines (bumpbake's DDS against bumpbake's PNG then
+    /// nvcompress, and nvcompress -tonormal); 0 skips them.
+    #[arg(long, default_value = "4096,8192", value_name = "N,N,..", value_delimiter = ',')]
+    bc5_sizes: Vec<u32>,
+
     /// Measure only the roofline probe (shader tuning); writes nothing.
     #[arg(long, hide_short_help = true)]
     roofline_only: bool,
@@ -59,6 +64,7 @@ pub fn run(args: BenchArgs) -> Result<(), Error> {
         sizes: args.sizes,
         repeats: args.repeats,
         peer_sizes: args.peer_sizes.into_iter().filter(|&n| n > 0).collect(),
+        bc5_sizes: args.bc5_sizes.into_iter().filter(|&n| n > 0).collect(),
         device: args.device.device,
         roofline_only: args.roofline_only,
     };

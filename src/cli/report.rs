@@ -83,6 +83,8 @@ pub fn run(args: ReportArgs) -> Result<(), Error> {
             }
         );
     }
+    println!("\ncompressed textures (16-bit input, Sobel; BC5 decoded by bcdec_rs, z rebuilt):");
+    print!("{}", report::textures::table(&result));
     let title = format!("bumpbake: angle error against wall time, {} ({}x{} fields)", result.device, result.size, result.size);
     let svg = chart::svg(&summary, &title).map_err(Error::Internal)?;
     let json = serde_json::json!({ "report": result, "summary": summary });

@@ -28,6 +28,8 @@ pub struct BenchOptions {
     pub repeats: usize,
     /// Sizes the other bakers run on; empty skips them.
     pub peer_sizes: Vec<u32>,
+    /// Sizes the BC5 pipelines run on (`report/bench_bc5.rs`); empty skips them.
+    pub bc5_sizes: Vec<u32>,
     /// Device to bake on.
     pub device: Option<usize>,
     /// Measure only the roofline probe (for shader tuning).
@@ -112,6 +114,8 @@ pub struct BenchResults {
     pub startup: Startup,
     /// Other bakers, and bumpbake's CLI on the same inputs and output depth.
     pub peers: Vec<PeerRow>,
+    /// The BC5 texture pipelines.
+    pub bc5: Vec<super::bench_bc5::Bc5Row>,
 }
 
 /// What the first bake pays.
@@ -293,6 +297,7 @@ pub fn run(options: &BenchOptions) -> Result<BenchResults> {
             compression: none,
             startup,
             peers: Vec::new(),
+            bc5: Vec::new(),
         });
     }
     eprintln!("bench: compression ...");
@@ -338,6 +343,7 @@ pub fn run(options: &BenchOptions) -> Result<BenchResults> {
     drop(map);
 
     let peers = super::peers::run(dir, &options.peer_sizes, repeats)?;
+    let bc5 = super::bench_bc5::run(dir, &options.bc5_sizes, repeats)?;
     Ok(BenchResults {
         device,
         machine: machine(),
@@ -348,6 +354,7 @@ pub fn run(options: &BenchOptions) -> Result<BenchResults> {
         compression,
         startup,
         peers,
+        bc5,
     })
 }
 
@@ -405,6 +412,10 @@ pub fn table(r: &BenchResults) -> String {
             let t = p.seconds.map_or("–".into(), |t| format!("{:.3} ({:.3}–{:.3})", t.median, t.min, t.max));
             s += &format!("| {} | {}² | {} | {} | {} |\n", p.tool, p.size, p.output, t, p.note);
         }
+    }
+    if !r.bc5.is_empty() {
+        s += "\nA 16-bit PNG height map (smooth, closed form) to a BC5 DDS with its full mip chain, whole commands, median of runs:\n\n";
+        s += &super::bench_bc5::table(&r.bc5);
     }
     s
 }

@@ -7,6 +7,8 @@ pub mod bc;
 #[cfg(feature = "bench")]
 pub mod bench;
 #[cfg(feature = "bench")]
+pub mod bench_bc5;
+#[cfg(feature = "bench")]
 pub mod bench_mesh;
 pub mod chart;
 pub mod fields;
@@ -16,5 +18,6 @@ pub mod spread;
 pub mod stress;
 #[cfg(feature = "bench")]
 pub mod terrain;
+pub mod textures;
 
 pub use accuracy::{AccuracyReport, AngleStats, Precision, ReportOptions, SummaryRow};

@@ -29,7 +29,7 @@ pub struct PeerRow {
 /// The longest one peer run may take.
 const LIMIT: Duration = Duration::from_secs(300);
 
-fn find(tool: &str, dir: &Path) -> Option<PathBuf> {
+pub(crate) fn find(tool: &str, dir: &Path) -> Option<PathBuf> {
     let local = dir.join("tools/bin").join(tool);
     if local.is_file() {
         return Some(local);
@@ -38,7 +38,7 @@ fn find(tool: &str, dir: &Path) -> Option<PathBuf> {
 }
 
 /// Runs `cmd` once: wall time, or why it did not finish.
-fn time(cmd: &mut Command) -> std::result::Result<Duration, String> {
+pub(crate) fn time(cmd: &mut Command) -> std::result::Result<Duration, String> {
     let t = Instant::now();
     let mut child = cmd.stdout(Stdio::null()).stderr(Stdio::piped()).spawn().map_err(|e| e.to_string())?;
     loop {
