@@ -6,11 +6,11 @@ CARGO ?= cargo
 # Build: shaderc/glslang/SPIRV-Tools static libraries and a C++ toolchain for libstdc++.
 # Tests: OpenImageIO's oiiotool as an independent EXR/PNG reader.
 PACKAGES := libvulkan1 mesa-vulkan-drivers vulkan-validationlayers \
-            libshaderc-dev glslang-dev spirv-tools g++ openimageio-tools
+            libshaderc-dev glslang-dev spirv-tools g++ openimageio-tools python3-pil libnvtt-bin
 
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: deps lint bake test test-farm report stress bench bench-peers bench-batch bench-mesh example clean
+.PHONY: deps lint bake test test-farm report stress bench bench-peers bench-batch bench-mesh example pictures clean
 
 deps:
 	@missing=$$(for p in $(PACKAGES); do dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q 'install ok installed' || echo $$p; done); \
@@ -20,16 +20,19 @@ deps:
 	fi
 	@command -v $(CARGO) >/dev/null || { echo "cargo not found: install a Rust toolchain (1.85 or newer, e.g. with rustup)"; exit 1; }
 
-# Bakes examples/height.png into out/height_n.exr, out/height_n.png and a lit preview, then for
+# Bakes examples/height.png into out/height_n.exr, out/height_n.png and a lit preview, and into
+# DDS/KTX2 textures with their mip chains and the roughness chain, then for
 # the example cube mesh (examples/cube.obj) with a preview of the lit mesh.
 bake: deps
 	$(CARGO) build --release --locked
 	mkdir -p out
 	./target/release/bumpbake bake examples/height.png -o out/height_n.exr -o out/height_n.png \
 	  --preview out/height_preview.png --strength 16 --timings
+	./target/release/bumpbake bake examples/height.png -o out/height_n.dds -o out/height_n.ktx2 \
+	  --roughness out/height_r.dds --strength 16
 	./target/release/bumpbake bake examples/height.png --mesh examples/cube.obj -o out/cube_n.png \
 	  --preview out/cube_preview.png --strength 8 --timings
-	@echo "wrote out/height_n.exr, out/height_n.png and out/height_preview.png, out/cube_n.png and out/cube_preview.png"
+	@echo "wrote out/height_n.exr, out/height_n.png, out/height_preview.png, out/height_n.dds, out/height_n.ktx2 and out/height_r.dds (BC5/BC4 with their mip chains), out/cube_n.png and out/cube_preview.png"
 
 # The habits CI checks: rustfmt (rustfmt.toml), clippy with every warning an error (with and
 # without the default `bench` feature), and the library's docs without a broken link.
@@ -91,6 +94,10 @@ bench-mesh: deps
 example:
 	$(CARGO) run --example make_example
 	$(CARGO) run --example make_meshes
+
+# Redraws the README's mip-chain pictures (docs/mips_*.png) from make bake's textures.
+pictures: bake
+	$(CARGO) run --release --locked --example make_mip_pictures -- out/height_n.dds out/height_r.dds docs
 
 clean:
 	$(CARGO) clean

@@ -98,7 +98,7 @@ fn print_timings(baker: &Baker, plan: &JobPlan, run: &JobRun, [open, device, tot
     eprintln!("upload:   {:9.3} ms (gather tiles with halos)", ms(s.upload));
     match s.dispatch_gpu {
         Some(gpu) => eprintln!(
-            "dispatch: {:9.3} ms GPU (timestamps), {:.3} ms waited, {:.1} Mpx/s GPU",
+            "dispatch: {:9.3} ms GPU (timestamps; the bands' mips and encodes included), {:.3} ms waited, {:.1} Mpx/s GPU",
             ms(gpu),
             ms(s.dispatch_wall),
             mpx / gpu.as_secs_f64().max(1e-9)
@@ -106,6 +106,9 @@ fn print_timings(baker: &Baker, plan: &JobPlan, run: &JobRun, [open, device, tot
         None => eprintln!("dispatch: {:9.3} ms waited (device has no timestamps)", ms(s.dispatch_wall)),
     }
     eprintln!("readback: {:9.3} ms", ms(s.readback));
+    if !s.chain_top.is_zero() {
+        eprintln!("mips:     {:9.3} ms (the levels made after every band, and their encodes)", ms(s.chain_top));
+    }
     eprintln!(
         "waits:    {:9.3} ms for the decoder, {:.3} ms for the encoders, {:.3} ms encoding after the last band",
         ms(s.decode_wait),
