@@ -206,9 +206,10 @@ void encode_bc4(out Bc4 first, out Bc4 second) {
             imx = max(imx, v[t]);
         }
     }
-    int h = int(round(mx)), l = int(round(mn));
+    // The codes around the block's range, so that a flat block between two codes (x = 0 in
+    // UNORM is code 127.5) still gets the 8-value mode's steps between them.
+    int h = int(ceil(mx)), l = int(floor(mn));
     Bc4 c[3];
-    // The block's range in the 8-value mode (a flat block is one value either way).
     c[0] = h > l ? with_endpoints(h, l) : with_endpoints(l, l);
     c[1] = h > l ? nudge(refine(c[0])) : c[0];
     // The 6-value mode only where a value lies at an extreme, which it then holds exactly.

@@ -526,3 +526,37 @@ fn a_scene_writes_the_same_texture_bytes_as_bake_and_a_mesh_bakes_to_dds() {
     let (_, levels) = dds_levels(&mesh_dds);
     assert!(mean_angle(&decode_bc5(&levels[0], 64, 48, false), &truth.texels) < 0.5);
 }
+
+#[test]
+fn a_16384_map_chains_in_bands_whose_buffers_and_gathered_levels_stay_small() {
+    use bumpbake::bake::{BakePlan, ChainContent, ChainEncode, ChainPlan, Packing};
+    use bumpbake::vk::DeviceLimits;
+    // lavapipe's limits; the plan is made before any GPU object exists.
+    let limits = DeviceLimits { max_storage_buffer_range: 128 << 20, max_workgroup_count: [65535, 65535], memory_budget: 2 << 30 };
+    let n = 16384;
+    let plan = BakePlan::new(n, n, &bumpbake::BakeSettings::default(), bumpbake::Outputs::NORMALS, Packing::F32, &limits, None).unwrap();
+    let levels = full_chain(n, n);
+    let encodes = vec![
+        ChainEncode { format: bumpbake::io::TextureFormat::Bc5, content: ChainContent::Normals, levels },
+        ChainEncode { format: bumpbake::io::TextureFormat::Bc4, content: ChainContent::Roughness, levels },
+    ];
+    let chain = ChainPlan { levels, encodes, slope: false, rough_in: false, base_roughness: 0.0 };
+    let plan = plan.with_chain(chain, false, &limits, None).unwrap();
+    let bands = plan.chain.as_ref().unwrap();
+    // Bands of R = 2^m whole rows, the last taking the rest; level t = m − 2 is the last made in
+    // a band, four rows of it per band.
+    assert!(bands.band_rows.is_power_of_two() && bands.band_rows >= 8);
+    assert_eq!(bands.in_band, bands.band_rows.trailing_zeros() - 2);
+    assert!(plan.tiles.iter().all(|t| t.x == 0 && t.width == n && t.y % bands.band_rows == 0));
+    assert_eq!(plan.tiles.iter().map(|t| t.height as u64).sum::<u64>(), n as u64);
+    // What one submission slot holds (heights, normals, sums, encoded bytes), twice, and the
+    // level-t sums gathered for the last submission: far below the 16384² map's own 3 GiB of
+    // float normals, and within 1 GiB.
+    let slot: u64 = plan.buffers.iter().map(|b| b.bytes).sum::<u64>() + bands.sums_bytes + bands.out_bytes;
+    let top = bands.top_regions().first().map_or(0, |r| r.w as u64 * r.h as u64 * 32);
+    assert!(2 * slot + top < 256 << 20, "slots {slot} bytes, gathered {top} bytes");
+    assert!(plan.read_normals == false && plan.buffers.iter().all(|b| b.bytes <= limits.max_storage_buffer_range));
+    // Every level's size is known now: the file's size before its first byte.
+    let bytes: u64 = (0..levels).map(|k| level_size(n, n, k)).map(|(w, h)| bumpbake::io::TextureFormat::Bc5.level_bytes(w, h)).sum();
+    assert_eq!(bytes, 357_913_968, "the 15 levels of a 16384² BC5");
+}
