@@ -50,16 +50,24 @@ fn main() {
         std::process::exit(2);
     };
     let (w, h, n) = levels(normal, 16);
-    let decoded: Vec<Vec<[f64; 3]>> = n.iter().enumerate().map(|(k, b)| {
-        let (lw, lh) = level_size(w, h, k as u32);
-        decode_bc5(b, lw, lh, false)
-    }).collect();
+    let decoded: Vec<Vec<[f64; 3]>> = n
+        .iter()
+        .enumerate()
+        .map(|(k, b)| {
+            let (lw, lh) = level_size(w, h, k as u32);
+            decode_bc5(b, lw, lh, false)
+        })
+        .collect();
     let code = |v: f64| ((v * 0.5 + 0.5).clamp(0.0, 1.0) * 255.0).round() as u8;
     strip(w, h, decoded.len(), |k, i| decoded[k][i].map(code), &format!("{dir}/mips_normal.png"));
     let (w, h, r) = levels(rough, 8);
-    let decoded: Vec<Vec<f64>> = r.iter().enumerate().map(|(k, b)| {
-        let (lw, lh) = level_size(w, h, k as u32);
-        decode_bc4(b, lw, lh)
-    }).collect();
+    let decoded: Vec<Vec<f64>> = r
+        .iter()
+        .enumerate()
+        .map(|(k, b)| {
+            let (lw, lh) = level_size(w, h, k as u32);
+            decode_bc4(b, lw, lh)
+        })
+        .collect();
     strip(w, h, decoded.len(), |k, i| [(decoded[k][i] * 255.0).round() as u8; 3], &format!("{dir}/mips_roughness.png"));
 }

@@ -555,7 +555,7 @@ fn a_16384_map_chains_in_bands_whose_buffers_and_gathered_levels_stay_small() {
     let slot: u64 = plan.buffers.iter().map(|b| b.bytes).sum::<u64>() + bands.sums_bytes + bands.out_bytes;
     let top = bands.top_regions().first().map_or(0, |r| r.w as u64 * r.h as u64 * 32);
     assert!(2 * slot + top < 256 << 20, "slots {slot} bytes, gathered {top} bytes");
-    assert!(plan.read_normals == false && plan.buffers.iter().all(|b| b.bytes <= limits.max_storage_buffer_range));
+    assert!(!plan.read_normals && plan.buffers.iter().all(|b| b.bytes <= limits.max_storage_buffer_range));
     // Every level's size is known now: the file's size before its first byte.
     let bytes: u64 = (0..levels).map(|k| level_size(n, n, k)).map(|(w, h)| bumpbake::io::TextureFormat::Bc5.level_bytes(w, h)).sum();
     assert_eq!(bytes, 357_913_968, "the 15 levels of a 16384² BC5");

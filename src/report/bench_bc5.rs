@@ -72,6 +72,9 @@ fn mean_angle(a: &[[f64; 3]], b: impl Iterator<Item = [f64; 3]>) -> f64 {
     sum / n.max(1) as f64
 }
 
+/// A pipeline: its name, its commands (program, arguments), the DDS it writes, a note.
+type Pipeline<'a> = (&'a str, Vec<(PathBuf, Vec<String>)>, &'a PathBuf, &'a str);
+
 /// Every pipeline at each of `sizes`, `repeats` runs each.
 pub fn run(dir: &Path, sizes: &[u32], repeats: usize) -> Result<Vec<Bc5Row>> {
     let out = dir.join("out");
@@ -101,7 +104,7 @@ pub fn run(dir: &Path, sizes: &[u32], repeats: usize) -> Result<Vec<Bc5Row>> {
         let own = crate::io::decode_normals(&std::fs::read(&f32_path).map_err(|e| Error::io(&f32_path, e))?)?;
         let own_iter = || own.texels.iter().map(|n| n.map(|c| c as f64));
         let (dds, png8, two, tonormal) = (out.join("bb.dds"), out.join("bb8.png"), out.join("two.dds"), out.join("tonormal.dds"));
-        let pipelines: Vec<(&str, Vec<(PathBuf, Vec<String>)>, &PathBuf, &str)> = vec![
+        let pipelines: Vec<Pipeline<'_>> = vec![
             ("bumpbake -o n.dds (BC5, full mips)", vec![(me.clone(), bake(&["-o".into(), s(&dds)]))], &dds, ""),
             (
                 "bumpbake 8-bit PNG → nvcompress -normal -bc5",
