@@ -98,10 +98,15 @@ fn print_timings(baker: &Baker, plan: &JobPlan, run: &JobRun, [open, device, tot
     eprintln!("upload:   {:9.3} ms (gather tiles with halos)", ms(s.upload));
     match s.dispatch_gpu {
         Some(gpu) => eprintln!(
-            "dispatch: {:9.3} ms GPU (timestamps; the bands' mips and encodes included), {:.3} ms waited, {:.1} Mpx/s GPU",
+            "dispatch: {:9.3} ms GPU (timestamps), {:.3} ms waited, {:.1} Mpx/s GPU{}",
             ms(gpu),
             ms(s.dispatch_wall),
-            mpx / gpu.as_secs_f64().max(1e-9)
+            mpx / gpu.as_secs_f64().max(1e-9),
+            if plan.passes.iter().any(|p| matches!(p, bumpbake::job::Pass::Mips(_))) {
+                " (the bands' mips and encodes included)"
+            } else {
+                ""
+            }
         ),
         None => eprintln!("dispatch: {:9.3} ms waited (device has no timestamps)", ms(s.dispatch_wall)),
     }

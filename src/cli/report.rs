@@ -55,6 +55,7 @@ pub fn run(args: ReportArgs) -> Result<(), Error> {
     }
     let options = ReportOptions { size: args.size, timing_size: args.timing_size, repeats: args.repeats };
     let result = report::accuracy::run(&mut baker, &options, progress)?;
+    let textures = report::textures::run(&mut baker, args.size, args.timing_size, args.repeats, progress)?;
     let summary = result.summary();
     println!(
         "device: {}; fields {}x{}, timings on {}x{} (median of {})",
@@ -84,10 +85,10 @@ pub fn run(args: ReportArgs) -> Result<(), Error> {
         );
     }
     println!("\ncompressed textures (16-bit input, Sobel; BC5 decoded by bcdec_rs, z rebuilt):");
-    print!("{}", report::textures::table(&result));
+    print!("{}", report::textures::table(&textures, &result));
     let title = format!("bumpbake: angle error against wall time, {} ({}x{} fields)", result.device, result.size, result.size);
     let svg = chart::svg(&summary, &title).map_err(Error::Internal)?;
-    let json = serde_json::json!({ "report": result, "summary": summary });
+    let json = serde_json::json!({ "report": result, "summary": summary, "textures": textures });
     write_file(&args.out.join("report.csv"), result.to_csv().as_bytes())?;
     write_json(&args.out.join("report.json"), &json)?;
     write_file(&args.out.join("report.svg"), svg.as_bytes())?;

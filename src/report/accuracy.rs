@@ -145,10 +145,6 @@ pub struct AccuracyReport {
     pub errors: Vec<ErrorRow>,
     /// Timings.
     pub timings: Vec<TimingRow>,
-    /// The compressed formats' errors (`report/textures.rs`).
-    pub textures: Vec<super::textures::TextureRow>,
-    /// The compressed formats' run times.
-    pub texture_timings: Vec<super::textures::TextureTiming>,
 }
 
 /// What the report measures.
@@ -212,12 +208,7 @@ pub fn run(baker: &mut Baker, options: &ReportOptions, mut progress: impl FnMut(
             timings.push(TimingRow { kernel: kernel.name(), precision: precision.name(), gpu_ms_per_mpx, wall_ms_per_mpx });
         }
     }
-    let textures = super::textures::errors(baker, options.size, &mut progress)?;
-    progress("timing: textures");
-    let texture_timings = super::textures::timings(baker, options.timing_size, options.repeats)?;
     Ok(AccuracyReport {
-        textures,
-        texture_timings,
         device: format!("{} ({})", baker.device().name, baker.device().device_type),
         size: options.size,
         timing_size: options.timing_size,

@@ -193,9 +193,26 @@ pub fn timings(baker: &mut Baker, size: u32, repeats: usize) -> Result<Vec<Textu
     Ok(out)
 }
 
-/// The compressed formats beside 8-bit PNG and half-float EXR (16-bit input, Sobel), means
-/// over the suite: what BC5 costs in degrees and milliseconds.
-pub fn table(report: &super::AccuracyReport) -> String {
+/// The compressed formats' part of `bumpbake report`.
+#[derive(Debug, Clone, Serialize)]
+pub struct TextureReport {
+    /// Errors, per field and variant.
+    pub rows: Vec<TextureRow>,
+    /// Run times, per variant.
+    pub timings: Vec<TextureTiming>,
+}
+
+/// Measures the compressed formats on the fields of side `size` and times them on a
+/// `timing_size`² map, `repeats` each.
+pub fn run(baker: &mut Baker, size: u32, timing_size: u32, repeats: usize, mut progress: impl FnMut(&str)) -> Result<TextureReport> {
+    let rows = errors(baker, size, &mut progress)?;
+    progress("timing: textures");
+    Ok(TextureReport { rows, timings: timings(baker, timing_size, repeats)? })
+}
+
+/// The compressed formats beside 8-bit PNG and half-float EXR of `report` (16-bit input,
+/// Sobel), means over the suite: what BC5 costs in degrees and milliseconds.
+pub fn table(textures: &TextureReport, report: &super::AccuracyReport) -> String {
     let mut out = format!(
         "{:<10} {:<8} {:>11} {:>12} {:>12} {:>11} {:>11}\n",
         "format", "mips", "mean° exact", "mean° vs f32", "p99° vs f32", "mean° mips", "wall ms/Mpx"
@@ -217,15 +234,15 @@ pub fn table(report: &super::AccuracyReport) -> String {
         ));
     }
     let mut variants: Vec<Variant> = Vec::new();
-    for r in &report.textures {
+    for r in &textures.rows {
         if !variants.contains(&r.variant) {
             variants.push(r.variant);
         }
     }
     for v in variants {
-        let rows: Vec<&TextureRow> = report.textures.iter().filter(|r| r.variant == v).collect();
+        let rows: Vec<&TextureRow> = textures.rows.iter().filter(|r| r.variant == v).collect();
         let mips: Vec<f64> = rows.iter().filter_map(|r| r.mips_mean).collect();
-        let wall = report.texture_timings.iter().find(|t| t.variant == v).map(|t| format!("{:.2}", t.wall_ms_per_mpx));
+        let wall = textures.timings.iter().find(|t| t.variant == v).map(|t| format!("{:.2}", t.wall_ms_per_mpx));
         out.push_str(&format!(
             "{:<10} {:<8} {:>11.4} {:>12.4} {:>12.4} {:>11} {:>11}\n",
             v.format,
