@@ -124,7 +124,7 @@ impl<'c> ChainRun<'c> {
     /// submission.
     pub(super) fn collect(&mut self, slot: usize, y: u32, rows: u32) -> Result<Vec<ChainPiece>> {
         let regions = self.bands.regions(y, rows);
-        let pieces = pieces(self.bands, &self.bands.placed(&regions, false), &mut self.slots[slot].out)?;
+        let pieces = pieces(&self.bands.placed(&regions, false), &mut self.slots[slot].out)?;
         if !self.top.is_empty() {
             let t = regions.last().ok_or_else(|| Error::Internal("a band without levels".into()))?;
             let sums = self.slots[slot].sums.read_f32()?;
@@ -162,7 +162,7 @@ impl<'c> ChainRun<'c> {
         let mut recorded = Ok(());
         submitter.submit(|rec| recorded = record_levels(self.bands, passes, &self.mip, &self.encodes, rec, &regions, true))?;
         recorded?;
-        pieces(self.bands, &placed, &mut out)
+        pieces(&placed, &mut out)
     }
 }
 
@@ -193,9 +193,8 @@ fn record_levels(
 }
 
 /// The placed pieces' bytes out of `out`.
-fn pieces(bands: &ChainBands, placed: &[Placed], out: &mut Buffer) -> Result<Vec<ChainPiece>> {
+fn pieces(placed: &[Placed], out: &mut Buffer) -> Result<Vec<ChainPiece>> {
     let words = out.read_words()?;
-    let _ = bands;
     Ok(placed
         .iter()
         .map(|p| {
