@@ -5,24 +5,7 @@
 //! `make bake && cargo run --example make_mip_pictures -- out/height_n.dds out/height_r.dds docs`
 
 use bumpbake::io::texture::level_size;
-use bumpbake::report::bc::{decode_bc4, decode_bc5};
-
-/// Each level's bytes, by the sizes the header gives.
-fn levels(path: &str, block: u32) -> (u32, u32, Vec<Vec<u8>>) {
-    let dds = ddsfile::Dds::read(std::fs::File::open(path).expect("readable DDS")).expect("a DDS");
-    let (w, h) = (dds.get_width(), dds.get_height());
-    let data = dds.get_data(0).expect("level data");
-    let mut at = 0;
-    let levels = (0..dds.get_num_mipmap_levels())
-        .map(|k| {
-            let (lw, lh) = level_size(w, h, k);
-            let n = (lw.div_ceil(4) * lh.div_ceil(4) * block) as usize;
-            at += n;
-            data[at - n..at].to_vec()
-        })
-        .collect();
-    (w, h, levels)
-}
+use bumpbake::report::bc::{decode_bc4, decode_bc5, read_dds};
 
 /// The levels side by side, 4 pixels apart, on gray: `pixel(k, i)` colours texel i of level k.
 fn strip(w: u32, h: u32, count: usize, pixel: impl Fn(usize, usize) -> [u8; 3], out: &str) {
@@ -49,7 +32,8 @@ fn main() {
         eprintln!("usage: make_mip_pictures NORMAL.dds ROUGHNESS.dds OUT_DIR");
         std::process::exit(2);
     };
-    let (w, h, n) = levels(normal, 16);
+    let dds = read_dds(std::path::Path::new(normal)).expect("a BC5 DDS");
+    let (w, h, n) = (dds.width, dds.height, dds.levels);
     let decoded: Vec<Vec<[f64; 3]>> = n
         .iter()
         .enumerate()
@@ -60,7 +44,8 @@ fn main() {
         .collect();
     let code = |v: f64| ((v * 0.5 + 0.5).clamp(0.0, 1.0) * 255.0).round() as u8;
     strip(w, h, decoded.len(), |k, i| decoded[k][i].map(code), &format!("{dir}/mips_normal.png"));
-    let (w, h, r) = levels(rough, 8);
+    let dds = read_dds(std::path::Path::new(rough)).expect("a BC4 DDS");
+    let (w, h, r) = (dds.width, dds.height, dds.levels);
     let decoded: Vec<Vec<f64>> = r
         .iter()
         .enumerate()

@@ -2,6 +2,43 @@
 //! crate (not bumpbake's encoder's own arithmetic), z rebuilt as a renderer does, and the plain
 //! min/max BC4 encoder per channel that the device encoder is measured against.
 
+/// A block-compressed DDS as the `ddsfile` crate reads it, split into its levels.
+pub struct DdsLevels {
+    /// Level 0's size.
+    pub width: u32,
+    /// Level 0's size.
+    pub height: u32,
+    /// Whether its blocks are signed (BC5_SNORM).
+    pub snorm: bool,
+    /// Each level's blocks, level 0 first.
+    pub levels: Vec<Vec<u8>>,
+}
+
+/// Reads a BC4 or BC5 DDS (DX10 or FourCC header) and splits its data into levels by the sizes
+/// its header gives.
+pub fn read_dds(path: &std::path::Path) -> crate::Result<DdsLevels> {
+    use ddsfile::{DxgiFormat, FourCC};
+    let bad = |message: String| crate::Error::Decode { path: path.to_path_buf(), message };
+    let file = std::fs::File::open(path).map_err(|e| crate::Error::io(path, e))?;
+    let dds = ddsfile::Dds::read(file).map_err(|e| bad(e.to_string()))?;
+    let fourcc = dds.header.spf.fourcc.as_ref().map(|f| f.0);
+    let bc4 = dds.get_dxgi_format() == Some(DxgiFormat::BC4_UNorm) || fourcc == Some(FourCC::ATI1);
+    let block = if bc4 { 8 } else { 16 };
+    let (width, height) = (dds.get_width(), dds.get_height());
+    let data = dds.get_data(0).map_err(|e| bad(e.to_string()))?;
+    let mut at = 0;
+    let mut levels = Vec::new();
+    for k in 0..dds.get_num_mipmap_levels() {
+        let (w, h) = crate::io::texture::level_size(width, height, k);
+        let n = (w.div_ceil(4) * h.div_ceil(4) * block) as usize;
+        let level = data.get(at..at + n).ok_or_else(|| bad(format!("level {k} runs past the file")))?;
+        levels.push(level.to_vec());
+        at += n;
+    }
+    let snorm = dds.get_dxgi_format() == Some(DxgiFormat::BC5_SNorm) || fourcc == Some(FourCC::BC5_SNORM);
+    Ok(DdsLevels { width, height, snorm, levels })
+}
+
 /// Level `width` × `height` of BC5 blocks decoded to unit normals, z = √(1 − x² − y²).
 pub fn decode_bc5(bytes: &[u8], width: u32, height: u32, snorm: bool) -> Vec<[f64; 3]> {
     let (w, h) = (width as usize, height as usize);

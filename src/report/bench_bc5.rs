@@ -35,6 +35,13 @@ pub struct Bc5Row {
     pub note: String,
 }
 
+impl Bc5Row {
+    /// A pipeline that could not run, and why.
+    fn missing(pipeline: &str, size: u32, note: String) -> Self {
+        Bc5Row { pipeline: pipeline.into(), size, seconds: None, exact_mean: None, f32_mean: None, ratio: None, note }
+    }
+}
+
 /// The smooth map: one period of sin·cos per quarter of the map, steepest slope 30°.
 fn field(size: u32) -> fields::AnalyticField {
     fields::sinusoid(size, size as f64 / 4.0, 30.0)
@@ -58,13 +65,9 @@ fn write_gray16(path: &Path, map: &crate::HeightField) -> Result<()> {
 
 /// Level 0 of a BC5 DDS, decoded, with the file's size.
 fn level0(path: &Path) -> Result<(Vec<[f64; 3]>, u32, u32)> {
-    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
-    let dds = ddsfile::Dds::read(file).map_err(|e| Error::Decode { path: path.to_path_buf(), message: e.to_string() })?;
-    let (w, h) = (dds.get_width(), dds.get_height());
-    let data = dds.get_data(0).map_err(|e| Error::Decode { path: path.to_path_buf(), message: e.to_string() })?;
-    let n = (w.div_ceil(4) * h.div_ceil(4) * 16) as usize;
-    let snorm = dds.get_dxgi_format() == Some(ddsfile::DxgiFormat::BC5_SNorm);
-    Ok((decode_bc5(&data[..n.min(data.len())], w, h, snorm), w, h))
+    let dds = super::bc::read_dds(path)?;
+    let level = dds.levels.first().ok_or_else(|| Error::Decode { path: path.to_path_buf(), message: "no levels".into() })?;
+    Ok((decode_bc5(level, dds.width, dds.height, dds.snorm), dds.width, dds.height))
 }
 
 fn mean_angle(a: &[[f64; 3]], b: impl Iterator<Item = [f64; 3]>) -> f64 {
@@ -125,15 +128,7 @@ pub fn run(dir: &Path, sizes: &[u32], repeats: usize) -> Result<Vec<Bc5Row>> {
         let mut ours = None;
         for (name, commands, output, note) in pipelines {
             if nv.is_none() && commands.iter().any(|(p, _)| p.as_os_str().is_empty()) {
-                rows.push(Bc5Row {
-                    pipeline: name.into(),
-                    size,
-                    seconds: None,
-                    exact_mean: None,
-                    f32_mean: None,
-                    ratio: None,
-                    note: "nvcompress is not installed (make bench installs it)".into(),
-                });
+                rows.push(Bc5Row::missing(name, size, "nvcompress is not installed (make bench installs it)".into()));
                 continue;
             }
             let mut runs = Vec::new();
@@ -152,15 +147,7 @@ pub fn run(dir: &Path, sizes: &[u32], repeats: usize) -> Result<Vec<Bc5Row>> {
                 runs.push(total);
             }
             if !failed.is_empty() {
-                rows.push(Bc5Row {
-                    pipeline: name.into(),
-                    size,
-                    seconds: None,
-                    exact_mean: None,
-                    f32_mean: None,
-                    ratio: None,
-                    note: failed,
-                });
+                rows.push(Bc5Row::missing(name, size, failed));
                 continue;
             }
             let spread = Spread::of_runs(runs);
