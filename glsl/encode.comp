@@ -10,6 +10,8 @@
 // BC5 block then takes, of the two best encodings of each channel, the pair whose decoded
 // normals lie closest in angle to the true ones (the sum of the angles over the block).
 
+#extension GL_EXT_control_flow_attributes : require
+
 #include "chain.glsl"
 
 layout(local_size_x = 64, local_size_y = 1, local_size_z = 1) in;
@@ -288,17 +290,22 @@ void bc_block(uint bx, uint by) {
         return;
     }
     Bc4 xs[2], ys[2];
-    for (uint c = 0u; c < 2u; c++) {
+    [[dont_unroll]] for (uint c = 0u; c < 2u; c++) {
         for (uint t = 0u; t < 16u; t++) {
             float z2 = max(n[t].z * n[t].z, 1e-4);
             float own = c == 0u ? n[t].x : n[t].y;
             v[t] = to_code(own);
             wt[t] = 1.0 + own * own / z2;
         }
+        // One call site: the encoder is inlined once, not once per channel.
+        Bc4 first, second;
+        encode_bc4(first, second);
         if (c == 0u) {
-            encode_bc4(xs[0], xs[1]);
+            xs[0] = first;
+            xs[1] = second;
         } else {
-            encode_bc4(ys[0], ys[1]);
+            ys[0] = first;
+            ys[1] = second;
         }
     }
     // The pair whose rebuilt normals are closest in angle.
