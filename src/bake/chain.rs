@@ -23,6 +23,38 @@ pub struct ChainPiece {
     pub bytes: Vec<u8>,
 }
 
+impl ChainPiece {
+    /// The whole levels of one encode (of `format`, on a `width` × `height` map, `levels` of
+    /// them) from its pieces; an error where a level did not get all its bytes.
+    pub fn levels(
+        pieces: impl IntoIterator<Item = ChainPiece>,
+        format: crate::io::TextureFormat,
+        (width, height): (u32, u32),
+        levels: u32,
+    ) -> Result<Vec<Vec<u8>>> {
+        let mut out: Vec<Vec<u8>> = (0..levels)
+            .map(|k| {
+                let (w, h) = crate::io::texture::level_size(width, height, k);
+                vec![0; format.level_bytes(w, h) as usize]
+            })
+            .collect();
+        let mut got = vec![0usize; levels as usize];
+        for p in pieces {
+            let level =
+                out.get_mut(p.level as usize).ok_or_else(|| Error::Internal(format!("a piece of level {} past the chain", p.level)))?;
+            let dst = level
+                .get_mut(p.offset as usize..p.offset as usize + p.bytes.len())
+                .ok_or_else(|| Error::Internal(format!("a piece past level {}'s bytes", p.level)))?;
+            dst.copy_from_slice(&p.bytes);
+            got[p.level as usize] += p.bytes.len();
+        }
+        if let Some(k) = got.iter().zip(&out).position(|(g, l)| *g != l.len()) {
+            return Err(Error::Internal(format!("level {k} of the chain came back incomplete")));
+        }
+        Ok(out)
+    }
+}
+
 /// One slot's buffers.
 struct ChainSlot {
     sums: Buffer,

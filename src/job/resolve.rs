@@ -199,10 +199,7 @@ fn texture(
             ("base_roughness", spec.base_roughness.is_some()),
             ("roughness_in", spec.roughness_in.is_some()),
         ];
-        return match given.iter().find(|(_, given)| *given) {
-            Some((key, _)) => Err(origin.err(key, "goes with a .dds or .ktx2 output or --roughness")),
-            None => Ok(None),
-        };
+        return refuse_given(&given, "goes with a .dds or .ktx2 output or --roughness", origin).map(|()| None);
     }
     let tangent = match mesh {
         Some(m) => !m.job.object_space,
@@ -291,6 +288,14 @@ fn outputs(spec: &JobSpec, input: &std::path::Path, origin: &Origin) -> Result<V
     Ok(outputs)
 }
 
+/// Refuses the first of `given`'s settings (key, whether given) that was given, with `message`.
+fn refuse_given(given: &[(&str, bool)], message: &str, origin: &Origin) -> Result<()> {
+    match given.iter().find(|(_, given)| *given) {
+        Some((key, _)) => Err(origin.err(key, message)),
+        None => Ok(()),
+    }
+}
+
 /// The mesh and its rules, or `None` (refusing the mesh's settings without a mesh).
 fn mesh(spec: &JobSpec, origin: &Origin) -> Result<Option<JobMesh>> {
     let Some(path) = &spec.mesh else {
@@ -301,10 +306,7 @@ fn mesh(spec: &JobSpec, origin: &Origin) -> Result<Option<JobMesh>> {
             ("view_from", spec.view_from.is_some()),
             ("fov", spec.fov.is_some()),
         ];
-        return match given.iter().find(|(_, given)| *given) {
-            Some((key, _)) => Err(origin.err(key, "goes with a mesh (--mesh)")),
-            None => Ok(None),
-        };
+        return refuse_given(&given, "goes with a mesh (--mesh)", origin).map(|()| None);
     };
     if spec.surface == Some(SurfaceArg::Sphere) || spec.tangent_s.is_some() || spec.tangent_t.is_some() {
         return Err(origin.err("mesh", "a mesh brings its own frames: --surface, --tangent-s and --tangent-t do not apply"));

@@ -74,22 +74,14 @@ pub fn write_chained(
         return writer.finish();
     }
     // The roughness as floats, level by level.
-    let mut levels: Vec<(u32, u32, Vec<f32>)> = (0..encode.levels)
-        .map(|k| {
-            let (w, h) = level_size(width, height, k);
-            (w, h, vec![f32::NAN; w as usize * h as usize])
+    let levels: Vec<(u32, u32, Vec<f32>)> = ChainPiece::levels(pieces, encode.format, (width, height), encode.levels)?
+        .into_iter()
+        .enumerate()
+        .map(|(k, bytes)| {
+            let (w, h) = level_size(width, height, k as u32);
+            (w, h, bytes.chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect())
         })
         .collect();
-    for p in pieces {
-        let level = &mut levels.get_mut(p.level as usize).ok_or_else(|| Error::Internal("a roughness piece past the chain".into()))?.2;
-        let at = p.offset as usize / 4;
-        for (d, b) in level[at..].iter_mut().zip(p.bytes.chunks_exact(4)) {
-            *d = f32::from_le_bytes([b[0], b[1], b[2], b[3]]);
-        }
-    }
-    if levels.iter().any(|l| l.2.iter().any(|v| v.is_nan())) {
-        return Err(Error::Internal("the roughness chain came back incomplete".into()));
-    }
     match content {
         Content::RoughnessExr => write_roughness_exr(file, levels),
         _ => {

@@ -12,7 +12,7 @@ use super::spread::median;
 use crate::bake::{Baker, ChainContent, ChainEncode, ChainPiece, ChainPlan, Packing};
 use crate::error::Result;
 use crate::field::SampleDepth;
-use crate::io::texture::{full_chain, level_size};
+use crate::io::texture::full_chain;
 use crate::io::TextureFormat;
 use crate::math::mips::{reference_chain, MipRule};
 use crate::math::Kernel;
@@ -90,20 +90,6 @@ fn chain(format: TextureFormat, rule: MipRule, levels: u32) -> ChainPlan {
     }
 }
 
-/// The bytes of each level of encode 0 from its pieces.
-fn levels_of(pieces: &[ChainPiece], format: TextureFormat, w: u32, h: u32, levels: u32) -> Vec<Vec<u8>> {
-    let mut out: Vec<Vec<u8>> = (0..levels)
-        .map(|k| {
-            let (lw, lh) = level_size(w, h, k);
-            vec![0; format.level_bytes(lw, lh) as usize]
-        })
-        .collect();
-    for p in pieces.iter().filter(|p| p.encode == 0) {
-        out[p.level as usize][p.offset as usize..][..p.bytes.len()].copy_from_slice(&p.bytes);
-    }
-    out
-}
-
 /// Bakes `field` with the chain of `format` and `rule`; its pieces and the f32 normals.
 fn bake(
     baker: &mut Baker,
@@ -131,7 +117,7 @@ pub fn errors(baker: &mut Baker, size: u32, mut progress: impl FnMut(&str)) -> R
             let (pieces, normals, levels) = bake(baker, &field, format, rule)?;
             let (w, h) = (normals.width, normals.height);
             let snorm = format == TextureFormat::Bc5Snorm;
-            let bytes = levels_of(&pieces, format, w, h, levels);
+            let bytes = ChainPiece::levels(pieces.into_iter().filter(|p| p.encode == 0), format, (w, h), levels)?;
             let own: Vec<[f64; 3]> = normals.texels.iter().map(|n| n.map(|c| c as f64)).collect();
             let stats = |decoded: &[[f64; 3]], against: &[[f64; 3]]| {
                 let f32s: Vec<[f32; 3]> = decoded.iter().map(|n| n.map(|c| c as f32)).collect();
