@@ -1,6 +1,9 @@
 //! Compiles every `glsl/*.comp` to SPIR-V with glslang (through `shaderc`) and embeds the
 //! results: `OUT_DIR/shaders.rs` defines one `&[u8]` constant per shader. A compile error fails
 //! the build with glslang's own message; no shader is compiled at run time.
+//!
+//! A shader with a line `// variants: NAME v0 v1 ...` is compiled once per value, with the macro
+//! NAME defined to it, and its constant is an array of the modules in that order.
 
 // Not used by name: linking it adds the static glslang libraries Debian's libshaderc needs.
 extern crate glslang_link;
@@ -14,15 +17,19 @@ fn main() {
     let out_dir = PathBuf::from(std::env::var_os("OUT_DIR").expect("cargo sets OUT_DIR"));
 
     let compiler = shaderc::Compiler::new().expect("shaderc: cannot create a glslang compiler");
-    let mut options = shaderc::CompileOptions::new().expect("shaderc: cannot create options");
-    options.set_target_env(shaderc::TargetEnv::Vulkan, shaderc::EnvVersion::Vulkan1_1 as u32);
-    options.set_optimization_level(shaderc::OptimizationLevel::Performance);
-    options.set_generate_debug_info();
-    options.set_include_callback(|name, _kind, _from, _depth| {
-        let path = glsl.join(name);
-        let content = std::fs::read_to_string(&path).map_err(|e| format!("cannot read include {}: {e}", path.display()))?;
-        Ok(shaderc::ResolvedInclude { resolved_name: path.display().to_string(), content })
-    });
+    // Fresh options for every compile: a copy would not keep the include callback.
+    let new_options = || {
+        let mut options = shaderc::CompileOptions::new().expect("shaderc: cannot create options");
+        options.set_target_env(shaderc::TargetEnv::Vulkan, shaderc::EnvVersion::Vulkan1_1 as u32);
+        options.set_optimization_level(shaderc::OptimizationLevel::Performance);
+        options.set_generate_debug_info();
+        options.set_include_callback(|name, _kind, _from, _depth| {
+            let path = glsl.join(name);
+            let content = std::fs::read_to_string(&path).map_err(|e| format!("cannot read include {}: {e}", path.display()))?;
+            Ok(shaderc::ResolvedInclude { resolved_name: path.display().to_string(), content })
+        });
+        options
+    };
 
     let mut entries: Vec<PathBuf> =
         std::fs::read_dir(glsl).expect("glsl/ must exist").map(|e| e.expect("readable glsl/ entry").path()).collect();
@@ -37,27 +44,60 @@ fn main() {
         }
         let source = std::fs::read_to_string(&path).expect("readable shader source");
         let name = path.display().to_string();
-        let artifact = match compiler.compile_into_spirv(&source, shaderc::ShaderKind::Compute, &name, "main", Some(&options)) {
-            Ok(a) => a,
-            Err(e) => {
-                eprintln!("glslang failed on {name}:\n{e}");
-                panic!("shader compile error in {name} (glslang's message above)");
-            }
-        };
-        if artifact.get_num_warnings() > 0 {
-            println!("cargo:warning={name}: {}", artifact.get_warning_messages().replace('\n', " | "));
-        }
         let stem = path.file_stem().and_then(|s| s.to_str()).expect("utf-8 shader name");
-        let spv = out_dir.join(format!("{stem}.spv"));
-        std::fs::write(&spv, artifact.as_binary_u8()).expect("write SPIR-V");
-        writeln!(
-            index,
-            "/// SPIR-V compiled from `glsl/{stem}.comp`.\npub const {}: &[u8] = include_bytes!({:?});",
-            stem.to_uppercase(),
-            spv.display().to_string()
-        )
-        .expect("string write");
-        all.push(stem.to_uppercase());
+        let variants: Option<(String, Vec<String>)> = source.lines().find_map(|l| l.trim().strip_prefix("// variants:")).map(|v| {
+            let mut words = v.split_whitespace().map(str::to_string);
+            let macro_name = words.next().expect("a variants: line names its macro");
+            (macro_name, words.collect())
+        });
+        let compile = |define: Option<(&str, &str)>, file: String| -> PathBuf {
+            let mut options = new_options();
+            if let Some((k, v)) = define {
+                options.add_macro_definition(k, Some(v));
+            }
+            let artifact = match compiler.compile_into_spirv(&source, shaderc::ShaderKind::Compute, &name, "main", Some(&options)) {
+                Ok(a) => a,
+                Err(e) => {
+                    eprintln!("glslang failed on {name} ({define:?}):\n{e}");
+                    panic!("shader compile error in {name} (glslang's message above)");
+                }
+            };
+            if artifact.get_num_warnings() > 0 {
+                println!("cargo:warning={name}: {}", artifact.get_warning_messages().replace('\n', " | "));
+            }
+            let spv = out_dir.join(file);
+            std::fs::write(&spv, artifact.as_binary_u8()).expect("write SPIR-V");
+            spv
+        };
+        let upper = stem.to_uppercase();
+        match &variants {
+            None => {
+                let spv = compile(None, format!("{stem}.spv"));
+                writeln!(
+                    index,
+                    "/// SPIR-V compiled from `glsl/{stem}.comp`.\npub const {upper}: &[u8] = include_bytes!({:?});",
+                    spv.display().to_string()
+                )
+                .expect("string write");
+                all.push(upper.clone());
+            }
+            Some((macro_name, values)) => {
+                let mut items = Vec::new();
+                for value in values {
+                    let spv = compile(Some((macro_name, value)), format!("{stem}_{macro_name}{value}.spv"));
+                    items.push(format!("include_bytes!({:?})", spv.display().to_string()));
+                }
+                writeln!(
+                    index,
+                    "/// SPIR-V compiled from `glsl/{stem}.comp`, one module for each value of `{macro_name}`: {}.\npub const {upper}: [&[u8]; {}] = [{}];",
+                    values.join(", "),
+                    values.len(),
+                    items.join(", ")
+                )
+                .expect("string write");
+                all.extend((0..values.len()).map(|i| format!("{upper}[{i}]")));
+            }
+        }
     }
     writeln!(index, "/// Every shader, in name order.\npub const ALL: &[&[u8]] = &[{}];", all.join(", ")).expect("string write");
     std::fs::write(out_dir.join("shaders.rs"), index).expect("write shaders.rs");

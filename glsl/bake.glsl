@@ -8,6 +8,25 @@
 // Options are specialization constants, so each pipeline carries only the kernel and convention
 // its bake uses; the compiler folds the branches on them away. Which results are written is chosen
 // by the entry point (WRITE_NORMALS / WRITE_DERIVATIVES), so no buffer exists for an unused result.
+//
+// How heights are read is READ, a macro: build.rs compiles each entry point once per value (the
+// `variants:` line of the bake_*.comp files). Each path inlines the kernel and the normal into its
+// own code, so a module holding every path is some 40 times larger than one path. The driver
+// translates and inlines the whole module before it folds the specialization constants, and on
+// lavapipe that made creating the pipeline cost 100 ms (bench's start-up); one path costs 8.
+//   READ_TEXEL   one texel an invocation, straight from the buffer;
+//   READ_BLOCK   TEXELS x ROWS texels an invocation from a block of registers;
+//   READ_SHARED  one texel an invocation from the workgroup's tile in shared memory;
+//   READ_SAMPLED a texture transform maps each output texel to a point of the (repeating) bump
+//                map, whose gradient is blended bilinearly from the four nearest texels and
+//                carried by the chain rule J (one texel an invocation).
+#define READ_TEXEL 0
+#define READ_BLOCK 1
+#define READ_SHARED 2
+#define READ_SAMPLED 3
+#ifndef READ
+#error "READ is set by build.rs (see the variants: line of the entry point)"
+#endif
 
 layout(local_size_x_id = 0, local_size_y_id = 1, local_size_z = 1) in;
 
@@ -21,12 +40,9 @@ layout(constant_id = 3) const uint GREEN_DOWN = 0;
 layout(constant_id = 4) const uint HALO = 1;
 // 0: the tangent frame (the plain path); 1: another flat frame P_s, P_t; 2: the lat/long sphere.
 layout(constant_id = 5) const uint SURFACE = 0;
-// 1: a texture transform maps each output texel to a point of the (repeating) bump map, whose
-// gradient is blended bilinearly from the four nearest texels and carried by the chain rule J.
-layout(constant_id = 6) const uint SAMPLED = 0;
-// Texels per invocation along x (1, 2, 4 or 8; 1 whenever SAMPLED). With more than one, the
-// invocation loads its block of heights plus halo into registers once and every texel's kernel
-// reads it there: on CPU devices (lavapipe) this is what the benchmark shows fastest.
+// Texels per invocation along x (1, 2, 4 or 8) with READ_BLOCK: the invocation loads its block
+// of heights plus halo into registers once and every texel's kernel reads it there: on CPU
+// devices (lavapipe) this is what the benchmark shows fastest.
 layout(constant_id = 7) const uint TEXELS = 1;
 // What the normals buffer receives, so readback moves only the bytes the one encoder needs:
 // 0 three floats a texel; 1 the 8-bit PNG codes (r | g << 8 | b << 16); 2 the 16-bit PNG codes
@@ -34,11 +50,8 @@ layout(constant_id = 7) const uint TEXELS = 1;
 // The codes are computed exactly as io::png_code and half::f16::from_f32 compute them, so the
 // bytes match the float path's (tested).
 layout(constant_id = 8) const uint PACK = 0;
-// 1: the workgroup first copies its rectangle plus halo into shared memory and every texel's
-// kernel reads it there (the usual choice on discrete GPUs; TEXELS is then 1, SAMPLED 0).
-layout(constant_id = 9) const uint SHARED = 0;
-// Rows of TEXELS texels each invocation bakes (1 or 2) from the same register block: a taller
-// block shares its halo rows between them.
+// Rows of TEXELS texels each invocation bakes (1 or 2) from the same READ_BLOCK: a taller block
+// shares its halo rows between them.
 layout(constant_id = 10) const uint ROWS = 1;
 // The kernel's numbers, set from the one table in math/kernels.rs (difference_taps and
 // smoothing_weights), never written here: the difference along an axis is
@@ -69,8 +82,8 @@ layout(push_constant, std430) uniform Push {
     uint origin_y;
     uint map_w;      // the whole map's size
     uint map_h;
-    float j00, j01, j10, j11;  // chain rule: g_out = J g_in (SAMPLED)
-    float m00, m01, m10, m11;  // (s, t) = M (u, v) + o (SAMPLED)
+    float j00, j01, j10, j11;  // chain rule: g_out = J g_in (READ_SAMPLED)
+    float m00, m01, m10, m11;  // (s, t) = M (u, v) + o (READ_SAMPLED)
     float o_s, o_t;
     float ps_x, ps_y, ps_z;    // the flat frame (SURFACE 1)
     float pt_x, pt_y, pt_z;
@@ -134,6 +147,7 @@ layout(set = 0, binding = 2, std430) writeonly buffer Derivs { float d[]; } deri
 // The block of an invocation that bakes ROWS x TEXELS texels from (block_x0, block_y0): rows
 // block_y0 - HALO .. block_y0 + ROWS - 1 + HALO, columns block_x0 - HALO .. block_x0 + TEXELS -
 // 1 + HALO (at most 6 x 12).
+#if READ == READ_BLOCK
 const uint MAX_BLOCK_ROWS = 6u;
 const uint MAX_BLOCK_COLS = 12u;
 float block[MAX_BLOCK_ROWS][MAX_BLOCK_COLS];
@@ -155,7 +169,10 @@ void load_block(uint x0, uint y0) {
     }
 }
 
-// The workgroup's heights plus halo for SHARED: up to (16 + 4) x (16 + 4).
+#endif
+
+#if READ == READ_SHARED
+// The workgroup's heights plus halo: up to (16 + 4) x (16 + 4).
 const uint MAX_SHARED_SIDE = 20u;
 shared float tile[MAX_SHARED_SIDE * MAX_SHARED_SIDE];
 
@@ -176,20 +193,21 @@ void load_shared() {
     }
     barrier();
 }
+#endif
 
 // Height at (x + dx, y + dy) of the output rectangle; dy grows downward, as rows do.
 float height_at(uint x, uint y, int dx, int dy) {
-    if (SHARED != 0u && SAMPLED == 0u) {
-        uint lx = uint(int(gl_LocalInvocationID.x + HALO) + dx);
-        uint ly = uint(int(gl_LocalInvocationID.y + HALO) + dy);
-        return tile[ly * MAX_SHARED_SIDE + lx];
-    }
-    if (TEXELS > 1u && SAMPLED == 0u) {
-        return block[uint(int(y - block_y0 + HALO) + dy)][uint(int(x - block_x0 + HALO) + dx)];
-    }
+#if READ == READ_SHARED
+    uint lx = uint(int(gl_LocalInvocationID.x + HALO) + dx);
+    uint ly = uint(int(gl_LocalInvocationID.y + HALO) + dy);
+    return tile[ly * MAX_SHARED_SIDE + lx];
+#elif READ == READ_BLOCK
+    return block[uint(int(y - block_y0 + HALO) + dy)][uint(int(x - block_x0 + HALO) + dx)];
+#else
     uint ix = uint(int(x + HALO) + dx);
     uint iy = uint(int(y + HALO) + dy);
     return heights.h[iy * pc.in_stride + ix];
+#endif
 }
 
 const bool FOURTH_ORDER = HALO == 2u;
@@ -235,6 +253,7 @@ vec2 gradient(uint x, uint y) {
     return g / (total * DIFF_DIVISOR);
 }
 
+#if READ == READ_SAMPLED
 // i mod n for integer-valued floats, in [0, n).
 float wrap_index(float i, float n) {
     return i - n * floor(i / n);
@@ -242,9 +261,6 @@ float wrap_index(float i, float n) {
 
 // The gradient per output texel at output texel (x, y) of this rectangle.
 vec2 output_gradient(uint x, uint y) {
-    if (SAMPLED == 0u) {
-        return gradient(x, y);
-    }
     // The input is the whole map; (x, y) is the output texel, placed by the origin.
     float w = float(pc.map_w);
     float h = float(pc.map_h);
@@ -263,6 +279,11 @@ vec2 output_gradient(uint x, uint y) {
            + (1.0 - f.x) * f.y * gradient(c0, r1) + f.x * f.y * gradient(c1, r1);
     return vec2(pc.j00 * g.x + pc.j01 * g.y, pc.j10 * g.x + pc.j11 * g.y);
 }
+#else
+vec2 output_gradient(uint x, uint y) {
+    return gradient(x, y);
+}
+#endif
 
 // Blinn on the frame (P_s, P_t): (N + B_u (N^ x P_t) - B_v (N^ x P_s)) / K, from a = B / K and
 // tau = 1 / K, then divided by its largest component and normalized.
@@ -333,32 +354,32 @@ void bake_texel(uint x, uint y) {
 
 void main() {
     uint y = gl_GlobalInvocationID.y;
-    if (SHARED != 0u && SAMPLED == 0u) {
-        // Every invocation reaches the barrier, in range or not.
-        load_shared();
-        uint x = gl_GlobalInvocationID.x;
-        if (x < pc.width && y < pc.height) {
-            bake_texel(x, y);
-        }
-    } else if ((TEXELS > 1u || ROWS > 1u) && SAMPLED == 0u) {
-        uint x0 = gl_GlobalInvocationID.x * TEXELS;
-        uint y0 = gl_GlobalInvocationID.y * ROWS;
-        if (x0 >= pc.width || y0 >= pc.height) {
-            return;
-        }
-        load_block(x0, y0);
-        for (uint r = 0u; r < ROWS; ++r) {
-            for (uint t = 0u; t < TEXELS; ++t) {
-                if (x0 + t < pc.width && y0 + r < pc.height) {
-                    bake_texel(x0 + t, y0 + r);
-                }
-            }
-        }
-    } else {
-        uint x = gl_GlobalInvocationID.x;
-        if (x >= pc.width || y >= pc.height) {
-            return;
-        }
+#if READ == READ_SHARED
+    // Every invocation reaches the barrier, in range or not.
+    load_shared();
+    uint x = gl_GlobalInvocationID.x;
+    if (x < pc.width && y < pc.height) {
         bake_texel(x, y);
     }
+#elif READ == READ_BLOCK
+    uint x0 = gl_GlobalInvocationID.x * TEXELS;
+    uint y0 = gl_GlobalInvocationID.y * ROWS;
+    if (x0 >= pc.width || y0 >= pc.height) {
+        return;
+    }
+    load_block(x0, y0);
+    for (uint r = 0u; r < ROWS; ++r) {
+        for (uint t = 0u; t < TEXELS; ++t) {
+            if (x0 + t < pc.width && y0 + r < pc.height) {
+                bake_texel(x0 + t, y0 + r);
+            }
+        }
+    }
+#else
+    uint x = gl_GlobalInvocationID.x;
+    if (x >= pc.width || y >= pc.height) {
+        return;
+    }
+    bake_texel(x, y);
+#endif
 }

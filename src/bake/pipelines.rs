@@ -96,12 +96,30 @@ pub enum Shape {
     Shared,
 }
 
+impl PipelineKey {
+    /// How the shader reads heights: the `READ` macro, which picks one of the entry point's
+    /// modules (glsl/bake.glsl says why they are separate).
+    fn read(&self) -> usize {
+        const TEXEL: usize = 0;
+        const BLOCK: usize = 1;
+        const SHARED: usize = 2;
+        const SAMPLED: usize = 3;
+        match *self {
+            Self { sampled: true, .. } => SAMPLED,
+            Self { shared: true, .. } => SHARED,
+            Self { texels: 1, rows: 1, .. } => TEXEL,
+            _ => BLOCK,
+        }
+    }
+}
+
 pub(super) fn create_pipeline(ctx: &Context, key: PipelineKey) -> Result<ComputePipeline> {
-    let spirv = match key.variant {
+    let modules = match key.variant {
         Variant::Normals => crate::shaders::BAKE_NORMALS,
         Variant::Derivatives => crate::shaders::BAKE_DERIVATIVES,
         Variant::NormalsDerivatives => crate::shaders::BAKE_NORMALS_DERIVATIVES,
     };
+    let spirv = modules[key.read()];
     let bindings: &[u32] = match key.variant {
         Variant::Normals => &[0, 1],
         Variant::Derivatives => &[0, 2],
@@ -114,10 +132,8 @@ pub(super) fn create_pipeline(ctx: &Context, key: PipelineKey) -> Result<Compute
         (3, (key.green == Green::Down) as u32),
         (4, key.kernel.halo()),
         (5, key.surface),
-        (6, key.sampled as u32),
         (7, key.texels),
         (8, key.packing.shader_id()),
-        (9, key.shared as u32),
         (10, key.rows),
     ];
     let mut spec = spec.to_vec();
