@@ -118,10 +118,24 @@ pub struct BenchResults {
     pub bc5: Vec<super::bench_bc5::Bc5Row>,
 }
 
+/// Start-up as a build system sees it: whole processes.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct StartupProcesses {
+    /// `bumpbake devices`, s.
+    pub devices: Spread,
+    /// A 256² `bumpbake bake`, s.
+    pub bake: Spread,
+    /// bake / devices (medians): the start-up target is 1.5 or less.
+    pub ratio: f64,
+}
+
 /// What the first bake pays.
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct Startup {
-    /// Instance + device + submitter.
+    /// Whole processes, alternated: `bumpbake devices` (opens the instance, lists the devices)
+    /// and `bumpbake bake` of a 256² 16-bit PNG to a 16-bit PNG (not with --roofline-only).
+    pub processes: Option<StartupProcesses>,
+    /// Instance + device + submitter, in process.
     pub open: f64,
     /// First dispatch of a pipeline (GPU time), 2048².
     pub first_dispatch: f64,
@@ -153,6 +167,30 @@ fn bake_once(baker: &mut Baker, input: &Path, out: &Path) -> Result<(Duration, c
     let opened = open(&job, &plan, false)?;
     let run = run_job(baker, &job, &plan, opened)?;
     Ok((t.elapsed(), run.stats))
+}
+
+/// `bumpbake devices` and a 256² `bumpbake bake` as whole processes, alternated so both see
+/// the same machine, three times `repeats` runs each (they are short).
+fn startup_processes(dir: &Path, out: &Path, repeats: usize) -> Result<StartupProcesses> {
+    let input = input_for(dir, 256)?;
+    let me = std::env::current_exe().map_err(|e| Error::io(Path::new("bumpbake"), e))?;
+    let run = |args: &[&std::ffi::OsStr]| -> Result<f64> {
+        let mut cmd = std::process::Command::new(&me);
+        cmd.args(args).env_remove("BUMPBAKE_VALIDATION");
+        super::peers::time(&mut cmd).map(|d| d.as_secs_f64()).map_err(|e| Error::Internal(format!("bench's start-up run: {e}")))
+    };
+    let output = out.join("startup.png");
+    let bake: [&std::ffi::OsStr; 4] = ["bake".as_ref(), input.as_os_str(), "-o".as_ref(), output.as_os_str()];
+    // One of each first, not counted: the page cache and Mesa's shader cache warm up.
+    run(&["devices".as_ref()])?;
+    run(&bake)?;
+    let (mut devices, mut bakes) = (Vec::new(), Vec::new());
+    for _ in 0..3 * repeats {
+        devices.push(run(&["devices".as_ref()])?);
+        bakes.push(run(&bake)?);
+    }
+    let (devices, bake) = (Spread::of(devices), Spread::of(bakes));
+    Ok(StartupProcesses { devices, bake, ratio: bake.median / devices.median })
 }
 
 fn decode_alone(input: &Path) -> Result<Duration> {
@@ -266,7 +304,11 @@ pub fn run(options: &BenchOptions) -> Result<BenchResults> {
     let side = 2048u32;
     let mpx = side as f64 * side as f64 / 1e6;
     let mut roofline = Vec::new();
-    let mut startup = Startup { open, first_dispatch: 0.0, later_dispatch: 0.0 };
+    let processes = match options.roofline_only {
+        true => None,
+        false => Some(startup_processes(dir, &out, repeats)?),
+    };
+    let mut startup = Startup { processes, open, first_dispatch: 0.0, later_dispatch: 0.0 };
     for shape in
         [Shape::Texels(1), Shape::Texels(2), Shape::Texels(4), Shape::Texels(8), Shape::Block(4, 2), Shape::Block(8, 2), Shape::Shared]
     {
@@ -400,8 +442,18 @@ pub fn table(r: &BenchResults) -> String {
             c.bytes as f64 / (1 << 20) as f64
         );
     }
+    if let Some(p) = &r.startup.processes {
+        s += &format!(
+        "\nStart-up, whole processes (medians, alternated runs): `bumpbake devices` {:.1} ms, a 256² `bumpbake bake` {:.1} ms ({:.1}–{:.1}): **{:.2}×** (target ≤ 1.5×).\n",
+            p.devices.median * 1e3,
+            p.bake.median * 1e3,
+            p.bake.min * 1e3,
+            p.bake.max * 1e3,
+            p.ratio
+        );
+    }
     s += &format!(
-        "\nStart-up: instance + device {:.1} ms; first dispatch {:.1} ms (shader compile), later {:.1} ms (2048², GPU time).\n",
+        "In process: instance + device {:.1} ms; first dispatch {:.1} ms (shader compile), later {:.1} ms (2048², GPU time).\n",
         r.startup.open * 1e3,
         r.startup.first_dispatch * 1e3,
         r.startup.later_dispatch * 1e3
