@@ -30,6 +30,8 @@ pub struct BenchOptions {
     pub peer_sizes: Vec<u32>,
     /// Sizes the BC5 pipelines run on (`report/bench_bc5.rs`); empty skips them.
     pub bc5_sizes: Vec<u32>,
+    /// Sizes of the codec table (`report/bench_codecs.rs`); empty skips it.
+    pub codec_sizes: Vec<u32>,
     /// Device to bake on.
     pub device: Option<usize>,
     /// Measure only the roofline probe (for shader tuning).
@@ -116,6 +118,8 @@ pub struct BenchResults {
     pub peers: Vec<PeerRow>,
     /// The BC5 texture pipelines.
     pub bc5: Vec<super::bench_bc5::Bc5Row>,
+    /// PNG decoders and encoders on the same maps.
+    pub codecs: Vec<super::bench_codecs::CodecRow>,
 }
 
 /// Start-up as a build system sees it: whole processes.
@@ -340,6 +344,7 @@ pub fn run(options: &BenchOptions) -> Result<BenchResults> {
             startup,
             peers: Vec::new(),
             bc5: Vec::new(),
+            codecs: Vec::new(),
         });
     }
     eprintln!("bench: compression ...");
@@ -384,6 +389,21 @@ pub fn run(options: &BenchOptions) -> Result<BenchResults> {
     }
     drop(map);
 
+    let mut codecs = Vec::new();
+    for &size in &options.codec_sizes {
+        let (smooth, range) = super::bench_bc5::smooth_input(dir, size)?;
+        for (name, input, strength) in [("terrain", input_for(dir, size)?, 4.0), ("smooth", smooth, range)] {
+            eprintln!("bench: codecs on the {name} map at {size}² ...");
+            let field = io::load_height(&input, &DecodeOptions::default())?;
+            let settings = BakeSettings { scale: crate::Scale::strength(strength), ..Default::default() };
+            let map = baker.bake(&field, &settings, Outputs::NORMALS)?.normals.expect("asked for");
+            drop(field);
+            let rgb: Vec<u8> = map.texels.as_flattened().iter().map(|&c| io::png_code(c, PngBits::Eight) as u8).collect();
+            drop(map);
+            codecs.extend(super::bench_codecs::run_map(name, size, &input, &rgb, repeats)?);
+        }
+    }
+
     let peers = super::peers::run(dir, &options.peer_sizes, repeats)?;
     let bc5 = super::bench_bc5::run(dir, &options.bc5_sizes, repeats)?;
     Ok(BenchResults {
@@ -397,6 +417,7 @@ pub fn run(options: &BenchOptions) -> Result<BenchResults> {
         startup,
         peers,
         bc5,
+        codecs,
     })
 }
 
@@ -458,6 +479,10 @@ pub fn table(r: &BenchResults) -> String {
         r.startup.first_dispatch * 1e3,
         r.startup.later_dispatch * 1e3
     );
+    if !r.codecs.is_empty() {
+        s += "\nPNG codecs on the same maps (decoders from the file, encoders from the baked codes in memory, in bands of 256 rows), median of runs:\n\n";
+        s += &super::bench_codecs::table(&r.codecs);
+    }
     if !r.peers.is_empty() {
         s += "\nOther bakers, same 16-bit input, wall time of the whole command (median of runs):\n\n| tool | size | output | s (min–max) | note |\n|---|---|---|---|---|\n";
         for p in &r.peers {

@@ -63,6 +63,16 @@ fn write_gray16(path: &Path, map: &crate::HeightField) -> Result<()> {
     file.commit()
 }
 
+/// The smooth map as a 16-bit PNG in `dir/inputs` (written each time: it is quick), and the
+/// strength that gives its slopes.
+pub(crate) fn smooth_input(dir: &Path, size: u32) -> Result<(PathBuf, f64)> {
+    let (heights, range) = field(size).quantized(SampleDepth::U16);
+    let input = dir.join("inputs").join(format!("smooth_{size}.png"));
+    std::fs::create_dir_all(input.parent().unwrap_or(dir)).map_err(|e| Error::io(dir, e))?;
+    write_gray16(&input, &heights)?;
+    Ok((input, range))
+}
+
 /// Level 0 of a BC5 DDS, decoded, with the file's size.
 fn level0(path: &Path) -> Result<(Vec<[f64; 3]>, u32, u32)> {
     let dds = super::bc::read_dds(path)?;
@@ -88,11 +98,7 @@ pub fn run(dir: &Path, sizes: &[u32], repeats: usize) -> Result<Vec<Bc5Row>> {
     for &size in sizes {
         eprintln!("bench: BC5 pipelines at {size}² ...");
         let f = field(size);
-        let (heights, range) = f.quantized(SampleDepth::U16);
-        let input = dir.join("inputs").join(format!("smooth_{size}.png"));
-        std::fs::create_dir_all(input.parent().unwrap_or(dir)).map_err(|e| Error::io(dir, e))?;
-        write_gray16(&input, &heights)?;
-        drop(heights);
+        let (input, range) = smooth_input(dir, size)?;
         let s = |p: &Path| p.to_string_lossy().to_string();
         let bake = |extra: &[String]| {
             let mut args =

@@ -9,6 +9,8 @@ pub mod bench;
 #[cfg(feature = "bench")]
 pub mod bench_bc5;
 #[cfg(feature = "bench")]
+pub mod bench_codecs;
+#[cfg(feature = "bench")]
 pub mod bench_mesh;
 pub mod chart;
 pub mod fields;
