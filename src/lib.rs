@@ -29,3 +29,4 @@ pub use field::{Derivatives, HeightField, NormalMap, SampleDepth};
 pub use math::{Kernel, Wrap};
 pub use settings::{BakeSettings, Green, Outputs, Scale, Surface, UvTransform};
 pub use vk::device::list_devices;
+pub use vk::MemoryPath;

@@ -67,6 +67,12 @@ impl Baker {
         self.gpu.shape
     }
 
+    /// How the band loop's heights and results move: the device's own path, or the one
+    /// `BakerOptions::memory` forced.
+    pub fn memory_path(&self) -> crate::vk::MemoryPath {
+        self.gpu.memory
+    }
+
     /// Whether a pipeline cache file valid for this device was loaded when the baker opened.
     pub fn pipeline_cache_loaded(&self) -> bool {
         self.gpu.ctx.pipeline_cache_loaded()

@@ -8,7 +8,7 @@ use super::pipelines::{BakePipelines, Shape};
 use super::plan::{BakePlan, Packing};
 use crate::error::{Error, Result};
 use crate::settings::{BakeSettings, Outputs};
-use crate::vk::{Buffer, BufferSpec, Context, DeviceInfo, DeviceLimits, DeviceType, Submitter};
+use crate::vk::{Buffer, BufferSpec, Context, DeviceInfo, DeviceLimits, DeviceType, MemoryPath, Submitter};
 
 /// One Vulkan device and what bakes on it keep.
 pub(super) struct Gpu {
@@ -23,13 +23,16 @@ pub(super) struct Gpu {
     pub(super) limits: DeviceLimits,
     /// How the bake shader reads heights.
     pub(super) shape: Shape,
+    /// How the band loop's heights and results move (`vk::MemoryPath`).
+    pub(super) memory: MemoryPath,
 }
 
 impl Gpu {
     /// Opens the device and chooses the shader shape.
     pub(super) fn open(options: &BakerOptions) -> Result<Self> {
         let ctx = Context::new(options.validation, options.device)?;
-        let submitter = Submitter::new(&ctx)?;
+        let memory = options.memory.unwrap_or(ctx.info().memory_path);
+        let submitter = Submitter::new(&ctx, memory == MemoryPath::Staging)?;
         let mut limits = ctx.info().limits;
         if let Some(cap) = options.max_device_memory {
             limits.memory_budget = limits.memory_budget.min(cap);
@@ -61,6 +64,7 @@ impl Gpu {
             tile: options.tile,
             limits,
             shape,
+            memory,
         })
     }
 

@@ -21,4 +21,7 @@ pub struct BakerOptions {
     /// Rows of texels each invocation bakes from its register block (1 or 2); `None` is 2 on
     /// CPU devices with the default texels per invocation (4×2 measured fastest), else 1.
     pub texel_rows: Option<u32>,
+    /// Force the memory path (`--memory`); `None` takes the one the device's memory types call
+    /// for ([`crate::vk::MemoryPath::choose`]). The results are identical.
+    pub memory: Option<crate::vk::MemoryPath>,
 }

@@ -21,7 +21,8 @@ use crate::io::HeightRows;
 use crate::math::wrap::resolve_texel;
 use crate::math::Wrap;
 use crate::settings::{BakeSettings, Surface};
-use crate::vk::{Buffer, BufferSpec, MemoryUse, SLOTS};
+use crate::vk::commands::Copy as BufferCopy;
+use crate::vk::{Buffer, BufferSpec, MemoryPath, MemoryUse, SLOTS};
 use std::borrow::Cow;
 use std::sync::mpsc::{sync_channel, Receiver, SyncSender};
 use std::sync::Arc;
@@ -94,6 +95,56 @@ fn edge_rows(s: &BakeSettings, halo: u32, height: u32) -> (usize, bool) {
     (keep, far)
 }
 
+/// One submission slot's buffers: those the host fills and reads (heights first, in the plan's
+/// order) and, on the staging path, the device-local ones the shader binds instead.
+pub(super) struct SlotBuffers {
+    host: Vec<(BufferRole, Buffer)>,
+    /// Empty on the mapped path.
+    device: Vec<(BufferRole, Buffer)>,
+}
+
+impl SlotBuffers {
+    fn new(ctx: &crate::vk::Context, plan: &BakePlan, staging: bool, min_block: u64) -> Result<Self> {
+        let spec = |b: &super::plan::BufferPlan, usage| BufferSpec { size: b.bytes, usage, name: b.role.name() };
+        let host_use = |role| if role == BufferRole::Heights { MemoryUse::Upload } else { MemoryUse::Readback };
+        // On the staging path, results the host never reads get no staging buffer.
+        let host_roles: Vec<_> = plan.buffers.iter().filter(|b| !staging || b.role != BufferRole::Normals || plan.read_normals).collect();
+        let host_specs: Vec<_> = host_roles.iter().map(|b| spec(b, host_use(b.role))).collect();
+        let host = host_roles.iter().map(|b| b.role).zip(Buffer::group(ctx, &host_specs, min_block)?).collect();
+        let device = match staging {
+            false => Vec::new(),
+            true => {
+                let specs: Vec<_> = plan.buffers.iter().map(|b| spec(b, MemoryUse::Device)).collect();
+                plan.buffers.iter().map(|b| b.role).zip(Buffer::group(ctx, &specs, min_block)?).collect()
+            }
+        };
+        Ok(Self { host, device })
+    }
+
+    /// What the shader binds.
+    fn bound(&self) -> &[(BufferRole, Buffer)] {
+        if self.device.is_empty() {
+            &self.host
+        } else {
+            &self.device
+        }
+    }
+
+    /// The staging path's copies: the heights in, every result the host reads out (none on the
+    /// mapped path).
+    fn copies(&self) -> (Vec<BufferCopy<'_>>, Vec<BufferCopy<'_>>) {
+        let (mut upload, mut readback) = (Vec::new(), Vec::new());
+        for (role, host) in self.host.iter().filter(|_| !self.device.is_empty()) {
+            let Some((_, device)) = self.device.iter().find(|(r, _)| r == role) else { continue };
+            match role {
+                BufferRole::Heights => upload.push(BufferCopy { src: host, dst: device }),
+                _ => readback.push(BufferCopy { src: device, dst: host }),
+            }
+        }
+        (upload, readback)
+    }
+}
+
 /// The band loop of every core bake.
 pub(super) struct BandPipeline<'a> {
     /// The device and what it keeps.
@@ -129,28 +180,21 @@ impl BandPipeline<'_> {
         let mut stats = BakeStats { tiles: plan.tiles.len(), scan, ..BakeStats::default() };
 
         let setup = Instant::now();
-        let specs: Vec<BufferSpec> = plan
-            .buffers
-            .iter()
-            .map(|b| BufferSpec {
-                size: b.bytes,
-                usage: if b.role == BufferRole::Heights { MemoryUse::Upload } else { MemoryUse::Readback },
-                name: b.role.name(),
-            })
-            .collect();
-        let mut slots: Vec<Vec<(BufferRole, Buffer)>> = Vec::new();
+        let staging = self.gpu.memory == MemoryPath::Staging;
         let min_block = self.gpu.min_block();
         let pipeline = self.gpu.pipelines.get(&self.gpu.ctx, plan, self.gpu.shape)?;
+        let mut slots: Vec<SlotBuffers> = Vec::new();
         for slot in 0..SLOTS {
-            let buffers = Buffer::group(&self.gpu.ctx, &specs, min_block)?;
-            pipeline.bind_set(slot, &buffers.iter().collect::<Vec<_>>());
-            slots.push(plan.buffers.iter().map(|b| b.role).zip(buffers).collect());
+            let buffers = SlotBuffers::new(&self.gpu.ctx, plan, staging, min_block)?;
+            pipeline.bind_set(slot, &buffers.bound().iter().map(|(_, b)| b).collect::<Vec<_>>());
+            slots.push(buffers);
         }
         let mut chain = match &plan.chain {
             Some(bands) => {
                 let run = ChainRun::new(self.gpu, bands, rough_in)?;
                 for (slot, buffers) in slots.iter().enumerate() {
                     let normals = buffers
+                        .bound()
                         .iter()
                         .find(|(role, _)| *role == BufferRole::Normals)
                         .ok_or_else(|| Error::Internal("a mip chain without the bake's normals".into()))?;
@@ -293,7 +337,7 @@ impl BandPipeline<'_> {
         plan: &BakePlan,
         factors: &ShaderScales,
         frame: FramePush,
-        slots: &mut [Vec<(BufferRole, Buffer)>],
+        slots: &mut [SlotBuffers],
         window: &mut Window,
         rows_rx: Receiver<Result<Vec<f32>>>,
         senders: &[SyncSender<Arc<Band>>],
@@ -313,7 +357,7 @@ impl BandPipeline<'_> {
         let mut in_flight: std::collections::VecDeque<(usize, usize)> = Default::default();
         let mut band: Option<Band> = None;
         let mut finish = |submitter: &mut crate::vk::Submitter,
-                          slots: &mut [Vec<(BufferRole, Buffer)>],
+                          slots: &mut [SlotBuffers],
                           slot: usize,
                           tile: &Tile,
                           band: &mut Option<Band>,
@@ -345,7 +389,7 @@ impl BandPipeline<'_> {
             if let Some(chain) = chain.as_mut() {
                 b.chain.extend(chain.collect(slot, tile.y, tile.height)?);
             }
-            for (role, buf) in slots[slot].iter_mut() {
+            for (role, buf) in slots[slot].host.iter_mut() {
                 match role {
                     BufferRole::Normals if !plan.read_normals => {}
                     BufferRole::Normals if plan.packing == Packing::F32 => {
@@ -406,7 +450,7 @@ impl BandPipeline<'_> {
                     finish(submitter, slots, done_slot, &plan.tiles[done_tile], &mut band, stats, chain, &mut held)?;
                 }
                 let t0 = Instant::now();
-                let heights = &mut slots[slot][0].1;
+                let heights = &mut slots[slot].host[0].1;
                 gather(window, s, tile, factors.prescale, heights.as_f32_mut())?;
                 heights.flush()?;
                 if let Some(chain) = chain.as_mut() {
@@ -426,7 +470,8 @@ impl BandPipeline<'_> {
                 .words();
                 let groups = [tile.width.div_ceil(WORKGROUP[0] * key.texels), tile.height.div_ceil(WORKGROUP[1] * key.rows), 1];
                 let mut recorded = Ok(());
-                submitter.start(slot, |rec| {
+                let (upload, readback) = slots[slot].copies();
+                submitter.start_staged(slot, &upload, &readback, |rec| {
                     rec.dispatch(pipeline, &push, groups);
                     if let Some(chain) = chain.as_ref() {
                         recorded = chain.record(passes, rec, tile.y, tile.height);

@@ -40,6 +40,13 @@ pub struct TilingArgs {
     #[arg(long, value_name = "N", env = "BUMPBAKE_TEXEL_ROWS", hide_short_help = true,
           value_parser = clap::builder::PossibleValuesParser::new(["1", "2"]).map(|s| s.parse::<u32>().unwrap_or(1)))]
     pub texel_rows: Option<u32>,
+
+    /// How heights reach the shader and results come back: `mapped` buffers, or device-local
+    /// buffers fed by `staging` copies [default: by the device's memory, as `bumpbake devices`
+    /// says] (the result is identical).
+    #[arg(long, value_name = "PATH", env = "BUMPBAKE_MEMORY", hide_short_help = true,
+          value_parser = clap::builder::PossibleValuesParser::new(["staging", "mapped"]).map(|s| s.parse::<bumpbake::MemoryPath>().unwrap_or(bumpbake::MemoryPath::Mapped)))]
+    pub memory: Option<bumpbake::MemoryPath>,
 }
 
 use clap::builder::TypedValueParser as _;
@@ -55,6 +62,7 @@ impl DeviceArgs {
             texels_per_invocation: tiling.and_then(|t| t.texels_per_invocation),
             shared_memory: tiling.map(|t| t.shared_memory),
             texel_rows: tiling.and_then(|t| t.texel_rows),
+            memory: tiling.and_then(|t| t.memory),
         }
     }
 }

@@ -30,6 +30,11 @@ pub struct BenchArgs {
     #[arg(long, default_value = "4096,8192", value_name = "N,N,..", value_delimiter = ',')]
     bc5_sizes: Vec<u32>,
 
+    /// Sizes of the codec table (PNG decoders and encoders on the terrain and the smooth map);
+    /// 0 skips it.
+    #[arg(long, default_value = "4096,8192", value_name = "N,N,..", value_delimiter = ',')]
+    codec_sizes: Vec<u32>,
+
     /// Measure only the roofline probe (shader tuning); writes nothing.
     #[arg(long, hide_short_help = true)]
     roofline_only: bool,
@@ -65,6 +70,7 @@ pub fn run(args: BenchArgs) -> Result<(), Error> {
         repeats: args.repeats,
         peer_sizes: args.peer_sizes.into_iter().filter(|&n| n > 0).collect(),
         bc5_sizes: args.bc5_sizes.into_iter().filter(|&n| n > 0).collect(),
+        codec_sizes: args.codec_sizes.into_iter().filter(|&n| n > 0).collect(),
         device: args.device.device,
         roofline_only: args.roofline_only,
     };

@@ -22,6 +22,11 @@ pub fn run() -> Result<(), Error> {
             "   maxStorageBufferRange {} bytes, maxImageDimension2D {}, maxComputeWorkGroupCount {}x{}",
             d.limits.max_storage_buffer_range, d.max_image_dimension_2d, d.limits.max_workgroup_count[0], d.limits.max_workgroup_count[1]
         );
+        let copies = match d.transfer_family {
+            Some(f) => format!("its copies on a transfer queue (family {f})"),
+            None => "its copies on the compute queue (no transfer-only family)".into(),
+        };
+        println!("   memory path: {} ({}); with --memory staging, {copies}", d.memory_path, d.memory_reason);
     }
     Ok(())
 }

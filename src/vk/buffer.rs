@@ -1,4 +1,5 @@
-//! Storage buffers with their own memory, mapped for the host for their whole life.
+//! Storage buffers in shared memory blocks: host-visible ones mapped for their whole life, and
+//! device-local ones that only copy commands reach from the host (the staging path).
 
 use super::device::{Context, Shared};
 use crate::error::{Error, Result};
@@ -14,6 +15,9 @@ pub enum MemoryUse {
     /// The shader writes, the host reads: host-cached memory where there is some, since
     /// uncached reads are slow.
     Readback,
+    /// Only the device touches it; the host fills and reads it through copies from and to
+    /// staging buffers. Device-local memory, not mapped.
+    Device,
 }
 
 impl MemoryUse {
@@ -30,18 +34,21 @@ impl MemoryUse {
             F::from_raw(F::HOST_VISIBLE.as_raw() | F::HOST_COHERENT.as_raw()),
             F::HOST_VISIBLE,
         ];
+        const DEVICE: &[F] = &[F::DEVICE_LOCAL, F::empty()];
         match self {
             MemoryUse::Upload => UPLOAD,
             MemoryUse::Readback => READBACK,
+            MemoryUse::Device => DEVICE,
         }
     }
 }
 
-/// One device-memory allocation shared by the buffers of a group, mapped for its whole life.
-/// Freed when its last buffer drops.
+/// One device-memory allocation shared by the buffers of a group, mapped for its whole life
+/// where the host uses it. Freed when its last buffer drops.
 struct Block {
     shared: Arc<Shared>,
     memory: vk::DeviceMemory,
+    /// Null for device-only memory.
     mapped: *mut u8,
     coherent: bool,
 }
@@ -56,7 +63,9 @@ impl Drop for Block {
     fn drop(&mut self) {
         // SAFETY: every buffer bound to this memory is destroyed (they hold the Arc).
         unsafe {
-            self.shared.device.unmap_memory(self.memory);
+            if !self.mapped.is_null() {
+                self.shared.device.unmap_memory(self.memory);
+            }
             self.shared.device.free_memory(self.memory, None);
         }
     }
@@ -67,7 +76,8 @@ unsafe impl Send for Block {}
 // SAFETY: as for Send: shared access to a Block never touches the mapping.
 unsafe impl Sync for Block {}
 
-/// A storage buffer bound into a shared, host-mapped memory block. Freed on drop.
+/// A storage buffer (also a copy source and destination) bound into a shared memory block.
+/// Freed on drop.
 pub struct Buffer {
     shared: Arc<Shared>,
     buffer: vk::Buffer,
@@ -110,7 +120,7 @@ impl Buffer {
         for spec in specs {
             let info = vk::BufferCreateInfo::default()
                 .size(spec.size.max(4))
-                .usage(vk::BufferUsageFlags::STORAGE_BUFFER)
+                .usage(vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_SRC | vk::BufferUsageFlags::TRANSFER_DST)
                 .sharing_mode(vk::SharingMode::EXCLUSIVE);
             // SAFETY: valid device and create info.
             let buffer = unsafe { device.create_buffer(&info, None) }.map_err(|e| oom(spec.name, spec.size, e.to_string()))?;
@@ -118,17 +128,19 @@ impl Buffer {
             // SAFETY: the buffer was just created on this device.
             let req = unsafe { device.get_buffer_memory_requirements(buffer) };
             let (type_index, flags) = memory_type(&ctx.memory, req.memory_type_bits, spec.usage)
-                .ok_or_else(|| oom(spec.name, spec.size, "no host-visible memory type fits it".into()))?;
-            placed.push((type_index, flags, req));
+                .ok_or_else(|| oom(spec.name, spec.size, "no memory type of the kind it needs fits it".into()))?;
+            placed.push((type_index, flags, req, spec.usage != MemoryUse::Device));
         }
         // Lay out each memory type's block.
-        let mut blocks: Vec<(u32, vk::MemoryPropertyFlags, u64)> = Vec::new();
+        // Host-used and device-only buffers get separate blocks even of one memory type, so
+        // only the host's are mapped.
+        let mut blocks: Vec<(u32, vk::MemoryPropertyFlags, u64, bool)> = Vec::new();
         let mut offsets = Vec::new();
-        for &(type_index, flags, req) in &placed {
-            let slot = match blocks.iter().position(|b| b.0 == type_index) {
+        for &(type_index, flags, req, host) in &placed {
+            let slot = match blocks.iter().position(|b| b.0 == type_index && b.3 == host) {
                 Some(i) => i,
                 None => {
-                    blocks.push((type_index, flags, 0));
+                    blocks.push((type_index, flags, 0, host));
                     blocks.len() - 1
                 }
             };
@@ -137,20 +149,23 @@ impl Buffer {
             offsets.push((slot, offset));
         }
         let mut made: Vec<Arc<Block>> = Vec::new();
-        for &(type_index, flags, size) in &blocks {
+        for &(type_index, flags, size, host) in &blocks {
             let size = size.max(min_block);
             let alloc = vk::MemoryAllocateInfo::default().allocation_size(size).memory_type_index(type_index);
-            let what = specs.iter().zip(&placed).find(|(_, p)| p.0 == type_index).map(|(s, _)| s.name).unwrap_or("buffers");
+            let what = specs.iter().zip(&placed).find(|(_, p)| p.0 == type_index && p.3 == host).map(|(s, _)| s.name).unwrap_or("buffers");
             // SAFETY: valid device; the block frees itself on drop.
             let memory = unsafe { device.allocate_memory(&alloc, None) }.map_err(|e| oom(what, size, e.to_string()))?;
-            // SAFETY: the memory was just allocated, host-visible, and is not mapped yet.
-            let mapped = match unsafe { device.map_memory(memory, 0, vk::WHOLE_SIZE, vk::MemoryMapFlags::empty()) } {
-                Ok(p) => p as *mut u8,
-                Err(e) => {
-                    // SAFETY: the memory is unmapped, bound to nothing, and not used again.
-                    unsafe { device.free_memory(memory, None) };
-                    return Err(super::check("vkMapMemory")(e));
-                }
+            let mapped = match host {
+                false => std::ptr::null_mut(),
+                // SAFETY: the memory was just allocated, host-visible, and is not mapped yet.
+                true => match unsafe { device.map_memory(memory, 0, vk::WHOLE_SIZE, vk::MemoryMapFlags::empty()) } {
+                    Ok(p) => p as *mut u8,
+                    Err(e) => {
+                        // SAFETY: the memory is unmapped, bound to nothing, and not used again.
+                        unsafe { device.free_memory(memory, None) };
+                        return Err(super::check("vkMapMemory")(e));
+                    }
+                },
             };
             ctx.shared.name(memory, what);
             made.push(Arc::new(Block {
@@ -183,6 +198,7 @@ impl Buffer {
     }
 
     fn ptr(&self) -> *mut u8 {
+        assert!(!self.block.mapped.is_null(), "a device-only buffer has no mapping: copy through a staging buffer");
         // SAFETY: offset + size lies within the mapped block.
         unsafe { self.block.mapped.add(self.offset as usize) }
     }

@@ -1,7 +1,15 @@
 //! Command recording and submission: [`SLOTS`] command buffers, each with its fence and a
 //! timestamp pair that brackets its work, so the host can fill one tile while the device runs
 //! the one before.
+//!
+//! On the staging path ([`Submitter::start_staged`]) a slot's work is three submissions: the
+//! upload copies (on the transfer queue where the device has one), the compute work, and the
+//! readback copies, chained by two semaphores. A slot's readback is submitted after the next
+//! slot's upload, so on a transfer queue the upload of band k+1 and the readback of band k−1
+//! both run while band k's dispatch does. Between two queue families every buffer whose
+//! contents cross is released by one family and acquired by the other.
 
+use super::buffer::Buffer;
 use super::device::{Context, Shared};
 use super::pipeline::{ComputePipeline, SLOTS};
 use crate::error::{Error, Result};
@@ -19,6 +27,36 @@ struct Slot {
     fence: vk::Fence,
     queries: vk::QueryPool,
     in_flight: bool,
+    /// The staging path's copies, where the submitter has them.
+    copies: Option<Copies>,
+}
+
+/// A slot's staging copies: the command buffers before and after its compute work, in a pool
+/// of the transfer family, and the semaphores that chain the three.
+struct Copies {
+    pool: vk::CommandPool,
+    up: vk::CommandBuffer,
+    down: vk::CommandBuffer,
+    uploaded: vk::Semaphore,
+    computed: vk::Semaphore,
+    /// The readback is recorded and waits to be submitted (after the next slot's upload).
+    down_pending: bool,
+}
+
+/// One copy of a whole buffer into another (as many bytes as the smaller holds).
+#[derive(Clone, Copy)]
+pub struct Copy<'a> {
+    /// From.
+    pub src: &'a Buffer,
+    /// To.
+    pub dst: &'a Buffer,
+}
+
+/// The queues the staging copies go on.
+#[derive(Clone, Copy)]
+struct CopyQueue {
+    queue: vk::Queue,
+    family: u32,
 }
 
 /// Records and submits command buffers on the context's compute queue: slot `i` binds
@@ -26,6 +64,9 @@ struct Slot {
 pub struct Submitter {
     shared: Arc<Shared>,
     queue: vk::Queue,
+    family: u32,
+    /// Where staging copies go: the transfer queue, or the compute queue itself.
+    copy_queue: Option<CopyQueue>,
     slots: Vec<Slot>,
     timestamps: bool,
     timestamp_period_ns: f64,
@@ -91,11 +132,18 @@ impl Recording<'_> {
 }
 
 impl Submitter {
-    /// Creates the command pools, buffers, fences and (where the queue supports them) timestamps.
-    pub fn new(ctx: &Context) -> Result<Self> {
+    /// Creates the command pools, buffers, fences and (where the queue supports them) timestamps;
+    /// with `staging`, also each slot's copy command buffers and semaphores.
+    pub fn new(ctx: &Context, staging: bool) -> Result<Self> {
+        let copy_queue = staging.then(|| match ctx.transfer {
+            Some((queue, family)) => CopyQueue { queue, family },
+            None => CopyQueue { queue: ctx.queue, family: ctx.queue_family },
+        });
         let mut this = Self {
             shared: ctx.shared.clone(),
             queue: ctx.queue,
+            family: ctx.queue_family,
+            copy_queue,
             slots: Vec::new(),
             timestamps: ctx.info().timestamps,
             timestamp_period_ns: ctx.info().timestamp_period_ns as f64,
@@ -108,6 +156,7 @@ impl Submitter {
                 fence: vk::Fence::null(),
                 queries: vk::QueryPool::null(),
                 in_flight: false,
+                copies: None,
             });
             let slot = this.slots.last_mut().expect("just pushed");
             // SAFETY: valid device; handles are stored at once so Drop frees them on failure.
@@ -134,6 +183,47 @@ impl Submitter {
                         .create_query_pool(&vk::QueryPoolCreateInfo::default().query_type(vk::QueryType::TIMESTAMP).query_count(2), None)
                         .map_err(super::check("vkCreateQueryPool"))?;
                 }
+            }
+            if let Some(cq) = copy_queue {
+                slot.copies = Some(Copies {
+                    pool: vk::CommandPool::null(),
+                    up: vk::CommandBuffer::null(),
+                    down: vk::CommandBuffer::null(),
+                    uploaded: vk::Semaphore::null(),
+                    computed: vk::Semaphore::null(),
+                    down_pending: false,
+                });
+                let c = slot.copies.as_mut().expect("just set");
+                // SAFETY: valid device; handles are stored at once so Drop frees them on failure.
+                unsafe {
+                    c.pool = device
+                        .create_command_pool(
+                            &vk::CommandPoolCreateInfo::default()
+                                .queue_family_index(cq.family)
+                                .flags(vk::CommandPoolCreateFlags::TRANSIENT),
+                            None,
+                        )
+                        .map_err(super::check("vkCreateCommandPool"))?;
+                    let cmds = device
+                        .allocate_command_buffers(
+                            &vk::CommandBufferAllocateInfo::default()
+                                .command_pool(c.pool)
+                                .level(vk::CommandBufferLevel::PRIMARY)
+                                .command_buffer_count(2),
+                        )
+                        .map_err(super::check("vkAllocateCommandBuffers"))?;
+                    (c.up, c.down) = (cmds[0], cmds[1]);
+                    c.uploaded =
+                        device.create_semaphore(&vk::SemaphoreCreateInfo::default(), None).map_err(super::check("vkCreateSemaphore"))?;
+                    c.computed =
+                        device.create_semaphore(&vk::SemaphoreCreateInfo::default(), None).map_err(super::check("vkCreateSemaphore"))?;
+                }
+                let s = &ctx.shared;
+                s.name(c.pool, &format!("bumpbake copy pool {i}"));
+                s.name(c.up, &format!("bumpbake upload copies {i}"));
+                s.name(c.down, &format!("bumpbake readback copies {i}"));
+                s.name(c.uploaded, &format!("bumpbake uploaded {i}"));
+                s.name(c.computed, &format!("bumpbake computed {i}"));
             }
             let s = &ctx.shared;
             s.name(slot.pool, &format!("bumpbake command pool {i}"));
@@ -163,17 +253,132 @@ impl Submitter {
     /// pipeline the recording uses must stay alive and untouched by the host until
     /// [`Submitter::wait`] returns for this slot.
     pub fn start(&mut self, slot: usize, record: impl FnOnce(&Recording<'_>)) -> Result<()> {
-        let device = &self.shared.device;
-        let s = &mut self.slots[slot];
-        assert!(!s.in_flight, "slot {slot} is busy: wait for it first");
-        let timed = s.queries != vk::QueryPool::null();
-        // SAFETY: the slot's previous submission finished (waited on its fence), so its pool
-        // (and with it the command buffer) and query pool may be reset and re-recorded.
+        self.start_staged(slot, &[], &[], record)
+    }
+
+    /// As [`Submitter::start`], with the staging path's copies: `upload` runs before the compute
+    /// work and `readback` after it (see the module's text). Without copies it is `start`. A
+    /// submitter made without `staging` refuses copies.
+    pub fn start_staged(
+        &mut self,
+        slot: usize,
+        upload: &[Copy<'_>],
+        readback: &[Copy<'_>],
+        record: impl FnOnce(&Recording<'_>),
+    ) -> Result<()> {
+        let staged = !upload.is_empty() || !readback.is_empty();
+        let cq = match (staged, self.copy_queue) {
+            (false, _) => None,
+            (true, Some(cq)) => Some(cq),
+            (true, None) => return Err(Error::Internal("staging copies on a submitter made for mapped memory".into())),
+        };
+        let shared = self.shared.clone();
+        let device = &shared.device;
+        let compute_family = self.family;
+        assert!(!self.slots[slot].in_flight, "slot {slot} is busy: wait for it first");
+        // Ownership moves only between two families.
+        let cross = cq.is_some_and(|cq| cq.family != compute_family);
+        let ownership = |copies: &[Copy<'_>], upload: bool, acquire: bool| -> Vec<vk::BufferMemoryBarrier<'static>> {
+            copies
+                .iter()
+                .map(|c| {
+                    let (buffer, from, to) = match upload {
+                        true => (c.dst, cq.map_or(0, |q| q.family), compute_family),
+                        false => (c.src, compute_family, cq.map_or(0, |q| q.family)),
+                    };
+                    let (src_access, dst_access) = match (upload, acquire) {
+                        (true, false) => (vk::AccessFlags::TRANSFER_WRITE, vk::AccessFlags::empty()),
+                        (true, true) => (vk::AccessFlags::empty(), vk::AccessFlags::SHADER_READ),
+                        (false, false) => (vk::AccessFlags::SHADER_WRITE, vk::AccessFlags::empty()),
+                        (false, true) => (vk::AccessFlags::empty(), vk::AccessFlags::TRANSFER_READ),
+                    };
+                    vk::BufferMemoryBarrier::default()
+                        .src_access_mask(src_access)
+                        .dst_access_mask(dst_access)
+                        .src_queue_family_index(from)
+                        .dst_queue_family_index(to)
+                        .buffer(buffer.handle())
+                        .offset(0)
+                        .size(vk::WHOLE_SIZE)
+                })
+                .collect()
+        };
+        // SAFETY: for every command buffer below: its slot's previous submission finished
+        // (waited on its fence), so its pool may be reset and the buffer re-recorded; every
+        // handle belongs to this device.
         unsafe {
+            let barrier =
+                |cmd: vk::CommandBuffer, src: vk::PipelineStageFlags, dst: vk::PipelineStageFlags, b: &[vk::BufferMemoryBarrier<'_>]| {
+                    if !b.is_empty() {
+                        device.cmd_pipeline_barrier(cmd, src, dst, vk::DependencyFlags::empty(), &[], b, &[]);
+                    }
+                };
+            let copy = |cmd: vk::CommandBuffer, copies: &[Copy<'_>]| {
+                for c in copies {
+                    let region = vk::BufferCopy::default().size(c.src.size().min(c.dst.size()));
+                    device.cmd_copy_buffer(cmd, c.src.handle(), c.dst.handle(), std::slice::from_ref(&region));
+                }
+            };
+            let begin = |cmd: vk::CommandBuffer| {
+                device.begin_command_buffer(cmd, &vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT))
+            };
+            let s = &mut self.slots[slot];
+            if let (Some(cq), Some(c)) = (cq, s.copies.as_mut()) {
+                device.reset_command_pool(c.pool, vk::CommandPoolResetFlags::empty()).map_err(super::check("vkResetCommandPool"))?;
+                // The upload: copies in, then (between families) their release.
+                begin(c.up).map_err(super::check("vkBeginCommandBuffer"))?;
+                copy(c.up, upload);
+                if cross {
+                    barrier(
+                        c.up,
+                        vk::PipelineStageFlags::TRANSFER,
+                        vk::PipelineStageFlags::BOTTOM_OF_PIPE,
+                        &ownership(upload, true, false),
+                    );
+                }
+                device.end_command_buffer(c.up).map_err(super::check("vkEndCommandBuffer"))?;
+                let signal = [c.uploaded];
+                let submit = vk::SubmitInfo::default().command_buffers(std::slice::from_ref(&c.up)).signal_semaphores(&signal);
+                device.queue_submit(cq.queue, std::slice::from_ref(&submit), vk::Fence::null()).map_err(super::check("vkQueueSubmit"))?;
+                // The readback: (the acquire, then) copies out, then visible to the host. It is
+                // submitted after the next slot's upload, or when this slot is waited for.
+                begin(c.down).map_err(super::check("vkBeginCommandBuffer"))?;
+                if cross {
+                    barrier(
+                        c.down,
+                        vk::PipelineStageFlags::TOP_OF_PIPE,
+                        vk::PipelineStageFlags::TRANSFER,
+                        &ownership(readback, false, true),
+                    );
+                }
+                copy(c.down, readback);
+                let host = vk::MemoryBarrier::default()
+                    .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
+                    .dst_access_mask(vk::AccessFlags::HOST_READ);
+                device.cmd_pipeline_barrier(
+                    c.down,
+                    vk::PipelineStageFlags::TRANSFER,
+                    vk::PipelineStageFlags::HOST,
+                    vk::DependencyFlags::empty(),
+                    std::slice::from_ref(&host),
+                    &[],
+                    &[],
+                );
+                device.end_command_buffer(c.down).map_err(super::check("vkEndCommandBuffer"))?;
+            }
+            // Readbacks of the other slots, recorded earlier, go now: after this upload.
+            for other in 0..self.slots.len() {
+                if other != slot {
+                    self.submit_readback(other)?;
+                }
+            }
+            let s = &mut self.slots[slot];
+            let timed = s.queries != vk::QueryPool::null();
             device.reset_command_pool(s.pool, vk::CommandPoolResetFlags::empty()).map_err(super::check("vkResetCommandPool"))?;
-            device
-                .begin_command_buffer(s.cmd, &vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT))
-                .map_err(super::check("vkBeginCommandBuffer"))?;
+            begin(s.cmd).map_err(super::check("vkBeginCommandBuffer"))?;
+            if cross {
+                barrier(s.cmd, vk::PipelineStageFlags::TOP_OF_PIPE, vk::PipelineStageFlags::COMPUTE_SHADER, &ownership(upload, true, true));
+            }
             if timed {
                 device.cmd_reset_query_pool(s.cmd, s.queries, 0, 2);
                 device.cmd_write_timestamp(s.cmd, vk::PipelineStageFlags::TOP_OF_PIPE, s.queries, 0);
@@ -182,25 +387,69 @@ impl Submitter {
             if timed {
                 device.cmd_write_timestamp(s.cmd, vk::PipelineStageFlags::BOTTOM_OF_PIPE, s.queries, 1);
             }
+            if cross {
+                barrier(
+                    s.cmd,
+                    vk::PipelineStageFlags::COMPUTE_SHADER,
+                    vk::PipelineStageFlags::BOTTOM_OF_PIPE,
+                    &ownership(readback, false, false),
+                );
+            }
             // Host writes before the submit are visible to the device by queue-submit's own
-            // guarantee; the other direction needs this barrier.
+            // guarantee; the other direction needs this barrier (the passes that read their
+            // results from mapped buffers).
             after_shader_writes(device, s.cmd, vk::PipelineStageFlags::HOST, vk::AccessFlags::HOST_READ);
             device.end_command_buffer(s.cmd).map_err(super::check("vkEndCommandBuffer"))?;
-            let submit = vk::SubmitInfo::default().command_buffers(std::slice::from_ref(&s.cmd));
-            device.queue_submit(self.queue, std::slice::from_ref(&submit), s.fence).map_err(super::check("vkQueueSubmit"))?;
+            match (cq, s.copies.as_mut()) {
+                (Some(_), Some(c)) => {
+                    let wait = [c.uploaded];
+                    let stages = [vk::PipelineStageFlags::COMPUTE_SHADER];
+                    let signal = [c.computed];
+                    let submit = vk::SubmitInfo::default()
+                        .wait_semaphores(&wait)
+                        .wait_dst_stage_mask(&stages)
+                        .command_buffers(std::slice::from_ref(&s.cmd))
+                        .signal_semaphores(&signal);
+                    device
+                        .queue_submit(self.queue, std::slice::from_ref(&submit), vk::Fence::null())
+                        .map_err(super::check("vkQueueSubmit"))?;
+                    c.down_pending = true;
+                }
+                _ => {
+                    let submit = vk::SubmitInfo::default().command_buffers(std::slice::from_ref(&s.cmd));
+                    device.queue_submit(self.queue, std::slice::from_ref(&submit), s.fence).map_err(super::check("vkQueueSubmit"))?;
+                }
+            }
         }
-        s.in_flight = true;
+        self.slots[slot].in_flight = true;
+        Ok(())
+    }
+
+    /// Submits slot `slot`'s recorded readback (with the slot's fence), if it waits to be.
+    fn submit_readback(&mut self, slot: usize) -> Result<()> {
+        let (Some(cq), s) = (self.copy_queue, &mut self.slots[slot]) else { return Ok(()) };
+        let Some(c) = s.copies.as_mut().filter(|c| c.down_pending) else { return Ok(()) };
+        let wait = [c.computed];
+        let stages = [vk::PipelineStageFlags::TRANSFER];
+        let submit =
+            vk::SubmitInfo::default().wait_semaphores(&wait).wait_dst_stage_mask(&stages).command_buffers(std::slice::from_ref(&c.down));
+        // SAFETY: the command buffer was recorded for this submission; the semaphore is signalled
+        // by the slot's compute submission, made before.
+        unsafe { self.shared.device.queue_submit(cq.queue, std::slice::from_ref(&submit), s.fence) }
+            .map_err(super::check("vkQueueSubmit"))?;
+        c.down_pending = false;
         Ok(())
     }
 
     /// Waits for slot `slot`'s submission; returns its GPU time where the device has
     /// timestamps. A slot with nothing in flight returns at once.
     pub fn wait(&mut self, slot: usize) -> Result<Option<Duration>> {
-        let device = &self.shared.device;
-        let s = &mut self.slots[slot];
-        if !s.in_flight {
+        if !self.slots[slot].in_flight {
             return Ok(None);
         }
+        self.submit_readback(slot)?;
+        let device = &self.shared.device;
+        let s = &mut self.slots[slot];
         // SAFETY: the fence belongs to a submitted, not yet waited submission.
         unsafe {
             let waited = device.wait_for_fences(std::slice::from_ref(&s.fence), true, GPU_TIMEOUT.as_nanos() as u64);
@@ -233,11 +482,21 @@ impl Submitter {
 
 impl Drop for Submitter {
     fn drop(&mut self) {
+        // A readback still waiting to be submitted goes now, so its semaphore is waited on.
+        self.wait_all();
         // SAFETY: after queue_wait_idle nothing is in flight; null handles are ignored.
         unsafe {
             let d = &self.shared.device;
             let _ = d.queue_wait_idle(self.queue);
+            if let Some(cq) = self.copy_queue {
+                let _ = d.queue_wait_idle(cq.queue);
+            }
             for s in &self.slots {
+                if let Some(c) = &s.copies {
+                    d.destroy_semaphore(c.uploaded, None);
+                    d.destroy_semaphore(c.computed, None);
+                    d.destroy_command_pool(c.pool, None);
+                }
                 d.destroy_query_pool(s.queries, None);
                 d.destroy_fence(s.fence, None);
                 d.destroy_command_pool(s.pool, None);

@@ -3,6 +3,7 @@
 
 use super::cache::CacheIdentity;
 use super::instance::{Instance, ValidationLog};
+use super::memory_path::MemoryPath;
 use crate::error::{Error, Result};
 use ash::{ext::debug_utils, vk};
 use std::ffi::CString;
@@ -71,6 +72,13 @@ pub struct DeviceInfo {
     pub max_image_dimension_2d: u32,
     /// vendorID, deviceID and pipelineCacheUUID: what a pipeline cache file must match.
     pub cache_identity: CacheIdentity,
+    /// The memory path its memory types call for (`--memory` may force the other).
+    pub memory_path: MemoryPath,
+    /// Why that path.
+    pub memory_reason: String,
+    /// A queue family for transfers alone (a DMA engine), which the staging path's copies use;
+    /// `None` where copies go on the compute queue.
+    pub transfer_family: Option<u32>,
 }
 
 struct Candidate {
@@ -107,6 +115,15 @@ fn candidates(instance: &ash::Instance) -> Result<Vec<Candidate>> {
         let v = props.api_version;
         // SAFETY: a plain query on a physical device of this instance.
         let memory = unsafe { instance.get_physical_device_memory_properties(physical) };
+        let (memory_path, memory_reason) = MemoryPath::choose(&memory);
+        let transfer_family = families
+            .iter()
+            .position(|f| {
+                f.queue_count > 0
+                    && f.queue_flags.contains(vk::QueueFlags::TRANSFER)
+                    && !f.queue_flags.intersects(vk::QueueFlags::COMPUTE | vk::QueueFlags::GRAPHICS)
+            })
+            .map(|i| i as u32);
         // The largest heap: a conservative stand-in for what this process may allocate.
         let memory_budget = memory.memory_heaps[..memory.memory_heap_count as usize].iter().map(|h| h.size).max().unwrap_or(0);
         out.push(Candidate {
@@ -127,6 +144,9 @@ fn candidates(instance: &ash::Instance) -> Result<Vec<Candidate>> {
                 },
                 max_image_dimension_2d: props.limits.max_image_dimension2_d,
                 cache_identity: CacheIdentity { vendor_id: props.vendor_id, device_id: props.device_id, uuid: props.pipeline_cache_uuid },
+                memory_path,
+                memory_reason,
+                transfer_family,
             },
         });
     }
@@ -171,11 +191,14 @@ impl Drop for Shared {
     }
 }
 
-/// One Vulkan device with a compute queue: what a baker owns.
+/// One Vulkan device with a compute queue (and a transfer queue where the device has a family
+/// for transfers alone): what a baker owns.
 pub struct Context {
     pub(crate) shared: Arc<Shared>,
     pub(crate) queue: vk::Queue,
     pub(crate) queue_family: u32,
+    /// The transfer queue and its family, where the device has one.
+    pub(crate) transfer: Option<(vk::Queue, u32)>,
     pub(crate) memory: vk::PhysicalDeviceMemoryProperties,
     info: DeviceInfo,
     cache_file: Option<std::path::PathBuf>,
@@ -208,13 +231,18 @@ impl Context {
         };
         let queue_family = chosen.queue_family.expect("filtered above");
         let priorities = [1.0f32];
-        let queue_info = vk::DeviceQueueCreateInfo::default().queue_family_index(queue_family).queue_priorities(&priorities);
-        let create_info = vk::DeviceCreateInfo::default().queue_create_infos(std::slice::from_ref(&queue_info));
+        let mut queue_infos = vec![vk::DeviceQueueCreateInfo::default().queue_family_index(queue_family).queue_priorities(&priorities)];
+        if let Some(family) = chosen.info.transfer_family {
+            queue_infos.push(vk::DeviceQueueCreateInfo::default().queue_family_index(family).queue_priorities(&priorities));
+        }
+        let create_info = vk::DeviceCreateInfo::default().queue_create_infos(&queue_infos);
         // SAFETY: the physical device came from this instance; pointers outlive the call.
         let device =
             unsafe { instance.instance.create_device(chosen.physical, &create_info, None) }.map_err(super::check("vkCreateDevice"))?;
         // SAFETY: the device was created with one queue of this family.
         let queue = unsafe { device.get_device_queue(queue_family, 0) };
+        // SAFETY: as above, for the transfer family where one was created.
+        let transfer = chosen.info.transfer_family.map(|f| (unsafe { device.get_device_queue(f, 0) }, f));
         // SAFETY: a plain query on the physical device the device came from.
         let memory = unsafe { instance.instance.get_physical_device_memory_properties(chosen.physical) };
         let debug_utils = instance.debug_utils.as_ref().map(|_| debug_utils::Device::new(&instance.instance, &device));
@@ -224,7 +252,10 @@ impl Context {
         let pipeline_cache = super::cache::create(&device, initial.as_deref());
         let shared = Arc::new(Shared { device, debug_utils, pipeline_cache, instance });
         shared.name(queue, "bumpbake compute queue");
-        Ok(Self { shared, queue, queue_family, memory, info, cache_file, cache_loaded: initial.is_some() })
+        if let Some((q, _)) = transfer {
+            shared.name(q, "bumpbake transfer queue");
+        }
+        Ok(Self { shared, queue, queue_family, transfer, memory, info, cache_file, cache_loaded: initial.is_some() })
     }
 
     /// Writes the pipeline cache back to its file (atomically; errors are ignored: a cache is

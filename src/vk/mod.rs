@@ -2,6 +2,7 @@
 //!
 //! One file per concept: [`instance`] (loader, instance, validation messenger), [`device`]
 //! (physical-device choice and the logical device), [`buffer`] (RAII buffers with their memory),
+//! [`memory_path`] (mapped buffers or device-local ones fed through staging copies),
 //! [`pipeline`] (shader modules and specialized compute pipelines), [`commands`] (double-
 //! buffered submission with fences, timestamp queries). Objects hold an `Arc` of the device they came
 //! from, so they are destroyed before it whatever order their owners drop in.
@@ -11,12 +12,14 @@ pub mod cache;
 pub mod commands;
 pub mod device;
 pub mod instance;
+pub mod memory_path;
 pub mod pipeline;
 
 pub use buffer::{Buffer, BufferSpec, MemoryUse};
 pub use commands::{Recording, Submitter};
 pub use device::{Context, DeviceInfo, DeviceLimits, DeviceType};
 pub use instance::ValidationLog;
+pub use memory_path::MemoryPath;
 pub use pipeline::SLOTS;
 
 use crate::error::Error;
