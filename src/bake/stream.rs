@@ -213,10 +213,12 @@ impl BandPipeline<'_> {
         let band_rows = plan.tiles.first().map_or(1, |t| t.height);
         let mut window = Window { width: w, first: 0, rows: Vec::new(), head: Vec::new(), tail, height: h };
 
+        let yield_cores = self.gpu.info().device_type == crate::vk::DeviceType::Cpu;
         let result = std::thread::scope(|scope| -> Result<BakeStats> {
             // The decoder: chunks of rows, in order, until the map ends or the bake stops.
             let (rows_tx, rows_rx) = sync_channel::<Result<Vec<f32>>>(QUEUE);
             let decoder = scope.spawn(move || {
+                codec_thread(yield_cores);
                 let mut read = 0u32;
                 while read < plan.height {
                     let mut chunk = Vec::with_capacity(band_rows as usize * w);
@@ -233,7 +235,10 @@ impl BandPipeline<'_> {
             for sink in sinks {
                 let (tx, rx): (SyncSender<Arc<Band>>, Receiver<Arc<Band>>) = sync_channel(QUEUE);
                 senders.push(tx);
-                encoders.push(scope.spawn(move || sink(&mut rx.into_iter())));
+                encoders.push(scope.spawn(move || {
+                    codec_thread(yield_cores);
+                    sink(&mut rx.into_iter())
+                }));
             }
             let baked = self.run_bands(plan, &factors, frame, &mut slots, &mut window, rows_rx, &senders, keep, &mut stats, &mut chain);
             // A chained bake's last band waits for the levels made after every band.
@@ -488,6 +493,29 @@ impl BandPipeline<'_> {
         stats.dispatch_gpu = gpu;
         Ok(held)
     }
+}
+
+/// The niceness of the decoder and encoder threads where the device runs on the CPU, so the
+/// device's threads get the cores first and the codecs take what they leave idle. Measured
+/// (4096² and 8192² 16-bit → 8-bit PNG, lavapipe, 2 cores): the dispatches' GPU time in the
+/// pipeline 260 → 148 ms and 749 → 510 ms (the roofline alone: 118 ms and 473 ms), wall
+/// 0.49 → 0.46 s and 1.11 → 1.08 s, CPU seconds unchanged; niceness 10 gave 176 and 660 ms.
+const CODEC_NICE: i32 = 19;
+
+/// Lowers the calling thread's priority to [`CODEC_NICE`] where `yield_cores` (best effort: a
+/// refusal changes nothing but the timing).
+fn codec_thread(yield_cores: bool) {
+    #[cfg(target_os = "linux")]
+    if yield_cores {
+        // SAFETY: plain syscalls on the calling thread (Linux gives each thread its own
+        // niceness; PRIO_PROCESS with a thread id sets that thread's).
+        unsafe {
+            let tid = libc::syscall(libc::SYS_gettid) as libc::id_t;
+            libc::setpriority(libc::PRIO_PROCESS, tid, CODEC_NICE);
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    let _ = yield_cores;
 }
 
 /// Copies the tile's input rectangle plus halo into `dst` (row stride `tile.input_width()`),

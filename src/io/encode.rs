@@ -269,6 +269,9 @@ fn write_png_rows<W: Write, T: SampleRows>(
         PngBits::Sixteen => png::BitDepth::Sixteen,
     });
     encoder.set_compression(options.png_compression.png());
+    if let Some(filter) = options.png_compression.filter(bits) {
+        encoder.set_filter(filter);
+    }
     let mut writer = encoder.write_header()?;
     let mut stream = writer.stream_writer()?;
     let mut bytes = Vec::new();

@@ -127,6 +127,13 @@ impl PngCompression {
         }
     }
 
+    /// The row filter, where it is not the png crate's choice for the level: 8-bit `fast` rows
+    /// get Paeth, which `bumpbake bench`'s codec table measured as small as the adaptive
+    /// choice and 9–12 % faster (8192², terrain and smooth maps). 16-bit rows keep adaptive.
+    pub(crate) fn filter(self, bits: PngBits) -> Option<png::Filter> {
+        (self == PngCompression::Fast && bits == PngBits::Eight).then_some(png::Filter::Paeth)
+    }
+
     pub(crate) fn png(self) -> png::Compression {
         match self {
             PngCompression::None => png::Compression::NoCompression,

@@ -89,6 +89,21 @@ impl PixelRule {
         self.channels
     }
 
+    /// For a rule that reads one sample of each pixel: which, and the height of every code of
+    /// `bits` bits (`height` of the code over 2^bits − 1, so a lookup gives the same float).
+    pub(crate) fn table(&self, bits: u32) -> Option<(usize, Vec<f32>)> {
+        let Pick::One(i) = self.pick else { return None };
+        let max = ((1u32 << bits) - 1) as f32;
+        let mut pixel = [0f32; 4];
+        let table = (0..=(1u32 << bits) - 1)
+            .map(|code| {
+                pixel[i] = code as f32 / max;
+                self.height(&pixel[..self.channels])
+            })
+            .collect();
+        Some((i, table))
+    }
+
     /// The height of one pixel's samples (each normalized to [0, 1], or float as stored).
     #[inline]
     pub(crate) fn height(&self, pixel: &[f32]) -> f32 {
