@@ -6,7 +6,7 @@ CARGO ?= cargo
 # Build: shaderc/glslang/SPIRV-Tools static libraries and a C++ toolchain for libstdc++.
 # Tests: OpenImageIO's oiiotool as an independent EXR/PNG reader.
 PACKAGES := libvulkan1 mesa-vulkan-drivers vulkan-validationlayers \
-            libshaderc-dev glslang-dev spirv-tools g++ openimageio-tools python3-pil libnvtt-bin
+            libshaderc-dev glslang-dev spirv-tools g++ zlib1g-dev openimageio-tools python3-pil libnvtt-bin
 
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 

@@ -7,6 +7,7 @@ pub mod band;
 pub mod chain;
 pub mod chain_plan;
 mod chain_tiles;
+mod cores;
 mod gpu;
 pub mod mesh;
 pub mod options;
@@ -19,6 +20,7 @@ pub mod preview_mesh;
 pub mod probe;
 pub mod push;
 pub mod results;
+mod slots;
 pub mod stream;
 
 pub use baker::Baker;

@@ -14,6 +14,7 @@ use super::gpu::Gpu;
 use super::plan::{BakePlan, BufferRole, Packing, Tile, WORKGROUP};
 use super::push::{FramePush, Push, ShaderScales};
 use super::results::{BakeStats, Baked};
+use super::slots::SlotBuffers;
 use crate::error::{Error, Result};
 use crate::field::{Derivatives, HeightField, NormalMap, MAX_TEXELS};
 use crate::io::FieldRows;
@@ -21,8 +22,7 @@ use crate::io::HeightRows;
 use crate::math::wrap::resolve_texel;
 use crate::math::Wrap;
 use crate::settings::{BakeSettings, Surface};
-use crate::vk::commands::Copy as BufferCopy;
-use crate::vk::{Buffer, BufferSpec, MemoryPath, MemoryUse, SLOTS};
+use crate::vk::{MemoryPath, SLOTS};
 use std::borrow::Cow;
 use std::sync::mpsc::{sync_channel, Receiver, SyncSender};
 use std::sync::Arc;
@@ -93,56 +93,6 @@ fn edge_rows(s: &BakeSettings, halo: u32, height: u32) -> (usize, bool) {
     let keep = (2 * halo as usize + 2).min(height as usize);
     let far = s.uv.is_identity() && !matches!(s.surface, Surface::Sphere { .. }) && s.wrap_v == Wrap::Repeat;
     (keep, far)
-}
-
-/// One submission slot's buffers: those the host fills and reads (heights first, in the plan's
-/// order) and, on the staging path, the device-local ones the shader binds instead.
-pub(super) struct SlotBuffers {
-    host: Vec<(BufferRole, Buffer)>,
-    /// Empty on the mapped path.
-    device: Vec<(BufferRole, Buffer)>,
-}
-
-impl SlotBuffers {
-    fn new(ctx: &crate::vk::Context, plan: &BakePlan, staging: bool, min_block: u64) -> Result<Self> {
-        let spec = |b: &super::plan::BufferPlan, usage| BufferSpec { size: b.bytes, usage, name: b.role.name() };
-        let host_use = |role| if role == BufferRole::Heights { MemoryUse::Upload } else { MemoryUse::Readback };
-        // On the staging path, results the host never reads get no staging buffer.
-        let host_roles: Vec<_> = plan.buffers.iter().filter(|b| !staging || b.role != BufferRole::Normals || plan.read_normals).collect();
-        let host_specs: Vec<_> = host_roles.iter().map(|b| spec(b, host_use(b.role))).collect();
-        let host = host_roles.iter().map(|b| b.role).zip(Buffer::group(ctx, &host_specs, min_block)?).collect();
-        let device = match staging {
-            false => Vec::new(),
-            true => {
-                let specs: Vec<_> = plan.buffers.iter().map(|b| spec(b, MemoryUse::Device)).collect();
-                plan.buffers.iter().map(|b| b.role).zip(Buffer::group(ctx, &specs, min_block)?).collect()
-            }
-        };
-        Ok(Self { host, device })
-    }
-
-    /// What the shader binds.
-    fn bound(&self) -> &[(BufferRole, Buffer)] {
-        if self.device.is_empty() {
-            &self.host
-        } else {
-            &self.device
-        }
-    }
-
-    /// The staging path's copies: the heights in, every result the host reads out (none on the
-    /// mapped path).
-    fn copies(&self) -> (Vec<BufferCopy<'_>>, Vec<BufferCopy<'_>>) {
-        let (mut upload, mut readback) = (Vec::new(), Vec::new());
-        for (role, host) in self.host.iter().filter(|_| !self.device.is_empty()) {
-            let Some((_, device)) = self.device.iter().find(|(r, _)| r == role) else { continue };
-            match role {
-                BufferRole::Heights => upload.push(BufferCopy { src: host, dst: device }),
-                _ => readback.push(BufferCopy { src: device, dst: host }),
-            }
-        }
-        (upload, readback)
-    }
 }
 
 /// The band loop of every core bake.
@@ -218,7 +168,7 @@ impl BandPipeline<'_> {
             // The decoder: chunks of rows, in order, until the map ends or the bake stops.
             let (rows_tx, rows_rx) = sync_channel::<Result<Vec<f32>>>(QUEUE);
             let decoder = scope.spawn(move || {
-                codec_thread(yield_cores);
+                super::cores::codec_thread(yield_cores);
                 let mut read = 0u32;
                 while read < plan.height {
                     let mut chunk = Vec::with_capacity(band_rows as usize * w);
@@ -236,7 +186,7 @@ impl BandPipeline<'_> {
                 let (tx, rx): (SyncSender<Arc<Band>>, Receiver<Arc<Band>>) = sync_channel(QUEUE);
                 senders.push(tx);
                 encoders.push(scope.spawn(move || {
-                    codec_thread(yield_cores);
+                    super::cores::codec_thread(yield_cores);
                     sink(&mut rx.into_iter())
                 }));
             }
@@ -493,29 +443,6 @@ impl BandPipeline<'_> {
         stats.dispatch_gpu = gpu;
         Ok(held)
     }
-}
-
-/// The niceness of the decoder and encoder threads where the device runs on the CPU, so the
-/// device's threads get the cores first and the codecs take what they leave idle. Measured
-/// (4096² and 8192² 16-bit → 8-bit PNG, lavapipe, 2 cores): the dispatches' GPU time in the
-/// pipeline 260 → 148 ms and 749 → 510 ms (the roofline alone: 118 ms and 473 ms), wall
-/// 0.49 → 0.46 s and 1.11 → 1.08 s, CPU seconds unchanged; niceness 10 gave 176 and 660 ms.
-const CODEC_NICE: i32 = 19;
-
-/// Lowers the calling thread's priority to [`CODEC_NICE`] where `yield_cores` (best effort: a
-/// refusal changes nothing but the timing).
-fn codec_thread(yield_cores: bool) {
-    #[cfg(target_os = "linux")]
-    if yield_cores {
-        // SAFETY: plain syscalls on the calling thread (Linux gives each thread its own
-        // niceness; PRIO_PROCESS with a thread id sets that thread's).
-        unsafe {
-            let tid = libc::syscall(libc::SYS_gettid) as libc::id_t;
-            libc::setpriority(libc::PRIO_PROCESS, tid, CODEC_NICE);
-        }
-    }
-    #[cfg(not(target_os = "linux"))]
-    let _ = yield_cores;
 }
 
 /// Copies the tile's input rectangle plus halo into `dst` (row stride `tile.input_width()`),

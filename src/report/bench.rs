@@ -66,6 +66,9 @@ pub struct SizeRow {
     pub encode_tail: f64,
     /// Dispatches.
     pub tiles: usize,
+    /// The GPU time in the pipeline over the same shader's time alone (the roofline probe's
+    /// rate for the baker's shape, scaled to this size); the target is 1.5 or less.
+    pub gpu_vs_alone: Option<f64>,
 }
 
 /// The roofline probe at one texels-per-invocation setting.
@@ -122,23 +125,12 @@ pub struct BenchResults {
     pub codecs: Vec<super::bench_codecs::CodecRow>,
 }
 
-/// Start-up as a build system sees it: whole processes.
-#[derive(Debug, Clone, Copy, Serialize)]
-pub struct StartupProcesses {
-    /// `bumpbake devices`, s.
-    pub devices: Spread,
-    /// A 256² `bumpbake bake`, s.
-    pub bake: Spread,
-    /// bake / devices (medians): the start-up target is 1.5 or less.
-    pub ratio: f64,
-}
-
 /// What the first bake pays.
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct Startup {
     /// Whole processes, alternated: `bumpbake devices` (opens the instance, lists the devices)
     /// and `bumpbake bake` of a 256² 16-bit PNG to a 16-bit PNG (not with --roofline-only).
-    pub processes: Option<StartupProcesses>,
+    pub processes: Option<super::bench_startup::StartupProcesses>,
     /// Instance + device + submitter, in process.
     pub open: f64,
     /// First dispatch of a pipeline (GPU time), 2048².
@@ -171,30 +163,6 @@ fn bake_once(baker: &mut Baker, input: &Path, out: &Path) -> Result<(Duration, c
     let opened = open(&job, &plan, false)?;
     let run = run_job(baker, &job, &plan, opened)?;
     Ok((t.elapsed(), run.stats))
-}
-
-/// `bumpbake devices` and a 256² `bumpbake bake` as whole processes, alternated so both see
-/// the same machine, three times `repeats` runs each (they are short).
-fn startup_processes(dir: &Path, out: &Path, repeats: usize) -> Result<StartupProcesses> {
-    let input = input_for(dir, 256)?;
-    let me = std::env::current_exe().map_err(|e| Error::io(Path::new("bumpbake"), e))?;
-    let run = |args: &[&std::ffi::OsStr]| -> Result<f64> {
-        let mut cmd = std::process::Command::new(&me);
-        cmd.args(args).env_remove("BUMPBAKE_VALIDATION");
-        super::peers::time(&mut cmd).map(|d| d.as_secs_f64()).map_err(|e| Error::Internal(format!("bench's start-up run: {e}")))
-    };
-    let output = out.join("startup.png");
-    let bake: [&std::ffi::OsStr; 4] = ["bake".as_ref(), input.as_os_str(), "-o".as_ref(), output.as_os_str()];
-    // One of each first, not counted: the page cache and Mesa's shader cache warm up.
-    run(&["devices".as_ref()])?;
-    run(&bake)?;
-    let (mut devices, mut bakes) = (Vec::new(), Vec::new());
-    for _ in 0..3 * repeats {
-        devices.push(run(&["devices".as_ref()])?);
-        bakes.push(run(&bake)?);
-    }
-    let (devices, bake) = (Spread::of(devices), Spread::of(bakes));
-    Ok(StartupProcesses { devices, bake, ratio: bake.median / devices.median })
 }
 
 fn decode_alone(input: &Path) -> Result<Duration> {
@@ -301,6 +269,7 @@ pub fn run(options: &BenchOptions) -> Result<BenchResults> {
             decode_wait: pick(&|s| s.decode_wait),
             encode_tail: pick(&|s| s.encode_tail),
             tiles: stats[0].tiles,
+            gpu_vs_alone: None,
         });
     }
 
@@ -310,7 +279,7 @@ pub fn run(options: &BenchOptions) -> Result<BenchResults> {
     let mut roofline = Vec::new();
     let processes = match options.roofline_only {
         true => None,
-        false => Some(startup_processes(dir, &out, repeats)?),
+        false => Some(super::bench_startup::run(&out, repeats, &input_for(dir, 256)?)?),
     };
     let mut startup = Startup { processes, open, first_dispatch: 0.0, later_dispatch: 0.0 };
     for shape in
@@ -320,6 +289,10 @@ pub fn run(options: &BenchOptions) -> Result<BenchResults> {
             if shape == baker.shape() {
                 startup.first_dispatch = secs(r.first_bake);
                 startup.later_dispatch = secs(r.bake);
+                let alone_mpx_per_s = mpx / secs(r.bake);
+                for z in sizes.iter_mut().filter(|z| z.dispatch_gpu > 0.0) {
+                    z.gpu_vs_alone = Some(z.dispatch_gpu / (z.size as f64 * z.size as f64 / 1e6 / alone_mpx_per_s));
+                }
             }
             roofline.push(RooflineRow {
                 shape: shape_name(shape),
@@ -391,7 +364,7 @@ pub fn run(options: &BenchOptions) -> Result<BenchResults> {
 
     let mut codecs = Vec::new();
     for &size in &options.codec_sizes {
-        let (smooth, range) = super::bench_bc5::smooth_input(dir, size)?;
+        let (smooth, range) = super::terrain::smooth_input(dir, size)?;
         for (name, input, strength) in [("terrain", input_for(dir, size)?, 4.0), ("smooth", smooth, range)] {
             eprintln!("bench: codecs on the {name} map at {size}² ...");
             let field = io::load_height(&input, &DecodeOptions::default())?;
@@ -426,11 +399,11 @@ pub fn table(r: &BenchResults) -> String {
     let mut s = String::new();
     let ms = |v: f64| format!("{:.0}", v * 1e3);
     s += &format!("Device: {}; machine: {}; bake shader: {} per invocation.\n\n", r.device, r.machine, r.shape);
-    s += "| size | total s (min–max) | Mpx/s | decode alone s | encode alone s | total ÷ (decode+encode) | upload ms | GPU ms | readback ms | decoder wait ms | encode tail ms | tiles |\n";
-    s += "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    s += "| size | total s (min–max) | Mpx/s | decode alone s | encode alone s | total ÷ (decode+encode) | upload ms | GPU ms | GPU ÷ alone | readback ms | decoder wait ms | encode tail ms | tiles |\n";
+    s += "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     for z in &r.sizes {
         s += &format!(
-            "| {}² | {:.3} ({:.3}–{:.3}) | {:.1} | {:.3} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+            "| {}² | {:.3} ({:.3}–{:.3}) | {:.1} | {:.3} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
             z.size,
             z.total.median,
             z.total.min,
@@ -441,6 +414,7 @@ pub fn table(r: &BenchResults) -> String {
             z.overhead_ratio.map_or("–".into(), |v| format!("{v:.2}")),
             ms(z.upload),
             ms(z.dispatch_gpu),
+            z.gpu_vs_alone.map_or("–".into(), |v| format!("{v:.2}")),
             ms(z.readback),
             ms(z.decode_wait),
             ms(z.encode_tail),
@@ -484,10 +458,17 @@ pub fn table(r: &BenchResults) -> String {
         s += &super::bench_codecs::table(&r.codecs);
     }
     if !r.peers.is_empty() {
-        s += "\nOther bakers, same 16-bit input, wall time of the whole command (median of runs):\n\n| tool | size | output | s (min–max) | note |\n|---|---|---|---|---|\n";
+        s += "\nOther bakers, same 16-bit input, wall time of the whole command (median of runs):\n\n| tool | size | map | output | s (min–max) | note |\n|---|---|---|---|---|---|\n";
         for p in &r.peers {
             let t = p.seconds.map_or("–".into(), |t| format!("{:.3} ({:.3}–{:.3})", t.median, t.min, t.max));
-            s += &format!("| {} | {}² | {} | {} | {} |\n", p.tool, p.size, p.output, t, p.note);
+            s += &format!("| {} | {}² | {} | {} | {} | {} |\n", p.tool, p.size, p.map, p.output, t, p.note);
+        }
+        let ratios = super::peers::ratios(&r.peers);
+        if !ratios.is_empty() {
+            s += "\nbumpbake's 8-bit PNG bake over the fastest peer with 8-bit output (targets: ≤ 0.33 at 4096², ≤ 0.25 at 8192²):\n\n| size | map | ratio | fastest peer |\n|---|---|---|---|\n";
+            for (size, map, ratio, tool) in ratios {
+                s += &format!("| {size}² | {map} | {ratio:.2} | {tool} |\n");
+            }
         }
     }
     if !r.bc5.is_empty() {

@@ -6,11 +6,10 @@
 //! bumpbake's own f32 normals.
 
 use super::bc::decode_bc5;
-use super::fields;
 use super::peers::{find, time};
 use super::spread::Spread;
+use super::terrain::{smooth_field, smooth_input};
 use crate::error::{Error, Result};
-use crate::field::SampleDepth;
 use crate::report::accuracy::angle_deg;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -42,37 +41,6 @@ impl Bc5Row {
     }
 }
 
-/// The smooth map: one period of sin·cos per quarter of the map, steepest slope 30°.
-fn field(size: u32) -> fields::AnalyticField {
-    fields::sinusoid(size, size as f64 / 4.0, 30.0)
-}
-
-fn write_gray16(path: &Path, map: &crate::HeightField) -> Result<()> {
-    let mut file = crate::io::AtomicFile::create(path)?;
-    let bytes: Vec<u8> = map.texels().iter().flat_map(|&h| ((h * 65535.0).round() as u16).to_be_bytes()).collect();
-    let encode = |out: &mut crate::io::AtomicFile| -> std::result::Result<(), png::EncodingError> {
-        let mut enc = png::Encoder::new(out, map.width(), map.height());
-        enc.set_color(png::ColorType::Grayscale);
-        enc.set_depth(png::BitDepth::Sixteen);
-        enc.set_compression(png::Compression::Fast);
-        let mut writer = enc.write_header()?;
-        writer.write_image_data(&bytes)?;
-        writer.finish()
-    };
-    encode(&mut file).map_err(|e| Error::Encode { path: path.to_path_buf(), message: e.to_string() })?;
-    file.commit()
-}
-
-/// The smooth map as a 16-bit PNG in `dir/inputs` (written each time: it is quick), and the
-/// strength that gives its slopes.
-pub(crate) fn smooth_input(dir: &Path, size: u32) -> Result<(PathBuf, f64)> {
-    let (heights, range) = field(size).quantized(SampleDepth::U16);
-    let input = dir.join("inputs").join(format!("smooth_{size}.png"));
-    std::fs::create_dir_all(input.parent().unwrap_or(dir)).map_err(|e| Error::io(dir, e))?;
-    write_gray16(&input, &heights)?;
-    Ok((input, range))
-}
-
 /// Level 0 of a BC5 DDS, decoded, with the file's size.
 fn level0(path: &Path) -> Result<(Vec<[f64; 3]>, u32, u32)> {
     let dds = super::bc::read_dds(path)?;
@@ -97,7 +65,7 @@ pub fn run(dir: &Path, sizes: &[u32], repeats: usize) -> Result<Vec<Bc5Row>> {
     let mut rows = Vec::new();
     for &size in sizes {
         eprintln!("bench: BC5 pipelines at {size}² ...");
-        let f = field(size);
+        let f = smooth_field(size);
         let (input, range) = smooth_input(dir, size)?;
         let s = |p: &Path| p.to_string_lossy().to_string();
         let bake = |extra: &[String]| {

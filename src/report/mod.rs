@@ -12,6 +12,8 @@ pub mod bench_bc5;
 pub mod bench_codecs;
 #[cfg(feature = "bench")]
 pub mod bench_mesh;
+#[cfg(feature = "bench")]
+pub mod bench_startup;
 pub mod chart;
 pub mod fields;
 #[cfg(feature = "bench")]

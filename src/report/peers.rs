@@ -18,6 +18,8 @@ pub struct PeerRow {
     pub tool: String,
     /// Map side.
     pub size: u32,
+    /// "terrain" (fractal) or "smooth" (closed form).
+    pub map: String,
     /// What it wrote.
     pub output: String,
     /// Wall time, or `None` where it failed.
@@ -64,13 +66,36 @@ pub(crate) fn time(cmd: &mut Command) -> std::result::Result<Duration, String> {
     }
 }
 
-/// Every peer (and bumpbake's CLI) on each size, `repeats` runs each.
+/// bumpbake's 8-bit PNG bake over the fastest other baker with 8-bit output, per size and map:
+/// (size, map, ratio, that peer).
+pub fn ratios(rows: &[PeerRow]) -> Vec<(u32, String, f64, String)> {
+    let mut out = Vec::new();
+    for r in rows.iter().filter(|r| r.tool == "bumpbake" && r.output == "8-bit PNG") {
+        let Some(me) = r.seconds else { continue };
+        let fastest = rows
+            .iter()
+            .filter(|p| {
+                p.tool != "bumpbake" && p.size == r.size && p.map == r.map && (p.output.contains("8-bit") || p.output.contains("RGBA8"))
+            })
+            .filter_map(|p| p.seconds.map(|t| (t.median, &p.tool)))
+            .min_by(|a, b| a.0.total_cmp(&b.0));
+        if let Some((t, tool)) = fastest {
+            out.push((r.size, r.map.clone(), me.median / t, tool.clone()));
+        }
+    }
+    out
+}
+
+/// Every peer (and bumpbake's CLI) on each size and map, `repeats` runs each.
 pub fn run(dir: &Path, sizes: &[u32], repeats: usize) -> Result<Vec<PeerRow>> {
     let out = dir.join("out");
     let me = std::env::current_exe().map_err(|e| Error::io(Path::new("bumpbake"), e))?;
     let mut rows = Vec::new();
-    for &size in sizes {
-        let input = dir.join("inputs").join(format!("terrain_{size}.png"));
+    for (&size, map) in sizes.iter().flat_map(|s| [(s, "terrain"), (s, "smooth")]) {
+        let input = match map {
+            "terrain" => dir.join("inputs").join(format!("terrain_{size}.png")),
+            _ => super::terrain::smooth_input(dir, size)?.0,
+        };
         if !input.exists() {
             super::terrain::write_terrain_png(&input, size, 1)?;
         }
@@ -100,11 +125,12 @@ pub fn run(dir: &Path, sizes: &[u32], repeats: usize) -> Result<Vec<PeerRow>> {
             ),
         ];
         for (tool, output, path, args) in tools {
-            eprintln!("bench: {tool} at {size}² ...");
+            eprintln!("bench: {tool} on the {map} map at {size}² ...");
             let Some(path) = path else {
                 rows.push(PeerRow {
                     tool: tool.into(),
                     size,
+                    map: map.into(),
                     output: output.into(),
                     seconds: None,
                     note: "not installed (make bench installs it)".into(),
@@ -123,7 +149,7 @@ pub fn run(dir: &Path, sizes: &[u32], repeats: usize) -> Result<Vec<PeerRow>> {
                 }
             }
             let seconds = (note.is_empty() && !runs.is_empty()).then(|| Spread::of_runs(runs));
-            rows.push(PeerRow { tool: tool.into(), size, output: output.into(), seconds, note });
+            rows.push(PeerRow { tool: tool.into(), size, map: map.into(), output: output.into(), seconds, note });
         }
     }
     Ok(rows)

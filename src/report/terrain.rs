@@ -1,10 +1,11 @@
-//! A real-looking synthetic height map for the benchmarks: fractal value noise plus texel noise,
-//! written as a 16-bit PNG band by band.
+//! The benchmarks' inputs: a real-looking synthetic height map (fractal value noise plus texel
+//! noise, written as a 16-bit PNG band by band), and the smooth closed-form map.
 
 use crate::error::{Error, Result};
+use crate::field::SampleDepth;
 use crate::io;
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Writes a real-looking `size`² 16-bit terrain (fractal value noise plus texel noise) as a PNG,
 /// generated and encoded row band by row band, so even 32768² needs little memory.
@@ -71,4 +72,35 @@ pub(crate) fn terrain(x: u32, y: u32, size: u32, seed: u64) -> f64 {
         f = (f * 2.0).min(1.0 / 16.0);
     }
     (0.9 * sum / norm + 0.1 * hash(x as i64, y as i64, seed ^ 0xABCD)).clamp(0.0, 1.0)
+}
+
+/// The smooth map: one period of sin·cos per quarter of the map, steepest slope 30°.
+pub(crate) fn smooth_field(size: u32) -> super::fields::AnalyticField {
+    super::fields::sinusoid(size, size as f64 / 4.0, 30.0)
+}
+
+fn write_gray16(path: &Path, map: &crate::HeightField) -> Result<()> {
+    let mut file = crate::io::AtomicFile::create(path)?;
+    let bytes: Vec<u8> = map.texels().iter().flat_map(|&h| ((h * 65535.0).round() as u16).to_be_bytes()).collect();
+    let encode = |out: &mut crate::io::AtomicFile| -> std::result::Result<(), png::EncodingError> {
+        let mut enc = png::Encoder::new(out, map.width(), map.height());
+        enc.set_color(png::ColorType::Grayscale);
+        enc.set_depth(png::BitDepth::Sixteen);
+        enc.set_compression(png::Compression::Fast);
+        let mut writer = enc.write_header()?;
+        writer.write_image_data(&bytes)?;
+        writer.finish()
+    };
+    encode(&mut file).map_err(|e| Error::Encode { path: path.to_path_buf(), message: e.to_string() })?;
+    file.commit()
+}
+
+/// The smooth map as a 16-bit PNG in `dir/inputs` (written each time: it is quick), and the
+/// strength that gives its slopes.
+pub(crate) fn smooth_input(dir: &Path, size: u32) -> Result<(PathBuf, f64)> {
+    let (heights, range) = smooth_field(size).quantized(SampleDepth::U16);
+    let input = dir.join("inputs").join(format!("smooth_{size}.png"));
+    std::fs::create_dir_all(input.parent().unwrap_or(dir)).map_err(|e| Error::io(dir, e))?;
+    write_gray16(&input, &heights)?;
+    Ok((input, range))
 }

@@ -9,7 +9,8 @@
 //! both run while band k's dispatch does. Between two queue families every buffer whose
 //! contents cross is released by one family and acquired by the other.
 
-use super::buffer::Buffer;
+pub use super::copies::Copy;
+use super::copies::{ownership, Copies, CopyQueue};
 use super::device::{Context, Shared};
 use super::pipeline::{ComputePipeline, SLOTS};
 use crate::error::{Error, Result};
@@ -29,34 +30,6 @@ struct Slot {
     in_flight: bool,
     /// The staging path's copies, where the submitter has them.
     copies: Option<Copies>,
-}
-
-/// A slot's staging copies: the command buffers before and after its compute work, in a pool
-/// of the transfer family, and the semaphores that chain the three.
-struct Copies {
-    pool: vk::CommandPool,
-    up: vk::CommandBuffer,
-    down: vk::CommandBuffer,
-    uploaded: vk::Semaphore,
-    computed: vk::Semaphore,
-    /// The readback is recorded and waits to be submitted (after the next slot's upload).
-    down_pending: bool,
-}
-
-/// One copy of a whole buffer into another (as many bytes as the smaller holds).
-#[derive(Clone, Copy)]
-pub struct Copy<'a> {
-    /// From.
-    pub src: &'a Buffer,
-    /// To.
-    pub dst: &'a Buffer,
-}
-
-/// The queues the staging copies go on.
-#[derive(Clone, Copy)]
-struct CopyQueue {
-    queue: vk::Queue,
-    family: u32,
 }
 
 /// Records and submits command buffers on the context's compute queue: slot `i` binds
@@ -185,45 +158,7 @@ impl Submitter {
                 }
             }
             if let Some(cq) = copy_queue {
-                slot.copies = Some(Copies {
-                    pool: vk::CommandPool::null(),
-                    up: vk::CommandBuffer::null(),
-                    down: vk::CommandBuffer::null(),
-                    uploaded: vk::Semaphore::null(),
-                    computed: vk::Semaphore::null(),
-                    down_pending: false,
-                });
-                let c = slot.copies.as_mut().expect("just set");
-                // SAFETY: valid device; handles are stored at once so Drop frees them on failure.
-                unsafe {
-                    c.pool = device
-                        .create_command_pool(
-                            &vk::CommandPoolCreateInfo::default()
-                                .queue_family_index(cq.family)
-                                .flags(vk::CommandPoolCreateFlags::TRANSIENT),
-                            None,
-                        )
-                        .map_err(super::check("vkCreateCommandPool"))?;
-                    let cmds = device
-                        .allocate_command_buffers(
-                            &vk::CommandBufferAllocateInfo::default()
-                                .command_pool(c.pool)
-                                .level(vk::CommandBufferLevel::PRIMARY)
-                                .command_buffer_count(2),
-                        )
-                        .map_err(super::check("vkAllocateCommandBuffers"))?;
-                    (c.up, c.down) = (cmds[0], cmds[1]);
-                    c.uploaded =
-                        device.create_semaphore(&vk::SemaphoreCreateInfo::default(), None).map_err(super::check("vkCreateSemaphore"))?;
-                    c.computed =
-                        device.create_semaphore(&vk::SemaphoreCreateInfo::default(), None).map_err(super::check("vkCreateSemaphore"))?;
-                }
-                let s = &ctx.shared;
-                s.name(c.pool, &format!("bumpbake copy pool {i}"));
-                s.name(c.up, &format!("bumpbake upload copies {i}"));
-                s.name(c.down, &format!("bumpbake readback copies {i}"));
-                s.name(c.uploaded, &format!("bumpbake uploaded {i}"));
-                s.name(c.computed, &format!("bumpbake computed {i}"));
+                slot.copies = Some(Copies::new(ctx, cq.family, i)?);
             }
             let s = &ctx.shared;
             s.name(slot.pool, &format!("bumpbake command pool {i}"));
@@ -278,31 +213,8 @@ impl Submitter {
         assert!(!self.slots[slot].in_flight, "slot {slot} is busy: wait for it first");
         // Ownership moves only between two families.
         let cross = cq.is_some_and(|cq| cq.family != compute_family);
-        let ownership = |copies: &[Copy<'_>], upload: bool, acquire: bool| -> Vec<vk::BufferMemoryBarrier<'static>> {
-            copies
-                .iter()
-                .map(|c| {
-                    let (buffer, from, to) = match upload {
-                        true => (c.dst, cq.map_or(0, |q| q.family), compute_family),
-                        false => (c.src, compute_family, cq.map_or(0, |q| q.family)),
-                    };
-                    let (src_access, dst_access) = match (upload, acquire) {
-                        (true, false) => (vk::AccessFlags::TRANSFER_WRITE, vk::AccessFlags::empty()),
-                        (true, true) => (vk::AccessFlags::empty(), vk::AccessFlags::SHADER_READ),
-                        (false, false) => (vk::AccessFlags::SHADER_WRITE, vk::AccessFlags::empty()),
-                        (false, true) => (vk::AccessFlags::empty(), vk::AccessFlags::TRANSFER_READ),
-                    };
-                    vk::BufferMemoryBarrier::default()
-                        .src_access_mask(src_access)
-                        .dst_access_mask(dst_access)
-                        .src_queue_family_index(from)
-                        .dst_queue_family_index(to)
-                        .buffer(buffer.handle())
-                        .offset(0)
-                        .size(vk::WHOLE_SIZE)
-                })
-                .collect()
-        };
+        let copy_family = cq.map_or(compute_family, |q| q.family);
+        let ownership = |copies: &[Copy<'_>], upload: bool, acquire: bool| ownership(copies, upload, acquire, copy_family, compute_family);
         // SAFETY: for every command buffer below: its slot's previous submission finished
         // (waited on its fence), so its pool may be reset and the buffer re-recorded; every
         // handle belongs to this device.
@@ -493,9 +405,7 @@ impl Drop for Submitter {
             }
             for s in &self.slots {
                 if let Some(c) = &s.copies {
-                    d.destroy_semaphore(c.uploaded, None);
-                    d.destroy_semaphore(c.computed, None);
-                    d.destroy_command_pool(c.pool, None);
+                    c.destroy(d);
                 }
                 d.destroy_query_pool(s.queries, None);
                 d.destroy_fence(s.fence, None);

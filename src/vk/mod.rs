@@ -10,6 +10,7 @@
 pub mod buffer;
 pub mod cache;
 pub mod commands;
+mod copies;
 pub mod device;
 pub mod instance;
 pub mod memory_path;
