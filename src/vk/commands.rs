@@ -108,7 +108,7 @@ impl Submitter {
     /// Creates the command pools, buffers, fences and (where the queue supports them) timestamps;
     /// with `staging`, also each slot's copy command buffers and semaphores.
     pub fn new(ctx: &Context, staging: bool) -> Result<Self> {
-        let copy_queue = staging.then(|| match ctx.transfer {
+        let copy_queue = staging.then_some(match ctx.transfer {
             Some((queue, family)) => CopyQueue { queue, family },
             None => CopyQueue { queue: ctx.queue, family: ctx.queue_family },
         });
