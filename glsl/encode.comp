@@ -12,6 +12,14 @@
 
 #extension GL_EXT_control_flow_attributes : require
 
+// Which encoder this module holds (build.rs compiles one module per value; a module with all
+// three took lavapipe 360–420 ms to create, as the bake shader's paths did): 0 BC5, 1 BC4,
+// 2 the uncompressed formats. FORMAT below still tells the uncompressed ones apart.
+// variants: ENCODE 0 1 2
+#ifndef ENCODE
+#error "ENCODE is set by build.rs"
+#endif
+
 #include "chain.glsl"
 
 layout(local_size_x = 64, local_size_y = 1, local_size_z = 1) in;
@@ -276,7 +284,8 @@ void bc_block(uint bx, uint by) {
         }
     }
     uint blocks_w = (pc.w + 3u) / 4u;
-    if (FORMAT == 1u) {
+#if ENCODE == 1
+    {
         for (uint t = 0u; t < 16u; t++) {
             v[t] = CONTENT == 0u ? to_code(n[t].x) : clamp(SNORM != 0u ? rough[t] * 127.0 : rough[t] * 255.0, LO, HI);
             wt[t] = 1.0;
@@ -289,6 +298,7 @@ void bc_block(uint bx, uint by) {
         outw.w[o + 1u] = words.y;
         return;
     }
+#else
     Bc4 xs[2], ys[2];
     [[dont_unroll]] for (uint c = 0u; c < 2u; c++) {
         for (uint t = 0u; t < 16u; t++) {
@@ -330,6 +340,7 @@ void bc_block(uint bx, uint by) {
     outw.w[o + 1u] = wx.y;
     outw.w[o + 2u] = wy.x;
     outw.w[o + 3u] = wy.y;
+#endif
 }
 
 // ---- Uncompressed ----
@@ -379,13 +390,13 @@ void texel_word(uint j) {
 void main() {
     // Dispatches wider than a grid row fold onto the y axis.
     uint g = gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * gl_NumWorkGroups.x * 64u;
-    if (FORMAT <= 1u) {
-        uint blocks_w = (pc.w + 3u) / 4u;
-        uint blocks = blocks_w * ((pc.h + 3u) / 4u);
-        if (g < blocks) {
-            bc_block(g % blocks_w, g / blocks_w);
-        }
-    } else {
-        texel_word(g);
+#if ENCODE <= 1
+    uint blocks_w = (pc.w + 3u) / 4u;
+    uint blocks = blocks_w * ((pc.h + 3u) / 4u);
+    if (g < blocks) {
+        bc_block(g % blocks_w, g / blocks_w);
     }
+#else
+    texel_word(g);
+#endif
 }

@@ -109,7 +109,9 @@ impl<'c> ChainRun<'c> {
             let (format, snorm) = e.format.shader_ids();
             let content = u32::from(e.content == ChainContent::Roughness);
             let spec = [(0, has_rough), (1, format), (2, snorm), (3, content), (4, u32::from(plan.slope))];
-            encodes.push(gpu.passes.ensure(&gpu.ctx, Shader::Encode, &spec)?);
+            // The module with only this format's encoder (glsl/encode.comp's ENCODE).
+            let module = format.min(2) as u8;
+            encodes.push(gpu.passes.ensure(&gpu.ctx, Shader::Encode(module), &spec)?);
         }
         let rough_bytes = if plan.rough_in { bands.width as u64 * (2 * bands.band_rows as u64).min(bands.height as u64) * 4 } else { 4 };
         let mut slots = Vec::new();

@@ -21,8 +21,9 @@ pub(super) enum Shader {
     MeshView,
     /// `glsl/mip.comp`: one level of the mip chain from the one before.
     Mip,
-    /// `glsl/encode.comp`: a level's bytes in a texture format.
-    Encode,
+    /// `glsl/encode.comp`: a level's bytes in a texture format; the module of its `ENCODE`
+    /// value (0 BC5, 1 BC4, 2 uncompressed).
+    Encode(u8),
     /// `glsl/copy.comp`, the roofline probe's.
     #[cfg_attr(not(feature = "bench"), allow(dead_code))]
     Copy,
@@ -37,7 +38,7 @@ impl Shader {
             Shader::MeshPad => "mesh pad",
             Shader::MeshView => "mesh view",
             Shader::Mip => "mip",
-            Shader::Encode => "encode",
+            Shader::Encode(_) => "encode",
             Shader::Copy => "copy probe",
         }
     }
@@ -50,7 +51,7 @@ impl Shader {
             Shader::MeshPad => crate::shaders::MESH_PAD,
             Shader::MeshView => crate::shaders::MESH_VIEW,
             Shader::Mip => crate::shaders::MIP,
-            Shader::Encode => crate::shaders::ENCODE,
+            Shader::Encode(module) => crate::shaders::ENCODE[module as usize],
             Shader::Copy => crate::shaders::COPY,
         }
     }
@@ -60,7 +61,7 @@ impl Shader {
             Shader::Preview | Shader::Copy => &[0, 1],
             Shader::MeshRaster | Shader::MeshShade => &[0, 1, 2, 3, 4],
             Shader::MeshPad => &[0, 1, 2],
-            Shader::Mip | Shader::Encode => &[0, 1, 2, 3],
+            Shader::Mip | Shader::Encode(_) => &[0, 1, 2, 3],
             Shader::MeshView => &[0, 1, 2, 3, 4, 5, 6],
         }
     }
@@ -74,7 +75,7 @@ impl Shader {
             Shader::MeshPad => 6,
             Shader::MeshView => 5 + LIGHT_WORDS,
             Shader::Mip => 10,
-            Shader::Encode => 9,
+            Shader::Encode(_) => 9,
             Shader::Copy => 3,
         }
     }
