@@ -114,7 +114,9 @@ bool valid[16];
 Bc4 with_endpoints(int e0, int e1) {
     Bc4 b = Bc4(e0, e1, 0.0, 0u, 0u);
     float a0 = float(e0), a1 = float(e1);
-    for (uint t = 0u; t < 16u; t++) {
+    // Not unrolled: this body is inlined at every call (some twenty), and unrolled copies of
+    // it were most of what the driver had to translate when creating the pipeline.
+    [[dont_unroll]] for (uint t = 0u; t < 16u; t++) {
         uint idx;
         float value;
         if (e0 > e1) {
@@ -177,7 +179,7 @@ Bc4 refine(Bc4 b) {
     float lo = clamp((av * bb - bv * ab) / det, LO, HI);
     float hi = clamp((bv * aa - av * ab) / det, LO, HI);
     Bc4 best = b;
-    for (uint r = 0u; r < 4u; r++) {
+    [[dont_unroll]] for (uint r = 0u; r < 4u; r++) {
         int l = int((r & 1u) != 0u ? ceil(lo) : floor(lo));
         int h = int((r & 2u) != 0u ? ceil(hi) : floor(hi));
         // 8-value mode wants e0 > e1 (e0 = hi), 6-value mode e0 ≤ e1 (e0 = lo).
@@ -192,8 +194,8 @@ Bc4 refine(Bc4 b) {
 // The best of b and its endpoints moved by one code each way (the mode kept).
 Bc4 nudge(Bc4 b) {
     Bc4 best = b;
-    for (int d0 = -1; d0 <= 1; d0++) {
-        for (int d1 = -1; d1 <= 1; d1++) {
+    [[dont_unroll]] for (int d0 = -1; d0 <= 1; d0++) {
+        [[dont_unroll]] for (int d1 = -1; d1 <= 1; d1++) {
             int e0 = clamp(b.e0 + d0, int(LO), int(HI)), e1 = clamp(b.e1 + d1, int(LO), int(HI));
             if ((d0 == 0 && d1 == 0) || (e0 > e1) != (b.e0 > b.e1)) continue;
             Bc4 c = with_endpoints(e0, e1);
