@@ -10,6 +10,9 @@ use crate::error::{Error, Result};
 use crate::settings::{BakeSettings, Outputs};
 use crate::vk::{Buffer, BufferSpec, Context, DeviceInfo, DeviceLimits, DeviceType, MemoryPath, Submitter};
 
+/// Maps up to this many texels (1024²) may bake in [`Gpu::shape_for`]'s small-map shape.
+const SMALL_MAP_TEXELS: u64 = 1 << 20;
+
 /// One Vulkan device and what bakes on it keep.
 pub(super) struct Gpu {
     // Dropped in this order; each object also holds the device alive by itself.
@@ -23,6 +26,9 @@ pub(super) struct Gpu {
     pub(super) limits: DeviceLimits,
     /// How the bake shader reads heights.
     pub(super) shape: Shape,
+    /// The shape for maps of at most [`SMALL_MAP_TEXELS`], where the device's default is
+    /// not forced: one texel an invocation on CPU devices.
+    small_shape: Option<Shape>,
     /// How the band loop's heights and results move (`vk::MemoryPath`).
     pub(super) memory: MemoryPath,
 }
@@ -51,6 +57,8 @@ impl Gpu {
             None if cpu && options.texels_per_invocation.is_none() => 2,
             None => 1,
         };
+        let forced = options.texels_per_invocation.is_some() || options.texel_rows.is_some() || options.shared_memory.is_some();
+        let small_shape = (cpu && !forced).then_some(Shape::Texels(1));
         let shape = match (options.shared_memory, rows) {
             (Some(true), _) => Shape::Shared,
             (_, 1) => Shape::Texels(texels),
@@ -64,8 +72,21 @@ impl Gpu {
             tile: options.tile,
             limits,
             shape,
+            small_shape,
             memory,
         })
+    }
+
+    /// The shader shape `plan` bakes with: the device's, or for a small map on a CPU device
+    /// one texel an invocation, whose pipeline lavapipe creates in 3–4 ms instead of 8–13 (the
+    /// 4×2 block's unrolled code), which more than pays for its slower dispatch up to 1024²
+    /// (measured: a 1024² bake 150 ms against 168, a 256² bake 5 ms less). The results are
+    /// identical (every shape is tested bit-identical).
+    pub(super) fn shape_for(&self, plan: &BakePlan) -> Shape {
+        match self.small_shape {
+            Some(small) if plan.width as u64 * plan.height as u64 <= SMALL_MAP_TEXELS => small,
+            _ => self.shape,
+        }
     }
 
     /// The device.

@@ -132,7 +132,8 @@ impl BandPipeline<'_> {
         let setup = Instant::now();
         let staging = self.gpu.memory == MemoryPath::Staging;
         let min_block = self.gpu.min_block();
-        let pipeline = self.gpu.pipelines.get(&self.gpu.ctx, plan, self.gpu.shape)?;
+        let shape = self.gpu.shape_for(plan);
+        let pipeline = self.gpu.pipelines.get(&self.gpu.ctx, plan, shape)?;
         let mut slots: Vec<SlotBuffers> = Vec::new();
         for slot in 0..SLOTS {
             let buffers = SlotBuffers::new(&self.gpu.ctx, plan, staging, min_block)?;
@@ -301,11 +302,12 @@ impl BandPipeline<'_> {
         chain: &mut Option<ChainRun<'_>>,
     ) -> std::result::Result<Option<Band>, Halt> {
         let s = &plan.settings;
-        let Gpu { pipelines, passes, submitter, ctx, shape, .. } = &mut *self.gpu;
         // A chained bake's last band, held back for the levels made after every band.
         let mut held: Option<Band> = None;
-        let key = super::pipelines::PipelineKey::of_plan(plan, *shape);
-        let pipeline = pipelines.get(ctx, plan, *shape)?;
+        let shape = self.gpu.shape_for(plan);
+        let Gpu { pipelines, passes, submitter, ctx, .. } = &mut *self.gpu;
+        let key = super::pipelines::PipelineKey::of_plan(plan, shape);
+        let pipeline = pipelines.get(ctx, plan, shape)?;
         let mut gpu = Some(Duration::ZERO);
         let mut read_rows = 0usize;
         // Tiles started and not yet finished, oldest first: (slot, tile index).
