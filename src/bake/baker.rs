@@ -67,6 +67,12 @@ impl Baker {
         self.gpu.shape
     }
 
+    /// The shader shape a `width`×`height` map bakes with (small maps may use another than
+    /// [`Baker::shape`]).
+    pub fn shape_for_size(&self, width: u32, height: u32) -> Shape {
+        self.gpu.shape_for_texels(width as u64 * height as u64)
+    }
+
     /// How the band loop's heights and results move: the device's own path, or the one
     /// `BakerOptions::memory` forced.
     pub fn memory_path(&self) -> crate::vk::MemoryPath {

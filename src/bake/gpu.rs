@@ -83,8 +83,13 @@ impl Gpu {
     /// (measured: a 1024² bake 150 ms against 168, a 256² bake 5 ms less). The results are
     /// identical (every shape is tested bit-identical).
     pub(super) fn shape_for(&self, plan: &BakePlan) -> Shape {
+        self.shape_for_texels(plan.width as u64 * plan.height as u64)
+    }
+
+    /// [`Gpu::shape_for`] for a map of `texels`.
+    pub(super) fn shape_for_texels(&self, texels: u64) -> Shape {
         match self.small_shape {
-            Some(small) if plan.width as u64 * plan.height as u64 <= SMALL_MAP_TEXELS => small,
+            Some(small) if texels <= SMALL_MAP_TEXELS => small,
             _ => self.shape,
         }
     }

@@ -289,10 +289,11 @@ pub fn run(options: &BenchOptions) -> Result<BenchResults> {
             if shape == baker.shape() {
                 startup.first_dispatch = secs(r.first_bake);
                 startup.later_dispatch = secs(r.bake);
-                let alone_mpx_per_s = mpx / secs(r.bake);
-                for z in sizes.iter_mut().filter(|z| z.dispatch_gpu > 0.0) {
-                    z.gpu_vs_alone = Some(z.dispatch_gpu / (z.size as f64 * z.size as f64 / 1e6 / alone_mpx_per_s));
-                }
+            }
+            // Each size against the shape it bakes with (small maps may use another).
+            let alone_mpx_per_s = mpx / secs(r.bake);
+            for z in sizes.iter_mut().filter(|z| z.dispatch_gpu > 0.0 && baker.shape_for_size(z.size, z.size) == shape) {
+                z.gpu_vs_alone = Some(z.dispatch_gpu / (z.size as f64 * z.size as f64 / 1e6 / alone_mpx_per_s));
             }
             roofline.push(RooflineRow {
                 shape: shape_name(shape),
