@@ -293,7 +293,9 @@ impl Submitter {
             }
             if timed {
                 device.cmd_reset_query_pool(s.cmd, s.queries, 0, 2);
-                device.cmd_write_timestamp(s.cmd, vk::PipelineStageFlags::TOP_OF_PIPE, s.queries, 0);
+                // At the compute stage, not the top of the pipe: on the staging path the
+                // semaphore wait for the upload holds that stage, so the time is the work's own.
+                device.cmd_write_timestamp(s.cmd, vk::PipelineStageFlags::COMPUTE_SHADER, s.queries, 0);
             }
             record(&Recording { device, cmd: s.cmd, set: slot });
             if timed {
