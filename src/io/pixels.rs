@@ -141,3 +141,41 @@ pub(crate) fn exr_channel_index(names: &[String], channel: Channel) -> std::resu
     };
     found.ok_or_else(|| format!("no channel {wanted}; the file has {}", if names.is_empty() { "none".into() } else { names.join(", ") }))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The lookup table gives, for every code, the float the rule computes from the sample
+    /// (what the PNG row decoder relied on before it used tables).
+    #[test]
+    fn tables_hold_the_rules_own_heights_for_every_code() {
+        let options = [
+            DecodeOptions { channel: Channel::Luma, invert: false, srgb: false },
+            DecodeOptions { channel: Channel::Luma, invert: true, srgb: false },
+            DecodeOptions { channel: Channel::G, invert: false, srgb: true },
+            DecodeOptions { channel: Channel::A, invert: true, srgb: true },
+        ];
+        for o in options {
+            for (channels, depth, bits) in
+                [(1, SampleDepth::U16, 16), (1, SampleDepth::U8, 8), (4, SampleDepth::U16, 16), (3, SampleDepth::U8, 8)]
+            {
+                let Ok(rule) = PixelRule::new(channels, depth, &o) else { continue };
+                let Some((i, table)) = rule.table(bits) else {
+                    assert!(matches!(rule.pick, Pick::Luma), "only luma of colour has no table");
+                    continue;
+                };
+                let max = ((1u32 << bits) - 1) as f32;
+                for code in 0..=(1u32 << bits) - 1 {
+                    let mut pixel = [0.37f32; 4];
+                    pixel[i] = code as f32 / max;
+                    assert_eq!(
+                        table[code as usize].to_bits(),
+                        rule.height(&pixel[..channels]).to_bits(),
+                        "{o:?} {channels} ch, code {code}"
+                    );
+                }
+            }
+        }
+    }
+}
