@@ -165,6 +165,13 @@ fn bake_once(baker: &mut Baker, input: &Path, out: &Path) -> Result<(Duration, c
     Ok((t.elapsed(), run.stats))
 }
 
+/// The normal map of `input` at `strength`, baked in memory (for the encoders timed alone).
+fn baked_normals(baker: &mut Baker, input: &Path, strength: f64) -> Result<crate::NormalMap> {
+    let field = io::load_height(input, &DecodeOptions::default())?;
+    let settings = BakeSettings { scale: crate::Scale::strength(strength), ..Default::default() };
+    Ok(baker.bake(&field, &settings, Outputs::NORMALS)?.normals.expect("asked for"))
+}
+
 fn decode_alone(input: &Path) -> Result<Duration> {
     let t = Instant::now();
     let mut source = io::open_rows(input, &DecodeOptions::default(), None)?;
@@ -244,10 +251,7 @@ pub fn run(options: &BenchOptions) -> Result<BenchResults> {
             decodes.push(secs(decode_alone(&input)?));
         }
         let encode = if size <= 8192 {
-            let field = io::load_height(&input, &DecodeOptions::default())?;
-            let settings = BakeSettings { scale: crate::Scale::strength(4.0), ..Default::default() };
-            let map = baker.bake(&field, &settings, Outputs::NORMALS)?.normals.expect("asked for");
-            drop(field);
+            let map = baked_normals(&mut baker, &input, 4.0)?;
             let runs: Result<Vec<f64>> = (0..repeats).map(|_| encode_alone(&map, &out, &EncodeOptions::default()).map(secs)).collect();
             Some(Spread::of(runs?))
         } else {
@@ -323,10 +327,7 @@ pub fn run(options: &BenchOptions) -> Result<BenchResults> {
     }
     eprintln!("bench: compression ...");
     let input = input_for(dir, 4096)?;
-    let field = io::load_height(&input, &DecodeOptions::default())?;
-    let settings = BakeSettings { scale: crate::Scale::strength(4.0), ..Default::default() };
-    let map = baker.bake(&field, &settings, Outputs::NORMALS)?.normals.expect("asked for");
-    drop(field);
+    let map = baked_normals(&mut baker, &input, 4.0)?;
     let mut compression = Vec::new();
     let mut levels: Vec<(String, OutputFormat, EncodeOptions)> = Vec::new();
     for c in PngCompression::ALL {
@@ -368,10 +369,7 @@ pub fn run(options: &BenchOptions) -> Result<BenchResults> {
         let (smooth, range) = super::terrain::smooth_input(dir, size)?;
         for (name, input, strength) in [("terrain", input_for(dir, size)?, 4.0), ("smooth", smooth, range)] {
             eprintln!("bench: codecs on the {name} map at {size}² ...");
-            let field = io::load_height(&input, &DecodeOptions::default())?;
-            let settings = BakeSettings { scale: crate::Scale::strength(strength), ..Default::default() };
-            let map = baker.bake(&field, &settings, Outputs::NORMALS)?.normals.expect("asked for");
-            drop(field);
+            let map = baked_normals(&mut baker, &input, strength)?;
             let rgb: Vec<u8> = map.texels.as_flattened().iter().map(|&c| io::png_code(c, PngBits::Eight) as u8).collect();
             drop(map);
             codecs.extend(super::bench_codecs::run_map(name, size, &input, &rgb, repeats)?);
