@@ -1,0 +1,117 @@
+//! The bytes of what bumpbake writes, pinned by their BLAKE3 hashes: EXR and PNG normal maps,
+//! derivatives, previews, sphere, mesh and layered bakes, whole and streamed in tiles, and the
+//! DDS/KTX2 textures with their roughness. A refactor must leave every one unchanged.
+//!
+//! The hashes were taken on lavapipe (Mesa 22.3, llvmpipe) with the bundled examples. When a
+//! change is meant to alter an output, the failure prints the whole table as it now is: check
+//! the new files by eye and with an independent reader, then paste the table here and say why
+//! in the commit.
+
+use std::path::Path;
+use std::process::Command;
+
+/// (name, bumpbake arguments after `bake`, the files it writes).
+const BAKES: &[(&str, &[&str], &[&str])] = &[
+    (
+        "tangent",
+        &[
+            "examples/height.png", "-o", "n.exr", "-o", "n.png", "--derivatives", "d.exr", "--preview", "p.png", "--strength", "16",
+        ],
+        &["n.exr", "n.png", "d.exr", "p.png"],
+    ),
+    (
+        "tiled",
+        &[
+            "examples/height.png", "-o", "n.exr", "-o", "n.png", "--derivatives", "d.exr", "--strength", "16", "--tile", "48",
+        ],
+        &["n.exr", "n.png", "d.exr"],
+    ),
+    ("repeat-scharr-8bit", &["examples/height.png", "-o", "n.png", "--kernel", "scharr", "--wrap", "repeat", "--bits", "8"], &["n.png"]),
+    ("mirror-f32", &["examples/height.png", "-o", "n.exr", "--wrap", "mirror", "--depth", "f32", "--green", "down"], &["n.exr"]),
+    ("uv-transform", &["examples/height.png", "-o", "n.png", "--uv-scale", "2,3", "--uv-rotate", "30", "--strength", "8"], &["n.png"]),
+    ("sphere", &["examples/height.png", "-o", "n.exr", "--surface", "sphere", "--preview", "p.png"], &["n.exr", "p.png"]),
+    ("mesh", &["examples/height.png", "--mesh", "examples/cube.obj", "-o", "n.png", "--preview", "p.png", "--strength", "8"], &["n.png", "p.png"]),
+    (
+        "mesh-tangent",
+        &["examples/height.png", "--mesh", "examples/cube.obj", "--space", "tangent", "-o", "n.exr", "--strength", "8"],
+        &["n.exr"],
+    ),
+    (
+        "layered",
+        &[
+            "examples/height.png", "--strength", "16", "--layer", "examples/weave.png,strength=6,uv_scale=4,mask=examples/weave_mask.png",
+            "-o", "n.png", "-o", "n.exr", "--preview", "p.png",
+        ],
+        &["n.png", "n.exr", "p.png"],
+    ),
+    (
+        "layered-tiled",
+        &[
+            "examples/height.png", "--strength", "16", "--layer", "examples/weave.png,strength=6,uv_scale=4,mask=examples/weave_mask.png",
+            "-o", "n.png", "--tile", "40",
+        ],
+        &["n.png"],
+    ),
+    ("textures", &["examples/height.png", "-o", "n.dds", "-o", "n.ktx2", "--roughness", "r.dds", "--strength", "16"], &["n.dds", "n.ktx2", "r.dds"]),
+    (
+        "textures-slope",
+        &[
+            "examples/height.png", "-o", "n.dds", "--format", "rg16", "--mip-normals", "slope", "--roughness", "r.exr", "--strength", "16",
+        ],
+        &["n.dds", "r.exr"],
+    ),
+];
+
+/// The pinned hashes, `bake/file hash`, one a line.
+const PINNED: &str = "\
+tangent/n.exr 769104110ffece9cc2b682e4697886e345f7481b13d42bc9737aed158c209d35
+tangent/n.png c117fe478959b9b4dcbad8e8c97c07e3b9bb5ba367f5eb91bc0dae12be97bf14
+tangent/d.exr 2b0a6138e20ef59350a621a0698b1dd160ea1559ad01ed105c8555a467c211bb
+tangent/p.png bef9e921fec159ba904add59b288c5c0bdb28c9c7bfcf6b74eaab56111c2c3f0
+tiled/n.exr 769104110ffece9cc2b682e4697886e345f7481b13d42bc9737aed158c209d35
+tiled/n.png c117fe478959b9b4dcbad8e8c97c07e3b9bb5ba367f5eb91bc0dae12be97bf14
+tiled/d.exr 2b0a6138e20ef59350a621a0698b1dd160ea1559ad01ed105c8555a467c211bb
+repeat-scharr-8bit/n.png ecbe7064f66cfd98f81a54cd9ba7b21994968c94cb41dd977274a9a9f326d332
+mirror-f32/n.exr 07c7dcfc3578675a5e0cabd06fa31581feeea497c231849535525ace96ebb13d
+uv-transform/n.png 1c067044eb442008941c09d36939abdc0855acf8fc3578617a90da36ef1ef6b2
+sphere/n.exr ac8efbcb94047a6fa66fa8d37280d9159c9f0b28eaa142991ec94edd956c6986
+sphere/p.png c16bef91a25b9bef3326bc7f4e5a2a5095ae3d046d6f85d846f9ced814b72c62
+mesh/n.png ffb69b8a0f3554ba79e7d8c41751d25502917a2fae45b297d0ace27a36bd52ca
+mesh/p.png 37b4f4e25f19a20340afc6471183154d03aff29517e8f9fd7dccad1cb6841ac0
+mesh-tangent/n.exr 614b3933b23d097823a62cddf15595b50fce7574af4e1cf0a9699f82433e1a4c
+layered/n.png 48ba4d9d61d5c0469e68c5304d63243599531d5f57176b8a1613041edfee7e73
+layered/n.exr a547fbd4f1e874841be4806ed6110b55883607c3c5ac045dd2e5f6b684ba1330
+layered/p.png 54275c4af8bbc12def1dcd10532c6fbbe36f2b30c42125041bae0f2a5ab84bdc
+layered-tiled/n.png 48ba4d9d61d5c0469e68c5304d63243599531d5f57176b8a1613041edfee7e73
+textures/n.dds 4396f2f524f9a30677a4389a1b55b7ad610cbae75a1b45556207eefb46120f76
+textures/n.ktx2 a64508cf0352b1531fe3134664c2c8d5b9d33d878a27eecacdffd7b6eaf47d08
+textures/r.dds 2776b91f8c51cb60a0ad2d25f761581f68cd9ab3a10f70912889f3fe9f96e196
+textures-slope/n.dds 24f04dfa2f1693990377167013da5bb760328cc60372816b77b056f1fc70dbb3
+textures-slope/r.exr e3cc2f737a5e5a96c8d24f973b9833daf690dccced348c1250bc7aa845da8e1b
+";
+
+fn bake(dir: &Path, args: &[&str]) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let examples = format!("{}/", root.join("examples").display());
+    let args: Vec<String> = args.iter().map(|a| a.replace("examples/", &examples)).collect();
+    let out = Command::new(env!("CARGO_BIN_EXE_bumpbake")).current_dir(dir).arg("bake").args(&args).output().unwrap();
+    assert!(out.status.success(), "bake {args:?}: {}", String::from_utf8_lossy(&out.stderr));
+}
+
+#[test]
+fn every_output_keeps_its_pinned_bytes() {
+    if bumpbake::list_devices().is_err() && std::env::var_os("CI").is_none() {
+        eprintln!("\n*** SKIPPED: no Vulkan device here; install libvulkan1 mesa-vulkan-drivers (make deps). Under CI this fails.\n");
+        return;
+    }
+    let mut table = String::new();
+    for (name, args, files) in BAKES {
+        let dir = tempfile::tempdir().unwrap();
+        bake(dir.path(), args);
+        for file in *files {
+            let bytes = std::fs::read(dir.path().join(file)).unwrap();
+            table.push_str(&format!("{name}/{file} {}\n", blake3::hash(&bytes).to_hex()));
+        }
+    }
+    assert!(table == PINNED, "the outputs' bytes changed; now:\n{table}");
+}
