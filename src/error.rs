@@ -86,7 +86,7 @@ pub enum Error {
     },
     /// A height is NaN or ±Inf.
     #[error("{0}")]
-    NonFinite(crate::field::NonFinite),
+    NonFinite(crate::vocab::NonFinite),
     /// A file could not be read or written.
     #[error("{}: {source}", path.display())]
     Io {

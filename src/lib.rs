@@ -10,15 +10,12 @@
 pub mod bake;
 pub mod batch;
 pub mod error;
-pub mod field;
 pub mod io;
 pub mod job;
-pub mod layer;
 pub mod math;
-pub mod number;
 pub mod report;
-pub mod settings;
 pub mod vk;
+pub mod vocab;
 
 mod shaders {
     include!(concat!(env!("OUT_DIR"), "/shaders.rs"));
@@ -26,8 +23,9 @@ mod shaders {
 
 pub use bake::{BakePlan, BakeStats, Baked, Baker, BakerOptions};
 pub use error::{Error, Result};
-pub use field::{Derivatives, HeightField, NormalMap, SampleDepth};
-pub use math::{Kernel, Wrap};
-pub use settings::{BakeSettings, Green, Outputs, Scale, Surface, UvTransform};
 pub use vk::device::list_devices;
 pub use vk::MemoryPath;
+pub use vocab::{
+    BakeSettings, Blend, Derivatives, Green, HeightField, Kernel, LayerKind, LayerSettings, NormalMap, Outputs, SampleDepth, Scale,
+    Surface, UvTransform, Wrap,
+};

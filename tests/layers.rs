@@ -5,10 +5,10 @@
 mod common;
 
 use bumpbake::bake::{LayerField, LayerInput, Packing};
-use bumpbake::layer::{Blend, LayerKind, LayerSettings};
 use bumpbake::math::layers::{apply_layers, normal_slopes, ReferenceLayer};
 use bumpbake::math::reference;
 use bumpbake::{BakeSettings, Baked, Baker, HeightField, Outputs, SampleDepth, Scale, UvTransform, Wrap};
+use bumpbake::{Blend, LayerKind, LayerSettings};
 use common::{angle_deg, assert_no_validation_messages, cli, widen, write_gray16, Rng};
 use std::path::Path;
 

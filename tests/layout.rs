@@ -1,7 +1,9 @@
-//! The source tree's shape: one concept per file (none over 500 lines), and no two files that
-//! import each other (layers point one way). Read from `src/` as text.
+//! The source tree's shape: one concept per file (none over 500 lines), and no import cycle of
+//! any length between files (layers point one way). Read from `src/` as text: a path is followed
+//! through the `pub use` re-exports of the modules it passes (`crate::math::Wrap` is the file
+//! that defines `Wrap`, not `math/mod.rs`).
 
-use std::collections::{BTreeMap, BTreeSet};
+use std::collections::{BTreeMap, BTreeSet, HashMap};
 use std::path::{Path, PathBuf};
 
 fn sources(dir: &Path, out: &mut Vec<PathBuf>) {
@@ -78,35 +80,227 @@ fn references(module: &[String], code: &str) -> Vec<Vec<String>> {
     out
 }
 
-#[test]
-fn no_source_file_is_over_500_lines_and_none_imports_a_file_that_imports_it() {
+/// The `pub use` (and `pub(crate) use`) re-exports of a module: each name it exports, with the
+/// full path it stands for. `self::`, `super::`, `crate::` and a child module's name are
+/// resolved; a path into another crate is left out.
+fn reexports(module: &[String], code: &str, modules: &BTreeMap<Vec<String>, PathBuf>) -> Vec<(String, Vec<String>)> {
+    let mut out = Vec::new();
+    for prefix in ["pub use ", "pub(crate) use "] {
+        for (start, _) in code.match_indices(prefix) {
+            let stmt = &code[start + prefix.len()..];
+            let stmt = &stmt[..stmt.find(';').unwrap_or(stmt.len())];
+            let stmt: String = stmt.split_whitespace().collect::<Vec<_>>().join(" ");
+            let (base, items) = match stmt.find('{') {
+                Some(open) => (stmt[..open].trim_end_matches("::").to_string(), stmt[open + 1..].trim_end_matches('}').to_string()),
+                None => match stmt.rfind("::") {
+                    Some(sep) => (stmt[..sep].to_string(), stmt[sep + 2..].to_string()),
+                    None => continue,
+                },
+            };
+            let mut segments: Vec<&str> = base.split("::").collect();
+            let mut full: Vec<String> = match segments.first().copied() {
+                Some("crate") => {
+                    segments.remove(0);
+                    Vec::new()
+                }
+                Some("super") => {
+                    segments.remove(0);
+                    module[..module.len().saturating_sub(1)].to_vec()
+                }
+                Some("self") => {
+                    segments.remove(0);
+                    module.to_vec()
+                }
+                Some(first) => {
+                    let mut child = module.to_vec();
+                    child.push(first.to_string());
+                    if !modules.contains_key(&child) {
+                        continue; // another crate
+                    }
+                    module.to_vec()
+                }
+                None => continue,
+            };
+            full.extend(segments.iter().map(|s| s.to_string()));
+            for item in items.split(',') {
+                let item = item.trim();
+                if item.is_empty() || item == "self" {
+                    continue;
+                }
+                let (path, name) = match item.split_once(" as ") {
+                    Some((p, n)) => (p.trim(), n.trim()),
+                    None => (item, item.rsplit("::").next().unwrap_or(item)),
+                };
+                let mut target = full.clone();
+                target.extend(path.split("::").map(String::from));
+                out.push((name.to_string(), target));
+            }
+        }
+    }
+    out
+}
+
+/// The file a path refers to: the longest prefix that is a file, followed on through that
+/// file's re-export of the next name, if it has one.
+fn file_of(
+    path: &[String],
+    modules: &BTreeMap<Vec<String>, PathBuf>,
+    exports: &HashMap<(Vec<String>, String), Vec<String>>,
+) -> Option<Vec<String>> {
+    let mut path = path.to_vec();
+    for _ in 0..16 {
+        let file = (0..=path.len()).rev().map(|n| path[..n].to_vec()).find(|p| modules.contains_key(p))?;
+        match path.get(file.len()).and_then(|name| exports.get(&(file.clone(), name.clone()))) {
+            Some(target) => {
+                let mut next = target.clone();
+                next.extend(path[file.len() + 1..].iter().cloned());
+                path = next;
+            }
+            None => return Some(file),
+        }
+    }
+    None
+}
+
+/// The strongly connected components of more than one file (Tarjan), each a set of files that
+/// import each other around a cycle.
+fn cycles(edges: &BTreeSet<(Vec<String>, Vec<String>)>) -> Vec<Vec<Vec<String>>> {
+    struct Walk<'a> {
+        next: BTreeMap<&'a Vec<String>, Vec<&'a Vec<String>>>,
+        index: HashMap<&'a Vec<String>, usize>,
+        low: HashMap<&'a Vec<String>, usize>,
+        stack: Vec<&'a Vec<String>>,
+        on_stack: BTreeSet<&'a Vec<String>>,
+        found: Vec<Vec<Vec<String>>>,
+    }
+    fn visit<'a>(w: &mut Walk<'a>, v: &'a Vec<String>) {
+        let i = w.index.len();
+        w.index.insert(v, i);
+        w.low.insert(v, i);
+        w.stack.push(v);
+        w.on_stack.insert(v);
+        for u in w.next.get(v).cloned().unwrap_or_default() {
+            if !w.index.contains_key(u) {
+                visit(w, u);
+                let l = w.low[u].min(w.low[v]);
+                w.low.insert(v, l);
+            } else if w.on_stack.contains(u) {
+                let l = w.index[u].min(w.low[v]);
+                w.low.insert(v, l);
+            }
+        }
+        if w.low[v] == w.index[v] {
+            let mut component = Vec::new();
+            while let Some(u) = w.stack.pop() {
+                w.on_stack.remove(u);
+                component.push(u.clone());
+                if u == v {
+                    break;
+                }
+            }
+            if component.len() > 1 {
+                component.sort();
+                w.found.push(component);
+            }
+        }
+    }
+    let mut w = Walk {
+        next: BTreeMap::new(),
+        index: HashMap::new(),
+        low: HashMap::new(),
+        stack: Vec::new(),
+        on_stack: BTreeSet::new(),
+        found: Vec::new(),
+    };
+    for (a, b) in edges {
+        w.next.entry(a).or_default().push(b);
+    }
+    let starts: Vec<&Vec<String>> = w.next.keys().copied().collect();
+    for v in starts {
+        if !w.index.contains_key(v) {
+            visit(&mut w, v);
+        }
+    }
+    w.found
+}
+
+/// Each source file by its module path.
+type Modules = BTreeMap<Vec<String>, PathBuf>;
+/// Import edges, (importer, imported), between files.
+type Edges = BTreeSet<(Vec<String>, Vec<String>)>;
+
+/// Every source file's module path and the import edges between files.
+fn tree() -> (Modules, Edges) {
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
     let mut files = Vec::new();
     sources(&src, &mut files);
     files.sort();
     let modules: BTreeMap<Vec<String>, PathBuf> = files.iter().map(|f| (module_of(&src, f), f.clone())).collect();
-    let mut long = Vec::new();
-    let mut edges: BTreeSet<(Vec<String>, Vec<String>)> = BTreeSet::new();
-    for (module, file) in &modules {
-        let text = std::fs::read_to_string(file).unwrap();
-        let lines = text.lines().count();
-        if lines > 500 {
-            long.push(format!("{} ({lines} lines)", file.display()));
+    let codes: BTreeMap<&Vec<String>, String> = modules.iter().map(|(m, f)| (m, code(&std::fs::read_to_string(f).unwrap()))).collect();
+    let mut exports = HashMap::new();
+    for (module, code) in &codes {
+        for (name, target) in reexports(module, code, &modules) {
+            exports.insert(((*module).clone(), name), target);
         }
-        for path in references(module, &code(&text)) {
-            // The longest prefix that is a file is the file referred to.
-            let target = (0..=path.len()).rev().map(|n| path[..n].to_vec()).find(|p| modules.contains_key(p));
-            if let Some(target) = target.filter(|t| t != module && !t.is_empty()) {
-                edges.insert((module.clone(), target));
+    }
+    let mut edges = BTreeSet::new();
+    for (module, code) in &codes {
+        for path in references(module, code) {
+            if let Some(target) = file_of(&path, &modules, &exports).filter(|t| t != *module && !t.is_empty()) {
+                edges.insert(((*module).clone(), target));
             }
         }
     }
-    assert!(long.is_empty(), "over 500 lines: {long:?}");
-    let mutual: Vec<String> = edges
-        .iter()
-        .filter(|(a, b)| a < b && edges.contains(&(b.clone(), a.clone())))
-        .map(|(a, b)| format!("{} <-> {}", a.join("::"), b.join("::")))
+    (modules, edges)
+}
+
+#[test]
+fn no_source_file_is_over_500_lines() {
+    let (modules, _) = tree();
+    let long: Vec<String> = modules
+        .values()
+        .filter_map(|f| {
+            let lines = std::fs::read_to_string(f).unwrap().lines().count();
+            (lines > 500).then(|| format!("{} ({lines} lines)", f.display()))
+        })
         .collect();
-    assert!(mutual.is_empty(), "files that import each other: {mutual:?}");
+    assert!(long.is_empty(), "over 500 lines: {long:?}");
+}
+
+#[test]
+fn no_files_import_each_other_around_a_cycle_of_any_length() {
+    let (_, edges) = tree();
     assert!(edges.len() > 50, "the scan found too few imports to be reading the tree: {}", edges.len());
+    let found: Vec<String> = cycles(&edges).iter().map(|c| c.iter().map(|m| m.join("::")).collect::<Vec<_>>().join(" , ")).collect();
+    assert!(found.is_empty(), "files in an import cycle (each group imports itself through the others): {found:#?}");
+}
+
+/// The scan itself: a re-export is followed to the file that defines the name, and a cycle of
+/// three files is found where no two import each other directly.
+#[test]
+fn the_scan_follows_reexports_and_finds_long_cycles() {
+    let m = |s: &str| s.split("::").map(String::from).collect::<Vec<_>>();
+    let modules: BTreeMap<Vec<String>, PathBuf> = ["a", "a::x", "b"].iter().map(|s| (m(s), PathBuf::from(s))).collect();
+    let exports: HashMap<_, _> = reexports(&m("a"), "pub use x::Thing;\npub use crate::b::{Other as O};", &modules)
+        .into_iter()
+        .map(|(n, t)| ((m("a"), n), t))
+        .collect();
+    assert_eq!(file_of(&m("a::Thing"), &modules, &exports), Some(m("a::x")));
+    assert_eq!(file_of(&m("a::O::new"), &modules, &exports), Some(m("b")));
+    assert_eq!(file_of(&m("a::Local"), &modules, &exports), Some(m("a")));
+    let edges: BTreeSet<_> = [("p", "q"), ("q", "r"), ("r", "p"), ("r", "s")].iter().map(|(a, b)| (m(a), m(b))).collect();
+    assert_eq!(cycles(&edges), vec![vec![m("p"), m("q"), m("r")]]);
+}
+
+/// The ground floor (`vocab`) imports nothing of the crate, and `math` only the ground floor.
+#[test]
+fn the_ground_floor_imports_nothing_and_math_only_the_ground_floor() {
+    let (_, edges) = tree();
+    let under = |m: &Vec<String>, top: &str| m.first().is_some_and(|f| f == top);
+    let wrong: Vec<String> = edges
+        .iter()
+        .filter(|(a, b)| (under(a, "vocab") && !under(b, "vocab")) || (under(a, "math") && !under(b, "math") && !under(b, "vocab")))
+        .map(|(a, b)| format!("{} -> {}", a.join("::"), b.join("::")))
+        .collect();
+    assert!(wrong.is_empty(), "imports that run up from the ground floor or math: {wrong:?}");
 }

@@ -14,23 +14,23 @@ use std::process::Command;
 const BAKES: &[(&str, &[&str], &[&str])] = &[
     (
         "tangent",
-        &[
-            "examples/height.png", "-o", "n.exr", "-o", "n.png", "--derivatives", "d.exr", "--preview", "p.png", "--strength", "16",
-        ],
+        &["examples/height.png", "-o", "n.exr", "-o", "n.png", "--derivatives", "d.exr", "--preview", "p.png", "--strength", "16"],
         &["n.exr", "n.png", "d.exr", "p.png"],
     ),
     (
         "tiled",
-        &[
-            "examples/height.png", "-o", "n.exr", "-o", "n.png", "--derivatives", "d.exr", "--strength", "16", "--tile", "48",
-        ],
+        &["examples/height.png", "-o", "n.exr", "-o", "n.png", "--derivatives", "d.exr", "--strength", "16", "--tile", "48"],
         &["n.exr", "n.png", "d.exr"],
     ),
     ("repeat-scharr-8bit", &["examples/height.png", "-o", "n.png", "--kernel", "scharr", "--wrap", "repeat", "--bits", "8"], &["n.png"]),
     ("mirror-f32", &["examples/height.png", "-o", "n.exr", "--wrap", "mirror", "--depth", "f32", "--green", "down"], &["n.exr"]),
     ("uv-transform", &["examples/height.png", "-o", "n.png", "--uv-scale", "2,3", "--uv-rotate", "30", "--strength", "8"], &["n.png"]),
     ("sphere", &["examples/height.png", "-o", "n.exr", "--surface", "sphere", "--preview", "p.png"], &["n.exr", "p.png"]),
-    ("mesh", &["examples/height.png", "--mesh", "examples/cube.obj", "-o", "n.png", "--preview", "p.png", "--strength", "8"], &["n.png", "p.png"]),
+    (
+        "mesh",
+        &["examples/height.png", "--mesh", "examples/cube.obj", "-o", "n.png", "--preview", "p.png", "--strength", "8"],
+        &["n.png", "p.png"],
+    ),
     (
         "mesh-tangent",
         &["examples/height.png", "--mesh", "examples/cube.obj", "--space", "tangent", "-o", "n.exr", "--strength", "8"],
@@ -39,25 +39,43 @@ const BAKES: &[(&str, &[&str], &[&str])] = &[
     (
         "layered",
         &[
-            "examples/height.png", "--strength", "16", "--layer", "examples/weave.png,strength=6,uv_scale=4,mask=examples/weave_mask.png",
-            "-o", "n.png", "-o", "n.exr", "--preview", "p.png",
+            "examples/height.png",
+            "--strength",
+            "16",
+            "--layer",
+            "examples/weave.png,strength=6,uv_scale=4,mask=examples/weave_mask.png",
+            "-o",
+            "n.png",
+            "-o",
+            "n.exr",
+            "--preview",
+            "p.png",
         ],
         &["n.png", "n.exr", "p.png"],
     ),
     (
         "layered-tiled",
         &[
-            "examples/height.png", "--strength", "16", "--layer", "examples/weave.png,strength=6,uv_scale=4,mask=examples/weave_mask.png",
-            "-o", "n.png", "--tile", "40",
+            "examples/height.png",
+            "--strength",
+            "16",
+            "--layer",
+            "examples/weave.png,strength=6,uv_scale=4,mask=examples/weave_mask.png",
+            "-o",
+            "n.png",
+            "--tile",
+            "40",
         ],
         &["n.png"],
     ),
-    ("textures", &["examples/height.png", "-o", "n.dds", "-o", "n.ktx2", "--roughness", "r.dds", "--strength", "16"], &["n.dds", "n.ktx2", "r.dds"]),
+    (
+        "textures",
+        &["examples/height.png", "-o", "n.dds", "-o", "n.ktx2", "--roughness", "r.dds", "--strength", "16"],
+        &["n.dds", "n.ktx2", "r.dds"],
+    ),
     (
         "textures-slope",
-        &[
-            "examples/height.png", "-o", "n.dds", "--format", "rg16", "--mip-normals", "slope", "--roughness", "r.exr", "--strength", "16",
-        ],
+        &["examples/height.png", "-o", "n.dds", "--format", "rg16", "--mip-normals", "slope", "--roughness", "r.exr", "--strength", "16"],
         &["n.dds", "r.exr"],
     ),
 ];

@@ -17,12 +17,12 @@ use super::preview_mesh::{MeshPreview, MeshView};
 use super::results::{BakeStats, Baked};
 use super::stream::BandPipeline;
 use crate::error::Result;
-use crate::field::{HeightField, NormalMap};
 use crate::io::HeightRows;
 use crate::math::mesh::Mesh;
 use crate::math::shading::PreviewSettings;
-use crate::settings::{BakeSettings, Outputs};
 use crate::vk::DeviceInfo;
+use crate::vocab::{BakeSettings, Outputs};
+use crate::vocab::{HeightField, NormalMap};
 
 /// Owns one Vulkan device and bakes height fields on it, one after another.
 ///

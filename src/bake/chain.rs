@@ -245,7 +245,7 @@ fn pieces(placed: &[Placed], out: &mut Buffer) -> Result<Vec<ChainPiece>> {
 /// band, each band made and encoded as a bake's would be.
 pub(super) fn chain_map(
     gpu: &mut Gpu,
-    normals: &crate::field::NormalMap,
+    normals: &crate::vocab::NormalMap,
     plan: super::chain_plan::ChainPlan,
     rough_in: Option<Box<dyn HeightRows + '_>>,
 ) -> Result<Vec<ChainPiece>> {

@@ -7,8 +7,8 @@ use super::passes::PassPipelines;
 use super::pipelines::{BakePipelines, Shape};
 use super::plan::{BakePlan, Packing};
 use crate::error::{Error, Result};
-use crate::settings::{BakeSettings, Outputs};
 use crate::vk::{Buffer, BufferSpec, Context, DeviceInfo, DeviceLimits, DeviceType, MemoryPath, Submitter};
+use crate::vocab::{BakeSettings, Outputs};
 
 /// Maps up to this many texels (1024²) may bake in [`Gpu::shape_for`]'s small-map shape.
 const SMALL_MAP_TEXELS: u64 = 1 << 20;

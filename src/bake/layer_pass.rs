@@ -3,9 +3,9 @@
 //! `layer_run.rs`; the math is `math::layers`.
 
 use crate::error::{Error, Result};
-use crate::field::HeightField;
-use crate::layer::{LayerKind, LayerSettings};
 use crate::math::layers::LayerData;
+use crate::vocab::HeightField;
+use crate::vocab::{LayerKind, LayerSettings};
 
 /// One layer's pass, as the plan knows it before any data is read.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -13,13 +13,13 @@ use super::push::{prescale, FramePush, Push};
 use super::slots::SlotBuffers;
 use super::window::gather_rows;
 use crate::error::{Error, Result};
-use crate::field::HeightField;
-use crate::layer::LayerSettings;
 use crate::math::layers::{layer_map, output_scale};
-use crate::math::Wrap;
-use crate::settings::BakeSettings;
 use crate::vk::commands::Copy as BufferCopy;
 use crate::vk::{Buffer, BufferSpec, MemoryPath, MemoryUse, Recording};
+use crate::vocab::BakeSettings;
+use crate::vocab::HeightField;
+use crate::vocab::LayerSettings;
+use crate::vocab::Wrap;
 use std::time::Duration;
 
 /// One layer, ready to record.

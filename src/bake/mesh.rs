@@ -9,11 +9,11 @@ use super::gpu::Gpu;
 use super::passes::Shader;
 use super::plan::WORKGROUP;
 use crate::error::{Error, Result};
-use crate::field::{HeightField, NormalMap};
 use crate::math::mesh::{background, corner_factors, texel_corners, Mesh, MeshScale, MAX_SPAN};
-use crate::math::Wrap;
-use crate::settings::{BakeSettings, Green, Outputs, Scale};
 use crate::vk::{BufferSpec, MemoryUse};
+use crate::vocab::Wrap;
+use crate::vocab::{BakeSettings, Green, Outputs, Scale};
+use crate::vocab::{HeightField, NormalMap};
 use std::time::{Duration, Instant};
 
 /// What a mesh bake does beyond the core bake's settings.

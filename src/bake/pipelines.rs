@@ -4,10 +4,10 @@
 use super::plan::{BakePlan, Packing, Variant, WORKGROUP};
 use super::push::Push;
 use crate::error::Result;
-use crate::math::Kernel;
-use crate::settings::{BakeSettings, Green, Outputs, Surface};
 use crate::vk::pipeline::ComputePipeline;
 use crate::vk::Context;
+use crate::vocab::Kernel;
+use crate::vocab::{BakeSettings, Green, Outputs, Surface};
 use std::collections::HashMap;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -173,7 +173,7 @@ pub(super) fn create_pipeline(ctx: &Context, key: PipelineKey) -> Result<Compute
 
 /// The kernel's numbers as the bake shader's specialization constants 11–17 (`SMOOTH_RADIUS`,
 /// `W0`–`W2`, `TAP1`, `TAP2`, `DIFF_DIVISOR` in glsl/bake.glsl), from the one table in
-/// `math::Kernel`. `forward` has none (the shader's own path); it gets the neutral ones.
+/// `math::kernels`. `forward` has none (the shader's own path); it gets the neutral ones.
 pub(super) fn kernel_constants(kernel: Kernel) -> [(u32, u32); 7] {
     let weights = kernel.smoothing_weights().unwrap_or(&[1.0]);
     let (taps, divisor) = kernel.difference_taps().unwrap_or((&[1.0], 1.0));

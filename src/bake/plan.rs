@@ -6,15 +6,15 @@
 //! at the true image edges only, when the halo is gathered).
 
 use crate::error::{Error, Result};
-use crate::math::Wrap;
-use crate::settings::{BakeSettings, Green, Outputs, Surface};
 use crate::vk::DeviceLimits;
+use crate::vocab::Wrap;
+use crate::vocab::{BakeSettings, Green, Outputs, Surface};
 use std::fmt;
 
 use super::layer_pass::LayerPass;
 pub use super::packing::Packing;
 
-pub use crate::field::{MAX_STREAMED_TEXELS, MAX_TEXELS};
+pub use crate::vocab::{MAX_STREAMED_TEXELS, MAX_TEXELS};
 
 /// The largest single buffer a plan asks for; the device's own limits (storage-buffer range,
 /// memory heap, workgroup counts) may make it smaller. A band is never larger, which bounds what
@@ -329,7 +329,7 @@ pub fn validate_settings(s: &BakeSettings) -> Result<()> {
         // Whatever rounds to a finite f32 is accepted: 3.4028235e38, the shortest form of
         // f32::MAX, lies above `f32::MAX as f64` and rounds to it.
         if !(v as f32).is_finite() {
-            return Err(Error::Usage(format!("the {axis} strength {} is beyond the largest 32-bit float", crate::number::shortest(v))));
+            return Err(Error::Usage(format!("the {axis} strength {} is beyond the largest 32-bit float", crate::vocab::shortest(v))));
         }
     }
     match s.surface {
@@ -473,7 +473,7 @@ mod tests {
         let s = BakeSettings {
             wrap_u: Wrap::Repeat,
             wrap_v: Wrap::Repeat,
-            uv: crate::settings::UvTransform { scale: [2.0, 2.0], ..crate::settings::UvTransform::IDENTITY },
+            uv: crate::vocab::UvTransform { scale: [2.0, 2.0], ..crate::vocab::UvTransform::IDENTITY },
             ..Default::default()
         };
         let plan = BakePlan::new(40, 30, &s, Outputs::NORMALS, Packing::F32, &LAVAPIPE, Some(16)).unwrap();

@@ -4,9 +4,9 @@ use super::gpu::Gpu;
 use super::passes::{Shader, LIGHT_WORDS};
 use super::plan::WORKGROUP;
 use crate::error::{Error, Result};
-use crate::field::NormalMap;
 use crate::math::shading::{PreviewSettings, Space, View};
 use crate::vk::{BufferSpec, MemoryUse};
+use crate::vocab::NormalMap;
 
 /// A rendered preview: RGBA8, sRGB-encoded, row-major.
 #[derive(Debug, Clone, PartialEq)]

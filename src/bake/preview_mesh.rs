@@ -6,12 +6,12 @@ use super::mesh::{linear_groups, oct_pack, spans};
 use super::passes::Shader;
 use super::preview::{light_words, Preview};
 use crate::error::Result;
-use crate::field::NormalMap;
 use crate::math::mesh::Mesh;
 use crate::math::shading::PreviewSettings;
-use crate::math::Wrap;
-use crate::settings::{BakeSettings, Green};
 use crate::vk::{BufferSpec, MemoryUse};
+use crate::vocab::NormalMap;
+use crate::vocab::Wrap;
+use crate::vocab::{BakeSettings, Green};
 use glam::DVec3;
 
 pub use crate::math::mesh_view::{Camera, MeshView, Projection};

@@ -8,8 +8,8 @@ use super::pipelines::{create_pipeline, PipelineKey, Shape};
 use super::plan::{Variant, WORKGROUP};
 use super::push::{FramePush, Push, ShaderScales};
 use crate::error::Result;
-use crate::settings::BakeSettings;
 use crate::vk::{Buffer, BufferSpec, MemoryUse};
+use crate::vocab::BakeSettings;
 use std::time::Duration;
 
 /// Median GPU times of one `width` × `height` dispatch.

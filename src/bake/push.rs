@@ -2,7 +2,7 @@
 //! arithmetic finite.
 
 use crate::math::{reference, surface};
-use crate::settings::{BakeSettings, Surface};
+use crate::vocab::{BakeSettings, Surface};
 
 /// How the host keeps every strength and height range finite in the shader's f32 arithmetic.
 ///
@@ -109,7 +109,7 @@ impl Push {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::settings::Scale;
+    use crate::vocab::Scale;
 
     fn scales(strength: f64, max_abs: f32) -> ShaderScales {
         ShaderScales::new(&BakeSettings { scale: Scale::strength(strength), ..Default::default() }, 8, 8, max_abs)

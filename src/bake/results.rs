@@ -1,6 +1,6 @@
 //! What a core bake gives back: its results and where its time went.
 
-use crate::field::{Derivatives, NormalMap};
+use crate::vocab::{Derivatives, NormalMap};
 use std::time::Duration;
 
 /// Where the time of one bake went.

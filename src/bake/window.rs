@@ -5,8 +5,8 @@
 use super::plan::Tile;
 use crate::error::{Error, Result};
 use crate::math::wrap::resolve_texel;
-use crate::math::Wrap;
-use crate::settings::{BakeSettings, Surface};
+use crate::vocab::Wrap;
+use crate::vocab::{BakeSettings, Surface};
 
 /// The rows of the height field the current band needs, and the few the wrap rules reach from
 /// the far edge.

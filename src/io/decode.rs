@@ -4,8 +4,8 @@
 
 use super::pixels::{exr_channel_index, DecodeOptions, PixelRule};
 use crate::error::{Error, Result};
-use crate::field::MAX_TEXELS;
-use crate::field::{HeightField, SampleDepth};
+use crate::vocab::MAX_TEXELS;
+use crate::vocab::{HeightField, SampleDepth};
 use std::io::Read;
 use std::path::Path;
 

@@ -3,8 +3,8 @@
 
 use super::formats::{Compression, EncodeOptions, ExrDepth, OutputFormat, PngBits};
 use crate::error::{Error, Result};
-use crate::field::{Derivatives, NormalMap};
 use crate::io::AtomicFile;
+use crate::vocab::{Derivatives, NormalMap};
 use std::io::{Seek, Write};
 
 /// One chunk of whole rows for an encoder: floats (x, y, z per texel for normals, B_u, B_v for

@@ -4,7 +4,7 @@
 use super::pixels::{exr_channel_index, DecodeOptions};
 use super::rows::{check_size, last_rows, HeightRows};
 use crate::error::{Error, Result};
-use crate::field::{NonFinite, SampleDepth};
+use crate::vocab::{NonFinite, SampleDepth};
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::BufReader;

@@ -1,7 +1,7 @@
 //! How an image's samples become heights: the channel to read, sRGB decoding and inversion
 //! ([`DecodeOptions`]), applied alike by the whole-image decoder and the streamed one.
 
-use crate::field::SampleDepth;
+use crate::vocab::SampleDepth;
 use std::str::FromStr;
 
 /// Which channel of a colour image holds the heights.

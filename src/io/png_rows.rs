@@ -3,7 +3,7 @@
 use super::pixels::{DecodeOptions, PixelRule};
 use super::rows::{check_size, last_rows, HeightRows};
 use crate::error::{Error, Result};
-use crate::field::SampleDepth;
+use crate::vocab::SampleDepth;
 use std::fs::File;
 use std::io::BufReader;
 use std::path::{Path, PathBuf};

@@ -4,8 +4,8 @@
 //! multi-level EXR, within [`MAX_TEXELS`]) as [`FieldRows`]; `source.rs` picks which.
 
 use crate::error::{Error, Result};
-use crate::field::{HeightField, SampleDepth};
-use crate::field::{MAX_STREAMED_TEXELS, MAX_TEXELS};
+use crate::vocab::{HeightField, SampleDepth};
+use crate::vocab::{MAX_STREAMED_TEXELS, MAX_TEXELS};
 use std::borrow::Cow;
 
 /// A height map read top to bottom.

@@ -6,7 +6,7 @@ use super::pixels::DecodeOptions;
 use super::png_rows::PngRows;
 use super::rows::{FieldRows, HeightRows};
 use crate::error::{Error, Result};
-use crate::field::{HeightField, SampleDepth};
+use crate::vocab::{HeightField, SampleDepth};
 use std::borrow::Cow;
 use std::fs::File;
 use std::path::Path;

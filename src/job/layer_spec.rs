@@ -6,9 +6,9 @@
 
 use super::numbers::{parse_f32_range, parse_finite, parse_pair};
 use crate::io::Channel;
-use crate::layer::{Blend, LayerKind};
-use crate::math::{Kernel, Wrap};
-use crate::settings::Green;
+use crate::vocab::Green;
+use crate::vocab::{Blend, LayerKind};
+use crate::vocab::{Kernel, Wrap};
 use std::path::PathBuf;
 
 /// Every key a layer takes, in the order `--help` lists them.

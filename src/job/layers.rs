@@ -6,11 +6,11 @@ use super::layer_spec::LayerSpec;
 use super::origin::Origin;
 use crate::bake::{LayerField, LayerInput};
 use crate::error::{Error, Result};
-use crate::field::{HeightField, SampleDepth};
 use crate::io::{self, Channel, DecodeOptions};
-use crate::layer::{Blend, LayerKind, LayerSettings};
 use crate::math::layers::normal_slopes;
-use crate::settings::{Green, Scale, UvTransform};
+use crate::vocab::{Blend, LayerKind, LayerSettings};
+use crate::vocab::{Green, Scale, UvTransform};
+use crate::vocab::{HeightField, SampleDepth};
 use std::path::PathBuf;
 
 /// One layer of a job, resolved.

@@ -17,7 +17,7 @@ pub fn parse_f32_range(s: &str) -> Result<f64, String> {
     if (v as f32).is_finite() {
         Ok(v)
     } else {
-        Err(format!("{} is beyond the largest 32-bit float ({:e})", crate::number::shortest(v), f32::MAX))
+        Err(format!("{} is beyond the largest 32-bit float ({:e})", crate::vocab::shortest(v), f32::MAX))
     }
 }
 

@@ -7,7 +7,7 @@ use super::resolve::Job;
 use crate::bake::{packing_for, pipeline_label, slopes_label, BakePlan, Baker, LayerInput, Packing};
 use crate::error::{Error, Result};
 use crate::io::{Content, MipNormals};
-use crate::settings::{BakeSettings, Outputs};
+use crate::vocab::{BakeSettings, Outputs};
 use std::fmt;
 
 /// One pass a job runs on the device, in order.

@@ -12,7 +12,7 @@ use crate::io::{same_file, Content, DecodeOptions, EncodeOptions, Output};
 use crate::math::mesh::MeshScale;
 use crate::math::mesh_view::{MeshView, Projection};
 use crate::math::shading::{PreviewSettings, Space, View};
-use crate::settings::{BakeSettings, Scale, Surface, UvTransform};
+use crate::vocab::{BakeSettings, Scale, Surface, UvTransform};
 use std::path::PathBuf;
 
 /// One bake, resolved: what to read, what to compute, what to write.

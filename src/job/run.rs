@@ -8,8 +8,8 @@ use super::resolve::Job;
 use super::textures;
 use crate::bake::{file_sinks, Baker, BufferPlan, ChainPiece, ChainPlan, LayerInput, MeshBaked, MeshTimes, Packing, Preview};
 use crate::error::{Error, Result};
-use crate::field::{Derivatives, HeightField, NormalMap, MAX_TEXELS};
 use crate::io::{self, AtomicFile, Content, HeightRows, LoadedMesh};
+use crate::vocab::{Derivatives, HeightField, NormalMap, MAX_TEXELS};
 use crate::BakeStats;
 use std::time::{Duration, Instant};
 

@@ -5,8 +5,8 @@
 //! them all, so a setting left out reads as `None` from either door.
 
 use crate::io::{Channel, Compression, ExrDepth, PngBits, PngCompression};
-use crate::math::{Kernel, Wrap};
-use crate::settings::Green;
+use crate::vocab::Green;
+use crate::vocab::{Kernel, Wrap};
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
 

@@ -61,7 +61,7 @@ pub(crate) fn text(value: &Value) -> Option<String> {
     match value {
         Value::String(s) => Some(s.clone()),
         Value::Integer(i) => Some(i.to_string()),
-        Value::Float(f) => Some(crate::number::shortest(*f)),
+        Value::Float(f) => Some(crate::vocab::shortest(*f)),
         Value::Array(items) => {
             let parts: Option<Vec<String>> = items.iter().map(|v| if matches!(v, Value::Array(_)) { None } else { text(v) }).collect();
             parts.map(|p| p.join(","))

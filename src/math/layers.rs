@@ -1,4 +1,4 @@
-//! The math of layers (`crate::layer`): where an output texel samples a layer, the chain rule
+//! The math of layers (`vocab::LayerSettings`): where an output texel samples a layer, the chain rule
 //! that carries the layer's slopes to the output's texels, the blends of detail normal maps,
 //! and the f64 reference of a layered bake that the GPU path is tested against.
 //!
@@ -16,9 +16,9 @@
 //! output's size with the identity transform J is the identity and p the texel itself.
 
 use super::reference::gradient;
-use crate::field::HeightField;
-use crate::layer::{Blend, LayerKind, LayerSettings, MIN_NZ};
-use crate::settings::{BakeSettings, Surface, UvTransform};
+use crate::vocab::HeightField;
+use crate::vocab::{BakeSettings, Surface, UvTransform};
+use crate::vocab::{Blend, LayerKind, LayerSettings, MIN_NZ};
 use glam::DVec3;
 use std::f64::consts::PI;
 

@@ -46,7 +46,7 @@
 //! under `clamp` and `mirror` the part of a triangle outside the map is not baked. Where UV
 //! islands overlap, a texel takes the first triangle in the file's order that covers it.
 
-use crate::math::Wrap;
+use crate::vocab::Wrap;
 use glam::{DVec2, DVec3};
 
 pub use super::uv_raster::{barycentric, covers, dilate, rasterize, unwrapped_centre, wrap_index, Coverage, MAX_SPAN};

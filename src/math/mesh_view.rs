@@ -3,7 +3,7 @@
 
 use super::mesh::{texel_frame, Mesh};
 use super::uv_raster::{barycentric, centre_range, covers, wrap_index, Coverage};
-use crate::math::Wrap;
+use crate::vocab::Wrap;
 use glam::{DVec2, DVec3};
 
 /// How the camera projects.

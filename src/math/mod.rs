@@ -13,6 +13,4 @@ pub mod surface;
 pub mod uv_raster;
 pub mod wrap;
 
-pub use kernels::Kernel;
 pub use normal::{flat_normal, perturbed_normal};
-pub use wrap::Wrap;

@@ -1,11 +1,12 @@
 //! The CPU reference: the bake's math in plain f64, written for clarity, not speed.
 //! The GPU path is tested against it; it is never used as a fallback.
 
-use crate::field::HeightField;
 use crate::math::surface::{sphere_angles, sphere_frame, uv_jacobian, uv_sample_position};
 use crate::math::wrap::resolve_texel;
-use crate::math::{flat_normal, perturbed_normal, Kernel};
-use crate::settings::{BakeSettings, Green, Surface};
+use crate::math::{flat_normal, perturbed_normal};
+use crate::vocab::HeightField;
+use crate::vocab::Kernel;
+use crate::vocab::{BakeSettings, Green, Surface};
 use glam::DVec3;
 use std::f64::consts::PI;
 

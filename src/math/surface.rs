@@ -1,7 +1,7 @@
 //! Surfaces and texture transforms: the lat/long sphere's frame, its edge rule across the
 //! poles, and the chain rule from bump-map texels to surface texels.
 
-use crate::settings::UvTransform;
+use crate::vocab::UvTransform;
 use glam::DVec3;
 use std::f64::consts::PI;
 

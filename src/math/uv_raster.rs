@@ -2,7 +2,7 @@
 //! (`glsl/mesh.glsl`, `mesh_raster.comp`, `mesh_pad.comp`) follow; see [`super::mesh`] for the
 //! rules in words.
 
-use crate::math::Wrap;
+use crate::vocab::Wrap;
 use glam::{DVec2, DVec3};
 
 /// `b`'s place before `a` in the fixed order of edge end points: smaller y, then smaller x.

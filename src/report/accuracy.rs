@@ -4,10 +4,10 @@ use super::fields::{self, AnalyticField};
 use super::spread::median;
 use crate::bake::Baker;
 use crate::error::Result;
-use crate::field::SampleDepth;
 use crate::io::{decode_normals, encode_normals, Compression, EncodeOptions, ExrDepth, OutputFormat, PngBits};
-use crate::math::Kernel;
-use crate::settings::{BakeSettings, Green, Outputs, Scale};
+use crate::vocab::Kernel;
+use crate::vocab::SampleDepth;
+use crate::vocab::{BakeSettings, Green, Outputs, Scale};
 use serde::Serialize;
 use std::time::{Duration, Instant};
 
@@ -218,7 +218,7 @@ pub fn run(baker: &mut Baker, options: &ReportOptions, mut progress: impl FnMut(
     })
 }
 
-fn settings(kernel: Kernel, wrap: crate::math::Wrap, range: f64) -> BakeSettings {
+fn settings(kernel: Kernel, wrap: crate::vocab::Wrap, range: f64) -> BakeSettings {
     BakeSettings { kernel, wrap_u: wrap, wrap_v: wrap, scale: Scale::strength(range), green: Green::Up, ..Default::default() }
 }
 

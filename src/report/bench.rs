@@ -10,7 +10,7 @@ use crate::bake::{Baker, BakerOptions, Shape};
 use crate::error::{Error, Result};
 use crate::io::{self, Compression, DecodeOptions, EncodeOptions, ExrDepth, OutputFormat, PngBits, PngCompression};
 use crate::job::{open, resolve, run_job, JobPlan, JobSpec, Origin};
-use crate::settings::{BakeSettings, Outputs};
+use crate::vocab::{BakeSettings, Outputs};
 use serde::Serialize;
 use std::fs::File;
 use std::io::{BufWriter, Write};

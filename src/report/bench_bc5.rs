@@ -70,7 +70,7 @@ pub fn run(dir: &Path, sizes: &[u32], repeats: usize) -> Result<Vec<Bc5Row>> {
         let s = |p: &Path| p.to_string_lossy().to_string();
         let bake = |extra: &[String]| {
             let mut args =
-                vec!["bake".to_string(), s(&input), "--strength".into(), crate::number::shortest(range), "--wrap".into(), "repeat".into()];
+                vec!["bake".to_string(), s(&input), "--strength".into(), crate::vocab::shortest(range), "--wrap".into(), "repeat".into()];
             args.extend_from_slice(extra);
             args
         };

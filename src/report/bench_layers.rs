@@ -7,9 +7,9 @@ use super::spread::{median, secs};
 use super::terrain::terrain;
 use crate::bake::{LayerField, LayerInput, Packing};
 use crate::error::{Error, Result};
-use crate::field::{HeightField, SampleDepth};
-use crate::layer::{Blend, LayerKind, LayerSettings};
 use crate::math::layers::normal_slopes;
+use crate::vocab::{Blend, LayerKind, LayerSettings};
+use crate::vocab::{HeightField, SampleDepth};
 use crate::{BakeSettings, Baker, BakerOptions, Outputs, Scale, UvTransform, Wrap};
 use serde::Serialize;
 

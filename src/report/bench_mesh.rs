@@ -4,8 +4,8 @@
 use super::spread::{median, secs, Spread};
 use crate::bake::MeshJob;
 use crate::error::Result;
-use crate::field::{HeightField, SampleDepth};
 use crate::math::mesh::{Mesh, MeshScale};
+use crate::vocab::{HeightField, SampleDepth};
 use crate::{BakeSettings, Baker, BakerOptions, Outputs, Scale, Wrap};
 use serde::Serialize;
 use std::f64::consts::PI;

@@ -2,7 +2,7 @@
 //! kernel × precision, with each panel's Pareto front.
 
 use super::accuracy::{Precision, SummaryRow};
-use crate::math::Kernel;
+use crate::vocab::Kernel;
 use plotters::prelude::*;
 
 const COLOURS: [RGBColor; 7] = [

@@ -1,7 +1,8 @@
 //! Analytic height fields whose exact normals are known at every texel centre.
 
-use crate::field::{HeightField, SampleDepth};
-use crate::math::{flat_normal, Wrap};
+use crate::math::flat_normal;
+use crate::vocab::Wrap;
+use crate::vocab::{HeightField, SampleDepth};
 use std::f64::consts::PI;
 
 /// One analytic surface sampled at texel centres X = c, Y = −r (Y up), in texel units.

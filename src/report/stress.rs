@@ -5,10 +5,11 @@
 use super::accuracy::angle_deg;
 use crate::bake::Baker;
 use crate::error::{Error, Result};
-use crate::field::{HeightField, SampleDepth};
 use crate::io::{decode_normals, encode_normals, EncodeOptions, ExrDepth, OutputFormat, PngBits};
-use crate::math::{reference, Kernel, Wrap};
-use crate::settings::{BakeSettings, Green, Outputs, Scale};
+use crate::math::reference;
+use crate::vocab::{BakeSettings, Green, Outputs, Scale};
+use crate::vocab::{HeightField, SampleDepth};
+use crate::vocab::{Kernel, Wrap};
 
 /// The strengths every stress field is baked with, in increasing order.
 pub const STRENGTHS: [f64; 7] = [0.0, 1e-30, 1e-6, 1.0, 1e6, 1e30, f32::MAX as f64];

@@ -2,8 +2,8 @@
 //! noise, written as a 16-bit PNG band by band), and the smooth closed-form map.
 
 use crate::error::{Error, Result};
-use crate::field::SampleDepth;
 use crate::io;
+use crate::vocab::SampleDepth;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 

@@ -11,12 +11,12 @@ use super::fields::{self, AnalyticField};
 use super::spread::median;
 use crate::bake::{Baker, ChainContent, ChainEncode, ChainPiece, ChainPlan, Packing};
 use crate::error::Result;
-use crate::field::SampleDepth;
 use crate::io::texture::full_chain;
 use crate::io::TextureFormat;
 use crate::math::mips::{reference_chain, MipRule};
-use crate::math::Kernel;
-use crate::settings::{BakeSettings, Green, Outputs, Scale};
+use crate::vocab::Kernel;
+use crate::vocab::SampleDepth;
+use crate::vocab::{BakeSettings, Green, Outputs, Scale};
 use serde::Serialize;
 use std::time::Instant;
 

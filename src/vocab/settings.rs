@@ -1,6 +1,7 @@
 //! What a bake computes, independent of where its input came from or where its output goes.
 
-use crate::math::{Kernel, Wrap};
+use super::kernel::Kernel;
+use super::wrap::Wrap;
 use std::str::FromStr;
 
 /// Which way the green channel points.
@@ -183,11 +184,11 @@ impl UvTransform {
 
     /// The edge rule a map under this transform gets when none is given: a transform repeats
     /// the map; clamp otherwise.
-    pub fn default_wrap(&self) -> crate::math::Wrap {
+    pub fn default_wrap(&self) -> Wrap {
         if self.is_identity() {
-            crate::math::Wrap::Clamp
+            Wrap::Clamp
         } else {
-            crate::math::Wrap::Repeat
+            Wrap::Repeat
         }
     }
 

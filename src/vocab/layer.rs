@@ -7,8 +7,9 @@
 //! the slopes (−n_x/n_z, −n_y/n_z) it stands for and added the same way, or blended as the
 //! engines' UDN, whiteout or RNM formulas do ([`Blend`]).
 
-use crate::math::{Kernel, Wrap};
-use crate::settings::{Green, UvTransform};
+use super::kernel::Kernel;
+use super::settings::{Green, UvTransform};
+use super::wrap::Wrap;
 use std::str::FromStr;
 
 /// The smallest n_z a detail normal is read with: a texel at or past grazing (n_z ≤ 2⁻¹⁰, 89.94°
