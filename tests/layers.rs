@@ -501,3 +501,57 @@ fn detail_normal_map_files_read_as_the_slopes_of_the_heights_they_were_baked_fro
         assert!(worst <= most, "{file}: {worst}");
     }
 }
+
+/// The normals a `bake` of `base.png` with `args` writes, and what `--timings` printed (the plan).
+fn bake_codes(dir: &Path, args: &[&str]) -> Option<(Vec<u16>, String)> {
+    let mut cmd = cli()?;
+    let out = run(cmd.current_dir(dir).args(["bake", "base.png", "-o", "n.png", "--strength", "4", "--timings"]).args(args));
+    let said = String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{args:?}: {said}");
+    Some((common::read_png_codes(&dir.join("n.png")).2, said))
+}
+
+#[test]
+fn a_layer_at_the_jobs_size_takes_the_jobs_edge_rule_unless_it_gives_its_own() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    maps(dir);
+    let mut rng = Rng(23);
+    let detail: Vec<u16> = (0..64 * 48).map(|_| (rng.next_f64() * 65535.0) as u16).collect();
+    write_gray16(&dir.join("detail.png"), 64, 48, &detail);
+    let Some((taken, plan)) = bake_codes(dir, &["--wrap", "repeat", "--layer", "detail.png,strength=3"]) else { return };
+    assert!(plan.contains("wrap repeat/repeat"), "the plan shows the job's rule: {plan}");
+    let (given, _) = bake_codes(dir, &["--wrap", "repeat", "--layer", "detail.png,strength=3,wrap=repeat"]).unwrap();
+    assert!(taken == given, "a layer with no edge rule bakes as one given the job's");
+    let (clamped, _) = bake_codes(dir, &["--wrap", "repeat", "--layer", "detail.png,strength=3,wrap=clamp"]).unwrap();
+    assert!(taken != clamped, "the edge rule reaches the border texels");
+    let (split, plan) = bake_codes(dir, &["--wrap-u", "mirror", "--wrap-v", "repeat", "--layer", "detail.png,strength=3"]).unwrap();
+    assert!(plan.contains("wrap mirror/repeat"), "per axis: {plan}");
+    let (split_given, _) =
+        bake_codes(dir, &["--wrap-u", "mirror", "--wrap-v", "repeat", "--layer", "detail.png,strength=3,wrap_u=mirror,wrap_v=repeat"])
+            .unwrap();
+    assert!(split == split_given);
+    // Under a transform the layer repeats, whatever the job's rule.
+    let (_, plan) = bake_codes(dir, &["--wrap", "mirror", "--layer", "rock.png,uv_scale=4"]).unwrap();
+    assert!(plan.contains("wrap repeat/repeat, transformed"), "{plan}");
+}
+
+#[test]
+fn a_mask_that_is_not_finite_is_named_as_the_mask() {
+    use exr::prelude::*;
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    maps(dir);
+    let mut values = vec![0.5f32; 64 * 48];
+    values[20 * 64 + 21] = f32::NAN;
+    let channel = AnyChannel::new("Y", FlatSamples::F32(values));
+    let layer = Layer::new((64, 48), LayerAttributes::default(), Encoding::UNCOMPRESSED, AnyChannels::sort(smallvec::smallvec![channel]));
+    Image::from_layer(layer).write().to_file(dir.join("m.exr")).unwrap();
+    let Some(mut cmd) = cli() else { return };
+    let out = run(cmd.current_dir(dir).args(["bake", "base.png", "-o", "n.png", "--layer", "rock.png,mask=m.exr"]));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("layer 1 (rock.png): m.exr: mask value at row 20, column 21 is NaN"), "{err}");
+    assert!(!err.contains("height at"), "not a height: {err}");
+    assert!(!dir.join("n.png").exists());
+}

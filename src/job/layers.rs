@@ -8,9 +8,7 @@ use crate::bake::{LayerField, LayerInput};
 use crate::error::{Error, Result};
 use crate::io::{self, Channel, DecodeOptions};
 use crate::math::layers::normal_slopes;
-use crate::vocab::{Blend, LayerKind, LayerSettings};
-use crate::vocab::{Green, Scale, UvTransform};
-use crate::vocab::{HeightField, SampleDepth};
+use crate::vocab::{Blend, Green, HeightField, LayerKind, LayerSettings, SampleDepth, Scale, UvTransform, Wrap};
 use std::path::PathBuf;
 
 /// One layer of a job, resolved.
@@ -45,6 +43,8 @@ pub struct LayerContext {
     pub tangent: bool,
     /// The job's mesh.
     pub mesh: Option<crate::bake::MeshJob>,
+    /// The job's edge rules (u, v), which a layer at the job's own texels takes by default.
+    pub wrap: [Wrap; 2],
 }
 
 /// The layers of a job in `context`.
@@ -60,7 +60,7 @@ pub fn resolve_layers(specs: &[LayerSpec], context: LayerContext, origin: &Origi
 }
 
 fn resolve_one(spec: &LayerSpec, context: LayerContext) -> Result<JobLayer, String> {
-    let LayerContext { texel_size: job_texel_size, sphere, tangent, mesh } = context;
+    let LayerContext { texel_size: job_texel_size, sphere, tangent, mesh, wrap: job_wrap } = context;
     let kind = spec.kind.unwrap_or_default();
     if kind == LayerKind::Normal {
         let heights_only = [
@@ -92,12 +92,14 @@ fn resolve_one(spec: &LayerSpec, context: LayerContext) -> Result<JobLayer, Stri
     if uv.scale.contains(&0.0) {
         return Err("uv_scale must not be zero".into());
     }
-    let wrap = spec.wrap.unwrap_or(uv.default_wrap());
+    // A layer without a transform lies texel for texel on the job's grid, so it continues past
+    // the edges as the job does (a tileable base keeps tiling); a transform repeats it.
+    let [default_u, default_v] = if uv.is_identity() { job_wrap } else { [Wrap::Repeat; 2] };
     let settings = LayerSettings {
         kind,
         kernel: spec.kernel.unwrap_or_default(),
-        wrap_u: spec.wrap_u.unwrap_or(wrap),
-        wrap_v: spec.wrap_v.unwrap_or(wrap),
+        wrap_u: spec.wrap_u.or(spec.wrap).unwrap_or(default_u),
+        wrap_v: spec.wrap_v.or(spec.wrap).unwrap_or(default_v),
         scale: [scale.x, scale.y],
         green: spec.green.unwrap_or(Green::Up),
         blend: spec.blend.unwrap_or(Blend::Slope),
@@ -175,7 +177,10 @@ fn load_one(layer: &JobLayer, width: u32, height: u32, replace: Option<f32>) -> 
                     m.height()
                 )));
             }
-            m.max_abs().map_err(Error::NonFinite)?;
+            m.max_abs().map_err(|n| Error::Decode {
+                path: path.clone(),
+                message: format!("mask value at row {}, column {} is {}; a mask's values must be finite", n.row, n.column, n.value),
+            })?;
             Some(m.texels().to_vec())
         }
     };

@@ -104,6 +104,7 @@ pub fn resolve(spec: &JobSpec, input: PathBuf, input_name: String, origin: &Orig
         sphere,
         tangent: settings.surface.is_tangent(),
         mesh: mesh.as_ref().map(|m| m.job),
+        wrap: [settings.wrap_u, settings.wrap_v],
     };
     let layers = super::layers::resolve_layers(&spec.layer, context, origin)?;
     let preview = match spec.preview {
