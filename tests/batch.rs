@@ -342,3 +342,42 @@ fn a_scene_never_takes_its_own_outputs_as_inputs() {
     let plan = String::from_utf8_lossy(&out.stdout);
     assert!(plan.contains("0 job(s)") && plan.contains("left out 3"), "{plan}");
 }
+
+#[test]
+fn every_output_path_key_of_a_scene_is_a_template_and_its_errors_name_it() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    std::fs::create_dir_all(dir.join("t")).unwrap();
+    for i in 0..2 {
+        let mut rng = Rng(70 + i);
+        let samples: Vec<u16> = (0..16 * 16).map(|_| (rng.next_f64() * 65535.0) as u16).collect();
+        write_gray16(&dir.join(format!("t/m0{i}.png")), 16, 16, &samples);
+    }
+    // `roughness` expands `{stem}` per input, as `output` does.
+    std::fs::write(
+        dir.join("s.toml"),
+        "[defaults]\noutput_dir = \"out\"\n\n[[job]]\ninput = \"t/*.png\"\noutput = [\"{stem}.dds\"]\nroughness = \"{stem}_r.dds\"\n",
+    )
+    .unwrap();
+    let Some(out) = batch(dir, &["s.toml"]) else { return };
+    assert!(out.status.success(), "{}", stderr(&out));
+    for stem in ["m00", "m01"] {
+        for file in [format!("out/{stem}.dds"), format!("out/{stem}_r.dds")] {
+            let bytes = std::fs::read(dir.join(&file)).unwrap_or_else(|e| panic!("{file}: {e}"));
+            assert_eq!(&bytes[..4], b"DDS ", "{file}");
+        }
+    }
+    assert!(!dir.join("out/{stem}_r.dds").exists());
+    // Two jobs naming one roughness file: the error names the key as written, on its own line.
+    let text = "[defaults]\noutput_dir = \"out\"\n\n[[job]]\ninput = \"t/m00.png\"\noutput = [\"a.dds\"]\nroughness = \"r.dds\"\n\n[[job]]\ninput = \"t/m01.png\"\noutput = [\"b.dds\"]\n\nroughness = \"r.dds\"\n";
+    std::fs::write(dir.join("s.toml"), text).unwrap();
+    let out = batch(dir, &["s.toml"]).unwrap();
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(stderr(&out).contains("s.toml:13: roughness: r.dds would be written twice (by t/m00.png and t/m01.png)"), "{}", stderr(&out));
+    // A roughness template and a listed roughness output are one too many.
+    let text = "[[job]]\ninput = \"t/m00.png\"\noutputs = [\"normal_dds\", \"roughness_ktx2\"]\nroughness = \"{stem}_r.dds\"\n";
+    std::fs::write(dir.join("s.toml"), text).unwrap();
+    let out = batch(dir, &["s.toml"]).unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains("s.toml:4: roughness: give a roughness template or a roughness_* output"), "{}", stderr(&out));
+}

@@ -6,7 +6,8 @@
 //! `input` (a path or a glob), `layer` (the `[[job.layer]]` tables), `output_dir` (in `[defaults]`), `outputs` (which files) and the
 //! templates naming them (`normal_exr`, `normal_png`, `normal_dds`, `normal_ktx2`,
 //! `derivatives`, `preview`, `roughness_dds`, `roughness_ktx2`, `roughness_exr`,
-//! `roughness_png`, `output`).
+//! `roughness_png`, `output`, `roughness`). Every one of them is a template: `{stem}` is the
+//! input's file stem.
 
 use crate::error::{Error, Result};
 use crate::io::{Content, Output};
@@ -31,7 +32,7 @@ struct SceneFile {
 }
 
 /// The scene's own keys, which are not bake settings.
-const SCENE_KEYS: [&str; 15] = [
+const SCENE_KEYS: [&str; 16] = [
     "input",
     "layer",
     "output_dir",
@@ -47,6 +48,7 @@ const SCENE_KEYS: [&str; 15] = [
     "roughness_ktx2",
     "roughness_exr",
     "roughness_png",
+    "roughness",
 ];
 
 /// The files `outputs` can list, with their template keys and default templates.
@@ -74,6 +76,9 @@ pub struct SceneJob {
     pub job: Job,
     /// A problem that fails this job before it runs (an input pattern matching nothing).
     pub problem: Option<String>,
+    /// Each output's path with the key that named it, as the scene wrote it, and that key's
+    /// line: what an error about the file points at.
+    pub written_by: BTreeMap<PathBuf, (String, usize)>,
 }
 
 /// A parsed scene.
@@ -223,7 +228,8 @@ impl Scene {
         let inputs: HashSet<&Path> = self.jobs.iter().map(|j| j.job.input.as_path()).collect();
         for sj in &self.jobs {
             for o in &sj.job.outputs {
-                let err = |message| Error::Scene { path: self.path.clone(), line: sj.line, key: key_of(o.content).into(), message };
+                let (key, line) = sj.written_by.get(&o.path).cloned().unwrap_or_else(|| (key_of(o.content).into(), sj.line));
+                let err = |message| Error::Scene { path: self.path.clone(), line, key: key.clone(), message };
                 if let Some(other) = seen.insert(o.path.as_path(), sj.index) {
                     let (a, b) = (&self.jobs[other].job.input_name, &sj.job.input_name);
                     return Err(err(format!("{} would be written twice (by {a} and {b})", o.name)));
@@ -240,9 +246,11 @@ impl Scene {
     fn push(&mut self, dir: &Path, c: &Candidate, input: PathBuf) -> Result<()> {
         let stem = stem(&input);
         let mut spec: JobSpec = c.spec.clone();
+        let mut written_by = BTreeMap::new();
         for (content, template, key) in &c.templates {
             let path = expand(template, &stem).map_err(|m| c.origin.err(key, m))?;
             let full = self.output_root.join(&path);
+            written_by.insert(full.clone(), written(&c.origin, key));
             match content {
                 Content::NormalExr | Content::NormalPng | Content::NormalDds | Content::NormalKtx2 => spec.output.push(full),
                 Content::RoughnessDds | Content::RoughnessKtx2 | Content::RoughnessExr | Content::RoughnessPng => {
@@ -263,7 +271,7 @@ impl Scene {
         if let (Some(m), Some(given)) = (&mut job.mesh, &c.mesh_name) {
             m.name = given.clone();
         }
-        self.jobs.push(SceneJob { index: self.jobs.len(), line: c.line, job, problem: c.problem.clone() });
+        self.jobs.push(SceneJob { index: self.jobs.len(), line: c.line, job, problem: c.problem.clone(), written_by });
         Ok(())
     }
 }
@@ -281,6 +289,18 @@ struct Candidate {
     pattern: String,
     /// The mesh as the scene names it (what reports and the cache show).
     mesh_name: Option<String>,
+}
+
+/// The key that named an output of template key `key` as the scene wrote it, and its line: the
+/// key itself where given, else the `outputs` list that asked for its default, else the job's
+/// table.
+fn written(origin: &Origin, key: &str) -> (String, usize) {
+    let Origin::Scene { lines, table, .. } = origin else { return (key.to_string(), 0) };
+    match (lines.get(key), lines.get("outputs")) {
+        (Some(&line), _) => (key.to_string(), line),
+        (None, Some(&line)) => ("outputs".to_string(), line),
+        (None, None) => (key.to_string(), *table),
+    }
 }
 
 /// The output key naming a content in `outputs`.
@@ -343,6 +363,14 @@ fn templates(t: &Table, err: &dyn Fn(usize, &str, String) -> Error) -> Result<Ve
             return Err(err(t.get(key).map_or(0, |v| v.span().start), key, message));
         }
         out.push((kind, template, key.to_string()));
+    }
+    if let Some(template) = string("roughness")? {
+        let at = t.get("roughness").map_or(0, |v| v.span().start);
+        if out.iter().any(|(k, _, _)| k.is_roughness()) {
+            return Err(err(at, "roughness", "give a roughness template or a roughness_* output in outputs, not both".into()));
+        }
+        let content = Content::roughness_for(Path::new(&template)).map_err(|m| err(at, "roughness", m))?;
+        out.push((content, template, "roughness".into()));
     }
     // Explicit normal-map templates come after the listed normal maps, before the rest.
     if let Some((list, at)) = explicit {

@@ -30,6 +30,7 @@ impl Origin {
             Origin::Scene { path, lines, table } => {
                 // Which files a scene job writes is its `outputs` list's choice.
                 let key = match key {
+                    k if lines.contains_key(k) => k,
                     "output" | "derivatives" | "preview" | "roughness" if lines.contains_key("outputs") => "outputs",
                     k => k,
                 };
