@@ -23,13 +23,8 @@
 //   READ_SLOPES  a layered bake's last pass: binding 0 holds the summed slopes B of the output
 //                rectangle (two floats a texel, no halo; glsl/layer.comp adds the layers to
 //                them), and only the normal is computed (one texel an invocation).
-#define READ_TEXEL 0
-#define READ_BLOCK 1
-#define READ_SHARED 2
-#define READ_SAMPLED 3
-#define READ_SLOPES 4
 #ifndef READ
-#error "READ is set by build.rs (see the variants: line of the entry point)"
+#error "READ and READ_TEXEL … READ_SLOPES are set by build.rs (see the variants: line of the entry point)"
 #endif
 
 layout(local_size_x_id = 0, local_size_y_id = 1, local_size_z = 1) in;

@@ -13,9 +13,9 @@
 #extension GL_EXT_control_flow_attributes : require
 
 // Which encoder this module holds (build.rs compiles one module per value; a module with all
-// three took lavapipe 360–420 ms to create, as the bake shader's paths did): 0 BC5, 1 BC4,
-// 2 the uncompressed formats. FORMAT below still tells the uncompressed ones apart.
-// variants: ENCODE 0 1 2
+// three took lavapipe 360–420 ms to create, as the bake shader's paths did): ENCODE_BC5,
+// ENCODE_BC4, or ENCODE_RAW (the uncompressed formats, which FORMAT below tells apart).
+// variants: ENCODE BC5 BC4 RAW
 #ifndef ENCODE
 #error "ENCODE is set by build.rs"
 #endif
@@ -286,7 +286,7 @@ void bc_block(uint bx, uint by) {
         }
     }
     uint blocks_w = (pc.w + 3u) / 4u;
-#if ENCODE == 1
+#if ENCODE == ENCODE_BC4
     {
         for (uint t = 0u; t < 16u; t++) {
             v[t] = CONTENT == 0u ? to_code(n[t].x) : clamp(SNORM != 0u ? rough[t] * 127.0 : rough[t] * 255.0, LO, HI);
@@ -392,7 +392,7 @@ void texel_word(uint j) {
 void main() {
     // Dispatches wider than a grid row fold onto the y axis.
     uint g = gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * gl_NumWorkGroups.x * 64u;
-#if ENCODE <= 1
+#if ENCODE != ENCODE_RAW
     uint blocks_w = (pc.w + 3u) / 4u;
     uint blocks = blocks_w * ((pc.h + 3u) / 4u);
     if (g < blocks) {

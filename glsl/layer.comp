@@ -21,11 +21,8 @@ layout(constant_id = 20) const uint WRAP_U = 0;
 layout(constant_id = 21) const uint WRAP_V = 0;
 // 1: binding 2 holds the layer's mask over the output rectangle, one float a texel.
 layout(constant_id = 22) const uint HAS_MASK = 0;
-// 0 add the slopes; 1 UDN; 2 whiteout; 3 RNM (layer::Blend).
+// 0 add the slopes; 1 UDN; 2 whiteout; 3 RNM (vocab::Blend).
 layout(constant_id = 23) const uint BLEND = 0;
-// The layer's index in its job. Unused by the code: it gives each layer its own pipeline, and
-// so its own descriptor sets for its own buffers.
-layout(constant_id = 24) const uint LAYER = 0;
 
 layout(push_constant, std430) uniform Push {
     uint width;      // output rectangle

@@ -17,6 +17,9 @@ pub mod report;
 pub mod vk;
 pub mod vocab;
 
+/// The SPIR-V of `glsl/` and each shader's interface (`build.rs`, `build/interface.rs`). Every
+/// constant of every module is named, whether or not the host sets it.
+#[allow(dead_code)]
 mod shaders {
     include!(concat!(env!("OUT_DIR"), "/shaders.rs"));
 }

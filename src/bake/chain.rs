@@ -7,7 +7,8 @@ use super::chain_plan::{ChainBands, ChainContent, Placed, Region, SUM_BYTES};
 use super::gpu::Gpu;
 use super::passes::{PassKey, PassPipelines, Shader};
 use crate::error::{Error, Result};
-use crate::io::HeightRows;
+use crate::io::{HeightRows, TextureFormat};
+use crate::shaders::{encode, mip, Encode};
 use crate::vk::{Buffer, BufferSpec, MemoryUse, Recording, SLOTS};
 
 /// Bytes of one output's level, from byte `offset` of that level.
@@ -28,7 +29,7 @@ impl ChainPiece {
     /// them) from its pieces; an error where a level did not get all its bytes.
     pub fn levels(
         pieces: impl IntoIterator<Item = ChainPiece>,
-        format: crate::io::TextureFormat,
+        format: TextureFormat,
         (width, height): (u32, u32),
         levels: u32,
     ) -> Result<Vec<Vec<u8>>> {
@@ -75,8 +76,27 @@ pub(super) struct ChainRun<'c> {
 }
 
 /// The push constants of `glsl/encode.comp`.
-fn encode_push(bands: &ChainBands, r: &Region, word: u64) -> [u32; 9] {
-    [bands.width, bands.height, r.k, r.sums_off as u32, r.w, r.h, r.row0, word as u32, bands.plan.base_roughness.to_bits()]
+fn encode_push(bands: &ChainBands, r: &Region, word: u64) -> encode::Push {
+    encode::Push {
+        map_w: bands.width,
+        map_h: bands.height,
+        level: r.k,
+        src_off: r.sums_off as u32,
+        w: r.w,
+        h: r.h,
+        row0: r.row0,
+        out_off: word as u32,
+        base_rough: bands.plan.base_roughness,
+    }
+}
+
+/// The module of `glsl/encode.comp` that holds `format`'s encoder.
+fn encoder(format: TextureFormat) -> Encode {
+    match format {
+        TextureFormat::Bc5 | TextureFormat::Bc5Snorm => Encode::Bc5,
+        TextureFormat::Bc4 => Encode::Bc4,
+        TextureFormat::Rg8 | TextureFormat::Rgba8 | TextureFormat::Rg16 | TextureFormat::Rgba16f | TextureFormat::R32f => Encode::Raw,
+    }
 }
 
 /// Workgroups for `items` invocations of 64, folded onto y past the grid's row limit.
@@ -103,15 +123,19 @@ impl<'c> ChainRun<'c> {
     pub(super) fn new(gpu: &mut Gpu, bands: &'c ChainBands, rough_in: Option<Box<dyn HeightRows + 'c>>) -> Result<Self> {
         let plan = &bands.plan;
         let has_rough = u32::from(plan.rough_in);
-        let mip = gpu.passes.ensure(&gpu.ctx, Shader::Mip, &[(0, has_rough)])?;
+        let mip = gpu.passes.ensure(&gpu.ctx, Shader::Mip, &[(mip::HAS_ROUGH_IN, has_rough)])?;
         let mut encodes = Vec::new();
         for e in &plan.encodes {
             let (format, snorm) = e.format.shader_ids();
             let content = u32::from(e.content == ChainContent::Roughness);
-            let spec = [(0, has_rough), (1, format), (2, snorm), (3, content), (4, u32::from(plan.slope))];
-            // The module with only this format's encoder (glsl/encode.comp's ENCODE).
-            let module = format.min(2) as u8;
-            encodes.push(gpu.passes.ensure(&gpu.ctx, Shader::Encode(module), &spec)?);
+            let spec = [
+                (encode::HAS_ROUGH_IN, has_rough),
+                (encode::FORMAT, format),
+                (encode::SNORM, snorm),
+                (encode::CONTENT, content),
+                (encode::SLOPE, u32::from(plan.slope)),
+            ];
+            encodes.push(gpu.passes.ensure(&gpu.ctx, Shader::Encode(encoder(e.format)), &spec)?);
         }
         let rough_bytes = if plan.rough_in { bands.width as u64 * (2 * bands.band_rows as u64).min(bands.height as u64) * 4 } else { 4 };
         let mut slots = Vec::new();
@@ -215,13 +239,24 @@ fn record_levels(
     rec.barrier();
     for pair in regions.windows(2) {
         let (src, dst) = (pair[0], pair[1]);
-        let push = [bands.width, bands.height, dst.k, src.sums_off as u32, src.w, src.h, src.row0, dst.sums_off as u32, dst.w, dst.h];
-        rec.dispatch(mip, &push, [dst.w.div_ceil(8), dst.h.div_ceil(8), 1]);
+        let push = mip::Push {
+            map_w: bands.width,
+            map_h: bands.height,
+            level: dst.k,
+            src_off: src.sums_off as u32,
+            src_w: src.w,
+            src_h: src.h,
+            src_row0: src.row0,
+            dst_off: dst.sums_off as u32,
+            dst_w: dst.w,
+            dst_h: dst.h,
+        };
+        rec.dispatch(mip, &push.words(), [dst.w.div_ceil(8), dst.h.div_ceil(8), 1]);
         rec.barrier();
     }
     for p in bands.placed(regions, top) {
         let pipeline = passes.get(&encodes[p.encode])?;
-        rec.dispatch(pipeline, &encode_push(bands, &p.region, p.word), groups(encode_items(&p, bands)));
+        rec.dispatch(pipeline, &encode_push(bands, &p.region, p.word).words(), groups(encode_items(&p, bands)));
     }
     Ok(())
 }

@@ -1,8 +1,8 @@
 //! A layered bake's layers on the device (`glsl/layer.comp`): each layer's slopes made whole
 //! once (a height map's by the bake shader's derivatives entry point over its own grid, one
-//! dispatch; a normal map's uploaded as read), its pipeline (one per layer, so that each binds
-//! its own map), its mask copied in per tile, and its pass recorded after the base's bake, one
-//! accumulation into the tile's slopes.
+//! dispatch; a normal map's uploaded as read), its descriptor sets (its own map and mask, on the
+//! one pipeline of its edge rules, mask and blend), its mask copied in per tile, and its pass
+//! recorded after the base's bake, one accumulation into the tile's slopes.
 
 use super::gpu::Gpu;
 use super::layer_pass::{LayerField, LayerInput};
@@ -14,8 +14,10 @@ use super::slots::SlotBuffers;
 use super::window::gather_rows;
 use crate::error::{Error, Result};
 use crate::math::layers::{layer_map, output_scale};
+use crate::shaders::layer;
 use crate::vk::commands::Copy as BufferCopy;
-use crate::vk::{Buffer, BufferSpec, MemoryPath, MemoryUse, Recording};
+use crate::vk::pipeline::DescriptorSets;
+use crate::vk::{Buffer, BufferSpec, MemoryPath, MemoryUse, Recording, SLOTS};
 use crate::vocab::BakeSettings;
 use crate::vocab::HeightField;
 use crate::vocab::LayerSettings;
@@ -25,12 +27,14 @@ use std::time::Duration;
 /// One layer, ready to record.
 struct RunLayer {
     key: PassKey,
+    /// One descriptor set a submission slot, binding its map and mask.
+    sets: DescriptorSets,
     /// Its slopes per layer texel, whole.
     map: Buffer,
     /// Its mask's slot buffer role, if masked.
     mask: Option<BufferRole>,
-    /// The push constants after the tile's four: the layer's size, A, b and J.
-    words: [u32; 12],
+    /// The push constants but the tile's: the layer's size, A, b and J.
+    push: layer::Push,
 }
 
 /// The layers of one bake on the device.
@@ -72,29 +76,42 @@ impl<'i> LayerRun<'i> {
                 }
             };
             let constants = [
-                (0, WORKGROUP[0]),
-                (1, WORKGROUP[1]),
-                (20, wrap_id(s.wrap_u)),
-                (21, wrap_id(s.wrap_v)),
-                (22, s.masked as u32),
-                (23, s.blend.shader_id()),
-                (24, i as u32),
+                (layer::WORKGROUP_X, WORKGROUP[0]),
+                (layer::WORKGROUP_Y, WORKGROUP[1]),
+                (layer::WRAP_U, wrap_id(s.wrap_u)),
+                (layer::WRAP_V, wrap_id(s.wrap_v)),
+                (layer::HAS_MASK, s.masked as u32),
+                (layer::BLEND, s.blend.shader_id()),
             ];
             let key = gpu.passes.ensure(&gpu.ctx, Shader::Layer, &constants)?;
+            let sets = gpu.passes.get(&key)?.sets(SLOTS, &format!("layer {}", i + 1))?;
             let m = layer_map(&s.uv, (pass.width, pass.height), (plan.width, plan.height));
             let scale = output_scale(s, &plan.settings.surface, (plan.width, plan.height));
             let j = [scale[0] * m.j[0][0] / p, scale[0] * m.j[0][1] / p, scale[1] * m.j[1][0] / p, scale[1] * m.j[1][1] / p];
-            let f = |v: f64| (v as f32).to_bits();
-            let a = [m.a[0][0], m.a[0][1], m.a[1][0], m.a[1][1], m.b[0], m.b[1]].map(f);
-            let words = [pass.width, pass.height, a[0], a[1], a[2], a[3], a[4], a[5], f(j[0]), f(j[1]), f(j[2]), f(j[3])];
-            layers.push(RunLayer { key, map, mask: s.masked.then_some(BufferRole::Mask(i)), words });
+            let f = |v: f64| v as f32;
+            let push = layer::Push {
+                layer_w: pass.width,
+                layer_h: pass.height,
+                a00: f(m.a[0][0]),
+                a01: f(m.a[0][1]),
+                a10: f(m.a[1][0]),
+                a11: f(m.a[1][1]),
+                b0: f(m.b[0]),
+                b1: f(m.b[1]),
+                j00: f(j[0]),
+                j01: f(j[1]),
+                j10: f(j[2]),
+                j11: f(j[3]),
+                ..Default::default()
+            };
+            layers.push(RunLayer { key, sets, map, mask: s.masked.then_some(BufferRole::Mask(i)), push });
         }
         Ok(Self { layers, inputs, gpu: gpu_time })
     }
 
-    /// Binds slot `slot`'s buffers to every layer's pipeline: the slopes, its map, its mask (its
-    /// map again where it has none: the shader never reads it).
-    pub(super) fn bind(&self, passes: &PassPipelines, slot: usize, buffers: &SlotBuffers) -> Result<()> {
+    /// Binds slot `slot`'s buffers to every layer's set of that slot: the slopes, its map, its
+    /// mask (its map again where it has none: the shader never reads it).
+    pub(super) fn bind(&self, slot: usize, buffers: &SlotBuffers) -> Result<()> {
         let missing = |what: &str| Error::Internal(format!("a layered bake's slot has no {what} buffer"));
         let slopes = buffers.bound_role(BufferRole::Slopes).ok_or_else(|| missing("slopes"))?;
         for l in &self.layers {
@@ -102,7 +119,7 @@ impl<'i> LayerRun<'i> {
                 Some(role) => buffers.bound_role(role).ok_or_else(|| missing("mask"))?,
                 None => &l.map,
             };
-            passes.get(&l.key)?.bind_set(slot, &[slopes, &l.map, mask]);
+            l.sets.bind(slot, &[slopes, &l.map, mask]);
         }
         Ok(())
     }
@@ -128,10 +145,9 @@ impl<'i> LayerRun<'i> {
     pub(super) fn record(&self, passes: &PassPipelines, rec: &Recording<'_>, tile: &Tile) -> Result<()> {
         let groups = [tile.width.div_ceil(WORKGROUP[0]), tile.height.div_ceil(WORKGROUP[1]), 1];
         for l in &self.layers {
-            let mut push = vec![tile.width, tile.height, tile.x, tile.y];
-            push.extend(l.words);
+            let push = layer::Push { width: tile.width, height: tile.height, origin_x: tile.x, origin_y: tile.y, ..l.push };
             rec.barrier();
-            rec.dispatch(passes.get(&l.key)?, &push, groups);
+            rec.dispatch_with(passes.get(&l.key)?, &l.sets, &push.words(), groups);
         }
         Ok(())
     }

@@ -10,11 +10,17 @@ use super::passes::Shader;
 use super::plan::WORKGROUP;
 use crate::error::{Error, Result};
 use crate::math::mesh::{background, corner_factors, texel_corners, Mesh, MeshScale, MAX_SPAN};
+use crate::shaders::{mesh_pad, mesh_raster, mesh_shade};
 use crate::vk::{BufferSpec, MemoryUse};
 use crate::vocab::Wrap;
 use crate::vocab::{BakeSettings, Green, Outputs, Scale};
 use crate::vocab::{HeightField, NormalMap};
 use std::time::{Duration, Instant};
+
+/// `glsl/mesh_raster.comp`'s `PASS`: claim texels (the lowest covering triangle wins), then mark
+/// the triangles that lost one.
+const CLAIM: u32 = 0;
+const LOSERS: u32 = 1;
 
 /// What a mesh bake does beyond the core bake's settings.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -285,20 +291,27 @@ impl MeshPasses<'_> {
         let repeat = |wrap: Wrap| (wrap == Wrap::Repeat) as u32;
         let (ru, rv) = (repeat(settings.wrap_u), repeat(settings.wrap_v));
         let texels = self.gpu.texels_per_invocation();
-        let shade_spec = [(0, job.object_space as u32), (1, texels), (2, ru), (3, rv), (4, (settings.green == Green::Down) as u32)];
+        let shade_spec = [
+            (mesh_shade::SPACE, job.object_space as u32),
+            (mesh_shade::TEXELS, texels),
+            (mesh_shade::REPEAT_U, ru),
+            (mesh_shade::REPEAT_V, rv),
+            (mesh_shade::GREEN_DOWN, (settings.green == Green::Down) as u32),
+        ];
         let shade = self.gpu.passes.ensure(&self.gpu.ctx, Shader::MeshShade, &shade_spec)?;
-        let claim = self.gpu.passes.ensure(&self.gpu.ctx, Shader::MeshRaster, &[(0, 0), (1, ru), (2, rv)])?;
+        let raster_spec = |pass: u32| [(mesh_raster::PASS, pass), (mesh_raster::REPEAT_U, ru), (mesh_raster::REPEAT_V, rv)];
+        let claim = self.gpu.passes.ensure(&self.gpu.ctx, Shader::MeshRaster, &raster_spec(CLAIM))?;
         let (raster, shade) = (self.gpu.passes.get(&claim)?, self.gpu.passes.get(&shade)?);
         raster.bind(&[&corners, &ids, &counts, &lost, &span_buf]);
         shade.bind(&[&ids, &corners, &frames, &grads, &out_a]);
 
         let (span_groups, stride) = linear_groups(spans.len() as u64);
-        let raster_push = [w, h, stride, spans.len() as u32];
+        let raster_push = mesh_raster::Push { width: w, height: h, row_stride: stride, spans: spans.len() as u32 }.words();
         let texel_groups = [w.div_ceil(WORKGROUP[0] * texels), h.div_ceil(WORKGROUP[1]), 1];
         let mut raster_gpu = self.gpu.submitter.submit(|rec| {
             rec.dispatch(raster, &raster_push, span_groups);
             rec.barrier();
-            rec.dispatch(shade, &[w, h], texel_groups);
+            rec.dispatch(shade, &mesh_shade::Push { width: w, height: h }.words(), texel_groups);
         })?;
         let (mut ids_buf, mut counts_buf) = (ids, counts);
         let ids = ids_buf.read_words()?.to_vec();
@@ -308,7 +321,7 @@ impl MeshPasses<'_> {
         // Which triangles lost texels is worth a second raster pass only where islands overlap.
         let mut overlapping_triangles = 0;
         if overlap_texels > 0 {
-            let losers = self.gpu.passes.ensure(&self.gpu.ctx, Shader::MeshRaster, &[(0, 1), (1, ru), (2, rv)])?;
+            let losers = self.gpu.passes.ensure(&self.gpu.ctx, Shader::MeshRaster, &raster_spec(LOSERS))?;
             let losers = self.gpu.passes.get(&losers)?;
             losers.bind(&[&corners, &ids_buf, &counts_buf, &lost, &span_buf]);
             let losers = self.gpu.submitter.submit(|rec| rec.dispatch(losers, &raster_push, span_groups))?;
@@ -331,7 +344,7 @@ impl MeshPasses<'_> {
             ring_buf.as_u32_mut().copy_from_slice(&order);
             dist_buf.flush()?;
             ring_buf.flush()?;
-            let pad = self.gpu.passes.ensure(&self.gpu.ctx, Shader::MeshPad, &[(0, ru), (1, rv)])?;
+            let pad = self.gpu.passes.ensure(&self.gpu.ctx, Shader::MeshPad, &[(mesh_pad::REPEAT_U, ru), (mesh_pad::REPEAT_V, rv)])?;
             let pad = self.gpu.passes.get(&pad)?;
             pad.bind(&[&out_a, &dist_buf, &ring_buf]);
             padding_gpu = self.gpu.submitter.submit(|rec| {
@@ -341,7 +354,8 @@ impl MeshPasses<'_> {
                         break;
                     }
                     let (groups, stride) = linear_groups((end - first) as u64);
-                    rec.dispatch(pad, &[w, h, k, first, end - first, stride], groups);
+                    let push = mesh_pad::Push { width: w, height: h, round_k: k, first, count: end - first, row_stride: stride };
+                    rec.dispatch(pad, &push.words(), groups);
                     rec.barrier();
                 }
             })?;

@@ -2,6 +2,7 @@
 //! shader), each specialized for what its job uses and created on first use.
 
 use crate::error::{Error, Result};
+use crate::shaders::{self, SpecId};
 use crate::vk::pipeline::ComputePipeline;
 use crate::vk::Context;
 use std::collections::HashMap;
@@ -21,9 +22,8 @@ pub(super) enum Shader {
     MeshView,
     /// `glsl/mip.comp`: one level of the mip chain from the one before.
     Mip,
-    /// `glsl/encode.comp`: a level's bytes in a texture format; the module of its `ENCODE`
-    /// value (0 BC5, 1 BC4, 2 uncompressed).
-    Encode(u8),
+    /// `glsl/encode.comp`: a level's bytes in a texture format; the module of this encoder.
+    Encode(shaders::Encode),
     /// `glsl/layer.comp`: one layer added to a layered bake's slopes.
     Layer,
     /// `glsl/copy.comp`, the roofline probe's.
@@ -48,15 +48,15 @@ impl Shader {
 
     fn spirv(self) -> &'static [u8] {
         match self {
-            Shader::Preview => crate::shaders::PREVIEW,
-            Shader::MeshRaster => crate::shaders::MESH_RASTER,
-            Shader::MeshShade => crate::shaders::MESH_SHADE,
-            Shader::MeshPad => crate::shaders::MESH_PAD,
-            Shader::MeshView => crate::shaders::MESH_VIEW,
-            Shader::Mip => crate::shaders::MIP,
-            Shader::Encode(module) => crate::shaders::ENCODE[module as usize],
-            Shader::Layer => crate::shaders::LAYER,
-            Shader::Copy => crate::shaders::COPY,
+            Shader::Preview => shaders::preview::SPIRV,
+            Shader::MeshRaster => shaders::mesh_raster::SPIRV,
+            Shader::MeshShade => shaders::mesh_shade::SPIRV,
+            Shader::MeshPad => shaders::mesh_pad::SPIRV,
+            Shader::MeshView => shaders::mesh_view::SPIRV,
+            Shader::Mip => shaders::mip::SPIRV,
+            Shader::Encode(module) => shaders::encode::spirv(module),
+            Shader::Layer => shaders::layer::SPIRV,
+            Shader::Copy => shaders::copy::SPIRV,
         }
     }
 
@@ -70,27 +70,24 @@ impl Shader {
         }
     }
 
-    /// Push-constant words.
-    pub(super) fn push_words(self) -> u32 {
+    /// Its push-constant block's bytes, as the shader declares it.
+    fn push_bytes(self) -> u32 {
         match self {
-            Shader::Preview => 5 + LIGHT_WORDS,
-            Shader::MeshRaster => 4,
-            Shader::MeshShade => 2,
-            Shader::MeshPad => 6,
-            Shader::MeshView => 5 + LIGHT_WORDS,
-            Shader::Mip => 10,
-            Shader::Encode(_) => 9,
-            Shader::Layer => 16,
-            Shader::Copy => 3,
+            Shader::Preview => shaders::preview::Push::BYTES,
+            Shader::MeshRaster => shaders::mesh_raster::Push::BYTES,
+            Shader::MeshShade => shaders::mesh_shade::Push::BYTES,
+            Shader::MeshPad => shaders::mesh_pad::Push::BYTES,
+            Shader::MeshView => shaders::mesh_view::Push::BYTES,
+            Shader::Mip => shaders::mip::Push::BYTES,
+            Shader::Encode(_) => shaders::encode::Push::BYTES,
+            Shader::Layer => shaders::layer::Push::BYTES,
+            Shader::Copy => shaders::copy::Push::BYTES,
         }
     }
 }
 
-/// The light block of `glsl/shading.glsl`, in words.
-pub(super) const LIGHT_WORDS: u32 = 15;
-
-/// A pass's shader and its specialization constants (id, value).
-pub(super) type PassKey = (Shader, Vec<(u32, u32)>);
+/// A pass's shader and its specialization constants.
+pub(super) type PassKey = (Shader, Vec<(SpecId, u32)>);
 
 /// The pass pipelines a baker has needed so far.
 #[derive(Default)]
@@ -100,11 +97,12 @@ pub(super) struct PassPipelines {
 
 impl PassPipelines {
     /// Creates the pipeline of `shader` with `spec` unless it exists, and returns its key.
-    pub(super) fn ensure(&mut self, ctx: &Context, shader: Shader, spec: &[(u32, u32)]) -> Result<PassKey> {
+    pub(super) fn ensure(&mut self, ctx: &Context, shader: Shader, spec: &[(SpecId, u32)]) -> Result<PassKey> {
         let key = (shader, spec.to_vec());
         if let std::collections::hash_map::Entry::Vacant(e) = self.made.entry(key.clone()) {
-            let name = format!("{} {spec:?}", shader.name());
-            e.insert(ComputePipeline::new(ctx, &name, shader.spirv(), shader.bindings(), spec, shader.push_words() * 4)?);
+            let values: Vec<String> = spec.iter().map(|(id, v)| format!("{}={v}", id.0)).collect();
+            let name = format!("{} [{}]", shader.name(), values.join(", "));
+            e.insert(ComputePipeline::new(ctx, &name, shader.spirv(), shader.bindings(), spec, shader.push_bytes())?);
         }
         Ok(key)
     }

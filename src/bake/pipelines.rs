@@ -4,6 +4,7 @@
 use super::plan::{BakePlan, Packing, Variant, WORKGROUP};
 use super::push::Push;
 use crate::error::Result;
+use crate::shaders::{self, bake_normals_derivatives as bake, Read, SpecId};
 use crate::vk::pipeline::ComputePipeline;
 use crate::vk::Context;
 use crate::vocab::Kernel;
@@ -127,60 +128,64 @@ pub enum Shape {
 impl PipelineKey {
     /// How the shader reads heights: the `READ` macro, which picks one of the entry point's
     /// modules (glsl/bake.glsl says why they are separate).
-    fn read(&self) -> usize {
-        const TEXEL: usize = 0;
-        const BLOCK: usize = 1;
-        const SHARED: usize = 2;
-        const SAMPLED: usize = 3;
-        const SLOPES: usize = 4;
+    fn read(&self) -> Read {
         match *self {
-            Self { slopes: true, .. } => SLOPES,
-            Self { sampled: true, .. } => SAMPLED,
-            Self { shared: true, .. } => SHARED,
-            Self { texels: 1, rows: 1, .. } => TEXEL,
-            _ => BLOCK,
+            Self { slopes: true, .. } => Read::Slopes,
+            Self { sampled: true, .. } => Read::Sampled,
+            Self { shared: true, .. } => Read::Shared,
+            Self { texels: 1, rows: 1, .. } => Read::Texel,
+            _ => Read::Block,
         }
     }
 }
 
+/// Creates the pipeline of `key`. The three entry points include one `glsl/bake.glsl`, so they
+/// share its constants' ids; these are named from the one that uses them all.
 pub(super) fn create_pipeline(ctx: &Context, key: PipelineKey) -> Result<ComputePipeline> {
-    let modules = match key.variant {
-        Variant::Normals => crate::shaders::BAKE_NORMALS,
-        Variant::Derivatives => crate::shaders::BAKE_DERIVATIVES,
-        Variant::NormalsDerivatives => crate::shaders::BAKE_NORMALS_DERIVATIVES,
+    let spirv = match key.variant {
+        Variant::Normals => shaders::bake_normals::spirv(key.read()),
+        Variant::Derivatives => shaders::bake_derivatives::spirv(key.read()),
+        Variant::NormalsDerivatives => shaders::bake_normals_derivatives::spirv(key.read()),
     };
-    let spirv = modules[key.read()];
     let bindings: &[u32] = match key.variant {
         Variant::Normals => &[0, 1],
         Variant::Derivatives => &[0, 2],
         Variant::NormalsDerivatives => &[0, 1, 2],
     };
     let spec = [
-        (0, WORKGROUP[0]),
-        (1, WORKGROUP[1]),
-        (2, key.kernel as u32),
-        (3, (key.green == Green::Down) as u32),
-        (4, key.kernel.halo()),
-        (5, key.surface),
-        (7, key.texels),
-        (8, key.packing.shader_id()),
-        (10, key.rows),
+        (bake::WORKGROUP_X, WORKGROUP[0]),
+        (bake::WORKGROUP_Y, WORKGROUP[1]),
+        (bake::KERNEL, key.kernel as u32),
+        (bake::GREEN_DOWN, (key.green == Green::Down) as u32),
+        (bake::HALO, key.kernel.halo()),
+        (bake::SURFACE, key.surface),
+        (bake::TEXELS, key.texels),
+        (bake::PACK, key.packing.shader_id()),
+        (bake::ROWS, key.rows),
     ];
     let mut spec = spec.to_vec();
     spec.extend(kernel_constants(key.kernel));
     ComputePipeline::new(ctx, &key.label(), spirv, bindings, &spec, Push::BYTES)
 }
 
-/// The kernel's numbers as the bake shader's specialization constants 11–17 (`SMOOTH_RADIUS`,
-/// `W0`–`W2`, `TAP1`, `TAP2`, `DIFF_DIVISOR` in glsl/bake.glsl), from the one table in
+/// The kernel's numbers as the bake shader's specialization constants (`SMOOTH_RADIUS`,
+/// `W0`–`W2`, `TAP1`, `TAP2`, `DIFF_DIVISOR` in glsl/kernel.glsl), from the one table in
 /// `math::kernels`. `forward` has none (the shader's own path); it gets the neutral ones.
-pub(super) fn kernel_constants(kernel: Kernel) -> [(u32, u32); 7] {
+pub(super) fn kernel_constants(kernel: Kernel) -> [(SpecId, u32); 7] {
     let weights = kernel.smoothing_weights().unwrap_or(&[1.0]);
     let (taps, divisor) = kernel.difference_taps().unwrap_or((&[1.0], 1.0));
     let radius = weights.len() / 2;
     let w = |d: usize| weights.get(radius + d).map_or(0.0, |&v| v as f32).to_bits();
     let tap = |i: usize| taps.get(i).map_or(0.0, |&v| v as f32).to_bits();
-    [(11, radius as u32), (12, w(0)), (13, w(1)), (14, w(2)), (15, tap(0)), (16, tap(1)), (17, (divisor as f32).to_bits())]
+    [
+        (bake::SMOOTH_RADIUS, radius as u32),
+        (bake::W0, w(0)),
+        (bake::W1, w(1)),
+        (bake::W2, w(2)),
+        (bake::TAP1, tap(0)),
+        (bake::TAP2, tap(1)),
+        (bake::DIFF_DIVISOR, (divisor as f32).to_bits()),
+    ]
 }
 
 /// The bake pipelines a baker has needed so far, each created on first use.

@@ -1,10 +1,11 @@
 //! Lit previews on the GPU (`glsl/preview.comp`), the baker's second kind of work.
 
 use super::gpu::Gpu;
-use super::passes::{Shader, LIGHT_WORDS};
+use super::passes::Shader;
 use super::plan::WORKGROUP;
 use crate::error::{Error, Result};
 use crate::math::shading::{PreviewSettings, Space, View};
+use crate::shaders::preview;
 use crate::vk::{BufferSpec, MemoryUse};
 use crate::vocab::NormalMap;
 
@@ -19,13 +20,50 @@ pub struct Preview {
     pub pixels: Vec<[u8; 4]>,
 }
 
-/// The light block of `glsl/shading.glsl` for a light direction `l` and half vector `half` in
-/// the pass's coordinates.
-pub(super) fn light_words(s: &PreviewSettings, l: glam::DVec3, half: glam::DVec3) -> [u32; LIGHT_WORDS as usize] {
-    let [lc, al] = [s.light_colour, s.albedo];
-    let floats = [l.x, l.y, l.z, half.x, half.y, half.z, lc[0], lc[1], lc[2], al[0], al[1], al[2], s.ambient, s.specular, s.shininess];
-    floats.map(|v| (v as f32).to_bits())
+/// The light block of `glsl/shading.glsl`, which the preview shaders' push constants end with.
+pub(super) struct Light {
+    pub(super) l: [f32; 3],
+    pub(super) half: [f32; 3],
+    pub(super) colour: [f32; 3],
+    pub(super) albedo: [f32; 3],
+    pub(super) ambient: f32,
+    pub(super) specular: f32,
+    pub(super) shininess: f32,
 }
+
+impl Light {
+    /// The light of `s` for a light direction `l` and half vector `half` in the pass's
+    /// coordinates.
+    pub(super) fn new(s: &PreviewSettings, l: glam::DVec3, half: glam::DVec3) -> Self {
+        let f = |v: [f64; 3]| v.map(|x| x as f32);
+        Self {
+            l: f(l.to_array()),
+            half: f(half.to_array()),
+            colour: f(s.light_colour),
+            albedo: f(s.albedo),
+            ambient: s.ambient as f32,
+            specular: s.specular as f32,
+            shininess: s.shininess as f32,
+        }
+    }
+}
+
+/// A preview shader's push struct from its own fields and a [`Light`]: the light block's fields
+/// are named alike in each shader's struct.
+macro_rules! lit {
+    ($push:path { $($field:ident: $value:expr),* $(,)? }, $light:expr) => {{
+        let light: &$crate::bake::preview::Light = &$light;
+        $push {
+            $($field: $value,)*
+            l_x: light.l[0], l_y: light.l[1], l_z: light.l[2],
+            h_x: light.half[0], h_y: light.half[1], h_z: light.half[2],
+            lc_r: light.colour[0], lc_g: light.colour[1], lc_b: light.colour[2],
+            al_r: light.albedo[0], al_g: light.albedo[1], al_b: light.albedo[2],
+            ambient: light.ambient, specular: light.specular, shininess: light.shininess,
+        }
+    }};
+}
+pub(super) use lit;
 
 /// The lit previews of a plane or sphere.
 pub(super) struct Previews<'a> {
@@ -54,7 +92,7 @@ impl Previews<'_> {
                 ),
             });
         }
-        let spec = [(0, (s.view == View::Sphere) as u32), (1, (s.space == Space::Object) as u32)];
+        let spec = [(preview::VIEW, (s.view == View::Sphere) as u32), (preview::SPACE, (s.space == Space::Object) as u32)];
         let key = self.gpu.passes.ensure(&self.gpu.ctx, Shader::Preview, &spec)?;
         let specs = [
             BufferSpec { size: in_bytes, usage: MemoryUse::Upload, name: "preview normals" },
@@ -69,9 +107,9 @@ impl Previews<'_> {
         pipeline.bind(&[&input, &output]);
 
         let (l, half) = s.light_and_half();
-        let mut words = vec![ow, oh, w, h, (s.yaw_deg.to_radians() as f32).to_bits()];
-        words.extend(light_words(s, l, half));
-        debug_assert_eq!(words.len() as u32, Shader::Preview.push_words());
+        let push =
+            lit!(preview::Push { out_w: ow, out_h: oh, map_w: w, map_h: h, yaw: s.yaw_deg.to_radians() as f32 }, Light::new(s, l, half));
+        let words = push.words();
         let groups = [ow.div_ceil(WORKGROUP[0]), oh.div_ceil(WORKGROUP[1]), 1];
         self.gpu.submitter.submit(|rec| rec.dispatch(pipeline, &words, groups))?;
         let pixels = output.read_u32()?.into_iter().take(ow as usize * oh as usize).map(u32::to_le_bytes).collect();

@@ -4,15 +4,22 @@
 use super::gpu::Gpu;
 use super::mesh::{linear_groups, oct_pack, spans};
 use super::passes::Shader;
-use super::preview::{light_words, Preview};
+use super::preview::{lit, Light, Preview};
 use crate::error::Result;
 use crate::math::mesh::Mesh;
 use crate::math::shading::PreviewSettings;
+use crate::shaders::mesh_view;
 use crate::vk::{BufferSpec, MemoryUse};
 use crate::vocab::NormalMap;
 use crate::vocab::Wrap;
 use crate::vocab::{BakeSettings, Green};
 use glam::DVec3;
+
+/// `glsl/mesh_view.comp`'s `PASS`: the nearest depth per pixel, the lowest triangle at it, then
+/// the shading of the winner.
+const DEPTH: u32 = 0;
+const IDS: u32 = 1;
+const SHADE: u32 = 2;
 
 pub use crate::math::mesh_view::{Camera, MeshView, Projection};
 
@@ -78,27 +85,28 @@ impl MeshPreview<'_> {
         let repeat = |w: Wrap| (w == Wrap::Repeat) as u32;
         let spec = |pass: u32| {
             [
-                (0, pass),
-                (1, repeat(wraps.0)),
-                (2, repeat(wraps.1)),
-                (3, object_space as u32),
-                (4, green_down as u32),
-                (5, cam.perspective as u32),
+                (mesh_view::PASS, pass),
+                (mesh_view::REPEAT_U, repeat(wraps.0)),
+                (mesh_view::REPEAT_V, repeat(wraps.1)),
+                (mesh_view::SPACE, object_space as u32),
+                (mesh_view::GREEN_DOWN, green_down as u32),
+                (mesh_view::PERSPECTIVE, cam.perspective as u32),
             ]
         };
-        let keys = [0, 1, 2].map(|pass| self.gpu.passes.ensure(&self.gpu.ctx, Shader::MeshView, &spec(pass)));
+        let keys = [DEPTH, IDS, SHADE].map(|pass| self.gpu.passes.ensure(&self.gpu.ctx, Shader::MeshView, &spec(pass)));
         let [depth_pass, id_pass, shade_pass] = keys;
         let passes = [self.gpu.passes.get(&depth_pass?)?, self.gpu.passes.get(&id_pass?)?, self.gpu.passes.get(&shade_pass?)?];
         for pipeline in passes {
             pipeline.bind(&[&screen, &attrs, &map, &depth, &ids, &out, &span_buf]);
         }
         let (l, half) = s.light_and_half();
-        let light = light_words(s, cam.to_object(l), cam.to_object(half));
-        let push = |count: u64, stride: u32| -> Vec<u32> {
-            let mut words = vec![size, count as u32, stride, normals.width, normals.height];
-            words.extend(light);
-            debug_assert_eq!(words.len() as u32, Shader::MeshView.push_words());
-            words
+        let light = Light::new(s, cam.to_object(l), cam.to_object(half));
+        let push = |count: u64, stride: u32| {
+            lit!(
+                mesh_view::Push { size: size, triangles: count as u32, row_stride: stride, map_w: normals.width, map_h: normals.height },
+                light
+            )
+            .words()
         };
         let n_spans = spans.len() as u64;
         let ((sg, ss), (pg, ps)) = (linear_groups(n_spans), linear_groups(pixels));

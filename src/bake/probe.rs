@@ -8,6 +8,7 @@ use super::pipelines::{create_pipeline, PipelineKey, Shape};
 use super::plan::{Variant, WORKGROUP};
 use super::push::{FramePush, Push, ShaderScales};
 use crate::error::Result;
+use crate::shaders::copy;
 use crate::vk::{Buffer, BufferSpec, MemoryUse};
 use crate::vocab::BakeSettings;
 use std::time::Duration;
@@ -52,12 +53,18 @@ impl Probe<'_> {
         }
         buffers[0].flush()?;
         let bake = create_pipeline(&self.gpu.ctx, key)?;
-        let spec = [(0, WORKGROUP[0]), (1, WORKGROUP[1]), (4, halo), (7, texels), (10, rows)];
-        let copy = self.gpu.passes.ensure(&self.gpu.ctx, Shader::Copy, &spec)?;
-        let copy = self.gpu.passes.get(&copy)?;
+        let spec = [
+            (copy::WORKGROUP_X, WORKGROUP[0]),
+            (copy::WORKGROUP_Y, WORKGROUP[1]),
+            (copy::HALO, halo),
+            (copy::TEXELS, texels),
+            (copy::ROWS, rows),
+        ];
+        let key = self.gpu.passes.ensure(&self.gpu.ctx, Shader::Copy, &spec)?;
+        let copier = self.gpu.passes.get(&key)?;
         let refs: Vec<&Buffer> = buffers.iter().collect();
         bake.bind(&refs);
-        copy.bind(&refs);
+        copier.bind(&refs);
         let factors = ShaderScales::new(&s, width, height, 1.0);
         let push = Push {
             width,
@@ -70,17 +77,17 @@ impl Probe<'_> {
             frame: FramePush::new(&s, width, height),
         }
         .words();
-        let copy_push = [width, height, width + 2 * halo];
+        let copy_push = copy::Push { width, height, in_stride: width + 2 * halo }.words();
         let groups = [width.div_ceil(WORKGROUP[0] * texels), height.div_ceil(WORKGROUP[1] * rows), 1];
         let Some(first_bake) = self.gpu.submitter.submit(|rec| rec.dispatch(&bake, &push, groups))? else {
             return Ok(None);
         };
-        let _ = self.gpu.submitter.submit(|rec| rec.dispatch(copy, &copy_push, groups))?;
+        let _ = self.gpu.submitter.submit(|rec| rec.dispatch(copier, &copy_push, groups))?;
         let mut bakes = Vec::new();
         let mut copies = Vec::new();
         for _ in 0..repeats.max(1) {
             bakes.push(self.gpu.submitter.submit(|rec| rec.dispatch(&bake, &push, groups))?.unwrap_or_default());
-            copies.push(self.gpu.submitter.submit(|rec| rec.dispatch(copy, &copy_push, groups))?.unwrap_or_default());
+            copies.push(self.gpu.submitter.submit(|rec| rec.dispatch(copier, &copy_push, groups))?.unwrap_or_default());
         }
         bakes.sort();
         copies.sort();

@@ -2,6 +2,7 @@
 //! arithmetic finite.
 
 use crate::math::{reference, surface};
+use crate::shaders::bake_normals_derivatives::Push as Block;
 use crate::vocab::{BakeSettings, Surface};
 
 /// How the host keeps every strength and height range finite in the shader's f32 arithmetic.
@@ -79,7 +80,8 @@ impl FramePush {
     }
 }
 
-/// The shader's push constants (`Push` in glsl/bake.glsl), 29 words.
+/// The shader's push constants (`Push` in glsl/bake.glsl) by what they mean; [`Push::words`]
+/// lays them out as the shader's own block (`shaders::bake_normals_derivatives::Push`).
 pub(super) struct Push {
     pub(super) width: u32,
     pub(super) height: u32,
@@ -92,17 +94,42 @@ pub(super) struct Push {
 }
 
 impl Push {
-    pub(super) const BYTES: u32 = 29 * 4;
+    pub(super) const BYTES: u32 = Block::BYTES;
 
-    pub(super) fn words(&self) -> Vec<u32> {
+    pub(super) fn words(&self) -> [u32; Block::BYTES as usize / 4] {
         let f = &self.frame;
-        let mut words = vec![self.width, self.height, self.in_stride];
-        words.extend([self.c[0], self.c[1], self.tau, self.d[0], self.d[1]].map(f32::to_bits));
-        words.extend([self.origin[0], self.origin[1], f.map[0], f.map[1]]);
-        words.extend(f.j.iter().chain(&f.m).chain(&f.o).chain(&f.p_s).chain(&f.p_t).map(|v| v.to_bits()));
-        words.push(f.radius.to_bits());
-        debug_assert_eq!(words.len() * 4, Self::BYTES as usize);
-        words
+        Block {
+            width: self.width,
+            height: self.height,
+            in_stride: self.in_stride,
+            c_x: self.c[0],
+            c_y: self.c[1],
+            tau: self.tau,
+            d_x: self.d[0],
+            d_y: self.d[1],
+            origin_x: self.origin[0],
+            origin_y: self.origin[1],
+            map_w: f.map[0],
+            map_h: f.map[1],
+            j00: f.j[0],
+            j01: f.j[1],
+            j10: f.j[2],
+            j11: f.j[3],
+            m00: f.m[0],
+            m01: f.m[1],
+            m10: f.m[2],
+            m11: f.m[3],
+            o_s: f.o[0],
+            o_t: f.o[1],
+            ps_x: f.p_s[0],
+            ps_y: f.p_s[1],
+            ps_z: f.p_s[2],
+            pt_x: f.p_t[0],
+            pt_y: f.p_t[1],
+            pt_z: f.p_t[2],
+            radius: f.radius,
+        }
+        .words()
     }
 }
 

@@ -232,7 +232,7 @@ impl BandPipeline<'_> {
         let mut bound = vec![slopes];
         bound.extend([BufferRole::Normals, BufferRole::Derivatives].into_iter().filter_map(|r| buffers.bound_role(r)));
         pipelines.made(&last)?.bind_set(slot, &bound);
-        layers.bind(&self.gpu.passes, slot, buffers)
+        layers.bind(slot, buffers)
     }
 
     /// Runs `plan` on `field`, keeping the whole result in memory (the band loop with sinks

@@ -83,6 +83,15 @@ impl Recording<'_> {
     /// Binds `pipeline` with the slot's descriptor set, pushes the 32-bit words `push` (every
     /// shader's push constants are uints and floats' bits) and dispatches `groups`.
     pub fn dispatch(&self, pipeline: &ComputePipeline, push: &[u32], groups: [u32; 3]) {
+        self.dispatch_set(pipeline, pipeline.sets[self.set], push, groups);
+    }
+
+    /// [`Recording::dispatch`] with the slot's set of `sets` instead of the pipeline's own.
+    pub fn dispatch_with(&self, pipeline: &ComputePipeline, sets: &super::pipeline::DescriptorSets, push: &[u32], groups: [u32; 3]) {
+        self.dispatch_set(pipeline, sets.sets[self.set], push, groups);
+    }
+
+    fn dispatch_set(&self, pipeline: &ComputePipeline, set: vk::DescriptorSet, push: &[u32], groups: [u32; 3]) {
         // SAFETY: u32 has no padding; the bytes are the words' own, in native order, as
         // vkCmdPushConstants expects them.
         let push = unsafe { std::slice::from_raw_parts(push.as_ptr() as *const u8, std::mem::size_of_val(push)) };
@@ -95,7 +104,7 @@ impl Recording<'_> {
                 vk::PipelineBindPoint::COMPUTE,
                 pipeline.layout,
                 0,
-                std::slice::from_ref(&pipeline.sets[self.set]),
+                std::slice::from_ref(&set),
                 &[],
             );
             self.device.cmd_push_constants(self.cmd, pipeline.layout, vk::ShaderStageFlags::COMPUTE, 0, push);

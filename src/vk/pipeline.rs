@@ -4,6 +4,7 @@
 use super::buffer::Buffer;
 use super::device::{Context, Shared};
 use crate::error::Result;
+use crate::shaders::SpecId;
 use ash::vk;
 use std::sync::Arc;
 
@@ -28,8 +29,8 @@ pub struct ComputePipeline {
 }
 
 impl ComputePipeline {
-    /// Builds a pipeline from embedded SPIR-V. `spec` lists (constant_id, value) pairs.
-    pub fn new(ctx: &Context, name: &str, spirv: &[u8], bindings: &[u32], spec: &[(u32, u32)], push_bytes: u32) -> Result<Self> {
+    /// Builds a pipeline from embedded SPIR-V. `spec` lists (constant, value) pairs.
+    pub fn new(ctx: &Context, name: &str, spirv: &[u8], bindings: &[u32], spec: &[(SpecId, u32)], push_bytes: u32) -> Result<Self> {
         let words = ash::util::read_spv(&mut std::io::Cursor::new(spirv))
             .map_err(|e| crate::Error::Shader(format!("embedded SPIR-V of {name} is malformed: {e}")))?;
         let mut this = Self {
@@ -76,7 +77,7 @@ impl ComputePipeline {
             let entries: Vec<_> = spec
                 .iter()
                 .enumerate()
-                .map(|(i, &(id, _))| vk::SpecializationMapEntry::default().constant_id(id).offset(4 * i as u32).size(4))
+                .map(|(i, &(id, _))| vk::SpecializationMapEntry::default().constant_id(id.0).offset(4 * i as u32).size(4))
                 .collect();
             let data: Vec<u8> = spec.iter().flat_map(|&(_, v)| v.to_ne_bytes()).collect();
             let spec_info = vk::SpecializationInfo::default().map_entries(&entries).data(&data);
@@ -116,6 +117,39 @@ impl ComputePipeline {
         Ok(this)
     }
 
+    /// `count` descriptor sets of this pipeline's layout, owned apart from it: for passes that
+    /// run one pipeline several times in one submission, each time over other buffers (the
+    /// layers of a bake). Drop them before the pipeline.
+    pub fn sets(&self, count: usize, name: &str) -> Result<DescriptorSets> {
+        let device = &self.shared.device;
+        let mut sets = DescriptorSets {
+            shared: self.shared.clone(),
+            pool: vk::DescriptorPool::null(),
+            sets: Vec::new(),
+            bindings: self.bindings.clone(),
+        };
+        let size =
+            vk::DescriptorPoolSize::default().ty(vk::DescriptorType::STORAGE_BUFFER).descriptor_count((self.bindings.len() * count) as u32);
+        // SAFETY: valid device and set layout; the create infos outlive their calls.
+        unsafe {
+            sets.pool = device
+                .create_descriptor_pool(
+                    &vk::DescriptorPoolCreateInfo::default().max_sets(count as u32).pool_sizes(std::slice::from_ref(&size)),
+                    None,
+                )
+                .map_err(super::check("vkCreateDescriptorPool"))?;
+            let layouts = vec![self.set_layout; count];
+            sets.sets = device
+                .allocate_descriptor_sets(&vk::DescriptorSetAllocateInfo::default().descriptor_pool(sets.pool).set_layouts(&layouts))
+                .map_err(super::check("vkAllocateDescriptorSets"))?;
+        }
+        self.shared.name(sets.pool, name);
+        for &set in &sets.sets {
+            self.shared.name(set, name);
+        }
+        Ok(sets)
+    }
+
     /// Points descriptor set 0 at `buffers` (see [`ComputePipeline::bind_set`]).
     pub fn bind(&self, buffers: &[&Buffer]) {
         self.bind_set(0, buffers);
@@ -124,24 +158,52 @@ impl ComputePipeline {
     /// Points descriptor set `set` at `buffers`, one per binding in the order given at creation.
     /// Call only while no submission using that set is in flight.
     pub fn bind_set(&self, set: usize, buffers: &[&Buffer]) {
-        assert_eq!(buffers.len(), self.bindings.len(), "one buffer per binding");
-        let infos: Vec<_> =
-            buffers.iter().map(|b| vk::DescriptorBufferInfo::default().buffer(b.handle()).offset(0).range(vk::WHOLE_SIZE)).collect();
-        let writes: Vec<_> = self
-            .bindings
-            .iter()
-            .zip(&infos)
-            .map(|(&binding, info)| {
-                vk::WriteDescriptorSet::default()
-                    .dst_set(self.sets[set])
-                    .dst_binding(binding)
-                    .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
-                    .buffer_info(std::slice::from_ref(info))
-            })
-            .collect();
-        // SAFETY: the set is not in use (caller's contract); the buffers are alive.
-        unsafe { self.shared.device.update_descriptor_sets(&writes, &[]) };
+        write_set(&self.shared, self.sets[set], &self.bindings, buffers);
     }
+}
+
+/// Descriptor sets allocated from a pipeline's layout ([`ComputePipeline::sets`]), each bound
+/// and dispatched on its own ([`super::Recording::dispatch_with`]).
+pub struct DescriptorSets {
+    shared: Arc<Shared>,
+    pool: vk::DescriptorPool,
+    pub(crate) sets: Vec<vk::DescriptorSet>,
+    bindings: Vec<u32>,
+}
+
+impl DescriptorSets {
+    /// Points set `set` at `buffers`, one per binding in the pipeline's order. Call only while
+    /// no submission using that set is in flight.
+    pub fn bind(&self, set: usize, buffers: &[&Buffer]) {
+        write_set(&self.shared, self.sets[set], &self.bindings, buffers);
+    }
+}
+
+impl Drop for DescriptorSets {
+    fn drop(&mut self) {
+        // SAFETY: no submission using the sets is in flight (the submitter waits); freeing the
+        // pool frees its sets.
+        unsafe { self.shared.device.destroy_descriptor_pool(self.pool, None) };
+    }
+}
+
+fn write_set(shared: &Shared, set: vk::DescriptorSet, bindings: &[u32], buffers: &[&Buffer]) {
+    assert_eq!(buffers.len(), bindings.len(), "one buffer per binding");
+    let infos: Vec<_> =
+        buffers.iter().map(|b| vk::DescriptorBufferInfo::default().buffer(b.handle()).offset(0).range(vk::WHOLE_SIZE)).collect();
+    let writes: Vec<_> = bindings
+        .iter()
+        .zip(&infos)
+        .map(|(&binding, info)| {
+            vk::WriteDescriptorSet::default()
+                .dst_set(set)
+                .dst_binding(binding)
+                .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                .buffer_info(std::slice::from_ref(info))
+        })
+        .collect();
+    // SAFETY: the set is not in use (caller's contract); the buffers are alive.
+    unsafe { shared.device.update_descriptor_sets(&writes, &[]) };
 }
 
 impl Drop for ComputePipeline {
