@@ -47,6 +47,9 @@ layout(constant_id = 8) const uint PACK = 0;
 // shares its halo rows between them.
 layout(constant_id = 10) const uint ROWS = 1;
 #include "kernel.glsl"
+#include "round.glsl"
+#include "unit.glsl"
+#include "wrap.glsl"
 
 // The host picks these so nothing overflows whatever the strength (see bake/baker.rs): with the
 // heights prescaled by a power of two, B = sigma * g, K = max(|sigma_x|, |sigma_y|, 1), and the
@@ -83,10 +86,7 @@ layout(set = 0, binding = 1, std430) writeonly buffer Normals { uint n[]; } norm
 uint png_code(float c, float max_code) {
     precise float v = c * 0.5 + 0.5;
     precise float scaled = v * max_code;
-    float f = floor(scaled);
-    // scaled - f is exact for scaled >= 0.
-    float r = (scaled - f >= 0.5) ? f + 1.0 : f;
-    return uint(clamp(r, 0.0, max_code));
+    return uint(clamp(round_half_away(scaled), 0.0, max_code));
 }
 
 // IEEE binary16 bits of v, rounded to nearest even (what half::f16::from_f32 does), for the
@@ -195,11 +195,6 @@ float height_at(uint x, uint y, int dx, int dy) {
 #include "gradient.glsl"
 
 #if READ == READ_SAMPLED
-// i mod n for integer-valued floats, in [0, n).
-float wrap_index(float i, float n) {
-    return i - n * floor(i / n);
-}
-
 // The gradient per output texel at output texel (x, y) of this rectangle.
 vec2 output_gradient(uint x, uint y) {
     // The input is the whole map; (x, y) is the output texel, placed by the origin.
@@ -212,10 +207,10 @@ vec2 output_gradient(uint x, uint y) {
     vec2 p = vec2(s * w - 0.5, (1.0 - t) * h - 0.5);
     vec2 p0 = floor(p);
     vec2 f = p - p0;
-    uint c0 = uint(wrap_index(p0.x, w));
-    uint c1 = uint(wrap_index(p0.x + 1.0, w));
-    uint r0 = uint(wrap_index(p0.y, h));
-    uint r1 = uint(wrap_index(p0.y + 1.0, h));
+    uint c0 = wrap_texel(p0.x, w, WRAP_REPEAT);
+    uint c1 = wrap_texel(p0.x + 1.0, w, WRAP_REPEAT);
+    uint r0 = wrap_texel(p0.y, h, WRAP_REPEAT);
+    uint r1 = wrap_texel(p0.y + 1.0, h, WRAP_REPEAT);
     vec2 g = (1.0 - f.x) * (1.0 - f.y) * gradient(c0, r0) + f.x * (1.0 - f.y) * gradient(c1, r0)
            + (1.0 - f.x) * f.y * gradient(c0, r1) + f.x * f.y * gradient(c1, r1);
     return vec2(pc.j00 * g.x + pc.j01 * g.y, pc.j10 * g.x + pc.j11 * g.y);
@@ -237,13 +232,7 @@ vec2 output_gradient(uint x, uint y) {
 vec3 frame_normal(vec3 ps, vec3 pt, vec2 a, float tau) {
     vec3 nn = cross(ps, pt);
     vec3 nh = normalize(nn);
-    vec3 v = tau * nn + a.x * cross(nh, pt) - a.y * cross(nh, ps);
-    float m = max(max(abs(v.x), abs(v.y)), abs(v.z));
-    if (m == 0.0) {
-        return nh;
-    }
-    v /= m;
-    return v / length(v);
+    return unit(tau * nn + a.x * cross(nh, pt) - a.y * cross(nh, ps), nh);
 }
 
 void bake_texel(uint x, uint y) {
@@ -262,13 +251,8 @@ void bake_texel(uint x, uint y) {
 #endif
     vec3 n = vec3(0.0, 0.0, 1.0);
     if (SURFACE == 0u) {
-        // The tangent frame: normalize(-a, tau), divided by its largest component first
-        // (math::flat_normal does the same), so the length lies in [1, sqrt(3)].
-        float m = max(max(abs(a.x), abs(a.y)), tau);
-        if (m > 0.0) {
-            vec3 v = vec3(-a / m, tau / m);
-            n = v / length(v);
-        }
+        // The tangent frame: normalize(-a, tau).
+        n = unit(vec3(-a, tau), n);
     } else if (SURFACE == 1u) {
         n = frame_normal(vec3(pc.ps_x, pc.ps_y, pc.ps_z), vec3(pc.pt_x, pc.pt_y, pc.pt_z), a, tau);
     } else {

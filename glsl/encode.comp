@@ -21,6 +21,7 @@
 #endif
 
 #include "chain.glsl"
+#include "round.glsl"
 
 layout(local_size_x = 64, local_size_y = 1, local_size_z = 1) in;
 
@@ -121,12 +122,12 @@ Bc4 with_endpoints(int e0, int e1) {
         float value;
         if (e0 > e1) {
             // 8 values from e1 (q = 0) to e0 (q = 7).
-            float q = clamp(round((v[t] - a1) * (7.0 / (a0 - a1))), 0.0, 7.0);
+            float q = clamp(round_half_away((v[t] - a1) * (7.0 / (a0 - a1))), 0.0, 7.0);
             idx = q == 7.0 ? 0u : q == 0.0 ? 1u : 8u - uint(q);
             value = palette(e0, e1, idx);
         } else {
             // 6 values from e0 (q = 0) to e1 (q = 5), and the two extremes.
-            float q = e1 > e0 ? clamp(round((v[t] - a0) * (5.0 / (a1 - a0))), 0.0, 5.0) : 0.0;
+            float q = e1 > e0 ? clamp(round_half_away((v[t] - a0) * (5.0 / (a1 - a0))), 0.0, 5.0) : 0.0;
             idx = q == 0.0 ? 0u : q == 5.0 ? 1u : uint(q) + 1u;
             value = palette(e0, e1, idx);
             if (abs(v[t] - LO) < abs(v[t] - value)) {
@@ -348,11 +349,11 @@ void bc_block(uint bx, uint by) {
 // ---- Uncompressed ----
 
 uint unorm8(float x) {
-    return uint(round(clamp(x * 0.5 + 0.5, 0.0, 1.0) * 255.0));
+    return uint(round_half_away(clamp(x * 0.5 + 0.5, 0.0, 1.0) * 255.0));
 }
 
 uint unorm16(float x) {
-    return uint(round(clamp(x * 0.5 + 0.5, 0.0, 1.0) * 65535.0));
+    return uint(round_half_away(clamp(x * 0.5 + 0.5, 0.0, 1.0) * 65535.0));
 }
 
 // Word j of the level's texels, row-major and tightly packed.

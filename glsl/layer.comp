@@ -1,5 +1,5 @@
 #version 450
-// One layer of a layered bake (src/layer.rs): its slopes at each texel of the output rectangle,
+// One layer of a layered bake (vocab::LayerSettings): its slopes at each texel of the output rectangle,
 // combined into the rectangle's slope buffer B, which the base's bake wrote first and the last
 // pass (bake.glsl's READ_SLOPES) turns into normals. A job without layers never runs this.
 //
@@ -14,9 +14,12 @@
 // times a power of two; J carries its inverse), or a detail normal map's (−n_x/n_z, −n_y/n_z),
 // read on the host with n_z clamped (layer::MIN_NZ).
 
+#include "unit.glsl"
+#include "wrap.glsl"
+
 layout(local_size_x_id = 0, local_size_y_id = 1, local_size_z = 1) in;
 
-// Edge rules of the bilinear neighbours: 0 clamp, 1 repeat, 2 mirror (math::Wrap).
+// Edge rules of the bilinear neighbours: WRAP_CLAMP, WRAP_REPEAT or WRAP_MIRROR (wrap.glsl).
 layout(constant_id = 20) const uint WRAP_U = 0;
 layout(constant_id = 21) const uint WRAP_V = 0;
 // 1: binding 2 holds the layer's mask over the output rectangle, one float a texel.
@@ -48,33 +51,10 @@ vec2 texel_slopes(uint c, uint r) {
     return vec2(layer.v[2u * i], layer.v[2u * i + 1u]);
 }
 
-// i mod n in [0, n) for integer-valued floats. GLSL's division may be off by an ulp or two, so
-// a quotient just below an integer is corrected by one period.
-float wrap_mod(float i, float n) {
-    float k = i - n * floor(i / n);
-    return k >= n ? k - n : (k < 0.0 ? k + n : k);
-}
-
-// The in-range index that index i of an axis of n texels reads (math::Wrap::resolve), in float
-// arithmetic: integer division made a layer cost some 40 % more on lavapipe (i and n are exact
-// integers here).
-uint resolve(float i, float n, uint rule) {
-    if (rule == 1u) {
-        return uint(wrap_mod(i, n));
-    }
-    if (rule == 2u && n > 1.0) {
-        float period = 2.0 * (n - 1.0);
-        float k = wrap_mod(i, period);
-        return uint(k < n ? k : period - k);
-    }
-    return uint(clamp(i, 0.0, n - 1.0));
-}
 
 // normalize(-s, 1), divided by its largest component first: finite for every finite s.
 vec3 slope_normal(vec2 s) {
-    float m = max(max(abs(s.x), abs(s.y)), 1.0);
-    vec3 v = vec3(-s / m, 1.0 / m);
-    return v / length(v);
+    return unit(vec3(-s, 1.0), vec3(0.0, 0.0, 1.0));
 }
 
 vec3 blended(vec3 n1, vec3 n2) {
@@ -104,10 +84,10 @@ void main() {
     vec2 f = p - p0;
     float w = float(pc.layer_w);
     float h = float(pc.layer_h);
-    uint c0 = resolve(p0.x, w, WRAP_U);
-    uint c1 = resolve(p0.x + 1.0, w, WRAP_U);
-    uint r0 = resolve(p0.y, h, WRAP_V);
-    uint r1 = resolve(p0.y + 1.0, h, WRAP_V);
+    uint c0 = wrap_texel(p0.x, w, WRAP_U);
+    uint c1 = wrap_texel(p0.x + 1.0, w, WRAP_U);
+    uint r0 = wrap_texel(p0.y, h, WRAP_V);
+    uint r1 = wrap_texel(p0.y + 1.0, h, WRAP_V);
     // Texel centres (f = 0) read one texel alone: a zero weight times a finite slope is zero.
     vec2 g = (1.0 - f.x) * (1.0 - f.y) * texel_slopes(c0, r0) + f.x * (1.0 - f.y) * texel_slopes(c1, r0)
            + (1.0 - f.x) * f.y * texel_slopes(c0, r1) + f.x * f.y * texel_slopes(c1, r1);

@@ -1,6 +1,9 @@
 // Shared by the mesh passes: the UV-space fill rule (the same as math::mesh::covers) and the
 // octahedral packing of unit normals into one uint (two 16-bit snorms).
 
+#include "unit.glsl"
+#include "wrap.glsl"
+
 const uint EMPTY = 0x80008000u;  // never produced by packSnorm2x16, which stops at -32767
 const uint NO_TRIANGLE = 0xFFFFFFFFu;
 
@@ -73,7 +76,7 @@ vec3 oct_unpack(uint u) {
 // Texel index i along an axis of n texels, wrapped (repeat) or -1 off the map.
 int wrap_index(int i, int n, uint repeat_axis) {
     if (repeat_axis != 0u) {
-        return ((i % n) + n) % n;
+        return wrap_repeat(i, n);
     }
     return (i >= 0 && i < n) ? i : -1;
 }

@@ -32,13 +32,6 @@ layout(set = 0, binding = 2, std430) readonly buffer Frames { vec4 f[]; } frames
 layout(set = 0, binding = 3, std430) readonly buffer Field { vec2 g[]; } field;
 layout(set = 0, binding = 4, std430) writeonly buffer Out { uint n[]; } outn;
 
-vec3 scaled_normalize(vec3 v, vec3 fallback) {
-    float m = max(abs(v.x), max(abs(v.y), abs(v.z)));
-    if (m == 0.0 || isinf(m) || isnan(m)) {
-        return fallback;
-    }
-    return normalize(v / m);
-}
 
 // The first texel-space copy of centre (c, r) in the triangle's box (repeat), else itself.
 float unwrapped(int i, float lo, int n, uint repeat_axis) {
@@ -60,7 +53,7 @@ void shade_texel(uint c, uint r) {
     }
     vec2 g = field.g[i];
     if (SPACE == 0u) {
-        vec3 n = scaled_normalize(vec3(-g.x, -g.y, 1.0), vec3(0.0, 0.0, 1.0));
+        vec3 n = unit(vec3(-g.x, -g.y, 1.0), vec3(0.0, 0.0, 1.0));
         if (GREEN_DOWN != 0u) {
             n.y = -n.y;
         }
@@ -116,7 +109,7 @@ void shade_texel(uint c, uint r) {
     if (dot(nn, n_hat) < 0.0) {
         v = -v;
     }
-    outn.n[i] = oct_pack(scaled_normalize(v, n_hat));
+    outn.n[i] = oct_pack(unit(v, n_hat));
 }
 
 void main() {

@@ -56,8 +56,8 @@ vec3 lambdas(vec2 v0, vec2 v1, vec2 v2, vec2 p) {
 vec3 texel(int c, int r) {
     int w = int(pc.map_w);
     int h = int(pc.map_h);
-    c = REPEAT_U != 0u ? ((c % w) + w) % w : clamp(c, 0, w - 1);
-    r = REPEAT_V != 0u ? ((r % h) + h) % h : clamp(r, 0, h - 1);
+    c = REPEAT_U != 0u ? wrap_repeat(c, w) : wrap_clamp(c, w);
+    r = REPEAT_V != 0u ? wrap_repeat(r, h) : wrap_clamp(r, h);
     uint q = map.n[uint(r) * pc.map_w + uint(c)];
     return q == EMPTY ? vec3(0.0) : oct_unpack(q);
 }

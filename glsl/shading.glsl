@@ -5,6 +5,8 @@
 // A shader defines PASS_PUSH, its own push constants, then includes this file, which declares
 // the push-constant block `pc`: those, then the light (the same words for both previews).
 
+#include "round.glsl"
+
 layout(push_constant, std430) uniform Push {
     PASS_PUSH
     float l_x, l_y, l_z;     // unit direction toward the light
@@ -38,7 +40,7 @@ vec3 shade(vec3 n) {
 
 // sRGB-encoded RGBA8 in a uint, R in the low byte.
 uint pack_rgba(vec3 c, float alpha) {
-    uvec4 q = uvec4(round(vec4(srgb(c.r), srgb(c.g), srgb(c.b), alpha) * 255.0));
+    uvec4 q = uvec4(round_half_away(vec4(srgb(c.r), srgb(c.g), srgb(c.b), alpha) * 255.0));
     return q.r | (q.g << 8) | (q.b << 16) | (q.a << 24);
 }
 
