@@ -14,15 +14,9 @@ pub mod io;
 pub mod job;
 pub mod math;
 pub mod report;
+mod shaders;
 pub mod vk;
 pub mod vocab;
-
-/// The SPIR-V of `glsl/` and each shader's interface (`build.rs`, `build/interface.rs`). Every
-/// constant of every module is named, whether or not the host sets it.
-#[allow(dead_code)]
-mod shaders {
-    include!(concat!(env!("OUT_DIR"), "/shaders.rs"));
-}
 
 pub use bake::{BakePlan, BakeStats, Baked, Baker, BakerOptions};
 pub use error::{Error, Result};

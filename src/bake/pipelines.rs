@@ -208,7 +208,7 @@ impl BakePipelines {
 
     /// A pipeline [`BakePipelines::get_key`] created.
     pub(super) fn made(&self, key: &PipelineKey) -> Result<&ComputePipeline> {
-        self.made.get(key).ok_or_else(|| crate::Error::Internal(format!("the {} pipeline was not created", key.label())))
+        self.made.get(key).ok_or_else(|| crate::error::Error::Internal(format!("the {} pipeline was not created", key.label())))
     }
 
     /// Whether any was created.

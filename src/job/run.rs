@@ -6,11 +6,11 @@
 use super::plan::JobPlan;
 use super::resolve::Job;
 use super::textures;
+use crate::bake::BakeStats;
 use crate::bake::{file_sinks, Baker, BufferPlan, ChainPiece, ChainPlan, LayerInput, MeshBaked, MeshTimes, Packing, Preview};
 use crate::error::{Error, Result};
 use crate::io::{self, AtomicFile, Content, HeightRows, LoadedMesh};
 use crate::vocab::{Derivatives, HeightField, NormalMap, MAX_TEXELS};
-use crate::BakeStats;
 use std::time::{Duration, Instant};
 
 /// Maps up to this many texels (4096²) may be read whole ahead of their bake ([`open`]'s

@@ -16,10 +16,10 @@ pub struct DdsLevels {
 
 /// Reads a BC4 or BC5 DDS (DX10 or FourCC header) and splits its data into levels by the sizes
 /// its header gives.
-pub fn read_dds(path: &std::path::Path) -> crate::Result<DdsLevels> {
+pub fn read_dds(path: &std::path::Path) -> crate::error::Result<DdsLevels> {
     use ddsfile::{DxgiFormat, FourCC};
-    let bad = |message: String| crate::Error::Decode { path: path.to_path_buf(), message };
-    let file = std::fs::File::open(path).map_err(|e| crate::Error::io(path, e))?;
+    let bad = |message: String| crate::error::Error::Decode { path: path.to_path_buf(), message };
+    let file = std::fs::File::open(path).map_err(|e| crate::error::Error::io(path, e))?;
     let dds = ddsfile::Dds::read(file).map_err(|e| bad(e.to_string()))?;
     let fourcc = dds.header.spf.fourcc.as_ref().map(|f| f.0);
     let bc4 = dds.get_dxgi_format() == Some(DxgiFormat::BC4_UNorm) || fourcc == Some(FourCC::ATI1);

@@ -155,7 +155,7 @@ fn file(path: &Path) -> Result<BufWriter<File>> {
 
 /// The job `bumpbake bake IN -o n.exr -o n.png --strength 4` runs, in process, through the
 /// same [`run_job`] (atomic writes included).
-fn bake_once(baker: &mut Baker, input: &Path, out: &Path) -> Result<(Duration, crate::BakeStats)> {
+fn bake_once(baker: &mut Baker, input: &Path, out: &Path) -> Result<(Duration, crate::bake::BakeStats)> {
     let t = Instant::now();
     let spec = JobSpec { output: vec![out.join("n.exr"), out.join("n.png")], strength: Some(4.0), ..Default::default() };
     let job = resolve(&spec, input.to_path_buf(), input.display().to_string(), &Origin::Flags)?;
@@ -166,9 +166,9 @@ fn bake_once(baker: &mut Baker, input: &Path, out: &Path) -> Result<(Duration, c
 }
 
 /// The normal map of `input` at `strength`, baked in memory (for the encoders timed alone).
-fn baked_normals(baker: &mut Baker, input: &Path, strength: f64) -> Result<crate::NormalMap> {
+fn baked_normals(baker: &mut Baker, input: &Path, strength: f64) -> Result<crate::vocab::NormalMap> {
     let field = io::load_height(input, &DecodeOptions::default())?;
-    let settings = BakeSettings { scale: crate::Scale::strength(strength), ..Default::default() };
+    let settings = BakeSettings { scale: crate::vocab::Scale::strength(strength), ..Default::default() };
     Ok(baker.bake(&field, &settings, Outputs::NORMALS)?.normals.expect("asked for"))
 }
 
@@ -184,7 +184,7 @@ fn decode_alone(input: &Path) -> Result<Duration> {
 }
 
 /// Both encoders at once from a map in memory, in bands of 256 rows, as the bake feeds them.
-fn encode_alone(map: &crate::NormalMap, out: &Path, options: &EncodeOptions) -> Result<Duration> {
+fn encode_alone(map: &crate::vocab::NormalMap, out: &Path, options: &EncodeOptions) -> Result<Duration> {
     let t = Instant::now();
     let band = 256 * map.width as usize * 3;
     std::thread::scope(|s| -> Result<()> {
@@ -259,7 +259,7 @@ pub fn run(options: &BenchOptions) -> Result<BenchResults> {
         };
         let total = Spread::of(totals);
         let decode_alone = Spread::of(decodes);
-        let pick = |f: &dyn Fn(&crate::BakeStats) -> Duration| median(stats.iter().map(|s| secs(f(s))).collect());
+        let pick = |f: &dyn Fn(&crate::bake::BakeStats) -> Duration| median(stats.iter().map(|s| secs(f(s))).collect());
         sizes.push(SizeRow {
             size,
             mpx_per_s: size as f64 * size as f64 / 1e6 / total.median,

@@ -79,7 +79,7 @@ pub(crate) fn smooth_field(size: u32) -> super::fields::AnalyticField {
     super::fields::sinusoid(size, size as f64 / 4.0, 30.0)
 }
 
-fn write_gray16(path: &Path, map: &crate::HeightField) -> Result<()> {
+fn write_gray16(path: &Path, map: &crate::vocab::HeightField) -> Result<()> {
     let mut file = crate::io::AtomicFile::create(path)?;
     let bytes: Vec<u8> = map.texels().iter().flat_map(|&h| ((h * 65535.0).round() as u16).to_be_bytes()).collect();
     let encode = |out: &mut crate::io::AtomicFile| -> std::result::Result<(), png::EncodingError> {

@@ -96,14 +96,14 @@ fn bake(
     field: &AnalyticField,
     format: TextureFormat,
     rule: MipRule,
-) -> Result<(Vec<ChainPiece>, crate::NormalMap, u32)> {
+) -> Result<(Vec<ChainPiece>, crate::vocab::NormalMap, u32)> {
     let (height, range) = field.quantized(SampleDepth::U16);
     let (w, h) = (height.width(), height.height());
     let levels = full_chain(w, h);
     let plan = baker.plan(w, h, &settings(field, range), Outputs::NORMALS, Packing::F32)?;
     let plan = baker.plan_chain(plan, chain(format, rule, levels), true)?;
     let baked = baker.run(&height, &plan)?;
-    let normals = baked.normals.ok_or_else(|| crate::Error::Internal("normals planned".into()))?;
+    let normals = baked.normals.ok_or_else(|| crate::error::Error::Internal("normals planned".into()))?;
     Ok((baked.chain, normals, levels))
 }
 

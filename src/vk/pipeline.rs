@@ -32,7 +32,7 @@ impl ComputePipeline {
     /// Builds a pipeline from embedded SPIR-V. `spec` lists (constant, value) pairs.
     pub fn new(ctx: &Context, name: &str, spirv: &[u8], bindings: &[u32], spec: &[(SpecId, u32)], push_bytes: u32) -> Result<Self> {
         let words = ash::util::read_spv(&mut std::io::Cursor::new(spirv))
-            .map_err(|e| crate::Error::Shader(format!("embedded SPIR-V of {name} is malformed: {e}")))?;
+            .map_err(|e| crate::error::Error::Shader(format!("embedded SPIR-V of {name} is malformed: {e}")))?;
         let mut this = Self {
             shared: ctx.shared.clone(),
             module: vk::ShaderModule::null(),
