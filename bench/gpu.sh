@@ -27,6 +27,7 @@ test -x "$bin" || { echo "gpu.sh: no $bin and no cargo to build it" >&2; exit 2;
 "$bin" bench --out "$out" --sizes 4096,8192 --repeats 5 --peer-sizes 0 --bc5-sizes 4096 --codec-sizes 8192 2>&1 | tail -60 | tee "$out/bench.txt"
 # What each added layer costs on the device (GPU ms per megatexel), against the plain bake.
 "$bin" bench --layers --out "$out" --sizes 4096 --repeats 5 2>&1 | tail -12 | tee "$out/layers.txt"
+"$bin" bench --decode --out "$out" --sizes 4096,8192 --repeats 3 2>&1 | tail -10 | tee "$out/decode.txt"
 for m in mapped staging; do
   "$bin" bake "$out/inputs/terrain_8192.png" -o "$out/m_$m.png" --bits 8 --memory "$m" --timings 2>&1 | tee "$out/memory_$m.txt"
 done

@@ -49,6 +49,12 @@ pub struct BenchArgs {
     #[arg(long, conflicts_with = "mesh")]
     layers: bool,
 
+    /// Measure decode-bound bakes instead (the smooth map and the terrain as 16-bit PNGs, a
+    /// whole bake to an 8-bit PNG against Pillow decoding the same file, at each --sizes
+    /// entry): writes DIR/decode.json and decode.md.
+    #[arg(long, conflicts_with_all = ["mesh", "layers"])]
+    decode: bool,
+
     #[command(flatten)]
     device: DeviceArgs,
 }
@@ -71,6 +77,10 @@ pub fn run(args: BenchArgs) -> Result<(), Error> {
     if args.layers {
         let results = bumpbake::report::bench_layers::run(args.device.device, args.sizes[0], args.repeats)?;
         return write_table(&args.out, "layers", &results, &bumpbake::report::bench_layers::table(&results));
+    }
+    if args.decode {
+        let results = bumpbake::report::bench_decode::run(&args.out, &args.sizes, args.repeats)?;
+        return write_table(&args.out, "decode", &results, &bumpbake::report::bench_decode::table(&results));
     }
     if args.mesh {
         let results = bumpbake::report::bench_mesh::run(args.device.device, args.sizes[0], args.repeats)?;

@@ -139,7 +139,7 @@ pub struct Startup {
     pub later_dispatch: f64,
 }
 
-fn input_for(dir: &Path, size: u32) -> Result<PathBuf> {
+pub(crate) fn input_for(dir: &Path, size: u32) -> Result<PathBuf> {
     let path = dir.join("inputs").join(format!("terrain_{size}.png"));
     if !path.exists() {
         std::fs::create_dir_all(path.parent().expect("has a parent")).map_err(|e| Error::io(dir, e))?;
@@ -216,7 +216,7 @@ fn shape_name(shape: Shape) -> String {
     }
 }
 
-fn machine() -> String {
+pub(crate) fn machine() -> String {
     let cpu = std::fs::read_to_string("/proc/cpuinfo")
         .ok()
         .and_then(|s| s.lines().find(|l| l.starts_with("model name")).map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string()))

@@ -11,6 +11,8 @@ pub mod bench_bc5;
 #[cfg(feature = "bench")]
 pub mod bench_codecs;
 #[cfg(feature = "bench")]
+pub mod bench_decode;
+#[cfg(feature = "bench")]
 pub mod bench_layers;
 #[cfg(feature = "bench")]
 pub mod bench_mesh;
