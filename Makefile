@@ -38,13 +38,17 @@ bake: deps
 	  -o out/layered_n.png --preview out/layered_preview.png
 	@echo "wrote out/height_n.exr, out/height_n.png, out/height_preview.png, out/height_n.dds, out/height_n.ktx2 and out/height_r.dds (BC5/BC4 with their mip chains), out/cube_n.png and out/cube_preview.png, out/layered_n.png and out/layered_preview.png (the weave layered over the map)"
 
-# The habits CI checks: rustfmt (rustfmt.toml), clippy with every warning an error (with and
-# without the default `bench` feature), and the library's docs without a broken link.
+# The habits CI checks: rustfmt (rustfmt.toml), clippy with every warning an error (with the
+# default features, and the library alone without them), the library's docs without a broken
+# link, and that the library alone needs none of the command line's crates.
 lint: deps
 	$(CARGO) fmt --all --check
 	$(CARGO) clippy --locked --all-targets -- -D warnings
 	$(CARGO) clippy --locked --lib --no-default-features -- -D warnings
 	RUSTDOCFLAGS="-D warnings" $(CARGO) doc --locked --no-deps --lib
+	@# The library without the binary's feature links none of the command line's crates.
+	@! $(CARGO) tree --locked -e normal --no-default-features | grep -E ' (clap|indicatif|plotters|signal-hook) v' \
+	  || { echo "lint: the library pulls in a command-line crate without the cli feature"; exit 1; }
 
 # The whole suite: the Rust tests on lavapipe, then the farm test on a one-node Slurm cluster.
 test: deps

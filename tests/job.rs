@@ -92,6 +92,35 @@ fn every_bake_setting_is_a_scene_key_of_the_same_name_and_meaning() {
     assert_eq!(from_flags(&args), from_toml(&text));
 }
 
+/// The scene door parses without clap; every flag's key must take and refuse what the flag
+/// takes and refuses, in the same words (clap's first line, `error: ` left off).
+#[test]
+fn every_scene_key_takes_and_refuses_what_its_flag_does_in_the_same_words() {
+    let command = spec_command();
+    let texts = ["x", "-1", "0", "1,2", "1,2,3", "99999999999", "nan", "1e39", "+2", "sphere", "bc5-snorm", "Sobel", "r.png,strength=x"];
+    let mut compared = 0;
+    for arg in command.get_arguments().filter(|a| a.get_action().takes_values()) {
+        let long = arg.get_long().unwrap();
+        for t in texts {
+            let flag = command.clone().try_get_matches_from([format!("--{long}={t}")]);
+            let mut table = BTreeMap::new();
+            table.insert(key_of(long), toml::Value::String(t.to_string()));
+            let scene = spec_from_table(&table, &Origin::Flags);
+            match (flag, scene) {
+                (Ok(m), Ok(spec)) => assert_eq!(JobSpec::from_arg_matches(&m).unwrap(), spec, "--{long}={t}"),
+                (Err(e), Err(s)) => {
+                    let rendered = e.render().to_string();
+                    let first = rendered.lines().next().unwrap_or_default();
+                    assert_eq!(s.to_string(), format!("--{long}: {}", first.strip_prefix("error: ").unwrap_or(first)), "--{long}={t}");
+                }
+                (f, s) => panic!("--{long}={t}: the flag gives {:?}, the scene key {:?}", f.map(|_| ()), s.map(|_| ())),
+            }
+            compared += 1;
+        }
+    }
+    assert!(compared > 400, "{compared}");
+}
+
 #[test]
 fn a_scene_key_with_a_bad_value_names_the_key_and_a_boolean_is_a_switch() {
     let table: BTreeMap<String, toml::Value> = toml::from_str("kernel = \"sobbel\"").unwrap();

@@ -9,6 +9,7 @@ mod bake;
 mod batch;
 #[cfg(feature = "bench")]
 mod bench;
+mod chart;
 mod devices;
 mod preview;
 mod report;

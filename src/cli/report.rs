@@ -36,7 +36,8 @@ pub struct ReportArgs {
 
 /// Runs the report or the stress suite and writes its files.
 pub fn run(args: ReportArgs) -> Result<(), Error> {
-    use bumpbake::report::{self, chart, stress, ReportOptions};
+    use super::chart;
+    use bumpbake::report::{self, stress, ReportOptions};
     if args.size < 8 || args.timing_size < 8 || args.repeats == 0 {
         return Err(Error::Usage("--size and --timing-size must be at least 8, --repeats at least 1".into()));
     }

@@ -6,13 +6,14 @@ use crate::error::{Error, Result};
 use std::path::Path;
 
 /// How a texture's texels are stored.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "kebab-case")]
 pub enum TextureFormat {
     /// BC5 (two BC4 channels, x and y), unsigned: x = code / 255 · 2 − 1.
     Bc5,
     /// BC5 with signed endpoints: x = code / 127 (0 is exact).
-    #[value(name = "bc5-snorm")]
+    #[cfg_attr(feature = "cli", value(name = "bc5-snorm"))]
     Bc5Snorm,
     /// Two 8-bit unsigned channels, x and y.
     Rg8,
@@ -23,14 +24,24 @@ pub enum TextureFormat {
     /// Four half floats, x, y, z and 1.
     Rgba16f,
     /// BC4, one unsigned channel (the roughness in DDS and KTX2).
-    #[value(skip)]
+    #[cfg_attr(feature = "cli", value(skip))]
     Bc4,
     /// One 32-bit float (the roughness as EXR and PNG take it).
-    #[value(skip)]
+    #[cfg_attr(feature = "cli", value(skip))]
     R32f,
 }
 
 impl TextureFormat {
+    /// The formats `--format` takes, by name (BC4 and R32F are the roughness's own).
+    pub const NAMED: &'static [(&'static str, TextureFormat)] = &[
+        ("bc5", TextureFormat::Bc5),
+        ("bc5-snorm", TextureFormat::Bc5Snorm),
+        ("rg8", TextureFormat::Rg8),
+        ("rgba8", TextureFormat::Rgba8),
+        ("rg16", TextureFormat::Rg16),
+        ("rgba16f", TextureFormat::Rgba16f),
+    ];
+
     /// `FORMAT` and `SNORM` in `glsl/encode.comp`.
     pub fn shader_ids(self) -> (u32, u32) {
         match self {
@@ -127,7 +138,8 @@ impl Container {
 }
 
 /// How a level's normals are made from level 0's (`--mip-normals`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Hash, serde::Serialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Hash, serde::Serialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "snake_case")]
 pub enum MipNormals {
     /// The normalized mean of the level-0 unit normals over the footprint.

@@ -30,5 +30,7 @@ pub use origin::Origin;
 pub use plan::{JobPlan, Pass};
 pub use resolve::{lighting, resolve, Job, JobMesh};
 pub use run::{bake_job, open, run_job, BakedJob, JobRun, MeshRun, Opened, READ_AHEAD_TEXELS};
+#[cfg(feature = "cli")]
+pub use spec::spec_command;
 pub use spec::{JobSpec, LightSpec, ProjectionArg, SpaceArg, SurfaceArg, ViewArg};
-pub use table::{key_of, spec_command, spec_from_table};
+pub use table::{key_of, spec_from_table};

@@ -1,58 +1,124 @@
-//! A scene's TOML table read as flags: key `wrap_u = "repeat"` is `--wrap-u=repeat`, parsed by
-//! [`JobSpec`]'s own clap parser, so a scene key and its flag cannot mean different things.
-//! Strings and numbers pass as their text, arrays as comma-separated lists, booleans turn a
-//! switch on or leave it off.
+//! A scene's TOML table read as flags: key `wrap_u = "repeat"` is `--wrap-u repeat`, parsed by
+//! the flag's own parser and refused in the flag's own words, so a scene key and its flag cannot
+//! mean different things (`tests/job.rs` holds every key against clap's parse of its flag, value
+//! and error alike). Strings and numbers pass as their text, arrays as comma-separated lists,
+//! booleans turn a switch on or leave it off. It needs no clap: the library reads scenes without
+//! the `cli` feature.
 
+use super::layer_spec::parse_layer;
+use super::numbers::{parse_f32_range, parse_f32_value, parse_finite, parse_pair, parse_texel_size, parse_vec3};
 use super::origin::Origin;
-use super::spec::JobSpec;
+use super::spec::{parse_bits, JobSpec};
 use crate::error::Result;
-use clap::{Args, Command, FromArgMatches};
 use std::collections::BTreeMap;
+use std::fmt::Display;
+use std::path::PathBuf;
+use std::str::FromStr;
 use toml::Value;
-
-/// The clap command that parses a [`JobSpec`], with no binary name.
-pub fn spec_command() -> Command {
-    JobSpec::augment_args(Command::new("job").no_binary_name(true).disable_help_flag(true))
-}
 
 /// The scene key of a flag: its long name with `_` for `-`.
 pub fn key_of(long: &str) -> String {
     long.replace('-', "_")
 }
 
+/// How a key's value is given.
+enum Shape {
+    /// One value, its text parsed.
+    Value,
+    /// A value the flag may also take bare (`--zstd` alone); in a scene it is always given.
+    OptionalValue,
+    /// A switch: `true` or `false`.
+    Switch,
+    /// A repeatable flag: a list, one value per item.
+    Repeated,
+}
+
+/// Every key: its flag's value name (as `--help` shows it) and how it is given.
+const KEYS: &[(&str, &str, Shape)] = &[
+    ("output", "OUT", Shape::Repeated),
+    ("derivatives", "D.exr", Shape::Value),
+    ("preview", "PREVIEW.png", Shape::Value),
+    ("kernel", "K", Shape::Value),
+    ("strength", "S", Shape::Value),
+    ("texel_size", "X[,Y]", Shape::Value),
+    ("height_range", "H", Shape::Value),
+    ("surface", "S", Shape::Value),
+    ("radius", "R", Shape::Value),
+    ("tangent_s", "X,Y,Z", Shape::Value),
+    ("tangent_t", "X,Y,Z", Shape::Value),
+    ("uv_scale", "SU[,SV]", Shape::Value),
+    ("uv_offset", "OU,OV", Shape::Value),
+    ("uv_rotate", "DEG", Shape::Value),
+    ("wrap", "MODE", Shape::Value),
+    ("wrap_u", "MODE", Shape::Value),
+    ("wrap_v", "MODE", Shape::Value),
+    ("green", "DIR", Shape::Value),
+    ("invert", "", Shape::Switch),
+    ("srgb", "", Shape::Switch),
+    ("replace_nonfinite", "V", Shape::Value),
+    ("channel", "C", Shape::Value),
+    ("depth", "D", Shape::Value),
+    ("compression", "C", Shape::Value),
+    ("bits", "N", Shape::Value),
+    ("png_compression", "C", Shape::Value),
+    ("format", "F", Shape::Value),
+    ("dds_legacy", "", Shape::Switch),
+    ("zstd", "LEVEL", Shape::OptionalValue),
+    ("mips", "N", Shape::Value),
+    ("mip_normals", "M", Shape::Value),
+    ("roughness", "OUT", Shape::Value),
+    ("base_roughness", "R", Shape::Value),
+    ("roughness_in", "MAP", Shape::Value),
+    ("mesh", "MODEL", Shape::Value),
+    ("space", "SPACE", Shape::Value),
+    ("padding", "N", Shape::Value),
+    ("projection", "P", Shape::Value),
+    ("view_from", "X,Y,Z", Shape::Value),
+    ("fov", "DEG", Shape::Value),
+    ("layer", "FILE,KEY=V,…", Shape::Repeated),
+    ("view", "V", Shape::Value),
+    ("preview_size", "N", Shape::Value),
+    ("light", "X,Y,Z", Shape::Value),
+    ("light_colour", "R,G,B", Shape::Value),
+    ("albedo", "R,G,B", Shape::Value),
+    ("ambient", "A", Shape::Value),
+    ("specular", "K", Shape::Value),
+    ("shininess", "P", Shape::Value),
+    ("yaw", "DEG", Shape::Value),
+];
+
 /// Fills a spec from a table's keys (every one a [`JobSpec`] setting; the caller has taken the
 /// scene's own keys out). Errors name the key at fault through `origin`.
 pub fn spec_from_table(table: &BTreeMap<String, Value>, origin: &Origin) -> Result<JobSpec> {
-    let command = spec_command();
-    let mut args = Vec::new();
+    let mut spec = JobSpec::default();
     for (key, value) in table {
-        let long = key.replace('_', "-");
-        let Some(arg) = command.get_arguments().find(|a| a.get_long() == Some(long.as_str())) else {
+        let Some((_, value_name, shape)) = KEYS.iter().find(|(k, _, _)| k == key) else {
             return Err(origin.err(key, format!("unknown key `{key}`")));
         };
-        let repeated = matches!(arg.get_action(), clap::ArgAction::Append);
-        let arg_strings = if let (true, Value::Array(items)) = (repeated, value) {
-            // A repeatable flag (`-o`): one flag per item.
-            let texts: Option<Vec<String>> = items.iter().map(text).collect();
-            let texts = texts.ok_or_else(|| origin.err(key, "expected a list of strings"))?;
-            texts.into_iter().map(|t| format!("--{long}={t}")).collect()
-        } else if arg.get_action().takes_values() {
-            vec![format!("--{long}={}", text(value).ok_or_else(|| origin.err(key, "expected a string, a number or a list of them"))?)]
-        } else {
-            match value {
-                Value::Boolean(true) => vec![format!("--{long}")],
-                Value::Boolean(false) => Vec::new(),
-                _ => return Err(origin.err(key, "expected true or false")),
-            }
+        let long = key.replace('_', "-");
+        let flag = match shape {
+            Shape::OptionalValue => format!("--{long} [<{value_name}>]"),
+            _ => format!("--{long} <{value_name}>"),
         };
-        // Each key alone first, so that a bad value names its own key and line.
-        if let Err(e) = command.clone().try_get_matches_from(&arg_strings) {
-            return Err(origin.err(key, clap_message(&e)));
+        let texts: Vec<String> = match (shape, value) {
+            (Shape::Switch, Value::Boolean(on)) => {
+                set_switch(&mut spec, key, *on);
+                continue;
+            }
+            (Shape::Switch, _) => return Err(origin.err(key, "expected true or false")),
+            (Shape::Repeated, Value::Array(items)) => {
+                items.iter().map(text).collect::<Option<_>>().ok_or_else(|| origin.err(key, "expected a list of strings"))?
+            }
+            _ => vec![text(value).ok_or_else(|| origin.err(key, "expected a string, a number or a list of them"))?],
+        };
+        for t in &texts {
+            set(&mut spec, key, t).map_err(|why| {
+                let because = why.map(|w| format!(": {w}")).unwrap_or_default();
+                origin.err(key, format!("invalid value '{t}' for '{flag}'{because}"))
+            })?;
         }
-        args.extend(arg_strings);
     }
-    let matches = command.try_get_matches_from(&args).map_err(|e| origin.job_err(clap_message(&e)))?;
-    JobSpec::from_arg_matches(&matches).map_err(|e| origin.job_err(clap_message(&e)))
+    Ok(spec)
 }
 
 /// A value as a flag's text: strings as they are, numbers in their shortest form, a list of
@@ -70,9 +136,97 @@ pub(crate) fn text(value: &Value) -> Option<String> {
     }
 }
 
-/// clap's message without its `error:` prefix, usage and hint: one line.
-fn clap_message(e: &clap::Error) -> String {
-    let rendered = e.render().to_string();
-    let first = rendered.lines().next().unwrap_or_default();
-    first.strip_prefix("error: ").unwrap_or(first).to_string()
+fn set_switch(spec: &mut JobSpec, key: &str, on: bool) {
+    match key {
+        "invert" => spec.invert = on,
+        "srgb" => spec.srgb = on,
+        _ => spec.dds_legacy = on,
+    }
+}
+
+/// Why a text is refused: the parser's words, or none where the flag names only its values.
+type Why = Option<String>;
+
+/// `FromStr`'s parse, its error as the reason.
+fn parsed<T: FromStr>(t: &str) -> std::result::Result<T, Why>
+where
+    T::Err: Display,
+{
+    t.parse().map_err(|e: T::Err| Some(e.to_string()))
+}
+
+/// A parser function's parse.
+fn with<T>(parse: fn(&str) -> std::result::Result<T, String>, t: &str) -> std::result::Result<T, Why> {
+    parse(t).map_err(Some)
+}
+
+/// An integer in `T`'s range, as the flag's integer parser reads it and refuses it.
+fn integer<T: TryFrom<i64> + Into<i64> + Copy>(t: &str, min: T, max: T) -> std::result::Result<T, Why> {
+    let v: i64 = t.parse().map_err(|e: std::num::ParseIntError| Some(e.to_string()))?;
+    T::try_from(v).map_err(|_| Some(format!("{v} is not in {}..={}", min.into(), max.into())))
+}
+
+/// One of a closed list of names (the flag lists them in its help).
+fn named<T: Copy>(t: &str, values: &[(&str, T)]) -> std::result::Result<T, Why> {
+    values.iter().find(|(name, _)| *name == t).map(|(_, v)| *v).ok_or(None)
+}
+
+fn set(spec: &mut JobSpec, key: &str, t: &str) -> std::result::Result<(), Why> {
+    use super::spec::{ProjectionArg, SpaceArg, SurfaceArg, ViewArg};
+    use crate::io::{MipNormals, TextureFormat};
+    let path = || PathBuf::from(t);
+    let light = &mut spec.light;
+    match key {
+        "output" => spec.output.push(path()),
+        "derivatives" => spec.derivatives = Some(path()),
+        "preview" => spec.preview = Some(path()),
+        "kernel" => spec.kernel = Some(parsed(t)?),
+        "strength" => spec.strength = Some(with(parse_f32_range, t)?),
+        "texel_size" => spec.texel_size = Some(with(parse_texel_size, t)?),
+        "height_range" => spec.height_range = Some(with(parse_f32_range, t)?),
+        "surface" => spec.surface = Some(named(t, &[("flat", SurfaceArg::Flat), ("sphere", SurfaceArg::Sphere)])?),
+        "radius" => spec.radius = Some(with(parse_finite, t)?),
+        "tangent_s" => spec.tangent_s = Some(with(parse_vec3, t)?),
+        "tangent_t" => spec.tangent_t = Some(with(parse_vec3, t)?),
+        "uv_scale" => spec.uv_scale = Some(with(parse_pair, t)?),
+        "uv_offset" => spec.uv_offset = Some(with(parse_pair, t)?),
+        "uv_rotate" => spec.uv_rotate = Some(with(parse_finite, t)?),
+        "wrap" => spec.wrap = Some(parsed(t)?),
+        "wrap_u" => spec.wrap_u = Some(parsed(t)?),
+        "wrap_v" => spec.wrap_v = Some(parsed(t)?),
+        "green" => spec.green = Some(parsed(t)?),
+        "replace_nonfinite" => spec.replace_nonfinite = Some(with(parse_f32_value, t)?),
+        "channel" => spec.channel = Some(parsed(t)?),
+        "depth" => spec.depth = Some(parsed(t)?),
+        "compression" => spec.compression = Some(parsed(t)?),
+        "bits" => spec.bits = Some(with(parse_bits, t)?),
+        "png_compression" => spec.png_compression = Some(parsed(t)?),
+        "format" => spec.format = Some(named(t, TextureFormat::NAMED)?),
+        "zstd" => spec.zstd = Some(integer(t, i32::MIN, i32::MAX)?),
+        "mips" => spec.mips = Some(integer(t, u32::MIN, u32::MAX)?),
+        "mip_normals" => spec.mip_normals = Some(named(t, &[("average", MipNormals::Average), ("slope", MipNormals::Slope)])?),
+        "roughness" => spec.roughness = Some(path()),
+        "base_roughness" => spec.base_roughness = Some(with(parse_finite, t)?),
+        "roughness_in" => spec.roughness_in = Some(path()),
+        "mesh" => spec.mesh = Some(path()),
+        "space" => spec.space = Some(named(t, &[("tangent", SpaceArg::Tangent), ("object", SpaceArg::Object)])?),
+        "padding" => spec.padding = Some(integer(t, u32::MIN, u32::MAX)?),
+        "projection" => {
+            spec.projection = Some(named(t, &[("perspective", ProjectionArg::Perspective), ("orthographic", ProjectionArg::Orthographic)])?)
+        }
+        "view_from" => spec.view_from = Some(with(parse_vec3, t)?),
+        "fov" => spec.fov = Some(with(parse_finite, t)?),
+        "layer" => spec.layer.push(with(parse_layer, t)?),
+        "view" => light.view = Some(named(t, &[("plane", ViewArg::Plane), ("sphere", ViewArg::Sphere)])?),
+        "preview_size" => light.preview_size = Some(integer(t, u32::MIN, u32::MAX)?),
+        "light" => light.light = Some(with(parse_vec3, t)?),
+        "light_colour" => light.light_colour = Some(with(parse_vec3, t)?),
+        "albedo" => light.albedo = Some(with(parse_vec3, t)?),
+        "ambient" => light.ambient = Some(with(parse_finite, t)?),
+        "specular" => light.specular = Some(with(parse_finite, t)?),
+        "shininess" => light.shininess = Some(with(parse_finite, t)?),
+        "yaw" => light.yaw = Some(with(parse_finite, t)?),
+        _ => return Err(Some(format!("no setting {key}"))),
+    }
+    Ok(())
 }

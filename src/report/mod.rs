@@ -18,7 +18,6 @@ pub mod bench_layers;
 pub mod bench_mesh;
 #[cfg(feature = "bench")]
 pub mod bench_startup;
-pub mod chart;
 pub mod fields;
 #[cfg(feature = "bench")]
 pub mod peers;
