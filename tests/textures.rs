@@ -529,7 +529,7 @@ fn a_scene_writes_the_same_texture_bytes_as_bake_and_a_mesh_bakes_to_dds() {
 
 #[test]
 fn a_16384_map_chains_in_bands_whose_buffers_and_gathered_levels_stay_small() {
-    use bumpbake::bake::{BakePlan, ChainContent, ChainEncode, ChainPlan, Packing};
+    use bumpbake::bake::{BakePlan, MipContent, MipEncode, MipPlan, Packing};
     use bumpbake::vk::DeviceLimits;
     // lavapipe's limits; the plan is made before any GPU object exists.
     let limits = DeviceLimits { max_storage_buffer_range: 128 << 20, max_workgroup_count: [65535, 65535], memory_budget: 2 << 30 };
@@ -537,12 +537,12 @@ fn a_16384_map_chains_in_bands_whose_buffers_and_gathered_levels_stay_small() {
     let plan = BakePlan::new(n, n, &bumpbake::BakeSettings::default(), bumpbake::Outputs::NORMALS, Packing::F32, &limits, None).unwrap();
     let levels = full_chain(n, n);
     let encodes = vec![
-        ChainEncode { format: bumpbake::io::TextureFormat::Bc5, content: ChainContent::Normals, levels },
-        ChainEncode { format: bumpbake::io::TextureFormat::Bc4, content: ChainContent::Roughness, levels },
+        MipEncode { format: bumpbake::io::TextureFormat::Bc5, content: MipContent::Normals, levels },
+        MipEncode { format: bumpbake::io::TextureFormat::Bc4, content: MipContent::Roughness, levels },
     ];
-    let chain = ChainPlan { levels, encodes, slope: false, rough_in: false, base_roughness: 0.0 };
-    let plan = plan.with_chain(chain, false, &limits, None).unwrap();
-    let bands = plan.chain.as_ref().unwrap();
+    let chain = MipPlan { levels, encodes, slope: false, rough_in: false, base_roughness: 0.0 };
+    let plan = plan.with_mips(chain, false, &limits, None).unwrap();
+    let bands = plan.mips.as_ref().unwrap();
     // Bands of R = 2^m whole rows, the last taking the rest; level t = m − 2 is the last made in
     // a band, four rows of it per band.
     assert!(bands.band_rows.is_power_of_two() && bands.band_rows >= 8);

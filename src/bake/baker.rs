@@ -1,21 +1,21 @@
 //! The baker: one Vulkan device, and every kind of work bumpbake does on it, each a method here
-//! that hands the device to the type doing it: the band loop of core bakes (`stream.rs`), the
-//! mesh passes (`mesh.rs`), the previews (`preview.rs`, `preview_mesh.rs`) and the benchmark's
+//! that hands the device to the type doing it: the band loop of core bakes (`bands/`), the
+//! mesh passes (`mesh.rs`), the previews (`preview.rs`, `mesh/preview.rs`) and the benchmark's
 //! probe (`probe.rs`).
 
-use super::band::BandSink;
-use super::chain::ChainPiece;
-use super::chain_plan::ChainPlan;
-use super::gpu::Gpu;
-use super::layer_pass::{LayerInput, LayerPass};
-use super::mesh::{MeshBaked, MeshJob, MeshPasses};
-use super::options::BakerOptions;
-use super::pipelines::Shape;
-use super::plan::{BakePlan, Packing};
-use super::preview::{Preview, Previews};
-use super::preview_mesh::{MeshPreview, MeshView};
-use super::results::{BakeStats, Baked};
-use super::stream::BandPipeline;
+use crate::bake::baked::{BakeStats, Baked};
+use crate::bake::bands::band::BandSink;
+use crate::bake::bands::BandPipeline;
+use crate::bake::device::Gpu;
+use crate::bake::layers::pass::{LayerInput, LayerPass};
+use crate::bake::mesh::preview::{MeshPreview, MeshView};
+use crate::bake::mesh::{MeshBaked, MeshJob, MeshPasses};
+use crate::bake::mips::plan::MipPlan;
+use crate::bake::mips::run::MipPiece;
+use crate::bake::options::BakerOptions;
+use crate::bake::pipelines::Shape;
+use crate::bake::plan::{BakePlan, Packing};
+use crate::bake::preview::{Preview, Previews};
 use crate::error::Result;
 use crate::io::HeightRows;
 use crate::math::mesh::Mesh;
@@ -114,9 +114,9 @@ impl Baker {
         self.run(field, &plan)
     }
 
-    /// `plan` retiled to carry `chain` on its bands ([`BakePlan::with_chain`]) on this device.
-    pub fn plan_chain(&self, plan: BakePlan, chain: ChainPlan, read_normals: bool) -> Result<BakePlan> {
-        plan.with_chain(chain, read_normals, &self.gpu.limits, self.gpu.tile)
+    /// `plan` retiled to carry `chain` on its bands ([`BakePlan::with_mips`]) on this device.
+    pub fn plan_mips(&self, plan: BakePlan, chain: MipPlan, read_normals: bool) -> Result<BakePlan> {
+        plan.with_mips(chain, read_normals, &self.gpu.limits, self.gpu.tile)
     }
 
     /// Runs a plan made for `field` by [`Baker::plan`], keeping the whole result in memory.
@@ -137,7 +137,7 @@ impl Baker {
     }
 
     /// Bakes `source` by `plan`, band by band, handing every band of results to each sink
-    /// (`bake/stream.rs`); a chained plan reads `rough_in` beside the heights, a layered plan
+    /// (`bake/bands/`); a chained plan reads `rough_in` beside the heights, a layered plan
     /// adds `layers`. Returns the stage times; the sinks' own results stay with them.
     pub fn stream(
         &mut self,
@@ -151,14 +151,14 @@ impl Baker {
     }
 
     /// The mip chain and texture encodes of a normal map on the host (a mesh bake's),
-    /// `bake/chain.rs`.
-    pub fn chain_map(
+    /// `bake/mips/run.rs`.
+    pub fn mips_of_map(
         &mut self,
         normals: &NormalMap,
-        chain: ChainPlan,
+        chain: MipPlan,
         rough_in: Option<Box<dyn HeightRows + '_>>,
-    ) -> Result<Vec<ChainPiece>> {
-        super::chain::chain_map(&mut self.gpu, normals, chain, rough_in)
+    ) -> Result<Vec<MipPiece>> {
+        crate::bake::mips::run::mips_of_map(&mut self.gpu, normals, chain, rough_in)
     }
 
     /// Bakes `field` through `mesh`'s UV layout and frames (`bake/mesh.rs`).
@@ -187,7 +187,7 @@ impl Baker {
 
     /// Renders `mesh` lit by `normals` (object space, or tangent space carried by the mesh's
     /// frames, `baked.green` applied), `s.size` pixels square, seen as `view` says; the map is
-    /// sampled with `baked`'s edge rules (`bake/preview_mesh.rs`).
+    /// sampled with `baked`'s edge rules (`bake/mesh/preview.rs`).
     pub fn preview_mesh(
         &mut self,
         mesh: &Mesh,
@@ -203,8 +203,14 @@ impl Baker {
     /// Times the bake and copy shaders on one `width` × `height` tile, `repeats` times each,
     /// in shader shape `shape` (`bake/probe.rs`); `None` without timestamp support.
     #[cfg(feature = "bench")]
-    pub fn probe_roofline(&mut self, width: u32, height: u32, shape: Shape, repeats: usize) -> Result<Option<super::probe::Roofline>> {
-        super::probe::Probe { gpu: &mut self.gpu }.roofline(width, height, shape, repeats)
+    pub fn probe_roofline(
+        &mut self,
+        width: u32,
+        height: u32,
+        shape: Shape,
+        repeats: usize,
+    ) -> Result<Option<crate::bake::probe::Roofline>> {
+        crate::bake::probe::Probe { gpu: &mut self.gpu }.roofline(width, height, shape, repeats)
     }
 }
 

@@ -1,8 +1,8 @@
 //! The bake shader's pipeline variants: the key that names one (entry point and specialization
 //! constants), its label, and how it is created.
 
-use super::plan::{BakePlan, Packing, Variant, WORKGROUP};
-use super::push::Push;
+use crate::bake::plan::{BakePlan, Packing, Variant, WORKGROUP};
+use crate::bake::push::Push;
 use crate::error::Result;
 use crate::shaders::{self, bake_normals_derivatives as bake, Read, SpecId};
 use crate::vk::pipeline::ComputePipeline;

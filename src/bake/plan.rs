@@ -11,8 +11,8 @@ use crate::vocab::Wrap;
 use crate::vocab::{BakeSettings, Green, Outputs, Surface};
 use std::fmt;
 
-use super::layer_pass::LayerPass;
-pub use super::packing::Packing;
+use crate::bake::layers::pass::LayerPass;
+pub use crate::bake::packing::Packing;
 
 pub use crate::vocab::{MAX_STREAMED_TEXELS, MAX_TEXELS};
 
@@ -181,8 +181,8 @@ pub struct BakePlan {
     pub packing: Packing,
     /// Whether the host reads the normals back (else only the mip chain reads them).
     pub read_normals: bool,
-    /// The mip chain and its texture encodes riding on the bands ([`BakePlan::with_chain`]).
-    pub chain: Option<super::chain_plan::ChainBands>,
+    /// The mip chain and its texture encodes riding on the bands ([`BakePlan::with_mips`]).
+    pub mips: Option<crate::bake::mips::plan::MipBands>,
     /// The layers added to the base's slopes, in order (none: the base's bake alone).
     pub layers: Vec<LayerPass>,
 }
@@ -255,8 +255,8 @@ impl BakePlan {
             Variant::Normals => NORMAL_BYTES,
             Variant::Derivatives => DERIVATIVE_BYTES,
             Variant::NormalsDerivatives => NORMAL_BYTES + DERIVATIVE_BYTES,
-        } + super::layer_pass::tile_bytes(&layers);
-        let whole = super::layer_pass::check_whole(&layers, range, width, height)?;
+        } + crate::bake::layers::pass::tile_bytes(&layers);
+        let whole = crate::bake::layers::pass::check_whole(&layers, range, width, height)?;
         let fits = |tw: u64, th: u64| {
             let input = if sampled { input_bytes(w64, h64) } else { input_bytes(tw, th) };
             (sampled || input <= budget)
@@ -306,7 +306,7 @@ impl BakePlan {
             buffers.push(BufferPlan { role: BufferRole::Derivatives, bytes: tw * th * DERIVATIVE_BYTES });
         }
         buffers.extend(layer_buffers(&layers, tw * th));
-        Ok(Self { width, height, settings: *settings, variant, tiles, buffers, packing, read_normals: true, chain: None, layers })
+        Ok(Self { width, height, settings: *settings, variant, tiles, buffers, packing, read_normals: true, mips: None, layers })
     }
 }
 

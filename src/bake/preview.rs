@@ -1,8 +1,8 @@
 //! Lit previews on the GPU (`glsl/preview.comp`), the baker's second kind of work.
 
-use super::gpu::Gpu;
-use super::passes::Shader;
-use super::plan::WORKGROUP;
+use crate::bake::device::Gpu;
+use crate::bake::passes::Shader;
+use crate::bake::plan::WORKGROUP;
 use crate::error::{Error, Result};
 use crate::math::shading::{PreviewSettings, Space, View};
 use crate::shaders::preview;

@@ -2,11 +2,11 @@
 //! bytes (4 in, 12 out per texel) with the same texels per invocation, timed on the device by
 //! timestamps. Not part of a bake.
 
-use super::gpu::Gpu;
-use super::passes::Shader;
-use super::pipelines::{create_pipeline, PipelineKey, Shape};
-use super::plan::{Variant, WORKGROUP};
-use super::push::{FramePush, Push, ShaderScales};
+use crate::bake::device::Gpu;
+use crate::bake::passes::Shader;
+use crate::bake::pipelines::{create_pipeline, PipelineKey, Shape};
+use crate::bake::plan::{Variant, WORKGROUP};
+use crate::bake::push::{FramePush, Push, ShaderScales};
 use crate::error::Result;
 use crate::shaders::copy;
 use crate::vk::{Buffer, BufferSpec, MemoryUse};

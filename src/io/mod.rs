@@ -1,7 +1,6 @@
 //! Decoding heights, encoding normal maps and derivatives, and atomic output files.
 
 pub mod atomic;
-pub mod containers;
 pub mod decode;
 pub mod encode;
 pub mod exr_rows;
@@ -10,11 +9,9 @@ pub mod mesh;
 pub mod output;
 pub mod pixels;
 pub mod png_rows;
-pub mod roughness_file;
 pub mod rows;
 pub mod source;
 pub mod texture;
-pub mod texture_file;
 
 pub use atomic::{remove_live_temporaries_then, AtomicFile};
 pub use decode::{load_finite_height, load_height};
@@ -28,5 +25,5 @@ pub use output::{same_file, Content, Output};
 pub use pixels::{Channel, DecodeOptions};
 pub use rows::{read_all, FieldRows, HeightRows};
 pub use source::open_rows;
+pub use texture::writer::{TextureLayout, TextureWriter};
 pub use texture::{Container, MipNormals, TextureFormat, TextureSettings};
-pub use texture_file::{TextureLayout, TextureWriter};

@@ -14,6 +14,7 @@
 pub mod key;
 pub mod layer_spec;
 pub mod layers;
+pub mod mips;
 pub mod numbers;
 pub mod origin;
 pub mod plan;
@@ -21,7 +22,6 @@ pub mod resolve;
 pub mod run;
 pub mod spec;
 pub mod table;
-pub mod textures;
 
 pub use key::{canonical, job_key};
 pub use layer_spec::{parse_layer, LayerSpec};

@@ -140,8 +140,8 @@ impl JobPlan {
     ) -> Result<BakePlan> {
         let passes = super::layers::passes(&job.layers, layers);
         let plan = baker.plan_layered((width, height), &self.core, self.core_outputs, packing, passes)?;
-        match super::textures::chain_plan(job, width, height) {
-            Some(chain) if job.mesh.is_none() => baker.plan_chain(plan, chain, self.read_normals),
+        match super::mips::mip_plan(job, width, height) {
+            Some(chain) if job.mesh.is_none() => baker.plan_mips(plan, chain, self.read_normals),
             _ => Ok(plan),
         }
     }

@@ -3,11 +3,11 @@
 //! when every one succeeded (and the validation layer, where on, said nothing), so a failure
 //! leaves no output changed. `bake`, `batch` and `bench` all run jobs through here.
 
+use super::mips;
 use super::plan::JobPlan;
 use super::resolve::Job;
-use super::textures;
 use crate::bake::BakeStats;
-use crate::bake::{file_sinks, Baker, BufferPlan, ChainPiece, ChainPlan, LayerInput, MeshBaked, MeshTimes, Packing, Preview};
+use crate::bake::{file_sinks, Baker, BufferPlan, LayerInput, MeshBaked, MeshTimes, MipPiece, MipPlan, Packing, Preview};
 use crate::error::{Error, Result};
 use crate::io::{self, AtomicFile, Content, HeightRows, LoadedMesh};
 use crate::vocab::{Derivatives, HeightField, NormalMap, MAX_TEXELS};
@@ -141,7 +141,7 @@ pub struct BakedJob<'j> {
     derivatives: Option<Derivatives>,
     preview: Option<Preview>,
     /// The chained outputs' plan and the pieces the device encoded (held in memory).
-    chain: Option<(ChainPlan, Vec<ChainPiece>)>,
+    mips: Option<(MipPlan, Vec<MipPiece>)>,
 }
 
 /// The device half of [`run_job`]: the job bakes, and the validation layer must have said
@@ -157,7 +157,7 @@ pub fn bake_job<'j>(baker: &mut Baker, job: &'j Job, plan: &JobPlan, opened: Ope
         normals: None,
         derivatives: None,
         preview: None,
-        chain: None,
+        mips: None,
     };
     let layers = &opened.layers;
     match opened.input {
@@ -202,11 +202,11 @@ impl BakedJob<'_> {
         let size = (self.run.width, self.run.height);
         for (file, o) in held {
             if o.content.chained() {
-                let (plan, pieces) = self.chain.as_ref().ok_or_else(|| missing(&o.name))?;
+                let (plan, pieces) = self.mips.as_ref().ok_or_else(|| missing(&o.name))?;
                 let e = encode;
                 encode += 1;
                 let mine = pieces.iter().filter(|p| p.encode == e).cloned();
-                textures::write_chained(file, self.job, o.content, &plan.encodes[e], size, mine)?;
+                mips::write_chained(file, self.job, o.content, &plan.encodes[e], size, mine)?;
                 continue;
             }
             match o.content {
@@ -250,10 +250,10 @@ fn bake_rows(
     let bake_plan = plan.bake_plan(baker, job, (width, height), layers, plan.packing)?;
     let (chained, by_rows): (Vec<_>, Vec<_>) = files.iter_mut().zip(job.outputs.iter().map(|o| o.content)).partition(|(_, c)| c.chained());
     let mut sinks = file_sinks(by_rows, width, height, &job.encode);
-    if let Some(chain) = bake_plan.chain.as_ref() {
-        sinks.extend(textures::chained_sinks(chained, job, &chain.plan, (width, height)));
+    if let Some(chain) = bake_plan.mips.as_ref() {
+        sinks.extend(mips::chained_sinks(chained, job, &chain.plan, (width, height)));
     }
-    let rough_in = textures::open_rough_in(job, width, height)?;
+    let rough_in = mips::open_rough_in(job, width, height)?;
     let stats = baker.stream(rows, &bake_plan, sinks, rough_in, layers)?;
     Ok(JobRun {
         width,
@@ -282,13 +282,13 @@ fn bake_whole(
     let (width, height) = (field.width(), field.height());
     let passes = super::layers::passes(&baked.job.layers, layers);
     let mut bake_plan = baker.plan_layered((width, height), &plan.core, plan.core_outputs, Packing::F32, passes)?;
-    let chain = textures::chain_plan(baked.job, width, height);
+    let chain = mips::mip_plan(baked.job, width, height);
     if let Some(chain) = chain.clone() {
-        bake_plan = baker.plan_chain(bake_plan, chain, true)?;
+        bake_plan = baker.plan_mips(bake_plan, chain, true)?;
     }
-    let rough_in = textures::open_rough_in(baked.job, width, height)?;
+    let rough_in = mips::open_rough_in(baked.job, width, height)?;
     let results = baker.run_chained(field, &bake_plan, rough_in, layers)?;
-    baked.chain = chain.map(|c| (c, results.chain.clone()));
+    baked.mips = chain.map(|c| (c, results.mips.clone()));
     let t = Instant::now();
     if let (Some(settings), Some(normals)) = (&baked.job.preview, &results.normals) {
         baked.preview = Some(baker.preview(normals, settings)?);
@@ -320,10 +320,10 @@ fn bake_mesh(
     let m = job.mesh.as_ref().ok_or_else(|| Error::Internal("a mesh input for a job without a mesh".into()))?;
     let passes = super::layers::passes(&job.layers, layers);
     let result = baker.bake_mesh_layered(field, &plan.core, &loaded.mesh, &m.job, passes, layers)?;
-    if let Some(chain) = textures::chain_plan(job, field.width(), field.height()) {
-        let rough_in = textures::open_rough_in(job, field.width(), field.height())?;
-        let pieces = baker.chain_map(&result.normals, chain.clone(), rough_in)?;
-        baked.chain = Some((chain, pieces));
+    if let Some(chain) = mips::mip_plan(job, field.width(), field.height()) {
+        let rough_in = mips::open_rough_in(job, field.width(), field.height())?;
+        let pieces = baker.mips_of_map(&result.normals, chain.clone(), rough_in)?;
+        baked.mips = Some((chain, pieces));
     }
     let t = Instant::now();
     if let Some(settings) = &job.preview {

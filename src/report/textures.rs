@@ -9,7 +9,7 @@ use super::accuracy::AngleStats;
 use super::bc::{decode_bc5, plain_bc5};
 use super::fields::{self, AnalyticField};
 use super::spread::median;
-use crate::bake::{Baker, ChainContent, ChainEncode, ChainPiece, ChainPlan, Packing};
+use crate::bake::{Baker, MipContent, MipEncode, MipPiece, MipPlan, Packing};
 use crate::error::Result;
 use crate::io::texture::full_chain;
 use crate::io::TextureFormat;
@@ -80,10 +80,10 @@ fn settings(field: &AnalyticField, range: f64) -> BakeSettings {
     }
 }
 
-fn chain(format: TextureFormat, rule: MipRule, levels: u32) -> ChainPlan {
-    ChainPlan {
+fn chain(format: TextureFormat, rule: MipRule, levels: u32) -> MipPlan {
+    MipPlan {
         levels,
-        encodes: vec![ChainEncode { format, content: ChainContent::Normals, levels }],
+        encodes: vec![MipEncode { format, content: MipContent::Normals, levels }],
         slope: rule == MipRule::Slope,
         rough_in: false,
         base_roughness: 0.0,
@@ -96,15 +96,15 @@ fn bake(
     field: &AnalyticField,
     format: TextureFormat,
     rule: MipRule,
-) -> Result<(Vec<ChainPiece>, crate::vocab::NormalMap, u32)> {
+) -> Result<(Vec<MipPiece>, crate::vocab::NormalMap, u32)> {
     let (height, range) = field.quantized(SampleDepth::U16);
     let (w, h) = (height.width(), height.height());
     let levels = full_chain(w, h);
     let plan = baker.plan(w, h, &settings(field, range), Outputs::NORMALS, Packing::F32)?;
-    let plan = baker.plan_chain(plan, chain(format, rule, levels), true)?;
+    let plan = baker.plan_mips(plan, chain(format, rule, levels), true)?;
     let baked = baker.run(&height, &plan)?;
     let normals = baked.normals.ok_or_else(|| crate::error::Error::Internal("normals planned".into()))?;
-    Ok((baked.chain, normals, levels))
+    Ok((baked.mips, normals, levels))
 }
 
 /// The error rows over the suite of analytic fields of side `size`.
@@ -117,7 +117,7 @@ pub fn errors(baker: &mut Baker, size: u32, mut progress: impl FnMut(&str)) -> R
             let (pieces, normals, levels) = bake(baker, &field, format, rule)?;
             let (w, h) = (normals.width, normals.height);
             let snorm = format == TextureFormat::Bc5Snorm;
-            let bytes = ChainPiece::levels(pieces.into_iter().filter(|p| p.encode == 0), format, (w, h), levels)?;
+            let bytes = MipPiece::levels(pieces.into_iter().filter(|p| p.encode == 0), format, (w, h), levels)?;
             let own: Vec<[f64; 3]> = normals.texels.iter().map(|n| n.map(|c| c as f64)).collect();
             let stats = |decoded: &[[f64; 3]], against: &[[f64; 3]]| {
                 let f32s: Vec<[f32; 3]> = decoded.iter().map(|n| n.map(|c| c as f32)).collect();
@@ -162,7 +162,7 @@ pub fn timings(baker: &mut Baker, size: u32, repeats: usize) -> Result<Vec<Textu
         let (height, range) = field.quantized(SampleDepth::U16);
         let levels = full_chain(size, size);
         let plan = baker.plan(size, size, &settings(&field, range), Outputs::NORMALS, Packing::F32)?;
-        let plan = baker.plan_chain(plan, chain(format, rule, levels), false)?;
+        let plan = baker.plan_mips(plan, chain(format, rule, levels), false)?;
         let (mut wall, mut gpu) = (Vec::new(), Vec::new());
         for _ in 0..repeats {
             let t = Instant::now();

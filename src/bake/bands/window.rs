@@ -1,8 +1,8 @@
 //! The rows a band's tiles read ([`Window`]), gathered into a tile's heights with their halo,
 //! and a tile's results scattered into their band: the host's side of the band loop
-//! (`stream.rs`).
+//! (`bands/mod.rs`).
 
-use super::plan::Tile;
+use crate::bake::plan::Tile;
 use crate::error::{Error, Result};
 use crate::math::wrap::resolve_texel;
 use crate::vocab::Wrap;
@@ -10,16 +10,16 @@ use crate::vocab::{BakeSettings, Surface};
 
 /// The rows of the height field the current band needs, and the few the wrap rules reach from
 /// the far edge.
-pub(super) struct Window {
-    pub(super) width: usize,
+pub(in crate::bake) struct Window {
+    pub(in crate::bake) width: usize,
     /// First row held in `rows`.
-    pub(super) first: usize,
-    pub(super) rows: Vec<f32>,
+    pub(in crate::bake) first: usize,
+    pub(in crate::bake) rows: Vec<f32>,
     /// The first rows of the map (kept for a repeat wrap at the bottom edge).
-    pub(super) head: Vec<f32>,
+    pub(in crate::bake) head: Vec<f32>,
     /// The last rows of the map (read up front for a repeat wrap at the top edge).
-    pub(super) tail: Vec<f32>,
-    pub(super) height: usize,
+    pub(in crate::bake) tail: Vec<f32>,
+    pub(in crate::bake) height: usize,
 }
 
 impl Window {
@@ -43,7 +43,7 @@ impl Window {
 }
 
 /// Rows a band's tiles read, halo included, clipped to the map.
-pub(super) fn rows_needed(tiles: &[Tile], height: u32) -> (usize, usize) {
+pub(in crate::bake) fn rows_needed(tiles: &[Tile], height: u32) -> (usize, usize) {
     let first = tiles.iter().map(|t| t.input.y as i64 - t.halo as i64).min().unwrap_or(0).max(0) as usize;
     let end = tiles.iter().map(|t| (t.input.y + t.input.height + t.halo) as i64).max().unwrap_or(0).min(height as i64) as usize;
     (first, end)
@@ -52,7 +52,7 @@ pub(super) fn rows_needed(tiles: &[Tile], height: u32) -> (usize, usize) {
 /// Rows a wrap rule may reach at the edges beyond a band's own window: a repeat along v reads
 /// the far edge (the sphere's pole rule and mirror/clamp stay near their own edge; a texture
 /// transform's window is the whole map already).
-pub(super) fn edge_rows(s: &BakeSettings, halo: u32, height: u32) -> (usize, bool) {
+pub(in crate::bake) fn edge_rows(s: &BakeSettings, halo: u32, height: u32) -> (usize, bool) {
     let keep = (2 * halo as usize + 2).min(height as usize);
     let far = s.uv.is_identity() && !matches!(s.surface, Surface::Sphere { .. }) && s.wrap_v == Wrap::Repeat;
     (keep, far)
@@ -62,13 +62,13 @@ pub(super) fn edge_rows(s: &BakeSettings, halo: u32, height: u32) -> (usize, boo
 /// resolving texels outside the image by the edge rules (`math::wrap::resolve_texel`). Inside
 /// the image the halo is the real neighbours, so tiles stitch seamlessly. Heights are
 /// multiplied by `prescale`, a power of two (exact; 1 for ordinary maps).
-pub(super) fn gather(window: &Window, s: &BakeSettings, tile: &Tile, prescale: f64, dst: &mut [f32]) -> Result<()> {
+pub(in crate::bake) fn gather(window: &Window, s: &BakeSettings, tile: &Tile, prescale: f64, dst: &mut [f32]) -> Result<()> {
     gather_rows(|r| window.row(r), (window.width, window.height), s, tile, prescale, dst)
 }
 
 /// [`gather`] from a `w` × `h` map whose rows `row` gives (`None` for a row not held): the band
 /// loop's window, or a layer's whole map.
-pub(super) fn gather_rows<'a>(
+pub(in crate::bake) fn gather_rows<'a>(
     row: impl Fn(usize) -> Option<&'a [f32]>,
     (w, h): (usize, usize),
     s: &BakeSettings,
@@ -101,7 +101,7 @@ pub(super) fn gather_rows<'a>(
 }
 
 /// Copies a tile's results (`n` values a texel) into their place in the band from row `band_y`.
-pub(super) fn scatter<T: Copy>(n: usize, map_width: u32, band_y: u32, tile: &Tile, src: &[T], out: &mut [T]) {
+pub(in crate::bake) fn scatter<T: Copy>(n: usize, map_width: u32, band_y: u32, tile: &Tile, src: &[T], out: &mut [T]) {
     let (tw, mw) = (tile.width as usize, map_width as usize);
     for row in 0..tile.height as usize {
         let src_row = &src[row * tw * n..(row + 1) * tw * n];

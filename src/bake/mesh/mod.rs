@@ -5,9 +5,11 @@
 //! rounds, over the rings the host finds from the coverage. The definitions and the f64
 //! reference are in `math::mesh`.
 
-use super::gpu::Gpu;
-use super::passes::Shader;
-use super::plan::WORKGROUP;
+pub mod preview;
+
+use crate::bake::device::Gpu;
+use crate::bake::passes::Shader;
+use crate::bake::plan::WORKGROUP;
 use crate::error::{Error, Result};
 use crate::math::mesh::{background, corner_factors, texel_corners, Mesh, MeshScale, MAX_SPAN};
 use crate::shaders::{mesh_pad, mesh_raster, mesh_shade};
@@ -214,36 +216,36 @@ pub(crate) fn linear_groups(n: u64) -> ([u32; 3], u32) {
 }
 
 /// The mesh passes: raster, shade, padding.
-pub(super) struct MeshPasses<'a> {
+pub(in crate::bake) struct MeshPasses<'a> {
     /// The device and what it keeps.
-    pub(super) gpu: &'a mut Gpu,
+    pub(in crate::bake) gpu: &'a mut Gpu,
 }
 
 impl MeshPasses<'_> {
     /// Bakes `field` through `mesh`'s UV layout and frames.
-    pub(super) fn bake(
+    pub(in crate::bake) fn bake(
         &mut self,
         field: &HeightField,
         settings: &BakeSettings,
         mesh: &Mesh,
         job: &MeshJob,
-        passes: Vec<super::LayerPass>,
-        inputs: &[super::LayerInput],
+        passes: Vec<crate::bake::LayerPass>,
+        inputs: &[crate::bake::LayerInput],
     ) -> Result<MeshBaked> {
         let (w, h) = (field.width(), field.height());
         let started = Instant::now();
         let core = BakeSettings { scale: job.core_scale(), ..*settings };
-        let plan = super::plan::BakePlan::layered(
+        let plan = crate::bake::plan::BakePlan::layered(
             w,
             h,
             &core,
             job.core_outputs(),
-            super::plan::Packing::F32,
+            crate::bake::plan::Packing::F32,
             passes,
             &self.gpu.limits,
             self.gpu.tile,
         )?;
-        let baked = super::stream::BandPipeline { gpu: &mut *self.gpu }.collect(field, &plan, None, inputs)?;
+        let baked = crate::bake::bands::BandPipeline { gpu: &mut *self.gpu }.collect(field, &plan, None, inputs)?;
         let t_core = started.elapsed();
         let derivatives = baked.derivatives.expect("derivatives were asked for");
         let started = Instant::now();

@@ -1,45 +1,9 @@
-//! The headers of the texture containers, around level bytes made elsewhere: DDS through the
-//! `ddsfile` crate's header types (DX10 or the legacy FourCC), KTX 2.0 through the `ktx2`
-//! crate's header, level index and Data Format Descriptor types, with its key/value data
-//! written here by the specification (§3.11: sorted keys, NUL-terminated, 4-byte padding).
+//! The KTX 2.0 file head around level bytes made elsewhere, through the `ktx2` crate's header,
+//! level index and Data Format Descriptor types, with its key/value data written here by the
+//! specification (§3.11: sorted keys, NUL-terminated, 4-byte padding).
 
-use super::texture::TextureFormat;
+use super::TextureFormat;
 use crate::error::{Error, Result};
-
-/// The DDS header of a `width` × `height` texture of `levels` levels: "DDS ", the 124-byte
-/// header and, unless `legacy`, the DX10 header. Level 0 follows, then each smaller level.
-pub fn dds_header(format: TextureFormat, width: u32, height: u32, levels: u32, legacy: bool) -> Result<Vec<u8>> {
-    use ddsfile::{AlphaMode, D3D10ResourceDimension, DxgiFormat, FourCC, Header, Header10, PixelFormat, PixelFormatFlags};
-    let dxgi = match format {
-        TextureFormat::Bc5 => DxgiFormat::BC5_UNorm,
-        TextureFormat::Bc5Snorm => DxgiFormat::BC5_SNorm,
-        TextureFormat::Bc4 => DxgiFormat::BC4_UNorm,
-        TextureFormat::Rg8 => DxgiFormat::R8G8_UNorm,
-        TextureFormat::Rgba8 => DxgiFormat::R8G8B8A8_UNorm,
-        TextureFormat::Rg16 => DxgiFormat::R16G16_UNorm,
-        TextureFormat::Rgba16f => DxgiFormat::R16G16B16A16_Float,
-        TextureFormat::R32f => DxgiFormat::R32_Float,
-    };
-    let dds_err = |e: ddsfile::Error| Error::Internal(format!("DDS header: {e}"));
-    let mut header = Header::new_dxgi(height, width, None, dxgi, Some(levels), None, None).map_err(dds_err)?;
-    let mut out = b"DDS ".to_vec();
-    if legacy {
-        let fourcc = match format {
-            TextureFormat::Bc5 => FourCC::ATI2,
-            TextureFormat::Bc5Snorm => FourCC::BC5_SNORM,
-            TextureFormat::Bc4 => FourCC::ATI1,
-            other => {
-                return Err(Error::Usage(format!("--dds-legacy: the legacy DDS header has no {} format (drop --dds-legacy)", other.name())))
-            }
-        };
-        header.spf = PixelFormat { flags: PixelFormatFlags::FOURCC, fourcc: Some(FourCC(fourcc)), ..Default::default() };
-        header.write(&mut out).map_err(dds_err)?;
-    } else {
-        header.write(&mut out).map_err(dds_err)?;
-        Header10::new(dxgi, false, D3D10ResourceDimension::Texture2D, 1, AlphaMode::Unknown).write(&mut out).map_err(dds_err)?;
-    }
-    Ok(out)
-}
 
 /// Its `VkFormat`.
 fn vk_format(format: TextureFormat) -> ktx2::Format {

@@ -4,14 +4,14 @@
 //! one pipeline of its edge rules, mask and blend), its mask copied in per tile, and its pass
 //! recorded after the base's bake, one accumulation into the tile's slopes.
 
-use super::gpu::Gpu;
-use super::layer_pass::{LayerField, LayerInput};
-use super::passes::{PassKey, PassPipelines, Shader};
-use super::pipelines::{PipelineKey, Shape};
-use super::plan::{BakePlan, BufferRole, Rect, Tile, Variant, WORKGROUP};
-use super::push::{prescale, FramePush, Push};
-use super::slots::SlotBuffers;
-use super::window::gather_rows;
+use crate::bake::bands::slots::SlotBuffers;
+use crate::bake::bands::window::gather_rows;
+use crate::bake::device::Gpu;
+use crate::bake::layers::pass::{LayerField, LayerInput};
+use crate::bake::passes::{PassKey, PassPipelines, Shader};
+use crate::bake::pipelines::{PipelineKey, Shape};
+use crate::bake::plan::{BakePlan, BufferRole, Rect, Tile, Variant, WORKGROUP};
+use crate::bake::push::{prescale, FramePush, Push};
 use crate::error::{Error, Result};
 use crate::math::layers::{layer_map, output_scale};
 use crate::shaders::layer;
@@ -38,11 +38,11 @@ struct RunLayer {
 }
 
 /// The layers of one bake on the device.
-pub(super) struct LayerRun<'i> {
+pub(in crate::bake) struct LayerRun<'i> {
     layers: Vec<RunLayer>,
     inputs: &'i [LayerInput],
     /// GPU time of the height layers' gradients, where the device has timestamps.
-    pub(super) gpu: Option<Duration>,
+    pub(in crate::bake) gpu: Option<Duration>,
 }
 
 fn wrap_id(w: Wrap) -> u32 {
@@ -56,7 +56,7 @@ fn wrap_id(w: Wrap) -> u32 {
 impl<'i> LayerRun<'i> {
     /// Makes every layer's slopes (the plan's layers, in order, read as `inputs`) and creates
     /// their pipelines.
-    pub(super) fn new(gpu: &mut Gpu, plan: &BakePlan, inputs: &'i [LayerInput]) -> Result<Self> {
+    pub(in crate::bake) fn new(gpu: &mut Gpu, plan: &BakePlan, inputs: &'i [LayerInput]) -> Result<Self> {
         if inputs.len() != plan.layers.len() {
             return Err(Error::Internal(format!("{} layer(s) planned, {} read", plan.layers.len(), inputs.len())));
         }
@@ -111,7 +111,7 @@ impl<'i> LayerRun<'i> {
 
     /// Binds slot `slot`'s buffers to every layer's set of that slot: the slopes, its map, its
     /// mask (its map again where it has none: the shader never reads it).
-    pub(super) fn bind(&self, slot: usize, buffers: &SlotBuffers) -> Result<()> {
+    pub(in crate::bake) fn bind(&self, slot: usize, buffers: &SlotBuffers) -> Result<()> {
         let missing = |what: &str| Error::Internal(format!("a layered bake's slot has no {what} buffer"));
         let slopes = buffers.bound_role(BufferRole::Slopes).ok_or_else(|| missing("slopes"))?;
         for l in &self.layers {
@@ -125,7 +125,7 @@ impl<'i> LayerRun<'i> {
     }
 
     /// Copies the masks' texels of `tile` into the slot's mask buffers.
-    pub(super) fn upload(&self, buffers: &mut SlotBuffers, tile: &Tile, map_width: u32) -> Result<()> {
+    pub(in crate::bake) fn upload(&self, buffers: &mut SlotBuffers, tile: &Tile, map_width: u32) -> Result<()> {
         for (l, input) in self.layers.iter().zip(self.inputs) {
             let (Some(role), Some(mask)) = (l.mask, input.mask.as_ref()) else { continue };
             let buffer = buffers.host_role(role).ok_or_else(|| Error::Internal("a mask without its buffer".into()))?;
@@ -142,7 +142,7 @@ impl<'i> LayerRun<'i> {
 
     /// Records every layer's pass over `tile`, each after a barrier (the base's bake, or the
     /// layer before, wrote the slopes it reads).
-    pub(super) fn record(&self, passes: &PassPipelines, rec: &Recording<'_>, tile: &Tile) -> Result<()> {
+    pub(in crate::bake) fn record(&self, passes: &PassPipelines, rec: &Recording<'_>, tile: &Tile) -> Result<()> {
         let groups = [tile.width.div_ceil(WORKGROUP[0]), tile.height.div_ceil(WORKGROUP[1]), 1];
         for l in &self.layers {
             let push = layer::Push { width: tile.width, height: tile.height, origin_x: tile.x, origin_y: tile.y, ..l.push };

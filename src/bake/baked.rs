@@ -39,7 +39,7 @@ pub struct Baked {
     /// B_u and B_v, if asked for.
     pub derivatives: Option<Derivatives>,
     /// The texture outputs' bytes, for a chained plan.
-    pub chain: Vec<super::chain::ChainPiece>,
+    pub mips: Vec<crate::bake::mips::run::MipPiece>,
     /// Stage times.
     pub stats: BakeStats,
 }

@@ -3,10 +3,13 @@
 //! offset and nothing larger than a band is held; only a zstd-supercompressed KTX2, whose
 //! level sizes are known at the end, keeps its compressed levels in memory until then.
 
-use super::containers::{dds_header, ktx2_alignment, ktx2_head};
-use super::texture::{level_size, Container, TextureFormat};
-use super::AtomicFile;
 use crate::error::{Error, Result};
+use crate::io::texture::{
+    dds::dds_header,
+    ktx2::{ktx2_alignment, ktx2_head},
+};
+use crate::io::texture::{level_size, Container, TextureFormat};
+use crate::io::AtomicFile;
 use std::io::{Seek, SeekFrom, Write};
 
 /// What a texture file holds.

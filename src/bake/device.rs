@@ -1,11 +1,11 @@
 //! What every pass of a bake borrows: the device, its queue, the pipelines made so far, and the
-//! limits and shader shape bakes are planned with. [`super::Baker`] owns one; each pass (the
+//! limits and shader shape bakes are planned with. [`crate::bake::Baker`] owns one; each pass (the
 //! band loop, the mesh passes, the previews, the probe) is a type borrowing it.
 
-use super::options::BakerOptions;
-use super::passes::PassPipelines;
-use super::pipelines::{BakePipelines, Shape};
-use super::plan::{BakePlan, Packing};
+use crate::bake::options::BakerOptions;
+use crate::bake::passes::PassPipelines;
+use crate::bake::pipelines::{BakePipelines, Shape};
+use crate::bake::plan::{BakePlan, Packing};
 use crate::error::{Error, Result};
 use crate::vk::{Buffer, BufferSpec, Context, DeviceInfo, DeviceLimits, DeviceType, MemoryPath, Submitter};
 use crate::vocab::{BakeSettings, Outputs};
@@ -14,28 +14,28 @@ use crate::vocab::{BakeSettings, Outputs};
 const SMALL_MAP_TEXELS: u64 = 1 << 20;
 
 /// One Vulkan device and what bakes on it keep.
-pub(super) struct Gpu {
+pub(in crate::bake) struct Gpu {
     // Dropped in this order; each object also holds the device alive by itself.
-    pub(super) pipelines: BakePipelines,
-    pub(super) passes: PassPipelines,
-    pub(super) submitter: Submitter,
-    pub(super) ctx: Context,
+    pub(in crate::bake) pipelines: BakePipelines,
+    pub(in crate::bake) passes: PassPipelines,
+    pub(in crate::bake) submitter: Submitter,
+    pub(in crate::bake) ctx: Context,
     /// Forced tile side (tests and debugging).
-    pub(super) tile: Option<u32>,
+    pub(in crate::bake) tile: Option<u32>,
     /// The device's limits, the memory cap applied.
-    pub(super) limits: DeviceLimits,
+    pub(in crate::bake) limits: DeviceLimits,
     /// How the bake shader reads heights.
-    pub(super) shape: Shape,
+    pub(in crate::bake) shape: Shape,
     /// The shape for maps of at most [`SMALL_MAP_TEXELS`], where the device's default is
     /// not forced: one texel an invocation on CPU devices.
     small_shape: Option<Shape>,
     /// How the band loop's heights and results move (`vk::MemoryPath`).
-    pub(super) memory: MemoryPath,
+    pub(in crate::bake) memory: MemoryPath,
 }
 
 impl Gpu {
     /// Opens the device and chooses the shader shape.
-    pub(super) fn open(options: &BakerOptions) -> Result<Self> {
+    pub(in crate::bake) fn open(options: &BakerOptions) -> Result<Self> {
         let ctx = Context::new(options.validation, options.device)?;
         let memory = options.memory.unwrap_or(ctx.info().memory_path);
         let submitter = Submitter::new(&ctx, memory == MemoryPath::Staging)?;
@@ -82,12 +82,12 @@ impl Gpu {
     /// 4×2 block's unrolled code), which more than pays for its slower dispatch up to 1024²
     /// (measured: a 1024² bake 150 ms against 168, a 256² bake 5 ms less). The results are
     /// identical (every shape is tested bit-identical).
-    pub(super) fn shape_for(&self, plan: &BakePlan) -> Shape {
+    pub(in crate::bake) fn shape_for(&self, plan: &BakePlan) -> Shape {
         self.shape_for_texels(plan.width as u64 * plan.height as u64)
     }
 
     /// [`Gpu::shape_for`] for a map of `texels`.
-    pub(super) fn shape_for_texels(&self, texels: u64) -> Shape {
+    pub(in crate::bake) fn shape_for_texels(&self, texels: u64) -> Shape {
         match self.small_shape {
             Some(small) if texels <= SMALL_MAP_TEXELS => small,
             _ => self.shape,
@@ -95,12 +95,12 @@ impl Gpu {
     }
 
     /// The device.
-    pub(super) fn info(&self) -> &DeviceInfo {
+    pub(in crate::bake) fn info(&self) -> &DeviceInfo {
         self.ctx.info()
     }
 
     /// Texels each invocation of the bake shader computes.
-    pub(super) fn texels_per_invocation(&self) -> u32 {
+    pub(in crate::bake) fn texels_per_invocation(&self) -> u32 {
         match self.shape {
             Shape::Texels(n) | Shape::Block(n, _) => n,
             Shape::Shared => 1,
@@ -108,13 +108,20 @@ impl Gpu {
     }
 
     /// Plans a core bake on this device (see [`BakePlan::new`]).
-    pub(super) fn plan(&self, width: u32, height: u32, settings: &BakeSettings, outputs: Outputs, packing: Packing) -> Result<BakePlan> {
+    pub(in crate::bake) fn plan(
+        &self,
+        width: u32,
+        height: u32,
+        settings: &BakeSettings,
+        outputs: Outputs,
+        packing: Packing,
+    ) -> Result<BakePlan> {
         BakePlan::new(width, height, settings, outputs, packing, &self.limits, self.tile)
     }
 
     /// Allocates `specs` as one group, refusing first (naming the buffer) what exceeds one
     /// storage buffer's range or the bake's device memory; `what` says what the group is for.
-    pub(super) fn checked_group<const N: usize>(&self, specs: &[BufferSpec; N], what: &str) -> Result<[Buffer; N]> {
+    pub(in crate::bake) fn checked_group<const N: usize>(&self, specs: &[BufferSpec; N], what: &str) -> Result<[Buffer; N]> {
         let range = self.info().limits.max_storage_buffer_range;
         if let Some(s) = specs.iter().find(|s| s.size > range) {
             let reason = format!("one storage buffer holds at most {range} bytes on this device (maxStorageBufferRange); {what}");
@@ -130,7 +137,7 @@ impl Gpu {
     }
 
     /// The smallest memory block to allocate: a megabyte, or the memory cap if smaller.
-    pub(super) fn min_block(&self) -> u64 {
-        super::plan::MIN_BLOCK_BYTES.min(self.limits.memory_budget)
+    pub(in crate::bake) fn min_block(&self) -> u64 {
+        crate::bake::plan::MIN_BLOCK_BYTES.min(self.limits.memory_budget)
     }
 }

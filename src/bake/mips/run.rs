@@ -1,11 +1,11 @@
 //! The mip chain on the device: each band's levels made (`glsl/mip.comp`) and encoded
 //! (`glsl/encode.comp`) in the same submission as its bake, reading the bake's float normals
 //! where they lie; the level-t sums gathered on the host; and the last submission that makes
-//! and encodes the levels beyond (see `chain_plan.rs`). What comes back is bytes of files.
+//! and encodes the levels beyond (see `mips/plan.rs`). What comes back is bytes of files.
 
-use super::chain_plan::{ChainBands, ChainContent, Placed, Region, SUM_BYTES};
-use super::gpu::Gpu;
-use super::passes::{PassKey, PassPipelines, Shader};
+use crate::bake::device::Gpu;
+use crate::bake::mips::plan::{MipBands, MipContent, Placed, Region, SUM_BYTES};
+use crate::bake::passes::{PassKey, PassPipelines, Shader};
 use crate::error::{Error, Result};
 use crate::io::{HeightRows, TextureFormat};
 use crate::shaders::{encode, mip, Encode};
@@ -13,7 +13,7 @@ use crate::vk::{Buffer, BufferSpec, MemoryUse, Recording, SLOTS};
 
 /// Bytes of one output's level, from byte `offset` of that level.
 #[derive(Debug, Clone, PartialEq, Eq)]
-pub struct ChainPiece {
+pub struct MipPiece {
     /// Which encode (the job's texture outputs, in order).
     pub encode: usize,
     /// The level.
@@ -24,11 +24,11 @@ pub struct ChainPiece {
     pub bytes: Vec<u8>,
 }
 
-impl ChainPiece {
+impl MipPiece {
     /// The whole levels of one encode (of `format`, on a `width` × `height` map, `levels` of
     /// them) from its pieces; an error where a level did not get all its bytes.
     pub fn levels(
-        pieces: impl IntoIterator<Item = ChainPiece>,
+        pieces: impl IntoIterator<Item = MipPiece>,
         format: TextureFormat,
         (width, height): (u32, u32),
         levels: u32,
@@ -57,18 +57,18 @@ impl ChainPiece {
 }
 
 /// One slot's buffers.
-struct ChainSlot {
+struct MipSlot {
     sums: Buffer,
     out: Buffer,
     rough: Buffer,
 }
 
 /// A chain in progress over a bake's bands.
-pub(super) struct ChainRun<'c> {
-    bands: &'c ChainBands,
+pub(in crate::bake) struct MipRun<'c> {
+    bands: &'c MipBands,
     mip: PassKey,
     encodes: Vec<PassKey>,
-    slots: Vec<ChainSlot>,
+    slots: Vec<MipSlot>,
     /// Level t's sums over the whole map, gathered band by band (8 floats a texel).
     top: Vec<f32>,
     /// The artist's roughness map, read band by band.
@@ -76,7 +76,7 @@ pub(super) struct ChainRun<'c> {
 }
 
 /// The push constants of `glsl/encode.comp`.
-fn encode_push(bands: &ChainBands, r: &Region, word: u64) -> encode::Push {
+fn encode_push(bands: &MipBands, r: &Region, word: u64) -> encode::Push {
     encode::Push {
         map_w: bands.width,
         map_h: bands.height,
@@ -108,7 +108,7 @@ fn groups(items: u64) -> [u32; 3] {
 
 /// Invocations `glsl/encode.comp` needs for a region in `format`: a block, a word or a texel
 /// each.
-fn encode_items(p: &Placed, bands: &ChainBands) -> u64 {
+fn encode_items(p: &Placed, bands: &MipBands) -> u64 {
     let format = bands.plan.encodes[p.encode].format;
     let texels = p.region.w as u64 * p.region.h as u64;
     match format.block_bytes() {
@@ -118,16 +118,16 @@ fn encode_items(p: &Placed, bands: &ChainBands) -> u64 {
     }
 }
 
-impl<'c> ChainRun<'c> {
+impl<'c> MipRun<'c> {
     /// Makes the chain's pipelines and each slot's buffers.
-    pub(super) fn new(gpu: &mut Gpu, bands: &'c ChainBands, rough_in: Option<Box<dyn HeightRows + 'c>>) -> Result<Self> {
+    pub(in crate::bake) fn new(gpu: &mut Gpu, bands: &'c MipBands, rough_in: Option<Box<dyn HeightRows + 'c>>) -> Result<Self> {
         let plan = &bands.plan;
         let has_rough = u32::from(plan.rough_in);
         let mip = gpu.passes.ensure(&gpu.ctx, Shader::Mip, &[(mip::HAS_ROUGH_IN, has_rough)])?;
         let mut encodes = Vec::new();
         for e in &plan.encodes {
             let (format, snorm) = e.format.shader_ids();
-            let content = u32::from(e.content == ChainContent::Roughness);
+            let content = u32::from(e.content == MipContent::Roughness);
             let spec = [
                 (encode::HAS_ROUGH_IN, has_rough),
                 (encode::FORMAT, format),
@@ -146,15 +146,15 @@ impl<'c> ChainRun<'c> {
                 BufferSpec { size: rough_bytes, usage: MemoryUse::Upload, name: "roughness in" },
             ];
             let [sums, out, rough] = gpu.checked_group(&specs, "the mip chain's bands need it")?;
-            slots.push(ChainSlot { sums, out, rough });
+            slots.push(MipSlot { sums, out, rough });
         }
         let top_texels = bands.top_regions().first().map_or(0, |r| r.w as usize * r.h as usize);
-        Ok(ChainRun { bands, mip, encodes, slots, top: vec![0.0; top_texels * 8], rough_in })
+        Ok(MipRun { bands, mip, encodes, slots, top: vec![0.0; top_texels * 8], rough_in })
     }
 
     /// Points slot `slot`'s sets of the chain's pipelines at its buffers and the bake's
     /// `normals`.
-    pub(super) fn bind(&self, passes: &PassPipelines, slot: usize, normals: &Buffer) -> Result<()> {
+    pub(in crate::bake) fn bind(&self, passes: &PassPipelines, slot: usize, normals: &Buffer) -> Result<()> {
         let s = &self.slots[slot];
         for key in std::iter::once(&self.mip).chain(&self.encodes) {
             passes.get(key)?.bind_set(slot, &[normals, &s.sums, &s.out, &s.rough]);
@@ -163,7 +163,7 @@ impl<'c> ChainRun<'c> {
     }
 
     /// Fills slot `slot`'s roughness rows for the band of `rows` rows from `y`.
-    pub(super) fn upload(&mut self, slot: usize, rows: u32) -> Result<()> {
+    pub(in crate::bake) fn upload(&mut self, slot: usize, rows: u32) -> Result<()> {
         let Some(source) = self.rough_in.as_mut() else { return Ok(()) };
         let mut chunk = Vec::with_capacity(self.bands.width as usize * rows as usize);
         source.read_rows(rows, &mut chunk)?;
@@ -173,14 +173,14 @@ impl<'c> ChainRun<'c> {
     }
 
     /// Records the band's levels and encodes, after its bake (a barrier between each).
-    pub(super) fn record(&self, passes: &PassPipelines, rec: &Recording<'_>, y: u32, rows: u32) -> Result<()> {
+    pub(in crate::bake) fn record(&self, passes: &PassPipelines, rec: &Recording<'_>, y: u32, rows: u32) -> Result<()> {
         let regions = self.bands.regions(y, rows);
         record_levels(self.bands, passes, &self.mip, &self.encodes, rec, &regions, false)
     }
 
     /// Reads slot `slot`'s encoded band back as pieces, and keeps its level-t sums for the last
     /// submission.
-    pub(super) fn collect(&mut self, slot: usize, y: u32, rows: u32) -> Result<Vec<ChainPiece>> {
+    pub(in crate::bake) fn collect(&mut self, slot: usize, y: u32, rows: u32) -> Result<Vec<MipPiece>> {
         let regions = self.bands.regions(y, rows);
         let pieces = pieces(&self.bands.placed(&regions, false), &mut self.slots[slot].out)?;
         if !self.top.is_empty() {
@@ -196,7 +196,7 @@ impl<'c> ChainRun<'c> {
 
     /// The last submission: the levels beyond t from the gathered sums, encoded. Call after
     /// every band was collected and nothing is in flight.
-    pub(super) fn finish(&mut self, gpu: &mut Gpu) -> Result<Vec<ChainPiece>> {
+    pub(in crate::bake) fn finish(&mut self, gpu: &mut Gpu) -> Result<Vec<MipPiece>> {
         let regions = self.bands.top_regions();
         if regions.is_empty() {
             return Ok(Vec::new());
@@ -227,7 +227,7 @@ impl<'c> ChainRun<'c> {
 /// Records levels `regions[1..]` made from the level before each, then every placed encode.
 /// In the last submission (`top`) the first region is the gathered input, not encoded again.
 fn record_levels(
-    bands: &ChainBands,
+    bands: &MipBands,
     passes: &PassPipelines,
     mip: &PassKey,
     encodes: &[PassKey],
@@ -262,7 +262,7 @@ fn record_levels(
 }
 
 /// The placed pieces' bytes out of `out`.
-fn pieces(placed: &[Placed], out: &mut Buffer) -> Result<Vec<ChainPiece>> {
+fn pieces(placed: &[Placed], out: &mut Buffer) -> Result<Vec<MipPiece>> {
     let words = out.read_words()?;
     Ok(placed
         .iter()
@@ -271,24 +271,24 @@ fn pieces(placed: &[Placed], out: &mut Buffer) -> Result<Vec<ChainPiece>> {
             let n = p.bytes.div_ceil(4) as usize;
             let mut bytes: Vec<u8> = words[start..start + n].iter().flat_map(|w| w.to_le_bytes()).collect();
             bytes.truncate(p.bytes as usize);
-            ChainPiece { encode: p.encode, level: p.region.k, offset: p.offset, bytes }
+            MipPiece { encode: p.encode, level: p.region.k, offset: p.offset, bytes }
         })
         .collect())
 }
 
 /// The chain of a normal map already on the host (a mesh bake's): its rows uploaded band by
 /// band, each band made and encoded as a bake's would be.
-pub(super) fn chain_map(
+pub(in crate::bake) fn mips_of_map(
     gpu: &mut Gpu,
     normals: &crate::vocab::NormalMap,
-    plan: super::chain_plan::ChainPlan,
+    plan: crate::bake::mips::plan::MipPlan,
     rough_in: Option<Box<dyn HeightRows + '_>>,
-) -> Result<Vec<ChainPiece>> {
+) -> Result<Vec<MipPiece>> {
     let (w, h) = (normals.width, normals.height);
     let range = gpu.info().limits.max_storage_buffer_range;
-    let r = super::chain_plan::band_rows(w, h, 8, gpu.tile, |rows| w as u64 * rows * 12 <= range)?;
-    let bands = ChainBands::new(plan, w, h, r);
-    let mut run = ChainRun::new(gpu, &bands, rough_in)?;
+    let r = crate::bake::mips::plan::band_rows(w, h, 8, gpu.tile, |rows| w as u64 * rows * 12 <= range)?;
+    let bands = MipBands::new(plan, w, h, r);
+    let mut run = MipRun::new(gpu, &bands, rough_in)?;
     let max_rows = if h < 2 * r { h } else { 2 * r - 1 };
     let spec = [BufferSpec { size: w as u64 * max_rows as u64 * 12, usage: MemoryUse::Upload, name: "normals band" }];
     let [mut band] = gpu.checked_group(&spec, "the mip chain of a mesh bake needs it")?;

@@ -1,6 +1,12 @@
 //! Texture outputs (DDS, KTX2): the texel formats they carry, the size of every mip level, and
 //! the settings a job's texture outputs share. The bytes of each level are made on the device
-//! (`glsl/encode.comp`); `dds.rs` and `ktx2.rs` write the containers around them.
+//! (`glsl/encode.comp`); `dds.rs` and `ktx2.rs` write the containers' heads around them,
+//! `writer.rs` the files, and `roughness.rs` the roughness chain as EXR or PNG.
+
+pub mod dds;
+pub mod ktx2;
+pub mod roughness;
+pub mod writer;
 
 use crate::error::{Error, Result};
 use std::path::Path;

@@ -1,8 +1,8 @@
-//! A plan retiled for the mip chain ([`BakePlan::with_chain`]): bands of whole rows, R = 2^m
-//! of them, as `chain_plan.rs` needs.
+//! A plan retiled for the mip chain ([`BakePlan::with_mips`]): bands of whole rows, R = 2^m
+//! of them, as `plan.rs` needs.
 
-use super::chain_plan::{band_rows, ChainBands, ChainPlan, SUM_BYTES};
-use super::plan::{BakePlan, BufferRole, Rect, Tile, WORKGROUP};
+use crate::bake::mips::plan::{band_rows, MipBands, MipPlan, SUM_BYTES};
+use crate::bake::plan::{BakePlan, BufferRole, Rect, Tile, WORKGROUP};
 use crate::error::Result;
 
 impl BakePlan {
@@ -10,7 +10,7 @@ impl BakePlan {
     /// the rest), each within one storage buffer (`--tile` forces R from below; the preferred
     /// R keeps a band near the plan's own). `read_normals`: whether anything on the host reads
     /// the float normals, which otherwise stay on the device.
-    pub fn with_chain(mut self, chain: ChainPlan, read_normals: bool, limits: &crate::vk::DeviceLimits, tile: Option<u32>) -> Result<Self> {
+    pub fn with_mips(mut self, chain: MipPlan, read_normals: bool, limits: &crate::vk::DeviceLimits, tile: Option<u32>) -> Result<Self> {
         let (w, h) = (self.width, self.height);
         let halo = self.tiles.first().map_or(0, |t| t.halo);
         let sampled = !self.settings.uv.is_identity();
@@ -24,7 +24,7 @@ impl BakePlan {
                 (w as u64 + 2 * halo as u64) * (rows + 2 * halo as u64) * 4
             }
         };
-        let whole = super::layer_pass::check_whole(&self.layers, range, w, h)?;
+        let whole = crate::bake::layers::pass::check_whole(&self.layers, range, w, h)?;
         let fits = |rows: u64| {
             let texels = w as u64 * rows;
             input(rows) <= range
@@ -57,7 +57,7 @@ impl BakePlan {
         }
         self.tiles = tiles;
         self.read_normals = read_normals;
-        self.chain = Some(ChainBands::new(chain, w, h, r));
+        self.mips = Some(MipBands::new(chain, w, h, r));
         Ok(self)
     }
 }

@@ -13,7 +13,7 @@ use crate::io::texture::{level_size, TextureFormat};
 
 /// What an encode reads.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum ChainContent {
+pub enum MipContent {
     /// The normals.
     Normals,
     /// The roughness.
@@ -22,22 +22,22 @@ pub enum ChainContent {
 
 /// One output's bytes, every level.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub struct ChainEncode {
+pub struct MipEncode {
     /// Its texel format.
     pub format: TextureFormat,
     /// What it holds.
-    pub content: ChainContent,
+    pub content: MipContent,
     /// Levels it takes, from level 0.
     pub levels: u32,
 }
 
 /// The chain a job's texture outputs need.
 #[derive(Debug, Clone, PartialEq)]
-pub struct ChainPlan {
+pub struct MipPlan {
     /// Levels made, level 0 included (the most any encode takes).
     pub levels: u32,
     /// One per texture output, in the job's output order.
-    pub encodes: Vec<ChainEncode>,
+    pub encodes: Vec<MipEncode>,
     /// A level's normal is that of its mean slope.
     pub slope: bool,
     /// A roughness map feeds α₀.
@@ -85,9 +85,9 @@ pub struct Placed {
 
 /// The chain over a bake's bands.
 #[derive(Debug, Clone, PartialEq)]
-pub struct ChainBands {
+pub struct MipBands {
     /// What to make.
-    pub plan: ChainPlan,
+    pub plan: MipPlan,
     /// Map size.
     pub width: u32,
     /// Map size.
@@ -102,13 +102,13 @@ pub struct ChainBands {
     pub out_bytes: u64,
 }
 
-impl ChainBands {
+impl MipBands {
     /// The chain of `plan` over bands of `band_rows` (a power of two ≥ 8, unless one band is
     /// the whole map).
-    pub fn new(plan: ChainPlan, width: u32, height: u32, band_rows: u32) -> Self {
+    pub fn new(plan: MipPlan, width: u32, height: u32, band_rows: u32) -> Self {
         let single = height < 2 * band_rows;
         let in_band = if single { plan.levels - 1 } else { (band_rows.trailing_zeros() - 2).min(plan.levels - 1) };
-        let mut this = ChainBands { plan, width, height, band_rows, in_band, sums_bytes: 0, out_bytes: 0 };
+        let mut this = MipBands { plan, width, height, band_rows, in_band, sums_bytes: 0, out_bytes: 0 };
         let last = if single { 0 } else { (height / band_rows - 1) * band_rows };
         let regions = this.regions(last, height - last);
         this.sums_bytes = (regions.iter().map(|r| if r.k == 0 { 0 } else { r.w as u64 * r.h as u64 }).sum::<u64>() * SUM_BYTES).max(16);

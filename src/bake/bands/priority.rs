@@ -10,7 +10,7 @@ const CODEC_NICE: i32 = 19;
 
 /// Lowers the calling thread's priority to [`CODEC_NICE`] where `yield_cores` (best effort: a
 /// refusal changes nothing but the timing).
-pub(super) fn codec_thread(yield_cores: bool) {
+pub(in crate::bake) fn codec_thread(yield_cores: bool) {
     #[cfg(target_os = "linux")]
     if yield_cores {
         // SAFETY: plain syscalls on the calling thread (Linux gives each thread its own

@@ -1,7 +1,7 @@
 //! Bands: whole rows of results as the device hands them to the encoders, the sinks that consume
 //! them (one encoder per output file), and what the normals buffer packs for them.
 
-use super::plan::Packing;
+use crate::bake::plan::Packing;
 use crate::error::{Error, Result};
 use crate::io::{Content, SampleRows, Samples};
 use std::sync::Arc;
@@ -25,7 +25,7 @@ pub struct Band {
     pub derivatives: Option<Vec<f32>>,
     /// The texture outputs' bytes this band made (the last band also carries the levels made
     /// after every band).
-    pub chain: Vec<super::chain::ChainPiece>,
+    pub mips: Vec<crate::bake::mips::run::MipPiece>,
 }
 
 /// A band's normals, as an encoder's row chunk.

@@ -1,10 +1,10 @@
 //! Offscreen views of a mesh lit by its baked normal map (`glsl/mesh_view.comp`): the
 //! previews' lighting model (`math::shading`) on the mesh, orthographic or perspective.
 
-use super::gpu::Gpu;
-use super::mesh::{linear_groups, oct_pack, spans};
-use super::passes::Shader;
-use super::preview::{lit, Light, Preview};
+use crate::bake::device::Gpu;
+use crate::bake::mesh::{linear_groups, oct_pack, spans};
+use crate::bake::passes::Shader;
+use crate::bake::preview::{lit, Light, Preview};
 use crate::error::Result;
 use crate::math::mesh::Mesh;
 use crate::math::shading::PreviewSettings;
@@ -24,16 +24,16 @@ const SHADE: u32 = 2;
 pub use crate::math::mesh_view::{Camera, MeshView, Projection};
 
 /// The lit view of a mesh.
-pub(super) struct MeshPreview<'a> {
+pub(in crate::bake) struct MeshPreview<'a> {
     /// The device and what it keeps.
-    pub(super) gpu: &'a mut Gpu,
+    pub(in crate::bake) gpu: &'a mut Gpu,
 }
 
 impl MeshPreview<'_> {
     /// Renders `mesh` lit by `normals` (object space, or tangent space carried by the mesh's
     /// frames, `baked.green` applied), `s.size` pixels square, seen as `view` says; the map is
     /// sampled with `baked`'s edge rules.
-    pub(super) fn render(
+    pub(in crate::bake) fn render(
         &mut self,
         mesh: &Mesh,
         normals: &NormalMap,
@@ -75,7 +75,7 @@ impl MeshPreview<'_> {
         }
         for (dst, n) in map.as_u32_mut().iter_mut().zip(&normals.texels) {
             let zero = n.iter().all(|&v| v == 0.0);
-            *dst = if zero { super::mesh::EMPTY } else { oct_pack(*n) };
+            *dst = if zero { crate::bake::mesh::EMPTY } else { oct_pack(*n) };
         }
         depth.as_u32_mut().fill(u32::MAX);
         ids.as_u32_mut().fill(u32::MAX);

@@ -1,6 +1,6 @@
 //! A layered bake's plan and inputs (`crate::layer`): each layer's pass with the size of its
 //! map, what it holds on the device, and the host data it is read from. The device side is
-//! `layer_run.rs`; the math is `math::layers`.
+//! `run.rs`; the math is `math::layers`.
 
 use crate::error::{Error, Result};
 use crate::math::layers::LayerData;
@@ -37,7 +37,7 @@ impl LayerPass {
 }
 
 /// Bytes per output texel the layers add to each slot: the slopes, and one float per mask.
-pub(super) fn tile_bytes(layers: &[LayerPass]) -> u64 {
+pub(in crate::bake) fn tile_bytes(layers: &[LayerPass]) -> u64 {
     match layers.len() {
         0 => 0,
         _ => 8 + 4 * layers.iter().filter(|l| l.settings.masked).count() as u64,
@@ -46,7 +46,7 @@ pub(super) fn tile_bytes(layers: &[LayerPass]) -> u64 {
 
 /// The bytes the layers' maps hold together, each refused where one storage buffer of `range`
 /// bytes cannot hold it.
-pub(super) fn check_whole(layers: &[LayerPass], range: u64, width: u32, height: u32) -> Result<u64> {
+pub(in crate::bake) fn check_whole(layers: &[LayerPass], range: u64, width: u32, height: u32) -> Result<u64> {
     for (i, l) in layers.iter().enumerate() {
         if l.slope_bytes() > range {
             return Err(Error::TooLarge {

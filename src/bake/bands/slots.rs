@@ -2,21 +2,21 @@
 //! and reads, and on the staging path the device-local buffers the shader binds instead, with
 //! the copies between them.
 
-use super::plan::{BakePlan, BufferPlan, BufferRole};
+use crate::bake::plan::{BakePlan, BufferPlan, BufferRole};
 use crate::error::Result;
 use crate::vk::commands::Copy as BufferCopy;
 use crate::vk::{Buffer, BufferSpec, Context, MemoryUse};
 
 /// One submission slot's buffers: those the host fills and reads (heights first, in the plan's
 /// order) and, on the staging path, the device-local ones the shader binds instead.
-pub(super) struct SlotBuffers {
-    pub(super) host: Vec<(BufferRole, Buffer)>,
+pub(in crate::bake) struct SlotBuffers {
+    pub(in crate::bake) host: Vec<(BufferRole, Buffer)>,
     /// Empty on the mapped path.
     device: Vec<(BufferRole, Buffer)>,
 }
 
 impl SlotBuffers {
-    pub(super) fn new(ctx: &Context, plan: &BakePlan, staging: bool, min_block: u64) -> Result<Self> {
+    pub(in crate::bake) fn new(ctx: &Context, plan: &BakePlan, staging: bool, min_block: u64) -> Result<Self> {
         let spec = |b: &BufferPlan, usage| BufferSpec { size: b.bytes, usage, name: b.role.name() };
         let host_use = |role| if is_input(role) { MemoryUse::Upload } else { MemoryUse::Readback };
         // On the staging path, what the host never reads gets no staging buffer.
@@ -39,7 +39,7 @@ impl SlotBuffers {
     }
 
     /// What the shader binds.
-    pub(super) fn bound(&self) -> &[(BufferRole, Buffer)] {
+    pub(in crate::bake) fn bound(&self) -> &[(BufferRole, Buffer)] {
         if self.device.is_empty() {
             &self.host
         } else {
@@ -48,18 +48,18 @@ impl SlotBuffers {
     }
 
     /// The buffer of `role` the shader binds.
-    pub(super) fn bound_role(&self, role: BufferRole) -> Option<&Buffer> {
+    pub(in crate::bake) fn bound_role(&self, role: BufferRole) -> Option<&Buffer> {
         self.bound().iter().find(|(r, _)| *r == role).map(|(_, b)| b)
     }
 
     /// The buffer of `role` the host fills or reads.
-    pub(super) fn host_role(&mut self, role: BufferRole) -> Option<&mut Buffer> {
+    pub(in crate::bake) fn host_role(&mut self, role: BufferRole) -> Option<&mut Buffer> {
         self.host.iter_mut().find(|(r, _)| *r == role).map(|(_, b)| b)
     }
 
     /// The staging path's copies: the heights in, every result the host reads out (none on the
     /// mapped path).
-    pub(super) fn copies(&self) -> (Vec<BufferCopy<'_>>, Vec<BufferCopy<'_>>) {
+    pub(in crate::bake) fn copies(&self) -> (Vec<BufferCopy<'_>>, Vec<BufferCopy<'_>>) {
         let (mut upload, mut readback) = (Vec::new(), Vec::new());
         for (role, host) in self.host.iter().filter(|_| !self.device.is_empty()) {
             let Some((_, device)) = self.device.iter().find(|(r, _)| r == role) else { continue };

@@ -8,17 +8,22 @@
 //!                           rows for wrap)     fences: one fills while one runs)          output)
 //! ```
 
-use super::band::{Band, BandDerivatives, BandNormals, BandSink};
-use super::chain::ChainRun;
-use super::gpu::Gpu;
-use super::layer_pass::LayerInput;
-use super::layer_run::LayerRun;
-use super::pipelines::PipelineKey;
-use super::plan::{BakePlan, BufferRole, Packing, Tile, WORKGROUP};
-use super::push::{FramePush, Push, ShaderScales};
-use super::results::{BakeStats, Baked};
-use super::slots::SlotBuffers;
-use super::window::{edge_rows, gather, rows_needed, scatter, Window};
+pub mod band;
+pub(crate) mod priority;
+pub(crate) mod slots;
+pub(crate) mod window;
+
+use crate::bake::baked::{BakeStats, Baked};
+use crate::bake::bands::band::{Band, BandDerivatives, BandNormals, BandSink};
+use crate::bake::bands::slots::SlotBuffers;
+use crate::bake::bands::window::{edge_rows, gather, rows_needed, scatter, Window};
+use crate::bake::device::Gpu;
+use crate::bake::layers::pass::LayerInput;
+use crate::bake::layers::run::LayerRun;
+use crate::bake::mips::run::MipRun;
+use crate::bake::pipelines::PipelineKey;
+use crate::bake::plan::{BakePlan, BufferRole, Packing, Tile, WORKGROUP};
+use crate::bake::push::{FramePush, Push, ShaderScales};
 use crate::error::{Error, Result};
 use crate::io::FieldRows;
 use crate::io::HeightRows;
@@ -47,16 +52,16 @@ impl From<Error> for Halt {
 const QUEUE: usize = 2;
 
 /// The band loop of every core bake.
-pub(super) struct BandPipeline<'a> {
+pub(in crate::bake) struct BandPipeline<'a> {
     /// The device and what it keeps.
-    pub(super) gpu: &'a mut Gpu,
+    pub(in crate::bake) gpu: &'a mut Gpu,
 }
 
 impl BandPipeline<'_> {
     /// Bakes `source` by `plan`, band by band, handing every band of results to each sink.
     /// Returns the stage times; the sinks' own results stay with them.
     /// `rough_in` is the artist's roughness map a chained plan reads beside the heights.
-    pub(super) fn run(
+    pub(in crate::bake) fn run(
         &mut self,
         source: &mut dyn HeightRows,
         plan: &BakePlan,
@@ -100,9 +105,9 @@ impl BandPipeline<'_> {
             self.bind(slot, &buffers, keys, layer_run.as_ref())?;
             slots.push(buffers);
         }
-        let mut chain = match &plan.chain {
+        let mut chain = match &plan.mips {
             Some(bands) => {
-                let run = ChainRun::new(self.gpu, bands, rough_in)?;
+                let run = MipRun::new(self.gpu, bands, rough_in)?;
                 for (slot, buffers) in slots.iter().enumerate() {
                     let normals = buffers
                         .bound()
@@ -129,7 +134,7 @@ impl BandPipeline<'_> {
             // The decoder: chunks of rows, in order, until the map ends or the bake stops.
             let (rows_tx, rows_rx) = sync_channel::<Result<Vec<f32>>>(QUEUE);
             let decoder = scope.spawn(move || {
-                super::cores::codec_thread(yield_cores);
+                crate::bake::bands::priority::codec_thread(yield_cores);
                 let mut read = 0u32;
                 while read < plan.height {
                     let mut chunk = Vec::with_capacity(band_rows as usize * w);
@@ -147,7 +152,7 @@ impl BandPipeline<'_> {
                 let (tx, rx): (SyncSender<Arc<Band>>, Receiver<Arc<Band>>) = sync_channel(QUEUE);
                 senders.push(tx);
                 encoders.push(scope.spawn(move || {
-                    super::cores::codec_thread(yield_cores);
+                    crate::bake::bands::priority::codec_thread(yield_cores);
                     sink(&mut rx.into_iter())
                 }));
             }
@@ -169,7 +174,7 @@ impl BandPipeline<'_> {
                 (Ok(Some(mut last)), Some(chain)) => {
                     let t = Instant::now();
                     let sent = chain.finish(self.gpu).map_err(Halt::Failed).and_then(|pieces| {
-                        last.chain.extend(pieces);
+                        last.mips.extend(pieces);
                         let last = Arc::new(last);
                         match senders.iter().all(|tx| tx.send(last.clone()).is_ok()) {
                             true => Ok(()),
@@ -237,7 +242,7 @@ impl BandPipeline<'_> {
 
     /// Runs `plan` on `field`, keeping the whole result in memory (the band loop with sinks
     /// that collect the bands).
-    pub(super) fn collect(
+    pub(in crate::bake) fn collect(
         &mut self,
         field: &HeightField,
         plan: &BakePlan,
@@ -255,7 +260,7 @@ impl BandPipeline<'_> {
         // Collected straight into texels: the whole map exists once, not as floats and again.
         let mut normals: Option<Vec<[f32; 3]>> = (plan.variant.normals() && plan.read_normals).then(|| Vec::with_capacity(texels));
         let mut derivatives: Option<Vec<[f32; 2]>> = plan.variant.derivatives().then(|| Vec::with_capacity(texels));
-        let mut chain: Vec<super::chain::ChainPiece> = Vec::new();
+        let mut chain: Vec<crate::bake::mips::run::MipPiece> = Vec::new();
         let mut sinks: Vec<BandSink<'_>> = Vec::new();
         if let Some(out) = normals.as_mut() {
             sinks.push(Box::new(move |bands: &mut dyn Iterator<Item = Arc<Band>>| {
@@ -269,10 +274,10 @@ impl BandPipeline<'_> {
                 Ok(())
             }));
         }
-        if plan.chain.is_some() {
+        if plan.mips.is_some() {
             let out = &mut chain;
             sinks.push(Box::new(move |bands: &mut dyn Iterator<Item = Arc<Band>>| {
-                bands.for_each(|b| out.extend(b.chain.iter().cloned()));
+                bands.for_each(|b| out.extend(b.mips.iter().cloned()));
                 Ok(())
             }));
         }
@@ -281,7 +286,7 @@ impl BandPipeline<'_> {
         Ok(Baked {
             normals: normals.map(|texels| NormalMap { width, height, texels }),
             derivatives: derivatives.map(|texels| Derivatives { width, height, texels }),
-            chain,
+            mips: chain,
             stats,
         })
     }
@@ -300,7 +305,7 @@ impl BandPipeline<'_> {
         senders: &[SyncSender<Arc<Band>>],
         keep: usize,
         stats: &mut BakeStats,
-        chain: &mut Option<ChainRun<'_>>,
+        chain: &mut Option<MipRun<'_>>,
         ((key, last_key), layers): ((PipelineKey, Option<PipelineKey>), Option<&LayerRun<'_>>),
     ) -> std::result::Result<Option<Band>, Halt> {
         let s = &plan.settings;
@@ -321,7 +326,7 @@ impl BandPipeline<'_> {
                           tile: &Tile,
                           band: &mut Option<Band>,
                           stats: &mut BakeStats,
-                          chain: &mut Option<ChainRun<'_>>,
+                          chain: &mut Option<MipRun<'_>>,
                           held: &mut Option<Band>|
          -> std::result::Result<(), Halt> {
             let t0 = Instant::now();
@@ -342,11 +347,11 @@ impl BandPipeline<'_> {
                     packed: (normals && packed).then(|| vec![0; plan.packing.words() as usize * n]),
                     packing: plan.packing,
                     derivatives: plan.variant.derivatives().then(|| vec![0.0; 2 * n]),
-                    chain: Vec::new(),
+                    mips: Vec::new(),
                 }
             });
             if let Some(chain) = chain.as_mut() {
-                b.chain.extend(chain.collect(slot, tile.y, tile.height)?);
+                b.mips.extend(chain.collect(slot, tile.y, tile.height)?);
             }
             for (role, buf) in slots[slot].host.iter_mut() {
                 match role {

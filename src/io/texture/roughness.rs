@@ -1,9 +1,9 @@
 //! The roughness chain as OpenEXR (one channel `Y`, f32, every level as an EXR mip map, sizes
 //! rounded down like the chain's) or as a 16-bit gray PNG of level 0. DDS and KTX2 roughness
-//! goes through [`super::TextureWriter`] like the normals.
+//! goes through [`crate::io::TextureWriter`] like the normals.
 
-use super::AtomicFile;
 use crate::error::{Error as BakeError, Result};
+use crate::io::AtomicFile;
 
 /// One level: width, height, values row-major.
 pub type Level = (u32, u32, Vec<f32>);

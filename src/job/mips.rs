@@ -3,33 +3,33 @@
 //! band as a bake streams ([`chained_sinks`]) or from memory.
 
 use super::resolve::Job;
-use crate::bake::{Band, BandSink, ChainContent, ChainEncode, ChainPiece, ChainPlan};
+use crate::bake::{Band, BandSink, MipContent, MipEncode, MipPiece, MipPlan};
 use crate::error::{Error, Result};
-use crate::io::roughness_file::{write_roughness_exr, write_roughness_png};
+use crate::io::texture::roughness::{write_roughness_exr, write_roughness_png};
 use crate::io::texture::{full_chain, level_size};
 use crate::io::{AtomicFile, Container, Content, HeightRows, MipNormals, TextureFormat, TextureLayout, TextureWriter};
 use std::sync::Arc;
 
 /// The chain of a `width` × `height` map for `job`'s chained outputs, one encode each in
 /// output order; `None` when it has none.
-pub fn chain_plan(job: &Job, width: u32, height: u32) -> Option<ChainPlan> {
+pub fn mip_plan(job: &Job, width: u32, height: u32) -> Option<MipPlan> {
     let t = job.texture.as_ref()?;
     let levels = t.levels(width, height);
-    let encode = |format, content, levels| ChainEncode { format, content, levels };
-    let encodes: Vec<ChainEncode> = job
+    let encode = |format, content, levels| MipEncode { format, content, levels };
+    let encodes: Vec<MipEncode> = job
         .outputs
         .iter()
         .filter_map(|o| match o.content {
-            Content::NormalDds | Content::NormalKtx2 => Some(encode(t.format, ChainContent::Normals, levels)),
-            Content::RoughnessDds | Content::RoughnessKtx2 => Some(encode(TextureFormat::Bc4, ChainContent::Roughness, levels)),
+            Content::NormalDds | Content::NormalKtx2 => Some(encode(t.format, MipContent::Normals, levels)),
+            Content::RoughnessDds | Content::RoughnessKtx2 => Some(encode(TextureFormat::Bc4, MipContent::Roughness, levels)),
             // An EXR mip map is always the full chain.
-            Content::RoughnessExr => Some(encode(TextureFormat::R32f, ChainContent::Roughness, full_chain(width, height))),
-            Content::RoughnessPng => Some(encode(TextureFormat::R32f, ChainContent::Roughness, 1)),
+            Content::RoughnessExr => Some(encode(TextureFormat::R32f, MipContent::Roughness, full_chain(width, height))),
+            Content::RoughnessPng => Some(encode(TextureFormat::R32f, MipContent::Roughness, 1)),
             _ => None,
         })
         .collect();
     let most = encodes.iter().map(|e| e.levels).max()?;
-    Some(ChainPlan {
+    Some(MipPlan {
         levels: most,
         encodes,
         slope: t.mip_normals == MipNormals::Slope,
@@ -59,9 +59,9 @@ pub fn write_chained(
     file: &mut AtomicFile,
     job: &Job,
     content: Content,
-    encode: &ChainEncode,
+    encode: &MipEncode,
     (width, height): (u32, u32),
-    pieces: impl Iterator<Item = ChainPiece>,
+    pieces: impl Iterator<Item = MipPiece>,
 ) -> Result<()> {
     let t = job.texture.as_ref().ok_or_else(|| Error::Internal("a texture output without texture settings".into()))?;
     if let Some(container) = content.container() {
@@ -74,7 +74,7 @@ pub fn write_chained(
         return writer.finish();
     }
     // The roughness as floats, level by level.
-    let levels: Vec<(u32, u32, Vec<f32>)> = ChainPiece::levels(pieces, encode.format, (width, height), encode.levels)?
+    let levels: Vec<(u32, u32, Vec<f32>)> = MipPiece::levels(pieces, encode.format, (width, height), encode.levels)?
         .into_iter()
         .enumerate()
         .map(|(k, bytes)| {
@@ -97,7 +97,7 @@ pub fn write_chained(
 pub fn chained_sinks<'a>(
     files: Vec<(&'a mut AtomicFile, Content)>,
     job: &'a Job,
-    chain: &'a ChainPlan,
+    chain: &'a MipPlan,
     size: (u32, u32),
 ) -> Vec<BandSink<'a>> {
     files
@@ -106,7 +106,7 @@ pub fn chained_sinks<'a>(
         .enumerate()
         .map(|(e, ((file, content), encode))| -> BandSink<'a> {
             Box::new(move |bands: &mut dyn Iterator<Item = Arc<Band>>| {
-                let pieces = bands.flat_map(move |b| b.chain.iter().filter(|p| p.encode == e).cloned().collect::<Vec<_>>());
+                let pieces = bands.flat_map(move |b| b.mips.iter().filter(|p| p.encode == e).cloned().collect::<Vec<_>>());
                 write_chained(file, job, content, encode, size, pieces)
             })
         })
