@@ -4,7 +4,7 @@
 
 mod common;
 
-use bumpbake::bake::{LayerField, LayerInput, Packing};
+use bumpbake::bake::{LayerField, LayerInput, Request};
 use bumpbake::math::layers::{apply_layers, normal_slopes, ReferenceLayer};
 use bumpbake::math::reference;
 use bumpbake::{BakeSettings, Baked, Baker, HeightField, Outputs, SampleDepth, Scale, UvTransform, Wrap};
@@ -33,10 +33,8 @@ fn bake_layered(
     layers: &[(LayerSettings, LayerInput)],
     outputs: Outputs,
 ) -> Baked {
-    let passes = layers.iter().map(|(l, i)| i.pass(*l)).collect();
-    let plan = baker.plan_layered((base.width(), base.height()), s, outputs, Packing::F32, passes).unwrap();
-    let inputs: Vec<LayerInput> = layers.iter().map(|(_, i)| i.clone()).collect();
-    let baked = baker.run_chained(base, &plan, None, &inputs).unwrap();
+    let inputs: Vec<LayerInput> = layers.iter().map(|(l, i)| LayerInput { settings: *l, ..i.clone() }).collect();
+    let baked = baker.bake_request(base, Request { layers: &inputs, ..Request::new(base, *s, outputs) }).unwrap();
     assert_no_validation_messages(baker);
     baked
 }
@@ -67,7 +65,7 @@ fn errors(baked: &Baked, want: &(Vec<[f64; 2]>, Vec<[f64; 3]>)) -> (f64, f64) {
 }
 
 fn heights(field: HeightField) -> LayerInput {
-    LayerInput { data: LayerField::Heights(field), mask: None }
+    LayerInput { settings: LayerSettings::default(), data: LayerField::Heights(field), mask: None }
 }
 
 fn height_layer(strength: f64) -> LayerSettings {
@@ -147,14 +145,14 @@ fn a_masked_layer_matches_the_reference_and_scales_slopes_not_heights() {
     let mask: Vec<f32> = (0..100 * 70).map(|i| if (i % 100) < 60 { 1.0 } else { ((i / 100) as f32 / 69.0).powi(2) }).collect();
     let layer =
         LayerSettings { scale: [5.0, 5.0], masked: true, wrap_u: Wrap::Mirror, kernel: bumpbake::Kernel::Central4, ..Default::default() };
-    let layers = [(layer, LayerInput { data: LayerField::Heights(detail), mask: Some(mask.clone()) })];
+    let layers = [(layer, LayerInput { settings: LayerSettings::default(), data: LayerField::Heights(detail), mask: Some(mask.clone()) })];
     let got = bake_layered(&mut baker, &base, &s, &layers, Outputs::ALL);
     let (de, ae) = errors(&got, &reference(&base, &s, &layers));
     eprintln!("mask (40² tiles, central4, mirror): derivative error {de:.2e}, normal {ae:.2e}°");
     assert!(de < 1e-5 && ae < 1e-3, "{de} {ae}");
     // Where the mask is 0 the base alone remains, bit for bit.
     let zero_mask = vec![0.0; 100 * 70];
-    let off = [(layer, LayerInput { data: layers[0].1.data.clone(), mask: Some(zero_mask) })];
+    let off = [(layer, LayerInput { settings: LayerSettings::default(), data: layers[0].1.data.clone(), mask: Some(zero_mask) })];
     let masked_out = bake_layered(&mut baker, &base, &s, &off, Outputs::ALL);
     let alone = baker.bake(&base, &s, Outputs::ALL).unwrap();
     assert_eq!(masked_out.derivatives.unwrap().texels, alone.derivatives.unwrap().texels);
@@ -163,7 +161,11 @@ fn a_masked_layer_matches_the_reference_and_scales_slopes_not_heights() {
 /// A baked tangent-space normal map read as a layer: its slopes as the loader makes them.
 fn normal_layer(normals: &bumpbake::NormalMap) -> LayerInput {
     let slopes = normals.texels.iter().map(|n| normal_slopes(*n)).collect();
-    LayerInput { data: LayerField::Slopes { width: normals.width, height: normals.height, slopes }, mask: None }
+    LayerInput {
+        settings: LayerSettings::default(),
+        data: LayerField::Slopes { width: normals.width, height: normals.height, slopes },
+        mask: None,
+    }
 }
 
 #[test]
@@ -337,7 +339,7 @@ fn a_job_without_layers_runs_one_pass_and_writes_todays_bytes() {
     let plan = bumpbake::job::JobPlan::new(&job).unwrap();
     assert_eq!(plan.passes.len(), 1, "{plan}");
     let Some(baker) = common::baker() else { return };
-    let bake_plan = plan.bake_plan(&baker, &job, (256, 256), &[], plan.packing).unwrap();
+    let bake_plan = baker.plan(&plan.request(&job, (256, 256), &[], plan.packing, false).unwrap()).unwrap();
     assert!(bake_plan.layers.is_empty());
     assert!(bake_plan.buffers.iter().all(|b| !matches!(b.role, bumpbake::bake::BufferRole::Slopes | bumpbake::bake::BufferRole::Mask(_))));
     // The bytes the release before layers wrote for the bundled example on lavapipe (BLAKE3,
@@ -392,8 +394,7 @@ fn a_mesh_bakes_the_summed_slopes_through_its_frames() {
             ..Default::default()
         };
         let input = heights(detail.clone());
-        let got =
-            baker.bake_mesh_layered(&base, &settings, &loaded.mesh, &job, vec![input.pass(layer)], std::slice::from_ref(&input)).unwrap();
+        let got = baker.bake_mesh(&base, &settings, &loaded.mesh, &job, &[LayerInput { settings: layer, ..input.clone() }]).unwrap();
         assert_no_validation_messages(&baker);
         let core = BakeSettings { scale: job.core_scale(), ..settings };
         let refs = [ReferenceLayer { settings: layer, data: input.as_data(), mask: None }];

@@ -73,7 +73,7 @@ fn sphere_error(segments: u32, rings: u32, tangents: bool, dir: &std::path::Path
     let loaded = load_mesh(&path).unwrap();
     assert_eq!(loaded.generated_tangents, !tangents);
     let job = MeshJob { scale: MeshScale::HeightRange(range), padding: 4, object_space: true };
-    let got = baker.bake_mesh(&field, &flat(Kernel::Sobel, Wrap::Repeat, Wrap::Clamp, 1.0), &loaded.mesh, &job).unwrap();
+    let got = baker.bake_mesh(&field, &flat(Kernel::Sobel, Wrap::Repeat, Wrap::Clamp, 1.0), &loaded.mesh, &job, &[]).unwrap();
     assert_no_validation_messages(&baker);
     let (mut worst, mut sum, mut n) = (0f64, 0f64, 0);
     for r in 0..h {
@@ -123,7 +123,7 @@ fn against_reference(path: &std::path::Path, w: u32, h: u32, settings: &BakeSett
     let Some(mut baker) = baker() else { return };
     let loaded = load_mesh(path).unwrap();
     let field = waves(w, h);
-    let got = baker.bake_mesh(&field, settings, &loaded.mesh, &job).unwrap();
+    let got = baker.bake_mesh(&field, settings, &loaded.mesh, &job, &[]).unwrap();
     assert_no_validation_messages(&baker);
     let core_settings = if job.object_space { BakeSettings { scale: Scale::strength(1.0), ..*settings } } else { *settings };
     let core = reference::bake(&field, &core_settings);
@@ -211,10 +211,10 @@ fn object_space_converted_back_with_the_frames_is_the_tangent_bake() {
     let field = globe(w, h);
     let settings = flat(Kernel::Sobel, Wrap::Repeat, Wrap::Clamp, 3.0);
     let object = baker
-        .bake_mesh(&field, &settings, &loaded.mesh, &MeshJob { scale: MeshScale::Strength(3.0), padding: 0, object_space: true })
+        .bake_mesh(&field, &settings, &loaded.mesh, &MeshJob { scale: MeshScale::Strength(3.0), padding: 0, object_space: true }, &[])
         .unwrap();
     let tangent = baker
-        .bake_mesh(&field, &settings, &loaded.mesh, &MeshJob { scale: MeshScale::Strength(3.0), padding: 0, object_space: false })
+        .bake_mesh(&field, &settings, &loaded.mesh, &MeshJob { scale: MeshScale::Strength(3.0), padding: 0, object_space: false }, &[])
         .unwrap();
     let core = baker.bake(&field, &settings, Outputs::NORMALS).unwrap().normals.unwrap();
     assert_no_validation_messages(&baker);
@@ -263,6 +263,7 @@ fn shared_edges_through_texel_centres_leave_no_cracks_or_double_coverage() {
             &flat(Kernel::Sobel, Wrap::Clamp, Wrap::Clamp, 1.0),
             &mesh,
             &MeshJob { scale: MeshScale::Strength(1.0), padding: 0, object_space: true },
+            &[],
         )
         .unwrap();
     assert_no_validation_messages(&baker);
@@ -297,6 +298,7 @@ fn shared_edges_through_texel_centres_leave_no_cracks_or_double_coverage() {
             &flat(Kernel::Sobel, Wrap::Clamp, Wrap::Clamp, 1.0),
             &quad,
             &MeshJob { scale: MeshScale::Strength(1.0), padding: 0, object_space: false },
+            &[],
         )
         .unwrap();
     assert_eq!((got.covered, got.overlap_texels), ((w * h) as u64, 0));
@@ -320,6 +322,7 @@ fn overlapping_islands_are_counted_and_the_first_triangle_wins() {
             &flat(Kernel::Sobel, Wrap::Clamp, Wrap::Clamp, 1.0),
             &mesh,
             &MeshJob { scale: MeshScale::Strength(1.0), padding: 2, object_space: true },
+            &[],
         )
         .unwrap();
     // The overlap is u ∈ [0.35, 0.6]: 10 columns × 20 rows.
@@ -370,6 +373,7 @@ fn every_mesh_node_and_triangle_primitive_of_a_gltf_is_baked() {
             &flat(Kernel::Sobel, Wrap::Clamp, Wrap::Clamp, 1.0),
             &loaded.mesh,
             &MeshJob { scale: MeshScale::Strength(1.0), padding: 0, object_space: true },
+            &[],
         )
         .unwrap();
     // Three 15×15-texel squares, none overlapping.
@@ -393,11 +397,11 @@ fn uvs_outside_the_unit_square_wrap_under_repeat_and_clip_under_clamp() {
     let mesh = load_mesh(&save(tmp.path(), "outside.gltf", &m, Write::default())).unwrap().mesh;
     let (w, h) = (20, 20);
     let job = MeshJob { scale: MeshScale::Strength(1.0), padding: 0, object_space: true };
-    let repeat = baker.bake_mesh(&waves(w, h), &flat(Kernel::Sobel, Wrap::Repeat, Wrap::Repeat, 1.0), &mesh, &job).unwrap();
+    let repeat = baker.bake_mesh(&waves(w, h), &flat(Kernel::Sobel, Wrap::Repeat, Wrap::Repeat, 1.0), &mesh, &job, &[]).unwrap();
     // u 0.1…0.4 → columns 2…7; v 0.1…0.4 → rows 12…17 (v up).
     assert_eq!(repeat.covered, 36);
     assert!(repeat.ids[(14 * w + 4) as usize] != Coverage::NONE);
-    let clamp = baker.bake_mesh(&waves(w, h), &flat(Kernel::Sobel, Wrap::Clamp, Wrap::Clamp, 1.0), &mesh, &job).unwrap();
+    let clamp = baker.bake_mesh(&waves(w, h), &flat(Kernel::Sobel, Wrap::Clamp, Wrap::Clamp, 1.0), &mesh, &job, &[]).unwrap();
     assert_eq!(clamp.covered, 0);
     assert_no_validation_messages(&baker);
 }
@@ -575,7 +579,7 @@ fn the_mesh_preview_matches_its_cpu_reference() {
         let (w, h) = (128, 64);
         let settings = BakeSettings { green: bumpbake::Green::Down, ..flat(Kernel::Sobel, wrap_u, Wrap::Clamp, 4.0) };
         let baked = baker
-            .bake_mesh(&globe(w, h), &settings, &loaded.mesh, &MeshJob { scale: MeshScale::Strength(4.0), padding: 4, object_space })
+            .bake_mesh(&globe(w, h), &settings, &loaded.mesh, &MeshJob { scale: MeshScale::Strength(4.0), padding: 4, object_space }, &[])
             .unwrap();
         let s = PreviewSettings { size: 160, ..PreviewSettings::default() };
         let view = MeshView { projection, from };

@@ -7,15 +7,16 @@ use crate::bake::baked::{BakeStats, Baked};
 use crate::bake::bands::band::BandSink;
 use crate::bake::bands::BandPipeline;
 use crate::bake::device::Gpu;
-use crate::bake::layers::pass::{LayerInput, LayerPass};
+use crate::bake::layers::pass::LayerInput;
 use crate::bake::mesh::preview::{MeshPreview, MeshView};
 use crate::bake::mesh::{MeshBaked, MeshJob, MeshPasses};
 use crate::bake::mips::plan::MipPlan;
 use crate::bake::mips::run::MipPiece;
 use crate::bake::options::BakerOptions;
 use crate::bake::pipelines::Shape;
-use crate::bake::plan::{BakePlan, Packing};
+use crate::bake::plan::BakePlan;
 use crate::bake::preview::{Preview, Previews};
+use crate::bake::request::Request;
 use crate::error::Result;
 use crate::io::HeightRows;
 use crate::math::mesh::Mesh;
@@ -90,64 +91,53 @@ impl Baker {
         self.gpu.ctx.validation_enabled()
     }
 
-    /// Plans a bake of a `width` × `height` map on this baker's device, creating nothing; its
-    /// normals buffer holds `packing`.
-    pub fn plan(&self, width: u32, height: u32, settings: &BakeSettings, outputs: Outputs, packing: Packing) -> Result<BakePlan> {
-        self.gpu.plan(width, height, settings, outputs, packing)
+    /// Plans `request` on this baker's device, creating nothing: its tiles and buffers within
+    /// the device's limits, its layers' passes, and its mip chain's bands. `bake --timings` and
+    /// the job's report read this plan; [`Baker::run`] and [`Baker::stream`] run it.
+    pub fn plan(&self, request: &Request<'_>) -> Result<BakePlan> {
+        let layers = request.layers.iter().map(LayerInput::pass).collect();
+        let (limits, tile) = (&self.gpu.limits, self.gpu.tile);
+        let plan =
+            BakePlan::layered(request.width, request.height, &request.settings, request.outputs, request.packing, layers, limits, tile)?;
+        match &request.mips {
+            // The chain reads the roughness map exactly where the request gives one.
+            Some(mips) => {
+                plan.with_mips(MipPlan { rough_in: request.roughness.is_some(), ..mips.clone() }, request.read_normals, limits, tile)
+            }
+            None => Ok(plan),
+        }
     }
 
-    /// [`Baker::plan`] with `layers` added to the base's slopes ([`BakePlan::layered`]).
-    pub fn plan_layered(
-        &self,
-        (width, height): (u32, u32),
-        settings: &BakeSettings,
-        outputs: Outputs,
-        packing: Packing,
-        layers: Vec<LayerPass>,
-    ) -> Result<BakePlan> {
-        BakePlan::layered(width, height, settings, outputs, packing, layers, &self.gpu.limits, self.gpu.tile)
-    }
-
-    /// Plans and runs a bake of `field`, keeping the results in memory.
+    /// Plans and runs the plain bake of `field` ([`Request::new`]), keeping the results in
+    /// memory.
     pub fn bake(&mut self, field: &HeightField, settings: &BakeSettings, outputs: Outputs) -> Result<Baked> {
-        let plan = self.plan(field.width(), field.height(), settings, outputs, Packing::F32)?;
-        self.run(field, &plan)
+        self.bake_request(field, Request::new(field, *settings, outputs))
     }
 
-    /// `plan` retiled to carry `chain` on its bands ([`BakePlan::with_mips`]) on this device.
-    pub fn plan_mips(&self, plan: BakePlan, chain: MipPlan, read_normals: bool) -> Result<BakePlan> {
-        plan.with_mips(chain, read_normals, &self.gpu.limits, self.gpu.tile)
+    /// Plans and runs `request` on `field`, keeping the results in memory: one call for a bake
+    /// with layers, a mip chain and its roughness.
+    pub fn bake_request(&mut self, field: &HeightField, request: Request<'_>) -> Result<Baked> {
+        let plan = self.plan(&request)?;
+        self.run(field, &plan, request)
     }
 
-    /// Runs a plan made for `field` by [`Baker::plan`], keeping the whole result in memory.
-    pub fn run(&mut self, field: &HeightField, plan: &BakePlan) -> Result<Baked> {
-        self.run_chained(field, plan, None, &[])
+    /// Runs a plan [`Baker::plan`] made of `request` on `field`, keeping the whole result in
+    /// memory.
+    pub fn run(&mut self, field: &HeightField, plan: &BakePlan, request: Request<'_>) -> Result<Baked> {
+        BandPipeline { gpu: &mut self.gpu }.collect(field, plan, request.roughness, request.layers)
     }
 
-    /// [`Baker::run`] with the roughness map a chained plan reads beside the heights, and the
-    /// layers a layered plan adds (in its order).
-    pub fn run_chained(
-        &mut self,
-        field: &HeightField,
-        plan: &BakePlan,
-        rough_in: Option<Box<dyn HeightRows + '_>>,
-        layers: &[LayerInput],
-    ) -> Result<Baked> {
-        BandPipeline { gpu: &mut self.gpu }.collect(field, plan, rough_in, layers)
-    }
-
-    /// Bakes `source` by `plan`, band by band, handing every band of results to each sink
-    /// (`bake/bands/`); a chained plan reads `rough_in` beside the heights, a layered plan
-    /// adds `layers`. Returns the stage times; the sinks' own results stay with them.
+    /// Runs a plan [`Baker::plan`] made of `request` on `source`, band by band, handing every
+    /// band of results to each sink (`bake/bands/`). Returns the stage times; the sinks' own
+    /// results stay with them.
     pub fn stream(
         &mut self,
         source: &mut dyn HeightRows,
         plan: &BakePlan,
+        request: Request<'_>,
         sinks: Vec<BandSink<'_>>,
-        rough_in: Option<Box<dyn HeightRows + '_>>,
-        layers: &[LayerInput],
     ) -> Result<BakeStats> {
-        BandPipeline { gpu: &mut self.gpu }.run(source, plan, sinks, rough_in, layers)
+        BandPipeline { gpu: &mut self.gpu }.run(source, plan, sinks, request.roughness, request.layers)
     }
 
     /// The mip chain and texture encodes of a normal map on the host (a mesh bake's),
@@ -161,23 +151,17 @@ impl Baker {
         crate::bake::mips::run::mips_of_map(&mut self.gpu, normals, chain, rough_in)
     }
 
-    /// Bakes `field` through `mesh`'s UV layout and frames (`bake/mesh.rs`).
-    pub fn bake_mesh(&mut self, field: &HeightField, settings: &BakeSettings, mesh: &Mesh, job: &MeshJob) -> Result<MeshBaked> {
-        self.bake_mesh_layered(field, settings, mesh, job, Vec::new(), &[])
-    }
-
-    /// [`Baker::bake_mesh`] with layers added to the core bake's slopes: their passes, their
-    /// scales in the core bake's units ([`MeshJob::layer_scale`]), and their inputs in order.
-    pub fn bake_mesh_layered(
+    /// Bakes `field` through `mesh`'s UV layout and frames (`bake/mesh/`), with `layers` added
+    /// to the core bake's slopes (their scales in its units, [`MeshJob::layer_scale`]).
+    pub fn bake_mesh(
         &mut self,
         field: &HeightField,
         settings: &BakeSettings,
         mesh: &Mesh,
         job: &MeshJob,
-        passes: Vec<LayerPass>,
-        inputs: &[LayerInput],
+        layers: &[LayerInput],
     ) -> Result<MeshBaked> {
-        MeshPasses { gpu: &mut self.gpu }.bake(field, settings, mesh, job, passes, inputs)
+        MeshPasses { gpu: &mut self.gpu }.bake(field, settings, mesh, job, layers)
     }
 
     /// Renders a lit preview of `normals` (`bake/preview.rs`; `math::shading` has the model).

@@ -5,10 +5,9 @@
 use crate::bake::options::BakerOptions;
 use crate::bake::passes::PassPipelines;
 use crate::bake::pipelines::{BakePipelines, Shape};
-use crate::bake::plan::{BakePlan, Packing};
+use crate::bake::plan::BakePlan;
 use crate::error::{Error, Result};
 use crate::vk::{Buffer, BufferSpec, Context, DeviceInfo, DeviceLimits, DeviceType, MemoryPath, Submitter};
-use crate::vocab::{BakeSettings, Outputs};
 
 /// Maps up to this many texels (1024²) may bake in [`Gpu::shape_for`]'s small-map shape.
 const SMALL_MAP_TEXELS: u64 = 1 << 20;
@@ -105,18 +104,6 @@ impl Gpu {
             Shape::Texels(n) | Shape::Block(n, _) => n,
             Shape::Shared => 1,
         }
-    }
-
-    /// Plans a core bake on this device (see [`BakePlan::new`]).
-    pub(in crate::bake) fn plan(
-        &self,
-        width: u32,
-        height: u32,
-        settings: &BakeSettings,
-        outputs: Outputs,
-        packing: Packing,
-    ) -> Result<BakePlan> {
-        BakePlan::new(width, height, settings, outputs, packing, &self.limits, self.tile)
     }
 
     /// Allocates `specs` as one group, refusing first (naming the buffer) what exceeds one

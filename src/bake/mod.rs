@@ -21,6 +21,7 @@ pub mod preview;
 #[cfg(feature = "bench")]
 pub mod probe;
 pub mod push;
+pub mod request;
 
 pub use baked::{BakeStats, Baked};
 pub use baker::Baker;
@@ -33,3 +34,4 @@ pub use options::BakerOptions;
 pub use pipelines::{pipeline_label, slopes_label, Shape};
 pub use plan::{BakePlan, BufferPlan, BufferRole, Packing, Rect, Tile, Variant, MAX_STREAMED_TEXELS, MAX_TEXELS};
 pub use preview::Preview;
+pub use request::Request;

@@ -141,11 +141,6 @@ fn mesh_scale(spec: &LayerSpec, kind: LayerKind, mesh: &crate::bake::MeshJob) ->
     Ok(Scale { x, y })
 }
 
-/// The passes of a job's `layers` as they were read (`inputs`, in order).
-pub fn passes(layers: &[JobLayer], inputs: &[LayerInput]) -> Vec<crate::bake::LayerPass> {
-    layers.iter().zip(inputs).map(|(l, input)| input.pass(l.settings)).collect()
-}
-
 /// Reads every layer of a job whose output is `width` × `height`: height maps whole (NaN/±Inf
 /// replaced by `replace` where given, else refused), normal maps as their slopes, masks at the
 /// output's size.
@@ -184,7 +179,7 @@ fn load_one(layer: &JobLayer, width: u32, height: u32, replace: Option<f32>) -> 
             Some(m.texels().to_vec())
         }
     };
-    Ok(LayerInput { data, mask })
+    Ok(LayerInput { settings: layer.settings, data, mask })
 }
 
 /// A tangent-space normal map as slopes: 8/16-bit codes mapped to [−1, 1], floats as they are,

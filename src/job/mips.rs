@@ -1,4 +1,4 @@
-//! A job's chained outputs: the mip chain its textures and roughness need ([`chain_plan`]),
+//! A job's chained outputs: the mip chain its textures and roughness need ([`mip_plan`]),
 //! and their files written from the pieces the device encoded ([`write_chained`]), band by
 //! band as a bake streams ([`chained_sinks`]) or from memory.
 

@@ -1,10 +1,10 @@
 //! [`JobPlan`]: what a job will run and write, complete before any GPU object exists and made
 //! from the job alone. `--dry-run` prints it, `bake --timings` names its passes, and the batch
 //! lists its pipeline variants; the tile and buffer plan follows from it and the device's
-//! limits ([`JobPlan::bake_plan`]).
+//! limits (`Baker::plan` of [`JobPlan::request`]).
 
 use super::resolve::Job;
-use crate::bake::{packing_for, pipeline_label, slopes_label, BakePlan, Baker, LayerInput, Packing};
+use crate::bake::{packing_for, pipeline_label, slopes_label, LayerInput, Packing, Request};
 use crate::error::{Error, Result};
 use crate::io::{Content, MipNormals};
 use crate::vocab::{BakeSettings, Outputs};
@@ -127,23 +127,26 @@ impl JobPlan {
         }
     }
 
-    /// The tiles and buffers of the core bake of `job`'s `width` × `height` map on `baker`'s
-    /// device with its `layers` (as read), the mip chain riding on its bands where the job has
-    /// texture outputs; the normals buffer holds `packing` (floats where the host keeps them).
-    pub fn bake_plan(
+    /// The core bake of `job`'s `width` × `height` map as one request: its `layers` (as read),
+    /// the mip chain riding on its bands where the job has texture outputs (a mesh job makes
+    /// its chain from the mesh's normals instead) with the artist's roughness map beside it;
+    /// the normals buffer holds `packing`, and the host reads the float normals where
+    /// `read_normals` (or the plan says a row encoder or a preview needs them).
+    pub fn request<'a>(
         &self,
-        baker: &Baker,
         job: &Job,
         (width, height): (u32, u32),
-        layers: &[LayerInput],
+        layers: &'a [LayerInput],
         packing: Packing,
-    ) -> Result<BakePlan> {
-        let passes = super::layers::passes(&job.layers, layers);
-        let plan = baker.plan_layered((width, height), &self.core, self.core_outputs, packing, passes)?;
-        match super::mips::mip_plan(job, width, height) {
-            Some(chain) if job.mesh.is_none() => baker.plan_mips(plan, chain, self.read_normals),
-            _ => Ok(plan),
-        }
+        read_normals: bool,
+    ) -> Result<Request<'a>> {
+        let mips = super::mips::mip_plan(job, width, height).filter(|_| job.mesh.is_none());
+        let roughness = match mips {
+            Some(_) => super::mips::open_rough_in(job, width, height)?,
+            None => None,
+        };
+        let read_normals = read_normals || self.read_normals;
+        Ok(Request { width, height, settings: self.core, outputs: self.core_outputs, packing, read_normals, layers, mips, roughness })
     }
 }
 

@@ -247,14 +247,14 @@ fn bake_rows(
     layers: &[LayerInput],
 ) -> Result<JobRun> {
     let (width, height) = (rows.width(), rows.height());
-    let bake_plan = plan.bake_plan(baker, job, (width, height), layers, plan.packing)?;
+    let request = plan.request(job, (width, height), layers, plan.packing, false)?;
+    let bake_plan = baker.plan(&request)?;
     let (chained, by_rows): (Vec<_>, Vec<_>) = files.iter_mut().zip(job.outputs.iter().map(|o| o.content)).partition(|(_, c)| c.chained());
     let mut sinks = file_sinks(by_rows, width, height, &job.encode);
     if let Some(chain) = bake_plan.mips.as_ref() {
         sinks.extend(mips::chained_sinks(chained, job, &chain.plan, (width, height)));
     }
-    let rough_in = mips::open_rough_in(job, width, height)?;
-    let stats = baker.stream(rows, &bake_plan, sinks, rough_in, layers)?;
+    let stats = baker.stream(rows, &bake_plan, request, sinks)?;
     Ok(JobRun {
         width,
         height,
@@ -280,14 +280,10 @@ fn bake_whole(
     layers: &[LayerInput],
 ) -> Result<()> {
     let (width, height) = (field.width(), field.height());
-    let passes = super::layers::passes(&baked.job.layers, layers);
-    let mut bake_plan = baker.plan_layered((width, height), &plan.core, plan.core_outputs, Packing::F32, passes)?;
-    let chain = mips::mip_plan(baked.job, width, height);
-    if let Some(chain) = chain.clone() {
-        bake_plan = baker.plan_mips(bake_plan, chain, true)?;
-    }
-    let rough_in = mips::open_rough_in(baked.job, width, height)?;
-    let results = baker.run_chained(field, &bake_plan, rough_in, layers)?;
+    let request = plan.request(baked.job, (width, height), layers, Packing::F32, true)?;
+    let chain = request.mips.clone();
+    let bake_plan = baker.plan(&request)?;
+    let results = baker.run(field, &bake_plan, request)?;
     baked.mips = chain.map(|c| (c, results.mips.clone()));
     let t = Instant::now();
     if let (Some(settings), Some(normals)) = (&baked.job.preview, &results.normals) {
@@ -318,8 +314,7 @@ fn bake_mesh(
 ) -> Result<()> {
     let job = baked.job;
     let m = job.mesh.as_ref().ok_or_else(|| Error::Internal("a mesh input for a job without a mesh".into()))?;
-    let passes = super::layers::passes(&job.layers, layers);
-    let result = baker.bake_mesh_layered(field, &plan.core, &loaded.mesh, &m.job, passes, layers)?;
+    let result = baker.bake_mesh(field, &plan.core, &loaded.mesh, &m.job, layers)?;
     if let Some(chain) = mips::mip_plan(job, field.width(), field.height()) {
         let rough_in = mips::open_rough_in(job, field.width(), field.height())?;
         let pieces = baker.mips_of_map(&result.normals, chain.clone(), rough_in)?;

@@ -184,9 +184,10 @@ pub fn run(baker: &mut Baker, options: &ReportOptions, mut progress: impl FnMut(
     for kernel in Kernel::ALL {
         progress(&format!("timing: {kernel}"));
         let settings = settings(kernel, timing_field.wrap, range);
-        let plan = baker.plan(height.width(), height.height(), &settings, Outputs::NORMALS, crate::bake::Packing::F32)?;
-        baker.run(&height, &plan)?; // warm-up: pipeline creation is not the bake's cost
-                                    // The dispatch does not depend on the precision: its GPU time is pooled per kernel.
+        let request = || crate::bake::Request::new(&height, settings, Outputs::NORMALS);
+        let plan = baker.plan(&request())?;
+        baker.run(&height, &plan, request())?; // warm-up: pipeline creation is not the bake's cost
+                                               // The dispatch does not depend on the precision: its GPU time is pooled per kernel.
         let mut gpu = Vec::new();
         let mut walls = Vec::new();
         for precision in Precision::ALL {
@@ -194,7 +195,7 @@ pub fn run(baker: &mut Baker, options: &ReportOptions, mut progress: impl FnMut(
             let mut wall = Vec::new();
             for _ in 0..options.repeats {
                 let t = Instant::now();
-                let baked = baker.run(&height, &plan)?;
+                let baked = baker.run(&height, &plan, request())?;
                 let normals = baked.normals.expect("normals planned");
                 let mut bytes = std::io::Cursor::new(Vec::new());
                 encode_normals(&mut bytes, &normals, format, &enc)?;

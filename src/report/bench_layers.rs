@@ -5,7 +5,7 @@
 
 use super::spread::{median, secs};
 use super::terrain::terrain;
-use crate::bake::{LayerField, LayerInput, Packing};
+use crate::bake::{LayerField, LayerInput, Request};
 use crate::error::{Error, Result};
 use crate::math::layers::normal_slopes;
 use crate::vocab::{Blend, LayerKind, LayerSettings};
@@ -62,11 +62,15 @@ pub fn run(device: Option<usize>, size: u32, repeats: usize) -> Result<LayerBenc
         wrap_v: Wrap::Repeat,
         ..Default::default()
     };
-    let height = (tiled, LayerInput { data: LayerField::Heights(detail.clone()), mask: None });
-    let masked = (LayerSettings { masked: true, ..tiled }, LayerInput { data: LayerField::Heights(detail), mask: Some(mask) });
-    let slope_layer = LayerInput { data: LayerField::Slopes { width: detail_side, height: detail_side, slopes }, mask: None };
-    let normal = |blend| (LayerSettings { kind: LayerKind::Normal, blend, scale: [1.0, 1.0], ..tiled }, slope_layer.clone());
-    let configs: Vec<(&str, Vec<(LayerSettings, LayerInput)>)> = vec![
+    let height = LayerInput { settings: tiled, data: LayerField::Heights(detail.clone()), mask: None };
+    let masked = LayerInput { settings: LayerSettings { masked: true, ..tiled }, data: LayerField::Heights(detail), mask: Some(mask) };
+    let slope_data = LayerField::Slopes { width: detail_side, height: detail_side, slopes };
+    let normal = |blend| LayerInput {
+        settings: LayerSettings { kind: LayerKind::Normal, blend, scale: [1.0, 1.0], ..tiled },
+        data: slope_data.clone(),
+        mask: None,
+    };
+    let configs: Vec<(&str, Vec<LayerInput>)> = vec![
         ("none (the plain bake)", vec![]),
         ("1 height, tiled 8×", vec![height.clone()]),
         ("1 height, tiled 8×, masked", vec![masked]),
@@ -78,19 +82,18 @@ pub fn run(device: Option<usize>, size: u32, repeats: usize) -> Result<LayerBenc
     let mtexels = size as f64 * size as f64 / 1e6;
     let mut rows: Vec<LayerRow> = Vec::new();
     for (name, layers) in configs {
-        let passes = layers.iter().map(|(s, i)| i.pass(*s)).collect();
-        let plan = baker.plan_layered((size, size), &settings, Outputs::NORMALS, Packing::F32, passes)?;
-        let inputs: Vec<LayerInput> = layers.into_iter().map(|(_, i)| i).collect();
-        baker.run_chained(&base, &plan, None, &inputs)?;
+        let request = || Request { layers: &layers, ..Request::new(&base, settings, Outputs::NORMALS) };
+        let plan = baker.plan(&request())?;
+        baker.run(&base, &plan, request())?;
         let mut times = Vec::new();
         for _ in 0..repeats {
-            let baked = baker.run_chained(&base, &plan, None, &inputs)?;
+            let baked = baker.run(&base, &plan, request())?;
             let gpu =
                 baked.stats.dispatch_gpu.ok_or_else(|| Error::Usage("the device has no timestamps: bench --layers needs them".into()))?;
             times.push(secs(gpu) * 1e3);
         }
         let gpu_ms = median(times);
-        let count = inputs.len();
+        let count = layers.len();
         let plain = rows.first().map_or(gpu_ms, |r| r.gpu_ms);
         let per = if count == 0 { 0.0 } else { (gpu_ms - plain) / count as f64 / mtexels };
         rows.push(LayerRow { layers: name.to_string(), count, gpu_ms, ms_per_layer_per_mtexel: per });

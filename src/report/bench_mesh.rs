@@ -112,10 +112,10 @@ pub fn run(device: Option<usize>, width: u32, repeats: usize) -> Result<MeshBenc
         let mut totals = Vec::new();
         let mut times = Vec::new();
         // One run first so that pipeline creation is not measured.
-        baker.bake_mesh(&field, &settings, &mesh, &job)?;
+        baker.bake_mesh(&field, &settings, &mesh, &job, &[])?;
         for _ in 0..repeats {
             let t = Instant::now();
-            let baked = baker.bake_mesh(&field, &settings, &mesh, &job)?;
+            let baked = baker.bake_mesh(&field, &settings, &mesh, &job, &[])?;
             totals.push(secs(t.elapsed()));
             times.push(baked.times);
         }

@@ -9,7 +9,7 @@ use super::accuracy::AngleStats;
 use super::bc::{decode_bc5, plain_bc5};
 use super::fields::{self, AnalyticField};
 use super::spread::median;
-use crate::bake::{Baker, MipContent, MipEncode, MipPiece, MipPlan, Packing};
+use crate::bake::{Baker, MipContent, MipEncode, MipPiece, MipPlan, Request};
 use crate::error::Result;
 use crate::io::texture::full_chain;
 use crate::io::TextureFormat;
@@ -100,9 +100,8 @@ fn bake(
     let (height, range) = field.quantized(SampleDepth::U16);
     let (w, h) = (height.width(), height.height());
     let levels = full_chain(w, h);
-    let plan = baker.plan(w, h, &settings(field, range), Outputs::NORMALS, Packing::F32)?;
-    let plan = baker.plan_mips(plan, chain(format, rule, levels), true)?;
-    let baked = baker.run(&height, &plan)?;
+    let request = Request { mips: Some(chain(format, rule, levels)), ..Request::new(&height, settings(field, range), Outputs::NORMALS) };
+    let baked = baker.bake_request(&height, request)?;
     let normals = baked.normals.ok_or_else(|| crate::error::Error::Internal("normals planned".into()))?;
     Ok((baked.mips, normals, levels))
 }
@@ -161,12 +160,16 @@ pub fn timings(baker: &mut Baker, size: u32, repeats: usize) -> Result<Vec<Textu
         bake(baker, &field, format, rule)?;
         let (height, range) = field.quantized(SampleDepth::U16);
         let levels = full_chain(size, size);
-        let plan = baker.plan(size, size, &settings(&field, range), Outputs::NORMALS, Packing::F32)?;
-        let plan = baker.plan_mips(plan, chain(format, rule, levels), false)?;
+        let request = || Request {
+            mips: Some(chain(format, rule, levels)),
+            read_normals: false,
+            ..Request::new(&height, settings(&field, range), Outputs::NORMALS)
+        };
+        let plan = baker.plan(&request())?;
         let (mut wall, mut gpu) = (Vec::new(), Vec::new());
         for _ in 0..repeats {
             let t = Instant::now();
-            let baked = baker.run(&height, &plan)?;
+            let baked = baker.run(&height, &plan, request())?;
             wall.push(t.elapsed().as_secs_f64() * 1e3 / mpx);
             gpu.extend(baked.stats.dispatch_gpu.map(|d| d.as_secs_f64() * 1e3 / mpx));
         }

@@ -78,9 +78,12 @@ pub enum LayerField {
     },
 }
 
-/// One layer's data, read: its map and its mask (the output's size, row-major).
+/// One layer of a bake: its math and its data, read (its map and its mask, the output's size,
+/// row-major).
 #[derive(Debug, Clone, PartialEq)]
 pub struct LayerInput {
+    /// The math.
+    pub settings: LayerSettings,
     /// The map.
     pub data: LayerField,
     /// The mask.
@@ -101,9 +104,9 @@ impl LayerInput {
         }
     }
 
-    /// Its pass, with `settings`.
-    pub fn pass(&self, settings: LayerSettings) -> LayerPass {
+    /// Its pass, as the plan knows it.
+    pub fn pass(&self) -> LayerPass {
         let (width, height) = self.size();
-        LayerPass { settings, width, height }
+        LayerPass { settings: self.settings, width, height }
     }
 }

@@ -229,23 +229,16 @@ impl MeshPasses<'_> {
         settings: &BakeSettings,
         mesh: &Mesh,
         job: &MeshJob,
-        passes: Vec<crate::bake::LayerPass>,
-        inputs: &[crate::bake::LayerInput],
+        layers: &[crate::bake::LayerInput],
     ) -> Result<MeshBaked> {
         let (w, h) = (field.width(), field.height());
         let started = Instant::now();
         let core = BakeSettings { scale: job.core_scale(), ..*settings };
-        let plan = crate::bake::plan::BakePlan::layered(
-            w,
-            h,
-            &core,
-            job.core_outputs(),
-            crate::bake::plan::Packing::F32,
-            passes,
-            &self.gpu.limits,
-            self.gpu.tile,
-        )?;
-        let baked = crate::bake::bands::BandPipeline { gpu: &mut *self.gpu }.collect(field, &plan, None, inputs)?;
+        let passes = layers.iter().map(crate::bake::LayerInput::pass).collect();
+        let (limits, tile) = (&self.gpu.limits, self.gpu.tile);
+        let packing = crate::bake::plan::Packing::F32;
+        let plan = crate::bake::plan::BakePlan::layered(w, h, &core, job.core_outputs(), packing, passes, limits, tile)?;
+        let baked = crate::bake::bands::BandPipeline { gpu: &mut *self.gpu }.collect(field, &plan, None, layers)?;
         let t_core = started.elapsed();
         let derivatives = baked.derivatives.expect("derivatives were asked for");
         let started = Instant::now();
