@@ -23,6 +23,6 @@ pub use error::{Error, Result};
 pub use vk::device::list_devices;
 pub use vk::MemoryPath;
 pub use vocab::{
-    BakeSettings, Blend, Derivatives, Green, HeightField, Kernel, LayerKind, LayerSettings, NormalMap, Outputs, SampleDepth, Scale,
-    Surface, UvTransform, Wrap,
+    BakeSettings, Blend, Derivatives, Green, HeightField, Kernel, LayerKind, LayerSettings, MipNormals, NormalMap, Outputs, SampleDepth,
+    Scale, Surface, UvTransform, Wrap,
 };

@@ -7,8 +7,9 @@
 mod common;
 
 use bumpbake::io::texture::{full_chain, level_size};
-use bumpbake::math::mips::{reference_chain, MipRule};
+use bumpbake::math::mips::reference_chain;
 use bumpbake::report::bc::{decode_bc4, decode_bc5, plain_bc4, plain_bc5};
+use bumpbake::MipNormals;
 use common::{angle_deg, cli, write_gray16};
 use std::path::{Path, PathBuf};
 
@@ -172,7 +173,7 @@ fn every_level_matches_the_f64_definition_for_odd_sizes_in_bands_and_whole() {
     let (w, h) = (37u32, 23u32);
     let input = height_map(dir.path(), "odd.png", w, h, sharp);
     let exr = dir.path().join("n.exr");
-    for (rule, name) in [(MipRule::Average, "average"), (MipRule::Slope, "slope")] {
+    for (rule, name) in [(MipNormals::Average, "average"), (MipNormals::Slope, "slope")] {
         for tile in [None, Some("8")] {
             let ktx = dir.path().join(format!("{name}.ktx2"));
             let mut args = vec![input.to_str().unwrap(), "-o", ktx.to_str().unwrap(), "-o", exr.to_str().unwrap()];
@@ -267,7 +268,7 @@ fn roughness_levels_match_the_f64_reference_with_a_base_and_with_a_map() {
         }
         let truth = exr_normals(&exr);
         let levels = full_chain(w, h);
-        let reference = reference_chain(&truth.texels, w, h, levels, MipRule::Average, base, map);
+        let reference = reference_chain(&truth.texels, w, h, levels, MipNormals::Average, base, map);
         let got = exr_levels(&r_exr);
         assert_eq!(got.len(), levels as usize);
         for (k, (g, r)) in got.iter().zip(&reference).enumerate() {
@@ -353,7 +354,7 @@ fn engines_tools_read_the_dds_and_the_containers_follow_their_specifications() {
     assert_eq!(ktx2_levels(&ktxz, ktx2::Format::BC5_UNORM_BLOCK, 4, true), dds_levels_bytes[..4]);
     // Every level decodes close to the f64 definition of its level, unorm and snorm alike.
     let truth = exr_normals(&exr);
-    let reference = reference_chain(&truth.texels, w, h, levels, MipRule::Average, 0.0, None);
+    let reference = reference_chain(&truth.texels, w, h, levels, MipNormals::Average, 0.0, None);
     for (snorm, blocks) in [(false, &dds_levels_bytes), (true, &snorm_levels)] {
         for (k, (b, r)) in blocks.iter().zip(&reference).enumerate() {
             let got = decode_bc5(b, r.width, r.height, snorm);
@@ -540,7 +541,7 @@ fn a_16384_map_chains_in_bands_whose_buffers_and_gathered_levels_stay_small() {
         MipEncode { format: bumpbake::io::TextureFormat::Bc5, content: MipContent::Normals, levels },
         MipEncode { format: bumpbake::io::TextureFormat::Bc4, content: MipContent::Roughness, levels },
     ];
-    let chain = MipPlan { levels, encodes, slope: false, rough_in: false, base_roughness: 0.0 };
+    let chain = MipPlan { levels, encodes, normals: MipNormals::Average, rough_in: false, base_roughness: 0.0 };
     let plan = plan.with_mips(chain, false, &limits, None).unwrap();
     let bands = plan.mips.as_ref().unwrap();
     // Bands of R = 2^m whole rows, the last taking the rest; level t = m − 2 is the last made in

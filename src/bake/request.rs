@@ -15,7 +15,7 @@ use crate::vocab::{BakeSettings, HeightField, Outputs};
 /// ```
 /// use bumpbake::bake::{LayerField, LayerInput, MipContent, MipEncode, MipPlan, Request};
 /// use bumpbake::io::TextureFormat;
-/// use bumpbake::{BakeSettings, Baker, BakerOptions, Error, HeightField, LayerSettings, Outputs, SampleDepth, UvTransform};
+/// use bumpbake::{BakeSettings, Baker, BakerOptions, Error, HeightField, LayerSettings, MipNormals, Outputs, SampleDepth, UvTransform};
 ///
 /// # let mut baker = match Baker::new(&BakerOptions::default()) {
 /// #     Ok(b) => b,
@@ -41,7 +41,7 @@ use crate::vocab::{BakeSettings, HeightField, Outputs};
 ///         MipEncode { format: TextureFormat::Bc5, content: MipContent::Normals, levels },
 ///         MipEncode { format: TextureFormat::Bc4, content: MipContent::Roughness, levels },
 ///     ],
-///     slope: false,
+///     normals: MipNormals::Average,
 ///     rough_in: false,
 ///     base_roughness: 0.2,
 /// };

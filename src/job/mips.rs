@@ -7,7 +7,7 @@ use crate::bake::{Band, BandSink, MipContent, MipEncode, MipPiece, MipPlan};
 use crate::error::{Error, Result};
 use crate::io::texture::roughness::{write_roughness_exr, write_roughness_png};
 use crate::io::texture::{full_chain, level_size};
-use crate::io::{AtomicFile, Container, Content, HeightRows, MipNormals, TextureFormat, TextureLayout, TextureWriter};
+use crate::io::{AtomicFile, Container, Content, HeightRows, TextureFormat, TextureLayout, TextureWriter};
 use std::sync::Arc;
 
 /// The chain of a `width` × `height` map for `job`'s chained outputs, one encode each in
@@ -29,13 +29,7 @@ pub fn mip_plan(job: &Job, width: u32, height: u32) -> Option<MipPlan> {
         })
         .collect();
     let most = encodes.iter().map(|e| e.levels).max()?;
-    Some(MipPlan {
-        levels: most,
-        encodes,
-        slope: t.mip_normals == MipNormals::Slope,
-        rough_in: job.roughness_in.is_some(),
-        base_roughness: t.base_roughness,
-    })
+    Some(MipPlan { levels: most, encodes, normals: t.mip_normals, rough_in: job.roughness_in.is_some(), base_roughness: t.base_roughness })
 }
 
 /// The artist's roughness map as rows, checked against the map's size.

@@ -12,14 +12,7 @@
 //!   [0, 1], α₀ the square of the base (or the roughness map's mean over the footprint); level
 //!   0 keeps its own roughness exactly.
 
-/// How a level's normal is made (see the module's text).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum MipRule {
-    /// The normalized mean normal.
-    Average,
-    /// The normal of the mean slope.
-    Slope,
-}
+use crate::vocab::MipNormals;
 
 /// The level-0 texels texel `i` of level `k` covers, along an axis of `len` texels.
 pub fn footprint(i: u32, k: u32, len: u32) -> std::ops::Range<u32> {
@@ -59,7 +52,7 @@ pub fn reference_chain(
     width: u32,
     height: u32,
     levels: u32,
-    rule: MipRule,
+    rule: MipNormals,
     base: f64,
     rough_in: Option<&[f32]>,
 ) -> Vec<RefLevel> {
@@ -89,8 +82,8 @@ pub fn reference_chain(
                     let mean = sum.map(|s| s / count);
                     let scatter: f64 = texels.iter().map(|&(x, y)| (0..3).map(|c| (n0(x, y)[c] - mean[c]).powi(2)).sum::<f64>()).sum();
                     let n = match rule {
-                        MipRule::Average => mean,
-                        MipRule::Slope => [slope[0] / count, slope[1] / count, 1.0],
+                        MipNormals::Average => mean,
+                        MipNormals::Slope => [slope[0] / count, slope[1] / count, 1.0],
                     };
                     let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
                     level.normals.push(n.map(|c| c / len));

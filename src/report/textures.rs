@@ -13,8 +13,9 @@ use crate::bake::{Baker, MipContent, MipEncode, MipPiece, MipPlan, Request};
 use crate::error::Result;
 use crate::io::texture::full_chain;
 use crate::io::TextureFormat;
-use crate::math::mips::{reference_chain, MipRule};
+use crate::math::mips::reference_chain;
 use crate::vocab::Kernel;
+use crate::vocab::MipNormals;
 use crate::vocab::SampleDepth;
 use crate::vocab::{BakeSettings, Green, Outputs, Scale};
 use serde::Serialize;
@@ -29,17 +30,17 @@ pub struct Variant {
     pub mips: &'static str,
 }
 
-const VARIANTS: [(TextureFormat, MipRule); 4] = [
-    (TextureFormat::Bc5, MipRule::Average),
-    (TextureFormat::Bc5Snorm, MipRule::Average),
-    (TextureFormat::Bc5, MipRule::Slope),
-    (TextureFormat::Bc5Snorm, MipRule::Slope),
+const VARIANTS: [(TextureFormat, MipNormals); 4] = [
+    (TextureFormat::Bc5, MipNormals::Average),
+    (TextureFormat::Bc5Snorm, MipNormals::Average),
+    (TextureFormat::Bc5, MipNormals::Slope),
+    (TextureFormat::Bc5Snorm, MipNormals::Slope),
 ];
 
-fn rule_name(r: MipRule) -> &'static str {
+fn rule_name(r: MipNormals) -> &'static str {
     match r {
-        MipRule::Average => "average",
-        MipRule::Slope => "slope",
+        MipNormals::Average => "average",
+        MipNormals::Slope => "slope",
     }
 }
 
@@ -80,11 +81,11 @@ fn settings(field: &AnalyticField, range: f64) -> BakeSettings {
     }
 }
 
-fn chain(format: TextureFormat, rule: MipRule, levels: u32) -> MipPlan {
+fn chain(format: TextureFormat, rule: MipNormals, levels: u32) -> MipPlan {
     MipPlan {
         levels,
         encodes: vec![MipEncode { format, content: MipContent::Normals, levels }],
-        slope: rule == MipRule::Slope,
+        normals: rule,
         rough_in: false,
         base_roughness: 0.0,
     }
@@ -95,7 +96,7 @@ fn bake(
     baker: &mut Baker,
     field: &AnalyticField,
     format: TextureFormat,
-    rule: MipRule,
+    rule: MipNormals,
 ) -> Result<(Vec<MipPiece>, crate::vocab::NormalMap, u32)> {
     let (height, range) = field.quantized(SampleDepth::U16);
     let (w, h) = (height.width(), height.height());

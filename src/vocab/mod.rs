@@ -6,6 +6,7 @@
 mod field;
 mod kernel;
 mod layer;
+mod mips;
 mod number;
 mod settings;
 mod wrap;
@@ -13,6 +14,7 @@ mod wrap;
 pub use field::{Derivatives, HeightField, NonFinite, NormalMap, SampleDepth, MAX_STREAMED_TEXELS, MAX_TEXELS};
 pub use kernel::Kernel;
 pub use layer::{Blend, LayerKind, LayerSettings, MIN_NZ};
+pub use mips::MipNormals;
 pub use number::shortest;
 pub use settings::{BakeSettings, Green, Outputs, Scale, ScaleKey, Surface, UvTransform};
 pub use wrap::Wrap;

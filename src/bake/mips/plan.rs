@@ -10,6 +10,7 @@
 
 use crate::error::{Error, Result};
 use crate::io::texture::{level_size, TextureFormat};
+use crate::vocab::MipNormals;
 
 /// What an encode reads.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -38,8 +39,8 @@ pub struct MipPlan {
     pub levels: u32,
     /// One per texture output, in the job's output order.
     pub encodes: Vec<MipEncode>,
-    /// A level's normal is that of its mean slope.
-    pub slope: bool,
+    /// How each level's normals are made (`--mip-normals`).
+    pub normals: MipNormals,
     /// A roughness map feeds α₀.
     pub rough_in: bool,
     /// Perceptual roughness of level 0 without a roughness map.

@@ -10,6 +10,7 @@ use crate::error::{Error, Result};
 use crate::io::{HeightRows, TextureFormat};
 use crate::shaders::{encode, mip, Encode};
 use crate::vk::{Buffer, BufferSpec, MemoryUse, Recording, SLOTS};
+use crate::vocab::MipNormals;
 
 /// Bytes of one output's level, from byte `offset` of that level.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -133,7 +134,7 @@ impl<'c> MipRun<'c> {
                 (encode::FORMAT, format),
                 (encode::SNORM, snorm),
                 (encode::CONTENT, content),
-                (encode::SLOPE, u32::from(plan.slope)),
+                (encode::SLOPE, u32::from(plan.normals == MipNormals::Slope)),
             ];
             encodes.push(gpu.passes.ensure(&gpu.ctx, Shader::Encode(encoder(e.format)), &spec)?);
         }

@@ -9,6 +9,7 @@ pub mod roughness;
 pub mod writer;
 
 use crate::error::{Error, Result};
+pub use crate::vocab::MipNormals;
 use std::path::Path;
 
 /// How a texture's texels are stored.
@@ -141,19 +142,6 @@ impl Container {
             _ => None,
         }
     }
-}
-
-/// How a level's normals are made from level 0's (`--mip-normals`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Hash, serde::Serialize)]
-#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
-#[serde(rename_all = "snake_case")]
-pub enum MipNormals {
-    /// The normalized mean of the level-0 unit normals over the footprint.
-    #[default]
-    Average,
-    /// The normal of the mean slope over the footprint: the normal of the box-filtered
-    /// height field.
-    Slope,
 }
 
 /// What a job's texture outputs share.
