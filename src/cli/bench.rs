@@ -71,6 +71,8 @@ fn write_table(dir: &Path, name: &str, results: &impl serde::Serialize, table: &
 /// Runs the benchmark and writes its results.
 pub fn run(args: BenchArgs) -> Result<(), Error> {
     use bumpbake::report::bench;
+    // The library reports each stage; the command line says it on stderr.
+    let mut say = |stage: &str| eprintln!("bench: {stage}");
     if args.repeats == 0 || args.sizes.iter().any(|&n| n < 16) {
         return Err(Error::Usage("--repeats must be at least 1 and every size at least 16".into()));
     }
@@ -79,11 +81,11 @@ pub fn run(args: BenchArgs) -> Result<(), Error> {
         return write_table(&args.out, "layers", &results, &bumpbake::report::bench_layers::table(&results));
     }
     if args.decode {
-        let results = bumpbake::report::bench_decode::run(&args.out, &args.sizes, args.repeats)?;
+        let results = bumpbake::report::bench_decode::run(&args.out, &args.sizes, args.repeats, &mut say)?;
         return write_table(&args.out, "decode", &results, &bumpbake::report::bench_decode::table(&results));
     }
     if args.mesh {
-        let results = bumpbake::report::bench_mesh::run(args.device.device, args.sizes[0], args.repeats)?;
+        let results = bumpbake::report::bench_mesh::run(args.device.device, args.sizes[0], args.repeats, &mut say)?;
         return write_table(&args.out, "mesh", &results, &bumpbake::report::bench_mesh::table(&results));
     }
     let options = bench::BenchOptions {
@@ -96,7 +98,7 @@ pub fn run(args: BenchArgs) -> Result<(), Error> {
         device: args.device.device,
         roofline_only: args.roofline_only,
     };
-    let results = bench::run(&options)?;
+    let results = bench::run(&options, &mut say)?;
     let table = bench::table(&results);
     if args.roofline_only {
         println!("{table}");

@@ -139,11 +139,11 @@ pub struct Startup {
     pub later_dispatch: f64,
 }
 
-pub(crate) fn input_for(dir: &Path, size: u32) -> Result<PathBuf> {
+pub(crate) fn input_for(dir: &Path, size: u32, progress: &mut dyn FnMut(&str)) -> Result<PathBuf> {
     let path = dir.join("inputs").join(format!("terrain_{size}.png"));
     if !path.exists() {
         std::fs::create_dir_all(path.parent().expect("has a parent")).map_err(|e| Error::io(dir, e))?;
-        eprintln!("bench: generating {} ...", path.display());
+        progress(&format!("generating {} ...", path.display()));
         write_terrain_png(&path, size, 1)?;
     }
     Ok(path)
@@ -226,7 +226,7 @@ pub(crate) fn machine() -> String {
 }
 
 /// Runs the whole benchmark.
-pub fn run(options: &BenchOptions) -> Result<BenchResults> {
+pub fn run(options: &BenchOptions, progress: &mut dyn FnMut(&str)) -> Result<BenchResults> {
     let dir = &options.dir;
     let out = dir.join("out");
     std::fs::create_dir_all(&out).map_err(|e| Error::io(&out, e))?;
@@ -239,8 +239,8 @@ pub fn run(options: &BenchOptions) -> Result<BenchResults> {
 
     let mut sizes = Vec::new();
     for &size in options.sizes.iter().filter(|_| !options.roofline_only) {
-        let input = input_for(dir, size)?;
-        eprintln!("bench: {size}² ...");
+        let input = input_for(dir, size, progress)?;
+        progress(&format!("{size}² ..."));
         let mut totals = Vec::new();
         let mut stats = Vec::new();
         let mut decodes = Vec::new();
@@ -277,13 +277,13 @@ pub fn run(options: &BenchOptions) -> Result<BenchResults> {
         });
     }
 
-    eprintln!("bench: roofline ...");
+    progress("roofline ...");
     let side = 2048u32;
     let mpx = side as f64 * side as f64 / 1e6;
     let mut roofline = Vec::new();
     let processes = match options.roofline_only {
         true => None,
-        false => Some(super::bench_startup::run(&out, repeats, &input_for(dir, 256)?)?),
+        false => Some(super::bench_startup::run(&out, repeats, &input_for(dir, 256, progress)?)?),
     };
     let mut startup = Startup { processes, open, first_dispatch: 0.0, later_dispatch: 0.0 };
     for shape in
@@ -325,8 +325,8 @@ pub fn run(options: &BenchOptions) -> Result<BenchResults> {
             codecs: Vec::new(),
         });
     }
-    eprintln!("bench: compression ...");
-    let input = input_for(dir, 4096)?;
+    progress("compression ...");
+    let input = input_for(dir, 4096, progress)?;
     let map = baked_normals(&mut baker, &input, 4.0)?;
     let mut compression = Vec::new();
     let mut levels: Vec<(String, OutputFormat, EncodeOptions)> = Vec::new();
@@ -367,8 +367,8 @@ pub fn run(options: &BenchOptions) -> Result<BenchResults> {
     let mut codecs = Vec::new();
     for &size in &options.codec_sizes {
         let (smooth, range) = super::terrain::smooth_input(dir, size)?;
-        for (name, input, strength) in [("terrain", input_for(dir, size)?, 4.0), ("smooth", smooth, range)] {
-            eprintln!("bench: codecs on the {name} map at {size}² ...");
+        for (name, input, strength) in [("terrain", input_for(dir, size, progress)?, 4.0), ("smooth", smooth, range)] {
+            progress(&format!("codecs on the {name} map at {size}² ..."));
             let map = baked_normals(&mut baker, &input, strength)?;
             let rgb: Vec<u8> = map.texels.as_flattened().iter().map(|&c| io::png_code(c, PngBits::Eight) as u8).collect();
             drop(map);
@@ -376,8 +376,8 @@ pub fn run(options: &BenchOptions) -> Result<BenchResults> {
         }
     }
 
-    let peers = super::peers::run(dir, &options.peer_sizes, repeats)?;
-    let bc5 = super::bench_bc5::run(dir, &options.bc5_sizes, repeats)?;
+    let peers = super::peers::run(dir, &options.peer_sizes, repeats, progress)?;
+    let bc5 = super::bench_bc5::run(dir, &options.bc5_sizes, repeats, progress)?;
     Ok(BenchResults {
         device,
         machine: machine(),

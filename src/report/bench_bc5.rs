@@ -57,14 +57,14 @@ fn mean_angle(a: &[[f64; 3]], b: impl Iterator<Item = [f64; 3]>) -> f64 {
 type Pipeline<'a> = (&'a str, Vec<(PathBuf, Vec<String>)>, &'a PathBuf, &'a str);
 
 /// Every pipeline at each of `sizes`, `repeats` runs each.
-pub fn run(dir: &Path, sizes: &[u32], repeats: usize) -> Result<Vec<Bc5Row>> {
+pub fn run(dir: &Path, sizes: &[u32], repeats: usize, progress: &mut dyn FnMut(&str)) -> Result<Vec<Bc5Row>> {
     let out = dir.join("out");
     std::fs::create_dir_all(&out).map_err(|e| Error::io(&out, e))?;
     let me = std::env::current_exe().map_err(|e| Error::io(Path::new("bumpbake"), e))?;
     let nv = find("nvcompress", dir);
     let mut rows = Vec::new();
     for &size in sizes {
-        eprintln!("bench: BC5 pipelines at {size}² ...");
+        progress(&format!("BC5 pipelines at {size}² ..."));
         let f = smooth_field(size);
         let (input, range) = smooth_input(dir, size)?;
         let s = |p: &Path| p.to_string_lossy().to_string();

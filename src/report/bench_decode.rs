@@ -62,7 +62,7 @@ fn pillow_decode(python: &str, path: &Path) -> Result<f64> {
 }
 
 /// Measures every size in `sizes` with `repeats` runs a row, inputs under `dir/inputs`.
-pub fn run(dir: &Path, sizes: &[u32], repeats: usize) -> Result<DecodeBench> {
+pub fn run(dir: &Path, sizes: &[u32], repeats: usize, progress: &mut dyn FnMut(&str)) -> Result<DecodeBench> {
     let me = std::env::current_exe().map_err(|e| Error::io(Path::new("bumpbake"), e))?;
     let python = pillow_python();
     let normal_heights = find("normal-heights", dir);
@@ -70,7 +70,7 @@ pub fn run(dir: &Path, sizes: &[u32], repeats: usize) -> Result<DecodeBench> {
     let mut rows = Vec::new();
     for &size in sizes {
         let (smooth, range) = super::terrain::smooth_input(dir, size)?;
-        let terrain = super::bench::input_for(dir, size)?;
+        let terrain = super::bench::input_for(dir, size, progress)?;
         for (map, input, strength) in [("smooth", smooth, range), ("terrain", terrain, 4.0)] {
             let bytes = std::fs::metadata(&input).map_err(|e| Error::io(&input, e))?.len();
             let bake = || -> Result<f64> {

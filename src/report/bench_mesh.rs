@@ -84,7 +84,7 @@ pub fn uv_sphere(segments: u32, rings: u32) -> Mesh {
 }
 
 /// Measures mesh bakes of a `width` × `width/2` map, `repeats` runs each.
-pub fn run(device: Option<usize>, width: u32, repeats: usize) -> Result<MeshBench> {
+pub fn run(device: Option<usize>, width: u32, repeats: usize, progress: &mut dyn FnMut(&str)) -> Result<MeshBench> {
     let repeats = repeats.max(1);
     let height = width / 2;
     let mut baker = Baker::new(&BakerOptions { device, ..Default::default() })?;
@@ -101,7 +101,7 @@ pub fn run(device: Option<usize>, width: u32, repeats: usize) -> Result<MeshBenc
     let job = MeshJob { scale: MeshScale::HeightRange(0.01), padding, object_space: true };
     let mut rows = Vec::new();
     for (segments, rings) in [(64, 32), (256, 128), (512, 256), (768, 384)] {
-        eprintln!("bench: mesh {segments}x{rings} on {width}x{height} ...");
+        progress(&format!("mesh {segments}x{rings} on {width}x{height} ..."));
         let mut mesh = uv_sphere(segments, rings);
         let mut mikk = Vec::new();
         for _ in 0..repeats {

@@ -87,7 +87,7 @@ pub fn ratios(rows: &[PeerRow]) -> Vec<(u32, String, f64, String)> {
 }
 
 /// Every peer (and bumpbake's CLI) on each size and map, `repeats` runs each.
-pub fn run(dir: &Path, sizes: &[u32], repeats: usize) -> Result<Vec<PeerRow>> {
+pub fn run(dir: &Path, sizes: &[u32], repeats: usize, progress: &mut dyn FnMut(&str)) -> Result<Vec<PeerRow>> {
     let out = dir.join("out");
     let me = std::env::current_exe().map_err(|e| Error::io(Path::new("bumpbake"), e))?;
     let mut rows = Vec::new();
@@ -125,7 +125,7 @@ pub fn run(dir: &Path, sizes: &[u32], repeats: usize) -> Result<Vec<PeerRow>> {
             ),
         ];
         for (tool, output, path, args) in tools {
-            eprintln!("bench: {tool} on the {map} map at {size}² ...");
+            progress(&format!("{tool} on the {map} map at {size}² ..."));
             let Some(path) = path else {
                 rows.push(PeerRow {
                     tool: tool.into(),
