@@ -97,8 +97,7 @@ impl Baker {
     pub fn plan(&self, request: &Request<'_>) -> Result<BakePlan> {
         let layers = request.layers.iter().map(LayerInput::pass).collect();
         let (limits, tile) = (&self.gpu.limits, self.gpu.tile);
-        let plan =
-            BakePlan::layered(request.width, request.height, &request.settings, request.outputs, request.packing, layers, limits, tile)?;
+        let plan = self.gpu.plan((request.width, request.height), &request.settings, request.outputs, request.packing, layers)?;
         match &request.mips {
             // The chain reads the roughness map exactly where the request gives one.
             Some(mips) => {

@@ -13,6 +13,7 @@ use std::fmt;
 
 use crate::bake::layers::pass::LayerPass;
 pub use crate::bake::packing::Packing;
+use crate::bake::pipelines::{PipelineKey, Shape};
 
 pub use crate::vocab::{MAX_STREAMED_TEXELS, MAX_TEXELS};
 
@@ -185,6 +186,10 @@ pub struct BakePlan {
     pub mips: Option<crate::bake::mips::plan::MipBands>,
     /// The layers added to the base's slopes, in order (none: the base's bake alone).
     pub layers: Vec<LayerPass>,
+    /// The core bake's pipeline variants, in the device's shader shape: the bake (a layered
+    /// bake's base slopes), and a layered bake's last pass from the summed slopes. The band
+    /// loop creates exactly these; `--timings` and `batch --dry-run` name them.
+    pub(in crate::bake) pipelines: (PipelineKey, Option<PipelineKey>),
 }
 
 impl BakePlan {
@@ -306,7 +311,22 @@ impl BakePlan {
             buffers.push(BufferPlan { role: BufferRole::Derivatives, bytes: tw * th * DERIVATIVE_BYTES });
         }
         buffers.extend(layer_buffers(&layers, tw * th));
-        Ok(Self { width, height, settings: *settings, variant, tiles, buffers, packing, read_normals: true, mips: None, layers })
+        let mut plan = Self {
+            width,
+            height,
+            settings: *settings,
+            variant,
+            tiles,
+            buffers,
+            packing,
+            read_normals: true,
+            mips: None,
+            layers,
+            pipelines: (PipelineKey::new(variant, settings, Shape::Texels(1)), None),
+        };
+        // One texel an invocation until the device's planner (`Gpu::plan`) picks its shape.
+        plan.pipelines = PipelineKey::of_passes(&plan, Shape::Texels(1));
+        Ok(plan)
     }
 }
 

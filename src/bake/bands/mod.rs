@@ -89,12 +89,11 @@ impl BandPipeline<'_> {
         let setup = Instant::now();
         let staging = self.gpu.memory == MemoryPath::Staging;
         let min_block = self.gpu.min_block();
-        let shape = self.gpu.shape_for(plan);
         let layer_run = match plan.layers.is_empty() {
             true => None,
             false => Some(LayerRun::new(self.gpu, plan, layers)?),
         };
-        let keys = PipelineKey::of_passes(plan, shape);
+        let keys = plan.pipelines;
         self.gpu.pipelines.get_key(&self.gpu.ctx, keys.0)?;
         if let Some(last) = keys.1 {
             self.gpu.pipelines.get_key(&self.gpu.ctx, last)?;
