@@ -111,7 +111,7 @@ impl Gpu {
         layers: Vec<LayerPass>,
     ) -> Result<BakePlan> {
         let mut plan = BakePlan::layered(width, height, settings, outputs, packing, layers, &self.limits, self.tile)?;
-        plan.pipelines = PipelineKey::of_passes(&plan, self.shape_for(&plan));
+        plan.pipelines = PipelineKey::of_passes(plan.variant, settings, packing, !plan.layers.is_empty(), self.shape_for(&plan));
         Ok(plan)
     }
 

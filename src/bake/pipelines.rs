@@ -1,7 +1,7 @@
 //! The bake shader's pipeline variants: the key that names one (entry point and specialization
 //! constants), its label, and how it is created.
 
-use crate::bake::plan::{BakePlan, Packing, Variant, WORKGROUP};
+use crate::bake::packing::Packing;
 use crate::bake::push::Push;
 use crate::error::Result;
 use crate::shaders::{self, bake_normals_derivatives as bake, Read, SpecId};
@@ -10,6 +10,52 @@ use crate::vk::Context;
 use crate::vocab::Kernel;
 use crate::vocab::{BakeSettings, Green, Outputs, Surface};
 use std::collections::HashMap;
+
+/// The bake shaders' workgroup size (their `WORKGROUP_X`, `WORKGROUP_Y` constants), and the
+/// layer's and the probe's copy shader's.
+pub const WORKGROUP: [u32; 2] = [8, 8];
+
+/// Which shader entry point a bake runs: only the results asked for are written.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Variant {
+    /// The normal map alone.
+    Normals,
+    /// B_u and B_v alone.
+    Derivatives,
+    /// Both.
+    NormalsDerivatives,
+}
+
+impl Variant {
+    /// The variant that writes exactly `outputs`; `None` when nothing is asked for.
+    pub fn for_outputs(outputs: Outputs) -> Option<Self> {
+        match (outputs.normals, outputs.derivatives) {
+            (true, false) => Some(Variant::Normals),
+            (false, true) => Some(Variant::Derivatives),
+            (true, true) => Some(Variant::NormalsDerivatives),
+            (false, false) => None,
+        }
+    }
+
+    /// Whether it writes normals.
+    pub fn normals(self) -> bool {
+        self != Variant::Derivatives
+    }
+
+    /// Whether it writes derivatives.
+    pub fn derivatives(self) -> bool {
+        self != Variant::Normals
+    }
+
+    /// The entry point's name, as in `glsl/`.
+    pub fn shader_name(self) -> &'static str {
+        match self {
+            Variant::Normals => "bake_normals",
+            Variant::Derivatives => "bake_derivatives",
+            Variant::NormalsDerivatives => "bake_normals_derivatives",
+        }
+    }
+}
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub(super) struct PipelineKey {
@@ -55,22 +101,22 @@ impl PipelineKey {
         }
     }
 
-    /// The keys of `plan`'s passes in this shader shape: its bake alone, or for a layered plan
-    /// the base's slopes (the derivatives entry point) and the last pass, from the summed slopes
-    /// to the plan's results, one texel an invocation.
-    pub(super) fn of_passes(plan: &BakePlan, shape: Shape) -> (Self, Option<Self>) {
-        if plan.layers.is_empty() {
-            return (Self::of_plan(plan, shape), None);
+    /// The keys of a bake's passes in this shader shape (its `variant`, math and `packing`):
+    /// its bake alone, or where `layered` the base's slopes (the derivatives entry point) and
+    /// the last pass, from the summed slopes to the bake's results, one texel an invocation.
+    pub(in crate::bake) fn of_passes(
+        variant: Variant,
+        s: &BakeSettings,
+        packing: Packing,
+        layered: bool,
+        shape: Shape,
+    ) -> (Self, Option<Self>) {
+        if !layered {
+            return (Self { packing, ..Self::new(variant, s, shape) }, None);
         }
-        let base = Self::new(Variant::Derivatives, &plan.settings, shape);
-        let last =
-            Self { packing: plan.packing, sampled: false, slopes: true, ..Self::new(plan.variant, &plan.settings, Shape::Texels(1)) };
+        let base = Self::new(Variant::Derivatives, s, shape);
+        let last = Self { packing, sampled: false, slopes: true, ..Self::new(variant, s, Shape::Texels(1)) };
         (base, Some(last))
-    }
-
-    /// The key of `plan`'s pipeline in this shader shape.
-    pub(super) fn of_plan(plan: &BakePlan, shape: Shape) -> Self {
-        Self { packing: plan.packing, ..Self::new(plan.variant, &plan.settings, shape) }
     }
 
     /// The pipeline's debug name, also what `batch --dry-run` lists.

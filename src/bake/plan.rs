@@ -14,6 +14,7 @@ use std::fmt;
 use crate::bake::layers::pass::LayerPass;
 pub use crate::bake::packing::Packing;
 use crate::bake::pipelines::{PipelineKey, Shape};
+pub use crate::bake::pipelines::{Variant, WORKGROUP};
 
 pub use crate::vocab::{MAX_STREAMED_TEXELS, MAX_TEXELS};
 
@@ -31,55 +32,10 @@ const SLOTS: u64 = crate::vk::SLOTS as u64;
 /// The smallest device-memory block a bake allocates (less only under a smaller memory cap).
 pub const MIN_BLOCK_BYTES: u64 = 1 << 20;
 
-/// The shader's workgroup size (specialization constants 0 and 1).
-pub const WORKGROUP: [u32; 2] = [8, 8];
-
 /// Bytes per texel of each buffer.
 const HEIGHT_BYTES: u64 = 4;
 const NORMAL_BYTES: u64 = 12;
 const DERIVATIVE_BYTES: u64 = 8;
-
-/// Which shader entry point a bake runs: only the results asked for are written.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Variant {
-    /// The normal map alone.
-    Normals,
-    /// B_u and B_v alone.
-    Derivatives,
-    /// Both.
-    NormalsDerivatives,
-}
-
-impl Variant {
-    /// The variant that writes exactly `outputs`; `None` when nothing is asked for.
-    pub fn for_outputs(outputs: Outputs) -> Option<Self> {
-        match (outputs.normals, outputs.derivatives) {
-            (true, false) => Some(Variant::Normals),
-            (false, true) => Some(Variant::Derivatives),
-            (true, true) => Some(Variant::NormalsDerivatives),
-            (false, false) => None,
-        }
-    }
-
-    /// Whether it writes normals.
-    pub fn normals(self) -> bool {
-        self != Variant::Derivatives
-    }
-
-    /// Whether it writes derivatives.
-    pub fn derivatives(self) -> bool {
-        self != Variant::Normals
-    }
-
-    /// The entry point's name, as in `glsl/`.
-    pub fn shader_name(self) -> &'static str {
-        match self {
-            Variant::Normals => "bake_normals",
-            Variant::Derivatives => "bake_derivatives",
-            Variant::NormalsDerivatives => "bake_normals_derivatives",
-        }
-    }
-}
 
 /// A rectangle of texels.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -325,7 +281,7 @@ impl BakePlan {
             pipelines: (PipelineKey::new(variant, settings, Shape::Texels(1)), None),
         };
         // One texel an invocation until the device's planner (`Gpu::plan`) picks its shape.
-        plan.pipelines = PipelineKey::of_passes(&plan, Shape::Texels(1));
+        plan.pipelines = PipelineKey::of_passes(variant, settings, packing, !plan.layers.is_empty(), Shape::Texels(1));
         Ok(plan)
     }
 }
