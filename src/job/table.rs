@@ -136,11 +136,13 @@ pub(crate) fn text(value: &Value) -> Option<String> {
     }
 }
 
+/// Sets the switch `key` (one of [`KEYS`]' three).
 fn set_switch(spec: &mut JobSpec, key: &str, on: bool) {
     match key {
         "invert" => spec.invert = on,
         "srgb" => spec.srgb = on,
-        _ => spec.dds_legacy = on,
+        "dds_legacy" => spec.dds_legacy = on,
+        _ => {}
     }
 }
 
