@@ -65,7 +65,7 @@ fn each_kernel_lands_within_its_truncation_error_and_converges_at_its_order() {
                 green: Green::Up,
                 ..Default::default()
             };
-            let baked = baker.bake(&field, &s, Outputs::NORMALS).unwrap().normals.unwrap();
+            let baked = baker.bake(&field, &s, Outputs::NORMALS).unwrap().into_normals().unwrap();
             let worst = baked.texels.iter().zip(&exact).map(|(g, e)| angle_deg(widen(*g), *e)).fold(0.0, f64::max);
             let bound = truncation_bound(kernel, k).to_degrees();
             assert!(worst <= bound + 1e-3, "{kernel} λ={wavelength}: {worst}° exceeds its truncation bound {bound}°");
@@ -97,7 +97,7 @@ fn a_white_bump_leans_outward_in_the_opengl_and_directx_conventions() {
     });
     for green in [Green::Up, Green::Down] {
         let s = BakeSettings { green, scale: Scale::strength(4.0), ..BakeSettings::default() };
-        let n = baker.bake(&field, &s, Outputs::NORMALS).unwrap().normals.unwrap();
+        let n = baker.bake(&field, &s, Outputs::NORMALS).unwrap().into_normals().unwrap();
         let at = |c: usize, r: usize| n.texels[r * 33 + c];
         assert!(at(22, 16)[0] > 0.1, "right flank leans right");
         assert!(at(10, 16)[0] < -0.1, "left flank leans left");

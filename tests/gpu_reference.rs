@@ -25,8 +25,8 @@ fn random_field(w: u32, h: u32, depth: SampleDepth, seed: u64) -> HeightField {
 fn compare(baker: &mut bumpbake::Baker, field: &HeightField, s: &BakeSettings) -> (f64, f64) {
     let baked = baker.bake(field, s, Outputs::ALL).expect("bake");
     let want = reference::bake(field, s);
-    let normals = baked.normals.expect("normals asked for");
-    let derivs = baked.derivatives.expect("derivatives asked for");
+    let normals = baked.normals().expect("normals asked for");
+    let derivs = baked.derivatives().expect("derivatives asked for");
     let mut worst = 0f64;
     for (i, (g, r)) in normals.texels.iter().zip(&want.normals).enumerate() {
         let len = widen(*g).iter().map(|v| v * v).sum::<f64>().sqrt();
@@ -107,8 +107,8 @@ fn tiled_bakes_are_bit_identical_to_untiled_ones() {
                 assert_eq!(want.stats.tiles, 1);
                 let got = tiled.bake(field, &s, Outputs::ALL).unwrap();
                 assert!(got.stats.tiles > 1);
-                assert_eq!(got.normals, want.normals, "{kernel} {wrap}: {} tiles", got.stats.tiles);
-                assert_eq!(got.derivatives, want.derivatives, "{kernel} {wrap}");
+                assert_eq!(got.normals().ok(), want.normals().ok(), "{kernel} {wrap}: {} tiles", got.stats.tiles);
+                assert_eq!(got.derivatives().ok(), want.derivatives().ok(), "{kernel} {wrap}");
             }
         }
     }
@@ -123,12 +123,12 @@ fn only_the_requested_results_come_back() {
     let field = random_field(9, 4, SampleDepth::F32, 3);
     let s = BakeSettings::default();
     let n = baker.bake(&field, &s, Outputs::NORMALS).unwrap();
-    assert!(n.normals.is_some() && n.derivatives.is_none());
+    assert!(n.normals().is_ok() && n.derivatives().is_err());
     let d = baker.bake(&field, &s, Outputs { normals: false, derivatives: true }).unwrap();
-    assert!(d.normals.is_none());
+    assert!(d.normals().is_err());
     let all = baker.bake(&field, &s, Outputs::ALL).unwrap();
-    assert_eq!(all.normals, n.normals);
-    assert_eq!(all.derivatives, d.derivatives);
+    assert_eq!(all.normals().ok(), n.normals().ok());
+    assert_eq!(all.derivatives().ok(), d.derivatives().ok());
     assert_no_validation_messages(&baker);
 }
 
@@ -168,7 +168,7 @@ fn every_shader_shape_bakes_the_same_bits_within_the_reference_tolerance() {
                     } else {
                         let base = &first[i];
                         assert!(
-                            baked.normals == base.normals && baked.derivatives == base.derivatives,
+                            baked.normals().ok() == base.normals().ok() && baked.derivatives().ok() == base.derivatives().ok(),
                             "{texels}x{rows} texels (shared: {shared}), {kernel} {w}x{h} {surface:?} differs from 1"
                         );
                     }

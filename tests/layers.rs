@@ -52,8 +52,8 @@ fn reference(base: &HeightField, s: &BakeSettings, layers: &[(LayerSettings, Lay
 /// The largest derivative error (relative to 1 + |B|) and normal angle (degrees) against the
 /// reference.
 fn errors(baked: &Baked, want: &(Vec<[f64; 2]>, Vec<[f64; 3]>)) -> (f64, f64) {
-    let d = baked.derivatives.as_ref().expect("derivatives asked for");
-    let n = baked.normals.as_ref().expect("normals asked for");
+    let d = baked.derivatives().expect("derivatives asked for");
+    let n = baked.normals().expect("normals asked for");
     let mut de: f64 = 0.0;
     for (g, r) in d.texels.iter().zip(&want.0) {
         for k in 0..2 {
@@ -84,7 +84,7 @@ fn two_layers_at_the_base_size_equal_one_bake_of_the_summed_heights() {
     let layers = [(height_layer(s2), heights(h2.clone())), (height_layer(s3), heights(h3.clone()))];
     let got = bake_layered(&mut baker, &h1, &base, &layers, Outputs::ALL);
     let one = baker.bake(&summed, &BakeSettings::default(), Outputs::ALL).unwrap();
-    let (a, b) = (got.derivatives.unwrap(), one.derivatives.unwrap());
+    let (a, b) = (got.into_derivatives().unwrap(), one.into_derivatives().unwrap());
     let worst = a.texels.iter().zip(&b.texels).flat_map(|(x, y)| (0..2).map(move |k| (x[k] - y[k]).abs() as f64)).fold(0.0, f64::max);
     eprintln!("identity: largest |ΔB| {worst:.3e} against one bake of S1h1 + S2h2 + S3h3");
     assert!(worst <= 1e-6 * 8.0, "identity: {worst}");
@@ -93,13 +93,13 @@ fn two_layers_at_the_base_size_equal_one_bake_of_the_summed_heights() {
     let zero = BakeSettings { scale: Scale::strength(0.0), ..Default::default() };
     let only = bake_layered(&mut baker, &h1, &zero, &[(height_layer(2.5), heights(h2.clone()))], Outputs::ALL);
     let alone = baker.bake(&h2, &BakeSettings { scale: Scale::strength(2.5), ..Default::default() }, Outputs::ALL).unwrap();
-    assert_eq!(only.derivatives.unwrap().texels, alone.derivatives.unwrap().texels, "bit-identical slopes");
+    assert_eq!(only.derivatives().unwrap().texels, alone.derivatives().unwrap().texels, "bit-identical slopes");
     let worst = only
-        .normals
+        .normals()
         .unwrap()
         .texels
         .iter()
-        .zip(&alone.normals.unwrap().texels)
+        .zip(&alone.normals().unwrap().texels)
         .map(|(a, b)| angle_deg(widen(*a), widen(*b)))
         .fold(0.0, f64::max);
     assert!(worst < 1e-4, "a single layer's normals: {worst}°");
@@ -155,7 +155,7 @@ fn a_masked_layer_matches_the_reference_and_scales_slopes_not_heights() {
     let off = [(layer, LayerInput { settings: LayerSettings::default(), data: layers[0].1.data.clone(), mask: Some(zero_mask) })];
     let masked_out = bake_layered(&mut baker, &base, &s, &off, Outputs::ALL);
     let alone = baker.bake(&base, &s, Outputs::ALL).unwrap();
-    assert_eq!(masked_out.derivatives.unwrap().texels, alone.derivatives.unwrap().texels);
+    assert_eq!(masked_out.into_derivatives().unwrap().texels, alone.into_derivatives().unwrap().texels);
 }
 
 /// A baked tangent-space normal map read as a layer: its slopes as the loader makes them.
@@ -175,13 +175,13 @@ fn detail_normal_maps_add_as_slopes_and_blend_by_the_published_formulas() {
     let s = BakeSettings { scale: Scale::strength(3.0), ..Default::default() };
     let detail = smooth_field(48, 40, 0.8);
     let ds = BakeSettings { scale: Scale::strength(2.0), wrap_u: Wrap::Repeat, wrap_v: Wrap::Repeat, ..Default::default() };
-    let detail_normals = baker.bake(&detail, &ds, Outputs::NORMALS).unwrap().normals.unwrap();
+    let detail_normals = baker.bake(&detail, &ds, Outputs::NORMALS).unwrap().into_normals().unwrap();
     let uv = UvTransform { scale: [2.0, 2.0], ..UvTransform::IDENTITY };
     let as_heights = LayerSettings { scale: [2.0, 2.0], uv, wrap_u: Wrap::Repeat, wrap_v: Wrap::Repeat, ..Default::default() };
     let as_normals = LayerSettings { kind: LayerKind::Normal, scale: [1.0, 1.0], ..as_heights };
     let by_heights = bake_layered(&mut baker, &base, &s, &[(as_heights, heights(detail))], Outputs::NORMALS);
     let by_normals = bake_layered(&mut baker, &base, &s, &[(as_normals, normal_layer(&detail_normals))], Outputs::NORMALS);
-    let (a, b) = (by_heights.normals.unwrap(), by_normals.normals.unwrap());
+    let (a, b) = (by_heights.into_normals().unwrap(), by_normals.into_normals().unwrap());
     let worst = a.texels.iter().zip(&b.texels).map(|(x, y)| angle_deg(widen(*x), widen(*y))).fold(0.0, f64::max);
     eprintln!("a detail normal map in slope mode against its heights as a height layer: {worst:.2e}° at most");
     assert!(worst < 0.01, "{worst}°");

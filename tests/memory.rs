@@ -108,7 +108,7 @@ fn the_library_takes_the_path_from_its_options_and_bakes_the_same_floats() {
         let s = BakeSettings { surface: Surface::Sphere { radius: 2.0 }, ..Default::default() };
         let baked = baker.bake(&field, &s, Outputs::ALL).unwrap();
         common::assert_no_validation_messages(&baker);
-        results.push((baked.normals.unwrap().texels, baked.derivatives.unwrap().texels));
+        results.push((baked.normals().unwrap().texels.clone(), baked.derivatives().unwrap().texels.clone()));
     }
     assert!(results[0] == results[1], "the two memory paths baked different floats");
 }

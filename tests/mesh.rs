@@ -63,7 +63,7 @@ fn sphere_error(segments: u32, rings: u32, tangents: bool, dir: &std::path::Path
         wrap_u: Wrap::Repeat,
         ..flat(Kernel::Sobel, Wrap::Repeat, Wrap::Clamp, 1.0)
     };
-    let want = baker.bake(&field, &analytic, Outputs::NORMALS).unwrap().normals.unwrap();
+    let want = baker.bake(&field, &analytic, Outputs::NORMALS).unwrap().into_normals().unwrap();
     let path = save(
         dir,
         &format!("sphere{segments}{}.gltf", if tangents { "t" } else { "" }),
@@ -216,7 +216,7 @@ fn object_space_converted_back_with_the_frames_is_the_tangent_bake() {
     let tangent = baker
         .bake_mesh(&field, &settings, &loaded.mesh, &MeshJob { scale: MeshScale::Strength(3.0), padding: 0, object_space: false }, &[])
         .unwrap();
-    let core = baker.bake(&field, &settings, Outputs::NORMALS).unwrap().normals.unwrap();
+    let core = baker.bake(&field, &settings, Outputs::NORMALS).unwrap().into_normals().unwrap();
     assert_no_validation_messages(&baker);
     let corners = mm::texel_corners(&loaded.mesh, w, h);
     let (mut worst, mut n) = (0f64, 0);

@@ -22,10 +22,13 @@ fn largest_channel_difference(a: &[[u8; 4]], b: &[[u8; 4]]) -> u8 {
 fn gpu_previews_match_the_cpu_reference_within_one_code() {
     let Some(mut baker) = baker() else { return };
     let field = bumps(96, 48);
-    let tangent =
-        baker.bake(&field, &BakeSettings { scale: Scale::strength(6.0), ..Default::default() }, Outputs::NORMALS).unwrap().normals.unwrap();
+    let tangent = baker
+        .bake(&field, &BakeSettings { scale: Scale::strength(6.0), ..Default::default() }, Outputs::NORMALS)
+        .unwrap()
+        .into_normals()
+        .unwrap();
     let sphere_bake = BakeSettings { surface: Surface::Sphere { radius: 1.0 }, scale: Scale::strength(0.05), ..Default::default() };
-    let object = baker.bake(&field, &sphere_bake, Outputs::NORMALS).unwrap().normals.unwrap();
+    let object = baker.bake(&field, &sphere_bake, Outputs::NORMALS).unwrap().into_normals().unwrap();
     let cases: [(&NormalMap, PreviewSettings); 4] = [
         (&tangent, PreviewSettings::default()),
         (&tangent, PreviewSettings { view: View::Sphere, size: 200, ..Default::default() }),

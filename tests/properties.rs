@@ -43,7 +43,7 @@ fn random_bakes_match_the_reference() {
             scale: Scale::strength(10f64.powf(log_strength)),
             ..Default::default()
         };
-        let n = baker.borrow_mut().bake(&field, &s, Outputs::NORMALS).unwrap().normals.unwrap();
+        let n = baker.borrow_mut().bake(&field, &s, Outputs::NORMALS).unwrap().into_normals().unwrap();
         let want = reference::bake(&field, &s);
         for (i, (g, r)) in n.texels.iter().zip(&want.normals).enumerate() {
             prop_assert!(g.iter().all(|v| v.is_finite()));
@@ -121,7 +121,7 @@ fn thousands_of_corrupted_files_give_clean_errors_or_valid_bakes() {
         };
         match baker.bake(&field, &BakeSettings::default(), Outputs::NORMALS) {
             Ok(b) => {
-                let n = b.normals.unwrap();
+                let n = b.into_normals().unwrap();
                 assert!(n.texels.iter().flatten().all(|v| v.is_finite()), "mutant {i}");
                 baked += 1;
             }

@@ -187,7 +187,7 @@ fn a_streamed_bake_writes_what_the_in_memory_bake_encodes() {
         ..Default::default()
     };
     let baked = baker.bake(&field, &s, Outputs::ALL).unwrap();
-    let normals = baked.normals.unwrap();
+    let normals = baked.into_normals().unwrap();
     common::assert_matches_reference(&normals, &field, &s, "the in-memory bake");
     for (format, bytes) in [(OutputFormat::Exr, &files[0]), (OutputFormat::Png, &files[1])] {
         let mut mem = std::io::Cursor::new(Vec::new());

@@ -39,8 +39,8 @@ fn stiff_and_extreme_inputs_give_finite_unit_normals_that_match_the_reference() 
                         ..Default::default()
                     };
                     let baked = baker.bake(&sf.field, &s, Outputs::ALL).unwrap();
-                    let normals = baked.normals.unwrap();
-                    let derivs = baked.derivatives.unwrap();
+                    let normals = baked.normals().unwrap();
+                    let derivs = baked.derivatives().unwrap();
                     let want = reference::bake(&sf.field, &s);
                     assert!(derivs.texels.iter().flatten().all(|v| v.is_finite()), "{what}: non-finite derivative");
                     for (i, n) in normals.texels.iter().enumerate() {
@@ -56,7 +56,7 @@ fn stiff_and_extreme_inputs_give_finite_unit_normals_that_match_the_reference() 
                         // Half an 8-bit code per component: at most √3·0.5/127.5 ≈ 6.8e-3.
                         (OutputFormat::Png, PngBits::Eight, 7e-3),
                     ] {
-                        for n in reread(&normals, format, bits) {
+                        for n in reread(normals, format, bits) {
                             assert!((length(n) - 1.0).abs() <= tol, "{what}: {format:?} {bits:?} read back with length {}", length(n));
                         }
                     }

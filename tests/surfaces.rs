@@ -30,7 +30,7 @@ fn a_sphere_at_zero_strength_gives_its_own_normals() {
     let (w, h) = (64, 32);
     let field = globe(w, h);
     for kernel in [Kernel::Sobel, Kernel::Central4] {
-        let n = baker.bake(&field, &sphere(2.0, 0.0, kernel), Outputs::NORMALS).unwrap().normals.unwrap();
+        let n = baker.bake(&field, &sphere(2.0, 0.0, kernel), Outputs::NORMALS).unwrap().into_normals().unwrap();
         for (i, got) in n.texels.iter().enumerate() {
             let (long, lat) = sphere_angles((i as u32 % w) as f64, (i as u32 / w) as f64, w as f64, h as f64);
             let (p, _, _) = sphere_frame(long, lat, 2.0);
@@ -51,7 +51,7 @@ fn a_bumpy_sphere_matches_the_reference_and_stays_continuous_across_the_poles() 
     for kernel in Kernel::ALL {
         let s = sphere(1.5, 0.2, kernel);
         let baked = baker.bake(&field, &s, Outputs::ALL).unwrap();
-        let n = baked.normals.unwrap();
+        let n = baked.into_normals().unwrap();
         let want = reference::bake(&field, &s);
         for (i, (g, r)) in n.texels.iter().zip(&want.normals).enumerate() {
             assert!(g.iter().all(|v| v.is_finite()), "{kernel}: texel {i}");
@@ -81,7 +81,7 @@ fn a_non_orthogonal_frame_matches_the_reference() {
     let surface = Surface::Flat { p_s: [2.0, 0.3, -0.1], p_t: [0.5, 0.7, 0.2] };
     for kernel in [Kernel::Forward, Kernel::Scharr, Kernel::Smooth5] {
         let s = BakeSettings { kernel, surface, scale: Scale::strength(0.7), ..Default::default() };
-        let n = baker.bake(&field, &s, Outputs::NORMALS).unwrap().normals.unwrap();
+        let n = baker.bake(&field, &s, Outputs::NORMALS).unwrap().into_normals().unwrap();
         assert_matches_reference(&n, &field, &s, &format!("{kernel}"));
     }
     assert_no_validation_messages(&baker);
@@ -95,12 +95,12 @@ fn a_texture_transform_follows_the_chain_rule() {
         ((2.0 * PI * c as f64 / w as f64).sin() * 0.4 + (2.0 * PI * r as f64 / h as f64).cos() * 0.2) as f32
     });
     let plain = BakeSettings { wrap_u: Wrap::Repeat, wrap_v: Wrap::Repeat, scale: Scale::strength(3.0), ..Default::default() };
-    let base = baker.bake(&field, &plain, Outputs::ALL).unwrap().derivatives.unwrap();
+    let base = baker.bake(&field, &plain, Outputs::ALL).unwrap().into_derivatives().unwrap();
     // Repeating the map 3 times along u: output texel c samples input texel 3c + 1 exactly, and
     // B_u grows threefold while B_v stays.
     let k = 3.0;
     let repeated = BakeSettings { uv: UvTransform { scale: [k, 1.0], ..UvTransform::IDENTITY }, ..plain };
-    let d = baker.bake(&field, &repeated, Outputs::ALL).unwrap().derivatives.unwrap();
+    let d = baker.bake(&field, &repeated, Outputs::ALL).unwrap().into_derivatives().unwrap();
     for r in 0..h {
         for c in 0..w {
             let src = base.texels[(r * w + (3 * c + 1) % w) as usize];
@@ -118,13 +118,13 @@ fn a_texture_transform_follows_the_chain_rule() {
         for kernel in [Kernel::Sobel, Kernel::Central4] {
             let s = BakeSettings { uv, kernel, ..plain };
             let baked = baker.bake(&field, &s, Outputs::ALL).unwrap();
-            assert_matches_reference(&baked.normals.unwrap(), &field, &s, &format!("{uv:?} {kernel}"));
+            assert_matches_reference(&baked.into_normals().unwrap(), &field, &s, &format!("{uv:?} {kernel}"));
         }
     }
     // The same transform on a sphere: the map repeated 8×4 times around the globe.
     let s = BakeSettings { uv: UvTransform { scale: [8.0, 4.0], ..UvTransform::IDENTITY }, ..sphere(1.0, 0.02, Kernel::Sobel) };
     let s = BakeSettings { wrap_u: Wrap::Repeat, wrap_v: Wrap::Repeat, ..s };
-    let baked = baker.bake(&field, &s, Outputs::NORMALS).unwrap().normals.unwrap();
+    let baked = baker.bake(&field, &s, Outputs::NORMALS).unwrap().into_normals().unwrap();
     assert_matches_reference(&baked, &field, &s, "sphere 8x4");
     assert_no_validation_messages(&baker);
 }
@@ -144,8 +144,8 @@ fn tiled_sphere_and_texture_transform_bakes_are_bit_identical_to_untiled_ones() 
         let b = tiled.bake(&field, &s, Outputs::ALL).unwrap();
         assert_eq!(a.stats.tiles, 1);
         assert!(b.stats.tiles > 1);
-        assert_eq!(a.normals, b.normals, "{s:?}");
-        assert_eq!(a.derivatives, b.derivatives, "{s:?}");
+        assert_eq!(a.normals().ok(), b.normals().ok(), "{s:?}");
+        assert_eq!(a.derivatives().ok(), b.derivatives().ok(), "{s:?}");
     }
     assert_no_validation_messages(&whole);
     assert_no_validation_messages(&tiled);

@@ -1,5 +1,6 @@
 //! What a core bake gives back: its results and where its time went.
 
+use crate::error::{Error, Result};
 use crate::vocab::{Derivatives, NormalMap};
 use std::time::Duration;
 
@@ -31,15 +32,41 @@ pub struct BakeStats {
     pub chain_top: Duration,
 }
 
-/// The results of one bake: what was asked for, and nothing else.
+/// The results of one bake: what was asked for, and nothing else. A map the request did not
+/// ask for is an error to ask for ([`Baked::normals`], [`Baked::derivatives`]), not a `None`
+/// to unwrap.
 #[derive(Debug, Clone)]
 pub struct Baked {
-    /// The normal map, if asked for.
-    pub normals: Option<NormalMap>,
-    /// B_u and B_v, if asked for.
-    pub derivatives: Option<Derivatives>,
-    /// The texture outputs' bytes, for a chained plan.
+    pub(crate) normals: Option<NormalMap>,
+    pub(crate) derivatives: Option<Derivatives>,
+    /// The texture outputs' bytes, for a plan with a mip chain.
     pub mips: Vec<crate::bake::mips::run::MipPiece>,
     /// Stage times.
     pub stats: BakeStats,
+}
+
+impl Baked {
+    /// The normal map.
+    pub fn normals(&self) -> Result<&NormalMap> {
+        self.normals.as_ref().ok_or_else(|| not_asked("normals"))
+    }
+
+    /// B_u and B_v.
+    pub fn derivatives(&self) -> Result<&Derivatives> {
+        self.derivatives.as_ref().ok_or_else(|| not_asked("derivatives"))
+    }
+
+    /// The normal map, taken.
+    pub fn into_normals(self) -> Result<NormalMap> {
+        self.normals.ok_or_else(|| not_asked("normals"))
+    }
+
+    /// B_u and B_v, taken.
+    pub fn into_derivatives(self) -> Result<Derivatives> {
+        self.derivatives.ok_or_else(|| not_asked("derivatives"))
+    }
+}
+
+fn not_asked(what: &str) -> Error {
+    Error::Usage(format!("the bake's request did not ask for the {what} (Outputs)"))
 }

@@ -34,8 +34,7 @@ use crate::vocab::{HeightField, NormalMap};
 /// // A ramp rising to the right: every normal leans left (-X).
 /// let field = HeightField::from_fn(16, 16, SampleDepth::F32, |c, _| c as f32 / 16.0);
 /// let baked = baker.bake(&field, &BakeSettings::default(), Outputs::NORMALS)?;
-/// let n = baked.normals.expect("asked for")
-///     .texels[5 * 16 + 8];
+/// let n = baked.normals()?.texels[5 * 16 + 8];
 /// assert!(n[0] < 0.0 && n[2] > 0.9);
 /// # Ok::<(), bumpbake::Error>(())
 /// ```

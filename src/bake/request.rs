@@ -47,7 +47,7 @@ use crate::vocab::{BakeSettings, HeightField, Outputs};
 /// };
 /// let request = Request { layers: &layers, mips: Some(mips), ..Request::new(&base, BakeSettings::default(), Outputs::NORMALS) };
 /// let baked = baker.bake_request(&base, request)?;
-/// let normals = baked.normals.expect("asked for");
+/// let normals = baked.normals()?;
 /// assert_eq!((normals.width, normals.height), (256, 256));
 /// // Each encode's level pieces: level 0 of the BC5 is 64 × 64 blocks of 16 bytes.
 /// let level0: usize = baked.mips.iter().filter(|p| p.encode == 0 && p.level == 0).map(|p| p.bytes.len()).sum();
