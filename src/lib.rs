@@ -15,13 +15,13 @@ pub mod job;
 pub mod math;
 pub mod report;
 mod shaders;
-pub mod vk;
+pub(crate) mod vk;
 pub mod vocab;
 
 pub use bake::{BakePlan, BakeStats, Baked, Baker, BakerOptions};
 pub use error::{Error, Result};
 pub use vk::device::list_devices;
-pub use vk::MemoryPath;
+pub use vk::{DeviceInfo, DeviceLimits, DeviceType, MemoryPath};
 pub use vocab::{
     BakeSettings, Blend, Derivatives, Green, HeightField, Kernel, LayerKind, LayerSettings, MipNormals, NormalMap, Outputs, SampleDepth,
     Scale, Surface, UvTransform, Wrap,

@@ -19,7 +19,6 @@ pub mod pipeline;
 pub use buffer::{Buffer, BufferSpec, MemoryUse};
 pub use commands::{Recording, Submitter};
 pub use device::{Context, DeviceInfo, DeviceLimits, DeviceType};
-pub use instance::ValidationLog;
 pub use memory_path::MemoryPath;
 pub use pipeline::SLOTS;
 
