@@ -541,7 +541,7 @@ fn a_16384_map_chains_in_bands_whose_buffers_and_gathered_levels_stay_small() {
         MipEncode { format: bumpbake::io::TextureFormat::Bc5, content: MipContent::Normals, levels },
         MipEncode { format: bumpbake::io::TextureFormat::Bc4, content: MipContent::Roughness, levels },
     ];
-    let chain = MipPlan { levels, encodes, normals: MipNormals::Average, rough_in: false, base_roughness: 0.0 };
+    let chain = MipPlan { levels, encodes, normals: MipNormals::Average, base_roughness: 0.0 };
     let plan = plan.with_mips(chain, false, &limits, None).unwrap();
     let bands = plan.mips.as_ref().unwrap();
     // Bands of R = 2^m whole rows, the last taking the rest; level t = m − 2 is the last made in

@@ -98,10 +98,7 @@ impl Baker {
         let (limits, tile) = (&self.gpu.limits, self.gpu.tile);
         let plan = self.gpu.plan((request.width, request.height), &request.settings, request.outputs, request.packing, layers)?;
         match &request.mips {
-            // The chain reads the roughness map exactly where the request gives one.
-            Some(mips) => {
-                plan.with_mips(MipPlan { rough_in: request.roughness.is_some(), ..mips.clone() }, request.read_normals, limits, tile)
-            }
+            Some(mips) => plan.with_mips(mips.clone(), request.read_normals, limits, tile),
             None => Ok(plan),
         }
     }

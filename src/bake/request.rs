@@ -42,7 +42,6 @@ use crate::vocab::{BakeSettings, HeightField, Outputs};
 ///         MipEncode { format: TextureFormat::Bc4, content: MipContent::Roughness, levels },
 ///     ],
 ///     normals: MipNormals::Average,
-///     rough_in: false,
 ///     base_roughness: 0.2,
 /// };
 /// let request = Request { layers: &layers, mips: Some(mips), ..Request::new(&base, BakeSettings::default(), Outputs::NORMALS) };

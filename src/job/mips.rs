@@ -29,7 +29,7 @@ pub fn mip_plan(job: &Job, width: u32, height: u32) -> Option<MipPlan> {
         })
         .collect();
     let most = encodes.iter().map(|e| e.levels).max()?;
-    Some(MipPlan { levels: most, encodes, normals: t.mip_normals, rough_in: job.roughness_in.is_some(), base_roughness: t.base_roughness })
+    Some(MipPlan { levels: most, encodes, normals: t.mip_normals, base_roughness: t.base_roughness })
 }
 
 /// The artist's roughness map as rows, checked against the map's size.

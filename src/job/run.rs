@@ -283,8 +283,8 @@ fn bake_whole(
     let request = plan.request(baked.job, (width, height), layers, Packing::F32, true)?;
     let chain = request.mips.clone();
     let bake_plan = baker.plan(&request)?;
-    let results = baker.run(field, &bake_plan, request)?;
-    baked.mips = chain.map(|c| (c, results.mips.clone()));
+    let mut results = baker.run(field, &bake_plan, request)?;
+    baked.mips = chain.map(|c| (c, std::mem::take(&mut results.mips)));
     let t = Instant::now();
     if let (Some(settings), Some(normals)) = (&baked.job.preview, &results.normals) {
         baked.preview = Some(baker.preview(normals, settings)?);

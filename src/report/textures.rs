@@ -82,13 +82,7 @@ fn settings(field: &AnalyticField, range: f64) -> BakeSettings {
 }
 
 fn chain(format: TextureFormat, rule: MipNormals, levels: u32) -> MipPlan {
-    MipPlan {
-        levels,
-        encodes: vec![MipEncode { format, content: MipContent::Normals, levels }],
-        normals: rule,
-        rough_in: false,
-        base_roughness: 0.0,
-    }
+    MipPlan { levels, encodes: vec![MipEncode { format, content: MipContent::Normals, levels }], normals: rule, base_roughness: 0.0 }
 }
 
 /// Bakes `field` with the chain of `format` and `rule`; its pieces and the f32 normals.

@@ -41,8 +41,6 @@ pub struct MipPlan {
     pub encodes: Vec<MipEncode>,
     /// How each level's normals are made (`--mip-normals`).
     pub normals: MipNormals,
-    /// A roughness map feeds α₀.
-    pub rough_in: bool,
     /// Perceptual roughness of level 0 without a roughness map.
     pub base_roughness: f32,
 }

@@ -120,10 +120,11 @@ fn encode_items(p: &Placed, bands: &MipBands) -> u64 {
 }
 
 impl<'c> MipRun<'c> {
-    /// Makes the chain's pipelines and each slot's buffers.
+    /// Makes the chain's pipelines and each slot's buffers; `rough_in`, the artist's roughness
+    /// map, feeds α₀ where given.
     pub(in crate::bake) fn new(gpu: &mut Gpu, bands: &'c MipBands, rough_in: Option<Box<dyn HeightRows + 'c>>) -> Result<Self> {
         let plan = &bands.plan;
-        let has_rough = u32::from(plan.rough_in);
+        let has_rough = u32::from(rough_in.is_some());
         let mip = gpu.passes.ensure(&gpu.ctx, Shader::Mip, &[(mip::HAS_ROUGH_IN, has_rough)])?;
         let mut encodes = Vec::new();
         for e in &plan.encodes {
@@ -138,7 +139,8 @@ impl<'c> MipRun<'c> {
             ];
             encodes.push(gpu.passes.ensure(&gpu.ctx, Shader::Encode(encoder(e.format)), &spec)?);
         }
-        let rough_bytes = if plan.rough_in { bands.width as u64 * (2 * bands.band_rows as u64).min(bands.height as u64) * 4 } else { 4 };
+        let rough_bytes =
+            if rough_in.is_some() { bands.width as u64 * (2 * bands.band_rows as u64).min(bands.height as u64) * 4 } else { 4 };
         let mut slots = Vec::new();
         for _ in 0..SLOTS {
             let specs = [
