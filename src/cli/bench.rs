@@ -1,6 +1,7 @@
 //! `bumpbake bench`: the benchmark (see `bumpbake::report::bench`).
 
 use super::args::DeviceArgs;
+use super::provenance::Provenance;
 use super::{write_file, write_json};
 use bumpbake::Error;
 use clap::Args;
@@ -59,12 +60,16 @@ pub struct BenchArgs {
     device: DeviceArgs,
 }
 
-/// Writes one table's results as DIR/NAME.json and DIR/NAME.md, and prints the table.
+/// Writes one table's results as DIR/NAME.json and DIR/NAME.md, each stamped with the
+/// command, commit, machine and device that made them, and prints the table.
 fn write_table(dir: &Path, name: &str, results: &impl serde::Serialize, table: &str) -> Result<(), Error> {
     std::fs::create_dir_all(dir).map_err(|e| Error::Io { path: dir.to_path_buf(), source: e })?;
-    write_json(&dir.join(format!("{name}.json")), results)?;
-    write_file(&dir.join(format!("{name}.md")), table.as_bytes())?;
+    let device = serde_json::to_value(results).ok().and_then(|v| v.get("device").and_then(|d| d.as_str()).map(str::to_string));
+    let provenance = Provenance::now(device.as_deref().unwrap_or(""));
+    write_json(&dir.join(format!("{name}.json")), &provenance.stamp(results))?;
+    write_file(&dir.join(format!("{name}.md")), format!("{}{table}", provenance.line()).as_bytes())?;
     println!("{table}");
+    eprintln!("wrote {} and {}", dir.join(format!("{name}.json")).display(), dir.join(format!("{name}.md")).display());
     Ok(())
 }
 
@@ -104,9 +109,5 @@ pub fn run(args: BenchArgs) -> Result<(), Error> {
         println!("{table}");
         return Ok(());
     }
-    write_json(&args.out.join("results.json"), &results)?;
-    write_file(&args.out.join("results.md"), table.as_bytes())?;
-    println!("{table}");
-    eprintln!("wrote {} and {}", args.out.join("results.json").display(), args.out.join("results.md").display());
-    Ok(())
+    write_table(&args.out, "results", &results, &table)
 }

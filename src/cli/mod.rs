@@ -12,6 +12,7 @@ mod bench;
 mod chart;
 mod devices;
 mod preview;
+mod provenance;
 mod report;
 
 use bumpbake::io::AtomicFile;

@@ -2,6 +2,7 @@
 //! suite.
 
 use super::args::DeviceArgs;
+use super::provenance::Provenance;
 use super::{check_validation, write_file, write_json};
 use bumpbake::{Baker, Error};
 use clap::Args;
@@ -10,7 +11,7 @@ use std::path::PathBuf;
 /// Options of `bumpbake report`.
 #[derive(Debug, Args)]
 pub struct ReportArgs {
-    /// Directory for report.csv, report.json and report.svg (or stress.json).
+    /// Directory for report.csv, report.json, report.md and report.svg (or stress.json).
     #[arg(long, default_value = "report", value_name = "DIR")]
     out: PathBuf,
 
@@ -89,10 +90,22 @@ pub fn run(args: ReportArgs) -> Result<(), Error> {
     print!("{}", report::textures::table(&textures, &result));
     let title = format!("bumpbake: angle error against wall time, {} ({}x{} fields)", result.device, result.size, result.size);
     let svg = chart::svg(&summary, &title).map_err(Error::Internal)?;
+    let provenance = Provenance::now(&result.device);
     let json = serde_json::json!({ "report": result, "summary": summary, "textures": textures });
+    let markdown = format!(
+        "{}Fields of {}², timings on {}² (median of {}). RMS / max angle to the exact normals on the sinusoid `{}`, in degrees:\n\n{}\nCompressed textures, mean angle in degrees:\n\n{}",
+        provenance.line(),
+        result.size,
+        result.timing_size,
+        result.repeats,
+        report::markdown::SINUSOID,
+        report::markdown::sinusoid(&result),
+        report::markdown::textures(&textures, &result)
+    );
     write_file(&args.out.join("report.csv"), result.to_csv().as_bytes())?;
-    write_json(&args.out.join("report.json"), &json)?;
+    write_json(&args.out.join("report.json"), &provenance.stamp(&json))?;
     write_file(&args.out.join("report.svg"), svg.as_bytes())?;
-    eprintln!("bumpbake report: wrote {}/report.csv, report.json and report.svg", args.out.display());
+    write_file(&args.out.join("report.md"), markdown.as_bytes())?;
+    eprintln!("bumpbake report: wrote {}/report.csv, report.json, report.md and report.svg", args.out.display());
     check_validation(&baker)
 }

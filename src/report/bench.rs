@@ -216,15 +216,6 @@ fn shape_name(shape: Shape) -> String {
     }
 }
 
-pub(crate) fn machine() -> String {
-    let cpu = std::fs::read_to_string("/proc/cpuinfo")
-        .ok()
-        .and_then(|s| s.lines().find(|l| l.starts_with("model name")).map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string()))
-        .unwrap_or_else(|| "unknown CPU".into());
-    let cores = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
-    format!("{cpu}, {cores} threads")
-}
-
 /// Runs the whole benchmark.
 pub fn run(options: &BenchOptions, progress: &mut dyn FnMut(&str)) -> Result<BenchResults> {
     let dir = &options.dir;
@@ -313,7 +304,7 @@ pub fn run(options: &BenchOptions, progress: &mut dyn FnMut(&str)) -> Result<Ben
         let none = Vec::new();
         return Ok(BenchResults {
             device,
-            machine: machine(),
+            machine: super::machine(),
             texels_per_invocation: baker.texels_per_invocation(),
             shape: shape_name(baker.shape()),
             sizes,
@@ -380,7 +371,7 @@ pub fn run(options: &BenchOptions, progress: &mut dyn FnMut(&str)) -> Result<Ben
     let bc5 = super::bench_bc5::run(dir, &options.bc5_sizes, repeats, progress)?;
     Ok(BenchResults {
         device,
-        machine: machine(),
+        machine: super::machine(),
         texels_per_invocation: baker.texels_per_invocation(),
         shape: shape_name(baker.shape()),
         sizes,

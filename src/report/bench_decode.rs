@@ -111,7 +111,7 @@ pub fn run(dir: &Path, sizes: &[u32], repeats: usize, progress: &mut dyn FnMut(&
         }
     }
     let _ = std::fs::remove_file(&out);
-    Ok(DecodeBench { machine: super::bench::machine(), repeats, rows })
+    Ok(DecodeBench { machine: super::machine(), repeats, rows })
 }
 
 /// The table `bench --decode` prints (Markdown).

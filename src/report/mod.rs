@@ -19,6 +19,7 @@ pub mod bench_mesh;
 #[cfg(feature = "bench")]
 pub mod bench_startup;
 pub mod fields;
+pub mod markdown;
 #[cfg(feature = "bench")]
 pub mod peers;
 pub mod spread;
@@ -28,3 +29,13 @@ pub mod terrain;
 pub mod textures;
 
 pub use accuracy::{AccuracyReport, AngleStats, Precision, ReportOptions, SummaryRow};
+
+/// The machine a measurement ran on, as its tables name it: the CPU model and its threads.
+pub fn machine() -> String {
+    let cpu = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| s.lines().find(|l| l.starts_with("model name")).map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string()))
+        .unwrap_or_else(|| "unknown CPU".into());
+    let cores = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
+    format!("{cpu}, {cores} threads")
+}
