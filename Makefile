@@ -10,7 +10,7 @@ PACKAGES := libvulkan1 mesa-vulkan-drivers vulkan-validationlayers \
 
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: deps lint bake test test-farm report stress bench bench-peers bench-batch bench-mesh example pictures clean
+.PHONY: deps lint bake test test-farm report stress bench bench-peers bench-batch bench-mesh bench-layers bench-decode docs example pictures clean
 
 deps:
 	@missing=$$(for p in $(PACKAGES); do dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q 'install ok installed' || echo $$p; done); \
@@ -67,7 +67,7 @@ report: deps
 # The numerical stability suite as a table; exits 1 if any check fails.
 stress: deps
 	$(CARGO) build --release --locked
-	./target/release/bumpbake report --stress --out out
+	./target/release/bumpbake report --stress --out docs/report
 
 # The benchmark: per-stage times by size, roofline, compression levels, start-up, and other
 # bakers on the same input; writes bench/results.json and bench/results.md. BENCH_ARGS passes
@@ -97,6 +97,21 @@ bench-batch: deps
 bench-mesh: deps
 	$(CARGO) build --release --locked
 	./target/release/bumpbake bench --mesh --sizes 4096 --out bench $(BENCH_ARGS)
+
+# What each added layer costs (bench/layers.json and bench/layers.md).
+bench-layers: deps
+	$(CARGO) build --release --locked
+	./target/release/bumpbake bench --layers --sizes 2048 --repeats 7 --out bench $(BENCH_ARGS)
+
+# Decode-bound bakes against Pillow decoding the same file (bench/decode.json and decode.md).
+bench-decode: deps
+	$(CARGO) build --release --locked
+	./target/release/bumpbake bench --decode --sizes 4096,8192 --repeats 3 --out bench $(BENCH_ARGS)
+
+# Writes the generated blocks of README.md and docs/ from the files the benchmark and the report
+# wrote (bench/*.md, docs/report/*.md, their JSON); tests/docs.rs fails when they are stale.
+docs:
+	python3 docs/tables.py
 
 # Regenerates the bundled example height map and the layer example (weave and mask).
 example:

@@ -26,3 +26,8 @@ pub use vocab::{
     BakeSettings, Blend, Derivatives, Green, HeightField, Kernel, LayerKind, LayerSettings, MipNormals, NormalMap, Outputs, SampleDepth,
     Scale, Surface, UvTransform, Wrap,
 };
+
+/// `docs/library.md`'s examples, compiled by `cargo test` so the page cannot drift from the API.
+#[cfg(doctest)]
+#[doc = include_str!("../docs/library.md")]
+struct LibraryPage;

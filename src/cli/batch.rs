@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 #[command(after_help = "Exit codes: 0 every job baked or up to date, 1 a job failed (the others still ran), \
 2 a bad scene file or flag, 3 no Vulkan loader or device.")]
 pub struct BatchArgs {
-    /// The scene file (see the README for its format).
+    /// The scene file (its keys: docs/scenes.md).
     scene: PathBuf,
 
     /// Print the plan (pipeline variants, which jobs run or are skipped and why); bake nothing.
@@ -27,7 +27,7 @@ pub struct BatchArgs {
     shard: Option<bumpbake::batch::Shard>,
 
     /// Take the shard from a farm's array-task environment (Slurm, OpenCue, or
-    /// BUMPBAKE_SHARD_INDEX/COUNT; see the README).
+    /// BUMPBAKE_SHARD_INDEX/COUNT; see docs/cluster.md).
     #[arg(long)]
     shard_from_env: bool,
 
@@ -72,6 +72,11 @@ pub fn run(args: BatchArgs) -> Result<(), Error> {
         let index = shard.map(|s| s.index.to_string()).unwrap_or_else(|| "all".into());
         PathBuf::from(p.to_string_lossy().replace("{shard}", &index))
     });
+    // The report's folder is made before any work, so a bake never ends in a report it cannot
+    // write (shards running at once may all make it).
+    if let Some(dir) = json_path.as_deref().and_then(Path::parent).filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| Error::Io { path: dir.to_path_buf(), source: e })?;
+    }
     let options = BatchOptions { dry_run: args.dry_run, force: args.force, shard, baker: args.device.options(Some(&args.tiling)) };
     let bar = (!args.quiet && !args.dry_run && std::io::stderr().is_terminal()).then(|| {
         let bar = indicatif::ProgressBar::new(0);

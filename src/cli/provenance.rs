@@ -9,8 +9,9 @@ use serde::Serialize;
 pub struct Provenance {
     /// The command line as typed, `bumpbake` first.
     pub command: String,
-    /// `git rev-parse --short HEAD` of the tree the binary was built from, `-dirty` with
-    /// uncommitted changes to tracked files, or `unknown` outside a git checkout.
+    /// `git rev-parse --short HEAD` of the checkout the binary was built in, `-dirty` where
+    /// what it is built from (`src/`, `glsl/`, the build script, the manifests) has uncommitted
+    /// changes, or `unknown` outside a git checkout.
     pub commit: String,
     /// The CPU model and its threads.
     pub machine: String,
@@ -77,7 +78,11 @@ fn commit() -> String {
     };
     match git(&["rev-parse", "--short", "HEAD"]) {
         Some(head) if !head.is_empty() => {
-            let dirty = git(&["status", "--porcelain", "--untracked-files=no"]).is_some_and(|s| !s.is_empty());
+            // Only what the binary is built from counts: pages and results change around it.
+            let inputs = ["src", "glsl", "build", "build.rs", "crates", "Cargo.toml", "Cargo.lock"];
+            let mut args = vec!["status", "--porcelain", "--untracked-files=no", "--"];
+            args.extend(inputs);
+            let dirty = git(&args).is_some_and(|s| !s.is_empty());
             if dirty {
                 format!("{head}-dirty")
             } else {

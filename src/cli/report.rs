@@ -11,7 +11,8 @@ use std::path::PathBuf;
 /// Options of `bumpbake report`.
 #[derive(Debug, Args)]
 pub struct ReportArgs {
-    /// Directory for report.csv, report.json, report.md and report.svg (or stress.json).
+    /// Directory for report.csv, report.json, report.md and report.svg (or stress.json and
+    /// stress.md).
     #[arg(long, default_value = "report", value_name = "DIR")]
     out: PathBuf,
 
@@ -48,8 +49,11 @@ pub fn run(args: ReportArgs) -> Result<(), Error> {
     if args.stress {
         let rows = stress::run(&mut baker, progress)?;
         let refused = stress::nonfinite_is_refused(&mut baker);
-        print!("{}", stress::table(&rows, refused));
-        write_json(&args.out.join("stress.json"), &rows)?;
+        let table = stress::table(&rows, refused);
+        print!("{table}");
+        let provenance = Provenance::now(&format!("{} ({})", baker.device().name, baker.device().device_type));
+        write_json(&args.out.join("stress.json"), &provenance.stamp(&rows))?;
+        write_file(&args.out.join("stress.md"), format!("{}```text\n{table}```\n", provenance.line()).as_bytes())?;
         if !refused || rows.iter().any(|r| !r.passed()) {
             return Err(Error::StressFailed);
         }
