@@ -64,7 +64,7 @@ def summary_table():
         if z["size"] >= 4096:
             rows.append(
                 (
-                    f"bake a {z['size']}² 16-bit PNG to an f16 EXR and a 16-bit PNG, the whole command",
+                    f"bake {'an' if str(z['size']).startswith('8') else 'a'} {z['size']}² 16-bit PNG to an f16 EXR and a 16-bit PNG, the whole command",
                     f"{z['total']['median']:.2f} s ({z['mpx_per_s']:.1f} Mpx/s)",
                     "benchmark.md",
                 )
@@ -81,7 +81,7 @@ def summary_table():
                 rows.append(
                     (
                         f"8-bit PNG bake, {size}² {kind}, against the fastest other baker",
-                        f"{ratio:.2f}× {best['tool']}'s time",
+                        f"{ratio:.2f}× the time of {best['tool']}",
                         "benchmark.md",
                     )
                 )
