@@ -23,9 +23,11 @@ if ! command -v slurmctld >/dev/null || ! command -v munged >/dev/null; then
 fi
 [ "$(id -u)" = 0 ] || skip_or_fail "the one-node cluster runs its daemons as root here"
 
-cargo build --release --locked --quiet
-cargo build --release --locked --quiet --example make_scene
-BIN=$ROOT/target/release/bumpbake
+# The test profile's binary, which `cargo test` has just built (a release build here would add
+# minutes of compiling to CI for a scene of small maps).
+cargo build --locked --quiet
+cargo build --locked --quiet --example make_scene
+BIN=$ROOT/target/debug/bumpbake
 W=$(mktemp -d /tmp/bumpbake-farm.XXXXXX)
 HOST=$(hostname)
 PORT=$(( 20000 + RANDOM % 20000 ))
@@ -80,7 +82,7 @@ sinfo -h -o %t | grep -q idle || skip_or_fail "the node did not come up: $(tail 
 say "cluster up on $HOST:$PORT"
 
 # A scene of 40 maps; the reference is a single-machine batch of the same scene.
-"$ROOT/target/release/examples/make_scene" "$W/scene" 40 384 >/dev/null
+"$ROOT/target/debug/examples/make_scene" "$W/scene" 40 384 >/dev/null
 cp -r "$W/scene" "$W/reference"
 "$BIN" batch "$W/reference/scene.toml" -q
 SCENE=$W/scene/scene.toml
