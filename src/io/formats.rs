@@ -1,7 +1,7 @@
 //! How outputs are encoded: the format an output's extension names, and the encoders' options
 //! (EXR sample type and compression, PNG bits and deflate effort).
 
-use crate::error::{Error, Result};
+use crate::error::Result;
 use std::path::Path;
 use std::str::FromStr;
 
@@ -15,13 +15,12 @@ pub enum OutputFormat {
 }
 
 impl OutputFormat {
-    /// The format for `path`'s extension (case-insensitive), or a usage error naming it.
-    pub fn from_path(path: &Path) -> Result<Self> {
+    /// The image format `path`'s extension names (case-insensitive), if it is one.
+    pub fn from_path(path: &Path) -> Option<Self> {
         match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
-            Some("exr") => Ok(OutputFormat::Exr),
-            Some("png") => Ok(OutputFormat::Png),
-            Some(other) => Err(Error::Usage(format!("{}: bumpbake cannot write .{other} files (use .exr or .png)", path.display()))),
-            None => Err(Error::Usage(format!("{}: no extension; use .exr or .png", path.display()))),
+            Some("exr") => Some(OutputFormat::Exr),
+            Some("png") => Some(OutputFormat::Png),
+            _ => None,
         }
     }
 }

@@ -41,13 +41,12 @@ impl Content {
             Some(Container::Ktx2) => return Ok(Content::NormalKtx2),
             None => {}
         }
-        // The image formats' own error names only theirs; a normal map may also be a texture.
-        let format = OutputFormat::from_path(path).map_err(|_| {
-            Error::Usage(match path.extension().and_then(|e| e.to_str()) {
+        let Some(format) = OutputFormat::from_path(path) else {
+            return Err(Error::Usage(match path.extension().and_then(|e| e.to_str()) {
                 Some(ext) => format!("{}: bumpbake cannot write .{ext} files (use .exr, .png, .dds or .ktx2)", path.display()),
                 None => format!("{}: no extension; use .exr, .png, .dds or .ktx2", path.display()),
-            })
-        })?;
+            }));
+        };
         Ok(match format {
             OutputFormat::Exr => Content::NormalExr,
             OutputFormat::Png => Content::NormalPng,
