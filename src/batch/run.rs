@@ -115,7 +115,7 @@ pub fn run(scene: &Scene, options: &BatchOptions, progress: &mut dyn FnMut(&JobR
         let mut baker: Option<Baker> = None;
         bake_all(&mut baker, &options.baker, &scene.output_root, pending, &mut |r| emit(r, &mut done))?;
         if let Some(baker) = &baker {
-            device = Some(format!("{} ({})", baker.device().name, baker.device().device_type));
+            device = Some(baker.device().label());
             validation = baker.validation_messages();
         }
     }

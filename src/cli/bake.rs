@@ -63,7 +63,7 @@ fn print_timings(baker: &Baker, plan: &JobPlan, run: &JobRun, [open, device, tot
     let ms = |d: Duration| d.as_secs_f64() * 1e3;
     let (w, h) = (run.width, run.height);
     let mpx = w as f64 * h as f64 / 1e6;
-    eprintln!("device:   {} ({})", baker.device().name, baker.device().device_type);
+    eprintln!("device:   {}", baker.device().label());
     eprintln!("plan:     {plan}");
     if let Some(m) = &run.mesh {
         let tangents = if m.generated_tangents { " (MikkTSpace tangents)" } else { "" };

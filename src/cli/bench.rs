@@ -1,7 +1,7 @@
 //! `bumpbake bench`: the benchmark (see `bumpbake::report::bench`).
 
 use super::args::DeviceArgs;
-use super::provenance::Provenance;
+use super::provenance::{to_json, Provenance};
 use super::{write_file, write_json};
 use bumpbake::Error;
 use clap::Args;
@@ -64,8 +64,8 @@ pub struct BenchArgs {
 /// command, commit, machine and device that made them, and prints the table.
 fn write_table(dir: &Path, name: &str, results: &impl serde::Serialize, table: &str) -> Result<(), Error> {
     std::fs::create_dir_all(dir).map_err(|e| Error::Io { path: dir.to_path_buf(), source: e })?;
-    let device = serde_json::to_value(results).ok().and_then(|v| v.get("device").and_then(|d| d.as_str()).map(str::to_string));
-    let provenance = Provenance::now(device.as_deref().unwrap_or(""));
+    let results = to_json(name, results)?;
+    let provenance = Provenance::now(results.get("device").and_then(|d| d.as_str()).unwrap_or(""));
     write_json(&dir.join(format!("{name}.json")), &provenance.stamp(results))?;
     write_file(&dir.join(format!("{name}.md")), format!("{}{table}", provenance.line()).as_bytes())?;
     println!("{table}");

@@ -40,19 +40,23 @@ impl Provenance {
         format!("Made by `{}` at commit `{}` on {} ({}{device}).\n\n", self.command, self.commit, self.date, self.machine)
     }
 
-    /// `value` as JSON with this provenance under `"provenance"` (an object gains the key; any
-    /// other value is wrapped as `{"provenance", "results"}`).
-    pub fn stamp(&self, value: &impl Serialize) -> serde_json::Value {
-        let mut v = serde_json::to_value(value).unwrap_or(serde_json::Value::Null);
-        let me = serde_json::to_value(self).unwrap_or(serde_json::Value::Null);
-        match v.as_object_mut() {
+    /// `value` with this provenance under `"provenance"` (an object gains the key; any other
+    /// value is wrapped as `{"provenance", "results"}`).
+    pub fn stamp(&self, mut value: serde_json::Value) -> serde_json::Value {
+        let me = serde_json::json!(self);
+        match value.as_object_mut() {
             Some(map) => {
                 map.insert("provenance".into(), me);
-                v
+                value
             }
-            None => serde_json::json!({ "provenance": me, "results": v }),
+            None => serde_json::json!({ "provenance": me, "results": value }),
         }
     }
+}
+
+/// `value` as a JSON value, or the error naming what could not be serialized.
+pub fn to_json(what: &str, value: &impl Serialize) -> Result<serde_json::Value, bumpbake::Error> {
+    serde_json::to_value(value).map_err(|e| bumpbake::Error::Internal(format!("cannot serialize {what}: {e}")))
 }
 
 /// A shell word as the user would type it.

@@ -2,7 +2,7 @@
 //! suite.
 
 use super::args::DeviceArgs;
-use super::provenance::Provenance;
+use super::provenance::{to_json, Provenance};
 use super::{check_validation, write_file, write_json};
 use bumpbake::{Baker, Error};
 use clap::Args;
@@ -51,8 +51,8 @@ pub fn run(args: ReportArgs) -> Result<(), Error> {
         let refused = stress::nonfinite_is_refused(&mut baker);
         let table = stress::table(&rows, refused);
         print!("{table}");
-        let provenance = Provenance::now(&format!("{} ({})", baker.device().name, baker.device().device_type));
-        write_json(&args.out.join("stress.json"), &provenance.stamp(&rows))?;
+        let provenance = Provenance::now(&baker.device().label());
+        write_json(&args.out.join("stress.json"), &provenance.stamp(to_json("stress.json", &rows)?))?;
         write_file(&args.out.join("stress.md"), format!("{}```text\n{table}```\n", provenance.line()).as_bytes())?;
         if !refused || rows.iter().any(|r| !r.passed()) {
             return Err(Error::StressFailed);
@@ -107,7 +107,7 @@ pub fn run(args: ReportArgs) -> Result<(), Error> {
         report::markdown::textures(&textures, &result)
     );
     write_file(&args.out.join("report.csv"), result.to_csv().as_bytes())?;
-    write_json(&args.out.join("report.json"), &provenance.stamp(&json))?;
+    write_json(&args.out.join("report.json"), &provenance.stamp(json))?;
     write_file(&args.out.join("report.svg"), svg.as_bytes())?;
     write_file(&args.out.join("report.md"), markdown.as_bytes())?;
     eprintln!("bumpbake report: wrote {}/report.csv, report.json, report.md and report.svg", args.out.display());

@@ -210,7 +210,7 @@ pub fn run(baker: &mut Baker, options: &ReportOptions, mut progress: impl FnMut(
         }
     }
     Ok(AccuracyReport {
-        device: format!("{} ({})", baker.device().name, baker.device().device_type),
+        device: baker.device().label(),
         size: options.size,
         timing_size: options.timing_size,
         repeats: options.repeats,

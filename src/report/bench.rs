@@ -226,7 +226,7 @@ pub fn run(options: &BenchOptions, progress: &mut dyn FnMut(&str)) -> Result<Ben
     let t = Instant::now();
     let mut baker = Baker::new(&BakerOptions { device: options.device, ..Default::default() })?;
     let open = secs(t.elapsed());
-    let device = format!("{} ({})", baker.device().name, baker.device().device_type);
+    let device = baker.device().label();
 
     let mut sizes = Vec::new();
     for &size in options.sizes.iter().filter(|_| !options.roofline_only) {

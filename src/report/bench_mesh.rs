@@ -134,7 +134,7 @@ pub fn run(device: Option<usize>, width: u32, repeats: usize, progress: &mut dyn
             passes: pick(&|t| t.passes),
         });
     }
-    let device = format!("{} ({})", baker.device().name, baker.device().device_type);
+    let device = baker.device().label();
     Ok(MeshBench { device, width, height, padding, plain, rows })
 }
 

@@ -81,6 +81,13 @@ pub struct DeviceInfo {
     pub transfer_family: Option<u32>,
 }
 
+impl DeviceInfo {
+    /// The device as reports and tables name it: its name and kind, `llvmpipe (…) (CPU)`.
+    pub fn label(&self) -> String {
+        format!("{} ({})", self.name, self.device_type)
+    }
+}
+
 struct Candidate {
     physical: vk::PhysicalDevice,
     info: DeviceInfo,
