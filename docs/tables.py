@@ -7,8 +7,8 @@ Two kinds of block, each between HTML comments that stay in the page:
     ...                              and `bumpbake report` wrote beside their JSON, with the
     <!-- end include -->             command, commit, machine and device at its head.
 
-    <!-- summary: FILE FILE -->      README's "how fast, how accurate" table, computed here
-    ...                              from bench/results.json and docs/report/report.json.
+    <!-- summary: BENCH REPORT -->   README's "how fast, how accurate" table, computed here
+    ...                              from the benchmark's and the report's JSON it names.
     <!-- end summary -->
 
 With --check nothing is written: it exits 1 and names each block that differs, which is what
@@ -56,9 +56,9 @@ def commit_of(results):
     return f"`{p.get('commit', 'unknown')}`, {p.get('date', '?')}"
 
 
-def summary_table():
-    bench = load("bench/results.json")
-    report = load("docs/report/report.json")
+def summary_table(bench_json, report_json):
+    bench = load(bench_json)
+    report = load(report_json)
     rows = []
     for z in bench["sizes"]:
         if z["size"] >= 4096:
@@ -145,7 +145,8 @@ def summary_table():
 
 
 def summary(match):
-    return match.group(1) + summary_table() + match.group(4)
+    bench_json, report_json = match.group(2).split()
+    return match.group(1) + summary_table(bench_json, report_json) + match.group(4)
 
 
 def main():
