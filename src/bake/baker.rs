@@ -7,6 +7,7 @@ use crate::bake::baked::{BakeStats, Baked};
 use crate::bake::bands::band::BandSink;
 use crate::bake::bands::BandPipeline;
 use crate::bake::device::Gpu;
+use crate::bake::integrate::{HeightRequest, Heights, SolvePlan};
 use crate::bake::layers::pass::LayerInput;
 use crate::bake::mesh::preview::{MeshPreview, MeshView};
 use crate::bake::mesh::{MeshBaked, MeshJob, MeshPasses};
@@ -101,6 +102,64 @@ impl Baker {
             Some(mips) => plan.with_mips(mips.clone(), request.read_normals, limits, tile),
             None => Ok(plan),
         }
+    }
+
+    /// Plans the height-from-normals solve of `request` on this device, creating nothing: its
+    /// levels and buffers, refused (one line naming the limit and the size) where the device
+    /// cannot hold them.
+    pub fn plan_height(&self, request: &HeightRequest<'_>) -> Result<SolvePlan> {
+        SolvePlan::new(request.width, request.height, request.kernel, request.wraps, &self.gpu.limits)
+    }
+
+    /// The height whose bake with `request`'s kernel, scale and edge rules is closest in least
+    /// squares to its slopes, solved on the device (see `math::integrate`).
+    ///
+    /// ```no_run
+    /// use bumpbake::bake::HeightRequest;
+    /// use bumpbake::{Baker, BakerOptions, Kernel, Scale, Wrap};
+    ///
+    /// let mut baker = Baker::new(&BakerOptions::default())?;
+    /// // A ramp's slopes: B_u = 0.5 everywhere (rising to the right by half a texel a texel).
+    /// let slopes = vec![[0.5f32, 0.0]; 32 * 16];
+    /// let request = HeightRequest::new(32, 16, &slopes, Kernel::Sobel, Scale::strength(1.0), [Wrap::Clamp; 2]);
+    /// let heights = baker.integrate(&request)?;
+    /// assert!((heights.range - 15.5).abs() < 1e-2);
+    /// # Ok::<(), bumpbake::Error>(())
+    /// ```
+    pub fn integrate(&mut self, request: &HeightRequest<'_>) -> Result<Heights> {
+        let plan = self.plan_height(request)?;
+        let n = request.width as usize * request.height as usize;
+        if request.slopes.len() != n {
+            return Err(crate::error::Error::Usage(format!(
+                "{} slopes for a {}x{} map",
+                request.slopes.len(),
+                request.width,
+                request.height
+            )));
+        }
+        let targets = crate::math::integrate::targets(request.slopes, [request.scale.x, request.scale.y]);
+        let targets: [Vec<f32>; 2] = targets.map(|t| t.into_iter().map(|v| v as f32).collect());
+        let solution = crate::bake::integrate::run::solve(
+            &mut self.gpu,
+            &plan,
+            [&targets[0], &targets[1]],
+            request.tolerance,
+            request.max_iterations,
+        )?;
+        let (lo, hi) = solution.heights.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+        let texels = solution.heights.iter().map(|v| v - lo).collect();
+        Ok(Heights {
+            width: request.width,
+            height: request.height,
+            texels,
+            range: (hi - lo) as f64,
+            iterations: solution.iterations,
+            relative_residual: solution.relative_residual,
+            gpu: solution.gpu,
+            setup: solution.setup,
+            solve: solution.solve,
+            device_bytes: plan.bytes(),
+        })
     }
 
     /// Plans and runs the plain bake of `field` ([`Request::new`]), keeping the results in

@@ -26,6 +26,12 @@ pub(super) enum Shader {
     Encode(shaders::Encode),
     /// `glsl/layer.comp`: one layer added to a layered bake's slopes.
     Layer,
+    /// `glsl/integrate_grad.comp`: height from normals' channels and their adjoint.
+    IntegrateGrad,
+    /// `glsl/integrate_mg.comp`: one step of the solve's multigrid cycle.
+    IntegrateMg,
+    /// `glsl/integrate_vec.comp`: the conjugate gradients' vector steps and sums.
+    IntegrateVec,
     /// `glsl/copy.comp`, the roofline probe's.
     #[cfg_attr(not(feature = "bench"), allow(dead_code))]
     Copy,
@@ -42,6 +48,9 @@ impl Shader {
             Shader::Mip => "mip",
             Shader::Encode(_) => "encode",
             Shader::Layer => "layer",
+            Shader::IntegrateGrad => "integrate channels",
+            Shader::IntegrateMg => "integrate multigrid",
+            Shader::IntegrateVec => "integrate vectors",
             Shader::Copy => "copy probe",
         }
     }
@@ -56,6 +65,9 @@ impl Shader {
             Shader::Mip => shaders::mip::SPIRV,
             Shader::Encode(module) => shaders::encode::spirv(module),
             Shader::Layer => shaders::layer::SPIRV,
+            Shader::IntegrateGrad => shaders::integrate_grad::SPIRV,
+            Shader::IntegrateMg => shaders::integrate_mg::SPIRV,
+            Shader::IntegrateVec => shaders::integrate_vec::SPIRV,
             Shader::Copy => shaders::copy::SPIRV,
         }
     }
@@ -67,6 +79,7 @@ impl Shader {
             Shader::MeshPad | Shader::Layer => &[0, 1, 2],
             Shader::Mip | Shader::Encode(_) => &[0, 1, 2, 3],
             Shader::MeshView => &[0, 1, 2, 3, 4, 5, 6],
+            Shader::IntegrateGrad | Shader::IntegrateMg | Shader::IntegrateVec => &[0, 1, 2, 3, 4, 5],
         }
     }
 
@@ -81,6 +94,9 @@ impl Shader {
             Shader::Mip => shaders::mip::Push::BYTES,
             Shader::Encode(_) => shaders::encode::Push::BYTES,
             Shader::Layer => shaders::layer::Push::BYTES,
+            Shader::IntegrateGrad => shaders::integrate_grad::Push::BYTES,
+            Shader::IntegrateMg => shaders::integrate_mg::Push::BYTES,
+            Shader::IntegrateVec => shaders::integrate_vec::Push::BYTES,
             Shader::Copy => shaders::copy::Push::BYTES,
         }
     }

@@ -1,6 +1,7 @@
 //! The definitions bumpbake computes: gradient kernels, edge rules, Blinn's perturbed normal,
 //! and the plain-f64 CPU reference the GPU path is tested against. Nothing here touches Vulkan.
 
+pub mod integrate;
 pub mod kernels;
 pub mod layers;
 pub mod mesh;

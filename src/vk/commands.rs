@@ -91,6 +91,19 @@ impl Recording<'_> {
         self.dispatch_set(pipeline, sets.sets[self.set], push, groups);
     }
 
+    /// [`Recording::dispatch`] with set `index` of `sets`, whatever the slot: for a pass that
+    /// runs one pipeline over many bindings in one submission (the levels of a multigrid cycle).
+    pub fn dispatch_at(
+        &self,
+        pipeline: &ComputePipeline,
+        sets: &super::pipeline::DescriptorSets,
+        index: usize,
+        push: &[u32],
+        groups: [u32; 3],
+    ) {
+        self.dispatch_set(pipeline, sets.sets[index], push, groups);
+    }
+
     fn dispatch_set(&self, pipeline: &ComputePipeline, set: vk::DescriptorSet, push: &[u32], groups: [u32; 3]) {
         // SAFETY: u32 has no padding; the bytes are the words' own, in native order, as
         // vkCmdPushConstants expects them.

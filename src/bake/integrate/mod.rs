@@ -1,0 +1,78 @@
+//! Height from normals on the device: the least-squares inverse of the bake
+//! (`math::integrate` defines it). [`HeightRequest`] is what one solve is; `plan.rs` sizes it
+//! against the device before any GPU object exists; `run.rs` solves it; `levels.rs` builds the
+//! multigrid hierarchy its preconditioner cycles through.
+
+pub mod levels;
+pub mod plan;
+pub(super) mod run;
+
+pub use plan::{SolveBuffer, SolvePlan};
+pub use run::Solution;
+
+use crate::vocab::{Kernel, Scale, Wrap};
+use std::time::Duration;
+
+/// The relative residual of the normal equations a solve stops at by default. On 256²
+/// closed-form maps it leaves height errors below 7e-7 of the range (numpy prototype, and
+/// `tests/height.rs` on the device).
+pub const DEFAULT_TOLERANCE: f64 = 1e-5;
+
+/// Conjugate-gradient iterations a solve may run by default (it converges in 10–40 at every
+/// size; the preconditioner keeps the count bounded).
+pub const DEFAULT_MAX_ITERATIONS: u32 = 200;
+
+/// One height-from-normals solve: a tangent-space normal map's slopes and the bake they
+/// are to invert.
+#[derive(Debug, Clone)]
+pub struct HeightRequest<'a> {
+    /// Columns.
+    pub width: u32,
+    /// Rows.
+    pub height: u32,
+    /// (B_u, B_v) per texel, row-major, Y up ([`crate::math::layers::normal_slopes`]).
+    pub slopes: &'a [[f32; 2]],
+    /// The kernel of the bake to invert.
+    pub kernel: Kernel,
+    /// Its scale: B = S · gradient.
+    pub scale: Scale,
+    /// Its edge rules along X and Y.
+    pub wraps: [Wrap; 2],
+    /// The relative residual to stop at.
+    pub tolerance: f64,
+    /// The most iterations to run.
+    pub max_iterations: u32,
+}
+
+impl<'a> HeightRequest<'a> {
+    /// The request for `slopes` of a `width` × `height` map baked with `kernel`, `scale` and
+    /// `wraps`, with the default tolerance and iteration cap.
+    pub fn new(width: u32, height: u32, slopes: &'a [[f32; 2]], kernel: Kernel, scale: Scale, wraps: [Wrap; 2]) -> Self {
+        Self { width, height, slopes, kernel, scale, wraps, tolerance: DEFAULT_TOLERANCE, max_iterations: DEFAULT_MAX_ITERATIONS }
+    }
+}
+
+/// The heights a solve found, shifted so that their minimum is 0.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Heights {
+    /// Columns.
+    pub width: u32,
+    /// Rows.
+    pub height: u32,
+    /// Row-major heights in the bake's units (texel-size units for a physical scale).
+    pub texels: Vec<f32>,
+    /// max − min.
+    pub range: f64,
+    /// Conjugate-gradient iterations.
+    pub iterations: u32,
+    /// The relative residual reached.
+    pub relative_residual: f64,
+    /// GPU time (timestamps), where the device has them.
+    pub gpu: Option<Duration>,
+    /// Pipelines, buffers and uploads.
+    pub setup: Duration,
+    /// The iterations' wall time.
+    pub solve: Duration,
+    /// Device memory the solve held, in bytes.
+    pub device_bytes: u64,
+}

@@ -1,0 +1,336 @@
+//! The solve on the device, in f32: conjugate gradients on the normal equations
+//! (`glsl/integrate_grad.comp` applies A = Dᵀ D), preconditioned by one multigrid V-cycle of
+//! the map's 5-point Laplacian (`glsl/integrate_mg.comp`, levels from `levels.rs`), with the
+//! vector steps and their sums in `glsl/integrate_vec.comp`. The host reads two sets of sums an
+//! iteration (p·q, then r·z, Σz, Σr and r·r) and adds them in f64.
+//!
+//! The preconditioner: two damped Jacobi sweeps before and after each coarse correction, the
+//! correction scaled by [`OVER`] (piecewise-constant aggregation under-corrects smooth errors),
+//! and [`COARSE_SWEEPS`] pairs of sweeps on the coarsest level. Pre- and post-smoothing match,
+//! so the cycle is symmetric, as conjugate gradients need. The constant (A's null space) is
+//! projected out of each preconditioned residual.
+
+use super::levels;
+use super::plan::SolvePlan;
+use crate::bake::device::Gpu;
+use crate::bake::passes::Shader;
+use crate::error::{Error, Result};
+use crate::math::integrate::{channels, CHANNELS};
+use crate::shaders::{integrate_grad as grad, integrate_mg as mg, integrate_vec as vector};
+use crate::vk::pipeline::{ComputePipeline, DescriptorSets};
+use crate::vk::{Buffer, BufferSpec, MemoryUse, Recording};
+use std::time::{Duration, Instant};
+
+/// The Jacobi sweeps' damping.
+pub const OMEGA: f32 = 0.8;
+/// The coarse correction's factor.
+pub const OVER: f32 = 1.5;
+/// Pairs of Jacobi sweeps on the coarsest level (at most 4 × 4 cells).
+pub const COARSE_SWEEPS: usize = 20;
+/// Taps a channel may have (5 × 5).
+const MAX_TAPS: usize = 25;
+/// Workgroups of the vector steps (each loops over its share).
+const VECTOR_GROUPS: u32 = 512;
+
+/// What a solve found.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Solution {
+    /// The zero-mean least-squares heights, row-major.
+    pub heights: Vec<f32>,
+    /// Conjugate-gradient iterations run.
+    pub iterations: u32,
+    /// ‖b − A h‖ / ‖b‖ at the end (the recurrence's residual).
+    pub relative_residual: f64,
+    /// GPU time of every submission (timestamps), where the device has them.
+    pub gpu: Option<Duration>,
+    /// Pipelines, buffers and uploads.
+    pub setup: Duration,
+    /// The iterations' wall time.
+    pub solve: Duration,
+}
+
+// The multigrid shader's modes and the four bindings each level has.
+const JACOBI0: usize = 0;
+const JACOBI: usize = 1;
+const RESIDUAL: usize = 2;
+const RESTRICT: usize = 3;
+const PROLONG: usize = 4;
+// (x, b, t): sweep from x into t.
+const FORWARD: usize = 0;
+// (t, b, x): sweep from t into x.
+const BACKWARD: usize = 1;
+// other = the finer level's scratch.
+const FROM_FINER: usize = 2;
+// other = the coarser level's solution.
+const FROM_COARSER: usize = 3;
+
+/// Solves `plan` for the targets (B_u/S_x, B_v/S_y per texel) to `tolerance` (relative
+/// residual of the normal equations), or until `max_iterations`.
+pub(in crate::bake) fn solve(
+    gpu: &mut Gpu,
+    plan: &SolvePlan,
+    targets: [&[f32]; 2],
+    tolerance: f64,
+    max_iterations: u32,
+) -> Result<Solution> {
+    let t_setup = Instant::now();
+    let (w, h) = (plan.width, plan.height);
+    let n = w as usize * h as usize;
+    if targets.iter().any(|t| t.len() != n) {
+        return Err(Error::Internal(format!("the targets of a {w}x{h} solve have {} and {} texels", targets[0].len(), targets[1].len())));
+    }
+    let mut keys = |shader: Shader, id, modes: u32| -> Result<Vec<_>> {
+        (0..modes).map(|m| gpu.passes.ensure(&gpu.ctx, shader, &[(id, m)])).collect()
+    };
+    let grad_keys = keys(Shader::IntegrateGrad, grad::MODE, 2)?;
+    let mg_keys = keys(Shader::IntegrateMg, mg::MODE, 5)?;
+    let vec_keys = keys(Shader::IntegrateVec, vector::MODE, 4)?;
+
+    let hierarchy = levels::hierarchy(w, h, plan.wraps);
+    let depth = hierarchy.len();
+    let field = n as u64 * 4;
+    let groups = VECTOR_GROUPS.min(w.saturating_mul(h).div_ceil(256)).max(1);
+    let stencil_bytes = ((4 + 3 * CHANNELS * MAX_TAPS) * 4) as u64;
+    let spec = |size: u64, usage: MemoryUse, name: &'static str| BufferSpec { size, usage, name };
+    let mut specs = vec![
+        spec(stencil_bytes, MemoryUse::Upload, "integrate stencil"),
+        spec(stencil_bytes, MemoryUse::Upload, "integrate data stencil"),
+        spec(field, MemoryUse::Upload, "integrate target x"),
+        spec(field, MemoryUse::Upload, "integrate target y"),
+    ];
+    for name in ["integrate channel gx", "integrate channel gy", "integrate channel qx", "integrate channel qy"] {
+        specs.push(spec(field, MemoryUse::Device, name));
+    }
+    specs.push(spec(field, MemoryUse::Readback, "integrate heights"));
+    for name in ["integrate residual", "integrate direction", "integrate A·direction", "integrate preconditioned", "integrate scratch"] {
+        specs.push(spec(field, MemoryUse::Device, name));
+    }
+    specs.push(spec(groups as u64 * 16, MemoryUse::Readback, "integrate sums"));
+    for (l, level) in hierarchy.iter().enumerate() {
+        let bytes = level.width as u64 * level.height as u64 * 4;
+        specs.push(spec(bytes, MemoryUse::Upload, "integrate weights right"));
+        specs.push(spec(bytes, MemoryUse::Upload, "integrate weights down"));
+        if l > 0 {
+            for name in ["integrate coarse solution", "integrate coarse right side", "integrate coarse scratch"] {
+                specs.push(spec(bytes, MemoryUse::Device, name));
+            }
+        }
+    }
+    let mut buffers = Buffer::group(&gpu.ctx, &specs, gpu.min_block())?;
+    let mut take = buffers.drain(..);
+    let mut next = || take.next().ok_or_else(|| Error::Internal("the solve's buffer group came back short".into()));
+    let (mut stencil, mut data_stencil, mut tx, mut ty) = (next()?, next()?, next()?, next()?);
+    let chans = [next()?, next()?, next()?, next()?];
+    let mut x = next()?;
+    let (r, p, q, z, t0) = (next()?, next()?, next()?, next()?, next()?);
+    let mut sums = next()?;
+    struct Grid {
+        wr: Buffer,
+        wd: Buffer,
+        coarse: Option<[Buffer; 3]>,
+    }
+    let mut grids = Vec::with_capacity(depth);
+    for l in 0..depth {
+        let (wr, wd) = (next()?, next()?);
+        let coarse = if l > 0 { Some([next()?, next()?, next()?]) } else { None };
+        grids.push(Grid { wr, wd, coarse });
+    }
+    drop(take);
+
+    // The stencils: every channel for A, the two gradient channels alone for the right side.
+    let chan_taps = channels(plan.kernel);
+    for (buffer, used) in [(&mut stencil, CHANNELS), (&mut data_stencil, 2)] {
+        let words = buffer.as_f32_mut();
+        words.fill(0.0);
+        for (k, taps) in chan_taps.iter().enumerate().take(used) {
+            words[k] = taps.len() as f32;
+            for (t, tap) in taps.iter().enumerate() {
+                let o = 4 + 3 * (k * MAX_TAPS + t);
+                words[o..o + 3].copy_from_slice(&[tap.dx as f32, tap.dy as f32, tap.w as f32]);
+            }
+        }
+        buffer.flush()?;
+    }
+    for (buffer, values) in [(&mut tx, targets[0]), (&mut ty, targets[1])] {
+        buffer.as_f32_mut()[..n].copy_from_slice(values);
+        buffer.flush()?;
+    }
+    x.as_f32_mut().fill(0.0);
+    x.flush()?;
+    for (grid, level) in grids.iter_mut().zip(&hierarchy) {
+        grid.wr.as_f32_mut().copy_from_slice(&level.wr);
+        grid.wr.flush()?;
+        grid.wd.as_f32_mut().copy_from_slice(&level.wd);
+        grid.wd.flush()?;
+    }
+
+    let [forward, adjoint] = [gpu.passes.get(&grad_keys[0])?, gpu.passes.get(&grad_keys[1])?];
+    forward.bind(&[&stencil, &p, &chans[0], &chans[1], &chans[2], &chans[3]]);
+    adjoint.bind(&[&stencil, &q, &chans[0], &chans[1], &chans[2], &chans[3]]);
+    let right_side = adjoint.sets(1, "integrate right side")?;
+    right_side.bind(0, &[&data_stencil, &r, &tx, &ty, &chans[2], &chans[3]]);
+
+    let mut mgs = Vec::with_capacity(5);
+    for key in &mg_keys {
+        mgs.push(gpu.passes.get(key)?);
+    }
+    // Level l's (x, b, t): level 0 preconditions the residual into z.
+    let xbt = |l: usize| -> [&Buffer; 3] {
+        match &grids[l].coarse {
+            None => [&z, &r, &t0],
+            Some([cx, cb, ct]) => [cx, cb, ct],
+        }
+    };
+    let mut mg_sets: Vec<DescriptorSets> = Vec::with_capacity(5);
+    for pipeline in &mgs {
+        let sets = pipeline.sets(4 * depth, "integrate multigrid")?;
+        for (l, grid) in grids.iter().enumerate() {
+            let [lx, lb, lt] = xbt(l);
+            let (wr, wd) = (&grid.wr, &grid.wd);
+            let finer = if l > 0 { xbt(l - 1)[2] } else { lt };
+            let coarser = if l + 1 < depth { xbt(l + 1)[0] } else { lx };
+            sets.bind(FORWARD * depth + l, &[lx, lb, lt, wr, wd, lt]);
+            sets.bind(BACKWARD * depth + l, &[lt, lb, lx, wr, wd, lt]);
+            sets.bind(FROM_FINER * depth + l, &[lx, lb, lt, wr, wd, finer]);
+            sets.bind(FROM_COARSER * depth + l, &[lx, lb, lt, wr, wd, coarser]);
+        }
+        mg_sets.push(sets);
+    }
+    let mut vecs = Vec::with_capacity(4);
+    for key in &vec_keys {
+        let pipeline = gpu.passes.get(key)?;
+        pipeline.bind(&[&x, &r, &p, &q, &z, &sums]);
+        vecs.push(pipeline);
+    }
+
+    let sizes = &plan.levels;
+    let cycle = Cycle { mg: &mgs, sets: &mg_sets, sizes, depth };
+    let grad_push = grad::Push { width: w, height: h, wrap_u: wrap_id(plan.wraps[0]), wrap_v: wrap_id(plan.wraps[1]) }.words();
+    let grid_groups = [w.div_ceil(8), h.div_ceil(8), 1];
+    let vec_push = |alpha: f64, beta: f64, mean: f64| {
+        vector::Push { count: n as u32, alpha: alpha as f32, beta: beta as f32, mean: mean as f32 }.words()
+    };
+    let vec_groups = [groups, 1, 1];
+    let setup = t_setup.elapsed();
+
+    let t_solve = Instant::now();
+    let mut gpu_time: Option<Duration> = Some(Duration::ZERO);
+    let mut add_time = |d: Option<Duration>| gpu_time = gpu_time.and_then(|t| d.map(|d| t + d));
+    let submitter = &mut gpu.submitter;
+    let read_sums = |sums: &mut Buffer| -> Result<[f64; 4]> {
+        let words = sums.read_f32()?;
+        let mut out = [0.0f64; 4];
+        for g in words.chunks_exact(4).take(groups as usize) {
+            for (o, v) in out.iter_mut().zip(g) {
+                *o += *v as f64;
+            }
+        }
+        Ok(out)
+    };
+
+    // b = Dᵀ t into r (x = 0, so r = b), then z = M r and its sums.
+    add_time(submitter.submit(|rec| {
+        rec.dispatch_at(adjoint, &right_side, 0, &grad_push, grid_groups);
+        rec.barrier();
+        cycle.record(rec, 0);
+        rec.barrier();
+        rec.dispatch(vecs[2], &vec_push(0.0, 0.0, 0.0), vec_groups);
+    })?);
+    let s = read_sums(&mut sums)?;
+    let b_norm = s[3].sqrt();
+    let mut relative = 0.0;
+    let mut iterations = 0;
+    if b_norm > 0.0 && b_norm.is_finite() {
+        let mut mean = s[1] / n as f64;
+        let mut rz = s[0] - mean * s[2];
+        let mut beta = 0.0;
+        relative = 1.0;
+        while iterations < max_iterations {
+            iterations += 1;
+            add_time(submitter.submit(|rec| {
+                rec.dispatch(vecs[3], &vec_push(0.0, beta, mean), vec_groups);
+                rec.barrier();
+                rec.dispatch(forward, &grad_push, grid_groups);
+                rec.barrier();
+                rec.dispatch(adjoint, &grad_push, grid_groups);
+                rec.barrier();
+                rec.dispatch(vecs[1], &vec_push(0.0, 0.0, 0.0), vec_groups);
+            })?);
+            let pq = read_sums(&mut sums)?[0];
+            if !(pq > 0.0 && pq.is_finite() && rz.is_finite()) {
+                // Breakdown: the direction has no curvature left (converged to rounding).
+                break;
+            }
+            let alpha = rz / pq;
+            add_time(submitter.submit(|rec| {
+                rec.dispatch(vecs[0], &vec_push(alpha, 0.0, 0.0), vec_groups);
+                rec.barrier();
+                cycle.record(rec, 0);
+                rec.barrier();
+                rec.dispatch(vecs[2], &vec_push(0.0, 0.0, 0.0), vec_groups);
+            })?);
+            let s = read_sums(&mut sums)?;
+            relative = s[3].sqrt() / b_norm;
+            if relative <= tolerance || !relative.is_finite() {
+                break;
+            }
+            mean = s[1] / n as f64;
+            let rz_next = s[0] - mean * s[2];
+            beta = rz_next / rz;
+            rz = rz_next;
+        }
+    }
+    let solve = t_solve.elapsed();
+    if !relative.is_finite() {
+        return Err(Error::Internal(format!("the height solve of a {w}x{h} map diverged")));
+    }
+    let heights = x.read_f32()?[..n].to_vec();
+    Ok(Solution { heights, iterations, relative_residual: relative, gpu: gpu_time, setup, solve })
+}
+
+/// The shader's edge-rule value (glsl/wrap.glsl).
+fn wrap_id(wrap: crate::vocab::Wrap) -> u32 {
+    match wrap {
+        crate::vocab::Wrap::Clamp => 0,
+        crate::vocab::Wrap::Repeat => 1,
+        crate::vocab::Wrap::Mirror => 2,
+    }
+}
+
+/// The V-cycle's pipelines, their sets and the levels' sizes.
+struct Cycle<'a> {
+    mg: &'a [&'a ComputePipeline],
+    sets: &'a [DescriptorSets],
+    sizes: &'a [(u32, u32)],
+    depth: usize,
+}
+
+impl Cycle<'_> {
+    fn step(&self, rec: &Recording<'_>, mode: usize, kind: usize, l: usize, other: (u32, u32), factor: f32) {
+        let (w, h) = self.sizes[l];
+        let push = mg::Push { width: w, height: h, other_width: other.0, other_height: other.1, factor }.words();
+        rec.dispatch_at(self.mg[mode], &self.sets[mode], kind * self.depth + l, &push, [w.div_ceil(8), h.div_ceil(8), 1]);
+        rec.barrier();
+    }
+
+    /// Records the cycle from level `l` down: x_l ≈ L_l⁻¹ b_l.
+    fn record(&self, rec: &Recording<'_>, l: usize) {
+        let none = (0, 0);
+        if l + 1 == self.depth {
+            self.step(rec, JACOBI0, BACKWARD, l, none, OMEGA);
+            for _ in 0..COARSE_SWEEPS {
+                self.step(rec, JACOBI, FORWARD, l, none, OMEGA);
+                self.step(rec, JACOBI, BACKWARD, l, none, OMEGA);
+            }
+            return;
+        }
+        self.step(rec, JACOBI0, FORWARD, l, none, OMEGA);
+        self.step(rec, JACOBI, BACKWARD, l, none, OMEGA);
+        self.step(rec, RESIDUAL, FORWARD, l, none, OMEGA);
+        self.step(rec, RESTRICT, FROM_FINER, l + 1, self.sizes[l], 1.0);
+        self.record(rec, l + 1);
+        self.step(rec, PROLONG, FROM_COARSER, l, self.sizes[l + 1], OVER);
+        self.step(rec, JACOBI, FORWARD, l, none, OMEGA);
+        self.step(rec, JACOBI, BACKWARD, l, none, OMEGA);
+    }
+}

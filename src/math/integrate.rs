@@ -1,0 +1,279 @@
+//! Height from normals: the least-squares inverse of the bake, and its f64 reference.
+//!
+//! A tangent-space normal n stands for the slopes (B_u, B_v) = (−n_x/n_z, −n_y/n_z) (n_z clamped
+//! as layers clamp it, [`super::layers::normal_slopes`]), and the bake made them as
+//! B = S · D_K h, with D_K the kernel's discrete gradient under the map's edge rules
+//! ([`super::reference::gradient`]). The height whose bake is closest to the map minimises
+//!
+//! ```text
+//! E(h) = Σ_texels |D_K h − B/S|²  +  λ Σ_texels (Q_x h)² + (Q_y h)²
+//! ```
+//!
+//! The second term fixes the null space the kernels leave. Every central kernel's symbol
+//! vanishes at Nyquist (Sobel, Prewitt and Scharr on the whole lines ω_x = π and ω_y = π), so
+//! without it the checkerboard components of 8-bit noise would grow without bound. Q_x is the
+//! fourth difference along X over 16, (h₋₂ − 4h₋₁ + 6h₀ − 4h₁ + h₂)/16, whose symbol
+//! sin⁴(ω/2) is 1 at Nyquist and ω⁴/16 near 0: with λ = [`REGULARIZATION`] it moves a smooth
+//! map's height by a relative λω⁶/16 or so, far below f32's rounding, and bounds the noise gain
+//! at Nyquist. Along an axis that does not repeat, Q is counted only where its five taps lie in
+//! the map: a term reaching past an edge would penalise the edge's slope itself. `forward` has
+//! no null space but the constant, and no λ.
+//!
+//! The constant is the null space left: the solver returns the zero-mean solution and the
+//! caller shifts it so that its minimum is 0.
+//!
+//! Every term is a *channel*: a stencil of taps (dx, dy, weight) applied with the edge rules
+//! wherever the channel is valid. The GPU (`glsl/integrate_grad.comp`) applies the channels
+//! and their exact adjoint; [`solve_reference`] builds the normal equations from the same
+//! channels in f64 and solves them directly.
+
+use crate::vocab::{Kernel, Wrap};
+
+/// λ, the weight of the Nyquist terms (see the module doc). Measured on 256² closed-form maps
+/// (numpy, PCG with the same preconditioner): λ = 1 took 9–17 iterations to 1e-5, λ = 4 8–16,
+/// λ = 16 17–29; the height error stayed below 7e-7 of the range for each.
+pub const REGULARIZATION: f64 = 4.0;
+
+/// How far any channel reaches from its texel, in texels, along either axis.
+pub const REACH: i32 = 2;
+
+/// The channels of the least-squares problem, in order: gx, gy, then (for kernels with a
+/// near-null space) the two Nyquist terms.
+pub const CHANNELS: usize = 4;
+
+/// One tap of a channel: weight `w` on the texel `dx` columns right and `dy` rows down.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tap {
+    /// Columns right.
+    pub dx: i32,
+    /// Rows down.
+    pub dy: i32,
+    /// Weight.
+    pub w: f64,
+}
+
+/// The channels' stencils for `kernel`: gx and gy exactly as the bake weighs them (X right, Y up,
+/// so `gy` reads the row above with +), then Q_x and Q_y scaled by √λ (empty for `forward`).
+pub fn channels(kernel: Kernel) -> [Vec<Tap>; CHANNELS] {
+    let mut gx = Vec::new();
+    let mut gy = Vec::new();
+    let add = |v: &mut Vec<Tap>, dx: i32, dy: i32, w: f64| match v.iter_mut().find(|t| t.dx == dx && t.dy == dy) {
+        Some(t) => t.w += w,
+        None => v.push(Tap { dx, dy, w }),
+    };
+    match (kernel.difference_taps(), kernel.smoothing_weights()) {
+        (Some((taps, divisor)), Some(weights)) => {
+            let r = (weights.len() / 2) as i32;
+            let norm = divisor * weights.iter().sum::<f64>();
+            for (wd, d) in weights.iter().zip(-r..=r) {
+                for (t, k) in taps.iter().zip(1..) {
+                    let w = wd * t / norm;
+                    add(&mut gx, k, d, w);
+                    add(&mut gx, -k, d, -w);
+                    add(&mut gy, d, -k, w);
+                    add(&mut gy, d, k, -w);
+                }
+            }
+        }
+        _ => {
+            gx = vec![Tap { dx: 1, dy: 0, w: 1.0 }, Tap { dx: 0, dy: 0, w: -1.0 }];
+            gy = vec![Tap { dx: 0, dy: -1, w: 1.0 }, Tap { dx: 0, dy: 0, w: -1.0 }];
+        }
+    }
+    let (qx, qy) = match regularization(kernel) {
+        0.0 => (Vec::new(), Vec::new()),
+        lambda => {
+            let q = lambda.sqrt() / 16.0;
+            let line = |d: i32, w: f64| (d, w * q);
+            let weights = [line(-2, 1.0), line(-1, -4.0), line(0, 6.0), line(1, -4.0), line(2, 1.0)];
+            (
+                weights.iter().map(|&(d, w)| Tap { dx: d, dy: 0, w }).collect(),
+                weights.iter().map(|&(d, w)| Tap { dx: 0, dy: d, w }).collect(),
+            )
+        }
+    };
+    [gx, gy, qx, qy]
+}
+
+/// λ for `kernel`: [`REGULARIZATION`], or 0 for `forward` (no near-null space).
+pub fn regularization(kernel: Kernel) -> f64 {
+    if kernel == Kernel::Forward {
+        0.0
+    } else {
+        REGULARIZATION
+    }
+}
+
+/// Whether channel `k` has a term at texel (c, r) of a `w` × `h` map: gx and gy everywhere (the
+/// bake's edge rules stand in past the edges), Q_x where its taps lie in the map or X repeats,
+/// Q_y likewise along Y.
+pub fn valid(k: usize, c: i64, r: i64, w: usize, h: usize, wraps: [Wrap; 2]) -> bool {
+    let inside = |i: i64, n: usize, wrap: Wrap| wrap == Wrap::Repeat || (i >= REACH as i64 && i + (REACH as i64) < n as i64);
+    match k {
+        0 | 1 => true,
+        2 => inside(c, w, wraps[0]),
+        _ => inside(r, h, wraps[1]),
+    }
+}
+
+/// The per-texel target of each channel: (B_u/S_x, B_v/S_y, 0, 0).
+pub fn targets(slopes: &[[f32; 2]], scale: [f64; 2]) -> [Vec<f64>; 2] {
+    [slopes.iter().map(|s| s[0] as f64 / scale[0]).collect(), slopes.iter().map(|s| s[1] as f64 / scale[1]).collect()]
+}
+
+/// The rows of the least-squares system: for each valid (channel, texel), its taps' texel
+/// indices (edge rules applied, repeated indices summed) and weights, with the target.
+fn rows(w: usize, h: usize, kernel: Kernel, wraps: [Wrap; 2], targets: &[Vec<f64>; 2]) -> Vec<(Vec<(usize, f64)>, f64)> {
+    let chans = channels(kernel);
+    let mut out = Vec::new();
+    for (k, taps) in chans.iter().enumerate() {
+        for r in 0..h {
+            for c in 0..w {
+                if taps.is_empty() || !valid(k, c as i64, r as i64, w, h, wraps) {
+                    continue;
+                }
+                let mut row: Vec<(usize, f64)> = Vec::new();
+                for t in taps {
+                    let cc = wraps[0].resolve(c as i64 + t.dx as i64, w);
+                    let rr = wraps[1].resolve(r as i64 + t.dy as i64, h);
+                    let j = rr * w + cc;
+                    match row.iter_mut().find(|(i, _)| *i == j) {
+                        Some(e) => e.1 += t.w,
+                        None => row.push((j, t.w)),
+                    }
+                }
+                let target = if k < 2 { targets[k][r * w + c] } else { 0.0 };
+                out.push((row, target));
+            }
+        }
+    }
+    out
+}
+
+/// Applies every channel to `heights` (row-major, `w` × `h`): the residual's first half, D h.
+pub fn apply(w: usize, h: usize, kernel: Kernel, wraps: [Wrap; 2], heights: &[f64]) -> [Vec<f64>; CHANNELS] {
+    let chans = channels(kernel);
+    std::array::from_fn(|k| {
+        let mut out = vec![0.0; w * h];
+        if chans[k].is_empty() {
+            return out;
+        }
+        for r in 0..h {
+            for c in 0..w {
+                if !valid(k, c as i64, r as i64, w, h, wraps) {
+                    continue;
+                }
+                out[r * w + c] = chans[k]
+                    .iter()
+                    .map(|t| {
+                        let cc = wraps[0].resolve(c as i64 + t.dx as i64, w);
+                        let rr = wraps[1].resolve(r as i64 + t.dy as i64, h);
+                        t.w * heights[rr * w + cc]
+                    })
+                    .sum();
+            }
+        }
+        out
+    })
+}
+
+/// The least-squares heights by a direct solve in f64 (the oracle the device is tested
+/// against): the normal equations AᵀA h = Aᵀt with the constant pinned by adding 𝟙𝟙ᵀ/n
+/// (Aᵀt sums to 0, so the solution has mean 0), by Cholesky. Dense: for maps up to a few
+/// thousand texels.
+pub fn solve_reference(w: usize, h: usize, kernel: Kernel, wraps: [Wrap; 2], targets: &[Vec<f64>; 2]) -> Vec<f64> {
+    let n = w * h;
+    let mut a = vec![0.0; n * n];
+    let mut b = vec![0.0; n];
+    for (row, t) in rows(w, h, kernel, wraps, targets) {
+        for &(i, wi) in &row {
+            b[i] += wi * t;
+            for &(j, wj) in &row {
+                a[i * n + j] += wi * wj;
+            }
+        }
+    }
+    for v in a.iter_mut() {
+        *v += 1.0 / n as f64;
+    }
+    // Cholesky: a = L Lᵀ, L stored in the lower triangle.
+    for j in 0..n {
+        let mut d = a[j * n + j];
+        for k in 0..j {
+            d -= a[j * n + k] * a[j * n + k];
+        }
+        let d = d.max(1e-300).sqrt();
+        a[j * n + j] = d;
+        for i in j + 1..n {
+            let mut s = a[i * n + j];
+            for k in 0..j {
+                s -= a[i * n + k] * a[j * n + k];
+            }
+            a[i * n + j] = s / d;
+        }
+    }
+    let mut y = b;
+    for i in 0..n {
+        for k in 0..i {
+            y[i] -= a[i * n + k] * y[k];
+        }
+        y[i] /= a[i * n + i];
+    }
+    for i in (0..n).rev() {
+        for k in i + 1..n {
+            y[i] -= a[k * n + i] * y[k];
+        }
+        y[i] /= a[i * n + i];
+    }
+    y
+}
+
+/// The angle in degrees between two vectors of any length (atan2 of the cross and dot products:
+/// exact near 0°, where acos of a rounded dot product is not).
+pub fn angle_deg(a: [f64; 3], b: [f64; 3]) -> f64 {
+    let cross = [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
+    let sin = (cross[0] * cross[0] + cross[1] * cross[1] + cross[2] * cross[2]).sqrt();
+    let cos = a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    sin.atan2(cos).to_degrees()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_gradient_channels_are_the_bakes_kernel() {
+        // On a plane h = 3c − 2r (rows down), every kernel reads gx = 3 and gy = +2 (Y up).
+        let (w, h) = (9, 9);
+        let heights: Vec<f64> = (0..w * h).map(|i| 3.0 * (i % w) as f64 - 2.0 * (i / w) as f64).collect();
+        for kernel in Kernel::ALL {
+            let d = apply(w, h, kernel, [Wrap::Clamp; 2], &heights);
+            let centre = 4 * w + 4;
+            assert!(
+                (d[0][centre] - 3.0).abs() < 1e-12 && (d[1][centre] - 2.0).abs() < 1e-12,
+                "{kernel}: {} {}",
+                d[0][centre],
+                d[1][centre]
+            );
+            // The Nyquist terms see nothing of a plane.
+            assert!(d[2][centre].abs() < 1e-12 && d[3][centre].abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn the_reference_inverts_an_exact_bake() {
+        // Targets made by the channels themselves from a known height: the solve gives it back.
+        for (kernel, wraps) in
+            [(Kernel::Sobel, [Wrap::Clamp; 2]), (Kernel::Central4, [Wrap::Repeat, Wrap::Mirror]), (Kernel::Forward, [Wrap::Repeat; 2])]
+        {
+            let (w, h) = (12, 10);
+            let truth: Vec<f64> = (0..w * h).map(|i| ((i % w) as f64 * 0.2).sin() + ((i / w) as f64 * 0.15).cos()).collect();
+            let d = apply(w, h, kernel, wraps, &truth);
+            let got = solve_reference(w, h, kernel, wraps, &[d[0].clone(), d[1].clone()]);
+            let mean = truth.iter().sum::<f64>() / truth.len() as f64;
+            let err = got.iter().zip(&truth).map(|(g, t)| (g - (t - mean)).abs()).fold(0.0, f64::max);
+            // The Nyquist terms move a smooth map a little; the rest is the solve's rounding.
+            assert!(err < 2e-3, "{kernel} {wraps:?}: {err}");
+        }
+    }
+}
