@@ -23,6 +23,8 @@ layout(std430, binding = 2) buffer C0 { float c0[]; };
 layout(std430, binding = 3) buffer C1 { float c1[]; };
 layout(std430, binding = 4) buffer C2 { float c2[]; };
 layout(std430, binding = 5) buffer C3 { float c3[]; };
+// Bit k: channel k has a term at the texel (math::integrate::terms: the edge rules and the mask).
+layout(std430, binding = 6) readonly buffer Terms { uint terms[]; };
 
 layout(push_constant, std430) uniform Push {
     uint width;
@@ -43,16 +45,8 @@ int resolve(int i, int n, uint rule) {
     return wrap_clamp(i, n);
 }
 
-// math::integrate::valid.
 bool valid(uint k, int c, int r) {
-    int w = int(pc.width), h = int(pc.height);
-    if (k == 2u) {
-        return pc.wrap_u == WRAP_REPEAT || (c >= REACH && c + REACH < w);
-    }
-    if (k == 3u) {
-        return pc.wrap_v == WRAP_REPEAT || (r >= REACH && r + REACH < h);
-    }
-    return true;
+    return (terms[r * int(pc.width) + c] & (1u << k)) != 0u;
 }
 
 float channel(uint k, uint i) {

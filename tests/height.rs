@@ -69,7 +69,7 @@ fn the_device_matches_the_f64_direct_solve() {
                 let mut rng = common::Rng(1 + w as u64 * 31 + h as u64 + kernel as u64 * 7 + wraps[0] as u64 * 3 + wraps[1] as u64);
                 let slopes: Vec<[f32; 2]> = (0..w * h).map(|_| [rng.next_f64() as f32 - 0.5, rng.next_f64() as f32 - 0.5]).collect();
                 let scale = Scale::strength(2.0);
-                let reference = solve_reference(w as usize, h as usize, kernel, wraps, &targets(&slopes, [2.0, 2.0]));
+                let reference = solve_reference(w as usize, h as usize, kernel, wraps, &targets(&slopes, [2.0, 2.0]), None);
                 let mut request = HeightRequest::new(w, h, &slopes, kernel, scale, wraps);
                 request.tolerance = 1e-6;
                 let got = baker.integrate(&request).expect("solve");
@@ -116,4 +116,82 @@ fn closed_form_maps_come_back_within_the_targets() {
         }
     }
     common::assert_no_validation_messages(&baker);
+}
+
+/// Two discs: two islands.
+fn discs(w: u32, h: u32) -> Vec<bool> {
+    let (fw, fh) = (w as f64, h as f64);
+    (0..h)
+        .flat_map(|r| {
+            (0..w).map(move |c| {
+                let (x, y) = (c as f64 + 0.5, r as f64 + 0.5);
+                let d1 = ((x - 0.33 * fw).powi(2) + (y - 0.4 * fh).powi(2)).sqrt();
+                let d2 = ((x - 0.75 * fw).powi(2) + (y - 0.7 * fh).powi(2)).sqrt();
+                d1 < 0.28 * fw || d2 < 0.2 * fw
+            })
+        })
+        .collect()
+}
+
+#[test]
+fn a_mask_integrates_each_island_on_its_own() {
+    let Some(mut baker) = common::baker() else { return };
+    // Against the direct solve, small.
+    for (w, h, kernel, wraps) in [(20, 18, Kernel::Sobel, [Wrap::Clamp; 2]), (24, 22, Kernel::Central4, [Wrap::Repeat; 2])] {
+        let mask = discs(w, h);
+        let mut rng = common::Rng(7 + w as u64);
+        let slopes: Vec<[f32; 2]> = (0..w * h).map(|_| [rng.next_f64() as f32 - 0.5, rng.next_f64() as f32 - 0.5]).collect();
+        let reference = solve_reference(w as usize, h as usize, kernel, wraps, &targets(&slopes, [1.0, 1.0]), Some(&mask));
+        let mut request = HeightRequest::new(w, h, &slopes, kernel, Scale::strength(1.0), wraps);
+        request.mask = Some(&mask);
+        request.tolerance = 1e-6;
+        let got = baker.integrate(&request).expect("solve");
+        let islands = bumpbake::math::integrate::islands(w as usize, h as usize, wraps, Some(&mask));
+        // Only the texels the slopes determine: a rim texel no term reads has no right answer.
+        let read = bumpbake::math::integrate::determined(w as usize, h as usize, kernel, wraps, Some(&mask));
+        let islands: Vec<Option<u32>> = islands.iter().zip(&read).map(|(i, r)| i.filter(|_| *r)).collect();
+        let worst = island_error(&got.texels, &reference, &islands, false);
+        eprintln!("{w}x{h} {kernel} {wraps:?} masked: max error {worst:.2e} of the range against the direct solve");
+        assert!(worst < 1e-5, "{worst}");
+        assert!(got.texels.iter().zip(&mask).all(|(v, m)| *m || *v == 0.0), "heights outside the mask are 0");
+    }
+    // The closed-form map in two discs: each island's heights against the truth.
+    let (w, h) = (256, 256);
+    let truth = closed_form(w, h, false);
+    let mask = discs(w, h);
+    for kernel in [Kernel::Sobel, Kernel::Central4] {
+        let normals = bake(&mut baker, &field_of(w, h, &truth), kernel, 20.0, [Wrap::Clamp; 2]);
+        let slopes = slopes_of(&normals);
+        let mut request = HeightRequest::new(w, h, &slopes, kernel, Scale::strength(20.0), [Wrap::Clamp; 2]);
+        request.mask = Some(&mask);
+        let got = baker.integrate(&request).expect("solve");
+        let islands = bumpbake::math::integrate::islands(w as usize, h as usize, [Wrap::Clamp; 2], Some(&mask));
+        let worst = island_error(&got.texels, &truth, &islands, true);
+        eprintln!("{kernel} in two discs: worst island's RMS error {worst:.2e} of its range (target 1e-3), {} iterations", got.iterations);
+        assert!(worst <= 1e-3, "{worst}");
+        // Each island's minimum is 0.
+        for k in 0..2 {
+            let lo = got.texels.iter().zip(&islands).filter(|(_, i)| **i == Some(k)).map(|(v, _)| *v).fold(f32::INFINITY, f32::min);
+            assert_eq!(lo, 0.0, "island {k}");
+        }
+    }
+    common::assert_no_validation_messages(&baker);
+}
+
+/// Per island, the error of `got` against `want` after removing the mean difference, over the
+/// island's range of `want`: RMS when `rms`, else the largest.
+fn island_error(got: &[f32], want: &[f64], islands: &[Option<u32>], rms: bool) -> f64 {
+    let count = islands.iter().flatten().max().map_or(0, |m| *m + 1);
+    let mut worst = 0.0f64;
+    for k in 0..count {
+        let idx: Vec<usize> = (0..got.len()).filter(|&i| islands[i] == Some(k)).collect();
+        let n = idx.len() as f64;
+        let mean = idx.iter().map(|&i| got[i] as f64 - want[i]).sum::<f64>() / n;
+        let vals: Vec<f64> = idx.iter().map(|&i| want[i]).collect();
+        let range = range_of(&vals).max(1e-30);
+        let errs = idx.iter().map(|&i| (got[i] as f64 - want[i] - mean).abs());
+        let e = if rms { (errs.map(|e| e * e).sum::<f64>() / n).sqrt() } else { errs.fold(0.0, f64::max) };
+        worst = worst.max(e / range);
+    }
+    worst
 }

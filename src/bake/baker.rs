@@ -129,10 +129,11 @@ impl Baker {
     pub fn integrate(&mut self, request: &HeightRequest<'_>) -> Result<Heights> {
         let plan = self.plan_height(request)?;
         let n = request.width as usize * request.height as usize;
-        if request.slopes.len() != n {
+        if request.slopes.len() != n || request.mask.is_some_and(|m| m.len() != n) {
             return Err(crate::error::Error::Usage(format!(
-                "{} slopes for a {}x{} map",
+                "{} slopes and {} mask texels for a {}x{} map",
                 request.slopes.len(),
+                request.mask.map_or(n, |m| m.len()),
                 request.width,
                 request.height
             )));
@@ -143,16 +144,19 @@ impl Baker {
             &mut self.gpu,
             &plan,
             [&targets[0], &targets[1]],
+            request.mask,
             request.tolerance,
             request.max_iterations,
         )?;
-        let (lo, hi) = solution.heights.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &v| (lo.min(v), hi.max(v)));
-        let texels = solution.heights.iter().map(|v| v - lo).collect();
+        let (w, h) = (request.width as usize, request.height as usize);
+        let islands = crate::math::integrate::islands(w, h, request.wraps, request.mask);
+        let mut texels = solution.heights;
+        let range = crate::math::integrate::shift_islands(&mut texels, &islands);
         Ok(Heights {
             width: request.width,
             height: request.height,
             texels,
-            range: (hi - lo) as f64,
+            range,
             iterations: solution.iterations,
             relative_residual: solution.relative_residual,
             gpu: solution.gpu,

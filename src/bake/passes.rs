@@ -79,7 +79,8 @@ impl Shader {
             Shader::MeshPad | Shader::Layer => &[0, 1, 2],
             Shader::Mip | Shader::Encode(_) => &[0, 1, 2, 3],
             Shader::MeshView => &[0, 1, 2, 3, 4, 5, 6],
-            Shader::IntegrateGrad | Shader::IntegrateMg | Shader::IntegrateVec => &[0, 1, 2, 3, 4, 5],
+            Shader::IntegrateGrad => &[0, 1, 2, 3, 4, 5, 6],
+            Shader::IntegrateMg | Shader::IntegrateVec => &[0, 1, 2, 3, 4, 5],
         }
     }
 

@@ -104,9 +104,9 @@ pub fn regularization(kernel: Kernel) -> f64 {
     }
 }
 
-/// Whether channel `k` has a term at texel (c, r) of a `w` × `h` map: gx and gy everywhere (the
-/// bake's edge rules stand in past the edges), Q_x where its taps lie in the map or X repeats,
-/// Q_y likewise along Y.
+/// Whether channel `k` may have a term at texel (c, r) of a `w` × `h` map by the edge rules: gx
+/// and gy everywhere (the bake's edge rules stand in past the edges), Q_x where its taps lie in
+/// the map or X repeats, Q_y likewise along Y. A mask takes more away ([`terms`]).
 pub fn valid(k: usize, c: i64, r: i64, w: usize, h: usize, wraps: [Wrap; 2]) -> bool {
     let inside = |i: i64, n: usize, wrap: Wrap| wrap == Wrap::Repeat || (i >= REACH as i64 && i + (REACH as i64) < n as i64);
     match k {
@@ -121,15 +121,64 @@ pub fn targets(slopes: &[[f32; 2]], scale: [f64; 2]) -> [Vec<f64>; 2] {
     [slopes.iter().map(|s| s[0] as f64 / scale[0]).collect(), slopes.iter().map(|s| s[1] as f64 / scale[1]).collect()]
 }
 
-/// The rows of the least-squares system: for each valid (channel, texel), its taps' texel
-/// indices (edge rules applied, repeated indices summed) and weights, with the target.
-fn rows(w: usize, h: usize, kernel: Kernel, wraps: [Wrap; 2], targets: &[Vec<f64>; 2]) -> Vec<(Vec<(usize, f64)>, f64)> {
+/// Which channels have a term at each texel, one bit per channel (bit k for channel k): where
+/// [`valid`] says so and, with a `mask` (row-major, true inside), every tap of the term reads a
+/// texel inside it, so that no slope across the mask's edge is used (a free boundary).
+pub fn terms(w: usize, h: usize, kernel: Kernel, wraps: [Wrap; 2], mask: Option<&[bool]>) -> Vec<u32> {
     let chans = channels(kernel);
+    let mut out = vec![0u32; w * h];
+    for r in 0..h {
+        for c in 0..w {
+            if mask.is_some_and(|m| !m[r * w + c]) {
+                continue;
+            }
+            for (k, taps) in chans.iter().enumerate() {
+                if taps.is_empty() || !valid(k, c as i64, r as i64, w, h, wraps) {
+                    continue;
+                }
+                let inside = taps.iter().all(|t| {
+                    let (cc, rr) = (wraps[0].resolve(c as i64 + t.dx as i64, w), wraps[1].resolve(r as i64 + t.dy as i64, h));
+                    mask.is_none_or(|m| m[rr * w + cc])
+                });
+                if inside {
+                    out[r * w + c] |= 1 << k;
+                }
+            }
+        }
+    }
+    out
+}
+
+/// The texels some term reads: the ones the slopes determine. (Inside a mask, a rim thinner
+/// than the kernel may leave a texel no term reads; the solve leaves it where the
+/// preconditioner's smoothing puts it, near its neighbours, and the direct solve at 0.)
+pub fn determined(w: usize, h: usize, kernel: Kernel, wraps: [Wrap; 2], mask: Option<&[bool]>) -> Vec<bool> {
+    let mut out = vec![false; w * h];
+    for (row, _) in rows(w, h, kernel, wraps, &[vec![0.0; w * h], vec![0.0; w * h]], mask) {
+        for (j, _) in row {
+            out[j] = true;
+        }
+    }
+    out
+}
+
+/// The rows of the least-squares system: for each (channel, texel) with a term, its taps'
+/// texel indices (edge rules applied, repeated indices summed) and weights, with the target.
+fn rows(
+    w: usize,
+    h: usize,
+    kernel: Kernel,
+    wraps: [Wrap; 2],
+    targets: &[Vec<f64>; 2],
+    mask: Option<&[bool]>,
+) -> Vec<(Vec<(usize, f64)>, f64)> {
+    let chans = channels(kernel);
+    let bits = terms(w, h, kernel, wraps, mask);
     let mut out = Vec::new();
     for (k, taps) in chans.iter().enumerate() {
         for r in 0..h {
             for c in 0..w {
-                if taps.is_empty() || !valid(k, c as i64, r as i64, w, h, wraps) {
+                if bits[r * w + c] & (1 << k) == 0 {
                     continue;
                 }
                 let mut row: Vec<(usize, f64)> = Vec::new();
@@ -150,17 +199,16 @@ fn rows(w: usize, h: usize, kernel: Kernel, wraps: [Wrap; 2], targets: &[Vec<f64
     out
 }
 
-/// Applies every channel to `heights` (row-major, `w` × `h`): the residual's first half, D h.
+/// Applies every channel to `heights` (row-major, `w` × `h`) where it has a term (no mask):
+/// the residual's first half, D h.
 pub fn apply(w: usize, h: usize, kernel: Kernel, wraps: [Wrap; 2], heights: &[f64]) -> [Vec<f64>; CHANNELS] {
     let chans = channels(kernel);
+    let bits = terms(w, h, kernel, wraps, None);
     std::array::from_fn(|k| {
         let mut out = vec![0.0; w * h];
-        if chans[k].is_empty() {
-            return out;
-        }
         for r in 0..h {
             for c in 0..w {
-                if !valid(k, c as i64, r as i64, w, h, wraps) {
+                if bits[r * w + c] & (1 << k) == 0 {
                     continue;
                 }
                 out[r * w + c] = chans[k]
@@ -178,14 +226,15 @@ pub fn apply(w: usize, h: usize, kernel: Kernel, wraps: [Wrap; 2], heights: &[f6
 }
 
 /// The least-squares heights by a direct solve in f64 (the oracle the device is tested
-/// against): the normal equations AᵀA h = Aᵀt with the constant pinned by adding 𝟙𝟙ᵀ/n
-/// (Aᵀt sums to 0, so the solution has mean 0), by Cholesky. Dense: for maps up to a few
-/// thousand texels.
-pub fn solve_reference(w: usize, h: usize, kernel: Kernel, wraps: [Wrap; 2], targets: &[Vec<f64>; 2]) -> Vec<f64> {
+/// against): the normal equations AᵀA h = Aᵀt, with a ridge of 1e-10 of the largest diagonal
+/// entry so that the null space (the constant; with a mask, one per island and every texel
+/// outside) comes out 0: each island's mean is 0, and every texel outside is 0. By Cholesky,
+/// dense: for maps up to a few thousand texels.
+pub fn solve_reference(w: usize, h: usize, kernel: Kernel, wraps: [Wrap; 2], targets: &[Vec<f64>; 2], mask: Option<&[bool]>) -> Vec<f64> {
     let n = w * h;
     let mut a = vec![0.0; n * n];
     let mut b = vec![0.0; n];
-    for (row, t) in rows(w, h, kernel, wraps, targets) {
+    for (row, t) in rows(w, h, kernel, wraps, targets, mask) {
         for &(i, wi) in &row {
             b[i] += wi * t;
             for &(j, wj) in &row {
@@ -193,8 +242,9 @@ pub fn solve_reference(w: usize, h: usize, kernel: Kernel, wraps: [Wrap; 2], tar
             }
         }
     }
-    for v in a.iter_mut() {
-        *v += 1.0 / n as f64;
+    let ridge = 1e-10 * (0..n).map(|i| a[i * n + i]).fold(0.0, f64::max).max(1e-300);
+    for i in 0..n {
+        a[i * n + i] += ridge;
     }
     // Cholesky: a = L Lᵀ, L stored in the lower triangle.
     for j in 0..n {
@@ -226,6 +276,58 @@ pub fn solve_reference(w: usize, h: usize, kernel: Kernel, wraps: [Wrap; 2], tar
         y[i] /= a[i * n + i];
     }
     y
+}
+
+/// The islands of a mask: each texel inside gets the index of its 4-connected component
+/// (connected across a repeating axis's seam), each texel outside `None`. Without a mask the
+/// whole map is island 0.
+pub fn islands(w: usize, h: usize, wraps: [Wrap; 2], mask: Option<&[bool]>) -> Vec<Option<u32>> {
+    let Some(m) = mask else { return vec![Some(0); w * h] };
+    let mut label = vec![None; w * h];
+    let mut next = 0u32;
+    let mut stack = Vec::new();
+    for start in 0..w * h {
+        if !m[start] || label[start].is_some() {
+            continue;
+        }
+        label[start] = Some(next);
+        stack.push(start);
+        while let Some(i) = stack.pop() {
+            let (c, r) = ((i % w) as i64, (i / w) as i64);
+            for (dc, dr) in [(1, 0), (-1, 0), (0, 1), (0, -1)] {
+                let (nc, nr) = (c + dc, r + dr);
+                let off = |v: i64, n: usize, wrap: Wrap| wrap != Wrap::Repeat && (v < 0 || v >= n as i64);
+                if off(nc, w, wraps[0]) || off(nr, h, wraps[1]) {
+                    continue;
+                }
+                let j = wraps[1].resolve(nr, h) * w + wraps[0].resolve(nc, w);
+                if m[j] && label[j].is_none() {
+                    label[j] = Some(next);
+                    stack.push(j);
+                }
+            }
+        }
+        next += 1;
+    }
+    label
+}
+
+/// Shifts each island of `heights` so that its minimum is 0 and sets every texel outside the
+/// islands to 0. Returns the largest island's range (max − min).
+pub fn shift_islands(heights: &mut [f32], islands: &[Option<u32>]) -> f64 {
+    let count = islands.iter().flatten().max().map_or(0, |&m| m as usize + 1);
+    let mut lo = vec![f32::INFINITY; count];
+    let mut hi = vec![f32::NEG_INFINITY; count];
+    for (v, island) in heights.iter().zip(islands) {
+        if let Some(k) = island {
+            lo[*k as usize] = lo[*k as usize].min(*v);
+            hi[*k as usize] = hi[*k as usize].max(*v);
+        }
+    }
+    for (v, island) in heights.iter_mut().zip(islands) {
+        *v = island.map_or(0.0, |k| *v - lo[k as usize]);
+    }
+    lo.iter().zip(&hi).map(|(l, h)| (h - l) as f64).fold(0.0, f64::max)
 }
 
 /// The angle in degrees between two vectors of any length (atan2 of the cross and dot products:
@@ -269,7 +371,7 @@ mod tests {
             let (w, h) = (12, 10);
             let truth: Vec<f64> = (0..w * h).map(|i| ((i % w) as f64 * 0.2).sin() + ((i / w) as f64 * 0.15).cos()).collect();
             let d = apply(w, h, kernel, wraps, &truth);
-            let got = solve_reference(w, h, kernel, wraps, &[d[0].clone(), d[1].clone()]);
+            let got = solve_reference(w, h, kernel, wraps, &[d[0].clone(), d[1].clone()], None);
             let mean = truth.iter().sum::<f64>() / truth.len() as f64;
             let err = got.iter().zip(&truth).map(|(g, t)| (g - (t - mean)).abs()).fold(0.0, f64::max);
             // The Nyquist terms move a smooth map a little; the rest is the solve's rounding.

@@ -32,8 +32,9 @@ pub fn sizes(width: u32, height: u32) -> Vec<(u32, u32)> {
     out
 }
 
-/// Level 0 of a `width` × `height` map under `wraps`.
-pub fn finest(width: u32, height: u32, wraps: [Wrap; 2]) -> Level {
+/// Level 0 of a `width` × `height` map under `wraps`; with a `mask`, only edges between two
+/// texels inside it.
+pub fn finest(width: u32, height: u32, wraps: [Wrap; 2], mask: Option<&[bool]>) -> Level {
     let (w, h) = (width as usize, height as usize);
     let mut wr = vec![1.0f32; w * h];
     let mut wd = vec![1.0f32; w * h];
@@ -45,6 +46,19 @@ pub fn finest(width: u32, height: u32, wraps: [Wrap; 2]) -> Level {
     }
     if wraps[1] != Wrap::Repeat || h == 1 {
         wd[(h - 1) * w..].iter_mut().for_each(|v| *v = 0.0);
+    }
+    if let Some(m) = mask {
+        for r in 0..h {
+            for c in 0..w {
+                let i = r * w + c;
+                if !(m[i] && m[r * w + (c + 1) % w]) {
+                    wr[i] = 0.0;
+                }
+                if !(m[i] && m[((r + 1) % h) * w + c]) {
+                    wd[i] = 0.0;
+                }
+            }
+        }
     }
     Level { width, height, wr, wd }
 }
@@ -73,8 +87,8 @@ pub fn coarsen(fine: &Level) -> Level {
 }
 
 /// Every level of a `width` × `height` map, finest first ([`sizes`]).
-pub fn hierarchy(width: u32, height: u32, wraps: [Wrap; 2]) -> Vec<Level> {
-    let mut levels = vec![finest(width, height, wraps)];
+pub fn hierarchy(width: u32, height: u32, wraps: [Wrap; 2], mask: Option<&[bool]>) -> Vec<Level> {
+    let mut levels = vec![finest(width, height, wraps, mask)];
     while levels.len() < sizes(width, height).len() {
         let next = coarsen(levels.last().expect("level 0 exists"));
         levels.push(next);
@@ -88,7 +102,7 @@ mod tests {
 
     #[test]
     fn coarse_weights_count_the_fine_edges_between_aggregates() {
-        let levels = hierarchy(5, 4, [Wrap::Clamp, Wrap::Repeat]);
+        let levels = hierarchy(5, 4, [Wrap::Clamp, Wrap::Repeat], None);
         assert_eq!(levels.iter().map(|l| (l.width, l.height)).collect::<Vec<_>>(), vec![(5, 4), (3, 2)]);
         let l1 = &levels[1];
         // Two fine rows cross between columns 0|1 and 1|2 of the coarse grid; none leave

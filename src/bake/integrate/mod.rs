@@ -38,6 +38,9 @@ pub struct HeightRequest<'a> {
     pub scale: Scale,
     /// Its edge rules along X and Y.
     pub wraps: [Wrap; 2],
+    /// Where to integrate (row-major, true inside): each island on its own, no slope across
+    /// the mask's edge used; `None` for the whole map.
+    pub mask: Option<&'a [bool]>,
     /// The relative residual to stop at.
     pub tolerance: f64,
     /// The most iterations to run.
@@ -48,11 +51,21 @@ impl<'a> HeightRequest<'a> {
     /// The request for `slopes` of a `width` × `height` map baked with `kernel`, `scale` and
     /// `wraps`, with the default tolerance and iteration cap.
     pub fn new(width: u32, height: u32, slopes: &'a [[f32; 2]], kernel: Kernel, scale: Scale, wraps: [Wrap; 2]) -> Self {
-        Self { width, height, slopes, kernel, scale, wraps, tolerance: DEFAULT_TOLERANCE, max_iterations: DEFAULT_MAX_ITERATIONS }
+        Self {
+            width,
+            height,
+            slopes,
+            kernel,
+            scale,
+            wraps,
+            mask: None,
+            tolerance: DEFAULT_TOLERANCE,
+            max_iterations: DEFAULT_MAX_ITERATIONS,
+        }
     }
 }
 
-/// The heights a solve found, shifted so that their minimum is 0.
+/// The heights a solve found, each island shifted so that its minimum is 0 (0 outside a mask).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Heights {
     /// Columns.
@@ -61,7 +74,7 @@ pub struct Heights {
     pub height: u32,
     /// Row-major heights in the bake's units (texel-size units for a physical scale).
     pub texels: Vec<f32>,
-    /// max − min.
+    /// max − min (with a mask, the largest island's).
     pub range: f64,
     /// Conjugate-gradient iterations.
     pub iterations: u32,

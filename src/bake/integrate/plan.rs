@@ -32,7 +32,7 @@ pub struct SolvePlan {
     pub buffers: Vec<SolveBuffer>,
 }
 
-/// The whole-map fields a solve holds at once: the two targets, the four channels, the
+/// The whole-map fields a solve holds at once: the two targets, which terms each texel has, the four channels, the
 /// solution, the residual, the direction, A·p, the preconditioned residual, the finest
 /// level's scratch and its two weight fields.
 pub const FIELDS: [&str; 14] = [

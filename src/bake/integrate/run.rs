@@ -15,7 +15,7 @@ use super::plan::SolvePlan;
 use crate::bake::device::Gpu;
 use crate::bake::passes::Shader;
 use crate::error::{Error, Result};
-use crate::math::integrate::{channels, CHANNELS};
+use crate::math::integrate::{channels, terms, CHANNELS};
 use crate::shaders::{integrate_grad as grad, integrate_mg as mg, integrate_vec as vector};
 use crate::vk::pipeline::{ComputePipeline, DescriptorSets};
 use crate::vk::{Buffer, BufferSpec, MemoryUse, Recording};
@@ -70,6 +70,7 @@ pub(in crate::bake) fn solve(
     gpu: &mut Gpu,
     plan: &SolvePlan,
     targets: [&[f32]; 2],
+    mask: Option<&[bool]>,
     tolerance: f64,
     max_iterations: u32,
 ) -> Result<Solution> {
@@ -86,7 +87,7 @@ pub(in crate::bake) fn solve(
     let mg_keys = keys(Shader::IntegrateMg, mg::MODE, 5)?;
     let vec_keys = keys(Shader::IntegrateVec, vector::MODE, 4)?;
 
-    let hierarchy = levels::hierarchy(w, h, plan.wraps);
+    let hierarchy = levels::hierarchy(w, h, plan.wraps, mask);
     let depth = hierarchy.len();
     let field = n as u64 * 4;
     let groups = VECTOR_GROUPS.min(w.saturating_mul(h).div_ceil(256)).max(1);
@@ -97,6 +98,7 @@ pub(in crate::bake) fn solve(
         spec(stencil_bytes, MemoryUse::Upload, "integrate data stencil"),
         spec(field, MemoryUse::Upload, "integrate target x"),
         spec(field, MemoryUse::Upload, "integrate target y"),
+        spec(field, MemoryUse::Upload, "integrate terms"),
     ];
     for name in ["integrate channel gx", "integrate channel gy", "integrate channel qx", "integrate channel qy"] {
         specs.push(spec(field, MemoryUse::Device, name));
@@ -119,7 +121,7 @@ pub(in crate::bake) fn solve(
     let mut buffers = Buffer::group(&gpu.ctx, &specs, gpu.min_block())?;
     let mut take = buffers.drain(..);
     let mut next = || take.next().ok_or_else(|| Error::Internal("the solve's buffer group came back short".into()));
-    let (mut stencil, mut data_stencil, mut tx, mut ty) = (next()?, next()?, next()?, next()?);
+    let (mut stencil, mut data_stencil, mut tx, mut ty, mut term_bits) = (next()?, next()?, next()?, next()?, next()?);
     let chans = [next()?, next()?, next()?, next()?];
     let mut x = next()?;
     let (r, p, q, z, t0) = (next()?, next()?, next()?, next()?, next()?);
@@ -155,6 +157,10 @@ pub(in crate::bake) fn solve(
         buffer.as_f32_mut()[..n].copy_from_slice(values);
         buffer.flush()?;
     }
+    let bits = terms(w as usize, h as usize, plan.kernel, plan.wraps, mask);
+    term_bits.as_u32_mut()[..n].copy_from_slice(&bits);
+    term_bits.flush()?;
+    drop(bits);
     x.as_f32_mut().fill(0.0);
     x.flush()?;
     for (grid, level) in grids.iter_mut().zip(&hierarchy) {
@@ -165,10 +171,10 @@ pub(in crate::bake) fn solve(
     }
 
     let [forward, adjoint] = [gpu.passes.get(&grad_keys[0])?, gpu.passes.get(&grad_keys[1])?];
-    forward.bind(&[&stencil, &p, &chans[0], &chans[1], &chans[2], &chans[3]]);
-    adjoint.bind(&[&stencil, &q, &chans[0], &chans[1], &chans[2], &chans[3]]);
+    forward.bind(&[&stencil, &p, &chans[0], &chans[1], &chans[2], &chans[3], &term_bits]);
+    adjoint.bind(&[&stencil, &q, &chans[0], &chans[1], &chans[2], &chans[3], &term_bits]);
     let right_side = adjoint.sets(1, "integrate right side")?;
-    right_side.bind(0, &[&data_stencil, &r, &tx, &ty, &chans[2], &chans[3]]);
+    right_side.bind(0, &[&data_stencil, &r, &tx, &ty, &chans[2], &chans[3], &term_bits]);
 
     let mut mgs = Vec::with_capacity(5);
     for key in &mg_keys {
