@@ -52,8 +52,9 @@ void main() {
         x[i] += pc.factor * other[(r / 2u) * pc.other_width + c / 2u];
         return;
     }
-    uint left = r * w + (c + w - 1u) % w, right = r * w + (c + 1u) % w;
-    uint up = ((r + h - 1u) % h) * w + c, down = ((r + 1u) % h) * w + c;
+    // Neighbours with wrapped indices (no integer division: it is slow on lavapipe).
+    uint left = r * w + (c == 0u ? w - 1u : c - 1u), right = r * w + (c + 1u == w ? 0u : c + 1u);
+    uint up = (r == 0u ? h - 1u : r - 1u) * w + c, down = (r + 1u == h ? 0u : r + 1u) * w + c;
     float w_right = wr[i], w_left = wr[left], w_down = wd[i], w_up = wd[up];
     float diag = w_right + w_left + w_down + w_up;
     if (MODE == 0u) {

@@ -42,6 +42,9 @@ void main() {
             p[i] = pc.beta == 0.0 ? d : d + pc.beta * p[i];
         }
     }
+    if (MODE == 0u || MODE == 3u) {
+        return;
+    }
     sums[lane] = s;
     barrier();
     for (uint half_ = 128u; half_ > 0u; half_ >>= 1u) {
@@ -50,7 +53,7 @@ void main() {
         }
         barrier();
     }
-    if (lane == 0u && (MODE == 1u || MODE == 2u)) {
+    if (lane == 0u) {
         uint g = 4u * gl_WorkGroupID.x;
         partials[g] = sums[0].x;
         partials[g + 1u] = sums[0].y;

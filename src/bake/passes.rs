@@ -79,7 +79,7 @@ impl Shader {
             Shader::MeshPad | Shader::Layer => &[0, 1, 2],
             Shader::Mip | Shader::Encode(_) => &[0, 1, 2, 3],
             Shader::MeshView => &[0, 1, 2, 3, 4, 5, 6],
-            Shader::IntegrateGrad => &[0, 1, 2, 3, 4, 5, 6],
+            Shader::IntegrateGrad => &[1, 2, 3, 4, 5, 6, 7],
             Shader::IntegrateMg | Shader::IntegrateVec => &[0, 1, 2, 3, 4, 5],
         }
     }

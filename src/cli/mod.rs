@@ -11,6 +11,7 @@ mod batch;
 mod bench;
 mod chart;
 mod devices;
+mod height;
 mod preview;
 mod provenance;
 mod report;
@@ -37,6 +38,8 @@ enum Command {
     Bake(Box<bake::BakeArgs>),
     /// List the Vulkan devices (the index is what --device takes).
     Devices,
+    /// Integrate a tangent-space normal map back into the height whose bake is closest to it.
+    Height(Box<height::HeightArgs>),
     /// Render a lit preview of a normal map (EXR or PNG) on a plane or a sphere.
     Preview(preview::PreviewArgs),
     /// Bake a scene's jobs (a TOML file), skipping what is up to date.
@@ -55,6 +58,7 @@ impl Command {
         match self {
             Command::Bake(_) => "bake",
             Command::Devices => "devices",
+            Command::Height(_) => "height",
             Command::Preview(_) => "preview",
             Command::Batch(_) => "batch",
             Command::Report(_) => "report",
@@ -100,6 +104,7 @@ pub fn main() -> ExitCode {
     let result = match cli.command {
         Command::Bake(args) => bake::run(*args),
         Command::Devices => devices::run(),
+        Command::Height(args) => height::run(*args),
         Command::Report(args) => report::run(args),
         Command::Preview(args) => preview::run(args),
         Command::Batch(args) => batch::run(args),

@@ -95,7 +95,7 @@ pub fn encode_normal_rows<W: Write + Seek, T: SampleRows>(
 /// Writes an EXR of one scan-line layer whose channels (name, sample type) are the components
 /// of each texel in the rows, in that order. Blocks are compressed on exr's thread pool and
 /// written in increasing line order, so the bytes do not depend on the thread count.
-fn write_exr_rows<W: Write + Seek, T: SampleRows>(
+pub(crate) fn write_exr_rows<W: Write + Seek, T: SampleRows>(
     out: &mut W,
     width: u32,
     height: u32,

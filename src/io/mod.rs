@@ -1,11 +1,14 @@
-//! Decoding heights, encoding normal maps and derivatives, and atomic output files.
+//! Decoding heights and normal maps, encoding normal maps, derivatives and heights, and atomic
+//! output files.
 
 pub mod atomic;
 pub mod decode;
 pub mod encode;
 pub mod exr_rows;
 pub mod formats;
+pub mod heights;
 pub mod mesh;
+pub mod normals;
 pub mod output;
 pub mod pixels;
 pub mod png_rows;
@@ -20,7 +23,9 @@ pub use encode::{
     SampleRows, Samples,
 };
 pub use formats::{Compression, EncodeOptions, ExrDepth, OutputFormat, PngBits, PngCompression};
+pub use heights::{write_height_exr, write_height_png};
 pub use mesh::{load_mesh, LoadedMesh};
+pub use normals::load_normal_map;
 pub use output::{same_file, Content, Output};
 pub use pixels::{Channel, DecodeOptions};
 pub use rows::{read_all, FieldRows, HeightRows};

@@ -6,9 +6,9 @@ use super::layer_spec::LayerSpec;
 use super::origin::Origin;
 use crate::bake::{LayerField, LayerInput};
 use crate::error::{Error, Result};
-use crate::io::{self, Channel, DecodeOptions};
+use crate::io::{self, DecodeOptions};
 use crate::math::layers::normal_slopes;
-use crate::vocab::{Blend, Green, HeightField, LayerKind, LayerSettings, SampleDepth, Scale, UvTransform, Wrap};
+use crate::vocab::{Blend, Green, LayerKind, LayerSettings, Scale, UvTransform, Wrap};
 use std::path::PathBuf;
 
 /// One layer of a job, resolved.
@@ -182,20 +182,15 @@ fn load_one(layer: &JobLayer, width: u32, height: u32, replace: Option<f32>) -> 
     Ok(LayerInput { settings: layer.settings, data, mask })
 }
 
-/// A tangent-space normal map as slopes: 8/16-bit codes mapped to [−1, 1], floats as they are,
-/// the green convention undone; refused when no texel points out of the surface.
+/// A tangent-space normal map as slopes ([`io::load_normal_map`]), the green convention undone;
+/// refused when no texel points out of the surface.
 fn normal_map(layer: &JobLayer) -> Result<LayerField> {
-    let read = |channel| io::load_height(&layer.input, &DecodeOptions { channel, invert: false, srgb: false });
-    let (x, y, z) = (read(Channel::R)?, read(Channel::G)?, read(Channel::B)?);
-    let unpack = |f: &HeightField, i: usize| match f.depth() {
-        SampleDepth::F32 => f.texels()[i],
-        SampleDepth::U8 | SampleDepth::U16 => 2.0 * f.texels()[i] - 1.0,
-    };
+    let (map, _) = io::load_normal_map(&layer.input)?;
     let flip = if layer.settings.green == Green::Down { -1.0 } else { 1.0 };
     let mut outward = false;
-    let mut slopes = Vec::with_capacity(x.texels().len());
-    for i in 0..x.texels().len() {
-        let n = [unpack(&x, i), flip * unpack(&y, i), unpack(&z, i)];
+    let mut slopes = Vec::with_capacity(map.texels.len());
+    for (i, &[x, y, z]) in map.texels.iter().enumerate() {
+        let n = [x, flip * y, z];
         if !n.iter().all(|v| v.is_finite()) {
             return Err(Error::Usage(format!("texel {i} of the normal map is not finite")));
         }
@@ -205,5 +200,5 @@ fn normal_map(layer: &JobLayer) -> Result<LayerField> {
     if !outward {
         return Err(Error::Usage("no texel of the normal map has n_z > 0: not a tangent-space normal map".into()));
     }
-    Ok(LayerField::Slopes { width: x.width(), height: x.height(), slopes })
+    Ok(LayerField::Slopes { width: map.width, height: map.height, slopes })
 }

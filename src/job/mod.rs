@@ -11,6 +11,7 @@
 //! writes. `bake`, `batch` and `bench` all go this way; [`job_key`] is what the batch cache
 //! keys on.
 
+pub mod height;
 pub mod key;
 pub mod layer_spec;
 pub mod layers;
@@ -23,6 +24,7 @@ pub mod run;
 pub mod spec;
 pub mod table;
 
+pub use height::{resolve_height, run_height, HeightFormat, HeightJob, HeightRun, HeightSpec};
 pub use key::{canonical, job_key};
 pub use layer_spec::{parse_layer, LayerSpec};
 pub use layers::{load_layers, JobLayer};

@@ -162,6 +162,81 @@ pub fn determined(w: usize, h: usize, kernel: Kernel, wraps: [Wrap; 2], mask: Op
     out
 }
 
+/// Texels this far from an edge are the adjoint's interior: each tap there has the one
+/// preimage (c − dx, r − dy). (A mirrored index 2 past the edge reads texel 2, so 3.)
+pub const INTERIOR: usize = REACH as usize + 1;
+
+/// Whether texel (c, r) is outside the adjoint's interior.
+pub fn is_edge(c: usize, r: usize, w: usize, h: usize) -> bool {
+    c < INTERIOR || c + INTERIOR >= w || r < INTERIOR || r + INTERIOR >= h
+}
+
+/// The adjoint's gathers at the texels outside its interior, as a compressed sparse list:
+/// texel `texels[t]` gathers, for each entry in `offsets[t]..offsets[t + 1]`, weight × channel
+/// k at texel i, entries as (i, k, weight).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct EdgeGathers {
+    /// The edge texels, row-major order.
+    pub texels: Vec<u32>,
+    /// Each texel's first entry, and one past the last.
+    pub offsets: Vec<u32>,
+    /// (source texel, channel, weight).
+    pub entries: Vec<(u32, u32, f32)>,
+}
+
+/// [`EdgeGathers`] of a map.
+/// Only terms that exist (`bits`, [`terms`]) are listed; an entry appears once per tap whose
+/// edge-resolved source is the texel, so a clamped edge gathers several taps of one term.
+pub fn edge_gathers(w: usize, h: usize, kernel: Kernel, wraps: [Wrap; 2], bits: &[u32]) -> EdgeGathers {
+    let chans = channels(kernel);
+    let mut lists: std::collections::BTreeMap<usize, Vec<(u32, u32, f32)>> = Default::default();
+    let band = |n: usize| -> Vec<usize> {
+        let mut v: Vec<usize> = (0..n.min(INTERIOR + REACH as usize + 1)).collect();
+        v.extend(n.saturating_sub(INTERIOR + REACH as usize + 1)..n);
+        v.sort_unstable();
+        v.dedup();
+        v
+    };
+    // A term at texel i reaches an edge texel only if i lies within REACH of the edge band, so
+    // the sources scanned are the band widened by REACH, plus every row (column) of it.
+    let (cols, rows) = (band(w), band(h));
+    let mut visit = |c: usize, r: usize| {
+        let i = r * w + c;
+        for (k, taps) in chans.iter().enumerate() {
+            if bits[i] & (1 << k) == 0 {
+                continue;
+            }
+            for t in taps {
+                let cc = wraps[0].resolve(c as i64 + t.dx as i64, w);
+                let rr = wraps[1].resolve(r as i64 + t.dy as i64, h);
+                if is_edge(cc, rr, w, h) {
+                    lists.entry(rr * w + cc).or_default().push((i as u32, k as u32, t.w as f32));
+                }
+            }
+        }
+    };
+    for r in 0..h {
+        if rows.binary_search(&r).is_ok() {
+            (0..w).for_each(|c| visit(c, r));
+        } else {
+            cols.iter().for_each(|&c| visit(c, r));
+        }
+    }
+    let mut texels = Vec::new();
+    let mut offsets = vec![0u32];
+    let mut entries = Vec::new();
+    for r in 0..h {
+        for c in 0..w {
+            if is_edge(c, r, w, h) {
+                texels.push((r * w + c) as u32);
+                entries.extend(lists.remove(&(r * w + c)).unwrap_or_default());
+                offsets.push(entries.len() as u32);
+            }
+        }
+    }
+    EdgeGathers { texels, offsets, entries }
+}
+
 /// The rows of the least-squares system: for each (channel, texel) with a term, its taps'
 /// texel indices (edge rules applied, repeated indices summed) and weights, with the target.
 fn rows(

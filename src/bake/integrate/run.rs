@@ -15,7 +15,7 @@ use super::plan::SolvePlan;
 use crate::bake::device::Gpu;
 use crate::bake::passes::Shader;
 use crate::error::{Error, Result};
-use crate::math::integrate::{channels, terms, CHANNELS};
+use crate::math::integrate::{edge_gathers, terms};
 use crate::shaders::{integrate_grad as grad, integrate_mg as mg, integrate_vec as vector};
 use crate::vk::pipeline::{ComputePipeline, DescriptorSets};
 use crate::vk::{Buffer, BufferSpec, MemoryUse, Recording};
@@ -27,8 +27,6 @@ pub const OMEGA: f32 = 0.8;
 pub const OVER: f32 = 1.5;
 /// Pairs of Jacobi sweeps on the coarsest level (at most 4 × 4 cells).
 pub const COARSE_SWEEPS: usize = 20;
-/// Taps a channel may have (5 × 5).
-const MAX_TAPS: usize = 25;
 /// Workgroups of the vector steps (each loops over its share).
 const VECTOR_GROUPS: u32 = 512;
 
@@ -80,25 +78,48 @@ pub(in crate::bake) fn solve(
     if targets.iter().any(|t| t.len() != n) {
         return Err(Error::Internal(format!("the targets of a {w}x{h} solve have {} and {} texels", targets[0].len(), targets[1].len())));
     }
+    let lambda = crate::math::integrate::regularization(plan.kernel);
+    let mut grad_spec = vec![
+        (grad::KERNEL, plan.kernel as u32),
+        (grad::HALO, plan.kernel.halo()),
+        (grad::Q_WEIGHT, ((lambda.sqrt() / 16.0) as f32).to_bits()),
+    ];
+    grad_spec.extend(crate::bake::pipelines::kernel_constants(plan.kernel));
+    // FORWARD, ADJOINT (interior, edges), and the ADJOINT of the gradient channels alone (the
+    // right side; interior, edges).
+    let grad_keys = [(0u32, 4u32), (1, 4), (2, 4), (1, 2), (2, 2)]
+        .iter()
+        .map(|&(mode, used)| {
+            let mut spec = grad_spec.clone();
+            spec.extend([(grad::MODE, mode), (grad::USED, used)]);
+            gpu.passes.ensure(&gpu.ctx, Shader::IntegrateGrad, &spec)
+        })
+        .collect::<Result<Vec<_>>>()?;
     let mut keys = |shader: Shader, id, modes: u32| -> Result<Vec<_>> {
         (0..modes).map(|m| gpu.passes.ensure(&gpu.ctx, shader, &[(id, m)])).collect()
     };
-    let grad_keys = keys(Shader::IntegrateGrad, grad::MODE, 2)?;
     let mg_keys = keys(Shader::IntegrateMg, mg::MODE, 5)?;
     let vec_keys = keys(Shader::IntegrateVec, vector::MODE, 4)?;
 
     let hierarchy = levels::hierarchy(w, h, plan.wraps, mask);
     let depth = hierarchy.len();
     let field = n as u64 * 4;
+    let bits = terms(w as usize, h as usize, plan.kernel, plan.wraps, mask);
+    let gathers = edge_gathers(w as usize, h as usize, plan.kernel, plan.wraps, &bits);
+    let (edge_texels, edge_offsets, edge_entries) = (&gathers.texels, &gathers.offsets, &gathers.entries);
+    let mut edge_words = vec![edge_texels.len() as u32, edge_entries.len() as u32];
+    edge_words.extend(edge_offsets);
+    edge_words.extend(edge_texels);
+    edge_words.extend(edge_entries.iter().map(|&(i, k, _)| k << 30 | i));
+    edge_words.extend(edge_entries.iter().map(|&(_, _, wt)| wt.to_bits()));
+    let edge_groups = [(edge_texels.len() as u32).div_ceil(64).max(1), 1, 1];
     let groups = VECTOR_GROUPS.min(w.saturating_mul(h).div_ceil(256)).max(1);
-    let stencil_bytes = ((4 + 3 * CHANNELS * MAX_TAPS) * 4) as u64;
     let spec = |size: u64, usage: MemoryUse, name: &'static str| BufferSpec { size, usage, name };
     let mut specs = vec![
-        spec(stencil_bytes, MemoryUse::Upload, "integrate stencil"),
-        spec(stencil_bytes, MemoryUse::Upload, "integrate data stencil"),
         spec(field, MemoryUse::Upload, "integrate target x"),
         spec(field, MemoryUse::Upload, "integrate target y"),
         spec(field, MemoryUse::Upload, "integrate terms"),
+        spec(edge_words.len() as u64 * 4, MemoryUse::Upload, "integrate edge gathers"),
     ];
     for name in ["integrate channel gx", "integrate channel gy", "integrate channel qx", "integrate channel qy"] {
         specs.push(spec(field, MemoryUse::Device, name));
@@ -121,7 +142,7 @@ pub(in crate::bake) fn solve(
     let mut buffers = Buffer::group(&gpu.ctx, &specs, gpu.min_block())?;
     let mut take = buffers.drain(..);
     let mut next = || take.next().ok_or_else(|| Error::Internal("the solve's buffer group came back short".into()));
-    let (mut stencil, mut data_stencil, mut tx, mut ty, mut term_bits) = (next()?, next()?, next()?, next()?, next()?);
+    let (mut tx, mut ty, mut term_bits, mut edges) = (next()?, next()?, next()?, next()?);
     let chans = [next()?, next()?, next()?, next()?];
     let mut x = next()?;
     let (r, p, q, z, t0) = (next()?, next()?, next()?, next()?, next()?);
@@ -139,28 +160,19 @@ pub(in crate::bake) fn solve(
     }
     drop(take);
 
-    // The stencils: every channel for A, the two gradient channels alone for the right side.
-    let chan_taps = channels(plan.kernel);
-    for (buffer, used) in [(&mut stencil, CHANNELS), (&mut data_stencil, 2)] {
-        let words = buffer.as_f32_mut();
-        words.fill(0.0);
-        for (k, taps) in chan_taps.iter().enumerate().take(used) {
-            words[k] = taps.len() as f32;
-            for (t, tap) in taps.iter().enumerate() {
-                let o = 4 + 3 * (k * MAX_TAPS + t);
-                words[o..o + 3].copy_from_slice(&[tap.dx as f32, tap.dy as f32, tap.w as f32]);
-            }
+    // The targets where their channel has a term, 0 elsewhere (the adjoint reads them as they are).
+    for (k, (buffer, values)) in [(&mut tx, targets[0]), (&mut ty, targets[1])].into_iter().enumerate() {
+        for ((dst, v), b) in buffer.as_f32_mut()[..n].iter_mut().zip(values).zip(&bits) {
+            *dst = if b & (1 << k) != 0 { *v } else { 0.0 };
         }
         buffer.flush()?;
     }
-    for (buffer, values) in [(&mut tx, targets[0]), (&mut ty, targets[1])] {
-        buffer.as_f32_mut()[..n].copy_from_slice(values);
-        buffer.flush()?;
-    }
-    let bits = terms(w as usize, h as usize, plan.kernel, plan.wraps, mask);
     term_bits.as_u32_mut()[..n].copy_from_slice(&bits);
     term_bits.flush()?;
     drop(bits);
+    edges.as_u32_mut()[..edge_words.len()].copy_from_slice(&edge_words);
+    edges.flush()?;
+    drop(edge_words);
     x.as_f32_mut().fill(0.0);
     x.flush()?;
     for (grid, level) in grids.iter_mut().zip(&hierarchy) {
@@ -170,11 +182,18 @@ pub(in crate::bake) fn solve(
         grid.wd.flush()?;
     }
 
-    let [forward, adjoint] = [gpu.passes.get(&grad_keys[0])?, gpu.passes.get(&grad_keys[1])?];
-    forward.bind(&[&stencil, &p, &chans[0], &chans[1], &chans[2], &chans[3], &term_bits]);
-    adjoint.bind(&[&stencil, &q, &chans[0], &chans[1], &chans[2], &chans[3], &term_bits]);
-    let right_side = adjoint.sets(1, "integrate right side")?;
-    right_side.bind(0, &[&data_stencil, &r, &tx, &ty, &chans[2], &chans[3], &term_bits]);
+    let mut grads = Vec::with_capacity(grad_keys.len());
+    for key in &grad_keys {
+        grads.push(gpu.passes.get(key)?);
+    }
+    let (forward, adjoint, right_side) = (grads[0], [grads[1], grads[2]], [grads[3], grads[4]]);
+    forward.bind(&[&p, &chans[0], &chans[1], &chans[2], &chans[3], &term_bits, &edges]);
+    for pipeline in adjoint {
+        pipeline.bind(&[&q, &chans[0], &chans[1], &chans[2], &chans[3], &term_bits, &edges]);
+    }
+    for pipeline in right_side {
+        pipeline.bind(&[&r, &tx, &ty, &chans[2], &chans[3], &term_bits, &edges]);
+    }
 
     let mut mgs = Vec::with_capacity(5);
     for key in &mg_keys {
@@ -236,7 +255,8 @@ pub(in crate::bake) fn solve(
 
     // b = Dᵀ t into r (x = 0, so r = b), then z = M r and its sums.
     add_time(submitter.submit(|rec| {
-        rec.dispatch_at(adjoint, &right_side, 0, &grad_push, grid_groups);
+        rec.dispatch(right_side[0], &grad_push, grid_groups);
+        rec.dispatch(right_side[1], &grad_push, edge_groups);
         rec.barrier();
         cycle.record(rec, 0);
         rec.barrier();
@@ -258,7 +278,8 @@ pub(in crate::bake) fn solve(
                 rec.barrier();
                 rec.dispatch(forward, &grad_push, grid_groups);
                 rec.barrier();
-                rec.dispatch(adjoint, &grad_push, grid_groups);
+                rec.dispatch(adjoint[0], &grad_push, grid_groups);
+                rec.dispatch(adjoint[1], &grad_push, edge_groups);
                 rec.barrier();
                 rec.dispatch(vecs[1], &vec_push(0.0, 0.0, 0.0), vec_groups);
             })?);

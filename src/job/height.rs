@@ -1,0 +1,375 @@
+//! One height-from-normals job, from its flags to the files it writes:
+//! [`HeightSpec`] (every setting, one name each, `None` when not given) → [`resolve_height`]
+//! (every default and rule) → [`HeightJob`] → [`run_height`] (read, solve on the device,
+//! re-bake for the residual, write each file atomically).
+
+use crate::bake::{HeightRequest, Heights};
+use crate::error::{Error, Result};
+use crate::io::{self, AtomicFile, DecodeOptions, ExrDepth, PngBits};
+use crate::math::integrate::{angle_deg, islands};
+use crate::math::layers::normal_slopes;
+use crate::vocab::{BakeSettings, Green, Kernel, NormalMap, Outputs, SampleDepth, Scale, Wrap, MIN_NZ};
+use crate::Baker;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+use super::numbers::parse_f32_range;
+#[cfg(feature = "cli")]
+use super::numbers::parse_texel_size;
+
+/// Every setting of one height-from-normals job: the flags of `bumpbake height`. The bake's
+/// settings (kernel, strength or texel size, edge rules, green) mean what they mean to `bake`.
+#[allow(rustdoc::broken_intra_doc_links)]
+#[derive(Debug, Clone, Default, PartialEq)]
+#[cfg_attr(feature = "cli", derive(clap::Args))]
+pub struct HeightSpec {
+    /// Output height map: .exr (the heights as they are, minimum 0) or .png (heights over their
+    /// range, which is printed). Repeat for several.
+    #[cfg_attr(feature = "cli", arg(short, long = "output", value_name = "OUT"))]
+    pub output: Vec<PathBuf>,
+
+    /// The kernel of the bake to invert [default: sobel].
+    #[cfg_attr(feature = "cli", arg(short, long, value_name = "K"))]
+    pub kernel: Option<Kernel>,
+
+    /// The bake's slope scale: B = S·gradient [default: 1].
+    #[cfg_attr(feature = "cli", arg(short, long, value_name = "S", value_parser = parse_f32_range, allow_negative_numbers = true))]
+    pub strength: Option<f64>,
+
+    /// World units per texel, X[,Y]: the heights come out in world units (bake them back with
+    /// --texel-size X --height-range 1).
+    #[cfg_attr(feature = "cli", arg(long, value_name = "X[,Y]", value_parser = parse_texel_size))]
+    pub texel_size: Option<[f64; 2]>,
+
+    /// The bake's edge rule for both axes: clamp, repeat or mirror [default: clamp].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "MODE"))]
+    pub wrap: Option<Wrap>,
+
+    /// Edge rule along X (columns), overriding --wrap.
+    #[cfg_attr(feature = "cli", arg(long, value_name = "MODE"))]
+    pub wrap_u: Option<Wrap>,
+
+    /// Edge rule along Y (rows), overriding --wrap.
+    #[cfg_attr(feature = "cli", arg(long, value_name = "MODE"))]
+    pub wrap_v: Option<Wrap>,
+
+    /// The normal map's green channel: up (OpenGL) or down (DirectX) [default: up].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "DIR"))]
+    pub green: Option<Green>,
+
+    /// Integrate only where this image (the map's size) is above 0.5: each island on its own,
+    /// with minimum 0; heights outside are 0.
+    #[cfg_attr(feature = "cli", arg(long, value_name = "M"))]
+    pub mask: Option<PathBuf>,
+
+    /// Also write, per texel, the angle in degrees between the input normal and the bake of the
+    /// heights (EXR, channel Y): where the map is no surface's normal map.
+    #[cfg_attr(feature = "cli", arg(long, value_name = "R.exr"))]
+    pub residual: Option<PathBuf>,
+
+    /// Also write what the solve found as JSON: the range, the iterations, the residual's mean,
+    /// p99 and max.
+    #[cfg_attr(feature = "cli", arg(long, value_name = "J"))]
+    pub json: Option<PathBuf>,
+
+    /// EXR sample type of the heights: f16 or f32 [default: f32].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "D"))]
+    pub depth: Option<ExrDepth>,
+
+    /// PNG bits per sample: 8 or 16 [default: 16].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "N", value_parser = super::spec::parse_bits))]
+    pub bits: Option<PngBits>,
+
+    /// Replace NaN and ±Inf texels with the flat normal (0, 0, 1) and say how many (default:
+    /// refuse such a map).
+    #[cfg_attr(feature = "cli", arg(long))]
+    pub replace_nonfinite: bool,
+
+    /// The relative residual of the normal equations the solve stops at [default: 1e-5].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "T", value_parser = parse_f32_range))]
+    pub tolerance: Option<f64>,
+
+    /// Refused: the inverse is defined on the tangent frame.
+    #[cfg_attr(feature = "cli", arg(long, value_name = "S", hide = true))]
+    pub surface: Option<String>,
+
+    /// Refused: the inverse is defined on the tangent frame.
+    #[cfg_attr(feature = "cli", arg(long, value_name = "MESH", hide = true))]
+    pub mesh: Option<PathBuf>,
+
+    /// Refused: the inverse is defined on the tangent frame.
+    #[cfg_attr(feature = "cli", arg(long, value_name = "SPACE", hide = true))]
+    pub space: Option<String>,
+}
+
+/// What a height map is written as.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub enum HeightFormat {
+    /// The heights as they are.
+    Exr,
+    /// Heights over their range.
+    Png,
+}
+
+/// A resolved height job: every default applied, every rule checked.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HeightJob {
+    /// The normal map.
+    pub input: PathBuf,
+    /// Each output with its format.
+    pub outputs: Vec<(PathBuf, HeightFormat)>,
+    /// The bake to invert.
+    pub kernel: Kernel,
+    /// Its scale.
+    pub scale: Scale,
+    /// Its edge rules.
+    pub wraps: [Wrap; 2],
+    /// The normal map's green convention.
+    pub green: Green,
+    /// The mask.
+    pub mask: Option<PathBuf>,
+    /// The residual's file.
+    pub residual: Option<PathBuf>,
+    /// The JSON report's file.
+    pub json: Option<PathBuf>,
+    /// EXR sample type.
+    pub depth: ExrDepth,
+    /// PNG bits.
+    pub bits: PngBits,
+    /// Replace non-finite texels.
+    pub replace_nonfinite: bool,
+    /// The solve's tolerance.
+    pub tolerance: f64,
+}
+
+/// Applies every default and rule to `spec` for the normal map `input`; errors are usage
+/// errors (exit 2) naming the setting.
+pub fn resolve_height(spec: &HeightSpec, input: PathBuf) -> Result<HeightJob> {
+    let usage = |m: String| Error::Usage(m);
+    let frame = "the inverse is defined on the tangent frame: a height comes from a tangent-space normal map";
+    if let Some(s) = &spec.surface {
+        return Err(usage(format!("--surface {s}: {frame}")));
+    }
+    if spec.mesh.is_some() {
+        return Err(usage(format!("--mesh: {frame}")));
+    }
+    if let Some(s) = &spec.space {
+        return Err(usage(format!("--space {s}: {frame}")));
+    }
+    if spec.output.is_empty() {
+        return Err(usage("give at least one output height map (-o HEIGHT.exr or -o HEIGHT.png)".into()));
+    }
+    let mut outputs = Vec::new();
+    for path in &spec.output {
+        let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+        let format = match ext.as_deref() {
+            Some("exr") => HeightFormat::Exr,
+            Some("png") => HeightFormat::Png,
+            _ => return Err(usage(format!("{}: a height map is written as .exr or .png", path.display()))),
+        };
+        if io::same_file(path, &input) {
+            return Err(usage(format!("{}: the output would overwrite the input", path.display())));
+        }
+        outputs.push((path.clone(), format));
+    }
+    if let Some(r) = &spec.residual {
+        if r.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() != Some("exr") {
+            return Err(usage(format!("--residual {}: the residual is written as .exr", r.display())));
+        }
+    }
+    let height_range = spec.texel_size.map(|_| 1.0);
+    let scale = Scale::resolve(spec.strength, spec.texel_size, height_range, false)
+        .map_err(|(key, m)| usage(format!("--{}: {m}", key.name().replace('_', "-"))))?;
+    if scale.x == 0.0 || scale.y == 0.0 {
+        return Err(usage("--strength 0: a bake of strength 0 is flat whatever the heights, so it has no inverse".into()));
+    }
+    let tolerance = spec.tolerance.unwrap_or(crate::bake::integrate::DEFAULT_TOLERANCE);
+    if !(tolerance > 0.0 && tolerance < 1.0) {
+        return Err(usage(format!("--tolerance {tolerance}: give a relative residual between 0 and 1")));
+    }
+    let wrap = spec.wrap.unwrap_or_default();
+    Ok(HeightJob {
+        input,
+        outputs,
+        kernel: spec.kernel.unwrap_or_default(),
+        scale,
+        wraps: [spec.wrap_u.unwrap_or(wrap), spec.wrap_v.unwrap_or(wrap)],
+        green: spec.green.unwrap_or_default(),
+        mask: spec.mask.clone(),
+        residual: spec.residual.clone(),
+        json: spec.json.clone(),
+        depth: spec.depth.unwrap_or(ExrDepth::F32),
+        bits: spec.bits.unwrap_or_default(),
+        replace_nonfinite: spec.replace_nonfinite,
+        tolerance,
+    })
+}
+
+/// The residual's statistics over the texels integrated, in degrees.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct ResidualStats {
+    /// Mean.
+    pub mean: f64,
+    /// 99th percentile.
+    pub p99: f64,
+    /// Largest.
+    pub max: f64,
+}
+
+/// What a height job did.
+#[derive(Debug, Clone)]
+pub struct HeightRun {
+    /// The solve's heights and numbers.
+    pub heights: Heights,
+    /// The input's sample depth.
+    pub depth: SampleDepth,
+    /// Texels whose n_z was below the layers' floor and was raised to it.
+    pub clamped: usize,
+    /// Non-finite texels replaced by the flat normal.
+    pub replaced: usize,
+    /// The residual's statistics.
+    pub residual: ResidualStats,
+    /// Reading the normal map (and the mask).
+    pub decode: Duration,
+    /// Baking the heights back for the residual.
+    pub rebake: Duration,
+    /// Writing every file.
+    pub encode: Duration,
+}
+
+impl HeightRun {
+    /// The JSON report of `job`'s run.
+    pub fn json(&self, job: &HeightJob) -> serde_json::Value {
+        let h = &self.heights;
+        serde_json::json!({
+            "input": job.input.display().to_string(),
+            "width": h.width,
+            "height": h.height,
+            "kernel": job.kernel.name(),
+            "scale": [job.scale.x, job.scale.y],
+            "wrap": [job.wraps[0].name(), job.wraps[1].name()],
+            "green": format!("{:?}", job.green).to_lowercase(),
+            "mask": job.mask.as_ref().map(|m| m.display().to_string()),
+            "outputs": job.outputs.iter().map(|(p, _)| p.display().to_string()).collect::<Vec<_>>(),
+            "range": h.range,
+            "png_strength": job.scale.x * h.range,
+            "iterations": h.iterations,
+            "relative_residual": h.relative_residual,
+            "tolerance": job.tolerance,
+            "clamped_nz": self.clamped,
+            "replaced_nonfinite": self.replaced,
+            "residual_deg": self.residual,
+            "solve_ms": h.solve.as_secs_f64() * 1e3,
+            "gpu_ms": h.gpu.map(|d| d.as_secs_f64() * 1e3),
+        })
+    }
+}
+
+/// Reads `job`'s normal map (and mask), solves for the heights on `baker`'s device, bakes them
+/// back for the residual, and writes every file, each atomically and only after everything was
+/// computed.
+pub fn run_height(baker: &mut Baker, job: &HeightJob) -> Result<HeightRun> {
+    let t = Instant::now();
+    let (map, depth) = io::load_normal_map(&job.input)?;
+    let (w, h) = (map.width, map.height);
+    let bad = |message: String| Error::Decode { path: job.input.clone(), message };
+    let flip = if job.green == Green::Down { -1.0 } else { 1.0 };
+    let (mut normals, mut replaced, mut clamped, mut outward) = (Vec::with_capacity(map.texels.len()), 0, 0, false);
+    for (i, &[x, y, z]) in map.texels.iter().enumerate() {
+        let mut n = [x, flip * y, z];
+        if !n.iter().all(|v| v.is_finite()) {
+            if !job.replace_nonfinite {
+                let (c, r) = (i % w as usize, i / w as usize);
+                return Err(bad(format!(
+                    "the normal at row {r}, column {c} is not finite ({x}, {y}, {z}); --replace-nonfinite replaces such texels with the flat normal"
+                )));
+            }
+            n = [0.0, 0.0, 1.0];
+            replaced += 1;
+        }
+        outward |= n[2] > 0.0;
+        clamped += usize::from(n[2] < MIN_NZ);
+        normals.push(n);
+    }
+    if !outward {
+        return Err(bad("no texel has n_z > 0: it is not a tangent-space normal map".into()));
+    }
+    let mask = match &job.mask {
+        None => None,
+        Some(path) => {
+            let m = io::load_height(path, &DecodeOptions::default())?;
+            if (m.width(), m.height()) != (w, h) {
+                return Err(Error::Usage(format!(
+                    "the mask {} is {}x{}; a mask has the normal map's size, {w}x{h}",
+                    path.display(),
+                    m.width(),
+                    m.height()
+                )));
+            }
+            Some(m.texels().iter().map(|&v| v > 0.5).collect::<Vec<bool>>())
+        }
+    };
+    let decode = t.elapsed();
+
+    let slopes: Vec<[f32; 2]> = normals.iter().map(|&n| normal_slopes(n)).collect();
+    let mut request = HeightRequest::new(w, h, &slopes, job.kernel, job.scale, job.wraps);
+    request.mask = mask.as_deref();
+    request.tolerance = job.tolerance;
+    let heights = baker.integrate(&request)?;
+
+    // The residual: the bake of the heights, the same way, against the input.
+    let t = Instant::now();
+    let field = crate::HeightField::new(w, h, heights.texels.clone(), SampleDepth::F32)
+        .ok_or_else(|| Error::Internal("the solve's heights have another size than the map".into()))?;
+    let settings = BakeSettings { kernel: job.kernel, scale: job.scale, wrap_u: job.wraps[0], wrap_v: job.wraps[1], ..Default::default() };
+    let baked = baker.bake(&field, &settings, Outputs::NORMALS)?;
+    let again: &NormalMap = baked.normals()?;
+    let inside = islands(w as usize, h as usize, job.wraps, mask.as_deref());
+    let wide = |n: [f32; 3]| n.map(|v| v as f64);
+    let angles: Vec<f32> = normals
+        .iter()
+        .zip(&again.texels)
+        .zip(&inside)
+        .map(|((a, b), i)| if i.is_some() { angle_deg(wide(*a), wide(*b)) as f32 } else { 0.0 })
+        .collect();
+    let mut counted: Vec<f32> = angles.iter().zip(&inside).filter(|(_, i)| i.is_some()).map(|(a, _)| *a).collect();
+    counted.sort_by(f32::total_cmp);
+    let residual = match counted.len() {
+        0 => ResidualStats { mean: 0.0, p99: 0.0, max: 0.0 },
+        k => ResidualStats {
+            mean: counted.iter().map(|&a| a as f64).sum::<f64>() / k as f64,
+            p99: counted[((k - 1) as f64 * 0.99).round() as usize] as f64,
+            max: counted[k - 1] as f64,
+        },
+    };
+    let rebake = t.elapsed();
+
+    let t = Instant::now();
+    let mut files = Vec::new();
+    for (path, format) in &job.outputs {
+        let mut file = AtomicFile::create(path)?;
+        match format {
+            HeightFormat::Exr => io::write_height_exr(&mut file, w, h, &heights.texels, job.depth)?,
+            HeightFormat::Png => io::write_height_png(&mut file, w, h, &heights.texels, heights.range, job.bits)?,
+        }
+        files.push(file);
+    }
+    if let Some(path) = &job.residual {
+        let mut file = AtomicFile::create(path)?;
+        io::write_height_exr(&mut file, w, h, &angles, ExrDepth::F32)?;
+        files.push(file);
+    }
+    let run = HeightRun { heights, depth, clamped, replaced, residual, decode, rebake, encode: Duration::ZERO };
+    if let Some(path) = &job.json {
+        let mut file = AtomicFile::create(path)?;
+        let text =
+            serde_json::to_string_pretty(&run.json(job)).map_err(|e| Error::Internal(format!("cannot serialize the report: {e}")))?;
+        std::io::Write::write_all(&mut file, text.as_bytes()).map_err(|e| Error::io(path, e))?;
+        files.push(file);
+    }
+    // Every file is complete before any takes its name.
+    for file in files {
+        file.commit()?;
+    }
+    Ok(HeightRun { encode: t.elapsed(), ..run })
+}
