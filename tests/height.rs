@@ -93,13 +93,13 @@ fn the_device_matches_the_f64_direct_solve() {
 #[test]
 fn closed_form_maps_come_back_within_the_targets() {
     let Some(mut baker) = common::baker() else { return };
-    let (w, h) = (256, 256);
+    let (w, h) = (192, 160);
     let strength = 20.0;
     for (periodic, wraps, limit) in [(true, [Wrap::Repeat; 2], 1e-4), (false, [Wrap::Clamp; 2], 1e-3), (false, [Wrap::Mirror; 2], 1e-3)] {
         let truth = closed_form(w, h, periodic);
         let range = range_of(&truth);
         let field = field_of(w, h, &truth);
-        for kernel in [Kernel::Sobel, Kernel::Central4, Kernel::Central, Kernel::Scharr, Kernel::Forward] {
+        for kernel in Kernel::ALL {
             let normals = bake(&mut baker, &field, kernel, strength, wraps);
             let slopes = slopes_of(&normals);
             let got = baker.integrate(&HeightRequest::new(w, h, &slopes, kernel, Scale::strength(strength), wraps)).expect("solve");
@@ -194,4 +194,163 @@ fn island_error(got: &[f32], want: &[f64], islands: &[Option<u32>], rms: bool) -
         worst = worst.max(e / range);
     }
     worst
+}
+
+#[test]
+fn eight_bit_normals_come_back_near_the_exact_ones() {
+    let Some(mut baker) = common::baker() else { return };
+    let (w, h) = (256, 256);
+    let truth = closed_form(w, h, false);
+    for kernel in [Kernel::Sobel, Kernel::Central4] {
+        let exact = bake(&mut baker, &field_of(w, h, &truth), kernel, 20.0, [Wrap::Clamp; 2]);
+        // Through 8-bit codes, as a PNG holds them.
+        let coded = NormalMap {
+            texels: exact.texels.iter().map(|n| n.map(|v| ((v * 0.5 + 0.5) * 255.0).round() / 255.0 * 2.0 - 1.0)).collect(),
+            ..exact.clone()
+        };
+        let floor = mean_angle(&coded, &exact);
+        let got = baker.integrate(&HeightRequest::new(w, h, &slopes_of(&coded), kernel, Scale::strength(20.0), [Wrap::Clamp; 2])).expect("solve");
+        let again = bake(&mut baker, &HeightField::new(w, h, got.texels, SampleDepth::F32).unwrap(), kernel, 20.0, [Wrap::Clamp; 2]);
+        let angle = mean_angle(&again, &exact);
+        eprintln!("{kernel}: 8-bit normals re-baked {angle:.3}° from the exact ones (target 0.25°; the 8-bit codes themselves: {floor:.3}°)");
+        assert!(angle <= 0.25, "{angle}");
+    }
+    common::assert_no_validation_messages(&baker);
+}
+
+#[test]
+fn a_repeating_map_gives_heights_that_tile() {
+    let Some(mut baker) = common::baker() else { return };
+    let (w, h) = (128, 96);
+    let truth = closed_form(w, h, true);
+    let normals = bake(&mut baker, &field_of(w, h, &truth), Kernel::Sobel, 20.0, [Wrap::Repeat; 2]);
+    let got = baker.integrate(&HeightRequest::new(w, h, &slopes_of(&normals), Kernel::Sobel, Scale::strength(20.0), [Wrap::Repeat; 2])).unwrap();
+    let at = |c: u32, r: u32| got.texels[(r * w + c) as usize];
+    let mut interior = 0.0f32;
+    let mut seam = 0.0f32;
+    for r in 0..h {
+        for c in 0..w - 1 {
+            interior = interior.max((at(c + 1, r) - at(c, r)).abs());
+        }
+        seam = seam.max((at(0, r) - at(w - 1, r)).abs());
+    }
+    for c in 0..w {
+        for r in 0..h - 1 {
+            interior = interior.max((at(c, r + 1) - at(c, r)).abs());
+        }
+        seam = seam.max((at(c, 0) - at(c, h - 1)).abs());
+    }
+    eprintln!("repeat: largest step across the seams {seam:.4}, between interior neighbours {interior:.4}");
+    assert!(seam <= interior, "the seam steps {seam}, interior neighbours at most {interior}");
+    common::assert_no_validation_messages(&baker);
+}
+
+#[test]
+fn a_map_beyond_the_device_is_refused_before_any_work() {
+    let Some(baker) = common::baker() else { return };
+    let side = 6000; // 36 M texels: a field is 144 MB, beyond lavapipe's 128 MiB storage buffers
+    let limit = baker.device().limits.max_storage_buffer_range;
+    let request = HeightRequest::new(side, side, &[], Kernel::Sobel, Scale::strength(1.0), [Wrap::Clamp; 2]);
+    match baker.plan_height(&request) {
+        Err(e @ bumpbake::Error::TooLarge { .. }) if side as u64 * side as u64 * 4 > limit => {
+            let text = e.to_string();
+            assert!(text.contains("6000x6000") && text.contains("maxStorageBufferRange"), "{text}");
+        }
+        Ok(_) if side as u64 * side as u64 * 4 <= limit => eprintln!("this device holds a {side}² solve"),
+        other => panic!("{other:?}"),
+    }
+}
+
+// ---- The command line.
+
+fn run(cmd: &mut std::process::Command) -> (i32, String, String) {
+    let out = cmd.output().unwrap();
+    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stdout).into_owned(), String::from_utf8_lossy(&out.stderr).into_owned())
+}
+
+#[test]
+fn the_png_range_rule_bakes_back_to_the_exr() {
+    let Some(mut cli) = common::cli() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let example = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/height.png");
+    let bin = env!("CARGO_BIN_EXE_bumpbake");
+    let cmd = |args: &[&str]| {
+        let mut c = std::process::Command::new(bin);
+        c.env("BUMPBAKE_VALIDATION", "1").current_dir(d).args(args);
+        c
+    };
+    assert_eq!(run(cli.current_dir(d).args(["bake", example, "--strength", "6", "-o", "n.png", "--bits", "8"])).0, 0);
+    let (code, out, err) = run(&mut cmd(&["height", "n.png", "--strength", "6", "-o", "h.png", "-o", "h.exr", "--json", "h.json", "--residual", "r.exr"]));
+    assert_eq!(code, 0, "{err}");
+    let report: serde_json::Value = serde_json::from_slice(&std::fs::read(d.join("h.json")).unwrap()).unwrap();
+    let s = report["png_strength"].as_f64().unwrap();
+    assert!(out.contains(&format!("--strength {}", bumpbake::vocab::shortest(s as f32 as f64))), "{out}");
+    let range = report["range"].as_f64().unwrap();
+    assert!((s - 6.0 * range).abs() < 1e-6 * s);
+    assert_eq!(run(&mut cmd(&["bake", "h.exr", "--strength", "6", "-o", "from_exr.exr", "--depth", "f32"])).0, 0);
+    assert_eq!(run(&mut cmd(&["bake", "h.png", "--strength", &s.to_string(), "-o", "from_png.exr", "--depth", "f32"])).0, 0);
+    let read = |name: &str| bumpbake::io::load_normal_map(&d.join(name)).unwrap().0;
+    let (a, b) = (read("from_exr.exr"), read("from_png.exr"));
+    let angle = mean_angle(&a, &b);
+    eprintln!("the 16-bit PNG baked with --strength {s} is {angle:.4}° from the EXR's bake");
+    assert!(angle < 0.05, "{angle}");
+    // The residual's mean is the JSON's, and the input re-bakes to within it.
+    let r = bumpbake::io::load_height(&d.join("r.exr"), &Default::default()).unwrap();
+    let mean = r.texels().iter().map(|&v| v as f64).sum::<f64>() / r.texels().len() as f64;
+    assert!((mean - report["residual_deg"]["mean"].as_f64().unwrap()).abs() < 1e-4);
+    assert!(report["iterations"].as_u64().unwrap() > 0);
+}
+
+#[test]
+fn bad_inputs_get_one_line_and_nothing_written() {
+    let Some(_) = common::cli() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let bin = env!("CARGO_BIN_EXE_bumpbake");
+    let cmd = |args: &[&str]| {
+        let mut c = std::process::Command::new(bin);
+        c.env("BUMPBAKE_VALIDATION", "1").current_dir(d).args(args);
+        run(&mut c)
+    };
+    let gray = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/height.png");
+    // A normal map: flat, 16 × 16, 8-bit.
+    let flat: Vec<u8> = (0..16 * 16).flat_map(|_| [128u8, 128, 255]).collect();
+    common::write_png(&d.join("flat.png"), 16, 16, png::ColorType::Rgb, png::BitDepth::Eight, &flat);
+    // Every normal points into the surface.
+    let inward: Vec<u8> = (0..16 * 16).flat_map(|_| [128u8, 128, 0]).collect();
+    common::write_png(&d.join("inward.png"), 16, 16, png::ColorType::Rgb, png::BitDepth::Eight, &inward);
+    // A float map with a NaN.
+    let mut texels = vec![[0.0f32, 0.0, 1.0]; 64];
+    texels[9] = [f32::NAN, 0.0, 1.0];
+    let map = bumpbake::NormalMap { width: 8, height: 8, texels };
+    let mut file = bumpbake::io::AtomicFile::create(&d.join("nan.exr")).unwrap();
+    bumpbake::io::write_normals(&mut file, &map, bumpbake::io::OutputFormat::Exr, &Default::default()).unwrap();
+    file.commit().unwrap();
+    common::write_png(&d.join("mask.png"), 8, 8, png::ColorType::Grayscale, png::BitDepth::Eight, &[255; 64]);
+
+    let cases: [(&[&str], i32, &str); 9] = [
+        (&["height", gray, "-o", "out.exr"], 1, "is not a normal map"),
+        (&["height", "inward.png", "-o", "out.exr"], 1, "no texel has n_z > 0"),
+        (&["height", "nan.exr", "-o", "out.exr"], 1, "is not finite"),
+        (&["height", "flat.png", "-o", "out.exr", "--mask", "mask.png"], 2, "a mask has the normal map's size"),
+        (&["height", "flat.png", "-o", "out.exr", "--surface", "sphere"], 2, "tangent frame"),
+        (&["height", "flat.png", "-o", "out.exr", "--mesh", "cube.obj"], 2, "tangent frame"),
+        (&["height", "flat.png", "-o", "out.exr", "--space", "object"], 2, "tangent frame"),
+        (&["height", "flat.png", "-o", "out.tif"], 2, "written as .exr or .png"),
+        (&["height", "flat.png", "-o", "out.exr", "--strength", "0"], 2, "no inverse"),
+    ];
+    for (args, want, words) in cases {
+        let (code, _, err) = cmd(args);
+        assert_eq!(code, want, "{args:?}: {err}");
+        let line = err.lines().next().unwrap_or("");
+        assert!(line.starts_with("bumpbake: error: ") && line.contains(words), "{args:?}: {err}");
+        assert!(!d.join("out.exr").exists() && !d.join("out.tif").exists(), "{args:?} wrote a file");
+    }
+    let (code, _, err) = cmd(&["height", "nan.exr", "-o", "out.exr", "--replace-nonfinite"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("replaced 1 non-finite texel"), "{err}");
+    // A flat map integrates to a flat height.
+    let h = bumpbake::io::load_height(&d.join("out.exr"), &Default::default()).unwrap();
+    assert!(h.texels().iter().all(|&v| v.abs() < 1e-6), "{:?}", &h.texels()[..8]);
 }
