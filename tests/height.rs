@@ -209,10 +209,13 @@ fn eight_bit_normals_come_back_near_the_exact_ones() {
             ..exact.clone()
         };
         let floor = mean_angle(&coded, &exact);
-        let got = baker.integrate(&HeightRequest::new(w, h, &slopes_of(&coded), kernel, Scale::strength(20.0), [Wrap::Clamp; 2])).expect("solve");
+        let got =
+            baker.integrate(&HeightRequest::new(w, h, &slopes_of(&coded), kernel, Scale::strength(20.0), [Wrap::Clamp; 2])).expect("solve");
         let again = bake(&mut baker, &HeightField::new(w, h, got.texels, SampleDepth::F32).unwrap(), kernel, 20.0, [Wrap::Clamp; 2]);
         let angle = mean_angle(&again, &exact);
-        eprintln!("{kernel}: 8-bit normals re-baked {angle:.3}° from the exact ones (target 0.25°; the 8-bit codes themselves: {floor:.3}°)");
+        eprintln!(
+            "{kernel}: 8-bit normals re-baked {angle:.3}° from the exact ones (target 0.25°; the 8-bit codes themselves: {floor:.3}°)"
+        );
         assert!(angle <= 0.25, "{angle}");
     }
     common::assert_no_validation_messages(&baker);
@@ -224,7 +227,8 @@ fn a_repeating_map_gives_heights_that_tile() {
     let (w, h) = (128, 96);
     let truth = closed_form(w, h, true);
     let normals = bake(&mut baker, &field_of(w, h, &truth), Kernel::Sobel, 20.0, [Wrap::Repeat; 2]);
-    let got = baker.integrate(&HeightRequest::new(w, h, &slopes_of(&normals), Kernel::Sobel, Scale::strength(20.0), [Wrap::Repeat; 2])).unwrap();
+    let got =
+        baker.integrate(&HeightRequest::new(w, h, &slopes_of(&normals), Kernel::Sobel, Scale::strength(20.0), [Wrap::Repeat; 2])).unwrap();
     let at = |c: u32, r: u32| got.texels[(r * w + c) as usize];
     let mut interior = 0.0f32;
     let mut seam = 0.0f32;
@@ -281,7 +285,8 @@ fn the_png_range_rule_bakes_back_to_the_exr() {
         c
     };
     assert_eq!(run(cli.current_dir(d).args(["bake", example, "--strength", "6", "-o", "n.png", "--bits", "8"])).0, 0);
-    let (code, out, err) = run(&mut cmd(&["height", "n.png", "--strength", "6", "-o", "h.png", "-o", "h.exr", "--json", "h.json", "--residual", "r.exr"]));
+    let (code, out, err) =
+        run(&mut cmd(&["height", "n.png", "--strength", "6", "-o", "h.png", "-o", "h.exr", "--json", "h.json", "--residual", "r.exr"]));
     assert_eq!(code, 0, "{err}");
     let report: serde_json::Value = serde_json::from_slice(&std::fs::read(d.join("h.json")).unwrap()).unwrap();
     let s = report["png_strength"].as_f64().unwrap();
