@@ -6,11 +6,11 @@ CARGO ?= cargo
 # Build: shaderc/glslang/SPIRV-Tools static libraries and a C++ toolchain for libstdc++.
 # Tests: OpenImageIO's oiiotool as an independent EXR/PNG reader.
 PACKAGES := libvulkan1 mesa-vulkan-drivers vulkan-validationlayers \
-            libshaderc-dev glslang-dev spirv-tools g++ zlib1g-dev openimageio-tools python3-pil libnvtt-bin
+            libshaderc-dev glslang-dev spirv-tools g++ zlib1g-dev openimageio-tools python3-pil python3-numpy libnvtt-bin
 
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: deps lint bake test test-farm report stress bench bench-peers bench-batch bench-mesh bench-layers bench-decode docs example pictures clean
+.PHONY: deps lint bake test test-farm report stress bench bench-peers bench-batch bench-mesh bench-layers bench-decode bench-height docs example pictures clean
 
 deps:
 	@missing=$$(for p in $(PACKAGES); do dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q 'install ok installed' || echo $$p; done); \
@@ -104,6 +104,10 @@ bench-layers: deps
 	./target/release/bumpbake bench --layers --sizes 2048 --repeats 7 --out bench $(BENCH_ARGS)
 
 # Decode-bound bakes against Pillow decoding the same file (bench/decode.json and decode.md).
+bench-height: deps
+	$(CARGO) build --release --locked
+	./target/release/bumpbake bench --height --sizes 1024,4096,8192 --out bench $(BENCH_ARGS)
+
 bench-decode: deps
 	$(CARGO) build --release --locked
 	./target/release/bumpbake bench --decode --sizes 4096,8192 --repeats 3 --out bench $(BENCH_ARGS)

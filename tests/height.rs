@@ -4,8 +4,10 @@
 mod common;
 
 use bumpbake::bake::HeightRequest;
-use bumpbake::math::integrate::{angle_deg, solve_reference, targets};
+use bumpbake::math::integrate::{solve_reference, targets};
 use bumpbake::math::layers::normal_slopes;
+use bumpbake::math::normal::angle_deg;
+use bumpbake::report::fields::integration_surface as closed_form;
 use bumpbake::{BakeSettings, Baker, HeightField, Kernel, NormalMap, Outputs, SampleDepth, Scale, Wrap};
 
 /// The slopes of a normal map, as `height` reads them.
@@ -28,26 +30,6 @@ fn rms_error(a: &[f32], b: &[f64], range: f64) -> f64 {
 fn mean_angle(a: &NormalMap, b: &NormalMap) -> f64 {
     let w = |n: [f32; 3]| n.map(|v| v as f64);
     a.texels.iter().zip(&b.texels).map(|(x, y)| angle_deg(w(*x), w(*y))).sum::<f64>() / a.texels.len() as f64
-}
-
-/// A smooth closed-form surface: periodic on the map when `periodic`, else a bump and a
-/// sinusoid with no period on it. Heights in [−1.25, 1.25] or so.
-fn closed_form(w: u32, h: u32, periodic: bool) -> Vec<f64> {
-    let (fw, fh) = (w as f64, h as f64);
-    let tau = std::f64::consts::TAU;
-    (0..h)
-        .flat_map(|r| {
-            (0..w).map(move |c| {
-                let (x, y) = (c as f64, r as f64);
-                if periodic {
-                    0.5 * (tau * 2.0 * x / fw).sin() * (tau * 3.0 * y / fh).cos() + 0.25 * (tau * 5.0 * (x / fw + y / fh)).sin()
-                } else {
-                    (-((x - 0.3 * fw).powi(2) + (y - 0.6 * fh).powi(2)) / (0.2 * fw).powi(2)).exp()
-                        + 0.5 * (tau * 3.3 * x / fw + 1.0).sin() * (tau * 2.1 * y / fh).cos()
-                }
-            })
-        })
-        .collect()
 }
 
 fn field_of(w: u32, h: u32, v: &[f64]) -> HeightField {

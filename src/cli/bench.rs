@@ -56,6 +56,11 @@ pub struct BenchArgs {
     #[arg(long, conflicts_with_all = ["mesh", "layers"])]
     decode: bool,
 
+    /// Measure height from normals instead: `bumpbake height` against numpy Frankot–Chellappa
+    /// on the same 8-bit normal maps at each --sizes entry: writes DIR/height.json and height.md.
+    #[arg(long, conflicts_with_all = ["mesh", "layers", "decode"])]
+    height: bool,
+
     #[command(flatten)]
     device: DeviceArgs,
 }
@@ -84,6 +89,10 @@ pub fn run(args: BenchArgs) -> Result<(), Error> {
     if args.layers {
         let results = bumpbake::report::bench_layers::run(args.device.device, args.sizes[0], args.repeats)?;
         return write_table(&args.out, "layers", &results, &bumpbake::report::bench_layers::table(&results));
+    }
+    if args.height {
+        let results = bumpbake::report::bench_height::run(&args.out, args.device.device, &args.sizes, &mut say)?;
+        return write_table(&args.out, "height", &results, &bumpbake::report::bench_height::table(&results));
     }
     if args.decode {
         let results = bumpbake::report::bench_decode::run(&args.out, &args.sizes, args.repeats, &mut say)?;

@@ -62,6 +62,7 @@ pub fn run(args: ReportArgs) -> Result<(), Error> {
     let options = ReportOptions { size: args.size, timing_size: args.timing_size, repeats: args.repeats };
     let result = report::accuracy::run(&mut baker, &options, progress)?;
     let textures = report::textures::run(&mut baker, args.size, args.timing_size, args.repeats, progress)?;
+    let integration = report::integration::run(&mut baker, args.size, progress)?;
     let summary = result.summary();
     println!(
         "device: {}; fields {}x{}, timings on {}x{} (median of {})",
@@ -95,16 +96,20 @@ pub fn run(args: ReportArgs) -> Result<(), Error> {
     let title = format!("bumpbake: angle error against wall time, {} ({}x{} fields)", result.device, result.size, result.size);
     let svg = chart::svg(&summary, &title).map_err(Error::Internal)?;
     let provenance = Provenance::now(&result.device);
-    let json = serde_json::json!({ "report": result, "summary": summary, "textures": textures });
+    println!("\nheight from normals ({0}x{0} closed-form surfaces, f32 normals baked by bumpbake):", args.size);
+    print!("{}", report::integration::table(&integration));
+    let json = serde_json::json!({ "report": result, "summary": summary, "textures": textures, "integration": integration });
     let markdown = format!(
-        "{}Fields of {}², timings on {}² (median of {}). RMS / max angle to the exact normals on the sinusoid `{}`, in degrees:\n\n{}\nCompressed textures, mean angle in degrees:\n\n{}",
+        "{}Fields of {}², timings on {}² (median of {}). RMS / max angle to the exact normals on the sinusoid `{}`, in degrees:\n\n{}\nCompressed textures, mean angle in degrees:\n\n{}\nHeight from normals, {}² closed-form surfaces (periodic for repeat), f32 normals baked by bumpbake, integrated back:\n\n{}",
         provenance.line(),
         result.size,
         result.timing_size,
         result.repeats,
         report::markdown::SINUSOID,
         report::markdown::sinusoid(&result),
-        report::markdown::textures(&textures, &result)
+        report::markdown::textures(&textures, &result),
+        args.size,
+        report::integration::table(&integration)
     );
     write_file(&args.out.join("report.csv"), result.to_csv().as_bytes())?;
     write_json(&args.out.join("report.json"), &provenance.stamp(json))?;

@@ -6,16 +6,16 @@
 use crate::bake::{HeightRequest, Heights};
 use crate::error::{Error, Result};
 use crate::io::{self, AtomicFile, DecodeOptions, ExrDepth, PngBits};
-use crate::math::integrate::{angle_deg, islands};
+use crate::math::integrate::islands;
 use crate::math::layers::normal_slopes;
+use crate::math::normal::angle_deg;
 use crate::vocab::{BakeSettings, Green, Kernel, NormalMap, Outputs, SampleDepth, Scale, Wrap, MIN_NZ};
 use crate::Baker;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-use super::numbers::parse_f32_range;
 #[cfg(feature = "cli")]
-use super::numbers::parse_texel_size;
+use super::numbers::{parse_f32_range, parse_texel_size};
 
 /// Every setting of one height-from-normals job: the flags of `bumpbake height`. The bake's
 /// settings (kernel, strength or texel size, edge rules, green) mean what they mean to `bake`.

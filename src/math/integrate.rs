@@ -405,15 +405,6 @@ pub fn shift_islands(heights: &mut [f32], islands: &[Option<u32>]) -> f64 {
     lo.iter().zip(&hi).map(|(l, h)| (h - l) as f64).fold(0.0, f64::max)
 }
 
-/// The angle in degrees between two vectors of any length (atan2 of the cross and dot products:
-/// exact near 0°, where acos of a rounded dot product is not).
-pub fn angle_deg(a: [f64; 3], b: [f64; 3]) -> f64 {
-    let cross = [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
-    let sin = (cross[0] * cross[0] + cross[1] * cross[1] + cross[2] * cross[2]).sqrt();
-    let cos = a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-    sin.atan2(cos).to_degrees()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -38,6 +38,15 @@ pub fn flat_normal(b_u: f64, b_v: f64) -> [f64; 3] {
     [n.x, n.y, n.z]
 }
 
+/// The angle between two vectors of any length, in degrees: atan2 of |a×b| and a·b, exact near
+/// 0°, where acos of a rounded dot product is not.
+pub fn angle_deg(a: [f64; 3], b: [f64; 3]) -> f64 {
+    let cross = [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
+    let sin = (cross[0] * cross[0] + cross[1] * cross[1] + cross[2] * cross[2]).sqrt();
+    let cos = a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    sin.atan2(cos).to_degrees()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

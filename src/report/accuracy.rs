@@ -77,13 +77,7 @@ pub struct AngleStats {
     pub max: f64,
 }
 
-/// The angle between two vectors in degrees, robust for tiny angles (atan2 of |a×b| and a·b).
-pub fn angle_deg(a: [f64; 3], b: [f64; 3]) -> f64 {
-    let cross = [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
-    let c = (cross[0] * cross[0] + cross[1] * cross[1] + cross[2] * cross[2]).sqrt();
-    let d = a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-    c.atan2(d).to_degrees()
-}
+pub use crate::math::normal::angle_deg;
 
 impl AngleStats {
     /// Statistics of the angles between `got` and `exact`, texel by texel.

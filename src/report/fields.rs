@@ -113,3 +113,24 @@ pub fn suite(size: u32) -> Vec<AnalyticField> {
     fields.push(step(size));
     fields
 }
+
+/// The closed-form surface height from normals is measured on (`tests/height.rs`, `report`,
+/// `bench --height`), row-major: when `periodic`, sinusoids with whole periods on the map; else
+/// a Gaussian bump and a sinusoid with no period on it. Heights within about ±1.25.
+pub fn integration_surface(w: u32, h: u32, periodic: bool) -> Vec<f64> {
+    let (fw, fh) = (w as f64, h as f64);
+    let tau = std::f64::consts::TAU;
+    (0..h)
+        .flat_map(|r| {
+            (0..w).map(move |c| {
+                let (x, y) = (c as f64, r as f64);
+                if periodic {
+                    0.5 * (tau * 2.0 * x / fw).sin() * (tau * 3.0 * y / fh).cos() + 0.25 * (tau * 5.0 * (x / fw + y / fh)).sin()
+                } else {
+                    (-((x - 0.3 * fw).powi(2) + (y - 0.6 * fh).powi(2)) / (0.2 * fw).powi(2)).exp()
+                        + 0.5 * (tau * 3.3 * x / fw + 1.0).sin() * (tau * 2.1 * y / fh).cos()
+                }
+            })
+        })
+        .collect()
+}

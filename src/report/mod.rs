@@ -13,12 +13,15 @@ pub mod bench_codecs;
 #[cfg(feature = "bench")]
 pub mod bench_decode;
 #[cfg(feature = "bench")]
+pub mod bench_height;
+#[cfg(feature = "bench")]
 pub mod bench_layers;
 #[cfg(feature = "bench")]
 pub mod bench_mesh;
 #[cfg(feature = "bench")]
 pub mod bench_startup;
 pub mod fields;
+pub mod integration;
 pub mod markdown;
 #[cfg(feature = "bench")]
 pub mod peers;

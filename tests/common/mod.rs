@@ -51,13 +51,7 @@ pub fn assert_no_validation_messages(baker: &Baker) {
     assert!(messages.is_empty(), "validation layer reported {} message(s):\n{}", messages.len(), messages.join("\n"));
 }
 
-/// The angle between two vectors, in degrees (exact for tiny angles: atan2 of |a×b| and a·b).
-pub fn angle_deg(a: [f64; 3], b: [f64; 3]) -> f64 {
-    let cross = [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
-    let c = (cross[0] * cross[0] + cross[1] * cross[1] + cross[2] * cross[2]).sqrt();
-    let d = a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-    c.atan2(d).to_degrees()
-}
+pub use bumpbake::math::normal::angle_deg;
 
 /// Fails unless every normal of `got` is within 0.01° of the f64 reference bake of `field`.
 pub fn assert_matches_reference(got: &bumpbake::NormalMap, field: &bumpbake::HeightField, s: &bumpbake::BakeSettings, what: &str) {
