@@ -114,16 +114,28 @@ impl Baker {
     /// The height whose bake with `request`'s kernel, scale and edge rules is closest in least
     /// squares to its slopes, solved on the device (see `math::integrate`).
     ///
-    /// ```no_run
+    /// ```
     /// use bumpbake::bake::HeightRequest;
-    /// use bumpbake::{Baker, BakerOptions, Kernel, Scale, Wrap};
+    /// use bumpbake::{Baker, BakerOptions, Error, Kernel, Scale, Wrap};
     ///
+    /// # let mut baker = match Baker::new(&BakerOptions::default()) {
+    /// #     Ok(b) => b,
+    /// #     Err(e @ (Error::NoLoader(_) | Error::NoDevice(_))) if std::env::var_os("CI").is_none() => {
+    /// #         eprintln!("*** SKIPPED: no Vulkan device here ({e})");
+    /// #         return Ok(());
+    /// #     }
+    /// #     Err(e) => return Err(e),
+    /// # };
+    /// # /*
     /// let mut baker = Baker::new(&BakerOptions::default())?;
+    /// # */
     /// // A ramp's slopes: B_u = 0.5 everywhere (rising to the right by half a texel a texel).
     /// let slopes = vec![[0.5f32, 0.0]; 32 * 16];
     /// let request = HeightRequest::new(32, 16, &slopes, Kernel::Sobel, Scale::strength(1.0), [Wrap::Clamp; 2]);
     /// let heights = baker.integrate(&request)?;
-    /// assert!((heights.range - 15.5).abs() < 1e-2);
+    /// // Away from the clamped edges each texel is half a unit above the one to its left.
+    /// let row = &heights.texels[8 * 32..9 * 32];
+    /// assert!((row[16] - row[15] - 0.5).abs() < 1e-3);
     /// # Ok::<(), bumpbake::Error>(())
     /// ```
     pub fn integrate(&mut self, request: &HeightRequest<'_>) -> Result<Heights> {
