@@ -25,6 +25,25 @@ pub fn load_finite_height(path: &Path, options: &DecodeOptions, replace: Option<
     }
 }
 
+/// Reads a mask that must be `width` × `height` (`of` names whose size that is, "the output's"),
+/// its values finite: its luma, or its float value.
+pub fn load_mask(path: &Path, width: u32, height: u32, of: &str) -> Result<Vec<f32>> {
+    let m = load_height(path, &DecodeOptions::default())?;
+    if (m.width(), m.height()) != (width, height) {
+        return Err(Error::Usage(format!(
+            "the mask {} is {}x{}; a mask has {of} size, {width}x{height}",
+            path.display(),
+            m.width(),
+            m.height()
+        )));
+    }
+    m.max_abs().map_err(|n| Error::Decode {
+        path: path.to_path_buf(),
+        message: format!("mask value at row {}, column {} is {}; a mask's values must be finite", n.row, n.column, n.value),
+    })?;
+    Ok(m.texels().to_vec())
+}
+
 const EXR_MAGIC: [u8; 4] = [0x76, 0x2f, 0x31, 0x01];
 
 /// Reads a height map.

@@ -17,7 +17,7 @@ pub mod source;
 pub mod texture;
 
 pub use atomic::{remove_live_temporaries_then, AtomicFile};
-pub use decode::{load_finite_height, load_height};
+pub use decode::{load_finite_height, load_height, load_mask};
 pub use encode::{
     decode_normals, encode_derivative_rows, encode_normal_rows, encode_normals, png_code, write_derivatives, write_normals, write_rgba_png,
     SampleRows, Samples,

@@ -5,7 +5,7 @@
 
 use crate::bake::{HeightRequest, Heights};
 use crate::error::{Error, Result};
-use crate::io::{self, AtomicFile, DecodeOptions, ExrDepth, PngBits};
+use crate::io::{self, AtomicFile, ExrDepth, PngBits};
 use crate::math::integrate::islands;
 use crate::math::layers::normal_slopes;
 use crate::math::normal::angle_deg;
@@ -296,18 +296,7 @@ pub fn run_height(baker: &mut Baker, job: &HeightJob) -> Result<HeightRun> {
     }
     let mask = match &job.mask {
         None => None,
-        Some(path) => {
-            let m = io::load_height(path, &DecodeOptions::default())?;
-            if (m.width(), m.height()) != (w, h) {
-                return Err(Error::Usage(format!(
-                    "the mask {} is {}x{}; a mask has the normal map's size, {w}x{h}",
-                    path.display(),
-                    m.width(),
-                    m.height()
-                )));
-            }
-            Some(m.texels().iter().map(|&v| v > 0.5).collect::<Vec<bool>>())
-        }
+        Some(path) => Some(io::load_mask(path, w, h, "the normal map's")?.iter().map(|&v| v > 0.5).collect::<Vec<bool>>()),
     };
     let decode = t.elapsed();
 

@@ -162,22 +162,7 @@ fn load_one(layer: &JobLayer, width: u32, height: u32, replace: Option<f32>) -> 
     };
     let mask = match &layer.mask {
         None => None,
-        Some(path) => {
-            let m = io::load_height(path, &DecodeOptions::default())?;
-            if (m.width(), m.height()) != (width, height) {
-                return Err(Error::Usage(format!(
-                    "the mask {} is {}x{}; a mask has the output's size, {width}x{height}",
-                    path.display(),
-                    m.width(),
-                    m.height()
-                )));
-            }
-            m.max_abs().map_err(|n| Error::Decode {
-                path: path.clone(),
-                message: format!("mask value at row {}, column {} is {}; a mask's values must be finite", n.row, n.column, n.value),
-            })?;
-            Some(m.texels().to_vec())
-        }
+        Some(path) => Some(io::load_mask(path, width, height, "the output's")?),
     };
     Ok(LayerInput { settings: layer.settings, data, mask })
 }
