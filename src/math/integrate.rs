@@ -434,14 +434,17 @@ mod tests {
         for (kernel, wraps) in
             [(Kernel::Sobel, [Wrap::Clamp; 2]), (Kernel::Central4, [Wrap::Repeat, Wrap::Mirror]), (Kernel::Forward, [Wrap::Repeat; 2])]
         {
-            let (w, h) = (12, 10);
-            let truth: Vec<f64> = (0..w * h).map(|i| ((i % w) as f64 * 0.2).sin() + ((i / w) as f64 * 0.15).cos()).collect();
+            // Periodic on the map, so that a repeating axis has no seam, and smooth enough that
+            // the Nyquist terms move it by less than 1e-4.
+            let (w, h) = (24, 20);
+            let tau = std::f64::consts::TAU;
+            let truth: Vec<f64> =
+                (0..w * h).map(|i| (tau * (i % w) as f64 / w as f64).sin() + 0.5 * (tau * (i / w) as f64 / h as f64).cos()).collect();
             let d = apply(w, h, kernel, wraps, &truth);
             let got = solve_reference(w, h, kernel, wraps, &[d[0].clone(), d[1].clone()], None);
             let mean = truth.iter().sum::<f64>() / truth.len() as f64;
             let err = got.iter().zip(&truth).map(|(g, t)| (g - (t - mean)).abs()).fold(0.0, f64::max);
-            // The Nyquist terms move a smooth map a little; the rest is the solve's rounding.
-            assert!(err < 2e-3, "{kernel} {wraps:?}: {err}");
+            assert!(err < 1e-3, "{kernel} {wraps:?}: {err}");
         }
     }
 }
