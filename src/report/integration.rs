@@ -5,7 +5,7 @@
 //! solve's wall time per megatexel.
 
 use crate::bake::HeightRequest;
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::math::layers::normal_slopes;
 use crate::math::normal::angle_deg;
 use crate::vocab::{HeightField, SampleDepth};
@@ -38,7 +38,8 @@ pub fn run(baker: &mut Baker, size: u32, mut progress: impl FnMut(&str)) -> Resu
         progress(&format!("height from normals, {wrap}"));
         let truth = super::fields::integration_surface(size, size, wrap == Wrap::Repeat);
         let range = truth.iter().cloned().fold(f64::NEG_INFINITY, f64::max) - truth.iter().cloned().fold(f64::INFINITY, f64::min);
-        let field = HeightField::new(size, size, truth.iter().map(|&v| v as f32).collect(), SampleDepth::F32).expect("a non-empty surface");
+        let field = HeightField::new(size, size, truth.iter().map(|&v| v as f32).collect(), SampleDepth::F32)
+            .ok_or_else(|| Error::Usage(format!("a {size}x{size} surface is empty")))?;
         for kernel in Kernel::ALL {
             let settings = BakeSettings { kernel, scale: Scale::strength(strength), wrap_u: wrap, wrap_v: wrap, ..Default::default() };
             let baked = baker.bake(&field, &settings, Outputs::NORMALS)?;
@@ -51,7 +52,8 @@ pub fn run(baker: &mut Baker, size: u32, mut progress: impl FnMut(&str)) -> Resu
             let shift = heights.texels.iter().zip(&truth).map(|(g, t)| *g as f64 - t).sum::<f64>() / n;
             let error = (heights.texels.iter().zip(&truth).map(|(g, t)| (*g as f64 - t - shift).powi(2)).sum::<f64>() / n).sqrt() / range;
             let again = baker.bake(
-                &HeightField::new(size, size, heights.texels, SampleDepth::F32).expect("same size"),
+                &HeightField::new(size, size, heights.texels, SampleDepth::F32)
+                    .ok_or_else(|| Error::Internal("the heights have another size than the map".into()))?,
                 &settings,
                 Outputs::NORMALS,
             )?;

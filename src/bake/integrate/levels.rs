@@ -88,9 +88,10 @@ pub fn coarsen(fine: &Level) -> Level {
 
 /// Every level of a `width` × `height` map, finest first ([`sizes`]).
 pub fn hierarchy(width: u32, height: u32, wraps: [Wrap; 2], mask: Option<&[bool]>) -> Vec<Level> {
+    let count = sizes(width, height).len();
     let mut levels = vec![finest(width, height, wraps, mask)];
-    while levels.len() < sizes(width, height).len() {
-        let next = coarsen(levels.last().expect("level 0 exists"));
+    while let Some(last) = levels.last().filter(|_| levels.len() < count) {
+        let next = coarsen(last);
         levels.push(next);
     }
     levels
