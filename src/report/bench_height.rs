@@ -191,30 +191,22 @@ pub fn table(r: &HeightBench) -> String {
     s += "| map | size | bumpbake s | iterations | numpy s | time ratio | re-bake ° bumpbake | re-bake ° numpy | height error bumpbake | height error numpy | correlation bumpbake | correlation numpy |\n";
     s += "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     let e = |v: Option<f64>| v.map_or("—".to_string(), |v| format!("{v:.1e}"));
+    // Each side's cells on their own: a size one method refuses still shows the other's numbers.
+    let cells = |m: &std::result::Result<Method, String>| match m {
+        Ok(m) => [format!("{:.2}", m.seconds), format!("{:.3}", m.rebake_deg), e(m.height_error), format!("{:.4}", m.correlation)],
+        Err(why) => [format!("refused: {why}"), "—".into(), "—".into(), "—".into()],
+    };
     for row in &r.rows {
-        match (&row.bumpbake, &row.numpy) {
-            (Ok(b), Ok(n)) => {
-                s += &format!(
-                    "| {} | {}² | {:.2} | {} | {:.2} | {:.1}× | {:.3} | {:.3} | {} | {} | {:.4} | {:.4} |\n",
-                    row.map,
-                    row.size,
-                    b.seconds,
-                    b.iterations.unwrap_or(0),
-                    n.seconds,
-                    b.seconds / n.seconds,
-                    b.rebake_deg,
-                    n.rebake_deg,
-                    e(b.height_error),
-                    e(n.height_error),
-                    b.correlation,
-                    n.correlation
-                )
-            }
-            (b, n) => {
-                let why = |m: &std::result::Result<Method, String>| m.as_ref().err().cloned().unwrap_or_else(|| "ran".into());
-                s += &format!("| {} | {}² | {} | | {} | | | | | | | |\n", row.map, row.size, why(b), why(n));
-            }
-        }
+        let (b, n) = (cells(&row.bumpbake), cells(&row.numpy));
+        let iterations = row.bumpbake.as_ref().ok().and_then(|m| m.iterations).map_or("—".to_string(), |i| i.to_string());
+        let ratio = match (&row.bumpbake, &row.numpy) {
+            (Ok(b), Ok(n)) => format!("{:.1}×", b.seconds / n.seconds),
+            _ => "—".into(),
+        };
+        s += &format!(
+            "| {} | {}² | {} | {iterations} | {} | {ratio} | {} | {} | {} | {} | {} | {} |\n",
+            row.map, row.size, b[0], n[0], b[1], n[1], b[2], n[2], b[3], n[3]
+        );
     }
     s
 }

@@ -32,12 +32,13 @@ pub struct SolvePlan {
     pub buffers: Vec<SolveBuffer>,
 }
 
-/// The whole-map fields a solve holds at once: the two targets, which terms each texel has, the four channels, the
-/// solution, the residual, the direction, A·p, the preconditioned residual, the finest
-/// level's scratch and its two weight fields.
-pub const FIELDS: [&str; 14] = [
+/// The whole-map fields a solve holds at once: the two targets, which terms each texel has,
+/// the four channels, the solution, the residual, the direction, A·p, the preconditioned
+/// residual, the finest level's scratch and its two weight fields.
+pub const FIELDS: [&str; 15] = [
     "target x",
     "target y",
+    "terms",
     "channel gx",
     "channel gy",
     "channel qx",
