@@ -150,8 +150,12 @@ impl Baker {
                 request.height
             )));
         }
-        let targets = crate::math::integrate::targets(request.slopes, [request.scale.x, request.scale.y]);
-        let targets: [Vec<f32>; 2] = targets.map(|t| t.into_iter().map(|v| v as f32).collect());
+        // The targets B/S (math::integrate::targets), straight to f32: no f64 copy of the map.
+        let (sx, sy) = (request.scale.x, request.scale.y);
+        let targets: [Vec<f32>; 2] = [
+            request.slopes.iter().map(|s| (s[0] as f64 / sx) as f32).collect(),
+            request.slopes.iter().map(|s| (s[1] as f64 / sy) as f32).collect(),
+        ];
         let solution = crate::bake::integrate::run::solve(
             &mut self.gpu,
             &plan,

@@ -253,14 +253,18 @@ pub(in crate::bake) fn solve(
         Ok(out)
     };
 
+    // z = M r, then the sums r·z, Σz, Σr and r·r.
+    let precondition = |rec: &Recording<'_>| {
+        cycle.record(rec, 0);
+        rec.barrier();
+        rec.dispatch(vecs[2], &vec_push(0.0, 0.0, 0.0), vec_groups);
+    };
     // b = Dᵀ t into r (x = 0, so r = b), then z = M r and its sums.
     add_time(submitter.submit(|rec| {
         rec.dispatch(right_side[0], &grad_push, grid_groups);
         rec.dispatch(right_side[1], &grad_push, edge_groups);
         rec.barrier();
-        cycle.record(rec, 0);
-        rec.barrier();
-        rec.dispatch(vecs[2], &vec_push(0.0, 0.0, 0.0), vec_groups);
+        precondition(rec);
     })?);
     let s = read_sums(&mut sums)?;
     let b_norm = s[3].sqrt();
@@ -292,9 +296,7 @@ pub(in crate::bake) fn solve(
             add_time(submitter.submit(|rec| {
                 rec.dispatch(vecs[0], &vec_push(alpha, 0.0, 0.0), vec_groups);
                 rec.barrier();
-                cycle.record(rec, 0);
-                rec.barrier();
-                rec.dispatch(vecs[2], &vec_push(0.0, 0.0, 0.0), vec_groups);
+                precondition(rec);
             })?);
             let s = read_sums(&mut sums)?;
             relative = s[3].sqrt() / b_norm;
