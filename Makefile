@@ -36,7 +36,9 @@ bake: deps
 	./target/release/bumpbake bake examples/height.png --strength 16 \
 	  --layer examples/weave.png,strength=6,uv_scale=4,mask=examples/weave_mask.png \
 	  -o out/layered_n.png --preview out/layered_preview.png
-	@echo "wrote out/height_n.exr, out/height_n.png, out/height_preview.png, out/height_n.dds, out/height_n.ktx2 and out/height_r.dds (BC5/BC4 with their mip chains), out/cube_n.png and out/cube_preview.png, out/layered_n.png and out/layered_preview.png (the weave layered over the map)"
+	./target/release/bumpbake height out/height_n.png --strength 16 -o out/height_back.png \
+	  --residual out/height_residual.exr --timings
+	@echo "wrote out/height_n.exr, out/height_n.png, out/height_preview.png, out/height_n.dds, out/height_n.ktx2 and out/height_r.dds (BC5/BC4 with their mip chains), out/cube_n.png and out/cube_preview.png, out/layered_n.png and out/layered_preview.png (the weave layered over the map), and out/height_back.png with out/height_residual.exr (the height integrated back from out/height_n.png)"
 
 # The habits CI checks: rustfmt (rustfmt.toml), clippy with every warning an error (with the
 # default features, and the library alone without them), the library's docs without a broken
