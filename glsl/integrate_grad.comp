@@ -44,16 +44,11 @@ layout(push_constant, std430) uniform Push {
     uint wrap_v;
 } pc;
 
+// The texel index i of an axis of n reads (wrap.glsl's float form: lavapipe runs both arms of
+// every branch and scalarizes integer division, so an integer `%` here cost the forward step
+// more than all its taps).
 int resolve(int i, int n, uint rule) {
-    if (rule == WRAP_REPEAT) {
-        return wrap_repeat(i, n);
-    }
-    if (rule == WRAP_MIRROR && n > 1) {
-        int period = 2 * (n - 1);
-        int k = wrap_repeat(i, period);
-        return k < n ? k : period - k;
-    }
-    return wrap_clamp(i, n);
+    return int(wrap_texel(float(i), float(n), rule));
 }
 
 // The smoothing weight at offset d (kernel.glsl), 0 past the radius.
@@ -119,6 +114,26 @@ void edge_gather() {
     field[edges[texels + t]] = sum;
 }
 
+// Every tap of the 5 × 5 window, written out: the weights are constants, so a tap with none
+// vanishes at compile time. (As loops, lavapipe left them rolled and evaluated every weight at
+// run time: the forward step cost some 200 ns a texel, the adjoint 400.)
+#define TAPS_ROW(TAP, dy) TAP(-2, dy) TAP(-1, dy) TAP(0, dy) TAP(1, dy) TAP(2, dy)
+#define TAPS(TAP) TAPS_ROW(TAP, -2) TAPS_ROW(TAP, -1) TAPS_ROW(TAP, 0) TAPS_ROW(TAP, 1) TAPS_ROW(TAP, 2)
+
+// FORWARD's tap: all four channels' weights on the texel (dx, dy) away.
+#define FORWARD_TAP(dx, dy) { \
+        vec4 wt = vec4(weight_at(0u, dx, dy), weight_at(1u, dx, dy), weight_at(2u, dx, dy), weight_at(3u, dx, dy)); \
+        if (wt != vec4(0.0)) { sum += wt * field[rows[(dy) + REACH] + cols[(dx) + REACH]]; } }
+
+// ADJOINT's taps of channel K (buffer C): the texel i = j − (dx, dy) reads j through tap (dx, dy).
+#define ADJOINT_TAP(K, C, dx, dy) { \
+        float wt = weight_at(K, dx, dy); \
+        if (K < USED && wt != 0.0) { sum += wt * C[at - (dy) * w - (dx)]; } }
+#define ADJOINT_TAP0(dx, dy) ADJOINT_TAP(0u, c0, dx, dy)
+#define ADJOINT_TAP1(dx, dy) ADJOINT_TAP(1u, c1, dx, dy)
+#define ADJOINT_TAP2(dx, dy) ADJOINT_TAP(2u, c2, dx, dy)
+#define ADJOINT_TAP3(dx, dy) ADJOINT_TAP(3u, c3, dx, dy)
+
 void main() {
     if (MODE == 2u) {
         edge_gather();
@@ -129,23 +144,15 @@ void main() {
     if (c >= w || r >= h) {
         return;
     }
-    uint at = uint(r * w + c);
+    int at = r * w + c;
     if (MODE == 0u) {
-        int cols[5], rows[5];
-        for (int d = -REACH; d <= REACH; ++d) {
-            cols[d + REACH] = resolve(c + d, w, pc.wrap_u);
-            rows[d + REACH] = resolve(r + d, h, pc.wrap_v) * w;
-        }
+        uint u = pc.wrap_u, v = pc.wrap_v;
+        int cols[5] = int[5](resolve(c - 2, w, u), resolve(c - 1, w, u), c, resolve(c + 1, w, u), resolve(c + 2, w, u));
+        int rows[5] = int[5](resolve(r - 2, h, v) * w, resolve(r - 1, h, v) * w, r * w, resolve(r + 1, h, v) * w,
+                             resolve(r + 2, h, v) * w);
         uint bits = terms[at];
         vec4 sum = vec4(0.0);
-        for (int dy = -REACH; dy <= REACH; ++dy) {
-            for (int dx = -REACH; dx <= REACH; ++dx) {
-                vec4 wt = vec4(weight_at(0u, dx, dy), weight_at(1u, dx, dy), weight_at(2u, dx, dy), weight_at(3u, dx, dy));
-                if (wt != vec4(0.0)) {
-                    sum += wt * field[rows[dy + REACH] + cols[dx + REACH]];
-                }
-            }
-        }
+        TAPS(FORWARD_TAP)
         c0[at] = (bits & 1u) != 0u ? sum.x : 0.0;
         c1[at] = (bits & 2u) != 0u ? sum.y : 0.0;
         c2[at] = (bits & 4u) != 0u ? sum.z : 0.0;
@@ -157,16 +164,9 @@ void main() {
         return;
     }
     float sum = 0.0;
-    // Constant bounds (USED is tested inside), so that the loops unroll to the taps.
-    for (uint k = 0u; k < 4u; ++k) {
-        for (int dy = -REACH; dy <= REACH; ++dy) {
-            for (int dx = -REACH; dx <= REACH; ++dx) {
-                float wt = weight_at(k, dx, dy);
-                if (k < USED && wt != 0.0) {
-                    sum += wt * channel(k, uint((r - dy) * w + c - dx));
-                }
-            }
-        }
-    }
+    TAPS(ADJOINT_TAP0)
+    TAPS(ADJOINT_TAP1)
+    TAPS(ADJOINT_TAP2)
+    TAPS(ADJOINT_TAP3)
     field[at] = sum;
 }
