@@ -3,8 +3,8 @@
 
 mod common;
 
-use bumpbake::batch::Scene;
-use bumpbake::job::{canonical, job_key, key_of, resolve, spec_command, spec_from_table, JobSpec, Origin};
+use bumpbake::batch::{Scene, Task};
+use bumpbake::job::{canonical, height_command, height_spec_from_table, job_key, key_of, resolve, spec_command, spec_from_table, HeightSpec, JobSpec, Origin};
 use clap::FromArgMatches;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -192,7 +192,7 @@ fn the_cache_key_ignores_where_the_scene_is_and_when_it_is_read() {
     let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
     write_scene(a.path());
     write_scene(b.path());
-    let key = |dir: &Path| job_key(&Scene::load(&dir.join("s.toml")).unwrap().jobs[0].job);
+    let key = |dir: &Path| job_key(&Scene::load(&dir.join("s.toml")).unwrap().jobs[0].bake().unwrap());
     let first = key(a.path());
     std::thread::sleep(std::time::Duration::from_millis(20));
     assert_eq!(first, key(b.path()), "the same scene in another folder, read later");
@@ -237,4 +237,157 @@ fn a_scene_job_writes_the_bytes_bake_writes_with_the_same_settings() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(std::fs::read(dir.join("n.png")).unwrap() == std::fs::read(dir.join("out/h_n.png")).unwrap());
     assert!(std::fs::read(dir.join("d.exr")).unwrap() == std::fs::read(dir.join("out/h_d.exr")).unwrap());
+}
+
+// ---- Height jobs: `bumpbake height`'s flags are scene keys of the same names.
+
+/// A sample of every flag of `HeightSpec`, as [`SAMPLES`] has the bake's.
+const HEIGHT_SAMPLES: &[(&str, &str, &str)] = &[
+    ("output", "h.exr", r#"["h.exr"]"#),
+    ("kernel", "central", r#""central""#),
+    ("strength", "2.5", "2.5"),
+    ("texel-size", "0.01,0.02", "[0.01, 0.02]"),
+    ("wrap", "mirror", r#""mirror""#),
+    ("wrap-u", "repeat", r#""repeat""#),
+    ("wrap-v", "clamp", r#""clamp""#),
+    ("green", "down", r#""down""#),
+    ("mask", "m.png", r#""m.png""#),
+    ("residual", "r.exr", r#""r.exr""#),
+    ("json", "h.json", r#""h.json""#),
+    ("depth", "f16", r#""f16""#),
+    ("bits", "8", "8"),
+    ("replace-nonfinite", "", "true"),
+    ("tolerance", "1e-6", "1e-6"),
+    ("surface", "sphere", r#""sphere""#),
+    ("mesh", "m.obj", r#""m.obj""#),
+    ("space", "object", r#""object""#),
+];
+
+fn height_from_flags(args: &[String]) -> HeightSpec {
+    let matches = height_command().try_get_matches_from(args).unwrap_or_else(|e| panic!("{args:?}: {e}"));
+    HeightSpec::from_arg_matches(&matches).unwrap()
+}
+
+fn height_from_toml(text: &str) -> HeightSpec {
+    let table: BTreeMap<String, toml::Value> = toml::from_str(text).unwrap_or_else(|e| panic!("{text}: {e}"));
+    height_spec_from_table(&table, &Origin::Flags).unwrap_or_else(|e| panic!("{text}: {e}"))
+}
+
+#[test]
+fn every_height_setting_is_a_scene_key_of_the_same_name_and_meaning() {
+    let longs: Vec<String> = height_command().get_arguments().filter_map(|a| a.get_long().map(String::from)).collect();
+    assert!(longs.len() >= 15, "{longs:?}");
+    for long in &longs {
+        let &(_, flag, toml) =
+            HEIGHT_SAMPLES.iter().find(|(l, _, _)| l == long).unwrap_or_else(|| panic!("no sample for --{long}: add one"));
+        let args = if flag.is_empty() { vec![format!("--{long}")] } else { vec![format!("--{long}={flag}")] };
+        let cli = height_from_flags(&args);
+        assert_eq!(cli, height_from_toml(&format!("{} = {toml}", key_of(long))), "--{long} and the scene key {}", key_of(long));
+        assert_ne!(cli, HeightSpec::default(), "--{long}'s sample must differ from the default");
+    }
+    let args: Vec<String> =
+        HEIGHT_SAMPLES.iter().map(|(l, f, _)| if f.is_empty() { format!("--{l}") } else { format!("--{l}={f}") }).collect();
+    let text: String = HEIGHT_SAMPLES.iter().map(|(l, _, t)| format!("{} = {t}\n", key_of(l))).collect();
+    assert_eq!(height_from_flags(&args), height_from_toml(&text));
+}
+
+#[test]
+fn every_height_scene_key_takes_and_refuses_what_its_flag_does_in_the_same_words() {
+    let command = height_command();
+    let texts = ["x", "-1", "0", "1,2", "1e-6", "2", "nan", "1e39", "+2", "sphere", "f16", "Sobel", "repeat", "down"];
+    let mut compared = 0;
+    for arg in command.get_arguments().filter(|a| a.get_action().takes_values()) {
+        let long = arg.get_long().unwrap();
+        for t in texts {
+            let flag = command.clone().try_get_matches_from([format!("--{long}={t}")]);
+            let table = BTreeMap::from([(key_of(long), toml::Value::String(t.to_string()))]);
+            match (flag, height_spec_from_table(&table, &Origin::Flags)) {
+                (Ok(m), Ok(spec)) => assert_eq!(HeightSpec::from_arg_matches(&m).unwrap(), spec, "--{long}={t}"),
+                (Err(e), Err(s)) => {
+                    let rendered = e.render().to_string();
+                    let first = rendered.lines().next().unwrap_or_default();
+                    assert_eq!(s.to_string(), format!("--{long}: {}", first.strip_prefix("error: ").unwrap_or(first)), "--{long}={t}");
+                }
+                (f, s) => panic!("--{long}={t}: the flag gives {:?}, the scene key {:?}", f.map(|_| ()), s.map(|_| ())),
+            }
+            compared += 1;
+        }
+    }
+    assert!(compared > 150, "{compared}");
+}
+
+fn write(dir: &Path, name: &str, text: &str) {
+    std::fs::write(dir.join(name), text).unwrap();
+}
+
+#[test]
+fn a_height_job_takes_only_height_settings_and_its_outputs_are_heights() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    common::write_gray16(&dir.join("n.png"), 8, 8, &[32768; 64]);
+    let error = |toml: &str| {
+        write(dir, "s.toml", toml);
+        Scene::load(&dir.join("s.toml")).unwrap_err().to_string()
+    };
+    let e = error("[[job]]\ninput = \"n.png\"\noutputs = [\"height_exr\"]\nmips = 3\n");
+    assert!(e.contains("mips") && e.contains("not a setting of a height job"), "{e}");
+    let e = error("[[job]]\ninput = \"n.png\"\noutputs = [\"normal_png\"]\ntolerance = 1e-6\n");
+    assert!(e.contains("tolerance") && e.contains("height_exr"), "{e}");
+    let e = error("[[job]]\ninput = \"n.png\"\noutputs = [\"height_exr\", \"normal_png\"]\n");
+    assert!(e.contains("separate jobs"), "{e}");
+    let e = error("[[job]]\ninput = \"n.png\"\noutputs = [\"height_png\"]\nheight_png = \"{stem}.exr\"\n");
+    assert!(e.contains(".png"), "{e}");
+    let e = error("[[job]]\ninput = \"n.png\"\noutputs = [\"height_exr\"]\nsurface = \"sphere\"\n");
+    assert!(e.contains("tangent frame") && e.contains("surface"), "{e}");
+    // [defaults] serve each job with the settings of its kind.
+    write(
+        dir,
+        "s.toml",
+        "[defaults]\nmips = 3\ntolerance = 1e-6\nstrength = 2\n\n[[job]]\ninput = \"n.png\"\noutputs = [\"height_exr\"]\nresidual = \"{stem}_res.exr\"\n",
+    );
+    let scene = Scene::load(&dir.join("s.toml")).unwrap();
+    let Task::Height(job) = &scene.jobs[0].task else { panic!("a height job") };
+    assert_eq!((job.tolerance, job.scale.x), (1e-6, 2.0));
+    assert_eq!(scene.jobs[0].names(), ["n_h.exr", "n_res.exr"]);
+}
+
+#[test]
+fn a_scene_height_job_writes_what_height_writes_and_is_skipped_when_up_to_date() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    let (w, h) = (40u32, 32u32);
+    let mut rng = common::Rng(11);
+    let heights: Vec<u16> = (0..w * h).map(|_| (rng.next_f64() * 65535.0) as u16).collect();
+    common::write_gray16(&dir.join("src.png"), w, h, &heights);
+    let mask: Vec<u16> = (0..w * h).map(|i| if (i % w) < 30 { 65535 } else { 0 }).collect();
+    common::write_gray16(&dir.join("n_mask.png"), w, h, &mask);
+    let Some(mut cmd) = common::cli() else { return };
+    let baked = cmd.args(["bake", "src.png", "-o", "n.png", "--kernel", "central", "--strength", "2", "--wrap-u", "repeat"]);
+    assert!(baked.current_dir(dir).status().unwrap().success());
+    let flags = ["--kernel", "central", "--strength", "2", "--wrap-u", "repeat", "--tolerance", "1e-6", "--bits", "8", "--mask", "n_mask.png"];
+    let mut args: Vec<&str> = vec!["height", "n.png", "-o", "h.exr", "-o", "h.png", "--residual", "r.exr"];
+    args.extend(flags);
+    let out = common::cli().unwrap().args(&args).current_dir(dir).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let scene = "[defaults]\noutput_dir = \"out\"\nkernel = \"central\"\nstrength = 2\n\n[[job]]\ninput = \"n.png\"\n\
+                 outputs = [\"height_exr\", \"height_png\"]\nwrap_u = \"repeat\"\ntolerance = 1e-6\nbits = 8\n\
+                 mask = \"{stem}_mask.png\"\nresidual = \"{stem}_r.exr\"\njson = \"{stem}.json\"\n";
+    write(dir, "s.toml", scene);
+    let batch = || {
+        let out = common::cli().unwrap().args(["batch", "s.toml", "-q", "--json", "report.json"]).current_dir(dir).output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let report: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("report.json")).unwrap()).unwrap();
+        report["jobs"][0]["status"].as_str().unwrap().to_string()
+    };
+    assert_eq!(batch(), "baked");
+    for (cli, scene) in [("h.exr", "out/n_h.exr"), ("h.png", "out/n_h.png"), ("r.exr", "out/n_r.exr")] {
+        assert!(std::fs::read(dir.join(cli)).unwrap() == std::fs::read(dir.join(scene)).unwrap(), "{cli} and {scene}");
+    }
+    let json: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("out/n.json")).unwrap()).unwrap();
+    assert!(json["iterations"].as_u64().unwrap() > 0 && json["mask"].as_str().unwrap().ends_with("n_mask.png"), "{json}");
+    assert_eq!(batch(), "skipped", "nothing changed");
+    write(dir, "s.toml", &scene.replace("tolerance = 1e-6", "tolerance = 1e-5"));
+    assert_eq!(batch(), "baked", "a changed setting");
+    common::write_gray16(&dir.join("n_mask.png"), w, h, &vec![65535; (w * h) as usize]);
+    assert_eq!(batch(), "baked", "a changed mask");
 }

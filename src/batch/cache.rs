@@ -1,11 +1,11 @@
 //! The up-to-date cache: a stamp per job under `<output root>/.bumpbake-cache/`, holding the
-//! fingerprint of the job's input bytes and the job's key ([`crate::job::job_key`]: settings,
+//! fingerprint of the job's input bytes and the job's key ([`job_key`]: settings,
 //! encodings, output names, bumpbake's version and shaders). Nothing in either depends on the
 //! host, the time or where the scene lies, so a stamp written on one machine is valid on another.
 
 use crate::error::{Error, Result};
 use crate::io::AtomicFile;
-use crate::job::Job;
+use super::scene::{SceneJob, Task};
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 
@@ -34,44 +34,64 @@ pub fn file_fingerprint(path: &Path) -> Result<String> {
 }
 
 /// The fingerprint of a job's input bytes: the height map, and for a mesh job the mesh file
-/// with the buffers it names, the roughness map a job reads, and each layer's map and mask.
-pub fn input_fingerprint(job: &Job) -> Result<String> {
-    let mut fp = file_fingerprint(&job.input)?;
-    if let Some(rough) = &job.roughness_in {
+/// with the buffers it names, the roughness map a job reads, and each layer's map and mask; for
+/// a height job the normal map and its mask.
+pub fn input_fingerprint(sj: &SceneJob) -> Result<String> {
+    let mut fp = file_fingerprint(sj.input())?;
+    let mut add = |file: &Path| -> Result<()> {
         fp.push('+');
-        fp.push_str(&file_fingerprint(rough)?);
-    }
-    for layer in &job.layers {
-        for file in std::iter::once(&layer.input).chain(&layer.mask) {
-            fp.push('+');
-            fp.push_str(&file_fingerprint(file)?);
+        fp.push_str(&file_fingerprint(file)?);
+        Ok(())
+    };
+    match &sj.task {
+        Task::Bake(job) => {
+            if let Some(rough) = &job.roughness_in {
+                add(rough)?;
+            }
+            for layer in &job.layers {
+                for file in std::iter::once(&layer.input).chain(&layer.mask) {
+                    add(file)?;
+                }
+            }
+            if let Some(mesh) = &job.mesh {
+                for file in crate::io::mesh::files(&mesh.path) {
+                    add(&file)?;
+                }
+            }
         }
-    }
-    if let Some(mesh) = &job.mesh {
-        for file in crate::io::mesh::files(&mesh.path) {
-            fp.push('+');
-            fp.push_str(&file_fingerprint(&file)?);
+        Task::Height(job) => {
+            if let Some(mask) = &job.mask {
+                add(mask)?;
+            }
         }
     }
     Ok(fp)
 }
 
+/// The job's key ([`crate::job::job_key`], or [`crate::job::height_key`] for a height job).
+pub fn job_key(sj: &SceneJob) -> String {
+    match &sj.task {
+        Task::Bake(job) => crate::job::job_key(job),
+        Task::Height(job) => crate::job::height_key(job, &sj.names()),
+    }
+}
+
 /// Where a job's stamp lives: named by its outputs, which no other job shares.
-pub fn stamp_path(root: &Path, job: &Job) -> PathBuf {
+pub fn stamp_path(root: &Path, sj: &SceneJob) -> PathBuf {
     let mut h = blake3::Hasher::new();
-    for o in &job.outputs {
-        h.update(o.name.as_bytes());
+    for (_, name) in &sj.files {
+        h.update(name.as_bytes());
         h.update(b"\0");
     }
     root.join(super::scene::CACHE_DIR).join(format!("{}.stamp", &h.finalize().to_hex()[..32]))
 }
 
 /// Whether the job's outputs are up to date with these fingerprints.
-pub fn check(root: &Path, job: &Job, input: &str, settings: &str) -> Freshness {
-    if let Some(missing) = job.outputs.iter().find(|o| !o.path.is_file()) {
-        return Freshness::Stale(format!("output {} is missing", missing.name));
+pub fn check(root: &Path, sj: &SceneJob, input: &str, settings: &str) -> Freshness {
+    if let Some((_, missing)) = sj.files.iter().find(|(p, _)| !p.is_file()) {
+        return Freshness::Stale(format!("output {missing} is missing"));
     }
-    let Ok(stamp) = std::fs::read_to_string(stamp_path(root, job)) else {
+    let Ok(stamp) = std::fs::read_to_string(stamp_path(root, sj)) else {
         return Freshness::Stale("no record of an earlier bake".into());
     };
     let mut lines = stamp.lines();
@@ -88,8 +108,8 @@ pub fn check(root: &Path, job: &Job, input: &str, settings: &str) -> Freshness {
 }
 
 /// Records that the job's outputs were made from these fingerprints.
-pub fn record(root: &Path, job: &Job, input: &str, settings: &str) -> Result<()> {
-    let path = stamp_path(root, job);
+pub fn record(root: &Path, sj: &SceneJob, input: &str, settings: &str) -> Result<()> {
+    let path = stamp_path(root, sj);
     if let Some(dir) = path.parent() {
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     }

@@ -12,5 +12,5 @@ pub mod shards;
 
 pub use report::{merge_reports, BatchReport, JobReport, MergedReport, Status};
 pub use run::{run, BatchOptions};
-pub use scene::{Scene, SceneJob};
+pub use scene::{Scene, SceneJob, Task};
 pub use shards::{plan_shards, Shard, ShardPlan};

@@ -137,7 +137,7 @@ pub fn merge_reports(scene: &Scene, files: &[std::path::PathBuf]) -> Result<Merg
     }
     for (i, slot) in by_index.iter().enumerate() {
         if slot.is_none() {
-            problems.push(format!("job {i} ({}) is in no report", scene.jobs[i].job.input_name));
+            problems.push(format!("job {i} ({}) is in no report", scene.jobs[i].input_name));
         }
     }
     let variants: BTreeSet<String> = reports.iter().flat_map(|(_, r)| r.variants.iter().cloned()).collect();

@@ -3,11 +3,11 @@
 
 use super::cache::{self, Freshness};
 use super::report::{BatchReport, JobReport, Status};
-use super::scene::{Scene, SceneJob};
+use super::scene::{Scene, SceneJob, Task};
 use super::shards::Shard;
 use crate::bake::{Baker, BakerOptions};
 use crate::error::{Error, Result};
-use crate::job::{bake_job, open, BakedJob, JobPlan, Opened};
+use crate::job::{bake_job, open, run_height, BakedJob, HeightJob, Job, JobPlan, Opened};
 use std::collections::BTreeSet;
 use std::path::Path;
 use std::sync::mpsc;
@@ -30,8 +30,8 @@ pub struct BatchOptions {
 fn report(sj: &SceneJob, plan: Option<&JobPlan>, status: Status, reason: String) -> JobReport {
     JobReport {
         index: sj.index,
-        input: sj.job.input_name.clone(),
-        outputs: sj.job.outputs.iter().map(|o| o.name.clone()).collect(),
+        input: sj.input_name.clone(),
+        outputs: sj.names(),
         status,
         reason,
         error: None,
@@ -49,10 +49,20 @@ fn failed(sj: &SceneJob, plan: Option<&JobPlan>, reason: &str, e: impl ToString)
     JobReport { error: Some(e.to_string()), ..report(sj, plan, Status::Failed, reason.to_string()) }
 }
 
-/// A job that must run, with its plan and the fingerprints the cache records after it.
+/// A bake that must run, with its plan and the fingerprints the cache records after it.
 struct Pending<'a> {
     sj: &'a SceneJob,
+    job: &'a Job,
     plan: JobPlan,
+    input_fp: String,
+    key: String,
+    reason: String,
+}
+
+/// A height job that must run, with the fingerprints the cache records after it.
+struct PendingHeight<'a> {
+    sj: &'a SceneJob,
+    job: &'a HeightJob,
     input_fp: String,
     key: String,
     reason: String,
@@ -71,7 +81,7 @@ pub fn run(scene: &Scene, options: &BatchOptions, progress: &mut dyn FnMut(&JobR
     };
     let total = mine.len();
     let mut done: Vec<JobReport> = Vec::new();
-    let mut pending = Vec::new();
+    let (mut pending, mut heights) = (Vec::new(), Vec::new());
     let mut emit = |r: JobReport, done: &mut Vec<JobReport>| {
         progress(&r, done.len() + 1, total);
         done.push(r);
@@ -81,39 +91,57 @@ pub fn run(scene: &Scene, options: &BatchOptions, progress: &mut dyn FnMut(&JobR
             emit(failed(sj, None, "its input cannot be read", problem), &mut done);
             continue;
         }
-        let plan = match JobPlan::new(&sj.job) {
-            Ok(plan) => plan,
-            Err(e) => {
-                emit(failed(sj, None, "it cannot be planned", e), &mut done);
-                continue;
-            }
+        let plan = match &sj.task {
+            Task::Bake(job) => match JobPlan::new(job) {
+                Ok(plan) => Some((job, plan)),
+                Err(e) => {
+                    emit(failed(sj, None, "it cannot be planned", e), &mut done);
+                    continue;
+                }
+            },
+            Task::Height(_) => None,
         };
-        let input_fp = match cache::input_fingerprint(&sj.job) {
+        let input_fp = match cache::input_fingerprint(sj) {
             Ok(fp) => fp,
             Err(e) => {
-                emit(failed(sj, Some(&plan), "its input cannot be read", e), &mut done);
+                emit(failed(sj, plan.as_ref().map(|(_, p)| p), "its input cannot be read", e), &mut done);
                 continue;
             }
         };
-        let key = crate::job::job_key(&sj.job);
-        match (cache::check(&scene.output_root, &sj.job, &input_fp, &key), options.force) {
-            (Freshness::UpToDate, false) => emit(report(sj, Some(&plan), Status::Skipped, "up to date".into()), &mut done),
-            (Freshness::UpToDate, true) => pending.push(Pending { sj, plan, input_fp, key, reason: "--force".into() }),
-            (Freshness::Stale(reason), _) => pending.push(Pending { sj, plan, input_fp, key, reason }),
+        let key = cache::job_key(sj);
+        let reason = match (cache::check(&scene.output_root, sj, &input_fp, &key), options.force) {
+            (Freshness::UpToDate, false) => {
+                emit(report(sj, plan.as_ref().map(|(_, p)| p), Status::Skipped, "up to date".into()), &mut done);
+                continue;
+            }
+            (Freshness::UpToDate, true) => "--force".to_string(),
+            (Freshness::Stale(reason), _) => reason,
+        };
+        match (plan, &sj.task) {
+            (Some((job, plan)), _) => pending.push(Pending { sj, job, plan, input_fp, key, reason }),
+            (None, Task::Height(job)) => heights.push(PendingHeight { sj, job, input_fp, key, reason }),
+            (None, Task::Bake(_)) => {}
         }
     }
-    let variants: BTreeSet<String> = pending.iter().map(|p| p.plan.variant(&p.sj.job)).collect();
+    let mut variants: BTreeSet<String> = pending.iter().map(|p| p.plan.variant(p.job)).collect();
+    if !heights.is_empty() {
+        variants.insert("height from normals".into());
+    }
     let mut device = None;
     let mut validation = Vec::new();
     if options.dry_run {
         for p in pending {
             emit(report(p.sj, Some(&p.plan), Status::Baked, format!("would bake: {}", p.reason)), &mut done);
         }
-    } else if !pending.is_empty() {
-        // The device opens when the first input has opened: a batch whose only pending jobs
+        for p in heights {
+            emit(report(p.sj, None, Status::Baked, format!("would integrate: {}", p.reason)), &mut done);
+        }
+    } else if !pending.is_empty() || !heights.is_empty() {
+        // The device opens when the first input has opened: a batch whose only pending bakes
         // fail to decode does no GPU work at all.
         let mut baker: Option<Baker> = None;
         bake_all(&mut baker, &options.baker, &scene.output_root, pending, &mut |r| emit(r, &mut done))?;
+        integrate_all(&mut baker, &options.baker, &scene.output_root, heights, &mut |r| emit(r, &mut done))?;
         if let Some(baker) = &baker {
             device = Some(baker.device().label());
             validation = baker.validation_messages();
@@ -152,7 +180,7 @@ fn bake_all<'a>(
         scope.spawn(move || {
             for p in pending {
                 let t = Instant::now();
-                let opened = open(&p.sj.job, &p.plan, true);
+                let opened = open(p.job, &p.plan, true);
                 if opened_tx.send((p, opened, ms(t.elapsed()))).is_err() {
                     return;
                 }
@@ -162,7 +190,7 @@ fn bake_all<'a>(
         scope.spawn(move || {
             for (p, baked, report) in baked_rx {
                 let t = Instant::now();
-                let recorded = baked.finish().and_then(|run| cache::record(root, &p.sj.job, &p.input_fp, &p.key).map(|()| run));
+                let recorded = baked.finish().and_then(|run| cache::record(root, p.sj, &p.input_fp, &p.key).map(|()| run));
                 // Encoding and writing what the job held in memory (a streamed job's bands were
                 // encoded during its bake, in bake_ms).
                 let encode_ms = ms(t.elapsed());
@@ -190,7 +218,7 @@ fn bake_all<'a>(
                 }
                 let Some(baker) = baker_slot.as_mut() else { break };
                 let t = Instant::now();
-                let baked = prepare_dirs(root, p.sj).and_then(|()| bake_job(baker, &p.sj.job, &p.plan, opened));
+                let baked = prepare_dirs(root, p.sj).and_then(|()| bake_job(baker, p.job, &p.plan, opened));
                 let bake_ms = ms(t.elapsed());
                 match baked {
                     Ok(baked) => {
@@ -221,17 +249,60 @@ fn bake_all<'a>(
     Ok(())
 }
 
+/// Runs the height jobs in order on the device (opened by the first, where no bake opened it),
+/// each read, solved and written whole, then recorded in the cache.
+fn integrate_all(
+    baker_slot: &mut Option<Baker>,
+    options: &BakerOptions,
+    root: &Path,
+    pending: Vec<PendingHeight<'_>>,
+    emit: &mut dyn FnMut(JobReport),
+) -> Result<()> {
+    let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
+    for p in pending {
+        if baker_slot.is_none() {
+            *baker_slot = Some(Baker::new(options)?);
+        }
+        let Some(baker) = baker_slot.as_mut() else { break };
+        let t = Instant::now();
+        let result = prepare_dirs(root, p.sj)
+            .and_then(|()| run_height(baker, p.job))
+            .and_then(|run| cache::record(root, p.sj, &p.input_fp, &p.key).map(|()| run));
+        let wall = t.elapsed();
+        emit(match result {
+            Ok(run) => {
+                let mut warnings = Vec::new();
+                if run.replaced > 0 {
+                    warnings.push(format!("replaced {} non-finite texel(s) with the flat normal", run.replaced));
+                }
+                if run.clamped > 0 {
+                    warnings.push(format!("{} texel(s) had n_z < 1/1024, raised to 1/1024", run.clamped));
+                }
+                JobReport {
+                    decode_ms: ms(run.decode),
+                    bake_ms: ms(wall.saturating_sub(run.decode + run.encode)),
+                    gpu_ms: run.heights.gpu.map(ms),
+                    encode_ms: ms(run.encode),
+                    warnings,
+                    ..report(p.sj, None, Status::Baked, p.reason.clone())
+                }
+            }
+            Err(e) => JobReport { bake_ms: ms(wall), ..failed(p.sj, None, &p.reason, e) },
+        });
+    }
+    Ok(())
+}
+
 /// Creates a job's output directories, refusing one that a symlink leads outside the output
 /// root (templates cannot name such a path; a symlinked directory could lead there all the same).
 fn prepare_dirs(root: &Path, sj: &SceneJob) -> Result<()> {
-    for o in &sj.job.outputs {
-        let Some(dir) = o.path.parent() else { continue };
+    for (path, name) in &sj.files {
+        let Some(dir) = path.parent() else { continue };
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
         if let (Ok(d), Ok(r)) = (dir.canonicalize(), root.canonicalize()) {
             if !d.starts_with(&r) {
                 return Err(Error::Usage(format!(
-                    "{}: resolves outside the output root {} (through a symlink); refused",
-                    o.name,
+                    "{name}: resolves outside the output root {} (through a symlink); refused",
                     r.display()
                 )));
             }

@@ -11,7 +11,7 @@
 
 use crate::error::{Error, Result};
 use crate::io::{Content, Output};
-use crate::job::{resolve, spec_from_table, Job, JobSpec, LayerSpec, Origin};
+use crate::job::{height_spec_from_table, is_setting, resolve, resolve_height, spec_from_table, HeightJob, HeightSpec, Job, JobSpec, LayerSpec, Origin};
 use serde::Deserialize;
 use std::collections::{BTreeMap, HashMap, HashSet};
 use std::path::{Component, Path, PathBuf};
@@ -32,7 +32,7 @@ struct SceneFile {
 }
 
 /// The scene's own keys, which are not bake settings.
-const SCENE_KEYS: [&str; 16] = [
+const SCENE_KEYS: [&str; 18] = [
     "input",
     "layer",
     "output_dir",
@@ -49,7 +49,13 @@ const SCENE_KEYS: [&str; 16] = [
     "roughness_exr",
     "roughness_png",
     "roughness",
+    "height_exr",
+    "height_png",
 ];
+
+/// The height files `outputs` can list (a height job's: its input is a normal map), with their
+/// template keys and default templates.
+const HEIGHT_KINDS: [(&str, &str); 2] = [("height_exr", "{stem}_h.exr"), ("height_png", "{stem}_h.png")];
 
 /// The files `outputs` can list, with their template keys and default templates.
 const KINDS: [(&str, Content, &str); 10] = [
@@ -65,6 +71,15 @@ const KINDS: [(&str, Content, &str); 10] = [
     ("roughness_png", Content::RoughnessPng, "{stem}_r.png"),
 ];
 
+/// What a scene job does.
+#[derive(Debug, Clone)]
+pub enum Task {
+    /// Bake a height map into normals (and what else the job writes).
+    Bake(Job),
+    /// Integrate a normal map back into heights.
+    Height(HeightJob),
+}
+
 /// One job of a scene.
 #[derive(Debug, Clone)]
 pub struct SceneJob {
@@ -72,13 +87,40 @@ pub struct SceneJob {
     pub index: usize,
     /// Line of the `[[job]]` table it came from.
     pub line: usize,
-    /// The bake, resolved; its outputs are named relative to the output root.
-    pub job: Job,
+    /// The job, resolved; its outputs are named relative to the output root.
+    pub task: Task,
+    /// The input, relative to the scene.
+    pub input_name: String,
+    /// Every file the job writes, with its name relative to the output root.
+    pub files: Vec<(PathBuf, String)>,
     /// A problem that fails this job before it runs (an input pattern matching nothing).
     pub problem: Option<String>,
     /// Each output's path with the key that named it, as the scene wrote it, and that key's
     /// line: what an error about the file points at.
     pub written_by: BTreeMap<PathBuf, (String, usize)>,
+}
+
+impl SceneJob {
+    /// The input file.
+    pub fn input(&self) -> &Path {
+        match &self.task {
+            Task::Bake(job) => &job.input,
+            Task::Height(job) => &job.input,
+        }
+    }
+
+    /// The bake, for a bake job.
+    pub fn bake(&self) -> Option<&Job> {
+        match &self.task {
+            Task::Bake(job) => Some(job),
+            Task::Height(_) => None,
+        }
+    }
+
+    /// The names of the files it writes (relative to the output root).
+    pub fn names(&self) -> Vec<String> {
+        self.files.iter().map(|(_, n)| n.clone()).collect()
+    }
 }
 
 /// A parsed scene.
@@ -154,10 +196,30 @@ impl Scene {
         };
         // The defaults are checked on their own, so a bad key there fails even with no job.
         let lines = |t: &Table| -> BTreeMap<String, usize> { t.iter().map(|(k, v)| (k.clone(), line_of(&text, v.span().start))).collect() };
-        let settings_of = |t: &Table| -> BTreeMap<String, Value> {
-            t.iter().filter(|(k, _)| !SCENE_KEYS.contains(&k.as_str())).map(|(k, v)| (k.clone(), v.get_ref().clone())).collect()
+        // A job's settings: its own keys (all of them settings of its kind, or the scene's), and
+        // those of `[defaults]` its kind has (`keep`).
+        let settings_of = |defaults: &Table, job: &Table, keep: fn(&str) -> bool| -> BTreeMap<String, Value> {
+            let own = job.iter().filter(|(k, _)| !SCENE_KEYS.contains(&k.as_str()));
+            let shared = defaults.iter().filter(|(k, _)| !SCENE_KEYS.contains(&k.as_str()) && keep(k) && !job.contains_key(*k));
+            own.chain(shared).map(|(k, v)| (k.clone(), v.get_ref().clone())).collect()
         };
-        spec_from_table(&settings_of(&file.defaults), &Origin::Scene { path: path.to_path_buf(), lines: lines(&file.defaults), table: 1 })?;
+        let bake_key = |k: &str| is_setting(k).0;
+        let height_key = |k: &str| is_setting(k).1;
+        // The defaults are checked on their own, so a bad key there fails even with no job: each
+        // key must be a setting of a bake or of a height job, with a value one of them takes.
+        let origin = Origin::Scene { path: path.to_path_buf(), lines: lines(&file.defaults), table: 1 };
+        for (key, value) in &file.defaults {
+            if SCENE_KEYS.contains(&key.as_str()) {
+                continue;
+            }
+            let one = BTreeMap::from([(key.clone(), value.get_ref().clone())]);
+            let as_bake = spec_from_table(&one, &origin).map(|_| ());
+            if as_bake.is_err() && height_key(key) {
+                height_spec_from_table(&one, &origin)?;
+            } else {
+                as_bake?;
+            }
+        }
         let mut scene = Scene { path: path.to_path_buf(), output_root, jobs: Vec::new(), notes: Vec::new() };
         let mut candidates = Vec::new();
         for table in &file.job {
@@ -175,16 +237,31 @@ impl Scene {
             let mut merged = file.defaults.clone();
             merged.extend(job_table.iter().map(|(k, v)| (k.clone(), v.clone())));
             let origin = Origin::Scene { path: path.to_path_buf(), lines: lines(&merged), table: line };
-            let mut spec = spec_from_table(&settings_of(&merged), &origin)?;
-            spec.mesh = spec.mesh.map(|m| dir.join(m));
-            if let Some(layers) = job_table.get("layer") {
-                spec.layer = layer_specs(layers.get_ref(), &dir).map_err(|m| err(layers.span().start, "layer", m))?;
-            }
-            let templates = templates(&merged, &err)?;
+            let kind = if height_outputs(&merged, &err)? {
+                if let Some((key, v)) = job_table.iter().find(|(k, _)| !SCENE_KEYS.contains(&k.as_str()) && !height_key(k)) {
+                    return Err(err(v.span().start, key, format!("`{key}` is not a setting of a height job (its input is a normal map)")));
+                }
+                let spec = height_spec_from_table(&settings_of(&file.defaults, job_table, height_key), &origin)?;
+                Kind::Height { spec, templates: height_templates(&merged, &err)? }
+            } else {
+                if let Some((key, v)) = job_table.iter().find(|(k, _)| !SCENE_KEYS.contains(&k.as_str()) && !bake_key(k) && height_key(k)) {
+                    return Err(err(
+                        v.span().start,
+                        key,
+                        format!("`{key}` is a setting of a height job: list height_exr or height_png in its outputs"),
+                    ));
+                }
+                let mut spec = spec_from_table(&settings_of(&file.defaults, job_table, bake_key), &origin)?;
+                spec.mesh = spec.mesh.map(|m| dir.join(m));
+                if let Some(layers) = job_table.get("layer") {
+                    spec.layer = layer_specs(layers.get_ref(), &dir).map_err(|m| err(layers.span().start, "layer", m))?;
+                }
+                Kind::Bake { spec, templates: templates(&merged, &err)? }
+            };
             let (inputs, problem) = expand_input(&dir, pattern, &err, input.span().start)?;
             let mesh_name = merged.get("mesh").and_then(|v| v.get_ref().as_str()).map(String::from);
             let glob = pattern.contains(['*', '?', '[']);
-            candidates.push(Candidate { line, spec, origin, templates, inputs, problem, glob, pattern: pattern.to_string(), mesh_name });
+            candidates.push(Candidate { line, kind, origin, inputs, problem, glob, pattern: pattern.to_string(), mesh_name });
         }
         scene.resolve(&dir, candidates)?;
         Ok(scene)
@@ -196,7 +273,7 @@ impl Scene {
         let root = &self.output_root;
         let outputs_of = |c: &Candidate, input: &Path| -> Vec<PathBuf> {
             let stem = stem(input);
-            c.templates.iter().filter_map(|(_, t, _)| expand(t, &stem).ok()).map(|r| root.join(r)).collect()
+            c.output_templates().into_iter().filter_map(|t| expand(t, &stem).ok()).map(|r| root.join(r)).collect()
         };
         let produced: HashSet<PathBuf> =
             candidates.iter().flat_map(|c| c.inputs.iter().flat_map(|i| outputs_of(c, i))).filter_map(|p| p.canonicalize().ok()).collect();
@@ -225,17 +302,17 @@ impl Scene {
             }
         }
         let mut seen: HashMap<&Path, usize> = HashMap::new();
-        let inputs: HashSet<&Path> = self.jobs.iter().map(|j| j.job.input.as_path()).collect();
+        let inputs: HashSet<&Path> = self.jobs.iter().map(|j| j.input()).collect();
         for sj in &self.jobs {
-            for o in &sj.job.outputs {
-                let (key, line) = sj.written_by.get(&o.path).cloned().unwrap_or_else(|| (key_of(o.content).into(), sj.line));
+            for (file, name) in &sj.files {
+                let (key, line) = sj.written_by.get(file).cloned().unwrap_or_else(|| ("output".into(), sj.line));
                 let err = |message| Error::Scene { path: self.path.clone(), line, key: key.clone(), message };
-                if let Some(other) = seen.insert(o.path.as_path(), sj.index) {
-                    let (a, b) = (&self.jobs[other].job.input_name, &sj.job.input_name);
-                    return Err(err(format!("{} would be written twice (by {a} and {b})", o.name)));
+                if let Some(other) = seen.insert(file.as_path(), sj.index) {
+                    let (a, b) = (&self.jobs[other].input_name, &sj.input_name);
+                    return Err(err(format!("{name} would be written twice (by {a} and {b})")));
                 }
-                if inputs.contains(o.path.as_path()) {
-                    return Err(err(format!("{} would overwrite an input", o.name)));
+                if inputs.contains(file.as_path()) {
+                    return Err(err(format!("{name} would overwrite an input")));
                 }
             }
         }
@@ -245,33 +322,60 @@ impl Scene {
     /// Adds the job of one input of a candidate.
     fn push(&mut self, dir: &Path, c: &Candidate, input: PathBuf) -> Result<()> {
         let stem = stem(&input);
-        let mut spec: JobSpec = c.spec.clone();
+        let root = &self.output_root;
         let mut written_by = BTreeMap::new();
-        for (content, template, key) in &c.templates {
-            let path = expand(template, &stem).map_err(|m| c.origin.err(key, m))?;
-            let full = self.output_root.join(&path);
+        let mut place = |template: &str, key: &str| -> Result<PathBuf> {
+            let full = root.join(expand(template, &stem).map_err(|m| c.origin.err(key, m))?);
             written_by.insert(full.clone(), written(&c.origin, key));
-            match content {
-                Content::NormalExr | Content::NormalPng | Content::NormalDds | Content::NormalKtx2 => spec.output.push(full),
-                Content::RoughnessDds | Content::RoughnessKtx2 | Content::RoughnessExr | Content::RoughnessPng => {
-                    spec.roughness = Some(full)
-                }
-                Content::Derivatives => spec.derivatives = Some(full),
-                Content::Preview => spec.preview = Some(full),
-            }
-        }
+            Ok(full)
+        };
         let input_name = input.strip_prefix(dir).unwrap_or(&input).display().to_string();
-        let mut job = resolve(&spec, input, input_name, &c.origin)?;
-        // Reports and the cache name outputs under the root, and the mesh as the scene does.
-        for o in &mut job.outputs {
-            if let Ok(r) = o.path.strip_prefix(&self.output_root) {
-                o.name = r.display().to_string();
+        let name = |p: &Path| p.strip_prefix(root).unwrap_or(p).display().to_string();
+        let (task, files) = match &c.kind {
+            Kind::Bake { spec, templates } => {
+                let mut spec: JobSpec = spec.clone();
+                for (content, template, key) in templates {
+                    let full = place(template, key)?;
+                    match content {
+                        Content::NormalExr | Content::NormalPng | Content::NormalDds | Content::NormalKtx2 => spec.output.push(full),
+                        Content::RoughnessDds | Content::RoughnessKtx2 | Content::RoughnessExr | Content::RoughnessPng => {
+                            spec.roughness = Some(full)
+                        }
+                        Content::Derivatives => spec.derivatives = Some(full),
+                        Content::Preview => spec.preview = Some(full),
+                    }
+                }
+                let mut job = resolve(&spec, input, input_name.clone(), &c.origin)?;
+                // Reports and the cache name outputs under the root, and the mesh as the scene does.
+                for o in &mut job.outputs {
+                    o.name = name(&o.path);
+                }
+                if let (Some(m), Some(given)) = (&mut job.mesh, &c.mesh_name) {
+                    m.name = given.clone();
+                }
+                let files = job.outputs.iter().map(|o| (o.path.clone(), o.name.clone())).collect();
+                (Task::Bake(job), files)
             }
-        }
-        if let (Some(m), Some(given)) = (&mut job.mesh, &c.mesh_name) {
-            m.name = given.clone();
-        }
-        self.jobs.push(SceneJob { index: self.jobs.len(), line: c.line, job, problem: c.problem.clone(), written_by });
+            Kind::Height { spec, templates } => {
+                let mut spec: HeightSpec = spec.clone();
+                for (template, key) in templates {
+                    spec.output.push(place(template, key)?);
+                }
+                // The residual and the JSON are named under the output root, as every output is;
+                // the mask is an input, beside the scene.
+                for (key, file) in [("residual", &mut spec.residual), ("json", &mut spec.json)] {
+                    if let Some(template) = file.take() {
+                        *file = Some(place(&template.to_string_lossy(), key)?);
+                    }
+                }
+                spec.mask = spec.mask.map(|m| dir.join(m.to_string_lossy().replace("{stem}", &stem)));
+                let job = resolve_height(&spec, input, &c.origin)?;
+                let written = job.outputs.iter().map(|(p, _)| p).chain(&job.residual).chain(&job.json);
+                let files = written.map(|p| (p.clone(), name(p))).collect();
+                (Task::Height(job), files)
+            }
+        };
+        self.jobs.push(SceneJob { index: self.jobs.len(), line: c.line, task, input_name, files, problem: c.problem.clone(), written_by });
         Ok(())
     }
 }
@@ -279,16 +383,36 @@ impl Scene {
 /// A `[[job]]` table before its inputs are resolved.
 struct Candidate {
     line: usize,
-    spec: JobSpec,
+    kind: Kind,
     origin: Origin,
-    /// (content, template, key), normal maps first.
-    templates: Vec<(Content, String, String)>,
     inputs: Vec<PathBuf>,
     problem: Option<String>,
     glob: bool,
     pattern: String,
     /// The mesh as the scene names it (what reports and the cache show).
     mesh_name: Option<String>,
+}
+
+/// A candidate's settings and the templates of the files it writes.
+enum Kind {
+    /// A bake: (content, template, key), normal maps first.
+    Bake { spec: JobSpec, templates: Vec<(Content, String, String)> },
+    /// A height job: the heights' (template, key); the residual's and the JSON's templates are
+    /// the spec's.
+    Height { spec: HeightSpec, templates: Vec<(String, String)> },
+}
+
+impl Candidate {
+    /// Every output template.
+    fn output_templates(&self) -> Vec<&str> {
+        match &self.kind {
+            Kind::Bake { templates, .. } => templates.iter().map(|(_, t, _)| t.as_str()).collect(),
+            Kind::Height { spec, templates } => {
+                let side = [&spec.residual, &spec.json].into_iter().flatten().filter_map(|p| p.to_str());
+                templates.iter().map(|(t, _)| t.as_str()).chain(side).collect()
+            }
+        }
+    }
 }
 
 /// The key that named an output of template key `key` as the scene wrote it, and its line: the
@@ -301,11 +425,6 @@ fn written(origin: &Origin, key: &str) -> (String, usize) {
         (None, Some(&line)) => ("outputs".to_string(), line),
         (None, None) => (key.to_string(), *table),
     }
-}
-
-/// The output key naming a content in `outputs`.
-fn key_of(content: Content) -> &'static str {
-    KINDS.iter().find(|(_, c, _)| *c == content).map_or("output", |(k, _, _)| k)
 }
 
 fn stem(input: &Path) -> String {
@@ -379,6 +498,52 @@ fn templates(t: &Table, err: &dyn Fn(usize, &str, String) -> Error) -> Result<Ve
             let content = Content::normals_for(Path::new(&template)).map_err(|e| err(at, "output", e.to_string()))?;
             out.insert(normals + i, (content, template, "output".into()));
         }
+    }
+    Ok(out)
+}
+
+/// Whether a job writes heights: its `outputs` list height files (then only height files).
+fn height_outputs(t: &Table, err: &dyn Fn(usize, &str, String) -> Error) -> Result<bool> {
+    let Some(v) = t.get("outputs") else { return Ok(false) };
+    let names: Vec<&str> = v.get_ref().as_array().map(|a| a.iter().filter_map(|s| s.as_str()).collect()).unwrap_or_default();
+    let is_height = |n: &&str| HEIGHT_KINDS.iter().any(|(k, _)| k == n);
+    match (names.iter().any(is_height), names.iter().find(|n| !is_height(n))) {
+        (true, Some(other)) => Err(err(
+            v.span().start,
+            "outputs",
+            format!("a job's input is a height map or a normal map: {other} is baked from heights, height_exr and height_png are integrated from normals; give them separate jobs"),
+        )),
+        (heights, _) => Ok(heights),
+    }
+}
+
+/// The templates of a height job's height files: those `outputs` lists, then the `output` list
+/// (.exr or .png).
+fn height_templates(t: &Table, err: &dyn Fn(usize, &str, String) -> Error) -> Result<Vec<(String, String)>> {
+    let listed: Vec<String> = t
+        .get("outputs")
+        .and_then(|v| v.get_ref().as_array())
+        .map(|a| a.iter().filter_map(|s| s.as_str().map(String::from)).collect())
+        .unwrap_or_default();
+    let mut out = Vec::new();
+    for (key, default) in HEIGHT_KINDS {
+        if !listed.iter().any(|n| n == key) {
+            continue;
+        }
+        let template = match t.get(key) {
+            None => default.to_string(),
+            Some(v) => v.get_ref().as_str().map(String::from).ok_or_else(|| err(v.span().start, key, "expected a path template".into()))?,
+        };
+        let ext = if key == "height_exr" { "exr" } else { "png" };
+        if Path::new(&template).extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() != Some(ext) {
+            return Err(err(t.get(key).map_or(0, |v| v.span().start), key, format!("'{template}': {key} is written as .{ext}")));
+        }
+        out.push((template, key.to_string()));
+    }
+    if let Some(v) = t.get("output") {
+        let list = v.get_ref().as_array().and_then(|a| a.iter().map(|s| s.as_str().map(String::from)).collect::<Option<Vec<_>>>());
+        let list = list.ok_or_else(|| err(v.span().start, "output", "expected a list of strings".into()))?;
+        out.extend(list.into_iter().map(|t| (t, "output".to_string())));
     }
     Ok(out)
 }

@@ -12,11 +12,11 @@ pub fn job_texels(sj: &SceneJob) -> u64 {
     if sj.problem.is_some() {
         return 0;
     }
-    let job = &sj.job;
-    if let Ok(meta) = exr::meta::MetaData::read_from_file(&job.input, false) {
+    let input = sj.input();
+    if let Ok(meta) = exr::meta::MetaData::read_from_file(input, false) {
         return meta.headers.first().map(|h| h.layer_size.x() as u64 * h.layer_size.y() as u64).unwrap_or(0);
     }
-    image::ImageReader::open(&job.input)
+    image::ImageReader::open(input)
         .and_then(|r| r.with_guessed_format())
         .ok()
         .and_then(|r| r.into_dimensions().ok())

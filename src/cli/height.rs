@@ -30,7 +30,7 @@ pub struct HeightArgs {
 
 /// Resolves the flags, solves, writes, and says how to bake a PNG back.
 pub fn run(args: HeightArgs) -> Result<(), Error> {
-    let job = resolve_height(&args.spec, args.normals.clone())?;
+    let job = resolve_height(&args.spec, args.normals.clone(), &bumpbake::job::Origin::Flags)?;
     let t = Instant::now();
     let mut baker = Baker::new(&args.device.options(None))?;
     let t_device = t.elapsed();

@@ -4,6 +4,7 @@
 //! re-bake for the residual, write each file atomically).
 
 use crate::bake::{HeightRequest, Heights};
+use super::origin::Origin;
 use crate::error::{Error, Result};
 use crate::io::{self, AtomicFile, ExrDepth, PngBits};
 use crate::math::integrate::islands;
@@ -102,6 +103,12 @@ pub struct HeightSpec {
     pub space: Option<String>,
 }
 
+/// `bumpbake height`'s flags as a command of their own (what the scene keys are tested against).
+#[cfg(feature = "cli")]
+pub fn height_command() -> clap::Command {
+    <HeightSpec as clap::Args>::augment_args(clap::Command::new("height").no_binary_name(true).disable_help_flag(true))
+}
+
 /// What a height map is written as.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 pub enum HeightFormat {
@@ -143,21 +150,20 @@ pub struct HeightJob {
 }
 
 /// Applies every default and rule to `spec` for the normal map `input`; errors are usage
-/// errors (exit 2) naming the setting.
-pub fn resolve_height(spec: &HeightSpec, input: PathBuf) -> Result<HeightJob> {
-    let usage = |m: String| Error::Usage(m);
+/// errors (exit 2) naming the setting as `origin` names it (`--flag`, or a scene's key).
+pub fn resolve_height(spec: &HeightSpec, input: PathBuf, origin: &Origin) -> Result<HeightJob> {
     let frame = "the inverse is defined on the tangent frame: a height comes from a tangent-space normal map";
     if let Some(s) = &spec.surface {
-        return Err(usage(format!("--surface {s}: {frame}")));
+        return Err(origin.err("surface", format!("{s}: {frame}")));
     }
-    if spec.mesh.is_some() {
-        return Err(usage(format!("--mesh: {frame}")));
+    if let Some(m) = &spec.mesh {
+        return Err(origin.err("mesh", format!("{}: {frame}", m.display())));
     }
     if let Some(s) = &spec.space {
-        return Err(usage(format!("--space {s}: {frame}")));
+        return Err(origin.err("space", format!("{s}: {frame}")));
     }
     if spec.output.is_empty() {
-        return Err(usage("give at least one output height map (-o HEIGHT.exr or -o HEIGHT.png)".into()));
+        return Err(origin.err("output", "give at least one output height map (-o HEIGHT.exr or -o HEIGHT.png)"));
     }
     let mut outputs = Vec::new();
     for path in &spec.output {
@@ -165,27 +171,27 @@ pub fn resolve_height(spec: &HeightSpec, input: PathBuf) -> Result<HeightJob> {
         let format = match ext.as_deref() {
             Some("exr") => HeightFormat::Exr,
             Some("png") => HeightFormat::Png,
-            _ => return Err(usage(format!("{}: a height map is written as .exr or .png", path.display()))),
+            _ => return Err(origin.err("output", format!("{}: a height map is written as .exr or .png", path.display()))),
         };
         if io::same_file(path, &input) {
-            return Err(usage(format!("{}: the output would overwrite the input", path.display())));
+            return Err(origin.err("output", format!("{}: the output would overwrite the input", path.display())));
         }
         outputs.push((path.clone(), format));
     }
     if let Some(r) = &spec.residual {
         if r.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() != Some("exr") {
-            return Err(usage(format!("--residual {}: the residual is written as .exr", r.display())));
+            return Err(origin.err("residual", format!("{}: the residual is written as .exr", r.display())));
         }
     }
     let height_range = spec.texel_size.map(|_| 1.0);
     let scale = Scale::resolve(spec.strength, spec.texel_size, height_range, false)
-        .map_err(|(key, m)| usage(format!("--{}: {m}", key.name().replace('_', "-"))))?;
+        .map_err(|(key, m)| origin.err(key.name(), m))?;
     if scale.x == 0.0 || scale.y == 0.0 {
-        return Err(usage("--strength 0: a bake of strength 0 is flat whatever the heights, so it has no inverse".into()));
+        return Err(origin.err("strength", "0: a bake of strength 0 is flat whatever the heights, so it has no inverse"));
     }
     let tolerance = spec.tolerance.unwrap_or(crate::bake::integrate::DEFAULT_TOLERANCE);
     if !(tolerance > 0.0 && tolerance < 1.0) {
-        return Err(usage(format!("--tolerance {tolerance}: give a relative residual between 0 and 1")));
+        return Err(origin.err("tolerance", format!("{tolerance}: give a relative residual between 0 and 1")));
     }
     let wrap = spec.wrap.unwrap_or_default();
     Ok(HeightJob {

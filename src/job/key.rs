@@ -3,6 +3,7 @@
 //! shortest round-trip form, so the key depends on the resolved values only: not on `Debug`,
 //! field order, the scene's location, the host or the time.
 
+use super::height::HeightJob;
 use super::resolve::Job;
 use serde_json::Value;
 
@@ -45,6 +46,42 @@ pub fn canonical(job: &Job) -> String {
 /// The key: BLAKE3 of bumpbake's version, the digest of its shaders' SPIR-V and [`canonical`],
 /// in hex.
 pub fn job_key(job: &Job) -> String {
+    hashed(&canonical(job))
+}
+
+/// The canonical text of what decides a height job's files, less its input bytes (the normal
+/// map and the mask, which the cache fingerprints): the solve's settings, the encodings, and
+/// each file by its name (`names`: the heights, then the residual and the JSON where written).
+pub fn height_canonical(job: &HeightJob, names: &[String]) -> String {
+    let value = serde_json::json!({
+        "version": KEY_VERSION,
+        "pass": "height",
+        "kernel": job.kernel,
+        "scale": job.scale,
+        "wraps": job.wraps,
+        "green": job.green,
+        "mask": job.mask.is_some(),
+        "depth": job.depth,
+        "bits": job.bits,
+        "replace_nonfinite": job.replace_nonfinite,
+        "tolerance": job.tolerance,
+        "formats": job.outputs.iter().map(|(_, f)| f).collect::<Vec<_>>(),
+        "residual": job.residual.is_some(),
+        "json": job.json.is_some(),
+        "files": names,
+    });
+    let mut out = String::new();
+    write_sorted(&value, &mut out);
+    out
+}
+
+/// A height job's key, as [`job_key`] is a bake's.
+pub fn height_key(job: &HeightJob, names: &[String]) -> String {
+    hashed(&height_canonical(job, names))
+}
+
+/// BLAKE3 of bumpbake's version, its shaders' digest and `canonical`, in hex.
+fn hashed(canonical: &str) -> String {
     // The shaders are the same for every job: hashed once per process.
     static SHADERS: std::sync::OnceLock<blake3::Hash> = std::sync::OnceLock::new();
     let shaders = SHADERS.get_or_init(|| {
@@ -58,7 +95,7 @@ pub fn job_key(job: &Job) -> String {
     let mut h = blake3::Hasher::new();
     h.update(env!("CARGO_PKG_VERSION").as_bytes());
     h.update(shaders.as_bytes());
-    h.update(canonical(job).as_bytes());
+    h.update(canonical.as_bytes());
     h.finalize().to_hex().to_string()
 }
 

@@ -24,8 +24,10 @@ pub mod run;
 pub mod spec;
 pub mod table;
 
+#[cfg(feature = "cli")]
+pub use height::height_command;
 pub use height::{resolve_height, run_height, HeightFormat, HeightJob, HeightRun, HeightSpec};
-pub use key::{canonical, job_key};
+pub use key::{canonical, height_canonical, height_key, job_key};
 pub use layer_spec::{parse_layer, LayerSpec};
 pub use layers::{load_layers, JobLayer};
 pub use origin::Origin;
@@ -35,4 +37,4 @@ pub use run::{bake_job, open, run_job, BakedJob, JobRun, MeshRun, Opened, READ_A
 #[cfg(feature = "cli")]
 pub use spec::spec_command;
 pub use spec::{JobSpec, LightSpec, ProjectionArg, SpaceArg, SurfaceArg, ViewArg};
-pub use table::{key_of, spec_from_table};
+pub use table::{height_spec_from_table, is_setting, key_of, spec_from_table};

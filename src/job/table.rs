@@ -8,6 +8,7 @@
 use super::layer_spec::parse_layer;
 use super::numbers::{parse_f32_range, parse_f32_value, parse_finite, parse_pair, parse_texel_size, parse_vec3};
 use super::origin::Origin;
+use super::height::HeightSpec;
 use super::spec::{parse_bits, JobSpec};
 use crate::error::Result;
 use std::collections::BTreeMap;
@@ -90,9 +91,54 @@ const KEYS: &[(&str, &str, Shape)] = &[
 /// Fills a spec from a table's keys (every one a [`JobSpec`] setting; the caller has taken the
 /// scene's own keys out). Errors name the key at fault through `origin`.
 pub fn spec_from_table(table: &BTreeMap<String, Value>, origin: &Origin) -> Result<JobSpec> {
-    let mut spec = JobSpec::default();
+    fill(table, origin, KEYS, set_switch, set)
+}
+
+/// The keys of a height job (`bumpbake height`'s flags), as [`KEYS`] lists the bake's.
+const HEIGHT_KEYS: &[(&str, &str, Shape)] = &[
+    ("output", "OUT", Shape::Repeated),
+    ("kernel", "K", Shape::Value),
+    ("strength", "S", Shape::Value),
+    ("texel_size", "X[,Y]", Shape::Value),
+    ("wrap", "MODE", Shape::Value),
+    ("wrap_u", "MODE", Shape::Value),
+    ("wrap_v", "MODE", Shape::Value),
+    ("green", "DIR", Shape::Value),
+    ("mask", "M", Shape::Value),
+    ("residual", "R.exr", Shape::Value),
+    ("json", "J", Shape::Value),
+    ("depth", "D", Shape::Value),
+    ("bits", "N", Shape::Value),
+    ("replace_nonfinite", "", Shape::Switch),
+    ("tolerance", "T", Shape::Value),
+    ("surface", "S", Shape::Value),
+    ("mesh", "MESH", Shape::Value),
+    ("space", "SPACE", Shape::Value),
+];
+
+/// Fills a height job's spec from a table's keys (every one a [`HeightSpec`] setting), as
+/// [`spec_from_table`] fills a bake's.
+pub fn height_spec_from_table(table: &BTreeMap<String, Value>, origin: &Origin) -> Result<HeightSpec> {
+    fill(table, origin, HEIGHT_KEYS, |spec: &mut HeightSpec, _, on| spec.replace_nonfinite = on, set_height)
+}
+
+/// Whether `key` is a setting of a bake job, of a height job: what a scene's `[defaults]` may hold.
+pub fn is_setting(key: &str) -> (bool, bool) {
+    (KEYS.iter().any(|(k, _, _)| *k == key), HEIGHT_KEYS.iter().any(|(k, _, _)| *k == key))
+}
+
+/// Fills a `S` from a table through `keys`: each value's text is parsed by `set` (a switch's by
+/// `switch`), and refused in its flag's words.
+fn fill<S: Default>(
+    table: &BTreeMap<String, Value>,
+    origin: &Origin,
+    keys: &[(&str, &str, Shape)],
+    switch: fn(&mut S, &str, bool),
+    set: fn(&mut S, &str, &str) -> std::result::Result<(), Why>,
+) -> Result<S> {
+    let mut spec = S::default();
     for (key, value) in table {
-        let Some((_, value_name, shape)) = KEYS.iter().find(|(k, _, _)| k == key) else {
+        let Some((_, value_name, shape)) = keys.iter().find(|(k, _, _)| k == key) else {
             return Err(origin.err(key, format!("unknown key `{key}`")));
         };
         let long = key.replace('_', "-");
@@ -102,7 +148,7 @@ pub fn spec_from_table(table: &BTreeMap<String, Value>, origin: &Origin) -> Resu
         };
         let texts: Vec<String> = match (shape, value) {
             (Shape::Switch, Value::Boolean(on)) => {
-                set_switch(&mut spec, key, *on);
+                switch(&mut spec, key, *on);
                 continue;
             }
             (Shape::Switch, _) => return Err(origin.err(key, "expected true or false")),
@@ -228,6 +274,31 @@ fn set(spec: &mut JobSpec, key: &str, t: &str) -> std::result::Result<(), Why> {
         "specular" => light.specular = Some(with(parse_finite, t)?),
         "shininess" => light.shininess = Some(with(parse_finite, t)?),
         "yaw" => light.yaw = Some(with(parse_finite, t)?),
+        _ => return Err(Some(format!("no setting {key}"))),
+    }
+    Ok(())
+}
+
+fn set_height(spec: &mut HeightSpec, key: &str, t: &str) -> std::result::Result<(), Why> {
+    let path = || PathBuf::from(t);
+    match key {
+        "output" => spec.output.push(path()),
+        "kernel" => spec.kernel = Some(parsed(t)?),
+        "strength" => spec.strength = Some(with(parse_f32_range, t)?),
+        "texel_size" => spec.texel_size = Some(with(parse_texel_size, t)?),
+        "wrap" => spec.wrap = Some(parsed(t)?),
+        "wrap_u" => spec.wrap_u = Some(parsed(t)?),
+        "wrap_v" => spec.wrap_v = Some(parsed(t)?),
+        "green" => spec.green = Some(parsed(t)?),
+        "mask" => spec.mask = Some(path()),
+        "residual" => spec.residual = Some(path()),
+        "json" => spec.json = Some(path()),
+        "depth" => spec.depth = Some(parsed(t)?),
+        "bits" => spec.bits = Some(with(parse_bits, t)?),
+        "tolerance" => spec.tolerance = Some(with(parse_f32_range, t)?),
+        "surface" => spec.surface = Some(t.to_string()),
+        "mesh" => spec.mesh = Some(path()),
+        "space" => spec.space = Some(t.to_string()),
         _ => return Err(Some(format!("no setting {key}"))),
     }
     Ok(())
