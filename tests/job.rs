@@ -4,7 +4,9 @@
 mod common;
 
 use bumpbake::batch::{Scene, Task};
-use bumpbake::job::{canonical, height_command, height_spec_from_table, job_key, key_of, resolve, spec_command, spec_from_table, HeightSpec, JobSpec, Origin};
+use bumpbake::job::{
+    canonical, height_command, height_spec_from_table, job_key, key_of, resolve, spec_command, spec_from_table, HeightSpec, JobSpec, Origin,
+};
 use clap::FromArgMatches;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -192,7 +194,7 @@ fn the_cache_key_ignores_where_the_scene_is_and_when_it_is_read() {
     let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
     write_scene(a.path());
     write_scene(b.path());
-    let key = |dir: &Path| job_key(&Scene::load(&dir.join("s.toml")).unwrap().jobs[0].bake().unwrap());
+    let key = |dir: &Path| job_key(Scene::load(&dir.join("s.toml")).unwrap().jobs[0].bake().unwrap());
     let first = key(a.path());
     std::thread::sleep(std::time::Duration::from_millis(20));
     assert_eq!(first, key(b.path()), "the same scene in another folder, read later");
@@ -364,7 +366,8 @@ fn a_scene_height_job_writes_what_height_writes_and_is_skipped_when_up_to_date()
     let Some(mut cmd) = common::cli() else { return };
     let baked = cmd.args(["bake", "src.png", "-o", "n.png", "--kernel", "central", "--strength", "2", "--wrap-u", "repeat"]);
     assert!(baked.current_dir(dir).status().unwrap().success());
-    let flags = ["--kernel", "central", "--strength", "2", "--wrap-u", "repeat", "--tolerance", "1e-6", "--bits", "8", "--mask", "n_mask.png"];
+    let flags =
+        ["--kernel", "central", "--strength", "2", "--wrap-u", "repeat", "--tolerance", "1e-6", "--bits", "8", "--mask", "n_mask.png"];
     let mut args: Vec<&str> = vec!["height", "n.png", "-o", "h.exr", "-o", "h.png", "--residual", "r.exr"];
     args.extend(flags);
     let out = common::cli().unwrap().args(&args).current_dir(dir).output().unwrap();

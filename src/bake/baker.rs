@@ -179,6 +179,7 @@ impl Baker {
             setup: solution.setup,
             solve: solution.solve,
             device_bytes: plan.bytes(),
+            islands,
         })
     }
 

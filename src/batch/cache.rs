@@ -3,9 +3,9 @@
 //! encodings, output names, bumpbake's version and shaders). Nothing in either depends on the
 //! host, the time or where the scene lies, so a stamp written on one machine is valid on another.
 
+use super::scene::{SceneJob, Task};
 use crate::error::{Error, Result};
 use crate::io::AtomicFile;
-use super::scene::{SceneJob, Task};
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 

@@ -301,10 +301,7 @@ fn prepare_dirs(root: &Path, sj: &SceneJob) -> Result<()> {
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
         if let (Ok(d), Ok(r)) = (dir.canonicalize(), root.canonicalize()) {
             if !d.starts_with(&r) {
-                return Err(Error::Usage(format!(
-                    "{name}: resolves outside the output root {} (through a symlink); refused",
-                    r.display()
-                )));
+                return Err(Error::Usage(format!("{name}: resolves outside the output root {} (through a symlink); refused", r.display())));
             }
         }
     }

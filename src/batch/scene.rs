@@ -1,17 +1,22 @@
-//! The scene file: a TOML list of bake jobs with shared defaults, each table read into the one
-//! [`JobSpec`] (its keys are the flags' names) and resolved like `bake`'s flags.
+//! The scene file: a TOML list of jobs with shared defaults, each table read into the one
+//! [`JobSpec`] (its keys are the flags' names) and resolved like `bake`'s flags; a job whose
+//! `outputs` list `height_exr` or `height_png` integrates a normal map instead, its table read
+//! into the one [`HeightSpec`] (`height`'s flags) and resolved like them.
 //!
 //! Paths are relative to the scene file's directory. Unknown keys and bad values are errors
 //! naming the file, the line and the key. Beyond the bake's settings a scene has its own keys:
 //! `input` (a path or a glob), `layer` (the `[[job.layer]]` tables), `output_dir` (in `[defaults]`), `outputs` (which files) and the
 //! templates naming them (`normal_exr`, `normal_png`, `normal_dds`, `normal_ktx2`,
 //! `derivatives`, `preview`, `roughness_dds`, `roughness_ktx2`, `roughness_exr`,
-//! `roughness_png`, `output`, `roughness`). Every one of them is a template: `{stem}` is the
-//! input's file stem.
+//! `roughness_png`, `output`, `roughness`, and a height job's `height_exr`, `height_png`, with
+//! its `residual` and `json`). Every one of them is a template: `{stem}` is the input's file
+//! stem.
 
 use crate::error::{Error, Result};
 use crate::io::{Content, Output};
-use crate::job::{height_spec_from_table, is_setting, resolve, resolve_height, spec_from_table, HeightJob, HeightSpec, Job, JobSpec, LayerSpec, Origin};
+use crate::job::{
+    height_spec_from_table, is_setting, resolve, resolve_height, spec_from_table, HeightJob, HeightSpec, Job, JobSpec, LayerSpec, Origin,
+};
 use serde::Deserialize;
 use std::collections::{BTreeMap, HashMap, HashSet};
 use std::path::{Component, Path, PathBuf};
@@ -75,7 +80,7 @@ const KINDS: [(&str, Content, &str); 10] = [
 #[derive(Debug, Clone)]
 pub enum Task {
     /// Bake a height map into normals (and what else the job writes).
-    Bake(Job),
+    Bake(Box<Job>),
     /// Integrate a normal map back into heights.
     Height(HeightJob),
 }
@@ -242,7 +247,7 @@ impl Scene {
                     return Err(err(v.span().start, key, format!("`{key}` is not a setting of a height job (its input is a normal map)")));
                 }
                 let spec = height_spec_from_table(&settings_of(&file.defaults, job_table, height_key), &origin)?;
-                Kind::Height { spec, templates: height_templates(&merged, &err)? }
+                Kind::Height { spec: Box::new(spec), templates: height_templates(&merged, &err)? }
             } else {
                 if let Some((key, v)) = job_table.iter().find(|(k, _)| !SCENE_KEYS.contains(&k.as_str()) && !bake_key(k) && height_key(k)) {
                     return Err(err(
@@ -256,7 +261,7 @@ impl Scene {
                 if let Some(layers) = job_table.get("layer") {
                     spec.layer = layer_specs(layers.get_ref(), &dir).map_err(|m| err(layers.span().start, "layer", m))?;
                 }
-                Kind::Bake { spec, templates: templates(&merged, &err)? }
+                Kind::Bake { spec: Box::new(spec), templates: templates(&merged, &err)? }
             };
             let (inputs, problem) = expand_input(&dir, pattern, &err, input.span().start)?;
             let mesh_name = merged.get("mesh").and_then(|v| v.get_ref().as_str()).map(String::from);
@@ -333,7 +338,7 @@ impl Scene {
         let name = |p: &Path| p.strip_prefix(root).unwrap_or(p).display().to_string();
         let (task, files) = match &c.kind {
             Kind::Bake { spec, templates } => {
-                let mut spec: JobSpec = spec.clone();
+                let mut spec: JobSpec = (**spec).clone();
                 for (content, template, key) in templates {
                     let full = place(template, key)?;
                     match content {
@@ -354,10 +359,10 @@ impl Scene {
                     m.name = given.clone();
                 }
                 let files = job.outputs.iter().map(|o| (o.path.clone(), o.name.clone())).collect();
-                (Task::Bake(job), files)
+                (Task::Bake(Box::new(job)), files)
             }
             Kind::Height { spec, templates } => {
-                let mut spec: HeightSpec = spec.clone();
+                let mut spec: HeightSpec = (**spec).clone();
                 for (template, key) in templates {
                     spec.output.push(place(template, key)?);
                 }
@@ -396,10 +401,10 @@ struct Candidate {
 /// A candidate's settings and the templates of the files it writes.
 enum Kind {
     /// A bake: (content, template, key), normal maps first.
-    Bake { spec: JobSpec, templates: Vec<(Content, String, String)> },
+    Bake { spec: Box<JobSpec>, templates: Vec<(Content, String, String)> },
     /// A height job: the heights' (template, key); the residual's and the JSON's templates are
     /// the spec's.
-    Height { spec: HeightSpec, templates: Vec<(String, String)> },
+    Height { spec: Box<HeightSpec>, templates: Vec<(String, String)> },
 }
 
 impl Candidate {

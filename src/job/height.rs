@@ -3,11 +3,10 @@
 //! (every default and rule) → [`HeightJob`] → [`run_height`] (read, solve on the device,
 //! re-bake for the residual, write each file atomically).
 
-use crate::bake::{HeightRequest, Heights};
 use super::origin::Origin;
+use crate::bake::{HeightRequest, Heights};
 use crate::error::{Error, Result};
 use crate::io::{self, AtomicFile, ExrDepth, PngBits};
-use crate::math::integrate::islands;
 use crate::math::layers::normal_slopes;
 use crate::math::normal::angle_deg;
 use crate::vocab::{BakeSettings, Green, Kernel, NormalMap, Outputs, SampleDepth, Scale, Wrap, MIN_NZ};
@@ -184,8 +183,7 @@ pub fn resolve_height(spec: &HeightSpec, input: PathBuf, origin: &Origin) -> Res
         }
     }
     let height_range = spec.texel_size.map(|_| 1.0);
-    let scale = Scale::resolve(spec.strength, spec.texel_size, height_range, false)
-        .map_err(|(key, m)| origin.err(key.name(), m))?;
+    let scale = Scale::resolve(spec.strength, spec.texel_size, height_range, false).map_err(|(key, m)| origin.err(key.name(), m))?;
     if scale.x == 0.0 || scale.y == 0.0 {
         return Err(origin.err("strength", "0: a bake of strength 0 is flat whatever the heights, so it has no inverse"));
     }
@@ -319,15 +317,15 @@ pub fn run_height(baker: &mut Baker, job: &HeightJob) -> Result<HeightRun> {
     let settings = BakeSettings { kernel: job.kernel, scale: job.scale, wrap_u: job.wraps[0], wrap_v: job.wraps[1], ..Default::default() };
     let baked = baker.bake(&field, &settings, Outputs::NORMALS)?;
     let again: &NormalMap = baked.normals()?;
-    let inside = islands(w as usize, h as usize, job.wraps, mask.as_deref());
+    let inside = &heights.islands;
     let wide = |n: [f32; 3]| n.map(|v| v as f64);
     let angles: Vec<f32> = normals
         .iter()
         .zip(&again.texels)
-        .zip(&inside)
+        .zip(inside)
         .map(|((a, b), i)| if i.is_some() { angle_deg(wide(*a), wide(*b)) as f32 } else { 0.0 })
         .collect();
-    let mut counted: Vec<f32> = angles.iter().zip(&inside).filter(|(_, i)| i.is_some()).map(|(a, _)| *a).collect();
+    let mut counted: Vec<f32> = angles.iter().zip(inside).filter(|(_, i)| i.is_some()).map(|(a, _)| *a).collect();
     counted.sort_by(f32::total_cmp);
     let residual = match counted.len() {
         0 => ResidualStats { mean: 0.0, p99: 0.0, max: 0.0 },

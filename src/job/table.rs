@@ -5,10 +5,10 @@
 //! booleans turn a switch on or leave it off. It needs no clap: the library reads scenes without
 //! the `cli` feature.
 
+use super::height::HeightSpec;
 use super::layer_spec::parse_layer;
 use super::numbers::{parse_f32_range, parse_f32_value, parse_finite, parse_pair, parse_texel_size, parse_vec3};
 use super::origin::Origin;
-use super::height::HeightSpec;
 use super::spec::{parse_bits, JobSpec};
 use crate::error::Result;
 use std::collections::BTreeMap;

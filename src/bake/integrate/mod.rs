@@ -88,4 +88,7 @@ pub struct Heights {
     pub solve: Duration,
     /// Device memory the solve held, in bytes.
     pub device_bytes: u64,
+    /// Each texel's island (math::integrate::islands): `None` outside the mask, where the
+    /// heights are 0.
+    pub islands: Vec<Option<u32>>,
 }
