@@ -66,50 +66,53 @@ const SAMPLES: &[(&str, &str, &str)] = &[
     ("layer", "rock.png,strength=2,uv_scale=8,4", r#"["rock.png,strength=2,uv_scale=8,4"]"#),
 ];
 
-fn from_flags(args: &[String]) -> JobSpec {
-    let matches = spec_command().try_get_matches_from(args).unwrap_or_else(|e| panic!("{args:?}: {e}"));
-    JobSpec::from_arg_matches(&matches).unwrap()
+/// How a table of scene keys becomes a spec (`spec_from_table`, `height_spec_from_table`).
+type FromTable<S> = fn(&BTreeMap<String, toml::Value>, &Origin) -> bumpbake::Result<S>;
+
+fn from_flags<S: FromArgMatches>(command: &clap::Command, args: &[String]) -> S {
+    let matches = command.clone().try_get_matches_from(args).unwrap_or_else(|e| panic!("{args:?}: {e}"));
+    S::from_arg_matches(&matches).unwrap()
 }
 
-fn from_toml(text: &str) -> JobSpec {
+fn from_toml<S>(from_table: FromTable<S>, text: &str) -> S {
     let table: BTreeMap<String, toml::Value> = toml::from_str(text).unwrap_or_else(|e| panic!("{text}: {e}"));
-    spec_from_table(&table, &Origin::Flags).unwrap_or_else(|e| panic!("{text}: {e}"))
+    from_table(&table, &Origin::Flags).unwrap_or_else(|e| panic!("{text}: {e}"))
 }
 
-#[test]
-fn every_bake_setting_is_a_scene_key_of_the_same_name_and_meaning() {
-    let longs: Vec<String> = spec_command().get_arguments().filter_map(|a| a.get_long().map(String::from)).collect();
-    assert!(longs.len() >= 40, "{longs:?}");
+/// Every flag of `command` has a sample, and parses to the same spec as its scene key, alone
+/// and all of them at once (one scene table, one command line).
+fn flags_and_keys_agree<S>(command: clap::Command, samples: &[(&str, &str, &str)], from_table: FromTable<S>, at_least: usize)
+where
+    S: FromArgMatches + PartialEq + Default + std::fmt::Debug,
+{
+    let longs: Vec<String> = command.get_arguments().filter_map(|a| a.get_long().map(String::from)).collect();
+    assert!(longs.len() >= at_least, "{longs:?}");
+    let arg = |long: &str, flag: &str| if flag.is_empty() { format!("--{long}") } else { format!("--{long}={flag}") };
     for long in &longs {
-        let &(_, flag, toml) = SAMPLES.iter().find(|(l, _, _)| l == long).unwrap_or_else(|| panic!("no sample for --{long}: add one"));
-        let args = if flag.is_empty() { vec![format!("--{long}")] } else { vec![format!("--{long}={flag}")] };
-        let cli = from_flags(&args);
-        let scene = from_toml(&format!("{} = {toml}", key_of(long)));
-        assert_eq!(cli, scene, "--{long} and the scene key {}", key_of(long));
-        assert_ne!(cli, JobSpec::default(), "--{long}'s sample must differ from the default");
+        let &(_, flag, toml) = samples.iter().find(|(l, _, _)| l == long).unwrap_or_else(|| panic!("no sample for --{long}: add one"));
+        let cli: S = from_flags(&command, &[arg(long, flag)]);
+        assert_eq!(cli, from_toml(from_table, &format!("{} = {toml}", key_of(long))), "--{long} and the scene key {}", key_of(long));
+        assert_ne!(cli, S::default(), "--{long}'s sample must differ from the default");
     }
-    // All of them at once, as one scene table and one command line.
-    let args: Vec<String> = SAMPLES.iter().map(|(l, f, _)| if f.is_empty() { format!("--{l}") } else { format!("--{l}={f}") }).collect();
-    let text: String = SAMPLES.iter().map(|(l, _, t)| format!("{} = {t}\n", key_of(l))).collect();
-    assert_eq!(from_flags(&args), from_toml(&text));
+    let args: Vec<String> = samples.iter().map(|(l, f, _)| arg(l, f)).collect();
+    let text: String = samples.iter().map(|(l, _, t)| format!("{} = {t}\n", key_of(l))).collect();
+    assert_eq!(from_flags::<S>(&command, &args), from_toml(from_table, &text));
 }
 
-/// The scene door parses without clap; every flag's key must take and refuse what the flag
-/// takes and refuses, in the same words (clap's first line, `error: ` left off).
-#[test]
-fn every_scene_key_takes_and_refuses_what_its_flag_does_in_the_same_words() {
-    let command = spec_command();
-    let texts = ["x", "-1", "0", "1,2", "1,2,3", "99999999999", "nan", "1e39", "+2", "sphere", "bc5-snorm", "Sobel", "r.png,strength=x"];
+/// Every value-taking flag of `command` and its scene key take and refuse each of `texts`
+/// alike, in the same words (clap's first line, `error: ` left off); returns the comparisons.
+fn keys_refuse_what_flags_refuse<S>(command: clap::Command, texts: &[&str], from_table: FromTable<S>) -> usize
+where
+    S: FromArgMatches + PartialEq + std::fmt::Debug,
+{
     let mut compared = 0;
     for arg in command.get_arguments().filter(|a| a.get_action().takes_values()) {
         let long = arg.get_long().unwrap();
         for t in texts {
             let flag = command.clone().try_get_matches_from([format!("--{long}={t}")]);
-            let mut table = BTreeMap::new();
-            table.insert(key_of(long), toml::Value::String(t.to_string()));
-            let scene = spec_from_table(&table, &Origin::Flags);
-            match (flag, scene) {
-                (Ok(m), Ok(spec)) => assert_eq!(JobSpec::from_arg_matches(&m).unwrap(), spec, "--{long}={t}"),
+            let table = BTreeMap::from([(key_of(long), toml::Value::String(t.to_string()))]);
+            match (flag, from_table(&table, &Origin::Flags)) {
+                (Ok(m), Ok(spec)) => assert_eq!(S::from_arg_matches(&m).unwrap(), spec, "--{long}={t}"),
                 (Err(e), Err(s)) => {
                     let rendered = e.render().to_string();
                     let first = rendered.lines().next().unwrap_or_default();
@@ -120,6 +123,20 @@ fn every_scene_key_takes_and_refuses_what_its_flag_does_in_the_same_words() {
             compared += 1;
         }
     }
+    compared
+}
+
+#[test]
+fn every_bake_setting_is_a_scene_key_of_the_same_name_and_meaning() {
+    flags_and_keys_agree::<JobSpec>(spec_command(), SAMPLES, spec_from_table, 40);
+}
+
+/// The scene door parses without clap; every flag's key must take and refuse what the flag
+/// takes and refuses, in the same words.
+#[test]
+fn every_scene_key_takes_and_refuses_what_its_flag_does_in_the_same_words() {
+    let texts = ["x", "-1", "0", "1,2", "1,2,3", "99999999999", "nan", "1e39", "+2", "sphere", "bc5-snorm", "Sobel", "r.png,strength=x"];
+    let compared = keys_refuse_what_flags_refuse::<JobSpec>(spec_command(), &texts, spec_from_table);
     assert!(compared > 400, "{compared}");
 }
 
@@ -130,7 +147,7 @@ fn a_scene_key_with_a_bad_value_names_the_key_and_a_boolean_is_a_switch() {
     assert!(e.starts_with("--kernel: ") && e.contains("sobbel"), "{e}");
     let table: BTreeMap<String, toml::Value> = toml::from_str("invert = 1").unwrap();
     assert!(spec_from_table(&table, &Origin::Flags).unwrap_err().to_string().contains("true or false"));
-    assert_eq!(from_toml("invert = false"), JobSpec::default());
+    assert_eq!(from_toml(spec_from_table, "invert = false"), JobSpec::default());
 }
 
 fn job(spec: &JobSpec) -> bumpbake::job::Job {
@@ -265,56 +282,15 @@ const HEIGHT_SAMPLES: &[(&str, &str, &str)] = &[
     ("space", "object", r#""object""#),
 ];
 
-fn height_from_flags(args: &[String]) -> HeightSpec {
-    let matches = height_command().try_get_matches_from(args).unwrap_or_else(|e| panic!("{args:?}: {e}"));
-    HeightSpec::from_arg_matches(&matches).unwrap()
-}
-
-fn height_from_toml(text: &str) -> HeightSpec {
-    let table: BTreeMap<String, toml::Value> = toml::from_str(text).unwrap_or_else(|e| panic!("{text}: {e}"));
-    height_spec_from_table(&table, &Origin::Flags).unwrap_or_else(|e| panic!("{text}: {e}"))
-}
-
 #[test]
 fn every_height_setting_is_a_scene_key_of_the_same_name_and_meaning() {
-    let longs: Vec<String> = height_command().get_arguments().filter_map(|a| a.get_long().map(String::from)).collect();
-    assert!(longs.len() >= 15, "{longs:?}");
-    for long in &longs {
-        let &(_, flag, toml) =
-            HEIGHT_SAMPLES.iter().find(|(l, _, _)| l == long).unwrap_or_else(|| panic!("no sample for --{long}: add one"));
-        let args = if flag.is_empty() { vec![format!("--{long}")] } else { vec![format!("--{long}={flag}")] };
-        let cli = height_from_flags(&args);
-        assert_eq!(cli, height_from_toml(&format!("{} = {toml}", key_of(long))), "--{long} and the scene key {}", key_of(long));
-        assert_ne!(cli, HeightSpec::default(), "--{long}'s sample must differ from the default");
-    }
-    let args: Vec<String> =
-        HEIGHT_SAMPLES.iter().map(|(l, f, _)| if f.is_empty() { format!("--{l}") } else { format!("--{l}={f}") }).collect();
-    let text: String = HEIGHT_SAMPLES.iter().map(|(l, _, t)| format!("{} = {t}\n", key_of(l))).collect();
-    assert_eq!(height_from_flags(&args), height_from_toml(&text));
+    flags_and_keys_agree::<HeightSpec>(height_command(), HEIGHT_SAMPLES, height_spec_from_table, 15);
 }
 
 #[test]
 fn every_height_scene_key_takes_and_refuses_what_its_flag_does_in_the_same_words() {
-    let command = height_command();
     let texts = ["x", "-1", "0", "1,2", "1e-6", "2", "nan", "1e39", "+2", "sphere", "f16", "Sobel", "repeat", "down"];
-    let mut compared = 0;
-    for arg in command.get_arguments().filter(|a| a.get_action().takes_values()) {
-        let long = arg.get_long().unwrap();
-        for t in texts {
-            let flag = command.clone().try_get_matches_from([format!("--{long}={t}")]);
-            let table = BTreeMap::from([(key_of(long), toml::Value::String(t.to_string()))]);
-            match (flag, height_spec_from_table(&table, &Origin::Flags)) {
-                (Ok(m), Ok(spec)) => assert_eq!(HeightSpec::from_arg_matches(&m).unwrap(), spec, "--{long}={t}"),
-                (Err(e), Err(s)) => {
-                    let rendered = e.render().to_string();
-                    let first = rendered.lines().next().unwrap_or_default();
-                    assert_eq!(s.to_string(), format!("--{long}: {}", first.strip_prefix("error: ").unwrap_or(first)), "--{long}={t}");
-                }
-                (f, s) => panic!("--{long}={t}: the flag gives {:?}, the scene key {:?}", f.map(|_| ()), s.map(|_| ())),
-            }
-            compared += 1;
-        }
-    }
+    let compared = keys_refuse_what_flags_refuse::<HeightSpec>(height_command(), &texts, height_spec_from_table);
     assert!(compared > 150, "{compared}");
 }
 

@@ -9,6 +9,7 @@ pub mod report;
 pub mod run;
 pub mod scene;
 pub mod shards;
+mod templates;
 
 pub use report::{merge_reports, BatchReport, JobReport, MergedReport, Status};
 pub use run::{run, BatchOptions};
