@@ -3,7 +3,7 @@
 
 use super::levels;
 use crate::error::{Error, Result};
-use crate::vk::DeviceLimits;
+use crate::vk::{DeviceLimits, MemoryUse};
 use crate::vocab::{Kernel, Wrap};
 
 /// One buffer of a solve.
@@ -13,6 +13,8 @@ pub struct SolveBuffer {
     pub name: &'static str,
     /// Bytes.
     pub bytes: u64,
+    /// Where it lives: filled by the host, on the device alone, or read back.
+    pub usage: MemoryUse,
 }
 
 /// A planned solve.
@@ -28,29 +30,40 @@ pub struct SolvePlan {
     pub wraps: [Wrap; 2],
     /// The multigrid levels' sizes, finest first.
     pub levels: Vec<(u32, u32)>,
-    /// Every buffer, the coarse levels' summed per role.
+    /// Every buffer the run allocates, in the order it takes them: the [`FIELDS`], then
+    /// [`COARSE`] for each coarser level. (The edge gathers and the sums, the size of the edge
+    /// band and of a few workgroups, come on top.)
     pub buffers: Vec<SolveBuffer>,
 }
 
 /// The whole-map fields a solve holds at once: the two targets, which terms each texel has,
-/// the four channels, the solution, the residual, the direction, A·p, the preconditioned
-/// residual, the finest level's scratch and its two weight fields.
-pub const FIELDS: [&str; 15] = [
-    "target x",
-    "target y",
-    "terms",
-    "channel gx",
-    "channel gy",
-    "channel qx",
-    "channel qy",
-    "heights",
-    "residual",
-    "direction",
-    "A·direction",
-    "preconditioned",
-    "scratch",
-    "weights right",
-    "weights down",
+/// the four channels, the solution, the residual, the direction, A·p (which doubles as the
+/// finest level's scratch in the preconditioner, after the update has read it), the
+/// preconditioned residual, and the finest level's two weight fields.
+pub const FIELDS: [(&str, MemoryUse); 14] = [
+    ("integrate target x", MemoryUse::Upload),
+    ("integrate target y", MemoryUse::Upload),
+    ("integrate terms", MemoryUse::Upload),
+    ("integrate channel gx", MemoryUse::Device),
+    ("integrate channel gy", MemoryUse::Device),
+    ("integrate channel qx", MemoryUse::Device),
+    ("integrate channel qy", MemoryUse::Device),
+    ("integrate heights", MemoryUse::Readback),
+    ("integrate residual", MemoryUse::Device),
+    ("integrate direction", MemoryUse::Device),
+    ("integrate A·direction", MemoryUse::Device),
+    ("integrate preconditioned", MemoryUse::Device),
+    ("integrate weights right", MemoryUse::Upload),
+    ("integrate weights down", MemoryUse::Upload),
+];
+
+/// Each coarser level's buffers: its two weight fields, its solution, right side and scratch.
+pub const COARSE: [(&str, MemoryUse); 5] = [
+    ("integrate coarse weights right", MemoryUse::Upload),
+    ("integrate coarse weights down", MemoryUse::Upload),
+    ("integrate coarse solution", MemoryUse::Device),
+    ("integrate coarse right side", MemoryUse::Device),
+    ("integrate coarse scratch", MemoryUse::Device),
 ];
 
 impl SolvePlan {
@@ -59,10 +72,10 @@ impl SolvePlan {
     pub fn new(width: u32, height: u32, kernel: Kernel, wraps: [Wrap; 2], limits: &DeviceLimits) -> Result<Self> {
         let levels = levels::sizes(width, height);
         let field = width as u64 * height as u64 * 4;
-        let coarse: u64 = levels[1..].iter().map(|&(w, h)| w as u64 * h as u64 * 4).sum();
-        let mut buffers: Vec<SolveBuffer> = FIELDS.iter().map(|&name| SolveBuffer { name, bytes: field }).collect();
-        for name in ["coarse solutions", "coarse right sides", "coarse scratch", "coarse weights"] {
-            buffers.push(SolveBuffer { name, bytes: coarse * if name == "coarse weights" { 2 } else { 1 } });
+        let buffer = |&(name, usage): &(&'static str, MemoryUse), bytes| SolveBuffer { name, bytes, usage };
+        let mut buffers: Vec<SolveBuffer> = FIELDS.iter().map(|f| buffer(f, field)).collect();
+        for &(w, h) in &levels[1..] {
+            buffers.extend(COARSE.iter().map(|c| buffer(c, w as u64 * h as u64 * 4)));
         }
         let total: u64 = buffers.iter().map(|b| b.bytes).sum();
         let range = limits.max_storage_buffer_range;

@@ -103,7 +103,6 @@ pub(in crate::bake) fn solve(
 
     let hierarchy = levels::hierarchy(w, h, plan.wraps, mask);
     let depth = hierarchy.len();
-    let field = n as u64 * 4;
     let bits = terms(w as usize, h as usize, plan.kernel, plan.wraps, mask);
     let gathers = edge_gathers(w as usize, h as usize, plan.kernel, plan.wraps, &bits);
     let (edge_texels, edge_offsets, edge_entries) = (&gathers.texels, &gathers.offsets, &gathers.entries);
@@ -114,50 +113,29 @@ pub(in crate::bake) fn solve(
     edge_words.extend(edge_entries.iter().map(|&(_, _, wt)| wt.to_bits()));
     let edge_groups = [(edge_texels.len() as u32).div_ceil(64).max(1), 1, 1];
     let groups = VECTOR_GROUPS.min(w.saturating_mul(h).div_ceil(256)).max(1);
-    let spec = |size: u64, usage: MemoryUse, name: &'static str| BufferSpec { size, usage, name };
-    let mut specs = vec![
-        spec(field, MemoryUse::Upload, "integrate target x"),
-        spec(field, MemoryUse::Upload, "integrate target y"),
-        spec(field, MemoryUse::Upload, "integrate terms"),
-        spec(edge_words.len() as u64 * 4, MemoryUse::Upload, "integrate edge gathers"),
-    ];
-    for name in ["integrate channel gx", "integrate channel gy", "integrate channel qx", "integrate channel qy"] {
-        specs.push(spec(field, MemoryUse::Device, name));
-    }
-    specs.push(spec(field, MemoryUse::Readback, "integrate heights"));
-    for name in ["integrate residual", "integrate direction", "integrate A·direction", "integrate preconditioned", "integrate scratch"] {
-        specs.push(spec(field, MemoryUse::Device, name));
-    }
-    specs.push(spec(groups as u64 * 16, MemoryUse::Readback, "integrate sums"));
-    for (l, level) in hierarchy.iter().enumerate() {
-        let bytes = level.width as u64 * level.height as u64 * 4;
-        specs.push(spec(bytes, MemoryUse::Upload, "integrate weights right"));
-        specs.push(spec(bytes, MemoryUse::Upload, "integrate weights down"));
-        if l > 0 {
-            for name in ["integrate coarse solution", "integrate coarse right side", "integrate coarse scratch"] {
-                specs.push(spec(bytes, MemoryUse::Device, name));
-            }
-        }
-    }
+    // The plan's buffers, in its order, then the edge gathers and the sums.
+    let mut specs: Vec<BufferSpec> = plan.buffers.iter().map(|b| BufferSpec { size: b.bytes, usage: b.usage, name: b.name }).collect();
+    specs.push(BufferSpec { size: edge_words.len() as u64 * 4, usage: MemoryUse::Upload, name: "integrate edge gathers" });
+    specs.push(BufferSpec { size: groups as u64 * 16, usage: MemoryUse::Readback, name: "integrate sums" });
     let mut buffers = Buffer::group(&gpu.ctx, &specs, gpu.min_block())?;
     let mut take = buffers.drain(..);
     let mut next = || take.next().ok_or_else(|| Error::Internal("the solve's buffer group came back short".into()));
-    let (mut tx, mut ty, mut term_bits, mut edges) = (next()?, next()?, next()?, next()?);
+    let (mut tx, mut ty, mut term_bits) = (next()?, next()?, next()?);
     let chans = [next()?, next()?, next()?, next()?];
     let mut x = next()?;
-    let (r, p, q, z, t0) = (next()?, next()?, next()?, next()?, next()?);
-    let mut sums = next()?;
+    let (r, p, q, z) = (next()?, next()?, next()?, next()?);
     struct Grid {
         wr: Buffer,
         wd: Buffer,
         coarse: Option<[Buffer; 3]>,
     }
     let mut grids = Vec::with_capacity(depth);
-    for l in 0..depth {
+    grids.push(Grid { wr: next()?, wd: next()?, coarse: None });
+    for _ in 1..depth {
         let (wr, wd) = (next()?, next()?);
-        let coarse = if l > 0 { Some([next()?, next()?, next()?]) } else { None };
-        grids.push(Grid { wr, wd, coarse });
+        grids.push(Grid { wr, wd, coarse: Some([next()?, next()?, next()?]) });
     }
+    let (mut edges, mut sums) = (next()?, next()?);
     drop(take);
 
     // The targets where their channel has a term, 0 elsewhere (the adjoint reads them as they are).
@@ -199,10 +177,11 @@ pub(in crate::bake) fn solve(
     for key in &mg_keys {
         mgs.push(gpu.passes.get(key)?);
     }
-    // Level l's (x, b, t): level 0 preconditions the residual into z.
+    // Level l's (x, b, t): level 0 preconditions the residual into z, with A·p (read by the
+    // update before each preconditioning) as its scratch.
     let xbt = |l: usize| -> [&Buffer; 3] {
         match &grids[l].coarse {
-            None => [&z, &r, &t0],
+            None => [&z, &r, &q],
             Some([cx, cb, ct]) => [cx, cb, ct],
         }
     };
