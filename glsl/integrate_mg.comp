@@ -12,6 +12,10 @@ layout(local_size_x = 8, local_size_y = 8, local_size_z = 1) in;
 // 2 RESIDUAL: t = b − L x. 3 RESTRICT (over the coarse level): b = Σ of the fine residual
 // `other` over the cell's children. 4 PROLONG (over the fine level): x += factor · other[parent].
 layout(constant_id = 0) const uint MODE = 0u;
+// The finest level of a map without a mask: every edge weighs 1, and only a clamped or mirrored
+// border has none (levels.rs `finest`), so the sweeps need not read `wr` and `wd` (on lavapipe
+// those four loads were some 40 % of a sweep).
+layout(constant_id = 1) const uint UNIT = 0u;
 
 layout(std430, binding = 0) buffer X { float x[]; };
 layout(std430, binding = 1) buffer B { float b[]; };
@@ -26,6 +30,7 @@ layout(push_constant, std430) uniform Push {
     uint other_width;   // RESTRICT: the fine level's size; PROLONG: the coarse level's
     uint other_height;
     float factor;       // ω for the sweeps, the correction's factor for PROLONG
+    uint seams;         // UNIT: bit 0, the columns wrap (an edge across the seam); bit 1, the rows
 } pc;
 
 void main() {
@@ -55,7 +60,19 @@ void main() {
     // Neighbours with wrapped indices (no integer division: it is slow on lavapipe).
     uint left = r * w + (c == 0u ? w - 1u : c - 1u), right = r * w + (c + 1u == w ? 0u : c + 1u);
     uint up = (r == 0u ? h - 1u : r - 1u) * w + c, down = (r + 1u == h ? 0u : r + 1u) * w + c;
-    float w_right = wr[i], w_left = wr[left], w_down = wd[i], w_up = wd[up];
+    float w_right, w_left, w_down, w_up;
+    if (UNIT != 0u) {
+        bool across = (pc.seams & 1u) != 0u, down_across = (pc.seams & 2u) != 0u;
+        w_right = c + 1u < w || across ? 1.0 : 0.0;
+        w_left = c > 0u || across ? 1.0 : 0.0;
+        w_down = r + 1u < h || down_across ? 1.0 : 0.0;
+        w_up = r > 0u || down_across ? 1.0 : 0.0;
+    } else {
+        w_right = wr[i];
+        w_left = wr[left];
+        w_down = wd[i];
+        w_up = wd[up];
+    }
     float diag = w_right + w_left + w_down + w_up;
     if (MODE == 0u) {
         t[i] = diag > 0.0 ? pc.factor * b[i] / diag : 0.0;

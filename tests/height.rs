@@ -72,6 +72,27 @@ fn the_device_matches_the_f64_direct_solve() {
     common::assert_no_validation_messages(&baker);
 }
 
+/// Without a mask the finest multigrid level takes its unit weights from the position
+/// (integrate_mg.comp's UNIT); a mask of all ones reads the same weights from buffers. The two
+/// preconditioners are one operator, so the solves match to the last bit.
+#[test]
+fn the_unit_weight_preconditioner_is_the_masked_one_with_nothing_masked() {
+    let Some(mut baker) = common::baker() else { return };
+    let (w, h) = (40, 33);
+    let ones = vec![true; (w * h) as usize];
+    for wraps in [[Wrap::Clamp; 2], [Wrap::Repeat; 2], [Wrap::Mirror, Wrap::Repeat], [Wrap::Repeat, Wrap::Clamp]] {
+        let mut rng = common::Rng(5 + wraps[0] as u64 * 3 + wraps[1] as u64);
+        let slopes: Vec<[f32; 2]> = (0..w * h).map(|_| [rng.next_f64() as f32 - 0.5, rng.next_f64() as f32 - 0.5]).collect();
+        let mut request = HeightRequest::new(w, h, &slopes, Kernel::Sobel, Scale::strength(2.0), wraps);
+        let plain = baker.integrate(&request).expect("solve");
+        request.mask = Some(&ones);
+        let masked = baker.integrate(&request).expect("solve");
+        assert_eq!((plain.iterations, plain.relative_residual), (masked.iterations, masked.relative_residual), "{wraps:?}");
+        assert!(plain.texels == masked.texels, "{wraps:?}");
+    }
+    common::assert_no_validation_messages(&baker);
+}
+
 #[test]
 fn closed_form_maps_come_back_within_the_targets() {
     let Some(mut baker) = common::baker() else { return };

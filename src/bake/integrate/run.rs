@@ -100,6 +100,15 @@ pub(in crate::bake) fn solve(
     };
     let mg_keys = keys(Shader::IntegrateMg, mg::MODE, 5)?;
     let vec_keys = keys(Shader::IntegrateVec, vector::MODE, 4)?;
+    // Without a mask the finest level's sweeps and residual take their unit weights from the
+    // position (integrate_mg.comp's UNIT).
+    let unit_keys = match mask {
+        Some(_) => Vec::new(),
+        None => [JACOBI0, JACOBI, RESIDUAL]
+            .iter()
+            .map(|&m| gpu.passes.ensure(&gpu.ctx, Shader::IntegrateMg, &[(mg::MODE, m as u32), (mg::UNIT, 1)]))
+            .collect::<Result<Vec<_>>>()?,
+    };
 
     let hierarchy = levels::hierarchy(w, h, plan.wraps, mask);
     let depth = hierarchy.len();
@@ -177,6 +186,10 @@ pub(in crate::bake) fn solve(
     for key in &mg_keys {
         mgs.push(gpu.passes.get(key)?);
     }
+    let mut units = Vec::with_capacity(unit_keys.len());
+    for key in &unit_keys {
+        units.push(gpu.passes.get(key)?);
+    }
     // Level l's (x, b, t): level 0 preconditions the residual into z, with A·p (read by the
     // update before each preconditioning) as its scratch.
     let xbt = |l: usize| -> [&Buffer; 3] {
@@ -185,8 +198,8 @@ pub(in crate::bake) fn solve(
             Some([cx, cb, ct]) => [cx, cb, ct],
         }
     };
-    let mut mg_sets: Vec<DescriptorSets> = Vec::with_capacity(5);
-    for pipeline in &mgs {
+    let mut mg_sets: Vec<DescriptorSets> = Vec::with_capacity(5 + units.len());
+    for pipeline in mgs.iter().chain(&units) {
         let sets = pipeline.sets(4 * depth, "integrate multigrid")?;
         for (l, grid) in grids.iter().enumerate() {
             let [lx, lb, lt] = xbt(l);
@@ -208,7 +221,8 @@ pub(in crate::bake) fn solve(
     }
 
     let sizes = &plan.levels;
-    let cycle = Cycle { mg: &mgs, sets: &mg_sets, sizes, depth };
+    let seams = |axis: usize, n: u32| u32::from(plan.wraps[axis] == crate::vocab::Wrap::Repeat && n > 1) << axis;
+    let cycle = Cycle { mg: &mgs, units: &units, sets: &mg_sets, sizes, depth, seams: seams(0, w) | seams(1, h) };
     let grad_push = grad::Push { width: w, height: h, wrap_u: wrap_id(plan.wraps[0]), wrap_v: wrap_id(plan.wraps[1]) }.words();
     let grid_groups = [w.div_ceil(8), h.div_ceil(8), 1];
     let vec_push = |alpha: f64, beta: f64, mean: f64| {
@@ -305,19 +319,28 @@ fn wrap_id(wrap: crate::vocab::Wrap) -> u32 {
     }
 }
 
-/// The V-cycle's pipelines, their sets and the levels' sizes.
+/// The V-cycle's pipelines (each mode's, then the finest level's unit-weight JACOBI0, JACOBI
+/// and RESIDUAL where the map has no mask), their sets, the levels' sizes and the finest
+/// level's seams.
 struct Cycle<'a> {
     mg: &'a [&'a ComputePipeline],
+    units: &'a [&'a ComputePipeline],
     sets: &'a [DescriptorSets],
     sizes: &'a [(u32, u32)],
     depth: usize,
+    seams: u32,
 }
 
 impl Cycle<'_> {
     fn step(&self, rec: &Recording<'_>, mode: usize, kind: usize, l: usize, other: (u32, u32), factor: f32) {
         let (w, h) = self.sizes[l];
-        let push = mg::Push { width: w, height: h, other_width: other.0, other_height: other.1, factor }.words();
-        rec.dispatch_at(self.mg[mode], &self.sets[mode], kind * self.depth + l, &push, [w.div_ceil(8), h.div_ceil(8), 1]);
+        let push = mg::Push { width: w, height: h, other_width: other.0, other_height: other.1, factor, seams: self.seams }.words();
+        // The unit pipelines' sets follow the modes' (JACOBI0, JACOBI, RESIDUAL are modes 0–2).
+        let (pipeline, sets) = match self.units.get(mode).filter(|_| l == 0 && mode <= RESIDUAL) {
+            Some(unit) => (*unit, &self.sets[self.mg.len() + mode]),
+            None => (self.mg[mode], &self.sets[mode]),
+        };
+        rec.dispatch_at(pipeline, sets, kind * self.depth + l, &push, [w.div_ceil(8), h.div_ceil(8), 1]);
         rec.barrier();
     }
 
