@@ -30,17 +30,19 @@ pub struct SolvePlan {
     pub wraps: [Wrap; 2],
     /// The multigrid levels' sizes, finest first.
     pub levels: Vec<(u32, u32)>,
-    /// Every buffer the run allocates, in the order it takes them: the [`FIELDS`], then
-    /// [`COARSE`] for each coarser level. (The edge gathers and the sums, the size of the edge
+    /// Whether a mask limits the solve.
+    pub masked: bool,
+    /// Every buffer the run allocates, in the order it takes them: the [`FIELDS`], the
+    /// [`MASK_WEIGHTS`] of a masked solve, then [`COARSE`] for each coarser level. (The edge gathers and the sums, the size of the edge
     /// band and of a few workgroups, come on top.)
     pub buffers: Vec<SolveBuffer>,
 }
 
-/// The whole-map fields a solve holds at once: the two targets, which terms each texel has,
+/// The whole-map fields every solve holds at once: the two targets, which terms each texel has,
 /// the four channels, the solution, the residual, the direction, A·p (which doubles as the
-/// finest level's scratch in the preconditioner, after the update has read it), the
-/// preconditioned residual, and the finest level's two weight fields.
-pub const FIELDS: [(&str, MemoryUse); 14] = [
+/// finest level's scratch in the preconditioner, after the update has read it) and the
+/// preconditioned residual.
+pub const FIELDS: [(&str, MemoryUse); 12] = [
     ("integrate target x", MemoryUse::Upload),
     ("integrate target y", MemoryUse::Upload),
     ("integrate terms", MemoryUse::Upload),
@@ -53,9 +55,12 @@ pub const FIELDS: [(&str, MemoryUse); 14] = [
     ("integrate direction", MemoryUse::Device),
     ("integrate A·direction", MemoryUse::Device),
     ("integrate preconditioned", MemoryUse::Device),
-    ("integrate weights right", MemoryUse::Upload),
-    ("integrate weights down", MemoryUse::Upload),
 ];
+
+/// The finest level's two weight fields, which only a masked solve holds (without a mask the
+/// weights follow from the position: `glsl/integrate_mg.comp`'s UNIT).
+pub const MASK_WEIGHTS: [(&str, MemoryUse); 2] =
+    [("integrate weights right", MemoryUse::Upload), ("integrate weights down", MemoryUse::Upload)];
 
 /// Each coarser level's buffers: its two weight fields, its solution, right side and scratch.
 pub const COARSE: [(&str, MemoryUse); 5] = [
@@ -69,11 +74,13 @@ pub const COARSE: [(&str, MemoryUse); 5] = [
 impl SolvePlan {
     /// Plans the solve of a `width` × `height` map, refusing (one line naming the limit and
     /// the size) what one storage buffer or the device's memory cannot hold.
-    pub fn new(width: u32, height: u32, kernel: Kernel, wraps: [Wrap; 2], limits: &DeviceLimits) -> Result<Self> {
+    pub fn new(width: u32, height: u32, kernel: Kernel, wraps: [Wrap; 2], masked: bool, limits: &DeviceLimits) -> Result<Self> {
         let levels = levels::sizes(width, height);
         let field = width as u64 * height as u64 * 4;
         let buffer = |&(name, usage): &(&'static str, MemoryUse), bytes| SolveBuffer { name, bytes, usage };
-        let mut buffers: Vec<SolveBuffer> = FIELDS.iter().map(|f| buffer(f, field)).collect();
+        let weights = if masked { &MASK_WEIGHTS[..] } else { &[] };
+        let mut buffers: Vec<SolveBuffer> = FIELDS.iter().chain(weights).map(|f| buffer(f, field)).collect();
+        let fields = buffers.len();
         for &(w, h) in &levels[1..] {
             buffers.extend(COARSE.iter().map(|c| buffer(c, w as u64 * h as u64 * 4)));
         }
@@ -83,7 +90,7 @@ impl SolvePlan {
         if field > range {
             return Err(too_large(format!(
                 "what height from normals holds on this device: each of its {} whole-map fields is one storage buffer of at most {range} bytes (maxStorageBufferRange), {} texels",
-                FIELDS.len(),
+                fields,
                 range / 4
             )));
         }
@@ -93,7 +100,7 @@ impl SolvePlan {
                 limits.memory_budget
             )));
         }
-        Ok(Self { width, height, kernel, wraps, levels, buffers })
+        Ok(Self { width, height, kernel, wraps, levels, masked, buffers })
     }
 
     /// Bytes of device memory the solve holds.

@@ -133,16 +133,17 @@ pub(in crate::bake) fn solve(
     let chans = [next()?, next()?, next()?, next()?];
     let mut x = next()?;
     let (r, p, q, z) = (next()?, next()?, next()?, next()?);
+    // A level's weights (the finest level's only with a mask) and, below the finest, its
+    // solution, right side and scratch.
     struct Grid {
-        wr: Buffer,
-        wd: Buffer,
+        weights: Option<[Buffer; 2]>,
         coarse: Option<[Buffer; 3]>,
     }
     let mut grids = Vec::with_capacity(depth);
-    grids.push(Grid { wr: next()?, wd: next()?, coarse: None });
+    grids.push(Grid { weights: if plan.masked { Some([next()?, next()?]) } else { None }, coarse: None });
     for _ in 1..depth {
-        let (wr, wd) = (next()?, next()?);
-        grids.push(Grid { wr, wd, coarse: Some([next()?, next()?, next()?]) });
+        let weights = Some([next()?, next()?]);
+        grids.push(Grid { weights, coarse: Some([next()?, next()?, next()?]) });
     }
     let (mut edges, mut sums) = (next()?, next()?);
     drop(take);
@@ -163,10 +164,10 @@ pub(in crate::bake) fn solve(
     x.as_f32_mut().fill(0.0);
     x.flush()?;
     for (grid, level) in grids.iter_mut().zip(&hierarchy) {
-        grid.wr.as_f32_mut().copy_from_slice(&level.wr);
-        grid.wr.flush()?;
-        grid.wd.as_f32_mut().copy_from_slice(&level.wd);
-        grid.wd.flush()?;
+        for (buffer, values) in grid.weights.iter_mut().flatten().zip([&level.wr, &level.wd]) {
+            buffer.as_f32_mut().copy_from_slice(values);
+            buffer.flush()?;
+        }
     }
 
     let mut grads = Vec::with_capacity(grad_keys.len());
@@ -203,7 +204,8 @@ pub(in crate::bake) fn solve(
         let sets = pipeline.sets(4 * depth, "integrate multigrid")?;
         for (l, grid) in grids.iter().enumerate() {
             let [lx, lb, lt] = xbt(l);
-            let (wr, wd) = (&grid.wr, &grid.wd);
+            // The unit-weight pipelines never read the finest level's weights: any buffer binds.
+            let [wr, wd] = grid.weights.as_ref().map_or([&r, &r], |[a, b]| [a, b]);
             let finer = if l > 0 { xbt(l - 1)[2] } else { lt };
             let coarser = if l + 1 < depth { xbt(l + 1)[0] } else { lx };
             sets.bind(FORWARD * depth + l, &[lx, lb, lt, wr, wd, lt]);
