@@ -12,7 +12,7 @@
 //! its `residual` and `json`). Every one of them is a template: `{stem}` is the input's file
 //! stem.
 
-use super::templates::{expand, height_outputs, height_templates, templates, written};
+use super::templates::{expand, height_outputs, height_templates, templates, written, Table};
 use crate::error::{Error, Result};
 use crate::io::Content;
 use crate::job::{
@@ -22,8 +22,6 @@ use serde::Deserialize;
 use std::collections::{BTreeMap, HashMap, HashSet};
 use std::path::{Path, PathBuf};
 use toml::{Spanned, Value};
-
-pub(super) type Table = BTreeMap<String, Spanned<Value>>;
 
 /// The folder under an output root where the up-to-date stamps live (never an input).
 pub const CACHE_DIR: &str = ".bumpbake-cache";

@@ -2,11 +2,15 @@
 //! defaults (a bake's normal maps, derivatives, preview and roughness; a height job's heights),
 //! and `{stem}` expanded into a path that stays under the output root.
 
-use super::scene::Table;
 use crate::error::{Error, Result};
 use crate::io::{Content, Output};
 use crate::job::Origin;
+use std::collections::BTreeMap;
 use std::path::{Component, Path, PathBuf};
+use toml::{Spanned, Value};
+
+/// A TOML table with each value's place in the file.
+pub(super) type Table = BTreeMap<String, Spanned<Value>>;
 
 /// The height files `outputs` can list (a height job's: its input is a normal map), with their
 /// template keys and default templates.
