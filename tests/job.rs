@@ -370,3 +370,20 @@ fn a_scene_height_job_writes_what_height_writes_and_is_skipped_when_up_to_date()
     common::write_gray16(&dir.join("n_mask.png"), w, h, &vec![65535; (w * h) as usize]);
     assert_eq!(batch(), "baked", "a changed mask");
 }
+
+#[test]
+fn a_height_job_whose_input_is_no_normal_map_fails_before_the_device_opens() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    common::write_gray16(&dir.join("gray.png"), 8, 8, &[1000; 64]);
+    write(dir, "s.toml", "[[job]]\ninput = \"gray.png\"\noutputs = [\"height_exr\"]\n");
+    let Some(mut cmd) = common::cli() else { return };
+    let out = cmd.args(["batch", "s.toml", "-q", "--json", "report.json"]).current_dir(dir).output().unwrap();
+    assert_eq!(out.status.code(), Some(1), "{}", String::from_utf8_lossy(&out.stderr));
+    let report: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("report.json")).unwrap()).unwrap();
+    let job = &report["jobs"][0];
+    assert_eq!(job["status"], "failed");
+    assert!(job["error"].as_str().unwrap().contains("is not a normal map"), "{job}");
+    assert!(report["device"].is_null(), "no device is opened for a job that cannot run: {report}");
+    assert!(!dir.join("gray_h.exr").exists());
+}

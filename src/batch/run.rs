@@ -7,7 +7,7 @@ use super::scene::{Scene, SceneJob, Task};
 use super::shards::Shard;
 use crate::bake::{Baker, BakerOptions};
 use crate::error::{Error, Result};
-use crate::job::{bake_job, open, run_height, BakedJob, HeightJob, Job, JobPlan, Opened};
+use crate::job::{bake_job, open, read_height_input, solve_height, BakedJob, HeightJob, Job, JobPlan, Opened};
 use std::collections::BTreeSet;
 use std::path::Path;
 use std::sync::mpsc;
@@ -137,7 +137,7 @@ pub fn run(scene: &Scene, options: &BatchOptions, progress: &mut dyn FnMut(&JobR
             emit(report(p.sj, None, Status::Baked, format!("would integrate: {}", p.reason)), &mut done);
         }
     } else if !pending.is_empty() || !heights.is_empty() {
-        // The device opens when the first input has opened: a batch whose only pending bakes
+        // The device opens when the first input has opened: a batch whose only pending jobs
         // fail to decode does no GPU work at all.
         let mut baker: Option<Baker> = None;
         bake_all(&mut baker, &options.baker, &scene.output_root, pending, &mut |r| emit(r, &mut done))?;
@@ -249,8 +249,9 @@ fn bake_all<'a>(
     Ok(())
 }
 
-/// Runs the height jobs in order on the device (opened by the first, where no bake opened it),
-/// each read, solved and written whole, then recorded in the cache.
+/// Runs the height jobs in order: each input read and checked first, then the device (opened by
+/// the first input that reads, where no bake opened it) solves it, and the files are written and
+/// recorded in the cache.
 fn integrate_all(
     baker_slot: &mut Option<Baker>,
     options: &BakerOptions,
@@ -260,13 +261,22 @@ fn integrate_all(
 ) -> Result<()> {
     let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
     for p in pending {
+        let t = Instant::now();
+        let input = match read_height_input(p.job) {
+            Ok(input) => input,
+            Err(e) => {
+                emit(JobReport { decode_ms: ms(t.elapsed()), ..failed(p.sj, None, &p.reason, e) });
+                continue;
+            }
+        };
         if baker_slot.is_none() {
             *baker_slot = Some(Baker::new(options)?);
         }
         let Some(baker) = baker_slot.as_mut() else { break };
+        let decode = input.decode;
         let t = Instant::now();
         let result = prepare_dirs(root, p.sj)
-            .and_then(|()| run_height(baker, p.job))
+            .and_then(|()| solve_height(baker, p.job, input))
             .and_then(|run| cache::record(root, p.sj, &p.input_fp, &p.key).map(|()| run));
         let wall = t.elapsed();
         emit(match result {
@@ -279,15 +289,15 @@ fn integrate_all(
                     warnings.push(format!("{} texel(s) had n_z < 1/1024, raised to 1/1024", run.clamped));
                 }
                 JobReport {
-                    decode_ms: ms(run.decode),
-                    bake_ms: ms(wall.saturating_sub(run.decode + run.encode)),
+                    decode_ms: ms(decode),
+                    bake_ms: ms(wall.saturating_sub(run.encode)),
                     gpu_ms: run.heights.gpu.map(ms),
                     encode_ms: ms(run.encode),
                     warnings,
                     ..report(p.sj, None, Status::Baked, p.reason.clone())
                 }
             }
-            Err(e) => JobReport { bake_ms: ms(wall), ..failed(p.sj, None, &p.reason, e) },
+            Err(e) => JobReport { decode_ms: ms(decode), bake_ms: ms(wall), ..failed(p.sj, None, &p.reason, e) },
         });
     }
     Ok(())

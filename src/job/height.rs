@@ -269,10 +269,31 @@ impl HeightRun {
     }
 }
 
-/// Reads `job`'s normal map (and mask), solves for the heights on `baker`'s device, bakes them
-/// back for the residual, and writes every file, each atomically and only after everything was
-/// computed.
-pub fn run_height(baker: &mut Baker, job: &HeightJob) -> Result<HeightRun> {
+/// A height job's input, read and checked: the normals (green flipped to up, non-finite texels
+/// replaced where the job allows it), the mask, and what reading them found.
+#[derive(Debug, Clone)]
+pub struct HeightInput {
+    /// Columns.
+    pub width: u32,
+    /// Rows.
+    pub height: u32,
+    /// The normals, row-major, green up.
+    pub normals: Vec<[f32; 3]>,
+    /// Inside the mask, per texel.
+    pub mask: Option<Vec<bool>>,
+    /// The normal map's sample depth.
+    pub depth: SampleDepth,
+    /// Texels whose n_z is below the layers' floor.
+    pub clamped: usize,
+    /// Non-finite texels replaced by the flat normal.
+    pub replaced: usize,
+    /// Reading the normal map and the mask.
+    pub decode: Duration,
+}
+
+/// Reads and checks `job`'s normal map and mask, with no device: a map that is no normal map
+/// fails here.
+pub fn read_height_input(job: &HeightJob) -> Result<HeightInput> {
     let t = Instant::now();
     let (map, depth) = io::load_normal_map(&job.input)?;
     let (w, h) = (map.width, map.height);
@@ -302,8 +323,20 @@ pub fn run_height(baker: &mut Baker, job: &HeightJob) -> Result<HeightRun> {
         None => None,
         Some(path) => Some(io::load_mask(path, w, h, "the normal map's")?.iter().map(|&v| v > 0.5).collect::<Vec<bool>>()),
     };
-    let decode = t.elapsed();
+    Ok(HeightInput { width: w, height: h, normals, mask, depth, clamped, replaced, decode: t.elapsed() })
+}
 
+/// Reads `job`'s normal map (and mask), solves for the heights on `baker`'s device, bakes them
+/// back for the residual, and writes every file, each atomically and only after everything was
+/// computed.
+pub fn run_height(baker: &mut Baker, job: &HeightJob) -> Result<HeightRun> {
+    let input = read_height_input(job)?;
+    solve_height(baker, job, input)
+}
+
+/// [`run_height`] on an input [`read_height_input`] read.
+pub fn solve_height(baker: &mut Baker, job: &HeightJob, input: HeightInput) -> Result<HeightRun> {
+    let HeightInput { width: w, height: h, normals, mask, depth, clamped, replaced, decode } = input;
     let slopes: Vec<[f32; 2]> = normals.iter().map(|&n| normal_slopes(n)).collect();
     let mut request = HeightRequest::new(w, h, &slopes, job.kernel, job.scale, job.wraps);
     request.mask = mask.as_deref();

@@ -26,7 +26,9 @@ pub mod table;
 
 #[cfg(feature = "cli")]
 pub use height::height_command;
-pub use height::{resolve_height, run_height, HeightFormat, HeightJob, HeightRun, HeightSpec};
+pub use height::{
+    read_height_input, resolve_height, run_height, solve_height, HeightFormat, HeightInput, HeightJob, HeightRun, HeightSpec,
+};
 pub use key::{canonical, height_canonical, height_key, job_key};
 pub use layer_spec::{parse_layer, LayerSpec};
 pub use layers::{load_layers, JobLayer};
