@@ -280,23 +280,14 @@ fn integrate_all(
             .and_then(|run| cache::record(root, p.sj, &p.input_fp, &p.key).map(|()| run));
         let wall = t.elapsed();
         emit(match result {
-            Ok(run) => {
-                let mut warnings = Vec::new();
-                if run.replaced > 0 {
-                    warnings.push(format!("replaced {} non-finite texel(s) with the flat normal", run.replaced));
-                }
-                if run.clamped > 0 {
-                    warnings.push(format!("{} texel(s) had n_z < 1/1024, raised to 1/1024", run.clamped));
-                }
-                JobReport {
-                    decode_ms: ms(decode),
-                    bake_ms: ms(wall.saturating_sub(run.encode)),
-                    gpu_ms: run.heights.gpu.map(ms),
-                    encode_ms: ms(run.encode),
-                    warnings,
-                    ..report(p.sj, None, Status::Baked, p.reason.clone())
-                }
-            }
+            Ok(run) => JobReport {
+                decode_ms: ms(decode),
+                bake_ms: ms(wall.saturating_sub(run.encode)),
+                gpu_ms: run.heights.gpu.map(ms),
+                encode_ms: ms(run.encode),
+                warnings: run.warnings(),
+                ..report(p.sj, None, Status::Baked, p.reason.clone())
+            },
             Err(e) => JobReport { decode_ms: ms(decode), bake_ms: ms(wall), ..failed(p.sj, None, &p.reason, e) },
         });
     }

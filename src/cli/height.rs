@@ -50,15 +50,8 @@ pub fn run(args: HeightArgs) -> Result<(), Error> {
             );
         }
     }
-    if run.replaced > 0 {
-        eprintln!("bumpbake: warning: {}: replaced {} non-finite texel(s) with the flat normal", job.input.display(), run.replaced);
-    }
-    if run.clamped > 0 {
-        eprintln!(
-            "bumpbake: warning: {}: {} texel(s) point along the surface or into it (n_z < 1/1024); their n_z was raised to 1/1024",
-            job.input.display(),
-            run.clamped
-        );
+    for warning in run.warnings() {
+        eprintln!("bumpbake: warning: {}: {warning}", job.input.display());
     }
     if args.timings {
         let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;

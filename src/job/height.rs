@@ -242,6 +242,21 @@ pub struct HeightRun {
 }
 
 impl HeightRun {
+    /// What the run warns of, one line each (without the file): texels replaced and n_z raised.
+    pub fn warnings(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        if self.replaced > 0 {
+            out.push(format!("replaced {} non-finite texel(s) with the flat normal", self.replaced));
+        }
+        if self.clamped > 0 {
+            out.push(format!(
+                "{} texel(s) point along the surface or into it (n_z < 1/1024); their n_z was raised to 1/1024",
+                self.clamped
+            ));
+        }
+        out
+    }
+
     /// The JSON report of `job`'s run.
     pub fn json(&self, job: &HeightJob) -> serde_json::Value {
         let h = &self.heights;
