@@ -78,6 +78,9 @@ pub(in crate::bake) fn solve(
     if targets.iter().any(|t| t.len() != n) {
         return Err(Error::Internal(format!("the targets of a {w}x{h} solve have {} and {} texels", targets[0].len(), targets[1].len())));
     }
+    if mask.is_some() != plan.masked {
+        return Err(Error::Internal("a solve's mask disagrees with its plan".into()));
+    }
     let lambda = crate::math::integrate::regularization(plan.kernel);
     let mut grad_spec = vec![
         (grad::KERNEL, plan.kernel as u32),
@@ -102,13 +105,11 @@ pub(in crate::bake) fn solve(
     let vec_keys = keys(Shader::IntegrateVec, vector::MODE, 4)?;
     // Without a mask the finest level's sweeps and residual take their unit weights from the
     // position (integrate_mg.comp's UNIT).
-    let unit_keys = match mask {
-        Some(_) => Vec::new(),
-        None => [JACOBI0, JACOBI, RESIDUAL]
-            .iter()
-            .map(|&m| gpu.passes.ensure(&gpu.ctx, Shader::IntegrateMg, &[(mg::MODE, m as u32), (mg::UNIT, 1)]))
-            .collect::<Result<Vec<_>>>()?,
-    };
+    let unit_modes: &[usize] = if plan.masked { &[] } else { &[JACOBI0, JACOBI, RESIDUAL] };
+    let unit_keys = unit_modes
+        .iter()
+        .map(|&m| gpu.passes.ensure(&gpu.ctx, Shader::IntegrateMg, &[(mg::MODE, m as u32), (mg::UNIT, 1)]))
+        .collect::<Result<Vec<_>>>()?;
 
     let hierarchy = levels::hierarchy(w, h, plan.wraps, mask);
     let depth = hierarchy.len();
