@@ -23,7 +23,7 @@ pub use error::{Error, Result};
 pub use vk::device::list_devices;
 pub use vk::{DeviceInfo, DeviceLimits, DeviceType, MemoryPath};
 pub use vocab::{
-    BakeSettings, Blend, Derivatives, Green, HeightField, Kernel, LayerKind, LayerSettings, MipNormals, NormalMap, Outputs, SampleDepth,
+    BakeSettings, Blend, Derivatives, GrayMap, Green, HeightField, Kernel, LayerKind, LayerSettings, MipNormals, NormalMap, Outputs, SampleDepth,
     Scale, Surface, UvTransform, Wrap,
 };
 

@@ -17,6 +17,9 @@ use crate::bake::options::BakerOptions;
 use crate::bake::pipelines::Shape;
 use crate::bake::plan::BakePlan;
 use crate::bake::preview::{Preview, Previews};
+use crate::bake::surface_maps::{SurfacePasses, Timed};
+use crate::math::ao::AoSettings;
+use crate::math::curvature::CurvatureSettings;
 use crate::bake::request::Request;
 use crate::error::Result;
 use crate::io::HeightRows;
@@ -237,6 +240,21 @@ impl Baker {
         layers: &[LayerInput],
     ) -> Result<MeshBaked> {
         MeshPasses { gpu: &mut self.gpu }.bake(field, settings, mesh, job, layers)
+    }
+
+    /// The ambient occlusion of `field` baked with `settings` (`bake/surface_maps.rs`;
+    /// `math::ao` has the definition), a tangent-space bake without a texture transform.
+    pub fn ao(&mut self, field: &HeightField, settings: &BakeSettings, s: &AoSettings) -> Result<Timed> {
+        SurfacePasses { gpu: &mut self.gpu }.ao(field, settings, s)
+    }
+
+    /// The mean curvature of the surface whose tangent-space `normals` these are, as a bake with
+    /// `settings` made them (its green, edge rules and texel shape; `math::curvature`).
+    pub fn curvature(&mut self, normals: &NormalMap, settings: &BakeSettings, s: &CurvatureSettings) -> Result<Timed> {
+        crate::bake::surface_maps::check_settings(settings)?;
+        let (_, aspect) = crate::math::ao::geometry(settings);
+        let wraps = crate::math::curvature::wraps(settings);
+        SurfacePasses { gpu: &mut self.gpu }.curvature(normals, settings.green, aspect, wraps, s)
     }
 
     /// Renders a lit preview of `normals` (`bake/preview.rs`; `math::shading` has the model).

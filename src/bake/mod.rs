@@ -13,6 +13,7 @@ pub mod integrate;
 pub mod layers;
 pub mod mesh;
 pub mod mips;
+pub mod surface_maps;
 pub mod options;
 pub mod packing;
 pub mod passes;

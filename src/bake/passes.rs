@@ -32,6 +32,10 @@ pub(super) enum Shader {
     IntegrateMg,
     /// `glsl/integrate_vec.comp`: the conjugate gradients' vector steps and sums.
     IntegrateVec,
+    /// `glsl/ao.comp`: ambient occlusion from the heights.
+    Ao,
+    /// `glsl/curvature.comp`: mean curvature from the normals.
+    Curvature,
     /// `glsl/copy.comp`, the roofline probe's.
     #[cfg_attr(not(feature = "bench"), allow(dead_code))]
     Copy,
@@ -51,6 +55,8 @@ impl Shader {
             Shader::IntegrateGrad => "integrate channels",
             Shader::IntegrateMg => "integrate multigrid",
             Shader::IntegrateVec => "integrate vectors",
+            Shader::Ao => "ao",
+            Shader::Curvature => "curvature",
             Shader::Copy => "copy probe",
         }
     }
@@ -68,13 +74,15 @@ impl Shader {
             Shader::IntegrateGrad => shaders::integrate_grad::SPIRV,
             Shader::IntegrateMg => shaders::integrate_mg::SPIRV,
             Shader::IntegrateVec => shaders::integrate_vec::SPIRV,
+            Shader::Ao => shaders::ao::SPIRV,
+            Shader::Curvature => shaders::curvature::SPIRV,
             Shader::Copy => shaders::copy::SPIRV,
         }
     }
 
     fn bindings(self) -> &'static [u32] {
         match self {
-            Shader::Preview | Shader::Copy => &[0, 1],
+            Shader::Preview | Shader::Copy | Shader::Ao | Shader::Curvature => &[0, 1],
             Shader::MeshRaster | Shader::MeshShade => &[0, 1, 2, 3, 4],
             Shader::MeshPad | Shader::Layer => &[0, 1, 2],
             Shader::Mip | Shader::Encode(_) => &[0, 1, 2, 3],
@@ -98,6 +106,8 @@ impl Shader {
             Shader::IntegrateGrad => shaders::integrate_grad::Push::BYTES,
             Shader::IntegrateMg => shaders::integrate_mg::Push::BYTES,
             Shader::IntegrateVec => shaders::integrate_vec::Push::BYTES,
+            Shader::Ao => shaders::ao::Push::BYTES,
+            Shader::Curvature => shaders::curvature::Push::BYTES,
             Shader::Copy => shaders::copy::Push::BYTES,
         }
     }

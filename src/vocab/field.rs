@@ -138,3 +138,14 @@ pub struct Derivatives {
     /// Row-major (B_u, B_v).
     pub texels: Vec<[f32; 2]>,
 }
+
+/// One value a texel, row-major: an AO or curvature map, in [0, 1].
+#[derive(Debug, Clone, PartialEq)]
+pub struct GrayMap {
+    /// Width in texels.
+    pub width: u32,
+    /// Height in texels.
+    pub height: u32,
+    /// Row-major values.
+    pub texels: Vec<f32>,
+}

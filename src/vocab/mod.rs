@@ -11,7 +11,7 @@ mod number;
 mod settings;
 mod wrap;
 
-pub use field::{Derivatives, HeightField, NonFinite, NormalMap, SampleDepth, MAX_STREAMED_TEXELS, MAX_TEXELS};
+pub use field::{Derivatives, GrayMap, HeightField, NonFinite, NormalMap, SampleDepth, MAX_STREAMED_TEXELS, MAX_TEXELS};
 pub use kernel::Kernel;
 pub use layer::{Blend, LayerKind, LayerSettings, MIN_NZ};
 pub use mips::MipNormals;

@@ -1,0 +1,233 @@
+//! AO and curvature (`math::ao`, `math::curvature`, `bake/surface_maps.rs`): the device's passes
+//! against the f64 references, and the targets of the issue, each printed.
+
+mod common;
+
+use bumpbake::math::ao::{self, AoSettings};
+use bumpbake::math::curvature::{self, CurvatureSettings};
+use bumpbake::{BakeSettings, Baker, GrayMap, HeightField, Kernel, Outputs, SampleDepth, Scale, Wrap};
+
+fn settings(kernel: Kernel, strength: f64, wraps: [Wrap; 2]) -> BakeSettings {
+    BakeSettings { kernel, scale: Scale::strength(strength), wrap_u: wraps[0], wrap_v: wraps[1], ..Default::default() }
+}
+
+/// A rough terrain: a few octaves of value noise, bilinear, in [0, 1].
+fn terrain(w: u32, h: u32, seed: u64) -> HeightField {
+    let mut rng = common::Rng(seed);
+    let octaves: Vec<(u32, Vec<f64>)> = [4u32, 8, 16, 32].iter().map(|&cells| (cells, (0..(cells * cells)).map(|_| rng.next_f64()).collect())).collect();
+    HeightField::from_fn(w, h, SampleDepth::F32, |c, r| {
+        let mut v = 0.0;
+        let mut amp = 0.5;
+        for (cells, grid) in &octaves {
+            let (x, y) = (c as f64 * *cells as f64 / w as f64, r as f64 * *cells as f64 / h as f64);
+            let (x0, y0) = (x.floor() as u32, y.floor() as u32);
+            let (fx, fy) = (x - x0 as f64, y - y0 as f64);
+            let g = |i: u32, j: u32| grid[((j % cells) * cells + (i % cells)) as usize];
+            let top = g(x0, y0) * (1.0 - fx) + g(x0 + 1, y0) * fx;
+            let bottom = g(x0, y0 + 1) * (1.0 - fx) + g(x0 + 1, y0 + 1) * fx;
+            v += amp * (top * (1.0 - fy) + bottom * fy);
+            amp *= 0.5;
+        }
+        v as f32
+    })
+}
+
+fn mean_abs(a: &GrayMap, b: &[f64]) -> f64 {
+    a.texels.iter().zip(b).map(|(x, y)| (*x as f64 - y).abs()).sum::<f64>() / b.len() as f64
+}
+
+fn max_abs(a: &GrayMap, b: &[f64]) -> f64 {
+    a.texels.iter().zip(b).map(|(x, y)| (*x as f64 - y).abs()).fold(0.0, f64::max)
+}
+
+#[test]
+fn ao_of_a_plane_is_exactly_one() {
+    let Some(mut baker) = common::baker() else { return };
+    let flat = HeightField::from_fn(40, 24, SampleDepth::F32, |_, _| 0.37);
+    for wraps in [[Wrap::Clamp; 2], [Wrap::Repeat; 2], [Wrap::Mirror; 2]] {
+        for directions in [1, 4, 16] {
+            let s = settings(Kernel::Sobel, 8.0, wraps);
+            let got = baker.ao(&flat, &s, &AoSettings { radius: 12.0, directions }).expect("ao").map;
+            assert!(got.texels.iter().all(|&v| v == 1.0), "{wraps:?} D={directions}: {:?}", got.texels.iter().find(|&&v| v != 1.0));
+        }
+    }
+    eprintln!("AO of a plane: every texel exactly 1");
+    // A tilted plane sees its whole hemisphere too; only the azimuth quadrature is left.
+    let tilted = HeightField::from_fn(48, 48, SampleDepth::F32, |c, r| 0.01 * c as f32 + 0.02 * r as f32);
+    let got = baker.ao(&tilted, &settings(Kernel::Sobel, 10.0, [Wrap::Clamp; 2]), &AoSettings { radius: 8.0, directions: 16 }).expect("ao").map;
+    // Away from the clamped edges, whose flat extension occludes nothing but does bend the slope.
+    let worst = (10..38).flat_map(|r| (10..38).map(move |c| (r, c))).map(|(r, c)| (1.0 - got.texels[r * 48 + c]).abs()).fold(0.0f32, f32::max);
+    eprintln!("AO of a plane tilted 63°/76° from the map's axes, D = 16: |1 − AO| ≤ {worst:.2e}");
+    assert!(worst < 1e-4, "{worst}");
+    common::assert_no_validation_messages(&baker);
+}
+
+#[test]
+fn ao_matches_the_f64_horizon_march_with_the_same_directions() {
+    let Some(mut baker) = common::baker() else { return };
+    let mut worst_mean = 0.0f64;
+    for (w, h) in [(32, 24), (17, 9)] {
+        for kernel in [Kernel::Sobel, Kernel::Forward, Kernel::Central4] {
+            for wraps in [[Wrap::Clamp; 2], [Wrap::Repeat; 2], [Wrap::Mirror, Wrap::Repeat]] {
+                for (directions, radius) in [(4, 6.0), (7, 10.5), (16, 3.0)] {
+                    let field = terrain(w, h, w as u64 * 7 + kernel as u64);
+                    let s = settings(kernel, 12.0, wraps);
+                    let a = AoSettings { radius, directions };
+                    let got = baker.ao(&field, &s, &a).expect("ao").map;
+                    let want = ao::reference(&field, &s, &a);
+                    let (mean, max) = (mean_abs(&got, &want), max_abs(&got, &want));
+                    worst_mean = worst_mean.max(mean);
+                    assert!(mean <= 0.002 && max < 0.01, "{w}x{h} {kernel} {wraps:?} D={directions} R={radius}: mean {mean:.2e}, max {max:.2e}");
+                }
+            }
+        }
+    }
+    eprintln!("AO on the device against the f64 horizon march, same D: worst mean abs {worst_mean:.2e} (target ≤ 0.002)");
+    common::assert_no_validation_messages(&baker);
+}
+
+#[test]
+fn ao_with_16_directions_is_within_002_of_256() {
+    let Some(mut baker) = common::baker() else { return };
+    let field = terrain(96, 96, 5);
+    let s = settings(Kernel::Sobel, 96.0, [Wrap::Repeat; 2]);
+    let many = baker.ao(&field, &s, &AoSettings { radius: 16.0, directions: 256 }).expect("ao").map;
+    let many: Vec<f64> = many.texels.iter().map(|&v| v as f64).collect();
+    let mean_ao = many.iter().sum::<f64>() / many.len() as f64;
+    for directions in [4, 8, 16, 32, 64] {
+        let got = baker.ao(&field, &s, &AoSettings { radius: 16.0, directions }).expect("ao").map;
+        let err = mean_abs(&got, &many);
+        eprintln!("AO, D = {directions:>2} against D = 256 (mean AO {mean_ao:.3}): mean abs {err:.4}");
+        if directions == 16 {
+            assert!(err <= 0.02, "{err}");
+        }
+    }
+    common::assert_no_validation_messages(&baker);
+}
+
+#[test]
+fn ao_of_a_repeat_map_tiles() {
+    let Some(mut baker) = common::baker() else { return };
+    let (w, h) = (24u32, 20u32);
+    let tile = terrain(w, h, 11);
+    let tiled = HeightField::from_fn(2 * w, 2 * h, SampleDepth::F32, |c, r| tile.at(c % w, r % h));
+    let s = settings(Kernel::Sobel, 16.0, [Wrap::Repeat; 2]);
+    let a = AoSettings { radius: 30.0, directions: 8 };
+    let one = baker.ao(&tile, &s, &a).expect("ao").map;
+    let four = baker.ao(&tiled, &s, &a).expect("ao").map;
+    let mut worst = 0.0f32;
+    for r in 0..2 * h {
+        for c in 0..2 * w {
+            worst = worst.max((four.texels[(r * 2 * w + c) as usize] - one.texels[((r % h) * w + c % w) as usize]).abs());
+        }
+    }
+    eprintln!("AO of a repeat map against the same map tiled 2×2: max difference {worst:.2e}");
+    assert!(worst < 1e-4, "{worst}");
+    common::assert_no_validation_messages(&baker);
+}
+
+/// The bake's float normals of `field`, and their curvature on the device.
+fn curvature_of(baker: &mut Baker, field: &HeightField, s: &BakeSettings, r0: f64) -> GrayMap {
+    let normals = baker.bake(field, s, Outputs::NORMALS).expect("bake").normals().expect("normals").clone();
+    baker.curvature(&normals, s, &CurvatureSettings { radius: r0 }).expect("curvature").map
+}
+
+#[test]
+fn curvature_matches_the_f64_reference() {
+    let Some(mut baker) = common::baker() else { return };
+    let mut worst = 0.0f64;
+    for kernel in [Kernel::Sobel, Kernel::Scharr, Kernel::Smooth5] {
+        for wraps in [[Wrap::Clamp; 2], [Wrap::Repeat; 2], [Wrap::Mirror, Wrap::Clamp]] {
+            for green in [bumpbake::Green::Up, bumpbake::Green::Down] {
+                let field = terrain(30, 22, 3 + kernel as u64);
+                let s = BakeSettings { green, ..settings(kernel, 6.0, wraps) };
+                let got = curvature_of(&mut baker, &field, &s, 8.0);
+                let up = BakeSettings { green: bumpbake::Green::Up, ..s };
+                let normals = bumpbake::math::reference::bake(&field, &up).normals;
+                let want: Vec<f64> =
+                    curvature::from_normals(&normals, 30, 22, 1.0, curvature::wraps(&s)).iter().map(|&k| curvature::encode(k, 8.0)).collect();
+                let max = max_abs(&got, &want);
+                worst = worst.max(max);
+                assert!(max < 1e-5, "{kernel} {wraps:?} {green:?}: max {max:.2e}");
+            }
+        }
+    }
+    eprintln!("curvature on the device against the f64 reference: max abs {worst:.2e}");
+    common::assert_no_validation_messages(&baker);
+}
+
+/// The exact mean curvature κ = −½ ∇·(∇z/√(1+|∇z|²)) of z from its derivatives in columns and
+/// rows (the formula is the same with Y up: each term has an even number of row derivatives).
+fn exact_kappa(zx: f64, zy: f64, zxx: f64, zyy: f64, zxy: f64) -> f64 {
+    let g = 1.0 + zx * zx + zy * zy;
+    -((1.0 + zy * zy) * zxx - 2.0 * zx * zy * zxy + (1.0 + zx * zx) * zyy) / (2.0 * g.powf(1.5))
+}
+
+#[test]
+fn curvature_of_a_closed_form_surface_is_within_001_of_exact() {
+    let Some(mut baker) = common::baker() else { return };
+    let (w, h) = (128u32, 128u32);
+    // z = Σ a sin(2π(k·x)/n + p), periodic on the map, in texels (strength 1).
+    let waves = [(12.0, 1.0, 0.0, 0.3), (6.0, 0.0, 2.0, 1.1), (2.0, 2.0, 3.0, 2.0)];
+    let z = |c: f64, r: f64| -> [f64; 6] {
+        let mut d = [0.0; 6];
+        for (a, kx, ky, p) in waves {
+            let (wx, wy) = (2.0 * std::f64::consts::PI * kx / w as f64, 2.0 * std::f64::consts::PI * ky / h as f64);
+            let t = wx * c + wy * r + p;
+            let (s, co) = t.sin_cos();
+            d[0] += a * s;
+            d[1] += a * wx * co;
+            d[2] += a * wy * co;
+            d[3] -= a * wx * wx * s;
+            d[4] -= a * wy * wy * s;
+            d[5] -= a * wx * wy * s;
+        }
+        d
+    };
+    let field = HeightField::from_fn(w, h, SampleDepth::F32, |c, r| z(c as f64, r as f64)[0] as f32);
+    let r0 = 8.0;
+    let mut errors = Vec::new();
+    for kernel in [Kernel::Sobel, Kernel::Central4, Kernel::Smooth5] {
+        let got = curvature_of(&mut baker, &field, &settings(kernel, 1.0, [Wrap::Repeat; 2]), r0);
+        let mut sum = 0.0;
+        let mut peak = 0.0f64;
+        for r in 0..h {
+            for c in 0..w {
+                let d = z(c as f64, r as f64);
+                let exact = exact_kappa(d[1], d[2], d[3], d[4], d[5]) * r0;
+                let measured = 2.0 * (got.texels[(r * w + c) as usize] as f64 - 0.5);
+                sum += (measured - exact).abs();
+                peak = peak.max(exact.abs());
+            }
+        }
+        let mean = sum / (w * h) as f64;
+        eprintln!("curvature of sums of sinusoids, {kernel}: mean abs error in κ·r₀ {mean:.4} (|κ·r₀| up to {peak:.2})");
+        errors.push((kernel, mean));
+        assert!(peak < 1.0, "the surface must not clamp: {peak}");
+    }
+    for (kernel, mean) in errors {
+        assert!(mean <= 0.01, "{kernel}: {mean}");
+    }
+    common::assert_no_validation_messages(&baker);
+}
+
+#[test]
+fn curvature_of_a_sphere_cap_of_radius_r0_reads_one() {
+    let Some(mut baker) = common::baker() else { return };
+    let (n, radius) = (33u32, 8.0f64);
+    let centre = 16.0;
+    let cap = HeightField::from_fn(n, n, SampleDepth::F32, |c, r| {
+        let d2 = (c as f64 - centre).powi(2) + (r as f64 - centre).powi(2);
+        (radius * radius - d2).max(0.0).sqrt() as f32
+    });
+    let s = settings(Kernel::Sobel, 1.0, [Wrap::Clamp; 2]);
+    let top = (16 * n + 16) as usize;
+    let default = curvature_of(&mut baker, &cap, &s, curvature::DEFAULT_RADIUS).texels[top];
+    // With r₀ = 4 the cap reads 0.75 unclamped, which shows the value itself: κ·8 = 4 (v − ½).
+    let half = curvature_of(&mut baker, &cap, &s, 4.0).texels[top];
+    let kappa_r0 = 4.0 * (half as f64 - 0.5);
+    eprintln!("curvature at the top of a sphere cap of radius 8 texels: {default} with the default r₀ = 8 (κ·8 = {kappa_r0:.4} unclamped)");
+    assert!((default as f64 - 1.0).abs() <= 0.02, "{default}");
+    assert!((kappa_r0 - 1.0).abs() <= 0.04, "{kappa_r0}");
+    common::assert_no_validation_messages(&baker);
+}
