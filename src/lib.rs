@@ -23,8 +23,8 @@ pub use error::{Error, Result};
 pub use vk::device::list_devices;
 pub use vk::{DeviceInfo, DeviceLimits, DeviceType, MemoryPath};
 pub use vocab::{
-    BakeSettings, Blend, Derivatives, GrayMap, Green, HeightField, Kernel, LayerKind, LayerSettings, MipNormals, NormalMap, Outputs, SampleDepth,
-    Scale, Surface, UvTransform, Wrap,
+    BakeSettings, Blend, Derivatives, GrayMap, Green, HeightField, Kernel, LayerKind, LayerSettings, MipNormals, NormalMap, Outputs,
+    SampleDepth, Scale, Surface, UvTransform, Wrap,
 };
 
 /// `docs/library.md`'s examples, compiled by `cargo test` so the page cannot drift from the API.

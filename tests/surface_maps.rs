@@ -14,7 +14,8 @@ fn settings(kernel: Kernel, strength: f64, wraps: [Wrap; 2]) -> BakeSettings {
 /// A rough terrain: a few octaves of value noise, bilinear, in [0, 1].
 fn terrain(w: u32, h: u32, seed: u64) -> HeightField {
     let mut rng = common::Rng(seed);
-    let octaves: Vec<(u32, Vec<f64>)> = [4u32, 8, 16, 32].iter().map(|&cells| (cells, (0..(cells * cells)).map(|_| rng.next_f64()).collect())).collect();
+    let octaves: Vec<(u32, Vec<f64>)> =
+        [4u32, 8, 16, 32].iter().map(|&cells| (cells, (0..(cells * cells)).map(|_| rng.next_f64()).collect())).collect();
     HeightField::from_fn(w, h, SampleDepth::F32, |c, r| {
         let mut v = 0.0;
         let mut amp = 0.5;
@@ -54,9 +55,11 @@ fn ao_of_a_plane_is_exactly_one() {
     eprintln!("AO of a plane: every texel exactly 1");
     // A tilted plane sees its whole hemisphere too; only the azimuth quadrature is left.
     let tilted = HeightField::from_fn(48, 48, SampleDepth::F32, |c, r| 0.01 * c as f32 + 0.02 * r as f32);
-    let got = baker.ao(&tilted, &settings(Kernel::Sobel, 10.0, [Wrap::Clamp; 2]), &AoSettings { radius: 8.0, directions: 16 }).expect("ao").map;
+    let got =
+        baker.ao(&tilted, &settings(Kernel::Sobel, 10.0, [Wrap::Clamp; 2]), &AoSettings { radius: 8.0, directions: 16 }).expect("ao").map;
     // Away from the clamped edges, whose flat extension occludes nothing but does bend the slope.
-    let worst = (10..38).flat_map(|r| (10..38).map(move |c| (r, c))).map(|(r, c)| (1.0 - got.texels[r * 48 + c]).abs()).fold(0.0f32, f32::max);
+    let worst =
+        (10..38).flat_map(|r| (10..38).map(move |c| (r, c))).map(|(r, c)| (1.0 - got.texels[r * 48 + c]).abs()).fold(0.0f32, f32::max);
     eprintln!("AO of a plane tilted 63°/76° from the map's axes, D = 16: |1 − AO| ≤ {worst:.2e}");
     assert!(worst < 1e-4, "{worst}");
     common::assert_no_validation_messages(&baker);
@@ -77,7 +80,10 @@ fn ao_matches_the_f64_horizon_march_with_the_same_directions() {
                     let want = ao::reference(&field, &s, &a);
                     let (mean, max) = (mean_abs(&got, &want), max_abs(&got, &want));
                     worst_mean = worst_mean.max(mean);
-                    assert!(mean <= 0.002 && max < 0.01, "{w}x{h} {kernel} {wraps:?} D={directions} R={radius}: mean {mean:.2e}, max {max:.2e}");
+                    assert!(
+                        mean <= 0.002 && max < 0.01,
+                        "{w}x{h} {kernel} {wraps:?} D={directions} R={radius}: mean {mean:.2e}, max {max:.2e}"
+                    );
                 }
             }
         }
@@ -144,8 +150,10 @@ fn curvature_matches_the_f64_reference() {
                 let got = curvature_of(&mut baker, &field, &s, 8.0);
                 let up = BakeSettings { green: bumpbake::Green::Up, ..s };
                 let normals = bumpbake::math::reference::bake(&field, &up).normals;
-                let want: Vec<f64> =
-                    curvature::from_normals(&normals, 30, 22, 1.0, curvature::wraps(&s)).iter().map(|&k| curvature::encode(k, 8.0)).collect();
+                let want: Vec<f64> = curvature::from_normals(&normals, 30, 22, 1.0, curvature::wraps(&s))
+                    .iter()
+                    .map(|&k| curvature::encode(k, 8.0))
+                    .collect();
                 let max = max_abs(&got, &want);
                 worst = worst.max(max);
                 assert!(max < 1e-5, "{kernel} {wraps:?} {green:?}: max {max:.2e}");
@@ -230,4 +238,146 @@ fn curvature_of_a_sphere_cap_of_radius_r0_reads_one() {
     assert!((default as f64 - 1.0).abs() <= 0.02, "{default}");
     assert!((kappa_r0 - 1.0).abs() <= 0.04, "{kappa_r0}");
     common::assert_no_validation_messages(&baker);
+}
+
+// ---- The doors: `bake --ao --curvature`, scenes, independent readers, bad input.
+
+/// A program's output, or `None` (loudly) where it is not installed outside CI.
+fn tool(program: &str, args: &[&str], package: &str) -> Option<std::process::Output> {
+    match std::process::Command::new(program).args(args).output() {
+        Ok(o) => Some(o),
+        Err(_) if std::env::var_os("CI").is_none() => {
+            eprintln!("\n*** SKIPPED: {program} is not installed (apt-get install {package}; make deps). Under CI this fails.\n");
+            None
+        }
+        Err(e) => panic!("{program} is required under CI: {e}"),
+    }
+}
+
+/// A 16-bit terrain height map in `dir`, and the field the decoder reads from it.
+fn terrain_png(dir: &std::path::Path, w: u32, h: u32) -> HeightField {
+    let field = terrain(w, h, 21);
+    let codes: Vec<u16> = field.texels().iter().map(|&v| (v * 65535.0).round() as u16).collect();
+    common::write_gray16(&dir.join("h.png"), w, h, &codes);
+    HeightField::new(w, h, codes.iter().map(|&c| c as f32 / 65535.0).collect(), SampleDepth::U16).unwrap()
+}
+
+#[test]
+fn the_command_line_writes_what_the_library_computes_as_pillow_and_oiiotool_read_it() {
+    let Some(mut baker) = common::baker() else { return };
+    let Some(mut cmd) = common::cli() else { return };
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    let (w, h) = (40u32, 28u32);
+    let field = terrain_png(dir, w, h);
+    let out = cmd
+        .args(["bake", "h.png", "--ao", "ao.png", "--curvature", "c.exr", "--strength", "20", "--wrap", "repeat"])
+        .args(["--ao-radius", "9", "--ao-directions", "6", "--curvature-radius", "5"])
+        .current_dir(dir)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let s = settings(Kernel::Sobel, 20.0, [Wrap::Repeat; 2]);
+    let ao = baker.ao(&field, &s, &AoSettings { radius: 9.0, directions: 6 }).unwrap().map;
+    let c = curvature_of(&mut baker, &field, &s, 5.0);
+    assert!(ao.texels.iter().any(|&v| v < 0.9), "the terrain must occlude");
+    // Pillow reads the 16-bit gray PNG: code = round(65535·AO).
+    let script = "import sys, numpy as np; from PIL import Image; a = np.array(Image.open(sys.argv[1])); print(a.dtype, a.shape); print(' '.join(map(str, a.ravel().tolist())))";
+    let Some(py) = tool("/usr/bin/python3", &["-c", script, dir.join("ao.png").to_str().unwrap()], "python3-pil python3-numpy") else {
+        return;
+    };
+    assert!(py.status.success(), "{}", String::from_utf8_lossy(&py.stderr));
+    let text = String::from_utf8_lossy(&py.stdout);
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some(format!("int32 ({h}, {w})").as_str()));
+    let codes: Vec<i64> = lines.next().unwrap().split_whitespace().map(|v| v.parse().unwrap()).collect();
+    let worst = codes.iter().zip(&ao.texels).map(|(&c, &v)| (c - (v as f64 * 65535.0).round() as i64).abs()).max().unwrap();
+    eprintln!("AO PNG read by Pillow against the library's AO: worst {worst} code(s) of 65535");
+    assert!(worst <= 1, "{worst}");
+    // oiiotool reads the f32 EXR: the library's values to the last bit printed.
+    let Some(o) = tool("oiiotool", &["--dumpdata", dir.join("c.exr").to_str().unwrap()], "openimageio-tools") else { return };
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let values: Vec<f64> = String::from_utf8_lossy(&o.stdout)
+        .lines()
+        .filter_map(|l| l.trim().strip_prefix("Pixel ("))
+        .map(|l| l.split_once(':').unwrap().1.trim().parse().unwrap())
+        .collect();
+    assert_eq!(values.len(), (w * h) as usize);
+    let worst = values.iter().zip(&c.texels).map(|(a, b)| (a - *b as f64).abs()).fold(0.0, f64::max);
+    eprintln!("curvature EXR read by oiiotool against the library's curvature: worst {worst:.1e}");
+    assert!(worst < 1e-6, "{worst}");
+    common::assert_no_validation_messages(&baker);
+}
+
+#[test]
+fn a_scene_job_writes_the_ao_and_curvature_bake_writes_and_the_cache_knows_their_settings() {
+    let Some(mut cmd) = common::cli() else { return };
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    terrain_png(dir, 36, 30);
+    let out = cmd
+        .args(["bake", "h.png", "--ao", "ao.png", "--curvature", "c.png", "--strength", "12", "--kernel", "scharr"])
+        .args(["--ao-radius", "7.5", "--ao-directions", "5", "--curvature-radius", "3", "--bits", "8"])
+        .current_dir(dir)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let scene = |radius: &str| {
+        format!("[defaults]\noutput_dir = \"out\"\n\n[[job]]\ninput = \"h.png\"\noutputs = [\"ao_png\", \"curvature_png\"]\nstrength = 12\nkernel = \"scharr\"\nao_radius = {radius}\nao_directions = 5\ncurvature_radius = 3\nbits = 8\n")
+    };
+    std::fs::write(dir.join("s.toml"), scene("7.5")).unwrap();
+    let batch = || common::cli().unwrap().args(["batch", "s.toml", "--json", "r.json", "-q"]).current_dir(dir).output().unwrap();
+    let out = batch();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(std::fs::read(dir.join("ao.png")).unwrap() == std::fs::read(dir.join("out/h_ao.png")).unwrap(), "AO");
+    assert!(std::fs::read(dir.join("c.png")).unwrap() == std::fs::read(dir.join("out/h_c.png")).unwrap(), "curvature");
+    let status = || {
+        let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("r.json")).unwrap()).unwrap();
+        report["jobs"][0]["status"].as_str().unwrap().to_string()
+    };
+    assert_eq!(status(), "baked");
+    // Up to date: skipped. A changed AO radius: baked again.
+    assert!(batch().status.success());
+    assert_eq!(status(), "skipped");
+    std::fs::write(dir.join("s.toml"), scene("8")).unwrap();
+    assert!(batch().status.success());
+    assert_eq!(status(), "baked");
+}
+
+#[test]
+fn bad_ao_and_curvature_settings_are_one_line_with_exit_2_and_write_nothing() {
+    let Some(_) = common::cli() else { return };
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    terrain_png(dir, 16, 16);
+    std::fs::write(dir.join("l.png"), std::fs::read(dir.join("h.png")).unwrap()).unwrap();
+    let cases: &[(&[&str], &str)] = &[
+        (&["--ao", "a.png", "--ao-radius", "0"], "--ao-radius: the radius must be 1…4096 texels"),
+        (&["--ao", "a.png", "--ao-radius", "5000"], "--ao-radius: the radius must be 1…4096 texels"),
+        (
+            &["--ao", "a.png", "--ao-radius", "0.05", "--texel-size", "0.1", "--height-range", "1"],
+            "--ao-radius: 0.05 world units is 0.5 texels",
+        ),
+        (&["--ao", "a.png", "--ao-directions", "0"], "--ao-directions: must be 1…1024, not 0"),
+        (&["--ao", "a.dds"], "--ao: a.dds: AO is written as .exr or .png"),
+        (&["--curvature", "c.jpg"], "--curvature: c.jpg: curvature is written as .exr or .png"),
+        (&["-o", "n.png", "--ao-radius", "4"], "--ao-radius: goes with --ao"),
+        (&["-o", "n.png", "--curvature-radius", "4"], "--curvature-radius: goes with --curvature"),
+        (&["--curvature", "c.png", "--curvature-radius", "-1"], "--curvature-radius: must be positive"),
+        (&["--ao", "a.png", "--surface", "sphere"], "--ao: AO and curvature are of a tangent-space bake's surface"),
+        (&["--ao", "a.png", "--uv-scale", "2"], "--ao: AO and curvature are of the map's own surface"),
+        (&["--curvature", "c.png", "--layer", "l.png"], "--curvature: is of the base's heights"),
+    ];
+    for (args, want) in cases {
+        let out = common::cli().unwrap().arg("bake").arg("h.png").args(*args).current_dir(dir).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        let first = err.lines().next().unwrap_or_default();
+        assert!(first.contains(want), "{args:?}: {first}");
+        assert!(!first.contains("panicked"), "{args:?}: {err}");
+    }
+    let left: Vec<String> = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    let mut left = left;
+    left.sort();
+    assert_eq!(left, ["h.png", "l.png"], "nothing written");
 }

@@ -13,7 +13,6 @@ pub mod integrate;
 pub mod layers;
 pub mod mesh;
 pub mod mips;
-pub mod surface_maps;
 pub mod options;
 pub mod packing;
 pub mod passes;
@@ -24,6 +23,7 @@ pub mod preview;
 pub mod probe;
 pub mod push;
 pub mod request;
+pub mod surface_maps;
 
 pub use baked::{BakeStats, Baked};
 pub use baker::Baker;

@@ -2,7 +2,6 @@
 //! f64 references are `math::ao` and `math::curvature`): whole-map passes beside the core bake,
 //! run on a map held in memory.
 
-
 use crate::bake::device::Gpu;
 use crate::bake::passes::Shader;
 use crate::error::{Error, Result};
@@ -93,7 +92,14 @@ impl SurfacePasses<'_> {
 
     /// The curvature of the surface whose tangent-space `normals` (with `green`) these are,
     /// rows `aspect` column texels apart, edges by `wraps` (see `math::curvature`).
-    pub(super) fn curvature(&mut self, normals: &NormalMap, green: Green, aspect: f64, wraps: [Wrap; 2], s: &CurvatureSettings) -> Result<Timed> {
+    pub(super) fn curvature(
+        &mut self,
+        normals: &NormalMap,
+        green: Green,
+        aspect: f64,
+        wraps: [Wrap; 2],
+        s: &CurvatureSettings,
+    ) -> Result<Timed> {
         let (w, h) = (normals.width, normals.height);
         let n = w as u64 * h as u64;
         let specs = [

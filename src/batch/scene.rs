@@ -8,7 +8,8 @@
 //! `input` (a path or a glob), `layer` (the `[[job.layer]]` tables), `output_dir` (in `[defaults]`), `outputs` (which files) and the
 //! templates naming them (`normal_exr`, `normal_png`, `normal_dds`, `normal_ktx2`,
 //! `derivatives`, `preview`, `roughness_dds`, `roughness_ktx2`, `roughness_exr`,
-//! `roughness_png`, `output`, `roughness`, and a height job's `height_exr`, `height_png`, with
+//! `roughness_png`, `ao_exr`, `ao_png`, `curvature_exr`, `curvature_png`, `output`,
+//! `roughness`, `ao`, `curvature`, and a height job's `height_exr`, `height_png`, with
 //! its `residual` and `json`). Every one of them is a template: `{stem}` is the input's file
 //! stem.
 
@@ -36,7 +37,7 @@ struct SceneFile {
 }
 
 /// The scene's own keys, which are not bake settings.
-const SCENE_KEYS: [&str; 18] = [
+const SCENE_KEYS: [&str; 24] = [
     "input",
     "layer",
     "output_dir",
@@ -53,6 +54,12 @@ const SCENE_KEYS: [&str; 18] = [
     "roughness_exr",
     "roughness_png",
     "roughness",
+    "ao_exr",
+    "ao_png",
+    "ao",
+    "curvature_exr",
+    "curvature_png",
+    "curvature",
     "height_exr",
     "height_png",
 ];
@@ -329,6 +336,8 @@ impl Scene {
                         }
                         Content::Derivatives => spec.derivatives = Some(full),
                         Content::Preview => spec.preview = Some(full),
+                        Content::AoExr | Content::AoPng => spec.ao = Some(full),
+                        Content::CurvatureExr | Content::CurvaturePng => spec.curvature = Some(full),
                     }
                 }
                 let mut job = resolve(&spec, input, input_name.clone(), &c.origin)?;

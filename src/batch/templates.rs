@@ -17,7 +17,7 @@ pub(super) type Table = BTreeMap<String, Spanned<Value>>;
 const HEIGHT_KINDS: [(&str, &str); 2] = [("height_exr", "{stem}_h.exr"), ("height_png", "{stem}_h.png")];
 
 /// The files `outputs` can list, with their template keys and default templates.
-const KINDS: [(&str, Content, &str); 10] = [
+const KINDS: [(&str, Content, &str); 14] = [
     ("normal_exr", Content::NormalExr, "{stem}_n.exr"),
     ("normal_png", Content::NormalPng, "{stem}_n.png"),
     ("normal_dds", Content::NormalDds, "{stem}_n.dds"),
@@ -28,6 +28,10 @@ const KINDS: [(&str, Content, &str); 10] = [
     ("roughness_ktx2", Content::RoughnessKtx2, "{stem}_r.ktx2"),
     ("roughness_exr", Content::RoughnessExr, "{stem}_r.exr"),
     ("roughness_png", Content::RoughnessPng, "{stem}_r.png"),
+    ("ao_exr", Content::AoExr, "{stem}_ao.exr"),
+    ("ao_png", Content::AoPng, "{stem}_ao.png"),
+    ("curvature_exr", Content::CurvatureExr, "{stem}_c.exr"),
+    ("curvature_png", Content::CurvaturePng, "{stem}_c.png"),
 ];
 
 /// The key that named an output of template key `key` as the scene wrote it, and its line: the
@@ -72,7 +76,7 @@ pub(super) fn templates(t: &Table, err: &dyn Fn(usize, &str, String) -> Error) -
                 let (_, kind, _) = KINDS
                     .iter()
                     .find(|(k, _, _)| *k == name)
-                    .ok_or_else(|| err(at, "outputs", format!("unknown output '{name}' (normal_exr, normal_png, normal_dds, normal_ktx2, derivatives, preview, roughness_dds, roughness_ktx2, roughness_exr, roughness_png)")))?;
+                    .ok_or_else(|| err(at, "outputs", format!("unknown output '{name}' (normal_exr, normal_png, normal_dds, normal_ktx2, derivatives, preview, roughness_dds, roughness_ktx2, roughness_exr, roughness_png, ao_exr, ao_png, curvature_exr, curvature_png)")))?;
                 if !kinds.contains(kind) {
                     kinds.push(*kind);
                 }
@@ -101,6 +105,18 @@ pub(super) fn templates(t: &Table, err: &dyn Fn(usize, &str, String) -> Error) -
         }
         let content = Content::roughness_for(Path::new(&template)).map_err(|m| err(at, "roughness", m))?;
         out.push((content, template, "roughness".into()));
+    }
+    for (key, curvature) in [("ao", false), ("curvature", true)] {
+        let Some(template) = string(key)? else { continue };
+        let at = t.get(key).map_or(0, |v| v.span().start);
+        let content = Content::gray_for(Path::new(&template), curvature).map_err(|m| err(at, key, m))?;
+        if out
+            .iter()
+            .any(|(k, _, _)| k.gray_format().is_some() && (matches!(k, Content::CurvatureExr | Content::CurvaturePng) == curvature))
+        {
+            return Err(err(at, key, format!("give a {key} template or a {key}_* output in outputs, not both")));
+        }
+        out.push((content, template, key.into()));
     }
     // Explicit normal-map templates come after the listed normal maps, before the rest.
     if let Some((list, at)) = explicit {

@@ -128,4 +128,8 @@ fn print_timings(baker: &Baker, plan: &JobPlan, run: &JobRun, [open, device, tot
     if plan.whole {
         eprintln!("preview:  {:9.3} ms", ms(run.preview));
     }
+    if plan.passes.iter().any(|p| matches!(p, bumpbake::job::Pass::Ao(..) | bumpbake::job::Pass::Curvature)) {
+        let gpu = run.surface_maps_gpu.map(|g| format!(", {:.3} ms GPU (timestamps)", ms(g))).unwrap_or_default();
+        eprintln!("ao/curv:  {:9.3} ms (upload, dispatch, readback{gpu})", ms(run.surface_maps));
+    }
 }

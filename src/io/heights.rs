@@ -1,6 +1,7 @@
 //! Height maps as output (height from normals): an EXR holds the heights as they are (one
 //! channel, `Y`), a PNG holds h / range in one gray channel, so that a bake with the strength
-//! times the range gives the same slopes back.
+//! times the range gives the same slopes back. AO and curvature maps, values in [0, 1], are
+//! written the same way (f32 EXR, or range 1).
 
 use super::atomic::AtomicFile;
 use super::formats::{Compression, ExrDepth, PngBits};
@@ -16,6 +17,15 @@ pub fn write_height_exr(file: &mut AtomicFile, width: u32, height: u32, texels: 
         ExrDepth::F32 => SampleType::F32,
     };
     super::encode::write_exr_rows(file, width, height, &[("Y", sample)], Compression::default(), std::iter::once(texels))
+        .map_err(Error::Codec)
+        .map_err(|e| e.writing(&path))
+}
+
+/// Writes a map of values in [0, 1] (AO, curvature) as a one-channel f32 EXR, channel `Y`.
+pub fn write_gray_exr(file: &mut AtomicFile, width: u32, height: u32, texels: &[f32], compression: Compression) -> Result<()> {
+    use exr::meta::attribute::SampleType;
+    let path = file.target().to_path_buf();
+    super::encode::write_exr_rows(file, width, height, &[("Y", SampleType::F32)], compression, std::iter::once(texels))
         .map_err(Error::Codec)
         .map_err(|e| e.writing(&path))
 }

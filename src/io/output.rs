@@ -31,6 +31,14 @@ pub enum Content {
     RoughnessExr,
     /// The roughness of level 0 as a 16-bit gray PNG.
     RoughnessPng,
+    /// Ambient occlusion as OpenEXR (channel Y, f32).
+    AoExr,
+    /// Ambient occlusion as a gray PNG.
+    AoPng,
+    /// Mean curvature as OpenEXR (channel Y, f32).
+    CurvatureExr,
+    /// Mean curvature as a gray PNG.
+    CurvaturePng,
 }
 
 impl Content {
@@ -61,6 +69,27 @@ impl Content {
             Some("exr") => Ok(Content::RoughnessExr),
             Some("png") => Ok(Content::RoughnessPng),
             _ => Err(format!("{}: the roughness is written as .dds, .ktx2, .exr or .png", path.display())),
+        }
+    }
+
+    /// AO (`curvature` false) or curvature in the format `path`'s extension names.
+    pub fn gray_for(path: &Path, curvature: bool) -> std::result::Result<Content, String> {
+        let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+        match (ext.as_deref(), curvature) {
+            (Some("exr"), false) => Ok(Content::AoExr),
+            (Some("png"), false) => Ok(Content::AoPng),
+            (Some("exr"), true) => Ok(Content::CurvatureExr),
+            (Some("png"), true) => Ok(Content::CurvaturePng),
+            _ => Err(format!("{}: {} is written as .exr or .png", path.display(), if curvature { "curvature" } else { "AO" })),
+        }
+    }
+
+    /// The format of a gray map (AO, curvature), `None` for the others.
+    pub fn gray_format(self) -> Option<OutputFormat> {
+        match self {
+            Content::AoExr | Content::CurvatureExr => Some(OutputFormat::Exr),
+            Content::AoPng | Content::CurvaturePng => Some(OutputFormat::Png),
+            _ => None,
         }
     }
 
@@ -95,8 +124,8 @@ impl Content {
     /// The extension its file must have.
     pub fn extension(self) -> &'static str {
         match self {
-            Content::NormalExr | Content::Derivatives | Content::RoughnessExr => "exr",
-            Content::NormalPng | Content::Preview | Content::RoughnessPng => "png",
+            Content::NormalExr | Content::Derivatives | Content::RoughnessExr | Content::AoExr | Content::CurvatureExr => "exr",
+            Content::NormalPng | Content::Preview | Content::RoughnessPng | Content::AoPng | Content::CurvaturePng => "png",
             Content::NormalDds | Content::RoughnessDds => "dds",
             Content::NormalKtx2 | Content::RoughnessKtx2 => "ktx2",
         }
@@ -122,13 +151,21 @@ impl Content {
             }
             Content::RoughnessExr => "EXR f32 roughness, every level".into(),
             Content::RoughnessPng => "PNG 16-bit roughness, level 0".into(),
+            Content::AoExr | Content::CurvatureExr => {
+                format!("EXR f32 {} {exr}", if self == Content::AoExr { "AO" } else { "curvature" })
+            }
+            Content::AoPng | Content::CurvaturePng => format!(
+                "PNG {}-bit gray {}",
+                if options.bits == PngBits::Eight { 8 } else { 16 },
+                if self == Content::AoPng { "AO" } else { "curvature" }
+            ),
         }
     }
 
-    /// Whether the bake's bands feed it as they arrive (a preview needs the whole map first,
-    /// and a roughness EXR or PNG its whole chain).
+    /// Whether the bake's bands feed it as they arrive (a preview, AO and curvature need the
+    /// whole map first, and a roughness EXR or PNG its whole chain).
     pub fn streams(self) -> bool {
-        !matches!(self, Content::Preview | Content::RoughnessExr | Content::RoughnessPng)
+        !matches!(self, Content::Preview | Content::RoughnessExr | Content::RoughnessPng) && self.gray_format().is_none()
     }
 }
 

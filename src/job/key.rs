@@ -12,7 +12,8 @@ pub const KEY_VERSION: u32 = 1;
 
 /// The canonical text of what decides a job's outputs, less its input bytes (which the cache
 /// fingerprints on their own): settings, decoding, encoding, outputs by name and content, the
-/// preview, the mesh by name with its settings, and the texture outputs' settings.
+/// preview, the mesh by name with its settings, the texture outputs', AO's and curvature's
+/// settings.
 pub fn canonical(job: &Job) -> String {
     let outputs: Vec<Value> = job.outputs.iter().map(|o| serde_json::json!({ "name": o.name, "content": o.content })).collect();
     let mesh = job.mesh.as_ref().map(|m| serde_json::json!({ "name": m.name, "job": m.job, "view": m.view }));
@@ -29,6 +30,13 @@ pub fn canonical(job: &Job) -> String {
     // Only jobs with texture outputs (or layers) have the key, so the others keep theirs.
     if let (Some(t), Value::Object(map)) = (&job.texture, &mut value) {
         map.insert("texture".into(), serde_json::json!(t));
+    }
+    // Likewise AO and curvature, only where written.
+    if let (Some(a), Value::Object(map)) = (&job.ao, &mut value) {
+        map.insert("ao".into(), serde_json::json!(a));
+    }
+    if let (Some(c), Value::Object(map)) = (&job.curvature, &mut value) {
+        map.insert("curvature".into(), serde_json::json!(c));
     }
     if let (false, Value::Object(map)) = (job.layers.is_empty(), &mut value) {
         let layers: Vec<Value> = job

@@ -30,6 +30,11 @@ pub enum Pass {
     Preview,
     /// The lit preview of the mesh (`glsl/mesh_view.comp`).
     MeshPreview,
+    /// Ambient occlusion from the heights (`glsl/ao.comp`): its slices and radius, texels (as
+    /// text: the plan compares whole).
+    Ao(u32, String),
+    /// Mean curvature from the normals (`glsl/curvature.comp`).
+    Curvature,
     /// The mip chain's levels (`glsl/mip.comp`): how their normals are made.
     Mips(&'static str),
     /// A texture output's levels encoded (`glsl/encode.comp`) in this format.
@@ -46,6 +51,8 @@ impl fmt::Display for Pass {
             Pass::MeshPad(n) => write!(f, "mesh padding ×{n}"),
             Pass::Preview => write!(f, "preview"),
             Pass::MeshPreview => write!(f, "mesh preview"),
+            Pass::Ao(d, r) => write!(f, "ao ({d} slices, radius {r} texels)"),
+            Pass::Curvature => write!(f, "curvature"),
             Pass::Mips(rule) => write!(f, "mips ({rule})"),
             Pass::Encode(format) => write!(f, "encode {format}"),
         }
@@ -81,8 +88,10 @@ impl JobPlan {
         let (core, core_outputs, packing) = match &job.mesh {
             Some(m) => (BakeSettings { scale: m.job.core_scale(), ..job.settings }, m.job.core_outputs(), Packing::F32),
             None => {
-                let normals = contents.iter().any(|c| *c != Content::Derivatives);
-                let outputs = Outputs { normals, derivatives: contents.contains(&Content::Derivatives) };
+                // AO reads the heights alone; curvature reads the normals.
+                let normals = contents.iter().any(|c| !matches!(c, Content::Derivatives | Content::AoExr | Content::AoPng));
+                let derivatives = contents.contains(&Content::Derivatives) || !normals;
+                let outputs = Outputs { normals, derivatives };
                 (job.settings, outputs, packing_for(&contents, &job.encode))
             }
         };
@@ -103,6 +112,12 @@ impl JobPlan {
         if job.preview.is_some() {
             passes.push(if job.mesh.is_some() { Pass::MeshPreview } else { Pass::Preview });
         }
+        if let Some(a) = &job.ao {
+            passes.push(Pass::Ao(a.directions, crate::vocab::shortest(a.radius)));
+        }
+        if job.curvature.is_some() {
+            passes.push(Pass::Curvature);
+        }
         if let Some(t) = &job.texture {
             passes.push(Pass::Mips(if t.mip_normals == MipNormals::Slope { "slope" } else { "average" }));
             for o in job.outputs.iter().filter(|o| o.content.chained()) {
@@ -111,8 +126,9 @@ impl JobPlan {
             }
         }
         let outputs = job.outputs.iter().map(|o| (o.name.clone(), encoding(job, o.content))).collect();
-        let read_normals = job.preview.is_some() || contents.iter().any(|c| c.normal_format().is_some());
-        Ok(JobPlan { passes, core, core_outputs, packing, whole: job.mesh.is_some() || job.preview.is_some(), outputs, read_normals })
+        let read_normals = job.preview.is_some() || job.curvature.is_some() || contents.iter().any(|c| c.normal_format().is_some());
+        let whole = job.mesh.is_some() || job.preview.is_some() || job.ao.is_some() || job.curvature.is_some();
+        Ok(JobPlan { passes, core, core_outputs, packing, whole, outputs, read_normals })
     }
 
     /// The pipeline variant as `batch --dry-run` lists it: the core bake's, and the mesh's space.

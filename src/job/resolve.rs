@@ -9,6 +9,8 @@ use crate::bake::MeshJob;
 use crate::error::Result;
 use crate::io::texture::{self, MipNormals, TextureFormat, TextureSettings};
 use crate::io::{same_file, Content, DecodeOptions, EncodeOptions, Output};
+use crate::math::ao::{AoSettings, MAX_DIRECTIONS, MAX_RADIUS};
+use crate::math::curvature::CurvatureSettings;
 use crate::math::mesh::MeshScale;
 use crate::math::mesh_view::{MeshView, Projection};
 use crate::math::shading::{PreviewSettings, Space, View};
@@ -42,6 +44,10 @@ pub struct Job {
     pub roughness_in: Option<PathBuf>,
     /// The layers added to the base's slopes, in order.
     pub layers: Vec<super::layers::JobLayer>,
+    /// How the AO is sampled, when it is written.
+    pub ao: Option<AoSettings>,
+    /// How the curvature is written, when it is.
+    pub curvature: Option<CurvatureSettings>,
 }
 
 /// A job's mesh.
@@ -112,6 +118,7 @@ pub fn resolve(spec: &JobSpec, input: PathBuf, input_name: String, origin: &Orig
         Some(_) => Some(preview(spec, &settings, mesh.as_ref(), origin)?),
     };
     let texture = texture(spec, &outputs, &settings, mesh.as_ref(), origin)?;
+    let (ao, curvature) = surface_maps(spec, &settings, mesh.is_some(), !layers.is_empty(), origin)?;
     let encode = EncodeOptions {
         depth: spec.depth.unwrap_or_default(),
         compression: spec.compression.unwrap_or_default(),
@@ -131,7 +138,76 @@ pub fn resolve(spec: &JobSpec, input: PathBuf, input_name: String, origin: &Orig
         texture,
         roughness_in: spec.roughness_in.clone(),
         layers,
+        ao,
+        curvature,
     })
+}
+
+/// AO's and curvature's settings and rules: each `None` (refusing its settings) when its map
+/// is not written. Radii are texels, or world units with a texel size (then divided by its
+/// width: `math::ao` measures in column texels).
+fn surface_maps(
+    spec: &JobSpec,
+    settings: &BakeSettings,
+    mesh: bool,
+    layered: bool,
+    origin: &Origin,
+) -> Result<(Option<AoSettings>, Option<CurvatureSettings>)> {
+    if spec.ao.is_none() {
+        refuse_given(
+            &[("ao_radius", spec.ao_radius.is_some()), ("ao_directions", spec.ao_directions.is_some())],
+            "goes with --ao",
+            origin,
+        )?;
+    }
+    if spec.curvature.is_none() {
+        refuse_given(&[("curvature_radius", spec.curvature_radius.is_some())], "goes with --curvature", origin)?;
+    }
+    let key = if spec.ao.is_some() { "ao" } else { "curvature" };
+    if spec.ao.is_none() && spec.curvature.is_none() {
+        return Ok((None, None));
+    }
+    if mesh {
+        return Err(origin.err(key, "is of the height map's own surface; bake it without --mesh"));
+    }
+    if layered {
+        return Err(origin.err(key, "is of the base's heights, which layers do not change; bake it without --layer"));
+    }
+    crate::bake::surface_maps::check_settings(settings).map_err(|e| origin.err(key, e.to_string()))?;
+    let texel = spec.texel_size.map_or(1.0, |t| t[0]);
+    let ao = match spec.ao {
+        None => None,
+        Some(_) => {
+            let radius = spec.ao_radius.map_or(crate::math::ao::DEFAULT_RADIUS, |r| r / texel);
+            if !(1.0..=MAX_RADIUS).contains(&radius) {
+                let given = match spec.texel_size {
+                    Some(_) => format!(
+                        "{} world units is {} texels; ",
+                        spec.ao_radius.map(crate::vocab::shortest).unwrap_or_default(),
+                        crate::vocab::shortest(radius)
+                    ),
+                    None => String::new(),
+                };
+                return Err(origin.err("ao_radius", format!("{given}the radius must be 1…{MAX_RADIUS} texels")));
+            }
+            let directions = spec.ao_directions.unwrap_or(crate::math::ao::DEFAULT_DIRECTIONS);
+            if !(1..=MAX_DIRECTIONS).contains(&directions) {
+                return Err(origin.err("ao_directions", format!("must be 1…{MAX_DIRECTIONS}, not {directions}")));
+            }
+            Some(AoSettings { radius, directions })
+        }
+    };
+    let curvature = match spec.curvature {
+        None => None,
+        Some(_) => {
+            let radius = spec.curvature_radius.map_or(crate::math::curvature::DEFAULT_RADIUS, |r| r / texel);
+            if !(radius > 0.0 && radius.is_finite()) {
+                return Err(origin.err("curvature_radius", "must be positive"));
+            }
+            Some(CurvatureSettings { radius })
+        }
+    };
+    Ok((ao, curvature))
 }
 
 /// The texture outputs' settings and their rules, or `None` (refusing those settings) when the
@@ -222,6 +298,12 @@ fn outputs(spec: &JobSpec, input: &std::path::Path, origin: &Origin) -> Result<V
         outputs.push(Output::new(path.clone(), content));
     }
     let named = [("derivatives", &spec.derivatives, Content::Derivatives), ("preview", &spec.preview, Content::Preview)];
+    for (key, path, curvature) in [("ao", &spec.ao, false), ("curvature", &spec.curvature, true)] {
+        if let Some(path) = path {
+            let content = Content::gray_for(path, curvature).map_err(|m| origin.err(key, m))?;
+            outputs.push(Output::new(path.clone(), content));
+        }
+    }
     for (key, path, content) in named {
         if let Some(path) = path {
             let output = Output::new(path.clone(), content);
@@ -230,7 +312,9 @@ fn outputs(spec: &JobSpec, input: &std::path::Path, origin: &Origin) -> Result<V
         }
     }
     if outputs.is_empty() {
-        return Err(origin.job_err("nothing to write: give -o OUT (.exr, .png, .dds or .ktx2), --derivatives D.exr and/or --preview P.png"));
+        return Err(origin.job_err(
+            "nothing to write: give -o OUT (.exr, .png, .dds or .ktx2), --derivatives D.exr, --preview P.png, --ao AO or --curvature C",
+        ));
     }
     for (i, o) in outputs.iter().enumerate() {
         if same_file(input, &o.path) {

@@ -9,8 +9,8 @@ use super::resolve::Job;
 use crate::bake::BakeStats;
 use crate::bake::{file_sinks, Baker, BufferPlan, LayerInput, MeshBaked, MeshTimes, MipPiece, MipPlan, Packing, Preview};
 use crate::error::{Error, Result};
-use crate::io::{self, AtomicFile, Content, HeightRows, LoadedMesh};
-use crate::vocab::{Derivatives, HeightField, NormalMap, MAX_TEXELS};
+use crate::io::{self, AtomicFile, Content, HeightRows, LoadedMesh, OutputFormat};
+use crate::vocab::{Derivatives, GrayMap, HeightField, NormalMap, MAX_TEXELS};
 use std::time::{Duration, Instant};
 
 /// Maps up to this many texels (4096²) may be read whole ahead of their bake ([`open`]'s
@@ -93,6 +93,10 @@ pub struct JobRun {
     pub warnings: Vec<String>,
     /// The preview's render time.
     pub preview: Duration,
+    /// The AO and curvature passes' time, upload and readback included.
+    pub surface_maps: Duration,
+    /// Their GPU time, where the device has timestamps.
+    pub surface_maps_gpu: Option<Duration>,
     /// Encoding that did not overlap the bake.
     pub encode: Duration,
 }
@@ -140,6 +144,8 @@ pub struct BakedJob<'j> {
     normals: Option<NormalMap>,
     derivatives: Option<Derivatives>,
     preview: Option<Preview>,
+    ao: Option<GrayMap>,
+    curvature: Option<GrayMap>,
     /// The chained outputs' plan and the pieces the device encoded (held in memory).
     mips: Option<(MipPlan, Vec<MipPiece>)>,
 }
@@ -157,6 +163,8 @@ pub fn bake_job<'j>(baker: &mut Baker, job: &'j Job, plan: &JobPlan, opened: Ope
         normals: None,
         derivatives: None,
         preview: None,
+        ao: None,
+        curvature: None,
         mips: None,
     };
     let layers = &opened.layers;
@@ -220,6 +228,16 @@ impl BakedJob<'_> {
                 Content::Preview => {
                     let image = self.preview.as_ref().ok_or_else(|| missing(&o.name))?;
                     io::write_rgba_png(file, image.width, image.height, &image.pixels)?;
+                }
+                Content::AoExr | Content::AoPng | Content::CurvatureExr | Content::CurvaturePng => {
+                    let ao = matches!(o.content, Content::AoExr | Content::AoPng);
+                    let map = if ao { &self.ao } else { &self.curvature }.as_ref().ok_or_else(|| missing(&o.name))?;
+                    match o.content.gray_format() {
+                        Some(OutputFormat::Exr) => {
+                            io::write_gray_exr(file, map.width, map.height, &map.texels, self.job.encode.compression)?
+                        }
+                        _ => io::write_height_png(file, map.width, map.height, &map.texels, 1.0, self.job.encode.bits)?,
+                    }
                 }
                 _ => return Err(Error::Internal(format!("{}: no encoder for it", o.name))),
             }
@@ -289,6 +307,20 @@ fn bake_whole(
     if let (Some(settings), Some(normals)) = (&baked.job.preview, &results.normals) {
         baked.preview = Some(baker.preview(normals, settings)?);
     }
+    let preview = t.elapsed();
+    let t = Instant::now();
+    let mut gpu = Some(Duration::ZERO);
+    if let Some(s) = &baked.job.ao {
+        let ao = baker.ao(field, &plan.core, s)?;
+        gpu = gpu.zip(ao.gpu).map(|(a, b)| a + b);
+        baked.ao = Some(ao.map);
+    }
+    if let Some(s) = &baked.job.curvature {
+        let normals = results.normals.as_ref().ok_or_else(|| Error::Internal("curvature without the bake's normals".into()))?;
+        let c = baker.curvature(normals, &plan.core, s)?;
+        gpu = gpu.zip(c.gpu).map(|(a, b)| a + b);
+        baked.curvature = Some(c.map);
+    }
     baked.run = JobRun {
         width,
         height,
@@ -296,7 +328,9 @@ fn bake_whole(
         buffers: bake_plan.buffers.clone(),
         stats: results.stats,
         replaced,
-        preview: t.elapsed(),
+        preview,
+        surface_maps: t.elapsed(),
+        surface_maps_gpu: gpu.filter(|_| baked.job.ao.is_some() || baked.job.curvature.is_some()),
         ..Default::default()
     };
     (baked.normals, baked.derivatives) = (results.normals, results.derivatives);

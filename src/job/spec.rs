@@ -77,6 +77,31 @@ pub struct JobSpec {
     #[cfg_attr(feature = "cli", arg(long, value_name = "PREVIEW.png"))]
     pub preview: Option<PathBuf>,
 
+    /// Also write the ambient occlusion of the heights: .exr (f32) or .png (gray, --bits); see
+    /// docs/ao.md.
+    #[cfg_attr(feature = "cli", arg(long, value_name = "AO"))]
+    pub ao: Option<PathBuf>,
+
+    /// AO: occluders count within R texels (world units with --texel-size), 1…4096 texels
+    /// [default: 32].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "R", value_parser = parse_finite, allow_negative_numbers = true))]
+    pub ao_radius: Option<f64>,
+
+    /// AO: slices through each texel, each searched for its two opposite horizons, 1…1024
+    /// [default: 16].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "D"))]
+    pub ao_directions: Option<u32>,
+
+    /// Also write the mean curvature, 0.5 where flat, 1 on a sphere of --curvature-radius (hills
+    /// light, cavities dark): .exr (f32) or .png (gray, --bits).
+    #[cfg_attr(feature = "cli", arg(long, value_name = "C"))]
+    pub curvature: Option<PathBuf>,
+
+    /// Curvature: the radius of the sphere that reads white, texels (world units with
+    /// --texel-size) [default: 8].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "R", value_parser = parse_finite, allow_negative_numbers = true))]
+    pub curvature_radius: Option<f64>,
+
     /// Gradient kernel: forward, central, prewitt, sobel, scharr (3×3), central4 or smooth5
     /// (5-tap, fourth order) [default: sobel].
     #[cfg_attr(feature = "cli", arg(short, long, value_name = "K"))]
