@@ -22,6 +22,7 @@ const SAMPLES: &[(&str, &str, &str)] = &[
     ("ao-directions", "24", "24"),
     ("curvature", "c.exr", r#""c.exr""#),
     ("curvature-radius", "4", "4"),
+    ("pack", "orm.png=gltf", r#"["orm.png=gltf"]"#),
     ("kernel", "scharr", r#""scharr""#),
     ("strength", "3.4028235e38", "3.4028235e38"),
     ("texel-size", "0.01,0.02", "[0.01, 0.02]"),

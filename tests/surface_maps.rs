@@ -381,3 +381,224 @@ fn bad_ao_and_curvature_settings_are_one_line_with_exit_2_and_write_nothing() {
     left.sort();
     assert_eq!(left, ["h.png", "l.png"], "nothing written");
 }
+
+// ---- Packed textures: each channel read back by Pillow and OpenImageIO equals its source.
+
+/// Every pixel of `path` (or of its mip `level`, through a TIFF or EXR written by oiiotool) as
+/// oiiotool prints it: raw codes for integer images, values for float ones.
+fn oiio_pixels(path: &std::path::Path, level: Option<u32>, channels: usize) -> Option<Vec<Vec<f64>>> {
+    let file = match level {
+        None => path.to_path_buf(),
+        Some(k) => {
+            let float = path.extension().is_some_and(|e| e == "exr");
+            let out = path.with_file_name(format!("level{k}.{}", if float { "exr" } else { "tif" }));
+            let o = tool(
+                "oiiotool",
+                &[path.to_str().unwrap(), "--selectmip", &k.to_string(), "-o", out.to_str().unwrap()],
+                "openimageio-tools",
+            )?;
+            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+            out
+        }
+    };
+    let o = tool("oiiotool", &["--dumpdata", file.to_str().unwrap()], "openimageio-tools")?;
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    Some(
+        String::from_utf8_lossy(&o.stdout)
+            .lines()
+            .filter_map(|l| l.trim().strip_prefix("Pixel ("))
+            .map(|l| l.split_once(':').unwrap().1.split_whitespace().take(channels).map(|v| v.parse().unwrap()).collect())
+            .collect(),
+    )
+}
+
+/// The box mean of `v` (`w` × `h`) over each texel of level `k`: the chain's footprints, the
+/// last texel along an axis taking the remainder.
+fn box_mean(v: &[f64], w: u32, h: u32, k: u32) -> Vec<f64> {
+    let (lw, lh) = ((w >> k).max(1), (h >> k).max(1));
+    let span = |i: u32, n: u32, len: u32| (i << k)..if i + 1 < n { (i + 1) << k } else { len };
+    let mut out = Vec::new();
+    for y in 0..lh {
+        for x in 0..lw {
+            let (mut s, mut n) = (0.0, 0.0);
+            for yy in span(y, lh, h) {
+                for xx in span(x, lw, w) {
+                    s += v[(yy * w + xx) as usize];
+                    n += 1.0;
+                }
+            }
+            out.push(s / n);
+        }
+    }
+    out
+}
+
+fn code8(v: f64) -> f64 {
+    (v.clamp(0.0, 1.0) * 255.0).round()
+}
+
+#[test]
+fn packed_channels_are_their_sources_level_by_level_as_pillow_and_oiiotool_read_them() {
+    let Some(mut cmd) = common::cli() else { return };
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    let (w, h) = (44u32, 26u32);
+    let field = terrain_png(dir, w, h);
+    // A metal map: an 8-bit RGB file whose green the last pack reads.
+    let metal: Vec<u8> = (0..w * h).flat_map(|i| [(i % 251) as u8, ((i * 7) % 256) as u8, 9]).collect();
+    common::write_png(&dir.join("metal.png"), w, h, png::ColorType::Rgb, png::BitDepth::Eight, &metal);
+    let out = cmd
+        .args(["bake", "h.png", "--strength", "24", "--wrap", "repeat", "--base-roughness", "0.3", "--bits", "8"])
+        .args(["--ao", "ao.exr", "--curvature", "c.exr", "--roughness", "r.exr", "--ao-radius", "10", "--ao-directions", "8"])
+        .args(["--pack", "orm.png=gltf", "--pack", "mask.dds=unity-mask", "--pack", "all.exr=r:curvature,g:height,b:0.25,a:ao"])
+        .args(["--pack", "k.ktx2=r:ao,g:roughness,b:curvature,a:smoothness", "--pack", "m.png=r:metal.png:g,g:0.5,b:height"])
+        .current_dir(dir)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let Some(ao) = oiio_pixels(&dir.join("ao.exr"), None, 1) else { return };
+    let ao: Vec<f64> = ao.into_iter().map(|p| p[0]).collect();
+    let c: Vec<f64> = oiio_pixels(&dir.join("c.exr"), None, 1).unwrap().into_iter().map(|p| p[0]).collect();
+    let levels = 6; // 44×26 down to 1×1
+    let rough: Vec<Vec<f64>> =
+        (0..levels).map(|k| oiio_pixels(&dir.join("r.exr"), Some(k), 1).unwrap().into_iter().map(|p| p[0]).collect()).collect();
+    let heights: Vec<f64> = field.texels().iter().map(|&v| v as f64).collect();
+    assert!(ao.iter().any(|&v| v < 0.9) && rough[3].iter().any(|&v| v > 0.31), "the terrain occludes and roughens");
+    let mut worst = 0.0f64;
+    let mut check = |got: f64, want: f64, what: &str| {
+        worst = worst.max((got - want).abs());
+        assert!((got - want).abs() <= 1.0, "{what}: {got} against {want}");
+    };
+
+    // glTF ORM, 8-bit PNG, through Pillow: R = AO, G = roughness, B = 0.
+    let script = "import sys, numpy as np; from PIL import Image; im = Image.open(sys.argv[1]); a = np.array(im); print(im.mode); print(' '.join(map(str, a.ravel().tolist())))";
+    let pillow = |name: &str| -> Option<(String, Vec<f64>)> {
+        let o = tool("/usr/bin/python3", &["-c", script, dir.join(name).to_str().unwrap()], "python3-pil python3-numpy")?;
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let text = String::from_utf8_lossy(&o.stdout).into_owned();
+        let mut lines = text.lines();
+        let mode = lines.next().unwrap().to_string();
+        Some((mode, lines.next().unwrap().split_whitespace().map(|v| v.parse().unwrap()).collect()))
+    };
+    let Some((mode, orm)) = pillow("orm.png") else { return };
+    assert_eq!(mode, "RGB");
+    for (i, px) in orm.chunks_exact(3).enumerate() {
+        check(px[0], code8(ao[i]), "orm R = AO");
+        check(px[1], code8(rough[0][i]), "orm G = roughness");
+        check(px[2], 0.0, "orm B = metallic 0");
+    }
+    // Unity's mask map, DDS RGBA8 with every level: Pillow reads level 0, oiiotool each level.
+    let (mode, mask0) = pillow("mask.dds").unwrap();
+    assert_eq!(mode, "RGBA");
+    for k in 0..levels {
+        let px = oiio_pixels(&dir.join("mask.dds"), Some(k), 4).unwrap();
+        let ao_k = box_mean(&ao, w, h, k);
+        assert_eq!(px.len(), ao_k.len(), "level {k}");
+        for (i, p) in px.iter().enumerate() {
+            if k == 0 {
+                assert_eq!(&mask0[4 * i..4 * i + 4], p.as_slice(), "Pillow and oiiotool disagree at level 0");
+            }
+            check(p[0], 0.0, "mask R = metallic 0");
+            check(p[1], code8(ao_k[i]), "mask G = AO, a box mean");
+            check(p[2], 255.0, "mask B = detail 1");
+            check(p[3], code8(1.0 - rough[k as usize][i]), "mask A = smoothness of the vMF chain");
+        }
+    }
+    // f32 EXR, four channels, through oiiotool: exactly the single maps' values.
+    let all = oiio_pixels(&dir.join("all.exr"), None, 4).unwrap();
+    for (i, p) in all.iter().enumerate() {
+        // oiiotool prints nine significant digits: an f32 to the last bit.
+        assert_eq!([p[0], p[1], p[2], p[3]].map(|v| v as f32), [c[i], heights[i], 0.25, ao[i]].map(|v| v as f32), "all.exr texel {i}");
+    }
+    // KTX2: its levels, RGBA8 (vkFormat 37), the sources level by level.
+    let ktx = std::fs::read(dir.join("k.ktx2")).unwrap();
+    assert_eq!(u32::from_le_bytes(ktx[12..16].try_into().unwrap()), 37, "VK_FORMAT_R8G8B8A8_UNORM");
+    assert_eq!(u32::from_le_bytes(ktx[40..44].try_into().unwrap()), levels, "levels");
+    for k in 0..levels {
+        let at = 80 + 24 * k as usize;
+        let offset = u64::from_le_bytes(ktx[at..at + 8].try_into().unwrap()) as usize;
+        let length = u64::from_le_bytes(ktx[at + 8..at + 16].try_into().unwrap()) as usize;
+        let (ao_k, c_k) = (box_mean(&ao, w, h, k), box_mean(&c, w, h, k));
+        assert_eq!(length, ao_k.len() * 4, "level {k}");
+        for (i, p) in ktx[offset..offset + length].chunks_exact(4).enumerate() {
+            let r = rough[k as usize][i];
+            for (got, want, what) in
+                [(p[0], ao_k[i], "AO"), (p[1], r, "roughness"), (p[2], c_k[i], "curvature"), (p[3], 1.0 - r, "smoothness")]
+            {
+                check(got as f64, code8(want), what);
+            }
+        }
+    }
+    // Another file's channel, a constant and the heights, 8-bit.
+    let (mode, m) = pillow("m.png").unwrap();
+    assert_eq!(mode, "RGB");
+    for (i, px) in m.chunks_exact(3).enumerate() {
+        check(px[0], metal[3 * i + 1] as f64, "R = metal.png's green");
+        check(px[1], 128.0, "G = 0.5");
+        check(px[2], code8(heights[i]), "B = height");
+    }
+    eprintln!("packed channels against their single-map sources, every level: worst {worst} code(s)");
+}
+
+#[test]
+fn bad_packs_are_one_line_with_their_exit_code_and_write_nothing() {
+    let Some(_) = common::cli() else { return };
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    terrain_png(dir, 16, 16);
+    common::write_png(&dir.join("small.png"), 8, 8, png::ColorType::Grayscale, png::BitDepth::Eight, &[7; 64]);
+    common::write_png(&dir.join("rgb.png"), 16, 16, png::ColorType::Rgb, png::BitDepth::Eight, &[7; 768]);
+    let cases: &[(&[&str], i32, &str)] = &[
+        (&["--pack", "o.png=glft"], 2, "invalid value 'o.png=glft' for '--pack <OUT=SPEC>': unknown preset 'glft'"),
+        (&["--pack", "o.png=r:ao,g:dirt"], 2, "unknown source 'dirt'"),
+        (&["--pack", "o.png=r:ao,r:height"], 2, "channel r is given twice"),
+        (&["--pack", "o.jpg=gltf"], 2, "--pack: o.jpg: a packed texture is written as .png, .exr, .dds or .ktx2"),
+        (&["--pack", "o.png=r:small.png:r"], 2, "small.png: a packed channel's file is 8x8 but the height map is 16x16"),
+        (&["--pack", "o.png=r:rgb.png:a"], 1, "the image has no alpha channel"),
+        (&["--pack", "o.png=gltf", "--surface", "sphere"], 2, "--pack: AO and curvature are of a tangent-space bake's surface"),
+    ];
+    for (args, code, want) in cases {
+        let out = common::cli().unwrap().arg("bake").arg("h.png").args(*args).current_dir(dir).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(*code), "{args:?}: {err}");
+        let first = err.lines().next().unwrap_or_default();
+        assert!(first.contains(want), "{args:?}: {first}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+    }
+    let mut left: Vec<String> = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    left.sort();
+    assert_eq!(left, ["h.png", "rgb.png", "small.png"], "nothing written");
+}
+
+#[test]
+fn a_scene_job_packs_what_bake_packs_and_a_changed_channel_file_bakes_it_again() {
+    let Some(mut cmd) = common::cli() else { return };
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    terrain_png(dir, 30, 20);
+    common::write_png(&dir.join("metal.png"), 30, 20, png::ColorType::Grayscale, png::BitDepth::Eight, &[40; 600]);
+    let out = cmd
+        .args(["bake", "h.png", "--strength", "9", "--pack", "orm.png=r:ao,g:roughness,b:metal.png:r", "--pack", "u.dds=unity-mask"])
+        .current_dir(dir)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let scene = "[defaults]\noutput_dir = \"out\"\n\n[[job]]\ninput = \"h.png\"\noutputs = []\nstrength = 9\npack = [\"{stem}_orm.png=r:ao,g:roughness,b:metal.png:r\", \"{stem}_mask.dds=unity-mask\"]\n";
+    std::fs::write(dir.join("s.toml"), scene).unwrap();
+    let batch = || common::cli().unwrap().args(["batch", "s.toml", "--json", "r.json", "-q"]).current_dir(dir).output().unwrap();
+    let status = || {
+        let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("r.json")).unwrap()).unwrap();
+        report["jobs"][0]["status"].as_str().unwrap().to_string()
+    };
+    let out = batch();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(status(), "baked");
+    assert!(std::fs::read(dir.join("orm.png")).unwrap() == std::fs::read(dir.join("out/h_orm.png")).unwrap(), "orm");
+    assert!(std::fs::read(dir.join("u.dds")).unwrap() == std::fs::read(dir.join("out/h_mask.dds")).unwrap(), "mask");
+    assert!(batch().status.success());
+    assert_eq!(status(), "skipped");
+    // The metal file is an input of the job: changed, the job runs again.
+    common::write_png(&dir.join("metal.png"), 30, 20, png::ColorType::Grayscale, png::BitDepth::Eight, &[41; 600]);
+    assert!(batch().status.success());
+    assert_eq!(status(), "baked");
+}

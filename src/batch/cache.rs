@@ -53,6 +53,11 @@ pub fn input_fingerprint(sj: &SceneJob) -> Result<String> {
                     add(file)?;
                 }
             }
+            for source in job.packs.iter().flat_map(|p| &p.channels) {
+                if let crate::job::PackSource::File(file, _, _) = source {
+                    add(file)?;
+                }
+            }
             if let Some(mesh) = &job.mesh {
                 for file in crate::io::mesh::files(&mesh.path) {
                     add(&file)?;

@@ -246,6 +246,12 @@ impl Scene {
                 }
                 let mut spec = spec_from_table(&settings_of(&file.defaults, job_table, bake_key), &origin)?;
                 spec.mesh = spec.mesh.map(|m| dir.join(m));
+                // A pack's file channels are beside the scene; its file goes under the output root.
+                for source in spec.pack.iter_mut().flat_map(|p| p.channels.iter_mut()) {
+                    if let crate::job::PackSource::File(path, _, _) = source {
+                        *path = dir.join(&*path);
+                    }
+                }
                 if let Some(layers) = job_table.get("layer") {
                     spec.layer = layer_specs(layers.get_ref(), &dir).map_err(|m| err(layers.span().start, "layer", m))?;
                 }
@@ -338,7 +344,13 @@ impl Scene {
                         Content::Preview => spec.preview = Some(full),
                         Content::AoExr | Content::AoPng => spec.ao = Some(full),
                         Content::CurvatureExr | Content::CurvaturePng => spec.curvature = Some(full),
+                        // Packs are named by the `pack` setting, placed below.
+                        Content::PackPng | Content::PackExr | Content::PackDds | Content::PackKtx2 => {}
                     }
+                }
+                for pack in &mut spec.pack {
+                    let template = pack.path.display().to_string();
+                    pack.path = place(&template, "pack")?;
                 }
                 let mut job = resolve(&spec, input, input_name.clone(), &c.origin)?;
                 // Reports and the cache name outputs under the root, and the mesh as the scene does.

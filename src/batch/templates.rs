@@ -81,7 +81,9 @@ pub(super) fn templates(t: &Table, err: &dyn Fn(usize, &str, String) -> Error) -
                     kinds.push(*kind);
                 }
             }
-            if kinds.is_empty() && explicit.is_none() {
+            // Files named by their own keys (packs, a roughness, AO or curvature template) count.
+            let named = ["pack", "roughness", "ao", "curvature"].iter().any(|k| t.contains_key(*k));
+            if kinds.is_empty() && explicit.is_none() && !named {
                 return Err(err(at, "outputs", "a job must write at least one output".into()));
             }
             kinds.sort();

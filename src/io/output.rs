@@ -39,6 +39,14 @@ pub enum Content {
     CurvatureExr,
     /// Mean curvature as a gray PNG.
     CurvaturePng,
+    /// A packed texture as PNG (RGB or RGBA, level 0).
+    PackPng,
+    /// A packed texture as OpenEXR (f32 R, G, B, A, level 0).
+    PackExr,
+    /// A packed texture as DDS (RGBA8, every level).
+    PackDds,
+    /// A packed texture as KTX2 (RGBA8, every level).
+    PackKtx2,
 }
 
 impl Content {
@@ -84,6 +92,22 @@ impl Content {
         }
     }
 
+    /// A packed texture in the format `path`'s extension names.
+    pub fn pack_for(path: &Path) -> std::result::Result<Content, String> {
+        match (Container::of(path), path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref()) {
+            (Some(Container::Dds), _) => Ok(Content::PackDds),
+            (Some(Container::Ktx2), _) => Ok(Content::PackKtx2),
+            (None, Some("png")) => Ok(Content::PackPng),
+            (None, Some("exr")) => Ok(Content::PackExr),
+            _ => Err(format!("{}: a packed texture is written as .png, .exr, .dds or .ktx2", path.display())),
+        }
+    }
+
+    /// Whether it is a packed texture.
+    pub fn is_pack(self) -> bool {
+        matches!(self, Content::PackPng | Content::PackExr | Content::PackDds | Content::PackKtx2)
+    }
+
     /// The format of a gray map (AO, curvature), `None` for the others.
     pub fn gray_format(self) -> Option<OutputFormat> {
         match self {
@@ -124,10 +148,17 @@ impl Content {
     /// The extension its file must have.
     pub fn extension(self) -> &'static str {
         match self {
-            Content::NormalExr | Content::Derivatives | Content::RoughnessExr | Content::AoExr | Content::CurvatureExr => "exr",
-            Content::NormalPng | Content::Preview | Content::RoughnessPng | Content::AoPng | Content::CurvaturePng => "png",
-            Content::NormalDds | Content::RoughnessDds => "dds",
-            Content::NormalKtx2 | Content::RoughnessKtx2 => "ktx2",
+            Content::NormalExr
+            | Content::Derivatives
+            | Content::RoughnessExr
+            | Content::AoExr
+            | Content::CurvatureExr
+            | Content::PackExr => "exr",
+            Content::NormalPng | Content::Preview | Content::RoughnessPng | Content::AoPng | Content::CurvaturePng | Content::PackPng => {
+                "png"
+            }
+            Content::NormalDds | Content::RoughnessDds | Content::PackDds => "dds",
+            Content::NormalKtx2 | Content::RoughnessKtx2 | Content::PackKtx2 => "ktx2",
         }
     }
 
@@ -159,13 +190,16 @@ impl Content {
                 if options.bits == PngBits::Eight { 8 } else { 16 },
                 if self == Content::AoPng { "AO" } else { "curvature" }
             ),
+            Content::PackPng => format!("PNG {}-bit packed, level 0", if options.bits == PngBits::Eight { 8 } else { 16 }),
+            Content::PackExr => format!("EXR f32 packed {exr}, level 0"),
+            Content::PackDds | Content::PackKtx2 => "packed RGBA8 with its mip chain".into(),
         }
     }
 
     /// Whether the bake's bands feed it as they arrive (a preview, AO and curvature need the
     /// whole map first, and a roughness EXR or PNG its whole chain).
     pub fn streams(self) -> bool {
-        !matches!(self, Content::Preview | Content::RoughnessExr | Content::RoughnessPng) && self.gray_format().is_none()
+        !matches!(self, Content::Preview | Content::RoughnessExr | Content::RoughnessPng) && self.gray_format().is_none() && !self.is_pack()
     }
 }
 

@@ -13,7 +13,7 @@ pub const KEY_VERSION: u32 = 1;
 /// The canonical text of what decides a job's outputs, less its input bytes (which the cache
 /// fingerprints on their own): settings, decoding, encoding, outputs by name and content, the
 /// preview, the mesh by name with its settings, the texture outputs', AO's and curvature's
-/// settings.
+/// settings, and each pack's sources.
 pub fn canonical(job: &Job) -> String {
     let outputs: Vec<Value> = job.outputs.iter().map(|o| serde_json::json!({ "name": o.name, "content": o.content })).collect();
     let mesh = job.mesh.as_ref().map(|m| serde_json::json!({ "name": m.name, "job": m.job, "view": m.view }));
@@ -37,6 +37,11 @@ pub fn canonical(job: &Job) -> String {
     }
     if let (Some(c), Value::Object(map)) = (&job.curvature, &mut value) {
         map.insert("curvature".into(), serde_json::json!(c));
+    }
+    if let (false, Value::Object(map)) = (job.packs.is_empty(), &mut value) {
+        let packs: Vec<Value> =
+            job.packs.iter().map(|p| serde_json::json!(p.channels.iter().map(|c| c.name()).collect::<Vec<_>>())).collect();
+        map.insert("packs".into(), Value::Array(packs));
     }
     if let (false, Value::Object(map)) = (job.layers.is_empty(), &mut value) {
         let layers: Vec<Value> = job

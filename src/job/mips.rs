@@ -28,8 +28,33 @@ pub fn mip_plan(job: &Job, width: u32, height: u32) -> Option<MipPlan> {
             _ => None,
         })
         .collect();
+    // The packs' roughness: one chain of floats, as deep as the deepest pack that reads it
+    // (its encode follows the chained outputs', [`pack_encode`]).
+    let mut encodes = encodes;
+    let pack_levels = job
+        .outputs
+        .iter()
+        .zip(pack_of(job))
+        .filter(|(_, p)| p.is_some_and(|p| p.channels.iter().any(super::pack_spec::PackSource::is_roughness)))
+        .map(|(o, _)| job.pack_levels(o.content, width, height))
+        .max();
+    if let Some(levels) = pack_levels {
+        encodes.push(encode(TextureFormat::R32f, MipContent::Roughness, levels));
+    }
     let most = encodes.iter().map(|e| e.levels).max()?;
     Some(MipPlan { levels: most, encodes, normals: t.mip_normals, base_roughness: t.base_roughness })
+}
+
+/// Each output's pack, where it is one (the packs in the order of their outputs).
+pub fn pack_of(job: &Job) -> impl Iterator<Item = Option<&super::pack_spec::PackSpec>> {
+    let mut packs = job.packs.iter();
+    job.outputs.iter().map(move |o| if o.content.is_pack() { packs.next() } else { None })
+}
+
+/// The index of the packs' roughness encode in the chain of [`mip_plan`]: after the chained
+/// outputs' own.
+pub fn pack_encode(job: &Job) -> usize {
+    job.outputs.iter().filter(|o| o.content.chained()).count()
 }
 
 /// The artist's roughness map as rows, checked against the map's size.

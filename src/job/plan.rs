@@ -35,6 +35,8 @@ pub enum Pass {
     Ao(u32, String),
     /// Mean curvature from the normals (`glsl/curvature.comp`).
     Curvature,
+    /// A packed texture made on the host: its name and its channels' sources.
+    Pack(String, String),
     /// The mip chain's levels (`glsl/mip.comp`): how their normals are made.
     Mips(&'static str),
     /// A texture output's levels encoded (`glsl/encode.comp`) in this format.
@@ -53,6 +55,7 @@ impl fmt::Display for Pass {
             Pass::MeshPreview => write!(f, "mesh preview"),
             Pass::Ao(d, r) => write!(f, "ao ({d} slices, radius {r} texels)"),
             Pass::Curvature => write!(f, "curvature"),
+            Pass::Pack(name, sources) => write!(f, "pack {name} ({sources})"),
             Pass::Mips(rule) => write!(f, "mips ({rule})"),
             Pass::Encode(format) => write!(f, "encode {format}"),
         }
@@ -125,9 +128,15 @@ impl JobPlan {
                 passes.push(Pass::Encode(format));
             }
         }
+        for (o, pack) in job.outputs.iter().zip(super::mips::pack_of(job)) {
+            if let Some(p) = pack {
+                let sources: Vec<String> = p.channels.iter().map(super::pack_spec::PackSource::name).collect();
+                passes.push(Pass::Pack(o.name.clone(), sources.join(", ")));
+            }
+        }
         let outputs = job.outputs.iter().map(|o| (o.name.clone(), encoding(job, o.content))).collect();
         let read_normals = job.preview.is_some() || job.curvature.is_some() || contents.iter().any(|c| c.normal_format().is_some());
-        let whole = job.mesh.is_some() || job.preview.is_some() || job.ao.is_some() || job.curvature.is_some();
+        let whole = job.mesh.is_some() || job.preview.is_some() || job.ao.is_some() || job.curvature.is_some() || !job.packs.is_empty();
         Ok(JobPlan { passes, core, core_outputs, packing, whole, outputs, read_normals })
     }
 

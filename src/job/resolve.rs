@@ -44,10 +44,29 @@ pub struct Job {
     pub roughness_in: Option<PathBuf>,
     /// The layers added to the base's slopes, in order.
     pub layers: Vec<super::layers::JobLayer>,
-    /// How the AO is sampled, when it is written.
+    /// How the AO is sampled, when it is written (or a pack reads it).
     pub ao: Option<AoSettings>,
-    /// How the curvature is written, when it is.
+    /// How the curvature is written, when it is (or a pack reads it).
     pub curvature: Option<CurvatureSettings>,
+    /// The packed textures, in the order of their outputs.
+    pub packs: Vec<super::pack_spec::PackSpec>,
+}
+
+impl Job {
+    /// Whether a pack reads `source` (compared by kind).
+    pub fn packs_read(&self, f: impl Fn(&super::pack_spec::PackSource) -> bool) -> bool {
+        self.packs.iter().any(|p| p.channels.iter().any(&f))
+    }
+
+    /// The levels a pack of `content` holds for a `width` × `height` map: every level of the
+    /// chain for a texture, level 0 for PNG and EXR.
+    pub fn pack_levels(&self, content: Content, width: u32, height: u32) -> u32 {
+        match (content, &self.texture) {
+            (Content::PackDds | Content::PackKtx2, Some(t)) => t.levels(width, height),
+            (Content::PackDds | Content::PackKtx2, None) => texture::full_chain(width, height),
+            _ => 1,
+        }
+    }
 }
 
 /// A job's mesh.
@@ -117,7 +136,11 @@ pub fn resolve(spec: &JobSpec, input: PathBuf, input_name: String, origin: &Orig
         None => None,
         Some(_) => Some(preview(spec, &settings, mesh.as_ref(), origin)?),
     };
-    let texture = texture(spec, &outputs, &settings, mesh.as_ref(), origin)?;
+    if mesh.is_some() && !spec.pack.is_empty() {
+        return Err(origin.err("pack", "packs the maps of the height map's own surface; bake it without --mesh"));
+    }
+    let pack_roughness = spec.pack.iter().any(|p| p.channels.iter().any(super::pack_spec::PackSource::is_roughness));
+    let texture = texture(spec, &outputs, &settings, mesh.as_ref(), pack_roughness, origin)?;
     let (ao, curvature) = surface_maps(spec, &settings, mesh.is_some(), !layers.is_empty(), origin)?;
     let encode = EncodeOptions {
         depth: spec.depth.unwrap_or_default(),
@@ -140,6 +163,7 @@ pub fn resolve(spec: &JobSpec, input: PathBuf, input_name: String, origin: &Orig
         layers,
         ao,
         curvature,
+        packs: spec.pack.clone(),
     })
 }
 
@@ -153,18 +177,25 @@ fn surface_maps(
     layered: bool,
     origin: &Origin,
 ) -> Result<(Option<AoSettings>, Option<CurvatureSettings>)> {
-    if spec.ao.is_none() {
+    use super::pack_spec::PackSource;
+    let reads = |s: PackSource| spec.pack.iter().any(|p| p.channels.contains(&s));
+    let (want_ao, want_curvature) = (spec.ao.is_some() || reads(PackSource::Ao), spec.curvature.is_some() || reads(PackSource::Curvature));
+    if !want_ao {
         refuse_given(
             &[("ao_radius", spec.ao_radius.is_some()), ("ao_directions", spec.ao_directions.is_some())],
             "goes with --ao",
             origin,
         )?;
     }
-    if spec.curvature.is_none() {
+    if !want_curvature {
         refuse_given(&[("curvature_radius", spec.curvature_radius.is_some())], "goes with --curvature", origin)?;
     }
-    let key = if spec.ao.is_some() { "ao" } else { "curvature" };
-    if spec.ao.is_none() && spec.curvature.is_none() {
+    let key = match (spec.ao.is_some(), spec.curvature.is_some()) {
+        (true, _) => "ao",
+        (false, true) => "curvature",
+        (false, false) => "pack",
+    };
+    if !want_ao && !want_curvature {
         return Ok((None, None));
     }
     if mesh {
@@ -175,9 +206,9 @@ fn surface_maps(
     }
     crate::bake::surface_maps::check_settings(settings).map_err(|e| origin.err(key, e.to_string()))?;
     let texel = spec.texel_size.map_or(1.0, |t| t[0]);
-    let ao = match spec.ao {
-        None => None,
-        Some(_) => {
+    let ao = match want_ao {
+        false => None,
+        true => {
             let radius = spec.ao_radius.map_or(crate::math::ao::DEFAULT_RADIUS, |r| r / texel);
             if !(1.0..=MAX_RADIUS).contains(&radius) {
                 let given = match spec.texel_size {
@@ -197,9 +228,9 @@ fn surface_maps(
             Some(AoSettings { radius, directions })
         }
     };
-    let curvature = match spec.curvature {
-        None => None,
-        Some(_) => {
+    let curvature = match want_curvature {
+        false => None,
+        true => {
             let radius = spec.curvature_radius.map_or(crate::math::curvature::DEFAULT_RADIUS, |r| r / texel);
             if !(radius > 0.0 && radius.is_finite()) {
                 return Err(origin.err("curvature_radius", "must be positive"));
@@ -217,10 +248,12 @@ fn texture(
     outputs: &[Output],
     settings: &BakeSettings,
     mesh: Option<&JobMesh>,
+    pack_roughness: bool,
     origin: &Origin,
 ) -> Result<Option<TextureSettings>> {
     let has = |c: Content| outputs.iter().any(|o| o.content == c);
-    if !outputs.iter().any(|o| o.content.chained()) {
+    let pack_texture = has(Content::PackDds) || has(Content::PackKtx2);
+    if !outputs.iter().any(|o| o.content.chained()) && !pack_roughness && !pack_texture {
         let given = [
             ("format", spec.format.is_some()),
             ("dds_legacy", spec.dds_legacy),
@@ -249,7 +282,7 @@ fn texture(
         return Err(origin.err("dds_legacy", format!("the legacy DDS header has no {} format; use bc5 or drop it", format.name())));
     }
     if let Some(level) = spec.zstd {
-        if !has(Content::NormalKtx2) && !has(Content::RoughnessKtx2) {
+        if !has(Content::NormalKtx2) && !has(Content::RoughnessKtx2) && !has(Content::PackKtx2) {
             return Err(origin.err("zstd", "supercompresses KTX2: give a .ktx2 output"));
         }
         if !(1..=22).contains(&level) {
@@ -267,10 +300,10 @@ fn texture(
     if !(0.0..=1.0).contains(&base) {
         return Err(origin.err("base_roughness", "perceptual roughness lies in 0…1"));
     }
-    let rough = outputs.iter().any(|o| o.content.is_roughness());
+    let rough = outputs.iter().any(|o| o.content.is_roughness()) || pack_roughness;
     if !rough && (spec.base_roughness.is_some() || spec.roughness_in.is_some()) {
         let key = if spec.roughness_in.is_some() { "roughness_in" } else { "base_roughness" };
-        return Err(origin.err(key, "goes with --roughness OUT"));
+        return Err(origin.err(key, "goes with --roughness OUT or a pack of the roughness"));
     }
     if spec.roughness_in.is_some() && spec.base_roughness.is_some() {
         return Err(origin.err("base_roughness", "a roughness map (--roughness-in) gives level 0 its roughness already"));
@@ -303,6 +336,10 @@ fn outputs(spec: &JobSpec, input: &std::path::Path, origin: &Origin) -> Result<V
             let content = Content::gray_for(path, curvature).map_err(|m| origin.err(key, m))?;
             outputs.push(Output::new(path.clone(), content));
         }
+    }
+    for p in &spec.pack {
+        let content = Content::pack_for(&p.path).map_err(|m| origin.err("pack", m))?;
+        outputs.push(Output::new(p.path.clone(), content));
     }
     for (key, path, content) in named {
         if let Some(path) = path {

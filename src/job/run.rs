@@ -4,6 +4,8 @@
 //! leaves no output changed. `bake`, `batch` and `bench` all run jobs through here.
 
 use super::mips;
+use super::pack::{self, PackInputs, PackLevel};
+use super::pack_spec::PackSource;
 use super::plan::JobPlan;
 use super::resolve::Job;
 use crate::bake::BakeStats;
@@ -22,6 +24,8 @@ pub const READ_AHEAD_TEXELS: u64 = 1 << 24;
 pub struct Opened {
     input: Input,
     layers: Vec<LayerInput>,
+    /// Each pack's file channels, one per channel (`None` where it reads no file).
+    pack_files: Vec<Vec<Option<HeightField>>>,
 }
 
 /// The height map, opened.
@@ -41,8 +45,29 @@ enum Input {
 pub fn open(job: &Job, plan: &JobPlan, read_ahead: bool) -> Result<Opened> {
     let rows = io::open_rows(&job.input, &job.decode, job.replace_nonfinite)?;
     let layers = super::layers::load_layers(&job.layers, rows.width(), rows.height(), job.replace_nonfinite)?;
+    let pack_files = load_pack_files(job, rows.width(), rows.height())?;
     let input = open_input(job, plan, read_ahead, rows)?;
-    Ok(Opened { input, layers })
+    Ok(Opened { input, layers, pack_files })
+}
+
+/// The file channels the packs read, each decoded as a height map's channel is, and of the
+/// map's size.
+fn load_pack_files(job: &Job, width: u32, height: u32) -> Result<Vec<Vec<Option<HeightField>>>> {
+    let load = |source: &PackSource| -> Result<Option<HeightField>> {
+        let PackSource::File(path, channel, _) = source else { return Ok(None) };
+        let options = io::DecodeOptions { channel: *channel, ..Default::default() };
+        let (field, _) = io::load_finite_height(path, &options, None)?;
+        if (field.width(), field.height()) != (width, height) {
+            return Err(Error::Usage(format!(
+                "{}: a packed channel's file is {}x{} but the height map is {width}x{height}",
+                path.display(),
+                field.width(),
+                field.height()
+            )));
+        }
+        Ok(Some(field))
+    };
+    job.packs.iter().map(|p| p.channels.iter().map(load).collect()).collect()
 }
 
 fn open_input(job: &Job, plan: &JobPlan, read_ahead: bool, mut rows: Box<dyn HeightRows>) -> Result<Input> {
@@ -146,6 +171,8 @@ pub struct BakedJob<'j> {
     preview: Option<Preview>,
     ao: Option<GrayMap>,
     curvature: Option<GrayMap>,
+    /// Each pack's levels, in the order of their outputs.
+    packs: Vec<Vec<PackLevel>>,
     /// The chained outputs' plan and the pieces the device encoded (held in memory).
     mips: Option<(MipPlan, Vec<MipPiece>)>,
 }
@@ -165,6 +192,7 @@ pub fn bake_job<'j>(baker: &mut Baker, job: &'j Job, plan: &JobPlan, opened: Ope
         preview: None,
         ao: None,
         curvature: None,
+        packs: Vec::new(),
         mips: None,
     };
     let layers = &opened.layers;
@@ -174,7 +202,10 @@ pub fn bake_job<'j>(baker: &mut Baker, job: &'j Job, plan: &JobPlan, opened: Ope
             baked.run = bake_rows(baker, job, plan, rows.as_mut(), &mut baked.files, layers)?;
             baked.streamed = true;
         }
-        Input::Whole(field, replaced) => bake_whole(baker, plan, &field, replaced, &mut baked, layers)?,
+        Input::Whole(field, replaced) => {
+            bake_whole(baker, plan, &field, replaced, &mut baked, layers)?;
+            baked.packs = make_packs(job, &field, &baked, &opened.pack_files)?;
+        }
         Input::Mesh(field, replaced, mesh) => {
             bake_mesh(baker, plan, &field, &mesh, &mut baked, layers)?;
             baked.run.replaced = replaced;
@@ -207,6 +238,7 @@ impl BakedJob<'_> {
         }
         let held: Vec<_> = if self.streamed { Vec::new() } else { self.files.iter_mut().zip(&self.job.outputs).collect() };
         let mut encode = 0;
+        let mut packs = self.packs.iter();
         let size = (self.run.width, self.run.height);
         for (file, o) in held {
             if o.content.chained() {
@@ -228,6 +260,19 @@ impl BakedJob<'_> {
                 Content::Preview => {
                     let image = self.preview.as_ref().ok_or_else(|| missing(&o.name))?;
                     io::write_rgba_png(file, image.width, image.height, &image.pixels)?;
+                }
+                Content::PackPng | Content::PackExr | Content::PackDds | Content::PackKtx2 => {
+                    let levels = packs.next().ok_or_else(|| missing(&o.name))?;
+                    let channels = levels.first().map_or(3, |(w, h, v)| v.len() / (*w as usize * *h as usize).max(1));
+                    match o.content {
+                        Content::PackPng => pack::write_pack_png(file, &levels[0], channels, self.job.encode.bits)?,
+                        Content::PackExr => pack::write_pack_exr(file, &levels[0], channels, self.job.encode.compression)?,
+                        _ => {
+                            let container = if o.content == Content::PackDds { io::Container::Dds } else { io::Container::Ktx2 };
+                            let zstd = self.job.texture.as_ref().and_then(|t| t.zstd);
+                            pack::write_pack_texture(file, levels, channels, container, zstd)?
+                        }
+                    }
                 }
                 Content::AoExr | Content::AoPng | Content::CurvatureExr | Content::CurvaturePng => {
                     let ao = matches!(o.content, Content::AoExr | Content::AoPng);
@@ -335,6 +380,28 @@ fn bake_whole(
     };
     (baked.normals, baked.derivatives) = (results.normals, results.derivatives);
     Ok(())
+}
+
+/// The packs' levels from the maps the bake made: its AO and curvature, and the chain's
+/// roughness as floats (the packs' own encode of it).
+fn make_packs(job: &Job, field: &HeightField, baked: &BakedJob<'_>, files: &[Vec<Option<HeightField>>]) -> Result<Vec<Vec<PackLevel>>> {
+    if job.packs.is_empty() {
+        return Ok(Vec::new());
+    }
+    let (w, h) = (field.width(), field.height());
+    let roughness: Option<Vec<Vec<f32>>> = match (&baked.mips, job.packs_read(PackSource::is_roughness)) {
+        (Some((chain, pieces)), true) => {
+            let e = mips::pack_encode(job);
+            let encode = chain.encodes.get(e).ok_or_else(|| Error::Internal("the packs' roughness has no encode".into()))?;
+            let mine = pieces.iter().filter(|p| p.encode == e).cloned();
+            let levels = crate::bake::MipPiece::levels(mine, encode.format, (w, h), encode.levels)?;
+            Some(levels.iter().map(|b| b.chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect()).collect())
+        }
+        _ => None,
+    };
+    let inputs = PackInputs { heights: field, ao: baked.ao.as_ref(), curvature: baked.curvature.as_ref(), roughness: roughness.as_deref() };
+    let packs = job.outputs.iter().zip(mips::pack_of(job)).filter_map(|(o, p)| p.map(|p| (o, p)));
+    packs.zip(files).map(|((o, p), files)| pack::pack_levels(&p.channels, files, &inputs, job.pack_levels(o.content, w, h))).collect()
 }
 
 /// The core bake and the mesh passes, held whole, and the mesh's preview.

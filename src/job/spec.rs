@@ -102,6 +102,13 @@ pub struct JobSpec {
     #[cfg_attr(feature = "cli", arg(long, value_name = "R", value_parser = parse_finite, allow_negative_numbers = true))]
     pub curvature_radius: Option<f64>,
 
+    /// Also write a packed texture: OUT=PRESET (gltf, orm, unreal, unity-mask) or
+    /// OUT=r:SRC,g:SRC,b:SRC,a:SRC, SRC one of ao, roughness, smoothness, curvature, height, a
+    /// number in 0…1 or FILE:CHANNEL; .png, .exr, .dds or .ktx2 (RGBA8 with mips). Repeat for
+    /// several.
+    #[cfg_attr(feature = "cli", arg(long, value_name = "OUT=SPEC", value_parser = super::pack_spec::parse_pack))]
+    pub pack: Vec<super::pack_spec::PackSpec>,
+
     /// Gradient kernel: forward, central, prewitt, sobel, scharr (3×3), central4 or smooth5
     /// (5-tap, fourth order) [default: sobel].
     #[cfg_attr(feature = "cli", arg(short, long, value_name = "K"))]

@@ -1,5 +1,6 @@
 //! The DDS header around level bytes made elsewhere, through the `ddsfile` crate's header
-//! types: DX10, or the legacy FourCC (`ATI2`, `BC5S`, `ATI1`) older loaders need.
+//! types: DX10, or the legacy FourCC (`ATI2`, `BC5S`, `ATI1`) older loaders need, or for RGBA8
+//! the legacy bit masks (packed textures).
 
 use super::TextureFormat;
 use crate::error::{Error, Result};
@@ -22,6 +23,20 @@ pub fn dds_header(format: TextureFormat, width: u32, height: u32, levels: u32, l
     let mut header = Header::new_dxgi(height, width, None, dxgi, Some(levels), None, None).map_err(dds_err)?;
     let mut out = b"DDS ".to_vec();
     if legacy {
+        if format == TextureFormat::Rgba8 {
+            // Uncompressed RGBA8 by its bit masks (what every DDS reader reads).
+            header.spf = PixelFormat {
+                flags: PixelFormatFlags::RGB | PixelFormatFlags::ALPHA_PIXELS,
+                rgb_bit_count: Some(32),
+                r_bit_mask: Some(0x0000_00ff),
+                g_bit_mask: Some(0x0000_ff00),
+                b_bit_mask: Some(0x00ff_0000),
+                a_bit_mask: Some(0xff00_0000),
+                ..Default::default()
+            };
+            header.write(&mut out).map_err(dds_err)?;
+            return Ok(out);
+        }
         let fourcc = match format {
             TextureFormat::Bc5 => FourCC::ATI2,
             TextureFormat::Bc5Snorm => FourCC::BC5_SNORM,
