@@ -256,7 +256,12 @@ fn tool(program: &str, args: &[&str], package: &str) -> Option<std::process::Out
 
 /// A 16-bit terrain height map in `dir`, and the field the decoder reads from it.
 fn terrain_png(dir: &std::path::Path, w: u32, h: u32) -> HeightField {
-    let field = terrain(w, h, 21);
+    png_of(dir, &terrain(w, h, 21))
+}
+
+/// `field` (in [0, 1]) as `h.png` in `dir`, 16-bit, and the field the decoder reads from it.
+fn png_of(dir: &std::path::Path, field: &HeightField) -> HeightField {
+    let (w, h) = (field.width(), field.height());
     let codes: Vec<u16> = field.texels().iter().map(|&v| (v * 65535.0).round() as u16).collect();
     common::write_gray16(&dir.join("h.png"), w, h, &codes);
     HeightField::new(w, h, codes.iter().map(|&c| c as f32 / 65535.0).collect(), SampleDepth::U16).unwrap()
@@ -601,4 +606,70 @@ fn a_scene_job_packs_what_bake_packs_and_a_changed_channel_file_bakes_it_again()
     common::write_png(&dir.join("metal.png"), 30, 20, png::ColorType::Grayscale, png::BitDepth::Eight, &[41; 600]);
     assert!(batch().status.success());
     assert_eq!(status(), "baked");
+}
+
+#[test]
+fn from_a_normal_map_height_writes_curvature_without_integration_and_ao_of_the_heights_it_integrates() {
+    let Some(mut cmd) = common::cli() else { return };
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    // Smooth and periodic: what a Scharr bake's normals determine, so the heights come back.
+    let (w, h) = (48u32, 40u32);
+    let tau = std::f32::consts::TAU;
+    png_of(
+        dir,
+        &HeightField::from_fn(w, h, SampleDepth::F32, |c, r| {
+            let (x, y) = (c as f32 / w as f32, r as f32 / h as f32);
+            0.5 + 0.25 * (tau * x).sin() * (tau * 2.0 * y).cos() + 0.15 * (tau * (2.0 * x + y) + 1.0).sin()
+        }),
+    );
+    let run = |cmd: &mut std::process::Command, args: &[&str]| {
+        let out = cmd.args(args).current_dir(dir).output().unwrap();
+        assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+    };
+    let common_args = ["--strength", "16", "--wrap", "repeat", "--kernel", "scharr"];
+    run(
+        &mut cmd,
+        &[
+            &["bake", "h.png", "-o", "n.exr", "--depth", "f32", "-o", "n8.png", "--bits", "8"][..],
+            &common_args,
+            &["--curvature", "c.exr", "--ao", "ao.exr"],
+        ]
+        .concat(),
+    );
+    let height = |input: &str, suffix: &str| {
+        let (c, a, o) = (format!("c_{suffix}.exr"), format!("ao_{suffix}.exr"), format!("back_{suffix}.exr"));
+        run(&mut common::cli().unwrap(), &[&["height", input, "-o", &o, "--curvature", &c, "--ao", &a][..], &common_args].concat());
+    };
+    height("n.exr", "f32");
+    height("n8.png", "8");
+    let read = |name: &str| -> Option<Vec<f64>> { Some(oiio_pixels(&dir.join(name), None, 1)?.into_iter().map(|p| p[0]).collect()) };
+    let Some(from_heights) = read("c.exr") else { return };
+    let mean_diff = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| (x - y).abs()).sum::<f64>() / a.len() as f64;
+    let f32_diff = mean_diff(&from_heights, &read("c_f32.exr").unwrap());
+    let png_diff = mean_diff(&from_heights, &read("c_8.exr").unwrap());
+    let ao_diff = mean_diff(&read("ao.exr").unwrap(), &read("ao_f32.exr").unwrap());
+    eprintln!("curvature from the normal map against from the heights: mean abs {f32_diff:.2e} (f32 EXR normals), {png_diff:.4} (8-bit PNG normals)");
+    eprintln!("AO of the heights integrated from the f32 normal map against AO of the heights themselves: mean abs {ao_diff:.2e}");
+    assert!(f32_diff <= 0.005 && png_diff <= 0.005, "{f32_diff} {png_diff}");
+    assert!(ao_diff <= 0.005, "{ao_diff}");
+}
+
+#[test]
+fn a_scene_height_job_writes_the_ao_and_curvature_height_writes() {
+    let Some(mut cmd) = common::cli() else { return };
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    terrain_png(dir, 32, 24);
+    let out = cmd.args(["bake", "h.png", "--strength", "6", "-o", "n.png", "--bits", "8"]).current_dir(dir).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let args = ["height", "n.png", "--strength", "6", "-o", "b.exr", "--ao", "a.png", "--ao-radius", "6", "--curvature", "c.exr"];
+    let out = common::cli().unwrap().args(args).current_dir(dir).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let scene = "[defaults]\noutput_dir = \"out\"\n\n[[job]]\ninput = \"n.png\"\noutputs = [\"height_exr\"]\nstrength = 6\nao = \"{stem}_ao.png\"\nao_radius = 6\ncurvature = \"{stem}_c.exr\"\n";
+    std::fs::write(dir.join("s.toml"), scene).unwrap();
+    let out = common::cli().unwrap().args(["batch", "s.toml", "-q"]).current_dir(dir).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(std::fs::read(dir.join("a.png")).unwrap() == std::fs::read(dir.join("out/n_ao.png")).unwrap(), "AO");
+    assert!(std::fs::read(dir.join("c.exr")).unwrap() == std::fs::read(dir.join("out/n_c.exr")).unwrap(), "curvature");
 }

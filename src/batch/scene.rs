@@ -70,7 +70,7 @@ pub enum Task {
     /// Bake a height map into normals (and what else the job writes).
     Bake(Box<Job>),
     /// Integrate a normal map back into heights.
-    Height(HeightJob),
+    Height(Box<HeightJob>),
 }
 
 /// One job of a scene.
@@ -234,7 +234,14 @@ impl Scene {
                 if let Some((key, v)) = job_table.iter().find(|(k, _)| !SCENE_KEYS.contains(&k.as_str()) && !height_key(k)) {
                     return Err(err(v.span().start, key, format!("`{key}` is not a setting of a height job (its input is a normal map)")));
                 }
-                let spec = height_spec_from_table(&settings_of(&file.defaults, job_table, height_key), &origin)?;
+                let mut spec = height_spec_from_table(&settings_of(&file.defaults, job_table, height_key), &origin)?;
+                // The AO and curvature templates (scene keys) name a height job's maps too.
+                for (key, slot) in [("ao", &mut spec.ao), ("curvature", &mut spec.curvature)] {
+                    if let Some(v) = merged.get(key) {
+                        let text = v.get_ref().as_str().ok_or_else(|| err(v.span().start, key, "expected a path template".into()))?;
+                        *slot = Some(PathBuf::from(text));
+                    }
+                }
                 Kind::Height { spec: Box::new(spec), templates: height_templates(&merged, &err)? }
             } else {
                 if let Some((key, v)) = job_table.iter().find(|(k, _)| !SCENE_KEYS.contains(&k.as_str()) && !bake_key(k) && height_key(k)) {
@@ -370,16 +377,19 @@ impl Scene {
                 }
                 // The residual and the JSON are named under the output root, as every output is;
                 // the mask is an input, beside the scene.
-                for (key, file) in [("residual", &mut spec.residual), ("json", &mut spec.json)] {
+                for (key, file) in
+                    [("residual", &mut spec.residual), ("json", &mut spec.json), ("ao", &mut spec.ao), ("curvature", &mut spec.curvature)]
+                {
                     if let Some(template) = file.take() {
                         *file = Some(place(&template.to_string_lossy(), key)?);
                     }
                 }
                 spec.mask = spec.mask.map(|m| dir.join(m.to_string_lossy().replace("{stem}", &stem)));
                 let job = resolve_height(&spec, input, &c.origin)?;
-                let written = job.outputs.iter().map(|(p, _)| p).chain(&job.residual).chain(&job.json);
+                let maps = job.ao.iter().map(|(p, _, _)| p).chain(job.curvature.iter().map(|(p, _, _)| p));
+                let written = job.outputs.iter().map(|(p, _)| p).chain(&job.residual).chain(&job.json).chain(maps);
                 let files = written.map(|p| (p.clone(), name(p))).collect();
-                (Task::Height(job), files)
+                (Task::Height(Box::new(job)), files)
             }
         };
         self.jobs.push(SceneJob { index: self.jobs.len(), line: c.line, task, input_name, files, problem: c.problem.clone(), written_by });
@@ -415,7 +425,7 @@ impl Candidate {
         match &self.kind {
             Kind::Bake { templates, .. } => templates.iter().map(|(_, t, _)| t.as_str()).collect(),
             Kind::Height { spec, templates } => {
-                let side = [&spec.residual, &spec.json].into_iter().flatten().filter_map(|p| p.to_str());
+                let side = [&spec.residual, &spec.json, &spec.ao, &spec.curvature].into_iter().flatten().filter_map(|p| p.to_str());
                 templates.iter().map(|(t, _)| t.as_str()).chain(side).collect()
             }
         }

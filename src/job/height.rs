@@ -6,7 +6,9 @@
 use super::origin::Origin;
 use crate::bake::{HeightRequest, Heights};
 use crate::error::{Error, Result};
-use crate::io::{self, AtomicFile, ExrDepth, PngBits};
+use crate::io::{self, AtomicFile, Content, ExrDepth, PngBits};
+use crate::math::ao::AoSettings;
+use crate::math::curvature::CurvatureSettings;
 use crate::math::layers::normal_slopes;
 use crate::math::normal::angle_deg;
 use crate::vocab::{BakeSettings, Green, Kernel, NormalMap, Outputs, SampleDepth, Scale, Wrap, MIN_NZ};
@@ -71,6 +73,30 @@ pub struct HeightSpec {
     /// p99 and max.
     #[cfg_attr(feature = "cli", arg(long, value_name = "J"))]
     pub json: Option<PathBuf>,
+
+    /// Also write the AO of the integrated heights: .exr (f32) or .png (gray, --bits); see
+    /// docs/ao.md.
+    #[cfg_attr(feature = "cli", arg(long, value_name = "AO"))]
+    pub ao: Option<PathBuf>,
+
+    /// AO: occluders count within R texels (world units with --texel-size), 1…4096 texels
+    /// [default: 32].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "R", value_parser = super::numbers::parse_finite, allow_negative_numbers = true))]
+    pub ao_radius: Option<f64>,
+
+    /// AO: slices through each texel, each searched for its two opposite horizons, 1…1024
+    /// [default: 16].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "D"))]
+    pub ao_directions: Option<u32>,
+
+    /// Also write the mean curvature, straight from the normals (no integration): .exr or .png.
+    #[cfg_attr(feature = "cli", arg(long, value_name = "C"))]
+    pub curvature: Option<PathBuf>,
+
+    /// Curvature: the radius of the sphere that reads white, texels (world units with
+    /// --texel-size) [default: 8].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "R", value_parser = super::numbers::parse_finite, allow_negative_numbers = true))]
+    pub curvature_radius: Option<f64>,
 
     /// EXR sample type of the heights: f16 or f32 [default: f32].
     #[cfg_attr(feature = "cli", arg(long, value_name = "D"))]
@@ -146,6 +172,10 @@ pub struct HeightJob {
     pub replace_nonfinite: bool,
     /// The solve's tolerance.
     pub tolerance: f64,
+    /// The AO file (of the integrated heights), its content and settings.
+    pub ao: Option<(PathBuf, Content, AoSettings)>,
+    /// The curvature file (from the normals), its content and settings.
+    pub curvature: Option<(PathBuf, Content, CurvatureSettings)>,
 }
 
 /// Applies every default and rule to `spec` for the normal map `input`; errors are usage
@@ -191,6 +221,28 @@ pub fn resolve_height(spec: &HeightSpec, input: PathBuf, origin: &Origin) -> Res
     if !(tolerance > 0.0 && tolerance < 1.0) {
         return Err(origin.err("tolerance", format!("{tolerance}: give a relative residual between 0 and 1")));
     }
+    if spec.ao.is_none() {
+        let given = [("ao_radius", spec.ao_radius.is_some()), ("ao_directions", spec.ao_directions.is_some())];
+        if let Some((key, _)) = given.iter().find(|(_, g)| *g) {
+            return Err(origin.err(key, "goes with --ao"));
+        }
+    }
+    if spec.curvature.is_none() && spec.curvature_radius.is_some() {
+        return Err(origin.err("curvature_radius", "goes with --curvature"));
+    }
+    let gray = |key: &str, path: &Option<PathBuf>, curvature: bool| -> Result<Option<(PathBuf, Content)>> {
+        let Some(path) = path else { return Ok(None) };
+        let content = Content::gray_for(path, curvature).map_err(|m| origin.err(key, m))?;
+        Ok(Some((path.clone(), content)))
+    };
+    let ao = match gray("ao", &spec.ao, false)? {
+        Some((p, c)) => Some((p, c, super::resolve::ao_settings(spec.ao_radius, spec.ao_directions, spec.texel_size, origin)?)),
+        None => None,
+    };
+    let curvature = match gray("curvature", &spec.curvature, true)? {
+        Some((p, c)) => Some((p, c, super::resolve::curvature_settings(spec.curvature_radius, spec.texel_size, origin)?)),
+        None => None,
+    };
     let wrap = spec.wrap.unwrap_or_default();
     Ok(HeightJob {
         input,
@@ -206,6 +258,8 @@ pub fn resolve_height(spec: &HeightSpec, input: PathBuf, origin: &Origin) -> Res
         bits: spec.bits.unwrap_or_default(),
         replace_nonfinite: spec.replace_nonfinite,
         tolerance,
+        ao,
+        curvature,
     })
 }
 
@@ -399,6 +453,24 @@ pub fn solve_height(baker: &mut Baker, job: &HeightJob, input: HeightInput) -> R
         let mut file = AtomicFile::create(path)?;
         io::write_height_exr(&mut file, w, h, &angles, ExrDepth::F32)?;
         files.push(file);
+    }
+    // AO of the heights, as the bake of them sees them; curvature straight from the normals.
+    let write_gray = |path: &PathBuf, content: Content, map: &crate::GrayMap| -> Result<AtomicFile> {
+        let mut file = AtomicFile::create(path)?;
+        match content.gray_format() {
+            Some(io::OutputFormat::Exr) => io::write_gray_exr(&mut file, w, h, &map.texels, io::Compression::default())?,
+            _ => io::write_height_png(&mut file, w, h, &map.texels, 1.0, job.bits)?,
+        }
+        Ok(file)
+    };
+    if let Some((path, content, s)) = &job.ao {
+        let map = baker.ao(&field, &settings, s)?.map;
+        files.push(write_gray(path, *content, &map)?);
+    }
+    if let Some((path, content, s)) = &job.curvature {
+        let input = NormalMap { width: w, height: h, texels: normals.clone() };
+        let map = baker.curvature(&input, &BakeSettings { green: job.green, ..settings }, s)?.map;
+        files.push(write_gray(path, *content, &map)?);
     }
     let run = HeightRun { heights, depth, clamped, replaced, residual, decode, rebake, encode: Duration::ZERO };
     if let Some(path) = &job.json {

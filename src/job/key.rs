@@ -66,7 +66,7 @@ pub fn job_key(job: &Job) -> String {
 /// map and the mask, which the cache fingerprints): the solve's settings, the encodings, and
 /// each file by its name (`names`: the heights, then the residual and the JSON where written).
 pub fn height_canonical(job: &HeightJob, names: &[String]) -> String {
-    let value = serde_json::json!({
+    let mut value = serde_json::json!({
         "version": KEY_VERSION,
         "pass": "height",
         "kernel": job.kernel,
@@ -83,6 +83,13 @@ pub fn height_canonical(job: &HeightJob, names: &[String]) -> String {
         "json": job.json.is_some(),
         "files": names,
     });
+    // AO and curvature only where written, so other jobs keep their keys.
+    if let (Some((_, c, s)), Value::Object(map)) = (&job.ao, &mut value) {
+        map.insert("ao".into(), serde_json::json!({ "content": c, "settings": s }));
+    }
+    if let (Some((_, c, s)), Value::Object(map)) = (&job.curvature, &mut value) {
+        map.insert("curvature".into(), serde_json::json!({ "content": c, "settings": s }));
+    }
     let mut out = String::new();
     write_sorted(&value, &mut out);
     out

@@ -205,40 +205,48 @@ fn surface_maps(
         return Err(origin.err(key, "is of the base's heights, which layers do not change; bake it without --layer"));
     }
     crate::bake::surface_maps::check_settings(settings).map_err(|e| origin.err(key, e.to_string()))?;
-    let texel = spec.texel_size.map_or(1.0, |t| t[0]);
     let ao = match want_ao {
         false => None,
-        true => {
-            let radius = spec.ao_radius.map_or(crate::math::ao::DEFAULT_RADIUS, |r| r / texel);
-            if !(1.0..=MAX_RADIUS).contains(&radius) {
-                let given = match spec.texel_size {
-                    Some(_) => format!(
-                        "{} world units is {} texels; ",
-                        spec.ao_radius.map(crate::vocab::shortest).unwrap_or_default(),
-                        crate::vocab::shortest(radius)
-                    ),
-                    None => String::new(),
-                };
-                return Err(origin.err("ao_radius", format!("{given}the radius must be 1…{MAX_RADIUS} texels")));
-            }
-            let directions = spec.ao_directions.unwrap_or(crate::math::ao::DEFAULT_DIRECTIONS);
-            if !(1..=MAX_DIRECTIONS).contains(&directions) {
-                return Err(origin.err("ao_directions", format!("must be 1…{MAX_DIRECTIONS}, not {directions}")));
-            }
-            Some(AoSettings { radius, directions })
-        }
+        true => Some(ao_settings(spec.ao_radius, spec.ao_directions, spec.texel_size, origin)?),
     };
     let curvature = match want_curvature {
         false => None,
-        true => {
-            let radius = spec.curvature_radius.map_or(crate::math::curvature::DEFAULT_RADIUS, |r| r / texel);
-            if !(radius > 0.0 && radius.is_finite()) {
-                return Err(origin.err("curvature_radius", "must be positive"));
-            }
-            Some(CurvatureSettings { radius })
-        }
+        true => Some(curvature_settings(spec.curvature_radius, spec.texel_size, origin)?),
     };
     Ok((ao, curvature))
+}
+
+/// AO's settings from `--ao-radius` (texels, or world units with a texel size) and
+/// `--ao-directions`, with their defaults and ranges: the bake's and the height command's rule.
+pub(super) fn ao_settings(
+    radius: Option<f64>,
+    directions: Option<u32>,
+    texel_size: Option<[f64; 2]>,
+    origin: &Origin,
+) -> Result<AoSettings> {
+    let texel = texel_size.map_or(1.0, |t| t[0]);
+    let r = radius.map_or(crate::math::ao::DEFAULT_RADIUS, |r| r / texel);
+    if !(1.0..=MAX_RADIUS).contains(&r) {
+        let given = match (texel_size, radius) {
+            (Some(_), Some(g)) => format!("{} world units is {} texels; ", crate::vocab::shortest(g), crate::vocab::shortest(r)),
+            _ => String::new(),
+        };
+        return Err(origin.err("ao_radius", format!("{given}the radius must be 1…{MAX_RADIUS} texels")));
+    }
+    let directions = directions.unwrap_or(crate::math::ao::DEFAULT_DIRECTIONS);
+    if !(1..=MAX_DIRECTIONS).contains(&directions) {
+        return Err(origin.err("ao_directions", format!("must be 1…{MAX_DIRECTIONS}, not {directions}")));
+    }
+    Ok(AoSettings { radius: r, directions })
+}
+
+/// Curvature's settings from `--curvature-radius` (texels, or world units with a texel size).
+pub(super) fn curvature_settings(radius: Option<f64>, texel_size: Option<[f64; 2]>, origin: &Origin) -> Result<CurvatureSettings> {
+    let r = radius.map_or(crate::math::curvature::DEFAULT_RADIUS, |r| r / texel_size.map_or(1.0, |t| t[0]));
+    if !(r > 0.0 && r.is_finite()) {
+        return Err(origin.err("curvature_radius", "must be positive"));
+    }
+    Ok(CurvatureSettings { radius: r })
 }
 
 /// The texture outputs' settings and their rules, or `None` (refusing those settings) when the
