@@ -10,7 +10,7 @@ PACKAGES := libvulkan1 mesa-vulkan-drivers vulkan-validationlayers \
 
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: deps lint bake test test-farm report stress bench bench-peers bench-batch bench-mesh bench-layers bench-decode bench-height docs example pictures clean
+.PHONY: deps lint bake test test-farm report stress bench bench-peers bench-batch bench-mesh bench-layers bench-decode bench-height bench-ao docs example pictures clean
 
 deps:
 	@missing=$$(for p in $(PACKAGES); do dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q 'install ok installed' || echo $$p; done); \
@@ -113,6 +113,11 @@ bench-height: deps
 bench-decode: deps
 	$(CARGO) build --release --locked
 	./target/release/bumpbake bench --decode --sizes 4096,8192 --repeats 3 --out bench $(BENCH_ARGS)
+
+# AO per radius and slice count, and curvature, against the plain bake (bench/ao.json, ao.md).
+bench-ao: deps
+	$(CARGO) build --release --locked
+	./target/release/bumpbake bench --ao --sizes 512 --repeats 3 --out bench $(BENCH_ARGS)
 
 # Writes the generated blocks of README.md and docs/ from the files the benchmark and the report
 # wrote (bench/*.md, docs/report/*.md, their JSON); tests/docs.rs fails when they are stale.

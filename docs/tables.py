@@ -34,6 +34,7 @@ MAKERS = {
     "bench/mesh.md": "make bench-mesh",
     "bench/layers.md": "make bench-layers",
     "bench/decode.md": "make bench-decode",
+    "bench/ao.md": "make bench-ao",
     "docs/report/report.md": "make report",
     "docs/report/stress.md": "make stress",
 }

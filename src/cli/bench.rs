@@ -61,6 +61,11 @@ pub struct BenchArgs {
     #[arg(long, conflicts_with_all = ["mesh", "layers", "decode"])]
     height: bool,
 
+    /// Measure AO and curvature instead: GPU time per radius and slice count against the plain
+    /// bake of a W² terrain (the first --sizes entry): writes DIR/ao.json and ao.md.
+    #[arg(long, conflicts_with_all = ["mesh", "layers", "decode", "height"])]
+    ao: bool,
+
     #[command(flatten)]
     device: DeviceArgs,
 }
@@ -89,6 +94,10 @@ pub fn run(args: BenchArgs) -> Result<(), Error> {
     if args.layers {
         let results = bumpbake::report::bench_layers::run(args.device.device, args.sizes[0], args.repeats)?;
         return write_table(&args.out, "layers", &results, &bumpbake::report::bench_layers::table(&results));
+    }
+    if args.ao {
+        let results = bumpbake::report::bench_ao::run(args.device.device, args.sizes[0], args.repeats, &mut say)?;
+        return write_table(&args.out, "ao", &results, &bumpbake::report::bench_ao::table(&results));
     }
     if args.height {
         let results = bumpbake::report::bench_height::run(&args.out, args.device.device, &args.sizes, &mut say)?;

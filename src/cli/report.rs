@@ -63,6 +63,7 @@ pub fn run(args: ReportArgs) -> Result<(), Error> {
     let result = report::accuracy::run(&mut baker, &options, progress)?;
     let textures = report::textures::run(&mut baker, args.size, args.timing_size, args.repeats, progress)?;
     let integration = report::integration::run(&mut baker, args.size, progress)?;
+    let surface_maps = report::surface_maps::run(&mut baker, args.size, progress)?;
     let summary = result.summary();
     println!(
         "device: {}; fields {}x{}, timings on {}x{} (median of {})",
@@ -98,9 +99,11 @@ pub fn run(args: ReportArgs) -> Result<(), Error> {
     let provenance = Provenance::now(&result.device);
     println!("\nheight from normals ({0}x{0} closed-form surfaces, f32 normals baked by bumpbake):", args.size);
     print!("{}", report::integration::table(&integration));
-    let json = serde_json::json!({ "report": result, "summary": summary, "textures": textures, "integration": integration });
+    println!("\nAO and curvature ({0}x{0} closed-form surfaces):", args.size);
+    print!("{}", report::surface_maps::table(&surface_maps));
+    let json = serde_json::json!({ "report": result, "summary": summary, "textures": textures, "integration": integration, "surface_maps": surface_maps });
     let markdown = format!(
-        "{}Fields of {}², timings on {}² (median of {}). RMS / max angle to the exact normals on the sinusoid `{}`, in degrees:\n\n{}\nCompressed textures, mean angle in degrees:\n\n{}\nHeight from normals, {}² closed-form surfaces (periodic for repeat), f32 normals baked by bumpbake, integrated back:\n\n{}",
+        "{}Fields of {}², timings on {}² (median of {}). RMS / max angle to the exact normals on the sinusoid `{}`, in degrees:\n\n{}\nCompressed textures, mean angle in degrees:\n\n{}\nHeight from normals, {}² closed-form surfaces (periodic for repeat), f32 normals baked by bumpbake, integrated back:\n\n{}\nAO and curvature, {}² closed-form periodic surfaces. {}",
         provenance.line(),
         result.size,
         result.timing_size,
@@ -109,7 +112,9 @@ pub fn run(args: ReportArgs) -> Result<(), Error> {
         report::markdown::sinusoid(&result),
         report::markdown::textures(&textures, &result),
         args.size,
-        report::integration::table(&integration)
+        report::integration::table(&integration),
+        args.size,
+        report::surface_maps::table(&surface_maps)
     );
     write_file(&args.out.join("report.csv"), result.to_csv().as_bytes())?;
     write_json(&args.out.join("report.json"), &provenance.stamp(json))?;

@@ -7,6 +7,8 @@ pub mod bc;
 #[cfg(feature = "bench")]
 pub mod bench;
 #[cfg(feature = "bench")]
+pub mod bench_ao;
+#[cfg(feature = "bench")]
 pub mod bench_bc5;
 #[cfg(feature = "bench")]
 pub mod bench_codecs;
@@ -27,6 +29,7 @@ pub mod markdown;
 pub mod peers;
 pub mod spread;
 pub mod stress;
+pub mod surface_maps;
 #[cfg(feature = "bench")]
 pub mod terrain;
 pub mod textures;
