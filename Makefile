@@ -31,6 +31,8 @@ bake: deps
 	  --preview out/height_preview.png --strength 16 --timings
 	./target/release/bumpbake bake examples/height.png -o out/height_n.dds -o out/height_n.ktx2 \
 	  --roughness out/height_r.dds --strength 16
+	./target/release/bumpbake bake examples/height.png --strength 16 --ao out/height_ao.png \
+	  --curvature out/height_curvature.png --base-roughness 0.5 --pack out/height_orm.png=gltf --bits 8
 	./target/release/bumpbake bake examples/height.png --mesh examples/cube.obj -o out/cube_n.png \
 	  --preview out/cube_preview.png --strength 8 --timings
 	./target/release/bumpbake bake examples/height.png --strength 16 \
@@ -38,7 +40,7 @@ bake: deps
 	  -o out/layered_n.png --preview out/layered_preview.png
 	./target/release/bumpbake height out/height_n.png --strength 16 -o out/height_back.png \
 	  --residual out/height_residual.exr --timings
-	@echo "wrote out/height_n.exr, out/height_n.png, out/height_preview.png, out/height_n.dds, out/height_n.ktx2 and out/height_r.dds (BC5/BC4 with their mip chains), out/cube_n.png and out/cube_preview.png, out/layered_n.png and out/layered_preview.png (the weave layered over the map), and out/height_back.png with out/height_residual.exr (the height integrated back from out/height_n.png)"
+	@echo "wrote out/height_n.exr, out/height_n.png, out/height_preview.png, out/height_n.dds, out/height_n.ktx2 and out/height_r.dds (BC5/BC4 with their mip chains), out/height_ao.png, out/height_curvature.png and out/height_orm.png (AO, curvature, the packed glTF ORM), out/cube_n.png and out/cube_preview.png, out/layered_n.png and out/layered_preview.png (the weave layered over the map), and out/height_back.png with out/height_residual.exr (the height integrated back from out/height_n.png)"
 
 # The habits CI checks: rustfmt (rustfmt.toml), clippy with every warning an error (with the
 # default features, and the library alone without them), the library's docs without a broken
