@@ -6,6 +6,7 @@ mod common;
 use bumpbake::math::ao::{self, AoSettings};
 use bumpbake::math::curvature::{self, CurvatureSettings};
 use bumpbake::{BakeSettings, Baker, GrayMap, HeightField, Kernel, Outputs, SampleDepth, Scale, Wrap};
+use common::tool;
 
 fn settings(kernel: Kernel, strength: f64, wraps: [Wrap; 2]) -> BakeSettings {
     BakeSettings { kernel, scale: Scale::strength(strength), wrap_u: wraps[0], wrap_v: wraps[1], ..Default::default() }
@@ -241,18 +242,6 @@ fn curvature_of_a_sphere_cap_of_radius_r0_reads_one() {
 }
 
 // ---- The doors: `bake --ao --curvature`, scenes, independent readers, bad input.
-
-/// A program's output, or `None` (loudly) where it is not installed outside CI.
-fn tool(program: &str, args: &[&str], package: &str) -> Option<std::process::Output> {
-    match std::process::Command::new(program).args(args).output() {
-        Ok(o) => Some(o),
-        Err(_) if std::env::var_os("CI").is_none() => {
-            eprintln!("\n*** SKIPPED: {program} is not installed (apt-get install {package}; make deps). Under CI this fails.\n");
-            None
-        }
-        Err(e) => panic!("{program} is required under CI: {e}"),
-    }
-}
 
 /// A 16-bit terrain height map in `dir`, and the field the decoder reads from it.
 fn terrain_png(dir: &std::path::Path, w: u32, h: u32) -> HeightField {

@@ -10,7 +10,7 @@ use bumpbake::io::texture::{full_chain, level_size};
 use bumpbake::math::mips::reference_chain;
 use bumpbake::report::bc::{decode_bc4, decode_bc5, plain_bc4, plain_bc5};
 use bumpbake::MipNormals;
-use common::{angle_deg, cli, write_gray16};
+use common::{angle_deg, cli, tool, write_gray16};
 use std::path::{Path, PathBuf};
 
 /// A 16-bit height map of `f` over [0, 1)², written to `dir/name`.
@@ -299,18 +299,6 @@ fn roughness_levels_match_the_f64_reference_with_a_base_and_with_a_map() {
         for (p, v) in png.pixels().zip(&got[0]) {
             assert_eq!(p.0[0], (v.clamp(0.0, 1.0) * 65535.0).round() as u16);
         }
-    }
-}
-
-/// Runs an external tool, or `None` (loudly) where it is missing outside CI.
-fn tool(program: &str, args: &[&str], package: &str) -> Option<std::process::Output> {
-    match std::process::Command::new(program).args(args).output() {
-        Ok(o) => Some(o),
-        Err(_) if std::env::var_os("CI").is_none() => {
-            eprintln!("\n*** SKIPPED: {program} is not installed (apt-get install {package}; make deps). Under CI this fails.\n");
-            None
-        }
-        Err(e) => panic!("{program} is required under CI: {e}"),
     }
 }
 

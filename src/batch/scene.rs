@@ -236,7 +236,7 @@ impl Scene {
                 }
                 let mut spec = height_spec_from_table(&settings_of(&file.defaults, job_table, height_key), &origin)?;
                 // The AO and curvature templates (scene keys) name a height job's maps too.
-                for (key, slot) in [("ao", &mut spec.ao), ("curvature", &mut spec.curvature)] {
+                for (key, slot) in [("ao", &mut spec.maps.ao), ("curvature", &mut spec.maps.curvature)] {
                     if let Some(v) = merged.get(key) {
                         let text = v.get_ref().as_str().ok_or_else(|| err(v.span().start, key, "expected a path template".into()))?;
                         *slot = Some(PathBuf::from(text));
@@ -349,8 +349,8 @@ impl Scene {
                         }
                         Content::Derivatives => spec.derivatives = Some(full),
                         Content::Preview => spec.preview = Some(full),
-                        Content::AoExr | Content::AoPng => spec.ao = Some(full),
-                        Content::CurvatureExr | Content::CurvaturePng => spec.curvature = Some(full),
+                        Content::AoExr | Content::AoPng => spec.maps.ao = Some(full),
+                        Content::CurvatureExr | Content::CurvaturePng => spec.maps.curvature = Some(full),
                         // Packs are named by the `pack` setting, placed below.
                         Content::PackPng | Content::PackExr | Content::PackDds | Content::PackKtx2 => {}
                     }
@@ -377,9 +377,12 @@ impl Scene {
                 }
                 // The residual and the JSON are named under the output root, as every output is;
                 // the mask is an input, beside the scene.
-                for (key, file) in
-                    [("residual", &mut spec.residual), ("json", &mut spec.json), ("ao", &mut spec.ao), ("curvature", &mut spec.curvature)]
-                {
+                for (key, file) in [
+                    ("residual", &mut spec.residual),
+                    ("json", &mut spec.json),
+                    ("ao", &mut spec.maps.ao),
+                    ("curvature", &mut spec.maps.curvature),
+                ] {
                     if let Some(template) = file.take() {
                         *file = Some(place(&template.to_string_lossy(), key)?);
                     }
@@ -425,7 +428,8 @@ impl Candidate {
         match &self.kind {
             Kind::Bake { templates, .. } => templates.iter().map(|(_, t, _)| t.as_str()).collect(),
             Kind::Height { spec, templates } => {
-                let side = [&spec.residual, &spec.json, &spec.ao, &spec.curvature].into_iter().flatten().filter_map(|p| p.to_str());
+                let side =
+                    [&spec.residual, &spec.json, &spec.maps.ao, &spec.maps.curvature].into_iter().flatten().filter_map(|p| p.to_str());
                 templates.iter().map(|(t, _)| t.as_str()).chain(side).collect()
             }
         }

@@ -74,29 +74,9 @@ pub struct HeightSpec {
     #[cfg_attr(feature = "cli", arg(long, value_name = "J"))]
     pub json: Option<PathBuf>,
 
-    /// Also write the AO of the integrated heights: .exr (f32) or .png (gray, --bits); see
-    /// docs/ao.md.
-    #[cfg_attr(feature = "cli", arg(long, value_name = "AO"))]
-    pub ao: Option<PathBuf>,
-
-    /// AO: occluders count within R texels (world units with --texel-size), 1…4096 texels
-    /// [default: 32].
-    #[cfg_attr(feature = "cli", arg(long, value_name = "R", value_parser = super::numbers::parse_finite, allow_negative_numbers = true))]
-    pub ao_radius: Option<f64>,
-
-    /// AO: slices through each texel, each searched for its two opposite horizons, 1…1024
-    /// [default: 16].
-    #[cfg_attr(feature = "cli", arg(long, value_name = "D"))]
-    pub ao_directions: Option<u32>,
-
-    /// Also write the mean curvature, straight from the normals (no integration): .exr or .png.
-    #[cfg_attr(feature = "cli", arg(long, value_name = "C"))]
-    pub curvature: Option<PathBuf>,
-
-    /// Curvature: the radius of the sphere that reads white, texels (world units with
-    /// --texel-size) [default: 8].
-    #[cfg_attr(feature = "cli", arg(long, value_name = "R", value_parser = super::numbers::parse_finite, allow_negative_numbers = true))]
-    pub curvature_radius: Option<f64>,
+    /// AO and curvature, as for `bake`.
+    #[cfg_attr(feature = "cli", command(flatten))]
+    pub maps: super::spec::SurfaceMapSpec,
 
     /// EXR sample type of the heights: f16 or f32 [default: f32].
     #[cfg_attr(feature = "cli", arg(long, value_name = "D"))]
@@ -221,13 +201,13 @@ pub fn resolve_height(spec: &HeightSpec, input: PathBuf, origin: &Origin) -> Res
     if !(tolerance > 0.0 && tolerance < 1.0) {
         return Err(origin.err("tolerance", format!("{tolerance}: give a relative residual between 0 and 1")));
     }
-    if spec.ao.is_none() {
-        let given = [("ao_radius", spec.ao_radius.is_some()), ("ao_directions", spec.ao_directions.is_some())];
+    if spec.maps.ao.is_none() {
+        let given = [("ao_radius", spec.maps.ao_radius.is_some()), ("ao_directions", spec.maps.ao_directions.is_some())];
         if let Some((key, _)) = given.iter().find(|(_, g)| *g) {
             return Err(origin.err(key, "goes with --ao"));
         }
     }
-    if spec.curvature.is_none() && spec.curvature_radius.is_some() {
+    if spec.maps.curvature.is_none() && spec.maps.curvature_radius.is_some() {
         return Err(origin.err("curvature_radius", "goes with --curvature"));
     }
     let gray = |key: &str, path: &Option<PathBuf>, curvature: bool| -> Result<Option<(PathBuf, Content)>> {
@@ -235,12 +215,12 @@ pub fn resolve_height(spec: &HeightSpec, input: PathBuf, origin: &Origin) -> Res
         let content = Content::gray_for(path, curvature).map_err(|m| origin.err(key, m))?;
         Ok(Some((path.clone(), content)))
     };
-    let ao = match gray("ao", &spec.ao, false)? {
-        Some((p, c)) => Some((p, c, super::resolve::ao_settings(spec.ao_radius, spec.ao_directions, spec.texel_size, origin)?)),
+    let ao = match gray("ao", &spec.maps.ao, false)? {
+        Some((p, c)) => Some((p, c, super::resolve::ao_settings(spec.maps.ao_radius, spec.maps.ao_directions, spec.texel_size, origin)?)),
         None => None,
     };
-    let curvature = match gray("curvature", &spec.curvature, true)? {
-        Some((p, c)) => Some((p, c, super::resolve::curvature_settings(spec.curvature_radius, spec.texel_size, origin)?)),
+    let curvature = match gray("curvature", &spec.maps.curvature, true)? {
+        Some((p, c)) => Some((p, c, super::resolve::curvature_settings(spec.maps.curvature_radius, spec.texel_size, origin)?)),
         None => None,
     };
     let wrap = spec.wrap.unwrap_or_default();

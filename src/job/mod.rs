@@ -41,5 +41,5 @@ pub use resolve::{lighting, resolve, Job, JobMesh};
 pub use run::{bake_job, open, run_job, BakedJob, JobRun, MeshRun, Opened, READ_AHEAD_TEXELS};
 #[cfg(feature = "cli")]
 pub use spec::spec_command;
-pub use spec::{JobSpec, LightSpec, ProjectionArg, SpaceArg, SurfaceArg, ViewArg};
+pub use spec::{JobSpec, LightSpec, ProjectionArg, SpaceArg, SurfaceArg, SurfaceMapSpec, ViewArg};
 pub use table::{height_spec_from_table, is_setting, key_of, spec_from_table};

@@ -179,18 +179,19 @@ fn surface_maps(
 ) -> Result<(Option<AoSettings>, Option<CurvatureSettings>)> {
     use super::pack_spec::PackSource;
     let reads = |s: PackSource| spec.pack.iter().any(|p| p.channels.contains(&s));
-    let (want_ao, want_curvature) = (spec.ao.is_some() || reads(PackSource::Ao), spec.curvature.is_some() || reads(PackSource::Curvature));
+    let (want_ao, want_curvature) =
+        (spec.maps.ao.is_some() || reads(PackSource::Ao), spec.maps.curvature.is_some() || reads(PackSource::Curvature));
     if !want_ao {
         refuse_given(
-            &[("ao_radius", spec.ao_radius.is_some()), ("ao_directions", spec.ao_directions.is_some())],
+            &[("ao_radius", spec.maps.ao_radius.is_some()), ("ao_directions", spec.maps.ao_directions.is_some())],
             "goes with --ao",
             origin,
         )?;
     }
     if !want_curvature {
-        refuse_given(&[("curvature_radius", spec.curvature_radius.is_some())], "goes with --curvature", origin)?;
+        refuse_given(&[("curvature_radius", spec.maps.curvature_radius.is_some())], "goes with --curvature", origin)?;
     }
-    let key = match (spec.ao.is_some(), spec.curvature.is_some()) {
+    let key = match (spec.maps.ao.is_some(), spec.maps.curvature.is_some()) {
         (true, _) => "ao",
         (false, true) => "curvature",
         (false, false) => "pack",
@@ -207,11 +208,11 @@ fn surface_maps(
     crate::bake::surface_maps::check_settings(settings).map_err(|e| origin.err(key, e.to_string()))?;
     let ao = match want_ao {
         false => None,
-        true => Some(ao_settings(spec.ao_radius, spec.ao_directions, spec.texel_size, origin)?),
+        true => Some(ao_settings(spec.maps.ao_radius, spec.maps.ao_directions, spec.texel_size, origin)?),
     };
     let curvature = match want_curvature {
         false => None,
-        true => Some(curvature_settings(spec.curvature_radius, spec.texel_size, origin)?),
+        true => Some(curvature_settings(spec.maps.curvature_radius, spec.texel_size, origin)?),
     };
     Ok((ao, curvature))
 }
@@ -339,7 +340,7 @@ fn outputs(spec: &JobSpec, input: &std::path::Path, origin: &Origin) -> Result<V
         outputs.push(Output::new(path.clone(), content));
     }
     let named = [("derivatives", &spec.derivatives, Content::Derivatives), ("preview", &spec.preview, Content::Preview)];
-    for (key, path, curvature) in [("ao", &spec.ao, false), ("curvature", &spec.curvature, true)] {
+    for (key, path, curvature) in [("ao", &spec.maps.ao, false), ("curvature", &spec.maps.curvature, true)] {
         if let Some(path) = path {
             let content = Content::gray_for(path, curvature).map_err(|m| origin.err(key, m))?;
             outputs.push(Output::new(path.clone(), content));

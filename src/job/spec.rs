@@ -77,30 +77,9 @@ pub struct JobSpec {
     #[cfg_attr(feature = "cli", arg(long, value_name = "PREVIEW.png"))]
     pub preview: Option<PathBuf>,
 
-    /// Also write the ambient occlusion of the heights: .exr (f32) or .png (gray, --bits); see
-    /// docs/ao.md.
-    #[cfg_attr(feature = "cli", arg(long, value_name = "AO"))]
-    pub ao: Option<PathBuf>,
-
-    /// AO: occluders count within R texels (world units with --texel-size), 1…4096 texels
-    /// [default: 32].
-    #[cfg_attr(feature = "cli", arg(long, value_name = "R", value_parser = parse_finite, allow_negative_numbers = true))]
-    pub ao_radius: Option<f64>,
-
-    /// AO: slices through each texel, each searched for its two opposite horizons, 1…1024
-    /// [default: 16].
-    #[cfg_attr(feature = "cli", arg(long, value_name = "D"))]
-    pub ao_directions: Option<u32>,
-
-    /// Also write the mean curvature, 0.5 where flat, 1 on a sphere of --curvature-radius (hills
-    /// light, cavities dark): .exr (f32) or .png (gray, --bits).
-    #[cfg_attr(feature = "cli", arg(long, value_name = "C"))]
-    pub curvature: Option<PathBuf>,
-
-    /// Curvature: the radius of the sphere that reads white, texels (world units with
-    /// --texel-size) [default: 8].
-    #[cfg_attr(feature = "cli", arg(long, value_name = "R", value_parser = parse_finite, allow_negative_numbers = true))]
-    pub curvature_radius: Option<f64>,
+    /// AO and curvature.
+    #[cfg_attr(feature = "cli", command(flatten))]
+    pub maps: SurfaceMapSpec,
 
     /// Also write a packed texture: OUT=PRESET (gltf, orm, unreal, unity-mask) or
     /// OUT=r:SRC,g:SRC,b:SRC,a:SRC, SRC one of ao, roughness, smoothness, curvature, height, a
@@ -280,6 +259,37 @@ pub struct JobSpec {
     /// The preview's light, material and view.
     #[cfg_attr(feature = "cli", command(flatten))]
     pub light: LightSpec,
+}
+
+/// AO and curvature: settings of a bake and of a height job (`bumpbake height`), the same flags
+/// and keys for both.
+#[derive(Debug, Clone, Default, PartialEq)]
+#[cfg_attr(feature = "cli", derive(clap::Args))]
+pub struct SurfaceMapSpec {
+    /// Also write the ambient occlusion of the heights (`height`: of the heights it integrates):
+    /// .exr (f32) or .png (gray, --bits); see docs/ao.md.
+    #[cfg_attr(feature = "cli", arg(long, value_name = "AO"))]
+    pub ao: Option<PathBuf>,
+
+    /// AO: occluders count within R texels (world units with --texel-size), 1…4096 texels
+    /// [default: 32].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "R", value_parser = parse_finite, allow_negative_numbers = true))]
+    pub ao_radius: Option<f64>,
+
+    /// AO: slices through each texel, each searched for its two opposite horizons, 1…1024
+    /// [default: 16].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "D"))]
+    pub ao_directions: Option<u32>,
+
+    /// Also write the mean curvature, 0.5 where flat, 1 on a sphere of --curvature-radius (hills
+    /// light, cavities dark; `height`: straight from the normals): .exr (f32) or .png (gray).
+    #[cfg_attr(feature = "cli", arg(long, value_name = "C"))]
+    pub curvature: Option<PathBuf>,
+
+    /// Curvature: the radius of the sphere that reads white, texels (world units with
+    /// --texel-size) [default: 8].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "R", value_parser = parse_finite, allow_negative_numbers = true))]
+    pub curvature_radius: Option<f64>,
 }
 
 /// A preview's light, material and view: settings of a job, and of `bumpbake preview`.

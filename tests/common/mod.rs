@@ -121,3 +121,16 @@ pub fn cli() -> Option<std::process::Command> {
     cmd.env("BUMPBAKE_VALIDATION", "1");
     Some(cmd)
 }
+
+/// A program's output, or `None` (loudly) where it is not installed outside CI; under CI its
+/// absence fails the test. `package` is the Debian package that has it.
+pub fn tool(program: &str, args: &[&str], package: &str) -> Option<std::process::Output> {
+    match std::process::Command::new(program).args(args).output() {
+        Ok(o) => Some(o),
+        Err(_) if std::env::var_os("CI").is_none() => {
+            eprintln!("\n*** SKIPPED: {program} is not installed (apt-get install {package}; make deps). Under CI this fails.\n");
+            None
+        }
+        Err(e) => panic!("{program} is required under CI: {e}"),
+    }
+}
