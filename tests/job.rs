@@ -17,11 +17,6 @@ const SAMPLES: &[(&str, &str, &str)] = &[
     ("output", "n.png", r#"["n.png"]"#),
     ("derivatives", "d.exr", r#""d.exr""#),
     ("preview", "p.png", r#""p.png""#),
-    ("ao", "ao.png", r#""ao.png""#),
-    ("ao-radius", "12.5", "12.5"),
-    ("ao-directions", "24", "24"),
-    ("curvature", "c.exr", r#""c.exr""#),
-    ("curvature-radius", "4", "4"),
     ("pack", "orm.png=gltf", r#"["orm.png=gltf"]"#),
     ("kernel", "scharr", r#""scharr""#),
     ("strength", "3.4028235e38", "3.4028235e38"),
@@ -70,6 +65,15 @@ const SAMPLES: &[(&str, &str, &str)] = &[
     ("shininess", "12", "12"),
     ("yaw", "45", "45"),
     ("layer", "rock.png,strength=2,uv_scale=8,4", r#"["rock.png,strength=2,uv_scale=8,4"]"#),
+];
+
+/// A sample of every AO and curvature flag (`SurfaceMapSpec`), which bake and height share.
+const MAP_SAMPLES: &[(&str, &str, &str)] = &[
+    ("ao", "ao.png", r#""ao.png""#),
+    ("ao-radius", "12.5", "12.5"),
+    ("ao-directions", "24", "24"),
+    ("curvature", "c.exr", r#""c.exr""#),
+    ("curvature-radius", "4", "4"),
 ];
 
 /// How a table of scene keys becomes a spec (`spec_from_table`, `height_spec_from_table`).
@@ -134,7 +138,7 @@ where
 
 #[test]
 fn every_bake_setting_is_a_scene_key_of_the_same_name_and_meaning() {
-    flags_and_keys_agree::<JobSpec>(spec_command(), SAMPLES, spec_from_table, 40);
+    flags_and_keys_agree::<JobSpec>(spec_command(), &[SAMPLES, MAP_SAMPLES].concat(), spec_from_table, 40);
 }
 
 /// The scene door parses without clap; every flag's key must take and refuse what the flag
@@ -279,11 +283,6 @@ const HEIGHT_SAMPLES: &[(&str, &str, &str)] = &[
     ("mask", "m.png", r#""m.png""#),
     ("residual", "r.exr", r#""r.exr""#),
     ("json", "h.json", r#""h.json""#),
-    ("ao", "ao.png", r#""ao.png""#),
-    ("ao-radius", "12.5", "12.5"),
-    ("ao-directions", "24", "24"),
-    ("curvature", "c.exr", r#""c.exr""#),
-    ("curvature-radius", "4", "4"),
     ("depth", "f16", r#""f16""#),
     ("bits", "8", "8"),
     ("replace-nonfinite", "", "true"),
@@ -295,7 +294,7 @@ const HEIGHT_SAMPLES: &[(&str, &str, &str)] = &[
 
 #[test]
 fn every_height_setting_is_a_scene_key_of_the_same_name_and_meaning() {
-    flags_and_keys_agree::<HeightSpec>(height_command(), HEIGHT_SAMPLES, height_spec_from_table, 15);
+    flags_and_keys_agree::<HeightSpec>(height_command(), &[HEIGHT_SAMPLES, MAP_SAMPLES].concat(), height_spec_from_table, 15);
 }
 
 #[test]

@@ -5,6 +5,7 @@ mod common;
 
 use bumpbake::math::ao::{self, AoSettings};
 use bumpbake::math::curvature::{self, CurvatureSettings};
+use bumpbake::report::surface_maps::{exact_kappa, sine_sum};
 use bumpbake::{BakeSettings, Baker, GrayMap, HeightField, Kernel, Outputs, SampleDepth, Scale, Wrap};
 use common::tool;
 
@@ -165,34 +166,13 @@ fn curvature_matches_the_f64_reference() {
     common::assert_no_validation_messages(&baker);
 }
 
-/// The exact mean curvature κ = −½ ∇·(∇z/√(1+|∇z|²)) of z from its derivatives in columns and
-/// rows (the formula is the same with Y up: each term has an even number of row derivatives).
-fn exact_kappa(zx: f64, zy: f64, zxx: f64, zyy: f64, zxy: f64) -> f64 {
-    let g = 1.0 + zx * zx + zy * zy;
-    -((1.0 + zy * zy) * zxx - 2.0 * zx * zy * zxy + (1.0 + zx * zx) * zyy) / (2.0 * g.powf(1.5))
-}
-
 #[test]
 fn curvature_of_a_closed_form_surface_is_within_001_of_exact() {
     let Some(mut baker) = common::baker() else { return };
     let (w, h) = (128u32, 128u32);
     // z = Σ a sin(2π(k·x)/n + p), periodic on the map, in texels (strength 1).
     let waves = [(12.0, 1.0, 0.0, 0.3), (6.0, 0.0, 2.0, 1.1), (2.0, 2.0, 3.0, 2.0)];
-    let z = |c: f64, r: f64| -> [f64; 6] {
-        let mut d = [0.0; 6];
-        for (a, kx, ky, p) in waves {
-            let (wx, wy) = (2.0 * std::f64::consts::PI * kx / w as f64, 2.0 * std::f64::consts::PI * ky / h as f64);
-            let t = wx * c + wy * r + p;
-            let (s, co) = t.sin_cos();
-            d[0] += a * s;
-            d[1] += a * wx * co;
-            d[2] += a * wy * co;
-            d[3] -= a * wx * wx * s;
-            d[4] -= a * wy * wy * s;
-            d[5] -= a * wx * wy * s;
-        }
-        d
-    };
+    let z = |c: f64, r: f64| sine_sum(c, r, (w, h), &waves);
     let field = HeightField::from_fn(w, h, SampleDepth::F32, |c, r| z(c as f64, r as f64)[0] as f32);
     let r0 = 8.0;
     let mut errors = Vec::new();
@@ -203,7 +183,7 @@ fn curvature_of_a_closed_form_surface_is_within_001_of_exact() {
         for r in 0..h {
             for c in 0..w {
                 let d = z(c as f64, r as f64);
-                let exact = exact_kappa(d[1], d[2], d[3], d[4], d[5]) * r0;
+                let exact = exact_kappa(d) * r0;
                 let measured = 2.0 * (got.texels[(r * w + c) as usize] as f64 - 0.5);
                 sum += (measured - exact).abs();
                 peak = peak.max(exact.abs());

@@ -30,6 +30,22 @@ pub fn write_gray_exr(file: &mut AtomicFile, width: u32, height: u32, texels: &[
         .map_err(|e| e.writing(&path))
 }
 
+/// Writes an AO or curvature map as its content says: an f32 EXR (`compression`), or a gray
+/// PNG of `bits` (range 1).
+pub fn write_gray(
+    file: &mut AtomicFile,
+    map: &crate::vocab::GrayMap,
+    content: super::Content,
+    compression: Compression,
+    bits: PngBits,
+) -> Result<()> {
+    match content.gray_format() {
+        Some(super::OutputFormat::Exr) => write_gray_exr(file, map.width, map.height, &map.texels, compression),
+        Some(super::OutputFormat::Png) => write_height_png(file, map.width, map.height, &map.texels, 1.0, bits),
+        None => Err(Error::Internal(format!("{}: not an AO or curvature file", file.target().display()))),
+    }
+}
+
 /// Writes `texels / range` (0 where the range is 0) as a gray PNG of `bits`.
 pub fn write_height_png(file: &mut AtomicFile, width: u32, height: u32, texels: &[f32], range: f64, bits: PngBits) -> Result<()> {
     let path = file.target().to_path_buf();

@@ -23,7 +23,7 @@ pub use encode::{
     SampleRows, Samples,
 };
 pub use formats::{Compression, EncodeOptions, ExrDepth, OutputFormat, PngBits, PngCompression};
-pub use heights::{write_gray_exr, write_height_exr, write_height_png};
+pub use heights::{write_gray, write_gray_exr, write_height_exr, write_height_png};
 pub use mesh::{load_mesh, LoadedMesh};
 pub use normals::load_normal_map;
 pub use output::{same_file, Content, Output};

@@ -437,10 +437,7 @@ pub fn solve_height(baker: &mut Baker, job: &HeightJob, input: HeightInput) -> R
     // AO of the heights, as the bake of them sees them; curvature straight from the normals.
     let write_gray = |path: &PathBuf, content: Content, map: &crate::GrayMap| -> Result<AtomicFile> {
         let mut file = AtomicFile::create(path)?;
-        match content.gray_format() {
-            Some(io::OutputFormat::Exr) => io::write_gray_exr(&mut file, w, h, &map.texels, io::Compression::default())?,
-            _ => io::write_height_png(&mut file, w, h, &map.texels, 1.0, job.bits)?,
-        }
+        io::write_gray(&mut file, map, content, io::Compression::default(), job.bits)?;
         Ok(file)
     };
     if let Some((path, content, s)) = &job.ao {

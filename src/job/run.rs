@@ -11,7 +11,7 @@ use super::resolve::Job;
 use crate::bake::BakeStats;
 use crate::bake::{file_sinks, Baker, BufferPlan, LayerInput, MeshBaked, MeshTimes, MipPiece, MipPlan, Packing, Preview};
 use crate::error::{Error, Result};
-use crate::io::{self, AtomicFile, Content, HeightRows, LoadedMesh, OutputFormat};
+use crate::io::{self, AtomicFile, Content, HeightRows, LoadedMesh};
 use crate::vocab::{Derivatives, GrayMap, HeightField, NormalMap, MAX_TEXELS};
 use std::time::{Duration, Instant};
 
@@ -277,12 +277,7 @@ impl BakedJob<'_> {
                 Content::AoExr | Content::AoPng | Content::CurvatureExr | Content::CurvaturePng => {
                     let ao = matches!(o.content, Content::AoExr | Content::AoPng);
                     let map = if ao { &self.ao } else { &self.curvature }.as_ref().ok_or_else(|| missing(&o.name))?;
-                    match o.content.gray_format() {
-                        Some(OutputFormat::Exr) => {
-                            io::write_gray_exr(file, map.width, map.height, &map.texels, self.job.encode.compression)?
-                        }
-                        _ => io::write_height_png(file, map.width, map.height, &map.texels, 1.0, self.job.encode.bits)?,
-                    }
+                    io::write_gray(file, map, o.content, self.job.encode.compression, self.job.encode.bits)?
                 }
                 _ => return Err(Error::Internal(format!("{}: no encoder for it", o.name))),
             }

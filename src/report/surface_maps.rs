@@ -52,15 +52,13 @@ pub struct SurfaceMapsReport {
     pub curvature: Vec<CurvatureRow>,
 }
 
-/// z of the closed-form surface (texels, periodic on an `n`² map) and its derivatives in
-/// columns and rows: [z, z_c, z_r, z_cc, z_rr, z_cr].
-fn waves(c: f64, r: f64, n: u32, amplitude: f64) -> [f64; 6] {
+/// z = Σ a·sin(2π(k_x·c/w + k_y·r/h) + p) over `waves` (a, k_x, k_y, p), periodic on a `w` × `h`
+/// map, and its derivatives in columns and rows: [z, z_c, z_r, z_cc, z_rr, z_cr].
+pub fn sine_sum(c: f64, r: f64, (w, h): (u32, u32), waves: &[(f64, f64, f64, f64)]) -> [f64; 6] {
     let mut d = [0.0; 6];
-    for (a, kx, ky, p) in [(1.0, 1.0, 0.0, 0.3), (0.5, 0.0, 2.0, 1.1), (0.25, 2.0, 3.0, 2.0), (0.12, 5.0, -4.0, 0.7), (0.06, 9.0, 7.0, 1.9)]
-    {
-        let (wx, wy) = (TAU * kx / n as f64, TAU * ky / n as f64);
+    for &(a, kx, ky, p) in waves {
+        let (wx, wy) = (TAU * kx / w as f64, TAU * ky / h as f64);
         let (s, co) = (wx * c + wy * r + p).sin_cos();
-        let a = a * amplitude;
         d[0] += a * s;
         d[1] += a * wx * co;
         d[2] += a * wy * co;
@@ -69,6 +67,19 @@ fn waves(c: f64, r: f64, n: u32, amplitude: f64) -> [f64; 6] {
         d[5] -= a * wx * wy * s;
     }
     d
+}
+
+/// The exact mean curvature κ = −½ ∇·(∇z/√(1+|∇z|²)) from z's derivatives as [`sine_sum`] gives
+/// them (the formula is the same with Y up: each term has an even number of row derivatives).
+pub fn exact_kappa(d: [f64; 6]) -> f64 {
+    let g = 1.0 + d[1] * d[1] + d[2] * d[2];
+    -((1.0 + d[2] * d[2]) * d[3] - 2.0 * d[1] * d[2] * d[5] + (1.0 + d[1] * d[1]) * d[4]) / (2.0 * g.powf(1.5))
+}
+
+/// The report's surface on an `n`² map: five waves, `amplitude` texels for the first.
+fn waves(c: f64, r: f64, n: u32, amplitude: f64) -> [f64; 6] {
+    let waves = [(1.0, 1.0, 0.0, 0.3), (0.5, 0.0, 2.0, 1.1), (0.25, 2.0, 3.0, 2.0), (0.12, 5.0, -4.0, 0.7), (0.06, 9.0, 7.0, 1.9)];
+    sine_sum(c, r, (n, n), &waves.map(|(a, kx, ky, p)| (a * amplitude, kx, ky, p)))
 }
 
 fn field(n: u32, amplitude: f64) -> Result<HeightField> {
@@ -105,9 +116,7 @@ pub fn run(baker: &mut Baker, size: u32, mut progress: impl FnMut(&str)) -> Resu
         let got = baker.curvature(&normals, &s, &CurvatureSettings { radius: r0 })?;
         let mut sum = 0.0;
         for (i, &v) in got.map.texels.iter().enumerate() {
-            let d = waves((i as u32 % size) as f64, (i as u32 / size) as f64, size, amplitude);
-            let g = 1.0 + d[1] * d[1] + d[2] * d[2];
-            let kappa = -((1.0 + d[2] * d[2]) * d[3] - 2.0 * d[1] * d[2] * d[5] + (1.0 + d[1] * d[1]) * d[4]) / (2.0 * g.powf(1.5));
+            let kappa = exact_kappa(waves((i as u32 % size) as f64, (i as u32 / size) as f64, size, amplitude));
             // Unclamped values only: the surface keeps |κ·r₀| below 1.
             sum += (2.0 * (v as f64 - 0.5) - kappa * r0).abs();
         }
