@@ -32,8 +32,10 @@ pub(super) enum Shader {
     IntegrateMg,
     /// `glsl/integrate_vec.comp`: the conjugate gradients' vector steps and sums.
     IntegrateVec,
-    /// `glsl/ao.comp`: ambient occlusion from the heights.
-    Ao,
+    /// `glsl/ao_sweep.comp`: one AO slice's horizons, line by line.
+    AoSweep,
+    /// `glsl/ao_gather.comp`: each texel's AO from the horizons.
+    AoGather,
     /// `glsl/curvature.comp`: mean curvature from the normals.
     Curvature,
     /// `glsl/copy.comp`, the roofline probe's.
@@ -55,7 +57,8 @@ impl Shader {
             Shader::IntegrateGrad => "integrate channels",
             Shader::IntegrateMg => "integrate multigrid",
             Shader::IntegrateVec => "integrate vectors",
-            Shader::Ao => "ao",
+            Shader::AoSweep => "ao sweep",
+            Shader::AoGather => "ao gather",
             Shader::Curvature => "curvature",
             Shader::Copy => "copy probe",
         }
@@ -74,7 +77,8 @@ impl Shader {
             Shader::IntegrateGrad => shaders::integrate_grad::SPIRV,
             Shader::IntegrateMg => shaders::integrate_mg::SPIRV,
             Shader::IntegrateVec => shaders::integrate_vec::SPIRV,
-            Shader::Ao => shaders::ao::SPIRV,
+            Shader::AoSweep => shaders::ao_sweep::SPIRV,
+            Shader::AoGather => shaders::ao_gather::SPIRV,
             Shader::Curvature => shaders::curvature::SPIRV,
             Shader::Copy => shaders::copy::SPIRV,
         }
@@ -82,7 +86,9 @@ impl Shader {
 
     fn bindings(self) -> &'static [u32] {
         match self {
-            Shader::Preview | Shader::Copy | Shader::Ao | Shader::Curvature => &[0, 1],
+            Shader::Preview | Shader::Copy | Shader::Curvature => &[0, 1],
+            Shader::AoSweep => &[0, 1, 2, 3],
+            Shader::AoGather => &[0, 1, 2, 3, 4, 5, 6],
             Shader::MeshRaster | Shader::MeshShade => &[0, 1, 2, 3, 4],
             Shader::MeshPad | Shader::Layer => &[0, 1, 2],
             Shader::Mip | Shader::Encode(_) => &[0, 1, 2, 3],
@@ -106,7 +112,8 @@ impl Shader {
             Shader::IntegrateGrad => shaders::integrate_grad::Push::BYTES,
             Shader::IntegrateMg => shaders::integrate_mg::Push::BYTES,
             Shader::IntegrateVec => shaders::integrate_vec::Push::BYTES,
-            Shader::Ao => shaders::ao::Push::BYTES,
+            Shader::AoSweep => shaders::ao_sweep::Push::BYTES,
+            Shader::AoGather => shaders::ao_gather::Push::BYTES,
             Shader::Curvature => shaders::curvature::Push::BYTES,
             Shader::Copy => shaders::copy::Push::BYTES,
         }

@@ -30,8 +30,8 @@ pub enum Pass {
     Preview,
     /// The lit preview of the mesh (`glsl/mesh_view.comp`).
     MeshPreview,
-    /// Ambient occlusion from the heights (`glsl/ao.comp`): its slices and radius, texels (as
-    /// text: the plan compares whole).
+    /// Ambient occlusion from the heights (`glsl/ao_sweep.comp`, `glsl/ao_gather.comp`): its
+    /// slices and radius, texels (as text: the plan compares whole).
     Ao(u32, String),
     /// Mean curvature from the normals (`glsl/curvature.comp`).
     Curvature,
