@@ -1,5 +1,5 @@
-//! The report's AO and curvature tables, error against run time: AO with D slices against
-//! D = 256 on a rough periodic surface, and curvature of a closed-form surface against its
+//! The report's AO and curvature tables, error against run time: the device's AO with D slices
+//! against the f64 horizon march with D = 256 on a rough periodic surface, and curvature of a closed-form surface against its
 //! exact κ, for each kernel; GPU time per megatexel from the timestamps.
 
 use crate::error::{Error, Result};
@@ -92,16 +92,15 @@ pub fn run(baker: &mut Baker, size: u32, mut progress: impl FnMut(&str)) -> Resu
     let mpx = (size as f64).powi(2) / 1e6;
     let per_mpx = |d: Option<std::time::Duration>| d.map(|d| d.as_secs_f64() * 1e3 / mpx);
     // AO of a steep surface (slopes to some 60°), repeating.
-    progress("AO against 256 slices");
+    progress("AO against the f64 march with 256 slices");
     let rough = field(size, size as f64 / 8.0)?;
     let settings = BakeSettings { scale: Scale::strength(1.0), wrap_u: Wrap::Repeat, wrap_v: Wrap::Repeat, ..Default::default() };
-    let reference = baker.ao(&rough, &settings, &AoSettings { radius: AO_RADIUS, directions: AO_REFERENCE })?.map;
-    let mean_ao = reference.texels.iter().map(|&v| v as f64).sum::<f64>() / reference.texels.len() as f64;
+    let reference = crate::math::ao::reference(&rough, &settings, &AoSettings { radius: AO_RADIUS, directions: AO_REFERENCE });
+    let mean_ao = reference.iter().sum::<f64>() / reference.len() as f64;
     let mut ao = Vec::new();
     for directions in AO_DIRECTIONS {
         let got = baker.ao(&rough, &settings, &AoSettings { radius: AO_RADIUS, directions })?;
-        let mean_abs =
-            got.map.texels.iter().zip(&reference.texels).map(|(a, b)| (a - b).abs() as f64).sum::<f64>() / reference.texels.len() as f64;
+        let mean_abs = got.map.texels.iter().zip(&reference).map(|(a, b)| (*a as f64 - b).abs()).sum::<f64>() / reference.len() as f64;
         ao.push(AoRow { directions, mean_abs, gpu_ms_per_mpx: per_mpx(got.gpu) });
     }
     // Curvature of a gentler one against its exact κ, r₀ = 8.
@@ -132,7 +131,7 @@ fn ms(v: Option<f64>) -> String {
 /// Both tables as Markdown.
 pub fn table(r: &SurfaceMapsReport) -> String {
     let mut s = format!(
-        "AO, radius {AO_RADIUS} texels, against {AO_REFERENCE} slices (mean AO {:.3}):\n\n| slices | mean abs error | GPU ms/Mpx |\n|---|---|---|\n",
+        "AO, radius {AO_RADIUS} texels, against the f64 horizon march with {AO_REFERENCE} slices (mean AO {:.3}):\n\n| slices | mean abs error | GPU ms/Mpx |\n|---|---|---|\n",
         r.mean_ao
     );
     for row in &r.ao {
