@@ -36,6 +36,7 @@ layout(push_constant, std430) uniform Push {
     uint step;        // STEP_SLOPES, STEP_SLICE or STEP_LAST
     uint rows_major;  // the slice's major axis (math::ao::Slice)
     float slope;      // its minor texels per major texel
+    int major0;       // the map's index of major index 0 (ao_sweep.comp)
     uint plus_major;  // 1 where the slice's +d points toward +major
     uint horizons;    // 0 where no sample lies within the radius
     float step_len;   // units of length per step
@@ -100,7 +101,7 @@ void main() {
         uint major = rows ? y : x;
         uint minor = rows ? x : y;
         uint minor_n = rows ? pc.width : pc.height;
-        float a = -pc.slope * float(major);
+        float a = -pc.slope * float(int(major) + pc.major0);
         float f = a - floor(a);
         uint at = major * (minor_n + 1u) + minor;
         float z0 = pc.scale_x * heights[i];

@@ -12,9 +12,9 @@
 // addition per step as the window's left end moves on; the tangent from sample i to it is
 // found by bisection. Each sample costs O(log reach), whatever the radius.
 //
-// Line j's sample at major index x lies at minor j + slope·x; it is stored at entry
-// r = j − floor(−slope·x) of column (or row) x, at minor r − f with f = fract(−slope·x), the
-// layout ao_gather.comp reads back.
+// Line j's sample at major index x lies at minor j + slope·X, X = x + major0 the map's index;
+// it is stored at entry r = j − floor(−slope·X) of column (or row) x, at minor r − f with
+// f = fract(−slope·X), the layout ao_gather.comp reads back.
 
 #include "wrap.glsl"
 
@@ -33,6 +33,7 @@ layout(push_constant, std430) uniform Push {
     uint wrap_v;
     uint rows_major; // 1: the major axis is the rows
     float slope;     // minor texels per major texel
+    int major0;      // the map's index of major index 0 (a band's first row), where the lines lie
     float z_scale;   // units of length per unit of height
     uint reach;      // samples within the radius (≥ 1)
     uint toward;     // 0: horizons toward +major (written to plus_k), 1: toward −major
@@ -94,8 +95,8 @@ void main() {
         float a = (-1.0 - float(j)) / pc.slope;
         float b = (float(minor_n) + 1.0 - float(j)) / pc.slope;
         // Clamped as floats: a slope near zero puts them far beyond an int's range.
-        x_lo = int(clamp(floor(min(a, b)) - 1.0, 0.0, float(major_n)));
-        x_hi = int(clamp(ceil(max(a, b)) + 1.0, -1.0, float(major_n - 1)));
+        x_lo = int(clamp(floor(min(a, b)) - 1.0 - float(pc.major0), 0.0, float(major_n)));
+        x_hi = int(clamp(ceil(max(a, b)) + 1.0 - float(pc.major0), -1.0, float(major_n - 1)));
     } else if (j < 0 || j > minor_n) {
         return;
     }
@@ -113,7 +114,7 @@ void main() {
     uint blk = 0u;    // n's block
     for (uint n = 0u; n < count; ++n) {
         int x = first + dir * int(n);
-        float a = -pc.slope * float(x);
+        float a = -pc.slope * float(x + pc.major0);
         float fl = floor(a);
         float f = a - fl;
         int r = j - int(fl);

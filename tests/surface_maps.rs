@@ -6,7 +6,7 @@ mod common;
 use bumpbake::math::ao::{self, AoSettings};
 use bumpbake::math::curvature::{self, CurvatureSettings};
 use bumpbake::report::surface_maps::{exact_kappa, sine_sum};
-use bumpbake::{BakeSettings, Baker, GrayMap, HeightField, Kernel, Outputs, SampleDepth, Scale, Wrap};
+use bumpbake::{BakeSettings, Baker, BakerOptions, GrayMap, HeightField, Kernel, Outputs, SampleDepth, Scale, Wrap};
 use common::tool;
 
 fn settings(kernel: Kernel, strength: f64, wraps: [Wrap; 2]) -> BakeSettings {
@@ -139,6 +139,42 @@ fn ao_with_16_directions_is_within_002_of_256() {
         }
     }
     common::assert_no_validation_messages(&baker);
+}
+
+#[test]
+fn ao_and_curvature_in_row_bands_are_those_of_the_whole_map() {
+    let Some(mut whole) = common::baker() else { return };
+    // The whole 256×160 map's AO needs some 28 bytes a texel (1.1 MB): a 320 kB device runs it
+    // in bands of 34 rows, 16 kept and 9 of halo either side for R = 6, and its sweeps' scratch
+    // (80 kB) in several dispatches. Curvature, 12 bytes a texel, in two bands of 106 rows.
+    let small = || Baker::new(&BakerOptions { validation: true, max_device_memory: Some(320 << 10), ..Default::default() });
+    let (mut banded_ao, mut banded_curvature) = (small().expect("a 320 kB baker"), small().expect("a 320 kB baker"));
+    let field = terrain(256, 160, 21);
+    let (mut worst_ao, mut worst_curvature) = (0.0f32, 0.0f32);
+    for wraps in [[Wrap::Clamp; 2], [Wrap::Repeat; 2], [Wrap::Mirror, Wrap::Repeat], [Wrap::Repeat, Wrap::Mirror]] {
+        let s = settings(Kernel::Sobel, 12.0, wraps);
+        // Seven slices: some walk the columns, some the rows, whose lines depend on the row.
+        let a = AoSettings { radius: 6.0, directions: 7 };
+        let one = whole.ao(&field, &s, &a).expect("ao").map;
+        let bands = banded_ao.ao(&field, &s, &a).expect("ao in bands").map;
+        worst_ao = worst_ao.max(one.texels.iter().zip(&bands.texels).map(|(x, y)| (x - y).abs()).fold(0.0, f32::max));
+        let normals = whole.bake(&field, &s, Outputs::NORMALS).expect("bake").normals().expect("normals").clone();
+        let c = CurvatureSettings { radius: 8.0 };
+        let one = whole.curvature(&normals, &s, &c).expect("curvature").map;
+        let bands = banded_curvature.curvature(&normals, &s, &c).expect("curvature in bands").map;
+        worst_curvature = worst_curvature.max(one.texels.iter().zip(&bands.texels).map(|(x, y)| (x - y).abs()).fold(0.0, f32::max));
+    }
+    eprintln!("AO and curvature in row bands against the whole map's: max abs {worst_ao:.1e} and {worst_curvature:.1e}");
+    assert_eq!(worst_curvature, 0.0);
+    // Equal but for ties between horizon points, which the bands' blocks may break otherwise.
+    assert!(worst_ao < 1e-6, "{worst_ao}");
+    // A halo wider than the band the device holds is one line.
+    let err = banded_ao.ao(&field, &settings(Kernel::Sobel, 12.0, [Wrap::Clamp; 2]), &AoSettings { radius: 40.0, directions: 4 });
+    let err = err.err().expect("a radius whose halo does not fit").to_string();
+    eprintln!("{err}");
+    assert!(err.contains("AO of radius 40") && !err.contains('\n'), "{err}");
+    common::assert_no_validation_messages(&banded_ao);
+    common::assert_no_validation_messages(&banded_curvature);
 }
 
 #[test]

@@ -23,6 +23,7 @@ pub mod preview;
 pub mod probe;
 pub mod push;
 pub mod request;
+mod surface_bands;
 pub mod surface_maps;
 
 pub use baked::{BakeStats, Baked};

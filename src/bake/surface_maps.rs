@@ -1,15 +1,18 @@
-//! AO and curvature on the GPU (`glsl/ao_sweep.comp` and `ao_gather.comp`, `glsl/curvature.comp`; their definitions and
-//! f64 references are `math::ao` and `math::curvature`): whole-map passes beside the core bake,
-//! run on a map held in memory.
+//! AO and curvature on the GPU (`glsl/ao_sweep.comp`, `glsl/ao_gather.comp` and
+//! `glsl/curvature.comp`; their definitions and f64 references are `math::ao` and
+//! `math::curvature`): passes beside the core bake, run on a map held in memory, in row bands
+//! (`bake/surface_bands.rs`) where the device cannot hold it at once.
 
 use crate::bake::device::Gpu;
 use crate::bake::passes::Shader;
+use crate::bake::surface_bands::bands;
 use crate::error::{Error, Result};
 use crate::math::ao::{self as ao_math, AoSettings, Slice};
 use crate::math::curvature::CurvatureSettings;
 use crate::shaders::{ao_gather, ao_sweep, curvature};
 use crate::vk::{BufferSpec, MemoryUse};
 use crate::vocab::{BakeSettings, GrayMap, Green, HeightField, NormalMap, Wrap};
+use std::borrow::Cow;
 use std::time::Duration;
 
 /// The most scratch one AO sweep dispatch keeps (its hulls): lines beyond it wait for the next.
@@ -20,12 +23,37 @@ const STEP_SLOPES: u32 = 0;
 const STEP_SLICE: u32 = 1;
 const STEP_LAST: u32 = 2;
 
-/// The first line and the count of lines of slice `c` that cross a `w`×`h` map: line j meets
-/// major index x at entry j − ⌊−slope·x⌋ (`glsl/ao_sweep.comp`), computed in f32 as the
-/// shaders do, with one line to spare at each end.
-fn lines_of(c: &Slice, w: u32, h: u32) -> (i32, u32) {
+/// One AO band's run: its size, the map row of its row 0, its vertical edge rule (the map's for
+/// the whole map, clamp for a band, whose halo holds everything its kept rows see), the slices
+/// and the scratch the sweeps may keep.
+struct AoRun<'a> {
+    w: u32,
+    h: u32,
+    row0: i32,
+    wrap_v: Wrap,
+    slices: &'a [Slice],
+    scratch: u64,
+}
+
+impl AoRun<'_> {
+    /// The map's index of slice `c`'s major index 0: where the lines lie depends on it, so a
+    /// band's lines are the whole map's.
+    fn major0(&self, c: &Slice) -> i32 {
+        if c.rows_major {
+            self.row0
+        } else {
+            0
+        }
+    }
+}
+
+/// The first line and the count of lines of slice `c` that cross a `w`×`h` map whose major
+/// index 0 is the map's `major0`: line j meets major index x at entry j − ⌊−slope·(x +
+/// major0)⌋ (`glsl/ao_sweep.comp`), computed in f32 as the shaders do, with one line to spare
+/// at each end.
+fn lines_of(c: &Slice, w: u32, h: u32, major0: i32) -> (i32, u32) {
     let (major_n, minor_n) = if c.rows_major { (h, w) } else { (w, h) };
-    let fl = |x: u32| (-(c.slope as f32) * x as f32).floor() as i32;
+    let fl = |x: u32| (-(c.slope as f32) * (x as i32 + major0) as f32).floor() as i32;
     let (a, b) = (fl(0), fl(major_n - 1));
     let first = a.min(b) - 1;
     let last = minor_n as i32 + a.max(b) + 1;
@@ -70,18 +98,45 @@ impl SurfacePasses<'_> {
     /// The AO of `field` baked with `settings` (see `math::ao`): per slice, two sweeps find
     /// every line's horizons (`glsl/ao_sweep.comp`) and a gather adds each texel's visibility
     /// (`glsl/ao_gather.comp`), so the cost grows with the map and the slices, not the radius.
+    /// A map the device cannot hold at once runs in row bands with the radius as their halo.
     pub(super) fn ao(&mut self, field: &HeightField, settings: &BakeSettings, s: &AoSettings) -> Result<Timed> {
         check_settings(settings)?;
         let (w, h) = (field.width(), field.height());
-        let texels = w as u64 * h as u64;
-        let bytes = texels * 4;
-        let entries = (w as u64 * (h as u64 + 1)).max(h as u64 * (w as u64 + 1));
-        let (z_scale, aspect) = ao_math::geometry(settings);
+        let (_, aspect) = ao_math::geometry(settings);
         let slices: Vec<Slice> = (0..s.directions).map(|k| s.slice(k, aspect)).collect();
-        let reach = slices.iter().map(|c| c.reach).max().unwrap_or(0);
+        let budget = self.gpu.limits.memory_budget;
+        let scratch = AO_SCRATCH_BYTES.min(budget / 4);
+        // Per row: heights, two horizon entries, two slopes, the sum and the AO, 4 bytes each.
+        let by_range = (self.gpu.info().limits.max_storage_buffer_range / (4 * (w as u64 + 1))).saturating_sub(1);
+        let fit = by_range.min(budget.saturating_sub(scratch) / (28 * (w as u64 + 1))).min(u32::MAX as u64) as u32;
+        // The rows the radius reaches, one more for the bilinear surface, and the kernel's.
+        let halo = ((s.radius / aspect).ceil() as u32).saturating_add(settings.kernel.halo() + 2);
+        let mut texels = Vec::with_capacity(field.texels().len());
+        let mut gpu = Some(Duration::ZERO);
+        for band in bands(h, halo, fit, &format!("AO of radius {} on a {w}x{h} map", s.radius))? {
+            let (heights, wrap_v) = if band.is_whole(h) {
+                (Cow::Borrowed(field.texels()), settings.wrap_v)
+            } else {
+                (Cow::Owned(band.gather(field.texels(), w, h, 1, settings.wrap_v)), Wrap::Clamp)
+            };
+            let run = AoRun { w, h: band.rows, row0: band.first as i32, wrap_v, slices: &slices, scratch };
+            let (ao, t) = self.ao_band(&heights, settings, s, &run)?;
+            texels.extend_from_slice(band.kept(&ao, w));
+            gpu = gpu.zip(t).map(|(a, b)| a + b);
+        }
+        Ok(Timed { map: GrayMap { width: w, height: h, texels }, gpu })
+    }
+
+    /// The AO of one band of `run.h` rows of heights (all its rows; the caller keeps some).
+    fn ao_band(&mut self, field: &[f32], settings: &BakeSettings, s: &AoSettings, run: &AoRun) -> Result<(Vec<f32>, Option<Duration>)> {
+        let (w, h) = (run.w, run.h);
+        let bytes = w as u64 * h as u64 * 4;
+        let entries = (w as u64 * (h as u64 + 1)).max(h as u64 * (w as u64 + 1));
+        let (z_scale, _) = ao_math::geometry(settings);
+        let reach = run.slices.iter().map(|c| c.reach).max().unwrap_or(0);
         let stride = 6 * reach + 1;
-        let lines_most = slices.iter().map(|c| lines_of(c, w, h).1).max().unwrap_or(1);
-        let batch = (AO_SCRATCH_BYTES / (stride as u64 * 8)).clamp(1, lines_most as u64) as u32;
+        let lines_most = run.slices.iter().map(|c| lines_of(c, w, h, run.major0(c)).1).max().unwrap_or(1);
+        let batch = (run.scratch / (stride as u64 * 8)).clamp(1, lines_most as u64) as u32;
         let specs = [
             BufferSpec { size: bytes, usage: MemoryUse::Upload, name: "AO heights" },
             BufferSpec { size: entries * 4, usage: MemoryUse::Device, name: "AO horizons toward +major" },
@@ -93,8 +148,8 @@ impl SurfacePasses<'_> {
             BufferSpec { size: batch as u64 * stride as u64 * 8, usage: MemoryUse::Device, name: "AO sweep scratch" },
         ];
         let [mut heights, plus, minus, sx, sy, sum, mut out, scratch] =
-            self.gpu.checked_group(&specs, &format!("AO of a {w}x{h} map holds it whole"))?;
-        heights.as_f32_mut()[..field.texels().len()].copy_from_slice(field.texels());
+            self.gpu.checked_group(&specs, &format!("AO of a band of {w}x{h} texels"))?;
+        heights.as_f32_mut()[..field.len()].copy_from_slice(field);
         heights.flush()?;
         let mut spec = vec![(ao_gather::KERNEL, settings.kernel as u32), (ao_gather::HALO, settings.kernel.halo())];
         spec.extend(crate::bake::pipelines::kernel_constants(settings.kernel));
@@ -104,7 +159,7 @@ impl SurfacePasses<'_> {
         let sweep = self.gpu.passes.get(&sweep_key)?;
         gather.bind(&[&heights, &plus, &minus, &sx, &sy, &sum, &out]);
         sweep.bind(&[&heights, &plus, &minus, &scratch]);
-        let (wrap_u, wrap_v) = (wrap_id(settings.wrap_u), wrap_id(settings.wrap_v));
+        let (wrap_u, wrap_v) = (wrap_id(settings.wrap_u), wrap_id(run.wrap_v));
         let groups = [w.div_ceil(8), h.div_ceil(8), 1];
         let gather_push = |step: u32, c: Option<&Slice>| {
             let c = c.copied();
@@ -118,6 +173,7 @@ impl SurfacePasses<'_> {
                 step,
                 rows_major: c.is_some_and(|c| c.rows_major) as u32,
                 slope: c.map_or(0.0, |c| c.slope as f32),
+                major0: c.map_or(0, |c| run.major0(&c)),
                 plus_major: c.is_some_and(|c| c.major_sign > 0) as u32,
                 horizons: c.is_some_and(|c| c.reach > 0) as u32,
                 step_len: c.map_or(1.0, |c| c.step as f32),
@@ -128,9 +184,10 @@ impl SurfacePasses<'_> {
             .words()
         };
         let mut gpu = self.gpu.submitter.submit(|rec| rec.dispatch(gather, &gather_push(STEP_SLOPES, None), groups))?;
-        for (k, c) in slices.iter().enumerate() {
-            let (line0, lines) = lines_of(c, w, h);
-            let last = k + 1 == slices.len();
+        for (k, c) in run.slices.iter().enumerate() {
+            let major0 = run.major0(c);
+            let (line0, lines) = lines_of(c, w, h, major0);
+            let last = k + 1 == run.slices.len();
             let t = self.gpu.submitter.submit(|rec| {
                 if c.reach > 0 {
                     for toward in 0..2 {
@@ -142,6 +199,7 @@ impl SurfacePasses<'_> {
                                 wrap_v,
                                 rows_major: c.rows_major as u32,
                                 slope: c.slope as f32,
+                                major0,
                                 z_scale: z_scale as f32,
                                 reach: c.reach,
                                 toward,
@@ -157,12 +215,12 @@ impl SurfacePasses<'_> {
             })?;
             gpu = gpu.zip(t).map(|(a, b)| a + b);
         }
-        let texels = out.read_f32()?[..field.texels().len()].to_vec();
-        Ok(Timed { map: GrayMap { width: w, height: h, texels }, gpu })
+        Ok((out.read_f32()?[..field.len()].to_vec(), gpu))
     }
 
     /// The curvature of the surface whose tangent-space `normals` (with `green`) these are,
-    /// rows `aspect` column texels apart, edges by `wraps` (see `math::curvature`).
+    /// rows `aspect` column texels apart, edges by `wraps` (see `math::curvature`), in row
+    /// bands where the device cannot hold the map at once.
     pub(super) fn curvature(
         &mut self,
         normals: &NormalMap,
@@ -172,30 +230,49 @@ impl SurfacePasses<'_> {
         s: &CurvatureSettings,
     ) -> Result<Timed> {
         let (w, h) = (normals.width, normals.height);
+        let flip = if green == Green::Down { -1.0 } else { 1.0 };
+        let nxy: Vec<f32> = normals.texels.iter().flat_map(|t| [t[0], flip * t[1]]).collect();
+        // Per row: (n_x, n_y) in, the curvature out.
+        let by_range = self.gpu.info().limits.max_storage_buffer_range / (8 * w as u64);
+        let fit = by_range.min(self.gpu.limits.memory_budget / (12 * w as u64)).min(u32::MAX as u64) as u32;
+        let mut texels = Vec::with_capacity(nxy.len() / 2);
+        let mut gpu = Some(Duration::ZERO);
+        for band in bands(h, 2, fit, &format!("curvature of a {w}x{h} map"))? {
+            let (input, wrap_v) = if band.is_whole(h) {
+                (Cow::Borrowed(&nxy[..]), wraps[1])
+            } else {
+                (Cow::Owned(band.gather(&nxy, w, h, 2, wraps[1])), Wrap::Clamp)
+            };
+            let push = curvature::Push {
+                width: w,
+                height: band.rows,
+                wrap_u: wrap_id(wraps[0]),
+                wrap_v: wrap_id(wrap_v),
+                aspect: aspect as f32,
+                r0: s.radius as f32,
+            };
+            let (out, t) = self.curvature_band(&input, &push)?;
+            texels.extend_from_slice(band.kept(&out, w));
+            gpu = gpu.zip(t).map(|(a, b)| a + b);
+        }
+        Ok(Timed { map: GrayMap { width: w, height: h, texels }, gpu })
+    }
+
+    /// The curvature of one band's (n_x, n_y) pairs, `push` saying its size and edge rules.
+    fn curvature_band(&mut self, nxy: &[f32], push: &curvature::Push) -> Result<(Vec<f32>, Option<Duration>)> {
+        let (w, h) = (push.width, push.height);
         let n = w as u64 * h as u64;
         let specs = [
             BufferSpec { size: n * 8, usage: MemoryUse::Upload, name: "curvature normals" },
             BufferSpec { size: n * 4, usage: MemoryUse::Readback, name: "curvature" },
         ];
-        let [mut input, mut out] = self.gpu.checked_group(&specs, &format!("curvature of a {w}x{h} map holds it whole"))?;
-        let flip = if green == Green::Down { -1.0 } else { 1.0 };
-        for (dst, t) in input.as_f32_mut().chunks_exact_mut(2).zip(&normals.texels) {
-            dst.copy_from_slice(&[t[0], flip * t[1]]);
-        }
+        let [mut input, mut out] = self.gpu.checked_group(&specs, &format!("curvature of a band of {w}x{h} texels"))?;
+        input.as_f32_mut()[..nxy.len()].copy_from_slice(nxy);
         input.flush()?;
         let key = self.gpu.passes.ensure(&self.gpu.ctx, Shader::Curvature, &[])?;
         let pipeline = self.gpu.passes.get(&key)?;
         pipeline.bind(&[&input, &out]);
-        let push = curvature::Push {
-            width: w,
-            height: h,
-            wrap_u: wrap_id(wraps[0]),
-            wrap_v: wrap_id(wraps[1]),
-            aspect: aspect as f32,
-            r0: s.radius as f32,
-        };
         let gpu = self.gpu.submitter.submit(|rec| rec.dispatch(pipeline, &push.words(), [w.div_ceil(8), h.div_ceil(8), 1]))?;
-        let texels = out.read_f32()?[..n as usize].to_vec();
-        Ok(Timed { map: GrayMap { width: w, height: h, texels }, gpu })
+        Ok((out.read_f32()?[..n as usize].to_vec(), gpu))
     }
 }
