@@ -658,6 +658,29 @@ fn a_scene_job_packs_what_bake_packs_and_a_changed_channel_file_bakes_it_again()
 }
 
 #[test]
+fn a_scene_glob_leaves_out_the_packs_it_wrote_beside_its_inputs() {
+    let Some(mut cmd) = common::cli() else { return };
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    terrain_png(dir, 30, 20);
+    let scene =
+        "[defaults]\noutput_dir = \".\"\n\n[[job]]\ninput = \"*.png\"\noutputs = []\nstrength = 9\npack = [\"{stem}_orm.png=gltf\"]\n";
+    std::fs::write(dir.join("s.toml"), scene).unwrap();
+    let jobs = |out: std::process::Output| {
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("r.json")).unwrap()).unwrap();
+        report["jobs"].as_array().unwrap().iter().map(|j| j["input"].as_str().unwrap().to_string()).collect::<Vec<_>>()
+    };
+    let first = jobs(cmd.args(["batch", "s.toml", "--json", "r.json", "-q"]).current_dir(dir).output().unwrap());
+    assert!(dir.join("h_orm.png").exists());
+    // Run again, the glob now matches h_orm.png too: it is the scene's own output, not a map.
+    let again = jobs(common::cli().unwrap().args(["batch", "s.toml", "--json", "r.json", "-q"]).current_dir(dir).output().unwrap());
+    eprintln!("a glob beside its packs: jobs {first:?}, then {again:?}");
+    assert_eq!(first, again);
+    assert_eq!(again.len(), 1);
+}
+
+#[test]
 fn from_a_normal_map_height_writes_curvature_without_integration_and_ao_of_the_heights_it_integrates() {
     let Some(mut cmd) = common::cli() else { return };
     let tmp = tempfile::tempdir().unwrap();

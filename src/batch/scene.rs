@@ -426,7 +426,10 @@ impl Candidate {
     /// Every output template.
     fn output_templates(&self) -> Vec<&str> {
         match &self.kind {
-            Kind::Bake { templates, .. } => templates.iter().map(|(_, t, _)| t.as_str()).collect(),
+            // A pack's file is a template of its own (the `pack` setting).
+            Kind::Bake { templates, spec } => {
+                templates.iter().map(|(_, t, _)| t.as_str()).chain(spec.pack.iter().filter_map(|p| p.path.to_str())).collect()
+            }
             Kind::Height { spec, templates } => {
                 let side =
                     [&spec.residual, &spec.json, &spec.maps.ao, &spec.maps.curvature].into_iter().flatten().filter_map(|p| p.to_str());
