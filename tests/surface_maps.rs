@@ -145,7 +145,7 @@ fn ao_with_16_directions_is_within_002_of_256() {
 fn ao_and_curvature_in_row_bands_are_those_of_the_whole_map() {
     let Some(mut whole) = common::baker() else { return };
     // The whole 256×160 map's AO needs some 28 bytes a texel (1.1 MB): a 320 kB device runs it
-    // in bands of 34 rows, 16 kept and 9 of halo either side for R = 6, and its sweeps' scratch
+    // in bands of 33 rows, 15 kept and 9 of halo either side for R = 6, and its sweeps' scratch
     // (80 kB) in several dispatches. Curvature, 12 bytes a texel, in two bands of 106 rows.
     let small = || Baker::new(&BakerOptions { validation: true, max_device_memory: Some(320 << 10), ..Default::default() });
     let (mut banded_ao, mut banded_curvature) = (small().expect("a 320 kB baker"), small().expect("a 320 kB baker"));

@@ -18,6 +18,9 @@ use std::time::Duration;
 /// The most scratch one AO sweep dispatch keeps (its hulls): lines beyond it wait for the next.
 const AO_SCRATCH_BYTES: u64 = 64 << 20;
 
+/// What one buffer of a group may take beyond its size, for its alignment.
+const BUFFER_SLOP: u64 = 256;
+
 /// `glsl/ao_gather.comp`'s steps.
 const STEP_SLOPES: u32 = 0;
 const STEP_SLICE: u32 = 1;
@@ -106,9 +109,11 @@ impl SurfacePasses<'_> {
         let slices: Vec<Slice> = (0..s.directions).map(|k| s.slice(k, aspect)).collect();
         let budget = self.gpu.limits.memory_budget;
         let scratch = AO_SCRATCH_BYTES.min(budget / 4);
-        // Per row: heights, two horizon entries, two slopes, the sum and the AO, 4 bytes each.
+        // Per row: heights, two horizon entries, two slopes, the sum and the AO, 4 bytes each;
+        // the horizons have a row more, and each of the 8 buffers may round up to its alignment.
         let by_range = (self.gpu.info().limits.max_storage_buffer_range / (4 * (w as u64 + 1))).saturating_sub(1);
-        let fit = by_range.min(budget.saturating_sub(scratch) / (28 * (w as u64 + 1))).min(u32::MAX as u64) as u32;
+        let fixed = scratch + 8 * (w as u64 + 1) + 8 * BUFFER_SLOP;
+        let fit = by_range.min(budget.saturating_sub(fixed) / (28 * (w as u64 + 1))).min(u32::MAX as u64) as u32;
         // The rows the radius reaches, one more for the bilinear surface, and the kernel's.
         let halo = ((s.radius / aspect).ceil() as u32).saturating_add(settings.kernel.halo() + 2);
         let mut texels = Vec::with_capacity(field.texels().len());
@@ -234,7 +239,7 @@ impl SurfacePasses<'_> {
         let nxy: Vec<f32> = normals.texels.iter().flat_map(|t| [t[0], flip * t[1]]).collect();
         // Per row: (n_x, n_y) in, the curvature out.
         let by_range = self.gpu.info().limits.max_storage_buffer_range / (8 * w as u64);
-        let fit = by_range.min(self.gpu.limits.memory_budget / (12 * w as u64)).min(u32::MAX as u64) as u32;
+        let fit = by_range.min(self.gpu.limits.memory_budget.saturating_sub(2 * BUFFER_SLOP) / (12 * w as u64)).min(u32::MAX as u64) as u32;
         let mut texels = Vec::with_capacity(nxy.len() / 2);
         let mut gpu = Some(Duration::ZERO);
         for band in bands(h, 2, fit, &format!("curvature of a {w}x{h} map"))? {
