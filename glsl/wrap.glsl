@@ -4,7 +4,7 @@
 #ifndef WRAP_GLSL
 #define WRAP_GLSL
 
-// The shader value of each rule (bake/layers/run.rs `wrap_id`).
+// The shader value of each rule (bake/pipelines.rs `wrap_id`).
 const uint WRAP_CLAMP = 0u;
 const uint WRAP_REPEAT = 1u;
 const uint WRAP_MIRROR = 2u;

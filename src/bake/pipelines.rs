@@ -7,8 +7,8 @@ use crate::error::Result;
 use crate::shaders::{self, bake_normals_derivatives as bake, Read, SpecId};
 use crate::vk::pipeline::ComputePipeline;
 use crate::vk::Context;
-use crate::vocab::Kernel;
 use crate::vocab::{BakeSettings, Green, Outputs, Surface};
+use crate::vocab::{Kernel, Wrap};
 use std::collections::HashMap;
 
 /// The bake shaders' workgroup size (their `WORKGROUP_X`, `WORKGROUP_Y` constants), and the
@@ -212,6 +212,16 @@ pub(super) fn create_pipeline(ctx: &Context, key: PipelineKey) -> Result<Compute
     let mut spec = spec.to_vec();
     spec.extend(kernel_constants(key.kernel));
     ComputePipeline::new(ctx, &key.label(), spirv, bindings, &spec, Push::BYTES)
+}
+
+/// An edge rule's value in the shaders (`WRAP_CLAMP`, `WRAP_REPEAT`, `WRAP_MIRROR` in
+/// glsl/wrap.glsl), for the passes that take it as a push constant.
+pub(super) fn wrap_id(w: Wrap) -> u32 {
+    match w {
+        Wrap::Clamp => 0,
+        Wrap::Repeat => 1,
+        Wrap::Mirror => 2,
+    }
 }
 
 /// The kernel's numbers as the bake shader's specialization constants (`SMOOTH_RADIUS`,

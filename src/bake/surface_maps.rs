@@ -5,6 +5,7 @@
 
 use crate::bake::device::Gpu;
 use crate::bake::passes::Shader;
+use crate::bake::pipelines::wrap_id;
 use crate::bake::surface_bands::bands;
 use crate::error::{Error, Result};
 use crate::math::ao::{self as ao_math, AoSettings, Slice};
@@ -75,14 +76,6 @@ pub struct Timed {
 pub(super) struct SurfacePasses<'a> {
     /// The device and what it keeps.
     pub(super) gpu: &'a mut Gpu,
-}
-
-fn wrap_id(w: Wrap) -> u32 {
-    match w {
-        Wrap::Clamp => 0,
-        Wrap::Repeat => 1,
-        Wrap::Mirror => 2,
-    }
 }
 
 /// Refuses what the surface passes do not define: a surface other than the tangent frame, or

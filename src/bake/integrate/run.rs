@@ -14,6 +14,7 @@ use super::levels;
 use super::plan::SolvePlan;
 use crate::bake::device::Gpu;
 use crate::bake::passes::Shader;
+use crate::bake::pipelines::wrap_id;
 use crate::error::{Error, Result};
 use crate::math::integrate::{edge_gathers, terms};
 use crate::shaders::{integrate_grad as grad, integrate_mg as mg, integrate_vec as vector};
@@ -311,15 +312,6 @@ pub(in crate::bake) fn solve(
     }
     let heights = x.read_f32()?[..n].to_vec();
     Ok(Solution { heights, iterations, relative_residual: relative, gpu: gpu_time, setup, solve })
-}
-
-/// The shader's edge-rule value (glsl/wrap.glsl).
-fn wrap_id(wrap: crate::vocab::Wrap) -> u32 {
-    match wrap {
-        crate::vocab::Wrap::Clamp => 0,
-        crate::vocab::Wrap::Repeat => 1,
-        crate::vocab::Wrap::Mirror => 2,
-    }
 }
 
 /// The V-cycle's pipelines (each mode's, then the finest level's unit-weight JACOBI0, JACOBI

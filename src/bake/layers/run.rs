@@ -9,7 +9,7 @@ use crate::bake::bands::window::gather_rows;
 use crate::bake::device::Gpu;
 use crate::bake::layers::pass::{LayerField, LayerInput};
 use crate::bake::passes::{PassKey, PassPipelines, Shader};
-use crate::bake::pipelines::{PipelineKey, Shape};
+use crate::bake::pipelines::{wrap_id, PipelineKey, Shape};
 use crate::bake::plan::{BakePlan, BufferRole, Rect, Tile, Variant, WORKGROUP};
 use crate::bake::push::{prescale, FramePush, Push};
 use crate::error::{Error, Result};
@@ -21,7 +21,6 @@ use crate::vk::{Buffer, BufferSpec, MemoryPath, MemoryUse, Recording, SLOTS};
 use crate::vocab::BakeSettings;
 use crate::vocab::HeightField;
 use crate::vocab::LayerSettings;
-use crate::vocab::Wrap;
 use std::time::Duration;
 
 /// One layer, ready to record.
@@ -43,14 +42,6 @@ pub(in crate::bake) struct LayerRun<'i> {
     inputs: &'i [LayerInput],
     /// GPU time of the height layers' gradients, where the device has timestamps.
     pub(in crate::bake) gpu: Option<Duration>,
-}
-
-fn wrap_id(w: Wrap) -> u32 {
-    match w {
-        Wrap::Clamp => 0,
-        Wrap::Repeat => 1,
-        Wrap::Mirror => 2,
-    }
 }
 
 impl<'i> LayerRun<'i> {
