@@ -6,6 +6,8 @@
 
 use crate::error::{Error, Result};
 use crate::vocab::Wrap;
+use std::borrow::Cow;
+use std::time::Duration;
 
 /// One band: rows `keep` of the map, and the rows it reads, `first` (possibly negative) on.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -20,13 +22,13 @@ pub(super) struct Band {
 
 impl Band {
     /// Whether the band is the whole map, read with the map's own vertical edge rule.
-    pub(super) fn is_whole(&self, h: u32) -> bool {
+    fn is_whole(&self, h: u32) -> bool {
         self.first == 0 && self.rows == h
     }
 
     /// The band's rows of a row-major `w`-wide map of `T` (`per` values a texel), rows outside
     /// the map resolved by `wrap`.
-    pub(super) fn gather<T: Copy>(&self, map: &[T], w: u32, h: u32, per: usize, wrap: Wrap) -> Vec<T> {
+    fn gather<T: Copy>(&self, map: &[T], w: u32, h: u32, per: usize, wrap: Wrap) -> Vec<T> {
         let row = w as usize * per;
         let mut out = Vec::with_capacity(self.rows as usize * row);
         for r in 0..self.rows as i64 {
@@ -37,10 +39,34 @@ impl Band {
     }
 
     /// The kept rows of the band's row-major results.
-    pub(super) fn kept<'a, T>(&self, band: &'a [T], w: u32) -> &'a [T] {
+    fn kept<'a, T>(&self, band: &'a [T], w: u32) -> &'a [T] {
         let skip = (self.keep.start as i64 - self.first) as usize * w as usize;
         &band[skip..skip + self.keep.len() * w as usize]
     }
+}
+
+/// Runs `pass` on each of `bands` of a `w`×`h` row-major `map` (`per` values a texel) and
+/// returns the kept rows of its results, row-major, with the GPU time summed (none if any band
+/// had none). The whole map goes in as it is with its own vertical edge rule `wrap_v`; a band
+/// gets its rows read by `wrap_v` and clamp, its halo holding what its kept rows see.
+pub(super) fn run_bands<T: Copy>(
+    map: &[T],
+    (w, h): (u32, u32),
+    per: usize,
+    wrap_v: Wrap,
+    bands: Vec<Band>,
+    mut pass: impl FnMut(&[T], &Band, Wrap) -> Result<(Vec<f32>, Option<Duration>)>,
+) -> Result<(Vec<f32>, Option<Duration>)> {
+    let mut out = Vec::with_capacity(w as usize * h as usize);
+    let mut gpu = Some(Duration::ZERO);
+    for band in &bands {
+        let (input, rule) =
+            if band.is_whole(h) { (Cow::Borrowed(map), wrap_v) } else { (Cow::Owned(band.gather(map, w, h, per, wrap_v)), Wrap::Clamp) };
+        let (result, t) = pass(&input, band, rule)?;
+        out.extend_from_slice(band.kept(&result, w));
+        gpu = gpu.zip(t).map(|(a, b)| a + b);
+    }
+    Ok((out, gpu))
 }
 
 /// The bands of an `h`-row map whose passes need `halo` rows either side, when a band may hold

@@ -6,14 +6,13 @@
 use crate::bake::device::Gpu;
 use crate::bake::passes::Shader;
 use crate::bake::pipelines::wrap_id;
-use crate::bake::surface_bands::bands;
+use crate::bake::surface_bands::{bands, run_bands};
 use crate::error::{Error, Result};
 use crate::math::ao::{self as ao_math, AoSettings, Slice};
 use crate::math::curvature::CurvatureSettings;
 use crate::shaders::{ao_gather, ao_sweep, curvature};
 use crate::vk::{BufferSpec, MemoryUse};
 use crate::vocab::{BakeSettings, GrayMap, Green, HeightField, NormalMap, Wrap};
-use std::borrow::Cow;
 use std::time::Duration;
 
 /// The most scratch one AO sweep dispatch keeps (its hulls): lines beyond it wait for the next.
@@ -109,19 +108,11 @@ impl SurfacePasses<'_> {
         let fit = by_range.min(budget.saturating_sub(fixed) / (28 * (w as u64 + 1))).min(u32::MAX as u64) as u32;
         // The rows the radius reaches, one more for the bilinear surface, and the kernel's.
         let halo = ((s.radius / aspect).ceil() as u32).saturating_add(settings.kernel.halo() + 2);
-        let mut texels = Vec::with_capacity(field.texels().len());
-        let mut gpu = Some(Duration::ZERO);
-        for band in bands(h, halo, fit, &format!("AO of radius {} on a {w}x{h} map", s.radius))? {
-            let (heights, wrap_v) = if band.is_whole(h) {
-                (Cow::Borrowed(field.texels()), settings.wrap_v)
-            } else {
-                (Cow::Owned(band.gather(field.texels(), w, h, 1, settings.wrap_v)), Wrap::Clamp)
-            };
+        let bands = bands(h, halo, fit, &format!("AO of radius {} on a {w}x{h} map", s.radius))?;
+        let (texels, gpu) = run_bands(field.texels(), (w, h), 1, settings.wrap_v, bands, |heights, band, wrap_v| {
             let run = AoRun { w, h: band.rows, row0: band.first as i32, wrap_v, slices: &slices, scratch };
-            let (ao, t) = self.ao_band(&heights, settings, s, &run)?;
-            texels.extend_from_slice(band.kept(&ao, w));
-            gpu = gpu.zip(t).map(|(a, b)| a + b);
-        }
+            self.ao_band(heights, settings, s, &run)
+        })?;
         Ok(Timed { map: GrayMap { width: w, height: h, texels }, gpu })
     }
 
@@ -233,14 +224,8 @@ impl SurfacePasses<'_> {
         // Per row: (n_x, n_y) in, the curvature out.
         let by_range = self.gpu.info().limits.max_storage_buffer_range / (8 * w as u64);
         let fit = by_range.min(self.gpu.limits.memory_budget.saturating_sub(2 * BUFFER_SLOP) / (12 * w as u64)).min(u32::MAX as u64) as u32;
-        let mut texels = Vec::with_capacity(nxy.len() / 2);
-        let mut gpu = Some(Duration::ZERO);
-        for band in bands(h, 2, fit, &format!("curvature of a {w}x{h} map"))? {
-            let (input, wrap_v) = if band.is_whole(h) {
-                (Cow::Borrowed(&nxy[..]), wraps[1])
-            } else {
-                (Cow::Owned(band.gather(&nxy, w, h, 2, wraps[1])), Wrap::Clamp)
-            };
+        let bands = bands(h, 2, fit, &format!("curvature of a {w}x{h} map"))?;
+        let (texels, gpu) = run_bands(&nxy, (w, h), 2, wraps[1], bands, |input, band, wrap_v| {
             let push = curvature::Push {
                 width: w,
                 height: band.rows,
@@ -249,10 +234,8 @@ impl SurfacePasses<'_> {
                 aspect: aspect as f32,
                 r0: s.radius as f32,
             };
-            let (out, t) = self.curvature_band(&input, &push)?;
-            texels.extend_from_slice(band.kept(&out, w));
-            gpu = gpu.zip(t).map(|(a, b)| a + b);
-        }
+            self.curvature_band(input, &push)
+        })?;
         Ok(Timed { map: GrayMap { width: w, height: h, texels }, gpu })
     }
 
