@@ -6,11 +6,20 @@ CARGO ?= cargo
 # Build: shaderc/glslang/SPIRV-Tools static libraries and a C++ toolchain for libstdc++.
 # Tests: OpenImageIO's oiiotool as an independent EXR/PNG reader.
 PACKAGES := libvulkan1 mesa-vulkan-drivers vulkan-validationlayers \
-            libshaderc-dev glslang-dev spirv-tools g++ zlib1g-dev openimageio-tools python3-pil python3-numpy libnvtt-bin
+            libshaderc-dev glslang-dev spirv-tools g++ zlib1g-dev openimageio-tools python3-pil python3-numpy libnvtt-bin \
+            python3-venv
+
+# The Python module's build and tests: Debian's Python 3 (the one Blender uses, with the numpy
+# and Pillow above) in a virtual environment under target/, with maturin, pytest and the
+# official OpenEXR bindings from PyPI.
+PYTHON := /usr/bin/python3
+VENV := target/venv
+PY_TOOLS := maturin==1.16.0 pytest==9.2.0 OpenEXR==3.5.3
+WHEEL_DIR := target/wheels
 
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: deps lint bake test test-farm report stress bench bench-peers bench-batch bench-mesh bench-layers bench-decode bench-height bench-ao docs example pictures clean
+.PHONY: deps venv wheel test-python lint bake test test-farm report stress bench bench-peers bench-batch bench-mesh bench-layers bench-decode bench-height bench-ao docs example pictures clean
 
 deps:
 	@missing=$$(for p in $(PACKAGES); do dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q 'install ok installed' || echo $$p; done); \
@@ -19,6 +28,26 @@ deps:
 	  $(SUDO) apt-get update -qq && DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq --no-install-recommends $$missing; \
 	fi
 	@command -v $(CARGO) >/dev/null || { echo "cargo not found: install a Rust toolchain (1.85 or newer, e.g. with rustup)"; exit 1; }
+
+$(VENV)/.tools: Makefile
+	$(PYTHON) -m venv --system-site-packages $(VENV)
+	$(VENV)/bin/pip install --quiet --disable-pip-version-check $(PY_TOOLS)
+	touch $@
+
+venv: deps $(VENV)/.tools
+
+# The Python wheel (one abi3 wheel for CPython 3.9+) into target/wheels/, installed into the
+# virtual environment; `pip install target/wheels/bumpbake-*.whl` installs it anywhere else.
+wheel: venv
+	rm -f $(WHEEL_DIR)/bumpbake-*.whl
+	$(VENV)/bin/maturin build --release --locked --quiet -m python/Cargo.toml -o $(WHEEL_DIR)
+	$(VENV)/bin/pip install --quiet --disable-pip-version-check --force-reinstall --no-deps $(WHEEL_DIR)/bumpbake-*.whl
+
+# The Python tests (python/tests, with the README's and docs/python.md's examples), against the
+# CLI of `cargo build`.
+test-python: wheel
+	$(CARGO) build --locked
+	cd python/tests && BUMPBAKE_CLI=$(CURDIR)/target/debug/bumpbake ../../$(VENV)/bin/python -m pytest -q
 
 # Bakes examples/height.png into out/height_n.exr, out/height_n.png and a lit preview, and into
 # DDS/KTX2 textures with their mip chains and the roughness chain, then for
@@ -49,14 +78,17 @@ lint: deps
 	$(CARGO) fmt --all --check
 	$(CARGO) clippy --locked --all-targets -- -D warnings
 	$(CARGO) clippy --locked --lib --no-default-features -- -D warnings
+	$(CARGO) clippy --locked -p bumpbake-python -- -D warnings
 	RUSTDOCFLAGS="-D warnings" $(CARGO) doc --locked --no-deps --lib
 	@# The library without the binary's feature links none of the command line's crates.
 	@! $(CARGO) tree --locked -e normal --no-default-features | grep -E ' (clap|indicatif|plotters|signal-hook) v' \
 	  || { echo "lint: the library pulls in a command-line crate without the cli feature"; exit 1; }
 
-# The whole suite: the Rust tests on lavapipe, then the farm test on a one-node Slurm cluster.
+# The whole suite: the Rust tests on lavapipe, the Python module's, then the farm test on a
+# one-node Slurm cluster.
 test: deps
 	$(CARGO) test --locked
+	$(MAKE) test-python
 	bash tests/farm/run.sh
 
 # The farm test alone (installs slurm-wlm and munge if missing; needs root).

@@ -11,70 +11,19 @@ use clap::FromArgMatches;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-/// A sample of every flag of `JobSpec`: its long name, its text on the command line and the same
-/// value in TOML. Values differ from the defaults, so a setting that went missing would show.
-const SAMPLES: &[(&str, &str, &str)] = &[
-    ("output", "n.png", r#"["n.png"]"#),
-    ("derivatives", "d.exr", r#""d.exr""#),
-    ("preview", "p.png", r#""p.png""#),
-    ("pack", "orm.png=gltf", r#"["orm.png=gltf"]"#),
-    ("kernel", "scharr", r#""scharr""#),
-    ("strength", "3.4028235e38", "3.4028235e38"),
-    ("texel-size", "0.01,0.02", "[0.01, 0.02]"),
-    ("height-range", "-0.5", "-0.5"),
-    ("surface", "sphere", r#""sphere""#),
-    ("radius", "2.5", "2.5"),
-    ("tangent-s", "1,0,0.5", "[1, 0, 0.5]"),
-    ("tangent-t", "0,2,0", "[0, 2, 0]"),
-    ("uv-scale", "2,3", "[2, 3]"),
-    ("uv-offset", "0.25", "[0.25]"),
-    ("uv-rotate", "-30", "-30"),
-    ("wrap", "mirror", r#""mirror""#),
-    ("wrap-u", "repeat", r#""repeat""#),
-    ("wrap-v", "clamp", r#""clamp""#),
-    ("green", "down", r#""down""#),
-    ("invert", "", "true"),
-    ("srgb", "", "true"),
-    ("replace-nonfinite", "0.25", "0.25"),
-    ("channel", "g", r#""g""#),
-    ("depth", "f32", r#""f32""#),
-    ("compression", "zip", r#""zip""#),
-    ("bits", "8", "8"),
-    ("png-compression", "high", r#""high""#),
-    ("format", "bc5-snorm", r#""bc5-snorm""#),
-    ("dds-legacy", "", "true"),
-    ("zstd", "19", "19"),
-    ("mips", "4", "4"),
-    ("mip-normals", "slope", r#""slope""#),
-    ("roughness", "r.dds", r#""r.dds""#),
-    ("base-roughness", "0.25", "0.25"),
-    ("roughness-in", "rough.png", r#""rough.png""#),
-    ("mesh", "m.obj", r#""m.obj""#),
-    ("space", "tangent", r#""tangent""#),
-    ("padding", "3", "3"),
-    ("projection", "orthographic", r#""orthographic""#),
-    ("view-from", "1,2,3", "[1, 2, 3]"),
-    ("fov", "50", "50"),
-    ("view", "sphere", r#""sphere""#),
-    ("preview-size", "300", "300"),
-    ("light", "1,1,1", "[1, 1, 1]"),
-    ("light-colour", "1,0.5,0.25", "[1, 0.5, 0.25]"),
-    ("albedo", "0.5,0.5,0.5", "[0.5, 0.5, 0.5]"),
-    ("ambient", "0.2", "0.2"),
-    ("specular", "0.1", "0.1"),
-    ("shininess", "12", "12"),
-    ("yaw", "45", "45"),
-    ("layer", "rock.png,strength=2,uv_scale=8,4", r#"["rock.png,strength=2,uv_scale=8,4"]"#),
-];
-
-/// A sample of every AO and curvature flag (`SurfaceMapSpec`), which bake and height share.
-const MAP_SAMPLES: &[(&str, &str, &str)] = &[
-    ("ao", "ao.png", r#""ao.png""#),
-    ("ao-radius", "12.5", "12.5"),
-    ("ao-directions", "24", "24"),
-    ("curvature", "c.exr", r#""c.exr""#),
-    ("curvature-radius", "4", "4"),
-];
+/// A sample of every flag, from `tests/keys.toml` (which the Python keywords' test reads too):
+/// per table (`bake`, `maps`, `height`), each flag's long name, its text on the command line and
+/// the same value in TOML.
+fn samples(table: &str) -> Vec<(String, String, String)> {
+    let file: toml::Table = toml::from_str(include_str!("keys.toml")).expect("tests/keys.toml");
+    let toml::Value::Table(t) = &file[table] else { panic!("tests/keys.toml has no [{table}]") };
+    t.iter()
+        .map(|(long, v)| {
+            let pair = v.as_array().filter(|a| a.len() == 2).unwrap_or_else(|| panic!("{long}: expected [flag text, TOML value]"));
+            (long.clone(), pair[0].as_str().unwrap().to_string(), pair[1].as_str().unwrap().to_string())
+        })
+        .collect()
+}
 
 /// How a table of scene keys becomes a spec (`spec_from_table`, `height_spec_from_table`).
 type FromTable<S> = fn(&BTreeMap<String, toml::Value>, &Origin) -> bumpbake::Result<S>;
@@ -91,7 +40,7 @@ fn from_toml<S>(from_table: FromTable<S>, text: &str) -> S {
 
 /// Every flag of `command` has a sample, and parses to the same spec as its scene key, alone
 /// and all of them at once (one scene table, one command line).
-fn flags_and_keys_agree<S>(command: clap::Command, samples: &[(&str, &str, &str)], from_table: FromTable<S>, at_least: usize)
+fn flags_and_keys_agree<S>(command: clap::Command, samples: &[(String, String, String)], from_table: FromTable<S>, at_least: usize)
 where
     S: FromArgMatches + PartialEq + Default + std::fmt::Debug,
 {
@@ -99,7 +48,8 @@ where
     assert!(longs.len() >= at_least, "{longs:?}");
     let arg = |long: &str, flag: &str| if flag.is_empty() { format!("--{long}") } else { format!("--{long}={flag}") };
     for long in &longs {
-        let &(_, flag, toml) = samples.iter().find(|(l, _, _)| l == long).unwrap_or_else(|| panic!("no sample for --{long}: add one"));
+        let (_, flag, toml) =
+            samples.iter().find(|(l, _, _)| l == long).unwrap_or_else(|| panic!("no sample for --{long}: add one to tests/keys.toml"));
         let cli: S = from_flags(&command, &[arg(long, flag)]);
         assert_eq!(cli, from_toml(from_table, &format!("{} = {toml}", key_of(long))), "--{long} and the scene key {}", key_of(long));
         assert_ne!(cli, S::default(), "--{long}'s sample must differ from the default");
@@ -138,7 +88,7 @@ where
 
 #[test]
 fn every_bake_setting_is_a_scene_key_of_the_same_name_and_meaning() {
-    flags_and_keys_agree::<JobSpec>(spec_command(), &[SAMPLES, MAP_SAMPLES].concat(), spec_from_table, 40);
+    flags_and_keys_agree::<JobSpec>(spec_command(), &[samples("bake"), samples("maps")].concat(), spec_from_table, 40);
 }
 
 /// The scene door parses without clap; every flag's key must take and refuse what the flag
@@ -270,31 +220,9 @@ fn a_scene_job_writes_the_bytes_bake_writes_with_the_same_settings() {
 
 // ---- Height jobs: `bumpbake height`'s flags are scene keys of the same names.
 
-/// A sample of every flag of `HeightSpec`, as [`SAMPLES`] has the bake's.
-const HEIGHT_SAMPLES: &[(&str, &str, &str)] = &[
-    ("output", "h.exr", r#"["h.exr"]"#),
-    ("kernel", "central", r#""central""#),
-    ("strength", "2.5", "2.5"),
-    ("texel-size", "0.01,0.02", "[0.01, 0.02]"),
-    ("wrap", "mirror", r#""mirror""#),
-    ("wrap-u", "repeat", r#""repeat""#),
-    ("wrap-v", "clamp", r#""clamp""#),
-    ("green", "down", r#""down""#),
-    ("mask", "m.png", r#""m.png""#),
-    ("residual", "r.exr", r#""r.exr""#),
-    ("json", "h.json", r#""h.json""#),
-    ("depth", "f16", r#""f16""#),
-    ("bits", "8", "8"),
-    ("replace-nonfinite", "", "true"),
-    ("tolerance", "1e-6", "1e-6"),
-    ("surface", "sphere", r#""sphere""#),
-    ("mesh", "m.obj", r#""m.obj""#),
-    ("space", "object", r#""object""#),
-];
-
 #[test]
 fn every_height_setting_is_a_scene_key_of_the_same_name_and_meaning() {
-    flags_and_keys_agree::<HeightSpec>(height_command(), &[HEIGHT_SAMPLES, MAP_SAMPLES].concat(), height_spec_from_table, 15);
+    flags_and_keys_agree::<HeightSpec>(height_command(), &[samples("height"), samples("maps")].concat(), height_spec_from_table, 15);
 }
 
 #[test]

@@ -163,6 +163,14 @@ impl Scene {
     /// Reads and resolves a scene file.
     pub fn load(path: &Path) -> Result<Scene> {
         let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        Scene::parse(&text, path)
+    }
+
+    /// Reads and resolves a scene's TOML `text` as if it were the file `path`: its paths are
+    /// relative to `path`'s folder, and errors name `path` and the line (a program's scene,
+    /// given as tables, is its TOML in a folder of its choosing).
+    pub fn parse(text: &str, path: &Path) -> Result<Scene> {
+        let text = text.to_string();
         let err = |offset: usize, key: &str, message: String| Error::Scene {
             path: path.to_path_buf(),
             line: line_of(&text, offset),

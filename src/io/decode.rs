@@ -120,8 +120,8 @@ fn load_image(path: &Path, format: image::ImageFormat, options: &DecodeOptions) 
     }
     let img = image::DynamicImage::from_decoder(decoder).map_err(describe)?;
     use image::DynamicImage as D;
-    let n8 = |v: &u8| *v as f32 / 255.0;
-    let n16 = |v: &u16| *v as f32 / 65535.0;
+    let n8 = |v: &u8| SampleDepth::of_u8(*v);
+    let n16 = |v: &u16| SampleDepth::of_u16(*v);
     let s = match &img {
         D::ImageLuma8(b) => Samples { values: Box::new(b.as_raw().iter().map(n8)), channels: 1, depth: SampleDepth::U8 },
         D::ImageLumaA8(b) => Samples { values: Box::new(b.as_raw().iter().map(n8)), channels: 2, depth: SampleDepth::U8 },

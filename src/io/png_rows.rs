@@ -92,7 +92,7 @@ impl HeightRows for PngRows {
                 (SampleDepth::U16, None) => {
                     for px in data.chunks_exact(2 * n) {
                         for (p, s) in pixel.iter_mut().zip(px.chunks_exact(2)) {
-                            *p = u16::from_be_bytes([s[0], s[1]]) as f32 / 65535.0;
+                            *p = SampleDepth::of_u16(u16::from_be_bytes([s[0], s[1]]));
                         }
                         dst.push(self.rule.height(&pixel[..n]));
                     }
@@ -100,7 +100,7 @@ impl HeightRows for PngRows {
                 (_, None) => {
                     for px in data.chunks_exact(n) {
                         for (p, &s) in pixel.iter_mut().zip(px) {
-                            *p = s as f32 / 255.0;
+                            *p = SampleDepth::of_u8(s);
                         }
                         dst.push(self.rule.height(&pixel[..n]));
                     }

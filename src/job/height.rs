@@ -345,6 +345,14 @@ pub struct HeightInput {
 pub fn read_height_input(job: &HeightJob) -> Result<HeightInput> {
     let t = Instant::now();
     let (map, depth) = io::load_normal_map(&job.input)?;
+    let input = height_input(job, map, depth)?;
+    Ok(HeightInput { decode: t.elapsed(), ..input })
+}
+
+/// Checks a normal map already in memory (`depth` as it was stored) as [`read_height_input`]
+/// checks a file's, and reads `job`'s mask.
+pub fn height_input(job: &HeightJob, map: NormalMap, depth: SampleDepth) -> Result<HeightInput> {
+    let t = Instant::now();
     let (w, h) = (map.width, map.height);
     let bad = |message: String| Error::Decode { path: job.input.clone(), message };
     let flip = if job.green == Green::Down { -1.0 } else { 1.0 };

@@ -15,6 +15,7 @@ pub mod height;
 pub mod key;
 pub mod layer_spec;
 pub mod layers;
+pub mod memory;
 pub mod mips;
 pub mod numbers;
 pub mod origin;
@@ -29,16 +30,17 @@ pub mod table;
 #[cfg(feature = "cli")]
 pub use height::height_command;
 pub use height::{
-    read_height_input, resolve_height, run_height, solve_height, HeightFormat, HeightInput, HeightJob, HeightRun, HeightSpec,
+    height_input, read_height_input, resolve_height, run_height, solve_height, HeightFormat, HeightInput, HeightJob, HeightRun, HeightSpec,
 };
 pub use key::{canonical, height_canonical, height_key, job_key};
 pub use layer_spec::{parse_layer, LayerSpec};
 pub use layers::{load_layers, JobLayer};
+pub use memory::{bake_memory, memory_height_job, memory_job, solve_memory, MapName};
 pub use origin::Origin;
 pub use pack_spec::{parse_pack, PackSource, PackSpec};
 pub use plan::{JobPlan, Pass};
 pub use resolve::{lighting, resolve, Job, JobMesh};
-pub use run::{bake_job, open, run_job, BakedJob, JobRun, MeshRun, Opened, READ_AHEAD_TEXELS};
+pub use run::{bake_job, open, open_field, run_job, BakedJob, JobRun, Maps, MeshRun, Opened, READ_AHEAD_TEXELS};
 #[cfg(feature = "cli")]
 pub use spec::spec_command;
 pub use spec::{JobSpec, LightSpec, ProjectionArg, SpaceArg, SurfaceArg, SurfaceMapSpec, ViewArg};

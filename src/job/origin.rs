@@ -1,5 +1,5 @@
 //! [`Origin`]: where a job's spec came from, so that an error names the setting in its user's
-//! terms (`--flag` on the command line, `file:line: key` in a scene).
+//! terms (`--flag` on the command line, `file:line: key` in a scene, `key` in a program's keywords).
 
 use crate::error::Error;
 use std::collections::BTreeMap;
@@ -10,6 +10,8 @@ use std::path::PathBuf;
 pub enum Origin {
     /// The command line: errors name `--flag`.
     Flags,
+    /// A program's keyword arguments (the Python module's): errors name `key`.
+    Keywords,
     /// A scene's job table: errors name `file:line: key`.
     Scene {
         /// The scene file.
@@ -27,6 +29,7 @@ impl Origin {
         let message = message.into();
         match self {
             Origin::Flags => Error::Usage(format!("--{}: {message}", key.replace('_', "-"))),
+            Origin::Keywords => Error::Usage(format!("{key}: {message}")),
             Origin::Scene { path, lines, table } => {
                 // Which files a scene job writes is its `outputs` list's choice.
                 let key = match key {
@@ -42,7 +45,7 @@ impl Origin {
     /// A usage error about the job as a whole.
     pub fn job_err(&self, message: impl Into<String>) -> Error {
         match self {
-            Origin::Flags => Error::Usage(message.into()),
+            Origin::Flags | Origin::Keywords => Error::Usage(message.into()),
             Origin::Scene { path, table, .. } => {
                 Error::Scene { path: path.clone(), line: *table, key: "-".into(), message: message.into() }
             }

@@ -50,6 +50,21 @@ pub fn open(job: &Job, plan: &JobPlan, read_ahead: bool) -> Result<Opened> {
     Ok(Opened { input, layers, pack_files })
 }
 
+/// Opens `job` on a map already in memory (a program's array), as [`open`] opens its file: the
+/// job's layers and pack files are read, and NaN/±Inf heights are replaced where the job says so
+/// (else the bake refuses them, as it refuses a file's). A mesh job reads its mesh.
+pub fn open_field(job: &Job, mut field: HeightField) -> Result<Opened> {
+    let (w, h) = (field.width(), field.height());
+    let layers = super::layers::load_layers(&job.layers, w, h, job.replace_nonfinite)?;
+    let pack_files = load_pack_files(job, w, h)?;
+    let replaced = job.replace_nonfinite.map_or(0, |v| field.replace_nonfinite(v));
+    let input = match &job.mesh {
+        Some(mesh) => Input::Mesh(field, replaced, Box::new(io::load_mesh(&mesh.path)?)),
+        None => Input::Whole(field, replaced),
+    };
+    Ok(Opened { input, layers, pack_files })
+}
+
 /// The file channels the packs read, each decoded as a height map's channel is, and of the
 /// map's size.
 fn load_pack_files(job: &Job, width: u32, height: u32) -> Result<Vec<Vec<Option<HeightField>>>> {
@@ -177,6 +192,21 @@ pub struct BakedJob<'j> {
     mips: Option<(MipPlan, Vec<MipPiece>)>,
 }
 
+/// A job's results held in memory ([`BakedJob::into_maps`]): each map its job computes.
+#[derive(Debug, Clone)]
+pub struct Maps {
+    /// The normals.
+    pub normals: Option<NormalMap>,
+    /// The derivatives B_u, B_v.
+    pub derivatives: Option<Derivatives>,
+    /// The ambient occlusion.
+    pub ao: Option<GrayMap>,
+    /// The curvature, as written (0.5 is flat).
+    pub curvature: Option<GrayMap>,
+    /// What the run did.
+    pub run: JobRun,
+}
+
 /// The device half of [`run_job`]: the job bakes, and the validation layer must have said
 /// nothing. A streamed bake creates its temporary files first (its encoders write them as the
 /// bands arrive); a bake held in memory creates them in [`BakedJob::finish`], so that no
@@ -226,6 +256,12 @@ impl BakedJob<'_> {
     /// What the device work did (the encode time is added by [`BakedJob::finish`]).
     pub fn run(&self) -> &JobRun {
         &self.run
+    }
+
+    /// The maps the bake held in memory, for a program that wants arrays, not files (a job
+    /// [`open_field`] opened; a streamed bake holds none). Nothing is written.
+    pub fn into_maps(self) -> Maps {
+        Maps { normals: self.normals, derivatives: self.derivatives, ao: self.ao, curvature: self.curvature, run: self.run }
     }
 
     /// Encodes what the bake held in memory into its files, then renames them all.

@@ -133,6 +133,16 @@ pub fn height_spec_from_table(table: &BTreeMap<String, Value>, origin: &Origin) 
     fill(table, origin, HEIGHT_KEYS, |spec: &mut HeightSpec, _, on| spec.replace_nonfinite = on, set_height)
 }
 
+/// Every key of a bake job, in `--help`'s order (what the Python module's `bake_file` takes).
+pub fn bake_keys() -> Vec<&'static str> {
+    KEYS.iter().map(|(k, _, _)| *k).collect()
+}
+
+/// Every key of a height job.
+pub fn height_keys() -> Vec<&'static str> {
+    HEIGHT_KEYS.iter().map(|(k, _, _)| *k).collect()
+}
+
 /// Whether `key` is a setting of a bake job, of a height job: what a scene's `[defaults]` may hold.
 pub fn is_setting(key: &str) -> (bool, bool) {
     (KEYS.iter().any(|(k, _, _)| *k == key), HEIGHT_KEYS.iter().any(|(k, _, _)| *k == key))

@@ -19,6 +19,18 @@ pub enum SampleDepth {
     F32,
 }
 
+impl SampleDepth {
+    /// The height of an 8-bit code: v / 255, as every decoder and the Python module read it.
+    pub fn of_u8(v: u8) -> f32 {
+        v as f32 / 255.0
+    }
+
+    /// The height of a 16-bit code: v / 65535.
+    pub fn of_u16(v: u16) -> f32 {
+        v as f32 / 65535.0
+    }
+}
+
 /// A grayscale height field, row-major, row 0 at the top of the image as displayed.
 #[derive(Debug, Clone, PartialEq)]
 pub struct HeightField {

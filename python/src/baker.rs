@@ -1,0 +1,187 @@
+//! `bumpbake.Baker`: one Vulkan device, kept, and the bakes run on it. Each call releases the
+//! GIL for its device work and codecs, holding only this baker's lock: two threads bake at
+//! once on two bakers, one after the other on one.
+
+use crate::arrays;
+use crate::errors::{to_py, usage};
+use crate::keywords;
+use bumpbake::job::{self, MapName, Origin};
+use bumpbake::{Baker, BakerOptions};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyString};
+use std::sync::{Mutex, MutexGuard};
+
+/// A baker and its device (`device=` an index from `bumpbake devices`, `validation=` the
+/// Khronos layer on, failing any bake it complains of).
+#[pyclass(module = "bumpbake._bumpbake", name = "Baker", frozen)]
+pub struct PyBaker {
+    baker: Mutex<Baker>,
+}
+
+/// The lock, taken whatever a panicked holder left (a bake's error leaves the baker usable).
+fn lock(m: &Mutex<Baker>) -> MutexGuard<'_, Baker> {
+    m.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
+}
+
+/// `outputs=`: `None` is the normals alone; a string one map; a list those maps.
+fn wanted(outputs: Option<&Bound<'_, PyAny>>) -> PyResult<(Vec<MapName>, bool)> {
+    let Some(o) = outputs.filter(|o| !o.is_none()) else { return Ok((vec![MapName::Normals], true)) };
+    if let Ok(s) = o.downcast::<PyString>() {
+        return Ok((vec![MapName::parse(&s.to_cow()?).map_err(to_py)?], true));
+    }
+    let mut maps = Vec::new();
+    for item in o.try_iter().map_err(|_| usage("outputs: expected a map's name or a list of them"))? {
+        let name: String = item?.extract().map_err(|_| usage("outputs: expected a map's name or a list of them"))?;
+        let map = MapName::parse(&name).map_err(to_py)?;
+        if !maps.contains(&map) {
+            maps.push(map);
+        }
+    }
+    Ok((maps, false))
+}
+
+#[pymethods]
+impl PyBaker {
+    #[new]
+    #[pyo3(signature = (device=None, validation=false))]
+    fn new(py: Python<'_>, device: Option<usize>, validation: bool) -> PyResult<Self> {
+        let options = BakerOptions { device, validation, ..Default::default() };
+        let baker = py.allow_threads(|| Baker::new(&options)).map_err(to_py)?;
+        Ok(PyBaker { baker: Mutex::new(baker) })
+    }
+
+    /// The device's name and kind, as `bumpbake devices` prints it.
+    #[getter]
+    fn device(&self) -> String {
+        lock(&self.baker).device().label()
+    }
+
+    /// Bakes a 2-D array of heights. `outputs` names the maps wanted (`"normals"`,
+    /// `"derivatives"`, `"ao"`, `"curvature"`): one name (or none, the normals) returns that
+    /// array, a list returns a dict of them. The settings are the scene keys (`kernel`,
+    /// `strength`, `wrap`, …) with their defaults and rules; `layers` is a list of dicts of
+    /// layer keys.
+    #[pyo3(signature = (height, outputs=None, layers=None, **settings))]
+    fn bake<'py>(
+        &self,
+        py: Python<'py>,
+        height: &Bound<'py, PyAny>,
+        outputs: Option<&Bound<'py, PyAny>>,
+        layers: Option<&Bound<'py, PyAny>>,
+        settings: Option<&Bound<'py, PyDict>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let (maps, single) = wanted(outputs)?;
+        let table = keywords::table(settings)?;
+        let layers = keywords::layers(layers)?;
+        let field = arrays::heights("height", height)?;
+        let baked = py.allow_threads(|| -> bumpbake::Result<job::Maps> {
+            let (job, plan) = job::memory_job(&table, &layers, &maps, &Origin::Keywords)?;
+            job::bake_memory(&mut lock(&self.baker), &job, &plan, field)
+        });
+        let mut baked = baked.map_err(to_py)?;
+        let missing = |name: &str| to_py(bumpbake::Error::Internal(format!("{name}: the bake produced no data for it")));
+        let out = PyDict::new(py);
+        for map in &maps {
+            let (name, array) = match map {
+                MapName::Normals => ("normals", arrays::normals_out(py, baked.normals.take().ok_or_else(|| missing("normals"))?)?),
+                MapName::Derivatives => {
+                    let d = baked.derivatives.take().ok_or_else(|| missing("derivatives"))?;
+                    ("derivatives", arrays::channels_out(py, d.width, d.height, d.texels.into_flattened(), 2)?)
+                }
+                MapName::Ao => ("ao", arrays::gray_out(py, baked.ao.take().ok_or_else(|| missing("ao"))?)?),
+                MapName::Curvature => ("curvature", arrays::gray_out(py, baked.curvature.take().ok_or_else(|| missing("curvature"))?)?),
+            };
+            if single {
+                return Ok(array.into_any());
+            }
+            out.set_item(name, array)?;
+        }
+        Ok(out.into_any())
+    }
+
+    /// Integrates an (H, W, 3) normal map back into its heights, the exact inverse of the bake
+    /// with the same `kernel`, `strength`, `texel_size`, `wrap` and `green` (`bumpbake
+    /// height`); returns an (H, W) float32 array in the bake's units, its mean 0.
+    #[pyo3(signature = (normals, **settings))]
+    fn height<'py>(
+        &self,
+        py: Python<'py>,
+        normals: &Bound<'py, PyAny>,
+        settings: Option<&Bound<'py, PyDict>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let table = keywords::table(settings)?;
+        let (map, depth) = arrays::normals("normals", normals)?;
+        let run = py.allow_threads(|| -> bumpbake::Result<job::HeightRun> {
+            let job = job::memory_height_job(&table, &Origin::Keywords)?;
+            let mut baker = lock(&self.baker);
+            let run = job::solve_memory(&mut baker, &job, map, depth)?;
+            let messages = baker.validation_messages();
+            if !messages.is_empty() {
+                return Err(bumpbake::Error::Validation { count: messages.len() });
+            }
+            Ok(run)
+        });
+        let h = run.map_err(to_py)?.heights;
+        Ok(arrays::channels_out(py, h.width, h.height, h.texels, 1)?.into_any())
+    }
+
+    /// Bakes the height map file `input` into the files `output` names (one path or a list;
+    /// `.exr`, `.png`, `.dds`, `.ktx2`) and those of the other file keys (`derivatives`,
+    /// `roughness`, `ao`, `curvature`, `pack`, `preview`), exactly as `bumpbake bake` does.
+    /// Returns the run's report.
+    #[pyo3(signature = (input, output=None, layers=None, **settings))]
+    fn bake_file<'py>(
+        &self,
+        py: Python<'py>,
+        input: &Bound<'py, PyAny>,
+        output: Option<&Bound<'py, PyAny>>,
+        layers: Option<&Bound<'py, PyAny>>,
+        settings: Option<&Bound<'py, PyDict>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let input = match keywords::value("input", input)? {
+            toml::Value::String(s) => std::path::PathBuf::from(s),
+            _ => return Err(usage("input: expected the height map's path")),
+        };
+        let mut table = keywords::table(settings)?;
+        if let Some(o) = output.filter(|o| !o.is_none()) {
+            let v = match keywords::value("output", o)? {
+                toml::Value::String(s) => toml::Value::Array(vec![toml::Value::String(s)]),
+                v => v,
+            };
+            table.insert("output".into(), v);
+        }
+        for (key, v) in table.iter_mut() {
+            // A single path where the key repeats (`pack="orm.png=gltf"`) is a list of one.
+            if matches!(key.as_str(), "pack" | "layer") && matches!(v, toml::Value::String(_)) {
+                *v = toml::Value::Array(vec![v.clone()]);
+            }
+        }
+        let layers = keywords::layers(layers)?;
+        let report = py.allow_threads(|| -> bumpbake::Result<serde_json::Value> {
+            let mut spec = job::spec_from_table(&table, &Origin::Keywords)?;
+            for (i, pairs) in layers.iter().enumerate() {
+                let layer = job::LayerSpec::from_pairs(pairs.iter().map(|(k, v)| (k.as_str(), v.as_str())))
+                    .map_err(|m| bumpbake::Error::Usage(format!("layers[{i}]: {m}")))?;
+                spec.layer.push(layer);
+            }
+            let job = job::resolve(&spec, input.clone(), input.display().to_string(), &Origin::Keywords)?;
+            let plan = job::JobPlan::new(&job)?;
+            let t = std::time::Instant::now();
+            let opened = job::open(&job, &plan, false)?;
+            let run = job::run_job(&mut lock(&self.baker), &job, &plan, opened)?;
+            Ok(serde_json::json!({
+                "input": job.input_name,
+                "outputs": job.outputs.iter().map(|o| o.name.clone()).collect::<Vec<_>>(),
+                "width": run.width,
+                "height": run.height,
+                "streamed": run.streamed,
+                "tiles": run.stats.tiles,
+                "plan": plan.to_string(),
+                "warnings": run.warnings,
+                "wall_ms": t.elapsed().as_secs_f64() * 1e3,
+                "gpu_ms": run.gpu().map(|d| d.as_secs_f64() * 1e3),
+            }))
+        });
+        crate::batch::json_to_py(py, &report.map_err(to_py)?)
+    }
+}
