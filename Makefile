@@ -19,7 +19,7 @@ WHEEL_DIR := target/wheels
 
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: deps venv wheel test-python lint bake test test-farm report stress bench bench-peers bench-batch bench-mesh bench-layers bench-decode bench-height bench-ao docs example pictures clean
+.PHONY: deps venv wheel blender-deps test-python bench-python lint bake test test-farm report stress bench bench-peers bench-batch bench-mesh bench-layers bench-decode bench-height bench-ao docs example pictures clean
 
 deps:
 	@missing=$$(for p in $(PACKAGES); do dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q 'install ok installed' || echo $$p; done); \
@@ -43,9 +43,16 @@ wheel: venv
 	$(VENV)/bin/maturin build --release --locked --quiet -m python/Cargo.toml -o $(WHEEL_DIR)
 	$(VENV)/bin/pip install --quiet --disable-pip-version-check --force-reinstall --no-deps $(WHEEL_DIR)/bumpbake-*.whl
 
-# The Python tests (python/tests, with the README's and docs/python.md's examples), against the
-# CLI of `cargo build`.
-test-python: wheel
+# Debian's Blender (3.4, on the system Python), the Python tests' real client: installing it
+# took 10 s here, so its test stays in `make test`.
+blender-deps:
+	@dpkg-query -W -f='$${Status}\n' blender 2>/dev/null | grep -q 'install ok installed' || { \
+	  echo "installing: blender"; \
+	  $(SUDO) apt-get update -qq && DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq --no-install-recommends blender; }
+
+# The Python tests (python/tests: arrays, files, scenes, errors, threads, the pages' examples
+# and the Blender add-on), against the CLI of `cargo build`.
+test-python: wheel blender-deps
 	$(CARGO) build --locked
 	cd python/tests && BUMPBAKE_CLI=$(CURDIR)/target/debug/bumpbake ../../$(VENV)/bin/python -m pytest -q
 
@@ -152,6 +159,11 @@ bench-decode: deps
 bench-ao: deps
 	$(CARGO) build --release --locked
 	./target/release/bumpbake bench --ao --sizes 512 --repeats 3 --out bench $(BENCH_ARGS)
+
+# The Python module against the CLI and the library (bench/python.json and bench/python.md).
+bench-python: wheel
+	$(CARGO) build --release --locked --bins --examples
+	$(VENV)/bin/python bench/python.py
 
 # Writes the generated blocks of README.md and docs/ from the files the benchmark and the report
 # wrote (bench/*.md, docs/report/*.md, their JSON); tests/docs.rs fails when they are stale.

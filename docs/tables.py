@@ -35,6 +35,7 @@ MAKERS = {
     "bench/layers.md": "make bench-layers",
     "bench/decode.md": "make bench-decode",
     "bench/ao.md": "make bench-ao",
+    "bench/python.md": "make bench-python",
     "docs/report/report.md": "make report",
     "docs/report/stress.md": "make stress",
 }

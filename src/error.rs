@@ -29,6 +29,13 @@ pub enum Error {
         /// How many messages.
         count: usize,
     },
+    /// The caller stopped a batch (the Python module's Ctrl-C): the jobs baked before it were
+    /// written and recorded, the others not started.
+    #[error("interrupted: {done} job(s) were written, the others not started")]
+    Interrupted {
+        /// Jobs reported before the stop.
+        done: usize,
+    },
     /// Some jobs of a batch failed (the others ran; each was reported).
     #[error("{count} job(s) failed (listed above)")]
     JobsFailed {

@@ -12,7 +12,8 @@ use pyo3::types::{PyDict, PyString};
 use std::sync::{Mutex, MutexGuard};
 
 /// A baker and its device (`device=` an index from `bumpbake devices`, `validation=` the
-/// Khronos layer on, failing any bake it complains of).
+/// Khronos layer on, failing any bake it complains of; either left out is read from
+/// `BUMPBAKE_DEVICE` and `BUMPBAKE_VALIDATION`, as the CLI reads them).
 #[pyclass(module = "bumpbake._bumpbake", name = "Baker", frozen)]
 pub struct PyBaker {
     baker: Mutex<Baker>,
@@ -21,6 +22,21 @@ pub struct PyBaker {
 /// The lock, taken whatever a panicked holder left (a bake's error leaves the baker usable).
 fn lock(m: &Mutex<Baker>) -> MutexGuard<'_, Baker> {
     m.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
+}
+
+/// A baker's options: `device` and `validation` as given, else from `BUMPBAKE_DEVICE` and
+/// `BUMPBAKE_VALIDATION` as the CLI reads them (a validation value of "", 0, false, no or off is
+/// off).
+pub fn options(device: Option<usize>, validation: Option<bool>) -> PyResult<BakerOptions> {
+    let env = |name: &str| std::env::var(name).ok();
+    let device = match (device, env("BUMPBAKE_DEVICE")) {
+        (Some(d), _) => Some(d),
+        (None, Some(v)) => Some(v.trim().parse().map_err(|_| usage(format!("BUMPBAKE_DEVICE: {v}: expected a device index")))?),
+        (None, None) => None,
+    };
+    let off = |v: &str| matches!(v.trim().to_ascii_lowercase().as_str(), "" | "0" | "false" | "no" | "off");
+    let validation = validation.unwrap_or_else(|| env("BUMPBAKE_VALIDATION").is_some_and(|v| !off(&v)));
+    Ok(BakerOptions { device, validation, ..Default::default() })
 }
 
 /// `outputs=`: `None` is the normals alone; a string one map; a list those maps.
@@ -43,9 +59,9 @@ fn wanted(outputs: Option<&Bound<'_, PyAny>>) -> PyResult<(Vec<MapName>, bool)> 
 #[pymethods]
 impl PyBaker {
     #[new]
-    #[pyo3(signature = (device=None, validation=false))]
-    fn new(py: Python<'_>, device: Option<usize>, validation: bool) -> PyResult<Self> {
-        let options = BakerOptions { device, validation, ..Default::default() };
+    #[pyo3(signature = (device=None, validation=None))]
+    fn new(py: Python<'_>, device: Option<usize>, validation: Option<bool>) -> PyResult<Self> {
+        let options = options(device, validation)?;
         let baker = py.allow_threads(|| Baker::new(&options)).map_err(to_py)?;
         Ok(PyBaker { baker: Mutex::new(baker) })
     }

@@ -4,9 +4,10 @@
 use crate::errors::{to_py, usage};
 use crate::keywords;
 use bumpbake::batch::{BatchOptions, JobReport, Scene, Shard};
-use bumpbake::BakerOptions;
 use pyo3::prelude::*;
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 
 /// A JSON value as Python's `json.loads` reads it (dicts, lists, numbers, strings, None).
 pub fn json_to_py<'py>(py: Python<'py>, value: &serde_json::Value) -> PyResult<Bound<'py, PyAny>> {
@@ -30,9 +31,10 @@ fn scene(py: Python<'_>, scene: &Bound<'_, PyAny>, root: Option<PathBuf>) -> PyR
 
 /// Runs a scene (a path, or a dict of its tables) as `bumpbake batch` does and returns its
 /// report. `force` re-bakes what is up to date, `shard=(i, n)` bakes shard i of n,
-/// `dry_run` plans only; `progress(job, done, total)` hears each job as it ends.
+/// `dry_run` plans only; `progress(job, done, total)` hears each job as it ends, and an
+/// exception it raises (or Ctrl-C) stops the batch before its next bake and is raised.
 #[pyfunction]
-#[pyo3(signature = (scene, force=false, shard=None, dry_run=false, root=None, device=None, validation=false, progress=None))]
+#[pyo3(signature = (scene, force=false, shard=None, dry_run=false, root=None, device=None, validation=None, progress=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn batch<'py>(
     py: Python<'py>,
@@ -42,7 +44,7 @@ pub fn batch<'py>(
     dry_run: bool,
     root: Option<PathBuf>,
     device: Option<usize>,
-    validation: bool,
+    validation: Option<bool>,
     progress: Option<PyObject>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let scene = self::scene(py, scene, root)?;
@@ -50,20 +52,27 @@ pub fn batch<'py>(
         None => None,
         Some((index, count)) => Some(format!("{index}/{count}").parse::<Shard>().map_err(|e| usage(format!("shard: {e}")))?),
     };
-    let options = BatchOptions { dry_run, force, shard, baker: BakerOptions { device, validation, ..Default::default() } };
+    // Ctrl-C is seen as each job ends (the interpreter's signal check, under the GIL): the
+    // batch stops before its next bake, the jobs already baked written, and the
+    // KeyboardInterrupt is raised.
+    let stop = Arc::new(AtomicBool::new(false));
+    let options = BatchOptions { dry_run, force, shard, baker: crate::baker::options(device, validation)?, stop: Some(stop.clone()) };
     let mut failure: Option<PyErr> = None;
     let report = py.allow_threads(|| {
         let mut hear = |r: &JobReport, done: usize, total: usize| {
-            let Some(callback) = &progress else { return };
             if failure.is_some() {
                 return;
             }
             Python::with_gil(|py| {
-                let heard = serde_json::to_value(r)
-                    .map_err(|e| usage(format!("progress: {e}")))
-                    .and_then(|j| json_to_py(py, &j))
-                    .and_then(|job| callback.call1(py, (job, done, total)));
+                let heard = py.check_signals().and_then(|()| match &progress {
+                    None => Ok(()),
+                    Some(callback) => serde_json::to_value(r)
+                        .map_err(|e| usage(format!("progress: {e}")))
+                        .and_then(|j| json_to_py(py, &j))
+                        .and_then(|job| callback.call1(py, (job, done, total)).map(drop)),
+                });
                 if let Err(e) = heard {
+                    stop.store(true, Ordering::Relaxed);
                     failure = Some(e);
                 }
             });

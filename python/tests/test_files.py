@@ -12,6 +12,7 @@ import tomllib
 
 import numpy as np
 import pytest
+from PIL import Image
 
 import bumpbake
 from conftest import ROOT, run_cli, same_bits, terrain
@@ -182,3 +183,54 @@ def test_two_threads_bake_at_once_and_the_interpreter_runs_meanwhile(baker):
     assert len(ticks) > 5 and gaps.max() < 0.5 * min(a1 - a0, b1 - b0), (gaps.max(), spans)
     for r in results:
         assert same_bits(r["normals"], want["normals"]) and same_bits(r["ao"], want["ao"])
+
+
+def many_maps(folder, count, size=192):
+    """A scene of `count` maps, each a PNG Pillow wrote."""
+    folder.mkdir()
+    for i in range(count):
+        z = terrain(size, size, seed=i)
+        Image.fromarray(np.round(z * 65535).astype(np.uint16), mode="I;16").save(folder / f"m{i:02}.png")
+    (folder / "scene.toml").write_text('[defaults]\noutput_dir = "baked"\noutputs = ["normal_png"]\n\n[[job]]\ninput = "m*.png"\n')
+    return folder / "scene.toml"
+
+
+def test_an_exception_in_progress_stops_the_batch_and_is_raised(tmp_path):
+    scene = many_maps(tmp_path / "s", 6)
+    heard = []
+
+    def progress(job, done, total):
+        heard.append(job["input"])
+        raise ValueError("stop here")
+
+    with pytest.raises(ValueError, match="stop here"):
+        bumpbake.batch(scene, progress=progress)
+    written = sorted(p.name for p in (tmp_path / "s" / "baked").glob("*.png"))
+    assert len(heard) == 1 and 1 <= len(written) < 6, written
+    # What was written is complete and up to date: the next run bakes only the rest.
+    again = bumpbake.batch(scene)
+    assert sum(j["status"] == "skipped" for j in again["jobs"]) == len(written)
+
+
+def test_ctrl_c_interrupts_a_batch_between_jobs(tmp_path):
+    scene = many_maps(tmp_path / "s", 40, size=384)
+    # Ctrl-C once the first map is written, from another thread, as a terminal's would come.
+    script = f"""
+import os, pathlib, signal, threading, time, bumpbake
+def interrupt():
+    while not list(pathlib.Path({str(tmp_path / "s" / "baked")!r}).glob("*.png")):
+        time.sleep(0.01)
+    os.kill(os.getpid(), signal.SIGINT)
+threading.Thread(target=interrupt, daemon=True).start()
+t = time.perf_counter()
+try:
+    bumpbake.batch({str(scene)!r})
+    print("finished")
+except KeyboardInterrupt:
+    print("interrupted", round(time.perf_counter() - t, 2))
+"""
+    p = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
+    assert p.stdout.startswith("interrupted"), (p.stdout, p.stderr)
+    written = list((tmp_path / "s" / "baked").glob("*.png"))
+    assert 0 < len(written) < 40
+    assert not list((tmp_path / "s" / "baked").glob("*.tmp*")), "a temporary file was left behind"

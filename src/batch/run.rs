@@ -24,6 +24,8 @@ pub struct BatchOptions {
     pub shard: Option<Shard>,
     /// The device.
     pub baker: BakerOptions,
+    /// Set by the caller to stop the batch before its next bake ([`Error::Interrupted`]).
+    pub stop: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
 }
 
 /// A job's report line, with its plan where one was made.
@@ -140,8 +142,12 @@ pub fn run(scene: &Scene, options: &BatchOptions, progress: &mut dyn FnMut(&JobR
         // The device opens when the first input has opened: a batch whose only pending jobs
         // fail to decode does no GPU work at all.
         let mut baker: Option<Baker> = None;
-        bake_all(&mut baker, &options.baker, &scene.output_root, pending, &mut |r| emit(r, &mut done))?;
-        integrate_all(&mut baker, &options.baker, &scene.output_root, heights, &mut |r| emit(r, &mut done))?;
+        let stopped = || options.stop.as_ref().is_some_and(|s| s.load(std::sync::atomic::Ordering::Relaxed));
+        bake_all(&mut baker, &options.baker, &scene.output_root, pending, &stopped, &mut |r| emit(r, &mut done))?;
+        integrate_all(&mut baker, &options.baker, &scene.output_root, heights, &stopped, &mut |r| emit(r, &mut done))?;
+        if stopped() {
+            return Err(Error::Interrupted { done: done.len() });
+        }
         if let Some(baker) = &baker {
             device = Some(baker.device().label());
             validation = baker.validation_messages();
@@ -169,6 +175,7 @@ fn bake_all<'a>(
     options: &BakerOptions,
     root: &Path,
     pending: Vec<Pending<'a>>,
+    stopped: &dyn Fn() -> bool,
     emit: &mut dyn FnMut(JobReport),
 ) -> Result<()> {
     let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
@@ -204,6 +211,9 @@ fn bake_all<'a>(
             for (p, opened, decode_ms) in opened_rx {
                 for r in done_rx.try_iter() {
                     emit(r);
+                }
+                if stopped() {
+                    break;
                 }
                 let opened = match opened {
                     Ok(o) => o,
@@ -257,10 +267,14 @@ fn integrate_all(
     options: &BakerOptions,
     root: &Path,
     pending: Vec<PendingHeight<'_>>,
+    stopped: &dyn Fn() -> bool,
     emit: &mut dyn FnMut(JobReport),
 ) -> Result<()> {
     let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
     for p in pending {
+        if stopped() {
+            break;
+        }
         let t = Instant::now();
         let input = match read_height_input(p.job) {
             Ok(input) => input,

@@ -77,7 +77,13 @@ pub fn run(args: BatchArgs) -> Result<(), Error> {
     if let Some(dir) = json_path.as_deref().and_then(Path::parent).filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|e| Error::Io { path: dir.to_path_buf(), source: e })?;
     }
-    let options = BatchOptions { dry_run: args.dry_run, force: args.force, shard, baker: args.device.options(Some(&args.tiling)) };
+    let options = BatchOptions {
+        dry_run: args.dry_run,
+        force: args.force,
+        shard,
+        baker: args.device.options(Some(&args.tiling)),
+        ..Default::default()
+    };
     let bar = (!args.quiet && !args.dry_run && std::io::stderr().is_terminal()).then(|| {
         let bar = indicatif::ProgressBar::new(0);
         bar.set_style(

@@ -1,0 +1,216 @@
+"""Type stubs of bumpbake (the Rust module `bumpbake._bumpbake`). Every setting keyword is
+listed, typed and named as its scene key (docs/scenes.md); `None` is the key left out, its
+default. python/tests/test_stub.py holds these lists to the module's own."""
+
+import os
+from typing import Any, Callable, Literal, Mapping, Sequence, Union, overload
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+PathLike = Union[str, os.PathLike[str]]
+Kernel = Literal["forward", "central", "prewitt", "sobel", "scharr", "central4", "smooth5"]
+WrapMode = Literal["clamp", "repeat", "mirror"]
+MapName = Literal["normals", "derivatives", "ao", "curvature"]
+Heights = Union[npt.NDArray[np.uint8], npt.NDArray[np.uint16], npt.NDArray[np.float32], npt.NDArray[np.float64]]
+Layer = Mapping[str, Any]
+Report = dict[str, Any]
+
+BAKE_KEYWORDS: list[str]
+"""The settings `Baker.bake` takes."""
+HEIGHT_KEYWORDS: list[str]
+"""The settings `Baker.height` takes."""
+FILE_KEYWORDS: list[str]
+"""Every key of a scene's bake job: the settings `Baker.bake_file` takes."""
+HEIGHT_FILE_KEYWORDS: list[str]
+"""Every key of a scene's height job."""
+MAPS: list[str]
+"""The maps `Baker.bake` returns: normals, derivatives, ao, curvature."""
+
+class BumpbakeError(Exception):
+    """Every error bumpbake raises."""
+
+class UsageError(BumpbakeError):
+    """A bad setting, value, file name or array: the CLI's exit code 2."""
+
+class BakeError(BumpbakeError):
+    """A bake, a read or a write failed: the CLI's exit code 1."""
+
+class NoDeviceError(BumpbakeError):
+    """No Vulkan loader or device: the CLI's exit code 3."""
+
+class Baker:
+    """One Vulkan device, kept, and the bakes run on it (the GIL released while they run).
+
+    `device` is an index from `bumpbake devices` (None: the best one); `validation` turns the
+    Khronos validation layer on and fails any bake it reports on. Either left out is read from
+    BUMPBAKE_DEVICE and BUMPBAKE_VALIDATION, as the CLI reads them."""
+
+    def __init__(self, device: int | None = None, validation: bool | None = None) -> None: ...
+    @property
+    def device(self) -> str:
+        """The device's name and kind."""
+
+    @overload
+    def bake(
+        self,
+        height: Heights,
+        outputs: MapName | None = None,
+        layers: Sequence[Layer] | None = None,
+        *,
+        kernel: Kernel | None = None,
+        strength: float | None = None,
+        texel_size: float | Sequence[float] | None = None,
+        height_range: float | None = None,
+        surface: Literal["flat", "sphere"] | None = None,
+        radius: float | None = None,
+        tangent_s: float | Sequence[float] | None = None,
+        tangent_t: float | Sequence[float] | None = None,
+        uv_scale: float | Sequence[float] | None = None,
+        uv_offset: float | Sequence[float] | None = None,
+        uv_rotate: float | None = None,
+        wrap: WrapMode | None = None,
+        wrap_u: WrapMode | None = None,
+        wrap_v: WrapMode | None = None,
+        green: Literal["up", "down"] | None = None,
+        replace_nonfinite: float | None = None,
+        ao_radius: float | None = None,
+        ao_directions: int | None = None,
+        curvature_radius: float | None = None,
+        mesh: PathLike | None = None,
+        space: Literal["tangent", "object"] | None = None,
+        padding: int | None = None,
+    ) -> npt.NDArray[np.float32]: ...
+    @overload
+    def bake(
+        self,
+        height: Heights,
+        outputs: Sequence[MapName],
+        layers: Sequence[Layer] | None = None,
+        *,
+        kernel: Kernel | None = None,
+        strength: float | None = None,
+        texel_size: float | Sequence[float] | None = None,
+        height_range: float | None = None,
+        surface: Literal["flat", "sphere"] | None = None,
+        radius: float | None = None,
+        tangent_s: float | Sequence[float] | None = None,
+        tangent_t: float | Sequence[float] | None = None,
+        uv_scale: float | Sequence[float] | None = None,
+        uv_offset: float | Sequence[float] | None = None,
+        uv_rotate: float | None = None,
+        wrap: WrapMode | None = None,
+        wrap_u: WrapMode | None = None,
+        wrap_v: WrapMode | None = None,
+        green: Literal["up", "down"] | None = None,
+        replace_nonfinite: float | None = None,
+        ao_radius: float | None = None,
+        ao_directions: int | None = None,
+        curvature_radius: float | None = None,
+        mesh: PathLike | None = None,
+        space: Literal["tangent", "object"] | None = None,
+        padding: int | None = None,
+    ) -> dict[str, npt.NDArray[np.float32]]:
+        """Bakes a 2-D array of heights (uint8 codes / 255, uint16 codes / 65535, floats as
+        they are). One map (the normals by default) returns its array: normals (H, W, 3),
+        derivatives (H, W, 2) as (B_u, B_v), AO and curvature (H, W); a list returns a dict.
+        `layers` are dicts of layer keys (`input`, `strength`, `uv_scale`, `mask`, ...)."""
+
+    def height(
+        self,
+        normals: Union[npt.NDArray[np.float32], npt.NDArray[np.float64], npt.NDArray[np.uint8], npt.NDArray[np.uint16]],
+        *,
+        kernel: Kernel | None = None,
+        strength: float | None = None,
+        texel_size: float | Sequence[float] | None = None,
+        wrap: WrapMode | None = None,
+        wrap_u: WrapMode | None = None,
+        wrap_v: WrapMode | None = None,
+        green: Literal["up", "down"] | None = None,
+        replace_nonfinite: bool | None = None,
+        tolerance: float | None = None,
+    ) -> npt.NDArray[np.float32]:
+        """Integrates an (H, W, 3) normal map back into the (H, W) heights whose bake with the
+        same settings it is (`bumpbake height`); the heights' mean is 0."""
+
+    def bake_file(
+        self,
+        input: PathLike,
+        output: PathLike | Sequence[PathLike] | None = None,
+        layers: Sequence[Layer] | None = None,
+        *,
+        derivatives: PathLike | None = None,
+        preview: PathLike | None = None,
+        ao: PathLike | None = None,
+        ao_radius: float | None = None,
+        ao_directions: int | None = None,
+        curvature: PathLike | None = None,
+        curvature_radius: float | None = None,
+        pack: str | Sequence[str] | None = None,
+        kernel: Kernel | None = None,
+        strength: float | None = None,
+        texel_size: float | Sequence[float] | None = None,
+        height_range: float | None = None,
+        surface: Literal["flat", "sphere"] | None = None,
+        radius: float | None = None,
+        tangent_s: float | Sequence[float] | None = None,
+        tangent_t: float | Sequence[float] | None = None,
+        uv_scale: float | Sequence[float] | None = None,
+        uv_offset: float | Sequence[float] | None = None,
+        uv_rotate: float | None = None,
+        wrap: WrapMode | None = None,
+        wrap_u: WrapMode | None = None,
+        wrap_v: WrapMode | None = None,
+        green: Literal["up", "down"] | None = None,
+        invert: bool | None = None,
+        srgb: bool | None = None,
+        replace_nonfinite: float | None = None,
+        channel: str | None = None,
+        depth: str | None = None,
+        compression: str | None = None,
+        bits: int | None = None,
+        png_compression: str | None = None,
+        format: str | None = None,
+        dds_legacy: bool | None = None,
+        zstd: int | None = None,
+        mips: int | None = None,
+        mip_normals: str | None = None,
+        roughness: PathLike | None = None,
+        base_roughness: float | None = None,
+        roughness_in: PathLike | None = None,
+        mesh: PathLike | None = None,
+        space: Literal["tangent", "object"] | None = None,
+        padding: int | None = None,
+        projection: str | None = None,
+        view_from: float | Sequence[float] | None = None,
+        fov: float | None = None,
+        layer: str | Sequence[str] | None = None,
+        view: str | None = None,
+        preview_size: int | None = None,
+        light: float | Sequence[float] | None = None,
+        light_colour: float | Sequence[float] | None = None,
+        albedo: float | Sequence[float] | None = None,
+        ambient: float | None = None,
+        specular: float | None = None,
+        shininess: float | None = None,
+        yaw: float | None = None,
+    ) -> Report:
+        """Bakes the height map file `input` into files, exactly as `bumpbake bake` does (the
+        same bytes); returns the run's report. `layer` takes the CLI's `FILE,KEY=V` text,
+        `layers` dicts of layer keys."""
+
+def batch(
+    scene: PathLike | Mapping[str, Any],
+    force: bool = False,
+    shard: tuple[int, int] | None = None,
+    dry_run: bool = False,
+    root: PathLike | None = None,
+    device: int | None = None,
+    validation: bool | None = None,
+    progress: Callable[[Report, int, int], object] | None = None,
+) -> Report:
+    """Runs a scene (its file, or its tables as a dict with paths relative to `root`) as
+    `bumpbake batch` does: up-to-date jobs skipped. Returns the report `--json` writes;
+    `progress(job, done, total)` hears each job as it ends."""

@@ -1,0 +1,45 @@
+"""Blender as a real client: Debian's blender imports the wheel in background mode, the add-on
+(contrib/blender/bumpbake_normal) bakes a height image loaded into Blender, Blender saves the
+normal map, and it equals the CLI's 8-bit PNG of the same heights to one code."""
+
+import os
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from conftest import ROOT, run_cli, terrain
+
+BLENDER = shutil.which("blender")
+WHEELS = sorted((ROOT / "target" / "wheels").glob("bumpbake-*.whl"))
+
+
+@pytest.mark.skipif(BLENDER is None and not os.environ.get("CI"), reason="*** no blender here: make test-blender installs it")
+@pytest.mark.parametrize("kernel, green, wrap", [("sobel", "up", "clamp"), ("scharr", "down", "repeat")])
+def test_the_blender_add_on_bakes_what_the_cli_bakes(cli, tmp_path, kernel, green, wrap):
+    assert BLENDER, "blender is missing (make test-blender installs it)"
+    assert WHEELS, "no wheel in target/wheels (make wheel)"
+    scripts = tmp_path / "scripts"
+    # Where Blender looks for modules and add-ons: the wheel and the add-on, installed.
+    subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--target", scripts / "addons" / "modules", WHEELS[-1]], check=True)
+    shutil.copytree(ROOT / "contrib" / "blender" / "bumpbake_normal", scripts / "addons" / "bumpbake_normal")
+    z = terrain(96, 128, seed=7)
+    Image.fromarray(np.round(z * 65535).astype(np.uint16), mode="I;16").save(tmp_path / "h.png")
+    env = dict(os.environ, BLENDER_USER_SCRIPTS=str(scripts), BUMPBAKE_VALIDATION="1")
+    args = [tmp_path / "h.png", tmp_path / "blender_n.png", "6", kernel, green, wrap]
+    p = subprocess.run(
+        [BLENDER, "--background", "--factory-startup", "--python", ROOT / "contrib" / "blender" / "blender_test.py", "--", *args],
+        capture_output=True, text=True, env=env, timeout=300,
+    )
+    assert p.returncode == 0 and "wrote" in p.stdout, p.stdout + p.stderr
+    run_cli("bake", tmp_path / "h.png", "-o", tmp_path / "cli_n.png", "--bits", "8", "--strength", "6", "--kernel", kernel, "--green", green, "--wrap", wrap)
+    ours = np.asarray(Image.open(tmp_path / "blender_n.png").convert("RGB"), dtype=np.int16)
+    theirs = np.asarray(Image.open(tmp_path / "cli_n.png"), dtype=np.int16)
+    assert ours.shape == theirs.shape == (96, 128, 3)
+    diff = np.abs(ours - theirs)
+    assert diff.max() <= 1, (diff.max(), (diff > 0).mean())
+    assert theirs[..., :2].std(axis=(0, 1)).min() > 5, "the map has slopes, so the comparison says something"
+    print(f"blender vs CLI: {(diff > 0).mean():.4%} of the codes differ by one")

@@ -1,0 +1,35 @@
+"""The type stub lists every setting: an editor completes each keyword the module takes."""
+
+import ast
+import pathlib
+
+import bumpbake
+
+STUB = pathlib.Path(bumpbake.__file__).with_name("__init__.pyi")
+
+
+def methods():
+    tree = ast.parse(STUB.read_text())
+    baker = next(n for n in tree.body if isinstance(n, ast.ClassDef) and n.name == "Baker")
+    out = {}
+    for f in baker.body:
+        if isinstance(f, ast.FunctionDef):
+            out.setdefault(f.name, []).append(f.args)
+    return out
+
+
+def keywords(args):
+    return [a.arg for a in args.kwonlyargs]
+
+
+def test_the_stub_lists_every_keyword_of_each_method():
+    m = methods()
+    assert len(m["bake"]) == 2 and all(keywords(a) == bumpbake.BAKE_KEYWORDS for a in m["bake"])
+    assert keywords(m["height"][0]) == bumpbake.HEIGHT_KEYWORDS
+    file_args = m["bake_file"][0]
+    assert [a.arg for a in file_args.args] == ["self", "input", "output", "layers"]
+    assert ["output", *keywords(file_args)] == bumpbake.FILE_KEYWORDS
+
+
+def test_the_wheel_carries_the_stub_and_its_marker():
+    assert STUB.exists() and STUB.with_name("py.typed").exists()
