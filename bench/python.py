@@ -43,6 +43,18 @@ def main():
     work = pathlib.Path(tempfile.mkdtemp(prefix="bench-python-"))
     try:
         baker = bumpbake.Baker()
+        # 256²: per-call overhead against the library called from Rust, first (before the big
+        # maps), in alternating rounds so that both see the same machine.
+        y, x = np.mgrid[0:256, 0:256].astype(np.float32)
+        small = (0.5 + 0.25 * np.sin(x / 8) * np.cos(y / 8)).astype(np.float32)
+        for _ in range(5):
+            baker.bake(small, strength=4.0)
+        calls, py_rounds, rust_rounds = 50, [], []
+        for _ in range(REPEATS):
+            rust_rounds.append(float(subprocess.run([CALLS, str(calls), "256"], check=True, capture_output=True, text=True).stdout))
+            py_rounds.append(median_s(lambda: baker.bake(small, strength=4.0), repeats=calls) * 1e3)
+        py_ms, rust_ms = statistics.median(py_rounds), statistics.median(rust_rounds)
+        out["call_256"] = {"python_ms": py_ms, "rust_ms": rust_ms, "overhead_ms": py_ms - rust_ms}
         # 4096²: array to array against the CLI, file to file.
         y, x = np.mgrid[0:4096, 0:4096].astype(np.float32)
         codes = np.round((0.5 + 0.2 * np.sin(x / 37.0) * np.cos(y / 23.0) + 0.1 * np.sin((x + y) / 11.0)) * 65535).astype(np.uint16)
@@ -51,14 +63,6 @@ def main():
         py = median_s(lambda: baker.bake(codes, strength=4.0))
         cli = median_s(lambda: subprocess.run([CLI, "bake", work / "h.png", "-o", work / "n.exr", "--strength", "4"], check=True))
         out["bake_4096"] = {"python_array_s": py, "cli_file_s": cli, "ratio": py / cli}
-        # 256²: per-call overhead against the library called from Rust.
-        small = (0.5 + 0.25 * np.sin(x[:256, :256] / 8) * np.cos(y[:256, :256] / 8)).astype(np.float32)
-        for _ in range(5):
-            baker.bake(small, strength=4.0)
-        calls = 50
-        py_ms = median_s(lambda: baker.bake(small, strength=4.0), repeats=calls) * 1e3
-        rust_ms = float(subprocess.run([CALLS, str(calls), "256"], check=True, capture_output=True, text=True).stdout)
-        out["call_256"] = {"python_ms": py_ms, "rust_ms": rust_ms, "overhead_ms": py_ms - rust_ms}
         # Batch: the module against the CLI on copies of one scene.
         subprocess.run([MAKE_SCENE, work / "scene", "40", "512"], check=True, capture_output=True)
         shutil.copytree(work / "scene", work / "scene_cli")
@@ -79,7 +83,7 @@ def main():
 | one 256² float bake, a call, against the library from Rust | {c['python_ms']:.2f} ms | {c['rust_ms']:.2f} ms | {c['overhead_ms']:+.2f} ms |
 | `bumpbake.batch` of 40 maps of 512², against `bumpbake batch` | {s['python_s']:.2f} s | {s['cli_s']:.2f} s | {s['ratio']:.3f}× |
 
-Medians of {REPEATS} runs ({calls} calls for the 256² one), commit `{commit}`, {baker.device}, Python {out['meta']['python']}.
+Medians of {REPEATS} runs (for the 256² call, of {REPEATS} rounds of {calls} calls each, the library's and the module's in turn), commit `{commit}`, {baker.device}, Python {out['meta']['python']}.
 """
     (ROOT / "bench" / "python.md").write_text(md)
     print(md)
