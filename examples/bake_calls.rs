@@ -4,7 +4,7 @@
 //!
 //! `cargo run --release --example bake_calls -- N SIZE` prints the calls' median, in ms.
 
-use bumpbake::job::{bake_memory, memory_job, MapName, Origin};
+use bumpbake::job::{bake_memory, memory_job, Chain, MapName, Origin};
 use bumpbake::{Baker, BakerOptions, HeightField, SampleDepth};
 use std::collections::BTreeMap;
 use std::time::Instant;
@@ -20,7 +20,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     // As the Python benchmark does: five calls first, then `n` timed.
     for k in 0..n + 5 {
         let t = Instant::now();
-        let (job, plan) = memory_job(&table, &[], &[MapName::Normals], &Origin::Keywords)?;
+        let (job, plan) = memory_job(&table, &[], &[MapName::Normals], Chain::None, &Origin::Keywords)?;
         let maps = bake_memory(&mut baker, &job, &plan, field.clone())?;
         std::hint::black_box(maps.normals);
         if k >= 5 {

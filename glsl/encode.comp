@@ -25,7 +25,7 @@
 
 layout(local_size_x = 64, local_size_y = 1, local_size_z = 1) in;
 
-// What the bytes hold: 0 BC5, 1 BC4, 2 RG8, 3 RGBA8, 4 RG16, 5 RGBA16F, 6 R32F.
+// What the bytes hold: 0 BC5, 1 BC4, 2 RG8, 3 RGBA8, 4 RG16, 5 RGBA16F, 6 R32F, 7 RGB32F.
 layout(constant_id = 1) const uint FORMAT = 0;
 // 1: BC5/BC4 with signed endpoints (x = code / 127).
 layout(constant_id = 2) const uint SNORM = 0;
@@ -380,6 +380,12 @@ void texel_word(uint j) {
         return;
     }
     vec3 n = normal_at(x, y);
+    if (FORMAT == 7u) {
+        outw.w[pc.out_off + 3u * j] = floatBitsToUint(n.x);
+        outw.w[pc.out_off + 3u * j + 1u] = floatBitsToUint(n.y);
+        outw.w[pc.out_off + 3u * j + 2u] = floatBitsToUint(n.z);
+        return;
+    }
     if (FORMAT == 3u) {
         outw.w[pc.out_off + j] = unorm8(n.x) | (unorm8(n.y) << 8u) | (unorm8(n.z) << 16u) | (255u << 24u);
     } else if (FORMAT == 4u) {

@@ -13,7 +13,7 @@ __version__: str
 PathLike = Union[str, os.PathLike[str]]
 Kernel = Literal["forward", "central", "prewitt", "sobel", "scharr", "central4", "smooth5"]
 WrapMode = Literal["clamp", "repeat", "mirror"]
-MapName = Literal["normals", "derivatives", "ao", "curvature"]
+MapName = Literal["normals", "derivatives", "ao", "curvature", "roughness"]
 Heights = Union[npt.NDArray[np.uint8], npt.NDArray[np.uint16], npt.NDArray[np.float32], npt.NDArray[np.float64]]
 Layer = Mapping[str, Any]
 Report = dict[str, Any]
@@ -27,7 +27,7 @@ FILE_KEYWORDS: list[str]
 HEIGHT_FILE_KEYWORDS: list[str]
 """Every key of a scene's height job."""
 MAPS: list[str]
-"""The maps `Baker.bake` returns: normals, derivatives, ao, curvature."""
+"""The maps `Baker.bake` returns: normals, derivatives, ao, curvature, roughness."""
 
 class BumpbakeError(Exception):
     """Every error bumpbake raises."""
@@ -45,8 +45,7 @@ class Baker:
     """One Vulkan device, kept, and the bakes run on it (the GIL released while they run).
 
     `device` is an index from `bumpbake devices` (None: the best one); `validation` turns the
-    Khronos validation layer on and fails any bake it reports on. Either left out is read from
-    BUMPBAKE_DEVICE and BUMPBAKE_VALIDATION, as the CLI reads them."""
+    Khronos validation layer on and fails any bake it reports on."""
 
     def __init__(self, device: int | None = None, validation: bool | None = None) -> None: ...
     @property
@@ -59,6 +58,7 @@ class Baker:
         height: Heights,
         outputs: MapName | None = None,
         layers: Sequence[Layer] | None = None,
+        mips: bool | int | None = None,
         *,
         kernel: Kernel | None = None,
         strength: float | None = None,
@@ -82,13 +82,17 @@ class Baker:
         mesh: PathLike | None = None,
         space: Literal["tangent", "object"] | None = None,
         padding: int | None = None,
-    ) -> npt.NDArray[np.float32]: ...
+        mip_normals: Literal["average", "slope"] | None = None,
+        base_roughness: float | None = None,
+        roughness_in: PathLike | None = None,
+    ) -> npt.NDArray[np.float32] | list[npt.NDArray[np.float32]]: ...
     @overload
     def bake(
         self,
         height: Heights,
         outputs: Sequence[MapName],
         layers: Sequence[Layer] | None = None,
+        mips: bool | int | None = None,
         *,
         kernel: Kernel | None = None,
         strength: float | None = None,
@@ -112,10 +116,15 @@ class Baker:
         mesh: PathLike | None = None,
         space: Literal["tangent", "object"] | None = None,
         padding: int | None = None,
-    ) -> dict[str, npt.NDArray[np.float32]]:
+        mip_normals: Literal["average", "slope"] | None = None,
+        base_roughness: float | None = None,
+        roughness_in: PathLike | None = None,
+    ) -> dict[str, npt.NDArray[np.float32] | list[npt.NDArray[np.float32]]]:
         """Bakes a 2-D array of heights (uint8 codes / 255, uint16 codes / 65535, floats as
         they are). One map (the normals by default) returns its array: normals (H, W, 3),
-        derivatives (H, W, 2) as (B_u, B_v), AO and curvature (H, W); a list returns a dict.
+        derivatives (H, W, 2) as (B_u, B_v), AO, curvature and roughness (H, W); a list returns
+        a dict. `mips=True` (or a level count) makes the mip chain: normals and roughness then
+        come as lists of levels, level 0 first.
         `layers` are dicts of layer keys (`input`, `strength`, `uv_scale`, `mask`, ...)."""
 
     def height(
@@ -176,7 +185,7 @@ class Baker:
         dds_legacy: bool | None = None,
         zstd: int | None = None,
         mips: int | None = None,
-        mip_normals: str | None = None,
+        mip_normals: Literal["average", "slope"] | None = None,
         roughness: PathLike | None = None,
         base_roughness: float | None = None,
         roughness_in: PathLike | None = None,

@@ -5,10 +5,11 @@
 use crate::arrays;
 use crate::errors::{to_py, usage};
 use crate::keywords;
-use bumpbake::job::{self, MapName, Origin};
+use bumpbake::bake::MipContent;
+use bumpbake::job::{self, Chain, MapName, Origin};
 use bumpbake::{Baker, BakerOptions};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyString};
+use pyo3::types::{PyBool, PyDict, PyList, PyString};
 use std::sync::{Mutex, MutexGuard};
 
 /// A baker and its device (`device=` an index from `bumpbake devices`, `validation=` the
@@ -37,6 +38,18 @@ pub fn options(device: Option<usize>, validation: Option<bool>) -> PyResult<Bake
     let off = |v: &str| matches!(v.trim().to_ascii_lowercase().as_str(), "" | "0" | "false" | "no" | "off");
     let validation = validation.unwrap_or_else(|| env("BUMPBAKE_VALIDATION").is_some_and(|v| !off(&v)));
     Ok(BakerOptions { device, validation, ..Default::default() })
+}
+
+/// `mips=`: `None` or `False` no chain, `True` the whole chain, an integer that many levels.
+fn chain(mips: Option<&Bound<'_, PyAny>>) -> PyResult<Chain> {
+    let Some(m) = mips.filter(|m| !m.is_none()) else { return Ok(Chain::None) };
+    if m.is_instance_of::<PyBool>() {
+        return Ok(if m.extract::<bool>()? { Chain::Full } else { Chain::None });
+    }
+    match m.extract::<u32>() {
+        Ok(n) if n >= 1 => Ok(Chain::Levels(n)),
+        _ => Err(usage(format!("mips: expected True, False or a level count of at least 1, not {m}"))),
+    }
 }
 
 /// `outputs=`: `None` is the normals alone; a string one map; a list those maps.
@@ -73,42 +86,64 @@ impl PyBaker {
     }
 
     /// Bakes a 2-D array of heights. `outputs` names the maps wanted (`"normals"`,
-    /// `"derivatives"`, `"ao"`, `"curvature"`): one name (or none, the normals) returns that
-    /// array, a list returns a dict of them. The settings are the scene keys (`kernel`,
-    /// `strength`, `wrap`, …) with their defaults and rules; `layers` is a list of dicts of
-    /// layer keys.
-    #[pyo3(signature = (height, outputs=None, layers=None, **settings))]
+    /// `"derivatives"`, `"ao"`, `"curvature"`, `"roughness"`): one name (or none, the normals)
+    /// returns that array, a list returns a dict of them. `mips=True` (or a level count) makes
+    /// the mip chain: the normals and the roughness then come as a list of levels, level 0
+    /// first. The settings are the scene keys (`kernel`, `strength`, `wrap`, …) with their
+    /// defaults and rules; `layers` is a list of dicts of layer keys.
+    #[pyo3(signature = (height, outputs=None, layers=None, mips=None, **settings))]
     fn bake<'py>(
         &self,
         py: Python<'py>,
         height: &Bound<'py, PyAny>,
         outputs: Option<&Bound<'py, PyAny>>,
         layers: Option<&Bound<'py, PyAny>>,
+        mips: Option<&Bound<'py, PyAny>>,
         settings: Option<&Bound<'py, PyDict>>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let (maps, single) = wanted(outputs)?;
+        let chain = chain(mips)?;
+        let missing = |name: &str| to_py(bumpbake::Error::Internal(format!("{name}: the bake produced no data for it")));
         let table = keywords::table(settings)?;
         let layers = keywords::layers(layers)?;
         let field = arrays::heights("height", height)?;
         let baked = py.allow_threads(|| -> bumpbake::Result<job::Maps> {
-            let (job, plan) = job::memory_job(&table, &layers, &maps, &Origin::Keywords)?;
+            let (job, plan) = job::memory_job(&table, &layers, &maps, chain, &Origin::Keywords)?;
             job::bake_memory(&mut lock(&self.baker), &job, &plan, field)
         });
         let mut baked = baked.map_err(to_py)?;
-        let missing = |name: &str| to_py(bumpbake::Error::Internal(format!("{name}: the bake produced no data for it")));
+        // A chain's levels as a list; without a chain, level 0 alone as its array.
+        let levels = |baked: &job::Maps, content: MipContent| -> PyResult<Bound<'py, PyAny>> {
+            let levels = job::chain_levels(baked, content).map_err(to_py)?.ok_or_else(|| missing("the chain"))?;
+            let mut arrays: Vec<_> =
+                levels.into_iter().map(|l| arrays::channels_out(py, l.width, l.height, l.values, l.channels)).collect::<PyResult<_>>()?;
+            if let Chain::Levels(n) = chain {
+                arrays.truncate(n as usize);
+            }
+            match chain {
+                Chain::None if !arrays.is_empty() => Ok(arrays.swap_remove(0).into_any()),
+                _ => Ok(PyList::new(py, arrays)?.into_any()),
+            }
+        };
         let out = PyDict::new(py);
         for map in &maps {
             let (name, array) = match map {
-                MapName::Normals => ("normals", arrays::normals_out(py, baked.normals.take().ok_or_else(|| missing("normals"))?)?),
+                MapName::Normals if chain != Chain::None => ("normals", levels(&baked, MipContent::Normals)?),
+                MapName::Roughness => ("roughness", levels(&baked, MipContent::Roughness)?),
+                MapName::Normals => {
+                    ("normals", arrays::normals_out(py, baked.normals.take().ok_or_else(|| missing("normals"))?)?.into_any())
+                }
                 MapName::Derivatives => {
                     let d = baked.derivatives.take().ok_or_else(|| missing("derivatives"))?;
-                    ("derivatives", arrays::channels_out(py, d.width, d.height, d.texels.into_flattened(), 2)?)
+                    ("derivatives", arrays::channels_out(py, d.width, d.height, d.texels.into_flattened(), 2)?.into_any())
                 }
-                MapName::Ao => ("ao", arrays::gray_out(py, baked.ao.take().ok_or_else(|| missing("ao"))?)?),
-                MapName::Curvature => ("curvature", arrays::gray_out(py, baked.curvature.take().ok_or_else(|| missing("curvature"))?)?),
+                MapName::Ao => ("ao", arrays::gray_out(py, baked.ao.take().ok_or_else(|| missing("ao"))?)?.into_any()),
+                MapName::Curvature => {
+                    ("curvature", arrays::gray_out(py, baked.curvature.take().ok_or_else(|| missing("curvature"))?)?.into_any())
+                }
             };
             if single {
-                return Ok(array.into_any());
+                return Ok(array);
             }
             out.set_item(name, array)?;
         }

@@ -119,3 +119,42 @@ def test_layers_are_dicts_of_layer_keys(baker, cli, tmp_path):
     assert same_bits(n, read_exr(tmp_path / "n.exr")["RGB"])
     with pytest.raises(bumpbake.UsageError, match=r"^layers\[0\]: "):
         baker.bake(base, layers=[{"input": root / "weave.png", "strenght": 6}])
+
+
+def dds_levels(path, width, height, channels, dtype):
+    """The levels of an uncompressed DX10 DDS, read here from its layout (magic, 124-byte
+    header, 20-byte DX10 header, then each level's texels), not by bumpbake's reader."""
+    data = open(path, "rb").read()
+    assert data[:4] == b"DDS " and data[84:88] == b"DX10"
+    levels, offset, w, h = [], 148, width, height
+    itemsize = np.dtype(dtype).itemsize
+    while offset < len(data):
+        n = w * h * channels
+        levels.append(np.frombuffer(data, dtype=dtype, count=n, offset=offset).reshape(h, w, channels))
+        offset += n * itemsize
+        w, h = max(w // 2, 1), max(h // 2, 1)
+    return levels
+
+
+def test_mips_are_the_chain_the_cli_writes_level_by_level(baker, cli, tmp_path):
+    import subprocess
+
+    a, path = heights_file(tmp_path, "uint16", terrain(64, 96, seed=2))
+    maps = baker.bake(a, outputs=["normals", "roughness"], mips=True, base_roughness=0.25, **SETTINGS)
+    normals, roughness = maps["normals"], maps["roughness"]
+    assert [n.shape for n in normals] == [(64 >> k, max(96 >> k, 1), 3) for k in range(7)][:6] + [(1, 1, 3)]
+    assert len(roughness) == len(normals) and roughness[0].shape == (64, 96)
+    assert same_bits(normals[0], baker.bake(a, **SETTINGS))
+    run_cli("bake", path, "-o", tmp_path / "n.dds", "--format", "rgba16f", "--roughness", tmp_path / "r.exr", "--base-roughness", "0.25", *FLAGS)
+    halves = dds_levels(tmp_path / "n.dds", 96, 64, 4, np.float16)
+    assert len(halves) == len(normals)
+    for k, (ours, theirs) in enumerate(zip(normals, halves)):
+        # The CLI's halves are the same chain's floats, rounded to half.
+        assert np.abs(ours.astype(np.float16).astype(np.float32) - theirs[..., :3].astype(np.float32)).max() <= 2.0**-11, k
+    for k, ours in enumerate(roughness):
+        subprocess.run(["oiiotool", tmp_path / "r.exr", "--selectmip", str(k), "-o", tmp_path / f"r{k}.exr"], check=True)
+        assert same_bits(ours, read_exr(tmp_path / f"r{k}.exr")["Y"]), k
+    three = baker.bake(a, outputs=["normals", "roughness"], mips=3, base_roughness=0.25, **SETTINGS)
+    assert len(three["normals"]) == len(three["roughness"]) == 3 and same_bits(three["normals"][2], normals[2])
+    one = baker.bake(a, outputs="roughness", base_roughness=0.25, **SETTINGS)
+    assert same_bits(one, roughness[0])

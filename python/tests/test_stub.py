@@ -25,6 +25,7 @@ def keywords(args):
 def test_the_stub_lists_every_keyword_of_each_method():
     m = methods()
     assert len(m["bake"]) == 2 and all(keywords(a) == bumpbake.BAKE_KEYWORDS for a in m["bake"])
+    assert all([a.arg for a in args.args] == ["self", "height", "outputs", "layers", "mips"] for args in m["bake"])
     assert keywords(m["height"][0]) == bumpbake.HEIGHT_KEYWORDS
     file_args = m["bake_file"][0]
     assert [a.arg for a in file_args.args] == ["self", "input", "output", "layers"]

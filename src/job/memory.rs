@@ -11,7 +11,8 @@ use super::plan::JobPlan;
 use super::resolve::{resolve, Job};
 use super::run::{bake_job, open_field, Maps};
 use super::table::{height_spec_from_table, spec_from_table};
-use crate::bake::Baker;
+use crate::bake::MipContent;
+use crate::bake::{Baker, MipPiece};
 use crate::error::{Error, Result};
 use crate::vocab::{HeightField, NormalMap, SampleDepth};
 use std::collections::BTreeMap;
@@ -29,12 +30,44 @@ pub enum MapName {
     Ao,
     /// The curvature.
     Curvature,
+    /// The perceptual roughness each level of the chain implies (level 0 alone without one).
+    Roughness,
+}
+
+/// Whether an in-memory bake makes the mip chain, and of how many levels: its normals and
+/// roughness then come back a level each, level 0 first.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Chain {
+    /// Level 0 alone.
+    None,
+    /// Every level, down to 1×1.
+    Full,
+    /// The first `n` levels (`mips = n`).
+    Levels(u32),
+}
+
+/// A level of a chain in memory: its size and row-major values, `channels` a texel.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Level {
+    /// Columns.
+    pub width: u32,
+    /// Rows.
+    pub height: u32,
+    /// Values a texel: 3 for normals, 1 for roughness.
+    pub channels: usize,
+    /// Row-major values.
+    pub values: Vec<f32>,
 }
 
 impl MapName {
     /// Every map by name, as a program names it.
-    pub const NAMED: &'static [(&'static str, MapName)] =
-        &[("normals", MapName::Normals), ("derivatives", MapName::Derivatives), ("ao", MapName::Ao), ("curvature", MapName::Curvature)];
+    pub const NAMED: &'static [(&'static str, MapName)] = &[
+        ("normals", MapName::Normals),
+        ("derivatives", MapName::Derivatives),
+        ("ao", MapName::Ao),
+        ("curvature", MapName::Curvature),
+        ("roughness", MapName::Roughness),
+    ];
 
     /// The map of `name`, or a usage error listing the names.
     pub fn parse(name: &str) -> Result<MapName> {
@@ -45,8 +78,8 @@ impl MapName {
     }
 }
 
-/// The scene keys an in-memory bake takes: the bake's math, its surface, layers and AO and
-/// curvature settings. The others name files, their encodings or the decoder's reading of a
+/// The scene keys an in-memory bake takes: the bake's math, its surface, layers, AO and
+/// curvature settings, and its chain's (`mip_normals`, `base_roughness`, `roughness_in`). The others name files, their encodings or the decoder's reading of a
 /// file, which an array has no use for.
 pub const MEMORY_KEYS: &[&str] = &[
     "kernel",
@@ -71,18 +104,22 @@ pub const MEMORY_KEYS: &[&str] = &[
     "mesh",
     "space",
     "padding",
+    "mip_normals",
+    "base_roughness",
+    "roughness_in",
 ];
 
 /// The name an in-memory job gives its input in messages.
 pub const ARRAY_NAME: &str = "<array>";
 
 /// A job for an array: `settings` (scene keys, [`MEMORY_KEYS`]), `layers` (each a layer
-/// table's pairs, `input` its file) and the maps wanted. Errors are usage errors naming the key
-/// as `origin` names it.
+/// table's pairs, `input` its file), the maps wanted and the chain. Errors are usage errors
+/// naming the key as `origin` names it.
 pub fn memory_job(
     settings: &BTreeMap<String, Value>,
     layers: &[Vec<(String, String)>],
     wanted: &[MapName],
+    chain: Chain,
     origin: &Origin,
 ) -> Result<(Job, JobPlan)> {
     if let Some(key) = settings.keys().find(|k| !MEMORY_KEYS.contains(&k.as_str())) {
@@ -96,7 +133,7 @@ pub fn memory_job(
         return Err(origin.err(key, why));
     }
     if wanted.is_empty() {
-        return Err(Error::Usage("outputs: ask for at least one map (normals, derivatives, ao or curvature)".into()));
+        return Err(Error::Usage("outputs: ask for at least one map (normals, derivatives, ao, curvature or roughness)".into()));
     }
     let mut spec = spec_from_table(settings, origin)?;
     for (i, pairs) in layers.iter().enumerate() {
@@ -104,19 +141,53 @@ pub fn memory_job(
             .map_err(|m| Error::Usage(format!("layers[{i}]: {m}")))?;
         spec.layer.push(layer);
     }
-    // Each map wanted is the file output that computes it; the files are never created.
+    // Each map wanted is the file output that computes it; the files are never created. A
+    // chain's normals are an internal texture of floats (`Rgb32f`), its roughness the EXR's
+    // chain of floats; level 0 of the roughness alone is the PNG's.
     let place = |ext: &str| PathBuf::from(format!("{ARRAY_NAME}.{ext}"));
+    let chained = chain != Chain::None;
     for map in wanted {
         match map {
             MapName::Normals => spec.output.push(place("exr")),
             MapName::Derivatives => spec.derivatives = Some(place("derivatives.exr")),
             MapName::Ao => spec.maps.ao = Some(place("ao.exr")),
             MapName::Curvature => spec.maps.curvature = Some(place("curvature.exr")),
+            MapName::Roughness => spec.roughness = Some(place(if chained { "roughness.exr" } else { "roughness.png" })),
         }
+    }
+    if chained && wanted.contains(&MapName::Normals) {
+        spec.output.push(place("mips.dds"));
+        spec.format = Some(crate::io::TextureFormat::Rgb32f);
+    }
+    if let Chain::Levels(n) = chain {
+        spec.mips = Some(n);
     }
     let job = resolve(&spec, PathBuf::from(ARRAY_NAME), ARRAY_NAME.to_string(), origin)?;
     let plan = JobPlan::new(&job)?;
     Ok((job, plan))
+}
+
+/// The levels of the chain's `content` (normals or roughness) a bake held in memory, level 0
+/// first, as many as the chain has (`None` where the job made no chain of it).
+pub fn chain_levels(maps: &Maps, content: MipContent) -> Result<Option<Vec<Level>>> {
+    let Some((plan, pieces)) = &maps.mips else { return Ok(None) };
+    let Some(e) = plan.encodes.iter().position(|e| e.content == content) else { return Ok(None) };
+    let encode = plan.encodes[e];
+    let size = (maps.run.width, maps.run.height);
+    let mine = pieces.iter().filter(|p| p.encode == e).cloned();
+    let levels = MipPiece::levels(mine, encode.format, size, encode.levels)?;
+    let channels = (encode.format.texel_bytes() / 4) as usize;
+    let out = levels
+        .into_iter()
+        .take(plan.levels as usize)
+        .enumerate()
+        .map(|(k, bytes)| {
+            let (width, height) = crate::io::texture::level_size(size.0, size.1, k as u32);
+            let values = bytes.chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect();
+            Level { width, height, channels, values }
+        })
+        .collect();
+    Ok(Some(out))
 }
 
 /// Bakes `field` on `baker` as `job` (from [`memory_job`]) and returns its maps, held in

@@ -35,7 +35,7 @@ pub use height::{
 pub use key::{canonical, height_canonical, height_key, job_key};
 pub use layer_spec::{parse_layer, LayerSpec};
 pub use layers::{load_layers, JobLayer};
-pub use memory::{bake_memory, memory_height_job, memory_job, solve_memory, MapName};
+pub use memory::{bake_memory, chain_levels, memory_height_job, memory_job, solve_memory, Chain, Level, MapName};
 pub use origin::Origin;
 pub use pack_spec::{parse_pack, PackSource, PackSpec};
 pub use plan::{JobPlan, Pass};

@@ -203,6 +203,8 @@ pub struct Maps {
     pub ao: Option<GrayMap>,
     /// The curvature, as written (0.5 is flat).
     pub curvature: Option<GrayMap>,
+    /// The mip chain's plan and the pieces its encodes made, where the job has a chain.
+    pub mips: Option<(MipPlan, Vec<MipPiece>)>,
     /// What the run did.
     pub run: JobRun,
 }
@@ -261,7 +263,14 @@ impl BakedJob<'_> {
     /// The maps the bake held in memory, for a program that wants arrays, not files (a job
     /// [`open_field`] opened; a streamed bake holds none). Nothing is written.
     pub fn into_maps(self) -> Maps {
-        Maps { normals: self.normals, derivatives: self.derivatives, ao: self.ao, curvature: self.curvature, run: self.run }
+        Maps {
+            normals: self.normals,
+            derivatives: self.derivatives,
+            ao: self.ao,
+            curvature: self.curvature,
+            mips: self.mips,
+            run: self.run,
+        }
     }
 
     /// Encodes what the bake held in memory into its files, then renames them all.

@@ -96,7 +96,12 @@ fn encoder(format: TextureFormat) -> Encode {
     match format {
         TextureFormat::Bc5 | TextureFormat::Bc5Snorm => Encode::Bc5,
         TextureFormat::Bc4 => Encode::Bc4,
-        TextureFormat::Rg8 | TextureFormat::Rgba8 | TextureFormat::Rg16 | TextureFormat::Rgba16f | TextureFormat::R32f => Encode::Raw,
+        TextureFormat::Rg8
+        | TextureFormat::Rgba8
+        | TextureFormat::Rg16
+        | TextureFormat::Rgba16f
+        | TextureFormat::R32f
+        | TextureFormat::Rgb32f => Encode::Raw,
     }
 }
 

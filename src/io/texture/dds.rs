@@ -18,6 +18,7 @@ pub fn dds_header(format: TextureFormat, width: u32, height: u32, levels: u32, l
         TextureFormat::Rg16 => DxgiFormat::R16G16_UNorm,
         TextureFormat::Rgba16f => DxgiFormat::R16G16B16A16_Float,
         TextureFormat::R32f => DxgiFormat::R32_Float,
+        TextureFormat::Rgb32f => DxgiFormat::R32G32B32_Float,
     };
     let dds_err = |e: ddsfile::Error| Error::Internal(format!("DDS header: {e}"));
     let mut header = Header::new_dxgi(height, width, None, dxgi, Some(levels), None, None).map_err(dds_err)?;

@@ -16,6 +16,7 @@ fn vk_format(format: TextureFormat) -> ktx2::Format {
         TextureFormat::Rg16 => ktx2::Format::R16G16_UNORM,
         TextureFormat::Rgba16f => ktx2::Format::R16G16B16A16_SFLOAT,
         TextureFormat::R32f => ktx2::Format::R32_SFLOAT,
+        TextureFormat::Rgb32f => ktx2::Format::R32G32B32_SFLOAT,
     }
 }
 

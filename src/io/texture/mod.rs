@@ -36,6 +36,10 @@ pub enum TextureFormat {
     /// One 32-bit float (the roughness as EXR and PNG take it).
     #[cfg_attr(feature = "cli", value(skip))]
     R32f,
+    /// Three 32-bit floats, x, y and z: a chain's normals as floats, for a program that takes
+    /// the levels as arrays (`job::memory`); no file output takes it.
+    #[cfg_attr(feature = "cli", value(skip))]
+    Rgb32f,
 }
 
 impl TextureFormat {
@@ -60,6 +64,7 @@ impl TextureFormat {
             TextureFormat::Rg16 => (4, 0),
             TextureFormat::Rgba16f => (5, 0),
             TextureFormat::R32f => (6, 0),
+            TextureFormat::Rgb32f => (7, 0),
         }
     }
 
@@ -78,6 +83,7 @@ impl TextureFormat {
             TextureFormat::Rg8 => 2,
             TextureFormat::Rgba8 | TextureFormat::Rg16 | TextureFormat::R32f => 4,
             TextureFormat::Rgba16f => 8,
+            TextureFormat::Rgb32f => 12,
             TextureFormat::Bc5 | TextureFormat::Bc5Snorm | TextureFormat::Bc4 => 0,
         }
     }
@@ -120,6 +126,7 @@ impl TextureFormat {
             TextureFormat::Rgba16f => "rgba16f",
             TextureFormat::Bc4 => "bc4",
             TextureFormat::R32f => "r32f",
+            TextureFormat::Rgb32f => "rgb32f",
         }
     }
 }
