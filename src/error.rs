@@ -29,13 +29,10 @@ pub enum Error {
         /// How many messages.
         count: usize,
     },
-    /// The caller stopped a batch (the Python module's Ctrl-C): the jobs baked before it were
-    /// written and recorded, the others not started.
-    #[error("interrupted: {done} job(s) were written, the others not started")]
-    Interrupted {
-        /// Jobs reported before the stop.
-        done: usize,
-    },
+    /// The caller stopped a bake or a batch (the Python module's Ctrl-C,
+    /// [`crate::bake::Progress`]): what says so says what was written.
+    #[error("interrupted: {0}")]
+    Interrupted(String),
     /// Some jobs of a batch failed (the others ran; each was reported).
     #[error("{count} job(s) failed (listed above)")]
     JobsFailed {

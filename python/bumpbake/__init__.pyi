@@ -17,6 +17,9 @@ MapName = Literal["normals", "derivatives", "ao", "curvature", "roughness"]
 Heights = Union[npt.NDArray[np.uint8], npt.NDArray[np.uint16], npt.NDArray[np.float32], npt.NDArray[np.float64]]
 Layer = Mapping[str, Any]
 Report = dict[str, Any]
+ProgressHook = Callable[[str, int, int], object]
+"""progress(pass, done, total): each tile of the bake, AO slice and height-solve iteration as it
+is submitted; an exception it raises (or Ctrl-C) stops the work and is raised, nothing written."""
 
 BAKE_KEYWORDS: list[str]
 """The settings `Baker.bake` takes."""
@@ -59,6 +62,7 @@ class Baker:
         outputs: MapName | None = None,
         layers: Sequence[Layer] | None = None,
         mips: bool | int | None = None,
+        progress: ProgressHook | None = None,
         *,
         kernel: Kernel | None = None,
         strength: float | None = None,
@@ -93,6 +97,7 @@ class Baker:
         outputs: Sequence[MapName],
         layers: Sequence[Layer] | None = None,
         mips: bool | int | None = None,
+        progress: ProgressHook | None = None,
         *,
         kernel: Kernel | None = None,
         strength: float | None = None,
@@ -130,6 +135,7 @@ class Baker:
     def height(
         self,
         normals: Union[npt.NDArray[np.float32], npt.NDArray[np.float64], npt.NDArray[np.uint8], npt.NDArray[np.uint16]],
+        progress: ProgressHook | None = None,
         *,
         kernel: Kernel | None = None,
         strength: float | None = None,
@@ -149,6 +155,7 @@ class Baker:
         input: PathLike,
         output: PathLike | Sequence[PathLike] | None = None,
         layers: Sequence[Layer] | None = None,
+        progress: ProgressHook | None = None,
         *,
         derivatives: PathLike | None = None,
         preview: PathLike | None = None,

@@ -5,12 +5,12 @@
 use crate::arrays;
 use crate::errors::{to_py, usage};
 use crate::keywords;
-use bumpbake::bake::MipContent;
+use bumpbake::bake::{MipContent, Progress, Step};
 use bumpbake::job::{self, Chain, MapName, Origin};
 use bumpbake::{Baker, BakerOptions};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyList, PyString};
-use std::sync::{Mutex, MutexGuard};
+use std::sync::{Arc, Mutex, MutexGuard};
 
 /// A baker and its device (`device=` an index from `bumpbake devices`, `validation=` the
 /// Khronos layer on, failing any bake it complains of; either left out is read from
@@ -91,7 +91,8 @@ impl PyBaker {
     /// the mip chain: the normals and the roughness then come as a list of levels, level 0
     /// first. The settings are the scene keys (`kernel`, `strength`, `wrap`, …) with their
     /// defaults and rules; `layers` is a list of dicts of layer keys.
-    #[pyo3(signature = (height, outputs=None, layers=None, mips=None, **settings))]
+    #[pyo3(signature = (height, outputs=None, layers=None, mips=None, progress=None, **settings))]
+    #[allow(clippy::too_many_arguments)]
     fn bake<'py>(
         &self,
         py: Python<'py>,
@@ -99,6 +100,7 @@ impl PyBaker {
         outputs: Option<&Bound<'py, PyAny>>,
         layers: Option<&Bound<'py, PyAny>>,
         mips: Option<&Bound<'py, PyAny>>,
+        progress: Option<PyObject>,
         settings: Option<&Bound<'py, PyDict>>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let (maps, single) = wanted(outputs)?;
@@ -107,11 +109,10 @@ impl PyBaker {
         let table = keywords::table(settings)?;
         let layers = keywords::layers(layers)?;
         let field = arrays::heights("height", height)?;
-        let baked = py.allow_threads(|| -> bumpbake::Result<job::Maps> {
+        let mut baked = self.on_device(py, progress, |baker| {
             let (job, plan) = job::memory_job(&table, &layers, &maps, chain, &Origin::Keywords)?;
-            job::bake_memory(&mut lock(&self.baker), &job, &plan, field)
-        });
-        let mut baked = baked.map_err(to_py)?;
+            job::bake_memory(baker, &job, &plan, field)
+        })?;
         // A chain's levels as a list; without a chain, level 0 alone as its array.
         let levels = |baked: &job::Maps, content: MipContent| -> PyResult<Bound<'py, PyAny>> {
             let levels = job::chain_levels(baked, content).map_err(to_py)?.ok_or_else(|| missing("the chain"))?;
@@ -153,26 +154,26 @@ impl PyBaker {
     /// Integrates an (H, W, 3) normal map back into its heights, the exact inverse of the bake
     /// with the same `kernel`, `strength`, `texel_size`, `wrap` and `green` (`bumpbake
     /// height`); returns an (H, W) float32 array in the bake's units, its mean 0.
-    #[pyo3(signature = (normals, **settings))]
+    #[pyo3(signature = (normals, progress=None, **settings))]
     fn height<'py>(
         &self,
         py: Python<'py>,
         normals: &Bound<'py, PyAny>,
+        progress: Option<PyObject>,
         settings: Option<&Bound<'py, PyDict>>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let table = keywords::table(settings)?;
         let (map, depth) = arrays::normals("normals", normals)?;
-        let run = py.allow_threads(|| -> bumpbake::Result<job::HeightRun> {
+        let run = self.on_device(py, progress, |baker| {
             let job = job::memory_height_job(&table, &Origin::Keywords)?;
-            let mut baker = lock(&self.baker);
-            let run = job::solve_memory(&mut baker, &job, map, depth)?;
+            let run = job::solve_memory(baker, &job, map, depth)?;
             let messages = baker.validation_messages();
             if !messages.is_empty() {
                 return Err(bumpbake::Error::Validation { count: messages.len() });
             }
             Ok(run)
-        });
-        let h = run.map_err(to_py)?.heights;
+        })?;
+        let h = run.heights;
         Ok(arrays::channels_out(py, h.width, h.height, h.texels, 1)?.into_any())
     }
 
@@ -180,13 +181,14 @@ impl PyBaker {
     /// `.exr`, `.png`, `.dds`, `.ktx2`) and those of the other file keys (`derivatives`,
     /// `roughness`, `ao`, `curvature`, `pack`, `preview`), exactly as `bumpbake bake` does.
     /// Returns the run's report.
-    #[pyo3(signature = (input, output=None, layers=None, **settings))]
+    #[pyo3(signature = (input, output=None, layers=None, progress=None, **settings))]
     fn bake_file<'py>(
         &self,
         py: Python<'py>,
         input: &Bound<'py, PyAny>,
         output: Option<&Bound<'py, PyAny>>,
         layers: Option<&Bound<'py, PyAny>>,
+        progress: Option<PyObject>,
         settings: Option<&Bound<'py, PyDict>>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let input = match keywords::value("input", input)? {
@@ -208,7 +210,7 @@ impl PyBaker {
             }
         }
         let layers = keywords::layers(layers)?;
-        let report = py.allow_threads(|| -> bumpbake::Result<serde_json::Value> {
+        let report = self.on_device(py, progress, |baker| {
             let mut spec = job::spec_from_table(&table, &Origin::Keywords)?;
             for (i, pairs) in layers.iter().enumerate() {
                 let layer = job::LayerSpec::from_pairs(pairs.iter().map(|(k, v)| (k.as_str(), v.as_str())))
@@ -219,7 +221,7 @@ impl PyBaker {
             let plan = job::JobPlan::new(&job)?;
             let t = std::time::Instant::now();
             let opened = job::open(&job, &plan, false)?;
-            let run = job::run_job(&mut lock(&self.baker), &job, &plan, opened)?;
+            let run = job::run_job(baker, &job, &plan, opened)?;
             Ok(serde_json::json!({
                 "input": job.input_name,
                 "outputs": job.outputs.iter().map(|o| o.name.clone()).collect::<Vec<_>>(),
@@ -232,7 +234,49 @@ impl PyBaker {
                 "wall_ms": t.elapsed().as_secs_f64() * 1e3,
                 "gpu_ms": run.gpu().map(|d| d.as_secs_f64() * 1e3),
             }))
+        })?;
+        crate::batch::json_to_py(py, &report)
+    }
+}
+
+impl PyBaker {
+    /// Runs `work` on this baker with the GIL released, its lock held, and a progress hook
+    /// that hears each step under the GIL: the interpreter's signals are checked (Ctrl-C), then
+    /// `progress(pass, done, total)` is called. An exception from either stops the work, and is
+    /// what this raises.
+    fn on_device<T: Send>(
+        &self,
+        py: Python<'_>,
+        progress: Option<PyObject>,
+        work: impl FnOnce(&mut Baker) -> bumpbake::Result<T> + Send,
+    ) -> PyResult<T> {
+        let failure: Arc<Mutex<Option<PyErr>>> = Arc::default();
+        let caught = failure.clone();
+        let hook: Progress = Box::new(move |step: Step| {
+            Python::with_gil(|py| {
+                let heard = py.check_signals().and_then(|()| match &progress {
+                    None => Ok(()),
+                    Some(callback) => callback.call1(py, (step.pass, step.done, step.total)).map(drop),
+                });
+                match heard {
+                    Ok(()) => true,
+                    Err(e) => {
+                        *caught.lock().unwrap_or_else(|p| p.into_inner()) = Some(e);
+                        false
+                    }
+                }
+            })
         });
-        crate::batch::json_to_py(py, &report.map_err(to_py)?)
+        let result = py.allow_threads(|| {
+            let mut baker = lock(&self.baker);
+            baker.set_progress(Some(hook));
+            let result = work(&mut baker);
+            baker.set_progress(None);
+            result
+        });
+        if let Some(e) = failure.lock().unwrap_or_else(|p| p.into_inner()).take() {
+            return Err(e);
+        }
+        result.map_err(to_py)
     }
 }

@@ -234,3 +234,52 @@ except KeyboardInterrupt:
     written = list((tmp_path / "s" / "baked").glob("*.png"))
     assert 0 < len(written) < 40
     assert not list((tmp_path / "s" / "baked").glob("*.tmp*")), "a temporary file was left behind"
+
+
+def test_progress_hears_each_pass_and_an_exception_stops_the_bake(baker, tmp_path):
+    z = terrain(96, 96)
+    heard = []
+    baker.bake(z, outputs=["normals", "ao"], ao_directions=8, progress=lambda *step: heard.append(step))
+    passes = [p for p, _, _ in heard]
+    assert passes[0] == "bake" and passes.count("ao") == 8
+    assert [d for p, d, t in heard if p == "ao"] == list(range(1, 9)) and all(t == 8 for p, _, t in heard if p == "ao")
+    steps = []
+    baker.height(baker.bake(z, strength=2), strength=2, progress=lambda *step: steps.append(step))
+    solve = [d for p, d, _ in steps if p == "height"]
+    assert solve == list(range(1, len(solve) + 1)) and len(solve) > 1  # then the residual's bake
+
+    def stop(pass_, done, total):
+        if pass_ == "ao" and done == 2:
+            raise RuntimeError("enough")
+
+    with pytest.raises(RuntimeError, match="enough"):
+        baker.bake(z, outputs=["ao"], progress=stop)
+    with pytest.raises(RuntimeError, match="enough"):
+        baker.bake_file(EXAMPLES / "height.png", output=tmp_path / "n.png", ao=tmp_path / "ao.png", progress=stop)
+    assert not list(tmp_path.iterdir()), "a stopped bake wrote nothing"
+    # The baker bakes on after a stop.
+    assert baker.bake(z).shape == (96, 96, 3)
+
+
+def test_ctrl_c_interrupts_a_long_bake(tmp_path):
+    script = """
+import os, signal, threading, time
+import numpy as np, bumpbake
+baker = bumpbake.Baker()
+z = np.random.default_rng(0).random((1024, 1024)).astype(np.float32)
+t = time.perf_counter()
+baker.bake(z[:128, :128], outputs="ao", ao_directions=4, ao_radius=64)
+small = time.perf_counter() - t
+threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT)).start()
+t = time.perf_counter()
+try:
+    baker.bake(z, outputs="ao", ao_directions=256, ao_radius=64)
+    print("finished", time.perf_counter() - t)
+except KeyboardInterrupt:
+    print("interrupted", time.perf_counter() - t, small)
+"""
+    p = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=600)
+    words = p.stdout.split()
+    assert words and words[0] == "interrupted", (p.stdout, p.stderr)
+    # Seen within a slice or two of the signal, not at the bake's end (256 slices of 1024²).
+    assert float(words[1]) < 5.0, p.stdout

@@ -25,10 +25,11 @@ def keywords(args):
 def test_the_stub_lists_every_keyword_of_each_method():
     m = methods()
     assert len(m["bake"]) == 2 and all(keywords(a) == bumpbake.BAKE_KEYWORDS for a in m["bake"])
-    assert all([a.arg for a in args.args] == ["self", "height", "outputs", "layers", "mips"] for args in m["bake"])
+    assert all([a.arg for a in args.args] == ["self", "height", "outputs", "layers", "mips", "progress"] for args in m["bake"])
     assert keywords(m["height"][0]) == bumpbake.HEIGHT_KEYWORDS
     file_args = m["bake_file"][0]
-    assert [a.arg for a in file_args.args] == ["self", "input", "output", "layers"]
+    assert [a.arg for a in file_args.args] == ["self", "input", "output", "layers", "progress"]
+    assert [a.arg for a in m["height"][0].args] == ["self", "normals", "progress"]
     assert ["output", *keywords(file_args)] == bumpbake.FILE_KEYWORDS
 
 

@@ -186,6 +186,12 @@ impl Baker {
         })
     }
 
+    /// Gives the baker a progress hook (or takes it back with `None`): the passes tell it how far
+    /// they have come, and it may stop them ([`crate::bake::progress`]).
+    pub fn set_progress(&mut self, hook: Option<crate::bake::Progress>) {
+        self.gpu.progress = hook;
+    }
+
     /// Plans and runs the plain bake of `field` ([`Request::new`]), keeping the results in
     /// memory.
     pub fn bake(&mut self, field: &HeightField, settings: &BakeSettings, outputs: Outputs) -> Result<Baked> {

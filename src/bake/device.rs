@@ -32,6 +32,8 @@ pub(in crate::bake) struct Gpu {
     small_shape: Option<Shape>,
     /// How the band loop's heights and results move (`vk::MemoryPath`).
     pub(in crate::bake) memory: MemoryPath,
+    /// The caller's progress hook, where it gave one.
+    pub(in crate::bake) progress: Option<crate::bake::progress::Progress>,
 }
 
 impl Gpu {
@@ -75,6 +77,7 @@ impl Gpu {
             shape,
             small_shape,
             memory,
+            progress: None,
         })
     }
 

@@ -21,6 +21,7 @@ pub mod plan;
 pub mod preview;
 #[cfg(feature = "bench")]
 pub mod probe;
+pub mod progress;
 pub mod push;
 pub mod request;
 mod surface_bands;
@@ -38,4 +39,5 @@ pub use options::BakerOptions;
 pub use pipelines::{pipeline_label, slopes_label, Shape};
 pub use plan::{BakePlan, BufferPlan, BufferRole, Packing, Rect, Tile, Variant, MAX_STREAMED_TEXELS, MAX_TEXELS};
 pub use preview::Preview;
+pub use progress::{Progress, Step};
 pub use request::Request;

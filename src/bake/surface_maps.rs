@@ -203,6 +203,7 @@ impl SurfacePasses<'_> {
                 rec.dispatch(gather, &gather_push(if last { STEP_LAST } else { STEP_SLICE }, Some(c)), groups);
             })?;
             gpu = gpu.zip(t).map(|(a, b)| a + b);
+            crate::bake::progress::report(&mut self.gpu.progress, "ao", k as u64 + 1, run.slices.len() as u64)?;
         }
         Ok((out.read_f32()?[..field.len()].to_vec(), gpu))
     }

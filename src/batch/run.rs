@@ -146,7 +146,7 @@ pub fn run(scene: &Scene, options: &BatchOptions, progress: &mut dyn FnMut(&JobR
         bake_all(&mut baker, &options.baker, &scene.output_root, pending, &stopped, &mut |r| emit(r, &mut done))?;
         integrate_all(&mut baker, &options.baker, &scene.output_root, heights, &stopped, &mut |r| emit(r, &mut done))?;
         if stopped() {
-            return Err(Error::Interrupted { done: done.len() });
+            return Err(Error::Interrupted(format!("{} job(s) were written, the others not started", done.len())));
         }
         if let Some(baker) = &baker {
             device = Some(baker.device().label());

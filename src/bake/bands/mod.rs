@@ -310,7 +310,7 @@ impl BandPipeline<'_> {
         let s = &plan.settings;
         // A chained bake's last band, held back for the levels made after every band.
         let mut held: Option<Band> = None;
-        let Gpu { pipelines, passes, submitter, .. } = &mut *self.gpu;
+        let Gpu { pipelines, passes, submitter, progress, .. } = &mut *self.gpu;
         let pipeline = pipelines.made(&key)?;
         let last = last_key.map(|k| pipelines.made(&k)).transpose()?;
         // The layers' own setup (a height layer's gradients) counts as the bake's GPU time.
@@ -452,6 +452,7 @@ impl BandPipeline<'_> {
                 })?;
                 recorded?;
                 in_flight.push_back((slot, index));
+                crate::bake::progress::report(progress, "bake", index as u64 + 1, plan.tiles.len() as u64)?;
             }
             i = end;
         }

@@ -238,7 +238,7 @@ pub(in crate::bake) fn solve(
     let t_solve = Instant::now();
     let mut gpu_time: Option<Duration> = Some(Duration::ZERO);
     let mut add_time = |d: Option<Duration>| gpu_time = gpu_time.and_then(|t| d.map(|d| t + d));
-    let submitter = &mut gpu.submitter;
+    let (submitter, progress) = (&mut gpu.submitter, &mut gpu.progress);
     let read_sums = |sums: &mut Buffer| -> Result<[f64; 4]> {
         let words = sums.read_f32()?;
         let mut out = [0.0f64; 4];
@@ -296,6 +296,8 @@ pub(in crate::bake) fn solve(
                 precondition(rec);
             })?);
             let s = read_sums(&mut sums)?;
+            // Iterations as the units: the solve stops at the tolerance, so `total` is a bound.
+            crate::bake::progress::report(progress, "height", iterations as u64, max_iterations as u64)?;
             relative = s[3].sqrt() / b_norm;
             if relative <= tolerance || !relative.is_finite() {
                 break;
