@@ -120,7 +120,7 @@ fn the_cache_key_is_canonical_versioned_and_changes_with_every_setting() {
     // Pinned: the serialization's shape is part of the cache format (bump KEY_VERSION to change it).
     assert_eq!(
         canonical(&job(&base)),
-        r#"{"decode":{"channel":"Luma","invert":false,"srgb":false},"encode":{"bits":"Sixteen","compression":"Piz","depth":"F16","png_compression":"Fast"},"mesh":null,"outputs":[{"content":"normal_png","name":"n.png"}],"preview":null,"replace_nonfinite":null,"settings":{"green":"Up","kernel":"Sobel","scale":{"x":1.0,"y":1.0},"surface":{"Flat":{"p_s":[1.0,0.0,0.0],"p_t":[0.0,1.0,0.0]}},"uv":{"offset":[0.0,0.0],"rotate_deg":0.0,"scale":[1.0,1.0]},"wrap_u":"Clamp","wrap_v":"Clamp"},"version":1}"#
+        r#"{"decode":{"channel":"Luma","invert":false,"srgb":false},"encode":{"bits":"Sixteen","compression":"Piz","depth":"F16","png_compression":"Fast"},"mesh":null,"outputs":[{"content":"normal_png","name":"n.png"}],"preview":null,"replace_nonfinite":null,"settings":{"green":"Up","kernel":"Sobel","scale":{"x":1.0,"y":1.0},"surface":{"Flat":{"p_s":[1.0,0.0,0.0],"p_t":[0.0,1.0,0.0]}},"uv":{"offset":[0.0,0.0],"rotate_deg":0.0,"scale":[1.0,1.0]},"wrap_u":"Clamp","wrap_v":"Clamp"},"version":2}"#
     );
     let key = job_key(&job(&base));
     assert_eq!(key, job_key(&job(&base.clone())), "the same job, the same key");
@@ -181,6 +181,38 @@ fn the_cache_key_ignores_where_the_scene_is_and_when_it_is_read() {
     )
     .unwrap();
     assert_ne!(first, key(a.path()), "a changed setting");
+}
+
+/// A scene whose jobs read files beside their input: a mesh, a masked layer, a packed channel.
+fn write_scene_with_files(dir: &Path) {
+    write_scene(dir);
+    for name in ["layer.png", "mask.png", "metal.png"] {
+        common::write_gray16(&dir.join(name), 8, 8, &[30000; 64]);
+    }
+    std::fs::copy(Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/cube.obj"), dir.join("cube.obj")).unwrap();
+    std::fs::write(
+        dir.join("s.toml"),
+        "[defaults]\noutput_dir = \"out\"\n\n[[job]]\ninput = \"h.png\"\nmesh = \"cube.obj\"\nnormal_png = \"{stem}_m.png\"\noutputs = [\"normal_png\"]\n\
+         [[job.layer]]\ninput = \"layer.png\"\nmask = \"mask.png\"\nstrength = 2\n\n\
+         [[job]]\ninput = \"h.png\"\nao = \"{stem}_ao.png\"\npack = [\"orm.png=r:ao,g:metal.png:r,b:0.5\"]\noutputs = [\"normal_png\"]\n",
+    )
+    .unwrap();
+}
+
+#[test]
+fn the_cache_key_ignores_where_the_files_a_job_reads_beside_its_input_are() {
+    let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    write_scene_with_files(a.path());
+    write_scene_with_files(b.path());
+    let keys =
+        |scene: &Path| -> Vec<String> { Scene::load(scene).unwrap().jobs.iter().map(|j| job_key(j.bake().unwrap())).collect::<Vec<_>>() };
+    let first = keys(&a.path().join("s.toml"));
+    assert_eq!(first.len(), 2);
+    assert_eq!(first, keys(&b.path().join("s.toml")), "the same scene in another folder");
+    // Read through another path to the same folder (relative, with a detour).
+    let detour = a.path().join("out").join("..").join("s.toml");
+    std::fs::create_dir_all(a.path().join("out")).unwrap();
+    assert_eq!(first, keys(&detour), "the same scene read by another path");
 }
 
 #[test]

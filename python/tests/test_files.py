@@ -55,7 +55,8 @@ def copy_scene(dst):
 
 
 def outputs_of(folder):
-    return {p.relative_to(folder).as_posix(): p.read_bytes() for p in sorted((folder / "baked").rglob("*")) if p.is_file() and ".bumpbake-cache" not in p.parts}
+    """Every file a batch wrote, its cache's stamps included (keyed by content, not by folder)."""
+    return {p.relative_to(folder).as_posix(): p.read_bytes() for p in sorted((folder / "baked").rglob("*")) if p.is_file()}
 
 
 def test_batch_writes_what_the_cli_batch_writes_and_skips_what_is_up_to_date(cli, tmp_path):

@@ -7,16 +7,20 @@ use super::height::HeightJob;
 use super::resolve::Job;
 use serde_json::Value;
 
-/// Bumped whenever the serialization below changes meaning.
-pub const KEY_VERSION: u32 = 1;
+/// Bumped whenever the serialization below changes meaning. 2: the mesh, the layers' files
+/// and the packs' files are keyed by their contents alone (the cache fingerprints them), not by
+/// their paths, which moved with the scene's folder.
+pub const KEY_VERSION: u32 = 2;
 
 /// The canonical text of what decides a job's outputs, less its input bytes (which the cache
-/// fingerprints on their own): settings, decoding, encoding, outputs by name and content, the
-/// preview, the mesh by name with its settings, the texture outputs', AO's and curvature's
-/// settings, and each pack's sources.
+/// fingerprints on their own, with the mesh's, the layers' and the packs' files, in order):
+/// settings, decoding, encoding, outputs by name and content, the preview, the mesh's settings,
+/// the texture outputs', AO's and curvature's settings, each layer's settings and whether it is
+/// masked, and each pack's sources (a file's by its channel). No path is in it: the same scene
+/// in another folder, or read from another one, has the same keys.
 pub fn canonical(job: &Job) -> String {
     let outputs: Vec<Value> = job.outputs.iter().map(|o| serde_json::json!({ "name": o.name, "content": o.content })).collect();
-    let mesh = job.mesh.as_ref().map(|m| serde_json::json!({ "name": m.name, "job": m.job, "view": m.view }));
+    let mesh = job.mesh.as_ref().map(|m| serde_json::json!({ "job": m.job, "view": m.view }));
     let mut value = serde_json::json!({
         "version": KEY_VERSION,
         "settings": job.settings,
@@ -40,20 +44,28 @@ pub fn canonical(job: &Job) -> String {
     }
     if let (false, Value::Object(map)) = (job.packs.is_empty(), &mut value) {
         let packs: Vec<Value> =
-            job.packs.iter().map(|p| serde_json::json!(p.channels.iter().map(|c| c.name()).collect::<Vec<_>>())).collect();
+            job.packs.iter().map(|p| serde_json::json!(p.channels.iter().map(pack_source).collect::<Vec<_>>())).collect();
         map.insert("packs".into(), Value::Array(packs));
     }
     if let (false, Value::Object(map)) = (job.layers.is_empty(), &mut value) {
         let layers: Vec<Value> = job
             .layers
             .iter()
-            .map(|l| serde_json::json!({ "name": l.name, "decode": l.decode, "settings": l.settings, "mask": l.mask.as_ref().map(|m| m.display().to_string()) }))
+            .map(|l| serde_json::json!({ "decode": l.decode, "settings": l.settings, "mask": l.mask.is_some() }))
             .collect();
         map.insert("layers".into(), Value::Array(layers));
     }
     let mut out = String::new();
     write_sorted(&value, &mut out);
     out
+}
+
+/// A pack's source in the key: a file's by its channel alone (its bytes are fingerprinted).
+fn pack_source(source: &super::pack_spec::PackSource) -> String {
+    match source {
+        super::pack_spec::PackSource::File(_, _, channel) => format!("file:{channel}"),
+        other => other.name(),
+    }
 }
 
 /// The key: BLAKE3 of bumpbake's version, the digest of its shaders' SPIR-V and [`canonical`],
