@@ -7,7 +7,7 @@ use crate::errors::{to_py, usage};
 use crate::keywords;
 use bumpbake::bake::{MipContent, Progress, Step};
 use bumpbake::job::{self, Chain, MapName, Origin};
-use bumpbake::{Baker, BakerOptions};
+use bumpbake::Baker;
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyList, PyString};
 use std::sync::{Arc, Mutex, MutexGuard};
@@ -23,21 +23,6 @@ pub struct PyBaker {
 /// The lock, taken whatever a panicked holder left (a bake's error leaves the baker usable).
 fn lock(m: &Mutex<Baker>) -> MutexGuard<'_, Baker> {
     m.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
-}
-
-/// A baker's options: `device` and `validation` as given, else from `BUMPBAKE_DEVICE` and
-/// `BUMPBAKE_VALIDATION` as the CLI reads them (a validation value of "", 0, false, no or off is
-/// off).
-pub fn options(device: Option<usize>, validation: Option<bool>) -> PyResult<BakerOptions> {
-    let env = |name: &str| std::env::var(name).ok();
-    let device = match (device, env("BUMPBAKE_DEVICE")) {
-        (Some(d), _) => Some(d),
-        (None, Some(v)) => Some(v.trim().parse().map_err(|_| usage(format!("BUMPBAKE_DEVICE: {v}: expected a device index")))?),
-        (None, None) => None,
-    };
-    let off = |v: &str| matches!(v.trim().to_ascii_lowercase().as_str(), "" | "0" | "false" | "no" | "off");
-    let validation = validation.unwrap_or_else(|| env("BUMPBAKE_VALIDATION").is_some_and(|v| !off(&v)));
-    Ok(BakerOptions { device, validation, ..Default::default() })
 }
 
 /// `mips=`: `None` or `False` no chain, `True` the whole chain, an integer that many levels.
@@ -74,7 +59,7 @@ impl PyBaker {
     #[new]
     #[pyo3(signature = (device=None, validation=None))]
     fn new(py: Python<'_>, device: Option<usize>, validation: Option<bool>) -> PyResult<Self> {
-        let options = options(device, validation)?;
+        let options = crate::options::options(device, validation)?;
         let baker = py.allow_threads(|| Baker::new(&options)).map_err(to_py)?;
         Ok(PyBaker { baker: Mutex::new(baker) })
     }
@@ -212,11 +197,7 @@ impl PyBaker {
         let layers = keywords::layers(layers)?;
         let report = self.on_device(py, progress, |baker| {
             let mut spec = job::spec_from_table(&table, &Origin::Keywords)?;
-            for (i, pairs) in layers.iter().enumerate() {
-                let layer = job::LayerSpec::from_pairs(pairs.iter().map(|(k, v)| (k.as_str(), v.as_str())))
-                    .map_err(|m| bumpbake::Error::Usage(format!("layers[{i}]: {m}")))?;
-                spec.layer.push(layer);
-            }
+            spec.layer.extend(job::layer_specs(&layers)?);
             let job = job::resolve(&spec, input.clone(), input.display().to_string(), &Origin::Keywords)?;
             let plan = job::JobPlan::new(&job)?;
             let t = std::time::Instant::now();
@@ -235,7 +216,7 @@ impl PyBaker {
                 "gpu_ms": run.gpu().map(|d| d.as_secs_f64() * 1e3),
             }))
         })?;
-        crate::batch::json_to_py(py, &report)
+        crate::json::json_to_py(py, &report)
     }
 }
 

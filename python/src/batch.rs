@@ -2,17 +2,13 @@
 //! the report returned as the JSON `--json` writes, with the GIL released while it runs.
 
 use crate::errors::{to_py, usage};
+use crate::json::json_to_py;
 use crate::keywords;
 use bumpbake::batch::{BatchOptions, JobReport, Scene, Shard};
 use pyo3::prelude::*;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
-
-/// A JSON value as Python's `json.loads` reads it (dicts, lists, numbers, strings, None).
-pub fn json_to_py<'py>(py: Python<'py>, value: &serde_json::Value) -> PyResult<Bound<'py, PyAny>> {
-    py.import("json")?.call_method1("loads", (value.to_string(),))
-}
 
 /// The scene: a path to its TOML, or its tables as a dict (paths relative to `root`, else to
 /// the current directory).
@@ -56,7 +52,7 @@ pub fn batch<'py>(
     // batch stops before its next bake, the jobs already baked written, and the
     // KeyboardInterrupt is raised.
     let stop = Arc::new(AtomicBool::new(false));
-    let options = BatchOptions { dry_run, force, shard, baker: crate::baker::options(device, validation)?, stop: Some(stop.clone()) };
+    let options = BatchOptions { dry_run, force, shard, baker: crate::options::options(device, validation)?, stop: Some(stop.clone()) };
     let mut failure: Option<PyErr> = None;
     let report = py.allow_threads(|| {
         let mut hear = |r: &JobReport, done: usize, total: usize| {

@@ -8,7 +8,9 @@ mod arrays;
 mod baker;
 mod batch;
 mod errors;
+mod json;
 mod keywords;
+mod options;
 
 use pyo3::prelude::*;
 

@@ -5,7 +5,7 @@
 //! for arrays and are refused by name.
 
 use super::height::{height_input, resolve_height, solve_height, HeightJob, HeightRun};
-use super::layer_spec::LayerSpec;
+use super::layer_spec::layer_specs;
 use super::origin::Origin;
 use super::plan::JobPlan;
 use super::resolve::{resolve, Job};
@@ -136,11 +136,7 @@ pub fn memory_job(
         return Err(Error::Usage("outputs: ask for at least one map (normals, derivatives, ao, curvature or roughness)".into()));
     }
     let mut spec = spec_from_table(settings, origin)?;
-    for (i, pairs) in layers.iter().enumerate() {
-        let layer = LayerSpec::from_pairs(pairs.iter().map(|(k, v)| (k.as_str(), v.as_str())))
-            .map_err(|m| Error::Usage(format!("layers[{i}]: {m}")))?;
-        spec.layer.push(layer);
-    }
+    spec.layer.extend(layer_specs(layers)?);
     // Each map wanted is the file output that computes it; the files are never created. A
     // chain's normals are an internal texture of floats (`Rgb32f`), its roughness the EXR's
     // chain of floats; level 0 of the roughness alone is the PNG's.

@@ -16,6 +16,7 @@ pub mod key;
 pub mod layer_spec;
 pub mod layers;
 pub mod memory;
+mod mesh_warnings;
 pub mod mips;
 pub mod numbers;
 pub mod origin;
@@ -33,7 +34,7 @@ pub use height::{
     height_input, read_height_input, resolve_height, run_height, solve_height, HeightFormat, HeightInput, HeightJob, HeightRun, HeightSpec,
 };
 pub use key::{canonical, height_canonical, height_key, job_key};
-pub use layer_spec::{parse_layer, LayerSpec};
+pub use layer_spec::{layer_specs, parse_layer, LayerSpec};
 pub use layers::{load_layers, JobLayer};
 pub use memory::{bake_memory, chain_levels, memory_height_job, memory_job, solve_memory, Chain, Level, MapName};
 pub use origin::Origin;

@@ -9,7 +9,7 @@ use super::pack_spec::PackSource;
 use super::plan::JobPlan;
 use super::resolve::Job;
 use crate::bake::BakeStats;
-use crate::bake::{file_sinks, Baker, BufferPlan, LayerInput, MeshBaked, MeshTimes, MipPiece, MipPlan, Packing, Preview};
+use crate::bake::{file_sinks, Baker, BufferPlan, LayerInput, MeshTimes, MipPiece, MipPlan, Packing, Preview};
 use crate::error::{Error, Result};
 use crate::io::{self, AtomicFile, Content, HeightRows, LoadedMesh};
 use crate::vocab::{Derivatives, GrayMap, HeightField, NormalMap, MAX_TEXELS};
@@ -469,7 +469,7 @@ fn bake_mesh(
         width: field.width(),
         height: field.height(),
         tiles: 1,
-        warnings: mesh_warnings(&m.name, loaded, &result),
+        warnings: super::mesh_warnings::mesh_warnings(&m.name, loaded, &result),
         mesh: Some(MeshRun {
             triangles: loaded.mesh.triangles(),
             generated_tangents: loaded.generated_tangents,
@@ -482,26 +482,4 @@ fn bake_mesh(
     };
     baked.normals = Some(result.normals);
     Ok(())
-}
-
-/// What a mesh job warns about: dropped triangles and primitives, overlapping islands, a map no
-/// triangle covers.
-fn mesh_warnings(name: &str, loaded: &LoadedMesh, m: &MeshBaked) -> Vec<String> {
-    let mut w = Vec::new();
-    if loaded.degenerate > 0 {
-        w.push(format!("{name}: skipped {} degenerate triangle(s) (no area in space or in UV space)", loaded.degenerate));
-    }
-    if loaded.skipped_primitives > 0 {
-        w.push(format!("{name}: skipped {} primitive(s) that are not triangles", loaded.skipped_primitives));
-    }
-    if m.covered == 0 {
-        w.push(format!("{name}: no triangle covers a texel of the map (UVs outside [0, 1] need --wrap repeat)"));
-    }
-    if m.overlap_texels > 0 {
-        w.push(format!(
-            "{name}: UV islands overlap: {} texel(s) are covered by more than one triangle ({} triangle(s) lose texels); each such texel takes the first triangle in the file",
-            m.overlap_texels, m.overlapping_triangles
-        ));
-    }
-    w
 }
