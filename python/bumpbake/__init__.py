@@ -23,6 +23,7 @@ from ._bumpbake import (
     UsageError,
     __version__,
     batch,
+    devices,
 )
 
 __all__ = [
@@ -38,4 +39,5 @@ __all__ = [
     "UsageError",
     "__version__",
     "batch",
+    "devices",
 ]

@@ -217,6 +217,10 @@ class Baker:
         same bytes); returns the run's report. `layer` takes the CLI's `FILE,KEY=V` text,
         `layers` dicts of layer keys."""
 
+def devices() -> list[dict[str, Any]]:
+    """The Vulkan devices, as `bumpbake devices` lists them: index (what `Baker(device=)`
+    takes), name, type, api_version, compute, timestamps, memory_path and the limits."""
+
 def batch(
     scene: PathLike | Mapping[str, Any],
     force: bool = False,

@@ -7,6 +7,7 @@
 mod arrays;
 mod baker;
 mod batch;
+mod devices;
 mod errors;
 mod json;
 mod keywords;
@@ -14,12 +15,13 @@ mod options;
 
 use pyo3::prelude::*;
 
-/// The module: the `Baker` class, `batch`, the exceptions and the setting names.
+/// The module: the `Baker` class, `batch`, `devices`, the exceptions and the setting names.
 #[pymodule]
 fn _bumpbake(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     m.add_class::<baker::PyBaker>()?;
     m.add_function(wrap_pyfunction!(batch::batch, m)?)?;
+    m.add_function(wrap_pyfunction!(devices::devices, m)?)?;
     m.add_function(wrap_pyfunction!(keywords::_spec, m)?)?;
     m.add("BumpbakeError", py.get_type::<errors::BumpbakeError>())?;
     m.add("UsageError", py.get_type::<errors::UsageError>())?;

@@ -284,3 +284,14 @@ except KeyboardInterrupt:
     assert words and words[0] == "interrupted", (p.stdout, p.stderr)
     # Seen within a slice or two of the signal, not at the bake's end (256 slices of 1024²).
     assert float(words[1]) < 5.0, p.stdout
+
+
+def test_devices_lists_what_the_cli_lists_and_baker_opens_each(cli):
+    listed = bumpbake.devices()
+    lines = [l for l in run_cli("devices").stdout.splitlines() if l[:1].isdigit()]
+    assert [d["index"] for d in listed] == list(range(len(lines))) and listed
+    for d, line in zip(listed, lines):
+        assert line.startswith(f"{d['index']}: {d['name']} ({d['type']}, Vulkan {d['api_version']})"), (d, line)
+        assert d["name"] in bumpbake.Baker(device=d["index"]).device
+    with pytest.raises(bumpbake.UsageError, match=f"no Vulkan device {len(listed)}"):
+        bumpbake.Baker(device=len(listed))
