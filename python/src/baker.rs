@@ -4,6 +4,7 @@
 
 use crate::arrays;
 use crate::errors::{to_py, usage};
+use crate::hearing::hear;
 use crate::keywords;
 use bumpbake::bake::{MipContent, Progress, Step};
 use bumpbake::job::{self, Chain, MapName, Origin};
@@ -197,7 +198,7 @@ impl PyBaker {
         let layers = keywords::layers(layers)?;
         let report = self.on_device(py, progress, |baker| {
             let mut spec = job::spec_from_table(&table, &Origin::Keywords)?;
-            spec.layer.extend(job::layer_specs(&layers)?);
+            spec.layer.extend(layers);
             let job = job::resolve(&spec, input.clone(), input.display().to_string(), &Origin::Keywords)?;
             let plan = job::JobPlan::new(&job)?;
             let t = std::time::Instant::now();
@@ -234,17 +235,11 @@ impl PyBaker {
         let failure: Arc<Mutex<Option<PyErr>>> = Arc::default();
         let caught = failure.clone();
         let hook: Progress = Box::new(move |step: Step| {
-            Python::with_gil(|py| {
-                let heard = py.check_signals().and_then(|()| match &progress {
-                    None => Ok(()),
-                    Some(callback) => callback.call1(py, (step.pass, step.done, step.total)).map(drop),
-                });
-                match heard {
-                    Ok(()) => true,
-                    Err(e) => {
-                        *caught.lock().unwrap_or_else(|p| p.into_inner()) = Some(e);
-                        false
-                    }
+            Python::with_gil(|py| match hear(py, progress.as_ref(), |py| (step.pass, step.done, step.total).into_pyobject(py)) {
+                Ok(()) => true,
+                Err(e) => {
+                    *caught.lock().unwrap_or_else(|p| p.into_inner()) = Some(e);
+                    false
                 }
             })
         });

@@ -2,6 +2,7 @@
 //! the report returned as the JSON `--json` writes, with the GIL released while it runs.
 
 use crate::errors::{to_py, usage};
+use crate::hearing::hear;
 use crate::json::json_to_py;
 use crate::keywords;
 use bumpbake::batch::{BatchOptions, JobReport, Scene, Shard};
@@ -60,12 +61,9 @@ pub fn batch<'py>(
                 return;
             }
             Python::with_gil(|py| {
-                let heard = py.check_signals().and_then(|()| match &progress {
-                    None => Ok(()),
-                    Some(callback) => serde_json::to_value(r)
-                        .map_err(|e| usage(format!("progress: {e}")))
-                        .and_then(|j| json_to_py(py, &j))
-                        .and_then(|job| callback.call1(py, (job, done, total)).map(drop)),
+                let heard = hear(py, progress.as_ref(), |py| {
+                    let job = serde_json::to_value(r).map_err(|e| usage(format!("progress: {e}")))?;
+                    (json_to_py(py, &job)?, done, total).into_pyobject(py)
                 });
                 if let Err(e) = heard {
                     stop.store(true, Ordering::Relaxed);

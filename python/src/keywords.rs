@@ -64,36 +64,18 @@ pub fn table(kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<BTreeMap<String, Va
     Ok(out)
 }
 
-/// A value as a layer key's text, as a scene's `[[job.layer]]` gives it.
-fn text(v: &Value) -> Option<String> {
-    match v {
-        Value::String(s) => Some(s.clone()),
-        Value::Integer(i) => Some(i.to_string()),
-        Value::Float(f) => Some(bumpbake::vocab::shortest(*f)),
-        Value::Boolean(b) => Some(b.to_string()),
-        Value::Array(items) => items.iter().map(text).collect::<Option<Vec<_>>>().map(|t| t.join(",")),
-        _ => None,
-    }
-}
-
-/// `layers=[{...}, ...]`: each dict's keys and values as the text pairs of a layer table.
-pub fn layers(layers: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<Vec<(String, String)>>> {
+/// `layers=[{...}, ...]`: each dict of layer keys read as a scene's `[[job.layer]]` table is.
+pub fn layers(layers: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<bumpbake::job::LayerSpec>> {
     let Some(layers) = layers.filter(|l| !l.is_none()) else { return Ok(Vec::new()) };
     let mut out = Vec::new();
     for (i, layer) in layers.try_iter()?.enumerate() {
         let layer = layer?;
-        let d = layer.downcast::<PyDict>().map_err(|_| usage(format!("layers[{i}]: expected a dict of layer keys")))?;
-        let mut pairs = Vec::new();
-        for (k, v) in d.iter() {
-            let key: String = k.extract().map_err(|_| usage(format!("layers[{i}]: keys are strings")))?;
-            if v.is_none() {
-                continue;
-            }
-            let t = text(&value(&key, &v)?)
-                .ok_or_else(|| usage(format!("layers[{i}]: {key}: expected a string, a number or a list of them")))?;
-            pairs.push((key, t));
+        let not_dict = || usage(format!("layers[{i}]: expected a dict of layer keys"));
+        if !layer.is_instance_of::<PyDict>() {
+            return Err(not_dict());
         }
-        out.push(pairs);
+        let Value::Table(table) = value(&format!("layers[{i}]"), &layer)? else { return Err(not_dict()) };
+        out.push(bumpbake::job::layer_from_table(&table, None).map_err(|m| usage(format!("layers[{i}]: {m}")))?);
     }
     Ok(out)
 }

@@ -9,6 +9,7 @@ mod baker;
 mod batch;
 mod devices;
 mod errors;
+mod hearing;
 mod json;
 mod keywords;
 mod options;

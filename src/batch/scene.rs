@@ -133,26 +133,11 @@ pub struct Scene {
 /// directory `dir`. Each key's value is read as its text, as the job's keys are.
 fn layer_specs(value: &Value, dir: &Path) -> std::result::Result<Vec<LayerSpec>, String> {
     let Value::Array(tables) = value else { return Err("expected [[job.layer]] tables".into()) };
-    let mut specs = Vec::new();
-    for (i, table) in tables.iter().enumerate() {
-        let Value::Table(table) = table else { return Err("expected [[job.layer]] tables".into()) };
-        let mut pairs = Vec::new();
-        for (key, v) in table {
-            let text = match v {
-                Value::Boolean(b) => b.to_string(),
-                v => crate::job::table::text(v)
-                    .ok_or_else(|| format!("layer {}: {key}: expected a string, a number or a list of them", i + 1))?,
-            };
-            let text = match key.as_str() {
-                "input" | "mask" => dir.join(text).display().to_string(),
-                _ => text,
-            };
-            pairs.push((key.clone(), text));
-        }
-        let spec = LayerSpec::from_pairs(pairs.iter().map(|(k, v)| (k.as_str(), v.as_str())));
-        specs.push(spec.map_err(|m| format!("layer {}: {m}", i + 1))?);
-    }
-    Ok(specs)
+    let spec = |(i, table): (usize, &Value)| {
+        let Value::Table(table) = table else { return Err("expected [[job.layer]] tables".to_string()) };
+        crate::job::layer_from_table(table, Some(dir)).map_err(|m| format!("layer {}: {m}", i + 1))
+    };
+    tables.iter().enumerate().map(spec).collect()
 }
 
 fn line_of(text: &str, offset: usize) -> usize {

@@ -82,16 +82,6 @@ fn flag(value: &str) -> Result<bool, String> {
     }
 }
 
-/// Layer specs from a program's layers, each its table's `key`, `value` pairs (the Python
-/// module's `layers=[{...}]`); an error names the layer by its index, `layers[i]: …`.
-pub fn layer_specs(layers: &[Vec<(String, String)>]) -> crate::error::Result<Vec<LayerSpec>> {
-    let spec = |(i, pairs): (usize, &Vec<(String, String)>)| {
-        LayerSpec::from_pairs(pairs.iter().map(|(k, v)| (k.as_str(), v.as_str())))
-            .map_err(|m| crate::error::Error::Usage(format!("layers[{i}]: {m}")))
-    };
-    layers.iter().enumerate().map(spec).collect()
-}
-
 impl LayerSpec {
     /// The spec from `key`, `value` pairs (the input as `input`). Errors name the key.
     pub fn from_pairs<'a>(pairs: impl IntoIterator<Item = (&'a str, &'a str)>) -> Result<LayerSpec, String> {

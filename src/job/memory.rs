@@ -5,7 +5,7 @@
 //! for arrays and are refused by name.
 
 use super::height::{height_input, resolve_height, solve_height, HeightJob, HeightRun};
-use super::layer_spec::layer_specs;
+use super::layer_spec::LayerSpec;
 use super::origin::Origin;
 use super::plan::JobPlan;
 use super::resolve::{resolve, Job};
@@ -112,12 +112,12 @@ pub const MEMORY_KEYS: &[&str] = &[
 /// The name an in-memory job gives its input in messages.
 pub const ARRAY_NAME: &str = "<array>";
 
-/// A job for an array: `settings` (scene keys, [`MEMORY_KEYS`]), `layers` (each a layer
-/// table's pairs, `input` its file), the maps wanted and the chain. Errors are usage errors
+/// A job for an array: `settings` (scene keys, [`MEMORY_KEYS`]), `layers`
+/// ([`super::table::layer_from_table`] reads a program's), the maps wanted and the chain. Errors are usage errors
 /// naming the key as `origin` names it.
 pub fn memory_job(
     settings: &BTreeMap<String, Value>,
-    layers: &[Vec<(String, String)>],
+    layers: &[LayerSpec],
     wanted: &[MapName],
     chain: Chain,
     origin: &Origin,
@@ -136,7 +136,7 @@ pub fn memory_job(
         return Err(Error::Usage("outputs: ask for at least one map (normals, derivatives, ao, curvature or roughness)".into()));
     }
     let mut spec = spec_from_table(settings, origin)?;
-    spec.layer.extend(layer_specs(layers)?);
+    spec.layer.extend_from_slice(layers);
     // Each map wanted is the file output that computes it; the files are never created. A
     // chain's normals are an internal texture of floats (`Rgb32f`), its roughness the EXR's
     // chain of floats; level 0 of the roughness alone is the PNG's.

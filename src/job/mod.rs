@@ -34,7 +34,7 @@ pub use height::{
     height_input, read_height_input, resolve_height, run_height, solve_height, HeightFormat, HeightInput, HeightJob, HeightRun, HeightSpec,
 };
 pub use key::{canonical, height_canonical, height_key, job_key};
-pub use layer_spec::{layer_specs, parse_layer, LayerSpec};
+pub use layer_spec::{parse_layer, LayerSpec};
 pub use layers::{load_layers, JobLayer};
 pub use memory::{bake_memory, chain_levels, memory_height_job, memory_job, solve_memory, Chain, Level, MapName};
 pub use origin::Origin;
@@ -45,4 +45,4 @@ pub use run::{bake_job, open, open_field, run_job, BakedJob, JobRun, Maps, MeshR
 #[cfg(feature = "cli")]
 pub use spec::spec_command;
 pub use spec::{JobSpec, LightSpec, ProjectionArg, SpaceArg, SurfaceArg, SurfaceMapSpec, ViewArg};
-pub use table::{height_spec_from_table, is_setting, key_of, spec_from_table};
+pub use table::{height_spec_from_table, is_setting, key_of, layer_from_table, spec_from_table};

@@ -13,7 +13,7 @@ use super::spec::{parse_bits, JobSpec};
 use crate::error::Result;
 use std::collections::BTreeMap;
 use std::fmt::Display;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::str::FromStr;
 use toml::Value;
 
@@ -201,6 +201,25 @@ pub(crate) fn text(value: &Value) -> Option<String> {
         }
         _ => None,
     }
+}
+
+/// A layer's spec from its table of keys (a scene's `[[job.layer]]`, a program's dict): each
+/// value read as its text (a boolean as `true`/`false`), the `input` and `mask` files relative
+/// to `dir` where given. Errors name the key.
+pub fn layer_from_table(table: &toml::Table, dir: Option<&Path>) -> std::result::Result<super::layer_spec::LayerSpec, String> {
+    let mut pairs = Vec::new();
+    for (key, v) in table {
+        let text = match v {
+            toml::Value::Boolean(b) => b.to_string(),
+            v => text(v).ok_or_else(|| format!("{key}: expected a string, a number or a list of them"))?,
+        };
+        let text = match (key.as_str(), dir) {
+            ("input" | "mask", Some(dir)) => dir.join(text).display().to_string(),
+            _ => text,
+        };
+        pairs.push((key.clone(), text));
+    }
+    super::layer_spec::LayerSpec::from_pairs(pairs.iter().map(|(k, v)| (k.as_str(), v.as_str())))
 }
 
 /// Sets the switch `key` (one of [`KEYS`]' three).
