@@ -87,6 +87,9 @@ lint: deps
 	$(CARGO) clippy --locked --lib --no-default-features -- -D warnings
 	$(CARGO) clippy --locked -p bumpbake-python -- -D warnings
 	RUSTDOCFLAGS="-D warnings" $(CARGO) doc --locked --no-deps --lib
+	@# The public API stays small: rustdoc's all-items page lists at most 100 items.
+	@n=$$(grep -o 'href="[^"#]*\.html"' target/doc/bumpbake/all.html | grep -v -e static.files -e index.html | sort -u | wc -l); \
+	  echo "lint: the library's public API has $$n items (at most 100)"; [ $$n -le 100 ]
 	@# The library without the binary's feature links none of the command line's crates.
 	@! $(CARGO) tree --locked -e normal --no-default-features | grep -E ' (clap|indicatif|plotters|signal-hook) v' \
 	  || { echo "lint: the library pulls in a command-line crate without the cli feature"; exit 1; }

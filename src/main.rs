@@ -1,7 +1,6 @@
-//! The `bumpbake` binary: a thin shell over the library (see `src/cli`).
-
-mod cli;
+//! The `bumpbake` binary: a thin shell over the library's command line (`src/cli`, behind the
+//! default `cli` feature).
 
 fn main() -> std::process::ExitCode {
-    cli::main()
+    bumpbake::cli::main()
 }

@@ -2,7 +2,8 @@
 
 mod common;
 
-use bumpbake::io::{png_code, PngBits};
+use bumpbake::io::encode::png_code;
+use bumpbake::io::PngBits;
 use bumpbake::math::reference;
 use bumpbake::{BakeSettings, Green, HeightField, Kernel, SampleDepth, Scale, Wrap};
 use common::{angle_deg, cli, read_png_codes, write_gray16, Rng};

@@ -293,7 +293,7 @@ fn the_png_range_rule_bakes_back_to_the_exr() {
     assert_eq!(code, 0, "{err}");
     let report: serde_json::Value = serde_json::from_slice(&std::fs::read(d.join("h.json")).unwrap()).unwrap();
     let s = report["png_strength"].as_f64().unwrap();
-    assert!(out.contains(&format!("--strength {}", bumpbake::vocab::shortest(s as f32 as f64))), "{out}");
+    assert!(out.contains(&format!("--strength {}", bumpbake::vocab::number::shortest(s as f32 as f64))), "{out}");
     let range = report["range"].as_f64().unwrap();
     assert!((s - 6.0 * range).abs() < 1e-6 * s);
     assert_eq!(run(&mut cmd(&["bake", "h.exr", "--strength", "6", "-o", "from_exr.exr", "--depth", "f32"])).0, 0);

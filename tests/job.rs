@@ -3,10 +3,13 @@
 
 mod common;
 
-use bumpbake::batch::{Scene, Task};
-use bumpbake::job::{
-    canonical, height_command, height_spec_from_table, job_key, key_of, resolve, spec_command, spec_from_table, HeightSpec, JobSpec, Origin,
-};
+use bumpbake::batch::scene::Task;
+use bumpbake::batch::Scene;
+use bumpbake::job::height::height_command;
+use bumpbake::job::key::{canonical, job_key};
+use bumpbake::job::spec::spec_command;
+use bumpbake::job::table::key_of;
+use bumpbake::job::{height_spec_from_table, resolve, spec_from_table, HeightSpec, JobSpec, Origin};
 use clap::FromArgMatches;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -142,7 +145,7 @@ fn the_cache_key_is_canonical_versioned_and_changes_with_every_setting() {
         JobSpec { format: Some(bumpbake::io::TextureFormat::Rgba8), ..texture.clone() },
         JobSpec { mips: Some(3), ..texture.clone() },
         JobSpec { zstd: Some(5), ..texture.clone() },
-        JobSpec { mip_normals: Some(bumpbake::io::MipNormals::Slope), ..texture.clone() },
+        JobSpec { mip_normals: Some(bumpbake::MipNormals::Slope), ..texture.clone() },
         JobSpec { base_roughness: Some(0.5), ..texture.clone() },
         JobSpec { roughness_in: Some("rough.png".into()), ..texture.clone() },
     ];

@@ -341,7 +341,10 @@ fn a_job_without_layers_runs_one_pass_and_writes_todays_bytes() {
     let Some(baker) = common::baker() else { return };
     let bake_plan = baker.plan(&plan.request(&job, (256, 256), &[], plan.packing, false).unwrap()).unwrap();
     assert!(bake_plan.layers.is_empty());
-    assert!(bake_plan.buffers.iter().all(|b| !matches!(b.role, bumpbake::bake::BufferRole::Slopes | bumpbake::bake::BufferRole::Mask(_))));
+    assert!(bake_plan
+        .buffers
+        .iter()
+        .all(|b| !matches!(b.role, bumpbake::bake::plan::BufferRole::Slopes | bumpbake::bake::plan::BufferRole::Mask(_))));
     // The bytes the release before layers wrote for the bundled example on lavapipe (BLAKE3,
     // pinned from that build; other devices round differently and are not pinned).
     if !baker.device().name.contains("llvmpipe") {

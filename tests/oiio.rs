@@ -3,7 +3,8 @@
 
 mod common;
 
-use bumpbake::io::{png_code, PngBits};
+use bumpbake::io::encode::png_code;
+use bumpbake::io::PngBits;
 use bumpbake::math::reference;
 use bumpbake::{BakeSettings, HeightField, Kernel, SampleDepth, Scale, Wrap};
 use common::{angle_deg, cli, write_gray16, Rng};

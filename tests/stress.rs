@@ -4,7 +4,8 @@
 
 mod common;
 
-use bumpbake::io::{decode_normals, encode_normals, EncodeOptions, ExrDepth, OutputFormat, PngBits};
+use bumpbake::io::encode::{decode_normals, encode_normals};
+use bumpbake::io::{EncodeOptions, ExrDepth, OutputFormat, PngBits};
 use bumpbake::math::reference;
 use bumpbake::report::stress::{fields, STRENGTHS};
 use bumpbake::{BakeSettings, Error, Green, HeightField, Kernel, Outputs, SampleDepth, Scale, Wrap};

@@ -45,7 +45,7 @@ fn bake(args: &[&str]) -> bool {
 
 /// The f32 normals of an EXR output.
 fn exr_normals(path: &Path) -> bumpbake::NormalMap {
-    bumpbake::io::decode_normals(&std::fs::read(path).unwrap()).unwrap()
+    bumpbake::io::encode::decode_normals(&std::fs::read(path).unwrap()).unwrap()
 }
 
 /// A DDS file's levels, split by the sizes its own header gives (ddsfile reads the header).
@@ -518,7 +518,8 @@ fn a_scene_writes_the_same_texture_bytes_as_bake_and_a_mesh_bakes_to_dds() {
 
 #[test]
 fn a_16384_map_chains_in_bands_whose_buffers_and_gathered_levels_stay_small() {
-    use bumpbake::bake::{BakePlan, MipContent, MipEncode, MipPlan, Packing};
+    use bumpbake::bake::mips::plan::MipEncode;
+    use bumpbake::bake::{BakePlan, MipContent, MipPlan, Packing};
     use bumpbake::DeviceLimits;
     // lavapipe's limits; the plan is made before any GPU object exists.
     let limits = DeviceLimits { max_storage_buffer_range: 128 << 20, max_workgroup_count: [65535, 65535], memory_budget: 2 << 30 };

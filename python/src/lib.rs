@@ -1,6 +1,6 @@
 //! `bumpbake._bumpbake`: the Python module, a thin PyO3 layer over the library's public API.
 //! Arrays come in and go out as numpy arrays; settings are keyword arguments named as the
-//! scene keys and read by the scene's own parser (`bumpbake::job::table`), so a keyword, its
+//! scene keys and read by the scene's own parser (`bumpbake::job::spec_from_table`), so a keyword, its
 //! scene key and its flag cannot mean different things. The device work and the codecs run
 //! with the GIL released.
 
@@ -28,10 +28,10 @@ fn _bumpbake(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("UsageError", py.get_type::<errors::UsageError>())?;
     m.add("BakeError", py.get_type::<errors::BakeError>())?;
     m.add("NoDeviceError", py.get_type::<errors::NoDeviceError>())?;
-    m.add("BAKE_KEYWORDS", bumpbake::job::memory::MEMORY_KEYS.to_vec())?;
-    m.add("HEIGHT_KEYWORDS", bumpbake::job::memory::MEMORY_HEIGHT_KEYS.to_vec())?;
-    m.add("FILE_KEYWORDS", bumpbake::job::table::bake_keys())?;
-    m.add("HEIGHT_FILE_KEYWORDS", bumpbake::job::table::height_keys())?;
+    m.add("BAKE_KEYWORDS", bumpbake::job::MEMORY_KEYS.to_vec())?;
+    m.add("HEIGHT_KEYWORDS", bumpbake::job::MEMORY_HEIGHT_KEYS.to_vec())?;
+    m.add("FILE_KEYWORDS", bumpbake::job::bake_keys())?;
+    m.add("HEIGHT_FILE_KEYWORDS", bumpbake::job::height_keys())?;
     m.add("MAPS", bumpbake::job::MapName::NAMED.iter().map(|(n, _)| *n).collect::<Vec<_>>())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

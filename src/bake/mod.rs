@@ -1,43 +1,50 @@
-//! Planning and running bakes, a folder per kind of pass: [`plan`] decides, from the request
-//! alone, which pipeline variant, buffers and tiles a bake needs; [`Baker`] owns one Vulkan
-//! device (`device.rs`) and runs plans on it: the band loop of core bakes ([`bands`]), the
-//! layers added to its slopes ([`layers`]), the mip chain with its encodes and roughness
-//! ([`mips`]), the mesh passes ([`mesh`]) and the previews ([`preview`]). The shaders'
+//! Planning and running bakes, a folder per kind of pass: `plan.rs` decides, from the [`Request`]
+//! alone, which pipeline variant, buffers and tiles a bake needs ([`BakePlan`]); [`Baker`] owns
+//! one Vulkan device (`device.rs`) and runs plans on it: the band loop of core bakes (`bands/`),
+//! the layers added to its slopes (`layers/`), the mip chain with its encodes and roughness
+//! (`mips/`), the mesh passes (`mesh/`) and the previews (`preview.rs`). The shaders'
 //! pipelines are `pipelines.rs` (the core bake's variants) and `passes.rs` (every other pass).
 
-pub mod baked;
-pub mod baker;
-pub mod bands;
+internal! {
+    mod baked;
+    mod baker;
+    mod bands;
+    mod integrate;
+    mod layers;
+    mod mesh;
+    mod mips;
+    mod options;
+    mod packing;
+    mod passes;
+    mod pipelines;
+    mod plan;
+    mod preview;
+    #[cfg(feature = "bench")]
+    mod probe;
+    mod progress;
+    mod push;
+    mod request;
+    mod surface_maps;
+}
 mod device;
-pub mod integrate;
-pub mod layers;
-pub mod mesh;
-pub mod mips;
-pub mod options;
-pub mod packing;
-pub mod passes;
-pub mod pipelines;
-pub mod plan;
-pub mod preview;
-#[cfg(feature = "bench")]
-pub mod probe;
-pub mod progress;
-pub mod push;
-pub mod request;
 mod surface_bands;
-pub mod surface_maps;
 
+// The bake a program asks for: the baker, the request and its parts, the plan, the results.
 pub use baked::{BakeStats, Baked};
 pub use baker::Baker;
-pub use bands::band::{file_sinks, packing_for, Band, BandDerivatives, BandNormals, BandSink};
-pub use integrate::{HeightRequest, Heights, SolvePlan};
-pub use layers::pass::{LayerField, LayerInput, LayerPass};
-pub use mesh::{MeshBaked, MeshJob, MeshTimes};
-pub use mips::plan::{MipBands, MipContent, MipEncode, MipPlan};
-pub use mips::run::MipPiece;
+pub use integrate::{HeightRequest, Heights};
+pub use layers::pass::{LayerField, LayerInput};
+pub use mesh::{MeshBaked, MeshJob};
+pub use mips::plan::{MipContent, MipEncode, MipPlan};
 pub use options::BakerOptions;
-pub use pipelines::{pipeline_label, slopes_label, Shape};
-pub use plan::{BakePlan, BufferPlan, BufferRole, Packing, Rect, Tile, Variant, MAX_STREAMED_TEXELS, MAX_TEXELS};
-pub use preview::Preview;
+pub use plan::{BakePlan, Packing};
 pub use progress::{Progress, Step};
 pub use request::Request;
+
+// The parts the job layer and the passes share.
+pub(crate) use bands::band::{file_sinks, packing_for, Band, BandSink};
+pub(crate) use mesh::MeshTimes;
+pub(crate) use mips::run::MipPiece;
+pub(crate) use pipelines::{pipeline_label, slopes_label, Shape};
+pub(crate) use plan::BufferPlan;
+pub(crate) use preview::Preview;

@@ -16,7 +16,7 @@ pub use crate::bake::packing::Packing;
 use crate::bake::pipelines::{PipelineKey, Shape};
 pub use crate::bake::pipelines::{Variant, WORKGROUP};
 
-pub use crate::vocab::{MAX_STREAMED_TEXELS, MAX_TEXELS};
+pub(crate) use crate::vocab::MAX_STREAMED_TEXELS;
 
 /// The largest single buffer a plan asks for; the device's own limits (storage-buffer range,
 /// memory heap, workgroup counts) may make it smaller. A band is never larger, which bounds what
@@ -151,7 +151,7 @@ pub struct BakePlan {
 impl BakePlan {
     /// Plans a bake of a `width` × `height` map whose normals buffer holds `packing`. `tile`
     /// forces square tiles of that side (for tests and debugging); otherwise tiles are as large
-    /// as `limits` and [`MAX_BUFFER_BYTES`] allow, full rows first (tiles are sized for floats:
+    /// as `limits` and `MAX_BUFFER_BYTES` allow, full rows first (tiles are sized for floats:
     /// packing never needs more bytes).
     #[allow(clippy::too_many_arguments)]
     pub fn new(

@@ -1,17 +1,22 @@
 //! Scenes and batches: bake exactly what a scene needs, skip what is up to date, report it.
 //!
-//! [`scene`] reads the TOML scene into jobs, [`cache`] decides what is up to date, [`mod@run`]
-//! runs the rest on one device with decoding overlapping the GPU work, [`report`] says what
-//! became of each job, [`shards`] splits a scene for a farm.
+//! `scene.rs` reads the TOML scene into jobs ([`Scene`]), `cache.rs` decides what is up to date,
+//! [`run()`] runs the rest on one device with decoding overlapping the GPU work, `report.rs` says
+//! what became of each job ([`BatchReport`]), `shards.rs` splits a scene for a farm ([`Shard`]).
 
-pub mod cache;
-pub mod report;
-pub mod run;
-pub mod scene;
-pub mod shards;
+internal! {
+    mod cache;
+    mod report;
+    mod run;
+    mod scene;
+    mod shards;
+}
 mod templates;
 
-pub use report::{merge_reports, BatchReport, JobReport, MergedReport, Status};
+pub use report::{BatchReport, JobReport, Status};
 pub use run::{run, BatchOptions};
-pub use scene::{Scene, SceneJob, Task};
-pub use shards::{plan_shards, Shard, ShardPlan};
+pub use scene::Scene;
+pub use shards::Shard;
+
+pub(crate) use report::merge_reports;
+pub(crate) use shards::plan_shards;

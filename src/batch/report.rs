@@ -43,7 +43,7 @@ pub struct JobReport {
     /// Encode and write time, ms.
     pub encode_ms: f64,
     /// Whether the job was baked streamed from file to file (maps beyond
-    /// [`crate::job::READ_AHEAD_TEXELS`]); its encode time is then inside `bake_ms`.
+    /// the job layer's `READ_AHEAD_TEXELS`); its encode time is then inside `bake_ms`.
     #[serde(default)]
     pub streamed: bool,
     /// What went right but deserves a look (a mesh job's overlapping islands, say).

@@ -63,7 +63,7 @@ pub fn plan_shards(scene: &Scene, count: usize) -> ShardPlan {
 }
 
 /// A fixed subset of a scene's jobs: shard `index` of the scene split into `count` shards
-/// balanced by work (see [`super::shards`]).
+/// balanced by work (see `batch/shards.rs`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Shard {
     /// This shard, 0 ≤ index < count.

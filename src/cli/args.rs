@@ -1,6 +1,6 @@
 //! Flags shared by several commands: the device, and how bakes may tile.
 
-use bumpbake::BakerOptions;
+use crate::BakerOptions;
 use clap::Args;
 
 /// Device options shared by every command that opens one.
@@ -45,8 +45,8 @@ pub struct TilingArgs {
     /// buffers fed by `staging` copies [default: by the device's memory, as `bumpbake devices`
     /// says] (the result is identical).
     #[arg(long, value_name = "PATH", env = "BUMPBAKE_MEMORY", hide_short_help = true,
-          value_parser = clap::builder::PossibleValuesParser::new(["staging", "mapped"]).map(|s| s.parse::<bumpbake::MemoryPath>().unwrap_or(bumpbake::MemoryPath::Mapped)))]
-    pub memory: Option<bumpbake::MemoryPath>,
+          value_parser = clap::builder::PossibleValuesParser::new(["staging", "mapped"]).map(|s| s.parse::<crate::MemoryPath>().unwrap_or(crate::MemoryPath::Mapped)))]
+    pub memory: Option<crate::MemoryPath>,
 }
 
 use clap::builder::TypedValueParser as _;

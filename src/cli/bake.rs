@@ -2,8 +2,8 @@
 
 use super::args::{DeviceArgs, TilingArgs};
 use super::check_validation;
-use bumpbake::job::{open, resolve, run_job, JobPlan, JobRun, JobSpec, Origin};
-use bumpbake::{Baker, Error};
+use crate::job::{open, resolve, run_job, JobPlan, JobRun, JobSpec, Origin};
+use crate::{Baker, Error};
 use clap::Args;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -102,11 +102,7 @@ fn print_timings(baker: &Baker, plan: &JobPlan, run: &JobRun, [open, device, tot
             ms(gpu),
             ms(s.dispatch_wall),
             mpx / gpu.as_secs_f64().max(1e-9),
-            if plan.passes.iter().any(|p| matches!(p, bumpbake::job::Pass::Mips(_))) {
-                " (the bands' mips and encodes included)"
-            } else {
-                ""
-            }
+            if plan.passes.iter().any(|p| matches!(p, crate::job::Pass::Mips(_))) { " (the bands' mips and encodes included)" } else { "" }
         ),
         None => eprintln!("dispatch: {:9.3} ms waited (device has no timestamps)", ms(s.dispatch_wall)),
     }
@@ -128,7 +124,7 @@ fn print_timings(baker: &Baker, plan: &JobPlan, run: &JobRun, [open, device, tot
     if plan.whole {
         eprintln!("preview:  {:9.3} ms", ms(run.preview));
     }
-    if plan.passes.iter().any(|p| matches!(p, bumpbake::job::Pass::Ao(..) | bumpbake::job::Pass::Curvature)) {
+    if plan.passes.iter().any(|p| matches!(p, crate::job::Pass::Ao(..) | crate::job::Pass::Curvature)) {
         let gpu = run.surface_maps_gpu.map(|g| format!(", {:.3} ms GPU (timestamps)", ms(g))).unwrap_or_default();
         eprintln!("ao/curv:  {:9.3} ms (upload, dispatch, readback{gpu})", ms(run.surface_maps));
     }

@@ -2,7 +2,7 @@
 
 use super::args::{DeviceArgs, TilingArgs};
 use super::{fail_on_validation, write_file, write_json};
-use bumpbake::Error;
+use crate::Error;
 use clap::Args;
 use std::path::{Path, PathBuf};
 
@@ -24,7 +24,7 @@ pub struct BatchArgs {
 
     /// Bake only shard I of N (0 ≤ I < N) of the scene split into N shards balanced by texels.
     #[arg(long, value_name = "I/N", conflicts_with = "shard_from_env")]
-    shard: Option<bumpbake::batch::Shard>,
+    shard: Option<crate::batch::Shard>,
 
     /// Take the shard from a farm's array-task environment (Slurm, OpenCue, or
     /// BUMPBAKE_SHARD_INDEX/COUNT; see docs/cluster.md).
@@ -58,7 +58,7 @@ pub struct BatchArgs {
 
 /// Runs, plans or merges a scene's batch.
 pub fn run(args: BatchArgs) -> Result<(), Error> {
-    use bumpbake::batch::{self, BatchOptions, Scene, Status};
+    use crate::batch::{self, BatchOptions, Scene, Status};
     use std::io::IsTerminal;
     let scene = Scene::load(&args.scene)?;
     if let Some(n) = args.plan_shards {
@@ -171,11 +171,11 @@ pub fn run(args: BatchArgs) -> Result<(), Error> {
     Err(Error::JobsFailed { count: failed.len() })
 }
 
-fn plan_shards(scene: &bumpbake::batch::Scene, count: usize, json: Option<&Path>) -> Result<(), Error> {
+fn plan_shards(scene: &crate::batch::Scene, count: usize, json: Option<&Path>) -> Result<(), Error> {
     if count == 0 {
         return Err(Error::Usage("--plan-shards needs at least 1 shard".into()));
     }
-    let plan = bumpbake::batch::plan_shards(scene, count);
+    let plan = crate::batch::plan_shards(scene, count);
     if let Some(path) = json {
         let text = serde_json::to_string_pretty(&plan).map_err(|e| Error::Internal(e.to_string()))?;
         if path.as_os_str() == "-" {
@@ -192,8 +192,8 @@ fn plan_shards(scene: &bumpbake::batch::Scene, count: usize, json: Option<&Path>
     Ok(())
 }
 
-fn merge_reports(scene: &bumpbake::batch::Scene, dir: &Path, json: Option<&Path>, quiet: bool) -> Result<(), Error> {
-    use bumpbake::batch::Status;
+fn merge_reports(scene: &crate::batch::Scene, dir: &Path, json: Option<&Path>, quiet: bool) -> Result<(), Error> {
+    use crate::batch::Status;
     let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
         .map_err(|e| Error::Io { path: dir.to_path_buf(), source: e })?
         .filter_map(|e| e.ok().map(|e| e.path()))
@@ -204,7 +204,7 @@ fn merge_reports(scene: &bumpbake::batch::Scene, dir: &Path, json: Option<&Path>
         // The merged report may be written into the same directory: never read it back.
         files.retain(|f| f.canonicalize().ok() != out.canonicalize().ok());
     }
-    let merged = bumpbake::batch::merge_reports(scene, &files)?;
+    let merged = crate::batch::merge_reports(scene, &files)?;
     if let Some(path) = json {
         write_json(path, &merged)?;
     }

@@ -1,9 +1,9 @@
-//! `bumpbake bench`: the benchmark (see `bumpbake::report::bench`).
+//! `bumpbake bench`: the benchmark (see `crate::report::bench`).
 
 use super::args::DeviceArgs;
 use super::provenance::{to_json, Provenance};
 use super::{write_file, write_json};
-use bumpbake::Error;
+use crate::Error;
 use clap::Args;
 use std::path::{Path, PathBuf};
 
@@ -85,31 +85,31 @@ fn write_table(dir: &Path, name: &str, results: &impl serde::Serialize, table: &
 
 /// Runs the benchmark and writes its results.
 pub fn run(args: BenchArgs) -> Result<(), Error> {
-    use bumpbake::report::bench;
+    use crate::report::bench;
     // The library reports each stage; the command line says it on stderr.
     let mut say = |stage: &str| eprintln!("bench: {stage}");
     if args.repeats == 0 || args.sizes.iter().any(|&n| n < 16) {
         return Err(Error::Usage("--repeats must be at least 1 and every size at least 16".into()));
     }
     if args.layers {
-        let results = bumpbake::report::bench_layers::run(args.device.device, args.sizes[0], args.repeats)?;
-        return write_table(&args.out, "layers", &results, &bumpbake::report::bench_layers::table(&results));
+        let results = crate::report::bench_layers::run(args.device.device, args.sizes[0], args.repeats)?;
+        return write_table(&args.out, "layers", &results, &crate::report::bench_layers::table(&results));
     }
     if args.ao {
-        let results = bumpbake::report::bench_ao::run(args.device.device, args.sizes[0], args.repeats, &mut say)?;
-        return write_table(&args.out, "ao", &results, &bumpbake::report::bench_ao::table(&results));
+        let results = crate::report::bench_ao::run(args.device.device, args.sizes[0], args.repeats, &mut say)?;
+        return write_table(&args.out, "ao", &results, &crate::report::bench_ao::table(&results));
     }
     if args.height {
-        let results = bumpbake::report::bench_height::run(&args.out, args.device.device, &args.sizes, &mut say)?;
-        return write_table(&args.out, "height", &results, &bumpbake::report::bench_height::table(&results));
+        let results = crate::report::bench_height::run(&args.out, args.device.device, &args.sizes, &mut say)?;
+        return write_table(&args.out, "height", &results, &crate::report::bench_height::table(&results));
     }
     if args.decode {
-        let results = bumpbake::report::bench_decode::run(&args.out, &args.sizes, args.repeats, &mut say)?;
-        return write_table(&args.out, "decode", &results, &bumpbake::report::bench_decode::table(&results));
+        let results = crate::report::bench_decode::run(&args.out, &args.sizes, args.repeats, &mut say)?;
+        return write_table(&args.out, "decode", &results, &crate::report::bench_decode::table(&results));
     }
     if args.mesh {
-        let results = bumpbake::report::bench_mesh::run(args.device.device, args.sizes[0], args.repeats, &mut say)?;
-        return write_table(&args.out, "mesh", &results, &bumpbake::report::bench_mesh::table(&results));
+        let results = crate::report::bench_mesh::run(args.device.device, args.sizes[0], args.repeats, &mut say)?;
+        return write_table(&args.out, "mesh", &results, &crate::report::bench_mesh::table(&results));
     }
     let options = bench::BenchOptions {
         dir: args.out.clone(),

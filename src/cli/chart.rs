@@ -1,8 +1,8 @@
 //! The report's chart: error against run time, one panel per input depth, one point per
 //! kernel × precision, with each panel's Pareto front.
 
-use bumpbake::report::{Precision, SummaryRow};
-use bumpbake::Kernel;
+use crate::report::{Precision, SummaryRow};
+use crate::Kernel;
 use plotters::prelude::*;
 
 const COLOURS: [RGBColor; 7] = [

@@ -1,10 +1,10 @@
 //! `bumpbake devices`: the Vulkan devices and the limits a bake plans with.
 
-use bumpbake::Error;
+use crate::Error;
 
 /// Lists every device with its index, type, timestamps and limits.
 pub fn run() -> Result<(), Error> {
-    let list = bumpbake::list_devices()?;
+    let list = crate::list_devices()?;
     if list.is_empty() {
         return Err(Error::NoDevice("the loader found no device".into()));
     }

@@ -2,8 +2,8 @@
 
 use super::args::DeviceArgs;
 use super::check_validation;
-use bumpbake::job::{resolve_height, run_height, HeightFormat, HeightSpec};
-use bumpbake::{Baker, Error};
+use crate::job::{resolve_height, run_height, HeightFormat, HeightSpec};
+use crate::{Baker, Error};
 use clap::Args;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -30,7 +30,7 @@ pub struct HeightArgs {
 
 /// Resolves the flags, solves, writes, and says how to bake a PNG back.
 pub fn run(args: HeightArgs) -> Result<(), Error> {
-    let job = resolve_height(&args.spec, args.normals.clone(), &bumpbake::job::Origin::Flags)?;
+    let job = resolve_height(&args.spec, args.normals.clone(), &crate::job::Origin::Flags)?;
     let t = Instant::now();
     let mut baker = Baker::new(&args.device.options(None))?;
     let t_device = t.elapsed();
@@ -45,8 +45,8 @@ pub fn run(args: HeightArgs) -> Result<(), Error> {
             println!(
                 "{}: heights over their range {}; bake it back with --strength {}",
                 path.display(),
-                bumpbake::vocab::shortest(h.range as f32 as f64),
-                bumpbake::vocab::shortest((job.scale.x * h.range) as f32 as f64)
+                crate::vocab::shortest(h.range as f32 as f64),
+                crate::vocab::shortest((job.scale.x * h.range) as f32 as f64)
             );
         }
     }

@@ -16,8 +16,8 @@ mod preview;
 mod provenance;
 mod report;
 
-use bumpbake::io::AtomicFile;
-use bumpbake::{Baker, Error};
+use crate::io::AtomicFile;
+use crate::{Baker, Error};
 use clap::{Parser, Subcommand};
 use std::path::Path;
 use std::process::ExitCode;
@@ -27,7 +27,7 @@ use std::process::ExitCode;
 #[command(name = "bumpbake", version, about, long_about = None,
     after_help = "Exit codes: 0 success, 1 runtime or I/O error (or a failed batch job), 2 usage error, \
 3 no Vulkan loader or device, 130/143 interrupted by SIGINT/SIGTERM.")]
-pub struct Cli {
+struct Cli {
     #[command(subcommand)]
     command: Command,
 }
@@ -80,7 +80,7 @@ fn handle_signals() {
     let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM]) else { return };
     std::thread::spawn(move || {
         if let Some(signal) = signals.forever().next() {
-            bumpbake::io::remove_live_temporaries_then(|removed| {
+            crate::io::remove_live_temporaries_then(|removed| {
                 eprintln!("bumpbake: interrupted by signal {signal}; removed {removed} temporary file(s); finished outputs are intact");
                 // SAFETY: `_exit` ends the process at once and touches no Rust or C state, so
                 // it cannot race the threads still running.

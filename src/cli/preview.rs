@@ -2,10 +2,10 @@
 
 use super::args::DeviceArgs;
 use super::check_validation;
-use bumpbake::io::{self, same_file, AtomicFile, Content, Output};
-use bumpbake::job::{lighting, LightSpec, Origin, SpaceArg};
-use bumpbake::math::shading::{Space, View};
-use bumpbake::{Baker, Error};
+use crate::io::{self, same_file, AtomicFile, Content, Output};
+use crate::job::{lighting, LightSpec, Origin, SpaceArg};
+use crate::math::shading::{Space, View};
+use crate::{Baker, Error};
 use clap::Args;
 use std::path::PathBuf;
 

@@ -28,7 +28,7 @@ impl Provenance {
         Provenance {
             command: format!("bumpbake {}", args.join(" ")),
             commit: commit(),
-            machine: bumpbake::report::machine(),
+            machine: crate::report::machine(),
             device: device.to_string(),
             date: today(),
         }
@@ -55,8 +55,8 @@ impl Provenance {
 }
 
 /// `value` as a JSON value, or the error naming what could not be serialized.
-pub fn to_json(what: &str, value: &impl Serialize) -> Result<serde_json::Value, bumpbake::Error> {
-    serde_json::to_value(value).map_err(|e| bumpbake::Error::Internal(format!("cannot serialize {what}: {e}")))
+pub fn to_json(what: &str, value: &impl Serialize) -> Result<serde_json::Value, crate::Error> {
+    serde_json::to_value(value).map_err(|e| crate::Error::Internal(format!("cannot serialize {what}: {e}")))
 }
 
 /// A shell word as the user would type it.

@@ -4,7 +4,7 @@
 use super::args::DeviceArgs;
 use super::provenance::{to_json, Provenance};
 use super::{check_validation, write_file, write_json};
-use bumpbake::{Baker, Error};
+use crate::{Baker, Error};
 use clap::Args;
 use std::path::PathBuf;
 
@@ -39,7 +39,7 @@ pub struct ReportArgs {
 /// Runs the report or the stress suite and writes its files.
 pub fn run(args: ReportArgs) -> Result<(), Error> {
     use super::chart;
-    use bumpbake::report::{self, stress, ReportOptions};
+    use crate::report::{self, stress, ReportOptions};
     if args.size < 8 || args.timing_size < 8 || args.repeats == 0 {
         return Err(Error::Usage("--size and --timing-size must be at least 8, --repeats at least 1".into()));
     }

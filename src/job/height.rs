@@ -109,7 +109,7 @@ pub struct HeightSpec {
 }
 
 /// `bumpbake height`'s flags as a command of their own (what the scene keys are tested against).
-#[cfg(feature = "cli")]
+#[cfg(all(feature = "cli", feature = "internals"))]
 pub fn height_command() -> clap::Command {
     <HeightSpec as clap::Args>::augment_args(clap::Command::new("height").no_binary_name(true).disable_help_flag(true))
 }

@@ -40,7 +40,7 @@ enum Input {
 }
 
 /// Opens `job`'s input as `plan` needs it: whole for a mesh or a preview, else as rows. With
-/// `read_ahead`, a map within [`READ_AHEAD_TEXELS`] is decoded whole now. Its layers are read
+/// `read_ahead`, a map within `READ_AHEAD_TEXELS` texels is decoded whole now. Its layers are read
 /// whole first (their masks must have the input's size).
 pub fn open(job: &Job, plan: &JobPlan, read_ahead: bool) -> Result<Opened> {
     let rows = io::open_rows(&job.input, &job.decode, job.replace_nonfinite)?;
@@ -192,7 +192,7 @@ pub struct BakedJob<'j> {
     mips: Option<(MipPlan, Vec<MipPiece>)>,
 }
 
-/// A job's results held in memory ([`BakedJob::into_maps`]): each map its job computes.
+/// A job's results held in memory ([`bake_memory`](super::bake_memory)'s): each map its job computes.
 #[derive(Debug, Clone)]
 pub struct Maps {
     /// The normals.

@@ -344,8 +344,8 @@ pub(crate) fn parse_bits(s: &str) -> Result<PngBits, String> {
 }
 
 /// The clap command that parses a [`JobSpec`] from flags, with no binary name: the command
-/// line's door (scenes read their tables without it, `super::table`).
-#[cfg(feature = "cli")]
+/// line's door (scenes read their tables without it, `super::table`); the parity tests' side.
+#[cfg(all(feature = "cli", feature = "internals"))]
 pub fn spec_command() -> clap::Command {
     <JobSpec as clap::Args>::augment_args(clap::Command::new("job").no_binary_name(true).disable_help_flag(true))
 }

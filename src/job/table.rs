@@ -17,7 +17,8 @@ use std::path::{Path, PathBuf};
 use std::str::FromStr;
 use toml::Value;
 
-/// The scene key of a flag: its long name with `_` for `-`.
+/// The scene key of a flag: its long name with `_` for `-` (the parity tests name keys by it).
+#[cfg(feature = "internals")]
 pub fn key_of(long: &str) -> String {
     long.replace('-', "_")
 }

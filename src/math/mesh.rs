@@ -49,7 +49,7 @@
 use crate::vocab::Wrap;
 use glam::{DVec2, DVec3};
 
-pub use super::uv_raster::{barycentric, covers, dilate, rasterize, unwrapped_centre, wrap_index, Coverage, MAX_SPAN};
+pub use super::uv_raster::{barycentric, dilate, rasterize, unwrapped_centre, wrap_index, Coverage, MAX_SPAN};
 
 /// A triangle mesh, as triangle corners (three per triangle, in the file's order), in object
 /// space (node transforms applied).

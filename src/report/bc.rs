@@ -60,6 +60,7 @@ pub fn decode_bc5(bytes: &[u8], width: u32, height: u32, snorm: bool) -> Vec<[f6
 }
 
 /// Level `width` × `height` of BC4 blocks decoded to values in [0, 1].
+#[cfg_attr(not(feature = "internals"), allow(dead_code))] // the tests' reader
 pub fn decode_bc4(bytes: &[u8], width: u32, height: u32) -> Vec<f64> {
     let (w, h) = (width as usize, height as usize);
     let bw = w.div_ceil(4);
@@ -123,6 +124,7 @@ fn block_of(bx: usize, by: usize, w: usize, h: usize, f: impl Fn(usize) -> f64) 
 }
 
 /// BC4 unorm blocks of `values` (0…1) by the plain encoder.
+#[cfg_attr(not(feature = "internals"), allow(dead_code))] // the tests' reader
 pub fn plain_bc4(values: &[f32], width: u32, height: u32) -> Vec<u8> {
     let (w, h) = (width as usize, height as usize);
     let mut out = Vec::new();

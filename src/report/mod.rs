@@ -34,7 +34,7 @@ pub mod surface_maps;
 pub mod terrain;
 pub mod textures;
 
-pub use accuracy::{AccuracyReport, AngleStats, Precision, ReportOptions, SummaryRow};
+pub use accuracy::{AccuracyReport, Precision, ReportOptions, SummaryRow};
 
 /// The machine a measurement ran on, as its tables name it: the CPU model and its threads.
 pub fn machine() -> String {

@@ -3,18 +3,23 @@
 //! field types (heights, normals, derivatives). It imports nothing of the crate, so anything may
 //! import it; `math/` holds what these words compute.
 
-mod field;
-mod kernel;
-mod layer;
-mod mips;
-mod number;
-mod settings;
-mod wrap;
+internal! {
+    mod field;
+    mod kernel;
+    mod layer;
+    mod mips;
+    mod number;
+    mod settings;
+    mod wrap;
+}
 
-pub use field::{Derivatives, GrayMap, HeightField, NonFinite, NormalMap, SampleDepth, MAX_STREAMED_TEXELS, MAX_TEXELS};
+pub use field::{Derivatives, GrayMap, HeightField, NonFinite, NormalMap, SampleDepth};
 pub use kernel::Kernel;
-pub use layer::{Blend, LayerKind, LayerSettings, MIN_NZ};
+pub use layer::{Blend, LayerKind, LayerSettings};
 pub use mips::MipNormals;
-pub use number::shortest;
-pub use settings::{BakeSettings, Green, Outputs, Scale, ScaleKey, Surface, UvTransform};
+pub use settings::{BakeSettings, Green, Outputs, Scale, Surface, UvTransform};
 pub use wrap::Wrap;
+
+pub(crate) use field::{MAX_STREAMED_TEXELS, MAX_TEXELS};
+pub(crate) use layer::MIN_NZ;
+pub(crate) use number::shortest;

@@ -7,10 +7,9 @@ pub mod levels;
 pub mod plan;
 pub(super) mod run;
 
-pub use plan::{SolveBuffer, SolvePlan};
-pub use run::Solution;
+pub use plan::SolvePlan;
 
-use crate::vocab::{Kernel, Scale, Wrap};
+use crate::vocab::{Kernel, NormalMap, Scale, Wrap};
 use std::time::Duration;
 
 /// The relative residual of the normal equations a solve stops at by default. On 256²
@@ -30,7 +29,7 @@ pub struct HeightRequest<'a> {
     pub width: u32,
     /// Rows.
     pub height: u32,
-    /// (B_u, B_v) per texel, row-major, Y up ([`crate::math::layers::normal_slopes`]).
+    /// (B_u, B_v) per texel, row-major, Y up ([`HeightRequest::slopes_of`] a normal map).
     pub slopes: &'a [[f32; 2]],
     /// The kernel of the bake to invert.
     pub kernel: Kernel,
@@ -62,6 +61,12 @@ impl<'a> HeightRequest<'a> {
             tolerance: DEFAULT_TOLERANCE,
             max_iterations: DEFAULT_MAX_ITERATIONS,
         }
+    }
+
+    /// The slopes a request integrates, one per normal of `normals`: (−n_x/n_z, −n_y/n_z), with
+    /// n_z clamped as a layer's normal map clamps it.
+    pub fn slopes_of(normals: &NormalMap) -> Vec<[f32; 2]> {
+        normals.texels.iter().map(|&n| crate::math::layers::normal_slopes(n)).collect()
     }
 }
 
