@@ -100,7 +100,9 @@ impl Baker {
     pub fn plan(&self, request: &Request<'_>) -> Result<BakePlan> {
         let layers = request.layers.iter().map(LayerInput::pass).collect();
         let (limits, tile) = (&self.gpu.limits, self.gpu.tile);
-        let plan = self.gpu.plan((request.width, request.height), &request.settings, request.outputs, request.packing, layers)?;
+        let (r, settings) = (request, &request.settings);
+        let plan = BakePlan::layered(r.width, r.height, settings, r.outputs, r.packing, layers, limits, tile)?;
+        let plan = self.gpu.key_pipelines(plan, settings);
         match &request.mips {
             Some(mips) => plan.with_mips(mips.clone(), request.read_normals, limits, tile),
             None => Ok(plan),
@@ -187,7 +189,7 @@ impl Baker {
     }
 
     /// Gives the baker a progress hook (or takes it back with `None`): the passes tell it how far
-    /// they have come, and it may stop them ([`crate::bake::progress`]).
+    /// they have come, and it may stop them ([`Progress`](crate::bake::Progress)).
     pub fn set_progress(&mut self, hook: Option<crate::bake::Progress>) {
         self.gpu.progress = hook;
     }

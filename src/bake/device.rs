@@ -2,14 +2,13 @@
 //! limits and shader shape bakes are planned with. [`crate::bake::Baker`] owns one; each pass (the
 //! band loop, the mesh passes, the previews, the probe) is a type borrowing it.
 
-use crate::bake::layers::pass::LayerPass;
 use crate::bake::options::BakerOptions;
 use crate::bake::passes::PassPipelines;
 use crate::bake::pipelines::{BakePipelines, PipelineKey, Shape};
-use crate::bake::plan::{BakePlan, Packing};
+use crate::bake::plan::BakePlan;
 use crate::error::{Error, Result};
 use crate::vk::{Buffer, BufferSpec, Context, DeviceInfo, DeviceLimits, DeviceType, MemoryPath, Submitter};
-use crate::vocab::{BakeSettings, Outputs};
+use crate::vocab::BakeSettings;
 
 /// Maps up to this many texels (1024²) may bake in [`Gpu::shape_for`]'s small-map shape.
 const SMALL_MAP_TEXELS: u64 = 1 << 20;
@@ -103,19 +102,11 @@ impl Gpu {
         self.ctx.info()
     }
 
-    /// Plans a core bake on this device: its tiles within the device's limits, and its
-    /// pipelines in the shader shape a map of its size bakes with.
-    pub(in crate::bake) fn plan(
-        &self,
-        (width, height): (u32, u32),
-        settings: &BakeSettings,
-        outputs: Outputs,
-        packing: Packing,
-        layers: Vec<LayerPass>,
-    ) -> Result<BakePlan> {
-        let mut plan = BakePlan::layered(width, height, settings, outputs, packing, layers, &self.limits, self.tile)?;
-        plan.pipelines = PipelineKey::of_passes(plan.variant, settings, packing, !plan.layers.is_empty(), self.shape_for(&plan));
-        Ok(plan)
+    /// Names a core bake's pipelines in the shader shape this device bakes a map of its size
+    /// with (its tiles and layers are planned already, within the device's limits).
+    pub(in crate::bake) fn key_pipelines(&self, mut plan: BakePlan, settings: &BakeSettings) -> BakePlan {
+        plan.pipelines = PipelineKey::of_passes(plan.variant, settings, plan.packing, !plan.layers.is_empty(), self.shape_for(&plan));
+        plan
     }
 
     /// Texels each invocation of the bake shader computes.

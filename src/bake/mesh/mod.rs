@@ -235,7 +235,9 @@ impl MeshPasses<'_> {
         let started = Instant::now();
         let core = BakeSettings { scale: job.core_scale(), ..*settings };
         let passes = layers.iter().map(crate::bake::LayerInput::pass).collect();
-        let plan = self.gpu.plan((w, h), &core, job.core_outputs(), crate::bake::plan::Packing::F32, passes)?;
+        let (limits, tile, packing) = (&self.gpu.limits, self.gpu.tile, crate::bake::plan::Packing::F32);
+        let plan = crate::bake::BakePlan::layered(w, h, &core, job.core_outputs(), packing, passes, limits, tile)?;
+        let plan = self.gpu.key_pipelines(plan, &core);
         let baked = crate::bake::bands::BandPipeline { gpu: &mut *self.gpu }.collect(field, &plan, None, layers)?;
         let t_core = started.elapsed();
         let derivatives = baked.derivatives.expect("derivatives were asked for");
