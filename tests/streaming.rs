@@ -239,9 +239,13 @@ fn the_pipeline_cache_is_reused_and_a_corrupt_or_foreign_file_is_ignored() {
     assert!(first.contains("no pipeline cache yet"), "{first}");
     let files: Vec<_> = std::fs::read_dir(cache.join("bumpbake")).unwrap().map(|e| e.unwrap().path()).collect();
     assert_eq!(files.len(), 1, "one cache file per device: {files:?}");
+    let inode = || std::os::unix::fs::MetadataExt::ino(&std::fs::metadata(&files[0]).unwrap());
+    let written = inode();
     let (second, again) = bake().unwrap();
     assert!(second.contains("pipeline cache loaded"), "{second}");
     assert!(again == bytes, "a cached pipeline bakes the same bytes");
+    // A run that added nothing to the cache leaves its file alone (a rewrite is a rename).
+    assert_eq!(inode(), written, "a warm run rewrote an unchanged pipeline cache");
     // Garbage, and a valid-looking header of another driver build: both ignored, then replaced.
     let good = std::fs::read(&files[0]).unwrap();
     let mut foreign = good.clone();

@@ -67,20 +67,25 @@ pub struct CacheIdentity {
     pub uuid: [u8; 16],
 }
 
-/// Writes the cache's data to `path` through a temporary file and a rename.
-pub(crate) fn save(device: &ash::Device, cache: vk::PipelineCache, path: &Path) -> std::io::Result<()> {
+/// Writes the cache's data to `path` through a temporary file and a rename, unless its hash is
+/// `loaded` (the file already holds it); returns whether it wrote.
+pub(crate) fn save(device: &ash::Device, cache: vk::PipelineCache, path: &Path, loaded: Option<blake3::Hash>) -> std::io::Result<bool> {
     if cache == vk::PipelineCache::null() {
-        return Ok(());
+        return Ok(false);
     }
     // SAFETY: the cache belongs to this device.
     let data = unsafe { device.get_pipeline_cache_data(cache) }.map_err(|e| std::io::Error::other(e.to_string()))?;
+    if loaded == Some(blake3::hash(&data)) {
+        return Ok(false);
+    }
     let dir = path.parent().ok_or_else(|| std::io::Error::other("no cache directory"))?;
     std::fs::create_dir_all(dir)?;
     let temp = dir.join(format!(".{}.{}.tmp", path.file_name().and_then(|n| n.to_str()).unwrap_or("cache"), std::process::id()));
     std::fs::write(&temp, &data)?;
     std::fs::rename(&temp, path).inspect_err(|_| {
         let _ = std::fs::remove_file(&temp);
-    })
+    })?;
+    Ok(true)
 }
 
 #[cfg(test)]

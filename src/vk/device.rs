@@ -209,7 +209,8 @@ pub struct Context {
     pub(crate) memory: vk::PhysicalDeviceMemoryProperties,
     info: DeviceInfo,
     cache_file: Option<std::path::PathBuf>,
-    cache_loaded: bool,
+    /// The hash of the cache file's bytes as loaded, where one was.
+    cache_loaded: Option<blake3::Hash>,
 }
 
 impl Context {
@@ -262,21 +263,23 @@ impl Context {
         if let Some((q, _)) = transfer {
             shared.name(q, "bumpbake transfer queue");
         }
-        Ok(Self { shared, queue, queue_family, transfer, memory, info, cache_file, cache_loaded: initial.is_some() })
+        let cache_loaded = initial.as_deref().map(blake3::hash);
+        Ok(Self { shared, queue, queue_family, transfer, memory, info, cache_file, cache_loaded })
     }
 
     /// Writes the pipeline cache back to its file (atomically; errors are ignored: a cache is
-    /// an optimization). Returns whether it wrote.
+    /// an optimization), unless it holds exactly what was loaded (every warm run of a driver
+    /// whose cache is a header only, as lavapipe 22.3's is). Returns whether it wrote.
     pub fn save_pipeline_cache(&self) -> bool {
         match &self.cache_file {
-            Some(path) => super::cache::save(&self.shared.device, self.shared.pipeline_cache, path).is_ok(),
+            Some(path) => super::cache::save(&self.shared.device, self.shared.pipeline_cache, path, self.cache_loaded).unwrap_or(false),
             None => false,
         }
     }
 
     /// Whether a cache file was found valid and loaded.
     pub fn pipeline_cache_loaded(&self) -> bool {
-        self.cache_loaded
+        self.cache_loaded.is_some()
     }
 
     /// The device this context runs on.
