@@ -156,7 +156,7 @@ bench-height: deps
 
 bench-decode: deps
 	$(CARGO) build --release --locked
-	./target/release/bumpbake bench --decode --sizes 4096,8192 --repeats 3 --out bench $(BENCH_ARGS)
+	./target/release/bumpbake bench --decode --sizes 4096,8192 --repeats 5 --out bench $(BENCH_ARGS)
 
 # AO per radius and slice count, and curvature, against the plain bake (bench/ao.json, ao.md).
 bench-ao: deps
