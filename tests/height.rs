@@ -44,7 +44,8 @@ fn range_of(v: &[f64]) -> f64 {
 fn the_device_matches_the_f64_direct_solve() {
     let Some(mut baker) = common::baker() else { return };
     let mut worst = 0.0f64;
-    for (w, h) in [(16, 16), (24, 20), (7, 5)] {
+    // 16², 32×8 and 2×4 repeating are the transform solve's (powers of two), the rest multigrid's.
+    for (w, h) in [(16, 16), (32, 8), (2, 4), (24, 20), (7, 5)] {
         for kernel in Kernel::ALL {
             for wraps in [[Wrap::Clamp; 2], [Wrap::Repeat; 2], [Wrap::Mirror, Wrap::Repeat], [Wrap::Repeat, Wrap::Clamp]] {
                 // Slopes that no height explains exactly: a pseudo-random field.
@@ -64,7 +65,9 @@ fn the_device_matches_the_f64_direct_solve() {
                     .fold(0.0, f64::max)
                     / range;
                 worst = worst.max(err);
-                assert!(err < 1e-5, "{w}x{h} {kernel} {wraps:?}: max error {err:.2e} of the range after {} iterations", got.iterations);
+                assert!(err < 1e-5, "{w}x{h} {kernel} {wraps:?}: max error {err:.2e} of the range, {} solver", got.solver);
+                let fourier = wraps == [Wrap::Repeat; 2] && w.is_power_of_two() && h.is_power_of_two();
+                assert_eq!(got.solver, if fourier { "fourier" } else { "multigrid" }, "{w}x{h} {wraps:?}");
             }
         }
     }
@@ -117,6 +120,32 @@ fn closed_form_maps_come_back_within_the_targets() {
             assert!(err <= limit, "{kernel} {wraps:?}: {err}");
             assert!(angle <= 0.005, "{kernel} {wraps:?}: {angle}°");
         }
+    }
+    common::assert_no_validation_messages(&baker);
+}
+
+/// A tiling map with power-of-two sides takes the direct transform solve (bake/integrate/
+/// fourier.rs), which minimises the same objective: the same targets hold, with no iteration.
+#[test]
+fn a_tiling_map_with_power_of_two_sides_is_solved_by_the_transform_within_the_targets() {
+    let Some(mut baker) = common::baker() else { return };
+    let (w, h) = (256, 128);
+    let strength = 20.0;
+    let wraps = [Wrap::Repeat; 2];
+    let truth = closed_form(w, h, true);
+    let range = range_of(&truth);
+    let field = field_of(w, h, &truth);
+    for kernel in Kernel::ALL {
+        let normals = bake(&mut baker, &field, kernel, strength, wraps);
+        let got =
+            baker.integrate(&HeightRequest::new(w, h, &slopes_of(&normals), kernel, Scale::strength(strength), wraps)).expect("solve");
+        assert_eq!((got.solver, got.iterations, got.relative_residual), ("fourier", 0, None), "{kernel}");
+        let err = rms_error(&got.texels, &truth, range);
+        let again = bake(&mut baker, &HeightField::new(w, h, got.texels.clone(), SampleDepth::F32).unwrap(), kernel, strength, wraps);
+        let angle = mean_angle(&again, &normals);
+        eprintln!("{kernel:9} repeat {w}x{h}, transform solve: RMS height error {err:.2e} of the range (target 1e-4), re-bake {angle:.5}° (target 0.005°)");
+        assert!(err <= 1e-4, "{kernel}: {err}");
+        assert!(angle <= 0.005, "{kernel}: {angle}°");
     }
     common::assert_no_validation_messages(&baker);
 }
@@ -227,9 +256,16 @@ fn eight_bit_normals_come_back_near_the_exact_ones() {
 #[test]
 fn a_repeating_map_gives_heights_that_tile() {
     let Some(mut baker) = common::baker() else { return };
-    let (w, h) = (128, 96);
+    // 128×96 by multigrid, 128×64 by the transform solve.
+    for (w, h) in [(128u32, 96u32), (128, 64)] {
+        seams_of(&mut baker, w, h);
+    }
+    common::assert_no_validation_messages(&baker);
+}
+
+fn seams_of(baker: &mut Baker, w: u32, h: u32) {
     let truth = closed_form(w, h, true);
-    let normals = bake(&mut baker, &field_of(w, h, &truth), Kernel::Sobel, 20.0, [Wrap::Repeat; 2]);
+    let normals = bake(baker, &field_of(w, h, &truth), Kernel::Sobel, 20.0, [Wrap::Repeat; 2]);
     let got =
         baker.integrate(&HeightRequest::new(w, h, &slopes_of(&normals), Kernel::Sobel, Scale::strength(20.0), [Wrap::Repeat; 2])).unwrap();
     let at = |c: u32, r: u32| got.texels[(r * w + c) as usize];
@@ -247,9 +283,8 @@ fn a_repeating_map_gives_heights_that_tile() {
         }
         seam = seam.max((at(c, 0) - at(c, h - 1)).abs());
     }
-    eprintln!("repeat: largest step across the seams {seam:.4}, between interior neighbours {interior:.4}");
-    assert!(seam <= interior, "the seam steps {seam}, interior neighbours at most {interior}");
-    common::assert_no_validation_messages(&baker);
+    eprintln!("repeat {w}x{h} ({}): largest step across the seams {seam:.4}, between interior neighbours {interior:.4}", got.solver);
+    assert!(seam <= interior, "{w}x{h}: the seam steps {seam}, interior neighbours at most {interior}");
 }
 
 #[test]

@@ -7,7 +7,7 @@ use crate::bake::baked::{BakeStats, Baked};
 use crate::bake::bands::band::BandSink;
 use crate::bake::bands::BandPipeline;
 use crate::bake::device::Gpu;
-use crate::bake::integrate::{HeightRequest, Heights, SolvePlan};
+use crate::bake::integrate::{HeightRequest, Heights, Method, SolvePlan};
 use crate::bake::layers::pass::LayerInput;
 use crate::bake::mesh::preview::{MeshPreview, MeshView};
 use crate::bake::mesh::{MeshBaked, MeshJob, MeshPasses};
@@ -161,14 +161,17 @@ impl Baker {
             request.slopes.iter().map(|s| (s[0] as f64 / sx) as f32).collect(),
             request.slopes.iter().map(|s| (s[1] as f64 / sy) as f32).collect(),
         ];
-        let solution = crate::bake::integrate::run::solve(
-            &mut self.gpu,
-            &plan,
-            [&targets[0], &targets[1]],
-            request.mask,
-            request.tolerance,
-            request.max_iterations,
-        )?;
+        let solution = match plan.method {
+            Method::Fourier => crate::bake::integrate::fourier::solve(&mut self.gpu, &plan, [&targets[0], &targets[1]])?,
+            Method::Multigrid => crate::bake::integrate::run::solve(
+                &mut self.gpu,
+                &plan,
+                [&targets[0], &targets[1]],
+                request.mask,
+                request.tolerance,
+                request.max_iterations,
+            )?,
+        };
         let (w, h) = (request.width as usize, request.height as usize);
         let islands = crate::math::integrate::islands(w, h, request.wraps, request.mask);
         let mut texels = solution.heights;
@@ -178,6 +181,7 @@ impl Baker {
             height: request.height,
             texels,
             range,
+            solver: plan.method.name(),
             iterations: solution.iterations,
             relative_residual: solution.relative_residual,
             gpu: solution.gpu,

@@ -32,6 +32,10 @@ pub(super) enum Shader {
     IntegrateMg,
     /// `glsl/integrate_vec.comp`: the conjugate gradients' vector steps and sums.
     IntegrateVec,
+    /// `glsl/integrate_fft.comp`: one stage of the transform solve's FFT.
+    IntegrateFft,
+    /// `glsl/integrate_spectrum.comp`: the transform solve's division, and its real part.
+    IntegrateSpectrum,
     /// `glsl/ao_sweep.comp`: one AO slice's horizons, line by line.
     AoSweep,
     /// `glsl/ao_gather.comp`: each texel's AO from the horizons.
@@ -57,6 +61,8 @@ impl Shader {
             Shader::IntegrateGrad => "integrate channels",
             Shader::IntegrateMg => "integrate multigrid",
             Shader::IntegrateVec => "integrate vectors",
+            Shader::IntegrateFft => "integrate fft",
+            Shader::IntegrateSpectrum => "integrate spectrum",
             Shader::AoSweep => "ao sweep",
             Shader::AoGather => "ao gather",
             Shader::Curvature => "curvature",
@@ -77,6 +83,8 @@ impl Shader {
             Shader::IntegrateGrad => shaders::integrate_grad::SPIRV,
             Shader::IntegrateMg => shaders::integrate_mg::SPIRV,
             Shader::IntegrateVec => shaders::integrate_vec::SPIRV,
+            Shader::IntegrateFft => shaders::integrate_fft::SPIRV,
+            Shader::IntegrateSpectrum => shaders::integrate_spectrum::SPIRV,
             Shader::AoSweep => shaders::ao_sweep::SPIRV,
             Shader::AoGather => shaders::ao_gather::SPIRV,
             Shader::Curvature => shaders::curvature::SPIRV,
@@ -90,8 +98,8 @@ impl Shader {
             Shader::AoSweep => &[0, 1, 2, 3],
             Shader::AoGather => &[0, 1, 2, 3, 4, 5, 6],
             Shader::MeshRaster | Shader::MeshShade => &[0, 1, 2, 3, 4],
-            Shader::MeshPad | Shader::Layer => &[0, 1, 2],
-            Shader::Mip | Shader::Encode(_) => &[0, 1, 2, 3],
+            Shader::MeshPad | Shader::Layer | Shader::IntegrateFft => &[0, 1, 2],
+            Shader::Mip | Shader::Encode(_) | Shader::IntegrateSpectrum => &[0, 1, 2, 3],
             Shader::MeshView => &[0, 1, 2, 3, 4, 5, 6],
             Shader::IntegrateGrad => &[1, 2, 3, 4, 5, 6, 7],
             Shader::IntegrateMg | Shader::IntegrateVec => &[0, 1, 2, 3, 4, 5],
@@ -112,6 +120,8 @@ impl Shader {
             Shader::IntegrateGrad => shaders::integrate_grad::Push::BYTES,
             Shader::IntegrateMg => shaders::integrate_mg::Push::BYTES,
             Shader::IntegrateVec => shaders::integrate_vec::Push::BYTES,
+            Shader::IntegrateFft => shaders::integrate_fft::Push::BYTES,
+            Shader::IntegrateSpectrum => shaders::integrate_spectrum::Push::BYTES,
             Shader::AoSweep => shaders::ao_sweep::Push::BYTES,
             Shader::AoGather => shaders::ao_gather::Push::BYTES,
             Shader::Curvature => shaders::curvature::Push::BYTES,

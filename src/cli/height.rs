@@ -62,14 +62,11 @@ pub fn run(args: HeightArgs) -> Result<(), Error> {
         eprintln!("decode:   {:9.3} ms (normal map{})", ms(run.decode), if job.mask.is_some() { " and mask" } else { "" });
         eprintln!("setup:    {:9.3} ms (pipelines, {} bytes of buffers, uploads)", ms(h.setup), h.device_bytes);
         let gpu = h.gpu.map_or(String::from("no timestamps"), |g| format!("{:.3} ms GPU", ms(g)));
-        eprintln!(
-            "solve:    {:9.3} ms ({gpu}), {} iterations to a relative residual of {:.1e} (tolerance {:.0e}), {:.1} ms/Mpx",
-            ms(h.solve),
-            h.iterations,
-            h.relative_residual,
-            job.tolerance,
-            ms(h.solve) / mpx
-        );
+        let how = match h.relative_residual {
+            Some(r) => format!("{} iterations to a relative residual of {r:.1e} (tolerance {:.0e})", h.iterations, job.tolerance),
+            None => String::from("direct: the transform solve of a repeating map"),
+        };
+        eprintln!("solve:    {:9.3} ms ({gpu}), {} solver, {how}, {:.1} ms/Mpx", ms(h.solve), h.solver, ms(h.solve) / mpx);
         eprintln!(
             "residual: {:9.3} ms (the heights baked back): mean {:.4}°, p99 {:.4}°, max {:.4}°",
             ms(run.rebake),

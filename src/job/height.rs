@@ -306,6 +306,7 @@ impl HeightRun {
             "outputs": job.outputs.iter().map(|(p, _)| p.display().to_string()).collect::<Vec<_>>(),
             "range": h.range,
             "png_strength": job.scale.x * h.range,
+            "solver": h.solver,
             "iterations": h.iterations,
             "relative_residual": h.relative_residual,
             "tolerance": job.tolerance,

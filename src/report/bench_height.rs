@@ -1,14 +1,17 @@
 //! `bumpbake bench --height`: height from normals against the usual answer, a numpy
-//! Frankot–Chellappa FFT integration (`bench/tools/frankot_chellappa.py`), on the same 8-bit
+//! Frankot–Chellappa FFT integration (`bench/frankot_chellappa.py`), on the same 8-bit
 //! normal map in the same run.
 //!
-//! Two maps per size:
+//! Three maps per size:
 //! - a closed-form smooth surface that does not tile (a bump and a sinusoid with no period on
-//!   the map), whose true heights give both methods' height error;
+//!   the map), whose true heights give both methods' height error, baked and solved with
+//!   `clamp`;
 //! - the synthetic terrain, standing in for a shipped texture, whose heights give the
-//!   correlation.
+//!   correlation, with `clamp`;
+//! - a closed-form surface that tiles, baked and solved with `repeat` (a tiling texture, the
+//!   case Frankot–Chellappa assumes, and bumpbake's transform solve).
 //!
-//! Each is baked by bumpbake (Sobel, clamp) into an 8-bit PNG. Each method integrates that PNG,
+//! Each is baked by bumpbake (Sobel) into an 8-bit PNG. Each method integrates that PNG,
 //! and its heights are baked back the same way for the re-bake angle against the PNG's normals.
 //! Times: bumpbake's solve (pipelines, uploads, iterations) and numpy's FFTs, neither counting
 //! the decode.
@@ -38,13 +41,17 @@ pub struct Method {
     pub correlation: f64,
     /// Conjugate-gradient iterations (bumpbake).
     pub iterations: Option<u32>,
+    /// How bumpbake solved it: `multigrid` or `fourier`.
+    pub solver: Option<String>,
 }
 
 /// One map at one size.
 #[derive(Debug, Clone, Serialize)]
 pub struct HeightRow {
-    /// `smooth` or `terrain`.
+    /// `smooth`, `terrain` or `tile`.
     pub map: String,
+    /// The edge rule both axes were baked and solved with.
+    pub wrap: String,
     /// The side.
     pub size: u32,
     /// The bake's strength.
@@ -100,19 +107,21 @@ fn compare(got: &[f32], truth: &[f64]) -> (f64, f64) {
 pub fn run(dir: &Path, device: Option<usize>, sizes: &[u32], progress: &mut dyn FnMut(&str)) -> Result<HeightBench> {
     let mut baker = Baker::new(&BakerOptions { device, ..Default::default() })?;
     let python = numpy_python();
-    let script = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("bench/tools/frankot_chellappa.py");
+    let script = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("bench/frankot_chellappa.py");
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     let png = dir.join("height_input.png");
     let raw = dir.join("height_numpy.f32");
     let mut rows = Vec::new();
     for &size in sizes {
-        for map in ["smooth", "terrain"] {
+        for map in ["smooth", "terrain", "tile"] {
             progress(&format!("height from normals: the {map} map at {size}²"));
-            let (truth, strength) = match map {
-                "smooth" => (super::fields::integration_surface(size, size, false), size as f64 / 32.0),
-                _ => ((0..size * size).map(|i| super::terrain::terrain(i % size, i / size, size, 1)).collect(), 4.0),
+            let (truth, strength, wrap) = match map {
+                "smooth" => (super::fields::integration_surface(size, size, false), size as f64 / 32.0, Wrap::Clamp),
+                "tile" => (super::fields::integration_surface(size, size, true), size as f64 / 32.0, Wrap::Repeat),
+                _ => ((0..size * size).map(|i| super::terrain::terrain(i % size, i / size, size, 1)).collect(), 4.0, Wrap::Clamp),
             };
-            let settings = BakeSettings { kernel: Kernel::Sobel, scale: Scale::strength(strength), ..Default::default() };
+            let settings =
+                BakeSettings { kernel: Kernel::Sobel, scale: Scale::strength(strength), wrap_u: wrap, wrap_v: wrap, ..Default::default() };
             let field = HeightField::new(size, size, truth.iter().map(|&v| v as f32).collect(), SampleDepth::F32)
                 .ok_or_else(|| Error::Internal("an empty bench map".into()))?;
             let baked = baker.bake(&field, &settings, Outputs::NORMALS)?;
@@ -126,7 +135,7 @@ pub fn run(dir: &Path, device: Option<usize>, sizes: &[u32], progress: &mut dyn 
             file.commit()?;
             drop(baked);
             let (input, _) = io::load_normal_map(&png)?;
-            let judge = |heights: Vec<f32>, seconds: f64, iterations: Option<u32>, baker: &mut Baker| -> Result<Method> {
+            let judge = |heights: Vec<f32>, seconds: f64, solved: Option<(u32, &str)>, baker: &mut Baker| -> Result<Method> {
                 let (error, correlation) = compare(&heights, &truth);
                 let field = HeightField::new(size, size, heights, SampleDepth::F32)
                     .ok_or_else(|| Error::Internal("heights of another size".into()))?;
@@ -134,20 +143,21 @@ pub fn run(dir: &Path, device: Option<usize>, sizes: &[u32], progress: &mut dyn 
                 Ok(Method {
                     seconds,
                     rebake_deg: mean_angle(again.normals()?, &input),
-                    height_error: (map == "smooth").then_some(error),
+                    height_error: (map != "terrain").then_some(error),
                     correlation,
-                    iterations,
+                    iterations: solved.map(|s| s.0),
+                    solver: solved.map(|s| s.1.to_string()),
                 })
             };
             let slopes: Vec<[f32; 2]> = input.texels.iter().map(|&n| normal_slopes(n)).collect();
-            let request = HeightRequest::new(size, size, &slopes, Kernel::Sobel, settings.scale, [Wrap::Clamp; 2]);
+            let request = HeightRequest::new(size, size, &slopes, Kernel::Sobel, settings.scale, [wrap; 2]);
             let ours = match baker.plan_height(&request) {
                 Err(e) => Err(e.to_string()),
                 Ok(_) => {
                     let t = Instant::now();
                     let h = baker.integrate(&request)?;
                     let seconds = t.elapsed().as_secs_f64();
-                    Ok(judge(h.texels, seconds, Some(h.iterations), &mut baker)?)
+                    Ok(judge(h.texels, seconds, Some((h.iterations, h.solver)), &mut baker)?)
                 }
             };
             drop(slopes);
@@ -174,7 +184,7 @@ pub fn run(dir: &Path, device: Option<usize>, sizes: &[u32], progress: &mut dyn 
                     }
                 }
             };
-            rows.push(HeightRow { map: map.to_string(), size, strength, bumpbake: ours, numpy });
+            rows.push(HeightRow { map: map.to_string(), wrap: wrap.name().to_string(), size, strength, bumpbake: ours, numpy });
         }
     }
     let _ = std::fs::remove_file(&png);
@@ -185,11 +195,11 @@ pub fn run(dir: &Path, device: Option<usize>, sizes: &[u32], progress: &mut dyn 
 /// The table `bench --height` prints (Markdown).
 pub fn table(r: &HeightBench) -> String {
     let mut s = format!(
-        "Height from normals on {} ({}): `bumpbake height` (Sobel, clamp) against numpy Frankot–Chellappa on the same 8-bit normal map, one run each.\n\n",
+        "Height from normals on {} ({}): `bumpbake height` (Sobel) against numpy Frankot–Chellappa on the same 8-bit normal map, one run each.\n\n",
         r.machine, r.device
     );
-    s += "| map | size | bumpbake s | iterations | numpy s | time ratio | re-bake ° bumpbake | re-bake ° numpy | height error bumpbake | height error numpy | correlation bumpbake | correlation numpy |\n";
-    s += "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    s += "| map | wrap | size | bumpbake s | solver (iterations) | numpy s | time ratio | re-bake ° bumpbake | re-bake ° numpy | height error bumpbake | height error numpy | correlation bumpbake | correlation numpy |\n";
+    s += "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     let e = |v: Option<f64>| v.map_or("—".to_string(), |v| format!("{v:.1e}"));
     // Each side's cells on their own: a size one method refuses still shows the other's numbers.
     let cells = |m: &std::result::Result<Method, String>| match m {
@@ -198,14 +208,18 @@ pub fn table(r: &HeightBench) -> String {
     };
     for row in &r.rows {
         let (b, n) = (cells(&row.bumpbake), cells(&row.numpy));
-        let iterations = row.bumpbake.as_ref().ok().and_then(|m| m.iterations).map_or("—".to_string(), |i| i.to_string());
+        let iterations = match row.bumpbake.as_ref().ok().map(|m| (m.solver.as_deref(), m.iterations)) {
+            Some((Some("fourier"), _)) => "fourier (direct)".to_string(),
+            Some((Some(solver), Some(i))) => format!("{solver} ({i})"),
+            _ => "—".to_string(),
+        };
         let ratio = match (&row.bumpbake, &row.numpy) {
             (Ok(b), Ok(n)) => format!("{:.1}×", b.seconds / n.seconds),
             _ => "—".into(),
         };
         s += &format!(
-            "| {} | {}² | {} | {iterations} | {} | {ratio} | {} | {} | {} | {} | {} | {} |\n",
-            row.map, row.size, b[0], n[0], b[1], n[1], b[2], n[2], b[3], n[3]
+            "| {} | {} | {}² | {} | {iterations} | {} | {ratio} | {} | {} | {} | {} | {} | {} |\n",
+            row.map, row.wrap, row.size, b[0], n[0], b[1], n[1], b[2], n[2], b[3], n[3]
         );
     }
     s

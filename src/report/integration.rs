@@ -26,6 +26,8 @@ pub struct IntegrationRow {
     pub rebake_deg: f64,
     /// Conjugate-gradient iterations.
     pub iterations: u32,
+    /// `multigrid` or `fourier` (the direct transform solve).
+    pub solver: &'static str,
     /// The solve's wall time per megatexel, ms.
     pub ms_per_mpx: f64,
 }
@@ -65,6 +67,7 @@ pub fn run(baker: &mut Baker, size: u32, mut progress: impl FnMut(&str)) -> Resu
                 height_error: error,
                 rebake_deg: angle,
                 iterations: heights.iterations,
+                solver: heights.solver,
                 ms_per_mpx: seconds * 1e3 / (n / 1e6),
             });
         }
@@ -75,12 +78,20 @@ pub fn run(baker: &mut Baker, size: u32, mut progress: impl FnMut(&str)) -> Resu
 /// The table as Markdown.
 pub fn table(rows: &[IntegrationRow]) -> String {
     let mut s = String::from(
-        "| kernel | wrap | RMS height error / range | re-bake mean ° | iterations | solve ms/Mpx |\n|---|---|---|---|---|---|\n",
+        "| kernel | wrap | RMS height error / range | re-bake mean ° | solver (iterations) | solve ms/Mpx |\n|---|---|---|---|---|---|\n",
     );
     for r in rows {
         s += &format!(
             "| {} | {} | {:.1e} | {:.5} | {} | {:.0} |\n",
-            r.kernel, r.wrap, r.height_error, r.rebake_deg, r.iterations, r.ms_per_mpx
+            r.kernel,
+            r.wrap,
+            r.height_error,
+            r.rebake_deg,
+            match r.solver {
+                "fourier" => "fourier (direct)".to_string(),
+                solver => format!("{solver} ({})", r.iterations),
+            },
+            r.ms_per_mpx
         );
     }
     s

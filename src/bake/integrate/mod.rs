@@ -3,11 +3,12 @@
 //! against the device before any GPU object exists; `run.rs` solves it; `levels.rs` builds the
 //! multigrid hierarchy its preconditioner cycles through.
 
+pub mod fourier;
 pub mod levels;
 pub mod plan;
 pub(super) mod run;
 
-pub use plan::SolvePlan;
+pub use plan::{Method, SolvePlan};
 
 use crate::vocab::{Kernel, NormalMap, Scale, Wrap};
 use std::time::Duration;
@@ -81,10 +82,14 @@ pub struct Heights {
     pub texels: Vec<f32>,
     /// max − min (with a mask, the largest island's).
     pub range: f64,
-    /// Conjugate-gradient iterations.
+    /// How it was solved: `"multigrid"` (conjugate gradients) or `"fourier"` (the direct
+    /// transform solve of a repeating map with power-of-two sides).
+    pub solver: &'static str,
+    /// Conjugate-gradient iterations (0 for the transform solve).
     pub iterations: u32,
-    /// The relative residual reached.
-    pub relative_residual: f64,
+    /// The relative residual of the normal equations the iterations reached; `None` for the
+    /// transform solve, which is direct (its error is f32 rounding).
+    pub relative_residual: Option<f64>,
     /// GPU time (timestamps), where the device has them.
     pub gpu: Option<Duration>,
     /// Pipelines, buffers and uploads.

@@ -28,15 +28,46 @@ pub struct SolvePlan {
     pub kernel: Kernel,
     /// The edge rules along X and Y.
     pub wraps: [Wrap; 2],
-    /// The multigrid levels' sizes, finest first.
+    /// The multigrid levels' sizes, finest first (none for the transform solve).
     pub levels: Vec<(u32, u32)>,
     /// Whether a mask limits the solve.
     pub masked: bool,
+    /// How it is solved.
+    pub method: Method,
     /// Every buffer the run allocates, in the order it takes them: the [`FIELDS`], the
     /// [`MASK_WEIGHTS`] of a masked solve, then [`COARSE`] for each coarser level. (The edge gathers and the sums, the size of the edge
     /// band and of a few workgroups, come on top.)
     pub buffers: Vec<SolveBuffer>,
 }
+
+/// How a solve is solved.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Method {
+    /// Conjugate gradients preconditioned by multigrid (`run.rs`): any map.
+    Multigrid,
+    /// The direct transform solve (`fourier.rs`): no mask, both axes repeating, both sides
+    /// powers of two, and its complex fields within one storage buffer each.
+    Fourier,
+}
+
+impl Method {
+    /// Its name in `--json` and `--timings`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Multigrid => "multigrid",
+            Method::Fourier => "fourier",
+        }
+    }
+}
+
+/// The transform solve's buffers: the complex field (the targets in, the transforms), the one
+/// its stages write, the heights, and the twiddle and symbol tables.
+pub const FOURIER: [(&str, MemoryUse); 4] = [
+    ("integrate spectrum", MemoryUse::Upload),
+    ("integrate spectrum scratch", MemoryUse::Device),
+    ("integrate heights", MemoryUse::Readback),
+    ("integrate fourier tables", MemoryUse::Upload),
+];
 
 /// The whole-map fields every solve holds at once: the two targets, which terms each texel has,
 /// the four channels, the solution, the residual, the direction, A·p (which doubles as the
@@ -75,6 +106,16 @@ impl SolvePlan {
     /// Plans the solve of a `width` × `height` map, refusing (one line naming the limit and
     /// the size) what one storage buffer or the device's memory cannot hold.
     pub fn new(width: u32, height: u32, kernel: Kernel, wraps: [Wrap; 2], masked: bool, limits: &DeviceLimits) -> Result<Self> {
+        let texels = width as u64 * height as u64;
+        if super::fourier::applies(width, height, wraps, masked) && texels * 8 <= limits.max_storage_buffer_range {
+            let sizes = [texels * 8, texels * 8, texels * 4, super::fourier::table_pairs(width, height) * 8];
+            let buffers: Vec<SolveBuffer> =
+                FOURIER.iter().zip(sizes).map(|(&(name, usage), bytes)| SolveBuffer { name, bytes, usage }).collect();
+            let total: u64 = buffers.iter().map(|b| b.bytes).sum();
+            if total <= limits.memory_budget {
+                return Ok(Self { width, height, kernel, wraps, levels: Vec::new(), masked, method: Method::Fourier, buffers });
+            }
+        }
         let levels = levels::sizes(width, height);
         let field = width as u64 * height as u64 * 4;
         let buffer = |&(name, usage): &(&'static str, MemoryUse), bytes| SolveBuffer { name, bytes, usage };
@@ -100,7 +141,7 @@ impl SolvePlan {
                 limits.memory_budget
             )));
         }
-        Ok(Self { width, height, kernel, wraps, levels, masked, buffers })
+        Ok(Self { width, height, kernel, wraps, levels, masked, method: Method::Multigrid, buffers })
     }
 
     /// Bytes of device memory the solve holds.

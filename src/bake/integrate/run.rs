@@ -38,8 +38,9 @@ pub struct Solution {
     pub heights: Vec<f32>,
     /// Conjugate-gradient iterations run.
     pub iterations: u32,
-    /// ‖b − A h‖ / ‖b‖ at the end (the recurrence's residual).
-    pub relative_residual: f64,
+    /// ‖b − A h‖ / ‖b‖ at the end (the recurrence's residual); `None` for the transform
+    /// solve, which is direct.
+    pub relative_residual: Option<f64>,
     /// GPU time of every submission (timestamps), where the device has them.
     pub gpu: Option<Duration>,
     /// Pipelines, buffers and uploads.
@@ -313,7 +314,7 @@ pub(in crate::bake) fn solve(
         return Err(Error::Internal(format!("the height solve of a {w}x{h} map diverged")));
     }
     let heights = x.read_f32()?[..n].to_vec();
-    Ok(Solution { heights, iterations, relative_residual: relative, gpu: gpu_time, setup, solve })
+    Ok(Solution { heights, iterations, relative_residual: Some(relative), gpu: gpu_time, setup, solve })
 }
 
 /// The V-cycle's pipelines (each mode's, then the finest level's unit-weight JACOBI0, JACOBI
