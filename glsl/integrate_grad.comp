@@ -4,8 +4,10 @@
 // where the channel has a term (zero elsewhere): the residual's D h. ADJOINT gathers Dᵀ c: for
 // every texel j, the weight of every (texel i, tap) whose edge-resolved source is j, times
 // channel value c[i]. The gradient channels are the bake's kernel (kernel.glsl's constants, set
-// from math/kernels.rs); the Nyquist channels are Q_WEIGHT times the fourth difference. Every
-// weight is a specialization constant, so each loop below unrolls to the kernel's own taps.
+// from math/kernels.rs); the Nyquist channels are Q_WEIGHT_X and Q_WEIGHT_Y times the fourth
+// difference, whose taps past a clamped edge read the half-sample reflection
+// (math::integrate::resolve_tap). Every weight is a specialization constant, so each loop
+// below unrolls to the kernel's own taps.
 
 #include "kernel.glsl"
 #include "wrap.glsl"
@@ -18,8 +20,9 @@ layout(local_size_x = 8, local_size_y = 8, local_size_z = 1) in;
 // (math::integrate::edge_gathers; a general gather in the shader cost some 40 µs an edge texel
 // on lavapipe), one invocation per edge texel.
 layout(constant_id = 0) const uint MODE = 0u;
-// √λ / 16 (math::integrate::channels); 0: no Nyquist channels.
-layout(constant_id = 20) const float Q_WEIGHT = 0.125;
+// √λ / 16 of X's and of Y's Nyquist channel (math::integrate::channels); 0: none.
+layout(constant_id = 20) const float Q_WEIGHT_X = 0.125;
+layout(constant_id = 22) const float Q_WEIGHT_Y = 0.125;
 // The channels the adjoint reads: 4, or 2 for the right side Dᵀ t (the targets of the Nyquist
 // channels are 0).
 layout(constant_id = 21) const uint USED = 4u;
@@ -49,6 +52,17 @@ layout(push_constant, std430) uniform Push {
 // more than all its taps).
 int resolve(int i, int n, uint rule) {
     return int(wrap_texel(float(i), float(n), rule));
+}
+
+// The texel a Nyquist channel's tap at index i reads: the edge rule, but the half-sample
+// reflection on a clamped axis (texel −1 reads 0, −2 reads 1).
+int resolve_q(int i, int n, uint rule) {
+    if (rule != WRAP_CLAMP) {
+        return resolve(i, n, rule);
+    }
+    float period = 2.0 * float(n);
+    float k = wrap_repeat(float(i), period);
+    return int(k < float(n) ? k : period - 1.0 - k);
 }
 
 // The smoothing weight at offset d (kernel.glsl), 0 past the radius.
@@ -89,7 +103,7 @@ float weight_at(uint k, int dx, int dy) {
         return 0.0;
     }
     int a = abs(along);
-    return Q_WEIGHT * (a == 0 ? 6.0 : a == 1 ? -4.0 : 1.0);
+    return (k == 2u ? Q_WEIGHT_X : Q_WEIGHT_Y) * (a == 0 ? 6.0 : a == 1 ? -4.0 : 1.0);
 }
 
 float channel(uint k, uint i) {
@@ -120,10 +134,10 @@ void edge_gather() {
 #define TAPS_ROW(TAP, dy) TAP(-2, dy) TAP(-1, dy) TAP(0, dy) TAP(1, dy) TAP(2, dy)
 #define TAPS(TAP) TAPS_ROW(TAP, -2) TAPS_ROW(TAP, -1) TAPS_ROW(TAP, 0) TAPS_ROW(TAP, 1) TAPS_ROW(TAP, 2)
 
-// FORWARD's tap: all four channels' weights on the texel (dx, dy) away.
+// FORWARD's tap: the gradient channels' weights on the texel (dx, dy) away.
 #define FORWARD_TAP(dx, dy) { \
-        vec4 wt = vec4(weight_at(0u, dx, dy), weight_at(1u, dx, dy), weight_at(2u, dx, dy), weight_at(3u, dx, dy)); \
-        if (wt != vec4(0.0)) { sum += wt * field[rows[(dy) + REACH] + cols[(dx) + REACH]]; } }
+        vec2 wt = vec2(weight_at(0u, dx, dy), weight_at(1u, dx, dy)); \
+        if (wt != vec2(0.0)) { sum += wt * field[rows[(dy) + REACH] + cols[(dx) + REACH]]; } }
 
 // ADJOINT's taps of channel K (buffer C): the texel i = j − (dx, dy) reads j through tap (dx, dy).
 #define ADJOINT_TAP(K, C, dx, dy) { \
@@ -151,12 +165,23 @@ void main() {
         int rows[5] = int[5](resolve(r - 2, h, v) * w, resolve(r - 1, h, v) * w, r * w, resolve(r + 1, h, v) * w,
                              resolve(r + 2, h, v) * w);
         uint bits = terms[at];
-        vec4 sum = vec4(0.0);
+        vec2 sum = vec2(0.0);
         TAPS(FORWARD_TAP)
+        // The Nyquist channels, each along its axis, with its own reflection.
+        float qx = 0.0, qy = 0.0;
+        if (Q_WEIGHT_X != 0.0) {
+            int row = r * w;
+            qx = Q_WEIGHT_X * (field[row + resolve_q(c - 2, w, u)] - 4.0 * field[row + resolve_q(c - 1, w, u)] + 6.0 * field[at] -
+                               4.0 * field[row + resolve_q(c + 1, w, u)] + field[row + resolve_q(c + 2, w, u)]);
+        }
+        if (Q_WEIGHT_Y != 0.0) {
+            qy = Q_WEIGHT_Y * (field[resolve_q(r - 2, h, v) * w + c] - 4.0 * field[resolve_q(r - 1, h, v) * w + c] + 6.0 * field[at] -
+                               4.0 * field[resolve_q(r + 1, h, v) * w + c] + field[resolve_q(r + 2, h, v) * w + c]);
+        }
         c0[at] = (bits & 1u) != 0u ? sum.x : 0.0;
         c1[at] = (bits & 2u) != 0u ? sum.y : 0.0;
-        c2[at] = (bits & 4u) != 0u ? sum.z : 0.0;
-        c3[at] = (bits & 8u) != 0u ? sum.w : 0.0;
+        c2[at] = (bits & 4u) != 0u ? qx : 0.0;
+        c3[at] = (bits & 8u) != 0u ? qy : 0.0;
         return;
     }
     // ADJOINT's interior (channels are 0 where they have no term, so no test is needed).

@@ -1,31 +1,45 @@
 #version 450
-// Height from normals, the transform solve (bake/integrate/fourier.rs): the least-squares
-// heights frequency by frequency, and their real part.
+// Height from normals, the transform solves (bake/integrate/fourier.rs): the least-squares
+// heights frequency by frequency, and the steps between the FFTs.
 //
+// FOURIER (a map repeating along both axes):
 // On a map that repeats along both axes every channel of math::integrate is a periodic
 // convolution, so its symbol σ_c(k) = Σ_taps w e^(i θ·d) diagonalises it, and the normal
 // equations' solution is H(k) = Σ_c conj(σ_c) T_c(k) / Σ_c |σ_c|², with T_c the transform of
 // channel c's target (the Nyquist channels' targets are 0), and H(0) = 0 (the zero-mean
 // solution). The two targets come in as one complex field t_x + i t_y, whose transform F gives
 // T_x(k) = (F(k) + conj F(−k)) / 2 and T_y(k) = (F(k) − conj F(−k)) / 2i.
-
+//
+// COSINE (a map clamped along both axes, a 3 × 3 kernel): the clamp is the half-sample
+// reflection there, so the normal equations are the cosine transform's (DCT-II), with the
+// same symbols at θ = πk/N, and H = DCT(Dᵀt) / Σ_c |σ_c|². The DCT goes through one complex
+// FFT of the reordered right side (Makhoul): v = x[0], x[2], …, x[3], x[1] along each axis,
+// X(k) = ½ Re(a_x a_y V(kx, ky) + a_x conj(a_y) V(kx, −ky)) with a = e^(−iπk/2N); its inverse
+// is the inverse FFT of conj(a_x a_y) ((X(k) − X(N−k)) − i (X(Nx−kx, ky) + X(kx, Ny−ky))), X
+// being 0 at index N, un-reordered.
 layout(local_size_x = 8, local_size_y = 8, local_size_z = 1) in;
 
-// 0 SOLVE: dst = H / (width · height) from src = F. 1 REAL: heights = Re src.
+// 0 SOLVE: dst = H / (width · height) from src = F. 1 REAL: real = Re src.
+// 2 REORDER: dst = the reordered real, imaginary 0. 3 COSINE: real = H from src = V.
+// 4 PRETWIDDLE: dst = the inverse's spectrum of real = H, over width · height.
+// 5 UNREORDER: real = Re src, un-reordered.
 layout(constant_id = 0) const uint MODE = 0u;
 
 layout(std430, binding = 0) readonly buffer Src { vec2 src[]; };
 layout(std430, binding = 1) writeonly buffer Dst { vec2 dst[]; };
 // From `symbols`: channel c's taps in row dy, Σ w e^(i θx dx), at (c · 5 + dy + 2) · width + kx;
-// from `shifts`: e^(i θy dy) at (dy + 2) · height + ky.
+// from `shifts`: e^(i θy dy) at (dy + 2) · height + ky; from `halves` (COSINE): e^(−iπkx/2W)
+// for kx < width, then e^(−iπky/2H) for ky < height.
 layout(std430, binding = 2) readonly buffer Tables { vec2 tables[]; };
-layout(std430, binding = 3) writeonly buffer Heights { float heights[]; };
+// The real field: the heights, or (COSINE's) the right side and the solved spectrum.
+layout(std430, binding = 3) buffer Real { float real[]; };
 
 layout(push_constant, std430) uniform Push {
     uint width;
     uint height;
     uint symbols;
     uint shifts;
+    uint halves;
 } pc;
 
 vec2 cmul(vec2 a, vec2 b) {
@@ -36,29 +50,14 @@ vec2 conj(vec2 a) {
     return vec2(a.x, -a.y);
 }
 
-void main() {
-    uint kx = gl_GlobalInvocationID.x, ky = gl_GlobalInvocationID.y;
-    uint w = pc.width, h = pc.height;
-    if (kx >= w || ky >= h) {
-        return;
-    }
-    uint i = ky * w + kx;
-    if (MODE == 1u) {
-        heights[i] = src[i].x;
-        return;
-    }
-    vec2 f = src[i];
-    // −k, with both sizes powers of two.
-    vec2 fm = conj(src[((h - ky) & (h - 1u)) * w + ((w - kx) & (w - 1u))]);
-    vec2 tx = 0.5 * (f + fm);
-    vec2 d = 0.5 * (f - fm);
-    vec2 ty = vec2(d.y, -d.x);
-    vec2 num = vec2(0.0);
-    float den = 0.0;
+// Σ_c conj(σ_c) t_c and Σ_c |σ_c|² at (kx, ky), the Nyquist channels' targets 0.
+void symbols(uint kx, uint ky, vec2 tx, vec2 ty, out vec2 num, out float den) {
+    num = vec2(0.0);
+    den = 0.0;
     for (uint c = 0u; c < 4u; ++c) {
         vec2 s = vec2(0.0);
         for (uint dy = 0u; dy < 5u; ++dy) {
-            s += cmul(tables[pc.symbols + (c * 5u + dy) * w + kx], tables[pc.shifts + dy * h + ky]);
+            s += cmul(tables[pc.symbols + (c * 5u + dy) * pc.width + kx], tables[pc.shifts + dy * pc.height + ky]);
         }
         den += dot(s, s);
         if (c == 0u) {
@@ -67,6 +66,63 @@ void main() {
             num += cmul(conj(s), ty);
         }
     }
+}
+
+// Makhoul's reordering: position m of an axis of n holds texel 2m (m < n/2) or 2n − 1 − 2m.
+uint reordered(uint m, uint n) {
+    return 2u * m < n ? 2u * m : 2u * n - 1u - 2u * m;
+}
+
+// The real field's (kx, ky), 0 at an index of n.
+float at_k(uint kx, uint ky) {
+    return kx >= pc.width || ky >= pc.height ? 0.0 : real[ky * pc.width + kx];
+}
+
+void main() {
+    uint kx = gl_GlobalInvocationID.x, ky = gl_GlobalInvocationID.y;
+    uint w = pc.width, h = pc.height;
+    if (kx >= w || ky >= h) {
+        return;
+    }
+    uint i = ky * w + kx;
+    if (MODE == 1u) {
+        real[i] = src[i].x;
+        return;
+    }
+    if (MODE == 2u) {
+        dst[i] = vec2(real[reordered(ky, h) * w + reordered(kx, w)], 0.0);
+        return;
+    }
+    if (MODE == 5u) {
+        real[reordered(ky, h) * w + reordered(kx, w)] = src[i].x;
+        return;
+    }
+    if (MODE == 3u || MODE == 4u) {
+        vec2 ax = tables[pc.halves + kx], ay = tables[pc.halves + w + ky];
+        if (MODE == 3u) {
+            vec2 v = cmul(cmul(ax, ay), src[i]) + cmul(cmul(ax, conj(ay)), src[((h - ky) & (h - 1u)) * w + kx]);
+            vec2 num;
+            float den;
+            // The right side is real: it enters as the gradient channel's own target would,
+            // through Σ|σ|² alone (Dᵀt is already applied).
+            symbols(kx, ky, vec2(0.0), vec2(0.0), num, den);
+            real[i] = i == 0u ? 0.0 : 0.5 * v.x / den;
+            return;
+        }
+        float a = at_k(kx, ky) - at_k(w - kx, h - ky);
+        float b = at_k(w - kx, ky) + at_k(kx, h - ky);
+        dst[i] = cmul(conj(cmul(ax, ay)), vec2(a, -b)) * (1.0 / (float(w) * float(h)));
+        return;
+    }
+    vec2 f = src[i];
+    // −k, with both sizes powers of two.
+    vec2 fm = conj(src[((h - ky) & (h - 1u)) * w + ((w - kx) & (w - 1u))]);
+    vec2 tx = 0.5 * (f + fm);
+    vec2 d = 0.5 * (f - fm);
+    vec2 ty = vec2(d.y, -d.x);
+    vec2 num;
+    float den;
+    symbols(kx, ky, tx, ty, num, den);
     // Only the constant has no term at all (every other frequency has a gradient or a Nyquist
     // term); its den is not exactly 0 in f32, where the symbols' sums leave a rounding.
     dst[i] = i == 0u ? vec2(0.0) : num * (1.0 / (den * float(w) * float(h)));

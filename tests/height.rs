@@ -44,7 +44,8 @@ fn range_of(v: &[f64]) -> f64 {
 fn the_device_matches_the_f64_direct_solve() {
     let Some(mut baker) = common::baker() else { return };
     let mut worst = 0.0f64;
-    // 16², 32×8 and 2×4 repeating are the transform solve's (powers of two), the rest multigrid's.
+    // 16², 32×8 and 2×4 repeating or clamped (3 × 3 kernels) are the transform solves' (powers
+    // of two), the rest multigrid's.
     for (w, h) in [(16, 16), (32, 8), (2, 4), (24, 20), (7, 5)] {
         for kernel in Kernel::ALL {
             for wraps in [[Wrap::Clamp; 2], [Wrap::Repeat; 2], [Wrap::Mirror, Wrap::Repeat], [Wrap::Repeat, Wrap::Clamp]] {
@@ -66,8 +67,13 @@ fn the_device_matches_the_f64_direct_solve() {
                     / range;
                 worst = worst.max(err);
                 assert!(err < 1e-5, "{w}x{h} {kernel} {wraps:?}: max error {err:.2e} of the range, {} solver", got.solver);
-                let fourier = wraps == [Wrap::Repeat; 2] && w.is_power_of_two() && h.is_power_of_two();
-                assert_eq!(got.solver, if fourier { "fourier" } else { "multigrid" }, "{w}x{h} {wraps:?}");
+                let powers = w.is_power_of_two() && h.is_power_of_two();
+                let solver = match wraps {
+                    [Wrap::Repeat, Wrap::Repeat] if powers => "fourier",
+                    [Wrap::Clamp, Wrap::Clamp] if powers && kernel.halo() == 1 => "cosine",
+                    _ => "multigrid",
+                };
+                assert_eq!(got.solver, solver, "{w}x{h} {kernel} {wraps:?}");
             }
         }
     }
@@ -77,13 +83,16 @@ fn the_device_matches_the_f64_direct_solve() {
 
 /// Without a mask the finest multigrid level takes its unit weights from the position
 /// (integrate_mg.comp's UNIT); a mask of all ones reads the same weights from buffers. The two
-/// preconditioners are one operator, so the solves match to the last bit.
+/// preconditioners are one operator, so the solves match to the last bit. (Not on a clamped
+/// axis: there the Nyquist terms of a map without a mask read past the edge and weigh less,
+/// math::integrate's module doc, so an all-ones mask is another objective. A mirrored border
+/// has no multigrid edge either, as a clamped one.)
 #[test]
 fn the_unit_weight_preconditioner_is_the_masked_one_with_nothing_masked() {
     let Some(mut baker) = common::baker() else { return };
     let (w, h) = (40, 33);
     let ones = vec![true; (w * h) as usize];
-    for wraps in [[Wrap::Clamp; 2], [Wrap::Repeat; 2], [Wrap::Mirror, Wrap::Repeat], [Wrap::Repeat, Wrap::Clamp]] {
+    for wraps in [[Wrap::Mirror; 2], [Wrap::Repeat; 2], [Wrap::Mirror, Wrap::Repeat], [Wrap::Repeat, Wrap::Mirror]] {
         let mut rng = common::Rng(5 + wraps[0] as u64 * 3 + wraps[1] as u64);
         let slopes: Vec<[f32; 2]> = (0..w * h).map(|_| [rng.next_f64() as f32 - 0.5, rng.next_f64() as f32 - 0.5]).collect();
         let mut request = HeightRequest::new(w, h, &slopes, Kernel::Sobel, Scale::strength(2.0), wraps);
@@ -124,28 +133,42 @@ fn closed_form_maps_come_back_within_the_targets() {
     common::assert_no_validation_messages(&baker);
 }
 
-/// A tiling map with power-of-two sides takes the direct transform solve (bake/integrate/
-/// fourier.rs), which minimises the same objective: the same targets hold, with no iteration.
+/// A map with power-of-two sides takes a direct transform solve (bake/integrate/fourier.rs):
+/// the Fourier transform's where it repeats, the cosine transform's where it is clamped (3 × 3
+/// kernels). Each minimises the same objective as the conjugate gradients, with no iteration:
+/// the same targets hold.
 #[test]
-fn a_tiling_map_with_power_of_two_sides_is_solved_by_the_transform_within_the_targets() {
+fn maps_with_power_of_two_sides_are_solved_by_the_transforms_within_the_targets() {
     let Some(mut baker) = common::baker() else { return };
     let (w, h) = (256, 128);
     let strength = 20.0;
-    let wraps = [Wrap::Repeat; 2];
-    let truth = closed_form(w, h, true);
-    let range = range_of(&truth);
-    let field = field_of(w, h, &truth);
-    for kernel in Kernel::ALL {
-        let normals = bake(&mut baker, &field, kernel, strength, wraps);
-        let got =
-            baker.integrate(&HeightRequest::new(w, h, &slopes_of(&normals), kernel, Scale::strength(strength), wraps)).expect("solve");
-        assert_eq!((got.solver, got.iterations, got.relative_residual), ("fourier", 0, None), "{kernel}");
-        let err = rms_error(&got.texels, &truth, range);
-        let again = bake(&mut baker, &HeightField::new(w, h, got.texels.clone(), SampleDepth::F32).unwrap(), kernel, strength, wraps);
-        let angle = mean_angle(&again, &normals);
-        eprintln!("{kernel:9} repeat {w}x{h}, transform solve: RMS height error {err:.2e} of the range (target 1e-4), re-bake {angle:.5}° (target 0.005°)");
-        assert!(err <= 1e-4, "{kernel}: {err}");
-        assert!(angle <= 0.005, "{kernel}: {angle}°");
+    for (periodic, wrap, limit) in [(true, Wrap::Repeat, 1e-4), (false, Wrap::Clamp, 1e-3)] {
+        let wraps = [wrap; 2];
+        let truth = closed_form(w, h, periodic);
+        let range = range_of(&truth);
+        let field = field_of(w, h, &truth);
+        for kernel in Kernel::ALL {
+            let normals = bake(&mut baker, &field, kernel, strength, wraps);
+            let slopes = slopes_of(&normals);
+            let got = baker.integrate(&HeightRequest::new(w, h, &slopes, kernel, Scale::strength(strength), wraps)).expect("solve");
+            let solver = match wrap {
+                Wrap::Repeat => "fourier",
+                _ if kernel.halo() == 1 => "cosine",
+                _ => "multigrid",
+            };
+            assert_eq!(got.solver, solver, "{kernel} {wrap}");
+            if solver != "multigrid" {
+                assert_eq!((got.iterations, got.relative_residual), (0, None), "{kernel} {wrap}");
+            }
+            let err = rms_error(&got.texels, &truth, range);
+            let again = bake(&mut baker, &HeightField::new(w, h, got.texels.clone(), SampleDepth::F32).unwrap(), kernel, strength, wraps);
+            let angle = mean_angle(&again, &normals);
+            eprintln!(
+                "{kernel:9} {wrap:6} {w}x{h}, {solver}: RMS height error {err:.2e} of the range (target {limit:.0e}), re-bake {angle:.5}° (target 0.005°)"
+            );
+            assert!(err <= limit, "{kernel} {wrap}: {err}");
+            assert!(angle <= 0.005, "{kernel} {wrap}: {angle}°");
+        }
     }
     common::assert_no_validation_messages(&baker);
 }
@@ -183,7 +206,10 @@ fn a_mask_integrates_each_island_on_its_own() {
         let read = bumpbake::math::integrate::determined(w as usize, h as usize, kernel, wraps, Some(&mask));
         let islands: Vec<Option<u32>> = islands.iter().zip(&read).map(|(i, r)| i.filter(|_| *r)).collect();
         let worst = island_error(&got.texels, &reference, &islands, false);
-        eprintln!("{w}x{h} {kernel} {wraps:?} masked: max error {worst:.2e} of the range against the direct solve");
+        eprintln!(
+            "{w}x{h} {kernel} {wraps:?} masked: max error {worst:.2e} of the range against the direct solve, {} iterations",
+            got.iterations
+        );
         assert!(worst < 1e-5, "{worst}");
         assert!(got.texels.iter().zip(&mask).all(|(v, m)| *m || *v == 0.0), "heights outside the mask are 0");
     }
@@ -342,7 +368,9 @@ fn the_png_range_rule_bakes_back_to_the_exr() {
     let r = bumpbake::io::load_height(&d.join("r.exr"), &Default::default()).unwrap();
     let mean = r.texels().iter().map(|&v| v as f64).sum::<f64>() / r.texels().len() as f64;
     assert!((mean - report["residual_deg"]["mean"].as_f64().unwrap()).abs() < 1e-4);
-    assert!(report["iterations"].as_u64().unwrap() > 0);
+    // examples/height.png is 256², clamped: the cosine transform's direct solve.
+    assert_eq!(report["solver"], "cosine", "{report}");
+    assert_eq!((report["iterations"].as_u64(), report["relative_residual"].is_null()), (Some(0), true), "{report}");
 }
 
 #[test]

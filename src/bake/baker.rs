@@ -134,13 +134,17 @@ impl Baker {
     /// # /*
     /// let mut baker = Baker::new(&BakerOptions::default())?;
     /// # */
-    /// // A ramp's slopes: B_u = 0.5 everywhere (rising to the right by half a texel a texel).
-    /// let slopes = vec![[0.5f32, 0.0]; 32 * 16];
+    /// // A ramp rising to the right by half a unit a texel, as the bake's slopes have it: B_u = 0.5,
+    /// // and half that in the edge columns, where the clamp reads the edge texel twice.
+    /// let slopes: Vec<[f32; 2]> = (0..32 * 16).map(|i| [if i % 32 == 0 || i % 32 == 31 { 0.25 } else { 0.5 }, 0.0]).collect();
     /// let request = HeightRequest::new(32, 16, &slopes, Kernel::Sobel, Scale::strength(1.0), [Wrap::Clamp; 2]);
     /// let heights = baker.integrate(&request)?;
-    /// // Away from the clamped edges each texel is half a unit above the one to its left.
+    /// // The ramp: each texel is half a unit above the one to its left, to 1 % near the edges
+    /// // (where the Nyquist terms see the clamped edge's reflection: `math::integrate`) and to
+    /// // 0.1 % in the middle.
     /// let row = &heights.texels[8 * 32..9 * 32];
-    /// assert!((row[16] - row[15] - 0.5).abs() < 1e-3);
+    /// assert!(row.windows(2).all(|p| (p[1] - p[0] - 0.5).abs() < 5e-3));
+    /// assert!((row[16] - row[15] - 0.5).abs() < 5e-4);
     /// # Ok::<(), bumpbake::Error>(())
     /// ```
     pub fn integrate(&mut self, request: &HeightRequest<'_>) -> Result<Heights> {
@@ -162,7 +166,7 @@ impl Baker {
             request.slopes.iter().map(|s| (s[1] as f64 / sy) as f32).collect(),
         ];
         let solution = match plan.method {
-            Method::Fourier => crate::bake::integrate::fourier::solve(&mut self.gpu, &plan, [&targets[0], &targets[1]])?,
+            Method::Fourier | Method::Cosine => crate::bake::integrate::fourier::solve(&mut self.gpu, &plan, [&targets[0], &targets[1]])?,
             Method::Multigrid => crate::bake::integrate::run::solve(
                 &mut self.gpu,
                 &plan,

@@ -64,7 +64,7 @@ pub fn run(args: HeightArgs) -> Result<(), Error> {
         let gpu = h.gpu.map_or(String::from("no timestamps"), |g| format!("{:.3} ms GPU", ms(g)));
         let how = match h.relative_residual {
             Some(r) => format!("{} iterations to a relative residual of {r:.1e} (tolerance {:.0e})", h.iterations, job.tolerance),
-            None => String::from("direct: the transform solve of a repeating map"),
+            None => String::from("direct, no iterations"),
         };
         eprintln!("solve:    {:9.3} ms ({gpu}), {} solver, {how}, {:.1} ms/Mpx", ms(h.solve), h.solver, ms(h.solve) / mpx);
         eprintln!(

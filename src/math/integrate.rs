@@ -13,11 +13,23 @@
 //! vanishes at Nyquist (Sobel, Prewitt and Scharr on the whole lines ω_x = π and ω_y = π), so
 //! without it the checkerboard components of 8-bit noise would grow without bound. Q_x is the
 //! fourth difference along X over 16, (h₋₂ − 4h₋₁ + 6h₀ − 4h₁ + h₂)/16, whose symbol
-//! sin⁴(ω/2) is 1 at Nyquist and ω⁴/16 near 0: with λ = [`REGULARIZATION`] it moves a smooth
-//! map's height by a relative λω⁶/16 or so, far below f32's rounding, and bounds the noise gain
-//! at Nyquist. Along an axis that does not repeat, Q is counted only where its five taps lie in
-//! the map: a term reaching past an edge would penalise the edge's slope itself. `forward` has
-//! no null space but the constant, and no λ.
+//! sin⁴(ω/2) is 1 at Nyquist and ω⁴/16 near 0: it moves a smooth map's height by a relative
+//! λω⁶/16 or so, far below f32's rounding, and bounds the noise gain at Nyquist. Its weight and
+//! its edge depend on the axis's edge rule:
+//! - `repeat`: λ = [`REGULARIZATION`], at every texel, its taps wrapping;
+//! - `clamp`, without a mask: λ = [`CLAMPED_REGULARIZATION`], at every texel, its taps past the
+//!   edge reading the map reflected about the edge (texel −1 reads 0, −2 reads 1: the half-sample reflection,
+//!   which a one-texel clamp agrees with). This is what makes a clamped map's normal equations
+//!   the cosine transform's (`bake/integrate/dct.rs`). The reflection puts a kink at the edge
+//!   wherever the surface has a slope there, which Q sees; the small λ keeps that from biasing
+//!   the edge's slopes (λ = 4 moved a 192×160 map's re-bake by 0.044°, 1/64 by 0.001°);
+//! - `mirror`, and `clamp` with a mask: λ = [`REGULARIZATION`], only where its five taps lie in
+//!   the map (a term reaching past the edge would penalise the edge's slope itself). A mask's
+//!   islands are solved by conjugate gradients alone, whose multigrid preconditioner does not
+//!   see the Nyquist modes: with λ = 1/16 a 20×18 masked map did not reach 1e-6 in 200
+//!   iterations.
+//!
+//! `forward` has no null space but the constant, and no λ.
 //!
 //! The constant is the null space left: the solver returns the zero-mean solution and the
 //! caller shifts it so that its minimum is 0.
@@ -33,6 +45,11 @@ use crate::vocab::{Kernel, Wrap};
 /// (numpy, PCG with the same preconditioner): λ = 1 took 9–17 iterations to 1e-5, λ = 4 8–16,
 /// λ = 16 17–29; the height error stayed below 7e-7 of the range for each.
 pub const REGULARIZATION: f64 = 4.0;
+
+/// λ along a clamped axis (see the module doc): small enough that the reflected edge moves the
+/// slopes by less than the targets allow (numpy, 192×160 closed-form map: re-bake 0.001° with
+/// 1/64, 0.003° with 1/16, 0.044° with 4), and still bounding the Nyquist gain at 1/(2√λ) = 4.
+pub const CLAMPED_REGULARIZATION: f64 = 1.0 / 16.0;
 
 /// How far any channel reaches from its texel, in texels, along either axis.
 pub const REACH: i32 = 2;
@@ -52,9 +69,10 @@ pub struct Tap {
     pub w: f64,
 }
 
-/// The channels' stencils for `kernel`: gx and gy exactly as the bake weighs them (X right, Y up,
-/// so `gy` reads the row above with +), then Q_x and Q_y scaled by √λ (empty for `forward`).
-pub fn channels(kernel: Kernel) -> [Vec<Tap>; CHANNELS] {
+/// The channels' stencils for `kernel` on a map with edge rules `wraps`: gx and gy exactly as the
+/// bake weighs them (X right, Y up, so `gy` reads the row above with +), then Q_x and Q_y scaled
+/// by each axis's √λ (empty for `forward`).
+pub fn channels(kernel: Kernel, wraps: [Wrap; 2], masked: bool) -> [Vec<Tap>; CHANNELS] {
     let mut gx = Vec::new();
     let mut gy = Vec::new();
     let add = |v: &mut Vec<Tap>, dx: i32, dy: i32, w: f64| match v.iter_mut().find(|t| t.dx == dx && t.dy == dy) {
@@ -80,35 +98,62 @@ pub fn channels(kernel: Kernel) -> [Vec<Tap>; CHANNELS] {
             gy = vec![Tap { dx: 0, dy: -1, w: 1.0 }, Tap { dx: 0, dy: 0, w: -1.0 }];
         }
     }
-    let (qx, qy) = match regularization(kernel) {
-        0.0 => (Vec::new(), Vec::new()),
-        lambda => {
-            let q = lambda.sqrt() / 16.0;
-            let line = |d: i32, w: f64| (d, w * q);
-            let weights = [line(-2, 1.0), line(-1, -4.0), line(0, 6.0), line(1, -4.0), line(2, 1.0)];
-            (
-                weights.iter().map(|&(d, w)| Tap { dx: d, dy: 0, w }).collect(),
-                weights.iter().map(|&(d, w)| Tap { dx: 0, dy: d, w }).collect(),
-            )
+    let line = |wrap: Wrap, along: fn(i32) -> (i32, i32)| -> Vec<Tap> {
+        match regularization(kernel, wrap, masked) {
+            0.0 => Vec::new(),
+            lambda => {
+                let q = lambda.sqrt() / 16.0;
+                [(-2, 1.0), (-1, -4.0), (0, 6.0), (1, -4.0), (2, 1.0)]
+                    .iter()
+                    .map(|&(d, w)| {
+                        let (dx, dy) = along(d);
+                        Tap { dx, dy, w: w * q }
+                    })
+                    .collect()
+            }
         }
     };
+    let (qx, qy) = (line(wraps[0], |d| (d, 0)), line(wraps[1], |d| (0, d)));
     [gx, gy, qx, qy]
 }
 
-/// λ for `kernel`: [`REGULARIZATION`], or 0 for `forward` (no near-null space).
-pub fn regularization(kernel: Kernel) -> f64 {
-    if kernel == Kernel::Forward {
-        0.0
-    } else {
-        REGULARIZATION
+/// λ for `kernel` along an axis with edge rule `wrap`: 0 for `forward` (no near-null space),
+/// [`CLAMPED_REGULARIZATION`] on a clamped axis of a map without a mask, [`REGULARIZATION`]
+/// otherwise.
+pub fn regularization(kernel: Kernel, wrap: Wrap, masked: bool) -> f64 {
+    match (kernel, wrap, masked) {
+        (Kernel::Forward, _, _) => 0.0,
+        (_, Wrap::Clamp, false) => CLAMPED_REGULARIZATION,
+        _ => REGULARIZATION,
     }
+}
+
+/// The texel index `i` of an axis of `n` reads for a tap of channel `k`: the edge rule, but
+/// on a clamped axis the Nyquist channels (k ≥ 2) read the half-sample reflection (see the
+/// module doc).
+pub fn resolve_tap(k: usize, i: i64, n: usize, wrap: Wrap) -> usize {
+    if k >= 2 && wrap == Wrap::Clamp {
+        let period = 2 * n as i64;
+        let m = i.rem_euclid(period);
+        (if m < n as i64 { m } else { period - 1 - m }) as usize
+    } else {
+        wrap.resolve(i, n)
+    }
+}
+
+/// The texel (column, row) tap `t` of channel `k` at (c, r) reads ([`resolve_tap`]).
+fn source(k: usize, t: &Tap, c: usize, r: usize, w: usize, h: usize, wraps: [Wrap; 2]) -> (usize, usize) {
+    (resolve_tap(k, c as i64 + t.dx as i64, w, wraps[0]), resolve_tap(k, r as i64 + t.dy as i64, h, wraps[1]))
 }
 
 /// Whether channel `k` may have a term at texel (c, r) of a `w` × `h` map by the edge rules: gx
 /// and gy everywhere (the bake's edge rules stand in past the edges), Q_x where its taps lie in
-/// the map or X repeats, Q_y likewise along Y. A mask takes more away ([`terms`]).
-pub fn valid(k: usize, c: i64, r: i64, w: usize, h: usize, wraps: [Wrap; 2]) -> bool {
-    let inside = |i: i64, n: usize, wrap: Wrap| wrap == Wrap::Repeat || (i >= REACH as i64 && i + (REACH as i64) < n as i64);
+/// the map, or X repeats, or X is clamped and there is no mask; Q_y likewise along Y. A mask
+/// takes more away ([`terms`]).
+pub fn valid(k: usize, c: i64, r: i64, w: usize, h: usize, wraps: [Wrap; 2], masked: bool) -> bool {
+    let inside = |i: i64, n: usize, wrap: Wrap| {
+        wrap == Wrap::Repeat || (wrap == Wrap::Clamp && !masked) || (i >= REACH as i64 && i + (REACH as i64) < n as i64)
+    };
     match k {
         0 | 1 => true,
         2 => inside(c, w, wraps[0]),
@@ -125,7 +170,7 @@ pub fn targets(slopes: &[[f32; 2]], scale: [f64; 2]) -> [Vec<f64>; 2] {
 /// [`valid`] says so and, with a `mask` (row-major, true inside), every tap of the term reads a
 /// texel inside it, so that no slope across the mask's edge is used (a free boundary).
 pub fn terms(w: usize, h: usize, kernel: Kernel, wraps: [Wrap; 2], mask: Option<&[bool]>) -> Vec<u32> {
-    let chans = channels(kernel);
+    let chans = channels(kernel, wraps, mask.is_some());
     let mut out = vec![0u32; w * h];
     for r in 0..h {
         for c in 0..w {
@@ -133,12 +178,14 @@ pub fn terms(w: usize, h: usize, kernel: Kernel, wraps: [Wrap; 2], mask: Option<
                 continue;
             }
             for (k, taps) in chans.iter().enumerate() {
-                if taps.is_empty() || !valid(k, c as i64, r as i64, w, h, wraps) {
+                if taps.is_empty() || !valid(k, c as i64, r as i64, w, h, wraps, mask.is_some()) {
                     continue;
                 }
-                let inside = taps.iter().all(|t| {
-                    let (cc, rr) = (wraps[0].resolve(c as i64 + t.dx as i64, w), wraps[1].resolve(r as i64 + t.dy as i64, h));
-                    mask.is_none_or(|m| m[rr * w + cc])
+                let inside = mask.is_none_or(|m| {
+                    taps.iter().all(|t| {
+                        let (cc, rr) = source(k, t, c, r, w, h, wraps);
+                        m[rr * w + cc]
+                    })
                 });
                 if inside {
                     out[r * w + c] |= 1 << k;
@@ -187,8 +234,8 @@ pub struct EdgeGathers {
 /// [`EdgeGathers`] of a map.
 /// Only terms that exist (`bits`, [`terms`]) are listed; an entry appears once per tap whose
 /// edge-resolved source is the texel, so a clamped edge gathers several taps of one term.
-pub fn edge_gathers(w: usize, h: usize, kernel: Kernel, wraps: [Wrap; 2], bits: &[u32]) -> EdgeGathers {
-    let chans = channels(kernel);
+pub fn edge_gathers(w: usize, h: usize, kernel: Kernel, wraps: [Wrap; 2], masked: bool, bits: &[u32]) -> EdgeGathers {
+    let chans = channels(kernel, wraps, masked);
     let mut lists: std::collections::BTreeMap<usize, Vec<(u32, u32, f32)>> = Default::default();
     let band = |n: usize| -> Vec<usize> {
         let mut v: Vec<usize> = (0..n.min(INTERIOR + REACH as usize + 1)).collect();
@@ -207,8 +254,7 @@ pub fn edge_gathers(w: usize, h: usize, kernel: Kernel, wraps: [Wrap; 2], bits: 
                 continue;
             }
             for t in taps {
-                let cc = wraps[0].resolve(c as i64 + t.dx as i64, w);
-                let rr = wraps[1].resolve(r as i64 + t.dy as i64, h);
+                let (cc, rr) = source(k, t, c, r, w, h, wraps);
                 if is_edge(cc, rr, w, h) {
                     lists.entry(rr * w + cc).or_default().push((i as u32, k as u32, t.w as f32));
                 }
@@ -247,7 +293,7 @@ fn rows(
     targets: &[Vec<f64>; 2],
     mask: Option<&[bool]>,
 ) -> Vec<(Vec<(usize, f64)>, f64)> {
-    let chans = channels(kernel);
+    let chans = channels(kernel, wraps, mask.is_some());
     let bits = terms(w, h, kernel, wraps, mask);
     let mut out = Vec::new();
     for (k, taps) in chans.iter().enumerate() {
@@ -258,8 +304,7 @@ fn rows(
                 }
                 let mut row: Vec<(usize, f64)> = Vec::new();
                 for t in taps {
-                    let cc = wraps[0].resolve(c as i64 + t.dx as i64, w);
-                    let rr = wraps[1].resolve(r as i64 + t.dy as i64, h);
+                    let (cc, rr) = source(k, t, c, r, w, h, wraps);
                     let j = rr * w + cc;
                     match row.iter_mut().find(|(i, _)| *i == j) {
                         Some(e) => e.1 += t.w,
@@ -277,7 +322,7 @@ fn rows(
 /// Applies every channel to `heights` (row-major, `w` × `h`) where it has a term (no mask):
 /// the residual's first half, D h.
 pub fn apply(w: usize, h: usize, kernel: Kernel, wraps: [Wrap; 2], heights: &[f64]) -> [Vec<f64>; CHANNELS] {
-    let chans = channels(kernel);
+    let chans = channels(kernel, wraps, false);
     let bits = terms(w, h, kernel, wraps, None);
     std::array::from_fn(|k| {
         let mut out = vec![0.0; w * h];
@@ -289,8 +334,7 @@ pub fn apply(w: usize, h: usize, kernel: Kernel, wraps: [Wrap; 2], heights: &[f6
                 out[r * w + c] = chans[k]
                     .iter()
                     .map(|t| {
-                        let cc = wraps[0].resolve(c as i64 + t.dx as i64, w);
-                        let rr = wraps[1].resolve(r as i64 + t.dy as i64, h);
+                        let (cc, rr) = source(k, t, c, r, w, h, wraps);
                         t.w * heights[rr * w + cc]
                     })
                     .sum();
@@ -434,12 +478,13 @@ mod tests {
         for (kernel, wraps) in
             [(Kernel::Sobel, [Wrap::Clamp; 2]), (Kernel::Central4, [Wrap::Repeat, Wrap::Mirror]), (Kernel::Forward, [Wrap::Repeat; 2])]
         {
-            // Periodic on the map, so that a repeating axis has no seam, and smooth enough that
-            // the Nyquist terms move it by less than 1e-4.
+            // Periodic on the map, so that a repeating axis has no seam, flat at the half-sample
+            // edges, so that a clamped axis's reflection has no kink for the Nyquist terms to
+            // see, and smooth enough that they move it by less than 1e-4.
             let (w, h) = (24, 20);
             let tau = std::f64::consts::TAU;
-            let truth: Vec<f64> =
-                (0..w * h).map(|i| (tau * (i % w) as f64 / w as f64).sin() + 0.5 * (tau * (i / w) as f64 / h as f64).cos()).collect();
+            let wave = |i: usize, n: usize| (tau * (i as f64 + 0.5) / n as f64).cos();
+            let truth: Vec<f64> = (0..w * h).map(|i| wave(i % w, w) + 0.5 * wave(i / w, h)).collect();
             let d = apply(w, h, kernel, wraps, &truth);
             let got = solve_reference(w, h, kernel, wraps, &[d[0].clone(), d[1].clone()], None);
             let mean = truth.iter().sum::<f64>() / truth.len() as f64;

@@ -48,6 +48,9 @@ pub enum Method {
     /// The direct transform solve (`fourier.rs`): no mask, both axes repeating, both sides
     /// powers of two, and its complex fields within one storage buffer each.
     Fourier,
+    /// The direct cosine-transform solve (`fourier.rs`): the same, with both axes clamped and a
+    /// 3 × 3 kernel.
+    Cosine,
 }
 
 impl Method {
@@ -56,17 +59,31 @@ impl Method {
         match self {
             Method::Multigrid => "multigrid",
             Method::Fourier => "fourier",
+            Method::Cosine => "cosine",
         }
     }
 }
 
-/// The transform solve's buffers: the complex field (the targets in, the transforms), the one
-/// its stages write, the heights, and the twiddle and symbol tables.
+/// The fourier solve's buffers: the complex field (the targets in, the transforms), the one its
+/// stages write, the heights, and the twiddle and symbol tables.
 pub const FOURIER: [(&str, MemoryUse); 4] = [
     ("integrate spectrum", MemoryUse::Upload),
     ("integrate spectrum scratch", MemoryUse::Device),
     ("integrate heights", MemoryUse::Readback),
     ("integrate fourier tables", MemoryUse::Upload),
+];
+
+/// The cosine solve's: the two complex fields, the heights and the tables, then the two targets
+/// and the right side (also the solved spectrum). (Its edge gathers, the size of the edge band,
+/// come on top.)
+pub const COSINE: [(&str, MemoryUse); 7] = [
+    ("integrate spectrum", MemoryUse::Device),
+    ("integrate spectrum scratch", MemoryUse::Device),
+    ("integrate heights", MemoryUse::Readback),
+    ("integrate fourier tables", MemoryUse::Upload),
+    ("integrate target x", MemoryUse::Upload),
+    ("integrate target y", MemoryUse::Upload),
+    ("integrate right side", MemoryUse::Device),
 ];
 
 /// The whole-map fields every solve holds at once: the two targets, which terms each texel has,
@@ -102,18 +119,41 @@ pub const COARSE: [(&str, MemoryUse); 5] = [
     ("integrate coarse scratch", MemoryUse::Device),
 ];
 
+/// Which transform solve a `width` × `height` map takes, if any: both sides powers of two, no
+/// mask, and both axes repeating (fourier), or both clamped with a 3 × 3 kernel (cosine).
+pub fn method(width: u32, height: u32, kernel: Kernel, wraps: [Wrap; 2], masked: bool) -> Option<Method> {
+    if masked || !width.is_power_of_two() || !height.is_power_of_two() {
+        return None;
+    }
+    match wraps {
+        [Wrap::Repeat, Wrap::Repeat] => Some(Method::Fourier),
+        [Wrap::Clamp, Wrap::Clamp] if kernel.halo() == 1 => Some(Method::Cosine),
+        _ => None,
+    }
+}
+
+/// The number of (re, im) pairs `fourier::tables` holds for a `width` × `height` map.
+pub fn table_pairs(width: u32, height: u32) -> u64 {
+    let (w, h) = (width as u64, height as u64);
+    2 * (w + h) + 4 * 5 * w + 5 * h
+}
+
 impl SolvePlan {
     /// Plans the solve of a `width` × `height` map, refusing (one line naming the limit and
     /// the size) what one storage buffer or the device's memory cannot hold.
     pub fn new(width: u32, height: u32, kernel: Kernel, wraps: [Wrap; 2], masked: bool, limits: &DeviceLimits) -> Result<Self> {
         let texels = width as u64 * height as u64;
-        if super::fourier::applies(width, height, wraps, masked) && texels * 8 <= limits.max_storage_buffer_range {
-            let sizes = [texels * 8, texels * 8, texels * 4, super::fourier::table_pairs(width, height) * 8];
+        if let Some(method) = method(width, height, kernel, wraps, masked) {
+            let (complex, real, tables) = (texels * 8, texels * 4, table_pairs(width, height) * 8);
+            let (names, sizes): (&[(&'static str, MemoryUse)], Vec<u64>) = match method {
+                Method::Cosine => (&COSINE, vec![complex, complex, real, tables, real, real, real]),
+                _ => (&FOURIER, vec![complex, complex, real, tables]),
+            };
             let buffers: Vec<SolveBuffer> =
-                FOURIER.iter().zip(sizes).map(|(&(name, usage), bytes)| SolveBuffer { name, bytes, usage }).collect();
+                names.iter().zip(sizes).map(|(&(name, usage), bytes)| SolveBuffer { name, bytes, usage }).collect();
             let total: u64 = buffers.iter().map(|b| b.bytes).sum();
-            if total <= limits.memory_budget {
-                return Ok(Self { width, height, kernel, wraps, levels: Vec::new(), masked, method: Method::Fourier, buffers });
+            if complex <= limits.max_storage_buffer_range && total <= limits.memory_budget {
+                return Ok(Self { width, height, kernel, wraps, levels: Vec::new(), masked, method, buffers });
             }
         }
         let levels = levels::sizes(width, height);

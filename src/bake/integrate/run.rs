@@ -83,11 +83,12 @@ pub(in crate::bake) fn solve(
     if mask.is_some() != plan.masked {
         return Err(Error::Internal("a solve's mask disagrees with its plan".into()));
     }
-    let lambda = crate::math::integrate::regularization(plan.kernel);
+    let q_weight = |wrap| ((crate::math::integrate::regularization(plan.kernel, wrap, plan.masked).sqrt() / 16.0) as f32).to_bits();
     let mut grad_spec = vec![
         (grad::KERNEL, plan.kernel as u32),
         (grad::HALO, plan.kernel.halo()),
-        (grad::Q_WEIGHT, ((lambda.sqrt() / 16.0) as f32).to_bits()),
+        (grad::Q_WEIGHT_X, q_weight(plan.wraps[0])),
+        (grad::Q_WEIGHT_Y, q_weight(plan.wraps[1])),
     ];
     grad_spec.extend(crate::bake::pipelines::kernel_constants(plan.kernel));
     // FORWARD, ADJOINT (interior, edges), and the ADJOINT of the gradient channels alone (the
@@ -116,7 +117,7 @@ pub(in crate::bake) fn solve(
     let hierarchy = levels::hierarchy(w, h, plan.wraps, mask);
     let depth = hierarchy.len();
     let bits = terms(w as usize, h as usize, plan.kernel, plan.wraps, mask);
-    let gathers = edge_gathers(w as usize, h as usize, plan.kernel, plan.wraps, &bits);
+    let gathers = edge_gathers(w as usize, h as usize, plan.kernel, plan.wraps, plan.masked, &bits);
     let (edge_texels, edge_offsets, edge_entries) = (&gathers.texels, &gathers.offsets, &gathers.entries);
     let mut edge_words = vec![edge_texels.len() as u32, edge_entries.len() as u32];
     edge_words.extend(edge_offsets);
