@@ -209,7 +209,7 @@ pub fn table(r: &HeightBench) -> String {
     for row in &r.rows {
         let (b, n) = (cells(&row.bumpbake), cells(&row.numpy));
         let iterations = match row.bumpbake.as_ref().ok().map(|m| (m.solver.as_deref(), m.iterations)) {
-            Some((Some("fourier"), _)) => "fourier (direct)".to_string(),
+            Some((Some(solver @ ("fourier" | "cosine")), _)) => format!("{solver} (direct)"),
             Some((Some(solver), Some(i))) => format!("{solver} ({i})"),
             _ => "—".to_string(),
         };

@@ -88,7 +88,7 @@ pub fn table(rows: &[IntegrationRow]) -> String {
             r.height_error,
             r.rebake_deg,
             match r.solver {
-                "fourier" => "fourier (direct)".to_string(),
+                solver @ ("fourier" | "cosine") => format!("{solver} (direct)"),
                 solver => format!("{solver} ({})", r.iterations),
             },
             r.ms_per_mpx
