@@ -11,7 +11,7 @@
 
 layout(local_size_x = 64, local_size_y = 1, local_size_z = 1) in;
 
-// 2, 4 or 8.
+// 2, 4 or 8 (written out), or 3, 5 or 7 (a direct R-point DFT).
 layout(constant_id = 0) const uint RADIX = 8u;
 // 0: along the rows (X), 1: along the columns (Y).
 layout(constant_id = 1) const uint AXIS = 0u;
@@ -53,7 +53,8 @@ void main() {
     // Texel t of this line is at base + t * stride.
     uint stride = AXIS == 0u ? 1u : pc.width;
     uint base = AXIS == 0u ? line * pc.width : line;
-    uint k = i & (pc.p - 1u);
+    // i mod p, without the integer division where p is a power of two (lavapipe scalarizes it).
+    uint k = (pc.p & (pc.p - 1u)) == 0u ? i & (pc.p - 1u) : i % pc.p;
     // Twiddle t of this axis is e^(−2πi t / N); w^(j k) is t = j k N / (p R).
     uint step = k * (n / (pc.p * RADIX));
     vec2 x[8];
@@ -66,7 +67,18 @@ void main() {
         x[j] = v;
     }
     vec2 y[8];
-    if (RADIX == 2u) {
+    if (RADIX == 3u || RADIX == 5u || RADIX == 7u) {
+        // y_m = Σ_j x_j e^(∓2πi jm/R), the roots being twiddles jm mod R times N/R.
+        uint root = n / RADIX;
+        for (uint m = 0u; m < RADIX; ++m) {
+            vec2 sum = x[0];
+            for (uint j = 1u; j < RADIX; ++j) {
+                vec2 t = tables[pc.twiddle_offset + ((j * m) % RADIX) * root];
+                sum += cmul(x[j], INVERSE == 0u ? t : vec2(t.x, -t.y));
+            }
+            y[m] = sum;
+        }
+    } else if (RADIX == 2u) {
         y[0] = x[0] + x[1];
         y[1] = x[0] - x[1];
     } else if (RADIX == 4u) {

@@ -100,7 +100,7 @@ void main() {
     if (MODE == 3u || MODE == 4u) {
         vec2 ax = tables[pc.halves + kx], ay = tables[pc.halves + w + ky];
         if (MODE == 3u) {
-            vec2 v = cmul(cmul(ax, ay), src[i]) + cmul(cmul(ax, conj(ay)), src[((h - ky) & (h - 1u)) * w + kx]);
+            vec2 v = cmul(cmul(ax, ay), src[i]) + cmul(cmul(ax, conj(ay)), src[(ky == 0u ? 0u : h - ky) * w + kx]);
             vec2 num;
             float den;
             // The right side is real: it enters as the gradient channel's own target would,
@@ -115,8 +115,8 @@ void main() {
         return;
     }
     vec2 f = src[i];
-    // −k, with both sizes powers of two.
-    vec2 fm = conj(src[((h - ky) & (h - 1u)) * w + ((w - kx) & (w - 1u))]);
+    // −k.
+    vec2 fm = conj(src[(ky == 0u ? 0u : h - ky) * w + (kx == 0u ? 0u : w - kx)]);
     vec2 tx = 0.5 * (f + fm);
     vec2 d = 0.5 * (f - fm);
     vec2 ty = vec2(d.y, -d.x);

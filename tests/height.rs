@@ -44,9 +44,10 @@ fn range_of(v: &[f64]) -> f64 {
 fn the_device_matches_the_f64_direct_solve() {
     let Some(mut baker) = common::baker() else { return };
     let mut worst = 0.0f64;
-    // 16², 32×8 and 2×4 repeating or clamped (3 × 3 kernels) are the transform solves' (powers
-    // of two), the rest multigrid's.
-    for (w, h) in [(16, 16), (32, 8), (2, 4), (24, 20), (7, 5)] {
+    // Repeating or clamped (3 × 3 kernels) maps whose sides have no prime factor above 7 are the
+    // transform solves' (16², 32×8 and 2×4 by radices 8, 4 and 2; 24×20, 7×5 and 45×3 by 3, 5
+    // and 7 too), the rest multigrid's (22×13 and 11×17 always).
+    for (w, h) in [(16, 16), (32, 8), (2, 4), (24, 20), (7, 5), (45, 3), (22, 13), (11, 17)] {
         for kernel in Kernel::ALL {
             for wraps in [[Wrap::Clamp; 2], [Wrap::Repeat; 2], [Wrap::Mirror, Wrap::Repeat], [Wrap::Repeat, Wrap::Clamp]] {
                 // Slopes that no height explains exactly: a pseudo-random field.
@@ -67,7 +68,8 @@ fn the_device_matches_the_f64_direct_solve() {
                     / range;
                 worst = worst.max(err);
                 assert!(err < 1e-5, "{w}x{h} {kernel} {wraps:?}: max error {err:.2e} of the range, {} solver", got.solver);
-                let powers = w.is_power_of_two() && h.is_power_of_two();
+                let smooth = |n: u32| (2..=n).all(|p| n % p != 0 || p <= 7 || (2..p).any(|d| p % d == 0));
+                let powers = smooth(w) && smooth(h);
                 let solver = match wraps {
                     [Wrap::Repeat, Wrap::Repeat] if powers => "fourier",
                     [Wrap::Clamp, Wrap::Clamp] if powers && kernel.halo() == 1 => "cosine",
@@ -108,7 +110,8 @@ fn the_unit_weight_preconditioner_is_the_masked_one_with_nothing_masked() {
 #[test]
 fn closed_form_maps_come_back_within_the_targets() {
     let Some(mut baker) = common::baker() else { return };
-    let (w, h) = (192, 160);
+    // 194 = 2 · 97 and 158 = 2 · 79: by conjugate gradients, whatever the edge rules.
+    let (w, h) = (194, 158);
     let strength = 20.0;
     for (periodic, wraps, limit) in [(true, [Wrap::Repeat; 2], 1e-4), (false, [Wrap::Clamp; 2], 1e-3), (false, [Wrap::Mirror; 2], 1e-3)] {
         let truth = closed_form(w, h, periodic);
@@ -133,14 +136,16 @@ fn closed_form_maps_come_back_within_the_targets() {
     common::assert_no_validation_messages(&baker);
 }
 
-/// A map with power-of-two sides takes a direct transform solve (bake/integrate/fourier.rs):
+/// A map whose sides have no prime factor above 7 takes a direct transform solve
+/// (bake/integrate/fourier.rs):
 /// the Fourier transform's where it repeats, the cosine transform's where it is clamped (3 × 3
 /// kernels). Each minimises the same objective as the conjugate gradients, with no iteration:
 /// the same targets hold.
 #[test]
-fn maps_with_power_of_two_sides_are_solved_by_the_transforms_within_the_targets() {
+fn maps_with_smooth_sides_are_solved_by_the_transforms_within_the_targets() {
     let Some(mut baker) = common::baker() else { return };
-    let (w, h) = (256, 128);
+    // 240 = 2⁴ · 3 · 5 and 126 = 2 · 3² · 7: every radix.
+    let (w, h) = (240, 126);
     let strength = 20.0;
     for (periodic, wrap, limit) in [(true, Wrap::Repeat, 1e-4), (false, Wrap::Clamp, 1e-3)] {
         let wraps = [wrap; 2];
@@ -282,8 +287,8 @@ fn eight_bit_normals_come_back_near_the_exact_ones() {
 #[test]
 fn a_repeating_map_gives_heights_that_tile() {
     let Some(mut baker) = common::baker() else { return };
-    // 128×96 by multigrid, 128×64 by the transform solve.
-    for (w, h) in [(128u32, 96u32), (128, 64)] {
+    // 130×94 (130 = 2 · 5 · 13) by multigrid, 128×96 by the transform solve.
+    for (w, h) in [(130u32, 94u32), (128, 96)] {
         seams_of(&mut baker, w, h);
     }
     common::assert_no_validation_messages(&baker);

@@ -1,5 +1,5 @@
-//! The transform solves, for a map without a mask whose sides are powers of two, with no
-//! iteration (`glsl/integrate_spectrum.comp` has the formulas):
+//! The transform solves, for a map without a mask whose sides have no prime factor above 7
+//! (2048, 1920, 1000; not 1021), with no iteration (`glsl/integrate_spectrum.comp` has the formulas):
 //! - **fourier**, both axes repeating: every channel of `math::integrate` is a periodic
 //!   convolution, so the discrete Fourier transform diagonalises the normal equations. The two
 //!   targets go in as one complex field; its forward FFT, the division by the symbols, the
@@ -10,11 +10,11 @@
 //!   (`glsl/integrate_grad.comp`'s adjoint), its DCT through one complex FFT (Makhoul's
 //!   reordering), the division, the inverse DCT the same way, give the heights.
 //!
-//! On the device, in f32; the FFTs are Stockham stages of radix 8, 4 or 2 along the rows, then
-//! the columns (`glsl/integrate_fft.comp`). Each minimises exactly the objective the conjugate
+//! On the device, in f32; the FFTs are Stockham stages of radix 8, 4 or 2, then 3, 5 and 7,
+//! along the rows, then the columns (`glsl/integrate_fft.comp`). Each minimises exactly the objective the conjugate
 //! gradients do (`run.rs`), so both give the same heights to f32 rounding.
 
-use super::plan::{method, Method, SolvePlan};
+use super::plan::{method, radices, Method, SolvePlan};
 use super::run::Solution;
 use crate::bake::device::Gpu;
 use crate::bake::passes::Shader;
@@ -33,21 +33,6 @@ const REORDER: u32 = 2;
 const COSINE: u32 = 3;
 const PRETWIDDLE: u32 = 4;
 const UNREORDER: u32 = 5;
-
-/// The radices of the stages along an axis of `n` = 2^m texels: eights, then one four or two
-/// for what is left.
-pub fn radices(n: u32) -> Vec<u32> {
-    let mut m = n.trailing_zeros();
-    let mut out = Vec::new();
-    while m >= 3 {
-        out.push(8);
-        m -= 3;
-    }
-    if m > 0 {
-        out.push(1 << m);
-    }
-    out
-}
 
 /// Where each table starts in [`tables`], in (re, im) pairs.
 #[derive(Debug, Clone, Copy)]
@@ -126,7 +111,8 @@ pub(in crate::bake) fn solve(gpu: &mut Gpu, plan: &SolvePlan, targets: [&[f32]; 
     if targets.iter().any(|t| t.len() != n) || method(w, h, plan.kernel, plan.wraps, plan.masked) != Some(plan.method) {
         return Err(Error::Internal(format!("a {w}x{h} transform solve was handed {} and {} targets", targets[0].len(), targets[1].len())));
     }
-    let (x_radices, y_radices) = (radices(w), radices(h));
+    let missing = || Error::Internal(format!("a {w}x{h} transform solve has a side with a prime factor above 7"));
+    let (x_radices, y_radices) = (radices(w).ok_or_else(missing)?, radices(h).ok_or_else(missing)?);
     let mut stage_keys = Vec::new();
     for inverse in 0..2u32 {
         for (axis, radices) in [&x_radices, &y_radices].into_iter().enumerate() {
@@ -278,20 +264,6 @@ pub(in crate::bake) fn solve(gpu: &mut Gpu, plan: &SolvePlan, targets: [&[f32]; 
     crate::bake::progress::report(&mut gpu.progress, "height", 1, 1)?;
     let heights = heights.read_f32()?[..n].to_vec();
     Ok(Solution { heights, iterations: 0, relative_residual: None, gpu: gpu_time, setup, solve: t_solve.elapsed() })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_radices_multiply_to_the_side() {
-        for m in 0..15u32 {
-            let r = radices(1 << m);
-            assert_eq!(r.iter().product::<u32>(), 1 << m, "{r:?}");
-            assert!(r.iter().rev().skip(1).all(|&x| x == 8), "{r:?}");
-        }
-    }
 }
 
 #[cfg(test)]

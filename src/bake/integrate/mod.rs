@@ -82,8 +82,8 @@ pub struct Heights {
     pub texels: Vec<f32>,
     /// max − min (with a mask, the largest island's).
     pub range: f64,
-    /// How it was solved: `"multigrid"` (conjugate gradients) or `"fourier"` (the direct
-    /// transform solve of a repeating map with power-of-two sides).
+    /// How it was solved: `"multigrid"` (conjugate gradients), `"fourier"` (the direct
+    /// transform solve of a repeating map) or `"cosine"` (of a clamped one).
     pub solver: &'static str,
     /// Conjugate-gradient iterations (0 for the transform solve).
     pub iterations: u32,

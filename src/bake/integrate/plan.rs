@@ -45,8 +45,8 @@ pub struct SolvePlan {
 pub enum Method {
     /// Conjugate gradients preconditioned by multigrid (`run.rs`): any map.
     Multigrid,
-    /// The direct transform solve (`fourier.rs`): no mask, both axes repeating, both sides
-    /// powers of two, and its complex fields within one storage buffer each.
+    /// The direct transform solve (`fourier.rs`): no mask, both axes repeating, both sides with
+    /// no prime factor above 7, and its complex fields within one storage buffer each.
     Fourier,
     /// The direct cosine-transform solve (`fourier.rs`): the same, with both axes clamped and a
     /// 3 × 3 kernel.
@@ -119,10 +119,11 @@ pub const COARSE: [(&str, MemoryUse); 5] = [
     ("integrate coarse scratch", MemoryUse::Device),
 ];
 
-/// Which transform solve a `width` × `height` map takes, if any: both sides powers of two, no
-/// mask, and both axes repeating (fourier), or both clamped with a 3 × 3 kernel (cosine).
+/// Which transform solve a `width` × `height` map takes, if any: no mask, both sides with no
+/// prime factor above 7 ([`radices`]), and both axes repeating (fourier), or both clamped with a
+/// 3 × 3 kernel (cosine).
 pub fn method(width: u32, height: u32, kernel: Kernel, wraps: [Wrap; 2], masked: bool) -> Option<Method> {
-    if masked || !width.is_power_of_two() || !height.is_power_of_two() {
+    if masked || radices(width).is_none() || radices(height).is_none() {
         return None;
     }
     match wraps {
@@ -130,6 +131,30 @@ pub fn method(width: u32, height: u32, kernel: Kernel, wraps: [Wrap; 2], masked:
         [Wrap::Clamp, Wrap::Clamp] if kernel.halo() == 1 => Some(Method::Cosine),
         _ => None,
     }
+}
+
+/// The radices of the stages along an axis of `n` texels: eights, then a four or a two for the
+/// rest of its power of two, then its threes, fives and sevens; `None` if `n` has another
+/// prime factor.
+pub fn radices(n: u32) -> Option<Vec<u32>> {
+    let mut rest = n.max(1);
+    let mut out = Vec::new();
+    let mut m = rest.trailing_zeros();
+    rest >>= m;
+    while m >= 3 {
+        out.push(8);
+        m -= 3;
+    }
+    if m > 0 {
+        out.push(1 << m);
+    }
+    for p in [3, 5, 7] {
+        while rest % p == 0 {
+            out.push(p);
+            rest /= p;
+        }
+    }
+    (rest == 1).then_some(out)
 }
 
 /// The number of (re, im) pairs `fourier::tables` holds for a `width` × `height` map.
@@ -187,5 +212,32 @@ impl SolvePlan {
     /// Bytes of device memory the solve holds.
     pub fn bytes(&self) -> u64 {
         self.buffers.iter().map(|b| b.bytes).sum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_radices_multiply_to_the_side() {
+        for n in 1..=4096u32 {
+            let smooth = {
+                let mut r = n;
+                for p in [2, 3, 5, 7] {
+                    while r % p == 0 {
+                        r /= p;
+                    }
+                }
+                r == 1
+            };
+            match radices(n) {
+                Some(r) => {
+                    assert!(smooth && r.iter().product::<u32>() == n, "{n}: {r:?}");
+                    assert!(r.iter().all(|x| [2, 3, 4, 5, 7, 8].contains(x)), "{n}: {r:?}");
+                }
+                None => assert!(!smooth, "{n}"),
+            }
+        }
     }
 }
