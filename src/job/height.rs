@@ -91,7 +91,8 @@ pub struct HeightSpec {
     #[cfg_attr(feature = "cli", arg(long))]
     pub replace_nonfinite: bool,
 
-    /// The relative residual of the normal equations the solve stops at [default: 1e-5].
+    /// The relative residual of the normal equations conjugate gradients stop at (the transform
+    /// solves are direct) [default: 1e-5].
     #[cfg_attr(feature = "cli", arg(long, value_name = "T", value_parser = parse_f32_range))]
     pub tolerance: Option<f64>,
 
