@@ -107,23 +107,29 @@ fn the_unit_weight_preconditioner_is_the_masked_one_with_nothing_masked() {
     common::assert_no_validation_messages(&baker);
 }
 
+/// A closed-form map of `w` × `h` baked with `kernel` (strength 20) and `wraps`, integrated back:
+/// the heights, their RMS error over the true range, and the re-bake's mean angle to the input.
+fn round_trip(baker: &mut Baker, w: u32, h: u32, periodic: bool, kernel: Kernel, wraps: [Wrap; 2]) -> (bumpbake::bake::Heights, f64, f64) {
+    let strength = 20.0;
+    let truth = closed_form(w, h, periodic);
+    let normals = bake(baker, &field_of(w, h, &truth), kernel, strength, wraps);
+    let slopes = slopes_of(&normals);
+    let got = baker.integrate(&HeightRequest::new(w, h, &slopes, kernel, Scale::strength(strength), wraps)).expect("solve");
+    let err = rms_error(&got.texels, &truth, range_of(&truth));
+    let again = bake(baker, &HeightField::new(w, h, got.texels.clone(), SampleDepth::F32).unwrap(), kernel, strength, wraps);
+    let angle = mean_angle(&again, &normals);
+    (got, err, angle)
+}
+
 #[test]
 fn closed_form_maps_come_back_within_the_targets() {
     let Some(mut baker) = common::baker() else { return };
     // 194 = 2 · 97 and 158 = 2 · 79: by conjugate gradients, whatever the edge rules.
     let (w, h) = (194, 158);
-    let strength = 20.0;
     for (periodic, wraps, limit) in [(true, [Wrap::Repeat; 2], 1e-4), (false, [Wrap::Clamp; 2], 1e-3), (false, [Wrap::Mirror; 2], 1e-3)] {
-        let truth = closed_form(w, h, periodic);
-        let range = range_of(&truth);
-        let field = field_of(w, h, &truth);
         for kernel in Kernel::ALL {
-            let normals = bake(&mut baker, &field, kernel, strength, wraps);
-            let slopes = slopes_of(&normals);
-            let got = baker.integrate(&HeightRequest::new(w, h, &slopes, kernel, Scale::strength(strength), wraps)).expect("solve");
-            let err = rms_error(&got.texels, &truth, range);
-            let again = bake(&mut baker, &HeightField::new(w, h, got.texels.clone(), SampleDepth::F32).unwrap(), kernel, strength, wraps);
-            let angle = mean_angle(&again, &normals);
+            let (got, err, angle) = round_trip(&mut baker, w, h, periodic, kernel, wraps);
+            assert_eq!(got.solver, "multigrid");
             eprintln!(
                 "{kernel:9} {:6}: RMS height error {err:.2e} of the range (target {limit:.0e}), re-bake {angle:.5}° (target 0.005°), {} iterations",
                 wraps[0].name(),
@@ -146,16 +152,9 @@ fn maps_with_smooth_sides_are_solved_by_the_transforms_within_the_targets() {
     let Some(mut baker) = common::baker() else { return };
     // 240 = 2⁴ · 3 · 5 and 126 = 2 · 3² · 7: every radix.
     let (w, h) = (240, 126);
-    let strength = 20.0;
     for (periodic, wrap, limit) in [(true, Wrap::Repeat, 1e-4), (false, Wrap::Clamp, 1e-3)] {
-        let wraps = [wrap; 2];
-        let truth = closed_form(w, h, periodic);
-        let range = range_of(&truth);
-        let field = field_of(w, h, &truth);
         for kernel in Kernel::ALL {
-            let normals = bake(&mut baker, &field, kernel, strength, wraps);
-            let slopes = slopes_of(&normals);
-            let got = baker.integrate(&HeightRequest::new(w, h, &slopes, kernel, Scale::strength(strength), wraps)).expect("solve");
+            let (got, err, angle) = round_trip(&mut baker, w, h, periodic, kernel, [wrap; 2]);
             let solver = match wrap {
                 Wrap::Repeat => "fourier",
                 _ if kernel.halo() == 1 => "cosine",
@@ -165,9 +164,6 @@ fn maps_with_smooth_sides_are_solved_by_the_transforms_within_the_targets() {
             if solver != "multigrid" {
                 assert_eq!((got.iterations, got.relative_residual), (0, None), "{kernel} {wrap}");
             }
-            let err = rms_error(&got.texels, &truth, range);
-            let again = bake(&mut baker, &HeightField::new(w, h, got.texels.clone(), SampleDepth::F32).unwrap(), kernel, strength, wraps);
-            let angle = mean_angle(&again, &normals);
             eprintln!(
                 "{kernel:9} {wrap:6} {w}x{h}, {solver}: RMS height error {err:.2e} of the range (target {limit:.0e}), re-bake {angle:.5}° (target 0.005°)"
             );

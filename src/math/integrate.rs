@@ -231,6 +231,19 @@ pub struct EdgeGathers {
     pub entries: Vec<(u32, u32, f32)>,
 }
 
+impl EdgeGathers {
+    /// The words `glsl/integrate_grad.comp` reads: the count of texels and of entries, the
+    /// offsets, the texels, each entry's source (channel << 30 | texel), then its weight's bits.
+    pub fn words(&self) -> Vec<u32> {
+        let mut words = vec![self.texels.len() as u32, self.entries.len() as u32];
+        words.extend(&self.offsets);
+        words.extend(&self.texels);
+        words.extend(self.entries.iter().map(|&(i, k, _)| k << 30 | i));
+        words.extend(self.entries.iter().map(|&(_, _, wt)| wt.to_bits()));
+        words
+    }
+}
+
 /// [`EdgeGathers`] of a map.
 /// Only terms that exist (`bits`, [`terms`]) are listed; an entry appears once per tap whose
 /// edge-resolved source is the texel, so a clamped edge gathers several taps of one term.

@@ -15,7 +15,7 @@
 //! gradients do (`run.rs`), so both give the same heights to f32 rounding.
 
 use super::plan::{method, radices, Method, SolvePlan};
-use super::run::Solution;
+use super::run::{grad_spec, Solution};
 use crate::bake::device::Gpu;
 use crate::bake::passes::Shader;
 use crate::error::{Error, Result};
@@ -125,19 +125,10 @@ pub(in crate::bake) fn solve(gpu: &mut Gpu, plan: &SolvePlan, targets: [&[f32]; 
     let modes: &[u32] = if cosine { &[REORDER, COSINE, PRETWIDDLE, UNREORDER] } else { &[SOLVE, REAL] };
     let mode_keys =
         modes.iter().map(|&m| gpu.passes.ensure(&gpu.ctx, Shader::IntegrateSpectrum, &[(spectrum::MODE, m)])).collect::<Result<Vec<_>>>()?;
-    // The cosine solve's right side Dᵀt: the adjoint of the gradient channels (interior, edges),
-    // as the conjugate gradients compute it.
+    // The cosine solve's right side Dᵀt: the conjugate gradients' own pipelines for it, the
+    // adjoint of the gradient channels (interior, edges).
     let grad_keys = if cosine {
-        let mut spec = vec![(grad::KERNEL, plan.kernel as u32), (grad::HALO, plan.kernel.halo()), (grad::USED, 2)];
-        spec.extend(crate::bake::pipelines::kernel_constants(plan.kernel));
-        [1u32, 2]
-            .iter()
-            .map(|&mode| {
-                let mut s = spec.clone();
-                s.push((grad::MODE, mode));
-                gpu.passes.ensure(&gpu.ctx, Shader::IntegrateGrad, &s)
-            })
-            .collect::<Result<Vec<_>>>()?
+        [1u32, 2].iter().map(|&mode| gpu.passes.ensure(&gpu.ctx, Shader::IntegrateGrad, &grad_spec(plan, mode, 2))).collect::<Result<Vec<_>>>()?
     } else {
         Vec::new()
     };
@@ -148,11 +139,7 @@ pub(in crate::bake) fn solve(gpu: &mut Gpu, plan: &SolvePlan, targets: [&[f32]; 
         let bits = terms(w as usize, h as usize, plan.kernel, plan.wraps, None);
         let g = edge_gathers(w as usize, h as usize, plan.kernel, plan.wraps, false, &bits);
         edge_texels = g.texels.len() as u32;
-        let mut words = vec![g.texels.len() as u32, g.entries.len() as u32];
-        words.extend(&g.offsets);
-        words.extend(&g.texels);
-        words.extend(g.entries.iter().map(|&(i, k, _)| k << 30 | i));
-        words.extend(g.entries.iter().map(|&(_, _, wt)| wt.to_bits()));
+        let words = g.words();
         specs.push(BufferSpec { size: words.len() as u64 * 4, usage: MemoryUse::Upload, name: "integrate edge gathers" });
         words
     } else {
@@ -302,18 +289,23 @@ mod symbol_tests {
                 }
                 (re, im)
             };
-            for ch in 0..4 {
+            // Channel ch's symbol at (kx, ky), from the tables as the shader sums it.
+            let symbol = |ch: usize, kx: usize, ky: usize| -> (f64, f64) {
+                let (mut sr, mut si) = (0.0f64, 0.0f64);
+                for dy in 0..5 {
+                    let a = t[symbols as usize + (ch * 5 + dy) * w + kx];
+                    let b = t[shifts as usize + dy * h + ky];
+                    sr += a[0] as f64 * b[0] as f64 - a[1] as f64 * b[1] as f64;
+                    si += a[0] as f64 * b[1] as f64 + a[1] as f64 * b[0] as f64;
+                }
+                (sr, si)
+            };
+            for (ch, channel) in applied.iter().enumerate() {
                 for ky in 0..h {
                     for kx in 0..w {
-                        let (mut sr, mut si) = (0.0f64, 0.0f64);
-                        for dy in 0..5 {
-                            let a = t[symbols as usize + (ch * 5 + dy) * w + kx];
-                            let b = t[shifts as usize + dy * h + ky];
-                            sr += a[0] as f64 * b[0] as f64 - a[1] as f64 * b[1] as f64;
-                            si += a[0] as f64 * b[1] as f64 + a[1] as f64 * b[0] as f64;
-                        }
+                        let (sr, si) = symbol(ch, kx, ky);
                         let (fr, fi) = dft(&field, kx, ky);
-                        let (ar, ai) = dft(&applied[ch], kx, ky);
+                        let (ar, ai) = dft(channel, kx, ky);
                         let (pr, pi) = (sr * fr - si * fi, sr * fi + si * fr);
                         assert!((pr - ar).abs() < 1e-3 && (pi - ai).abs() < 1e-3, "{kernel} channel {ch} at ({kx}, {ky}): {pr},{pi} against {ar},{ai}");
                     }
@@ -328,13 +320,7 @@ mod symbol_tests {
                 for kx in 0..w {
                     let (mut num_r, mut num_i, mut den) = (0.0, 0.0, 0.0);
                     for ch in 0..4 {
-                        let (mut sr, mut si) = (0.0f64, 0.0f64);
-                        for dy in 0..5 {
-                            let a = t[symbols as usize + (ch * 5 + dy) * w + kx];
-                            let b = t[shifts as usize + dy * h + ky];
-                            sr += a[0] as f64 * b[0] as f64 - a[1] as f64 * b[1] as f64;
-                            si += a[0] as f64 * b[1] as f64 + a[1] as f64 * b[0] as f64;
-                        }
+                        let (sr, si) = symbol(ch, kx, ky);
                         den += sr * sr + si * si;
                         if ch < 2 {
                             let (fr, fi) = dft(if ch == 0 { &tx } else { &ty }, kx, ky);

@@ -64,6 +64,21 @@ const FROM_FINER: usize = 2;
 // other = the coarser level's solution.
 const FROM_COARSER: usize = 3;
 
+/// The specialization of `glsl/integrate_grad.comp` for `plan` in `mode` (0 FORWARD, 1 and 2 the
+/// ADJOINT's interior and edges), reading the first `used` channels.
+pub(super) fn grad_spec(plan: &SolvePlan, mode: u32, used: u32) -> Vec<(crate::shaders::SpecId, u32)> {
+    let q_weight = |wrap| ((crate::math::integrate::regularization(plan.kernel, wrap, plan.masked).sqrt() / 16.0) as f32).to_bits();
+    let mut spec = vec![
+        (grad::KERNEL, plan.kernel as u32),
+        (grad::HALO, plan.kernel.halo()),
+        (grad::Q_WEIGHT_X, q_weight(plan.wraps[0])),
+        (grad::Q_WEIGHT_Y, q_weight(plan.wraps[1])),
+    ];
+    spec.extend(crate::bake::pipelines::kernel_constants(plan.kernel));
+    spec.extend([(grad::MODE, mode), (grad::USED, used)]);
+    spec
+}
+
 /// Solves `plan` for the targets (B_u/S_x, B_v/S_y per texel) to `tolerance` (relative
 /// residual of the normal equations), or until `max_iterations`.
 pub(in crate::bake) fn solve(
@@ -83,23 +98,11 @@ pub(in crate::bake) fn solve(
     if mask.is_some() != plan.masked {
         return Err(Error::Internal("a solve's mask disagrees with its plan".into()));
     }
-    let q_weight = |wrap| ((crate::math::integrate::regularization(plan.kernel, wrap, plan.masked).sqrt() / 16.0) as f32).to_bits();
-    let mut grad_spec = vec![
-        (grad::KERNEL, plan.kernel as u32),
-        (grad::HALO, plan.kernel.halo()),
-        (grad::Q_WEIGHT_X, q_weight(plan.wraps[0])),
-        (grad::Q_WEIGHT_Y, q_weight(plan.wraps[1])),
-    ];
-    grad_spec.extend(crate::bake::pipelines::kernel_constants(plan.kernel));
     // FORWARD, ADJOINT (interior, edges), and the ADJOINT of the gradient channels alone (the
     // right side; interior, edges).
     let grad_keys = [(0u32, 4u32), (1, 4), (2, 4), (1, 2), (2, 2)]
         .iter()
-        .map(|&(mode, used)| {
-            let mut spec = grad_spec.clone();
-            spec.extend([(grad::MODE, mode), (grad::USED, used)]);
-            gpu.passes.ensure(&gpu.ctx, Shader::IntegrateGrad, &spec)
-        })
+        .map(|&(mode, used)| gpu.passes.ensure(&gpu.ctx, Shader::IntegrateGrad, &grad_spec(plan, mode, used)))
         .collect::<Result<Vec<_>>>()?;
     let mut keys = |shader: Shader, id, modes: u32| -> Result<Vec<_>> {
         (0..modes).map(|m| gpu.passes.ensure(&gpu.ctx, shader, &[(id, m)])).collect()
@@ -118,13 +121,8 @@ pub(in crate::bake) fn solve(
     let depth = hierarchy.len();
     let bits = terms(w as usize, h as usize, plan.kernel, plan.wraps, mask);
     let gathers = edge_gathers(w as usize, h as usize, plan.kernel, plan.wraps, plan.masked, &bits);
-    let (edge_texels, edge_offsets, edge_entries) = (&gathers.texels, &gathers.offsets, &gathers.entries);
-    let mut edge_words = vec![edge_texels.len() as u32, edge_entries.len() as u32];
-    edge_words.extend(edge_offsets);
-    edge_words.extend(edge_texels);
-    edge_words.extend(edge_entries.iter().map(|&(i, k, _)| k << 30 | i));
-    edge_words.extend(edge_entries.iter().map(|&(_, _, wt)| wt.to_bits()));
-    let edge_groups = [(edge_texels.len() as u32).div_ceil(64).max(1), 1, 1];
+    let edge_words = gathers.words();
+    let edge_groups = [(gathers.texels.len() as u32).div_ceil(64).max(1), 1, 1];
     let groups = VECTOR_GROUPS.min(w.saturating_mul(h).div_ceil(256)).max(1);
     // The plan's buffers, in its order, then the edge gathers and the sums.
     let mut specs: Vec<BufferSpec> = plan.buffers.iter().map(|b| BufferSpec { size: b.bytes, usage: b.usage, name: b.name }).collect();
