@@ -4,6 +4,7 @@
 pub mod ao;
 pub mod curvature;
 pub mod integrate;
+pub mod islands;
 pub mod kernels;
 pub mod layers;
 pub mod mesh;

@@ -34,9 +34,10 @@ pub struct SolvePlan {
     pub masked: bool,
     /// How it is solved.
     pub method: Method,
-    /// Every buffer the run allocates, in the order it takes them: the [`FIELDS`], the
-    /// [`MASK_WEIGHTS`] of a masked solve, then [`COARSE`] for each coarser level. (The edge gathers and the sums, the size of the edge
-    /// band and of a few workgroups, come on top.)
+    /// Every buffer the run allocates, in the order it takes them. Multigrid: the [`FIELDS`], the
+    /// [`MASK_WEIGHTS`] of a masked solve, then [`COARSE`] for each coarser level (the edge
+    /// gathers and the sums, the size of the edge band and of a few workgroups, come on top).
+    /// The transform solves: [`FOURIER`] or [`COSINE`] (and the cosine solve's edge gathers).
     pub buffers: Vec<SolveBuffer>,
 }
 
