@@ -244,10 +244,16 @@ def test_progress_hears_each_pass_and_an_exception_stops_the_bake(baker, tmp_pat
     passes = [p for p, _, _ in heard]
     assert passes[0] == "bake" and passes.count("ao") == 8
     assert [d for p, d, t in heard if p == "ao"] == list(range(1, 9)) and all(t == 8 for p, _, t in heard if p == "ao")
+    # Conjugate gradients report each iteration (97 is a prime above 7: no transform solve)...
     steps = []
-    baker.height(baker.bake(z, strength=2), strength=2, progress=lambda *step: steps.append(step))
+    odd = terrain(97, 96)
+    baker.height(baker.bake(odd, strength=2), strength=2, progress=lambda *step: steps.append(step))
     solve = [d for p, d, _ in steps if p == "height"]
     assert solve == list(range(1, len(solve) + 1)) and len(solve) > 1  # then the residual's bake
+    # ... and a direct transform solve (96², clamped) its one step.
+    steps = []
+    baker.height(baker.bake(z, strength=2), strength=2, progress=lambda *step: steps.append(step))
+    assert [(d, t) for p, d, t in steps if p == "height"] == [(1, 1)], steps
 
     def stop(pass_, done, total):
         if pass_ == "ao" and done == 2:
