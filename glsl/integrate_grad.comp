@@ -9,7 +9,7 @@
 // (math::integrate::resolve_tap). Every weight is a specialization constant, so each loop
 // below unrolls to the kernel's own taps.
 
-#include "kernel.glsl"
+#include "integrate_taps.glsl"
 #include "wrap.glsl"
 
 layout(local_size_x = 8, local_size_y = 8, local_size_z = 1) in;
@@ -65,37 +65,11 @@ int resolve_q(int i, int n, uint rule) {
     return int(k < float(n) ? k : period - 1.0 - k);
 }
 
-// The smoothing weight at offset d (kernel.glsl), 0 past the radius.
-float smooth_w(int d) {
-    int a = abs(d);
-    return a > SMOOTH_RADIUS ? 0.0 : a == 0 ? W0 : a == 1 ? W1 : W2;
-}
-
-// The difference's tap at offset d along its axis: +TAP_k at +k, -TAP_k at -k.
-float diff_w(int d) {
-    int a = abs(d);
-    float t = a == 1 ? TAP1 : (a == 2 && HALO == 2u) ? TAP2 : 0.0;
-    return d > 0 ? t : -t;
-}
-
-float smooth_total() {
-    return W0 + (SMOOTH_RADIUS >= 1 ? 2.0 * W1 : 0.0) + (SMOOTH_RADIUS >= 2 ? 2.0 * W2 : 0.0);
-}
-
 // Channel k's weight on the texel dx columns right and dy rows down (math::integrate::channels):
-// gx = Σ smooth(dy)·diff(dx), gy the same across with Y up, Q the fourth difference.
+// the gradient channels (integrate_taps.glsl), Q the fourth difference.
 float weight_at(uint k, int dx, int dy) {
-    if (k == 0u) {
-        if (KERNEL == 0u) {
-            return dy != 0 ? 0.0 : dx == 1 ? 1.0 : dx == 0 ? -1.0 : 0.0;
-        }
-        return smooth_w(dy) * diff_w(dx) / (smooth_total() * DIFF_DIVISOR);
-    }
-    if (k == 1u) {
-        if (KERNEL == 0u) {
-            return dx != 0 ? 0.0 : dy == -1 ? 1.0 : dy == 0 ? -1.0 : 0.0;
-        }
-        return smooth_w(dx) * diff_w(-dy) / (smooth_total() * DIFF_DIVISOR);
+    if (k < 2u) {
+        return gradient_weight(k, dx, dy);
     }
     int along = k == 2u ? dx : dx == 0 ? dy : 99;
     int other = k == 2u ? dy : 0;

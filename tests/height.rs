@@ -83,6 +83,46 @@ fn the_device_matches_the_f64_direct_solve() {
     common::assert_no_validation_messages(&baker);
 }
 
+/// A transform solve's fields split into storage buffers of at most maxStorageBufferRange bytes
+/// (up to four parts, `glsl/parts.glsl`), as 8192² needs on lavapipe. Here a cap of 4 KiB a
+/// buffer splits small maps (512 texels a part, rows running on from one part into the next):
+/// the heights are the unsplit solve's to the last bit, and the slopes handed a row at a time
+/// give the same heights as the slopes in memory.
+#[test]
+fn fields_split_into_parts_solve_as_whole_ones() {
+    let Some(mut whole) = common::baker() else { return };
+    let options = bumpbake::BakerOptions { validation: true, max_storage_buffer: Some(4 << 10), ..Default::default() };
+    let mut parted = Baker::new(&options).expect("a baker with small storage buffers");
+    for (w, h, wraps) in [(40, 32, [Wrap::Clamp; 2]), (48, 40, [Wrap::Repeat; 2]), (45, 36, [Wrap::Clamp; 2]), (4, 400, [Wrap::Repeat; 2])]
+    {
+        let kernel = Kernel::Sobel;
+        let mut rng = common::Rng(11 + w as u64 + h as u64);
+        let slopes: Vec<[f32; 2]> = (0..w * h).map(|_| [rng.next_f64() as f32 - 0.5, rng.next_f64() as f32 - 0.5]).collect();
+        let request = HeightRequest::new(w, h, &slopes, kernel, Scale::strength(2.0), wraps);
+        let plan = parted.plan_height(&request).expect("plan");
+        assert!(plan.parts.count > 1, "{w}x{h}: {:?}", plan.parts);
+        let reference = whole.integrate(&request).expect("solve");
+        let got = parted.integrate(&request).expect("solve");
+        let row = |r: u32, out: &mut [[f32; 2]]| -> bumpbake::Result<()> {
+            out.copy_from_slice(&slopes[(r * w) as usize..((r + 1) * w) as usize]);
+            Ok(())
+        };
+        let by_rows = parted.integrate(&HeightRequest { slopes: &[], rows: Some(&row), ..request.clone() }).expect("solve");
+        let exact = solve_reference(w as usize, h as usize, kernel, wraps, &targets(&slopes, [2.0, 2.0]), None);
+        let err = rms_error(&got.texels, &exact, range_of(&exact));
+        eprintln!("{w}x{h} {wraps:?}: {} in {} parts, RMS error {err:.1e} of the range", got.solver, plan.parts.count);
+        assert!(got.texels == reference.texels && by_rows.texels == got.texels, "{w}x{h} {wraps:?}");
+        assert!(err < 1e-6, "{w}x{h} {wraps:?}: {err}");
+    }
+    // 128² is 32 such parts: refused in one line.
+    let text = parted
+        .plan_height(&HeightRequest::new(128, 128, &[], Kernel::Sobel, Scale::strength(1.0), [Wrap::Clamp; 2]))
+        .unwrap_err()
+        .to_string();
+    assert!(text.contains("128x128") && text.contains("maxStorageBufferRange"), "{text}");
+    common::assert_no_validation_messages(&parted);
+}
+
 /// Without a mask the finest multigrid level takes its unit weights from the position
 /// (integrate_mg.comp's UNIT); a mask of all ones reads the same weights from buffers. The two
 /// preconditioners are one operator, so the solves match to the last bit. (Not on a clamped
@@ -317,16 +357,43 @@ fn seams_of(baker: &mut Baker, w: u32, h: u32) {
 #[test]
 fn a_map_beyond_the_device_is_refused_before_any_work() {
     let Some(baker) = common::baker() else { return };
-    let side = 6000; // 36 M texels: a field is 144 MB, beyond lavapipe's 128 MiB storage buffers
-    let limit = baker.device().limits.max_storage_buffer_range;
-    let request = HeightRequest::new(side, side, &[], Kernel::Sobel, Scale::strength(1.0), [Wrap::Clamp; 2]);
-    match baker.plan_height(&request) {
-        Err(e @ bumpbake::Error::TooLarge { .. }) if side as u64 * side as u64 * 4 > limit => {
+    let limits = baker.device().limits;
+    let plan = |side: u32, wrap| baker.plan_height(&HeightRequest::new(side, side, &[], Kernel::Sobel, Scale::strength(1.0), [wrap; 2]));
+    // Conjugate gradients (mirror) hold every whole-map field in one storage buffer: 6000² takes
+    // 144 MB a field, beyond lavapipe's 128 MiB.
+    let side = 6000u32;
+    match plan(side, Wrap::Mirror) {
+        Err(e @ bumpbake::Error::TooLarge { .. }) if side as u64 * side as u64 * 4 > limits.max_storage_buffer_range => {
             let text = e.to_string();
             assert!(text.contains("6000x6000") && text.contains("maxStorageBufferRange"), "{text}");
         }
-        Ok(_) if side as u64 * side as u64 * 4 <= limit => eprintln!("this device holds a {side}² solve"),
+        Ok(_) if side as u64 * side as u64 * 4 <= limits.max_storage_buffer_range => {
+            eprintln!("this device holds a {side}² multigrid solve")
+        }
         other => panic!("{other:?}"),
+    }
+    // The transform solves split their fields into up to four storage buffers: 8192² (512 MiB
+    // complex) fits lavapipe in four parts, 16384² is refused in one line.
+    for side in [8192u32, 16384] {
+        let complex = side as u64 * side as u64 * 8;
+        let fits = complex <= 4 * limits.max_storage_buffer_range.next_power_of_two() / 2 * 2;
+        match plan(side, Wrap::Clamp) {
+            Ok(p) => {
+                eprintln!("{side}²: {} in {} part(s), {} MB of buffers", p.method.name(), p.parts.count, p.bytes() >> 20);
+                assert!(p.parts.count as u64 >= complex.div_ceil(limits.max_storage_buffer_range), "{side}²: {:?}", p.parts);
+                assert!(p.buffers.iter().all(|b| b.bytes <= limits.max_storage_buffer_range), "{side}²: {:?}", p.buffers);
+                assert!(p.bytes() <= limits.memory_budget);
+            }
+            Err(e @ bumpbake::Error::TooLarge { .. }) if !fits || complex * 7 / 4 > limits.memory_budget => {
+                let text = e.to_string();
+                eprintln!("{side}²: {text}");
+                assert!(text.contains(&format!("{side}x{side}")) && !text.contains('\n'), "{text}");
+            }
+            other => panic!("{side}²: {other:?}"),
+        }
+    }
+    if limits.max_storage_buffer_range == 128 << 20 {
+        assert!(plan(8192, Wrap::Clamp).is_ok() && plan(8192, Wrap::Repeat).is_ok() && plan(16384, Wrap::Clamp).is_err());
     }
 }
 

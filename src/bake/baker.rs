@@ -150,7 +150,8 @@ impl Baker {
     pub fn integrate(&mut self, request: &HeightRequest<'_>) -> Result<Heights> {
         let plan = self.plan_height(request)?;
         let n = request.width as usize * request.height as usize;
-        if request.slopes.len() != n || request.mask.is_some_and(|m| m.len() != n) {
+        let given = if request.rows.is_some() && request.slopes.is_empty() { n } else { request.slopes.len() };
+        if given != n || request.mask.is_some_and(|m| m.len() != n) {
             return Err(crate::error::Error::Usage(format!(
                 "{} slopes and {} mask texels for a {}x{} map",
                 request.slopes.len(),
@@ -161,20 +162,29 @@ impl Baker {
         }
         // The targets B/S (math::integrate::targets), straight to f32: no f64 copy of the map.
         let (sx, sy) = (request.scale.x, request.scale.y);
-        let targets: [Vec<f32>; 2] = [
-            request.slopes.iter().map(|s| (s[0] as f64 / sx) as f32).collect(),
-            request.slopes.iter().map(|s| (s[1] as f64 / sy) as f32).collect(),
-        ];
+        let w = request.width as usize;
+        let mut targets = |r: u32, row: &mut [[f32; 2]]| -> Result<()> {
+            match request.rows {
+                Some(rows) if request.slopes.is_empty() => rows(r, row)?,
+                _ => row.copy_from_slice(&request.slopes[r as usize * w..(r as usize + 1) * w]),
+            }
+            for t in row.iter_mut() {
+                *t = [(t[0] as f64 / sx) as f32, (t[1] as f64 / sy) as f32];
+            }
+            Ok(())
+        };
         let solution = match plan.method {
-            Method::Fourier | Method::Cosine => crate::bake::integrate::fourier::solve(&mut self.gpu, &plan, [&targets[0], &targets[1]])?,
-            Method::Multigrid => crate::bake::integrate::run::solve(
-                &mut self.gpu,
-                &plan,
-                [&targets[0], &targets[1]],
-                request.mask,
-                request.tolerance,
-                request.max_iterations,
-            )?,
+            Method::Fourier | Method::Cosine => crate::bake::integrate::fourier::solve(&mut self.gpu, &plan, &mut targets)?,
+            Method::Multigrid => {
+                let (mut tx, mut ty) = (Vec::with_capacity(n), Vec::with_capacity(n));
+                let mut row = vec![[0.0f32; 2]; w];
+                for r in 0..request.height {
+                    targets(r, &mut row)?;
+                    tx.extend(row.iter().map(|t| t[0]));
+                    ty.extend(row.iter().map(|t| t[1]));
+                }
+                crate::bake::integrate::run::solve(&mut self.gpu, &plan, [&tx, &ty], request.mask, request.tolerance, request.max_iterations)?
+            }
         };
         let (w, h) = (request.width as usize, request.height as usize);
         let islands = crate::math::integrate::islands(w, h, request.wraps, request.mask);

@@ -45,6 +45,9 @@ impl Gpu {
         if let Some(cap) = options.max_device_memory {
             limits.memory_budget = limits.memory_budget.min(cap);
         }
+        if let Some(cap) = options.max_storage_buffer {
+            limits.max_storage_buffer_range = limits.max_storage_buffer_range.min(cap.max(1 << 10));
+        }
         let cpu = ctx.info().device_type == DeviceType::Cpu;
         let texels = match options.texels_per_invocation {
             Some(n @ (1 | 2 | 4 | 8)) => n,

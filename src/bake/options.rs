@@ -12,6 +12,10 @@ pub struct BakerOptions {
     /// Cap on the device memory one bake's buffers may use together, bytes; tiles shrink to
     /// fit, and a map that cannot fit even in one-texel tiles is refused.
     pub max_device_memory: Option<u64>,
+    /// Cap on one storage buffer's bytes, below the device's maxStorageBufferRange (tests and
+    /// debugging): a bake's tiles shrink to it, and a transform solve splits its fields into
+    /// more parts.
+    pub max_storage_buffer: Option<u64>,
     /// Texels each shader invocation bakes (1, 2 or 4); `None` picks by device type: 4 on CPU
     /// devices, where `make bench` measured it fastest, else 1. The results are identical.
     pub texels_per_invocation: Option<u32>,

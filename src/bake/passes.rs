@@ -98,8 +98,10 @@ impl Shader {
             Shader::AoSweep => &[0, 1, 2, 3],
             Shader::AoGather => &[0, 1, 2, 3, 4, 5, 6],
             Shader::MeshRaster | Shader::MeshShade => &[0, 1, 2, 3, 4],
-            Shader::MeshPad | Shader::Layer | Shader::IntegrateFft => &[0, 1, 2],
-            Shader::Mip | Shader::Encode(_) | Shader::IntegrateSpectrum => &[0, 1, 2, 3],
+            Shader::MeshPad | Shader::Layer => &[0, 1, 2],
+            Shader::Mip | Shader::Encode(_) => &[0, 1, 2, 3],
+            // Two parted fields (four bindings each, glsl/parts.glsl) and the tables.
+            Shader::IntegrateFft | Shader::IntegrateSpectrum => &[0, 1, 2, 3, 4, 5, 6, 7, 8],
             Shader::MeshView => &[0, 1, 2, 3, 4, 5, 6],
             Shader::IntegrateGrad => &[1, 2, 3, 4, 5, 6, 7],
             Shader::IntegrateMg | Shader::IntegrateVec => &[0, 1, 2, 3, 4, 5],

@@ -59,6 +59,7 @@ impl DeviceArgs {
             device: self.device,
             tile: tiling.and_then(|t| t.tile),
             max_device_memory: tiling.and_then(|t| t.max_device_memory),
+            max_storage_buffer: None,
             texels_per_invocation: tiling.and_then(|t| t.texels_per_invocation),
             shared_memory: tiling.map(|t| t.shared_memory),
             texel_rows: tiling.and_then(|t| t.texel_rows),

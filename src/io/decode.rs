@@ -85,13 +85,9 @@ pub fn load_height(path: &Path, options: &DecodeOptions) -> Result<HeightField> 
 }
 
 /// Samples of an integer or float image, normalized, with its channel layout.
-struct Samples<'a> {
-    values: Box<dyn Iterator<Item = f32> + 'a>,
-    channels: usize,
-    depth: SampleDepth,
-}
-
-fn load_image(path: &Path, format: image::ImageFormat, options: &DecodeOptions) -> std::result::Result<HeightField, String> {
+/// Decodes the PNG, TIFF or JPEG at `path` whole, within bumpbake's limits (2^20 texels a side,
+/// [`MAX_TEXELS`] in all), each refusal one line.
+pub(super) fn decode_image(path: &Path, format: image::ImageFormat) -> std::result::Result<image::DynamicImage, String> {
     let mut reader = image::ImageReader::open(path).map_err(|e| e.to_string())?;
     reader.set_format(format);
     let mut limits = image::Limits::default();
@@ -118,7 +114,18 @@ fn load_image(path: &Path, format: image::ImageFormat, options: &DecodeOptions) 
             bytes as f64 / (1u64 << 30) as f64
         ));
     }
-    let img = image::DynamicImage::from_decoder(decoder).map_err(describe)?;
+    image::DynamicImage::from_decoder(decoder).map_err(describe)
+}
+
+struct Samples<'a> {
+    values: Box<dyn Iterator<Item = f32> + 'a>,
+    channels: usize,
+    depth: SampleDepth,
+}
+
+fn load_image(path: &Path, format: image::ImageFormat, options: &DecodeOptions) -> std::result::Result<HeightField, String> {
+    let img = decode_image(path, format)?;
+    let (w, h) = (img.width(), img.height());
     use image::DynamicImage as D;
     let n8 = |v: &u8| SampleDepth::of_u8(*v);
     let n16 = |v: &u16| SampleDepth::of_u16(*v);

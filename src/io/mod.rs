@@ -36,6 +36,7 @@ pub(crate) use decode::{load_finite_height, load_mask};
 pub(crate) use encode::decode_normals;
 pub(crate) use encode::{encode_derivative_rows, encode_normal_rows, encode_normals, png_code, write_rgba_png, SampleRows, Samples};
 pub(crate) use heights::write_gray;
+pub(crate) use normals::NormalImage;
 pub(crate) use output::{same_file, Content, Output};
 pub(crate) use rows::{read_all, FieldRows};
 pub(crate) use source::open_rows;

@@ -3,15 +3,18 @@
 //! (every default and rule) → [`HeightJob`] → [`run_height`] (read, solve on the device,
 //! re-bake for the residual, write each file atomically).
 
+pub use super::height_input::HeightInput;
+use super::height_input::InputRules;
 use super::origin::Origin;
+pub use super::residual::ResidualStats;
+use super::residual::{rebake_angles, residual_stats};
 use crate::bake::{HeightRequest, Heights};
 use crate::error::{Error, Result};
 use crate::io::{self, AtomicFile, Content, ExrDepth, PngBits};
 use crate::math::ao::AoSettings;
 use crate::math::curvature::CurvatureSettings;
 use crate::math::layers::normal_slopes;
-use crate::math::normal::angle_deg;
-use crate::vocab::{BakeSettings, Green, Kernel, NormalMap, Outputs, SampleDepth, Scale, Wrap, MIN_NZ};
+use crate::vocab::{BakeSettings, Green, Kernel, SampleDepth, Scale, Wrap};
 use crate::Baker;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -244,17 +247,6 @@ pub fn resolve_height(spec: &HeightSpec, input: PathBuf, origin: &Origin) -> Res
     })
 }
 
-/// The residual's statistics over the texels integrated, in degrees.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
-pub struct ResidualStats {
-    /// Mean.
-    pub mean: f64,
-    /// 99th percentile.
-    pub p99: f64,
-    /// Largest.
-    pub max: f64,
-}
-
 /// What a height job did.
 #[derive(Debug, Clone)]
 pub struct HeightRun {
@@ -320,69 +312,23 @@ impl HeightRun {
     }
 }
 
-/// A height job's input, read and checked: the normals (green flipped to up, non-finite texels
-/// replaced where the job allows it), the mask, and what reading them found.
-#[derive(Debug, Clone)]
-pub struct HeightInput {
-    /// Columns.
-    pub width: u32,
-    /// Rows.
-    pub height: u32,
-    /// The normals, row-major, green up.
-    pub normals: Vec<[f32; 3]>,
-    /// Inside the mask, per texel.
-    pub mask: Option<Vec<bool>>,
-    /// The normal map's sample depth.
-    pub depth: SampleDepth,
-    /// Texels whose n_z is below the layers' floor.
-    pub clamped: usize,
-    /// Non-finite texels replaced by the flat normal.
-    pub replaced: usize,
-    /// Reading the normal map and the mask.
-    pub decode: Duration,
+impl HeightJob {
+    /// What reading its input follows.
+    fn input_rules(&self) -> InputRules<'_> {
+        InputRules { input: &self.input, green: self.green, replace_nonfinite: self.replace_nonfinite, mask: self.mask.as_deref() }
+    }
 }
 
 /// Reads and checks `job`'s normal map and mask, with no device: a map that is no normal map
 /// fails here.
 pub fn read_height_input(job: &HeightJob) -> Result<HeightInput> {
-    let t = Instant::now();
-    let (map, depth) = io::load_normal_map(&job.input)?;
-    let input = height_input(job, map, depth)?;
-    Ok(HeightInput { decode: t.elapsed(), ..input })
+    super::height_input::read(&job.input_rules())
 }
 
 /// Checks a normal map already in memory (`depth` as it was stored) as [`read_height_input`]
 /// checks a file's, and reads `job`'s mask.
-pub fn height_input(job: &HeightJob, map: NormalMap, depth: SampleDepth) -> Result<HeightInput> {
-    let t = Instant::now();
-    let (w, h) = (map.width, map.height);
-    let bad = |message: String| Error::Decode { path: job.input.clone(), message };
-    let flip = if job.green == Green::Down { -1.0 } else { 1.0 };
-    let (mut normals, mut replaced, mut clamped, mut outward) = (Vec::with_capacity(map.texels.len()), 0, 0, false);
-    for (i, &[x, y, z]) in map.texels.iter().enumerate() {
-        let mut n = [x, flip * y, z];
-        if !n.iter().all(|v| v.is_finite()) {
-            if !job.replace_nonfinite {
-                let (c, r) = (i % w as usize, i / w as usize);
-                return Err(bad(format!(
-                    "the normal at row {r}, column {c} is not finite ({x}, {y}, {z}); --replace-nonfinite replaces such texels with the flat normal"
-                )));
-            }
-            n = [0.0, 0.0, 1.0];
-            replaced += 1;
-        }
-        outward |= n[2] > 0.0;
-        clamped += usize::from(n[2] < MIN_NZ);
-        normals.push(n);
-    }
-    if !outward {
-        return Err(bad("no texel has n_z > 0: it is not a tangent-space normal map".into()));
-    }
-    let mask = match &job.mask {
-        None => None,
-        Some(path) => Some(io::load_mask(path, w, h, "the normal map's")?.iter().map(|&v| v > 0.5).collect::<Vec<bool>>()),
-    };
-    Ok(HeightInput { width: w, height: h, normals, mask, depth, clamped, replaced, decode: t.elapsed() })
+pub fn height_input(job: &HeightJob, map: crate::vocab::NormalMap, depth: SampleDepth) -> Result<HeightInput> {
+    super::height_input::from_map(&job.input_rules(), map, depth)
 }
 
 /// Reads `job`'s normal map (and mask), solves for the heights on `baker`'s device, bakes them
@@ -393,39 +339,37 @@ pub fn run_height(baker: &mut Baker, job: &HeightJob) -> Result<HeightRun> {
     solve_height(baker, job, input)
 }
 
-/// [`run_height`] on an input [`read_height_input`] read.
+/// [`run_height`] on an input [`read_height_input`] read. The map is held once, as decoded: the
+/// slopes go a row at a time to the device, and the heights are baked back band by band for
+/// the residual, so a map of 8192² stays within 2 GiB.
 pub fn solve_height(baker: &mut Baker, job: &HeightJob, input: HeightInput) -> Result<HeightRun> {
-    let HeightInput { width: w, height: h, normals, mask, depth, clamped, replaced, decode } = input;
-    let slopes: Vec<[f32; 2]> = normals.iter().map(|&n| normal_slopes(n)).collect();
-    let mut request = HeightRequest::new(w, h, &slopes, job.kernel, job.scale, job.wraps);
-    request.mask = mask.as_deref();
+    let (w, h) = (input.width, input.height);
+    let (depth, clamped, replaced, decode) = (input.depth, input.clamped, input.replaced, input.decode);
+    let slope_row = |r: u32, out: &mut [[f32; 2]]| -> Result<()> {
+        let mut normals = vec![[0.0f32; 3]; w as usize];
+        input.normal_row(r, &mut normals);
+        for (o, &n) in out.iter_mut().zip(&normals) {
+            *o = normal_slopes(n);
+        }
+        Ok(())
+    };
+    let mut request = HeightRequest::new(w, h, &[], job.kernel, job.scale, job.wraps);
+    request.rows = Some(&slope_row);
+    request.mask = input.mask.as_deref();
     request.tolerance = job.tolerance;
-    let heights = baker.integrate(&request)?;
+    let mut heights = baker.integrate(&request)?;
 
-    // The residual: the bake of the heights, the same way, against the input.
+    // The residual: the bake of the heights, the same way, band by band against the input.
     let t = Instant::now();
-    let field = crate::HeightField::new(w, h, heights.texels.clone(), SampleDepth::F32)
+    let field = crate::HeightField::new(w, h, std::mem::take(&mut heights.texels), SampleDepth::F32)
         .ok_or_else(|| Error::Internal("the solve's heights have another size than the map".into()))?;
     let settings = BakeSettings { kernel: job.kernel, scale: job.scale, wrap_u: job.wraps[0], wrap_v: job.wraps[1], ..Default::default() };
-    let baked = baker.bake(&field, &settings, Outputs::NORMALS)?;
-    let again: &NormalMap = baked.normals()?;
-    let inside = &heights.islands;
-    let wide = |n: [f32; 3]| n.map(|v| v as f64);
-    let angles: Vec<f32> = normals
-        .iter()
-        .zip(&again.texels)
-        .zip(inside)
-        .map(|((a, b), i)| if i.is_some() { angle_deg(wide(*a), wide(*b)) as f32 } else { 0.0 })
-        .collect();
-    let mut counted: Vec<f32> = angles.iter().zip(inside).filter(|(_, i)| i.is_some()).map(|(a, _)| *a).collect();
-    counted.sort_by(f32::total_cmp);
-    let residual = match counted.len() {
-        0 => ResidualStats { mean: 0.0, p99: 0.0, max: 0.0 },
-        k => ResidualStats {
-            mean: counted.iter().map(|&a| a as f64).sum::<f64>() / k as f64,
-            p99: counted[((k - 1) as f64 * 0.99).round() as usize] as f64,
-            max: counted[k - 1] as f64,
-        },
+    let mut angles = vec![0.0f32; w as usize * h as usize];
+    rebake_angles(baker, &field, &settings, &input, &heights.islands, &mut angles)?;
+    // The statistics sort the angles: a copy of them where the residual file is written.
+    let residual = match job.residual {
+        Some(_) => residual_stats(angles.clone(), &heights.islands),
+        None => residual_stats(std::mem::take(&mut angles), &heights.islands),
     };
     let rebake = t.elapsed();
 
@@ -434,8 +378,8 @@ pub fn solve_height(baker: &mut Baker, job: &HeightJob, input: HeightInput) -> R
     for (path, format) in &job.outputs {
         let mut file = AtomicFile::create(path)?;
         match format {
-            HeightFormat::Exr => io::write_height_exr(&mut file, w, h, &heights.texels, job.depth)?,
-            HeightFormat::Png => io::write_height_png(&mut file, w, h, &heights.texels, heights.range, job.bits)?,
+            HeightFormat::Exr => io::write_height_exr(&mut file, w, h, field.texels(), job.depth)?,
+            HeightFormat::Png => io::write_height_png(&mut file, w, h, field.texels(), heights.range, job.bits)?,
         }
         files.push(file);
     }
@@ -455,10 +399,11 @@ pub fn solve_height(baker: &mut Baker, job: &HeightJob, input: HeightInput) -> R
         files.push(write_gray(path, *content, &map)?);
     }
     if let Some((path, content, s)) = &job.curvature {
-        let input = NormalMap { width: w, height: h, texels: normals.clone() };
-        let map = baker.curvature(&input, &BakeSettings { green: job.green, ..settings }, s)?.map;
+        let map = baker.curvature(&input.normals(), &BakeSettings { green: job.green, ..settings }, s)?.map;
         files.push(write_gray(path, *content, &map)?);
     }
+    drop(angles);
+    heights.texels = field.into_texels();
     let run = HeightRun { heights, depth, clamped, replaced, residual, decode, rebake, encode: Duration::ZERO };
     if let Some(path) = &job.json {
         let mut file = AtomicFile::create(path)?;
@@ -473,3 +418,4 @@ pub fn solve_height(baker: &mut Baker, job: &HeightJob, input: HeightInput) -> R
     }
     Ok(HeightRun { encode: t.elapsed(), ..run })
 }
+

@@ -13,6 +13,7 @@
 
 internal! {
     mod height;
+    mod height_input;
     mod key;
     mod layer_spec;
     mod layers;
@@ -23,6 +24,7 @@ internal! {
     mod pack;
     mod pack_spec;
     mod plan;
+    mod residual;
     mod resolve;
     mod run;
     mod spec;

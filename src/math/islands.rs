@@ -5,9 +5,9 @@ use crate::vocab::Wrap;
 
 /// The islands of a mask: each texel inside gets the index of its 4-connected component
 /// (connected across a repeating axis's seam), each texel outside `None`. Without a mask the
-/// whole map is island 0.
+/// whole map is island 0, and the list is empty (no texel-sized list for a map of one island).
 pub fn islands(w: usize, h: usize, wraps: [Wrap; 2], mask: Option<&[bool]>) -> Vec<Option<u32>> {
-    let Some(m) = mask else { return vec![Some(0); w * h] };
+    let Some(m) = mask else { return Vec::new() };
     let mut label = vec![None; w * h];
     let mut next = 0u32;
     let mut stack = Vec::new();
@@ -38,8 +38,15 @@ pub fn islands(w: usize, h: usize, wraps: [Wrap; 2], mask: Option<&[bool]>) -> V
 }
 
 /// Shifts each island of `heights` so that its minimum is 0 and sets every texel outside the
-/// islands to 0. Returns the largest island's range (max − min).
+/// islands to 0 (`islands` empty: the whole map is one). Returns the largest island's range
+/// (max − min).
 pub fn shift_islands(heights: &mut [f32], islands: &[Option<u32>]) -> f64 {
+    if islands.is_empty() {
+        let lo = heights.iter().copied().fold(f32::INFINITY, f32::min);
+        let hi = heights.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+        heights.iter_mut().for_each(|v| *v -= lo);
+        return if heights.is_empty() { 0.0 } else { (hi - lo) as f64 };
+    }
     let count = islands.iter().flatten().max().map_or(0, |&m| m as usize + 1);
     let mut lo = vec![f32::INFINITY; count];
     let mut hi = vec![f32::NEG_INFINITY; count];

@@ -79,6 +79,11 @@ impl HeightField {
         &self.texels
     }
 
+    /// The row-major heights, handed back.
+    pub fn into_texels(self) -> Vec<f32> {
+        self.texels
+    }
+
     /// The height at column `c`, row `r`.
     pub fn at(&self, c: u32, r: u32) -> f32 {
         self.texels[r as usize * self.width as usize + c as usize]

@@ -15,14 +15,15 @@
 //! gradients do (`run.rs`), so both give the same heights to f32 rounding.
 
 use super::plan::{method, radices, Method, SolvePlan};
-use super::run::{grad_spec, Solution};
+use super::run::Solution;
 use crate::bake::device::Gpu;
 use crate::bake::passes::Shader;
 use crate::error::{Error, Result};
-use crate::math::integrate::{channels, edge_gathers, terms};
-use crate::shaders::{integrate_fft as fft, integrate_grad as grad, integrate_spectrum as spectrum};
+use crate::math::integrate::channels;
+use crate::shaders::{integrate_fft as fft, integrate_spectrum as spectrum};
 use crate::vk::pipeline::{ComputePipeline, DescriptorSets};
-use crate::vk::{Buffer, BufferSpec, MemoryUse, Recording};
+use crate::vk::{Buffer, BufferSpec, Recording};
+#[cfg(test)]
 use crate::vocab::Wrap;
 use std::time::Instant;
 
@@ -33,6 +34,7 @@ const REORDER: u32 = 2;
 const COSINE: u32 = 3;
 const PRETWIDDLE: u32 = 4;
 const UNREORDER: u32 = 5;
+const RIGHT: u32 = 6;
 
 /// Where each table starts in [`tables`], in (re, im) pairs.
 #[derive(Debug, Clone, Copy)]
@@ -83,174 +85,241 @@ pub fn tables(plan: &SolvePlan) -> (Vec<[f32; 2]>, Offsets) {
     (out, Offsets { y_twiddles, symbols, shifts, halves })
 }
 
-type Stage<'a> = (&'a ComputePipeline, DescriptorSets, usize, u32);
+/// What writes the targets of row r into its slice.
+pub(in crate::bake) type TargetRows<'a> = dyn FnMut(u32, &mut [[f32; 2]]) -> Result<()> + 'a;
 
-/// Records the FFT `stages` (one direction, X then Y), flipping `at` (0: the data is in the
-/// first complex field, 1: in the second) after each.
-fn record_stages(rec: &Recording<'_>, stages: &[Stage<'_>], at: &mut usize, w: u32, h: u32, y_twiddles: u32) {
-    let mut p = [1u32, 1u32];
-    for (pipeline, sets, axis, radix) in stages {
-        let twiddle_offset = if *axis == 0 { 0 } else { y_twiddles };
-        let push = fft::Push { width: w, height: h, p: p[*axis], twiddle_offset }.words();
-        let (along, lines) = if *axis == 0 { (w, h) } else { (h, w) };
-        let butterflies = along / radix;
-        let groups = if *axis == 0 { [butterflies.div_ceil(64), lines, 1] } else { [lines.div_ceil(64), butterflies, 1] };
-        rec.dispatch_at(pipeline, sets, *at, &push, groups);
-        rec.barrier();
-        *at ^= 1;
-        p[*axis] *= radix;
+/// Where an FFT stage reads or writes: the field, or one of the two scratch bands.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Place {
+    Field = 0,
+    A = 1,
+    B = 2,
+}
+
+/// The descriptor set of an FFT pipeline that reads `src` and writes `dst`.
+fn set_of(src: Place, dst: Place) -> usize {
+    src as usize * 3 + dst as usize
+}
+
+/// One FFT stage's pipeline, with a descriptor set for every source and destination.
+struct Stage<'a> {
+    pipeline: &'a ComputePipeline,
+    sets: DescriptorSets,
+    radix: u32,
+}
+
+/// Records one direction's FFT along `axis` (0: the rows, 1: the columns) band by band: each
+/// band's first stage reads the field, its last writes it, the stages between run through the
+/// scratch bands, so no stage writes what another invocation of it reads.
+fn record_axis(rec: &Recording<'_>, stages: &[Stage<'_>], axis: usize, plan: &SolvePlan, twiddle_offset: u32) {
+    let (w, h) = (plan.width, plan.height);
+    let (along, lines) = if axis == 0 { (w, h) } else { (h, w) };
+    let per_band = ((plan.parts.scratch / along as u64).min(lines as u64) as u32).max(1);
+    let mut line0 = 0;
+    while line0 < lines {
+        let band_lines = per_band.min(lines - line0);
+        let mut p = 1u32;
+        for (s, stage) in stages.iter().enumerate() {
+            let src = if s == 0 { Place::Field } else if s % 2 == 1 { Place::A } else { Place::B };
+            let dst = if s + 1 == stages.len() { Place::Field } else if s % 2 == 0 { Place::A } else { Place::B };
+            let push = fft::Push {
+                width: w,
+                height: h,
+                p,
+                twiddle_offset,
+                line0,
+                band_lines,
+                src_field: u32::from(src == Place::Field),
+                dst_field: u32::from(dst == Place::Field),
+            }
+            .words();
+            let butterflies = along / stage.radix;
+            let groups = if axis == 0 { [butterflies.div_ceil(64), band_lines, 1] } else { [band_lines.div_ceil(64), butterflies, 1] };
+            rec.dispatch_at(stage.pipeline, &stage.sets, set_of(src, dst), &push, groups);
+            rec.barrier();
+            p *= stage.radix;
+        }
+        line0 += band_lines;
     }
 }
 
-/// Solves `plan` (a transform [`Method`]) for the targets (B_u/S_x, B_v/S_y per texel).
-pub(in crate::bake) fn solve(gpu: &mut Gpu, plan: &SolvePlan, targets: [&[f32]; 2]) -> Result<Solution> {
+/// The stages' radices along an axis of `n`: at least two stages (a copy after a lone one), so
+/// that the first reads the field and the last writes it.
+fn axis_radices(n: u32) -> Option<Vec<u32>> {
+    let mut r = radices(n)?;
+    if r.len() == 1 {
+        r.push(1);
+    }
+    Some(r)
+}
+
+/// Solves `plan` (a transform [`Method`]) for the targets (B_u/S_x, B_v/S_y per texel), which
+/// `targets` writes a row at a time (row, its texels) straight into the field's buffers.
+pub(in crate::bake) fn solve(
+    gpu: &mut Gpu,
+    plan: &SolvePlan,
+    targets: &mut TargetRows<'_>,
+) -> Result<Solution> {
     let t_setup = Instant::now();
     let (w, h) = (plan.width, plan.height);
-    let n = w as usize * h as usize;
+    let n = w as u64 * h as u64;
     let cosine = plan.method == Method::Cosine;
-    if targets.iter().any(|t| t.len() != n) || method(w, h, plan.kernel, plan.wraps, plan.masked) != Some(plan.method) {
-        return Err(Error::Internal(format!("a {w}x{h} transform solve was handed {} and {} targets", targets[0].len(), targets[1].len())));
+    if method(w, h, plan.kernel, plan.wraps, plan.masked) != Some(plan.method) {
+        return Err(Error::Internal(format!("a {w}x{h} solve by {} is no transform solve", plan.method.name())));
     }
     let missing = || Error::Internal(format!("a {w}x{h} transform solve has a side with a prime factor above 7"));
-    let (x_radices, y_radices) = (radices(w).ok_or_else(missing)?, radices(h).ok_or_else(missing)?);
+    let (x_radices, y_radices) = (axis_radices(w).ok_or_else(missing)?, axis_radices(h).ok_or_else(missing)?);
+    let parts = plan.parts;
+    let part_spec = [(fft::PART_SHIFT, parts.shift), (fft::PARTS, parts.count)];
+    // Per direction (forward, inverse) and axis, its stages' pipeline keys.
     let mut stage_keys = Vec::new();
     for inverse in 0..2u32 {
         for (axis, radices) in [&x_radices, &y_radices].into_iter().enumerate() {
+            let mut keys = Vec::new();
             for &radix in radices {
-                let spec = [(fft::RADIX, radix), (fft::AXIS, axis as u32), (fft::INVERSE, inverse)];
-                stage_keys.push((gpu.passes.ensure(&gpu.ctx, Shader::IntegrateFft, &spec)?, axis, radix));
+                let mut spec = vec![(fft::RADIX, radix), (fft::AXIS, axis as u32), (fft::INVERSE, inverse)];
+                spec.extend(part_spec);
+                keys.push((gpu.passes.ensure(&gpu.ctx, Shader::IntegrateFft, &spec)?, radix));
             }
+            stage_keys.push(keys);
         }
     }
-    let modes: &[u32] = if cosine { &[REORDER, COSINE, PRETWIDDLE, UNREORDER] } else { &[SOLVE, REAL] };
-    let mode_keys =
-        modes.iter().map(|&m| gpu.passes.ensure(&gpu.ctx, Shader::IntegrateSpectrum, &[(spectrum::MODE, m)])).collect::<Result<Vec<_>>>()?;
-    // The cosine solve's right side Dᵀt: the conjugate gradients' own pipelines for it, the
-    // adjoint of the gradient channels (interior, edges).
-    let grad_keys = if cosine {
-        [1u32, 2].iter().map(|&mode| gpu.passes.ensure(&gpu.ctx, Shader::IntegrateGrad, &grad_spec(plan, mode, 2))).collect::<Result<Vec<_>>>()?
-    } else {
-        Vec::new()
-    };
+    let modes: &[u32] = if cosine { &[RIGHT, REORDER, COSINE, PRETWIDDLE, UNREORDER] } else { &[SOLVE, REAL] };
+    let mut mode_keys = Vec::new();
+    for &mode in modes {
+        let mut spec = vec![(spectrum::MODE, mode), (spectrum::KERNEL, plan.kernel as u32), (spectrum::HALO, plan.kernel.halo())];
+        spec.extend(crate::bake::pipelines::kernel_constants(plan.kernel));
+        spec.extend(part_spec);
+        mode_keys.push(gpu.passes.ensure(&gpu.ctx, Shader::IntegrateSpectrum, &spec)?);
+    }
 
-    let mut specs: Vec<BufferSpec> = plan.buffers.iter().map(|b| BufferSpec { size: b.bytes, usage: b.usage, name: b.name }).collect();
-    let mut edge_texels = 0u32;
-    let edge_words = if cosine {
-        let bits = terms(w as usize, h as usize, plan.kernel, plan.wraps, None);
-        let g = edge_gathers(w as usize, h as usize, plan.kernel, plan.wraps, false, &bits);
-        edge_texels = g.texels.len() as u32;
-        let words = g.words();
-        specs.push(BufferSpec { size: words.len() as u64 * 4, usage: MemoryUse::Upload, name: "integrate edge gathers" });
-        words
-    } else {
-        Vec::new()
-    };
-    let mut buffers = Buffer::group(&gpu.ctx, &specs, gpu.min_block())?.into_iter();
-    let mut next = || buffers.next().ok_or_else(|| Error::Internal("the transform solve's buffers came back short".into()));
-    // plan.rs FOURIER or COSINE: the two complex fields, the heights and the tables; then the
-    // cosine solve's targets, its right side and the edge gathers.
-    let (mut field, scratch, mut heights, mut table) = (next()?, next()?, next()?, next()?);
+    let specs: Vec<BufferSpec> = plan.buffers.iter().map(|b| BufferSpec { size: b.bytes, usage: b.usage, name: b.name }).collect();
+    let mut buffers = Buffer::group(&gpu.ctx, &specs, gpu.min_block())?;
+    if buffers.len() != 2 * parts.count as usize + 3 {
+        return Err(Error::Internal("the transform solve's buffers came back short".into()));
+    }
+    // plan.rs: the complex field's parts, the real field's, then TRANSFORM's scratch bands and
+    // tables.
+    let mut rest = buffers.split_off(2 * parts.count as usize);
+    let mut table = rest.pop().ok_or_else(|| Error::Internal("no tables".into()))?;
     let (pairs, offsets) = tables(plan);
     for (dst, v) in table.as_f32_mut().chunks_exact_mut(2).zip(&pairs) {
         dst.copy_from_slice(v);
     }
     table.flush()?;
     drop(pairs);
-    let mut extra = None;
-    if cosine {
-        let (mut tx, mut ty, right) = (next()?, next()?, next()?);
-        let mut edges = next()?;
-        for (buffer, values) in [(&mut tx, targets[0]), (&mut ty, targets[1])] {
-            buffer.as_f32_mut()[..n].copy_from_slice(values);
-            buffer.flush()?;
-        }
-        edges.as_u32_mut()[..edge_words.len()].copy_from_slice(&edge_words);
-        edges.flush()?;
-        extra = Some((tx, ty, right, edges));
-    } else {
-        // The targets as one complex field, t_x + i t_y.
-        for ((dst, x), y) in field.as_f32_mut()[..2 * n].chunks_exact_mut(2).zip(targets[0]).zip(targets[1]) {
-            dst[0] = *x;
-            dst[1] = *y;
-        }
-        field.flush()?;
-    }
-    drop(edge_words);
+    let mut real = buffers.split_off(parts.count as usize);
+    let mut field = buffers;
+    write_targets(&mut field, parts.shift, w, h, targets)?;
 
-    // Each stage reads one of the two complex fields and writes the other: set 0 reads `field`,
-    // set 1 `scratch`.
-    let mut stages = Vec::with_capacity(stage_keys.len());
-    for (key, axis, radix) in &stage_keys {
-        let pipeline = gpu.passes.get(key)?;
-        let sets = pipeline.sets(2, "integrate fft")?;
-        sets.bind(0, &[&field, &scratch, &table]);
-        sets.bind(1, &[&scratch, &field, &table]);
-        stages.push((pipeline, sets, *axis, *radix));
-    }
-    // Each spectrum pass likewise, with its real field: the heights, or the cosine solve's right
-    // side for everything before the last pass.
-    let mut passes = Vec::with_capacity(mode_keys.len());
-    for (key, &mode) in mode_keys.iter().zip(modes) {
-        let pipeline = gpu.passes.get(key)?;
-        let sets = pipeline.sets(2, "integrate spectrum")?;
-        let real = match (&extra, mode) {
-            (Some((_, _, right, _)), REORDER | COSINE | PRETWIDDLE) => right,
-            _ => &heights,
-        };
-        sets.bind(0, &[&field, &scratch, &table, real]);
-        sets.bind(1, &[&scratch, &field, &table, real]);
-        passes.push((pipeline, sets));
-    }
-    let mut adjoint = Vec::new();
-    if let Some((tx, ty, right, edges)) = &extra {
-        for key in &grad_keys {
-            let pipeline = gpu.passes.get(key)?;
-            // The Nyquist channels and the terms are not read for the right side: any buffer binds
-            // (the terms a read-only one, which the synchronization validation tracks as read).
-            pipeline.bind(&[right, tx, ty, tx, ty, edges, edges]);
-            adjoint.push(pipeline);
+    let (field4, real4) = (four(&field), four(&real));
+    let (scratch_a, scratch_b) = (&rest[0], &rest[1]);
+    let place = |p: Place| -> [&Buffer; 4] {
+        match p {
+            Place::Field => field4,
+            Place::A => [scratch_a; 4],
+            Place::B => [scratch_b; 4],
         }
+    };
+    let mut stages: Vec<Vec<Stage<'_>>> = Vec::new();
+    for keys in &stage_keys {
+        let mut axis = Vec::new();
+        for (key, radix) in keys {
+            let pipeline = gpu.passes.get(key)?;
+            let sets = pipeline.sets(9, "integrate fft")?;
+            for src in [Place::Field, Place::A, Place::B] {
+                for dst in [Place::Field, Place::A, Place::B] {
+                    let bound: Vec<&Buffer> = place(src).into_iter().chain(place(dst)).chain([&table]).collect();
+                    sets.bind(set_of(src, dst), &bound);
+                }
+            }
+            axis.push(Stage { pipeline, sets, radix: *radix });
+        }
+        stages.push(axis);
     }
-    let edge_groups = edge_texels.div_ceil(64).max(1);
+    let mut passes = Vec::with_capacity(mode_keys.len());
+    for key in &mode_keys {
+        let pipeline = gpu.passes.get(key)?;
+        let bound: Vec<&Buffer> = field4.into_iter().chain([&table]).chain(real4).collect();
+        pipeline.bind(&bound);
+        passes.push(pipeline);
+    }
     let setup = t_setup.elapsed();
 
     let t_solve = Instant::now();
-    let half = stages.len() / 2;
-    let texels = [w.div_ceil(8), h.div_ceil(8), 1];
     let push = spectrum::Push { width: w, height: h, symbols: offsets.symbols, shifts: offsets.shifts, halves: offsets.halves }.words();
     let gpu_time = gpu.submitter.submit(|rec| {
-        let mut at = 0usize;
-        let spectral = |rec: &Recording<'_>, k: usize, at: usize| {
-            rec.dispatch_at(passes[k].0, &passes[k].1, at, &push, texels);
+        let spectral = |rec: &Recording<'_>, k: usize| {
+            rec.dispatch(passes[k], &push, [w.div_ceil(64), h, 1]);
             rec.barrier();
         };
+        let fft = |rec: &Recording<'_>, inverse: usize| {
+            record_axis(rec, &stages[2 * inverse], 0, plan, 0);
+            record_axis(rec, &stages[2 * inverse + 1], 1, plan, offsets.y_twiddles);
+        };
         if cosine {
-            let clamp = crate::bake::pipelines::wrap_id(Wrap::Clamp);
-            let grad_push = grad::Push { width: w, height: h, wrap_u: clamp, wrap_v: clamp }.words();
-            rec.dispatch(adjoint[0], &grad_push, [w.div_ceil(8), h.div_ceil(8), 1]);
-            rec.dispatch(adjoint[1], &grad_push, [edge_groups, 1, 1]);
-            rec.barrier();
-            // REORDER and PRETWIDDLE write the other complex field; COSINE and UNREORDER the
-            // real one.
-            spectral(rec, 0, at);
-            at ^= 1;
-            record_stages(rec, &stages[..half], &mut at, w, h, offsets.y_twiddles);
-            spectral(rec, 1, at);
-            spectral(rec, 2, at);
-            at ^= 1;
-            record_stages(rec, &stages[half..], &mut at, w, h, offsets.y_twiddles);
-            spectral(rec, 3, at);
+            // RIGHT, REORDER; the DCT; COSINE, PRETWIDDLE; the inverse; UNREORDER.
+            spectral(rec, 0);
+            spectral(rec, 1);
+            fft(rec, 0);
+            spectral(rec, 2);
+            spectral(rec, 3);
+            fft(rec, 1);
+            spectral(rec, 4);
         } else {
-            record_stages(rec, &stages[..half], &mut at, w, h, offsets.y_twiddles);
-            spectral(rec, 0, at);
-            at ^= 1;
-            record_stages(rec, &stages[half..], &mut at, w, h, offsets.y_twiddles);
-            spectral(rec, 1, at);
+            fft(rec, 0);
+            spectral(rec, 0);
+            fft(rec, 1);
+            spectral(rec, 1);
         }
     })?;
     crate::bake::progress::report(&mut gpu.progress, "height", 1, 1)?;
-    let heights = heights.read_f32()?[..n].to_vec();
+    drop((stages, passes));
+    drop((field, rest));
+    let mut heights = Vec::with_capacity(n as usize);
+    for (k, part) in real.iter_mut().enumerate() {
+        let count = parts.texels(k as u32, n) as usize;
+        heights.extend_from_slice(&part.read_f32()?[..count]);
+    }
     Ok(Solution { heights, iterations: 0, relative_residual: None, gpu: gpu_time, setup, solve: t_solve.elapsed() })
+}
+
+/// The four bindings of a parted field: its parts, then the first again (never read past the
+/// last part).
+fn four(parts: &[Buffer]) -> [&Buffer; 4] {
+    std::array::from_fn(|k| &parts[if k < parts.len() { k } else { 0 }])
+}
+
+/// Writes the targets, a row at a time from `targets`, into the complex field's parts as
+/// t_x + i t_y (a row may run on into the next part).
+fn write_targets(
+    field: &mut [Buffer],
+    shift: u32,
+    w: u32,
+    h: u32,
+    targets: &mut TargetRows<'_>,
+) -> Result<()> {
+    let part = 1usize << shift;
+    let mut row = vec![[0.0f32; 2]; w as usize];
+    for r in 0..h {
+        targets(r, &mut row)?;
+        let mut at = r as usize * w as usize;
+        let mut from = 0usize;
+        while from < row.len() {
+            let (k, o) = (at >> shift, at & (part - 1));
+            let take = (part - o).min(row.len() - from);
+            let dst = &mut field[k].as_f32_mut()[2 * o..2 * (o + take)];
+            for (d, t) in dst.chunks_exact_mut(2).zip(&row[from..from + take]) {
+                d.copy_from_slice(t);
+            }
+            from += take;
+            at += take;
+        }
+    }
+    for part in field.iter() {
+        part.flush()?;
+    }
+    Ok(())
 }
 
 #[cfg(test)]
@@ -272,6 +341,7 @@ mod symbol_tests {
                 levels: Vec::new(),
                 masked: false,
                 method: Method::Fourier,
+                parts: crate::bake::integrate::plan::Parts::WHOLE,
                 buffers: Vec::new(),
             };
             let (t, Offsets { symbols, shifts, .. }) = tables(&plan);

@@ -24,7 +24,7 @@ pub const DEFAULT_MAX_ITERATIONS: u32 = 200;
 
 /// One height-from-normals solve: a tangent-space normal map's slopes and the bake they
 /// are to invert.
-#[derive(Debug, Clone)]
+#[derive(Clone)]
 pub struct HeightRequest<'a> {
     /// Columns.
     pub width: u32,
@@ -32,6 +32,11 @@ pub struct HeightRequest<'a> {
     pub height: u32,
     /// (B_u, B_v) per texel, row-major, Y up ([`HeightRequest::slopes_of`] a normal map).
     pub slopes: &'a [[f32; 2]],
+    /// Or, with `slopes` empty, the slopes a row at a time: fills row r's (B_u, B_v). For a map
+    /// too large to hold twice: a transform solve writes each row straight into the device's
+    /// buffers (`bumpbake height` computes them from the decoded file's rows).
+    #[allow(clippy::type_complexity)]
+    pub rows: Option<&'a (dyn Fn(u32, &mut [[f32; 2]]) -> crate::error::Result<()> + Sync)>,
     /// The kernel of the bake to invert.
     pub kernel: Kernel,
     /// Its scale: B = S · gradient.
@@ -55,6 +60,7 @@ impl<'a> HeightRequest<'a> {
             width,
             height,
             slopes,
+            rows: None,
             kernel,
             scale,
             wraps,
@@ -68,6 +74,23 @@ impl<'a> HeightRequest<'a> {
     /// n_z clamped as a layer's normal map clamps it.
     pub fn slopes_of(normals: &NormalMap) -> Vec<[f32; 2]> {
         normals.texels.iter().map(|&n| crate::math::layers::normal_slopes(n)).collect()
+    }
+}
+
+impl std::fmt::Debug for HeightRequest<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("HeightRequest")
+            .field("width", &self.width)
+            .field("height", &self.height)
+            .field("slopes", &self.slopes.len())
+            .field("rows", &self.rows.is_some())
+            .field("kernel", &self.kernel)
+            .field("scale", &self.scale)
+            .field("wraps", &self.wraps)
+            .field("masked", &self.mask.is_some())
+            .field("tolerance", &self.tolerance)
+            .field("max_iterations", &self.max_iterations)
+            .finish()
     }
 }
 
@@ -99,6 +122,6 @@ pub struct Heights {
     /// Device memory the solve held, in bytes.
     pub device_bytes: u64,
     /// Each texel's island (math::integrate::islands): `None` outside the mask, where the
-    /// heights are 0.
+    /// heights are 0; empty without a mask (the whole map is one island).
     pub islands: Vec<Option<u32>>,
 }

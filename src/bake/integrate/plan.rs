@@ -34,11 +34,63 @@ pub struct SolvePlan {
     pub masked: bool,
     /// How it is solved.
     pub method: Method,
+    /// How a transform solve's fields are split into storage buffers (one part for multigrid).
+    pub parts: Parts,
     /// Every buffer the run allocates, in the order it takes them. Multigrid: the [`FIELDS`], the
     /// [`MASK_WEIGHTS`] of a masked solve, then [`COARSE`] for each coarser level (the edge
     /// gathers and the sums, the size of the edge band and of a few workgroups, come on top).
-    /// The transform solves: [`FOURIER`] or [`COSINE`] (and the cosine solve's edge gathers).
+    /// The transform solves: the complex field's parts, the real field's, then [`TRANSFORM`].
     pub buffers: Vec<SolveBuffer>,
+}
+
+/// How a transform solve holds its fields (`glsl/parts.glsl`): the complex field and the real
+/// one each in `count` storage buffers of 2^`shift` texels (the last one shorter), since one
+/// storage buffer holds at most maxStorageBufferRange bytes; and the FFT's two scratch buffers
+/// of `scratch` texels, a band of whole lines of either axis.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Parts {
+    /// log2 of the texels of a part.
+    pub shift: u32,
+    /// Parts of each field, 1 to [`MAX_PARTS`].
+    pub count: u32,
+    /// Texels of each FFT scratch buffer.
+    pub scratch: u64,
+}
+
+/// The fewest texels an FFT scratch band holds (32 MiB of complex texels): smaller maps run in
+/// fewer bands, since each band's stages wait for each other.
+pub const MIN_SCRATCH: u64 = 1 << 22;
+
+/// The most parts a field has (the shaders' bindings for it).
+pub const MAX_PARTS: u32 = 4;
+
+impl Parts {
+    /// One part: a field in one storage buffer.
+    pub const WHOLE: Parts = Parts { shift: 31, count: 1, scratch: 0 };
+
+    /// The parts of a `width` × `height` transform solve whose complex texels (8 bytes) take
+    /// storage buffers of at most `range` bytes; `None` past [`MAX_PARTS`] parts, or where one
+    /// line is longer than a part. The scratch buffers hold an eighth of the map, at least
+    /// [`MIN_SCRATCH`] texels and a line of each axis (fewer bands, fewer barriers), at most a
+    /// part and the map.
+    pub fn new(width: u32, height: u32, range: u64) -> Option<Parts> {
+        let texels = width as u64 * height as u64;
+        let shift = (range / 8).max(1).ilog2().min(31);
+        let part = 1u64 << shift;
+        let count = texels.div_ceil(part);
+        let line = width.max(height) as u64;
+        if count > MAX_PARTS as u64 || line > part {
+            return None;
+        }
+        let scratch = texels.div_ceil(8).max(MIN_SCRATCH).max(line).min(part).min(texels);
+        Some(Parts { shift, count: count as u32, scratch })
+    }
+
+    /// Texels of part `k` of a field of `texels`.
+    pub fn texels(&self, k: u32, texels: u64) -> u64 {
+        let part = 1u64 << self.shift;
+        texels.saturating_sub(k as u64 * part).min(part)
+    }
 }
 
 /// How a solve is solved.
@@ -46,8 +98,8 @@ pub struct SolvePlan {
 pub enum Method {
     /// Conjugate gradients preconditioned by multigrid (`run.rs`): any map.
     Multigrid,
-    /// The direct transform solve (`fourier.rs`): no mask, both axes repeating, both sides with
-    /// no prime factor above 7, and its complex fields within one storage buffer each.
+    /// The direct transform solve (`fourier.rs`): no mask, both axes repeating, and both sides
+    /// with no prime factor above 7.
     Fourier,
     /// The direct cosine-transform solve (`fourier.rs`): the same, with both axes clamped and a
     /// 3 × 3 kernel.
@@ -65,26 +117,13 @@ impl Method {
     }
 }
 
-/// The fourier solve's buffers: the complex field (the targets in, the transforms), the one its
-/// stages write, the heights, and the twiddle and symbol tables.
-pub const FOURIER: [(&str, MemoryUse); 4] = [
-    ("integrate spectrum", MemoryUse::Upload),
-    ("integrate spectrum scratch", MemoryUse::Device),
-    ("integrate heights", MemoryUse::Readback),
+/// The transform solves' buffers after the two fields' parts ("integrate spectrum", the complex
+/// field: the targets in, the transforms; "integrate real": the heights out, and the cosine
+/// solve's right side): the FFT's two scratch bands and the twiddle and symbol tables.
+pub const TRANSFORM: [(&str, MemoryUse); 3] = [
+    ("integrate fft scratch a", MemoryUse::Device),
+    ("integrate fft scratch b", MemoryUse::Device),
     ("integrate fourier tables", MemoryUse::Upload),
-];
-
-/// The cosine solve's: the two complex fields, the heights and the tables, then the two targets
-/// and the right side (also the solved spectrum). (Its edge gathers, the size of the edge band,
-/// come on top.)
-pub const COSINE: [(&str, MemoryUse); 7] = [
-    ("integrate spectrum", MemoryUse::Device),
-    ("integrate spectrum scratch", MemoryUse::Device),
-    ("integrate heights", MemoryUse::Readback),
-    ("integrate fourier tables", MemoryUse::Upload),
-    ("integrate target x", MemoryUse::Upload),
-    ("integrate target y", MemoryUse::Upload),
-    ("integrate right side", MemoryUse::Device),
 ];
 
 /// The whole-map fields every solve holds at once: the two targets, which terms each texel has,
@@ -169,18 +208,29 @@ impl SolvePlan {
     /// the size) what one storage buffer or the device's memory cannot hold.
     pub fn new(width: u32, height: u32, kernel: Kernel, wraps: [Wrap; 2], masked: bool, limits: &DeviceLimits) -> Result<Self> {
         let texels = width as u64 * height as u64;
+        let too_large = |limit: String| Error::TooLarge { width: width as u64, height: height as u64, limit };
         if let Some(method) = method(width, height, kernel, wraps, masked) {
-            let (complex, real, tables) = (texels * 8, texels * 4, table_pairs(width, height) * 8);
-            let (names, sizes): (&[(&'static str, MemoryUse)], Vec<u64>) = match method {
-                Method::Cosine => (&COSINE, vec![complex, complex, real, tables, real, real, real]),
-                _ => (&FOURIER, vec![complex, complex, real, tables]),
-            };
-            let buffers: Vec<SolveBuffer> =
-                names.iter().zip(sizes).map(|(&(name, usage), bytes)| SolveBuffer { name, bytes, usage }).collect();
-            let total: u64 = buffers.iter().map(|b| b.bytes).sum();
-            if complex <= limits.max_storage_buffer_range && total <= limits.memory_budget {
-                return Ok(Self { width, height, kernel, wraps, levels: Vec::new(), masked, method, buffers });
+            let range = limits.max_storage_buffer_range;
+            let parts = Parts::new(width, height, range).ok_or_else(|| {
+                too_large(format!(
+                    "what height from normals holds on this device: its complex field, {} bytes, in at most {MAX_PARTS} storage buffers of {range} bytes (maxStorageBufferRange)",
+                    texels * 8
+                ))
+            })?;
+            let mut buffers = Vec::new();
+            for (name, bytes, usage) in [("integrate spectrum", 8, MemoryUse::Upload), ("integrate real", 4, MemoryUse::Readback)] {
+                buffers.extend((0..parts.count).map(|k| SolveBuffer { name, bytes: parts.texels(k, texels) * bytes, usage }));
             }
+            let sizes = [parts.scratch * 8, parts.scratch * 8, table_pairs(width, height) * 8];
+            buffers.extend(TRANSFORM.iter().zip(sizes).map(|(&(name, usage), bytes)| SolveBuffer { name, bytes, usage }));
+            let total: u64 = buffers.iter().map(|b| b.bytes).sum();
+            if total > limits.memory_budget {
+                return Err(too_large(format!(
+                    "what height from normals holds on this device: {total} bytes of buffers, and the device offers {} bytes",
+                    limits.memory_budget
+                )));
+            }
+            return Ok(Self { width, height, kernel, wraps, levels: Vec::new(), masked, method, parts, buffers });
         }
         let levels = levels::sizes(width, height);
         let field = width as u64 * height as u64 * 4;
@@ -193,7 +243,6 @@ impl SolvePlan {
         }
         let total: u64 = buffers.iter().map(|b| b.bytes).sum();
         let range = limits.max_storage_buffer_range;
-        let too_large = |limit: String| Error::TooLarge { width: width as u64, height: height as u64, limit };
         if field > range {
             return Err(too_large(format!(
                 "what height from normals holds on this device: each of its {} whole-map fields is one storage buffer of at most {range} bytes (maxStorageBufferRange), {} texels",
@@ -207,7 +256,7 @@ impl SolvePlan {
                 limits.memory_budget
             )));
         }
-        Ok(Self { width, height, kernel, wraps, levels, masked, method: Method::Multigrid, buffers })
+        Ok(Self { width, height, kernel, wraps, levels, masked, method: Method::Multigrid, parts: Parts::WHOLE, buffers })
     }
 
     /// Bytes of device memory the solve holds.
