@@ -76,6 +76,16 @@ pub fn run(args: HeightArgs) -> Result<(), Error> {
         );
         eprintln!("encode:   {:9.3} ms", ms(run.encode));
         eprintln!("total:    {:9.3} ms", ms(total));
+        if let Some(kib) = peak_rss_kib() {
+            eprintln!("memory:   {:9.1} MiB peak (resident set's high-water mark, VmHWM)", kib as f64 / 1024.0);
+        }
     }
     Ok(())
+}
+
+/// The process's peak resident set, in KiB, where the kernel says (Linux's /proc).
+fn peak_rss_kib() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    line.split_whitespace().nth(1)?.parse().ok()
 }
