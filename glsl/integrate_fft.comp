@@ -27,10 +27,14 @@ layout(constant_id = 1) const uint AXIS = 0u;
 // 0: forward (e^−), 1: inverse (e^+).
 layout(constant_id = 2) const uint INVERSE = 0u;
 
+// Parts of the source and of the destination: the field's, or 1 for a scratch band.
+layout(constant_id = 31) const uint SRC_PARTS = 1u;
+layout(constant_id = 32) const uint DST_PARTS = 1u;
+
 PARTED(vec2, src, readonly, 0)
 PARTED(vec2, dst, writeonly, 4)
-PARTED_READ(vec2, src)
-PARTED_WRITE(vec2, dst)
+PARTED_READ(vec2, src, SRC_PARTS)
+PARTED_WRITE(vec2, dst, DST_PARTS)
 // e^(−2πi t / N) for t < N of this axis, at `twiddle_offset`.
 layout(std430, binding = 8) readonly buffer Tables { vec2 tables[]; };
 

@@ -35,9 +35,12 @@ layout(local_size_x = 64, local_size_y = 1, local_size_z = 1) in;
 layout(constant_id = 0) const uint MODE = 0u;
 
 // The complex field (parts.glsl).
+// Parts of each field.
+layout(constant_id = 31) const uint PARTS = 1u;
+
 PARTED(vec2, field, , 0)
-PARTED_READ(vec2, field)
-PARTED_WRITE(vec2, field)
+PARTED_READ(vec2, field, PARTS)
+PARTED_WRITE(vec2, field, PARTS)
 // From `symbols`: channel c's taps in row dy, Σ w e^(i θx dx), at (c · 5 + dy + 2) · width + kx;
 // from `shifts`: e^(i θy dy) at (dy + 2) · height + ky; from `halves` (COSINE): e^(−iπkx/2W)
 // for kx < width, then e^(−iπky/2H) for ky < height.
@@ -45,8 +48,8 @@ layout(std430, binding = 4) readonly buffer Tables { vec2 tables[]; };
 // The real field, parted as the complex one: the heights, or (COSINE's) the right side and the
 // solved spectrum.
 PARTED(float, real, , 5)
-PARTED_READ(float, real)
-PARTED_WRITE(float, real)
+PARTED_READ(float, real, PARTS)
+PARTED_WRITE(float, real, PARTS)
 
 layout(push_constant, std430) uniform Push {
     uint width;

@@ -375,19 +375,20 @@ fn a_map_beyond_the_device_is_refused_before_any_work() {
     // The transform solves split their fields into up to four storage buffers: 8192² (512 MiB
     // complex) fits lavapipe in four parts, 16384² is refused in one line.
     for side in [8192u32, 16384] {
-        let complex = side as u64 * side as u64 * 8;
-        let fits = complex <= 4 * limits.max_storage_buffer_range.next_power_of_two() / 2 * 2;
+        let texels = side as u64 * side as u64;
+        let part = 1u64 << (limits.max_storage_buffer_range / 8).ilog2();
         match plan(side, Wrap::Clamp) {
             Ok(p) => {
                 eprintln!("{side}²: {} in {} part(s), {} MB of buffers", p.method.name(), p.parts.count, p.bytes() >> 20);
-                assert!(p.parts.count as u64 >= complex.div_ceil(limits.max_storage_buffer_range), "{side}²: {:?}", p.parts);
+                assert_eq!(p.parts.count as u64, texels.div_ceil(part), "{side}²");
                 assert!(p.buffers.iter().all(|b| b.bytes <= limits.max_storage_buffer_range), "{side}²: {:?}", p.buffers);
                 assert!(p.bytes() <= limits.memory_budget);
             }
-            Err(e @ bumpbake::Error::TooLarge { .. }) if !fits || complex * 7 / 4 > limits.memory_budget => {
+            Err(e @ bumpbake::Error::TooLarge { .. }) => {
                 let text = e.to_string();
                 eprintln!("{side}²: {text}");
                 assert!(text.contains(&format!("{side}x{side}")) && !text.contains('\n'), "{text}");
+                assert!(texels.div_ceil(part) > 4 || text.contains("bytes of buffers"), "{text}");
             }
             other => panic!("{side}²: {other:?}"),
         }

@@ -20,7 +20,8 @@ pub struct HeightArgs {
     #[command(flatten)]
     spec: HeightSpec,
 
-    /// Print each stage's wall time and the solve's iterations on stderr.
+    /// Print each stage's wall time, the solve's iterations and the peak resident memory on
+    /// stderr.
     #[arg(long)]
     timings: bool,
 

@@ -96,12 +96,16 @@ enum Place {
     B = 2,
 }
 
-/// The descriptor set of an FFT pipeline that reads `src` and writes `dst`.
-fn set_of(src: Place, dst: Place) -> usize {
-    src as usize * 3 + dst as usize
+/// Where stage `s` of an axis's `count` stages reads and writes: the first reads the field, the
+/// last writes it, and the stages between go from one scratch band to the other.
+fn places(s: usize, count: usize) -> (Place, Place) {
+    let src = if s == 0 { Place::Field } else if s % 2 == 1 { Place::A } else { Place::B };
+    let dst = if s + 1 == count { Place::Field } else if s % 2 == 0 { Place::A } else { Place::B };
+    (src, dst)
 }
 
-/// One FFT stage's pipeline, with a descriptor set for every source and destination.
+/// One FFT stage's pipeline (specialized for the parts of what it reads and writes) and its
+/// descriptor set.
 struct Stage<'a> {
     pipeline: &'a ComputePipeline,
     sets: DescriptorSets,
@@ -120,8 +124,7 @@ fn record_axis(rec: &Recording<'_>, stages: &[Stage<'_>], axis: usize, plan: &So
         let band_lines = per_band.min(lines - line0);
         let mut p = 1u32;
         for (s, stage) in stages.iter().enumerate() {
-            let src = if s == 0 { Place::Field } else if s % 2 == 1 { Place::A } else { Place::B };
-            let dst = if s + 1 == stages.len() { Place::Field } else if s % 2 == 0 { Place::A } else { Place::B };
+            let (src, dst) = places(s, stages.len());
             let push = fft::Push {
                 width: w,
                 height: h,
@@ -135,7 +138,7 @@ fn record_axis(rec: &Recording<'_>, stages: &[Stage<'_>], axis: usize, plan: &So
             .words();
             let butterflies = along / stage.radix;
             let groups = if axis == 0 { [butterflies.div_ceil(64), band_lines, 1] } else { [band_lines.div_ceil(64), butterflies, 1] };
-            rec.dispatch_at(stage.pipeline, &stage.sets, set_of(src, dst), &push, groups);
+            rec.dispatch_at(stage.pipeline, &stage.sets, 0, &push, groups);
             rec.barrier();
             p *= stage.radix;
         }
@@ -170,16 +173,24 @@ pub(in crate::bake) fn solve(
     let missing = || Error::Internal(format!("a {w}x{h} transform solve has a side with a prime factor above 7"));
     let (x_radices, y_radices) = (axis_radices(w).ok_or_else(missing)?, axis_radices(h).ok_or_else(missing)?);
     let parts = plan.parts;
-    let part_spec = [(fft::PART_SHIFT, parts.shift), (fft::PARTS, parts.count)];
-    // Per direction (forward, inverse) and axis, its stages' pipeline keys.
+    // Per direction (forward, inverse) and axis, its stages' pipeline keys: the field's parts
+    // where a stage reads or writes the field, one part for a scratch band.
+    let parts_of = |p: Place| if p == Place::Field { parts.count } else { 1 };
     let mut stage_keys = Vec::new();
     for inverse in 0..2u32 {
         for (axis, radices) in [&x_radices, &y_radices].into_iter().enumerate() {
             let mut keys = Vec::new();
-            for &radix in radices {
-                let mut spec = vec![(fft::RADIX, radix), (fft::AXIS, axis as u32), (fft::INVERSE, inverse)];
-                spec.extend(part_spec);
-                keys.push((gpu.passes.ensure(&gpu.ctx, Shader::IntegrateFft, &spec)?, radix));
+            for (s, &radix) in radices.iter().enumerate() {
+                let (src, dst) = places(s, radices.len());
+                let spec = [
+                    (fft::RADIX, radix),
+                    (fft::AXIS, axis as u32),
+                    (fft::INVERSE, inverse),
+                    (fft::PART_SHIFT, parts.shift),
+                    (fft::SRC_PARTS, parts_of(src)),
+                    (fft::DST_PARTS, parts_of(dst)),
+                ];
+                keys.push((gpu.passes.ensure(&gpu.ctx, Shader::IntegrateFft, &spec)?, radix, src, dst));
             }
             stage_keys.push(keys);
         }
@@ -189,7 +200,7 @@ pub(in crate::bake) fn solve(
     for &mode in modes {
         let mut spec = vec![(spectrum::MODE, mode), (spectrum::KERNEL, plan.kernel as u32), (spectrum::HALO, plan.kernel.halo())];
         spec.extend(crate::bake::pipelines::kernel_constants(plan.kernel));
-        spec.extend(part_spec);
+        spec.extend([(spectrum::PART_SHIFT, parts.shift), (spectrum::PARTS, parts.count)]);
         mode_keys.push(gpu.passes.ensure(&gpu.ctx, Shader::IntegrateSpectrum, &spec)?);
     }
 
@@ -224,15 +235,11 @@ pub(in crate::bake) fn solve(
     let mut stages: Vec<Vec<Stage<'_>>> = Vec::new();
     for keys in &stage_keys {
         let mut axis = Vec::new();
-        for (key, radix) in keys {
+        for (key, radix, src, dst) in keys {
             let pipeline = gpu.passes.get(key)?;
-            let sets = pipeline.sets(9, "integrate fft")?;
-            for src in [Place::Field, Place::A, Place::B] {
-                for dst in [Place::Field, Place::A, Place::B] {
-                    let bound: Vec<&Buffer> = place(src).into_iter().chain(place(dst)).chain([&table]).collect();
-                    sets.bind(set_of(src, dst), &bound);
-                }
-            }
+            let sets = pipeline.sets(1, "integrate fft")?;
+            let bound: Vec<&Buffer> = place(*src).into_iter().chain(place(*dst)).chain([&table]).collect();
+            sets.bind(0, &bound);
             axis.push(Stage { pipeline, sets, radix: *radix });
         }
         stages.push(axis);
