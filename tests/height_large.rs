@@ -21,8 +21,11 @@ fn an_8192_map_is_integrated_within_2_gib() {
     let codes: Vec<u16> = (0..n * n).map(|i| (height(i % n, i / n, n) * 65535.0).round() as u16).collect();
     let field = image::ImageBuffer::<image::Luma<u16>, _>::from_raw(n, n, codes).unwrap();
     let file = std::fs::File::create(d.join("h.png")).unwrap();
-    let encoder =
-        image::codecs::png::PngEncoder::new_with_quality(file, image::codecs::png::CompressionType::Fast, image::codecs::png::FilterType::Sub);
+    let encoder = image::codecs::png::PngEncoder::new_with_quality(
+        file,
+        image::codecs::png::CompressionType::Fast,
+        image::codecs::png::FilterType::Sub,
+    );
     field.write_with_encoder(encoder).unwrap();
     drop(field);
     let cmd = |args: &[&str]| {
