@@ -112,3 +112,35 @@ fn the_library_takes_the_path_from_its_options_and_bakes_the_same_floats() {
     }
     assert!(results[0] == results[1], "the two memory paths baked different floats");
 }
+
+/// Height from normals' transform solves on both paths: on the staging path the complex and real
+/// fields are device-local and the targets and heights cross in copies (fields split into parts
+/// by a 4 KiB buffer cap, so each part has its copy); the heights are the same floats.
+#[test]
+fn the_transform_solves_give_the_same_heights_on_both_paths() {
+    let mut results = Vec::new();
+    for memory in [MemoryPath::Mapped, MemoryPath::Staging] {
+        let options = BakerOptions { validation: true, memory: Some(memory), max_storage_buffer: Some(4 << 10), ..Default::default() };
+        let Ok(mut baker) = Baker::new(&options) else {
+            assert!(std::env::var_os("CI").is_none(), "no Vulkan device under CI");
+            eprintln!("\n*** SKIPPED: no Vulkan device here.\n");
+            return;
+        };
+        let mut rng = Rng(3);
+        let (w, h) = (40u32, 36u32);
+        let slopes: Vec<[f32; 2]> = (0..w * h).map(|_| [rng.next_f64() as f32 - 0.5, rng.next_f64() as f32 - 0.5]).collect();
+        let mut got = Vec::new();
+        for wrap in [bumpbake::Wrap::Clamp, bumpbake::Wrap::Repeat] {
+            let request =
+                bumpbake::bake::HeightRequest::new(w, h, &slopes, bumpbake::Kernel::Sobel, bumpbake::Scale::strength(2.0), [wrap; 2]);
+            let plan = baker.plan_height(&request).unwrap();
+            assert!(plan.parts.count > 1, "{:?}", plan.parts);
+            let heights = baker.integrate(&request).unwrap();
+            assert_ne!(heights.solver, "multigrid");
+            got.push(heights.texels);
+        }
+        common::assert_no_validation_messages(&baker);
+        results.push(got);
+    }
+    assert!(results[0] == results[1], "the two memory paths solved different heights");
+}

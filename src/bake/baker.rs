@@ -113,7 +113,15 @@ impl Baker {
     /// levels and buffers, refused (one line naming the limit and the size) where the device
     /// cannot hold them.
     pub fn plan_height(&self, request: &HeightRequest<'_>) -> Result<SolvePlan> {
-        SolvePlan::new(request.width, request.height, request.kernel, request.wraps, request.mask.is_some(), &self.gpu.limits)
+        SolvePlan::new(
+            request.width,
+            request.height,
+            request.kernel,
+            request.wraps,
+            request.mask.is_some(),
+            &self.gpu.limits,
+            self.gpu.memory == crate::vk::MemoryPath::Staging,
+        )
     }
 
     /// The height whose bake with `request`'s kernel, scale and edge rules is closest in least

@@ -22,6 +22,7 @@ use crate::error::{Error, Result};
 use crate::math::integrate::channels;
 use crate::shaders::{integrate_fft as fft, integrate_spectrum as spectrum};
 use crate::vk::pipeline::{ComputePipeline, DescriptorSets};
+use crate::vk::commands::Copy as BufferCopy;
 use crate::vk::{Buffer, BufferSpec, Recording};
 #[cfg(test)]
 use crate::vocab::Wrap;
@@ -206,12 +207,15 @@ pub(in crate::bake) fn solve(
 
     let specs: Vec<BufferSpec> = plan.buffers.iter().map(|b| BufferSpec { size: b.bytes, usage: b.usage, name: b.name }).collect();
     let mut buffers = Buffer::group(&gpu.ctx, &specs, gpu.min_block())?;
-    if buffers.len() != 2 * parts.count as usize + 3 {
+    let count = parts.count as usize;
+    let staging = buffers.len() == 4 * count + 3;
+    if buffers.len() != 2 * count + 3 && !staging {
         return Err(Error::Internal("the transform solve's buffers came back short".into()));
     }
-    // plan.rs: the complex field's parts, the real field's, then TRANSFORM's scratch bands and
-    // tables.
-    let mut rest = buffers.split_off(2 * parts.count as usize);
+    // plan.rs: the complex field's parts, the real field's, TRANSFORM's scratch bands and
+    // tables, then on the staging path the host copies of both fields' parts.
+    let mut host = if staging { buffers.split_off(2 * count + 3) } else { Vec::new() };
+    let mut rest = buffers.split_off(2 * count);
     let mut table = rest.pop().ok_or_else(|| Error::Internal("no tables".into()))?;
     let (pairs, offsets) = tables(plan);
     for (dst, v) in table.as_f32_mut().chunks_exact_mut(2).zip(&pairs) {
@@ -219,9 +223,10 @@ pub(in crate::bake) fn solve(
     }
     table.flush()?;
     drop(pairs);
-    let mut real = buffers.split_off(parts.count as usize);
+    let mut real = buffers.split_off(count);
     let mut field = buffers;
-    write_targets(&mut field, parts.shift, w, h, targets)?;
+    let mut host_real = host.split_off(host.len() / 2);
+    write_targets(if staging { &mut host } else { &mut field }, parts.shift, w, h, targets)?;
 
     let (field4, real4) = (four(&field), four(&real));
     let (scratch_a, scratch_b) = (&rest[0], &rest[1]);
@@ -255,7 +260,10 @@ pub(in crate::bake) fn solve(
 
     let t_solve = Instant::now();
     let push = spectrum::Push { width: w, height: h, symbols: offsets.symbols, shifts: offsets.shifts, halves: offsets.halves }.words();
-    let gpu_time = gpu.submitter.submit(|rec| {
+    // On the staging path the targets are copied up before the passes, the heights down after.
+    let upload: Vec<BufferCopy<'_>> = host.iter().zip(&field).map(|(src, dst)| BufferCopy { src, dst }).collect();
+    let readback: Vec<BufferCopy<'_>> = real.iter().zip(&host_real).map(|(src, dst)| BufferCopy { src, dst }).collect();
+    gpu.submitter.start_staged(0, &upload, &readback, |rec| {
         let spectral = |rec: &Recording<'_>, k: usize| {
             rec.dispatch(passes[k], &push, [w.div_ceil(64), h, 1]);
             rec.barrier();
@@ -280,11 +288,13 @@ pub(in crate::bake) fn solve(
             spectral(rec, 1);
         }
     })?;
+    let gpu_time = gpu.submitter.wait(0)?;
+    drop((upload, readback));
     crate::bake::progress::report(&mut gpu.progress, "height", 1, 1)?;
     drop((stages, passes));
-    drop((field, rest));
+    drop((field, rest, host));
     let mut heights = Vec::with_capacity(n as usize);
-    for (k, part) in real.iter_mut().enumerate() {
+    for (k, part) in if staging { &mut host_real } else { &mut real }.iter_mut().enumerate() {
         let count = parts.texels(k as u32, n) as usize;
         heights.extend_from_slice(&part.read_f32()?[..count]);
     }

@@ -39,7 +39,8 @@ pub struct SolvePlan {
     /// Every buffer the run allocates, in the order it takes them. Multigrid: the [`FIELDS`], the
     /// [`MASK_WEIGHTS`] of a masked solve, then [`COARSE`] for each coarser level (the edge
     /// gathers and the sums, the size of the edge band and of a few workgroups, come on top).
-    /// The transform solves: the complex field's parts, the real field's, then [`TRANSFORM`].
+    /// The transform solves: the complex field's parts, the real field's, then [`TRANSFORM`],
+    /// and on the staging path a host copy of each part of both fields.
     pub buffers: Vec<SolveBuffer>,
 }
 
@@ -205,8 +206,18 @@ pub fn table_pairs(width: u32, height: u32) -> u64 {
 
 impl SolvePlan {
     /// Plans the solve of a `width` × `height` map, refusing (one line naming the limit and
-    /// the size) what one storage buffer or the device's memory cannot hold.
-    pub fn new(width: u32, height: u32, kernel: Kernel, wraps: [Wrap; 2], masked: bool, limits: &DeviceLimits) -> Result<Self> {
+    /// the size) what one storage buffer or the device's memory cannot hold. `staging`: the
+    /// device's memory path copies through staging buffers ([`crate::MemoryPath::Staging`]),
+    /// so a transform solve's fields are device-local and the host writes and reads copies.
+    pub fn new(
+        width: u32,
+        height: u32,
+        kernel: Kernel,
+        wraps: [Wrap; 2],
+        masked: bool,
+        limits: &DeviceLimits,
+        staging: bool,
+    ) -> Result<Self> {
         let texels = width as u64 * height as u64;
         let too_large = |limit: String| Error::TooLarge { width: width as u64, height: height as u64, limit };
         if let Some(method) = method(width, height, kernel, wraps, masked) {
@@ -218,12 +229,20 @@ impl SolvePlan {
                 ))
             })?;
             let mut buffers = Vec::new();
-            for (name, bytes, usage) in [("integrate spectrum", 8, MemoryUse::Upload), ("integrate real", 4, MemoryUse::Readback)] {
+            let fields = [("integrate spectrum", 8, MemoryUse::Upload), ("integrate real", 4, MemoryUse::Readback)];
+            for (name, bytes, usage) in fields {
+                let usage = if staging { MemoryUse::Device } else { usage };
                 buffers.extend((0..parts.count).map(|k| SolveBuffer { name, bytes: parts.texels(k, texels) * bytes, usage }));
             }
             let sizes = [parts.scratch * 8, parts.scratch * 8, table_pairs(width, height) * 8];
             buffers.extend(TRANSFORM.iter().zip(sizes).map(|(&(name, usage), bytes)| SolveBuffer { name, bytes, usage }));
+            // The staging copies live in the host's memory: not in the device's total.
             let total: u64 = buffers.iter().map(|b| b.bytes).sum();
+            if staging {
+                for (&(_, bytes, usage), name) in fields.iter().zip(["integrate spectrum staging", "integrate real staging"]) {
+                    buffers.extend((0..parts.count).map(|k| SolveBuffer { name, bytes: parts.texels(k, texels) * bytes, usage }));
+                }
+            }
             if total > limits.memory_budget {
                 return Err(too_large(format!(
                     "what height from normals holds on this device: {total} bytes of buffers, and the device offers {} bytes",
@@ -259,7 +278,7 @@ impl SolvePlan {
         Ok(Self { width, height, kernel, wraps, levels, masked, method: Method::Multigrid, parts: Parts::WHOLE, buffers })
     }
 
-    /// Bytes of device memory the solve holds.
+    /// Bytes of memory the solve's buffers hold (on the staging path its host copies too).
     pub fn bytes(&self) -> u64 {
         self.buffers.iter().map(|b| b.bytes).sum()
     }
