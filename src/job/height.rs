@@ -418,4 +418,3 @@ pub fn solve_height(baker: &mut Baker, job: &HeightJob, input: HeightInput) -> R
     }
     Ok(HeightRun { encode: t.elapsed(), ..run })
 }
-

@@ -6,13 +6,16 @@
 //!   inverse FFT and the real part give the heights.
 //! - **cosine**, both axes clamped and a 3 × 3 kernel: a one-texel clamp is the half-sample
 //!   reflection, and the Nyquist channels read that reflection too on a clamped axis without a
-//!   mask, so the normal equations are the cosine transform's (DCT-II). The right side Dᵀt
-//!   (`glsl/integrate_grad.comp`'s adjoint), its DCT through one complex FFT (Makhoul's
-//!   reordering), the division, the inverse DCT the same way, give the heights.
+//!   mask, so the normal equations are the cosine transform's (DCT-II). The targets go in as
+//!   one complex field too; the right side Dᵀt gathered from them (the spectrum shader's
+//!   RIGHT), its DCT through one complex FFT (Makhoul's reordering), the division, the inverse
+//!   DCT the same way, give the heights.
 //!
 //! On the device, in f32; the FFTs are Stockham stages of radix 8, 4 or 2, then 3, 5 and 7,
-//! along the rows, then the columns (`glsl/integrate_fft.comp`). Each minimises exactly the objective the conjugate
-//! gradients do (`run.rs`), so both give the same heights to f32 rounding.
+//! along the rows, then the columns (`glsl/integrate_fft.comp`), a band of lines at a time
+//! through two scratch bands. The complex and the real field are split into up to four storage
+//! buffers each (`plan::Parts`, `glsl/parts.glsl`). Each minimises exactly the objective the
+//! conjugate gradients do (`run.rs`), so both give the same heights to f32 rounding.
 
 use super::plan::{method, radices, Method, SolvePlan};
 use super::run::Solution;
@@ -23,7 +26,7 @@ use crate::math::integrate::channels;
 use crate::shaders::{integrate_fft as fft, integrate_spectrum as spectrum};
 use crate::vk::pipeline::{ComputePipeline, DescriptorSets};
 use crate::vk::commands::Copy as BufferCopy;
-use crate::vk::{Buffer, BufferSpec, Recording};
+use crate::vk::{Buffer, BufferSpec, MemoryUse, Recording};
 #[cfg(test)]
 use crate::vocab::Wrap;
 use std::time::Instant;
@@ -208,8 +211,9 @@ pub(in crate::bake) fn solve(
     let specs: Vec<BufferSpec> = plan.buffers.iter().map(|b| BufferSpec { size: b.bytes, usage: b.usage, name: b.name }).collect();
     let mut buffers = Buffer::group(&gpu.ctx, &specs, gpu.min_block())?;
     let count = parts.count as usize;
-    let staging = buffers.len() == 4 * count + 3;
-    if buffers.len() != 2 * count + 3 && !staging {
+    // The staging path's fields are device-local (plan.rs), with host copies after the rest.
+    let staging = plan.buffers[0].usage == MemoryUse::Device;
+    if buffers.len() != 2 * count + 3 + if staging { 2 * count } else { 0 } {
         return Err(Error::Internal("the transform solve's buffers came back short".into()));
     }
     // plan.rs: the complex field's parts, the real field's, TRANSFORM's scratch bands and
