@@ -119,7 +119,7 @@ pub struct Heights {
     pub setup: Duration,
     /// The iterations' wall time.
     pub solve: Duration,
-    /// Device memory the solve held, in bytes.
+    /// Memory the solve's buffers held, in bytes (on the staging path its host copies too).
     pub device_bytes: u64,
     /// Each texel's island (math::integrate::islands): `None` outside the mask, where the
     /// heights are 0; empty without a mask (the whole map is one island).
