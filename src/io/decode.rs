@@ -44,7 +44,8 @@ pub fn load_mask(path: &Path, width: u32, height: u32, of: &str) -> Result<Vec<f
     Ok(m.texels().to_vec())
 }
 
-const EXR_MAGIC: [u8; 4] = [0x76, 0x2f, 0x31, 0x01];
+/// The first four bytes of every OpenEXR file.
+pub(super) const EXR_MAGIC: [u8; 4] = [0x76, 0x2f, 0x31, 0x01];
 
 /// Reads a height map.
 pub fn load_height(path: &Path, options: &DecodeOptions) -> Result<HeightField> {
@@ -84,7 +85,6 @@ pub fn load_height(path: &Path, options: &DecodeOptions) -> Result<HeightField> 
     }
 }
 
-/// Samples of an integer or float image, normalized, with its channel layout.
 /// Decodes the PNG, TIFF or JPEG at `path` whole, within bumpbake's limits (2^20 texels a side,
 /// [`MAX_TEXELS`] in all), each refusal one line.
 pub(super) fn decode_image(path: &Path, format: image::ImageFormat) -> std::result::Result<image::DynamicImage, String> {
@@ -117,6 +117,7 @@ pub(super) fn decode_image(path: &Path, format: image::ImageFormat) -> std::resu
     image::DynamicImage::from_decoder(decoder).map_err(describe)
 }
 
+/// Samples of an integer or float image, normalized, with its channel layout.
 struct Samples<'a> {
     values: Box<dyn Iterator<Item = f32> + 'a>,
     channels: usize,

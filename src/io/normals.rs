@@ -1,7 +1,7 @@
 //! Tangent-space normal maps as input (height from normals, a layer's detail): R, G and B are
 //! the components, 8/16-bit codes mapped to [−1, 1] (2·code/max − 1), floats as they are.
 
-use super::decode::load_height;
+use super::decode::{load_height, EXR_MAGIC};
 use super::pixels::{Channel, DecodeOptions};
 use crate::error::{Error, Result};
 use crate::vocab::{HeightField, NormalMap, SampleDepth};
@@ -128,8 +128,6 @@ impl NormalImage {
         NormalMap { width, height, texels }
     }
 }
-
-const EXR_MAGIC: [u8; 4] = [0x76, 0x2f, 0x31, 0x01];
 
 /// How many colour channels the image at `path` has: an EXR's R, G and B that it holds, or an
 /// image's channel count (alpha included).
