@@ -24,32 +24,37 @@ layout(std430, binding = 6) writeonly buffer Occlusion { float ao[]; };
 
 const uint STEP_SLOPES = 0u;
 const uint STEP_SLICE = 1u;
-const uint STEP_LAST = 2u;
+
+// What a dispatch does is specialized, not pushed: lavapipe runs every arm of a branch, even
+// one no invocation takes, so a pushed step or edge rule costs every arm's reads.
+layout(constant_id = 40) const uint STEP = STEP_SLOPES;
+layout(constant_id = 41) const uint WRAP_U = WRAP_CLAMP;
+layout(constant_id = 42) const uint WRAP_V = WRAP_CLAMP;
+// The slice's major axis (math::ao::Slice): 1 where it is the rows.
+layout(constant_id = 43) const uint ROWS_MAJOR = 0u;
+// 0 where no sample lies within the radius.
+layout(constant_id = 44) const uint HORIZONS = 1u;
 
 layout(push_constant, std430) uniform Push {
     uint width;
     uint height;
-    uint wrap_u;      // WRAP_CLAMP, WRAP_REPEAT or WRAP_MIRROR
-    uint wrap_v;
     float scale_x;    // S_x, S_y: the bake's slopes, B = S g; z = S_x h
     float scale_y;
-    uint step;        // STEP_SLOPES, STEP_SLICE or STEP_LAST
-    uint rows_major;  // the slice's major axis (math::ao::Slice)
-    float slope;      // its minor texels per major texel
+    float slope;      // the slice's minor texels per major texel
     int major0;       // the map's index of major index 0 (ao_sweep.comp)
     uint plus_major;  // 1 where the slice's +d points toward +major
-    uint horizons;    // 0 where no sample lies within the radius
     float step_len;   // units of length per step
     float cos_phi;    // the slice's azimuth
     float sin_phi;
     uint directions;  // slices
+    uint last;        // 1 in the last slice's dispatch, which writes the mean
 } pc;
 
 const float PI = 3.14159265358979;
 
 float height_at(uint x, uint y, int dx, int dy) {
-    uint c = wrap_texel(float(x) + float(dx), float(pc.width), pc.wrap_u);
-    uint r = wrap_texel(float(y) + float(dy), float(pc.height), pc.wrap_v);
+    uint c = wrap_texel(float(x) + float(dx), float(pc.width), WRAP_U);
+    uint r = wrap_texel(float(y) + float(dy), float(pc.height), WRAP_V);
     return heights[r * pc.width + c];
 }
 
@@ -58,7 +63,7 @@ float height_at(uint x, uint y, int dx, int dy) {
 // z on the bilinear surface `k` steps from texel (x, y) along the major axis (signed), where the
 // slice crosses that axis's grid line: a mix of two heights.
 float along(uint x, uint y, int k) {
-    bool rows = pc.rows_major == 1u;
+    const bool rows = ROWS_MAJOR == 1u;
     float major = float(rows ? y : x) + float(k);
     float minor = float(rows ? x : y) + pc.slope * float(k);
     float m0 = floor(minor);
@@ -85,7 +90,7 @@ void main() {
         return;
     }
     uint i = y * pc.width + x;
-    if (pc.step == STEP_SLOPES) {
+    if (STEP == STEP_SLOPES) {
         vec2 g = gradient(x, y);
         slope_x[i] = -pc.scale_x * g.x;
         slope_y[i] = -pc.scale_y * g.y;
@@ -96,8 +101,8 @@ void main() {
     // Tangents of the horizons' elevations; none within the radius is the hemisphere's edge.
     float t_major = -1.0e30;
     float t_back = -1.0e30;
-    if (pc.horizons == 1u) {
-        bool rows = pc.rows_major == 1u;
+    if (HORIZONS == 1u) {
+        const bool rows = ROWS_MAJOR == 1u;
         uint major = rows ? y : x;
         uint minor = rows ? x : y;
         uint minor_n = rows ? pc.width : pc.height;
@@ -129,7 +134,7 @@ void main() {
     float spread = atan(t_minus - t_plus, 1.0 + t_minus * t_plus);
     float visible = 0.25 * len * (c_plus + c_minus + 2.0 * cg + 2.0 * spread * sg);
     float total = sum[i] + visible;
-    if (pc.step == STEP_LAST) {
+    if (pc.last == 1u) {
         ao[i] = clamp(total / float(pc.directions), 0.0, 1.0);
     } else {
         sum[i] = total;

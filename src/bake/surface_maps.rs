@@ -24,7 +24,6 @@ const BUFFER_SLOP: u64 = 256;
 /// `glsl/ao_gather.comp`'s steps.
 const STEP_SLOPES: u32 = 0;
 const STEP_SLICE: u32 = 1;
-const STEP_LAST: u32 = 2;
 
 /// One AO band's run: its size, the map row of its row 0, its vertical edge rule (the map's for
 /// the whole map, clamp for a band, whose halo holds everything its kept rows see), the slices
@@ -140,58 +139,76 @@ impl SurfacePasses<'_> {
             self.gpu.checked_group(&specs, &format!("AO of a band of {w}x{h} texels"))?;
         heights.as_f32_mut()[..field.len()].copy_from_slice(field);
         heights.flush()?;
-        let mut spec = vec![(ao_gather::KERNEL, settings.kernel as u32), (ao_gather::HALO, settings.kernel.halo())];
-        spec.extend(crate::bake::pipelines::kernel_constants(settings.kernel));
-        let gather_key = self.gpu.passes.ensure(&self.gpu.ctx, Shader::AoGather, &spec)?;
-        let sweep_key = self.gpu.passes.ensure(&self.gpu.ctx, Shader::AoSweep, &[])?;
-        let gather = self.gpu.passes.get(&gather_key)?;
-        let sweep = self.gpu.passes.get(&sweep_key)?;
-        gather.bind(&[&heights, &plus, &minus, &sx, &sy, &sum, &out]);
-        sweep.bind(&[&heights, &plus, &minus, &scratch]);
         let (wrap_u, wrap_v) = (wrap_id(settings.wrap_u), wrap_id(run.wrap_v));
+        // One gather pipeline per step and slice shape (`glsl/ao_gather.comp` says why): the
+        // slopes' first, then each slice's.
+        let mut gather_keys = Vec::with_capacity(run.slices.len() + 1);
+        for k in 0..=run.slices.len() {
+            let c = k.checked_sub(1).map(|k| &run.slices[k]);
+            let step = if c.is_some() { STEP_SLICE } else { STEP_SLOPES };
+            let mut spec = vec![(ao_gather::KERNEL, settings.kernel as u32), (ao_gather::HALO, settings.kernel.halo())];
+            spec.extend(crate::bake::pipelines::kernel_constants(settings.kernel));
+            spec.extend([
+                (ao_gather::STEP, step),
+                (ao_gather::WRAP_U, wrap_u),
+                (ao_gather::WRAP_V, wrap_v),
+                (ao_gather::ROWS_MAJOR, c.is_some_and(|c| c.rows_major) as u32),
+                (ao_gather::HORIZONS, c.is_some_and(|c| c.reach > 0) as u32),
+            ]);
+            let key = self.gpu.passes.ensure(&self.gpu.ctx, Shader::AoGather, &spec)?;
+            if !gather_keys.contains(&key) {
+                self.gpu.passes.get(&key)?.bind(&[&heights, &plus, &minus, &sx, &sy, &sum, &out]);
+            }
+            gather_keys.push(key);
+        }
+        // The sweep pipelines by major axis, then way (`glsl/ao_sweep.comp`).
+        let mut sweep_keys = Vec::with_capacity(4);
+        for (rows, toward) in [(0, 0), (0, 1), (1, 0), (1, 1)] {
+            let spec =
+                [(ao_sweep::ROWS_MAJOR, rows), (ao_sweep::WRAP_U, wrap_u), (ao_sweep::WRAP_V, wrap_v), (ao_sweep::TOWARD, toward)];
+            let key = self.gpu.passes.ensure(&self.gpu.ctx, Shader::AoSweep, &spec)?;
+            self.gpu.passes.get(&key)?.bind(&[&heights, &plus, &minus, &scratch]);
+            sweep_keys.push(key);
+        }
         let groups = [w.div_ceil(8), h.div_ceil(8), 1];
-        let gather_push = |step: u32, c: Option<&Slice>| {
+        let gather_push = |c: Option<&Slice>, last: bool| {
             let c = c.copied();
             ao_gather::Push {
                 width: w,
                 height: h,
-                wrap_u,
-                wrap_v,
                 scale_x: settings.scale.x as f32,
                 scale_y: settings.scale.y as f32,
-                step,
-                rows_major: c.is_some_and(|c| c.rows_major) as u32,
                 slope: c.map_or(0.0, |c| c.slope as f32),
                 major0: c.map_or(0, |c| run.major0(&c)),
                 plus_major: c.is_some_and(|c| c.major_sign > 0) as u32,
-                horizons: c.is_some_and(|c| c.reach > 0) as u32,
                 step_len: c.map_or(1.0, |c| c.step as f32),
                 cos_phi: c.map_or(1.0, |c| c.cos as f32),
                 sin_phi: c.map_or(0.0, |c| c.sin as f32),
                 directions: s.directions,
+                last: last as u32,
             }
             .words()
         };
-        let mut gpu = self.gpu.submitter.submit(|rec| rec.dispatch(gather, &gather_push(STEP_SLOPES, None), groups))?;
+        let slopes = self.gpu.passes.get(&gather_keys[0])?;
+        let mut gpu = self.gpu.submitter.submit(|rec| rec.dispatch(slopes, &gather_push(None, false), groups))?;
         for (k, c) in run.slices.iter().enumerate() {
             let major0 = run.major0(c);
             let (line0, lines) = lines_of(c, w, h, major0);
+            let gather = self.gpu.passes.get(&gather_keys[k + 1])?;
+            let sweep = |toward: usize| self.gpu.passes.get(&sweep_keys[2 * c.rows_major as usize + toward]);
+            let sweeps = [sweep(0)?, sweep(1)?];
             let last = k + 1 == run.slices.len();
             let t = self.gpu.submitter.submit(|rec| {
                 if c.reach > 0 {
-                    for toward in 0..2 {
+                    for sweep in sweeps {
                         for first in (0..lines).step_by(batch as usize) {
                             let push = ao_sweep::Push {
                                 width: w,
                                 height: h,
-                                wrap_u,
-                                wrap_v,
-                                rows_major: c.rows_major as u32,
                                 slope: c.slope as f32,
                                 major0,
                                 z_scale: z_scale as f32,
                                 reach: c.reach,
-                                toward,
                                 line0: line0 + first as i32,
                                 lines: batch.min(lines - first),
                             };
@@ -200,7 +217,7 @@ impl SurfacePasses<'_> {
                         }
                     }
                 }
-                rec.dispatch(gather, &gather_push(if last { STEP_LAST } else { STEP_SLICE }, Some(c)), groups);
+                rec.dispatch(gather, &gather_push(Some(c), last), groups);
             })?;
             gpu = gpu.zip(t).map(|(a, b)| a + b);
             crate::bake::progress::report(&mut self.gpu.progress, "ao", k as u64 + 1, run.slices.len() as u64)?;

@@ -37,8 +37,9 @@ pub struct AoBench {
     pub rows: Vec<AoBenchRow>,
 }
 
-/// The radii of the radius rows, texels.
-pub const RADII: [f64; 4] = [8.0, 32.0, 128.0, 256.0];
+/// The radii of the radius rows, texels. The first reaches one sample a step: the sweeps walk
+/// their lines with almost no hull to keep, which is the floor of the slices' cost.
+pub const RADII: [f64; 5] = [1.5, 8.0, 32.0, 128.0, 256.0];
 /// The slice counts of the slice rows.
 pub const DIRECTIONS: [u32; 5] = [4, 8, 16, 32, 64];
 
