@@ -11,18 +11,21 @@ layout(local_size_x = 8, local_size_y = 8, local_size_z = 1) in;
 layout(std430, binding = 0) readonly buffer Normals { vec2 nxy[]; };
 layout(std430, binding = 1) writeonly buffer Curvature { float curvature[]; };
 
+// The edge rules (WRAP_CLAMP, WRAP_REPEAT or WRAP_MIRROR), specialized: lavapipe runs every
+// arm of a branch, so a pushed rule cost all three rules' arithmetic at every read.
+layout(constant_id = 0) const uint WRAP_U = WRAP_CLAMP;
+layout(constant_id = 1) const uint WRAP_V = WRAP_CLAMP;
+
 layout(push_constant, std430) uniform Push {
     uint width;
     uint height;
-    uint wrap_u;  // WRAP_CLAMP, WRAP_REPEAT or WRAP_MIRROR
-    uint wrap_v;
     float aspect; // rows' spacing in column texels
     float r0;     // the radius that reads white, column texels
 } pc;
 
 vec2 at(int c, int r) {
-    uint x = wrap_texel(float(c), float(pc.width), pc.wrap_u);
-    uint y = wrap_texel(float(r), float(pc.height), pc.wrap_v);
+    uint x = wrap_texel(float(c), float(pc.width), WRAP_U);
+    uint y = wrap_texel(float(r), float(pc.height), WRAP_V);
     return nxy[y * pc.width + x];
 }
 

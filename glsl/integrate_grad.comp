@@ -40,11 +40,15 @@ layout(std430, binding = 6) readonly buffer Terms { uint terms[]; };
 // channel << 30 | texel), weights (entries, float bits)].
 layout(std430, binding = 7) readonly buffer Edges { uint edges[]; };
 
+// The edge rules (WRAP_CLAMP, WRAP_REPEAT or WRAP_MIRROR), specialized: lavapipe runs every
+// arm of a branch, so a pushed rule cost every rule's arithmetic at each of the forward step's
+// ten resolves.
+layout(constant_id = 40) const uint WRAP_U = WRAP_CLAMP;
+layout(constant_id = 41) const uint WRAP_V = WRAP_CLAMP;
+
 layout(push_constant, std430) uniform Push {
     uint width;
     uint height;
-    uint wrap_u;  // WRAP_CLAMP, WRAP_REPEAT or WRAP_MIRROR
-    uint wrap_v;
 } pc;
 
 // The texel index i of an axis of n reads (wrap.glsl's float form: lavapipe runs both arms of
@@ -134,7 +138,7 @@ void main() {
     }
     int at = r * w + c;
     if (MODE == 0u) {
-        uint u = pc.wrap_u, v = pc.wrap_v;
+        uint u = WRAP_U, v = WRAP_V;
         int cols[5] = int[5](resolve(c - 2, w, u), resolve(c - 1, w, u), c, resolve(c + 1, w, u), resolve(c + 2, w, u));
         int rows[5] = int[5](resolve(r - 2, h, v) * w, resolve(r - 1, h, v) * w, r * w, resolve(r + 1, h, v) * w,
                              resolve(r + 2, h, v) * w);

@@ -244,21 +244,15 @@ impl SurfacePasses<'_> {
         let fit = by_range.min(self.gpu.limits.memory_budget.saturating_sub(2 * BUFFER_SLOP) / (12 * w as u64)).min(u32::MAX as u64) as u32;
         let bands = bands(h, 2, fit, &format!("curvature of a {w}x{h} map"))?;
         let (texels, gpu) = run_bands(&nxy, (w, h), 2, wraps[1], bands, |input, band, wrap_v| {
-            let push = curvature::Push {
-                width: w,
-                height: band.rows,
-                wrap_u: wrap_id(wraps[0]),
-                wrap_v: wrap_id(wrap_v),
-                aspect: aspect as f32,
-                r0: s.radius as f32,
-            };
-            self.curvature_band(input, &push)
+            let push = curvature::Push { width: w, height: band.rows, aspect: aspect as f32, r0: s.radius as f32 };
+            self.curvature_band(input, &push, [wrap_id(wraps[0]), wrap_id(wrap_v)])
         })?;
         Ok(Timed { map: GrayMap { width: w, height: h, texels }, gpu })
     }
 
-    /// The curvature of one band's (n_x, n_y) pairs, `push` saying its size and edge rules.
-    fn curvature_band(&mut self, nxy: &[f32], push: &curvature::Push) -> Result<(Vec<f32>, Option<Duration>)> {
+    /// The curvature of one band's (n_x, n_y) pairs, `push` saying its size, with the edge
+    /// rules' shader values `wraps`.
+    fn curvature_band(&mut self, nxy: &[f32], push: &curvature::Push, wraps: [u32; 2]) -> Result<(Vec<f32>, Option<Duration>)> {
         let (w, h) = (push.width, push.height);
         let n = w as u64 * h as u64;
         let specs = [
@@ -268,7 +262,8 @@ impl SurfacePasses<'_> {
         let [mut input, mut out] = self.gpu.checked_group(&specs, &format!("curvature of a band of {w}x{h} texels"))?;
         input.as_f32_mut()[..nxy.len()].copy_from_slice(nxy);
         input.flush()?;
-        let key = self.gpu.passes.ensure(&self.gpu.ctx, Shader::Curvature, &[])?;
+        let spec = [(curvature::WRAP_U, wraps[0]), (curvature::WRAP_V, wraps[1])];
+        let key = self.gpu.passes.ensure(&self.gpu.ctx, Shader::Curvature, &spec)?;
         let pipeline = self.gpu.passes.get(&key)?;
         pipeline.bind(&[&input, &out]);
         let gpu = self.gpu.submitter.submit(|rec| rec.dispatch(pipeline, &push.words(), [w.div_ceil(8), h.div_ceil(8), 1]))?;

@@ -75,7 +75,7 @@ pub(super) fn grad_spec(plan: &SolvePlan, mode: u32, used: u32) -> Vec<(crate::s
         (grad::Q_WEIGHT_Y, q_weight(plan.wraps[1])),
     ];
     spec.extend(crate::bake::pipelines::kernel_constants(plan.kernel));
-    spec.extend([(grad::MODE, mode), (grad::USED, used)]);
+    spec.extend([(grad::MODE, mode), (grad::USED, used), (grad::WRAP_U, wrap_id(plan.wraps[0])), (grad::WRAP_V, wrap_id(plan.wraps[1]))]);
     spec
 }
 
@@ -227,7 +227,7 @@ pub(in crate::bake) fn solve(
     let sizes = &plan.levels;
     let seams = |axis: usize, n: u32| u32::from(plan.wraps[axis] == crate::vocab::Wrap::Repeat && n > 1) << axis;
     let cycle = Cycle { mg: &mgs, units: &units, sets: &mg_sets, sizes, depth, seams: seams(0, w) | seams(1, h) };
-    let grad_push = grad::Push { width: w, height: h, wrap_u: wrap_id(plan.wraps[0]), wrap_v: wrap_id(plan.wraps[1]) }.words();
+    let grad_push = grad::Push { width: w, height: h }.words();
     let grid_groups = [w.div_ceil(8), h.div_ceil(8), 1];
     let vec_push = |alpha: f64, beta: f64, mean: f64| {
         vector::Push { count: n as u32, alpha: alpha as f32, beta: beta as f32, mean: mean as f32 }.words()
