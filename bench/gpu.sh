@@ -4,8 +4,9 @@
 # the device is and which memory path it gets, and runs the benchmark parts that say something
 # about a GPU: the stage table with in-pipeline against alone GPU time, the codec table (where
 # mtpng on every idle core may beat the one-thread encoder), the roofline (bake GB/s
-# against the card's peak), start-up, each added layer's cost, and both memory paths on one
-# 8192² bake.
+# against the card's peak), start-up, each added layer's cost, AO's cost against the plain
+# bake (issue 25's target: 4096², 16 slices, at most 20 plain bakes), and both memory paths on
+# one 8192² bake.
 #
 #   bash bench/gpu.sh [OUT]     (OUT defaults to $OUT, else bench/gpu)
 set -euo pipefail
@@ -28,6 +29,8 @@ test -x "$bin" || { echo "gpu.sh: no $bin and no cargo to build it" >&2; exit 2;
 # What each added layer costs on the device (GPU ms per megatexel), against the plain bake.
 "$bin" bench --layers --out "$out" --sizes 4096 --repeats 5 2>&1 | tail -12 | tee "$out/layers.txt"
 "$bin" bench --decode --out "$out" --sizes 4096,8192 --repeats 3 2>&1 | tail -10 | tee "$out/decode.txt"
+# AO per radius and slice count, and curvature, as multiples of the plain bake of a 4096² terrain.
+"$bin" bench --ao --out "$out" --sizes 4096 --repeats 3 2>&1 | tail -16 | tee "$out/ao.txt"
 for m in mapped staging; do
   "$bin" bake "$out/inputs/terrain_8192.png" -o "$out/m_$m.png" --bits 8 --memory "$m" --timings 2>&1 | tee "$out/memory_$m.txt"
 done
