@@ -4,7 +4,7 @@
 //! (`bake/surface_bands.rs`) where the device cannot hold it at once.
 
 use crate::bake::device::Gpu;
-use crate::bake::passes::Shader;
+use crate::bake::passes::{PassKey, Shader};
 use crate::bake::pipelines::wrap_id;
 use crate::bake::surface_bands::{bands, run_bands};
 use crate::error::{Error, Result};
@@ -13,6 +13,7 @@ use crate::math::curvature::CurvatureSettings;
 use crate::shaders::{ao_gather, ao_sweep, curvature};
 use crate::vk::{BufferSpec, MemoryUse};
 use crate::vocab::{BakeSettings, GrayMap, Green, HeightField, NormalMap, Wrap};
+use std::collections::HashMap;
 use std::time::Duration;
 
 /// The most scratch one AO sweep dispatch keeps (its hulls): lines beyond it wait for the next.
@@ -140,26 +141,31 @@ impl SurfacePasses<'_> {
         heights.as_f32_mut()[..field.len()].copy_from_slice(field);
         heights.flush()?;
         let (wrap_u, wrap_v) = (wrap_id(settings.wrap_u), wrap_id(run.wrap_v));
-        // One gather pipeline per step and slice shape (`glsl/ao_gather.comp` says why): the
-        // slopes' first, then each slice's.
+        // One gather pipeline per step and slice shape (`glsl/ao_gather.comp` says why), made
+        // and bound once: the slopes' first, then each slice's.
+        let mut by_shape: HashMap<(u32, bool, bool), PassKey> = HashMap::new();
         let mut gather_keys = Vec::with_capacity(run.slices.len() + 1);
-        for k in 0..=run.slices.len() {
-            let c = k.checked_sub(1).map(|k| &run.slices[k]);
-            let step = if c.is_some() { STEP_SLICE } else { STEP_SLOPES };
-            let mut spec = vec![(ao_gather::KERNEL, settings.kernel as u32), (ao_gather::HALO, settings.kernel.halo())];
-            spec.extend(crate::bake::pipelines::kernel_constants(settings.kernel));
-            spec.extend([
-                (ao_gather::STEP, step),
-                (ao_gather::WRAP_U, wrap_u),
-                (ao_gather::WRAP_V, wrap_v),
-                (ao_gather::ROWS_MAJOR, c.is_some_and(|c| c.rows_major) as u32),
-                (ao_gather::HORIZONS, c.is_some_and(|c| c.reach > 0) as u32),
-            ]);
-            let key = self.gpu.passes.ensure(&self.gpu.ctx, Shader::AoGather, &spec)?;
-            if !gather_keys.contains(&key) {
+        for c in std::iter::once(None).chain(run.slices.iter().map(Some)) {
+            let shape = (
+                if c.is_some() { STEP_SLICE } else { STEP_SLOPES },
+                c.is_some_and(|c| c.rows_major),
+                c.is_some_and(|c| c.reach > 0),
+            );
+            if !by_shape.contains_key(&shape) {
+                let mut spec = vec![(ao_gather::KERNEL, settings.kernel as u32), (ao_gather::HALO, settings.kernel.halo())];
+                spec.extend(crate::bake::pipelines::kernel_constants(settings.kernel));
+                spec.extend([
+                    (ao_gather::STEP, shape.0),
+                    (ao_gather::WRAP_U, wrap_u),
+                    (ao_gather::WRAP_V, wrap_v),
+                    (ao_gather::ROWS_MAJOR, shape.1 as u32),
+                    (ao_gather::HORIZONS, shape.2 as u32),
+                ]);
+                let key = self.gpu.passes.ensure(&self.gpu.ctx, Shader::AoGather, &spec)?;
                 self.gpu.passes.get(&key)?.bind(&[&heights, &plus, &minus, &sx, &sy, &sum, &out]);
+                by_shape.insert(shape, key);
             }
-            gather_keys.push(key);
+            gather_keys.push(by_shape[&shape].clone());
         }
         // The sweep pipelines by major axis, then way (`glsl/ao_sweep.comp`).
         let mut sweep_keys = Vec::with_capacity(4);
