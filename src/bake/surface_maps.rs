@@ -151,7 +151,7 @@ impl SurfacePasses<'_> {
                 c.is_some_and(|c| c.rows_major),
                 c.is_some_and(|c| c.reach > 0),
             );
-            if !by_shape.contains_key(&shape) {
+            if let std::collections::hash_map::Entry::Vacant(e) = by_shape.entry(shape) {
                 let mut spec = vec![(ao_gather::KERNEL, settings.kernel as u32), (ao_gather::HALO, settings.kernel.halo())];
                 spec.extend(crate::bake::pipelines::kernel_constants(settings.kernel));
                 spec.extend([
@@ -163,7 +163,7 @@ impl SurfacePasses<'_> {
                 ]);
                 let key = self.gpu.passes.ensure(&self.gpu.ctx, Shader::AoGather, &spec)?;
                 self.gpu.passes.get(&key)?.bind(&[&heights, &plus, &minus, &sx, &sy, &sum, &out]);
-                by_shape.insert(shape, key);
+                e.insert(key);
             }
             gather_keys.push(by_shape[&shape].clone());
         }
