@@ -34,6 +34,7 @@ MAKERS = {
     "bench/mesh.md": "make bench-mesh",
     "bench/layers.md": "make bench-layers",
     "bench/decode.md": "make bench-decode",
+    "bench/codecs.md": "make bench-codecs",
     "bench/ao.md": "make bench-ao",
     "bench/python.md": "make bench-python",
     "docs/report/report.md": "make report",

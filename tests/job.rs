@@ -123,7 +123,7 @@ fn the_cache_key_is_canonical_versioned_and_changes_with_every_setting() {
     // Pinned: the serialization's shape is part of the cache format (bump KEY_VERSION to change it).
     assert_eq!(
         canonical(&job(&base)),
-        r#"{"decode":{"channel":"Luma","invert":false,"srgb":false},"encode":{"bits":"Sixteen","compression":"Piz","depth":"F16","png_compression":"Fast"},"mesh":null,"outputs":[{"content":"normal_png","name":"n.png"}],"preview":null,"replace_nonfinite":null,"settings":{"green":"Up","kernel":"Sobel","scale":{"x":1.0,"y":1.0},"surface":{"Flat":{"p_s":[1.0,0.0,0.0],"p_t":[0.0,1.0,0.0]}},"uv":{"offset":[0.0,0.0],"rotate_deg":0.0,"scale":[1.0,1.0]},"wrap_u":"Clamp","wrap_v":"Clamp"},"version":2}"#
+        r#"{"decode":{"channel":"Luma","invert":false,"srgb":false},"encode":{"bits":"Sixteen","compression":"Zip","depth":"F16","png_compression":"Fast"},"mesh":null,"outputs":[{"content":"normal_png","name":"n.png"}],"preview":null,"replace_nonfinite":null,"settings":{"green":"Up","kernel":"Sobel","scale":{"x":1.0,"y":1.0},"surface":{"Flat":{"p_s":[1.0,0.0,0.0],"p_t":[0.0,1.0,0.0]}},"uv":{"offset":[0.0,0.0],"rotate_deg":0.0,"scale":[1.0,1.0]},"wrap_u":"Clamp","wrap_v":"Clamp"},"version":2}"#
     );
     let key = job_key(&job(&base));
     assert_eq!(key, job_key(&job(&base.clone())), "the same job, the same key");

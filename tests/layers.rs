@@ -346,7 +346,9 @@ fn a_job_without_layers_runs_one_pass_and_writes_todays_bytes() {
         .iter()
         .all(|b| !matches!(b.role, bumpbake::bake::plan::BufferRole::Slopes | bumpbake::bake::plan::BufferRole::Mask(_))));
     // The bytes the release before layers wrote for the bundled example on lavapipe (BLAKE3,
-    // pinned from that build; other devices round differently and are not pinned).
+    // pinned from that build; other devices round differently and are not pinned). Its EXR
+    // default was PIZ, named here since ZIP became the default: the writer bumpbake has since
+    // gives PIZ's bytes unchanged.
     if !baker.device().name.contains("llvmpipe") {
         eprintln!("\n*** not lavapipe: the pinned bytes of the release before layers are not compared here\n");
         return;
@@ -356,7 +358,20 @@ fn a_job_without_layers_runs_one_pass_and_writes_todays_bytes() {
     let pinned = [
         (vec!["-o", "a.png", "--strength", "8"], vec![("a.png", "9029b39aa2924dca06897d1408bf1efcd60aa05341fc5465c6f5e5697dc18030")]),
         (
-            vec!["-o", "e.exr", "--depth", "f32", "--derivatives", "d.exr", "--kernel", "scharr", "--wrap", "repeat"],
+            vec![
+                "-o",
+                "e.exr",
+                "--depth",
+                "f32",
+                "--derivatives",
+                "d.exr",
+                "--kernel",
+                "scharr",
+                "--wrap",
+                "repeat",
+                "--compression",
+                "piz",
+            ],
             vec![
                 ("e.exr", "50c07b79e0399ee55e1fcbe994ea2fa6f5f73990d348718dfb215b7bb28d1b6d"),
                 ("d.exr", "f23cdff68676de5b8a079c2ddf8a07f17a8c4be2e90ea3d554caee0cc917ff76"),

@@ -66,6 +66,13 @@ pub struct BenchArgs {
     #[arg(long, conflicts_with_all = ["mesh", "layers", "decode", "height"])]
     ao: bool,
 
+    /// Measure the codecs instead: OpenEXR writes, whole reads and streamed reads against the
+    /// OpenEXR library's own (PyPI's bindings, from target/venv: `make venv`) in every
+    /// compression, 1 and 3 channels, f16 and f32, then the PNG codec table, at each --sizes
+    /// entry: writes DIR/codecs.json and codecs.md.
+    #[arg(long, conflicts_with_all = ["mesh", "layers", "decode", "height", "ao"])]
+    codecs: bool,
+
     #[command(flatten)]
     device: DeviceArgs,
 }
@@ -98,6 +105,10 @@ pub fn run(args: BenchArgs) -> Result<(), Error> {
     if args.ao {
         let results = crate::report::bench_ao::run(args.device.device, args.sizes[0], args.repeats, &mut say)?;
         return write_table(&args.out, "ao", &results, &crate::report::bench_ao::table(&results));
+    }
+    if args.codecs {
+        let results = crate::report::bench_codecs::run_codecs(&args.out, args.device.device, &args.sizes, args.repeats, &mut say)?;
+        return write_table(&args.out, "codecs", &results, &crate::report::bench_codecs::codecs_table(&results));
     }
     if args.height {
         let results = crate::report::bench_height::run(&args.out, args.device.device, &args.sizes, &mut say)?;

@@ -41,8 +41,8 @@ pub fn run(args: PreviewArgs) -> Result<(), Error> {
         SpaceArg::Tangent => Space::Tangent,
     };
     let settings = lighting(&args.light, View::Plane, space, &Origin::Flags)?;
-    let bytes = std::fs::read(&args.normals).map_err(|e| Error::Io { path: args.normals.clone(), source: e })?;
-    let normals = io::decode_normals(&bytes).map_err(|e| e.reading(&args.normals))?;
+    // The normal-map reader every input takes (PNG, TIFF, OpenEXR by its own block reader).
+    let (normals, _) = io::load_normal_map(&args.normals)?;
     let mut baker = Baker::new(&args.device.options(None))?;
     let image = baker.preview(&normals, &settings)?;
     check_validation(&baker)?;

@@ -166,39 +166,14 @@ fn heights_from_samples(w: u32, h: u32, s: Samples<'_>, options: &DecodeOptions)
 }
 
 fn load_exr(path: &Path, options: &DecodeOptions) -> std::result::Result<HeightField, String> {
-    use exr::prelude::*;
     if options.srgb {
         return Err("--srgb applies to 8- and 16-bit images; OpenEXR samples are linear already".into());
     }
-    // The headers decide before any pixel is allocated; a deep-only file is refused by name.
-    let meta = exr::meta::MetaData::read_from_file(path, false).map_err(|e| format!("cannot read OpenEXR: {e}"))?;
-    if meta.headers.iter().all(|h| h.deep) {
-        return Err("is a deep OpenEXR file; bumpbake reads flat (scan-line or tiled) images only".into());
+    let read = super::exr::read_planes(path, |names| Ok(vec![exr_channel_index(names, options.channel)?]))?;
+    let mut texels = read.planes.into_iter().next().unwrap_or_default();
+    if options.invert {
+        texels.iter_mut().for_each(|v| *v = -*v);
     }
-    if let Some(h) = meta.headers.iter().find(|h| h.layer_size.x() as u64 * h.layer_size.y() as u64 > MAX_TEXELS) {
-        return Err(format!(
-            "the header claims {}x{} texels, beyond bumpbake's limit of {MAX_TEXELS} texels",
-            h.layer_size.x(),
-            h.layer_size.y()
-        ));
-    }
-    let image = read()
-        .no_deep_data()
-        .largest_resolution_level()
-        .all_channels()
-        .first_valid_layer()
-        .all_attributes()
-        .from_file(path)
-        .map_err(|e| format!("cannot read OpenEXR: {e}"))?;
-    let layer = &image.layer_data;
-    let (w, h) = (layer.size.x(), layer.size.y());
-    if w as u64 * h as u64 > MAX_TEXELS {
-        return Err(format!("{w}x{h} texels exceeds bumpbake's limit of {MAX_TEXELS}"));
-    }
-    let list = &layer.channel_data.list;
-    let names: Vec<String> = list.iter().map(|c| c.name.to_string()).collect();
-    let channel = &list[exr_channel_index(&names, options.channel)?];
-    let texels: Vec<f32> = channel.sample_data.values_as_f32().map(|v| if options.invert { -v } else { v }).collect();
-    HeightField::new(w as u32, h as u32, texels, SampleDepth::F32)
-        .ok_or_else(|| format!("channel {} has the wrong number of samples", channel.name))
+    HeightField::new(read.width as u32, read.height as u32, texels, SampleDepth::F32)
+        .ok_or_else(|| "the image has no texels, or a channel has the wrong number of samples".to_string())
 }

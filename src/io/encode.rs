@@ -7,52 +7,12 @@ use crate::io::AtomicFile;
 use crate::vocab::{Derivatives, NormalMap};
 use std::io::{Seek, Write};
 
-/// One chunk of whole rows for an encoder: floats (x, y, z per texel for normals, B_u, B_v for
-/// derivatives), or the words the bake shader packed for exactly this output (see `PACK` in
-/// glsl/bake.glsl), which the encoder copies without converting.
-#[derive(Debug, Clone, Copy)]
-pub enum Samples<'a> {
-    /// Float components.
-    F32(&'a [f32]),
-    /// 8-bit PNG codes, r | g << 8 | b << 16 per texel.
-    Png8(&'a [u32]),
-    /// 16-bit PNG codes, r | g << 16 then b per texel.
-    Png16(&'a [u32]),
-    /// Half floats, x | y << 16 then z per texel.
-    Half(&'a [u32]),
-}
-
-/// What an encoder's row chunks can be.
-pub trait SampleRows {
-    /// The chunk's samples.
-    fn samples(&self) -> Samples<'_>;
-}
-
-impl SampleRows for &[f32] {
-    fn samples(&self) -> Samples<'_> {
-        Samples::F32(self)
-    }
-}
-
-impl SampleRows for Vec<f32> {
-    fn samples(&self) -> Samples<'_> {
-        Samples::F32(self)
-    }
-}
+pub use super::samples::{SampleRows, Samples};
 
 /// The PNG code of a normal component: round((n · 0.5 + 0.5) · max), clamped to [0, max].
 pub fn png_code(n: f32, bits: PngBits) -> u16 {
     let max = bits.max();
     ((n * 0.5 + 0.5) * max).round().clamp(0.0, max) as u16
-}
-
-fn exr_compression(c: Compression) -> exr::compression::Compression {
-    match c {
-        self::Compression::None => exr::compression::Compression::Uncompressed,
-        self::Compression::Rle => exr::compression::Compression::RLE,
-        self::Compression::Zip => exr::compression::Compression::ZIP16,
-        self::Compression::Piz => exr::compression::Compression::PIZ,
-    }
 }
 
 /// Writes `map` to `file` in `format`.
@@ -92,105 +52,7 @@ pub fn encode_normal_rows<W: Write + Seek, T: SampleRows>(
     }
 }
 
-/// Writes an EXR of one scan-line layer whose channels (name, sample type) are the components
-/// of each texel in the rows, in that order. Blocks are compressed on exr's thread pool and
-/// written in increasing line order, so the bytes do not depend on the thread count.
-pub(crate) fn write_exr_rows<W: Write + Seek, T: SampleRows>(
-    out: &mut W,
-    width: u32,
-    height: u32,
-    channels: &[(&str, exr::meta::attribute::SampleType)],
-    compression: Compression,
-    rows: impl Iterator<Item = T>,
-) -> std::result::Result<(), String> {
-    use exr::block::writer::ChunksWriter;
-    use exr::meta::attribute::{ChannelDescription, LineOrder, SampleType};
-    use exr::meta::header::{Header, LayerAttributes};
-    use exr::meta::BlockDescription;
-    let (w, h) = (width as usize, height as usize);
-    // OpenEXR stores channels sorted by name; `order[i]` is the texel component of channel i.
-    let mut order: Vec<usize> = (0..channels.len()).collect();
-    order.sort_by_key(|&i| channels[i].0);
-    let list = order.iter().map(|&i| ChannelDescription::named(channels[i].0, channels[i].1)).collect();
-    let compression = exr_compression(compression);
-    let mut header = Header::new("".into(), (w, h), list).with_encoding(compression, BlockDescription::ScanLines, LineOrder::Increasing);
-    header.own_attributes = LayerAttributes::default();
-    let lines_per_block = compression.scan_lines_per_block();
-    let n = channels.len();
-    let samples: Vec<(usize, SampleType)> = order.iter().map(|&i| (i, channels[i].1)).collect();
-    let bytes_per_texel: usize = samples.iter().map(|(_, s)| s.bytes_per_sample()).sum();
-    let block_count = h.div_ceil(lines_per_block);
-    // Sample bits per component, in row order: f32 bits, or f16 bits where the shader packed
-    // halves.
-    let mut pending: Vec<u32> = Vec::new();
-    let mut half_input = false;
-    let mut consumed = 0usize;
-    let mut rows = rows;
-    let mut next_block = 0usize;
-    let mut mismatch = false;
-    // Whole blocks are cut from the incoming rows; a block's bytes are, per line, each
-    // channel's samples in native endianness (exr converts when compressing).
-    let blocks = std::iter::from_fn(|| {
-        if next_block == block_count {
-            return None;
-        }
-        let y = next_block * lines_per_block;
-        let lines = lines_per_block.min(h - y);
-        let want = lines * w * n;
-        while pending.len() - consumed < want {
-            let Some(chunk) = rows.next() else {
-                // The producer failed and reports why; exr then finds the file incomplete.
-                return None;
-            };
-            // Drop what earlier blocks used before appending (never per block: a whole map
-            // arrives as one chunk).
-            pending.drain(..consumed);
-            consumed = 0;
-            match chunk.samples() {
-                Samples::F32(v) => pending.extend(v.iter().map(|x| x.to_bits())),
-                Samples::Half(words) if n == 3 => {
-                    half_input = true;
-                    for t in words.chunks_exact(2) {
-                        pending.extend([t[0] & 0xFFFF, t[0] >> 16, t[1] & 0xFFFF]);
-                    }
-                }
-                _ => {
-                    mismatch = true;
-                    return None;
-                }
-            }
-        }
-        let mut data = Vec::with_capacity(lines * w * bytes_per_texel);
-        for line in pending[consumed..consumed + want].chunks_exact(w * n) {
-            for &(component, sample) in &samples {
-                let values = line.iter().skip(component).step_by(n);
-                match (sample, half_input) {
-                    (SampleType::F16, true) => values.for_each(|&b| data.extend_from_slice(&(b as u16).to_ne_bytes())),
-                    (SampleType::F16, false) => {
-                        values.for_each(|&b| data.extend_from_slice(&half::f16::from_f32(f32::from_bits(b)).to_ne_bytes()))
-                    }
-                    _ => values.for_each(|&b| data.extend_from_slice(&b.to_ne_bytes())),
-                }
-            }
-        }
-        consumed += want;
-        let index = exr::block::BlockIndex {
-            layer: 0,
-            pixel_position: exr::math::Vec2(0, y),
-            pixel_size: exr::math::Vec2(w, lines),
-            level: exr::math::Vec2(0, 0),
-        };
-        next_block += 1;
-        Some((next_block - 1, exr::block::UncompressedBlock { index, data }))
-    });
-    let written = exr::block::write(out, smallvec::smallvec![header], true, |meta, chunks| {
-        chunks.on_progress(|_| ()).compress_all_blocks_parallel(&meta, blocks)
-    });
-    if mismatch {
-        return Err("internal: the packed samples do not fit this EXR's channels".into());
-    }
-    written.map_err(|e| e.to_string())
-}
+pub(crate) use super::exr::write_exr_rows;
 
 /// Reads a normal map written by [`encode_normals`] back: EXR R, G, B as they are, PNG codes
 /// as code / max · 2 − 1.

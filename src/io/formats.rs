@@ -42,11 +42,14 @@ pub enum Compression {
     None,
     /// Run-length.
     Rle,
-    /// Lossless zlib over blocks of 16 scan lines (OpenEXR's own default codec).
-    Zip,
-    /// Lossless wavelet over blocks of 32 scan lines: the default, because `make bench` measured
-    /// it about 1.9 times faster than ZIP at the same size on real-looking normal maps.
+    /// Lossless zlib over blocks of 16 scan lines: the default, OpenEXR's own, because
+    /// `bench --codecs` measured its write → read round trip the fastest of the lossless codecs
+    /// that shrink the file, and its files the smallest, for bumpbake's float outputs (a 4096²
+    /// f16 normal map: 1.14 s and 72.2 MiB against PIZ's 1.26 s and 73.8 MiB; f32 heights
+    /// 0.87 s and 48.0 MiB against 1.19 s and 53.7 MiB). See docs/conventions.md.
     #[default]
+    Zip,
+    /// Lossless wavelet over blocks of 32 scan lines.
     Piz,
 }
 

@@ -5,7 +5,7 @@ internal! {
     mod atomic;
     mod decode;
     mod encode;
-    mod exr_rows;
+    mod exr;
     mod formats;
     mod heights;
     mod mesh;
@@ -14,6 +14,7 @@ internal! {
     mod pixels;
     mod png_rows;
     mod rows;
+    mod samples;
     mod source;
     mod texture;
 }

@@ -1,8 +1,8 @@
 //! Tangent-space normal maps as input (height from normals, a layer's detail): R, G and B are
 //! the components, 8/16-bit codes mapped to [−1, 1] (2·code/max − 1), floats as they are.
 
-use super::decode::{load_height, EXR_MAGIC};
-use super::pixels::{Channel, DecodeOptions};
+use super::decode::EXR_MAGIC;
+use super::pixels::{exr_channel_index, Channel};
 use crate::error::{Error, Result};
 use crate::vocab::{HeightField, NormalMap, SampleDepth};
 use std::path::Path;
@@ -57,9 +57,16 @@ impl NormalImage {
             .map_err(|e| Error::io(path, e))?;
         let format = image::guess_format(&magic[..got]).ok().filter(|_| magic[..4] != EXR_MAGIC);
         let Some(format) = format else {
-            let read = |channel| load_height(path, &DecodeOptions { channel, invert: false, srgb: false });
-            let planes = [read(Channel::R)?, read(Channel::G)?, read(Channel::B)?];
-            let (width, height) = (planes[0].width(), planes[0].height());
+            // R, G and B from one read of the file.
+            let read = super::exr::read_planes(path, |names| {
+                [Channel::R, Channel::G, Channel::B].into_iter().map(|c| exr_channel_index(names, c)).collect()
+            })
+            .map_err(bad)?;
+            let (width, height) = (read.width as u32, read.height as u32);
+            let field = |texels| HeightField::new(width, height, texels, SampleDepth::F32).ok_or_else(|| bad("has no texels".into()));
+            let mut planes = read.planes.into_iter();
+            let mut next = || field(planes.next().unwrap_or_default());
+            let planes = [next()?, next()?, next()?];
             return Ok(Self { width, height, depth: SampleDepth::F32, samples: Stored::Planes(planes) });
         };
         let img = super::decode::decode_image(path, format).map_err(bad)?;
@@ -103,9 +110,10 @@ impl NormalImage {
                     *o = [p[0], p[1], p[2]];
                 }
             }
-            Stored::Planes(planes) => {
-                for (x, o) in out.iter_mut().enumerate() {
-                    *o = [0, 1, 2].map(|k| planes[k].texels()[first + x]);
+            Stored::Planes([r, g, b]) => {
+                let (r, g, b) = (&r.texels()[first..first + w], &g.texels()[first..first + w], &b.texels()[first..first + w]);
+                for (o, ((&x, &y), &z)) in out.iter_mut().zip(r.iter().zip(g).zip(b)) {
+                    *o = [x, y, z];
                 }
             }
             Stored::Texels(texels) => out.copy_from_slice(&texels[first..first + w]),

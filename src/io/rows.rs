@@ -1,6 +1,6 @@
 //! Height maps read top to bottom, a band of rows at a time, so a map larger than memory can be
 //! baked: [`HeightRows`], served by PNG row by row (`png_rows.rs`), scan-line OpenEXR block by
-//! block (`exr_rows.rs`), or a map decoded whole (JPEG, TIFF, interlaced PNG, tiled or
+//! block (`exr/rows.rs`), or a map decoded whole (JPEG, TIFF, interlaced PNG, tiled or
 //! multi-level EXR, within [`MAX_TEXELS`]) as [`FieldRows`]; `source.rs` picks which.
 
 use crate::error::{Error, Result};

@@ -1,7 +1,7 @@
 //! Opening a height map as rows: streamed where the format allows (PNG, scan-line EXR), else
 //! decoded whole and served as rows.
 
-use super::exr_rows::ExrRows;
+use super::exr::ExrRows;
 use super::pixels::DecodeOptions;
 use super::png_rows::PngRows;
 use super::rows::{FieldRows, HeightRows};

@@ -172,8 +172,9 @@ pub struct JobSpec {
     #[cfg_attr(feature = "cli", arg(long, value_name = "D"))]
     pub depth: Option<ExrDepth>,
 
-    /// EXR compression: none, rle, zip or piz (lossless; piz measured fastest at the same size)
-    /// [default: piz].
+    /// EXR compression: none, rle, zip or piz (all lossless; zip, OpenEXR's own default, measured
+    /// the fastest write and read back and the smallest file of those that shrink it)
+    /// [default: zip].
     #[cfg_attr(feature = "cli", arg(long, value_name = "C"))]
     pub compression: Option<Compression>,
 

@@ -5,12 +5,10 @@
 
 use super::peers::PeerRow;
 use super::spread::{median, secs, Spread};
-use super::terrain::write_terrain_png;
 use crate::bake::{Baker, BakerOptions, Shape};
 use crate::error::{Error, Result};
 use crate::io::{self, Compression, DecodeOptions, EncodeOptions, ExrDepth, OutputFormat, PngBits, PngCompression};
 use crate::job::{open, resolve, run_job, JobPlan, JobSpec, Origin};
-use crate::vocab::{BakeSettings, Outputs};
 use serde::Serialize;
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -43,7 +41,7 @@ pub struct BenchOptions {
 pub struct SizeRow {
     /// Side of the map.
     pub size: u32,
-    /// End to end: 16-bit PNG in, f16 EXR (PIZ) and 16-bit PNG out (the defaults), seconds.
+    /// End to end: 16-bit PNG in, f16 EXR and 16-bit PNG out (the defaults), seconds.
     pub total: Spread,
     /// Megatexels per second end to end (median).
     pub mpx_per_s: f64,
@@ -139,16 +137,6 @@ pub struct Startup {
     pub later_dispatch: f64,
 }
 
-pub(crate) fn input_for(dir: &Path, size: u32, progress: &mut dyn FnMut(&str)) -> Result<PathBuf> {
-    let path = dir.join("inputs").join(format!("terrain_{size}.png"));
-    if !path.exists() {
-        std::fs::create_dir_all(path.parent().expect("has a parent")).map_err(|e| Error::io(dir, e))?;
-        progress(&format!("generating {} ...", path.display()));
-        write_terrain_png(&path, size, 1)?;
-    }
-    Ok(path)
-}
-
 fn file(path: &Path) -> Result<BufWriter<File>> {
     Ok(BufWriter::with_capacity(1 << 20, File::create(path).map_err(|e| Error::io(path, e))?))
 }
@@ -163,13 +151,6 @@ fn bake_once(baker: &mut Baker, input: &Path, out: &Path) -> Result<(Duration, c
     let opened = open(&job, &plan, false)?;
     let run = run_job(baker, &job, &plan, opened)?;
     Ok((t.elapsed(), run.stats))
-}
-
-/// The normal map of `input` at `strength`, baked in memory (for the encoders timed alone).
-fn baked_normals(baker: &mut Baker, input: &Path, strength: f64) -> Result<crate::vocab::NormalMap> {
-    let field = io::load_height(input, &DecodeOptions::default())?;
-    let settings = BakeSettings { scale: crate::vocab::Scale::strength(strength), ..Default::default() };
-    Ok(baker.bake(&field, &settings, Outputs::NORMALS)?.normals.expect("asked for"))
 }
 
 fn decode_alone(input: &Path) -> Result<Duration> {
@@ -230,7 +211,7 @@ pub fn run(options: &BenchOptions, progress: &mut dyn FnMut(&str)) -> Result<Ben
 
     let mut sizes = Vec::new();
     for &size in options.sizes.iter().filter(|_| !options.roofline_only) {
-        let input = input_for(dir, size, progress)?;
+        let input = super::terrain::input_for(dir, size, progress)?;
         progress(&format!("{size}² ..."));
         let mut totals = Vec::new();
         let mut stats = Vec::new();
@@ -242,7 +223,7 @@ pub fn run(options: &BenchOptions, progress: &mut dyn FnMut(&str)) -> Result<Ben
             decodes.push(secs(decode_alone(&input)?));
         }
         let encode = if size <= 8192 {
-            let map = baked_normals(&mut baker, &input, 4.0)?;
+            let map = super::terrain::baked_normals(&mut baker, &input, 4.0)?;
             let runs: Result<Vec<f64>> = (0..repeats).map(|_| encode_alone(&map, &out, &EncodeOptions::default()).map(secs)).collect();
             Some(Spread::of(runs?))
         } else {
@@ -274,7 +255,7 @@ pub fn run(options: &BenchOptions, progress: &mut dyn FnMut(&str)) -> Result<Ben
     let mut roofline = Vec::new();
     let processes = match options.roofline_only {
         true => None,
-        false => Some(super::bench_startup::run(&out, repeats, &input_for(dir, 256, progress)?)?),
+        false => Some(super::bench_startup::run(&out, repeats, &super::terrain::input_for(dir, 256, progress)?)?),
     };
     let mut startup = Startup { processes, open, first_dispatch: 0.0, later_dispatch: 0.0 };
     for shape in
@@ -317,8 +298,8 @@ pub fn run(options: &BenchOptions, progress: &mut dyn FnMut(&str)) -> Result<Ben
         });
     }
     progress("compression ...");
-    let input = input_for(dir, 4096, progress)?;
-    let map = baked_normals(&mut baker, &input, 4.0)?;
+    let input = super::terrain::input_for(dir, 4096, progress)?;
+    let map = super::terrain::baked_normals(&mut baker, &input, 4.0)?;
     let mut compression = Vec::new();
     let mut levels: Vec<(String, OutputFormat, EncodeOptions)> = Vec::new();
     for c in PngCompression::ALL {
@@ -358,9 +339,9 @@ pub fn run(options: &BenchOptions, progress: &mut dyn FnMut(&str)) -> Result<Ben
     let mut codecs = Vec::new();
     for &size in &options.codec_sizes {
         let (smooth, range) = super::terrain::smooth_input(dir, size)?;
-        for (name, input, strength) in [("terrain", input_for(dir, size, progress)?, 4.0), ("smooth", smooth, range)] {
+        for (name, input, strength) in [("terrain", super::terrain::input_for(dir, size, progress)?, 4.0), ("smooth", smooth, range)] {
             progress(&format!("codecs on the {name} map at {size}² ..."));
-            let map = baked_normals(&mut baker, &input, strength)?;
+            let map = super::terrain::baked_normals(&mut baker, &input, strength)?;
             let rgb: Vec<u8> = map.texels.as_flattened().iter().map(|&c| io::png_code(c, PngBits::Eight) as u8).collect();
             drop(map);
             codecs.extend(super::bench_codecs::run_map(name, size, &input, &rgb, repeats)?);

@@ -229,3 +229,59 @@ pub fn table(rows: &[CodecRow]) -> String {
     }
     s
 }
+
+/// What `bench --codecs` measured: the PNG codec rows and the OpenEXR rows.
+#[derive(Debug, Clone, Serialize)]
+pub struct CodecBench {
+    /// The machine.
+    pub machine: String,
+    /// The device that baked the maps.
+    pub device: String,
+    /// PNG decoders and encoders on the terrain and the smooth map at each size.
+    pub png: Vec<CodecRow>,
+    /// OpenEXR against the OpenEXR library, on the terrain at each size.
+    pub exr: Vec<super::bench_exr::ExrBench>,
+}
+
+/// The codec tables alone (`bench --codecs`) at each of `sizes`, files under `dir`.
+pub fn run_codecs(
+    dir: &Path,
+    device: Option<usize>,
+    sizes: &[u32],
+    repeats: usize,
+    progress: &mut dyn FnMut(&str),
+) -> Result<CodecBench> {
+    use crate::io::{DecodeOptions, PngBits};
+    let mut baker = crate::Baker::new(&crate::BakerOptions { device, ..Default::default() })?;
+    let (mut png, mut exr) = (Vec::new(), Vec::new());
+    for &size in sizes {
+        let input = super::terrain::input_for(dir, size, progress)?;
+        let map = super::terrain::baked_normals(&mut baker, &input, 4.0)?;
+        let heights = crate::io::load_height(&input, &DecodeOptions::default())?;
+        exr.push(super::bench_exr::run(dir, size, &map, heights.texels(), repeats, progress)?);
+        let (smooth, range) = super::terrain::smooth_input(dir, size)?;
+        for (name, input, map) in [("terrain", input, Some(map)), ("smooth", smooth, None)] {
+            progress(&format!("PNG codecs on the {name} map at {size}² ..."));
+            let map = match map {
+                Some(m) => m,
+                None => super::terrain::baked_normals(&mut baker, &input, range)?,
+            };
+            let rgb: Vec<u8> = map.texels.as_flattened().iter().map(|&c| crate::io::png_code(c, PngBits::Eight) as u8).collect();
+            drop(map);
+            png.extend(run_map(name, size, &input, &rgb, repeats)?);
+        }
+    }
+    Ok(CodecBench { machine: super::machine(), device: baker.device().label(), png, exr })
+}
+
+/// The tables `bench --codecs` prints.
+pub fn codecs_table(r: &CodecBench) -> String {
+    let mut s = format!("Codecs on {} ({}).\n\n", r.machine, r.device);
+    for e in &r.exr {
+        s += &super::bench_exr::table(e);
+        s += "\n";
+    }
+    s += "PNG codecs on the same maps (decoders from the file, encoders from the baked codes in memory, in bands of 256 rows), median of runs:\n\n";
+    s += &table(&r.png);
+    s
+}

@@ -70,7 +70,7 @@ pub fn run(dir: &Path, sizes: &[u32], repeats: usize, progress: &mut dyn FnMut(&
     let mut rows = Vec::new();
     for &size in sizes {
         let (smooth, range) = super::terrain::smooth_input(dir, size)?;
-        let terrain = super::bench::input_for(dir, size, progress)?;
+        let terrain = super::terrain::input_for(dir, size, progress)?;
         for (map, input, strength) in [("smooth", smooth, range), ("terrain", terrain, 4.0)] {
             let bytes = std::fs::metadata(&input).map_err(|e| Error::io(&input, e))?.len();
             let bake = || -> Result<f64> {

@@ -71,6 +71,8 @@ pub struct HeightBench {
     pub device: String,
     /// Per map and size.
     pub rows: Vec<HeightRow>,
+    /// The float pipeline end to end, at the sizes up to 4096².
+    pub end_to_end: Vec<super::bench_height_exr::EndToEndRow>,
 }
 
 /// The numpy interpreter, where it has numpy and Pillow.
@@ -189,7 +191,9 @@ pub fn run(dir: &Path, device: Option<usize>, sizes: &[u32], progress: &mut dyn 
     }
     let _ = std::fs::remove_file(&png);
     let _ = std::fs::remove_file(&raw);
-    Ok(HeightBench { machine: super::machine(), device: baker.device().label(), rows })
+    let small: Vec<u32> = sizes.iter().copied().filter(|&s| s <= 4096).collect();
+    let end_to_end = super::bench_height_exr::run(dir, &mut baker, &small, progress)?;
+    Ok(HeightBench { machine: super::machine(), device: baker.device().label(), rows, end_to_end })
 }
 
 /// The table `bench --height` prints (Markdown).
@@ -221,6 +225,10 @@ pub fn table(r: &HeightBench) -> String {
             "| {} | {} | {}² | {} | {iterations} | {} | {ratio} | {} | {} | {} | {} | {} | {} |\n",
             row.map, row.wrap, row.size, b[0], n[0], b[1], n[1], b[2], n[2], b[3], n[3]
         );
+    }
+    if !r.end_to_end.is_empty() {
+        s += "\n";
+        s += &super::bench_height_exr::table(&r.end_to_end);
     }
     s
 }

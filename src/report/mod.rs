@@ -15,7 +15,11 @@ pub mod bench_codecs;
 #[cfg(feature = "bench")]
 pub mod bench_decode;
 #[cfg(feature = "bench")]
+pub mod bench_exr;
+#[cfg(feature = "bench")]
 pub mod bench_height;
+#[cfg(feature = "bench")]
+pub mod bench_height_exr;
 #[cfg(feature = "bench")]
 pub mod bench_layers;
 #[cfg(feature = "bench")]

@@ -3,7 +3,9 @@
 
 use crate::error::{Error, Result};
 use crate::io;
+use crate::io::DecodeOptions;
 use crate::vocab::SampleDepth;
+use crate::{BakeSettings, Baker, Outputs};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -103,4 +105,22 @@ pub(crate) fn smooth_input(dir: &Path, size: u32) -> Result<(PathBuf, f64)> {
     std::fs::create_dir_all(input.parent().unwrap_or(dir)).map_err(|e| Error::io(dir, e))?;
     write_gray16(&input, &heights)?;
     Ok((input, range))
+}
+
+/// The bench terrain of side `size` as a 16-bit PNG under `dir/inputs`, made once and kept.
+pub(crate) fn input_for(dir: &Path, size: u32, progress: &mut dyn FnMut(&str)) -> Result<PathBuf> {
+    let path = dir.join("inputs").join(format!("terrain_{size}.png"));
+    if !path.exists() {
+        std::fs::create_dir_all(path.parent().expect("has a parent")).map_err(|e| Error::io(dir, e))?;
+        progress(&format!("generating {} ...", path.display()));
+        write_terrain_png(&path, size, 1)?;
+    }
+    Ok(path)
+}
+
+/// The normal map of `input` at `strength`, baked in memory (for the encoders timed alone).
+pub(crate) fn baked_normals(baker: &mut Baker, input: &Path, strength: f64) -> Result<crate::vocab::NormalMap> {
+    let field = io::load_height(input, &DecodeOptions::default())?;
+    let settings = BakeSettings { scale: crate::vocab::Scale::strength(strength), ..Default::default() };
+    Ok(baker.bake(&field, &settings, Outputs::NORMALS)?.normals.expect("asked for"))
 }
