@@ -146,7 +146,7 @@ fn every_shader_shape_bakes_the_same_bits_within_the_reference_tolerance() {
     for (n, (texels, rows, shared)) in shapes.into_iter().enumerate() {
         let Some(mut b) = common::baker_shape(None, texels, rows, shared) else { return };
         assert_eq!(b.texels_per_invocation(), texels);
-        assert_eq!(b.shape() == bumpbake::bake::pipelines::Shape::Shared, shared);
+        assert_eq!(b.shape() == bumpbake::bake::shader::pipelines::Shape::Shared, shared);
         let mut i = 0;
         for (w, h) in [(1, 1), (7, 3), (13, 5), (257, 129)] {
             for kernel in [Kernel::Forward, Kernel::Sobel, Kernel::Central4, Kernel::Smooth5] {

@@ -564,7 +564,7 @@ fn bad_meshes_fail_cleanly_and_write_nothing() {
 
 #[test]
 fn the_mesh_preview_matches_its_cpu_reference() {
-    use bumpbake::bake::mesh::preview::{Camera, MeshView};
+    use bumpbake::bake::preview::mesh::{Camera, MeshView};
     use bumpbake::math::mesh_view::Projection;
     use bumpbake::math::shading::PreviewSettings;
     let Some(mut baker) = baker() else { return };

@@ -1,4 +1,4 @@
-//! AO and curvature (`math::ao`, `math::curvature`, `bake/surface_maps.rs`): the device's passes
+//! AO and curvature (`math::ao`, `math::curvature`, `bake/surface/`): the device's passes
 //! against the f64 references, and the targets of the issue, each printed.
 
 mod common;

@@ -1,7 +1,7 @@
 //! The baker: one Vulkan device, and every kind of work bumpbake does on it, each a method here
 //! that hands the device to the type doing it: the band loop of core bakes (`bands/`), the
-//! mesh passes (`mesh.rs`), the previews (`preview.rs`, `mesh/preview.rs`) and the benchmark's
-//! probe (`probe.rs`).
+//! mesh passes (`mesh/`), AO and curvature (`surface/`), height from normals (`integrate/`), the
+//! previews (`preview/`) and the benchmark's probe (`device/probe.rs`).
 
 use crate::bake::baked::{BakeStats, Baked};
 use crate::bake::bands::band::BandSink;
@@ -9,16 +9,16 @@ use crate::bake::bands::BandPipeline;
 use crate::bake::device::Gpu;
 use crate::bake::integrate::{HeightRequest, Heights, Method, SolvePlan};
 use crate::bake::layers::pass::LayerInput;
-use crate::bake::mesh::preview::{MeshPreview, MeshView};
+use crate::bake::preview::mesh::{MeshPreview, MeshView};
 use crate::bake::mesh::{MeshBaked, MeshJob, MeshPasses};
 use crate::bake::mips::plan::MipPlan;
 use crate::bake::mips::run::MipPiece;
 use crate::bake::options::BakerOptions;
-use crate::bake::pipelines::Shape;
+use crate::bake::shader::pipelines::Shape;
 use crate::bake::plan::BakePlan;
 use crate::bake::preview::{Preview, Previews};
 use crate::bake::request::Request;
-use crate::bake::surface_maps::{SurfacePasses, Timed};
+use crate::bake::surface::{SurfacePasses, Timed};
 use crate::error::Result;
 use crate::io::HeightRows;
 use crate::math::ao::AoSettings;
@@ -276,7 +276,7 @@ impl Baker {
         MeshPasses { gpu: &mut self.gpu }.bake(field, settings, mesh, job, layers)
     }
 
-    /// The ambient occlusion of `field` baked with `settings` (`bake/surface_maps.rs`;
+    /// The ambient occlusion of `field` baked with `settings` (`bake/surface/`;
     /// `math::ao` has the definition), a tangent-space bake without a texture transform.
     pub fn ao(&mut self, field: &HeightField, settings: &BakeSettings, s: &AoSettings) -> Result<Timed> {
         SurfacePasses { gpu: &mut self.gpu }.ao(field, settings, s)
@@ -285,20 +285,20 @@ impl Baker {
     /// The mean curvature of the surface whose tangent-space `normals` these are, as a bake with
     /// `settings` made them (its green, edge rules and texel shape; `math::curvature`).
     pub fn curvature(&mut self, normals: &NormalMap, settings: &BakeSettings, s: &CurvatureSettings) -> Result<Timed> {
-        crate::bake::surface_maps::check_settings(settings)?;
+        crate::bake::surface::check_settings(settings)?;
         let (_, aspect) = crate::math::ao::geometry(settings);
         let wraps = crate::math::curvature::wraps(settings);
         SurfacePasses { gpu: &mut self.gpu }.curvature(normals, settings.green, aspect, wraps, s)
     }
 
-    /// Renders a lit preview of `normals` (`bake/preview.rs`; `math::shading` has the model).
+    /// Renders a lit preview of `normals` (`bake/preview/`; `math::shading` has the model).
     pub fn preview(&mut self, normals: &NormalMap, s: &PreviewSettings) -> Result<Preview> {
         Previews { gpu: &mut self.gpu }.render(normals, s)
     }
 
     /// Renders `mesh` lit by `normals` (object space, or tangent space carried by the mesh's
     /// frames, `baked.green` applied), `s.size` pixels square, seen as `view` says; the map is
-    /// sampled with `baked`'s edge rules (`bake/mesh/preview.rs`).
+    /// sampled with `baked`'s edge rules (`bake/preview/mesh.rs`).
     pub fn preview_mesh(
         &mut self,
         mesh: &Mesh,
@@ -312,7 +312,7 @@ impl Baker {
     }
 
     /// Times the bake and copy shaders on one `width` × `height` tile, `repeats` times each,
-    /// in shader shape `shape` (`bake/probe.rs`); `None` without timestamp support.
+    /// in shader shape `shape` (`bake/device/probe.rs`); `None` without timestamp support.
     #[cfg(feature = "bench")]
     pub fn probe_roofline(
         &mut self,
@@ -320,8 +320,8 @@ impl Baker {
         height: u32,
         shape: Shape,
         repeats: usize,
-    ) -> Result<Option<crate::bake::probe::Roofline>> {
-        crate::bake::probe::Probe { gpu: &mut self.gpu }.roofline(width, height, shape, repeats)
+    ) -> Result<Option<crate::bake::device::probe::Roofline>> {
+        crate::bake::device::probe::Probe { gpu: &mut self.gpu }.roofline(width, height, shape, repeats)
     }
 }
 

@@ -1,33 +1,29 @@
 //! Planning and running bakes, a folder per kind of pass: `plan.rs` decides, from the [`Request`]
 //! alone, which pipeline variant, buffers and tiles a bake needs ([`BakePlan`]); [`Baker`] owns
-//! one Vulkan device (`device.rs`) and runs plans on it: the band loop of core bakes (`bands/`),
-//! the layers added to its slopes (`layers/`), the mip chain with its encodes and roughness
-//! (`mips/`), the mesh passes (`mesh/`) and the previews (`preview.rs`). The shaders'
-//! pipelines are `pipelines.rs` (the core bake's variants) and `passes.rs` (every other pass).
+//! one Vulkan device (`device/`, with the pipelines of every pass beside the core bake and the
+//! benchmark's probe) and runs plans on it: the band loop of core bakes (`bands/`) through the
+//! core bake shader's interface (`shader/`: its variants, push constants and packing), the
+//! layers added to its slopes (`layers/`), the mip chain with its encodes and roughness
+//! (`mips/`), the mesh passes (`mesh/`), AO and curvature (`surface/`), the previews
+//! (`preview/`) and height from normals (`integrate/`).
 
 internal! {
     mod baked;
     mod baker;
     mod bands;
+    mod device;
     mod integrate;
     mod layers;
     mod mesh;
     mod mips;
     mod options;
-    mod packing;
-    mod passes;
-    mod pipelines;
     mod plan;
     mod preview;
-    #[cfg(feature = "bench")]
-    mod probe;
     mod progress;
-    mod push;
     mod request;
-    mod surface_maps;
+    mod shader;
+    mod surface;
 }
-mod device;
-mod surface_bands;
 
 // The bake a program asks for: the baker, the request and its parts, the plan, the results.
 pub use baked::{BakeStats, Baked};
@@ -45,6 +41,6 @@ pub use request::Request;
 pub(crate) use bands::band::{file_sinks, packing_for, Band, BandSink};
 pub(crate) use mesh::MeshTimes;
 pub(crate) use mips::run::MipPiece;
-pub(crate) use pipelines::{pipeline_label, slopes_label, Shape};
 pub(crate) use plan::BufferPlan;
 pub(crate) use preview::Preview;
+pub(crate) use shader::pipelines::{pipeline_label, slopes_label, Shape};

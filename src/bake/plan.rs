@@ -12,9 +12,9 @@ use crate::vocab::{BakeSettings, Green, Outputs, Surface};
 use std::fmt;
 
 use crate::bake::layers::pass::LayerPass;
-pub use crate::bake::packing::Packing;
-use crate::bake::pipelines::{PipelineKey, Shape};
-pub use crate::bake::pipelines::{Variant, WORKGROUP};
+pub use crate::bake::shader::packing::Packing;
+use crate::bake::shader::pipelines::{PipelineKey, Shape};
+pub use crate::bake::shader::pipelines::{Variant, WORKGROUP};
 
 pub(crate) use crate::vocab::MAX_STREAMED_TEXELS;
 

@@ -205,7 +205,7 @@ fn surface_maps(
     if layered {
         return Err(origin.err(key, "is of the base's heights, which layers do not change; bake it without --layer"));
     }
-    crate::bake::surface_maps::check_settings(settings).map_err(|e| origin.err(key, e.to_string()))?;
+    crate::bake::surface::check_settings(settings).map_err(|e| origin.err(key, e.to_string()))?;
     let ao = match want_ao {
         false => None,
         true => Some(ao_settings(spec.maps.ao_radius, spec.maps.ao_directions, spec.texel_size, origin)?),

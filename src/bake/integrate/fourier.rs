@@ -20,7 +20,7 @@
 use super::plan::{method, radices, Method, SolvePlan};
 use super::run::Solution;
 use crate::bake::device::Gpu;
-use crate::bake::passes::Shader;
+use crate::bake::device::passes::Shader;
 use crate::error::{Error, Result};
 use crate::math::integrate::channels;
 use crate::shaders::{integrate_fft as fft, integrate_spectrum as spectrum};
@@ -203,7 +203,7 @@ pub(in crate::bake) fn solve(
     let mut mode_keys = Vec::new();
     for &mode in modes {
         let mut spec = vec![(spectrum::MODE, mode), (spectrum::KERNEL, plan.kernel as u32), (spectrum::HALO, plan.kernel.halo())];
-        spec.extend(crate::bake::pipelines::kernel_constants(plan.kernel));
+        spec.extend(crate::bake::shader::pipelines::kernel_constants(plan.kernel));
         spec.extend([(spectrum::PART_SHIFT, parts.shift), (spectrum::PARTS, parts.count)]);
         mode_keys.push(gpu.passes.ensure(&gpu.ctx, Shader::IntegrateSpectrum, &spec)?);
     }

@@ -13,8 +13,8 @@
 use super::levels;
 use super::plan::SolvePlan;
 use crate::bake::device::Gpu;
-use crate::bake::passes::Shader;
-use crate::bake::pipelines::wrap_id;
+use crate::bake::device::passes::Shader;
+use crate::bake::shader::pipelines::wrap_id;
 use crate::error::{Error, Result};
 use crate::math::integrate::{edge_gathers, terms};
 use crate::shaders::{integrate_grad as grad, integrate_mg as mg, integrate_vec as vector};
@@ -74,7 +74,7 @@ pub(super) fn grad_spec(plan: &SolvePlan, mode: u32, used: u32) -> Vec<(crate::s
         (grad::Q_WEIGHT_X, q_weight(plan.wraps[0])),
         (grad::Q_WEIGHT_Y, q_weight(plan.wraps[1])),
     ];
-    spec.extend(crate::bake::pipelines::kernel_constants(plan.kernel));
+    spec.extend(crate::bake::shader::pipelines::kernel_constants(plan.kernel));
     spec.extend([(grad::MODE, mode), (grad::USED, used), (grad::WRAP_U, wrap_id(plan.wraps[0])), (grad::WRAP_V, wrap_id(plan.wraps[1]))]);
     spec
 }

@@ -5,10 +5,8 @@
 //! rounds, over the rings the host finds from the coverage. The definitions and the f64
 //! reference are in `math::mesh`.
 
-pub mod preview;
-
 use crate::bake::device::Gpu;
-use crate::bake::passes::Shader;
+use crate::bake::device::passes::Shader;
 use crate::bake::plan::WORKGROUP;
 use crate::error::{Error, Result};
 use crate::math::mesh::{background, corner_factors, texel_corners, Mesh, MeshScale, MAX_SPAN};

@@ -5,7 +5,7 @@
 
 use crate::bake::device::Gpu;
 use crate::bake::mips::plan::{MipBands, MipContent, Placed, Region, SUM_BYTES};
-use crate::bake::passes::{PassKey, PassPipelines, Shader};
+use crate::bake::device::passes::{PassKey, PassPipelines, Shader};
 use crate::error::{Error, Result};
 use crate::io::{HeightRows, TextureFormat};
 use crate::shaders::{encode, mip, Encode};

@@ -9,7 +9,7 @@ use std::collections::HashMap;
 
 /// A shader of a pass, with its bindings and push-constant size.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub(super) enum Shader {
+pub(in crate::bake) enum Shader {
     /// `glsl/preview.comp`.
     Preview,
     /// `glsl/mesh_raster.comp`.
@@ -133,17 +133,17 @@ impl Shader {
 }
 
 /// A pass's shader and its specialization constants.
-pub(super) type PassKey = (Shader, Vec<(SpecId, u32)>);
+pub(in crate::bake) type PassKey = (Shader, Vec<(SpecId, u32)>);
 
 /// The pass pipelines a baker has needed so far.
 #[derive(Default)]
-pub(super) struct PassPipelines {
+pub(in crate::bake) struct PassPipelines {
     made: HashMap<PassKey, ComputePipeline>,
 }
 
 impl PassPipelines {
     /// Creates the pipeline of `shader` with `spec` unless it exists, and returns its key.
-    pub(super) fn ensure(&mut self, ctx: &Context, shader: Shader, spec: &[(SpecId, u32)]) -> Result<PassKey> {
+    pub(in crate::bake) fn ensure(&mut self, ctx: &Context, shader: Shader, spec: &[(SpecId, u32)]) -> Result<PassKey> {
         let key = (shader, spec.to_vec());
         if let std::collections::hash_map::Entry::Vacant(e) = self.made.entry(key.clone()) {
             let values: Vec<String> = spec.iter().map(|(id, v)| format!("{}={v}", id.0)).collect();
@@ -154,12 +154,12 @@ impl PassPipelines {
     }
 
     /// A pipeline [`PassPipelines::ensure`] made.
-    pub(super) fn get(&self, key: &PassKey) -> Result<&ComputePipeline> {
+    pub(in crate::bake) fn get(&self, key: &PassKey) -> Result<&ComputePipeline> {
         self.made.get(key).ok_or_else(|| Error::Internal(format!("the {} pipeline was not created", key.0.name())))
     }
 
     /// Whether any was created.
-    pub(super) fn is_empty(&self) -> bool {
+    pub(in crate::bake) fn is_empty(&self) -> bool {
         self.made.is_empty()
     }
 }

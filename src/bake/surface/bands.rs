@@ -1,4 +1,4 @@
-//! Row bands for the surface passes (`bake/surface_maps.rs`), so that AO and curvature run on
+//! Row bands for the surface passes (`surface/mod.rs`), so that AO and curvature run on
 //! maps larger than one storage buffer or the device memory: each band keeps its rows and reads
 //! `halo` rows either side of them from the map, by the map's edge rule, so that its kept rows
 //! see everything they would see in the whole map. A map that fits is one band with no halo,

@@ -3,10 +3,10 @@
 //! timestamps. Not part of a bake.
 
 use crate::bake::device::Gpu;
-use crate::bake::passes::Shader;
-use crate::bake::pipelines::{create_pipeline, PipelineKey, Shape};
+use crate::bake::device::passes::Shader;
+use crate::bake::shader::pipelines::{create_pipeline, PipelineKey, Shape};
 use crate::bake::plan::{Variant, WORKGROUP};
-use crate::bake::push::{FramePush, Push, ShaderScales};
+use crate::bake::shader::push::{FramePush, Push, ShaderScales};
 use crate::error::Result;
 use crate::shaders::copy;
 use crate::vk::{Buffer, BufferSpec, MemoryUse};
@@ -25,16 +25,16 @@ pub struct Roofline {
 }
 
 /// The roofline probe.
-pub(super) struct Probe<'a> {
+pub(in crate::bake) struct Probe<'a> {
     /// The device and what it keeps.
-    pub(super) gpu: &'a mut Gpu,
+    pub(in crate::bake) gpu: &'a mut Gpu,
 }
 
 impl Probe<'_> {
     /// Times the bake and copy shaders on one `width` × `height` tile, `repeats` times each,
     /// in shader shape `shape` (the copy moves the same texels per invocation); `None` without
     /// timestamp support.
-    pub(super) fn roofline(&mut self, width: u32, height: u32, shape: Shape, repeats: usize) -> Result<Option<Roofline>> {
+    pub(in crate::bake) fn roofline(&mut self, width: u32, height: u32, shape: Shape, repeats: usize) -> Result<Option<Roofline>> {
         let s = BakeSettings::default();
         let key = PipelineKey::new(Variant::Normals, &s, shape);
         let (texels, rows) = (key.texels, key.rows);

@@ -3,7 +3,7 @@
 
 use crate::bake::device::Gpu;
 use crate::bake::mesh::{linear_groups, oct_pack, spans};
-use crate::bake::passes::Shader;
+use crate::bake::device::passes::Shader;
 use crate::bake::preview::{lit, Light, Preview};
 use crate::error::Result;
 use crate::math::mesh::Mesh;

@@ -1,8 +1,8 @@
 //! The bake shader's pipeline variants: the key that names one (entry point and specialization
 //! constants), its label, and how it is created.
 
-use crate::bake::packing::Packing;
-use crate::bake::push::Push;
+use crate::bake::shader::packing::Packing;
+use crate::bake::shader::push::Push;
 use crate::error::Result;
 use crate::shaders::{self, bake_normals_derivatives as bake, Read, SpecId};
 use crate::vk::pipeline::ComputePipeline;
@@ -58,7 +58,7 @@ impl Variant {
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub(super) struct PipelineKey {
+pub(in crate::bake) struct PipelineKey {
     variant: Variant,
     kernel: Kernel,
     green: Green,
@@ -67,19 +67,19 @@ pub(super) struct PipelineKey {
     /// A texture transform resamples the map (`SAMPLED`).
     sampled: bool,
     /// Texels per invocation (`TEXELS`); 1 when sampled.
-    pub(super) texels: u32,
+    pub(in crate::bake) texels: u32,
     /// What the normals buffer receives (`PACK`).
-    pub(super) packing: Packing,
+    pub(in crate::bake) packing: Packing,
     /// Heights through shared memory (`SHARED`); texels is then 1.
-    pub(super) shared: bool,
+    pub(in crate::bake) shared: bool,
     /// Rows of texels per invocation (`ROWS`).
-    pub(super) rows: u32,
+    pub(in crate::bake) rows: u32,
     /// A layered bake's last pass: the normal from the summed slopes (`READ_SLOPES`).
     slopes: bool,
 }
 
 impl PipelineKey {
-    pub(super) fn new(variant: Variant, s: &BakeSettings, shape: Shape) -> Self {
+    pub(in crate::bake) fn new(variant: Variant, s: &BakeSettings, shape: Shape) -> Self {
         let sampled = !s.uv.is_identity();
         let (texels, rows, shared) = match shape {
             _ if sampled => (1, 1, false),
@@ -187,7 +187,7 @@ impl PipelineKey {
 
 /// Creates the pipeline of `key`. The three entry points include one `glsl/bake.glsl`, so they
 /// share its constants' ids; these are named from the one that uses them all.
-pub(super) fn create_pipeline(ctx: &Context, key: PipelineKey) -> Result<ComputePipeline> {
+pub(in crate::bake) fn create_pipeline(ctx: &Context, key: PipelineKey) -> Result<ComputePipeline> {
     let spirv = match key.variant {
         Variant::Normals => shaders::bake_normals::spirv(key.read()),
         Variant::Derivatives => shaders::bake_derivatives::spirv(key.read()),
@@ -216,7 +216,7 @@ pub(super) fn create_pipeline(ctx: &Context, key: PipelineKey) -> Result<Compute
 
 /// An edge rule's value in the shaders (`WRAP_CLAMP`, `WRAP_REPEAT`, `WRAP_MIRROR` in
 /// glsl/wrap.glsl), for the passes that take it as a push constant.
-pub(super) fn wrap_id(w: Wrap) -> u32 {
+pub(in crate::bake) fn wrap_id(w: Wrap) -> u32 {
     match w {
         Wrap::Clamp => 0,
         Wrap::Repeat => 1,
@@ -227,7 +227,7 @@ pub(super) fn wrap_id(w: Wrap) -> u32 {
 /// The kernel's numbers as the bake shader's specialization constants (`SMOOTH_RADIUS`,
 /// `W0`–`W2`, `TAP1`, `TAP2`, `DIFF_DIVISOR` in glsl/kernel.glsl), from the one table in
 /// `math::kernels`. `forward` has none (the shader's own path); it gets the neutral ones.
-pub(super) fn kernel_constants(kernel: Kernel) -> [(SpecId, u32); 7] {
+pub(in crate::bake) fn kernel_constants(kernel: Kernel) -> [(SpecId, u32); 7] {
     let weights = kernel.smoothing_weights().unwrap_or(&[1.0]);
     let (taps, divisor) = kernel.difference_taps().unwrap_or((&[1.0], 1.0));
     let radius = weights.len() / 2;
@@ -246,13 +246,13 @@ pub(super) fn kernel_constants(kernel: Kernel) -> [(SpecId, u32); 7] {
 
 /// The bake pipelines a baker has needed so far, each created on first use.
 #[derive(Default)]
-pub(super) struct BakePipelines {
+pub(in crate::bake) struct BakePipelines {
     made: HashMap<PipelineKey, ComputePipeline>,
 }
 
 impl BakePipelines {
     /// The pipeline of `key`.
-    pub(super) fn get_key(&mut self, ctx: &Context, key: PipelineKey) -> Result<&ComputePipeline> {
+    pub(in crate::bake) fn get_key(&mut self, ctx: &Context, key: PipelineKey) -> Result<&ComputePipeline> {
         match self.made.entry(key) {
             std::collections::hash_map::Entry::Occupied(e) => Ok(e.into_mut()),
             std::collections::hash_map::Entry::Vacant(e) => {
@@ -263,12 +263,12 @@ impl BakePipelines {
     }
 
     /// A pipeline [`BakePipelines::get_key`] created.
-    pub(super) fn made(&self, key: &PipelineKey) -> Result<&ComputePipeline> {
+    pub(in crate::bake) fn made(&self, key: &PipelineKey) -> Result<&ComputePipeline> {
         self.made.get(key).ok_or_else(|| crate::error::Error::Internal(format!("the {} pipeline was not created", key.label())))
     }
 
     /// Whether any was created.
-    pub(super) fn is_empty(&self) -> bool {
+    pub(in crate::bake) fn is_empty(&self) -> bool {
         self.made.is_empty()
     }
 }

@@ -2,9 +2,15 @@
 //! limits and shader shape bakes are planned with. [`crate::bake::Baker`] owns one; each pass (the
 //! band loop, the mesh passes, the previews, the probe) is a type borrowing it.
 
+internal! {
+    mod passes;
+    #[cfg(feature = "bench")]
+    mod probe;
+}
+
 use crate::bake::options::BakerOptions;
-use crate::bake::passes::PassPipelines;
-use crate::bake::pipelines::{BakePipelines, PipelineKey, Shape};
+use crate::bake::device::passes::PassPipelines;
+use crate::bake::shader::pipelines::{BakePipelines, PipelineKey, Shape};
 use crate::bake::plan::BakePlan;
 use crate::error::{Error, Result};
 use crate::vk::{Buffer, BufferSpec, Context, DeviceInfo, DeviceLimits, DeviceType, MemoryPath, Submitter};

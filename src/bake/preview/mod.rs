@@ -1,7 +1,11 @@
 //! Lit previews on the GPU (`glsl/preview.comp`), the baker's second kind of work.
 
+internal! {
+    mod mesh;
+}
+
 use crate::bake::device::Gpu;
-use crate::bake::passes::Shader;
+use crate::bake::device::passes::Shader;
 use crate::bake::plan::WORKGROUP;
 use crate::error::{Error, Result};
 use crate::math::shading::{PreviewSettings, Space, View};

@@ -15,15 +15,15 @@ use crate::vocab::{BakeSettings, Surface};
 /// horizontal direction of the gradient, as the limit says. The derivatives B = σ·g saturate at
 /// ±f32::MAX.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub(super) struct ShaderScales {
-    pub(super) prescale: f64,
-    pub(super) c: [f32; 2],
-    pub(super) tau: f32,
-    pub(super) d: [f32; 2],
+pub(in crate::bake) struct ShaderScales {
+    pub(in crate::bake) prescale: f64,
+    pub(in crate::bake) c: [f32; 2],
+    pub(in crate::bake) tau: f32,
+    pub(in crate::bake) d: [f32; 2],
 }
 
 impl ShaderScales {
-    pub(super) fn new(settings: &BakeSettings, width: u32, height: u32, max_abs: f32) -> Self {
+    pub(in crate::bake) fn new(settings: &BakeSettings, width: u32, height: u32, max_abs: f32) -> Self {
         let prescale = prescale(max_abs);
         let (sx, sy) = reference::derivative_scale(settings, width, height);
         let sigma = [sx / prescale, sy / prescale];
@@ -35,7 +35,7 @@ impl ShaderScales {
 
 /// The power of two P that heights of largest magnitude `max_abs` are multiplied by on upload:
 /// 1 for ordinary maps, else such that max_abs · P lies in [0.5, 1).
-pub(super) fn prescale(max_abs: f32) -> f64 {
+pub(in crate::bake) fn prescale(max_abs: f32) -> f64 {
     let max_abs = max_abs as f64;
     if max_abs == 0.0 || (2f64.powi(-32)..=2f64.powi(32)).contains(&max_abs) {
         1.0
@@ -46,7 +46,7 @@ pub(super) fn prescale(max_abs: f32) -> f64 {
 
 /// What the shader needs of the surface and texture transform, the same for every tile.
 #[derive(Debug, Clone, Copy)]
-pub(super) struct FramePush {
+pub(in crate::bake) struct FramePush {
     map: [u32; 2],
     /// The chain rule J (row-major).
     j: [f32; 4],
@@ -59,7 +59,7 @@ pub(super) struct FramePush {
 }
 
 impl FramePush {
-    pub(super) fn new(s: &BakeSettings, width: u32, height: u32) -> Self {
+    pub(in crate::bake) fn new(s: &BakeSettings, width: u32, height: u32) -> Self {
         let (w, h) = (width as f64, height as f64);
         let j = surface::uv_jacobian(&s.uv, w, h);
         let m = s.uv.matrix();
@@ -82,21 +82,21 @@ impl FramePush {
 
 /// The shader's push constants (`Push` in glsl/bake.glsl) by what they mean; [`Push::words`]
 /// lays them out as the shader's own block (`shaders::bake_normals_derivatives::Push`).
-pub(super) struct Push {
-    pub(super) width: u32,
-    pub(super) height: u32,
-    pub(super) in_stride: u32,
-    pub(super) c: [f32; 2],
-    pub(super) tau: f32,
-    pub(super) d: [f32; 2],
-    pub(super) origin: [u32; 2],
-    pub(super) frame: FramePush,
+pub(in crate::bake) struct Push {
+    pub(in crate::bake) width: u32,
+    pub(in crate::bake) height: u32,
+    pub(in crate::bake) in_stride: u32,
+    pub(in crate::bake) c: [f32; 2],
+    pub(in crate::bake) tau: f32,
+    pub(in crate::bake) d: [f32; 2],
+    pub(in crate::bake) origin: [u32; 2],
+    pub(in crate::bake) frame: FramePush,
 }
 
 impl Push {
-    pub(super) const BYTES: u32 = Block::BYTES;
+    pub(in crate::bake) const BYTES: u32 = Block::BYTES;
 
-    pub(super) fn words(&self) -> [u32; Block::BYTES as usize / 4] {
+    pub(in crate::bake) fn words(&self) -> [u32; Block::BYTES as usize / 4] {
         let f = &self.frame;
         Block {
             width: self.width,

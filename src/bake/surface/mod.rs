@@ -1,12 +1,14 @@
 //! AO and curvature on the GPU (`glsl/ao_sweep.comp`, `glsl/ao_gather.comp` and
 //! `glsl/curvature.comp`; their definitions and f64 references are `math::ao` and
 //! `math::curvature`): passes beside the core bake, run on a map held in memory, in row bands
-//! (`bake/surface_bands.rs`) where the device cannot hold it at once.
+//! (`bands.rs`) where the device cannot hold it at once.
+
+mod bands;
 
 use crate::bake::device::Gpu;
-use crate::bake::passes::{PassKey, Shader};
-use crate::bake::pipelines::wrap_id;
-use crate::bake::surface_bands::{bands, run_bands};
+use crate::bake::device::passes::{PassKey, Shader};
+use crate::bake::shader::pipelines::wrap_id;
+use bands::{bands, run_bands};
 use crate::error::{Error, Result};
 use crate::math::ao::{self as ao_math, AoSettings, Slice};
 use crate::math::curvature::CurvatureSettings;
@@ -153,7 +155,7 @@ impl SurfacePasses<'_> {
             );
             if let std::collections::hash_map::Entry::Vacant(e) = by_shape.entry(shape) {
                 let mut spec = vec![(ao_gather::KERNEL, settings.kernel as u32), (ao_gather::HALO, settings.kernel.halo())];
-                spec.extend(crate::bake::pipelines::kernel_constants(settings.kernel));
+                spec.extend(crate::bake::shader::pipelines::kernel_constants(settings.kernel));
                 spec.extend([
                     (ao_gather::STEP, shape.0),
                     (ao_gather::WRAP_U, wrap_u),
