@@ -19,13 +19,26 @@ WHEEL_DIR := target/wheels
 
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: deps venv wheel blender-deps test-python bench-python lint bake test test-farm report stress bench bench-peers bench-batch bench-mesh bench-layers bench-decode bench-height bench-ao docs example pictures clean
+# Ray queries (`bumpbake transfer`): lavapipe has VK_KHR_acceleration_structure and
+# VK_KHR_ray_query from Mesa 24.1. Debian 12's own Mesa is 22.3, so there `make deps` takes
+# mesa-vulkan-drivers from bookworm-backports (25.0.7), adding that source if it is missing.
+MESA_MIN := 24.1
+
+.PHONY: deps venv wheel blender-deps test-python bench-python lint bake test test-farm report stress bench bench-peers bench-batch bench-mesh bench-layers bench-decode bench-height bench-ao bench-codecs docs example pictures clean
 
 deps:
 	@missing=$$(for p in $(PACKAGES); do dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q 'install ok installed' || echo $$p; done); \
 	if [ -n "$$missing" ]; then \
 	  echo "installing:" $$missing; \
 	  $(SUDO) apt-get update -qq && DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq --no-install-recommends $$missing; \
+	fi
+	@. /etc/os-release 2>/dev/null; have=$$(dpkg-query -W -f='$${Version}' mesa-vulkan-drivers 2>/dev/null); \
+	if [ "$$VERSION_CODENAME" = bookworm ] && ! dpkg --compare-versions "$$have" ge $(MESA_MIN); then \
+	  echo "installing mesa-vulkan-drivers from bookworm-backports (lavapipe with ray queries, for bumpbake transfer)"; \
+	  grep -rqs bookworm-backports /etc/apt/sources.list /etc/apt/sources.list.d/ || \
+	    printf 'Types: deb\nURIs: http://deb.debian.org/debian\nSuites: bookworm-backports\nComponents: main\nSigned-By: /usr/share/keyrings/debian-archive-keyring.gpg\n' \
+	    | $(SUDO) tee /etc/apt/sources.list.d/bumpbake-bookworm-backports.sources >/dev/null; \
+	  $(SUDO) apt-get update -qq && DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq --no-install-recommends -t bookworm-backports mesa-vulkan-drivers; \
 	fi
 	@command -v $(CARGO) >/dev/null || { echo "cargo not found: install a Rust toolchain (1.85 or newer, e.g. with rustup)"; exit 1; }
 
@@ -157,6 +170,12 @@ bench-height: deps
 bench-decode: deps
 	$(CARGO) build --release --locked
 	./target/release/bumpbake bench --decode --sizes 4096,8192 --repeats 5 --out bench $(BENCH_ARGS)
+
+# OpenEXR writes and reads against the OpenEXR library (the Python module's OpenEXR bindings in
+# target/venv), then the PNG codec table (bench/codecs.json and codecs.md).
+bench-codecs: venv
+	$(CARGO) build --release --locked
+	./target/release/bumpbake bench --codecs --sizes 4096 --out bench $(BENCH_ARGS)
 
 # AO per radius and slice count, and curvature, against the plain bake (bench/ao.json, ao.md).
 bench-ao: deps
