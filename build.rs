@@ -26,9 +26,12 @@ fn main() {
 
     let compiler = shaderc::Compiler::new().expect("shaderc: cannot create a glslang compiler");
     // Fresh options for every compile: a copy would not keep the include callback.
-    let new_options = || {
+    // Vulkan 1.1's SPIR-V 1.3 for every shader but those with ray queries, which need SPIR-V 1.4
+    // (Vulkan 1.2; only devices with ray queries create them).
+    let new_options = |rays: bool| {
         let mut options = shaderc::CompileOptions::new().expect("shaderc: cannot create options");
-        options.set_target_env(shaderc::TargetEnv::Vulkan, shaderc::EnvVersion::Vulkan1_1 as u32);
+        let env = if rays { shaderc::EnvVersion::Vulkan1_2 } else { shaderc::EnvVersion::Vulkan1_1 };
+        options.set_target_env(shaderc::TargetEnv::Vulkan, env as u32);
         options.set_optimization_level(shaderc::OptimizationLevel::Performance);
         options.set_generate_debug_info();
         options.set_include_callback(|name, _kind, _from, _depth| {
@@ -62,7 +65,7 @@ fn main() {
             (macro_name, words.collect())
         });
         let compile = |define: Option<(&str, usize)>, file: String| -> (PathBuf, interface::Interface) {
-            let mut options = new_options();
+            let mut options = new_options(source.contains("GL_EXT_ray_query"));
             if let Some((k, v)) = define {
                 options.add_macro_definition(k, Some(&v.to_string()));
                 for (i, value) in variants.iter().flat_map(|(_, values)| values).enumerate() {

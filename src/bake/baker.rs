@@ -276,6 +276,21 @@ impl Baker {
         MeshPasses { gpu: &mut self.gpu }.bake(field, settings, mesh, job, layers)
     }
 
+    /// Bakes the normals of `high` into `low`'s UV layout at `width`×`height` by ray queries
+    /// (`bake/transfer/`; `math::transfer` has the definitions), rays from `cage` where given.
+    /// A device without ray queries is an [`crate::Error::NoDevice`] naming the ones with them.
+    pub fn transfer(
+        &mut self,
+        width: u32,
+        height: u32,
+        low: &Mesh,
+        cage: Option<&Mesh>,
+        high: &crate::math::transfer::HighMesh,
+        job: &crate::bake::TransferJob,
+    ) -> Result<crate::bake::Transferred> {
+        crate::bake::transfer::TransferPass { gpu: &mut self.gpu }.run(width, height, low, cage, high, job)
+    }
+
     /// The ambient occlusion of `field` baked with `settings` (`bake/surface/`;
     /// `math::ao` has the definition), a tangent-space bake without a texture transform.
     pub fn ao(&mut self, field: &HeightField, settings: &BakeSettings, s: &AoSettings) -> Result<Timed> {

@@ -5,7 +5,8 @@
 //! core bake shader's interface (`shader/`: its variants, push constants and packing), the
 //! layers added to its slopes (`layers/`), the mip chain with its encodes and roughness
 //! (`mips/`), the mesh passes (`mesh/`), AO and curvature (`surface/`), the previews
-//! (`preview/`) and height from normals (`integrate/`).
+//! (`preview/`), height from normals (`integrate/`) and high poly to low poly by ray queries
+//! (`transfer/`).
 
 internal! {
     mod baked;
@@ -23,6 +24,7 @@ internal! {
     mod request;
     mod shader;
     mod surface;
+    mod transfer;
 }
 
 // The bake a program asks for: the baker, the request and its parts, the plan, the results.
@@ -44,3 +46,4 @@ pub(crate) use mips::run::MipPiece;
 pub(crate) use plan::BufferPlan;
 pub(crate) use preview::Preview;
 pub(crate) use shader::pipelines::{pipeline_label, slopes_label, Shape};
+pub(crate) use transfer::{TransferJob, Transferred};

@@ -27,6 +27,14 @@ pub fn run() -> Result<(), Error> {
             None => "its copies on the compute queue (no transfer-only family)".into(),
         };
         println!("   memory path: {} ({}); with --memory staging, {copies}", d.memory_path, d.memory_reason);
+        println!(
+            "   ray queries: {}",
+            if d.ray_queries {
+                "yes (VK_KHR_acceleration_structure, VK_KHR_ray_query): bumpbake transfer runs here"
+            } else {
+                "no (bumpbake transfer needs VK_KHR_ray_query and VK_KHR_acceleration_structure)"
+            }
+        );
     }
     Ok(())
 }

@@ -85,7 +85,7 @@ pub fn run(args: HeightArgs) -> Result<(), Error> {
 }
 
 /// The process's peak resident set, in KiB, where the kernel says (Linux's /proc).
-fn peak_rss_kib() -> Option<u64> {
+pub(super) fn peak_rss_kib() -> Option<u64> {
     let status = std::fs::read_to_string("/proc/self/status").ok()?;
     let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
     line.split_whitespace().nth(1)?.parse().ok()

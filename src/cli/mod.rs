@@ -15,6 +15,7 @@ mod height;
 mod preview;
 mod provenance;
 mod report;
+mod transfer;
 
 use crate::io::AtomicFile;
 use crate::{Baker, Error};
@@ -42,6 +43,8 @@ enum Command {
     Height(Box<height::HeightArgs>),
     /// Render a lit preview of a normal map (EXR or PNG) on a plane or a sphere.
     Preview(preview::PreviewArgs),
+    /// Bake a high-poly mesh's normals into a low-poly mesh's UV layout (ray queries).
+    Transfer(Box<transfer::TransferArgs>),
     /// Bake a scene's jobs (a TOML file), skipping what is up to date.
     Batch(batch::BatchArgs),
     /// Measure error against run time for every kernel and precision, or (--stress) check
@@ -60,6 +63,7 @@ impl Command {
             Command::Devices => "devices",
             Command::Height(_) => "height",
             Command::Preview(_) => "preview",
+            Command::Transfer(_) => "transfer",
             Command::Batch(_) => "batch",
             Command::Report(_) => "report",
             #[cfg(feature = "bench")]
@@ -107,6 +111,7 @@ pub fn main() -> ExitCode {
         Command::Height(args) => height::run(*args),
         Command::Report(args) => report::run(args),
         Command::Preview(args) => preview::run(args),
+        Command::Transfer(args) => transfer::run(*args),
         Command::Batch(args) => batch::run(args),
         #[cfg(feature = "bench")]
         Command::Bench(args) => bench::run(args),

@@ -46,6 +46,16 @@ pub fn write_gray(
     }
 }
 
+/// Writes object-space positions as a 3-channel (X, Y, Z) f32 EXR.
+pub fn write_positions_exr(file: &mut AtomicFile, width: u32, height: u32, positions: &[[f32; 3]], compression: Compression) -> Result<()> {
+    use exr::meta::attribute::SampleType;
+    let path = file.target().to_path_buf();
+    let channels = [("X", SampleType::F32), ("Y", SampleType::F32), ("Z", SampleType::F32)];
+    super::encode::write_exr_rows(file, width, height, &channels, compression, std::iter::once(positions.as_flattened()))
+        .map_err(Error::Codec)
+        .map_err(|e| e.writing(&path))
+}
+
 /// Writes `texels / range` (0 where the range is 0) as a gray PNG of `bits`.
 pub fn write_height_png(file: &mut AtomicFile, width: u32, height: u32, texels: &[f32], range: f64, bits: PngBits) -> Result<()> {
     let path = file.target().to_path_buf();

@@ -1,9 +1,10 @@
-//! Reading meshes: glTF 2.0 (`.gltf` with its buffers, `.glb`) through the `gltf` crate and
-//! Wavefront OBJ through `tobj`, into the triangle corners of [`Mesh`], with MikkTSpace
+//! Reading meshes: glTF 2.0 (`.gltf` with its buffers, `.glb`) through the `gltf` crate,
+//! Wavefront OBJ through `tobj` and PLY (`io::ply`), into the triangle corners of [`Mesh`], with MikkTSpace
 //! tangents where the file has none. Every defect is an [`Error::Decode`] naming the file.
 
 use crate::error::{Error, Result};
 use crate::math::mesh::Mesh;
+use crate::math::transfer::HighMesh;
 use base64::Engine as _;
 use glam::{Mat3, Mat4, Vec3};
 use std::path::{Path, PathBuf};
@@ -39,6 +40,10 @@ struct Soup {
     vertices: Vec<u32>,
     /// Vertices read so far.
     next_vertex: u32,
+    /// Read as a high mesh: normals and texture coordinates may be missing (zeros then).
+    lenient: bool,
+    /// Whether some corner had no normal in the file (lenient reads only).
+    missing_normals: bool,
 }
 
 /// The files a mesh reads: the file itself, and for `.gltf` the buffer files it names (what an
@@ -60,23 +65,86 @@ pub fn files(path: &Path) -> Vec<PathBuf> {
     out
 }
 
-/// Reads `path` by its extension (.gltf, .glb or .obj).
+/// Reads `path` by its extension (.gltf, .glb, .obj or .ply).
 pub fn load_mesh(path: &Path) -> Result<LoadedMesh> {
+    finish(path, read_soup(path, false)?)
+}
+
+fn read_soup(path: &Path, lenient: bool) -> Result<Soup> {
     let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
     let read = || -> Result<Soup> {
         match ext.as_deref() {
-            Some("gltf" | "glb") => read_gltf(path),
-            Some("obj") => read_obj(path),
-            _ => Err(Error::Usage(format!("{}: unknown mesh format (use .gltf, .glb or .obj)", path.display()))),
+            Some("gltf" | "glb") => read_gltf(path, lenient),
+            Some("obj") => read_obj(path, lenient),
+            Some("ply") => read_ply_corners(path),
+            _ => Err(Error::Usage(format!("{}: unknown mesh format (use .gltf, .glb, .obj or .ply)", path.display()))),
         }
     };
     // The readers index buffers the file describes; a panic there is a malformed file.
-    let soup = std::panic::catch_unwind(std::panic::AssertUnwindSafe(read))
-        .map_err(|_| bad(path, "malformed mesh (its accessors point outside its buffers)"))??;
-    finish(path, soup)
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(read))
+        .map_err(|_| bad(path, "malformed mesh (its accessors point outside its buffers)"))?
 }
 
-fn read_gltf(path: &Path) -> Result<Soup> {
+/// Reads a mesh whose surface rays hit (a transfer's high mesh) by its extension (.ply, .obj,
+/// .gltf or .glb): indexed triangles, with the file's vertex normals or, where it has none,
+/// area-weighted ones. Texture coordinates are not needed.
+pub fn load_high_mesh(path: &Path) -> Result<HighMesh> {
+    let is_ply = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("ply"));
+    let mut high = if is_ply {
+        let p = super::ply::read(path)?;
+        HighMesh { positions: p.positions, normals: p.normals, indices: p.indices, generated_normals: false }
+    } else {
+        let soup = read_soup(path, true)?;
+        // Corners sharing a file vertex are one vertex.
+        let mut index = vec![u32::MAX; soup.next_vertex as usize];
+        let mut high = HighMesh::default();
+        for (k, &v) in soup.vertices.iter().enumerate() {
+            let slot = &mut index[v as usize];
+            if *slot == u32::MAX {
+                *slot = high.positions.len() as u32;
+                high.positions.push(soup.positions[k]);
+                high.normals.push(soup.normals[k]);
+            }
+            high.indices.push(*slot);
+        }
+        if soup.missing_normals {
+            high.normals.clear();
+        }
+        high
+    };
+    high.check().map_err(|m| bad(path, m))?;
+    let zero = high.normals.iter().any(|n| n.iter().all(|&v| v == 0.0));
+    if high.normals.len() != high.positions.len() || zero {
+        high.generate_normals();
+    } else {
+        for n in &mut high.normals {
+            *n = Vec3::from(*n).normalize().to_array();
+        }
+    }
+    Ok(high)
+}
+
+/// A PLY file as triangle corners (the mesh bake's and a transfer's low mesh).
+fn read_ply_corners(path: &Path) -> Result<Soup> {
+    let p = super::ply::read(path)?;
+    if p.normals.is_empty() {
+        return Err(bad(path, "the mesh has no vertex normals (nx, ny, nz); export it with normals"));
+    }
+    if p.uvs.is_empty() {
+        return Err(bad(path, "the mesh has no texture coordinates (s, t)"));
+    }
+    let mut soup = Soup { next_vertex: p.positions.len() as u32, ..Soup::default() };
+    for &i in &p.indices {
+        let i = i as usize;
+        soup.vertices.push(i as u32);
+        soup.positions.push(p.positions[i]);
+        soup.normals.push(p.normals[i]);
+        soup.uvs.push(p.uvs[i]);
+    }
+    Ok(soup)
+}
+
+fn read_gltf(path: &Path, lenient: bool) -> Result<Soup> {
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
     let gltf = gltf::Gltf::from_slice(&bytes).map_err(|e| bad(path, format!("not a valid glTF 2.0 file: {e}")))?;
     let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
@@ -101,7 +169,7 @@ fn read_gltf(path: &Path) -> Result<Soup> {
         }
         buffers.push(data);
     }
-    let mut soup = Soup { all_tangents: true, ..Soup::default() };
+    let mut soup = Soup { all_tangents: true, lenient, ..Soup::default() };
     let doc = &gltf.document;
     let scene = doc.default_scene().or_else(|| doc.scenes().next());
     match scene {
@@ -169,15 +237,19 @@ fn add_gltf_mesh(path: &Path, mesh: &gltf::Mesh, m: Mat4, buffers: &[Vec<u8>], s
         }
         let reader = prim.reader(|b| buffers.get(b.index()).map(Vec::as_slice));
         let positions: Vec<[f32; 3]> = reader.read_positions().ok_or_else(|| bad(path, format!("{name} has no POSITION")))?.collect();
-        let normals: Vec<[f32; 3]> = reader
-            .read_normals()
-            .ok_or_else(|| bad(path, format!("{name} has no vertex normals (NORMAL); export the mesh with normals")))?
-            .collect();
-        let uvs: Vec<[f32; 2]> = reader
-            .read_tex_coords(0)
-            .ok_or_else(|| bad(path, format!("{name} has no texture coordinates (TEXCOORD_0)")))?
-            .into_f32()
-            .collect();
+        let normals: Vec<[f32; 3]> = match reader.read_normals() {
+            Some(n) => n.collect(),
+            None if soup.lenient => {
+                soup.missing_normals = true;
+                vec![[0.0; 3]; positions.len()]
+            }
+            None => return Err(bad(path, format!("{name} has no vertex normals (NORMAL); export the mesh with normals"))),
+        };
+        let uvs: Vec<[f32; 2]> = match reader.read_tex_coords(0) {
+            Some(t) => t.into_f32().collect(),
+            None if soup.lenient => vec![[0.0; 2]; positions.len()],
+            None => return Err(bad(path, format!("{name} has no texture coordinates (TEXCOORD_0)"))),
+        };
         let tangents: Option<Vec<[f32; 4]>> = reader.read_tangents().map(Iterator::collect);
         let n = positions.len();
         if normals.len() != n || uvs.len() != n || tangents.as_ref().is_some_and(|t| t.len() != n) {
@@ -233,22 +305,24 @@ fn triangle_list(mode: gltf::mesh::Mode, indices: &[u32]) -> Vec<u32> {
     }
 }
 
-fn read_obj(path: &Path) -> Result<Soup> {
+fn read_obj(path: &Path, lenient: bool) -> Result<Soup> {
     let options = tobj::LoadOptions { single_index: true, triangulate: true, ignore_points: true, ignore_lines: true };
     let (models, _materials) = tobj::load_obj(path, &options).map_err(|e| bad(path, format!("not a readable OBJ file: {e}")))?;
-    let mut soup = Soup::default();
+    let mut soup = Soup { lenient, ..Soup::default() };
     for model in &models {
         let m = &model.mesh;
         let n = m.positions.len() / 3;
         if m.indices.is_empty() {
             continue;
         }
-        if m.normals.len() != 3 * n {
+        let (has_normals, has_uvs) = (m.normals.len() == 3 * n, m.texcoords.len() == 2 * n);
+        if !has_normals && !lenient {
             return Err(bad(path, format!("object '{}' has no vertex normals (vn); export the mesh with normals", model.name)));
         }
-        if m.texcoords.len() != 2 * n {
+        if !has_uvs && !lenient {
             return Err(bad(path, format!("object '{}' has no texture coordinates (vt)", model.name)));
         }
+        soup.missing_normals |= !has_normals;
         if let Some(&i) = m.indices.iter().find(|&&i| i as usize >= n) {
             return Err(bad(path, format!("object '{}': index {i} is past its {n} vertices", model.name)));
         }
@@ -256,8 +330,8 @@ fn read_obj(path: &Path) -> Result<Soup> {
             let i = i as usize;
             soup.vertices.push(soup.next_vertex + i as u32);
             soup.positions.push([m.positions[3 * i], m.positions[3 * i + 1], m.positions[3 * i + 2]]);
-            soup.normals.push([m.normals[3 * i], m.normals[3 * i + 1], m.normals[3 * i + 2]]);
-            soup.uvs.push([m.texcoords[2 * i], m.texcoords[2 * i + 1]]);
+            soup.normals.push(if has_normals { [m.normals[3 * i], m.normals[3 * i + 1], m.normals[3 * i + 2]] } else { [0.0; 3] });
+            soup.uvs.push(if has_uvs { [m.texcoords[2 * i], m.texcoords[2 * i + 1]] } else { [0.0; 2] });
         }
         soup.next_vertex = soup.next_vertex.checked_add(n as u32).ok_or_else(|| bad(path, "more than 2^32 vertices"))?;
     }

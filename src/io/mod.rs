@@ -12,6 +12,7 @@ internal! {
     mod normals;
     mod output;
     mod pixels;
+    mod ply;
     mod png_rows;
     mod rows;
     mod samples;
@@ -36,7 +37,8 @@ pub(crate) use atomic::remove_live_temporaries_then;
 pub(crate) use decode::{load_finite_height, load_mask};
 pub(crate) use encode::decode_normals;
 pub(crate) use encode::{encode_derivative_rows, encode_normal_rows, encode_normals, png_code, write_rgba_png, SampleRows, Samples};
-pub(crate) use heights::write_gray;
+pub(crate) use heights::{write_gray, write_positions_exr};
+pub(crate) use mesh::load_high_mesh;
 pub(crate) use normals::NormalImage;
 pub(crate) use output::{same_file, Content, Output};
 pub(crate) use rows::{read_all, FieldRows};

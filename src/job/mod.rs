@@ -29,6 +29,7 @@ internal! {
     mod run;
     mod spec;
     mod table;
+    mod transfer;
 }
 mod mesh_warnings;
 
@@ -55,3 +56,4 @@ pub(crate) use resolve::lighting;
 pub(crate) use run::{bake_job, BakedJob, Opened};
 pub(crate) use spec::{LightSpec, SpaceArg};
 pub(crate) use table::is_setting;
+pub(crate) use transfer::{resolve_transfer, run_transfer, TransferSpec};

@@ -14,6 +14,7 @@ pub mod normal;
 pub mod reference;
 pub mod shading;
 pub mod surface;
+pub mod transfer;
 pub mod uv_raster;
 pub mod wrap;
 

@@ -79,6 +79,10 @@ pub struct DeviceInfo {
     /// A queue family for transfers alone (a DMA engine), which the staging path's copies use;
     /// `None` where copies go on the compute queue.
     pub transfer_family: Option<u32>,
+    /// Whether it has ray queries from compute shaders (Vulkan 1.2 with
+    /// `VK_KHR_acceleration_structure`, `VK_KHR_ray_query` and buffer device addresses), which
+    /// `bumpbake transfer` needs; bumpbake enables them where it does.
+    pub ray_queries: bool,
 }
 
 impl DeviceInfo {
@@ -92,6 +96,38 @@ struct Candidate {
     physical: vk::PhysicalDevice,
     info: DeviceInfo,
     queue_family: Option<u32>,
+    /// minAccelerationStructureScratchOffsetAlignment, where it has ray queries.
+    scratch_alignment: u64,
+}
+
+/// The device extensions ray queries take (all promoted to or available on Vulkan 1.2).
+pub(crate) const RAY_QUERY_EXTENSIONS: [&std::ffi::CStr; 3] =
+    [ash::khr::acceleration_structure::NAME, ash::khr::ray_query::NAME, ash::khr::deferred_host_operations::NAME];
+
+/// Whether `physical` has ray queries (see [`DeviceInfo::ray_queries`]), and its scratch
+/// alignment for acceleration-structure builds.
+fn ray_query_support(instance: &ash::Instance, physical: vk::PhysicalDevice, api_version: u32) -> (bool, u64) {
+    if vk::api_version_minor(api_version) < 2 && vk::api_version_major(api_version) == 1 {
+        return (false, 0);
+    }
+    // SAFETY: plain queries on a physical device of this instance.
+    let extensions = unsafe { instance.enumerate_device_extension_properties(physical) }.unwrap_or_default();
+    let has = |name: &std::ffi::CStr| extensions.iter().any(|e| e.extension_name_as_c_str() == Ok(name));
+    if !RAY_QUERY_EXTENSIONS.iter().all(|n| has(n)) {
+        return (false, 0);
+    }
+    let mut accel = vk::PhysicalDeviceAccelerationStructureFeaturesKHR::default();
+    let mut query = vk::PhysicalDeviceRayQueryFeaturesKHR::default();
+    let mut v12 = vk::PhysicalDeviceVulkan12Features::default();
+    let mut features = vk::PhysicalDeviceFeatures2::default().push_next(&mut accel).push_next(&mut query).push_next(&mut v12);
+    // SAFETY: as above; the chained structs outlive the call.
+    unsafe { instance.get_physical_device_features2(physical, &mut features) };
+    let supported = accel.acceleration_structure == vk::TRUE && query.ray_query == vk::TRUE && v12.buffer_device_address == vk::TRUE;
+    let mut accel_props = vk::PhysicalDeviceAccelerationStructurePropertiesKHR::default();
+    let mut props = vk::PhysicalDeviceProperties2::default().push_next(&mut accel_props);
+    // SAFETY: as above.
+    unsafe { instance.get_physical_device_properties2(physical, &mut props) };
+    (supported, (accel_props.min_acceleration_structure_scratch_offset_alignment as u64).max(1))
 }
 
 fn candidates(instance: &ash::Instance) -> Result<Vec<Candidate>> {
@@ -131,11 +167,13 @@ fn candidates(instance: &ash::Instance) -> Result<Vec<Candidate>> {
                     && !f.queue_flags.intersects(vk::QueueFlags::COMPUTE | vk::QueueFlags::GRAPHICS)
             })
             .map(|i| i as u32);
+        let (ray_queries, scratch_alignment) = ray_query_support(instance, physical, v);
         // The largest heap: a conservative stand-in for what this process may allocate.
         let memory_budget = memory.memory_heaps[..memory.memory_heap_count as usize].iter().map(|h| h.size).max().unwrap_or(0);
         out.push(Candidate {
             physical,
             queue_family,
+            scratch_alignment,
             info: DeviceInfo {
                 index,
                 name: props.device_name_as_c_str().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|_| "(unnamed)".into()),
@@ -154,6 +192,7 @@ fn candidates(instance: &ash::Instance) -> Result<Vec<Candidate>> {
                 memory_path,
                 memory_reason,
                 transfer_family,
+                ray_queries,
             },
         });
     }
@@ -211,6 +250,9 @@ pub struct Context {
     cache_file: Option<std::path::PathBuf>,
     /// The hash of the cache file's bytes as loaded, where one was.
     cache_loaded: Option<blake3::Hash>,
+    /// Acceleration-structure commands and their scratch alignment, where the device has ray
+    /// queries (they are enabled then).
+    pub(crate) accel: Option<(ash::khr::acceleration_structure::Device, u64)>,
 }
 
 impl Context {
@@ -243,7 +285,16 @@ impl Context {
         if let Some(family) = chosen.info.transfer_family {
             queue_infos.push(vk::DeviceQueueCreateInfo::default().queue_family_index(family).queue_priorities(&priorities));
         }
-        let create_info = vk::DeviceCreateInfo::default().queue_create_infos(&queue_infos);
+        let rays = chosen.info.ray_queries;
+        let extension_ptrs: Vec<*const std::ffi::c_char> =
+            if rays { RAY_QUERY_EXTENSIONS.iter().map(|n| n.as_ptr()).collect() } else { Vec::new() };
+        let mut accel_features = vk::PhysicalDeviceAccelerationStructureFeaturesKHR::default().acceleration_structure(true);
+        let mut query_features = vk::PhysicalDeviceRayQueryFeaturesKHR::default().ray_query(true);
+        let mut v12_features = vk::PhysicalDeviceVulkan12Features::default().buffer_device_address(true);
+        let mut create_info = vk::DeviceCreateInfo::default().queue_create_infos(&queue_infos).enabled_extension_names(&extension_ptrs);
+        if rays {
+            create_info = create_info.push_next(&mut accel_features).push_next(&mut query_features).push_next(&mut v12_features);
+        }
         // SAFETY: the physical device came from this instance; pointers outlive the call.
         let device =
             unsafe { instance.instance.create_device(chosen.physical, &create_info, None) }.map_err(super::check("vkCreateDevice"))?;
@@ -264,7 +315,9 @@ impl Context {
             shared.name(q, "bumpbake transfer queue");
         }
         let cache_loaded = initial.as_deref().map(blake3::hash);
-        Ok(Self { shared, queue, queue_family, transfer, memory, info, cache_file, cache_loaded })
+        let accel = rays
+            .then(|| (ash::khr::acceleration_structure::Device::new(&shared.instance.instance, &shared.device), chosen.scratch_alignment));
+        Ok(Self { shared, queue, queue_family, transfer, memory, info, cache_file, cache_loaded, accel })
     }
 
     /// Writes the pipeline cache back to its file (atomically; errors are ignored: a cache is

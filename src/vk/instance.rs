@@ -59,7 +59,7 @@ impl Instance {
         let app = vk::ApplicationInfo::default()
             .application_name(c"bumpbake")
             .application_version(vk::make_api_version(0, 0, 1, 0))
-            .api_version(vk::API_VERSION_1_1);
+            .api_version(vk::API_VERSION_1_2);
         let layer_ptrs: Vec<*const i8> = if validation { vec![VALIDATION_LAYER.as_ptr()] } else { Vec::new() };
         // debug_utils gives object names to any tool that looks (RenderDoc, the layer's messages).
         let ext_ptrs: Vec<*const i8> = if has_debug_utils { vec![debug_utils::NAME.as_ptr()] } else { Vec::new() };

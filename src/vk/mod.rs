@@ -4,9 +4,11 @@
 //! (physical-device choice and the logical device), [`buffer`] (RAII buffers with their memory),
 //! [`memory_path`] (mapped buffers or device-local ones fed through staging copies),
 //! [`pipeline`] (shader modules and specialized compute pipelines), [`commands`] (double-
-//! buffered submission with fences, timestamp queries). Objects hold an `Arc` of the device they came
+//! buffered submission with fences, timestamp queries), [`accel`] (acceleration structures for ray
+//! queries). Objects hold an `Arc` of the device they came
 //! from, so they are destroyed before it whatever order their owners drop in.
 
+pub mod accel;
 pub mod buffer;
 pub mod cache;
 pub mod commands;

@@ -289,3 +289,49 @@ pub fn write_obj(m: &TestMesh, path: &Path, w: Write) {
     }
     std::fs::write(path, s).unwrap();
 }
+
+/// An N×N grid over [lo, hi]² displaced to z = f(x, y), with its exact normals
+/// (−∂f/∂x, −∂f/∂y, 1) normalized: a high mesh whose true surface is known.
+pub fn displaced_grid(n: u32, lo: f64, hi: f64, f: impl Fn(f64, f64) -> (f64, [f64; 3])) -> TestMesh {
+    let mut m = TestMesh::default();
+    for i in 0..=n {
+        for j in 0..=n {
+            let (x, y) = (lo + (hi - lo) * j as f64 / n as f64, lo + (hi - lo) * i as f64 / n as f64);
+            let (z, normal) = f(x, y);
+            m.positions.push([x as f32, y as f32, z as f32]);
+            m.normals.push(normal.map(|v| v as f32));
+        }
+    }
+    for i in 0..n {
+        for j in 0..n {
+            let a = i * (n + 1) + j;
+            m.indices.extend([a, a + 1, a + n + 2, a, a + n + 2, a + n + 1]);
+        }
+    }
+    m
+}
+
+/// Writes `m` as binary little-endian PLY: float x y z (and nx ny nz with `normals`), uchar/int
+/// face lists. Written here byte by byte, apart from bumpbake's reader.
+pub fn write_ply(m: &TestMesh, path: &Path, normals: bool) {
+    let mut out = format!("ply\nformat binary_little_endian 1.0\ncomment bumpbake test mesh\nelement vertex {}\n", m.positions.len());
+    out += "property float x\nproperty float y\nproperty float z\n";
+    if normals {
+        out += "property float nx\nproperty float ny\nproperty float nz\n";
+    }
+    out += &format!("element face {}\nproperty list uchar int vertex_indices\nend_header\n", m.indices.len() / 3);
+    let mut bytes = out.into_bytes();
+    for (i, p) in m.positions.iter().enumerate() {
+        let vals = if normals { [&p[..], &m.normals[i][..]].concat() } else { p.to_vec() };
+        for v in vals {
+            bytes.extend(v.to_le_bytes());
+        }
+    }
+    for t in m.indices.chunks_exact(3) {
+        bytes.push(3);
+        for &i in t {
+            bytes.extend((i as i32).to_le_bytes());
+        }
+    }
+    std::fs::write(path, bytes).unwrap();
+}

@@ -42,6 +42,8 @@ pub(in crate::bake) enum Shader {
     AoGather,
     /// `glsl/curvature.comp`: mean curvature from the normals.
     Curvature,
+    /// `glsl/transfer.comp`: high poly to low poly, by ray queries.
+    Transfer,
     /// `glsl/copy.comp`, the roofline probe's.
     #[cfg_attr(not(feature = "bench"), allow(dead_code))]
     Copy,
@@ -66,6 +68,7 @@ impl Shader {
             Shader::AoSweep => "ao sweep",
             Shader::AoGather => "ao gather",
             Shader::Curvature => "curvature",
+            Shader::Transfer => "transfer",
             Shader::Copy => "copy probe",
         }
     }
@@ -88,6 +91,7 @@ impl Shader {
             Shader::AoSweep => shaders::ao_sweep::SPIRV,
             Shader::AoGather => shaders::ao_gather::SPIRV,
             Shader::Curvature => shaders::curvature::SPIRV,
+            Shader::Transfer => shaders::transfer::SPIRV,
             Shader::Copy => shaders::copy::SPIRV,
         }
     }
@@ -103,6 +107,7 @@ impl Shader {
             // Two parted fields (four bindings each, glsl/parts.glsl) and the tables.
             Shader::IntegrateFft | Shader::IntegrateSpectrum => &[0, 1, 2, 3, 4, 5, 6, 7, 8],
             Shader::MeshView => &[0, 1, 2, 3, 4, 5, 6],
+            Shader::Transfer => &[0, 1, 2, 3, 4, 5, 6, 7],
             Shader::IntegrateGrad => &[1, 2, 3, 4, 5, 6, 7],
             Shader::IntegrateMg | Shader::IntegrateVec => &[0, 1, 2, 3, 4, 5],
         }
@@ -127,6 +132,7 @@ impl Shader {
             Shader::AoSweep => shaders::ao_sweep::Push::BYTES,
             Shader::AoGather => shaders::ao_gather::Push::BYTES,
             Shader::Curvature => shaders::curvature::Push::BYTES,
+            Shader::Transfer => shaders::transfer::Push::BYTES,
             Shader::Copy => shaders::copy::Push::BYTES,
         }
     }

@@ -1,0 +1,154 @@
+#version 460
+#extension GL_EXT_ray_query : require
+// High poly to low poly, one invocation per texel of a band of rows: for each of SIDE×SIDE
+// stratified sub-texel positions, a ray query in the low mesh's UV layout (its triangles at
+// z = their index in texel space, so the first hit is the lowest covering triangle, as the mesh
+// raster's rule) gives the low triangle and its barycentrics; the low surface point p, normal
+// n̂ and tangent frame follow as in mesh_shade.comp; then a ray from the cage (p + F·n̂, or the
+// cage mesh's matching point) towards p and on for B finds the first hit on the high mesh,
+// whose interpolated vertex normal is written in the low frame (tangent space) or as it is
+// (object space). Misses keep the low normal. The CPU reference is math::transfer.
+
+#include "mesh.glsl"
+
+layout(local_size_x = 8, local_size_y = 8, local_size_z = 1) in;
+
+// 0 tangent space, 1 object space.
+layout(constant_id = 0) const uint SPACE = 0;
+// Tangent space: 1 when +Y points down (DirectX).
+layout(constant_id = 1) const uint GREEN_DOWN = 0;
+// 1 when rays start on a cage mesh's matching point instead of p + F·n̂.
+layout(constant_id = 2) const uint CAGE = 0;
+// Sub-texel positions per side (SIDE² samples a texel).
+layout(constant_id = 3) const uint SIDE = 1;
+
+layout(push_constant, std430) uniform Push {
+    uint width;
+    uint height;
+    uint row0;       // the band's first row
+    uint rows;       // the band's rows
+    float front;     // F: how far in front of p rays start (no cage)
+    float back;      // B: how far past p they reach
+    uint low_lo;     // the low mesh's UV-space top level, device address
+    uint low_hi;
+    uint high_lo;    // the high mesh's top level
+    uint high_hi;
+    uint triangles;  // low triangles (the UV rays' length)
+} pc;
+
+// Per low corner: position (xyz, ·), normal (xyz, ·), tangent (xyz, w); three corners a triangle.
+layout(set = 0, binding = 0, std430) readonly buffer Low { vec4 c[]; } low;
+// Per low corner, the cage's position (CAGE 1; else unused).
+layout(set = 0, binding = 1, std430) readonly buffer Cage { vec4 p[]; } cage;
+// The high mesh's triangles (three vertex indices each) and its vertex normals (xyz each).
+layout(set = 0, binding = 2, std430) readonly buffer HighIndices { uint i[]; } high_indices;
+layout(set = 0, binding = 3, std430) readonly buffer HighNormals { float n[]; } high_normals;
+// Per texel of the band: (normal, fraction of covered samples whose ray hit).
+layout(set = 0, binding = 4, std430) writeonly buffer OutNormals { vec4 v[]; } out_normals;
+// Per texel: (mean hit distance from p towards the cage, mean hit position).
+layout(set = 0, binding = 5, std430) writeonly buffer OutHits { vec4 v[]; } out_hits;
+// Per texel: the packed normal for the padding passes (EMPTY where no sample is covered), and
+// (the first covering low triangle, NO_TRIANGLE for none; covered samples | hits << 16).
+layout(set = 0, binding = 6, std430) writeonly buffer OutPacked { uint v[]; } out_packed;
+layout(set = 0, binding = 7, std430) writeonly buffer OutIds { uvec2 v[]; } out_ids;
+
+vec3 high_normal(uint t, vec2 b) {
+    vec3 l = vec3(1.0 - b.x - b.y, b.x, b.y);
+    vec3 n = vec3(0.0);
+    for (uint k = 0u; k < 3u; k++) {
+        uint v = high_indices.i[3u * t + k];
+        n += l[k] * vec3(high_normals.n[3u * v], high_normals.n[3u * v + 1u], high_normals.n[3u * v + 2u]);
+    }
+    return n;
+}
+
+void main() {
+    uint c = gl_GlobalInvocationID.x;
+    uint r = gl_GlobalInvocationID.y;
+    if (c >= pc.width || r >= pc.rows) {
+        return;
+    }
+    uint i = r * pc.width + c;
+    vec3 sum = vec3(0.0);
+    vec3 first_n = vec3(0.0, 0.0, 1.0);
+    vec4 hits = vec4(0.0);
+    uint covered = 0u;
+    uint hit = 0u;
+    uint first_t = NO_TRIANGLE;
+    for (uint s = 0u; s < SIDE * SIDE; s++) {
+        vec2 at = vec2(float(c) + (float(s % SIDE) + 0.5) / float(SIDE), float(pc.row0 + r) + (float(s / SIDE) + 0.5) / float(SIDE));
+        rayQueryEXT q;
+        rayQueryInitializeEXT(q, accelerationStructureEXT(uvec2(pc.low_lo, pc.low_hi)), gl_RayFlagsOpaqueEXT, 0xFF, vec3(at, -1.0), 0.0, vec3(0.0, 0.0, 1.0), float(pc.triangles) + 2.0);
+        while (rayQueryProceedEXT(q)) {
+        }
+        if (rayQueryGetIntersectionTypeEXT(q, true) != gl_RayQueryCommittedIntersectionTriangleEXT) {
+            continue;
+        }
+        uint t = uint(rayQueryGetIntersectionPrimitiveIndexEXT(q, true));
+        vec2 bary = rayQueryGetIntersectionBarycentricsEXT(q, true);
+        vec3 l = vec3(1.0 - bary.x - bary.y, bary.x, bary.y);
+        uint f = 9u * t;
+        vec3 p = l.x * low.c[f].xyz + l.y * low.c[f + 3u].xyz + l.z * low.c[f + 6u].xyz;
+        vec3 nrm = l.x * low.c[f + 1u].xyz + l.y * low.c[f + 4u].xyz + l.z * low.c[f + 7u].xyz;
+        vec3 tan = l.x * low.c[f + 2u].xyz + l.y * low.c[f + 5u].xyz + l.z * low.c[f + 8u].xyz;
+        float wsum = low.c[f + 2u].w + low.c[f + 5u].w + low.c[f + 8u].w;
+        float nl = length(nrm);
+        vec3 n_hat = nl > 0.0 ? nrm / nl : vec3(0.0, 0.0, 1.0);
+        vec3 t_hat = tan - n_hat * dot(n_hat, tan);
+        float tl = length(t_hat);
+        t_hat = tl > 0.0 ? t_hat / tl : normalize(abs(n_hat.x) < 0.9 ? cross(n_hat, vec3(1.0, 0.0, 0.0)) : cross(n_hat, vec3(0.0, 1.0, 0.0)));
+        vec3 b_hat = (wsum < 0.0 ? -1.0 : 1.0) * cross(n_hat, t_hat);
+
+        vec3 origin = p + pc.front * n_hat;
+        vec3 dir = -n_hat;
+        float start = pc.front;  // distance from the origin to p
+        if (CAGE != 0u) {
+            vec3 o = l.x * cage.p[3u * t].xyz + l.y * cage.p[3u * t + 1u].xyz + l.z * cage.p[3u * t + 2u].xyz;
+            vec3 d = p - o;
+            float len = length(d);
+            if (len > 0.0) {
+                origin = o;
+                dir = d / len;
+                start = len;
+            } else {
+                origin = p;
+                start = 0.0;
+            }
+        }
+        rayQueryEXT h;
+        rayQueryInitializeEXT(h, accelerationStructureEXT(uvec2(pc.high_lo, pc.high_hi)), gl_RayFlagsOpaqueEXT, 0xFF, origin, 0.0, dir, start + pc.back);
+        while (rayQueryProceedEXT(h)) {
+        }
+        vec3 n;  // this sample's normal in the output's space
+        if (rayQueryGetIntersectionTypeEXT(h, true) == gl_RayQueryCommittedIntersectionTriangleEXT) {
+            float d = rayQueryGetIntersectionTEXT(h, true);
+            vec3 nh = unit(high_normal(uint(rayQueryGetIntersectionPrimitiveIndexEXT(h, true)), rayQueryGetIntersectionBarycentricsEXT(h, true)), n_hat);
+            n = SPACE == 0u ? vec3(dot(nh, t_hat), dot(nh, b_hat), dot(nh, n_hat)) : nh;
+            hits += vec4(start - d, origin + d * dir);
+            hit++;
+        } else {
+            n = SPACE == 0u ? vec3(0.0, 0.0, 1.0) : n_hat;
+        }
+        if (SPACE == 0u && GREEN_DOWN != 0u) {
+            n.y = -n.y;
+        }
+        if (covered == 0u) {
+            first_n = n;
+            first_t = t;
+        }
+        sum += n;
+        covered++;
+    }
+    if (covered == 0u) {
+        out_normals.v[i] = vec4(0.0);
+        out_hits.v[i] = vec4(0.0);
+        out_packed.v[i] = EMPTY;
+        out_ids.v[i] = uvec2(NO_TRIANGLE, 0u);
+        return;
+    }
+    vec3 n = unit(sum, first_n);
+    out_normals.v[i] = vec4(n, float(hit) / float(covered));
+    out_hits.v[i] = hit > 0u ? hits / float(hit) : vec4(0.0);
+    out_packed.v[i] = oct_pack(n);
+    out_ids.v[i] = uvec2(first_t, covered | (hit << 16));
+}

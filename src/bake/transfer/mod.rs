@@ -1,0 +1,304 @@
+//! High poly to low poly on the device (`glsl/transfer.comp`; the definitions are
+//! `math::transfer`): the driver builds and compacts the high mesh's acceleration structure
+//! and one of the low mesh's UV layout (its triangles in texel space, at z = their index), then
+//! one ray query a sample finds the low triangle and a second the high surface, band by band
+//! of rows; the padding rounds are the mesh bake's (`mesh_pad.comp` over the rings of
+//! `bake::mesh::rings`).
+
+use crate::bake::device::passes::Shader;
+use crate::bake::device::Gpu;
+use crate::bake::mesh::{linear_groups, oct_unpack, rings};
+use crate::error::{Error, Result};
+use crate::math::mesh::{background, texel_corners, Mesh};
+use crate::math::transfer::{samples_side, HighMesh};
+use crate::shaders::{mesh_pad, transfer};
+use crate::vk::accel::{build_instances, build_triangles, BuildStats};
+use crate::vk::{BufferSpec, MemoryUse};
+use crate::vocab::{Green, NormalMap, Wrap};
+use std::time::{Duration, Instant};
+
+/// The identity as an instance's row-major 3×4 transform.
+const IDENTITY: [f32; 12] = [1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0];
+
+/// Texels a band's outputs hold at most (16 bytes each in two buffers): 4 Mi, 64 MiB a buffer.
+const BAND_TEXELS: u64 = 1 << 22;
+
+/// What a transfer bake does, beyond the two meshes.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct TransferJob {
+    /// F: how far in front of the low surface rays start (ignored with a cage).
+    pub front: f32,
+    /// B: how far behind it they reach.
+    pub back: f32,
+    /// Object-space normals (else tangent space).
+    pub object_space: bool,
+    /// Tangent space's green channel.
+    pub green: Green,
+    /// Samples a texel: 1, 4, 9, 16 or 64.
+    pub samples: u32,
+    /// Rounds of edge padding.
+    pub padding: u32,
+}
+
+/// A transfer's maps and counts.
+#[derive(Debug, Clone)]
+pub struct Transferred {
+    /// The normal map (padded).
+    pub normals: NormalMap,
+    /// Per texel, the fraction of its covered samples whose ray missed (0 where uncovered).
+    pub misses: Vec<f32>,
+    /// Per texel, the mean signed distance from the low surface to the hit, positive towards
+    /// the cage (0 where nothing was hit).
+    pub heights: Vec<f32>,
+    /// Per texel, the mean hit position (0 where nothing was hit).
+    pub positions: Vec<[f32; 3]>,
+    /// Per texel, whether some sample hit the high mesh.
+    pub hit: Vec<bool>,
+    /// Texels the low mesh covers.
+    pub covered: u64,
+    /// Covered texels none of whose rays hit.
+    pub missed: u64,
+    /// Covered texels some of whose rays missed.
+    pub partly_missed: u64,
+    /// Texels filled by padding.
+    pub padded: u64,
+    /// Rays cast at the high mesh (covered samples).
+    pub rays: u64,
+    /// The high mesh's bottom level.
+    pub high_build: BuildStats,
+    /// The low UV layout's bottom level.
+    pub low_build: BuildStats,
+    /// Stage times.
+    pub times: TransferTimes,
+}
+
+/// Where a transfer's time went.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct TransferTimes {
+    /// Building both acceleration structures (upload, build, compaction).
+    pub build: Duration,
+    /// The ray passes, wall time: buffers, every band's dispatch and readback.
+    pub rays: Duration,
+    /// GPU time of the ray passes (timestamps; `None` without them).
+    pub rays_gpu: Option<Duration>,
+    /// The rings and the padding rounds.
+    pub padding: Duration,
+}
+
+/// The transfer pass.
+pub(in crate::bake) struct TransferPass<'a> {
+    /// The device and what it keeps.
+    pub(in crate::bake) gpu: &'a mut Gpu,
+}
+
+impl TransferPass<'_> {
+    /// Bakes `high` into `low`'s UV layout at `w`×`h`, rays from `cage` where given.
+    pub(in crate::bake) fn run(
+        &mut self,
+        w: u32,
+        h: u32,
+        low: &Mesh,
+        cage: Option<&Mesh>,
+        high: &HighMesh,
+        job: &TransferJob,
+    ) -> Result<Transferred> {
+        let side = samples_side(job.samples).ok_or_else(|| Error::Usage(format!("--samples {}: use 1, 4, 9, 16 or 64", job.samples)))?;
+        let ctx = &self.gpu.ctx;
+        let started = Instant::now();
+        let tris = low.triangles();
+        if tris >= 1 << 24 {
+            return Err(Error::Usage(format!("the low mesh has {tris} triangles; a transfer takes fewer than 2^24")));
+        }
+        let (high_blas, high_build) = build_triangles(ctx, &high.positions, &high.indices, "transfer high mesh")?;
+        let high_tlas = build_instances(ctx, &[(&high_blas, IDENTITY, 0)], "transfer high mesh top level")?;
+        // The UV layout in texel space, each triangle at z = its index: the first hit along +z
+        // from z = −1 is the lowest covering triangle.
+        let uv: Vec<[f32; 3]> = texel_corners(low, w, h).iter().enumerate().map(|(k, c)| [c[0], c[1], (k / 3) as f32]).collect();
+        let uv_indices: Vec<u32> = (0..uv.len() as u32).collect();
+        let (low_blas, low_build) = build_triangles(ctx, &uv, &uv_indices, "transfer low UV layout")?;
+        let low_tlas = build_instances(ctx, &[(&low_blas, IDENTITY, 0)], "transfer low UV layout top level")?;
+        drop(uv);
+        drop(uv_indices);
+        let t_build = started.elapsed();
+
+        let started = Instant::now();
+        let n = w as u64 * h as u64;
+        let band_rows = (BAND_TEXELS / w as u64).clamp(1, h as u64) as u32;
+        let band_texels = band_rows as u64 * w as u64;
+        let cage_corners = cage.map_or(1, |c| c.positions.len()) as u64;
+        let specs = [
+            BufferSpec { size: tris as u64 * 9 * 16, usage: MemoryUse::Upload, name: "transfer low corners" },
+            BufferSpec { size: cage_corners * 16, usage: MemoryUse::Upload, name: "transfer cage corners" },
+            BufferSpec { size: high.indices.len() as u64 * 4, usage: MemoryUse::Upload, name: "transfer high indices" },
+            BufferSpec { size: high.normals.len() as u64 * 12, usage: MemoryUse::Upload, name: "transfer high normals" },
+            BufferSpec { size: band_texels * 16, usage: MemoryUse::Readback, name: "transfer normals" },
+            BufferSpec { size: band_texels * 16, usage: MemoryUse::Readback, name: "transfer hits" },
+            BufferSpec { size: band_texels * 4, usage: MemoryUse::Readback, name: "transfer packed normals" },
+            BufferSpec { size: band_texels * 8, usage: MemoryUse::Readback, name: "transfer low triangles" },
+        ];
+        let what = format!("a transfer of {w}x{h} texels from {} high triangles", high.triangles());
+        let [mut low_buf, mut cage_buf, mut idx_buf, mut nrm_buf, mut out_n, mut out_hits, mut out_packed, mut out_ids] =
+            self.gpu.checked_group(&specs, &what)?;
+        for (t, dst) in low_buf.as_f32_mut().chunks_exact_mut(12).enumerate() {
+            let (p, nm, tg) = (low.positions[t], low.normals[t], low.tangents[t]);
+            dst.copy_from_slice(&[p[0], p[1], p[2], 0.0, nm[0], nm[1], nm[2], 0.0, tg[0], tg[1], tg[2], tg[3]]);
+        }
+        if let Some(cage) = cage {
+            for (dst, p) in cage_buf.as_f32_mut().chunks_exact_mut(4).zip(&cage.positions) {
+                dst.copy_from_slice(&[p[0], p[1], p[2], 0.0]);
+            }
+        }
+        idx_buf.as_u32_mut()[..high.indices.len()].copy_from_slice(&high.indices);
+        for (dst, v) in nrm_buf.as_f32_mut().chunks_exact_mut(3).zip(&high.normals) {
+            dst.copy_from_slice(v);
+        }
+        for b in [&low_buf, &cage_buf, &idx_buf, &nrm_buf] {
+            b.flush()?;
+        }
+        let spec = [
+            (transfer::SPACE, job.object_space as u32),
+            (transfer::GREEN_DOWN, (job.green == Green::Down) as u32),
+            (transfer::CAGE, cage.is_some() as u32),
+            (transfer::SIDE, side),
+        ];
+        let key = self.gpu.passes.ensure(&self.gpu.ctx, Shader::Transfer, &spec)?;
+        let pipeline = self.gpu.passes.get(&key)?;
+        pipeline.bind(&[&low_buf, &cage_buf, &idx_buf, &nrm_buf, &out_n, &out_hits, &out_packed, &out_ids]);
+        let ([low_lo, low_hi], [high_lo, high_hi]) = (low_tlas.address_words(), high_tlas.address_words());
+
+        let mut normals4 = vec![[0f32; 4]; n as usize];
+        let mut hits4 = vec![[0f32; 4]; n as usize];
+        let mut packed = vec![0u32; n as usize];
+        let mut ids = vec![0u32; n as usize];
+        let mut counts = vec![0u32; n as usize];
+        let mut gpu_time = Some(Duration::ZERO);
+        let mut row0 = 0;
+        while row0 < h {
+            let rows = band_rows.min(h - row0);
+            let push = transfer::Push {
+                width: w,
+                height: h,
+                row0,
+                rows,
+                front: if cage.is_some() { 0.0 } else { job.front },
+                back: job.back,
+                low_lo,
+                low_hi,
+                high_lo,
+                high_hi,
+                triangles: tris as u32,
+            };
+            let groups = [w.div_ceil(8), rows.div_ceil(8), 1];
+            let t = self.gpu.submitter.submit(|rec| rec.dispatch(pipeline, &push.words(), groups))?;
+            gpu_time = gpu_time.zip(t).map(|(a, b)| a + b);
+            let (a, b) = (row0 as usize * w as usize, (row0 + rows) as usize * w as usize);
+            let k = b - a;
+            for (dst, src) in normals4[a..b].iter_mut().zip(out_n.read_f32()?[..4 * k].chunks_exact(4)) {
+                dst.copy_from_slice(src);
+            }
+            for (dst, src) in hits4[a..b].iter_mut().zip(out_hits.read_f32()?[..4 * k].chunks_exact(4)) {
+                dst.copy_from_slice(src);
+            }
+            packed[a..b].copy_from_slice(&out_packed.read_words()?[..k]);
+            for ((id, count), src) in ids[a..b].iter_mut().zip(&mut counts[a..b]).zip(out_ids.read_words()?[..2 * k].chunks_exact(2)) {
+                (*id, *count) = (src[0], src[1]);
+            }
+            row0 += rows;
+            crate::bake::progress::report(&mut self.gpu.progress, "transfer", row0 as u64, h as u64)?;
+        }
+        drop((low_buf, cage_buf, idx_buf, nrm_buf, out_n, out_hits, out_packed, out_ids));
+        drop((high_tlas, high_blas, low_tlas, low_blas));
+        let t_rays = started.elapsed();
+
+        let started = Instant::now();
+        let wraps = (Wrap::Clamp, Wrap::Clamp);
+        let (dist, order, starts) = rings(&ids, w, h, wraps, job.padding);
+        if !order.is_empty() {
+            let specs = [
+                BufferSpec { size: n * 4, usage: MemoryUse::Upload, name: "transfer padded normals" },
+                BufferSpec { size: n * 4, usage: MemoryUse::Upload, name: "transfer padding distances" },
+                BufferSpec { size: order.len() as u64 * 4, usage: MemoryUse::Upload, name: "transfer padding rings" },
+            ];
+            let [mut map, mut dist_buf, mut ring_buf] = self.gpu.checked_group(&specs, &format!("the padding of a {w}x{h} transfer"))?;
+            map.as_u32_mut().copy_from_slice(&packed);
+            dist_buf.as_u32_mut().copy_from_slice(&dist);
+            ring_buf.as_u32_mut().copy_from_slice(&order);
+            for b in [&map, &dist_buf, &ring_buf] {
+                b.flush()?;
+            }
+            let pad = self.gpu.passes.ensure(&self.gpu.ctx, Shader::MeshPad, &[(mesh_pad::REPEAT_U, 0), (mesh_pad::REPEAT_V, 0)])?;
+            let pad = self.gpu.passes.get(&pad)?;
+            pad.bind(&[&map, &dist_buf, &ring_buf]);
+            self.gpu.submitter.submit(|rec| {
+                for k in 1..=job.padding {
+                    let (first, end) = (starts[k as usize - 1], starts[k as usize]);
+                    if first == end {
+                        break;
+                    }
+                    let (groups, stride) = linear_groups((end - first) as u64);
+                    let push = mesh_pad::Push { width: w, height: h, round_k: k, first, count: end - first, row_stride: stride };
+                    rec.dispatch(pad, &push.words(), groups);
+                    rec.barrier();
+                }
+            })?;
+            packed.copy_from_slice(map.read_words()?);
+        }
+        let bg = background(job.object_space).map(|v| v as f32);
+        let (mut covered, mut missed, mut partly_missed, mut padded, mut rays) = (0, 0, 0, 0, 0u64);
+        let mut texels = Vec::with_capacity(n as usize);
+        let mut misses = vec![0f32; n as usize];
+        let mut heights = vec![0f32; n as usize];
+        let mut positions = vec![[0f32; 3]; n as usize];
+        let mut hit = vec![false; n as usize];
+        for i in 0..n as usize {
+            if ids[i] != u32::MAX {
+                let [x, y, z, fraction] = normals4[i];
+                covered += 1;
+                // One ray at the high mesh per covered sample.
+                rays += (counts[i] & 0xffff) as u64;
+                misses[i] = 1.0 - fraction;
+                if fraction == 0.0 {
+                    missed += 1;
+                } else {
+                    hit[i] = true;
+                    if fraction < 1.0 {
+                        partly_missed += 1;
+                    }
+                    let [d, px, py, pz] = hits4[i];
+                    heights[i] = d;
+                    positions[i] = [px, py, pz];
+                }
+                texels.push([x, y, z]);
+            } else if packed[i] != crate::bake::mesh::EMPTY {
+                padded += 1;
+                texels.push(oct_unpack(packed[i]));
+            } else {
+                texels.push(bg);
+            }
+        }
+        if covered > 0 && missed == covered {
+            return Err(Error::Usage(format!(
+                "every ray missed the high mesh: no hit within --ray-front {} and --ray-back {} of the low surface (widen them, or check that the meshes overlap)",
+                job.front, job.back
+            )));
+        }
+        if covered == 0 {
+            return Err(Error::Usage(format!("the low mesh's UV layout covers no texel centre of the {w}x{h} map")));
+        }
+        Ok(Transferred {
+            normals: NormalMap { width: w, height: h, texels },
+            misses,
+            heights,
+            positions,
+            hit,
+            covered,
+            missed,
+            partly_missed,
+            padded,
+            rays,
+            high_build,
+            low_build,
+            times: TransferTimes { build: t_build, rays: t_rays, rays_gpu: gpu_time, padding: started.elapsed() },
+        })
+    }
+}

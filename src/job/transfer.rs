@@ -1,0 +1,315 @@
+//! One high-to-low transfer job, from its flags to the files it writes: [`TransferSpec`] (every
+//! setting, one name each, `None` when not given) → [`resolve_transfer`] (every default and
+//! rule) → [`TransferJobSpec`] → [`run_transfer`] (read the meshes, bake on the device, write
+//! each file atomically).
+
+use super::origin::Origin;
+use crate::bake::{TransferJob, Transferred};
+use crate::error::{Error, Result};
+use crate::io::{self, AtomicFile, Compression, EncodeOptions, ExrDepth, OutputFormat, PngBits};
+use crate::math::mesh::Mesh;
+use crate::math::transfer::{bounds, boxes_overlap, samples_side, HighMesh, RELATIVE_DISTANCE};
+use crate::vocab::Green;
+use crate::Baker;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+/// Every setting of one transfer: the flags of `bumpbake transfer`.
+#[derive(Debug, Clone, Default, PartialEq)]
+#[cfg_attr(feature = "cli", derive(clap::Args))]
+pub struct TransferSpec {
+    /// Output normal map: .png (RGB, --bits) or .exr (R, G, B in [-1, 1]).
+    #[cfg_attr(feature = "cli", arg(short, long = "output", value_name = "OUT"))]
+    pub output: Option<PathBuf>,
+
+    /// The map's size, W or WxH [default: 2048].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "W[xH]", value_parser = parse_size))]
+    pub size: Option<[u32; 2]>,
+
+    /// How far in front of the low surface rays start, along its normal, in the meshes' units
+    /// [default: 1% of the high mesh's bounding-box diagonal].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "F", allow_negative_numbers = true, value_parser = super::numbers::parse_f32_range))]
+    pub ray_front: Option<f64>,
+
+    /// How far behind the low surface rays reach [default: 1% of the high mesh's diagonal].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "B", allow_negative_numbers = true, value_parser = super::numbers::parse_f32_range))]
+    pub ray_back: Option<f64>,
+
+    /// A cage: the low mesh's vertices and triangles in the same order, pushed outward; rays
+    /// start at its matching point and aim at the low surface (--ray-front is not used).
+    #[cfg_attr(feature = "cli", arg(long, value_name = "CAGE"))]
+    pub cage: Option<PathBuf>,
+
+    /// Normal space: tangent (the low mesh's MikkTSpace frame) or object [default: tangent].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "SPACE", value_parser = ["tangent", "object"]))]
+    pub space: Option<String>,
+
+    /// Tangent space's +Y: up (OpenGL, Blender) or down (DirectX) [default: up].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "DIR"))]
+    pub green: Option<Green>,
+
+    /// Rays a texel: 1, 4, 9, 16 or 64 stratified positions, their normals averaged
+    /// [default: 1, the texel centre].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "N"))]
+    pub samples: Option<u32>,
+
+    /// Edge padding in texels, 0…256 [default: 16].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "N"))]
+    pub padding: Option<u32>,
+
+    /// Write the misses: a gray PNG, white where a texel's rays missed the high mesh.
+    #[cfg_attr(feature = "cli", arg(long, value_name = "M.png"))]
+    pub misses: Option<PathBuf>,
+
+    /// Write the hit distance from the low surface, positive towards the cage: .exr in the
+    /// meshes' units, or .png over [-B, F] (printed).
+    #[cfg_attr(feature = "cli", arg(long, value_name = "H"))]
+    pub height: Option<PathBuf>,
+
+    /// Write the hit positions, object space, as a 3-channel f32 .exr.
+    #[cfg_attr(feature = "cli", arg(long, value_name = "P.exr"))]
+    pub position: Option<PathBuf>,
+
+    /// PNG bits per sample: 8 or 16 [default: 16].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "N", value_parser = super::spec::parse_bits))]
+    pub bits: Option<PngBits>,
+
+    /// EXR normal-map sample type: f16 or f32 [default: f16].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "D"))]
+    pub depth: Option<ExrDepth>,
+
+    /// EXR compression: none, rle, zip or piz [default: zip].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "C"))]
+    pub compression: Option<Compression>,
+}
+
+#[cfg(feature = "cli")]
+fn parse_size(s: &str) -> std::result::Result<[u32; 2], String> {
+    let parse = |v: &str| v.trim().parse::<u32>().map_err(|_| format!("'{s}' is not a size (W or WxH)"));
+    let [w, h] = match s.split_once(['x', 'X']) {
+        Some((w, h)) => [parse(w)?, parse(h)?],
+        None => [parse(s)?; 2],
+    };
+    if w == 0 || h == 0 || w > 16384 || h > 16384 {
+        return Err(format!("size {s}: each side must be 1…16384 texels"));
+    }
+    Ok([w, h])
+}
+
+/// A transfer resolved: every default applied, every rule checked that needs no mesh.
+#[derive(Debug, Clone)]
+pub struct TransferPlan {
+    /// The low mesh.
+    pub low: PathBuf,
+    /// The high mesh.
+    pub high: PathBuf,
+    /// The cage, where given.
+    pub cage: Option<PathBuf>,
+    /// The map's size.
+    pub size: [u32; 2],
+    /// The distances as given (`None`: relative to the high mesh's box).
+    pub front: Option<f64>,
+    /// As `front`.
+    pub back: Option<f64>,
+    /// The pass's settings, distances filled in once the high mesh is read.
+    pub job: TransferJob,
+    /// The normal map.
+    pub output: PathBuf,
+    /// The misses mask.
+    pub misses: Option<PathBuf>,
+    /// The height.
+    pub height: Option<PathBuf>,
+    /// The positions.
+    pub position: Option<PathBuf>,
+    /// How outputs are encoded.
+    pub encode: EncodeOptions,
+}
+
+/// Applies the defaults and rules to `spec`.
+pub fn resolve_transfer(spec: &TransferSpec, low: PathBuf, high: PathBuf, origin: &Origin) -> Result<TransferPlan> {
+    let output = spec.output.clone().ok_or_else(|| origin.err("output", "a transfer needs an output normal map (-o OUT.png or OUT.exr)"))?;
+    if OutputFormat::from_path(&output).is_none() {
+        return Err(origin.err("output", format!("{}: write .png or .exr", output.display())));
+    }
+    for (key, v) in [("ray_front", spec.ray_front), ("ray_back", spec.ray_back)] {
+        if let Some(v) = v {
+            if v.is_nan() || v < 0.0 {
+                return Err(origin.err(key, format!("{v} is below 0: a distance is 0 or more")));
+            }
+        }
+    }
+    if spec.ray_front == Some(0.0) && spec.ray_back == Some(0.0) && spec.cage.is_none() {
+        return Err(origin.err("ray_back", "--ray-front and --ray-back are both 0: rays would have no length"));
+    }
+    let samples = spec.samples.unwrap_or(1);
+    if samples_side(samples).is_none() {
+        return Err(origin.err("samples", format!("{samples} samples: use 1, 4, 9, 16 or 64")));
+    }
+    let padding = spec.padding.unwrap_or(16);
+    if padding > 256 {
+        return Err(origin.err("padding", format!("padding must be 0…256 texels, not {padding}")));
+    }
+    if let Some(m) = &spec.misses {
+        if OutputFormat::from_path(m) != Some(OutputFormat::Png) {
+            return Err(origin.err("misses", format!("{}: the misses mask is a .png", m.display())));
+        }
+    }
+    if let Some(h) = &spec.height {
+        if OutputFormat::from_path(h).is_none() {
+            return Err(origin.err("height", format!("{}: write .png or .exr", h.display())));
+        }
+    }
+    if let Some(p) = &spec.position {
+        if OutputFormat::from_path(p) != Some(OutputFormat::Exr) {
+            return Err(origin.err("position", format!("{}: positions are a .exr", p.display())));
+        }
+    }
+    let object_space = match spec.space.as_deref() {
+        None | Some("tangent") => false,
+        Some("object") => true,
+        Some(other) => return Err(origin.err("space", format!("'{other}': use tangent or object"))),
+    };
+    let encode = EncodeOptions {
+        depth: spec.depth.unwrap_or_default(),
+        compression: spec.compression.unwrap_or_default(),
+        bits: spec.bits.unwrap_or_default(),
+        ..EncodeOptions::default()
+    };
+    Ok(TransferPlan {
+        low,
+        high,
+        cage: spec.cage.clone(),
+        size: spec.size.unwrap_or([2048, 2048]),
+        front: spec.ray_front,
+        back: spec.ray_back,
+        job: TransferJob { front: 0.0, back: 0.0, object_space, green: spec.green.unwrap_or_default(), samples, padding },
+        output,
+        misses: spec.misses.clone(),
+        height: spec.height.clone(),
+        position: spec.position.clone(),
+        encode,
+    })
+}
+
+/// What a transfer did.
+#[derive(Debug)]
+pub struct TransferRun {
+    /// The maps and counts.
+    pub baked: Transferred,
+    /// The settings used, distances included.
+    pub job: TransferJob,
+    /// Low and high triangles.
+    pub triangles: [usize; 2],
+    /// Whether the high mesh's normals were made from its triangles.
+    pub generated_normals: bool,
+    /// Reading the meshes.
+    pub read: Duration,
+    /// Writing the files.
+    pub write: Duration,
+}
+
+impl TransferRun {
+    /// The summary `--json` prints.
+    pub fn json(&self, plan: &TransferPlan) -> serde_json::Value {
+        let b = &self.baked;
+        serde_json::json!({
+            "low": plan.low, "high": plan.high, "cage": plan.cage, "output": plan.output,
+            "width": plan.size[0], "height": plan.size[1],
+            "settings": self.job,
+            "triangles": { "low": self.triangles[0], "high": self.triangles[1] },
+            "high_normals": if self.generated_normals { "area-weighted" } else { "file" },
+            "texels": { "covered": b.covered, "missed": b.missed, "partly_missed": b.partly_missed, "padded": b.padded },
+            "rays": b.rays,
+            "acceleration_structure_bytes": { "high": b.high_build.compacted_bytes, "high_before_compaction": b.high_build.built_bytes, "low_uv": b.low_build.compacted_bytes },
+            "seconds": { "read": self.read.as_secs_f64(), "build": b.times.build.as_secs_f64(), "rays": b.times.rays.as_secs_f64(),
+                         "rays_gpu": b.times.rays_gpu.map(|d| d.as_secs_f64()), "padding": b.times.padding.as_secs_f64(), "write": self.write.as_secs_f64() },
+        })
+    }
+}
+
+fn bad(path: &std::path::Path, message: impl Into<String>) -> Error {
+    Error::Decode { path: path.to_path_buf(), message: message.into() }
+}
+
+/// Reads the meshes, bakes, and writes every output (each atomically; nothing is written when
+/// any step fails before the writes).
+pub fn run_transfer(baker: &mut Baker, plan: &TransferPlan) -> Result<TransferRun> {
+    let t = Instant::now();
+    let low = io::load_mesh(&plan.low)?.mesh;
+    let cage: Option<Mesh> = match &plan.cage {
+        Some(p) => {
+            let cage = io::load_mesh(p)?.mesh;
+            if cage.positions.len() != low.positions.len() {
+                return Err(bad(
+                    p,
+                    format!("the cage has {} triangles and the low mesh {}: a cage is the low mesh's triangles, in the same order", cage.triangles(), low.triangles()),
+                ));
+            }
+            Some(cage)
+        }
+        None => None,
+    };
+    let high: HighMesh = io::load_high_mesh(&plan.high)?;
+    let read = t.elapsed();
+    let (hb, lb) = (high.bounds(), bounds(&low.positions));
+    let diagonal = (hb.1 - hb.0).length();
+    let relative = RELATIVE_DISTANCE * diagonal;
+    let front = plan.front.unwrap_or(relative) as f32;
+    let back = plan.back.unwrap_or(relative) as f32;
+    let reach = if plan.cage.is_some() { diagonal } else { (front.max(back)) as f64 };
+    if !boxes_overlap(hb, lb, reach) {
+        return Err(Error::Usage(format!(
+            "{} and {} do not overlap: the high mesh's box is {:?}…{:?}, the low mesh's {:?}…{:?}",
+            plan.low.display(),
+            plan.high.display(),
+            hb.0.to_array().map(|v| v as f32),
+            hb.1.to_array().map(|v| v as f32),
+            lb.0.to_array().map(|v| v as f32),
+            lb.1.to_array().map(|v| v as f32)
+        )));
+    }
+    let job = TransferJob { front, back, ..plan.job };
+    let [w, h] = plan.size;
+    let baked = baker.transfer(w, h, &low, cage.as_ref(), &high, &job)?;
+    let t = Instant::now();
+    write_outputs(plan, &job, &baked)?;
+    Ok(TransferRun { baked, job, triangles: [low.triangles(), high.triangles()], generated_normals: high.generated_normals, read, write: t.elapsed() })
+}
+
+/// Every output, each to a temporary file first; the renames come after every encode, so a
+/// failed encode leaves no file of this transfer behind.
+fn write_outputs(plan: &TransferPlan, job: &TransferJob, b: &Transferred) -> Result<()> {
+    let [w, h] = plan.size;
+    let mut files = Vec::new();
+    let mut normals = AtomicFile::create(&plan.output)?;
+    let format = OutputFormat::from_path(&plan.output).expect("checked in resolve");
+    io::write_normals(&mut normals, &b.normals, format, &plan.encode)?;
+    files.push(normals);
+    if let Some(path) = &plan.misses {
+        let mut f = AtomicFile::create(path)?;
+        io::write_height_png(&mut f, w, h, &b.misses, 1.0, PngBits::Eight)?;
+        files.push(f);
+    }
+    if let Some(path) = &plan.height {
+        let mut f = AtomicFile::create(path)?;
+        match OutputFormat::from_path(path) {
+            Some(OutputFormat::Exr) => io::write_height_exr(&mut f, w, h, &b.heights, ExrDepth::F32)?,
+            _ => {
+                // [-B, F] over [0, 1]; texels without a hit at the middle, 0.
+                let span = (job.front + job.back) as f64;
+                let shifted: Vec<f32> = b.heights.iter().zip(&b.hit).map(|(&d, &hit)| if hit { d + job.back } else { job.back }).collect();
+                io::write_height_png(&mut f, w, h, &shifted, span, plan.encode.bits)?;
+            }
+        }
+        files.push(f);
+    }
+    if let Some(path) = &plan.position {
+        let mut f = AtomicFile::create(path)?;
+        io::write_positions_exr(&mut f, w, h, &b.positions, plan.encode.compression)?;
+        files.push(f);
+    }
+    for f in files {
+        f.commit()?;
+    }
+    Ok(())
+}

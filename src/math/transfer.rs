@@ -1,0 +1,104 @@
+//! High poly to low poly: the detailed mesh a transfer bake reads its normals from, and what
+//! the bake does per texel (`glsl/transfer.comp`).
+//!
+//! # The texel's ray
+//!
+//! At each of N = s² stratified positions in a texel (the centre for N = 1), the low mesh's
+//! triangle covering it in UV space gives by barycentric interpolation the low surface point p,
+//! its normal n̂ (normalized) and the tangent frame of the mesh bake (`math::mesh`: t̂ the
+//! tangent made orthogonal to n̂, b̂ = w·(n̂ × t̂)). The ray starts on the cage, at p + F·n̂,
+//! and runs along −n̂ for F + B: to p and B past it. With a cage mesh (the low mesh's vertices
+//! and triangles, moved outward) it starts at the cage's matching point c and aims at p, for
+//! |p − c| + B. The first hit on the high mesh gives its normal n_h, interpolated from its
+//! vertex normals; tangent space writes (n_h·t̂, n_h·b̂, n_h·n̂), object space n_h. A ray that
+//! hits nothing keeps the low normal ((0, 0, 1) in tangent space, n̂ in object space). The
+//! texel's normal is the normalized mean of its samples', its height the mean over its hits of
+//! the hit's signed distance from p (positive towards the cage), its miss fraction the share
+//! of its covered samples whose ray missed.
+
+use glam::DVec3;
+
+/// The sample counts a transfer takes (s² for s = 1, 2, 3, 4, 8).
+pub const SAMPLE_COUNTS: [u32; 5] = [1, 4, 9, 16, 64];
+
+/// The default front and rear distances as a fraction of the high mesh's bounding-box
+/// diagonal (Substance's "relative to bounding box" defaults, 0.01 each).
+pub const RELATIVE_DISTANCE: f64 = 0.01;
+
+/// A detailed mesh as indexed triangles: what a transfer's rays hit.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct HighMesh {
+    /// Vertex positions, object space.
+    pub positions: Vec<[f32; 3]>,
+    /// Vertex normals, unit length: the file's, or area-weighted from the triangles.
+    pub normals: Vec<[f32; 3]>,
+    /// Three vertex indices a triangle.
+    pub indices: Vec<u32>,
+    /// Whether the normals were made from the triangles (the file had none).
+    pub generated_normals: bool,
+}
+
+impl HighMesh {
+    /// How many triangles.
+    pub fn triangles(&self) -> usize {
+        self.indices.len() / 3
+    }
+
+    /// The positions' bounding box (min, max).
+    pub fn bounds(&self) -> (DVec3, DVec3) {
+        bounds(&self.positions)
+    }
+
+    /// Checks what a ray query relies on: finite positions and normals, indices within the
+    /// vertices, at least one triangle. The message names the first defect.
+    pub fn check(&self) -> Result<(), String> {
+        if self.indices.len() < 3 {
+            return Err("the mesh has no triangles".into());
+        }
+        if let Some(i) = self.positions.iter().position(|p| !p.iter().all(|v| v.is_finite())) {
+            return Err(format!("vertex {i} has a NaN or infinite position"));
+        }
+        if let Some(i) = self.normals.iter().position(|p| !p.iter().all(|v| v.is_finite())) {
+            return Err(format!("vertex {i} has a NaN or infinite normal"));
+        }
+        let n = self.positions.len();
+        if let Some(k) = self.indices.iter().position(|&i| i as usize >= n) {
+            return Err(format!("triangle {} has vertex index {}, past the {n} vertices", k / 3, self.indices[k]));
+        }
+        Ok(())
+    }
+
+    /// Fills `normals` with area-weighted vertex normals (the sum of the cross products of the
+    /// triangles sharing each vertex, normalized); vertices of no triangle get +Z.
+    pub fn generate_normals(&mut self) {
+        let mut sum = vec![DVec3::ZERO; self.positions.len()];
+        let p = |i: u32| DVec3::from_array(self.positions[i as usize].map(f64::from));
+        for t in self.indices.chunks_exact(3) {
+            let n = (p(t[1]) - p(t[0])).cross(p(t[2]) - p(t[0]));
+            for &i in t {
+                sum[i as usize] += n;
+            }
+        }
+        self.normals = sum.into_iter().map(|n| n.try_normalize().unwrap_or(DVec3::Z).as_vec3().to_array()).collect();
+        self.generated_normals = true;
+    }
+}
+
+/// The bounding box (min, max) of `points`.
+pub fn bounds(points: &[[f32; 3]]) -> (DVec3, DVec3) {
+    points.iter().fold((DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)), |(lo, hi), p| {
+        let p = DVec3::from_array(p.map(f64::from));
+        (lo.min(p), hi.max(p))
+    })
+}
+
+/// Whether two boxes (min, max) overlap, each grown by `margin`.
+pub fn boxes_overlap(a: (DVec3, DVec3), b: (DVec3, DVec3), margin: f64) -> bool {
+    (a.0 - margin).cmple(b.1 + margin).all() && (b.0 - margin).cmple(a.1 + margin).all()
+}
+
+/// Sub-texel positions per side for `samples` (its square root), where it is one of
+/// [`SAMPLE_COUNTS`].
+pub fn samples_side(samples: u32) -> Option<u32> {
+    SAMPLE_COUNTS.contains(&samples).then(|| (samples as f64).sqrt().round() as u32)
+}
