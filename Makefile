@@ -24,7 +24,7 @@ SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 # mesa-vulkan-drivers from bookworm-backports (25.0.7), adding that source if it is missing.
 MESA_MIN := 24.1
 
-.PHONY: deps venv wheel blender-deps test-python bench-python lint bake test test-farm report stress bench bench-peers bench-batch bench-mesh bench-layers bench-decode bench-height bench-ao bench-codecs docs example pictures clean
+.PHONY: deps venv wheel blender-deps test-python bench-python lint bake test test-farm report stress bench bench-peers bench-batch bench-mesh bench-layers bench-decode bench-height bench-ao bench-codecs bench-transfer docs example pictures clean
 
 deps:
 	@missing=$$(for p in $(PACKAGES); do dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q 'install ok installed' || echo $$p; done); \
@@ -89,7 +89,10 @@ bake: deps
 	  -o out/layered_n.png --preview out/layered_preview.png
 	./target/release/bumpbake height out/height_n.png --strength 16 -o out/height_back.png \
 	  --residual out/height_residual.exr --timings
-	@echo "wrote out/height_n.exr, out/height_n.png, out/height_preview.png, out/height_n.dds, out/height_n.ktx2 and out/height_r.dds (BC5/BC4 with their mip chains), out/height_ao.png, out/height_curvature.png and out/height_orm.png (AO, curvature, the packed glTF ORM), out/cube_n.png and out/cube_preview.png, out/layered_n.png and out/layered_preview.png (the weave layered over the map), and out/height_back.png with out/height_residual.exr (the height integrated back from out/height_n.png)"
+	./target/release/bumpbake transfer examples/sphere.obj examples/sphere_high.ply -o out/sphere_transfer_n.png \
+	  --size 1024x512 --samples 4 --misses out/sphere_transfer_misses.png \
+	  --preview out/sphere_transfer_preview.png --view-from=-0.9,-0.5,0.4 --timings
+	@echo "wrote out/height_n.exr, out/height_n.png, out/height_preview.png, out/height_n.dds, out/height_n.ktx2 and out/height_r.dds (BC5/BC4 with their mip chains), out/height_ao.png, out/height_curvature.png and out/height_orm.png (AO, curvature, the packed glTF ORM), out/cube_n.png and out/cube_preview.png, out/layered_n.png and out/layered_preview.png (the weave layered over the map), out/height_back.png with out/height_residual.exr (the height integrated back from out/height_n.png), and out/sphere_transfer_n.png with its misses and preview (examples/sphere_high.ply baked into examples/sphere.obj by ray queries)"
 
 # The habits CI checks: rustfmt (rustfmt.toml), clippy with every warning an error (with the
 # default features, and the library alone without them), the library's docs without a broken
@@ -176,6 +179,12 @@ bench-decode: deps
 bench-codecs: venv
 	$(CARGO) build --release --locked
 	./target/release/bumpbake bench --codecs --sizes 4096 --out bench $(BENCH_ARGS)
+
+# High poly to low poly against Blender 3.4's Cycles bake of the same pair (bench/transfer.json,
+# transfer.md): installs Blender first (make blender-deps).
+bench-transfer: deps blender-deps
+	$(CARGO) build --release --locked
+	./target/release/bumpbake bench --transfer --sizes 2048 --samples 4 --repeats 3 --out bench $(BENCH_ARGS)
 
 # AO per radius and slice count, and curvature, against the plain bake (bench/ao.json, ao.md).
 bench-ao: deps

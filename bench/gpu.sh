@@ -31,6 +31,9 @@ test -x "$bin" || { echo "gpu.sh: no $bin and no cargo to build it" >&2; exit 2;
 "$bin" bench --decode --out "$out" --sizes 4096,8192 --repeats 3 2>&1 | tail -10 | tee "$out/decode.txt"
 # AO per radius and slice count, and curvature, as multiples of the plain bake of a 4096² terrain.
 "$bin" bench --ao --out "$out" --sizes 4096 --repeats 3 2>&1 | tail -16 | tee "$out/ao.txt"
+# High poly to low poly by ray queries (target: at least 1 G rays/s); Blender is not there, so
+# bumpbake alone.
+"$bin" bench --transfer --out "$out" --sizes 4096 --samples 4 --repeats 3 2>&1 | tail -8 | tee "$out/transfer.txt"
 for m in mapped staging; do
   "$bin" bake "$out/inputs/terrain_8192.png" -o "$out/m_$m.png" --bits 8 --memory "$m" --timings 2>&1 | tee "$out/memory_$m.txt"
 done

@@ -36,6 +36,7 @@ MAKERS = {
     "bench/decode.md": "make bench-decode",
     "bench/codecs.md": "make bench-codecs",
     "bench/ao.md": "make bench-ao",
+    "bench/transfer.md": "make bench-transfer",
     "bench/python.md": "make bench-python",
     "docs/report/report.md": "make report",
     "docs/report/stress.md": "make stress",

@@ -1,6 +1,9 @@
 //! Writes the bundled example meshes: `examples/sphere.obj` (a UV sphere whose UVs are the
-//! lat/long map's) and `examples/cube.obj` (a cube with each face in a cell of a 3×2 atlas,
-//! one face mirrored). They are built by the same code the mesh tests use.
+//! lat/long map's), `examples/cube.obj` (a cube with each face in a cell of a 3×2 atlas,
+//! one face mirrored), both built by the same code the mesh tests use, and
+//! `examples/sphere_high.ply`, the high mesh `bumpbake transfer` bakes into the sphere: a
+//! 256×128 UV sphere displaced by `examples/height.png` (65 k triangles, no normals in the
+//! file, so the transfer makes area-weighted ones; `report::transfer_pair`).
 //!
 //! `cargo run --example make_meshes` regenerates them.
 
@@ -11,5 +14,8 @@ fn main() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples");
     meshes::write_obj(&meshes::uv_sphere(48, 24), &dir.join("sphere.obj"), meshes::Write::default());
     meshes::write_obj(&meshes::atlas_cube(), &dir.join("cube.obj"), meshes::Write::default());
-    println!("wrote examples/sphere.obj and examples/cube.obj");
+    let height = bumpbake::io::load_height(&dir.join("height.png"), &Default::default()).expect("examples/height.png reads");
+    let high = bumpbake::report::transfer_pair::displaced_sphere(&height, 256, 128);
+    bumpbake::io::ply::write(&dir.join("sphere_high.ply"), &high.positions, None, &high.indices).expect("writes sphere_high.ply");
+    println!("wrote examples/sphere.obj, examples/cube.obj and examples/sphere_high.ply ({} triangles)", high.triangles());
 }

@@ -73,6 +73,16 @@ pub struct BenchArgs {
     #[arg(long, conflicts_with_all = ["mesh", "layers", "decode", "height", "ao"])]
     codecs: bool,
 
+    /// Measure high poly to low poly instead: `bumpbake transfer` of examples/sphere.obj and a
+    /// displaced 0.5 M-triangle sphere against Blender's Cycles bake of the same pair, at the
+    /// first --sizes entry with --samples: writes DIR/transfer.json and transfer.md.
+    #[arg(long, conflicts_with_all = ["mesh", "layers", "decode", "height", "ao", "codecs"])]
+    transfer: bool,
+
+    /// Samples a texel for --transfer (1, 4, 9, 16 or 64).
+    #[arg(long, default_value = "4", value_name = "N")]
+    samples: u32,
+
     #[command(flatten)]
     device: DeviceArgs,
 }
@@ -97,6 +107,11 @@ pub fn run(args: BenchArgs) -> Result<(), Error> {
     let mut say = |stage: &str| eprintln!("bench: {stage}");
     if args.repeats == 0 || args.sizes.iter().any(|&n| n < 16) {
         return Err(Error::Usage("--repeats must be at least 1 and every size at least 16".into()));
+    }
+    if args.transfer {
+        let results =
+            crate::report::bench_transfer::run(&args.out, args.device.device, args.sizes[0], args.samples, args.repeats, &mut say)?;
+        return write_table(&args.out, "transfer", &results, &crate::report::bench_transfer::table(&results));
     }
     if args.layers {
         let results = crate::report::bench_layers::run(args.device.device, args.sizes[0], args.repeats)?;

@@ -54,7 +54,9 @@ pub fn run(args: TransferArgs) -> Result<(), Error> {
     // f32's own shortest form: 0.05, not 0.05000000074505806.
     let short = |v: f32| format!("{v}");
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&run.json(&plan)).unwrap_or_default());
+        let mut json = run.json(&plan);
+        json["device"] = baker.device().label().into();
+        println!("{}", serde_json::to_string_pretty(&json).unwrap_or_default());
     } else {
         let distances = match &plan.cage {
             Some(c) => format!("rays from the cage {} and --ray-back {}", c.display(), short(run.job.back)),

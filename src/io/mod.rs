@@ -41,6 +41,7 @@ pub(crate) use heights::{write_gray, write_positions_exr};
 pub(crate) use mesh::load_high_mesh;
 pub(crate) use normals::NormalImage;
 pub(crate) use output::{same_file, Content, Output};
+pub(crate) use ply::{read as ply_read, write as ply_write};
 pub(crate) use rows::{read_all, FieldRows};
 pub(crate) use source::open_rows;
 pub(crate) use texture::writer::{TextureLayout, TextureWriter};

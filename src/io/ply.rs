@@ -431,3 +431,32 @@ fn skip(r: &mut dyn Values, p: &Property, element: &str) -> std::result::Result<
     }
     Ok(())
 }
+
+/// Writes `positions`, `normals` (where given, one per position) and the triangles `indices`
+/// as binary little-endian PLY (float vertices, uchar/int faces), atomically: the high meshes
+/// `make example` and `bench --transfer` make.
+pub fn write(path: &Path, positions: &[[f32; 3]], normals: Option<&[[f32; 3]]>, indices: &[u32]) -> Result<()> {
+    use std::io::Write as _;
+    let mut head = format!("ply\nformat binary_little_endian 1.0\nelement vertex {}\nproperty float x\nproperty float y\nproperty float z\n", positions.len());
+    if normals.is_some() {
+        head.push_str("property float nx\nproperty float ny\nproperty float nz\n");
+    }
+    head.push_str(&format!("element face {}\nproperty list uchar int vertex_indices\nend_header\n", indices.len() / 3));
+    let mut out = Vec::with_capacity(head.len() + positions.len() * 24 + indices.len() / 3 * 13);
+    out.extend_from_slice(head.as_bytes());
+    for (i, p) in positions.iter().enumerate() {
+        let n = normals.map(|n| n[i]);
+        for v in p.iter().chain(n.iter().flatten()) {
+            out.extend_from_slice(&v.to_le_bytes());
+        }
+    }
+    for t in indices.chunks_exact(3) {
+        out.push(3);
+        for &i in t {
+            out.extend_from_slice(&(i as i32).to_le_bytes());
+        }
+    }
+    let mut file = crate::io::AtomicFile::create(path)?;
+    file.writer().write_all(&out).map_err(|e| Error::io(path, e))?;
+    file.commit()
+}

@@ -9,7 +9,9 @@ use crate::error::{Error, Result};
 use crate::io::{self, AtomicFile, Compression, EncodeOptions, ExrDepth, OutputFormat, PngBits};
 use crate::math::mesh::Mesh;
 use crate::math::transfer::{bounds, boxes_overlap, samples_side, HighMesh, RELATIVE_DISTANCE};
-use crate::vocab::Green;
+use crate::math::mesh_view::MeshView;
+use crate::math::shading::{PreviewSettings, Space};
+use crate::vocab::{BakeSettings, Green};
 use crate::Baker;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -70,6 +72,16 @@ pub struct TransferSpec {
     #[cfg_attr(feature = "cli", arg(long, value_name = "P.exr"))]
     pub position: Option<PathBuf>,
 
+    /// Write a lit preview of the low mesh shaded by the transferred map (PNG), as `bake --mesh
+    /// --preview` draws it.
+    #[cfg_attr(feature = "cli", arg(long, value_name = "PREVIEW.png"))]
+    pub preview: Option<PathBuf>,
+
+    /// With --preview: direction from the mesh toward the camera, X,Y,Z (object space)
+    /// [default: 0.6,0.5,1].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "X,Y,Z", value_parser = super::numbers::parse_vec3, allow_negative_numbers = true))]
+    pub view_from: Option<[f64; 3]>,
+
     /// PNG bits per sample: 8 or 16 [default: 16].
     #[cfg_attr(feature = "cli", arg(long, value_name = "N", value_parser = super::spec::parse_bits))]
     pub bits: Option<PngBits>,
@@ -121,6 +133,10 @@ pub struct TransferPlan {
     pub height: Option<PathBuf>,
     /// The positions.
     pub position: Option<PathBuf>,
+    /// The lit preview.
+    pub preview: Option<PathBuf>,
+    /// Its camera.
+    pub view: MeshView,
     /// How outputs are encoded.
     pub encode: EncodeOptions,
 }
@@ -159,6 +175,15 @@ pub fn resolve_transfer(spec: &TransferSpec, low: PathBuf, high: PathBuf, origin
             return Err(origin.err("height", format!("{}: write .png or .exr", h.display())));
         }
     }
+    if let Some(p) = &spec.preview {
+        if OutputFormat::from_path(p) != Some(OutputFormat::Png) {
+            return Err(origin.err("preview", format!("{}: the preview is a .png", p.display())));
+        }
+    }
+    let from = spec.view_from.unwrap_or(MeshView::default().from);
+    if from == [0.0; 3] {
+        return Err(origin.err("view_from", "must be a non-zero direction"));
+    }
     if let Some(p) = &spec.position {
         if OutputFormat::from_path(p) != Some(OutputFormat::Exr) {
             return Err(origin.err("position", format!("{}: positions are a .exr", p.display())));
@@ -187,6 +212,8 @@ pub fn resolve_transfer(spec: &TransferSpec, low: PathBuf, high: PathBuf, origin
         misses: spec.misses.clone(),
         height: spec.height.clone(),
         position: spec.position.clone(),
+        preview: spec.preview.clone(),
+        view: MeshView { from, ..MeshView::default() },
         encode,
     })
 }
@@ -271,14 +298,23 @@ pub fn run_transfer(baker: &mut Baker, plan: &TransferPlan) -> Result<TransferRu
     let job = TransferJob { front, back, ..plan.job };
     let [w, h] = plan.size;
     let baked = baker.transfer(w, h, &low, cage.as_ref(), &high, &job)?;
+    let preview = match &plan.preview {
+        Some(_) => {
+            let space = if job.object_space { Space::Object } else { Space::Tangent };
+            let settings = PreviewSettings { space, ..PreviewSettings::default() };
+            let edges = BakeSettings { green: job.green, ..BakeSettings::default() };
+            Some(baker.preview_mesh(&low, &baked.normals, job.object_space, &edges, &settings, &plan.view)?)
+        }
+        None => None,
+    };
     let t = Instant::now();
-    write_outputs(plan, &job, &baked)?;
+    write_outputs(plan, &job, &baked, preview.as_ref())?;
     Ok(TransferRun { baked, job, triangles: [low.triangles(), high.triangles()], generated_normals: high.generated_normals, read, write: t.elapsed() })
 }
 
 /// Every output, each to a temporary file first; the renames come after every encode, so a
 /// failed encode leaves no file of this transfer behind.
-fn write_outputs(plan: &TransferPlan, job: &TransferJob, b: &Transferred) -> Result<()> {
+fn write_outputs(plan: &TransferPlan, job: &TransferJob, b: &Transferred, preview: Option<&crate::bake::Preview>) -> Result<()> {
     let [w, h] = plan.size;
     let mut files = Vec::new();
     let mut normals = AtomicFile::create(&plan.output)?;
@@ -306,6 +342,11 @@ fn write_outputs(plan: &TransferPlan, job: &TransferJob, b: &Transferred) -> Res
     if let Some(path) = &plan.position {
         let mut f = AtomicFile::create(path)?;
         io::write_positions_exr(&mut f, w, h, &b.positions, plan.encode.compression)?;
+        files.push(f);
+    }
+    if let (Some(path), Some(image)) = (&plan.preview, preview) {
+        let mut f = AtomicFile::create(path)?;
+        io::write_rgba_png(&mut f, image.width, image.height, &image.pixels)?;
         files.push(f);
     }
     for f in files {

@@ -26,6 +26,8 @@ pub mod bench_layers;
 pub mod bench_mesh;
 #[cfg(feature = "bench")]
 pub mod bench_startup;
+#[cfg(feature = "bench")]
+pub mod bench_transfer;
 pub mod fields;
 pub mod integration;
 pub mod markdown;
@@ -37,6 +39,7 @@ pub mod surface_maps;
 #[cfg(feature = "bench")]
 pub mod terrain;
 pub mod textures;
+pub mod transfer_pair;
 
 pub use accuracy::{AccuracyReport, Precision, ReportOptions, SummaryRow};
 
