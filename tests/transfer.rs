@@ -55,7 +55,7 @@ fn bumps(x: f64, y: f64) -> (f64, [f64; 3]) {
 }
 
 fn job(object_space: bool, samples: u32) -> TransferJob {
-    TransferJob { front: 0.1, back: 0.1, object_space, green: Green::Up, samples, padding: 4 }
+    TransferJob { front: 0.1, back: 0.1, object_space, green: Green::Up, samples, padding: 4, hits: true }
 }
 
 /// Mean and 99th percentile of `angles`.

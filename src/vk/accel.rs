@@ -241,7 +241,7 @@ fn bytes_of<T: Copy>(v: &[T]) -> &[u8] {
 }
 
 /// Builds the bottom level of the triangles `indices` (three per triangle) over `positions`,
-/// opaque, preferring fast traces, then compacts it.
+/// opaque, preferring fast traces, then compacts it where the driver can make it smaller.
 pub fn build_triangles(ctx: &Context, positions: &[[f32; 3]], indices: &[u32], name: &str) -> Result<(AccelerationStructure, BuildStats)> {
     let (loader, scratch_alignment) = loader(ctx)?;
     let triangles = (indices.len() / 3) as u32;
@@ -264,6 +264,11 @@ pub fn build_triangles(ctx: &Context, positions: &[[f32; 3]], indices: &[u32], n
         build(ctx, loader, scratch_alignment, vk::AccelerationStructureTypeKHR::BOTTOM_LEVEL, geometry, triangles, flags, name, true)?;
     let (full, stats, compacted) = built;
     let compacted = compacted.unwrap_or(stats.built_bytes);
+    // A driver that cannot shrink it (lavapipe reports the built size) keeps the structure as
+    // built: a copy would hold both at once, twice the memory, for nothing.
+    if compacted >= stats.built_bytes {
+        return Ok((full, BuildStats { compacted_bytes: stats.built_bytes, ..stats }));
+    }
     let small = AccelerationStructure::create(ctx, loader, vk::AccelerationStructureTypeKHR::BOTTOM_LEVEL, compacted, name)?;
     one_time(ctx, |cmd| {
         let copy = vk::CopyAccelerationStructureInfoKHR::default()

@@ -38,6 +38,9 @@ pub struct TransferJob {
     pub samples: u32,
     /// Rounds of edge padding.
     pub padding: u32,
+    /// Keep each texel's hit distance and position ([`Transferred::heights`] and
+    /// [`Transferred::positions`]; empty otherwise, which saves 32 bytes a texel).
+    pub hits: bool,
 }
 
 /// A transfer's maps and counts.
@@ -48,9 +51,10 @@ pub struct Transferred {
     /// Per texel, the fraction of its covered samples whose ray missed (0 where uncovered).
     pub misses: Vec<f32>,
     /// Per texel, the mean signed distance from the low surface to the hit, positive towards
-    /// the cage (0 where nothing was hit).
+    /// the cage (0 where nothing was hit); empty unless the job keeps hits.
     pub heights: Vec<f32>,
-    /// Per texel, the mean hit position (0 where nothing was hit).
+    /// Per texel, the mean hit position (0 where nothing was hit); empty unless the job keeps
+    /// hits.
     pub positions: Vec<[f32; 3]>,
     /// Per texel, whether some sample hit the high mesh.
     pub hit: Vec<bool>,
@@ -167,7 +171,7 @@ impl TransferPass<'_> {
         let ([low_lo, low_hi], [high_lo, high_hi]) = (low_tlas.address_words(), high_tlas.address_words());
 
         let mut normals4 = vec![[0f32; 4]; n as usize];
-        let mut hits4 = vec![[0f32; 4]; n as usize];
+        let mut hits4 = if job.hits { vec![[0f32; 4]; n as usize] } else { Vec::new() };
         let mut packed = vec![0u32; n as usize];
         let mut ids = vec![0u32; n as usize];
         let mut counts = vec![0u32; n as usize];
@@ -196,8 +200,10 @@ impl TransferPass<'_> {
             for (dst, src) in normals4[a..b].iter_mut().zip(out_n.read_f32()?[..4 * k].chunks_exact(4)) {
                 dst.copy_from_slice(src);
             }
-            for (dst, src) in hits4[a..b].iter_mut().zip(out_hits.read_f32()?[..4 * k].chunks_exact(4)) {
-                dst.copy_from_slice(src);
+            if job.hits {
+                for (dst, src) in hits4[a..b].iter_mut().zip(out_hits.read_f32()?[..4 * k].chunks_exact(4)) {
+                    dst.copy_from_slice(src);
+                }
             }
             packed[a..b].copy_from_slice(&out_packed.read_words()?[..k]);
             for ((id, count), src) in ids[a..b].iter_mut().zip(&mut counts[a..b]).zip(out_ids.read_words()?[..2 * k].chunks_exact(2)) {
@@ -247,8 +253,9 @@ impl TransferPass<'_> {
         let (mut covered, mut missed, mut partly_missed, mut padded, mut rays) = (0, 0, 0, 0, 0u64);
         let mut texels = Vec::with_capacity(n as usize);
         let mut misses = vec![0f32; n as usize];
-        let mut heights = vec![0f32; n as usize];
-        let mut positions = vec![[0f32; 3]; n as usize];
+        let kept = if job.hits { n as usize } else { 0 };
+        let mut heights = vec![0f32; kept];
+        let mut positions = vec![[0f32; 3]; kept];
         let mut hit = vec![false; n as usize];
         for i in 0..n as usize {
             if ids[i] != u32::MAX {
@@ -264,9 +271,11 @@ impl TransferPass<'_> {
                     if fraction < 1.0 {
                         partly_missed += 1;
                     }
-                    let [d, px, py, pz] = hits4[i];
-                    heights[i] = d;
-                    positions[i] = [px, py, pz];
+                    if job.hits {
+                        let [d, px, py, pz] = hits4[i];
+                        heights[i] = d;
+                        positions[i] = [px, py, pz];
+                    }
                 }
                 texels.push([x, y, z]);
             } else if packed[i] != crate::bake::mesh::EMPTY {
