@@ -31,8 +31,6 @@ layout(push_constant, std430) uniform Push {
     float back;      // B: how far past p they reach
     uint low_lo;     // the low mesh's UV-space top level, device address
     uint low_hi;
-    uint high_lo;    // the high mesh's top level
-    uint high_hi;
     uint triangles;  // low triangles (the UV rays' length)
 } pc;
 
@@ -51,6 +49,9 @@ layout(set = 0, binding = 5, std430) writeonly buffer OutHits { vec4 v[]; } out_
 // (the first covering low triangle, NO_TRIANGLE for none; covered samples | hits << 16).
 layout(set = 0, binding = 6, std430) writeonly buffer OutPacked { uint v[]; } out_packed;
 layout(set = 0, binding = 7, std430) writeonly buffer OutIds { uvec2 v[]; } out_ids;
+// Per low triangle, the device address of the top level its rays see: the whole high mesh, or
+// under name matching its part's (whose instance's custom index is the part's first triangle).
+layout(set = 0, binding = 8, std430) readonly buffer Sees { uvec2 v[]; } sees;
 
 vec3 high_normal(uint t, vec2 b) {
     vec3 l = vec3(1.0 - b.x - b.y, b.x, b.y);
@@ -116,13 +117,14 @@ void main() {
             }
         }
         rayQueryEXT h;
-        rayQueryInitializeEXT(h, accelerationStructureEXT(uvec2(pc.high_lo, pc.high_hi)), gl_RayFlagsOpaqueEXT, 0xFF, origin, 0.0, dir, start + pc.back);
+        rayQueryInitializeEXT(h, accelerationStructureEXT(sees.v[t]), gl_RayFlagsOpaqueEXT, 0xFF, origin, 0.0, dir, start + pc.back);
         while (rayQueryProceedEXT(h)) {
         }
         vec3 n;  // this sample's normal in the output's space
         if (rayQueryGetIntersectionTypeEXT(h, true) == gl_RayQueryCommittedIntersectionTriangleEXT) {
             float d = rayQueryGetIntersectionTEXT(h, true);
-            vec3 nh = unit(high_normal(uint(rayQueryGetIntersectionPrimitiveIndexEXT(h, true)), rayQueryGetIntersectionBarycentricsEXT(h, true)), n_hat);
+            uint ht = uint(rayQueryGetIntersectionInstanceCustomIndexEXT(h, true) + rayQueryGetIntersectionPrimitiveIndexEXT(h, true));
+            vec3 nh = unit(high_normal(ht, rayQueryGetIntersectionBarycentricsEXT(h, true)), n_hat);
             n = SPACE == 0u ? vec3(dot(nh, t_hat), dot(nh, b_hat), dot(nh, n_hat)) : nh;
             hits += vec4(start - d, origin + d * dir);
             hit++;

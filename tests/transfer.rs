@@ -40,7 +40,8 @@ fn low_mesh(m: &TestMesh, dir: &Path) -> Mesh {
 }
 
 fn high_mesh(m: &TestMesh) -> HighMesh {
-    HighMesh { positions: m.positions.clone(), normals: m.normals.clone(), indices: m.indices.clone(), generated_normals: false }
+    let parts = vec![("high".to_string(), 0..(m.indices.len() / 3) as u32)];
+    HighMesh { positions: m.positions.clone(), normals: m.normals.clone(), indices: m.indices.clone(), generated_normals: false, parts }
 }
 
 const A: f64 = 0.04;
@@ -95,7 +96,7 @@ fn a_displaced_plane_transfers_its_exact_normals_and_heights_in_both_spaces() {
     // MikkTSpace on this plane: t = +X, w = +1, so the tangent frame is the object frame.
     assert!((low.tangents[0][0] - 1.0).abs() < 1e-6 && low.tangents[0][3] == 1.0);
     for object_space in [false, true] {
-        let t = baker.transfer(128, 128, &low, None, &high, &job(object_space, 1)).unwrap();
+        let t = baker.transfer(128, 128, &low, None, &high, None, &job(object_space, 1)).unwrap();
         common::assert_no_validation_messages(&baker);
         assert_eq!(t.covered, 128 * 128);
         assert_eq!(t.missed, 0);
@@ -118,7 +119,7 @@ fn mirrored_uvs_give_the_map_an_engine_shades_as_the_high_mesh() {
     let [tx, ty, tz, w] = low.tangents[0];
     assert!((tx + 1.0).abs() < 1e-6 && ty.abs() < 1e-6 && tz.abs() < 1e-6 && w == -1.0, "tangent {:?}", low.tangents[0]);
     let high = high_mesh(&displaced_grid(512, -1.1, 1.1, bumps));
-    let t = baker.transfer(128, 128, &low, None, &high, &job(false, 1)).unwrap();
+    let t = baker.transfer(128, 128, &low, None, &high, None, &job(false, 1)).unwrap();
     common::assert_no_validation_messages(&baker);
     // An engine's MikkTSpace shading: n = x t̂ + y (w n̂ × t̂) + z n̂ with the mesh's own frame.
     let (t_hat, n_hat) = ([tx as f64, ty as f64, tz as f64], [0.0, 0.0, 1.0]);
@@ -140,7 +141,7 @@ fn a_sphere_transfers_radial_normals_in_object_space() {
         *p = p.map(|v| v * 1.02);
     }
     let high = high_mesh(&sphere);
-    let t = baker.transfer(256, 128, &low, None, &high, &job(true, 1)).unwrap();
+    let t = baker.transfer(256, 128, &low, None, &high, None, &job(true, 1)).unwrap();
     common::assert_no_validation_messages(&baker);
     assert_eq!(t.missed, 0);
     let mut angles = Vec::new();
@@ -167,7 +168,7 @@ fn samples_average_the_exact_normals_of_their_positions() {
     let size = 64u32;
     for samples in [4u32, 9] {
         let side = (samples as f64).sqrt() as u32;
-        let t = baker.transfer(size, size, &low, None, &high, &job(false, samples)).unwrap();
+        let t = baker.transfer(size, size, &low, None, &high, None, &job(false, samples)).unwrap();
         common::assert_no_validation_messages(&baker);
         assert_eq!(t.rays, (size * size * samples) as u64);
         let mut angles = Vec::new();
@@ -199,8 +200,8 @@ fn a_cage_aims_its_rays_as_the_front_distance_does_and_misses_are_counted() {
     }
     let cage = low_mesh(&lifted, dir.path());
     let high = high_mesh(&displaced_grid(256, -1.1, 1.1, bumps));
-    let plain = baker.transfer(64, 64, &low, None, &high, &job(false, 1)).unwrap();
-    let caged = baker.transfer(64, 64, &low, Some(&cage), &high, &TransferJob { front: 0.0, ..job(false, 1) }).unwrap();
+    let plain = baker.transfer(64, 64, &low, None, &high, None, &job(false, 1)).unwrap();
+    let caged = baker.transfer(64, 64, &low, Some(&cage), &high, None, &TransferJob { front: 0.0, ..job(false, 1) }).unwrap();
     common::assert_no_validation_messages(&baker);
     for i in 0..plain.normals.texels.len() {
         let a = angle_deg(widen(plain.normals.texels[i]), widen(caged.normals.texels[i]));
@@ -213,7 +214,7 @@ fn a_cage_aims_its_rays_as_the_front_distance_does_and_misses_are_counted() {
         half.indices.chunks_exact(3).filter(|t| t.iter().all(|&i| half.positions[i as usize][0] <= 0.0)).flatten().copied().collect();
     half.indices = left;
     let half = high_mesh(&half);
-    let t = baker.transfer(64, 64, &low, None, &half, &job(false, 1)).unwrap();
+    let t = baker.transfer(64, 64, &low, None, &half, None, &job(false, 1)).unwrap();
     common::assert_no_validation_messages(&baker);
     assert_eq!(t.covered, 64 * 64);
     assert!((t.missed as i64 - 64 * 32).abs() <= 64, "{} missed", t.missed);
@@ -228,7 +229,7 @@ fn a_cage_aims_its_rays_as_the_front_distance_does_and_misses_are_counted() {
     }
     // Rays that reach nothing at all are an error naming the distances.
     let far = high_mesh(&displaced_grid(8, -1.1, 1.1, |_, _| (5.0, [0.0, 0.0, 1.0])));
-    let e = baker.transfer(16, 16, &low, None, &far, &job(false, 1)).unwrap_err();
+    let e = baker.transfer(16, 16, &low, None, &far, None, &job(false, 1)).unwrap_err();
     assert!(e.to_string().contains("every ray missed") && e.to_string().contains("0.1"), "{e}");
 }
 
@@ -336,4 +337,60 @@ fn the_command_writes_its_maps_and_refuses_bad_inputs_with_one_line() {
     let (code, _, stderr) = run(&["low.obj", "high.ply", "-o", "out.png", "--size", "0"]);
     assert_eq!(code, Some(2), "{stderr}");
     assert!(!d.join("out.png").exists());
+}
+
+/// `--match name`: each low part sees only its own high part. Here a flat high part b_high lies
+/// in front of the whole low mesh, so without matching every ray stops on it; with matching,
+/// part a_low's rays pass through it to a_high's bumps.
+#[test]
+fn name_matching_gives_each_low_part_its_own_high_part() {
+    let Some(_) = ray_baker() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    // Two quads: a_low over x in [-1, 0] (u in [0, 1/2]), b_low over x in [0, 1].
+    let mut obj = String::new();
+    for (k, (x0, x1)) in [(-1.0f32, 0.0f32), (0.0, 1.0)].into_iter().enumerate() {
+        obj += &format!("o {}_low\n", ["a", "b"][k]);
+        for (x, y) in [(x0, -1.0f32), (x1, -1.0), (x1, 1.0), (x0, 1.0)] {
+            obj += &format!("v {x} {y} 0\nvt {} {}\nvn 0 0 1\n", (x + 1.0) / 2.0, (y + 1.0) / 2.0);
+        }
+        let b = 4 * k + 1;
+        obj += &format!("f {0}/{0}/{0} {1}/{1}/{1} {2}/{2}/{2}\nf {0}/{0}/{0} {2}/{2}/{2} {3}/{3}/{3}\n", b, b + 1, b + 2, b + 3);
+    }
+    std::fs::write(d.join("low.obj"), obj).unwrap();
+    write_ply(&displaced_grid(256, -1.1, 1.1, bumps), &d.join("a_high.ply"), true);
+    write_ply(&displaced_grid(8, -1.1, 1.1, |_, _| (0.06, [0.0, 0.0, 1.0])), &d.join("b_high.ply"), true);
+    let run = |extra: &[&str], out: &str| {
+        let mut cmd = common::cli().unwrap();
+        cmd.current_dir(d).args(["transfer", "low.obj", "--high", "a_high.ply", "--high", "b_high.ply", "-o", out, "--size", "64"]);
+        cmd.args(["--ray-front", "0.1", "--ray-back", "0.1", "--space", "object", "--depth", "f32", "--position", "p.exr"]).args(extra);
+        let o = cmd.output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        bumpbake::io::load_normal_map(&d.join(out)).unwrap().0
+    };
+    let (plain, matched) = (run(&[], "plain.exr"), run(&["--match", "name"], "matched.exr"));
+    let mut bumped = 0;
+    for r in 0..64 {
+        for c in 0..64 {
+            let i = r * 64 + c;
+            // Without matching every texel sees the flat part first.
+            assert!(angle_deg(widen(plain.texels[i]), [0.0, 0.0, 1.0]) < 0.01, "texel {c},{r} of the unmatched bake");
+            let (x, y) = ((c as f64 + 0.5) / 32.0 - 1.0, 1.0 - (r as f64 + 0.5) / 32.0);
+            let want = if c < 32 { bumps(x, y).1 } else { [0.0, 0.0, 1.0] };
+            let a = angle_deg(widen(matched.texels[i]), want);
+            assert!(a < 0.05, "texel {c},{r}: {a}° from its own part's normal");
+            bumped += (c < 32 && angle_deg(want, [0.0, 0.0, 1.0]) > 1.0) as usize;
+        }
+    }
+    assert!(bumped > 500, "only {bumped} texels tell the parts apart");
+    // A low part without a high one is the error, naming it and what there is.
+    let o = common::cli()
+        .unwrap()
+        .current_dir(d)
+        .args(["transfer", "low.obj", "--high", "a_high.ply", "--match", "name", "-o", "x.png"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("'b_low'") && stderr.contains("'a_high'") && !d.join("x.png").exists(), "{stderr}");
 }

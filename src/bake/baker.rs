@@ -277,8 +277,10 @@ impl Baker {
     }
 
     /// Bakes the normals of `high` into `low`'s UV layout at `width`×`height` by ray queries
-    /// (`bake/transfer/`; `math::transfer` has the definitions), rays from `cage` where given.
+    /// (`bake/transfer/`; `math::transfer` has the definitions), rays from `cage` where given;
+    /// with `sees`, low triangle t sees only high part `sees[t]` (name matching).
     /// A device without ray queries is an [`crate::Error::NoDevice`] naming the ones with them.
+    #[allow(clippy::too_many_arguments)]
     pub fn transfer(
         &mut self,
         width: u32,
@@ -286,9 +288,10 @@ impl Baker {
         low: &Mesh,
         cage: Option<&Mesh>,
         high: &crate::math::transfer::HighMesh,
+        sees: Option<&[u32]>,
         job: &crate::bake::TransferJob,
     ) -> Result<crate::bake::Transferred> {
-        crate::bake::transfer::TransferPass { gpu: &mut self.gpu }.run(width, height, low, cage, high, job)
+        crate::bake::transfer::TransferPass { gpu: &mut self.gpu }.run(width, height, low, cage, high, sees, job)
     }
 
     /// The ambient occlusion of `field` baked with `settings` (`bake/surface/`;

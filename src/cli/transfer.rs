@@ -20,8 +20,9 @@ pub struct TransferArgs {
     /// The low mesh, with UVs (.obj, .gltf, .glb or .ply): its layout is the map's.
     low: PathBuf,
 
-    /// The high mesh (.ply, .obj, .gltf or .glb; no UVs needed).
-    high: PathBuf,
+    /// The high mesh (.ply, .obj, .gltf or .glb; no UVs needed); or give its parts with --high.
+    #[arg(id = "high_mesh", value_name = "HIGH")]
+    high: Option<PathBuf>,
 
     #[command(flatten)]
     spec: TransferSpec,

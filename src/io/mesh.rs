@@ -20,6 +20,11 @@ pub struct LoadedMesh {
     pub generated_tangents: bool,
     /// Primitives that are not triangles (points, lines), skipped.
     pub skipped_primitives: usize,
+    /// The file's parts, by name: OBJ objects and groups (`o`, `g`), glTF nodes (or their
+    /// meshes), the file's stem for PLY. What `transfer --match name` pairs.
+    pub parts: Vec<String>,
+    /// Per triangle kept, its part (an index into `parts`).
+    pub triangle_parts: Vec<u32>,
 }
 
 fn bad(path: &Path, message: impl Into<String>) -> Error {
@@ -44,6 +49,22 @@ struct Soup {
     lenient: bool,
     /// Whether some corner had no normal in the file (lenient reads only).
     missing_normals: bool,
+    /// The parts' names, and each triangle's part.
+    parts: Vec<String>,
+    triangle_parts: Vec<u32>,
+}
+
+impl Soup {
+    /// Starts a part named `name` (or continues the last one of that name).
+    fn part(&mut self, name: String) -> u32 {
+        match self.parts.iter().position(|p| *p == name) {
+            Some(i) => i as u32,
+            None => {
+                self.parts.push(name);
+                self.parts.len() as u32 - 1
+            }
+        }
+    }
 }
 
 /// The files a mesh reads: the file itself, and for `.gltf` the buffer files it names (what an
@@ -90,9 +111,11 @@ fn read_soup(path: &Path, lenient: bool) -> Result<Soup> {
 /// area-weighted ones. Texture coordinates are not needed.
 pub fn load_high_mesh(path: &Path) -> Result<HighMesh> {
     let is_ply = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("ply"));
+    let stem = || path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
     let mut high = if is_ply {
         let p = super::ply::read(path)?;
-        HighMesh { positions: p.positions, normals: p.normals, indices: p.indices, generated_normals: false }
+        let parts = vec![(stem(), 0..(p.indices.len() / 3) as u32)];
+        HighMesh { positions: p.positions, normals: p.normals, indices: p.indices, generated_normals: false, parts }
     } else {
         let soup = read_soup(path, true)?;
         // Corners sharing a file vertex are one vertex.
@@ -109,6 +132,14 @@ pub fn load_high_mesh(path: &Path) -> Result<HighMesh> {
         }
         if soup.missing_normals {
             high.normals.clear();
+        }
+        // Each part's triangles, in the file's order; a part met again later is one more range.
+        for (t, &part) in soup.triangle_parts.iter().enumerate() {
+            let name = &soup.parts[part as usize];
+            match high.parts.last_mut() {
+                Some((n, range)) if n == name && range.end == t as u32 => range.end += 1,
+                _ => high.parts.push((name.clone(), t as u32..t as u32 + 1)),
+            }
         }
         high
     };
@@ -134,6 +165,8 @@ fn read_ply_corners(path: &Path) -> Result<Soup> {
         return Err(bad(path, "the mesh has no texture coordinates (s, t)"));
     }
     let mut soup = Soup { next_vertex: p.positions.len() as u32, ..Soup::default() };
+    let part = soup.part(path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default());
+    soup.triangle_parts = vec![part; p.indices.len() / 3];
     for &i in &p.indices {
         let i = i as usize;
         soup.vertices.push(i as u32);
@@ -180,7 +213,8 @@ fn read_gltf(path: &Path, lenient: bool) -> Result<Soup> {
         }
         None => {
             for mesh in doc.meshes() {
-                add_gltf_mesh(path, &mesh, Mat4::IDENTITY, &buffers, &mut soup)?;
+                let part = mesh.name().map_or_else(|| format!("mesh {}", mesh.index()), str::to_string);
+                add_gltf_mesh(path, &mesh, &part, Mat4::IDENTITY, &buffers, &mut soup)?;
             }
         }
     }
@@ -219,7 +253,8 @@ fn percent_decode(s: &str) -> String {
 fn walk(path: &Path, node: &gltf::Node, parent: Mat4, buffers: &[Vec<u8>], soup: &mut Soup) -> Result<()> {
     let m = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
     if let Some(mesh) = node.mesh() {
-        add_gltf_mesh(path, &mesh, m, buffers, soup)?;
+        let part = node.name().or(mesh.name()).map_or_else(|| format!("node {}", node.index()), str::to_string);
+        add_gltf_mesh(path, &mesh, &part, m, buffers, soup)?;
     }
     for child in node.children() {
         walk(path, &child, m, buffers, soup)?;
@@ -227,7 +262,7 @@ fn walk(path: &Path, node: &gltf::Node, parent: Mat4, buffers: &[Vec<u8>], soup:
     Ok(())
 }
 
-fn add_gltf_mesh(path: &Path, mesh: &gltf::Mesh, m: Mat4, buffers: &[Vec<u8>], soup: &mut Soup) -> Result<()> {
+fn add_gltf_mesh(path: &Path, mesh: &gltf::Mesh, part: &str, m: Mat4, buffers: &[Vec<u8>], soup: &mut Soup) -> Result<()> {
     let name = mesh.name().map_or_else(|| format!("mesh {}", mesh.index()), |n| format!("mesh '{n}'"));
     for prim in mesh.primitives() {
         let mode = prim.mode();
@@ -269,6 +304,8 @@ fn add_gltf_mesh(path: &Path, mesh: &gltf::Mesh, m: Mat4, buffers: &[Vec<u8>], s
         let linear = Mat3::from_mat4(m);
         let mirror = if linear.determinant() < 0.0 { -1.0 } else { 1.0 };
         soup.all_tangents &= tangents.is_some();
+        let part = soup.part(part.to_string());
+        soup.triangle_parts.extend(std::iter::repeat_n(part, indices.len() / 3));
         for tri in indices.chunks_exact(3) {
             // A mirroring transform reverses the winding; keep the normals outward as given.
             for &i in tri {
@@ -323,6 +360,8 @@ fn read_obj(path: &Path, lenient: bool) -> Result<Soup> {
             return Err(bad(path, format!("object '{}' has no texture coordinates (vt)", model.name)));
         }
         soup.missing_normals |= !has_normals;
+        let part = soup.part(model.name.clone());
+        soup.triangle_parts.extend(std::iter::repeat_n(part, m.indices.len() / 3));
         if let Some(&i) = m.indices.iter().find(|&&i| i as usize >= n) {
             return Err(bad(path, format!("object '{}': index {i} is past its {n} vertices", model.name)));
         }
@@ -364,6 +403,7 @@ fn finish(path: &Path, soup: Soup) -> Result<LoadedMesh> {
     }
     let mut mesh = Mesh::default();
     let mut degenerate = 0;
+    let mut triangle_parts = Vec::new();
     for t in 0..soup.positions.len() / 3 {
         let c = 3 * t..3 * t + 3;
         let p: Vec<Vec3> = soup.positions[c.clone()].iter().map(|&p| Vec3::from(p)).collect();
@@ -374,6 +414,7 @@ fn finish(path: &Path, soup: Soup) -> Result<LoadedMesh> {
             degenerate += 1;
             continue;
         }
+        triangle_parts.push(soup.triangle_parts.get(t).copied().unwrap_or(0));
         for k in c.clone() {
             let n = Vec3::from(soup.normals[k]);
             if n.length_squared() == 0.0 {
@@ -396,7 +437,8 @@ fn finish(path: &Path, soup: Soup) -> Result<LoadedMesh> {
     if !with_tangents {
         generate_tangents(&mut mesh).map_err(|e| e.reading(path))?;
     }
-    Ok(LoadedMesh { mesh, degenerate, generated_tangents: !with_tangents, skipped_primitives: soup.skipped_primitives })
+    let parts = if soup.parts.is_empty() { vec![String::new()] } else { soup.parts };
+    Ok(LoadedMesh { mesh, degenerate, generated_tangents: !with_tangents, skipped_primitives: soup.skipped_primitives, parts, triangle_parts })
 }
 
 struct Mikk<'a>(&'a mut Mesh);

@@ -37,6 +37,17 @@ pub struct TransferSpec {
     #[cfg_attr(feature = "cli", arg(long, value_name = "B", allow_negative_numbers = true, value_parser = super::numbers::parse_f32_range))]
     pub ray_back: Option<f64>,
 
+    /// More high meshes (PLY files each one part, named by its file's stem, for --match name).
+    /// Repeat for several.
+    #[cfg_attr(feature = "cli", arg(long = "high", value_name = "HIGH"))]
+    pub high: Vec<PathBuf>,
+
+    /// Pair parts: `name` gives a low part X_low (or X) only the high part X_high (OBJ o/g
+    /// names, glTF node names, PLY file stems); `none` lets every ray see the whole high mesh
+    /// [default: none].
+    #[cfg_attr(feature = "cli", arg(long = "match", value_name = "HOW", value_parser = ["none", "name"]))]
+    pub match_parts: Option<String>,
+
     /// A cage: the low mesh's vertices and triangles in the same order, pushed outward; rays
     /// start at its matching point and aim at the low surface (--ray-front is not used).
     #[cfg_attr(feature = "cli", arg(long, value_name = "CAGE"))]
@@ -113,8 +124,10 @@ fn parse_size(s: &str) -> std::result::Result<[u32; 2], String> {
 pub struct TransferPlan {
     /// The low mesh.
     pub low: PathBuf,
-    /// The high mesh.
-    pub high: PathBuf,
+    /// The high meshes (parts of one high mesh).
+    pub high: Vec<PathBuf>,
+    /// Whether parts are paired by name.
+    pub match_names: bool,
     /// The cage, where given.
     pub cage: Option<PathBuf>,
     /// The map's size.
@@ -142,7 +155,16 @@ pub struct TransferPlan {
 }
 
 /// Applies the defaults and rules to `spec`.
-pub fn resolve_transfer(spec: &TransferSpec, low: PathBuf, high: PathBuf, origin: &Origin) -> Result<TransferPlan> {
+pub fn resolve_transfer(spec: &TransferSpec, low: PathBuf, high: Option<PathBuf>, origin: &Origin) -> Result<TransferPlan> {
+    let high: Vec<PathBuf> = high.into_iter().chain(spec.high.iter().cloned()).collect();
+    if high.is_empty() {
+        return Err(origin.err("high", "a transfer needs a high mesh (HIGH, or --high for each part)"));
+    }
+    let match_names = match spec.match_parts.as_deref() {
+        None | Some("none") => false,
+        Some("name") => true,
+        Some(other) => return Err(origin.err("match", format!("'{other}': use none or name"))),
+    };
     let output = spec.output.clone().ok_or_else(|| origin.err("output", "a transfer needs an output normal map (-o OUT.png or OUT.exr)"))?;
     if OutputFormat::from_path(&output).is_none() {
         return Err(origin.err("output", format!("{}: write .png or .exr", output.display())));
@@ -203,6 +225,7 @@ pub fn resolve_transfer(spec: &TransferSpec, low: PathBuf, high: PathBuf, origin
     Ok(TransferPlan {
         low,
         high,
+        match_names,
         cage: spec.cage.clone(),
         size: spec.size.unwrap_or([2048, 2048]),
         front: spec.ray_front,
@@ -248,7 +271,7 @@ impl TransferRun {
     pub fn json(&self, plan: &TransferPlan) -> serde_json::Value {
         let b = &self.baked;
         serde_json::json!({
-            "low": plan.low, "high": plan.high, "cage": plan.cage, "output": plan.output,
+            "low": plan.low, "high": plan.high, "match": if plan.match_names { "name" } else { "none" }, "cage": plan.cage, "output": plan.output,
             "width": plan.size[0], "height": plan.size[1],
             "settings": self.job,
             "triangles": { "low": self.triangles[0], "high": self.triangles[1] },
@@ -270,7 +293,8 @@ fn bad(path: &std::path::Path, message: impl Into<String>) -> Error {
 /// any step fails before the writes).
 pub fn run_transfer(baker: &mut Baker, plan: &TransferPlan) -> Result<TransferRun> {
     let t = Instant::now();
-    let low = io::load_mesh(&plan.low)?.mesh;
+    let loaded = io::load_mesh(&plan.low)?;
+    let low = loaded.mesh;
     let cage: Option<Mesh> = match &plan.cage {
         Some(p) => {
             let cage = io::load_mesh(p)?.mesh;
@@ -284,7 +308,11 @@ pub fn run_transfer(baker: &mut Baker, plan: &TransferPlan) -> Result<TransferRu
         }
         None => None,
     };
-    let high: HighMesh = io::load_high_mesh(&plan.high)?;
+    let mut high = HighMesh::default();
+    for path in &plan.high {
+        append(&mut high, io::load_high_mesh(path)?);
+    }
+    let sees = if plan.match_names { Some(pair_parts(plan, &loaded.parts, &loaded.triangle_parts, &mut high)?) } else { None };
     let read = t.elapsed();
     let (hb, lb) = (high.bounds(), bounds(&low.positions));
     let diagonal = (hb.1 - hb.0).length();
@@ -296,7 +324,7 @@ pub fn run_transfer(baker: &mut Baker, plan: &TransferPlan) -> Result<TransferRu
         return Err(Error::Usage(format!(
             "{} and {} do not overlap: the high mesh's box is {:?}…{:?}, the low mesh's {:?}…{:?}",
             plan.low.display(),
-            plan.high.display(),
+            plan.high[0].display(),
             hb.0.to_array().map(|v| v as f32),
             hb.1.to_array().map(|v| v as f32),
             lb.0.to_array().map(|v| v as f32),
@@ -305,7 +333,7 @@ pub fn run_transfer(baker: &mut Baker, plan: &TransferPlan) -> Result<TransferRu
     }
     let job = TransferJob { front, back, ..plan.job };
     let [w, h] = plan.size;
-    let baked = baker.transfer(w, h, &low, cage.as_ref(), &high, &job)?;
+    let baked = baker.transfer(w, h, &low, cage.as_ref(), &high, sees.as_deref(), &job)?;
     let preview = match &plan.preview {
         Some(_) => {
             let space = if job.object_space { Space::Object } else { Space::Tangent };
@@ -318,6 +346,51 @@ pub fn run_transfer(baker: &mut Baker, plan: &TransferPlan) -> Result<TransferRu
     let t = Instant::now();
     write_outputs(plan, &job, &baked, preview.as_ref())?;
     Ok(TransferRun { baked, job, triangles: [low.triangles(), high.triangles()], generated_normals: high.generated_normals, read, write: t.elapsed() })
+}
+
+/// Appends `part` (one file's high mesh, its normals made) to `high`.
+fn append(high: &mut HighMesh, part: HighMesh) {
+    let (v, t) = (high.positions.len() as u32, high.triangles() as u32);
+    high.positions.extend(part.positions);
+    high.normals.extend(part.normals);
+    high.indices.extend(part.indices.iter().map(|i| i + v));
+    high.parts.extend(part.parts.into_iter().map(|(n, r)| (n, r.start + t..r.end + t)));
+    high.generated_normals |= part.generated_normals;
+}
+
+/// Name matching: reorders `high`'s triangles so each named part is one range (its `parts`
+/// one entry a name), and returns for each low triangle the high part its rays see. A low part
+/// X_low or X sees X_high; low parts without one are the error, listing what there is.
+fn pair_parts(plan: &TransferPlan, low_parts: &[String], triangle_parts: &[u32], high: &mut HighMesh) -> Result<Vec<u32>> {
+    let mut names: Vec<String> = Vec::new();
+    for (n, _) in &high.parts {
+        if !names.contains(n) {
+            names.push(n.clone());
+        }
+    }
+    let mut indices = Vec::with_capacity(high.indices.len());
+    let mut parts = Vec::new();
+    for name in &names {
+        let start = (indices.len() / 3) as u32;
+        for (_, r) in high.parts.iter().filter(|(n, _)| n == name) {
+            indices.extend_from_slice(&high.indices[3 * r.start as usize..3 * r.end as usize]);
+        }
+        parts.push((name.clone(), start..(indices.len() / 3) as u32));
+    }
+    high.indices = indices;
+    high.parts = parts;
+    let wanted: Vec<Option<u32>> =
+        low_parts.iter().map(|l| names.iter().position(|n| *n == crate::math::transfer::high_name(l)).map(|i| i as u32)).collect();
+    let unmatched: Vec<&str> = low_parts.iter().zip(&wanted).filter(|(_, w)| w.is_none()).map(|(l, _)| l.as_str()).collect();
+    if !unmatched.is_empty() {
+        return Err(Error::Usage(format!(
+            "--match name: low part(s) {} of {} have no high part X_high (the high parts: {})",
+            unmatched.iter().map(|n| format!("'{n}'")).collect::<Vec<_>>().join(", "),
+            plan.low.display(),
+            names.iter().map(|n| format!("'{n}'")).collect::<Vec<_>>().join(", ")
+        )));
+    }
+    Ok(triangle_parts.iter().map(|&p| wanted[p as usize].expect("checked above")).collect())
 }
 
 /// Every output, each to a temporary file first; the renames come after every encode, so a

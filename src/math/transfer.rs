@@ -36,6 +36,9 @@ pub struct HighMesh {
     pub indices: Vec<u32>,
     /// Whether the normals were made from the triangles (the file had none).
     pub generated_normals: bool,
+    /// Its parts by name, each a range of triangles (a part may have several ranges): what
+    /// `--match name` pairs with the low mesh's parts.
+    pub parts: Vec<(String, std::ops::Range<u32>)>,
 }
 
 impl HighMesh {
@@ -82,6 +85,12 @@ impl HighMesh {
         self.normals = sum.into_iter().map(|n| n.try_normalize().unwrap_or(DVec3::Z).as_vec3().to_array()).collect();
         self.generated_normals = true;
     }
+}
+
+/// The high part a low part named `low` sees under `--match name`: `X_high` for a low part
+/// `X_low` or `X` (Substance's rule; case-sensitive).
+pub fn high_name(low: &str) -> String {
+    format!("{}_high", low.strip_suffix("_low").unwrap_or(low))
 }
 
 /// The bounding box (min, max) of `points`.

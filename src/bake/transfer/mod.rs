@@ -89,6 +89,22 @@ pub struct TransferTimes {
     pub padding: Duration,
 }
 
+/// The vertices `indices` use, and the indices renumbered into them.
+fn part_vertices(positions: &[[f32; 3]], indices: &[u32]) -> (Vec<[f32; 3]>, Vec<u32>) {
+    let mut map = std::collections::HashMap::new();
+    let mut out = Vec::new();
+    let local = indices
+        .iter()
+        .map(|&i| {
+            *map.entry(i).or_insert_with(|| {
+                out.push(positions[i as usize]);
+                out.len() as u32 - 1
+            })
+        })
+        .collect();
+    (out, local)
+}
+
 /// The transfer pass.
 pub(in crate::bake) struct TransferPass<'a> {
     /// The device and what it keeps.
@@ -96,7 +112,10 @@ pub(in crate::bake) struct TransferPass<'a> {
 }
 
 impl TransferPass<'_> {
-    /// Bakes `high` into `low`'s UV layout at `w`×`h`, rays from `cage` where given.
+    /// Bakes `high` into `low`'s UV layout at `w`×`h`, rays from `cage` where given. With
+    /// `sees`, low triangle t's rays see only the high part `sees[t]` (an index into
+    /// `high.parts`, each part one range of triangles); else the whole high mesh.
+    #[allow(clippy::too_many_arguments)]
     pub(in crate::bake) fn run(
         &mut self,
         w: u32,
@@ -104,6 +123,7 @@ impl TransferPass<'_> {
         low: &Mesh,
         cage: Option<&Mesh>,
         high: &HighMesh,
+        sees: Option<&[u32]>,
         job: &TransferJob,
     ) -> Result<Transferred> {
         let side = samples_side(job.samples).ok_or_else(|| Error::Usage(format!("--samples {}: use 1, 4, 9, 16 or 64", job.samples)))?;
@@ -113,8 +133,29 @@ impl TransferPass<'_> {
         if tris >= 1 << 24 {
             return Err(Error::Usage(format!("the low mesh has {tris} triangles; a transfer takes fewer than 2^24")));
         }
-        let (high_blas, high_build) = build_triangles(ctx, &high.positions, &high.indices, "transfer high mesh")?;
-        let high_tlas = build_instances(ctx, &[(&high_blas, IDENTITY, 0)], "transfer high mesh top level")?;
+        // One bottom level for the whole high mesh, or one a part (its own vertices), each under a
+        // top level of its own whose instance's custom index is the part's first triangle.
+        let ranges: Vec<std::ops::Range<u32>> = match sees {
+            Some(_) => high.parts.iter().map(|(_, r)| r.clone()).collect(),
+            None => std::iter::once(0..high.triangles() as u32).collect(),
+        };
+        let mut high_build = BuildStats::default();
+        let mut levels = Vec::new();
+        for (k, range) in ranges.iter().enumerate() {
+            let name = format!("transfer high part {k}");
+            let indices = &high.indices[3 * range.start as usize..3 * range.end as usize];
+            let (blas, stats) = if ranges.len() == 1 && range.start == 0 {
+                build_triangles(ctx, &high.positions, indices, &name)?
+            } else {
+                let (positions, local) = part_vertices(&high.positions, indices);
+                build_triangles(ctx, &positions, &local, &name)?
+            };
+            high_build.built_bytes += stats.built_bytes;
+            high_build.compacted_bytes += stats.compacted_bytes;
+            high_build.scratch_bytes = high_build.scratch_bytes.max(stats.scratch_bytes);
+            let tlas = build_instances(ctx, &[(&blas, IDENTITY, range.start)], &format!("{name} top level"))?;
+            levels.push((blas, tlas));
+        }
         // The UV layout in texel space, each triangle at z = its index: the first hit along +z
         // from z = −1 is the lowest covering triangle.
         let uv: Vec<[f32; 3]> = texel_corners(low, w, h).iter().enumerate().map(|(k, c)| [c[0], c[1], (k / 3) as f32]).collect();
@@ -139,10 +180,15 @@ impl TransferPass<'_> {
             BufferSpec { size: band_texels * 16, usage: MemoryUse::Readback, name: "transfer hits" },
             BufferSpec { size: band_texels * 4, usage: MemoryUse::Readback, name: "transfer packed normals" },
             BufferSpec { size: band_texels * 8, usage: MemoryUse::Readback, name: "transfer low triangles" },
+            BufferSpec { size: tris as u64 * 8, usage: MemoryUse::Upload, name: "transfer top level per low triangle" },
         ];
         let what = format!("a transfer of {w}x{h} texels from {} high triangles", high.triangles());
-        let [mut low_buf, mut cage_buf, mut idx_buf, mut nrm_buf, mut out_n, mut out_hits, mut out_packed, mut out_ids] =
+        let [mut low_buf, mut cage_buf, mut idx_buf, mut nrm_buf, mut out_n, mut out_hits, mut out_packed, mut out_ids, mut sees_buf] =
             self.gpu.checked_group(&specs, &what)?;
+        for (t, dst) in sees_buf.as_u32_mut().chunks_exact_mut(2).enumerate() {
+            let part = sees.map_or(0, |s| s[t] as usize);
+            dst.copy_from_slice(&levels[part].1.address_words());
+        }
         for (t, dst) in low_buf.as_f32_mut().chunks_exact_mut(12).enumerate() {
             let (p, nm, tg) = (low.positions[t], low.normals[t], low.tangents[t]);
             dst.copy_from_slice(&[p[0], p[1], p[2], 0.0, nm[0], nm[1], nm[2], 0.0, tg[0], tg[1], tg[2], tg[3]]);
@@ -156,7 +202,7 @@ impl TransferPass<'_> {
         for (dst, v) in nrm_buf.as_f32_mut().chunks_exact_mut(3).zip(&high.normals) {
             dst.copy_from_slice(v);
         }
-        for b in [&low_buf, &cage_buf, &idx_buf, &nrm_buf] {
+        for b in [&low_buf, &cage_buf, &idx_buf, &nrm_buf, &sees_buf] {
             b.flush()?;
         }
         let spec = [
@@ -167,8 +213,8 @@ impl TransferPass<'_> {
         ];
         let key = self.gpu.passes.ensure(&self.gpu.ctx, Shader::Transfer, &spec)?;
         let pipeline = self.gpu.passes.get(&key)?;
-        pipeline.bind(&[&low_buf, &cage_buf, &idx_buf, &nrm_buf, &out_n, &out_hits, &out_packed, &out_ids]);
-        let ([low_lo, low_hi], [high_lo, high_hi]) = (low_tlas.address_words(), high_tlas.address_words());
+        pipeline.bind(&[&low_buf, &cage_buf, &idx_buf, &nrm_buf, &out_n, &out_hits, &out_packed, &out_ids, &sees_buf]);
+        let [low_lo, low_hi] = low_tlas.address_words();
 
         let mut normals4 = vec![[0f32; 4]; n as usize];
         let mut hits4 = if job.hits { vec![[0f32; 4]; n as usize] } else { Vec::new() };
@@ -188,8 +234,6 @@ impl TransferPass<'_> {
                 back: job.back,
                 low_lo,
                 low_hi,
-                high_lo,
-                high_hi,
                 triangles: tris as u32,
             };
             let groups = [w.div_ceil(8), rows.div_ceil(8), 1];
@@ -212,8 +256,8 @@ impl TransferPass<'_> {
             row0 += rows;
             crate::bake::progress::report(&mut self.gpu.progress, "transfer", row0 as u64, h as u64)?;
         }
-        drop((low_buf, cage_buf, idx_buf, nrm_buf, out_n, out_hits, out_packed, out_ids));
-        drop((high_tlas, high_blas, low_tlas, low_blas));
+        drop((low_buf, cage_buf, idx_buf, nrm_buf, out_n, out_hits, out_packed, out_ids, sees_buf));
+        drop((levels, low_tlas, low_blas));
         let t_rays = started.elapsed();
 
         let started = Instant::now();
