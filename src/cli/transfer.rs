@@ -95,7 +95,7 @@ pub fn run(args: TransferArgs) -> Result<(), Error> {
         eprintln!("vulkan:   {:9.3} ms (instance and device)", ms(t_device));
         eprintln!("read:     {:9.3} ms (meshes)", ms(run.read));
         eprintln!(
-            "build:    {:9.3} ms (acceleration structures: high {:.1} MiB compacted from {:.1}, low UV layout {:.1} MiB)",
+            "build:    {:9.3} ms (acceleration structures: high {:.1} MiB as kept, {:.1} as built; low UV layout {:.1} MiB)",
             ms(b.times.build),
             mib(b.high_build.compacted_bytes),
             mib(b.high_build.built_bytes),

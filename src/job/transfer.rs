@@ -297,14 +297,15 @@ pub fn run_transfer(baker: &mut Baker, plan: &TransferPlan) -> Result<TransferRu
     let low = loaded.mesh;
     let cage: Option<Mesh> = match &plan.cage {
         Some(p) => {
-            let cage = io::load_mesh(p)?.mesh;
-            if cage.positions.len() != low.positions.len() {
+            // Read as a high mesh is: a cage needs positions only, no UVs or normals.
+            let read = io::load_high_mesh(p)?;
+            if read.triangles() != low.triangles() {
                 return Err(bad(
                     p,
-                    format!("the cage has {} triangles and the low mesh {}: a cage is the low mesh's triangles, in the same order", cage.triangles(), low.triangles()),
+                    format!("the cage has {} triangles and the low mesh {}: a cage is the low mesh's triangles, in the same order", read.triangles(), low.triangles()),
                 ));
             }
-            Some(cage)
+            Some(Mesh { positions: read.indices.iter().map(|&i| read.positions[i as usize]).collect(), ..Mesh::default() })
         }
         None => None,
     };

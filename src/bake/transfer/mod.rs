@@ -112,7 +112,8 @@ pub(in crate::bake) struct TransferPass<'a> {
 }
 
 impl TransferPass<'_> {
-    /// Bakes `high` into `low`'s UV layout at `w`×`h`, rays from `cage` where given. With
+    /// Bakes `high` into `low`'s UV layout at `w`×`h`, rays from `cage` where given (only its
+    /// corner positions are read, the low mesh's triangles in the same order). With
     /// `sees`, low triangle t's rays see only the high part `sees[t]` (an index into
     /// `high.parts`, each part one range of triangles); else the whole high mesh.
     #[allow(clippy::too_many_arguments)]
