@@ -213,6 +213,47 @@ pub(crate) fn linear_groups(n: u64) -> ([u32; 3], u32) {
     ([x, n.div_ceil(64 * x as u64).max(1) as u32, 1], x * 64)
 }
 
+/// Fills the padding rings of the packed normals in `normals` (a `w`×`h` map) on the device:
+/// round k of `mesh_pad.comp` over the texels `order[starts[k − 1]..starts[k]]` at distance k
+/// ([`rings`]), the map's edge rules `repeat` (u, v) applied. GPU time, where timestamps are.
+pub(in crate::bake) fn pad_rounds(
+    gpu: &mut Gpu,
+    normals: &crate::vk::Buffer,
+    (w, h): (u32, u32),
+    (ru, rv): (u32, u32),
+    dist: &[u32],
+    order: &[u32],
+    starts: &[u32],
+) -> Result<Option<Duration>> {
+    if order.is_empty() {
+        return Ok(Some(Duration::ZERO));
+    }
+    let specs = [
+        BufferSpec { size: dist.len() as u64 * 4, usage: MemoryUse::Upload, name: "mesh padding distances" },
+        BufferSpec { size: order.len() as u64 * 4, usage: MemoryUse::Upload, name: "mesh padding rings" },
+    ];
+    let [mut dist_buf, mut ring_buf] = gpu.checked_group(&specs, &format!("the padding of a {w}x{h} mesh bake"))?;
+    dist_buf.as_u32_mut().copy_from_slice(dist);
+    ring_buf.as_u32_mut().copy_from_slice(order);
+    dist_buf.flush()?;
+    ring_buf.flush()?;
+    let pad = gpu.passes.ensure(&gpu.ctx, Shader::MeshPad, &[(mesh_pad::REPEAT_U, ru), (mesh_pad::REPEAT_V, rv)])?;
+    let pad = gpu.passes.get(&pad)?;
+    pad.bind(&[normals, &dist_buf, &ring_buf]);
+    gpu.submitter.submit(|rec| {
+        for k in 1..starts.len() as u32 {
+            let (first, end) = (starts[k as usize - 1], starts[k as usize]);
+            if first == end {
+                break;
+            }
+            let (groups, stride) = linear_groups((end - first) as u64);
+            let push = mesh_pad::Push { width: w, height: h, round_k: k, first, count: end - first, row_stride: stride };
+            rec.dispatch(pad, &push.words(), groups);
+            rec.barrier();
+        }
+    })
+}
+
 /// The mesh passes: raster, shade, padding.
 pub(in crate::bake) struct MeshPasses<'a> {
     /// The device and what it keeps.
@@ -326,33 +367,7 @@ impl MeshPasses<'_> {
         let t_rings = Instant::now();
         let (dist, order, starts) = rings(&ids, w, h, (settings.wrap_u, settings.wrap_v), job.padding);
         let t_rings = t_rings.elapsed();
-        let mut padding_gpu = Some(Duration::ZERO);
-        if !order.is_empty() {
-            let specs = [
-                BufferSpec { size: n * 4, usage: MemoryUse::Upload, name: "mesh padding distances" },
-                BufferSpec { size: order.len() as u64 * 4, usage: MemoryUse::Upload, name: "mesh padding rings" },
-            ];
-            let [mut dist_buf, mut ring_buf] = self.gpu.checked_group(&specs, &format!("the padding of a {w}x{h} mesh bake"))?;
-            dist_buf.as_u32_mut().copy_from_slice(&dist);
-            ring_buf.as_u32_mut().copy_from_slice(&order);
-            dist_buf.flush()?;
-            ring_buf.flush()?;
-            let pad = self.gpu.passes.ensure(&self.gpu.ctx, Shader::MeshPad, &[(mesh_pad::REPEAT_U, ru), (mesh_pad::REPEAT_V, rv)])?;
-            let pad = self.gpu.passes.get(&pad)?;
-            pad.bind(&[&out_a, &dist_buf, &ring_buf]);
-            padding_gpu = self.gpu.submitter.submit(|rec| {
-                for k in 1..=job.padding {
-                    let (first, end) = (starts[k as usize - 1], starts[k as usize]);
-                    if first == end {
-                        break;
-                    }
-                    let (groups, stride) = linear_groups((end - first) as u64);
-                    let push = mesh_pad::Push { width: w, height: h, round_k: k, first, count: end - first, row_stride: stride };
-                    rec.dispatch(pad, &push.words(), groups);
-                    rec.barrier();
-                }
-            })?;
-        }
+        let padding_gpu = pad_rounds(self.gpu, &out_a, (w, h), (ru, rv), &dist, &order, &starts)?;
         let result = out_a.read_words()?;
         let bg = background(job.object_space).map(|v| v as f32);
         let core_normals = baked.normals.as_ref();

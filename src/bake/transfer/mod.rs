@@ -7,11 +7,11 @@
 
 use crate::bake::device::passes::Shader;
 use crate::bake::device::Gpu;
-use crate::bake::mesh::{linear_groups, oct_unpack, rings};
+use crate::bake::mesh::{oct_unpack, pad_rounds, rings};
 use crate::error::{Error, Result};
 use crate::math::mesh::{background, texel_corners, Mesh};
 use crate::math::transfer::{samples_side, HighMesh};
-use crate::shaders::{mesh_pad, transfer};
+use crate::shaders::transfer;
 use crate::vk::accel::{build_instances, build_triangles, BuildStats};
 use crate::vk::{BufferSpec, MemoryUse};
 use crate::vocab::{Green, NormalMap, Wrap};
@@ -265,33 +265,11 @@ impl TransferPass<'_> {
         let wraps = (Wrap::Clamp, Wrap::Clamp);
         let (dist, order, starts) = rings(&ids, w, h, wraps, job.padding);
         if !order.is_empty() {
-            let specs = [
-                BufferSpec { size: n * 4, usage: MemoryUse::Upload, name: "transfer padded normals" },
-                BufferSpec { size: n * 4, usage: MemoryUse::Upload, name: "transfer padding distances" },
-                BufferSpec { size: order.len() as u64 * 4, usage: MemoryUse::Upload, name: "transfer padding rings" },
-            ];
-            let [mut map, mut dist_buf, mut ring_buf] = self.gpu.checked_group(&specs, &format!("the padding of a {w}x{h} transfer"))?;
+            let specs = [BufferSpec { size: n * 4, usage: MemoryUse::Upload, name: "transfer padded normals" }];
+            let [mut map] = self.gpu.checked_group(&specs, &format!("the padding of a {w}x{h} transfer"))?;
             map.as_u32_mut().copy_from_slice(&packed);
-            dist_buf.as_u32_mut().copy_from_slice(&dist);
-            ring_buf.as_u32_mut().copy_from_slice(&order);
-            for b in [&map, &dist_buf, &ring_buf] {
-                b.flush()?;
-            }
-            let pad = self.gpu.passes.ensure(&self.gpu.ctx, Shader::MeshPad, &[(mesh_pad::REPEAT_U, 0), (mesh_pad::REPEAT_V, 0)])?;
-            let pad = self.gpu.passes.get(&pad)?;
-            pad.bind(&[&map, &dist_buf, &ring_buf]);
-            self.gpu.submitter.submit(|rec| {
-                for k in 1..=job.padding {
-                    let (first, end) = (starts[k as usize - 1], starts[k as usize]);
-                    if first == end {
-                        break;
-                    }
-                    let (groups, stride) = linear_groups((end - first) as u64);
-                    let push = mesh_pad::Push { width: w, height: h, round_k: k, first, count: end - first, row_stride: stride };
-                    rec.dispatch(pad, &push.words(), groups);
-                    rec.barrier();
-                }
-            })?;
+            map.flush()?;
+            pad_rounds(self.gpu, &map, (w, h), (0, 0), &dist, &order, &starts)?;
             packed.copy_from_slice(map.read_words()?);
         }
         let bg = background(job.object_space).map(|v| v as f32);
