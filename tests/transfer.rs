@@ -279,6 +279,17 @@ fn the_command_writes_its_maps_and_refuses_bad_inputs_with_one_line() {
     }
     let (w, h, codes) = common::read_png_codes(&d.join("n.png"));
     assert_eq!((w, h, codes.len()), (64, 64, 64 * 64 * 3));
+    // --json: the counts and settings as printed, with the rays cast and the structures' sizes.
+    let (code, stdout, stderr) =
+        run(&["low.obj", "high.ply", "-o", "j.png", "--size", "32", "--ray-front", "0.1", "--ray-back", "0.1", "--samples", "4", "--json"]);
+    assert_eq!(code, Some(0), "{stderr}");
+    let json: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(json["texels"]["covered"], 32 * 32);
+    assert_eq!(json["texels"]["missed"], 0);
+    assert_eq!(json["rays"], 32 * 32 * 4);
+    assert_eq!(json["settings"]["samples"], 4);
+    assert_eq!(json["triangles"]["high"], 2 * 128 * 128);
+    assert!(json["acceleration_structure_bytes"]["high"].as_u64().unwrap() > 0, "{json}");
     // Area-weighted normals where the file has none: the same map within a degree.
     let (code, _, stderr) =
         run(&["low.obj", "high_no_normals.ply", "-o", "n2.png", "--size", "64", "--ray-front", "0.1", "--ray-back", "0.1"]);

@@ -37,8 +37,8 @@ pub struct TransferSpec {
     #[cfg_attr(feature = "cli", arg(long, value_name = "B", allow_negative_numbers = true, value_parser = super::numbers::parse_f32_range))]
     pub ray_back: Option<f64>,
 
-    /// More high meshes (PLY files each one part, named by its file's stem, for --match name).
-    /// Repeat for several.
+    /// More high meshes, each file's parts added to HIGH's (a PLY file is one part, named by its
+    /// stem, for --match name). Repeat for several.
     #[cfg_attr(feature = "cli", arg(long = "high", value_name = "HIGH"))]
     pub high: Vec<PathBuf>,
 
