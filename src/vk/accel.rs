@@ -22,6 +22,8 @@ struct AddressedBuffer {
     memory: vk::DeviceMemory,
     address: u64,
     mapped: *mut u8,
+    /// Whether host writes need a flush to reach the device.
+    flush: bool,
 }
 
 impl AddressedBuffer {
@@ -36,17 +38,9 @@ impl AddressedBuffer {
         let buffer = unsafe { device.create_buffer(&info, None) }.map_err(|e| oom(e.to_string()))?;
         // SAFETY: the buffer was just created on this device.
         let req = unsafe { device.get_buffer_memory_requirements(buffer) };
-        let want = if host {
-            vk::MemoryPropertyFlags::HOST_VISIBLE | vk::MemoryPropertyFlags::HOST_COHERENT
-        } else {
-            vk::MemoryPropertyFlags::DEVICE_LOCAL
-        };
-        let types = &ctx.memory.memory_types[..ctx.memory.memory_type_count as usize];
-        let fits = |i: usize| req.memory_type_bits & (1 << i) != 0;
-        let Some(type_index) = (0..types.len())
-            .find(|&i| fits(i) && types[i].property_flags.contains(want))
-            .or_else(|| (!host).then(|| (0..types.len()).find(|&i| fits(i))).flatten())
-        else {
+        // The memory kinds storage buffers use: mapped uploads, or device-only memory.
+        let usage = if host { super::MemoryUse::Upload } else { super::MemoryUse::Device };
+        let Some((type_index, props)) = super::buffer::memory_type(&ctx.memory, req.memory_type_bits, usage) else {
             // SAFETY: not bound to anything.
             unsafe { device.destroy_buffer(buffer, None) };
             return Err(oom("no memory type of the kind it needs fits it".into()));
@@ -54,7 +48,7 @@ impl AddressedBuffer {
         let mut flags = vk::MemoryAllocateFlagsInfo::default().flags(vk::MemoryAllocateFlags::DEVICE_ADDRESS);
         let alloc = vk::MemoryAllocateInfo::default()
             .allocation_size(req.size.max(MIN_ALLOCATION))
-            .memory_type_index(type_index as u32)
+            .memory_type_index(type_index)
             .push_next(&mut flags);
         // SAFETY: valid device and allocate info.
         let memory = match unsafe { device.allocate_memory(&alloc, None) } {
@@ -88,7 +82,8 @@ impl AddressedBuffer {
         // SAFETY: a buffer created with SHADER_DEVICE_ADDRESS, bound to memory allocated with it.
         let address = unsafe { device.get_buffer_device_address(&vk::BufferDeviceAddressInfo::default().buffer(buffer)) };
         ctx.shared.name(buffer, name);
-        Ok(Self { shared: ctx.shared.clone(), buffer, memory, address, mapped })
+        let flush = host && !props.contains(vk::MemoryPropertyFlags::HOST_COHERENT);
+        Ok(Self { shared: ctx.shared.clone(), buffer, memory, address, mapped, flush })
     }
 
     /// A host buffer holding `bytes`.
@@ -96,6 +91,12 @@ impl AddressedBuffer {
         let b = Self::new(ctx, bytes.len() as u64, usage, true, name)?;
         // SAFETY: the mapping covers at least `size` bytes and nothing else touches it yet.
         unsafe { std::ptr::copy_nonoverlapping(bytes.as_ptr(), b.mapped, bytes.len()) };
+        if b.flush {
+            let range = vk::MappedMemoryRange::default().memory(b.memory).offset(0).size(vk::WHOLE_SIZE);
+            // SAFETY: the memory is mapped whole and not in use by the device.
+            unsafe { ctx.device().flush_mapped_memory_ranges(std::slice::from_ref(&range)) }
+                .map_err(super::check("vkFlushMappedMemoryRanges"))?;
+        }
         Ok(b)
     }
 }

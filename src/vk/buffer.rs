@@ -264,7 +264,12 @@ impl Drop for Buffer {
     }
 }
 
-fn memory_type(props: &vk::PhysicalDeviceMemoryProperties, type_bits: u32, usage: MemoryUse) -> Option<(u32, vk::MemoryPropertyFlags)> {
+/// The first memory type of `type_bits` with the flags `usage` prefers most, and its flags.
+pub(super) fn memory_type(
+    props: &vk::PhysicalDeviceMemoryProperties,
+    type_bits: u32,
+    usage: MemoryUse,
+) -> Option<(u32, vk::MemoryPropertyFlags)> {
     let types = &props.memory_types[..props.memory_type_count as usize];
     usage.preferences().iter().find_map(|&wanted| {
         types
