@@ -8,7 +8,8 @@ use bumpbake::batch::Scene;
 use bumpbake::job::height::height_command;
 use bumpbake::job::key::{canonical, job_key};
 use bumpbake::job::spec::spec_command;
-use bumpbake::job::table::key_of;
+use bumpbake::job::table::{key_of, transfer_spec_from_table};
+use bumpbake::job::transfer::{transfer_command, TransferSpec};
 use bumpbake::job::{height_spec_from_table, resolve, spec_from_table, HeightSpec, JobSpec, Origin};
 use clap::FromArgMatches;
 use std::collections::BTreeMap;
@@ -251,6 +252,20 @@ fn a_scene_job_writes_the_bytes_bake_writes_with_the_same_settings() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(std::fs::read(dir.join("n.png")).unwrap() == std::fs::read(dir.join("out/h_n.png")).unwrap());
     assert!(std::fs::read(dir.join("d.exr")).unwrap() == std::fs::read(dir.join("out/h_d.exr")).unwrap());
+}
+
+// ---- Transfer jobs: `bumpbake transfer`'s flags are scene keys of the same names.
+
+#[test]
+fn every_transfer_setting_is_a_scene_key_of_the_same_name_and_meaning() {
+    flags_and_keys_agree::<TransferSpec>(transfer_command(), &samples("transfer"), transfer_spec_from_table, 26);
+}
+
+#[test]
+fn every_transfer_scene_key_takes_and_refuses_what_its_flag_does_in_the_same_words() {
+    let texts = ["x", "-1", "0", "1,2", "2", "nan", "1e39", "64", "5", "0x4", "16384x2", "name", "object", "f16", "bc5", "down"];
+    let compared = keys_refuse_what_flags_refuse::<TransferSpec>(transfer_command(), &texts, transfer_spec_from_table);
+    assert!(compared > 300, "{compared}");
 }
 
 // ---- Height jobs: `bumpbake height`'s flags are scene keys of the same names.

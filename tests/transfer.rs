@@ -405,3 +405,103 @@ fn name_matching_gives_each_low_part_its_own_high_part() {
     assert_eq!(o.status.code(), Some(2), "{stderr}");
     assert!(stderr.contains("'b_low'") && stderr.contains("'a_high'") && !d.join("x.png").exists(), "{stderr}");
 }
+
+/// The transfer's textures are the mesh bake's: a BC5 DDS with its whole chain, whose level 0
+/// (decoded by bcdec, which tests/textures.rs holds to nvdecompress) is the EXR's map within
+/// BC5's error, and the roughness chain; the settings that need a texture are refused without one.
+#[test]
+fn the_transfer_writes_dds_and_ktx2_with_their_chains_and_roughness() {
+    let Some(_) = common::cli() else { return };
+    let Some(baker) = ray_baker() else { return };
+    drop(baker);
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    write_obj(&grid_plane(4, [0.0, 0.0], [1.0, 1.0]), &d.join("low.obj"), Write { tangents: false, ..Write::default() });
+    write_ply(&displaced_grid(128, -1.1, 1.1, bumps), &d.join("high.ply"), true);
+    let run =
+        |args: &[&str]| common::cli().unwrap().current_dir(d).arg("transfer").args(["low.obj", "high.ply"]).args(args).output().unwrap();
+    let out = run(&[
+        "--size",
+        "64x32",
+        "-o",
+        "n.exr",
+        "-o",
+        "n.dds",
+        "-o",
+        "n.ktx2",
+        "--roughness",
+        "r.exr",
+        "--ray-front",
+        "0.1",
+        "--ray-back",
+        "0.1",
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let (exact, _) = bumpbake::io::load_normal_map(&d.join("n.exr")).unwrap();
+    let dds = ddsfile::Dds::read(std::fs::File::open(d.join("n.dds")).unwrap()).unwrap();
+    assert_eq!((dds.get_width(), dds.get_height(), dds.get_num_mipmap_levels()), (64, 32, 7));
+    assert_eq!(dds.get_dxgi_format(), Some(ddsfile::DxgiFormat::BC5_UNorm));
+    let level0 = &dds.get_data(0).unwrap()[..16 * 16 * 8];
+    let decoded = bumpbake::report::bc::decode_bc5(level0, 64, 32, false);
+    let mean = decoded.iter().zip(&exact.texels).map(|(a, b)| angle_deg(*a, widen(*b))).sum::<f64>() / decoded.len() as f64;
+    assert!(mean < 0.5, "BC5 level 0 is {mean}° from the EXR");
+    let ktx = std::fs::read(d.join("n.ktx2")).unwrap();
+    let reader = ktx2::Reader::new(&ktx).unwrap();
+    assert_eq!((reader.header().pixel_width, reader.header().level_count), (64, 7));
+    let rough = exr::prelude::read_all_flat_layers_from_file(d.join("r.exr")).unwrap();
+    assert_eq!(rough.layer_data[0].size.x(), 64);
+    // Without a texture output the texture settings are refused, in the bake's words.
+    let out = run(&["--size", "16", "-o", "x.png", "--mips", "3"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("--mips: goes with a .dds or .ktx2 output"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(!d.join("x.png").exists());
+}
+
+/// A scene job with `mesh` and `high` (no `input`) is a transfer: it writes the bytes the
+/// command writes with the same settings, is skipped while the meshes and settings are as
+/// they were, and runs again when the high mesh's bytes change.
+#[test]
+fn a_scene_transfer_job_writes_what_the_command_writes_and_is_skipped_when_up_to_date() {
+    let Some(_) = common::cli() else { return };
+    let Some(baker) = ray_baker() else { return };
+    drop(baker);
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    write_obj(&grid_plane(4, [0.0, 0.0], [1.0, 1.0]), &d.join("low.obj"), Write { tangents: false, ..Write::default() });
+    write_ply(&displaced_grid(96, -1.1, 1.1, bumps), &d.join("high.ply"), true);
+    let flags = ["--size", "48", "--samples", "4", "--ray-front", "0.1", "--ray-back", "0.1", "--bits", "8"];
+    let mut args = vec!["transfer", "low.obj", "high.ply", "-o", "n.png", "-o", "n.dds", "--misses", "m.png", "--height", "h.exr"];
+    args.extend(flags);
+    let out = common::cli().unwrap().current_dir(d).args(&args).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let scene = "[defaults]\noutput_dir = \"out\"\nsamples = 4\nkernel = \"sobel\"\n\n[[job]]\nmesh = \"low.obj\"\nhigh = \"high.ply\"\n\
+                 size = 48\nray_front = 0.1\nray_back = 0.1\nbits = 8\noutputs = [\"normal_png\", \"normal_dds\"]\n\
+                 misses = \"{stem}_m.png\"\nheight = \"{stem}_h.exr\"\n";
+    std::fs::write(d.join("s.toml"), scene).unwrap();
+    let batch = |extra: &[&str]| {
+        let out = common::cli().unwrap().current_dir(d).args(["batch", "s.toml", "--json", "r.json"]).args(extra).output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(d.join("r.json")).unwrap()).unwrap();
+        report["jobs"][0]["status"].as_str().unwrap().to_string()
+    };
+    assert_eq!(batch(&[]), "baked");
+    for (cli, scene) in [("n.png", "low_n.png"), ("n.dds", "low_n.dds"), ("m.png", "low_m.png"), ("h.exr", "low_h.exr")] {
+        assert_eq!(std::fs::read(d.join(cli)).unwrap(), std::fs::read(d.join("out").join(scene)).unwrap(), "{scene} differs from {cli}");
+    }
+    assert_eq!(batch(&[]), "skipped");
+    let mut bytes = std::fs::read(d.join("high.ply")).unwrap();
+    let last = bytes.len() - 1;
+    bytes[last] ^= 1;
+    std::fs::write(d.join("high.ply"), bytes).unwrap();
+    assert_eq!(batch(&["--dry-run"]), "baked");
+    // A bake's setting in the job's own table is refused, naming it.
+    std::fs::write(d.join("bad.toml"), "[[job]]\nmesh = \"low.obj\"\nhigh = \"high.ply\"\nkernel = \"sobel\"\n").unwrap();
+    let out = common::cli().unwrap().current_dir(d).args(["batch", "bad.toml"]).output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("kernel") && stderr.contains("not a setting of a transfer job"), "{stderr}");
+}

@@ -34,7 +34,8 @@ pub fn file_fingerprint(path: &Path) -> Result<String> {
 }
 
 /// The fingerprint of a job's input bytes: the height map, and for a mesh job the mesh file
-/// with the buffers it names, the roughness map a job reads, and each layer's map and mask; for
+/// with the buffers it names (a transfer's: the low mesh, each high part and the cage, each with
+/// its buffers), the roughness map a job reads, and each layer's map and mask; for
 /// a height job the normal map and its mask.
 pub fn input_fingerprint(sj: &SceneJob) -> Result<String> {
     let mut fp = file_fingerprint(sj.input())?;
@@ -69,6 +70,14 @@ pub fn input_fingerprint(sj: &SceneJob) -> Result<String> {
                 add(mask)?;
             }
         }
+        Task::Transfer(plan) => {
+            // The low mesh's own buffers, then each high part's files, then the cage's.
+            let low = crate::io::mesh::files(&plan.low).into_iter().skip(1);
+            let rest = plan.high.iter().chain(&plan.cage).flat_map(|m| crate::io::mesh::files(m));
+            for file in low.chain(rest) {
+                add(&file)?;
+            }
+        }
     }
     Ok(fp)
 }
@@ -78,6 +87,7 @@ pub fn job_key(sj: &SceneJob) -> String {
     match &sj.task {
         Task::Bake(job) => crate::job::job_key(job),
         Task::Height(job) => crate::job::height_key(job, &sj.names()),
+        Task::Transfer(plan) => crate::job::transfer_key(plan, &sj.names()),
     }
 }
 

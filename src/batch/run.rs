@@ -7,7 +7,7 @@ use super::scene::{Scene, SceneJob, Task};
 use super::shards::Shard;
 use crate::bake::{Baker, BakerOptions};
 use crate::error::{Error, Result};
-use crate::job::{bake_job, open, read_height_input, solve_height, BakedJob, HeightJob, Job, JobPlan, Opened};
+use crate::job::{bake_job, open, read_height_input, run_transfer, solve_height, BakedJob, HeightJob, Job, JobPlan, Opened, TransferPlan};
 use std::collections::BTreeSet;
 use std::path::Path;
 use std::sync::mpsc;
@@ -70,6 +70,15 @@ struct PendingHeight<'a> {
     reason: String,
 }
 
+/// A transfer that must run, with the fingerprints the cache records after it.
+struct PendingTransfer<'a> {
+    sj: &'a SceneJob,
+    plan: &'a TransferPlan,
+    input_fp: String,
+    key: String,
+    reason: String,
+}
+
 /// Runs (or with `dry_run` plans) a scene. `progress` hears each job as it ends, with the
 /// count done and the total.
 pub fn run(scene: &Scene, options: &BatchOptions, progress: &mut dyn FnMut(&JobReport, usize, usize)) -> Result<BatchReport> {
@@ -83,7 +92,7 @@ pub fn run(scene: &Scene, options: &BatchOptions, progress: &mut dyn FnMut(&JobR
     };
     let total = mine.len();
     let mut done: Vec<JobReport> = Vec::new();
-    let (mut pending, mut heights) = (Vec::new(), Vec::new());
+    let (mut pending, mut heights, mut transfers) = (Vec::new(), Vec::new(), Vec::new());
     let mut emit = |r: JobReport, done: &mut Vec<JobReport>| {
         progress(&r, done.len() + 1, total);
         done.push(r);
@@ -101,7 +110,7 @@ pub fn run(scene: &Scene, options: &BatchOptions, progress: &mut dyn FnMut(&JobR
                     continue;
                 }
             },
-            Task::Height(_) => None,
+            Task::Height(_) | Task::Transfer(_) => None,
         };
         let input_fp = match cache::input_fingerprint(sj) {
             Ok(fp) => fp,
@@ -122,12 +131,16 @@ pub fn run(scene: &Scene, options: &BatchOptions, progress: &mut dyn FnMut(&JobR
         match (plan, &sj.task) {
             (Some((job, plan)), _) => pending.push(Pending { sj, job, plan, input_fp, key, reason }),
             (None, Task::Height(job)) => heights.push(PendingHeight { sj, job, input_fp, key, reason }),
+            (None, Task::Transfer(plan)) => transfers.push(PendingTransfer { sj, plan, input_fp, key, reason }),
             (None, Task::Bake(_)) => {}
         }
     }
     let mut variants: BTreeSet<String> = pending.iter().map(|p| p.plan.variant(p.job)).collect();
     if !heights.is_empty() {
         variants.insert("height from normals".into());
+    }
+    if !transfers.is_empty() {
+        variants.insert("transfer by ray queries".into());
     }
     let mut device = None;
     let mut validation = Vec::new();
@@ -138,13 +151,17 @@ pub fn run(scene: &Scene, options: &BatchOptions, progress: &mut dyn FnMut(&JobR
         for p in heights {
             emit(report(p.sj, None, Status::Baked, format!("would integrate: {}", p.reason)), &mut done);
         }
-    } else if !pending.is_empty() || !heights.is_empty() {
+        for p in transfers {
+            emit(report(p.sj, None, Status::Baked, format!("would transfer: {}", p.reason)), &mut done);
+        }
+    } else if !pending.is_empty() || !heights.is_empty() || !transfers.is_empty() {
         // The device opens when the first input has opened: a batch whose only pending jobs
         // fail to decode does no GPU work at all.
         let mut baker: Option<Baker> = None;
         let stopped = || options.stop.as_ref().is_some_and(|s| s.load(std::sync::atomic::Ordering::Relaxed));
         bake_all(&mut baker, &options.baker, &scene.output_root, pending, &stopped, &mut |r| emit(r, &mut done))?;
         integrate_all(&mut baker, &options.baker, &scene.output_root, heights, &stopped, &mut |r| emit(r, &mut done))?;
+        transfer_all(&mut baker, &options.baker, &scene.output_root, transfers, &stopped, &mut |r| emit(r, &mut done))?;
         if stopped() {
             return Err(Error::Interrupted(format!("{} job(s) were written, the others not started", done.len())));
         }
@@ -303,6 +320,54 @@ fn integrate_all(
                 ..report(p.sj, None, Status::Baked, p.reason.clone())
             },
             Err(e) => JobReport { decode_ms: ms(decode), bake_ms: ms(wall), ..failed(p.sj, None, &p.reason, e) },
+        });
+    }
+    Ok(())
+}
+
+/// Runs the transfers in order, each as `bumpbake transfer` does (the device opened by the
+/// first where nothing before opened it), recording each in the cache. A device without ray
+/// queries fails the batch, as a missing device does.
+fn transfer_all(
+    baker_slot: &mut Option<Baker>,
+    options: &BakerOptions,
+    root: &Path,
+    pending: Vec<PendingTransfer<'_>>,
+    stopped: &dyn Fn() -> bool,
+    emit: &mut dyn FnMut(JobReport),
+) -> Result<()> {
+    let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
+    for p in pending {
+        if stopped() {
+            break;
+        }
+        if baker_slot.is_none() {
+            *baker_slot = Some(Baker::new(options)?);
+        }
+        let Some(baker) = baker_slot.as_mut() else { break };
+        let t = Instant::now();
+        let result = prepare_dirs(root, p.sj)
+            .and_then(|()| run_transfer(baker, p.plan))
+            .and_then(|run| cache::record(root, p.sj, &p.input_fp, &p.key).map(|()| run));
+        let wall = t.elapsed();
+        emit(match result {
+            Ok(run) => {
+                let b = &run.baked;
+                let warnings = match b.missed + b.partly_missed {
+                    0 => Vec::new(),
+                    _ => vec![format!("{} texel(s) missed the high mesh entirely, {} partly: widen the ray distances or give a cage", b.missed, b.partly_missed)],
+                };
+                JobReport {
+                    decode_ms: ms(run.read),
+                    bake_ms: ms(wall.saturating_sub(run.read + run.write)),
+                    gpu_ms: b.times.rays_gpu.map(ms),
+                    encode_ms: ms(run.write),
+                    warnings,
+                    ..report(p.sj, None, Status::Baked, p.reason.clone())
+                }
+            }
+            Err(Error::NoDevice(m)) => return Err(Error::NoDevice(m)),
+            Err(e) => JobReport { bake_ms: ms(wall), ..failed(p.sj, None, &p.reason, e) },
         });
     }
     Ok(())

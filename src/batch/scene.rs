@@ -17,6 +17,7 @@ use super::templates::{expand, height_outputs, height_templates, templates, writ
 use crate::error::{Error, Result};
 use crate::io::Content;
 use crate::job::{
+    is_transfer_setting, resolve_transfer, transfer_spec_from_table, TransferPlan, TransferSpec,
     height_spec_from_table, is_setting, resolve, resolve_height, spec_from_table, HeightJob, HeightSpec, Job, JobSpec, LayerSpec, Origin,
 };
 use serde::Deserialize;
@@ -71,6 +72,8 @@ pub enum Task {
     Bake(Box<Job>),
     /// Integrate a normal map back into heights.
     Height(Box<HeightJob>),
+    /// Bake a high mesh into a low mesh's layout by rays (`mesh` and `high`, no `input`).
+    Transfer(Box<TransferPlan>),
 }
 
 /// One job of a scene.
@@ -99,6 +102,7 @@ impl SceneJob {
         match &self.task {
             Task::Bake(job) => &job.input,
             Task::Height(job) => &job.input,
+            Task::Transfer(plan) => &plan.low,
         }
     }
 
@@ -106,7 +110,7 @@ impl SceneJob {
     pub fn bake(&self) -> Option<&Job> {
         match &self.task {
             Task::Bake(job) => Some(job),
-            Task::Height(_) => None,
+            Task::Height(_) | Task::Transfer(_) => None,
         }
     }
 
@@ -191,6 +195,7 @@ impl Scene {
         };
         let bake_key = |k: &str| is_setting(k).0;
         let height_key = |k: &str| is_setting(k).1;
+        let transfer_key = |k: &str| is_transfer_setting(k);
         // The defaults are checked on their own, so a bad key there fails even with no job: each
         // key must be a setting of a bake or of a height job, with a value one of them takes.
         let origin = Origin::Scene { path: path.to_path_buf(), lines: lines(&file.defaults), table: 1 };
@@ -202,6 +207,8 @@ impl Scene {
             let as_bake = spec_from_table(&one, &origin).map(|_| ());
             if as_bake.is_err() && height_key(key) {
                 height_spec_from_table(&one, &origin)?;
+            } else if as_bake.is_err() && transfer_key(key) {
+                transfer_spec_from_table(&one, &origin)?;
             } else {
                 as_bake?;
             }
@@ -214,15 +221,20 @@ impl Scene {
             if let Some(d) = job_table.get("output_dir") {
                 return Err(err(d.span().start, "output_dir", "output_dir belongs in [defaults]: one output root per scene".into()));
             }
+            let mut merged = file.defaults.clone();
+            merged.extend(job_table.iter().map(|(k, v)| (k.clone(), v.clone())));
+            let origin = Origin::Scene { path: path.to_path_buf(), lines: lines(&merged), table: line };
+            if job_table.contains_key("high") && !job_table.contains_key("input") {
+                let settings = settings_of(&file.defaults, job_table, transfer_key);
+                candidates.push(transfer_candidate(&dir, line, &merged, job_table, settings, origin, &err)?);
+                continue;
+            }
             let Some(input) = job_table.get("input") else {
-                return Err(err(table.span().start, "input", "every [[job]] needs an input (a path or a glob)".into()));
+                return Err(err(table.span().start, "input", "every [[job]] needs an input (a path or a glob), or a mesh and a high mesh".into()));
             };
             let Some(pattern) = input.get_ref().as_str() else {
                 return Err(err(input.span().start, "input", "expected a path or a glob".into()));
             };
-            let mut merged = file.defaults.clone();
-            merged.extend(job_table.iter().map(|(k, v)| (k.clone(), v.clone())));
-            let origin = Origin::Scene { path: path.to_path_buf(), lines: lines(&merged), table: line };
             let kind = if height_outputs(&merged, &err)? {
                 if let Some((key, v)) = job_table.iter().find(|(k, _)| !SCENE_KEYS.contains(&k.as_str()) && !height_key(k)) {
                     return Err(err(v.span().start, key, format!("`{key}` is not a setting of a height job (its input is a normal map)")));
@@ -387,10 +399,88 @@ impl Scene {
                 let files = written.map(|p| (p.clone(), name(p))).collect();
                 (Task::Height(Box::new(job)), files)
             }
+            Kind::Transfer { spec, templates } => {
+                let mut spec: TransferSpec = (**spec).clone();
+                for (content, template, key) in templates {
+                    let full = place(template, key)?;
+                    match content {
+                        Content::Preview => spec.preview = Some(full),
+                        c if c.is_roughness() => spec.roughness = Some(full),
+                        _ => spec.output.push(full),
+                    }
+                }
+                for key in TRANSFER_FILES {
+                    let slot = match key {
+                        "misses" => &mut spec.misses,
+                        "height" => &mut spec.height,
+                        _ => &mut spec.position,
+                    };
+                    if let Some(template) = slot.take() {
+                        *slot = Some(place(&template.to_string_lossy(), key)?);
+                    }
+                }
+                // The meshes a transfer reads are beside the scene.
+                spec.high = spec.high.iter().map(|p| dir.join(p)).collect();
+                spec.cage = spec.cage.map(|p| dir.join(p));
+                let mut plan = resolve_transfer(&spec, input, None, &c.origin)?;
+                for o in &mut plan.files.outputs {
+                    o.name = name(&o.path);
+                }
+                let extras = [&plan.misses, &plan.height, &plan.position].into_iter().flatten();
+                let files = plan.files.outputs.iter().map(|o| o.path.clone()).chain(extras.cloned()).map(|p| (p.clone(), name(&p))).collect();
+                (Task::Transfer(Box::new(plan)), files)
+            }
         };
         self.jobs.push(SceneJob { index: self.jobs.len(), line: c.line, task, input_name, files, problem: c.problem.clone(), written_by });
         Ok(())
     }
+}
+
+/// A transfer's keys that name files it writes: templates under the output root, as `output`,
+/// `preview` and `roughness` are.
+const TRANSFER_FILES: [&str; 3] = ["misses", "height", "position"];
+
+/// A transfer job's table (`mesh` the low mesh, `high` one path or a list, no `input`) as a
+/// candidate: its settings read as `transfer`'s flags, its normal maps, preview and roughness
+/// named as a bake's are (`outputs`, `output`, the templates).
+fn transfer_candidate(
+    dir: &Path,
+    line: usize,
+    merged: &Table,
+    job_table: &Table,
+    mut settings: BTreeMap<String, Value>,
+    origin: Origin,
+    err: &dyn Fn(usize, &str, String) -> Error,
+) -> Result<Candidate> {
+    let Some(mesh) = job_table.get("mesh").or_else(|| merged.get("mesh")) else {
+        return Err(err(job_table["high"].span().start, "mesh", "a transfer job (one with `high`) needs its low mesh as `mesh`".into()));
+    };
+    let Some(low) = mesh.get_ref().as_str() else { return Err(err(mesh.span().start, "mesh", "expected the low mesh's path".into())) };
+    settings.remove("mesh");
+    if let Some((key, v)) = job_table.iter().find(|(k, _)| !SCENE_KEYS.contains(&k.as_str()) && *k != "mesh" && !is_transfer_setting(k)) {
+        return Err(err(v.span().start, key, format!("`{key}` is not a setting of a transfer job (one with `mesh` and `high`)")));
+    }
+    // `high` may be one path.
+    if let Some(Value::String(one)) = settings.get("high") {
+        settings.insert("high".into(), Value::Array(vec![Value::String(one.clone())]));
+    }
+    let spec = transfer_spec_from_table(&settings, &origin)?;
+    let templates = templates(merged, err)?;
+    if let Some((content, _, key)) = templates.iter().find(|(c, _, _)| !(c.normal_format().is_some() || c.chained() || *c == Content::Preview)) {
+        let at = merged.get(key.as_str()).map_or(0, |v| v.span().start);
+        return Err(err(at, key, format!("a transfer writes normal maps, their roughness, the preview, misses, height and position, not {content:?}")));
+    }
+    let input = dir.join(low);
+    Ok(Candidate {
+        line,
+        kind: Kind::Transfer { spec: Box::new(spec), templates },
+        origin,
+        inputs: vec![input],
+        problem: None,
+        glob: false,
+        pattern: low.to_string(),
+        mesh_name: Some(low.to_string()),
+    })
 }
 
 /// A `[[job]]` table before its inputs are resolved.
@@ -413,6 +503,9 @@ enum Kind {
     /// A height job: the heights' (template, key); the residual's and the JSON's templates are
     /// the spec's.
     Height { spec: Box<HeightSpec>, templates: Vec<(String, String)> },
+    /// A transfer: its normal maps', preview's and roughness's (content, template, key); the
+    /// misses', height's and position's templates are the spec's.
+    Transfer { spec: Box<TransferSpec>, templates: Vec<(Content, String, String)> },
 }
 
 impl Candidate {
@@ -422,6 +515,10 @@ impl Candidate {
             // A pack's file is a template of its own (the `pack` setting).
             Kind::Bake { templates, spec } => {
                 templates.iter().map(|(_, t, _)| t.as_str()).chain(spec.pack.iter().filter_map(|p| p.path.to_str())).collect()
+            }
+            Kind::Transfer { spec, templates } => {
+                let side = [&spec.misses, &spec.height, &spec.position].into_iter().flatten().filter_map(|p| p.to_str());
+                templates.iter().map(|(_, t, _)| t.as_str()).chain(side).collect()
             }
             Kind::Height { spec, templates } => {
                 let side =

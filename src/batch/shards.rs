@@ -12,6 +12,10 @@ pub fn job_texels(sj: &SceneJob) -> u64 {
     if sj.problem.is_some() {
         return 0;
     }
+    // A transfer's work is its map's texels times its rays a texel.
+    if let super::scene::Task::Transfer(plan) = &sj.task {
+        return plan.size[0] as u64 * plan.size[1] as u64 * plan.job.samples as u64;
+    }
     let input = sj.input();
     if let Ok(meta) = exr::meta::MetaData::read_from_file(input, false) {
         return meta.headers.first().map(|h| h.layer_size.x() as u64 * h.layer_size.y() as u64).unwrap_or(0);

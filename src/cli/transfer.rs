@@ -65,7 +65,7 @@ pub fn run(args: TransferArgs) -> Result<(), Error> {
         };
         println!(
             "{}: {}x{}, {} space, {} sample(s), {distances}; {} texels covered, {} missed entirely, {} partly, {} padded",
-            plan.output.display(),
+            plan.files.outputs.iter().map(|o| o.name.as_str()).collect::<Vec<_>>().join(", "),
             plan.size[0],
             plan.size[1],
             if run.job.object_space { "object" } else { "tangent" },

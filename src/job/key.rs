@@ -107,6 +107,34 @@ pub fn height_canonical(job: &HeightJob, names: &[String]) -> String {
     out
 }
 
+/// The canonical text of what decides a transfer's files, less the meshes' bytes (the cache
+/// fingerprints the low mesh, each high part and the cage): the pass's settings (the
+/// distances as given: relative ones follow the high mesh, whose bytes are fingerprinted), the
+/// files as a bake's [`canonical`] has them, and each file by its name (`names`).
+pub fn transfer_canonical(plan: &super::transfer::TransferPlan, names: &[String]) -> String {
+    let value = serde_json::json!({
+        "version": KEY_VERSION,
+        "pass": "transfer",
+        "job": plan.job,
+        "size": plan.size,
+        "front": plan.front,
+        "back": plan.back,
+        "match": plan.match_names,
+        "cage": plan.cage.is_some(),
+        "high_parts": plan.high.len(),
+        "files": canonical(&plan.files),
+        "names": names,
+    });
+    let mut out = String::new();
+    write_sorted(&value, &mut out);
+    out
+}
+
+/// A transfer's key, as [`job_key`] is a bake's.
+pub fn transfer_key(plan: &super::transfer::TransferPlan, names: &[String]) -> String {
+    hashed(&transfer_canonical(plan, names))
+}
+
 /// A height job's key, as [`job_key`] is a bake's.
 pub fn height_key(job: &HeightJob, names: &[String]) -> String {
     hashed(&height_canonical(job, names))

@@ -49,6 +49,7 @@ pub use table::{bake_keys, height_keys, height_spec_from_table, layer_from_table
 
 // What the command line, the batch and the bench share.
 pub(crate) use height::{read_height_input, solve_height, HeightFormat};
+pub(crate) use key::transfer_key;
 pub(crate) use key::{height_key, job_key};
 pub(crate) use pack_spec::PackSource;
 pub(crate) use plan::Pass;
@@ -56,4 +57,5 @@ pub(crate) use resolve::lighting;
 pub(crate) use run::{bake_job, BakedJob, Opened};
 pub(crate) use spec::{LightSpec, SpaceArg};
 pub(crate) use table::is_setting;
-pub(crate) use transfer::{resolve_transfer, run_transfer, TransferSpec};
+pub(crate) use table::{is_transfer_setting, transfer_keys, transfer_spec_from_table};
+pub(crate) use transfer::{resolve_transfer, run_transfer, TransferPlan, TransferSpec};

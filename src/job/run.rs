@@ -254,6 +254,32 @@ pub fn bake_job<'j>(baker: &mut Baker, job: &'j Job, plan: &JobPlan, opened: Ope
     Ok(baked)
 }
 
+impl<'j> BakedJob<'j> {
+    /// The files of `job` from maps made elsewhere (a transfer's normals, its chain and
+    /// preview), to be written by [`BakedJob::finish`] as a mesh bake's are.
+    pub(super) fn held(
+        job: &'j Job,
+        normals: NormalMap,
+        preview: Option<Preview>,
+        mips: Option<(MipPlan, Vec<MipPiece>)>,
+    ) -> BakedJob<'j> {
+        let run = JobRun { width: normals.width, height: normals.height, tiles: 1, ..JobRun::default() };
+        BakedJob {
+            job,
+            files: Vec::new(),
+            streamed: false,
+            run,
+            normals: Some(normals),
+            derivatives: None,
+            preview,
+            ao: None,
+            curvature: None,
+            packs: Vec::new(),
+            mips,
+        }
+    }
+}
+
 impl BakedJob<'_> {
     /// What the device work did (the encode time is added by [`BakedJob::finish`]).
     pub fn run(&self) -> &JobRun {

@@ -10,6 +10,7 @@ use super::layer_spec::parse_layer;
 use super::numbers::{parse_f32_range, parse_f32_value, parse_finite, parse_pair, parse_texel_size, parse_vec3};
 use super::origin::Origin;
 use super::spec::{parse_bits, JobSpec};
+use super::transfer::TransferSpec;
 use crate::error::Result;
 use std::collections::BTreeMap;
 use std::fmt::Display;
@@ -132,6 +133,52 @@ const HEIGHT_KEYS: &[(&str, &str, Shape)] = &[
 /// [`spec_from_table`] fills a bake's.
 pub fn height_spec_from_table(table: &BTreeMap<String, Value>, origin: &Origin) -> Result<HeightSpec> {
     fill(table, origin, HEIGHT_KEYS, |spec: &mut HeightSpec, _, on| spec.replace_nonfinite = on, set_height)
+}
+
+/// The keys of a transfer job (`bumpbake transfer`'s flags).
+const TRANSFER_KEYS: &[(&str, &str, Shape)] = &[
+    ("output", "OUT", Shape::Repeated),
+    ("size", "W[xH]", Shape::Value),
+    ("ray_front", "F", Shape::Value),
+    ("ray_back", "B", Shape::Value),
+    ("high", "HIGH", Shape::Repeated),
+    ("match", "HOW", Shape::Value),
+    ("cage", "CAGE", Shape::Value),
+    ("space", "SPACE", Shape::Value),
+    ("green", "DIR", Shape::Value),
+    ("samples", "N", Shape::Value),
+    ("padding", "N", Shape::Value),
+    ("misses", "M.png", Shape::Value),
+    ("height", "H", Shape::Value),
+    ("position", "P.exr", Shape::Value),
+    ("preview", "PREVIEW.png", Shape::Value),
+    ("view_from", "X,Y,Z", Shape::Value),
+    ("bits", "N", Shape::Value),
+    ("depth", "D", Shape::Value),
+    ("compression", "C", Shape::Value),
+    ("format", "F", Shape::Value),
+    ("dds_legacy", "", Shape::Switch),
+    ("zstd", "LEVEL", Shape::OptionalValue),
+    ("mips", "N", Shape::Value),
+    ("mip_normals", "M", Shape::Value),
+    ("roughness", "OUT", Shape::Value),
+    ("base_roughness", "R", Shape::Value),
+];
+
+/// Fills a transfer's spec from a table's keys (every one a [`TransferSpec`] setting), as
+/// [`spec_from_table`] fills a bake's.
+pub fn transfer_spec_from_table(table: &BTreeMap<String, Value>, origin: &Origin) -> Result<TransferSpec> {
+    fill(table, origin, TRANSFER_KEYS, |spec: &mut TransferSpec, _, on| spec.dds_legacy = on, set_transfer)
+}
+
+/// Whether `key` is a setting of a transfer job.
+pub(crate) fn is_transfer_setting(key: &str) -> bool {
+    TRANSFER_KEYS.iter().any(|(k, _, _)| *k == key)
+}
+
+/// Every key of a transfer job (what the Python module's `transfer` takes).
+pub(crate) fn transfer_keys() -> Vec<&'static str> {
+    TRANSFER_KEYS.iter().map(|(k, _, _)| *k).collect()
 }
 
 /// Every key of a bake job, in `--help`'s order (what the Python module's `bake_file` takes).
@@ -321,6 +368,41 @@ fn set(spec: &mut JobSpec, key: &str, t: &str) -> std::result::Result<(), Why> {
         "specular" => light.specular = Some(with(parse_finite, t)?),
         "shininess" => light.shininess = Some(with(parse_finite, t)?),
         "yaw" => light.yaw = Some(with(parse_finite, t)?),
+        _ => return Err(Some(format!("no setting {key}"))),
+    }
+    Ok(())
+}
+
+fn set_transfer(spec: &mut TransferSpec, key: &str, t: &str) -> std::result::Result<(), Why> {
+    use crate::io::{MipNormals, TextureFormat};
+    let path = || PathBuf::from(t);
+    let word = |values: &[&str]| values.iter().find(|v| **v == t).map(|v| v.to_string()).ok_or(None);
+    match key {
+        "output" => spec.output.push(path()),
+        "size" => spec.size = Some(with(super::transfer::parse_size, t)?),
+        "ray_front" => spec.ray_front = Some(with(parse_f32_range, t)?),
+        "ray_back" => spec.ray_back = Some(with(parse_f32_range, t)?),
+        "high" => spec.high.push(path()),
+        "match" => spec.match_parts = Some(word(&["none", "name"])?),
+        "cage" => spec.cage = Some(path()),
+        "space" => spec.space = Some(word(&["tangent", "object"])?),
+        "green" => spec.green = Some(parsed(t)?),
+        "samples" => spec.samples = Some(integer(t, u32::MIN, u32::MAX)?),
+        "padding" => spec.padding = Some(integer(t, u32::MIN, u32::MAX)?),
+        "misses" => spec.misses = Some(path()),
+        "height" => spec.height = Some(path()),
+        "position" => spec.position = Some(path()),
+        "preview" => spec.preview = Some(path()),
+        "view_from" => spec.view_from = Some(with(parse_vec3, t)?),
+        "bits" => spec.bits = Some(with(parse_bits, t)?),
+        "depth" => spec.depth = Some(parsed(t)?),
+        "compression" => spec.compression = Some(parsed(t)?),
+        "format" => spec.format = Some(named(t, TextureFormat::NAMED)?),
+        "zstd" => spec.zstd = Some(integer(t, i32::MIN, i32::MAX)?),
+        "mips" => spec.mips = Some(integer(t, u32::MIN, u32::MAX)?),
+        "mip_normals" => spec.mip_normals = Some(named(t, &[("average", MipNormals::Average), ("slope", MipNormals::Slope)])?),
+        "roughness" => spec.roughness = Some(path()),
+        "base_roughness" => spec.base_roughness = Some(with(parse_finite, t)?),
         _ => return Err(Some(format!("no setting {key}"))),
     }
     Ok(())

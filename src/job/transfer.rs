@@ -4,14 +4,15 @@
 //! each file atomically).
 
 use super::origin::Origin;
+use super::resolve::{resolve, Job};
+use super::run::BakedJob;
+use super::spec::{JobSpec, SpaceArg};
 use crate::bake::{TransferJob, Transferred};
 use crate::error::{Error, Result};
-use crate::io::{self, AtomicFile, Compression, EncodeOptions, ExrDepth, OutputFormat, PngBits};
+use crate::io::{self, AtomicFile, Compression, ExrDepth, OutputFormat, PngBits};
 use crate::math::mesh::Mesh;
 use crate::math::transfer::{bounds, boxes_overlap, samples_side, HighMesh, RELATIVE_DISTANCE};
-use crate::math::mesh_view::MeshView;
-use crate::math::shading::{PreviewSettings, Space};
-use crate::vocab::{BakeSettings, Green};
+use crate::vocab::Green;
 use crate::Baker;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -20,9 +21,10 @@ use std::time::{Duration, Instant};
 #[derive(Debug, Clone, Default, PartialEq)]
 #[cfg_attr(feature = "cli", derive(clap::Args))]
 pub struct TransferSpec {
-    /// Output normal map: .png (RGB, --bits) or .exr (R, G, B in [-1, 1]).
+    /// Output normal map; the extension picks the format (.exr, .png, or a texture with its
+    /// mip chain: .dds, .ktx2). Repeat for several.
     #[cfg_attr(feature = "cli", arg(short, long = "output", value_name = "OUT"))]
-    pub output: Option<PathBuf>,
+    pub output: Vec<PathBuf>,
 
     /// The map's size, W or WxH [default: 2048].
     #[cfg_attr(feature = "cli", arg(long, value_name = "W[xH]", value_parser = parse_size))]
@@ -104,10 +106,41 @@ pub struct TransferSpec {
     /// EXR compression: none, rle, zip or piz [default: zip].
     #[cfg_attr(feature = "cli", arg(long, value_name = "C"))]
     pub compression: Option<Compression>,
+
+    /// DDS/KTX2 texel format: bc5, bc5-snorm, rg8, rgba8, rg16 or rgba16f [default: bc5].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "F"))]
+    pub format: Option<crate::io::TextureFormat>,
+
+    /// DDS: write the legacy FourCC header (ATI2) that older loaders need, not DX10.
+    #[cfg_attr(feature = "cli", arg(long))]
+    pub dds_legacy: bool,
+
+    /// KTX2: zstd supercompression, at LEVEL 1…22 [default when given: 3].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "LEVEL", num_args = 0..=1, default_missing_value = "3"))]
+    pub zstd: Option<i32>,
+
+    /// DDS/KTX2: levels written, level 0 included (1 = no mips) [default: the full chain to 1×1].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "N"))]
+    pub mips: Option<u32>,
+
+    /// How each mip level's normals are made: average (the normalized mean of the level-0
+    /// normals over its footprint) or slope (the normal of the mean slope; tangent space)
+    /// [default: average].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "M"))]
+    pub mip_normals: Option<crate::io::MipNormals>,
+
+    /// Also write the roughness each mip level's normals imply (specular anti-aliasing): .dds
+    /// or .ktx2 (BC4, every level), .exr (every level, f32) or .png (level 0, 16-bit).
+    #[cfg_attr(feature = "cli", arg(long, value_name = "OUT"))]
+    pub roughness: Option<PathBuf>,
+
+    /// The roughness of level 0, perceptual, 0…1 [default: 0].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "R", value_parser = super::numbers::parse_finite))]
+    pub base_roughness: Option<f64>,
 }
 
-#[cfg(feature = "cli")]
-fn parse_size(s: &str) -> std::result::Result<[u32; 2], String> {
+/// `--size`: W or WxH, each side 1…16384.
+pub(crate) fn parse_size(s: &str) -> std::result::Result<[u32; 2], String> {
     let parse = |v: &str| v.trim().parse::<u32>().map_err(|_| format!("'{s}' is not a size (W or WxH)"));
     let [w, h] = match s.split_once(['x', 'X']) {
         Some((w, h)) => [parse(w)?, parse(h)?],
@@ -117,6 +150,12 @@ fn parse_size(s: &str) -> std::result::Result<[u32; 2], String> {
         return Err(format!("size {s}: each side must be 1…16384 texels"));
     }
     Ok([w, h])
+}
+
+/// The command's flags as a clap command, for the tests that hold each scene key to its flag.
+#[cfg(all(feature = "cli", feature = "internals"))]
+pub fn transfer_command() -> clap::Command {
+    <TransferSpec as clap::Args>::augment_args(clap::Command::new("transfer").no_binary_name(true).disable_help_flag(true))
 }
 
 /// A transfer resolved: every default applied, every rule checked that needs no mesh.
@@ -138,20 +177,15 @@ pub struct TransferPlan {
     pub back: Option<f64>,
     /// The pass's settings, distances filled in once the high mesh is read.
     pub job: TransferJob,
-    /// The normal map.
-    pub output: PathBuf,
+    /// The normal maps, the roughness and the preview, as a mesh bake names, checks and writes
+    /// them (its `input` is the low mesh; it is never read as heights).
+    pub files: Job,
     /// The misses mask.
     pub misses: Option<PathBuf>,
     /// The height.
     pub height: Option<PathBuf>,
     /// The positions.
     pub position: Option<PathBuf>,
-    /// The lit preview.
-    pub preview: Option<PathBuf>,
-    /// Its camera.
-    pub view: MeshView,
-    /// How outputs are encoded.
-    pub encode: EncodeOptions,
 }
 
 /// Applies the defaults and rules to `spec`.
@@ -165,9 +199,8 @@ pub fn resolve_transfer(spec: &TransferSpec, low: PathBuf, high: Option<PathBuf>
         Some("name") => true,
         Some(other) => return Err(origin.err("match", format!("'{other}': use none or name"))),
     };
-    let output = spec.output.clone().ok_or_else(|| origin.err("output", "a transfer needs an output normal map (-o OUT.png or OUT.exr)"))?;
-    if OutputFormat::from_path(&output).is_none() {
-        return Err(origin.err("output", format!("{}: write .png or .exr", output.display())));
+    if spec.output.is_empty() {
+        return Err(origin.err("output", "a transfer needs an output normal map (-o OUT: .png, .exr, .dds or .ktx2)"));
     }
     for (key, v) in [("ray_front", spec.ray_front), ("ray_back", spec.ray_back)] {
         if let Some(v) = v {
@@ -197,15 +230,6 @@ pub fn resolve_transfer(spec: &TransferSpec, low: PathBuf, high: Option<PathBuf>
             return Err(origin.err("height", format!("{}: write .png or .exr", h.display())));
         }
     }
-    if let Some(p) = &spec.preview {
-        if OutputFormat::from_path(p) != Some(OutputFormat::Png) {
-            return Err(origin.err("preview", format!("{}: the preview is a .png", p.display())));
-        }
-    }
-    let from = spec.view_from.unwrap_or(MeshView::default().from);
-    if from == [0.0; 3] {
-        return Err(origin.err("view_from", "must be a non-zero direction"));
-    }
     if let Some(p) = &spec.position {
         if OutputFormat::from_path(p) != Some(OutputFormat::Exr) {
             return Err(origin.err("position", format!("{}: positions are a .exr", p.display())));
@@ -216,12 +240,45 @@ pub fn resolve_transfer(spec: &TransferSpec, low: PathBuf, high: Option<PathBuf>
         Some("object") => true,
         Some(other) => return Err(origin.err("space", format!("'{other}': use tangent or object"))),
     };
-    let encode = EncodeOptions {
-        depth: spec.depth.unwrap_or_default(),
-        compression: spec.compression.unwrap_or_default(),
-        bits: spec.bits.unwrap_or_default(),
-        ..EncodeOptions::default()
+    // The files a mesh bake writes are written as it writes them: the same names, rules,
+    // encoders and preview (its strength and kernel are not used: the normals come from rays).
+    let files = JobSpec {
+        output: spec.output.clone(),
+        preview: spec.preview.clone(),
+        view_from: spec.view_from,
+        mesh: Some(low.clone()),
+        space: Some(if object_space { SpaceArg::Object } else { SpaceArg::Tangent }),
+        padding: spec.padding,
+        green: spec.green,
+        bits: spec.bits,
+        depth: spec.depth,
+        compression: spec.compression,
+        format: spec.format,
+        dds_legacy: spec.dds_legacy,
+        zstd: spec.zstd,
+        mips: spec.mips,
+        mip_normals: spec.mip_normals,
+        roughness: spec.roughness.clone(),
+        base_roughness: spec.base_roughness,
+        ..JobSpec::default()
     };
+    let files = resolve(&files, low.clone(), low.display().to_string(), origin)?;
+    // No file written twice, and none over a mesh the transfer reads.
+    let written: Vec<(&std::path::Path, &str)> = files
+        .outputs
+        .iter()
+        .map(|o| (o.path.as_path(), "output"))
+        .chain([(&spec.misses, "misses"), (&spec.height, "height"), (&spec.position, "position")].into_iter().filter_map(|(p, k)| p.as_deref().map(|p| (p, k))))
+        .collect();
+    for (i, (path, key)) in written.iter().enumerate() {
+        if written[..i].iter().any(|(p, _)| p == path) {
+            return Err(origin.err(key, format!("{} is written twice", path.display())));
+        }
+        let read = std::iter::once(&low).chain(&high).chain(&spec.cage);
+        if let Some(m) = read.into_iter().find(|m| m.as_path() == *path || crate::io::same_file(m, path)) {
+            return Err(origin.err(key, format!("{} would overwrite the mesh {}", path.display(), m.display())));
+        }
+    }
     Ok(TransferPlan {
         low,
         high,
@@ -239,13 +296,10 @@ pub fn resolve_transfer(spec: &TransferSpec, low: PathBuf, high: Option<PathBuf>
             padding,
             hits: spec.height.is_some() || spec.position.is_some(),
         },
-        output,
+        files,
         misses: spec.misses.clone(),
         height: spec.height.clone(),
         position: spec.position.clone(),
-        preview: spec.preview.clone(),
-        view: MeshView { from, ..MeshView::default() },
-        encode,
     })
 }
 
@@ -271,7 +325,7 @@ impl TransferRun {
     pub fn json(&self, plan: &TransferPlan) -> serde_json::Value {
         let b = &self.baked;
         serde_json::json!({
-            "low": plan.low, "high": plan.high, "match": if plan.match_names { "name" } else { "none" }, "cage": plan.cage, "output": plan.output,
+            "low": plan.low, "high": plan.high, "match": if plan.match_names { "name" } else { "none" }, "cage": plan.cage, "outputs": plan.files.outputs.iter().map(|o| &o.name).collect::<Vec<_>>(),
             "width": plan.size[0], "height": plan.size[1],
             "settings": self.job,
             "triangles": { "low": self.triangles[0], "high": self.triangles[1] },
@@ -335,17 +389,19 @@ pub fn run_transfer(baker: &mut Baker, plan: &TransferPlan) -> Result<TransferRu
     let job = TransferJob { front, back, ..plan.job };
     let [w, h] = plan.size;
     let baked = baker.transfer(w, h, &low, cage.as_ref(), &high, sees.as_deref(), &job)?;
-    let preview = match &plan.preview {
-        Some(_) => {
-            let space = if job.object_space { Space::Object } else { Space::Tangent };
-            let settings = PreviewSettings { space, ..PreviewSettings::default() };
-            let edges = BakeSettings { green: job.green, ..BakeSettings::default() };
-            Some(baker.preview_mesh(&low, &baked.normals, job.object_space, &edges, &settings, &plan.view)?)
-        }
+    let [w, h] = plan.size;
+    let files = &plan.files;
+    let mips = match super::mips::mip_plan(files, w, h) {
+        Some(chain) => Some((chain.clone(), baker.mips_of_map(&baked.normals, chain, None)?)),
         None => None,
     };
+    let preview = match (&files.preview, &files.mesh) {
+        (Some(settings), Some(m)) => Some(baker.preview_mesh(&low, &baked.normals, job.object_space, &files.settings, settings, &m.view)?),
+        _ => None,
+    };
     let t = Instant::now();
-    write_outputs(plan, &job, &baked, preview.as_ref())?;
+    let mut baked = baked;
+    write_outputs(plan, &job, &mut baked, preview, mips)?;
     Ok(TransferRun { baked, job, triangles: [low.triangles(), high.triangles()], generated_normals: high.generated_normals, read, write: t.elapsed() })
 }
 
@@ -395,14 +451,18 @@ fn pair_parts(plan: &TransferPlan, low_parts: &[String], triangle_parts: &[u32],
 }
 
 /// Every output, each to a temporary file first; the renames come after every encode, so a
-/// failed encode leaves no file of this transfer behind.
-fn write_outputs(plan: &TransferPlan, job: &TransferJob, b: &Transferred, preview: Option<&crate::bake::Preview>) -> Result<()> {
+/// failed encode leaves no file of this transfer behind. The normal maps, the roughness and the
+/// preview are written by the mesh bake's writer ([`BakedJob::finish`]).
+fn write_outputs(
+    plan: &TransferPlan,
+    job: &TransferJob,
+    b: &mut Transferred,
+    preview: Option<crate::bake::Preview>,
+    mips: Option<(crate::bake::MipPlan, Vec<crate::bake::MipPiece>)>,
+) -> Result<()> {
     let [w, h] = plan.size;
     let mut files = Vec::new();
-    let mut normals = AtomicFile::create(&plan.output)?;
-    let format = OutputFormat::from_path(&plan.output).expect("checked in resolve");
-    io::write_normals(&mut normals, &b.normals, format, &plan.encode)?;
-    files.push(normals);
+    let encode = &plan.files.encode;
     if let Some(path) = &plan.misses {
         let mut f = AtomicFile::create(path)?;
         io::write_height_png(&mut f, w, h, &b.misses, 1.0, PngBits::Eight)?;
@@ -416,21 +476,19 @@ fn write_outputs(plan: &TransferPlan, job: &TransferJob, b: &Transferred, previe
                 // [-B, F] over [0, 1]; texels without a hit at the middle, 0.
                 let span = (job.front + job.back) as f64;
                 let shifted: Vec<f32> = b.heights.iter().zip(&b.hit).map(|(&d, &hit)| if hit { d + job.back } else { job.back }).collect();
-                io::write_height_png(&mut f, w, h, &shifted, span, plan.encode.bits)?;
+                io::write_height_png(&mut f, w, h, &shifted, span, encode.bits)?;
             }
         }
         files.push(f);
     }
     if let Some(path) = &plan.position {
         let mut f = AtomicFile::create(path)?;
-        io::write_positions_exr(&mut f, w, h, &b.positions, plan.encode.compression)?;
+        io::write_positions_exr(&mut f, w, h, &b.positions, encode.compression)?;
         files.push(f);
     }
-    if let (Some(path), Some(image)) = (&plan.preview, preview) {
-        let mut f = AtomicFile::create(path)?;
-        io::write_rgba_png(&mut f, image.width, image.height, &image.pixels)?;
-        files.push(f);
-    }
+    // The normals move into the writer: a 4096² map is 192 MiB of floats.
+    let normals = std::mem::replace(&mut b.normals, crate::vocab::NormalMap { width: w, height: h, texels: Vec::new() });
+    BakedJob::held(&plan.files, normals, preview, mips).finish()?;
     for f in files {
         f.commit()?;
     }
