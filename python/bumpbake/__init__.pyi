@@ -16,6 +16,10 @@ WrapMode = Literal["clamp", "repeat", "mirror"]
 MapName = Literal["normals", "derivatives", "ao", "curvature", "roughness"]
 Heights = Union[npt.NDArray[np.uint8], npt.NDArray[np.uint16], npt.NDArray[np.float32], npt.NDArray[np.float64]]
 Layer = Mapping[str, Any]
+MeshArrays = Mapping[str, Any]
+"""A mesh as arrays: positions (N, 3), normals (N, 3), uvs (N, 2, v up), indices (M, 3),
+optional tangents (N, 4) and name."""
+TransferMap = Literal["normals", "misses", "height", "position"]
 Report = dict[str, Any]
 ProgressHook = Callable[[str, int, int], object]
 """progress(pass, done, total): each tile of the bake, AO slice and height-solve iteration as it
@@ -216,6 +220,59 @@ class Baker:
         """Bakes the height map file `input` into files, exactly as `bumpbake bake` does (the
         same bytes); returns the run's report. `layer` takes the CLI's `FILE,KEY=V` text,
         `layers` dicts of layer keys."""
+    def transfer(
+        self,
+        low: PathLike | MeshArrays,
+        high: PathLike | MeshArrays | Sequence[PathLike | MeshArrays],
+        outputs: TransferMap | Sequence[TransferMap] | None = None,
+        progress: ProgressHook | None = None,
+        *,
+        size: int | str | None = None,
+        ray_front: float | None = None,
+        ray_back: float | None = None,
+        match: Literal["none", "name"] | None = None,
+        cage: PathLike | None = None,
+        space: Literal["tangent", "object"] | None = None,
+        green: Literal["up", "down"] | None = None,
+        samples: Literal[1, 4, 9, 16, 64] | None = None,
+        padding: int | None = None,
+    ) -> Any:
+        """The high mesh baked into the low mesh's UV layout by ray queries (docs/transfer.md):
+        the (H, W, 3) normals, or the maps `outputs` names (a dict for a list)."""
+    def transfer_file(
+        self,
+        low: PathLike,
+        high: PathLike | Sequence[PathLike],
+        output: PathLike | Sequence[PathLike] | None = None,
+        progress: ProgressHook | None = None,
+        *,
+        size: int | str | None = None,
+        ray_front: float | None = None,
+        ray_back: float | None = None,
+        match: Literal["none", "name"] | None = None,
+        cage: PathLike | None = None,
+        space: Literal["tangent", "object"] | None = None,
+        green: Literal["up", "down"] | None = None,
+        samples: Literal[1, 4, 9, 16, 64] | None = None,
+        padding: int | None = None,
+        misses: PathLike | None = None,
+        height: PathLike | None = None,
+        position: PathLike | None = None,
+        preview: PathLike | None = None,
+        view_from: Sequence[float] | None = None,
+        bits: Literal[8, 16] | None = None,
+        depth: Literal["f16", "f32"] | None = None,
+        compression: Literal["none", "rle", "zip", "piz"] | None = None,
+        format: Literal["bc5", "bc5-snorm", "rg8", "rgba8", "rg16", "rgba16f"] | None = None,
+        dds_legacy: bool | None = None,
+        zstd: int | None = None,
+        mips: int | None = None,
+        mip_normals: Literal["average", "slope"] | None = None,
+        roughness: PathLike | None = None,
+        base_roughness: float | None = None,
+    ) -> Report:
+        """The mesh files baked into files exactly as `bumpbake transfer` bakes them; returns
+        the summary its `--json` prints."""
 
 def devices() -> list[dict[str, Any]]:
     """The Vulkan devices, as `bumpbake devices` lists them: index (what `Baker(device=)`

@@ -124,3 +124,77 @@ pub fn channels_out<'py>(py: Python<'py>, w: u32, h: u32, values: Vec<f32>, c: u
 pub fn gray_out<'py>(py: Python<'py>, g: GrayMap) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
     channels_out(py, g.width, g.height, g.texels, 1)
 }
+
+/// Rows of `k` values from an (N, k) array (or a flat one of N·k) of floats or ints, as f32 /
+/// u32: `f` converts each value.
+fn rows<T: numpy::Element + Copy, U: Copy, const K: usize>(
+    a: &Bound<'_, PyAny>,
+    f: impl Fn(T) -> Option<U>,
+) -> Option<Option<Vec<[U; K]>>> {
+    let flat: Vec<T> = if let Ok(arr) = a.extract::<PyReadonlyArray2<'_, T>>() {
+        if arr.shape()[1] != K {
+            return Some(None);
+        }
+        gather2(arr.as_array(), |v| v)
+    } else if let Ok(arr) = a.extract::<numpy::PyReadonlyArray1<'_, T>>() {
+        if arr.len() % K != 0 {
+            return Some(None);
+        }
+        arr.as_array().iter().copied().collect()
+    } else {
+        return None;
+    };
+    let values: Option<Vec<U>> = flat.into_iter().map(f).collect();
+    Some(values.map(|v| v.chunks_exact(K).map(|c| std::array::from_fn(|i| c[i])).collect()))
+}
+
+/// A mesh's float arrays: (N, K) of float32 or float64.
+fn floats<const K: usize>(arg: &str, key: &str, a: &Bound<'_, PyAny>) -> PyResult<Vec<[f32; K]>> {
+    let got = rows::<f32, f32, K>(a, Some).or_else(|| rows::<f64, f32, K>(a, |v| Some(v as f32)));
+    got.flatten().ok_or_else(|| usage(format!("{arg}['{key}']: expected an (N, {K}) float array, not {}", describe(a))))
+}
+
+/// A mesh's indices: (M, 3) or flat, of any integer type, none negative.
+fn indices(arg: &str, a: &Bound<'_, PyAny>) -> PyResult<Vec<u32>> {
+    let got = rows::<u32, u32, 3>(a, Some)
+        .or_else(|| rows::<i32, u32, 3>(a, |v| u32::try_from(v).ok()))
+        .or_else(|| rows::<i64, u32, 3>(a, |v| u32::try_from(v).ok()))
+        .or_else(|| rows::<u64, u32, 3>(a, |v| u32::try_from(v).ok()));
+    let tris = got
+        .flatten()
+        .ok_or_else(|| usage(format!("{arg}['indices']: expected an (M, 3) array of non-negative integer indices, not {}", describe(a))))?;
+    Ok(tris.into_flattened())
+}
+
+/// A mesh from a path (read as the command reads it: a low mesh's corners, or a high mesh's
+/// shared vertices) or from a dict of arrays: `positions`, `normals` and `uvs` (v up) per
+/// vertex, `indices` three a triangle, optional `tangents` (xyz and the sign w) and `name`.
+pub fn mesh(arg: &str, m: &Bound<'_, PyAny>, high: bool) -> PyResult<bumpbake::io::MeshArrays> {
+    use pyo3::types::PyDict;
+    let Ok(dict) = m.downcast::<PyDict>() else {
+        let path: std::path::PathBuf =
+            m.extract().map_err(|_| usage(format!("{arg}: expected a mesh file's path or a dict of arrays, not {}", m.get_type())))?;
+        return bumpbake::io::MeshArrays::load(&path, high).map_err(crate::errors::to_py);
+    };
+    for key in dict.keys() {
+        let key: String = key.extract()?;
+        if !["positions", "normals", "uvs", "indices", "tangents", "name"].contains(&key.as_str()) {
+            return Err(usage(format!("{arg}: unknown key '{key}' (positions, normals, uvs, indices, tangents, name)")));
+        }
+    }
+    let get = |key: &str| dict.get_item(key).ok().flatten().filter(|v| !v.is_none());
+    let positions = get("positions").ok_or_else(|| usage(format!("{arg}: the mesh needs 'positions'")))?;
+    let index = get("indices").ok_or_else(|| usage(format!("{arg}: the mesh needs 'indices'")))?;
+    let name = match get("name") {
+        Some(n) => n.extract().map_err(|_| usage(format!("{arg}['name']: expected a string")))?,
+        None => arg.to_string(),
+    };
+    Ok(bumpbake::io::MeshArrays {
+        name,
+        positions: floats::<3>(arg, "positions", &positions)?,
+        normals: get("normals").map(|a| floats::<3>(arg, "normals", &a)).transpose()?.unwrap_or_default(),
+        uvs: get("uvs").map(|a| floats::<2>(arg, "uvs", &a)).transpose()?.unwrap_or_default(),
+        indices: indices(arg, &index)?,
+        tangents: get("tangents").map(|a| floats::<4>(arg, "tangents", &a)).transpose()?.unwrap_or_default(),
+    })
+}

@@ -219,6 +219,107 @@ impl PyBaker {
         })?;
         crate::json::json_to_py(py, &report)
     }
+
+    /// Bakes the high mesh `high` (a path, a dict of arrays, or a list of them: its parts) into
+    /// the low mesh `low`'s UV layout by ray queries, as `bumpbake transfer` does. A mesh dict
+    /// holds `positions`, `normals` and `uvs` (v up) per vertex, `indices` three a triangle, and
+    /// optionally `tangents` (xyz and the sign w) and `name` (for `match="name"`); a high mesh
+    /// needs no `uvs` or `normals`. `outputs` names the maps wanted (`"normals"`, `"misses"`,
+    /// `"height"`, `"position"`): one name (or none, the normals) returns that array, a list a
+    /// dict of them. The settings are `transfer`'s flags as scene keys (`size`, `ray_front`,
+    /// `ray_back`, `cage`, `space`, `green`, `samples`, `padding`, `match`).
+    #[pyo3(signature = (low, high, outputs=None, progress=None, **settings))]
+    fn transfer<'py>(
+        &self,
+        py: Python<'py>,
+        low: &Bound<'py, PyAny>,
+        high: &Bound<'py, PyAny>,
+        outputs: Option<&Bound<'py, PyAny>>,
+        progress: Option<PyObject>,
+        settings: Option<&Bound<'py, PyDict>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        const NAMES: [&str; 4] = ["normals", "misses", "height", "position"];
+        let (maps, single): (Vec<String>, bool) = match outputs.filter(|o| !o.is_none()) {
+            None => (vec!["normals".into()], true),
+            Some(o) if o.downcast::<PyString>().is_ok() => (vec![o.extract()?], true),
+            Some(o) => (o.extract().map_err(|_| usage("outputs: expected a map's name or a list of them"))?, false),
+        };
+        if let Some(bad) = maps.iter().find(|m| !NAMES.contains(&m.as_str())) {
+            return Err(usage(format!("outputs: '{bad}' is not a map a transfer makes (normals, misses, height, position)")));
+        }
+        let hits = maps.iter().any(|m| m == "height" || m == "position");
+        let table = keywords::table(settings)?;
+        let low = arrays::mesh("low", low, false)?;
+        let high = high_parts(high)?;
+        let mut baked = self.on_device(py, progress, |baker| job::transfer_memory(baker, &table, &low, &high, hits))?;
+        let missing = |name: &str| to_py(bumpbake::Error::Internal(format!("{name}: the transfer produced no data for it")));
+        let out = PyDict::new(py);
+        for name in &maps {
+            let array = match name.as_str() {
+                "normals" => arrays::normals_out(py, baked.normals.take().ok_or_else(|| missing(name))?)?,
+                "misses" => arrays::gray_out(py, baked.misses.take().ok_or_else(|| missing(name))?)?,
+                "height" => arrays::gray_out(py, baked.heights.take().ok_or_else(|| missing(name))?)?,
+                _ => {
+                    let p = baked.positions.take().ok_or_else(|| missing(name))?;
+                    arrays::channels_out(py, p.width, p.height, p.values, 3)?
+                }
+            };
+            if single {
+                return Ok(array.into_any());
+            }
+            out.set_item(name, array)?;
+        }
+        Ok(out.into_any())
+    }
+
+    /// Bakes the mesh files `low` and `high` (a path or a list of them: its parts) into the
+    /// files `output` names (one path or a list; `.exr`, `.png`, `.dds`, `.ktx2`) and those of
+    /// the other file keys (`misses`, `height`, `position`, `preview`, `roughness`), exactly as
+    /// `bumpbake transfer` does. Returns the summary `--json` prints.
+    #[pyo3(signature = (low, high, output=None, progress=None, **settings))]
+    fn transfer_file<'py>(
+        &self,
+        py: Python<'py>,
+        low: &Bound<'py, PyAny>,
+        high: &Bound<'py, PyAny>,
+        output: Option<&Bound<'py, PyAny>>,
+        progress: Option<PyObject>,
+        settings: Option<&Bound<'py, PyDict>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let low = match path_text("low", low)? {
+            toml::Value::String(s) => std::path::PathBuf::from(s),
+            _ => unreachable!("path_text gives a string"),
+        };
+        let mut table = keywords::table(settings)?;
+        let highs: Vec<toml::Value> = match high.downcast::<PyList>() {
+            Ok(list) => list.iter().enumerate().map(|(i, h)| path_text(&format!("high[{i}]"), &h)).collect::<PyResult<_>>()?,
+            Err(_) => vec![path_text("high", high)?],
+        };
+        table.insert("high".into(), toml::Value::Array(highs));
+        if let Some(o) = output.filter(|o| !o.is_none()) {
+            let v = match keywords::value("output", o)? {
+                toml::Value::String(s) => toml::Value::Array(vec![toml::Value::String(s)]),
+                v => v,
+            };
+            table.insert("output".into(), v);
+        }
+        let report = self.on_device(py, progress, |baker| job::transfer_file(baker, &table, low))?;
+        crate::json::json_to_py(py, &report)
+    }
+}
+
+/// The high mesh's parts: one mesh (a path or a dict) or a list of them.
+fn high_parts(high: &Bound<'_, PyAny>) -> PyResult<Vec<bumpbake::io::MeshArrays>> {
+    if let Ok(list) = high.downcast::<PyList>() {
+        return list.iter().enumerate().map(|(i, m)| arrays::mesh(&format!("high[{i}]"), &m, true)).collect();
+    }
+    Ok(vec![arrays::mesh("high", high, true)?])
+}
+
+/// A path argument as a string, for the table.
+fn path_text(arg: &str, p: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
+    let path: std::path::PathBuf = p.extract().map_err(|_| usage(format!("{arg}: expected a path, not {}", p.get_type())))?;
+    Ok(toml::Value::String(path.display().to_string()))
 }
 
 impl PyBaker {

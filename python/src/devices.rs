@@ -20,6 +20,7 @@ pub fn devices(py: Python<'_>) -> PyResult<Bound<'_, PyAny>> {
                 "api_version": d.api_version,
                 "compute": d.has_compute,
                 "timestamps": d.timestamps,
+                "ray_queries": d.ray_queries,
                 "memory_path": d.memory_path.to_string(),
                 "max_storage_buffer_range": d.limits.max_storage_buffer_range,
                 "memory_budget": d.limits.memory_budget,

@@ -35,3 +35,19 @@ def test_the_stub_lists_every_keyword_of_each_method():
 
 def test_the_wheel_carries_the_stub_and_its_marker():
     assert STUB.exists() and STUB.with_name("py.typed").exists()
+
+
+def test_the_transfer_stubs_list_the_commands_flags(cli):
+    import re
+    import subprocess
+
+    help = subprocess.run([str(cli), "transfer", "--help"], capture_output=True, text=True, check=True).stdout
+    flags = [f.replace("-", "_") for f in re.findall(r"^  (?:-\w, |    )--([a-z0-9-]+)", help, re.M)]
+    command_only = {"output", "high", "json", "timings", "device", "validation", "help"}
+    m = methods()
+    file_args = m["transfer_file"][0]
+    assert [a.arg for a in file_args.args] == ["self", "low", "high", "output", "progress"]
+    assert keywords(file_args) == [f for f in flags if f not in command_only]
+    # The arrays' call takes the settings, not the files.
+    files = {"misses", "height", "position", "preview", "view_from", "bits", "depth", "compression", "format", "dds_legacy", "zstd", "mips", "mip_normals", "roughness", "base_roughness"}
+    assert keywords(m["transfer"][0]) == [k for k in keywords(file_args) if k not in files]

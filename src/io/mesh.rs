@@ -112,7 +112,7 @@ fn read_soup(path: &Path, lenient: bool) -> Result<Soup> {
 pub fn load_high_mesh(path: &Path) -> Result<HighMesh> {
     let is_ply = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("ply"));
     let stem = || path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-    let mut high = if is_ply {
+    let high = if is_ply {
         let p = super::ply::read(path)?;
         let parts = vec![(stem(), 0..(p.indices.len() / 3) as u32)];
         HighMesh { positions: p.positions, normals: p.normals, indices: p.indices, generated_normals: false, parts }
@@ -143,6 +143,11 @@ pub fn load_high_mesh(path: &Path) -> Result<HighMesh> {
         }
         high
     };
+    finish_high(path, high)
+}
+
+/// Checks a high mesh, and gives it area-weighted normals where it has none (or a zero one).
+fn finish_high(path: &Path, mut high: HighMesh) -> Result<HighMesh> {
     high.check().map_err(|m| bad(path, m))?;
     let zero = high.normals.iter().any(|n| n.iter().all(|&v| v == 0.0));
     if high.normals.len() != high.positions.len() || zero {
@@ -153,6 +158,99 @@ pub fn load_high_mesh(path: &Path) -> Result<HighMesh> {
         }
     }
     Ok(high)
+}
+
+/// A mesh a program holds as indexed arrays (Python's dicts of numpy arrays, Blender's
+/// evaluated objects): each vertex's position, normal, texture coordinate (v up, as OBJ and
+/// Blender have them) and optional tangent (xyz and the sign w), and three indices a triangle.
+/// It is checked as a file is, and named by `name` in errors and for `--match name`.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct MeshArrays {
+    /// What errors and name matching call it.
+    pub name: String,
+    /// Vertex positions.
+    pub positions: Vec<[f32; 3]>,
+    /// Vertex normals (a high mesh may leave them out: area-weighted ones are made).
+    pub normals: Vec<[f32; 3]>,
+    /// Texture coordinates, v up (a high mesh needs none).
+    pub uvs: Vec<[f32; 2]>,
+    /// Three vertex indices a triangle.
+    pub indices: Vec<u32>,
+    /// Tangents with their sign (MikkTSpace's are made where none are given).
+    pub tangents: Vec<[f32; 4]>,
+}
+
+impl MeshArrays {
+    /// The arrays' lengths checked against the positions', and the indices against them.
+    fn check(&self, low: bool) -> Result<()> {
+        let path = Path::new(&self.name);
+        let n = self.positions.len();
+        let given = |len: usize, what: &str, needed: bool| -> Result<()> {
+            match len {
+                0 if needed => Err(bad(path, format!("the mesh has no {what}"))),
+                0 => Ok(()),
+                l if l != n => Err(bad(path, format!("{l} {what} for {n} positions: give one a vertex"))),
+                _ => Ok(()),
+            }
+        };
+        given(self.normals.len(), "normals", low)?;
+        given(self.uvs.len(), "texture coordinates (uvs)", low)?;
+        given(self.tangents.len(), "tangents", false)?;
+        if self.indices.len() % 3 != 0 {
+            return Err(bad(path, format!("{} indices: give three a triangle", self.indices.len())));
+        }
+        if let Some(i) = self.indices.iter().find(|&&i| i as usize >= n) {
+            return Err(bad(path, format!("index {i} is past the {n} vertices")));
+        }
+        Ok(())
+    }
+
+    /// The low mesh these arrays are, read as a file's corners are (degenerate triangles
+    /// dropped, MikkTSpace tangents where none are given).
+    pub(crate) fn low(&self) -> Result<LoadedMesh> {
+        self.check(true)?;
+        let mut soup = Soup { next_vertex: self.positions.len() as u32, all_tangents: !self.tangents.is_empty(), ..Soup::default() };
+        let part = soup.part(self.name.clone());
+        soup.triangle_parts = vec![part; self.indices.len() / 3];
+        for &i in &self.indices {
+            let i = i as usize;
+            soup.vertices.push(i as u32);
+            soup.positions.push(self.positions[i]);
+            soup.normals.push(self.normals[i]);
+            soup.uvs.push(self.uvs[i]);
+            if let Some(t) = self.tangents.get(i) {
+                soup.tangents.push(*t);
+            }
+        }
+        finish(Path::new(&self.name), soup)
+    }
+
+    /// The high mesh these arrays are: one part, named `name`.
+    pub(crate) fn high(&self) -> Result<HighMesh> {
+        self.check(false)?;
+        let parts = vec![(self.name.clone(), 0..(self.indices.len() / 3) as u32)];
+        let high = HighMesh {
+            positions: self.positions.clone(),
+            normals: self.normals.clone(),
+            indices: self.indices.clone(),
+            generated_normals: false,
+            parts,
+        };
+        finish_high(Path::new(&self.name), high)
+    }
+
+    /// The arrays of a mesh file: a low mesh's corners (each its own vertex, as the bake reads
+    /// them), or with `high` its shared vertices, parts joined.
+    pub fn load(path: &Path, high: bool) -> Result<MeshArrays> {
+        let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+        if high {
+            let h = load_high_mesh(path)?;
+            return Ok(MeshArrays { name, positions: h.positions, normals: h.normals, indices: h.indices, ..MeshArrays::default() });
+        }
+        let m = load_mesh(path)?.mesh;
+        let indices = (0..m.positions.len() as u32).collect();
+        Ok(MeshArrays { name, positions: m.positions, normals: m.normals, uvs: m.uvs, indices, tangents: m.tangents })
+    }
 }
 
 /// A PLY file as triangle corners (the mesh bake's and a transfer's low mesh).

@@ -23,10 +23,11 @@ internal! {
 // The file entry points: decode, encode, write atomically.
 pub use atomic::AtomicFile;
 pub use decode::load_height;
-pub use encode::{write_derivatives, write_normals};
+pub(crate) use encode::write_derivatives;
+pub use encode::write_normals;
 pub use formats::{Compression, EncodeOptions, ExrDepth, OutputFormat, PngBits, PngCompression};
-pub use heights::{write_height_exr, write_height_png};
-pub use mesh::{load_mesh, LoadedMesh};
+pub(crate) use heights::{write_height_exr, write_height_png};
+pub use mesh::{load_mesh, LoadedMesh, MeshArrays};
 pub use normals::load_normal_map;
 pub use pixels::{Channel, DecodeOptions};
 pub use rows::HeightRows;

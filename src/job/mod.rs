@@ -57,5 +57,6 @@ pub(crate) use resolve::lighting;
 pub(crate) use run::{bake_job, BakedJob, Opened};
 pub(crate) use spec::{LightSpec, SpaceArg};
 pub(crate) use table::is_setting;
-pub(crate) use table::{is_transfer_setting, transfer_keys, transfer_spec_from_table};
+pub(crate) use table::{is_transfer_setting, transfer_spec_from_table};
 pub(crate) use transfer::{resolve_transfer, run_transfer, TransferPlan, TransferSpec};
+pub use transfer::{transfer_file, transfer_memory};

@@ -205,6 +205,13 @@ pub struct Maps {
     pub curvature: Option<GrayMap>,
     /// The mip chain's plan and the pieces its encodes made, where the job has a chain.
     pub mips: Option<(MipPlan, Vec<MipPiece>)>,
+    /// A transfer's misses: 1 where a texel's rays all missed the high mesh, the fraction that
+    /// missed where some did.
+    pub misses: Option<GrayMap>,
+    /// A transfer's hit distances from the low surface, positive towards the cage.
+    pub heights: Option<GrayMap>,
+    /// A transfer's hit positions, object space (3 channels).
+    pub positions: Option<super::Level>,
     /// What the run did.
     pub run: JobRun,
 }
@@ -295,6 +302,9 @@ impl BakedJob<'_> {
             ao: self.ao,
             curvature: self.curvature,
             mips: self.mips,
+            misses: None,
+            heights: None,
+            positions: None,
             run: self.run,
         }
     }

@@ -176,11 +176,6 @@ pub(crate) fn is_transfer_setting(key: &str) -> bool {
     TRANSFER_KEYS.iter().any(|(k, _, _)| *k == key)
 }
 
-/// Every key of a transfer job (what the Python module's `transfer` takes).
-pub(crate) fn transfer_keys() -> Vec<&'static str> {
-    TRANSFER_KEYS.iter().map(|(k, _, _)| *k).collect()
-}
-
 /// Every key of a bake job, in `--help`'s order (what the Python module's `bake_file` takes).
 pub fn bake_keys() -> Vec<&'static str> {
     KEYS.iter().map(|(k, _, _)| *k).collect()

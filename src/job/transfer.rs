@@ -348,6 +348,35 @@ fn bad(path: &std::path::Path, message: impl Into<String>) -> Error {
 pub fn run_transfer(baker: &mut Baker, plan: &TransferPlan) -> Result<TransferRun> {
     let t = Instant::now();
     let loaded = io::load_mesh(&plan.low)?;
+    let mut high = HighMesh::default();
+    for path in &plan.high {
+        append(&mut high, io::load_high_mesh(path)?);
+    }
+    let read = t.elapsed();
+    let (mut run, low) = transfer_loaded(baker, plan, loaded, high)?;
+    run.read += read;
+    let [w, h] = plan.size;
+    let files = &plan.files;
+    let mips = match super::mips::mip_plan(files, w, h) {
+        Some(chain) => Some((chain.clone(), baker.mips_of_map(&run.baked.normals, chain, None)?)),
+        None => None,
+    };
+    let preview = match (&files.preview, &files.mesh) {
+        (Some(settings), Some(m)) => {
+            Some(baker.preview_mesh(&low, &run.baked.normals, run.job.object_space, &files.settings, settings, &m.view)?)
+        }
+        _ => None,
+    };
+    let t = Instant::now();
+    write_outputs(plan, &run.job, &mut run.baked, preview, mips)?;
+    run.write = t.elapsed();
+    Ok(run)
+}
+
+/// The pass on meshes already read: the cage read, parts paired, the distances made from the
+/// high mesh's box and the boxes checked, then the rays. Returns the run and the low mesh.
+fn transfer_loaded(baker: &mut Baker, plan: &TransferPlan, loaded: io::LoadedMesh, mut high: HighMesh) -> Result<(TransferRun, Mesh)> {
+    let t = Instant::now();
     let low = loaded.mesh;
     let cage: Option<Mesh> = match &plan.cage {
         Some(p) => {
@@ -363,10 +392,6 @@ pub fn run_transfer(baker: &mut Baker, plan: &TransferPlan) -> Result<TransferRu
         }
         None => None,
     };
-    let mut high = HighMesh::default();
-    for path in &plan.high {
-        append(&mut high, io::load_high_mesh(path)?);
-    }
     let sees = if plan.match_names { Some(pair_parts(plan, &loaded.parts, &loaded.triangle_parts, &mut high)?) } else { None };
     let read = t.elapsed();
     let (hb, lb) = (high.bounds(), bounds(&low.positions));
@@ -389,20 +414,79 @@ pub fn run_transfer(baker: &mut Baker, plan: &TransferPlan) -> Result<TransferRu
     let job = TransferJob { front, back, ..plan.job };
     let [w, h] = plan.size;
     let baked = baker.transfer(w, h, &low, cage.as_ref(), &high, sees.as_deref(), &job)?;
+    let triangles = [low.triangles(), high.triangles()];
+    Ok((TransferRun { baked, job, triangles, generated_normals: high.generated_normals, read, write: Duration::ZERO }, low))
+}
+
+/// The keys a transfer held in memory refuses: they name files.
+const FILE_KEYS: [&str; 7] = ["output", "misses", "height", "position", "preview", "roughness", "high"];
+
+/// A transfer of meshes a program holds (Python's `Baker.transfer`): `table` holds
+/// `transfer`'s settings as scene keys (no file keys: nothing is written; a `cage` is a path),
+/// `low` the low mesh and `high` the high mesh's parts. Returns the normals and the misses
+/// (1 where a texel's rays missed), with `hits` the hit distances and positions too; `run`'s
+/// warnings count the misses.
+pub fn transfer_memory(
+    baker: &mut Baker,
+    table: &std::collections::BTreeMap<String, toml::Value>,
+    low: &io::MeshArrays,
+    high: &[io::MeshArrays],
+    hits: bool,
+) -> Result<super::Maps> {
+    let origin = Origin::Keywords;
+    if let Some(key) = table.keys().find(|k| FILE_KEYS.contains(&k.as_str())) {
+        return Err(origin.err(key, "names a file: a transfer held in memory writes none (Baker.transfer_file writes files)"));
+    }
+    if high.is_empty() {
+        return Err(origin.err("high", "a transfer needs a high mesh"));
+    }
+    let mut spec = super::table::transfer_spec_from_table(table, &origin)?;
+    // A name for the normals the resolver checks; nothing is written.
+    spec.output = vec![PathBuf::from("memory.exr")];
+    spec.height = hits.then(|| PathBuf::from("memory_height.exr"));
+    let plan = resolve_transfer(&spec, PathBuf::from(&low.name), Some(PathBuf::from(&high[0].name)), &origin)?;
+    let plan = TransferPlan { high: high.iter().map(|h| PathBuf::from(&h.name)).collect(), ..plan };
+    let mut joined = HighMesh::default();
+    for part in high {
+        append(&mut joined, part.high()?);
+    }
+    let (run, _) = transfer_loaded(baker, &plan, low.low()?, joined)?;
+    let messages = baker.validation_messages();
+    if !messages.is_empty() {
+        return Err(Error::Validation { count: messages.len() });
+    }
+    let b = run.baked;
     let [w, h] = plan.size;
-    let files = &plan.files;
-    let mips = match super::mips::mip_plan(files, w, h) {
-        Some(chain) => Some((chain.clone(), baker.mips_of_map(&baked.normals, chain, None)?)),
-        None => None,
-    };
-    let preview = match (&files.preview, &files.mesh) {
-        (Some(settings), Some(m)) => Some(baker.preview_mesh(&low, &baked.normals, job.object_space, &files.settings, settings, &m.view)?),
-        _ => None,
-    };
-    let t = Instant::now();
-    let mut baked = baked;
-    write_outputs(plan, &job, &mut baked, preview, mips)?;
-    Ok(TransferRun { baked, job, triangles: [low.triangles(), high.triangles()], generated_normals: high.generated_normals, read, write: t.elapsed() })
+    let gray = |texels: Vec<f32>| crate::vocab::GrayMap { width: w, height: h, texels };
+    let mut warnings = Vec::new();
+    if b.missed + b.partly_missed > 0 {
+        warnings.push(format!("{} texel(s) missed the high mesh entirely, {} partly", b.missed, b.partly_missed));
+    }
+    Ok(super::Maps {
+        normals: Some(b.normals),
+        derivatives: None,
+        ao: None,
+        curvature: None,
+        mips: None,
+        misses: Some(gray(b.misses)),
+        heights: hits.then(|| gray(b.heights)),
+        positions: hits.then(|| super::Level { width: w, height: h, channels: 3, values: b.positions.into_flattened() }),
+        run: super::JobRun { width: w, height: h, tiles: 1, warnings, ..super::JobRun::default() },
+    })
+}
+
+/// A transfer of mesh files into files (Python's `Baker.transfer_file`), exactly as `bumpbake
+/// transfer LOW --high HIGH…` with `table`'s keys as its flags does. Returns the summary
+/// `--json` prints.
+pub fn transfer_file(baker: &mut Baker, table: &std::collections::BTreeMap<String, toml::Value>, low: PathBuf) -> Result<serde_json::Value> {
+    let spec = super::table::transfer_spec_from_table(table, &Origin::Keywords)?;
+    let plan = resolve_transfer(&spec, low, None, &Origin::Keywords)?;
+    let run = run_transfer(baker, &plan)?;
+    let messages = baker.validation_messages();
+    if !messages.is_empty() {
+        return Err(Error::Validation { count: messages.len() });
+    }
+    Ok(run.json(&plan))
 }
 
 /// Appends `part` (one file's high mesh, its normals made) to `high`.

@@ -1,0 +1,141 @@
+"""`Baker.transfer` and `Baker.transfer_file`: a high mesh baked into a low mesh's layout by ray
+queries, from numpy arrays and from files, against the closed form of the displaced surface and
+against the CLI's files (read back with the OpenEXR bindings)."""
+
+import os
+
+import numpy as np
+import pytest
+
+import bumpbake
+from conftest import read_exr, run_cli
+
+A, K = 0.04, 2 * np.pi
+
+
+def bumps(x, y):
+    """z = A sin(Kx) sin(Ky) and its unit normal."""
+    z = A * np.sin(K * x) * np.sin(K * y)
+    fx, fy = A * K * np.cos(K * x) * np.sin(K * y), A * K * np.sin(K * x) * np.cos(K * y)
+    n = np.stack([-fx, -fy, np.ones_like(fx)], axis=-1)
+    return z, n / np.linalg.norm(n, axis=-1, keepdims=True)
+
+
+def grid(cells, lo, hi, height=None):
+    """A square grid over [lo, hi]², z from `height` (flat where None): a mesh dict."""
+    t = np.linspace(lo, hi, cells + 1)
+    x, y = np.meshgrid(t, t)
+    if height is None:
+        z, n = np.zeros_like(x), np.tile([0.0, 0.0, 1.0], x.shape + (1,))
+    else:
+        z, n = height(x, y)
+    i = np.arange((cells + 1) ** 2).reshape(cells + 1, cells + 1)
+    a, b, c, d = i[:-1, :-1].ravel(), i[:-1, 1:].ravel(), i[1:, :-1].ravel(), i[1:, 1:].ravel()
+    tris = np.concatenate([np.stack([a, b, d], 1), np.stack([a, d, c], 1)])
+    uv = np.stack([(x - lo) / (hi - lo), (y - lo) / (hi - lo)], -1).reshape(-1, 2)
+    return {
+        "positions": np.stack([x, y, z], -1).reshape(-1, 3).astype(np.float32),
+        "normals": n.reshape(-1, 3).astype(np.float32),
+        "uvs": uv.astype(np.float32),
+        "indices": tris.astype(np.uint32),
+    }
+
+
+def write_obj(path, m):
+    with open(path, "w") as f:
+        for p, n, t in zip(m["positions"], m["normals"], m["uvs"]):
+            f.write(f"v {p[0]!r} {p[1]!r} {p[2]!r}\nvn {n[0]!r} {n[1]!r} {n[2]!r}\nvt {t[0]!r} {t[1]!r}\n")
+        for a, b, c in m["indices"] + 1:
+            f.write(f"f {a}/{a}/{a} {b}/{b}/{b} {c}/{c}/{c}\n")
+
+
+def write_ply(path, m):
+    v = np.concatenate([m["positions"], m["normals"]], 1).astype("<f4")
+    faces = np.zeros(len(m["indices"]), dtype=[("n", "u1"), ("i", "<u4", 3)])
+    faces["n"], faces["i"] = 3, m["indices"]
+    head = (
+        f"ply\nformat binary_little_endian 1.0\nelement vertex {len(v)}\n"
+        "property float x\nproperty float y\nproperty float z\nproperty float nx\nproperty float ny\nproperty float nz\n"
+        f"element face {len(faces)}\nproperty list uchar uint vertex_indices\nend_header\n"
+    )
+    with open(path, "wb") as f:
+        f.write(head.encode())
+        f.write(v.tobytes())
+        f.write(faces.tobytes())
+
+
+@pytest.fixture(scope="module")
+def ray_baker(baker):
+    if not any(d["ray_queries"] for d in bumpbake.devices()):
+        if os.environ.get("CI"):
+            pytest.fail("no device with ray queries; under CI the test device must have them (make deps)")
+        pytest.skip("\n*** SKIPPED: no device with ray queries (make deps installs lavapipe with them).")
+    return baker
+
+
+SETTINGS = dict(size=48, ray_front=0.1, ray_back=0.1, padding=4)
+
+
+def angles(got, exact):
+    return np.degrees(np.arccos(np.clip(np.sum(got * exact, -1), -1, 1)))
+
+
+def test_arrays_transfer_the_exact_normals_and_heights_and_match_the_files(ray_baker, tmp_path):
+    low, high = grid(4, 0.0, 1.0), grid(128, -1.1, 1.1, bumps)
+    maps = ray_baker.transfer(low, high, outputs=["normals", "misses", "height", "position"], **SETTINGS)
+    n, h, p = maps["normals"], maps["height"], maps["position"]
+    assert n.shape == (48, 48, 3) and maps["misses"].shape == (48, 48) and p.shape == (48, 48, 3)
+    assert maps["misses"].max() == 0
+    # Texel centres, v up: row 0 is the top (v = 1).
+    u = (np.arange(48) + 0.5) / 48
+    x, y = np.meshgrid(u, 1 - u)
+    z, exact = bumps(x, y)
+    # The high mesh is a grid of flat triangles: its interpolated normals are the exact ones to
+    # about its cell's curvature.
+    assert angles(n, exact).mean() < 0.05, angles(n, exact).mean()
+    assert np.abs(h - z).max() < 1e-3
+    assert np.abs(p[..., 2] - h).max() < 1e-5
+    # The same meshes as files, read by the command: the same map within f32's last bits.
+    write_obj(tmp_path / "low.obj", low)
+    write_ply(tmp_path / "high.ply", high)
+    from_files = ray_baker.transfer(str(tmp_path / "low.obj"), tmp_path / "high.ply", **SETTINGS)
+    assert np.abs(from_files - n).max() < 1e-5
+    args = [f"--{k.replace('_', '-')}={v}" for k, v in SETTINGS.items()]
+    run_cli("transfer", tmp_path / "low.obj", tmp_path / "high.ply", "-o", tmp_path / "cli.exr", "--depth", "f32", *args)
+    cli = read_exr(tmp_path / "cli.exr")
+    cli = cli["RGB"] if "RGB" in cli else np.stack([cli["R"], cli["G"], cli["B"]], -1)
+    assert np.abs(cli - n).max() < 1e-5
+
+
+def test_transfer_file_writes_the_bytes_the_command_writes(ray_baker, tmp_path):
+    low, high = grid(4, 0.0, 1.0), grid(64, -1.1, 1.1, bumps)
+    write_obj(tmp_path / "low.obj", low)
+    write_ply(tmp_path / "high.ply", high)
+    args = [f"--{k.replace('_', '-')}={v}" for k, v in SETTINGS.items()]
+    run_cli("transfer", tmp_path / "low.obj", tmp_path / "high.ply", "-o", tmp_path / "a.png", "-o", tmp_path / "a.dds", "--misses", tmp_path / "am.png", *args)
+    report = ray_baker.transfer_file(
+        tmp_path / "low.obj", [tmp_path / "high.ply"], output=[str(tmp_path / "b.png"), str(tmp_path / "b.dds")], misses=str(tmp_path / "bm.png"), **SETTINGS
+    )
+    assert report["texels"]["missed"] == 0 and report["rays"] == 48 * 48
+    for a, b in [("a.png", "b.png"), ("a.dds", "b.dds"), ("am.png", "bm.png")]:
+        assert (tmp_path / a).read_bytes() == (tmp_path / b).read_bytes(), b
+
+
+def test_bad_meshes_and_keys_are_one_line_errors(ray_baker):
+    low, high = grid(2, 0.0, 1.0), grid(8, -1.1, 1.1, bumps)
+    cases = [
+        (dict(low, indices=np.array([[0, 1, 99]])), high, {}, "index 99 is past"),
+        ({k: v for k, v in low.items() if k != "uvs"}, high, {}, "no texture coordinates"),
+        (low, {"positions": high["positions"]}, {}, "needs 'indices'"),
+        (low, dict(high, colours=1), {}, "unknown key 'colours'"),
+        (low, dict(high, normals=high["normals"][:3]), {}, "3 normals for"),
+        (low, high, {"output": "n.png"}, "writes none"),
+        (low, high, {"samples": 5}, "5 samples"),
+        (low, high, {"ray_front": -1}, "below 0"),
+    ]
+    for lo, hi, keys, words in cases:
+        with pytest.raises(bumpbake.BumpbakeError) as e:
+            ray_baker.transfer(lo, hi, **{**SETTINGS, **keys})
+        assert words in str(e.value) and "\n" not in str(e.value), (words, str(e.value))
+    with pytest.raises(bumpbake.UsageError, match="not a map a transfer makes"):
+        ray_baker.transfer(low, high, outputs="ao")
