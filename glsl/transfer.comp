@@ -21,6 +21,14 @@ layout(constant_id = 1) const uint GREEN_DOWN = 0;
 layout(constant_id = 2) const uint CAGE = 0;
 // Sub-texel positions per side (SIDE² samples a texel).
 layout(constant_id = 3) const uint SIDE = 1;
+// The maps cast from the hit (bits): 1 ambient occlusion and bent normals, 2 thickness. Each
+// texel casts pc.map_rays rays from its samples' hits, ray k from sample k mod SIDE², their
+// directions a rotated Fibonacci lattice (stratified, the rotation a hash of the texel: the
+// same bytes on every run) cosine-distributed about the high normal (AO) or its opposite
+// (thickness). math::transfer holds the definitions.
+layout(constant_id = 4) const uint MAPS = 0;
+// 1 when AO's rays see every part (--ao-scope all) rather than the texel's own.
+layout(constant_id = 5) const uint AO_ALL = 0;
 
 layout(push_constant, std430) uniform Push {
     uint width;
@@ -32,6 +40,14 @@ layout(push_constant, std430) uniform Push {
     uint low_lo;     // the low mesh's UV-space top level, device address
     uint low_hi;
     uint triangles;  // low triangles (the UV rays' length)
+    uint map_rays;   // MAPS: rays a texel
+    float ao_distance;     // AO: a hit within this occludes
+    float thickness_distance;  // thickness: rays reach this far
+    float offset;    // how far off the hit the map rays start, along its normal
+    uint all_lo;     // AO_ALL: the top level of every part, device address
+    uint all_hi;
+    float reach;     // an open high mesh's bounding-box diagonal (0 for a closed one): an
+                     // inward ray that meets nothing within it has left the mesh
 } pc;
 
 // Per low corner: position (xyz, ·), normal (xyz, ·), tangent (xyz, w); three corners a triangle.
@@ -52,6 +68,35 @@ layout(set = 0, binding = 7, std430) writeonly buffer OutIds { uvec2 v[]; } out_
 // Per low triangle, the device address of the top level its rays see: the whole high mesh, or
 // under name matching its part's (whose instance's custom index is the part's first triangle).
 layout(set = 0, binding = 8, std430) readonly buffer Sees { uvec2 v[]; } sees;
+// MAPS: per texel two vec4: (bent-normal sum in the output's space, unoccluded AO rays), and
+// (thickness sum, thickness rays that left the mesh, AO rays cast, thickness rays cast).
+layout(set = 0, binding = 9, std430) writeonly buffer OutMaps { vec4 v[]; } out_maps;
+
+// A unit vector's orthonormal complement (Duff et al. 2017).
+void basis(vec3 n, out vec3 t, out vec3 b) {
+    float s = n.z >= 0.0 ? 1.0 : -1.0;
+    float a = -1.0 / (s + n.z);
+    float c = n.x * n.y * a;
+    t = vec3(1.0 + s * n.x * n.x * a, s * c, -s * n.x);
+    b = vec3(c, s + n.y * n.y * a, -n.y);
+}
+
+// A texel's rotation of the lattice: two values in [0, 1) from its column and row.
+vec2 rotation(uint c, uint r) {
+    uint h = c * 0x8da6b343u ^ r * 0xd8163841u ^ 0x9e3779b9u;
+    h ^= h >> 16; h *= 0x7feb352du; h ^= h >> 15; h *= 0x846ca68bu; h ^= h >> 16;
+    uint g = h * 0x2c1b3c6du; g ^= g >> 12; g *= 0x297a2d39u; g ^= g >> 15;
+    return vec2(float(h >> 8), float(g >> 8)) * (1.0 / 16777216.0);
+}
+
+// Ray k of n's direction in the unit hemisphere about +z, cosine-distributed.
+vec3 lattice(uint k, uint n, vec2 rot) {
+    float u1 = fract((float(k) + 0.5) / float(n) + rot.x);
+    float u2 = fract(float(k) * 0.61803398875 + rot.y);
+    float rr = sqrt(u1);
+    float phi = 6.28318530718 * u2;
+    return vec3(rr * cos(phi), rr * sin(phi), sqrt(max(0.0, 1.0 - u1)));
+}
 
 vec3 high_normal(uint t, vec2 b) {
     vec3 l = vec3(1.0 - b.x - b.y, b.x, b.y);
@@ -76,6 +121,9 @@ void main() {
     uint covered = 0u;
     uint hit = 0u;
     uint first_t = NO_TRIANGLE;
+    vec3 bent = vec3(0.0);
+    float open = 0.0, thick = 0.0, escaped = 0.0, ao_cast = 0.0, thick_cast = 0.0;
+    vec2 rot = MAPS != 0u ? rotation(c, pc.row0 + r) : vec2(0.0);
     for (uint s = 0u; s < SIDE * SIDE; s++) {
         vec2 at = vec2(float(c) + (float(s % SIDE) + 0.5) / float(SIDE), float(pc.row0 + r) + (float(s / SIDE) + 0.5) / float(SIDE));
         rayQueryEXT q;
@@ -128,6 +176,52 @@ void main() {
             n = SPACE == 0u ? vec3(dot(nh, t_hat), dot(nh, b_hat), dot(nh, n_hat)) : nh;
             hits += vec4(start - d, origin + d * dir);
             hit++;
+            if (MAPS != 0u) {
+                vec3 x = origin + d * dir;
+                vec3 bt, bb;
+                basis(nh, bt, bb);
+                for (uint k = s; k < pc.map_rays; k += SIDE * SIDE) {
+                    vec3 l = lattice(k, pc.map_rays, rot);
+                    vec3 w = l.x * bt + l.y * bb + l.z * nh;
+                    if ((MAPS & 1u) != 0u) {
+                        rayQueryEXT a;
+                        uvec2 level = AO_ALL != 0u ? uvec2(pc.all_lo, pc.all_hi) : sees.v[t];
+                        rayQueryInitializeEXT(a, accelerationStructureEXT(level), gl_RayFlagsOpaqueEXT | gl_RayFlagsTerminateOnFirstHitEXT, 0xFF, x + pc.offset * nh, 0.0, w, pc.ao_distance);
+                        while (rayQueryProceedEXT(a)) {
+                        }
+                        ao_cast += 1.0;
+                        if (rayQueryGetIntersectionTypeEXT(a, true) != gl_RayQueryCommittedIntersectionTriangleEXT) {
+                            open += 1.0;
+                            bent += SPACE == 0u ? vec3(dot(w, t_hat), dot(w, b_hat) * (GREEN_DOWN != 0u ? -1.0 : 1.0), dot(w, n_hat)) : w;
+                        }
+                    }
+                    if ((MAPS & 2u) != 0u) {
+                        vec3 wi = -(l.x * bt + l.y * bb) - l.z * nh;
+                        rayQueryEXT b;
+                        rayQueryInitializeEXT(b, accelerationStructureEXT(sees.v[t]), gl_RayFlagsOpaqueEXT, 0xFF, x - pc.offset * nh, 0.0, wi, pc.thickness_distance);
+                        while (rayQueryProceedEXT(b)) {
+                        }
+                        thick_cast += 1.0;
+                        if (rayQueryGetIntersectionTypeEXT(b, true) == gl_RayQueryCommittedIntersectionTriangleEXT) {
+                            thick += min(rayQueryGetIntersectionTEXT(b, true) + pc.offset, pc.thickness_distance);
+                        } else {
+                            // Beyond D it counts D. On an open mesh (reach > 0) a ray that meets
+                            // nothing up to its diagonal has left it: counted, for the warning. A
+                            // closed one has no way out, and casts no probe.
+                            thick += pc.thickness_distance;
+                            if (pc.reach > 0.0) {
+                                rayQueryEXT e;
+                                rayQueryInitializeEXT(e, accelerationStructureEXT(sees.v[t]), gl_RayFlagsOpaqueEXT | gl_RayFlagsTerminateOnFirstHitEXT, 0xFF, x - pc.offset * nh, pc.thickness_distance, wi, pc.reach);
+                                while (rayQueryProceedEXT(e)) {
+                                }
+                                if (rayQueryGetIntersectionTypeEXT(e, true) != gl_RayQueryCommittedIntersectionTriangleEXT) {
+                                    escaped += 1.0;
+                                }
+                            }
+                        }
+                    }
+                }
+            }
         } else {
             n = SPACE == 0u ? vec3(0.0, 0.0, 1.0) : n_hat;
         }
@@ -146,7 +240,15 @@ void main() {
         out_hits.v[i] = vec4(0.0);
         out_packed.v[i] = EMPTY;
         out_ids.v[i] = uvec2(NO_TRIANGLE, 0u);
+        if (MAPS != 0u) {
+            out_maps.v[2u * i] = vec4(0.0);
+            out_maps.v[2u * i + 1u] = vec4(0.0);
+        }
         return;
+    }
+    if (MAPS != 0u) {
+        out_maps.v[2u * i] = vec4(bent, open);
+        out_maps.v[2u * i + 1u] = vec4(thick, escaped, ao_cast, thick_cast);
     }
     vec3 n = unit(sum, first_n);
     out_normals.v[i] = vec4(n, float(hit) / float(covered));

@@ -8,28 +8,10 @@ mod common;
 use bumpbake::bake::transfer::{TransferJob, Transferred};
 use bumpbake::math::mesh::Mesh;
 use bumpbake::math::transfer::HighMesh;
-use bumpbake::{Baker, Green};
+use bumpbake::Green;
 use common::meshes::{displaced_grid, grid_plane, uv_sphere, write_obj, write_ply, TestMesh, Write};
 use common::{angle_deg, widen};
 use std::path::Path;
-
-/// A validating baker on a device with ray queries; `None` (loudly) where there is none outside
-/// CI. Under CI the test device must have them: `make deps` installs lavapipe from
-/// bookworm-backports.
-fn ray_baker() -> Option<Baker> {
-    let baker = common::baker()?;
-    if !baker.device().ray_queries {
-        if std::env::var_os("CI").is_some() {
-            panic!("{} has no ray queries; under CI the test device must (make deps installs Mesa 24.1+)", baker.device().label());
-        }
-        eprintln!(
-            "\n*** SKIPPED: {} has no ray queries (VK_KHR_ray_query); make deps installs lavapipe with them.\n",
-            baker.device().label()
-        );
-        return None;
-    }
-    Some(baker)
-}
 
 /// `m` as the low mesh bumpbake reads: written as OBJ without tangents, read back, so its frames
 /// are MikkTSpace's as in a real bake.
@@ -56,7 +38,7 @@ fn bumps(x: f64, y: f64) -> (f64, [f64; 3]) {
 }
 
 fn job(object_space: bool, samples: u32) -> TransferJob {
-    TransferJob { front: 0.1, back: 0.1, object_space, green: Green::Up, samples, padding: 4, hits: true }
+    TransferJob { front: 0.1, back: 0.1, object_space, green: Green::Up, samples, padding: 4, hits: true, maps: None }
 }
 
 /// Mean and 99th percentile of `angles`.
@@ -89,7 +71,7 @@ fn plane_angles(t: &Transferred, to_object: impl Fn([f64; 3]) -> [f64; 3]) -> Ve
 
 #[test]
 fn a_displaced_plane_transfers_its_exact_normals_and_heights_in_both_spaces() {
-    let Some(mut baker) = ray_baker() else { return };
+    let Some(mut baker) = common::ray_baker() else { return };
     let dir = tempfile::tempdir().unwrap();
     let low = low_mesh(&grid_plane(4, [0.0, 0.0], [1.0, 1.0]), dir.path());
     let high = high_mesh(&displaced_grid(512, -1.1, 1.1, bumps));
@@ -112,7 +94,7 @@ fn a_displaced_plane_transfers_its_exact_normals_and_heights_in_both_spaces() {
 
 #[test]
 fn mirrored_uvs_give_the_map_an_engine_shades_as_the_high_mesh() {
-    let Some(mut baker) = ray_baker() else { return };
+    let Some(mut baker) = common::ray_baker() else { return };
     let dir = tempfile::tempdir().unwrap();
     // u runs against +X: MikkTSpace's tangent is −X and its bitangent sign w = −1.
     let low = low_mesh(&grid_plane(4, [1.0, 0.0], [0.0, 1.0]), dir.path());
@@ -133,7 +115,7 @@ fn mirrored_uvs_give_the_map_an_engine_shades_as_the_high_mesh() {
 
 #[test]
 fn a_sphere_transfers_radial_normals_in_object_space() {
-    let Some(mut baker) = ray_baker() else { return };
+    let Some(mut baker) = common::ray_baker() else { return };
     let dir = tempfile::tempdir().unwrap();
     let low = low_mesh(&uv_sphere(32, 16), dir.path());
     let mut sphere = uv_sphere(768, 384);
@@ -161,7 +143,7 @@ fn a_sphere_transfers_radial_normals_in_object_space() {
 
 #[test]
 fn samples_average_the_exact_normals_of_their_positions() {
-    let Some(mut baker) = ray_baker() else { return };
+    let Some(mut baker) = common::ray_baker() else { return };
     let dir = tempfile::tempdir().unwrap();
     let low = low_mesh(&grid_plane(2, [0.0, 0.0], [1.0, 1.0]), dir.path());
     let high = high_mesh(&displaced_grid(512, -1.1, 1.1, bumps));
@@ -190,7 +172,7 @@ fn samples_average_the_exact_normals_of_their_positions() {
 
 #[test]
 fn a_cage_aims_its_rays_as_the_front_distance_does_and_misses_are_counted() {
-    let Some(mut baker) = ray_baker() else { return };
+    let Some(mut baker) = common::ray_baker() else { return };
     let dir = tempfile::tempdir().unwrap();
     let plane = grid_plane(4, [0.0, 0.0], [1.0, 1.0]);
     let low = low_mesh(&plane, dir.path());
@@ -239,7 +221,7 @@ fn a_cage_aims_its_rays_as_the_front_distance_does_and_misses_are_counted() {
 fn the_command_writes_its_maps_and_refuses_bad_inputs_with_one_line() {
     let Some(cli) = common::cli() else { return };
     drop(cli);
-    let Some(baker) = ray_baker() else { return };
+    let Some(baker) = common::ray_baker() else { return };
     drop(baker);
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
@@ -355,7 +337,7 @@ fn the_command_writes_its_maps_and_refuses_bad_inputs_with_one_line() {
 /// part a_low's rays pass through it to a_high's bumps.
 #[test]
 fn name_matching_gives_each_low_part_its_own_high_part() {
-    let Some(_) = ray_baker() else { return };
+    let Some(_) = common::ray_baker() else { return };
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     // Two quads: a_low over x in [-1, 0] (u in [0, 1/2]), b_low over x in [0, 1].
@@ -412,7 +394,7 @@ fn name_matching_gives_each_low_part_its_own_high_part() {
 #[test]
 fn the_transfer_writes_dds_and_ktx2_with_their_chains_and_roughness() {
     let Some(_) = common::cli() else { return };
-    let Some(baker) = ray_baker() else { return };
+    let Some(baker) = common::ray_baker() else { return };
     drop(baker);
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
@@ -467,7 +449,7 @@ fn the_transfer_writes_dds_and_ktx2_with_their_chains_and_roughness() {
 #[test]
 fn a_scene_transfer_job_writes_what_the_command_writes_and_is_skipped_when_up_to_date() {
     let Some(_) = common::cli() else { return };
-    let Some(baker) = ray_baker() else { return };
+    let Some(baker) = common::ray_baker() else { return };
     drop(baker);
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();

@@ -225,9 +225,11 @@ impl PyBaker {
     /// holds `positions`, `normals` and `uvs` (v up) per vertex, `indices` three a triangle, and
     /// optionally `tangents` (xyz and the sign w) and `name` (for `match="name"`); a high mesh
     /// needs no `uvs` or `normals`. `outputs` names the maps wanted (`"normals"`, `"misses"`,
-    /// `"height"`, `"position"`): one name (or none, the normals) returns that array, a list a
-    /// dict of them. The settings are `transfer`'s flags as scene keys (`size`, `ray_front`,
-    /// `ray_back`, `cage`, `space`, `green`, `samples`, `padding`, `match`).
+    /// `"height"`, `"position"`, `"ao"`, `"thickness"`, `"bent_normals"`): one name (or none,
+    /// the normals) returns that array, a list a dict of them. The settings are `transfer`'s
+    /// flags as scene keys (`size`, `ray_front`, `ray_back`, `cage`, `space`, `green`,
+    /// `samples`, `padding`, `match`, `ao_rays`, `ao_distance`, `ao_scope`,
+    /// `thickness_distance`).
     #[pyo3(signature = (low, high, outputs=None, progress=None, **settings))]
     fn transfer<'py>(
         &self,
@@ -238,20 +240,22 @@ impl PyBaker {
         progress: Option<PyObject>,
         settings: Option<&Bound<'py, PyDict>>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        const NAMES: [&str; 4] = ["normals", "misses", "height", "position"];
+        const NAMES: [&str; 7] = ["normals", "misses", "height", "position", "ao", "thickness", "bent_normals"];
         let (maps, single): (Vec<String>, bool) = match outputs.filter(|o| !o.is_none()) {
             None => (vec!["normals".into()], true),
             Some(o) if o.downcast::<PyString>().is_ok() => (vec![o.extract()?], true),
             Some(o) => (o.extract().map_err(|_| usage("outputs: expected a map's name or a list of them"))?, false),
         };
         if let Some(bad) = maps.iter().find(|m| !NAMES.contains(&m.as_str())) {
-            return Err(usage(format!("outputs: '{bad}' is not a map a transfer makes (normals, misses, height, position)")));
+            return Err(usage(format!(
+                "outputs: '{bad}' is not a map a transfer makes (normals, misses, height, position, ao, thickness, bent_normals)"
+            )));
         }
-        let hits = maps.iter().any(|m| m == "height" || m == "position");
+        let wanted: Vec<&str> = maps.iter().map(String::as_str).collect();
         let table = keywords::table(settings)?;
         let low = arrays::mesh("low", low, false)?;
         let high = high_parts(high)?;
-        let mut baked = self.on_device(py, progress, |baker| job::transfer_memory(baker, &table, &low, &high, hits))?;
+        let mut baked = self.on_device(py, progress, |baker| job::transfer_memory(baker, &table, &low, &high, &wanted))?;
         let missing = |name: &str| to_py(bumpbake::Error::Internal(format!("{name}: the transfer produced no data for it")));
         let out = PyDict::new(py);
         for name in &maps {
@@ -259,6 +263,9 @@ impl PyBaker {
                 "normals" => arrays::normals_out(py, baked.normals.take().ok_or_else(|| missing(name))?)?,
                 "misses" => arrays::gray_out(py, baked.misses.take().ok_or_else(|| missing(name))?)?,
                 "height" => arrays::gray_out(py, baked.heights.take().ok_or_else(|| missing(name))?)?,
+                "ao" => arrays::gray_out(py, baked.ao.take().ok_or_else(|| missing(name))?)?,
+                "thickness" => arrays::gray_out(py, baked.thickness.take().ok_or_else(|| missing(name))?)?,
+                "bent_normals" => arrays::normals_out(py, baked.bent_normals.take().ok_or_else(|| missing(name))?)?,
                 _ => {
                     let p = baked.positions.take().ok_or_else(|| missing(name))?;
                     arrays::channels_out(py, p.width, p.height, p.values, 3)?

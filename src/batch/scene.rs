@@ -405,6 +405,7 @@ impl Scene {
                     let full = place(template, key)?;
                     match content {
                         Content::Preview => spec.preview = Some(full),
+                        Content::AoExr | Content::AoPng => spec.ao = Some(full),
                         c if c.is_roughness() => spec.roughness = Some(full),
                         _ => spec.output.push(full),
                     }
@@ -413,6 +414,8 @@ impl Scene {
                     let slot = match key {
                         "misses" => &mut spec.misses,
                         "height" => &mut spec.height,
+                        "thickness" => &mut spec.thickness,
+                        "bent_normals" => &mut spec.bent_normals,
                         _ => &mut spec.position,
                     };
                     if let Some(template) = slot.take() {
@@ -426,7 +429,7 @@ impl Scene {
                 for o in &mut plan.files.outputs {
                     o.name = name(&o.path);
                 }
-                let extras = [&plan.misses, &plan.height, &plan.position].into_iter().flatten();
+                let extras = [&plan.misses, &plan.height, &plan.position, &plan.ao, &plan.thickness, &plan.bent_normals].into_iter().flatten();
                 let files = plan.files.outputs.iter().map(|o| o.path.clone()).chain(extras.cloned()).map(|p| (p.clone(), name(&p))).collect();
                 (Task::Transfer(Box::new(plan)), files)
             }
@@ -438,7 +441,7 @@ impl Scene {
 
 /// A transfer's keys that name files it writes: templates under the output root, as `output`,
 /// `preview` and `roughness` are.
-const TRANSFER_FILES: [&str; 3] = ["misses", "height", "position"];
+const TRANSFER_FILES: [&str; 5] = ["misses", "height", "position", "thickness", "bent_normals"];
 
 /// A transfer job's table (`mesh` the low mesh, `high` one path or a list, no `input`) as a
 /// candidate: its settings read as `transfer`'s flags, its normal maps, preview and roughness
@@ -466,9 +469,9 @@ fn transfer_candidate(
     }
     let spec = transfer_spec_from_table(&settings, &origin)?;
     let templates = templates(merged, err)?;
-    if let Some((content, _, key)) = templates.iter().find(|(c, _, _)| !(c.normal_format().is_some() || c.chained() || *c == Content::Preview)) {
+    if let Some((content, _, key)) = templates.iter().find(|(c, _, _)| !(c.normal_format().is_some() || c.chained() || matches!(c, Content::Preview | Content::AoExr | Content::AoPng))) {
         let at = merged.get(key.as_str()).map_or(0, |v| v.span().start);
-        return Err(err(at, key, format!("a transfer writes normal maps, their roughness, the preview, misses, height and position, not {content:?}")));
+        return Err(err(at, key, format!("a transfer writes normal maps, their roughness, the preview, AO, thickness, bent normals, misses, height and position, not {content:?}")));
     }
     let input = dir.join(low);
     Ok(Candidate {
@@ -517,7 +520,10 @@ impl Candidate {
                 templates.iter().map(|(_, t, _)| t.as_str()).chain(spec.pack.iter().filter_map(|p| p.path.to_str())).collect()
             }
             Kind::Transfer { spec, templates } => {
-                let side = [&spec.misses, &spec.height, &spec.position].into_iter().flatten().filter_map(|p| p.to_str());
+                let side = [&spec.misses, &spec.height, &spec.position, &spec.ao, &spec.thickness, &spec.bent_normals]
+                    .into_iter()
+                    .flatten()
+                    .filter_map(|p| p.to_str());
                 templates.iter().map(|(_, t, _)| t.as_str()).chain(side).collect()
             }
             Kind::Height { spec, templates } => {

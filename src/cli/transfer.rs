@@ -80,6 +80,24 @@ pub fn run(args: TransferArgs) -> Result<(), Error> {
                 println!("{}: hit distance over [-{}, {}] (0 to 1)", h.display(), short(run.job.back), short(run.job.front));
             }
         }
+        if let Some(m) = run.job.maps {
+            let mut made = Vec::new();
+            if let Some(p) = &plan.ao {
+                made.push(format!("{} (--ao-distance {})", p.display(), short(m.ao_distance)));
+            }
+            if let Some(p) = &plan.bent_normals {
+                made.push(p.display().to_string());
+            }
+            if let Some(p) = &plan.thickness {
+                let png = crate::io::OutputFormat::from_path(p) == Some(crate::io::OutputFormat::Png);
+                let over = if png { format!(", over [0, {}]", short(m.thickness_distance)) } else { String::new() };
+                made.push(format!("{} (--thickness-distance {}{over})", p.display(), short(m.thickness_distance)));
+            }
+            println!("{}: {} ray(s) a texel, {} in all", made.join(", "), m.rays, b.map_rays);
+        }
+    }
+    for w in run.warnings() {
+        eprintln!("bumpbake: warning: {w}");
     }
     if b.missed > 0 && plan.misses.is_none() {
         eprintln!(
@@ -103,7 +121,9 @@ pub fn run(args: TransferArgs) -> Result<(), Error> {
         );
         let gpu = b.times.rays_gpu.map_or(String::from("no timestamps"), |g| format!("{:.3} ms GPU", ms(g)));
         let rate = b.times.rays_gpu.unwrap_or(b.times.rays).as_secs_f64();
-        eprintln!("rays:     {:9.3} ms ({gpu}), {} rays, {:.2} M rays/s", ms(b.times.rays), b.rays, b.rays as f64 / rate.max(1e-9) / 1e6);
+        let all = b.rays + b.map_rays * run.job.maps.map_or(0, |m| m.ao as u64 + m.thickness as u64);
+        let maps = if b.map_rays > 0 { format!(" ({} for the normals, the rest for the maps)", b.rays) } else { String::new() };
+        eprintln!("rays:     {:9.3} ms ({gpu}), {all} rays{maps}, {:.2} M rays/s", ms(b.times.rays), all as f64 / rate.max(1e-9) / 1e6);
         eprintln!("padding:  {:9.3} ms", ms(b.times.padding));
         eprintln!("write:    {:9.3} ms", ms(run.write));
         eprintln!("total:    {:9.3} ms", ms(total));

@@ -212,6 +212,10 @@ pub struct Maps {
     pub heights: Option<GrayMap>,
     /// A transfer's hit positions, object space (3 channels).
     pub positions: Option<super::Level>,
+    /// A transfer's thickness, in the meshes' units.
+    pub thickness: Option<GrayMap>,
+    /// A transfer's bent normals, in the map's space.
+    pub bent_normals: Option<NormalMap>,
     /// What the run did.
     pub run: JobRun,
 }
@@ -305,6 +309,8 @@ impl BakedJob<'_> {
             misses: None,
             heights: None,
             positions: None,
+            thickness: None,
+            bent_normals: None,
             run: self.run,
         }
     }

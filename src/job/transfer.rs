@@ -7,11 +7,11 @@ use super::origin::Origin;
 use super::resolve::{resolve, Job};
 use super::run::BakedJob;
 use super::spec::{JobSpec, SpaceArg};
-use crate::bake::{TransferJob, Transferred};
+use crate::bake::{RayMaps, TransferJob, Transferred};
 use crate::error::{Error, Result};
 use crate::io::{self, AtomicFile, Compression, ExrDepth, OutputFormat, PngBits};
 use crate::math::mesh::Mesh;
-use crate::math::transfer::{bounds, boxes_overlap, samples_side, HighMesh, RELATIVE_DISTANCE};
+use crate::math::transfer::{bounds, boxes_overlap, samples_side, HighMesh, MAX_MAP_RAYS, RELATIVE_DISTANCE, RELATIVE_MAP_DISTANCE, RELATIVE_OFFSET};
 use crate::vocab::Green;
 use crate::Baker;
 use std::path::PathBuf;
@@ -80,6 +80,40 @@ pub struct TransferSpec {
     /// meshes' units, or .png over [-B, F] (printed).
     #[cfg_attr(feature = "cli", arg(long, value_name = "H"))]
     pub height: Option<PathBuf>,
+
+    /// Write the ambient occlusion from the hits: the unoccluded fraction of --ao-rays rays
+    /// cosine-distributed about the high normal, 1 in the open (.png 16-bit or .exr).
+    #[cfg_attr(feature = "cli", arg(long, value_name = "AO"))]
+    pub ao: Option<PathBuf>,
+
+    /// Rays a texel for --ao, --thickness and --bent-normals, 1…4096, shared by its samples
+    /// [default: 64].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "N"))]
+    pub ao_rays: Option<u32>,
+
+    /// A hit within this distance occludes an AO ray [default: 10% of the high mesh's
+    /// bounding-box diagonal].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "D", allow_negative_numbers = true, value_parser = super::numbers::parse_f32_range))]
+    pub ao_distance: Option<f64>,
+
+    /// What occludes AO's rays under --match name: own (the texel's part) or all (every
+    /// part) [default: own].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "SCOPE", value_parser = ["own", "all"]))]
+    pub ao_scope: Option<String>,
+
+    /// Write the thickness: the mean over the rays, cosine-distributed into the high mesh, of
+    /// min(distance to its far side, D): .exr in the meshes' units, or .png over [0, D].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "T"))]
+    pub thickness: Option<PathBuf>,
+
+    /// D: how far thickness rays reach [default: 10% of the high mesh's diagonal].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "D", allow_negative_numbers = true, value_parser = super::numbers::parse_f32_range))]
+    pub thickness_distance: Option<f64>,
+
+    /// Write the bent normals: the mean unoccluded direction of AO's rays, in the map's space,
+    /// encoded as the normal map is (.png or .exr).
+    #[cfg_attr(feature = "cli", arg(long, value_name = "BN"))]
+    pub bent_normals: Option<PathBuf>,
 
     /// Write the hit positions, object space, as a 3-channel f32 .exr.
     #[cfg_attr(feature = "cli", arg(long, value_name = "P.exr"))]
@@ -186,6 +220,14 @@ pub struct TransferPlan {
     pub height: Option<PathBuf>,
     /// The positions.
     pub position: Option<PathBuf>,
+    /// The ambient occlusion.
+    pub ao: Option<PathBuf>,
+    /// The thickness.
+    pub thickness: Option<PathBuf>,
+    /// The bent normals.
+    pub bent_normals: Option<PathBuf>,
+    /// The maps' distances as given (`None`: relative to the high mesh's box).
+    pub map_distances: [Option<f64>; 2],
 }
 
 /// Applies the defaults and rules to `spec`.
@@ -235,6 +277,46 @@ pub fn resolve_transfer(spec: &TransferSpec, low: PathBuf, high: Option<PathBuf>
             return Err(origin.err("position", format!("{}: positions are a .exr", p.display())));
         }
     }
+    for (key, path) in [("ao", &spec.ao), ("thickness", &spec.thickness), ("bent_normals", &spec.bent_normals)] {
+        if let Some(p) = path {
+            if OutputFormat::from_path(p).is_none() {
+                return Err(origin.err(key, format!("{}: write .png or .exr", p.display())));
+            }
+        }
+    }
+    let (ao, thick, bent) = (spec.ao.is_some(), spec.thickness.is_some(), spec.bent_normals.is_some());
+    if !(ao || thick || bent) {
+        let given = [("ao_rays", spec.ao_rays.is_some()), ("ao_distance", spec.ao_distance.is_some()), ("ao_scope", spec.ao_scope.is_some()), ("thickness_distance", spec.thickness_distance.is_some())];
+        if let Some((key, _)) = given.iter().find(|(_, g)| *g) {
+            return Err(origin.err(key, "goes with --ao, --thickness or --bent-normals"));
+        }
+    }
+    let rays = spec.ao_rays.unwrap_or(64);
+    if !(1..=MAX_MAP_RAYS).contains(&rays) {
+        return Err(origin.err("ao_rays", format!("{rays} rays: use 1…{MAX_MAP_RAYS}")));
+    }
+    for (key, v) in [("ao_distance", spec.ao_distance), ("thickness_distance", spec.thickness_distance)] {
+        if let Some(v) = v {
+            if v.is_nan() || v <= 0.0 {
+                return Err(origin.err(key, format!("{v}: a distance is more than 0")));
+            }
+        }
+    }
+    let all_parts = match spec.ao_scope.as_deref() {
+        None | Some("own") => false,
+        Some("all") => true,
+        Some(other) => return Err(origin.err("ao_scope", format!("'{other}': use own or all"))),
+    };
+    let maps = (ao || thick || bent).then_some(RayMaps {
+        rays,
+        ao: ao || bent,
+        thickness: thick,
+        ao_distance: 0.0,
+        all_parts,
+        thickness_distance: 0.0,
+        offset: 0.0,
+        reach: 0.0,
+    });
     let object_space = match spec.space.as_deref() {
         None | Some("tangent") => false,
         Some("object") => true,
@@ -268,7 +350,18 @@ pub fn resolve_transfer(spec: &TransferSpec, low: PathBuf, high: Option<PathBuf>
         .outputs
         .iter()
         .map(|o| (o.path.as_path(), "output"))
-        .chain([(&spec.misses, "misses"), (&spec.height, "height"), (&spec.position, "position")].into_iter().filter_map(|(p, k)| p.as_deref().map(|p| (p, k))))
+        .chain(
+            [
+                (&spec.misses, "misses"),
+                (&spec.height, "height"),
+                (&spec.position, "position"),
+                (&spec.ao, "ao"),
+                (&spec.thickness, "thickness"),
+                (&spec.bent_normals, "bent_normals"),
+            ]
+            .into_iter()
+            .filter_map(|(p, k)| p.as_deref().map(|p| (p, k))),
+        )
         .collect();
     for (i, (path, key)) in written.iter().enumerate() {
         if written[..i].iter().any(|(p, _)| p == path) {
@@ -295,11 +388,16 @@ pub fn resolve_transfer(spec: &TransferSpec, low: PathBuf, high: Option<PathBuf>
             samples,
             padding,
             hits: spec.height.is_some() || spec.position.is_some(),
+            maps,
         },
         files,
         misses: spec.misses.clone(),
         height: spec.height.clone(),
         position: spec.position.clone(),
+        ao: spec.ao.clone(),
+        thickness: spec.thickness.clone(),
+        bent_normals: spec.bent_normals.clone(),
+        map_distances: [spec.ao_distance, spec.thickness_distance],
     })
 }
 
@@ -321,6 +419,17 @@ pub struct TransferRun {
 }
 
 impl TransferRun {
+    /// What the run warns of: thickness rays that left the high mesh (an open mesh).
+    pub fn warnings(&self) -> Vec<String> {
+        match (self.job.maps, self.baked.escaped) {
+            (Some(m), n) if m.thickness && n > 0 => vec![format!(
+                "{n} of {} thickness ray(s) left the high mesh (it is open there); each counts as --thickness-distance {}",
+                self.baked.map_rays, m.thickness_distance
+            )],
+            _ => Vec::new(),
+        }
+    }
+
     /// The summary `--json` prints.
     pub fn json(&self, plan: &TransferPlan) -> serde_json::Value {
         let b = &self.baked;
@@ -332,6 +441,8 @@ impl TransferRun {
             "high_normals": if self.generated_normals { "area-weighted" } else { "file" },
             "texels": { "covered": b.covered, "missed": b.missed, "partly_missed": b.partly_missed, "padded": b.padded },
             "rays": b.rays,
+            "map_rays": b.map_rays,
+            "thickness_rays_escaped": b.escaped,
             "acceleration_structure_bytes": { "high": b.high_build.compacted_bytes, "high_before_compaction": b.high_build.built_bytes, "low_uv": b.low_build.compacted_bytes },
             "seconds": { "read": self.read.as_secs_f64(), "build": b.times.build.as_secs_f64(), "rays": b.times.rays.as_secs_f64(),
                          "rays_gpu": b.times.rays_gpu.map(|d| d.as_secs_f64()), "padding": b.times.padding.as_secs_f64(), "write": self.write.as_secs_f64() },
@@ -411,7 +522,15 @@ fn transfer_loaded(baker: &mut Baker, plan: &TransferPlan, loaded: io::LoadedMes
             lb.1.to_array().map(|v| v as f32)
         )));
     }
-    let job = TransferJob { front, back, ..plan.job };
+    let maps = plan.job.maps.map(|m| RayMaps {
+        ao_distance: plan.map_distances[0].unwrap_or(RELATIVE_MAP_DISTANCE * diagonal) as f32,
+        thickness_distance: plan.map_distances[1].unwrap_or(RELATIVE_MAP_DISTANCE * diagonal) as f32,
+        offset: (RELATIVE_OFFSET * diagonal) as f32,
+        // Only an open mesh's inward rays can leave it: a closed one casts no probe for them.
+        reach: if m.thickness && high.open_edges() > 0 { diagonal as f32 } else { 0.0 },
+        ..m
+    });
+    let job = TransferJob { front, back, maps, ..plan.job };
     let [w, h] = plan.size;
     let baked = baker.transfer(w, h, &low, cage.as_ref(), &high, sees.as_deref(), &job)?;
     let triangles = [low.triangles(), high.triangles()];
@@ -419,7 +538,7 @@ fn transfer_loaded(baker: &mut Baker, plan: &TransferPlan, loaded: io::LoadedMes
 }
 
 /// The keys a transfer held in memory refuses: they name files.
-const FILE_KEYS: [&str; 7] = ["output", "misses", "height", "position", "preview", "roughness", "high"];
+const FILE_KEYS: [&str; 10] = ["output", "misses", "height", "position", "preview", "roughness", "high", "ao", "thickness", "bent_normals"];
 
 /// A transfer of meshes a program holds (Python's `Baker.transfer`): `table` holds
 /// `transfer`'s settings as scene keys (no file keys: nothing is written; a `cage` is a path),
@@ -431,8 +550,10 @@ pub fn transfer_memory(
     table: &std::collections::BTreeMap<String, toml::Value>,
     low: &io::MeshArrays,
     high: &[io::MeshArrays],
-    hits: bool,
+    maps: &[&str],
 ) -> Result<super::Maps> {
+    let wants = |m: &str| maps.contains(&m);
+    let hits = wants("height") || wants("position");
     let origin = Origin::Keywords;
     if let Some(key) = table.keys().find(|k| FILE_KEYS.contains(&k.as_str())) {
         return Err(origin.err(key, "names a file: a transfer held in memory writes none (Baker.transfer_file writes files)"));
@@ -444,6 +565,9 @@ pub fn transfer_memory(
     // A name for the normals the resolver checks; nothing is written.
     spec.output = vec![PathBuf::from("memory.exr")];
     spec.height = hits.then(|| PathBuf::from("memory_height.exr"));
+    spec.ao = wants("ao").then(|| PathBuf::from("memory_ao.exr"));
+    spec.thickness = wants("thickness").then(|| PathBuf::from("memory_thickness.exr"));
+    spec.bent_normals = wants("bent_normals").then(|| PathBuf::from("memory_bent.exr"));
     let plan = resolve_transfer(&spec, PathBuf::from(&low.name), Some(PathBuf::from(&high[0].name)), &origin)?;
     let plan = TransferPlan { high: high.iter().map(|h| PathBuf::from(&h.name)).collect(), ..plan };
     let mut joined = HighMesh::default();
@@ -455,17 +579,20 @@ pub fn transfer_memory(
     if !messages.is_empty() {
         return Err(Error::Validation { count: messages.len() });
     }
-    let b = run.baked;
     let [w, h] = plan.size;
-    let gray = |texels: Vec<f32>| crate::vocab::GrayMap { width: w, height: h, texels };
     let mut warnings = Vec::new();
-    if b.missed + b.partly_missed > 0 {
-        warnings.push(format!("{} texel(s) missed the high mesh entirely, {} partly", b.missed, b.partly_missed));
+    if run.baked.missed + run.baked.partly_missed > 0 {
+        warnings.push(format!("{} texel(s) missed the high mesh entirely, {} partly", run.baked.missed, run.baked.partly_missed));
     }
+    warnings.extend(run.warnings());
+    let b = run.baked;
+    let gray = |texels: Vec<f32>| crate::vocab::GrayMap { width: w, height: h, texels };
     Ok(super::Maps {
         normals: Some(b.normals),
         derivatives: None,
-        ao: None,
+        ao: wants("ao").then(|| gray(b.ao)),
+        thickness: wants("thickness").then(|| gray(b.thickness)),
+        bent_normals: wants("bent_normals").then(|| crate::vocab::NormalMap { width: w, height: h, texels: b.bent }),
         curvature: None,
         mips: None,
         misses: Some(gray(b.misses)),
@@ -568,6 +695,30 @@ fn write_outputs(
     if let Some(path) = &plan.position {
         let mut f = AtomicFile::create(path)?;
         io::write_positions_exr(&mut f, w, h, &b.positions, encode.compression)?;
+        files.push(f);
+    }
+    if let Some(path) = &plan.ao {
+        let mut f = AtomicFile::create(path)?;
+        let content = if OutputFormat::from_path(path) == Some(OutputFormat::Exr) { io::Content::AoExr } else { io::Content::AoPng };
+        let map = crate::vocab::GrayMap { width: w, height: h, texels: std::mem::take(&mut b.ao) };
+        io::write_gray(&mut f, &map, content, encode.compression, encode.bits)?;
+        b.ao = map.texels;
+        files.push(f);
+    }
+    if let (Some(path), Some(m)) = (&plan.thickness, job.maps) {
+        let mut f = AtomicFile::create(path)?;
+        match OutputFormat::from_path(path) {
+            Some(OutputFormat::Exr) => io::write_height_exr(&mut f, w, h, &b.thickness, ExrDepth::F32)?,
+            _ => io::write_height_png(&mut f, w, h, &b.thickness, m.thickness_distance as f64, encode.bits)?,
+        }
+        files.push(f);
+    }
+    if let Some(path) = &plan.bent_normals {
+        let mut f = AtomicFile::create(path)?;
+        let format = OutputFormat::from_path(path).expect("checked in resolve");
+        let map = crate::vocab::NormalMap { width: w, height: h, texels: std::mem::take(&mut b.bent) };
+        io::write_normals(&mut f, &map, format, encode)?;
+        b.bent = map.texels;
         files.push(f);
     }
     // The normals move into the writer: a 4096² map is 192 MiB of floats.

@@ -25,6 +25,16 @@ pub const SAMPLE_COUNTS: [u32; 5] = [1, 4, 9, 16, 64];
 /// diagonal (Substance's "relative to bounding box" defaults, 0.01 each).
 pub const RELATIVE_DISTANCE: f64 = 0.01;
 
+/// The default reach of AO's and thickness's rays, relative to the high mesh's bounding-box
+/// diagonal.
+pub const RELATIVE_MAP_DISTANCE: f64 = 0.1;
+
+/// How far off a hit the map rays start, along its normal, relative to the diagonal.
+pub const RELATIVE_OFFSET: f64 = 1e-5;
+
+/// The most rays a texel for the maps.
+pub const MAX_MAP_RAYS: u32 = 4096;
+
 /// A detailed mesh as indexed triangles: what a transfer's rays hit.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct HighMesh {
@@ -45,6 +55,30 @@ impl HighMesh {
     /// How many triangles.
     pub fn triangles(&self) -> usize {
         self.indices.len() / 3
+    }
+
+    /// Edges (vertices welded by position) that only one triangle has: 0 for a closed
+    /// surface, from which no inward ray can escape.
+    pub fn open_edges(&self) -> usize {
+        let mut welded: std::collections::HashMap<[u32; 3], u32> = std::collections::HashMap::with_capacity(self.positions.len());
+        let ids: Vec<u32> = self
+            .positions
+            .iter()
+            .map(|p| {
+                let next = welded.len() as u32;
+                *welded.entry(p.map(|v| (v + 0.0).to_bits())).or_insert(next)
+            })
+            .collect();
+        let mut edges: std::collections::HashMap<(u32, u32), u32> = std::collections::HashMap::with_capacity(self.indices.len());
+        for t in self.indices.chunks_exact(3) {
+            for k in 0..3 {
+                let (a, b) = (ids[t[k] as usize], ids[t[(k + 1) % 3] as usize]);
+                if a != b {
+                    *edges.entry((a.min(b), a.max(b))).or_insert(0) += 1;
+                }
+            }
+        }
+        edges.values().filter(|&&n| n == 1).count()
     }
 
     /// The positions' bounding box (min, max).
@@ -110,4 +144,52 @@ pub fn boxes_overlap(a: (DVec3, DVec3), b: (DVec3, DVec3), margin: f64) -> bool 
 /// [`SAMPLE_COUNTS`].
 pub fn samples_side(samples: u32) -> Option<u32> {
     SAMPLE_COUNTS.contains(&samples).then(|| (samples as f64).sqrt().round() as u32)
+}
+
+/// Fills the padding rings of a map of `N`-vectors in place, as `mesh_pad.comp` fills the
+/// normals: round k sets each texel of `order[starts[k − 1]..starts[k]]` (8-neighbour distance
+/// k from the covered texels, `bake::mesh::rings`) to the mean of its neighbours nearer than k;
+/// the map's edges clamp. `unit` renormalizes each mean (normals).
+fn pad_rings<const N: usize>(values: &mut [[f32; N]], w: u32, h: u32, dist: &[u32], order: &[u32], starts: &[u32], unit: bool) {
+    for k in 1..starts.len() {
+        let (first, end) = (starts[k - 1] as usize, starts[k] as usize);
+        if first == end {
+            break;
+        }
+        for &i in &order[first..end] {
+            let (c, r) = ((i % w) as i64, (i / w) as i64);
+            let mut sum = [0f64; N];
+            let mut count = 0;
+            for rr in (r - 1).max(0)..=(r + 1).min(h as i64 - 1) {
+                for cc in (c - 1).max(0)..=(c + 1).min(w as i64 - 1) {
+                    let j = (rr * w as i64 + cc) as usize;
+                    if (dist[j] as usize) < k {
+                        for (s, v) in sum.iter_mut().zip(values[j]) {
+                            *s += v as f64;
+                        }
+                        count += 1;
+                    }
+                }
+            }
+            if count == 0 {
+                continue;
+            }
+            let scale = if unit { 1.0 / sum.iter().map(|s| s * s).sum::<f64>().sqrt().max(1e-30) } else { 1.0 / count as f64 };
+            values[i as usize] = sum.map(|s| (s * scale) as f32);
+        }
+    }
+}
+
+/// [`pad_rings`] for a gray map.
+pub fn pad(values: &mut [f32], w: u32, h: u32, dist: &[u32], order: &[u32], starts: &[u32]) {
+    let mut one: Vec<[f32; 1]> = values.iter().map(|&v| [v]).collect();
+    pad_rings(&mut one, w, h, dist, order, starts, false);
+    for (v, o) in values.iter_mut().zip(one) {
+        *v = o[0];
+    }
+}
+
+/// [`pad_rings`] for unit vectors (bent normals).
+pub fn pad_unit(values: &mut [[f32; 3]], w: u32, h: u32, dist: &[u32], order: &[u32], starts: &[u32]) {
+    pad_rings(values, w, h, dist, order, starts, true);
 }

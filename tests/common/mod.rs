@@ -45,6 +45,24 @@ pub fn baker() -> Option<Baker> {
     baker_with(None)
 }
 
+/// A validating baker on a device with ray queries; `None` (loudly) where there is none outside
+/// CI. Under CI the test device must have them: `make deps` installs lavapipe from
+/// bookworm-backports.
+pub fn ray_baker() -> Option<Baker> {
+    let baker = baker()?;
+    if !baker.device().ray_queries {
+        if std::env::var_os("CI").is_some() {
+            panic!("{} has no ray queries; under CI the test device must (make deps installs Mesa 24.1+)", baker.device().label());
+        }
+        eprintln!(
+            "\n*** SKIPPED: {} has no ray queries (VK_KHR_ray_query); make deps installs lavapipe with them.\n",
+            baker.device().label()
+        );
+        return None;
+    }
+    Some(baker)
+}
+
 /// Fails the test if the validation layer said anything.
 pub fn assert_no_validation_messages(baker: &Baker) {
     let messages = baker.validation_messages();
@@ -97,11 +115,16 @@ pub fn write_gray16(path: &std::path::Path, w: u32, h: u32, samples: &[u16]) {
 
 /// Reads a 8/16-bit RGB PNG's codes.
 pub fn read_png_codes(path: &std::path::Path) -> (u32, u32, Vec<u16>) {
+    read_png_of(path, png::ColorType::Rgb)
+}
+
+/// Reads a 8/16-bit PNG's codes, its colour type `color`.
+pub fn read_png_of(path: &std::path::Path, color: png::ColorType) -> (u32, u32, Vec<u16>) {
     let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
     let mut reader = decoder.read_info().unwrap();
     let mut buf = vec![0; reader.output_buffer_size().expect("a small image")];
     let info = reader.next_frame(&mut buf).unwrap();
-    assert_eq!(info.color_type, png::ColorType::Rgb);
+    assert_eq!(info.color_type, color);
     let codes = match info.bit_depth {
         png::BitDepth::Eight => buf[..info.buffer_size()].iter().map(|&b| b as u16).collect(),
         png::BitDepth::Sixteen => buf[..info.buffer_size()].chunks_exact(2).map(|c| u16::from_be_bytes([c[0], c[1]])).collect(),

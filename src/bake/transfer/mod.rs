@@ -41,6 +41,35 @@ pub struct TransferJob {
     /// Keep each texel's hit distance and position ([`Transferred::heights`] and
     /// [`Transferred::positions`]; empty otherwise, which saves 32 bytes a texel).
     pub hits: bool,
+    /// The maps cast from the hits (AO, bent normals, thickness), where any is made.
+    pub maps: Option<RayMaps>,
+}
+
+/// The maps a transfer casts from each texel's hits on the high mesh: `rays` a texel, shared
+/// by its samples (ray k from sample k mod the samples), their directions stratified and
+/// cosine-distributed about the high normal (AO, bent normals: a ray is occluded by a hit
+/// within `ao_distance`) or its opposite (thickness: the distance to the far side, at most
+/// `thickness_distance`).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct RayMaps {
+    /// Rays a texel.
+    pub rays: u32,
+    /// Make the ambient occlusion and the bent normals.
+    pub ao: bool,
+    /// Make the thickness.
+    pub thickness: bool,
+    /// A hit within this occludes an AO ray.
+    pub ao_distance: f32,
+    /// AO's rays see every part (else, with name matching, the texel's own part).
+    pub all_parts: bool,
+    /// How far thickness rays reach; one that reaches it (or leaves the mesh) counts this.
+    pub thickness_distance: f32,
+    /// How far off the hit the rays start, along the high normal.
+    pub offset: f32,
+    /// An open high mesh's bounding-box diagonal: a thickness ray meeting nothing within it
+    /// has left the mesh (counted in [`Transferred::escaped`]). 0 for a closed mesh, whose
+    /// rays cannot leave it: no such probe is cast.
+    pub reach: f32,
 }
 
 /// A transfer's maps and counts.
@@ -58,6 +87,19 @@ pub struct Transferred {
     pub positions: Vec<[f32; 3]>,
     /// Per texel, whether some sample hit the high mesh.
     pub hit: Vec<bool>,
+    /// Per texel, the unoccluded fraction of its AO rays, 1 in the open (padded); empty
+    /// without AO.
+    pub ao: Vec<f32>,
+    /// Per texel, the mean unoccluded direction, unit, in the map's space (padded); empty
+    /// without AO.
+    pub bent: Vec<[f32; 3]>,
+    /// Per texel, the mean over its rays of min(distance to the far side, D) (padded); empty
+    /// without thickness.
+    pub thickness: Vec<f32>,
+    /// Thickness rays that left the mesh (counted as D).
+    pub escaped: u64,
+    /// Rays cast for the maps (AO and thickness each).
+    pub map_rays: u64,
     /// Texels the low mesh covers.
     pub covered: u64,
     /// Covered texels none of whose rays hit.
@@ -157,6 +199,15 @@ impl TransferPass<'_> {
             let tlas = build_instances(ctx, &[(&blas, IDENTITY, range.start)], &format!("{name} top level"))?;
             levels.push((blas, tlas));
         }
+        // AO's rays over every part under name matching: one top level of all the parts' bottom
+        // levels.
+        let all_parts = match job.maps {
+            Some(m) if m.ao && m.all_parts && levels.len() > 1 => {
+                let instances: Vec<_> = levels.iter().zip(&ranges).map(|((b, _), r)| (b, IDENTITY, r.start)).collect();
+                Some(build_instances(ctx, &instances, "transfer high parts' top level")?)
+            }
+            _ => None,
+        };
         // The UV layout in texel space, each triangle at z = its index: the first hit along +z
         // from z = −1 is the lowest covering triangle.
         let uv: Vec<[f32; 3]> = texel_corners(low, w, h).iter().enumerate().map(|(k, c)| [c[0], c[1], (k / 3) as f32]).collect();
@@ -182,9 +233,10 @@ impl TransferPass<'_> {
             BufferSpec { size: band_texels * 4, usage: MemoryUse::Readback, name: "transfer packed normals" },
             BufferSpec { size: band_texels * 8, usage: MemoryUse::Readback, name: "transfer low triangles" },
             BufferSpec { size: tris as u64 * 8, usage: MemoryUse::Upload, name: "transfer top level per low triangle" },
+            BufferSpec { size: if job.maps.is_some() { band_texels * 32 } else { 16 }, usage: MemoryUse::Readback, name: "transfer ray maps" },
         ];
         let what = format!("a transfer of {w}x{h} texels from {} high triangles", high.triangles());
-        let [mut low_buf, mut cage_buf, mut idx_buf, mut nrm_buf, mut out_n, mut out_hits, mut out_packed, mut out_ids, mut sees_buf] =
+        let [mut low_buf, mut cage_buf, mut idx_buf, mut nrm_buf, mut out_n, mut out_hits, mut out_packed, mut out_ids, mut sees_buf, mut out_maps] =
             self.gpu.checked_group(&specs, &what)?;
         for (t, dst) in sees_buf.as_u32_mut().chunks_exact_mut(2).enumerate() {
             let part = sees.map_or(0, |s| s[t] as usize);
@@ -211,11 +263,16 @@ impl TransferPass<'_> {
             (transfer::GREEN_DOWN, (job.green == Green::Down) as u32),
             (transfer::CAGE, cage.is_some() as u32),
             (transfer::SIDE, side),
+            (transfer::MAPS, job.maps.map_or(0, |m| m.ao as u32 | (m.thickness as u32) << 1)),
+            (transfer::AO_ALL, all_parts.is_some() as u32),
         ];
         let key = self.gpu.passes.ensure(&self.gpu.ctx, Shader::Transfer, &spec)?;
         let pipeline = self.gpu.passes.get(&key)?;
-        pipeline.bind(&[&low_buf, &cage_buf, &idx_buf, &nrm_buf, &out_n, &out_hits, &out_packed, &out_ids, &sees_buf]);
+        pipeline.bind(&[&low_buf, &cage_buf, &idx_buf, &nrm_buf, &out_n, &out_hits, &out_packed, &out_ids, &sees_buf, &out_maps]);
         let [low_lo, low_hi] = low_tlas.address_words();
+        let [all_lo, all_hi] = all_parts.as_ref().map_or([0, 0], |t| t.address_words());
+        let maps = job.maps;
+        let mut maps8 = if maps.is_some() { vec![[0f32; 8]; n as usize] } else { Vec::new() };
 
         let mut normals4 = vec![[0f32; 4]; n as usize];
         let mut hits4 = if job.hits { vec![[0f32; 4]; n as usize] } else { Vec::new() };
@@ -236,6 +293,13 @@ impl TransferPass<'_> {
                 low_lo,
                 low_hi,
                 triangles: tris as u32,
+                map_rays: maps.map_or(0, |m| m.rays),
+                ao_distance: maps.map_or(0.0, |m| m.ao_distance),
+                thickness_distance: maps.map_or(0.0, |m| m.thickness_distance),
+                offset: maps.map_or(0.0, |m| m.offset),
+                reach: maps.map_or(0.0, |m| m.reach),
+                all_lo,
+                all_hi,
             };
             let groups = [w.div_ceil(8), rows.div_ceil(8), 1];
             let t = self.gpu.submitter.submit(|rec| rec.dispatch(pipeline, &push.words(), groups))?;
@@ -250,6 +314,11 @@ impl TransferPass<'_> {
                     dst.copy_from_slice(src);
                 }
             }
+            if maps.is_some() {
+                for (dst, src) in maps8[a..b].iter_mut().zip(out_maps.read_f32()?[..8 * k].chunks_exact(8)) {
+                    dst.copy_from_slice(src);
+                }
+            }
             packed[a..b].copy_from_slice(&out_packed.read_words()?[..k]);
             for ((id, count), src) in ids[a..b].iter_mut().zip(&mut counts[a..b]).zip(out_ids.read_words()?[..2 * k].chunks_exact(2)) {
                 (*id, *count) = (src[0], src[1]);
@@ -257,8 +326,8 @@ impl TransferPass<'_> {
             row0 += rows;
             crate::bake::progress::report(&mut self.gpu.progress, "transfer", row0 as u64, h as u64)?;
         }
-        drop((low_buf, cage_buf, idx_buf, nrm_buf, out_n, out_hits, out_packed, out_ids, sees_buf));
-        drop((levels, low_tlas, low_blas));
+        drop((low_buf, cage_buf, idx_buf, nrm_buf, out_n, out_hits, out_packed, out_ids, sees_buf, out_maps));
+        drop((levels, all_parts, low_tlas, low_blas));
         let t_rays = started.elapsed();
 
         let started = Instant::now();
@@ -308,6 +377,7 @@ impl TransferPass<'_> {
                 texels.push(bg);
             }
         }
+        let (ao, bent, thickness, escaped, map_rays) = ray_maps(job, &maps8, &ids, &hit, (w, h), (&dist, &order, &starts));
         if covered > 0 && missed == covered {
             return Err(Error::Usage(format!(
                 "every ray missed the high mesh: no hit within --ray-front {} and --ray-back {} of the low surface (widen them, or check that the meshes overlap)",
@@ -323,6 +393,11 @@ impl TransferPass<'_> {
             heights,
             positions,
             hit,
+            ao,
+            bent,
+            thickness,
+            escaped,
+            map_rays,
             covered,
             missed,
             partly_missed,
@@ -333,4 +408,53 @@ impl TransferPass<'_> {
             times: TransferTimes { build: t_build, rays: t_rays, rays_gpu: gpu_time, padding: started.elapsed() },
         })
     }
+}
+
+/// The ray maps from the pass's per-texel sums (`sums`: bent-normal sum, unoccluded rays,
+/// thickness sum, escaped rays, AO rays, thickness rays), each padded as the normals are
+/// (`rings`): AO (1 where no ray was cast), bent normals (the map's background where none was
+/// unoccluded) and thickness; with the escaped and cast ray counts.
+#[allow(clippy::type_complexity)]
+fn ray_maps(
+    job: &TransferJob,
+    sums: &[[f32; 8]],
+    ids: &[u32],
+    hit: &[bool],
+    (w, h): (u32, u32),
+    rings: (&[u32], &[u32], &[u32]),
+) -> (Vec<f32>, Vec<[f32; 3]>, Vec<f32>, u64, u64) {
+    let Some(m) = job.maps else { return (Vec::new(), Vec::new(), Vec::new(), 0, 0) };
+    let n = sums.len();
+    let bg = background(job.object_space).map(|v| v as f32);
+    let (mut ao, mut bent, mut thickness) = (vec![1f32; n], vec![bg; n], vec![0f32; n]);
+    let (mut escaped, mut cast) = (0u64, 0u64);
+    for i in 0..n {
+        if ids[i] == u32::MAX || !hit[i] {
+            continue;
+        }
+        let [bx, by, bz, open, thick, out, ao_cast, thick_cast] = sums[i];
+        cast += ao_cast.max(thick_cast) as u64;
+        escaped += out as u64;
+        if ao_cast > 0.0 {
+            ao[i] = open / ao_cast;
+            let l = (bx * bx + by * by + bz * bz).sqrt();
+            if l > 0.0 {
+                bent[i] = [bx / l, by / l, bz / l];
+            }
+        }
+        if thick_cast > 0.0 {
+            thickness[i] = thick / thick_cast;
+        }
+    }
+    let (dist, order, starts) = rings;
+    crate::math::transfer::pad(&mut ao, w, h, dist, order, starts);
+    crate::math::transfer::pad(&mut thickness, w, h, dist, order, starts);
+    crate::math::transfer::pad_unit(&mut bent, w, h, dist, order, starts);
+    if !m.ao {
+        (ao, bent) = (Vec::new(), Vec::new());
+    }
+    if !m.thickness {
+        thickness = Vec::new();
+    }
+    (ao, bent, thickness, escaped, cast)
 }
