@@ -82,8 +82,8 @@ fn wall_bent(d: f64) -> [f64; 3] {
                 t * w[2] <= WALL_H && (t * w[1]).abs() <= WALL_L
             };
             if !blocked {
-                for k in 0..3 {
-                    sum[k] += w[k];
+                for (s, v) in sum.iter_mut().zip(w) {
+                    *s += v;
                 }
             }
         }
@@ -147,8 +147,8 @@ fn ao_beside_a_wall_is_the_closed_form_with_less_noise_than_independent_rays() {
         let mut x = 0.0;
         for r in 0..64 {
             let i = r * 64 + c;
-            for k in 0..3 {
-                sum[k] += t.bent[i][k] as f64;
+            for (s, v) in sum.iter_mut().zip(t.bent[i]) {
+                *s += v as f64;
             }
             x += t.positions[i][0] as f64 / 64.0;
         }
@@ -279,6 +279,45 @@ fn the_command_writes_ao_thickness_and_bent_normals_the_same_bytes_twice_and_ref
     assert_eq!(code, Some(0), "{stderr}");
     let json: serde_json::Value = serde_json::from_str(&stdout).unwrap();
     assert_eq!(json["map_rays"], 32 * 32 * 32);
+    // A pack takes the AO and the thickness over [0, D] as their own files hold them.
+    write_ply(&slab(0.1, true), &d.join("slab.ply"), true);
+    let (code, _, stderr) = run(&[
+        "low.obj",
+        "slab.ply",
+        "-o",
+        "pn.png",
+        "--size",
+        "32",
+        "--ray-front",
+        "0.1",
+        "--ray-back",
+        "0.1",
+        "--ao",
+        "pa.png",
+        "--ao-rays",
+        "32",
+        "--thickness",
+        "pt.png",
+        "--thickness-distance",
+        "0.3",
+        "--pack",
+        "p.png=r:ao,g:thickness,b:0.5",
+    ]);
+    assert_eq!(code, Some(0), "{stderr}");
+    let (_, _, pack) = common::read_png_codes(&d.join("p.png"));
+    let (_, _, ao) = common::read_png_of(&d.join("pa.png"), png::ColorType::Grayscale);
+    let (_, _, thick) = common::read_png_of(&d.join("pt.png"), png::ColorType::Grayscale);
+    for i in 0..32 * 32 {
+        assert_eq!(pack[3 * i], ao[i], "texel {i}: the pack's R is the AO");
+        assert!((pack[3 * i + 1] as i32 - thick[i] as i32).abs() <= 1, "texel {i}: the pack's G is the thickness");
+        assert_eq!(pack[3 * i + 2], 32768, "texel {i}: B is 0.5");
+    }
+    let mean = thick.iter().map(|&t| t as f64 / 65535.0).sum::<f64>() / thick.len() as f64;
+    assert!((mean - (0.2 - 0.01 / 0.3) / 0.3).abs() < 0.01, "the slab's thickness over [0, D]: {mean}");
+    // A pack of what a transfer does not make is refused.
+    let (code, _, stderr) = run(&["low.obj", "wall.ply", "-o", "out.png", "--pack", "out_p.png=r:curvature,g:0,b:0"]);
+    assert_eq!(code, Some(2), "{stderr}");
+    assert!(stderr.contains("not curvature") && !d.join("out.png").exists() && !d.join("out_p.png").exists(), "{stderr}");
     // An open mesh is no error: a warning says how many thickness rays left it.
     let (code, _, stderr) = run(&["low.obj", "sheet.ply", "-o", "s.png", "--size", "16", "--thickness", "s.png.exr", "--ao-rays", "8"]);
     assert_eq!(code, Some(0), "{stderr}");
@@ -309,5 +348,5 @@ fn the_command_writes_ao_thickness_and_bent_normals_the_same_bytes_twice_and_ref
     // The map settings without a map.
     let (code, _, stderr) = run(&["low.obj", "wall.ply", "-o", "out.png", "--ao-rays", "8"]);
     assert_eq!(code, Some(2), "{stderr}");
-    assert!(stderr.contains("goes with --ao, --thickness or --bent-normals") && !d.join("out.png").exists(), "{stderr}");
+    assert!(stderr.contains("goes with --ao, --thickness, --bent-normals or a pack") && !d.join("out.png").exists(), "{stderr}");
 }

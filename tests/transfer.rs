@@ -458,11 +458,25 @@ fn a_scene_transfer_job_writes_what_the_command_writes_and_is_skipped_when_up_to
     let flags = ["--size", "48", "--samples", "4", "--ray-front", "0.1", "--ray-back", "0.1", "--bits", "8"];
     let mut args = vec!["transfer", "low.obj", "high.ply", "-o", "n.png", "-o", "n.dds", "--misses", "m.png", "--height", "h.exr"];
     args.extend(flags);
+    args.extend([
+        "--ao",
+        "a.png",
+        "--ao-rays",
+        "8",
+        "--thickness",
+        "t.exr",
+        "--bent-normals",
+        "b.png",
+        "--pack",
+        "o.ktx2=r:ao,g:thickness,b:0",
+    ]);
     let out = common::cli().unwrap().current_dir(d).args(&args).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let scene = "[defaults]\noutput_dir = \"out\"\nsamples = 4\nkernel = \"sobel\"\n\n[[job]]\nmesh = \"low.obj\"\nhigh = \"high.ply\"\n\
                  size = 48\nray_front = 0.1\nray_back = 0.1\nbits = 8\noutputs = [\"normal_png\", \"normal_dds\"]\n\
-                 misses = \"{stem}_m.png\"\nheight = \"{stem}_h.exr\"\n";
+                 misses = \"{stem}_m.png\"\nheight = \"{stem}_h.exr\"\n\
+                 ao = \"{stem}_a.png\"\nao_rays = 8\nthickness = \"{stem}_t.exr\"\nbent_normals = \"{stem}_b.png\"\n\
+                 pack = [\"{stem}_o.ktx2=r:ao,g:thickness,b:0\"]\n";
     std::fs::write(d.join("s.toml"), scene).unwrap();
     let batch = |extra: &[&str]| {
         let out = common::cli().unwrap().current_dir(d).args(["batch", "s.toml", "--json", "r.json"]).args(extra).output().unwrap();
@@ -471,7 +485,16 @@ fn a_scene_transfer_job_writes_what_the_command_writes_and_is_skipped_when_up_to
         report["jobs"][0]["status"].as_str().unwrap().to_string()
     };
     assert_eq!(batch(&[]), "baked");
-    for (cli, scene) in [("n.png", "low_n.png"), ("n.dds", "low_n.dds"), ("m.png", "low_m.png"), ("h.exr", "low_h.exr")] {
+    for (cli, scene) in [
+        ("n.png", "low_n.png"),
+        ("n.dds", "low_n.dds"),
+        ("m.png", "low_m.png"),
+        ("h.exr", "low_h.exr"),
+        ("a.png", "low_a.png"),
+        ("t.exr", "low_t.exr"),
+        ("b.png", "low_b.png"),
+        ("o.ktx2", "low_o.ktx2"),
+    ] {
         assert_eq!(std::fs::read(d.join(cli)).unwrap(), std::fs::read(d.join("out").join(scene)).unwrap(), "{scene} differs from {cli}");
     }
     assert_eq!(batch(&[]), "skipped");

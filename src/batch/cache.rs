@@ -77,6 +77,11 @@ pub fn input_fingerprint(sj: &SceneJob) -> Result<String> {
             for file in low.chain(rest) {
                 add(&file)?;
             }
+            for source in plan.files.packs.iter().flat_map(|p| &p.channels) {
+                if let crate::job::PackSource::File(file, _, _) = source {
+                    add(file)?;
+                }
+            }
         }
     }
     Ok(fp)

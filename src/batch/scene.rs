@@ -406,6 +406,8 @@ impl Scene {
                     match content {
                         Content::Preview => spec.preview = Some(full),
                         Content::AoExr | Content::AoPng => spec.ao = Some(full),
+                        // Packs are named by the `pack` setting, placed below.
+                        Content::PackPng | Content::PackExr | Content::PackDds | Content::PackKtx2 => {}
                         c if c.is_roughness() => spec.roughness = Some(full),
                         _ => spec.output.push(full),
                     }
@@ -420,6 +422,15 @@ impl Scene {
                     };
                     if let Some(template) = slot.take() {
                         *slot = Some(place(&template.to_string_lossy(), key)?);
+                    }
+                }
+                // Packs are named by the `pack` setting; their file channels are beside the scene.
+                for pack in &mut spec.pack {
+                    pack.path = place(&pack.path.display().to_string(), "pack")?;
+                    for source in &mut pack.channels {
+                        if let crate::job::PackSource::File(path, _, _) = source {
+                            *path = dir.join(&*path);
+                        }
                     }
                 }
                 // The meshes a transfer reads are beside the scene.
@@ -469,7 +480,7 @@ fn transfer_candidate(
     }
     let spec = transfer_spec_from_table(&settings, &origin)?;
     let templates = templates(merged, err)?;
-    if let Some((content, _, key)) = templates.iter().find(|(c, _, _)| !(c.normal_format().is_some() || c.chained() || matches!(c, Content::Preview | Content::AoExr | Content::AoPng))) {
+    if let Some((content, _, key)) = templates.iter().find(|(c, _, _)| !(c.normal_format().is_some() || c.chained() || matches!(c, Content::Preview | Content::AoExr | Content::AoPng | Content::PackPng | Content::PackExr | Content::PackDds | Content::PackKtx2))) {
         let at = merged.get(key.as_str()).map_or(0, |v| v.span().start);
         return Err(err(at, key, format!("a transfer writes normal maps, their roughness, the preview, AO, thickness, bent normals, misses, height and position, not {content:?}")));
     }
@@ -523,6 +534,7 @@ impl Candidate {
                 let side = [&spec.misses, &spec.height, &spec.position, &spec.ao, &spec.thickness, &spec.bent_normals]
                     .into_iter()
                     .flatten()
+                    .chain(spec.pack.iter().map(|p| &p.path))
                     .filter_map(|p| p.to_str());
                 templates.iter().map(|(_, t, _)| t.as_str()).chain(side).collect()
             }

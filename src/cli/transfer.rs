@@ -93,6 +93,13 @@ pub fn run(args: TransferArgs) -> Result<(), Error> {
                 let over = if png { format!(", over [0, {}]", short(m.thickness_distance)) } else { String::new() };
                 made.push(format!("{} (--thickness-distance {}{over})", p.display(), short(m.thickness_distance)));
             }
+            // Maps made only for the packs.
+            if m.ao && plan.ao.is_none() && plan.bent_normals.is_none() {
+                made.push(format!("the packs' AO (--ao-distance {})", short(m.ao_distance)));
+            }
+            if m.thickness && plan.thickness.is_none() {
+                made.push(format!("the packs' thickness (--thickness-distance {}, over [0, {0}])", short(m.thickness_distance)));
+            }
             println!("{}: {} ray(s) a texel, {} in all", made.join(", "), m.rays, b.map_rays);
         }
     }

@@ -121,6 +121,7 @@ pub fn transfer_canonical(plan: &super::transfer::TransferPlan, names: &[String]
         "back": plan.back,
         "match": plan.match_names,
         "cage": plan.cage.is_some(),
+        "map_distances": plan.map_distances,
         "high_parts": plan.high.len(),
         "files": canonical(&plan.files),
         "names": names,

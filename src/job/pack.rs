@@ -15,10 +15,14 @@ use crate::io::texture::level_size;
 use crate::io::{AtomicFile, Compression, Container, PngBits, TextureFormat, TextureLayout, TextureWriter};
 use crate::vocab::{GrayMap, HeightField};
 
-/// What a job's packs read, held in memory after its bake.
+/// What a job's packs read, held in memory after its bake or transfer.
 pub struct PackInputs<'a> {
-    /// The map's heights as decoded.
-    pub heights: &'a HeightField,
+    /// The map's size.
+    pub size: (u32, u32),
+    /// The map's heights as decoded (a bake's; a transfer has none).
+    pub heights: Option<&'a HeightField>,
+    /// A transfer's thickness over [0, 1] (divided by its D), where a pack reads it.
+    pub thickness: Option<&'a GrayMap>,
     /// The AO, where a pack reads it.
     pub ao: Option<&'a GrayMap>,
     /// The curvature, where a pack reads it.
@@ -67,7 +71,7 @@ pub fn box_levels(values: &[f32], width: u32, height: u32, levels: u32) -> Vec<V
 /// The levels of a pack whose channels are `channels`, from `inputs` and the file channels
 /// `files` (one per channel, `Some` where it reads a file).
 pub fn pack_levels(channels: &[PackSource], files: &[Option<HeightField>], inputs: &PackInputs<'_>, levels: u32) -> Result<Vec<PackLevel>> {
-    let (w, h) = (inputs.heights.width(), inputs.heights.height());
+    let (w, h) = inputs.size;
     let missing = |what: &str| Error::Internal(format!("a pack reads the {what}, which the job did not make"));
     let rough = |k: u32| -> Result<&[f32]> {
         let r = inputs.roughness.ok_or_else(|| missing("roughness"))?;
@@ -79,7 +83,8 @@ pub fn pack_levels(channels: &[PackSource], files: &[Option<HeightField>], input
         per_channel.push(match source {
             PackSource::Ao => levels_of(&inputs.ao.ok_or_else(|| missing("AO"))?.texels),
             PackSource::Curvature => levels_of(&inputs.curvature.ok_or_else(|| missing("curvature"))?.texels),
-            PackSource::Height => levels_of(inputs.heights.texels()),
+            PackSource::Height => levels_of(inputs.heights.ok_or_else(|| missing("height"))?.texels()),
+            PackSource::Thickness => levels_of(&inputs.thickness.ok_or_else(|| missing("thickness"))?.texels),
             PackSource::File(..) => levels_of(file.as_ref().ok_or_else(|| missing("file channel"))?.texels()),
             PackSource::Roughness => (0..levels).map(|k| rough(k).map(<[f32]>::to_vec)).collect::<Result<_>>()?,
             PackSource::Smoothness => (0..levels).map(|k| rough(k).map(|r| r.iter().map(|v| 1.0 - v).collect())).collect::<Result<_>>()?,

@@ -1,6 +1,6 @@
 //! `--pack OUT=SPEC`: a packed texture, each channel from one source. SPEC is a preset
 //! (`gltf`, `orm`, `unreal`, `unity-mask`) or channels `r:SRC,g:SRC,b:SRC,a:SRC`, where a source
-//! is `ao`, `roughness`, `smoothness`, `curvature`, `height`, a constant in [0, 1] (`0.5`) or a
+//! is `ao`, `roughness`, `smoothness`, `curvature`, `height`, `thickness` (a transfer's), a constant in [0, 1] (`0.5`) or a
 //! channel of another file the map's size (`metal.png:r`). Parsed here, for flags and scene keys
 //! alike; `super::pack` makes and writes the levels.
 
@@ -21,6 +21,8 @@ pub enum PackSource {
     Curvature,
     /// The heights as decoded (clamped to [0, 1] where the container needs it).
     Height,
+    /// A transfer's thickness over [0, D] (`--thickness-distance`).
+    Thickness,
     /// A constant.
     Constant(f32),
     /// A channel of another file, the map's size.
@@ -41,6 +43,7 @@ impl PackSource {
             PackSource::Smoothness => "smoothness".into(),
             PackSource::Curvature => "curvature".into(),
             PackSource::Height => "height".into(),
+            PackSource::Thickness => "thickness".into(),
             PackSource::Constant(v) => crate::vocab::shortest(*v as f64),
             PackSource::File(p, _, c) => format!("{}:{c}", p.display()),
         }
@@ -108,6 +111,7 @@ fn parse_source(s: &str) -> Result<PackSource, String> {
         "smoothness" => return Ok(PackSource::Smoothness),
         "curvature" => return Ok(PackSource::Curvature),
         "height" => return Ok(PackSource::Height),
+        "thickness" => return Ok(PackSource::Thickness),
         _ => {}
     }
     if let Ok(v) = s.parse::<f64>() {
@@ -120,7 +124,7 @@ fn parse_source(s: &str) -> Result<PackSource, String> {
         let parsed: Channel = channel.parse().map_err(|e: String| format!("{s}: {e}"))?;
         return Ok(PackSource::File(PathBuf::from(file), parsed, channel.to_string()));
     }
-    Err(format!("unknown source '{s}' (ao, roughness, smoothness, curvature, height, a number in 0…1, or FILE:CHANNEL)"))
+    Err(format!("unknown source '{s}' (ao, roughness, smoothness, curvature, height, thickness, a number in 0…1, or FILE:CHANNEL)"))
 }
 
 #[cfg(test)]

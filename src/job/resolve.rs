@@ -91,6 +91,20 @@ impl Job {
 
 /// Resolves `spec` for the height map `input`: every default applied, every rule checked.
 pub fn resolve(spec: &JobSpec, input: PathBuf, input_name: String, origin: &Origin) -> Result<Job> {
+    resolve_for(spec, input, input_name, origin, Packs::HeightMap)
+}
+
+/// Whose maps a job's packs read.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Packs {
+    /// The height map's own surface: its AO, curvature and heights (no mesh).
+    HeightMap,
+    /// A transfer's rays: its AO and thickness (the files of a transfer, `mesh` the low mesh).
+    Transfer,
+}
+
+/// [`resolve`], its packs read from `packs`' maps.
+pub(super) fn resolve_for(spec: &JobSpec, input: PathBuf, input_name: String, origin: &Origin, packs: Packs) -> Result<Job> {
     let outputs = outputs(spec, &input, origin)?;
     let mesh = mesh(spec, origin)?;
     if mesh.is_some() && spec.derivatives.is_some() {
@@ -136,12 +150,10 @@ pub fn resolve(spec: &JobSpec, input: PathBuf, input_name: String, origin: &Orig
         None => None,
         Some(_) => Some(preview(spec, &settings, mesh.as_ref(), origin)?),
     };
-    if mesh.is_some() && !spec.pack.is_empty() {
-        return Err(origin.err("pack", "packs the maps of the height map's own surface; bake it without --mesh"));
-    }
+    check_pack_sources(spec, mesh.is_some(), packs, origin)?;
     let pack_roughness = spec.pack.iter().any(|p| p.channels.iter().any(super::pack_spec::PackSource::is_roughness));
     let texture = texture(spec, &outputs, &settings, mesh.as_ref(), pack_roughness, origin)?;
-    let (ao, curvature) = surface_maps(spec, &settings, mesh.is_some(), !layers.is_empty(), origin)?;
+    let (ao, curvature) = surface_maps(spec, &settings, mesh.is_some(), !layers.is_empty(), packs == Packs::HeightMap, origin)?;
     let encode = EncodeOptions {
         depth: spec.depth.unwrap_or_default(),
         compression: spec.compression.unwrap_or_default(),
@@ -167,6 +179,30 @@ pub fn resolve(spec: &JobSpec, input: PathBuf, input_name: String, origin: &Orig
     })
 }
 
+/// The sources a job's packs may read: a bake of the height map its own surface's (no mesh, no
+/// thickness), a transfer its rays' (AO and thickness, no heights or curvature); roughness,
+/// constants and file channels either.
+fn check_pack_sources(spec: &JobSpec, mesh: bool, packs: Packs, origin: &Origin) -> Result<()> {
+    use super::pack_spec::PackSource;
+    let sources = || spec.pack.iter().flat_map(|p| p.channels.iter());
+    match packs {
+        Packs::HeightMap if mesh && !spec.pack.is_empty() => {
+            Err(origin.err("pack", "packs the maps of the height map's own surface; bake it without --mesh"))
+        }
+        Packs::HeightMap if sources().any(|s| *s == PackSource::Thickness) => {
+            Err(origin.err("pack", "thickness comes from a transfer's rays (bumpbake transfer --pack)"))
+        }
+        Packs::Transfer => match sources().find(|s| matches!(s, PackSource::Height | PackSource::Curvature)) {
+            Some(s) => Err(origin.err(
+                "pack",
+                format!("a transfer packs ao, thickness, roughness, smoothness, constants and file channels, not {}", s.name()),
+            )),
+            None => Ok(()),
+        },
+        Packs::HeightMap => Ok(()),
+    }
+}
+
 /// AO's and curvature's settings and rules: each `None` (refusing its settings) when its map
 /// is not written. Radii are texels, or world units with a texel size (then divided by its
 /// width: `math::ao` measures in column texels).
@@ -175,10 +211,11 @@ fn surface_maps(
     settings: &BakeSettings,
     mesh: bool,
     layered: bool,
+    packs_here: bool,
     origin: &Origin,
 ) -> Result<(Option<AoSettings>, Option<CurvatureSettings>)> {
     use super::pack_spec::PackSource;
-    let reads = |s: PackSource| spec.pack.iter().any(|p| p.channels.contains(&s));
+    let reads = |s: PackSource| packs_here && spec.pack.iter().any(|p| p.channels.contains(&s));
     let (want_ao, want_curvature) =
         (spec.maps.ao.is_some() || reads(PackSource::Ao), spec.maps.curvature.is_some() || reads(PackSource::Curvature));
     if !want_ao {

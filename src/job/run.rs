@@ -67,7 +67,7 @@ pub fn open_field(job: &Job, mut field: HeightField) -> Result<Opened> {
 
 /// The file channels the packs read, each decoded as a height map's channel is, and of the
 /// map's size.
-fn load_pack_files(job: &Job, width: u32, height: u32) -> Result<Vec<Vec<Option<HeightField>>>> {
+pub(super) fn load_pack_files(job: &Job, width: u32, height: u32) -> Result<Vec<Vec<Option<HeightField>>>> {
     let load = |source: &PackSource| -> Result<Option<HeightField>> {
         let PackSource::File(path, channel, _) = source else { return Ok(None) };
         let options = io::DecodeOptions { channel: *channel, ..Default::default() };
@@ -247,7 +247,15 @@ pub fn bake_job<'j>(baker: &mut Baker, job: &'j Job, plan: &JobPlan, opened: Ope
         }
         Input::Whole(field, replaced) => {
             bake_whole(baker, plan, &field, replaced, &mut baked, layers)?;
-            baked.packs = make_packs(job, &field, &baked, &opened.pack_files)?;
+            let maps = PackInputs {
+                size: (field.width(), field.height()),
+                heights: Some(&field),
+                thickness: None,
+                ao: baked.ao.as_ref(),
+                curvature: baked.curvature.as_ref(),
+                roughness: None,
+            };
+            baked.packs = make_packs(job, maps, baked.mips.as_ref(), &opened.pack_files)?;
         }
         Input::Mesh(field, replaced, mesh) => {
             bake_mesh(baker, plan, &field, &mesh, &mut baked, layers)?;
@@ -288,6 +296,13 @@ impl<'j> BakedJob<'j> {
             packs: Vec::new(),
             mips,
         }
+    }
+
+    /// Makes the packs of a job [`held`](BakedJob::held) from the maps beside its normals (a
+    /// transfer's AO and thickness) and the packs' file channels.
+    pub(super) fn pack_held(&mut self, maps: PackInputs<'_>, files: &[Vec<Option<HeightField>>]) -> Result<()> {
+        self.packs = make_packs(self.job, maps, self.mips.as_ref(), files)?;
+        Ok(())
     }
 }
 
@@ -464,14 +479,19 @@ fn bake_whole(
     Ok(())
 }
 
-/// The packs' levels from the maps the bake made: its AO and curvature, and the chain's
-/// roughness as floats (the packs' own encode of it).
-fn make_packs(job: &Job, field: &HeightField, baked: &BakedJob<'_>, files: &[Vec<Option<HeightField>>]) -> Result<Vec<Vec<PackLevel>>> {
+/// The packs' levels from the maps the bake or transfer made (`maps`, its roughness unset)
+/// and the chain's roughness as floats (the packs' own encode of it).
+fn make_packs(
+    job: &Job,
+    maps: PackInputs<'_>,
+    mips: Option<&(MipPlan, Vec<MipPiece>)>,
+    files: &[Vec<Option<HeightField>>],
+) -> Result<Vec<Vec<PackLevel>>> {
     if job.packs.is_empty() {
         return Ok(Vec::new());
     }
-    let (w, h) = (field.width(), field.height());
-    let roughness: Option<Vec<Vec<f32>>> = match (&baked.mips, job.packs_read(PackSource::is_roughness)) {
+    let (w, h) = maps.size;
+    let roughness: Option<Vec<Vec<f32>>> = match (mips, job.packs_read(PackSource::is_roughness)) {
         (Some((chain, pieces)), true) => {
             let e = mips::pack_encode(job);
             let encode = chain.encodes.get(e).ok_or_else(|| Error::Internal("the packs' roughness has no encode".into()))?;
@@ -481,7 +501,7 @@ fn make_packs(job: &Job, field: &HeightField, baked: &BakedJob<'_>, files: &[Vec
         }
         _ => None,
     };
-    let inputs = PackInputs { heights: field, ao: baked.ao.as_ref(), curvature: baked.curvature.as_ref(), roughness: roughness.as_deref() };
+    let inputs = PackInputs { roughness: roughness.as_deref(), ..maps };
     let packs = job.outputs.iter().zip(mips::pack_of(job)).filter_map(|(o, p)| p.map(|p| (o, p)));
     packs.zip(files).map(|((o, p), files)| pack::pack_levels(&p.channels, files, &inputs, job.pack_levels(o.content, w, h))).collect()
 }

@@ -4,7 +4,7 @@
 //! each file atomically).
 
 use super::origin::Origin;
-use super::resolve::{resolve, Job};
+use super::resolve::{resolve_for, Job, Packs};
 use super::run::BakedJob;
 use super::spec::{JobSpec, SpaceArg};
 use crate::bake::{RayMaps, TransferJob, Transferred};
@@ -114,6 +114,12 @@ pub struct TransferSpec {
     /// encoded as the normal map is (.png or .exr).
     #[cfg_attr(feature = "cli", arg(long, value_name = "BN"))]
     pub bent_normals: Option<PathBuf>,
+
+    /// Also write a packed texture, as bake --pack does: OUT=PRESET (gltf, orm, unreal,
+    /// unity-mask) or OUT=r:SRC,g:SRC,b:SRC,a:SRC, SRC one of ao, thickness (over [0, D]),
+    /// roughness, smoothness, a number in 0…1 or FILE:CHANNEL. Repeat for several.
+    #[cfg_attr(feature = "cli", arg(long, value_name = "OUT=SPEC", value_parser = super::pack_spec::parse_pack))]
+    pub pack: Vec<super::pack_spec::PackSpec>,
 
     /// Write the hit positions, object space, as a 3-channel f32 .exr.
     #[cfg_attr(feature = "cli", arg(long, value_name = "P.exr"))]
@@ -284,11 +290,13 @@ pub fn resolve_transfer(spec: &TransferSpec, low: PathBuf, high: Option<PathBuf>
             }
         }
     }
-    let (ao, thick, bent) = (spec.ao.is_some(), spec.thickness.is_some(), spec.bent_normals.is_some());
+    use super::pack_spec::PackSource;
+    let packs = |s: PackSource| spec.pack.iter().any(|p| p.channels.contains(&s));
+    let (ao, thick, bent) = (spec.ao.is_some() || packs(PackSource::Ao), spec.thickness.is_some() || packs(PackSource::Thickness), spec.bent_normals.is_some());
     if !(ao || thick || bent) {
         let given = [("ao_rays", spec.ao_rays.is_some()), ("ao_distance", spec.ao_distance.is_some()), ("ao_scope", spec.ao_scope.is_some()), ("thickness_distance", spec.thickness_distance.is_some())];
         if let Some((key, _)) = given.iter().find(|(_, g)| *g) {
-            return Err(origin.err(key, "goes with --ao, --thickness or --bent-normals"));
+            return Err(origin.err(key, "goes with --ao, --thickness, --bent-normals or a pack of ao or thickness"));
         }
     }
     let rays = spec.ao_rays.unwrap_or(64);
@@ -342,9 +350,10 @@ pub fn resolve_transfer(spec: &TransferSpec, low: PathBuf, high: Option<PathBuf>
         mip_normals: spec.mip_normals,
         roughness: spec.roughness.clone(),
         base_roughness: spec.base_roughness,
+        pack: spec.pack.clone(),
         ..JobSpec::default()
     };
-    let files = resolve(&files, low.clone(), low.display().to_string(), origin)?;
+    let files = resolve_for(&files, low.clone(), low.display().to_string(), origin, Packs::Transfer)?;
     // No file written twice, and none over a mesh the transfer reads.
     let written: Vec<(&std::path::Path, &str)> = files
         .outputs
@@ -463,10 +472,11 @@ pub fn run_transfer(baker: &mut Baker, plan: &TransferPlan) -> Result<TransferRu
     for path in &plan.high {
         append(&mut high, io::load_high_mesh(path)?);
     }
+    let [w, h] = plan.size;
+    let pack_files = super::run::load_pack_files(&plan.files, w, h)?;
     let read = t.elapsed();
     let (mut run, low) = transfer_loaded(baker, plan, loaded, high)?;
     run.read += read;
-    let [w, h] = plan.size;
     let files = &plan.files;
     let mips = match super::mips::mip_plan(files, w, h) {
         Some(chain) => Some((chain.clone(), baker.mips_of_map(&run.baked.normals, chain, None)?)),
@@ -479,7 +489,7 @@ pub fn run_transfer(baker: &mut Baker, plan: &TransferPlan) -> Result<TransferRu
         _ => None,
     };
     let t = Instant::now();
-    write_outputs(plan, &run.job, &mut run.baked, preview, mips)?;
+    write_outputs(plan, &run.job, &mut run.baked, preview, mips, &pack_files)?;
     run.write = t.elapsed();
     Ok(run)
 }
@@ -538,7 +548,7 @@ fn transfer_loaded(baker: &mut Baker, plan: &TransferPlan, loaded: io::LoadedMes
 }
 
 /// The keys a transfer held in memory refuses: they name files.
-const FILE_KEYS: [&str; 10] = ["output", "misses", "height", "position", "preview", "roughness", "high", "ao", "thickness", "bent_normals"];
+const FILE_KEYS: [&str; 11] = ["output", "misses", "height", "position", "preview", "roughness", "high", "ao", "thickness", "bent_normals", "pack"];
 
 /// A transfer of meshes a program holds (Python's `Baker.transfer`): `table` holds
 /// `transfer`'s settings as scene keys (no file keys: nothing is written; a `cage` is a path),
@@ -592,7 +602,7 @@ pub fn transfer_memory(
         derivatives: None,
         ao: wants("ao").then(|| gray(b.ao)),
         thickness: wants("thickness").then(|| gray(b.thickness)),
-        bent_normals: wants("bent_normals").then(|| crate::vocab::NormalMap { width: w, height: h, texels: b.bent }),
+        bent_normals: wants("bent_normals").then_some(crate::vocab::NormalMap { width: w, height: h, texels: b.bent }),
         curvature: None,
         mips: None,
         misses: Some(gray(b.misses)),
@@ -670,6 +680,7 @@ fn write_outputs(
     b: &mut Transferred,
     preview: Option<crate::bake::Preview>,
     mips: Option<(crate::bake::MipPlan, Vec<crate::bake::MipPiece>)>,
+    pack_files: &[Vec<Option<crate::vocab::HeightField>>],
 ) -> Result<()> {
     let [w, h] = plan.size;
     let mut files = Vec::new();
@@ -723,7 +734,24 @@ fn write_outputs(
     }
     // The normals move into the writer: a 4096² map is 192 MiB of floats.
     let normals = std::mem::replace(&mut b.normals, crate::vocab::NormalMap { width: w, height: h, texels: Vec::new() });
-    BakedJob::held(&plan.files, normals, preview, mips).finish()?;
+    let mut held = BakedJob::held(&plan.files, normals, preview, mips);
+    if !plan.files.packs.is_empty() {
+        // A pack's thickness is over [0, D], as the PNG's.
+        let d = job.maps.map_or(1.0, |m| m.thickness_distance);
+        let gray = |texels: Vec<f32>| crate::vocab::GrayMap { width: w, height: h, texels };
+        let (ao, thickness) = (gray(std::mem::take(&mut b.ao)), gray(b.thickness.iter().map(|t| (t / d).clamp(0.0, 1.0)).collect()));
+        let maps = super::pack::PackInputs {
+            size: (w, h),
+            heights: None,
+            thickness: Some(&thickness),
+            ao: Some(&ao),
+            curvature: None,
+            roughness: None,
+        };
+        held.pack_held(maps, pack_files)?;
+        b.ao = ao.texels;
+    }
+    held.finish()?;
     for f in files {
         f.commit()?;
     }
