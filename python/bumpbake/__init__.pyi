@@ -19,7 +19,7 @@ Layer = Mapping[str, Any]
 MeshArrays = Mapping[str, Any]
 """A mesh as arrays: positions (N, 3), normals (N, 3), uvs (N, 2, v up), indices (M, 3),
 optional tangents (N, 4) and name."""
-TransferMap = Literal["normals", "misses", "height", "position"]
+TransferMap = Literal["normals", "misses", "height", "position", "ao", "thickness", "bent_normals"]
 Report = dict[str, Any]
 ProgressHook = Callable[[str, int, int], object]
 """progress(pass, done, total): each tile of the bake, AO slice and height-solve iteration as it
@@ -236,6 +236,10 @@ class Baker:
         green: Literal["up", "down"] | None = None,
         samples: Literal[1, 4, 9, 16, 64] | None = None,
         padding: int | None = None,
+        ao_rays: int | None = None,
+        ao_distance: float | None = None,
+        ao_scope: Literal["own", "all"] | None = None,
+        thickness_distance: float | None = None,
     ) -> Any:
         """The high mesh baked into the low mesh's UV layout by ray queries (docs/transfer.md):
         the (H, W, 3) normals, or the maps `outputs` names (a dict for a list)."""
@@ -257,6 +261,14 @@ class Baker:
         padding: int | None = None,
         misses: PathLike | None = None,
         height: PathLike | None = None,
+        ao: PathLike | None = None,
+        ao_rays: int | None = None,
+        ao_distance: float | None = None,
+        ao_scope: Literal["own", "all"] | None = None,
+        thickness: PathLike | None = None,
+        thickness_distance: float | None = None,
+        bent_normals: PathLike | None = None,
+        pack: str | Sequence[str] | None = None,
         position: PathLike | None = None,
         preview: PathLike | None = None,
         view_from: Sequence[float] | None = None,

@@ -43,3 +43,33 @@ def test_the_blender_add_on_bakes_what_the_cli_bakes(cli, tmp_path, kernel, gree
     assert diff.max() <= 1, (diff.max(), (diff > 0).mean())
     assert theirs[..., :2].std(axis=(0, 1)).min() > 5, "the map has slopes, so the comparison says something"
     print(f"blender vs CLI: {(diff > 0).mean():.4%} of the codes differ by one")
+
+
+@pytest.mark.skipif(BLENDER is None and not os.environ.get("CI"), reason="*** no blender here: make test-blender installs it")
+def test_the_selected_to_active_operator_bakes_what_cycles_bakes(tmp_path):
+    """Object > Bake Selected to Active (bumpbake) on a low plane and a subdivided bumpy grid,
+    both moved and turned, against Cycles' own tangent-space bake of the same objects."""
+    assert BLENDER, "blender is missing (make test-blender installs it)"
+    assert WHEELS, "no wheel in target/wheels (make wheel)"
+    scripts = tmp_path / "scripts"
+    subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--target", scripts / "addons" / "modules", WHEELS[-1]], check=True)
+    shutil.copytree(ROOT / "contrib" / "blender" / "bumpbake_normal", scripts / "addons" / "bumpbake_normal")
+    env = dict(os.environ, BLENDER_USER_SCRIPTS=str(scripts), BUMPBAKE_VALIDATION="1")
+    out = tmp_path / "report.json"
+    p = subprocess.run(
+        [BLENDER, "--background", "--factory-startup", "--python-exit-code", "1", "--python", ROOT / "contrib" / "blender" / "blender_transfer_test.py", "--", out, "256"],
+        capture_output=True, text=True, env=env, timeout=600,
+    )
+    assert p.returncode == 0 and out.exists(), p.stdout + p.stderr
+    import json
+
+    r = json.loads(out.read_text())
+    print(f"operator vs Cycles: mean {r['mean_deg']:.4f}°, p99 {r['p99_deg']:.4f}° (the map's detail: {r['detail_deg']:.2f}° from flat); "
+          f"operator {r['ours_s']:.2f} s, Cycles' bake call {r['cycles_bake_s']:.2f} s")
+    assert r["detail_deg"] > 5, "the map has detail, so the comparison says something"
+    assert r["mean_deg"] < 0.05, r
+    assert r["into_node_image"], "with an active Image Texture node the operator bakes into its image"
+    assert 0.5 < r["ao_mean"] < 1.0, r
+    # The refusals are operator errors (reported, cancelled), not tracebacks from the add-on.
+    assert "no active mesh object" in r["no_active"] and "Traceback" not in r["no_active"], r
+    assert "nothing selected beside low" in r["nothing_selected"], r

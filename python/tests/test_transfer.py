@@ -132,10 +132,61 @@ def test_bad_meshes_and_keys_are_one_line_errors(ray_baker):
         (low, high, {"output": "n.png"}, "writes none"),
         (low, high, {"samples": 5}, "5 samples"),
         (low, high, {"ray_front": -1}, "below 0"),
+        (low, high, {"ao_rays": 8}, "goes with --ao"),
     ]
     for lo, hi, keys, words in cases:
         with pytest.raises(bumpbake.BumpbakeError) as e:
             ray_baker.transfer(lo, hi, **{**SETTINGS, **keys})
         assert words in str(e.value) and "\n" not in str(e.value), (words, str(e.value))
     with pytest.raises(bumpbake.UsageError, match="not a map a transfer makes"):
-        ray_baker.transfer(low, high, outputs="ao")
+        ray_baker.transfer(low, high, outputs="curvature")
+    with pytest.raises(bumpbake.UsageError, match="4097 rays"):
+        ray_baker.transfer(low, high, outputs="ao", ao_rays=4097, **SETTINGS)
+
+
+def quads(*corners, normals):
+    """Flat quads (four corners each, counter-clockwise about its normal) as a high mesh dict."""
+    p = np.array(corners, dtype=np.float32).reshape(-1, 3)
+    n = np.repeat(np.array(normals, dtype=np.float32), 4, axis=0)
+    i = np.array([[4 * k, 4 * k + 1, 4 * k + 2, 4 * k, 4 * k + 2, 4 * k + 3] for k in range(len(normals))], dtype=np.uint32)
+    return {"positions": p, "normals": n, "indices": i.reshape(-1, 3)}
+
+
+def test_ao_beside_a_wall_and_a_slabs_thickness_are_their_closed_forms(ray_baker, tmp_path):
+    low = grid(4, 0.0, 1.0)
+    # The ground z = 0 under the low plane and a wall at x = 1.25, 1 tall, facing -x.
+    wall, l = 1.25, 20.0
+    high = quads(
+        [[-0.1, -0.1, 0], [1.1, -0.1, 0], [1.1, 1.1, 0], [-0.1, 1.1, 0]],
+        [[wall, -l, 0], [wall, l, 0], [wall, l, 1], [wall, -l, 1]],
+        normals=[[0, 0, 1], [-1, 0, 0]],
+    )
+    keys = dict(SETTINGS, ao_rays=64, ao_distance=1000)
+    maps = ray_baker.transfer(low, high, outputs=["ao", "bent_normals", "position"], **keys)
+    ao, bent, x = maps["ao"], maps["bent_normals"], maps["position"][..., 0]
+    assert ao.shape == (48, 48) and bent.shape == (48, 48, 3)
+    d = wall - x
+    exact = (1 + d / np.sqrt(d * d + 1)) / 2
+    assert np.abs(ao.mean(0) - exact.mean(0)).max() < 0.01
+    assert np.sqrt(((ao - exact) ** 2).mean()) <= np.sqrt((exact * (1 - exact) / 64).mean())
+    assert (bent[..., 0] < 0).mean() > 0.9, "bent normals lean away from the wall"
+    # A closed slab 0.1 thick, D = 0.3: the mean is 2t - t²/D.
+    t, big = 0.1, 20.0
+    slab = quads(
+        [[-big, -big, 0], [big, -big, 0], [big, big, 0], [-big, big, 0]],
+        [[-big, -big, -t], [-big, big, -t], [big, big, -t], [big, -big, -t]],
+        [[-big, -big, -t], [big, -big, -t], [big, -big, 0], [-big, -big, 0]],
+        [[big, big, -t], [-big, big, -t], [-big, big, 0], [big, big, 0]],
+        [[big, -big, -t], [big, big, -t], [big, big, 0], [big, -big, 0]],
+        [[-big, big, -t], [-big, -big, -t], [-big, -big, 0], [-big, big, 0]],
+        normals=[[0, 0, 1], [0, 0, -1], [0, -1, 0], [0, 1, 0], [1, 0, 0], [-1, 0, 0]],
+    )
+    thick = ray_baker.transfer(low, slab, outputs="thickness", ao_rays=64, thickness_distance=0.3, **SETTINGS)
+    assert abs(thick.mean() / (2 * t - t * t / 0.3) - 1) < 0.01, thick.mean()
+    # transfer_file writes the command's bytes.
+    write_obj(tmp_path / "low.obj", low)
+    write_ply(tmp_path / "wall.ply", high)
+    args = [f"--{k.replace('_', '-')}={v}" for k, v in keys.items()]
+    run_cli("transfer", tmp_path / "low.obj", tmp_path / "wall.ply", "-o", tmp_path / "a.png", "--ao", tmp_path / "a_ao.png", *args)
+    ray_baker.transfer_file(tmp_path / "low.obj", tmp_path / "wall.ply", output=str(tmp_path / "b.png"), ao=str(tmp_path / "b_ao.png"), **keys)
+    assert (tmp_path / "a_ao.png").read_bytes() == (tmp_path / "b_ao.png").read_bytes()
