@@ -1,25 +1,31 @@
 """Blender add-on: bake the active image (a height map) into a new normal-map image with
-bumpbake, in process (`bumpbake.Baker.bake` on the image's pixels).
+bumpbake, in process (`bumpbake.Baker.bake` on the image's pixels); and Object > Bake Selected
+to Active (bumpbake), the selected meshes into the active one's UV layout by ray queries
+(`transfer.py`, `bumpbake.Baker.transfer` on the evaluated meshes' arrays).
 
 Install the wheel where Blender looks for modules, and this folder as an add-on:
 
     pip install --target ~/.config/blender/3.4/scripts/addons/modules target/wheels/bumpbake-*.whl
     cp -r contrib/blender/bumpbake_normal ~/.config/blender/3.4/scripts/addons/
 
-then enable "bumpbake normal map" in Preferences > Add-ons; the operator is in the Image
-Editor's Image menu ("Bake Normal Map (bumpbake)"), or `bpy.ops.image.bumpbake_normal_map()`.
+then enable "bumpbake normal map" in Preferences > Add-ons; the operators are in the Image
+Editor's Image menu ("Bake Normal Map (bumpbake)", `bpy.ops.image.bumpbake_normal_map()`) and
+the 3D Viewport's Object menu ("Bake Selected to Active (bumpbake)",
+`bpy.ops.object.bumpbake_selected_to_active(maps={"NORMAL", "AO"})`).
 """
 
 import bpy
 import numpy as np
+
+from . import transfer
 
 bl_info = {
     "name": "bumpbake normal map",
     "author": "bumpbake",
     "version": (0, 1, 0),
     "blender": (3, 4, 0),
-    "location": "Image Editor > Image > Bake Normal Map (bumpbake)",
-    "description": "Bakes the active height image into a normal map with bumpbake (Vulkan compute)",
+    "location": "Image Editor > Image > Bake Normal Map (bumpbake); 3D Viewport > Object > Bake Selected to Active (bumpbake)",
+    "description": "Bakes height images into normal maps, and high meshes into a low mesh's maps, with bumpbake (Vulkan)",
     "category": "Image",
 }
 
@@ -107,8 +113,10 @@ def menu(self, context):
 def register():
     bpy.utils.register_class(BUMPBAKE_OT_normal_map)
     bpy.types.IMAGE_MT_image.append(menu)
+    transfer.register()
 
 
 def unregister():
+    transfer.unregister()
     bpy.types.IMAGE_MT_image.remove(menu)
     bpy.utils.unregister_class(BUMPBAKE_OT_normal_map)

@@ -1,0 +1,124 @@
+"""Runs inside `blender --background --factory-startup --python
+contrib/blender/blender_transfer_test.py -- OUT.json SIZE`: builds a low plane and a high
+bumpy grid (its detail from a Subdivision Surface modifier), both moved and turned in the
+world, runs Object > Bake Selected to Active (bumpbake) on them, then Cycles' own Selected to
+Active tangent-space bake of the same objects (CPU, denoising off), and writes both maps'
+agreement and times as JSON (python/tests/test_blender.py reads it). The operator's refusals
+(no active object, nothing selected beside it) are recorded too."""
+
+import json
+import math
+import sys
+import time
+
+import addon_utils
+import bpy
+import numpy as np
+
+out_path, size = sys.argv[sys.argv.index("--") + 1 :][:2]
+size = int(size)
+addon_utils.enable("bumpbake_normal", default_set=True)
+bpy.ops.wm.read_factory_settings(use_empty=True)
+addon_utils.enable("bumpbake_normal", default_set=True)
+scene = bpy.context.scene
+
+
+def grid(name, n, lo, hi, z=None, uv=False):
+    """An n×n quad grid over [lo, hi]², heights z(x, y), smooth shaded, as a new object."""
+    t = np.linspace(lo, hi, n + 1)
+    x, y = np.meshgrid(t, t)
+    h = np.zeros_like(x) if z is None else z(x, y)
+    verts = np.stack([x, y, h], -1).reshape(-1, 3)
+    i = np.arange((n + 1) ** 2).reshape(n + 1, n + 1)
+    faces = np.stack([i[:-1, :-1], i[:-1, 1:], i[1:, 1:], i[1:, :-1]], -1).reshape(-1, 4)
+    mesh = bpy.data.meshes.new(name)
+    mesh.from_pydata(verts.tolist(), [], faces.tolist())
+    if uv:
+        layer = mesh.uv_layers.new(name="UVMap")
+        loops = np.empty(len(mesh.loops), np.int32)
+        mesh.loops.foreach_get("vertex_index", loops)
+        st = ((verts[loops, :2] - lo) / (hi - lo)).astype(np.float32)
+        layer.data.foreach_set("uv", st.ravel())
+    for p in mesh.polygons:
+        p.use_smooth = True
+    obj = bpy.data.objects.new(name, mesh)
+    scene.collection.objects.link(obj)
+    return obj
+
+
+low = grid("low", 8, -1.0, 1.0, uv=True)
+high = grid("high", 96, -1.1, 1.1, z=lambda x, y: 0.05 * np.sin(2 * np.pi * x) * np.sin(2 * np.pi * y) + 0.02 * np.cos(5 * x + 3 * y))
+modifier = high.modifiers.new("subdivision", "SUBSURF")
+modifier.levels = modifier.render_levels = 2
+for o in (low, high):
+    o.location = (0.3, -0.2, 0.5)
+    o.rotation_euler = (0.4, -0.3, math.radians(30))
+bpy.context.view_layer.update()
+
+bake = scene.render.bake
+bake.cage_extrusion, bake.max_ray_distance, bake.margin = 0.15, 0.3, 4
+report = {"size": size, "high_triangles": 96 * 96 * 16 * 2}
+
+
+def call(**kwargs):
+    try:
+        return bpy.ops.object.bumpbake_selected_to_active(**kwargs), None
+    except RuntimeError as e:
+        return {"CANCELLED"}, str(e)
+
+
+# The refusals: no active object; nothing selected beside it.
+bpy.ops.object.select_all(action="DESELECT")
+bpy.context.view_layer.objects.active = None
+report["no_active"] = call()[1]
+low.select_set(True)
+bpy.context.view_layer.objects.active = low
+report["nothing_selected"] = call()[1]
+
+high.select_set(True)
+t0 = time.perf_counter()
+result, error = call(maps={"NORMAL", "AO"}, width=size, height=size, ao_rays=16)
+report["ours_normals_and_ao_s"] = time.perf_counter() - t0
+assert result == {"FINISHED"}, (result, error)
+
+
+def vectors(img):
+    px = np.asarray(img.pixels[:], dtype=np.float64).reshape(size, size, 4)[..., :3] * 2 - 1
+    return px / np.linalg.norm(px, axis=-1, keepdims=True)
+
+
+mine = vectors(bpy.data.images["low_normals"])
+report["ao_mean"] = float(np.asarray(bpy.data.images["low_ao"].pixels[:]).reshape(-1, 4)[:, 0].mean())
+
+# Cycles' own bake of the same objects into a float image.
+image = bpy.data.images.new("cycles", size, size, alpha=False, float_buffer=True, is_data=True)
+image.colorspace_settings.name = "Non-Color"
+material = bpy.data.materials.new("bake")
+material.use_nodes = True
+node = material.node_tree.nodes.new("ShaderNodeTexImage")
+node.image = image
+material.node_tree.nodes.active = node
+low.data.materials.append(material)
+scene.render.engine = "CYCLES"
+scene.cycles.device = "CPU"
+scene.cycles.samples = 1
+scene.cycles.use_denoising = False
+t0 = time.perf_counter()
+bpy.ops.object.bake(type="NORMAL", normal_space="TANGENT", use_selected_to_active=True, cage_extrusion=0.15, max_ray_distance=0.3, margin=4)
+report["cycles_bake_s"] = time.perf_counter() - t0
+cycles = vectors(image)
+angles = np.degrees(np.arccos(np.clip((mine * cycles).sum(-1), -1, 1)))
+report["mean_deg"] = float(angles.mean())
+report["p99_deg"] = float(np.percentile(angles, 99))
+report["max_deg"] = float(angles.max())
+# How far the map is from flat: what the agreement is measured against.
+report["detail_deg"] = float(np.degrees(np.arccos(np.clip(cycles[..., 2], -1, 1))).mean())
+
+# With an active Image Texture node, the operator bakes into its image, as Blender's bake does.
+t0 = time.perf_counter()
+result, error = call(maps={"NORMAL"})
+report["ours_s"] = time.perf_counter() - t0
+report["into_node_image"] = result == {"FINISHED"} and bool(np.abs(vectors(image) - mine).max() < 1e-6)
+with open(out_path, "w") as f:
+    json.dump(report, f)
+print("bumpbake blender transfer test:", json.dumps(report))

@@ -1,0 +1,188 @@
+"""Object > Bake Selected to Active (bumpbake): the active object is the low mesh, the other
+selected ones the high; both evaluated with their modifiers, in world space, passed to
+`bumpbake.Baker.transfer` as arrays (no files in between), and the maps written into Blender
+images. The low mesh's frame is Blender's own: its loop normals and MikkTSpace tangents
+(`Mesh.calc_tangents`), as Cycles' tangent-space bake uses them."""
+
+import time
+
+import bpy
+import numpy as np
+
+MAPS = [
+    ("NORMAL", "Normal", "the high mesh's normals in the low mesh's frame"),
+    ("AO", "Ambient occlusion", "the unoccluded fraction of the AO rays"),
+    ("THICKNESS", "Thickness", "the mean distance through the high mesh, over [0, distance]"),
+    ("BENT", "Bent normals", "the mean unoccluded direction"),
+]
+OUTPUT = {"NORMAL": "normals", "AO": "ao", "THICKNESS": "thickness", "BENT": "bent_normals"}
+
+
+def mesh_arrays(obj, depsgraph, frame):
+    """`obj` evaluated (modifiers applied) as the dict `Baker.transfer` takes: one vertex per
+    corner (loop), so split normals, UV seams and tangents stay exact; positions, normals and
+    tangents carried to world space. `frame` adds the UVs and tangents (the low mesh)."""
+    evaluated = obj.evaluated_get(depsgraph)
+    mesh = evaluated.to_mesh()
+    try:
+        mesh.calc_loop_triangles()
+        if frame:
+            if not mesh.uv_layers:
+                raise ValueError(f"{obj.name} has no UV map to bake into")
+            mesh.calc_tangents(uvmap=mesh.uv_layers.active.name)
+        else:
+            mesh.calc_normals_split()
+        loops = len(mesh.loops)
+        co = np.empty(len(mesh.vertices) * 3, np.float32)
+        mesh.vertices.foreach_get("co", co)
+        vertex = np.empty(loops, np.int32)
+        mesh.loops.foreach_get("vertex_index", vertex)
+        normals = np.empty(loops * 3, np.float32)
+        mesh.loops.foreach_get("normal", normals)
+        tris = np.empty(len(mesh.loop_triangles) * 3, np.int32)
+        mesh.loop_triangles.foreach_get("loops", tris)
+        m = np.array(obj.matrix_world, dtype=np.float64)
+        linear, offset = m[:3, :3], m[:3, 3]
+        to_world_normal = np.linalg.inv(linear).T
+        unit = lambda v: v / np.maximum(np.linalg.norm(v, axis=1, keepdims=True), 1e-30)
+        out = {
+            "name": obj.name,
+            "positions": (co.reshape(-1, 3)[vertex] @ linear.T + offset).astype(np.float32),
+            "normals": unit(normals.reshape(-1, 3) @ to_world_normal.T).astype(np.float32),
+            "indices": tris.reshape(-1, 3).astype(np.uint32),
+        }
+        if frame:
+            uv = np.empty(loops * 2, np.float32)
+            mesh.uv_layers.active.data.foreach_get("uv", uv)
+            tangent = np.empty(loops * 3, np.float32)
+            mesh.loops.foreach_get("tangent", tangent)
+            sign = np.empty(loops, np.float32)
+            mesh.loops.foreach_get("bitangent_sign", sign)
+            # A mirroring transform flips the frame's handedness.
+            sign *= np.sign(np.linalg.det(linear)) or 1.0
+            t = unit(tangent.reshape(-1, 3) @ linear.T)
+            out["uvs"] = uv.reshape(-1, 2)
+            out["tangents"] = np.concatenate([t, sign[:, None]], axis=1).astype(np.float32)
+        return out
+    finally:
+        evaluated.to_mesh_clear()
+
+
+def target_image(low, size):
+    """The image the bake writes: the low material's active Image Texture node's (as
+    Blender's own bake), else None (new images of `size`)."""
+    material = low.active_material
+    if material is None or not material.use_nodes:
+        return None
+    node = material.node_tree.nodes.active
+    if node is not None and node.bl_idname == "ShaderNodeTexImage" and node.image is not None:
+        return node.image
+    return None
+
+
+def write_image(name, values, into=None):
+    """(H, W) or (H, W, 3) values, row 0 at the top, into a float Non-Color image (a new one
+    named `name`, or `into`): normals as n * 0.5 + 0.5, gray maps in every colour channel."""
+    h, w = values.shape[:2]
+    image = into
+    if image is None or tuple(image.size) != (w, h):
+        image = bpy.data.images.get(name)
+        if image is None or tuple(image.size) != (w, h):
+            image = bpy.data.images.new(name, width=w, height=h, alpha=False, float_buffer=True, is_data=True)
+    image.colorspace_settings.name = "Non-Color"
+    rgba = np.ones((h, w, 4), dtype=np.float32)
+    rgba[..., :3] = values * 0.5 + 0.5 if values.ndim == 3 else values[..., None]
+    image.pixels.foreach_set(np.ascontiguousarray(rgba[::-1]).ravel())
+    image.update()
+    return image
+
+
+def bbox_diagonal(meshes):
+    p = np.concatenate([m["positions"] for m in meshes])
+    return float(np.linalg.norm(p.max(0) - p.min(0)))
+
+
+class BUMPBAKE_OT_selected_to_active(bpy.types.Operator):
+    """Bake the selected objects onto the active object's UV layout with bumpbake's ray queries"""
+
+    bl_idname = "object.bumpbake_selected_to_active"
+    bl_label = "Bake Selected to Active (bumpbake)"
+    bl_options = {"REGISTER"}
+
+    maps: bpy.props.EnumProperty(name="Maps", items=MAPS, options={"ENUM_FLAG"}, default={"NORMAL"})
+    width: bpy.props.IntProperty(name="Width", description="Without an active Image Texture node", default=1024, min=1, max=16384)
+    height: bpy.props.IntProperty(name="Height", description="Without an active Image Texture node", default=1024, min=1, max=16384)
+    space: bpy.props.EnumProperty(name="Space", items=[("TANGENT", "Tangent", ""), ("OBJECT", "Object", "")], default="TANGENT")
+    samples: bpy.props.EnumProperty(name="Samples", items=[(str(n), str(n), f"{n} rays a texel") for n in (1, 4, 9, 16, 64)], default="1")
+    ao_rays: bpy.props.IntProperty(name="AO rays", default=64, min=1, max=4096)
+    ao_distance: bpy.props.FloatProperty(name="AO distance", description="0: 10% of the high mesh's diagonal", default=0.0, min=0.0)
+    cage_extrusion: bpy.props.FloatProperty(name="Extrusion", description="-1: the scene's bake setting", default=-1.0, min=-1.0)
+    max_ray_distance: bpy.props.FloatProperty(name="Max ray distance", description="-1: the scene's bake setting (0 there: no limit)", default=-1.0, min=-1.0)
+
+    def execute(self, context):
+        import bumpbake
+
+        low = context.view_layer.objects.active
+        if low is None or low.type != "MESH":
+            self.report({"ERROR"}, "no active mesh object: make the low mesh active")
+            return {"CANCELLED"}
+        highs = [o for o in context.selected_objects if o is not low and o.type == "MESH"]
+        if not highs:
+            self.report({"ERROR"}, f"nothing selected beside {low.name}: select the high meshes, then the low one last")
+            return {"CANCELLED"}
+        if not self.maps:
+            self.report({"ERROR"}, "no map chosen")
+            return {"CANCELLED"}
+        bake = context.scene.render.bake
+        if bake.use_cage and bake.cage_object is not None:
+            self.report({"ERROR"}, "a cage object is not taken yet: use the extrusion (turn Cage off)")
+            return {"CANCELLED"}
+        t0 = time.perf_counter()
+        depsgraph = context.evaluated_depsgraph_get()
+        try:
+            low_arrays = mesh_arrays(low, depsgraph, frame=True)
+            high_arrays = [mesh_arrays(o, depsgraph, frame=False) for o in highs]
+        except ValueError as e:
+            self.report({"ERROR"}, str(e))
+            return {"CANCELLED"}
+        front = bake.cage_extrusion if self.cage_extrusion < 0 else self.cage_extrusion
+        reach = bake.max_ray_distance if self.max_ray_distance < 0 else self.max_ray_distance
+        # Blender's rays start `extrusion` out and reach `max_ray_distance` from there (0: no
+        # limit, here the meshes' diagonal).
+        back = reach - front if reach > 0 else bbox_diagonal([low_arrays, *high_arrays])
+        target = target_image(low, None)
+        w, h = tuple(target.size) if target is not None and target.size[0] > 0 else (self.width, self.height)
+        keys = dict(size=f"{w}x{h}", ray_front=front, ray_back=max(back, 0.0), space=self.space.lower(), samples=int(self.samples), padding=bake.margin)
+        if self.maps & {"AO", "THICKNESS", "BENT"}:
+            keys["ao_rays"] = self.ao_rays
+            if self.ao_distance > 0:
+                keys["ao_distance"] = self.ao_distance
+        wanted = [m for m, _, _ in MAPS if m in self.maps]
+        t1 = time.perf_counter()
+        try:
+            from . import baker
+
+            result = baker().transfer(low_arrays, high_arrays, outputs=[OUTPUT[m] for m in wanted], **keys)
+        except bumpbake.BumpbakeError as e:
+            self.report({"ERROR"}, str(e))
+            return {"CANCELLED"}
+        t2 = time.perf_counter()
+        for m in wanted:
+            into = target if m == "NORMAL" else None
+            write_image(f"{low.name}_{OUTPUT[m]}", result[OUTPUT[m]], into)
+        self.report({"INFO"}, f"baked {', '.join(OUTPUT[m] for m in wanted)} ({w}x{h}) from {len(highs)} object(s): meshes {t1 - t0:.2f} s, transfer {t2 - t1:.2f} s")
+        return {"FINISHED"}
+
+
+def menu(self, context):
+    self.layout.operator(BUMPBAKE_OT_selected_to_active.bl_idname)
+
+
+def register():
+    bpy.utils.register_class(BUMPBAKE_OT_selected_to_active)
+    bpy.types.VIEW3D_MT_object.append(menu)
+
+
+def unregister():
+    bpy.types.VIEW3D_MT_object.remove(menu)
+    bpy.utils.unregister_class(BUMPBAKE_OT_selected_to_active)
