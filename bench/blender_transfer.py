@@ -2,7 +2,10 @@
 # Cycles on the CPU (Embree), "Selected to Active", tangent-space normals.
 #
 #   blender -b --factory-startup -noaudio --python-exit-code 1 -P bench/blender_transfer.py -- \
-#       LOW.obj HIGH.ply OUT.png SIZE SAMPLES FRONT BACK MARGIN [TANGENT|OBJECT]
+#       LOW.obj HIGH.ply OUT.png SIZE SAMPLES FRONT BACK MARGIN [TANGENT|OBJECT|AO DISTANCE]
+#
+# SIZE is W or WxH. AO bakes Cycles' ambient occlusion instead, SAMPLES rays a texel (one AO
+# ray a sample) reaching DISTANCE (the world's AO distance), the low mesh hidden from the rays.
 #
 # cage_extrusion = FRONT and max_ray_distance = FRONT + BACK: rays start FRONT out along the low
 # normal and reach BACK past the surface, as bumpbake's --ray-front/--ray-back. Denoising is off
@@ -17,7 +20,9 @@ import bpy
 args = sys.argv[sys.argv.index("--") + 1:]
 low_path, high_path, out_path, size, samples, front, back, margin = args[:8]
 space = args[8] if len(args) > 8 else "TANGENT"
-size, samples, margin = int(size), int(samples), int(margin)
+ao_distance = float(args[9]) if space == "AO" else 0.0
+width, height = (int(v) for v in size.split("x")) if "x" in size else (int(size), int(size))
+samples, margin = int(samples), int(margin)
 front, back = float(front), float(back)
 
 bpy.ops.wm.read_factory_settings(use_empty=True)
@@ -44,7 +49,7 @@ for o in (low, high):
     o.data.auto_smooth_angle = 3.14159
 custom = [o.data.has_custom_normals for o in (low, high)]
 
-image = bpy.data.images.new("transfer", size, size, alpha=False, float_buffer=False, is_data=True)
+image = bpy.data.images.new("transfer", width, height, alpha=False, float_buffer=False, is_data=True)
 image.colorspace_settings.name = "Non-Color"
 material = bpy.data.materials.new("bake")
 material.use_nodes = True
@@ -68,8 +73,16 @@ high.select_set(True)
 low.select_set(True)
 bpy.context.view_layer.objects.active = low
 t3 = time.perf_counter()
-bpy.ops.object.bake(type="NORMAL", normal_space=space, use_selected_to_active=True,
-                    cage_extrusion=front, max_ray_distance=front + back, margin=margin)
+if space == "AO":
+    if scene.world is None:
+        scene.world = bpy.data.worlds.new("world")
+    scene.world.light_settings.distance = ao_distance
+    for flag in ("visible_diffuse", "visible_glossy", "visible_transmission", "visible_volume_scatter", "visible_shadow"):
+        setattr(low, flag, False)
+    bpy.ops.object.bake(type="AO", use_selected_to_active=True, cage_extrusion=front, max_ray_distance=front + back, margin=margin)
+else:
+    bpy.ops.object.bake(type="NORMAL", normal_space=space, use_selected_to_active=True,
+                        cage_extrusion=front, max_ray_distance=front + back, margin=margin)
 t4 = time.perf_counter()
 image.filepath_raw = out_path
 image.file_format = "PNG"

@@ -16,6 +16,39 @@ const SEGMENTS: u32 = 1024;
 const RINGS: u32 = 256;
 /// Blender's margin and bumpbake's padding.
 const MARGIN: u32 = 16;
+/// AO's pair: the displaced sphere at 512 × 192 quads (195 584 triangles), baked at 1024×512
+/// with 64 rays a texel (Blender: 64 samples, one AO ray each).
+const AO_SEGMENTS: u32 = 512;
+const AO_RINGS: u32 = 192;
+const AO_SIZE: [u32; 2] = [1024, 512];
+const AO_RAYS: u32 = 64;
+
+/// AO against Cycles' AO bake of the same pair, size and rays.
+#[derive(Debug, Clone, Serialize)]
+pub struct AoBench {
+    /// High triangles.
+    pub triangles: u64,
+    /// The map's size.
+    pub size: [u32; 2],
+    /// Rays a texel.
+    pub rays_per_texel: u32,
+    /// --ao-distance (Blender: the world's AO distance): 10% of the high mesh's diagonal.
+    pub distance: f32,
+    /// bumpbake's whole process, s.
+    pub bumpbake: Spread,
+    /// Its ray pass on the device (timestamps; the normals' rays too), median s.
+    pub rays_gpu: f64,
+    /// AO rays cast.
+    pub map_rays: u64,
+    /// AO and normal rays per second of the ray pass, millions.
+    pub mrays_per_s: f64,
+    /// Blender's AO bake call, median s.
+    pub blender_bake_call: Option<f64>,
+    /// The ray pass ÷ Blender's bake call.
+    pub ratio_to_bake_call: Option<f64>,
+    /// Mean |bumpbake − Blender| of the two AO maps, the rows near the poles left out.
+    pub mean_abs_diff: Option<f64>,
+}
 
 /// Blender's side.
 #[derive(Debug, Clone, Serialize)]
@@ -71,6 +104,8 @@ pub struct TransferBench {
     /// The same for object-space bakes of the same pair: where the rays hit and the high
     /// normals found, apart from each baker's tangent frame.
     pub agreement_object: Option<[f64; 2]>,
+    /// AO against Cycles' AO bake.
+    pub ao: AoBench,
 }
 
 fn examples() -> PathBuf {
@@ -191,7 +226,9 @@ pub fn run(dir: &Path, device: Option<usize>, size: u32, samples: u32, repeats: 
         }
         None => (None, None),
     };
+    let ao = ao_bench(&exe, &work, &low, &height, device, repeats, blender.is_some(), say)?;
     Ok(TransferBench {
+        ao,
         device: json["device"].as_str().unwrap_or("").to_string(),
         size,
         samples,
@@ -211,6 +248,100 @@ pub fn run(dir: &Path, device: Option<usize>, size: u32, samples: u32, repeats: 
         agreement,
         agreement_object,
     })
+}
+
+/// AO at [`AO_SIZE`] with [`AO_RAYS`] rays from the [`AO_SEGMENTS`] sphere, bumpbake `repeats`
+/// times and Blender's AO bake at most three, and the two maps' mean difference.
+#[allow(clippy::too_many_arguments)]
+fn ao_bench(
+    exe: &Path,
+    work: &Path,
+    low: &Path,
+    height: &crate::vocab::HeightField,
+    device: Option<usize>,
+    repeats: usize,
+    blender: bool,
+    say: &mut dyn FnMut(&str),
+) -> Result<AoBench> {
+    let high = work.join("sphere_high_ao.ply");
+    let mesh = super::transfer_pair::displaced_sphere(height, AO_SEGMENTS, AO_RINGS);
+    crate::io::ply_write(&high, &mesh.positions, Some(&mesh.normals), &mesh.indices)?;
+    let (lo, hi) = mesh.bounds();
+    let diagonal = (hi - lo).length();
+    let front = (RELATIVE_DISTANCE * diagonal) as f32;
+    let distance = (crate::math::transfer::RELATIVE_MAP_DISTANCE * diagonal) as f32;
+    let size = format!("{}x{}", AO_SIZE[0], AO_SIZE[1]);
+    let (ours, theirs) = (work.join("bumpbake_ao.png"), work.join("blender_ao.png"));
+    let (mut walls, mut gpu, mut json) = (Vec::new(), Vec::new(), serde_json::Value::Null);
+    for k in 0..repeats {
+        say(&format!("transfer: bumpbake AO {}/{repeats}", k + 1));
+        let mut cmd = Command::new(exe);
+        cmd.arg("transfer").arg(low).arg(&high).arg("-o").arg(work.join("bumpbake_ao_n.png")).arg("--ao").arg(&ours);
+        cmd.args(["--size", &size, "--ao-rays", &AO_RAYS.to_string(), "--ao-distance", &distance.to_string(), "--padding", &MARGIN.to_string()]);
+        cmd.args(["--ray-front", &front.to_string(), "--ray-back", &front.to_string(), "--bits", "8", "--json"]);
+        if let Some(d) = device {
+            cmd.args(["--device", &d.to_string()]);
+        }
+        let (wall, stdout, _) = run_timed(cmd.env_remove("BUMPBAKE_VALIDATION"), "bumpbake transfer --ao")?;
+        walls.push(wall);
+        json = serde_json::from_str(&stdout).map_err(|e| Error::Internal(format!("bumpbake transfer --json: {e}")))?;
+        gpu.push(json["seconds"]["rays_gpu"].as_f64().or_else(|| json["seconds"]["rays"].as_f64()).unwrap_or(f64::NAN));
+    }
+    let rays_gpu = median(gpu);
+    let map_rays = json["map_rays"].as_u64().unwrap_or(0);
+    let all_rays = map_rays + json["rays"].as_u64().unwrap_or(0);
+    let script = examples().parent().unwrap_or(Path::new(".")).join("bench/blender_transfer.py");
+    let blender_bake_call = if blender {
+        let mut bakes = Vec::new();
+        for k in 0..repeats.min(3) {
+            say(&format!("transfer: Blender AO {}/{}", k + 1, repeats.min(3)));
+            let mut cmd = Command::new("blender");
+            cmd.args(["-b", "--factory-startup", "-noaudio", "--python-exit-code", "1", "-P"]).arg(&script).arg("--");
+            cmd.arg(low).arg(&high).arg(&theirs);
+            cmd.args([size.clone(), AO_RAYS.to_string(), front.to_string(), front.to_string(), MARGIN.to_string(), "AO".into(), distance.to_string()]);
+            let (_, stdout, _) = run_timed(&mut cmd, "blender (AO)")?;
+            let line = stdout.lines().find_map(|l| l.strip_prefix("BENCH ")).ok_or_else(|| Error::Internal("blender printed no BENCH line".into()))?;
+            let v: serde_json::Value = serde_json::from_str(line).map_err(|e| Error::Internal(format!("blender's BENCH line: {e}")))?;
+            bakes.push(v["bake_s"].as_f64().unwrap_or(f64::NAN));
+        }
+        Some(median(bakes))
+    } else {
+        None
+    };
+    let mean_abs_diff = match blender_bake_call {
+        Some(_) => Some(gray_difference(&ours, &theirs)?),
+        None => None,
+    };
+    Ok(AoBench {
+        triangles: mesh.triangles() as u64,
+        size: AO_SIZE,
+        rays_per_texel: AO_RAYS,
+        distance,
+        bumpbake: Spread::of_runs(walls),
+        rays_gpu,
+        map_rays,
+        mrays_per_s: all_rays as f64 / rays_gpu / 1e6,
+        ratio_to_bake_call: blender_bake_call.map(|b| rays_gpu / b),
+        blender_bake_call,
+        mean_abs_diff,
+    })
+}
+
+/// Mean |a − b| of two gray (or gray-in-RGB) PNGs over [0, 1], the poles' rows left out.
+fn gray_difference(a: &Path, b: &Path) -> Result<f64> {
+    let open = |p: &Path| -> Result<image::ImageBuffer<image::Luma<u16>, Vec<u16>>> {
+        Ok(image::open(p).map_err(|e| Error::Decode { path: p.to_path_buf(), message: e.to_string() })?.to_luma16())
+    };
+    let (a, b) = (open(a)?, open(b)?);
+    let (w, h) = a.dimensions();
+    let (mut sum, mut n) = (0.0, 0usize);
+    for r in h / 24..h - h / 24 {
+        for c in 0..w {
+            sum += (a.get_pixel(c, r).0[0] as f64 - b.get_pixel(c, r).0[0] as f64).abs() / 65535.0;
+            n += 1;
+        }
+    }
+    Ok(sum / n.max(1) as f64)
 }
 
 /// Mean and 99th percentile of the angle between two normal-map PNGs, the rows of the poles'
@@ -282,5 +413,27 @@ pub fn table(b: &TransferBench) -> String {
             " The two bakers' maps (8-bit PNGs, one code up to 0.45°; the rows near the poles left out) differ by {mean_o:.3}° on average and {p99_o:.3}° at the 99th percentile in object space, {mean:.3}° and {p99:.3}° in tangent space."
         );
     }
-    s + "\n"
+    let a = &b.ao;
+    s += &format!(
+        "\n\nAmbient occlusion, the same sphere displaced at {} triangles, {}x{}, {} rays a texel (Blender: {} samples, one AO ray each), --ao-distance {} (10% of the diagonal; Blender: the world's AO distance); medians.\n\n",
+        a.triangles, a.size[0], a.size[1], a.rays_per_texel, a.rays_per_texel, a.distance
+    );
+    s += "| baker | whole process s | bake call s | AO rays | M rays/s | ÷ Blender's bake call |\n|---|---|---|---|---|---|\n";
+    s += &format!(
+        "| bumpbake transfer --ao | {:.2} ({:.2}–{:.2}) | {:.2} (ray pass, GPU) | {} | {:.2} | {} |\n",
+        a.bumpbake.median,
+        a.bumpbake.min,
+        a.bumpbake.max,
+        a.rays_gpu,
+        a.map_rays,
+        a.mrays_per_s,
+        a.ratio_to_bake_call.map_or("–".into(), |r| format!("{r:.2}"))
+    );
+    if let Some(bake) = a.blender_bake_call {
+        s += &format!("| Blender (Cycles CPU, AO, Selected to Active) | – | {bake:.2} | {} | {:.2} | 1 |\n", a.map_rays, a.map_rays as f64 / bake / 1e6);
+    }
+    if let Some(d) = a.mean_abs_diff {
+        s += &format!("\nThe two AO maps (8-bit) differ by {d:.4} on average (the rows near the poles left out).\n");
+    }
+    s
 }
