@@ -9,7 +9,7 @@ use bumpbake::job::height::height_command;
 use bumpbake::job::key::{canonical, job_key};
 use bumpbake::job::spec::spec_command;
 use bumpbake::job::table::{key_of, transfer_spec_from_table};
-use bumpbake::job::transfer::{transfer_command, TransferSpec};
+use bumpbake::job::transfer_spec::{transfer_command, TransferSpec};
 use bumpbake::job::{height_spec_from_table, resolve, spec_from_table, HeightSpec, JobSpec, Origin};
 use clap::FromArgMatches;
 use std::collections::BTreeMap;

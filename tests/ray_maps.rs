@@ -29,14 +29,14 @@ fn quad(m: &mut TestMesh, p: [[f64; 3]; 4], n: [f32; 3]) {
     push_quad(m, p.map(|v| v.map(|c| c as f32)), [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]], n, [1.0, 0.0, 0.0, 1.0]);
 }
 
-/// The ground under the low plane, z = 0 over [−1.1, 1.1]², its normal +z.
-fn ground(m: &mut TestMesh) {
-    quad(m, [[-1.1, -1.1, 0.0], [1.1, -1.1, 0.0], [1.1, 1.1, 0.0], [-1.1, 1.1, 0.0]], [0.0, 0.0, 1.0]);
-}
-
-fn wall(m: &mut TestMesh) {
+/// The ground under the low plane, z = 0 over [−1.1, 1.1]², its normal +z (triangles 0 and
+/// 1), and the wall (triangles 2 and 3).
+fn ground_and_wall() -> TestMesh {
+    let mut m = TestMesh::default();
+    quad(&mut m, [[-1.1, -1.1, 0.0], [1.1, -1.1, 0.0], [1.1, 1.1, 0.0], [-1.1, 1.1, 0.0]], [0.0, 0.0, 1.0]);
     let (x, h, l) = (WALL, WALL_H, WALL_L);
-    quad(m, [[x, -l, 0.0], [x, l, 0.0], [x, l, h], [x, -l, h]], [-1.0, 0.0, 0.0]);
+    quad(&mut m, [[x, -l, 0.0], [x, l, 0.0], [x, l, h], [x, -l, h]], [-1.0, 0.0, 0.0]);
+    m
 }
 
 /// `m` as a high mesh of the given parts (name, triangles).
@@ -110,10 +110,7 @@ fn ao_beside_a_wall_is_the_closed_form_with_less_noise_than_independent_rays() {
     let Some(mut baker) = common::ray_baker() else { return };
     let dir = tempfile::tempdir().unwrap();
     let low = low_plane(dir.path());
-    let mut m = TestMesh::default();
-    ground(&mut m);
-    wall(&mut m);
-    let high = high(&m, &[("high", 4)]);
+    let high = high(&ground_and_wall(), &[("high", 4)]);
     let rays = 64;
     let t = baker.transfer(64, 64, &low, None, &high, None, &job(1, maps(rays, true, false))).unwrap();
     common::assert_no_validation_messages(&baker);
@@ -170,10 +167,7 @@ fn the_samples_share_the_rays_and_ao_sees_its_own_part_unless_told_all() {
     let Some(mut baker) = common::ray_baker() else { return };
     let dir = tempfile::tempdir().unwrap();
     let low = low_plane(dir.path());
-    let mut m = TestMesh::default();
-    ground(&mut m);
-    wall(&mut m);
-    let high = high(&m, &[("ground", 2), ("wall", 2)]);
+    let high = high(&ground_and_wall(), &[("ground", 2), ("wall", 2)]);
     let sees = vec![0u32; low.triangles()];
     // Four samples a texel share 64 rays: 64 a texel, not 256.
     let own = baker.transfer(64, 64, &low, None, &high, Some(&sees), &job(4, maps(64, true, false))).unwrap();
@@ -244,10 +238,7 @@ fn the_command_writes_ao_thickness_and_bent_normals_the_same_bytes_twice_and_ref
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     write_obj(&grid_plane(4, [0.0, 0.0], [1.0, 1.0]), &d.join("low.obj"), Write { tangents: false, ..Write::default() });
-    let mut m = TestMesh::default();
-    ground(&mut m);
-    wall(&mut m);
-    write_ply(&m, &d.join("wall.ply"), true);
+    write_ply(&ground_and_wall(), &d.join("wall.ply"), true);
     write_ply(&slab(0.1, false), &d.join("sheet.ply"), true);
     let run = |args: &[&str]| {
         let out = common::cli().unwrap().current_dir(d).arg("transfer").args(args).output().unwrap();

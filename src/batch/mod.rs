@@ -9,6 +9,7 @@ internal! {
     mod report;
     mod run;
     mod scene;
+    mod scene_transfer;
     mod shards;
 }
 mod templates;

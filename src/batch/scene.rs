@@ -13,11 +13,12 @@
 //! its `residual` and `json`). Every one of them is a template: `{stem}` is the input's file
 //! stem.
 
-use super::templates::{expand, height_outputs, height_templates, templates, written, Table};
+use super::scene_transfer::{place_transfer, transfer_table, transfer_templates};
+use super::templates::{expand, expand_input, height_outputs, height_templates, stem, templates, written, Table};
 use crate::error::{Error, Result};
 use crate::io::Content;
 use crate::job::{
-    is_transfer_setting, resolve_transfer, transfer_spec_from_table, TransferPlan, TransferSpec,
+    is_transfer_setting, transfer_spec_from_table, TransferPlan, TransferSpec,
     height_spec_from_table, is_setting, resolve, resolve_height, spec_from_table, HeightJob, HeightSpec, Job, JobSpec, LayerSpec, Origin,
 };
 use serde::Deserialize;
@@ -400,48 +401,7 @@ impl Scene {
                 (Task::Height(Box::new(job)), files)
             }
             Kind::Transfer { spec, templates } => {
-                let mut spec: TransferSpec = (**spec).clone();
-                for (content, template, key) in templates {
-                    let full = place(template, key)?;
-                    match content {
-                        Content::Preview => spec.preview = Some(full),
-                        Content::AoExr | Content::AoPng => spec.ao = Some(full),
-                        // Packs are named by the `pack` setting, placed below.
-                        Content::PackPng | Content::PackExr | Content::PackDds | Content::PackKtx2 => {}
-                        c if c.is_roughness() => spec.roughness = Some(full),
-                        _ => spec.output.push(full),
-                    }
-                }
-                for key in TRANSFER_FILES {
-                    let slot = match key {
-                        "misses" => &mut spec.misses,
-                        "height" => &mut spec.height,
-                        "thickness" => &mut spec.thickness,
-                        "bent_normals" => &mut spec.bent_normals,
-                        _ => &mut spec.position,
-                    };
-                    if let Some(template) = slot.take() {
-                        *slot = Some(place(&template.to_string_lossy(), key)?);
-                    }
-                }
-                // Packs are named by the `pack` setting; their file channels are beside the scene.
-                for pack in &mut spec.pack {
-                    pack.path = place(&pack.path.display().to_string(), "pack")?;
-                    for source in &mut pack.channels {
-                        if let crate::job::PackSource::File(path, _, _) = source {
-                            *path = dir.join(&*path);
-                        }
-                    }
-                }
-                // The meshes a transfer reads are beside the scene.
-                spec.high = spec.high.iter().map(|p| dir.join(p)).collect();
-                spec.cage = spec.cage.map(|p| dir.join(p));
-                let mut plan = resolve_transfer(&spec, input, None, &c.origin)?;
-                for o in &mut plan.files.outputs {
-                    o.name = name(&o.path);
-                }
-                let extras = [&plan.misses, &plan.height, &plan.position, &plan.ao, &plan.thickness, &plan.bent_normals].into_iter().flatten();
-                let files = plan.files.outputs.iter().map(|o| o.path.clone()).chain(extras.cloned()).map(|p| (p.clone(), name(&p))).collect();
+                let (plan, files) = place_transfer(spec, templates, dir, input, &c.origin, &mut place, &name)?;
                 (Task::Transfer(Box::new(plan)), files)
             }
         };
@@ -450,51 +410,20 @@ impl Scene {
     }
 }
 
-/// A transfer's keys that name files it writes: templates under the output root, as `output`,
-/// `preview` and `roughness` are.
-const TRANSFER_FILES: [&str; 5] = ["misses", "height", "position", "thickness", "bent_normals"];
-
 /// A transfer job's table (`mesh` the low mesh, `high` one path or a list, no `input`) as a
-/// candidate: its settings read as `transfer`'s flags, its normal maps, preview and roughness
-/// named as a bake's are (`outputs`, `output`, the templates).
+/// candidate (`scene_transfer.rs` reads it).
 fn transfer_candidate(
     dir: &Path,
     line: usize,
     merged: &Table,
     job_table: &Table,
-    mut settings: BTreeMap<String, Value>,
+    settings: BTreeMap<String, Value>,
     origin: Origin,
     err: &dyn Fn(usize, &str, String) -> Error,
 ) -> Result<Candidate> {
-    let Some(mesh) = job_table.get("mesh").or_else(|| merged.get("mesh")) else {
-        return Err(err(job_table["high"].span().start, "mesh", "a transfer job (one with `high`) needs its low mesh as `mesh`".into()));
-    };
-    let Some(low) = mesh.get_ref().as_str() else { return Err(err(mesh.span().start, "mesh", "expected the low mesh's path".into())) };
-    settings.remove("mesh");
-    if let Some((key, v)) = job_table.iter().find(|(k, _)| !SCENE_KEYS.contains(&k.as_str()) && *k != "mesh" && !is_transfer_setting(k)) {
-        return Err(err(v.span().start, key, format!("`{key}` is not a setting of a transfer job (one with `mesh` and `high`)")));
-    }
-    // `high` may be one path.
-    if let Some(Value::String(one)) = settings.get("high") {
-        settings.insert("high".into(), Value::Array(vec![Value::String(one.clone())]));
-    }
-    let spec = transfer_spec_from_table(&settings, &origin)?;
-    let templates = templates(merged, err)?;
-    if let Some((content, _, key)) = templates.iter().find(|(c, _, _)| !(c.normal_format().is_some() || c.chained() || matches!(c, Content::Preview | Content::AoExr | Content::AoPng | Content::PackPng | Content::PackExr | Content::PackDds | Content::PackKtx2))) {
-        let at = merged.get(key.as_str()).map_or(0, |v| v.span().start);
-        return Err(err(at, key, format!("a transfer writes normal maps, their roughness, the preview, AO, thickness, bent normals, misses, height and position, not {content:?}")));
-    }
-    let input = dir.join(low);
-    Ok(Candidate {
-        line,
-        kind: Kind::Transfer { spec: Box::new(spec), templates },
-        origin,
-        inputs: vec![input],
-        problem: None,
-        glob: false,
-        pattern: low.to_string(),
-        mesh_name: Some(low.to_string()),
-    })
+    let (spec, templates, low) = transfer_table(merged, job_table, settings, &origin, &SCENE_KEYS, err)?;
+    let kind = Kind::Transfer { spec: Box::new(spec), templates };
+    Ok(Candidate { line, kind, origin, inputs: vec![dir.join(&low)], problem: None, glob: false, pattern: low.clone(), mesh_name: Some(low) })
 }
 
 /// A `[[job]]` table before its inputs are resolved.
@@ -530,14 +459,7 @@ impl Candidate {
             Kind::Bake { templates, spec } => {
                 templates.iter().map(|(_, t, _)| t.as_str()).chain(spec.pack.iter().filter_map(|p| p.path.to_str())).collect()
             }
-            Kind::Transfer { spec, templates } => {
-                let side = [&spec.misses, &spec.height, &spec.position, &spec.ao, &spec.thickness, &spec.bent_normals]
-                    .into_iter()
-                    .flatten()
-                    .chain(spec.pack.iter().map(|p| &p.path))
-                    .filter_map(|p| p.to_str());
-                templates.iter().map(|(_, t, _)| t.as_str()).chain(side).collect()
-            }
+            Kind::Transfer { spec, templates } => transfer_templates(spec, templates),
             Kind::Height { spec, templates } => {
                 let side =
                     [&spec.residual, &spec.json, &spec.maps.ao, &spec.maps.curvature].into_iter().flatten().filter_map(|p| p.to_str());
@@ -545,28 +467,4 @@ impl Candidate {
             }
         }
     }
-}
-
-fn stem(input: &Path) -> String {
-    input.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default()
-}
-
-/// The files a job's input names: the path, or a glob's matches in order.
-fn expand_input(
-    dir: &Path,
-    pattern: &str,
-    err: &dyn Fn(usize, &str, String) -> Error,
-    at: usize,
-) -> Result<(Vec<PathBuf>, Option<String>)> {
-    if !pattern.contains(['*', '?', '[']) {
-        return Ok((vec![dir.join(pattern)], None));
-    }
-    let full = dir.join(pattern);
-    let paths = glob::glob(&full.to_string_lossy()).map_err(|e| err(at, "input", format!("bad glob '{pattern}': {e}")))?;
-    let mut inputs: Vec<PathBuf> = paths.filter_map(|p| p.ok()).filter(|p| p.is_file()).collect();
-    inputs.sort();
-    if inputs.is_empty() {
-        return Ok((vec![full], Some(format!("no file matches the input pattern '{pattern}'"))));
-    }
-    Ok((inputs, None))
 }

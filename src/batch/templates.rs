@@ -198,3 +198,28 @@ pub(super) fn expand(template: &str, stem: &str) -> std::result::Result<PathBuf,
     }
     Ok(path)
 }
+
+/// A template's `{stem}`: the input's file name without its extension.
+pub(super) fn stem(input: &Path) -> String {
+    input.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default()
+}
+
+/// The files a job's input names: the path, or a glob's matches in order.
+pub(super) fn expand_input(
+    dir: &Path,
+    pattern: &str,
+    err: &dyn Fn(usize, &str, String) -> Error,
+    at: usize,
+) -> Result<(Vec<PathBuf>, Option<String>)> {
+    if !pattern.contains(['*', '?', '[']) {
+        return Ok((vec![dir.join(pattern)], None));
+    }
+    let full = dir.join(pattern);
+    let paths = glob::glob(&full.to_string_lossy()).map_err(|e| err(at, "input", format!("bad glob '{pattern}': {e}")))?;
+    let mut inputs: Vec<PathBuf> = paths.filter_map(|p| p.ok()).filter(|p| p.is_file()).collect();
+    inputs.sort();
+    if inputs.is_empty() {
+        return Ok((vec![full], Some(format!("no file matches the input pattern '{pattern}'"))));
+    }
+    Ok((inputs, None))
+}

@@ -27,36 +27,36 @@ pub struct LoadedMesh {
     pub triangle_parts: Vec<u32>,
 }
 
-fn bad(path: &Path, message: impl Into<String>) -> Error {
+pub(super) fn bad(path: &Path, message: impl Into<String>) -> Error {
     Error::Decode { path: path.to_path_buf(), message: message.into() }
 }
 
 /// Corners read from a file, before checks: positions, normals and UVs (v up) per corner,
 /// tangents if the file has them for every corner.
 #[derive(Default)]
-struct Soup {
-    positions: Vec<[f32; 3]>,
-    normals: Vec<[f32; 3]>,
-    uvs: Vec<[f32; 2]>,
-    tangents: Vec<[f32; 4]>,
-    all_tangents: bool,
-    skipped_primitives: usize,
+pub(super) struct Soup {
+    pub(super) positions: Vec<[f32; 3]>,
+    pub(super) normals: Vec<[f32; 3]>,
+    pub(super) uvs: Vec<[f32; 2]>,
+    pub(super) tangents: Vec<[f32; 4]>,
+    pub(super) all_tangents: bool,
+    pub(super) skipped_primitives: usize,
     /// Per corner, the file's vertex (unique across primitives): what shares a vertex.
-    vertices: Vec<u32>,
+    pub(super) vertices: Vec<u32>,
     /// Vertices read so far.
-    next_vertex: u32,
+    pub(super) next_vertex: u32,
     /// Read as a high mesh: normals and texture coordinates may be missing (zeros then).
-    lenient: bool,
+    pub(super) lenient: bool,
     /// Whether some corner had no normal in the file (lenient reads only).
-    missing_normals: bool,
+    pub(super) missing_normals: bool,
     /// The parts' names, and each triangle's part.
-    parts: Vec<String>,
-    triangle_parts: Vec<u32>,
+    pub(super) parts: Vec<String>,
+    pub(super) triangle_parts: Vec<u32>,
 }
 
 impl Soup {
     /// Starts a part named `name` (or continues the last one of that name).
-    fn part(&mut self, name: String) -> u32 {
+    pub(super) fn part(&mut self, name: String) -> u32 {
         match self.parts.iter().position(|p| *p == name) {
             Some(i) => i as u32,
             None => {
@@ -147,7 +147,7 @@ pub fn load_high_mesh(path: &Path) -> Result<HighMesh> {
 }
 
 /// Checks a high mesh, and gives it area-weighted normals where it has none (or a zero one).
-fn finish_high(path: &Path, mut high: HighMesh) -> Result<HighMesh> {
+pub(super) fn finish_high(path: &Path, mut high: HighMesh) -> Result<HighMesh> {
     high.check().map_err(|m| bad(path, m))?;
     let zero = high.normals.iter().any(|n| n.iter().all(|&v| v == 0.0));
     if high.normals.len() != high.positions.len() || zero {
@@ -158,99 +158,6 @@ fn finish_high(path: &Path, mut high: HighMesh) -> Result<HighMesh> {
         }
     }
     Ok(high)
-}
-
-/// A mesh a program holds as indexed arrays (Python's dicts of numpy arrays, Blender's
-/// evaluated objects): each vertex's position, normal, texture coordinate (v up, as OBJ and
-/// Blender have them) and optional tangent (xyz and the sign w), and three indices a triangle.
-/// It is checked as a file is, and named by `name` in errors and for `--match name`.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct MeshArrays {
-    /// What errors and name matching call it.
-    pub name: String,
-    /// Vertex positions.
-    pub positions: Vec<[f32; 3]>,
-    /// Vertex normals (a high mesh may leave them out: area-weighted ones are made).
-    pub normals: Vec<[f32; 3]>,
-    /// Texture coordinates, v up (a high mesh needs none).
-    pub uvs: Vec<[f32; 2]>,
-    /// Three vertex indices a triangle.
-    pub indices: Vec<u32>,
-    /// Tangents with their sign (MikkTSpace's are made where none are given).
-    pub tangents: Vec<[f32; 4]>,
-}
-
-impl MeshArrays {
-    /// The arrays' lengths checked against the positions', and the indices against them.
-    fn check(&self, low: bool) -> Result<()> {
-        let path = Path::new(&self.name);
-        let n = self.positions.len();
-        let given = |len: usize, what: &str, needed: bool| -> Result<()> {
-            match len {
-                0 if needed => Err(bad(path, format!("the mesh has no {what}"))),
-                0 => Ok(()),
-                l if l != n => Err(bad(path, format!("{l} {what} for {n} positions: give one a vertex"))),
-                _ => Ok(()),
-            }
-        };
-        given(self.normals.len(), "normals", low)?;
-        given(self.uvs.len(), "texture coordinates (uvs)", low)?;
-        given(self.tangents.len(), "tangents", false)?;
-        if self.indices.len() % 3 != 0 {
-            return Err(bad(path, format!("{} indices: give three a triangle", self.indices.len())));
-        }
-        if let Some(i) = self.indices.iter().find(|&&i| i as usize >= n) {
-            return Err(bad(path, format!("index {i} is past the {n} vertices")));
-        }
-        Ok(())
-    }
-
-    /// The low mesh these arrays are, read as a file's corners are (degenerate triangles
-    /// dropped, MikkTSpace tangents where none are given).
-    pub(crate) fn low(&self) -> Result<LoadedMesh> {
-        self.check(true)?;
-        let mut soup = Soup { next_vertex: self.positions.len() as u32, all_tangents: !self.tangents.is_empty(), ..Soup::default() };
-        let part = soup.part(self.name.clone());
-        soup.triangle_parts = vec![part; self.indices.len() / 3];
-        for &i in &self.indices {
-            let i = i as usize;
-            soup.vertices.push(i as u32);
-            soup.positions.push(self.positions[i]);
-            soup.normals.push(self.normals[i]);
-            soup.uvs.push(self.uvs[i]);
-            if let Some(t) = self.tangents.get(i) {
-                soup.tangents.push(*t);
-            }
-        }
-        finish(Path::new(&self.name), soup)
-    }
-
-    /// The high mesh these arrays are: one part, named `name`.
-    pub(crate) fn high(&self) -> Result<HighMesh> {
-        self.check(false)?;
-        let parts = vec![(self.name.clone(), 0..(self.indices.len() / 3) as u32)];
-        let high = HighMesh {
-            positions: self.positions.clone(),
-            normals: self.normals.clone(),
-            indices: self.indices.clone(),
-            generated_normals: false,
-            parts,
-        };
-        finish_high(Path::new(&self.name), high)
-    }
-
-    /// The arrays of a mesh file: a low mesh's corners (each its own vertex, as the bake reads
-    /// them), or with `high` its shared vertices, parts joined.
-    pub fn load(path: &Path, high: bool) -> Result<MeshArrays> {
-        let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-        if high {
-            let h = load_high_mesh(path)?;
-            return Ok(MeshArrays { name, positions: h.positions, normals: h.normals, indices: h.indices, ..MeshArrays::default() });
-        }
-        let m = load_mesh(path)?.mesh;
-        let indices = (0..m.positions.len() as u32).collect();
-        Ok(MeshArrays { name, positions: m.positions, normals: m.normals, uvs: m.uvs, indices, tangents: m.tangents })
-    }
 }
 
 /// A PLY file as triangle corners (the mesh bake's and a transfer's low mesh).
@@ -476,7 +383,7 @@ fn read_obj(path: &Path, lenient: bool) -> Result<Soup> {
 }
 
 /// Checks the corners, drops degenerate triangles, and generates tangents where needed.
-fn finish(path: &Path, soup: Soup) -> Result<LoadedMesh> {
+pub(super) fn finish(path: &Path, soup: Soup) -> Result<LoadedMesh> {
     if soup.positions.len() < 3 {
         return Err(bad(path, "the mesh has no triangles"));
     }

@@ -9,6 +9,7 @@ internal! {
     mod formats;
     mod heights;
     mod mesh;
+    mod mesh_arrays;
     mod normals;
     mod output;
     mod pixels;
@@ -27,7 +28,8 @@ pub(crate) use encode::write_derivatives;
 pub use encode::write_normals;
 pub use formats::{Compression, EncodeOptions, ExrDepth, OutputFormat, PngBits, PngCompression};
 pub(crate) use heights::{write_height_exr, write_height_png};
-pub use mesh::{load_mesh, LoadedMesh, MeshArrays};
+pub use mesh::{load_mesh, LoadedMesh};
+pub use mesh_arrays::MeshArrays;
 pub use normals::load_normal_map;
 pub use pixels::{Channel, DecodeOptions};
 pub use rows::HeightRows;

@@ -9,7 +9,8 @@ use super::layer_spec::LayerSpec;
 use super::origin::Origin;
 use super::plan::JobPlan;
 use super::resolve::{resolve, Job};
-use super::run::{bake_job, open_field, Maps};
+use super::maps::{Level, Maps};
+use super::run::{bake_job, open_field};
 use super::table::{height_spec_from_table, spec_from_table};
 use crate::bake::MipContent;
 use crate::bake::{Baker, MipPiece};
@@ -44,19 +45,6 @@ pub enum Chain {
     Full,
     /// The first `n` levels (`mips = n`).
     Levels(u32),
-}
-
-/// A level of a chain in memory: its size and row-major values, `channels` a texel.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Level {
-    /// Columns.
-    pub width: u32,
-    /// Rows.
-    pub height: u32,
-    /// Values a texel: 3 for normals, 1 for roughness.
-    pub channels: usize,
-    /// Row-major values.
-    pub values: Vec<f32>,
 }
 
 impl MapName {

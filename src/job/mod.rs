@@ -17,6 +17,7 @@ internal! {
     mod key;
     mod layer_spec;
     mod layers;
+    mod maps;
     mod memory;
     mod mips;
     mod numbers;
@@ -30,6 +31,9 @@ internal! {
     mod spec;
     mod table;
     mod transfer;
+    mod transfer_memory;
+    mod transfer_run;
+    mod transfer_spec;
 }
 mod mesh_warnings;
 
@@ -37,13 +41,12 @@ mod mesh_warnings;
 // or in memory.
 pub use height::{resolve_height, run_height, HeightJob, HeightRun, HeightSpec};
 pub use layer_spec::LayerSpec;
-pub use memory::{
-    bake_memory, chain_levels, memory_height_job, memory_job, solve_memory, Chain, Level, MapName, MEMORY_HEIGHT_KEYS, MEMORY_KEYS,
-};
+pub use maps::{JobRun, Level, Maps};
+pub use memory::{bake_memory, chain_levels, memory_height_job, memory_job, solve_memory, Chain, MapName, MEMORY_HEIGHT_KEYS, MEMORY_KEYS};
 pub use origin::Origin;
 pub use plan::JobPlan;
 pub use resolve::{resolve, Job};
-pub use run::{open, run_job, JobRun, Maps};
+pub use run::{open, run_job};
 pub use spec::JobSpec;
 pub use table::{bake_keys, height_keys, height_spec_from_table, layer_from_table, spec_from_table};
 
@@ -58,5 +61,7 @@ pub(crate) use run::{bake_job, BakedJob, Opened};
 pub(crate) use spec::{LightSpec, SpaceArg};
 pub(crate) use table::is_setting;
 pub(crate) use table::{is_transfer_setting, transfer_spec_from_table};
-pub(crate) use transfer::{resolve_transfer, run_transfer, TransferPlan, TransferSpec};
-pub use transfer::{transfer_file, transfer_memory};
+pub(crate) use transfer::{resolve_transfer, TransferPlan};
+pub use transfer_memory::{transfer_file, transfer_memory};
+pub(crate) use transfer_run::run_transfer;
+pub(crate) use transfer_spec::TransferSpec;

@@ -9,10 +9,13 @@
 //! uncompressed RGBA8 (alpha 255 where the pack has three channels; DDS by the legacy bit masks,
 //! KTX2 as `VK_FORMAT_R8G8B8A8_UNORM`).
 
+use super::mips;
 use super::pack_spec::PackSource;
+use super::resolve::Job;
+use crate::bake::{MipPiece, MipPlan};
 use crate::error::{Error, Result};
 use crate::io::texture::level_size;
-use crate::io::{AtomicFile, Compression, Container, PngBits, TextureFormat, TextureLayout, TextureWriter};
+use crate::io::{self, AtomicFile, Compression, Container, PngBits, TextureFormat, TextureLayout, TextureWriter};
 use crate::vocab::{GrayMap, HeightField};
 
 /// What a job's packs read, held in memory after its bake or transfer.
@@ -107,6 +110,53 @@ pub fn pack_levels(channels: &[PackSource], files: &[Option<HeightField>], input
             (lw, lh, values)
         })
         .collect())
+}
+
+/// The file channels the packs read, each decoded as a height map's channel is, and of the
+/// map's size.
+pub(super) fn load_pack_files(job: &Job, width: u32, height: u32) -> Result<Vec<Vec<Option<HeightField>>>> {
+    let load = |source: &PackSource| -> Result<Option<HeightField>> {
+        let PackSource::File(path, channel, _) = source else { return Ok(None) };
+        let options = io::DecodeOptions { channel: *channel, ..Default::default() };
+        let (field, _) = io::load_finite_height(path, &options, None)?;
+        if (field.width(), field.height()) != (width, height) {
+            return Err(Error::Usage(format!(
+                "{}: a packed channel's file is {}x{} but the height map is {width}x{height}",
+                path.display(),
+                field.width(),
+                field.height()
+            )));
+        }
+        Ok(Some(field))
+    };
+    job.packs.iter().map(|p| p.channels.iter().map(load).collect()).collect()
+}
+
+/// The packs' levels from the maps the bake or transfer made (`maps`, its roughness unset)
+/// and the chain's roughness as floats (the packs' own encode of it).
+pub(super) fn make_packs(
+    job: &Job,
+    maps: PackInputs<'_>,
+    mips: Option<&(MipPlan, Vec<MipPiece>)>,
+    files: &[Vec<Option<HeightField>>],
+) -> Result<Vec<Vec<PackLevel>>> {
+    if job.packs.is_empty() {
+        return Ok(Vec::new());
+    }
+    let (w, h) = maps.size;
+    let roughness: Option<Vec<Vec<f32>>> = match (mips, job.packs_read(PackSource::is_roughness)) {
+        (Some((chain, pieces)), true) => {
+            let e = mips::pack_encode(job);
+            let encode = chain.encodes.get(e).ok_or_else(|| Error::Internal("the packs' roughness has no encode".into()))?;
+            let mine = pieces.iter().filter(|p| p.encode == e).cloned();
+            let levels = crate::bake::MipPiece::levels(mine, encode.format, (w, h), encode.levels)?;
+            Some(levels.iter().map(|b| b.chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect()).collect())
+        }
+        _ => None,
+    };
+    let inputs = PackInputs { roughness: roughness.as_deref(), ..maps };
+    let packs = job.outputs.iter().zip(mips::pack_of(job)).filter_map(|(o, p)| p.map(|p| (o, p)));
+    packs.zip(files).map(|((o, p), files)| pack_levels(&p.channels, files, &inputs, job.pack_levels(o.content, w, h))).collect()
 }
 
 /// The 8-bit code of a value in [0, 1].

@@ -127,6 +127,26 @@ fn parse_source(s: &str) -> Result<PackSource, String> {
     Err(format!("unknown source '{s}' (ao, roughness, smoothness, curvature, height, thickness, a number in 0…1, or FILE:CHANNEL)"))
 }
 
+/// The sources a job's packs may read: a bake of the height map its own surface's (no mesh, no
+/// thickness), a transfer its rays' (AO and thickness, no heights or curvature); roughness,
+/// constants and file channels either. The message names the first source refused.
+pub fn check_sources(packs: &[PackSpec], mesh: bool, transfer: bool) -> Result<(), String> {
+    let mut sources = packs.iter().flat_map(|p| p.channels.iter());
+    if transfer {
+        return match sources.find(|s| matches!(s, PackSource::Height | PackSource::Curvature)) {
+            Some(s) => Err(format!("a transfer packs ao, thickness, roughness, smoothness, constants and file channels, not {}", s.name())),
+            None => Ok(()),
+        };
+    }
+    if mesh && !packs.is_empty() {
+        return Err("packs the maps of the height map's own surface; bake it without --mesh".into());
+    }
+    match sources.any(|s| *s == PackSource::Thickness) {
+        true => Err("thickness comes from a transfer's rays (bumpbake transfer --pack)".into()),
+        false => Ok(()),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

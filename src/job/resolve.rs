@@ -150,7 +150,7 @@ pub(super) fn resolve_for(spec: &JobSpec, input: PathBuf, input_name: String, or
         None => None,
         Some(_) => Some(preview(spec, &settings, mesh.as_ref(), origin)?),
     };
-    check_pack_sources(spec, mesh.is_some(), packs, origin)?;
+    super::pack_spec::check_sources(&spec.pack, mesh.is_some(), packs == Packs::Transfer).map_err(|m| origin.err("pack", m))?;
     let pack_roughness = spec.pack.iter().any(|p| p.channels.iter().any(super::pack_spec::PackSource::is_roughness));
     let texture = texture(spec, &outputs, &settings, mesh.as_ref(), pack_roughness, origin)?;
     let (ao, curvature) = surface_maps(spec, &settings, mesh.is_some(), !layers.is_empty(), packs == Packs::HeightMap, origin)?;
@@ -177,30 +177,6 @@ pub(super) fn resolve_for(spec: &JobSpec, input: PathBuf, input_name: String, or
         curvature,
         packs: spec.pack.clone(),
     })
-}
-
-/// The sources a job's packs may read: a bake of the height map its own surface's (no mesh, no
-/// thickness), a transfer its rays' (AO and thickness, no heights or curvature); roughness,
-/// constants and file channels either.
-fn check_pack_sources(spec: &JobSpec, mesh: bool, packs: Packs, origin: &Origin) -> Result<()> {
-    use super::pack_spec::PackSource;
-    let sources = || spec.pack.iter().flat_map(|p| p.channels.iter());
-    match packs {
-        Packs::HeightMap if mesh && !spec.pack.is_empty() => {
-            Err(origin.err("pack", "packs the maps of the height map's own surface; bake it without --mesh"))
-        }
-        Packs::HeightMap if sources().any(|s| *s == PackSource::Thickness) => {
-            Err(origin.err("pack", "thickness comes from a transfer's rays (bumpbake transfer --pack)"))
-        }
-        Packs::Transfer => match sources().find(|s| matches!(s, PackSource::Height | PackSource::Curvature)) {
-            Some(s) => Err(origin.err(
-                "pack",
-                format!("a transfer packs ao, thickness, roughness, smoothness, constants and file channels, not {}", s.name()),
-            )),
-            None => Ok(()),
-        },
-        Packs::HeightMap => Ok(()),
-    }
 }
 
 /// AO's and curvature's settings and rules: each `None` (refusing its settings) when its map

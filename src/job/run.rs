@@ -5,11 +5,10 @@
 
 use super::mips;
 use super::pack::{self, PackInputs, PackLevel};
-use super::pack_spec::PackSource;
 use super::plan::JobPlan;
+use super::maps::{JobRun, Maps, MeshRun};
 use super::resolve::Job;
-use crate::bake::BakeStats;
-use crate::bake::{file_sinks, Baker, BufferPlan, LayerInput, MeshTimes, MipPiece, MipPlan, Packing, Preview};
+use crate::bake::{file_sinks, Baker, LayerInput, MipPiece, MipPlan, Packing, Preview};
 use crate::error::{Error, Result};
 use crate::io::{self, AtomicFile, Content, HeightRows, LoadedMesh};
 use crate::vocab::{Derivatives, GrayMap, HeightField, NormalMap, MAX_TEXELS};
@@ -45,7 +44,7 @@ enum Input {
 pub fn open(job: &Job, plan: &JobPlan, read_ahead: bool) -> Result<Opened> {
     let rows = io::open_rows(&job.input, &job.decode, job.replace_nonfinite)?;
     let layers = super::layers::load_layers(&job.layers, rows.width(), rows.height(), job.replace_nonfinite)?;
-    let pack_files = load_pack_files(job, rows.width(), rows.height())?;
+    let pack_files = pack::load_pack_files(job, rows.width(), rows.height())?;
     let input = open_input(job, plan, read_ahead, rows)?;
     Ok(Opened { input, layers, pack_files })
 }
@@ -56,33 +55,13 @@ pub fn open(job: &Job, plan: &JobPlan, read_ahead: bool) -> Result<Opened> {
 pub fn open_field(job: &Job, mut field: HeightField) -> Result<Opened> {
     let (w, h) = (field.width(), field.height());
     let layers = super::layers::load_layers(&job.layers, w, h, job.replace_nonfinite)?;
-    let pack_files = load_pack_files(job, w, h)?;
+    let pack_files = pack::load_pack_files(job, w, h)?;
     let replaced = job.replace_nonfinite.map_or(0, |v| field.replace_nonfinite(v));
     let input = match &job.mesh {
         Some(mesh) => Input::Mesh(field, replaced, Box::new(io::load_mesh(&mesh.path)?)),
         None => Input::Whole(field, replaced),
     };
     Ok(Opened { input, layers, pack_files })
-}
-
-/// The file channels the packs read, each decoded as a height map's channel is, and of the
-/// map's size.
-pub(super) fn load_pack_files(job: &Job, width: u32, height: u32) -> Result<Vec<Vec<Option<HeightField>>>> {
-    let load = |source: &PackSource| -> Result<Option<HeightField>> {
-        let PackSource::File(path, channel, _) = source else { return Ok(None) };
-        let options = io::DecodeOptions { channel: *channel, ..Default::default() };
-        let (field, _) = io::load_finite_height(path, &options, None)?;
-        if (field.width(), field.height()) != (width, height) {
-            return Err(Error::Usage(format!(
-                "{}: a packed channel's file is {}x{} but the height map is {width}x{height}",
-                path.display(),
-                field.width(),
-                field.height()
-            )));
-        }
-        Ok(Some(field))
-    };
-    job.packs.iter().map(|p| p.channels.iter().map(load).collect()).collect()
 }
 
 fn open_input(job: &Job, plan: &JobPlan, read_ahead: bool, mut rows: Box<dyn HeightRows>) -> Result<Input> {
@@ -110,62 +89,6 @@ fn open_input(job: &Job, plan: &JobPlan, read_ahead: bool, mut rows: Box<dyn Hei
     Ok(Input::Rows(rows))
 }
 
-/// What running a job did.
-#[derive(Debug, Clone, Default)]
-pub struct JobRun {
-    /// Map width.
-    pub width: u32,
-    /// Map height.
-    pub height: u32,
-    /// Whether the input streamed from its file (else it was held whole).
-    pub streamed: bool,
-    /// Core-bake dispatches.
-    pub tiles: usize,
-    /// The core bake's buffers (one set per submission slot), as its tile plan sized them.
-    pub buffers: Vec<BufferPlan>,
-    /// The core bake's stage times.
-    pub stats: BakeStats,
-    /// The mesh passes, for a mesh job.
-    pub mesh: Option<MeshRun>,
-    /// NaN/±Inf heights replaced by `--replace-nonfinite`.
-    pub replaced: usize,
-    /// What went right but deserves a look (dropped triangles, overlapping islands).
-    pub warnings: Vec<String>,
-    /// The preview's render time.
-    pub preview: Duration,
-    /// The AO and curvature passes' time, upload and readback included.
-    pub surface_maps: Duration,
-    /// Their GPU time, where the device has timestamps.
-    pub surface_maps_gpu: Option<Duration>,
-    /// Encoding that did not overlap the bake.
-    pub encode: Duration,
-}
-
-impl JobRun {
-    /// GPU time of the job's passes, where the device has timestamps.
-    pub fn gpu(&self) -> Option<Duration> {
-        match &self.mesh {
-            Some(m) => m.times.raster_gpu.zip(m.times.padding_gpu).map(|(a, b)| a + b),
-            None => self.stats.dispatch_gpu,
-        }
-    }
-}
-
-/// A mesh job's passes.
-#[derive(Debug, Clone, Default)]
-pub struct MeshRun {
-    /// Triangles baked.
-    pub triangles: usize,
-    /// Whether the tangents were generated (MikkTSpace).
-    pub generated_tangents: bool,
-    /// Texels covered by the mesh.
-    pub covered: u64,
-    /// Texels filled by padding.
-    pub padded: u64,
-    /// Stage times.
-    pub times: MeshTimes,
-}
-
 /// Bakes `job` from its opened input on `baker` and writes every output atomically.
 pub fn run_job(baker: &mut Baker, job: &Job, plan: &JobPlan, opened: Opened) -> Result<JobRun> {
     bake_job(baker, job, plan, opened)?.finish()
@@ -190,34 +113,6 @@ pub struct BakedJob<'j> {
     packs: Vec<Vec<PackLevel>>,
     /// The chained outputs' plan and the pieces the device encoded (held in memory).
     mips: Option<(MipPlan, Vec<MipPiece>)>,
-}
-
-/// A job's results held in memory ([`bake_memory`](super::bake_memory)'s): each map its job computes.
-#[derive(Debug, Clone)]
-pub struct Maps {
-    /// The normals.
-    pub normals: Option<NormalMap>,
-    /// The derivatives B_u, B_v.
-    pub derivatives: Option<Derivatives>,
-    /// The ambient occlusion.
-    pub ao: Option<GrayMap>,
-    /// The curvature, as written (0.5 is flat).
-    pub curvature: Option<GrayMap>,
-    /// The mip chain's plan and the pieces its encodes made, where the job has a chain.
-    pub mips: Option<(MipPlan, Vec<MipPiece>)>,
-    /// A transfer's misses: 1 where a texel's rays all missed the high mesh, the fraction that
-    /// missed where some did.
-    pub misses: Option<GrayMap>,
-    /// A transfer's hit distances from the low surface, positive towards the cage.
-    pub heights: Option<GrayMap>,
-    /// A transfer's hit positions, object space (3 channels).
-    pub positions: Option<super::Level>,
-    /// A transfer's thickness, in the meshes' units.
-    pub thickness: Option<GrayMap>,
-    /// A transfer's bent normals, in the map's space.
-    pub bent_normals: Option<NormalMap>,
-    /// What the run did.
-    pub run: JobRun,
 }
 
 /// The device half of [`run_job`]: the job bakes, and the validation layer must have said
@@ -255,7 +150,7 @@ pub fn bake_job<'j>(baker: &mut Baker, job: &'j Job, plan: &JobPlan, opened: Ope
                 curvature: baked.curvature.as_ref(),
                 roughness: None,
             };
-            baked.packs = make_packs(job, maps, baked.mips.as_ref(), &opened.pack_files)?;
+            baked.packs = pack::make_packs(job, maps, baked.mips.as_ref(), &opened.pack_files)?;
         }
         Input::Mesh(field, replaced, mesh) => {
             bake_mesh(baker, plan, &field, &mesh, &mut baked, layers)?;
@@ -301,7 +196,7 @@ impl<'j> BakedJob<'j> {
     /// Makes the packs of a job [`held`](BakedJob::held) from the maps beside its normals (a
     /// transfer's AO and thickness) and the packs' file channels.
     pub(super) fn pack_held(&mut self, maps: PackInputs<'_>, files: &[Vec<Option<HeightField>>]) -> Result<()> {
-        self.packs = make_packs(self.job, maps, self.mips.as_ref(), files)?;
+        self.packs = pack::make_packs(self.job, maps, self.mips.as_ref(), files)?;
         Ok(())
     }
 }
@@ -477,33 +372,6 @@ fn bake_whole(
     };
     (baked.normals, baked.derivatives) = (results.normals, results.derivatives);
     Ok(())
-}
-
-/// The packs' levels from the maps the bake or transfer made (`maps`, its roughness unset)
-/// and the chain's roughness as floats (the packs' own encode of it).
-fn make_packs(
-    job: &Job,
-    maps: PackInputs<'_>,
-    mips: Option<&(MipPlan, Vec<MipPiece>)>,
-    files: &[Vec<Option<HeightField>>],
-) -> Result<Vec<Vec<PackLevel>>> {
-    if job.packs.is_empty() {
-        return Ok(Vec::new());
-    }
-    let (w, h) = maps.size;
-    let roughness: Option<Vec<Vec<f32>>> = match (mips, job.packs_read(PackSource::is_roughness)) {
-        (Some((chain, pieces)), true) => {
-            let e = mips::pack_encode(job);
-            let encode = chain.encodes.get(e).ok_or_else(|| Error::Internal("the packs' roughness has no encode".into()))?;
-            let mine = pieces.iter().filter(|p| p.encode == e).cloned();
-            let levels = crate::bake::MipPiece::levels(mine, encode.format, (w, h), encode.levels)?;
-            Some(levels.iter().map(|b| b.chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect()).collect())
-        }
-        _ => None,
-    };
-    let inputs = PackInputs { roughness: roughness.as_deref(), ..maps };
-    let packs = job.outputs.iter().zip(mips::pack_of(job)).filter_map(|(o, p)| p.map(|p| (o, p)));
-    packs.zip(files).map(|((o, p), files)| pack::pack_levels(&p.channels, files, &inputs, job.pack_levels(o.content, w, h))).collect()
 }
 
 /// The core bake and the mesh passes, held whole, and the mesh's preview.

@@ -10,7 +10,7 @@ use super::layer_spec::parse_layer;
 use super::numbers::{parse_f32_range, parse_f32_value, parse_finite, parse_pair, parse_texel_size, parse_vec3};
 use super::origin::Origin;
 use super::spec::{parse_bits, JobSpec};
-use super::transfer::TransferSpec;
+use super::transfer_spec::TransferSpec;
 use crate::error::Result;
 use std::collections::BTreeMap;
 use std::fmt::Display;
@@ -382,7 +382,7 @@ fn set_transfer(spec: &mut TransferSpec, key: &str, t: &str) -> std::result::Res
     let word = |values: &[&str]| values.iter().find(|v| **v == t).map(|v| v.to_string()).ok_or(None);
     match key {
         "output" => spec.output.push(path()),
-        "size" => spec.size = Some(with(super::transfer::parse_size, t)?),
+        "size" => spec.size = Some(with(super::transfer_spec::parse_size, t)?),
         "ray_front" => spec.ray_front = Some(with(parse_f32_range, t)?),
         "ray_back" => spec.ray_back = Some(with(parse_f32_range, t)?),
         "high" => spec.high.push(path()),

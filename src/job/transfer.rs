@@ -1,202 +1,20 @@
-//! One high-to-low transfer job, from its flags to the files it writes: [`TransferSpec`] (every
-//! setting, one name each, `None` when not given) → [`resolve_transfer`] (every default and
-//! rule) → [`TransferJobSpec`] → [`run_transfer`] (read the meshes, bake on the device, write
-//! each file atomically).
+//! One high-to-low transfer job, from its flags to the files it writes: [`TransferSpec`]
+//! (`transfer_spec.rs`: every setting, one name each, `None` when not given) →
+//! [`resolve_transfer`] (every default and rule) → [`TransferPlan`] → [`run_transfer`] (read the
+//! meshes, bake on the device, write each file atomically: `transfer_write.rs`).
 
 use super::origin::Origin;
 use super::resolve::{resolve_for, Job, Packs};
-use super::run::BakedJob;
 use super::spec::{JobSpec, SpaceArg};
+use super::transfer_spec::TransferSpec;
 use crate::bake::{RayMaps, TransferJob, Transferred};
 use crate::error::{Error, Result};
-use crate::io::{self, AtomicFile, Compression, ExrDepth, OutputFormat, PngBits};
+use crate::io::{self, OutputFormat};
 use crate::math::mesh::Mesh;
 use crate::math::transfer::{bounds, boxes_overlap, samples_side, HighMesh, MAX_MAP_RAYS, RELATIVE_DISTANCE, RELATIVE_MAP_DISTANCE, RELATIVE_OFFSET};
-use crate::vocab::Green;
 use crate::Baker;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
-
-/// Every setting of one transfer: the flags of `bumpbake transfer`.
-#[derive(Debug, Clone, Default, PartialEq)]
-#[cfg_attr(feature = "cli", derive(clap::Args))]
-pub struct TransferSpec {
-    /// Output normal map; the extension picks the format (.exr, .png, or a texture with its
-    /// mip chain: .dds, .ktx2). Repeat for several.
-    #[cfg_attr(feature = "cli", arg(short, long = "output", value_name = "OUT"))]
-    pub output: Vec<PathBuf>,
-
-    /// The map's size, W or WxH [default: 2048].
-    #[cfg_attr(feature = "cli", arg(long, value_name = "W[xH]", value_parser = parse_size))]
-    pub size: Option<[u32; 2]>,
-
-    /// How far in front of the low surface rays start, along its normal, in the meshes' units
-    /// [default: 1% of the high mesh's bounding-box diagonal].
-    #[cfg_attr(feature = "cli", arg(long, value_name = "F", allow_negative_numbers = true, value_parser = super::numbers::parse_f32_range))]
-    pub ray_front: Option<f64>,
-
-    /// How far behind the low surface rays reach [default: 1% of the high mesh's diagonal].
-    #[cfg_attr(feature = "cli", arg(long, value_name = "B", allow_negative_numbers = true, value_parser = super::numbers::parse_f32_range))]
-    pub ray_back: Option<f64>,
-
-    /// More high meshes, each file's parts added to HIGH's (a PLY file is one part, named by its
-    /// stem, for --match name). Repeat for several.
-    #[cfg_attr(feature = "cli", arg(long = "high", value_name = "HIGH"))]
-    pub high: Vec<PathBuf>,
-
-    /// Pair parts: `name` gives a low part X_low (or X) only the high part X_high (OBJ o/g
-    /// names, glTF node names, PLY file stems); `none` lets every ray see the whole high mesh
-    /// [default: none].
-    #[cfg_attr(feature = "cli", arg(long = "match", value_name = "HOW", value_parser = ["none", "name"]))]
-    pub match_parts: Option<String>,
-
-    /// A cage: the low mesh's vertices and triangles in the same order, pushed outward; rays
-    /// start at its matching point and aim at the low surface (--ray-front is not used).
-    #[cfg_attr(feature = "cli", arg(long, value_name = "CAGE"))]
-    pub cage: Option<PathBuf>,
-
-    /// Normal space: tangent (the low mesh's MikkTSpace frame) or object [default: tangent].
-    #[cfg_attr(feature = "cli", arg(long, value_name = "SPACE", value_parser = ["tangent", "object"]))]
-    pub space: Option<String>,
-
-    /// Tangent space's +Y: up (OpenGL, Blender) or down (DirectX) [default: up].
-    #[cfg_attr(feature = "cli", arg(long, value_name = "DIR"))]
-    pub green: Option<Green>,
-
-    /// Rays a texel: 1, 4, 9, 16 or 64 stratified positions, their normals averaged
-    /// [default: 1, the texel centre].
-    #[cfg_attr(feature = "cli", arg(long, value_name = "N"))]
-    pub samples: Option<u32>,
-
-    /// Edge padding in texels, 0…256 [default: 16].
-    #[cfg_attr(feature = "cli", arg(long, value_name = "N"))]
-    pub padding: Option<u32>,
-
-    /// Write the misses: a gray PNG, white where a texel's rays missed the high mesh.
-    #[cfg_attr(feature = "cli", arg(long, value_name = "M.png"))]
-    pub misses: Option<PathBuf>,
-
-    /// Write the hit distance from the low surface, positive towards the cage: .exr in the
-    /// meshes' units, or .png over [-B, F] (printed).
-    #[cfg_attr(feature = "cli", arg(long, value_name = "H"))]
-    pub height: Option<PathBuf>,
-
-    /// Write the ambient occlusion from the hits: the unoccluded fraction of --ao-rays rays
-    /// cosine-distributed about the high normal, 1 in the open (.png 16-bit or .exr).
-    #[cfg_attr(feature = "cli", arg(long, value_name = "AO"))]
-    pub ao: Option<PathBuf>,
-
-    /// Rays a texel for --ao, --thickness and --bent-normals, 1…4096, shared by its samples
-    /// [default: 64].
-    #[cfg_attr(feature = "cli", arg(long, value_name = "N"))]
-    pub ao_rays: Option<u32>,
-
-    /// A hit within this distance occludes an AO ray [default: 10% of the high mesh's
-    /// bounding-box diagonal].
-    #[cfg_attr(feature = "cli", arg(long, value_name = "D", allow_negative_numbers = true, value_parser = super::numbers::parse_f32_range))]
-    pub ao_distance: Option<f64>,
-
-    /// What occludes AO's rays under --match name: own (the texel's part) or all (every
-    /// part) [default: own].
-    #[cfg_attr(feature = "cli", arg(long, value_name = "SCOPE", value_parser = ["own", "all"]))]
-    pub ao_scope: Option<String>,
-
-    /// Write the thickness: the mean over the rays, cosine-distributed into the high mesh, of
-    /// min(distance to its far side, D): .exr in the meshes' units, or .png over [0, D].
-    #[cfg_attr(feature = "cli", arg(long, value_name = "T"))]
-    pub thickness: Option<PathBuf>,
-
-    /// D: how far thickness rays reach [default: 10% of the high mesh's diagonal].
-    #[cfg_attr(feature = "cli", arg(long, value_name = "D", allow_negative_numbers = true, value_parser = super::numbers::parse_f32_range))]
-    pub thickness_distance: Option<f64>,
-
-    /// Write the bent normals: the mean unoccluded direction of AO's rays, in the map's space,
-    /// encoded as the normal map is (.png or .exr).
-    #[cfg_attr(feature = "cli", arg(long, value_name = "BN"))]
-    pub bent_normals: Option<PathBuf>,
-
-    /// Also write a packed texture, as bake --pack does: OUT=PRESET (gltf, orm, unreal,
-    /// unity-mask) or OUT=r:SRC,g:SRC,b:SRC,a:SRC, SRC one of ao, thickness (over [0, D]),
-    /// roughness, smoothness, a number in 0…1 or FILE:CHANNEL. Repeat for several.
-    #[cfg_attr(feature = "cli", arg(long, value_name = "OUT=SPEC", value_parser = super::pack_spec::parse_pack))]
-    pub pack: Vec<super::pack_spec::PackSpec>,
-
-    /// Write the hit positions, object space, as a 3-channel f32 .exr.
-    #[cfg_attr(feature = "cli", arg(long, value_name = "P.exr"))]
-    pub position: Option<PathBuf>,
-
-    /// Write a lit preview of the low mesh shaded by the transferred map (PNG), as `bake --mesh
-    /// --preview` draws it.
-    #[cfg_attr(feature = "cli", arg(long, value_name = "PREVIEW.png"))]
-    pub preview: Option<PathBuf>,
-
-    /// With --preview: direction from the mesh toward the camera, X,Y,Z (object space)
-    /// [default: 0.6,0.5,1].
-    #[cfg_attr(feature = "cli", arg(long, value_name = "X,Y,Z", value_parser = super::numbers::parse_vec3, allow_negative_numbers = true))]
-    pub view_from: Option<[f64; 3]>,
-
-    /// PNG bits per sample: 8 or 16 [default: 16].
-    #[cfg_attr(feature = "cli", arg(long, value_name = "N", value_parser = super::spec::parse_bits))]
-    pub bits: Option<PngBits>,
-
-    /// EXR normal-map sample type: f16 or f32 [default: f16].
-    #[cfg_attr(feature = "cli", arg(long, value_name = "D"))]
-    pub depth: Option<ExrDepth>,
-
-    /// EXR compression: none, rle, zip or piz [default: zip].
-    #[cfg_attr(feature = "cli", arg(long, value_name = "C"))]
-    pub compression: Option<Compression>,
-
-    /// DDS/KTX2 texel format: bc5, bc5-snorm, rg8, rgba8, rg16 or rgba16f [default: bc5].
-    #[cfg_attr(feature = "cli", arg(long, value_name = "F"))]
-    pub format: Option<crate::io::TextureFormat>,
-
-    /// DDS: write the legacy FourCC header (ATI2) that older loaders need, not DX10.
-    #[cfg_attr(feature = "cli", arg(long))]
-    pub dds_legacy: bool,
-
-    /// KTX2: zstd supercompression, at LEVEL 1…22 [default when given: 3].
-    #[cfg_attr(feature = "cli", arg(long, value_name = "LEVEL", num_args = 0..=1, default_missing_value = "3"))]
-    pub zstd: Option<i32>,
-
-    /// DDS/KTX2: levels written, level 0 included (1 = no mips) [default: the full chain to 1×1].
-    #[cfg_attr(feature = "cli", arg(long, value_name = "N"))]
-    pub mips: Option<u32>,
-
-    /// How each mip level's normals are made: average (the normalized mean of the level-0
-    /// normals over its footprint) or slope (the normal of the mean slope; tangent space)
-    /// [default: average].
-    #[cfg_attr(feature = "cli", arg(long, value_name = "M"))]
-    pub mip_normals: Option<crate::io::MipNormals>,
-
-    /// Also write the roughness each mip level's normals imply (specular anti-aliasing): .dds
-    /// or .ktx2 (BC4, every level), .exr (every level, f32) or .png (level 0, 16-bit).
-    #[cfg_attr(feature = "cli", arg(long, value_name = "OUT"))]
-    pub roughness: Option<PathBuf>,
-
-    /// The roughness of level 0, perceptual, 0…1 [default: 0].
-    #[cfg_attr(feature = "cli", arg(long, value_name = "R", value_parser = super::numbers::parse_finite))]
-    pub base_roughness: Option<f64>,
-}
-
-/// `--size`: W or WxH, each side 1…16384.
-pub(crate) fn parse_size(s: &str) -> std::result::Result<[u32; 2], String> {
-    let parse = |v: &str| v.trim().parse::<u32>().map_err(|_| format!("'{s}' is not a size (W or WxH)"));
-    let [w, h] = match s.split_once(['x', 'X']) {
-        Some((w, h)) => [parse(w)?, parse(h)?],
-        None => [parse(s)?; 2],
-    };
-    if w == 0 || h == 0 || w > 16384 || h > 16384 {
-        return Err(format!("size {s}: each side must be 1…16384 texels"));
-    }
-    Ok([w, h])
-}
-
-/// The command's flags as a clap command, for the tests that hold each scene key to its flag.
-#[cfg(all(feature = "cli", feature = "internals"))]
-pub fn transfer_command() -> clap::Command {
-    <TransferSpec as clap::Args>::augment_args(clap::Command::new("transfer").no_binary_name(true).disable_help_flag(true))
-}
 
 /// A transfer resolved: every default applied, every rule checked that needs no mesh.
 #[derive(Debug, Clone)]
@@ -463,40 +281,9 @@ fn bad(path: &std::path::Path, message: impl Into<String>) -> Error {
     Error::Decode { path: path.to_path_buf(), message: message.into() }
 }
 
-/// Reads the meshes, bakes, and writes every output (each atomically; nothing is written when
-/// any step fails before the writes).
-pub fn run_transfer(baker: &mut Baker, plan: &TransferPlan) -> Result<TransferRun> {
-    let t = Instant::now();
-    let loaded = io::load_mesh(&plan.low)?;
-    let mut high = HighMesh::default();
-    for path in &plan.high {
-        append(&mut high, io::load_high_mesh(path)?);
-    }
-    let [w, h] = plan.size;
-    let pack_files = super::run::load_pack_files(&plan.files, w, h)?;
-    let read = t.elapsed();
-    let (mut run, low) = transfer_loaded(baker, plan, loaded, high)?;
-    run.read += read;
-    let files = &plan.files;
-    let mips = match super::mips::mip_plan(files, w, h) {
-        Some(chain) => Some((chain.clone(), baker.mips_of_map(&run.baked.normals, chain, None)?)),
-        None => None,
-    };
-    let preview = match (&files.preview, &files.mesh) {
-        (Some(settings), Some(m)) => {
-            Some(baker.preview_mesh(&low, &run.baked.normals, run.job.object_space, &files.settings, settings, &m.view)?)
-        }
-        _ => None,
-    };
-    let t = Instant::now();
-    write_outputs(plan, &run.job, &mut run.baked, preview, mips, &pack_files)?;
-    run.write = t.elapsed();
-    Ok(run)
-}
-
 /// The pass on meshes already read: the cage read, parts paired, the distances made from the
 /// high mesh's box and the boxes checked, then the rays. Returns the run and the low mesh.
-fn transfer_loaded(baker: &mut Baker, plan: &TransferPlan, loaded: io::LoadedMesh, mut high: HighMesh) -> Result<(TransferRun, Mesh)> {
+pub(super) fn transfer_loaded(baker: &mut Baker, plan: &TransferPlan, loaded: io::LoadedMesh, mut high: HighMesh) -> Result<(TransferRun, Mesh)> {
     let t = Instant::now();
     let low = loaded.mesh;
     let cage: Option<Mesh> = match &plan.cage {
@@ -547,87 +334,8 @@ fn transfer_loaded(baker: &mut Baker, plan: &TransferPlan, loaded: io::LoadedMes
     Ok((TransferRun { baked, job, triangles, generated_normals: high.generated_normals, read, write: Duration::ZERO }, low))
 }
 
-/// The keys a transfer held in memory refuses: they name files.
-const FILE_KEYS: [&str; 11] = ["output", "misses", "height", "position", "preview", "roughness", "high", "ao", "thickness", "bent_normals", "pack"];
-
-/// A transfer of meshes a program holds (Python's `Baker.transfer`): `table` holds
-/// `transfer`'s settings as scene keys (no file keys: nothing is written; a `cage` is a path),
-/// `low` the low mesh and `high` the high mesh's parts. Returns the normals and the misses
-/// (1 where a texel's rays missed), with `hits` the hit distances and positions too; `run`'s
-/// warnings count the misses.
-pub fn transfer_memory(
-    baker: &mut Baker,
-    table: &std::collections::BTreeMap<String, toml::Value>,
-    low: &io::MeshArrays,
-    high: &[io::MeshArrays],
-    maps: &[&str],
-) -> Result<super::Maps> {
-    let wants = |m: &str| maps.contains(&m);
-    let hits = wants("height") || wants("position");
-    let origin = Origin::Keywords;
-    if let Some(key) = table.keys().find(|k| FILE_KEYS.contains(&k.as_str())) {
-        return Err(origin.err(key, "names a file: a transfer held in memory writes none (Baker.transfer_file writes files)"));
-    }
-    if high.is_empty() {
-        return Err(origin.err("high", "a transfer needs a high mesh"));
-    }
-    let mut spec = super::table::transfer_spec_from_table(table, &origin)?;
-    // A name for the normals the resolver checks; nothing is written.
-    spec.output = vec![PathBuf::from("memory.exr")];
-    spec.height = hits.then(|| PathBuf::from("memory_height.exr"));
-    spec.ao = wants("ao").then(|| PathBuf::from("memory_ao.exr"));
-    spec.thickness = wants("thickness").then(|| PathBuf::from("memory_thickness.exr"));
-    spec.bent_normals = wants("bent_normals").then(|| PathBuf::from("memory_bent.exr"));
-    let plan = resolve_transfer(&spec, PathBuf::from(&low.name), Some(PathBuf::from(&high[0].name)), &origin)?;
-    let plan = TransferPlan { high: high.iter().map(|h| PathBuf::from(&h.name)).collect(), ..plan };
-    let mut joined = HighMesh::default();
-    for part in high {
-        append(&mut joined, part.high()?);
-    }
-    let (run, _) = transfer_loaded(baker, &plan, low.low()?, joined)?;
-    let messages = baker.validation_messages();
-    if !messages.is_empty() {
-        return Err(Error::Validation { count: messages.len() });
-    }
-    let [w, h] = plan.size;
-    let mut warnings = Vec::new();
-    if run.baked.missed + run.baked.partly_missed > 0 {
-        warnings.push(format!("{} texel(s) missed the high mesh entirely, {} partly", run.baked.missed, run.baked.partly_missed));
-    }
-    warnings.extend(run.warnings());
-    let b = run.baked;
-    let gray = |texels: Vec<f32>| crate::vocab::GrayMap { width: w, height: h, texels };
-    Ok(super::Maps {
-        normals: Some(b.normals),
-        derivatives: None,
-        ao: wants("ao").then(|| gray(b.ao)),
-        thickness: wants("thickness").then(|| gray(b.thickness)),
-        bent_normals: wants("bent_normals").then_some(crate::vocab::NormalMap { width: w, height: h, texels: b.bent }),
-        curvature: None,
-        mips: None,
-        misses: Some(gray(b.misses)),
-        heights: hits.then(|| gray(b.heights)),
-        positions: hits.then(|| super::Level { width: w, height: h, channels: 3, values: b.positions.into_flattened() }),
-        run: super::JobRun { width: w, height: h, tiles: 1, warnings, ..super::JobRun::default() },
-    })
-}
-
-/// A transfer of mesh files into files (Python's `Baker.transfer_file`), exactly as `bumpbake
-/// transfer LOW --high HIGH…` with `table`'s keys as its flags does. Returns the summary
-/// `--json` prints.
-pub fn transfer_file(baker: &mut Baker, table: &std::collections::BTreeMap<String, toml::Value>, low: PathBuf) -> Result<serde_json::Value> {
-    let spec = super::table::transfer_spec_from_table(table, &Origin::Keywords)?;
-    let plan = resolve_transfer(&spec, low, None, &Origin::Keywords)?;
-    let run = run_transfer(baker, &plan)?;
-    let messages = baker.validation_messages();
-    if !messages.is_empty() {
-        return Err(Error::Validation { count: messages.len() });
-    }
-    Ok(run.json(&plan))
-}
-
 /// Appends `part` (one file's high mesh, its normals made) to `high`.
-fn append(high: &mut HighMesh, part: HighMesh) {
+pub(super) fn append(high: &mut HighMesh, part: HighMesh) {
     let (v, t) = (high.positions.len() as u32, high.triangles() as u32);
     high.positions.extend(part.positions);
     high.normals.extend(part.normals);
@@ -669,91 +377,4 @@ fn pair_parts(plan: &TransferPlan, low_parts: &[String], triangle_parts: &[u32],
         )));
     }
     Ok(triangle_parts.iter().map(|&p| wanted[p as usize].expect("checked above")).collect())
-}
-
-/// Every output, each to a temporary file first; the renames come after every encode, so a
-/// failed encode leaves no file of this transfer behind. The normal maps, the roughness and the
-/// preview are written by the mesh bake's writer ([`BakedJob::finish`]).
-fn write_outputs(
-    plan: &TransferPlan,
-    job: &TransferJob,
-    b: &mut Transferred,
-    preview: Option<crate::bake::Preview>,
-    mips: Option<(crate::bake::MipPlan, Vec<crate::bake::MipPiece>)>,
-    pack_files: &[Vec<Option<crate::vocab::HeightField>>],
-) -> Result<()> {
-    let [w, h] = plan.size;
-    let mut files = Vec::new();
-    let encode = &plan.files.encode;
-    if let Some(path) = &plan.misses {
-        let mut f = AtomicFile::create(path)?;
-        io::write_height_png(&mut f, w, h, &b.misses, 1.0, PngBits::Eight)?;
-        files.push(f);
-    }
-    if let Some(path) = &plan.height {
-        let mut f = AtomicFile::create(path)?;
-        match OutputFormat::from_path(path) {
-            Some(OutputFormat::Exr) => io::write_height_exr(&mut f, w, h, &b.heights, ExrDepth::F32)?,
-            _ => {
-                // [-B, F] over [0, 1]; texels without a hit at the middle, 0.
-                let span = (job.front + job.back) as f64;
-                let shifted: Vec<f32> = b.heights.iter().zip(&b.hit).map(|(&d, &hit)| if hit { d + job.back } else { job.back }).collect();
-                io::write_height_png(&mut f, w, h, &shifted, span, encode.bits)?;
-            }
-        }
-        files.push(f);
-    }
-    if let Some(path) = &plan.position {
-        let mut f = AtomicFile::create(path)?;
-        io::write_positions_exr(&mut f, w, h, &b.positions, encode.compression)?;
-        files.push(f);
-    }
-    if let Some(path) = &plan.ao {
-        let mut f = AtomicFile::create(path)?;
-        let content = if OutputFormat::from_path(path) == Some(OutputFormat::Exr) { io::Content::AoExr } else { io::Content::AoPng };
-        let map = crate::vocab::GrayMap { width: w, height: h, texels: std::mem::take(&mut b.ao) };
-        io::write_gray(&mut f, &map, content, encode.compression, encode.bits)?;
-        b.ao = map.texels;
-        files.push(f);
-    }
-    if let (Some(path), Some(m)) = (&plan.thickness, job.maps) {
-        let mut f = AtomicFile::create(path)?;
-        match OutputFormat::from_path(path) {
-            Some(OutputFormat::Exr) => io::write_height_exr(&mut f, w, h, &b.thickness, ExrDepth::F32)?,
-            _ => io::write_height_png(&mut f, w, h, &b.thickness, m.thickness_distance as f64, encode.bits)?,
-        }
-        files.push(f);
-    }
-    if let Some(path) = &plan.bent_normals {
-        let mut f = AtomicFile::create(path)?;
-        let format = OutputFormat::from_path(path).expect("checked in resolve");
-        let map = crate::vocab::NormalMap { width: w, height: h, texels: std::mem::take(&mut b.bent) };
-        io::write_normals(&mut f, &map, format, encode)?;
-        b.bent = map.texels;
-        files.push(f);
-    }
-    // The normals move into the writer: a 4096² map is 192 MiB of floats.
-    let normals = std::mem::replace(&mut b.normals, crate::vocab::NormalMap { width: w, height: h, texels: Vec::new() });
-    let mut held = BakedJob::held(&plan.files, normals, preview, mips);
-    if !plan.files.packs.is_empty() {
-        // A pack's thickness is over [0, D], as the PNG's.
-        let d = job.maps.map_or(1.0, |m| m.thickness_distance);
-        let gray = |texels: Vec<f32>| crate::vocab::GrayMap { width: w, height: h, texels };
-        let (ao, thickness) = (gray(std::mem::take(&mut b.ao)), gray(b.thickness.iter().map(|t| (t / d).clamp(0.0, 1.0)).collect()));
-        let maps = super::pack::PackInputs {
-            size: (w, h),
-            heights: None,
-            thickness: Some(&thickness),
-            ao: Some(&ao),
-            curvature: None,
-            roughness: None,
-        };
-        held.pack_held(maps, pack_files)?;
-        b.ao = ao.texels;
-    }
-    held.finish()?;
-    for f in files {
-        f.commit()?;
-    }
-    Ok(())
 }

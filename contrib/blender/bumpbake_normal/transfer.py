@@ -20,12 +20,15 @@ OUTPUT = {"NORMAL": "normals", "AO": "ao", "THICKNESS": "thickness", "BENT": "be
 
 def mesh_arrays(obj, depsgraph, frame):
     """`obj` evaluated (modifiers applied) as the dict `Baker.transfer` takes: one vertex per
-    corner (loop), so split normals, UV seams and tangents stay exact; positions, normals and
-    tangents carried to world space. `frame` adds the UVs and tangents (the low mesh)."""
+    corner (loop), so split normals, UV seams and tangents stay exact (a high mesh smooth
+    everywhere keeps its shared vertices); positions, normals and tangents carried to world
+    space. `frame` adds the UVs and tangents (the low mesh)."""
     evaluated = obj.evaluated_get(depsgraph)
     mesh = evaluated.to_mesh()
     try:
         mesh.calc_loop_triangles()
+        if not frame and smooth_everywhere(mesh):
+            return vertex_arrays(obj, mesh)
         if frame:
             if not mesh.uv_layers:
                 raise ValueError(f"{obj.name} has no UV map to bake into")
@@ -68,7 +71,36 @@ def mesh_arrays(obj, depsgraph, frame):
         evaluated.to_mesh_clear()
 
 
-def target_image(low, size):
+def smooth_everywhere(mesh):
+    """Whether every corner's normal is its vertex's: all faces smooth, no auto smooth
+    splitting them, no custom normals."""
+    if mesh.use_auto_smooth or mesh.has_custom_normals:
+        return False
+    smooth = np.empty(len(mesh.polygons), bool)
+    mesh.polygons.foreach_get("use_smooth", smooth)
+    return bool(smooth.all())
+
+
+def vertex_arrays(obj, mesh):
+    """A smooth high mesh as shared vertices (a sixth of the corners' data for a quad mesh)."""
+    co = np.empty(len(mesh.vertices) * 3, np.float32)
+    mesh.vertices.foreach_get("co", co)
+    normals = np.empty(len(mesh.vertices) * 3, np.float32)
+    mesh.vertices.foreach_get("normal", normals)
+    tris = np.empty(len(mesh.loop_triangles) * 3, np.int32)
+    mesh.loop_triangles.foreach_get("vertices", tris)
+    m = np.array(obj.matrix_world, dtype=np.float64)
+    linear, offset = m[:3, :3], m[:3, 3]
+    n = normals.reshape(-1, 3) @ np.linalg.inv(linear)
+    return {
+        "name": obj.name,
+        "positions": (co.reshape(-1, 3) @ linear.T + offset).astype(np.float32),
+        "normals": (n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-30)).astype(np.float32),
+        "indices": tris.reshape(-1, 3).astype(np.uint32),
+    }
+
+
+def target_image(low):
     """The image the bake writes: the low material's active Image Texture node's (as
     Blender's own bake), else None (new images of `size`)."""
     material = low.active_material
@@ -150,7 +182,7 @@ class BUMPBAKE_OT_selected_to_active(bpy.types.Operator):
         # Blender's rays start `extrusion` out and reach `max_ray_distance` from there (0: no
         # limit, here the meshes' diagonal).
         back = reach - front if reach > 0 else bbox_diagonal([low_arrays, *high_arrays])
-        target = target_image(low, None)
+        target = target_image(low)
         w, h = tuple(target.size) if target is not None and target.size[0] > 0 else (self.width, self.height)
         keys = dict(size=f"{w}x{h}", ray_front=front, ray_back=max(back, 0.0), space=self.space.lower(), samples=int(self.samples), padding=bake.margin)
         if self.maps & {"AO", "THICKNESS", "BENT"}:
