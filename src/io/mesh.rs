@@ -55,6 +55,22 @@ pub(super) struct Soup {
 }
 
 impl Soup {
+    /// Indexed vertices (a PLY file's, a program's arrays) as one part's corners, each index's
+    /// vertex copied to its corner. The indices are checked against the vertices before.
+    pub(super) fn indexed(name: String, positions: &[[f32; 3]], normals: &[[f32; 3]], uvs: &[[f32; 2]], indices: &[u32]) -> Soup {
+        let mut soup = Soup { next_vertex: positions.len() as u32, ..Soup::default() };
+        let part = soup.part(name);
+        soup.triangle_parts = vec![part; indices.len() / 3];
+        for &i in indices {
+            let i = i as usize;
+            soup.vertices.push(i as u32);
+            soup.positions.push(positions[i]);
+            soup.normals.push(normals[i]);
+            soup.uvs.push(uvs[i]);
+        }
+        soup
+    }
+
     /// Starts a part named `name` (or continues the last one of that name).
     pub(super) fn part(&mut self, name: String) -> u32 {
         match self.parts.iter().position(|p| *p == name) {
@@ -169,17 +185,8 @@ fn read_ply_corners(path: &Path) -> Result<Soup> {
     if p.uvs.is_empty() {
         return Err(bad(path, "the mesh has no texture coordinates (s, t)"));
     }
-    let mut soup = Soup { next_vertex: p.positions.len() as u32, ..Soup::default() };
-    let part = soup.part(path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default());
-    soup.triangle_parts = vec![part; p.indices.len() / 3];
-    for &i in &p.indices {
-        let i = i as usize;
-        soup.vertices.push(i as u32);
-        soup.positions.push(p.positions[i]);
-        soup.normals.push(p.normals[i]);
-        soup.uvs.push(p.uvs[i]);
-    }
-    Ok(soup)
+    let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    Ok(Soup::indexed(name, &p.positions, &p.normals, &p.uvs, &p.indices))
 }
 
 fn read_gltf(path: &Path, lenient: bool) -> Result<Soup> {

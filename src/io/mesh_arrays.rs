@@ -55,19 +55,10 @@ impl MeshArrays {
     /// dropped, MikkTSpace tangents where none are given).
     pub(crate) fn low(&self) -> Result<LoadedMesh> {
         self.check(true)?;
-        let mut soup = Soup { next_vertex: self.positions.len() as u32, all_tangents: !self.tangents.is_empty(), ..Soup::default() };
-        let part = soup.part(self.name.clone());
-        soup.triangle_parts = vec![part; self.indices.len() / 3];
-        for &i in &self.indices {
-            let i = i as usize;
-            soup.vertices.push(i as u32);
-            soup.positions.push(self.positions[i]);
-            soup.normals.push(self.normals[i]);
-            soup.uvs.push(self.uvs[i]);
-            if let Some(t) = self.tangents.get(i) {
-                soup.tangents.push(*t);
-            }
-        }
+        let mut soup = Soup::indexed(self.name.clone(), &self.positions, &self.normals, &self.uvs, &self.indices);
+        // Given tangents are one a vertex: each corner takes its vertex's.
+        soup.all_tangents = !self.tangents.is_empty();
+        soup.tangents = self.indices.iter().filter_map(|&i| self.tangents.get(i as usize).copied()).collect();
         finish(Path::new(&self.name), soup)
     }
 

@@ -5,7 +5,7 @@
 use super::run::BakedJob;
 use super::transfer::{append, transfer_loaded, TransferPlan, TransferRun};
 use crate::bake::{TransferJob, Transferred};
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::io::{self, AtomicFile, ExrDepth, OutputFormat, PngBits};
 use crate::math::transfer::HighMesh;
 use crate::Baker;
@@ -97,7 +97,7 @@ fn write_outputs(
     }
     if let Some(path) = &plan.bent_normals {
         let mut f = AtomicFile::create(path)?;
-        let format = OutputFormat::from_path(path).expect("checked in resolve");
+        let format = OutputFormat::from_path(path).ok_or_else(|| Error::Internal(format!("{}: no format (resolve checks it)", path.display())))?;
         let map = crate::vocab::NormalMap { width: w, height: h, texels: std::mem::take(&mut b.bent) };
         io::write_normals(&mut f, &map, format, encode)?;
         b.bent = map.texels;
