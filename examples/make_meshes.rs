@@ -16,6 +16,6 @@ fn main() {
     meshes::write_obj(&meshes::atlas_cube(), &dir.join("cube.obj"), meshes::Write::default());
     let height = bumpbake::io::load_height(&dir.join("height.png"), &Default::default()).expect("examples/height.png reads");
     let high = bumpbake::report::transfer_pair::displaced_sphere(&height, 256, 128);
-    bumpbake::io::ply::write(&dir.join("sphere_high.ply"), &high.positions, None, &high.indices).expect("writes sphere_high.ply");
+    bumpbake::io::mesh::ply::write(&dir.join("sphere_high.ply"), &high.positions, None, &high.indices).expect("writes sphere_high.ply");
     println!("wrote examples/sphere.obj, examples/cube.obj and examples/sphere_high.ply ({} triangles)", high.triangles());
 }

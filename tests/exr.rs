@@ -28,7 +28,7 @@ fn ours(path: &Path, channel: Channel) -> Vec<f32> {
 
 /// bumpbake's streamed read of the height channel.
 fn streamed(path: &Path, channel: Channel) -> Vec<f32> {
-    let mut rows = io::source::open_rows(path, &DecodeOptions { channel, ..Default::default() }, None).unwrap();
+    let mut rows = io::rows::source::open_rows(path, &DecodeOptions { channel, ..Default::default() }, None).unwrap();
     let mut out = Vec::new();
     rows.read_rows(rows.height(), &mut out).unwrap();
     out
@@ -208,7 +208,7 @@ fn ours_result(path: &Path) -> std::result::Result<Vec<f32>, String> {
 
 fn streamed_result(path: &Path) -> std::result::Result<Vec<f32>, String> {
     let mut rows =
-        io::source::open_rows(path, &DecodeOptions { channel: Channel::G, ..Default::default() }, None).map_err(|e| e.to_string())?;
+        io::rows::source::open_rows(path, &DecodeOptions { channel: Channel::G, ..Default::default() }, None).map_err(|e| e.to_string())?;
     let mut out = Vec::new();
     rows.read_rows(rows.height(), &mut out).map_err(|e| e.to_string())?;
     Ok(out)

@@ -565,7 +565,7 @@ fn bad_meshes_fail_cleanly_and_write_nothing() {
 #[test]
 fn the_mesh_preview_matches_its_cpu_reference() {
     use bumpbake::bake::preview::mesh::{Camera, MeshView};
-    use bumpbake::math::mesh_view::Projection;
+    use bumpbake::math::mesh::view::Projection;
     use bumpbake::math::shading::PreviewSettings;
     let Some(mut baker) = baker() else { return };
     let tmp = tempfile::tempdir().unwrap();
@@ -587,7 +587,7 @@ fn the_mesh_preview_matches_its_cpu_reference() {
         let got = baker.preview_mesh(&loaded.mesh, &baked.normals, object_space, &settings, &s, &view).unwrap();
         assert_no_validation_messages(&baker);
         let cam = Camera::new(&loaded.mesh, &view);
-        let (want, ids) = bumpbake::math::mesh_view::render_view(
+        let (want, ids) = bumpbake::math::mesh::view::render_view(
             &loaded.mesh,
             &baked.normals.texels,
             (w, h),

@@ -7,8 +7,8 @@
 mod common;
 
 use bumpbake::bake::transfer::{RayMaps, TransferJob, Transferred};
+use bumpbake::math::mesh::transfer::HighMesh;
 use bumpbake::math::mesh::Mesh;
-use bumpbake::math::transfer::HighMesh;
 use bumpbake::Green;
 use common::meshes::{grid_plane, push_quad, write_obj, write_ply, TestMesh, Write};
 use std::path::Path;

@@ -11,7 +11,7 @@ use png::{BitDepth, ColorType};
 use std::path::Path;
 
 fn streamed(path: &Path, options: &DecodeOptions) -> bumpbake::HeightField {
-    let mut rows = io::source::open_rows(path, options, None).unwrap();
+    let mut rows = io::rows::source::open_rows(path, options, None).unwrap();
     assert!(rows.streamed(), "{} should stream", path.display());
     // Odd chunk sizes: rows must come out the same however they are asked for.
     let (w, h) = (rows.width(), rows.height());
@@ -117,10 +117,10 @@ fn streamed_exr_refuses_or_replaces_non_finite_heights_before_baking() {
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("nan.exr");
     write_exr_y(&p, 9, 40, false, exr::compression::Compression::ZIP16, |x, y| if (x, y) == (3, 33) { f32::NAN } else { 0.5 });
-    let mut rows = io::source::open_rows(&p, &DecodeOptions::default(), None).unwrap();
+    let mut rows = io::rows::source::open_rows(&p, &DecodeOptions::default(), None).unwrap();
     let err = rows.max_abs().unwrap_err().to_string();
     assert!(err.contains("row 33, column 3") && err.contains("nan.exr"), "{err}");
-    let mut replacing = io::source::open_rows(&p, &DecodeOptions::default(), Some(2.0)).unwrap();
+    let mut replacing = io::rows::source::open_rows(&p, &DecodeOptions::default(), Some(2.0)).unwrap();
     assert_eq!(replacing.max_abs().unwrap(), 2.0);
     assert_eq!(replacing.replaced(), 1);
 }

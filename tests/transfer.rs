@@ -6,8 +6,8 @@
 mod common;
 
 use bumpbake::bake::transfer::{TransferJob, Transferred};
+use bumpbake::math::mesh::transfer::HighMesh;
 use bumpbake::math::mesh::Mesh;
-use bumpbake::math::transfer::HighMesh;
 use bumpbake::Green;
 use common::meshes::{displaced_grid, grid_plane, uv_sphere, write_obj, write_ply, TestMesh, Write};
 use common::{angle_deg, widen};

@@ -277,7 +277,7 @@ impl Baker {
     }
 
     /// Bakes the normals of `high` into `low`'s UV layout at `width`×`height` by ray queries
-    /// (`bake/transfer/`; `math::transfer` has the definitions), rays from `cage` where given;
+    /// (`bake/transfer/`; `math::mesh::transfer` has the definitions), rays from `cage` where given;
     /// with `sees`, low triangle t sees only high part `sees[t]` (name matching).
     /// A device without ray queries is an [`crate::Error::NoDevice`] naming the ones with them.
     #[allow(clippy::too_many_arguments)]
@@ -287,7 +287,7 @@ impl Baker {
         height: u32,
         low: &Mesh,
         cage: Option<&Mesh>,
-        high: &crate::math::transfer::HighMesh,
+        high: &crate::math::mesh::transfer::HighMesh,
         sees: Option<&[u32]>,
         job: &crate::bake::TransferJob,
     ) -> Result<crate::bake::Transferred> {

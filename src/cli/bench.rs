@@ -110,32 +110,32 @@ pub fn run(args: BenchArgs) -> Result<(), Error> {
     }
     if args.transfer {
         let results =
-            crate::report::bench_transfer::run(&args.out, args.device.device, args.sizes[0], args.samples, args.repeats, &mut say)?;
-        return write_table(&args.out, "transfer", &results, &crate::report::bench_transfer::table(&results));
+            crate::report::bench::transfer::run(&args.out, args.device.device, args.sizes[0], args.samples, args.repeats, &mut say)?;
+        return write_table(&args.out, "transfer", &results, &crate::report::bench::transfer::table(&results));
     }
     if args.layers {
-        let results = crate::report::bench_layers::run(args.device.device, args.sizes[0], args.repeats)?;
-        return write_table(&args.out, "layers", &results, &crate::report::bench_layers::table(&results));
+        let results = crate::report::bench::layers::run(args.device.device, args.sizes[0], args.repeats)?;
+        return write_table(&args.out, "layers", &results, &crate::report::bench::layers::table(&results));
     }
     if args.ao {
-        let results = crate::report::bench_ao::run(args.device.device, args.sizes[0], args.repeats, &mut say)?;
-        return write_table(&args.out, "ao", &results, &crate::report::bench_ao::table(&results));
+        let results = crate::report::bench::ao::run(args.device.device, args.sizes[0], args.repeats, &mut say)?;
+        return write_table(&args.out, "ao", &results, &crate::report::bench::ao::table(&results));
     }
     if args.codecs {
-        let results = crate::report::bench_codecs::run_codecs(&args.out, args.device.device, &args.sizes, args.repeats, &mut say)?;
-        return write_table(&args.out, "codecs", &results, &crate::report::bench_codecs::codecs_table(&results));
+        let results = crate::report::bench::codecs::run_codecs(&args.out, args.device.device, &args.sizes, args.repeats, &mut say)?;
+        return write_table(&args.out, "codecs", &results, &crate::report::bench::codecs::codecs_table(&results));
     }
     if args.height {
-        let results = crate::report::bench_height::run(&args.out, args.device.device, &args.sizes, &mut say)?;
-        return write_table(&args.out, "height", &results, &crate::report::bench_height::table(&results));
+        let results = crate::report::bench::height::run(&args.out, args.device.device, &args.sizes, &mut say)?;
+        return write_table(&args.out, "height", &results, &crate::report::bench::height::table(&results));
     }
     if args.decode {
-        let results = crate::report::bench_decode::run(&args.out, &args.sizes, args.repeats, &mut say)?;
-        return write_table(&args.out, "decode", &results, &crate::report::bench_decode::table(&results));
+        let results = crate::report::bench::codecs::decode::run(&args.out, &args.sizes, args.repeats, &mut say)?;
+        return write_table(&args.out, "decode", &results, &crate::report::bench::codecs::decode::table(&results));
     }
     if args.mesh {
-        let results = crate::report::bench_mesh::run(args.device.device, args.sizes[0], args.repeats, &mut say)?;
-        return write_table(&args.out, "mesh", &results, &crate::report::bench_mesh::table(&results));
+        let results = crate::report::bench::mesh::run(args.device.device, args.sizes[0], args.repeats, &mut say)?;
+        return write_table(&args.out, "mesh", &results, &crate::report::bench::mesh::table(&results));
     }
     let options = bench::BenchOptions {
         dir: args.out.clone(),

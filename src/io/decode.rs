@@ -64,7 +64,7 @@ pub fn load_height(path: &Path, options: &DecodeOptions) -> Result<HeightField> 
         return load_exr(path, options).map_err(decode_err);
     }
     match image::guess_format(&magic[..got]) {
-        Ok(image::ImageFormat::Png) => match super::png_rows::PngRows::open(path, options).map_err(decode_err)? {
+        Ok(image::ImageFormat::Png) => match super::rows::png::PngRows::open(path, options).map_err(decode_err)? {
             // The streamed decoder, read whole: one PNG path for bake, batch and tests.
             Some(mut rows) => {
                 use super::rows::HeightRows;

@@ -61,9 +61,9 @@ pub fn canonical(job: &Job) -> String {
 }
 
 /// A pack's source in the key: a file's by its channel alone (its bytes are fingerprinted).
-fn pack_source(source: &super::pack_spec::PackSource) -> String {
+fn pack_source(source: &super::pack::spec::PackSource) -> String {
     match source {
-        super::pack_spec::PackSource::File(_, _, channel) => format!("file:{channel}"),
+        super::pack::spec::PackSource::File(_, _, channel) => format!("file:{channel}"),
         other => other.name(),
     }
 }

@@ -5,13 +5,13 @@
 //! for arrays and are refused by name.
 
 use super::height::{height_input, resolve_height, solve_height, HeightJob, HeightRun};
-use super::layer_spec::LayerSpec;
-use super::origin::Origin;
+use super::layers::spec::LayerSpec;
+use super::settings::origin::Origin;
 use super::plan::JobPlan;
 use super::resolve::{resolve, Job};
 use super::maps::{Level, Maps};
 use super::run::{bake_job, open_field};
-use super::table::{height_spec_from_table, spec_from_table};
+use super::settings::table::{height_spec_from_table, spec_from_table};
 use crate::bake::MipContent;
 use crate::bake::{Baker, MipPiece};
 use crate::error::{Error, Result};
@@ -101,7 +101,7 @@ pub const MEMORY_KEYS: &[&str] = &[
 pub const ARRAY_NAME: &str = "<array>";
 
 /// A job for an array: `settings` (scene keys, [`MEMORY_KEYS`]), `layers`
-/// ([`super::table::layer_from_table`] reads a program's), the maps wanted and the chain. Errors are usage errors
+/// ([`super::settings::table::layer_from_table`] reads a program's), the maps wanted and the chain. Errors are usage errors
 /// naming the key as `origin` names it.
 pub fn memory_job(
     settings: &BTreeMap<String, Value>,
@@ -111,7 +111,7 @@ pub fn memory_job(
     origin: &Origin,
 ) -> Result<(Job, JobPlan)> {
     if let Some(key) = settings.keys().find(|k| !MEMORY_KEYS.contains(&k.as_str())) {
-        let why = match super::table::is_setting(key) {
+        let why = match super::settings::table::is_setting(key) {
             (false, _) => format!("unknown key `{key}`"),
             (true, _) => {
                 "names a file or how one is read or written; an array's bake returns its maps (outputs=[...]), bake_file writes files"
@@ -189,7 +189,7 @@ pub const MEMORY_HEIGHT_KEYS: &[&str] =
 /// ([`MEMORY_HEIGHT_KEYS`]), checked by its rules. It writes nothing; [`solve_memory`] runs it.
 pub fn memory_height_job(settings: &BTreeMap<String, Value>, origin: &Origin) -> Result<HeightJob> {
     if let Some(key) = settings.keys().find(|k| !MEMORY_HEIGHT_KEYS.contains(&k.as_str())) {
-        let why = match super::table::is_setting(key) {
+        let why = match super::settings::table::is_setting(key) {
             (_, true) => {
                 "names a file or how one is written; an array's solve returns the heights (`bumpbake height` and scenes write files)"
                     .to_string()

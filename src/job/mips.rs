@@ -35,7 +35,7 @@ pub fn mip_plan(job: &Job, width: u32, height: u32) -> Option<MipPlan> {
         .outputs
         .iter()
         .zip(pack_of(job))
-        .filter(|(_, p)| p.is_some_and(|p| p.channels.iter().any(super::pack_spec::PackSource::is_roughness)))
+        .filter(|(_, p)| p.is_some_and(|p| p.channels.iter().any(super::pack::spec::PackSource::is_roughness)))
         .map(|(o, _)| job.pack_levels(o.content, width, height))
         .max();
     if let Some(levels) = pack_levels {
@@ -46,7 +46,7 @@ pub fn mip_plan(job: &Job, width: u32, height: u32) -> Option<MipPlan> {
 }
 
 /// Each output's pack, where it is one (the packs in the order of their outputs).
-pub fn pack_of(job: &Job) -> impl Iterator<Item = Option<&super::pack_spec::PackSpec>> {
+pub fn pack_of(job: &Job) -> impl Iterator<Item = Option<&super::pack::spec::PackSpec>> {
     let mut packs = job.packs.iter();
     job.outputs.iter().map(move |o| if o.content.is_pack() { packs.next() } else { None })
 }

@@ -13,55 +13,45 @@
 
 internal! {
     mod height;
-    mod height_input;
     mod key;
-    mod layer_spec;
     mod layers;
     mod maps;
     mod memory;
     mod mips;
-    mod numbers;
-    mod origin;
     mod pack;
-    mod pack_spec;
     mod plan;
-    mod residual;
     mod resolve;
     mod run;
-    mod spec;
-    mod table;
+    mod settings;
     mod transfer;
-    mod transfer_memory;
-    mod transfer_run;
-    mod transfer_spec;
 }
 mod mesh_warnings;
 
 // A job as a program runs one: its settings by scene key, resolved, planned and run, from a file
 // or in memory.
 pub use height::{resolve_height, run_height, HeightJob, HeightRun, HeightSpec};
-pub use layer_spec::LayerSpec;
+pub use layers::LayerSpec;
 pub use maps::{JobRun, Level, Maps};
 pub use memory::{bake_memory, chain_levels, memory_height_job, memory_job, solve_memory, Chain, MapName, MEMORY_HEIGHT_KEYS, MEMORY_KEYS};
-pub use origin::Origin;
 pub use plan::JobPlan;
 pub use resolve::{resolve, Job};
 pub use run::{open, run_job};
-pub use spec::JobSpec;
-pub use table::{bake_keys, height_keys, height_spec_from_table, layer_from_table, spec_from_table};
+pub use settings::table::{bake_keys, height_keys, height_spec_from_table, layer_from_table, spec_from_table};
+pub use settings::JobSpec;
+pub use settings::Origin;
 
 // What the command line, the batch and the bench share.
 pub(crate) use height::{read_height_input, solve_height, HeightFormat};
 pub(crate) use key::transfer_key;
 pub(crate) use key::{height_key, job_key};
-pub(crate) use pack_spec::PackSource;
+pub(crate) use pack::PackSource;
 pub(crate) use plan::Pass;
 pub(crate) use resolve::lighting;
 pub(crate) use run::{bake_job, BakedJob, Opened};
-pub(crate) use spec::{LightSpec, SpaceArg};
-pub(crate) use table::is_setting;
-pub(crate) use table::{is_transfer_setting, transfer_spec_from_table};
+pub(crate) use settings::table::is_setting;
+pub(crate) use settings::table::{is_transfer_setting, transfer_spec_from_table};
+pub(crate) use settings::{LightSpec, SpaceArg};
+pub(crate) use transfer::run_transfer;
+pub(crate) use transfer::TransferSpec;
 pub(crate) use transfer::{resolve_transfer, TransferPlan};
-pub use transfer_memory::{transfer_file, transfer_memory};
-pub(crate) use transfer_run::run_transfer;
-pub(crate) use transfer_spec::TransferSpec;
+pub use transfer::{transfer_file, transfer_memory};

@@ -130,7 +130,7 @@ impl JobPlan {
         }
         for (o, pack) in job.outputs.iter().zip(super::mips::pack_of(job)) {
             if let Some(p) = pack {
-                let sources: Vec<String> = p.channels.iter().map(super::pack_spec::PackSource::name).collect();
+                let sources: Vec<String> = p.channels.iter().map(super::pack::spec::PackSource::name).collect();
                 passes.push(Pass::Pack(o.name.clone(), sources.join(", ")));
             }
         }

@@ -3,8 +3,8 @@
 //! the way its user wrote it ([`Origin`]: `--flag` on the command line, `file:line: key` in a
 //! scene).
 
-pub use super::origin::Origin;
-use super::spec::{JobSpec, LightSpec, ProjectionArg, SpaceArg, SurfaceArg, ViewArg};
+pub use super::settings::origin::Origin;
+use super::settings::{JobSpec, LightSpec, ProjectionArg, SpaceArg, SurfaceArg, ViewArg};
 use crate::bake::MeshJob;
 use crate::error::Result;
 use crate::io::texture::{self, MipNormals, TextureFormat, TextureSettings};
@@ -12,7 +12,7 @@ use crate::io::{same_file, Content, DecodeOptions, EncodeOptions, Output};
 use crate::math::ao::{AoSettings, MAX_DIRECTIONS, MAX_RADIUS};
 use crate::math::curvature::CurvatureSettings;
 use crate::math::mesh::MeshScale;
-use crate::math::mesh_view::{MeshView, Projection};
+use crate::math::mesh::view::{MeshView, Projection};
 use crate::math::shading::{PreviewSettings, Space, View};
 use crate::vocab::{BakeSettings, Scale, Surface, UvTransform};
 use std::path::PathBuf;
@@ -49,12 +49,12 @@ pub struct Job {
     /// How the curvature is written, when it is (or a pack reads it).
     pub curvature: Option<CurvatureSettings>,
     /// The packed textures, in the order of their outputs.
-    pub packs: Vec<super::pack_spec::PackSpec>,
+    pub packs: Vec<super::pack::spec::PackSpec>,
 }
 
 impl Job {
     /// Whether a pack reads `source` (compared by kind).
-    pub fn packs_read(&self, f: impl Fn(&super::pack_spec::PackSource) -> bool) -> bool {
+    pub fn packs_read(&self, f: impl Fn(&super::pack::spec::PackSource) -> bool) -> bool {
         self.packs.iter().any(|p| p.channels.iter().any(&f))
     }
 
@@ -150,8 +150,8 @@ pub(super) fn resolve_for(spec: &JobSpec, input: PathBuf, input_name: String, or
         None => None,
         Some(_) => Some(preview(spec, &settings, mesh.as_ref(), origin)?),
     };
-    super::pack_spec::check_sources(&spec.pack, mesh.is_some(), packs == Packs::Transfer).map_err(|m| origin.err("pack", m))?;
-    let pack_roughness = spec.pack.iter().any(|p| p.channels.iter().any(super::pack_spec::PackSource::is_roughness));
+    super::pack::spec::check_sources(&spec.pack, mesh.is_some(), packs == Packs::Transfer).map_err(|m| origin.err("pack", m))?;
+    let pack_roughness = spec.pack.iter().any(|p| p.channels.iter().any(super::pack::spec::PackSource::is_roughness));
     let texture = texture(spec, &outputs, &settings, mesh.as_ref(), pack_roughness, origin)?;
     let (ao, curvature) = surface_maps(spec, &settings, mesh.is_some(), !layers.is_empty(), packs == Packs::HeightMap, origin)?;
     let encode = EncodeOptions {
@@ -190,7 +190,7 @@ fn surface_maps(
     packs_here: bool,
     origin: &Origin,
 ) -> Result<(Option<AoSettings>, Option<CurvatureSettings>)> {
-    use super::pack_spec::PackSource;
+    use super::pack::spec::PackSource;
     let reads = |s: PackSource| packs_here && spec.pack.iter().any(|p| p.channels.contains(&s));
     let (want_ao, want_curvature) =
         (spec.maps.ao.is_some() || reads(PackSource::Ao), spec.maps.curvature.is_some() || reads(PackSource::Curvature));

@@ -4,18 +4,14 @@
 pub mod ao;
 pub mod curvature;
 pub mod integrate;
-pub mod islands;
 pub mod kernels;
 pub mod layers;
 pub mod mesh;
-pub mod mesh_view;
 pub mod mips;
 pub mod normal;
 pub mod reference;
 pub mod shading;
 pub mod surface;
-pub mod transfer;
-pub mod uv_raster;
 pub mod wrap;
 
 pub use normal::{flat_normal, perturbed_normal};

@@ -5,7 +5,7 @@
 //! surface. Its seam and poles are welded (one vertex each), so it is closed: where the height
 //! does not wrap, the seam is a step, not a crack.
 
-use crate::math::transfer::HighMesh;
+use crate::math::mesh::transfer::HighMesh;
 use crate::vocab::HeightField;
 use std::f64::consts::PI;
 

@@ -21,7 +21,7 @@ const DEPTH: u32 = 0;
 const IDS: u32 = 1;
 const SHADE: u32 = 2;
 
-pub use crate::math::mesh_view::{Camera, MeshView};
+pub use crate::math::mesh::view::{Camera, MeshView};
 
 /// The lit view of a mesh.
 pub(in crate::bake) struct MeshPreview<'a> {

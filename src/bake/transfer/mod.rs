@@ -1,5 +1,5 @@
 //! High poly to low poly on the device (`glsl/transfer.comp`; the definitions are
-//! `math::transfer`): the driver builds and compacts the high mesh's acceleration structure
+//! `math::mesh::transfer`): the driver builds and compacts the high mesh's acceleration structure
 //! and one of the low mesh's UV layout (its triangles in texel space, at z = their index), then
 //! one ray query a sample finds the low triangle and a second the high surface, band by band
 //! of rows; the padding rounds are the mesh bake's (`mesh_pad.comp` over the rings of
@@ -10,7 +10,7 @@ use crate::bake::device::Gpu;
 use crate::bake::mesh::{oct_unpack, pad_rounds, rings};
 use crate::error::{Error, Result};
 use crate::math::mesh::{background, texel_corners, Mesh};
-use crate::math::transfer::{samples_side, HighMesh};
+use crate::math::mesh::transfer::{samples_side, HighMesh};
 use crate::shaders::transfer;
 use crate::vk::accel::{build_instances, build_triangles, BuildStats};
 use crate::vk::{BufferSpec, MemoryUse};
@@ -447,9 +447,9 @@ fn ray_maps(
         }
     }
     let (dist, order, starts) = rings;
-    crate::math::transfer::pad(&mut ao, w, h, dist, order, starts);
-    crate::math::transfer::pad(&mut thickness, w, h, dist, order, starts);
-    crate::math::transfer::pad_unit(&mut bent, w, h, dist, order, starts);
+    crate::math::mesh::transfer::pad(&mut ao, w, h, dist, order, starts);
+    crate::math::mesh::transfer::pad(&mut thickness, w, h, dist, order, starts);
+    crate::math::mesh::transfer::pad_unit(&mut bent, w, h, dist, order, starts);
     if !m.ao {
         (ao, bent) = (Vec::new(), Vec::new());
     }

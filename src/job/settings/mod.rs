@@ -1,0 +1,17 @@
+//! Every setting of a job, one name each, from either door: a bake's flags ([`JobSpec`] with its
+//! AO, curvature and preview parts, `bake.rs`), the number parsers every flag and key shares
+//! (`numbers.rs`), a scene's TOML tables read as those flags (`table.rs`), and where a setting
+//! came from, so an error names it as its user wrote it (`origin.rs`).
+
+internal! {
+    mod bake;
+    mod numbers;
+    mod origin;
+    mod table;
+}
+
+pub use bake::{parse_f32_range, parse_finite, parse_pair, parse_vec3, JobSpec, LightSpec, ProjectionArg, SpaceArg, SurfaceArg, SurfaceMapSpec, ViewArg};
+pub(crate) use bake::parse_bits;
+#[cfg(all(feature = "cli", feature = "internals"))]
+pub use bake::spec_command;
+pub use origin::Origin;

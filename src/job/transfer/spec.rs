@@ -1,0 +1,187 @@
+//! Every setting of one high-to-low transfer ([`TransferSpec`]: the flags of `bumpbake transfer`
+//! and a transfer job's scene keys), and `--size`'s parser. `crate::job::transfer` resolves and runs it.
+
+use crate::io::{Compression, ExrDepth, PngBits};
+use crate::vocab::Green;
+use std::path::PathBuf;
+
+/// Every setting of one transfer: the flags of `bumpbake transfer`.
+#[derive(Debug, Clone, Default, PartialEq)]
+#[cfg_attr(feature = "cli", derive(clap::Args))]
+pub struct TransferSpec {
+    /// Output normal map; the extension picks the format (.exr, .png, or a texture with its
+    /// mip chain: .dds, .ktx2). Repeat for several.
+    #[cfg_attr(feature = "cli", arg(short, long = "output", value_name = "OUT"))]
+    pub output: Vec<PathBuf>,
+
+    /// The map's size, W or WxH [default: 2048].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "W[xH]", value_parser = parse_size))]
+    pub size: Option<[u32; 2]>,
+
+    /// How far in front of the low surface rays start, along its normal, in the meshes' units
+    /// [default: 1% of the high mesh's bounding-box diagonal].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "F", allow_negative_numbers = true, value_parser = crate::job::settings::numbers::parse_f32_range))]
+    pub ray_front: Option<f64>,
+
+    /// How far behind the low surface rays reach [default: 1% of the high mesh's diagonal].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "B", allow_negative_numbers = true, value_parser = crate::job::settings::numbers::parse_f32_range))]
+    pub ray_back: Option<f64>,
+
+    /// More high meshes, each file's parts added to HIGH's (a PLY file is one part, named by its
+    /// stem, for --match name). Repeat for several.
+    #[cfg_attr(feature = "cli", arg(long = "high", value_name = "HIGH"))]
+    pub high: Vec<PathBuf>,
+
+    /// Pair parts: `name` gives a low part X_low (or X) only the high part X_high (OBJ o/g
+    /// names, glTF node names, PLY file stems); `none` lets every ray see the whole high mesh
+    /// [default: none].
+    #[cfg_attr(feature = "cli", arg(long = "match", value_name = "HOW", value_parser = ["none", "name"]))]
+    pub match_parts: Option<String>,
+
+    /// A cage: the low mesh's vertices and triangles in the same order, pushed outward; rays
+    /// start at its matching point and aim at the low surface (--ray-front is not used).
+    #[cfg_attr(feature = "cli", arg(long, value_name = "CAGE"))]
+    pub cage: Option<PathBuf>,
+
+    /// Normal space: tangent (the low mesh's MikkTSpace frame) or object [default: tangent].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "SPACE", value_parser = ["tangent", "object"]))]
+    pub space: Option<String>,
+
+    /// Tangent space's +Y: up (OpenGL, Blender) or down (DirectX) [default: up].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "DIR"))]
+    pub green: Option<Green>,
+
+    /// Rays a texel: 1, 4, 9, 16 or 64 stratified positions, their normals averaged
+    /// [default: 1, the texel centre].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "N"))]
+    pub samples: Option<u32>,
+
+    /// Edge padding in texels, 0…256 [default: 16].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "N"))]
+    pub padding: Option<u32>,
+
+    /// Write the misses: a gray PNG, white where a texel's rays missed the high mesh.
+    #[cfg_attr(feature = "cli", arg(long, value_name = "M.png"))]
+    pub misses: Option<PathBuf>,
+
+    /// Write the hit distance from the low surface, positive towards the cage: .exr in the
+    /// meshes' units, or .png over [-B, F] (printed).
+    #[cfg_attr(feature = "cli", arg(long, value_name = "H"))]
+    pub height: Option<PathBuf>,
+
+    /// Write the ambient occlusion from the hits: the unoccluded fraction of --ao-rays rays
+    /// cosine-distributed about the high normal, 1 in the open (.png 16-bit or .exr).
+    #[cfg_attr(feature = "cli", arg(long, value_name = "AO"))]
+    pub ao: Option<PathBuf>,
+
+    /// Rays a texel for --ao, --thickness and --bent-normals, 1…4096, shared by its samples
+    /// [default: 64].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "N"))]
+    pub ao_rays: Option<u32>,
+
+    /// A hit within this distance occludes an AO ray [default: 10% of the high mesh's
+    /// bounding-box diagonal].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "D", allow_negative_numbers = true, value_parser = crate::job::settings::numbers::parse_f32_range))]
+    pub ao_distance: Option<f64>,
+
+    /// What occludes AO's rays under --match name: own (the texel's part) or all (every
+    /// part) [default: own].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "SCOPE", value_parser = ["own", "all"]))]
+    pub ao_scope: Option<String>,
+
+    /// Write the thickness: the mean over the rays, cosine-distributed into the high mesh, of
+    /// min(distance to its far side, D): .exr in the meshes' units, or .png over [0, D].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "T"))]
+    pub thickness: Option<PathBuf>,
+
+    /// D: how far thickness rays reach [default: 10% of the high mesh's diagonal].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "D", allow_negative_numbers = true, value_parser = crate::job::settings::numbers::parse_f32_range))]
+    pub thickness_distance: Option<f64>,
+
+    /// Write the bent normals: the mean unoccluded direction of AO's rays, in the map's space,
+    /// encoded as the normal map is (.png or .exr).
+    #[cfg_attr(feature = "cli", arg(long, value_name = "BN"))]
+    pub bent_normals: Option<PathBuf>,
+
+    /// Also write a packed texture, as bake --pack does: OUT=PRESET (gltf, orm, unreal,
+    /// unity-mask) or OUT=r:SRC,g:SRC,b:SRC,a:SRC, SRC one of ao, thickness (over [0, D]),
+    /// roughness, smoothness, a number in 0…1 or FILE:CHANNEL. Repeat for several.
+    #[cfg_attr(feature = "cli", arg(long, value_name = "OUT=SPEC", value_parser = crate::job::pack::spec::parse_pack))]
+    pub pack: Vec<crate::job::pack::spec::PackSpec>,
+
+    /// Write the hit positions, object space, as a 3-channel f32 .exr.
+    #[cfg_attr(feature = "cli", arg(long, value_name = "P.exr"))]
+    pub position: Option<PathBuf>,
+
+    /// Write a lit preview of the low mesh shaded by the transferred map (PNG), as `bake --mesh
+    /// --preview` draws it.
+    #[cfg_attr(feature = "cli", arg(long, value_name = "PREVIEW.png"))]
+    pub preview: Option<PathBuf>,
+
+    /// With --preview: direction from the mesh toward the camera, X,Y,Z (object space)
+    /// [default: 0.6,0.5,1].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "X,Y,Z", value_parser = crate::job::settings::numbers::parse_vec3, allow_negative_numbers = true))]
+    pub view_from: Option<[f64; 3]>,
+
+    /// PNG bits per sample: 8 or 16 [default: 16].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "N", value_parser = crate::job::settings::parse_bits))]
+    pub bits: Option<PngBits>,
+
+    /// EXR normal-map sample type: f16 or f32 [default: f16].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "D"))]
+    pub depth: Option<ExrDepth>,
+
+    /// EXR compression: none, rle, zip or piz [default: zip].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "C"))]
+    pub compression: Option<Compression>,
+
+    /// DDS/KTX2 texel format: bc5, bc5-snorm, rg8, rgba8, rg16 or rgba16f [default: bc5].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "F"))]
+    pub format: Option<crate::io::TextureFormat>,
+
+    /// DDS: write the legacy FourCC header (ATI2) that older loaders need, not DX10.
+    #[cfg_attr(feature = "cli", arg(long))]
+    pub dds_legacy: bool,
+
+    /// KTX2: zstd supercompression, at LEVEL 1…22 [default when given: 3].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "LEVEL", num_args = 0..=1, default_missing_value = "3"))]
+    pub zstd: Option<i32>,
+
+    /// DDS/KTX2: levels written, level 0 included (1 = no mips) [default: the full chain to 1×1].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "N"))]
+    pub mips: Option<u32>,
+
+    /// How each mip level's normals are made: average (the normalized mean of the level-0
+    /// normals over its footprint) or slope (the normal of the mean slope; tangent space)
+    /// [default: average].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "M"))]
+    pub mip_normals: Option<crate::io::MipNormals>,
+
+    /// Also write the roughness each mip level's normals imply (specular anti-aliasing): .dds
+    /// or .ktx2 (BC4, every level), .exr (every level, f32) or .png (level 0, 16-bit).
+    #[cfg_attr(feature = "cli", arg(long, value_name = "OUT"))]
+    pub roughness: Option<PathBuf>,
+
+    /// The roughness of level 0, perceptual, 0…1 [default: 0].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "R", value_parser = crate::job::settings::numbers::parse_finite))]
+    pub base_roughness: Option<f64>,
+}
+
+/// `--size`: W or WxH, each side 1…16384.
+pub(crate) fn parse_size(s: &str) -> std::result::Result<[u32; 2], String> {
+    let parse = |v: &str| v.trim().parse::<u32>().map_err(|_| format!("'{s}' is not a size (W or WxH)"));
+    let [w, h] = match s.split_once(['x', 'X']) {
+        Some((w, h)) => [parse(w)?, parse(h)?],
+        None => [parse(s)?; 2],
+    };
+    if w == 0 || h == 0 || w > 16384 || h > 16384 {
+        return Err(format!("size {s}: each side must be 1…16384 texels"));
+    }
+    Ok([w, h])
+}
+
+/// The command's flags as a clap command, for the tests that hold each scene key to its flag.
+#[cfg(all(feature = "cli", feature = "internals"))]
+pub fn transfer_command() -> clap::Command {
+    <TransferSpec as clap::Args>::augment_args(clap::Command::new("transfer").no_binary_name(true).disable_help_flag(true))
+}

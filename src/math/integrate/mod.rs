@@ -1,0 +1,11 @@
+//! Height from normals: the least-squares inverse of the bake and its f64 reference
+//! (`solve.rs`), and the islands of a mask, each integrated on its own (`islands.rs`).
+
+pub mod islands;
+pub mod solve;
+
+pub use islands::{islands, shift_islands};
+pub use solve::{
+    apply, channels, determined, edge_gathers, is_edge, regularization, resolve_tap, solve_reference, targets, terms, valid, EdgeGathers, Tap,
+    CHANNELS, CLAMPED_REGULARIZATION, INTERIOR, REACH, REGULARIZATION,
+};

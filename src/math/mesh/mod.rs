@@ -1,0 +1,15 @@
+//! Meshes: the frames a mesh carries and the mesh bake's definitions and f64 reference
+//! (`bake.rs`), rasterization in UV space and edge padding (`uv_raster.rs`), the preview camera
+//! and its reference (`view.rs`), and the high mesh a transfer reads with what it does per
+//! texel (`transfer.rs`).
+
+pub mod bake;
+pub mod transfer;
+pub mod uv_raster;
+pub mod view;
+
+pub use bake::{
+    background, corner_factors, derivative_factors, interpolate_factors, mesh_normal, position_derivatives, reference_bake, texel_corners,
+    texel_frame, Mesh, MeshScale,
+};
+pub use uv_raster::{barycentric, dilate, rasterize, unwrapped_centre, wrap_index, Coverage, MAX_SPAN};
