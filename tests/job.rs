@@ -7,8 +7,8 @@ use bumpbake::batch::scene::Task;
 use bumpbake::batch::Scene;
 use bumpbake::job::height::height_command;
 use bumpbake::job::key::{canonical, job_key};
-use bumpbake::job::settings::spec_command;
 use bumpbake::job::settings::table::{key_of, transfer_spec_from_table};
+use bumpbake::job::settings::{spec_command, TextureSpec};
 use bumpbake::job::transfer::spec::{transfer_command, TransferSpec};
 use bumpbake::job::{height_spec_from_table, resolve, spec_from_table, HeightSpec, JobSpec, Origin};
 use clap::FromArgMatches;
@@ -92,7 +92,7 @@ where
 
 #[test]
 fn every_bake_setting_is_a_scene_key_of_the_same_name_and_meaning() {
-    flags_and_keys_agree::<JobSpec>(spec_command(), &[samples("bake"), samples("maps")].concat(), spec_from_table, 40);
+    flags_and_keys_agree::<JobSpec>(spec_command(), &[samples("bake"), samples("maps"), samples("textures")].concat(), spec_from_table, 40);
 }
 
 /// The scene door parses without clap; every flag's key must take and refuse what the flag
@@ -132,7 +132,7 @@ fn the_cache_key_is_canonical_versioned_and_changes_with_every_setting() {
     let changed = [
         JobSpec { strength: Some(1.5), ..base.clone() },
         JobSpec { kernel: Some(bumpbake::Kernel::Scharr), ..base.clone() },
-        JobSpec { bits: Some(bumpbake::io::PngBits::Eight), ..base.clone() },
+        JobSpec { textures: TextureSpec { bits: Some(bumpbake::io::PngBits::Eight), ..TextureSpec::default() }, ..base.clone() },
         JobSpec { invert: true, ..base.clone() },
         JobSpec { wrap_v: Some(bumpbake::Wrap::Repeat), ..base.clone() },
         JobSpec { output: vec!["m.png".into()], ..base.clone() },
@@ -140,14 +140,15 @@ fn the_cache_key_is_canonical_versioned_and_changes_with_every_setting() {
         JobSpec { output: vec!["n.dds".into()], ..base.clone() },
     ];
     // Texture settings are keyed: each one changes a texture job's key.
-    let texture = JobSpec { output: vec!["n.ktx2".into()], roughness: Some("r.png".into()), ..base.clone() };
+    let textures = TextureSpec { roughness: Some("r.png".into()), ..TextureSpec::default() };
+    let texture = JobSpec { output: vec!["n.ktx2".into()], textures: textures.clone(), ..base.clone() };
     let texture_key = job_key(&job(&texture));
     let variants = [
-        JobSpec { format: Some(bumpbake::io::TextureFormat::Rgba8), ..texture.clone() },
-        JobSpec { mips: Some(3), ..texture.clone() },
-        JobSpec { zstd: Some(5), ..texture.clone() },
-        JobSpec { mip_normals: Some(bumpbake::MipNormals::Slope), ..texture.clone() },
-        JobSpec { base_roughness: Some(0.5), ..texture.clone() },
+        JobSpec { textures: TextureSpec { format: Some(bumpbake::io::TextureFormat::Rgba8), ..textures.clone() }, ..texture.clone() },
+        JobSpec { textures: TextureSpec { mips: Some(3), ..textures.clone() }, ..texture.clone() },
+        JobSpec { textures: TextureSpec { zstd: Some(5), ..textures.clone() }, ..texture.clone() },
+        JobSpec { textures: TextureSpec { mip_normals: Some(bumpbake::MipNormals::Slope), ..textures.clone() }, ..texture.clone() },
+        JobSpec { textures: TextureSpec { base_roughness: Some(0.5), ..textures.clone() }, ..texture.clone() },
         JobSpec { roughness_in: Some("rough.png".into()), ..texture.clone() },
     ];
     for spec in &variants {
@@ -258,7 +259,7 @@ fn a_scene_job_writes_the_bytes_bake_writes_with_the_same_settings() {
 
 #[test]
 fn every_transfer_setting_is_a_scene_key_of_the_same_name_and_meaning() {
-    flags_and_keys_agree::<TransferSpec>(transfer_command(), &samples("transfer"), transfer_spec_from_table, 34);
+    flags_and_keys_agree::<TransferSpec>(transfer_command(), &[samples("transfer"), samples("textures")].concat(), transfer_spec_from_table, 34);
 }
 
 #[test]

@@ -97,7 +97,7 @@ def samples(table):
 
 @pytest.mark.parametrize(
     "kind, tables, keys",
-    [("bake", ["bake", "maps"], bumpbake.FILE_KEYWORDS), ("height", ["height", "maps"], bumpbake.HEIGHT_FILE_KEYWORDS)],
+    [("bake", ["bake", "maps", "textures"], bumpbake.FILE_KEYWORDS), ("height", ["height", "maps"], bumpbake.HEIGHT_FILE_KEYWORDS)],
 )
 def test_every_keyword_is_its_scene_key(kind, tables, keys):
     given = {k: v for t in tables for k, v in samples(t).items()}
@@ -115,7 +115,7 @@ def test_every_keyword_is_its_scene_key(kind, tables, keys):
 
 
 def test_every_array_keyword_is_taken_by_bake(baker):
-    given = {**samples("bake"), **samples("maps")}
+    given = {**samples("bake"), **samples("maps"), **samples("textures")}
     h = terrain(16, 16)
     for key in bumpbake.BAKE_KEYWORDS:
         try:

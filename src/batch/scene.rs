@@ -351,7 +351,7 @@ impl Scene {
                     match content {
                         Content::NormalExr | Content::NormalPng | Content::NormalDds | Content::NormalKtx2 => spec.output.push(full),
                         Content::RoughnessDds | Content::RoughnessKtx2 | Content::RoughnessExr | Content::RoughnessPng => {
-                            spec.roughness = Some(full)
+                            spec.textures.roughness = Some(full)
                         }
                         Content::Derivatives => spec.derivatives = Some(full),
                         Content::Preview => spec.preview = Some(full),

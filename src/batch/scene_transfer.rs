@@ -91,7 +91,7 @@ pub(super) fn place_transfer(
             Content::AoExr | Content::AoPng => spec.ao = Some(full),
             // Packs are named by the `pack` setting, placed below.
             Content::PackPng | Content::PackExr | Content::PackDds | Content::PackKtx2 => {}
-            c if c.is_roughness() => spec.roughness = Some(full),
+            c if c.is_roughness() => spec.textures.roughness = Some(full),
             _ => spec.output.push(full),
         }
     }

@@ -136,15 +136,15 @@ pub fn memory_job(
             MapName::Derivatives => spec.derivatives = Some(place("derivatives.exr")),
             MapName::Ao => spec.maps.ao = Some(place("ao.exr")),
             MapName::Curvature => spec.maps.curvature = Some(place("curvature.exr")),
-            MapName::Roughness => spec.roughness = Some(place(if chained { "roughness.exr" } else { "roughness.png" })),
+            MapName::Roughness => spec.textures.roughness = Some(place(if chained { "roughness.exr" } else { "roughness.png" })),
         }
     }
     if chained && wanted.contains(&MapName::Normals) {
         spec.output.push(place("mips.dds"));
-        spec.format = Some(crate::io::TextureFormat::Rgb32f);
+        spec.textures.format = Some(crate::io::TextureFormat::Rgb32f);
     }
     if let Chain::Levels(n) = chain {
-        spec.mips = Some(n);
+        spec.textures.mips = Some(n);
     }
     let job = resolve(&spec, PathBuf::from(ARRAY_NAME), ARRAY_NAME.to_string(), origin)?;
     let plan = JobPlan::new(&job)?;

@@ -155,10 +155,10 @@ pub(super) fn resolve_for(spec: &JobSpec, input: PathBuf, input_name: String, or
     let texture = texture(spec, &outputs, &settings, mesh.as_ref(), pack_roughness, origin)?;
     let (ao, curvature) = surface_maps(spec, &settings, mesh.is_some(), !layers.is_empty(), packs == Packs::HeightMap, origin)?;
     let encode = EncodeOptions {
-        depth: spec.depth.unwrap_or_default(),
-        compression: spec.compression.unwrap_or_default(),
-        bits: spec.bits.unwrap_or_default(),
-        png_compression: spec.png_compression.unwrap_or_default(),
+        depth: spec.textures.depth.unwrap_or_default(),
+        compression: spec.textures.compression.unwrap_or_default(),
+        bits: spec.textures.bits.unwrap_or_default(),
+        png_compression: spec.textures.png_compression.unwrap_or_default(),
     };
     Ok(Job {
         input,
@@ -277,12 +277,12 @@ fn texture(
     let pack_texture = has(Content::PackDds) || has(Content::PackKtx2);
     if !outputs.iter().any(|o| o.content.chained()) && !pack_roughness && !pack_texture {
         let given = [
-            ("format", spec.format.is_some()),
-            ("dds_legacy", spec.dds_legacy),
-            ("zstd", spec.zstd.is_some()),
-            ("mips", spec.mips.is_some()),
-            ("mip_normals", spec.mip_normals.is_some()),
-            ("base_roughness", spec.base_roughness.is_some()),
+            ("format", spec.textures.format.is_some()),
+            ("dds_legacy", spec.textures.dds_legacy),
+            ("zstd", spec.textures.zstd.is_some()),
+            ("mips", spec.textures.mips.is_some()),
+            ("mip_normals", spec.textures.mip_normals.is_some()),
+            ("base_roughness", spec.textures.base_roughness.is_some()),
             ("roughness_in", spec.roughness_in.is_some()),
         ];
         return refuse_given(&given, "goes with a .dds or .ktx2 output or --roughness", origin).map(|()| None);
@@ -291,19 +291,19 @@ fn texture(
         Some(m) => !m.job.object_space,
         None => settings.surface.is_tangent(),
     };
-    let format = spec.format.unwrap_or(TextureFormat::Bc5);
+    let format = spec.textures.format.unwrap_or(TextureFormat::Bc5);
     if has(Content::NormalDds) || has(Content::NormalKtx2) {
         texture::check_format(format, tangent).map_err(|e| origin.err("format", e.to_string()))?;
-    } else if spec.format.is_some() {
+    } else if spec.textures.format.is_some() {
         return Err(origin.err("format", "goes with a .dds or .ktx2 normal map (the roughness is BC4)"));
     }
-    if spec.dds_legacy && !has(Content::NormalDds) && !has(Content::RoughnessDds) {
+    if spec.textures.dds_legacy && !has(Content::NormalDds) && !has(Content::RoughnessDds) {
         return Err(origin.err("dds_legacy", "goes with a .dds output"));
     }
-    if spec.dds_legacy && !matches!(format, TextureFormat::Bc5 | TextureFormat::Bc5Snorm) && has(Content::NormalDds) {
+    if spec.textures.dds_legacy && !matches!(format, TextureFormat::Bc5 | TextureFormat::Bc5Snorm) && has(Content::NormalDds) {
         return Err(origin.err("dds_legacy", format!("the legacy DDS header has no {} format; use bc5 or drop it", format.name())));
     }
-    if let Some(level) = spec.zstd {
+    if let Some(level) = spec.textures.zstd {
         if !has(Content::NormalKtx2) && !has(Content::RoughnessKtx2) && !has(Content::PackKtx2) {
             return Err(origin.err("zstd", "supercompresses KTX2: give a .ktx2 output"));
         }
@@ -311,31 +311,31 @@ fn texture(
             return Err(origin.err("zstd", format!("the zstd level must lie in 1…22, not {level}")));
         }
     }
-    if spec.mips == Some(0) {
+    if spec.textures.mips == Some(0) {
         return Err(origin.err("mips", "at least 1 (level 0 alone)"));
     }
-    let mip_normals = spec.mip_normals.unwrap_or_default();
+    let mip_normals = spec.textures.mip_normals.unwrap_or_default();
     if mip_normals == MipNormals::Slope && !tangent {
         return Err(origin.err("mip_normals", "slope filters the heights' gradient, which tangent-space maps have; use average"));
     }
-    let base = spec.base_roughness.unwrap_or(0.0);
+    let base = spec.textures.base_roughness.unwrap_or(0.0);
     if !(0.0..=1.0).contains(&base) {
         return Err(origin.err("base_roughness", "perceptual roughness lies in 0…1"));
     }
     let rough = outputs.iter().any(|o| o.content.is_roughness()) || pack_roughness;
-    if !rough && (spec.base_roughness.is_some() || spec.roughness_in.is_some()) {
+    if !rough && (spec.textures.base_roughness.is_some() || spec.roughness_in.is_some()) {
         let key = if spec.roughness_in.is_some() { "roughness_in" } else { "base_roughness" };
         return Err(origin.err(key, "goes with --roughness OUT or a pack of the roughness"));
     }
-    if spec.roughness_in.is_some() && spec.base_roughness.is_some() {
+    if spec.roughness_in.is_some() && spec.textures.base_roughness.is_some() {
         return Err(origin.err("base_roughness", "a roughness map (--roughness-in) gives level 0 its roughness already"));
     }
     Ok(Some(TextureSettings {
         format,
-        mips: spec.mips,
+        mips: spec.textures.mips,
         mip_normals,
-        dds_legacy: spec.dds_legacy,
-        zstd: spec.zstd,
+        dds_legacy: spec.textures.dds_legacy,
+        zstd: spec.textures.zstd,
         base_roughness: base as f32,
         roughness_in: spec.roughness_in.as_ref().map(|p| p.display().to_string()),
     }))
@@ -348,7 +348,7 @@ fn outputs(spec: &JobSpec, input: &std::path::Path, origin: &Origin) -> Result<V
         let content = Content::normals_for(path).map_err(|e| origin.err("output", e.to_string()))?;
         outputs.push(Output::new(path.clone(), content));
     }
-    if let Some(path) = &spec.roughness {
+    if let Some(path) = &spec.textures.roughness {
         let content = Content::roughness_for(path).map_err(|m| origin.err("roughness", m))?;
         outputs.push(Output::new(path.clone(), content));
     }

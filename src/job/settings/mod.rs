@@ -1,6 +1,7 @@
 //! Every setting of a job, one name each, from either door: a bake's flags ([`JobSpec`] with its
 //! AO, curvature and preview parts, `bake.rs`), the number parsers every flag and key shares
-//! (`numbers.rs`), a scene's TOML tables read as those flags (`table.rs`), and where a setting
+//! (`numbers.rs`), how its normal map is encoded, the same for every command that writes one
+//! (`textures.rs`: [`TextureSpec`]), a scene's TOML tables read as those flags (`table.rs`), and where a setting
 //! came from, so an error names it as its user wrote it (`origin.rs`).
 
 internal! {
@@ -8,10 +9,12 @@ internal! {
     mod numbers;
     mod origin;
     mod table;
+    mod textures;
 }
 
 pub use bake::{parse_f32_range, parse_finite, parse_pair, parse_vec3, JobSpec, LightSpec, ProjectionArg, SpaceArg, SurfaceArg, SurfaceMapSpec, ViewArg};
-pub(crate) use bake::parse_bits;
+pub(crate) use textures::parse_bits;
+pub use textures::TextureSpec;
 #[cfg(all(feature = "cli", feature = "internals"))]
 pub use bake::spec_command;
 pub use origin::Origin;

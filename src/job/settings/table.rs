@@ -9,7 +9,7 @@ use crate::job::height::HeightSpec;
 use crate::job::layers::spec::parse_layer;
 use crate::job::settings::numbers::{parse_f32_range, parse_f32_value, parse_finite, parse_pair, parse_texel_size, parse_vec3};
 use crate::job::settings::origin::Origin;
-use crate::job::settings::{parse_bits, JobSpec};
+use crate::job::settings::{parse_bits, JobSpec, TextureSpec};
 use crate::job::transfer::spec::TransferSpec;
 use crate::error::Result;
 use std::collections::BTreeMap;
@@ -36,8 +36,30 @@ enum Shape {
     Repeated,
 }
 
-/// Every key: its flag's value name (as `--help` shows it) and how it is given.
-const KEYS: &[(&str, &str, Shape)] = &[
+/// A command's keys, each with its flag's value name (as `--help` shows it) and how it is
+/// given: runs of them in `--help`'s order, a flattened struct's flags one run.
+type Keys = &'static [&'static [(&'static str, &'static str, Shape)]];
+
+/// The keys of [`TextureSpec`], in every command that writes normal maps.
+const TEXTURE_KEYS: &[(&str, &str, Shape)] = &[
+    ("depth", "D", Shape::Value),
+    ("compression", "C", Shape::Value),
+    ("bits", "N", Shape::Value),
+    ("png_compression", "C", Shape::Value),
+    ("format", "F", Shape::Value),
+    ("dds_legacy", "", Shape::Switch),
+    ("zstd", "LEVEL", Shape::OptionalValue),
+    ("mips", "N", Shape::Value),
+    ("mip_normals", "M", Shape::Value),
+    ("roughness", "OUT", Shape::Value),
+    ("base_roughness", "R", Shape::Value),
+];
+
+/// Every key of a bake.
+const KEYS: Keys = &[BAKE_KEYS, TEXTURE_KEYS, BAKE_MESH_KEYS];
+
+/// A bake's keys before its texture keys.
+const BAKE_KEYS: &[(&str, &str, Shape)] = &[
     ("output", "OUT", Shape::Repeated),
     ("derivatives", "D.exr", Shape::Value),
     ("preview", "PREVIEW.png", Shape::Value),
@@ -66,17 +88,10 @@ const KEYS: &[(&str, &str, Shape)] = &[
     ("srgb", "", Shape::Switch),
     ("replace_nonfinite", "V", Shape::Value),
     ("channel", "C", Shape::Value),
-    ("depth", "D", Shape::Value),
-    ("compression", "C", Shape::Value),
-    ("bits", "N", Shape::Value),
-    ("png_compression", "C", Shape::Value),
-    ("format", "F", Shape::Value),
-    ("dds_legacy", "", Shape::Switch),
-    ("zstd", "LEVEL", Shape::OptionalValue),
-    ("mips", "N", Shape::Value),
-    ("mip_normals", "M", Shape::Value),
-    ("roughness", "OUT", Shape::Value),
-    ("base_roughness", "R", Shape::Value),
+];
+
+/// A bake's keys after its texture keys.
+const BAKE_MESH_KEYS: &[(&str, &str, Shape)] = &[
     ("roughness_in", "MAP", Shape::Value),
     ("mesh", "MODEL", Shape::Value),
     ("space", "SPACE", Shape::Value),
@@ -103,7 +118,7 @@ pub fn spec_from_table(table: &BTreeMap<String, Value>, origin: &Origin) -> Resu
 }
 
 /// The keys of a height job (`bumpbake height`'s flags), as [`KEYS`] lists the bake's.
-const HEIGHT_KEYS: &[(&str, &str, Shape)] = &[
+const HEIGHT_KEYS: Keys = &[&[
     ("output", "OUT", Shape::Repeated),
     ("kernel", "K", Shape::Value),
     ("strength", "S", Shape::Value),
@@ -127,7 +142,7 @@ const HEIGHT_KEYS: &[(&str, &str, Shape)] = &[
     ("surface", "S", Shape::Value),
     ("mesh", "MESH", Shape::Value),
     ("space", "SPACE", Shape::Value),
-];
+]];
 
 /// Fills a height job's spec from a table's keys (every one a [`HeightSpec`] setting), as
 /// [`spec_from_table`] fills a bake's.
@@ -136,7 +151,10 @@ pub fn height_spec_from_table(table: &BTreeMap<String, Value>, origin: &Origin) 
 }
 
 /// The keys of a transfer job (`bumpbake transfer`'s flags).
-const TRANSFER_KEYS: &[(&str, &str, Shape)] = &[
+const TRANSFER_KEYS: Keys = &[TRANSFER_OWN_KEYS, TEXTURE_KEYS];
+
+/// A transfer's keys before its texture keys.
+const TRANSFER_OWN_KEYS: &[(&str, &str, Shape)] = &[
     ("output", "OUT", Shape::Repeated),
     ("size", "W[xH]", Shape::Value),
     ("ray_front", "F", Shape::Value),
@@ -161,42 +179,32 @@ const TRANSFER_KEYS: &[(&str, &str, Shape)] = &[
     ("position", "P.exr", Shape::Value),
     ("preview", "PREVIEW.png", Shape::Value),
     ("view_from", "X,Y,Z", Shape::Value),
-    ("bits", "N", Shape::Value),
-    ("depth", "D", Shape::Value),
-    ("compression", "C", Shape::Value),
-    ("format", "F", Shape::Value),
-    ("dds_legacy", "", Shape::Switch),
-    ("zstd", "LEVEL", Shape::OptionalValue),
-    ("mips", "N", Shape::Value),
-    ("mip_normals", "M", Shape::Value),
-    ("roughness", "OUT", Shape::Value),
-    ("base_roughness", "R", Shape::Value),
 ];
 
 /// Fills a transfer's spec from a table's keys (every one a [`TransferSpec`] setting), as
 /// [`spec_from_table`] fills a bake's.
 pub fn transfer_spec_from_table(table: &BTreeMap<String, Value>, origin: &Origin) -> Result<TransferSpec> {
-    fill(table, origin, TRANSFER_KEYS, |spec: &mut TransferSpec, _, on| spec.dds_legacy = on, set_transfer)
+    fill(table, origin, TRANSFER_KEYS, |spec: &mut TransferSpec, _, on| spec.textures.dds_legacy = on, set_transfer)
 }
 
 /// Whether `key` is a setting of a transfer job.
 pub(crate) fn is_transfer_setting(key: &str) -> bool {
-    TRANSFER_KEYS.iter().any(|(k, _, _)| *k == key)
+    all(TRANSFER_KEYS).any(|(k, _, _)| *k == key)
 }
 
 /// Every key of a bake job, in `--help`'s order (what the Python module's `bake_file` takes).
 pub fn bake_keys() -> Vec<&'static str> {
-    KEYS.iter().map(|(k, _, _)| *k).collect()
+    all(KEYS).map(|(k, _, _)| *k).collect()
 }
 
 /// Every key of a height job.
 pub fn height_keys() -> Vec<&'static str> {
-    HEIGHT_KEYS.iter().map(|(k, _, _)| *k).collect()
+    all(HEIGHT_KEYS).map(|(k, _, _)| *k).collect()
 }
 
 /// Whether `key` is a setting of a bake job, of a height job: what a scene's `[defaults]` may hold.
 pub fn is_setting(key: &str) -> (bool, bool) {
-    (KEYS.iter().any(|(k, _, _)| *k == key), HEIGHT_KEYS.iter().any(|(k, _, _)| *k == key))
+    (all(KEYS).any(|(k, _, _)| *k == key), all(HEIGHT_KEYS).any(|(k, _, _)| *k == key))
 }
 
 /// Fills a `S` from a table through `keys`: each value's text is parsed by `set` (a switch's by
@@ -204,13 +212,13 @@ pub fn is_setting(key: &str) -> (bool, bool) {
 fn fill<S: Default>(
     table: &BTreeMap<String, Value>,
     origin: &Origin,
-    keys: &[(&str, &str, Shape)],
+    keys: Keys,
     switch: fn(&mut S, &str, bool),
     set: fn(&mut S, &str, &str) -> std::result::Result<(), Why>,
 ) -> Result<S> {
     let mut spec = S::default();
     for (key, value) in table {
-        let Some((_, value_name, shape)) = keys.iter().find(|(k, _, _)| k == key) else {
+        let Some((_, value_name, shape)) = all(keys).find(|(k, _, _)| k == key) else {
             return Err(origin.err(key, format!("unknown key `{key}`")));
         };
         let long = key.replace('_', "-");
@@ -237,6 +245,11 @@ fn fill<S: Default>(
         }
     }
     Ok(spec)
+}
+
+/// A command's keys, one run after another.
+fn all(keys: Keys) -> impl Iterator<Item = &'static (&'static str, &'static str, Shape)> {
+    keys.iter().flat_map(|run| run.iter())
 }
 
 /// A value as a flag's text: strings as they are, numbers in their shortest form, a list of
@@ -278,7 +291,7 @@ fn set_switch(spec: &mut JobSpec, key: &str, on: bool) {
     match key {
         "invert" => spec.invert = on,
         "srgb" => spec.srgb = on,
-        "dds_legacy" => spec.dds_legacy = on,
+        "dds_legacy" => spec.textures.dds_legacy = on,
         _ => {}
     }
 }
@@ -312,7 +325,6 @@ fn named<T: Copy>(t: &str, values: &[(&str, T)]) -> std::result::Result<T, Why> 
 
 fn set(spec: &mut JobSpec, key: &str, t: &str) -> std::result::Result<(), Why> {
     use crate::job::settings::{ProjectionArg, SpaceArg, SurfaceArg, ViewArg};
-    use crate::io::{MipNormals, TextureFormat};
     let path = || PathBuf::from(t);
     let light = &mut spec.light;
     match key {
@@ -342,16 +354,6 @@ fn set(spec: &mut JobSpec, key: &str, t: &str) -> std::result::Result<(), Why> {
         "green" => spec.green = Some(parsed(t)?),
         "replace_nonfinite" => spec.replace_nonfinite = Some(with(parse_f32_value, t)?),
         "channel" => spec.channel = Some(parsed(t)?),
-        "depth" => spec.depth = Some(parsed(t)?),
-        "compression" => spec.compression = Some(parsed(t)?),
-        "bits" => spec.bits = Some(with(parse_bits, t)?),
-        "png_compression" => spec.png_compression = Some(parsed(t)?),
-        "format" => spec.format = Some(named(t, TextureFormat::NAMED)?),
-        "zstd" => spec.zstd = Some(integer(t, i32::MIN, i32::MAX)?),
-        "mips" => spec.mips = Some(integer(t, u32::MIN, u32::MAX)?),
-        "mip_normals" => spec.mip_normals = Some(named(t, &[("average", MipNormals::Average), ("slope", MipNormals::Slope)])?),
-        "roughness" => spec.roughness = Some(path()),
-        "base_roughness" => spec.base_roughness = Some(with(parse_finite, t)?),
         "roughness_in" => spec.roughness_in = Some(path()),
         "mesh" => spec.mesh = Some(path()),
         "space" => spec.space = Some(named(t, &[("tangent", SpaceArg::Tangent), ("object", SpaceArg::Object)])?),
@@ -371,13 +373,12 @@ fn set(spec: &mut JobSpec, key: &str, t: &str) -> std::result::Result<(), Why> {
         "specular" => light.specular = Some(with(parse_finite, t)?),
         "shininess" => light.shininess = Some(with(parse_finite, t)?),
         "yaw" => light.yaw = Some(with(parse_finite, t)?),
-        _ => return Err(Some(format!("no setting {key}"))),
+        _ => return set_texture(&mut spec.textures, key, t),
     }
     Ok(())
 }
 
 fn set_transfer(spec: &mut TransferSpec, key: &str, t: &str) -> std::result::Result<(), Why> {
-    use crate::io::{MipNormals, TextureFormat};
     let path = || PathBuf::from(t);
     let word = |values: &[&str]| values.iter().find(|v| **v == t).map(|v| v.to_string()).ok_or(None);
     match key {
@@ -405,9 +406,20 @@ fn set_transfer(spec: &mut TransferSpec, key: &str, t: &str) -> std::result::Res
         "position" => spec.position = Some(path()),
         "preview" => spec.preview = Some(path()),
         "view_from" => spec.view_from = Some(with(parse_vec3, t)?),
-        "bits" => spec.bits = Some(with(parse_bits, t)?),
+        _ => return set_texture(&mut spec.textures, key, t),
+    }
+    Ok(())
+}
+
+/// Sets one of [`TEXTURE_KEYS`] (but the switch), in any command's [`TextureSpec`].
+fn set_texture(spec: &mut TextureSpec, key: &str, t: &str) -> std::result::Result<(), Why> {
+    use crate::io::{MipNormals, TextureFormat};
+    let path = || PathBuf::from(t);
+    match key {
         "depth" => spec.depth = Some(parsed(t)?),
         "compression" => spec.compression = Some(parsed(t)?),
+        "bits" => spec.bits = Some(with(parse_bits, t)?),
+        "png_compression" => spec.png_compression = Some(parsed(t)?),
         "format" => spec.format = Some(named(t, TextureFormat::NAMED)?),
         "zstd" => spec.zstd = Some(integer(t, i32::MIN, i32::MAX)?),
         "mips" => spec.mips = Some(integer(t, u32::MIN, u32::MAX)?),

@@ -158,16 +158,7 @@ pub fn resolve_transfer(spec: &TransferSpec, low: PathBuf, high: Option<PathBuf>
         space: Some(if object_space { SpaceArg::Object } else { SpaceArg::Tangent }),
         padding: spec.padding,
         green: spec.green,
-        bits: spec.bits,
-        depth: spec.depth,
-        compression: spec.compression,
-        format: spec.format,
-        dds_legacy: spec.dds_legacy,
-        zstd: spec.zstd,
-        mips: spec.mips,
-        mip_normals: spec.mip_normals,
-        roughness: spec.roughness.clone(),
-        base_roughness: spec.base_roughness,
+        textures: spec.textures.clone(),
         pack: spec.pack.clone(),
         ..JobSpec::default()
     };

@@ -1,7 +1,7 @@
 //! Every setting of one high-to-low transfer ([`TransferSpec`]: the flags of `bumpbake transfer`
 //! and a transfer job's scene keys), and `--size`'s parser. `crate::job::transfer` resolves and runs it.
 
-use crate::io::{Compression, ExrDepth, PngBits};
+use crate::job::settings::TextureSpec;
 use crate::vocab::Green;
 use std::path::PathBuf;
 
@@ -123,48 +123,10 @@ pub struct TransferSpec {
     #[cfg_attr(feature = "cli", arg(long, value_name = "X,Y,Z", value_parser = crate::job::settings::numbers::parse_vec3, allow_negative_numbers = true))]
     pub view_from: Option<[f64; 3]>,
 
-    /// PNG bits per sample: 8 or 16 [default: 16].
-    #[cfg_attr(feature = "cli", arg(long, value_name = "N", value_parser = crate::job::settings::parse_bits))]
-    pub bits: Option<PngBits>,
-
-    /// EXR normal-map sample type: f16 or f32 [default: f16].
-    #[cfg_attr(feature = "cli", arg(long, value_name = "D"))]
-    pub depth: Option<ExrDepth>,
-
-    /// EXR compression: none, rle, zip or piz [default: zip].
-    #[cfg_attr(feature = "cli", arg(long, value_name = "C"))]
-    pub compression: Option<Compression>,
-
-    /// DDS/KTX2 texel format: bc5, bc5-snorm, rg8, rgba8, rg16 or rgba16f [default: bc5].
-    #[cfg_attr(feature = "cli", arg(long, value_name = "F"))]
-    pub format: Option<crate::io::TextureFormat>,
-
-    /// DDS: write the legacy FourCC header (ATI2) that older loaders need, not DX10.
-    #[cfg_attr(feature = "cli", arg(long))]
-    pub dds_legacy: bool,
-
-    /// KTX2: zstd supercompression, at LEVEL 1…22 [default when given: 3].
-    #[cfg_attr(feature = "cli", arg(long, value_name = "LEVEL", num_args = 0..=1, default_missing_value = "3"))]
-    pub zstd: Option<i32>,
-
-    /// DDS/KTX2: levels written, level 0 included (1 = no mips) [default: the full chain to 1×1].
-    #[cfg_attr(feature = "cli", arg(long, value_name = "N"))]
-    pub mips: Option<u32>,
-
-    /// How each mip level's normals are made: average (the normalized mean of the level-0
-    /// normals over its footprint) or slope (the normal of the mean slope; tangent space)
-    /// [default: average].
-    #[cfg_attr(feature = "cli", arg(long, value_name = "M"))]
-    pub mip_normals: Option<crate::io::MipNormals>,
-
-    /// Also write the roughness each mip level's normals imply (specular anti-aliasing): .dds
-    /// or .ktx2 (BC4, every level), .exr (every level, f32) or .png (level 0, 16-bit).
-    #[cfg_attr(feature = "cli", arg(long, value_name = "OUT"))]
-    pub roughness: Option<PathBuf>,
-
-    /// The roughness of level 0, perceptual, 0…1 [default: 0].
-    #[cfg_attr(feature = "cli", arg(long, value_name = "R", value_parser = crate::job::settings::numbers::parse_finite))]
-    pub base_roughness: Option<f64>,
+    /// How the normal map's files are encoded, as for `bake`: EXR, PNG, DDS/KTX2 and the
+    /// roughness chain.
+    #[cfg_attr(feature = "cli", command(flatten))]
+    pub textures: TextureSpec,
 }
 
 /// `--size`: W or WxH, each side 1…16384.
