@@ -259,7 +259,12 @@ fn a_scene_job_writes_the_bytes_bake_writes_with_the_same_settings() {
 
 #[test]
 fn every_transfer_setting_is_a_scene_key_of_the_same_name_and_meaning() {
-    flags_and_keys_agree::<TransferSpec>(transfer_command(), &[samples("transfer"), samples("textures")].concat(), transfer_spec_from_table, 34);
+    flags_and_keys_agree::<TransferSpec>(
+        transfer_command(),
+        &[samples("transfer"), samples("textures")].concat(),
+        transfer_spec_from_table,
+        34,
+    );
 }
 
 #[test]

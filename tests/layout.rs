@@ -304,3 +304,73 @@ fn the_ground_floor_imports_nothing_and_math_only_the_ground_floor() {
         .collect();
     assert!(wrong.is_empty(), "imports that run up from the ground floor or math: {wrong:?}");
 }
+
+/// A concept is a folder, so a reader finds it by its name: no folder under `src/` holds more
+/// than 12 files at its top.
+#[test]
+fn no_folder_has_more_than_12_files_at_its_top() {
+    fn walk(dir: &Path, crowded: &mut Vec<String>) {
+        let entries: Vec<PathBuf> = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().path()).collect();
+        let files = entries.iter().filter(|p| p.is_file()).count();
+        if files > 12 {
+            crowded.push(format!("{} ({files} files)", dir.display()));
+        }
+        for sub in entries.iter().filter(|p| p.is_dir()) {
+            walk(sub, crowded);
+        }
+    }
+    let mut crowded = Vec::new();
+    walk(&Path::new(env!("CARGO_MANIFEST_DIR")).join("src"), &mut crowded);
+    assert!(crowded.is_empty(), "folders with more than 12 files at their top: {crowded:?}");
+}
+
+/// The lines of a file that carry code or docs: blank lines, plain comments (not `///` or
+/// `//!`), lone punctuation and imports are left out, and each line is trimmed; with each
+/// line's number.
+fn code_lines(text: &str) -> Vec<(usize, String)> {
+    let comment = |l: &str| l.starts_with("//") && !l.starts_with("///") && !l.starts_with("//!");
+    text.lines()
+        .enumerate()
+        .map(|(i, l)| (i + 1, l.trim().to_string()))
+        .filter(|(_, l)| !l.is_empty() && !comment(l) && !l.starts_with("use ") && l.chars().any(|c| c.is_alphanumeric()))
+        .collect()
+}
+
+/// Logic written once: no run of more than 12 identical code lines stands in two places of
+/// `src/` (the same file's overlapping windows aside).
+#[test]
+fn no_two_places_in_src_share_more_than_12_identical_lines() {
+    const RUN: usize = 13;
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut files = Vec::new();
+    sources(&src, &mut files);
+    files.sort();
+    let mut seen: HashMap<Vec<String>, (PathBuf, usize, usize)> = HashMap::new();
+    let mut twice = BTreeSet::new();
+    for file in &files {
+        let lines = code_lines(&std::fs::read_to_string(file).unwrap());
+        for (k, window) in lines.windows(RUN).enumerate() {
+            let text: Vec<String> = window.iter().map(|(_, l)| l.clone()).collect();
+            match seen.get(&text) {
+                Some((f, at, index)) if f != file || k >= index + RUN => {
+                    let rel = |p: &Path| p.strip_prefix(&src).unwrap().display().to_string();
+                    twice.insert(format!("{}:{at} ~ {}:{}", rel(f), rel(file), window[0].0));
+                }
+                Some(_) => {}
+                None => {
+                    seen.insert(text, (file.clone(), window[0].0, k));
+                }
+            }
+        }
+    }
+    assert!(twice.is_empty(), "runs of {RUN} identical code lines in two places (make one piece of code serve both): {twice:#?}");
+}
+
+/// The scan itself: plain comments, blank lines, punctuation and imports are not lines of code;
+/// doc comments are.
+#[test]
+fn the_duplicate_scan_counts_code_lines() {
+    let run = |n: usize| (0..n).map(|i| format!("let x{i} = f({i});\n// a note\n\n")).collect::<String>();
+    assert_eq!(code_lines(&run(13)).len(), 13);
+    assert_eq!(code_lines("use a::b;\n}\n    );\nfoo(1);\n/// A doc.\n")[..], [(4, "foo(1);".to_string()), (5, "/// A doc.".to_string())]);
+}

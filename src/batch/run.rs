@@ -7,11 +7,12 @@ use super::scene::{Scene, SceneJob, Task};
 use super::shards::Shard;
 use crate::bake::{Baker, BakerOptions};
 use crate::error::{Error, Result};
+use crate::job::height::HeightInput;
 use crate::job::{bake_job, open, read_height_input, run_transfer, solve_height, BakedJob, HeightJob, Job, JobPlan, Opened, TransferPlan};
 use std::collections::BTreeSet;
 use std::path::Path;
 use std::sync::mpsc;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 /// How to run a batch.
 #[derive(Debug, Clone, Default)]
@@ -61,22 +62,32 @@ struct Pending<'a> {
     reason: String,
 }
 
-/// A height job that must run, with the fingerprints the cache records after it.
-struct PendingHeight<'a> {
+/// A job that is not a bake and must run, with the fingerprints the cache records after it.
+struct PendingInOrder<'a> {
     sj: &'a SceneJob,
-    job: &'a HeightJob,
+    task: InOrder<'a>,
     input_fp: String,
     key: String,
     reason: String,
 }
 
-/// A transfer that must run, with the fingerprints the cache records after it.
-struct PendingTransfer<'a> {
-    sj: &'a SceneJob,
-    plan: &'a TransferPlan,
-    input_fp: String,
-    key: String,
-    reason: String,
+/// The jobs that run one after another on the device, without the bakes' decoder and encoder
+/// threads.
+#[derive(Clone, Copy)]
+enum InOrder<'a> {
+    /// Height from normals.
+    Height(&'a HeightJob),
+    /// High to low.
+    Transfer(&'a TransferPlan),
+}
+
+/// What a job run in order took and said: `read` is the part of its run spent reading inputs
+/// (a height job reads its own before the device opens), `write` the part spent writing files.
+struct Ran {
+    read: Duration,
+    write: Duration,
+    gpu: Option<Duration>,
+    warnings: Vec<String>,
 }
 
 /// Runs (or with `dry_run` plans) a scene. `progress` hears each job as it ends, with the
@@ -92,7 +103,7 @@ pub fn run(scene: &Scene, options: &BatchOptions, progress: &mut dyn FnMut(&JobR
     };
     let total = mine.len();
     let mut done: Vec<JobReport> = Vec::new();
-    let (mut pending, mut heights, mut transfers) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut pending, mut in_order) = (Vec::new(), Vec::new());
     let mut emit = |r: JobReport, done: &mut Vec<JobReport>| {
         progress(&r, done.len() + 1, total);
         done.push(r);
@@ -130,17 +141,14 @@ pub fn run(scene: &Scene, options: &BatchOptions, progress: &mut dyn FnMut(&JobR
         };
         match (plan, &sj.task) {
             (Some((job, plan)), _) => pending.push(Pending { sj, job, plan, input_fp, key, reason }),
-            (None, Task::Height(job)) => heights.push(PendingHeight { sj, job, input_fp, key, reason }),
-            (None, Task::Transfer(plan)) => transfers.push(PendingTransfer { sj, plan, input_fp, key, reason }),
+            (None, Task::Height(job)) => in_order.push(PendingInOrder { sj, task: InOrder::Height(job), input_fp, key, reason }),
+            (None, Task::Transfer(plan)) => in_order.push(PendingInOrder { sj, task: InOrder::Transfer(plan), input_fp, key, reason }),
             (None, Task::Bake(_)) => {}
         }
     }
     let mut variants: BTreeSet<String> = pending.iter().map(|p| p.plan.variant(p.job)).collect();
-    if !heights.is_empty() {
-        variants.insert("height from normals".into());
-    }
-    if !transfers.is_empty() {
-        variants.insert("transfer by ray queries".into());
+    for p in &in_order {
+        variants.insert(p.task.variant().into());
     }
     let mut device = None;
     let mut validation = Vec::new();
@@ -148,20 +156,16 @@ pub fn run(scene: &Scene, options: &BatchOptions, progress: &mut dyn FnMut(&JobR
         for p in pending {
             emit(report(p.sj, Some(&p.plan), Status::Baked, format!("would bake: {}", p.reason)), &mut done);
         }
-        for p in heights {
-            emit(report(p.sj, None, Status::Baked, format!("would integrate: {}", p.reason)), &mut done);
+        for p in in_order {
+            emit(report(p.sj, None, Status::Baked, format!("would {}: {}", p.task.verb(), p.reason)), &mut done);
         }
-        for p in transfers {
-            emit(report(p.sj, None, Status::Baked, format!("would transfer: {}", p.reason)), &mut done);
-        }
-    } else if !pending.is_empty() || !heights.is_empty() || !transfers.is_empty() {
+    } else if !pending.is_empty() || !in_order.is_empty() {
         // The device opens when the first input has opened: a batch whose only pending jobs
         // fail to decode does no GPU work at all.
         let mut baker: Option<Baker> = None;
         let stopped = || options.stop.as_ref().is_some_and(|s| s.load(std::sync::atomic::Ordering::Relaxed));
         bake_all(&mut baker, &options.baker, &scene.output_root, pending, &stopped, &mut |r| emit(r, &mut done))?;
-        integrate_all(&mut baker, &options.baker, &scene.output_root, heights, &stopped, &mut |r| emit(r, &mut done))?;
-        transfer_all(&mut baker, &options.baker, &scene.output_root, transfers, &stopped, &mut |r| emit(r, &mut done))?;
+        run_in_order(&mut baker, &options.baker, &scene.output_root, in_order, &stopped, &mut |r| emit(r, &mut done))?;
         if stopped() {
             return Err(Error::Interrupted(format!("{} job(s) were written, the others not started", done.len())));
         }
@@ -276,98 +280,113 @@ fn bake_all<'a>(
     Ok(())
 }
 
-/// Runs the height jobs in order: each input read and checked first, then the device (opened by
-/// the first input that reads, where no bake opened it) solves it, and the files are written and
-/// recorded in the cache.
-fn integrate_all(
-    baker_slot: &mut Option<Baker>,
-    options: &BakerOptions,
-    root: &Path,
-    pending: Vec<PendingHeight<'_>>,
-    stopped: &dyn Fn() -> bool,
-    emit: &mut dyn FnMut(JobReport),
-) -> Result<()> {
-    let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
-    for p in pending {
-        if stopped() {
-            break;
+impl<'a> InOrder<'a> {
+    /// What `--dry-run` lists it under.
+    fn variant(self) -> &'static str {
+        match self {
+            InOrder::Height(_) => "height from normals",
+            InOrder::Transfer(_) => "transfer by ray queries",
         }
-        let t = Instant::now();
-        let input = match read_height_input(p.job) {
-            Ok(input) => input,
-            Err(e) => {
-                emit(JobReport { decode_ms: ms(t.elapsed()), ..failed(p.sj, None, &p.reason, e) });
-                continue;
-            }
-        };
-        if baker_slot.is_none() {
-            *baker_slot = Some(Baker::new(options)?);
-        }
-        let Some(baker) = baker_slot.as_mut() else { break };
-        let decode = input.decode;
-        let t = Instant::now();
-        let result = prepare_dirs(root, p.sj)
-            .and_then(|()| solve_height(baker, p.job, input))
-            .and_then(|run| cache::record(root, p.sj, &p.input_fp, &p.key).map(|()| run));
-        let wall = t.elapsed();
-        emit(match result {
-            Ok(run) => JobReport {
-                decode_ms: ms(decode),
-                bake_ms: ms(wall.saturating_sub(run.encode)),
-                gpu_ms: run.heights.gpu.map(ms),
-                encode_ms: ms(run.encode),
-                warnings: run.warnings(),
-                ..report(p.sj, None, Status::Baked, p.reason.clone())
-            },
-            Err(e) => JobReport { decode_ms: ms(decode), bake_ms: ms(wall), ..failed(p.sj, None, &p.reason, e) },
-        });
     }
-    Ok(())
+
+    /// What it would do, for `--dry-run`.
+    fn verb(self) -> &'static str {
+        match self {
+            InOrder::Height(_) => "integrate",
+            InOrder::Transfer(_) => "transfer",
+        }
+    }
+
+    /// Reads what it reads before the device opens: a height job's normal map and mask.
+    fn read(self) -> Result<Ready<'a>> {
+        Ok(match self {
+            InOrder::Height(job) => Ready::Height(job, Box::new(read_height_input(job)?)),
+            InOrder::Transfer(plan) => Ready::Transfer(plan),
+        })
+    }
 }
 
-/// Runs the transfers in order, each as `bumpbake transfer` does (the device opened by the
-/// first where nothing before opened it), recording each in the cache. A device without ray
-/// queries fails the batch, as a missing device does.
-fn transfer_all(
-    baker_slot: &mut Option<Baker>,
-    options: &BakerOptions,
-    root: &Path,
-    pending: Vec<PendingTransfer<'_>>,
-    stopped: &dyn Fn() -> bool,
-    emit: &mut dyn FnMut(JobReport),
-) -> Result<()> {
-    let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
-    for p in pending {
-        if stopped() {
-            break;
+/// A job run in order, with what it read before the device opened.
+enum Ready<'a> {
+    Height(&'a HeightJob, Box<HeightInput>),
+    Transfer(&'a TransferPlan),
+}
+
+impl Ready<'_> {
+    /// How long reading took before the device opened.
+    fn decode(&self) -> Duration {
+        match self {
+            Ready::Height(_, input) => input.decode,
+            Ready::Transfer(_) => Duration::ZERO,
         }
-        if baker_slot.is_none() {
-            *baker_slot = Some(Baker::new(options)?);
-        }
-        let Some(baker) = baker_slot.as_mut() else { break };
-        let t = Instant::now();
-        let result = prepare_dirs(root, p.sj)
-            .and_then(|()| run_transfer(baker, p.plan))
-            .and_then(|run| cache::record(root, p.sj, &p.input_fp, &p.key).map(|()| run));
-        let wall = t.elapsed();
-        emit(match result {
-            Ok(run) => {
+    }
+
+    /// Runs it on the device and writes its files.
+    fn run(self, baker: &mut Baker) -> Result<Ran> {
+        match self {
+            Ready::Height(job, input) => {
+                let run = solve_height(baker, job, *input)?;
+                Ok(Ran { read: Duration::ZERO, write: run.encode, gpu: run.heights.gpu, warnings: run.warnings() })
+            }
+            Ready::Transfer(plan) => {
+                let run = run_transfer(baker, plan)?;
                 let b = &run.baked;
                 let warnings = match b.missed + b.partly_missed {
                     0 => Vec::new(),
                     _ => vec![format!("{} texel(s) missed the high mesh entirely, {} partly: widen the ray distances or give a cage", b.missed, b.partly_missed)],
                 };
-                JobReport {
-                    decode_ms: ms(run.read),
-                    bake_ms: ms(wall.saturating_sub(run.read + run.write)),
-                    gpu_ms: b.times.rays_gpu.map(ms),
-                    encode_ms: ms(run.write),
-                    warnings,
-                    ..report(p.sj, None, Status::Baked, p.reason.clone())
-                }
+                Ok(Ran { read: run.read, write: run.write, gpu: b.times.rays_gpu, warnings })
             }
+        }
+    }
+}
+
+/// Runs the height jobs and the transfers in order, each as its command does, recording each in
+/// the cache. A height job's input is read and checked first, so a map that cannot be read opens
+/// no device; the device opens for the first job that needs it where no bake opened it. A device
+/// without ray queries fails the batch, as a missing device does.
+fn run_in_order(
+    baker_slot: &mut Option<Baker>,
+    options: &BakerOptions,
+    root: &Path,
+    pending: Vec<PendingInOrder<'_>>,
+    stopped: &dyn Fn() -> bool,
+    emit: &mut dyn FnMut(JobReport),
+) -> Result<()> {
+    let ms = |d: Duration| d.as_secs_f64() * 1e3;
+    for p in pending {
+        if stopped() {
+            break;
+        }
+        let t = Instant::now();
+        let ready = match p.task.read() {
+            Ok(ready) => ready,
+            Err(e) => {
+                emit(JobReport { decode_ms: ms(t.elapsed()), ..failed(p.sj, None, &p.reason, e) });
+                continue;
+            }
+        };
+        let decode = ready.decode();
+        if baker_slot.is_none() {
+            *baker_slot = Some(Baker::new(options)?);
+        }
+        let Some(baker) = baker_slot.as_mut() else { break };
+        let t = Instant::now();
+        let result = prepare_dirs(root, p.sj)
+            .and_then(|()| ready.run(baker))
+            .and_then(|ran| cache::record(root, p.sj, &p.input_fp, &p.key).map(|()| ran));
+        let wall = t.elapsed();
+        emit(match result {
+            Ok(ran) => JobReport {
+                decode_ms: ms(decode + ran.read),
+                bake_ms: ms(wall.saturating_sub(ran.read + ran.write)),
+                gpu_ms: ran.gpu.map(ms),
+                encode_ms: ms(ran.write),
+                warnings: ran.warnings,
+                ..report(p.sj, None, Status::Baked, p.reason.clone())
+            },
             Err(Error::NoDevice(m)) => return Err(Error::NoDevice(m)),
-            Err(e) => JobReport { bake_ms: ms(wall), ..failed(p.sj, None, &p.reason, e) },
+            Err(e) => JobReport { decode_ms: ms(decode), bake_ms: ms(wall), ..failed(p.sj, None, &p.reason, e) },
         });
     }
     Ok(())
