@@ -94,12 +94,14 @@ bake: deps
 	  --preview out/sphere_transfer_preview.png --view-from=-0.9,-0.5,0.4 --timings
 	@echo "wrote out/height_n.exr, out/height_n.png, out/height_preview.png, out/height_n.dds, out/height_n.ktx2 and out/height_r.dds (BC5/BC4 with their mip chains), out/height_ao.png, out/height_curvature.png and out/height_orm.png (AO, curvature, the packed glTF ORM), out/cube_n.png and out/cube_preview.png, out/layered_n.png and out/layered_preview.png (the weave layered over the map), out/height_back.png with out/height_residual.exr (the height integrated back from out/height_n.png), and out/sphere_transfer_n.png with its misses and preview (examples/sphere_high.ply baked into examples/sphere.obj by ray queries)"
 
-# The habits CI checks: rustfmt (rustfmt.toml), clippy with every warning an error (with the
-# default features, and the library alone without them), the library's docs without a broken
-# link, and that the library alone needs none of the command line's crates.
+# The habits CI checks: rustfmt (rustfmt.toml), clippy with every warning an error (every
+# target, then the library alone with the default features, as a user's build compiles it
+# without the tests' internals, and without them), the library's docs without a broken link,
+# and that the library alone needs none of the command line's crates.
 lint: deps
 	$(CARGO) fmt --all --check
 	$(CARGO) clippy --locked --all-targets -- -D warnings
+	$(CARGO) clippy --locked --lib -- -D warnings
 	$(CARGO) clippy --locked --lib --no-default-features -- -D warnings
 	$(CARGO) clippy --locked -p bumpbake-python -- -D warnings
 	RUSTDOCFLAGS="-D warnings" $(CARGO) doc --locked --no-deps --lib

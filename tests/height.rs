@@ -4,7 +4,7 @@
 mod common;
 
 use bumpbake::bake::HeightRequest;
-use bumpbake::math::integrate::{solve_reference, targets};
+use bumpbake::math::integrate::solve::{solve_reference, targets};
 use bumpbake::math::layers::normal_slopes;
 use bumpbake::math::normal::angle_deg;
 use bumpbake::report::fields::integration_surface as closed_form;
@@ -244,7 +244,7 @@ fn a_mask_integrates_each_island_on_its_own() {
         let got = baker.integrate(&request).expect("solve");
         let islands = bumpbake::math::integrate::islands(w as usize, h as usize, wraps, Some(&mask));
         // Only the texels the slopes determine: a rim texel no term reads has no right answer.
-        let read = bumpbake::math::integrate::determined(w as usize, h as usize, kernel, wraps, Some(&mask));
+        let read = bumpbake::math::integrate::solve::determined(w as usize, h as usize, kernel, wraps, Some(&mask));
         let islands: Vec<Option<u32>> = islands.iter().zip(&read).map(|(i, r)| i.filter(|_| *r)).collect();
         let worst = island_error(&got.texels, &reference, &islands, false);
         eprintln!(

@@ -419,7 +419,7 @@ fn a_mesh_bakes_the_summed_slopes_through_its_frames() {
         let g = apply_layers(reference::bake(&base, &core).derivatives, &core.surface, (w, h), &refs);
         let normals: Vec<[f64; 3]> = g.iter().map(|d| bumpbake::math::flat_normal(d[0], d[1])).collect();
         let tangent = (!job.object_space).then_some(normals.as_slice());
-        let (want, _) = mm::reference_bake(&loaded.mesh, &g, tangent, w, h, job.scale, (Wrap::Clamp, Wrap::Clamp), job.padding);
+        let (want, _) = mm::bake::reference_bake(&loaded.mesh, &g, tangent, w, h, job.scale, (Wrap::Clamp, Wrap::Clamp), job.padding);
         let worst = got
             .normals
             .texels

@@ -5,7 +5,8 @@ mod common;
 
 use bumpbake::bake::MeshJob;
 use bumpbake::io::load_mesh;
-use bumpbake::math::mesh::{self as mm, Coverage, MeshScale};
+use bumpbake::math::mesh::uv_raster::{barycentric, unwrapped_centre, Coverage};
+use bumpbake::math::mesh::{self as mm, MeshScale};
 use bumpbake::math::reference;
 use bumpbake::{BakeSettings, HeightField, Kernel, Outputs, SampleDepth, Scale, Surface, UvTransform, Wrap};
 use common::meshes::{atlas_cube, grid_plane, push_quad, uv_sphere, write_gltf, write_gltf_parts, write_obj, Part, TestMesh, Write};
@@ -129,7 +130,7 @@ fn against_reference(path: &std::path::Path, w: u32, h: u32, settings: &BakeSett
     let core = reference::bake(&field, &core_settings);
     let g: Vec<[f64; 2]> = core.derivatives.clone();
     let tangent = (!job.object_space).then_some(core.normals.as_slice());
-    let (want, cov) = mm::reference_bake(&loaded.mesh, &g, tangent, w, h, job.scale, (settings.wrap_u, settings.wrap_v), job.padding);
+    let (want, cov) = mm::bake::reference_bake(&loaded.mesh, &g, tangent, w, h, job.scale, (settings.wrap_u, settings.wrap_v), job.padding);
     assert_eq!(got.ids, cov.ids, "{}: coverage differs from the reference", path.display());
     assert!(got.covered > 0 && got.padded > 0, "{}: {} covered, {} padded", path.display(), got.covered, got.padded);
     for (i, (g, r)) in got.normals.texels.iter().zip(&want).enumerate() {
@@ -230,7 +231,7 @@ fn object_space_converted_back_with_the_frames_is_the_tangent_bake() {
             }
             let t = t as usize;
             let v = [0, 1, 2].map(|k| glam::DVec2::new(corners[3 * t + k][0] as f64, corners[3 * t + k][1] as f64));
-            let bary = mm::barycentric(v, mm::unwrapped_centre(v, c, r, w, h, (Wrap::Repeat, Wrap::Clamp)));
+            let bary = barycentric(v, unwrapped_centre(v, c, r, w, h, (Wrap::Repeat, Wrap::Clamp)));
             let (tt, bb, nn) = mm::texel_frame(&loaded.mesh, t, bary);
             let o = glam::DVec3::from_array(widen(object.normals.texels[i]));
             let back = [o.dot(tt), o.dot(bb), o.dot(nn)];

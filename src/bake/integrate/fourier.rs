@@ -367,7 +367,7 @@ mod symbol_tests {
             };
             let (t, Offsets { symbols, shifts, .. }) = tables(&plan);
             let field: Vec<f64> = (0..w * h).map(|i| ((i * 7919) % 13) as f64 - 6.0).collect();
-            let applied = crate::math::integrate::apply(w, h, kernel, [Wrap::Repeat; 2], &field);
+            let applied = crate::math::integrate::solve::apply(w, h, kernel, [Wrap::Repeat; 2], &field);
             let tau = std::f64::consts::TAU;
             let dft = |v: &[f64], kx: usize, ky: usize| -> (f64, f64) {
                 let (mut re, mut im) = (0.0, 0.0);
@@ -405,7 +405,7 @@ mod symbol_tests {
             // The formula against the direct solve.
             let tx: Vec<f64> = (0..w * h).map(|i| ((i * 31) % 7) as f64 * 0.1 - 0.3).collect();
             let ty: Vec<f64> = (0..w * h).map(|i| ((i * 17) % 5) as f64 * 0.1 - 0.2).collect();
-            let reference = crate::math::integrate::solve_reference(w, h, kernel, [Wrap::Repeat; 2], &[tx.clone(), ty.clone()], None);
+            let reference = crate::math::integrate::solve::solve_reference(w, h, kernel, [Wrap::Repeat; 2], &[tx.clone(), ty.clone()], None);
             let mut spec = vec![(0.0f64, 0.0f64); w * h];
             for ky in 0..h {
                 for kx in 0..w {

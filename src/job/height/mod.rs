@@ -12,4 +12,4 @@ pub use input::HeightInput;
 pub use job::{height_input, read_height_input, resolve_height, run_height, solve_height, HeightFormat, HeightJob, HeightRun, HeightSpec};
 #[cfg(all(feature = "cli", feature = "internals"))]
 pub use job::height_command;
-pub use residual::ResidualStats;
+

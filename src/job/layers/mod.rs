@@ -7,4 +7,4 @@ internal! {
 }
 
 pub use resolve::{load_layers, resolve_layers, JobLayer, LayerContext};
-pub use spec::{parse_layer, LayerSpec, LAYER_KEYS};
+pub use spec::LayerSpec;

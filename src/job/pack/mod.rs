@@ -6,6 +6,6 @@ internal! {
     mod write;
 }
 
-pub use spec::{check_sources, parse_pack, PackSource, PackSpec, PRESETS};
-pub use write::{box_levels, code8, pack_levels, write_pack_exr, write_pack_png, write_pack_texture, PackInputs, PackLevel};
+pub use spec::PackSource;
+pub use write::{write_pack_exr, write_pack_png, write_pack_texture, PackInputs, PackLevel};
 pub(crate) use write::{load_pack_files, make_packs};

@@ -12,7 +12,7 @@ internal! {
     mod textures;
 }
 
-pub use bake::{parse_f32_range, parse_finite, parse_pair, parse_vec3, JobSpec, LightSpec, ProjectionArg, SpaceArg, SurfaceArg, SurfaceMapSpec, ViewArg};
+pub use bake::{JobSpec, LightSpec, ProjectionArg, SpaceArg, SurfaceArg, SurfaceMapSpec, ViewArg};
 pub(crate) use textures::parse_bits;
 pub use textures::TextureSpec;
 #[cfg(all(feature = "cli", feature = "internals"))]

@@ -6,6 +6,4 @@ pub mod solve;
 
 pub use islands::{islands, shift_islands};
 pub use solve::{
-    apply, channels, determined, edge_gathers, is_edge, regularization, resolve_tap, solve_reference, targets, terms, valid, EdgeGathers, Tap,
-    CHANNELS, CLAMPED_REGULARIZATION, INTERIOR, REACH, REGULARIZATION,
-};
+    channels, edge_gathers, regularization, terms};

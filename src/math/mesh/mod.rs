@@ -9,7 +9,6 @@ pub mod uv_raster;
 pub mod view;
 
 pub use bake::{
-    background, corner_factors, derivative_factors, interpolate_factors, mesh_normal, position_derivatives, reference_bake, texel_corners,
-    texel_frame, Mesh, MeshScale,
-};
-pub use uv_raster::{barycentric, dilate, rasterize, unwrapped_centre, wrap_index, Coverage, MAX_SPAN};
+    background, corner_factors, texel_corners,
+    texel_frame, Mesh, MeshScale};
+pub use uv_raster::{wrap_index, MAX_SPAN};

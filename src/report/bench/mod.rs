@@ -15,4 +15,4 @@ pub mod startup;
 pub mod terrain;
 pub mod transfer;
 
-pub use bake::{run, table, BenchOptions, BenchResults, CompressionRow, RooflineRow, SizeRow, Startup};
+pub use bake::{run, table, BenchOptions};

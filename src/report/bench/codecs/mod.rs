@@ -8,4 +8,4 @@ pub mod decode;
 pub mod exr;
 pub mod png;
 
-pub use png::{codecs_table, run_codecs, run_map, table, CodecBench, CodecRow};
+pub use png::{codecs_table, run_codecs, run_map, table, CodecRow};

@@ -4,4 +4,4 @@
 pub mod exr;
 pub mod solve;
 
-pub use solve::{run, table, HeightBench, HeightRow, Method};
+pub use solve::{run, table};

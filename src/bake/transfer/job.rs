@@ -1,0 +1,114 @@
+//! What a transfer bake is asked for ([`TransferJob`], with the maps cast from its hits,
+//! [`RayMaps`]) and what it gives back ([`Transferred`], [`TransferTimes`]).
+
+use crate::vk::accel::BuildStats;
+use crate::vocab::{Green, NormalMap};
+use std::time::Duration;
+
+/// What a transfer bake does, beyond the two meshes.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct TransferJob {
+    /// F: how far in front of the low surface rays start (ignored with a cage).
+    pub front: f32,
+    /// B: how far behind it they reach.
+    pub back: f32,
+    /// Object-space normals (else tangent space).
+    pub object_space: bool,
+    /// Tangent space's green channel.
+    pub green: Green,
+    /// Samples a texel: 1, 4, 9, 16 or 64.
+    pub samples: u32,
+    /// Rounds of edge padding.
+    pub padding: u32,
+    /// Keep each texel's hit distance and position ([`Transferred::heights`] and
+    /// [`Transferred::positions`]; empty otherwise, which saves 32 bytes a texel).
+    pub hits: bool,
+    /// The maps cast from the hits (AO, bent normals, thickness), where any is made.
+    pub maps: Option<RayMaps>,
+}
+
+/// The maps a transfer casts from each texel's hits on the high mesh: `rays` a texel, shared
+/// by its samples (ray k from sample k mod the samples), their directions stratified and
+/// cosine-distributed about the high normal (AO, bent normals: a ray is occluded by a hit
+/// within `ao_distance`) or its opposite (thickness: the distance to the far side, at most
+/// `thickness_distance`).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct RayMaps {
+    /// Rays a texel.
+    pub rays: u32,
+    /// Make the ambient occlusion and the bent normals.
+    pub ao: bool,
+    /// Make the thickness.
+    pub thickness: bool,
+    /// A hit within this occludes an AO ray.
+    pub ao_distance: f32,
+    /// AO's rays see every part (else, with name matching, the texel's own part).
+    pub all_parts: bool,
+    /// How far thickness rays reach; one that reaches it (or leaves the mesh) counts this.
+    pub thickness_distance: f32,
+    /// How far off the hit the rays start, along the high normal.
+    pub offset: f32,
+    /// An open high mesh's bounding-box diagonal: a thickness ray meeting nothing within it
+    /// has left the mesh (counted in [`Transferred::escaped`]). 0 for a closed mesh, whose
+    /// rays cannot leave it: no such probe is cast.
+    pub reach: f32,
+}
+
+/// A transfer's maps and counts.
+#[derive(Debug, Clone)]
+pub struct Transferred {
+    /// The normal map (padded).
+    pub normals: NormalMap,
+    /// Per texel, the fraction of its covered samples whose ray missed (0 where uncovered).
+    pub misses: Vec<f32>,
+    /// Per texel, the mean signed distance from the low surface to the hit, positive towards
+    /// the cage (0 where nothing was hit); empty unless the job keeps hits.
+    pub heights: Vec<f32>,
+    /// Per texel, the mean hit position (0 where nothing was hit); empty unless the job keeps
+    /// hits.
+    pub positions: Vec<[f32; 3]>,
+    /// Per texel, whether some sample hit the high mesh.
+    pub hit: Vec<bool>,
+    /// Per texel, the unoccluded fraction of its AO rays, 1 in the open (padded); empty
+    /// without AO.
+    pub ao: Vec<f32>,
+    /// Per texel, the mean unoccluded direction, unit, in the map's space (padded); empty
+    /// without AO.
+    pub bent: Vec<[f32; 3]>,
+    /// Per texel, the mean over its rays of min(distance to the far side, D) (padded); empty
+    /// without thickness.
+    pub thickness: Vec<f32>,
+    /// Thickness rays that left the mesh (counted as D).
+    pub escaped: u64,
+    /// Rays cast for the maps (AO and thickness each).
+    pub map_rays: u64,
+    /// Texels the low mesh covers.
+    pub covered: u64,
+    /// Covered texels none of whose rays hit.
+    pub missed: u64,
+    /// Covered texels some of whose rays missed.
+    pub partly_missed: u64,
+    /// Texels filled by padding.
+    pub padded: u64,
+    /// Rays cast at the high mesh (covered samples).
+    pub rays: u64,
+    /// The high mesh's bottom level.
+    pub high_build: BuildStats,
+    /// The low UV layout's bottom level.
+    pub low_build: BuildStats,
+    /// Stage times.
+    pub times: TransferTimes,
+}
+
+/// Where a transfer's time went.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct TransferTimes {
+    /// Building both acceleration structures (upload, build, compaction).
+    pub build: Duration,
+    /// The ray passes, wall time: buffers, every band's dispatch and readback.
+    pub rays: Duration,
+    /// GPU time of the ray passes (timestamps; `None` without them).
+    pub rays_gpu: Option<Duration>,
+    /// The rings and the padding rounds.
+    pub padding: Duration,
+}

@@ -1,0 +1,302 @@
+//! The transfer pass on the device: the acceleration structures, the band loop of
+//! `glsl/transfer.comp`, the padding rounds.
+
+use super::maps::ray_maps;
+use super::{TransferJob, Transferred, TransferTimes};
+use crate::bake::device::passes::Shader;
+use crate::bake::device::Gpu;
+use crate::bake::mesh::{oct_unpack, pad_rounds, rings};
+use crate::error::{Error, Result};
+use crate::math::mesh::{background, texel_corners, Mesh};
+use crate::math::mesh::transfer::{samples_side, HighMesh};
+use crate::shaders::transfer;
+use crate::vk::accel::{build_instances, build_triangles, BuildStats};
+use crate::vk::{BufferSpec, MemoryUse};
+use crate::vocab::{Green, NormalMap, Wrap};
+use std::time::{Duration, Instant};
+
+/// The identity as an instance's row-major 3×4 transform.
+const IDENTITY: [f32; 12] = [1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0];
+
+/// Texels a band's outputs hold at most (16 bytes each in two buffers): 4 Mi, 64 MiB a buffer.
+const BAND_TEXELS: u64 = 1 << 22;
+
+/// The vertices `indices` use, and the indices renumbered into them.
+fn part_vertices(positions: &[[f32; 3]], indices: &[u32]) -> (Vec<[f32; 3]>, Vec<u32>) {
+    let mut map = std::collections::HashMap::new();
+    let mut out = Vec::new();
+    let local = indices
+        .iter()
+        .map(|&i| {
+            *map.entry(i).or_insert_with(|| {
+                out.push(positions[i as usize]);
+                out.len() as u32 - 1
+            })
+        })
+        .collect();
+    (out, local)
+}
+
+/// The transfer pass.
+pub(in crate::bake) struct TransferPass<'a> {
+    /// The device and what it keeps.
+    pub(in crate::bake) gpu: &'a mut Gpu,
+}
+
+impl TransferPass<'_> {
+    /// Bakes `high` into `low`'s UV layout at `w`×`h`, rays from `cage` where given (only its
+    /// corner positions are read, the low mesh's triangles in the same order). With
+    /// `sees`, low triangle t's rays see only the high part `sees[t]` (an index into
+    /// `high.parts`, each part one range of triangles); else the whole high mesh.
+    #[allow(clippy::too_many_arguments)]
+    pub(in crate::bake) fn run(
+        &mut self,
+        w: u32,
+        h: u32,
+        low: &Mesh,
+        cage: Option<&Mesh>,
+        high: &HighMesh,
+        sees: Option<&[u32]>,
+        job: &TransferJob,
+    ) -> Result<Transferred> {
+        let side = samples_side(job.samples).ok_or_else(|| Error::Usage(format!("--samples {}: use 1, 4, 9, 16 or 64", job.samples)))?;
+        let ctx = &self.gpu.ctx;
+        let started = Instant::now();
+        let tris = low.triangles();
+        if tris >= 1 << 24 {
+            return Err(Error::Usage(format!("the low mesh has {tris} triangles; a transfer takes fewer than 2^24")));
+        }
+        // One bottom level for the whole high mesh, or one a part (its own vertices), each under a
+        // top level of its own whose instance's custom index is the part's first triangle.
+        let ranges: Vec<std::ops::Range<u32>> = match sees {
+            Some(_) => high.parts.iter().map(|(_, r)| r.clone()).collect(),
+            None => std::iter::once(0..high.triangles() as u32).collect(),
+        };
+        let mut high_build = BuildStats::default();
+        let mut levels = Vec::new();
+        for (k, range) in ranges.iter().enumerate() {
+            let name = format!("transfer high part {k}");
+            let indices = &high.indices[3 * range.start as usize..3 * range.end as usize];
+            let (blas, stats) = if ranges.len() == 1 && range.start == 0 {
+                build_triangles(ctx, &high.positions, indices, &name)?
+            } else {
+                let (positions, local) = part_vertices(&high.positions, indices);
+                build_triangles(ctx, &positions, &local, &name)?
+            };
+            high_build.built_bytes += stats.built_bytes;
+            high_build.compacted_bytes += stats.compacted_bytes;
+            high_build.scratch_bytes = high_build.scratch_bytes.max(stats.scratch_bytes);
+            let tlas = build_instances(ctx, &[(&blas, IDENTITY, range.start)], &format!("{name} top level"))?;
+            levels.push((blas, tlas));
+        }
+        // AO's rays over every part under name matching: one top level of all the parts' bottom
+        // levels.
+        let all_parts = match job.maps {
+            Some(m) if m.ao && m.all_parts && levels.len() > 1 => {
+                let instances: Vec<_> = levels.iter().zip(&ranges).map(|((b, _), r)| (b, IDENTITY, r.start)).collect();
+                Some(build_instances(ctx, &instances, "transfer high parts' top level")?)
+            }
+            _ => None,
+        };
+        // The UV layout in texel space, each triangle at z = its index: the first hit along +z
+        // from z = −1 is the lowest covering triangle.
+        let uv: Vec<[f32; 3]> = texel_corners(low, w, h).iter().enumerate().map(|(k, c)| [c[0], c[1], (k / 3) as f32]).collect();
+        let uv_indices: Vec<u32> = (0..uv.len() as u32).collect();
+        let (low_blas, low_build) = build_triangles(ctx, &uv, &uv_indices, "transfer low UV layout")?;
+        let low_tlas = build_instances(ctx, &[(&low_blas, IDENTITY, 0)], "transfer low UV layout top level")?;
+        drop(uv);
+        drop(uv_indices);
+        let t_build = started.elapsed();
+
+        let started = Instant::now();
+        let n = w as u64 * h as u64;
+        let band_rows = (BAND_TEXELS / w as u64).clamp(1, h as u64) as u32;
+        let band_texels = band_rows as u64 * w as u64;
+        let cage_corners = cage.map_or(1, |c| c.positions.len()) as u64;
+        let specs = [
+            BufferSpec { size: tris as u64 * 9 * 16, usage: MemoryUse::Upload, name: "transfer low corners" },
+            BufferSpec { size: cage_corners * 16, usage: MemoryUse::Upload, name: "transfer cage corners" },
+            BufferSpec { size: high.indices.len() as u64 * 4, usage: MemoryUse::Upload, name: "transfer high indices" },
+            BufferSpec { size: high.normals.len() as u64 * 12, usage: MemoryUse::Upload, name: "transfer high normals" },
+            BufferSpec { size: band_texels * 16, usage: MemoryUse::Readback, name: "transfer normals" },
+            BufferSpec { size: band_texels * 16, usage: MemoryUse::Readback, name: "transfer hits" },
+            BufferSpec { size: band_texels * 4, usage: MemoryUse::Readback, name: "transfer packed normals" },
+            BufferSpec { size: band_texels * 8, usage: MemoryUse::Readback, name: "transfer low triangles" },
+            BufferSpec { size: tris as u64 * 8, usage: MemoryUse::Upload, name: "transfer top level per low triangle" },
+            BufferSpec { size: if job.maps.is_some() { band_texels * 32 } else { 16 }, usage: MemoryUse::Readback, name: "transfer ray maps" },
+        ];
+        let what = format!("a transfer of {w}x{h} texels from {} high triangles", high.triangles());
+        let [mut low_buf, mut cage_buf, mut idx_buf, mut nrm_buf, mut out_n, mut out_hits, mut out_packed, mut out_ids, mut sees_buf, mut out_maps] =
+            self.gpu.checked_group(&specs, &what)?;
+        for (t, dst) in sees_buf.as_u32_mut().chunks_exact_mut(2).enumerate() {
+            let part = sees.map_or(0, |s| s[t] as usize);
+            dst.copy_from_slice(&levels[part].1.address_words());
+        }
+        for (t, dst) in low_buf.as_f32_mut().chunks_exact_mut(12).enumerate() {
+            let (p, nm, tg) = (low.positions[t], low.normals[t], low.tangents[t]);
+            dst.copy_from_slice(&[p[0], p[1], p[2], 0.0, nm[0], nm[1], nm[2], 0.0, tg[0], tg[1], tg[2], tg[3]]);
+        }
+        if let Some(cage) = cage {
+            for (dst, p) in cage_buf.as_f32_mut().chunks_exact_mut(4).zip(&cage.positions) {
+                dst.copy_from_slice(&[p[0], p[1], p[2], 0.0]);
+            }
+        }
+        idx_buf.as_u32_mut()[..high.indices.len()].copy_from_slice(&high.indices);
+        for (dst, v) in nrm_buf.as_f32_mut().chunks_exact_mut(3).zip(&high.normals) {
+            dst.copy_from_slice(v);
+        }
+        for b in [&low_buf, &cage_buf, &idx_buf, &nrm_buf, &sees_buf] {
+            b.flush()?;
+        }
+        let spec = [
+            (transfer::SPACE, job.object_space as u32),
+            (transfer::GREEN_DOWN, (job.green == Green::Down) as u32),
+            (transfer::CAGE, cage.is_some() as u32),
+            (transfer::SIDE, side),
+            (transfer::MAPS, job.maps.map_or(0, |m| m.ao as u32 | (m.thickness as u32) << 1)),
+            (transfer::AO_ALL, all_parts.is_some() as u32),
+        ];
+        let key = self.gpu.passes.ensure(&self.gpu.ctx, Shader::Transfer, &spec)?;
+        let pipeline = self.gpu.passes.get(&key)?;
+        pipeline.bind(&[&low_buf, &cage_buf, &idx_buf, &nrm_buf, &out_n, &out_hits, &out_packed, &out_ids, &sees_buf, &out_maps]);
+        let [low_lo, low_hi] = low_tlas.address_words();
+        let [all_lo, all_hi] = all_parts.as_ref().map_or([0, 0], |t| t.address_words());
+        let maps = job.maps;
+        let mut maps8 = if maps.is_some() { vec![[0f32; 8]; n as usize] } else { Vec::new() };
+
+        let mut normals4 = vec![[0f32; 4]; n as usize];
+        let mut hits4 = if job.hits { vec![[0f32; 4]; n as usize] } else { Vec::new() };
+        let mut packed = vec![0u32; n as usize];
+        let mut ids = vec![0u32; n as usize];
+        let mut counts = vec![0u32; n as usize];
+        let mut gpu_time = Some(Duration::ZERO);
+        let mut row0 = 0;
+        while row0 < h {
+            let rows = band_rows.min(h - row0);
+            let push = transfer::Push {
+                width: w,
+                height: h,
+                row0,
+                rows,
+                front: if cage.is_some() { 0.0 } else { job.front },
+                back: job.back,
+                low_lo,
+                low_hi,
+                triangles: tris as u32,
+                map_rays: maps.map_or(0, |m| m.rays),
+                ao_distance: maps.map_or(0.0, |m| m.ao_distance),
+                thickness_distance: maps.map_or(0.0, |m| m.thickness_distance),
+                offset: maps.map_or(0.0, |m| m.offset),
+                reach: maps.map_or(0.0, |m| m.reach),
+                all_lo,
+                all_hi,
+            };
+            let groups = [w.div_ceil(8), rows.div_ceil(8), 1];
+            let t = self.gpu.submitter.submit(|rec| rec.dispatch(pipeline, &push.words(), groups))?;
+            gpu_time = gpu_time.zip(t).map(|(a, b)| a + b);
+            let (a, b) = (row0 as usize * w as usize, (row0 + rows) as usize * w as usize);
+            let k = b - a;
+            for (dst, src) in normals4[a..b].iter_mut().zip(out_n.read_f32()?[..4 * k].chunks_exact(4)) {
+                dst.copy_from_slice(src);
+            }
+            if job.hits {
+                for (dst, src) in hits4[a..b].iter_mut().zip(out_hits.read_f32()?[..4 * k].chunks_exact(4)) {
+                    dst.copy_from_slice(src);
+                }
+            }
+            if maps.is_some() {
+                for (dst, src) in maps8[a..b].iter_mut().zip(out_maps.read_f32()?[..8 * k].chunks_exact(8)) {
+                    dst.copy_from_slice(src);
+                }
+            }
+            packed[a..b].copy_from_slice(&out_packed.read_words()?[..k]);
+            for ((id, count), src) in ids[a..b].iter_mut().zip(&mut counts[a..b]).zip(out_ids.read_words()?[..2 * k].chunks_exact(2)) {
+                (*id, *count) = (src[0], src[1]);
+            }
+            row0 += rows;
+            crate::bake::progress::report(&mut self.gpu.progress, "transfer", row0 as u64, h as u64)?;
+        }
+        drop((low_buf, cage_buf, idx_buf, nrm_buf, out_n, out_hits, out_packed, out_ids, sees_buf, out_maps));
+        drop((levels, all_parts, low_tlas, low_blas));
+        let t_rays = started.elapsed();
+
+        let started = Instant::now();
+        let wraps = (Wrap::Clamp, Wrap::Clamp);
+        let (dist, order, starts) = rings(&ids, w, h, wraps, job.padding);
+        if !order.is_empty() {
+            let specs = [BufferSpec { size: n * 4, usage: MemoryUse::Upload, name: "transfer padded normals" }];
+            let [mut map] = self.gpu.checked_group(&specs, &format!("the padding of a {w}x{h} transfer"))?;
+            map.as_u32_mut().copy_from_slice(&packed);
+            map.flush()?;
+            pad_rounds(self.gpu, &map, (w, h), (0, 0), &dist, &order, &starts)?;
+            packed.copy_from_slice(map.read_words()?);
+        }
+        let bg = background(job.object_space).map(|v| v as f32);
+        let (mut covered, mut missed, mut partly_missed, mut padded, mut rays) = (0, 0, 0, 0, 0u64);
+        let mut texels = Vec::with_capacity(n as usize);
+        let mut misses = vec![0f32; n as usize];
+        let kept = if job.hits { n as usize } else { 0 };
+        let mut heights = vec![0f32; kept];
+        let mut positions = vec![[0f32; 3]; kept];
+        let mut hit = vec![false; n as usize];
+        for i in 0..n as usize {
+            if ids[i] != u32::MAX {
+                let [x, y, z, fraction] = normals4[i];
+                covered += 1;
+                // One ray at the high mesh per covered sample.
+                rays += (counts[i] & 0xffff) as u64;
+                misses[i] = 1.0 - fraction;
+                if fraction == 0.0 {
+                    missed += 1;
+                } else {
+                    hit[i] = true;
+                    if fraction < 1.0 {
+                        partly_missed += 1;
+                    }
+                    if job.hits {
+                        let [d, px, py, pz] = hits4[i];
+                        heights[i] = d;
+                        positions[i] = [px, py, pz];
+                    }
+                }
+                texels.push([x, y, z]);
+            } else if packed[i] != crate::bake::mesh::EMPTY {
+                padded += 1;
+                texels.push(oct_unpack(packed[i]));
+            } else {
+                texels.push(bg);
+            }
+        }
+        let (ao, bent, thickness, escaped, map_rays) = ray_maps(job, &maps8, &ids, &hit, (w, h), (&dist, &order, &starts));
+        if covered > 0 && missed == covered {
+            return Err(Error::Usage(format!(
+                "every ray missed the high mesh: no hit within --ray-front {} and --ray-back {} of the low surface (widen them, or check that the meshes overlap)",
+                job.front, job.back
+            )));
+        }
+        if covered == 0 {
+            return Err(Error::Usage(format!("the low mesh's UV layout covers no texel centre of the {w}x{h} map")));
+        }
+        Ok(Transferred {
+            normals: NormalMap { width: w, height: h, texels },
+            misses,
+            heights,
+            positions,
+            hit,
+            ao,
+            bent,
+            thickness,
+            escaped,
+            map_rays,
+            covered,
+            missed,
+            partly_missed,
+            padded,
+            rays,
+            high_build,
+            low_build,
+            times: TransferTimes { build: t_build, rays: t_rays, rays_gpu: gpu_time, padding: started.elapsed() },
+        })
+    }
+}
+
