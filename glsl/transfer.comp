@@ -4,10 +4,11 @@
 // stratified sub-texel positions, a ray query in the low mesh's UV layout (its triangles at
 // z = their index in texel space, so the first hit is the lowest covering triangle, as the mesh
 // raster's rule) gives the low triangle and its barycentrics; the low surface point p, normal
-// n̂ and tangent frame follow as in mesh_shade.comp; then a ray from the cage (p + F·n̂, or the
-// cage mesh's matching point) towards p and on for B finds the first hit on the high mesh,
-// whose interpolated vertex normal is written in the low frame (tangent space) or as it is
-// (object space). Misses keep the low normal. The CPU reference is math::transfer.
+// n̂ and the shading frame the engine decodes with follow; then a ray from the cage (p + F·r̂
+// with r̂ the ray normal, or the cage mesh's matching point) towards p and on for B finds the
+// first hit on the high mesh, whose interpolated vertex normal is written through the inverse
+// of the shading frame (tangent space) or as it is (object space). Misses keep the low normal.
+// The definitions are math::mesh::transfer and math::mesh::frames.
 
 #include "mesh.glsl"
 
@@ -29,6 +30,17 @@ layout(constant_id = 3) const uint SIDE = 1;
 layout(constant_id = 4) const uint MAPS = 0;
 // 1 when AO's rays see every part (--ao-scope all) rather than the texel's own.
 layout(constant_id = 5) const uint AO_ALL = 0;
+// The shading frame a tangent map is written in: 0 orthonormal (Gram–Schmidt), 1 MikkTSpace's
+// (T and N interpolated, unnormalized, B = w·cross(N, T) per pixel), 2 vertex bitangents
+// (B = w·cross(n, t) per corner, interpolated).
+layout(constant_id = 6) const uint FRAME = 1;
+// 1 when rays point along the per-corner ray normals (averaged over shared positions) rather
+// than the shading normal.
+layout(constant_id = 7) const uint RAY_NORMALS = 0;
+// 1 when the normals' and AO's rays skip hits whose high normal faces away from their origin
+// (--backfaces ignore): the triangles are then not opaque, and each candidate is confirmed
+// only where its interpolated normal faces the ray.
+layout(constant_id = 8) const uint CULL = 0;
 
 layout(push_constant, std430) uniform Push {
     uint width;
@@ -71,6 +83,11 @@ layout(set = 0, binding = 8, std430) readonly buffer Sees { uvec2 v[]; } sees;
 // MAPS: per texel two vec4: (bent-normal sum in the output's space, unoccluded AO rays), and
 // (thickness sum, thickness rays that left the mesh, AO rays cast, thickness rays cast).
 layout(set = 0, binding = 9, std430) writeonly buffer OutMaps { vec4 v[]; } out_maps;
+// RAY_NORMALS: per low corner, the direction its rays take (xyz, ·).
+layout(set = 0, binding = 10, std430) readonly buffer RayNormals { vec4 n[]; } ray_normals;
+
+// The ray flags of the normals' and AO's rays.
+const uint FACING = CULL != 0u ? gl_RayFlagsNoOpaqueEXT : gl_RayFlagsOpaqueEXT;
 
 // A unit vector's orthonormal complement (Duff et al. 2017).
 void basis(vec3 n, out vec3 t, out vec3 b) {
@@ -107,6 +124,22 @@ vec3 high_normal(uint t, vec2 b) {
     }
     return n;
 }
+
+// Whether the high mesh at triangle t, barycentrics b faces a ray along dir.
+bool faces(uint t, vec2 b, vec3 dir) {
+    return dot(high_normal(t, b), dir) <= 0.0;
+}
+
+// Runs query Q of the normals' or AO's rays, along DIR, to its end (a query cannot be passed to
+// a function). Under CULL a candidate counts only where the high normal faces the ray's origin.
+#define TRACE(Q, DIR) \
+    while (rayQueryProceedEXT(Q)) { \
+        if (CULL != 0u && rayQueryGetIntersectionTypeEXT(Q, false) == gl_RayQueryCandidateIntersectionTriangleEXT \
+            && faces(uint(rayQueryGetIntersectionInstanceCustomIndexEXT(Q, false) + rayQueryGetIntersectionPrimitiveIndexEXT(Q, false)), \
+                     rayQueryGetIntersectionBarycentricsEXT(Q, false), DIR)) { \
+            rayQueryConfirmIntersectionEXT(Q); \
+        } \
+    }
 
 void main() {
     uint c = gl_GlobalInvocationID.x;
@@ -147,9 +180,34 @@ void main() {
         float tl = length(t_hat);
         t_hat = tl > 0.0 ? t_hat / tl : normalize(abs(n_hat.x) < 0.9 ? cross(n_hat, vec3(1.0, 0.0, 0.0)) : cross(n_hat, vec3(0.0, 1.0, 0.0)));
         vec3 b_hat = (wsum < 0.0 ? -1.0 : 1.0) * cross(n_hat, t_hat);
+        // The rows the map's texel is made with: the orthonormal frame's transpose, or the
+        // adjugate of [T B N] times the sign of its determinant (mikktspace.h's sampler), a
+        // positive multiple of its inverse. A degenerate frame keeps the orthonormal one.
+        vec3 row0 = t_hat, row1 = b_hat, row2 = n_hat;
+        if (FRAME != 0u) {
+            vec3 bt = FRAME == 1u
+                ? (l.x * low.c[f + 2u].w + l.y * low.c[f + 5u].w + l.z * low.c[f + 8u].w) * cross(nrm, tan)
+                : l.x * low.c[f + 2u].w * cross(low.c[f + 1u].xyz, low.c[f + 2u].xyz)
+                    + l.y * low.c[f + 5u].w * cross(low.c[f + 4u].xyz, low.c[f + 5u].xyz)
+                    + l.z * low.c[f + 8u].w * cross(low.c[f + 7u].xyz, low.c[f + 8u].xyz);
+            vec3 r0 = cross(bt, nrm), r1 = cross(nrm, tan), r2 = cross(tan, bt);
+            float det = dot(tan, r0);
+            if (det != 0.0) {
+                float s = det < 0.0 ? -1.0 : 1.0;
+                row0 = s * r0;
+                row1 = s * r1;
+                row2 = s * r2;
+            }
+        }
 
-        vec3 origin = p + pc.front * n_hat;
-        vec3 dir = -n_hat;
+        vec3 r_hat = n_hat;
+        if (RAY_NORMALS != 0u) {
+            vec3 rn = l.x * ray_normals.n[3u * t].xyz + l.y * ray_normals.n[3u * t + 1u].xyz + l.z * ray_normals.n[3u * t + 2u].xyz;
+            float rl = length(rn);
+            r_hat = rl > 0.0 ? rn / rl : n_hat;
+        }
+        vec3 origin = p + pc.front * r_hat;
+        vec3 dir = -r_hat;
         float start = pc.front;  // distance from the origin to p
         if (CAGE != 0u) {
             vec3 o = l.x * cage.p[3u * t].xyz + l.y * cage.p[3u * t + 1u].xyz + l.z * cage.p[3u * t + 2u].xyz;
@@ -165,15 +223,19 @@ void main() {
             }
         }
         rayQueryEXT h;
-        rayQueryInitializeEXT(h, accelerationStructureEXT(sees.v[t]), gl_RayFlagsOpaqueEXT, 0xFF, origin, 0.0, dir, start + pc.back);
-        while (rayQueryProceedEXT(h)) {
-        }
+        rayQueryInitializeEXT(h, accelerationStructureEXT(sees.v[t]), FACING, 0xFF, origin, 0.0, dir, start + pc.back);
+        TRACE(h, dir)
         vec3 n;  // this sample's normal in the output's space
         if (rayQueryGetIntersectionTypeEXT(h, true) == gl_RayQueryCommittedIntersectionTriangleEXT) {
             float d = rayQueryGetIntersectionTEXT(h, true);
             uint ht = uint(rayQueryGetIntersectionInstanceCustomIndexEXT(h, true) + rayQueryGetIntersectionPrimitiveIndexEXT(h, true));
             vec3 nh = unit(high_normal(ht, rayQueryGetIntersectionBarycentricsEXT(h, true)), n_hat);
-            n = SPACE == 0u ? vec3(dot(nh, t_hat), dot(nh, b_hat), dot(nh, n_hat)) : nh;
+            n = SPACE == 0u ? vec3(dot(nh, row0), dot(nh, row1), dot(nh, row2)) : nh;
+            // The adjugate's rows scale by |det M|, which differs between samples: each
+            // sample's texel is made unit before they are averaged.
+            if (SPACE == 0u && FRAME != 0u) {
+                n = unit(n, vec3(0.0, 0.0, 1.0));
+            }
             hits += vec4(start - d, origin + d * dir);
             hit++;
             if (MAPS != 0u) {
@@ -186,13 +248,12 @@ void main() {
                     if ((MAPS & 1u) != 0u) {
                         rayQueryEXT a;
                         uvec2 level = AO_ALL != 0u ? uvec2(pc.all_lo, pc.all_hi) : sees.v[t];
-                        rayQueryInitializeEXT(a, accelerationStructureEXT(level), gl_RayFlagsOpaqueEXT | gl_RayFlagsTerminateOnFirstHitEXT, 0xFF, x + pc.offset * nh, 0.0, w, pc.ao_distance);
-                        while (rayQueryProceedEXT(a)) {
-                        }
+                        rayQueryInitializeEXT(a, accelerationStructureEXT(level), FACING | gl_RayFlagsTerminateOnFirstHitEXT, 0xFF, x + pc.offset * nh, 0.0, w, pc.ao_distance);
+                        TRACE(a, w)
                         ao_cast += 1.0;
                         if (rayQueryGetIntersectionTypeEXT(a, true) != gl_RayQueryCommittedIntersectionTriangleEXT) {
                             open += 1.0;
-                            bent += SPACE == 0u ? vec3(dot(w, t_hat), dot(w, b_hat) * (GREEN_DOWN != 0u ? -1.0 : 1.0), dot(w, n_hat)) : w;
+                            bent += SPACE == 0u ? vec3(dot(w, row0), dot(w, row1) * (GREEN_DOWN != 0u ? -1.0 : 1.0), dot(w, row2)) : w;
                         }
                     }
                     if ((MAPS & 2u) != 0u) {
@@ -203,7 +264,10 @@ void main() {
                         }
                         thick_cast += 1.0;
                         if (rayQueryGetIntersectionTypeEXT(b, true) == gl_RayQueryCommittedIntersectionTriangleEXT) {
-                            thick += min(rayQueryGetIntersectionTEXT(b, true) + pc.offset, pc.thickness_distance);
+                            // The distance from the hit x itself: the ray starts off it along
+                            // −n̂, not along the ray, so the offset is not the ray's to add.
+                            float d = length(rayQueryGetIntersectionTEXT(b, true) * wi - pc.offset * nh);
+                            thick += min(d, pc.thickness_distance);
                         } else {
                             // Beyond D it counts D. On an open mesh (reach > 0) a ray that meets
                             // nothing up to its diagonal has left it: counted, for the warning. A

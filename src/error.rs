@@ -134,6 +134,10 @@ pub enum Error {
     /// The request itself is invalid (bad option values, unsupported output kind).
     #[error("{0}")]
     Usage(String),
+    /// The inputs cannot give what was asked, whatever the flags (meshes that do not overlap, a
+    /// UV layout that covers no texel): exit code 2, as a usage error, but no flag is at fault.
+    #[error("{0}")]
+    Input(String),
     /// A problem with one layer of a job (its input, mask or settings), numbered from 1.
     #[error("layer {index} ({name}): {source}")]
     Layer {
@@ -154,7 +158,7 @@ impl Error {
     pub fn exit_code(&self) -> u8 {
         match self {
             Error::NoLoader(_) | Error::NoDevice(_) | Error::NoValidationLayer => 3,
-            Error::DeviceIndex { .. } | Error::Usage(_) | Error::Scene { .. } => 2,
+            Error::DeviceIndex { .. } | Error::Usage(_) | Error::Input(_) | Error::Scene { .. } => 2,
             Error::Layer { source, .. } => source.exit_code(),
             _ => 1,
         }

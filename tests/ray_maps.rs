@@ -6,7 +6,7 @@
 
 mod common;
 
-use bumpbake::bake::transfer::{RayMaps, TransferJob, Transferred};
+use bumpbake::bake::transfer::{RayMaps, RayNormals, TangentFrame, TransferJob, Transferred};
 use bumpbake::math::mesh::transfer::HighMesh;
 use bumpbake::math::mesh::Mesh;
 use bumpbake::Green;
@@ -57,7 +57,19 @@ fn maps(rays: u32, ao: bool, thickness: bool) -> RayMaps {
 }
 
 fn job(samples: u32, m: RayMaps) -> TransferJob {
-    TransferJob { front: 0.1, back: 0.1, object_space: false, green: Green::Up, samples, padding: 4, hits: true, maps: Some(m) }
+    TransferJob {
+        front: 0.1,
+        back: 0.1,
+        object_space: false,
+        green: Green::Up,
+        samples,
+        padding: 4,
+        hits: true,
+        maps: Some(m),
+        frame: TangentFrame::Mikktspace,
+        ray_normals: RayNormals::Averaged,
+        ignore_backfaces: true,
+    }
 }
 
 /// The cosine-weighted unoccluded fraction at distance `d` from an infinitely long wall of

@@ -5,7 +5,7 @@
 
 mod common;
 
-use bumpbake::bake::transfer::{TransferJob, Transferred};
+use bumpbake::bake::transfer::{RayNormals, TangentFrame, TransferJob, Transferred};
 use bumpbake::math::mesh::transfer::HighMesh;
 use bumpbake::math::mesh::Mesh;
 use bumpbake::Green;
@@ -38,7 +38,19 @@ fn bumps(x: f64, y: f64) -> (f64, [f64; 3]) {
 }
 
 fn job(object_space: bool, samples: u32) -> TransferJob {
-    TransferJob { front: 0.1, back: 0.1, object_space, green: Green::Up, samples, padding: 4, hits: true, maps: None }
+    TransferJob {
+        front: 0.1,
+        back: 0.1,
+        object_space,
+        green: Green::Up,
+        samples,
+        padding: 4,
+        hits: true,
+        maps: None,
+        frame: TangentFrame::Mikktspace,
+        ray_normals: RayNormals::Averaged,
+        ignore_backfaces: true,
+    }
 }
 
 /// Mean and 99th percentile of `angles`.
@@ -305,23 +317,24 @@ fn the_command_writes_its_maps_and_refuses_bad_inputs_with_one_line() {
     let far = displaced_grid(8, 10.0, 12.0, |_, _| (0.0, [0.0, 0.0, 1.0]));
     write_ply(&far, &d.join("far.ply"), true);
     let base = ["-o", "out.png", "--size", "32"];
-    let cases: Vec<(Vec<&str>, i32, &str)> = vec![
-        (vec!["no_uv.obj", "high.ply"], 1, "no texture coordinates"),
-        (vec!["low.obj", "high.ply", "--cage", "cage.obj"], 1, "the cage has"),
-        (vec!["low.obj", "nan.ply"], 1, "NaN or infinite position"),
-        (vec!["low.obj", "cut.ply"], 1, "truncated"),
-        (vec!["low.obj", "badtype.ply"], 1, "unknown type 'quux'"),
-        (vec!["low.obj", "past.ply"], 1, "past the"),
-        (vec!["low.obj", "high.ply", "--ray-front", "-1"], 2, "below 0"),
-        (vec!["low.obj", "high.ply", "--ray-back", "nan"], 2, "not finite"),
-        (vec!["low.obj", "high.ply", "--ray-front", "0", "--ray-back", "0"], 2, "both 0"),
-        (vec!["low.obj", "high.ply", "--samples", "5"], 2, "use 1, 4, 9, 16 or 64"),
-        (vec!["low.obj", "far.ply"], 2, "do not overlap"),
+    let cases: Vec<(Vec<&str>, i32, &str, bool)> = vec![
+        (vec!["no_uv.obj", "high.ply"], 1, "no texture coordinates", false),
+        (vec!["low.obj", "high.ply", "--cage", "cage.obj"], 1, "the cage has", false),
+        (vec!["low.obj", "nan.ply"], 1, "NaN or infinite position", false),
+        (vec!["low.obj", "cut.ply"], 1, "truncated", false),
+        (vec!["low.obj", "badtype.ply"], 1, "unknown type 'quux'", false),
+        (vec!["low.obj", "past.ply"], 1, "past the", false),
+        (vec!["low.obj", "high.ply", "--ray-front", "-1"], 2, "below 0", true),
+        (vec!["low.obj", "high.ply", "--ray-back", "nan"], 2, "not finite", true),
+        (vec!["low.obj", "high.ply", "--ray-front", "0", "--ray-back", "0"], 2, "both 0", true),
+        (vec!["low.obj", "high.ply", "--samples", "5"], 2, "use 1, 4, 9, 16 or 64", true),
+        (vec!["low.obj", "far.ply"], 2, "do not overlap", false),
     ];
-    for (args, want, says) in cases {
+    // A flag at fault may point at --help; an input at fault is the one line alone.
+    for (args, want, says, flag) in cases {
         let all: Vec<&str> = args.iter().chain(base.iter()).copied().collect();
         let (code, _, stderr) = run(&all);
-        let lines: Vec<&str> = stderr.lines().filter(|l| !l.is_empty() && !l.starts_with("For more information")).collect();
+        let lines: Vec<&str> = stderr.lines().filter(|l| !l.is_empty() && !(flag && l.starts_with("For more information"))).collect();
         assert_eq!(code, Some(want), "{args:?}: {stderr}");
         assert_eq!(lines.len(), 1, "{args:?}: not one line: {stderr}");
         assert!(stderr.contains(says), "{args:?} should say '{says}': {stderr}");

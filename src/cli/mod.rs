@@ -120,7 +120,9 @@ pub fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("bumpbake: error: {e}");
-            if e.exit_code() == 2 {
+            // A flag or key at fault points at the flags; an input at fault (`Error::Input`)
+            // is the one line.
+            if e.exit_code() == 2 && !matches!(e, Error::Input(_)) {
                 eprintln!("For more information, try 'bumpbake {name} --help'.");
             }
             ExitCode::from(e.exit_code())

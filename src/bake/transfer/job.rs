@@ -1,6 +1,7 @@
 //! What a transfer bake is asked for ([`TransferJob`], with the maps cast from its hits,
 //! [`RayMaps`]) and what it gives back ([`Transferred`], [`TransferTimes`]).
 
+pub use crate::math::mesh::frames::{RayNormals, TangentFrame};
 use crate::vk::accel::BuildStats;
 use crate::vocab::{Green, NormalMap};
 use std::time::Duration;
@@ -25,6 +26,13 @@ pub struct TransferJob {
     pub hits: bool,
     /// The maps cast from the hits (AO, bent normals, thickness), where any is made.
     pub maps: Option<RayMaps>,
+    /// The frame a tangent-space map is written in (the engine's decode).
+    pub frame: TangentFrame,
+    /// Where the rays point: the normals averaged over shared positions, or the mesh's own.
+    pub ray_normals: RayNormals,
+    /// Skip a hit whose high normal (interpolated from its vertices) faces away from the ray's
+    /// origin, for the normals' rays and AO's, and go on to the next.
+    pub ignore_backfaces: bool,
 }
 
 /// The maps a transfer casts from each texel's hits on the high mesh: `rays` a texel, shared
@@ -90,6 +98,9 @@ pub struct Transferred {
     pub partly_missed: u64,
     /// Texels filled by padding.
     pub padded: u64,
+    /// Low corners whose averaged ray normal vanished (opposite faces on one point), which
+    /// cast along their own normal instead.
+    pub ray_normal_fallbacks: usize,
     /// Rays cast at the high mesh (covered samples).
     pub rays: u64,
     /// The high mesh's bottom level.

@@ -9,5 +9,5 @@ mod job;
 mod maps;
 mod pass;
 
-pub use job::{RayMaps, TransferJob, TransferTimes, Transferred};
+pub use job::{RayMaps, RayNormals, TangentFrame, TransferJob, TransferTimes, Transferred};
 pub(in crate::bake) use pass::TransferPass;

@@ -2,7 +2,8 @@
 //! `glsl/transfer.comp`, the padding rounds.
 
 use super::maps::ray_maps;
-use super::{TransferJob, Transferred, TransferTimes};
+use super::{RayNormals, TangentFrame, TransferJob, Transferred, TransferTimes};
+use crate::math::mesh::frames::averaged_normals;
 use crate::bake::device::passes::Shader;
 use crate::bake::device::Gpu;
 use crate::bake::mesh::{oct_unpack, pad_rounds, rings};
@@ -109,6 +110,13 @@ impl TransferPass<'_> {
         let t_build = started.elapsed();
 
         let started = Instant::now();
+        // The rays' own directions where the mesh splits its normals (else its normals are
+        // the rays', and the pipeline has no such buffer).
+        let averaged = match job.ray_normals {
+            RayNormals::Averaged if cage.is_none() => averaged_normals(low),
+            _ => None,
+        };
+        let ray_normal_fallbacks = averaged.as_ref().map_or(0, |(_, v)| *v);
         let n = w as u64 * h as u64;
         let band_rows = (BAND_TEXELS / w as u64).clamp(1, h as u64) as u32;
         let band_texels = band_rows as u64 * w as u64;
@@ -124,10 +132,16 @@ impl TransferPass<'_> {
             BufferSpec { size: band_texels * 8, usage: MemoryUse::Readback, name: "transfer low triangles" },
             BufferSpec { size: tris as u64 * 8, usage: MemoryUse::Upload, name: "transfer top level per low triangle" },
             BufferSpec { size: if job.maps.is_some() { band_texels * 32 } else { 16 }, usage: MemoryUse::Readback, name: "transfer ray maps" },
+            BufferSpec { size: averaged.as_ref().map_or(16, |(r, _)| r.len() as u64 * 16), usage: MemoryUse::Upload, name: "transfer ray normals" },
         ];
         let what = format!("a transfer of {w}x{h} texels from {} high triangles", high.triangles());
-        let [mut low_buf, mut cage_buf, mut idx_buf, mut nrm_buf, mut out_n, mut out_hits, mut out_packed, mut out_ids, mut sees_buf, mut out_maps] =
+        let [mut low_buf, mut cage_buf, mut idx_buf, mut nrm_buf, mut out_n, mut out_hits, mut out_packed, mut out_ids, mut sees_buf, mut out_maps, mut rays_buf] =
             self.gpu.checked_group(&specs, &what)?;
+        if let Some((rays, _)) = &averaged {
+            for (dst, r) in rays_buf.as_f32_mut().chunks_exact_mut(4).zip(rays) {
+                dst.copy_from_slice(&[r[0], r[1], r[2], 0.0]);
+            }
+        }
         for (t, dst) in sees_buf.as_u32_mut().chunks_exact_mut(2).enumerate() {
             let part = sees.map_or(0, |s| s[t] as usize);
             dst.copy_from_slice(&levels[part].1.address_words());
@@ -145,7 +159,7 @@ impl TransferPass<'_> {
         for (dst, v) in nrm_buf.as_f32_mut().chunks_exact_mut(3).zip(&high.normals) {
             dst.copy_from_slice(v);
         }
-        for b in [&low_buf, &cage_buf, &idx_buf, &nrm_buf, &sees_buf] {
+        for b in [&low_buf, &cage_buf, &idx_buf, &nrm_buf, &sees_buf, &rays_buf] {
             b.flush()?;
         }
         let spec = [
@@ -155,10 +169,20 @@ impl TransferPass<'_> {
             (transfer::SIDE, side),
             (transfer::MAPS, job.maps.map_or(0, |m| m.ao as u32 | (m.thickness as u32) << 1)),
             (transfer::AO_ALL, all_parts.is_some() as u32),
+            (
+                transfer::FRAME,
+                match job.frame {
+                    TangentFrame::Orthonormal => 0,
+                    TangentFrame::Mikktspace => 1,
+                    TangentFrame::VertexBitangent => 2,
+                },
+            ),
+            (transfer::RAY_NORMALS, averaged.is_some() as u32),
+            (transfer::CULL, job.ignore_backfaces as u32),
         ];
         let key = self.gpu.passes.ensure(&self.gpu.ctx, Shader::Transfer, &spec)?;
         let pipeline = self.gpu.passes.get(&key)?;
-        pipeline.bind(&[&low_buf, &cage_buf, &idx_buf, &nrm_buf, &out_n, &out_hits, &out_packed, &out_ids, &sees_buf, &out_maps]);
+        pipeline.bind(&[&low_buf, &cage_buf, &idx_buf, &nrm_buf, &out_n, &out_hits, &out_packed, &out_ids, &sees_buf, &out_maps, &rays_buf]);
         let [low_lo, low_hi] = low_tlas.address_words();
         let [all_lo, all_hi] = all_parts.as_ref().map_or([0, 0], |t| t.address_words());
         let maps = job.maps;
@@ -216,7 +240,7 @@ impl TransferPass<'_> {
             row0 += rows;
             crate::bake::progress::report(&mut self.gpu.progress, "transfer", row0 as u64, h as u64)?;
         }
-        drop((low_buf, cage_buf, idx_buf, nrm_buf, out_n, out_hits, out_packed, out_ids, sees_buf, out_maps));
+        drop((low_buf, cage_buf, idx_buf, nrm_buf, out_n, out_hits, out_packed, out_ids, sees_buf, out_maps, rays_buf));
         drop((levels, all_parts, low_tlas, low_blas));
         let t_rays = started.elapsed();
 
@@ -275,7 +299,7 @@ impl TransferPass<'_> {
             )));
         }
         if covered == 0 {
-            return Err(Error::Usage(format!("the low mesh's UV layout covers no texel centre of the {w}x{h} map")));
+            return Err(Error::Input(format!("the low mesh's UV layout covers no texel centre of the {w}x{h} map")));
         }
         Ok(Transferred {
             normals: NormalMap { width: w, height: h, texels },
@@ -292,6 +316,7 @@ impl TransferPass<'_> {
             missed,
             partly_missed,
             padded,
+            ray_normal_fallbacks,
             rays,
             high_build,
             low_build,

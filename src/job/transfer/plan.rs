@@ -10,6 +10,7 @@ use crate::job::transfer::spec::TransferSpec;
 use crate::bake::{RayMaps, TransferJob, Transferred};
 use crate::error::{Error, Result};
 use crate::io::{self, OutputFormat};
+use crate::math::mesh::frames::{RayNormals, TangentFrame};
 use crate::math::mesh::Mesh;
 use crate::math::mesh::transfer::{bounds, boxes_overlap, samples_side, HighMesh, MAX_MAP_RAYS, RELATIVE_DISTANCE, RELATIVE_MAP_DISTANCE, RELATIVE_OFFSET};
 use crate::Baker;
@@ -143,6 +144,24 @@ pub fn resolve_transfer(spec: &TransferSpec, low: PathBuf, high: Option<PathBuf>
         offset: 0.0,
         reach: 0.0,
     });
+    let frame = match spec.tangent_frame.as_deref() {
+        None => TangentFrame::default(),
+        Some(f) => TangentFrame::NAMED
+            .iter()
+            .find(|(name, _)| *name == f)
+            .map(|(_, v)| *v)
+            .ok_or_else(|| origin.err("tangent_frame", format!("'{f}': use mikktspace, vertex-bitangent or orthonormal")))?,
+    };
+    let ray_normals = match spec.ray_normals.as_deref() {
+        None | Some("averaged") => RayNormals::Averaged,
+        Some("mesh") => RayNormals::Mesh,
+        Some(other) => return Err(origin.err("ray_normals", format!("'{other}': use averaged or mesh"))),
+    };
+    let ignore_backfaces = match spec.backfaces.as_deref() {
+        None | Some("ignore") => true,
+        Some("hit") => false,
+        Some(other) => return Err(origin.err("backfaces", format!("'{other}': use ignore or hit"))),
+    };
     let object_space = match spec.space.as_deref() {
         None | Some("tangent") => false,
         Some("object") => true,
@@ -207,6 +226,9 @@ pub fn resolve_transfer(spec: &TransferSpec, low: PathBuf, high: Option<PathBuf>
             padding,
             hits: spec.height.is_some() || spec.position.is_some(),
             maps,
+            frame,
+            ray_normals,
+            ignore_backfaces,
         },
         files,
         misses: spec.misses.clone(),
@@ -237,15 +259,24 @@ pub struct TransferRun {
 }
 
 impl TransferRun {
-    /// What the run warns of: thickness rays that left the high mesh (an open mesh).
+    /// What the run warns of: thickness rays that left the high mesh (an open mesh), and low
+    /// corners whose averaged ray normal vanished.
     pub fn warnings(&self) -> Vec<String> {
+        let mut w = Vec::new();
         match (self.job.maps, self.baked.escaped) {
-            (Some(m), n) if m.thickness && n > 0 => vec![format!(
+            (Some(m), n) if m.thickness && n > 0 => w.push(format!(
                 "{n} of {} thickness ray(s) left the high mesh (it is open there); each counts as --thickness-distance {}",
                 self.baked.map_rays, m.thickness_distance
-            )],
-            _ => Vec::new(),
+            )),
+            _ => {}
         }
+        if self.baked.ray_normal_fallbacks > 0 {
+            w.push(format!(
+                "{} low corner(s) share a position with corners facing the other way, so their averaged ray normal vanishes; they cast along their own normal",
+                self.baked.ray_normal_fallbacks
+            ));
+        }
+        w
     }
 
     /// The summary `--json` prints.
@@ -300,7 +331,7 @@ pub(super) fn transfer_loaded(baker: &mut Baker, plan: &TransferPlan, loaded: io
     let back = plan.back.unwrap_or(relative) as f32;
     let reach = if plan.cage.is_some() { diagonal } else { (front.max(back)) as f64 };
     if !boxes_overlap(hb, lb, reach) {
-        return Err(Error::Usage(format!(
+        return Err(Error::Input(format!(
             "{} and {} do not overlap: the high mesh's box is {:?}…{:?}, the low mesh's {:?}…{:?}",
             plan.low.display(),
             plan.high[0].display(),
