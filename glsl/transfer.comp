@@ -264,10 +264,15 @@ void main() {
                         }
                         thick_cast += 1.0;
                         if (rayQueryGetIntersectionTypeEXT(b, true) == gl_RayQueryCommittedIntersectionTriangleEXT) {
-                            // The distance from the hit x itself: the ray starts off it along
-                            // −n̂, not along the ray, so the offset is not the ray's to add.
-                            float d = length(rayQueryGetIntersectionTEXT(b, true) * wi - pc.offset * nh);
-                            thick += min(d, pc.thickness_distance);
+                            // The ray starts the offset o inside, off x along −n̂, so it runs
+                            // parallel to the line from x: where it leaves through a far side of
+                            // normal m, the line from x leaves o·(n̂·−m)/(w·m) further on (exact
+                            // for a plane; a grazing exit adds o).
+                            float ts = rayQueryGetIntersectionTEXT(b, true);
+                            uint ft = uint(rayQueryGetIntersectionInstanceCustomIndexEXT(b, true) + rayQueryGetIntersectionPrimitiveIndexEXT(b, true));
+                            vec3 m = unit(high_normal(ft, rayQueryGetIntersectionBarycentricsEXT(b, true)), -nh);
+                            float cm = dot(wi, m);
+                            thick += min(ts + (cm > 1e-3 ? -pc.offset * dot(nh, m) / cm : pc.offset), pc.thickness_distance);
                         } else {
                             // Beyond D it counts D. On an open mesh (reach > 0) a ray that meets
                             // nothing up to its diagonal has left it: counted, for the warning. A

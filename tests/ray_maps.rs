@@ -205,7 +205,11 @@ fn the_samples_share_the_rays_and_ao_sees_its_own_part_unless_told_all() {
 
 /// A closed box [−20, 20]² × [−t, 0], its normals outward; `bottom` false leaves it open below.
 fn slab(t: f64, bottom: bool) -> TestMesh {
-    let l = 20.0;
+    slab_of(20.0, t, bottom)
+}
+
+/// A box [−l, l]² × [−t, 0].
+fn slab_of(l: f64, t: f64, bottom: bool) -> TestMesh {
     let mut m = TestMesh::default();
     quad(&mut m, [[-l, -l, 0.0], [l, -l, 0.0], [l, l, 0.0], [-l, l, 0.0]], [0.0, 0.0, 1.0]);
     if bottom {
@@ -216,6 +220,33 @@ fn slab(t: f64, bottom: bool) -> TestMesh {
         quad(&mut m, [[-l, l, -t], [-l, -l, -t], [-l, -l, 0.0], [-l, l, 0.0]], [-1.0, 0.0, 0.0]);
     }
     m
+}
+
+/// The rays start off the hit by 1e-5 of the scene's diagonal, along −n: on a thin slab in a
+/// large scene that offset is a good part of the thickness, and it is not the ray's to add back.
+#[test]
+fn a_thin_slab_in_a_large_scene_keeps_its_thickness() {
+    let Some(mut baker) = common::ray_baker() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let low = low_plane(dir.path());
+    let (t, d, l) = (0.05, 1.0, 36.0);
+    let slab = slab_of(l, t, true);
+    let high = high(&slab, &[("slab", (slab.indices.len() / 3) as u32)]);
+    let diagonal = high.bounds().1 - high.bounds().0;
+    let diagonal = diagonal.length();
+    assert!(diagonal >= 1000.0 * t, "the scene is {diagonal} across");
+    // The offset the command gives a scene of this size (math::mesh::transfer::RELATIVE_OFFSET).
+    let offset = (bumpbake::math::mesh::transfer::RELATIVE_OFFSET * diagonal) as f32;
+    let m = RayMaps { thickness_distance: d as f32, offset, ..maps(64, false, true) };
+    let got = baker.transfer(64, 64, &low, None, &high, None, &job(1, m)).unwrap();
+    common::assert_no_validation_messages(&baker);
+    let mean = got.thickness.iter().map(|&v| v as f64).sum::<f64>() / got.thickness.len() as f64;
+    let want = 2.0 * t - t * t / d;
+    println!(
+        "slab {t} thick in a scene {diagonal:.1} across (offset {offset:.2e}): mean {mean:.6}, 2t - t²/D = {want:.6} ({:+.3}%)",
+        100.0 * (mean / want - 1.0)
+    );
+    assert!((mean / want - 1.0).abs() < 0.002, "mean thickness {mean}, want {want}");
 }
 
 #[test]

@@ -393,9 +393,10 @@ fn set_transfer(spec: &mut TransferSpec, key: &str, t: &str) -> std::result::Res
         "match" => spec.match_parts = Some(word(&["none", "name"])?),
         "cage" => spec.cage = Some(path()),
         "space" => spec.space = Some(word(&["tangent", "object"])?),
-        "tangent_frame" => spec.tangent_frame = Some(word(&["mikktspace", "vertex-bitangent", "orthonormal"])?),
-        "ray_normals" => spec.ray_normals = Some(word(&["averaged", "mesh"])?),
-        "backfaces" => spec.backfaces = Some(word(&["ignore", "hit"])?),
+        // Checked when the job resolves, so a wrong word is one line from either door.
+        "tangent_frame" => spec.tangent_frame = Some(t.to_string()),
+        "ray_normals" => spec.ray_normals = Some(t.to_string()),
+        "backfaces" => spec.backfaces = Some(t.to_string()),
         "green" => spec.green = Some(parsed(t)?),
         "samples" => spec.samples = Some(integer(t, u32::MIN, u32::MAX)?),
         "padding" => spec.padding = Some(integer(t, u32::MIN, u32::MAX)?),

@@ -50,18 +50,18 @@ pub struct TransferSpec {
     /// Tangent space's frame, as the engine decodes it: mikktspace (T and N interpolated, B =
     /// w·cross(N, T) per pixel: glTF, Blender, Unreal, Unity, Godot), vertex-bitangent (B per
     /// vertex, interpolated) or orthonormal (Gram–Schmidt) [default: mikktspace].
-    #[cfg_attr(feature = "cli", arg(long, value_name = "F", value_parser = ["mikktspace", "vertex-bitangent", "orthonormal"]))]
+    #[cfg_attr(feature = "cli", arg(long, value_name = "F"))]
     pub tangent_frame: Option<String>,
 
     /// Where rays point: averaged (the normal averaged over the corners at a position, so hard
     /// edges cast no seam; the shading keeps the split normals) or mesh (each corner's own)
     /// [default: averaged].
-    #[cfg_attr(feature = "cli", arg(long, value_name = "R", value_parser = ["averaged", "mesh"]))]
+    #[cfg_attr(feature = "cli", arg(long, value_name = "R"))]
     pub ray_normals: Option<String>,
 
     /// Hits where the high normal faces away from the ray's origin: ignore (skip them and go on,
     /// for the normals' and AO's rays) or hit [default: ignore].
-    #[cfg_attr(feature = "cli", arg(long, value_name = "B", value_parser = ["ignore", "hit"]))]
+    #[cfg_attr(feature = "cli", arg(long, value_name = "B"))]
     pub backfaces: Option<String>,
 
     /// Tangent space's +Y: up (OpenGL, Blender) or down (DirectX) [default: up].
