@@ -334,7 +334,8 @@ fn the_command_writes_its_maps_and_refuses_bad_inputs_with_one_line() {
     for (args, want, says, flag) in cases {
         let all: Vec<&str> = args.iter().chain(base.iter()).copied().collect();
         let (code, _, stderr) = run(&all);
-        let lines: Vec<&str> = stderr.lines().filter(|l| !l.is_empty() && !(flag && l.starts_with("For more information"))).collect();
+        let pointer = |l: &str| flag && l.starts_with("For more information");
+        let lines: Vec<&str> = stderr.lines().filter(|l| !l.is_empty() && !pointer(l)).collect();
         assert_eq!(code, Some(want), "{args:?}: {stderr}");
         assert_eq!(lines.len(), 1, "{args:?}: not one line: {stderr}");
         assert!(stderr.contains(says), "{args:?} should say '{says}': {stderr}");
