@@ -206,9 +206,12 @@ fn rounded_box(a: f64, r: f64, n: u32) -> HighMesh {
     high_mesh(&m)
 }
 
-/// For each texel whose low point lies within `near` of one of the cube's 12 edges, the edge
-/// (axis, signs), the position along it, and the texel.
-fn edge_texels(low: &Mesh, points: &[Option<(usize, [f64; 3])>], a: f64, near: f64) -> Vec<((usize, i32, i32), f64, usize, usize)> {
+/// A texel by one of the cube's edges: the edge (axis, signs), the position along it, the
+/// texel and the face (two triangles a face).
+type EdgeTexel = ((usize, i32, i32), f64, usize, usize);
+
+/// Every texel whose low point lies within `near` of one of the cube's 12 edges.
+fn edge_texels(low: &Mesh, points: &[Option<(usize, [f64; 3])>], a: f64, near: f64) -> Vec<EdgeTexel> {
     let mut out = Vec::new();
     for (i, p) in points.iter().enumerate() {
         let Some((t, l)) = p else { continue };
