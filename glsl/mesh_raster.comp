@@ -1,6 +1,8 @@
 #version 450
 // UV-space rasterization of a mesh, one invocation per span: a run of at most 256 texel
-// centres of one row of one triangle's bounding box (made on the host, bake/mesh.rs `spans`).
+// centres of one row of one triangle's bounding box (made on the host, bake/mesh.rs `spans`),
+// into a band of the map's rows from row0 (the mesh bake's band is the whole map; a transfer's
+// is a band of its sample grid).
 // PASS 0 claims texels: each keeps the lowest covering triangle (atomicMin) and counts its
 // coverers. PASS 1 marks the triangles that lost a texel to another (the overlapping ones).
 // The CPU reference is math::mesh::rasterize.
@@ -19,6 +21,7 @@ layout(push_constant, std430) uniform Push {
     uint height;
     uint row_stride;  // invocations per row of the dispatch
     uint spans;
+    uint row0;        // the band's first row: ids and counts hold its rows only
 } pc;
 
 layout(set = 0, binding = 0, std430) readonly buffer Corners { float xy[]; } corners;
@@ -41,7 +44,7 @@ void main() {
     vec2 v2 = vec2(corners.xy[b + 4u], corners.xy[b + 5u]);
     int w = int(pc.width);
     int r = span.y;
-    uint row = uint(wrap_index(r, int(pc.height), REPEAT_V)) * pc.width;
+    uint row = (uint(wrap_index(r, int(pc.height), REPEAT_V)) - pc.row0) * pc.width;
     for (int c = span.z; c <= span.w; c++) {
         if (!covers(v0, v1, v2, vec2(float(c) + 0.5, float(r) + 0.5))) {
             continue;

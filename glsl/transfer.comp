@@ -1,9 +1,9 @@
 #version 460
 #extension GL_EXT_ray_query : require
 // High poly to low poly, one invocation per texel of a band of rows: for each of SIDE×SIDE
-// stratified sub-texel positions, a ray query in the low mesh's UV layout (its triangles at
-// z = their index in texel space, so the first hit is the lowest covering triangle, as the mesh
-// raster's rule) gives the low triangle and its barycentrics; the low surface point p, normal
+// stratified sub-texel positions, the band's raster of the samples (mesh_raster.comp over the
+// grid SIDE times finer, the mesh bake's fill rule: the lowest covering triangle) gives the low
+// triangle, and its texel-space corners the barycentrics; the low surface point p, normal
 // n̂ and the shading frame the engine decodes with follow; then a ray from the cage (p + F·r̂
 // with r̂ the ray normal, or the cage mesh's matching point) towards p and on for B finds the
 // first hit on the high mesh, whose interpolated vertex normal is written through the inverse
@@ -49,9 +49,6 @@ layout(push_constant, std430) uniform Push {
     uint rows;       // the band's rows
     float front;     // F: how far in front of p rays start (no cage)
     float back;      // B: how far past p they reach
-    uint low_lo;     // the low mesh's UV-space top level, device address
-    uint low_hi;
-    uint triangles;  // low triangles (the UV rays' length)
     uint map_rays;   // MAPS: rays a texel
     float ao_distance;     // AO: a hit within this occludes
     float thickness_distance;  // thickness: rays reach this far
@@ -85,6 +82,10 @@ layout(set = 0, binding = 8, std430) readonly buffer Sees { uvec2 v[]; } sees;
 layout(set = 0, binding = 9, std430) writeonly buffer OutMaps { vec4 v[]; } out_maps;
 // RAY_NORMALS: per low corner, the direction its rays take (xyz, ·).
 layout(set = 0, binding = 10, std430) readonly buffer RayNormals { vec4 n[]; } ray_normals;
+// Per sample of the band (rows × SIDE by width × SIDE), the lowest low triangle covering it.
+layout(set = 0, binding = 11, std430) readonly buffer SampleIds { uint id[]; } sample_ids;
+// Per low corner, its texel-space position (x = u·W, y = (1 − v)·H), two floats.
+layout(set = 0, binding = 12, std430) readonly buffer Corners { float xy[]; } corners;
 
 // The ray flags of the normals' and AO's rays.
 const uint FACING = CULL != 0u ? gl_RayFlagsNoOpaqueEXT : gl_RayFlagsOpaqueEXT;
@@ -113,6 +114,20 @@ vec3 lattice(uint k, uint n, vec2 rot) {
     float rr = sqrt(u1);
     float phi = 6.28318530718 * u2;
     return vec3(rr * cos(phi), rr * sin(phi), sqrt(max(0.0, 1.0 - u1)));
+}
+
+// The barycentrics of texel-space point p in low triangle t (math::mesh::uv_raster::barycentric:
+// clamped to the triangle, then normalized).
+vec3 barycentric(uint t, vec2 p) {
+    uint k = 6u * t;
+    vec2 v0 = vec2(corners.xy[k], corners.xy[k + 1u]);
+    vec2 v1 = vec2(corners.xy[k + 2u], corners.xy[k + 3u]);
+    vec2 v2 = vec2(corners.xy[k + 4u], corners.xy[k + 5u]);
+    vec2 e1 = v1 - v0, e2 = v2 - v0;
+    float area = e1.x * e2.y - e1.y * e2.x;
+    vec2 a = v2 - v1, pa = p - v1, b = v0 - v2, pb = p - v2, pc0 = p - v0;
+    vec3 l = clamp(vec3(a.x * pa.y - a.y * pa.x, b.x * pb.y - b.y * pb.x, e1.x * pc0.y - e1.y * pc0.x) / area, 0.0, 1.0);
+    return l / (l.x + l.y + l.z);
 }
 
 vec3 high_normal(uint t, vec2 b) {
@@ -159,16 +174,11 @@ void main() {
     vec2 rot = MAPS != 0u ? rotation(c, pc.row0 + r) : vec2(0.0);
     for (uint s = 0u; s < SIDE * SIDE; s++) {
         vec2 at = vec2(float(c) + (float(s % SIDE) + 0.5) / float(SIDE), float(pc.row0 + r) + (float(s / SIDE) + 0.5) / float(SIDE));
-        rayQueryEXT q;
-        rayQueryInitializeEXT(q, accelerationStructureEXT(uvec2(pc.low_lo, pc.low_hi)), gl_RayFlagsOpaqueEXT, 0xFF, vec3(at, -1.0), 0.0, vec3(0.0, 0.0, 1.0), float(pc.triangles) + 2.0);
-        while (rayQueryProceedEXT(q)) {
-        }
-        if (rayQueryGetIntersectionTypeEXT(q, true) != gl_RayQueryCommittedIntersectionTriangleEXT) {
+        uint t = sample_ids.id[(r * SIDE + s / SIDE) * pc.width * SIDE + c * SIDE + s % SIDE];
+        if (t == NO_TRIANGLE) {
             continue;
         }
-        uint t = uint(rayQueryGetIntersectionPrimitiveIndexEXT(q, true));
-        vec2 bary = rayQueryGetIntersectionBarycentricsEXT(q, true);
-        vec3 l = vec3(1.0 - bary.x - bary.y, bary.x, bary.y);
+        vec3 l = barycentric(t, at);
         uint f = 9u * t;
         vec3 p = l.x * low.c[f].xyz + l.y * low.c[f + 3u].xyz + l.z * low.c[f + 6u].xyz;
         vec3 nrm = l.x * low.c[f + 1u].xyz + l.y * low.c[f + 4u].xyz + l.z * low.c[f + 7u].xyz;

@@ -120,11 +120,10 @@ pub fn run(args: TransferArgs) -> Result<(), Error> {
         eprintln!("vulkan:   {:9.3} ms (instance and device)", ms(t_device));
         eprintln!("read:     {:9.3} ms (meshes)", ms(run.read));
         eprintln!(
-            "build:    {:9.3} ms (acceleration structures: high {:.1} MiB as kept, {:.1} as built; low UV layout {:.1} MiB)",
+            "build:    {:9.3} ms (acceleration structures: high {:.1} MiB as kept, {:.1} as built)",
             ms(b.times.build),
             mib(b.high_build.compacted_bytes),
-            mib(b.high_build.built_bytes),
-            mib(b.low_build.compacted_bytes)
+            mib(b.high_build.built_bytes)
         );
         let gpu = b.times.rays_gpu.map_or(String::from("no timestamps"), |g| format!("{:.3} ms GPU", ms(g)));
         let rate = b.times.rays_gpu.unwrap_or(b.times.rays).as_secs_f64();

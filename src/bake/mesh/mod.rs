@@ -340,7 +340,7 @@ impl MeshPasses<'_> {
         shade.bind(&[&ids, &corners, &frames, &grads, &out_a]);
 
         let (span_groups, stride) = linear_groups(spans.len() as u64);
-        let raster_push = mesh_raster::Push { width: w, height: h, row_stride: stride, spans: spans.len() as u32 }.words();
+        let raster_push = mesh_raster::Push { width: w, height: h, row_stride: stride, spans: spans.len() as u32, row0: 0 }.words();
         let texel_groups = [w.div_ceil(WORKGROUP[0] * texels), h.div_ceil(WORKGROUP[1]), 1];
         let mut raster_gpu = self.gpu.submitter.submit(|rec| {
             rec.dispatch(raster, &raster_push, span_groups);

@@ -105,8 +105,6 @@ pub struct Transferred {
     pub rays: u64,
     /// The high mesh's bottom level.
     pub high_build: BuildStats,
-    /// The low UV layout's bottom level.
-    pub low_build: BuildStats,
     /// Stage times.
     pub times: TransferTimes,
 }

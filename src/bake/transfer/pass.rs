@@ -4,13 +4,14 @@
 use super::maps::ray_maps;
 use super::{RayNormals, TangentFrame, TransferJob, Transferred, TransferTimes};
 use crate::math::mesh::frames::averaged_normals;
+use crate::math::mesh::transfer::spatial_order;
 use crate::bake::device::passes::Shader;
 use crate::bake::device::Gpu;
-use crate::bake::mesh::{oct_unpack, pad_rounds, rings};
+use crate::bake::mesh::{linear_groups, oct_unpack, pad_rounds, rings, spans};
 use crate::error::{Error, Result};
 use crate::math::mesh::{background, texel_corners, Mesh};
 use crate::math::mesh::transfer::{samples_side, HighMesh};
-use crate::shaders::transfer;
+use crate::shaders::{mesh_raster, transfer};
 use crate::vk::accel::{build_instances, build_triangles, BuildStats};
 use crate::vk::{BufferSpec, MemoryUse};
 use crate::vocab::{Green, NormalMap, Wrap};
@@ -21,6 +22,9 @@ const IDENTITY: [f32; 12] = [1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1
 
 /// Texels a band's outputs hold at most (16 bytes each in two buffers): 4 Mi, 64 MiB a buffer.
 const BAND_TEXELS: u64 = 1 << 22;
+
+/// Samples a band's raster holds at most (4 bytes each in two buffers): 8 Mi, 32 MiB a buffer.
+const BAND_SAMPLES: u64 = 1 << 23;
 
 /// The vertices `indices` use, and the indices renumbered into them.
 fn part_vertices(positions: &[[f32; 3]], indices: &[u32]) -> (Vec<[f32; 3]>, Vec<u32>) {
@@ -73,11 +77,23 @@ impl TransferPass<'_> {
             Some(_) => high.parts.iter().map(|(_, r)| r.clone()).collect(),
             None => std::iter::once(0..high.triangles() as u32).collect(),
         };
+        // Each range's triangles in space order (`spatial_order`): the structures are built, and
+        // the shader looks the triangles up, in that order; a hit's vertices, and so its normal,
+        // are the same.
+        let mut sorted = high.indices.clone();
+        for range in &ranges {
+            let span = 3 * range.start as usize..3 * range.end as usize;
+            let part = &high.indices[span.clone()];
+            let order = spatial_order(&high.positions, part);
+            for (dst, &t) in sorted[span].chunks_exact_mut(3).zip(&order) {
+                dst.copy_from_slice(&part[3 * t as usize..3 * t as usize + 3]);
+            }
+        }
         let mut high_build = BuildStats::default();
         let mut levels = Vec::new();
         for (k, range) in ranges.iter().enumerate() {
             let name = format!("transfer high part {k}");
-            let indices = &high.indices[3 * range.start as usize..3 * range.end as usize];
+            let indices = &sorted[3 * range.start as usize..3 * range.end as usize];
             let (blas, stats) = if ranges.len() == 1 && range.start == 0 {
                 build_triangles(ctx, &high.positions, indices, &name)?
             } else {
@@ -99,14 +115,6 @@ impl TransferPass<'_> {
             }
             _ => None,
         };
-        // The UV layout in texel space, each triangle at z = its index: the first hit along +z
-        // from z = −1 is the lowest covering triangle.
-        let uv: Vec<[f32; 3]> = texel_corners(low, w, h).iter().enumerate().map(|(k, c)| [c[0], c[1], (k / 3) as f32]).collect();
-        let uv_indices: Vec<u32> = (0..uv.len() as u32).collect();
-        let (low_blas, low_build) = build_triangles(ctx, &uv, &uv_indices, "transfer low UV layout")?;
-        let low_tlas = build_instances(ctx, &[(&low_blas, IDENTITY, 0)], "transfer low UV layout top level")?;
-        drop(uv);
-        drop(uv_indices);
         let t_build = started.elapsed();
 
         let started = Instant::now();
@@ -118,8 +126,21 @@ impl TransferPass<'_> {
         };
         let ray_normal_fallbacks = averaged.as_ref().map_or(0, |(_, v)| *v);
         let n = w as u64 * h as u64;
-        let band_rows = (BAND_TEXELS / w as u64).clamp(1, h as u64) as u32;
+        // The samples' raster: the mesh bake's fill rule over the grid `side` times finer, whose
+        // texel centres are the samples, its spans made once and dispatched band by band.
+        let (sw, sh) = (w * side, h * side);
+        let fine_xy = texel_corners(low, sw, sh);
+        let fine = spans(&fine_xy, sw, sh, false, false);
+        let band_rows = (BAND_TEXELS / w as u64).min(BAND_SAMPLES / (w as u64 * side as u64 * side as u64)).clamp(1, h as u64) as u32;
         let band_texels = band_rows as u64 * w as u64;
+        let band_samples = band_texels * side as u64 * side as u64;
+        // The spans of each band, by their rows (spans() makes them row by row within a triangle).
+        let mut by_band: Vec<Vec<[u32; 4]>> = vec![Vec::new(); h.div_ceil(band_rows) as usize];
+        for s in fine {
+            by_band[(s[1] / side / band_rows) as usize].push(s);
+        }
+        let most_spans = by_band.iter().map(Vec::len).max().unwrap_or(0).max(1) as u64;
+        let texel_xy = texel_corners(low, w, h);
         let cage_corners = cage.map_or(1, |c| c.positions.len()) as u64;
         let specs = [
             BufferSpec { size: tris as u64 * 9 * 16, usage: MemoryUse::Upload, name: "transfer low corners" },
@@ -133,10 +154,35 @@ impl TransferPass<'_> {
             BufferSpec { size: tris as u64 * 8, usage: MemoryUse::Upload, name: "transfer top level per low triangle" },
             BufferSpec { size: if job.maps.is_some() { band_texels * 32 } else { 16 }, usage: MemoryUse::Readback, name: "transfer ray maps" },
             BufferSpec { size: averaged.as_ref().map_or(16, |(r, _)| r.len() as u64 * 16), usage: MemoryUse::Upload, name: "transfer ray normals" },
+            BufferSpec { size: band_samples * 4, usage: MemoryUse::Upload, name: "transfer sample triangles" },
+            BufferSpec { size: band_samples * 4, usage: MemoryUse::Upload, name: "transfer sample coverers" },
+            BufferSpec { size: tris as u64 * 4, usage: MemoryUse::Upload, name: "transfer raster losers" },
+            BufferSpec { size: most_spans * 16, usage: MemoryUse::Upload, name: "transfer sample spans" },
+            BufferSpec { size: tris as u64 * 24, usage: MemoryUse::Upload, name: "transfer texel corners" },
+            BufferSpec { size: tris as u64 * 24, usage: MemoryUse::Upload, name: "transfer sample corners" },
         ];
         let what = format!("a transfer of {w}x{h} texels from {} high triangles", high.triangles());
-        let [mut low_buf, mut cage_buf, mut idx_buf, mut nrm_buf, mut out_n, mut out_hits, mut out_packed, mut out_ids, mut sees_buf, mut out_maps, mut rays_buf] =
-            self.gpu.checked_group(&specs, &what)?;
+        let [
+            mut low_buf,
+            mut cage_buf,
+            mut idx_buf,
+            mut nrm_buf,
+            mut out_n,
+            mut out_hits,
+            mut out_packed,
+            mut out_ids,
+            mut sees_buf,
+            mut out_maps,
+            mut rays_buf,
+            mut sample_ids,
+            sample_counts,
+            lost,
+            mut span_buf,
+            mut xy_buf,
+            mut fine_buf,
+        ] = self.gpu.checked_group(&specs, &what)?;
+        xy_buf.as_f32_mut()[..2 * texel_xy.len()].copy_from_slice(texel_xy.as_flattened());
+        fine_buf.as_f32_mut()[..2 * fine_xy.len()].copy_from_slice(fine_xy.as_flattened());
         if let Some((rays, _)) = &averaged {
             for (dst, r) in rays_buf.as_f32_mut().chunks_exact_mut(4).zip(rays) {
                 dst.copy_from_slice(&[r[0], r[1], r[2], 0.0]);
@@ -155,11 +201,11 @@ impl TransferPass<'_> {
                 dst.copy_from_slice(&[p[0], p[1], p[2], 0.0]);
             }
         }
-        idx_buf.as_u32_mut()[..high.indices.len()].copy_from_slice(&high.indices);
+        idx_buf.as_u32_mut()[..sorted.len()].copy_from_slice(&sorted);
         for (dst, v) in nrm_buf.as_f32_mut().chunks_exact_mut(3).zip(&high.normals) {
             dst.copy_from_slice(v);
         }
-        for b in [&low_buf, &cage_buf, &idx_buf, &nrm_buf, &sees_buf, &rays_buf] {
+        for b in [&low_buf, &cage_buf, &idx_buf, &nrm_buf, &sees_buf, &rays_buf, &xy_buf, &fine_buf] {
             b.flush()?;
         }
         let spec = [
@@ -181,9 +227,24 @@ impl TransferPass<'_> {
             (transfer::CULL, job.ignore_backfaces as u32),
         ];
         let key = self.gpu.passes.ensure(&self.gpu.ctx, Shader::Transfer, &spec)?;
-        let pipeline = self.gpu.passes.get(&key)?;
-        pipeline.bind(&[&low_buf, &cage_buf, &idx_buf, &nrm_buf, &out_n, &out_hits, &out_packed, &out_ids, &sees_buf, &out_maps, &rays_buf]);
-        let [low_lo, low_hi] = low_tlas.address_words();
+        let claim = self.gpu.passes.ensure(&self.gpu.ctx, Shader::MeshRaster, &[(mesh_raster::PASS, 0), (mesh_raster::REPEAT_U, 0), (mesh_raster::REPEAT_V, 0)])?;
+        let (pipeline, raster) = (self.gpu.passes.get(&key)?, self.gpu.passes.get(&claim)?);
+        pipeline.bind(&[
+            &low_buf,
+            &cage_buf,
+            &idx_buf,
+            &nrm_buf,
+            &out_n,
+            &out_hits,
+            &out_packed,
+            &out_ids,
+            &sees_buf,
+            &out_maps,
+            &rays_buf,
+            &sample_ids,
+            &xy_buf,
+        ]);
+        raster.bind(&[&fine_buf, &sample_ids, &sample_counts, &lost, &span_buf]);
         let [all_lo, all_hi] = all_parts.as_ref().map_or([0, 0], |t| t.address_words());
         let maps = job.maps;
         let mut maps8 = if maps.is_some() { vec![[0f32; 8]; n as usize] } else { Vec::new() };
@@ -204,9 +265,6 @@ impl TransferPass<'_> {
                 rows,
                 front: if cage.is_some() { 0.0 } else { job.front },
                 back: job.back,
-                low_lo,
-                low_hi,
-                triangles: tris as u32,
                 map_rays: maps.map_or(0, |m| m.rays),
                 ao_distance: maps.map_or(0.0, |m| m.ao_distance),
                 thickness_distance: maps.map_or(0.0, |m| m.thickness_distance),
@@ -216,7 +274,22 @@ impl TransferPass<'_> {
                 all_hi,
             };
             let groups = [w.div_ceil(8), rows.div_ceil(8), 1];
-            let t = self.gpu.submitter.submit(|rec| rec.dispatch(pipeline, &push.words(), groups))?;
+            // The band's samples rasterized, then its texels cast, in one submission.
+            let band = &by_band[(row0 / band_rows) as usize];
+            span_buf.as_u32_mut()[..4 * band.len()].copy_from_slice(band.as_flattened());
+            sample_ids.as_u32_mut().fill(u32::MAX);
+            for b in [&span_buf, &sample_ids] {
+                b.flush()?;
+            }
+            let (span_groups, stride) = linear_groups(band.len() as u64);
+            let raster_push = mesh_raster::Push { width: sw, height: sh, row_stride: stride, spans: band.len() as u32, row0: row0 * side }.words();
+            let t = self.gpu.submitter.submit(|rec| {
+                if !band.is_empty() {
+                    rec.dispatch(raster, &raster_push, span_groups);
+                    rec.barrier();
+                }
+                rec.dispatch(pipeline, &push.words(), groups)
+            })?;
             gpu_time = gpu_time.zip(t).map(|(a, b)| a + b);
             let (a, b) = (row0 as usize * w as usize, (row0 + rows) as usize * w as usize);
             let k = b - a;
@@ -241,7 +314,8 @@ impl TransferPass<'_> {
             crate::bake::progress::report(&mut self.gpu.progress, "transfer", row0 as u64, h as u64)?;
         }
         drop((low_buf, cage_buf, idx_buf, nrm_buf, out_n, out_hits, out_packed, out_ids, sees_buf, out_maps, rays_buf));
-        drop((levels, all_parts, low_tlas, low_blas));
+        drop((sample_ids, sample_counts, lost, span_buf, xy_buf, fine_buf));
+        drop((levels, all_parts));
         let t_rays = started.elapsed();
 
         let started = Instant::now();
@@ -319,7 +393,6 @@ impl TransferPass<'_> {
             ray_normal_fallbacks,
             rays,
             high_build,
-            low_build,
             times: TransferTimes { build: t_build, rays: t_rays, rays_gpu: gpu_time, padding: started.elapsed() },
         })
     }

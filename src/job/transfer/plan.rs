@@ -292,7 +292,7 @@ impl TransferRun {
             "rays": b.rays,
             "map_rays": b.map_rays,
             "thickness_rays_escaped": b.escaped,
-            "acceleration_structure_bytes": { "high": b.high_build.compacted_bytes, "high_before_compaction": b.high_build.built_bytes, "low_uv": b.low_build.compacted_bytes },
+            "acceleration_structure_bytes": { "high": b.high_build.compacted_bytes, "high_before_compaction": b.high_build.built_bytes },
             "seconds": { "read": self.read.as_secs_f64(), "build": b.times.build.as_secs_f64(), "rays": b.times.rays.as_secs_f64(),
                          "rays_gpu": b.times.rays_gpu.map(|d| d.as_secs_f64()), "padding": b.times.padding.as_secs_f64(), "write": self.write.as_secs_f64() },
         })
