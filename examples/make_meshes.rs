@@ -3,7 +3,9 @@
 //! one face mirrored), both built by the same code the mesh tests use, and
 //! `examples/sphere_high.ply`, the high mesh `bumpbake transfer` bakes into the sphere: a
 //! 256×128 UV sphere displaced by `examples/height.png` (65 k triangles, no normals in the
-//! file, so the transfer makes area-weighted ones; `report::transfer_pair`).
+//! file, so the transfer makes area-weighted ones; `report::transfer_pair`), and
+//! `examples/rounded_box.ply`, the high mesh of the hard-edged cube: the cube with its edges
+//! rounded to radius 0.1, 48×48 quads a face, with its exact normals (docs/transfer.md).
 //!
 //! `cargo run --example make_meshes` regenerates them.
 
@@ -17,5 +19,12 @@ fn main() {
     let height = bumpbake::io::load_height(&dir.join("height.png"), &Default::default()).expect("examples/height.png reads");
     let high = bumpbake::report::transfer_pair::displaced_sphere(&height, 256, 128);
     bumpbake::io::mesh::ply::write(&dir.join("sphere_high.ply"), &high.positions, None, &high.indices).expect("writes sphere_high.ply");
-    println!("wrote examples/sphere.obj, examples/cube.obj and examples/sphere_high.ply ({} triangles)", high.triangles());
+    let rounded = meshes::rounded_box(0.5, 0.1, 48);
+    bumpbake::io::mesh::ply::write(&dir.join("rounded_box.ply"), &rounded.positions, Some(&rounded.normals), &rounded.indices)
+        .expect("writes rounded_box.ply");
+    println!(
+        "wrote examples/sphere.obj, examples/cube.obj, examples/sphere_high.ply ({} triangles) and examples/rounded_box.ply ({} triangles)",
+        high.triangles(),
+        rounded.indices.len() / 3
+    );
 }

@@ -11,7 +11,7 @@ use bumpbake::math::mesh::transfer::HighMesh;
 use bumpbake::math::mesh::uv_raster::{barycentric, rasterize, Coverage};
 use bumpbake::math::mesh::{texel_corners, Mesh};
 use bumpbake::{Green, Wrap};
-use common::meshes::{write_obj, write_ply, TestMesh, Write};
+use common::meshes::{grid_patch as patch, rounded_box, write_obj, write_ply, TestMesh, Write};
 use glam::{DVec2, DVec3};
 use std::path::Path;
 
@@ -39,27 +39,6 @@ fn job(object_space: bool, frame: TangentFrame) -> TransferJob {
         frame,
         ray_normals: RayNormals::Averaged,
         ignore_backfaces: true,
-    }
-}
-
-/// A grid of `cols`×`rows` quads over (s, t) ∈ [0, 1]², each corner placed and mapped by `at`
-/// (position, normal, uv).
-fn patch(m: &mut TestMesh, cols: u32, rows: u32, at: impl Fn(f64, f64) -> ([f64; 3], [f64; 3], [f64; 2])) {
-    let base = m.positions.len() as u32;
-    for j in 0..=rows {
-        for i in 0..=cols {
-            let (p, n, uv) = at(i as f64 / cols as f64, j as f64 / rows as f64);
-            m.positions.push(p.map(|v| v as f32));
-            m.normals.push(n.map(|v| v as f32));
-            m.uvs.push(uv.map(|v| v as f32));
-        }
-    }
-    for j in 0..rows {
-        for i in 0..cols {
-            let a = base + j * (cols + 1) + i;
-            let (b, c, d) = (a + 1, a + cols + 2, a + cols + 1);
-            m.indices.extend([a, b, c, a, c, d]);
-        }
     }
 }
 
@@ -183,29 +162,6 @@ fn each_tangent_frame_decodes_to_the_object_space_normal_on_a_curved_skewed_mirr
     }
 }
 
-/// The box [−a, a]³ with its edges and corners rounded to radius `r`, as a dense grid a face
-/// (`n`×`n` quads) pushed onto the rounded surface, with its exact normals.
-fn rounded_box(a: f64, r: f64, n: u32) -> HighMesh {
-    let mut m = TestMesh::default();
-    let faces: [([f64; 3], [f64; 3], [f64; 3]); 6] = [
-        ([1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]),
-        ([-1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, 1.0, 0.0]),
-        ([0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]),
-        ([0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]),
-        ([0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]),
-        ([0.0, 0.0, -1.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]),
-    ];
-    for (f, u, v) in faces {
-        patch(&mut m, n, n, |s, t| {
-            let p = DVec3::from_array(f) * a + DVec3::from_array(u) * a * (2.0 * s - 1.0) + DVec3::from_array(v) * a * (2.0 * t - 1.0);
-            let core = p.clamp(DVec3::splat(r - a), DVec3::splat(a - r));
-            let normal = (p - core).normalize();
-            ((core + r * normal).to_array(), normal.to_array(), [s, t])
-        });
-    }
-    high_mesh(&m)
-}
-
 /// A texel by one of the cube's edges: the edge (axis, signs), the position along it, the
 /// texel and the face (two triangles a face).
 type EdgeTexel = ((usize, i32, i32), f64, usize, usize);
@@ -248,7 +204,7 @@ fn a_hard_edged_cube_casts_no_seam_on_a_rounded_box() {
     let Some(mut baker) = common::ray_baker() else { return };
     let low = bumpbake::io::load_mesh(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/cube.obj"))).unwrap().mesh;
     let (a, r) = (0.5, 0.1);
-    let high = rounded_box(a, r, 96);
+    let high = high_mesh(&rounded_box(a, r, 96));
     let (w, h) = (256, 256);
     // A face spans about 0.29 of the map: a texel is 1/75 of a unit.
     let texel = 1.0 / (0.2933 * w as f64);

@@ -335,3 +335,50 @@ pub fn write_ply(m: &TestMesh, path: &Path, normals: bool) {
     }
     std::fs::write(path, bytes).unwrap();
 }
+
+/// A grid of `cols`×`rows` quads over (s, t) ∈ [0, 1]², each corner placed and mapped by `at`
+/// (position, normal, uv), appended to `m`.
+pub fn grid_patch(m: &mut TestMesh, cols: u32, rows: u32, at: impl Fn(f64, f64) -> ([f64; 3], [f64; 3], [f64; 2])) {
+    let base = m.positions.len() as u32;
+    for j in 0..=rows {
+        for i in 0..=cols {
+            let (p, n, uv) = at(i as f64 / cols as f64, j as f64 / rows as f64);
+            m.positions.push(p.map(|v| v as f32));
+            m.normals.push(n.map(|v| v as f32));
+            m.uvs.push(uv.map(|v| v as f32));
+        }
+    }
+    for j in 0..rows {
+        for i in 0..cols {
+            let a = base + j * (cols + 1) + i;
+            let (b, c, d) = (a + 1, a + cols + 2, a + cols + 1);
+            m.indices.extend([a, b, c, a, c, d]);
+        }
+    }
+}
+
+/// The box [−a, a]³ with its edges and corners rounded to radius `r`, exactly: a grid of
+/// `n`×`n` quads a face, each point p pushed onto the rounded surface (its nearest point c on
+/// the inner box [r − a, a − r]³, then r along p − c), with its exact normal.
+pub fn rounded_box(a: f64, r: f64, n: u32) -> TestMesh {
+    let mut m = TestMesh::default();
+    let faces: [([f64; 3], [f64; 3], [f64; 3]); 6] = [
+        ([1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]),
+        ([-1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, 1.0, 0.0]),
+        ([0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]),
+        ([0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]),
+        ([0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]),
+        ([0.0, 0.0, -1.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]),
+    ];
+    for (f, u, v) in faces {
+        grid_patch(&mut m, n, n, |s, t| {
+            let p: [f64; 3] = std::array::from_fn(|k| a * (f[k] + u[k] * (2.0 * s - 1.0) + v[k] * (2.0 * t - 1.0)));
+            let c = p.map(|x| x.clamp(r - a, a - r));
+            let d: [f64; 3] = std::array::from_fn(|k| p[k] - c[k]);
+            let l = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+            let normal = d.map(|x| x / l);
+            (std::array::from_fn(|k| c[k] + r * normal[k]), normal, [s, t])
+        });
+    }
+    m
+}

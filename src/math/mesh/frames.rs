@@ -149,7 +149,7 @@ mod tests {
         for (_, f) in TangentFrame::NAMED {
             let m = shading_frame(f, n, t, [0.2, 0.5, 0.3]);
             let c = encode(m, high).unwrap();
-            assert!(decode(m, c).angle_between(high) < 1e-12, "{f:?}");
+            assert!((decode(m, c) - high).length() < 1e-12, "{f:?}");
         }
     }
 
