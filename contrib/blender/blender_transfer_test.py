@@ -119,6 +119,78 @@ t0 = time.perf_counter()
 result, error = call(maps={"NORMAL"})
 report["ours_s"] = time.perf_counter() - t0
 report["into_node_image"] = result == {"FINISHED"} and bool(np.abs(vectors(image) - mine).max() < 1e-6)
+
+
+def against_cycles(name, low_obj, high_obj, extrusion, reach):
+    """The operator's tangent map of low_obj from high_obj against Cycles' own, unpadded (margin
+    0: a texel Cycles leaves black is outside the islands), into report[name]."""
+    bake.cage_extrusion, bake.max_ray_distance, bake.margin = extrusion, reach, 0
+    bpy.ops.object.select_all(action="DESELECT")
+    high_obj.select_set(True)
+    low_obj.select_set(True)
+    bpy.context.view_layer.objects.active = low_obj
+    t0 = time.perf_counter()
+    result, error = call(maps={"NORMAL"}, width=size, height=size)
+    took = time.perf_counter() - t0
+    assert result == {"FINISHED"}, (name, result, error)
+    ours = vectors(bpy.data.images[f"{low_obj.name}_normals"])
+    img = bpy.data.images.new(f"cycles_{name}", size, size, alpha=False, float_buffer=True, is_data=True)
+    img.colorspace_settings.name = "Non-Color"
+    mat = bpy.data.materials.new(f"bake_{name}")
+    mat.use_nodes = True
+    tex = mat.node_tree.nodes.new("ShaderNodeTexImage")
+    tex.image = img
+    mat.node_tree.nodes.active = tex
+    low_obj.data.materials.clear()
+    low_obj.data.materials.append(mat)
+    t0 = time.perf_counter()
+    bpy.ops.object.bake(type="NORMAL", normal_space="TANGENT", use_selected_to_active=True, cage_extrusion=extrusion, max_ray_distance=reach, margin=0)
+    cycles_s = time.perf_counter() - t0
+    raw = np.asarray(img.pixels[:], dtype=np.float64).reshape(size, size, 4)[..., :3]
+    covered = raw.sum(-1) > 0
+    theirs = vectors(img)
+    angles = np.degrees(np.arccos(np.clip((ours * theirs).sum(-1), -1, 1)))[covered]
+    report[name] = {
+        "texels": int(covered.sum()),
+        "mean_deg": float(angles.mean()),
+        "p99_deg": float(np.percentile(angles, 99)),
+        "detail_deg": float(np.degrees(np.arccos(np.clip(theirs[..., 2], -1, 1)))[covered].mean()),
+        "ours_s": took,
+        "cycles_bake_s": cycles_s,
+    }
+
+
+def shaded(obj, smooth):
+    for p in obj.data.polygons:
+        p.use_smooth = smooth
+    return obj
+
+
+# A curved low mesh: a coarse UV sphere over a displaced fine one, away from the plane.
+bpy.ops.mesh.primitive_uv_sphere_add(segments=12, ring_count=6, radius=1.0, location=(4.0, 0.0, 0.0))
+sphere_low = shaded(bpy.context.active_object, True)
+sphere_low.name = "sphere_low"
+bpy.ops.mesh.primitive_uv_sphere_add(segments=96, ring_count=48, radius=1.0, location=(4.0, 0.0, 0.0))
+sphere_high = shaded(bpy.context.active_object, True)
+clouds = bpy.data.textures.new("bumps", "CLOUDS")
+clouds.noise_scale = 0.3
+bumps = sphere_high.modifiers.new("bumps", "DISPLACE")
+bumps.texture, bumps.strength, bumps.mid_level = clouds, 0.05, 0.5
+against_cycles("curved", sphere_low, sphere_high, 0.15, 0.3)
+
+# A hard-edged game mesh: a flat-shaded cube (split normals at every edge) over its bevel.
+bpy.ops.mesh.primitive_cube_add(size=1.6, location=(-4.0, 0.0, 0.0))
+cube_low = shaded(bpy.context.active_object, False)
+cube_low.name = "cube_low"
+bpy.ops.mesh.primitive_cube_add(size=1.6, location=(-4.0, 0.0, 0.0))
+cube_high = bpy.context.active_object
+bevel = cube_high.modifiers.new("bevel", "BEVEL")
+bevel.width, bevel.segments = 0.1, 6
+sub = cube_high.modifiers.new("subdivision", "SUBSURF")
+sub.levels = sub.render_levels = 2
+shaded(cube_high, True)
+bpy.context.view_layer.update()
+against_cycles("hard_edged", cube_low, cube_high, 0.15, 0.3)
 with open(out_path, "w") as f:
     json.dump(report, f)
 print("bumpbake blender transfer test:", json.dumps(report))

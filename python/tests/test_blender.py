@@ -70,6 +70,14 @@ def test_the_selected_to_active_operator_bakes_what_cycles_bakes(tmp_path):
     assert r["mean_deg"] < 0.05, r
     assert r["into_node_image"], "with an active Image Texture node the operator bakes into its image"
     assert 0.5 < r["ao_mean"] < 1.0, r
+    # A curved low mesh (MikkTSpace's per-pixel frame, as Cycles decodes it) and a hard-edged one
+    # (rays along its split normals, as Cycles casts them), against Cycles' own bakes.
+    for case in ("curved", "hard_edged"):
+        c = r[case]
+        print(f"{case}: operator vs Cycles over {c['texels']} texels: mean {c['mean_deg']:.4f}°, p99 {c['p99_deg']:.4f}° "
+              f"(detail {c['detail_deg']:.2f}°); operator {c['ours_s']:.2f} s, Cycles' bake call {c['cycles_bake_s']:.2f} s")
+        assert c["texels"] > 1000 and c["detail_deg"] > 1, (case, c)
+        assert c["mean_deg"] < 0.05, (case, c)
     # The refusals are operator errors (reported, cancelled), not tracebacks from the add-on.
     assert "no active mesh object" in r["no_active"] and "Traceback" not in r["no_active"], r
     assert "nothing selected beside low" in r["nothing_selected"], r

@@ -146,6 +146,18 @@ class BUMPBAKE_OT_selected_to_active(bpy.types.Operator):
     height: bpy.props.IntProperty(name="Height", description="Without an active Image Texture node", default=1024, min=1, max=16384)
     space: bpy.props.EnumProperty(name="Space", items=[("TANGENT", "Tangent", ""), ("OBJECT", "Object", "")], default="TANGENT")
     samples: bpy.props.EnumProperty(name="Samples", items=[(str(n), str(n), f"{n} rays a texel") for n in (1, 4, 9, 16, 64)], default="1")
+    # Cycles casts along the low mesh's own (split) normals and counts a hit on either side of a
+    # face: the operator does the same by default, so its map is Cycles' (docs/transfer.md).
+    ray_normals: bpy.props.EnumProperty(
+        name="Ray normals",
+        items=[("MESH", "Mesh", "along the low mesh's own normals, split at hard edges, as Cycles"), ("AVERAGED", "Averaged", "along the normal averaged over each position: no seam at hard edges")],
+        default="MESH",
+    )
+    backfaces: bpy.props.EnumProperty(
+        name="Back faces",
+        items=[("HIT", "Hit", "a hit counts from either side of a face, as Cycles"), ("IGNORE", "Ignore", "skip hits whose normal faces away from the ray")],
+        default="HIT",
+    )
     ao_rays: bpy.props.IntProperty(name="AO rays", default=64, min=1, max=4096)
     ao_distance: bpy.props.FloatProperty(name="AO distance", description="0: 10% of the high mesh's diagonal", default=0.0, min=0.0)
     cage_extrusion: bpy.props.FloatProperty(name="Extrusion", description="-1: the scene's bake setting", default=-1.0, min=-1.0)
@@ -185,6 +197,8 @@ class BUMPBAKE_OT_selected_to_active(bpy.types.Operator):
         target = target_image(low)
         w, h = tuple(target.size) if target is not None and target.size[0] > 0 else (self.width, self.height)
         keys = dict(size=f"{w}x{h}", ray_front=front, ray_back=max(back, 0.0), space=self.space.lower(), samples=int(self.samples), padding=bake.margin)
+        # Blender's frame is MikkTSpace's per-pixel one (Cycles' normal map node), the default.
+        keys.update(tangent_frame="mikktspace", ray_normals=self.ray_normals.lower(), backfaces=self.backfaces.lower())
         if self.maps & {"AO", "THICKNESS", "BENT"}:
             keys["ao_rays"] = self.ao_rays
             if self.ao_distance > 0:

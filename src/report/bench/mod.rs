@@ -1,7 +1,7 @@
 //! `bumpbake bench`: the bake by size, stage and roofline with the other bakers on the same input
 //! (`bake.rs`, `peers.rs`, on the synthetic terrain of `terrain.rs`), and each capability's
 //! table: AO (`ao.rs`), layers (`layers.rs`), mesh bakes (`mesh.rs`), start-up (`startup.rs`),
-//! high to low against Blender (`transfer.rs`), the codecs (`codecs/`) and height from normals
+//! high to low against Blender (`transfer.rs`, with the realistic pair `realistic.rs`), the codecs (`codecs/`) and height from normals
 //! (`height/`).
 
 pub mod ao;
@@ -11,6 +11,7 @@ pub mod height;
 pub mod layers;
 pub mod mesh;
 pub mod peers;
+pub mod realistic;
 pub mod startup;
 pub mod terrain;
 pub mod transfer;

@@ -106,6 +106,8 @@ pub struct TransferBench {
     pub agreement_object: Option<[f64; 2]>,
     /// AO against Cycles' AO bake.
     pub ao: AoBench,
+    /// The realistic pair, where Blender made it.
+    pub realistic: Option<super::realistic::RealisticBench>,
 }
 
 fn examples() -> PathBuf {
@@ -117,7 +119,23 @@ fn examples() -> PathBuf {
     }
 }
 
-fn run_timed(cmd: &mut Command, what: &str) -> Result<(f64, String, String)> {
+/// Where the bench's scripts are (`bench/`).
+pub(super) fn scripts() -> PathBuf {
+    examples().parent().unwrap_or(Path::new(".")).join("bench")
+}
+
+/// Blender's bake of `low` from `high` into `out` by `bench/blender_transfer.py` with `args`
+/// after the three paths: its bake call's seconds.
+pub(super) fn blender_bake(low: &Path, high: &Path, out: &Path, args: &[String]) -> Result<f64> {
+    let mut cmd = Command::new("blender");
+    cmd.args(["-b", "--factory-startup", "-noaudio", "--python-exit-code", "1", "-P"]).arg(scripts().join("blender_transfer.py")).arg("--");
+    let (_, stdout, _) = run_timed(cmd.arg(low).arg(high).arg(out).args(args), "blender")?;
+    let line = stdout.lines().find_map(|l| l.strip_prefix("BENCH ")).ok_or_else(|| Error::Internal("blender printed no BENCH line".into()))?;
+    let v: serde_json::Value = serde_json::from_str(line).map_err(|e| Error::Internal(format!("blender's BENCH line: {e}")))?;
+    Ok(v["bake_s"].as_f64().unwrap_or(f64::NAN))
+}
+
+pub(super) fn run_timed(cmd: &mut Command, what: &str) -> Result<(f64, String, String)> {
     let t = Instant::now();
     let out = cmd.output().map_err(|e| Error::Internal(format!("cannot run {what}: {e}")))?;
     let wall = t.elapsed().as_secs_f64();
@@ -227,8 +245,10 @@ pub fn run(dir: &Path, device: Option<usize>, size: u32, samples: u32, repeats: 
         None => (None, None),
     };
     let ao = ao_bench(&exe, &work, &low, &height, device, repeats, blender.is_some(), say)?;
+    let realistic = super::realistic::run(&exe, &work, device, repeats, say)?;
     Ok(TransferBench {
         ao,
+        realistic,
         device: json["device"].as_str().unwrap_or("").to_string(),
         size,
         samples,
@@ -290,19 +310,12 @@ fn ao_bench(
     let rays_gpu = median(gpu);
     let map_rays = json["map_rays"].as_u64().unwrap_or(0);
     let all_rays = map_rays + json["rays"].as_u64().unwrap_or(0);
-    let script = examples().parent().unwrap_or(Path::new(".")).join("bench/blender_transfer.py");
     let blender_bake_call = if blender {
         let mut bakes = Vec::new();
         for k in 0..repeats.min(3) {
             say(&format!("transfer: Blender AO {}/{}", k + 1, repeats.min(3)));
-            let mut cmd = Command::new("blender");
-            cmd.args(["-b", "--factory-startup", "-noaudio", "--python-exit-code", "1", "-P"]).arg(&script).arg("--");
-            cmd.arg(low).arg(&high).arg(&theirs);
-            cmd.args([size.clone(), AO_RAYS.to_string(), front.to_string(), front.to_string(), MARGIN.to_string(), "AO".into(), distance.to_string()]);
-            let (_, stdout, _) = run_timed(&mut cmd, "blender (AO)")?;
-            let line = stdout.lines().find_map(|l| l.strip_prefix("BENCH ")).ok_or_else(|| Error::Internal("blender printed no BENCH line".into()))?;
-            let v: serde_json::Value = serde_json::from_str(line).map_err(|e| Error::Internal(format!("blender's BENCH line: {e}")))?;
-            bakes.push(v["bake_s"].as_f64().unwrap_or(f64::NAN));
+            let args = [size.clone(), AO_RAYS.to_string(), front.to_string(), front.to_string(), MARGIN.to_string(), "AO".into(), distance.to_string()];
+            bakes.push(blender_bake(low, &high, &theirs, &args)?);
         }
         Some(median(bakes))
     } else {
@@ -434,6 +447,9 @@ pub fn table(b: &TransferBench) -> String {
     }
     if let Some(d) = a.mean_abs_diff {
         s += &format!("\nThe two AO maps (8-bit) differ by {d:.4} on average (the rows near the poles left out).\n");
+    }
+    if let Some(r) = &b.realistic {
+        s += &super::realistic::table(r);
     }
     s
 }
