@@ -10,6 +10,7 @@ pub mod codecs;
 pub mod height;
 pub mod layers;
 pub mod mesh;
+pub mod peer_runs;
 pub mod peers;
 pub mod realistic;
 pub mod startup;

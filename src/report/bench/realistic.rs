@@ -4,7 +4,7 @@
 //! 1024² with 1 sample and 2048² with 4, in one run, and the two maps compared in tangent
 //! space with bumpbake's MikkTSpace frame and with the orthonormal one.
 
-use super::transfer::{blender_bake, run_timed};
+use super::peer_runs::{blender_bake, run_timed, scripts};
 use crate::error::{Error, Result};
 use crate::report::spread::{median, Spread};
 use serde::Serialize;
@@ -56,7 +56,7 @@ pub fn run(exe: &Path, work: &Path, device: Option<usize>, repeats: usize, say: 
         say("transfer: blender is not installed (make blender-deps): no realistic pair");
         return Ok(None);
     }
-    let scripts = super::transfer::scripts();
+    let scripts = scripts();
     let (low, high) = (work.join("suzanne_low.obj"), work.join("suzanne_high.ply"));
     say("transfer: Blender makes the realistic pair (Suzanne sculpted, and decimated with Smart UV Project)");
     let mut cmd = Command::new("blender");
