@@ -12,19 +12,9 @@ use bumpbake::math::mesh::uv_raster::{barycentric, rasterize, Coverage};
 use bumpbake::math::mesh::{texel_corners, Mesh};
 use bumpbake::{Green, Wrap};
 use common::meshes::{grid_patch as patch, rounded_box, write_obj, write_ply, TestMesh, Write};
+use common::{high_mesh, low_mesh};
 use glam::{DVec2, DVec3};
 use std::path::Path;
-
-fn low_mesh(m: &TestMesh, dir: &Path) -> Mesh {
-    let path = dir.join("low.obj");
-    write_obj(m, &path, Write { tangents: false, ..Write::default() });
-    bumpbake::io::load_mesh(&path).unwrap().mesh
-}
-
-fn high_mesh(m: &TestMesh) -> HighMesh {
-    let parts = vec![("high".to_string(), 0..(m.indices.len() / 3) as u32)];
-    HighMesh { positions: m.positions.clone(), normals: m.normals.clone(), indices: m.indices.clone(), generated_normals: false, parts }
-}
 
 fn job(object_space: bool, frame: TangentFrame) -> TransferJob {
     TransferJob {

@@ -6,25 +6,9 @@
 mod common;
 
 use bumpbake::bake::transfer::{RayNormals, TangentFrame, TransferJob, Transferred};
-use bumpbake::math::mesh::transfer::HighMesh;
-use bumpbake::math::mesh::Mesh;
 use bumpbake::Green;
-use common::meshes::{displaced_grid, grid_plane, uv_sphere, write_obj, write_ply, TestMesh, Write};
-use common::{angle_deg, widen};
-use std::path::Path;
-
-/// `m` as the low mesh bumpbake reads: written as OBJ without tangents, read back, so its frames
-/// are MikkTSpace's as in a real bake.
-fn low_mesh(m: &TestMesh, dir: &Path) -> Mesh {
-    let path = dir.join("low.obj");
-    write_obj(m, &path, Write { tangents: false, ..Write::default() });
-    bumpbake::io::load_mesh(&path).unwrap().mesh
-}
-
-fn high_mesh(m: &TestMesh) -> HighMesh {
-    let parts = vec![("high".to_string(), 0..(m.indices.len() / 3) as u32)];
-    HighMesh { positions: m.positions.clone(), normals: m.normals.clone(), indices: m.indices.clone(), generated_normals: false, parts }
-}
+use common::meshes::{displaced_grid, grid_plane, uv_sphere, write_obj, write_ply, Write};
+use common::{angle_deg, high_mesh, low_mesh, widen};
 
 const A: f64 = 0.04;
 const K: f64 = 2.0 * std::f64::consts::PI;

@@ -6,6 +6,26 @@ pub mod meshes;
 
 use bumpbake::{Baker, BakerOptions, Error};
 
+/// `m` as the low mesh bumpbake reads: written as OBJ without tangents into `dir`, read back,
+/// so its frames are MikkTSpace's as in a real bake.
+pub fn low_mesh(m: &meshes::TestMesh, dir: &std::path::Path) -> bumpbake::math::mesh::Mesh {
+    let path = dir.join("low.obj");
+    meshes::write_obj(m, &path, meshes::Write { tangents: false, ..meshes::Write::default() });
+    bumpbake::io::load_mesh(&path).unwrap().mesh
+}
+
+/// `m` as a high mesh of one part, its normals as given.
+pub fn high_mesh(m: &meshes::TestMesh) -> bumpbake::math::mesh::transfer::HighMesh {
+    let parts = vec![("high".to_string(), 0..(m.indices.len() / 3) as u32)];
+    bumpbake::math::mesh::transfer::HighMesh {
+        positions: m.positions.clone(),
+        normals: m.normals.clone(),
+        indices: m.indices.clone(),
+        generated_normals: false,
+        parts,
+    }
+}
+
 /// A validating baker, or `None` (with a loud notice) where this machine has no Vulkan device.
 /// Under CI (`CI` set) a missing device or validation layer fails the test instead.
 pub fn baker_with(tile: Option<u32>) -> Option<Baker> {
