@@ -76,7 +76,7 @@ def test_the_selected_to_active_operator_bakes_what_cycles_bakes(tmp_path):
         c = r[case]
         print(f"{case}: operator vs Cycles over {c['texels']} texels: mean {c['mean_deg']:.4f}°, p99 {c['p99_deg']:.4f}° "
               f"(detail {c['detail_deg']:.2f}°); operator {c['ours_s']:.2f} s, Cycles' bake call {c['cycles_bake_s']:.2f} s")
-        assert c["texels"] > 1000 and c["detail_deg"] > 1, (case, c)
+        assert 1000 < c["texels"] < 0.9 * 256 * 256 and c["detail_deg"] > 1, (case, c)
         assert c["mean_deg"] < 0.05, (case, c)
     # The refusals are operator errors (reported, cancelled), not tracebacks from the add-on.
     assert "no active mesh object" in r["no_active"] and "Traceback" not in r["no_active"], r
