@@ -87,18 +87,26 @@ def vectors(img):
     return px / np.linalg.norm(px, axis=-1, keepdims=True)
 
 
+def bake_target(obj, name):
+    """A float Non-Color image, the active Image Texture node of obj's only material: where
+    Cycles' bake of obj goes."""
+    img = bpy.data.images.new(name, size, size, alpha=False, float_buffer=True, is_data=True)
+    img.colorspace_settings.name = "Non-Color"
+    mat = bpy.data.materials.new(f"bake_{name}")
+    mat.use_nodes = True
+    tex = mat.node_tree.nodes.new("ShaderNodeTexImage")
+    tex.image = img
+    mat.node_tree.nodes.active = tex
+    obj.data.materials.clear()
+    obj.data.materials.append(mat)
+    return img
+
+
 mine = vectors(bpy.data.images["low_normals"])
 report["ao_mean"] = float(np.asarray(bpy.data.images["low_ao"].pixels[:]).reshape(-1, 4)[:, 0].mean())
 
 # Cycles' own bake of the same objects into a float image.
-image = bpy.data.images.new("cycles", size, size, alpha=False, float_buffer=True, is_data=True)
-image.colorspace_settings.name = "Non-Color"
-material = bpy.data.materials.new("bake")
-material.use_nodes = True
-node = material.node_tree.nodes.new("ShaderNodeTexImage")
-node.image = image
-material.node_tree.nodes.active = node
-low.data.materials.append(material)
+image = bake_target(low, "cycles")
 scene.render.engine = "CYCLES"
 scene.cycles.device = "CPU"
 scene.cycles.samples = 1
@@ -135,15 +143,7 @@ def against_cycles(name, low_obj, high_obj, extrusion, reach):
     took = time.perf_counter() - t0
     assert result == {"FINISHED"}, (name, result, error)
     ours = vectors(bpy.data.images[f"{low_obj.name}_normals"])
-    img = bpy.data.images.new(f"cycles_{name}", size, size, alpha=False, float_buffer=True, is_data=True)
-    img.colorspace_settings.name = "Non-Color"
-    mat = bpy.data.materials.new(f"bake_{name}")
-    mat.use_nodes = True
-    tex = mat.node_tree.nodes.new("ShaderNodeTexImage")
-    tex.image = img
-    mat.node_tree.nodes.active = tex
-    low_obj.data.materials.clear()
-    low_obj.data.materials.append(mat)
+    img = bake_target(low_obj, f"cycles_{name}")
     t0 = time.perf_counter()
     bpy.ops.object.bake(type="NORMAL", normal_space="TANGENT", use_selected_to_active=True, cage_extrusion=extrusion, max_ray_distance=reach, margin=0)
     cycles_s = time.perf_counter() - t0
