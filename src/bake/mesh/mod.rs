@@ -118,12 +118,27 @@ pub(crate) const SPAN: i64 = 256;
 /// side than its float corners say, so rounding never drops a centre), runs of at most
 /// [`SPAN`] columns, as (triangle, row, first column, last column): the bits of the shaders'
 /// `ivec4`, rows and columns possibly negative. Off a non-repeating axis of `n` texels the box
-/// is clipped; spans are at most [`MAX_SPAN`] long either way.
+/// is clipped; spans are at most [`MAX_SPAN`] long either way, as `math::mesh::rasterize`'s.
 pub(crate) fn spans(corners: &[[f32; 2]], w: u32, h: u32, repeat_u: bool, repeat_v: bool) -> Vec<[u32; 4]> {
+    spans_in(corners, w, h, repeat_u, repeat_v, i64::MIN..i64::MAX, MAX_SPAN)
+}
+
+/// [`spans`] of the rows in `rows` only (a band of them), a box at most `longest` long before
+/// it is clipped: a transfer's sample grid may be up to 8 times a map's side, and no triangle
+/// of its UV layout may lose the part past [`MAX_SPAN`].
+pub(crate) fn spans_in(
+    corners: &[[f32; 2]],
+    w: u32,
+    h: u32,
+    repeat_u: bool,
+    repeat_v: bool,
+    rows: std::ops::Range<i64>,
+    longest: i64,
+) -> Vec<[u32; 4]> {
     let mut out = Vec::new();
     let range = |a: f32, b: f32, c: f32, n: u32, repeat: bool| {
         let lo = (a.min(b).min(c) as f64 - 0.5).ceil() as i64 - 1;
-        let hi = ((a.max(b).max(c) as f64 - 0.5).floor() as i64 + 1).min(lo + MAX_SPAN);
+        let hi = ((a.max(b).max(c) as f64 - 0.5).floor() as i64 + 1).min(lo.saturating_add(longest));
         if repeat {
             (lo, hi)
         } else {
@@ -133,7 +148,7 @@ pub(crate) fn spans(corners: &[[f32; 2]], w: u32, h: u32, repeat_u: bool, repeat
     for (t, v) in corners.chunks_exact(3).enumerate() {
         let (c0, c1) = range(v[0][0], v[1][0], v[2][0], w, repeat_u);
         let (r0, r1) = range(v[0][1], v[1][1], v[2][1], h, repeat_v);
-        for r in r0..=r1 {
+        for r in r0.max(rows.start)..=r1.min(rows.end - 1) {
             let mut c = c0;
             while c <= c1 {
                 out.push([t as u32, r as i32 as u32, c as i32 as u32, (c + SPAN - 1).min(c1) as i32 as u32]);
@@ -435,5 +450,17 @@ mod tests {
         }
         assert!(worst < 0.004, "worst {worst}°");
         assert_ne!(oct_pack([0.0, 0.0, -1.0]), EMPTY);
+    }
+
+    #[test]
+    fn a_band_of_a_grid_wider_than_max_span_keeps_every_column_of_a_triangle() {
+        // One triangle over the whole of a 65536-wide grid; the band is rows 100..102.
+        let corners = [[0.0, 0.0], [65536.0, 0.0], [0.0, 400.0]];
+        let band = spans_in(&corners, 65536, 400, false, false, 100..102, i64::MAX);
+        let rows: std::collections::BTreeSet<u32> = band.iter().map(|s| s[1]).collect();
+        assert_eq!(rows, [100, 101].into());
+        assert_eq!(band.iter().filter(|s| s[1] == 100).map(|s| s[3]).max(), Some(65535));
+        // The mesh bake's own spans stop at MAX_SPAN, as the reference rasterizer does.
+        assert!(spans(&corners, 65536, 400, false, false).iter().all(|s| (s[3] as i64) < MAX_SPAN));
     }
 }

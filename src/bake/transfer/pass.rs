@@ -7,7 +7,7 @@ use crate::math::mesh::frames::averaged_normals;
 use crate::math::mesh::transfer::spatial_order;
 use crate::bake::device::passes::Shader;
 use crate::bake::device::Gpu;
-use crate::bake::mesh::{linear_groups, oct_unpack, pad_rounds, rings, spans};
+use crate::bake::mesh::{linear_groups, oct_unpack, pad_rounds, rings, spans_in};
 use crate::error::{Error, Result};
 use crate::math::mesh::{background, texel_corners, Mesh};
 use crate::math::mesh::transfer::{samples_side, HighMesh};
@@ -130,16 +130,16 @@ impl TransferPass<'_> {
         // texel centres are the samples, its spans made once and dispatched band by band.
         let (sw, sh) = (w * side, h * side);
         let fine_xy = texel_corners(low, sw, sh);
-        let fine = spans(&fine_xy, sw, sh, false, false);
         let band_rows = (BAND_TEXELS / w as u64).min(BAND_SAMPLES / (w as u64 * side as u64 * side as u64)).clamp(1, h as u64) as u32;
         let band_texels = band_rows as u64 * w as u64;
         let band_samples = band_texels * side as u64 * side as u64;
-        // The spans of each band, by their rows (spans() makes them row by row within a triangle).
-        let mut by_band: Vec<Vec<[u32; 4]>> = vec![Vec::new(); h.div_ceil(band_rows) as usize];
-        for s in fine {
-            by_band[(s[1] / side / band_rows) as usize].push(s);
-        }
-        let most_spans = by_band.iter().map(Vec::len).max().unwrap_or(0).max(1) as u64;
+        // Each band's spans, made when it runs (a whole 16384² map at 64 samples would be
+        // 2^34 samples' worth at once); the largest band's sizes the buffer.
+        let band_spans = |row0: u32| {
+            let rows = (row0 * side) as i64..((row0 + band_rows).min(h) * side) as i64;
+            spans_in(&fine_xy, sw, sh, false, false, rows, i64::MAX)
+        };
+        let most_spans = (0..h).step_by(band_rows as usize).map(|r| band_spans(r).len()).max().unwrap_or(0).max(1) as u64;
         let texel_xy = texel_corners(low, w, h);
         let cage_corners = cage.map_or(1, |c| c.positions.len()) as u64;
         let specs = [
@@ -275,7 +275,7 @@ impl TransferPass<'_> {
             };
             let groups = [w.div_ceil(8), rows.div_ceil(8), 1];
             // The band's samples rasterized, then its texels cast, in one submission.
-            let band = &by_band[(row0 / band_rows) as usize];
+            let band = band_spans(row0);
             span_buf.as_u32_mut()[..4 * band.len()].copy_from_slice(band.as_flattened());
             sample_ids.as_u32_mut().fill(u32::MAX);
             for b in [&span_buf, &sample_ids] {
