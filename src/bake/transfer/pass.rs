@@ -134,7 +134,8 @@ impl TransferPass<'_> {
         let band_texels = band_rows as u64 * w as u64;
         let band_samples = band_texels * side as u64 * side as u64;
         // Each band's spans, made when it runs (a whole 16384² map at 64 samples would be
-        // 2^34 samples' worth at once); the largest band's sizes the buffer.
+        // 2^34 samples' worth at once); the largest band's count sizes the buffer, so each
+        // band's are made twice: milliseconds for a low mesh, against a gigabyte held.
         let band_spans = |row0: u32| {
             let rows = (row0 * side) as i64..((row0 + band_rows).min(h) * side) as i64;
             spans_in(&fine_xy, sw, sh, false, false, rows, i64::MAX)
