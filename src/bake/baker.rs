@@ -294,6 +294,19 @@ impl Baker {
         crate::bake::transfer::TransferPass { gpu: &mut self.gpu }.run(width, height, low, cage, high, sees, job)
     }
 
+    /// The benchmark's floor of a transfer's rays (`bake/transfer/probe.rs`): `rays` (origin
+    /// and length, direction and 0) cast at `high` by a shader that does nothing else,
+    /// `repeats` times: each run's GPU time and how many hit.
+    #[cfg(feature = "bench")]
+    pub fn probe_rays(
+        &mut self,
+        high: &crate::math::mesh::transfer::HighMesh,
+        rays: &[[f32; 8]],
+        repeats: usize,
+    ) -> Result<(Vec<Option<std::time::Duration>>, u64)> {
+        crate::bake::transfer::RayProbe { gpu: &mut self.gpu }.run(high, rays, repeats)
+    }
+
     /// The ambient occlusion of `field` baked with `settings` (`bake/surface/`;
     /// `math::ao` has the definition), a tangent-space bake without a texture transform.
     pub fn ao(&mut self, field: &HeightField, settings: &BakeSettings, s: &AoSettings) -> Result<Timed> {

@@ -44,6 +44,9 @@ pub(in crate::bake) enum Shader {
     Curvature,
     /// `glsl/transfer.comp`: high poly to low poly, by ray queries.
     Transfer,
+    /// `glsl/ray_probe.comp`, the benchmark's floor of a transfer's rays.
+    #[cfg_attr(not(feature = "bench"), allow(dead_code))]
+    RayProbe,
     /// `glsl/copy.comp`, the roofline probe's.
     #[cfg_attr(not(feature = "bench"), allow(dead_code))]
     Copy,
@@ -69,6 +72,7 @@ impl Shader {
             Shader::AoGather => "ao gather",
             Shader::Curvature => "curvature",
             Shader::Transfer => "transfer",
+            Shader::RayProbe => "ray probe",
             Shader::Copy => "copy probe",
         }
     }
@@ -92,13 +96,14 @@ impl Shader {
             Shader::AoGather => shaders::ao_gather::SPIRV,
             Shader::Curvature => shaders::curvature::SPIRV,
             Shader::Transfer => shaders::transfer::SPIRV,
+            Shader::RayProbe => shaders::ray_probe::SPIRV,
             Shader::Copy => shaders::copy::SPIRV,
         }
     }
 
     fn bindings(self) -> &'static [u32] {
         match self {
-            Shader::Preview | Shader::Copy | Shader::Curvature => &[0, 1],
+            Shader::Preview | Shader::Copy | Shader::Curvature | Shader::RayProbe => &[0, 1],
             Shader::AoSweep => &[0, 1, 2, 3],
             Shader::AoGather => &[0, 1, 2, 3, 4, 5, 6],
             Shader::MeshRaster | Shader::MeshShade => &[0, 1, 2, 3, 4],
@@ -133,6 +138,7 @@ impl Shader {
             Shader::AoGather => shaders::ao_gather::Push::BYTES,
             Shader::Curvature => shaders::curvature::Push::BYTES,
             Shader::Transfer => shaders::transfer::Push::BYTES,
+            Shader::RayProbe => shaders::ray_probe::Push::BYTES,
             Shader::Copy => shaders::copy::Push::BYTES,
         }
     }

@@ -8,6 +8,10 @@
 mod job;
 mod maps;
 mod pass;
+#[cfg(feature = "bench")]
+mod probe;
 
 pub use job::{RayMaps, RayNormals, TangentFrame, TransferJob, TransferTimes, Transferred};
 pub(in crate::bake) use pass::TransferPass;
+#[cfg(feature = "bench")]
+pub(in crate::bake) use probe::RayProbe;

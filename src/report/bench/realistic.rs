@@ -47,6 +47,9 @@ pub struct RealisticBench {
     /// Mean and 99th percentile angle (°) between Cycles' tangent map and bumpbake's, 1024²,
     /// covered texels, with `--tangent-frame mikktspace` and `orthonormal`.
     pub agreement: [[f64; 2]; 2],
+    /// The floor: the first row's rays alone (`glsl/ray_probe.comp`), GPU seconds (median) and
+    /// how many.
+    pub floor: Option<(f64, u64)>,
 }
 
 /// Makes the pair in `work` with Blender and times both bakers `repeats` times a row (Blender
@@ -94,6 +97,8 @@ pub fn run(exe: &Path, work: &Path, device: Option<usize>, repeats: usize, say: 
         }
         rows.push(RealisticRow { size, samples, bumpbake: Spread::of_runs(walls), rays_gpu: median(gpu), rays, blender_bake_call: median(bakes) });
     }
+    say("transfer: the realistic pair's rays alone, at 1024² (the floor)");
+    let floor = ray_floor(&low, &high_mesh, ROWS[0].0, distance, device, repeats)?;
     say("transfer: the realistic pair's maps against Cycles', without padding");
     let theirs = work.join("suzanne_blender_m0.png");
     blender_bake(&low, &high, &theirs, &["1024".into(), "1".into(), d.clone(), d.clone(), "0".into()])?;
@@ -106,7 +111,48 @@ pub fn run(exe: &Path, work: &Path, device: Option<usize>, repeats: usize, say: 
         run_timed(cmd.env_remove("BUMPBAKE_VALIDATION"), "bumpbake transfer (realistic, unpadded)")?;
         agreement[k] = covered_agreement(&ours, &theirs)?;
     }
-    Ok(Some(RealisticBench { triangles: [low_triangles, high_mesh.triangles() as u64], distance, rows, agreement }))
+    Ok(Some(RealisticBench { triangles: [low_triangles, high_mesh.triangles() as u64], distance, rows, agreement, floor }))
+}
+
+/// The rays a transfer of `low` at `size`², 1 sample, casts by default (from p + F·r̂ along −r̂
+/// for F + B, r̂ the averaged ray normal, F = B = `distance`), made on the host in the pass's
+/// order (8×8 texel tiles), cast alone at `high`: the median GPU seconds and the rays. `None`
+/// without timestamps.
+fn ray_floor(
+    low: &Path,
+    high: &crate::math::mesh::transfer::HighMesh,
+    size: u32,
+    distance: f32,
+    device: Option<usize>,
+    repeats: usize,
+) -> Result<Option<(f64, u64)>> {
+    use crate::math::mesh::uv_raster::{barycentric, rasterize, Coverage};
+    use glam::{DVec2, DVec3};
+    let mesh = crate::io::load_mesh(low)?.mesh;
+    let corners = crate::math::mesh::texel_corners(&mesh, size, size);
+    let cov = rasterize(&corners, size, size, crate::vocab::Wrap::Clamp, crate::vocab::Wrap::Clamp);
+    let normals = crate::math::mesh::frames::averaged_normals(&mesh).map_or_else(|| mesh.normals.clone(), |(n, _)| n);
+    let v3 = |a: [f32; 3]| DVec3::from_array(a.map(f64::from));
+    let mut rays = Vec::new();
+    for (tr, tc) in (0..size.div_ceil(8)).flat_map(|tr| (0..size.div_ceil(8)).map(move |tc| (tr, tc))) {
+        for (r, c) in (tr * 8..(tr * 8 + 8).min(size)).flat_map(|r| (tc * 8..(tc * 8 + 8).min(size)).map(move |c| (r, c))) {
+            let t = cov.ids[(r * size + c) as usize];
+            if t == Coverage::NONE {
+                continue;
+            }
+            let t = t as usize;
+            let v = [0, 1, 2].map(|k| DVec2::new(corners[3 * t + k][0] as f64, corners[3 * t + k][1] as f64));
+            let l = barycentric(v, DVec2::new(c as f64 + 0.5, r as f64 + 0.5));
+            let p: DVec3 = (0..3).map(|k| l[k] * v3(mesh.positions[3 * t + k])).sum();
+            let n: DVec3 = (0..3).map(|k| l[k] * v3(normals[3 * t + k])).sum::<DVec3>().normalize_or(DVec3::Z);
+            let o = p + distance as f64 * n;
+            rays.push([o.x as f32, o.y as f32, o.z as f32, 2.0 * distance, -n.x as f32, -n.y as f32, -n.z as f32, 0.0]);
+        }
+    }
+    let mut baker = crate::Baker::new(&crate::BakerOptions { device, ..Default::default() })?;
+    let (times, _) = baker.probe_rays(high, &rays, repeats.max(3))?;
+    let times: Option<Vec<f64>> = times.into_iter().map(|t| t.map(|d| d.as_secs_f64())).collect();
+    Ok(times.map(|t| (median(t), rays.len() as u64)))
 }
 
 /// Mean and 99th percentile angle between two 8-bit normal maps over the texels `ours` covers
@@ -141,6 +187,15 @@ pub fn table(r: &RealisticBench) -> String {
             row.rays as f64 / row.rays_gpu / 1e6,
             row.blender_bake_call,
             row.bumpbake.median / row.blender_bake_call
+        );
+    }
+    if let (Some((secs, n)), Some(row)) = (r.floor, r.rows.first()) {
+        s += &format!(
+            "\nThe floor: the same {n} rays of the {}² row alone (made on the host, cast by `glsl/ray_probe.comp` at the same acceleration structure, opaque, doing nothing else) take {secs:.2} s on the device, {:.2} M rays/s, against the pass's {:.2}: {:.0} % of the pass's ray time is the traversal itself.\n",
+            row.size,
+            n as f64 / secs / 1e6,
+            row.rays as f64 / row.rays_gpu / 1e6,
+            100.0 * secs / row.rays_gpu * row.rays as f64 / n as f64
         );
     }
     let [[m, p], [mo, po]] = r.agreement;
