@@ -80,3 +80,15 @@ int wrap_index(int i, int n, uint repeat_axis) {
     }
     return (i >= 0 && i < n) ? i : -1;
 }
+
+// The barycentrics of p in triangle (v0, v1, v2), clamped to the triangle and normalized
+// (math::mesh::uv_raster::barycentric).
+vec3 lambdas(vec2 v0, vec2 v1, vec2 v2, vec2 p) {
+    float area = (v1.x - v0.x) * (v2.y - v0.y) - (v1.y - v0.y) * (v2.x - v0.x);
+    vec3 l;
+    l.x = ((v2.x - v1.x) * (p.y - v1.y) - (v2.y - v1.y) * (p.x - v1.x)) / area;
+    l.y = ((v0.x - v2.x) * (p.y - v2.y) - (v0.y - v2.y) * (p.x - v2.x)) / area;
+    l.z = ((v1.x - v0.x) * (p.y - v0.y) - (v1.y - v0.y) * (p.x - v0.x)) / area;
+    l = clamp(l, 0.0, 1.0);
+    return l / (l.x + l.y + l.z);
+}

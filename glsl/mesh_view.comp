@@ -43,16 +43,6 @@ layout(set = 0, binding = 5, std430) writeonly buffer Pixels { uint px[]; } pixe
 // PASS 0 and 1: (triangle, row, first column, last column) runs of pixels (bake/mesh.rs `spans`).
 layout(set = 0, binding = 6, std430) readonly buffer Spans { ivec4 s[]; } spans;
 
-vec3 lambdas(vec2 v0, vec2 v1, vec2 v2, vec2 p) {
-    float area = (v1.x - v0.x) * (v2.y - v0.y) - (v1.y - v0.y) * (v2.x - v0.x);
-    vec3 l;
-    l.x = ((v2.x - v1.x) * (p.y - v1.y) - (v2.y - v1.y) * (p.x - v1.x)) / area;
-    l.y = ((v0.x - v2.x) * (p.y - v2.y) - (v0.y - v2.y) * (p.x - v2.x)) / area;
-    l.z = ((v1.x - v0.x) * (p.y - v0.y) - (v1.y - v0.y) * (p.x - v0.x)) / area;
-    l = clamp(l, 0.0, 1.0);
-    return l / (l.x + l.y + l.z);
-}
-
 vec3 texel(int c, int r) {
     int w = int(pc.map_w);
     int h = int(pc.map_h);

@@ -116,18 +116,10 @@ vec3 lattice(uint k, uint n, vec2 rot) {
     return vec3(rr * cos(phi), rr * sin(phi), sqrt(max(0.0, 1.0 - u1)));
 }
 
-// The barycentrics of texel-space point p in low triangle t (math::mesh::uv_raster::barycentric:
-// clamped to the triangle, then normalized).
+// The barycentrics of texel-space point p in low triangle t.
 vec3 barycentric(uint t, vec2 p) {
     uint k = 6u * t;
-    vec2 v0 = vec2(corners.xy[k], corners.xy[k + 1u]);
-    vec2 v1 = vec2(corners.xy[k + 2u], corners.xy[k + 3u]);
-    vec2 v2 = vec2(corners.xy[k + 4u], corners.xy[k + 5u]);
-    vec2 e1 = v1 - v0, e2 = v2 - v0;
-    float area = e1.x * e2.y - e1.y * e2.x;
-    vec2 a = v2 - v1, pa = p - v1, b = v0 - v2, pb = p - v2, pc0 = p - v0;
-    vec3 l = clamp(vec3(a.x * pa.y - a.y * pa.x, b.x * pb.y - b.y * pb.x, e1.x * pc0.y - e1.y * pc0.x) / area, 0.0, 1.0);
-    return l / (l.x + l.y + l.z);
+    return lambdas(vec2(corners.xy[k], corners.xy[k + 1u]), vec2(corners.xy[k + 2u], corners.xy[k + 3u]), vec2(corners.xy[k + 4u], corners.xy[k + 5u]), p);
 }
 
 vec3 high_normal(uint t, vec2 b) {

@@ -283,6 +283,9 @@ pub fn build_triangles(ctx: &Context, positions: &[[f32; 3]], indices: &[u32], n
     Ok((small, BuildStats { compacted_bytes: compacted, ..stats }))
 }
 
+/// The identity as an instance's row-major 3×4 transform.
+pub const IDENTITY: [f32; 12] = [1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0];
+
 /// Builds a top level over `instances`: each a bottom level, its row-major 3×4 object-to-world
 /// transform, and the 24-bit custom index shaders read back.
 pub fn build_instances(ctx: &Context, instances: &[(&AccelerationStructure, [f32; 12], u32)], name: &str) -> Result<AccelerationStructure> {

@@ -4,7 +4,7 @@
 use super::maps::ray_maps;
 use super::{RayNormals, TangentFrame, TransferJob, Transferred, TransferTimes};
 use crate::math::mesh::frames::averaged_normals;
-use crate::math::mesh::transfer::spatial_order;
+use crate::math::mesh::transfer::spatially_sorted;
 use crate::bake::device::passes::Shader;
 use crate::bake::device::Gpu;
 use crate::bake::mesh::{linear_groups, oct_unpack, pad_rounds, rings, spans_in};
@@ -12,13 +12,11 @@ use crate::error::{Error, Result};
 use crate::math::mesh::{background, texel_corners, Mesh};
 use crate::math::mesh::transfer::{samples_side, HighMesh};
 use crate::shaders::{mesh_raster, transfer};
-use crate::vk::accel::{build_instances, build_triangles, BuildStats};
+use crate::vk::accel::{build_instances, build_triangles, BuildStats, IDENTITY};
 use crate::vk::{BufferSpec, MemoryUse};
 use crate::vocab::{Green, NormalMap, Wrap};
 use std::time::{Duration, Instant};
 
-/// The identity as an instance's row-major 3×4 transform.
-const IDENTITY: [f32; 12] = [1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0];
 
 /// Texels a band's outputs hold at most (16 bytes each in two buffers): 4 Mi, 64 MiB a buffer.
 const BAND_TEXELS: u64 = 1 << 22;
@@ -77,17 +75,13 @@ impl TransferPass<'_> {
             Some(_) => high.parts.iter().map(|(_, r)| r.clone()).collect(),
             None => std::iter::once(0..high.triangles() as u32).collect(),
         };
-        // Each range's triangles in space order (`spatial_order`): the structures are built, and
-        // the shader looks the triangles up, in that order; a hit's vertices, and so its normal,
-        // are the same.
+        // Each range's triangles in space order (`spatially_sorted`): the structures are built,
+        // and the shader looks the triangles up, in that order; a hit's vertices, and so its
+        // normal, are the same.
         let mut sorted = high.indices.clone();
         for range in &ranges {
             let span = 3 * range.start as usize..3 * range.end as usize;
-            let part = &high.indices[span.clone()];
-            let order = spatial_order(&high.positions, part);
-            for (dst, &t) in sorted[span].chunks_exact_mut(3).zip(&order) {
-                dst.copy_from_slice(&part[3 * t as usize..3 * t as usize + 3]);
-            }
+            sorted[span.clone()].copy_from_slice(&spatially_sorted(&high.positions, &high.indices[span]));
         }
         let mut high_build = BuildStats::default();
         let mut levels = Vec::new();

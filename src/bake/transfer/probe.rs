@@ -7,17 +7,15 @@ use crate::bake::device::passes::Shader;
 use crate::bake::device::Gpu;
 use crate::bake::mesh::linear_groups;
 use crate::error::Result;
-use crate::math::mesh::transfer::{spatial_order, HighMesh};
+use crate::math::mesh::transfer::{spatially_sorted, HighMesh};
 use crate::shaders::ray_probe;
-use crate::vk::accel::{build_instances, build_triangles};
+use crate::vk::accel::{build_instances, build_triangles, IDENTITY};
 use crate::vk::{BufferSpec, MemoryUse};
 use std::time::Duration;
 
 /// Rays a dispatch at most.
 const CHUNK: usize = 1 << 22;
 
-/// The identity as an instance's row-major 3×4 transform.
-const IDENTITY: [f32; 12] = [1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0];
 
 /// The probe.
 pub(in crate::bake) struct RayProbe<'a> {
@@ -30,8 +28,7 @@ impl RayProbe<'_> {
     /// the GPU time of each run (`None` without timestamps) and the rays that hit.
     pub(in crate::bake) fn run(&mut self, high: &HighMesh, rays: &[[f32; 8]], repeats: usize) -> Result<(Vec<Option<Duration>>, u64)> {
         let ctx = &self.gpu.ctx;
-        let order = spatial_order(&high.positions, &high.indices);
-        let sorted: Vec<u32> = order.iter().flat_map(|&t| high.indices[3 * t as usize..3 * t as usize + 3].iter().copied()).collect();
+        let sorted = spatially_sorted(&high.positions, &high.indices);
         let (blas, _) = build_triangles(ctx, &high.positions, &sorted, "ray probe high mesh")?;
         let tlas = build_instances(ctx, &[(&blas, IDENTITY, 0)], "ray probe top level")?;
         let n = rays.len().clamp(1, CHUNK) as u64;

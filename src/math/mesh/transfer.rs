@@ -194,12 +194,13 @@ pub fn pad_unit(values: &mut [[f32; 3]], w: u32, h: u32, dist: &[u32], order: &[
     pad_rings(values, w, h, dist, order, starts, true);
 }
 
-/// The triangles of `indices` (three a triangle) in the order of the Morton code of their
+/// `indices` (three a triangle) with the triangles in the order of the Morton code of their
 /// centroids within the mesh's box (10 bits an axis), ties in their own order: neighbours in
-/// space are neighbours in the list. A driver that builds its acceleration structure from the
-/// triangles in the order given (lavapipe) builds a far better one from this order, 17× faster to
-/// trace on a scan's triangles in the file's order; a driver that sorts them itself loses nothing.
-pub fn spatial_order(positions: &[[f32; 3]], indices: &[u32]) -> Vec<u32> {
+/// space are neighbours in the list, each triangle's vertices as they were. A driver that builds
+/// its acceleration structure from the triangles in the order given (lavapipe) builds a far
+/// better one from this order, 17× faster to trace on a scan's triangles in the file's order; a
+/// driver that sorts them itself loses nothing.
+pub fn spatially_sorted(positions: &[[f32; 3]], indices: &[u32]) -> Vec<u32> {
     let (lo, hi) = bounds(positions);
     let scale = (hi - lo).max(DVec3::splat(f64::MIN_POSITIVE));
     let spread = |v: u32| {
@@ -220,5 +221,5 @@ pub fn spatial_order(positions: &[[f32; 3]], indices: &[u32]) -> Vec<u32> {
         })
         .collect();
     keyed.sort_unstable();
-    keyed.into_iter().map(|(_, t)| t).collect()
+    keyed.into_iter().flat_map(|(_, t)| indices[3 * t as usize..3 * t as usize + 3].iter().copied()).collect()
 }
