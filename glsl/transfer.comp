@@ -8,7 +8,8 @@
 // with r̂ the ray normal, or the cage mesh's matching point) towards p and on for B finds the
 // first hit on the high mesh, whose interpolated vertex normal is written through the inverse
 // of the shading frame (tangent space) or as it is (object space). Misses keep the low normal.
-// The definitions are math::mesh::transfer and math::mesh::frames.
+// The hits' colours, textures, curvature and IDs are read as they are made (CARRIED). The
+// definitions are math::mesh::transfer and math::mesh::frames.
 
 #include "mesh.glsl"
 
@@ -41,6 +42,13 @@ layout(constant_id = 7) const uint RAY_NORMALS = 0;
 // (--backfaces ignore): the triangles are then not opaque, and each candidate is confirmed
 // only where its interpolated normal faces the ray.
 layout(constant_id = 8) const uint CULL = 0;
+// What is read off the high mesh at the hits (glsl/carried.glsl): 1 when its vertex colours
+// are, the count of texture slots sampled through its UVs (at most 4), 1 when its curvature and
+// the IDs (material and part) are.
+layout(constant_id = 9) const uint CARRY_COLOR = 0;
+layout(constant_id = 10) const uint CARRY_SLOTS = 0;
+layout(constant_id = 11) const uint CARRY_MISC = 0;
+const uint CARRIED = CARRY_COLOR + CARRY_SLOTS + CARRY_MISC;
 
 layout(push_constant, std430) uniform Push {
     uint width;
@@ -86,6 +94,31 @@ layout(set = 0, binding = 10, std430) readonly buffer RayNormals { vec4 n[]; } r
 layout(set = 0, binding = 11, std430) readonly buffer SampleIds { uint id[]; } sample_ids;
 // Per low corner, its texel-space position (x = u·W, y = (1 − v)·H), two floats.
 layout(set = 0, binding = 12, std430) readonly buffer Corners { float xy[]; } corners;
+
+// CARRIED: per texel CARRIED uvec4s, each a mean over the hits: the colour (linear RGBA), each
+// slot's value, then (curvature, the ID of the hit nearest the texel centre: material | part
+// << 16, NO_TRIANGLE for none, ·, ·), floats as their bits.
+layout(set = 0, binding = 13, std430) writeonly buffer OutCarried { uvec4 v[]; } out_carried;
+// Per high vertex: its colour (linear RGBA, four unorm16), its UV (v up), its mean curvature.
+layout(set = 0, binding = 14, std430) readonly buffer HighColors { uvec2 c[]; } high_colors;
+layout(set = 0, binding = 15, std430) readonly buffer HighUvs { vec2 uv[]; } high_uvs;
+layout(set = 0, binding = 16, std430) readonly buffer HighCurvature { float k[]; } high_curvature;
+// Per high triangle (in the order the structures are built in): (material | part << 16, UV
+// units per unit of length: √(UV area / area)).
+layout(set = 0, binding = 17, std430) readonly buffer HighTriangles { uvec2 m[]; } high_triangles;
+// Per material, CARRY_SLOTS slot records (glsl/carried.glsl).
+layout(set = 0, binding = 18, std430) readonly buffer Slots { uvec4 s[]; } slots;
+
+#include "carried.glsl"
+
+// Units of length a texel of the map spans on low triangle t: √(area / texel-space area).
+float units_per_texel(uint t) {
+    uint f = 9u * t, k = 6u * t;
+    vec3 e1 = low.c[f + 3u].xyz - low.c[f].xyz, e2 = low.c[f + 6u].xyz - low.c[f].xyz;
+    vec2 a = vec2(corners.xy[k], corners.xy[k + 1u]);
+    vec2 d1 = vec2(corners.xy[k + 2u], corners.xy[k + 3u]) - a, d2 = vec2(corners.xy[k + 4u], corners.xy[k + 5u]) - a;
+    return sqrt(length(cross(e1, e2)) / max(abs(d1.x * d2.y - d1.y * d2.x), 1e-30));
+}
 
 // The ray flags of the normals' and AO's rays.
 const uint FACING = CULL != 0u ? gl_RayFlagsNoOpaqueEXT : gl_RayFlagsOpaqueEXT;
@@ -164,6 +197,10 @@ void main() {
     vec3 bent = vec3(0.0);
     float open = 0.0, thick = 0.0, escaped = 0.0, ao_cast = 0.0, thick_cast = 0.0;
     vec2 rot = MAPS != 0u ? rotation(c, pc.row0 + r) : vec2(0.0);
+    vec4 carried[5] = vec4[5](vec4(0.0), vec4(0.0), vec4(0.0), vec4(0.0), vec4(0.0));
+    float curvature = 0.0, nearest = 1e30;
+    uint id = NO_TRIANGLE;
+    vec2 centre = vec2(float(c) + 0.5, float(pc.row0 + r) + 0.5);
     for (uint s = 0u; s < SIDE * SIDE; s++) {
         vec2 at = vec2(float(c) + (float(s % SIDE) + 0.5) / float(SIDE), float(pc.row0 + r) + (float(s / SIDE) + 0.5) / float(SIDE));
         uint t = sample_ids.id[(r * SIDE + s / SIDE) * pc.width * SIDE + c * SIDE + s % SIDE];
@@ -240,6 +277,36 @@ void main() {
             }
             hits += vec4(start - d, origin + d * dir);
             hit++;
+            if (CARRIED != 0u) {
+                vec2 hb = rayQueryGetIntersectionBarycentricsEXT(h, true);
+                vec3 lh = vec3(1.0 - hb.x - hb.y, hb.x, hb.y);
+                uvec3 vi = uvec3(high_indices.i[3u * ht], high_indices.i[3u * ht + 1u], high_indices.i[3u * ht + 2u]);
+                uvec2 tri = high_triangles.m[ht];
+                if (CARRY_COLOR != 0u) {
+                    for (uint k = 0u; k < 3u; k++) {
+                        uvec2 q = high_colors.c[vi[k]];
+                        carried[0] += lh[k] * vec4(unpackUnorm2x16(q.x), unpackUnorm2x16(q.y));
+                    }
+                }
+                if (CARRY_SLOTS != 0u) {
+                    vec2 uv = lh.x * high_uvs.uv[vi.x] + lh.y * high_uvs.uv[vi.y] + lh.z * high_uvs.uv[vi.z];
+                    // A sample spans 1/SIDE of a texel each way: that footprint in level 0's
+                    // texels (less the texture's side, added per slot) is the level of detail.
+                    float lod0 = log2(max(units_per_texel(t) / float(SIDE) * uintBitsToFloat(tri.y), 1e-30));
+                    uint material = tri.x & 0xFFFFu;
+                    for (uint j = 0u; j < CARRY_SLOTS; j++) {
+                        carried[CARRY_COLOR + j] += sample_slot(material * CARRY_SLOTS + j, uv, lod0);
+                    }
+                }
+                if (CARRY_MISC != 0u) {
+                    curvature += dot(lh, vec3(high_curvature.k[vi.x], high_curvature.k[vi.y], high_curvature.k[vi.z]));
+                    float dc = distance(at, centre);
+                    if (dc < nearest) {
+                        nearest = dc;
+                        id = tri.x;
+                    }
+                }
+            }
             if (MAPS != 0u) {
                 vec3 x = origin + d * dir;
                 vec3 bt, bb;
@@ -315,7 +382,19 @@ void main() {
             out_maps.v[2u * i] = vec4(0.0);
             out_maps.v[2u * i + 1u] = vec4(0.0);
         }
+        for (uint j = 0u; j < CARRIED; j++) {
+            out_carried.v[CARRIED * i + j] = uvec4(0u, CARRY_MISC != 0u && j + 1u == CARRIED ? NO_TRIANGLE : 0u, 0u, 0u);
+        }
         return;
+    }
+    if (CARRIED != 0u) {
+        float inv = hit > 0u ? 1.0 / float(hit) : 0.0;
+        for (uint j = 0u; j < CARRY_COLOR + CARRY_SLOTS; j++) {
+            out_carried.v[CARRIED * i + j] = floatBitsToUint(carried[j] * inv);
+        }
+        if (CARRY_MISC != 0u) {
+            out_carried.v[CARRIED * i + CARRIED - 1u] = uvec4(floatBitsToUint(curvature * inv), id, 0u, 0u);
+        }
     }
     if (MAPS != 0u) {
         out_maps.v[2u * i] = vec4(bent, open);

@@ -49,7 +49,7 @@ fn high(m: &TestMesh, parts: &[(&str, u32)]) -> HighMesh {
             (name.to_string(), first - n..first)
         })
         .collect();
-    HighMesh { positions: m.positions.clone(), normals: m.normals.clone(), indices: m.indices.clone(), generated_normals: false, parts }
+    HighMesh { positions: m.positions.clone(), normals: m.normals.clone(), indices: m.indices.clone(), generated_normals: false, parts, ..HighMesh::default() }
 }
 
 fn maps(rays: u32, ao: bool, thickness: bool) -> RayMaps {
@@ -349,9 +349,9 @@ fn the_command_writes_ao_thickness_and_bent_normals_the_same_bytes_twice_and_ref
     let mean = thick.iter().map(|&t| t as f64 / 65535.0).sum::<f64>() / thick.len() as f64;
     assert!((mean - (0.2 - 0.01 / 0.3) / 0.3).abs() < 0.01, "the slab's thickness over [0, D]: {mean}");
     // A pack of what a transfer does not make is refused.
-    let (code, _, stderr) = run(&["low.obj", "wall.ply", "-o", "out.png", "--pack", "out_p.png=r:curvature,g:0,b:0"]);
+    let (code, _, stderr) = run(&["low.obj", "wall.ply", "-o", "out.png", "--pack", "out_p.png=r:height,g:0,b:0"]);
     assert_eq!(code, Some(2), "{stderr}");
-    assert!(stderr.contains("not curvature") && !d.join("out.png").exists() && !d.join("out_p.png").exists(), "{stderr}");
+    assert!(stderr.contains("not height") && !d.join("out.png").exists() && !d.join("out_p.png").exists(), "{stderr}");
     // An open mesh is no error: a warning says how many thickness rays left it.
     let (code, _, stderr) = run(&["low.obj", "sheet.ply", "-o", "s.png", "--size", "16", "--thickness", "s.png.exr", "--ao-rays", "8"]);
     assert_eq!(code, Some(0), "{stderr}");

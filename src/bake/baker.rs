@@ -291,7 +291,24 @@ impl Baker {
         sees: Option<&[u32]>,
         job: &crate::bake::TransferJob,
     ) -> Result<crate::bake::Transferred> {
-        crate::bake::transfer::TransferPass { gpu: &mut self.gpu }.run(width, height, low, cage, high, sees, job)
+        self.transfer_carried(width, height, low, cage, high, sees, job, &crate::bake::Carried::default())
+    }
+
+    /// [`Baker::transfer`], reading `carried` off the high mesh at the hits too: its colours,
+    /// textures, curvature and IDs ([`crate::bake::Transferred::carried`]).
+    #[allow(clippy::too_many_arguments)]
+    pub fn transfer_carried(
+        &mut self,
+        width: u32,
+        height: u32,
+        low: &Mesh,
+        cage: Option<&Mesh>,
+        high: &crate::math::mesh::transfer::HighMesh,
+        sees: Option<&[u32]>,
+        job: &crate::bake::TransferJob,
+        carried: &crate::bake::Carried,
+    ) -> Result<crate::bake::Transferred> {
+        crate::bake::transfer::TransferPass { gpu: &mut self.gpu }.run(width, height, low, cage, high, sees, job, carried)
     }
 
     /// The benchmark's floor of a transfer's rays (`bake/transfer/probe.rs`): `rays` (origin

@@ -46,4 +46,4 @@ pub(crate) use mips::run::MipPiece;
 pub(crate) use plan::BufferPlan;
 pub(crate) use preview::Preview;
 pub(crate) use shader::pipelines::{pipeline_label, slopes_label, Shape};
-pub(crate) use transfer::{RayMaps, TransferJob, Transferred};
+pub(crate) use transfer::{part_names, Carried, RayMaps, SlotSample, TransferJob, Transferred, MAX_SLOTS};

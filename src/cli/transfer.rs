@@ -80,6 +80,11 @@ pub fn run(args: TransferArgs) -> Result<(), Error> {
                 println!("{}: hit distance over [-{}, {}] (0 to 1)", h.display(), short(run.job.back), short(run.job.front));
             }
         }
+        if let (Some(p), Some(k)) = (&plan.carried.curvature, run.curvature_range) {
+            if crate::io::OutputFormat::from_path(p) == Some(crate::io::OutputFormat::Png) {
+                println!("{}: mean curvature over [-{}, {}] 1/units (0 to 1)", p.display(), short(k as f32), short(k as f32));
+            }
+        }
         if let Some(m) = run.job.maps {
             let mut made = Vec::new();
             if let Some(p) = &plan.ao {

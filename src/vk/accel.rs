@@ -29,7 +29,7 @@ struct AddressedBuffer {
 impl AddressedBuffer {
     fn new(ctx: &Context, size: u64, usage: vk::BufferUsageFlags, host: bool, name: &str) -> Result<Self> {
         let device = ctx.device();
-        let oom = |reason: String| Error::DeviceMemory { what: "an acceleration structure's buffer", bytes: size, reason };
+        let oom = |reason: String| Error::DeviceMemory { what: "a buffer read by address (an acceleration structure's, or textures)", bytes: size, reason };
         let info = vk::BufferCreateInfo::default()
             .size(size.max(4))
             .usage(usage | vk::BufferUsageFlags::SHADER_DEVICE_ADDRESS)
@@ -111,6 +111,24 @@ impl Drop for AddressedBuffer {
             self.shared.device.destroy_buffer(self.buffer, None);
             self.shared.device.free_memory(self.memory, None);
         }
+    }
+}
+
+/// Bytes shaders read by device address (`GL_EXT_buffer_reference`), past what one storage
+/// buffer may hold (maxStorageBufferRange): a high mesh's textures. Host-visible, filled once.
+pub struct AddressedData(AddressedBuffer);
+
+impl AddressedData {
+    /// A buffer holding `words`.
+    pub fn filled(ctx: &Context, words: &[u32], name: &str) -> Result<Self> {
+        // SAFETY: u32 has no padding and every byte of it is a valid u8; the length is in bytes.
+        let bytes = unsafe { std::slice::from_raw_parts(words.as_ptr() as *const u8, std::mem::size_of_val(words)) };
+        AddressedBuffer::filled(ctx, bytes, vk::BufferUsageFlags::STORAGE_BUFFER, name).map(AddressedData)
+    }
+
+    /// Its device address.
+    pub fn address(&self) -> u64 {
+        self.0.address
     }
 }
 

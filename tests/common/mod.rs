@@ -23,6 +23,7 @@ pub fn high_mesh(m: &meshes::TestMesh) -> bumpbake::math::mesh::transfer::HighMe
         indices: m.indices.clone(),
         generated_normals: false,
         parts,
+        ..Default::default()
     }
 }
 

@@ -1,7 +1,10 @@
 //! What a transfer bake is asked for ([`TransferJob`], with the maps cast from its hits,
-//! [`RayMaps`]) and what it gives back ([`Transferred`], [`TransferTimes`]).
+//! [`RayMaps`], and those read off the high mesh there, [`Carried`]) and what it gives back
+//! ([`Transferred`], [`TransferTimes`]).
 
 pub use crate::math::mesh::frames::{RayNormals, TangentFrame};
+pub use crate::math::mesh::carried::TextureWrap;
+use crate::math::mesh::texture::TexturePyramid;
 use crate::vk::accel::BuildStats;
 use crate::vocab::{Green, NormalMap};
 use std::time::Duration;
@@ -62,6 +65,69 @@ pub struct RayMaps {
     pub reach: f32,
 }
 
+/// The most texture slots one transfer samples (`--albedo` and `--high-texture` together).
+pub const MAX_SLOTS: usize = 4;
+
+/// What a transfer reads off the high mesh at each hit besides its normal, each the mean over
+/// a texel's hits: its vertex colours, texture slots through its UVs, its curvature, and the
+/// material and part of the hit nearest the texel's centre.
+#[derive(Debug, Clone, Default)]
+pub struct Carried {
+    /// The vertex colours (the high mesh's, linear), interpolated at the hit.
+    pub color: bool,
+    /// Per material of the high mesh, per slot sampled (at most [`MAX_SLOTS`], in output
+    /// order), what it reads.
+    pub table: Vec<Vec<SlotSample>>,
+    /// Slots sampled.
+    pub slots: usize,
+    /// The textures the table reads, with their mips.
+    pub textures: Vec<TexturePyramid>,
+    /// Per high vertex, its mean curvature (empty: no curvature map).
+    pub curvature: Vec<f32>,
+    /// Each texel's material and part.
+    pub ids: bool,
+    /// Per low triangle, its UV island (empty: no island map).
+    pub islands: Vec<u32>,
+}
+
+impl Carried {
+    /// Whether the pass reads anything off the high mesh.
+    pub fn any(&self) -> bool {
+        self.color || self.slots > 0 || !self.curvature.is_empty() || self.ids
+    }
+}
+
+/// What one slot of one material reads: a texture (an index into [`Carried::textures`]) times
+/// a factor, or the factor alone; one channel as gray, or all.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SlotSample {
+    /// The texture.
+    pub texture: Option<u32>,
+    /// Its wrap modes (u, v).
+    pub wrap: [TextureWrap; 2],
+    /// The channel read as gray (0 R … 3 A), or all four.
+    pub channel: Option<u8>,
+    /// Linear RGBA.
+    pub factor: [f32; 4],
+}
+
+/// The maps of what the high mesh carries, each padded (empty where not asked for).
+#[derive(Debug, Clone, Default)]
+pub struct CarriedMaps {
+    /// Per texel, the vertex colour, linear RGBA.
+    pub color: Vec<[f32; 4]>,
+    /// Per slot, per texel, its value (linear RGBA; gray slots in R, G and B).
+    pub slots: Vec<Vec<[f32; 4]>>,
+    /// Per texel, the mean curvature, 1/units.
+    pub curvature: Vec<f32>,
+    /// Per texel, the material of the hit nearest its centre (`u32::MAX`: none).
+    pub materials: Vec<u32>,
+    /// Per texel, the part of that hit (an index into the high mesh's parts, `u32::MAX`: none).
+    pub parts: Vec<u32>,
+    /// Per texel, the UV island of its low triangle (`u32::MAX`: none).
+    pub islands: Vec<u32>,
+}
+
 /// A transfer's maps and counts.
 #[derive(Debug, Clone)]
 pub struct Transferred {
@@ -86,6 +152,8 @@ pub struct Transferred {
     /// Per texel, the mean over its rays of min(distance to the far side, D) (padded); empty
     /// without thickness.
     pub thickness: Vec<f32>,
+    /// What was read off the high mesh.
+    pub carried: CarriedMaps,
     /// Thickness rays that left the mesh (counted as D).
     pub escaped: u64,
     /// Rays cast for the maps (AO and thickness each).

@@ -5,13 +5,15 @@
 //! of rows; the padding rounds are the mesh bake's (`mesh_pad.comp` over the rings of
 //! `bake::mesh::rings`).
 
+mod carried;
 mod job;
 mod maps;
 mod pass;
 #[cfg(feature = "bench")]
 mod probe;
 
-pub use job::{RayMaps, RayNormals, TangentFrame, TransferJob, TransferTimes, Transferred};
+pub use carried::part_names;
+pub use job::{Carried, CarriedMaps, RayMaps, RayNormals, SlotSample, TangentFrame, TextureWrap, TransferJob, TransferTimes, Transferred, MAX_SLOTS};
 pub(in crate::bake) use pass::TransferPass;
 #[cfg(feature = "bench")]
 pub(in crate::bake) use probe::RayProbe;

@@ -1,10 +1,11 @@
 //! The transfer pass on the device: the acceleration structures, the band loop of
 //! `glsl/transfer.comp`, the padding rounds.
 
+use super::carried::{carried_maps, CarriedWords};
 use super::maps::ray_maps;
-use super::{RayNormals, TangentFrame, TransferJob, Transferred, TransferTimes};
+use super::{Carried, RayNormals, TangentFrame, TransferJob, Transferred, TransferTimes};
 use crate::math::mesh::frames::averaged_normals;
-use crate::math::mesh::transfer::spatially_sorted;
+use crate::math::mesh::transfer::spatial_order;
 use crate::bake::device::passes::Shader;
 use crate::bake::device::Gpu;
 use crate::bake::mesh::{linear_groups, oct_unpack, pad_rounds, rings, spans_in};
@@ -12,7 +13,7 @@ use crate::error::{Error, Result};
 use crate::math::mesh::{background, texel_corners, Mesh};
 use crate::math::mesh::transfer::{samples_side, HighMesh};
 use crate::shaders::{mesh_raster, transfer};
-use crate::vk::accel::{build_instances, build_triangles, BuildStats, IDENTITY};
+use crate::vk::accel::{build_instances, build_triangles, AddressedData, BuildStats, IDENTITY};
 use crate::vk::{BufferSpec, MemoryUse};
 use crate::vocab::{Green, NormalMap, Wrap};
 use std::time::{Duration, Instant};
@@ -50,7 +51,8 @@ impl TransferPass<'_> {
     /// Bakes `high` into `low`'s UV layout at `w`×`h`, rays from `cage` where given (only its
     /// corner positions are read, the low mesh's triangles in the same order). With
     /// `sees`, low triangle t's rays see only the high part `sees[t]` (an index into
-    /// `high.parts`, each part one range of triangles); else the whole high mesh.
+    /// `high.parts`, each part one range of triangles); else the whole high mesh. `carried`
+    /// says what is read off the high mesh at the hits besides the normal.
     #[allow(clippy::too_many_arguments)]
     pub(in crate::bake) fn run(
         &mut self,
@@ -61,6 +63,7 @@ impl TransferPass<'_> {
         high: &HighMesh,
         sees: Option<&[u32]>,
         job: &TransferJob,
+        carried: &Carried,
     ) -> Result<Transferred> {
         let side = samples_side(job.samples).ok_or_else(|| Error::Usage(format!("--samples {}: use 1, 4, 9, 16 or 64", job.samples)))?;
         let ctx = &self.gpu.ctx;
@@ -75,13 +78,19 @@ impl TransferPass<'_> {
             Some(_) => high.parts.iter().map(|(_, r)| r.clone()).collect(),
             None => std::iter::once(0..high.triangles() as u32).collect(),
         };
-        // Each range's triangles in space order (`spatially_sorted`): the structures are built,
+        // Each range's triangles in space order (`spatial_order`): the structures are built,
         // and the shader looks the triangles up, in that order; a hit's vertices, and so its
-        // normal, are the same.
+        // normal, are the same, and what it carries per triangle goes in the same order.
         let mut sorted = high.indices.clone();
+        let mut order: Vec<u32> = (0..high.triangles() as u32).collect();
         for range in &ranges {
             let span = 3 * range.start as usize..3 * range.end as usize;
-            sorted[span.clone()].copy_from_slice(&spatially_sorted(&high.positions, &high.indices[span]));
+            let local = spatial_order(&high.positions, &high.indices[span.clone()]);
+            for (k, &t) in local.iter().enumerate() {
+                let t = (range.start + t) as usize;
+                order[range.start as usize + k] = t as u32;
+                sorted[span.start + 3 * k..span.start + 3 * k + 3].copy_from_slice(&high.indices[3 * t..3 * t + 3]);
+            }
         }
         let mut high_build = BuildStats::default();
         let mut levels = Vec::new();
@@ -124,7 +133,23 @@ impl TransferPass<'_> {
         // texel centres are the samples, its spans made once and dispatched band by band.
         let (sw, sh) = (w * side, h * side);
         let fine_xy = texel_corners(low, sw, sh);
-        let band_rows = (BAND_TEXELS / w as u64).min(BAND_SAMPLES / (w as u64 * side as u64 * side as u64)).clamp(1, h as u64) as u32;
+        // What the hits carry: CARRIED uvec4s a texel (colour, slots, curvature and IDs).
+        let channels = if carried.any() { carried.color as u64 + carried.slots as u64 + (!carried.curvature.is_empty() || carried.ids) as u64 } else { 0 };
+        let mut words = if carried.any() { Some(CarriedWords::new(high, carried, &order)?) } else { None };
+        let texture_data = match &mut words {
+            Some(words) if !words.texels.is_empty() => {
+                let bytes = words.texels.len() as u64 * 4;
+                if bytes > self.gpu.limits.memory_budget {
+                    let reason = format!("the bake may use {} bytes of device memory", self.gpu.limits.memory_budget);
+                    return Err(Error::DeviceMemory { what: "the high mesh's textures", bytes, reason });
+                }
+                let data = AddressedData::filled(ctx, &words.texels, "transfer high textures")?;
+                words.address(data.address());
+                Some(data)
+            }
+            _ => None,
+        };
+        let band_rows = (BAND_TEXELS / w as u64 / channels.max(1)).min(BAND_SAMPLES / (w as u64 * side as u64 * side as u64)).clamp(1, h as u64) as u32;
         let band_texels = band_rows as u64 * w as u64;
         let band_samples = band_texels * side as u64 * side as u64;
         // Each band's spans, made when it runs (a whole 16384² map at 64 samples would be
@@ -155,6 +180,12 @@ impl TransferPass<'_> {
             BufferSpec { size: most_spans * 16, usage: MemoryUse::Upload, name: "transfer sample spans" },
             BufferSpec { size: tris as u64 * 24, usage: MemoryUse::Upload, name: "transfer texel corners" },
             BufferSpec { size: tris as u64 * 24, usage: MemoryUse::Upload, name: "transfer sample corners" },
+            BufferSpec { size: (band_texels * 16 * channels).max(16), usage: MemoryUse::Readback, name: "transfer carried maps" },
+            BufferSpec { size: words.as_ref().map_or(16, |w| (w.colors.len() as u64 * 4).max(16)), usage: MemoryUse::Upload, name: "transfer high colours" },
+            BufferSpec { size: words.as_ref().map_or(16, |w| (w.uvs.len() as u64 * 4).max(16)), usage: MemoryUse::Upload, name: "transfer high uvs" },
+            BufferSpec { size: (carried.curvature.len() as u64 * 4).max(16), usage: MemoryUse::Upload, name: "transfer high curvature" },
+            BufferSpec { size: words.as_ref().map_or(16, |w| (w.triangles.len() as u64 * 4).max(16)), usage: MemoryUse::Upload, name: "transfer high triangles" },
+            BufferSpec { size: words.as_ref().map_or(16, |w| (w.slots.len() as u64 * 4).max(16)), usage: MemoryUse::Upload, name: "transfer slots" },
         ];
         let what = format!("a transfer of {w}x{h} texels from {} high triangles", high.triangles());
         let [
@@ -175,7 +206,23 @@ impl TransferPass<'_> {
             mut span_buf,
             mut xy_buf,
             mut fine_buf,
+            mut out_carried,
+            mut colors_buf,
+            mut uvs_buf,
+            mut curvature_buf,
+            mut triangles_buf,
+            mut slots_buf,
         ] = self.gpu.checked_group(&specs, &what)?;
+        if let Some(words) = &words {
+            colors_buf.as_u32_mut()[..words.colors.len()].copy_from_slice(&words.colors);
+            uvs_buf.as_f32_mut()[..words.uvs.len()].copy_from_slice(&words.uvs);
+            triangles_buf.as_u32_mut()[..words.triangles.len()].copy_from_slice(&words.triangles);
+            slots_buf.as_u32_mut()[..words.slots.len()].copy_from_slice(&words.slots);
+        }
+        curvature_buf.as_f32_mut()[..carried.curvature.len()].copy_from_slice(&carried.curvature);
+        for b in [&colors_buf, &uvs_buf, &curvature_buf, &triangles_buf, &slots_buf] {
+            b.flush()?;
+        }
         xy_buf.as_f32_mut()[..2 * texel_xy.len()].copy_from_slice(texel_xy.as_flattened());
         fine_buf.as_f32_mut()[..2 * fine_xy.len()].copy_from_slice(fine_xy.as_flattened());
         if let Some((rays, _)) = &averaged {
@@ -220,6 +267,9 @@ impl TransferPass<'_> {
             ),
             (transfer::RAY_NORMALS, averaged.is_some() as u32),
             (transfer::CULL, job.ignore_backfaces as u32),
+            (transfer::CARRY_COLOR, (carried.any() && carried.color) as u32),
+            (transfer::CARRY_SLOTS, if carried.any() { carried.slots as u32 } else { 0 }),
+            (transfer::CARRY_MISC, (carried.any() && (!carried.curvature.is_empty() || carried.ids)) as u32),
         ];
         let key = self.gpu.passes.ensure(&self.gpu.ctx, Shader::Transfer, &spec)?;
         let claim = self.gpu.passes.ensure(&self.gpu.ctx, Shader::MeshRaster, &[(mesh_raster::PASS, 0), (mesh_raster::REPEAT_U, 0), (mesh_raster::REPEAT_V, 0)])?;
@@ -238,6 +288,12 @@ impl TransferPass<'_> {
             &rays_buf,
             &sample_ids,
             &xy_buf,
+            &out_carried,
+            &colors_buf,
+            &uvs_buf,
+            &curvature_buf,
+            &triangles_buf,
+            &slots_buf,
         ]);
         raster.bind(&[&fine_buf, &sample_ids, &sample_counts, &lost, &span_buf]);
         let [all_lo, all_hi] = all_parts.as_ref().map_or([0, 0], |t| t.address_words());
@@ -249,6 +305,8 @@ impl TransferPass<'_> {
         let mut packed = vec![0u32; n as usize];
         let mut ids = vec![0u32; n as usize];
         let mut counts = vec![0u32; n as usize];
+        let per_texel = 4 * channels as usize;
+        let mut carried_words = vec![0u32; n as usize * per_texel];
         let mut gpu_time = Some(Duration::ZERO);
         let mut row0 = 0;
         while row0 < h {
@@ -301,6 +359,9 @@ impl TransferPass<'_> {
                     dst.copy_from_slice(src);
                 }
             }
+            if channels > 0 {
+                carried_words[a * per_texel..b * per_texel].copy_from_slice(&out_carried.read_words()?[..k * per_texel]);
+            }
             packed[a..b].copy_from_slice(&out_packed.read_words()?[..k]);
             for ((id, count), src) in ids[a..b].iter_mut().zip(&mut counts[a..b]).zip(out_ids.read_words()?[..2 * k].chunks_exact(2)) {
                 (*id, *count) = (src[0], src[1]);
@@ -310,6 +371,7 @@ impl TransferPass<'_> {
         }
         drop((low_buf, cage_buf, idx_buf, nrm_buf, out_n, out_hits, out_packed, out_ids, sees_buf, out_maps, rays_buf));
         drop((sample_ids, sample_counts, lost, span_buf, xy_buf, fine_buf));
+        drop((out_carried, colors_buf, uvs_buf, curvature_buf, triangles_buf, slots_buf, texture_data));
         drop((levels, all_parts));
         let t_rays = started.elapsed();
 
@@ -361,6 +423,7 @@ impl TransferPass<'_> {
             }
         }
         let (ao, bent, thickness, escaped, map_rays) = ray_maps(job, &maps8, &ids, &hit, (w, h), (&dist, &order, &starts));
+        let carried = carried_maps(carried, &carried_words, channels as usize, &ids, (w, h), (&dist, &order, &starts));
         if covered > 0 && missed == covered {
             return Err(Error::Usage(format!(
                 "every ray missed the high mesh: no hit within --ray-front {} and --ray-back {} of the low surface (widen them, or check that the meshes overlap)",
@@ -379,6 +442,7 @@ impl TransferPass<'_> {
             ao,
             bent,
             thickness,
+            carried,
             escaped,
             map_rays,
             covered,

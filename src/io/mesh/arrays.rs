@@ -72,6 +72,7 @@ impl MeshArrays {
             indices: self.indices.clone(),
             generated_normals: false,
             parts,
+            ..HighMesh::default()
         };
         finish_high(Path::new(&self.name), high)
     }

@@ -17,6 +17,9 @@ pub struct PlyMesh {
     pub normals: Vec<[f32; 3]>,
     /// Vertex texture coordinates (v up), where the file has them (else empty).
     pub uvs: Vec<[f32; 2]>,
+    /// Vertex colours as stored (sRGB codes over [0, 1]; alpha 1 where the file has none),
+    /// where the file has `red green blue` (else empty).
+    pub colors: Vec<[f32; 4]>,
     /// Three vertex indices a triangle.
     pub indices: Vec<u32>,
 }
@@ -169,6 +172,8 @@ struct VertexLayout {
     position: [usize; 3],
     normal: Option<[usize; 3]>,
     uv: Option<[usize; 2]>,
+    /// red, green, blue, alpha (alpha absent: 1), and the scale making a value a code in [0, 1].
+    color: Option<([usize; 3], Option<usize>, f32)>,
 }
 
 fn vertex_layout(e: &Element) -> std::result::Result<VertexLayout, String> {
@@ -190,7 +195,28 @@ fn vertex_layout(e: &Element) -> std::result::Result<VertexLayout, String> {
         (Some(u), Some(v)) => Some([u, v]),
         _ => None,
     };
-    Ok(VertexLayout { position, normal, uv })
+    let color = match (find(&["red", "r", "diffuse_red"]), find(&["green", "g", "diffuse_green"]), find(&["blue", "b", "diffuse_blue"])) {
+        (Some(r), Some(g), Some(b)) => {
+            let alpha = find(&["alpha", "a", "diffuse_alpha"]);
+            let mut scale = None;
+            for k in [Some(r), Some(g), Some(b), alpha].into_iter().flatten() {
+                let Property::Scalar(name, ty) = &e.properties[k] else { unreachable!("found as a scalar") };
+                let s = match ty {
+                    Ty::U8 => 1.0 / 255.0,
+                    Ty::U16 => 1.0 / 65535.0,
+                    Ty::F32 | Ty::F64 => 1.0,
+                    other => return Err(format!("the colour property '{name}' is of type {other:?}: use uchar, ushort or float")),
+                };
+                if scale.is_some_and(|v| v != s) {
+                    return Err("the colour properties have different types".into());
+                }
+                scale = Some(s);
+            }
+            Some(([r, g, b], alpha, scale.unwrap_or(1.0)))
+        }
+        _ => None,
+    };
+    Ok(VertexLayout { position, normal, uv, color })
 }
 
 fn parse(bytes: &[u8]) -> std::result::Result<PlyMesh, String> {
@@ -213,6 +239,7 @@ fn parse(bytes: &[u8]) -> std::result::Result<PlyMesh, String> {
         positions: Vec::with_capacity(nv.min(1 << 28)),
         normals: Vec::new(),
         uvs: Vec::new(),
+        colors: Vec::new(),
         indices: Vec::with_capacity(elements[fi].count.min(1 << 28) * 3),
     };
     let mut reader: Box<dyn Values> = match format {
@@ -331,6 +358,9 @@ fn read_vertices(r: &mut dyn Values, e: &Element, layout: &VertexLayout, mesh: &
                 if let Some(t) = layout.uv {
                     mesh.uvs.push([f(v, t[0]), f(v, t[1])]);
                 }
+                if let Some((c, a, s)) = layout.color {
+                    mesh.colors.push([f(v, c[0]) * s, f(v, c[1]) * s, f(v, c[2]) * s, a.map_or(1.0, |a| f(v, a) * s)]);
+                }
             }
             *at += need;
             return Ok(());
@@ -349,6 +379,9 @@ fn read_vertices(r: &mut dyn Values, e: &Element, layout: &VertexLayout, mesh: &
         }
         if let Some(t) = layout.uv {
             mesh.uvs.push([g(t[0]), g(t[1])]);
+        }
+        if let Some((c, a, s)) = layout.color {
+            mesh.colors.push([g(c[0]) * s, g(c[1]) * s, g(c[2]) * s, a.map_or(1.0, |a| g(a) * s)]);
         }
     }
     Ok(())

@@ -4,7 +4,8 @@
 
 use crate::error::{Error, Result};
 use crate::math::mesh::Mesh;
-use crate::math::mesh::transfer::HighMesh;
+use super::tangents::generate_tangents;
+use crate::math::mesh::carried::{srgb_to_linear, HighMaterial};
 use base64::Engine as _;
 use glam::{Mat3, Mat4, Vec3};
 use std::path::{Path, PathBuf};
@@ -52,6 +53,15 @@ pub(super) struct Soup {
     /// The parts' names, and each triangle's part.
     pub(super) parts: Vec<String>,
     pub(super) triangle_parts: Vec<u32>,
+    /// Per corner, its linear RGBA colour (NaN where its vertex has none; lenient reads only).
+    pub(super) colors: Vec<[f32; 4]>,
+    /// Whether some corner has a colour.
+    pub(super) any_colors: bool,
+    /// The materials, and per triangle its material (lenient reads only).
+    pub(super) materials: Vec<HighMaterial>,
+    pub(super) triangle_materials: Vec<u32>,
+    /// What reading warns of (a missing MTL file).
+    pub(super) warnings: Vec<String>,
 }
 
 impl Soup {
@@ -69,6 +79,17 @@ impl Soup {
             soup.uvs.push(uvs[i]);
         }
         soup
+    }
+
+    /// The index of the default material, added on first use.
+    pub(super) fn default_material(&mut self) -> u32 {
+        match self.materials.iter().position(|m| *m == HighMaterial::default_material()) {
+            Some(i) => i as u32,
+            None => {
+                self.materials.push(HighMaterial::default_material());
+                self.materials.len() as u32 - 1
+            }
+        }
     }
 
     /// Starts a part named `name` (or continues the last one of that name).
@@ -107,7 +128,7 @@ pub fn load_mesh(path: &Path) -> Result<LoadedMesh> {
     finish(path, read_soup(path, false)?)
 }
 
-fn read_soup(path: &Path, lenient: bool) -> Result<Soup> {
+pub(super) fn read_soup(path: &Path, lenient: bool) -> Result<Soup> {
     let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
     let read = || -> Result<Soup> {
         match ext.as_deref() {
@@ -120,60 +141,6 @@ fn read_soup(path: &Path, lenient: bool) -> Result<Soup> {
     // The readers index buffers the file describes; a panic there is a malformed file.
     std::panic::catch_unwind(std::panic::AssertUnwindSafe(read))
         .map_err(|_| bad(path, "malformed mesh (its accessors point outside its buffers)"))?
-}
-
-/// Reads a mesh whose surface rays hit (a transfer's high mesh) by its extension (.ply, .obj,
-/// .gltf or .glb): indexed triangles, with the file's vertex normals or, where it has none,
-/// area-weighted ones. Texture coordinates are not needed.
-pub fn load_high_mesh(path: &Path) -> Result<HighMesh> {
-    let is_ply = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("ply"));
-    let stem = || path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-    let high = if is_ply {
-        let p = crate::io::mesh::ply::read(path)?;
-        let parts = vec![(stem(), 0..(p.indices.len() / 3) as u32)];
-        HighMesh { positions: p.positions, normals: p.normals, indices: p.indices, generated_normals: false, parts }
-    } else {
-        let soup = read_soup(path, true)?;
-        // Corners sharing a file vertex are one vertex.
-        let mut index = vec![u32::MAX; soup.next_vertex as usize];
-        let mut high = HighMesh::default();
-        for (k, &v) in soup.vertices.iter().enumerate() {
-            let slot = &mut index[v as usize];
-            if *slot == u32::MAX {
-                *slot = high.positions.len() as u32;
-                high.positions.push(soup.positions[k]);
-                high.normals.push(soup.normals[k]);
-            }
-            high.indices.push(*slot);
-        }
-        if soup.missing_normals {
-            high.normals.clear();
-        }
-        // Each part's triangles, in the file's order; a part met again later is one more range.
-        for (t, &part) in soup.triangle_parts.iter().enumerate() {
-            let name = &soup.parts[part as usize];
-            match high.parts.last_mut() {
-                Some((n, range)) if n == name && range.end == t as u32 => range.end += 1,
-                _ => high.parts.push((name.clone(), t as u32..t as u32 + 1)),
-            }
-        }
-        high
-    };
-    finish_high(path, high)
-}
-
-/// Checks a high mesh, and gives it area-weighted normals where it has none (or a zero one).
-pub(super) fn finish_high(path: &Path, mut high: HighMesh) -> Result<HighMesh> {
-    high.check().map_err(|m| bad(path, m))?;
-    let zero = high.normals.iter().any(|n| n.iter().all(|&v| v == 0.0));
-    if high.normals.len() != high.positions.len() || zero {
-        high.generate_normals();
-    } else {
-        for n in &mut high.normals {
-            *n = Vec3::from(*n).normalize().to_array();
-        }
-    }
-    Ok(high)
 }
 
 /// A PLY file as triangle corners (the mesh bake's and a transfer's low mesh).
@@ -216,6 +183,10 @@ fn read_gltf(path: &Path, lenient: bool) -> Result<Soup> {
     }
     let mut soup = Soup { all_tangents: true, lenient, ..Soup::default() };
     let doc = &gltf.document;
+    if lenient {
+        let images = super::materials::gltf_images(path, doc, &buffers)?;
+        soup.materials = doc.materials().map(|m| super::materials::gltf_material(&m, &images)).collect();
+    }
     let scene = doc.default_scene().or_else(|| doc.scenes().next());
     match scene {
         Some(scene) => {
@@ -244,7 +215,7 @@ fn load_uri(path: &Path, base: &Path, uri: &str) -> Result<Vec<u8>> {
 }
 
 /// `%XX` escapes of a relative URI.
-fn percent_decode(s: &str) -> String {
+pub(super) fn percent_decode(s: &str) -> String {
     let b = s.as_bytes();
     let mut out = Vec::with_capacity(b.len());
     let mut i = 0;
@@ -292,14 +263,18 @@ fn add_gltf_mesh(path: &Path, mesh: &gltf::Mesh, part: &str, m: Mat4, buffers: &
             }
             None => return Err(bad(path, format!("{name} has no vertex normals (NORMAL); export the mesh with normals"))),
         };
-        let uvs: Vec<[f32; 2]> = match reader.read_tex_coords(0) {
+        // A high mesh's UVs are the set its base colour reads.
+        let set = if soup.lenient { super::materials::gltf_uv_set(&prim.material()) } else { 0 };
+        let uvs: Vec<[f32; 2]> = match reader.read_tex_coords(set) {
             Some(t) => t.into_f32().collect(),
-            None if soup.lenient => vec![[0.0; 2]; positions.len()],
+            None if soup.lenient => vec![[f32::NAN; 2]; positions.len()],
             None => return Err(bad(path, format!("{name} has no texture coordinates (TEXCOORD_0)"))),
         };
         let tangents: Option<Vec<[f32; 4]>> = reader.read_tangents().map(Iterator::collect);
+        // COLOR_0 is linear (vec3 or vec4, float or normalized integers).
+        let colors: Option<Vec<[f32; 4]>> = if soup.lenient { reader.read_colors(0).map(|c| c.into_rgba_f32().collect()) } else { None };
         let n = positions.len();
-        if normals.len() != n || uvs.len() != n || tangents.as_ref().is_some_and(|t| t.len() != n) {
+        if normals.len() != n || uvs.len() != n || tangents.as_ref().is_some_and(|t| t.len() != n) || colors.as_ref().is_some_and(|c| c.len() != n) {
             return Err(bad(path, format!("{name}: its attributes have different vertex counts")));
         }
         let indices: Vec<u32> = match reader.read_indices() {
@@ -318,6 +293,14 @@ fn add_gltf_mesh(path: &Path, mesh: &gltf::Mesh, part: &str, m: Mat4, buffers: &
         soup.all_tangents &= tangents.is_some();
         let part = soup.part(part.to_string());
         soup.triangle_parts.extend(std::iter::repeat_n(part, indices.len() / 3));
+        if soup.lenient {
+            let material = match prim.material().index() {
+                Some(i) => i as u32,
+                None => soup.default_material(),
+            };
+            soup.triangle_materials.extend(std::iter::repeat_n(material, indices.len() / 3));
+            soup.any_colors |= colors.is_some();
+        }
         for tri in indices.chunks_exact(3) {
             // A mirroring transform reverses the winding; keep the normals outward as given.
             for &i in tri {
@@ -327,6 +310,9 @@ fn add_gltf_mesh(path: &Path, mesh: &gltf::Mesh, part: &str, m: Mat4, buffers: &
                 soup.normals.push((normal_m * Vec3::from(normals[i])).to_array());
                 let [u, v] = uvs[i];
                 soup.uvs.push([u, 1.0 - v]);
+                if soup.lenient {
+                    soup.colors.push(colors.as_ref().map_or([f32::NAN; 4], |c| c[i]));
+                }
                 if let Some(t) = &tangents {
                     let [x, y, z, w] = t[i];
                     let t3 = linear * Vec3::new(x, y, z);
@@ -356,8 +342,19 @@ fn triangle_list(mode: gltf::mesh::Mode, indices: &[u32]) -> Vec<u32> {
 
 fn read_obj(path: &Path, lenient: bool) -> Result<Soup> {
     let options = tobj::LoadOptions { single_index: true, triangulate: true, ignore_points: true, ignore_lines: true };
-    let (models, _materials) = tobj::load_obj(path, &options).map_err(|e| bad(path, format!("not a readable OBJ file: {e}")))?;
+    let (models, materials) = tobj::load_obj(path, &options).map_err(|e| bad(path, format!("not a readable OBJ file: {e}")))?;
     let mut soup = Soup { lenient, ..Soup::default() };
+    if lenient {
+        let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        match materials {
+            Ok(m) => soup.materials = m.iter().map(|m| super::materials::obj_material(&dir, m)).collect(),
+            // tobj reports a missing MTL file, and one that fails to parse, as an error.
+            Err(e) if models.iter().any(|m| m.mesh.material_id.is_some()) || obj_names_mtl(path) => {
+                soup.warnings.push(format!("{}: its MTL file cannot be read ({e}): its materials are white", path.display()))
+            }
+            Err(_) => {}
+        }
+    }
     for model in &models {
         let m = &model.mesh;
         let n = m.positions.len() / 3;
@@ -374,6 +371,15 @@ fn read_obj(path: &Path, lenient: bool) -> Result<Soup> {
         soup.missing_normals |= !has_normals;
         let part = soup.part(model.name.clone());
         soup.triangle_parts.extend(std::iter::repeat_n(part, m.indices.len() / 3));
+        let has_colors = m.vertex_color.len() == 3 * n;
+        if lenient {
+            let material = match m.material_id {
+                Some(i) if i < soup.materials.len() => i as u32,
+                _ => soup.default_material(),
+            };
+            soup.triangle_materials.extend(std::iter::repeat_n(material, m.indices.len() / 3));
+            soup.any_colors |= has_colors;
+        }
         if let Some(&i) = m.indices.iter().find(|&&i| i as usize >= n) {
             return Err(bad(path, format!("object '{}': index {i} is past its {n} vertices", model.name)));
         }
@@ -382,11 +388,22 @@ fn read_obj(path: &Path, lenient: bool) -> Result<Soup> {
             soup.vertices.push(soup.next_vertex + i as u32);
             soup.positions.push([m.positions[3 * i], m.positions[3 * i + 1], m.positions[3 * i + 2]]);
             soup.normals.push(if has_normals { [m.normals[3 * i], m.normals[3 * i + 1], m.normals[3 * i + 2]] } else { [0.0; 3] });
-            soup.uvs.push(if has_uvs { [m.texcoords[2 * i], m.texcoords[2 * i + 1]] } else { [0.0; 2] });
+            let missing = if lenient { f32::NAN } else { 0.0 };
+            soup.uvs.push(if has_uvs { [m.texcoords[2 * i], m.texcoords[2 * i + 1]] } else { [missing; 2] });
+            if lenient {
+                // OBJ's `v x y z r g b` colours are sRGB, as ZBrush, MeshLab and Meshroom write them.
+                let c = |k: usize| srgb_to_linear(m.vertex_color[3 * i + k]);
+                soup.colors.push(if has_colors { [c(0), c(1), c(2), 1.0] } else { [f32::NAN; 4] });
+            }
         }
         soup.next_vertex = soup.next_vertex.checked_add(n as u32).ok_or_else(|| bad(path, "more than 2^32 vertices"))?;
     }
     Ok(soup)
+}
+
+/// Whether an OBJ file has an `mtllib` line.
+fn obj_names_mtl(path: &Path) -> bool {
+    std::fs::read_to_string(path).is_ok_and(|t| t.lines().any(|l| l.trim_start().starts_with("mtllib")))
 }
 
 /// Checks the corners, drops degenerate triangles, and generates tangents where needed.
@@ -451,41 +468,4 @@ pub(super) fn finish(path: &Path, soup: Soup) -> Result<LoadedMesh> {
     }
     let parts = if soup.parts.is_empty() { vec![String::new()] } else { soup.parts };
     Ok(LoadedMesh { mesh, degenerate, generated_tangents: !with_tangents, skipped_primitives: soup.skipped_primitives, parts, triangle_parts })
-}
-
-struct Mikk<'a>(&'a mut Mesh);
-
-impl mikktspace::Geometry for Mikk<'_> {
-    fn num_faces(&self) -> usize {
-        self.0.triangles()
-    }
-    fn num_vertices_of_face(&self, _face: usize) -> usize {
-        3
-    }
-    fn position(&self, face: usize, vert: usize) -> [f32; 3] {
-        self.0.positions[3 * face + vert]
-    }
-    fn normal(&self, face: usize, vert: usize) -> [f32; 3] {
-        self.0.normals[3 * face + vert]
-    }
-    fn tex_coord(&self, face: usize, vert: usize) -> [f32; 2] {
-        self.0.uvs[3 * face + vert]
-    }
-    fn set_tangent_encoded(&mut self, tangent: [f32; 4], face: usize, vert: usize) {
-        self.0.tangents[3 * face + vert] = tangent;
-    }
-}
-
-/// Fills `mesh.tangents` with MikkTSpace's (the convention of Blender, Unity and Unreal).
-pub fn generate_tangents(mesh: &mut Mesh) -> Result<()> {
-    mesh.tangents = vec![[0.0; 4]; mesh.positions.len()];
-    if !mikktspace::generate_tangents(&mut Mikk(mesh)) {
-        return Err(Error::Codec("MikkTSpace could not generate tangents for this mesh".into()));
-    }
-    for t in &mut mesh.tangents {
-        let v = Vec3::new(t[0], t[1], t[2]);
-        let v = if v.length_squared() > 0.0 && v.is_finite() { v.normalize() } else { Vec3::X };
-        *t = [v.x, v.y, v.z, if t[3] < 0.0 { -1.0 } else { 1.0 }];
-    }
-    Ok(())
 }

@@ -128,13 +128,14 @@ fn parse_source(s: &str) -> Result<PackSource, String> {
 }
 
 /// The sources a job's packs may read: a bake of the height map its own surface's (no mesh, no
-/// thickness), a transfer its rays' (AO and thickness, no heights or curvature); roughness,
+/// thickness), a transfer its rays' and its high mesh's (AO, thickness and curvature, no
+/// heights); roughness,
 /// constants and file channels either. The message names the first source refused.
 pub fn check_sources(packs: &[PackSpec], mesh: bool, transfer: bool) -> Result<(), String> {
     let mut sources = packs.iter().flat_map(|p| p.channels.iter());
     if transfer {
-        return match sources.find(|s| matches!(s, PackSource::Height | PackSource::Curvature)) {
-            Some(s) => Err(format!("a transfer packs ao, thickness, roughness, smoothness, constants and file channels, not {}", s.name())),
+        return match sources.find(|s| matches!(s, PackSource::Height)) {
+            Some(s) => Err(format!("a transfer packs ao, thickness, curvature, roughness, smoothness, constants and file channels, not {}", s.name())),
             None => Ok(()),
         };
     }

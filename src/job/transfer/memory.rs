@@ -12,7 +12,10 @@ use crate::Baker;
 use std::path::PathBuf;
 
 /// The keys a transfer held in memory refuses: they name files.
-const FILE_KEYS: [&str; 11] = ["output", "misses", "height", "position", "preview", "roughness", "high", "ao", "thickness", "bent_normals", "pack"];
+const FILE_KEYS: [&str; 18] = [
+    "output", "misses", "height", "position", "preview", "roughness", "high", "ao", "thickness", "bent_normals", "pack", "color", "albedo", "high_texture", "material_id",
+    "object_id", "uv_islands", "curvature",
+];
 
 /// A transfer of meshes a program holds (Python's `Baker.transfer`): `table` holds
 /// `transfer`'s settings as scene keys (no file keys: nothing is written; a `cage` is a path),
@@ -48,7 +51,7 @@ pub fn transfer_memory(
     for part in high {
         append(&mut joined, part.high()?);
     }
-    let (run, _) = transfer_loaded(baker, &plan, low.low()?, joined)?;
+    let (run, _, _) = transfer_loaded(baker, &plan, low.low()?, joined)?;
     let messages = baker.validation_messages();
     if !messages.is_empty() {
         return Err(Error::Validation { count: messages.len() });

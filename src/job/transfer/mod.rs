@@ -4,6 +4,7 @@
 //! same for a program, meshes and maps in memory (`memory.rs`).
 
 internal! {
+    mod carried;
     mod memory;
     mod plan;
     mod run;

@@ -7,6 +7,7 @@ use crate::job::settings::origin::Origin;
 use crate::job::resolve::{resolve_for, Job, Packs};
 use crate::job::settings::{JobSpec, SpaceArg};
 use crate::job::transfer::spec::TransferSpec;
+use crate::job::transfer::carried::{carried_input, curvature_range, resolve_carried, CarriedPlan};
 use crate::bake::{RayMaps, TransferJob, Transferred};
 use crate::error::{Error, Result};
 use crate::io::{self, OutputFormat};
@@ -53,6 +54,8 @@ pub struct TransferPlan {
     pub bent_normals: Option<PathBuf>,
     /// The maps' distances as given (`None`: relative to the high mesh's box).
     pub map_distances: [Option<f64>; 2],
+    /// The maps read off the high mesh besides the normals.
+    pub carried: CarriedPlan,
 }
 
 /// Applies the defaults and rules to `spec`.
@@ -182,6 +185,7 @@ pub fn resolve_transfer(spec: &TransferSpec, low: PathBuf, high: Option<PathBuf>
         ..JobSpec::default()
     };
     let files = resolve_for(&files, low.clone(), low.display().to_string(), origin, Packs::Transfer)?;
+    let carried = resolve_carried(spec, origin)?;
     // No file written twice, and none over a mesh the transfer reads.
     let written: Vec<(&std::path::Path, &str)> = files
         .outputs
@@ -199,6 +203,7 @@ pub fn resolve_transfer(spec: &TransferSpec, low: PathBuf, high: Option<PathBuf>
             .into_iter()
             .filter_map(|(p, k)| p.as_deref().map(|p| (p, k))),
         )
+        .chain(carried.files())
         .collect();
     for (i, (path, key)) in written.iter().enumerate() {
         if written[..i].iter().any(|(p, _)| p == path) {
@@ -238,6 +243,7 @@ pub fn resolve_transfer(spec: &TransferSpec, low: PathBuf, high: Option<PathBuf>
         thickness: spec.thickness.clone(),
         bent_normals: spec.bent_normals.clone(),
         map_distances: [spec.ao_distance, spec.thickness_distance],
+        carried,
     })
 }
 
@@ -252,6 +258,12 @@ pub struct TransferRun {
     pub triangles: [usize; 2],
     /// Whether the high mesh's normals were made from its triangles.
     pub generated_normals: bool,
+    /// K: the curvature a PNG or a pack maps to 1 (where curvature is made).
+    pub curvature_range: Option<f64>,
+    /// What reading the high mesh warned of.
+    pub high_warnings: Vec<String>,
+    /// The carried maps' IDs and range, for `--json`.
+    pub carried_json: serde_json::Value,
     /// Reading the meshes.
     pub read: Duration,
     /// Writing the files.
@@ -262,7 +274,7 @@ impl TransferRun {
     /// What the run warns of: thickness rays that left the high mesh (an open mesh), and low
     /// corners whose averaged ray normal vanished.
     pub fn warnings(&self) -> Vec<String> {
-        let mut w = Vec::new();
+        let mut w = self.high_warnings.clone();
         match (self.job.maps, self.baked.escaped) {
             (Some(m), n) if m.thickness && n > 0 => w.push(format!(
                 "{n} of {} thickness ray(s) left the high mesh (it is open there); each counts as --thickness-distance {}",
@@ -293,6 +305,7 @@ impl TransferRun {
             "map_rays": b.map_rays,
             "thickness_rays_escaped": b.escaped,
             "acceleration_structure_bytes": { "high": b.high_build.compacted_bytes, "high_before_compaction": b.high_build.built_bytes },
+            "carried": self.carried_json.clone(),
             "seconds": { "read": self.read.as_secs_f64(), "build": b.times.build.as_secs_f64(), "rays": b.times.rays.as_secs_f64(),
                          "rays_gpu": b.times.rays_gpu.map(|d| d.as_secs_f64()), "padding": b.times.padding.as_secs_f64(), "write": self.write.as_secs_f64() },
         })
@@ -304,8 +317,8 @@ fn bad(path: &std::path::Path, message: impl Into<String>) -> Error {
 }
 
 /// The pass on meshes already read: the cage read, parts paired, the distances made from the
-/// high mesh's box and the boxes checked, then the rays. Returns the run and the low mesh.
-pub(super) fn transfer_loaded(baker: &mut Baker, plan: &TransferPlan, loaded: io::LoadedMesh, mut high: HighMesh) -> Result<(TransferRun, Mesh)> {
+/// high mesh's box and the boxes checked, then the rays. Returns the run and both meshes.
+pub(super) fn transfer_loaded(baker: &mut Baker, plan: &TransferPlan, loaded: io::LoadedMesh, mut high: HighMesh) -> Result<(TransferRun, Mesh, HighMesh)> {
     let t = Instant::now();
     let low = loaded.mesh;
     let cage: Option<Mesh> = match &plan.cage {
@@ -351,14 +364,56 @@ pub(super) fn transfer_loaded(baker: &mut Baker, plan: &TransferPlan, loaded: io
     });
     let job = TransferJob { front, back, maps, ..plan.job };
     let [w, h] = plan.size;
-    let baked = baker.transfer(w, h, &low, cage.as_ref(), &high, sees.as_deref(), &job)?;
+    let t = Instant::now();
+    let carried = carried_input(&plan.carried, &high, &low)?;
+    let read = read + t.elapsed();
+    let baked = baker.transfer_carried(w, h, &low, cage.as_ref(), &high, sees.as_deref(), &job, &carried)?;
     let triangles = [low.triangles(), high.triangles()];
-    Ok((TransferRun { baked, job, triangles, generated_normals: high.generated_normals, read, write: Duration::ZERO }, low))
+    let curvature_range = curvature_range(&plan.carried, &baked);
+    let high_warnings = std::mem::take(&mut high.warnings);
+    let carried_json = crate::job::transfer::carried::carried_json(&plan.carried, &high, curvature_range);
+    let run = TransferRun { baked, job, triangles, generated_normals: high.generated_normals, curvature_range, high_warnings, carried_json, read, write: Duration::ZERO };
+    Ok((run, low, high))
 }
 
 /// Appends `part` (one file's high mesh, its normals made) to `high`.
 pub(super) fn append(high: &mut HighMesh, part: HighMesh) {
-    let (v, t) = (high.positions.len() as u32, high.triangles() as u32);
+    let (v, t, theirs) = (high.positions.len() as u32, high.triangles() as u32, part.triangles());
+    // Per-vertex attributes one file has and another lacks: NaN (lacking) for the other's.
+    fn join<const N: usize>(a: &mut Vec<[f32; N]>, b: Vec<[f32; N]>, (na, nb): (usize, usize)) {
+        if a.is_empty() && b.is_empty() {
+            return;
+        }
+        a.resize(na, [f32::NAN; N]);
+        if b.is_empty() {
+            a.resize(na + nb, [f32::NAN; N]);
+        } else {
+            a.extend(b);
+        }
+    }
+    let counts = (high.positions.len(), part.positions.len());
+    join(&mut high.uvs, part.uvs, counts);
+    join(&mut high.colors, part.colors, counts);
+    // Materials: the first file's as they are; each later one's after them (a file without
+    // any takes the default material, made material 0 where the mesh had none).
+    let mine = high.triangles();
+    if mine == 0 {
+        high.materials = part.materials;
+        high.triangle_materials = part.triangle_materials;
+    } else {
+        if high.materials.is_empty() {
+            high.materials.push(crate::math::mesh::carried::HighMaterial::default_material());
+        }
+        let m = high.materials.len() as u32;
+        high.triangle_materials.resize(mine, 0);
+        if part.materials.is_empty() {
+            high.triangle_materials.extend(std::iter::repeat_n(0, theirs));
+        } else {
+            high.triangle_materials.extend((0..theirs).map(|k| m + part.triangle_materials.get(k).copied().unwrap_or(0)));
+            high.materials.extend(part.materials);
+        }
+    }
+    high.warnings.extend(part.warnings);
     high.positions.extend(part.positions);
     high.normals.extend(part.normals);
     high.indices.extend(part.indices.iter().map(|i| i + v));
@@ -377,15 +432,20 @@ fn pair_parts(plan: &TransferPlan, low_parts: &[String], triangle_parts: &[u32],
         }
     }
     let mut indices = Vec::with_capacity(high.indices.len());
+    let mut materials = Vec::with_capacity(high.triangle_materials.len());
     let mut parts = Vec::new();
     for name in &names {
         let start = (indices.len() / 3) as u32;
         for (_, r) in high.parts.iter().filter(|(n, _)| n == name) {
             indices.extend_from_slice(&high.indices[3 * r.start as usize..3 * r.end as usize]);
+            if !high.triangle_materials.is_empty() {
+                materials.extend_from_slice(&high.triangle_materials[r.start as usize..r.end as usize]);
+            }
         }
         parts.push((name.clone(), start..(indices.len() / 3) as u32));
     }
     high.indices = indices;
+    high.triangle_materials = materials;
     high.parts = parts;
     let wanted: Vec<Option<u32>> =
         low_parts.iter().map(|l| names.iter().position(|n| *n == crate::math::mesh::transfer::high_name(l)).map(|i| i as u32)).collect();

@@ -4,7 +4,7 @@
 
 use crate::job::run::BakedJob;
 use crate::job::transfer::{append, transfer_loaded, TransferPlan, TransferRun};
-use crate::bake::{TransferJob, Transferred};
+
 use crate::error::{Error, Result};
 use crate::io::{self, AtomicFile, ExrDepth, OutputFormat, PngBits};
 use crate::math::mesh::transfer::HighMesh;
@@ -23,7 +23,7 @@ pub fn run_transfer(baker: &mut Baker, plan: &TransferPlan) -> Result<TransferRu
     let [w, h] = plan.size;
     let pack_files = crate::job::pack::load_pack_files(&plan.files, w, h)?;
     let read = t.elapsed();
-    let (mut run, low) = transfer_loaded(baker, plan, loaded, high)?;
+    let (mut run, low, high) = transfer_loaded(baker, plan, loaded, high)?;
     run.read += read;
     let files = &plan.files;
     let mips = match crate::job::mips::mip_plan(files, w, h) {
@@ -37,7 +37,7 @@ pub fn run_transfer(baker: &mut Baker, plan: &TransferPlan) -> Result<TransferRu
         _ => None,
     };
     let t = Instant::now();
-    write_outputs(plan, &run.job, &mut run.baked, preview, mips, &pack_files)?;
+    write_outputs(plan, &mut run, &high, preview, mips, &pack_files)?;
     run.write = t.elapsed();
     Ok(run)
 }
@@ -47,15 +47,16 @@ pub fn run_transfer(baker: &mut Baker, plan: &TransferPlan) -> Result<TransferRu
 /// preview are written by the mesh bake's writer ([`BakedJob::finish`]).
 fn write_outputs(
     plan: &TransferPlan,
-    job: &TransferJob,
-    b: &mut Transferred,
+    run: &mut TransferRun,
+    high: &HighMesh,
     preview: Option<crate::bake::Preview>,
     mips: Option<(crate::bake::MipPlan, Vec<crate::bake::MipPiece>)>,
     pack_files: &[Vec<Option<crate::vocab::HeightField>>],
 ) -> Result<()> {
     let [w, h] = plan.size;
-    let mut files = Vec::new();
     let encode = &plan.files.encode;
+    let mut files = crate::job::transfer::carried::write_carried(&plan.carried, &run.baked, high, (w, h), encode, run.curvature_range)?;
+    let (job, b) = (&run.job, &mut run.baked);
     if let Some(path) = &plan.misses {
         let mut f = AtomicFile::create(path)?;
         io::write_height_png(&mut f, w, h, &b.misses, 1.0, PngBits::Eight)?;
@@ -111,12 +112,13 @@ fn write_outputs(
         let d = job.maps.map_or(1.0, |m| m.thickness_distance);
         let gray = |texels: Vec<f32>| crate::vocab::GrayMap { width: w, height: h, texels };
         let (ao, thickness) = (gray(std::mem::take(&mut b.ao)), gray(b.thickness.iter().map(|t| (t / d).clamp(0.0, 1.0)).collect()));
+        let curvature = run.curvature_range.map(|k| gray(crate::job::transfer::carried::curvature_unit(b, k)));
         let maps = crate::job::pack::PackInputs {
             size: (w, h),
             heights: None,
             thickness: Some(&thickness),
             ao: Some(&ao),
-            curvature: None,
+            curvature: curvature.as_ref(),
             roughness: None,
         };
         held.pack_held(maps, pack_files)?;

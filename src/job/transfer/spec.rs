@@ -120,9 +120,52 @@ pub struct TransferSpec {
     #[cfg_attr(feature = "cli", arg(long, value_name = "BN"))]
     pub bent_normals: Option<PathBuf>,
 
+    /// Write the high mesh's vertex colours at the hits, interpolated in linear light (PLY's
+    /// and OBJ's are sRGB as stored, glTF's COLOR_0 linear): .png sRGB or .exr linear.
+    #[cfg_attr(feature = "cli", arg(long, value_name = "C"))]
+    pub color: Option<PathBuf>,
+
+    /// Write the high mesh's base colour at the hits: each material's texture (glTF
+    /// baseColorTexture, MTL map_Kd) through the high UVs times its factor (or Kd), bilinear in
+    /// linear light at the mip of the texel's footprint: .png sRGB or .exr linear.
+    #[cfg_attr(feature = "cli", arg(long, value_name = "A"))]
+    pub albedo: Option<PathBuf>,
+
+    /// Write another slot of the high mesh's materials through its UVs, as --albedo does:
+    /// NAME=FILE, NAME one of roughness, metallic, metallic_roughness, occlusion, emissive,
+    /// opacity, specular (or base_color); written as the texture is (sRGB for colour, linear
+    /// for data). Repeat for several (four slots at most, --albedo's included).
+    #[cfg_attr(feature = "cli", arg(long, value_name = "NAME=FILE"))]
+    pub high_texture: Vec<String>,
+
+    /// Write one flat colour per high material, hashed from its name (--json lists them):
+    /// .png or .exr.
+    #[cfg_attr(feature = "cli", arg(long, value_name = "M"))]
+    pub material_id: Option<PathBuf>,
+
+    /// Write one flat colour per high part (OBJ o/g, glTF node, PLY file), hashed from its
+    /// name (--json lists them): .png or .exr.
+    #[cfg_attr(feature = "cli", arg(long, value_name = "O"))]
+    pub object_id: Option<PathBuf>,
+
+    /// Write one flat colour per UV island of the low mesh: .png or .exr.
+    #[cfg_attr(feature = "cli", arg(long, value_name = "U"))]
+    pub uv_islands: Option<PathBuf>,
+
+    /// Write the high mesh's mean curvature at the hits, positive where convex: .exr in
+    /// 1/units, or .png over [-K, K] (--curvature-range, printed).
+    #[cfg_attr(feature = "cli", arg(long, value_name = "K"))]
+    pub curvature: Option<PathBuf>,
+
+    /// K: the curvature a PNG (or a pack) maps to 1, -K to 0 [default: the 99th percentile of
+    /// |H| over the covered texels].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "K", value_parser = crate::job::settings::numbers::parse_f32_range))]
+    pub curvature_range: Option<f64>,
+
     /// Also write a packed texture, as bake --pack does: OUT=PRESET (gltf, orm, unreal,
     /// unity-mask) or OUT=r:SRC,g:SRC,b:SRC,a:SRC, SRC one of ao, thickness (over [0, D]),
-    /// roughness, smoothness, a number in 0…1 or FILE:CHANNEL. Repeat for several.
+    /// curvature (over [-K, K]), roughness, smoothness, a number in 0…1 or FILE:CHANNEL.
+    /// Repeat for several.
     #[cfg_attr(feature = "cli", arg(long, value_name = "OUT=SPEC", value_parser = crate::job::pack::spec::parse_pack))]
     pub pack: Vec<crate::job::pack::spec::PackSpec>,
 

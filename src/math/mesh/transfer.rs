@@ -16,6 +16,7 @@
 //! the hit's signed distance from p (positive towards the cage), its miss fraction the share
 //! of its covered samples whose ray missed.
 
+use super::carried::HighMaterial;
 use glam::DVec3;
 
 /// The sample counts a transfer takes (s² for s = 1, 2, 3, 4, 8).
@@ -49,9 +50,40 @@ pub struct HighMesh {
     /// Its parts by name, each a range of triangles (a part may have several ranges): what
     /// `--match name` pairs with the low mesh's parts.
     pub parts: Vec<(String, std::ops::Range<u32>)>,
+    /// Per vertex, its texture coordinates (v up), NaN where its part has none; empty where no
+    /// part has any.
+    pub uvs: Vec<[f32; 2]>,
+    /// Per vertex, its colour in linear RGBA, NaN where its part has none; empty where no part
+    /// has any.
+    pub colors: Vec<[f32; 4]>,
+    /// The materials (none: every triangle is [`HighMaterial::default_material`]).
+    pub materials: Vec<HighMaterial>,
+    /// Per triangle, its material (an index into `materials`); empty: material 0.
+    pub triangle_materials: Vec<u32>,
+    /// What reading it warns of (an MTL file that cannot be read).
+    pub warnings: Vec<String>,
 }
 
 impl HighMesh {
+    /// Its materials, the default one where it names none.
+    pub fn materials_or_default(&self) -> Vec<HighMaterial> {
+        if self.materials.is_empty() {
+            vec![HighMaterial::default_material()]
+        } else {
+            self.materials.clone()
+        }
+    }
+
+    /// The first part (by name) one of whose triangles has a vertex without `what` (NaN, or
+    /// `what` empty): the part a map that needs it cannot be made of.
+    pub fn part_lacking<const N: usize>(&self, what: &[[f32; N]]) -> Option<&str> {
+        self.parts.iter().find_map(|(name, r)| {
+            let lacks = what.is_empty()
+                || self.indices[3 * r.start as usize..3 * r.end as usize].iter().any(|&i| what[i as usize][0].is_nan());
+            lacks.then_some(name.as_str())
+        })
+    }
+
     /// How many triangles.
     pub fn triangles(&self) -> usize {
         self.indices.len() / 3
@@ -101,6 +133,15 @@ impl HighMesh {
         let n = self.positions.len();
         if let Some(k) = self.indices.iter().position(|&i| i as usize >= n) {
             return Err(format!("triangle {} has vertex index {}, past the {n} vertices", k / 3, self.indices[k]));
+        }
+        for (len, what) in [(self.uvs.len(), "texture coordinates"), (self.colors.len(), "colours")] {
+            if len != 0 && len != n {
+                return Err(format!("{len} vertex {what} for {n} vertices"));
+            }
+        }
+        let m = self.materials.len().max(1) as u32;
+        if !self.triangle_materials.is_empty() && (self.triangle_materials.len() != self.triangles() || self.triangle_materials.iter().any(|&t| t >= m)) {
+            return Err("the triangles' materials do not match its triangles and materials".into());
         }
         Ok(())
     }
@@ -189,6 +230,32 @@ pub fn pad(values: &mut [f32], w: u32, h: u32, dist: &[u32], order: &[u32], star
     }
 }
 
+/// [`pad_rings`] for RGBA colours.
+pub fn pad_rgba(values: &mut [[f32; 4]], w: u32, h: u32, dist: &[u32], order: &[u32], starts: &[u32]) {
+    pad_rings(values, w, h, dist, order, starts, false);
+}
+
+/// The padding rings of a map of IDs: round k sets each texel of ring k to the ID of its first
+/// neighbour nearer than k (row by row, then column by column), so an ID map's padding holds
+/// only the IDs of its texels, never a blend.
+pub fn pad_ids(values: &mut [u32], w: u32, h: u32, dist: &[u32], order: &[u32], starts: &[u32]) {
+    for k in 1..starts.len() {
+        let (first, end) = (starts[k - 1] as usize, starts[k] as usize);
+        if first == end {
+            break;
+        }
+        for &i in &order[first..end] {
+            let (c, r) = ((i % w) as i64, (i / w) as i64);
+            let near = ((r - 1).max(0)..=(r + 1).min(h as i64 - 1))
+                .flat_map(|rr| ((c - 1).max(0)..=(c + 1).min(w as i64 - 1)).map(move |cc| (rr * w as i64 + cc) as usize))
+                .find(|&j| (dist[j] as usize) < k);
+            if let Some(j) = near {
+                values[i as usize] = values[j];
+            }
+        }
+    }
+}
+
 /// [`pad_rings`] for unit vectors (bent normals).
 pub fn pad_unit(values: &mut [[f32; 3]], w: u32, h: u32, dist: &[u32], order: &[u32], starts: &[u32]) {
     pad_rings(values, w, h, dist, order, starts, true);
@@ -201,6 +268,12 @@ pub fn pad_unit(values: &mut [[f32; 3]], w: u32, h: u32, dist: &[u32], order: &[
 /// better one from this order, 17× faster to trace on a scan's triangles in the file's order; a
 /// driver that sorts them itself loses nothing.
 pub fn spatially_sorted(positions: &[[f32; 3]], indices: &[u32]) -> Vec<u32> {
+    spatial_order(positions, indices).into_iter().flat_map(|t| indices[3 * t as usize..3 * t as usize + 3].iter().copied()).collect()
+}
+
+/// The triangles of `indices` in the order of [`spatially_sorted`]: entry k is the triangle
+/// that goes k-th.
+pub fn spatial_order(positions: &[[f32; 3]], indices: &[u32]) -> Vec<u32> {
     let (lo, hi) = bounds(positions);
     let scale = (hi - lo).max(DVec3::splat(f64::MIN_POSITIVE));
     let spread = |v: u32| {
@@ -221,5 +294,5 @@ pub fn spatially_sorted(positions: &[[f32; 3]], indices: &[u32]) -> Vec<u32> {
         })
         .collect();
     keyed.sort_unstable();
-    keyed.into_iter().flat_map(|(_, t)| indices[3 * t as usize..3 * t as usize + 3].iter().copied()).collect()
+    keyed.into_iter().map(|(_, t)| t).collect()
 }

@@ -1,0 +1,275 @@
+//! The maps a transfer reads off its high mesh besides the normals (`--color`, `--albedo`,
+//! `--high-texture`, `--material-id`, `--object-id`, `--uv-islands`, `--curvature`): their
+//! files resolved ([`CarriedPlan`]), what the pass needs made from the meshes
+//! ([`carried_input`]: textures decoded, curvature estimated, islands found, every lack named),
+//! and the files written ([`write_carried`]).
+
+use crate::bake::{part_names, Carried, SlotSample, Transferred, MAX_SLOTS};
+use crate::error::{Error, Result};
+use crate::io::{self, AtomicFile, ColorFile, EncodeOptions, OutputFormat};
+use crate::job::settings::origin::Origin;
+use crate::job::transfer::TransferSpec;
+use crate::math::mesh::carried::{id_color, srgb_to_linear, SLOTS};
+use crate::math::mesh::transfer::HighMesh;
+use crate::math::mesh::Mesh;
+use std::path::PathBuf;
+
+/// The carried maps a transfer writes.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct CarriedPlan {
+    /// The vertex colours.
+    pub color: Option<PathBuf>,
+    /// The slots sampled through the high UVs and their files, `--albedo`'s (`base_color`)
+    /// first.
+    pub slots: Vec<(&'static str, PathBuf)>,
+    /// The material IDs.
+    pub material_id: Option<PathBuf>,
+    /// The part IDs.
+    pub object_id: Option<PathBuf>,
+    /// The low mesh's UV islands.
+    pub uv_islands: Option<PathBuf>,
+    /// The curvature.
+    pub curvature: Option<PathBuf>,
+    /// Whether a pack reads the curvature.
+    pub curvature_for_pack: bool,
+    /// K, as given.
+    pub curvature_range: Option<f64>,
+}
+
+impl CarriedPlan {
+    /// Each file with its key, for the check that no file is written twice.
+    pub fn files(&self) -> Vec<(&std::path::Path, &'static str)> {
+        let mut out: Vec<(&std::path::Path, &'static str)> = Vec::new();
+        for (p, k) in [(&self.color, "color"), (&self.material_id, "material_id"), (&self.object_id, "object_id"), (&self.uv_islands, "uv_islands"), (&self.curvature, "curvature")] {
+            if let Some(p) = p {
+                out.push((p, k));
+            }
+        }
+        for (slot, p) in &self.slots {
+            out.push((p, if *slot == "base_color" && out.iter().all(|(_, k)| *k != "albedo") { "albedo" } else { "high_texture" }));
+        }
+        out
+    }
+
+    /// Whether the curvature is made.
+    pub fn wants_curvature(&self) -> bool {
+        self.curvature.is_some() || self.curvature_for_pack
+    }
+}
+
+/// The carried maps' flags resolved: each file a .png or .exr, each `--high-texture` a known
+/// slot, four slots at most.
+pub fn resolve_carried(spec: &TransferSpec, origin: &Origin) -> Result<CarriedPlan> {
+    let format = |key: &str, p: &PathBuf| match OutputFormat::from_path(p) {
+        Some(OutputFormat::Png | OutputFormat::Exr) => Ok(p.clone()),
+        _ => Err(origin.err(key, format!("{}: write .png or .exr", p.display()))),
+    };
+    let mut plan = CarriedPlan { curvature_range: spec.curvature_range, ..CarriedPlan::default() };
+    let keyed = [
+        ("color", &spec.color, &mut plan.color),
+        ("material_id", &spec.material_id, &mut plan.material_id),
+        ("object_id", &spec.object_id, &mut plan.object_id),
+        ("uv_islands", &spec.uv_islands, &mut plan.uv_islands),
+        ("curvature", &spec.curvature, &mut plan.curvature),
+    ];
+    for (key, given, slot) in keyed {
+        if let Some(p) = given {
+            *slot = Some(format(key, p)?);
+        }
+    }
+    if let Some(p) = &spec.albedo {
+        plan.slots.push(("base_color", format("albedo", p)?));
+    }
+    for t in &spec.high_texture {
+        let names = SLOTS.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ");
+        let (name, file) = t.split_once('=').ok_or_else(|| origin.err("high_texture", format!("'{t}': give NAME=FILE, NAME one of {names}")))?;
+        let slot = SLOTS.iter().find(|(n, _)| *n == name).map(|(n, _)| *n).ok_or_else(|| origin.err("high_texture", format!("'{name}' is not a slot: use {names}")))?;
+        plan.slots.push((slot, format("high_texture", &PathBuf::from(file))?));
+    }
+    if plan.slots.len() > MAX_SLOTS {
+        return Err(origin.err("high_texture", format!("{} textures: a transfer samples at most {MAX_SLOTS} (--albedo's included)", plan.slots.len())));
+    }
+    use crate::job::pack::spec::PackSource;
+    plan.curvature_for_pack = spec.pack.iter().any(|p| p.channels.contains(&PackSource::Curvature));
+    if spec.curvature_range.is_some() && !plan.wants_curvature() {
+        return Err(origin.err("curvature_range", "goes with --curvature or a pack of curvature"));
+    }
+    if let Some(k) = spec.curvature_range {
+        if k.is_nan() || k <= 0.0 {
+            return Err(origin.err("curvature_range", format!("{k}: a range is more than 0")));
+        }
+    }
+    Ok(plan)
+}
+
+/// What the pass reads off `high` for `plan`, with `low`'s islands: checked (a map that needs
+/// what a part lacks names the part), its textures decoded with their mips.
+pub fn carried_input(plan: &CarriedPlan, high: &HighMesh, low: &Mesh) -> Result<Carried> {
+    let mut carried = Carried { color: plan.color.is_some(), ids: plan.material_id.is_some() || plan.object_id.is_some(), ..Carried::default() };
+    if carried.color {
+        if let Some(part) = high.part_lacking(&high.colors) {
+            return Err(Error::Input(format!("--color: the high part '{part}' has no vertex colours")));
+        }
+    }
+    let materials = high.materials_or_default();
+    let material_of = |t: usize| high.triangle_materials.get(t).copied().unwrap_or(0) as usize;
+    for (slot, _) in &plan.slots {
+        let flag = if *slot == "base_color" { "--albedo".to_string() } else { format!("--high-texture {slot}") };
+        if *slot != "base_color" && !materials.iter().any(|m| m.slot(slot).is_some_and(|s| s.texture.is_some())) {
+            let names: Vec<String> = materials.iter().map(|m| format!("'{}'", m.name)).collect();
+            return Err(Error::Input(format!("{flag}: no material of the high mesh has a {slot} texture (its materials: {})", names.join(", "))));
+        }
+        // A part without UVs whose materials sample a texture here cannot be made.
+        for (name, r) in &high.parts {
+            let textured = (r.start..r.end).any(|t| materials[material_of(t as usize)].slot(slot).is_some_and(|s| s.texture.is_some()));
+            let lacks = high.uvs.is_empty() || high.indices[3 * r.start as usize..3 * r.end as usize].iter().any(|&i| high.uvs[i as usize][0].is_nan());
+            if textured && lacks {
+                return Err(Error::Input(format!("{flag}: the high part '{name}' has no texture coordinates for its textures")));
+            }
+        }
+    }
+    // Each texture decoded once, however many materials and slots read it.
+    let mut refs: Vec<(crate::math::mesh::carried::TextureSource, bool)> = Vec::new();
+    for m in &materials {
+        let mut row = Vec::with_capacity(plan.slots.len());
+        for (slot, _) in &plan.slots {
+            let s = m.slot(slot);
+            let texture = match s.and_then(|s| s.texture.as_ref()) {
+                Some(t) => {
+                    let key = (t.source.clone(), t.srgb);
+                    Some(match refs.iter().position(|r| *r == key) {
+                        Some(k) => k as u32,
+                        None => {
+                            carried.textures.push(io::load_texture(t, &m.name, slot)?);
+                            refs.push(key);
+                            refs.len() as u32 - 1
+                        }
+                    })
+                }
+                None => None,
+            };
+            let t = s.and_then(|s| s.texture.as_ref());
+            row.push(SlotSample {
+                texture,
+                wrap: t.map_or(Default::default(), |t| t.wrap),
+                channel: t.map_or_else(|| gray_channel(slot), |t| t.channel),
+                factor: s.map_or(if *slot == "base_color" { [1.0; 4] } else { [0.0, 0.0, 0.0, 1.0] }, |s| s.factor),
+            });
+        }
+        carried.table.push(row);
+    }
+    carried.slots = plan.slots.len();
+    if plan.wants_curvature() {
+        carried.curvature = crate::math::mesh::curvature::mean_curvature(&high.positions, &high.indices);
+    }
+    if plan.uv_islands.is_some() {
+        carried.islands = crate::math::mesh::uv_islands::uv_islands(low).0;
+    }
+    Ok(carried)
+}
+
+/// The channel a slot without a texture reads as gray (its factor's), where it is a gray slot.
+fn gray_channel(slot: &str) -> Option<u8> {
+    match slot {
+        "roughness" => Some(1),
+        "metallic" => Some(2),
+        "occlusion" => Some(0),
+        "opacity" => Some(3),
+        _ => None,
+    }
+}
+
+/// K: as given, or the 99th percentile of |H| over the texels some ray hit (1 where all are 0).
+pub fn curvature_range(plan: &CarriedPlan, b: &Transferred) -> Option<f64> {
+    if !plan.wants_curvature() {
+        return None;
+    }
+    plan.curvature_range.or_else(|| {
+        let mut v: Vec<f32> = b.carried.curvature.iter().zip(&b.hit).filter(|(_, &h)| h).map(|(k, _)| k.abs()).collect();
+        if v.is_empty() {
+            return Some(1.0);
+        }
+        let k = ((v.len() - 1) as f64 * 0.99).round() as usize;
+        let (_, p, _) = v.select_nth_unstable_by(k, f32::total_cmp);
+        Some(if *p > 0.0 { *p as f64 } else { 1.0 })
+    })
+}
+
+/// Writes the carried maps to temporary files (committed with the transfer's other files).
+pub fn write_carried(plan: &CarriedPlan, b: &Transferred, high: &HighMesh, (w, h): (u32, u32), encode: &EncodeOptions, range: Option<f64>) -> Result<Vec<AtomicFile>> {
+    let mut files = Vec::new();
+    let how = |channels, srgb| ColorFile { channels, srgb, bits: encode.bits, depth: encode.depth, compression: encode.compression };
+    let c = &b.carried;
+    let mut write = |path: &PathBuf, texels: &[[f32; 4]], how: ColorFile| -> Result<()> {
+        let mut f = AtomicFile::create(path)?;
+        io::write_color(&mut f, w, h, texels, how)?;
+        files.push(f);
+        Ok(())
+    };
+    // RGBA where some texel is not opaque.
+    let channels = |t: &[[f32; 4]]| if t.iter().any(|v| v[3] < 0.999) { 4 } else { 3 };
+    if let Some(p) = &plan.color {
+        write(p, &c.color, how(channels(&c.color), true))?;
+    }
+    let materials = high.materials_or_default();
+    for ((slot, p), texels) in plan.slots.iter().zip(&c.slots) {
+        // Written as the slot's textures are: colour or data, gray where one channel is read.
+        let first = materials.iter().filter_map(|m| m.slot(slot)).find(|s| s.texture.is_some());
+        let srgb = first.and_then(|s| s.texture.as_ref()).is_some_and(|t| t.srgb && t.channel.is_none()) || (*slot == "base_color" && first.is_none());
+        let gray = first.and_then(|s| s.texture.as_ref()).map_or(gray_channel(slot).is_some(), |t| t.channel.is_some());
+        write(p, texels, how(if gray { 1 } else { channels(texels) }, srgb))?;
+    }
+    // IDs: their colours, the sRGB codes a PNG holds (linear in an EXR); black where none.
+    let id_map = |ids: &[u32], names: &[String]| -> Vec<[f32; 4]> {
+        let colours: Vec<[f32; 4]> = names.iter().map(|n| id_color(n)).map(|c| [srgb_to_linear(c[0]), srgb_to_linear(c[1]), srgb_to_linear(c[2]), 1.0]).collect();
+        ids.iter().map(|&i| colours.get(i as usize).copied().unwrap_or([0.0, 0.0, 0.0, 1.0])).collect()
+    };
+    if let Some(p) = &plan.material_id {
+        let names: Vec<String> = materials.iter().map(|m| m.name.clone()).collect();
+        write(p, &id_map(&c.materials, &names), how(3, true))?;
+    }
+    if let Some(p) = &plan.object_id {
+        write(p, &id_map(&c.parts, &part_names(high)), how(3, true))?;
+    }
+    if let Some(p) = &plan.uv_islands {
+        let count = c.islands.iter().filter(|&&i| i != u32::MAX).max().map_or(0, |m| m + 1);
+        let names: Vec<String> = (0..count).map(|i| format!("island {i}")).collect();
+        write(p, &id_map(&c.islands, &names), how(3, true))?;
+    }
+    if let (Some(p), Some(k)) = (&plan.curvature, range) {
+        let mut f = AtomicFile::create(p)?;
+        match OutputFormat::from_path(p) {
+            Some(OutputFormat::Exr) => io::write_height_exr(&mut f, w, h, &c.curvature, encode.depth)?,
+            _ => {
+                let over: Vec<f32> = c.curvature.iter().map(|&v| ((v as f64 / k + 1.0) / 2.0) as f32).collect();
+                io::write_height_png(&mut f, w, h, &over, 1.0, encode.bits)?;
+            }
+        }
+        files.push(f);
+    }
+    Ok(files)
+}
+
+/// The curvature over [0, 1] as a pack reads it: (H/K + 1)/2.
+pub fn curvature_unit(b: &Transferred, k: f64) -> Vec<f32> {
+    b.carried.curvature.iter().map(|&v| ((v as f64 / k + 1.0) / 2.0).clamp(0.0, 1.0) as f32).collect()
+}
+
+/// What `--json` says of the carried maps: each material's and part's ID colour, and K.
+pub fn carried_json(plan: &CarriedPlan, high: &HighMesh, range: Option<f64>) -> serde_json::Value {
+    let hex = |n: &str| {
+        let c = id_color(n).map(|v| (v * 255.0).round() as u8);
+        format!("#{:02x}{:02x}{:02x}", c[0], c[1], c[2])
+    };
+    let mut out = serde_json::Map::new();
+    if plan.material_id.is_some() {
+        out.insert("material_ids".into(), high.materials_or_default().iter().map(|m| (m.name.clone(), hex(&m.name).into())).collect::<serde_json::Map<_, _>>().into());
+    }
+    if plan.object_id.is_some() {
+        out.insert("object_ids".into(), part_names(high).iter().map(|n| (n.clone(), hex(n).into())).collect::<serde_json::Map<_, _>>().into());
+    }
+    if let Some(k) = range {
+        out.insert("curvature_range".into(), k.into());
+    }
+    out.into()
+}
