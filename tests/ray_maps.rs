@@ -49,7 +49,14 @@ fn high(m: &TestMesh, parts: &[(&str, u32)]) -> HighMesh {
             (name.to_string(), first - n..first)
         })
         .collect();
-    HighMesh { positions: m.positions.clone(), normals: m.normals.clone(), indices: m.indices.clone(), generated_normals: false, parts, ..HighMesh::default() }
+    HighMesh {
+        positions: m.positions.clone(),
+        normals: m.normals.clone(),
+        indices: m.indices.clone(),
+        generated_normals: false,
+        parts,
+        ..HighMesh::default()
+    }
 }
 
 fn maps(rays: u32, ao: bool, thickness: bool) -> RayMaps {

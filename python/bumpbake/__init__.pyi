@@ -18,8 +18,13 @@ Heights = Union[npt.NDArray[np.uint8], npt.NDArray[np.uint16], npt.NDArray[np.fl
 Layer = Mapping[str, Any]
 MeshArrays = Mapping[str, Any]
 """A mesh as arrays: positions (N, 3), normals (N, 3), uvs (N, 2, v up), indices (M, 3),
-optional tangents (N, 4) and name."""
-TransferMap = Literal["normals", "misses", "height", "position", "ao", "thickness", "bent_normals"]
+optional tangents (N, 4) and name; a high mesh's optional colors (N, 3 or 4, linear),
+material_ids (M,) and materials (a list of dicts: name, base_color (linear), textures: slot
+name to an (H, W[, C]) uint8 or float array, sRGB for base_color, emissive and specular)."""
+TransferMap = Literal[
+    "normals", "misses", "height", "position", "ao", "thickness", "bent_normals", "color", "albedo", "material_id", "object_id",
+    "uv_islands", "curvature", "roughness", "metallic", "metallic_roughness", "occlusion", "emissive", "opacity", "specular",
+]
 Report = dict[str, Any]
 ProgressHook = Callable[[str, int, int], object]
 """progress(pass, done, total): each tile of the bake, AO slice and height-solve iteration as it
@@ -243,6 +248,7 @@ class Baker:
         ao_distance: float | None = None,
         ao_scope: Literal["own", "all"] | None = None,
         thickness_distance: float | None = None,
+        curvature_range: float | None = None,
     ) -> Any:
         """The high mesh baked into the low mesh's UV layout by ray queries (docs/transfer.md):
         the (H, W, 3) normals, or the maps `outputs` names (a dict for a list)."""
@@ -274,6 +280,14 @@ class Baker:
         thickness: PathLike | None = None,
         thickness_distance: float | None = None,
         bent_normals: PathLike | None = None,
+        color: PathLike | None = None,
+        albedo: PathLike | None = None,
+        high_texture: str | Sequence[str] | None = None,
+        material_id: PathLike | None = None,
+        object_id: PathLike | None = None,
+        uv_islands: PathLike | None = None,
+        curvature: PathLike | None = None,
+        curvature_range: float | None = None,
         pack: str | Sequence[str] | None = None,
         position: PathLike | None = None,
         preview: PathLike | None = None,

@@ -149,7 +149,7 @@ fn rows<T: numpy::Element + Copy, U: Copy, const K: usize>(
 }
 
 /// A mesh's float arrays: (N, K) of float32 or float64.
-fn floats<const K: usize>(arg: &str, key: &str, a: &Bound<'_, PyAny>) -> PyResult<Vec<[f32; K]>> {
+pub fn floats<const K: usize>(arg: &str, key: &str, a: &Bound<'_, PyAny>) -> PyResult<Vec<[f32; K]>> {
     let got = rows::<f32, f32, K>(a, Some).or_else(|| rows::<f64, f32, K>(a, |v| Some(v as f32)));
     got.flatten().ok_or_else(|| usage(format!("{arg}['{key}']: expected an (N, {K}) float array, not {}", describe(a))))
 }
@@ -168,7 +168,8 @@ fn indices(arg: &str, a: &Bound<'_, PyAny>) -> PyResult<Vec<u32>> {
 
 /// A mesh from a path (read as the command reads it: a low mesh's corners, or a high mesh's
 /// shared vertices) or from a dict of arrays: `positions`, `normals` and `uvs` (v up) per
-/// vertex, `indices` three a triangle, optional `tangents` (xyz and the sign w) and `name`.
+/// vertex, `indices` three a triangle, optional `tangents` (xyz and the sign w) and `name`; a
+/// high mesh's `colors`, `material_ids` and `materials` too (`carried.rs`).
 pub fn mesh(arg: &str, m: &Bound<'_, PyAny>, high: bool) -> PyResult<bumpbake::io::MeshArrays> {
     use pyo3::types::PyDict;
     let Ok(dict) = m.downcast::<PyDict>() else {
@@ -178,8 +179,13 @@ pub fn mesh(arg: &str, m: &Bound<'_, PyAny>, high: bool) -> PyResult<bumpbake::i
     };
     for key in dict.keys() {
         let key: String = key.extract()?;
-        if !["positions", "normals", "uvs", "indices", "tangents", "name"].contains(&key.as_str()) {
-            return Err(usage(format!("{arg}: unknown key '{key}' (positions, normals, uvs, indices, tangents, name)")));
+        const KEYS: [&str; 9] = ["positions", "normals", "uvs", "indices", "tangents", "name", "colors", "material_ids", "materials"];
+        if !KEYS.contains(&key.as_str()) || (!high && KEYS[6..].contains(&key.as_str())) {
+            return Err(usage(format!(
+                "{arg}: unknown key '{key}' ({}{})",
+                KEYS[..6].join(", "),
+                if high { ", colors, material_ids, materials" } else { "" }
+            )));
         }
     }
     let get = |key: &str| dict.get_item(key).ok().flatten().filter(|v| !v.is_none());
@@ -189,12 +195,17 @@ pub fn mesh(arg: &str, m: &Bound<'_, PyAny>, high: bool) -> PyResult<bumpbake::i
         Some(n) => n.extract().map_err(|_| usage(format!("{arg}['name']: expected a string")))?,
         None => arg.to_string(),
     };
-    Ok(bumpbake::io::MeshArrays {
+    let mut mesh = bumpbake::io::MeshArrays {
         name,
         positions: floats::<3>(arg, "positions", &positions)?,
         normals: get("normals").map(|a| floats::<3>(arg, "normals", &a)).transpose()?.unwrap_or_default(),
         uvs: get("uvs").map(|a| floats::<2>(arg, "uvs", &a)).transpose()?.unwrap_or_default(),
         indices: indices(arg, &index)?,
         tangents: get("tangents").map(|a| floats::<4>(arg, "tangents", &a)).transpose()?.unwrap_or_default(),
-    })
+        ..Default::default()
+    };
+    if high {
+        crate::carried::read(arg, dict, &mut mesh)?;
+    }
+    Ok(mesh)
 }

@@ -224,9 +224,13 @@ impl PyBaker {
     /// the low mesh `low`'s UV layout by ray queries, as `bumpbake transfer` does. A mesh dict
     /// holds `positions`, `normals` and `uvs` (v up) per vertex, `indices` three a triangle, and
     /// optionally `tangents` (xyz and the sign w) and `name` (for `match="name"`); a high mesh
-    /// needs no `uvs` or `normals`. `outputs` names the maps wanted (`"normals"`, `"misses"`,
-    /// `"height"`, `"position"`, `"ao"`, `"thickness"`, `"bent_normals"`): one name (or none,
-    /// the normals) returns that array, a list a dict of them. The settings are `transfer`'s
+    /// needs no `uvs` or `normals`, and may carry `colors` (linear), `material_ids` (one a
+    /// triangle) and `materials` (dicts of `name`, `base_color` and `textures`: slot name to an
+    /// image array). `outputs` names the maps wanted (`"normals"`, `"misses"`, `"height"`,
+    /// `"position"`, `"ao"`, `"thickness"`, `"bent_normals"`, and what the high mesh carries:
+    /// `"color"`, `"albedo"`, a slot's name such as `"roughness"`, `"material_id"`,
+    /// `"object_id"`, `"uv_islands"`, `"curvature"`, linear as an EXR holds them): one name
+    /// (or none, the normals) returns that array, a list a dict of them. The settings are `transfer`'s
     /// flags as scene keys (`size`, `ray_front`, `ray_back`, `cage`, `space`, `green`,
     /// `samples`, `padding`, `match`, `ao_rays`, `ao_distance`, `ao_scope`,
     /// `thickness_distance`).
@@ -240,16 +244,35 @@ impl PyBaker {
         progress: Option<PyObject>,
         settings: Option<&Bound<'py, PyDict>>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        const NAMES: [&str; 7] = ["normals", "misses", "height", "position", "ao", "thickness", "bent_normals"];
+        const NAMES: [&str; 20] = [
+            "normals",
+            "misses",
+            "height",
+            "position",
+            "ao",
+            "thickness",
+            "bent_normals",
+            "color",
+            "albedo",
+            "material_id",
+            "object_id",
+            "uv_islands",
+            "curvature",
+            "roughness",
+            "metallic",
+            "metallic_roughness",
+            "occlusion",
+            "emissive",
+            "opacity",
+            "specular",
+        ];
         let (maps, single): (Vec<String>, bool) = match outputs.filter(|o| !o.is_none()) {
             None => (vec!["normals".into()], true),
             Some(o) if o.downcast::<PyString>().is_ok() => (vec![o.extract()?], true),
             Some(o) => (o.extract().map_err(|_| usage("outputs: expected a map's name or a list of them"))?, false),
         };
         if let Some(bad) = maps.iter().find(|m| !NAMES.contains(&m.as_str())) {
-            return Err(usage(format!(
-                "outputs: '{bad}' is not a map a transfer makes (normals, misses, height, position, ao, thickness, bent_normals)"
-            )));
+            return Err(usage(format!("outputs: '{bad}' is not a map a transfer makes ({})", NAMES.join(", "))));
         }
         let wanted: Vec<&str> = maps.iter().map(String::as_str).collect();
         let table = keywords::table(settings)?;
@@ -266,9 +289,18 @@ impl PyBaker {
                 "ao" => arrays::gray_out(py, baked.ao.take().ok_or_else(|| missing(name))?)?,
                 "thickness" => arrays::gray_out(py, baked.thickness.take().ok_or_else(|| missing(name))?)?,
                 "bent_normals" => arrays::normals_out(py, baked.bent_normals.take().ok_or_else(|| missing(name))?)?,
-                _ => {
+                "position" => {
                     let p = baked.positions.take().ok_or_else(|| missing(name))?;
                     arrays::channels_out(py, p.width, p.height, p.values, 3)?
+                }
+                // What the high mesh carries: (H, W, C) linear, or (H, W) for one channel.
+                _ => {
+                    let k = baked.carried.iter().position(|(n, _)| n == name).ok_or_else(|| missing(name))?;
+                    let (_, l) = baked.carried.swap_remove(k);
+                    match l.channels {
+                        1 => arrays::gray_out(py, bumpbake::GrayMap { width: l.width, height: l.height, texels: l.values })?,
+                        c => arrays::channels_out(py, l.width, l.height, l.values, c)?,
+                    }
                 }
             };
             if single {

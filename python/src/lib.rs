@@ -7,6 +7,7 @@
 mod arrays;
 mod baker;
 mod batch;
+mod carried;
 mod devices;
 mod errors;
 mod hearing;

@@ -49,5 +49,5 @@ def test_the_transfer_stubs_list_the_commands_flags(cli):
     assert [a.arg for a in file_args.args] == ["self", "low", "high", "output", "progress"]
     assert keywords(file_args) == [f for f in flags if f not in command_only]
     # The arrays' call takes the settings, not the files.
-    files = {"misses", "height", "ao", "thickness", "bent_normals", "pack", "position", "preview", "view_from", "depth", "compression", "bits", "png_compression", "format", "dds_legacy", "zstd", "mips", "mip_normals", "roughness", "base_roughness"}
+    files = {"misses", "height", "ao", "thickness", "bent_normals", "color", "albedo", "high_texture", "material_id", "object_id", "uv_islands", "curvature", "pack", "position", "preview", "view_from", "depth", "compression", "bits", "png_compression", "format", "dds_legacy", "zstd", "mips", "mip_normals", "roughness", "base_roughness"}
     assert keywords(m["transfer"][0]) == [k for k in keywords(file_args) if k not in files]

@@ -139,7 +139,7 @@ def test_bad_meshes_and_keys_are_one_line_errors(ray_baker):
             ray_baker.transfer(lo, hi, **{**SETTINGS, **keys})
         assert words in str(e.value) and "\n" not in str(e.value), (words, str(e.value))
     with pytest.raises(bumpbake.UsageError, match="not a map a transfer makes"):
-        ray_baker.transfer(low, high, outputs="curvature")
+        ray_baker.transfer(low, high, outputs="derivatives")
     with pytest.raises(bumpbake.UsageError, match="4097 rays"):
         ray_baker.transfer(low, high, outputs="ao", ao_rays=4097, **SETTINGS)
 
@@ -190,3 +190,46 @@ def test_ao_beside_a_wall_and_a_slabs_thickness_are_their_closed_forms(ray_baker
     run_cli("transfer", tmp_path / "low.obj", tmp_path / "wall.ply", "-o", tmp_path / "a.png", "--ao", tmp_path / "a_ao.png", *args)
     ray_baker.transfer_file(tmp_path / "low.obj", tmp_path / "wall.ply", output=str(tmp_path / "b.png"), ao=str(tmp_path / "b_ao.png"), **keys)
     assert (tmp_path / "a_ao.png").read_bytes() == (tmp_path / "b_ao.png").read_bytes()
+
+
+def srgb_to_linear(c):
+    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+
+
+def test_arrays_carry_colours_textures_and_ids(ray_baker, tmp_path):
+    """A high mesh's colours, its material's texture through its UVs and its material ID, from
+    numpy arrays, against their closed forms; the same mesh's colours as an EXR from the CLI."""
+    low, high = grid(1, 0.0, 1.0), grid(32, 0.0, 1.0)
+    low["positions"][:, 2] = 0.001
+    x, y = high["positions"][:, 0], high["positions"][:, 1]
+    high["colors"] = np.stack([x, y, np.full_like(x, 0.25)], -1)
+    # A smooth sRGB texture, its top row v = 1.
+    t = (np.arange(64) + 0.5) / 64
+    tu, tv = np.meshgrid(t, 1 - t)
+    texture = np.stack([0.5 + 0.3 * np.sin(2 * np.pi * tu), 0.5 + 0.3 * np.cos(2 * np.pi * tv), np.full_like(tu, 0.4)], -1)
+    codes = np.round(np.where(texture <= 0.0031308, 12.92 * texture, 1.055 * texture ** (1 / 2.4) - 0.055) * 255).astype(np.uint8)
+    high["materials"] = [{"name": "painted", "base_color": [1.0, 0.5, 1.0], "textures": {"base_color": codes}}]
+    high["material_ids"] = np.zeros(len(high["indices"]), np.int32)
+    maps = ray_baker.transfer(low, high, outputs=["color", "albedo", "material_id", "curvature"], size=64, padding=2)
+    u = (np.arange(64) + 0.5) / 64
+    cx, cy = np.meshgrid(u, 1 - u)
+    want = np.stack([cx, cy, np.full_like(cx, 0.25)], -1)
+    assert maps["color"].shape == (64, 64, 3) and np.abs(maps["color"] - want).max() < 1e-3
+    # The texture's texels are the map's: the albedo is the decoded texture times the factor.
+    albedo = srgb_to_linear(codes / 255.0) * [1.0, 0.5, 1.0]
+    assert np.abs(maps["albedo"] - albedo).max() < 2e-3, np.abs(maps["albedo"] - albedo).max()
+    ids = maps["material_id"].reshape(-1, 3)
+    assert len(np.unique(ids, axis=0)) == 1
+    assert np.abs(maps["curvature"]).max() < 1e-3
+    # The CLI's EXR of the same colours, read with the OpenEXR bindings.
+    write_obj(tmp_path / "low.obj", low)
+    with open(tmp_path / "high.obj", "w") as f:
+        for p, c in zip(high["positions"], high["colors"]):
+            s = np.where(c <= 0.0031308, 12.92 * c, 1.055 * c ** (1 / 2.4) - 0.055)
+            f.write(f"v {p[0]!r} {p[1]!r} {p[2]!r} {s[0]!r} {s[1]!r} {s[2]!r}\n")
+        for a, b, c in high["indices"] + 1:
+            f.write(f"f {a} {b} {c}\n")
+    run_cli("transfer", tmp_path / "low.obj", tmp_path / "high.obj", "-o", tmp_path / "n.png", "--size=64", "--padding=2", "--color", tmp_path / "c.exr", "--depth", "f32")
+    exr = read_exr(tmp_path / "c.exr")
+    cli = exr["RGB"] if "RGB" in exr else np.stack([exr["R"], exr["G"], exr["B"]], -1)
+    assert np.abs(cli - want).max() < 1e-3

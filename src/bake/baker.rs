@@ -295,7 +295,7 @@ impl Baker {
     }
 
     /// [`Baker::transfer`], reading `carried` off the high mesh at the hits too: its colours,
-    /// textures, curvature and IDs ([`crate::bake::Transferred::carried`]).
+    /// textures, curvature and IDs (`Transferred::carried`).
     #[allow(clippy::too_many_arguments)]
     pub fn transfer_carried(
         &mut self,

@@ -45,7 +45,7 @@ pub fn write_color(file: &mut AtomicFile, width: u32, height: u32, texels: &[[f3
                 .map_err(|e| e.writing(&path))
         }
         Some(OutputFormat::Png) => {
-            let max = how.bits.max() as f32;
+            let max = how.bits.max();
             let code = |v: f32, k: usize| {
                 let v = if how.srgb && k < 3 { linear_to_srgb(v) } else { v.clamp(0.0, 1.0) };
                 (v * max).round() as u16

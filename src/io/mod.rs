@@ -34,13 +34,13 @@ pub use texture::TextureFormat;
 
 // What the bake, the job layer and the report share.
 pub(crate) use atomic::remove_live_temporaries_then;
+pub(crate) use colors::{write_color, ColorFile};
 pub(crate) use decode::{load_finite_height, load_mask};
 pub(crate) use encode::decode_normals;
 pub(crate) use encode::{encode_derivative_rows, encode_normal_rows, encode_normals, png_code, write_rgba_png, SampleRows, Samples};
-pub(crate) use colors::{write_color, ColorFile};
 pub(crate) use heights::{write_gray, write_positions_exr};
-pub(crate) use mesh::load_texture;
 pub(crate) use mesh::load_high_mesh;
+pub(crate) use mesh::load_texture;
 pub(crate) use mesh::ply::{read as ply_read, write as ply_write};
 pub(crate) use normals::NormalImage;
 pub(crate) use output::{same_file, Content, Output};

@@ -85,6 +85,10 @@ pub struct Maps {
     pub thickness: Option<GrayMap>,
     /// A transfer's bent normals, in the map's space.
     pub bent_normals: Option<NormalMap>,
+    /// What a transfer read off its high mesh, by name (`color`, `albedo`, a slot's,
+    /// `material_id`, `object_id`, `uv_islands`, `curvature`): linear values, as an EXR holds
+    /// them (the IDs' colours, the curvature in 1/units).
+    pub carried: Vec<(String, Level)>,
     /// What the run did.
     pub run: JobRun,
 }

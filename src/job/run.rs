@@ -221,6 +221,7 @@ impl BakedJob<'_> {
             positions: None,
             thickness: None,
             bent_normals: None,
+            carried: Vec::new(),
             run: self.run,
         }
     }

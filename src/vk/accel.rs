@@ -29,7 +29,11 @@ struct AddressedBuffer {
 impl AddressedBuffer {
     fn new(ctx: &Context, size: u64, usage: vk::BufferUsageFlags, host: bool, name: &str) -> Result<Self> {
         let device = ctx.device();
-        let oom = |reason: String| Error::DeviceMemory { what: "a buffer read by address (an acceleration structure's, or textures)", bytes: size, reason };
+        let oom = |reason: String| Error::DeviceMemory {
+            what: "a buffer read by address (an acceleration structure's, or textures)",
+            bytes: size,
+            reason,
+        };
         let info = vk::BufferCreateInfo::default()
             .size(size.max(4))
             .usage(usage | vk::BufferUsageFlags::SHADER_DEVICE_ADDRESS)

@@ -138,7 +138,7 @@ pub(super) fn carried_maps(carried: &Carried, words: &[u32], channels: usize, id
             crate::math::mesh::transfer::pad(&mut maps.curvature, w, h, dist, order, starts);
         }
         if carried.ids {
-            let (mut m, mut p): (Vec<u32>, Vec<u32>) = (0..n).map(|i| id(i)).map(|v| if v == u32::MAX { (v, v) } else { (v & 0xffff, v >> 16) }).unzip();
+            let (mut m, mut p): (Vec<u32>, Vec<u32>) = (0..n).map(id).map(|v| if v == u32::MAX { (v, v) } else { (v & 0xffff, v >> 16) }).unzip();
             pad_ids(&mut m, w, h, dist, order, starts);
             pad_ids(&mut p, w, h, dist, order, starts);
             (maps.materials, maps.parts) = (m, p);

@@ -3,6 +3,7 @@
 
 use crate::io::mesh::{bad, finish, finish_high, load_high_mesh, load_mesh, LoadedMesh, Soup};
 use crate::error::Result;
+use crate::math::mesh::carried::HighMaterial;
 use crate::math::mesh::transfer::HighMesh;
 use std::path::Path;
 
@@ -24,9 +25,52 @@ pub struct MeshArrays {
     pub indices: Vec<u32>,
     /// Tangents with their sign (MikkTSpace's are made where none are given).
     pub tangents: Vec<[f32; 4]>,
+    /// A high mesh's vertex colours, linear RGBA (none: empty).
+    pub colors: Vec<[f32; 4]>,
+    /// A high mesh's materials (none: the default one, white).
+    pub materials: Vec<HighMaterial>,
+    /// Per triangle, its material, an index into `materials` (none: all material 0).
+    pub triangle_materials: Vec<u32>,
 }
 
 impl MeshArrays {
+    /// Adds a material to a high mesh and returns its index (for `triangle_materials`):
+    /// `base_color` its factor (linear RGBA), `textures` its slots' texels by slot name
+    /// (`base_color`, `roughness`, … as `--high-texture` names them), each over [0, 1] with 1, 3
+    /// or 4 channels: sRGB-encoded for the colour slots (`base_color`, `emissive`,
+    /// `specular`), linear for the rest. A texture's top row is v = 1, as an image's is.
+    pub fn add_material(&mut self, name: &str, base_color: [f32; 4], textures: &[(String, crate::job::Level)]) -> Result<u32> {
+        use crate::math::mesh::carried::{MaterialSlot, TextureRef, TextureSource, TextureWrap, SLOTS};
+        let mut slots = vec![MaterialSlot { slot: "base_color", texture: None, factor: base_color }];
+        for (slot, level) in textures {
+            let known = SLOTS.iter().find(|(n, _)| n == slot).map(|(n, _)| *n);
+            let what = |m: String| bad(Path::new(&self.name), format!("material '{name}', texture '{slot}': {m}"));
+            let slot = known.ok_or_else(|| what("not a slot (use base_color, roughness, metallic, metallic_roughness, occlusion, emissive, opacity, specular)".into()))?;
+            let (w, h, c) = (level.width as usize, level.height as usize, level.channels);
+            if ![1, 3, 4].contains(&c) || level.values.len() != w * h * c || w == 0 || h == 0 {
+                return Err(what(format!("{} values for {w}x{h} texels of {c} channel(s) (1, 3 or 4)", level.values.len())));
+            }
+            let code = |v: f32| (v.clamp(0.0, 1.0) * 255.0).round() as u8;
+            let rgba: Vec<u8> = level
+                .values
+                .chunks_exact(c)
+                .flat_map(|t| match c {
+                    1 => [code(t[0]), code(t[0]), code(t[0]), 255],
+                    3 => [code(t[0]), code(t[1]), code(t[2]), 255],
+                    _ => [code(t[0]), code(t[1]), code(t[2]), code(t[3])],
+                })
+                .collect();
+            let srgb = matches!(slot, "base_color" | "emissive" | "specular");
+            let source = TextureSource::Pixels { name: format!("{} material '{name}' {slot}", self.name), width: w as u32, height: h as u32, rgba: std::sync::Arc::new(rgba) };
+            let texture = TextureRef { source, srgb, wrap: [TextureWrap::Repeat; 2], channel: (c == 1).then_some(0) };
+            let factor = if slot == "base_color" { base_color } else { [1.0; 4] };
+            slots.retain(|s| s.slot != slot);
+            slots.push(MaterialSlot { slot, texture: Some(texture), factor });
+        }
+        self.materials.push(HighMaterial { name: name.to_string(), slots });
+        Ok(self.materials.len() as u32 - 1)
+    }
+
     /// The arrays' lengths checked against the positions', and the indices against them.
     fn check(&self, low: bool) -> Result<()> {
         let path = Path::new(&self.name);
@@ -42,11 +86,19 @@ impl MeshArrays {
         given(self.normals.len(), "normals", low)?;
         given(self.uvs.len(), "texture coordinates (uvs)", low)?;
         given(self.tangents.len(), "tangents", false)?;
+        given(self.colors.len(), "colours", false)?;
         if self.indices.len() % 3 != 0 {
             return Err(bad(path, format!("{} indices: give three a triangle", self.indices.len())));
         }
         if let Some(i) = self.indices.iter().find(|&&i| i as usize >= n) {
             return Err(bad(path, format!("index {i} is past the {n} vertices")));
+        }
+        let (tris, m) = (self.indices.len() / 3, self.materials.len().max(1));
+        if !self.triangle_materials.is_empty() && self.triangle_materials.len() != tris {
+            return Err(bad(path, format!("{} material ids for {tris} triangles: give one a triangle", self.triangle_materials.len())));
+        }
+        if let Some(i) = self.triangle_materials.iter().find(|&&i| i as usize >= m) {
+            return Err(bad(path, format!("material id {i} is past the {m} materials")));
         }
         Ok(())
     }
@@ -72,6 +124,10 @@ impl MeshArrays {
             indices: self.indices.clone(),
             generated_normals: false,
             parts,
+            uvs: self.uvs.clone(),
+            colors: self.colors.clone(),
+            materials: self.materials.clone(),
+            triangle_materials: self.triangle_materials.clone(),
             ..HighMesh::default()
         };
         finish_high(Path::new(&self.name), high)
@@ -83,10 +139,20 @@ impl MeshArrays {
         let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
         if high {
             let h = load_high_mesh(path)?;
-            return Ok(MeshArrays { name, positions: h.positions, normals: h.normals, indices: h.indices, ..MeshArrays::default() });
+            return Ok(MeshArrays {
+                name,
+                positions: h.positions,
+                normals: h.normals,
+                uvs: h.uvs,
+                indices: h.indices,
+                colors: h.colors,
+                materials: h.materials,
+                triangle_materials: h.triangle_materials,
+                ..MeshArrays::default()
+            });
         }
         let m = load_mesh(path)?.mesh;
         let indices = (0..m.positions.len() as u32).collect();
-        Ok(MeshArrays { name, positions: m.positions, normals: m.normals, uvs: m.uvs, indices, tangents: m.tangents })
+        Ok(MeshArrays { name, positions: m.positions, normals: m.normals, uvs: m.uvs, indices, tangents: m.tangents, ..MeshArrays::default() })
     }
 }

@@ -118,7 +118,7 @@ pub fn load_texture(t: &TextureRef, material: &str, slot: &str) -> Result<Textur
     let what = |message: String| {
         let path = match &t.source {
             TextureSource::File(p) => p.clone(),
-            TextureSource::Embedded { name, .. } => name.into(),
+            TextureSource::Embedded { name, .. } | TextureSource::Pixels { name, .. } => name.into(),
         };
         Error::Decode { path, message: format!("material '{material}' ({slot}): {message}") }
     };
@@ -128,6 +128,12 @@ pub fn load_texture(t: &TextureRef, material: &str, slot: &str) -> Result<Textur
             image::load_from_memory(&bytes)
         }
         TextureSource::Embedded { bytes, .. } => image::load_from_memory(bytes),
+        TextureSource::Pixels { width, height, rgba, .. } => {
+            if rgba.len() != 4 * *width as usize * *height as usize || *width == 0 || *height == 0 {
+                return Err(what(format!("{} bytes of RGBA for {width}x{height} texels", rgba.len())));
+            }
+            return Ok(pyramid(*width, *height, rgba.to_vec(), t.srgb));
+        }
     }
     .map_err(|e| what(format!("cannot decode its texture: {e}")))?;
     let rgba = image.into_rgba8();

@@ -34,6 +34,8 @@ pub struct CarriedPlan {
     pub curvature_for_pack: bool,
     /// K, as given.
     pub curvature_range: Option<f64>,
+    /// The colour maps' PNG bits: `--bits`, else 8 (the normal map's default is 16).
+    pub bits: crate::io::PngBits,
 }
 
 impl CarriedPlan {
@@ -64,7 +66,8 @@ pub fn resolve_carried(spec: &TransferSpec, origin: &Origin) -> Result<CarriedPl
         Some(OutputFormat::Png | OutputFormat::Exr) => Ok(p.clone()),
         _ => Err(origin.err(key, format!("{}: write .png or .exr", p.display()))),
     };
-    let mut plan = CarriedPlan { curvature_range: spec.curvature_range, ..CarriedPlan::default() };
+    let bits = spec.textures.bits.unwrap_or(crate::io::PngBits::Eight);
+    let mut plan = CarriedPlan { curvature_range: spec.curvature_range, bits, ..CarriedPlan::default() };
     let keyed = [
         ("color", &spec.color, &mut plan.color),
         ("material_id", &spec.material_id, &mut plan.material_id),
@@ -195,55 +198,78 @@ pub fn curvature_range(plan: &CarriedPlan, b: &Transferred) -> Option<f64> {
     })
 }
 
-/// Writes the carried maps to temporary files (committed with the transfer's other files).
-pub fn write_carried(plan: &CarriedPlan, b: &Transferred, high: &HighMesh, (w, h): (u32, u32), encode: &EncodeOptions, range: Option<f64>) -> Result<Vec<AtomicFile>> {
-    let mut files = Vec::new();
-    let how = |channels, srgb| ColorFile { channels, srgb, bits: encode.bits, depth: encode.depth, compression: encode.compression };
+/// One carried map as it is written: its name (`color`, `albedo`, a slot's, `material_id`,
+/// `object_id`, `uv_islands`, `curvature`), its file, its linear texels and how a PNG holds them.
+pub struct CarriedImage<'a> {
+    /// The map's name (Python's output name).
+    pub name: String,
+    /// Its file.
+    pub path: &'a PathBuf,
+    /// Linear RGBA (gray maps in R; the curvature in 1/units).
+    pub texels: Vec<[f32; 4]>,
+    /// 1, 3 or 4.
+    pub channels: usize,
+    /// Whether a PNG's codes are sRGB.
+    pub srgb: bool,
+}
+
+/// Each carried map `plan` writes, from the pass's maps.
+pub fn carried_images<'a>(plan: &'a CarriedPlan, b: &Transferred, high: &HighMesh) -> Vec<CarriedImage<'a>> {
     let c = &b.carried;
-    let mut write = |path: &PathBuf, texels: &[[f32; 4]], how: ColorFile| -> Result<()> {
-        let mut f = AtomicFile::create(path)?;
-        io::write_color(&mut f, w, h, texels, how)?;
-        files.push(f);
-        Ok(())
-    };
+    let mut out = Vec::new();
     // RGBA where some texel is not opaque.
     let channels = |t: &[[f32; 4]]| if t.iter().any(|v| v[3] < 0.999) { 4 } else { 3 };
     if let Some(p) = &plan.color {
-        write(p, &c.color, how(channels(&c.color), true))?;
+        out.push(CarriedImage { name: "color".into(), path: p, texels: c.color.clone(), channels: channels(&c.color), srgb: true });
     }
     let materials = high.materials_or_default();
     for ((slot, p), texels) in plan.slots.iter().zip(&c.slots) {
         // Written as the slot's textures are: colour or data, gray where one channel is read.
-        let first = materials.iter().filter_map(|m| m.slot(slot)).find(|s| s.texture.is_some());
-        let srgb = first.and_then(|s| s.texture.as_ref()).is_some_and(|t| t.srgb && t.channel.is_none()) || (*slot == "base_color" && first.is_none());
-        let gray = first.and_then(|s| s.texture.as_ref()).map_or(gray_channel(slot).is_some(), |t| t.channel.is_some());
-        write(p, texels, how(if gray { 1 } else { channels(texels) }, srgb))?;
+        let first = materials.iter().filter_map(|m| m.slot(slot)).find(|s| s.texture.is_some()).and_then(|s| s.texture.as_ref());
+        let srgb = first.map_or(*slot == "base_color" || *slot == "emissive" || *slot == "specular", |t| t.srgb && t.channel.is_none());
+        let gray = first.map_or(gray_channel(slot).is_some(), |t| t.channel.is_some());
+        let name = if *slot == "base_color" { "albedo".to_string() } else { slot.to_string() };
+        out.push(CarriedImage { name, path: p, texels: texels.clone(), channels: if gray { 1 } else { channels(texels) }, srgb });
     }
-    // IDs: their colours, the sRGB codes a PNG holds (linear in an EXR); black where none.
+    // IDs: their colours (sRGB codes in a PNG, linear here and in an EXR); black where none.
     let id_map = |ids: &[u32], names: &[String]| -> Vec<[f32; 4]> {
         let colours: Vec<[f32; 4]> = names.iter().map(|n| id_color(n)).map(|c| [srgb_to_linear(c[0]), srgb_to_linear(c[1]), srgb_to_linear(c[2]), 1.0]).collect();
         ids.iter().map(|&i| colours.get(i as usize).copied().unwrap_or([0.0, 0.0, 0.0, 1.0])).collect()
     };
     if let Some(p) = &plan.material_id {
         let names: Vec<String> = materials.iter().map(|m| m.name.clone()).collect();
-        write(p, &id_map(&c.materials, &names), how(3, true))?;
+        out.push(CarriedImage { name: "material_id".into(), path: p, texels: id_map(&c.materials, &names), channels: 3, srgb: true });
     }
     if let Some(p) = &plan.object_id {
-        write(p, &id_map(&c.parts, &part_names(high)), how(3, true))?;
+        out.push(CarriedImage { name: "object_id".into(), path: p, texels: id_map(&c.parts, &part_names(high)), channels: 3, srgb: true });
     }
     if let Some(p) = &plan.uv_islands {
         let count = c.islands.iter().filter(|&&i| i != u32::MAX).max().map_or(0, |m| m + 1);
         let names: Vec<String> = (0..count).map(|i| format!("island {i}")).collect();
-        write(p, &id_map(&c.islands, &names), how(3, true))?;
+        out.push(CarriedImage { name: "uv_islands".into(), path: p, texels: id_map(&c.islands, &names), channels: 3, srgb: true });
     }
-    if let (Some(p), Some(k)) = (&plan.curvature, range) {
-        let mut f = AtomicFile::create(p)?;
-        match OutputFormat::from_path(p) {
-            Some(OutputFormat::Exr) => io::write_height_exr(&mut f, w, h, &c.curvature, encode.depth)?,
-            _ => {
-                let over: Vec<f32> = c.curvature.iter().map(|&v| ((v as f64 / k + 1.0) / 2.0) as f32).collect();
-                io::write_height_png(&mut f, w, h, &over, 1.0, encode.bits)?;
+    if let Some(p) = &plan.curvature {
+        out.push(CarriedImage { name: "curvature".into(), path: p, texels: c.curvature.iter().map(|&v| [v, v, v, 1.0]).collect(), channels: 1, srgb: false });
+    }
+    out
+}
+
+/// Writes the carried maps to temporary files (committed with the transfer's other files): the
+/// curvature as an EXR in 1/units or a PNG over [-K, K], the rest through `io::write_color`.
+pub fn write_carried(plan: &CarriedPlan, b: &Transferred, high: &HighMesh, (w, h): (u32, u32), encode: &EncodeOptions, range: Option<f64>) -> Result<Vec<AtomicFile>> {
+    let mut files = Vec::new();
+    for image in carried_images(plan, b, high) {
+        let mut f = AtomicFile::create(image.path)?;
+        if image.name == "curvature" {
+            let k = range.unwrap_or(1.0);
+            let values: Vec<f32> = image.texels.iter().map(|t| t[0]).collect();
+            match OutputFormat::from_path(image.path) {
+                Some(OutputFormat::Exr) => io::write_height_exr(&mut f, w, h, &values, encode.depth)?,
+                _ => io::write_height_png(&mut f, w, h, &values.iter().map(|&v| ((v as f64 / k + 1.0) / 2.0) as f32).collect::<Vec<_>>(), 1.0, encode.bits)?,
             }
+        } else {
+            let how = ColorFile { channels: image.channels, srgb: image.srgb, bits: plan.bits, depth: encode.depth, compression: encode.compression };
+            io::write_color(&mut f, w, h, &image.texels, how)?;
         }
         files.push(f);
     }

@@ -45,13 +45,22 @@ pub fn transfer_memory(
     spec.ao = wants("ao").then(|| PathBuf::from("memory_ao.exr"));
     spec.thickness = wants("thickness").then(|| PathBuf::from("memory_thickness.exr"));
     spec.bent_normals = wants("bent_normals").then(|| PathBuf::from("memory_bent.exr"));
+    // The maps read off the high mesh, by the names their flags have.
+    let file = |name: &str| wants(name).then(|| PathBuf::from(format!("memory_{name}.exr")));
+    (spec.color, spec.albedo, spec.material_id, spec.object_id, spec.uv_islands, spec.curvature) =
+        (file("color"), file("albedo"), file("material_id"), file("object_id"), file("uv_islands"), file("curvature"));
+    spec.high_texture = crate::math::mesh::carried::SLOTS
+        .iter()
+        .filter(|(slot, _)| *slot != "base_color" && wants(slot))
+        .map(|(slot, _)| format!("{slot}=memory_{slot}.exr"))
+        .collect();
     let plan = resolve_transfer(&spec, PathBuf::from(&low.name), Some(PathBuf::from(&high[0].name)), &origin)?;
     let plan = TransferPlan { high: high.iter().map(|h| PathBuf::from(&h.name)).collect(), ..plan };
     let mut joined = HighMesh::default();
     for part in high {
         append(&mut joined, part.high()?);
     }
-    let (run, _, _) = transfer_loaded(baker, &plan, low.low()?, joined)?;
+    let (run, _, joined) = transfer_loaded(baker, &plan, low.low()?, joined)?;
     let messages = baker.validation_messages();
     if !messages.is_empty() {
         return Err(Error::Validation { count: messages.len() });
@@ -62,6 +71,13 @@ pub fn transfer_memory(
         warnings.push(format!("{} texel(s) missed the high mesh entirely, {} partly", run.baked.missed, run.baked.partly_missed));
     }
     warnings.extend(run.warnings());
+    let carried = crate::job::transfer::carried::carried_images(&plan.carried, &run.baked, &joined)
+        .into_iter()
+        .map(|i| {
+            let values = i.texels.iter().flat_map(|t| t[..i.channels].iter().copied()).collect();
+            (i.name, crate::job::Level { width: w, height: h, channels: i.channels, values })
+        })
+        .collect();
     let b = run.baked;
     let gray = |texels: Vec<f32>| crate::vocab::GrayMap { width: w, height: h, texels };
     Ok(crate::job::Maps {
@@ -73,6 +89,7 @@ pub fn transfer_memory(
         curvature: None,
         mips: None,
         misses: Some(gray(b.misses)),
+        carried,
         heights: hits.then(|| gray(b.heights)),
         positions: hits.then(|| crate::job::Level { width: w, height: h, channels: 3, values: b.positions.into_flattened() }),
         run: crate::job::JobRun { width: w, height: h, tiles: 1, warnings, ..crate::job::JobRun::default() },

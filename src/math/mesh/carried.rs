@@ -36,6 +36,17 @@ pub enum TextureWrap {
 pub enum TextureSource {
     /// An image file.
     File(PathBuf),
+    /// Decoded texels a program holds (Python's arrays, Blender's images): RGBA8.
+    Pixels {
+        /// What messages call it.
+        name: String,
+        /// Columns.
+        width: u32,
+        /// Rows.
+        height: u32,
+        /// RGBA8, row-major, the top row first.
+        rgba: Arc<Vec<u8>>,
+    },
     /// An image inside the mesh file (a glTF buffer view or data URI), named for messages.
     Embedded {
         /// What messages call it (the file and the image's index).
@@ -50,7 +61,7 @@ impl TextureSource {
     pub fn describe(&self) -> String {
         match self {
             TextureSource::File(p) => p.display().to_string(),
-            TextureSource::Embedded { name, .. } => name.clone(),
+            TextureSource::Embedded { name, .. } | TextureSource::Pixels { name, .. } => name.clone(),
         }
     }
 }
