@@ -81,3 +81,33 @@ def test_the_selected_to_active_operator_bakes_what_cycles_bakes(tmp_path):
     # The refusals are operator errors (reported, cancelled), not tracebacks from the add-on.
     assert "no active mesh object" in r["no_active"] and "Traceback" not in r["no_active"], r
     assert "nothing selected beside low" in r["nothing_selected"], r
+
+
+@pytest.mark.skipif(BLENDER is None and not os.environ.get("CI"), reason="*** no blender here: make test-blender installs it")
+def test_the_operator_bakes_the_colours_cycles_bakes(tmp_path):
+    """The operator's base colour (a Principled BSDF's image through the high object's turned
+    UVs) and colour attribute against Cycles' Selected to Active diffuse colour bake of the same
+    objects (colour pass only), in 8-bit sRGB codes; one colour per material and per object."""
+    assert BLENDER, "blender is missing (make test-blender installs it)"
+    assert WHEELS, "no wheel in target/wheels (make wheel)"
+    scripts = tmp_path / "scripts"
+    subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--target", scripts / "addons" / "modules", WHEELS[-1]], check=True)
+    shutil.copytree(ROOT / "contrib" / "blender" / "bumpbake_normal", scripts / "addons" / "bumpbake_normal")
+    env = dict(os.environ, BLENDER_USER_SCRIPTS=str(scripts), BUMPBAKE_VALIDATION="1")
+    out = tmp_path / "report.json"
+    p = subprocess.run(
+        [BLENDER, "--background", "--factory-startup", "--python-exit-code", "1", "--python", ROOT / "contrib" / "blender" / "blender_carried_test.py", "--", out, "128"],
+        capture_output=True, text=True, env=env, timeout=600,
+    )
+    assert p.returncode == 0 and out.exists(), p.stdout + p.stderr
+    import json
+
+    r = json.loads(out.read_text())
+    for case in ("albedo", "color"):
+        c = r[case]
+        print(f"{case}: operator vs Cycles' diffuse colour: mean {c['mean_codes']:.3f} codes, p99 {c['p99_codes']:.0f}, max {c['max_codes']:.0f} "
+              f"(the map's spread: {c['spread_codes']:.1f} codes)")
+        assert c["spread_codes"] > 10, "the map varies, so the comparison says something"
+        assert c["mean_codes"] <= 2, (case, c)
+    assert r["material_id_colours"] == 1 and r["object_id_colours"] == 1, r
+    assert r["curvature_spread"] > 0.01, r

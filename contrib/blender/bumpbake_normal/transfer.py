@@ -2,7 +2,10 @@
 selected ones the high; both evaluated with their modifiers, in world space, passed to
 `bumpbake.Baker.transfer` as arrays (no files in between), and the maps written into Blender
 images. The low mesh's frame is Blender's own: its loop normals and MikkTSpace tangents
-(`Mesh.calc_tangents`), as Cycles' tangent-space bake uses them."""
+(`Mesh.calc_tangents`), as Cycles' tangent-space bake uses them. What the high objects carry
+goes too: their active colour attribute, their UVs, and each material slot's Principled BSDF
+Base Color (its Image Texture's pixels, or its value), for the colour, base colour, ID and
+curvature maps."""
 
 import time
 
@@ -14,20 +17,96 @@ MAPS = [
     ("AO", "Ambient occlusion", "the unoccluded fraction of the AO rays"),
     ("THICKNESS", "Thickness", "the mean distance through the high mesh, over [0, distance]"),
     ("BENT", "Bent normals", "the mean unoccluded direction"),
+    ("COLOR", "Color attribute", "the high objects' active colour attribute at the hits"),
+    ("ALBEDO", "Base color", "the Principled BSDF's Base Color: its image through the high object's UVs, or its value"),
+    ("MATERIAL_ID", "Material ID", "one flat colour per material"),
+    ("OBJECT_ID", "Object ID", "one flat colour per high object"),
+    ("CURVATURE", "Curvature", "the high mesh's mean curvature, 0.5 flat, over [-K, K] (K in the report)"),
 ]
-OUTPUT = {"NORMAL": "normals", "AO": "ao", "THICKNESS": "thickness", "BENT": "bent_normals"}
+OUTPUT = {
+    "NORMAL": "normals",
+    "AO": "ao",
+    "THICKNESS": "thickness",
+    "BENT": "bent_normals",
+    "COLOR": "color",
+    "ALBEDO": "albedo",
+    "MATERIAL_ID": "material_id",
+    "OBJECT_ID": "object_id",
+    "CURVATURE": "curvature",
+}
+# Maps whose values are colours (a float image in linear light), not data.
+COLOURS = {"COLOR", "ALBEDO", "MATERIAL_ID", "OBJECT_ID"}
 
 
-def mesh_arrays(obj, depsgraph, frame):
+def srgb_encode(v):
+    v = np.clip(v, 0.0, 1.0)
+    return np.where(v <= 0.0031308, 12.92 * v, 1.055 * v ** (1 / 2.4) - 0.055)
+
+
+def base_color(material):
+    """A material's Base Color as `Baker.transfer` takes it: (factor, texture or None), the
+    texture an (H, W, 4) float array of sRGB values, its top row first."""
+    if material is None or not material.use_nodes:
+        return [0.8, 0.8, 0.8, 1.0], None
+    node = next((n for n in material.node_tree.nodes if n.type == "BSDF_PRINCIPLED"), None)
+    if node is None:
+        return list(material.diffuse_color), None
+    socket = node.inputs["Base Color"]
+    link = socket.links[0] if socket.is_linked else None
+    if link is not None and link.from_node.type == "TEX_IMAGE" and link.from_node.image is not None:
+        image = link.from_node.image
+        w, h = image.size
+        px = np.empty(w * h * 4, np.float32)
+        image.pixels.foreach_get(px)
+        px = px.reshape(h, w, 4)[::-1]
+        # Byte sRGB images hold their codes; float and non-colour ones linear values.
+        if image.is_float or image.colorspace_settings.name != "sRGB":
+            px = np.concatenate([srgb_encode(px[..., :3]), px[..., 3:]], -1)
+        return [1.0, 1.0, 1.0, 1.0], np.ascontiguousarray(px, dtype=np.float32)
+    return list(socket.default_value), None
+
+
+def carried_arrays(obj, mesh, vertex, out):
+    """Adds what `obj`'s evaluated `mesh` carries to its corner arrays `out`: the active colour
+    attribute (linear), the active render UV map, each triangle's material and the materials'
+    base colours."""
+    loops = len(mesh.loops)
+    attr = mesh.color_attributes.active_color if hasattr(mesh, "color_attributes") else None
+    if attr is not None:
+        c = np.empty(len(attr.data) * 4, np.float32)
+        attr.data.foreach_get("color", c)
+        c = c.reshape(-1, 4)
+        out["colors"] = c[vertex] if attr.domain == "POINT" else c
+    layer = next((u for u in mesh.uv_layers if u.active_render), mesh.uv_layers.active)
+    if layer is not None:
+        uv = np.empty(loops * 2, np.float32)
+        layer.data.foreach_get("uv", uv)
+        out["uvs"] = uv.reshape(-1, 2)
+    index = np.empty(len(mesh.loop_triangles), np.int32)
+    mesh.loop_triangles.foreach_get("material_index", index)
+    slots = [s.material for s in obj.material_slots] or [None]
+    materials = []
+    for k, m in enumerate(slots):
+        factor, texture = base_color(m)
+        entry = {"name": m.name if m is not None else f"{obj.name} slot {k}", "base_color": factor}
+        if texture is not None:
+            entry["textures"] = {"base_color": texture}
+        materials.append(entry)
+    out["materials"] = materials
+    out["material_ids"] = np.clip(index, 0, len(materials) - 1)
+
+
+def mesh_arrays(obj, depsgraph, frame, carried=False):
     """`obj` evaluated (modifiers applied) as the dict `Baker.transfer` takes: one vertex per
     corner (loop), so split normals, UV seams and tangents stay exact (a high mesh smooth
-    everywhere keeps its shared vertices); positions, normals and tangents carried to world
-    space. `frame` adds the UVs and tangents (the low mesh)."""
+    everywhere keeps its shared vertices, unless it is `carried`); positions, normals and
+    tangents carried to world space. `frame` adds the UVs and tangents (the low mesh),
+    `carried` the high mesh's colours, UVs and materials."""
     evaluated = obj.evaluated_get(depsgraph)
     mesh = evaluated.to_mesh()
     try:
         mesh.calc_loop_triangles()
-        if not frame and smooth_everywhere(mesh):
+        if not frame and not carried and smooth_everywhere(mesh):
             return vertex_arrays(obj, mesh)
         if frame:
             if not mesh.uv_layers:
@@ -66,6 +145,8 @@ def mesh_arrays(obj, depsgraph, frame):
             t = unit(tangent.reshape(-1, 3) @ linear.T)
             out["uvs"] = uv.reshape(-1, 2)
             out["tangents"] = np.concatenate([t, sign[:, None]], axis=1).astype(np.float32)
+        if carried:
+            carried_arrays(obj, mesh, vertex, out)
         return out
     finally:
         evaluated.to_mesh_clear()
@@ -112,18 +193,22 @@ def target_image(low):
     return None
 
 
-def write_image(name, values, into=None):
-    """(H, W) or (H, W, 3) values, row 0 at the top, into a float Non-Color image (a new one
-    named `name`, or `into`): normals as n * 0.5 + 0.5, gray maps in every colour channel."""
+def write_image(name, values, into=None, colour=False):
+    """(H, W), (H, W, 3) or (H, W, 4) values, row 0 at the top, into a float image (a new one
+    named `name`, or `into`): normals as n * 0.5 + 0.5 and gray maps in every colour channel of
+    a Non-Color image, or with `colour` linear colours as they are."""
     h, w = values.shape[:2]
     image = into
     if image is None or tuple(image.size) != (w, h):
         image = bpy.data.images.get(name)
         if image is None or tuple(image.size) != (w, h):
-            image = bpy.data.images.new(name, width=w, height=h, alpha=False, float_buffer=True, is_data=True)
-    image.colorspace_settings.name = "Non-Color"
+            image = bpy.data.images.new(name, width=w, height=h, alpha=False, float_buffer=True, is_data=not colour)
+    image.colorspace_settings.name = "Linear" if colour else "Non-Color"
     rgba = np.ones((h, w, 4), dtype=np.float32)
-    rgba[..., :3] = values * 0.5 + 0.5 if values.ndim == 3 else values[..., None]
+    if colour:
+        rgba[..., : values.shape[2]] = values if values.ndim == 3 else values[..., None]
+    else:
+        rgba[..., :3] = values * 0.5 + 0.5 if values.ndim == 3 else values[..., None]
     image.pixels.foreach_set(np.ascontiguousarray(rgba[::-1]).ravel())
     image.update()
     return image
@@ -185,7 +270,8 @@ class BUMPBAKE_OT_selected_to_active(bpy.types.Operator):
         depsgraph = context.evaluated_depsgraph_get()
         try:
             low_arrays = mesh_arrays(low, depsgraph, frame=True)
-            high_arrays = [mesh_arrays(o, depsgraph, frame=False) for o in highs]
+            carried = bool(self.maps & {"COLOR", "ALBEDO", "MATERIAL_ID", "OBJECT_ID"})
+            high_arrays = [mesh_arrays(o, depsgraph, frame=False, carried=carried) for o in highs]
         except ValueError as e:
             self.report({"ERROR"}, str(e))
             return {"CANCELLED"}
@@ -213,10 +299,18 @@ class BUMPBAKE_OT_selected_to_active(bpy.types.Operator):
             self.report({"ERROR"}, str(e))
             return {"CANCELLED"}
         t2 = time.perf_counter()
+        curvature_range = None
         for m in wanted:
             into = target if m == "NORMAL" else None
-            write_image(f"{low.name}_{OUTPUT[m]}", result[OUTPUT[m]], into)
-        self.report({"INFO"}, f"baked {', '.join(OUTPUT[m] for m in wanted)} ({w}x{h}) from {len(highs)} object(s): meshes {t1 - t0:.2f} s, transfer {t2 - t1:.2f} s")
+            values = result[OUTPUT[m]]
+            if m == "CURVATURE":
+                # Over [-K, K], K the 99th percentile of |H| where it is not 0: 0.5 is flat.
+                nonzero = np.abs(values[values != 0])
+                curvature_range = float(np.percentile(nonzero, 99)) if nonzero.size else 1.0
+                values = np.clip(values / curvature_range * 0.5 + 0.5, 0.0, 1.0)
+            write_image(f"{low.name}_{OUTPUT[m]}", values, into, colour=m in COLOURS)
+        k = f", curvature over ±{curvature_range:.4g} 1/units" if curvature_range else ""
+        self.report({"INFO"}, f"baked {', '.join(OUTPUT[m] for m in wanted)} ({w}x{h}) from {len(highs)} object(s): meshes {t1 - t0:.2f} s, transfer {t2 - t1:.2f} s{k}")
         return {"FINISHED"}
 
 
