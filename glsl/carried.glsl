@@ -1,6 +1,6 @@
 // What the transfer reads off the high mesh at a hit besides its normal (included by
 // transfer.comp after its bindings): the high mesh's textures, sampled as a GPU samples a
-// texture (bilinear in linear light, sRGB codes decoded before filtering, trilinear between
+// texture (bilinear in linear light, sRGB codes decoded before filtering (srgb_table), trilinear between
 // the mips of a level of detail), from one buffer read by device address.
 //
 // A slot record (Slots, three uvec4): (address lo, hi, width, height), (levels, flags,
@@ -25,8 +25,13 @@ int wrap_texel(int i, int n, uint m) {
     return ((i % n) + n) % n;
 }
 
-vec3 srgb_decode(vec3 c) {
-    return mix(c / 12.92, pow((c + 0.055) / 1.055, vec3(2.4)), greaterThan(c, vec3(0.04045)));
+// Texel v (RGBA8), its colour channels decoded from sRGB where srgb.
+vec4 texel(uint v, bool srgb) {
+    vec4 c = unpackUnorm4x8(v);
+    if (srgb) {
+        c.rgb = vec3(srgb_table.v[v & 0xFFu], srgb_table.v[(v >> 8u) & 0xFFu], srgb_table.v[(v >> 16u) & 0xFFu]);
+    }
+    return c;
 }
 
 // Bilinear at level k of the texture of record (a, b), at uv (v up).
@@ -43,16 +48,11 @@ vec4 bilinear(uvec4 a, uvec4 b, uint k, vec2 uv) {
     int x0 = wrap_texel(i0.x, w, wu), x1 = wrap_texel(i0.x + 1, w, wu);
     int y0 = wrap_texel(i0.y, h, wv), y1 = wrap_texel(i0.y + 1, h, wv);
     Texels t = Texels(a.xy);
-    vec4 c00 = unpackUnorm4x8(t.t[base + uint(y0 * w + x0)]);
-    vec4 c10 = unpackUnorm4x8(t.t[base + uint(y0 * w + x1)]);
-    vec4 c01 = unpackUnorm4x8(t.t[base + uint(y1 * w + x0)]);
-    vec4 c11 = unpackUnorm4x8(t.t[base + uint(y1 * w + x1)]);
-    if ((b.y & 2u) != 0u) {
-        c00.rgb = srgb_decode(c00.rgb);
-        c10.rgb = srgb_decode(c10.rgb);
-        c01.rgb = srgb_decode(c01.rgb);
-        c11.rgb = srgb_decode(c11.rgb);
-    }
+    bool srgb = (b.y & 2u) != 0u;
+    vec4 c00 = texel(t.t[base + uint(y0 * w + x0)], srgb);
+    vec4 c10 = texel(t.t[base + uint(y0 * w + x1)], srgb);
+    vec4 c01 = texel(t.t[base + uint(y1 * w + x0)], srgb);
+    vec4 c11 = texel(t.t[base + uint(y1 * w + x1)], srgb);
     return mix(mix(c00, c10, f.x), mix(c01, c11, f.x), f.y);
 }
 

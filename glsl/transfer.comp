@@ -108,6 +108,9 @@ layout(set = 0, binding = 16, std430) readonly buffer HighCurvature { float k[];
 layout(set = 0, binding = 17, std430) readonly buffer HighTriangles { uvec2 m[]; } high_triangles;
 // Per material, CARRY_SLOTS slot records (glsl/carried.glsl).
 layout(set = 0, binding = 18, std430) readonly buffer Slots { uvec4 s[]; } slots;
+// The linear value of each 8-bit sRGB code (a table: a pow a channel a tap is the sampling's
+// largest cost on a CPU device).
+layout(set = 0, binding = 19, std430) readonly buffer SrgbTable { float v[256]; } srgb_table;
 
 #include "carried.glsl"
 

@@ -8,7 +8,7 @@
 mod common;
 
 use bumpbake::bake::transfer::Carried;
-use bumpbake::math::mesh::carried::{id_color, linear_to_srgb, srgb_to_linear};
+use bumpbake::math::mesh::carried::{id_colors, linear_to_srgb, srgb_to_linear};
 use common::meshes::{grid_patch, uv_sphere, TestMesh, Write};
 use std::path::Path;
 
@@ -283,12 +283,14 @@ fn two_materials_are_exactly_two_colours() {
     );
     assert_eq!(status, Some(0), "{stderr}");
     let json: serde_json::Value = serde_json::from_str(&stdout).unwrap();
-    let hex = |n: &str| {
-        let c = id_color(n).map(|v| (v * 255.0).round() as u8);
-        format!("#{:02x}{:02x}{:02x}", c[0], c[1], c[2])
+    // Each set's colours: the materials', the parts'.
+    let colour = |set: [&str; 2], n: &str| {
+        let names: Vec<String> = set.map(String::from).to_vec();
+        id_colors(&names)[set.iter().position(|s| *s == n).unwrap()].map(|v| (v * 255.0).round() as u8)
     };
-    assert_eq!(json["carried"]["material_ids"]["stone"], hex("stone"));
-    assert_eq!(json["carried"]["object_ids"]["right"], hex("right"));
+    let hex = |c: [u8; 3]| format!("#{:02x}{:02x}{:02x}", c[0], c[1], c[2]);
+    assert_eq!(json["carried"]["material_ids"]["stone"], hex(colour(["stone", "moss"], "stone")));
+    assert_eq!(json["carried"]["object_ids"]["right"], hex(colour(["left", "right"], "right")));
     for (file, names) in [("mid.png", ["stone", "moss"]), ("oid.png", ["left", "right"])] {
         let (_, _, ids) = common::read_png_codes(&d.path().join(file));
         let mut seen: Vec<&[u16]> = ids.chunks_exact(3).collect();
@@ -297,7 +299,7 @@ fn two_materials_are_exactly_two_colours() {
         assert_eq!(seen.len(), 2, "{file}: {} colours", seen.len());
         for r in 0..64 {
             for c in 0..64 {
-                let want = id_color(names[(c >= 32) as usize]).map(|v| (v * 255.0).round() as u16);
+                let want = colour(names, names[(c >= 32) as usize]).map(u16::from);
                 assert_eq!(&ids[3 * (r * 64 + c)..3 * (r * 64 + c) + 3], &want, "{file}: texel ({c}, {r})");
             }
         }

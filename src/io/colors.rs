@@ -3,9 +3,9 @@
 //! One channel (gray), RGB or RGBA.
 
 use super::atomic::AtomicFile;
-use super::formats::{Compression, ExrDepth, OutputFormat, PngBits};
+use super::formats::{Compression, ExrDepth, OutputFormat, PngBits, PngCompression};
 use crate::error::{Error, Result};
-use crate::math::mesh::carried::linear_to_srgb;
+use crate::math::mesh::carried::SrgbEncoder;
 
 /// How a colour map is written.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -20,6 +20,8 @@ pub struct ColorFile {
     pub depth: ExrDepth,
     /// An EXR's compression.
     pub compression: Compression,
+    /// A PNG's deflate effort (and row filter), as the normal map's.
+    pub png: PngCompression,
 }
 
 /// Writes `texels` (linear RGBA, row-major) to `file` by its extension.
@@ -46,8 +48,9 @@ pub fn write_color(file: &mut AtomicFile, width: u32, height: u32, texels: &[[f3
         }
         Some(OutputFormat::Png) => {
             let max = how.bits.max();
+            let srgb = SrgbEncoder::new();
             let code = |v: f32, k: usize| {
-                let v = if how.srgb && k < 3 { linear_to_srgb(v) } else { v.clamp(0.0, 1.0) };
+                let v = if how.srgb && k < 3 { srgb.encode(v) } else { v.clamp(0.0, 1.0) };
                 (v * max).round() as u16
             };
             let encode = |out: &mut AtomicFile| -> std::result::Result<(), png::EncodingError> {
@@ -63,6 +66,10 @@ pub fn write_color(file: &mut AtomicFile, width: u32, height: u32, texels: &[[f3
                 });
                 if how.srgb {
                     encoder.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
+                }
+                encoder.set_compression(how.png.png());
+                if let Some(filter) = how.png.filter(how.bits) {
+                    encoder.set_filter(filter);
                 }
                 let mut writer = encoder.write_header()?;
                 let mut stream = writer.stream_writer()?;

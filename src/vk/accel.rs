@@ -123,11 +123,24 @@ impl Drop for AddressedBuffer {
 pub struct AddressedData(AddressedBuffer);
 
 impl AddressedData {
-    /// A buffer holding `words`.
-    pub fn filled(ctx: &Context, words: &[u32], name: &str) -> Result<Self> {
-        // SAFETY: u32 has no padding and every byte of it is a valid u8; the length is in bytes.
-        let bytes = unsafe { std::slice::from_raw_parts(words.as_ptr() as *const u8, std::mem::size_of_val(words)) };
-        AddressedBuffer::filled(ctx, bytes, vk::BufferUsageFlags::STORAGE_BUFFER, name).map(AddressedData)
+    /// A buffer holding `parts`' words, one after another.
+    pub fn filled(ctx: &Context, parts: &[&[u32]], name: &str) -> Result<Self> {
+        let bytes: usize = parts.iter().map(|p| std::mem::size_of_val(*p)).sum();
+        let b = AddressedBuffer::new(ctx, bytes as u64, vk::BufferUsageFlags::STORAGE_BUFFER, true, name)?;
+        let mut at = 0;
+        for p in parts {
+            let n = std::mem::size_of_val(*p);
+            // SAFETY: the mapping covers `bytes`, the parts' sum, and nothing else touches it yet.
+            unsafe { std::ptr::copy_nonoverlapping(p.as_ptr() as *const u8, b.mapped.add(at), n) };
+            at += n;
+        }
+        if b.flush {
+            let range = vk::MappedMemoryRange::default().memory(b.memory).offset(0).size(vk::WHOLE_SIZE);
+            // SAFETY: the memory is mapped whole and not in use by the device.
+            unsafe { ctx.device().flush_mapped_memory_ranges(std::slice::from_ref(&range)) }
+                .map_err(super::check("vkFlushMappedMemoryRanges"))?;
+        }
+        Ok(AddressedData(b))
     }
 
     /// Its device address.

@@ -1,7 +1,7 @@
 //! What the transfer reads off the high mesh at its hits (`glsl/carried.glsl`): the device's
 //! copies of its vertex colours, UVs and curvature, of each triangle's material, part and UV
 //! scale, of the slot table and of the textures (one buffer read by address), and the maps
-//! made from the pass's per-texel means ([`carried_maps`]).
+//! made from the pass's per-texel means ([`CarriedReader`]).
 
 use super::{Carried, CarriedMaps, TextureWrap};
 use crate::error::{Error, Result};
@@ -19,8 +19,8 @@ pub(super) struct CarriedWords {
     /// Per material, per slot, twelve words (`glsl/carried.glsl`); the addresses are offsets
     /// into the texture buffer until [`CarriedWords::address`] adds its base.
     pub(super) slots: Vec<u32>,
-    /// Every texture's texels, one after another.
-    pub(super) texels: Vec<u32>,
+    /// The texture buffer's size in words: every texture's texels, one after another.
+    pub(super) texel_words: u64,
 }
 
 impl CarriedWords {
@@ -55,10 +55,10 @@ impl CarriedWords {
             })
             .collect();
         let mut offsets = Vec::with_capacity(carried.textures.len());
-        let mut texels = Vec::new();
+        let mut texel_words = 0u64;
         for t in &carried.textures {
-            offsets.push(4 * texels.len() as u64);
-            texels.extend_from_slice(&t.texels);
+            offsets.push(4 * texel_words);
+            texel_words += t.texels.len() as u64;
         }
         let wrap = |w: TextureWrap| match w {
             TextureWrap::Repeat => 0,
@@ -82,7 +82,7 @@ impl CarriedWords {
                 slots.extend(s.factor.map(f32::to_bits));
             }
         }
-        Ok(CarriedWords { colors, uvs, triangles, slots, texels })
+        Ok(CarriedWords { colors, uvs, triangles, slots, texel_words })
     }
 
     /// Adds the texture buffer's device address to each slot record's offset.
@@ -111,43 +111,83 @@ pub fn part_names(high: &HighMesh) -> Vec<String> {
     names
 }
 
-/// The maps from the pass's per-texel words (`channels` uvec4s a texel), padded by the rings:
-/// colours and slots averaged as the normals are, IDs copied from a nearer neighbour. `ids`
-/// is each texel's first low triangle (`u32::MAX` for none).
-pub(super) fn carried_maps(carried: &Carried, words: &[u32], channels: usize, ids: &[u32], (w, h): (u32, u32), rings: (&[u32], &[u32], &[u32])) -> CarriedMaps {
-    let (dist, order, starts) = rings;
-    let n = ids.len();
-    let f = |i: usize, ch: usize| -> [f32; 4] { std::array::from_fn(|k| f32::from_bits(words[4 * (channels * i + ch) + k])) };
-    let mut maps = CarriedMaps::default();
-    let mut ch = 0;
-    if carried.color {
-        maps.color = (0..n).map(|i| f(i, 0)).collect();
-        pad_rgba(&mut maps.color, w, h, dist, order, starts);
-        ch = 1;
+/// The carried maps, read back band by band from the pass's per-texel words (`channels`
+/// uvec4s a texel) straight into each map, then padded ([`CarriedReader::finish`]).
+pub(super) struct CarriedReader {
+    maps: CarriedMaps,
+    channels: usize,
+    color: bool,
+    curvature: bool,
+    ids: bool,
+}
+
+impl CarriedReader {
+    /// A reader of `n` texels.
+    pub(super) fn new(carried: &Carried, channels: usize, n: usize) -> CarriedReader {
+        let (color, curvature, ids) = (carried.color && channels > 0, !carried.curvature.is_empty() && channels > 0, carried.ids && channels > 0);
+        let slots = if channels > 0 { carried.slots } else { 0 };
+        let room = |yes: bool| if yes { n } else { 0 };
+        let maps = CarriedMaps {
+            color: Vec::with_capacity(room(color)),
+            slots: (0..slots).map(|_| Vec::with_capacity(n)).collect(),
+            curvature: Vec::with_capacity(room(curvature)),
+            materials: Vec::with_capacity(room(ids)),
+            parts: Vec::with_capacity(room(ids)),
+            islands: Vec::new(),
+        };
+        CarriedReader { maps, channels, color, curvature, ids }
     }
-    for j in 0..carried.slots {
-        let mut slot: Vec<[f32; 4]> = (0..n).map(|i| f(i, ch + j)).collect();
-        pad_rgba(&mut slot, w, h, dist, order, starts);
-        maps.slots.push(slot);
-    }
-    if !carried.curvature.is_empty() || carried.ids {
-        let last = channels - 1;
-        let id = |i: usize| words[4 * (channels * i + last) + 1];
-        if !carried.curvature.is_empty() {
-            maps.curvature = (0..n).map(|i| f(i, last)[0]).collect();
-            crate::math::mesh::transfer::pad(&mut maps.curvature, w, h, dist, order, starts);
+
+    /// The next texels' words, in order.
+    pub(super) fn band(&mut self, words: &[u32]) {
+        if self.channels == 0 {
+            return;
         }
-        if carried.ids {
-            let (mut m, mut p): (Vec<u32>, Vec<u32>) = (0..n).map(id).map(|v| if v == u32::MAX { (v, v) } else { (v & 0xffff, v >> 16) }).unzip();
-            pad_ids(&mut m, w, h, dist, order, starts);
-            pad_ids(&mut p, w, h, dist, order, starts);
-            (maps.materials, maps.parts) = (m, p);
+        let m = &mut self.maps;
+        for t in words.chunks_exact(4 * self.channels) {
+            let f = |ch: usize| -> [f32; 4] { std::array::from_fn(|k| f32::from_bits(t[4 * ch + k])) };
+            let mut ch = 0;
+            if self.color {
+                m.color.push(f(0));
+                ch = 1;
+            }
+            for (j, slot) in m.slots.iter_mut().enumerate() {
+                slot.push(f(ch + j));
+            }
+            let last = 4 * (self.channels - 1);
+            if self.curvature {
+                m.curvature.push(f32::from_bits(t[last]));
+            }
+            if self.ids {
+                let v = t[last + 1];
+                let (material, part) = if v == u32::MAX { (v, v) } else { (v & 0xffff, v >> 16) };
+                m.materials.push(material);
+                m.parts.push(part);
+            }
         }
     }
-    if !carried.islands.is_empty() {
-        let mut islands: Vec<u32> = ids.iter().map(|&t| carried.islands.get(t as usize).copied().unwrap_or(u32::MAX)).collect();
-        pad_ids(&mut islands, w, h, dist, order, starts);
-        maps.islands = islands;
+
+    /// The maps, with the islands of each texel's first low triangle (`ids`, `u32::MAX` for
+    /// none), each padded by the rings on its own thread: colours and slots averaged as the
+    /// normals are, IDs copied from a nearer neighbour.
+    pub(super) fn finish(self, carried: &Carried, ids: &[u32], (w, h): (u32, u32), rings: (&[u32], &[u32], &[u32])) -> CarriedMaps {
+        let (dist, order, starts) = rings;
+        let mut maps = self.maps;
+        if !carried.islands.is_empty() {
+            maps.islands = ids.iter().map(|&t| carried.islands.get(t as usize).copied().unwrap_or(u32::MAX)).collect();
+        }
+        std::thread::scope(|scope| {
+            let CarriedMaps { color, slots, curvature, materials, parts, islands } = &mut maps;
+            for m in std::iter::once(color).chain(slots.iter_mut()).filter(|m| !m.is_empty()) {
+                scope.spawn(move || pad_rgba(m, w, h, dist, order, starts));
+            }
+            if !curvature.is_empty() {
+                scope.spawn(move || crate::math::mesh::transfer::pad(curvature, w, h, dist, order, starts));
+            }
+            for m in [materials, parts, islands].into_iter().filter(|m| !m.is_empty()) {
+                scope.spawn(move || pad_ids(m, w, h, dist, order, starts));
+            }
+        });
+        maps
     }
-    maps
 }

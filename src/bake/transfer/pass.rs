@@ -1,7 +1,7 @@
 //! The transfer pass on the device: the acceleration structures, the band loop of
 //! `glsl/transfer.comp`, the padding rounds.
 
-use super::carried::{carried_maps, CarriedWords};
+use super::carried::{CarriedReader, CarriedWords};
 use super::maps::ray_maps;
 use super::{Carried, RayNormals, TangentFrame, TransferJob, Transferred, TransferTimes};
 use crate::math::mesh::frames::averaged_normals;
@@ -137,13 +137,14 @@ impl TransferPass<'_> {
         let channels = if carried.any() { carried.color as u64 + carried.slots as u64 + (!carried.curvature.is_empty() || carried.ids) as u64 } else { 0 };
         let mut words = if carried.any() { Some(CarriedWords::new(high, carried, &order)?) } else { None };
         let texture_data = match &mut words {
-            Some(words) if !words.texels.is_empty() => {
-                let bytes = words.texels.len() as u64 * 4;
+            Some(words) if words.texel_words > 0 => {
+                let bytes = words.texel_words * 4;
                 if bytes > self.gpu.limits.memory_budget {
                     let reason = format!("the bake may use {} bytes of device memory", self.gpu.limits.memory_budget);
                     return Err(Error::DeviceMemory { what: "the high mesh's textures", bytes, reason });
                 }
-                let data = AddressedData::filled(ctx, &words.texels, "transfer high textures")?;
+                let parts: Vec<&[u32]> = carried.textures.iter().map(|t| t.texels.as_slice()).collect();
+                let data = AddressedData::filled(ctx, &parts, "transfer high textures")?;
                 words.address(data.address());
                 Some(data)
             }
@@ -186,6 +187,7 @@ impl TransferPass<'_> {
             BufferSpec { size: (carried.curvature.len() as u64 * 4).max(16), usage: MemoryUse::Upload, name: "transfer high curvature" },
             BufferSpec { size: words.as_ref().map_or(16, |w| (w.triangles.len() as u64 * 4).max(16)), usage: MemoryUse::Upload, name: "transfer high triangles" },
             BufferSpec { size: words.as_ref().map_or(16, |w| (w.slots.len() as u64 * 4).max(16)), usage: MemoryUse::Upload, name: "transfer slots" },
+            BufferSpec { size: 1024, usage: MemoryUse::Upload, name: "transfer sRGB table" },
         ];
         let what = format!("a transfer of {w}x{h} texels from {} high triangles", high.triangles());
         let [
@@ -212,7 +214,11 @@ impl TransferPass<'_> {
             mut curvature_buf,
             mut triangles_buf,
             mut slots_buf,
+            mut srgb_buf,
         ] = self.gpu.checked_group(&specs, &what)?;
+        for (k, v) in srgb_buf.as_f32_mut().iter_mut().enumerate() {
+            *v = crate::math::mesh::carried::srgb_to_linear(k as f32 / 255.0);
+        }
         if let Some(words) = &words {
             colors_buf.as_u32_mut()[..words.colors.len()].copy_from_slice(&words.colors);
             uvs_buf.as_f32_mut()[..words.uvs.len()].copy_from_slice(&words.uvs);
@@ -220,7 +226,7 @@ impl TransferPass<'_> {
             slots_buf.as_u32_mut()[..words.slots.len()].copy_from_slice(&words.slots);
         }
         curvature_buf.as_f32_mut()[..carried.curvature.len()].copy_from_slice(&carried.curvature);
-        for b in [&colors_buf, &uvs_buf, &curvature_buf, &triangles_buf, &slots_buf] {
+        for b in [&colors_buf, &uvs_buf, &curvature_buf, &triangles_buf, &slots_buf, &srgb_buf] {
             b.flush()?;
         }
         xy_buf.as_f32_mut()[..2 * texel_xy.len()].copy_from_slice(texel_xy.as_flattened());
@@ -294,6 +300,7 @@ impl TransferPass<'_> {
             &curvature_buf,
             &triangles_buf,
             &slots_buf,
+            &srgb_buf,
         ]);
         raster.bind(&[&fine_buf, &sample_ids, &sample_counts, &lost, &span_buf]);
         let [all_lo, all_hi] = all_parts.as_ref().map_or([0, 0], |t| t.address_words());
@@ -306,7 +313,7 @@ impl TransferPass<'_> {
         let mut ids = vec![0u32; n as usize];
         let mut counts = vec![0u32; n as usize];
         let per_texel = 4 * channels as usize;
-        let mut carried_words = vec![0u32; n as usize * per_texel];
+        let mut reader = CarriedReader::new(carried, channels as usize, n as usize);
         let mut gpu_time = Some(Duration::ZERO);
         let mut row0 = 0;
         while row0 < h {
@@ -360,7 +367,7 @@ impl TransferPass<'_> {
                 }
             }
             if channels > 0 {
-                carried_words[a * per_texel..b * per_texel].copy_from_slice(&out_carried.read_words()?[..k * per_texel]);
+                reader.band(&out_carried.read_words()?[..k * per_texel]);
             }
             packed[a..b].copy_from_slice(&out_packed.read_words()?[..k]);
             for ((id, count), src) in ids[a..b].iter_mut().zip(&mut counts[a..b]).zip(out_ids.read_words()?[..2 * k].chunks_exact(2)) {
@@ -371,7 +378,7 @@ impl TransferPass<'_> {
         }
         drop((low_buf, cage_buf, idx_buf, nrm_buf, out_n, out_hits, out_packed, out_ids, sees_buf, out_maps, rays_buf));
         drop((sample_ids, sample_counts, lost, span_buf, xy_buf, fine_buf));
-        drop((out_carried, colors_buf, uvs_buf, curvature_buf, triangles_buf, slots_buf, texture_data));
+        drop((out_carried, colors_buf, uvs_buf, curvature_buf, triangles_buf, slots_buf, srgb_buf, texture_data));
         drop((levels, all_parts));
         let t_rays = started.elapsed();
 
@@ -423,7 +430,7 @@ impl TransferPass<'_> {
             }
         }
         let (ao, bent, thickness, escaped, map_rays) = ray_maps(job, &maps8, &ids, &hit, (w, h), (&dist, &order, &starts));
-        let carried = carried_maps(carried, &carried_words, channels as usize, &ids, (w, h), (&dist, &order, &starts));
+        let carried = reader.finish(carried, &ids, (w, h), (&dist, &order, &starts));
         if covered > 0 && missed == covered {
             return Err(Error::Usage(format!(
                 "every ray missed the high mesh: no hit within --ray-front {} and --ray-back {} of the low surface (widen them, or check that the meshes overlap)",

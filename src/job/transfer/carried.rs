@@ -9,7 +9,7 @@ use crate::error::{Error, Result};
 use crate::io::{self, AtomicFile, ColorFile, EncodeOptions, OutputFormat};
 use crate::job::settings::origin::Origin;
 use crate::job::transfer::TransferSpec;
-use crate::math::mesh::carried::{id_color, srgb_to_linear, SLOTS};
+use crate::math::mesh::carried::{id_colors, srgb_to_linear, SLOTS};
 use crate::math::mesh::transfer::HighMesh;
 use crate::math::mesh::Mesh;
 use std::path::PathBuf;
@@ -131,27 +131,21 @@ pub fn carried_input(plan: &CarriedPlan, high: &HighMesh, low: &Mesh) -> Result<
             }
         }
     }
-    // Each texture decoded once, however many materials and slots read it.
-    let mut refs: Vec<(crate::math::mesh::carried::TextureSource, bool)> = Vec::new();
+    // Each texture decoded once, however many materials and slots read it, the textures side
+    // by side on the host's cores.
+    let mut refs: Vec<(&crate::math::mesh::carried::TextureRef, &str, &str)> = Vec::new();
     for m in &materials {
         let mut row = Vec::with_capacity(plan.slots.len());
         for (slot, _) in &plan.slots {
             let s = m.slot(slot);
-            let texture = match s.and_then(|s| s.texture.as_ref()) {
-                Some(t) => {
-                    let key = (t.source.clone(), t.srgb);
-                    Some(match refs.iter().position(|r| *r == key) {
-                        Some(k) => k as u32,
-                        None => {
-                            carried.textures.push(io::load_texture(t, &m.name, slot)?);
-                            refs.push(key);
-                            refs.len() as u32 - 1
-                        }
-                    })
-                }
-                None => None,
-            };
             let t = s.and_then(|s| s.texture.as_ref());
+            let texture = t.map(|t| match refs.iter().position(|(r, _, _)| r.source == t.source && r.srgb == t.srgb) {
+                Some(k) => k as u32,
+                None => {
+                    refs.push((t, &m.name, slot));
+                    refs.len() as u32 - 1
+                }
+            });
             row.push(SlotSample {
                 texture,
                 wrap: t.map_or(Default::default(), |t| t.wrap),
@@ -161,6 +155,12 @@ pub fn carried_input(plan: &CarriedPlan, high: &HighMesh, low: &Mesh) -> Result<
         }
         carried.table.push(row);
     }
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get()).min(refs.len().max(1));
+    let decoded: Vec<Result<_>> = std::thread::scope(|scope| {
+        let chunks: Vec<_> = refs.chunks(refs.len().div_ceil(threads).max(1)).map(|chunk| scope.spawn(move || chunk.iter().map(|(t, m, s)| io::load_texture(t, m, s)).collect::<Vec<_>>())).collect();
+        chunks.into_iter().flat_map(|c| c.join().unwrap_or_else(|_| vec![Err(Error::Internal("a texture decode panicked".into()))])).collect()
+    });
+    carried.textures = decoded.into_iter().collect::<Result<_>>()?;
     carried.slots = plan.slots.len();
     if plan.wants_curvature() {
         carried.curvature = crate::math::mesh::curvature::mean_curvature(&high.positions, &high.indices);
@@ -217,8 +217,8 @@ pub struct CarriedImage<'a> {
 pub fn carried_images<'a>(plan: &'a CarriedPlan, b: &Transferred, high: &HighMesh) -> Vec<CarriedImage<'a>> {
     let c = &b.carried;
     let mut out = Vec::new();
-    // RGBA where some texel is not opaque.
-    let channels = |t: &[[f32; 4]]| if t.iter().any(|v| v[3] < 0.999) { 4 } else { 3 };
+    // RGBA where some texel a ray hit is not opaque (the others hold 0).
+    let channels = |t: &[[f32; 4]]| if t.iter().zip(&b.hit).any(|(v, &hit)| hit && v[3] < 0.999) { 4 } else { 3 };
     if let Some(p) = &plan.color {
         out.push(CarriedImage { name: "color".into(), path: p, texels: c.color.clone(), channels: channels(&c.color), srgb: true });
     }
@@ -233,7 +233,7 @@ pub fn carried_images<'a>(plan: &'a CarriedPlan, b: &Transferred, high: &HighMes
     }
     // IDs: their colours (sRGB codes in a PNG, linear here and in an EXR); black where none.
     let id_map = |ids: &[u32], names: &[String]| -> Vec<[f32; 4]> {
-        let colours: Vec<[f32; 4]> = names.iter().map(|n| id_color(n)).map(|c| [srgb_to_linear(c[0]), srgb_to_linear(c[1]), srgb_to_linear(c[2]), 1.0]).collect();
+        let colours: Vec<[f32; 4]> = id_colors(names).into_iter().map(|c| [srgb_to_linear(c[0]), srgb_to_linear(c[1]), srgb_to_linear(c[2]), 1.0]).collect();
         ids.iter().map(|&i| colours.get(i as usize).copied().unwrap_or([0.0, 0.0, 0.0, 1.0])).collect()
     };
     if let Some(p) = &plan.material_id {
@@ -257,8 +257,7 @@ pub fn carried_images<'a>(plan: &'a CarriedPlan, b: &Transferred, high: &HighMes
 /// Writes the carried maps to temporary files (committed with the transfer's other files): the
 /// curvature as an EXR in 1/units or a PNG over [-K, K], the rest through `io::write_color`.
 pub fn write_carried(plan: &CarriedPlan, b: &Transferred, high: &HighMesh, (w, h): (u32, u32), encode: &EncodeOptions, range: Option<f64>) -> Result<Vec<AtomicFile>> {
-    let mut files = Vec::new();
-    for image in carried_images(plan, b, high) {
+    let write = |image: CarriedImage| -> Result<AtomicFile> {
         let mut f = AtomicFile::create(image.path)?;
         if image.name == "curvature" {
             let k = range.unwrap_or(1.0);
@@ -268,12 +267,23 @@ pub fn write_carried(plan: &CarriedPlan, b: &Transferred, high: &HighMesh, (w, h
                 _ => io::write_height_png(&mut f, w, h, &values.iter().map(|&v| ((v as f64 / k + 1.0) / 2.0) as f32).collect::<Vec<_>>(), 1.0, encode.bits)?,
             }
         } else {
-            let how = ColorFile { channels: image.channels, srgb: image.srgb, bits: plan.bits, depth: encode.depth, compression: encode.compression };
+            let how = ColorFile { channels: image.channels, srgb: image.srgb, bits: plan.bits, depth: encode.depth, compression: encode.compression, png: encode.png_compression };
             io::write_color(&mut f, w, h, &image.texels, how)?;
         }
-        files.push(f);
+        Ok(f)
+    };
+    // The maps encoded side by side on the host's cores.
+    let images = carried_images(plan, b, high);
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get()).min(images.len().max(1));
+    let mut queues: Vec<Vec<CarriedImage>> = (0..threads).map(|_| Vec::new()).collect();
+    for (k, image) in images.into_iter().enumerate() {
+        queues[k % threads].push(image);
     }
-    Ok(files)
+    let written: Vec<Result<AtomicFile>> = std::thread::scope(|scope| {
+        let workers: Vec<_> = queues.into_iter().map(|q| scope.spawn(|| q.into_iter().map(write).collect::<Vec<_>>())).collect();
+        workers.into_iter().flat_map(|t| t.join().unwrap_or_else(|_| vec![Err(Error::Internal("a map's encode panicked".into()))])).collect()
+    });
+    written.into_iter().collect()
 }
 
 /// The curvature over [0, 1] as a pack reads it: (H/K + 1)/2.
@@ -283,16 +293,20 @@ pub fn curvature_unit(b: &Transferred, k: f64) -> Vec<f32> {
 
 /// What `--json` says of the carried maps: each material's and part's ID colour, and K.
 pub fn carried_json(plan: &CarriedPlan, high: &HighMesh, range: Option<f64>) -> serde_json::Value {
-    let hex = |n: &str| {
-        let c = id_color(n).map(|v| (v * 255.0).round() as u8);
-        format!("#{:02x}{:02x}{:02x}", c[0], c[1], c[2])
+    let table = |names: Vec<String>| {
+        let colours = id_colors(&names);
+        let hex = |c: [f32; 3]| {
+            let c = c.map(|v| (v * 255.0).round() as u8);
+            serde_json::Value::from(format!("#{:02x}{:02x}{:02x}", c[0], c[1], c[2]))
+        };
+        names.into_iter().zip(colours).map(|(n, c)| (n, hex(c))).collect::<serde_json::Map<_, _>>()
     };
     let mut out = serde_json::Map::new();
     if plan.material_id.is_some() {
-        out.insert("material_ids".into(), high.materials_or_default().iter().map(|m| (m.name.clone(), hex(&m.name).into())).collect::<serde_json::Map<_, _>>().into());
+        out.insert("material_ids".into(), table(high.materials_or_default().into_iter().map(|m| m.name).collect()).into());
     }
     if plan.object_id.is_some() {
-        out.insert("object_ids".into(), part_names(high).iter().map(|n| (n.clone(), hex(n).into())).collect::<serde_json::Map<_, _>>().into());
+        out.insert("object_ids".into(), table(part_names(high)).into());
     }
     if let Some(k) = range {
         out.insert("curvature_range".into(), k.into());

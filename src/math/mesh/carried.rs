@@ -1,6 +1,6 @@
 //! What a high mesh carries beyond its shape, for the maps a transfer reads off its hits: its
 //! materials ([`HighMaterial`]: a base colour and textures by slot, each a [`TextureRef`] to
-//! decode when a bake asks for it), the colours IDs are drawn in ([`id_color`]) and sRGB's
+//! decode when a bake asks for it), the colours IDs are drawn in ([`id_colors`]) and sRGB's
 //! transfer functions.
 
 use std::path::PathBuf;
@@ -131,24 +131,82 @@ pub fn linear_to_srgb(v: f32) -> f32 {
     }
 }
 
-/// The colour an ID named `name` is drawn in, as sRGB codes in [0, 1]: a hash of the name
-/// (FNV-1a, then a mix) picks the hue over the whole circle and one of three saturations and
-/// two values, so names with near hues still differ; the same name gives the same colour in
-/// every bake, whatever else the mesh holds.
-pub fn id_color(name: &str) -> [f32; 3] {
-    let mut h: u32 = 0x811c_9dc5;
-    for b in name.bytes() {
-        h = (h ^ b as u32).wrapping_mul(0x0100_0193);
+/// Linear values to 8- or 16-bit sRGB codes through a table of 4096 steps, interpolated (the
+/// curve is linear below 0.0031308, so the steps near black are exact): a texture's mips and the
+/// colour maps' PNGs encode millions of values.
+pub struct SrgbEncoder {
+    table: Vec<f32>,
+}
+
+impl Default for SrgbEncoder {
+    fn default() -> Self {
+        Self::new()
     }
-    h ^= h >> 16;
-    h = h.wrapping_mul(0x7feb_352d);
-    h ^= h >> 15;
-    h = h.wrapping_mul(0x846c_a68b);
-    h ^= h >> 16;
-    let hue = (h >> 8) as f32 / (1 << 24) as f32;
-    let s = [0.55, 0.75, 0.95][(h % 3) as usize];
-    let v = [0.8, 1.0][((h >> 2) & 1) as usize];
-    hsv(hue, s, v)
+}
+
+impl SrgbEncoder {
+    /// The table.
+    pub fn new() -> SrgbEncoder {
+        SrgbEncoder { table: (0..=4096).map(|i| linear_to_srgb(i as f32 / 4096.0)).collect() }
+    }
+
+    /// The encoding of `v` in [0, 1] (clamped).
+    pub fn encode(&self, v: f32) -> f32 {
+        let x = v.clamp(0.0, 1.0) * 4096.0;
+        let i = (x as usize).min(4095);
+        self.table[i] + (self.table[i + 1] - self.table[i]) * (x - i as f32)
+    }
+
+    /// The 8-bit code of `v`.
+    pub fn code(&self, v: f32) -> u8 {
+        (self.encode(v) * 255.0).round() as u8
+    }
+}
+
+/// The colours a set of IDs is drawn in, as sRGB codes in [0, 1], one a name in `names`'
+/// order: a hash of each name (FNV-1a, then a mix) gives its hue, and one of three saturations
+/// and two values; names are placed in the order of their hashes, and one whose hue falls
+/// within 1/(2n) of a turn (at most 30°) of one placed before moves on by the golden angle
+/// until it is clear. So the colours are spread apart in hue, depend on the names alone (not
+/// on their order or the file), and are the same in every bake of the same names.
+pub fn id_colors(names: &[String]) -> Vec<[f32; 3]> {
+    let hash = |name: &str| {
+        let mut h: u32 = 0x811c_9dc5;
+        for b in name.bytes() {
+            h = (h ^ b as u32).wrapping_mul(0x0100_0193);
+        }
+        h ^= h >> 16;
+        h = h.wrapping_mul(0x7feb_352d);
+        h ^= h >> 15;
+        h = h.wrapping_mul(0x846c_a68b);
+        h ^ (h >> 16)
+    };
+    let mut order: Vec<(u32, &str, usize)> = names.iter().enumerate().map(|(k, n)| (hash(n), n.as_str(), k)).collect();
+    order.sort_unstable();
+    let gap = (0.5 / names.len().max(1) as f64).min(1.0 / 12.0);
+    let mut placed: Vec<f64> = Vec::with_capacity(names.len());
+    let mut out = vec![[0f32; 3]; names.len()];
+    for (h, name, k) in order {
+        // A name met twice keeps its first colour.
+        if let Some(first) = names.iter().position(|n| n == name).filter(|&f| f != k) {
+            if out[first] != [0.0; 3] {
+                out[k] = out[first];
+                continue;
+            }
+        }
+        let mut hue = (h >> 8) as f64 / (1 << 24) as f64;
+        for _ in 0..64 {
+            if placed.iter().all(|p| ((hue - p).rem_euclid(1.0)).min((p - hue).rem_euclid(1.0)) >= gap) {
+                break;
+            }
+            hue = (hue + 0.618_033_988_75).fract();
+        }
+        placed.push(hue);
+        let s = [0.55, 0.75, 0.95][(h % 3) as usize];
+        let v = [0.8, 1.0][((h >> 2) & 1) as usize];
+        out[k] = hsv(hue as f32, s, v);
+    }
+    out
 }
 
 /// HSV (hue in turns) as RGB.
@@ -165,17 +223,34 @@ mod tests {
     use super::*;
 
     #[test]
-    fn id_colors_are_stable_and_differ() {
-        assert_eq!(id_color("stone"), id_color("stone"));
-        let names = ["stone", "wood", "metal", "Material.001", "Material.002", "default"];
-        for (i, a) in names.iter().enumerate() {
-            for b in &names[i + 1..] {
-                let (x, y) = (id_color(a), id_color(b));
-                let d: f32 = x.iter().zip(y).map(|(p, q)| (p - q).abs()).sum();
-                assert!(d > 0.05, "{a} and {b}: {x:?} {y:?}");
+    fn id_colors_are_stable_and_spread_apart() {
+        let names: Vec<String> = ["stone", "wood", "metal", "Material.001", "Material.002", "default", "scan_left", "scan_right"].map(String::from).to_vec();
+        let colours = id_colors(&names);
+        // The same names in another order: the same colour each.
+        let reversed: Vec<String> = names.iter().rev().cloned().collect();
+        assert_eq!(id_colors(&reversed).into_iter().rev().collect::<Vec<_>>(), colours);
+        let hue = |c: [f32; 3]| {
+            let (mx, mn) = (c.iter().cloned().fold(0.0, f32::max), c.iter().cloned().fold(1.0, f32::min));
+            let d = mx - mn;
+            let h = if mx == c[0] { ((c[1] - c[2]) / d).rem_euclid(6.0) } else if mx == c[1] { (c[2] - c[0]) / d + 2.0 } else { (c[0] - c[1]) / d + 4.0 };
+            h / 6.0
+        };
+        for i in 0..names.len() {
+            for j in i + 1..names.len() {
+                let d = (hue(colours[i]) - hue(colours[j])).rem_euclid(1.0);
+                assert!(d.min(1.0 - d) >= 0.0625 - 1e-3, "{} and {}: {:?} {:?}", names[i], names[j], colours[i], colours[j]);
             }
         }
         assert_eq!(hsv(0.0, 1.0, 1.0), [1.0, 0.0, 0.0]);
+    }
+
+    #[test]
+    fn the_table_encodes_as_the_curve() {
+        let e = SrgbEncoder::new();
+        for k in 0..=65535 {
+            let v = k as f32 / 65535.0;
+            assert!((e.encode(v) - linear_to_srgb(v)).abs() < 2e-5, "{v}");
+        }
     }
 
     #[test]

@@ -4,7 +4,7 @@
 //! format does). Levels below the first are made from one f32 copy of level 1, so rounding to
 //! 8 bits happens once a level, not once a level for every level above it.
 
-use super::carried::{linear_to_srgb, srgb_to_linear};
+use super::carried::{srgb_to_linear, SrgbEncoder};
 
 /// A texture and its mips, as the transfer shader reads them.
 #[derive(Debug, Clone, PartialEq)]
@@ -37,7 +37,7 @@ pub fn pyramid(w: u32, h: u32, bytes: Vec<u8>, srgb: bool) -> TexturePyramid {
         std::array::from_fn(|c| if srgb { srgb_to_linear(c as f32 / 255.0) } else { c as f32 / 255.0 }),
         std::array::from_fn(|c| c as f32 / 255.0),
     ];
-    let encode = Encoder::new(srgb);
+    let encode = SrgbEncoder::new();
     let mut above: Vec<[f32; 4]> = Vec::new();
     for k in 1..levels {
         let (pw, ph) = level_size(w, h, k - 1);
@@ -66,40 +66,13 @@ pub fn pyramid(w: u32, h: u32, bytes: Vec<u8>, srgb: bool) -> TexturePyramid {
                 level.push(sum.map(|s| s / n));
             }
         }
-        texels.extend(level.iter().map(|v| encode.pack(*v)));
+        texels.extend(level.iter().map(|v| {
+            let code = |x: f32, colour: bool| if colour && srgb { encode.code(x) } else { (x.clamp(0.0, 1.0) * 255.0).round() as u8 };
+            u32::from_le_bytes([code(v[0], true), code(v[1], true), code(v[2], true), code(v[3], false)])
+        }));
         above = level;
     }
     TexturePyramid { width: w, height: h, levels, srgb, texels }
-}
-
-/// Linear RGBA to RGBA8: sRGB through a table of 4096 steps, interpolated, for the colour
-/// channels of an sRGB texture; the rest rounded.
-struct Encoder {
-    srgb: bool,
-    table: Vec<f32>,
-}
-
-impl Encoder {
-    fn new(srgb: bool) -> Encoder {
-        let table = if srgb { (0..=4096).map(|i| linear_to_srgb(i as f32 / 4096.0) * 255.0).collect() } else { Vec::new() };
-        Encoder { srgb, table }
-    }
-
-    fn code(&self, v: f32, colour: bool) -> u8 {
-        let v = v.clamp(0.0, 1.0);
-        let c = if colour && self.srgb {
-            let x = v * 4096.0;
-            let i = (x as usize).min(4095);
-            self.table[i] + (self.table[i + 1] - self.table[i]) * (x - i as f32)
-        } else {
-            v * 255.0
-        };
-        c.round() as u8
-    }
-
-    fn pack(&self, v: [f32; 4]) -> u32 {
-        u32::from_le_bytes([self.code(v[0], true), self.code(v[1], true), self.code(v[2], true), self.code(v[3], false)])
-    }
 }
 
 #[cfg(test)]

@@ -109,6 +109,8 @@ pub struct TransferBench {
     pub ao: AoBench,
     /// The realistic pair, where Blender made it.
     pub realistic: Option<super::realistic::RealisticBench>,
+    /// The scanned pair's carried maps, where Blender made it.
+    pub carried: Option<super::carried::CarriedBench>,
 }
 
 /// Tangent-space normals of an 8-bit RGB(A) PNG.
@@ -211,9 +213,11 @@ pub fn run(dir: &Path, device: Option<usize>, size: u32, samples: u32, repeats: 
     };
     let ao = ao_bench(&exe, &work, &low, &height, device, repeats, blender.is_some(), say)?;
     let realistic = super::realistic::run(&exe, &work, device, repeats, say)?;
+    let carried = super::carried::run(&exe, &work, size, device, repeats, say)?;
     Ok(TransferBench {
         ao,
         realistic,
+        carried,
         device: json["device"].as_str().unwrap_or("").to_string(),
         size,
         samples,
@@ -415,6 +419,9 @@ pub fn table(b: &TransferBench) -> String {
     }
     if let Some(r) = &b.realistic {
         s += &super::realistic::table(r);
+    }
+    if let Some(c) = &b.carried {
+        s += &super::carried::table(c);
     }
     s
 }
