@@ -2,7 +2,7 @@
 # mesh as photogrammetry exports it (its own UV atlas, two materials each with its colour
 # texture, vertex colours), over its decimated game mesh, made from Blender's own Suzanne.
 #
-#   blender -b --factory-startup -noaudio --python-exit-code 1 -P bench/make_scan.py -- LOW.obj HIGH.glb [TEXTURE_SIDE [CYCLES.exr SIZE DISTANCE]]
+#   blender -b --factory-startup -noaudio --python-exit-code 1 -P bench/make_scan.py -- LOW.obj HIGH.glb [TEXTURE_SIDE [CYCLES.exr SIZE DISTANCE [SCENE.blend]]]
 #
 # HIGH: Suzanne cut twice, subdivided two levels and displaced by a clouds texture (about 0.14 M
 # triangles), unwrapped by Smart UV Project before the subdivision; its faces left of x = 0 take the material
@@ -15,7 +15,8 @@
 # colour bake (colour pass only) of HIGH into LOW at SIZE², cage extrusion DISTANCE (a fraction of
 # the high mesh's bounding-box diagonal, printed in units) and max ray distance twice that,
 # margin 0, as a float EXR (what bumpbake's --albedo is held to; Debian's
-# Blender 3.4 cannot import glTF with its numpy, so the pair is baked where it is made).
+# Blender 3.4 cannot import glTF with its numpy, so the pair is baked where it is made). With
+# SCENE.blend the scene is saved too (docs/scan_pictures.py renders it).
 import sys
 
 import bpy
@@ -25,6 +26,7 @@ args = sys.argv[sys.argv.index("--") + 1:]
 low_path, high_path = args[:2]
 side = int(args[2]) if len(args) > 2 else 2048
 cycles_path, cycles_size, distance = (args[3], int(args[4]), float(args[5])) if len(args) > 5 else (None, 0, 0.0)
+blend_path = args[6] if len(args) > 6 else None
 bpy.ops.wm.read_factory_settings(use_empty=True)
 
 
@@ -77,10 +79,10 @@ for p in high.data.polygons:
 def stone(x, y, z):
     """The scan's colour at object coordinates (linear RGB): grey-brown stone, veined, with
     green-yellow lichen patches."""
-    vein = 0.5 + 0.5 * np.sin(9.0 * x + 4.0 * np.sin(3.0 * y) + 2.0 * z)
-    base = np.stack([0.30 + 0.12 * vein, 0.26 + 0.10 * vein, 0.22 + 0.08 * vein], -1)
+    vein = (0.5 + 0.5 * np.sin(9.0 * x + 4.0 * np.sin(3.0 * y) + 2.0 * z)) ** 3
+    base = np.stack([0.42 - 0.30 * vein, 0.36 - 0.27 * vein, 0.30 - 0.23 * vein], -1)
     patch = np.clip(1.5 * np.sin(5.0 * x + 1.3) * np.sin(4.0 * y - 0.7) * np.cos(3.0 * z + 0.4) - 0.2, 0.0, 1.0)[..., None]
-    lichen = np.array([0.35, 0.42, 0.08])
+    lichen = np.array([0.30, 0.45, 0.04])
     return base * (1 - patch) + lichen * patch
 
 
@@ -179,4 +181,8 @@ if cycles_path:
     target.filepath_raw = cycles_path
     target.file_format = "OPEN_EXR"
     target.save()
+if blend_path:
+    import os
+
+    bpy.ops.wm.save_as_mainfile(filepath=os.path.abspath(blend_path))
 print("SCAN", len(low.data.polygons), "low triangles,", len(high.data.polygons), "high triangles,", side, "textures")

@@ -437,7 +437,7 @@ fn bad_carried_inputs_are_one_line_and_write_nothing() {
     expect(
         &["low.obj", "high.obj", "-o", "n.png", "--size", "16", "--high-texture", "roughness=out.png"],
         2,
-        &["no material", "roughness"],
+        &["no material", "texture for roughness"],
     );
     expect(&["low.obj", "high.obj", "-o", "n.png", "--size", "16", "--high-texture", "shine=out.png"], 2, &["'shine' is not a slot"]);
     let ply = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nproperty int red\nproperty int green\nproperty int blue\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0 1 2 3\n1 0 0 1 2 3\n0 1 0 1 2 3\n3 0 1 2\n";
@@ -454,4 +454,43 @@ fn bad_carried_inputs_are_one_line_and_write_nothing() {
     assert!(stderr.contains("warning") && stderr.contains("gone.mtl") || stderr.contains("MTL"), "{stderr}");
     let (_, _, a) = common::read_png_codes(&d.path().join("out.png"));
     assert!(a.iter().all(|&v| v == 255), "white without its MTL");
+}
+
+#[test]
+fn a_scene_writes_the_carried_maps_and_rebakes_when_a_texture_changes() {
+    if common::cli().is_none() {
+        return;
+    }
+    let d = tempfile::tempdir().unwrap();
+    write_low(d.path());
+    common::write_png(
+        &d.path().join("t.png"),
+        2,
+        2,
+        png::ColorType::Rgb,
+        png::BitDepth::Eight,
+        &[200, 10, 10, 10, 200, 10, 10, 10, 200, 90, 90, 90],
+    );
+    std::fs::write(d.path().join("m.mtl"), "newmtl painted\nmap_Kd t.png\nmap_d t.png\n").unwrap();
+    write_obj_with(&square(4, 0.0, |x, y| [x, y]), &d.path().join("high.obj"), Some("m.mtl"), None, &[(0, "rock", "painted")]);
+    let scene = "[[job]]\nmesh = \"low.obj\"\nhigh = \"high.obj\"\nsize = 16\noutputs = [\"normal_png\"]\nalbedo = \"{stem}_albedo.png\"\nmaterial_id = \"{stem}_id.png\"\ncurvature = \"{stem}_k.exr\"\nhigh_texture = [\"opacity={stem}_opacity.png\"]\n";
+    std::fs::write(d.path().join("s.toml"), scene).unwrap();
+    let batch = || {
+        let o = common::cli().unwrap().current_dir(d.path()).args(["batch", "s.toml"]).output().unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr).into_owned();
+        assert!(o.status.success(), "{stderr}");
+        stderr
+    };
+    let first = batch();
+    assert!(first.contains("1 baked"), "{first}");
+    for f in ["low_n.png", "low_albedo.png", "low_id.png", "low_k.exr", "low_opacity.png"] {
+        assert!(d.path().join(f).exists(), "{f}: {first}");
+    }
+    assert!(batch().contains("1 skipped"));
+    // The texture is an input: changed, the job bakes again.
+    common::write_png(&d.path().join("t.png"), 1, 1, png::ColorType::Rgb, png::BitDepth::Eight, &[1, 2, 3]);
+    let again = batch();
+    assert!(again.contains("1 baked"), "{again}");
+    let (_, _, a) = common::read_png_codes(&d.path().join("low_albedo.png"));
+    assert_eq!(&a[..3], &[1, 2, 3]);
 }

@@ -12,8 +12,25 @@ use std::path::{Path, PathBuf};
 use toml::Value;
 
 /// A transfer's keys that name files it writes: templates under the output root, as `output`,
-/// `preview` and `roughness` are.
-const TRANSFER_FILES: [&str; 5] = ["misses", "height", "position", "thickness", "bent_normals"];
+/// `preview` and `roughness` are (and each `high_texture`'s FILE).
+/// (`ao` and `curvature` are templates of their own, as a bake's are.)
+const TRANSFER_FILES: [&str; 10] = ["misses", "height", "position", "thickness", "bent_normals", "color", "albedo", "material_id", "object_id", "uv_islands"];
+
+/// Each file key's slot in `spec`.
+fn file_slot<'a>(spec: &'a mut TransferSpec, key: &str) -> &'a mut Option<PathBuf> {
+    match key {
+        "misses" => &mut spec.misses,
+        "height" => &mut spec.height,
+        "thickness" => &mut spec.thickness,
+        "bent_normals" => &mut spec.bent_normals,
+        "color" => &mut spec.color,
+        "albedo" => &mut spec.albedo,
+        "material_id" => &mut spec.material_id,
+        "object_id" => &mut spec.object_id,
+        "uv_islands" => &mut spec.uv_islands,
+        _ => &mut spec.position,
+    }
+}
 
 /// The templates a transfer writes through (normal maps, roughness, preview, AO, packs).
 type Templates = Vec<(Content, String, String)>;
@@ -46,14 +63,17 @@ pub(super) fn transfer_table(
     let writes = |c: &Content| {
         c.normal_format().is_some()
             || c.chained()
-            || matches!(c, Content::Preview | Content::AoExr | Content::AoPng | Content::PackPng | Content::PackExr | Content::PackDds | Content::PackKtx2)
+            || matches!(
+                c,
+                Content::Preview | Content::AoExr | Content::AoPng | Content::CurvatureExr | Content::CurvaturePng | Content::PackPng | Content::PackExr | Content::PackDds | Content::PackKtx2
+            )
     };
     if let Some((content, _, key)) = templates.iter().find(|(c, _, _)| !writes(c)) {
         let at = merged.get(key.as_str()).map_or(0, |v| v.span().start);
         return Err(err(
             at,
             key,
-            format!("a transfer writes normal maps, their roughness, the preview, AO, thickness, bent normals, misses, height and position, not {content:?}"),
+            format!("a transfer writes normal maps, their roughness, the preview, AO, curvature, thickness, bent normals, misses, height and position, not {content:?}"),
         ));
     }
     Ok((spec, templates, low.to_string()))
@@ -62,11 +82,14 @@ pub(super) fn transfer_table(
 /// The templates a transfer job writes through, for the scene's check that no two jobs write
 /// one file.
 pub(super) fn transfer_templates<'a>(spec: &'a TransferSpec, templates: &'a Templates) -> Vec<&'a str> {
+    let carried = [&spec.color, &spec.albedo, &spec.material_id, &spec.object_id, &spec.uv_islands, &spec.curvature];
     let side = [&spec.misses, &spec.height, &spec.position, &spec.ao, &spec.thickness, &spec.bent_normals]
         .into_iter()
+        .chain(carried)
         .flatten()
         .chain(spec.pack.iter().map(|p| &p.path))
-        .filter_map(|p| p.to_str());
+        .filter_map(|p| p.to_str())
+        .chain(spec.high_texture.iter().filter_map(|t| t.split_once('=').map(|(_, f)| f)));
     templates.iter().map(|(_, t, _)| t.as_str()).chain(side).collect()
 }
 
@@ -89,6 +112,7 @@ pub(super) fn place_transfer(
         match content {
             Content::Preview => spec.preview = Some(full),
             Content::AoExr | Content::AoPng => spec.ao = Some(full),
+            Content::CurvatureExr | Content::CurvaturePng => spec.curvature = Some(full),
             // Packs are named by the `pack` setting, placed below.
             Content::PackPng | Content::PackExr | Content::PackDds | Content::PackKtx2 => {}
             c if c.is_roughness() => spec.textures.roughness = Some(full),
@@ -96,15 +120,14 @@ pub(super) fn place_transfer(
         }
     }
     for key in TRANSFER_FILES {
-        let slot = match key {
-            "misses" => &mut spec.misses,
-            "height" => &mut spec.height,
-            "thickness" => &mut spec.thickness,
-            "bent_normals" => &mut spec.bent_normals,
-            _ => &mut spec.position,
-        };
+        let slot = file_slot(&mut spec, key);
         if let Some(template) = slot.take() {
             *slot = Some(place(&template.to_string_lossy(), key)?);
+        }
+    }
+    for t in &mut spec.high_texture {
+        if let Some((name, file)) = t.split_once('=') {
+            *t = format!("{name}={}", place(file, "high_texture")?.display());
         }
     }
     // Packs are named by the `pack` setting; their file channels are beside the scene.
@@ -124,6 +147,7 @@ pub(super) fn place_transfer(
         o.name = name(&o.path);
     }
     let extras = [&plan.misses, &plan.height, &plan.position, &plan.ao, &plan.thickness, &plan.bent_normals].into_iter().flatten();
-    let files = plan.files.outputs.iter().map(|o| o.path.clone()).chain(extras.cloned()).map(|p| (p.clone(), name(&p))).collect();
+    let carried = plan.carried.files().into_iter().map(|(p, _)| p.to_path_buf());
+    let files = plan.files.outputs.iter().map(|o| o.path.clone()).chain(extras.cloned()).chain(carried).map(|p| (p.clone(), name(&p))).collect();
     Ok((plan, files))
 }

@@ -143,3 +143,43 @@ pub fn load_texture(t: &TextureRef, material: &str, slot: &str) -> Result<Textur
     }
     Ok(pyramid(w, h, rgba.into_raw(), t.srgb))
 }
+
+/// The texture files a mesh's materials name, where they exist: an OBJ's MTL files (`mtllib`)
+/// and their `map_*`, `bump`, `norm` and `disp` files; a `.gltf`'s image files.
+pub(super) fn texture_files(path: &Path) -> Vec<std::path::PathBuf> {
+    let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    let mut out = Vec::new();
+    match ext.as_deref() {
+        Some("obj") => {
+            let Ok(text) = std::fs::read_to_string(path) else { return out };
+            for lib in text.lines().filter_map(|l| l.trim_start().strip_prefix("mtllib ")) {
+                let mtl = dir.join(lib.trim());
+                let Ok(m) = std::fs::read_to_string(&mtl) else { continue };
+                out.push(mtl);
+                for line in m.lines().map(str::trim_start) {
+                    let key = line.split_whitespace().next().unwrap_or("");
+                    if key.starts_with("map_") || matches!(key, "bump" | "norm" | "disp" | "refl") {
+                        if let Some(f) = line.split_whitespace().last().filter(|f| *f != key) {
+                            out.push(dir.join(f.replace('\\', "/")));
+                        }
+                    }
+                }
+            }
+        }
+        Some("gltf") => {
+            if let Ok(g) = std::fs::read(path).map_err(drop).and_then(|b| gltf::Gltf::from_slice(&b).map_err(drop)) {
+                for image in g.document.images() {
+                    if let gltf::image::Source::Uri { uri, .. } = image.source() {
+                        if !uri.starts_with("data:") {
+                            out.push(dir.join(percent_decode(uri)));
+                        }
+                    }
+                }
+            }
+        }
+        _ => {}
+    }
+    out.retain(|p| p.exists());
+    out
+}

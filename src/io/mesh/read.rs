@@ -104,8 +104,9 @@ impl Soup {
     }
 }
 
-/// The files a mesh reads: the file itself, and for `.gltf` the buffer files it names (what an
-/// up-to-date check must fingerprint). A file that does not parse names only itself.
+/// The files a mesh reads: the file itself, for `.gltf` the buffer files it names, and the
+/// textures its materials name (`io::mesh::materials`): what an up-to-date check must
+/// fingerprint. A file that does not parse names only itself.
 pub fn files(path: &Path) -> Vec<PathBuf> {
     let mut out = vec![path.to_path_buf()];
     if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("gltf")) {
@@ -120,6 +121,7 @@ pub fn files(path: &Path) -> Vec<PathBuf> {
             }
         }
     }
+    out.extend(super::materials::texture_files(path));
     out
 }
 

@@ -120,7 +120,7 @@ pub fn carried_input(plan: &CarriedPlan, high: &HighMesh, low: &Mesh) -> Result<
         let flag = if *slot == "base_color" { "--albedo".to_string() } else { format!("--high-texture {slot}") };
         if *slot != "base_color" && !materials.iter().any(|m| m.slot(slot).is_some_and(|s| s.texture.is_some())) {
             let names: Vec<String> = materials.iter().map(|m| format!("'{}'", m.name)).collect();
-            return Err(Error::Input(format!("{flag}: no material of the high mesh has a {slot} texture (its materials: {})", names.join(", "))));
+            return Err(Error::Input(format!("{flag}: no material of the high mesh has a texture for {slot} (its materials: {})", names.join(", "))));
         }
         // A part without UVs whose materials sample a texture here cannot be made.
         for (name, r) in &high.parts {
