@@ -214,6 +214,20 @@ pictures: bake
 	$(CARGO) run --release --locked --example make_mip_pictures -- out/height_n.dds out/height_r.dds docs
 	cp out/layered_preview.png docs/layers_preview.png
 
+# Redraws docs/transfer.md's scanned pair (docs/transfer_scan.png, transfer_scan_maps.png): Blender
+# makes the pair (bench/make_scan.py), bumpbake bakes its maps, Blender renders both meshes.
+pictures-scan: deps blender-deps venv
+	$(CARGO) build --release --locked
+	mkdir -p out/scan
+	blender -b --factory-startup -noaudio --python-exit-code 1 -P bench/make_scan.py -- \
+	  out/scan/low.obj out/scan/high.glb 2048 out/scan/cycles.exr 1024 0.02 out/scan/scan.blend
+	./target/release/bumpbake transfer out/scan/low.obj out/scan/high.glb -o out/scan/n.png --size 1024 --samples 4 \
+	  --ray-front 0.0748 --ray-back 0.0748 --bits 8 --albedo out/scan/albedo.png --color out/scan/color.png \
+	  --material-id out/scan/mid.png --uv-islands out/scan/islands.png
+	blender -b out/scan/scan.blend --python-exit-code 1 -P docs/scan_pictures.py -- \
+	  $(CURDIR)/out/scan/albedo.png $(CURDIR)/out/scan/n.png $(CURDIR)/docs/transfer_scan.png
+	$(VENV)/bin/python docs/scan_pictures.py --sheet out/scan docs/transfer_scan_maps.png
+
 clean:
 	$(CARGO) clean
 	rm -rf out

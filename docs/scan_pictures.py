@@ -1,4 +1,5 @@
-"""Renders docs/transfer.md's scanned pair: inside `blender -b SCENE.blend --python-exit-code 1
+"""Renders docs/transfer.md's scanned pair (and, run by Python as `docs/scan_pictures.py --sheet
+DIR OUT.png`, puts DIR's albedo, colour, material ID and UV island maps side by side): inside `blender -b SCENE.blend --python-exit-code 1
 -P docs/scan_pictures.py -- ALBEDO.png NORMALS.png OUT.png` (SCENE.blend from
 bench/make_scan.py), the high mesh with its own textures on the left, and on the right its low
 mesh shaded by what `bumpbake transfer` baked from it: the reprojected albedo as its Base Color
@@ -6,6 +7,17 @@ and the tangent-space normal map (Cycles, 64 samples, one sun and a grey world).
 
 import math
 import sys
+
+if sys.argv[1:2] == ["--sheet"]:
+    from PIL import Image
+
+    folder, out = sys.argv[2:4]
+    maps = [Image.open(f"{folder}/{m}.png").convert("RGB").resize((240, 240), Image.LANCZOS) for m in ("albedo", "color", "mid", "islands")]
+    sheet = Image.new("RGB", (4 * 250 - 10, 240), (255, 255, 255))
+    for k, m in enumerate(maps):
+        sheet.paste(m, (250 * k, 0))
+    sheet.save(out)
+    sys.exit(0)
 
 import bpy
 

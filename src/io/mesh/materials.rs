@@ -2,8 +2,12 @@
 //! and factors) and an OBJ file's MTL materials, as [`HighMaterial`]s whose slots name their
 //! textures (decoded, with their mips, only when a bake samples them: [`load_texture`]).
 
-use super::read::{bad, percent_decode};
+use super::uri::percent_decode;
 use crate::error::{Error, Result};
+
+fn bad(path: &Path, message: impl Into<String>) -> Error {
+    Error::Decode { path: path.to_path_buf(), message: message.into() }
+}
 use crate::math::mesh::carried::{HighMaterial, MaterialSlot, TextureRef, TextureSource, TextureWrap};
 use crate::math::mesh::texture::{pyramid, TexturePyramid};
 use base64::Engine as _;

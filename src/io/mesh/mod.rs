@@ -1,7 +1,7 @@
 //! Meshes read into the triangle corners a bake knows: glTF, OBJ and PLY files (`read.rs`, with
 //! MikkTSpace tangents where a file has none), PLY's own reader and writer (`ply.rs`), and a
 //! program's arrays (`arrays.rs`), checked as a file is; a high mesh's own reader (`high.rs`), its
-//! materials and the textures they name (`materials.rs`); MikkTSpace tangents (`tangents.rs`).
+//! materials and the textures they name (`materials.rs`); MikkTSpace tangents (`tangents.rs`); what a file names by URI (`uri.rs`).
 
 internal! {
     mod arrays;
@@ -10,6 +10,7 @@ internal! {
     mod ply;
     mod read;
     mod tangents;
+    mod uri;
 }
 
 pub use arrays::MeshArrays;

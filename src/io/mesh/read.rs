@@ -5,8 +5,8 @@
 use crate::error::{Error, Result};
 use crate::math::mesh::Mesh;
 use super::tangents::generate_tangents;
+use super::uri::{load_uri, percent_decode};
 use crate::math::mesh::carried::{srgb_to_linear, HighMaterial};
-use base64::Engine as _;
 use glam::{Mat3, Mat4, Vec3};
 use std::path::{Path, PathBuf};
 
@@ -204,35 +204,6 @@ fn read_gltf(path: &Path, lenient: bool) -> Result<Soup> {
         }
     }
     Ok(soup)
-}
-
-fn load_uri(path: &Path, base: &Path, uri: &str) -> Result<Vec<u8>> {
-    if let Some(rest) = uri.strip_prefix("data:") {
-        let (_, data) = rest.split_once(";base64,").ok_or_else(|| bad(path, "a data URI that is not base64"))?;
-        return base64::engine::general_purpose::STANDARD.decode(data).map_err(|e| bad(path, format!("bad base64 buffer: {e}")));
-    }
-    let decoded = percent_decode(uri);
-    let file: PathBuf = base.join(decoded);
-    std::fs::read(&file).map_err(|e| bad(path, format!("cannot read its buffer {}: {e}", file.display())))
-}
-
-/// `%XX` escapes of a relative URI.
-pub(super) fn percent_decode(s: &str) -> String {
-    let b = s.as_bytes();
-    let mut out = Vec::with_capacity(b.len());
-    let mut i = 0;
-    while i < b.len() {
-        if b[i] == b'%' {
-            if let Some(Ok(v)) = s.get(i + 1..i + 3).map(|h| u8::from_str_radix(h, 16)) {
-                out.push(v);
-                i += 3;
-                continue;
-            }
-        }
-        out.push(b[i]);
-        i += 1;
-    }
-    String::from_utf8_lossy(&out).into_owned()
 }
 
 fn walk(path: &Path, node: &gltf::Node, parent: Mat4, buffers: &[Vec<u8>], soup: &mut Soup) -> Result<()> {

@@ -72,8 +72,16 @@ pub fn run(exe: &Path, work: &Path, size: u32, device: Option<usize>, repeats: u
     let high_triangles = crate::io::load_high_mesh(&high)?.triangles() as u64;
     let bake = |size: u32, extra: &[&str]| -> Result<(f64, f64)> {
         let mut cmd = Command::new(exe);
-        cmd.current_dir(work).arg("transfer").arg(&low).arg(&high).args(["-o", "n.png", "--size", &size.to_string(), "--json"]);
-        cmd.args(["--ray-front", &d, "--ray-back", &d]).args(extra);
+        cmd.arg("transfer").arg(&low).arg(&high).arg("-o").arg(work.join("scan_n.png")).args(["--size", &size.to_string(), "--json"]);
+        cmd.args(["--ray-front", &d, "--ray-back", &d]);
+        // The maps' files in `work`.
+        for a in extra.iter() {
+            if a.ends_with(".png") || a.ends_with(".exr") {
+                cmd.arg(work.join(format!("scan_{a}")));
+            } else {
+                cmd.arg(a);
+            }
+        }
         if let Some(dev) = device {
             cmd.args(["--device", &dev.to_string()]);
         }
@@ -94,7 +102,7 @@ pub fn run(exe: &Path, work: &Path, size: u32, device: Option<usize>, repeats: u
     let rows = ROWS.iter().zip(times).map(|((what, _), (walls, gpu))| CarriedRow { maps: what.to_string(), wall: Spread::of_runs(walls), rays_gpu: median(gpu) }).collect();
     say("transfer: the scanned pair's albedo against Cycles' diffuse colour, without padding");
     bake(1024, &["--padding", "0", "--albedo", "a0.exr", "--depth", "f32"])?;
-    let [mean, p99] = agreement(&work.join("a0.exr"), &cycles)?;
+    let [mean, p99] = agreement(&work.join("scan_a0.exr"), &cycles)?;
     Ok(Some(CarriedBench { size, triangles: [low_triangles, high_triangles], rows, against_cycles: [mean, p99, cycles_s] }))
 }
 
