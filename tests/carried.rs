@@ -494,3 +494,63 @@ fn a_scene_writes_the_carried_maps_and_rebakes_when_a_texture_changes() {
     let (_, _, a) = common::read_png_codes(&d.path().join("low_albedo.png"));
     assert_eq!(&a[..3], &[1, 2, 3]);
 }
+
+#[test]
+fn colour_maps_as_dds_and_ktx2_carry_their_mips() {
+    if common::cli().is_none() {
+        return;
+    }
+    let d = tempfile::tempdir().unwrap();
+    write_low(d.path());
+    let m = square(16, 0.0, |x, y| [x, y]);
+    let colours: Vec<[f32; 3]> = m.positions.iter().map(|p| [p[0], p[1], 0.3]).collect();
+    write_obj_with(&m, &d.path().join("high.obj"), None, Some(&colours), &[]);
+    for out in ["c.png", "c.dds", "c.ktx2"] {
+        let (status, _, stderr) = run(d.path(), &["low.obj", "high.obj", "-o", "n.png", "--size", "64", "--color", out]);
+        assert_eq!(status, Some(0), "{out}: {stderr}");
+    }
+    let (_, _, png) = common::read_png_codes(&d.path().join("c.png"));
+    // KTX2: R8G8B8A8_SRGB (43), 7 levels; level 0 is the PNG's codes, alpha 255.
+    let k = std::fs::read(d.path().join("c.ktx2")).unwrap();
+    let word = |at: usize| u32::from_le_bytes(k[at..at + 4].try_into().unwrap());
+    assert_eq!(&k[..12], b"\xABKTX 20\xBB\r\n\x1A\n");
+    assert_eq!((word(12), word(20), word(24), word(40)), (43, 64, 64, 7));
+    let (offset, length) =
+        (u64::from_le_bytes(k[80..88].try_into().unwrap()) as usize, u64::from_le_bytes(k[88..96].try_into().unwrap()) as usize);
+    assert_eq!(length, 64 * 64 * 4);
+    let level0: Vec<u16> = k[offset..offset + length].chunks_exact(4).flat_map(|t| [t[0] as u16, t[1] as u16, t[2] as u16]).collect();
+    assert_eq!(level0, png);
+    assert!(k[offset..offset + length].chunks_exact(4).all(|t| t[3] == 255));
+    // DDS, read by OpenImageIO: level 0 the PNG's codes, level 1 the box average in linear light.
+    let Some(o) = common::tool(
+        "oiiotool",
+        &[d.path().join("c.dds").to_str().unwrap(), "-o", d.path().join("d0.png").to_str().unwrap()],
+        "openimageio-tools",
+    ) else {
+        return;
+    };
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let args = [
+        d.path().join("c.dds").to_str().unwrap().to_string(),
+        "--selectmip".into(),
+        "1".into(),
+        "-o".into(),
+        d.path().join("d1.png").to_str().unwrap().to_string(),
+    ];
+    let o = common::tool("oiiotool", &args.iter().map(String::as_str).collect::<Vec<_>>(), "openimageio-tools").unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (_, _, d0) = common::read_png_of(&d.path().join("d0.png"), png::ColorType::Rgba);
+    let d0: Vec<u16> = d0.chunks_exact(4).flat_map(|t| [t[0], t[1], t[2]]).collect();
+    assert_eq!(d0, png, "the DDS's level 0 is the PNG");
+    let (w1, _, d1) = common::read_png_of(&d.path().join("d1.png"), png::ColorType::Rgba);
+    assert_eq!(w1, 32);
+    let lin = |c: u16| srgb_to_linear(c as f32 / 255.0) as f64;
+    for r in 0..32 {
+        for c in 0..32 {
+            for k in 0..3 {
+                let mean = (0..4).map(|q| lin(png[3 * ((2 * r + q / 2) * 64 + 2 * c + q % 2) + k])).sum::<f64>() / 4.0;
+                assert!((d1[4 * (r * 32 + c) + k] as f64 - code(mean)).abs() <= 1.0, "level 1 at ({c}, {r})");
+            }
+        }
+    }
+}

@@ -1,6 +1,9 @@
 //! Colour maps as output (a transfer's vertex colours, textures and IDs): a PNG holds codes,
-//! sRGB-encoded for colour or as they are for data, 8 or 16 bits; an EXR holds linear values.
-//! One channel (gray), RGB or RGBA.
+//! sRGB-encoded for colour or as they are for data, 8 or 16 bits; an EXR holds linear values
+//! (one channel, gray, RGB or RGBA); a DDS or KTX2 holds RGBA8 codes with the whole mip chain,
+//! each level the box average in linear light of the one above (`math::mesh::texture`): KTX2
+//! says sRGB (`R8G8B8A8_SRGB`) for colour, a DDS has the legacy RGBA bit masks every reader
+//! takes, as the packs' do.
 
 use super::atomic::AtomicFile;
 use super::formats::{Compression, ExrDepth, OutputFormat, PngBits, PngCompression};
@@ -22,6 +25,8 @@ pub struct ColorFile {
     pub compression: Compression,
     /// A PNG's deflate effort (and row filter), as the normal map's.
     pub png: PngCompression,
+    /// A KTX2's zstd supercompression level.
+    pub zstd: Option<i32>,
 }
 
 /// Writes `texels` (linear RGBA, row-major) to `file` by its extension.
@@ -90,6 +95,38 @@ pub fn write_color(file: &mut AtomicFile, width: u32, height: u32, texels: &[[f3
             };
             encode(file).map_err(|e| Error::Encode { path, message: e.to_string() })
         }
-        _ => Err(Error::Internal(format!("{}: a colour map is a .png or .exr (resolve checks it)", path.display()))),
+        None if super::Container::of(&path).is_some() => {
+            let container = super::Container::of(&path).expect("checked");
+            write_color_texture(file, width, height, texels, how, container)
+        }
+        None => Err(Error::Internal(format!("{}: a colour map is a .png, .exr, .dds or .ktx2 (resolve checks it)", path.display()))),
     }
+}
+
+/// A colour map as RGBA8 with its mip chain in `container`.
+fn write_color_texture(file: &mut AtomicFile, width: u32, height: u32, texels: &[[f32; 4]], how: ColorFile, container: super::Container) -> Result<()> {
+    let srgb = SrgbEncoder::new();
+    let code = |v: f32, k: usize| if how.srgb && k < 3 { srgb.code(v) } else { (v.clamp(0.0, 1.0) * 255.0).round() as u8 };
+    let bytes: Vec<u8> = texels
+        .iter()
+        .flat_map(|t| match how.channels {
+            1 => [code(t[0], 0), code(t[0], 1), code(t[0], 2), 255],
+            3 => [code(t[0], 0), code(t[1], 1), code(t[2], 2), 255],
+            _ => [code(t[0], 0), code(t[1], 1), code(t[2], 2), code(t[3], 3)],
+        })
+        .collect();
+    let chain = crate::math::mesh::texture::pyramid(width, height, bytes, how.srgb);
+    let format = if how.srgb { super::TextureFormat::Rgba8Srgb } else { super::TextureFormat::Rgba8 };
+    let zstd = if container == super::Container::Ktx2 { how.zstd } else { None };
+    let layout = super::TextureLayout { container, format, width, height, levels: chain.levels, legacy: true, zstd };
+    let mut writer = super::TextureWriter::new(file, layout)?;
+    let mut at = 0;
+    for k in 0..chain.levels {
+        let (w, h) = crate::math::mesh::texture::level_size(width, height, k);
+        let n = w as usize * h as usize;
+        let level: Vec<u8> = chain.texels[at..at + n].iter().flat_map(|t| t.to_le_bytes()).collect();
+        writer.write(k, 0, &level)?;
+        at += n;
+    }
+    writer.finish()
 }

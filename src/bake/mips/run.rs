@@ -98,6 +98,7 @@ fn encoder(format: TextureFormat) -> Encode {
         TextureFormat::Bc4 => Encode::Bc4,
         TextureFormat::Rg8
         | TextureFormat::Rgba8
+        | TextureFormat::Rgba8Srgb
         | TextureFormat::Rg16
         | TextureFormat::Rgba16f
         | TextureFormat::R32f

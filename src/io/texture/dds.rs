@@ -15,6 +15,7 @@ pub fn dds_header(format: TextureFormat, width: u32, height: u32, levels: u32, l
         TextureFormat::Bc4 => DxgiFormat::BC4_UNorm,
         TextureFormat::Rg8 => DxgiFormat::R8G8_UNorm,
         TextureFormat::Rgba8 => DxgiFormat::R8G8B8A8_UNorm,
+        TextureFormat::Rgba8Srgb => DxgiFormat::R8G8B8A8_UNorm_sRGB,
         TextureFormat::Rg16 => DxgiFormat::R16G16_UNorm,
         TextureFormat::Rgba16f => DxgiFormat::R16G16B16A16_Float,
         TextureFormat::R32f => DxgiFormat::R32_Float,
@@ -24,7 +25,7 @@ pub fn dds_header(format: TextureFormat, width: u32, height: u32, levels: u32, l
     let mut header = Header::new_dxgi(height, width, None, dxgi, Some(levels), None, None).map_err(dds_err)?;
     let mut out = b"DDS ".to_vec();
     if legacy {
-        if format == TextureFormat::Rgba8 {
+        if matches!(format, TextureFormat::Rgba8 | TextureFormat::Rgba8Srgb) {
             // Uncompressed RGBA8 by its bit masks (what every DDS reader reads).
             header.spf = PixelFormat {
                 flags: PixelFormatFlags::RGB | PixelFormatFlags::ALPHA_PIXELS,

@@ -13,6 +13,7 @@ fn vk_format(format: TextureFormat) -> ktx2::Format {
         TextureFormat::Bc4 => ktx2::Format::BC4_UNORM_BLOCK,
         TextureFormat::Rg8 => ktx2::Format::R8G8_UNORM,
         TextureFormat::Rgba8 => ktx2::Format::R8G8B8A8_UNORM,
+        TextureFormat::Rgba8Srgb => ktx2::Format::R8G8B8A8_SRGB,
         TextureFormat::Rg16 => ktx2::Format::R16G16_UNORM,
         TextureFormat::Rgba16f => ktx2::Format::R16G16B16A16_SFLOAT,
         TextureFormat::R32f => ktx2::Format::R32_SFLOAT,

@@ -26,6 +26,10 @@ pub enum TextureFormat {
     Rg8,
     /// Four 8-bit unsigned channels, x, y, z and 255.
     Rgba8,
+    /// Four 8-bit channels, sRGB-encoded colour and linear alpha (a transfer's colour maps in
+    /// KTX2).
+    #[cfg_attr(feature = "cli", value(skip))]
+    Rgba8Srgb,
     /// Two 16-bit unsigned channels, x and y.
     Rg16,
     /// Four half floats, x, y, z and 1.
@@ -60,7 +64,7 @@ impl TextureFormat {
             TextureFormat::Bc5Snorm => (0, 1),
             TextureFormat::Bc4 => (1, 0),
             TextureFormat::Rg8 => (2, 0),
-            TextureFormat::Rgba8 => (3, 0),
+            TextureFormat::Rgba8 | TextureFormat::Rgba8Srgb => (3, 0),
             TextureFormat::Rg16 => (4, 0),
             TextureFormat::Rgba16f => (5, 0),
             TextureFormat::R32f => (6, 0),
@@ -81,7 +85,7 @@ impl TextureFormat {
     pub fn texel_bytes(self) -> u64 {
         match self {
             TextureFormat::Rg8 => 2,
-            TextureFormat::Rgba8 | TextureFormat::Rg16 | TextureFormat::R32f => 4,
+            TextureFormat::Rgba8 | TextureFormat::Rgba8Srgb | TextureFormat::Rg16 | TextureFormat::R32f => 4,
             TextureFormat::Rgba16f => 8,
             TextureFormat::Rgb32f => 12,
             TextureFormat::Bc5 | TextureFormat::Bc5Snorm | TextureFormat::Bc4 => 0,
@@ -122,6 +126,7 @@ impl TextureFormat {
             TextureFormat::Bc5Snorm => "bc5-snorm",
             TextureFormat::Rg8 => "rg8",
             TextureFormat::Rgba8 => "rgba8",
+            TextureFormat::Rgba8Srgb => "rgba8-srgb",
             TextureFormat::Rg16 => "rg16",
             TextureFormat::Rgba16f => "rgba16f",
             TextureFormat::Bc4 => "bc4",

@@ -36,6 +36,8 @@ pub struct CarriedPlan {
     pub curvature_range: Option<f64>,
     /// The colour maps' PNG bits: `--bits`, else 8 (the normal map's default is 16).
     pub bits: crate::io::PngBits,
+    /// A KTX2's zstd level (`--zstd`).
+    pub zstd: Option<i32>,
 }
 
 impl CarriedPlan {
@@ -64,10 +66,11 @@ impl CarriedPlan {
 pub fn resolve_carried(spec: &TransferSpec, origin: &Origin) -> Result<CarriedPlan> {
     let format = |key: &str, p: &PathBuf| match OutputFormat::from_path(p) {
         Some(OutputFormat::Png | OutputFormat::Exr) => Ok(p.clone()),
-        _ => Err(origin.err(key, format!("{}: write .png or .exr", p.display()))),
+        None if key != "curvature" && crate::io::Container::of(p).is_some() => Ok(p.clone()),
+        _ => Err(origin.err(key, format!("{}: write .png, .exr{}", p.display(), if key == "curvature" { "" } else { ", .dds or .ktx2" }))),
     };
     let bits = spec.textures.bits.unwrap_or(crate::io::PngBits::Eight);
-    let mut plan = CarriedPlan { curvature_range: spec.curvature_range, bits, ..CarriedPlan::default() };
+    let mut plan = CarriedPlan { curvature_range: spec.curvature_range, bits, zstd: spec.textures.zstd, ..CarriedPlan::default() };
     let keyed = [
         ("color", &spec.color, &mut plan.color),
         ("material_id", &spec.material_id, &mut plan.material_id),
@@ -267,7 +270,15 @@ pub fn write_carried(plan: &CarriedPlan, b: &Transferred, high: &HighMesh, (w, h
                 _ => io::write_height_png(&mut f, w, h, &values.iter().map(|&v| ((v as f64 / k + 1.0) / 2.0) as f32).collect::<Vec<_>>(), 1.0, encode.bits)?,
             }
         } else {
-            let how = ColorFile { channels: image.channels, srgb: image.srgb, bits: plan.bits, depth: encode.depth, compression: encode.compression, png: encode.png_compression };
+            let how = ColorFile {
+                channels: image.channels,
+                srgb: image.srgb,
+                bits: plan.bits,
+                depth: encode.depth,
+                compression: encode.compression,
+                png: encode.png_compression,
+                zstd: plan.zstd,
+            };
             io::write_color(&mut f, w, h, &image.texels, how)?;
         }
         Ok(f)

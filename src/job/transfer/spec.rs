@@ -121,7 +121,8 @@ pub struct TransferSpec {
     pub bent_normals: Option<PathBuf>,
 
     /// Write the high mesh's vertex colours at the hits, interpolated in linear light (PLY's
-    /// and OBJ's are sRGB as stored, glTF's COLOR_0 linear): .png sRGB or .exr linear.
+    /// and OBJ's are sRGB as stored, glTF's COLOR_0 linear): .png sRGB, .exr linear, or .dds or
+    /// .ktx2 (RGBA8 with its mip chain).
     #[cfg_attr(feature = "cli", arg(long, value_name = "C"))]
     pub color: Option<PathBuf>,
 
