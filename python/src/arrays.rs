@@ -169,7 +169,7 @@ fn indices(arg: &str, a: &Bound<'_, PyAny>) -> PyResult<Vec<u32>> {
 /// A mesh from a path (read as the command reads it: a low mesh's corners, or a high mesh's
 /// shared vertices) or from a dict of arrays: `positions`, `normals` and `uvs` (v up) per
 /// vertex, `indices` three a triangle, optional `tangents` (xyz and the sign w) and `name`; a
-/// high mesh's `colors`, `material_ids` and `materials` too (`carried.rs`).
+/// high mesh's `colors`, `material_ids` and `materials` are allowed, read by `carried.rs`.
 pub fn mesh(arg: &str, m: &Bound<'_, PyAny>, high: bool) -> PyResult<bumpbake::io::MeshArrays> {
     use pyo3::types::PyDict;
     let Ok(dict) = m.downcast::<PyDict>() else {
@@ -195,7 +195,7 @@ pub fn mesh(arg: &str, m: &Bound<'_, PyAny>, high: bool) -> PyResult<bumpbake::i
         Some(n) => n.extract().map_err(|_| usage(format!("{arg}['name']: expected a string")))?,
         None => arg.to_string(),
     };
-    let mut mesh = bumpbake::io::MeshArrays {
+    Ok(bumpbake::io::MeshArrays {
         name,
         positions: floats::<3>(arg, "positions", &positions)?,
         normals: get("normals").map(|a| floats::<3>(arg, "normals", &a)).transpose()?.unwrap_or_default(),
@@ -203,9 +203,5 @@ pub fn mesh(arg: &str, m: &Bound<'_, PyAny>, high: bool) -> PyResult<bumpbake::i
         indices: indices(arg, &index)?,
         tangents: get("tangents").map(|a| floats::<4>(arg, "tangents", &a)).transpose()?.unwrap_or_default(),
         ..Default::default()
-    };
-    if high {
-        crate::carried::read(arg, dict, &mut mesh)?;
-    }
-    Ok(mesh)
+    })
 }

@@ -349,10 +349,18 @@ impl PyBaker {
 
 /// The high mesh's parts: one mesh (a path or a dict) or a list of them.
 fn high_parts(high: &Bound<'_, PyAny>) -> PyResult<Vec<bumpbake::io::MeshArrays>> {
+    // A part's arrays, with what a dict carries besides (colours, materials).
+    let part = |arg: &str, m: &Bound<'_, PyAny>| -> PyResult<bumpbake::io::MeshArrays> {
+        let mut mesh = arrays::mesh(arg, m, true)?;
+        if let Ok(dict) = m.downcast::<PyDict>() {
+            crate::carried::read(arg, dict, &mut mesh)?;
+        }
+        Ok(mesh)
+    };
     if let Ok(list) = high.downcast::<PyList>() {
-        return list.iter().enumerate().map(|(i, m)| arrays::mesh(&format!("high[{i}]"), &m, true)).collect();
+        return list.iter().enumerate().map(|(i, m)| part(&format!("high[{i}]"), &m)).collect();
     }
-    Ok(vec![arrays::mesh("high", high, true)?])
+    Ok(vec![part("high", high)?])
 }
 
 /// A path argument as a string, for the table.

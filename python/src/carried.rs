@@ -8,8 +8,8 @@ use numpy::{PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-/// A texture array as a level of values over [0, 1].
-fn texture(arg: &str, a: &Bound<'_, PyAny>) -> PyResult<bumpbake::job::Level> {
+/// A texture array: its width, height, channels and values over [0, 1].
+fn texture(arg: &str, a: &Bound<'_, PyAny>) -> PyResult<(u32, u32, usize, Vec<f32>)> {
     let bad = || usage(format!("{arg}: expected an (H, W) or (H, W, C) array of uint8 or floats, C 1, 3 or 4"));
     let (shape, values): (Vec<usize>, Vec<f32>) = if let Ok(arr) = a.extract::<PyReadonlyArrayDyn<'_, u8>>() {
         (arr.shape().to_vec(), arr.as_array().iter().map(|&v| v as f32 / 255.0).collect())
@@ -25,7 +25,7 @@ fn texture(arg: &str, a: &Bound<'_, PyAny>) -> PyResult<bumpbake::job::Level> {
         [h, w, c] if [1, 3, 4].contains(c) => (*h, *w, *c),
         _ => return Err(bad()),
     };
-    Ok(bumpbake::job::Level { width: w as u32, height: h as u32, channels: c, values })
+    Ok((w as u32, h as u32, c, values))
 }
 
 /// Reads `dict`'s colours, material ids and materials into `mesh`.
@@ -66,15 +66,15 @@ pub fn read(arg: &str, dict: &Bound<'_, PyDict>, mesh: &mut bumpbake::io::MeshAr
                 [r, g, b, a] => [*r, *g, *b, *a],
                 _ => return Err(usage(format!("{at}['base_color']: expected 3 or 4 floats"))),
             };
-            let mut textures = Vec::new();
+            let material = mesh.add_material(&name, base);
             if let Some(t) = field("textures") {
                 let t = t.downcast::<PyDict>().map_err(|_| usage(format!("{at}['textures']: expected a dict of slot name to array")))?;
                 for (slot, a) in t.iter() {
                     let slot: String = slot.extract()?;
-                    textures.push((slot.clone(), texture(&format!("{at}['textures']['{slot}']"), &a)?));
+                    let (w, h, c, values) = texture(&format!("{at}['textures']['{slot}']"), &a)?;
+                    mesh.add_texture(material, &slot, w, h, c, &values).map_err(crate::errors::to_py)?;
                 }
             }
-            mesh.add_material(&name, base, &textures).map_err(crate::errors::to_py)?;
         }
     }
     Ok(())

@@ -35,40 +35,48 @@ pub struct MeshArrays {
 
 impl MeshArrays {
     /// Adds a material to a high mesh and returns its index (for `triangle_materials`):
-    /// `base_color` its factor (linear RGBA), `textures` its slots' texels by slot name
-    /// (`base_color`, `roughness`, … as `--high-texture` names them), each over [0, 1] with 1, 3
-    /// or 4 channels: sRGB-encoded for the colour slots (`base_color`, `emissive`,
-    /// `specular`), linear for the rest. A texture's top row is v = 1, as an image's is.
-    pub fn add_material(&mut self, name: &str, base_color: [f32; 4], textures: &[(String, crate::job::Level)]) -> Result<u32> {
-        use crate::math::mesh::carried::{MaterialSlot, TextureRef, TextureSource, TextureWrap, SLOTS};
-        let mut slots = vec![MaterialSlot { slot: "base_color", texture: None, factor: base_color }];
-        for (slot, level) in textures {
-            let known = SLOTS.iter().find(|(n, _)| n == slot).map(|(n, _)| *n);
-            let what = |m: String| bad(Path::new(&self.name), format!("material '{name}', texture '{slot}': {m}"));
-            let slot = known.ok_or_else(|| what("not a slot (use base_color, roughness, metallic, metallic_roughness, occlusion, emissive, opacity, specular)".into()))?;
-            let (w, h, c) = (level.width as usize, level.height as usize, level.channels);
-            if ![1, 3, 4].contains(&c) || level.values.len() != w * h * c || w == 0 || h == 0 {
-                return Err(what(format!("{} values for {w}x{h} texels of {c} channel(s) (1, 3 or 4)", level.values.len())));
-            }
-            let code = |v: f32| (v.clamp(0.0, 1.0) * 255.0).round() as u8;
-            let rgba: Vec<u8> = level
-                .values
-                .chunks_exact(c)
-                .flat_map(|t| match c {
-                    1 => [code(t[0]), code(t[0]), code(t[0]), 255],
-                    3 => [code(t[0]), code(t[1]), code(t[2]), 255],
-                    _ => [code(t[0]), code(t[1]), code(t[2]), code(t[3])],
-                })
-                .collect();
-            let srgb = matches!(slot, "base_color" | "emissive" | "specular");
-            let source = TextureSource::Pixels { name: format!("{} material '{name}' {slot}", self.name), width: w as u32, height: h as u32, rgba: std::sync::Arc::new(rgba) };
-            let texture = TextureRef { source, srgb, wrap: [TextureWrap::Repeat; 2], channel: (c == 1).then_some(0) };
-            let factor = if slot == "base_color" { base_color } else { [1.0; 4] };
-            slots.retain(|s| s.slot != slot);
-            slots.push(MaterialSlot { slot, texture: Some(texture), factor });
-        }
+    /// `base_color` its factor (linear RGBA), its textures added by [`MeshArrays::add_texture`].
+    pub fn add_material(&mut self, name: &str, base_color: [f32; 4]) -> u32 {
+        use crate::math::mesh::carried::MaterialSlot;
+        let slots = vec![MaterialSlot { slot: "base_color", texture: None, factor: base_color }];
         self.materials.push(HighMaterial { name: name.to_string(), slots });
-        Ok(self.materials.len() as u32 - 1)
+        self.materials.len() as u32 - 1
+    }
+
+    /// Gives material `material` a texture in `slot` (`base_color`, `roughness`, … as
+    /// `--high-texture` names them): `width` × `height` texels of `channels` (1, 3 or 4) values
+    /// over [0, 1], row-major, the top row v = 1 as an image's is; sRGB-encoded for the colour
+    /// slots (`base_color`, `emissive`, `specular`), linear for the rest.
+    pub fn add_texture(&mut self, material: u32, slot: &str, width: u32, height: u32, channels: usize, values: &[f32]) -> Result<()> {
+        use crate::math::mesh::carried::{MaterialSlot, TextureRef, TextureSource, TextureWrap, SLOTS};
+        let mesh = self.name.clone();
+        let Some(m) = self.materials.get_mut(material as usize) else {
+            return Err(bad(Path::new(&mesh), format!("material {material}: there are {} materials", self.materials.len())));
+        };
+        let what = |msg: String| bad(Path::new(&mesh), format!("material '{}', texture '{slot}': {msg}", m.name));
+        let known = SLOTS.iter().find(|(n, _)| *n == slot).map(|(n, _)| *n);
+        let slot = known.ok_or_else(|| what("not a slot (use base_color, roughness, metallic, metallic_roughness, occlusion, emissive, opacity, specular)".into()))?;
+        let (w, h, c) = (width as usize, height as usize, channels);
+        if ![1, 3, 4].contains(&c) || values.len() != w * h * c || w == 0 || h == 0 {
+            return Err(what(format!("{} values for {w}x{h} texels of {c} channel(s) (1, 3 or 4)", values.len())));
+        }
+        let code = |v: f32| (v.clamp(0.0, 1.0) * 255.0).round() as u8;
+        let rgba: Vec<u8> = values
+            .chunks_exact(c)
+            .flat_map(|t| match c {
+                1 => [code(t[0]), code(t[0]), code(t[0]), 255],
+                3 => [code(t[0]), code(t[1]), code(t[2]), 255],
+                _ => [code(t[0]), code(t[1]), code(t[2]), code(t[3])],
+            })
+            .collect();
+        let srgb = matches!(slot, "base_color" | "emissive" | "specular");
+        let source = TextureSource::Pixels { name: format!("{mesh} material '{}' {slot}", m.name), width, height, rgba: std::sync::Arc::new(rgba) };
+        let texture = TextureRef { source, srgb, wrap: [TextureWrap::Repeat; 2], channel: (c == 1).then_some(0) };
+        // The base colour's factor multiplies its texture; another slot's texture is its value.
+        let factor = m.slot("base_color").filter(|_| slot == "base_color").map_or([1.0; 4], |s| s.factor);
+        m.slots.retain(|s| s.slot != slot);
+        m.slots.push(MaterialSlot { slot, texture: Some(texture), factor });
+        Ok(())
     }
 
     /// The arrays' lengths checked against the positions', and the indices against them.
