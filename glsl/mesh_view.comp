@@ -22,6 +22,9 @@ layout(constant_id = 3) const uint SPACE = 0;
 layout(constant_id = 4) const uint GREEN_DOWN = 0;
 // 1: a pinhole camera (perspective-correct interpolation); 0: orthographic.
 layout(constant_id = 5) const uint PERSPECTIVE = 1;
+// 1: the surface's colour is the albedo map's (a transfer's --albedo or --color), sampled as
+// the normal map is, rather than the settings' one.
+layout(constant_id = 6) const uint ALBEDO = 0;
 
 #define PASS_PUSH \
     uint size; \
@@ -42,6 +45,18 @@ layout(set = 0, binding = 4, std430) buffer Ids { uint id[]; } ids;
 layout(set = 0, binding = 5, std430) writeonly buffer Pixels { uint px[]; } pixels;
 // PASS 0 and 1: (triangle, row, first column, last column) runs of pixels (bake/mesh.rs `spans`).
 layout(set = 0, binding = 6, std430) readonly buffer Spans { ivec4 s[]; } spans;
+// ALBEDO: per texel of the map, its colour as sRGB RGBA8 (R in the low byte).
+layout(set = 0, binding = 7, std430) readonly buffer Albedo { uint c[]; } albedo;
+
+// The albedo map's texel (c, r), linear, at the normal map's edge rules.
+vec3 albedo_texel(int c, int r) {
+    int w = int(pc.map_w);
+    int h = int(pc.map_h);
+    c = REPEAT_U != 0u ? wrap_repeat(c, w) : wrap_clamp(c, w);
+    r = REPEAT_V != 0u ? wrap_repeat(r, h) : wrap_clamp(r, h);
+    vec3 s = unpackUnorm4x8(albedo.c[uint(r) * pc.map_w + uint(c)]).rgb;
+    return mix(s / 12.92, pow((s + 0.055) / 1.055, vec3(2.4)), greaterThan(s, vec3(0.04045)));
+}
 
 vec3 texel(int c, int r) {
     int w = int(pc.map_w);
@@ -98,7 +113,10 @@ void main() {
             vec3 v = m.x * t_hat + m.y * b_hat + m.z * n_hat;
             n = length(v) > 0.0 ? normalize(v) : n_hat;
         }
-        pixels.px[g] = pack_rgba(shade(n), 1.0);
+        vec3 colour = ALBEDO != 0u
+            ? bilinear(albedo_texel(c0, r0), albedo_texel(c0 + 1, r0), albedo_texel(c0, r0 + 1), albedo_texel(c0 + 1, r0 + 1), fx, fy)
+            : vec3(pc.al_r, pc.al_g, pc.al_b);
+        pixels.px[g] = pack_rgba(shade_with(n, colour), 1.0);
         return;
     }
     if (g >= pc.triangles) {

@@ -28,14 +28,19 @@ float srgb(float v) {
     return v <= 0.0031308 ? 12.92 * v : 1.055 * pow(v, 1.0 / 2.4) - 0.055;
 }
 
-// The light reflected by a unit normal n (linear RGB).
-vec3 shade(vec3 n) {
+// The light reflected by a unit normal n of a surface of colour `albedo` (linear RGB).
+vec3 shade_with(vec3 n, vec3 albedo) {
     vec3 l = vec3(pc.l_x, pc.l_y, pc.l_z);
     vec3 h = vec3(pc.h_x, pc.h_y, pc.h_z);
     vec3 light = vec3(pc.lc_r, pc.lc_g, pc.lc_b);
     float ndl = max(dot(n, l), 0.0);
     float spec = ndl > 0.0 ? pow(max(dot(n, h), 0.0), pc.shininess) : 0.0;
-    return vec3(pc.al_r, pc.al_g, pc.al_b) * light * (pc.ambient + ndl) + light * (pc.specular * spec);
+    return albedo * light * (pc.ambient + ndl) + light * (pc.specular * spec);
+}
+
+// The same for the settings' albedo.
+vec3 shade(vec3 n) {
+    return shade_with(n, vec3(pc.al_r, pc.al_g, pc.al_b));
 }
 
 // sRGB-encoded RGBA8 in a uint, R in the low byte.

@@ -312,6 +312,21 @@ fn two_materials_are_exactly_two_colours() {
             assert!((a[3 * (10 * 64 + c) + k] as f64 - code(want[k])).abs() <= 1.0, "albedo at column {c}");
         }
     }
+    // The preview takes the albedo's colours: moss green and stone grey both show; without an
+    // albedo the surface is the settings' grey.
+    let greens = |args: &[&str]| {
+        let (status, _, stderr) = run(d.path(), args);
+        assert_eq!(status, Some(0), "{stderr}");
+        let (_, _, p) = common::read_png_of(&d.path().join("p.png"), png::ColorType::Rgba);
+        let px: Vec<&[u16]> = p.chunks_exact(4).filter(|q| q[..3] != [30, 30, 30]).collect();
+        let green = px.iter().filter(|q| q[1] as i32 > q[0] as i32 + 40).count();
+        let grey = px.iter().filter(|q| (q[1] as i32 - q[0] as i32).abs() < 8 && q[0] > 60).count();
+        (green as f64 / px.len() as f64, grey as f64 / px.len() as f64)
+    };
+    let (green, grey) = greens(&["low.obj", "high.obj", "-o", "n.png", "--size", "64", "--albedo", "a2.png", "--preview", "p.png"]);
+    assert!(green > 0.2 && grey > 0.2, "the preview shows both materials: {green} green, {grey} grey");
+    let (green, _) = greens(&["low.obj", "high.obj", "-o", "n.png", "--size", "64", "--preview", "p.png"]);
+    assert_eq!(green, 0.0, "without an albedo the preview is the settings' colour");
     // The low mesh's UV islands: two quads whose UVs are apart make two colours.
     let mut low = square(1, 0.001, |x, y| [0.45 * x, y]);
     grid_patch(&mut low, 1, 1, |s, t| ([0.5 + 0.5 * s, t, 0.001], [0.0, 0.0, 1.0], [0.55 + 0.45 * s, t]));

@@ -356,7 +356,23 @@ impl Baker {
         s: &PreviewSettings,
         view: &MeshView,
     ) -> Result<Preview> {
-        MeshPreview { gpu: &mut self.gpu }.render(mesh, normals, object_space, baked, s, view)
+        MeshPreview { gpu: &mut self.gpu }.render(mesh, normals, None, object_space, baked, s, view)
+    }
+
+    /// [`Baker::preview_mesh`] with the surface's colour from `albedo` (linear RGBA, a texel of
+    /// the map each: a transfer's albedo or vertex colours) instead of `s`'s.
+    #[allow(clippy::too_many_arguments)]
+    pub fn preview_mesh_coloured(
+        &mut self,
+        mesh: &Mesh,
+        normals: &NormalMap,
+        albedo: &[[f32; 4]],
+        object_space: bool,
+        baked: &BakeSettings,
+        s: &PreviewSettings,
+        view: &MeshView,
+    ) -> Result<Preview> {
+        MeshPreview { gpu: &mut self.gpu }.render(mesh, normals, Some(albedo), object_space, baked, s, view)
     }
 
     /// Times the bake and copy shaders on one `width` × `height` tile, `repeats` times each,

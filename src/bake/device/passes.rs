@@ -111,7 +111,7 @@ impl Shader {
             Shader::Mip | Shader::Encode(_) => &[0, 1, 2, 3],
             // Two parted fields (four bindings each, glsl/parts.glsl) and the tables.
             Shader::IntegrateFft | Shader::IntegrateSpectrum => &[0, 1, 2, 3, 4, 5, 6, 7, 8],
-            Shader::MeshView => &[0, 1, 2, 3, 4, 5, 6],
+            Shader::MeshView => &[0, 1, 2, 3, 4, 5, 6, 7],
             Shader::Transfer => &[0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19],
             Shader::IntegrateGrad => &[1, 2, 3, 4, 5, 6, 7],
             Shader::IntegrateMg | Shader::IntegrateVec => &[0, 1, 2, 3, 4, 5],

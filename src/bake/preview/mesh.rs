@@ -32,11 +32,14 @@ pub(in crate::bake) struct MeshPreview<'a> {
 impl MeshPreview<'_> {
     /// Renders `mesh` lit by `normals` (object space, or tangent space carried by the mesh's
     /// frames, `baked.green` applied), `s.size` pixels square, seen as `view` says; the map is
-    /// sampled with `baked`'s edge rules.
+    /// sampled with `baked`'s edge rules. With `albedo` (linear RGBA, a texel of the map each)
+    /// the surface takes its colour, sampled as the normals are, instead of `s`'s.
+    #[allow(clippy::too_many_arguments)]
     pub(in crate::bake) fn render(
         &mut self,
         mesh: &Mesh,
         normals: &NormalMap,
+        albedo: Option<&[[f32; 4]]>,
         object_space: bool,
         baked: &BakeSettings,
         s: &PreviewSettings,
@@ -60,9 +63,16 @@ impl MeshPreview<'_> {
             BufferSpec { size: pixels * 4, usage: MemoryUse::Readback, name: "view triangle ids" },
             BufferSpec { size: pixels * 4, usage: MemoryUse::Readback, name: "view pixels" },
             BufferSpec { size: spans.len().max(1) as u64 * 16, usage: MemoryUse::Upload, name: "view spans" },
+            BufferSpec { size: if albedo.is_some() { texels * 4 } else { 16 }, usage: MemoryUse::Upload, name: "view albedo map" },
         ];
         let what = format!("a {size}² view of {tris} triangles over a {}x{} map", normals.width, normals.height);
-        let [mut screen, mut attrs, mut map, mut depth, mut ids, mut out, mut span_buf] = self.gpu.checked_group(&specs, &what)?;
+        let [mut screen, mut attrs, mut map, mut depth, mut ids, mut out, mut span_buf, mut albedo_buf] = self.gpu.checked_group(&specs, &what)?;
+        if let Some(albedo) = albedo {
+            let e = crate::math::mesh::carried::SrgbEncoder::new();
+            for (dst, c) in albedo_buf.as_u32_mut().iter_mut().zip(albedo) {
+                *dst = u32::from_le_bytes([e.code(c[0]), e.code(c[1]), e.code(c[2]), 255]);
+            }
+        }
         span_buf.as_u32_mut()[..4 * spans.len()].copy_from_slice(spans.as_flattened());
         for (dst, &[x, y, z]) in screen.as_f32_mut().chunks_exact_mut(4).zip(&projected) {
             dst.copy_from_slice(&[x as f32, y as f32, z as f32, 0.0]);
@@ -79,7 +89,7 @@ impl MeshPreview<'_> {
         }
         depth.as_u32_mut().fill(u32::MAX);
         ids.as_u32_mut().fill(u32::MAX);
-        for b in [&screen, &attrs, &map, &depth, &ids, &span_buf] {
+        for b in [&screen, &attrs, &map, &depth, &ids, &span_buf, &albedo_buf] {
             b.flush()?;
         }
         let repeat = |w: Wrap| (w == Wrap::Repeat) as u32;
@@ -91,13 +101,14 @@ impl MeshPreview<'_> {
                 (mesh_view::SPACE, object_space as u32),
                 (mesh_view::GREEN_DOWN, green_down as u32),
                 (mesh_view::PERSPECTIVE, cam.perspective as u32),
+                (mesh_view::ALBEDO, albedo.is_some() as u32),
             ]
         };
         let keys = [DEPTH, IDS, SHADE].map(|pass| self.gpu.passes.ensure(&self.gpu.ctx, Shader::MeshView, &spec(pass)));
         let [depth_pass, id_pass, shade_pass] = keys;
         let passes = [self.gpu.passes.get(&depth_pass?)?, self.gpu.passes.get(&id_pass?)?, self.gpu.passes.get(&shade_pass?)?];
         for pipeline in passes {
-            pipeline.bind(&[&screen, &attrs, &map, &depth, &ids, &out, &span_buf]);
+            pipeline.bind(&[&screen, &attrs, &map, &depth, &ids, &out, &span_buf, &albedo_buf]);
         }
         let (l, half) = s.light_and_half();
         let light = Light::new(s, cam.to_object(l), cam.to_object(half));

@@ -32,7 +32,14 @@ pub fn run_transfer(baker: &mut Baker, plan: &TransferPlan) -> Result<TransferRu
     };
     let preview = match (&files.preview, &files.mesh) {
         (Some(settings), Some(m)) => {
-            Some(baker.preview_mesh(&low, &run.baked.normals, run.job.object_space, &files.settings, settings, &m.view)?)
+            // The surface in its baked colour where the transfer made one: the albedo, else the
+            // vertex colours.
+            let c = &run.baked.carried;
+            let albedo = plan.carried.slots.iter().position(|(s, _)| *s == "base_color").map(|k| &c.slots[k]).or((!c.color.is_empty()).then_some(&c.color));
+            match albedo {
+                Some(a) => Some(baker.preview_mesh_coloured(&low, &run.baked.normals, a, run.job.object_space, &files.settings, settings, &m.view)?),
+                None => Some(baker.preview_mesh(&low, &run.baked.normals, run.job.object_space, &files.settings, settings, &m.view)?),
+            }
         }
         _ => None,
     };

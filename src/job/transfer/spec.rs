@@ -175,7 +175,8 @@ pub struct TransferSpec {
     pub position: Option<PathBuf>,
 
     /// Write a lit preview of the low mesh shaded by the transferred map (PNG), as `bake --mesh
-    /// --preview` draws it.
+    /// --preview` draws it, in the albedo's colours (else the vertex colours') where they are
+    /// made.
     #[cfg_attr(feature = "cli", arg(long, value_name = "PREVIEW.png"))]
     pub preview: Option<PathBuf>,
 
