@@ -13,16 +13,17 @@
 
 layout(buffer_reference, std430, buffer_reference_align = 4) readonly buffer Texels { uint t[]; };
 
-// Index i on an axis of n texels, by wrap mode m.
-int wrap_texel(int i, int n, uint m) {
+// Index i on an axis of n texels, by a sampler's wrap mode m (glTF's: repeat, clamp to edge,
+// or mirrored repeat, whose period is 2n with the edge texel doubled, unlike the bake's mirror).
+int sampler_wrap(int i, int n, uint m) {
     if (m == 1u) {
-        return clamp(i, 0, n - 1);
+        return wrap_clamp(i, n);
     }
     if (m == 2u) {
-        int p = ((i % (2 * n)) + 2 * n) % (2 * n);
+        int p = wrap_repeat(i, 2 * n);
         return p < n ? p : 2 * n - 1 - p;
     }
-    return ((i % n) + n) % n;
+    return wrap_repeat(i, n);
 }
 
 // Texel v (RGBA8), its colour channels decoded from sRGB where srgb.
@@ -45,8 +46,8 @@ vec4 bilinear(uvec4 a, uvec4 b, uint k, vec2 uv) {
     vec2 f = fract(xy);
     ivec2 i0 = ivec2(floor(xy));
     uint wu = (b.y >> 2u) & 3u, wv = (b.y >> 4u) & 3u;
-    int x0 = wrap_texel(i0.x, w, wu), x1 = wrap_texel(i0.x + 1, w, wu);
-    int y0 = wrap_texel(i0.y, h, wv), y1 = wrap_texel(i0.y + 1, h, wv);
+    int x0 = sampler_wrap(i0.x, w, wu), x1 = sampler_wrap(i0.x + 1, w, wu);
+    int y0 = sampler_wrap(i0.y, h, wv), y1 = sampler_wrap(i0.y + 1, h, wv);
     Texels t = Texels(a.xy);
     bool srgb = (b.y & 2u) != 0u;
     vec4 c00 = texel(t.t[base + uint(y0 * w + x0)], srgb);

@@ -107,7 +107,7 @@ impl PixelRule {
     /// The height of one pixel's samples (each normalized to [0, 1], or float as stored).
     #[inline]
     pub(crate) fn height(&self, pixel: &[f32]) -> f32 {
-        let decode = |v: f32| if self.srgb { srgb_to_linear(v) } else { v };
+        let decode = |v: f32| if self.srgb { crate::math::mesh::carried::srgb_to_linear(v) } else { v };
         let v = match self.pick {
             Pick::One(i) => decode(pixel[i]),
             Pick::Luma => 0.2126 * decode(pixel[0]) + 0.7152 * decode(pixel[1]) + 0.0722 * decode(pixel[2]),
@@ -117,14 +117,6 @@ impl PixelRule {
             (true, false) => 1.0 - v,
             (true, true) => -v,
         }
-    }
-}
-
-fn srgb_to_linear(v: f32) -> f32 {
-    if v <= 0.04045 {
-        v / 12.92
-    } else {
-        ((v + 0.055) / 1.055).powf(2.4)
     }
 }
 

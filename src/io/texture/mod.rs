@@ -188,10 +188,9 @@ pub fn full_chain(width: u32, height: u32) -> u32 {
     32 - width.max(height).max(1).leading_zeros()
 }
 
-/// The size of level `k`: max(1, floor(size / 2^k)) along each axis.
-pub fn level_size(width: u32, height: u32, k: u32) -> (u32, u32) {
-    ((width >> k).max(1), (height >> k).max(1))
-}
+/// The size of level `k`: max(1, floor(size / 2^k)) along each axis (a high mesh's textures'
+/// mips are sized alike).
+pub use crate::math::mesh::texture::level_size;
 
 /// Refuses a texture format a map's normals cannot use: the two-channel formats rebuild z ≥ 0,
 /// which holds in tangent space only.

@@ -121,14 +121,9 @@ pub fn srgb_to_linear(v: f32) -> f32 {
     }
 }
 
-/// The sRGB encoding of a linear value, clamped to [0, 1].
+/// The sRGB encoding of a linear value, clamped to [0, 1] (`math::shading::srgb_encode`).
 pub fn linear_to_srgb(v: f32) -> f32 {
-    let v = v.clamp(0.0, 1.0);
-    if v <= 0.003_130_8 {
-        12.92 * v
-    } else {
-        1.055 * v.powf(1.0 / 2.4) - 0.055
-    }
+    crate::math::shading::srgb_encode(v as f64) as f32
 }
 
 /// Linear values to 8- or 16-bit sRGB codes through a table of 4096 steps, interpolated (the
