@@ -187,38 +187,44 @@ pub fn samples_side(samples: u32) -> Option<u32> {
     SAMPLE_COUNTS.contains(&samples).then(|| (samples as f64).sqrt().round() as u32)
 }
 
-/// Fills the padding rings of a map of `N`-vectors in place, as `mesh_pad.comp` fills the
-/// normals: round k sets each texel of `order[starts[k − 1]..starts[k]]` (8-neighbour distance
-/// k from the covered texels, `bake::mesh::rings`) to the mean of its neighbours nearer than k;
-/// the map's edges clamp. `unit` renormalizes each mean (normals).
-fn pad_rings<const N: usize>(values: &mut [[f32; N]], w: u32, h: u32, dist: &[u32], order: &[u32], starts: &[u32], unit: bool) {
+/// Walks the padding rings: round k visits each texel of `order[starts[k − 1]..starts[k]]`
+/// (8-neighbour distance k from the covered texels, `bake::mesh::rings`) with its neighbours
+/// nearer than k, row by row and then column by column, the map's edges clamped.
+fn walk_rings(w: u32, h: u32, dist: &[u32], order: &[u32], starts: &[u32], mut visit: impl FnMut(usize, &mut dyn Iterator<Item = usize>)) {
+    let (w, h) = (w as i64, h as i64);
     for k in 1..starts.len() {
         let (first, end) = (starts[k - 1] as usize, starts[k] as usize);
         if first == end {
             break;
         }
         for &i in &order[first..end] {
-            let (c, r) = ((i % w) as i64, (i / w) as i64);
-            let mut sum = [0f64; N];
-            let mut count = 0;
-            for rr in (r - 1).max(0)..=(r + 1).min(h as i64 - 1) {
-                for cc in (c - 1).max(0)..=(c + 1).min(w as i64 - 1) {
-                    let j = (rr * w as i64 + cc) as usize;
-                    if (dist[j] as usize) < k {
-                        for (s, v) in sum.iter_mut().zip(values[j]) {
-                            *s += v as f64;
-                        }
-                        count += 1;
-                    }
-                }
-            }
-            if count == 0 {
-                continue;
-            }
-            let scale = if unit { 1.0 / sum.iter().map(|s| s * s).sum::<f64>().sqrt().max(1e-30) } else { 1.0 / count as f64 };
-            values[i as usize] = sum.map(|s| (s * scale) as f32);
+            let (c, r) = (i as i64 % w, i as i64 / w);
+            let mut near = ((r - 1).max(0)..=(r + 1).min(h - 1))
+                .flat_map(|rr| ((c - 1).max(0)..=(c + 1).min(w - 1)).map(move |cc| (rr * w + cc) as usize))
+                .filter(|&j| (dist[j] as usize) < k);
+            visit(i as usize, &mut near);
         }
     }
+}
+
+/// Fills the padding rings of a map of `N`-vectors in place, as `mesh_pad.comp` fills the
+/// normals: each ring texel ([`walk_rings`]) becomes the mean of its neighbours nearer than its
+/// ring. `unit` renormalizes each mean (normals).
+fn pad_rings<const N: usize>(values: &mut [[f32; N]], w: u32, h: u32, dist: &[u32], order: &[u32], starts: &[u32], unit: bool) {
+    walk_rings(w, h, dist, order, starts, |i, near| {
+        let mut sum = [0f64; N];
+        let mut count = 0;
+        for j in near {
+            for (s, v) in sum.iter_mut().zip(values[j]) {
+                *s += v as f64;
+            }
+            count += 1;
+        }
+        if count > 0 {
+            let scale = if unit { 1.0 / sum.iter().map(|s| s * s).sum::<f64>().sqrt().max(1e-30) } else { 1.0 / count as f64 };
+            values[i] = sum.map(|s| (s * scale) as f32);
+        }
+    });
 }
 
 /// [`pad_rings`] for a gray map.
@@ -235,25 +241,15 @@ pub fn pad_rgba(values: &mut [[f32; 4]], w: u32, h: u32, dist: &[u32], order: &[
     pad_rings(values, w, h, dist, order, starts, false);
 }
 
-/// The padding rings of a map of IDs: round k sets each texel of ring k to the ID of its first
-/// neighbour nearer than k (row by row, then column by column), so an ID map's padding holds
-/// only the IDs of its texels, never a blend.
+/// The padding rings of a map of IDs: each ring texel ([`walk_rings`]) takes the ID of its first
+/// neighbour nearer than its ring, so an ID map's padding holds only the IDs of its texels, never
+/// a blend.
 pub fn pad_ids(values: &mut [u32], w: u32, h: u32, dist: &[u32], order: &[u32], starts: &[u32]) {
-    for k in 1..starts.len() {
-        let (first, end) = (starts[k - 1] as usize, starts[k] as usize);
-        if first == end {
-            break;
+    walk_rings(w, h, dist, order, starts, |i, near| {
+        if let Some(j) = near.next() {
+            values[i] = values[j];
         }
-        for &i in &order[first..end] {
-            let (c, r) = ((i % w) as i64, (i / w) as i64);
-            let near = ((r - 1).max(0)..=(r + 1).min(h as i64 - 1))
-                .flat_map(|rr| ((c - 1).max(0)..=(c + 1).min(w as i64 - 1)).map(move |cc| (rr * w as i64 + cc) as usize))
-                .find(|&j| (dist[j] as usize) < k);
-            if let Some(j) = near {
-                values[i as usize] = values[j];
-            }
-        }
-    }
+    });
 }
 
 /// [`pad_rings`] for unit vectors (bent normals).
