@@ -8,64 +8,18 @@
 # decimated to about 1.5 k triangles, its UVs from Smart UV Project (islands at 66°, as
 # artists unwrap a game mesh), smooth shading. Both are written as they are in Blender's
 # space (no axis conversion), the low mesh with its normals and UVs, the high with its normals.
+import os
 import sys
 
 import bpy
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from suzanne import game_mesh, only, sculpt  # noqa: E402
+
 low_path, high_path = sys.argv[sys.argv.index("--") + 1:][:2]
 bpy.ops.wm.read_factory_settings(use_empty=True)
-
-
-def apply_all(obj):
-    bpy.context.view_layer.objects.active = obj
-    for m in list(obj.modifiers):
-        bpy.ops.object.modifier_apply(modifier=m.name)
-
-
-def only(obj):
-    bpy.ops.object.select_all(action="DESELECT")
-    obj.select_set(True)
-    bpy.context.view_layer.objects.active = obj
-
-
-bpy.ops.mesh.primitive_monkey_add(size=2.0)
-high = bpy.context.active_object
-high.name = "suzanne_high"
-bpy.ops.object.mode_set(mode="EDIT")
-bpy.ops.mesh.select_all(action="SELECT")
-bpy.ops.mesh.subdivide(number_cuts=2)
-bpy.ops.object.mode_set(mode="OBJECT")
-sub = high.modifiers.new("subdivision", "SUBSURF")
-sub.levels = sub.render_levels = 3
-clouds = bpy.data.textures.new("sculpt", "CLOUDS")
-clouds.noise_scale = 0.12
-clouds.noise_depth = 3
-disp = high.modifiers.new("sculpt", "DISPLACE")
-disp.texture = clouds
-disp.texture_coords = "LOCAL"
-disp.strength = 0.04
-disp.mid_level = 0.5
-high.modifiers.new("triangles", "TRIANGULATE")
-apply_all(high)
-for p in high.data.polygons:
-    p.use_smooth = True
-
-bpy.ops.mesh.primitive_monkey_add(size=2.0)
-low = bpy.context.active_object
-low.name = "suzanne_low"
-sub = low.modifiers.new("subdivision", "SUBSURF")
-sub.levels = sub.render_levels = 1
-dec = low.modifiers.new("decimate", "DECIMATE")
-dec.ratio = 0.4
-low.modifiers.new("triangles", "TRIANGULATE")
-apply_all(low)
-for p in low.data.polygons:
-    p.use_smooth = True
-only(low)
-bpy.ops.object.mode_set(mode="EDIT")
-bpy.ops.mesh.select_all(action="SELECT")
-bpy.ops.uv.smart_project(angle_limit=1.15192, island_margin=0.01)
-bpy.ops.object.mode_set(mode="OBJECT")
+high = sculpt("suzanne_high", 3)
+low = game_mesh("suzanne_low")
 
 only(low)
 bpy.ops.wm.obj_export(filepath=low_path, export_selected_objects=True, forward_axis="Y", up_axis="Z", export_materials=False,

@@ -17,10 +17,14 @@
 # margin 0, as a float EXR (what bumpbake's --albedo is held to; Debian's
 # Blender 3.4 cannot import glTF with its numpy, so the pair is baked where it is made). With
 # SCENE.blend the scene is saved too (docs/scan_pictures.py renders it).
+import os
 import sys
 
 import bpy
 import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from suzanne import game_mesh, only, sculpt, unwrap  # noqa: E402
 
 args = sys.argv[sys.argv.index("--") + 1:]
 low_path, high_path = args[:2]
@@ -28,53 +32,9 @@ side = int(args[2]) if len(args) > 2 else 2048
 cycles_path, cycles_size, distance = (args[3], int(args[4]), float(args[5])) if len(args) > 5 else (None, 0, 0.0)
 blend_path = args[6] if len(args) > 6 else None
 bpy.ops.wm.read_factory_settings(use_empty=True)
-
-
-def apply_all(obj):
-    bpy.context.view_layer.objects.active = obj
-    for m in list(obj.modifiers):
-        bpy.ops.object.modifier_apply(modifier=m.name)
-
-
-def only(obj):
-    bpy.ops.object.select_all(action="DESELECT")
-    obj.select_set(True)
-    bpy.context.view_layer.objects.active = obj
-
-
-def unwrap(obj, margin):
-    only(obj)
-    bpy.ops.object.mode_set(mode="EDIT")
-    bpy.ops.mesh.select_all(action="SELECT")
-    bpy.ops.uv.smart_project(angle_limit=1.15192, island_margin=margin)
-    bpy.ops.object.mode_set(mode="OBJECT")
-
-
-bpy.ops.mesh.primitive_monkey_add(size=2.0)
-high = bpy.context.active_object
-high.name = "scan_high"
-bpy.ops.object.mode_set(mode="EDIT")
-bpy.ops.mesh.select_all(action="SELECT")
-bpy.ops.mesh.subdivide(number_cuts=2)
-bpy.ops.object.mode_set(mode="OBJECT")
 # The atlas is unwrapped before the sculpt, as a scan's is made on its smooth reconstruction:
 # large islands that the subdivision and the displacement carry along.
-unwrap(high, 0.004)
-sub = high.modifiers.new("subdivision", "SUBSURF")
-sub.levels = sub.render_levels = 2
-clouds = bpy.data.textures.new("sculpt", "CLOUDS")
-clouds.noise_scale = 0.12
-clouds.noise_depth = 3
-disp = high.modifiers.new("sculpt", "DISPLACE")
-disp.texture = clouds
-disp.texture_coords = "LOCAL"
-disp.strength = 0.04
-disp.mid_level = 0.5
-high.modifiers.new("triangles", "TRIANGULATE")
-apply_all(high)
-for p in high.data.polygons:
-    p.use_smooth = True
-
+high = sculpt("scan_high", 2, before=lambda obj: unwrap(obj, 0.004))
 
 def stone(x, y, z):
     """The scan's colour at object coordinates (linear RGB): grey-brown stone, veined, with
@@ -135,18 +95,7 @@ for mat, image in zip(mesh.materials, images):
     links.new(tex.outputs["Color"], bsdf.inputs["Base Color"])
     links.new(bsdf.outputs["BSDF"], next(n for n in nodes if n.type == "OUTPUT_MATERIAL").inputs["Surface"])
 
-bpy.ops.mesh.primitive_monkey_add(size=2.0)
-low = bpy.context.active_object
-low.name = "scan_low"
-sub = low.modifiers.new("subdivision", "SUBSURF")
-sub.levels = sub.render_levels = 1
-dec = low.modifiers.new("decimate", "DECIMATE")
-dec.ratio = 0.4
-low.modifiers.new("triangles", "TRIANGULATE")
-apply_all(low)
-for p in low.data.polygons:
-    p.use_smooth = True
-unwrap(low, 0.01)
+low = game_mesh("scan_low")
 
 only(low)
 bpy.ops.wm.obj_export(filepath=low_path, export_selected_objects=True, forward_axis="Y", up_axis="Z", export_materials=False,
