@@ -17,18 +17,38 @@ BLENDER = shutil.which("blender")
 WHEELS = sorted((ROOT / "target" / "wheels").glob("bumpbake-*.whl"))
 
 
-@pytest.mark.skipif(BLENDER is None and not os.environ.get("CI"), reason="*** no blender here: make test-blender installs it")
-@pytest.mark.parametrize("kernel, green, wrap", [("sobel", "up", "clamp"), ("scharr", "down", "repeat")])
-def test_the_blender_add_on_bakes_what_the_cli_bakes(cli, tmp_path, kernel, green, wrap):
+def addon_env(tmp_path):
+    """The wheel and the add-on installed where Blender looks for modules and add-ons (a
+    scratch BLENDER_USER_SCRIPTS): the environment to run Blender in, validation on."""
     assert BLENDER, "blender is missing (make test-blender installs it)"
     assert WHEELS, "no wheel in target/wheels (make wheel)"
     scripts = tmp_path / "scripts"
-    # Where Blender looks for modules and add-ons: the wheel and the add-on, installed.
     subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--target", scripts / "addons" / "modules", WHEELS[-1]], check=True)
     shutil.copytree(ROOT / "contrib" / "blender" / "bumpbake_normal", scripts / "addons" / "bumpbake_normal")
+    return dict(os.environ, BLENDER_USER_SCRIPTS=str(scripts), BUMPBAKE_VALIDATION="1")
+
+
+def operator_report(tmp_path, script, size):
+    """Runs contrib/blender/`script` headless with the add-on (`addon_env`): the JSON report it
+    writes."""
+    import json
+
+    env = addon_env(tmp_path)
+    out = tmp_path / "report.json"
+    p = subprocess.run(
+        [BLENDER, "--background", "--factory-startup", "--python-exit-code", "1", "--python", ROOT / "contrib" / "blender" / script, "--", out, str(size)],
+        capture_output=True, text=True, env=env, timeout=600,
+    )
+    assert p.returncode == 0 and out.exists(), p.stdout + p.stderr
+    return json.loads(out.read_text())
+
+
+@pytest.mark.skipif(BLENDER is None and not os.environ.get("CI"), reason="*** no blender here: make test-blender installs it")
+@pytest.mark.parametrize("kernel, green, wrap", [("sobel", "up", "clamp"), ("scharr", "down", "repeat")])
+def test_the_blender_add_on_bakes_what_the_cli_bakes(cli, tmp_path, kernel, green, wrap):
+    env = addon_env(tmp_path)
     z = terrain(96, 128, seed=7)
     Image.fromarray(np.round(z * 65535).astype(np.uint16), mode="I;16").save(tmp_path / "h.png")
-    env = dict(os.environ, BLENDER_USER_SCRIPTS=str(scripts), BUMPBAKE_VALIDATION="1")
     args = [tmp_path / "h.png", tmp_path / "blender_n.png", "6", kernel, green, wrap]
     p = subprocess.run(
         [BLENDER, "--background", "--factory-startup", "--python", ROOT / "contrib" / "blender" / "blender_test.py", "--", *args],
@@ -49,21 +69,7 @@ def test_the_blender_add_on_bakes_what_the_cli_bakes(cli, tmp_path, kernel, gree
 def test_the_selected_to_active_operator_bakes_what_cycles_bakes(tmp_path):
     """Object > Bake Selected to Active (bumpbake) on a low plane and a subdivided bumpy grid,
     both moved and turned, against Cycles' own tangent-space bake of the same objects."""
-    assert BLENDER, "blender is missing (make test-blender installs it)"
-    assert WHEELS, "no wheel in target/wheels (make wheel)"
-    scripts = tmp_path / "scripts"
-    subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--target", scripts / "addons" / "modules", WHEELS[-1]], check=True)
-    shutil.copytree(ROOT / "contrib" / "blender" / "bumpbake_normal", scripts / "addons" / "bumpbake_normal")
-    env = dict(os.environ, BLENDER_USER_SCRIPTS=str(scripts), BUMPBAKE_VALIDATION="1")
-    out = tmp_path / "report.json"
-    p = subprocess.run(
-        [BLENDER, "--background", "--factory-startup", "--python-exit-code", "1", "--python", ROOT / "contrib" / "blender" / "blender_transfer_test.py", "--", out, "256"],
-        capture_output=True, text=True, env=env, timeout=600,
-    )
-    assert p.returncode == 0 and out.exists(), p.stdout + p.stderr
-    import json
-
-    r = json.loads(out.read_text())
+    r = operator_report(tmp_path, "blender_transfer_test.py", 256)
     print(f"operator vs Cycles: mean {r['mean_deg']:.4f}°, p99 {r['p99_deg']:.4f}° (the map's detail: {r['detail_deg']:.2f}° from flat); "
           f"operator {r['ours_s']:.2f} s, Cycles' bake call {r['cycles_bake_s']:.2f} s")
     assert r["detail_deg"] > 5, "the map has detail, so the comparison says something"
@@ -88,21 +94,7 @@ def test_the_operator_bakes_the_colours_cycles_bakes(tmp_path):
     """The operator's base colour (a Principled BSDF's image through the high object's turned
     UVs) and colour attribute against Cycles' Selected to Active diffuse colour bake of the same
     objects (colour pass only), in 8-bit sRGB codes; one colour per material and per object."""
-    assert BLENDER, "blender is missing (make test-blender installs it)"
-    assert WHEELS, "no wheel in target/wheels (make wheel)"
-    scripts = tmp_path / "scripts"
-    subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--target", scripts / "addons" / "modules", WHEELS[-1]], check=True)
-    shutil.copytree(ROOT / "contrib" / "blender" / "bumpbake_normal", scripts / "addons" / "bumpbake_normal")
-    env = dict(os.environ, BLENDER_USER_SCRIPTS=str(scripts), BUMPBAKE_VALIDATION="1")
-    out = tmp_path / "report.json"
-    p = subprocess.run(
-        [BLENDER, "--background", "--factory-startup", "--python-exit-code", "1", "--python", ROOT / "contrib" / "blender" / "blender_carried_test.py", "--", out, "128"],
-        capture_output=True, text=True, env=env, timeout=600,
-    )
-    assert p.returncode == 0 and out.exists(), p.stdout + p.stderr
-    import json
-
-    r = json.loads(out.read_text())
+    r = operator_report(tmp_path, "blender_carried_test.py", 128)
     for case in ("albedo", "color"):
         c = r[case]
         print(f"{case}: operator vs Cycles' diffuse colour: mean {c['mean_codes']:.3f} codes, p99 {c['p99_codes']:.0f}, max {c['max_codes']:.0f} "
