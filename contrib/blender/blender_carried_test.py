@@ -9,12 +9,16 @@ Color, and writes the agreement in 8-bit sRGB codes as JSON (python/tests/test_b
 
 import json
 import math
+import os
 import sys
 import time
 
 import addon_utils
 import bpy
 import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from scene_grid import grid  # noqa: E402
 
 out_path, size = sys.argv[sys.argv.index("--") + 1 :][:2]
 size = int(size)
@@ -23,34 +27,12 @@ addon_utils.enable("bumpbake_normal", default_set=True)
 scene = bpy.context.scene
 
 
-def grid(name, n, lo, hi, z=None, uv=lambda s, t: (s, t)):
-    """An n×n quad grid over [lo, hi]², heights z(x, y), its UVs uv(s, t) of (s, t) ∈ [0, 1]²."""
-    t = np.linspace(lo, hi, n + 1)
-    x, y = np.meshgrid(t, t)
-    h = np.zeros_like(x) if z is None else z(x, y)
-    verts = np.stack([x, y, h], -1).reshape(-1, 3)
-    i = np.arange((n + 1) ** 2).reshape(n + 1, n + 1)
-    faces = np.stack([i[:-1, :-1], i[:-1, 1:], i[1:, 1:], i[1:, :-1]], -1).reshape(-1, 4)
-    mesh = bpy.data.meshes.new(name)
-    mesh.from_pydata(verts.tolist(), [], faces.tolist())
-    layer = mesh.uv_layers.new(name="UVMap")
-    loops = np.empty(len(mesh.loops), np.int32)
-    mesh.loops.foreach_get("vertex_index", loops)
-    s, tt = ((verts[loops, :2] - lo) / (hi - lo)).T
-    layer.data.foreach_set("uv", np.stack(uv(s, tt), -1).astype(np.float32).ravel())
-    for p in mesh.polygons:
-        p.use_smooth = True
-    obj = bpy.data.objects.new(name, mesh)
-    scene.collection.objects.link(obj)
-    return obj, verts
-
-
 def srgb(v):
     v = np.clip(v, 0.0, 1.0)
     return np.where(v <= 0.0031308, 12.92 * v, 1.055 * v ** (1 / 2.4) - 0.055)
 
 
-low, _ = grid("low", 8, -1.0, 1.0)
+low, _ = grid("low", 8, -1.0, 1.0, uv=lambda s, t: (s, t))
 c, s = math.cos(math.radians(30)), math.sin(math.radians(30))
 turned = lambda u, v: (0.5 + 0.8 * (c * (u - 0.5) - s * (v - 0.5)), 0.5 + 0.8 * (s * (u - 0.5) + c * (v - 0.5)))
 high, verts = grid("high", 64, -1.1, 1.1, z=lambda x, y: 0.03 * np.sin(3 * x) * np.cos(2 * y), uv=turned)

@@ -8,12 +8,16 @@ agreement and times as JSON (python/tests/test_blender.py reads it). The operato
 
 import json
 import math
+import os
 import sys
 import time
 
 import addon_utils
 import bpy
 import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from scene_grid import grid  # noqa: E402
 
 out_path, size = sys.argv[sys.argv.index("--") + 1 :][:2]
 size = int(size)
@@ -23,31 +27,8 @@ addon_utils.enable("bumpbake_normal", default_set=True)
 scene = bpy.context.scene
 
 
-def grid(name, n, lo, hi, z=None, uv=False):
-    """An n×n quad grid over [lo, hi]², heights z(x, y), smooth shaded, as a new object."""
-    t = np.linspace(lo, hi, n + 1)
-    x, y = np.meshgrid(t, t)
-    h = np.zeros_like(x) if z is None else z(x, y)
-    verts = np.stack([x, y, h], -1).reshape(-1, 3)
-    i = np.arange((n + 1) ** 2).reshape(n + 1, n + 1)
-    faces = np.stack([i[:-1, :-1], i[:-1, 1:], i[1:, 1:], i[1:, :-1]], -1).reshape(-1, 4)
-    mesh = bpy.data.meshes.new(name)
-    mesh.from_pydata(verts.tolist(), [], faces.tolist())
-    if uv:
-        layer = mesh.uv_layers.new(name="UVMap")
-        loops = np.empty(len(mesh.loops), np.int32)
-        mesh.loops.foreach_get("vertex_index", loops)
-        st = ((verts[loops, :2] - lo) / (hi - lo)).astype(np.float32)
-        layer.data.foreach_set("uv", st.ravel())
-    for p in mesh.polygons:
-        p.use_smooth = True
-    obj = bpy.data.objects.new(name, mesh)
-    scene.collection.objects.link(obj)
-    return obj
-
-
-low = grid("low", 8, -1.0, 1.0, uv=True)
-high = grid("high", 96, -1.1, 1.1, z=lambda x, y: 0.05 * np.sin(2 * np.pi * x) * np.sin(2 * np.pi * y) + 0.02 * np.cos(5 * x + 3 * y))
+low, _ = grid("low", 8, -1.0, 1.0, uv=lambda s, t: (s, t))
+high, _ = grid("high", 96, -1.1, 1.1, z=lambda x, y: 0.05 * np.sin(2 * np.pi * x) * np.sin(2 * np.pi * y) + 0.02 * np.cos(5 * x + 3 * y))
 modifier = high.modifiers.new("subdivision", "SUBSURF")
 modifier.levels = modifier.render_levels = 2
 for o in (low, high):
